@@ -1,0 +1,1 @@
+"""The hand-position DSC trajectory-tracking controller (spec section 5)."""

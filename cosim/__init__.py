@@ -1,0 +1,1 @@
+"""Co-simulation master and command line of the QAUV FMUs."""

@@ -1,0 +1,1 @@
+"""FMU packaging: the pythonfmu slaves of the plant and the controller, and their build."""

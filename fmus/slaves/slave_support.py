@@ -1,0 +1,107 @@
+"""What the QAUV FMU slaves share: declared interface, error reporting, FMU state.
+
+Runs inside the FMUs, so it uses only the standard library and the copy of
+pythonfmu that every pythonfmu FMU carries.
+
+Error convention (see fmus/native/python_loader.c): a refused doStep returns
+False after logging the reason with status error; a refused parameter set
+raises in exit_initialization_mode. The FMU's loader reports both as fmi2Error.
+"""
+import math
+from collections import namedtuple
+
+from pythonfmu import Boolean, DefaultExperiment, Fmi2Causality, Fmi2Slave, Fmi2Variability, Integer, Real
+from pythonfmu.enums import Fmi2Status
+
+#: One interface variable: Python type (float, int, bool), causality
+#: ('parameter', 'input', 'output'), unit ('' for none), description, start.
+Var = namedtuple("Var", "name type causality unit description start")
+
+_KINDS = {float: Real, int: Integer, bool: Boolean}
+_VARIABILITY = {"parameter": Fmi2Variability.fixed, "input": Fmi2Variability.continuous,
+                "output": Fmi2Variability.continuous}
+
+#: The paper's scenario: 600 s at a 0.01 s communication step.
+PAPER_EXPERIMENT = DefaultExperiment(start_time=0.0, stop_time=600.0, step_size=0.01)
+
+
+def real(name, causality, unit, description, start=0.0):
+    return Var(name, float, causality, unit, description, float(start))
+
+
+class QAUVSlave(Fmi2Slave):
+    """A pythonfmu slave whose interface is the class attribute VARIABLES.
+
+    Parameters and inputs are attributes of the instance under their FMI names;
+    outputs are read through `output_getters()`, defined by the subclass.
+    Until exitInitializationMode the outputs show what the parameters imply.
+    Subclasses implement `start()` (build the model from the parameters),
+    `step(t, h)` (may raise ValueError: the step is refused and the state kept)
+    and `snapshot()`/`restore()` of their internal state.
+    """
+
+    VARIABLES = ()
+    default_experiment = PAPER_EXPERIMENT
+
+    def __init__(self, **kwargs):
+        super().__init__(**kwargs)
+        outputs = self.output_getters()
+        for var in self.VARIABLES:
+            if var.causality != "output":
+                setattr(self, var.name, var.start)
+            getter = outputs.get(var.name)
+            self.register_variable(_KINDS[var.type](
+                var.name, causality=getattr(Fmi2Causality, var.causality),
+                variability=_VARIABILITY[var.causality], description=var.description,
+                start=None if var.causality == "output" else var.start, getter=getter))
+        self._inputs = tuple(v.name for v in self.VARIABLES if v.causality == "input")
+        self.started = False
+
+    def output_getters(self):
+        """{output name: function returning its value}."""
+        raise NotImplementedError
+
+    def parameters(self):
+        """{parameter name: value} as set by the importer."""
+        return {v.name: getattr(self, v.name) for v in self.VARIABLES if v.causality == "parameter"}
+
+    def exit_initialization_mode(self):
+        try:
+            for name, value in self.parameters().items():
+                if isinstance(value, float) and not math.isfinite(value):
+                    raise ValueError(f"parameter {name} = {value!r}: expected a finite number")
+            self.start()
+        except ValueError as error:
+            self.log(f"{self.instance_name}: {error}", Fmi2Status.error)
+            raise
+        self.started = True
+
+    def do_step(self, current_time, step_size):
+        if not self.started:
+            self.log("doStep called before exitInitializationMode", Fmi2Status.error)
+            return False
+        for name in self._inputs:
+            value = getattr(self, name)
+            if not math.isfinite(value):
+                self.log(f"{self.instance_name}: input {name} = {value!r} at t = {current_time!r} s: "
+                         "expected a finite number; step refused, state kept", Fmi2Status.error)
+                return False
+        try:
+            self.step(current_time, step_size)
+        except ValueError as error:
+            self.log(f"{self.instance_name}: {error}; step refused, state kept", Fmi2Status.error)
+            return False
+        return True
+
+    def _get_fmu_state(self):
+        values = {v.name: getattr(self, v.name) for v in self.VARIABLES if v.causality != "output"}
+        return {"variables": values, "started": self.started, "model": self.snapshot() if self.started else None}
+
+    def _set_fmu_state(self, state):
+        for name, value in state["variables"].items():
+            setattr(self, name, value)
+        self.started = False
+        if state["model"] is not None:
+            self.start()
+            self.restore(state["model"])
+            self.started = True

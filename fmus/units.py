@@ -1,0 +1,16 @@
+"""The units the QAUV FMUs declare, as exponents of the SI base units (FMI 2.0 BaseUnit)."""
+
+UNITS = {
+    "m": {"m": 1},
+    "rad": {"rad": 1},
+    "s": {"s": 1},
+    "m/s": {"m": 1, "s": -1},
+    "rad/s": {"rad": 1, "s": -1},
+    "1/s": {"s": -1},
+    "N": {"kg": 1, "m": 1, "s": -2},
+    "N.m": {"kg": 1, "m": 2, "s": -2},
+    "kg": {"kg": 1},
+    "kg.m2": {"kg": 1, "m": 2},
+    "N.s/m": {"kg": 1, "s": -1},
+    "N.m.s": {"kg": 1, "m": 2, "s": -1},
+}

@@ -1,0 +1,70 @@
+"""Equations of motion, Appendix A eq. (A1) (spec section 3).
+
+State x = (x, y, z, phi, theta, psi, u, v, w, p, q, r) in m, rad, m/s, rad/s.
+Standard library only: this module runs inside the plant FMU.
+"""
+import math
+
+from .kinematics import J1, J2, matvec
+from .parameters import VehicleParameters
+from .thrusters import allocation_matrix, coupling_beta, decoupling_matrix
+
+STATE_NAMES = ("x", "y", "z", "phi", "theta", "psi", "u", "v", "w", "p", "q", "r")
+STATE_UNITS = ("m",) * 3 + ("rad",) * 3 + ("m/s",) * 3 + ("rad/s",) * 3
+
+
+class Vehicle:
+    """Validated parameters with the derived constants the equations use.
+
+    masses m1..m6, dampings d1..d6, BGzW = BG_z W (N m), B (6x4), T (4x4), beta.
+    """
+
+    def __init__(self, params=None):
+        self.params = (params or VehicleParameters()).validate()
+        p = self.params
+        self.masses = p.masses
+        self.dampings = p.dampings
+        self.BGzW = p.BG_z * p.W
+        self.B = allocation_matrix(p.alpha, p.x0, p.y0)
+        self.T = decoupling_matrix(p.alpha, p.x0, p.y0)
+        self.beta = coupling_beta(p.alpha, p.x0, p.y0)
+        self.F_min, self.F_max = p.F_min, p.F_max
+
+
+def n(vehicle, phi, theta, nu):
+    """n(eta, nu) = (n1..n6): eq. (A1) without tau, in N and N m.
+
+    Coriolis-centripetal (with added mass), linear damping and restoring terms.
+    """
+    m1, m2, m3, m4, m5, m6 = vehicle.masses
+    d1, d2, d3, d4, d5, d6 = vehicle.dampings
+    u, v, w, p, q, r = nu
+    g = vehicle.BGzW
+    return (m2 * v * r - m3 * w * q - d1 * u,
+            m3 * w * p - m1 * u * r - d2 * v,
+            m1 * u * q - m2 * v * p - d3 * w,
+            (m2 - m3) * v * w + (m5 - m6) * q * r - d4 * p - g * math.cos(theta) * math.sin(phi),
+            (m3 - m1) * u * w + (m6 - m4) * p * r - d5 * q - g * math.sin(theta),
+            (m1 - m2) * u * v + (m4 - m5) * p * q - d6 * r)
+
+
+def generalized_force(vehicle, F):
+    """tau = B F (6 values, N and N m) for thrusts F1..F4 in N."""
+    f1, f2, f3, f4 = F
+    return tuple([b1 * f1 + b2 * f2 + b3 * f3 + b4 * f4 for b1, b2, b3, b4 in vehicle.B])
+
+
+def state_derivative(vehicle, x, tau):
+    """dx/dt (12 values) for state x (12 values) under generalised force tau (6 values).
+
+    Written out element by element: it is the inner loop of every plant step.
+    """
+    phi, theta, psi = x[3], x[4], x[5]
+    nu = x[6:12]
+    eta1_dot = matvec(J1(phi, theta, psi), nu[0:3])
+    eta2_dot = matvec(J2(phi, theta), nu[3:6])
+    n1, n2, n3, n4, n5, n6 = n(vehicle, phi, theta, nu)
+    t1, t2, t3, t4, t5, t6 = tau
+    m1, m2, m3, m4, m5, m6 = vehicle.masses
+    return eta1_dot + eta2_dot + ((n1 + t1) / m1, (n2 + t2) / m2, (n3 + t3) / m3,
+                                  (n4 + t4) / m4, (n5 + t5) / m5, (n6 + t6) / m6)

@@ -1,0 +1,38 @@
+"""Kinematics of eq. (1)-(2): body velocities to NED rates (spec section 2).
+
+Angles in rad, ZYX Euler (roll phi, pitch theta, yaw psi). Standard library only.
+"""
+import math
+
+
+def J1(phi, theta, psi):
+    """Rotation body -> NED as a 3x3 tuple of rows; J1^-1 = J1^T."""
+    cf, sf = math.cos(phi), math.sin(phi)
+    ct, st = math.cos(theta), math.sin(theta)
+    cp, sp = math.cos(psi), math.sin(psi)
+    return ((cp * ct, cp * st * sf - sp * cf, cp * st * cf + sp * sf),
+            (sp * ct, sp * st * sf + cp * cf, sp * st * cf - cp * sf),
+            (-st, ct * sf, ct * cf))
+
+
+def J2(phi, theta):
+    """Body rates (p, q, r) -> Euler-angle rates; singular at theta = +-pi/2."""
+    cf, sf = math.cos(phi), math.sin(phi)
+    ct, tt = math.cos(theta), math.tan(theta)
+    return ((1.0, sf * tt, cf * tt),
+            (0.0, cf, -sf),
+            (0.0, sf / ct, cf / ct))
+
+
+def matvec(a, x):
+    """3x3 (tuple of rows) times 3-vector."""
+    return (a[0][0] * x[0] + a[0][1] * x[1] + a[0][2] * x[2],
+            a[1][0] * x[0] + a[1][1] * x[1] + a[1][2] * x[2],
+            a[2][0] * x[0] + a[2][1] * x[1] + a[2][2] * x[2])
+
+
+def matTvec(a, x):
+    """Transpose of a 3x3 (tuple of rows) times 3-vector."""
+    return (a[0][0] * x[0] + a[1][0] * x[1] + a[2][0] * x[2],
+            a[0][1] * x[0] + a[1][1] * x[1] + a[2][1] * x[2],
+            a[0][2] * x[0] + a[1][2] * x[1] + a[2][2] * x[2])

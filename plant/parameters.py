@@ -1,0 +1,79 @@
+"""Vehicle parameters of the QAUV (paper Table 1, spec section 3), SI units.
+
+The hydrodynamic derivatives are stored with their usual (negative) signs; the
+diagonal masses m1..m6 and dampings d1..d6 of the dynamics are derived here.
+Standard library only: this module runs inside the plant FMU.
+"""
+import math
+from dataclasses import dataclass, fields
+
+
+class ParameterError(ValueError):
+    """A parameter value the model cannot use; the message names it."""
+
+
+@dataclass(frozen=True)
+class VehicleParameters:
+    """Rigid-body, hydrodynamic, hydrostatic and thruster data (SI units)."""
+
+    m: float = 40.0  # kg
+    Ix: float = 1.34  # kg m^2
+    Iy: float = 5.31
+    Iz: float = 5.31
+    X_udot: float = -0.7664  # kg
+    Y_vdot: float = -1.5206
+    Z_wdot: float = -39.5712
+    K_pdot: float = -0.0309  # kg m^2
+    M_qdot: float = -3.1477
+    N_rdot: float = -0.9082
+    X_u: float = -24.3360  # N s/m
+    Y_v: float = -77.7600
+    Z_w: float = -77.7600
+    K_p: float = -5.3603  # N m s
+    M_q: float = -37.9469
+    N_r: float = -37.9469
+    W: float = 392.0  # N, weight = buoyancy
+    BG_z: float = 0.2  # m, centre of buoyancy to centre of gravity, downwards
+    alpha: float = math.pi / 6  # rad, thruster tilt
+    x0: float = 0.4  # m, thruster arm along body x
+    y0: float = 0.2  # m, thruster arm along body y
+    F_max: float = 40.0  # N
+    F_min: float = -40.0  # N
+
+    @property
+    def masses(self):
+        """(m1..m6): rigid-body plus added mass/inertia, kg and kg m^2."""
+        return (self.m - self.X_udot, self.m - self.Y_vdot, self.m - self.Z_wdot,
+                self.Ix - self.K_pdot, self.Iy - self.M_qdot, self.Iz - self.N_rdot)
+
+    @property
+    def dampings(self):
+        """(d1..d6): linear damping, N s/m and N m s."""
+        return (-self.X_u, -self.Y_v, -self.Z_w, -self.K_p, -self.M_q, -self.N_r)
+
+    def validate(self):
+        """Raise ParameterError naming the first parameter the model cannot use."""
+        for f in fields(self):
+            value = getattr(self, f.name)
+            if not math.isfinite(value):
+                raise ParameterError(f"parameter {f.name} = {value!r}: expected a finite number")
+        _require(self.m > 0, "m", self.m, "m > 0")
+        for i, mi in enumerate(self.masses, start=1):
+            _require(mi > 0, f"m{i}", mi, f"m{i} > 0 (rigid-body plus added mass, "
+                     "from m, Ix..Iz and X_udot..N_rdot)")
+        for i, di in enumerate(self.dampings, start=1):
+            _require(di >= 0, f"d{i}", di, f"d{i} >= 0 (minus the damping derivative "
+                     "X_u, Y_v, Z_w, K_p, M_q, N_r, which must be <= 0)")
+        _require(self.F_min < self.F_max, "F_min", self.F_min, f"F_min < F_max = {self.F_max!r}")
+        _require(0 < self.alpha < math.pi / 2, "alpha", self.alpha, "0 < alpha < pi/2 rad")
+        _require(self.x0 > 0, "x0", self.x0, "x0 > 0 m")
+        _require(self.y0 > 0, "y0", self.y0, "y0 > 0 m")
+        return self
+
+
+def _require(condition, name, value, expected):
+    if not condition:
+        raise ParameterError(f"parameter {name} = {value!r}: expected {expected}")
+
+
+PARAMETER_NAMES = tuple(f.name for f in fields(VehicleParameters))

@@ -1,0 +1,42 @@
+"""X-shaped four-thruster layout, eq. (4)-(7) (spec section 4).
+
+Thruster i sits at (a_i x0, b_i y0, 0) in the body frame and pushes along
+(cos alpha, 0, s_i sin alpha) with s_i = a_i b_i. Forces in N, moments in N m.
+Standard library only.
+"""
+import math
+
+#: (a_i, b_i) of thrusters 1..4: front-starboard, front-port, aft-port, aft-starboard.
+LAYOUT = ((+1, +1), (+1, -1), (-1, -1), (-1, +1))
+
+
+def allocation_matrix(alpha, x0, y0):
+    """B (6x4, tuple of rows): generalised force (tau1..tau6) = B F."""
+    ca, sa = math.cos(alpha), math.sin(alpha)
+    columns = [(ca, 0.0, a * b * sa, a * y0 * sa, -b * x0 * sa, -b * y0 * ca) for a, b in LAYOUT]
+    return tuple(tuple(col[row] for col in columns) for row in range(6))
+
+
+def decoupling_matrix(alpha, x0, y0):
+    """T (4x4, tuple of rows): F = T Fbar, the inverse of rows 1, 3, 4, 5 of B.
+
+    Fbar = (surge force, heave force, roll moment, pitch moment).
+    """
+    ca, sa = math.cos(alpha), math.sin(alpha)
+    return tuple((1 / (4 * ca), a * b / (4 * sa), a / (4 * y0 * sa), -b / (4 * x0 * sa))
+                 for a, b in LAYOUT)
+
+
+def coupling_beta(alpha, x0, y0):
+    """beta = y0 / (x0 tan alpha): the yaw moment that comes with a unit pitch moment."""
+    return y0 / (x0 * math.tan(alpha))
+
+
+def saturate(F, F_min, F_max):
+    """Per-thruster saturation of eq. (7)."""
+    return tuple(F_min if f < F_min else F_max if f > F_max else f for f in F)
+
+
+def matmul_vec(A, x):
+    """Matrix (tuple of rows) times vector, for the small matrices of this model."""
+    return tuple(sum(a * v for a, v in zip(row, x)) for row in A)

@@ -1,0 +1,21 @@
+"""Shared fixtures: the FMUs are built once per test session from the sources in this tree."""
+import pytest
+
+from fmus.build import build_fmu
+
+
+@pytest.fixture(scope="session")
+def fmu_dir(tmp_path_factory):
+    return tmp_path_factory.mktemp("fmus")
+
+
+@pytest.fixture(scope="session")
+def plant_fmu(fmu_dir):
+    """Path of a freshly built QAUVPlant.fmu."""
+    return build_fmu("QAUVPlant", fmu_dir)
+
+
+@pytest.fixture(scope="session")
+def controller_fmu(fmu_dir):
+    """Path of a freshly built QAUVController.fmu."""
+    return build_fmu("QAUVController", fmu_dir)
