@@ -4,10 +4,10 @@ Everything imported here is standard-library Python, so that the plant FMU can
 carry it. The numpy analysis API lives in `plant.analysis`, the python-control
 model in `plant.linear`.
 """
-from .dynamics import STATE_NAMES, STATE_UNITS, Vehicle, generalized_force, n, state_derivative
-from .parameters import PARAMETER_NAMES, ParameterError, VehicleParameters
+from .dynamics import STATE_DOC, STATE_NAMES, STATE_UNITS, Vehicle, generalized_force, n, state_derivative
+from .parameters import PARAMETER_DOC, PARAMETER_NAMES, ParameterError, VehicleParameters
 from .simulator import PlantSimulator, StepError, THETA_LIMIT
 
-__all__ = ["STATE_NAMES", "STATE_UNITS", "Vehicle", "generalized_force", "n", "state_derivative",
-           "PARAMETER_NAMES", "ParameterError", "VehicleParameters",
+__all__ = ["STATE_DOC", "STATE_NAMES", "STATE_UNITS", "Vehicle", "generalized_force", "n", "state_derivative",
+           "PARAMETER_DOC", "PARAMETER_NAMES", "ParameterError", "VehicleParameters",
            "PlantSimulator", "StepError", "THETA_LIMIT"]

@@ -11,6 +11,9 @@ from .thrusters import allocation_matrix, coupling_beta, decoupling_matrix
 
 STATE_NAMES = ("x", "y", "z", "phi", "theta", "psi", "u", "v", "w", "p", "q", "r")
 STATE_UNITS = ("m",) * 3 + ("rad",) * 3 + ("m/s",) * 3 + ("rad/s",) * 3
+STATE_DOC = ("north position", "east position", "depth (down)", "roll angle", "pitch angle",
+             "yaw angle", "surge velocity", "sway velocity", "heave velocity", "roll rate",
+             "pitch rate", "yaw rate")
 
 
 class Vehicle:

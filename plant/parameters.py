@@ -77,3 +77,29 @@ def _require(condition, name, value, expected):
 
 
 PARAMETER_NAMES = tuple(f.name for f in fields(VehicleParameters))
+#: {name: (unit, description)} of every VehicleParameters field, for interfaces and docs.
+PARAMETER_DOC = {
+    "m": ("kg", "rigid-body mass"),
+    "Ix": ("kg.m2", "moment of inertia about body x"),
+    "Iy": ("kg.m2", "moment of inertia about body y"),
+    "Iz": ("kg.m2", "moment of inertia about body z"),
+    "X_udot": ("kg", "added-mass derivative in surge (negative)"),
+    "Y_vdot": ("kg", "added-mass derivative in sway (negative)"),
+    "Z_wdot": ("kg", "added-mass derivative in heave (negative)"),
+    "K_pdot": ("kg.m2", "added-inertia derivative in roll (negative)"),
+    "M_qdot": ("kg.m2", "added-inertia derivative in pitch (negative)"),
+    "N_rdot": ("kg.m2", "added-inertia derivative in yaw (negative)"),
+    "X_u": ("N.s/m", "linear damping derivative in surge (negative)"),
+    "Y_v": ("N.s/m", "linear damping derivative in sway (negative)"),
+    "Z_w": ("N.s/m", "linear damping derivative in heave (negative)"),
+    "K_p": ("N.m.s", "linear damping derivative in roll (negative)"),
+    "M_q": ("N.m.s", "linear damping derivative in pitch (negative)"),
+    "N_r": ("N.m.s", "linear damping derivative in yaw (negative)"),
+    "W": ("N", "weight, equal to buoyancy (neutral vehicle)"),
+    "BG_z": ("m", "distance from centre of buoyancy down to centre of gravity"),
+    "alpha": ("rad", "thruster tilt angle in the body x-z plane"),
+    "x0": ("m", "thruster arm along body x"),
+    "y0": ("m", "thruster arm along body y"),
+    "F_max": ("N", "upper thrust limit of each thruster"),
+    "F_min": ("N", "lower thrust limit of each thruster"),
+}
