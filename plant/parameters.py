@@ -57,21 +57,22 @@ class VehicleParameters:
             value = getattr(self, f.name)
             if not math.isfinite(value):
                 raise ParameterError(f"parameter {f.name} = {value!r}: expected a finite number")
-        _require(self.m > 0, "m", self.m, "m > 0")
+        require(self.m > 0, "m", self.m, "m > 0")
         for i, mi in enumerate(self.masses, start=1):
-            _require(mi > 0, f"m{i}", mi, f"m{i} > 0 (rigid-body plus added mass, "
-                     "from m, Ix..Iz and X_udot..N_rdot)")
+            require(mi > 0, f"m{i}", mi, f"m{i} > 0 (rigid-body plus added mass, "
+                    "from m, Ix..Iz and X_udot..N_rdot)")
         for i, di in enumerate(self.dampings, start=1):
-            _require(di >= 0, f"d{i}", di, f"d{i} >= 0 (minus the damping derivative "
-                     "X_u, Y_v, Z_w, K_p, M_q, N_r, which must be <= 0)")
-        _require(self.F_min < self.F_max, "F_min", self.F_min, f"F_min < F_max = {self.F_max!r}")
-        _require(0 < self.alpha < math.pi / 2, "alpha", self.alpha, "0 < alpha < pi/2 rad")
-        _require(self.x0 > 0, "x0", self.x0, "x0 > 0 m")
-        _require(self.y0 > 0, "y0", self.y0, "y0 > 0 m")
+            require(di >= 0, f"d{i}", di, f"d{i} >= 0 (minus the damping derivative "
+                    "X_u, Y_v, Z_w, K_p, M_q, N_r, which must be <= 0)")
+        require(self.F_min < self.F_max, "F_min", self.F_min, f"F_min < F_max = {self.F_max!r}")
+        require(0 < self.alpha < math.pi / 2, "alpha", self.alpha, "0 < alpha < pi/2 rad")
+        require(self.x0 > 0, "x0", self.x0, "x0 > 0 m")
+        require(self.y0 > 0, "y0", self.y0, "y0 > 0 m")
         return self
 
 
-def _require(condition, name, value, expected):
+def require(condition, name, value, expected):
+    """Raise ParameterError "parameter NAME = VALUE: expected EXPECTED" unless condition holds."""
     if not condition:
         raise ParameterError(f"parameter {name} = {value!r}: expected {expected}")
 
