@@ -34,7 +34,7 @@ def coupling_beta(alpha, x0, y0):
 
 def saturate(F, F_min, F_max):
     """Per-thruster saturation of eq. (7)."""
-    return tuple(F_min if f < F_min else F_max if f > F_max else f for f in F)
+    return tuple([F_min if f < F_min else F_max if f > F_max else f for f in F])
 
 
 def matmul_vec(A, x):
