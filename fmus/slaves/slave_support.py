@@ -3,9 +3,10 @@
 Runs inside the FMUs, so it uses only the standard library and the copy of
 pythonfmu that every pythonfmu FMU carries.
 
-Error convention (see fmus/native/python_loader.c): a refused doStep returns
-False after logging the reason with status error; a refused parameter set
-raises in exit_initialization_mode. The FMU's loader reports both as fmi2Error.
+Error convention (see fmus/native/python_loader.c): a refused call logs the
+reason with status error and keeps the state, and the FMU's loader reports it
+as fmi2Error; doStep also returns False. Nothing raises into pythonfmu: it
+turns an exception into fmi2Fatal and frees the slave's Python objects twice.
 """
 import math
 from collections import namedtuple
@@ -36,6 +37,7 @@ class QAUVSlave(Fmi2Slave):
     outputs are read through `output_getters()`, defined by the subclass.
     Until exitInitializationMode the outputs show what the parameters imply.
     Subclasses implement `start()` (build the model from the parameters),
+    optionally `initialize()` (outputs from the inputs at exitInitializationMode),
     `step(t, h)` (may raise ValueError: the step is refused and the state kept)
     and `snapshot()`/`restore()` of their internal state.
     """
@@ -65,28 +67,34 @@ class QAUVSlave(Fmi2Slave):
         """{parameter name: value} as set by the importer."""
         return {v.name: getattr(self, v.name) for v in self.VARIABLES if v.causality == "parameter"}
 
+    def initialize(self):
+        """After start() at exitInitializationMode: compute outputs from the inputs then present (default: none)."""
+
+    def check_inputs(self, time):
+        """Raise ValueError naming the first input that is NaN or infinite."""
+        for name in self._inputs:
+            value = getattr(self, name)
+            if not math.isfinite(value):
+                raise ValueError(f"input {name} = {value!r} at t = {time!r} s: expected a finite number")
+
     def exit_initialization_mode(self):
         try:
             for name, value in self.parameters().items():
                 if isinstance(value, float) and not math.isfinite(value):
                     raise ValueError(f"parameter {name} = {value!r}: expected a finite number")
             self.start()
+            self.initialize()
         except ValueError as error:
             self.log(f"{self.instance_name}: {error}", Fmi2Status.error)
-            raise
+            return
         self.started = True
 
     def do_step(self, current_time, step_size):
         if not self.started:
             self.log("doStep called before exitInitializationMode", Fmi2Status.error)
             return False
-        for name in self._inputs:
-            value = getattr(self, name)
-            if not math.isfinite(value):
-                self.log(f"{self.instance_name}: input {name} = {value!r} at t = {current_time!r} s: "
-                         "expected a finite number; step refused, state kept", Fmi2Status.error)
-                return False
         try:
+            self.check_inputs(current_time)
             self.step(current_time, step_size)
         except ValueError as error:
             self.log(f"{self.instance_name}: {error}; step refused, state kept", Fmi2Status.error)
