@@ -1,0 +1,119 @@
+"""Controller parameters (paper Table 1, spec section 5), validated.
+
+Field names are the FMU parameter names. Standard library only: this module
+runs inside the controller FMU.
+"""
+import math
+from dataclasses import dataclass, fields
+
+from plant.parameters import ParameterError, require
+
+#: The paper's three controllers (spec section 5.4).
+TYPE_DSC = 1  # first-order filters, linear virtual control
+TYPE_NO_DSC = 2  # no filters: backward-difference derivative of the virtual control
+TYPE_DSC_ARCTAN = 3  # first-order filters, arctan-limited virtual control
+
+
+@dataclass(frozen=True)
+class ControllerGains:
+    """Gains, filter time constants and switches of the tracking law (SI units)."""
+
+    K1_1: float = 2.0
+    K1_2: float = 2.0
+    K1_3: float = 2.0
+    K2_1: float = 5.0
+    K2_2: float = 5.0
+    K2_3: float = 5.0
+    k_phi: float = 4.0
+    k_p: float = 4.0
+    Ks_1: float = 1.0
+    Ks_2: float = 1.0
+    Ks_3: float = 1.0
+    Ks_4: float = 1.0
+    K_xi_1: float = 10.0
+    K_xi_2: float = 10.0
+    K_xi_3: float = 10.0
+    K_xi_4: float = 10.0
+    sigma: float = 0.1
+    delta: float = 0.1
+    kappa_u: float = 0.05
+    kappa_r: float = 0.05
+    kappa_w: float = 0.05
+    kappa_p: float = 0.05
+    controller_type: int = TYPE_DSC_ARCTAN
+    use_signum: bool = True
+    use_antiwindup: bool = True
+
+    @property
+    def K1(self):
+        return (self.K1_1, self.K1_2, self.K1_3)
+
+    @property
+    def K2(self):
+        return (self.K2_1, self.K2_2, self.K2_3)
+
+    @property
+    def Ks(self):
+        return (self.Ks_1, self.Ks_2, self.Ks_3, self.Ks_4)
+
+    @property
+    def K_xi(self):
+        return (self.K_xi_1, self.K_xi_2, self.K_xi_3, self.K_xi_4)
+
+    @property
+    def kappa(self):
+        """Filter time constants (kappa_u, kappa_r, kappa_w, kappa_p) in s."""
+        return (self.kappa_u, self.kappa_r, self.kappa_w, self.kappa_p)
+
+    @property
+    def sg(self):
+        """sgn(delta) with the signum on; 1 without it (the reference-[15] error)."""
+        return math.copysign(1.0, self.delta) if self.use_signum else 1.0
+
+    @property
+    def uses_filters(self):
+        return self.controller_type != TYPE_NO_DSC
+
+    @property
+    def uses_arctan(self):
+        return self.controller_type == TYPE_DSC_ARCTAN
+
+    def validate(self):
+        """Raise ParameterError naming the first parameter the law cannot use; return self."""
+        for f in fields(self):
+            value = getattr(self, f.name)
+            if f.type is float:
+                require(isinstance(value, (int, float)) and math.isfinite(value), f.name, value,
+                        "a finite number")
+                if f.name != "delta":
+                    require(value > 0, f.name, value, f"{f.name} > 0")
+        require(self.delta != 0, "delta", self.delta, "delta != 0 (sgn(delta) and P^-1 need it)")
+        require(self.controller_type in (TYPE_DSC, TYPE_NO_DSC, TYPE_DSC_ARCTAN), "controller_type",
+                self.controller_type, "1 (DSC), 2 (no DSC) or 3 (DSC and arctan)")
+        for name in ("use_signum", "use_antiwindup"):
+            require(isinstance(getattr(self, name), bool), name, getattr(self, name), "true or false")
+        return self
+
+
+#: {name: (unit, description)} of every ControllerGains field. With the arctan
+#: (Type 3) K1 multiplies arctan(z1 / 1 m) and so is in m/s.
+GAIN_DOC = {
+    **{f"K1_{i}": ("1/s", f"position gain K1 on z1_{i}") for i in (1, 2, 3)},
+    "K2_1": ("N.s/m", "velocity gain K2 on the surge error u - u_f"),
+    "K2_2": ("N.m.s", "velocity gain K2 on the yaw-rate error r - r_f"),
+    "K2_3": ("N.s/m", "velocity gain K2 on the heave error w - w_f"),
+    "k_phi": ("1/s", "roll-angle gain of the virtual roll rate p_d"),
+    "k_p": ("N.m.s", "roll-rate gain on p_e = p - p_f"),
+    **{f"Ks_{i}": ("1/s", f"anti-windup gain Ks of xi_{i} in the thrust command") for i in (1, 2, 3, 4)},
+    **{f"K_xi_{i}": ("1/s", f"decay rate K_xi of the anti-windup state xi_{i}") for i in (1, 2, 3, 4)},
+    "sigma": ("N.s", "dead-zone radius of the anti-windup state norm |xi|"),
+    "delta": ("m", "hand-position distance ahead of the vehicle (nonzero; its sign selects sgn(delta))"),
+    "kappa_u": ("s", "time constant of the surge-velocity filter (Types 1, 3)"),
+    "kappa_r": ("s", "time constant of the yaw-rate filter (Types 1, 3)"),
+    "kappa_w": ("s", "time constant of the heave-velocity filter (Types 1, 3)"),
+    "kappa_p": ("s", "time constant of the roll-rate filter (Types 1, 3)"),
+    "controller_type": ("", "1: DSC filters; 2: no filters (backward difference); 3: DSC filters and arctan"),
+    "use_signum": ("", "true: z1 uses sgn(delta) (this paper); false: sgn taken as 1 (reference [15])"),
+    "use_antiwindup": ("", "true: anti-windup state xi active; false: xi = 0"),
+}
+GAIN_NAMES = tuple(f.name for f in fields(ControllerGains))

@@ -1,0 +1,80 @@
+"""The tracking law of spec section 5 as pure functions of the sampled signals.
+
+Symbols as in the spec: sg = sgn(delta) (or 1 without the signum),
+P = diag(-sg, -delta, -sg), rho = (delta, 0, 0). J is J1(eta2) from
+`plant.kinematics` as a tuple of rows. Units: m, rad, s, N, N m.
+Standard library only: this module runs inside the controller FMU.
+"""
+import math
+
+from plant.kinematics import matTvec
+
+
+def z1(J, position_error, sg, delta):
+    """z1 = sg J1^T (eta1_d - eta1) - rho (eq. 13), m; position_error = eta1_d - eta1."""
+    e1, e2, e3 = matTvec(J, position_error)
+    return (sg * e1 - delta, sg * e2, sg * e3)
+
+
+def z1_drift(J, eta1_d_dot, v, q, sg, delta):
+    """(0, -sg v, delta q) + sg J1^T eta1_d_dot (m/s): the terms of z1_dot besides -S z1 and P (u, r, w)."""
+    a1, a2, a3 = matTvec(J, eta1_d_dot)
+    return (sg * a1, sg * (a2 - v), sg * a3 + delta * q)
+
+
+def z1_feedback(z1, K1, use_arctan):
+    """k(z1) = K1 z1 (Types 1, 2) or K1 arctan(z1) elementwise (Type 3, Remark 3), m/s."""
+    if use_arctan:
+        return (K1[0] * math.atan(z1[0]), K1[1] * math.atan(z1[1]), K1[2] * math.atan(z1[2]))
+    return (K1[0] * z1[0], K1[1] * z1[1], K1[2] * z1[2])
+
+
+def virtual_control(k, drift, sg, delta):
+    """(u_d, r_d, w_d) = P^-1 (-k(z1) - drift) (eq. 16), m/s, rad/s, m/s."""
+    return (sg * (k[0] + drift[0]), (k[1] + drift[1]) / delta, sg * (k[2] + drift[2]))
+
+
+def roll_rate_demand(phi, J2, q, r, k_phi):
+    """p_d = -k_phi phi - s(phi) t(theta) q - c(phi) t(theta) r (eq. 9), rad/s; J2 from plant.kinematics."""
+    row = J2[0]
+    return -k_phi * phi - row[1] * q - row[2] * r
+
+
+def decoupled_forces(vehicle, n, phi, z1, z2, p_e, rates_f, K2, k_p, sg, delta):
+    """Fbar = (surge force, heave force, roll moment, pitch moment) of eq. (12) and (19).
+
+    n = n(eta, nu) (6 values); rates_f = (u_f_dot, r_f_dot, w_f_dot, p_f_dot);
+    z2 = (u_e, r_e, w_e). The yaw moment beta Fbar4 sets the pitch moment Fbar4.
+    """
+    m1, _, m3, m4, _, m6 = vehicle.masses
+    surge = -n[0] + m1 * rates_f[0] - K2[0] * z2[0] + sg * z1[0]
+    yaw = -n[5] + m6 * rates_f[1] - K2[1] * z2[1] + delta * z1[1]
+    heave = -n[2] + m3 * rates_f[2] - K2[2] * z2[2] + sg * z1[2]
+    roll = -n[3] + m4 * rates_f[3] - k_p * p_e - phi
+    return (surge, heave, roll, yaw / vehicle.beta)
+
+
+def thrust_command(T, Fbar, Ks, xi):
+    """F_c = T Fbar + Ks xi (eq. 21), N."""
+    f1, f2, f3, f4 = Fbar
+    t1, t2, t3, t4 = T
+    return (t1[0] * f1 + t1[1] * f2 + t1[2] * f3 + t1[3] * f4 + Ks[0] * xi[0],
+            t2[0] * f1 + t2[1] * f2 + t2[2] * f3 + t2[3] * f4 + Ks[1] * xi[1],
+            t3[0] * f1 + t3[1] * f2 + t3[2] * f3 + t3[3] * f4 + Ks[2] * xi[2],
+            t4[0] * f1 + t4[1] * f2 + t4[2] * f3 + t4[3] * f4 + Ks[3] * xi[3])
+
+
+def antiwindup_gain(xi, dF, z_xi, B_xi, sigma):
+    """The extra decay rate of eq. (20), 1/s, so that xi_dot = -(K_xi + gain) xi + dF.
+
+    Outside the dead zone (|xi| >= sigma): gain = (|z_xi^T B_xi dF| + dF^T dF / 2) / |xi|^2.
+    Inside it the spec keeps xi_dot = -K_xi xi + dF [choice]: gain = 0.
+    """
+    xi_sq = xi[0] * xi[0] + xi[1] * xi[1] + xi[2] * xi[2] + xi[3] * xi[3]
+    if xi_sq < sigma * sigma:
+        return 0.0
+    d1, d2, d3, d4 = dF
+    coupling = 0.0
+    for z, (b1, b2, b3, b4) in zip(z_xi, B_xi):
+        coupling += z * (b1 * d1 + b2 * d2 + b3 * d3 + b4 * d4)
+    return (abs(coupling) + 0.5 * (d1 * d1 + d2 * d2 + d3 * d3 + d4 * d4)) / xi_sq

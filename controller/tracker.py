@@ -1,0 +1,183 @@
+"""The discrete-time tracking controller: the law of `controller.law` sampled once per step.
+
+Discretisation. The controller samples its inputs once per communication step
+and holds its outputs over the step:
+
+- `sample(t, y)` computes the thrust command F_c(t) and the diagnostics from
+  the measurement y(t) and the reference at t, using the internal states at t.
+  It changes no state, so it may be repeated (at initialization and again at
+  the first step) and a refused sample leaves everything as it was.
+- `advance(sample, h)` moves the internal states from t to t + h with the
+  sampled signals held over the step:
+  * filters (Types 1, 3), kappa y_dot + y = y_d with y_d held: the exact
+    solution y += (y_d - y)(1 - exp(-h / kappa)), stable for every h;
+  * Type 2 (no filters): y_f = y_d, and y_f_dot is the backward difference
+    (y_d(t) - y_d(t - h)) / h over one controller step (zero at the first sample);
+  * anti-windup, xi_dot = -(K_xi + g) xi + dF with dF = sat(F_c) - F_c and the
+    gain g of eq. (20) held: the exponential-Euler step
+    xi = dF / a + (xi - dF / a) exp(-a h), a = K_xi + g. Inside the dead zone
+    (g = 0) this is the exact solution; outside it g = c / |xi|^2 can reach
+    1e4 1/s, where an explicit Euler step at h = 0.01 s would diverge.
+- The filters start at their virtual controls at the first sample: until the
+  first `advance` every sample takes y_f = y_d (y_f_dot = 0).
+
+A master that steps the controller before the plant (Gauss-Seidel) gets a
+sampled loop with zero-order hold and no delay: F_c(t) drives the plant over
+[t, t + h]. With Jacobi coupling the plant sees F_c one step late.
+Standard library only: this module runs inside the controller FMU.
+"""
+import math
+from collections import namedtuple
+
+from plant import THETA_LIMIT, Vehicle, n
+from plant.kinematics import J1, J2
+from plant.thrusters import saturate
+
+from . import law
+from .gains import ControllerGains
+from .references import ReferenceParameters
+
+#: (name, unit, description) of each value of Sample.outputs, in order.
+OUTPUTS = (
+    tuple((f"F{i}", "N", f"commanded thrust F_c of thruster {i} (before saturation)") for i in (1, 2, 3, 4))
+    + (("x_ref", "m", "reference north position x_d"), ("y_ref", "m", "reference east position y_d"),
+       ("z_ref", "m", "reference depth z_d"),
+       ("psi_ref", "rad", "reference heading atan2(y_d_dot, x_d_dot), unwrapped"),
+       ("e_x", "m", "position error x - x_d"), ("e_y", "m", "position error y - y_d"),
+       ("e_z", "m", "position error z - z_d"))
+    + tuple((f"z1_{i}", "m", f"hand-position error z1, body axis {i}") for i in (1, 2, 3))
+    + (("z2_1", "m/s", "surge velocity error u - u_f"), ("z2_2", "rad/s", "yaw-rate error r - r_f"),
+       ("z2_3", "m/s", "heave velocity error w - w_f"), ("p_e", "rad/s", "roll-rate error p - p_f"))
+    + tuple((f"xi_{i}", "N.s", f"anti-windup state xi_{i}") for i in (1, 2, 3, 4))
+    + (("u_d", "m/s", "virtual surge velocity"), ("r_d", "rad/s", "virtual yaw rate"),
+       ("w_d", "m/s", "virtual heave velocity"), ("p_d", "rad/s", "virtual roll rate"))
+)
+OUTPUT_NAMES = tuple(name for name, _, _ in OUTPUTS)
+_PSI_REF = OUTPUT_NAMES.index("psi_ref")
+
+#: One evaluation of the law at a sample time: `outputs` in OUTPUT_NAMES order,
+#: and what `advance` needs: virtual = (u_d, r_d, w_d, p_d), filters = the filter
+#: outputs used, dF = sat(F_c) - F_c, xi_gain = the extra decay rate of eq. (20).
+Sample = namedtuple("Sample", "outputs virtual filters dF xi_gain")
+
+_ZERO4 = (0.0, 0.0, 0.0, 0.0)
+
+
+class Tracker:
+    """The controller's state (filters, xi, previous virtual control, heading unwrap) and its step."""
+
+    def __init__(self, gains=None, vehicle=None, reference=None):
+        g = self.gains = (gains or ControllerGains()).validate()
+        self.vehicle = vehicle or Vehicle()
+        self.trajectory = (reference or ReferenceParameters()).validate().trajectory()
+        # the gains as plain attributes: the per-step code reads them every sample
+        self._sg, self._delta, self._k_phi, self._k_p, self._sigma = g.sg, g.delta, g.k_phi, g.k_p, g.sigma
+        self._K1, self._K2, self._Ks, self._K_xi, self._kappa = g.K1, g.K2, g.Ks, g.K_xi, g.kappa
+        self._arctan, self._filters_on, self._antiwindup = g.uses_arctan, g.uses_filters, g.use_antiwindup
+        B = self.vehicle.B
+        self._B_xi = (B[0], B[2], B[3], B[5])
+        self._h = None
+        self.filters = None  # (u_f, r_f, w_f, p_f) once the controller has advanced
+        self.previous = None  # (virtual control, h) of the previous sample, Type 2
+        self.xi = _ZERO4
+        self.psi_ref = None  # psi_ref of the previous sample, to unwrap the next from
+
+    def sample(self, t, y, reference=None):
+        """Evaluate the law at time t (s) for measurement y (the plant's 12 outputs).
+
+        reference: (x_d, y_d, z_d, x_d_dot, y_d_dot, z_d_dot) for the external
+        reference, ignored otherwise. Raises ValueError if the result is unusable.
+        """
+        x, y_, z, phi, theta, psi, u, v, w, p, q, r = y
+        if not abs(theta) < THETA_LIMIT:
+            raise ValueError(f"input theta = {theta!r} rad at t = {t!r} s: expected |theta| < "
+                             f"{math.degrees(THETA_LIMIT):g} deg (J2 is singular at 90 deg)")
+        sg, delta, vehicle = self._sg, self._delta, self.vehicle
+        xd, yd, zd, xd_dot, yd_dot, zd_dot = self.trajectory(t) if self.trajectory else reference
+        J = J1(phi, theta, psi)
+        z1 = law.z1(J, (xd - x, yd - y_, zd - z), sg, delta)
+        k = law.z1_feedback(z1, self._K1, self._arctan)
+        u_d, r_d, w_d = law.virtual_control(k, law.z1_drift(J, (xd_dot, yd_dot, zd_dot), v, q, sg, delta),
+                                            sg, delta)
+        virtual = (u_d, r_d, w_d, law.roll_rate_demand(phi, J2(phi, theta), q, r, self._k_phi))
+        filters, rates = self._filter(virtual)
+        z2 = (u - filters[0], r - filters[1], w - filters[2])
+        p_e = p - filters[3]
+        Fbar = law.decoupled_forces(vehicle, n(vehicle, phi, theta, (u, v, w, p, q, r)), phi,
+                                    z1, z2, p_e, rates, self._K2, self._k_p, sg, delta)
+        xi = self.xi
+        F_c = law.thrust_command(vehicle.T, Fbar, self._Ks, xi)
+        if not math.isfinite(F_c[0] + F_c[1] + F_c[2] + F_c[3]):
+            raise ValueError(f"commanded thrust F_c = {F_c!r} at t = {t!r} s: expected finite values")
+        F = saturate(F_c, vehicle.F_min, vehicle.F_max)
+        dF = (F[0] - F_c[0], F[1] - F_c[1], F[2] - F_c[2], F[3] - F_c[3])
+        xi_gain = (law.antiwindup_gain(xi, dF, (z2[0], z2[2], p_e, z2[1]), self._B_xi, self._sigma)
+                   if self._antiwindup else 0.0)
+        psi_ref = _unwrapped_heading(xd_dot, yd_dot, self.psi_ref)
+        outputs = F_c + (xd, yd, zd, psi_ref, x - xd, y_ - yd, z - zd) + z1 + z2 + (p_e,) + xi + virtual
+        return Sample(outputs, virtual, filters, dF, xi_gain)
+
+    def _filter(self, virtual):
+        """(filter outputs, their rates) at the sample: (u_f, r_f, w_f, p_f) and their time derivatives."""
+        if not self._filters_on:
+            if self.previous is None:
+                return virtual, _ZERO4
+            (a1, a2, a3, a4), h = self.previous
+            return virtual, ((virtual[0] - a1) / h, (virtual[1] - a2) / h, (virtual[2] - a3) / h,
+                             (virtual[3] - a4) / h)
+        f = virtual if self.filters is None else self.filters
+        ku, kr, kw, kp = self._kappa
+        return f, ((virtual[0] - f[0]) / ku, (virtual[1] - f[1]) / kr, (virtual[2] - f[2]) / kw,
+                   (virtual[3] - f[3]) / kp)
+
+    def advance(self, sample, h):
+        """Move the internal states from the sample's time t to t + h (s), the sampled signals held."""
+        if not h > 0:
+            raise ValueError(f"step size h = {h!r} s: expected h > 0")
+        if h != self._h:
+            self._set_step(h)
+        v = sample.virtual
+        if self._filters_on:
+            f, a = sample.filters, self._filter_gain
+            self.filters = (f[0] + (v[0] - f[0]) * a[0], f[1] + (v[1] - f[1]) * a[1],
+                            f[2] + (v[2] - f[2]) * a[2], f[3] + (v[3] - f[3]) * a[3])
+        else:
+            self.previous = (v, h)
+        if self._antiwindup:
+            self.xi = self._xi_step(sample.dF, sample.xi_gain, h)
+        self.psi_ref = sample.outputs[_PSI_REF]
+
+    def _set_step(self, h):
+        self._h = h
+        self._filter_gain = tuple([1.0 - math.exp(-h / k) for k in self._kappa])
+        self._xi_decay = tuple([math.exp(-k * h) for k in self._K_xi])
+
+    def _xi_step(self, dF, gain, h):
+        """Exponential-Euler step of xi_dot = -(K_xi + gain) xi + dF over h, dF and gain held."""
+        if gain == 0.0:
+            decay = self._xi_decay
+            rates = self._K_xi
+        else:
+            rates = [k + gain for k in self._K_xi]
+            decay = [math.exp(-a * h) for a in rates]
+        return tuple([d / a + (x - d / a) * e for x, d, a, e in zip(self.xi, dF, rates, decay)])
+
+    def snapshot(self):
+        """The internal state as JSON-compatible data."""
+        return {"filters": self.filters, "previous": self.previous, "xi": self.xi, "psi_ref": self.psi_ref}
+
+    def restore(self, snapshot):
+        """Set the internal state from `snapshot()` output (also after a JSON round trip)."""
+        self.filters = None if snapshot["filters"] is None else tuple(snapshot["filters"])
+        previous = snapshot["previous"]
+        self.previous = None if previous is None else (tuple(previous[0]), previous[1])
+        self.xi = tuple(snapshot["xi"])
+        self.psi_ref = snapshot["psi_ref"]
+
+
+def _unwrapped_heading(x_dot, y_dot, previous):
+    """atan2(y_dot, x_dot) (rad) continued from `previous`; `previous` (or 0) while the speed is zero."""
+    if x_dot == 0.0 and y_dot == 0.0:
+        return 0.0 if previous is None else previous
+    heading = math.atan2(y_dot, x_dot)
+    return heading if previous is None else previous + math.remainder(heading - previous, 2 * math.pi)

@@ -1,0 +1,85 @@
+"""QAUVController: the hand-position DSC tracking law with anti-windup as an FMI 2.0 co-simulation slave.
+
+Inputs: the plant's 12 outputs under their names, and the external reference
+x_d .. z_d_dot. Outputs: the thrust commands F1..F4 (the plant's inputs by
+name) and the diagnostics of `controller.tracker.OUTPUTS`. Parameters: the
+gains and switches of `controller.gains`, the reference of
+`controller.references`, and the vehicle parameters under the plant's names.
+
+Discretisation (see `controller.tracker`): at exitInitializationMode the
+outputs are computed from the inputs then present; doStep(t, h) computes
+F_c(t) from the inputs at t, outputs it for [t, t + h], and advances the
+internal states to t + h. Standard library only.
+"""
+from dataclasses import fields
+
+from controller import ControllerGains, ReferenceParameters, Tracker
+from controller.gains import GAIN_DOC
+from controller.references import REFERENCE_PARAMETER_DOC
+from controller.tracker import OUTPUTS
+from plant import PARAMETER_DOC, PARAMETER_NAMES, STATE_DOC, STATE_NAMES, STATE_UNITS, Vehicle, VehicleParameters
+from slave_support import QAUVSlave, Var, real
+
+_REFERENCE_INPUTS = (("x_d", "m", "north"), ("y_d", "m", "east"), ("z_d", "m", "depth"),
+                     ("x_d_dot", "m/s", "north velocity"), ("y_d_dot", "m/s", "east velocity"),
+                     ("z_d_dot", "m/s", "depth rate"))
+
+
+def _parameters(defaults, doc):
+    """Var declarations of the fields of a parameter dataclass instance, its values as start values."""
+    return tuple(Var(f.name, f.type, "parameter", *doc[f.name], getattr(defaults, f.name)) for f in fields(defaults))
+
+
+class QAUVController(QAUVSlave):
+    """The trajectory-tracking controller of Cheng et al. (JMSE 2025), sampled once per step."""
+
+    description = "Hand-position DSC trajectory-tracking controller with anti-windup for the QAUV (Cheng et al., JMSE 2025)"
+    author = "qauv-fmi contributors"
+    license = "MIT"
+    VARIABLES = (
+        tuple(real(n, "input", u, f"measured {d} (plant output {n})") for n, u, d in zip(STATE_NAMES, STATE_UNITS, STATE_DOC))
+        + tuple(real(n, "input", u, f"external reference {d} (used when reference = 4)") for n, u, d in _REFERENCE_INPUTS)
+        + tuple(real(n, "output", u, d) for n, u, d in OUTPUTS)
+        + _parameters(ControllerGains(), GAIN_DOC)
+        + _parameters(ReferenceParameters(), REFERENCE_PARAMETER_DOC)
+        + tuple(real(n, "parameter", *PARAMETER_DOC[n], getattr(VehicleParameters(), n)) for n in PARAMETER_NAMES)
+    )
+    _outputs = (0.0,) * len(OUTPUTS)  # held outputs; zero until exitInitializationMode
+    _start_time = 0.0
+
+    def output_getters(self):
+        return {name: self._output_getter(i) for i, (name, _, _) in enumerate(OUTPUTS)}
+
+    def _output_getter(self, i):
+        return lambda: self._outputs[i]
+
+    def setup_experiment(self, start_time, stop_time, tolerance):
+        self._start_time = start_time
+
+    def start(self):
+        values = self.parameters()
+        self.tracker = Tracker(
+            ControllerGains(**{f.name: values[f.name] for f in fields(ControllerGains)}),
+            Vehicle(VehicleParameters(**{n: float(values[n]) for n in PARAMETER_NAMES})),
+            ReferenceParameters(**{f.name: values[f.name] for f in fields(ReferenceParameters)}))
+
+    def initialize(self):
+        self.check_inputs(self._start_time)
+        self._outputs = self._sample(self._start_time).outputs
+
+    def step(self, t, h):
+        sample = self._sample(t)
+        self.tracker.advance(sample, h)
+        self._outputs = sample.outputs
+
+    def _sample(self, t):
+        return self.tracker.sample(
+            t, (self.x, self.y, self.z, self.phi, self.theta, self.psi, self.u, self.v, self.w, self.p, self.q, self.r),
+            (self.x_d, self.y_d, self.z_d, self.x_d_dot, self.y_d_dot, self.z_d_dot))
+
+    def snapshot(self):
+        return {"tracker": self.tracker.snapshot(), "outputs": list(self._outputs)}
+
+    def restore(self, snapshot):
+        self.tracker.restore(snapshot["tracker"])
+        self._outputs = tuple(snapshot["outputs"])
