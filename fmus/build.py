@@ -131,7 +131,7 @@ def _compile_loader(name, tmp):
                f"-I{Path(fmpy.__file__).parent / 'c-code'}",
                f'-DPYTHONFMU_LIBPYTHON="{libpython_path()}"',
                f'-DPYTHONFMU_WRAPPER="{_wrapper_name(name)}"',
-               str(HERE / "native" / "python_loader.c"), "-o", str(out), "-ldl"]
+               str(HERE / "native" / "python_loader.c"), "-o", str(out), "-ldl", "-pthread"]
     result = subprocess.run(command, capture_output=True, text=True)
     if result.returncode != 0:
         raise BuildError(f"compiling the FMU loader failed:\n{' '.join(command)}\n{result.stderr}")

@@ -13,15 +13,24 @@
  * A failure to load is reported through the logger of fmi2Instantiate, which
  * then returns NULL: the host process never aborts on it.
  *
- * Status mapping. pythonfmu reports a doStep that the slave refused (do_step
- * returned False) as fmi2Discard and an exception in exitInitializationMode
- * as fmi2Fatal. The QAUV slaves refuse only on an error they have logged,
- * with their state intact (fmus/slaves/slave_support.py), which FMI 2.0 calls
- * fmi2Error: the loader reports both as fmi2Error.
+ * Errors. pythonfmu (0.7.0) reports a Python exception as fmi2Fatal after
+ * releasing the slave's Python objects, which fmi2FreeInstance then releases
+ * a second time: the interpreter is corrupted and the host crashes later. So
+ * the QAUV slaves never raise into pythonfmu; they log the reason with status
+ * error and keep their state (fmus/slaves/slave_support.py). The loader puts
+ * its own logger between the wrapper and the host's, and a call during which
+ * the slave logged an error returns fmi2Error (a refused doStep, which
+ * pythonfmu reports as fmi2Discard, included). For that the wrapper's logging
+ * stays on; the loader applies the host's loggingOn (fmi2Instantiate,
+ * fmi2SetDebugLogging) itself, passing on messages of status fmi2OK only when
+ * logging is on, and every other message always.
  */
 #define _GNU_SOURCE
 #include <dlfcn.h>
+#include <pthread.h>
+#include <stdarg.h>
 #include <stdio.h>
+#include <stdlib.h>
 #include <string.h>
 
 #include "fmi2Functions.h"
@@ -98,16 +107,73 @@ static void *target(const char *name)
     return f;
 }
 
-/* Define `local` as a call of the wrapper's `name`; fmi2Fatal if it is missing. */
-#define FORWARD_AS(local, name, params, args)                           \
-    fmi2Status local params                                             \
+/* One instance: the host's callbacks and those given to the wrapper, whose logger is log_proxy. */
+typedef struct Instance {
+    fmi2CallbackFunctions host;
+    fmi2CallbackFunctions own;
+    fmi2Component component;
+    fmi2Boolean logging_on;
+    struct Instance *next;
+} Instance;
+
+static Instance *instances = NULL;
+static pthread_mutex_t instances_lock = PTHREAD_MUTEX_INITIALIZER;
+/* Set when the wrapper logs an error or fatal message during the current call of this thread. */
+static __thread int error_logged = 0;
+
+static void log_proxy(fmi2ComponentEnvironment env, fmi2String instanceName, fmi2Status status,
+                      fmi2String category, fmi2String message, ...)
+{
+    const Instance *self = (const Instance *)env;
+    char text[4096];
+    va_list args;
+
+    if (status == fmi2Error || status == fmi2Fatal) {
+        error_logged = 1;
+    }
+    if (self->host.logger == NULL || (status == fmi2OK && !self->logging_on)) {
+        return;
+    }
+    va_start(args, message);
+    vsnprintf(text, sizeof text, message, args);
+    va_end(args);
+    self->host.logger(self->host.componentEnvironment, instanceName, status, category, "%s", text);
+}
+
+/* The live Instance of the wrapper's component c, removed from the list if `unlink`; NULL if unknown. */
+static Instance *find_instance(fmi2Component c, int unlink)
+{
+    Instance **p, *found = NULL;
+    pthread_mutex_lock(&instances_lock);
+    for (p = &instances; *p != NULL; p = &(*p)->next) {
+        if ((*p)->component == c) {
+            found = *p;
+            if (unlink) {
+                *p = found->next;
+            }
+            break;
+        }
+    }
+    pthread_mutex_unlock(&instances_lock);
+    return found;
+}
+
+/* The status of a call: fmi2Error if the wrapper logged an error during it and it is not worse already. */
+static fmi2Status checked(fmi2Status status)
+{
+    return error_logged && status < fmi2Error ? fmi2Error : status;
+}
+
+/* Define `name` as a call of the wrapper's `name`, checked; fmi2Fatal if it is missing. */
+#define FORWARD(name, params, args)                                     \
+    fmi2Status name params                                              \
     {                                                                   \
         static name##TYPE *f = NULL;                                    \
         if (f == NULL && (f = (name##TYPE *)target(#name)) == NULL)     \
             return fmi2Fatal;                                           \
-        return f args;                                                  \
+        error_logged = 0;                                               \
+        return checked(f args);                                         \
     }
-#define FORWARD(name, params, args) FORWARD_AS(name, name, params, args)
 
 const char *fmi2GetTypesPlatform(void) { return fmi2TypesPlatform; }
 const char *fmi2GetVersion(void) { return fmi2Version; }
@@ -117,6 +183,7 @@ fmi2Component fmi2Instantiate(fmi2String instanceName, fmi2Type fmuType, fmi2Str
                               fmi2Boolean visible, fmi2Boolean loggingOn)
 {
     fmi2InstantiateTYPE *f = (fmi2InstantiateTYPE *)target("fmi2Instantiate");
+    Instance *self;
     if (f == NULL) {
         if (functions != NULL && functions->logger != NULL) {
             functions->logger(functions->componentEnvironment, instanceName, fmi2Fatal,
@@ -124,21 +191,52 @@ fmi2Component fmi2Instantiate(fmi2String instanceName, fmi2Type fmuType, fmi2Str
         }
         return NULL;
     }
-    return f(instanceName, fmuType, fmuGUID, fmuResourceLocation, functions, visible, loggingOn);
+    if (functions == NULL || (self = (Instance *)calloc(1, sizeof *self)) == NULL) {
+        return NULL;
+    }
+    self->host = self->own = *functions;
+    self->own.logger = log_proxy;
+    self->own.componentEnvironment = self;
+    self->own.stepFinished = NULL;
+    self->logging_on = loggingOn;
+    self->component = f(instanceName, fmuType, fmuGUID, fmuResourceLocation, &self->own, visible, fmi2True);
+    if (self->component == NULL) {
+        free(self);
+        return NULL;
+    }
+    pthread_mutex_lock(&instances_lock);
+    self->next = instances;
+    instances = self;
+    pthread_mutex_unlock(&instances_lock);
+    return self->component;
 }
 
 void fmi2FreeInstance(fmi2Component c)
 {
     fmi2FreeInstanceTYPE *f = (fmi2FreeInstanceTYPE *)target("fmi2FreeInstance");
+    Instance *self = find_instance(c, 1);
     if (f != NULL) {
         f(c);
     }
+    free(self);
 }
 
-FORWARD(fmi2SetDebugLogging, (fmi2Component c, fmi2Boolean on, size_t n, const fmi2String cat[]), (c, on, n, cat))
+/* Sets the host's choice; the wrapper's logging stays on (see Errors above), categories are not used. */
+fmi2Status fmi2SetDebugLogging(fmi2Component c, fmi2Boolean on, size_t n, const fmi2String cat[])
+{
+    Instance *self = find_instance(c, 0);
+    (void)n;
+    (void)cat;
+    if (self == NULL) {
+        return fmi2Error;
+    }
+    self->logging_on = on;
+    return fmi2OK;
+}
+
 FORWARD(fmi2SetupExperiment, (fmi2Component c, fmi2Boolean tolDef, fmi2Real tol, fmi2Real t0, fmi2Boolean stopDef, fmi2Real t1), (c, tolDef, tol, t0, stopDef, t1))
 FORWARD(fmi2EnterInitializationMode, (fmi2Component c), (c))
-FORWARD_AS(exit_initialization_mode, fmi2ExitInitializationMode, (fmi2Component c), (c))
+FORWARD(fmi2ExitInitializationMode, (fmi2Component c), (c))
 FORWARD(fmi2Terminate, (fmi2Component c), (c))
 FORWARD(fmi2Reset, (fmi2Component c), (c))
 FORWARD(fmi2GetReal, (fmi2Component c, const fmi2ValueReference vr[], size_t n, fmi2Real v[]), (c, vr, n, v))
@@ -158,19 +256,7 @@ FORWARD(fmi2DeSerializeFMUstate, (fmi2Component c, const fmi2Byte b[], size_t n,
 FORWARD(fmi2GetDirectionalDerivative, (fmi2Component c, const fmi2ValueReference u[], size_t nu, const fmi2ValueReference z[], size_t nz, const fmi2Real dv[], fmi2Real df[]), (c, u, nu, z, nz, dv, df))
 FORWARD(fmi2SetRealInputDerivatives, (fmi2Component c, const fmi2ValueReference vr[], size_t n, const fmi2Integer o[], const fmi2Real v[]), (c, vr, n, o, v))
 FORWARD(fmi2GetRealOutputDerivatives, (fmi2Component c, const fmi2ValueReference vr[], size_t n, const fmi2Integer o[], fmi2Real v[]), (c, vr, n, o, v))
-FORWARD_AS(do_step, fmi2DoStep, (fmi2Component c, fmi2Real t, fmi2Real h, fmi2Boolean noSetPrior), (c, t, h, noSetPrior))
-
-fmi2Status fmi2ExitInitializationMode(fmi2Component c)
-{
-    fmi2Status status = exit_initialization_mode(c);
-    return status == fmi2Fatal && wrapper != NULL ? fmi2Error : status;
-}
-
-fmi2Status fmi2DoStep(fmi2Component c, fmi2Real t, fmi2Real h, fmi2Boolean noSetPrior)
-{
-    fmi2Status status = do_step(c, t, h, noSetPrior);
-    return status == fmi2Discard ? fmi2Error : status;
-}
+FORWARD(fmi2DoStep, (fmi2Component c, fmi2Real t, fmi2Real h, fmi2Boolean noSetPrior), (c, t, h, noSetPrior))
 FORWARD(fmi2CancelStep, (fmi2Component c), (c))
 FORWARD(fmi2GetStatus, (fmi2Component c, const fmi2StatusKind k, fmi2Status *v), (c, k, v))
 FORWARD(fmi2GetRealStatus, (fmi2Component c, const fmi2StatusKind k, fmi2Real *v), (c, k, v))
