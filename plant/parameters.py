@@ -12,6 +12,11 @@ class ParameterError(ValueError):
     """A parameter value the model cannot use; the message names it."""
 
 
+#: (rigid-body, added) terms of m1..m6 = rigid - added, and the derivatives of d1..d6 = -derivative.
+MASS_TERMS = (("m", "X_udot"), ("m", "Y_vdot"), ("m", "Z_wdot"), ("Ix", "K_pdot"), ("Iy", "M_qdot"), ("Iz", "N_rdot"))
+DAMPING_TERMS = ("X_u", "Y_v", "Z_w", "K_p", "M_q", "N_r")
+
+
 @dataclass(frozen=True)
 class VehicleParameters:
     """Rigid-body, hydrodynamic, hydrostatic and thruster data (SI units)."""
@@ -43,13 +48,12 @@ class VehicleParameters:
     @property
     def masses(self):
         """(m1..m6): rigid-body plus added mass/inertia, kg and kg m^2."""
-        return (self.m - self.X_udot, self.m - self.Y_vdot, self.m - self.Z_wdot,
-                self.Ix - self.K_pdot, self.Iy - self.M_qdot, self.Iz - self.N_rdot)
+        return tuple([getattr(self, rigid) - getattr(self, added) for rigid, added in MASS_TERMS])
 
     @property
     def dampings(self):
         """(d1..d6): linear damping, N s/m and N m s."""
-        return (-self.X_u, -self.Y_v, -self.Z_w, -self.K_p, -self.M_q, -self.N_r)
+        return tuple([-getattr(self, derivative) for derivative in DAMPING_TERMS])
 
     def validate(self):
         """Raise ParameterError naming the first parameter the model cannot use."""
@@ -58,12 +62,12 @@ class VehicleParameters:
             if not math.isfinite(value):
                 raise ParameterError(f"parameter {f.name} = {value!r}: expected a finite number")
         require(self.m > 0, "m", self.m, "m > 0")
-        for i, mi in enumerate(self.masses, start=1):
-            require(mi > 0, f"m{i}", mi, f"m{i} > 0 (rigid-body plus added mass, "
-                    "from m, Ix..Iz and X_udot..N_rdot)")
-        for i, di in enumerate(self.dampings, start=1):
-            require(di >= 0, f"d{i}", di, f"d{i} >= 0 (minus the damping derivative "
-                    "X_u, Y_v, Z_w, K_p, M_q, N_r, which must be <= 0)")
+        for i, (mi, (rigid, added)) in enumerate(zip(self.masses, MASS_TERMS), start=1):
+            require(mi > 0, f"m{i} = {rigid} - {added}", mi, f"> 0 (rigid-body plus added mass; "
+                    f"{rigid} = {getattr(self, rigid)!r}, {added} = {getattr(self, added)!r})")
+        for i, (di, derivative) in enumerate(zip(self.dampings, DAMPING_TERMS), start=1):
+            require(di >= 0, f"d{i} = -{derivative}", di,
+                    f">= 0, i.e. {derivative} = {getattr(self, derivative)!r} <= 0")
         require(self.F_min < self.F_max, "F_min", self.F_min, f"F_min < F_max = {self.F_max!r}")
         require(0 < self.alpha < math.pi / 2, "alpha", self.alpha, "0 < alpha < pi/2 rad")
         require(self.x0 > 0, "x0", self.x0, "x0 > 0 m")
