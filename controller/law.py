@@ -10,28 +10,27 @@ import math
 from plant.kinematics import matTvec
 
 
-def z1(J, position_error, sg, delta):
-    """z1 = sg J1^T (eta1_d - eta1) - rho (eq. 13), m; position_error = eta1_d - eta1."""
+def hand_position_error(J, position_error, eta1_d_dot, v, q, sg, delta):
+    """(z1, drift) of eq. (13)-(14); position_error = eta1_d - eta1 (m), eta1_d_dot in m/s.
+
+    z1 = sg J1^T (eta1_d - eta1) - rho (m), and drift = (0, -sg v, delta q) + sg J1^T eta1_d_dot
+    (m/s), so that z1_dot = -S(nu2) z1 + P (u, r, w) + drift.
+    """
     e1, e2, e3 = matTvec(J, position_error)
-    return (sg * e1 - delta, sg * e2, sg * e3)
-
-
-def z1_drift(J, eta1_d_dot, v, q, sg, delta):
-    """(0, -sg v, delta q) + sg J1^T eta1_d_dot (m/s): the terms of z1_dot besides -S z1 and P (u, r, w)."""
     a1, a2, a3 = matTvec(J, eta1_d_dot)
-    return (sg * a1, sg * (a2 - v), sg * a3 + delta * q)
+    return (sg * e1 - delta, sg * e2, sg * e3), (sg * a1, sg * (a2 - v), sg * a3 + delta * q)
 
 
-def z1_feedback(z1, K1, use_arctan):
-    """k(z1) = K1 z1 (Types 1, 2) or K1 arctan(z1) elementwise (Type 3, Remark 3), m/s."""
+def virtual_control(z1, drift, K1, use_arctan, sg, delta):
+    """(u_d, r_d, w_d) = P^-1 (-k(z1) - drift) (eq. 16), m/s, rad/s, m/s.
+
+    k(z1) = K1 z1 (Types 1, 2) or K1 arctan(z1) elementwise (Type 3, Remark 3).
+    """
     if use_arctan:
-        return (K1[0] * math.atan(z1[0]), K1[1] * math.atan(z1[1]), K1[2] * math.atan(z1[2]))
-    return (K1[0] * z1[0], K1[1] * z1[1], K1[2] * z1[2])
-
-
-def virtual_control(k, drift, sg, delta):
-    """(u_d, r_d, w_d) = P^-1 (-k(z1) - drift) (eq. 16), m/s, rad/s, m/s."""
-    return (sg * (k[0] + drift[0]), (k[1] + drift[1]) / delta, sg * (k[2] + drift[2]))
+        k1, k2, k3 = K1[0] * math.atan(z1[0]), K1[1] * math.atan(z1[1]), K1[2] * math.atan(z1[2])
+    else:
+        k1, k2, k3 = K1[0] * z1[0], K1[1] * z1[1], K1[2] * z1[2]
+    return (sg * (k1 + drift[0]), (k2 + drift[1]) / delta, sg * (k3 + drift[2]))
 
 
 def roll_rate_demand(phi, J2, q, r, k_phi):
@@ -64,17 +63,15 @@ def thrust_command(T, Fbar, Ks, xi):
             t4[0] * f1 + t4[1] * f2 + t4[2] * f3 + t4[3] * f4 + Ks[3] * xi[3])
 
 
-def antiwindup_gain(xi, dF, z_xi, B_xi, sigma):
-    """The extra decay rate of eq. (20), 1/s, so that xi_dot = -(K_xi + gain) xi + dF.
+def antiwindup_coupling(dF, z_xi, B_xi):
+    """c = |z_xi^T B_xi dF| + dF^T dF / 2 of eq. (20): xi_dot = -K_xi xi - (c / |xi|^2) xi + dF.
 
-    Outside the dead zone (|xi| >= sigma): gain = (|z_xi^T B_xi dF| + dF^T dF / 2) / |xi|^2.
-    Inside it the spec keeps xi_dot = -K_xi xi + dF [choice]: gain = 0.
+    z_xi = (u_e, w_e, p_e, r_e), B_xi = rows 1, 3, 4, 6 of B. That form holds
+    for |xi| >= sigma; inside, the spec keeps xi_dot = -K_xi xi + dF [choice].
     """
-    xi_sq = xi[0] * xi[0] + xi[1] * xi[1] + xi[2] * xi[2] + xi[3] * xi[3]
-    if xi_sq < sigma * sigma:
-        return 0.0
     d1, d2, d3, d4 = dF
-    coupling = 0.0
+    zB_dF = 0.0
     for z, (b1, b2, b3, b4) in zip(z_xi, B_xi):
-        coupling += z * (b1 * d1 + b2 * d2 + b3 * d3 + b4 * d4)
-    return (abs(coupling) + 0.5 * (d1 * d1 + d2 * d2 + d3 * d3 + d4 * d4)) / xi_sq
+        zB_dF += z * (b1 * d1 + b2 * d2 + b3 * d3 + b4 * d4)
+    return abs(zB_dF) + 0.5 * (d1 * d1 + d2 * d2 + d3 * d3 + d4 * d4)
+

@@ -13,11 +13,17 @@ and holds its outputs over the step:
     solution y += (y_d - y)(1 - exp(-h / kappa)), stable for every h;
   * Type 2 (no filters): y_f = y_d, and y_f_dot is the backward difference
     (y_d(t) - y_d(t - h)) / h over one controller step (zero at the first sample);
-  * anti-windup, xi_dot = -(K_xi + g) xi + dF with dF = sat(F_c) - F_c and the
-    gain g of eq. (20) held: the exponential-Euler step
-    xi = dF / a + (xi - dF / a) exp(-a h), a = K_xi + g. Inside the dead zone
-    (g = 0) this is the exact solution; outside it g = c / |xi|^2 can reach
-    1e4 1/s, where an explicit Euler step at h = 0.01 s would diverge.
+  * anti-windup, xi_dot = -K_xi xi - g xi + dF with dF = sat(F_c) - F_c and
+    g = c / |xi|^2 outside the dead zone |xi| < sigma, 0 inside it (c of
+    eq. (20)); dF and c held. Inside the dead zone the linear ODE is solved
+    exactly: xi = dF / K_xi + (xi - dF / K_xi) exp(-K_xi h). If that solution
+    leaves the zone while the outer field points back in (always so when every
+    K_xi > 1/2), the exact solution slides on |xi| = sigma (the two fields
+    differ by a radial term only): xi is put back on that sphere radially.
+    Outside the zone, an exponential-Euler step with g frozen. An explicit
+    Euler step would diverge there (g h > 2 once |dF| > 2 N at sigma = 0.1,
+    h = 0.01 s) and, like any step that ignores the boundary, would let xi
+    chatter across it with an amplitude of about |dF| h instead of staying on it.
 - The filters start at their virtual controls at the first sample: until the
   first `advance` every sample takes y_f = y_d (y_f_dot = 0).
 
@@ -57,10 +63,11 @@ _PSI_REF = OUTPUT_NAMES.index("psi_ref")
 
 #: One evaluation of the law at a sample time: `outputs` in OUTPUT_NAMES order,
 #: and what `advance` needs: virtual = (u_d, r_d, w_d, p_d), filters = the filter
-#: outputs used, dF = sat(F_c) - F_c, xi_gain = the extra decay rate of eq. (20).
-Sample = namedtuple("Sample", "outputs virtual filters dF xi_gain")
+#: outputs used, dF = sat(F_c) - F_c, c = the coupling of eq. (20).
+Sample = namedtuple("Sample", "outputs virtual filters dF c")
 
 _ZERO4 = (0.0, 0.0, 0.0, 0.0)
+_ON_SPHERE = 1.0 + 1e-9  # |xi|^2 / sigma^2 up to which xi counts as on the dead-zone boundary
 
 
 class Tracker:
@@ -95,11 +102,10 @@ class Tracker:
         sg, delta, vehicle = self._sg, self._delta, self.vehicle
         xd, yd, zd, xd_dot, yd_dot, zd_dot = self.trajectory(t) if self.trajectory else reference
         J = J1(phi, theta, psi)
-        z1 = law.z1(J, (xd - x, yd - y_, zd - z), sg, delta)
-        k = law.z1_feedback(z1, self._K1, self._arctan)
-        u_d, r_d, w_d = law.virtual_control(k, law.z1_drift(J, (xd_dot, yd_dot, zd_dot), v, q, sg, delta),
-                                            sg, delta)
-        virtual = (u_d, r_d, w_d, law.roll_rate_demand(phi, J2(phi, theta), q, r, self._k_phi))
+        z1, drift = law.hand_position_error(J, (xd - x, yd - y_, zd - z), (xd_dot, yd_dot, zd_dot), v, q, sg, delta)
+        u_d, r_d, w_d = law.virtual_control(z1, drift, self._K1, self._arctan, sg, delta)
+        p_d = law.roll_rate_demand(phi, J2(phi, theta), q, r, self._k_phi)
+        virtual = (u_d, r_d, w_d, p_d)
         filters, rates = self._filter(virtual)
         z2 = (u - filters[0], r - filters[1], w - filters[2])
         p_e = p - filters[3]
@@ -111,11 +117,12 @@ class Tracker:
             raise ValueError(f"commanded thrust F_c = {F_c!r} at t = {t!r} s: expected finite values")
         F = saturate(F_c, vehicle.F_min, vehicle.F_max)
         dF = (F[0] - F_c[0], F[1] - F_c[1], F[2] - F_c[2], F[3] - F_c[3])
-        xi_gain = (law.antiwindup_gain(xi, dF, (z2[0], z2[2], p_e, z2[1]), self._B_xi, self._sigma)
-                   if self._antiwindup else 0.0)
+        c = (law.antiwindup_coupling(dF, (z2[0], z2[2], p_e, z2[1]), self._B_xi)
+             if self._antiwindup and dF != _ZERO4 else 0.0)
         psi_ref = _unwrapped_heading(xd_dot, yd_dot, self.psi_ref)
-        outputs = F_c + (xd, yd, zd, psi_ref, x - xd, y_ - yd, z - zd) + z1 + z2 + (p_e,) + xi + virtual
-        return Sample(outputs, virtual, filters, dF, xi_gain)
+        outputs = (F_c[0], F_c[1], F_c[2], F_c[3], xd, yd, zd, psi_ref, x - xd, y_ - yd, z - zd,
+                   z1[0], z1[1], z1[2], z2[0], z2[1], z2[2], p_e, xi[0], xi[1], xi[2], xi[3], u_d, r_d, w_d, p_d)
+        return Sample(outputs, virtual, filters, dF, c)
 
     def _filter(self, virtual):
         """(filter outputs, their rates) at the sample: (u_f, r_f, w_f, p_f) and their time derivatives."""
@@ -144,7 +151,7 @@ class Tracker:
         else:
             self.previous = (v, h)
         if self._antiwindup:
-            self.xi = self._xi_step(sample.dF, sample.xi_gain, h)
+            self.xi = self._xi_step(sample.dF, sample.c, h)
         self.psi_ref = sample.outputs[_PSI_REF]
 
     def _set_step(self, h):
@@ -152,15 +159,24 @@ class Tracker:
         self._filter_gain = tuple([1.0 - math.exp(-h / k) for k in self._kappa])
         self._xi_decay = tuple([math.exp(-k * h) for k in self._K_xi])
 
-    def _xi_step(self, dF, gain, h):
-        """Exponential-Euler step of xi_dot = -(K_xi + gain) xi + dF over h, dF and gain held."""
-        if gain == 0.0:
-            decay = self._xi_decay
-            rates = self._K_xi
-        else:
-            rates = [k + gain for k in self._K_xi]
-            decay = [math.exp(-a * h) for a in rates]
-        return tuple([d / a + (x - d / a) * e for x, d, a, e in zip(self.xi, dF, rates, decay)])
+    def _xi_step(self, dF, c, h):
+        """xi at t + h (see the module docstring), dF and c held over h."""
+        xi, K, sigma = self.xi, self._K_xi, self._sigma
+        if c == 0.0 and xi == _ZERO4:
+            return _ZERO4  # nothing saturates and xi is at rest
+        xi_sq = _dot(xi, xi)
+        if xi_sq > sigma * sigma * _ON_SPHERE:
+            rates = [k + c / xi_sq for k in K]
+            return _relaxed(xi, dF, rates, [math.exp(-a * h) for a in rates])
+        inside = _relaxed(xi, dF, K, self._xi_decay)
+        inside_sq = _dot(inside, inside)
+        if inside_sq <= sigma * sigma:
+            return inside
+        scale = sigma / math.sqrt(inside_sq)
+        on = (inside[0] * scale, inside[1] * scale, inside[2] * scale, inside[3] * scale)
+        outward = (on[0] * (dF[0] - K[0] * on[0]) + on[1] * (dF[1] - K[1] * on[1])
+                   + on[2] * (dF[2] - K[2] * on[2]) + on[3] * (dF[3] - K[3] * on[3]) - c)
+        return on if outward < 0.0 else inside
 
     def snapshot(self):
         """The internal state as JSON-compatible data."""
@@ -173,6 +189,15 @@ class Tracker:
         self.previous = None if previous is None else (tuple(previous[0]), previous[1])
         self.xi = tuple(snapshot["xi"])
         self.psi_ref = snapshot["psi_ref"]
+
+
+def _dot(a, b):
+    return a[0] * b[0] + a[1] * b[1] + a[2] * b[2] + a[3] * b[3]
+
+
+def _relaxed(x, target_rate, rates, decay):
+    """x_i after x_i_dot = target_rate_i - rates_i x_i over a step with decay_i = exp(-rates_i h)."""
+    return tuple([d / a + (v - d / a) * e for v, d, a, e in zip(x, target_rate, rates, decay)])
 
 
 def _unwrapped_heading(x_dot, y_dot, previous):
