@@ -1,33 +1,40 @@
-"""The `qauv` command line: build, run, paper, linearize, export."""
+"""The `qauv` command line: one subcommand per module of `cosim.commands`.
+
+Each module has HELP (one line), add_arguments(parser) and run(args) -> exit
+code; it imports what it needs inside run(), so that `qauv --help` stays fast.
+ConfigurationError (a system that cannot run) exits with 2, SimulationError
+(an FMU failed) with 1, each with one line on stderr.
+"""
 import argparse
+import importlib
 import sys
 
+from .errors import ConfigurationError, SimulationError
 
-def _build(args):
-    from fmus.build import BuildError, main as build
-
-    try:
-        for path in build(args.names, args.out):
-            print(f"wrote {path}")
-    except BuildError as error:
-        print(f"qauv build: {error}", file=sys.stderr)
-        return 1
-    return 0
+#: Subcommand names, each the module cosim.commands.<name>.
+COMMANDS = ("build",)
 
 
 def parser():
-    p = argparse.ArgumentParser(prog="qauv", description=__doc__)
+    p = argparse.ArgumentParser(prog="qauv", description="The QAUV FMUs of Cheng et al. (JMSE 2025): "
+                                "build them, run them, reproduce the paper's results.")
     sub = p.add_subparsers(dest="command", required=True)
-    b = sub.add_parser("build", help="build fmus/QAUVPlant.fmu and fmus/QAUVController.fmu")
-    b.add_argument("names", nargs="*", help="FMUs to build (default: all)")
-    b.add_argument("--out", default="fmus", help="output folder (default: fmus)")
-    b.set_defaults(func=_build)
+    for name in COMMANDS:
+        module = importlib.import_module(f"cosim.commands.{name}")
+        command = sub.add_parser(name, help=module.HELP, description=module.__doc__,
+                                 formatter_class=argparse.RawDescriptionHelpFormatter)
+        module.add_arguments(command)
+        command.set_defaults(run=module.run)
     return p
 
 
 def main(argv=None):
     args = parser().parse_args(argv)
-    return args.func(args)
+    try:
+        return args.run(args)
+    except (ConfigurationError, SimulationError) as error:
+        print(f"qauv {args.command}: {error}", file=sys.stderr)
+        return error.exit_code
 
 
 if __name__ == "__main__":

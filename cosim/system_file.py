@@ -1,0 +1,107 @@
+"""Read a system description (TOML) into a `cosim.system.System`.
+
+    start_time = 0.0                # s
+    stop_time = 600.0               # s
+    step = 0.01                     # s, communication step
+    coupling = "gauss-seidel"       # or "jacobi"
+    order = ["controller", "plant"] # Gauss-Seidel stepping order (default: as listed)
+    record = ["plant.x"]            # default: every Real output of every instance
+
+    [components.plant]
+    fmu = "fmus/QAUVPlant.fmu"      # relative to this file
+    parameters = { x_init = 40.0 }
+
+    [[connections]]                 # default: outputs feed the inputs of the same name
+    from = "controller.F1"
+    to = "plant.F1"
+
+Every key is optional except the components and their `fmu`. Unknown keys are
+refused so that a misspelt one does not pass silently.
+"""
+from pathlib import Path
+
+from .errors import ConfigurationError
+from .system import Component, Connection, System
+
+try:
+    import tomllib
+except ModuleNotFoundError:  # Python < 3.11
+    import tomli as tomllib
+
+_NUMBERS = ("start_time", "stop_time", "step")
+_LISTS = ("order", "record")
+_TOP = set(_NUMBERS + _LISTS) | {"coupling", "components", "connections"}
+
+
+def load_system(path):
+    """The System described by the TOML file at `path`; ConfigurationError naming any problem."""
+    path = Path(path)
+    try:
+        with open(path, "rb") as f:
+            data = tomllib.load(f)
+    except FileNotFoundError:
+        raise ConfigurationError(f"system file {path} does not exist") from None
+    except tomllib.TOMLDecodeError as error:
+        raise ConfigurationError(f"system file {path}: {error}") from None
+    _refuse_unknown(data, _TOP, f"{path}")
+    components = [_component(name, table, path) for name, table in _table(data, "components", path).items()]
+    if not components:
+        raise ConfigurationError(f"{path}: no [components.<name>] table")
+    system = System(components=components)
+    for key in _NUMBERS:
+        if key in data:
+            setattr(system, key, _number(data[key], key, path))
+    if "coupling" in data:
+        system.coupling = _typed(data["coupling"], str, "coupling", path)
+    for key in _LISTS:
+        if key in data:
+            setattr(system, key, [_typed(v, str, f"{key} entry", path) for v in _typed(data[key], list, key, path)])
+    if "connections" in data:
+        system.connections = [_connection(c, path) for c in _typed(data["connections"], list, "connections", path)]
+    return system
+
+
+def _component(name, table, path):
+    where = f"{path}: components.{name}"
+    table = _typed(table, dict, f"components.{name}", path)
+    _refuse_unknown(table, {"fmu", "parameters"}, where)
+    if "fmu" not in table:
+        raise ConfigurationError(f"{where}: no `fmu` (path of the FMU file)")
+    fmu = Path(_typed(table["fmu"], str, f"components.{name}.fmu", path))
+    return Component(name=name, fmu=fmu if fmu.is_absolute() else path.parent / fmu,
+                     parameters=dict(_table(table, "parameters", path)))
+
+
+def _connection(entry, path):
+    entry = _typed(entry, dict, "connections entry", path)
+    _refuse_unknown(entry, {"from", "to"}, f"{path}: connection {entry}")
+    ends = []
+    for key in ("from", "to"):
+        text = _typed(entry.get(key), str, f"connection `{key}`", path)
+        instance, dot, variable = text.partition(".")
+        if not dot or not instance or not variable:
+            raise ConfigurationError(f"{path}: connection {key} = {text!r}: expected \"instance.variable\"")
+        ends += [instance, variable]
+    return Connection(*ends)
+
+
+def _table(data, key, path):
+    return _typed(data.get(key, {}), dict, key, path)
+
+
+def _number(value, key, path):
+    if isinstance(value, bool) or not isinstance(value, (int, float)):
+        raise ConfigurationError(f"{path}: {key} = {value!r}: expected a number (s)")
+    return float(value)
+
+
+def _typed(value, kind, what, path):
+    if not isinstance(value, kind):
+        raise ConfigurationError(f"{path}: {what} = {value!r}: expected a {kind.__name__}")
+    return value
+
+
+def _refuse_unknown(table, known, where):
+    unknown = sorted(set(table) - known)
+    if unknown:
+        raise ConfigurationError(f"{where}: unknown key {unknown[0]!r}; expected one of {sorted(known)}")
