@@ -1,0 +1,184 @@
+"""Linearise a co-simulation plant FMU by finite differences over one communication step.
+
+Any FMI 2.0 co-simulation FMU will do whose outputs include its states and
+whose parameters set its initial state: `states` maps each state to
+(output name, initial-value parameter name), `inputs` names its inputs. From
+the operating point (x0, u0) the FMU is stepped once, h seconds, with each
+input (restoring the initialised state by get/set FMU state where the FMU offers
+it, re-initialising otherwise) and each initial state (re-initialising) moved
+by +-delta in turn. The central differences give the discrete-time model
+x(k+1) = Ad x(k) + Bd u(k) of the step (inputs held over it), and the matrix
+logarithm of [[Ad, Bd], [0, I]] its continuous-time equivalent.
+"""
+import shutil
+from pathlib import Path
+
+import control
+import numpy as np
+import scipy.linalg
+
+from plant.dynamics import STATE_NAMES
+from plant.linear import INPUT_NAMES
+
+#: QAUVPlant: each state is output under its own name and initialised by parameter `<name>_init`.
+QAUV_STATES = {n: (n, f"{n}_init") for n in STATE_NAMES}
+#: Central-difference step, relative to max(1, |value|). Truncation ~ delta^2 |d3 x(h)| / 6 and
+#: rounding ~ 1e-16 |x(h)| / delta balance near 1e-5; both stay below 1e-8 in Ad for this plant.
+RELATIVE_STEP = 1e-5
+
+
+class FmuLinearizationError(ValueError):
+    """The FMU cannot be linearised as asked; the message names the variable or value at fault."""
+
+
+def linearize_fmu(path, x0, u0, h=None, states=QAUV_STATES, inputs=INPUT_NAMES, parameters=None,
+                  relative_step=RELATIVE_STEP):
+    """(discrete StateSpace with dt = h, continuous-time StateSpace) of FMU `path` at (x0, u0).
+
+    x0: the states in the order of `states` (ours by default), in the FMU's units; u0: the
+    inputs `inputs`. h: the communication step in s (default: the FMU's DefaultExperiment step).
+    parameters: {name: value} set before initialisation (e.g. {"n_substeps": 4}). Outputs are
+    the states (C = I, D = 0).
+    """
+    from fmpy.fmi1 import FMICallException
+
+    x0, u0 = np.asarray(x0, dtype=float), np.asarray(u0, dtype=float)
+    try:
+        with _SteppedFmu(path, states, inputs, parameters or {}) as fmu:
+            h = h or fmu.default_step()
+            fmu.restart_at(x0)
+            Bd = _central_columns(lambda u: fmu.step_from_start(u, h), u0, relative_step)
+            Ad = _central_columns(lambda x: fmu.step_from(x, u0, h), x0, relative_step)
+    except FMICallException as error:
+        raise FmuLinearizationError(f"FMU {path}: {error}") from None
+    names = dict(states=list(states), inputs=list(inputs), outputs=[out for out, _ in states.values()])
+    C, D = np.eye(len(x0)), np.zeros((len(x0), len(u0)))
+    A, B = continuous_equivalent(Ad, Bd, h)
+    return (control.ss(Ad, Bd, C, D, dt=h, name="fmu_discrete", **names),
+            control.ss(A, B, C, D, name="fmu_continuous", **names))
+
+
+def _central_columns(step, centre, relative_step):
+    """Columns (step(centre + d e_j) - step(centre - d e_j)) / 2d, d = relative_step max(1, |centre_j|)."""
+    columns = []
+    for j, value in enumerate(centre):
+        delta = relative_step * max(1.0, abs(value))
+        up, down = centre.copy(), centre.copy()
+        up[j] += delta
+        down[j] -= delta
+        columns.append((step(up) - step(down)) / (up[j] - down[j]))
+    return np.column_stack(columns)
+
+
+def continuous_equivalent(Ad, Bd, h):
+    """(A, B) with exp([[A, B], [0, 0]] h) = [[Ad, Bd], [0, I]]: the zero-order-hold inverse.
+
+    The principal logarithm is the answer when every eigenvalue of A h has |imaginary part| < pi.
+    """
+    n, m = Bd.shape
+    log = scipy.linalg.logm(np.block([[Ad, Bd], [np.zeros((m, n)), np.eye(m)]])) / h
+    if np.abs(np.imag(log)).max() > 1e-9 * np.abs(log).max():
+        raise FmuLinearizationError(f"step h = {h!r} s: the discrete model has no real matrix logarithm "
+                                    "(an eigenvalue of Ad on the negative real axis); take a smaller h")
+    log = np.real(log)
+    return log[:n, :n], log[:n, n:]
+
+
+class _SteppedFmu:
+    """One instance of a plant FMU, initialised at chosen states and stepped once from there."""
+
+    def __init__(self, path, states, inputs, parameters):
+        from fmpy import extract, read_model_description
+        from fmpy.fmi2 import FMU2Slave
+
+        if not Path(path).is_file():
+            raise FmuLinearizationError(f"FMU {path} does not exist")
+        try:
+            self.md = read_model_description(str(path))
+        except Exception as error:  # fmpy raises plain Exceptions for broken archives
+            raise FmuLinearizationError(f"FMU {path} cannot be read: {error}") from None
+        self.variables = {v.name: v for v in self.md.modelVariables}
+        self.outputs = [self._reference(out, "output") for out, _ in states.values()]
+        self.initial = [self._reference(init, "parameter") for _, init in states.values()]
+        self.inputs = [self._reference(name, "input") for name in inputs]
+        self.parameters = [(self.variables[self._check(n, "parameter")], v) for n, v in parameters.items()]
+        self.mapping = list(states.items())
+        self.unzipped = extract(str(path))
+        self.fmu = FMU2Slave(guid=self.md.guid, unzipDirectory=self.unzipped,
+                             modelIdentifier=self.md.coSimulation.modelIdentifier, instanceName="linearize")
+        self.fmu.instantiate()
+        self.initialized = False
+        self.saved = None
+
+    def __enter__(self):
+        return self
+
+    def __exit__(self, *exc):
+        if self.saved is not None:
+            self.fmu.freeFMUstate(self.saved)
+        if self.initialized:
+            self.fmu.terminate()
+        self.fmu.freeInstance()
+        shutil.rmtree(self.unzipped, ignore_errors=True)
+
+    def _check(self, name, causality):
+        v = self.variables.get(name)
+        if v is None or v.causality != causality:
+            found = "missing" if v is None else f"a {v.causality}"
+            raise FmuLinearizationError(f"FMU {self.md.modelName}: variable {name!r} is {found}, "
+                                        f"expected a {causality}")
+        return name
+
+    def _reference(self, name, causality):
+        return self.variables[self._check(name, causality)].valueReference
+
+    def default_step(self):
+        step = getattr(self.md.defaultExperiment, "stepSize", None)
+        if not step:
+            raise FmuLinearizationError(f"FMU {self.md.modelName} has no DefaultExperiment stepSize: give h")
+        return float(step)
+
+    def initialize(self, x):
+        """Reset (after the first time), set parameters and the initial state x, initialise."""
+        if self.initialized:
+            self.fmu.reset()
+        self.fmu.setupExperiment(startTime=0.0)
+        for v, value in self.parameters:
+            setter = {"Integer": self.fmu.setInteger, "Boolean": self.fmu.setBoolean}.get(v.type, self.fmu.setReal)
+            setter([v.valueReference], [value])
+        self.fmu.setReal(self.initial, list(x))
+        self.fmu.enterInitializationMode()
+        self.fmu.exitInitializationMode()
+        self.initialized = True
+        read = self.fmu.getReal(self.outputs)
+        wrong = [f"state {name}: output {out} = {r!r} with {init} = {float(s)!r}"
+                 for (name, (out, init)), r, s in zip(self.mapping, read, x) if not np.isclose(r, s, rtol=1e-12, atol=0.0)]
+        if wrong:
+            raise FmuLinearizationError(f"FMU {self.md.modelName}: after initialisation the outputs do not "
+                                        f"show the initial state ({'; '.join(wrong)}); check the state mapping")
+
+    def step(self, u, h):
+        """Set inputs u, do one step of h seconds from t = 0, return the state outputs."""
+        self.fmu.setReal(self.inputs, list(u))
+        self.fmu.doStep(currentCommunicationPoint=0.0, communicationStepSize=h)
+        return np.array(self.fmu.getReal(self.outputs))
+
+    def step_from(self, x, u, h):
+        """x(h) from initial state x under inputs u."""
+        self.initialize(x)
+        return self.step(u, h)
+
+    def restart_at(self, x):
+        """Initialise at x and remember that state, so that step_from_start can return to it."""
+        self.initialize(x)
+        self.start = np.array(x)
+        if self.md.coSimulation.canGetAndSetFMUstate:
+            self.saved = self.fmu.getFMUstate()
+
+    def step_from_start(self, u, h):
+        """x(h) from the state of restart_at under inputs u (get/set FMU state, or re-initialisation)."""
+        if self.saved is not None:
+            self.fmu.setFMUstate(self.saved)
+        else:
+            self.initialize(self.start)
+        return self.step(u, h)
