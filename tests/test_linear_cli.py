@@ -1,0 +1,46 @@
+"""`qauv linearize` (issue 5): summary, linear.json and plots, for the model and for the plant FMU."""
+import json
+import math
+
+import numpy as np
+
+from cosim.cli import main
+from plant import VehicleParameters
+from plant import linear as lin
+
+
+def read(out):
+    return json.loads((out / "linear.json").read_text())
+
+
+def test_model_route_writes_the_matrices_the_api_returns(tmp_path, capsys):
+    assert main(["linearize", "--speed", "1.5", "--depth", "20", "--out", str(tmp_path)]) == 0
+    text = capsys.readouterr().out
+    assert "controllability rank 12 of 12" in text and "not reached by thrust" in text and "q - 0.849 r" in text, text
+    data = read(tmp_path)
+    linear, point = lin.linearize(1.5, 20.0, 0.0)
+    for name in ("A", "B", "C", "D"):
+        np.testing.assert_array_equal(np.array(data[name]), getattr(linear, name), err_msg=name)
+    assert data["states"] == list(linear.state_labels) and data["inputs"] == ["F1", "F2", "F3", "F4"]
+    assert data["operating_point"]["states"]["z"] == 20.0 and data["operating_point"]["speed"] == 1.5
+    P = VehicleParameters()
+    cruise = -P.X_u * 1.5 / (4 * math.cos(P.alpha))  # each thruster: d1 U / (4 cos alpha)
+    assert all(abs(f - cruise) < 1e-9 for f in data["operating_point"]["thrusts"].values()), data["operating_point"]
+    for plot in ("bode.png", "poles.png"):
+        assert (tmp_path / plot).read_bytes()[:8] == b"\x89PNG\r\n\x1a\n", plot
+
+
+def test_fmu_route_writes_the_discrete_model(tmp_path, capsys, plant_fmu):
+    assert main(["linearize", "--fmu", str(plant_fmu), "--yaw-rate", "0.1", "--out", str(tmp_path)]) == 0
+    text = capsys.readouterr().out
+    assert "FMU vs model" in text and "steady turn" in text, text
+    data = read(tmp_path)
+    assert data["discrete"]["dt"] == 0.01 and np.array(data["discrete"]["A"]).shape == (12, 12)
+    assert data["operating_point"]["states"]["r"] == 0.1
+
+
+def test_infeasible_speed_is_one_line_and_exit_code_2(tmp_path, capsys):
+    assert main(["linearize", "--speed", "7", "--out", str(tmp_path)]) == 2
+    error = capsys.readouterr().err
+    assert error.startswith("qauv linearize: trim at U = 7.0 m/s") and "infeasible" in error, error
+    assert error.count("\n") == 1 and not (tmp_path / "linear.json").exists()
