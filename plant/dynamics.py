@@ -3,9 +3,9 @@
 State x = (x, y, z, phi, theta, psi, u, v, w, p, q, r) in m, rad, m/s, rad/s.
 Standard library only: this module runs inside the plant FMU.
 """
-import math
+from math import cos, sin
 
-from .kinematics import J1, J2, matvec
+from .kinematics import euler_rate_map, rotation
 from .parameters import VehicleParameters
 from .thrusters import allocation_matrix, coupling_beta, decoupling_matrix
 
@@ -39,15 +39,19 @@ def n(vehicle, phi, theta, nu):
 
     Coriolis-centripetal (with added mass), linear damping and restoring terms.
     """
+    return _n(vehicle, cos(phi), sin(phi), cos(theta), sin(theta), *nu)
+
+
+def _n(vehicle, cf, sf, ct, st, u, v, w, p, q, r):
+    """n of eq. (A1) from the cosines and sines of phi and theta and the six velocities."""
     m1, m2, m3, m4, m5, m6 = vehicle.masses
     d1, d2, d3, d4, d5, d6 = vehicle.dampings
-    u, v, w, p, q, r = nu
     g = vehicle.BGzW
     return (m2 * v * r - m3 * w * q - d1 * u,
             m3 * w * p - m1 * u * r - d2 * v,
             m1 * u * q - m2 * v * p - d3 * w,
-            (m2 - m3) * v * w + (m5 - m6) * q * r - d4 * p - g * math.cos(theta) * math.sin(phi),
-            (m3 - m1) * u * w + (m6 - m4) * p * r - d5 * q - g * math.sin(theta),
+            (m2 - m3) * v * w + (m5 - m6) * q * r - d4 * p - g * ct * sf,
+            (m3 - m1) * u * w + (m6 - m4) * p * r - d5 * q - g * st,
             (m1 - m2) * u * v + (m4 - m5) * p * q - d6 * r)
 
 
@@ -60,14 +64,17 @@ def generalized_force(vehicle, F):
 def state_derivative(vehicle, x, tau):
     """dx/dt (12 values) for state x (12 values) under generalised force tau (6 values).
 
-    Written out element by element: it is the inner loop of every plant step.
+    The inner loop of every plant step: each trigonometric function is
+    evaluated once and shared by J1, J2 and n; the products are written out.
     """
-    phi, theta, psi = x[3], x[4], x[5]
-    nu = x[6:12]
-    eta1_dot = matvec(J1(phi, theta, psi), nu[0:3])
-    eta2_dot = matvec(J2(phi, theta), nu[3:6])
-    n1, n2, n3, n4, n5, n6 = n(vehicle, phi, theta, nu)
+    _, _, _, phi, theta, psi, u, v, w, p, q, r = x
+    cf, sf, ct, st, cp, sp = cos(phi), sin(phi), cos(theta), sin(theta), cos(psi), sin(psi)
+    (a11, a12, a13), (a21, a22, a23), (a31, a32, a33) = rotation(cf, sf, ct, st, cp, sp)
+    # the first column of J2 is (1, 0, 0)
+    (_, b12, b13), (_, b22, b23), (_, b32, b33) = euler_rate_map(cf, sf, ct, st / ct)
+    n1, n2, n3, n4, n5, n6 = _n(vehicle, cf, sf, ct, st, u, v, w, p, q, r)
     t1, t2, t3, t4, t5, t6 = tau
     m1, m2, m3, m4, m5, m6 = vehicle.masses
-    return eta1_dot + eta2_dot + ((n1 + t1) / m1, (n2 + t2) / m2, (n3 + t3) / m3,
-                                  (n4 + t4) / m4, (n5 + t5) / m5, (n6 + t6) / m6)
+    return (a11 * u + a12 * v + a13 * w, a21 * u + a22 * v + a23 * w, a31 * u + a32 * v + a33 * w,
+            p + b12 * q + b13 * r, b22 * q + b23 * r, b32 * q + b33 * r,
+            (n1 + t1) / m1, (n2 + t2) / m2, (n3 + t3) / m3, (n4 + t4) / m4, (n5 + t5) / m5, (n6 + t6) / m6)

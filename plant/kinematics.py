@@ -2,23 +2,28 @@
 
 Angles in rad, ZYX Euler (roll phi, pitch theta, yaw psi). Standard library only.
 """
-import math
+from math import cos, sin, tan
 
 
 def J1(phi, theta, psi):
     """Rotation body -> NED as a 3x3 tuple of rows; J1^-1 = J1^T."""
-    cf, sf = math.cos(phi), math.sin(phi)
-    ct, st = math.cos(theta), math.sin(theta)
-    cp, sp = math.cos(psi), math.sin(psi)
+    return rotation(cos(phi), sin(phi), cos(theta), sin(theta), cos(psi), sin(psi))
+
+
+def J2(phi, theta):
+    """Body rates (p, q, r) -> Euler-angle rates; singular at theta = +-pi/2."""
+    return euler_rate_map(cos(phi), sin(phi), cos(theta), tan(theta))
+
+
+def rotation(cf, sf, ct, st, cp, sp):
+    """J1 from the cosines and sines of phi, theta, psi (for callers that have them already)."""
     return ((cp * ct, cp * st * sf - sp * cf, cp * st * cf + sp * sf),
             (sp * ct, sp * st * sf + cp * cf, sp * st * cf - cp * sf),
             (-st, ct * sf, ct * cf))
 
 
-def J2(phi, theta):
-    """Body rates (p, q, r) -> Euler-angle rates; singular at theta = +-pi/2."""
-    cf, sf = math.cos(phi), math.sin(phi)
-    ct, tt = math.cos(theta), math.tan(theta)
+def euler_rate_map(cf, sf, ct, tt):
+    """J2 from cos and sin of phi, cos and tan of theta."""
     return ((1.0, sf * tt, cf * tt),
             (0.0, cf, -sf),
             (0.0, sf / ct, cf / ct))

@@ -30,7 +30,7 @@ class PlantSimulator:
         self.vehicle = vehicle or Vehicle()
         self.n_substeps = int(n_substeps)
         self.state = tuple(float(s) for s in state)
-        _check_state(self.state, "initial state")
+        _check_state(self.state)
         self.F_applied = (0.0,) * 4
 
     def step(self, F_command, h, time=0.0):
@@ -39,15 +39,18 @@ class PlantSimulator:
         F = saturate(F_command, v.F_min, v.F_max)
         tau = generalized_force(v, F)
         new_state = rk4(lambda x: state_derivative(v, x, tau), self.state, h, self.n_substeps)
-        _check_state(new_state, f"state at t = {time + h!r} s")
+        _check_state(new_state, time + h)
         self.state = new_state
         self.F_applied = F
 
 
-def _check_state(state, what):
-    if not all(math.isfinite(s) for s in state):
-        bad = [f"{n} = {s!r}" for n, s in zip(STATE_NAMES, state) if not math.isfinite(s)]
+def _check_state(state, time=None):
+    """Raise StepError if a value is not finite or |theta| >= THETA_LIMIT; time (s) is for the message."""
+    if all(map(math.isfinite, state)) and abs(state[4]) < THETA_LIMIT:
+        return
+    what = "initial state" if time is None else f"state at t = {time!r} s"
+    bad = [f"{n} = {s!r}" for n, s in zip(STATE_NAMES, state) if not math.isfinite(s)]
+    if bad:
         raise StepError(f"{what}: non-finite {', '.join(bad)}")
-    if abs(state[4]) >= THETA_LIMIT:
-        raise StepError(f"{what}: pitch theta = {math.degrees(state[4]):.3f} deg reached the "
-                        "Euler-angle singularity (|theta| >= 89 deg); the kinematics J2 are undefined there")
+    raise StepError(f"{what}: pitch theta = {math.degrees(state[4]):.3f} deg reached the "
+                    "Euler-angle singularity (|theta| >= 89 deg); the kinematics J2 are undefined there")
