@@ -140,10 +140,12 @@ class Slave:
         return [self.variables[name].valueReference for name in names]
 
     def set(self, values):
-        """Set {name: value}; Integer variables through fmi2SetInteger, the others as Real."""
+        """Set {name: value}; Integer and Boolean variables through their own fmi2Set call, the others as Real."""
         for name, value in values.items():
             if self.variables[name].type == "Integer":
                 self.fmu.setInteger(self._vrs([name]), [int(value)])
+            elif self.variables[name].type == "Boolean":
+                self.fmu.setBoolean(self._vrs([name]), [bool(value)])
             else:
                 self.fmu.setReal(self._vrs([name]), [float(value)])
 
