@@ -265,6 +265,28 @@ def test_errors_are_reported_with_logging_off(plant_dir):
         slave.free()
 
 
+@pytest.mark.parametrize("call, name, vr, found", [
+    ("getReal", "n_substeps", None, "it is n_substeps, parameter of type Integer"),
+    ("getInteger", "m", None, "it is m, parameter of type Real"),
+    ("setReal", "x", None, "it is x, output of type Real"),
+    ("setReal", None, 10**6, "no variable has it"),
+])
+def test_a_mistyped_value_reference_is_refused_and_the_instance_goes_on(plant_dir, call, name, vr, found):
+    slave, reference = started(plant_dir, "mistyped"), started(plant_dir, "reference")
+    try:
+        expected = steps(reference, 20)
+        steps(slave, 10)
+        vr = slave.variables[name].valueReference if name else vr
+        with pytest.raises(FMICallException) as refused:
+            getattr(slave.fmu, call)(*([[vr]] if call.startswith("get") else [[vr], [1.0]]))
+        assert refused.value.status == 3
+        assert any(f"value reference {vr}: {found}" in m for m in error_messages(slave)), slave.log
+        assert steps(slave, 10, t0=0.1) == expected
+    finally:
+        slave.free()
+        reference.free()
+
+
 def test_valid_extremes_are_accepted(plant_dir):
     """The bounds of item 4 are strict where the issue says so: zero damping and F_min just below F_max pass."""
     slave = started(plant_dir, "extremes", {"X_u": 0.0, "K_p": 0.0, "F_min": 39.0, "alpha": 1.5, "n_substeps": 1})

@@ -10,6 +10,7 @@ turns an exception into fmi2Fatal and frees the slave's Python objects twice.
 """
 import math
 from collections import namedtuple
+from functools import partial
 
 from pythonfmu import Boolean, DefaultExperiment, Fmi2Causality, Fmi2Slave, Fmi2Variability, Integer, Real
 from pythonfmu.enums import Fmi2Status
@@ -19,6 +20,8 @@ from pythonfmu.enums import Fmi2Status
 Var = namedtuple("Var", "name type causality unit description start")
 
 _KINDS = {float: Real, int: Integer, bool: Boolean}
+#: What a refused fmi2Get<kind> returns: pythonfmu reads one value per value reference.
+_FILLER = {Real: math.nan, Integer: 0, Boolean: False}
 _VARIABILITY = {"parameter": Fmi2Variability.fixed, "input": Fmi2Variability.continuous,
                 "output": Fmi2Variability.continuous}
 
@@ -57,6 +60,12 @@ class QAUVSlave(Fmi2Slave):
                 variability=_VARIABILITY[var.causality], description=var.description,
                 start=None if var.causality == "output" else var.start, getter=getter))
         self._inputs = tuple(v.name for v in self.VARIABLES if v.causality == "input")
+        self._getters = {kind: {} for kind in _FILLER}
+        self._setters = {kind: {} for kind in _FILLER}
+        for vr, var in self.vars.items():
+            self._getters[type(var)][vr] = var.getter
+            if var.causality != Fmi2Causality.output:
+                self._setters[type(var)][vr] = partial(setattr, self, var.name)
         self.started = False
 
     def output_getters(self):
@@ -100,6 +109,51 @@ class QAUVSlave(Fmi2Slave):
             self.log(f"{self.instance_name}: {error}; step refused, state kept", Fmi2Status.error)
             return False
         return True
+
+    # fmi2Get/fmi2Set: one dictionary look-up and call per value reference (pythonfmu's own
+    # versions test each variable's class); an unknown or mistyped value reference is logged,
+    # not raised, so that the loader reports fmi2Error (see the module docstring).
+    def get_real(self, vrs):
+        return self._get(Real, vrs)
+
+    def get_integer(self, vrs):
+        return self._get(Integer, vrs)
+
+    def get_boolean(self, vrs):
+        return self._get(Boolean, vrs)
+
+    def set_real(self, vrs, values):
+        self._set(Real, vrs, values)
+
+    def set_integer(self, vrs, values):
+        self._set(Integer, vrs, values)
+
+    def set_boolean(self, vrs, values):
+        self._set(Boolean, vrs, values)
+
+    def _get(self, kind, vrs):
+        getters = self._getters[kind]
+        try:
+            return [getters[vr]() for vr in vrs]
+        except KeyError as missing:
+            self._refuse_access("get", kind, missing.args[0])
+            return [_FILLER[kind]] * len(vrs)
+
+    def _set(self, kind, vrs, values):
+        setters = self._setters[kind]
+        for vr, value in zip(vrs, values):
+            setter = setters.get(vr)
+            if setter is None:
+                self._refuse_access("set", kind, vr)
+                return
+            setter(value)
+
+    def _refuse_access(self, action, kind, vr):
+        var = self.vars.get(vr)
+        found = f"it is {var.name}, {var.causality.name} of type {type(var).__name__}" if var else "no variable has it"
+        expected = "input or parameter" if action == "set" else "variable"
+        self.log(f"{self.instance_name}: fmi2{action.capitalize()}{kind.__name__}: value reference {vr!r}: "
+                 f"{found}; expected a {kind.__name__} {expected}", Fmi2Status.error)
 
     def _get_fmu_state(self):
         values = {v.name: getattr(self, v.name) for v in self.VARIABLES if v.causality != "output"}
