@@ -117,6 +117,12 @@ def test_turn_beyond_thrust_limits_is_infeasible():
         lin.trim(1.0, 10.0, 0.3)
 
 
+def test_a_point_the_solver_does_not_reach_is_refused(monkeypatch):
+    monkeypatch.setattr(lin, "ROOT_OPTIONS", {"maxfev": 3})  # stop the solver before it converges
+    with pytest.raises(lin.TrimError, match=r"R = 0.1 rad/s is not an equilibrium: residual .* maxfev"):
+        lin.trim(**TURN)
+
+
 def test_roll_mode_is_the_damped_oscillator():
     modes = lin.modes(linearized(CRUISE)[0])
     wn = math.sqrt(P.BG_z * P.W / m4)  # m4 phi'' + d4 phi' + BG_z W phi = 0, decoupled at cruise

@@ -59,7 +59,7 @@ def summary(linear, point, args):
     for value, wn, zeta in lin.modes(linear):
         if value.imag >= 0:
             text = f"{value.real:.4f} ± {value.imag:.4f}j" if value.imag else f"{value.real:.4f}"
-            lines.append(f"  {text:<22} {wn:9.4f}  {zeta:6.3f}" if wn else f"  {text:<22} {wn:9.4f}       -")
+            lines.append(f"  {text:<22} {wn:9.4f}  {'-' if wn == 0 else f'{zeta:.3f}':>6}")
     uncontrollable = lin.uncontrollable_directions(linear)
     lines += [f"controllability rank {lin.controllability_rank(linear)} of {n}, "
               f"observability rank {lin.observability_rank(linear)} of {n}",
@@ -108,7 +108,7 @@ def write_plots(linear, out):
     eigenvalues = control.PoleZeroData(linear.poles(), np.array([]), sysname="A")
     plot = control.pole_zero_plot([eigenvalues] + [control.pole_zero_map(g) for g in tfs.values()],
                                   label=["eigenvalues of A"] + labels, grid=False,
-                                  title="Eigenvalues (x) and transfer-function zeros (o)")
+                                  title="Eigenvalues of A; transfer-function poles (x) and zeros (o)")
     plot.figure.savefig(paths[1], dpi=120)
     plt.close(plot.figure)
     return list(paths)
