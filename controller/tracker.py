@@ -36,7 +36,7 @@ import math
 from collections import namedtuple
 
 from plant import THETA_LIMIT, Vehicle, n
-from plant.kinematics import J1, J2
+from plant.kinematics import euler_rate_map, rotation
 from plant.thrusters import saturate
 
 from . import law
@@ -101,10 +101,11 @@ class Tracker:
                              f"{math.degrees(THETA_LIMIT):g} deg (J2 is singular at 90 deg)")
         sg, delta, vehicle = self._sg, self._delta, self.vehicle
         xd, yd, zd, xd_dot, yd_dot, zd_dot = self.trajectory(t) if self.trajectory else reference
-        J = J1(phi, theta, psi)
+        cf, sf, ct, st = math.cos(phi), math.sin(phi), math.cos(theta), math.sin(theta)
+        J = rotation(cf, sf, ct, st, math.cos(psi), math.sin(psi))
         z1, drift = law.hand_position_error(J, (xd - x, yd - y_, zd - z), (xd_dot, yd_dot, zd_dot), v, q, sg, delta)
         u_d, r_d, w_d = law.virtual_control(z1, drift, self._K1, self._arctan, sg, delta)
-        p_d = law.roll_rate_demand(phi, J2(phi, theta), q, r, self._k_phi)
+        p_d = law.roll_rate_demand(phi, euler_rate_map(cf, sf, ct, st / ct), q, r, self._k_phi)
         virtual = (u_d, r_d, w_d, p_d)
         filters, rates = self._filter(virtual)
         z2 = (u - filters[0], r - filters[1], w - filters[2])
