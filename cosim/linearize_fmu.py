@@ -108,7 +108,7 @@ class _SteppedFmu:
                              modelIdentifier=self.md.coSimulation.modelIdentifier, instanceName="linearize")
         self.fmu.instantiate()
         self.initialized = False
-        self.saved = None
+        self.start, self.saved = None, None  # state of restart_at and its FMU state
 
     def __enter__(self):
         return self
