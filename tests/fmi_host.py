@@ -64,14 +64,18 @@ def _shared_library(md, unzipdir):
     return Path(unzipdir) / "binaries" / "linux64" / f"{md.coSimulation.modelIdentifier}.so"
 
 
+#: fmu_host argument kind and value conversion of a parameter, by type (default Real).
+_HOST_PARAMETER = {"Integer": ("intparam", int), "Boolean": ("boolparam", int)}
+
+
 def run_c_host(host, unzipdir, start_time, step_size, n_steps, inputs=None, parameters=None, outputs=()):
     """Run the extracted FMU in `host` (see host_binary) in a Python-free environment."""
     md, variables = _variables(unzipdir)
     args = [str(host), str(_shared_library(md, unzipdir)), md.guid, (Path(unzipdir) / "resources").as_uri(),
             repr(float(start_time)), repr(float(step_size)), str(int(n_steps))]
     for name, value in (parameters or {}).items():
-        kind = "intparam" if variables[name].type == "Integer" else "param"
-        args.append(f"{kind}:{variables[name].valueReference}={value!r}")
+        kind, convert = _HOST_PARAMETER.get(variables[name].type, ("param", float))
+        args.append(f"{kind}:{variables[name].valueReference}={convert(value)!r}")
     args += [f"set:{variables[name].valueReference}={float(value)!r}" for name, value in (inputs or {}).items()]
     if outputs:
         args.append("get:" + ",".join(str(variables[name].valueReference) for name in outputs))

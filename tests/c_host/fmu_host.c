@@ -4,6 +4,7 @@
  * usage: fmu_host SO GUID RESOURCE_URI START STEP N_STEPS [ARG...]
  *   param:VR=VALUE     set Real VR once, after fmi2Instantiate
  *   intparam:VR=VALUE  set Integer VR once, after fmi2Instantiate
+ *   boolparam:VR=0|1   set Boolean VR once, after fmi2Instantiate
  *   set:VR=VALUE       set Real VR before every fmi2DoStep
  *   get:VR,VR,...      Real VRs to read after initialization and after every step
  *
@@ -29,7 +30,7 @@
 #define MAX_VARS 256
 
 typedef struct {
-    const char *kind;  /* "param", "intparam" or "set" */
+    const char *kind;  /* "param", "intparam", "boolparam" or "set" */
     fmi2ValueReference vr;
     double value;
 } Assignment;
@@ -141,6 +142,7 @@ static void apply(const Assignment *a, size_t n, const char *kind, double time)
 {
     fmi2SetRealTYPE *set_real = (fmi2SetRealTYPE *)symbol(lib, "fmi2SetReal");
     fmi2SetIntegerTYPE *set_integer = (fmi2SetIntegerTYPE *)symbol(lib, "fmi2SetInteger");
+    fmi2SetBooleanTYPE *set_boolean = (fmi2SetBooleanTYPE *)symbol(lib, "fmi2SetBoolean");
     size_t i;
     for (i = 0; i < n; i++) {
         if (strcmp(a[i].kind, kind) != 0) {
@@ -149,6 +151,9 @@ static void apply(const Assignment *a, size_t n, const char *kind, double time)
         if (strcmp(kind, "intparam") == 0) {
             fmi2Integer value = (fmi2Integer)a[i].value;
             check(set_integer(instance, &a[i].vr, 1, &value), "fmi2SetInteger", time);
+        } else if (strcmp(kind, "boolparam") == 0) {
+            fmi2Boolean value = a[i].value != 0.0 ? fmi2True : fmi2False;
+            check(set_boolean(instance, &a[i].vr, 1, &value), "fmi2SetBoolean", time);
         } else {
             check(set_real(instance, &a[i].vr, 1, &a[i].value), "fmi2SetReal", time);
         }
@@ -183,7 +188,7 @@ int main(int argc, char **argv)
 
     if (argc < 7) {
         fprintf(stderr, "usage: %s SO GUID RESOURCE_URI START STEP N_STEPS [param:VR=V] [intparam:VR=V] "
-                        "[set:VR=V] [get:VR,...]\n", argv[0]);
+                        "[boolparam:VR=0|1] [set:VR=V] [get:VR,...]\n", argv[0]);
         return 2;
     }
     start = parse_double(argv[4], argv[4]);
@@ -201,6 +206,8 @@ int main(int argc, char **argv)
             assignments[n_assignments++] = parse_assignment("param", arg + 6, arg);
         } else if (strncmp(arg, "intparam:", 9) == 0) {
             assignments[n_assignments++] = parse_assignment("intparam", arg + 9, arg);
+        } else if (strncmp(arg, "boolparam:", 10) == 0) {
+            assignments[n_assignments++] = parse_assignment("boolparam", arg + 10, arg);
         } else if (strncmp(arg, "set:", 4) == 0) {
             assignments[n_assignments++] = parse_assignment("set", arg + 4, arg);
         } else if (strncmp(arg, "get:", 4) == 0) {
@@ -223,6 +230,7 @@ int main(int argc, char **argv)
     }
     apply(assignments, n_assignments, "param", start);
     apply(assignments, n_assignments, "intparam", start);
+    apply(assignments, n_assignments, "boolparam", start);
     apply(assignments, n_assignments, "set", start);
     check(((fmi2SetupExperimentTYPE *)symbol(lib, "fmi2SetupExperiment"))(instance, fmi2False, 0.0, start, fmi2False, 0.0),
           "fmi2SetupExperiment", start);
