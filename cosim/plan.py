@@ -137,9 +137,11 @@ def _model_description(name, fmu):
     if not fmu.is_file():
         raise ConfigurationError(f"instance {name}: FMU file {fmu} does not exist")
     try:
-        model = read_model_description(str(fmu))
+        # fmpy's validation would refuse any input without a start value, also a connected one
+        model = read_model_description(str(fmu), validate=False)
     except Exception as error:  # fmpy raises plain Exceptions for malformed FMUs
-        raise ConfigurationError(f"instance {name}: {fmu} is not a readable FMU: {error}") from None
+        detail = "; ".join(line.strip() for line in str(error).splitlines() if line.strip())
+        raise ConfigurationError(f"instance {name}: {fmu} is not a readable FMU: {detail}") from None
     if model.fmiVersion != "2.0" or model.coSimulation is None:
         raise ConfigurationError(f"instance {name}: {fmu} is not an FMI 2.0 co-simulation FMU "
                                  f"(fmiVersion {model.fmiVersion}, co-simulation "

@@ -1,0 +1,33 @@
+"""The paper's closed loop computed in-process, without FMI: PlantSimulator and Tracker called directly.
+
+It is the same sampled loop as the FMUs under the Gauss-Seidel master with
+order [controller, plant] (zero-order hold, no delay), so it serves as the
+speed floor of the benchmark and as a check of the master, value for value.
+"""
+import numpy as np
+
+from controller import ControllerGains, ReferenceParameters, Tracker
+from plant import STATE_NAMES, PlantSimulator, Vehicle
+
+
+def closed_loop(initial_state, n_steps, step, gains=None, reference=None, start_time=0.0):
+    """Plant states (n_steps + 1, 12) and thrust commands F_c (n_steps + 1, 4) at each communication point.
+
+    initial_state: {name: value} of the plant's *_init parameters (others zero);
+    row k holds the state at start_time + k step and the command computed there
+    (the last row: computed but not applied).
+    """
+    vehicle = Vehicle()
+    state = [float(initial_state.get(f"{n}_init", 0.0)) for n in STATE_NAMES]
+    plant = PlantSimulator(vehicle, state)
+    tracker = Tracker(gains or ControllerGains(), vehicle, reference or ReferenceParameters())
+    states = np.empty((n_steps + 1, 12))
+    commands = np.empty((n_steps + 1, 4))
+    for k in range(n_steps + 1):
+        t = start_time + k * step
+        sample = tracker.sample(t, plant.state)
+        states[k], commands[k] = plant.state, sample.outputs[:4]
+        if k < n_steps:
+            tracker.advance(sample, step)
+            plant.step(sample.outputs[:4], step, t)
+    return states, commands

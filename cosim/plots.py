@@ -1,0 +1,129 @@
+"""Figures of closed-loop results as PNG (matplotlib, Agg), for `qauv run` and the paper's Figs. 6-12.
+
+Each figure function takes `runs`, a list of (label, Result) drawn one line per
+run, and the path to write; the columns are those of the paper's system
+(instances `plant` and `controller`). NED: z is depth, drawn downwards.
+"""
+import matplotlib
+
+matplotlib.use("Agg")
+import matplotlib.pyplot as plt  # noqa: E402 (after choosing the backend)
+import numpy as np  # noqa: E402
+
+from .tracking import yaw_error  # noqa: E402
+
+_DPI = 110
+_STATES = (("phi", "rad"), ("theta", "rad"), ("psi", "rad"))
+_VELOCITIES = (("u", "m/s"), ("v", "m/s"), ("w", "m/s"), ("p", "rad/s"), ("q", "rad/s"), ("r", "rad/s"))
+_THRUSTS = tuple(f"plant.F{i}_applied" for i in range(1, 5))
+
+
+def path_figure(runs, path):
+    """3-D path of each run and the reference (Fig. 6)."""
+    fig = plt.figure(figsize=(7, 6))
+    ax = fig.add_subplot(projection="3d")
+    reference = runs[0][1]
+    ax.plot(reference["controller.x_ref"], reference["controller.y_ref"], reference["controller.z_ref"],
+            "k--", lw=1, label="reference")
+    for label, r in runs:
+        ax.plot(r["plant.x"], r["plant.y"], r["plant.z"], lw=1, label=label)
+    ax.set(xlabel="x (m)", ylabel="y (m)", zlabel="z (m, down)")
+    ax.invert_zaxis()
+    ax.legend()
+    return _save(fig, path)
+
+
+def errors_figure(runs, path):
+    """Position errors x - x_d, y - y_d, z - z_d and |z1| (Fig. 7)."""
+    panels = [(f"{axis}_e (m)", _column(f"controller.e_{axis}")) for axis in "xyz"]
+    panels.append(("|z1| (m)", lambda r: np.linalg.norm(np.column_stack(
+        [r[f"controller.z1_{i}"] for i in (1, 2, 3)]), axis=1)))
+    return _time_panels(runs, panels, path, ncols=2)
+
+
+def attitude_figure(runs, path, pitch_runs=None):
+    """Roll, pitch, yaw (reference heading dashed) (Fig. 8a-c); with pitch_runs also (d) their pitch."""
+    panels = [(f"{name} ({unit})", _column(f"plant.{name}")) for name, unit in _STATES]
+    fig, axes = _time_panels(runs, panels, None, ncols=2, n_panels=4 if pitch_runs else 3)
+    first = runs[0][1]
+    axes[2].plot(first.time, first["controller.psi_ref"], "k--", lw=0.8, label="psi_ref")
+    axes[2].legend(fontsize=7)
+    if pitch_runs:
+        _lines(axes[3], pitch_runs, _column("plant.theta"), "theta (rad)")
+    return _save(fig, path)
+
+
+def velocities_figure(runs, path):
+    """u, v, w, p, q, r (Fig. 9)."""
+    return _time_panels(runs, [(f"{n} ({u})", _column(f"plant.{n}")) for n, u in _VELOCITIES], path, ncols=2)
+
+
+def thrusts_figure(runs, path, limits, norm_panel=True):
+    """Applied thrusts F1..F4 of each run in its own panel with the limits (N), and |F| of all runs (Fig. 10, 12)."""
+    n = len(runs) + (1 if norm_panel else 0)
+    fig, axes = _grid(n, ncols=2 if n > 1 else 1)
+    for ax, (label, r) in zip(axes, runs):
+        for i, name in enumerate(_THRUSTS, start=1):
+            ax.plot(r.time, r[name], lw=0.8, label=f"F{i}")
+        for limit in limits:
+            ax.axhline(limit, color="k", ls=":", lw=0.8)
+        ax.set(title=label, xlabel="t (s)", ylabel="F (N)")
+        ax.legend(fontsize=7, ncol=4)
+    if norm_panel:
+        _lines(axes[len(runs)], runs, lambda r: np.linalg.norm(np.column_stack([r[c] for c in _THRUSTS]), axis=1),
+               "|F| (N)")
+    return _save(fig, path)
+
+
+def yaw_figure(runs, path):
+    """Yaw angle and yaw error psi - psi_d (Fig. 11)."""
+    panels = [("psi (rad)", _column("plant.psi")), ("psi_e (rad)", yaw_error)]
+    fig, axes = _time_panels(runs, panels, None)
+    for k in range(-1, 3):
+        axes[1].axhline(k * np.pi, color="k", ls=":", lw=0.6)
+    return _save(fig, path)
+
+
+def _time_panels(runs, panels, path, ncols=1, n_panels=None):
+    """One panel per (ylabel, function of a Result) over time; saved when path is given, else (fig, axes)."""
+    fig, axes = _grid(n_panels or len(panels), ncols)
+    for ax, (ylabel, values) in zip(axes, panels):
+        _lines(ax, runs, values, ylabel)
+    return _save(fig, path) if path else (fig, axes)
+
+
+def _lines(ax, runs, values, ylabel):
+    for label, r in runs:
+        ax.plot(r.time, values(r), lw=0.9, label=label)
+    ax.set(xlabel="t (s)", ylabel=ylabel)
+    ax.grid(alpha=0.3)
+    if len(runs) > 1:
+        ax.legend(fontsize=7)
+
+
+def _grid(n, ncols):
+    nrows = -(-n // ncols)
+    fig, axes = plt.subplots(nrows, ncols, figsize=(6 * ncols, 2.6 * nrows), squeeze=False)
+    axes = axes.ravel()
+    for ax in axes[n:]:
+        ax.remove()
+    return fig, axes[:n]
+
+
+def _column(name):
+    return lambda r: r[name]
+
+
+def _save(fig, path):
+    fig.tight_layout()
+    fig.savefig(path, dpi=_DPI)
+    plt.close(fig)
+    return path
+
+
+def run_figures(result, out_dir, limits):
+    """The figures of `qauv run` in out_dir: path, errors, attitude, velocities, thrusts; their paths."""
+    runs = [("run", result)]
+    return [path_figure(runs, out_dir / "path.png"), errors_figure(runs, out_dir / "errors.png"),
+            attitude_figure(runs, out_dir / "attitude.png"), velocities_figure(runs, out_dir / "velocities.png"),
+            thrusts_figure(runs, out_dir / "thrusts.png", limits, norm_panel=False)]

@@ -1,0 +1,33 @@
+"""The paper's closed loop as a System: plant and controller from fmus/, spec section 6 scenario.
+
+Instance `plant` (fmus/QAUVPlant.fmu) starts on the spiral at eta1 = (40, 0, 0) m,
+heading along it (psi = pi/2 rad), at rest; instance `controller`
+(fmus/QAUVController.fmu) tracks the spiral of eq. (52) with its default
+(Table 1) gains and Type 3. They connect by name; Gauss-Seidel with the
+controller first: F_c(t) drives the plant over [t, t + h]. 600 s at 0.01 s.
+"""
+import math
+from pathlib import Path
+
+from .system import Component, System
+
+#: Where `qauv build`, `qauv run` and `qauv paper` keep the FMUs, relative to the working directory.
+FMU_DIR = Path("fmus")
+#: Spec section 6 [choice]: on the spiral at t = 0, heading along it, at rest (plant parameters).
+INITIAL_STATE = {"x_init": 40.0, "y_init": 0.0, "z_init": 0.0, "psi_init": math.pi / 2}
+
+
+def paper_system(controller=None, fmu_dir=FMU_DIR, stop_time=600.0, step=0.01):
+    """The System of the paper's Section 5; `controller`: controller parameters to set, by FMU name."""
+    fmu_dir = Path(fmu_dir)
+    return System(components=[Component("plant", fmu_dir / "QAUVPlant.fmu", dict(INITIAL_STATE)),
+                              Component("controller", fmu_dir / "QAUVController.fmu", dict(controller or {}))],
+                  stop_time=stop_time, step=step, coupling="gauss-seidel", order=["controller", "plant"])
+
+
+def thrust_limits(plan):
+    """(F_min, F_max) in N of the instance `plant` of a Plan; KeyError when there is no such instance."""
+    if "plant" not in [i.name for i in plan.instances]:
+        raise KeyError("no instance 'plant'")
+    plant = plan.instance("plant")
+    return plant.parameter_value("F_min"), plant.parameter_value("F_max")

@@ -1,0 +1,54 @@
+"""Tracking measures of a closed-loop result: position errors, transient, steady state.
+
+They read the controller's diagnostic outputs (e_x, e_y, e_z = position minus
+reference, psi_ref) and the plant's outputs from a `cosim.results.Result`,
+under the instance names of the paper's system.
+"""
+from dataclasses import dataclass
+
+import numpy as np
+
+#: Time (s after the start) taken as the end of the start-up transient; runs
+#: shorter than twice this take their first half as the transient.
+TRANSIENT = 100.0
+ERRORS = ("e_x", "e_y", "e_z")
+
+
+@dataclass(frozen=True)
+class Tracking:
+    """Max |e_x|, |e_y|, |e_z| (m) over the run and after the transient, and the steady-state error norm."""
+
+    max_error: tuple
+    max_error_after: tuple
+    steady_error: float  # mean |(e_x, e_y, e_z)| after the transient, m
+    transient_end: float  # s
+
+
+def transient_end(time):
+    """End of the start-up transient (s) for a run over the times `time`."""
+    start, stop = time[0], time[-1]
+    return start + min(TRANSIENT, (stop - start) / 2)
+
+
+def errors(result, controller="controller"):
+    """(rows, 3) array of the position errors e_x, e_y, e_z (m)."""
+    return np.column_stack([result[f"{controller}.{e}"] for e in ERRORS])
+
+
+def yaw_error(result, plant="plant", controller="controller"):
+    """psi - psi_ref (rad), both unwrapped."""
+    return result[f"{plant}.psi"] - result[f"{controller}.psi_ref"]
+
+
+def after_transient(result):
+    """Boolean mask of the rows after the start-up transient."""
+    return result.time >= transient_end(result.time)
+
+
+def tracking(result, controller="controller"):
+    """The Tracking measures of `result`."""
+    e = np.abs(errors(result, controller))
+    after = after_transient(result)
+    return Tracking(max_error=tuple(e.max(axis=0)), max_error_after=tuple(e[after].max(axis=0)),
+                    steady_error=float(np.linalg.norm(e[after], axis=1).mean()),
+                    transient_end=float(transient_end(result.time)))
