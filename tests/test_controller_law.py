@@ -119,6 +119,11 @@ def spec_thrust(params, Fbar):
                      - b * Fbar[3] / (4 * params.x0 * sa) for a, b in layout])
 
 
+def spec_masses(params):
+    return np.array([params.m - params.X_udot, params.m - params.Y_vdot, params.m - params.Z_wdot,
+                     params.Ix - params.K_pdot, params.Iy - params.M_qdot, params.Iz - params.N_rdot])
+
+
 def spec_feedforward(params, eta2, nu, rates_f):
     """Fbar with z1 = z2 = p_e = 0: -n + M (u_f, w_f, p_f, r_f)_dot; the roll law keeps its -phi term."""
     m, nn = spec_masses(params), n(Vehicle(params), eta2[0], eta2[1], tuple(nu))
@@ -166,11 +171,6 @@ def test_on_the_hand_position_point_the_thrust_is_the_model_feedforward(controll
         assert [out["z2_1"], out["z2_2"], out["z2_3"], out["p_e"]] == [0.0, 0.0, 0.0, 0.0]
         expected = spec_thrust(params, spec_feedforward(params, eta2, nu, rates))
         assert s.outputs[:4] == pytest.approx(expected, rel=1e-9, abs=1e-9)
-
-
-def spec_masses(params):
-    return np.array([params.m - params.X_udot, params.m - params.Y_vdot, params.m - params.Z_wdot,
-                     params.Ix - params.K_pdot, params.Iy - params.M_qdot, params.Iz - params.N_rdot])
 
 
 def spec_decoupled_forces(params, gains, eta1, eta2, nu, eta1_d, eta1_d_dot, filters):
