@@ -1,0 +1,158 @@
+"""The master with the plant and controller FMUs: result file, exactness, initialization, coupling, plan."""
+import csv
+import math
+
+import numpy as np
+import pytest
+
+from controller import Tracker
+from cosim.errors import ConfigurationError
+from cosim.in_process import closed_loop
+from cosim.master import CHUNK, run_system
+from cosim.plan import make_plan
+from cosim.results import read_result
+from cosim.scenario import INITIAL_STATE, paper_system
+from cosim.system import Component, System
+from cosim.system_file import load_system
+from plant import STATE_NAMES, STATE_UNITS, PlantSimulator, Vehicle
+from plant.thrusters import saturate
+
+
+@pytest.fixture(scope="module")
+def fmus(plant_fmu, controller_fmu):
+    """The folder holding both built FMUs."""
+    assert plant_fmu.parent == controller_fmu.parent
+    return plant_fmu.parent
+
+
+def states(result, instance="plant"):
+    return np.column_stack([result[f"{instance}.{n}"] for n in STATE_NAMES])
+
+
+def commands(result):
+    return np.column_stack([result[f"controller.F{i}"] for i in range(1, 5)])
+
+
+def test_result_file_holds_every_output_with_units_and_the_exact_values(plant_fmu, tmp_path):
+    """Plant alone, free pitch oscillation over more than one chunk of rows, against PlantSimulator."""
+    h, n = 0.01, CHUNK + 234
+    initial = {"theta_init": 0.1, "u_init": 0.5}
+    system = System([Component("plant", plant_fmu, initial)], stop_time=n * h, step=h)
+    run = run_system(system, tmp_path / "result.csv")
+    assert run.rows == n + 1
+    with open(tmp_path / "result.csv", newline="") as f:
+        names, units = next(csv.reader(f)), next(csv.reader(f))
+    outputs = list(STATE_NAMES) + [f"F{i}_applied" for i in range(1, 5)]
+    assert names == ["time"] + [f"plant.{v}" for v in outputs]
+    assert units == ["s"] + list(STATE_UNITS) + ["N"] * 4
+    result = read_result(tmp_path / "result.csv")
+    assert np.array_equal(result.time, h * np.arange(n + 1)), "time column is not k * h"
+    sim = PlantSimulator(Vehicle(), [initial.get(f"{s}_init", 0.0) for s in STATE_NAMES])
+    expected = [sim.state]
+    for k in range(n):
+        sim.step((0.0,) * 4, h, k * h)
+        expected.append(sim.state)
+    assert np.array_equal(states(result), np.array(expected)), "recorded states differ from PlantSimulator"
+
+
+def test_gauss_seidel_closed_loop_equals_the_in_process_loop(fmus, tmp_path):
+    h, n = 0.01, 2000
+    run_system(paper_system(fmu_dir=fmus, stop_time=n * h, step=h), tmp_path / "result.csv")
+    result = read_result(tmp_path / "result.csv")
+    X, F = closed_loop(INITIAL_STATE, n, h)
+    assert np.array_equal(states(result), X), f"max state difference {np.abs(states(result) - X).max()}"
+    # row 0: the command computed at initialization; row k + 1: the command held over step k
+    assert np.array_equal(commands(result)[0], F[0])
+    assert np.array_equal(commands(result)[1:], F[:-1]), "controller outputs differ from the in-process loop"
+
+
+def test_initialization_gives_the_controller_the_plant_initial_state(fmus, tmp_path):
+    """Off the path at t = 0: the controller's first outputs must come from the plant's initial state."""
+    initial = {**INITIAL_STATE, "x_init": 45.0, "z_init": 2.0, "psi_init": 1.0}
+    system = paper_system(fmu_dir=fmus, stop_time=0.1)
+    system.components[0].parameters.update(initial)
+    run_system(system, tmp_path / "result.csv")
+    result = read_result(tmp_path / "result.csv")
+    e = [result[f"controller.e_{a}"][0] for a in "xyz"]
+    assert e == [5.0, 0.0, 2.0], f"initial position errors {e}, expected (45 - 40, 0, 2 - 0) m"
+    state = [initial.get(f"{s}_init", 0.0) for s in STATE_NAMES]
+    assert list(commands(result)[0]) == list(Tracker().sample(0.0, state).outputs[:4])
+
+
+@pytest.mark.parametrize("coupling, lag", [("jacobi", 1), ("gauss-seidel", 0)])
+def test_jacobi_applies_each_command_one_step_late(fmus, tmp_path, coupling, lag):
+    system = paper_system(fmu_dir=fmus, stop_time=5.0)
+    system.coupling = coupling
+    run_system(system, tmp_path / "result.csv")
+    result = read_result(tmp_path / "result.csv")
+    v = Vehicle()
+    commanded = np.array([saturate(f, v.F_min, v.F_max) for f in commands(result)])
+    applied = np.column_stack([result[f"plant.F{i}_applied"] for i in range(1, 5)])[1:]
+    expected = commanded[1 - lag:len(commanded) - lag]
+    assert np.array_equal(applied, expected), f"{coupling}: thrust applied over step k is not command k + 1 - {lag}"
+
+
+def test_recording_a_subset_keeps_the_loop_connected(fmus, tmp_path):
+    full, part = paper_system(fmu_dir=fmus, stop_time=3.0), paper_system(fmu_dir=fmus, stop_time=3.0)
+    part.record = ["plant.z", "controller.F3", "plant.psi"]
+    run_system(full, tmp_path / "full.csv")
+    run_system(part, tmp_path / "part.csv")
+    a, b = read_result(tmp_path / "full.csv"), read_result(tmp_path / "part.csv")
+    assert b.names == ["time"] + part.record
+    assert b.units == ["s", "m", "N", "rad"]
+    for name in part.record:
+        assert np.array_equal(a[name], b[name]), name
+
+
+def test_paper_system_connects_by_name(fmus):
+    plan = make_plan(paper_system(fmu_dir=fmus))
+    pairs = sorted((c.source, c.source_variable, c.target, c.target_variable) for c in plan.connections)
+    expected = sorted([("controller", f"F{i}", "plant", f"F{i}") for i in range(1, 5)]
+                      + [("plant", s, "controller", s) for s in STATE_NAMES])
+    assert pairs == expected
+    assert plan.order == ["controller", "plant"] and plan.coupling == "gauss-seidel"
+    assert plan.n_steps == 60000
+
+
+def test_outputs_of_one_name_in_two_instances_need_explicit_connections(fmus):
+    system = paper_system(fmu_dir=fmus)
+    system.components.append(Component("plant2", fmus / "QAUVPlant.fmu"))
+    with pytest.raises(ConfigurationError, match=r"input controller.x matches outputs of plant, plant2"):
+        make_plan(system)
+
+
+def test_system_file(tmp_path, fmus):
+    (tmp_path / "sub").mkdir()
+    path = tmp_path / "sub" / "system.toml"
+    path.write_text(f"""stop_time = 20
+step = 0.005
+coupling = "jacobi"
+record = ["plant.x"]
+
+[components.controller]
+fmu = "{fmus / 'QAUVController.fmu'}"
+parameters = {{ controller_type = 1, use_signum = false }}
+
+[components.plant]
+fmu = "local.fmu"
+
+[[connections]]
+from = "controller.F1"
+to = "plant.F1"
+""")
+    system = load_system(path)
+    assert [c.name for c in system.components] == ["controller", "plant"]
+    assert system.components[0].parameters == {"controller_type": 1, "use_signum": False}
+    assert system.components[1].fmu == tmp_path / "sub" / "local.fmu", "relative FMU paths: from the file's folder"
+    assert (system.stop_time, system.step, system.coupling, system.record) == (20.0, 0.005, "jacobi", ["plant.x"])
+    assert [(c.source, c.source_variable, c.target, c.target_variable) for c in system.connections] == \
+        [("controller", "F1", "plant", "F1")]
+
+
+def test_parameter_values_take_the_variable_type(fmus):
+    system = paper_system({"controller_type": "2", "use_signum": "false", "delta": "-0.2"}, fmu_dir=fmus)
+    controller = make_plan(system).instance("controller")
+    values = {v.name: value for v, value in controller.parameters}
+    assert values == {"controller_type": 2, "use_signum": False, "delta": -0.2}
+    assert controller.parameter_value("sigma") == 0.1
+    assert make_plan(system).instance("plant").parameter_value("psi_init") == math.pi / 2
