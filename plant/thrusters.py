@@ -36,7 +36,3 @@ def saturate(F, F_min, F_max):
     """Per-thruster saturation of eq. (7)."""
     return tuple([F_min if f < F_min else F_max if f > F_max else f for f in F])
 
-
-def matmul_vec(A, x):
-    """Matrix (tuple of rows) times vector, for the small matrices of this model."""
-    return tuple(sum(a * v for a, v in zip(row, x)) for row in A)
