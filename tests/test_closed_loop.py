@@ -1,0 +1,108 @@
+"""The paper's claims (spec section 7) on the closed loop of the two FMUs under the master.
+
+Missions of 200 s (the transient: the first 100 s) instead of the paper's 600 s,
+to stay within the CI budget.
+"""
+import math
+
+import numpy as np
+import pytest
+
+from cosim.master import run_system
+from cosim.plan import make_plan
+from cosim.results import read_result
+from cosim.scenario import paper_system, thrust_limits
+from cosim.tracking import after_transient, errors, yaw_error
+
+MISSION = 200.0  # s
+NEAR = 0.1  # "near |delta|": within this fraction of |delta|
+YAW_NEAR = 0.05  # rad, "yaw error near 0 (or pi)"
+
+
+@pytest.fixture(scope="module")
+def mission(plant_fmu, controller_fmu, tmp_path_factory):
+    """run(**controller parameters, stop_time, step, coupling) -> Result, each distinct run made once."""
+    cache = {}
+
+    def run(stop_time=MISSION, step=0.01, coupling="gauss-seidel", **controller):
+        key = (stop_time, step, coupling, tuple(sorted(controller.items())))
+        if key not in cache:
+            system = paper_system(controller, plant_fmu.parent, stop_time=stop_time, step=step)
+            system.coupling = coupling
+            path = tmp_path_factory.mktemp("run") / "result.csv"
+            run_system(system, path)
+            cache[key] = read_result(path)
+        return cache[key]
+    return run
+
+
+def wrapped(angle):
+    """angle in (-pi, pi] (rad)."""
+    return np.angle(np.exp(1j * angle))
+
+
+@pytest.mark.parametrize("delta", [0.1, 0.25])
+def test_position_error_settles_near_delta_and_yaw_error_near_zero(mission, delta):
+    r = mission(delta=delta)
+    after = after_transient(r)
+    norm = np.linalg.norm(errors(r), axis=1)[after]
+    worst = norm[np.argmax(np.abs(norm - delta))]
+    assert abs(worst - delta) < NEAR * delta, \
+        f"|e| after the transient reaches {worst:.4f} m, expected within {NEAR:.0%} of |delta| = {delta} m"
+    yaw = np.abs(wrapped(yaw_error(r)[after])).max()
+    assert yaw < YAW_NEAR, f"max |yaw error| after the transient {yaw:.4f} rad, expected < {YAW_NEAR} rad"
+
+
+def test_thrusts_stay_within_limits(mission, plant_fmu):
+    r = mission()
+    F_min, F_max = thrust_limits(make_plan(paper_system(fmu_dir=plant_fmu.parent)))
+    applied = np.column_stack([r[f"plant.F{i}_applied"] for i in range(1, 5)])
+    assert F_min <= applied.min() and applied.max() <= F_max, \
+        f"applied thrust in [{applied.min()}, {applied.max()}] N, limits [{F_min}, {F_max}] N"
+    commanded = np.column_stack([r[f"controller.F{i}"] for i in range(1, 5)])[after_transient(r)]
+    assert F_min <= commanded.min() and commanded.max() <= F_max, \
+        f"commanded thrust after the transient in [{commanded.min():.2f}, {commanded.max():.2f}] N, " \
+        f"limits [{F_min}, {F_max}] N"
+
+
+def test_steady_pitch_grows_with_the_spiral_rate(mission):
+    rates = [k * math.pi for k in (0.004, 0.006, 0.008, 0.01)]
+    pitch = []
+    for rate in rates:
+        r = mission(ref_omega=rate)
+        pitch.append(r["plant.theta"][after_transient(r)].mean())
+    assert pitch[0] > 0 and all(a < b for a, b in zip(pitch, pitch[1:])), \
+        f"mean pitch after the transient {[round(p, 4) for p in pitch]} rad for rates {rates} rad/s: " \
+        "expected positive and increasing"
+
+
+@pytest.mark.parametrize("use_signum, heading", [(True, 0.0), (False, math.pi)])
+def test_signum_keeps_the_vehicle_heading_along_the_path(mission, use_signum, heading):
+    """delta = -0.1: with sgn(delta) the vehicle heads along the path; without, it goes backwards."""
+    r = mission(delta=-0.1, use_signum=use_signum)
+    after = after_transient(r)
+    off = np.abs(wrapped(yaw_error(r)[after] - heading)).max()
+    assert off < YAW_NEAR, \
+        f"use_signum={use_signum}: yaw error after the transient is up to {off:.3f} rad from {heading:.3f} rad"
+    surge = r["plant.u"][after]
+    assert (surge > 0).all() if use_signum else (surge < 0).all(), f"surge speed in [{surge.min()}, {surge.max()}]"
+
+
+def test_jacobi_and_gauss_seidel_differ_by_what_the_step_explains(mission):
+    """Jacobi delays each command by one step: the difference to Gauss-Seidel is first order in h."""
+    stop, difference = 30.0, {}
+    for h in (0.01, 0.005):
+        runs = [mission(stop_time=stop, step=h, coupling=c) for c in ("jacobi", "gauss-seidel")]
+        positions = [np.column_stack([r[f"plant.{a}"] for a in "xyz"])[::round(0.01 / h)] for r in runs]
+        difference[h] = np.linalg.norm(positions[0] - positions[1], axis=1).max()
+    ratio = difference[0.01] / difference[0.005]
+    assert 1.6 < ratio < 2.5, f"max position difference {difference} m: halving h divides it by {ratio:.2f}, " \
+        "expected about 2"
+    assert difference[0.01] < 0.05, f"Jacobi and Gauss-Seidel differ by {difference[0.01]:.3f} m at h = 0.01 s"
+
+
+def test_the_same_run_twice_gives_identical_files(plant_fmu, controller_fmu, tmp_path):
+    paths = [tmp_path / f"run{i}" / "result.csv" for i in (1, 2)]
+    for path in paths:
+        run_system(paper_system(fmu_dir=plant_fmu.parent, stop_time=20.0), path)
+    assert paths[0].read_bytes() == paths[1].read_bytes()
