@@ -39,9 +39,9 @@ _Phase = namedtuple("_Phase", "instances sets steps reads")
 def run_system(system, result_path, progress=None, wrap=None):
     """Check `system`, run it and write result_path (CSV); return a Run.
 
-    progress(fraction) is called after every chunk; wrap(kind, function) may
-    replace each raw FMI function ('get', 'set', 'step') of the stepping loop,
-    e.g. to time it. Raises ConfigurationError before anything runs,
+    progress(fraction) is called after every chunk; wrap(instance, kind,
+    function) may replace each raw FMI function (kind 'get', 'set', 'step') of
+    instance `instance` in the stepping loop, e.g. to time it. Raises ConfigurationError before anything runs,
     SimulationError (after writing every completed row) when an FMU fails.
     """
     plan = make_plan(system)
@@ -53,7 +53,7 @@ class Master:
 
     def __init__(self, plan, wrap=None):
         self.plan = plan
-        self.wrap = wrap or (lambda kind, function: function)
+        self.wrap = wrap or (lambda instance, kind, function: function)
         self.layout = _Layout(plan)
 
     def run(self, result_path, progress=None):
@@ -192,7 +192,7 @@ class _Layout:
                     behind = -stride if lagged and phase_of[source] >= g else 0
                     for column, targets in runs:
                         sets.append(self._transfer(instance, "set", targets, behind + column * _BYTES, wrap))
-                steps.append((wrap("step", instance.do_step), instance.component, instance))
+                steps.append((wrap(name, "step", instance.do_step), instance.component, instance))
                 names = self.reads[name]
                 if names:
                     column = self.column[name, names[0]]
@@ -223,7 +223,8 @@ class _Layout:
         vrs = (c_uint * len(names))(*[variables[n].valueReference for n in names])
         self.vrs[instance.name, kind, offset] = vrs
         function = instance.get_real if kind == "get" else instance.set_real
-        return _Transfer(wrap(kind, function), instance.component, addressof(vrs), len(names), offset, instance)
+        return _Transfer(wrap(instance.name, kind, function), instance.component, addressof(vrs), len(names),
+                         offset, instance)
 
 
 def _transfer(transfers, row, what, t):

@@ -57,12 +57,10 @@ def test_thrusts_stay_within_limits(mission, plant_fmu):
     r = mission()
     F_min, F_max = thrust_limits(make_plan(paper_system(fmu_dir=plant_fmu.parent)))
     applied = np.column_stack([r[f"plant.F{i}_applied"] for i in range(1, 5)])
-    assert F_min <= applied.min() and applied.max() <= F_max, \
-        f"applied thrust in [{applied.min()}, {applied.max()}] N, limits [{F_min}, {F_max}] N"
     commanded = np.column_stack([r[f"controller.F{i}"] for i in range(1, 5)])[after_transient(r)]
-    assert F_min <= commanded.min() and commanded.max() <= F_max, \
-        f"commanded thrust after the transient in [{commanded.min():.2f}, {commanded.max():.2f}] N, " \
-        f"limits [{F_min}, {F_max}] N"
+    for what, values in (("applied thrust", applied), ("commanded thrust after the transient", commanded)):
+        low, high = values.min(), values.max()
+        assert F_min <= low and high <= F_max, f"{what} in [{low:.2f}, {high:.2f}] N, limits [{F_min}, {F_max}] N"
 
 
 def test_steady_pitch_grows_with_the_spiral_rate(mission):
