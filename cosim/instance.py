@@ -71,7 +71,12 @@ class Instance:
             setattr(self, attribute, function)
         _logs[self.environment] = self.log
         addLoggerProxy(ctypes.byref(self.callbacks))
-        self.call("instantiate", None, lambda: self.slave.instantiate(callbacks=self.callbacks, loggingOn=True))
+        try:
+            self.call("fmi2Instantiate", None, lambda: self.slave.instantiate(callbacks=self.callbacks,
+                                                                                 loggingOn=True))
+        except SimulationError:
+            del _logs[self.environment]
+            raise
         self.component = self.slave.component
 
     def call(self, what, time, function):
@@ -81,7 +86,7 @@ class Instance:
         except FMICallException as error:
             self.fail(what, time, error.status)
         except Exception as error:  # fmpy raises a plain Exception when instantiation returns NULL
-            self.fail(what, time, fmi2Error, str(error))
+            self.fail(what, time, fmi2Error, self.last_message() if self.log else str(error))
 
     def check(self, status, what, time):
         """Accept ok and warning from a raw call; raise SimulationError on anything else."""

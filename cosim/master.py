@@ -41,8 +41,9 @@ def run_system(system, result_path, progress=None, wrap=None):
 
     progress(fraction) is called after every chunk; wrap(instance, kind,
     function) may replace each raw FMI function (kind 'get', 'set', 'step') of
-    instance `instance` in the stepping loop, e.g. to time it. Raises ConfigurationError before anything runs,
-    SimulationError (after writing every completed row) when an FMU fails.
+    instance `instance`, e.g. to time it. Raises ConfigurationError before
+    anything runs, SimulationError (after writing every completed row) when an
+    FMU fails.
     """
     plan = make_plan(system)
     return Master(plan, wrap).run(result_path, progress)
@@ -171,7 +172,7 @@ class _Layout:
                 self.column[instance.name, name] = len(self.column) + 1
         self.width = len(self.column) + 1
         self.columns = [0] + [self.column[key] for key in plan.record]
-        self.vrs = {}  # keep the value-reference arrays alive while their addresses are in use
+        self.arrays = []  # the value-reference arrays, alive while their addresses are in use
 
     def phases(self, instances, sequential, wrap, lagged=True):
         """The _Phase list of one step: one per instance in order (sequential: Gauss-Seidel) or one for all.
@@ -221,7 +222,7 @@ class _Layout:
     def _transfer(self, instance, kind, names, offset, wrap):
         variables = self.plan.instance(instance.name).variables
         vrs = (c_uint * len(names))(*[variables[n].valueReference for n in names])
-        self.vrs[instance.name, kind, offset] = vrs
+        self.arrays.append(vrs)
         function = instance.get_real if kind == "get" else instance.set_real
         return _Transfer(wrap(instance.name, kind, function), instance.component, addressof(vrs), len(names),
                          offset, instance)

@@ -123,6 +123,16 @@ def test_fmu_refusing_to_initialize_reports_its_formatted_log_message(vehicle_fm
     assert err[0].endswith("parameter 11 = 0: expected a positive mass or inertia"), err[0]
 
 
+def test_fmu_that_cannot_instantiate(tmp_path, capsys):
+    xml = (SOURCES / "simple_vehicle.xml").read_text()
+    fmu = build_simple_vehicle(tmp_path, xml.replace("simplevehicle1}", "othervehicle}"))  # a GUID it refuses
+    toml = tmp_path / "system.toml"
+    toml.write_text(f'[components.vehicle]\nfmu = "{fmu}"\n')
+    assert main(["run", str(toml), "--out", str(tmp_path / "out")]) == 1
+    assert capsys.readouterr().err.strip() == \
+        "qauv run: vehicle: fmi2Instantiate returned error: Failed to instantiate model"
+
+
 def test_two_instances_of_one_c_fmu_stay_apart(vehicle_fmu, tmp_path):
     parameters = qauv_parameters()
     system = System(components=[Component("a", vehicle_fmu, {**parameters, "surge0": 1.0}),
