@@ -36,10 +36,15 @@ class ControllerGains:
     K_xi_4: float = 10.0
     sigma: float = 0.1
     delta: float = 0.1
-    kappa_u: float = 0.05
-    kappa_r: float = 0.05
-    kappa_w: float = 0.05
-    kappa_p: float = 0.05
+    # Filter time constants (s). Not in the paper; the spec chose 0.05 s, with
+    # which the yaw-rate filter destabilises the loop on the paper's spiral (a
+    # mode growing from round-off to a limit cycle from t ~ 100 s, for any
+    # kappa_r >= 0.04 s; tests/test_closed_loop.py). DSC needs kappa small
+    # enough; 0.02 s keeps a margin and is used for all four.
+    kappa_u: float = 0.02
+    kappa_r: float = 0.02
+    kappa_w: float = 0.02
+    kappa_p: float = 0.02
     controller_type: int = TYPE_DSC_ARCTAN
     use_signum: bool = True
     use_antiwindup: bool = True

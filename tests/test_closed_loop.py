@@ -104,3 +104,27 @@ def test_the_same_run_twice_gives_identical_files(plant_fmu, controller_fmu, tmp
     for path in paths:
         run_system(paper_system(fmu_dir=plant_fmu.parent, stop_time=20.0), path)
     assert paths[0].read_bytes() == paths[1].read_bytes()
+
+
+@pytest.mark.parametrize("kappa_r, stable", [(0.05, False), (0.02, True)])
+def test_the_yaw_rate_filter_must_be_fast_enough_for_the_spiral(kappa_r, stable):
+    """Why the default kappa is 0.02 s, not the spec's 0.05 s: with kappa_r = 0.05 s a mode grows.
+
+    In-process (the same loop as the FMUs, value for value): over [150, 250] s
+    the error norm stays at |delta| to 1e-6 m when stable, and swings by more
+    than 1 mm (a limit cycle) when not.
+    """
+    from controller import ControllerGains
+    from cosim.in_process import closed_loop
+    from cosim.scenario import INITIAL_STATE
+
+    h, n = 0.01, 25000
+    states, _ = closed_loop(INITIAL_STATE, n, h, ControllerGains(kappa_r=kappa_r))
+    t = np.arange(n + 1) * h
+    reference = np.column_stack([40 * np.cos(0.01 * np.pi * t), 40 * np.sin(0.01 * np.pi * t), 0.1 * t])
+    norm = np.linalg.norm(states[:, :3] - reference, axis=1)[t >= 150]
+    swing = norm.max() - norm.min()
+    if stable:
+        assert swing < 1e-6, f"kappa_r = {kappa_r} s: |e| swings by {swing:.2e} m after 150 s, expected steady"
+    else:
+        assert swing > 1e-3, f"kappa_r = {kappa_r} s: |e| swings by only {swing:.2e} m, expected a limit cycle"

@@ -71,7 +71,7 @@ def test_xi_stays_zero_until_a_thruster_saturates_and_then_leaves_zero():
     _, samples = closed_loop(3.0, params=params)
     sat, xi = saturating(samples, params), xi_of(samples)
     first = int(np.argmax(sat))
-    assert sat[first] and first >= 5
+    assert sat[first] and first >= 3  # some unsaturated samples come first
     assert np.all(xi[:first + 1] == 0.0)  # xi(t) is used at t; the first saturated sample moves it
     # from xi = 0 with dF = sat(F_c) - F_c held: xi = dF / K_xi (1 - exp(-K_xi h)), put on |xi| = sigma if beyond
     F_c = np.array(samples[first].outputs[:4])
