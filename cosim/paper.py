@@ -37,6 +37,7 @@ BASE = TYPES[2]  # Type 3, spiral at 0.01 pi rad/s, delta = 0.1, signum and anti
 RATES = [Case(f"rate_{k:03d}pi", f"{k / 1000:g}π rad/s", {"ref_omega": k / 1000 * math.pi}) for k in (4, 6, 8)]
 DELTA = [Case("delta_neg_signum", "δ = -0.1, with sgn(δ)", {"delta": -0.1}),
          Case("delta_neg_no_signum", "δ = -0.1, without sgn(δ)", {"delta": -0.1, "use_signum": False})]
+STARTUP = 20.0  # s shown in Fig. 12: the start-up, where the thrusters saturate
 NO_ANTIWINDUP = Case("no_antiwindup", "without anti-windup", {"use_antiwindup": False})
 CASES = TYPES + RATES + DELTA + [NO_ANTIWINDUP]
 
@@ -82,7 +83,7 @@ def figures(results, out, limits):
             plots.thrusts_figure(types, out / "fig10_thrusts.png", limits),
             plots.yaw_figure([("δ = 0.1", results[BASE.name])] + runs(DELTA), out / "fig11_yaw.png"),
             plots.thrusts_figure([("with anti-windup", results[BASE.name])] + runs([NO_ANTIWINDUP]),
-                                 out / "fig12_antiwindup.png", limits, norm_panel=False)]
+                                 out / "fig12_antiwindup.png", limits, norm_panel=False, window=STARTUP)]
 
 
 def write_summary(path, rows, results):

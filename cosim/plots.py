@@ -58,8 +58,11 @@ def velocities_figure(runs, path):
     return _time_panels(runs, [(f"{n} ({u})", _column(f"plant.{n}")) for n, u in _VELOCITIES], path, ncols=2)
 
 
-def thrusts_figure(runs, path, limits, norm_panel=True):
-    """Applied thrusts F1..F4 of each run in its own panel with the limits (N), and |F| of all runs (Fig. 10, 12)."""
+def thrusts_figure(runs, path, limits, norm_panel=True, window=None):
+    """Applied thrusts F1..F4 of each run in its own panel with the limits (N), and |F| of all runs (Fig. 10, 12).
+
+    window: show only the first `window` seconds (the start-up, where thrust saturates).
+    """
     n = len(runs) + (1 if norm_panel else 0)
     fig, axes = _grid(n, ncols=2 if n > 1 else 1)
     for ax, (label, r) in zip(axes, runs):
@@ -68,6 +71,8 @@ def thrusts_figure(runs, path, limits, norm_panel=True):
         for limit in limits:
             ax.axhline(limit, color="k", ls=":", lw=0.8)
         ax.set(title=label, xlabel="t (s)", ylabel="F (N)")
+        if window:
+            ax.set_xlim(r.time[0], r.time[0] + window)
         ax.legend(fontsize=7, ncol=4)
     if norm_panel:
         _lines(axes[len(runs)], runs, lambda r: np.linalg.norm(np.column_stack([r[c] for c in _THRUSTS]), axis=1),
