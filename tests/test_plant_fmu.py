@@ -165,6 +165,20 @@ def test_serialized_state_continues_identically_in_a_fresh_instance(plant_dir):
         fresh.free()
 
 
+def test_corrupt_serialized_state_is_refused_and_the_instance_carries_on(plant_dir):
+    slave = started(plant_dir, "corrupt")
+    try:
+        steps(slave, 10)
+        before = slave.get(OUTPUTS)
+        with pytest.raises(FMICallException, match="status 3"):
+            slave.fmu.setFMUstate(slave.fmu.deSerializeFMUstate(b"{not a serialized state"))
+        assert any("fmi2SetFMUstate" in message for status, message in slave.log if status == 3)
+        assert slave.get(OUTPUTS) == before
+        steps(slave, 10, t0=0.1)
+    finally:
+        slave.free()
+
+
 def solo_run(plant_dir, parameters, inputs, n):
     slave = started(plant_dir, "solo", parameters)
     try:

@@ -93,8 +93,8 @@ class QAUVSlave(Fmi2Slave):
                     raise ValueError(f"parameter {name} = {value!r}: expected a finite number")
             self.start()
             self.initialize()
-        except ValueError as error:
-            self.log(f"{self.instance_name}: {error}", Fmi2Status.error)
+        except Exception as error:  # noqa: BLE001 (nothing may raise into pythonfmu)
+            self.log(f"{self.instance_name}: {_reason(error)}", Fmi2Status.error)
             return
         self.started = True
 
@@ -105,8 +105,8 @@ class QAUVSlave(Fmi2Slave):
         try:
             self.check_inputs(current_time)
             self.step(current_time, step_size)
-        except ValueError as error:
-            self.log(f"{self.instance_name}: {error}; step refused, state kept", Fmi2Status.error)
+        except Exception as error:  # noqa: BLE001 (nothing may raise into pythonfmu)
+            self.log(f"{self.instance_name}: {_reason(error)}; step refused, state kept", Fmi2Status.error)
             return False
         return True
 
@@ -159,7 +159,21 @@ class QAUVSlave(Fmi2Slave):
         values = {v.name: getattr(self, v.name) for v in self.VARIABLES if v.causality != "output"}
         return {"variables": values, "started": self.started, "model": self.snapshot() if self.started else None}
 
+    @staticmethod
+    def _fmu_state_from_bytes(data):
+        """The state of fmi2DeSerializeFMUstate; undecodable bytes become a state that restoring refuses."""
+        try:
+            return Fmi2Slave._fmu_state_from_bytes(data)
+        except Exception as error:  # noqa: BLE001 (nothing may raise into pythonfmu)
+            return {"undecodable": _reason(error)}
+
     def _set_fmu_state(self, state):
+        try:
+            self._restore_fmu_state(state)
+        except Exception as error:  # noqa: BLE001 (a corrupt serialized state, say)
+            self.log(f"{self.instance_name}: fmi2SetFMUstate: {_reason(error)}", Fmi2Status.error)
+
+    def _restore_fmu_state(self, state):
         for name, value in state["variables"].items():
             setattr(self, name, value)
         self.started = False
@@ -167,3 +181,8 @@ class QAUVSlave(Fmi2Slave):
             self.start()
             self.restore(state["model"])
             self.started = True
+
+
+def _reason(error):
+    """The message of a refusal (ValueError), or the type and message of an unexpected exception."""
+    return str(error) if isinstance(error, ValueError) else f"internal error {type(error).__name__}: {error}"
