@@ -12,7 +12,7 @@ import sys
 from .errors import ConfigurationError, SimulationError
 
 #: Subcommand names, each the module cosim.commands.<name>.
-COMMANDS = ("build", "run", "paper", "linearize")
+COMMANDS = ("build", "run", "paper", "linearize", "export")
 
 
 def parser():

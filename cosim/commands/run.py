@@ -3,9 +3,10 @@
 With no SYSTEM: the paper's closed loop (the spiral, controller Type 3, the
 spec section 6 initial state, 600 s at 0.01 s, Gauss-Seidel with the controller
 first), with the FMUs in fmus/, built first when missing or stale.
-SYSTEM is a system file (.toml, see cosim.system_file). Exit code 2: the
-system cannot run (nothing ran); 1: an FMU failed (result.csv holds every row
-up to the failure).
+SYSTEM is a system file (.toml, see cosim.system_file), an SSP archive (.ssp)
+or an OSP configuration (OspSystemStructure.xml), as `qauv export` writes them.
+Exit code 2: the system cannot run (nothing ran); 1: an FMU failed (result.csv
+holds every row up to the failure).
 """
 import importlib
 import sys
@@ -13,13 +14,15 @@ from pathlib import Path
 
 HELP = "run a system (default: the paper's closed loop); write DIR/result.csv and figures"
 #: System file readers by suffix: (module, function returning a cosim.system.System).
-READERS = {".toml": ("cosim.system_file", "load_system")}
+READERS = {".toml": ("cosim.system_file", "load_system"), ".ssp": ("cosim.ssp", "read_ssp"),
+           ".xml": ("cosim.osp", "read_osp")}
 
 
 def add_arguments(parser):
     from cosim.plan import COUPLINGS
 
-    parser.add_argument("system", nargs="?", type=Path, help="system file (.toml); default: the paper's closed loop")
+    parser.add_argument("system", nargs="?", type=Path,
+                        help="system file (.toml, .ssp, OSP .xml); default: the paper's closed loop")
     parser.add_argument("--type", type=int, choices=(1, 2, 3),
                         help="controller type (sets controller.controller_type; default 3)")
     parser.add_argument("--stop-time", type=float, metavar="S", help="stop time in s (default: the system's)")

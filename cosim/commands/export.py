@@ -1,0 +1,49 @@
+"""`qauv export`: hand a system to other tools as SSP, as an OSP configuration, or as one FMU.
+
+  --ssp PATH.ssp       SSP 1.0 archive: SystemStructure.ssd (components, connectors,
+                       connections, parameter values, default experiment) and the FMUs
+  --osp DIR            DIR/OspSystemStructure.xml and the FMUs, for libcosim and cosim-cli
+  --container PATH.fmu the closed loop as one FMI 2.0 co-simulation FMU (fmpy's container
+                       FMU; its FMUs couple Jacobi-wise at the system's step)
+
+With no SYSTEM: the paper's closed loop of `qauv run`, with the FMUs in fmus/,
+built first when missing or stale. SYSTEM is any file `qauv run` reads.
+Exit code 2 when the system or a target path is unusable.
+"""
+import sys
+from pathlib import Path
+
+HELP = "write a system (default: the paper's closed loop) as SSP, OSP configuration or one container FMU"
+
+
+def add_arguments(parser):
+    parser.add_argument("system", nargs="?", type=Path, help="system file; default: the paper's closed loop")
+    parser.add_argument("--ssp", type=Path, metavar="PATH.ssp", help="write an SSP archive")
+    parser.add_argument("--osp", type=Path, metavar="DIR", help="write an OSP configuration into DIR")
+    parser.add_argument("--container", type=Path, metavar="PATH.fmu", help="write one container FMU")
+
+
+def run(args):
+    from cosim.commands.run import load
+    from cosim.container import write_container
+    from cosim.errors import ConfigurationError
+    from cosim.osp import write_osp
+    from cosim.prebuild import build_stale
+    from cosim.ssp import write_ssp
+    from fmus.build import BuildError
+
+    targets = [(write, path) for write, path in ((write_ssp, args.ssp), (write_osp, args.osp),
+                                                  (write_container, args.container)) if path is not None]
+    if not targets:
+        raise ConfigurationError("nothing to export: give --ssp PATH.ssp, --osp DIR or --container PATH.fmu")
+    system = load(args.system)
+    try:
+        build_stale(system)
+    except BuildError as error:
+        print(f"qauv export: {error}", file=sys.stderr)
+        return 1
+    for write, path in targets:
+        print(f"wrote {write(system, path)}")
+    if args.container is not None and system.coupling != "jacobi":
+        print(f"note: inside {args.container} the FMUs couple Jacobi-wise, not {system.coupling}", file=sys.stderr)
+    return 0

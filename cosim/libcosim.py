@@ -1,0 +1,71 @@
+"""Run an OSP configuration or an SSP archive in libcosim, the Open Simulation Platform's engine.
+
+Needs the PyPI package libcosimpy (Linux x86-64 and Windows wheels; it bundles
+libcosimc). libcosim's fixed-step algorithm steps every simulator on the values
+of the previous communication point, as the master's Jacobi coupling does, and
+keeps time in integer nanoseconds.
+"""
+from pathlib import Path
+
+import numpy as np
+
+from .errors import SimulationError
+
+NANOSECONDS = 1_000_000_000
+
+
+def run_libcosim(path, variables, stop_time=None):
+    """{"time": t, "instance.variable": values} after each communication step up to the stop time.
+
+    `path` is an OspSystemStructure.xml (or its folder) or an .ssp archive; it is
+    read and checked first (ConfigurationError), then run in libcosim
+    (SimulationError with libcosim's message when it fails).
+    """
+    from libcosimpy.CosimEnums import CosimVariableType
+    from libcosimpy.CosimExecution import CosimExecution
+    from libcosimpy.CosimLogging import CosimLogLevel, log_output_level
+    from libcosimpy.CosimObserver import CosimObserver
+    from libcosimpy._internal import get_last_error_message
+
+    from .osp import read_osp
+    from .ssp import read_ssp
+
+    path = Path(path)
+    system = read_ssp(path) if path.suffix == ".ssp" else read_osp(path)
+    stop = system.stop_time if stop_time is None else stop_time
+    n_steps = round((stop - system.start_time) / system.step)
+    log_output_level(CosimLogLevel.ERROR)
+    try:
+        execution = (CosimExecution.from_ssp_file(str(path), _ns(system.step)) if path.suffix == ".ssp"
+                     else CosimExecution.from_osp_config_file(str(path)))
+    except AssertionError:
+        raise SimulationError(f"libcosim cannot load {path}: {get_last_error_message()}") from None
+    observer = CosimObserver.create_time_series(buffer_size=n_steps + 1)
+    execution.add_observer(observer)
+    references = [_reference(execution, name) for name in variables]
+    for index, reference in references:
+        observer.start_time_series(index, reference, CosimVariableType.REAL)
+    if not execution.simulate_until(_ns(system.start_time) + n_steps * _ns(system.step)):
+        raise SimulationError(f"libcosim failed running {path}: {get_last_error_message()}")
+    result = {}
+    for name, (index, reference) in zip(variables, references):
+        # from step 1: libcosimpy 0.0.6 trims as many samples as there are step numbers equal to 0
+        times, _, values = observer.time_series_real_samples(index, reference, 1, n_steps)
+        result["time"], result[name] = np.array(times) / NANOSECONDS, np.array(values)
+    return result
+
+
+def _ns(seconds):
+    return round(seconds * NANOSECONDS)
+
+
+def _reference(execution, name):
+    """(slave index, value reference) of "instance.variable" in `execution`."""
+    instance, _, variable = name.partition(".")
+    index = execution.slave_index_from_instance_name(instance)
+    if index is None:
+        raise SimulationError(f"libcosim: no simulator named {instance!r}")
+    for description in execution.slave_variables(index):
+        if description.name.decode() == variable:
+            return index, description.reference
+    raise SimulationError(f"libcosim: simulator {instance!r} has no variable {variable!r}")

@@ -1,0 +1,167 @@
+"""Open Simulation Platform configuration of a co-simulated system, for libcosim.
+
+`write_osp(system, directory)` writes directory/OspSystemStructure.xml (the
+OSP-IS system structure: simulators with their FMU and step size, their
+initial values, variable connections, start and end time, the fixed-step
+algorithm) and the FMUs beside it. libcosim's fixed-step algorithm steps all
+simulators on the values of the previous communication point: the master's
+Jacobi coupling. `read_osp(path)` returns the System of such a configuration.
+"""
+import shutil
+import xml.etree.ElementTree as ET
+from pathlib import Path
+
+from .errors import ConfigurationError
+from .exchange import fmu_files, literal, parse_literal, replacing
+from .plan import make_plan
+from .system import Component, Connection, System
+
+NAMESPACE = "http://opensimulationplatform.com/MSMI/OSPSystemStructure"
+FILE_NAME = "OspSystemStructure.xml"
+
+
+def _q(tag):
+    return f"{{{NAMESPACE}}}{tag}"
+
+
+def _local(tag):
+    return tag.rpartition("}")[2]
+
+
+def _sub(parent, tag, text=None, **attributes):
+    element = ET.SubElement(parent, tag, {k: str(v) for k, v in attributes.items()})
+    element.text = text
+    return element
+
+
+def write_osp(system, directory):
+    """Write `system` as directory/OspSystemStructure.xml with its FMUs; return the file's path."""
+    directory = Path(directory)
+    plan = make_plan(system)
+    files = fmu_files(plan)
+    root = ET.Element("OspSystemStructure", xmlns=NAMESPACE, version="0.1")
+    for tag, value in (("StartTime", plan.start_time), ("EndTime", plan.stop_time), ("BaseStepSize", plan.step)):
+        _sub(root, tag, repr(value))
+    _sub(root, "Algorithm", "fixedStep")
+    simulators = _sub(root, "Simulators")
+    for instance in plan.instances:
+        simulator = _sub(simulators, "Simulator", name=instance.name, source=files[instance.name],
+                         stepSize=repr(plan.step))
+        if instance.parameters:
+            initial = _sub(simulator, "InitialValues")
+            for v, value in instance.parameters:
+                _sub(_sub(initial, "InitialValue", variable=v.name), v.type, value=literal(value))
+    links = _sub(root, "Connections")
+    for c in plan.connections:
+        connection = _sub(links, "VariableConnection")
+        _sub(connection, "Variable", simulator=c.source, name=c.source_variable)
+        _sub(connection, "Variable", simulator=c.target, name=c.target_variable)
+    ET.indent(root)
+    for instance in plan.instances:
+        with replacing(directory / files[instance.name]) as scratch:
+            shutil.copyfile(instance.fmu, scratch)
+    with replacing(directory / FILE_NAME) as scratch:
+        ET.ElementTree(root).write(scratch, encoding="UTF-8", xml_declaration=True)
+    return directory / FILE_NAME
+
+
+def read_osp(path):
+    """The System of OSP configuration `path` (the file, or the folder that holds OspSystemStructure.xml).
+
+    Supports fixed-step configurations of FMU simulators, their initial values
+    and variable connections. The system is checked against its FMUs as the
+    master checks it; ConfigurationError names the file and what is at fault.
+    """
+    path = Path(path)
+    if path.is_dir():
+        path = path / FILE_NAME
+    try:
+        return _read(path)
+    except ConfigurationError as error:
+        raise ConfigurationError(f"{path}: {error}") from None
+
+
+def _read(path):
+    try:
+        root = ET.parse(path).getroot()
+    except OSError as error:
+        raise ConfigurationError(f"cannot read: {error.strerror or error}") from None
+    except ET.ParseError as error:
+        raise ConfigurationError(f"not well-formed XML: {error}") from None
+    if root.tag != _q("OspSystemStructure"):
+        raise ConfigurationError(f"the root element is {root.tag}, expected OspSystemStructure in {NAMESPACE}")
+    algorithm = root.findtext(_q("Algorithm"), "fixedStep")
+    if algorithm != "fixedStep":
+        raise ConfigurationError(f"Algorithm {algorithm!r}: only fixedStep is supported")
+    if root.find(_q("Functions")) is not None:
+        raise ConfigurationError("Functions are not supported")
+    simulators = root.findall(f"{_q('Simulators')}/{_q('Simulator')}")
+    components = [_component(path, s) for s in simulators]
+    causalities = _causalities(components)
+    links = [_connection(c, causalities) for c in root.iterfind(f"{_q('Connections')}/*")]
+    system = System(components, links, **_experiment(root, simulators))
+    make_plan(system)  # the FMUs' variables, types and causalities as the master checks them
+    return system
+
+
+def _component(path, simulator):
+    name, source = simulator.get("name"), simulator.get("source")
+    if not name or not source:
+        raise ConfigurationError("a Simulator without name or source")
+    if not (path.parent / source).is_file():
+        raise ConfigurationError(f"simulator {name!r}: FMU {source!r} does not exist beside the configuration")
+    return Component(name, path.parent / source, _initial_values(name, simulator))
+
+
+def _initial_values(name, simulator):
+    """{variable: value} of the simulator's initial values, each value of the type the file gives."""
+    values = {}
+    for initial in simulator.iter(_q("InitialValue")):
+        where = f"initial value {name}.{initial.get('variable')}"
+        if len(initial) != 1:
+            raise ConfigurationError(f"{where}: expected one Real, Integer or Boolean element")
+        values[initial.get("variable")] = parse_literal(_local(initial[0].tag), initial[0].get("value"), where)
+    return values
+
+
+def _causalities(components):
+    """{(instance, variable): causality}, to orient the connections as libcosim does."""
+    from fmpy import read_model_description
+
+    found = {}
+    for c in components:
+        try:
+            variables = read_model_description(str(c.fmu)).modelVariables
+        except Exception as error:  # fmpy raises plain Exceptions for malformed FMUs
+            raise ConfigurationError(f"simulator {c.name!r}: {c.fmu.name} is not a readable FMU: {error}") from None
+        found.update({(c.name, v.name): v.causality for v in variables})
+    return found
+
+
+def _connection(element, causalities):
+    """The Connection from output to input; a VariableConnection may name either end first."""
+    if element.tag != _q("VariableConnection"):
+        raise ConfigurationError(f"{_local(element.tag)}: only VariableConnection is supported")
+    ends = [(e.get("simulator"), e.get("name")) for e in element.findall(_q("Variable"))]
+    if len(ends) != 2:
+        raise ConfigurationError(f"a VariableConnection with {len(ends)} Variable elements, expected 2")
+    if causalities.get(ends[0]) == "input":
+        ends.reverse()
+    return Connection(*ends[0], *ends[1])
+
+
+def _experiment(root, simulators):
+    """start_time, stop_time and step as far as the configuration gives them."""
+    found = {}
+    for key, tag in (("start_time", "StartTime"), ("stop_time", "EndTime"), ("step", "BaseStepSize")):
+        text = root.findtext(_q(tag))
+        if text is not None:
+            found[key] = parse_literal("Real", text.strip(), tag)
+    steps = {parse_literal("Real", s.get("stepSize"), f"simulator {s.get('name')} stepSize")
+             for s in simulators if s.get("stepSize") is not None}
+    if "step" not in found and len(steps) == 1:
+        found["step"] = next(iter(steps))
+    if steps - {found.get("step")}:
+        raise ConfigurationError(f"simulator step sizes {sorted(steps)} differ from the base step "
+                                 f"{found.get('step')}: the master steps all FMUs at one rate")
+    return dict(found, coupling="jacobi")

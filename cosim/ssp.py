@@ -1,0 +1,233 @@
+"""SSP 1.0 export and import of a co-simulated system (cosim.system.System).
+
+`write_ssp(system, path)` writes an SSP archive: SystemStructure.ssd with the
+components, their connectors (type, unit), the connections, each component's
+parameter values inline (ssd:ParameterBindings), the units and the
+DefaultExperiment, and the FMUs under resources/. The communication step goes
+into the DefaultExperiment as the Open Simulation Platform's FixedStepAlgorithm
+annotation, which libcosim reads; the master's own settings (coupling, order,
+record) into an annotation of type org.qauv-fmi.master. `read_ssp(path)`
+returns the System, with the FMUs unpacked.
+"""
+import atexit
+import shutil
+import tempfile
+import xml.etree.ElementTree as ET
+import zipfile
+from pathlib import Path
+
+from .errors import ConfigurationError
+from .exchange import fmu_files, literal, parse_literal, replacing
+from .plan import make_plan
+from .system import Component, Connection, System
+
+NS = {
+    "ssd": "http://ssp-standard.org/SSP1/SystemStructureDescription",
+    "ssc": "http://ssp-standard.org/SSP1/SystemStructureCommon",
+    "ssv": "http://ssp-standard.org/SSP1/SystemStructureParameterValues",
+    "osp": "http://opensimulationplatform.com/SSP/OSPAnnotations",
+    "qauv": "urn:qauv-fmi:master",
+}
+for _prefix, _uri in NS.items():  # libcosim reads the prefixes literally
+    ET.register_namespace(_prefix, _uri)
+
+SSD_NAME = "SystemStructure.ssd"
+OSP_ANNOTATION = "com.opensimulationplatform"
+MASTER_ANNOTATION = "org.qauv-fmi.master"
+_KINDS = ("input", "output", "parameter")
+_BASE_UNIT = ("kg", "m", "s", "A", "K", "mol", "cd", "rad", "factor", "offset")
+
+
+def _q(tag):
+    prefix, local = tag.split(":")
+    return f"{{{NS[prefix]}}}{local}"
+
+
+def _sub(parent, tag, **attributes):
+    return ET.SubElement(parent, _q(tag), {k: str(v) for k, v in attributes.items()})
+
+
+def write_ssp(system, path):
+    """Write `system` as the SSP archive `path` with its FMUs; return the path."""
+    path = Path(path)
+    plan = make_plan(system)
+    sources = {name: f"resources/{file}" for name, file in fmu_files(plan).items()}
+    root = ET.Element(_q("ssd:SystemStructureDescription"), version="1.0", name=path.stem,
+                      generationTool="qauv-fmi")
+    ssd_system = _sub(root, "ssd:System", name=path.stem)
+    elements = _sub(ssd_system, "ssd:Elements")
+    for instance in plan.instances:
+        _component(elements, instance, sources[instance.name])
+    links = _sub(ssd_system, "ssd:Connections")
+    for c in plan.connections:
+        _sub(links, "ssd:Connection", startElement=c.source, startConnector=c.source_variable,
+             endElement=c.target, endConnector=c.target_variable)
+    _units(root, plan.instances)
+    _experiment(root, plan, system)
+    ET.indent(root)
+    with replacing(path) as scratch, zipfile.ZipFile(scratch, "w", zipfile.ZIP_DEFLATED) as archive:
+        archive.writestr(SSD_NAME, ET.tostring(root, encoding="UTF-8", xml_declaration=True))
+        for instance in plan.instances:
+            if sources[instance.name] not in archive.namelist():
+                archive.write(instance.fmu, sources[instance.name])
+    return path
+
+
+def _component(elements, instance, source):
+    element = _sub(elements, "ssd:Component", name=instance.name, source=source,
+                   type="application/x-fmu-sharedlibrary", implementation="CoSimulation")
+    connectors = _sub(element, "ssd:Connectors")
+    for v in instance.model.modelVariables:
+        if v.causality in _KINDS:
+            _typed(_sub(connectors, "ssd:Connector", name=v.name, kind=v.causality), "ssc", v.type, v.unit)
+    if instance.parameters:
+        binding = _sub(_sub(element, "ssd:ParameterBindings"), "ssd:ParameterBinding")
+        parameter_set = _sub(_sub(binding, "ssd:ParameterValues"), "ssv:ParameterSet",
+                             version="1.0", name=instance.name)
+        parameters = _sub(parameter_set, "ssv:Parameters")
+        for v, value in instance.parameters:
+            _typed(_sub(parameters, "ssv:Parameter", name=v.name), "ssv", v.type, v.unit, value=literal(value))
+
+
+def _typed(parent, prefix, kind, unit, **attributes):
+    """The type element (ssc:Real, ssv:Integer, ...) of a connector or parameter."""
+    if kind == "Real" and unit:
+        attributes["unit"] = unit
+    _sub(parent, f"{prefix}:{kind}", **attributes)
+
+
+def _units(root, instances):
+    units = {}
+    for instance in instances:
+        for unit in instance.model.unitDefinitions:
+            units.setdefault(unit.name, unit)
+    if units:
+        node = _sub(root, "ssd:Units")
+        for unit in units.values():
+            base = {k: getattr(unit.baseUnit, k) for k in _BASE_UNIT}
+            _sub(_sub(node, "ssc:Unit", name=unit.name), "ssc:BaseUnit",
+                 **{k: value for k, value in base.items() if value != (1.0 if k == "factor" else 0)})
+
+
+def _experiment(root, plan, system):
+    """Start and stop time; the step for libcosim; coupling, and order and record when the system gives them."""
+    experiment = _sub(root, "ssd:DefaultExperiment", startTime=repr(plan.start_time), stopTime=repr(plan.stop_time))
+    annotations = _sub(experiment, "ssd:Annotations")
+    osp = _sub(annotations, "ssc:Annotation", type=OSP_ANNOTATION)
+    _sub(_sub(osp, "osp:Algorithm"), "osp:FixedStepAlgorithm", baseStepSize=repr(plan.step))
+    master = {"coupling": plan.coupling}
+    for key in ("order", "record"):
+        if getattr(system, key) is not None:
+            master[key] = " ".join(getattr(system, key))
+    _sub(_sub(annotations, "ssc:Annotation", type=MASTER_ANNOTATION), "qauv:Master", **master)
+
+
+def read_ssp(path, unpack_dir=None):
+    """The System of SSP archive `path`, its FMUs unpacked into `unpack_dir` (default: a temporary folder).
+
+    Supports what write_ssp writes and the like: FMU components of one system,
+    component-level inline or .ssv parameter values, connections without transformations.
+    The system is checked against its FMUs as the master checks it; ConfigurationError
+    names the file and the element, connector or parameter at fault.
+    """
+    path = Path(path)
+    try:
+        return _read(path, unpack_dir)
+    except ConfigurationError as error:
+        raise ConfigurationError(f"{path}: {error}") from None
+
+
+def _read(path, unpack_dir):
+    from fmpy.ssp.ssd import Component as SSDComponent, read_ssd
+
+    if not path.is_file():
+        raise ConfigurationError("no such file")
+    if not zipfile.is_zipfile(path):
+        raise ConfigurationError(f"not an SSP archive (a zip file with {SSD_NAME})")
+    with zipfile.ZipFile(path) as archive:
+        names = set(archive.namelist())
+        if SSD_NAME not in names:
+            raise ConfigurationError(f"the archive has no {SSD_NAME}")
+        try:
+            ssd = read_ssd(str(path))
+        except Exception as error:  # fmpy raises a bare Exception listing the schema violations
+            raise ConfigurationError(" ".join(str(error).split())) from None
+        root = ET.fromstring(archive.read(SSD_NAME))
+        if ssd.system.parameterBindings or ssd.system.connectors:
+            raise ConfigurationError("system-level connectors and parameter bindings are not supported")
+        unpack_dir = Path(unpack_dir) if unpack_dir is not None else _temporary_folder()
+        components = []
+        for element in ssd.system.elements:
+            if not isinstance(element, SSDComponent):
+                raise ConfigurationError(f"element {element.name!r} is not an FMU component "
+                                         "(nested systems and signal dictionaries are not supported)")
+            if element.source not in names:
+                raise ConfigurationError(f"component {element.name!r}: FMU {element.source!r} is not in the archive")
+            components.append(Component(element.name, Path(archive.extract(element.source, unpack_dir)),
+                                        _parameters(element)))
+    links = [_connection(c, ssd.system.elements) for c in ssd.system.connections]
+    system = System(components, links, **_experiment_of(root))
+    make_plan(system)  # the FMUs' variables, types and causalities as the master checks them
+    return system
+
+
+def _temporary_folder():
+    folder = tempfile.mkdtemp(prefix="qauv_ssp_")
+    atexit.register(shutil.rmtree, folder, ignore_errors=True)
+    return Path(folder)
+
+
+def _parameters(element):
+    """{name: value} of the component's parameter bindings, each value of the type the ssv gives."""
+    values = {}
+    for binding in element.parameterBindings:
+        if binding.parameterMapping:
+            raise ConfigurationError(f"component {element.name!r}: parameter mappings are not supported")
+        prefix = binding.prefix or ""
+        for p in (p for parameter_set in binding.parameterValues for p in parameter_set.parameters):
+            if not p.name.startswith(prefix):
+                raise ConfigurationError(f"component {element.name!r}: parameter {p.name!r} does not start "
+                                         f"with the binding's prefix {prefix!r}")
+            name = p.name[len(prefix):]
+            values[name] = parse_literal(p.type, p.value, f"parameter {element.name}.{name}")
+    return values
+
+
+def _connection(c, elements):
+    """The Connection from output to input; an SSP connection's start and end do not imply a direction."""
+    what = f"connection {c.startElement}.{c.startConnector} -> {c.endElement}.{c.endConnector}"
+    if c.startElement is None or c.endElement is None:
+        raise ConfigurationError(f"{what}: connections to the system's own connectors are not supported")
+    if getattr(c, "linearTransformation", None) is not None:
+        raise ConfigurationError(f"{what}: transformations are not supported")
+    kinds = {(e.name, k.name): k.kind for e in elements for k in e.connectors}
+    start, end = (c.startElement, c.startConnector), (c.endElement, c.endConnector)
+    for element, connector in (start, end):
+        if (element, connector) not in kinds:
+            raise ConfigurationError(f"{what}: the ssd declares no connector {connector!r} of {element!r}")
+    if kinds[start] == "input" and kinds[end] == "output":
+        start, end = end, start
+    return Connection(*start, *end)
+
+
+def _experiment_of(root):
+    """start_time, stop_time, step, coupling, order, record as far as the ssd gives them."""
+    found = {}
+    experiment = root.find(_q("ssd:DefaultExperiment"))
+    if experiment is None:
+        return found
+    for key, attribute in (("start_time", "startTime"), ("stop_time", "stopTime")):
+        if experiment.get(attribute) is not None:
+            found[key] = parse_literal("Real", experiment.get(attribute), f"DefaultExperiment {attribute}")
+    for annotation in experiment.iter(_q("ssc:Annotation")):
+        if annotation.get("type") == OSP_ANNOTATION:
+            algorithm = annotation.find(f"{_q('osp:Algorithm')}/{_q('osp:FixedStepAlgorithm')}")
+            if algorithm is not None:
+                found["step"] = parse_literal("Real", algorithm.get("baseStepSize"),
+                                              "FixedStepAlgorithm baseStepSize")
+        elif annotation.get("type") == MASTER_ANNOTATION:
+            master = annotation.find(_q("qauv:Master"))
+            if master is not None:
+                found.update({k: master.get(k).split() if k != "coupling" else master.get(k)
+                              for k in ("coupling", "order", "record") if master.get(k) is not None})
+    return found

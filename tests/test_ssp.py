@@ -1,0 +1,153 @@
+"""SSP export and import (issue 6): the archive fmpy reads, the System read back, `qauv run` on it, bad input."""
+import math
+import shutil
+import xml.etree.ElementTree as ET
+import zipfile
+
+import pytest
+from fmpy.ssp.ssd import read_ssd
+
+from cosim.cli import main
+from cosim.plan import make_plan
+from cosim.scenario import paper_system
+from cosim.ssp import NS, SSD_NAME, read_ssp, write_ssp
+
+CONTROLLER = {"controller_type": 2, "use_signum": False, "delta": -0.1}
+
+
+@pytest.fixture(scope="module")
+def system(plant_fmu, controller_fmu):
+    """The paper's closed loop with controller settings of three types, 20 s."""
+    return paper_system(controller=CONTROLLER, fmu_dir=plant_fmu.parent, stop_time=20.0)
+
+
+@pytest.fixture(scope="module")
+def archive(system, tmp_path_factory):
+    return write_ssp(system, tmp_path_factory.mktemp("ssp") / "qauv.ssp")
+
+
+def _ssd(archive):
+    with zipfile.ZipFile(archive) as z:
+        return ET.fromstring(z.read(SSD_NAME))
+
+
+def _q(tag):
+    prefix, local = tag.split(":")
+    return f"{{{NS[prefix]}}}{local}"
+
+
+def test_fmpy_reads_components_connectors_connections_and_parameters(archive):
+    ssd = read_ssd(str(archive))  # validates SystemStructure.ssd against the SSP 1.0 schema
+    elements = {e.name: e for e in ssd.system.elements}
+    assert {n: e.source for n, e in elements.items()} == {"plant": "resources/QAUVPlant.fmu",
+                                                          "controller": "resources/QAUVController.fmu"}
+    kinds = {n: {c.name: c.kind for c in e.connectors} for n, e in elements.items()}
+    assert [kinds["plant"][n] for n in ("F1", "x", "r", "F4_applied", "m", "x_init", "n_substeps")] == \
+        ["input", "output", "output", "output", "parameter", "parameter", "parameter"]
+    assert [kinds["controller"][n] for n in ("psi", "x_d", "F1", "e_x", "delta", "controller_type")] == \
+        ["input", "input", "output", "output", "parameter", "parameter"]
+    links = {(c.startElement, c.startConnector, c.endElement, c.endConnector) for c in ssd.system.connections}
+    states = ("x", "y", "z", "phi", "theta", "psi", "u", "v", "w", "p", "q", "r")
+    assert links == ({("controller", f"F{i}", "plant", f"F{i}") for i in range(1, 5)}
+                     | {("plant", s, "controller", s) for s in states})
+    values = {n: {p.name: (p.type, p.value, p.unit) for b in e.parameterBindings for s in b.parameterValues
+                  for p in s.parameters} for n, e in elements.items()}
+    assert values["plant"] == {"x_init": ("Real", "40.0", "m"), "y_init": ("Real", "0.0", "m"),
+                               "z_init": ("Real", "0.0", "m"), "psi_init": ("Real", repr(math.pi / 2), "rad")}
+    assert values["controller"] == {"controller_type": ("Integer", "2", None),
+                                    "use_signum": ("Boolean", "false", None), "delta": ("Real", "-0.1", "m")}
+
+
+def test_connector_types_units_and_default_experiment(archive):
+    root = _ssd(archive)
+    connectors = {(c.get("name"), k.get("name")): k[0] for c in root.iter(_q("ssd:Component"))
+                  for k in c.iter(_q("ssd:Connector"))}
+    assert (connectors["plant", "x"].tag, connectors["plant", "x"].get("unit")) == (_q("ssc:Real"), "m")
+    assert connectors["plant", "r"].get("unit") == "rad/s"
+    assert connectors["controller", "F1"].get("unit") == "N"
+    assert connectors["plant", "n_substeps"].tag == _q("ssc:Integer")
+    assert connectors["controller", "use_signum"].tag == _q("ssc:Boolean")
+    units = {u.get("name"): u.find(_q("ssc:BaseUnit")).attrib for u in root.iter(_q("ssc:Unit"))}
+    assert units["N"] == {"kg": "1", "m": "1", "s": "-2"} and units["rad/s"] == {"rad": "1", "s": "-1"}
+    experiment = root.find(_q("ssd:DefaultExperiment"))
+    assert (experiment.get("startTime"), experiment.get("stopTime")) == ("0.0", "20.0")
+    assert experiment.find(f".//{_q('osp:FixedStepAlgorithm')}").get("baseStepSize") == "0.01"
+    assert experiment.find(f".//{_q('qauv:Master')}").attrib == {"coupling": "gauss-seidel",
+                                                                 "order": "controller plant"}
+
+
+def test_archive_holds_the_fmus_unchanged(archive, plant_fmu, controller_fmu):
+    with zipfile.ZipFile(archive) as z:
+        assert sorted(z.namelist()) == [SSD_NAME, "resources/QAUVController.fmu", "resources/QAUVPlant.fmu"]
+        assert z.read("resources/QAUVPlant.fmu") == plant_fmu.read_bytes()
+        assert z.read("resources/QAUVController.fmu") == controller_fmu.read_bytes()
+
+
+def test_read_back_is_the_system_written(system, archive, tmp_path):
+    read = read_ssp(archive, tmp_path)
+    assert [(c.name, c.fmu.read_bytes(), c.parameters) for c in read.components] == \
+        [(c.name, c.fmu.read_bytes(), c.parameters) for c in system.components]
+    assert read.connections == make_plan(system).connections
+    assert [getattr(read, k) for k in ("start_time", "stop_time", "step", "coupling", "order", "record")] == \
+        [getattr(system, k) for k in ("start_time", "stop_time", "step", "coupling", "order", "record")]
+
+
+@pytest.fixture
+def workdir(plant_fmu, controller_fmu, tmp_path, monkeypatch):
+    """A working directory whose fmus/ holds the session's FMUs, as `qauv run` expects."""
+    (tmp_path / "fmus").mkdir()
+    for fmu in (plant_fmu, controller_fmu):
+        shutil.copy2(fmu, tmp_path / "fmus" / fmu.name)
+    monkeypatch.chdir(tmp_path)
+    return tmp_path
+
+
+def test_qauv_run_of_the_exported_default_system_gives_the_same_result(workdir):
+    assert main(["export", "--ssp", "qauv.ssp"]) == 0
+    assert main(["run", "--stop-time", "20", "--out", "default"]) == 0
+    assert main(["run", "qauv.ssp", "--stop-time", "20", "--out", "ssp"]) == 0
+    default, ssp = ((workdir / d / "result.csv").read_text() for d in ("default", "ssp"))
+    assert len(default.splitlines()) == 2 + 2001
+    assert ssp == default
+
+
+def _rewrite(archive, target, edit=None, drop=()):
+    """Copy SSP `archive` to `target` with SystemStructure.ssd passed through edit(text) and members dropped."""
+    with zipfile.ZipFile(archive) as src, zipfile.ZipFile(target, "w") as dst:
+        for name in src.namelist():
+            if name == SSD_NAME and edit:
+                dst.writestr(name, edit(src.read(name).decode()))
+            elif name not in drop:
+                dst.writestr(name, src.read(name))
+    return target
+
+
+def _one_line_error(capsys, *expected):
+    err = capsys.readouterr().err.strip()
+    assert len(err.splitlines()) == 1 and all(text in err for text in expected), err
+
+
+def _rename_f3_input(text):
+    return text.replace('name="F3" kind="input"', 'name="F7" kind="input"').replace('endConnector="F3"',
+                                                                                   'endConnector="F7"')
+
+
+@pytest.mark.parametrize("edit, drop, expected", [
+    (None, ("resources/QAUVPlant.fmu",), ("component 'plant'", "FMU 'resources/QAUVPlant.fmu' is not in the archive")),
+    (lambda s: s.replace('name="x_init"', 'name="x_start"'), (), ("plant.x_start", "no variable 'x_start'")),
+    (lambda s: s.replace('endConnector="F3"', 'endConnector="F7"'), (),
+     ("controller.F3 -> plant.F7", "no connector 'F7'")),
+    (_rename_f3_input, (), ("controller.F3 -> plant.F7", "plant has no variable 'F7'")),
+], ids=["missing FMU", "unknown parameter", "undeclared connector", "unknown variable"])
+def test_bad_archive_is_refused_with_one_line(archive, tmp_path, capsys, edit, drop, expected):
+    bad = _rewrite(archive, tmp_path / "bad.ssp", edit, drop)
+    assert main(["run", str(bad)]) == 2
+    _one_line_error(capsys, "qauv run:", str(bad), *expected)
+
+
+def test_export_to_a_path_that_cannot_be_written_is_refused_with_one_line(workdir, capsys):
+    (workdir / "plain_file").write_text("not a folder")
+    target = workdir / "plain_file" / "qauv.ssp"
+    assert main(["export", "--ssp", str(target)]) == 2
+    _one_line_error(capsys, "qauv export:", f"cannot write {target}")
+    assert not target.parent.is_dir()
