@@ -63,6 +63,26 @@ static int load_python(void)
     return 1;
 }
 
+/*
+ * pythonfmu (0.7.0) releases its static interpreter state twice when the
+ * wrapper is unloaded: once by the C++ static destructor, then again in its
+ * ELF destructor finalizePythonInterpreter, which assigns to the destroyed
+ * shared_ptr. The heap is corrupted and the host aborts at exit, now and then
+ * ("corrupted double-linked list"). Calling finalizePythonInterpreter from an
+ * atexit handler registered after the wrapper's static constructors makes it
+ * run first, on a live object; the later calls then find nothing to release.
+ * An atexit handler of a shared library runs when that library is unloaded,
+ * and finalizing there would shut Python down under the host's other FMUs:
+ * this library is pinned (RTLD_NODELETE) so that it runs at process exit only.
+ */
+static void finalize_first(const char *self_path)
+{
+    void (*finalize)(void) = (void (*)(void))dlsym(wrapper, "finalizePythonInterpreter");
+    if (finalize != NULL && dlopen(self_path, RTLD_NOW | RTLD_NOLOAD | RTLD_NODELETE) != NULL) {
+        atexit(finalize);
+    }
+}
+
 static void load_wrapper(void)
 {
     Dl_info self;
@@ -83,7 +103,9 @@ static void load_wrapper(void)
     wrapper = dlopen(path, RTLD_NOW | RTLD_LOCAL);
     if (wrapper == NULL) {
         remember_error("cannot load the pythonfmu wrapper", dlerror());
+        return;
     }
+    finalize_first(self.dli_fname);
 }
 
 __attribute__((constructor)) static void on_load(void)
