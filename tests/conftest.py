@@ -1,5 +1,6 @@
 """Shared fixtures: the FMUs are built once per test session from the sources in this tree."""
 import pytest
+from fmpy import extract
 
 from fmus.build import build_fmu
 
@@ -19,3 +20,15 @@ def plant_fmu(fmu_dir):
 def controller_fmu(fmu_dir):
     """Path of a freshly built QAUVController.fmu."""
     return build_fmu("QAUVController", fmu_dir)
+
+
+@pytest.fixture(scope="session")
+def plant_dir(plant_fmu, tmp_path_factory):
+    """The built QAUVPlant.fmu, extracted."""
+    return extract(plant_fmu, unzipdir=tmp_path_factory.mktemp("plant"))
+
+
+@pytest.fixture(scope="session")
+def controller_dir(controller_fmu, tmp_path_factory):
+    """The built QAUVController.fmu, extracted."""
+    return extract(controller_fmu, unzipdir=tmp_path_factory.mktemp("controller"))

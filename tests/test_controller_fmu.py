@@ -4,7 +4,7 @@ import math
 
 import numpy as np
 import pytest
-from fmpy import extract, read_model_description
+from fmpy import read_model_description
 from fmpy.fmi1 import FMICallException
 from fmpy.validation import validate_fmu
 
@@ -34,11 +34,6 @@ CASES = [
      "alpha": 0.6},
     {"reference": 4, "K_xi_3": 4.0, "sigma": 0.3},
 ]
-
-
-@pytest.fixture(scope="module")
-def controller_dir(controller_fmu, tmp_path_factory):
-    return extract(controller_fmu, unzipdir=tmp_path_factory.mktemp("controller"))
 
 
 @pytest.fixture(scope="module")

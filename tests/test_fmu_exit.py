@@ -9,7 +9,6 @@ import subprocess
 import sys
 
 import pytest
-from fmpy import extract
 
 PROBE = """
 import sys
@@ -30,8 +29,8 @@ for unzipdir in sys.argv[1:]:
 
 
 @pytest.mark.skipif(shutil.which("valgrind") is None, reason="valgrind is not installed")
-def test_no_invalid_memory_access_from_the_fmu_binaries_at_exit(plant_fmu, controller_fmu, tmp_path):
-    dirs = [extract(str(f), unzipdir=str(tmp_path / f.stem)) for f in (plant_fmu, controller_fmu)]
+def test_no_invalid_memory_access_from_the_fmu_binaries_at_exit(plant_dir, controller_dir, tmp_path):
+    dirs = [str(plant_dir), str(controller_dir)]
     probe = tmp_path / "probe.py"
     probe.write_text(PROBE)
     run = subprocess.run(["valgrind", "--num-callers=30", sys.executable, str(probe), *dirs],

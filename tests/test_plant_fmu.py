@@ -6,7 +6,7 @@ import xml.etree.ElementTree as ET
 
 import numpy as np
 import pytest
-from fmpy import extract, read_model_description
+from fmpy import read_model_description
 from fmpy.fmi1 import FMICallException
 from fmpy.validation import validate_fmu
 
@@ -20,11 +20,6 @@ THRUSTS = {"F1": 12.0, "F2": -7.5, "F3": 30.0, "F4": 55.0}  # F4 beyond F_max = 
 #: Initial state and parameters that make every state move.
 PARAMETERS = {"phi_init": 0.1, "theta_init": -0.2, "psi_init": 1.0, "u_init": 0.5, "q_init": 0.3,
               "z_init": 2.0, "m": 42.0, "n_substeps": 2}
-
-
-@pytest.fixture(scope="module")
-def plant_dir(plant_fmu, tmp_path_factory):
-    return extract(plant_fmu, unzipdir=tmp_path_factory.mktemp("plant"))
 
 
 @pytest.fixture(scope="module")
