@@ -1,16 +1,13 @@
-"""Figures of closed-loop results as PNG (matplotlib, Agg), for `qauv run` and the paper's Figs. 6-12.
+"""Figures of closed-loop results as PNG (matplotlib), for `qauv run` and the paper's Figs. 6-12.
 
 Each figure function takes `runs`, a list of (label, Result) drawn one line per
 run, and the path to write; the columns are those of the paper's system
 (instances `plant` and `controller`). NED: z is depth, drawn downwards.
 """
-import matplotlib
+import numpy as np
+from matplotlib.figure import Figure
 
-matplotlib.use("Agg")
-import matplotlib.pyplot as plt  # noqa: E402 (after choosing the backend)
-import numpy as np  # noqa: E402
-
-from .tracking import yaw_error  # noqa: E402
+from .tracking import yaw_error
 
 _DPI = 110
 _STATES = (("phi", "rad"), ("theta", "rad"), ("psi", "rad"))
@@ -20,7 +17,7 @@ _THRUSTS = tuple(f"plant.F{i}_applied" for i in range(1, 5))
 
 def path_figure(runs, path):
     """3-D path of each run and the reference (Fig. 6)."""
-    fig = plt.figure(figsize=(7, 6))
+    fig = Figure(figsize=(7, 6))
     ax = fig.add_subplot(projection="3d")
     reference = runs[0][1]
     ax.plot(reference["controller.x_ref"], reference["controller.y_ref"], reference["controller.z_ref"],
@@ -108,7 +105,8 @@ def _lines(ax, runs, values, ylabel):
 
 def _grid(n, ncols):
     nrows = -(-n // ncols)
-    fig, axes = plt.subplots(nrows, ncols, figsize=(6 * ncols, 2.6 * nrows), squeeze=False)
+    fig = Figure(figsize=(6 * ncols, 2.6 * nrows))
+    axes = fig.subplots(nrows, ncols, squeeze=False)
     axes = axes.ravel()
     for ax in axes[n:]:
         ax.remove()
@@ -122,7 +120,6 @@ def _column(name):
 def _save(fig, path):
     fig.tight_layout()
     fig.savefig(path, dpi=_DPI)
-    plt.close(fig)
     return path
 
 
