@@ -168,3 +168,28 @@ class Slave:
     def free(self):
         self.fmu.freeInstance()
         _LOGS.pop(self.name, None)
+
+
+def error_messages(slave):
+    """The messages a Slave's FMU logged with status fmi2Error."""
+    return [message for status, message in slave.log if status == 3]
+
+
+def initialization_errors(unzipdir, parameters):
+    """Error messages of an instance with `parameters` that fmi2ExitInitializationMode refuses with fmi2Error.
+
+    Fails (AssertionError) when the call succeeds or returns another status.
+    """
+    from fmpy.fmi1 import FMICallException
+
+    slave = Slave(unzipdir, "invalid", parameters)
+    try:
+        try:
+            slave.initialize()
+        except FMICallException as refused:
+            assert (refused.function, refused.status) == ("fmi2ExitInitializationMode", 3), refused
+        else:
+            raise AssertionError(f"parameters {parameters} were accepted")
+        return error_messages(slave)
+    finally:
+        slave.free()

@@ -11,7 +11,7 @@ from fmpy.validation import validate_fmu
 from controller import OUTPUT_NAMES, ControllerGains, ReferenceParameters, Tracker
 from controller.gains import GAIN_NAMES
 from controller.references import REFERENCE_NAMES
-from fmi_host import Slave, host_binary, run_c_host, run_fmpy
+from fmi_host import Slave, error_messages, host_binary, initialization_errors, run_c_host, run_fmpy
 from plant import PARAMETER_NAMES, PlantSimulator, Vehicle, VehicleParameters
 
 H = 0.01  # s
@@ -39,10 +39,6 @@ CASES = [
 @pytest.fixture(scope="module")
 def md(controller_fmu):
     return read_model_description(controller_fmu)
-
-
-def error_messages(slave):
-    return [message for status, message in slave.log if status == 3]
 
 
 def tracker_for(parameters):
@@ -217,14 +213,8 @@ INVALID_PARAMETERS = [
 
 @pytest.mark.parametrize("name, value", INVALID_PARAMETERS)
 def test_invalid_parameter_is_refused_when_leaving_initialization(controller_dir, name, value):
-    slave = Slave(controller_dir, "invalid", {name: value})
-    try:
-        with pytest.raises(FMICallException) as refused:
-            slave.initialize()
-        assert (refused.value.function, refused.value.status) == ("fmi2ExitInitializationMode", 3)
-        assert any(f"parameter {name} = {value!r}: expected" in m for m in error_messages(slave)), slave.log
-    finally:
-        slave.free()
+    messages = initialization_errors(controller_dir, {name: value})
+    assert any(f"parameter {name} = {value!r}: expected" in m for m in messages), messages
 
 
 @pytest.mark.parametrize("name, value", [("theta", math.nan), ("u", math.inf), ("x_d_dot", -math.inf)])

@@ -10,7 +10,7 @@ from fmpy import read_model_description
 from fmpy.fmi1 import FMICallException
 from fmpy.validation import validate_fmu
 
-from fmi_host import Slave, host_binary, run_c_host, run_fmpy
+from fmi_host import Slave, error_messages, host_binary, initialization_errors, run_c_host, run_fmpy
 
 H = 0.01  # s, communication step
 STATES = ("x", "y", "z", "phi", "theta", "psi", "u", "v", "w", "p", "q", "r")
@@ -201,10 +201,6 @@ def test_instances_in_one_process_are_independent(plant_dir):
 
 # --- bad input -----------------------------------------------------------------------------------
 
-def error_messages(slave):
-    return [message for status, message in slave.log if status == 3]
-
-
 @pytest.mark.parametrize("name, value", [("F1", math.nan), ("F2", math.inf), ("F4", -math.inf)])
 def test_non_finite_input_is_refused_and_the_state_kept(plant_dir, name, value):
     slave, reference = started(plant_dir, "bad"), started(plant_dir, "reference")
@@ -237,14 +233,8 @@ INVALID_PARAMETERS = [
 
 @pytest.mark.parametrize("name, value", INVALID_PARAMETERS)
 def test_invalid_parameter_is_refused_when_leaving_initialization(plant_dir, name, value):
-    slave = Slave(plant_dir, "invalid", {name: value})
-    try:
-        with pytest.raises(FMICallException) as refused:
-            slave.initialize()
-        assert (refused.value.function, refused.value.status) == ("fmi2ExitInitializationMode", 3)
-        assert any(f"{name} = {value!r}" in m for m in error_messages(slave)), slave.log
-    finally:
-        slave.free()
+    messages = initialization_errors(plant_dir, {name: value})
+    assert any(f"{name} = {value!r}" in m for m in messages), messages
 
 
 def test_refused_initializations_leave_the_process_sound(plant_dir):
