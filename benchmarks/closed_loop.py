@@ -20,10 +20,10 @@ import time
 from collections import Counter
 from pathlib import Path
 
-from cosim.in_process import closed_loop
-from cosim.master import run_system
-from cosim.prebuild import build_stale
-from cosim.scenario import INITIAL_STATE, paper_system
+from qauv.cosim.studies.in_process import closed_loop
+from qauv.cosim.engine.master import run_system
+from qauv.cosim.studies.prebuild import build_stale
+from qauv.cosim.studies.scenario import INITIAL_STATE, paper_system
 
 
 def timed(totals):

@@ -6,7 +6,7 @@ runs inside the controller FMU.
 import math
 from dataclasses import dataclass, fields
 
-from plant.parameters import require
+from ..plant.parameters import require
 
 #: The paper's three controllers (spec section 5.4).
 TYPE_DSC = 1  # first-order filters, linear virtual control

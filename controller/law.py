@@ -7,7 +7,7 @@ Standard library only: this module runs inside the controller FMU.
 """
 import math
 
-from plant.kinematics import matTvec
+from ..plant.kinematics import matTvec
 
 
 def hand_position_error(J, position_error, eta1_d_dot, v, q, sg, delta):

@@ -7,7 +7,7 @@ Standard library only: this module runs inside the controller FMU.
 import math
 from dataclasses import dataclass, fields
 
-from plant.parameters import require
+from ..plant.parameters import require
 
 REFERENCE_SPIRAL = 1  # the paper's eq. (52) with the defaults
 REFERENCE_LINE = 2

@@ -35,9 +35,9 @@ Standard library only: this module runs inside the controller FMU.
 import math
 from collections import namedtuple
 
-from plant import THETA_LIMIT, Vehicle, n
-from plant.kinematics import euler_rate_map, rotation
-from plant.thrusters import saturate
+from ..plant import THETA_LIMIT, Vehicle, n
+from ..plant.kinematics import euler_rate_map, rotation
+from ..plant.thrusters import saturate
 
 from . import law
 from .gains import ControllerGains

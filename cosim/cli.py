@@ -9,9 +9,9 @@ import argparse
 import importlib
 import sys
 
-from .errors import ConfigurationError, SimulationError
+from qauv.cosim.errors import ConfigurationError, SimulationError
 
-#: Subcommand names, each the module cosim.commands.<name>.
+#: Subcommand names, each the module qauv.cosim.commands.<name>.
 COMMANDS = ("build", "run", "paper", "linearize", "export")
 
 
@@ -20,7 +20,7 @@ def parser():
                                 "build them, run them, reproduce the paper's results.")
     sub = p.add_subparsers(dest="command", required=True)
     for name in COMMANDS:
-        module = importlib.import_module(f"cosim.commands.{name}")
+        module = importlib.import_module(f"qauv.cosim.commands.{name}")
         command = sub.add_parser(name, help=module.HELP, description=module.__doc__,
                                  formatter_class=argparse.RawDescriptionHelpFormatter)
         module.add_arguments(command)

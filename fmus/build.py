@@ -5,6 +5,8 @@ binaries/linux64/<id>.so is fmus/native/python_loader.c compiled here with the
 system C compiler against this CPython's libpython, with pythonfmu's own
 wrapper beside it, so that the FMU runs in hosts that have no Python.
 """
+import hashlib
+import importlib
 import os
 import shutil
 import subprocess
@@ -16,7 +18,8 @@ from dataclasses import dataclass
 from pathlib import Path
 
 HERE = Path(__file__).resolve().parent
-ROOT = HERE.parent
+#: The qauv package folder: the model packages an FMU carries are its subpackages.
+QAUV = HERE.parent
 
 
 class BuildError(RuntimeError):
@@ -25,27 +28,27 @@ class BuildError(RuntimeError):
 
 @dataclass(frozen=True)
 class SlaveSpec:
-    """What goes into one FMU: the slave script and the packages it imports."""
+    """What goes into one FMU: its slave module (in qauv.fmus.slaves) and the model packages it imports."""
 
-    script: str
+    module: str
     packages: tuple
 
 
 SLAVES = {
-    "QAUVPlant": SlaveSpec("slaves/qauv_plant.py", ("plant",)),
-    "QAUVController": SlaveSpec("slaves/qauv_controller.py", ("plant", "controller")),
+    "QAUVPlant": SlaveSpec("qauv_plant", ("plant",)),
+    "QAUVController": SlaveSpec("qauv_controller", ("plant", "controller")),
 }
-SUPPORT = ("slaves/slave_support.py",)
+SLAVE_FILES = ("__init__.py", "slave_support.py")
 PLATFORM = "linux64"
 
 
 def sources(name):
     """Every file whose change calls for a rebuild of FMU `name`."""
     spec = SLAVES[name]
-    files = [HERE / spec.script, HERE / "native" / "python_loader.c", Path(__file__).resolve(),
-             HERE / "model_description.py", HERE / "units.py"] + [HERE / s for s in SUPPORT]
+    files = [HERE / "slaves" / f"{spec.module}.py", HERE / "native" / "python_loader.c", Path(__file__).resolve(),
+             HERE / "model_description.py", HERE / "units.py"] + [HERE / "slaves" / s for s in SLAVE_FILES]
     for package in spec.packages:
-        files += sorted((ROOT / package).glob("*.py"))
+        files += sorted((QAUV / package).glob("*.py"))
     return files
 
 
@@ -60,48 +63,78 @@ def is_stale(name, out_dir):
 
 def build_fmu(name, out_dir="fmus"):
     """Build FMU `name` (a key of SLAVES) into out_dir; return its path."""
-    from pythonfmu import FmuBuilder
-
     if name not in SLAVES:
         raise BuildError(f"unknown FMU {name!r}: expected one of {sorted(SLAVES)}")
     if not sys.platform.startswith("linux") or sys.maxsize < 2**32:
         raise BuildError(f"platform {sys.platform!r}: the FMU loader is built for {PLATFORM} only")
-    spec = SLAVES[name]
     out_dir = Path(out_dir)
     out_dir.mkdir(parents=True, exist_ok=True)
     with tempfile.TemporaryDirectory(prefix="qauv_build_") as tmp:
         tmp = Path(tmp)
-        staged = _stage_packages(spec.packages, tmp / "packages")
-        script = HERE / spec.script
-        raw = FmuBuilder.build_FMU(script, dest=tmp / f"{name}.raw.fmu",
-                                   project_files=staged + [HERE / s for s in SUPPORT])
+        script, package = _stage(name, tmp / "stage")
+        raw = _pythonfmu_build(script, package, tmp / f"{name}.raw.fmu")
         loader = _compile_loader(name, tmp)
         variables = _slave_variables(name)
         target = out_dir / f"{name}.fmu"
         partial = out_dir / f".{name}.fmu.partial"
-        _repackage(Path(raw), partial, name, loader, variables)
+        _repackage(Path(raw), partial, name, loader, variables, script)
         os.replace(partial, target)
     return target
 
 
-def _stage_packages(packages, dest):
-    """Copy the source packages without byte-code caches."""
-    staged = []
-    for package in packages:
-        target = dest / package
-        shutil.copytree(ROOT / package, target, ignore=shutil.ignore_patterns("__pycache__", "*.pyc"))
-        staged.append(target)
-    return staged
+def _stage(name, dest):
+    """Copy what FMU `name` carries under a package name unique to these sources; return (script, package dir).
+
+    The package, qauv_<hash of the sources>, holds the model packages and the
+    slave modules with their relative imports intact, so the FMU runs the code it
+    carries whatever the host process has imported (the installed qauv, or
+    another FMU's copy). The script is the module pythonfmu loads: it puts the
+    slave module in its own place in sys.modules, so that what pythonfmu's
+    wrapper holds is a module the package keeps alive too.
+    """
+    spec = SLAVES[name]
+    files = {f"{package}/{f.relative_to(QAUV / package)}": f.read_bytes()
+             for package in spec.packages for f in sorted((QAUV / package).glob("*.py"))}
+    files["__init__.py"] = b'"""The model code of one QAUV FMU build, under a name of its own."""\n'
+    files["fmus/__init__.py"] = b""
+    for f in SLAVE_FILES + (f"{spec.module}.py",):
+        files[f"fmus/slaves/{f}"] = (HERE / "slaves" / f).read_bytes()
+    digest = hashlib.sha256()
+    for arc in sorted(files):
+        digest.update(arc.encode() + b"\0" + files[arc] + b"\0")
+    package = dest / f"qauv_{digest.hexdigest()[:16]}"
+    for arc, data in files.items():
+        (package / arc).parent.mkdir(parents=True, exist_ok=True)
+        (package / arc).write_bytes(data)
+    script = dest / f"{package.name}_build.py"
+    script.write_text(f'"""Entry module of {name}: it stands for the slave module of this build\'s own package."""\n'
+                      f"import sys\n\nfrom {package.name}.fmus.slaves import {spec.module}\n"
+                      f"from {package.name}.fmus.slaves.{spec.module} import {name}  # noqa: F401\n\n"
+                      f"sys.modules[__name__] = {spec.module}\n")
+    return script, package
+
+
+def _pythonfmu_build(script, package, dest):
+    """pythonfmu's FMU of `script` with `package` in its resources; sys.path is restored after.
+
+    pythonfmu imports `script` by its module name at build time. The FMU loads
+    it under another name (see `_repackage`): pythonfmu's wrapper keeps the module
+    it loaded, and an FMU of these sources run in this process must not hand
+    its copy to the build.
+    """
+    from pythonfmu import FmuBuilder
+
+    path = list(sys.path)
+    try:
+        return FmuBuilder.build_FMU(script, dest=dest, project_files=[package])
+    finally:
+        sys.path[:] = path
+        sys.modules.pop(script.stem, None)
 
 
 def _slave_variables(name):
     """The VARIABLES declaration of the slave class `name`."""
-    sys.path.insert(0, str(HERE / "slaves"))
-    try:
-        import importlib
-        module = importlib.import_module(Path(SLAVES[name].script).stem)
-    finally:
-        sys.path.pop(0)
+    module = importlib.import_module(f"qauv.fmus.slaves.{SLAVES[name].module}")
     return getattr(module, name).VARIABLES
 
 
@@ -138,11 +171,16 @@ def _compile_loader(name, tmp):
     return out
 
 
-def _repackage(raw, target, name, loader, variables):
-    """Copy pythonfmu's FMU with our model description and binaries; drop untested platforms."""
-    from .model_description import complete
+def _repackage(raw, target, name, loader, variables, script):
+    """Copy pythonfmu's FMU with our model description and binaries; drop untested platforms.
+
+    The entry module `script` is renamed qauv_<hash>_<slave module> (see `_pythonfmu_build`).
+    """
+    from qauv.fmus.model_description import complete
 
     wrapper_arc = f"binaries/{PLATFORM}/{name}.so"
+    entry = script.stem.removesuffix("_build") + "_" + SLAVES[name].module
+    renamed = {f"resources/{script.name}": f"resources/{entry}.py"}
     with zipfile.ZipFile(raw) as src, zipfile.ZipFile(target, "w", zipfile.ZIP_DEFLATED) as dst:
         for item in src.infolist():
             arc = item.filename
@@ -153,7 +191,9 @@ def _repackage(raw, target, name, loader, variables):
             data = src.read(item)
             if arc == "modelDescription.xml":
                 data = complete(data, variables)
-            dst.writestr(arc, data)
+            elif arc == "resources/slavemodule.txt":
+                data = entry.encode()
+            dst.writestr(renamed.get(arc, arc), data)
         dst.write(loader, wrapper_arc)
 
 

@@ -2,7 +2,7 @@
 
 The README's interface tables are this module's output for the built FMUs,
 between the markers `<!-- interface:NAME -->` and `<!-- /interface:NAME -->`;
-`python -m fmus.interface_doc README.md fmus/QAUVPlant.fmu fmus/QAUVController.fmu`
+`python -m qauv.fmus.interface_doc README.md fmus/QAUVPlant.fmu fmus/QAUVController.fmu`
 rewrites them, and a test keeps them in step with the FMUs.
 """
 import re

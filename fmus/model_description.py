@@ -8,7 +8,7 @@ to what the FMUs built here really offer.
 import xml.etree.ElementTree as ET
 from xml.dom.minidom import parseString
 
-from .units import UNITS
+from qauv.fmus.units import UNITS
 
 #: Capability flags of the FMUs built here (FMI 2.0 CoSimulation attributes).
 CAPABILITIES = {

@@ -2,7 +2,7 @@
 import pytest
 from fmpy import extract
 
-from fmus.build import build_fmu
+from qauv.fmus.build import build_fmu
 
 
 @pytest.fixture(scope="session")

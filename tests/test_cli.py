@@ -6,10 +6,10 @@ import shutil
 import numpy as np
 import pytest
 
-from cosim.cli import main
-from cosim.paper import CASES
-from cosim.progress import ProgressBar
-from cosim.results import read_result
+from qauv.cosim.cli import main
+from qauv.cosim.studies.paper import CASES
+from qauv.cosim.progress import ProgressBar
+from qauv.cosim.engine.results import read_result
 
 
 @pytest.fixture

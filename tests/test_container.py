@@ -7,10 +7,10 @@ import pytest
 from fmpy import read_model_description, simulate_fmu
 from fmpy.validation import validate_fmu
 
-from cosim.container import write_container
-from cosim.master import run_system
-from cosim.results import read_result
-from cosim.scenario import paper_system
+from qauv.cosim.formats.container import write_container
+from qauv.cosim.engine.master import run_system
+from qauv.cosim.engine.results import read_result
+from qauv.cosim.studies.scenario import paper_system
 from fmi_host import host_binary, run_c_host, run_fmpy
 
 STOP, H = 60.0, 0.01  # s

@@ -8,11 +8,11 @@ from fmpy import read_model_description
 from fmpy.fmi1 import FMICallException
 from fmpy.validation import validate_fmu
 
-from controller import OUTPUT_NAMES, ControllerGains, ReferenceParameters, Tracker
-from controller.gains import GAIN_NAMES
-from controller.references import REFERENCE_NAMES
+from qauv.controller import OUTPUT_NAMES, ControllerGains, ReferenceParameters, Tracker
+from qauv.controller.gains import GAIN_NAMES
+from qauv.controller.references import REFERENCE_NAMES
 from fmi_host import Slave, error_messages, host_binary, initialization_errors, run_c_host, run_fmpy
-from plant import PARAMETER_NAMES, PlantSimulator, Vehicle, VehicleParameters
+from qauv.plant import PARAMETER_NAMES, PlantSimulator, Vehicle, VehicleParameters
 
 H = 0.01  # s
 STATES = ("x", "y", "z", "phi", "theta", "psi", "u", "v", "w", "p", "q", "r")

@@ -10,12 +10,12 @@ import math
 import numpy as np
 import pytest
 
-from controller import OUTPUT_NAMES, ControllerGains, ReferenceParameters, Tracker
-from controller import law
-from controller.references import REFERENCE_CIRCLE, REFERENCE_EXTERNAL, REFERENCE_LINE
-from plant import Vehicle, VehicleParameters, n
-from plant.kinematics import J1, J2
-from plant.parameters import ParameterError
+from qauv.controller import OUTPUT_NAMES, ControllerGains, ReferenceParameters, Tracker
+from qauv.controller import law
+from qauv.controller.references import REFERENCE_CIRCLE, REFERENCE_EXTERNAL, REFERENCE_LINE
+from qauv.plant import Vehicle, VehicleParameters, n
+from qauv.plant.kinematics import J1, J2
+from qauv.plant.parameters import ParameterError
 
 K1 = np.array([2.0, 3.0, 1.5])  # distinct, so that a swapped axis shows
 SIGNS = [(0.1, True), (-0.1, True), (-0.1, False), (0.3, False)]  # (delta, use_signum)

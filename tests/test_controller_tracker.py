@@ -10,9 +10,9 @@ import math
 import numpy as np
 import pytest
 
-from controller import OUTPUT_NAMES, ControllerGains, Sample, Tracker
-from plant import PlantSimulator, Vehicle, VehicleParameters
-from plant.kinematics import J1, matvec
+from qauv.controller import OUTPUT_NAMES, ControllerGains, Sample, Tracker
+from qauv.plant import PlantSimulator, Vehicle, VehicleParameters
+from qauv.plant.kinematics import J1, matvec
 
 START = (40.0, 0.0, 0.0, 0.0, 0.0, math.pi / 2, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0)  # spec section 6
 FAR = (30.0, -10.0, 5.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0)  # 14 m off, heading away

@@ -10,9 +10,9 @@ import math
 import numpy as np
 import pytest
 
-from plant import STATE_NAMES, VehicleParameters
-from plant import linear as lin
-from plant.analysis import derivative
+from qauv.plant import STATE_NAMES, VehicleParameters
+from qauv.plant import linear as lin
+from qauv.plant.analysis import derivative
 
 P = VehicleParameters()  # Table 1
 m1, m2, m3, m4, m5, m6 = (P.m - P.X_udot, P.m - P.Y_vdot, P.m - P.Z_wdot,

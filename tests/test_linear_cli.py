@@ -4,9 +4,9 @@ import math
 
 import numpy as np
 
-from cosim.cli import main
-from plant import VehicleParameters
-from plant import linear as lin
+from qauv.cosim.cli import main
+from qauv.plant import VehicleParameters
+from qauv.plant import linear as lin
 
 
 def read(out):

@@ -15,8 +15,8 @@ tolerance is what the finite differences leave:
 import numpy as np
 import pytest
 
-from cosim.linearize_fmu import FmuLinearizationError, QAUV_STATES, linearize_fmu
-from plant import linear as lin
+from qauv.cosim.engine.linearize_fmu import FmuLinearizationError, QAUV_STATES, linearize_fmu
+from qauv.plant import linear as lin
 
 H = 0.01  # s, the FMU's default communication step
 

@@ -5,17 +5,17 @@ import math
 import numpy as np
 import pytest
 
-from controller import Tracker
-from cosim.errors import ConfigurationError
-from cosim.in_process import closed_loop
-from cosim.master import CHUNK, run_system
-from cosim.plan import make_plan
-from cosim.results import read_result
-from cosim.scenario import INITIAL_STATE, paper_system
-from cosim.system import Component, System
-from cosim.system_file import load_system
-from plant import STATE_NAMES, STATE_UNITS, PlantSimulator, Vehicle
-from plant.thrusters import saturate
+from qauv.controller import Tracker
+from qauv.cosim.errors import ConfigurationError
+from qauv.cosim.studies.in_process import closed_loop
+from qauv.cosim.engine.master import CHUNK, run_system
+from qauv.cosim.engine.plan import make_plan
+from qauv.cosim.engine.results import read_result
+from qauv.cosim.studies.scenario import INITIAL_STATE, paper_system
+from qauv.cosim.engine.system import Component, System
+from qauv.cosim.formats.system_file import load_system
+from qauv.plant import STATE_NAMES, STATE_UNITS, PlantSimulator, Vehicle
+from qauv.plant.thrusters import saturate
 
 
 @pytest.fixture(scope="module")

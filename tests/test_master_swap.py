@@ -15,12 +15,12 @@ import numpy as np
 import pytest
 from fmpy.validation import validate_fmu
 
-from cosim.cli import main
-from cosim.master import run_system
-from cosim.results import read_result
-from cosim.system import Component, Connection, System
-from cosim.tracking import after_transient, tracking
-from plant import Vehicle
+from qauv.cosim.cli import main
+from qauv.cosim.engine.master import run_system
+from qauv.cosim.engine.results import read_result
+from qauv.cosim.engine.system import Component, Connection, System
+from qauv.cosim.studies.tracking import after_transient, tracking
+from qauv.plant import Vehicle
 
 SOURCES = Path(__file__).parent / "fmus"
 

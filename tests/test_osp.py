@@ -6,14 +6,14 @@ import xml.etree.ElementTree as ET
 import numpy as np
 import pytest
 
-from cosim.cli import main
-from cosim.libcosim import run_libcosim
-from cosim.master import run_system
-from cosim.osp import FILE_NAME, NAMESPACE, read_osp, write_osp
-from cosim.plan import make_plan
-from cosim.results import read_result
-from cosim.scenario import paper_system
-from cosim.ssp import write_ssp
+from qauv.cosim.cli import main
+from qauv.cosim.engine.libcosim import run_libcosim
+from qauv.cosim.engine.master import run_system
+from qauv.cosim.formats.osp import FILE_NAME, NAMESPACE, read_osp, write_osp
+from qauv.cosim.engine.plan import make_plan
+from qauv.cosim.engine.results import read_result
+from qauv.cosim.studies.scenario import paper_system
+from qauv.cosim.formats.ssp import write_ssp
 
 STOP = 60.0  # s of the paper's scenario: the start-up transient and the settled spiral
 STATES = ("x", "y", "z", "phi", "theta", "psi")  # m, m, m, rad, rad, rad

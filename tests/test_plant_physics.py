@@ -10,8 +10,8 @@ import pytest
 from fmpy import extract
 
 from fmi_host import host_binary, run_c_host
-from plant import PlantSimulator, Vehicle, VehicleParameters, generalized_force, state_derivative
-from plant.kinematics import J1, J2
+from qauv.plant import PlantSimulator, Vehicle, VehicleParameters, generalized_force, state_derivative
+from qauv.plant.kinematics import J1, J2
 
 P = VehicleParameters()  # Table 1
 H = 0.01  # s

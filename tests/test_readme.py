@@ -1,7 +1,7 @@
 """The README states what the code does: its interface tables are those of the built FMUs."""
 from pathlib import Path
 
-from fmus.interface_doc import with_tables
+from qauv.fmus.interface_doc import with_tables
 
 README = Path(__file__).resolve().parent.parent / "README.md"
 

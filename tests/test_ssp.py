@@ -7,10 +7,10 @@ import zipfile
 import pytest
 from fmpy.ssp.ssd import read_ssd
 
-from cosim.cli import main
-from cosim.plan import make_plan
-from cosim.scenario import paper_system
-from cosim.ssp import NS, SSD_NAME, read_ssp, write_ssp
+from qauv.cosim.cli import main
+from qauv.cosim.engine.plan import make_plan
+from qauv.cosim.studies.scenario import paper_system
+from qauv.cosim.formats.ssp import NS, SSD_NAME, read_ssp, write_ssp
 
 CONTROLLER = {"controller_type": 2, "use_signum": False, "delta": -0.1}
 

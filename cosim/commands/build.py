@@ -10,7 +10,7 @@ def add_arguments(parser):
 
 
 def run(args):
-    from fmus.build import BuildError, main as build
+    from qauv.fmus.build import BuildError, main as build
 
     try:
         for path in build(args.names, args.out):

@@ -24,13 +24,13 @@ def add_arguments(parser):
 
 
 def run(args):
-    from cosim.commands.run import load
-    from cosim.container import write_container
-    from cosim.errors import ConfigurationError
-    from cosim.osp import write_osp
-    from cosim.prebuild import build_stale
-    from cosim.ssp import write_ssp
-    from fmus.build import BuildError
+    from qauv.cosim.commands.run import load
+    from qauv.cosim.formats.container import write_container
+    from qauv.cosim.errors import ConfigurationError
+    from qauv.cosim.formats.osp import write_osp
+    from qauv.cosim.studies.prebuild import build_stale
+    from qauv.cosim.formats.ssp import write_ssp
+    from qauv.fmus.build import BuildError
 
     targets = [(write, path) for write, path in ((write_ssp, args.ssp), (write_osp, args.osp),
                                                   (write_container, args.container)) if path is not None]

@@ -24,8 +24,8 @@ def add_arguments(parser):
 
 
 def run(args):
-    from cosim.linearize_fmu import FmuLinearizationError, linearize_fmu
-    from plant.linear import TrimError, linearize
+    from qauv.cosim.engine.linearize_fmu import FmuLinearizationError, linearize_fmu
+    from qauv.plant.linear import TrimError, linearize
 
     try:
         model, point = linearize(args.speed, args.depth, args.yaw_rate)
@@ -45,8 +45,8 @@ def run(args):
 
 def summary(linear, point, args):
     """The readable analysis: operating point, thrusts, modes, ranks, uncontrollable directions."""
-    from plant.dynamics import STATE_NAMES, STATE_UNITS
-    from plant import linear as lin
+    from qauv.plant.dynamics import STATE_NAMES, STATE_UNITS
+    from qauv.plant import linear as lin
 
     kind = "steady turn" if args.yaw_rate else "straight cruise"
     source = f"FMU {args.fmu.name}" if args.fmu else "model"
@@ -72,8 +72,8 @@ def summary(linear, point, args):
 
 def write_json(path, linear, point, args, discrete=None):
     """DIR/linear.json: matrices, names, the operating point and its thrusts (SI units)."""
-    from plant.dynamics import STATE_NAMES
-    from plant.linear import INPUT_NAMES
+    from qauv.plant.dynamics import STATE_NAMES
+    from qauv.plant.linear import INPUT_NAMES
 
     data = {"source": str(args.fmu) if args.fmu else "model",
             "operating_point": {"speed": args.speed, "depth": args.depth, "yaw_rate": args.yaw_rate,
@@ -97,7 +97,7 @@ def write_plots(linear, out):
     import matplotlib.pyplot as plt
     import numpy as np
 
-    from plant.linear import transfer_functions
+    from qauv.plant.linear import transfer_functions
 
     tfs = transfer_functions(linear)
     labels = [f"{i} -> {o}" for i, o in tfs]

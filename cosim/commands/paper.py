@@ -21,10 +21,10 @@ def add_arguments(parser):
 
 
 def run(args):
-    from cosim.paper import run_campaign
-    from cosim.prebuild import build_stale
-    from cosim.scenario import paper_system
-    from fmus.build import BuildError
+    from qauv.cosim.studies.paper import run_campaign
+    from qauv.cosim.studies.prebuild import build_stale
+    from qauv.cosim.studies.scenario import paper_system
+    from qauv.fmus.build import BuildError
 
     try:
         build_stale(paper_system())

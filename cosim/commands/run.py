@@ -14,12 +14,12 @@ from pathlib import Path
 
 HELP = "run a system (default: the paper's closed loop); write DIR/result.csv and figures"
 #: System file readers by suffix: (module, function returning a cosim.system.System).
-READERS = {".toml": ("cosim.system_file", "load_system"), ".ssp": ("cosim.ssp", "read_ssp"),
-           ".xml": ("cosim.osp", "read_osp")}
+READERS = {".toml": ("qauv.cosim.formats.system_file", "load_system"), ".ssp": ("qauv.cosim.formats.ssp", "read_ssp"),
+           ".xml": ("qauv.cosim.formats.osp", "read_osp")}
 
 
 def add_arguments(parser):
-    from cosim.plan import COUPLINGS
+    from qauv.cosim.engine.plan import COUPLINGS
 
     parser.add_argument("system", nargs="?", type=Path,
                         help="system file (.toml, .ssp, OSP .xml); default: the paper's closed loop")
@@ -34,11 +34,11 @@ def add_arguments(parser):
 
 
 def run(args):
-    from cosim.master import Master
-    from cosim.plan import make_plan
-    from cosim.prebuild import build_stale
-    from cosim.progress import ProgressBar
-    from fmus.build import BuildError
+    from qauv.cosim.engine.master import Master
+    from qauv.cosim.engine.plan import make_plan
+    from qauv.cosim.studies.prebuild import build_stale
+    from qauv.cosim.progress import ProgressBar
+    from qauv.fmus.build import BuildError
 
     system = load(args.system)
     configure(system, args)
@@ -60,8 +60,8 @@ def run(args):
 
 def load(path):
     """The System of `path` (by suffix, see READERS), or the paper's closed loop for None."""
-    from cosim.errors import ConfigurationError
-    from cosim.scenario import paper_system
+    from qauv.cosim.errors import ConfigurationError
+    from qauv.cosim.studies.scenario import paper_system
 
     if path is None:
         return paper_system()
@@ -84,7 +84,7 @@ def configure(system, args):
 
 def set_parameter(system, text):
     """Apply one INSTANCE.NAME=VALUE; the value is checked against the FMU by the plan."""
-    from cosim.errors import ConfigurationError
+    from qauv.cosim.errors import ConfigurationError
 
     target, equals, value = text.partition("=")
     instance, dot, name = target.partition(".")
@@ -98,10 +98,10 @@ def set_parameter(system, text):
 
 def report(plan, outcome, out):
     """Write the figures and print the summary line; what the result's columns do not allow is skipped."""
-    from cosim.plots import run_figures
-    from cosim.results import read_result
-    from cosim.scenario import thrust_limits
-    from cosim.tracking import tracking
+    from qauv.cosim.studies.plots import run_figures
+    from qauv.cosim.engine.results import read_result
+    from qauv.cosim.studies.scenario import thrust_limits
+    from qauv.cosim.studies.tracking import tracking
 
     result = read_result(outcome.path)
     try:

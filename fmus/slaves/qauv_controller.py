@@ -13,12 +13,12 @@ internal states to t + h. Standard library only.
 """
 from dataclasses import fields
 
-from controller import ControllerGains, ReferenceParameters, Tracker
-from controller.gains import GAIN_DOC
-from controller.references import REFERENCE_PARAMETER_DOC
-from controller.tracker import OUTPUTS
-from plant import PARAMETER_DOC, PARAMETER_NAMES, STATE_DOC, STATE_NAMES, STATE_UNITS, Vehicle, VehicleParameters
-from slave_support import QAUVSlave, Var, real
+from ...controller import ControllerGains, ReferenceParameters, Tracker
+from ...controller.gains import GAIN_DOC
+from ...controller.references import REFERENCE_PARAMETER_DOC
+from ...controller.tracker import OUTPUTS
+from ...plant import PARAMETER_DOC, PARAMETER_NAMES, STATE_DOC, STATE_NAMES, STATE_UNITS, Vehicle, VehicleParameters
+from .slave_support import QAUVSlave, Var, real
 
 _REFERENCE_INPUTS = (("x_d", "m", "north"), ("y_d", "m", "east"), ("z_d", "m", "depth"),
                      ("x_d_dot", "m/s", "north velocity"), ("y_d_dot", "m/s", "east velocity"),

@@ -4,9 +4,9 @@ Inputs F1..F4 (thrust commands, saturated here), outputs the 12 states and the
 applied thrusts, parameters under the paper's symbols. The equations are those
 of the `plant` package, carried inside the FMU. Standard library only.
 """
-from plant import (PARAMETER_DOC, PARAMETER_NAMES, STATE_DOC, STATE_NAMES, STATE_UNITS, PlantSimulator, Vehicle,
+from ...plant import (PARAMETER_DOC, PARAMETER_NAMES, STATE_DOC, STATE_NAMES, STATE_UNITS, PlantSimulator, Vehicle,
                    VehicleParameters)
-from slave_support import QAUVSlave, Var, real
+from .slave_support import QAUVSlave, Var, real
 
 _DEFAULTS = VehicleParameters()
 

@@ -9,7 +9,7 @@ controller first: F_c(t) drives the plant over [t, t + h]. 600 s at 0.01 s.
 import math
 from pathlib import Path
 
-from .system import Component, System
+from qauv.cosim.engine.system import Component, System
 
 #: Where `qauv build`, `qauv run` and `qauv paper` keep the FMUs, relative to the working directory.
 FMU_DIR = Path("fmus")

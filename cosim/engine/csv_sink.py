@@ -1,6 +1,6 @@
-"""Child process of `cosim.results.ResultWriter`: raw float64 rows on stdin -> CSV rows appended to a file.
+"""Child process of `qauv.cosim.engine.results.ResultWriter`: raw float64 rows on stdin -> CSV rows appended to a file.
 
-Usage: python -m cosim.csv_sink PATH WIDTH. Each block read is written and
+Usage: python -m qauv.cosim.engine.csv_sink PATH WIDTH. Each block read is written and
 flushed before the next is read; end of input ends the process. Standard
 library only, so that it starts fast.
 """

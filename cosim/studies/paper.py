@@ -13,11 +13,11 @@ from dataclasses import dataclass, field
 from multiprocessing import get_context
 from pathlib import Path
 
-from .master import Master
-from .plan import make_plan
-from .results import read_result
-from .scenario import FMU_DIR, paper_system, thrust_limits
-from .tracking import tracking
+from qauv.cosim.engine.master import Master
+from qauv.cosim.engine.plan import make_plan
+from qauv.cosim.engine.results import read_result
+from qauv.cosim.studies.scenario import FMU_DIR, paper_system, thrust_limits
+from qauv.cosim.studies.tracking import tracking
 
 #: Controller parameters that summary.csv lists for every run.
 SUMMARY_PARAMETERS = ("controller_type", "ref_omega", "delta", "use_signum", "use_antiwindup")
@@ -69,7 +69,7 @@ def run_case(case, out, stop_time, fmu_dir):
 
 def figures(results, out, limits):
     """Figs. 6-12 from the results by case name; their paths."""
-    from . import plots
+    from qauv.cosim.studies import plots
 
     def runs(cases):
         return [(c.label, results[c.name]) for c in cases]

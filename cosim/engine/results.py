@@ -6,7 +6,7 @@ empty when it declares none), then one row per communication point. Numbers are
 written in Python's shortest round-trip form, so reading them back gives the
 exact values the FMUs produced.
 
-The rows are formatted by a child process (`cosim.csv_sink`) fed with raw
+The rows are formatted by a child process (`qauv.cosim.engine.csv_sink`) fed with raw
 float64 rows through a pipe, so that the master's core is left to the FMUs.
 Every row handed to `ResultWriter.write` is in the file once `close` returns,
 also when the master stops on an error.
@@ -41,7 +41,7 @@ class ResultWriter:
         with open(self.path, "w", newline="") as f:
             csv.writer(f, lineterminator="\n").writerows([names, units])
         self.width = len(names)
-        self.sink = subprocess.Popen([sys.executable, "-m", "cosim.csv_sink", str(self.path), str(self.width)],
+        self.sink = subprocess.Popen([sys.executable, "-m", "qauv.cosim.engine.csv_sink", str(self.path), str(self.width)],
                                      stdin=subprocess.PIPE, stderr=subprocess.PIPE)
         # a pipe that holds a whole chunk lets the master write it without waiting for the formatting
         fcntl.fcntl(self.sink.stdin.fileno(), getattr(fcntl, "F_SETPIPE_SZ", 1031), PIPE_BYTES)

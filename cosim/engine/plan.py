@@ -10,8 +10,8 @@ from pathlib import Path
 
 from fmpy import read_model_description
 
-from .errors import ConfigurationError
-from .system import Connection
+from qauv.cosim.errors import ConfigurationError
+from qauv.cosim.engine.system import Connection
 
 COUPLINGS = ("jacobi", "gauss-seidel")
 #: Variable types the master connects and records (the others can only be parameters).

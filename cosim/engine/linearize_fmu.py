@@ -17,8 +17,8 @@ import control
 import numpy as np
 import scipy.linalg
 
-from plant.dynamics import STATE_NAMES
-from plant.linear import INPUT_NAMES
+from qauv.plant.dynamics import STATE_NAMES
+from qauv.plant.linear import INPUT_NAMES
 
 #: QAUVPlant: each state is output under its own name and initialised by parameter `<name>_init`.
 QAUV_STATES = {n: (n, f"{n}_init") for n in STATE_NAMES}

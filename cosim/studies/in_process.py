@@ -6,8 +6,8 @@ speed floor of the benchmark and as a check of the master, value for value.
 """
 import numpy as np
 
-from controller import ControllerGains, ReferenceParameters, Tracker
-from plant import STATE_NAMES, PlantSimulator, Vehicle
+from qauv.controller import ControllerGains, ReferenceParameters, Tracker
+from qauv.plant import STATE_NAMES, PlantSimulator, Vehicle
 
 
 def closed_loop(initial_state, n_steps, step, gains=None, reference=None, start_time=0.0):

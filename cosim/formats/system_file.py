@@ -20,8 +20,8 @@ refused so that a misspelt one does not pass silently.
 """
 from pathlib import Path
 
-from .errors import ConfigurationError
-from .system import Component, Connection, System
+from qauv.cosim.errors import ConfigurationError
+from qauv.cosim.engine.system import Component, Connection, System
 
 try:
     import tomllib

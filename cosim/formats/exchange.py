@@ -9,7 +9,7 @@ import shutil
 from contextlib import contextmanager
 from pathlib import Path
 
-from .errors import ConfigurationError
+from qauv.cosim.errors import ConfigurationError
 
 #: Python type of each FMI 2.0 scalar type that the exports carry.
 PYTHON_TYPES = {"Real": float, "Integer": int, "Boolean": bool}

@@ -16,10 +16,10 @@ import xml.etree.ElementTree as ET
 import zipfile
 from pathlib import Path
 
-from .errors import ConfigurationError
-from .exchange import fmu_files, literal, parse_literal, replacing
-from .plan import make_plan
-from .system import Component, Connection, System
+from qauv.cosim.errors import ConfigurationError
+from qauv.cosim.formats.exchange import fmu_files, literal, parse_literal, replacing
+from qauv.cosim.engine.plan import make_plan
+from qauv.cosim.engine.system import Component, Connection, System
 
 NS = {
     "ssd": "http://ssp-standard.org/SSP1/SystemStructureDescription",

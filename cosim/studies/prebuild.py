@@ -2,9 +2,9 @@
 import sys
 from pathlib import Path
 
-from fmus.build import SLAVES, build_fmu, is_stale
+from qauv.fmus.build import SLAVES, build_fmu, is_stale
 
-from .scenario import FMU_DIR
+from qauv.cosim.studies.scenario import FMU_DIR
 
 
 def build_stale(system, log=None):

@@ -7,7 +7,7 @@ run, and the path to write; the columns are those of the paper's system
 import numpy as np
 from matplotlib.figure import Figure
 
-from .tracking import yaw_error
+from qauv.cosim.studies.tracking import yaw_error
 
 _DPI = 110
 _STATES = (("phi", "rad"), ("theta", "rad"), ("psi", "rad"))

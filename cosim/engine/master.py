@@ -21,10 +21,10 @@ from ctypes import addressof, c_uint
 import numpy as np
 from fmpy import extract
 
-from .errors import SimulationError
-from .instance import Instance
-from .plan import make_plan
-from .results import ResultWriter, unit_of
+from qauv.cosim.errors import SimulationError
+from qauv.cosim.engine.instance import Instance
+from qauv.cosim.engine.plan import make_plan
+from qauv.cosim.engine.results import ResultWriter, unit_of
 
 #: Communication points per chunk written to the result file.
 CHUNK = 1000

@@ -21,8 +21,8 @@ import uuid
 import zipfile
 from pathlib import Path
 
-from .exchange import fmu_files, literal, replacing
-from .plan import make_plan
+from qauv.cosim.formats.exchange import fmu_files, literal, replacing
+from qauv.cosim.engine.plan import make_plan
 
 PLATFORM = ("x86_64-linux", "linux64", "container_fmu.so")  # fmpy's folder, FMI 2.0 folder, binary
 _CONTAINER_TYPES = {"Real": "Float64", "Integer": "Int32"}

@@ -9,7 +9,7 @@ from pathlib import Path
 
 import numpy as np
 
-from .errors import SimulationError
+from qauv.cosim.errors import SimulationError
 
 NANOSECONDS = 1_000_000_000
 
@@ -27,8 +27,8 @@ def run_libcosim(path, variables, stop_time=None):
     from libcosimpy.CosimObserver import CosimObserver
     from libcosimpy._internal import get_last_error_message
 
-    from .osp import read_osp
-    from .ssp import read_ssp
+    from qauv.cosim.formats.osp import read_osp
+    from qauv.cosim.formats.ssp import read_ssp
 
     path = Path(path)
     system = read_ssp(path) if path.suffix == ".ssp" else read_osp(path)

@@ -16,7 +16,7 @@ from fmpy.fmi2 import (FMU2Slave, fmi2CallbackAllocateMemoryTYPE, fmi2CallbackFr
                        fmi2CallbackFunctions, fmi2CallbackLoggerTYPE, fmi2Error, fmi2Fatal, fmi2Warning)
 from fmpy.logging import addLoggerProxy
 
-from .errors import SimulationError
+from qauv.cosim.errors import SimulationError
 
 STATUS = ("ok", "warning", "discard", "error", "fatal", "pending")
 _LOG_LENGTH = 20
