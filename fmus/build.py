@@ -1,9 +1,12 @@
-"""Build the QAUV FMUs: pythonfmu packaging, a completed model description and a loader binary.
+"""Build the QAUV FMUs: pythonfmu packaging, a completed model description and our FMI binaries.
 
-`build_fmu("QAUVPlant", out_dir)` writes out_dir/QAUVPlant.fmu. The FMU's
-binaries/linux64/<id>.so is fmus/native/python_loader.c compiled here with the
-system C compiler against this CPython's libpython, with pythonfmu's own
-wrapper beside it, so that the FMU runs in hosts that have no Python.
+`build_fmu("QAUVPlant", out_dir)` writes out_dir/QAUVPlant.fmu. pythonfmu's
+builder writes the model description of the slave class and collects the
+resources; the FMU's binaries are this package's own, compiled here with the
+system C compiler: binaries/linux64/<id>.so is fmus/native/loader.c (it loads
+this CPython's libpython when the host has none), <id>.binding.so is
+fmus/native/binding.c (the FMI functions, calling the slave object directly).
+pythonfmu's own wrapper library is not shipped.
 """
 import hashlib
 import importlib
@@ -45,7 +48,7 @@ PLATFORM = "linux64"
 def sources(name):
     """Every file whose change calls for a rebuild of FMU `name`."""
     spec = SLAVES[name]
-    files = [HERE / "slaves" / f"{spec.module}.py", HERE / "native" / "python_loader.c", Path(__file__).resolve(),
+    files = [HERE / "slaves" / f"{spec.module}.py", *sorted((HERE / "native").glob("*.[ch]")), Path(__file__).resolve(),
              HERE / "model_description.py", HERE / "units.py"] + [HERE / "slaves" / s for s in SLAVE_FILES]
     for package in spec.packages:
         files += sorted((QAUV / package).glob("*.py"))
@@ -66,18 +69,17 @@ def build_fmu(name, out_dir="fmus"):
     if name not in SLAVES:
         raise BuildError(f"unknown FMU {name!r}: expected one of {sorted(SLAVES)}")
     if not sys.platform.startswith("linux") or sys.maxsize < 2**32:
-        raise BuildError(f"platform {sys.platform!r}: the FMU loader is built for {PLATFORM} only")
+        raise BuildError(f"platform {sys.platform!r}: the FMU binaries are built for {PLATFORM} only")
     out_dir = Path(out_dir)
     out_dir.mkdir(parents=True, exist_ok=True)
     with tempfile.TemporaryDirectory(prefix="qauv_build_") as tmp:
         tmp = Path(tmp)
         script, package = _stage(name, tmp / "stage")
         raw = _pythonfmu_build(script, package, tmp / f"{name}.raw.fmu")
-        loader = _compile_loader(name, tmp)
-        variables = _slave_variables(name)
+        binaries = _compile_binaries(name, package.name, tmp)
         target = out_dir / f"{name}.fmu"
         partial = out_dir / f".{name}.fmu.partial"
-        _repackage(Path(raw), partial, name, loader, variables, script)
+        _repackage(Path(raw), partial, _slave_variables(name), binaries, drop={f"resources/{script.name}"})
         os.replace(partial, target)
     return target
 
@@ -88,9 +90,8 @@ def _stage(name, dest):
     The package, qauv_<hash of the sources>, holds the model packages and the
     slave modules with their relative imports intact, so the FMU runs the code it
     carries whatever the host process has imported (the installed qauv, or
-    another FMU's copy). The script is the module pythonfmu loads: it puts the
-    slave module in its own place in sys.modules, so that what pythonfmu's
-    wrapper holds is a module the package keeps alive too.
+    another FMU's copy). The script is what pythonfmu's builder imports to write
+    the model description; the FMU does not carry it.
     """
     spec = SLAVES[name]
     files = {f"{package}/{f.relative_to(QAUV / package)}": f.read_bytes()
@@ -107,29 +108,22 @@ def _stage(name, dest):
         (package / arc).parent.mkdir(parents=True, exist_ok=True)
         (package / arc).write_bytes(data)
     script = dest / f"{package.name}_build.py"
-    script.write_text(f'"""Entry module of {name}: it stands for the slave module of this build\'s own package."""\n'
-                      f"import sys\n\nfrom {package.name}.fmus.slaves import {spec.module}\n"
-                      f"from {package.name}.fmus.slaves.{spec.module} import {name}  # noqa: F401\n\n"
-                      f"sys.modules[__name__] = {spec.module}\n")
+    script.write_text(f"from {package.name}.fmus.slaves.{spec.module} import {name}  # noqa: F401\n")
     return script, package
 
 
 def _pythonfmu_build(script, package, dest):
-    """pythonfmu's FMU of `script` with `package` in its resources; sys.path is restored after.
-
-    pythonfmu imports `script` by its module name at build time. The FMU loads
-    it under another name (see `_repackage`): pythonfmu's wrapper keeps the module
-    it loaded, and an FMU of these sources run in this process must not hand
-    its copy to the build.
-    """
+    """pythonfmu's FMU of `script` with `package` in its resources; sys.path and sys.modules restored after."""
     from pythonfmu import FmuBuilder
 
-    path = list(sys.path)
+    path, modules = list(sys.path), set(sys.modules)
     try:
         return FmuBuilder.build_FMU(script, dest=dest, project_files=[package])
     finally:
         sys.path[:] = path
-        sys.modules.pop(script.stem, None)
+        for module in set(sys.modules) - modules:
+            if module.startswith(package.name):
+                del sys.modules[module]
 
 
 def _slave_variables(name):
@@ -149,52 +143,52 @@ def libpython_path():
     return path
 
 
-def _wrapper_name(name):
-    return f"{name}.pythonfmu.so"
+def binding_name(name):
+    """File name of the binding library beside the FMU's loader binaries/<platform>/<name>.so."""
+    return f"{name}.binding.so"
 
 
-def _compile_loader(name, tmp):
+def _compile_binaries(name, package, tmp):
+    """{archive name: file} of the loader (no CPython references) and the binding (CPython's C API)."""
     import fmpy
 
     compiler = os.environ.get("CC", "cc")
     if shutil.which(compiler) is None:
-        raise BuildError(f"C compiler {compiler!r} not found: install gcc (or set CC) to build the FMU loader")
-    out = tmp / f"{name}.so"
-    command = [compiler, "-shared", "-fPIC", "-O2", "-fvisibility=hidden",
-               f"-I{Path(fmpy.__file__).parent / 'c-code'}",
-               f'-DPYTHONFMU_LIBPYTHON="{libpython_path()}"',
-               f'-DPYTHONFMU_WRAPPER="{_wrapper_name(name)}"',
-               str(HERE / "native" / "python_loader.c"), "-o", str(out), "-ldl", "-pthread"]
+        raise BuildError(f"C compiler {compiler!r} not found: install gcc (or set CC) to build the FMU binaries")
+    native = HERE / "native"
+    common = [compiler, "-shared", "-fPIC", "-O2", "-fvisibility=hidden", "-Wall", "-Werror",
+              f"-I{Path(fmpy.__file__).parent / 'c-code'}", f"-I{native}"]
+    loader, binding = tmp / f"{name}.so", tmp / binding_name(name)
+    _compile(common + [f'-DQAUV_LIBPYTHON="{libpython_path()}"',
+                       f'-DQAUV_LIBPYTHON_SONAME="{sysconfig.get_config_var("INSTSONAME")}"',
+                       f'-DQAUV_BINDING="{binding_name(name)}"', str(native / "loader.c"),
+                       "-o", str(loader), "-ldl"])
+    _compile(common + [f"-I{sysconfig.get_paths()['include']}", f'-DQAUV_PACKAGE="{package}"',
+                       f'-DQAUV_MODULE="fmus.slaves.{SLAVES[name].module}"', f'-DQAUV_CLASS="{name}"',
+                       str(native / "binding.c"), "-o", str(binding), "-pthread"])
+    return {f"binaries/{PLATFORM}/{loader.name}": loader, f"binaries/{PLATFORM}/{binding.name}": binding}
+
+
+def _compile(command):
     result = subprocess.run(command, capture_output=True, text=True)
     if result.returncode != 0:
-        raise BuildError(f"compiling the FMU loader failed:\n{' '.join(command)}\n{result.stderr}")
-    return out
+        raise BuildError(f"compiling an FMU binary failed:\n{' '.join(command)}\n{result.stderr}")
 
 
-def _repackage(raw, target, name, loader, variables, script):
-    """Copy pythonfmu's FMU with our model description and binaries; drop untested platforms.
-
-    The entry module `script` is renamed qauv_<hash>_<slave module> (see `_pythonfmu_build`).
-    """
+def _repackage(raw, target, variables, binaries, drop):
+    """Copy pythonfmu's FMU with our model description and binaries, without pythonfmu's wrapper or `drop`."""
     from qauv.fmus.model_description import complete
 
-    wrapper_arc = f"binaries/{PLATFORM}/{name}.so"
-    entry = script.stem.removesuffix("_build") + "_" + SLAVES[name].module
-    renamed = {f"resources/{script.name}": f"resources/{entry}.py"}
+    drop = set(drop) | {"resources/slavemodule.txt"}
     with zipfile.ZipFile(raw) as src, zipfile.ZipFile(target, "w", zipfile.ZIP_DEFLATED) as dst:
         for item in src.infolist():
             arc = item.filename
-            if arc.startswith("binaries/"):
-                if arc == wrapper_arc:
-                    dst.writestr(f"binaries/{PLATFORM}/{_wrapper_name(name)}", src.read(item))
+            if arc.startswith("binaries/") or arc in drop:
                 continue
             data = src.read(item)
-            if arc == "modelDescription.xml":
-                data = complete(data, variables)
-            elif arc == "resources/slavemodule.txt":
-                data = entry.encode()
-            dst.writestr(renamed.get(arc, arc), data)
-        dst.write(loader, wrapper_arc)
+            dst.writestr(arc, complete(data, variables) if arc == "modelDescription.xml" else data)
+        for arc, path in binaries.items():
+            dst.write(path, arc)
 
 
 def main(names=None, out_dir="fmus"):

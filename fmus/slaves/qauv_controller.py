@@ -47,11 +47,8 @@ class QAUVController(QAUVSlave):
     _outputs = (0.0,) * len(OUTPUTS)  # held outputs; zero until exitInitializationMode
     _start_time = 0.0
 
-    def output_getters(self):
-        return {name: self._output_getter(i) for i, (name, _, _) in enumerate(OUTPUTS)}
-
-    def _output_getter(self, i):
-        return lambda: self._outputs[i]
+    def output_values(self):
+        return self._outputs
 
     def setup_experiment(self, start_time, stop_time, tolerance):
         self._start_time = start_time

@@ -28,17 +28,10 @@ class QAUVPlant(QAUVSlave):
         + (Var("n_substeps", int, "parameter", "", "RK4 steps per communication step (>= 1)", 1),)
     )
 
-    def output_getters(self):
-        getters = {n: self._state_getter(i, n) for i, n in enumerate(STATE_NAMES)}
-        getters.update({f"F{i + 1}_applied": self._thrust_getter(i) for i in range(4)})
-        return getters
-
-    def _state_getter(self, i, name):
-        initial = f"{name}_init"
-        return lambda: self.sim.state[i] if self.started else getattr(self, initial)
-
-    def _thrust_getter(self, i):
-        return lambda: self.sim.F_applied[i] if self.started else 0.0
+    def output_values(self):
+        if self.started:
+            return self.sim.state + self.sim.F_applied
+        return tuple([getattr(self, f"{n}_init") for n in STATE_NAMES]) + (0.0,) * 4
 
     def start(self):
         values = self.parameters()

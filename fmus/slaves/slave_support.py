@@ -1,14 +1,24 @@
-"""What the QAUV FMU slaves share: declared interface, error reporting, FMU state.
+"""What the QAUV FMU slaves share: declared interface, the binding's value table, errors, FMU state.
 
 Runs inside the FMUs, so it uses only the standard library and the copy of
-pythonfmu that every pythonfmu FMU carries.
+pythonfmu that every FMU carries (its `Fmi2Slave` API; the FMU's own binding,
+fmus/native/binding.c, calls the slave, not pythonfmu's wrapper).
 
-Error convention (see fmus/native/python_loader.c): a refused call logs the
-reason with status error and keeps the state, and the FMU's loader reports it
-as fmi2Error; doStep also returns False. Nothing raises into pythonfmu: it
-turns an exception into fmi2Fatal and frees the slave's Python objects twice.
+Values. Every Real variable lives in one `array('d')`, `self.reals`: the
+outputs first, in declaration order, then the inputs and parameters. The
+binding reads and writes it directly for fmi2GetReal/fmi2SetReal, so a slave
+must keep the output slots current: `publish()` writes `output_values()` into
+them after initialization, each step and a restored FMU state, and whenever
+the binding finds them stale before the first step. A Real variable is also
+an attribute of the slave under its FMI name (a property on that slot);
+Integer and Boolean variables are plain attributes.
+
+Errors. A refused call logs the reason with status error and keeps the
+state; the binding returns fmi2Error for it (doStep also returns False).
+Nothing raises into the binding: an exception is logged as an internal error.
 """
 import math
+from array import array
 from collections import namedtuple
 from functools import partial
 
@@ -20,7 +30,8 @@ from pythonfmu.enums import Fmi2Status
 Var = namedtuple("Var", "name type causality unit description start")
 
 _KINDS = {float: Real, int: Integer, bool: Boolean}
-#: What a refused fmi2Get<kind> returns: pythonfmu reads one value per value reference.
+_KIND_NAMES = {kind.__name__: kind for kind in _KINDS.values()}
+#: What a refused fmi2Get<kind> returns: one value per value reference.
 _FILLER = {Real: math.nan, Integer: 0, Boolean: False}
 _VARIABILITY = {"parameter": Fmi2Variability.fixed, "input": Fmi2Variability.continuous,
                 "output": Fmi2Variability.continuous}
@@ -33,44 +44,76 @@ def real(name, causality, unit, description, start=0.0):
     return Var(name, float, causality, unit, description, float(start))
 
 
-class QAUVSlave(Fmi2Slave):
-    """A pythonfmu slave whose interface is the class attribute VARIABLES.
+def _slot_property(slot):
+    """The attribute of a Real variable: its slot in `reals`."""
+    return property(lambda self: self.reals[slot], lambda self, value: self.reals.__setitem__(slot, value))
 
-    Parameters and inputs are attributes of the instance under their FMI names;
-    outputs are read through `output_getters()`, defined by the subclass.
-    Until exitInitializationMode the outputs show what the parameters imply.
-    Subclasses implement `start()` (build the model from the parameters),
-    optionally `initialize()` (outputs from the inputs at exitInitializationMode),
-    `step(t, h)` (may raise ValueError: the step is refused and the state kept)
-    and `snapshot()`/`restore()` of their internal state.
+
+class QAUVSlave(Fmi2Slave):
+    """A slave whose interface is the class attribute VARIABLES.
+
+    Subclasses implement `output_values()` (the outputs in declaration order;
+    until exitInitializationMode what the parameters imply), `start()` (build
+    the model from the parameters), optionally `initialize()` (outputs from the
+    inputs at exitInitializationMode), `step(t, h)` (may raise ValueError: the
+    step is refused and the state kept) and `snapshot()`/`restore()` of their
+    internal state.
     """
 
     VARIABLES = ()
     default_experiment = PAPER_EXPERIMENT
 
+    def __init_subclass__(cls, **kwargs):
+        super().__init_subclass__(**kwargs)
+        reals = [v for v in cls.VARIABLES if v.type is float]
+        cls._REAL_ORDER = tuple([v for v in reals if v.causality == "output"]
+                                + [v for v in reals if v.causality != "output"])
+        cls._N_OUTPUTS = sum(v.causality == "output" for v in reals)
+        inputs = [v.name for v in cls.VARIABLES if v.causality == "input"]
+        cls._INPUT_SLOTS = tuple(i for i, v in enumerate(cls._REAL_ORDER) if v.name in inputs)
+        for slot, var in enumerate(cls._REAL_ORDER):
+            setattr(cls, var.name, _slot_property(slot))
+
     def __init__(self, **kwargs):
         super().__init__(**kwargs)
-        outputs = self.output_getters()
+        self.reals = array("d", [0.0 if v.causality == "output" else v.start for v in self._REAL_ORDER])
+        slot = {v.name: i for i, v in enumerate(self._REAL_ORDER)}
         for var in self.VARIABLES:
-            if var.causality != "output":
+            if var.type is not float:
                 setattr(self, var.name, var.start)
-            getter = outputs.get(var.name)
+            getter = (partial(self.reals.__getitem__, slot[var.name]) if var.type is float
+                      else partial(getattr, self, var.name))
             self.register_variable(_KINDS[var.type](
                 var.name, causality=getattr(Fmi2Causality, var.causality),
                 variability=_VARIABILITY[var.causality], description=var.description,
                 start=None if var.causality == "output" else var.start, getter=getter))
-        self._inputs = tuple(v.name for v in self.VARIABLES if v.causality == "input")
         self._getters = {kind: {} for kind in _FILLER}
         self._setters = {kind: {} for kind in _FILLER}
+        self._slots = {}
         for vr, var in self.vars.items():
             self._getters[type(var)][vr] = var.getter
             if var.causality != Fmi2Causality.output:
                 self._setters[type(var)][vr] = partial(setattr, self, var.name)
+            if isinstance(var, Real):
+                self._slots[vr] = slot[var.name]
         self.started = False
+        self.publish()
 
-    def output_getters(self):
-        """{output name: function returning its value}."""
+    def output_values(self):
+        """The outputs in declaration order (floats)."""
         raise NotImplementedError
+
+    def publish(self):
+        """Write `output_values()` into the output slots of `reals`."""
+        try:
+            self.reals[:self._N_OUTPUTS] = array("d", self.output_values())
+        except Exception as error:  # noqa: BLE001 (nothing may raise into the binding)
+            self.log(f"{self.instance_name}: outputs: {_reason(error)}", Fmi2Status.error)
+
+    def binding_table(self):
+        """(reals, [(value reference, slot, settable)]) of every Real variable, for the FMU's binding."""
+        return self.reals, [(vr, slot, self.vars[vr].causality != Fmi2Causality.output)
+                            for vr, slot in self._slots.items()]
 
     def parameters(self):
         """{parameter name: value} as set by the importer."""
@@ -81,10 +124,13 @@ class QAUVSlave(Fmi2Slave):
 
     def check_inputs(self, time):
         """Raise ValueError naming the first input that is NaN or infinite."""
-        for name in self._inputs:
-            value = getattr(self, name)
-            if not math.isfinite(value):
-                raise ValueError(f"input {name} = {value!r} at t = {time!r} s: expected a finite number")
+        reals = self.reals
+        if math.isfinite(sum([reals[i] for i in self._INPUT_SLOTS])):  # NaN and inf propagate
+            return
+        for i in self._INPUT_SLOTS:
+            if not math.isfinite(reals[i]):
+                raise ValueError(f"input {self._REAL_ORDER[i].name} = {reals[i]!r} at t = {time!r} s: "
+                                 "expected a finite number")
 
     def exit_initialization_mode(self):
         try:
@@ -93,10 +139,11 @@ class QAUVSlave(Fmi2Slave):
                     raise ValueError(f"parameter {name} = {value!r}: expected a finite number")
             self.start()
             self.initialize()
-        except Exception as error:  # noqa: BLE001 (nothing may raise into pythonfmu)
+        except Exception as error:  # noqa: BLE001 (nothing may raise into the binding)
             self.log(f"{self.instance_name}: {_reason(error)}", Fmi2Status.error)
             return
         self.started = True
+        self.publish()
 
     def do_step(self, current_time, step_size):
         if not self.started:
@@ -105,14 +152,15 @@ class QAUVSlave(Fmi2Slave):
         try:
             self.check_inputs(current_time)
             self.step(current_time, step_size)
-        except Exception as error:  # noqa: BLE001 (nothing may raise into pythonfmu)
+            self.reals[:self._N_OUTPUTS] = array("d", self.output_values())
+        except Exception as error:  # noqa: BLE001 (nothing may raise into the binding)
             self.log(f"{self.instance_name}: {_reason(error)}; step refused, state kept", Fmi2Status.error)
             return False
         return True
 
-    # fmi2Get/fmi2Set: one dictionary look-up and call per value reference (pythonfmu's own
-    # versions test each variable's class); an unknown or mistyped value reference is logged,
-    # not raised, so that the loader reports fmi2Error (see the module docstring).
+    # fmi2Get/fmi2Set of the kinds the binding does not handle itself (and of Reals for other
+    # callers): one dictionary look-up and call per value reference; an unknown or mistyped
+    # value reference is logged, not raised, so that the binding reports fmi2Error.
     def get_real(self, vrs):
         return self._get(Real, vrs)
 
@@ -136,7 +184,7 @@ class QAUVSlave(Fmi2Slave):
         try:
             return [getters[vr]() for vr in vrs]
         except KeyError as missing:
-            self._refuse_access("get", kind, missing.args[0])
+            self._refuse(kind, "get", missing.args[0])
             return [_FILLER[kind]] * len(vrs)
 
     def _set(self, kind, vrs, values):
@@ -144,11 +192,15 @@ class QAUVSlave(Fmi2Slave):
         for vr, value in zip(vrs, values):
             setter = setters.get(vr)
             if setter is None:
-                self._refuse_access("set", kind, vr)
+                self._refuse(kind, "set", vr)
                 return
             setter(value)
 
-    def _refuse_access(self, action, kind, vr):
+    def refuse_access(self, action, kind, vr):
+        """Log why value reference `vr` cannot be read or written ('get'/'set') as kind 'Real', 'Integer', ..."""
+        self._refuse(_KIND_NAMES[kind], action, vr)
+
+    def _refuse(self, kind, action, vr):
         var = self.vars.get(vr)
         found = f"it is {var.name}, {var.causality.name} of type {type(var).__name__}" if var else "no variable has it"
         expected = "input or parameter" if action == "set" else "variable"
@@ -164,7 +216,7 @@ class QAUVSlave(Fmi2Slave):
         """The state of fmi2DeSerializeFMUstate; undecodable bytes become a state that restoring refuses."""
         try:
             return Fmi2Slave._fmu_state_from_bytes(data)
-        except Exception as error:  # noqa: BLE001 (nothing may raise into pythonfmu)
+        except Exception as error:  # noqa: BLE001 (nothing may raise into the binding)
             return {"undecodable": _reason(error)}
 
     def _set_fmu_state(self, state):
@@ -172,6 +224,7 @@ class QAUVSlave(Fmi2Slave):
             self._restore_fmu_state(state)
         except Exception as error:  # noqa: BLE001 (a corrupt serialized state, say)
             self.log(f"{self.instance_name}: fmi2SetFMUstate: {_reason(error)}", Fmi2Status.error)
+        self.publish()
 
     def _restore_fmu_state(self, state):
         for name, value in state["variables"].items():

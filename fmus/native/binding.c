@@ -1,0 +1,984 @@
+/*
+ * The FMI 2.0 co-simulation functions of a QAUV FMU, calling its Python slave directly.
+ *
+ * One slave object (a qauv.fmus.slaves.slave_support.QAUVSlave subclass, the
+ * pythonfmu Fmi2Slave API) per fmi2Component. This library is loaded by the
+ * FMU's loader (loader.c), which has made CPython's symbols global; it
+ * exports one symbol, qauv_binding(), the table of the FMI functions.
+ *
+ * Fast path. The slave keeps every Real variable in one array('d') whose
+ * memory this library holds (a buffer export, so it cannot move) with the
+ * slot of each value reference resolved once at instantiation:
+ * fmi2SetReal and fmi2GetReal copy doubles and call no Python, and need no
+ * GIL (FMI forbids concurrent calls on one instance; Python code touches the
+ * array only inside this library's calls, under the GIL). fmi2DoStep is one
+ * vectorcall of the slave's bound do_step. Before the first step the outputs
+ * may depend on Real parameters set through the fast path: such a set marks
+ * the outputs stale and the next fmi2GetReal has the slave refresh them.
+ *
+ * Everything else (Integer, Boolean, String, modes, FMU state) calls the
+ * slave's Python methods under the GIL.
+ *
+ * Errors. No Python exception leaves this library: one raised by the slave is
+ * logged with status fmi2Error (its type and message) and the call returns
+ * fmi2Error. The slave logs refusals through Fmi2Slave.log; after each call
+ * the messages are passed to the host's logger (status OK only with logging
+ * on) and a call during which one of status error or fatal was logged returns
+ * that status.
+ *
+ * The model code is imported from the FMU's resources under the package name
+ * of this build, QAUV_PACKAGE, without touching sys.path; pythonfmu is taken
+ * from the host when it has it, else from the copy in the resources.
+ */
+#define PY_SSIZE_T_CLEAN
+#include <Python.h>
+
+#include <pthread.h>
+#include <stdarg.h>
+#include <stdio.h>
+#include <stdlib.h>
+#include <string.h>
+
+#include "fmi2Functions.h"
+#include "binding.h"
+
+#ifndef QAUV_PACKAGE
+#error "QAUV_PACKAGE (the package name of this build's model code) must be defined"
+#endif
+#ifndef QAUV_MODULE
+#error "QAUV_MODULE (the slave module inside QAUV_PACKAGE) must be defined"
+#endif
+#ifndef QAUV_CLASS
+#error "QAUV_CLASS (the slave class name, the model identifier) must be defined"
+#endif
+
+/* Python run once per process by this library: imports the slave class without changing sys.path. */
+static const char BOOTSTRAP[] =
+    "import importlib, importlib.util, sys\n"
+    "def _load(name, folder):\n"
+    "    spec = importlib.util.spec_from_file_location(name, folder + '/__init__.py',\n"
+    "                                                  submodule_search_locations=[folder])\n"
+    "    module = importlib.util.module_from_spec(spec)\n"
+    "    sys.modules[name] = module\n"
+    "    try:\n"
+    "        spec.loader.exec_module(module)\n"
+    "    except BaseException:\n"
+    "        del sys.modules[name]\n"
+    "        raise\n"
+    "def slave_class(resources, package, module, name):\n"
+    "    if importlib.util.find_spec('pythonfmu') is None:\n"
+    "        _load('pythonfmu', resources + '/pythonfmu')\n"
+    "    if package not in sys.modules:\n"
+    "        _load(package, resources + '/' + package)\n"
+    "    return getattr(importlib.import_module(package + '.' + module), name)\n";
+
+typedef struct {
+    fmi2CallbackFunctions host;
+    char *name;
+    char *resources;
+    fmi2Boolean visible;
+    fmi2Boolean logging_on;
+    PyObject *slave;
+    PyObject *log_queue;  /* the slave's list of pythonfmu LogMsg, drained after every call */
+    PyObject *do_step;    /* bound method */
+    Py_buffer reals;      /* export of the slave's array('d') of Real values */
+    size_t n_vr;          /* value references 0 .. n_vr - 1 are known */
+    Py_ssize_t *slot;     /* Real slot of each value reference, -1 for a non-Real */
+    unsigned char *settable;
+    int stepping;         /* exitInitializationMode succeeded: outputs are published by the slave */
+    int stale;            /* a Real was set since the outputs were last published */
+} Component;
+
+static pthread_once_t python_once = PTHREAD_ONCE_INIT;
+static PyObject *slave_class_loader = NULL; /* BOOTSTRAP's slave_class, created under the GIL */
+
+/* A host without a running interpreter gets one, its GIL released for PyGILState_Ensure. */
+static void start_python(void)
+{
+    if (!Py_IsInitialized()) {
+        Py_InitializeEx(0);
+        PyEval_SaveThread();
+    }
+}
+
+/* ---- logging ------------------------------------------------------------------------------- */
+
+static void host_log(Component *c, fmi2Status status, const char *category, const char *message)
+{
+    if (c->host.logger != NULL && (status != fmi2OK || c->logging_on)) {
+        c->host.logger(c->host.componentEnvironment, c->name, status, category, "%s", message);
+    }
+}
+
+static const char *category_of(fmi2Status status)
+{
+    static const char *names[] = {"logAll", "logStatusWarning", "logStatusDiscard", "logStatusError",
+                                  "logStatusFatal", "logAll"};
+    return names[status <= fmi2Pending ? status : fmi2Pending];
+}
+
+/* Log the pending Python exception as an error of `call` and clear it; returns fmi2Error. */
+static fmi2Status report_exception(Component *c, const char *call)
+{
+    PyObject *type, *value, *traceback, *text = NULL;
+    const char *message = "unknown error";
+    char line[2048];
+
+    PyErr_Fetch(&type, &value, &traceback);
+    PyErr_NormalizeException(&type, &value, &traceback);
+    if (value != NULL && (text = PyObject_Str(value)) != NULL) {
+        message = PyUnicode_AsUTF8(text);
+    }
+    snprintf(line, sizeof line, "%s: %s: internal error %s: %s", c->name, call,
+             type != NULL ? ((PyTypeObject *)type)->tp_name : "?", message != NULL ? message : "?");
+    PyErr_Clear();
+    Py_XDECREF(text);
+    Py_XDECREF(type);
+    Py_XDECREF(value);
+    Py_XDECREF(traceback);
+    host_log(c, fmi2Error, "logStatusError", line);
+    return fmi2Error;
+}
+
+/* Pass the slave's queued messages to the host; the worst status logged (OK, or error or fatal). */
+static fmi2Status drain_log(Component *c)
+{
+    fmi2Status worst = fmi2OK;
+    Py_ssize_t i, n = PyList_GET_SIZE(c->log_queue);
+
+    for (i = 0; i < n; i++) {
+        PyObject *item = PyList_GET_ITEM(c->log_queue, i);
+        PyObject *status = PyObject_GetAttrString(item, "status");
+        PyObject *category = PyObject_GetAttrString(item, "category");
+        PyObject *message = PyObject_GetAttrString(item, "msg");
+        long code = status != NULL ? PyLong_AsLong(status) : fmi2Error;
+        const char *cat = category != NULL && PyUnicode_Check(category) ? PyUnicode_AsUTF8(category) : NULL;
+        const char *text = message != NULL && PyUnicode_Check(message) ? PyUnicode_AsUTF8(message) : NULL;
+        fmi2Status s = code >= fmi2OK && code <= fmi2Fatal ? (fmi2Status)code : fmi2Error;
+
+        PyErr_Clear();
+        host_log(c, s, cat != NULL ? cat : category_of(s), text != NULL ? text : "(unreadable log message)");
+        if (s >= fmi2Error && s > worst) {
+            worst = s;
+        }
+        Py_XDECREF(status);
+        Py_XDECREF(category);
+        Py_XDECREF(message);
+    }
+    if (n > 0) {
+        PyList_SetSlice(c->log_queue, 0, n, NULL);
+    }
+    return worst;
+}
+
+/* The status of a call that ended with `status`: the worse of it and what the slave logged. */
+static fmi2Status finish(Component *c, fmi2Status status)
+{
+    fmi2Status logged = drain_log(c);
+    return logged > status ? logged : status;
+}
+
+/* Call slave.<method>(*args) (args a new tuple, stolen); its result (new reference) or NULL after logging. */
+static PyObject *call_method(Component *c, const char *method, PyObject *args, const char *call)
+{
+    PyObject *function, *result = NULL;
+
+    if (args == NULL) {
+        report_exception(c, call);
+        return NULL;
+    }
+    function = PyObject_GetAttrString(c->slave, method);
+    if (function != NULL) {
+        result = PyObject_Call(function, args, NULL);
+        Py_DECREF(function);
+    }
+    Py_DECREF(args);
+    if (result == NULL) {
+        report_exception(c, call);
+    }
+    return result;
+}
+
+/* slave.<method>(*args) for its effect: the call's status. Holds the GIL itself. */
+static fmi2Status run_method(Component *c, const char *method, PyObject *(*make_args)(void *), void *data,
+                             const char *call)
+{
+    PyGILState_STATE gil = PyGILState_Ensure();
+    PyObject *result = call_method(c, method, make_args ? make_args(data) : PyTuple_New(0), call);
+    fmi2Status status = result != NULL ? fmi2OK : fmi2Error;
+
+    Py_XDECREF(result);
+    status = finish(c, status);
+    PyGILState_Release(gil);
+    return status;
+}
+
+/* ---- the slave and its tables ------------------------------------------------------------- */
+
+/* The resources folder of a file: URI (file:///p, file:/p, file://localhost/p, %XX escapes) or a plain path. */
+static char *resources_path(const char *location)
+{
+    const char *p = location;
+    char *out, *q;
+
+    if (location == NULL) {
+        return NULL;
+    }
+    if (strncmp(p, "file://localhost/", 17) == 0) {
+        p += 16;
+    } else if (strncmp(p, "file:///", 8) == 0) {
+        p += 7;
+    } else if (strncmp(p, "file:/", 6) == 0) {
+        p += 5;
+    }
+    out = q = (char *)malloc(strlen(p) + 1);
+    if (out == NULL) {
+        return NULL;
+    }
+    while (*p) {
+        unsigned int byte;
+        if (p[0] == '%' && p[1] && p[2] && sscanf(p + 1, "%2x", &byte) == 1) {
+            *q++ = (char)byte;
+            p += 3;
+        } else {
+            *q++ = *p++;
+        }
+    }
+    while (q > out + 1 && q[-1] == '/') {
+        q--;
+    }
+    *q = '\0';
+    return out;
+}
+
+static PyObject *get_slave_class(Component *c)
+{
+    if (slave_class_loader == NULL) {
+        PyObject *globals = PyDict_New();
+        PyObject *done;
+        if (globals == NULL || PyDict_SetItemString(globals, "__builtins__", PyEval_GetBuiltins()) < 0) {
+            Py_XDECREF(globals);
+            return NULL;
+        }
+        done = PyRun_String(BOOTSTRAP, Py_file_input, globals, globals);
+        if (done != NULL) {
+            slave_class_loader = PyDict_GetItemString(globals, "slave_class");
+            Py_XINCREF(slave_class_loader);
+        }
+        Py_XDECREF(done);
+        Py_DECREF(globals);
+        if (slave_class_loader == NULL) {
+            return NULL;
+        }
+    }
+    return PyObject_CallFunction(slave_class_loader, "ssss", c->resources, QAUV_PACKAGE, QAUV_MODULE, QAUV_CLASS);
+}
+
+/* Create the Python slave and resolve its tables; 0 with the reason logged on failure. */
+static int create_slave(Component *c)
+{
+    PyObject *cls = get_slave_class(c), *kwargs = NULL, *empty = NULL, *table = NULL;
+    PyObject *reals, *entries;
+    Py_ssize_t i, n;
+    size_t max_vr = 0;
+    int ok = 0;
+
+    if (cls == NULL) {
+        report_exception(c, "fmi2Instantiate: loading the model code");
+        return 0;
+    }
+    kwargs = Py_BuildValue("{s:s,s:s,s:O}", "instance_name", c->name, "resources", c->resources, "visible",
+                           c->visible ? Py_True : Py_False);
+    empty = PyTuple_New(0);
+    if (kwargs != NULL && empty != NULL) {
+        c->slave = PyObject_Call(cls, empty, kwargs);
+    }
+    Py_DECREF(cls);
+    Py_XDECREF(kwargs);
+    Py_XDECREF(empty);
+    if (c->slave == NULL) {
+        report_exception(c, "fmi2Instantiate: creating the slave");
+        return 0;
+    }
+    c->log_queue = PyObject_GetAttrString(c->slave, "log_queue");
+    c->do_step = PyObject_GetAttrString(c->slave, "do_step");
+    table = PyObject_CallMethod(c->slave, "binding_table", NULL);
+    if (c->log_queue == NULL || !PyList_Check(c->log_queue) || c->do_step == NULL || table == NULL) {
+        if (!PyErr_Occurred()) {
+            PyErr_SetString(PyExc_TypeError, "the slave's log_queue is not a list");
+        }
+        report_exception(c, "fmi2Instantiate: the slave's binding table");
+        goto done;
+    }
+    /* table = (array('d') of Real values, [(value reference, slot, settable), ...]) */
+    if (!PyArg_ParseTuple(table, "OO", &reals, &entries) || PyObject_GetBuffer(reals, &c->reals, PyBUF_WRITABLE) < 0) {
+        report_exception(c, "fmi2Instantiate: the slave's binding table");
+        goto done;
+    }
+    if (c->reals.itemsize != sizeof(double) || (entries = PySequence_Fast(entries, "entries")) == NULL) {
+        if (!PyErr_Occurred()) {
+            PyErr_SetString(PyExc_TypeError, "the Real values are not an array of doubles");
+        }
+        report_exception(c, "fmi2Instantiate: the slave's binding table");
+        goto done;
+    }
+    n = PySequence_Fast_GET_SIZE(entries);
+    for (i = 0; i < n; i++) {
+        unsigned long vr = 0;
+        Py_ssize_t slot = 0;
+        int settable = 0;
+        if (!PyArg_ParseTuple(PySequence_Fast_GET_ITEM(entries, i), "knp", &vr, &slot, &settable)) {
+            break;
+        }
+        if (vr + 1 > max_vr) {
+            max_vr = vr + 1;
+        }
+    }
+    if (!PyErr_Occurred()) {
+        c->n_vr = max_vr;
+        c->slot = (Py_ssize_t *)malloc((max_vr ? max_vr : 1) * sizeof *c->slot);
+        c->settable = (unsigned char *)calloc(max_vr ? max_vr : 1, 1);
+        if (c->slot == NULL || c->settable == NULL) {
+            PyErr_NoMemory();
+        }
+    }
+    if (!PyErr_Occurred()) {
+        size_t k;
+        for (k = 0; k < max_vr; k++) {
+            c->slot[k] = -1;
+        }
+        for (i = 0; i < n; i++) {
+            unsigned long vr;
+            Py_ssize_t slot;
+            int settable;
+            PyArg_ParseTuple(PySequence_Fast_GET_ITEM(entries, i), "knp", &vr, &slot, &settable);
+            if (slot < 0 || slot >= c->reals.len / (Py_ssize_t)sizeof(double)) {
+                PyErr_Format(PyExc_IndexError, "slot %zd of value reference %lu is outside the Real array", slot, vr);
+                break;
+            }
+            c->slot[vr] = slot;
+            c->settable[vr] = (unsigned char)settable;
+        }
+    }
+    Py_DECREF(entries);
+    if (PyErr_Occurred()) {
+        report_exception(c, "fmi2Instantiate: the slave's binding table");
+        goto done;
+    }
+    ok = 1;
+done:
+    Py_XDECREF(table);
+    return ok;
+}
+
+static void release_slave(Component *c)
+{
+    if (c->reals.obj != NULL) {
+        PyBuffer_Release(&c->reals);
+        c->reals.obj = NULL;
+    }
+    Py_CLEAR(c->do_step);
+    Py_CLEAR(c->log_queue);
+    Py_CLEAR(c->slave);
+    free(c->slot);
+    free(c->settable);
+    c->slot = NULL;
+    c->settable = NULL;
+    c->n_vr = 0;
+    c->stepping = 0;
+    c->stale = 1;
+}
+
+static void free_component(Component *c)
+{
+    free(c->name);
+    free(c->resources);
+    free(c);
+}
+
+static fmi2Component instantiate(fmi2String instanceName, fmi2Type fmuType, fmi2String fmuGUID,
+                                 fmi2String fmuResourceLocation, const fmi2CallbackFunctions *functions,
+                                 fmi2Boolean visible, fmi2Boolean loggingOn)
+{
+    Component *c;
+    PyGILState_STATE gil;
+    fmi2Status logged;
+    int ok;
+
+    (void)fmuGUID;
+    if (functions == NULL || (c = (Component *)calloc(1, sizeof *c)) == NULL) {
+        return NULL;
+    }
+    c->host = *functions;
+    c->name = strdup(instanceName != NULL ? instanceName : "");
+    c->resources = resources_path(fmuResourceLocation);
+    c->visible = visible;
+    c->logging_on = loggingOn;
+    c->stale = 1;
+    if (fmuType != fmi2CoSimulation || c->resources == NULL || c->name == NULL) {
+        host_log(c, fmi2Error, "logStatusError",
+                 fmuType != fmi2CoSimulation ? "this FMU supports co-simulation only"
+                                             : "fmi2Instantiate: no resource location (fmuResourceLocation) given");
+        free_component(c);
+        return NULL;
+    }
+    pthread_once(&python_once, start_python);
+    gil = PyGILState_Ensure();
+    ok = create_slave(c);
+    logged = c->log_queue != NULL ? drain_log(c) : fmi2OK;
+    if (!ok || logged >= fmi2Error) {
+        release_slave(c);
+        PyGILState_Release(gil);
+        free_component(c);
+        return NULL;
+    }
+    PyGILState_Release(gil);
+    return c;
+}
+
+static void free_instance(fmi2Component component)
+{
+    Component *c = (Component *)component;
+    PyGILState_STATE gil;
+
+    if (c == NULL) {
+        return;
+    }
+    gil = PyGILState_Ensure();
+    release_slave(c);
+    PyGILState_Release(gil);
+    free_component(c);
+}
+
+static fmi2Status set_debug_logging(fmi2Component c, fmi2Boolean on, size_t n, const fmi2String categories[])
+{
+    (void)n;
+    (void)categories;
+    ((Component *)c)->logging_on = on;
+    return fmi2OK;
+}
+
+/* ---- modes --------------------------------------------------------------------------------- */
+
+typedef struct {
+    fmi2Real t0, tolerance, stop;
+    fmi2Boolean tolerance_defined, stop_defined;
+} Experiment;
+
+static PyObject *experiment_args(void *data)
+{
+    const Experiment *e = (const Experiment *)data;
+    PyObject *stop = e->stop_defined ? PyFloat_FromDouble(e->stop) : Py_NewRef(Py_None);
+    PyObject *tolerance = e->tolerance_defined ? PyFloat_FromDouble(e->tolerance) : Py_NewRef(Py_None);
+    return Py_BuildValue("(dNN)", e->t0, stop, tolerance);
+}
+
+static fmi2Status setup_experiment(fmi2Component c, fmi2Boolean tolerance_defined, fmi2Real tolerance,
+                                   fmi2Real t0, fmi2Boolean stop_defined, fmi2Real stop)
+{
+    Experiment e = {t0, tolerance, stop, tolerance_defined, stop_defined};
+    return run_method((Component *)c, "setup_experiment", experiment_args, &e, "fmi2SetupExperiment");
+}
+
+static fmi2Status enter_initialization_mode(fmi2Component c)
+{
+    return run_method((Component *)c, "enter_initialization_mode", NULL, NULL, "fmi2EnterInitializationMode");
+}
+
+/* True when the slave reports started (its attribute `started`); the GIL is held by the caller. */
+static int slave_started(Component *c)
+{
+    PyObject *started = PyObject_GetAttrString(c->slave, "started");
+    int on = started != NULL && PyObject_IsTrue(started) == 1;
+    Py_XDECREF(started);
+    PyErr_Clear();
+    return on;
+}
+
+static fmi2Status exit_initialization_mode(fmi2Component component)
+{
+    Component *c = (Component *)component;
+    PyGILState_STATE gil = PyGILState_Ensure();
+    PyObject *result = call_method(c, "exit_initialization_mode", PyTuple_New(0), "fmi2ExitInitializationMode");
+    fmi2Status status = finish(c, result != NULL ? fmi2OK : fmi2Error);
+
+    Py_XDECREF(result);
+    c->stepping = status <= fmi2Warning && slave_started(c);
+    c->stale = !c->stepping;
+    PyGILState_Release(gil);
+    return status;
+}
+
+static fmi2Status terminate(fmi2Component c)
+{
+    return run_method((Component *)c, "terminate", NULL, NULL, "fmi2Terminate");
+}
+
+/* FMI 2.0 reset: back to the state after fmi2Instantiate, i.e. a new slave. */
+static fmi2Status reset(fmi2Component component)
+{
+    Component *c = (Component *)component;
+    PyGILState_STATE gil = PyGILState_Ensure();
+    fmi2Status status;
+
+    release_slave(c);
+    status = create_slave(c) ? fmi2OK : fmi2Error;
+    if (c->log_queue != NULL) {
+        status = finish(c, status);
+    }
+    PyGILState_Release(gil);
+    return status;
+}
+
+static fmi2Status do_step(fmi2Component component, fmi2Real t, fmi2Real h, fmi2Boolean no_set_prior)
+{
+    Component *c = (Component *)component;
+    PyGILState_STATE gil = PyGILState_Ensure();
+    PyObject *args[2], *result;
+    fmi2Status status;
+
+    (void)no_set_prior;
+    args[0] = PyFloat_FromDouble(t);
+    args[1] = PyFloat_FromDouble(h);
+    result = args[0] != NULL && args[1] != NULL ? PyObject_Vectorcall(c->do_step, args, 2, NULL) : NULL;
+    Py_XDECREF(args[0]);
+    Py_XDECREF(args[1]);
+    if (result == NULL) {
+        status = report_exception(c, "fmi2DoStep");
+    } else {
+        status = result == Py_True ? fmi2OK : fmi2Error; /* False: refused, the reason is logged */
+        Py_DECREF(result);
+    }
+    if (PyList_GET_SIZE(c->log_queue) > 0) {
+        status = finish(c, status);
+    }
+    PyGILState_Release(gil);
+    return status;
+}
+
+static fmi2Status cancel_step(fmi2Component c)
+{
+    host_log((Component *)c, fmi2Error, "logStatusError", "fmi2CancelStep: doStep never returns fmi2Pending");
+    return fmi2Error;
+}
+
+/* ---- values -------------------------------------------------------------------------------- */
+
+/* Log, through the slave, why value reference vr cannot be read or written as `kind`; fmi2Error. */
+static fmi2Status refuse(Component *c, const char *action, const char *kind, fmi2ValueReference vr)
+{
+    PyGILState_STATE gil = PyGILState_Ensure();
+    PyObject *result = call_method(c, "refuse_access", Py_BuildValue("(ssk)", action, kind, (unsigned long)vr),
+                                   action[0] == 'g' ? "fmi2Get" : "fmi2Set");
+    fmi2Status status;
+
+    Py_XDECREF(result);
+    status = finish(c, fmi2Error);
+    PyGILState_Release(gil);
+    return status;
+}
+
+/* Have the slave publish its outputs into the Real array if a set may have changed them. */
+static fmi2Status refresh(Component *c)
+{
+    fmi2Status status = fmi2OK;
+    if (c->stale) {
+        status = run_method(c, "publish", NULL, NULL, "fmi2GetReal");
+        c->stale = 0;
+    }
+    return status;
+}
+
+static fmi2Status get_real(fmi2Component component, const fmi2ValueReference vr[], size_t n, fmi2Real value[])
+{
+    Component *c = (Component *)component;
+    const double *reals = (const double *)c->reals.buf;
+    fmi2Status status = refresh(c);
+    size_t i;
+
+    if (status > fmi2Warning) {
+        return status;
+    }
+    for (i = 0; i < n; i++) {
+        Py_ssize_t slot = vr[i] < c->n_vr ? c->slot[vr[i]] : -1;
+        if (slot < 0) {
+            return refuse(c, "get", "Real", vr[i]);
+        }
+        value[i] = reals[slot];
+    }
+    return status;
+}
+
+static fmi2Status set_real(fmi2Component component, const fmi2ValueReference vr[], size_t n, const fmi2Real value[])
+{
+    Component *c = (Component *)component;
+    double *reals = (double *)c->reals.buf;
+    size_t i;
+
+    for (i = 0; i < n; i++) {
+        if (vr[i] >= c->n_vr || c->slot[vr[i]] < 0 || !c->settable[vr[i]]) {
+            return refuse(c, "set", "Real", vr[i]);
+        }
+        reals[c->slot[vr[i]]] = value[i];
+    }
+    if (!c->stepping) {
+        c->stale = 1;
+    }
+    return fmi2OK;
+}
+
+static PyObject *reference_list(const fmi2ValueReference vr[], size_t n)
+{
+    PyObject *list = PyList_New((Py_ssize_t)n);
+    size_t i;
+    for (i = 0; list != NULL && i < n; i++) {
+        PyObject *item = PyLong_FromUnsignedLong(vr[i]);
+        if (item == NULL) {
+            Py_CLEAR(list);
+            break;
+        }
+        PyList_SET_ITEM(list, (Py_ssize_t)i, item);
+    }
+    return list;
+}
+
+/* The kinds of the slow path: how one value converts to and from Python. */
+typedef enum { INTEGER, BOOLEAN, STRING } Kind;
+static const char *const GETTERS[] = {"get_integer", "get_boolean", "get_string"};
+static const char *const SETTERS[] = {"set_integer", "set_boolean", "set_string"};
+static const char *const GET_CALLS[] = {"fmi2GetInteger", "fmi2GetBoolean", "fmi2GetString"};
+static const char *const SET_CALLS[] = {"fmi2SetInteger", "fmi2SetBoolean", "fmi2SetString"};
+
+static int store(Kind kind, PyObject *item, void *values, size_t i)
+{
+    switch (kind) {
+    case INTEGER: {
+        long v = PyLong_AsLong(item);
+        ((fmi2Integer *)values)[i] = (fmi2Integer)v;
+        return !(v == -1 && PyErr_Occurred());
+    }
+    case BOOLEAN: {
+        int v = PyObject_IsTrue(item);
+        ((fmi2Boolean *)values)[i] = v == 1 ? fmi2True : fmi2False;
+        return v >= 0;
+    }
+    default: {
+        /* valid until the next call on this instance (FMI 2.0): the string lives in the slave's variable */
+        const char *v = PyUnicode_Check(item) ? PyUnicode_AsUTF8(item) : NULL;
+        ((fmi2String *)values)[i] = v;
+        if (v == NULL && !PyErr_Occurred()) {
+            PyErr_SetString(PyExc_TypeError, "a String variable holds a non-str value");
+        }
+        return v != NULL;
+    }
+    }
+}
+
+static PyObject *load(Kind kind, const void *values, size_t i)
+{
+    switch (kind) {
+    case INTEGER:
+        return PyLong_FromLong(((const fmi2Integer *)values)[i]);
+    case BOOLEAN:
+        return PyBool_FromLong(((const fmi2Boolean *)values)[i]);
+    default:
+        return PyUnicode_FromString(((const fmi2String *)values)[i] ? ((const fmi2String *)values)[i] : "");
+    }
+}
+
+static fmi2Status get_values(Component *c, Kind kind, const fmi2ValueReference vr[], size_t n, void *values)
+{
+    PyGILState_STATE gil = PyGILState_Ensure();
+    PyObject *result = call_method(c, GETTERS[kind], Py_BuildValue("(N)", reference_list(vr, n)), GET_CALLS[kind]);
+    fmi2Status status = result != NULL ? fmi2OK : fmi2Error;
+    PyObject *items = result != NULL ? PySequence_Fast(result, "values") : NULL;
+    size_t i;
+
+    if (items != NULL) {
+        if ((size_t)PySequence_Fast_GET_SIZE(items) != n) {
+            PyErr_Format(PyExc_ValueError, "%zu values for %zu value references", (size_t)PySequence_Fast_GET_SIZE(items), n);
+        }
+        for (i = 0; !PyErr_Occurred() && i < n; i++) {
+            store(kind, PySequence_Fast_GET_ITEM(items, i), values, i);
+        }
+    }
+    if (PyErr_Occurred()) {
+        status = report_exception(c, GET_CALLS[kind]);
+    }
+    /* Strings stay alive in the slave's attributes; the result list may go. */
+    Py_XDECREF(items);
+    Py_XDECREF(result);
+    status = finish(c, status);
+    PyGILState_Release(gil);
+    return status;
+}
+
+static fmi2Status set_values(Component *c, Kind kind, const fmi2ValueReference vr[], size_t n, const void *values)
+{
+    PyGILState_STATE gil = PyGILState_Ensure();
+    PyObject *list = PyList_New((Py_ssize_t)n), *result;
+    fmi2Status status;
+    size_t i;
+
+    for (i = 0; list != NULL && i < n; i++) {
+        PyObject *item = load(kind, values, i);
+        if (item == NULL) {
+            Py_CLEAR(list);
+            break;
+        }
+        PyList_SET_ITEM(list, (Py_ssize_t)i, item);
+    }
+    result = list != NULL ? call_method(c, SETTERS[kind], Py_BuildValue("(NN)", reference_list(vr, n), list),
+                                        SET_CALLS[kind])
+                          : NULL;
+    if (list == NULL) {
+        report_exception(c, SET_CALLS[kind]);
+    }
+    status = result != NULL ? fmi2OK : fmi2Error;
+    Py_XDECREF(result);
+    if (!c->stepping) {
+        c->stale = 1;
+    }
+    status = finish(c, status);
+    PyGILState_Release(gil);
+    return status;
+}
+
+static fmi2Status get_integer(fmi2Component c, const fmi2ValueReference vr[], size_t n, fmi2Integer v[])
+{
+    return get_values((Component *)c, INTEGER, vr, n, v);
+}
+static fmi2Status get_boolean(fmi2Component c, const fmi2ValueReference vr[], size_t n, fmi2Boolean v[])
+{
+    return get_values((Component *)c, BOOLEAN, vr, n, v);
+}
+static fmi2Status get_string(fmi2Component c, const fmi2ValueReference vr[], size_t n, fmi2String v[])
+{
+    return get_values((Component *)c, STRING, vr, n, (void *)v);
+}
+static fmi2Status set_integer(fmi2Component c, const fmi2ValueReference vr[], size_t n, const fmi2Integer v[])
+{
+    return set_values((Component *)c, INTEGER, vr, n, v);
+}
+static fmi2Status set_boolean(fmi2Component c, const fmi2ValueReference vr[], size_t n, const fmi2Boolean v[])
+{
+    return set_values((Component *)c, BOOLEAN, vr, n, v);
+}
+static fmi2Status set_string(fmi2Component c, const fmi2ValueReference vr[], size_t n, const fmi2String v[])
+{
+    return set_values((Component *)c, STRING, vr, n, (const void *)v);
+}
+
+/* ---- FMU state: a Python object (the slave's _get_fmu_state()), serialized by the slave ----- */
+
+static fmi2Status get_fmu_state(fmi2Component component, fmi2FMUstate *state)
+{
+    Component *c = (Component *)component;
+    PyGILState_STATE gil = PyGILState_Ensure();
+    PyObject *value = call_method(c, "_get_fmu_state", PyTuple_New(0), "fmi2GetFMUstate");
+    fmi2Status status = value != NULL ? fmi2OK : fmi2Error;
+
+    if (value != NULL) {
+        Py_XDECREF((PyObject *)*state); /* FMI 2.0: a given state is overwritten */
+        *state = (fmi2FMUstate)value;
+    }
+    status = finish(c, status);
+    PyGILState_Release(gil);
+    return status;
+}
+
+static fmi2Status set_fmu_state(fmi2Component component, fmi2FMUstate state)
+{
+    Component *c = (Component *)component;
+    PyGILState_STATE gil;
+    PyObject *result;
+    fmi2Status status;
+
+    if (state == NULL) {
+        host_log(c, fmi2Error, "logStatusError", "fmi2SetFMUstate: no state given");
+        return fmi2Error;
+    }
+    gil = PyGILState_Ensure();
+    result = call_method(c, "_set_fmu_state", Py_BuildValue("(O)", (PyObject *)state), "fmi2SetFMUstate");
+    status = finish(c, result != NULL ? fmi2OK : fmi2Error);
+    Py_XDECREF(result);
+    c->stepping = slave_started(c);
+    c->stale = 1;
+    PyGILState_Release(gil);
+    return status;
+}
+
+static fmi2Status free_fmu_state(fmi2Component c, fmi2FMUstate *state)
+{
+    PyGILState_STATE gil;
+    (void)c;
+    if (state == NULL || *state == NULL) {
+        return fmi2OK;
+    }
+    gil = PyGILState_Ensure();
+    Py_DECREF((PyObject *)*state);
+    *state = NULL;
+    PyGILState_Release(gil);
+    return fmi2OK;
+}
+
+/* The serialized bytes of `state` (new reference) or NULL after logging; the GIL is held. */
+static PyObject *serialized(Component *c, fmi2FMUstate state, const char *call)
+{
+    PyObject *data;
+    if (state == NULL) {
+        PyErr_SetString(PyExc_ValueError, "no state given");
+        report_exception(c, call);
+        return NULL;
+    }
+    data = call_method(c, "_fmu_state_to_bytes", Py_BuildValue("(O)", (PyObject *)state), call);
+    if (data != NULL && !PyBytes_Check(data)) {
+        Py_CLEAR(data);
+        PyErr_SetString(PyExc_TypeError, "the serialized state is not bytes");
+        report_exception(c, call);
+    }
+    return data;
+}
+
+static fmi2Status serialized_fmu_state_size(fmi2Component component, fmi2FMUstate state, size_t *size)
+{
+    Component *c = (Component *)component;
+    PyGILState_STATE gil = PyGILState_Ensure();
+    PyObject *data = serialized(c, state, "fmi2SerializedFMUstateSize");
+    fmi2Status status = data != NULL ? fmi2OK : fmi2Error;
+
+    if (data != NULL) {
+        *size = (size_t)PyBytes_GET_SIZE(data);
+        Py_DECREF(data);
+    }
+    status = finish(c, status);
+    PyGILState_Release(gil);
+    return status;
+}
+
+static fmi2Status serialize_fmu_state(fmi2Component component, fmi2FMUstate state, fmi2Byte bytes[], size_t size)
+{
+    Component *c = (Component *)component;
+    PyGILState_STATE gil = PyGILState_Ensure();
+    PyObject *data = serialized(c, state, "fmi2SerializeFMUstate");
+    fmi2Status status = data != NULL ? fmi2OK : fmi2Error;
+
+    if (data != NULL) {
+        if ((size_t)PyBytes_GET_SIZE(data) > size) {
+            char line[256];
+            snprintf(line, sizeof line, "%s: fmi2SerializeFMUstate: the state needs %zu bytes, %zu given", c->name,
+                     (size_t)PyBytes_GET_SIZE(data), size);
+            host_log(c, fmi2Error, "logStatusError", line);
+            status = fmi2Error;
+        } else {
+            memcpy(bytes, PyBytes_AS_STRING(data), (size_t)PyBytes_GET_SIZE(data));
+        }
+        Py_DECREF(data);
+    }
+    status = finish(c, status);
+    PyGILState_Release(gil);
+    return status;
+}
+
+static fmi2Status deserialize_fmu_state(fmi2Component component, const fmi2Byte bytes[], size_t size,
+                                        fmi2FMUstate *state)
+{
+    Component *c = (Component *)component;
+    PyGILState_STATE gil = PyGILState_Ensure();
+    PyObject *value = call_method(c, "_fmu_state_from_bytes", Py_BuildValue("(y#)", bytes, (Py_ssize_t)size),
+                                  "fmi2DeSerializeFMUstate");
+    fmi2Status status = value != NULL ? fmi2OK : fmi2Error;
+
+    if (value != NULL) {
+        Py_XDECREF((PyObject *)*state);
+        *state = (fmi2FMUstate)value;
+    }
+    status = finish(c, status);
+    PyGILState_Release(gil);
+    return status;
+}
+
+/* ---- what the FMUs do not offer ---------------------------------------------------------- */
+
+static fmi2Status unsupported(fmi2Component c, const char *call)
+{
+    char line[256];
+    snprintf(line, sizeof line, "%s: %s is not supported by this FMU", ((Component *)c)->name, call);
+    host_log((Component *)c, fmi2Error, "logStatusError", line);
+    return fmi2Error;
+}
+
+static fmi2Status get_directional_derivative(fmi2Component c, const fmi2ValueReference u[], size_t nu,
+                                             const fmi2ValueReference z[], size_t nz, const fmi2Real dv[],
+                                             fmi2Real df[])
+{
+    (void)u, (void)nu, (void)z, (void)nz, (void)dv, (void)df;
+    return unsupported(c, "fmi2GetDirectionalDerivative");
+}
+
+static fmi2Status set_real_input_derivatives(fmi2Component c, const fmi2ValueReference vr[], size_t n,
+                                             const fmi2Integer order[], const fmi2Real value[])
+{
+    (void)vr, (void)n, (void)order, (void)value;
+    return unsupported(c, "fmi2SetRealInputDerivatives");
+}
+
+static fmi2Status get_real_output_derivatives(fmi2Component c, const fmi2ValueReference vr[], size_t n,
+                                              const fmi2Integer order[], fmi2Real value[])
+{
+    (void)vr, (void)n, (void)order, (void)value;
+    return unsupported(c, "fmi2GetRealOutputDerivatives");
+}
+
+/* fmi2GetStatus and friends: no asynchronous step, never terminated by the FMU itself. */
+static fmi2Status get_status(fmi2Component c, const fmi2StatusKind kind, fmi2Status *value)
+{
+    (void)c;
+    if (kind != fmi2DoStepStatus) {
+        return fmi2Discard;
+    }
+    *value = fmi2OK;
+    return fmi2OK;
+}
+
+static fmi2Status get_real_status(fmi2Component c, const fmi2StatusKind kind, fmi2Real *value)
+{
+    (void)c, (void)kind, (void)value;
+    return fmi2Discard;
+}
+
+static fmi2Status get_integer_status(fmi2Component c, const fmi2StatusKind kind, fmi2Integer *value)
+{
+    (void)c, (void)kind, (void)value;
+    return fmi2Discard;
+}
+
+static fmi2Status get_boolean_status(fmi2Component c, const fmi2StatusKind kind, fmi2Boolean *value)
+{
+    (void)c;
+    if (kind != fmi2Terminated) {
+        return fmi2Discard;
+    }
+    *value = fmi2False;
+    return fmi2OK;
+}
+
+static fmi2Status get_string_status(fmi2Component c, const fmi2StatusKind kind, fmi2String *value)
+{
+    (void)c, (void)kind, (void)value;
+    return fmi2Discard;
+}
+
+static const Binding BINDING = {
+    instantiate, free_instance, set_debug_logging, setup_experiment, enter_initialization_mode,
+    exit_initialization_mode, terminate, reset, get_real, get_integer, get_boolean, get_string, set_real,
+    set_integer, set_boolean, set_string, get_fmu_state, set_fmu_state, free_fmu_state,
+    serialized_fmu_state_size, serialize_fmu_state, deserialize_fmu_state, get_directional_derivative,
+    set_real_input_derivatives, get_real_output_derivatives, do_step, cancel_step, get_status,
+    get_real_status, get_integer_status, get_boolean_status, get_string_status,
+};
+
+__attribute__((visibility("default"))) const Binding *qauv_binding(void)
+{
+    return &BINDING;
+}

@@ -1,0 +1,156 @@
+/*
+ * FMI 2.0 entry points of a QAUV FMU that load in a host with no Python.
+ *
+ * This library is the FMU's binaries/<platform>/<modelIdentifier>.so. It has
+ * no reference to CPython itself, so it loads anywhere; when it is loaded it
+ * makes CPython's symbols globally visible (the host's own interpreter when
+ * it has one; else the libpython recorded at build time, QAUV_LIBPYTHON; else
+ * the library of the same soname, QAUV_LIBPYTHON_SONAME, wherever the dynamic
+ * loader finds it), then loads the binding that lies beside it
+ * (QAUV_BINDING, built from binding.c, whose CPython references resolve
+ * against those global symbols) and forwards every FMI function to it.
+ * Extension modules such as `math` resolve CPython's symbols from the global
+ * scope, so RTLD_GLOBAL is required.
+ *
+ * A failure to load is reported through the logger of fmi2Instantiate, which
+ * then returns NULL: the host process never aborts on it.
+ */
+#define _GNU_SOURCE
+#include <dlfcn.h>
+#include <stdio.h>
+#include <string.h>
+
+#include "fmi2Functions.h"
+#include "binding.h"
+
+#ifndef QAUV_LIBPYTHON
+#error "QAUV_LIBPYTHON (path of the libpython to load) must be defined"
+#endif
+#ifndef QAUV_LIBPYTHON_SONAME
+#error "QAUV_LIBPYTHON_SONAME (soname of that libpython) must be defined"
+#endif
+#ifndef QAUV_BINDING
+#error "QAUV_BINDING (file name of the binding library beside this one) must be defined"
+#endif
+
+static const Binding *binding = NULL;
+static char load_error[8192] = "";
+
+static int load_python(void)
+{
+    char first[1024];
+
+    /* A host that embeds CPython already has its symbols: use that interpreter. */
+    if (dlsym(RTLD_DEFAULT, "Py_IsInitialized") != NULL) {
+        return 1;
+    }
+    if (dlopen(QAUV_LIBPYTHON, RTLD_NOW | RTLD_GLOBAL) != NULL) {
+        return 1;
+    }
+    snprintf(first, sizeof first, "%s", dlerror());
+    if (dlopen(QAUV_LIBPYTHON_SONAME, RTLD_NOW | RTLD_GLOBAL) != NULL) {
+        return 1;
+    }
+    snprintf(load_error, sizeof load_error,
+             "cannot load the CPython library that built this FMU: %s; nor %s by its soname: %s "
+             "(install that CPython, with its shared library, or rebuild the FMU with `qauv build`)",
+             first, QAUV_LIBPYTHON_SONAME, dlerror());
+    return 0;
+}
+
+static void load_binding(void)
+{
+    Dl_info self;
+    char path[2048];
+    char *slash;
+    void *library;
+    QauvBindingFunction *table;
+
+    if (!dladdr((void *)&load_binding, &self) || self.dli_fname == NULL) {
+        snprintf(load_error, sizeof load_error, "cannot locate the FMU binary: %s", dlerror());
+        return;
+    }
+    snprintf(path, sizeof path, "%s", self.dli_fname);
+    slash = strrchr(path, '/');
+    if (slash == NULL) {
+        snprintf(path, sizeof path, "./%s", QAUV_BINDING);
+    } else {
+        snprintf(slash + 1, sizeof path - (size_t)(slash + 1 - path), "%s", QAUV_BINDING);
+    }
+    library = dlopen(path, RTLD_NOW | RTLD_LOCAL);
+    if (library == NULL) {
+        snprintf(load_error, sizeof load_error, "cannot load the FMU's binding %s: %s", path, dlerror());
+        return;
+    }
+    table = (QauvBindingFunction *)dlsym(library, "qauv_binding");
+    if (table == NULL) {
+        snprintf(load_error, sizeof load_error, "%s has no qauv_binding: %s", path, dlerror());
+        return;
+    }
+    binding = table();
+}
+
+__attribute__((constructor)) static void on_load(void)
+{
+    if (load_python()) {
+        load_binding();
+    }
+}
+
+const char *fmi2GetTypesPlatform(void) { return fmi2TypesPlatform; }
+const char *fmi2GetVersion(void) { return fmi2Version; }
+
+fmi2Component fmi2Instantiate(fmi2String instanceName, fmi2Type fmuType, fmi2String fmuGUID,
+                              fmi2String fmuResourceLocation, const fmi2CallbackFunctions *functions,
+                              fmi2Boolean visible, fmi2Boolean loggingOn)
+{
+    if (binding == NULL) {
+        if (functions != NULL && functions->logger != NULL) {
+            functions->logger(functions->componentEnvironment, instanceName, fmi2Fatal, "logStatusFatal", "%s",
+                              load_error);
+        }
+        return NULL;
+    }
+    return binding->instantiate(instanceName, fmuType, fmuGUID, fmuResourceLocation, functions, visible, loggingOn);
+}
+
+/* Every other function exists only for an instantiated component, hence with a loaded binding. */
+#define FORWARD(name, member, params, args) \
+    fmi2Status name params { return binding->member args; }
+
+void fmi2FreeInstance(fmi2Component c)
+{
+    if (binding != NULL) {
+        binding->freeInstance(c);
+    }
+}
+FORWARD(fmi2SetDebugLogging, setDebugLogging, (fmi2Component c, fmi2Boolean on, size_t n, const fmi2String cat[]), (c, on, n, cat))
+FORWARD(fmi2SetupExperiment, setupExperiment, (fmi2Component c, fmi2Boolean tolDef, fmi2Real tol, fmi2Real t0, fmi2Boolean stopDef, fmi2Real t1), (c, tolDef, tol, t0, stopDef, t1))
+FORWARD(fmi2EnterInitializationMode, enterInitializationMode, (fmi2Component c), (c))
+FORWARD(fmi2ExitInitializationMode, exitInitializationMode, (fmi2Component c), (c))
+FORWARD(fmi2Terminate, terminate, (fmi2Component c), (c))
+FORWARD(fmi2Reset, reset, (fmi2Component c), (c))
+FORWARD(fmi2GetReal, getReal, (fmi2Component c, const fmi2ValueReference vr[], size_t n, fmi2Real v[]), (c, vr, n, v))
+FORWARD(fmi2GetInteger, getInteger, (fmi2Component c, const fmi2ValueReference vr[], size_t n, fmi2Integer v[]), (c, vr, n, v))
+FORWARD(fmi2GetBoolean, getBoolean, (fmi2Component c, const fmi2ValueReference vr[], size_t n, fmi2Boolean v[]), (c, vr, n, v))
+FORWARD(fmi2GetString, getString, (fmi2Component c, const fmi2ValueReference vr[], size_t n, fmi2String v[]), (c, vr, n, v))
+FORWARD(fmi2SetReal, setReal, (fmi2Component c, const fmi2ValueReference vr[], size_t n, const fmi2Real v[]), (c, vr, n, v))
+FORWARD(fmi2SetInteger, setInteger, (fmi2Component c, const fmi2ValueReference vr[], size_t n, const fmi2Integer v[]), (c, vr, n, v))
+FORWARD(fmi2SetBoolean, setBoolean, (fmi2Component c, const fmi2ValueReference vr[], size_t n, const fmi2Boolean v[]), (c, vr, n, v))
+FORWARD(fmi2SetString, setString, (fmi2Component c, const fmi2ValueReference vr[], size_t n, const fmi2String v[]), (c, vr, n, v))
+FORWARD(fmi2GetFMUstate, getFMUstate, (fmi2Component c, fmi2FMUstate *s), (c, s))
+FORWARD(fmi2SetFMUstate, setFMUstate, (fmi2Component c, fmi2FMUstate s), (c, s))
+FORWARD(fmi2FreeFMUstate, freeFMUstate, (fmi2Component c, fmi2FMUstate *s), (c, s))
+FORWARD(fmi2SerializedFMUstateSize, serializedFMUstateSize, (fmi2Component c, fmi2FMUstate s, size_t *n), (c, s, n))
+FORWARD(fmi2SerializeFMUstate, serializeFMUstate, (fmi2Component c, fmi2FMUstate s, fmi2Byte b[], size_t n), (c, s, b, n))
+FORWARD(fmi2DeSerializeFMUstate, deSerializeFMUstate, (fmi2Component c, const fmi2Byte b[], size_t n, fmi2FMUstate *s), (c, b, n, s))
+FORWARD(fmi2GetDirectionalDerivative, getDirectionalDerivative, (fmi2Component c, const fmi2ValueReference u[], size_t nu, const fmi2ValueReference z[], size_t nz, const fmi2Real dv[], fmi2Real df[]), (c, u, nu, z, nz, dv, df))
+FORWARD(fmi2SetRealInputDerivatives, setRealInputDerivatives, (fmi2Component c, const fmi2ValueReference vr[], size_t n, const fmi2Integer o[], const fmi2Real v[]), (c, vr, n, o, v))
+FORWARD(fmi2GetRealOutputDerivatives, getRealOutputDerivatives, (fmi2Component c, const fmi2ValueReference vr[], size_t n, const fmi2Integer o[], fmi2Real v[]), (c, vr, n, o, v))
+FORWARD(fmi2DoStep, doStep, (fmi2Component c, fmi2Real t, fmi2Real h, fmi2Boolean noSetPrior), (c, t, h, noSetPrior))
+FORWARD(fmi2CancelStep, cancelStep, (fmi2Component c), (c))
+FORWARD(fmi2GetStatus, getStatus, (fmi2Component c, const fmi2StatusKind k, fmi2Status *v), (c, k, v))
+FORWARD(fmi2GetRealStatus, getRealStatus, (fmi2Component c, const fmi2StatusKind k, fmi2Real *v), (c, k, v))
+FORWARD(fmi2GetIntegerStatus, getIntegerStatus, (fmi2Component c, const fmi2StatusKind k, fmi2Integer *v), (c, k, v))
+FORWARD(fmi2GetBooleanStatus, getBooleanStatus, (fmi2Component c, const fmi2StatusKind k, fmi2Boolean *v), (c, k, v))
+FORWARD(fmi2GetStringStatus, getStringStatus, (fmi2Component c, const fmi2StatusKind k, fmi2String *v), (c, k, v))
