@@ -64,8 +64,12 @@ def is_stale(name, out_dir):
     return any(f.stat().st_mtime > built for f in sources(name))
 
 
-def build_fmu(name, out_dir="fmus"):
-    """Build FMU `name` (a key of SLAVES) into out_dir; return its path."""
+def build_fmu(name, out_dir="fmus", source_root=QAUV):
+    """Build FMU `name` (a key of SLAVES) into out_dir; return its path.
+
+    source_root: the folder whose plant/, controller/ and fmus/slaves/ the FMU
+    carries (default: this qauv package).
+    """
     if name not in SLAVES:
         raise BuildError(f"unknown FMU {name!r}: expected one of {sorted(SLAVES)}")
     if not sys.platform.startswith("linux") or sys.maxsize < 2**32:
@@ -74,17 +78,17 @@ def build_fmu(name, out_dir="fmus"):
     out_dir.mkdir(parents=True, exist_ok=True)
     with tempfile.TemporaryDirectory(prefix="qauv_build_") as tmp:
         tmp = Path(tmp)
-        script, package = _stage(name, tmp / "stage")
-        raw = _pythonfmu_build(script, package, tmp / f"{name}.raw.fmu")
+        script, package = _stage(name, Path(source_root), tmp / "stage")
+        raw, variables = _pythonfmu_build(name, script, package, tmp / f"{name}.raw.fmu")
         binaries = _compile_binaries(name, package.name, tmp)
         target = out_dir / f"{name}.fmu"
         partial = out_dir / f".{name}.fmu.partial"
-        _repackage(Path(raw), partial, _slave_variables(name), binaries, drop={f"resources/{script.name}"})
+        _repackage(Path(raw), partial, variables, binaries, drop={f"resources/{script.name}"})
         os.replace(partial, target)
     return target
 
 
-def _stage(name, dest):
+def _stage(name, root, dest):
     """Copy what FMU `name` carries under a package name unique to these sources; return (script, package dir).
 
     The package, qauv_<hash of the sources>, holds the model packages and the
@@ -94,12 +98,12 @@ def _stage(name, dest):
     the model description; the FMU does not carry it.
     """
     spec = SLAVES[name]
-    files = {f"{package}/{f.relative_to(QAUV / package)}": f.read_bytes()
-             for package in spec.packages for f in sorted((QAUV / package).glob("*.py"))}
+    files = {f"{package}/{f.name}": f.read_bytes()
+             for package in spec.packages for f in sorted((root / package).glob("*.py"))}
     files["__init__.py"] = b'"""The model code of one QAUV FMU build, under a name of its own."""\n'
     files["fmus/__init__.py"] = b""
     for f in SLAVE_FILES + (f"{spec.module}.py",):
-        files[f"fmus/slaves/{f}"] = (HERE / "slaves" / f).read_bytes()
+        files[f"fmus/slaves/{f}"] = (root / "fmus" / "slaves" / f).read_bytes()
     digest = hashlib.sha256()
     for arc in sorted(files):
         digest.update(arc.encode() + b"\0" + files[arc] + b"\0")
@@ -112,24 +116,22 @@ def _stage(name, dest):
     return script, package
 
 
-def _pythonfmu_build(script, package, dest):
-    """pythonfmu's FMU of `script` with `package` in its resources; sys.path and sys.modules restored after."""
+def _pythonfmu_build(name, script, package, dest):
+    """(pythonfmu's FMU of `script` with `package` in its resources, the staged slave's VARIABLES).
+
+    sys.path and sys.modules are restored after.
+    """
     from pythonfmu import FmuBuilder
 
     path, modules = list(sys.path), set(sys.modules)
     try:
-        return FmuBuilder.build_FMU(script, dest=dest, project_files=[package])
+        raw = FmuBuilder.build_FMU(script, dest=dest, project_files=[package])
+        return raw, getattr(sys.modules[f"{package.name}.fmus.slaves.{SLAVES[name].module}"], name).VARIABLES
     finally:
         sys.path[:] = path
         for module in set(sys.modules) - modules:
             if module.startswith(package.name):
                 del sys.modules[module]
-
-
-def _slave_variables(name):
-    """The VARIABLES declaration of the slave class `name`."""
-    module = importlib.import_module(f"qauv.fmus.slaves.{SLAVES[name].module}")
-    return getattr(module, name).VARIABLES
 
 
 def libpython_path():
@@ -141,6 +143,11 @@ def libpython_path():
     if not path.exists():
         raise BuildError(f"libpython {path} does not exist")
     return path
+
+
+def libpython_soname():
+    """The soname of this CPython's shared library: where the FMU looks when the recorded path is gone."""
+    return sysconfig.get_config_var("INSTSONAME")
 
 
 def binding_name(name):
@@ -160,7 +167,7 @@ def _compile_binaries(name, package, tmp):
               f"-I{Path(fmpy.__file__).parent / 'c-code'}", f"-I{native}"]
     loader, binding = tmp / f"{name}.so", tmp / binding_name(name)
     _compile(common + [f'-DQAUV_LIBPYTHON="{libpython_path()}"',
-                       f'-DQAUV_LIBPYTHON_SONAME="{sysconfig.get_config_var("INSTSONAME")}"',
+                       f'-DQAUV_LIBPYTHON_SONAME="{libpython_soname()}"',
                        f'-DQAUV_BINDING="{binding_name(name)}"', str(native / "loader.c"),
                        "-o", str(loader), "-ldl"])
     _compile(common + [f"-I{sysconfig.get_paths()['include']}", f'-DQAUV_PACKAGE="{package}"',

@@ -39,10 +39,10 @@ def host_binary(tmp_path_factory):
     return binary
 
 
-def python_free_environment():
-    """os.environ without the variables that could let a host find a Python: LD_*, PYTHON*, VIRTUAL_ENV."""
+def python_free_environment(keep=()):
+    """os.environ without the variables that could let a host find a Python (LD_*, PYTHON*, VIRTUAL_ENV) but `keep`."""
     return {k: v for k, v in os.environ.items()
-            if not (k.startswith("PYTHON") or k in ("LD_PRELOAD", "LD_LIBRARY_PATH", "VIRTUAL_ENV"))}
+            if k in keep or not (k.startswith("PYTHON") or k in ("LD_PRELOAD", "LD_LIBRARY_PATH", "VIRTUAL_ENV"))}
 
 
 @dataclass
@@ -68,8 +68,8 @@ def _shared_library(md, unzipdir):
 _HOST_PARAMETER = {"Integer": ("intparam", int), "Boolean": ("boolparam", int)}
 
 
-def run_c_host(host, unzipdir, start_time, step_size, n_steps, inputs=None, parameters=None, outputs=()):
-    """Run the extracted FMU in `host` (see host_binary) in a Python-free environment."""
+def run_c_host(host, unzipdir, start_time, step_size, n_steps, inputs=None, parameters=None, outputs=(), keep=()):
+    """Run the extracted FMU in `host` (see host_binary) in a Python-free environment (but variables `keep`)."""
     md, variables = _variables(unzipdir)
     args = [str(host), str(_shared_library(md, unzipdir)), md.guid, (Path(unzipdir) / "resources").as_uri(),
             repr(float(start_time)), repr(float(step_size)), str(int(n_steps))]
@@ -79,7 +79,7 @@ def run_c_host(host, unzipdir, start_time, step_size, n_steps, inputs=None, para
     args += [f"set:{variables[name].valueReference}={float(value)!r}" for name, value in (inputs or {}).items()]
     if outputs:
         args.append("get:" + ",".join(str(variables[name].valueReference) for name in outputs))
-    result = subprocess.run(args, capture_output=True, text=True, env=python_free_environment(), timeout=120)
+    result = subprocess.run(args, capture_output=True, text=True, env=python_free_environment(keep), timeout=120)
     rows = np.array([[float(s) for s in line.split()] for line in result.stdout.splitlines()]).reshape(-1, 1 + len(outputs))
     return Run(result.returncode, rows[:, 0], {name: rows[:, 1 + i] for i, name in enumerate(outputs)}, result.stderr)
 

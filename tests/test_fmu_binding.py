@@ -1,0 +1,163 @@
+"""The FMUs' own FMI binding (fmus/native): isolation of the code each FMU carries, and the failure
+modes of pythonfmu 0.7.0's wrapper that it removes by construction.
+
+Each test here fails on that wrapper: it turned a Python exception into fmi2Fatal after releasing
+the slave twice, leaked a reference to every state given to fmi2SetFMUstate, put the resources
+folder on sys.path once per instance, and imported the model code by a name shared by every FMU.
+"""
+import gc
+import shutil
+import sys
+import sysconfig
+import tracemalloc
+import zipfile
+from pathlib import Path
+
+import pytest
+from fmpy import extract, read_model_description
+from fmpy.fmi1 import FMICallException
+
+import qauv.controller
+import qauv.plant
+from fmi_host import Slave, error_messages, host_binary, run_c_host
+from qauv.fmus import build
+from qauv.plant import PlantSimulator, Vehicle, VehicleParameters
+
+H = 0.01  # s
+THRUST = {"F1": 12.0, "F2": -7.5, "F3": 30.0, "F4": 25.0}
+STATES = ("x", "y", "z", "phi", "theta", "psi", "u", "v", "w", "p", "q", "r")
+
+
+def run_plant(unzipdir, name, n=50):
+    """The plant's states after n steps of THRUST from rest, through fmpy in this process."""
+    slave = Slave(unzipdir, name)
+    try:
+        slave.initialize()
+        for k in range(n):
+            slave.set(THRUST)
+            slave.step(k * H, H)
+        return slave.get(STATES)
+    finally:
+        slave.free()
+
+
+def simulated(params, n=50):
+    sim = PlantSimulator(Vehicle(params))
+    for k in range(n):
+        sim.step(tuple(THRUST.values()), H, k * H)
+    return list(sim.state)
+
+
+@pytest.fixture(scope="module")
+def heavy_plant(tmp_path_factory):
+    """A plant FMU built from a copy of the sources whose default mass m is 80 kg instead of 40 kg."""
+    root = tmp_path_factory.mktemp("sources")
+    shutil.copytree(Path(qauv.plant.__file__).parent, root / "plant")
+    shutil.copytree(Path(qauv.controller.__file__).parent, root / "controller")
+    shutil.copytree(Path(build.__file__).parent / "slaves", root / "fmus" / "slaves")
+    parameters = root / "plant" / "parameters.py"
+    source = parameters.read_text()
+    assert "    m: float = 40.0" in source
+    parameters.write_text(source.replace("    m: float = 40.0", "    m: float = 80.0"))
+    fmu = build.build_fmu("QAUVPlant", tmp_path_factory.mktemp("heavy"), source_root=root)
+    return extract(fmu, unzipdir=tmp_path_factory.mktemp("heavy_dir"))
+
+
+def test_each_fmu_runs_the_code_it_carries(plant_dir, heavy_plant):
+    start = {v.name: v.start for v in read_model_description(heavy_plant).modelVariables}
+    assert float(start["m"]) == 80.0
+    # interleaved in one process, beside the installed qauv.plant: each gives its own result
+    heavy, nominal, heavy_again = (run_plant(heavy_plant, "heavy"), run_plant(plant_dir, "nominal"),
+                                   run_plant(heavy_plant, "heavy_again"))
+    assert nominal == simulated(VehicleParameters())
+    assert heavy == heavy_again == simulated(VehicleParameters(m=80.0))
+    assert heavy != nominal
+
+
+def test_model_code_lives_under_a_package_named_by_its_sources(plant_fmu, heavy_plant):
+    with zipfile.ZipFile(plant_fmu) as z:
+        packages = {n.split("/")[1] for n in z.namelist() if n.startswith("resources/qauv_")}
+        binaries = sorted(n for n in z.namelist() if n.startswith("binaries/"))
+    assert len(packages) == 1 and not (Path(heavy_plant) / "resources" / packages.pop()).exists()
+    assert binaries == ["binaries/linux64/QAUVPlant.binding.so", "binaries/linux64/QAUVPlant.so"]
+
+
+def test_instances_leave_sys_path_alone(plant_dir, controller_dir):
+    path = list(sys.path)
+    slaves = [Slave(d, f"path{i}{d.name}") for i in range(3) for d in (plant_dir, controller_dir)]
+    for slave in slaves:
+        slave.free()
+    assert sys.path == path
+
+
+def test_a_python_exception_in_the_slave_is_an_error_and_the_instance_goes_on(plant_dir):
+    slave, reference = Slave(plant_dir, "raising"), Slave(plant_dir, "reference")
+    try:
+        for s in (slave, reference):
+            s.initialize()
+        with pytest.raises(FMICallException) as refused:
+            slave.fmu.getString([10**6])  # pythonfmu's get_string raises KeyError for it
+        assert refused.value.status == 3, "an exception must be fmi2Error, not fmi2Fatal"
+        assert any("internal error KeyError" in m for m in error_messages(slave)), slave.log
+        for s in (slave, reference):
+            s.set(THRUST)
+            s.step(0.0, H)
+        assert slave.get(STATES) == reference.get(STATES)
+    finally:
+        slave.free()
+        reference.free()
+
+
+def test_fmu_states_set_and_freed_are_released(plant_dir):
+    slave = Slave(plant_dir, "states")
+    try:
+        slave.initialize()
+        size = len(slave.fmu.serializeFMUstate(slave.fmu.getFMUstate()))
+
+        def cycle(n):
+            for _ in range(n):
+                state = slave.fmu.getFMUstate()
+                slave.fmu.setFMUstate(state)
+                slave.fmu.freeFMUstate(state)
+
+        cycle(50)  # warm-up: caches, interned strings
+        tracemalloc.start()
+        gc.collect()  # the model's objects form reference cycles: count what outlives a collection
+        before = tracemalloc.get_traced_memory()[0]
+        cycle(2000)
+        gc.collect()
+        grown = tracemalloc.get_traced_memory()[0] - before
+        tracemalloc.stop()
+        # one leaked state per cycle would keep about 2000 * size bytes (its JSON is smaller than the dict)
+        assert grown < 2000 * size / 20, f"{grown} bytes kept after 2000 state cycles of {size} serialized bytes"
+    finally:
+        slave.free()
+
+
+def plant_built_with(tmp_path, monkeypatch, path, soname):
+    """An extracted plant FMU whose loader looks for libpython at `path`, then by `soname`."""
+    monkeypatch.setattr(build, "libpython_path", lambda: path)
+    monkeypatch.setattr(build, "libpython_soname", lambda: soname)
+    fmu = build.build_fmu("QAUVPlant", tmp_path / "fmu")
+    return extract(fmu, unzipdir=tmp_path / "unzipped")
+
+
+def test_libpython_is_found_by_its_soname_when_the_recorded_path_is_gone(tmp_path, tmp_path_factory, monkeypatch):
+    """The same CPython installed elsewhere: the dynamic loader finds its library by soname (here with
+    LD_LIBRARY_PATH pointing at this CPython's library folder)."""
+    moved = tmp_path / "elsewhere" / sysconfig.get_config_var("INSTSONAME")
+    unzipdir = plant_built_with(tmp_path, monkeypatch, moved, sysconfig.get_config_var("INSTSONAME"))
+    monkeypatch.setenv("LD_LIBRARY_PATH", sysconfig.get_config_var("LIBDIR"))
+    found = run_c_host(host_binary(tmp_path_factory), unzipdir, 0.0, H, 5, inputs=THRUST, outputs=("x",),
+                       keep=("LD_LIBRARY_PATH",))
+    assert found.returncode == 0, found.log
+    assert found.outputs["x"][-1] == simulated(VehicleParameters(), 5)[0]
+
+
+def test_no_libpython_is_a_clear_instantiate_error_naming_both_places(tmp_path, tmp_path_factory, monkeypatch):
+    moved = tmp_path / "elsewhere" / sysconfig.get_config_var("INSTSONAME")
+    unzipdir = plant_built_with(tmp_path, monkeypatch, moved, "libpython-none.so.1.0")
+    lost = run_c_host(host_binary(tmp_path_factory), unzipdir, 0.0, H, 5, inputs=THRUST, outputs=("x",))
+    assert lost.returncode != 0
+    assert "fmi2Instantiate" in lost.log or "instantiate" in lost.log.lower(), lost.log
+    assert str(moved) in lost.log and "libpython-none.so.1.0" in lost.log, lost.log
