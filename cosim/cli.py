@@ -1,23 +1,28 @@
 """The `qauv` command line: one subcommand per module of `cosim.commands`.
 
-Each module has HELP (one line), add_arguments(parser) and run(args) -> exit
-code; it imports what it needs inside run(), so that `qauv --help` stays fast.
-ConfigurationError (a system that cannot run) exits with 2, SimulationError
-(an FMU failed) with 1, each with one line on stderr.
+Each module has HELP (one line), add_arguments(parser) and run(args) -> 0; it
+imports what it needs inside run(), so that `qauv --help` stays fast. Errors
+are mapped to exit codes here and only here: a `qauv.errors.QAUVError` exits
+with its `exit_code` (ConfigurationError 2: the input was refused before
+anything ran; SimulationError and BuildError 1), after one line
+`qauv COMMAND: message` on stderr.
 """
 import argparse
 import importlib
 import sys
 
-from qauv.cosim.errors import ConfigurationError, SimulationError
+from qauv import __version__
+from qauv.errors import QAUVError
 
 #: Subcommand names, each the module qauv.cosim.commands.<name>.
 COMMANDS = ("build", "run", "paper", "linearize", "export")
 
 
 def parser():
+    """The argument parser of `qauv`, one subparser per module of COMMANDS."""
     p = argparse.ArgumentParser(prog="qauv", description="The QAUV FMUs of Cheng et al. (JMSE 2025): "
                                 "build them, run them, reproduce the paper's results.")
+    p.add_argument("--version", action="version", version=f"%(prog)s {__version__}")
     sub = p.add_subparsers(dest="command", required=True)
     for name in COMMANDS:
         module = importlib.import_module(f"qauv.cosim.commands.{name}")
@@ -29,10 +34,22 @@ def parser():
 
 
 def main(argv=None):
+    """Run `qauv` with the arguments `argv` (default: the command line); return the exit code.
+
+    Parameters
+    ----------
+    argv : list of str, optional
+        The arguments after the program name.
+
+    Returns
+    -------
+    int
+        0 when the command succeeded, else the `exit_code` of the QAUVError it raised.
+    """
     args = parser().parse_args(argv)
     try:
         return args.run(args)
-    except (ConfigurationError, SimulationError) as error:
+    except QAUVError as error:
         print(f"qauv {args.command}: {error}", file=sys.stderr)
         return error.exit_code
 

@@ -17,13 +17,11 @@ import zipfile
 from dataclasses import dataclass
 from pathlib import Path
 
+from qauv.errors import BuildError
+
 HERE = Path(__file__).resolve().parent
 #: The qauv package folder: the model packages an FMU carries are its subpackages.
 QAUV = HERE.parent
-
-
-class BuildError(RuntimeError):
-    """The FMU cannot be built here; the message says what is missing."""
 
 
 @dataclass(frozen=True)

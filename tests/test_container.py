@@ -9,6 +9,7 @@ from fmpy.validation import validate_fmu
 
 from qauv.cosim.formats.container import write_container
 from qauv.cosim.engine.master import run_system
+from qauv.cosim.engine.plan import make_plan
 from qauv.cosim.engine.results import read_result
 from qauv.cosim.studies.scenario import paper_system
 from fmi_host import host_binary, run_c_host, run_fmpy
@@ -32,7 +33,7 @@ def system(plant_fmu, controller_fmu):
 
 @pytest.fixture(scope="module")
 def container(system, tmp_path_factory):
-    return write_container(system, tmp_path_factory.mktemp("container") / "QAUVClosedLoop.fmu")
+    return write_container(make_plan(system), tmp_path_factory.mktemp("container") / "QAUVClosedLoop.fmu")
 
 
 @pytest.fixture(scope="module")

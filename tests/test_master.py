@@ -1,6 +1,7 @@
 """The master with the plant and controller FMUs: result file, exactness, initialization, coupling, plan."""
 import csv
 import math
+import shutil
 
 import numpy as np
 import pytest
@@ -13,7 +14,7 @@ from qauv.cosim.engine.plan import make_plan
 from qauv.cosim.engine.results import read_result
 from qauv.cosim.studies.scenario import INITIAL_STATE, paper_system
 from qauv.cosim.engine.system import Component, System
-from qauv.cosim.formats.system_file import load_system
+from qauv.cosim.formats.system_file import read_toml
 from qauv.plant import STATE_NAMES, STATE_UNITS, PlantSimulator, Vehicle
 from qauv.plant.thrusters import saturate
 
@@ -123,6 +124,7 @@ def test_outputs_of_one_name_in_two_instances_need_explicit_connections(fmus):
 
 def test_system_file(tmp_path, fmus):
     (tmp_path / "sub").mkdir()
+    shutil.copy(fmus / "QAUVPlant.fmu", tmp_path / "sub" / "local.fmu")
     path = tmp_path / "sub" / "system.toml"
     path.write_text(f"""stop_time = 20
 step = 0.005
@@ -140,12 +142,14 @@ fmu = "local.fmu"
 from = "controller.F1"
 to = "plant.F1"
 """)
-    system = load_system(path)
-    assert [c.name for c in system.components] == ["controller", "plant"]
-    assert system.components[0].parameters == {"controller_type": 1, "use_signum": False}
-    assert system.components[1].fmu == tmp_path / "sub" / "local.fmu", "relative FMU paths: from the file's folder"
-    assert (system.stop_time, system.step, system.coupling, system.record) == (20.0, 0.005, "jacobi", ["plant.x"])
-    assert [(c.source, c.source_variable, c.target, c.target_variable) for c in system.connections] == \
+    plan = read_toml(path)
+    assert [i.name for i in plan.instances] == ["controller", "plant"]
+    assert [(v.name, value) for v, value in plan.instances[0].parameters] == \
+        [("controller_type", 1), ("use_signum", False)]
+    assert plan.instances[1].fmu == tmp_path / "sub" / "local.fmu", "relative FMU paths: from the file's folder"
+    assert (plan.stop_time, plan.step, plan.n_steps, plan.coupling, plan.record) == \
+        (20.0, 0.005, 4000, "jacobi", [("plant", "x")])
+    assert [(c.source, c.source_variable, c.target, c.target_variable) for c in plan.connections] == \
         [("controller", "F1", "plant", "F1")]
 
 

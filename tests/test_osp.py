@@ -2,6 +2,7 @@
 import shutil
 import sys
 import xml.etree.ElementTree as ET
+import zipfile
 
 import numpy as np
 import pytest
@@ -32,7 +33,7 @@ def system(plant_fmu, controller_fmu):
 
 @pytest.fixture(scope="module")
 def config(system, tmp_path_factory):
-    return write_osp(system, tmp_path_factory.mktemp("osp"))
+    return write_osp(make_plan(system), tmp_path_factory.mktemp("osp"))
 
 
 @pytest.fixture(scope="module")
@@ -45,7 +46,7 @@ def master(system, tmp_path_factory):
 @pytest.mark.skipif(sys.version_info < (3, 11), reason="libcosimpy has wheels for Python 3.11 and later only")
 @pytest.mark.parametrize("kind", ["osp", "ssp"])
 def test_libcosim_runs_the_export_like_the_master_in_jacobi_coupling(kind, system, config, master, tmp_path):
-    path = config if kind == "osp" else write_ssp(system, tmp_path / "qauv.ssp")
+    path = config if kind == "osp" else write_ssp(make_plan(system), tmp_path / "qauv.ssp")
     run = run_libcosim(path, [f"plant.{s}" for s in STATES])
     assert np.allclose(run["time"], master.time[1:], rtol=0, atol=1e-12)
     difference = {s: np.max(np.abs(run[f"plant.{s}"] - master[f"plant.{s}"][1:])) for s in STATES}
@@ -74,12 +75,42 @@ def test_configuration_has_simulators_initial_values_and_connections(config, pla
     assert (config.parent / "QAUVController.fmu").read_bytes() == controller_fmu.read_bytes()
 
 
+def _instances(plan):
+    return [(i.name, i.fmu.read_bytes(), [(v.name, value) for v, value in i.parameters]) for i in plan.instances]
+
+
 def test_read_back_is_the_system_written(system, config):
-    read = read_osp(config.parent)
-    assert [(c.name, c.fmu.name, c.parameters) for c in read.components] == \
-        [(c.name, c.fmu.name, c.parameters) for c in system.components]
-    assert read.connections == make_plan(system).connections
+    read, written = read_osp(config.parent), make_plan(system)
+    assert _instances(read) == _instances(written)
+    assert read.connections == written.connections
     assert (read.start_time, read.stop_time, read.step, read.coupling) == (0.0, STOP, 0.01, "jacobi")
+
+
+def _without_input_starts(fmu, target):
+    """A copy of FMU `fmu` at `target` whose inputs declare no start value (allowed where they are connected)."""
+    with zipfile.ZipFile(fmu) as src, zipfile.ZipFile(target, "w") as dst:
+        for name in src.namelist():
+            data = src.read(name)
+            if name == "modelDescription.xml":
+                root = ET.fromstring(data)
+                inputs = [v for v in root.iter("ScalarVariable") if v.get("causality") == "input"]
+                for v in inputs:
+                    v[0].attrib.pop("start")
+                data = ET.tostring(root, encoding="UTF-8", xml_declaration=True)
+            dst.writestr(name, data)
+    return target, [v.get("name") for v in inputs]
+
+
+def test_connected_inputs_without_start_values_read_back(plant_fmu, controller_fmu, tmp_path):
+    (tmp_path / "fmus").mkdir()
+    shutil.copy(controller_fmu, tmp_path / "fmus")
+    _, inputs = _without_input_starts(plant_fmu, tmp_path / "fmus" / plant_fmu.name)
+    written = make_plan(paper_system(fmu_dir=tmp_path / "fmus", stop_time=1.0))
+    plant = written.instance("plant")
+    assert inputs == ["F1", "F2", "F3", "F4"] and all(plant.variables[n].start is None for n in inputs)
+    read = read_osp(write_osp(written, tmp_path / "osp"))
+    assert read.connections == written.connections
+    assert [i.name for i in read.instances] == ["plant", "controller"]
 
 
 def _copy(config, target, edit=None, drop=()):

@@ -23,7 +23,7 @@ def system(plant_fmu, controller_fmu):
 
 @pytest.fixture(scope="module")
 def archive(system, tmp_path_factory):
-    return write_ssp(system, tmp_path_factory.mktemp("ssp") / "qauv.ssp")
+    return write_ssp(make_plan(system), tmp_path_factory.mktemp("ssp") / "qauv.ssp")
 
 
 def _ssd(archive):
@@ -58,7 +58,7 @@ def test_fmpy_reads_components_connectors_connections_and_parameters(archive):
                                     "use_signum": ("Boolean", "false", None), "delta": ("Real", "-0.1", "m")}
 
 
-def test_connector_types_units_and_default_experiment(archive):
+def test_connector_types_units_and_default_experiment(archive, system):
     root = _ssd(archive)
     connectors = {(c.get("name"), k.get("name")): k[0] for c in root.iter(_q("ssd:Component"))
                   for k in c.iter(_q("ssd:Connector"))}
@@ -72,8 +72,9 @@ def test_connector_types_units_and_default_experiment(archive):
     experiment = root.find(_q("ssd:DefaultExperiment"))
     assert (experiment.get("startTime"), experiment.get("stopTime")) == ("0.0", "20.0")
     assert experiment.find(f".//{_q('osp:FixedStepAlgorithm')}").get("baseStepSize") == "0.01"
+    record = " ".join(f"{i}.{v}" for i, v in make_plan(system).record)
     assert experiment.find(f".//{_q('qauv:Master')}").attrib == {"coupling": "gauss-seidel",
-                                                                 "order": "controller plant"}
+                                                                 "order": "controller plant", "record": record}
 
 
 def test_archive_holds_the_fmus_unchanged(archive, plant_fmu, controller_fmu):
@@ -83,13 +84,16 @@ def test_archive_holds_the_fmus_unchanged(archive, plant_fmu, controller_fmu):
         assert z.read("resources/QAUVController.fmu") == controller_fmu.read_bytes()
 
 
+def _instances(plan):
+    return [(i.name, i.fmu.read_bytes(), [(v.name, value) for v, value in i.parameters]) for i in plan.instances]
+
+
 def test_read_back_is_the_system_written(system, archive, tmp_path):
-    read = read_ssp(archive, tmp_path)
-    assert [(c.name, c.fmu.read_bytes(), c.parameters) for c in read.components] == \
-        [(c.name, c.fmu.read_bytes(), c.parameters) for c in system.components]
-    assert read.connections == make_plan(system).connections
-    assert [getattr(read, k) for k in ("start_time", "stop_time", "step", "coupling", "order", "record")] == \
-        [getattr(system, k) for k in ("start_time", "stop_time", "step", "coupling", "order", "record")]
+    read, written = read_ssp(archive, tmp_path), make_plan(system)
+    assert _instances(read) == _instances(written)
+    assert read.connections == written.connections
+    keys = ("start_time", "stop_time", "step", "n_steps", "coupling", "order", "record")
+    assert [getattr(read, k) for k in keys] == [getattr(written, k) for k in keys]
 
 
 @pytest.fixture

@@ -1,6 +1,4 @@
 """`qauv build`: build fmus/QAUVPlant.fmu and fmus/QAUVController.fmu from the sources."""
-import sys
-
 HELP = "build fmus/QAUVPlant.fmu and fmus/QAUVController.fmu"
 
 
@@ -10,12 +8,8 @@ def add_arguments(parser):
 
 
 def run(args):
-    from qauv.fmus.build import BuildError, main as build
+    from qauv.fmus.build import main as build
 
-    try:
-        for path in build(args.names, args.out):
-            print(f"wrote {path}")
-    except BuildError as error:
-        print(f"qauv build: {error}", file=sys.stderr)
-        return 1
+    for path in build(args.names, args.out):
+        print(f"wrote {path}")
     return 0

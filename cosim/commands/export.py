@@ -24,26 +24,18 @@ def add_arguments(parser):
 
 
 def run(args):
-    from qauv.cosim.commands.run import load
-    from qauv.cosim.formats.container import write_container
-    from qauv.cosim.errors import ConfigurationError
-    from qauv.cosim.formats.osp import write_osp
+    from qauv.cosim.formats import write_container, write_osp, write_ssp
     from qauv.cosim.studies.prebuild import build_stale
-    from qauv.cosim.formats.ssp import write_ssp
-    from qauv.fmus.build import BuildError
+    from qauv.cosim.studies.scenario import load_plan
+    from qauv.errors import ConfigurationError
 
     targets = [(write, path) for write, path in ((write_ssp, args.ssp), (write_osp, args.osp),
                                                   (write_container, args.container)) if path is not None]
     if not targets:
         raise ConfigurationError("nothing to export: give --ssp PATH.ssp, --osp DIR or --container PATH.fmu")
-    system = load(args.system)
-    try:
-        build_stale(system)
-    except BuildError as error:
-        print(f"qauv export: {error}", file=sys.stderr)
-        return 1
+    plan = load_plan(args.system, build_stale)
     for write, path in targets:
-        print(f"wrote {write(system, path)}")
-    if args.container is not None and system.coupling != "jacobi":
-        print(f"note: inside {args.container} the FMUs couple Jacobi-wise, not {system.coupling}", file=sys.stderr)
+        print(f"wrote {write(plan, path)}")
+    if args.container is not None and plan.coupling != "jacobi":
+        print(f"note: inside {args.container} the FMUs couple Jacobi-wise, not {plan.coupling}", file=sys.stderr)
     return 0

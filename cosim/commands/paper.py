@@ -7,7 +7,6 @@ DIR/runs/<run>/result.csv, DIR/fig6_path.png .. DIR/fig12_antiwindup.png and
 DIR/summary.csv (per run: max |e_x|, |e_y|, |e_z| in m over the run and after
 the transient).
 """
-import sys
 from pathlib import Path
 
 HELP = "reproduce the paper's Section 5: Figs. 6-12 and summary.csv"
@@ -24,13 +23,8 @@ def run(args):
     from qauv.cosim.studies.paper import run_campaign
     from qauv.cosim.studies.prebuild import build_stale
     from qauv.cosim.studies.scenario import paper_system
-    from qauv.fmus.build import BuildError
 
-    try:
-        build_stale(paper_system())
-    except BuildError as error:
-        print(f"qauv paper: {error}", file=sys.stderr)
-        return 1
+    build_stale(paper_system())
     for path in run_campaign(args.out, args.stop_time, args.jobs):
         print(f"wrote {path}")
     return 0

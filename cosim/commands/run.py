@@ -1,21 +1,16 @@
 """`qauv run`: run a co-simulated system and write DIR/result.csv and the figures.
 
 With no SYSTEM: the paper's closed loop (the spiral, controller Type 3, the
-spec section 6 initial state, 600 s at 0.01 s, Gauss-Seidel with the controller
-first), with the FMUs in fmus/, built first when missing or stale.
-SYSTEM is a system file (.toml, see cosim.system_file), an SSP archive (.ssp)
-or an OSP configuration (OspSystemStructure.xml), as `qauv export` writes them.
-Exit code 2: the system cannot run (nothing ran); 1: an FMU failed (result.csv
-holds every row up to the failure).
+scenario's initial state of docs/model.md, 600 s at 0.01 s, Gauss-Seidel with
+the controller first), with the FMUs in fmus/, built first when missing or stale.
+SYSTEM is a system file (.toml, see qauv.cosim.formats.system_file), an SSP
+archive (.ssp) or an OSP configuration (OspSystemStructure.xml), as `qauv export`
+writes them. Exit code 2: the system cannot run (nothing ran); 1: an FMU failed
+(result.csv holds every row up to the failure).
 """
-import importlib
-import sys
 from pathlib import Path
 
 HELP = "run a system (default: the paper's closed loop); write DIR/result.csv and figures"
-#: System file readers by suffix: (module, function returning a cosim.system.System).
-READERS = {".toml": ("qauv.cosim.formats.system_file", "load_system"), ".ssp": ("qauv.cosim.formats.ssp", "read_ssp"),
-           ".xml": ("qauv.cosim.formats.osp", "read_osp")}
 
 
 def add_arguments(parser):
@@ -35,19 +30,19 @@ def add_arguments(parser):
 
 def run(args):
     from qauv.cosim.engine.master import Master
-    from qauv.cosim.engine.plan import make_plan
-    from qauv.cosim.studies.prebuild import build_stale
     from qauv.cosim.progress import ProgressBar
-    from qauv.fmus.build import BuildError
+    from qauv.cosim.studies.prebuild import build_stale
+    from qauv.cosim.studies.run_report import report
+    from qauv.cosim.studies.scenario import load_plan
+    from qauv.cosim.studies.settings import apply_settings
 
-    system = load(args.system)
-    configure(system, args)
-    try:
+    settings = ([f"controller.controller_type={args.type}"] if args.type else []) + args.set
+
+    def prepare(system):
+        apply_settings(system, args.stop_time, args.step, args.coupling, settings)
         build_stale(system)
-    except BuildError as error:
-        print(f"qauv run: {error}", file=sys.stderr)
-        return 1
-    plan = make_plan(system)
+
+    plan = load_plan(args.system, prepare)
     bar = ProgressBar()
     try:
         outcome = Master(plan).run(args.out / "result.csv", bar)
@@ -56,66 +51,3 @@ def run(args):
     print(f"wrote {outcome.path}")
     report(plan, outcome, args.out)
     return 0
-
-
-def load(path):
-    """The System of `path` (by suffix, see READERS), or the paper's closed loop for None."""
-    from qauv.cosim.errors import ConfigurationError
-    from qauv.cosim.studies.scenario import paper_system
-
-    if path is None:
-        return paper_system()
-    if path.suffix not in READERS:
-        raise ConfigurationError(f"system file {path}: unknown kind {path.suffix!r} (expected {', '.join(READERS)})")
-    module, function = READERS[path.suffix]
-    return getattr(importlib.import_module(module), function)(path)
-
-
-def configure(system, args):
-    """Apply --stop-time, --step, --coupling, --type and --set to `system`."""
-    for name in ("stop_time", "step", "coupling"):
-        value = getattr(args, name)
-        if value is not None:
-            setattr(system, name, value)
-    settings = ([f"controller.controller_type={args.type}"] if args.type else []) + args.set
-    for text in settings:
-        set_parameter(system, text)
-
-
-def set_parameter(system, text):
-    """Apply one INSTANCE.NAME=VALUE; the value is checked against the FMU by the plan."""
-    from qauv.cosim.errors import ConfigurationError
-
-    target, equals, value = text.partition("=")
-    instance, dot, name = target.partition(".")
-    if not (equals and dot and instance and name):
-        raise ConfigurationError(f"--set {text!r}: expected INSTANCE.NAME=VALUE")
-    components = {c.name: c for c in system.components}
-    if instance not in components:
-        raise ConfigurationError(f"--set {text!r}: no instance {instance!r} (instances: {', '.join(components)})")
-    components[instance].parameters[name] = value
-
-
-def report(plan, outcome, out):
-    """Write the figures and print the summary line; what the result's columns do not allow is skipped."""
-    from qauv.cosim.studies.plots import run_figures
-    from qauv.cosim.engine.results import read_result
-    from qauv.cosim.studies.scenario import thrust_limits
-    from qauv.cosim.studies.tracking import tracking
-
-    result = read_result(outcome.path)
-    try:
-        for path in run_figures(result, out, thrust_limits(plan)):
-            print(f"wrote {path}")
-    except KeyError as error:
-        print(f"figures skipped: {error.args[0]}", file=sys.stderr)
-    parts = [f"{outcome.sim_time:g} s simulated in {outcome.wall_time:.2f} s wall, "
-             f"real-time factor {outcome.sim_time / outcome.wall_time:.1f}"]
-    try:
-        t = tracking(result)
-        (ex, ey, ez), start = t.max_error, t.transient_end
-        parts.insert(0, f"max |e_x| {ex:.3f} m, |e_y| {ey:.3f} m, |e_z| {ez:.3f} m; steady-state error "
-                        f"{t.steady_error:.3f} m (mean |e| after t = {start:g} s)")
-    except KeyError as error:
-        print(f"tracking errors skipped: {error.args[0]}", file=sys.stderr)
-    print("; ".join(parts))

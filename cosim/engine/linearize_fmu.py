@@ -17,6 +17,7 @@ import control
 import numpy as np
 import scipy.linalg
 
+from qauv.errors import ConfigurationError
 from qauv.plant.dynamics import STATE_NAMES
 from qauv.plant.linear import INPUT_NAMES
 
@@ -27,7 +28,7 @@ QAUV_STATES = {n: (n, f"{n}_init") for n in STATE_NAMES}
 RELATIVE_STEP = 1e-5
 
 
-class FmuLinearizationError(ValueError):
+class FmuLinearizationError(ConfigurationError):
     """The FMU cannot be linearised as asked; the message names the variable or value at fault."""
 
 

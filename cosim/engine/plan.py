@@ -59,12 +59,30 @@ class Plan:
         return next(i for i in self.instances if i.name == name)
 
 
-def make_plan(system):
-    """Resolve `system` (cosim.system.System); raise ConfigurationError naming the first problem."""
+def make_plan(system, models=None):
+    """Check `system` against its FMUs' model descriptions and resolve it.
+
+    Parameters
+    ----------
+    system : qauv.cosim.engine.system.System
+        The components, connections and experiment to check.
+    models : dict, optional
+        {FMU path: fmpy ModelDescription} already read with `read_model`, so that a
+        reader that needed them does not read them again; the others are read here.
+
+    Returns
+    -------
+    Plan
+
+    Raises
+    ------
+    qauv.errors.ConfigurationError
+        Naming the first problem found.
+    """
     n_steps = _steps(system.start_time, system.stop_time, system.step)
     if system.coupling not in COUPLINGS:
         raise ConfigurationError(f"coupling {system.coupling!r}: expected one of {', '.join(COUPLINGS)}")
-    instances = _instances(system.components)
+    instances = _instances(system.components, dict(models or {}))
     by_name = {i.name: i for i in instances}
     connections = (_default_connections(instances) if system.connections is None
                    else [_check_connection(c, by_name) for c in system.connections])
@@ -116,7 +134,7 @@ def _steps(start, stop, step):
     return n
 
 
-def _instances(components):
+def _instances(components, models):
     if not components:
         raise ConfigurationError("the system has no components")
     seen = set()
@@ -126,14 +144,35 @@ def _instances(components):
         if not name or "." in name or name in seen:
             raise ConfigurationError(f"instance name {name!r}: expected a unique, non-empty name without '.'")
         seen.add(name)
-        model = _model_description(name, Path(component.fmu))
+        fmu = Path(component.fmu)
+        if fmu not in models:  # each FMU file read once, also when several instances share it
+            models[fmu] = read_model(name, fmu)
+        model = models[fmu]
         variables = {v.name: v for v in model.modelVariables}
         parameters = [_parameter(name, variables, key, value) for key, value in component.parameters.items()]
-        instances.append(InstancePlan(name, Path(component.fmu), model, variables, parameters))
+        instances.append(InstancePlan(name, fmu, model, variables, parameters))
     return instances
 
 
-def _model_description(name, fmu):
+def read_model(name, fmu):
+    """The fmpy ModelDescription of FMU file `fmu` of instance `name`.
+
+    Parameters
+    ----------
+    name : str
+        The instance's name, for the error message.
+    fmu : pathlib.Path
+        The FMU file.
+
+    Returns
+    -------
+    fmpy.model_description.ModelDescription
+
+    Raises
+    ------
+    qauv.errors.ConfigurationError
+        The file is missing, unreadable, or not an FMI 2.0 co-simulation FMU.
+    """
     if not fmu.is_file():
         raise ConfigurationError(f"instance {name}: FMU file {fmu} does not exist")
     try:

@@ -1,6 +1,6 @@
 """A co-simulated system as one FMI 2.0 co-simulation FMU: fmpy's container FMU around its FMUs.
 
-`write_container(system, path)` writes an FMU whose binary is fmpy's
+`write_container(plan, path)` writes an FMU whose binary is fmpy's
 container_fmu and whose resources hold the system's FMUs and the container's
 configuration. The container steps its FMUs at the system's step with Jacobi
 coupling: in each internal step every FMU steps on the values of the previous
@@ -22,19 +22,36 @@ import zipfile
 from pathlib import Path
 
 from qauv.cosim.formats.exchange import fmu_files, literal, replacing
-from qauv.cosim.engine.plan import make_plan
 
 PLATFORM = ("x86_64-linux", "linux64", "container_fmu.so")  # fmpy's folder, FMI 2.0 folder, binary
 _CONTAINER_TYPES = {"Real": "Float64", "Integer": "Int32"}
 
 
-def write_container(system, path):
-    """Write `system` as the container FMU `path` (its model name: the file's stem); return the path."""
+def write_container(plan, path):
+    """Write a system as one FMI 2.0 co-simulation FMU, fmpy's container around its FMUs.
+
+    Parameters
+    ----------
+    plan : qauv.cosim.engine.plan.Plan
+        The checked system (`make_plan`, or a reader of `qauv.cosim.formats`); its FMUs
+        couple Jacobi-wise inside, at its step, whatever its coupling.
+    path : path-like
+        The FMU to write; its stem is the model name.
+
+    Returns
+    -------
+    pathlib.Path
+        `path`.
+
+    Raises
+    ------
+    qauv.errors.ConfigurationError
+        `path` cannot be written, or two different FMUs share a file name.
+    """
     from fmpy.container_fmu import write_configuration
     from fmpy.model_description import write_model_description
 
     path = Path(path)
-    plan = make_plan(system)
     configuration = _configuration(plan, path.stem)
     files = fmu_files(plan)
     with tempfile.TemporaryDirectory(prefix="qauv_container_") as tmp, replacing(path) as scratch:

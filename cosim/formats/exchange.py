@@ -1,18 +1,22 @@
-"""What the SSP, OSP and container exports share: FMU file names, XML literals, safe writing.
+"""What the system formats share: FMU file names, XML literals, connection ends, the plan of what was read, safe writing.
 
-The exports start from `cosim.plan.make_plan(system)`, so that a system is
-checked against its FMUs exactly as the master checks it, and raise
-ConfigurationError (exit code 2) with one line naming what is at fault.
+Readers parse a file into a System and plan it once (`plan_read`), so that
+each model description is read and checked once, exactly as the master checks
+it; writers take that Plan. Problems raise ConfigurationError (exit code 2)
+with one line naming the file and what is at fault.
 """
 import os
 import shutil
 from contextlib import contextmanager
 from pathlib import Path
+from types import SimpleNamespace
 
-from qauv.cosim.errors import ConfigurationError
+from qauv.cosim.engine.plan import coerce, make_plan
+from qauv.cosim.engine.system import Connection
+from qauv.errors import ConfigurationError
 
-#: Python type of each FMI 2.0 scalar type that the exports carry.
-PYTHON_TYPES = {"Real": float, "Integer": int, "Boolean": bool}
+#: FMI 2.0 scalar types that the formats carry as parameter values.
+LITERAL_TYPES = ("Real", "Integer", "Boolean")
 
 
 def fmu_files(plan):
@@ -27,22 +31,47 @@ def fmu_files(plan):
 
 
 def literal(value):
-    """The XML literal of a parameter value (exact for floats)."""
+    """The XML literal of a value: true/false for booleans, Python's exact repr for numbers."""
     if isinstance(value, bool):
         return "true" if value else "false"
     return repr(value)
 
 
 def parse_literal(kind, text, where):
-    """The value of XML literal `text` of FMI type `kind`; ConfigurationError naming `where` if malformed."""
-    if kind not in PYTHON_TYPES:
-        raise ConfigurationError(f"{where}: type {kind} is not supported, expected one of {', '.join(PYTHON_TYPES)}")
+    """The value of XML literal `text` of FMI type `kind` (parsed as the master parses values).
+
+    ConfigurationError naming `where` if the type is not carried or the text is malformed.
+    """
+    if kind not in LITERAL_TYPES:
+        raise ConfigurationError(f"{where}: type {kind} is not supported, expected one of {', '.join(LITERAL_TYPES)}")
+    return coerce(SimpleNamespace(type=kind), text, where)
+
+
+def oriented(first, second, causality):
+    """The Connection between two (instance, variable) ends, from the output to the input.
+
+    SSP and OSP connections may name either end first; `causality(end)` gives
+    each end's causality (None if unknown). Ends that are not input then output
+    keep their order, for the plan to check.
+    """
+    if causality(first) == "input" and causality(second) == "output":
+        first, second = second, first
+    return Connection(*first, *second)
+
+
+def plan_read(path, system, prepare=None, models=None):
+    """The Plan of `system` read from `path`: prepare(system), then the one check against its FMUs.
+
+    prepare(system) may change the System before it is planned (settings, building
+    its FMUs); models: the model descriptions the reader already read, by FMU path.
+    A ConfigurationError of the check names `path`.
+    """
+    if prepare is not None:
+        prepare(system)
     try:
-        if kind == "Boolean":
-            return {"true": True, "1": True, "false": False, "0": False}[text]
-        return PYTHON_TYPES[kind](text)
-    except (KeyError, TypeError, ValueError):
-        raise ConfigurationError(f"{where}: {text!r} is not a {kind} value") from None
+        return make_plan(system, models)
+    except ConfigurationError as error:
+        raise ConfigurationError(f"{path}: {error}") from None
 
 
 @contextmanager

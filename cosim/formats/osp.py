@@ -1,20 +1,20 @@
 """Open Simulation Platform configuration of a co-simulated system, for libcosim.
 
-`write_osp(system, directory)` writes directory/OspSystemStructure.xml (the
+`write_osp(plan, directory)` writes directory/OspSystemStructure.xml (the
 OSP-IS system structure: simulators with their FMU and step size, their
 initial values, variable connections, start and end time, the fixed-step
 algorithm) and the FMUs beside it. libcosim's fixed-step algorithm steps all
 simulators on the values of the previous communication point: the master's
-Jacobi coupling. `read_osp(path)` returns the System of such a configuration.
+Jacobi coupling. `read_osp(path)` returns the Plan of such a configuration.
 """
 import shutil
 import xml.etree.ElementTree as ET
 from pathlib import Path
 
-from qauv.cosim.errors import ConfigurationError
-from qauv.cosim.formats.exchange import fmu_files, literal, parse_literal, replacing
-from qauv.cosim.engine.plan import make_plan
-from qauv.cosim.engine.system import Component, Connection, System
+from qauv.cosim.engine.plan import read_model
+from qauv.cosim.engine.system import Component, System
+from qauv.cosim.formats.exchange import fmu_files, literal, oriented, parse_literal, plan_read, replacing
+from qauv.errors import ConfigurationError
 
 NAMESPACE = "http://opensimulationplatform.com/MSMI/OSPSystemStructure"
 FILE_NAME = "OspSystemStructure.xml"
@@ -34,19 +34,36 @@ def _sub(parent, tag, text=None, **attributes):
     return element
 
 
-def write_osp(system, directory):
-    """Write `system` as directory/OspSystemStructure.xml with its FMUs; return the file's path."""
+def write_osp(plan, directory):
+    """Write a system as directory/OspSystemStructure.xml with its FMUs beside it.
+
+    Parameters
+    ----------
+    plan : qauv.cosim.engine.plan.Plan
+        The checked system (`make_plan`, or a reader of `qauv.cosim.formats`).
+    directory : path-like
+        The folder to write into (made if missing).
+
+    Returns
+    -------
+    pathlib.Path
+        The configuration file written.
+
+    Raises
+    ------
+    qauv.errors.ConfigurationError
+        A file cannot be written, or two different FMUs share a file name.
+    """
     directory = Path(directory)
-    plan = make_plan(system)
     files = fmu_files(plan)
     root = ET.Element("OspSystemStructure", xmlns=NAMESPACE, version="0.1")
     for tag, value in (("StartTime", plan.start_time), ("EndTime", plan.stop_time), ("BaseStepSize", plan.step)):
-        _sub(root, tag, repr(value))
+        _sub(root, tag, literal(value))
     _sub(root, "Algorithm", "fixedStep")
     simulators = _sub(root, "Simulators")
     for instance in plan.instances:
         simulator = _sub(simulators, "Simulator", name=instance.name, source=files[instance.name],
-                         stepSize=repr(plan.step))
+                         stepSize=literal(plan.step))
         if instance.parameters:
             initial = _sub(simulator, "InitialValues")
             for v, value in instance.parameters:
@@ -65,23 +82,40 @@ def write_osp(system, directory):
     return directory / FILE_NAME
 
 
-def read_osp(path):
-    """The System of OSP configuration `path` (the file, or the folder that holds OspSystemStructure.xml).
+def read_osp(path, prepare=None):
+    """The Plan of an OSP configuration.
 
     Supports fixed-step configurations of FMU simulators, their initial values
-    and variable connections. The system is checked against its FMUs as the
-    master checks it; ConfigurationError names the file and what is at fault.
+    and variable connections; the coupling is Jacobi, as in libcosim.
+
+    Parameters
+    ----------
+    path : path-like
+        The OspSystemStructure.xml file, or the folder that holds it.
+    prepare : callable, optional
+        prepare(system) is called on the System read before it is planned.
+
+    Returns
+    -------
+    qauv.cosim.engine.plan.Plan
+
+    Raises
+    ------
+    qauv.errors.ConfigurationError
+        Naming the file and what is at fault.
     """
     path = Path(path)
     if path.is_dir():
         path = path / FILE_NAME
     try:
-        return _read(path)
+        system, models = _read(path)
     except ConfigurationError as error:
         raise ConfigurationError(f"{path}: {error}") from None
+    return plan_read(path, system, prepare, models)
 
 
 def _read(path):
+    """(System, {FMU path: model description}): the descriptions are read here to orient the connections."""
     try:
         root = ET.parse(path).getroot()
     except OSError as error:
@@ -97,11 +131,10 @@ def _read(path):
         raise ConfigurationError("Functions are not supported")
     simulators = root.findall(f"{_q('Simulators')}/{_q('Simulator')}")
     components = [_component(path, s) for s in simulators]
-    causalities = _causalities(components)
+    models = {c.fmu: read_model(c.name, c.fmu) for c in components}
+    causalities = {(c.name, v.name): v.causality for c in components for v in models[c.fmu].modelVariables}
     links = [_connection(c, causalities) for c in root.iterfind(f"{_q('Connections')}/*")]
-    system = System(components, links, **_experiment(root, simulators))
-    make_plan(system)  # the FMUs' variables, types and causalities as the master checks them
-    return system
+    return System(components, links, **_experiment(root, simulators)), models
 
 
 def _component(path, simulator):
@@ -124,20 +157,6 @@ def _initial_values(name, simulator):
     return values
 
 
-def _causalities(components):
-    """{(instance, variable): causality}, to orient the connections as libcosim does."""
-    from fmpy import read_model_description
-
-    found = {}
-    for c in components:
-        try:
-            variables = read_model_description(str(c.fmu)).modelVariables
-        except Exception as error:  # fmpy raises plain Exceptions for malformed FMUs
-            raise ConfigurationError(f"simulator {c.name!r}: {c.fmu.name} is not a readable FMU: {error}") from None
-        found.update({(c.name, v.name): v.causality for v in variables})
-    return found
-
-
 def _connection(element, causalities):
     """The Connection from output to input; a VariableConnection may name either end first."""
     if element.tag != _q("VariableConnection"):
@@ -145,9 +164,7 @@ def _connection(element, causalities):
     ends = [(e.get("simulator"), e.get("name")) for e in element.findall(_q("Variable"))]
     if len(ends) != 2:
         raise ConfigurationError(f"a VariableConnection with {len(ends)} Variable elements, expected 2")
-    if causalities.get(ends[0]) == "input":
-        ends.reverse()
-    return Connection(*ends[0], *ends[1])
+    return oriented(*ends, causalities.get)
 
 
 def _experiment(root, simulators):

@@ -1,13 +1,13 @@
-"""SSP 1.0 export and import of a co-simulated system (cosim.system.System).
+"""SSP 1.0 export and import of a co-simulated system.
 
-`write_ssp(system, path)` writes an SSP archive: SystemStructure.ssd with the
+`write_ssp(plan, path)` writes an SSP archive: SystemStructure.ssd with the
 components, their connectors (type, unit), the connections, each component's
 parameter values inline (ssd:ParameterBindings), the units and the
 DefaultExperiment, and the FMUs under resources/. The communication step goes
 into the DefaultExperiment as the Open Simulation Platform's FixedStepAlgorithm
 annotation, which libcosim reads; the master's own settings (coupling, order,
 record) into an annotation of type org.qauv-fmi.master. `read_ssp(path)`
-returns the System, with the FMUs unpacked.
+returns the Plan, with the FMUs unpacked.
 """
 import atexit
 import shutil
@@ -16,10 +16,9 @@ import xml.etree.ElementTree as ET
 import zipfile
 from pathlib import Path
 
-from qauv.cosim.errors import ConfigurationError
-from qauv.cosim.formats.exchange import fmu_files, literal, parse_literal, replacing
-from qauv.cosim.engine.plan import make_plan
-from qauv.cosim.engine.system import Component, Connection, System
+from qauv.cosim.engine.system import Component, System
+from qauv.cosim.formats.exchange import fmu_files, literal, oriented, parse_literal, plan_read, replacing
+from qauv.errors import ConfigurationError
 
 NS = {
     "ssd": "http://ssp-standard.org/SSP1/SystemStructureDescription",
@@ -47,10 +46,27 @@ def _sub(parent, tag, **attributes):
     return ET.SubElement(parent, _q(tag), {k: str(v) for k, v in attributes.items()})
 
 
-def write_ssp(system, path):
-    """Write `system` as the SSP archive `path` with its FMUs; return the path."""
+def write_ssp(plan, path):
+    """Write a system as an SSP 1.0 archive with its FMUs.
+
+    Parameters
+    ----------
+    plan : qauv.cosim.engine.plan.Plan
+        The checked system (`make_plan`, or a reader of `qauv.cosim.formats`).
+    path : path-like
+        The archive to write (.ssp); replaced only when writing succeeds.
+
+    Returns
+    -------
+    pathlib.Path
+        `path`.
+
+    Raises
+    ------
+    qauv.errors.ConfigurationError
+        `path` cannot be written, or two different FMUs share a file name.
+    """
     path = Path(path)
-    plan = make_plan(system)
     sources = {name: f"resources/{file}" for name, file in fmu_files(plan).items()}
     root = ET.Element(_q("ssd:SystemStructureDescription"), version="1.0", name=path.stem,
                       generationTool="qauv-fmi")
@@ -63,7 +79,7 @@ def write_ssp(system, path):
         _sub(links, "ssd:Connection", startElement=c.source, startConnector=c.source_variable,
              endElement=c.target, endConnector=c.target_variable)
     _units(root, plan.instances)
-    _experiment(root, plan, system)
+    _experiment(root, plan)
     ET.indent(root)
     with replacing(path) as scratch, zipfile.ZipFile(scratch, "w", zipfile.ZIP_DEFLATED) as archive:
         archive.writestr(SSD_NAME, ET.tostring(root, encoding="UTF-8", xml_declaration=True))
@@ -109,32 +125,48 @@ def _units(root, instances):
                  **{k: value for k, value in base.items() if value != (1.0 if k == "factor" else 0)})
 
 
-def _experiment(root, plan, system):
-    """Start and stop time; the step for libcosim; coupling, and order and record when the system gives them."""
-    experiment = _sub(root, "ssd:DefaultExperiment", startTime=repr(plan.start_time), stopTime=repr(plan.stop_time))
+def _experiment(root, plan):
+    """Start and stop time; the step for libcosim; coupling, stepping order and recorded variables."""
+    experiment = _sub(root, "ssd:DefaultExperiment", startTime=literal(plan.start_time),
+                      stopTime=literal(plan.stop_time))
     annotations = _sub(experiment, "ssd:Annotations")
     osp = _sub(annotations, "ssc:Annotation", type=OSP_ANNOTATION)
-    _sub(_sub(osp, "osp:Algorithm"), "osp:FixedStepAlgorithm", baseStepSize=repr(plan.step))
-    master = {"coupling": plan.coupling}
-    for key in ("order", "record"):
-        if getattr(system, key) is not None:
-            master[key] = " ".join(getattr(system, key))
+    _sub(_sub(osp, "osp:Algorithm"), "osp:FixedStepAlgorithm", baseStepSize=literal(plan.step))
+    master = {"coupling": plan.coupling, "order": " ".join(plan.order),
+              "record": " ".join(f"{instance}.{name}" for instance, name in plan.record)}
     _sub(_sub(annotations, "ssc:Annotation", type=MASTER_ANNOTATION), "qauv:Master", **master)
 
 
-def read_ssp(path, unpack_dir=None):
-    """The System of SSP archive `path`, its FMUs unpacked into `unpack_dir` (default: a temporary folder).
+def read_ssp(path, unpack_dir=None, prepare=None):
+    """The Plan of an SSP archive, its FMUs unpacked.
 
     Supports what write_ssp writes and the like: FMU components of one system,
     component-level inline or .ssv parameter values, connections without transformations.
-    The system is checked against its FMUs as the master checks it; ConfigurationError
-    names the file and the element, connector or parameter at fault.
+
+    Parameters
+    ----------
+    path : path-like
+        The .ssp archive.
+    unpack_dir : path-like, optional
+        Where the FMUs are unpacked (default: a temporary folder removed at exit).
+    prepare : callable, optional
+        prepare(system) is called on the System read before it is planned.
+
+    Returns
+    -------
+    qauv.cosim.engine.plan.Plan
+
+    Raises
+    ------
+    qauv.errors.ConfigurationError
+        Naming the file and the element, connector or parameter at fault.
     """
     path = Path(path)
     try:
-        return _read(path, unpack_dir)
+        system = _read(path, unpack_dir)
     except ConfigurationError as error:
         raise ConfigurationError(f"{path}: {error}") from None
+    return plan_read(path, system, prepare)
 
 
 def _read(path, unpack_dir):
@@ -166,9 +198,7 @@ def _read(path, unpack_dir):
             components.append(Component(element.name, Path(archive.extract(element.source, unpack_dir)),
                                         _parameters(element)))
     links = [_connection(c, ssd.system.elements) for c in ssd.system.connections]
-    system = System(components, links, **_experiment_of(root))
-    make_plan(system)  # the FMUs' variables, types and causalities as the master checks them
-    return system
+    return System(components, links, **_experiment_of(root))
 
 
 def _temporary_folder():
@@ -205,9 +235,7 @@ def _connection(c, elements):
     for element, connector in (start, end):
         if (element, connector) not in kinds:
             raise ConfigurationError(f"{what}: the ssd declares no connector {connector!r} of {element!r}")
-    if kinds[start] == "input" and kinds[end] == "output":
-        start, end = end, start
-    return Connection(*start, *end)
+    return oriented(start, end, kinds.get)
 
 
 def _experiment_of(root):

@@ -1,4 +1,4 @@
-"""Read a system description (TOML) into a `cosim.system.System`.
+"""Read a system description (TOML) and plan it.
 
     start_time = 0.0                # s
     stop_time = 600.0               # s
@@ -20,8 +20,9 @@ refused so that a misspelt one does not pass silently.
 """
 from pathlib import Path
 
-from qauv.cosim.errors import ConfigurationError
 from qauv.cosim.engine.system import Component, Connection, System
+from qauv.cosim.formats.exchange import plan_read
+from qauv.errors import ConfigurationError
 
 try:
     import tomllib
@@ -33,9 +34,30 @@ _LISTS = ("order", "record")
 _TOP = set(_NUMBERS + _LISTS) | {"coupling", "components", "connections"}
 
 
-def load_system(path):
-    """The System described by the TOML file at `path`; ConfigurationError naming any problem."""
+def read_toml(path, prepare=None):
+    """The Plan of a TOML system file.
+
+    Parameters
+    ----------
+    path : path-like
+        The .toml file; relative FMU paths are taken from its folder.
+    prepare : callable, optional
+        prepare(system) is called on the System read before it is planned.
+
+    Returns
+    -------
+    qauv.cosim.engine.plan.Plan
+
+    Raises
+    ------
+    qauv.errors.ConfigurationError
+        Naming the file and the key or value at fault.
+    """
     path = Path(path)
+    return plan_read(path, _system(path), prepare)
+
+
+def _system(path):
     try:
         with open(path, "rb") as f:
             data = tomllib.load(f)

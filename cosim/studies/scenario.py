@@ -9,6 +9,7 @@ controller first: F_c(t) drives the plant over [t, t + h]. 600 s at 0.01 s.
 import math
 from pathlib import Path
 
+from qauv.cosim.engine.plan import make_plan
 from qauv.cosim.engine.system import Component, System
 
 #: Where `qauv build`, `qauv run` and `qauv paper` keep the FMUs, relative to the working directory.
@@ -31,3 +32,27 @@ def thrust_limits(plan):
         raise KeyError("no instance 'plant'")
     plant = plan.instance("plant")
     return plant.parameter_value("F_min"), plant.parameter_value("F_max")
+
+
+def load_plan(path=None, prepare=None):
+    """The Plan of system file `path`, or of the paper's closed loop when `path` is None.
+
+    Parameters
+    ----------
+    path : path-like or None
+        A system file `qauv.cosim.formats.load_system` reads; None: `paper_system()`.
+    prepare : callable, optional
+        prepare(system) is called on the System before it is planned (settings, building FMUs).
+
+    Returns
+    -------
+    qauv.cosim.engine.plan.Plan
+    """
+    from qauv.cosim.formats import load_system
+
+    if path is not None:
+        return load_system(path, prepare)
+    system = paper_system()
+    if prepare is not None:
+        prepare(system)
+    return make_plan(system)

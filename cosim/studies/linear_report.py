@@ -1,0 +1,183 @@
+"""The plant linearised at a trim (model or plant FMU): the readable analysis, linear.json, Bode and pole plots.
+
+What `qauv linearize` prints and writes; `linear_report(...)` computes it,
+`summary`, `write_json` and `write_plots` present it. Units SI: m, rad, m/s,
+rad/s, N.
+"""
+import json
+from dataclasses import dataclass
+from pathlib import Path
+
+import control
+import numpy as np
+
+from qauv.errors import ConfigurationError
+from qauv.plant import linear as lin
+from qauv.plant.dynamics import STATE_NAMES, STATE_UNITS
+
+
+@dataclass(frozen=True)
+class LinearReport:
+    """A linearisation at one operating point.
+
+    Attributes
+    ----------
+    speed, depth, yaw_rate : float
+        The trim request: surge speed U (m/s), depth Z (m), body yaw rate R (rad/s; 0: straight cruise).
+    fmu : pathlib.Path or None
+        The plant FMU linearised, None for the model.
+    point : control.OperatingPoint
+        The trim: states and thrusts F1..F4 (N).
+    model : control.StateSpace
+        The model's continuous-time linearisation at `point`.
+    linear : control.StateSpace
+        The linearisation reported: `model`, or the FMU's continuous-time equivalent.
+    discrete : control.StateSpace or None
+        The FMU's discrete-time model over one communication step (None for the model).
+    """
+
+    speed: float
+    depth: float
+    yaw_rate: float
+    fmu: Path
+    point: object
+    model: object
+    linear: object
+    discrete: object
+
+
+def linear_report(speed=1.0, depth=10.0, yaw_rate=0.0, fmu=None):
+    """Trim the plant and linearise it, the model or the plant FMU `fmu`.
+
+    Parameters
+    ----------
+    speed : float
+        Surge speed U of the trim in m/s.
+    depth : float
+        Depth Z of the trim in m.
+    yaw_rate : float
+        Body yaw rate R in rad/s: 0 for straight cruise, else a steady level turn.
+    fmu : path-like or None
+        A plant FMU (QAUVPlant interface) to linearise at the model's trim by finite
+        differences over one communication step; None: the model only.
+
+    Returns
+    -------
+    LinearReport
+
+    Raises
+    ------
+    qauv.errors.ConfigurationError
+        The operating point is not a usable trim, or the FMU cannot be linearised.
+    """
+    from qauv.cosim.engine.linearize_fmu import linearize_fmu
+
+    try:
+        model, point = lin.linearize(speed, depth, yaw_rate)
+    except lin.TrimError as error:
+        raise ConfigurationError(str(error)) from error
+    fmu = Path(fmu) if fmu is not None else None
+    discrete, linear = linearize_fmu(fmu, point.states, point.inputs) if fmu else (None, model)
+    return LinearReport(speed, depth, yaw_rate, fmu, point, model, linear, discrete)
+
+
+def summary(report):
+    """The readable analysis: operating point, thrusts, modes, ranks, uncontrollable directions.
+
+    Parameters
+    ----------
+    report : LinearReport
+
+    Returns
+    -------
+    str
+        Lines of text; with an FMU also how far its matrices are from the model's.
+    """
+    linear, point = report.linear, report.point
+    kind = "steady turn" if report.yaw_rate else "straight cruise"
+    source = f"FMU {report.fmu.name}" if report.fmu else "model"
+    n = len(STATE_NAMES)
+    lines = [f"QAUV linearised ({source}) at {kind}: U = {report.speed:g} m/s, Z = {report.depth:g} m, "
+             f"R = {report.yaw_rate:g} rad/s",
+             "operating point: " + ", ".join(f"{s} = {v:.4f} {u}"
+                                             for s, v, u in zip(STATE_NAMES, point.states, STATE_UNITS)),
+             "trim thrusts F1..F4: " + ", ".join(f"{f:.3f}" for f in point.inputs) + " N",
+             "eigenvalue               wn (rad/s)  zeta"]
+    for value, wn, zeta in lin.modes(linear):
+        if value.imag >= 0:
+            text = f"{value.real:.4f} ± {value.imag:.4f}j" if value.imag else f"{value.real:.4f}"
+            lines.append(f"  {text:<22} {wn:9.4f}  {'-' if wn == 0 else f'{zeta:.3f}':>6}")
+    uncontrollable = lin.uncontrollable_directions(linear)
+    lines += [f"controllability rank {lin.controllability_rank(linear)} of {n}, "
+              f"observability rank {lin.observability_rank(linear)} of {n}",
+              "uncontrollable directions: " + ("; ".join(lin.describe_direction(d, STATE_NAMES)
+                                                        for d in uncontrollable.T) or "none"),
+              "not reached by thrust (left null space of B over u..r): "
+              + "; ".join(lin.describe_direction(d, lin.NU_NAMES) for d in lin.unactuated_directions(linear).T)]
+    if report.discrete is not None:
+        lines.append(f"FMU vs model: max |A_fmu - A_model| = {abs(linear.A - report.model.A).max():.2e}, "
+                     f"max |B_fmu - B_model| = {abs(linear.B - report.model.B).max():.2e}")
+    return "\n".join(lines)
+
+
+def write_json(path, report):
+    """Write the matrices, signal names, operating point and trim thrusts (SI units) as JSON.
+
+    Parameters
+    ----------
+    path : path-like
+        The file to write (linear.json).
+    report : LinearReport
+
+    Returns
+    -------
+    pathlib.Path
+        `path`. With an FMU the file also holds the discrete-time model under "discrete".
+    """
+    path, linear, point = Path(path), report.linear, report.point
+    data = {"source": str(report.fmu) if report.fmu else "model",
+            "operating_point": {"speed": report.speed, "depth": report.depth, "yaw_rate": report.yaw_rate,
+                                "states": dict(zip(STATE_NAMES, point.states.tolist())),
+                                "thrusts": dict(zip(lin.INPUT_NAMES, point.inputs.tolist()))},
+            "states": list(linear.state_labels), "inputs": list(linear.input_labels),
+            "outputs": list(linear.output_labels),
+            **{name: getattr(linear, name).tolist() for name in ("A", "B", "C", "D")}}
+    if report.discrete is not None:
+        discrete = report.discrete
+        data["discrete"] = {"dt": discrete.dt, "A": discrete.A.tolist(), "B": discrete.B.tolist()}
+    path.write_text(json.dumps(data, indent=1))
+    return path
+
+
+def write_plots(linear, out):
+    """Write out/bode.png (Fbar1 -> u, Fbar2 -> w, Fbar4 -> r) and out/poles.png.
+
+    Parameters
+    ----------
+    linear : control.StateSpace
+        The plant's linearisation (inputs F1..F4).
+    out : path-like
+        An existing folder.
+
+    Returns
+    -------
+    list of pathlib.Path
+        The two files written; poles.png shows the eigenvalues of A and the
+        poles and zeros of the three transfer functions.
+    """
+    import matplotlib.pyplot as plt
+
+    out = Path(out)
+    tfs = lin.transfer_functions(linear)
+    labels = [f"{i} -> {o}" for i, o in tfs]
+    paths = [out / "bode.png", out / "poles.png"]
+    plot = control.bode_plot(list(tfs.values()), label=labels, title="Decoupled inputs to velocities")
+    plot.figure.savefig(paths[0], dpi=120)
+    plt.close(plot.figure)
+    eigenvalues = control.PoleZeroData(linear.poles(), np.array([]), sysname="A")
+    plot = control.pole_zero_plot([eigenvalues] + [control.pole_zero_map(g) for g in tfs.values()],
+                                  label=["eigenvalues of A"] + labels, grid=False,
+                                  title="Eigenvalues of A; transfer-function poles (x) and zeros (o)")
+    plot.figure.savefig(paths[1], dpi=120)
+    plt.close(plot.figure)
+    return paths

@@ -1,0 +1,38 @@
+"""What `qauv run` shows after a run: the figures and one summary line of tracking errors and speed."""
+import sys
+
+from qauv.cosim.engine.results import read_result
+from qauv.cosim.studies.scenario import thrust_limits
+from qauv.cosim.studies.tracking import tracking
+
+
+def report(plan, outcome, out):
+    """Write the run's figures into `out` and print the summary line; skip what the result's columns do not allow.
+
+    Parameters
+    ----------
+    plan : qauv.cosim.engine.plan.Plan
+        The system that ran.
+    outcome : qauv.cosim.engine.master.Run
+        What the master returned (result path, simulated and wall time).
+    out : pathlib.Path
+        The folder for the figures.
+    """
+    from qauv.cosim.studies.plots import run_figures
+
+    result = read_result(outcome.path)
+    try:
+        for path in run_figures(result, out, thrust_limits(plan)):
+            print(f"wrote {path}")
+    except KeyError as error:
+        print(f"figures skipped: {error.args[0]}", file=sys.stderr)
+    parts = [f"{outcome.sim_time:g} s simulated in {outcome.wall_time:.2f} s wall, "
+             f"real-time factor {outcome.sim_time / outcome.wall_time:.1f}"]
+    try:
+        t = tracking(result)
+        (ex, ey, ez), start = t.max_error, t.transient_end
+        parts.insert(0, f"max |e_x| {ex:.3f} m, |e_y| {ey:.3f} m, |e_z| {ez:.3f} m; steady-state error "
+                        f"{t.steady_error:.3f} m (mean |e| after t = {start:g} s)")
+    except KeyError as error:
+        print(f"tracking errors skipped: {error.args[0]}", file=sys.stderr)
+    print("; ".join(parts))
