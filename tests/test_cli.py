@@ -156,8 +156,14 @@ def test_paper_makes_every_figure_and_the_summary(workdir, capsys):
     assert by_name["type2"]["controller_type"] == "2"
     assert by_name["delta_neg_no_signum"]["use_signum"] == "False"
     assert float(by_name["rate_004pi"]["ref_omega"]) == pytest.approx(0.004 * np.pi)
-    for r in rows:
-        assert float(r["max_abs_e_y"]) >= float(r["max_abs_e_y_after_transient"]) > 0
+    for r in rows:  # the summary reports what the run's result.csv holds
+        result = read_result(workdir / "paper" / "runs" / r["run"] / "result.csv")
+        e = np.abs(np.column_stack([result[f"controller.e_{a}"] for a in "xyz"]))
+        after = result.time >= float(r["transient_end"])
+        for k, a in enumerate("xyz"):
+            assert float(r[f"max_abs_e_{a}"]) == e[:, k].max(), (r["run"], a)
+            assert float(r[f"max_abs_e_{a}_after_transient"]) == e[after, k].max(), (r["run"], a)
+        assert float(r["steady_error"]) == pytest.approx(np.linalg.norm(e[after], axis=1).mean(), rel=1e-15)
 
 
 class _Terminal(io.StringIO):
@@ -177,3 +183,17 @@ def test_progress_bar_only_on_a_terminal(tty):
     assert ("[#####.....]  50%" in stream.getvalue()) == tty
     bar.close()
     assert stream.getvalue().endswith("\r") == tty
+
+
+def test_version_is_the_package_version(capsys):
+    import qauv
+
+    with pytest.raises(SystemExit) as stop:
+        main(["--version"])
+    assert stop.value.code == 0 and capsys.readouterr().out.strip() == f"qauv {qauv.__version__}"
+
+
+def test_build_of_an_unknown_fmu_is_one_line_and_exit_code_1(tmp_path, capsys):
+    assert main(["build", "QAUVBoat", "--out", str(tmp_path)]) == 1
+    err = capsys.readouterr().err
+    assert err.startswith("qauv build: unknown FMU 'QAUVBoat'") and err.count("\n") == 1, err

@@ -1,4 +1,4 @@
-"""The paper's claims (spec section 7) on the closed loop of the two FMUs under the master.
+"""The paper's claims on the closed loop of the two FMUs under the master (docs/model.md §7).
 
 Missions of 200 s (the transient: the first 100 s) instead of the paper's 600 s,
 to stay within the CI budget.
@@ -53,14 +53,23 @@ def test_position_error_settles_near_delta_and_yaw_error_near_zero(mission, delt
     assert yaw < YAW_NEAR, f"max |yaw error| after the transient {yaw:.4f} rad, expected < {YAW_NEAR} rad"
 
 
-def test_thrusts_stay_within_limits(mission, plant_fmu):
+def test_the_plant_applies_the_saturated_command_and_the_controller_leaves_saturation(mission, plant_fmu):
+    """At the start the command exceeds the limits and the plant applies sat(F_c); after the transient
+    the anti-windup has brought the command itself back within the limits."""
     r = mission()
     F_min, F_max = thrust_limits(make_plan(paper_system(fmu_dir=plant_fmu.parent)))
     applied = np.column_stack([r[f"plant.F{i}_applied"] for i in range(1, 5)])
-    commanded = np.column_stack([r[f"controller.F{i}"] for i in range(1, 5)])[after_transient(r)]
-    for what, values in (("applied thrust", applied), ("commanded thrust after the transient", commanded)):
-        low, high = values.min(), values.max()
-        assert F_min <= low and high <= F_max, f"{what} in [{low:.2f}, {high:.2f}] N, limits [{F_min}, {F_max}] N"
+    commanded = np.column_stack([r[f"controller.F{i}"] for i in range(1, 5)])
+    start = r.time < 5.0
+    assert (commanded[start] > F_max).any() or (commanded[start] < F_min).any(), \
+        f"commanded thrust in [{commanded[start].min():.2f}, {commanded[start].max():.2f}] N over the first 5 s: " \
+        f"expected the start-up to exceed the limits [{F_min}, {F_max}] N"
+    # row k >= 1 holds the command the plant held over the step that ends there (row 0: before any step)
+    np.testing.assert_array_equal(applied[1:], np.clip(commanded[1:], F_min, F_max))
+    after = commanded[after_transient(r)]
+    assert F_min <= after.min() and after.max() <= F_max, \
+        f"commanded thrust after the transient in [{after.min():.2f}, {after.max():.2f}] N, " \
+        f"limits [{F_min}, {F_max}] N"
 
 
 def test_steady_pitch_grows_with_the_spiral_rate(mission):
@@ -108,7 +117,7 @@ def test_the_same_run_twice_gives_identical_files(plant_fmu, controller_fmu, tmp
 
 @pytest.mark.parametrize("kappa_r, stable", [(0.05, False), (0.02, True)])
 def test_the_yaw_rate_filter_must_be_fast_enough_for_the_spiral(kappa_r, stable):
-    """Why the default kappa is 0.02 s, not the spec's 0.05 s: with kappa_r = 0.05 s a mode grows.
+    """Why the default kappa is 0.02 s, not 0.05 s: with kappa_r = 0.05 s a mode grows (docs/model.md §6).
 
     In-process (the same loop as the FMUs, value for value): over [150, 250] s
     the error norm stays at |delta| to 1e-6 m when stable, and swings by more

@@ -1,4 +1,4 @@
-"""`qauv linearize` (issue 5): summary, linear.json and plots, for the model and for the plant FMU."""
+"""`qauv linearize`: summary, linear.json and plots, for the model and for the plant FMU."""
 import json
 import math
 
@@ -7,6 +7,7 @@ import numpy as np
 from qauv.cosim.cli import main
 from qauv.plant import VehicleParameters
 from qauv.plant import linear as lin
+from qauv.plant.thrusters import coupling_beta
 
 
 def read(out):
@@ -16,14 +17,19 @@ def read(out):
 def test_model_route_writes_the_matrices_the_api_returns(tmp_path, capsys):
     assert main(["linearize", "--speed", "1.5", "--depth", "20", "--out", str(tmp_path)]) == 0
     text = capsys.readouterr().out
-    assert "controllability rank 12 of 12" in text and "not reached by thrust" in text and "q - 0.849 r" in text, text
+    # thrust drives q' = Fbar4 / m5 and r' = beta Fbar4 / m6, so m5 q' - m6 r' / beta gets none of it:
+    # the unit direction (1, -c) with c = m6 / (beta m5) over (q, r)
+    P = VehicleParameters()
+    m5, m6 = P.masses[4], P.masses[5]
+    c = m6 / (coupling_beta(P.alpha, P.x0, P.y0) * m5)
+    assert "controllability rank 12 of 12" in text and "not reached by thrust" in text, text
+    assert f"q - {c:.3f} r" in text, (c, text)
     data = read(tmp_path)
     linear, point = lin.linearize(1.5, 20.0, 0.0)
     for name in ("A", "B", "C", "D"):
         np.testing.assert_array_equal(np.array(data[name]), getattr(linear, name), err_msg=name)
     assert data["states"] == list(linear.state_labels) and data["inputs"] == ["F1", "F2", "F3", "F4"]
     assert data["operating_point"]["states"]["z"] == 20.0 and data["operating_point"]["speed"] == 1.5
-    P = VehicleParameters()
     cruise = -P.X_u * 1.5 / (4 * math.cos(P.alpha))  # each thruster: d1 U / (4 cos alpha)
     assert all(abs(f - cruise) < 1e-9 for f in data["operating_point"]["thrusts"].values()), data["operating_point"]
     for plot in ("bode.png", "poles.png"):

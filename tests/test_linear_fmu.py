@@ -1,4 +1,4 @@
-"""The FMU-level linearisation (issue 5) agrees with the model-level one.
+"""The FMU-level linearisation agrees with the model-level one.
 
 Over one communication step h the FMU applies n RK4 substeps of dt = h/n, so
 log(R(A dt)^n)/h = A - dt^4 A^5/120 + dt^5 A^6/144 + O(dt^6 |A|^7) (R the RK4
@@ -51,10 +51,25 @@ def test_fmu_and_model_linearisations_agree(plant_fmu, model, n_substeps):
 
 
 def test_without_get_set_state_the_inputs_are_perturbed_by_reinitialisation(plant_fmu, model, monkeypatch):
-    import fmpy
+    """Both routes give the same matrices; the calls show which route ran.
 
+    Central differences take two steps per column: 2 x 12 from re-initialised states for Ad
+    and 2 x 4 from the trim for Bd, which restore the trim by fmi2SetFMUstate when the FMU
+    offers it and by re-initialisation (fmi2Reset) when it does not.
+    """
+    import fmpy
+    from fmpy.fmi2 import FMU2Slave
+
+    calls = {}
+    for name in ("reset", "getFMUstate", "setFMUstate"):
+        def counted(self, *args, _name=name, _original=getattr(FMU2Slave, name)):
+            calls[_name] = calls.get(_name, 0) + 1
+            return _original(self, *args)
+        monkeypatch.setattr(FMU2Slave, name, counted)
     _, point = model
+    n, m = len(point.states), len(point.inputs)
     with_state, _ = linearize_fmu(plant_fmu, point.states, point.inputs, h=H)
+    assert calls == {"getFMUstate": 1, "setFMUstate": 2 * m, "reset": 2 * n}, calls
     read = fmpy.read_model_description
 
     def without_get_set(*args, **kwargs):
@@ -63,7 +78,9 @@ def test_without_get_set_state_the_inputs_are_perturbed_by_reinitialisation(plan
         return description
 
     monkeypatch.setattr(fmpy, "read_model_description", without_get_set)
+    calls.clear()
     reinitialised, _ = linearize_fmu(plant_fmu, point.states, point.inputs, h=H)
+    assert calls == {"reset": 2 * m + 2 * n}, calls
     np.testing.assert_array_equal(reinitialised.B, with_state.B)
     np.testing.assert_array_equal(reinitialised.A, with_state.A)
 

@@ -140,8 +140,10 @@ def test_each_thruster_alone_gives_its_force_and_moment_r_cross_f(params, i):
 
 def test_small_roll_free_decay_is_the_damped_oscillator():
     phi0 = 1e-3  # rad: sin(phi) = phi to a relative 2e-7
+    # the roll subsystem m4 p' = -d4 p - BGz W phi, phi' = p, from Table 1's parameters
     omega_n = math.sqrt(BGZ_W / M[3])
     zeta = D[3] / (2 * math.sqrt(M[3] * BGZ_W))
+    assert 0 < zeta < 1, f"zeta = {zeta}: the closed form below is the underdamped one"
     omega_d = omega_n * math.sqrt(1 - zeta**2)
     states = simulate((0.0,) * 3 + (phi0,) + (0.0,) * 8, (0.0,) * 4, 4.0, n_substeps=4)
     t = np.arange(len(states)) * H
@@ -149,7 +151,6 @@ def test_small_roll_free_decay_is_the_damped_oscillator():
     envelope = phi0 * np.exp(-zeta * omega_n * t)
     phi = envelope * (np.cos(omega_d * t) + zeta * omega_n / omega_d * np.sin(omega_d * t))
     p = -envelope * omega_n**2 / omega_d * np.sin(omega_d * t)
-    assert zeta == pytest.approx(0.2585, abs=1e-4)  # underdamped, a few visible periods in 4 s
     assert states[:, 3] == pytest.approx(phi, abs=1e-6 * phi0)
     assert states[:, 9] == pytest.approx(p, abs=1e-6 * phi0 * omega_n)
     assert (states[:, [0, 1, 2, 4, 5, 6, 7, 8, 10, 11]] == 0.0).all()
