@@ -1,4 +1,4 @@
-"""The hand-position DSC trajectory-tracking controller (spec section 5).
+"""The hand-position DSC trajectory-tracking controller (docs/model.md §5).
 
 `gains` (validated parameters), `references` (desired trajectories), `law`
 (the control law as pure functions), `tracker` (the discrete-time controller

@@ -1,4 +1,4 @@
-"""Controller parameters (paper Table 1, spec section 5), validated.
+"""Controller parameters (paper Table 1, docs/model.md §5), validated.
 
 Field names are the FMU parameter names. Standard library only: this module
 runs inside the controller FMU.
@@ -8,7 +8,7 @@ from dataclasses import dataclass, fields
 
 from ..plant.parameters import require
 
-#: The paper's three controllers (spec section 5.4).
+#: The paper's three controllers (docs/model.md §5.5).
 TYPE_DSC = 1  # first-order filters, linear virtual control
 TYPE_NO_DSC = 2  # no filters: backward-difference derivative of the virtual control
 TYPE_DSC_ARCTAN = 3  # first-order filters, arctan-limited virtual control
@@ -36,10 +36,10 @@ class ControllerGains:
     K_xi_4: float = 10.0
     sigma: float = 0.1
     delta: float = 0.1
-    # Filter time constants (s). Not in the paper; the spec chose 0.05 s, with
-    # which the yaw-rate filter destabilises the loop on the paper's spiral (a
-    # mode growing from round-off to a limit cycle from t ~ 100 s, for any
-    # kappa_r >= 0.04 s; tests/test_closed_loop.py). DSC needs kappa small
+    # Filter time constants (s). Not in the paper. With 0.05 s the yaw-rate
+    # filter destabilises the loop on the paper's spiral (a mode growing from
+    # round-off to a limit cycle from t ~ 100 s, for any kappa_r >= 0.04 s;
+    # tests/test_closed_loop.py, docs/model.md §8). DSC needs kappa small
     # enough; 0.02 s keeps a margin and is used for all four.
     kappa_u: float = 0.02
     kappa_r: float = 0.02

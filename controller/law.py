@@ -1,6 +1,6 @@
-"""The tracking law of spec section 5 as pure functions of the sampled signals.
+"""The tracking law of docs/model.md §5 as pure functions of the sampled signals.
 
-Symbols as in the spec: sg = sgn(delta) (or 1 without the signum),
+Symbols as in docs/model.md §5: sg = sgn(delta) (or 1 without the signum),
 P = diag(-sg, -delta, -sg), rho = (delta, 0, 0). J is J1(eta2) from
 `plant.kinematics` as a tuple of rows. Units: m, rad, s, N, N m.
 Standard library only: this module runs inside the controller FMU.
@@ -67,7 +67,7 @@ def antiwindup_coupling(dF, z_xi, B_xi):
     """c = |z_xi^T B_xi dF| + dF^T dF / 2 of eq. (20): xi_dot = -K_xi xi - (c / |xi|^2) xi + dF.
 
     z_xi = (u_e, w_e, p_e, r_e), B_xi = rows 1, 3, 4, 6 of B. That form holds
-    for |xi| >= sigma; inside, the spec keeps xi_dot = -K_xi xi + dF [choice].
+    for |xi| >= sigma; inside, xi_dot = -K_xi xi + dF (a choice: docs/model.md §8).
     """
     d1, d2, d3, d4 = dF
     zB_dF = 0.0

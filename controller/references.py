@@ -1,4 +1,4 @@
-"""Desired trajectories eta1_d(t) with their analytic velocities (spec section 6).
+"""Desired trajectories eta1_d(t) with their analytic velocities (docs/model.md §6).
 
 A trajectory is a function of time t (s) returning
 (x_d, y_d, z_d, x_d_dot, y_d_dot, z_d_dot) in m and m/s, NED (z down).

@@ -1,4 +1,4 @@
-"""Equations of motion, Appendix A eq. (A1) (spec section 3).
+"""Equations of motion, Appendix A eq. (A1) (docs/model.md §3).
 
 State x = (x, y, z, phi, theta, psi, u, v, w, p, q, r) in m, rad, m/s, rad/s.
 Standard library only: this module runs inside the plant FMU.

@@ -1,4 +1,4 @@
-"""Kinematics of eq. (1)-(2): body velocities to NED rates (spec section 2).
+"""Kinematics of eq. (1)-(2): body velocities to NED rates (docs/model.md §2).
 
 Angles in rad, ZYX Euler (roll phi, pitch theta, yaw psi). Standard library only.
 """

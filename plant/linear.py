@@ -1,6 +1,6 @@
 """The plant as a python-control system: trim, linearisation and its analysis.
 
-`vehicle_system()` is the model of spec §1-4 as a `control.nlsys` whose update
+`vehicle_system()` is the model of docs/model.md §1–4 as a `control.nlsys` whose update
 function is `plant.analysis.derivative` (the equations the FMU integrates,
 thrust saturation included). `trim()` finds a steady cruise or turn with
 `control.find_operating_point`, `linearize()` returns the `StateSpace` there.

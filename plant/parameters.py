@@ -1,4 +1,4 @@
-"""Vehicle parameters of the QAUV (paper Table 1, spec section 3), SI units.
+"""Vehicle parameters of the QAUV (paper Table 1, docs/model.md §3), SI units.
 
 The hydrodynamic derivatives are stored with their usual (negative) signs; the
 diagonal masses m1..m6 and dampings d1..d6 of the dynamics are derived here.

@@ -1,4 +1,4 @@
-"""X-shaped four-thruster layout, eq. (4)-(7) (spec section 4).
+"""X-shaped four-thruster layout, eq. (4)-(7) (docs/model.md §4).
 
 Thruster i sits at (a_i x0, b_i y0, 0) in the body frame and pushes along
 (cos alpha, 0, s_i sin alpha) with s_i = a_i b_i. Forces in N, moments in N m.

@@ -117,7 +117,7 @@ def test_the_same_run_twice_gives_identical_files(plant_fmu, controller_fmu, tmp
 
 @pytest.mark.parametrize("kappa_r, stable", [(0.05, False), (0.02, True)])
 def test_the_yaw_rate_filter_must_be_fast_enough_for_the_spiral(kappa_r, stable):
-    """Why the default kappa is 0.02 s, not 0.05 s: with kappa_r = 0.05 s a mode grows (docs/model.md §6).
+    """Why the default kappa is 0.02 s, not 0.05 s: with kappa_r = 0.05 s a mode grows (docs/model.md §8).
 
     In-process (the same loop as the FMUs, value for value): over [150, 250] s
     the error norm stays at |delta| to 1e-6 m when stable, and swings by more

@@ -1,4 +1,4 @@
-"""The closed loop as one container FMU (issue 6): valid, its interface, in a C host with no Python, vs two FMUs."""
+"""The closed loop as one container FMU: valid, its interface, in a C host with no Python, vs two FMUs."""
 import math
 import zipfile
 

@@ -1,4 +1,4 @@
-"""Compliance of the controller FMU (issue 3, items 3-5): interface, equality with the controller code,
+"""Compliance of the controller FMU: interface, equality with the controller code,
 FMU state, independent instances, a host with no Python, bad input."""
 import math
 
@@ -18,7 +18,7 @@ H = 0.01  # s
 STATES = ("x", "y", "z", "phi", "theta", "psi", "u", "v", "w", "p", "q", "r")
 REFERENCE_INPUTS = ("x_d", "y_d", "z_d", "x_d_dot", "y_d_dot", "z_d_dot")
 FAR = (30.0, -10.0, 5.0, 0.1, -0.1, 0.0, 0.2, 0.0, 0.1, 0.0, 0.0, 0.0)  # thrusters saturate: xi moves
-#: Issue 3, item 3.
+#: The interface contract of the controller FMU.
 OUTPUTS = (("F1", "F2", "F3", "F4", "x_ref", "y_ref", "z_ref", "psi_ref", "e_x", "e_y", "e_z")
            + tuple(f"z1_{i}" for i in (1, 2, 3)) + tuple(f"z2_{i}" for i in (1, 2, 3)) + ("p_e",)
            + tuple(f"xi_{i}" for i in (1, 2, 3, 4)) + ("u_d", "r_d", "w_d", "p_d"))

@@ -1,6 +1,6 @@
-"""The control law of spec section 5 against the spec's own formulas (issue 3, item 5).
+"""The control law of docs/model.md §5 against its formulas, restated here independently.
 
-Expected values are computed here from the spec (S, P, rho, the feedforward,
+Expected values are computed here from docs/model.md (S, P, rho, the feedforward,
 the decoupling matrix T) with numpy, or from finite differences; only J1, J2
 and n(eta, nu) come from plant/, whose own tests check them against rotations
 and Fossen's vector form.
@@ -33,8 +33,8 @@ def P(sg, delta):
     return np.diag([-sg, -delta, -sg])
 
 
-def spec_drift(eta2, nu, eta1_d_dot, sg, delta):
-    """(0, -sg v, delta q) + sg J1^T eta1_d_dot: the spec's z1-rate terms besides -S z1 and P (u, r, w)."""
+def formula_drift(eta2, nu, eta1_d_dot, sg, delta):
+    """(0, -sg v, delta q) + sg J1^T eta1_d_dot: the z1-rate terms of docs/model.md §5.2 besides -S z1 and P (u, r, w)."""
     _, v, _, _, q, _ = nu
     return np.array([0.0, -sg * v, delta * q]) + sg * np.array(J1(*eta2)).T @ eta1_d_dot
 
@@ -58,7 +58,7 @@ def outputs(sample):
 
 @pytest.mark.parametrize("delta, use_signum", SIGNS)
 def test_z1_dynamics_match_a_finite_difference_along_a_random_trajectory(delta, use_signum):
-    """z1_dot = -S(nu2) z1 + P (u, r, w) + (0, -sg v, delta q) + sg J1^T eta1_d_dot (spec 5.2)."""
+    """z1_dot = -S(nu2) z1 + P (u, r, w) + (0, -sg v, delta q) + sg J1^T eta1_d_dot (docs/model.md §5.2)."""
     rng = np.random.default_rng(7)
     sg = sg_of(delta, use_signum)
     eta, eta_dot = smooth_path(rng, [1, 1, 1, 0.4, 0.4, 1])  # theta at most about 1.3 rad over 2 s
@@ -77,9 +77,9 @@ def test_z1_dynamics_match_a_finite_difference_along_a_random_trajectory(delta, 
         z1, drift, nu = z1_and_drift(t)
         z1_dot = (z1_and_drift(t + dt)[0] - z1_and_drift(t - dt)[0]) / (2 * dt)
         u, v, w, p, q, r = nu
-        expected = -S(p, q, r) @ z1 + P(sg, delta) @ [u, r, w] + spec_drift(eta(t)[3:], nu, eta_d_dot(t), sg, delta)
+        expected = -S(p, q, r) @ z1 + P(sg, delta) @ [u, r, w] + formula_drift(eta(t)[3:], nu, eta_d_dot(t), sg, delta)
         assert z1_dot == pytest.approx(expected, rel=1e-6, abs=1e-7)
-        assert drift == pytest.approx(spec_drift(eta(t)[3:], nu, eta_d_dot(t), sg, delta), rel=1e-12, abs=1e-12)
+        assert drift == pytest.approx(formula_drift(eta(t)[3:], nu, eta_d_dot(t), sg, delta), rel=1e-12, abs=1e-12)
 
 
 @pytest.mark.parametrize("use_arctan", [False, True])
@@ -111,29 +111,29 @@ def test_arctan_bounds_the_virtual_control_for_large_z1(delta, use_signum):
         assert np.abs(P(sg, delta) @ linear + drift) == pytest.approx(K1 * size, rel=1e-9)
 
 
-def spec_thrust(params, Fbar):
-    """F = T Fbar from the spec's closed form F_i = Fb1/(4ca) + s_i Fb2/(4sa) + a_i Fb3/(4 y0 sa) - b_i Fb4/(4 x0 sa)."""
+def formula_thrust(params, Fbar):
+    """F = T Fbar from the closed form of docs/model.md §4 F_i = Fb1/(4ca) + s_i Fb2/(4sa) + a_i Fb3/(4 y0 sa) - b_i Fb4/(4 x0 sa)."""
     ca, sa = math.cos(params.alpha), math.sin(params.alpha)
-    layout = [(+1, +1), (+1, -1), (-1, -1), (-1, +1)]  # spec section 4, thrusters 1..4
+    layout = [(+1, +1), (+1, -1), (-1, -1), (-1, +1)]  # docs/model.md §4, thrusters 1..4
     return np.array([Fbar[0] / (4 * ca) + a * b * Fbar[1] / (4 * sa) + a * Fbar[2] / (4 * params.y0 * sa)
                      - b * Fbar[3] / (4 * params.x0 * sa) for a, b in layout])
 
 
-def spec_masses(params):
+def formula_masses(params):
     return np.array([params.m - params.X_udot, params.m - params.Y_vdot, params.m - params.Z_wdot,
                      params.Ix - params.K_pdot, params.Iy - params.M_qdot, params.Iz - params.N_rdot])
 
 
-def spec_feedforward(params, eta2, nu, rates_f):
+def formula_feedforward(params, eta2, nu, rates_f):
     """Fbar with z1 = z2 = p_e = 0: -n + M (u_f, w_f, p_f, r_f)_dot; the roll law keeps its -phi term."""
-    m, nn = spec_masses(params), n(Vehicle(params), eta2[0], eta2[1], tuple(nu))
+    m, nn = formula_masses(params), n(Vehicle(params), eta2[0], eta2[1], tuple(nu))
     beta = params.y0 / (params.x0 * math.tan(params.alpha))
     u_f_dot, r_f_dot, w_f_dot, p_f_dot = rates_f
     return (-nn[0] + m[0] * u_f_dot, -nn[2] + m[2] * w_f_dot, -nn[3] + m[3] * p_f_dot - eta2[0],
             (-nn[5] + m[5] * r_f_dot) / beta)
 
 
-def spec_roll_rate_demand(gains, phi, theta, q, r):
+def formula_roll_rate_demand(gains, phi, theta, q, r):
     return -gains.k_phi * phi - math.sin(phi) * math.tan(theta) * q - math.cos(phi) * math.tan(theta) * r
 
 
@@ -163,28 +163,28 @@ def test_on_the_hand_position_point_the_thrust_is_the_model_feedforward(controll
         u, v, w, p, q, r = nu
         tracker.filters = (u, r, w, p)
         s = tracker.sample(0.0, tuple(eta1) + tuple(eta2) + tuple(nu), tuple(eta1_d) + tuple(eta1_d_dot))
-        u_d, r_d, w_d = np.linalg.solve(P(sg, delta), -spec_drift(eta2, nu, eta1_d_dot, sg, delta))
-        p_d = spec_roll_rate_demand(gains, eta2[0], eta2[1], q, r)
+        u_d, r_d, w_d = np.linalg.solve(P(sg, delta), -formula_drift(eta2, nu, eta1_d_dot, sg, delta))
+        p_d = formula_roll_rate_demand(gains, eta2[0], eta2[1], q, r)
         rates = ((u_d - u) / 0.05, (r_d - r) / 0.07, (w_d - w) / 0.03, (p_d - p) / 0.04)
         out = outputs(s)
         assert [out["z1_1"], out["z1_2"], out["z1_3"]] == pytest.approx([0, 0, 0], abs=1e-12)
         assert [out["z2_1"], out["z2_2"], out["z2_3"], out["p_e"]] == [0.0, 0.0, 0.0, 0.0]
-        expected = spec_thrust(params, spec_feedforward(params, eta2, nu, rates))
+        expected = formula_thrust(params, formula_feedforward(params, eta2, nu, rates))
         assert s.outputs[:4] == pytest.approx(expected, rel=1e-9, abs=1e-9)
 
 
-def spec_decoupled_forces(params, gains, eta1, eta2, nu, eta1_d, eta1_d_dot, filters):
-    """Fbar of eq. (12) and (19) from the spec's formulas, filter outputs (u_f, r_f, w_f, p_f) given."""
+def formula_decoupled_forces(params, gains, eta1, eta2, nu, eta1_d, eta1_d_dot, filters):
+    """Fbar of eq. (12) and (19) from the formulas of docs/model.md §5, filter outputs (u_f, r_f, w_f, p_f) given."""
     sg, delta = sg_of(gains.delta, gains.use_signum), gains.delta
     u, v, w, p, q, r = nu
     z1 = sg * np.array(J1(*eta2)).T @ (eta1_d - eta1) - [delta, 0.0, 0.0]
     k = np.array(gains.K1) * (np.arctan(z1) if gains.controller_type == 3 else z1)
-    virtual = np.r_[np.linalg.solve(P(sg, delta), -k - spec_drift(eta2, nu, eta1_d_dot, sg, delta)),
-                    spec_roll_rate_demand(gains, eta2[0], eta2[1], q, r)]
+    virtual = np.r_[np.linalg.solve(P(sg, delta), -k - formula_drift(eta2, nu, eta1_d_dot, sg, delta)),
+                    formula_roll_rate_demand(gains, eta2[0], eta2[1], q, r)]
     rates = (virtual - filters) / gains.kappa
     z2 = np.array([u, r, w]) - filters[:3]
     p_e = p - filters[3]
-    m, nn, Pz1 = spec_masses(params), n(Vehicle(params), eta2[0], eta2[1], tuple(nu)), P(sg, delta) @ z1
+    m, nn, Pz1 = formula_masses(params), n(Vehicle(params), eta2[0], eta2[1], tuple(nu)), P(sg, delta) @ z1
     surge, yaw, heave = (-np.array([nn[0], nn[5], nn[2]]) + m[[0, 5, 2]] * rates[:3]
                          - np.array(gains.K2) * z2 - Pz1)
     roll = -nn[3] + m[3] * rates[3] - gains.k_p * p_e - eta2[0]
@@ -193,7 +193,7 @@ def spec_decoupled_forces(params, gains, eta1, eta2, nu, eta1_d, eta1_d_dot, fil
 
 @pytest.mark.parametrize("controller_type", [1, 3])
 @pytest.mark.parametrize("delta, use_signum", SIGNS)
-def test_thrust_command_is_the_spec_law_at_any_state(controller_type, delta, use_signum):
+def test_thrust_command_is_the_written_law_at_any_state(controller_type, delta, use_signum):
     """F_c = T Fbar + Ks xi with Fbar of eq. (12), (19): every term, at random states, filters and xi."""
     rng = np.random.default_rng(13)
     params = VehicleParameters(alpha=0.6, x0=0.5, y0=0.25)
@@ -208,8 +208,8 @@ def test_thrust_command_is_the_spec_law_at_any_state(controller_type, delta, use
         tracker = Tracker(gains, Vehicle(params), ReferenceParameters(reference=REFERENCE_EXTERNAL))
         tracker.filters, tracker.xi = tuple(filters), tuple(xi)
         s = tracker.sample(0.0, tuple(eta1) + tuple(eta2) + tuple(nu), tuple(eta1_d) + tuple(eta1_d_dot))
-        Fbar = spec_decoupled_forces(params, gains, eta1, eta2, nu, eta1_d, eta1_d_dot, filters)
-        assert s.outputs[:4] == pytest.approx(spec_thrust(params, Fbar) + np.array(gains.Ks) * xi, rel=1e-9, abs=1e-9)
+        Fbar = formula_decoupled_forces(params, gains, eta1, eta2, nu, eta1_d, eta1_d_dot, filters)
+        assert s.outputs[:4] == pytest.approx(formula_thrust(params, Fbar) + np.array(gains.Ks) * xi, rel=1e-9, abs=1e-9)
 
 
 @pytest.mark.parametrize("delta, use_signum", SIGNS)
@@ -221,7 +221,7 @@ def test_type2_feedforward_uses_the_backward_difference_of_the_virtual_control(d
     sg = sg_of(delta, use_signum)
     eta1, eta2, nu, eta1_d = on_hand_position(rng, delta, use_signum)
     u, v, w, p, q, r = nu
-    nu[3] = p = spec_roll_rate_demand(gains, eta2[0], eta2[1], q, r)  # p = p_d: p_e = 0
+    nu[3] = p = formula_roll_rate_demand(gains, eta2[0], eta2[1], q, r)  # p = p_d: p_e = 0
     # the reference velocity for which the virtual control is the vehicle's own (u, r, w): z2 = 0
     eta1_d_dot = sg * np.array(J1(*eta2)) @ (-P(sg, delta) @ [u, r, w] - [0.0, -sg * v, delta * q])
     tracker = Tracker(gains, reference=ReferenceParameters(reference=REFERENCE_EXTERNAL))
@@ -231,7 +231,7 @@ def test_type2_feedforward_uses_the_backward_difference_of_the_virtual_control(d
     out = outputs(s)
     assert [out["z2_1"], out["z2_2"], out["z2_3"], out["p_e"]] == pytest.approx([0, 0, 0, 0], abs=1e-12)
     rates = [(now - before) / h for now, before in zip((u, r, w, p), previous)]
-    expected = spec_thrust(params, spec_feedforward(params, eta2, nu, rates))
+    expected = formula_thrust(params, formula_feedforward(params, eta2, nu, rates))
     assert s.outputs[:4] == pytest.approx(expected, rel=1e-8, abs=1e-8)
 
 
@@ -281,7 +281,7 @@ def test_a_saturating_sample_holds_dF_and_the_coupling_c_of_eq_20():
     params = VehicleParameters(alpha=0.6, x0=0.5, y0=0.25)
     ca, sa = math.cos(params.alpha), math.sin(params.alpha)
     B = np.column_stack([[ca, 0, a * b * sa, a * params.y0 * sa, -b * params.x0 * sa, -b * params.y0 * ca]
-                         for a, b in [(+1, +1), (+1, -1), (-1, -1), (-1, +1)]])  # spec section 4
+                         for a, b in [(+1, +1), (+1, -1), (-1, -1), (-1, +1)]])  # docs/model.md §4
     rng = np.random.default_rng(2)
     for _ in range(5):
         eta1, eta2, nu, _ = on_hand_position(rng, 0.1, True)

@@ -1,4 +1,4 @@
-"""The discrete-time controller in closed loop with the plant, and its anti-windup (issue 3, item 5).
+"""The discrete-time controller in closed loop with the plant, and its anti-windup.
 
 Closed loops run in process: Tracker.sample, then the plant (PlantSimulator)
 steps with the held thrust command, then Tracker.advance, as a Gauss-Seidel
@@ -14,7 +14,7 @@ from qauv.controller import OUTPUT_NAMES, ControllerGains, Sample, Tracker
 from qauv.plant import PlantSimulator, Vehicle, VehicleParameters
 from qauv.plant.kinematics import J1, matvec
 
-START = (40.0, 0.0, 0.0, 0.0, 0.0, math.pi / 2, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0)  # spec section 6
+START = (40.0, 0.0, 0.0, 0.0, 0.0, math.pi / 2, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0)  # docs/model.md §6
 FAR = (30.0, -10.0, 5.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0)  # 14 m off, heading away
 H = 0.01  # s
 SIGMA = ControllerGains().sigma
@@ -101,7 +101,7 @@ def held_sample(dF, c):
 
 
 def test_xi_inside_the_dead_zone_follows_the_exact_solution_with_dF_held():
-    """xi_dot = -K_xi xi + dF (spec 5.3 [choice]) against a fine RK4 solution."""
+    """xi_dot = -K_xi xi + dF (the dead-zone law, docs/model.md §8) against a fine RK4 solution."""
     gains = ControllerGains(K_xi_1=10.0, K_xi_2=5.0, K_xi_3=2.0, K_xi_4=20.0, sigma=10.0)
     tracker, dF, h = Tracker(gains), np.array([0.3, -0.2, 0.1, 0.4]), 0.05
     tracker.xi = (0.01, 0.02, -0.03, 0.0)

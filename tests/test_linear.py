@@ -1,6 +1,6 @@
-"""The model-level linearisation (issue 5) against closed-form entries of spec sections 3-4.
+"""The model-level linearisation against closed-form entries of docs/model.md §3–4.
 
-Expected values come from Table 1 and the spec's equations, never from the
+Expected values come from Table 1 and the equations of docs/model.md, never from the
 code under test. Tolerances: control.linearize's forward differences (eps =
 1e-6) are exact up to rounding (~1e-10) for entries of terms linear in the
 perturbed variable, which all the closed-form entries below are.
@@ -18,7 +18,7 @@ P = VehicleParameters()  # Table 1
 m1, m2, m3, m4, m5, m6 = (P.m - P.X_udot, P.m - P.Y_vdot, P.m - P.Z_wdot,
                           P.Ix - P.K_pdot, P.Iy - P.M_qdot, P.Iz - P.N_rdot)
 d1, d2, d3, d4, d5, d6 = -P.X_u, -P.Y_v, -P.Z_w, -P.K_p, -P.M_q, -P.N_r
-BETA = P.y0 / (P.x0 * math.tan(P.alpha))  # spec section 4
+BETA = P.y0 / (P.x0 * math.tan(P.alpha))  # docs/model.md §4
 I = {n: i for i, n in enumerate(STATE_NAMES)}
 CRUISE = dict(speed=1.0, depth=10.0, yaw_rate=0.0)
 TURN = dict(speed=1.0, depth=10.0, yaw_rate=0.1)
@@ -96,7 +96,7 @@ def test_cruise_thrusts_are_equal_and_balance_surge_damping():
 def test_turn_holds_attitude_with_its_kinematics():
     _, op = linearized(TURN)
     theta, p, q, r = (op.states[I[n]] for n in ("theta", "p", "q", "r"))
-    # phi = 0: theta_dot = q = 0 and phi_dot = p + tan(theta) r = 0 (spec section 2, J2)
+    # phi = 0: theta_dot = q = 0 and phi_dot = p + tan(theta) r = 0 (docs/model.md §2, J2)
     assert abs(q) < 1e-9 and p == pytest.approx(-math.tan(theta) * r, abs=1e-9), (theta, p, q, r)
     assert theta > 0.01, f"theta = {theta!r} rad: a turn needs pitch to balance the pitch moment of its yaw moment"
 

@@ -1,4 +1,4 @@
-"""OSP export (issue 6): the configuration runs in libcosim like the master in Jacobi coupling; read back; bad input."""
+"""OSP export: the configuration runs in libcosim like the master in Jacobi coupling; read back; bad input."""
 import shutil
 import sys
 import xml.etree.ElementTree as ET

@@ -1,4 +1,4 @@
-"""Compliance of the plant FMU (issue 2, items 2-4): model description, C host, FMU state, bad input."""
+"""Compliance of the plant FMU: model description, C host, FMU state, bad input."""
 import gc
 import math
 import zipfile
@@ -63,7 +63,7 @@ def test_default_experiment_is_the_papers_600_s_at_10_ms(plant_fmu):
     assert (float(de["startTime"]), float(de["stopTime"]), float(de["stepSize"])) == (0.0, 600.0, 0.01)
 
 
-#: Issue 2, item 2: the interface contract, name -> (causality, type, unit).
+#: The interface contract, name -> (causality, type, unit).
 CONTRACT = {
     **{f"F{i}": ("input", "Real", "N") for i in range(1, 5)},
     **{n: ("output", "Real", u) for n, u in zip(STATES, STATE_UNITS)},
@@ -218,7 +218,7 @@ def test_non_finite_input_is_refused_and_the_state_kept(plant_dir, name, value):
         reference.free()
 
 
-#: Issue 2, item 4: each invalid parameter (name, value).
+#: Each invalid parameter (name, value).
 INVALID_PARAMETERS = [
     ("W", math.nan), ("Ix", math.inf), ("alpha", -math.inf), ("u_init", math.nan), ("r_init", math.inf),
     ("m", 0.0), ("m", -40.0),

@@ -1,6 +1,6 @@
-"""The plant against physics and mathematics anyone can check (issue 2, item 5; spec sections 1-4).
+"""The plant against physics and mathematics anyone can check (docs/model.md §1–4).
 
-Expected values come from closed-form solutions and from the spec's tables,
+Expected values come from closed-form solutions and from the tables of docs/model.md,
 never from the plant code under test.
 """
 import math
@@ -18,7 +18,7 @@ H = 0.01  # s
 M = np.array([P.m - P.X_udot, P.m - P.Y_vdot, P.m - P.Z_wdot, P.Ix - P.K_pdot, P.Iy - P.M_qdot, P.Iz - P.N_rdot])
 D = -np.array([P.X_u, P.Y_v, P.Z_w, P.K_p, P.M_q, P.N_r])
 BGZ_W = P.BG_z * P.W  # N m
-#: Spec section 4, thruster i -> (a_i, b_i): 1 front-starboard, 2 front-port, 3 aft-port, 4 aft-starboard.
+#: docs/model.md §4, thruster i -> (a_i, b_i): 1 front-starboard, 2 front-port, 3 aft-port, 4 aft-starboard.
 LAYOUT = {1: (+1, +1), 2: (+1, -1), 3: (-1, -1), 4: (-1, +1)}
 #: A tumbling state: every velocity non-zero, roll and pitch away from level.
 TUMBLING = (1.0, -2.0, 3.0, 0.4, -0.3, 2.0, 1.2, -0.6, 0.4, 2.5, -1.2, 1.5)
@@ -59,7 +59,7 @@ def random_states(n, seed=1):
 
 
 def thruster_wrench(params, i):
-    """(force, moment) in the body frame of a unit thrust of thruster i, from the spec's layout table."""
+    """(force, moment) in the body frame of a unit thrust of thruster i, from the layout table of docs/model.md §4."""
     a, b = LAYOUT[i]
     r = np.array([a * params.x0, b * params.y0, 0.0])  # m
     f = np.array([math.cos(params.alpha), 0.0, a * b * math.sin(params.alpha)])
@@ -119,7 +119,7 @@ def test_equal_thrust_gives_pure_surge_with_the_first_order_response():
 
 
 @pytest.mark.parametrize("params", [P, VehicleParameters(alpha=0.9, x0=0.55, y0=0.15)], ids=["table1", "other"])
-def test_B_T_is_the_decoupled_form_of_the_spec(params):
+def test_B_T_is_the_decoupled_form(params):
     v = Vehicle(params)
     B, T = np.array(v.B), np.array(v.T)
     beta = params.y0 / (params.x0 * math.tan(params.alpha))
@@ -159,7 +159,7 @@ def test_small_roll_free_decay_is_the_damped_oscillator():
 def energy(states, params=P):
     """Kinetic energy 1/2 nu^T M nu plus restoring potential BGz W (1 - cos(phi) cos(theta)), in J.
 
-    The potential follows from the restoring moments of spec section 3,
+    The potential follows from the restoring moments of docs/model.md §3,
     K = -BGz W cos(theta) sin(phi) and M = -BGz W sin(theta): with the Euler
     rates of J2, K p + M q = -d/dt [BGz W (1 - cos(phi) cos(theta))].
     """

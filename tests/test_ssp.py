@@ -1,4 +1,4 @@
-"""SSP export and import (issue 6): the archive fmpy reads, the System read back, `qauv run` on it, bad input."""
+"""SSP export and import: the archive fmpy reads, the System read back, `qauv run` on it, bad input."""
 import math
 import shutil
 import xml.etree.ElementTree as ET

@@ -1,4 +1,4 @@
-"""The paper's closed loop as a System: plant and controller from fmus/, spec section 6 scenario.
+"""The paper's closed loop as a System: plant and controller from fmus/, docs/model.md §6 scenario.
 
 Instance `plant` (fmus/QAUVPlant.fmu) starts on the spiral at eta1 = (40, 0, 0) m,
 heading along it (psi = pi/2 rad), at rest; instance `controller`
@@ -14,7 +14,7 @@ from qauv.cosim.engine.system import Component, System
 
 #: Where `qauv build`, `qauv run` and `qauv paper` keep the FMUs, relative to the working directory.
 FMU_DIR = Path("fmus")
-#: Spec section 6 [choice]: on the spiral at t = 0, heading along it, at rest (plant parameters).
+#: docs/model.md §6 (a choice): on the spiral at t = 0, heading along it, at rest (plant parameters).
 INITIAL_STATE = {"x_init": 40.0, "y_init": 0.0, "z_init": 0.0, "psi_init": math.pi / 2}
 
 
