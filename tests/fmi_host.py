@@ -80,7 +80,8 @@ def run_c_host(host, unzipdir, start_time, step_size, n_steps, inputs=None, para
     if outputs:
         args.append("get:" + ",".join(str(variables[name].valueReference) for name in outputs))
     result = subprocess.run(args, capture_output=True, text=True, env=python_free_environment(), timeout=120)
-    rows = np.array([[float(s) for s in line.split()] for line in result.stdout.splitlines()]).reshape(-1, 1 + len(outputs))
+    rows = np.array([[float(s) for s in line.split()] for line in result.stdout.splitlines()])
+    rows = rows.reshape(-1, 1 + len(outputs))
     return Run(result.returncode, rows[:, 0], {name: rows[:, 1 + i] for i, name in enumerate(outputs)}, result.stderr)
 
 

@@ -34,7 +34,7 @@ def P(sg, delta):
 
 
 def formula_drift(eta2, nu, eta1_d_dot, sg, delta):
-    """(0, -sg v, delta q) + sg J1^T eta1_d_dot: the z1-rate terms of docs/model.md §5.2 besides -S z1 and P (u, r, w)."""
+    """(0, -sg v, delta q) + sg J1^T eta1_d_dot: the z1-rate terms besides -S z1, P (u, r, w) (docs/model.md §5.2)."""
     _, v, _, _, q, _ = nu
     return np.array([0.0, -sg * v, delta * q]) + sg * np.array(J1(*eta2)).T @ eta1_d_dot
 
@@ -112,7 +112,10 @@ def test_arctan_bounds_the_virtual_control_for_large_z1(delta, use_signum):
 
 
 def formula_thrust(params, Fbar):
-    """F = T Fbar from the closed form of docs/model.md §4 F_i = Fb1/(4ca) + s_i Fb2/(4sa) + a_i Fb3/(4 y0 sa) - b_i Fb4/(4 x0 sa)."""
+    """F = T Fbar from the closed form of docs/model.md §4.
+
+    F_i = Fb1/(4ca) + s_i Fb2/(4sa) + a_i Fb3/(4 y0 sa) - b_i Fb4/(4 x0 sa).
+    """
     ca, sa = math.cos(params.alpha), math.sin(params.alpha)
     layout = [(+1, +1), (+1, -1), (-1, -1), (-1, +1)]  # docs/model.md §4, thrusters 1..4
     return np.array([Fbar[0] / (4 * ca) + a * b * Fbar[1] / (4 * sa) + a * Fbar[2] / (4 * params.y0 * sa)
@@ -150,7 +153,10 @@ def on_hand_position(rng, delta, use_signum):
 @pytest.mark.parametrize("controller_type", [1, 3])
 @pytest.mark.parametrize("delta, use_signum", SIGNS)
 def test_on_the_hand_position_point_the_thrust_is_the_model_feedforward(controller_type, delta, use_signum):
-    """z1 = 0, z2 = 0, p_e = 0 (filters at the vehicle's velocities): F = T (-n + M y_f_dot), y_f_dot = (y_d - y_f)/kappa."""
+    """z1 = 0, z2 = 0, p_e = 0 (filters at the vehicle's velocities).
+
+    Then F = T (-n + M y_f_dot) with y_f_dot = (y_d - y_f) / kappa.
+    """
     rng = np.random.default_rng(11)
     params = VehicleParameters()
     gains = ControllerGains(controller_type=controller_type, delta=delta, use_signum=use_signum,
@@ -209,7 +215,8 @@ def test_thrust_command_is_the_written_law_at_any_state(controller_type, delta, 
         tracker.filters, tracker.xi = tuple(filters), tuple(xi)
         s = tracker.sample(0.0, tuple(eta1) + tuple(eta2) + tuple(nu), tuple(eta1_d) + tuple(eta1_d_dot))
         Fbar = formula_decoupled_forces(params, gains, eta1, eta2, nu, eta1_d, eta1_d_dot, filters)
-        assert s.outputs[:4] == pytest.approx(formula_thrust(params, Fbar) + np.array(gains.Ks) * xi, rel=1e-9, abs=1e-9)
+        expected = formula_thrust(params, Fbar) + np.array(gains.Ks) * xi
+        assert s.outputs[:4] == pytest.approx(expected, rel=1e-9, abs=1e-9)
 
 
 @pytest.mark.parametrize("delta, use_signum", SIGNS)
@@ -277,7 +284,10 @@ def test_reference_velocity_is_the_derivative_of_its_position(reference):
 
 
 def test_a_saturating_sample_holds_dF_and_the_coupling_c_of_eq_20():
-    """dF = sat(F_c) - F_c and c = |z_xi^T B_xi dF| + dF^T dF / 2, z_xi = (u_e, w_e, p_e, r_e), B_xi = rows 1, 3, 4, 6."""
+    """dF = sat(F_c) - F_c and c = |z_xi^T B_xi dF| + dF^T dF / 2.
+
+    z_xi = (u_e, w_e, p_e, r_e), B_xi = rows 1, 3, 4, 6 of B.
+    """
     params = VehicleParameters(alpha=0.6, x0=0.5, y0=0.25)
     ca, sa = math.cos(params.alpha), math.sin(params.alpha)
     B = np.column_stack([[ca, 0, a * b * sa, a * params.y0 * sa, -b * params.x0 * sa, -b * params.y0 * ca]

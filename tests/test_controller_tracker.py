@@ -110,7 +110,10 @@ def test_xi_inside_the_dead_zone_follows_the_exact_solution_with_dF_held():
     f = lambda x: -K * x + dF
     dt = h / 1000
     for _ in range(1000):
-        k1 = f(xi); k2 = f(xi + dt / 2 * k1); k3 = f(xi + dt / 2 * k2); k4 = f(xi + dt * k3)
+        k1 = f(xi)
+        k2 = f(xi + dt / 2 * k1)
+        k3 = f(xi + dt / 2 * k2)
+        k4 = f(xi + dt * k3)
         xi = xi + dt / 6 * (k1 + 2 * k2 + 2 * k3 + k4)
     tracker.advance(held_sample(tuple(dF), 0.0), h)
     assert tracker.xi == pytest.approx(xi, rel=1e-10, abs=1e-14)
@@ -195,7 +198,10 @@ def test_xi_outside_the_dead_zone_follows_the_outer_law():
     f = lambda x: -K * x - c / (x @ x) * x + dF
     dt = h / 100
     for _ in range(100):
-        k1 = f(xi); k2 = f(xi + dt / 2 * k1); k3 = f(xi + dt / 2 * k2); k4 = f(xi + dt * k3)
+        k1 = f(xi)
+        k2 = f(xi + dt / 2 * k1)
+        k3 = f(xi + dt / 2 * k2)
+        k4 = f(xi + dt * k3)
         xi = xi + dt / 6 * (k1 + 2 * k2 + 2 * k3 + k4)
     tracker.advance(held_sample(tuple(dF), c), h)
     # exponential Euler with the gain frozen: local error about h^2 |d(c/|xi|^2)/dt| |xi| / 2, below 1e-6 here

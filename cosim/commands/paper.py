@@ -13,7 +13,8 @@ HELP = "reproduce the paper's Section 5: Figs. 6-12 and summary.csv"
 
 
 def add_arguments(parser):
-    parser.add_argument("--out", type=Path, default=Path("results/paper"), help="output folder (default: results/paper)")
+    parser.add_argument("--out", type=Path, default=Path("results/paper"),
+                        help="output folder (default: results/paper)")
     parser.add_argument("--stop-time", type=float, default=600.0, metavar="S",
                         help="length of every run in s (default: the paper's 600)")
     parser.add_argument("--jobs", type=int, metavar="N", help="parallel runs (default: the cores, at most 2)")

@@ -153,7 +153,8 @@ class _SteppedFmu:
         self.initialized = True
         read = self.fmu.getReal(self.outputs)
         wrong = [f"state {name}: output {out} = {r!r} with {init} = {float(s)!r}"
-                 for (name, (out, init)), r, s in zip(self.mapping, read, x) if not np.isclose(r, s, rtol=1e-12, atol=0.0)]
+                 for (name, (out, init)), r, s in zip(self.mapping, read, x)
+                 if not np.isclose(r, s, rtol=1e-12, atol=0.0)]
         if wrong:
             raise FmuLinearizationError(f"FMU {self.md.modelName}: after initialisation the outputs do not "
                                         f"show the initial state ({'; '.join(wrong)}); check the state mapping")

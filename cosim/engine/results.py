@@ -41,7 +41,8 @@ class ResultWriter:
         with open(self.path, "w", newline="") as f:
             csv.writer(f, lineterminator="\n").writerows([names, units])
         self.width = len(names)
-        self.sink = subprocess.Popen([sys.executable, "-m", "qauv.cosim.engine.csv_sink", str(self.path), str(self.width)],
+        self.sink = subprocess.Popen([sys.executable, "-m", "qauv.cosim.engine.csv_sink", str(self.path),
+                                      str(self.width)],
                                      stdin=subprocess.PIPE, stderr=subprocess.PIPE)
         # a pipe that holds a whole chunk lets the master write it without waiting for the formatting
         fcntl.fcntl(self.sink.stdin.fileno(), getattr(fcntl, "F_SETPIPE_SZ", 1031), PIPE_BYTES)

@@ -1,4 +1,4 @@
-"""What the system formats share: FMU file names, XML literals, connection ends, the plan of what was read, safe writing.
+"""What the system formats share: FMU file names, XML literals, connection ends, planning what was read, safe writing.
 
 Readers parse a file into a System and plan it once (`plan_read`), so that
 each model description is read and checked once, exactly as the master checks
