@@ -145,6 +145,7 @@ def test_fmu_refusing_a_parameter_at_initialization(tmp_path, plant_fmu, capsys)
         assert len(list(csv.reader(f))) == 2, "a run that never started has the two header rows only"
 
 
+@pytest.mark.slow
 def test_paper_makes_every_figure_and_the_summary(workdir, capsys):
     assert main(["paper", "--stop-time", "10", "--out", "paper"]) == 0
     figures = ["fig6_path", "fig7_errors", "fig8_attitude", "fig9_velocities", "fig10_thrusts", "fig11_yaw",

@@ -41,6 +41,7 @@ def wrapped(angle):
     return np.angle(np.exp(1j * angle))
 
 
+@pytest.mark.slow
 @pytest.mark.parametrize("delta", [0.1, 0.25])
 def test_position_error_settles_near_delta_and_yaw_error_near_zero(mission, delta):
     r = mission(delta=delta)
@@ -53,6 +54,7 @@ def test_position_error_settles_near_delta_and_yaw_error_near_zero(mission, delt
     assert yaw < YAW_NEAR, f"max |yaw error| after the transient {yaw:.4f} rad, expected < {YAW_NEAR} rad"
 
 
+@pytest.mark.slow
 def test_the_plant_applies_the_saturated_command_and_the_controller_leaves_saturation(mission, plant_fmu):
     """At the start the command exceeds the limits and the plant applies sat(F_c); after the transient
     the anti-windup has brought the command itself back within the limits."""
@@ -72,6 +74,7 @@ def test_the_plant_applies_the_saturated_command_and_the_controller_leaves_satur
         f"limits [{F_min}, {F_max}] N"
 
 
+@pytest.mark.slow
 def test_steady_pitch_grows_with_the_spiral_rate(mission):
     rates = [k * math.pi for k in (0.004, 0.006, 0.008, 0.01)]
     pitch = []
@@ -83,6 +86,7 @@ def test_steady_pitch_grows_with_the_spiral_rate(mission):
         "expected positive and increasing"
 
 
+@pytest.mark.slow
 @pytest.mark.parametrize("use_signum, heading", [(True, 0.0), (False, math.pi)])
 def test_signum_keeps_the_vehicle_heading_along_the_path(mission, use_signum, heading):
     """delta = -0.1: with sgn(delta) the vehicle heads along the path; without, it goes backwards."""
@@ -95,6 +99,7 @@ def test_signum_keeps_the_vehicle_heading_along_the_path(mission, use_signum, he
     assert (surge > 0).all() if use_signum else (surge < 0).all(), f"surge speed in [{surge.min()}, {surge.max()}]"
 
 
+@pytest.mark.slow
 def test_jacobi_and_gauss_seidel_differ_by_what_the_step_explains(mission):
     """Jacobi delays each command by one step: the difference to Gauss-Seidel is first order in h."""
     stop, difference = 30.0, {}
@@ -115,6 +120,7 @@ def test_the_same_run_twice_gives_identical_files(plant_fmu, controller_fmu, tmp
     assert paths[0].read_bytes() == paths[1].read_bytes()
 
 
+@pytest.mark.slow
 @pytest.mark.parametrize("kappa_r, stable", [(0.05, False), (0.02, True)])
 def test_the_yaw_rate_filter_must_be_fast_enough_for_the_spiral(kappa_r, stable):
     """Why the default kappa is 0.02 s, not 0.05 s: with kappa_r = 0.05 s a mode grows (docs/model.md §8).

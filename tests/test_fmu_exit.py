@@ -28,6 +28,7 @@ for unzipdir in sys.argv[1:]:
 """
 
 
+@pytest.mark.slow
 @pytest.mark.skipif(shutil.which("valgrind") is None, reason="valgrind is not installed")
 def test_no_invalid_memory_access_from_the_fmu_binaries_at_exit(plant_dir, controller_dir, tmp_path):
     dirs = [str(plant_dir), str(controller_dir)]

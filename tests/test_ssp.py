@@ -106,6 +106,7 @@ def workdir(plant_fmu, controller_fmu, tmp_path, monkeypatch):
     return tmp_path
 
 
+@pytest.mark.slow
 def test_qauv_run_of_the_exported_default_system_gives_the_same_result(workdir):
     assert main(["export", "--ssp", "qauv.ssp"]) == 0
     assert main(["run", "--stop-time", "20", "--out", "default"]) == 0

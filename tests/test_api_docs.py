@@ -1,0 +1,31 @@
+"""The public API is documented in numpydoc style: every public function names each of its parameters."""
+import importlib
+import inspect
+import re
+
+import pytest
+
+#: Modules whose public functions carry numpydoc Parameters sections.
+MODULES = ["qauv.cosim.formats.loading", "qauv.cosim.formats.ssp", "qauv.cosim.formats.osp",
+           "qauv.cosim.formats.container", "qauv.cosim.formats.system_file", "qauv.cosim.studies.linear_report",
+           "qauv.cosim.studies.settings", "qauv.cosim.studies.run_report", "qauv.cosim.cli"]
+
+
+def public_functions(name):
+    module = importlib.import_module(name)
+    return [(f"{name}.{n}", f) for n, f in vars(module).items()
+            if inspect.isfunction(f) and not n.startswith("_") and f.__module__ == name]
+
+
+FUNCTIONS = [entry for name in MODULES for entry in public_functions(name)]
+
+
+@pytest.mark.parametrize("name, function", FUNCTIONS, ids=[n for n, _ in FUNCTIONS])
+def test_docstring_names_each_parameter(name, function):
+    doc = inspect.getdoc(function)
+    assert doc, f"{name} has no docstring"
+    parameters = [p for p in inspect.signature(function).parameters if p not in ("self", "cls")]
+    if parameters:
+        assert re.search(r"^Parameters\n-{10}$", doc, re.M), f"{name}: no numpydoc Parameters section"
+    missing = [p for p in parameters if not re.search(rf"^{p}( :|,|$)|^[\w, ]*\b{p}\b[\w, ]* :", doc, re.M)]
+    assert not missing, f"{name}: parameters {missing} are not described"
