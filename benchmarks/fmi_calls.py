@@ -10,14 +10,12 @@ fmi2DoStep (ctypes) and through its slave's `do_step` directly, less the cost
 of a no-op ctypes call (what a Python host such as the master pays per call).
 """
 import argparse
-import ctypes
 import os
 import re
 import shutil
 import subprocess
 import sys
 import tempfile
-import time
 from pathlib import Path
 
 import fmpy

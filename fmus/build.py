@@ -9,7 +9,6 @@ fmus/native/binding.c (the FMI functions, calling the slave object directly).
 pythonfmu's own wrapper library is not shipped.
 """
 import hashlib
-import importlib
 import os
 import shutil
 import subprocess
@@ -20,13 +19,11 @@ import zipfile
 from dataclasses import dataclass
 from pathlib import Path
 
+from qauv.errors import BuildError
+
 HERE = Path(__file__).resolve().parent
 #: The qauv package folder: the model packages an FMU carries are its subpackages.
 QAUV = HERE.parent
-
-
-class BuildError(RuntimeError):
-    """The FMU cannot be built here; the message says what is missing."""
 
 
 @dataclass(frozen=True)

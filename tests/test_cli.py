@@ -85,8 +85,10 @@ BAD_SYSTEMS = [
     ('stoptime = 3\n[components.plant]\nfmu = "{plant}"\n', "unknown key 'stoptime'"),
     ('stop_time = "long"\n[components.plant]\nfmu = "{plant}"\n', "stop_time = 'long': expected a number (s)"),
     ('[components.plant\n', "{dir}/system.toml: "),
-    ('coupling = "newton"\n[components.plant]\nfmu = "{plant}"\n', "coupling 'newton': expected one of jacobi, gauss-seidel"),
-    ('order = ["plant", "controller"]\n[components.plant]\nfmu = "{plant}"\n', "order ['plant', 'controller']: expected each"),
+    ('coupling = "newton"\n[components.plant]\nfmu = "{plant}"\n',
+     "coupling 'newton': expected one of jacobi, gauss-seidel"),
+    ('order = ["plant", "controller"]\n[components.plant]\nfmu = "{plant}"\n',
+     "order ['plant', 'controller']: expected each"),
     ('record = ["plant.xx"]\n[components.plant]\nfmu = "{plant}"\n', "record 'plant.xx': no such variable"),
     ('[components.plant]\nfmu = "{plant}"\n[[connections]]\nfrom = "ghost.x"\nto = "plant.F1"\n',
      "connection ghost.x -> plant.F1: no instance 'ghost' (instances: plant)"),
@@ -143,6 +145,7 @@ def test_fmu_refusing_a_parameter_at_initialization(tmp_path, plant_fmu, capsys)
         assert len(list(csv.reader(f))) == 2, "a run that never started has the two header rows only"
 
 
+@pytest.mark.slow
 def test_paper_makes_every_figure_and_the_summary(workdir, capsys):
     assert main(["paper", "--stop-time", "10", "--out", "paper"]) == 0
     figures = ["fig6_path", "fig7_errors", "fig8_attitude", "fig9_velocities", "fig10_thrusts", "fig11_yaw",
@@ -156,8 +159,14 @@ def test_paper_makes_every_figure_and_the_summary(workdir, capsys):
     assert by_name["type2"]["controller_type"] == "2"
     assert by_name["delta_neg_no_signum"]["use_signum"] == "False"
     assert float(by_name["rate_004pi"]["ref_omega"]) == pytest.approx(0.004 * np.pi)
-    for r in rows:
-        assert float(r["max_abs_e_y"]) >= float(r["max_abs_e_y_after_transient"]) > 0
+    for r in rows:  # the summary reports what the run's result.csv holds
+        result = read_result(workdir / "paper" / "runs" / r["run"] / "result.csv")
+        e = np.abs(np.column_stack([result[f"controller.e_{a}"] for a in "xyz"]))
+        after = result.time >= float(r["transient_end"])
+        for k, a in enumerate("xyz"):
+            assert float(r[f"max_abs_e_{a}"]) == e[:, k].max(), (r["run"], a)
+            assert float(r[f"max_abs_e_{a}_after_transient"]) == e[after, k].max(), (r["run"], a)
+        assert float(r["steady_error"]) == pytest.approx(np.linalg.norm(e[after], axis=1).mean(), rel=1e-15)
 
 
 class _Terminal(io.StringIO):
@@ -177,3 +186,17 @@ def test_progress_bar_only_on_a_terminal(tty):
     assert ("[#####.....]  50%" in stream.getvalue()) == tty
     bar.close()
     assert stream.getvalue().endswith("\r") == tty
+
+
+def test_version_is_the_package_version(capsys):
+    import qauv
+
+    with pytest.raises(SystemExit) as stop:
+        main(["--version"])
+    assert stop.value.code == 0 and capsys.readouterr().out.strip() == f"qauv {qauv.__version__}"
+
+
+def test_build_of_an_unknown_fmu_is_one_line_and_exit_code_1(tmp_path, capsys):
+    assert main(["build", "QAUVBoat", "--out", str(tmp_path)]) == 1
+    err = capsys.readouterr().err
+    assert err.startswith("qauv build: unknown FMU 'QAUVBoat'") and err.count("\n") == 1, err

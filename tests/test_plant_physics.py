@@ -1,6 +1,6 @@
-"""The plant against physics and mathematics anyone can check (issue 2, item 5; spec sections 1-4).
+"""The plant against physics and mathematics anyone can check (docs/model.md §1–4).
 
-Expected values come from closed-form solutions and from the spec's tables,
+Expected values come from closed-form solutions and from the tables of docs/model.md,
 never from the plant code under test.
 """
 import math
@@ -18,7 +18,7 @@ H = 0.01  # s
 M = np.array([P.m - P.X_udot, P.m - P.Y_vdot, P.m - P.Z_wdot, P.Ix - P.K_pdot, P.Iy - P.M_qdot, P.Iz - P.N_rdot])
 D = -np.array([P.X_u, P.Y_v, P.Z_w, P.K_p, P.M_q, P.N_r])
 BGZ_W = P.BG_z * P.W  # N m
-#: Spec section 4, thruster i -> (a_i, b_i): 1 front-starboard, 2 front-port, 3 aft-port, 4 aft-starboard.
+#: docs/model.md §4, thruster i -> (a_i, b_i): 1 front-starboard, 2 front-port, 3 aft-port, 4 aft-starboard.
 LAYOUT = {1: (+1, +1), 2: (+1, -1), 3: (-1, -1), 4: (-1, +1)}
 #: A tumbling state: every velocity non-zero, roll and pitch away from level.
 TUMBLING = (1.0, -2.0, 3.0, 0.4, -0.3, 2.0, 1.2, -0.6, 0.4, 2.5, -1.2, 1.5)
@@ -59,7 +59,7 @@ def random_states(n, seed=1):
 
 
 def thruster_wrench(params, i):
-    """(force, moment) in the body frame of a unit thrust of thruster i, from the spec's layout table."""
+    """(force, moment) in the body frame of a unit thrust of thruster i, from the layout table of docs/model.md §4."""
     a, b = LAYOUT[i]
     r = np.array([a * params.x0, b * params.y0, 0.0])  # m
     f = np.array([math.cos(params.alpha), 0.0, a * b * math.sin(params.alpha)])
@@ -119,7 +119,7 @@ def test_equal_thrust_gives_pure_surge_with_the_first_order_response():
 
 
 @pytest.mark.parametrize("params", [P, VehicleParameters(alpha=0.9, x0=0.55, y0=0.15)], ids=["table1", "other"])
-def test_B_T_is_the_decoupled_form_of_the_spec(params):
+def test_B_T_is_the_decoupled_form(params):
     v = Vehicle(params)
     B, T = np.array(v.B), np.array(v.T)
     beta = params.y0 / (params.x0 * math.tan(params.alpha))
@@ -140,8 +140,10 @@ def test_each_thruster_alone_gives_its_force_and_moment_r_cross_f(params, i):
 
 def test_small_roll_free_decay_is_the_damped_oscillator():
     phi0 = 1e-3  # rad: sin(phi) = phi to a relative 2e-7
+    # the roll subsystem m4 p' = -d4 p - BGz W phi, phi' = p, from Table 1's parameters
     omega_n = math.sqrt(BGZ_W / M[3])
     zeta = D[3] / (2 * math.sqrt(M[3] * BGZ_W))
+    assert 0 < zeta < 1, f"zeta = {zeta}: the closed form below is the underdamped one"
     omega_d = omega_n * math.sqrt(1 - zeta**2)
     states = simulate((0.0,) * 3 + (phi0,) + (0.0,) * 8, (0.0,) * 4, 4.0, n_substeps=4)
     t = np.arange(len(states)) * H
@@ -149,7 +151,6 @@ def test_small_roll_free_decay_is_the_damped_oscillator():
     envelope = phi0 * np.exp(-zeta * omega_n * t)
     phi = envelope * (np.cos(omega_d * t) + zeta * omega_n / omega_d * np.sin(omega_d * t))
     p = -envelope * omega_n**2 / omega_d * np.sin(omega_d * t)
-    assert zeta == pytest.approx(0.2585, abs=1e-4)  # underdamped, a few visible periods in 4 s
     assert states[:, 3] == pytest.approx(phi, abs=1e-6 * phi0)
     assert states[:, 9] == pytest.approx(p, abs=1e-6 * phi0 * omega_n)
     assert (states[:, [0, 1, 2, 4, 5, 6, 7, 8, 10, 11]] == 0.0).all()
@@ -158,7 +159,7 @@ def test_small_roll_free_decay_is_the_damped_oscillator():
 def energy(states, params=P):
     """Kinetic energy 1/2 nu^T M nu plus restoring potential BGz W (1 - cos(phi) cos(theta)), in J.
 
-    The potential follows from the restoring moments of spec section 3,
+    The potential follows from the restoring moments of docs/model.md §3,
     K = -BGz W cos(theta) sin(phi) and M = -BGz W sin(theta): with the Euler
     rates of J2, K p + M q = -d/dt [BGz W (1 - cos(phi) cos(theta))].
     """

@@ -17,6 +17,7 @@ import control
 import numpy as np
 import scipy.linalg
 
+from qauv.errors import ConfigurationError
 from qauv.plant.dynamics import STATE_NAMES
 from qauv.plant.linear import INPUT_NAMES
 
@@ -27,7 +28,7 @@ QAUV_STATES = {n: (n, f"{n}_init") for n in STATE_NAMES}
 RELATIVE_STEP = 1e-5
 
 
-class FmuLinearizationError(ValueError):
+class FmuLinearizationError(ConfigurationError):
     """The FMU cannot be linearised as asked; the message names the variable or value at fault."""
 
 
@@ -152,7 +153,8 @@ class _SteppedFmu:
         self.initialized = True
         read = self.fmu.getReal(self.outputs)
         wrong = [f"state {name}: output {out} = {r!r} with {init} = {float(s)!r}"
-                 for (name, (out, init)), r, s in zip(self.mapping, read, x) if not np.isclose(r, s, rtol=1e-12, atol=0.0)]
+                 for (name, (out, init)), r, s in zip(self.mapping, read, x)
+                 if not np.isclose(r, s, rtol=1e-12, atol=0.0)]
         if wrong:
             raise FmuLinearizationError(f"FMU {self.md.modelName}: after initialisation the outputs do not "
                                         f"show the initial state ({'; '.join(wrong)}); check the state mapping")

@@ -1,4 +1,4 @@
-"""The paper's closed loop as a System: plant and controller from fmus/, spec section 6 scenario.
+"""The paper's closed loop as a System: plant and controller from fmus/, docs/model.md §6 scenario.
 
 Instance `plant` (fmus/QAUVPlant.fmu) starts on the spiral at eta1 = (40, 0, 0) m,
 heading along it (psi = pi/2 rad), at rest; instance `controller`
@@ -9,11 +9,12 @@ controller first: F_c(t) drives the plant over [t, t + h]. 600 s at 0.01 s.
 import math
 from pathlib import Path
 
+from qauv.cosim.engine.plan import make_plan
 from qauv.cosim.engine.system import Component, System
 
 #: Where `qauv build`, `qauv run` and `qauv paper` keep the FMUs, relative to the working directory.
 FMU_DIR = Path("fmus")
-#: Spec section 6 [choice]: on the spiral at t = 0, heading along it, at rest (plant parameters).
+#: docs/model.md §6 (a choice): on the spiral at t = 0, heading along it, at rest (plant parameters).
 INITIAL_STATE = {"x_init": 40.0, "y_init": 0.0, "z_init": 0.0, "psi_init": math.pi / 2}
 
 
@@ -31,3 +32,27 @@ def thrust_limits(plan):
         raise KeyError("no instance 'plant'")
     plant = plan.instance("plant")
     return plant.parameter_value("F_min"), plant.parameter_value("F_max")
+
+
+def load_plan(path=None, prepare=None):
+    """The Plan of system file `path`, or of the paper's closed loop when `path` is None.
+
+    Parameters
+    ----------
+    path : path-like or None
+        A system file `qauv.cosim.formats.load_system` reads; None: `paper_system()`.
+    prepare : callable, optional
+        prepare(system) is called on the System before it is planned (settings, building FMUs).
+
+    Returns
+    -------
+    qauv.cosim.engine.plan.Plan
+    """
+    from qauv.cosim.formats import load_system
+
+    if path is not None:
+        return load_system(path, prepare)
+    system = paper_system()
+    if prepare is not None:
+        prepare(system)
+    return make_plan(system)
