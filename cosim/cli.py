@@ -12,7 +12,7 @@ import sys
 from qauv.cosim.errors import ConfigurationError, SimulationError
 
 #: Subcommand names, each the module qauv.cosim.commands.<name>.
-COMMANDS = ("build", "run", "paper", "linearize", "export")
+COMMANDS = ("build", "run", "paper", "linearize", "export", "sweep", "robustness")
 
 
 def parser():

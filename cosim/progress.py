@@ -3,20 +3,26 @@ import sys
 
 
 class ProgressBar:
-    """Call with the fraction done (0..1); `close()` clears the line. Draws only on a terminal."""
+    """Call with the fraction done (0..1) and an optional detail text; `close()` clears the line.
+
+    Draws only on a terminal.
+    """
 
     def __init__(self, label="", stream=None, width=40):
         stream = stream or sys.stderr
         self.label, self.stream, self.width = label, stream, width
         self.active = stream.isatty()
+        self.length = 0
 
-    def __call__(self, fraction):
+    def __call__(self, fraction, detail=""):
         if self.active:
             filled = round(self.width * fraction)
-            self.stream.write(f"\r{self.label}[{'#' * filled}{'.' * (self.width - filled)}] {fraction:4.0%}")
+            line = f"{self.label}[{'#' * filled}{'.' * (self.width - filled)}] {fraction:4.0%} {detail}".rstrip()
+            self.stream.write("\r" + line.ljust(self.length))
             self.stream.flush()
+            self.length = len(line)
 
     def close(self):
         if self.active:
-            self.stream.write("\r" + " " * (len(self.label) + self.width + 8) + "\r")
+            self.stream.write("\r" + " " * self.length + "\r")
             self.stream.flush()

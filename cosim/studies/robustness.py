@@ -1,0 +1,64 @@
+"""The robustness study: four sweeps shipped with the package, on the paper's 600-s scenario (Type 3).
+
+- current: constant ocean current 0-0.5 m/s in 0.1 m/s steps × 8 directions;
+- gauss_markov: Gauss-Markov currents around 0.2 m/s, 32 realisations;
+- model: the plant's masses, inertias, hydrodynamic derivatives and BG_z each
+  within ±20 % (uniform), the controller nominal, 64 samples;
+- thruster_lag: thruster time constant T_thruster 0, 0.05, 0.1, 0.2, 0.5 s.
+
+Each is a sweep spec (cosim/studies/robustness/<name>.toml) run into
+DIR/<name>/; DIR/robustness.md reports them (cosim.studies.robustness_report).
+"""
+from importlib.resources import files
+
+from qauv.cosim.studies.sweep_spec import ConfigurationError, check_spec, loads_spec
+
+#: Study name -> what it varies (the report's headings).
+STUDIES = {"current": "Constant ocean current: speed × direction",
+           "gauss_markov": "Gauss–Markov ocean current around 0.2 m/s",
+           "model": "Model mismatch: plant parameters ±20 %, controller nominal",
+           "thruster_lag": "Thruster lag T_thruster"}
+#: --quick: the stop time (s) and at most this many random samples.
+QUICK = {"stop_time": 10.0, "samples": 4}
+
+
+def study_spec(name, stop_time=None, quick=False):
+    """The SweepSpec of study `name`, with the stop time replaced (t_steady at most half of it) or --quick."""
+    if name not in STUDIES:
+        raise ConfigurationError(f"study {name!r}: expected one of {', '.join(STUDIES)}")
+    spec = loads_spec((files("qauv.cosim.studies") / "robustness" / f"{name}.toml").read_text(), f"study {name}")
+    if quick:
+        stop_time = QUICK["stop_time"]
+        if spec.samples:
+            spec.samples = min(spec.samples, QUICK["samples"])
+    if stop_time is not None:
+        spec.stop_time = stop_time
+        spec.t_steady = min(spec.t_steady, stop_time / 2)
+    return spec
+
+
+def checked_studies(names, stop_time=None, quick=False):
+    """{name: SweepSpec} of the studies `names`, each checked against the FMUs; the first refusal names its study."""
+    specs = {}
+    for name in names:
+        spec = study_spec(name, stop_time, quick)
+        try:
+            check_spec(spec)
+        except ConfigurationError as error:
+            raise ConfigurationError(f"study {name}: {error}") from None
+        specs[name] = spec
+    return specs
+
+
+def run_robustness(specs, out, scheduler=None, workers=None, progress=None):
+    """Run the checked studies {name: SweepSpec} into out/<name>/ and write out/robustness.md; the paths."""
+    import pandas as pd
+
+    from qauv.cosim.studies.robustness_report import write_report
+    from qauv.cosim.studies.sweep import CASES_FILE, run_sweep
+
+    paths, tables = [], {}
+    for name, spec in specs.items():
+        paths += run_sweep(spec, out / name, scheduler, workers, progress)
+        tables[name] = pd.read_csv(out / name / CASES_FILE)
+    return paths + [write_report(out / "robustness.md", specs, tables)]

@@ -1,0 +1,163 @@
+"""Run a sweep's cases on Dask workers and collect them into DIR/cases.csv.
+
+The client checks the spec, sends the FMU files to the workers as bytes (a
+worker plugin writes them once into the worker's own temporary folder: no
+shared file system is needed) and submits one task per case not yet in
+cases.csv. Each task runs its case in a child process of the worker
+(cosim.studies.case_run) and returns the metrics, which the client appends to
+cases.csv as they arrive. A case that fails, or whose worker dies, is a row
+with its error. Without a scheduler address the cluster is local: worker
+processes with one thread each (the FMUs hold the GIL), on the loopback interface.
+"""
+import hashlib
+import os
+import shutil
+import tempfile
+import time
+import zlib
+from contextlib import contextmanager
+from pathlib import Path
+
+from distributed import WorkerPlugin
+
+from qauv.cosim.studies.case_run import one_line, run_case_process
+from qauv.cosim.studies.cases_table import CasesTable, columns
+from qauv.cosim.studies.metrics import COLUMNS
+from qauv.cosim.studies.sweep_cases import sweep_cases
+from qauv.cosim.studies.sweep_spec import (ConfigurationError, apply_parameters, base_system, check_spec,
+                                           spec_toml)
+
+SPEC_FILE, CASES_FILE, CASES_DIR = "sweep.toml", "cases.csv", "cases"
+
+
+class FMUFiles(WorkerPlugin):
+    """The FMU files {file name: bytes}, written once into a temporary folder of each worker."""
+
+    def __init__(self, files):
+        self.files = files
+        self.name = "qauv-fmus-" + hashlib.sha256(b"".join(files[n] for n in sorted(files))).hexdigest()[:16]
+        self.directory = None
+
+    def setup(self, worker):
+        self.directory = tempfile.mkdtemp(prefix="qauv-fmus-")
+        for name, data in self.files.items():
+            Path(self.directory, name).write_bytes(data)
+
+    def teardown(self, worker):
+        shutil.rmtree(self.directory, ignore_errors=True)
+
+
+def run_sweep(spec, out, scheduler=None, workers=None, progress=None):
+    """Run the cases of `spec` not yet in out/cases.csv; write sweep.toml, cases.csv and the figures.
+
+    Parameters
+    ----------
+    spec : SweepSpec
+        As load_spec gives it; checked here against the FMUs before anything runs.
+    out : path
+        The output folder; a folder of the same sweep is resumed.
+    scheduler : str, optional
+        Address of a running Dask scheduler (tcp:// or tls://, security from
+        Dask's configuration); default a LocalCluster of `workers` processes.
+    workers : int, optional
+        Worker processes of the local cluster (default: the cores).
+    progress : callable, optional
+        progress(fraction, detail) after each case.
+
+    Returns
+    -------
+    list of Path
+        The files written: cases.csv, then the figures.
+    """
+    from qauv.cosim.studies.sweep_figures import sweep_figures
+
+    if scheduler and workers:
+        raise ConfigurationError(f"--workers {workers} is for the local cluster; the cluster at {scheduler} "
+                                 "has its own workers")
+    nominal = check_spec(spec)
+    cases = sweep_cases(spec, nominal)
+    out = Path(out)
+    out.mkdir(parents=True, exist_ok=True)
+    _record_spec(out / SPEC_FILE, spec)
+    table = CasesTable(out / CASES_FILE, columns(spec))
+    try:
+        todo = [case for case in cases if case.index not in table.done]
+        if todo:
+            _run_cases(spec, todo, table, out, scheduler, workers, progress, len(cases))
+    finally:
+        table.close()
+    return [out / CASES_FILE] + sweep_figures(out / CASES_FILE, spec, out)
+
+
+def run_case_task(spec, case, plugin, keep):
+    """On a worker: run `case` of `spec` in a child process; its cases.csv fields and kept result (zlib)."""
+    from distributed import get_worker
+
+    worker = get_worker()
+    system = base_system(spec, worker.plugins[plugin].directory)
+    apply_parameters(system, case.values)
+    if keep == "none":
+        system.record = list(COLUMNS)
+    started = time.perf_counter()
+    with tempfile.TemporaryDirectory(prefix="qauv-case-") as tmp:
+        outcome = run_case_process(system, tmp, spec.t_steady)
+        result = Path(tmp, "result.csv")
+        failed = outcome["status"] != "ok"
+        kept = (zlib.compress(result.read_bytes()) if result.exists() and (keep == "all" or keep == "failed" and failed)
+                else None)
+    return {"case": case.index, "seed": case.seed, **case.values, **outcome,
+            "wall_time": round(time.perf_counter() - started, 3), "worker": worker.address}, kept
+
+
+def _run_cases(spec, todo, table, out, scheduler, workers, progress, total):
+    from distributed import as_completed
+
+    files = {Path(c.fmu).name: Path(c.fmu).read_bytes() for c in base_system(spec).components}
+    plugin = FMUFiles(files)
+    failed, started = 0, time.perf_counter()
+    with _client(scheduler, workers) as client:
+        client.register_plugin(plugin)
+        futures = {client.submit(run_case_task, spec, case, plugin.name, spec.keep, pure=False): case for case in todo}
+        for n, future in enumerate(as_completed(futures), 1):
+            case = futures.pop(future)
+            try:
+                row, kept = future.result()
+            except Exception as error:  # e.g. KilledWorker: the case took its worker down each time it ran
+                row, kept = {"case": case.index, "seed": case.seed, **case.values, "status": one_line(error)}, None
+            table.append(row)
+            if kept is not None:
+                path = out / CASES_DIR / str(case.index) / "result.csv"
+                path.parent.mkdir(parents=True, exist_ok=True)
+                path.write_bytes(zlib.decompress(kept))
+            failed += row["status"] != "ok"
+            if progress:
+                rate = 60 * n / (time.perf_counter() - started)
+                progress(len(table.done) / total, f"{len(table.done)}/{total} cases, {failed} failed, "
+                                                  f"{rate:.1f} cases/min")
+
+
+@contextmanager
+def _client(scheduler, workers):
+    from distributed import Client, LocalCluster
+
+    if scheduler:
+        try:
+            client = Client(scheduler)
+        except (OSError, ValueError) as error:
+            raise ConfigurationError(f"--scheduler {scheduler}: cannot connect: {one_line(error)}") from None
+        with client:
+            yield client
+        return
+    n = workers or os.cpu_count() or 1
+    with LocalCluster(n_workers=n, threads_per_worker=1, processes=True, host="127.0.0.1",
+                      dashboard_address="127.0.0.1:0") as cluster, Client(cluster) as client:
+        yield client
+
+
+def _record_spec(path, spec):
+    """Write sweep.toml, or check that the one there is this spec (a resumed sweep)."""
+    text = spec_toml(spec)
+    if path.exists() and path.read_text() != text:
+        raise ConfigurationError(f"{path.parent} holds another sweep ({path} differs from this spec): "
+                                 "use another output folder")
+    path.write_text(text)

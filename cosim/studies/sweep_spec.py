@@ -1,0 +1,304 @@
+"""Sweep specifications (TOML): read, check against the FMUs before anything runs, write back.
+
+A spec names the base system (the paper's closed loop, optionally with the
+ocean-current FMU), the experiment, parameter settings common to all cases,
+grid axes (the cases are their product) and random draws; README.md
+("qauv sweep") has a complete example. Every problem is a ConfigurationError
+(exit code 2) naming the key, its value and what was expected.
+"""
+import json
+import math
+from dataclasses import dataclass, field
+from pathlib import Path
+
+from qauv.cosim.engine.plan import coerce, make_plan
+from qauv.cosim.engine.system import Component
+from qauv.cosim.errors import ConfigurationError
+from qauv.cosim.studies.scenario import FMU_DIR, paper_system
+
+try:
+    import tomllib
+except ModuleNotFoundError:  # Python < 3.11
+    import tomli as tomllib
+
+KEEP = ("none", "failed", "all")
+DISTRIBUTIONS = ("uniform", "normal", "relative")
+#: The ocean-current FMU added by `[system] ocean = true`, as instance OCEAN, stepped first.
+OCEAN, OCEAN_FMU = "ocean", "OceanCurrent.fmu"
+T_STEADY = 100.0  # s, default start of the steady state
+_TOP = {"stop_time", "step", "t_steady", "keep", "system", "settings", "grid", "random"}
+_SYSTEM = {"ocean", "fmu_dir"}
+_RANDOM = {"samples", "seed", "case_seed", "parameters"}
+
+
+@dataclass(frozen=True)
+class Distribution:
+    """How one parameter is drawn: uniform [a, b], normal (mean a, std b), or relative ±a of its nominal value."""
+
+    kind: str
+    a: float
+    b: float = None
+
+    def draw(self, rng, nominal):
+        """One value from numpy Generator `rng`; `nominal` is the value the case has without the draw."""
+        if self.kind == "uniform":
+            return float(rng.uniform(self.a, self.b))
+        if self.kind == "normal":
+            return float(rng.normal(self.a, self.b))
+        return float(nominal * (1.0 + rng.uniform(-self.a, self.a)))
+
+    def as_toml(self):
+        return {"relative": self.a} if self.kind == "relative" else {self.kind: [self.a, self.b]}
+
+
+@dataclass
+class SweepSpec:
+    """A parsed spec; parameters are keyed "instance.parameter"."""
+
+    stop_time: float = 600.0  # s
+    step: float = 0.01  # s
+    t_steady: float = T_STEADY  # s
+    keep: str = "none"  # which cases keep their result.csv
+    ocean: bool = False
+    fmu_dir: Path = FMU_DIR
+    settings: dict = field(default_factory=dict)
+    grid: dict = field(default_factory=dict)  # name -> list of values
+    samples: int = None  # random draws per grid point; None: no [random] table
+    seed: int = 0
+    case_seed: str = None  # an Integer parameter that gets each case's derived seed
+    distributions: dict = field(default_factory=dict)  # name -> Distribution
+
+    @property
+    def swept(self):
+        """The parameters that vary from case to case, in cases.csv order."""
+        return list(self.grid) + list(self.distributions) + ([self.case_seed] if self.case_seed else [])
+
+
+def load_spec(path):
+    """The SweepSpec in the TOML file at `path` (not yet checked against the FMUs)."""
+    try:
+        text = Path(path).read_text()
+    except OSError as error:
+        raise ConfigurationError(f"sweep spec {path}: {error.strerror}") from None
+    return loads_spec(text, path)
+
+
+def loads_spec(text, where):
+    """The SweepSpec in TOML `text` (from `where`, named in errors)."""
+    try:
+        data = tomllib.loads(text)
+    except tomllib.TOMLDecodeError as error:
+        raise ConfigurationError(f"sweep spec {where}: not valid TOML: {error}") from None
+    return parse_spec(data)
+
+
+def parse_spec(data):
+    """A SweepSpec from the TOML tables in `data`; ConfigurationError for any key or value out of place."""
+    _known(data, _TOP, "the spec")
+    spec = SweepSpec()
+    for key in ("stop_time", "step", "t_steady"):
+        if key in data:
+            setattr(spec, key, _number(data[key], key))
+    spec.keep = data.get("keep", spec.keep)
+    if spec.keep not in KEEP:
+        raise ConfigurationError(f"keep = {spec.keep!r}: expected one of {', '.join(map(repr, KEEP))}")
+    system = _table(data, "system")
+    _known(system, _SYSTEM, "[system]")
+    spec.ocean = system.get("ocean", False)
+    if not isinstance(spec.ocean, bool):
+        raise ConfigurationError(f"system.ocean = {spec.ocean!r}: expected true or false")
+    spec.fmu_dir = Path(system.get("fmu_dir", FMU_DIR))
+    spec.settings = _parameters(_table(data, "settings"), "settings")
+    spec.grid = _parameters(_table(data, "grid"), "grid")
+    for name, values in spec.grid.items():
+        if not isinstance(values, list) or not values:
+            raise ConfigurationError(f"grid.{name} = {values!r}: expected a non-empty list of values")
+    if "random" in data:
+        _random(_table(data, "random"), spec)
+    _check_cases(spec)
+    return spec
+
+
+def check_spec(spec):
+    """Check `spec` against the FMUs; return the nominal value of every swept parameter by name.
+
+    Each setting, grid value and random parameter must be a settable parameter of
+    its instance, of the right type; the metrics' columns must exist.
+    """
+    base = base_system(spec)
+    if spec.ocean and not Path(base.components[0].fmu).is_file():
+        raise ConfigurationError(f"system.ocean = true: instance {OCEAN} needs {base.components[0].fmu}, which does "
+                                 "not exist (this version of the package may not have the ocean-current FMU)")
+    plan = make_plan(base)
+    for name in spec.swept:
+        if name in spec.settings:
+            raise ConfigurationError(f"{name} is both a setting and swept: give it in one place")
+    for name, values in spec.grid.items():
+        variable = _variable(plan, name, "grid")
+        spec.grid[name] = [coerce(variable, v, f"grid.{name} value") for v in values]
+    for name in spec.distributions:
+        if _variable(plan, name, "random.parameters").type != "Real":
+            raise ConfigurationError(f"random.parameters.{name}: only Real parameters can be drawn")
+    if spec.case_seed and _variable(plan, spec.case_seed, "random.case_seed").type != "Integer":
+        raise ConfigurationError(f"random.case_seed = {spec.case_seed!r}: expected an Integer parameter")
+    recorded = {f"{i}.{v}" for i, v in plan.record}
+    from qauv.cosim.studies.metrics import COLUMNS
+
+    missing = [c for c in COLUMNS if c not in recorded]
+    if missing:
+        raise ConfigurationError(f"the metrics need the outputs {', '.join(missing)}, which the system lacks")
+    return {name: plan.instance(name.partition(".")[0]).parameter_value(name.partition(".")[2])
+            for name in spec.swept}
+
+
+def base_system(spec, fmu_dir=None):
+    """The System every case starts from: the paper's closed loop (+ ocean), the experiment and settings.
+
+    `fmu_dir` replaces the spec's FMU folder (a worker's local copy).
+    """
+    fmu_dir = Path(fmu_dir or spec.fmu_dir)
+    system = paper_system(fmu_dir=fmu_dir, stop_time=spec.stop_time, step=spec.step)
+    if spec.ocean:
+        system.components.insert(0, Component(OCEAN, fmu_dir / OCEAN_FMU))
+        system.order = [OCEAN] + system.order
+    apply_parameters(system, spec.settings)
+    return system
+
+
+def apply_parameters(system, values):
+    """Set {"instance.parameter": value} on the components of `system`."""
+    components = {c.name: c for c in system.components}
+    for name, value in values.items():
+        instance, _, parameter = name.partition(".")
+        if instance not in components:
+            raise ConfigurationError(f"{name}: no instance {instance!r} (instances: {', '.join(components)})")
+        components[instance].parameters[parameter] = value
+
+
+def spec_toml(spec):
+    """`spec` as TOML text that load_spec reads back to the same spec."""
+    lines = [f"{key} = {_toml_value(getattr(spec, key))}" for key in ("stop_time", "step", "t_steady", "keep")]
+    lines += ["", "[system]", f"ocean = {_toml_value(spec.ocean)}", f"fmu_dir = {_toml_value(str(spec.fmu_dir))}"]
+    for table, values in (("settings", spec.settings), ("grid", spec.grid)):
+        lines += ["", f"[{table}]"] + [f"{_toml_key(n)} = {_toml_value(v)}" for n, v in values.items()]
+    if spec.samples is not None:
+        lines += ["", "[random]", f"samples = {spec.samples}", f"seed = {spec.seed}"]
+        if spec.case_seed:
+            lines.append(f"case_seed = {_toml_value(spec.case_seed)}")
+        lines += ["", "[random.parameters]"] + [f"{_toml_key(n)} = {_toml_value(d.as_toml())}"
+                                                for n, d in spec.distributions.items()]
+    return "\n".join(lines) + "\n"
+
+
+def _random(table, spec):
+    _known(table, _RANDOM, "[random]")
+    spec.samples = _integer(table.get("samples"), "random.samples", 1)
+    spec.seed = _integer(table.get("seed", 0), "random.seed", 0)
+    spec.case_seed = table.get("case_seed")
+    if spec.case_seed is not None and (not isinstance(spec.case_seed, str) or "." not in spec.case_seed):
+        raise ConfigurationError(f"random.case_seed = {spec.case_seed!r}: expected \"instance.parameter\"")
+    parameters = _parameters(_table(table, "parameters", "random.parameters"), "random.parameters")
+    spec.distributions = {name: _distribution(value, f"random.parameters.{name}")
+                          for name, value in parameters.items()}
+    if not spec.distributions and not spec.case_seed:
+        raise ConfigurationError(f"random.samples = {spec.samples}: no random.parameters and no random.case_seed, "
+                                 "so every sample would be the same case")
+
+
+def _distribution(value, where):
+    if not isinstance(value, dict) or len(value) != 1 or next(iter(value)) not in DISTRIBUTIONS:
+        raise ConfigurationError(f"{where} = {value!r}: expected one of {{ uniform = [low, high] }}, "
+                                 "{ normal = [mean, std] }, { relative = r } (uniform within ±r of the nominal value)")
+    kind, args = next(iter(value.items()))
+    if kind == "relative":
+        r = _number(args, f"{where}.relative")
+        if not 0 < r < 1:
+            raise ConfigurationError(f"{where}.relative = {r!r}: expected a fraction in (0, 1)")
+        return Distribution(kind, r)
+    if not isinstance(args, list) or len(args) != 2:
+        raise ConfigurationError(f"{where}.{kind} = {args!r}: expected two numbers")
+    a, b = (_number(x, f"{where}.{kind}") for x in args)
+    if kind == "uniform" and not a < b:
+        raise ConfigurationError(f"{where}.uniform = {args!r}: expected low < high")
+    if kind == "normal" and not b > 0:
+        raise ConfigurationError(f"{where}.normal = {args!r}: expected a standard deviation > 0")
+    return Distribution(kind, a, b)
+
+
+def _check_cases(spec):
+    if spec.samples is None and not spec.grid:
+        raise ConfigurationError("the spec has no cases: give [grid] axes or [random] samples")
+    if not spec.t_steady >= 0 or not spec.t_steady < spec.stop_time:
+        raise ConfigurationError(f"t_steady = {spec.t_steady!r} s: expected 0 <= t_steady < stop_time "
+                                 f"= {spec.stop_time!r} s")
+    overlap = set(spec.grid) & set(spec.distributions) | ({spec.case_seed} & (set(spec.grid) | set(spec.distributions)))
+    if overlap:
+        raise ConfigurationError(f"{', '.join(sorted(overlap))}: swept twice (grid, random.parameters, case_seed)")
+
+
+def _variable(plan, name, where):
+    instance, _, parameter = name.partition(".")
+    names = [i.name for i in plan.instances]
+    if instance not in names:
+        raise ConfigurationError(f"{where}.{name}: no instance {instance!r} (instances: {', '.join(names)})")
+    variable = plan.instance(instance).variables.get(parameter)
+    if variable is None or variable.causality != "parameter":
+        raise ConfigurationError(f"{where}.{name}: {instance} ({plan.instance(instance).fmu.name}) has no "
+                                 f"parameter {parameter!r}")
+    return variable
+
+
+def _parameters(table, where):
+    """{"instance.parameter": value} from a table keyed "instance.parameter" or by instance, then parameter."""
+    flat = {}
+    for key, value in table.items():
+        if "." in key:
+            flat[key] = value
+        elif isinstance(value, dict) and value:
+            flat.update({f"{key}.{name}": v for name, v in value.items()})
+        else:
+            raise ConfigurationError(f"{where}.{key} = {value!r}: expected \"instance.parameter\" keys")
+    return flat
+
+
+def _table(data, key, where=None):
+    value = data.get(key, {})
+    if not isinstance(value, dict):
+        raise ConfigurationError(f"{where or key} = {value!r}: expected a table")
+    return value
+
+
+def _known(table, keys, where):
+    unknown = sorted(set(table) - keys)
+    if unknown:
+        raise ConfigurationError(f"{where}: unknown key {unknown[0]!r} (expected {', '.join(sorted(keys))})")
+
+
+def _number(value, where):
+    if isinstance(value, bool) or not isinstance(value, (int, float)) or not math.isfinite(value):
+        raise ConfigurationError(f"{where} = {value!r}: expected a finite number")
+    return float(value)
+
+
+def _integer(value, where, minimum):
+    if isinstance(value, bool) or not isinstance(value, int) or value < minimum:
+        raise ConfigurationError(f"{where} = {value!r}: expected an integer >= {minimum}")
+    return value
+
+
+def _toml_key(name):
+    return json.dumps(name)
+
+
+def _toml_value(value):
+    if isinstance(value, bool):
+        return "true" if value else "false"
+    if isinstance(value, (int, float)):
+        return repr(value)
+    if isinstance(value, str):
+        return json.dumps(value)
+    if isinstance(value, list):
+        return "[" + ", ".join(_toml_value(v) for v in value) + "]"
+    if isinstance(value, dict):
+        return "{ " + ", ".join(f"{k} = {_toml_value(v)}" for k, v in value.items()) + " }"
+    raise TypeError(f"no TOML form for {value!r}")
