@@ -6,7 +6,7 @@
   within ±20 % (uniform), the controller nominal, 64 samples;
 - thruster_lag: thruster time constant T_thruster 0, 0.05, 0.1, 0.2, 0.5 s.
 
-Each is a sweep spec (cosim/studies/robustness/<name>.toml) run into
+Each is a sweep spec (cosim/studies/robustness_specs/<name>.toml) run into
 DIR/<name>/; DIR/robustness.md reports them (cosim.studies.robustness_report).
 """
 from importlib.resources import files
@@ -26,7 +26,7 @@ def study_spec(name, stop_time=None, quick=False):
     """The SweepSpec of study `name`, with the stop time replaced (t_steady at most half of it) or --quick."""
     if name not in STUDIES:
         raise ConfigurationError(f"study {name!r}: expected one of {', '.join(STUDIES)}")
-    spec = loads_spec((files("qauv.cosim.studies") / "robustness" / f"{name}.toml").read_text(), f"study {name}")
+    spec = loads_spec((files("qauv.cosim.studies") / "robustness_specs" / f"{name}.toml").read_text(), f"study {name}")
     if quick:
         stop_time = QUICK["stop_time"]
         if spec.samples:
