@@ -4,6 +4,7 @@ import csv
 import itertools
 import math
 import shutil
+from pathlib import Path
 
 import numpy as np
 import pandas as pd
@@ -206,3 +207,14 @@ def test_a_failing_case_is_a_row_and_the_others_complete(workdir, cluster):
     kept = sorted(p.parent.name for p in (workdir / "out" / "cases").glob("*/result.csv"))
     assert kept == ["1"], "keep = 'failed' keeps the failed case's result.csv only"
     assert pd.api.types.is_float_dtype(table["max_error"]) and pd.api.types.is_float_dtype(table["plant.m"])
+
+
+def test_the_readme_example_spec_is_a_valid_sweep_of_32_cases(workdir):
+    readme = (Path(__file__).parent.parent / "README.md").read_text()
+    section = readme[readme.index("### `qauv sweep`"):]
+    example = section[section.index("```toml\n") + 8:section.index("```\n", section.index("```toml\n"))]
+    spec = loads_spec(example, "README.md")
+    cases = sweep_cases(spec, check_spec(spec))
+    assert len(cases) == 32 and spec.keep == "failed"
+    assert {(c.values["controller.delta"], c.values["plant.F_max"]) for c in cases} == {
+        (d, f) for d in (0.1, -0.1) for f in (30.0, 40.0)}
