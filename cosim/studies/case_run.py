@@ -1,0 +1,30 @@
+"""One case of a sweep: the system, then its metrics, or its failure as one line.
+
+Cases run in the worker's own process: the FMUs' binding keeps the
+interpreter sound across any number of instances, and an FMU's failure is a
+SimulationError, not a crash.
+"""
+from pathlib import Path
+
+
+def run_case(system, out, t_steady):
+    """Run `system` into out/result.csv; {"status": ..., metrics} (metrics only when it ran to the end)."""
+    from qauv.cosim.engine.master import Master
+    from qauv.cosim.engine.plan import make_plan
+    from qauv.cosim.engine.results import read_result
+    from qauv.cosim.studies.metrics import case_metrics
+    from qauv.cosim.studies.scenario import thrust_limits
+
+    try:
+        plan = make_plan(system)
+        Master(plan).run(Path(out) / "result.csv")
+        F_min, F_max = thrust_limits(plan)
+        return {"status": "ok", **case_metrics(read_result(Path(out) / "result.csv"), t_steady, F_min, F_max)}
+    except Exception as error:  # a case's failure of any kind is its row, not the end of the sweep
+        return {"status": one_line(error)}
+
+
+def one_line(error):
+    """The message of `error` on one line; its type first unless it is one of the project's errors (exit_code)."""
+    text = " ".join(str(error).split())
+    return text if hasattr(error, "exit_code") else f"{type(error).__name__}: {text}"
