@@ -43,7 +43,17 @@ PLATFORM = "linux64"
 
 
 def sources(name):
-    """Every file whose change calls for a rebuild of FMU `name`."""
+    """Every file whose change calls for a rebuild of an FMU.
+
+    Parameters
+    ----------
+    name : str
+        The FMU's model identifier, a key of SLAVES.
+
+    Returns
+    -------
+    list of pathlib.Path
+    """
     spec = SLAVES[name]
     files = [HERE / "slaves" / f"{spec.module}.py", *sorted((HERE / "native").glob("*.[ch]")), Path(__file__).resolve(),
              HERE / "model_description.py", HERE / "units.py"] + [HERE / "slaves" / s for s in SLAVE_FILES]
@@ -53,7 +63,20 @@ def sources(name):
 
 
 def is_stale(name, out_dir):
-    """True when out_dir/<name>.fmu is missing or older than one of its sources."""
+    """Whether an FMU must be rebuilt.
+
+    Parameters
+    ----------
+    name : str
+        The FMU's model identifier, a key of SLAVES.
+    out_dir : str or pathlib.Path
+        Where the FMU is kept.
+
+    Returns
+    -------
+    bool
+        True when out_dir/<name>.fmu is missing or older than one of its sources.
+    """
     fmu = Path(out_dir) / f"{name}.fmu"
     if not fmu.exists():
         return True
@@ -62,10 +85,27 @@ def is_stale(name, out_dir):
 
 
 def build_fmu(name, out_dir="fmus", source_root=QAUV):
-    """Build FMU `name` (a key of SLAVES) into out_dir; return its path.
+    """Build one of the package's FMUs.
 
-    source_root: the folder whose plant/, controller/ and fmus/slaves/ the FMU
-    carries (default: this qauv package).
+    Parameters
+    ----------
+    name : str
+        The model identifier, a key of SLAVES ("QAUVPlant", "QAUVController", ...).
+    out_dir : str or pathlib.Path
+        Folder of the FMU, made if missing; the FMU replaces any older one atomically.
+    source_root : str or pathlib.Path
+        The folder whose plant/, controller/ and fmus/slaves/ the FMU carries
+        (default: this qauv package).
+
+    Returns
+    -------
+    pathlib.Path
+        out_dir/<name>.fmu.
+
+    Raises
+    ------
+    BuildError
+        Unknown name, another platform, no C compiler, or a CPython without a shared libpython.
     """
     if name not in SLAVES:
         raise BuildError(f"unknown FMU {name!r}: expected one of {sorted(SLAVES)}")
@@ -132,7 +172,17 @@ def _pythonfmu_build(name, script, package, dest):
 
 
 def libpython_path():
-    """Absolute path of this CPython's shared library, which the FMU loads."""
+    """Absolute path of this CPython's shared library, which the FMU loads when its host has no Python.
+
+    Returns
+    -------
+    pathlib.Path
+
+    Raises
+    ------
+    BuildError
+        This CPython has no shared library.
+    """
     if not sysconfig.get_config_var("Py_ENABLE_SHARED"):
         raise BuildError(f"{sys.executable} is a CPython built without --enable-shared: the FMU "
                          "needs libpython as a shared library; use a CPython that has one")
@@ -143,12 +193,29 @@ def libpython_path():
 
 
 def libpython_soname():
-    """The soname of this CPython's shared library: where the FMU looks when the recorded path is gone."""
+    """The soname of this CPython's shared library (e.g. libpython3.11.so.1.0).
+
+    The FMU asks the dynamic loader for it when the recorded path is gone.
+
+    Returns
+    -------
+    str
+    """
     return sysconfig.get_config_var("INSTSONAME")
 
 
 def binding_name(name):
-    """File name of the binding library beside the FMU's loader binaries/<platform>/<name>.so."""
+    """File name of the binding library beside the FMU's loader binaries/<platform>/<name>.so.
+
+    Parameters
+    ----------
+    name : str
+        The FMU's model identifier.
+
+    Returns
+    -------
+    str
+    """
     return f"{name}.binding.so"
 
 
@@ -196,5 +263,17 @@ def _repackage(raw, target, variables, binaries, drop):
 
 
 def main(names=None, out_dir="fmus"):
-    """Build the named FMUs (default: all) and return their paths."""
+    """Build several of the package's FMUs.
+
+    Parameters
+    ----------
+    names : list of str, optional
+        Model identifiers (keys of SLAVES); default: all.
+    out_dir : str or pathlib.Path
+        Folder of the FMUs.
+
+    Returns
+    -------
+    list of pathlib.Path
+    """
     return [build_fmu(n, out_dir) for n in (names or SLAVES)]

@@ -8,7 +8,7 @@ import pytest
 #: Modules whose public functions carry numpydoc Parameters sections.
 MODULES = ["qauv.cosim.formats.loading", "qauv.cosim.formats.ssp", "qauv.cosim.formats.osp",
            "qauv.cosim.formats.container", "qauv.cosim.formats.system_file", "qauv.cosim.studies.linear_report",
-           "qauv.cosim.studies.settings", "qauv.cosim.studies.run_report", "qauv.cosim.cli"]
+           "qauv.cosim.studies.settings", "qauv.cosim.studies.run_report", "qauv.cosim.cli", "qauv.fmus.build"]
 
 
 def public_functions(name):
