@@ -5,7 +5,7 @@ pythonfmu that every FMU carries (its `Fmi2Slave` API; the FMU's own binding,
 fmus/native/binding.c, calls the slave, not pythonfmu's wrapper).
 
 Values. Every Real variable lives in one `array('d')`, `self.reals`: the
-outputs first, in declaration order, then the inputs and parameters. The
+outputs first, then the inputs, then the parameters, each in declaration order. The
 binding reads and writes it directly for fmi2GetReal/fmi2SetReal, so a slave
 must keep the output slots current: `publish()` writes `output_values()` into
 them after initialization, each step and a restored FMU state, and whenever
@@ -65,12 +65,11 @@ class QAUVSlave(Fmi2Slave):
 
     def __init_subclass__(cls, **kwargs):
         super().__init_subclass__(**kwargs)
-        reals = [v for v in cls.VARIABLES if v.type is float]
-        cls._REAL_ORDER = tuple([v for v in reals if v.causality == "output"]
-                                + [v for v in reals if v.causality != "output"])
-        cls._N_OUTPUTS = sum(v.causality == "output" for v in reals)
-        inputs = [v.name for v in cls.VARIABLES if v.causality == "input"]
-        cls._INPUT_SLOTS = tuple(i for i, v in enumerate(cls._REAL_ORDER) if v.name in inputs)
+        reals = {c: [v for v in cls.VARIABLES if v.type is float and v.causality == c]
+                 for c in ("output", "input", "parameter")}
+        cls._REAL_ORDER = tuple(reals["output"] + reals["input"] + reals["parameter"])
+        cls._N_OUTPUTS = len(reals["output"])
+        cls._INPUTS = slice(cls._N_OUTPUTS, cls._N_OUTPUTS + len(reals["input"]))
         for slot, var in enumerate(cls._REAL_ORDER):
             setattr(cls, var.name, _slot_property(slot))
 
@@ -124,12 +123,11 @@ class QAUVSlave(Fmi2Slave):
 
     def check_inputs(self, time):
         """Raise ValueError naming the first input that is NaN or infinite."""
-        reals = self.reals
-        if math.isfinite(sum([reals[i] for i in self._INPUT_SLOTS])):  # NaN and inf propagate
+        if math.isfinite(sum(self.reals[self._INPUTS])):  # NaN and inf propagate into the sum
             return
-        for i in self._INPUT_SLOTS:
-            if not math.isfinite(reals[i]):
-                raise ValueError(f"input {self._REAL_ORDER[i].name} = {reals[i]!r} at t = {time!r} s: "
+        for i in range(self._INPUTS.start, self._INPUTS.stop):
+            if not math.isfinite(self.reals[i]):
+                raise ValueError(f"input {self._REAL_ORDER[i].name} = {self.reals[i]!r} at t = {time!r} s: "
                                  "expected a finite number")
 
     def exit_initialization_mode(self):
