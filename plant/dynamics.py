@@ -7,7 +7,7 @@ from math import cos, sin
 
 from .kinematics import euler_rate_map, rotation
 from .parameters import VehicleParameters
-from .thrusters import allocation_matrix, coupling_beta, decoupling_matrix
+from .thrusters import allocation_matrix, coupling_beta, decoupling_matrix, lag_rate
 
 STATE_NAMES = ("x", "y", "z", "phi", "theta", "psi", "u", "v", "w", "p", "q", "r")
 STATE_UNITS = ("m",) * 3 + ("rad",) * 3 + ("m/s",) * 3 + ("rad/s",) * 3
@@ -61,20 +61,48 @@ def generalized_force(vehicle, F):
     return tuple([b1 * f1 + b2 * f2 + b3 * f3 + b4 * f4 for b1, b2, b3, b4 in vehicle.B])
 
 
-def state_derivative(vehicle, x, tau):
+def state_derivative(vehicle, x, tau, current=None):
     """dx/dt (12 values) for state x (12 values) under generalised force tau (6 values).
 
-    The inner loop of every plant step: each trigonometric function is
-    evaluated once and shared by J1, J2 and n; the products are written out.
+    current: the water's velocity v_c = (north, east, down) in m/s, held over the
+    step, or None for still water. The hydrodynamics then act on the relative
+    velocity nu_r = nu - (J1^T v_c, 0, 0, 0): M nu_r_dot = n(eta, nu_r) + tau and
+    nu1_dot = nu_r1_dot - omega x J1^T v_c, while the state keeps the absolute
+    velocities (docs/model.md, ocean current). The inner loop of every plant
+    step: each trigonometric function is evaluated once and shared by J1, J2
+    and n; the products are written out.
     """
     _, _, _, phi, theta, psi, u, v, w, p, q, r = x
     cf, sf, ct, st, cp, sp = cos(phi), sin(phi), cos(theta), sin(theta), cos(psi), sin(psi)
     (a11, a12, a13), (a21, a22, a23), (a31, a32, a33) = rotation(cf, sf, ct, st, cp, sp)
     # the first column of J2 is (1, 0, 0)
     (_, b12, b13), (_, b22, b23), (_, b32, b33) = euler_rate_map(cf, sf, ct, st / ct)
-    n1, n2, n3, n4, n5, n6 = _n(vehicle, cf, sf, ct, st, u, v, w, p, q, r)
-    t1, t2, t3, t4, t5, t6 = tau
     m1, m2, m3, m4, m5, m6 = vehicle.masses
+    if current is None:
+        n1, n2, n3, n4, n5, n6 = _n(vehicle, cf, sf, ct, st, u, v, w, p, q, r)
+        t1, t2, t3, t4, t5, t6 = tau
+    else:
+        c_north, c_east, c_down = current
+        uc = a11 * c_north + a21 * c_east + a31 * c_down  # nu_c = J1^T v_c
+        vc = a12 * c_north + a22 * c_east + a32 * c_down
+        wc = a13 * c_north + a23 * c_east + a33 * c_down
+        n1, n2, n3, n4, n5, n6 = _n(vehicle, cf, sf, ct, st, u - uc, v - vc, w - wc, p, q, r)
+        t1, t2, t3, t4, t5, t6 = tau
+        # nu1_dot = nu_r1_dot - omega x nu_c, written as the generalised force m_i (omega x nu_c)_i
+        t1 -= m1 * (q * wc - r * vc)
+        t2 -= m2 * (r * uc - p * wc)
+        t3 -= m3 * (p * vc - q * uc)
     return (a11 * u + a12 * v + a13 * w, a21 * u + a22 * v + a23 * w, a31 * u + a32 * v + a33 * w,
             p + b12 * q + b13 * r, b22 * q + b23 * r, b32 * q + b33 * r,
             (n1 + t1) / m1, (n2 + t2) / m2, (n3 + t3) / m3, (n4 + t4) / m4, (n5 + t5) / m5, (n6 + t6) / m6)
+
+
+def lagged_state_derivative(vehicle, x, F_target, T, current=None):
+    """d/dt of (state, F1..F4) (16 values): the body under tau = B F and the thruster lag.
+
+    x: the 12 states then the applied thrusts F (N); F_target: the saturated
+    commands (N); T: the thruster time constant (s, > 0); current as in
+    `state_derivative`.
+    """
+    F = x[12:]
+    return state_derivative(vehicle, x[:12], generalized_force(vehicle, F), current) + lag_rate(F_target, F, T)

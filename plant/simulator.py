@@ -5,12 +5,14 @@ Standard library only.
 """
 import math
 
-from .dynamics import STATE_NAMES, Vehicle, generalized_force, state_derivative
+from .dynamics import STATE_NAMES, Vehicle, generalized_force, lagged_state_derivative, state_derivative
 from .integrator import rk4
 from .thrusters import saturate
 
 #: |theta| at which the Euler-angle kinematics are refused (J2 is singular at 90 deg).
 THETA_LIMIT = math.radians(89.0)
+#: RK4 is stable on x_dot = -x / T for steps dt <= 2.785 T (the real root of 1 + z/2 + z^2/6 + z^3/24).
+RK4_STABILITY = 2.785
 
 
 class StepError(ValueError):
@@ -21,27 +23,55 @@ class PlantSimulator:
     """State, applied thrust and the step of the QAUV plant.
 
     state: the 12 values of STATE_NAMES (m, rad, m/s, rad/s).
-    F_applied: thrusts after saturation (N) used over the last step.
+    F_applied: the thrusts (N) acting at the end of the last step: the saturated
+    commands with ideal thrusters (T_thruster = 0), else the thruster lag's
+    states, integrated with the body (docs/model.md, thruster dynamics).
     """
 
-    def __init__(self, vehicle=None, state=(0.0,) * 12, n_substeps=1):
+    def __init__(self, vehicle=None, state=(0.0,) * 12, n_substeps=1, T_thruster=0.0, F_applied=(0.0,) * 4):
         if n_substeps < 1:
             raise StepError(f"parameter n_substeps = {n_substeps!r}: expected an integer >= 1")
+        if not (math.isfinite(T_thruster) and T_thruster >= 0):
+            raise StepError(f"parameter T_thruster = {T_thruster!r}: expected a time constant >= 0 s "
+                            "(0: ideal thrusters)")
         self.vehicle = vehicle or Vehicle()
         self.n_substeps = int(n_substeps)
+        self.T_thruster = float(T_thruster)
         self.state = tuple(float(s) for s in state)
         _check_state(self.state)
-        self.F_applied = (0.0,) * 4
+        self.F_applied = tuple(float(f) for f in F_applied)
 
-    def step(self, F_command, h, time=0.0):
-        """Saturate F_command (N), integrate h seconds; raise StepError and keep the state on failure."""
+    def step(self, F_command, h, time=0.0, current=None):
+        """Saturate F_command (N), integrate h seconds; raise StepError and keep the state on failure.
+
+        current: the water's velocity (north, east, down) in m/s, held over the
+        step; None or zeros: still water.
+        """
         v = self.vehicle
         F = saturate(F_command, v.F_min, v.F_max)
-        tau = generalized_force(v, F)
-        new_state = rk4(lambda x: state_derivative(v, x, tau), self.state, h, self.n_substeps)
+        if current is not None and not any(current):
+            current = None
+        if not self.T_thruster:
+            tau = generalized_force(v, F)
+            new_state = rk4(lambda x: state_derivative(v, x, tau, current), self.state, h, self.n_substeps)
+            F_applied = F
+        else:
+            T = self._lag_time_constant(h, time)
+            lagged = rk4(lambda x: lagged_state_derivative(v, x, F, T, current), self.state + self.F_applied,
+                         h, self.n_substeps)
+            new_state, F_applied = lagged[:12], lagged[12:]
         _check_state(new_state, time + h)
         self.state = new_state
-        self.F_applied = F
+        self.F_applied = F_applied
+
+    def _lag_time_constant(self, h, time):
+        """T_thruster, after checking that RK4 with steps of h / n_substeps is stable on the lag."""
+        dt, T = h / self.n_substeps, self.T_thruster
+        if dt > RK4_STABILITY * T:
+            raise StepError(f"step at t = {time!r} s: T_thruster = {T!r} s is too short for RK4 steps of "
+                            f"{dt!r} s (h / n_substeps); expected T_thruster >= {dt / RK4_STABILITY:.4g} s, "
+                            "or more n_substeps, or 0 for ideal thrusters")
+        return T
 
 
 def _check_state(state, time=None):

@@ -32,6 +32,15 @@ def coupling_beta(alpha, x0, y0):
     return y0 / (x0 * math.tan(alpha))
 
 
+#: The applied thrusts: the plant's outputs, and its lag states when the thrusters lag.
+APPLIED_NAMES = ("F1_applied", "F2_applied", "F3_applied", "F4_applied")
+
+
+def lag_rate(F_target, F, T):
+    """F_dot = (F_target - F) / T (N/s): first-order thruster lag with time constant T (s) toward F_target (N)."""
+    return tuple([(target - f) / T for target, f in zip(F_target, F)])
+
+
 def saturate(F, F_min, F_max):
     """Per-thruster saturation of eq. (7)."""
     return tuple([F_min if f < F_min else F_max if f > F_max else f for f in F])
