@@ -77,10 +77,13 @@ CONTRACT = {
     "alpha": ("parameter", "Real", "rad"), "x0": ("parameter", "Real", "m"), "y0": ("parameter", "Real", "m"),
     "F_max": ("parameter", "Real", "N"), "F_min": ("parameter", "Real", "N"),
     "n_substeps": ("parameter", "Integer", None),
+    **{f"current_{axis}": ("input", "Real", "m/s") for axis in ("north", "east", "down")},
+    "T_thruster": ("parameter", "Real", "s"),
+    **{f"F{i}_applied_init": ("parameter", "Real", "N") for i in range(1, 5)},
 }
 
 #: SI base-unit exponents (kg, m, s, rad) of every unit the contract uses.
-DIMENSIONS = {"N": (1, 1, -2, 0), "m": (0, 1, 0, 0), "rad": (0, 0, 0, 1), "m/s": (0, 1, -1, 0),
+DIMENSIONS = {"N": (1, 1, -2, 0), "m": (0, 1, 0, 0), "s": (0, 0, 1, 0), "rad": (0, 0, 0, 1), "m/s": (0, 1, -1, 0),
               "rad/s": (0, 0, -1, 1), "kg": (1, 0, 0, 0), "kg.m2": (1, 2, 0, 0), "N.s/m": (1, 0, -1, 0),
               "N.m.s": (1, 2, -1, 0)}
 

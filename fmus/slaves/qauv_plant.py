@@ -1,14 +1,18 @@
 """QAUVPlant: the 6-DOF QAUV with X-shaped thrusters as an FMI 2.0 co-simulation slave.
 
-Inputs F1..F4 (thrust commands, saturated here), outputs the 12 states and the
-applied thrusts, parameters under the paper's symbols. The equations are those
-of the `plant` package, carried inside the FMU. Standard library only.
+Inputs F1..F4 (thrust commands, saturated here) and the ocean current
+current_north..current_down (held over each step), outputs the 12 states and the
+applied thrusts, parameters under the paper's symbols and the thruster time
+constant T_thruster. The equations are those of the `plant` package, carried
+inside the FMU. Standard library only.
 """
-from ...plant import (PARAMETER_DOC, PARAMETER_NAMES, STATE_DOC, STATE_NAMES, STATE_UNITS, PlantSimulator, Vehicle,
-                   VehicleParameters)
+from ...plant import (APPLIED_NAMES, PARAMETER_DOC, PARAMETER_NAMES, STATE_DOC, STATE_NAMES, STATE_UNITS,
+                      PlantSimulator, Vehicle, VehicleParameters)
 from .slave_support import QAUVSlave, Var, real
 
 _DEFAULTS = VehicleParameters()
+#: The water's velocity in the NED frame (the outputs of OceanCurrent under the same names).
+CURRENT_INPUTS = ("current_north", "current_east", "current_down")
 
 
 class QAUVPlant(QAUVSlave):
@@ -20,27 +24,35 @@ class QAUVPlant(QAUVSlave):
     VARIABLES = (
         tuple(real(f"F{i}", "input", "N", f"thrust command of thruster {i}; saturated to [F_min, F_max]")
               for i in range(1, 5))
+        + tuple(real(n, "input", "m/s", f"{axis} velocity of the water (NED), held over the step; 0: still water")
+                for n, axis in zip(CURRENT_INPUTS, ("north", "east", "down")))
         + tuple(real(n, "output", u, d) for n, u, d in zip(STATE_NAMES, STATE_UNITS, STATE_DOC))
-        + tuple(real(f"F{i}_applied", "output", "N", f"thrust of thruster {i} after saturation")
-                for i in range(1, 5))
+        + tuple(real(n, "output", "N", f"thrust of thruster {i} after saturation and the thruster lag")
+                for i, n in enumerate(APPLIED_NAMES, start=1))
         + tuple(real(n, "parameter", *PARAMETER_DOC[n], getattr(_DEFAULTS, n)) for n in PARAMETER_NAMES)
         + tuple(real(f"{n}_init", "parameter", u, f"initial {d}") for n, u, d in zip(STATE_NAMES, STATE_UNITS, STATE_DOC))
-        + (Var("n_substeps", int, "parameter", "", "RK4 steps per communication step (>= 1)", 1),)
+        + (Var("n_substeps", int, "parameter", "", "RK4 steps per communication step (>= 1)", 1),
+           real("T_thruster", "parameter", "s", "thruster time constant of the first-order lag (>= 0; 0: ideal "
+                "thrusters)"))
+        + tuple(real(f"{n}_init", "parameter", "N", f"initial thrust of thruster {i} (the lag state; 0: from rest)")
+                for i, n in enumerate(APPLIED_NAMES, start=1))
     )
 
     def output_values(self):
         if self.started:
             return self.sim.state + self.sim.F_applied
-        return tuple([getattr(self, f"{n}_init") for n in STATE_NAMES]) + (0.0,) * 4
+        return tuple([getattr(self, f"{n}_init") for n in STATE_NAMES + APPLIED_NAMES])
 
     def start(self):
         values = self.parameters()
         vehicle = Vehicle(VehicleParameters(**{n: float(values[n]) for n in PARAMETER_NAMES}))
         initial = [float(values[f"{n}_init"]) for n in STATE_NAMES]
-        self.sim = PlantSimulator(vehicle, initial, int(values["n_substeps"]))
+        self.sim = PlantSimulator(vehicle, initial, int(values["n_substeps"]), float(values["T_thruster"]),
+                                  [float(values[f"{n}_init"]) for n in APPLIED_NAMES])
 
     def step(self, t, h):
-        self.sim.step((self.F1, self.F2, self.F3, self.F4), h, t)
+        current = (self.current_north, self.current_east, self.current_down)
+        self.sim.step((self.F1, self.F2, self.F3, self.F4), h, t, current)
 
     def snapshot(self):
         return {"state": list(self.sim.state), "F_applied": list(self.sim.F_applied)}
