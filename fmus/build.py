@@ -37,6 +37,7 @@ class SlaveSpec:
 SLAVES = {
     "QAUVPlant": SlaveSpec("qauv_plant", ("plant",)),
     "QAUVController": SlaveSpec("qauv_controller", ("plant", "controller")),
+    "OceanCurrent": SlaveSpec("ocean_current", ("ocean",)),
 }
 SLAVE_FILES = ("__init__.py", "slave_support.py")
 PLATFORM = "linux64"

@@ -32,3 +32,15 @@ def plant_dir(plant_fmu, tmp_path_factory):
 def controller_dir(controller_fmu, tmp_path_factory):
     """The built QAUVController.fmu, extracted."""
     return extract(controller_fmu, unzipdir=tmp_path_factory.mktemp("controller"))
+
+
+@pytest.fixture(scope="session")
+def ocean_fmu(fmu_dir):
+    """Path of a freshly built OceanCurrent.fmu."""
+    return build_fmu("OceanCurrent", fmu_dir)
+
+
+@pytest.fixture(scope="session")
+def ocean_dir(ocean_fmu, tmp_path_factory):
+    """The built OceanCurrent.fmu, extracted."""
+    return extract(ocean_fmu, unzipdir=tmp_path_factory.mktemp("ocean"))

@@ -1,0 +1,48 @@
+"""OceanCurrent: a uniform ocean current whose speed and direction are Gauss-Markov processes, as an
+FMI 2.0 co-simulation slave.
+
+Outputs current_north, current_east, current_down (m/s, the water's NED velocity:
+the plant's inputs by name); parameters those of `ocean.CurrentParameters` and the
+seed of the random generator. doStep(t, h) advances the processes exactly over h,
+so the statistics do not depend on the step; the FMU state includes the random
+generator's. Standard library only.
+"""
+from ...ocean import CURRENT_PARAMETER_DOC, CURRENT_PARAMETER_NAMES, CurrentParameters, GaussMarkovCurrent, current_velocity
+from .slave_support import QAUVSlave, Var, real
+
+_DEFAULTS = CurrentParameters()
+OUTPUTS = (("current_north", "north"), ("current_east", "east"), ("current_down", "down"))
+
+
+class OceanCurrent(QAUVSlave):
+    """The current, sampled once per communication step."""
+
+    description = "Uniform ocean current with first-order Gauss-Markov speed and direction, for the QAUV"
+    author = "qauv-fmi contributors"
+    license = "MIT"
+    VARIABLES = (
+        tuple(real(n, "output", "m/s", f"{axis} velocity of the water (NED)") for n, axis in OUTPUTS)
+        + tuple(real(n, "parameter", *CURRENT_PARAMETER_DOC[n], getattr(_DEFAULTS, n)) for n in CURRENT_PARAMETER_NAMES)
+        + (Var("seed", int, "parameter", "", "seed of the random generator: the same seed, the same current", 0),)
+    )
+
+    def output_getters(self):
+        return {name: self._velocity_getter(i) for i, (name, _) in enumerate(OUTPUTS)}
+
+    def _velocity_getter(self, i):
+        return lambda: (self.current.velocity if self.started else
+                        current_velocity(self.V_c_mean, self.beta_c_mean, self.alpha_c))[i]
+
+    def start(self):
+        values = self.parameters()
+        params = CurrentParameters(**{n: float(values[n]) for n in CURRENT_PARAMETER_NAMES})
+        self.current = GaussMarkovCurrent(params, int(values["seed"]))
+
+    def step(self, t, h):
+        self.current.advance(h)
+
+    def snapshot(self):
+        return self.current.snapshot()
+
+    def restore(self, snapshot):
+        self.current.restore(snapshot)

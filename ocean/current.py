@@ -1,0 +1,64 @@
+"""The current as two first-order Gauss-Markov (Ornstein-Uhlenbeck) processes, sampled exactly.
+
+x_{k+1} = mu + e^(-h/T) (x_k - mu) + s sqrt(1 - e^(-2h/T)) eps_k, eps_k ~ N(0, 1), x_0 = mu: the
+stationary mean mu, standard deviation s and autocorrelation e^(-tau/T) do not depend on the step
+h (docs/model.md, ocean current). Standard library only.
+"""
+import math
+import random
+
+from .parameters import CurrentParameters
+
+
+def gauss_markov_step(x, mean, std, tau, h, eps):
+    """The process of mean `mean`, stationary standard deviation `std` and correlation time `tau` (s)
+    h seconds after the value x, for the standard normal draw eps; std = 0: the mean."""
+    if std == 0:
+        return mean
+    decay = math.exp(-h / tau)
+    return mean + decay * (x - mean) + std * math.sqrt(1.0 - decay * decay) * eps
+
+
+def current_velocity(speed, direction, alpha):
+    """(north, east, down) in m/s of a current of `speed` (m/s) toward `direction` (rad from north,
+    clockwise), `alpha` (rad) below the horizontal."""
+    horizontal = speed * math.cos(alpha)
+    return horizontal * math.cos(direction), horizontal * math.sin(direction), speed * math.sin(alpha)
+
+
+class GaussMarkovCurrent:
+    """Speed and direction of the current, advanced step by step with one random generator.
+
+    Each step draws two standard normal numbers, for the speed then the direction,
+    whatever the standard deviations: the same seed gives the same draws.
+    The speed is clipped to [V_c_min, V_c_max] after each step (a saturated process).
+    """
+
+    def __init__(self, params=None, seed=0):
+        self.params = (params or CurrentParameters()).validate()
+        self.random = random.Random(seed)
+        self.speed, self.direction = self.params.V_c_mean, self.params.beta_c_mean
+
+    @property
+    def velocity(self):
+        """(north, east, down) in m/s."""
+        return current_velocity(self.speed, self.direction, self.params.alpha_c)
+
+    def advance(self, h):
+        """Move speed and direction h seconds on (h > 0)."""
+        p, gauss = self.params, self.random.gauss
+        speed = gauss_markov_step(self.speed, p.V_c_mean, p.V_c_std, p.V_c_tau, h, gauss(0.0, 1.0))
+        self.direction = gauss_markov_step(self.direction, p.beta_c_mean, p.beta_c_std, p.beta_c_tau, h,
+                                           gauss(0.0, 1.0))
+        self.speed = min(p.V_c_max, max(p.V_c_min, speed))
+
+    def snapshot(self):
+        """The state as JSON-serialisable data: speed, direction and the random generator's state."""
+        version, internal, gauss_next = self.random.getstate()
+        return {"speed": self.speed, "direction": self.direction, "random": [version, list(internal), gauss_next]}
+
+    def restore(self, snapshot):
+        """Continue from a `snapshot()` (also after a JSON round trip)."""
+        version, internal, gauss_next = snapshot["random"]
+        self.random.setstate((version, tuple(internal), gauss_next))
+        self.speed, self.direction = snapshot["speed"], snapshot["direction"]
