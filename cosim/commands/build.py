@@ -1,5 +1,5 @@
-"""`qauv build`: build fmus/QAUVPlant.fmu and fmus/QAUVController.fmu from the sources."""
-HELP = "build fmus/QAUVPlant.fmu and fmus/QAUVController.fmu"
+"""`qauv build`: build fmus/QAUVPlant.fmu, fmus/QAUVController.fmu and fmus/OceanCurrent.fmu from the sources."""
+HELP = "build fmus/QAUVPlant.fmu, fmus/QAUVController.fmu and fmus/OceanCurrent.fmu"
 
 
 def add_arguments(parser):

@@ -6,8 +6,8 @@
   --container PATH.fmu the closed loop as one FMI 2.0 co-simulation FMU (fmpy's container
                        FMU; its FMUs couple Jacobi-wise at the system's step)
 
-With no SYSTEM: the paper's closed loop of `qauv run`, with the FMUs in fmus/,
-built first when missing or stale. SYSTEM is any file `qauv run` reads.
+With no SYSTEM: the paper's closed loop of `qauv run` (with --ocean, its ocean
+current too), with the FMUs in fmus/, built first when missing or stale. SYSTEM is any file `qauv run` reads.
 Exit code 2 when the system or a target path is unusable.
 """
 import sys
@@ -18,6 +18,7 @@ HELP = "write a system (default: the paper's closed loop) as SSP, OSP configurat
 
 def add_arguments(parser):
     parser.add_argument("system", nargs="?", type=Path, help="system file; default: the paper's closed loop")
+    parser.add_argument("--ocean", action="store_true", help="the paper's closed loop with the ocean current")
     parser.add_argument("--ssp", type=Path, metavar="PATH.ssp", help="write an SSP archive")
     parser.add_argument("--osp", type=Path, metavar="DIR", help="write an OSP configuration into DIR")
     parser.add_argument("--container", type=Path, metavar="PATH.fmu", help="write one container FMU")
@@ -33,7 +34,7 @@ def run(args):
                                                   (write_container, args.container)) if path is not None]
     if not targets:
         raise ConfigurationError("nothing to export: give --ssp PATH.ssp, --osp DIR or --container PATH.fmu")
-    plan = load_plan(args.system, build_stale)
+    plan = load_plan(args.system, build_stale, args.ocean)
     for write, path in targets:
         print(f"wrote {write(plan, path)}")
     if args.container is not None and plan.coupling != "jacobi":

@@ -2,7 +2,8 @@
 
 With no SYSTEM: the paper's closed loop (the spiral, controller Type 3, the
 scenario's initial state of docs/model.md, 600 s at 0.01 s, Gauss-Seidel with
-the controller first), with the FMUs in fmus/, built first when missing or stale.
+the controller first), with the FMUs in fmus/, built first when missing or stale;
+--ocean adds the ocean current (instance ocean, e.g. --set ocean.V_c_mean=0.3).
 SYSTEM is a system file (.toml, see qauv.cosim.formats.system_file), an SSP
 archive (.ssp) or an OSP configuration (OspSystemStructure.xml), as `qauv export`
 writes them. Exit code 2: the system cannot run (nothing ran); 1: an FMU failed
@@ -23,6 +24,8 @@ def add_arguments(parser):
     parser.add_argument("--stop-time", type=float, metavar="S", help="stop time in s (default: the system's)")
     parser.add_argument("--step", type=float, metavar="H", help="communication step in s (default: the system's)")
     parser.add_argument("--coupling", choices=COUPLINGS, help="default: the system's (gauss-seidel)")
+    parser.add_argument("--ocean", action="store_true",
+                        help="add the ocean current (fmus/OceanCurrent.fmu, instance ocean) to the paper's closed loop")
     parser.add_argument("--set", action="append", default=[], metavar="INSTANCE.NAME=VALUE",
                         help="set a parameter, e.g. controller.delta=-0.1 (repeatable)")
     parser.add_argument("--out", type=Path, default=Path("results/run"), help="output folder (default: results/run)")
@@ -42,7 +45,7 @@ def run(args):
         apply_settings(system, args.stop_time, args.step, args.coupling, settings)
         build_stale(system)
 
-    plan = load_plan(args.system, prepare)
+    plan = load_plan(args.system, prepare, args.ocean)
     bar = ProgressBar()
     try:
         outcome = Master(plan).run(args.out / "result.csv", bar)

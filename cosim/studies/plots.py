@@ -2,7 +2,8 @@
 
 Each figure function takes `runs`, a list of (label, Result) drawn one line per
 run, and the path to write; the columns are those of the paper's system
-(instances `plant` and `controller`). NED: z is depth, drawn downwards.
+(instances `plant` and `controller`, and `ocean` when there is a current). NED: z
+is depth, drawn downwards.
 """
 import numpy as np
 from matplotlib.figure import Figure
@@ -13,6 +14,7 @@ _DPI = 110
 _STATES = (("phi", "rad"), ("theta", "rad"), ("psi", "rad"))
 _VELOCITIES = (("u", "m/s"), ("v", "m/s"), ("w", "m/s"), ("p", "rad/s"), ("q", "rad/s"), ("r", "rad/s"))
 _THRUSTS = tuple(f"plant.F{i}_applied" for i in range(1, 5))
+_CURRENT = tuple(f"ocean.current_{axis}" for axis in ("north", "east", "down"))
 
 
 def path_figure(runs, path):
@@ -86,6 +88,19 @@ def yaw_figure(runs, path):
     return _save(fig, path)
 
 
+def current_figure(runs, path):
+    """The ocean current: its north, east and down components, its speed (m/s) and direction (rad)."""
+    def speed(r):
+        return np.linalg.norm(np.column_stack([r[c] for c in _CURRENT]), axis=1)
+
+    def direction(r):
+        return np.unwrap(np.arctan2(r["ocean.current_east"], r["ocean.current_north"]))
+
+    panels = [(f"{c.split('_')[-1]} (m/s)", _column(c)) for c in _CURRENT]
+    panels += [("speed (m/s)", speed), ("toward, from north (rad)", direction)]
+    return _time_panels(runs, panels, path, ncols=2)
+
+
 def _time_panels(runs, panels, path, ncols=1, n_panels=None):
     """One panel per (ylabel, function of a Result) over time; saved when path is given, else (fig, axes)."""
     fig, axes = _grid(n_panels or len(panels), ncols)
@@ -124,8 +139,12 @@ def _save(fig, path):
 
 
 def run_figures(result, out_dir, limits):
-    """The figures of `qauv run` in out_dir: path, errors, attitude, velocities, thrusts; their paths."""
+    """The figures of `qauv run` in out_dir: path, errors, attitude, velocities, thrusts, and the current
+    when the result has an instance `ocean`; their paths."""
     runs = [("run", result)]
-    return [path_figure(runs, out_dir / "path.png"), errors_figure(runs, out_dir / "errors.png"),
-            attitude_figure(runs, out_dir / "attitude.png"), velocities_figure(runs, out_dir / "velocities.png"),
-            thrusts_figure(runs, out_dir / "thrusts.png", limits, norm_panel=False)]
+    paths = [path_figure(runs, out_dir / "path.png"), errors_figure(runs, out_dir / "errors.png"),
+             attitude_figure(runs, out_dir / "attitude.png"), velocities_figure(runs, out_dir / "velocities.png"),
+             thrusts_figure(runs, out_dir / "thrusts.png", limits, norm_panel=False)]
+    if _CURRENT[0] in result:
+        paths.append(current_figure(runs, out_dir / "current.png"))
+    return paths

@@ -5,6 +5,8 @@ heading along it (psi = pi/2 rad), at rest; instance `controller`
 (fmus/QAUVController.fmu) tracks the spiral of eq. (52) with its default
 (Table 1) gains and Type 3. They connect by name; Gauss-Seidel with the
 controller first: F_c(t) drives the plant over [t, t + h]. 600 s at 0.01 s.
+With an ocean, instance `ocean` (fmus/OceanCurrent.fmu) feeds the plant's
+current inputs by name and steps last: its sample at t holds over [t, t + h].
 """
 import math
 from pathlib import Path
@@ -18,12 +20,20 @@ FMU_DIR = Path("fmus")
 INITIAL_STATE = {"x_init": 40.0, "y_init": 0.0, "z_init": 0.0, "psi_init": math.pi / 2}
 
 
-def paper_system(controller=None, fmu_dir=FMU_DIR, stop_time=600.0, step=0.01):
-    """The System of the paper's Section 5; `controller`: controller parameters to set, by FMU name."""
+def paper_system(controller=None, fmu_dir=FMU_DIR, stop_time=600.0, step=0.01, ocean=None):
+    """The System of the paper's Section 5; `controller`: controller parameters to set, by FMU name.
+
+    ocean: None for still water (the paper), else the OceanCurrent parameters to
+    set ({} for its defaults) to add the instance `ocean`.
+    """
     fmu_dir = Path(fmu_dir)
-    return System(components=[Component("plant", fmu_dir / "QAUVPlant.fmu", dict(INITIAL_STATE)),
-                              Component("controller", fmu_dir / "QAUVController.fmu", dict(controller or {}))],
-                  stop_time=stop_time, step=step, coupling="gauss-seidel", order=["controller", "plant"])
+    components = [Component("plant", fmu_dir / "QAUVPlant.fmu", dict(INITIAL_STATE)),
+                  Component("controller", fmu_dir / "QAUVController.fmu", dict(controller or {}))]
+    order = ["controller", "plant"]
+    if ocean is not None:
+        components.append(Component("ocean", fmu_dir / "OceanCurrent.fmu", dict(ocean)))
+        order.append("ocean")
+    return System(components=components, stop_time=stop_time, step=step, coupling="gauss-seidel", order=order)
 
 
 def thrust_limits(plan):
@@ -34,7 +44,7 @@ def thrust_limits(plan):
     return plant.parameter_value("F_min"), plant.parameter_value("F_max")
 
 
-def load_plan(path=None, prepare=None):
+def load_plan(path=None, prepare=None, ocean=False):
     """The Plan of system file `path`, or of the paper's closed loop when `path` is None.
 
     Parameters
@@ -43,16 +53,23 @@ def load_plan(path=None, prepare=None):
         A system file `qauv.cosim.formats.load_system` reads; None: `paper_system()`.
     prepare : callable, optional
         prepare(system) is called on the System before it is planned (settings, building FMUs).
+    ocean : bool
+        Add the ocean current (instance `ocean`, its defaults) to the paper's closed loop; refused
+        with a system file.
 
     Returns
     -------
     qauv.cosim.engine.plan.Plan
     """
     from qauv.cosim.formats import load_system
+    from qauv.errors import ConfigurationError
 
     if path is not None:
+        if ocean:
+            raise ConfigurationError(f"--ocean with system file {path}: --ocean extends the paper's closed loop; "
+                                     "add the OceanCurrent FMU to the system file instead")
         return load_system(path, prepare)
-    system = paper_system()
+    system = paper_system(ocean={} if ocean else None)
     if prepare is not None:
         prepare(system)
     return make_plan(system)
