@@ -2,8 +2,9 @@
 
 `vehicle_system()` is the model of docs/model.md §1–4 as a `control.nlsys` whose update
 function is `plant.analysis.derivative` (the equations the FMU integrates,
-thrust saturation included). `trim()` finds a steady cruise or turn with
-`control.find_operating_point`, `linearize()` returns the `StateSpace` there.
+thrust saturation included; optionally the thruster lag's four states and the
+current's three inputs). `trim()` finds a steady cruise or turn in still water
+with `control.find_operating_point`, `linearize()` returns the `StateSpace` there.
 Units SI: m, rad, m/s, rad/s, N. Not imported by `plant/__init__.py`: the FMU
 carries `plant/` and must not need numpy or control.
 """
@@ -14,8 +15,11 @@ import numpy as np
 
 from .analysis import derivative, vehicle_for
 from .dynamics import STATE_NAMES
+from .thrusters import APPLIED_NAMES
 
 INPUT_NAMES = ("F1", "F2", "F3", "F4")
+#: The water's velocity (north, east, down) in m/s: inputs of the model when asked for (the plant FMU's names).
+CURRENT_NAMES = ("current_north", "current_east", "current_down")
 #: Body velocities: the rows of B that thrust can reach (the others are kinematic).
 NU_NAMES = ("u", "v", "w", "p", "q", "r")
 #: Decoupled inputs, F = T Fbar: surge force, heave force (N), roll and pitch moment (N m).
@@ -51,10 +55,17 @@ class TrimError(ValueError):
     """No usable equilibrium at the requested operating point; the message names the request."""
 
 
-def vehicle_system(params=None):
-    """The plant as a control.nlsys: 12 states and outputs STATE_NAMES, inputs F1..F4 (N)."""
-    return control.nlsys(lambda t, x, u, _: derivative(x, u, params), None, name="qauv",
-                         states=list(STATE_NAMES), inputs=list(INPUT_NAMES), outputs=list(STATE_NAMES))
+def vehicle_system(params=None, T_thruster=0.0, current=False):
+    """The plant as a control.nlsys: states and outputs STATE_NAMES, inputs F1..F4 (N).
+
+    T_thruster > 0 (s) appends the lag states APPLIED_NAMES (N); current = True appends the inputs
+    CURRENT_NAMES (m/s), a current held constant.
+    """
+    states = STATE_NAMES + (APPLIED_NAMES if T_thruster else ())
+    inputs = INPUT_NAMES + (CURRENT_NAMES if current else ())
+    n = len(INPUT_NAMES)
+    return control.nlsys(lambda t, x, u, _: derivative(x, u[:n], params, T_thruster, u[n:] if current else None),
+                         None, name="qauv", states=list(states), inputs=list(inputs), outputs=list(states))
 
 
 def speed_range(params=None):
@@ -117,15 +128,32 @@ def _check_trim(point, x0, params, request):
                         f"{TRIM_TOLERANCE:g}), solver: {point.result.message}")
 
 
-def linearize(speed=1.0, depth=10.0, yaw_rate=0.0, params=None):
+def linearize(speed=1.0, depth=10.0, yaw_rate=0.0, params=None, T_thruster=0.0, current=False):
     """Trim (see `trim`) and linearise: (StateSpace with A 12x12, B 12x4, C = I, D = 0, OperatingPoint).
 
     Signal names are those of `vehicle_system`. In a turn the rows of x, y and psi hold at the
-    instant psi = 0 only; the other rows are the same all along the turn.
+    instant psi = 0 only; the other rows are the same all along the turn. T_thruster > 0 (s): 16
+    states, the lag states at the trim thrusts. current = True: three more inputs, the current
+    (m/s) about still water; a constant current v_c is then the input step v_c on them. The
+    OperatingPoint is the trim's (12 states, 4 thrusts); see `operating_state`.
     """
     point = trim(speed, depth, yaw_rate, params)
-    linear = vehicle_system(params).linearize(point, eps=LINEARIZE_EPS, copy_names=True, name="qauv_linear")
+    inputs = np.concatenate([point.inputs, np.zeros(len(CURRENT_NAMES) if current else 0)])
+    linear = vehicle_system(params, T_thruster, current).linearize(
+        operating_state(point, T_thruster), inputs, eps=LINEARIZE_EPS, copy_names=True, name="qauv_linear")
     return linear, point
+
+
+def operating_state(point, T_thruster=0.0):
+    """The states of a trim `point`, with the lag states (the trim thrusts, N) when T_thruster > 0."""
+    return np.concatenate([point.states, point.inputs]) if T_thruster else point.states
+
+
+def thrust_part(linear):
+    """The linear model with its thrust inputs F1..F4 only (the controls; the current is a disturbance)."""
+    n = len(INPUT_NAMES)
+    return control.ss(linear.A, linear.B[:, :n], linear.C, linear.D[:, :n], name=linear.name,
+                      states=linear.state_labels, inputs=linear.input_labels[:n], outputs=linear.output_labels)
 
 
 def modes(linear):
@@ -185,12 +213,17 @@ def uncontrollable_directions(linear):
 
 
 def unactuated_directions(linear):
-    """Basis (6 x k over NU_NAMES, echelon columns) of the left null space of rows u..r of B.
+    """Basis (6 x k over NU_NAMES, echelon columns) of the left null space of d nu_dot / d F.
 
     w^T nu_dot does not depend on thrust: sway v (no lateral force) and q - m6/(beta m5) r
-    (the yaw moment is beta times the pitch moment).
+    (the yaw moment is beta times the pitch moment). d nu_dot / d F: rows u..r of B, or with the
+    thruster lag of A in the columns of the lag states.
     """
-    B = linear.B[[STATE_NAMES.index(n) for n in NU_NAMES]]
+    rows = [STATE_NAMES.index(n) for n in NU_NAMES]
+    labels = list(linear.state_labels)
+    lagged = all(n in labels for n in APPLIED_NAMES)
+    B = (linear.A[np.ix_(rows, [labels.index(n) for n in APPLIED_NAMES])] if lagged
+         else linear.B[rows][:, :len(INPUT_NAMES)])
     U, s, _ = np.linalg.svd(B, full_matrices=True)
     return _echelon(U[:, int(np.sum(s > RANK_TOLERANCE * s[0])):])
 
@@ -225,9 +258,10 @@ def describe_direction(vector, names):
 
 
 def decoupled(linear, params=None):
-    """The linear model driven by the decoupled inputs Fbar1..Fbar4 (F = T Fbar)."""
+    """The linear model driven by the decoupled inputs Fbar1..Fbar4 (F = T Fbar; no current inputs)."""
     T = np.array(vehicle_for(params).T)
-    return control.ss(linear.A, linear.B @ T, linear.C, linear.D @ T, name="qauv_decoupled",
+    thrust = thrust_part(linear)
+    return control.ss(thrust.A, thrust.B @ T, thrust.C, thrust.D @ T, name="qauv_decoupled",
                       states=linear.state_labels, inputs=list(DECOUPLED_NAMES), outputs=linear.output_labels)
 
 

@@ -23,7 +23,7 @@ def test_documented_examples_run(plant_fmu, tmp_path, monkeypatch):
     shutil.copy(plant_fmu, tmp_path / "fmus" / "QAUVPlant.fmu")
     monkeypatch.chdir(tmp_path)
     blocks = python_blocks(DOC.read_text())
-    assert len(blocks) == 4, f"{DOC.name}: found {len(blocks)} python blocks, expected 4"
+    assert len(blocks) == 5, f"{DOC.name}: found {len(blocks)} python blocks, expected 5"
     namespace = {}
     for number, block in enumerate(blocks, start=1):
         exec(compile(block, f"{DOC.name}, python block {number}", "exec"), namespace)

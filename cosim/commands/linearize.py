@@ -15,6 +15,10 @@ def add_arguments(parser):
     parser.add_argument("--depth", type=float, default=10.0, help="depth Z in m (default 10)")
     parser.add_argument("--yaw-rate", type=float, default=0.0,
                         help="body yaw rate R in rad/s (default 0: straight cruise; else a steady turn)")
+    parser.add_argument("--thruster-lag", type=float, default=0.0, metavar="T",
+                        help="thruster time constant in s (default 0: ideal thrusters); T > 0 adds the four lag states")
+    parser.add_argument("--current", action="store_true",
+                        help="add the current (current_north, current_east, current_down in m/s) as inputs")
     parser.add_argument("--fmu", type=Path, help="linearise this plant FMU (QAUVPlant interface) at the model's "
                         "trim, by finite differences over one communication step")
     parser.add_argument("--out", type=Path, default=Path("results/linearize"),
@@ -24,7 +28,7 @@ def add_arguments(parser):
 def run(args):
     from qauv.cosim.studies.linear_report import linear_report, summary, write_json, write_plots
 
-    report = linear_report(args.speed, args.depth, args.yaw_rate, args.fmu)
+    report = linear_report(args.speed, args.depth, args.yaw_rate, args.fmu, args.thruster_lag, args.current)
     print(summary(report))
     args.out.mkdir(parents=True, exist_ok=True)
     for path in (write_json(args.out / "linear.json", report), *write_plots(report.linear, args.out)):

@@ -20,9 +20,12 @@ import scipy.linalg
 from qauv.errors import ConfigurationError
 from qauv.plant.dynamics import STATE_NAMES
 from qauv.plant.linear import INPUT_NAMES
+from qauv.plant.thrusters import APPLIED_NAMES
 
 #: QAUVPlant: each state is output under its own name and initialised by parameter `<name>_init`.
 QAUV_STATES = {n: (n, f"{n}_init") for n in STATE_NAMES}
+#: QAUVPlant with T_thruster > 0: the lag states too (outputs F1_applied.., parameters F1_applied_init..).
+QAUV_LAGGED_STATES = {**QAUV_STATES, **{n: (n, f"{n}_init") for n in APPLIED_NAMES}}
 #: Central-difference step, relative to max(1, |value|). Truncation ~ delta^2 |d3 x(h)| / 6 and
 #: rounding ~ 1e-16 |x(h)| / delta balance near 1e-5; both stay below 1e-8 in Ad for this plant.
 RELATIVE_STEP = 1e-5

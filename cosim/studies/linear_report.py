@@ -5,6 +5,7 @@ What `qauv linearize` prints and writes; `linear_report(...)` computes it,
 rad/s, N.
 """
 import json
+import math
 from dataclasses import dataclass
 from pathlib import Path
 
@@ -34,6 +35,8 @@ class LinearReport:
         The linearisation reported: `model`, or the FMU's continuous-time equivalent.
     discrete : control.StateSpace or None
         The FMU's discrete-time model over one communication step (None for the model).
+    T_thruster : float
+        The thruster time constant in s (0: ideal thrusters, 12 states; else 16 with the lag states).
     """
 
     speed: float
@@ -44,9 +47,10 @@ class LinearReport:
     model: object
     linear: object
     discrete: object
+    T_thruster: float = 0.0
 
 
-def linear_report(speed=1.0, depth=10.0, yaw_rate=0.0, fmu=None):
+def linear_report(speed=1.0, depth=10.0, yaw_rate=0.0, fmu=None, T_thruster=0.0, current=False):
     """Trim the plant and linearise it, the model or the plant FMU `fmu`.
 
     Parameters
@@ -60,6 +64,10 @@ def linear_report(speed=1.0, depth=10.0, yaw_rate=0.0, fmu=None):
     fmu : path-like or None
         A plant FMU (QAUVPlant interface) to linearise at the model's trim by finite
         differences over one communication step; None: the model only.
+    T_thruster : float
+        Thruster time constant in s; > 0 adds the lag states (the FMU runs with this T_thruster).
+    current : bool
+        Add the current (current_north, current_east, current_down in m/s) as inputs.
 
     Returns
     -------
@@ -68,17 +76,25 @@ def linear_report(speed=1.0, depth=10.0, yaw_rate=0.0, fmu=None):
     Raises
     ------
     qauv.errors.ConfigurationError
-        The operating point is not a usable trim, or the FMU cannot be linearised.
+        The operating point is not a usable trim, T_thruster is no time constant, or the FMU cannot
+        be linearised.
     """
-    from qauv.cosim.engine.linearize_fmu import linearize_fmu
+    from qauv.cosim.engine.linearize_fmu import QAUV_LAGGED_STATES, QAUV_STATES, linearize_fmu
 
+    if not (math.isfinite(T_thruster) and T_thruster >= 0):
+        raise ConfigurationError(f"--thruster-lag {T_thruster!r}: expected a time constant >= 0 s (0: ideal thrusters)")
     try:
-        model, point = lin.linearize(speed, depth, yaw_rate)
+        model, point = lin.linearize(speed, depth, yaw_rate, T_thruster=T_thruster, current=current)
     except lin.TrimError as error:
         raise ConfigurationError(str(error)) from error
     fmu = Path(fmu) if fmu is not None else None
-    discrete, linear = linearize_fmu(fmu, point.states, point.inputs) if fmu else (None, model)
-    return LinearReport(speed, depth, yaw_rate, fmu, point, model, linear, discrete)
+    inputs = np.zeros(model.ninputs)
+    inputs[:len(point.inputs)] = point.inputs
+    discrete, linear = (linearize_fmu(fmu, lin.operating_state(point, T_thruster), inputs,
+                                      states=QAUV_LAGGED_STATES if T_thruster else QAUV_STATES,
+                                      inputs=list(model.input_labels), parameters={"T_thruster": T_thruster})
+                        if fmu else (None, model))
+    return LinearReport(speed, depth, yaw_rate, fmu, point, model, linear, discrete, T_thruster)
 
 
 def summary(report):
@@ -96,9 +112,11 @@ def summary(report):
     linear, point = report.linear, report.point
     kind = "steady turn" if report.yaw_rate else "straight cruise"
     source = f"FMU {report.fmu.name}" if report.fmu else "model"
-    n = len(STATE_NAMES)
+    lag = f", thruster lag T = {report.T_thruster:g} s" if report.T_thruster else ""
+    names, thrust = list(linear.state_labels), lin.thrust_part(linear)
+    n = len(names)
     lines = [f"QAUV linearised ({source}) at {kind}: U = {report.speed:g} m/s, Z = {report.depth:g} m, "
-             f"R = {report.yaw_rate:g} rad/s",
+             f"R = {report.yaw_rate:g} rad/s{lag}",
              "operating point: " + ", ".join(f"{s} = {v:.4f} {u}"
                                              for s, v, u in zip(STATE_NAMES, point.states, STATE_UNITS)),
              "trim thrusts F1..F4: " + ", ".join(f"{f:.3f}" for f in point.inputs) + " N",
@@ -107,12 +125,12 @@ def summary(report):
         if value.imag >= 0:
             text = f"{value.real:.4f} ± {value.imag:.4f}j" if value.imag else f"{value.real:.4f}"
             lines.append(f"  {text:<22} {wn:9.4f}  {'-' if wn == 0 else f'{zeta:.3f}':>6}")
-    uncontrollable = lin.uncontrollable_directions(linear)
-    lines += [f"controllability rank {lin.controllability_rank(linear)} of {n}, "
+    uncontrollable = lin.uncontrollable_directions(thrust)
+    lines += [f"controllability rank {lin.controllability_rank(thrust)} of {n} (by thrust), "
               f"observability rank {lin.observability_rank(linear)} of {n}",
-              "uncontrollable directions: " + ("; ".join(lin.describe_direction(d, STATE_NAMES)
+              "uncontrollable directions: " + ("; ".join(lin.describe_direction(d, names)
                                                         for d in uncontrollable.T) or "none"),
-              "not reached by thrust (left null space of B over u..r): "
+              "not reached by thrust (left null space of d nu_dot / dF over u..r): "
               + "; ".join(lin.describe_direction(d, lin.NU_NAMES) for d in lin.unactuated_directions(linear).T)]
     if report.discrete is not None:
         lines.append(f"FMU vs model: max |A_fmu - A_model| = {abs(linear.A - report.model.A).max():.2e}, "
@@ -135,7 +153,7 @@ def write_json(path, report):
         `path`. With an FMU the file also holds the discrete-time model under "discrete".
     """
     path, linear, point = Path(path), report.linear, report.point
-    data = {"source": str(report.fmu) if report.fmu else "model",
+    data = {"source": str(report.fmu) if report.fmu else "model", "T_thruster": report.T_thruster,
             "operating_point": {"speed": report.speed, "depth": report.depth, "yaw_rate": report.yaw_rate,
                                 "states": dict(zip(STATE_NAMES, point.states.tolist())),
                                 "thrusts": dict(zip(lin.INPUT_NAMES, point.inputs.tolist()))},
