@@ -6,9 +6,9 @@ from qauv.fmus.interface_doc import with_tables
 README = Path(__file__).resolve().parent.parent / "README.md"
 
 
-def test_readme_interface_tables_match_the_built_fmus(plant_fmu, controller_fmu):
+def test_readme_interface_tables_match_the_built_fmus(plant_fmu, controller_fmu, ocean_fmu):
     text = README.read_text()
-    assert with_tables(text, [plant_fmu, controller_fmu]) == text, \
+    assert with_tables(text, [plant_fmu, controller_fmu, ocean_fmu]) == text, \
         "README interface tables differ from the FMUs: run python -m fmus.interface_doc README.md fmus/*.fmu"
 
 
