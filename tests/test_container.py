@@ -55,7 +55,8 @@ def test_interface_plant_states_controller_outputs_parameters_and_free_inputs(md
                                       if v.causality == "output"}
     assert by_causality("parameter") == {f"{i}.{v.name}" for i, vs in nested.items() for v in vs
                                          if v.causality == "parameter"}
-    assert by_causality("input") == {f"controller.{n}" for n in ("x_d", "y_d", "z_d", "x_d_dot", "y_d_dot", "z_d_dot")}
+    assert by_causality("input") == ({f"controller.{n}" for n in ("x_d", "y_d", "z_d", "x_d_dot", "y_d_dot", "z_d_dot")}
+                                     | {f"plant.current_{axis}" for axis in ("north", "east", "down")})
     assert (variables["plant.x_init"].start, variables["plant.psi_init"].start) == ("40.0", repr(math.pi / 2))
     assert variables["controller.controller_type"].start == "3" and variables["controller.use_signum"].start == "true"
     assert (variables["plant.x"].unit, variables["controller.F1"].unit) == ("m", "N")

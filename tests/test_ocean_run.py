@@ -10,6 +10,7 @@ from fmpy import simulate_fmu
 from qauv.cosim.cli import main
 from qauv.cosim.engine.libcosim import run_libcosim
 from qauv.cosim.engine.master import run_system
+from qauv.cosim.engine.plan import make_plan
 from qauv.cosim.engine.results import read_result
 from qauv.cosim.formats.container import write_container
 from qauv.cosim.formats.osp import write_osp
@@ -48,7 +49,7 @@ def test_libcosim_runs_the_osp_export_with_the_ocean_like_the_master(varying, tm
     run_system(varying, master_csv)
     master = read_result(master_csv)
     names = [f"plant.{s}" for s in STATES[:6]] + [f"ocean.{c}" for c in CURRENT]
-    run = run_libcosim(write_osp(varying, tmp_path / "osp"), names)
+    run = run_libcosim(write_osp(make_plan(varying), tmp_path / "osp"), names)
     for name in names:
         assert np.abs(run[name] - master[name][1:]).max() < 1e-11, name
     assert np.ptp(master["ocean.current_north"]) > 0.01
@@ -60,7 +61,7 @@ def test_the_container_fmu_carries_the_ocean(varying, tmp_path):
     master_csv = tmp_path / "master.csv"
     run_system(varying, master_csv)
     master = read_result(master_csv)
-    container = write_container(varying, tmp_path / "QAUVInCurrent.fmu")
+    container = write_container(make_plan(varying), tmp_path / "QAUVInCurrent.fmu")
     names = [f"plant.{s}" for s in STATES[:6]] + [f"ocean.{c}" for c in CURRENT]
     result = simulate_fmu(str(container), stop_time=30.0, step_size=0.01, output_interval=0.01, output=names)
     for name in names[6:]:

@@ -11,9 +11,9 @@ from qauv.cosim.studies.robustness import STUDIES, checked_studies
 
 
 @pytest.fixture
-def workdir(tmp_path, monkeypatch, plant_fmu, controller_fmu):
+def workdir(tmp_path, monkeypatch, plant_fmu, controller_fmu, ocean_fmu):
     (tmp_path / "fmus").mkdir()
-    for fmu in (plant_fmu, controller_fmu):
+    for fmu in (plant_fmu, controller_fmu, ocean_fmu):
         shutil.copy(fmu, tmp_path / "fmus")
     monkeypatch.chdir(tmp_path)
     return tmp_path

@@ -6,7 +6,8 @@ heading along it (psi = pi/2 rad), at rest; instance `controller`
 (Table 1) gains and Type 3. They connect by name; Gauss-Seidel with the
 controller first: F_c(t) drives the plant over [t, t + h]. 600 s at 0.01 s.
 With an ocean, instance `ocean` (fmus/OceanCurrent.fmu) feeds the plant's
-current inputs by name and steps last: its sample at t holds over [t, t + h].
+current inputs by name and steps first (as in the sweeps): over [t, t + h] the
+plant sees the current the ocean sampled at t + h.
 """
 import math
 from pathlib import Path
@@ -31,8 +32,8 @@ def paper_system(controller=None, fmu_dir=FMU_DIR, stop_time=600.0, step=0.01, o
                   Component("controller", fmu_dir / "QAUVController.fmu", dict(controller or {}))]
     order = ["controller", "plant"]
     if ocean is not None:
-        components.append(Component("ocean", fmu_dir / "OceanCurrent.fmu", dict(ocean)))
-        order.append("ocean")
+        components.insert(0, Component("ocean", fmu_dir / "OceanCurrent.fmu", dict(ocean)))
+        order.insert(0, "ocean")
     return System(components=components, stop_time=stop_time, step=step, coupling="gauss-seidel", order=order)
 
 

@@ -26,12 +26,10 @@ class OceanCurrent(QAUVSlave):
         + (Var("seed", int, "parameter", "", "seed of the random generator: the same seed, the same current", 0),)
     )
 
-    def output_getters(self):
-        return {name: self._velocity_getter(i) for i, (name, _) in enumerate(OUTPUTS)}
-
-    def _velocity_getter(self, i):
-        return lambda: (self.current.velocity if self.started else
-                        current_velocity(self.V_c_mean, self.beta_c_mean, self.alpha_c))[i]
+    def output_values(self):
+        if self.started:
+            return self.current.velocity
+        return current_velocity(self.V_c_mean, self.beta_c_mean, self.alpha_c)
 
     def start(self):
         values = self.parameters()
