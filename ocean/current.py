@@ -2,7 +2,7 @@
 
 x_{k+1} = mu + e^(-h/T) (x_k - mu) + s sqrt(1 - e^(-2h/T)) eps_k, eps_k ~ N(0, 1), x_0 = mu: the
 stationary mean mu, standard deviation s and autocorrelation e^(-tau/T) do not depend on the step
-h (docs/model.md, ocean current). Standard library only.
+h (docs/model.md §9). Standard library only.
 """
 import math
 import random

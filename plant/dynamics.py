@@ -68,7 +68,7 @@ def state_derivative(vehicle, x, tau, current=None):
     step, or None for still water. The hydrodynamics then act on the relative
     velocity nu_r = nu - (J1^T v_c, 0, 0, 0): M nu_r_dot = n(eta, nu_r) + tau and
     nu1_dot = nu_r1_dot - omega x J1^T v_c, while the state keeps the absolute
-    velocities (docs/model.md, ocean current). The inner loop of every plant
+    velocities (docs/model.md §9). The inner loop of every plant
     step: each trigonometric function is evaluated once and shared by J1, J2
     and n; the products are written out.
     """

@@ -25,7 +25,7 @@ class PlantSimulator:
     state: the 12 values of STATE_NAMES (m, rad, m/s, rad/s).
     F_applied: the thrusts (N) acting at the end of the last step: the saturated
     commands with ideal thrusters (T_thruster = 0), else the thruster lag's
-    states, integrated with the body (docs/model.md, thruster dynamics).
+    states, integrated with the body (docs/model.md §10).
     """
 
     def __init__(self, vehicle=None, state=(0.0,) * 12, n_substeps=1, T_thruster=0.0, F_applied=(0.0,) * 4):
