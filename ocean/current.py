@@ -11,8 +11,26 @@ from .parameters import CurrentParameters
 
 
 def gauss_markov_step(x, mean, std, tau, h, eps):
-    """The process of mean `mean`, stationary standard deviation `std` and correlation time `tau` (s)
-    h seconds after the value x, for the standard normal draw eps; std = 0: the mean."""
+    """One exact step of a first-order Gauss-Markov process.
+
+    Parameters
+    ----------
+    x : float
+        The value now.
+    mean, std : float
+        Mean and stationary standard deviation (std >= 0; 0: the process is its mean).
+    tau : float
+        Correlation time in s (> 0 when std > 0).
+    h : float
+        Step in s.
+    eps : float
+        A standard normal draw.
+
+    Returns
+    -------
+    float
+        The value h seconds later.
+    """
     if std == 0:
         return mean
     decay = math.exp(-h / tau)
@@ -20,8 +38,22 @@ def gauss_markov_step(x, mean, std, tau, h, eps):
 
 
 def current_velocity(speed, direction, alpha):
-    """(north, east, down) in m/s of a current of `speed` (m/s) toward `direction` (rad from north,
-    clockwise), `alpha` (rad) below the horizontal."""
+    """The water's NED velocity for a speed, direction and dip.
+
+    Parameters
+    ----------
+    speed : float
+        V_c in m/s.
+    direction : float
+        beta_c in rad: the direction the water flows toward, from north, clockwise.
+    alpha : float
+        alpha_c in rad below the horizontal.
+
+    Returns
+    -------
+    tuple of float
+        (north, east, down) in m/s.
+    """
     horizontal = speed * math.cos(alpha)
     return horizontal * math.cos(direction), horizontal * math.sin(direction), speed * math.sin(alpha)
 
@@ -45,7 +77,7 @@ class GaussMarkovCurrent:
         return current_velocity(self.speed, self.direction, self.params.alpha_c)
 
     def advance(self, h):
-        """Move speed and direction h seconds on (h > 0)."""
+        """Move speed and direction on by h > 0 seconds (two draws), the speed clipped to its limits."""
         p, gauss = self.params, self.random.gauss
         speed = gauss_markov_step(self.speed, p.V_c_mean, p.V_c_std, p.V_c_tau, h, gauss(0.0, 1.0))
         self.direction = gauss_markov_step(self.direction, p.beta_c_mean, p.beta_c_std, p.beta_c_tau, h,

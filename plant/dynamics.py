@@ -98,11 +98,24 @@ def state_derivative(vehicle, x, tau, current=None):
 
 
 def lagged_state_derivative(vehicle, x, F_target, T, current=None):
-    """d/dt of (state, F1..F4) (16 values): the body under tau = B F and the thruster lag.
+    """d/dt of (state, F1..F4): the body under tau = B F and the thruster lag (docs/model.md §10).
 
-    x: the 12 states then the applied thrusts F (N); F_target: the saturated
-    commands (N); T: the thruster time constant (s, > 0); current as in
-    `state_derivative`.
+    Parameters
+    ----------
+    vehicle : Vehicle
+    x : sequence of float
+        The 12 states (STATE_NAMES) then the applied thrusts F1..F4 in N.
+    F_target : sequence of float
+        The saturated commands in N.
+    T : float
+        Thruster time constant in s (> 0).
+    current : tuple of float or None
+        As in `state_derivative`.
+
+    Returns
+    -------
+    tuple of float
+        16 derivatives.
     """
     F = x[12:]
     return state_derivative(vehicle, x[:12], generalized_force(vehicle, F), current) + lag_rate(F_target, F, T)

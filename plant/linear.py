@@ -145,12 +145,36 @@ def linearize(speed=1.0, depth=10.0, yaw_rate=0.0, params=None, T_thruster=0.0, 
 
 
 def operating_state(point, T_thruster=0.0):
-    """The states of a trim `point`, with the lag states (the trim thrusts, N) when T_thruster > 0."""
+    """The state vector of a trim for the model with or without thruster lag.
+
+    Parameters
+    ----------
+    point : control.OperatingPoint
+        A trim (`trim`): 12 states, thrusts F1..F4 in N.
+    T_thruster : float
+        Thruster time constant in s; > 0: the lag states follow, at the trim thrusts.
+
+    Returns
+    -------
+    numpy.ndarray
+        12 or 16 values.
+    """
     return np.concatenate([point.states, point.inputs]) if T_thruster else point.states
 
 
 def thrust_part(linear):
-    """The linear model with its thrust inputs F1..F4 only (the controls; the current is a disturbance)."""
+    """The linear model with its thrust inputs only.
+
+    Parameters
+    ----------
+    linear : control.StateSpace
+        A linearisation of `vehicle_system` (with or without the current inputs).
+
+    Returns
+    -------
+    control.StateSpace
+        The same A and C, the columns of F1..F4 in B and D: the controls, the current being a disturbance.
+    """
     n = len(INPUT_NAMES)
     return control.ss(linear.A, linear.B[:, :n], linear.C, linear.D[:, :n], name=linear.name,
                       states=linear.state_labels, inputs=linear.input_labels[:n], outputs=linear.output_labels)

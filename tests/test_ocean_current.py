@@ -144,5 +144,6 @@ def test_a_snapshot_through_json_continues_the_same_sequence_in_a_fresh_current(
 ])
 def test_unusable_parameters_are_refused_naming_them(changes, name, expected):
     params = CurrentParameters(**changes)
-    with pytest.raises(ValueError, match=re.escape(f"parameter {name} = {getattr(params, name)!r}: expected {expected}")):
+    message = f"parameter {name} = {getattr(params, name)!r}: expected {expected}"
+    with pytest.raises(ValueError, match=re.escape(message)):
         GaussMarkovCurrent(params)

@@ -87,13 +87,14 @@ def test_read_back_is_the_system_written(system, config):
 
 
 def _without_input_starts(fmu, target, names=("F1", "F2", "F3", "F4")):
-    """A copy of FMU `fmu` at `target` whose inputs `names` declare no start value (allowed where they are connected)."""
+    """A copy of FMU `fmu` at `target` whose inputs `names` declare no start value (allowed where connected)."""
     with zipfile.ZipFile(fmu) as src, zipfile.ZipFile(target, "w") as dst:
         for name in src.namelist():
             data = src.read(name)
             if name == "modelDescription.xml":
                 root = ET.fromstring(data)
-                inputs = [v for v in root.iter("ScalarVariable") if v.get("causality") == "input" and v.get("name") in names]
+                inputs = [v for v in root.iter("ScalarVariable")
+                          if v.get("causality") == "input" and v.get("name") in names]
                 for v in inputs:
                     v[0].attrib.pop("start")
                 data = ET.tostring(root, encoding="UTF-8", xml_declaration=True)

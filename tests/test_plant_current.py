@@ -10,7 +10,7 @@ import math
 import numpy as np
 import pytest
 
-from qauv.plant import PlantSimulator, StepError, Vehicle, VehicleParameters
+from qauv.plant import PlantSimulator, StepError, VehicleParameters
 from qauv.plant.kinematics import J1
 
 P = VehicleParameters()
@@ -22,7 +22,8 @@ START = (1.0, -2.0, 3.0, 0.2, -0.15, 0.7, 0.8, -0.2, 0.1, 0.3, -0.2, 0.25)
 
 def thrust(t):
     """A thrust history (N) that keeps the vehicle manoeuvring, one thruster saturating at times."""
-    return (10.0 + 8.0 * math.sin(0.7 * t), -5.0 + 30.0 * math.cos(0.3 * t), 20.0 * math.sin(1.1 * t), 45.0 * math.cos(0.5 * t))
+    return (10.0 + 8.0 * math.sin(0.7 * t), -5.0 + 30.0 * math.cos(0.3 * t), 20.0 * math.sin(1.1 * t),
+            45.0 * math.cos(0.5 * t))
 
 
 def run(state, duration, h, current=None, thrusts=thrust):
@@ -57,7 +58,8 @@ def test_a_constant_current_only_shifts_positions_by_v_c_t():
     position_fine, attitude_fine = galilean_discrepancy(20.0, H)
     assert position < 1e-6 and attitude < 1e-6, (position, attitude)
     # fourth order: a factor 16; at least 8 leaves room for the rounding floor
-    assert position_fine < position / 8 and attitude_fine < attitude / 8, (position, position_fine, attitude, attitude_fine)
+    assert position_fine < position / 8 and attitude_fine < attitude / 8, \
+        (position, position_fine, attitude, attitude_fine)
 
 
 def test_the_body_velocities_of_the_run_in_the_current_are_those_of_still_water_plus_the_water():

@@ -9,7 +9,7 @@ import math
 import numpy as np
 import pytest
 
-from qauv.plant import PlantSimulator, StepError, Vehicle, VehicleParameters
+from qauv.plant import PlantSimulator, StepError, VehicleParameters
 
 P = VehicleParameters()
 H = 0.01  # s
