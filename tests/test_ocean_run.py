@@ -70,6 +70,7 @@ def test_the_container_fmu_carries_the_ocean(varying, tmp_path):
         assert np.abs(result[name] - master[name]).max() < 1e-3, name
 
 
+@pytest.mark.slow
 def test_run_with_a_constant_current_drives_the_plant_and_draws_the_current(workdir, capsys):
     assert main(["run", "--ocean", "--set", "ocean.V_c_mean=0.3", "--set", "ocean.beta_c_mean=1.57",
                  "--stop-time", "20", "--out", "current"]) == 0
@@ -83,6 +84,7 @@ def test_run_with_a_constant_current_drives_the_plant_and_draws_the_current(work
     assert not (workdir / "still" / "current.png").exists()
 
 
+@pytest.mark.slow
 def test_run_with_the_default_ocean_is_the_still_water_run_bit_for_bit(workdir):
     assert main(["run", "--ocean", "--stop-time", "10", "--out", "ocean"]) == 0
     assert main(["run", "--stop-time", "10", "--out", "still"]) == 0
@@ -98,6 +100,7 @@ def test_ocean_with_a_system_file_is_refused_with_one_line(workdir, capsys):
     assert len(err.splitlines()) == 1 and "--ocean extends the paper's closed loop" in err, err
 
 
+@pytest.mark.slow
 def test_the_ssp_export_with_the_ocean_runs_as_the_system_itself(workdir):
     settings = ["--set", "ocean.V_c_mean=0.25", "--set", "ocean.V_c_std=0.05", "--set", "ocean.seed=3",
                 "--stop-time", "10"]
