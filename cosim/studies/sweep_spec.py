@@ -12,7 +12,6 @@ from dataclasses import dataclass, field
 from pathlib import Path
 
 from qauv.cosim.engine.plan import coerce, make_plan
-from qauv.cosim.engine.system import Component
 from qauv.cosim.errors import ConfigurationError
 from qauv.cosim.studies.scenario import FMU_DIR, paper_system
 
@@ -23,8 +22,6 @@ except ModuleNotFoundError:  # Python < 3.11
 
 KEEP = ("none", "failed", "all")
 DISTRIBUTIONS = ("uniform", "normal", "relative")
-#: The ocean-current FMU added by `[system] ocean = true`, as instance OCEAN, stepped first.
-OCEAN, OCEAN_FMU = "ocean", "OceanCurrent.fmu"
 T_STEADY = 100.0  # s, default start of the steady state
 _TOP = {"stop_time", "step", "t_steady", "keep", "system", "settings", "grid", "random"}
 _SYSTEM = {"ocean", "fmu_dir"}
@@ -127,7 +124,7 @@ def check_spec(spec):
     """
     base = base_system(spec)
     if spec.ocean and not Path(base.components[0].fmu).is_file():
-        raise ConfigurationError(f"system.ocean = true: instance {OCEAN} needs {base.components[0].fmu}, which does "
+        raise ConfigurationError(f"system.ocean = true: instance ocean needs {base.components[0].fmu}, which does "
                                  "not exist (this version of the package may not have the ocean-current FMU)")
     plan = make_plan(base)
     for name in spec.swept:
@@ -156,11 +153,8 @@ def base_system(spec, fmu_dir=None):
 
     `fmu_dir` replaces the spec's FMU folder (a worker's local copy).
     """
-    fmu_dir = Path(fmu_dir or spec.fmu_dir)
-    system = paper_system(fmu_dir=fmu_dir, stop_time=spec.stop_time, step=spec.step)
-    if spec.ocean:
-        system.components.insert(0, Component(OCEAN, fmu_dir / OCEAN_FMU))
-        system.order = [OCEAN] + system.order
+    system = paper_system(fmu_dir=Path(fmu_dir or spec.fmu_dir), stop_time=spec.stop_time, step=spec.step,
+                          ocean={} if spec.ocean else None)
     apply_parameters(system, spec.settings)
     return system
 
