@@ -1,4 +1,6 @@
 """Shared fixtures: the FMUs are built once per test session from the sources in this tree."""
+import shutil
+
 import pytest
 from fmpy import extract
 
@@ -44,3 +46,14 @@ def ocean_fmu(fmu_dir):
 def ocean_dir(ocean_fmu, tmp_path_factory):
     """The built OceanCurrent.fmu, extracted."""
     return extract(ocean_fmu, unzipdir=tmp_path_factory.mktemp("ocean"))
+
+
+@pytest.fixture
+def workdir(tmp_path, monkeypatch, plant_fmu, controller_fmu, ocean_fmu):
+    """A working directory whose fmus/ holds the three freshly built FMUs (newer than their sources), as
+    `qauv run` expects."""
+    (tmp_path / "fmus").mkdir()
+    for fmu in (plant_fmu, controller_fmu, ocean_fmu):
+        shutil.copy(fmu, tmp_path / "fmus")
+    monkeypatch.chdir(tmp_path)
+    return tmp_path

@@ -1,7 +1,6 @@
 """`qauv run` and `qauv paper`: outputs, refusals with exit code 2, FMU failures with exit code 1."""
 import csv
 import io
-import shutil
 
 import numpy as np
 import pytest
@@ -10,16 +9,6 @@ from qauv.cosim.cli import main
 from qauv.cosim.studies.paper import CASES
 from qauv.cosim.progress import ProgressBar
 from qauv.cosim.engine.results import read_result
-
-
-@pytest.fixture
-def workdir(tmp_path, monkeypatch, plant_fmu, controller_fmu):
-    """A working directory whose fmus/ holds freshly built FMUs (newer than their sources)."""
-    (tmp_path / "fmus").mkdir()
-    for fmu in (plant_fmu, controller_fmu):
-        shutil.copy(fmu, tmp_path / "fmus")
-    monkeypatch.chdir(tmp_path)
-    return tmp_path
 
 
 def plant_toml(path, plant_fmu, body=""):

@@ -1,6 +1,5 @@
 """The paper's closed loop in an ocean current: `qauv run --ocean`, its figure, and the exports with
 three FMUs (SSP, OSP in libcosim, container FMU) running as the master runs them."""
-import shutil
 import sys
 
 import numpy as np
@@ -22,16 +21,6 @@ CURRENT = ("current_north", "current_east", "current_down")
 #: A current that varies: every part of the ocean model is exercised.
 VARYING = {"V_c_mean": 0.2, "V_c_std": 0.05, "V_c_tau": 20.0, "beta_c_mean": 1.0, "beta_c_std": 0.3,
            "beta_c_tau": 30.0, "alpha_c": 0.05, "seed": 4}
-
-
-@pytest.fixture
-def workdir(tmp_path, monkeypatch, plant_fmu, controller_fmu, ocean_fmu):
-    """A working directory whose fmus/ holds the three freshly built FMUs."""
-    (tmp_path / "fmus").mkdir()
-    for fmu in (plant_fmu, controller_fmu, ocean_fmu):
-        shutil.copy(fmu, tmp_path / "fmus")
-    monkeypatch.chdir(tmp_path)
-    return tmp_path
 
 
 @pytest.fixture(scope="module")

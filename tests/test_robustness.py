@@ -1,6 +1,5 @@
 """`qauv robustness`: the shipped studies are refused exactly when the FMUs lack their variables;
 a smoke run writes robustness.md from the numbers in its cases.csv."""
-import shutil
 
 import pandas as pd
 import pytest
@@ -8,15 +7,6 @@ from fmpy import read_model_description
 
 from qauv.cosim.cli import main
 from qauv.cosim.studies.robustness import STUDIES, checked_studies
-
-
-@pytest.fixture
-def workdir(tmp_path, monkeypatch, plant_fmu, controller_fmu, ocean_fmu):
-    (tmp_path / "fmus").mkdir()
-    for fmu in (plant_fmu, controller_fmu, ocean_fmu):
-        shutil.copy(fmu, tmp_path / "fmus")
-    monkeypatch.chdir(tmp_path)
-    return tmp_path
 
 
 def test_studies_are_refused_exactly_when_the_fmus_lack_their_variables(workdir, capsys):

@@ -1,6 +1,5 @@
 """SSP export and import: the archive fmpy reads, the System read back, `qauv run` on it, bad input."""
 import math
-import shutil
 import xml.etree.ElementTree as ET
 import zipfile
 
@@ -94,16 +93,6 @@ def test_read_back_is_the_system_written(system, archive, tmp_path):
     assert read.connections == written.connections
     keys = ("start_time", "stop_time", "step", "n_steps", "coupling", "order", "record")
     assert [getattr(read, k) for k in keys] == [getattr(written, k) for k in keys]
-
-
-@pytest.fixture
-def workdir(plant_fmu, controller_fmu, tmp_path, monkeypatch):
-    """A working directory whose fmus/ holds the session's FMUs, as `qauv run` expects."""
-    (tmp_path / "fmus").mkdir()
-    for fmu in (plant_fmu, controller_fmu):
-        shutil.copy2(fmu, tmp_path / "fmus" / fmu.name)
-    monkeypatch.chdir(tmp_path)
-    return tmp_path
 
 
 @pytest.mark.slow

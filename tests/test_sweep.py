@@ -21,16 +21,6 @@ from qauv.cosim.studies.sweep_spec import check_spec, load_spec, loads_spec
 STOP = 4.0  # s, the missions of the cluster tests
 
 
-@pytest.fixture
-def workdir(tmp_path, monkeypatch, plant_fmu, controller_fmu):
-    """A working directory whose fmus/ holds the freshly built FMUs."""
-    (tmp_path / "fmus").mkdir()
-    for fmu in (plant_fmu, controller_fmu):
-        shutil.copy(fmu, tmp_path / "fmus")
-    monkeypatch.chdir(tmp_path)
-    return tmp_path
-
-
 @pytest.fixture(scope="module")
 def cluster():
     """A LocalCluster of 2 worker processes on the loopback interface, for --scheduler."""
