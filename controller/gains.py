@@ -12,6 +12,9 @@ from ..plant.parameters import require
 TYPE_DSC = 1  # first-order filters, linear virtual control
 TYPE_NO_DSC = 2  # no filters: backward-difference derivative of the virtual control
 TYPE_DSC_ARCTAN = 3  # first-order filters, arctan-limited virtual control
+#: How Type 2 differentiates its virtual control (docs/model.md §8).
+DERIVATIVE_BACKWARD = 1  # backward difference over one controller step
+DERIVATIVE_DIRTY = 2  # dirty derivative s / (kappa_d s + 1)
 
 
 @dataclass(frozen=True)
@@ -46,6 +49,8 @@ class ControllerGains:
     kappa_w: float = 0.02
     kappa_p: float = 0.02
     controller_type: int = TYPE_DSC_ARCTAN
+    type2_derivative: int = DERIVATIVE_BACKWARD
+    kappa_d: float = 0.02  # s, time constant of Type 2's dirty derivative
     use_signum: bool = True
     use_antiwindup: bool = True
 
@@ -80,6 +85,10 @@ class ControllerGains:
         return self.controller_type != TYPE_NO_DSC
 
     @property
+    def uses_backward_difference(self):
+        return not self.uses_filters and self.type2_derivative == DERIVATIVE_BACKWARD
+
+    @property
     def uses_arctan(self):
         return self.controller_type == TYPE_DSC_ARCTAN
 
@@ -95,6 +104,8 @@ class ControllerGains:
         require(self.delta != 0, "delta", self.delta, "delta != 0 (sgn(delta) and P^-1 need it)")
         require(self.controller_type in (TYPE_DSC, TYPE_NO_DSC, TYPE_DSC_ARCTAN), "controller_type",
                 self.controller_type, "1 (DSC), 2 (no DSC) or 3 (DSC and arctan)")
+        require(self.type2_derivative in (DERIVATIVE_BACKWARD, DERIVATIVE_DIRTY), "type2_derivative",
+                self.type2_derivative, "1 (backward difference) or 2 (dirty derivative)")
         for name in ("use_signum", "use_antiwindup"):
             require(isinstance(getattr(self, name), bool), name, getattr(self, name), "true or false")
         return self
@@ -118,6 +129,9 @@ GAIN_DOC = {
     "kappa_w": ("s", "time constant of the heave-velocity filter (Types 1, 3)"),
     "kappa_p": ("s", "time constant of the roll-rate filter (Types 1, 3)"),
     "controller_type": ("", "1: DSC filters; 2: no filters (backward difference); 3: DSC filters and arctan"),
+    "type2_derivative": ("", "Type 2's derivative of the virtual control: 1 backward difference over a step; "
+                                 "2 dirty derivative with time constant kappa_d"),
+    "kappa_d": ("s", "time constant of Type 2's dirty derivative (type2_derivative = 2)"),
     "use_signum": ("", "true: z1 uses sgn(delta) (this paper); false: sgn taken as 1 (reference [15])"),
     "use_antiwindup": ("", "true: anti-windup state xi active; false: xi = 0"),
 }

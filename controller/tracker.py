@@ -12,7 +12,9 @@ and holds its outputs over the step:
   * filters (Types 1, 3), kappa y_dot + y = y_d with y_d held: the exact
     solution y += (y_d - y)(1 - exp(-h / kappa)), stable for every h;
   * Type 2 (no filters): y_f = y_d, and y_f_dot is the backward difference
-    (y_d(t) - y_d(t - h)) / h over one controller step (zero at the first sample);
+    (y_d(t) - y_d(t - h)) / h over one controller step (zero at the first sample),
+    or with type2_derivative = 2 the dirty derivative (y_d - s) / kappa_d, where
+    kappa_d s_dot + s = y_d advances like a filter;
   * anti-windup, xi_dot = -K_xi xi - g xi + dF with dF = sat(F_c) - F_c and
     g = c / |xi|^2 outside the dead zone |xi| < sigma, 0 inside it (c of
     eq. (20)); dF and c held. Inside the dead zone the linear ODE is solved
@@ -63,7 +65,7 @@ _PSI_REF = OUTPUT_NAMES.index("psi_ref")
 
 #: One evaluation of the law at a sample time: `outputs` in OUTPUT_NAMES order,
 #: and what `advance` needs: virtual = (u_d, r_d, w_d, p_d), filters = the filter
-#: outputs used, dF = sat(F_c) - F_c, c = the coupling of eq. (20).
+#: states, dF = sat(F_c) - F_c, c = the coupling of eq. (20).
 Sample = namedtuple("Sample", "outputs virtual filters dF c")
 
 _ZERO4 = (0.0, 0.0, 0.0, 0.0)
@@ -79,12 +81,14 @@ class Tracker:
         self.trajectory = (reference or ReferenceParameters()).validate().trajectory()
         # the gains as plain attributes: the per-step code reads them every sample
         self._sg, self._delta, self._k_phi, self._k_p, self._sigma = g.sg, g.delta, g.k_phi, g.k_p, g.sigma
-        self._K1, self._K2, self._Ks, self._K_xi, self._kappa = g.K1, g.K2, g.Ks, g.K_xi, g.kappa
+        self._K1, self._K2, self._Ks, self._K_xi = g.K1, g.K2, g.Ks, g.K_xi
+        self._kappa = g.kappa if g.uses_filters else (g.kappa_d,) * 4  # Type 2: its dirty derivative's
         self._arctan, self._filters_on, self._antiwindup = g.uses_arctan, g.uses_filters, g.use_antiwindup
+        self._backward = g.uses_backward_difference
         B = self.vehicle.B
         self._B_xi = (B[0], B[2], B[3], B[5])
         self._h = None
-        self.filters = None  # (u_f, r_f, w_f, p_f) once the controller has advanced
+        self.filters = None  # (u_f, r_f, w_f, p_f) (Type 2: the dirty derivative's s) once it has advanced
         self.previous = None  # (virtual control, h) of the previous sample, Type 2
         self.xi = _ZERO4
         self.psi_ref = None  # psi_ref of the previous sample, to unwrap the next from
@@ -108,8 +112,9 @@ class Tracker:
         p_d = law.roll_rate_demand(phi, euler_rate_map(cf, sf, ct, st / ct), q, r, self._k_phi)
         virtual = (u_d, r_d, w_d, p_d)
         filters, rates = self._filter(virtual)
-        z2 = (u - filters[0], r - filters[1], w - filters[2])
-        p_e = p - filters[3]
+        used = filters if self._filters_on else virtual
+        z2 = (u - used[0], r - used[1], w - used[2])
+        p_e = p - used[3]
         Fbar = law.decoupled_forces(vehicle, n(vehicle, phi, theta, (u, v, w, p, q, r)), phi,
                                     z1, z2, p_e, rates, self._K2, self._k_p, sg, delta)
         xi = self.xi
@@ -126,8 +131,12 @@ class Tracker:
         return Sample(outputs, virtual, filters, dF, c)
 
     def _filter(self, virtual):
-        """(filter outputs, their rates) at the sample: (u_f, r_f, w_f, p_f) and their time derivatives."""
-        if not self._filters_on:
+        """(filter states, rates) at the sample: (u_f, r_f, w_f, p_f) and their time derivatives.
+
+        Type 2 uses the virtual control itself, and as its rate the backward
+        difference or the dirty derivative (the state then is the derivative's s).
+        """
+        if self._backward:
             if self.previous is None:
                 return virtual, _ZERO4
             (a1, a2, a3, a4), h = self.previous
@@ -145,7 +154,7 @@ class Tracker:
         if h != self._h:
             self._set_step(h)
         v = sample.virtual
-        if self._filters_on:
+        if not self._backward:
             f, a = sample.filters, self._filter_gain
             self.filters = (f[0] + (v[0] - f[0]) * a[0], f[1] + (v[1] - f[1]) * a[1],
                             f[2] + (v[2] - f[2]) * a[2], f[3] + (v[3] - f[3]) * a[3])

@@ -219,12 +219,16 @@ def test_thrust_command_is_the_written_law_at_any_state(controller_type, delta, 
         assert s.outputs[:4] == pytest.approx(expected, rel=1e-9, abs=1e-9)
 
 
+@pytest.mark.parametrize("derivative", [1, 2])
 @pytest.mark.parametrize("delta, use_signum", SIGNS)
-def test_type2_feedforward_uses_the_backward_difference_of_the_virtual_control(delta, use_signum):
-    """Type 2, vehicle moving at its virtual control: F = T (-n + M (y_d - y_d_previous) / h)."""
+def test_type2_feedforward_uses_the_chosen_derivative_of_the_virtual_control(delta, use_signum, derivative):
+    """Type 2, vehicle moving at its virtual control: F = T (-n + M y_d_dot) with y_d_dot the backward
+    difference (y_d - y_d_previous) / h, or the dirty derivative (y_d - s) / kappa_d of the state s."""
     rng = np.random.default_rng(5)
     params = VehicleParameters()
-    gains = ControllerGains(controller_type=2, delta=delta, use_signum=use_signum)
+    kappa_d = 0.07
+    gains = ControllerGains(controller_type=2, delta=delta, use_signum=use_signum, type2_derivative=derivative,
+                            kappa_d=kappa_d)
     sg = sg_of(delta, use_signum)
     eta1, eta2, nu, eta1_d = on_hand_position(rng, delta, use_signum)
     u, v, w, p, q, r = nu
@@ -233,11 +237,14 @@ def test_type2_feedforward_uses_the_backward_difference_of_the_virtual_control(d
     eta1_d_dot = sg * np.array(J1(*eta2)) @ (-P(sg, delta) @ [u, r, w] - [0.0, -sg * v, delta * q])
     tracker = Tracker(gains, reference=ReferenceParameters(reference=REFERENCE_EXTERNAL))
     previous, h = (u - 0.01, r + 0.002, w + 0.003, p - 0.004), 0.02
-    tracker.previous = (previous, h)
+    if derivative == 1:
+        tracker.previous = (previous, h)
+    else:
+        tracker.filters = previous  # the dirty derivative's state s
     s = tracker.sample(1.0, tuple(eta1) + tuple(eta2) + tuple(nu), tuple(eta1_d) + tuple(eta1_d_dot))
     out = outputs(s)
     assert [out["z2_1"], out["z2_2"], out["z2_3"], out["p_e"]] == pytest.approx([0, 0, 0, 0], abs=1e-12)
-    rates = [(now - before) / h for now, before in zip((u, r, w, p), previous)]
+    rates = [(now - before) / (h if derivative == 1 else kappa_d) for now, before in zip((u, r, w, p), previous)]
     expected = formula_thrust(params, formula_feedforward(params, eta2, nu, rates))
     assert s.outputs[:4] == pytest.approx(expected, rel=1e-8, abs=1e-8)
 
@@ -245,7 +252,8 @@ def test_type2_feedforward_uses_the_backward_difference_of_the_virtual_control(d
 @pytest.mark.parametrize("name, value", [
     ("delta", 0.0), ("K1_2", -1.0), ("K2_1", 0.0), ("k_phi", -4.0), ("k_p", 0.0), ("Ks_3", -1.0),
     ("K_xi_4", 0.0), ("sigma", 0.0), ("kappa_u", 0.0), ("kappa_p", -0.05), ("K1_1", math.nan),
-    ("delta", math.inf), ("controller_type", 4), ("controller_type", 0), ("use_signum", 1)])
+    ("delta", math.inf), ("controller_type", 4), ("controller_type", 0), ("use_signum", 1),
+    ("type2_derivative", 3), ("kappa_d", 0.0)])
 def test_unusable_gain_is_refused_naming_it(name, value):
     with pytest.raises(ParameterError, match=rf"parameter {name} = {value!r}: expected"):
         Tracker(ControllerGains(**{name: value}))

@@ -146,6 +146,29 @@ def test_type1_approaches_type2_as_the_filter_time_constants_shrink():
     assert differences[2] < 0.5 * differences[0]
 
 
+def test_type2_dirty_derivative_approaches_the_backward_difference_as_kappa_d_shrinks():
+    """kappa_d -> 0: (y_d - s) / kappa_d tends to the rate of y_d, which the backward difference also estimates.
+
+    The closed loops differ about in proportion to kappa_d, down to the O(h) floor at h = 1 ms.
+    """
+    h, duration = 0.001, 3.0
+    reference, _ = closed_loop(duration, h, controller_type=2)
+    differences = [np.abs(closed_loop(duration, h, controller_type=2, type2_derivative=2, kappa_d=kappa_d)[0]
+                          - reference).max() for kappa_d in (0.04, 0.02, 0.01)]
+    assert differences[0] > differences[1] > differences[2]
+    assert differences[2] < 0.5 * differences[0]
+
+
+def test_type2_dirty_derivative_state_follows_the_exact_solution_with_kappa_d():
+    """Type 2, type2_derivative = 2: s advances by kappa_d s_dot + s = y_d with y_d held, like a DSC filter."""
+    kappa_d, h = 0.07, 0.03
+    tracker, y_d = Tracker(ControllerGains(controller_type=2, type2_derivative=2, kappa_d=kappa_d)), np.array(
+        [1.0, -2.0, 3.0, 0.5])
+    tracker.advance(Sample((0.0,) * len(OUTPUT_NAMES), tuple(y_d), (0.0,) * 4, (0.0,) * 4, 0.0), h)
+    assert tracker.filters == pytest.approx(y_d * (1 - math.exp(-h / kappa_d)), rel=1e-14)
+    assert tracker.previous is None
+
+
 def test_sample_changes_no_state_and_advance_refuses_a_non_positive_step():
     tracker = Tracker()
     first = tracker.sample(0.0, START)
@@ -164,10 +187,11 @@ def test_pitch_at_the_euler_singularity_is_refused():
         Tracker().sample(0.0, state)
 
 
-@pytest.mark.parametrize("controller_type", [1, 2, 3])
-def test_a_tracker_restored_from_a_json_snapshot_continues_identically(controller_type):
-    gains = ControllerGains(controller_type=controller_type)
-    states, _ = closed_loop(2.0, state=FAR, controller_type=controller_type)  # saturates: xi moves
+@pytest.mark.parametrize("controller_type, derivative", [(1, 1), (2, 1), (2, 2), (3, 1)])
+def test_a_tracker_restored_from_a_json_snapshot_continues_identically(controller_type, derivative):
+    gains = ControllerGains(controller_type=controller_type, type2_derivative=derivative)
+    states, _ = closed_loop(2.0, state=FAR, controller_type=controller_type,
+                            type2_derivative=derivative)  # saturates: xi moves
     measurements = [FAR] + [tuple(x) for x in states]
     original = Tracker(gains)
     for k in range(100):
