@@ -16,7 +16,7 @@ from qauv.cosim.engine.results import Result, read_result
 from qauv.cosim.studies.metrics import METRICS, case_metrics
 from qauv.cosim.studies.sweep import run_sweep
 from qauv.cosim.studies.sweep_cases import sweep_cases
-from qauv.cosim.studies.sweep_spec import check_spec, load_spec, loads_spec
+from qauv.cosim.studies.sweep_spec import check_spec, load_spec, loads_spec, spec_toml
 
 STOP = 4.0  # s, the missions of the cluster tests
 
@@ -72,6 +72,19 @@ def test_grid_is_the_product_and_draws_follow_their_distributions(workdir):
     assert again == cases and len({c.seed for c in cases}) == n
 
 
+def test_linked_parameters_take_their_leaders_value_in_every_case_and_round_trip(workdir):
+    spec = loads_spec('[grid]\n"controller.kappa_u" = [0.01, 0.03]\n"controller.controller_type" = [1, 3]\n'
+                      '[random]\nsamples = 2\n[random.parameters]\nplant.m = { relative = 0.1 }\n'
+                      '[linked]\n"controller.kappa_r" = "controller.kappa_u"\n"plant.Ix" = "plant.m"\n', "test")
+    cases = sweep_cases(spec, check_spec(spec))
+    assert len(cases) == 8 and len({c.values["plant.m"] for c in cases}) == 8
+    for case in cases:
+        assert case.values["controller.kappa_r"] == case.values["controller.kappa_u"]
+        assert case.values["plant.Ix"] == case.values["plant.m"]
+    assert spec.swept[-2:] == ["controller.kappa_r", "plant.Ix"]  # cases.csv lists them: a row reruns exactly
+    assert loads_spec(spec_toml(spec), "again") == spec
+
+
 def test_metrics_of_a_known_signal():
     """e = (3t, 4t, 0): |e| = 5t; one command of 50 N (limits ±40) on every other point; |F_applied| = 2 N each."""
     h, N = 0.5, 8
@@ -86,6 +99,7 @@ def test_metrics_of_a_known_signal():
     assert m["steady_error"] == pytest.approx(5 * t[t >= 2.0].mean()) and m["max_steady_error"] == 5 * t[-1]
     assert m["saturation_fraction"] == 5 / 9  # points 0, 2, 4, 6, 8
     assert m["thrust_integral"] == pytest.approx(4 * 2.0 * N * h)
+    assert (m["max_abs_e_x"], m["max_abs_e_y"], m["max_abs_e_z"]) == (3 * t[-1], 4 * t[-1], 0.0)
 
 
 BAD_SPECS = [
@@ -111,6 +125,13 @@ BAD_SPECS = [
     ('[system]\nocean = true\nfmu_dir = "elsewhere"\n[grid]\nplant.m = [40.0]\n',
      "system.ocean = true: instance ocean needs elsewhere/OceanCurrent.fmu, which does not exist"),
     ('[grid]\nplant.m = [40.0\n', "not valid TOML"),
+    ('[grid]\nplant.m = [40.0]\n[linked]\nplant.Ix = "plant.Iy"\n',
+     "linked.plant.Ix = 'plant.Iy': expected a parameter swept in [grid], [random.parameters] or random.case_seed"),
+    ('[grid]\nplant.m = [40.0]\n[linked]\nplant.n_substeps = "plant.m"\n',
+     "linked.plant.n_substeps = 'plant.m': plant.n_substeps is Integer, plant.m is Real"),
+    ('[grid]\nplant.m = [40.0]\n[linked]\nplant.mass = "plant.m"\n',
+     "linked.plant.mass: plant (QAUVPlant.fmu) has no parameter 'mass'"),
+    ('[grid]\nplant.m = [40.0]\nplant.Ix = [1.0]\n[linked]\nplant.Ix = "plant.m"\n', "plant.Ix: swept twice"),
 ]
 
 
@@ -147,7 +168,8 @@ def independent_metrics(result, t_steady, F_min=-40.0, F_max=40.0):
     applied = sum(np.abs(result[f"plant.F{i}_applied"]) for i in (1, 2, 3, 4))
     return {"max_error": e.max(), "steady_error": e[t >= t_steady].mean(), "max_steady_error": e[t >= t_steady].max(),
             "saturation_fraction": saturated.sum() / len(t),
-            "thrust_integral": sum(applied[k] * (t[k] - t[k - 1]) for k in range(1, len(t)))}
+            "thrust_integral": sum(applied[k] * (t[k] - t[k - 1]) for k in range(1, len(t))),
+            **{f"max_abs_e_{a}": max(abs(result[f"controller.e_{a}"])) for a in "xyz"}}
 
 
 @pytest.mark.slow

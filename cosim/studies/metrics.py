@@ -8,7 +8,7 @@ import numpy as np
 
 #: The metrics, in the order cases.csv lists them, with their units.
 METRICS = {"max_error": "m", "steady_error": "m", "max_steady_error": "m", "saturation_fraction": "1",
-           "thrust_integral": "N.s"}
+           "thrust_integral": "N.s", "max_abs_e_x": "m", "max_abs_e_y": "m", "max_abs_e_z": "m"}
 ERRORS = tuple(f"controller.e_{axis}" for axis in "xyz")
 COMMANDS = tuple(f"controller.F{i}" for i in range(1, 5))
 APPLIED = tuple(f"plant.F{i}_applied" for i in range(1, 5))
@@ -34,7 +34,8 @@ def case_metrics(result, t_steady, F_min, F_max):
         max_error: max over the run of ‖η1 − η1d‖ (m); steady_error and
         max_steady_error: mean and max of ‖η1 − η1d‖ over t ≥ t_steady (m);
         saturation_fraction: share of communication points where any commanded
-        thrust is outside [F_min, F_max]; thrust_integral: ∫ Σ|F_i,applied| dt (N·s).
+        thrust is outside [F_min, F_max]; thrust_integral: ∫ Σ|F_i,applied| dt (N·s);
+        max_abs_e_x, max_abs_e_y, max_abs_e_z: max over the run of |e_x|, |e_y|, |e_z| (m).
 
     Notes
     -----
@@ -45,7 +46,8 @@ def case_metrics(result, t_steady, F_min, F_max):
     rectangle rule on its end-of-step values, first order in h.
     """
     t = result.time
-    error = np.linalg.norm(np.column_stack([result[name] for name in ERRORS]), axis=1)
+    e = np.column_stack([result[name] for name in ERRORS])
+    error = np.linalg.norm(e, axis=1)
     steady = error[t >= t_steady]
     if not steady.size:
         raise ValueError(f"t_steady = {t_steady!r} s: the run ends at {t[-1]!r} s")
@@ -55,4 +57,5 @@ def case_metrics(result, t_steady, F_min, F_max):
             "steady_error": float(steady.mean()),
             "max_steady_error": float(steady.max()),
             "saturation_fraction": float(((commands < F_min) | (commands > F_max)).any(axis=1).mean()),
-            "thrust_integral": float(np.dot(np.diff(t), applied[1:]))}
+            "thrust_integral": float(np.dot(np.diff(t), applied[1:])),
+            **{f"max_abs_e_{axis}": float(value) for axis, value in zip("xyz", np.abs(e).max(axis=0))}}

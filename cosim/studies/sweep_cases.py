@@ -42,5 +42,7 @@ def sweep_cases(spec, nominal):
             seed = case_seed(spec.seed, index)
             if spec.case_seed:
                 values[spec.case_seed] = seed
+            for name, leader in spec.linked.items():
+                values[name] = values[leader]
             cases.append(Case(index, seed, values))
     return cases

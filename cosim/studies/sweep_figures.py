@@ -17,7 +17,7 @@ def sweep_figures(cases_csv, spec, out):
     cases = pd.read_csv(cases_csv)
     ok = cases[cases["status"] == "ok"]
     failed = len(cases) - len(ok)
-    parameters = [name for name in spec.swept if name != spec.case_seed]
+    parameters = [name for name in spec.swept if name != spec.case_seed and name not in spec.linked]
     paths = [_panels(out / f"metrics_vs_{name}.png", f"{name}: {len(ok)} cases, {failed} failed",
                      lambda ax, metric, name=name: ax.plot(ok[name], ok[metric], "o", ms=3), name)
              for name in parameters]
@@ -27,10 +27,11 @@ def sweep_figures(cases_csv, spec, out):
 
 
 def _panels(path, title, draw, xlabel):
-    fig = Figure(figsize=(11, 6.5))
+    rows = -(-len(METRICS) // 3)
+    fig = Figure(figsize=(11, 3.25 * rows))
     fig.suptitle(title)
     for k, (metric, unit) in enumerate(METRICS.items()):
-        ax = fig.add_subplot(2, 3, k + 1)
+        ax = fig.add_subplot(rows, 3, k + 1)
         draw(ax, metric)
         label = f"{metric} ({unit})"
         ax.set(xlabel=xlabel or label, ylabel=label if xlabel else "cases")

@@ -26,7 +26,7 @@ DISTRIBUTIONS = ("uniform", "normal", "relative")
 #: The ocean-current FMU added by `[system] ocean = true`, as instance OCEAN, stepped first.
 OCEAN, OCEAN_FMU = "ocean", "OceanCurrent.fmu"
 T_STEADY = 100.0  # s, default start of the steady state
-_TOP = {"stop_time", "step", "t_steady", "keep", "system", "settings", "grid", "random"}
+_TOP = {"stop_time", "step", "t_steady", "keep", "system", "settings", "grid", "random", "linked"}
 _SYSTEM = {"ocean", "fmu_dir"}
 _RANDOM = {"samples", "seed", "case_seed", "parameters"}
 
@@ -67,11 +67,13 @@ class SweepSpec:
     seed: int = 0
     case_seed: str = None  # an Integer parameter that gets each case's derived seed
     distributions: dict = field(default_factory=dict)  # name -> Distribution
+    linked: dict = field(default_factory=dict)  # name -> the swept parameter whose value it takes in every case
 
     @property
     def swept(self):
-        """The parameters that vary from case to case, in cases.csv order."""
-        return list(self.grid) + list(self.distributions) + ([self.case_seed] if self.case_seed else [])
+        """The parameters that vary from case to case, in cases.csv order (the linked ones last)."""
+        return (list(self.grid) + list(self.distributions) + ([self.case_seed] if self.case_seed else [])
+                + list(self.linked))
 
 
 def load_spec(path):
@@ -115,6 +117,7 @@ def parse_spec(data):
             raise ConfigurationError(f"grid.{name} = {values!r}: expected a non-empty list of values")
     if "random" in data:
         _random(_table(data, "random"), spec)
+    spec.linked = _parameters(_table(data, "linked"), "linked")
     _check_cases(spec)
     return spec
 
@@ -141,6 +144,10 @@ def check_spec(spec):
             raise ConfigurationError(f"random.parameters.{name}: only Real parameters can be drawn")
     if spec.case_seed and _variable(plan, spec.case_seed, "random.case_seed").type != "Integer":
         raise ConfigurationError(f"random.case_seed = {spec.case_seed!r}: expected an Integer parameter")
+    for name, leader in spec.linked.items():
+        kind, leader_kind = _variable(plan, name, "linked").type, _variable(plan, leader, "linked").type
+        if kind != leader_kind:
+            raise ConfigurationError(f"linked.{name} = {leader!r}: {name} is {kind}, {leader} is {leader_kind}")
     recorded = {f"{i}.{v}" for i, v in plan.record}
     from qauv.cosim.studies.metrics import COLUMNS
 
@@ -187,6 +194,8 @@ def spec_toml(spec):
             lines.append(f"case_seed = {_toml_value(spec.case_seed)}")
         lines += ["", "[random.parameters]"] + [f"{_toml_key(n)} = {_toml_value(d.as_toml())}"
                                                 for n, d in spec.distributions.items()]
+    if spec.linked:
+        lines += ["", "[linked]"] + [f"{_toml_key(n)} = {_toml_value(v)}" for n, v in spec.linked.items()]
     return "\n".join(lines) + "\n"
 
 
@@ -234,6 +243,13 @@ def _check_cases(spec):
     overlap = set(spec.grid) & set(spec.distributions) | ({spec.case_seed} & (set(spec.grid) | set(spec.distributions)))
     if overlap:
         raise ConfigurationError(f"{', '.join(sorted(overlap))}: swept twice (grid, random.parameters, case_seed)")
+    leaders = set(spec.grid) | set(spec.distributions) | ({spec.case_seed} - {None})
+    for name, leader in spec.linked.items():
+        if name in leaders:
+            raise ConfigurationError(f"linked.{name}: swept twice (grid, random.parameters, case_seed, linked)")
+        if not isinstance(leader, str) or leader not in leaders:
+            raise ConfigurationError(f"linked.{name} = {leader!r}: expected a parameter swept in [grid], "
+                                     "[random.parameters] or random.case_seed")
 
 
 def _variable(plan, name, where):
