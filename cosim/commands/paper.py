@@ -3,29 +3,77 @@
 Runs Types 1-3 (Figs. 6-10), Type 3 at spiral rates 0.004π, 0.006π, 0.008π
 and 0.01π rad/s (Fig. 8d), δ = -0.1 with and without sgn(δ) (Fig. 11) and
 Type 3 without anti-windup (Fig. 12), in parallel processes. Writes
-DIR/runs/<run>/result.csv, DIR/fig6_path.png .. DIR/fig12_antiwindup.png and
+DIR/runs/<run>/result.csv, DIR/fig6_path.png .. DIR/fig12_antiwindup.png,
 DIR/summary.csv (per run: max |e_x|, |e_y|, |e_z| in m over the run and after
-the transient).
+the transient) and DIR/validation.md (the paper's Table 2 beside ours, each
+claim of Section 5 judged by its criterion), and prints validation.md.
+
+With --validate it then runs the sensitivity study of the choices the paper
+leaves unstated (initial state, κ, Type 2's derivative, step) on Dask into
+DIR/sensitivity/ and writes DIR/sensitivity/sensitivity.md; --docs FILE puts
+both reports into FILE's generated sections and its figures beside it.
 """
 from pathlib import Path
 
-HELP = "reproduce the paper's Section 5: Figs. 6-12 and summary.csv"
+HELP = "reproduce the paper's Section 5: Figs. 6-12, summary.csv, validation.md (--validate: sensitivity study)"
 
 
 def add_arguments(parser):
+    from qauv.cosim.commands.sweep import add_cluster_arguments
+    from qauv.cosim.studies.sensitivity import QUICK_STOP, STUDIES
+
     parser.add_argument("--out", type=Path, default=Path("results/paper"),
                         help="output folder (default: results/paper)")
-    parser.add_argument("--stop-time", type=float, default=600.0, metavar="S",
+    parser.add_argument("--stop-time", type=float, metavar="S",
                         help="length of every run in s (default: the paper's 600)")
     parser.add_argument("--jobs", type=int, metavar="N", help="parallel runs (default: the cores, at most 2)")
+    parser.add_argument("--validate", action="store_true",
+                        help="also run the sensitivity study into DIR/sensitivity/ (sweeps on Dask)")
+    parser.add_argument("--study", action="append", choices=list(STUDIES),
+                        help="with --validate: run only this study (repeatable; default: all)")
+    parser.add_argument("--quick", action="store_true", help=f"smoke run: every run {QUICK_STOP:g} s")
+    parser.add_argument("--docs", type=Path, metavar="FILE",
+                        help="with --validate: rewrite FILE's generated sections (e.g. docs/validation.md) "
+                             "and copy the figures into FILE's figures/ folder")
+    add_cluster_arguments(parser)
 
 
 def run(args):
+    from qauv.cosim.errors import ConfigurationError
     from qauv.cosim.studies.paper import run_campaign
     from qauv.cosim.studies.prebuild import build_stale
     from qauv.cosim.studies.scenario import paper_system
+    from qauv.cosim.studies.sensitivity import QUICK_STOP, STUDIES, study_specs
 
+    if args.docs and not args.validate:
+        raise ConfigurationError(f"--docs {args.docs}: needs --validate")
+    stop_time = QUICK_STOP if args.quick else args.stop_time
+    specs = [spec for name in args.study or STUDIES for _, spec in study_specs(name)]
     build_stale(paper_system())
-    for path in run_campaign(args.out, args.stop_time, args.jobs):
+    paths = run_campaign(args.out, stop_time or 600.0, args.jobs)
+    for path in paths:
+        print(f"wrote {path}")
+    print(paths[-1].read_text())
+    if args.validate:
+        return _validate(args, stop_time, specs)
+    return 0
+
+
+def _validate(args, stop_time, specs):
+    from qauv.cosim.commands.sweep import prepare
+    from qauv.cosim.progress import ProgressBar
+    from qauv.cosim.studies.sensitivity import run_sensitivity
+    from qauv.cosim.studies.validation_docs import update_docs
+
+    if not prepare(specs, args):
+        return 1
+    bar = ProgressBar(f"{args.out / 'sensitivity'} ")
+    try:
+        paths = run_sensitivity(args.out / "sensitivity", args.study, stop_time, args.scheduler, args.workers, bar)
+    finally:
+        bar.close()
+    if args.docs:
+        paths += update_docs(args.docs, args.out / "validation.md", paths[0])
+    for path in paths:
         print(f"wrote {path}")
     return 0

@@ -1,8 +1,10 @@
-"""The paper's Section 5 campaign: the runs behind Figs. 6-12, their figures and summary.csv.
+"""The paper's Section 5 campaign: the runs behind Figs. 6-12, their figures, summary.csv and validation.md.
 
 Every run is the paper's closed loop (cosim.scenario) with some controller
 parameters changed. The runs go to DIR/runs/<name>/result.csv, in parallel
-processes; the figures to DIR/fig*.png; DIR/summary.csv has one row per run.
+processes; the figures to DIR/fig*.png; DIR/summary.csv has one row per run;
+DIR/validation.md compares them with the paper's Table 2 and claims
+(cosim.studies.validation).
 """
 import csv
 import math
@@ -43,10 +45,12 @@ CASES = TYPES + RATES + DELTA + [NO_ANTIWINDUP]
 
 
 def run_campaign(out, stop_time=600.0, jobs=None, fmu_dir=FMU_DIR):
-    """Run every case (`jobs` processes, default: one per core, at most 2), write figures and summary.csv.
+    """Run every case (`jobs` processes, default: one per core, at most 2), write figures, summary.csv, validation.md.
 
-    Returns the paths written. A failing run raises its SimulationError after the others finish.
+    Returns the paths written, validation.md last. A failing run raises its SimulationError after the others finish.
     """
+    from qauv.cosim.studies.validation import write_validation
+
     out = Path(out)
     jobs = jobs or min(2, os.cpu_count() or 1)
     with ProcessPoolExecutor(max_workers=jobs, mp_context=get_context("spawn")) as pool:
@@ -54,7 +58,8 @@ def run_campaign(out, stop_time=600.0, jobs=None, fmu_dir=FMU_DIR):
         rows = [f.result() for f in futures]
     results = {case.name: read_result(out / "runs" / case.name / "result.csv") for case in CASES}
     limits = thrust_limits(make_plan(paper_system(fmu_dir=fmu_dir)))
-    return figures(results, out, limits) + [write_summary(out / "summary.csv", rows, results)]
+    return figures(results, out, limits) + [write_summary(out / "summary.csv", rows, results),
+                                            write_validation(out / "validation.md", results, limits, stop_time)]
 
 
 def run_case(case, out, stop_time, fmu_dir):
