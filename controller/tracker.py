@@ -35,8 +35,9 @@ Standard library only: this module runs inside the controller FMU.
 import math
 from collections import namedtuple
 
-from ..plant import THETA_LIMIT, Vehicle, n
+from ..plant.dynamics import Vehicle, n
 from ..plant.kinematics import euler_rate_map, rotation
+from ..plant.simulator import THETA_LIMIT
 from ..plant.thrusters import saturate
 
 from . import law

@@ -39,7 +39,7 @@ SLAVES = {
     "QAUVController": SlaveSpec("qauv_controller", ("plant", "controller")),
     "OceanCurrent": SlaveSpec("ocean_current", ("ocean",)),
 }
-SLAVE_FILES = ("__init__.py", "slave_support.py")
+SLAVE_FILES = ("__init__.py", "slave_support.py", "compiled.py")
 PLATFORM = "linux64"
 
 
@@ -57,10 +57,15 @@ def sources(name):
     """
     spec = SLAVES[name]
     files = [HERE / "slaves" / f"{spec.module}.py", *sorted((HERE / "native").glob("*.[ch]")), Path(__file__).resolve(),
-             HERE / "model_description.py", HERE / "units.py"] + [HERE / "slaves" / s for s in SLAVE_FILES]
+             HERE / "model_description.py", HERE / "units.py", HERE / "compile.py"] + [HERE / "slaves" / s for s in SLAVE_FILES]
     for package in spec.packages:
-        files += sorted((QAUV / package).glob("*.py"))
+        files += model_files(package)
     return files
+
+
+def model_files(package, root=QAUV):
+    """The Python sources and the augmenting .pxd files (C types, see fmus/compile.py) of model package root/package."""
+    return sorted((Path(root) / package).glob("*.py")) + sorted((Path(root) / package).glob("*.pxd"))
 
 
 def is_stale(name, out_dir):
@@ -135,9 +140,11 @@ def _stage(name, root, dest):
     another FMU's copy). The script is what pythonfmu's builder imports to write
     the model description; the FMU does not carry it.
     """
+    from .compile import compile_package
+
     spec = SLAVES[name]
     files = {f"{package}/{f.name}": f.read_bytes()
-             for package in spec.packages for f in sorted((root / package).glob("*.py"))}
+             for package in spec.packages for f in model_files(package, root)}
     files["__init__.py"] = b'"""The model code of one QAUV FMU build, under a name of its own."""\n'
     files["fmus/__init__.py"] = b""
     for f in SLAVE_FILES + (f"{spec.module}.py",):
@@ -149,6 +156,7 @@ def _stage(name, root, dest):
     for arc, data in files.items():
         (package / arc).parent.mkdir(parents=True, exist_ok=True)
         (package / arc).write_bytes(data)
+    compile_package(package)
     script = dest / f"{package.name}_build.py"
     script.write_text(f"from {package.name}.fmus.slaves.{spec.module} import {name}  # noqa: F401\n")
     return script, package

@@ -3,7 +3,7 @@
 State x = (x, y, z, phi, theta, psi, u, v, w, p, q, r) in m, rad, m/s, rad/s.
 Standard library only: this module runs inside the plant FMU.
 """
-from math import cos, sin
+import math
 
 from .kinematics import euler_rate_map, rotation
 from .parameters import VehicleParameters
@@ -39,7 +39,8 @@ def n(vehicle, phi, theta, nu):
 
     Coriolis-centripetal (with added mass), linear damping and restoring terms.
     """
-    return _n(vehicle, cos(phi), sin(phi), cos(theta), sin(theta), *nu)
+    u, v, w, p, q, r = nu
+    return _n(vehicle, math.cos(phi), math.sin(phi), math.cos(theta), math.sin(theta), u, v, w, p, q, r)
 
 
 def _n(vehicle, cf, sf, ct, st, u, v, w, p, q, r):
@@ -73,10 +74,18 @@ def state_derivative(vehicle, x, tau, current=None):
     and n; the products are written out.
     """
     _, _, _, phi, theta, psi, u, v, w, p, q, r = x
-    cf, sf, ct, st, cp, sp = cos(phi), sin(phi), cos(theta), sin(theta), cos(psi), sin(psi)
-    (a11, a12, a13), (a21, a22, a23), (a31, a32, a33) = rotation(cf, sf, ct, st, cp, sp)
+    cf, sf, ct, st = math.cos(phi), math.sin(phi), math.cos(theta), math.sin(theta)
+    cp, sp = math.cos(psi), math.sin(psi)
+    # one row at a time: Cython 3.3 cannot compile a nested unpacking of C tuples
+    row1, row2, row3 = rotation(cf, sf, ct, st, cp, sp)
+    a11, a12, a13 = row1
+    a21, a22, a23 = row2
+    a31, a32, a33 = row3
     # the first column of J2 is (1, 0, 0)
-    (_, b12, b13), (_, b22, b23), (_, b32, b33) = euler_rate_map(cf, sf, ct, st / ct)
+    row1, row2, row3 = euler_rate_map(cf, sf, ct, st / ct)
+    _, b12, b13 = row1
+    _, b22, b23 = row2
+    _, b32, b33 = row3
     m1, m2, m3, m4, m5, m6 = vehicle.masses
     if current is None:
         n1, n2, n3, n4, n5, n6 = _n(vehicle, cf, sf, ct, st, u, v, w, p, q, r)

@@ -76,7 +76,7 @@ class PlantSimulator:
 
 def _check_state(state, time=None):
     """Raise StepError if a value is not finite or |theta| >= THETA_LIMIT; time (s) is for the message."""
-    if all(map(math.isfinite, state)) and abs(state[4]) < THETA_LIMIT:
+    if all(math.isfinite(s) for s in state) and abs(state[4]) < THETA_LIMIT:
         return
     what = "initial state" if time is None else f"state at t = {time!r} s"
     bad = [f"{n} = {s!r}" for n, s in zip(STATE_NAMES, state) if not math.isfinite(s)]

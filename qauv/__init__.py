@@ -5,3 +5,7 @@ law), `qauv.fmus` (FMU packaging and build), `qauv.cosim` (the co-simulation
 engine, system formats, the paper's studies and the `qauv` command).
 """
 __version__ = "0.2.0"
+
+from .fmus.compile import use_compiled_model
+
+use_compiled_model()

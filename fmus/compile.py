@@ -1,0 +1,179 @@
+"""Compile the model code with Cython 3: an extension module beside each Python module it speeds up.
+
+The equations are written once, as standard-library Python, in plant/ and
+controller/. Beside each module of `COMPILED_MODULES` an augmenting .pxd
+(Cython's pure-Python mode) declares the C types of its hot functions and
+classes, so the .py stays plain Python that runs without Cython.
+`compile_package` compiles a package folder in place, with the folder's name
+as the top-level package, so that the module names inside the extensions are
+those the code is imported under:
+
+- the FMU build compiles the copy each FMU carries (qauv_<hash>, fmus/build.py);
+- `compile_installed` (run by `qauv build`) compiles a copy of the installed
+  qauv.plant and qauv.controller into a cache folder named by the hash of their
+  sources, and `use_compiled_model` (run when qauv is imported) makes Python
+  import qauv.plant.* and qauv.controller.* from there. An edited source has
+  another hash, so a stale extension is never loaded: the .py runs until the
+  next `qauv build`. QAUV_PURE_PYTHON=1 in the environment keeps qauv on the .py.
+
+Each extension is named with this CPython's tag (dynamics.cpython-311-x86_64-
+linux-gnu.so): another CPython finds no extension of its own and imports the .py
+(see fmus/slaves/compiled.py). Floating point: -ffp-contract=off (no fused
+multiply-add) and the C double arithmetic in source order give the pure-Python
+results bit for bit.
+"""
+import hashlib
+import importlib.machinery
+import importlib.util
+import os
+import shutil
+import subprocess
+import sys
+import tempfile
+from pathlib import Path
+
+from qauv.errors import BuildError
+
+from .build import QAUV, model_files
+from .slaves.compiled import COMPILED_MODULES
+
+#: This CPython's extension-module suffix, e.g. '.cpython-311-x86_64-linux-gnu.so'.
+SUFFIX = importlib.machinery.EXTENSION_SUFFIXES[0]
+#: C compiler flags: no contraction into fused multiply-adds, so results match CPython's bit for bit.
+CFLAGS = ("-shared", "-fPIC", "-s", "-O2", "-ffp-contract=off", "-fno-strict-aliasing", "-fwrapv")
+MODEL_PACKAGES = ("plant", "controller")
+#: Set to 1 in the environment to import qauv.plant and qauv.controller from their .py sources.
+PURE_PYTHON_VARIABLE = "QAUV_PURE_PYTHON"
+
+
+class CompileError(BuildError):
+    """The model code cannot be compiled here; the message says why."""
+
+
+def compile_package(package_dir):
+    """Compile in place the modules of COMPILED_MODULES under a package folder.
+
+    Parameters
+    ----------
+    package_dir : path-like
+        A folder with an __init__.py holding plant/ (and controller/); its name is the
+        top-level package name compiled into the extensions.
+
+    Returns
+    -------
+    list of pathlib.Path
+        The extension modules written, <module><SUFFIX> beside each <module>.py.
+    """
+    package_dir = Path(package_dir)
+    sources = [package_dir / f"{name.replace('.', '/')}.py" for name in COMPILED_MODULES]
+    sources = [s for s in sources if s.exists()]
+    _cythonize(sources)
+    outputs = [s.with_name(s.stem + SUFFIX) for s in sources]
+    compiler = os.environ.get("CC", "cc")
+    if shutil.which(compiler) is None:
+        raise CompileError(f"C compiler {compiler!r} not found: install gcc (or set CC) to compile the model code")
+    include = f"-I{_python_include()}"
+    jobs = [(out, subprocess.Popen([compiler, *CFLAGS, include, str(s.with_suffix(".c")), "-o", str(out)],
+                                   stdout=subprocess.PIPE, stderr=subprocess.STDOUT, text=True))
+            for s, out in zip(sources, outputs)]
+    failures = [f"{out.name}:\n{job.communicate()[0]}" for out, job in jobs if job.wait() != 0]
+    for s in sources:
+        s.with_suffix(".c").unlink()
+    if failures:
+        raise CompileError("compiling the model code failed:\n" + "\n".join(failures))
+    return outputs
+
+
+def _cythonize(sources):
+    try:
+        import Cython
+    except ImportError:
+        raise CompileError("Cython is not installed: the model code needs it to compile (pip install 'cython>=3')")
+    if int(Cython.__version__.split(".")[0]) < 3:
+        raise CompileError(f"Cython {Cython.__version__} is installed: the model code needs Cython >= 3")
+    command = [sys.executable, "-m", "cython", "-3", "--fast-fail", *map(str, sources)]
+    result = subprocess.run(command, capture_output=True, text=True)
+    if result.returncode != 0:
+        raise CompileError(f"Cython failed on the model code:\n{result.stdout}{result.stderr}")
+
+
+def _python_include():
+    import sysconfig
+
+    return sysconfig.get_paths()["include"]
+
+
+def source_digest():
+    """sha256 (hex, 16 digits) of the installed model sources (.py and .pxd) and of this compile step."""
+    digest = hashlib.sha256()
+    files = [Path(__file__).resolve(), QAUV / "fmus" / "slaves" / "compiled.py"]
+    for package in MODEL_PACKAGES:
+        files += model_files(package)
+    for f in files:
+        digest.update(f.name.encode() + b"\0" + f.read_bytes() + b"\0")
+    return digest.hexdigest()[:16]
+
+
+def cache_dir():
+    """Folder of the compiled copies of the installed model code ($XDG_CACHE_HOME or ~/.cache, then qauv-fmi)."""
+    return Path(os.environ.get("XDG_CACHE_HOME") or Path.home() / ".cache") / "qauv-fmi" / "compiled"
+
+
+def installed_copy():
+    """The package folder of the compiled copy of the installed model code (it may not exist yet)."""
+    return cache_dir() / f"{source_digest()}{SUFFIX.removesuffix('.so')}" / "qauv"
+
+
+def compile_installed():
+    """Compile a copy of the installed qauv.plant and qauv.controller (unless done); return its package folder."""
+    target = installed_copy()
+    if _complete(target):
+        return target
+    target.parent.parent.mkdir(parents=True, exist_ok=True)
+    with tempfile.TemporaryDirectory(prefix=".partial-", dir=target.parent.parent) as tmp:
+        package = Path(tmp) / "qauv"
+        for name in MODEL_PACKAGES:
+            (package / name).mkdir(parents=True)
+            for f in model_files(name):
+                shutil.copy2(f, package / name / f.name)
+        (package / "__init__.py").write_text("")
+        compile_package(package)
+        shutil.rmtree(target.parent, ignore_errors=True)
+        os.replace(tmp, target.parent)
+        os.mkdir(tmp)  # for TemporaryDirectory's clean-up
+    return target
+
+
+def _complete(package):
+    return all((package / f"{name.replace('.', '/')}{SUFFIX}").exists() for name in COMPILED_MODULES)
+
+
+class _CompiledModelFinder:
+    """Import finder: qauv.<module of COMPILED_MODULES> from the extension modules of `package`."""
+
+    def __init__(self, package):
+        self.package = package
+
+    def find_spec(self, fullname, path=None, target=None):
+        name = fullname.removeprefix("qauv.")
+        if name not in COMPILED_MODULES:
+            return None
+        return importlib.util.spec_from_file_location(fullname, self.package / f"{name.replace('.', '/')}{SUFFIX}")
+
+
+def use_compiled_model():
+    """Import qauv.plant.* and qauv.controller.* compiled from now on, if `compile_installed` has compiled these sources.
+
+    Returns
+    -------
+    bool
+        True when the compiled copy is used; False (the .py sources) when there is none for
+        these sources, or QAUV_PURE_PYTHON=1 is set.
+    """
+    if any(isinstance(f, _CompiledModelFinder) for f in sys.meta_path):
+        return True
+    package = installed_copy()
+    if os.environ.get(PURE_PYTHON_VARIABLE) == "1" or not _complete(package):
+        return False
+    sys.meta_path.insert(0, _CompiledModelFinder(package))
+    return True

@@ -1,0 +1,58 @@
+"""Whether the model code of a package runs compiled: the extension modules `qauv build` puts beside the sources.
+
+`fmus/compile.py` compiles each module of COMPILED_MODULES into
+<module><suffix> next to <module>.py, the suffix naming the CPython that built
+it (e.g. dynamics.cpython-311-x86_64-linux-gnu.so). Python imports the
+extension when its suffix is this interpreter's and the .py source otherwise,
+so a model package runs under any CPython; `compilation_note` says which route
+it took. Standard library only: this module runs inside the FMUs.
+"""
+import importlib.machinery
+import importlib.util
+from pathlib import Path
+
+#: The model modules (relative to the package that holds plant/ and controller/) that are compiled.
+#: Order: a module after those it cimports.
+COMPILED_MODULES = ("plant.kinematics", "plant.thrusters", "plant.integrator", "plant.dynamics", "plant.simulator",
+                    "controller.law", "controller.tracker")
+
+
+def compilation_note(package):
+    """None when every model module of `package` runs compiled, else one sentence saying what runs from source.
+
+    Parameters
+    ----------
+    package : str
+        Name of the imported package holding plant/ (and controller/), e.g. 'qauv' or an FMU's 'qauv_<hash>'.
+
+    Returns
+    -------
+    str or None
+        The note (which modules run from their Python source, and for which CPython the
+        compiled ones beside them were built, if any), or None when all run compiled.
+    """
+    from_source = []
+    for name in COMPILED_MODULES:
+        try:
+            spec = importlib.util.find_spec(f"{package}.{name}")
+        except ModuleNotFoundError:  # an FMU without this subpackage (the plant has no controller)
+            continue
+        if spec is not None and not _is_extension(spec.origin):
+            from_source.append(Path(spec.origin))
+    if not from_source:
+        return None
+    others = sorted({so.name[len(source.stem) + 1:] for source in from_source
+                     for so in source.parent.glob(f"{source.stem}.*.so")})
+    built_for = f" (compiled modules there are for {', '.join(others)})" if others else " (no compiled modules there)"
+    modules = ", ".join(f"{s.parent.name}/{s.name}" for s in from_source)
+    return (f"model code runs from its Python source, not compiled, for this CPython ({_suffix()}): "
+            f"{modules}{built_for}; each step is several times slower")
+
+
+def _is_extension(origin):
+    return origin is not None and origin.endswith(tuple(importlib.machinery.EXTENSION_SUFFIXES))
+
+
+def _suffix():
+    """This interpreter's extension-module tag, e.g. 'cpython-311-x86_64-linux-gnu.so'."""
+    return importlib.machinery.EXTENSION_SUFFIXES[0].lstrip(".")
