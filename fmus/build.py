@@ -156,7 +156,7 @@ def _stage(name, root, dest):
     for arc, data in files.items():
         (package / arc).parent.mkdir(parents=True, exist_ok=True)
         (package / arc).write_bytes(data)
-    compile_package(package)
+    compile_package(package, reuse=True)
     script = dest / f"{package.name}_build.py"
     script.write_text(f"from {package.name}.fmus.slaves.{spec.module} import {name}  # noqa: F401\n")
     return script, package

@@ -50,7 +50,7 @@ class CompileError(BuildError):
     """The model code cannot be compiled here; the message says why."""
 
 
-def compile_package(package_dir):
+def compile_package(package_dir, reuse=False):
     """Compile in place the modules of COMPILED_MODULES under a package folder.
 
     Parameters
@@ -58,6 +58,9 @@ def compile_package(package_dir):
     package_dir : path-like
         A folder with an __init__.py holding plant/ (and controller/); its name is the
         top-level package name compiled into the extensions.
+    reuse : bool
+        True when the folder's name identifies its contents (an FMU's qauv_<hash of its files>):
+        the extensions are kept in `cache_dir()` and copied from there on the next build of that name.
 
     Returns
     -------
@@ -67,8 +70,21 @@ def compile_package(package_dir):
     package_dir = Path(package_dir)
     sources = [package_dir / f"{name.replace('.', '/')}.py" for name in COMPILED_MODULES]
     sources = [s for s in sources if s.exists()]
-    _cythonize(sources)
     outputs = [s.with_name(s.stem + SUFFIX) for s in sources]
+    kept = cache_dir() / "packages" / f"{package_dir.name}-{_compiler_digest()}"
+    if reuse and all((kept / out.relative_to(package_dir)).exists() for out in outputs):
+        for out in outputs:
+            shutil.copy2(kept / out.relative_to(package_dir), out)
+        return outputs
+    _compile(sources, outputs)
+    if reuse:
+        _keep(package_dir, outputs, kept)
+    return outputs
+
+
+def _compile(sources, outputs):
+    """Cython, then the C compiler (one process per module, in parallel), for each source .py -> its output."""
+    _cythonize(sources)
     compiler = os.environ.get("CC", "cc")
     if shutil.which(compiler) is None:
         raise CompileError(f"C compiler {compiler!r} not found: install gcc (or set CC) to compile the model code")
@@ -81,7 +97,29 @@ def compile_package(package_dir):
         s.with_suffix(".c").unlink()
     if failures:
         raise CompileError("compiling the model code failed:\n" + "\n".join(failures))
-    return outputs
+
+
+def _keep(package_dir, outputs, kept):
+    """Copy the extensions under package_dir to the folder `kept`, all or none (a folder renamed into place)."""
+    kept.parent.mkdir(parents=True, exist_ok=True)
+    with tempfile.TemporaryDirectory(prefix=".partial-", dir=kept.parent) as tmp:
+        for out in outputs:
+            (Path(tmp) / out.relative_to(package_dir)).parent.mkdir(parents=True, exist_ok=True)
+            shutil.copy2(out, Path(tmp) / out.relative_to(package_dir))
+        try:
+            os.replace(tmp, kept)
+        except OSError:  # another build kept the same name first
+            return
+        os.mkdir(tmp)  # for TemporaryDirectory's clean-up
+
+
+def _compiler_digest():
+    """sha256 (hex, 8 digits) of what, besides the sources, makes the extensions: this step, Cython, the CPython."""
+    import importlib.metadata
+
+    version = importlib.metadata.version("cython") if importlib.util.find_spec("Cython") else "none"
+    text = Path(__file__).read_bytes() + f"{version} {sys.version} {SUFFIX}".encode()
+    return hashlib.sha256(text).hexdigest()[:8]
 
 
 def _cythonize(sources):

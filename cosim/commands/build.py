@@ -1,4 +1,8 @@
-"""`qauv build`: build fmus/QAUVPlant.fmu, fmus/QAUVController.fmu and fmus/OceanCurrent.fmu from the sources."""
+"""`qauv build`: build fmus/QAUVPlant.fmu, fmus/QAUVController.fmu and fmus/OceanCurrent.fmu from the sources.
+
+It also compiles the installed qauv.plant and qauv.controller (see qauv.fmus.compile), which the
+in-process loop and the linearisation then run.
+"""
 HELP = "build fmus/QAUVPlant.fmu, fmus/QAUVController.fmu and fmus/OceanCurrent.fmu"
 
 
@@ -9,7 +13,9 @@ def add_arguments(parser):
 
 def run(args):
     from qauv.fmus.build import main as build
+    from qauv.fmus.compile import compile_installed
 
     for path in build(args.names, args.out):
         print(f"wrote {path}")
+    print(f"compiled the model code of this installation into {compile_installed()}")
     return 0

@@ -1,0 +1,48 @@
+"""result.csv's number formatting: exact round trip, the shortest digits (those of repr), NaN and infinities."""
+import math
+import re
+
+import numpy as np
+import pytest
+
+from qauv.cosim.engine.csv_sink import format_rows
+
+
+def significand_digits(text):
+    """The significant digits of a number written in decimal, without sign, point, exponent or leading zeros."""
+    mantissa = re.split("[eE]", text.lstrip("-"))[0].replace(".", "")
+    return mantissa.lstrip("0").rstrip("0") or "0"
+
+
+@pytest.fixture(scope="module")
+def doubles():
+    """Doubles of every magnitude: random bit patterns (finite ones), powers of ten, and edge values."""
+    rng = np.random.default_rng(7)
+    bits = rng.integers(0, 2**64, size=20000, dtype=np.uint64)
+    random = bits.view(np.float64)
+    edges = [0.0, -0.0, 5e-324, -5e-324, 2.2250738585072014e-308, 1.7976931348623157e308, 0.1, 1 / 3, 1e-7,
+             2.5e-5, 1e16, 1e21, 1e22, 123456789012345680.0, math.pi, 100.0]
+    values = np.concatenate([random[np.isfinite(random)], 10.0 ** np.arange(-320, 309), edges])
+    return values[: len(values) // 7 * 7].reshape(-1, 7)
+
+
+def test_every_number_reads_back_exactly(doubles):
+    lines = format_rows(doubles).decode().splitlines()
+    assert len(lines) == len(doubles)
+    back = np.array([[float(v) for v in line.split(",")] for line in lines])
+    assert np.array_equal(back.view(np.uint64), doubles.view(np.uint64))  # bit for bit, -0.0 included
+
+
+def test_digits_are_the_shortest_ones_repr_gives(doubles):
+    written = format_rows(doubles).decode().replace("\n", ",").rstrip(",").split(",")
+    assert [significand_digits(w) for w in written] == [significand_digits(repr(v)) for v in doubles.ravel().tolist()]
+
+
+def test_rows_with_nan_or_infinity_are_written_with_repr():
+    rows = np.array([[1.0, 2.5], [math.nan, -math.inf], [math.inf, 0.1]])
+    assert format_rows(rows) == b"1.0,2.5\nnan,-inf\ninf,0.1\n"
+
+
+def test_one_column_and_one_row():
+    assert format_rows(np.array([[0.5], [-2.0]])) == b"0.5\n-2.0\n"
+    assert format_rows(np.array([[0.1, 3.0]])) == b"0.1,3.0\n"
