@@ -1,0 +1,120 @@
+"""Compiled model code (fmus/compile.py) against the pure-Python route: the same numbers, bit for bit.
+
+Each route runs in its own process: a process imports a model package once, so
+an FMU without its extension modules run after one with them (same package
+name) would reuse the compiled modules already imported.
+"""
+import json
+import os
+import subprocess
+import sys
+import zipfile
+
+import numpy as np
+import pytest
+
+from qauv.fmus.compile import PURE_PYTHON_VARIABLE, SUFFIX, compile_installed
+from qauv.fmus.slaves.compiled import COMPILED_MODULES
+
+STEPS = 60000  # the 600-s mission at 0.01 s
+
+MISSION = """
+import json, re, sys
+import numpy as np
+from qauv.cosim.engine.master import run_system
+from qauv.cosim.engine.results import read_result
+from qauv.cosim.studies.scenario import paper_system
+from qauv.fmus.slaves.compiled import compilation_note
+fmu_dir, out = sys.argv[1:]
+notes = {}
+
+def note(instance, kind, function):  # called once the FMUs are loaded, while their files are there
+    for package in [name for name in sys.modules if re.fullmatch("qauv_[0-9a-f]{16}", name)]:  # the FMUs' own
+        notes.setdefault(package, compilation_note(package))
+    return function
+
+run_system(paper_system(fmu_dir=fmu_dir), out + ".csv", wrap=note)
+np.save(out + ".npy", read_result(out + ".csv").data)
+print(json.dumps(notes))
+"""
+
+IN_PROCESS = """
+import json, sys
+import numpy as np
+from qauv.cosim.studies.in_process import closed_loop
+from qauv.cosim.studies.scenario import INITIAL_STATE
+from qauv.fmus.slaves.compiled import compilation_note
+from qauv.plant.analysis import derivative
+from qauv.plant.linear import linearize
+states, commands = closed_loop(INITIAL_STATE, int(sys.argv[2]), 0.01)
+rng = np.random.default_rng(3)
+f = [derivative(rng.normal(size=12), rng.normal(scale=30, size=4)) for _ in range(100)]
+A = linearize(1.2, 5.0, 0.05)[0].A
+np.savez(sys.argv[1], loop=np.hstack([states, commands]), f=np.array(f), A=A)
+print(json.dumps(compilation_note("qauv")))
+"""
+
+
+def run_python(code, *args, pure=False):
+    env = {k: v for k, v in os.environ.items() if k != PURE_PYTHON_VARIABLE}
+    if pure:
+        env[PURE_PYTHON_VARIABLE] = "1"
+    done = subprocess.run([sys.executable, "-c", code, *map(str, args)], capture_output=True, text=True, env=env)
+    assert done.returncode == 0, done.stderr
+    return json.loads(done.stdout.splitlines()[-1])
+
+
+def without_extensions(fmu, dest, rename=None):
+    """A copy of `fmu` at dest whose extension modules are dropped, or renamed by rename(name)."""
+    dest.parent.mkdir(parents=True, exist_ok=True)
+    with zipfile.ZipFile(fmu) as src, zipfile.ZipFile(dest, "w", zipfile.ZIP_DEFLATED) as dst:
+        for item in src.infolist():
+            if item.filename.endswith(SUFFIX):
+                if rename is None:
+                    continue
+                dst.writestr(rename(item.filename), src.read(item))
+            else:
+                dst.writestr(item, src.read(item))
+    return dest
+
+
+def test_the_fmus_carry_every_compiled_module(plant_fmu, controller_fmu):
+    for fmu, packages in ((plant_fmu, ("plant",)), (controller_fmu, ("plant", "controller"))):
+        with zipfile.ZipFile(fmu) as z:
+            compiled = {"/".join(n.split("/")[2:]).removesuffix(SUFFIX).replace("/", ".")
+                        for n in z.namelist() if n.endswith(SUFFIX)}
+        assert compiled == {m for m in COMPILED_MODULES if m.partition(".")[0] in packages}
+
+
+@pytest.fixture(scope="module")
+def compiled_mission(plant_fmu, controller_fmu, tmp_path_factory):
+    out = tmp_path_factory.mktemp("compiled") / "result"
+    notes = run_python(MISSION, plant_fmu.parent, out)
+    return np.load(f"{out}.npy"), notes
+
+
+@pytest.mark.parametrize("variant", ["removed", "other CPython"])
+def test_fmus_without_their_extensions_run_from_source_with_the_same_result(
+        variant, compiled_mission, plant_fmu, controller_fmu, tmp_path):
+    rename = None if variant == "removed" else (lambda name: name.replace(SUFFIX, ".cpython-399-x86_64-linux-gnu.so"))
+    for fmu in (plant_fmu, controller_fmu):
+        without_extensions(fmu, tmp_path / "fmus" / fmu.name, rename)
+    notes = run_python(MISSION, tmp_path / "fmus", tmp_path / "result")
+    data = np.load(tmp_path / "result.npy")
+    compiled, compiled_notes = compiled_mission
+    assert compiled.shape == (STEPS + 1, data.shape[1])
+    assert set(compiled_notes.values()) == {None}  # both FMU packages ran compiled
+    assert np.array_equal(data, compiled)  # bit for bit
+    assert len(notes) == 2
+    for note in notes.values():
+        assert "runs from its Python source" in note and "plant/dynamics.py" in note
+        assert ("cpython-399" in note) == (variant == "other CPython")
+
+
+def test_in_process_loop_and_linearisation_run_compiled_with_the_pure_results(tmp_path):
+    compile_installed()
+    assert run_python(IN_PROCESS, tmp_path / "compiled.npz", STEPS) is None
+    assert "controller/tracker.py" in run_python(IN_PROCESS, tmp_path / "pure.npz", STEPS, pure=True)
+    compiled, pure = np.load(tmp_path / "compiled.npz"), np.load(tmp_path / "pure.npz")
+    for key in ("loop", "f", "A"):
+        assert np.array_equal(compiled[key], pure[key]), key
