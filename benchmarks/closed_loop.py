@@ -1,8 +1,8 @@
-"""Benchmark: the default 600-s mission at 0.01 s (60,000 exchanges) under the master, and its floor.
+"""Benchmark: the default 600-s mission at 0.01 s (60,000 exchanges) under the master, layer by layer.
 
     python benchmarks/closed_loop.py [--repeat N] [--stop-time S]
 
-Prints, best of N:
+Prints, best of N, on the machine it names:
 1. wall time and real-time factor (simulated s per wall s) of the paper's
    closed loop with the FMUs in fmus/ (built first when missing or stale),
    result.csv included;
@@ -10,20 +10,69 @@ Prints, best of N:
    and fmi2GetReal/fmi2SetReal call; the master's own share is the plain run's
    wall time minus the time inside the FMUs' functions; the CPU time of the
    process that formats result.csv (it runs beside the master, on another core);
-3. the same loop in-process without FMI (PlantSimulator + Tracker), the floor.
+3. the model code alone: the same loop in-process without FMI (PlantSimulator +
+   Tracker), compiled (fmus/compile.py) and from the Python source, with the
+   cost of one plant step (RK4) and one controller sample + advance, each route
+   in its own process;
+4. each FMU through fmpy's convenience call `fmpy.simulate_fmu` over the same
+   600 s (the plant driven by the commands the in-process loop computed, the
+   controller fed its states): fmpy's own layer;
+5. the whole `qauv run` (600 s, result.csv, figures) as a command, minus
+   `qauv run --stop-time 0.01` (start-up: imports, build check, figures).
 """
 import argparse
+import json
+import os
 import resource
+import subprocess
 import sys
 import tempfile
 import time
 from collections import Counter
 from pathlib import Path
 
-from qauv.cosim.studies.in_process import closed_loop
 from qauv.cosim.engine.master import run_system
 from qauv.cosim.studies.prebuild import build_stale
 from qauv.cosim.studies.scenario import INITIAL_STATE, paper_system
+from qauv.fmus.compile import PURE_PYTHON_VARIABLE, compile_installed
+
+#: Run in a process of its own: the in-process loop and the per-step costs of the model code, as JSON.
+MODEL_CODE = """
+import json, sys, time, timeit
+from qauv.controller import Tracker
+from qauv.cosim.studies.in_process import closed_loop
+from qauv.cosim.studies.scenario import INITIAL_STATE
+from qauv.fmus.slaves.compiled import compilation_note
+from qauv.plant import STATE_NAMES, PlantSimulator, Vehicle
+
+steps, repeat = int(sys.argv[1]), int(sys.argv[2])
+loop = []
+for _ in range(repeat):
+    start = time.perf_counter()
+    closed_loop(INITIAL_STATE, steps, 0.01)
+    loop.append(time.perf_counter() - start)
+vehicle = Vehicle()
+plant = PlantSimulator(vehicle, [INITIAL_STATE.get(f"{n}_init", 0.0) for n in STATE_NAMES])
+tracker = Tracker(vehicle=vehicle)
+t = 0.0
+for _ in range(3000):  # 30 s into the mission: the vehicle is on the spiral
+    sample = tracker.sample(t, plant.state)
+    tracker.advance(sample, 0.01)
+    plant.step(sample.outputs[:4], 0.01, t)
+    t += 0.01
+state, command = plant.state, sample.outputs[:4]
+
+def plant_step():
+    plant.state = state
+    plant.step(command, 0.01, t)
+
+def controller_step():
+    tracker.advance(tracker.sample(t, state), 0.01)
+
+per_call = {name: min(timeit.repeat(f, number=20000, repeat=5)) / 20000
+            for name, f in (("plant", plant_step), ("controller", controller_step))}
+print(json.dumps({"loop": min(loop), "compiled": compilation_note("qauv") is None, **per_call}))
+"""
 
 
 def timed(totals):
@@ -51,6 +100,16 @@ def best(repeat, function):
     return min((function() for _ in range(repeat)), key=lambda r: r[0])
 
 
+def machine():
+    """The CPU model (lscpu's 'Model name'), the number of CPUs and the Python version."""
+    model = "unknown CPU"
+    for line in Path("/proc/cpuinfo").read_text().splitlines():
+        if line.startswith("model name"):
+            model = line.partition(":")[2].strip()
+            break
+    return f"{model}, {os.cpu_count()} CPUs, CPython {sys.version.split()[0]}"
+
+
 def main(argv=None):
     parser = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
     parser.add_argument("--repeat", type=int, default=1, help="runs of each kind; the fastest counts (default 1)")
@@ -58,14 +117,19 @@ def main(argv=None):
     args = parser.parse_args(argv)
     system = paper_system(stop_time=args.stop_time)
     build_stale(system)
+    compile_installed()
     steps = round(system.stop_time / system.step)
+    print(f"machine: {machine()}")
     with tempfile.TemporaryDirectory(prefix="qauv_benchmark_") as tmp:
-        report(system, steps, args.repeat, Path(tmp) / "result.csv")
+        report_master(system, steps, args.repeat, Path(tmp) / "result.csv")
+        report_model_code(steps, args.repeat)
+        report_fmpy(system, steps, args.repeat)
+        report_command(system, args.repeat, Path(tmp))
     return 0
 
 
-def report(system, steps, repeat, result):
-    """Run and print the three measurements (see the module docstring)."""
+def report_master(system, steps, repeat, result):
+    """1. and 2. of the module docstring."""
 
     def plain():
         cpu = child_cpu()
@@ -77,14 +141,8 @@ def report(system, steps, repeat, result):
         run = run_system(system, result, wrap=timed(totals))
         return run.wall_time, totals
 
-    def floor():
-        start = time.perf_counter()
-        closed_loop(INITIAL_STATE, steps, system.step)
-        return time.perf_counter() - start, None
-
     wall, writer_cpu = best(repeat, plain)
     _, totals = best(repeat, instrumented)
-    in_process, _ = best(repeat, floor)
     do_step = {i: t for (i, kind), t in totals.items() if kind == "step"}
     exchange = sum(t for (_, kind), t in totals.items() if kind != "step")
     master = wall - sum(do_step.values()) - exchange
@@ -98,8 +156,71 @@ def report(system, steps, repeat, result):
     print(f"  outside fmi2DoStep    {wall - sum(do_step.values()):6.2f} s  "
           f"{(wall - sum(do_step.values())) / wall:4.0%}")
     print(f"  result.csv formatting {writer_cpu:6.2f} s CPU in the writer process, beside the master")
-    print(f"in-process floor (PlantSimulator + Tracker, no FMI): {in_process:.2f} s, "
-          f"real-time factor {system.stop_time / in_process:.0f}")
+
+
+def report_model_code(steps, repeat):
+    """3. of the module docstring: each route in a process of its own."""
+    print("model code in-process (PlantSimulator + Tracker, no FMI):")
+    for label, pure in (("compiled", False), ("Python source", True)):
+        env = {k: v for k, v in os.environ.items() if k != PURE_PYTHON_VARIABLE}
+        if pure:
+            env[PURE_PYTHON_VARIABLE] = "1"
+        out = subprocess.run([sys.executable, "-c", MODEL_CODE, str(steps), str(repeat)], env=env,
+                             capture_output=True, text=True, check=True).stdout
+        r = json.loads(out.splitlines()[-1])
+        route = label if r["compiled"] == (not pure) else f"{label} (NOT AS ASKED: compiled = {r['compiled']})"
+        print(f"  {route:<14} loop {r['loop']:5.2f} s (real-time factor {steps * 0.01 / r['loop']:.0f}); "
+              f"plant step {r['plant'] * 1e6:5.2f} us, controller sample + advance {r['controller'] * 1e6:5.2f} us")
+
+
+def report_fmpy(system, steps, repeat):
+    """4. of the module docstring."""
+    import fmpy
+    import numpy as np
+
+    from qauv.cosim.studies.in_process import closed_loop
+    from qauv.plant import STATE_NAMES
+
+    states, commands = closed_loop(INITIAL_STATE, steps, system.step)
+    time_column = system.step * np.arange(steps + 1)
+    external_reference = ["x_d", "y_d", "z_d", "x_d_dot", "y_d_dot", "z_d_dot"]  # unused (reference = 1): zero
+    drives = {"QAUVPlant": (commands, [f"F{i}" for i in range(1, 5)], INITIAL_STATE),
+              "QAUVController": (np.hstack([states, np.zeros((steps + 1, 6))]),
+                                 list(STATE_NAMES) + external_reference, {})}
+    print(f"fmpy.simulate_fmu, each FMU alone over {system.stop_time:g} s at {system.step:g} s, inputs from a table:")
+    for component in system.components:
+        name = Path(component.fmu).stem
+        values, names, start = drives[name]
+        signals = np.zeros(steps + 1, dtype=[("time", float)] + [(n, float) for n in names])
+        signals["time"] = time_column
+        for i, n in enumerate(names):
+            signals[n] = values[:, i]
+
+        def simulate():
+            start_time = time.perf_counter()
+            fmpy.simulate_fmu(str(component.fmu), stop_time=system.stop_time, step_size=system.step,
+                              output_interval=system.step, start_values=start, input=signals, validate=False)
+            return time.perf_counter() - start_time, None
+
+        wall, _ = best(repeat, simulate)
+        print(f"  {name:<15} {wall:6.2f} s wall")
+
+
+def report_command(system, repeat, tmp):
+    """5. of the module docstring."""
+
+    def command(*arguments):
+        def run():
+            start = time.perf_counter()
+            subprocess.run([sys.executable, "-m", "qauv.cosim.cli", "run", *arguments, "--out", str(tmp / "run")],
+                           check=True, capture_output=True)
+            return time.perf_counter() - start, None
+        return best(repeat, run)[0]
+
+    short = command("--stop-time", "0.01")
+    whole = command("--stop-time", f"{system.stop_time:g}")
+    print(f"qauv run (result.csv and figures): {whole:.2f} s for {system.stop_time:g} s; "
+          f"--stop-time 0.01: {short:.2f} s (start-up); the difference {whole - short:.2f} s")
 
 
 if __name__ == "__main__":
