@@ -9,6 +9,8 @@ archive (.ssp) or an OSP configuration (OspSystemStructure.xml), as `qauv export
 writes them. Exit code 2: the system cannot run (nothing ran); 1: an FMU failed
 (result.csv holds every row up to the failure).
 """
+import importlib
+import threading
 from pathlib import Path
 
 HELP = "run a system (default: the paper's closed loop); write DIR/result.csv and figures"
@@ -39,6 +41,8 @@ def run(args):
     from qauv.cosim.studies.scenario import load_plan
     from qauv.cosim.studies.settings import apply_settings
 
+    # matplotlib's import (a quarter of a second) overlaps the run, which waits on its writer process
+    threading.Thread(target=importlib.import_module, args=("qauv.cosim.studies.plots",), daemon=True).start()
     settings = ([f"controller.controller_type={args.type}"] if args.type else []) + args.set
 
     def prepare(system):

@@ -5,6 +5,9 @@ run, and the path to write; the columns are those of the paper's system
 (instances `plant` and `controller`, and `ocean` when there is a current). NED: z
 is depth, drawn downwards.
 """
+import os
+import sys
+
 import numpy as np
 from matplotlib.figure import Figure
 
@@ -120,7 +123,13 @@ def _lines(ax, runs, values, ylabel):
 
 def _grid(n, ncols):
     nrows = -(-n // ncols)
-    fig = Figure(figsize=(6 * ncols, 2.6 * nrows))
+    width, height = 6 * ncols, 2.6 * nrows
+    fig = Figure(figsize=(width, height))
+    # fixed margins in inches (tick labels, axis labels, titles): a layout engine would cost a draw per figure
+    gap_x, gap_y = 1.05, 0.75  # between panels
+    fig.subplots_adjust(left=0.85 / width, right=1 - 0.15 / width, bottom=0.5 / height, top=1 - 0.3 / height,
+                        wspace=gap_x * ncols / (width - 1.0 - gap_x * (ncols - 1)),
+                        hspace=gap_y * nrows / (height - 0.8 - gap_y * (nrows - 1)))
     axes = fig.subplots(nrows, ncols, squeeze=False)
     axes = axes.ravel()
     for ax in axes[n:]:
@@ -133,18 +142,32 @@ def _column(name):
 
 
 def _save(fig, path):
-    fig.tight_layout()
     fig.savefig(path, dpi=_DPI)
     return path
 
 
 def run_figures(result, out_dir, limits):
     """The figures of `qauv run` in out_dir: path, errors, attitude, velocities, thrusts, and the current
-    when the result has an instance `ocean`; their paths."""
+    when the result has an instance `ocean`; their paths.
+
+    matplotlib draws on one core: a fork of this process draws the figures after the first three
+    meanwhile, where the platform forks (else, or if the fork fails, this process draws them).
+    """
     runs = [("run", result)]
-    paths = [path_figure(runs, out_dir / "path.png"), errors_figure(runs, out_dir / "errors.png"),
-             attitude_figure(runs, out_dir / "attitude.png"), velocities_figure(runs, out_dir / "velocities.png"),
-             thrusts_figure(runs, out_dir / "thrusts.png", limits, norm_panel=False)]
+    figures = [(path_figure, "path.png", ()), (errors_figure, "errors.png", ()), (attitude_figure, "attitude.png", ()),
+               (velocities_figure, "velocities.png", ()), (thrusts_figure, "thrusts.png", (limits, False))]
     if _CURRENT[0] in result:
-        paths.append(current_figure(runs, out_dir / "current.png"))
-    return paths
+        figures.append((current_figure, "current.png", ()))
+    draws = [lambda f=f, name=name, args=args: f(runs, out_dir / name, *args) for f, name, args in figures]
+    here, forked = draws[:3], draws[3:]
+    child = os.fork() if hasattr(os, "fork") else -1
+    if child == 0:  # the fork: draw, then leave without running the parent's clean-up or flushing its buffers
+        try:
+            for draw in forked:
+                draw()
+        finally:
+            os._exit(0 if sys.exc_info()[0] is None else 1)
+    paths = [draw() for draw in here]
+    if child < 0 or os.waitstatus_to_exitcode(os.waitpid(child, 0)[1]) != 0:
+        return paths + [draw() for draw in forked]
+    return paths + [out_dir / name for _, name, _ in figures[3:]]
