@@ -196,9 +196,9 @@ def report_fmpy(system, steps, repeat):
         for i, n in enumerate(names):
             signals[n] = values[:, i]
 
-        def simulate():
+        def simulate(fmu=str(component.fmu), start=start, signals=signals):
             start_time = time.perf_counter()
-            fmpy.simulate_fmu(str(component.fmu), stop_time=system.stop_time, step_size=system.step,
+            fmpy.simulate_fmu(fmu, stop_time=system.stop_time, step_size=system.step,
                               output_interval=system.step, start_values=start, input=signals, validate=False)
             return time.perf_counter() - start_time, None
 

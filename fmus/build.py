@@ -57,14 +57,29 @@ def sources(name):
     """
     spec = SLAVES[name]
     files = [HERE / "slaves" / f"{spec.module}.py", *sorted((HERE / "native").glob("*.[ch]")), Path(__file__).resolve(),
-             HERE / "model_description.py", HERE / "units.py", HERE / "compile.py"] + [HERE / "slaves" / s for s in SLAVE_FILES]
+             HERE / "model_description.py", HERE / "units.py", HERE / "compile.py"]
+    files += [HERE / "slaves" / s for s in SLAVE_FILES]
     for package in spec.packages:
         files += model_files(package)
     return files
 
 
 def model_files(package, root=QAUV):
-    """The Python sources and the augmenting .pxd files (C types, see fmus/compile.py) of model package root/package."""
+    """The files of a model package that an FMU carries and compiles.
+
+    Parameters
+    ----------
+    package : str
+        The model package's folder name ("plant", "controller").
+    root : str or pathlib.Path
+        The folder holding it (default: this qauv package).
+
+    Returns
+    -------
+    list of pathlib.Path
+        Its Python sources, then the augmenting .pxd files that give the compiled build its C
+        types (see fmus/compile.py).
+    """
     return sorted((Path(root) / package).glob("*.py")) + sorted((Path(root) / package).glob("*.pxd"))
 
 

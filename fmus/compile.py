@@ -126,7 +126,8 @@ def _cythonize(sources):
     try:
         import Cython
     except ImportError:
-        raise CompileError("Cython is not installed: the model code needs it to compile (pip install 'cython>=3')")
+        raise CompileError("Cython is not installed: the model code needs it to compile (pip install 'cython>=3')") \
+            from None
     if int(Cython.__version__.split(".")[0]) < 3:
         raise CompileError(f"Cython {Cython.__version__} is installed: the model code needs Cython >= 3")
     command = [sys.executable, "-m", "cython", "-3", "--fast-fail", *map(str, sources)]
@@ -200,7 +201,7 @@ class _CompiledModelFinder:
 
 
 def use_compiled_model():
-    """Import qauv.plant.* and qauv.controller.* compiled from now on, if `compile_installed` has compiled these sources.
+    """Import qauv.plant.* and qauv.controller.* compiled from now on, where `compile_installed` compiled these sources.
 
     Returns
     -------
