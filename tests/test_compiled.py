@@ -93,6 +93,7 @@ def compiled_mission(plant_fmu, controller_fmu, tmp_path_factory):
     return np.load(f"{out}.npy"), notes
 
 
+@pytest.mark.slow
 @pytest.mark.parametrize("variant", ["removed", "other CPython"])
 def test_fmus_without_their_extensions_run_from_source_with_the_same_result(
         variant, compiled_mission, plant_fmu, controller_fmu, tmp_path):
@@ -111,6 +112,7 @@ def test_fmus_without_their_extensions_run_from_source_with_the_same_result(
         assert ("cpython-399" in note) == (variant == "other CPython")
 
 
+@pytest.mark.slow
 def test_in_process_loop_and_linearisation_run_compiled_with_the_pure_results(tmp_path):
     compile_installed()
     assert run_python(IN_PROCESS, tmp_path / "compiled.npz", STEPS) is None
