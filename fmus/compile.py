@@ -70,6 +70,8 @@ def compile_package(package_dir, reuse=False):
     package_dir = Path(package_dir)
     sources = [package_dir / f"{name.replace('.', '/')}.py" for name in COMPILED_MODULES]
     sources = [s for s in sources if s.exists()]
+    if not sources:  # an FMU without plant/ and controller/ (the ocean current)
+        return []
     outputs = [s.with_name(s.stem + SUFFIX) for s in sources]
     kept = cache_dir() / "packages" / f"{package_dir.name}-{_compiler_digest()}"
     if reuse and all((kept / out.relative_to(package_dir)).exists() for out in outputs):
