@@ -182,17 +182,17 @@ def report_fmpy(system, steps, repeat):
     from qauv.plant import STATE_NAMES
 
     states, commands = closed_loop(INITIAL_STATE, steps, system.step)
-    time_column = system.step * np.arange(steps + 1)
-    external_reference = ["x_d", "y_d", "z_d", "x_d_dot", "y_d_dot", "z_d_dot"]  # unused (reference = 1): zero
     drives = {"QAUVPlant": (commands, [f"F{i}" for i in range(1, 5)], INITIAL_STATE),
-              "QAUVController": (np.hstack([states, np.zeros((steps + 1, 6))]),
-                                 list(STATE_NAMES) + external_reference, {})}
-    print(f"fmpy.simulate_fmu, each FMU alone over {system.stop_time:g} s at {system.step:g} s, inputs from a table:")
+              "QAUVController": (states, list(STATE_NAMES), {})}
+    print(f"fmpy.simulate_fmu, each FMU alone over {system.stop_time:g} s at {system.step:g} s, inputs from a table "
+          "(inputs not listed, e.g. the current, zero):")
     for component in system.components:
         name = Path(component.fmu).stem
         values, names, start = drives[name]
-        signals = np.zeros(steps + 1, dtype=[("time", float)] + [(n, float) for n in names])
-        signals["time"] = time_column
+        inputs = [v.name for v in fmpy.read_model_description(str(component.fmu)).modelVariables
+                  if v.causality == "input"]
+        signals = np.zeros(steps + 1, dtype=[("time", float)] + [(n, float) for n in inputs])
+        signals["time"] = system.step * np.arange(steps + 1)
         for i, n in enumerate(names):
             signals[n] = values[:, i]
 
