@@ -25,6 +25,8 @@ from functools import partial
 from pythonfmu import Boolean, DefaultExperiment, Fmi2Causality, Fmi2Slave, Fmi2Variability, Integer, Real
 from pythonfmu.enums import Fmi2Status
 
+from .compiled import compilation_note
+
 #: One interface variable: Python type (float, int, bool), causality
 #: ('parameter', 'input', 'output'), unit ('' for none), description, start.
 Var = namedtuple("Var", "name type causality unit description start")
@@ -35,6 +37,9 @@ _KIND_NAMES = {kind.__name__: kind for kind in _KINDS.values()}
 _FILLER = {Real: math.nan, Integer: 0, Boolean: False}
 _VARIABILITY = {"parameter": Fmi2Variability.fixed, "input": Fmi2Variability.continuous,
                 "output": Fmi2Variability.continuous}
+
+#: Whether this process has been told how the model code runs (compiled or from source), see `_note_compilation`.
+_COMPILATION_NOTED = []
 
 #: The paper's scenario: 600 s at a 0.01 s communication step.
 PAPER_EXPERIMENT = DefaultExperiment(start_time=0.0, stop_time=600.0, step_size=0.01)
@@ -97,6 +102,15 @@ class QAUVSlave(Fmi2Slave):
                 self._slots[vr] = slot[var.name]
         self.started = False
         self.publish()
+        self._note_compilation()
+
+    def _note_compilation(self):
+        """Log once per process, as a warning, when the model code runs from source instead of compiled."""
+        if not _COMPILATION_NOTED:
+            _COMPILATION_NOTED.append(True)
+            note = compilation_note(__name__.split(".")[0])
+            if note:
+                self.log(f"{self.instance_name}: {note}", Fmi2Status.warning)
 
     def output_values(self):
         """The outputs in declaration order (floats)."""
