@@ -70,9 +70,8 @@ class QAUVController(QAUVSlave):
         self._outputs = sample.outputs
 
     def _sample(self, t):
-        return self.tracker.sample(
-            t, (self.x, self.y, self.z, self.phi, self.theta, self.psi, self.u, self.v, self.w, self.p, self.q, self.r),
-            (self.x_d, self.y_d, self.z_d, self.x_d_dot, self.y_d_dot, self.z_d_dot))
+        inputs = self.input_values()  # the plant's 12 outputs, then the external reference x_d .. z_d_dot
+        return self.tracker.sample(t, inputs[:12], inputs[12:])
 
     def snapshot(self):
         return {"tracker": self.tracker.snapshot(), "outputs": list(self._outputs)}

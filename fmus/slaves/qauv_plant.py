@@ -51,8 +51,8 @@ class QAUVPlant(QAUVSlave):
                                   [float(values[f"{n}_init"]) for n in APPLIED_NAMES])
 
     def step(self, t, h):
-        current = (self.current_north, self.current_east, self.current_down)
-        self.sim.step((self.F1, self.F2, self.F3, self.F4), h, t, current)
+        inputs = self.input_values()  # F1..F4, then current_north, current_east, current_down
+        self.sim.step(inputs[:4], h, t, inputs[4:])
 
     def snapshot(self):
         return {"state": list(self.sim.state), "F_applied": list(self.sim.F_applied)}

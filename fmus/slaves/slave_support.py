@@ -18,6 +18,7 @@ state; the binding returns fmi2Error for it (doStep also returns False).
 Nothing raises into the binding: an exception is logged as an internal error.
 """
 import math
+import struct
 from array import array
 from collections import namedtuple
 from functools import partial
@@ -81,6 +82,11 @@ class QAUVSlave(Fmi2Slave):
     def __init__(self, **kwargs):
         super().__init__(**kwargs)
         self.reals = array("d", [0.0 if v.causality == "output" else v.start for v in self._REAL_ORDER])
+        # the outputs are written and the inputs read as packed doubles: one call each, no per-value Python
+        self._raw = memoryview(self.reals).cast("B")
+        self._pack_outputs = struct.Struct(f"={self._N_OUTPUTS}d").pack_into
+        inputs = struct.Struct(f"={self._INPUTS.stop - self._INPUTS.start}d")
+        self._unpack_inputs, self._inputs_offset = inputs.unpack_from, self._INPUTS.start * self.reals.itemsize
         slot = {v.name: i for i, v in enumerate(self._REAL_ORDER)}
         for var in self.VARIABLES:
             if var.type is not float:
@@ -119,9 +125,13 @@ class QAUVSlave(Fmi2Slave):
     def publish(self):
         """Write `output_values()` into the output slots of `reals`."""
         try:
-            self.reals[:self._N_OUTPUTS] = array("d", self.output_values())
+            self._pack_outputs(self._raw, 0, *self.output_values())
         except Exception as error:  # noqa: BLE001 (nothing may raise into the binding)
             self.log(f"{self.instance_name}: outputs: {_reason(error)}", Fmi2Status.error)
+
+    def input_values(self):
+        """The Real inputs in declaration order (a tuple): one slice of `reals`."""
+        return self._unpack_inputs(self._raw, self._inputs_offset)
 
     def binding_table(self):
         """(reals, [(value reference, slot, settable)]) of every Real variable, for the FMU's binding."""
@@ -137,7 +147,7 @@ class QAUVSlave(Fmi2Slave):
 
     def check_inputs(self, time):
         """Raise ValueError naming the first input that is NaN or infinite."""
-        if math.isfinite(sum(self.reals[self._INPUTS])):  # NaN and inf propagate into the sum
+        if math.isfinite(sum(self._unpack_inputs(self._raw, self._inputs_offset))):  # NaN and inf propagate
             return
         for i in range(self._INPUTS.start, self._INPUTS.stop):
             if not math.isfinite(self.reals[i]):
@@ -164,7 +174,7 @@ class QAUVSlave(Fmi2Slave):
         try:
             self.check_inputs(current_time)
             self.step(current_time, step_size)
-            self.reals[:self._N_OUTPUTS] = array("d", self.output_values())
+            self._pack_outputs(self._raw, 0, *self.output_values())
         except Exception as error:  # noqa: BLE001 (nothing may raise into the binding)
             self.log(f"{self.instance_name}: {_reason(error)}; step refused, state kept", Fmi2Status.error)
             return False
