@@ -19,22 +19,71 @@ OUTPUT_NAMES = STATE_NAMES + APPLIED_NAMES
 
 @lru_cache(maxsize=32)
 def vehicle_for(params=None):
-    """The Vehicle (validated, derived constants) for a VehicleParameters, cached."""
+    """The Vehicle (validated parameters and derived constants) for a VehicleParameters, cached.
+
+    Parameters
+    ----------
+    params : VehicleParameters or None
+        The vehicle (hashable: the 32 most recent are cached); None: the default `VehicleParameters()`.
+
+    Returns
+    -------
+    Vehicle
+        The parameters with masses m1..m6, dampings d1..d6, BG_z W, allocation B, decoupling T,
+        beta and the thrust limits.
+
+    Raises
+    ------
+    ParameterError
+        If `params` is not a usable vehicle (see `VehicleParameters.validate`).
+    """
     return Vehicle(params or VehicleParameters())
 
 
 def applied_thrust(F, params=None):
-    """Thrusts after per-thruster saturation (N), shape (4,)."""
+    """Thrusts after per-thruster saturation to [F_min, F_max].
+
+    Parameters
+    ----------
+    F : sequence of float
+        The four thrust commands F1..F4 in N.
+    params : VehicleParameters or None
+        The vehicle whose limits apply; None: the default `VehicleParameters()`.
+
+    Returns
+    -------
+    numpy.ndarray
+        The applied thrusts in N, shape (4,).
+    """
     v = vehicle_for(params)
     return np.array(saturate(tuple(float(f) for f in F), v.F_min, v.F_max))
 
 
 def derivative(x, F, params=None, T_thruster=0.0, current=None):
-    """dx/dt for state x and thrust commands F (4,) in N.
+    """dx/dt for state x and thrust commands F: the equations the plant FMU integrates.
 
-    T_thruster = 0 (ideal thrusters): x and dx/dt have 12 entries; T_thruster > 0
-    (s): 16, the states then the lag states F1..F4 applied. current: (3,) in
-    m/s, held; None: still water.
+    The commands are saturated to [F_min, F_max] first; with the thruster lag they are the
+    lag's targets, otherwise the applied thrusts.
+
+    Parameters
+    ----------
+    x : sequence of float
+        The state, SI units: the 12 entries of STATE_NAMES (m, rad, m/s, rad/s), followed with
+        the thruster lag by the applied thrusts APPLIED_NAMES in N (16 entries).
+    F : sequence of float
+        The four thrust commands F1..F4 in N.
+    params : VehicleParameters or None
+        The vehicle; None: the default `VehicleParameters()`.
+    T_thruster : float
+        Thruster time constant in s; 0: ideal thrusters (x has 12 entries), > 0: first-order lag
+        (x has 16).
+    current : sequence of float or None
+        The water's velocity (north, east, down) in m/s, 3 entries, held; None: still water.
+
+    Returns
+    -------
+    numpy.ndarray
+        dx/dt, as many entries as x (m/s, rad/s, m/s^2, rad/s^2, and N/s for the lag states).
     """
     v = vehicle_for(params)
     x = tuple(float(s) for s in x)
@@ -46,10 +95,22 @@ def derivative(x, F, params=None, T_thruster=0.0, current=None):
 
 
 def outputs(x, F, params=None):
-    """Plant outputs (16,) as the FMU gives them: the 12 states and the 4 applied thrusts.
+    """Plant outputs as the FMU gives them (OUTPUT_NAMES): the 12 states and the 4 applied thrusts.
 
-    x with 12 entries: ideal thrusters, the applied thrusts are F saturated; with
-    16 (thruster lag): they are its last four entries.
+    Parameters
+    ----------
+    x : sequence of float
+        The state: 12 entries (ideal thrusters: the applied thrusts are F saturated) or 16
+        (thruster lag: the applied thrusts are its last four entries).
+    F : sequence of float
+        The four thrust commands F1..F4 in N; used only when x has 12 entries.
+    params : VehicleParameters or None
+        The vehicle whose thrust limits apply; None: the default `VehicleParameters()`.
+
+    Returns
+    -------
+    numpy.ndarray
+        The 16 outputs, SI units (states as x, thrusts in N).
     """
     x = np.asarray(x, dtype=float)
     return x if len(x) == len(OUTPUT_NAMES) else np.concatenate([x, applied_thrust(F, params)])

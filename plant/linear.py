@@ -52,14 +52,37 @@ STEADY = ("z", "phi", "theta", "u", "v", "w", "p", "q", "r")
 
 
 class TrimError(ValueError):
-    """No usable equilibrium at the requested operating point; the message names the request."""
+    """No usable equilibrium at the requested operating point.
+
+    Raised by `trim` (and so by `linearize`) when saturated thrust cannot hold the requested surge
+    speed, when the solver drives a thrust to its limit F_min or F_max, or when the solver's point
+    is not an equilibrium within TRIM_TOLERANCE. The message names the request (U in m/s, Z in m,
+    R in rad/s), the cause and the figures behind it.
+    """
 
 
 def vehicle_system(params=None, T_thruster=0.0, current=False):
-    """The plant as a control.nlsys: states and outputs STATE_NAMES, inputs F1..F4 (N).
+    """The plant as a python-control nonlinear system, named "qauv".
 
-    T_thruster > 0 (s) appends the lag states APPLIED_NAMES (N); current = True appends the inputs
-    CURRENT_NAMES (m/s), a current held constant.
+    Its update function is `plant.analysis.derivative`: the equations the FMU integrates, thrust
+    saturation included. States and outputs are STATE_NAMES (m, rad, m/s, rad/s), the outputs
+    being the states; inputs are the thrust commands F1..F4 (N).
+
+    Parameters
+    ----------
+    params : VehicleParameters or None
+        The vehicle; None: the default `VehicleParameters()`.
+    T_thruster : float
+        Thruster time constant in s. > 0 appends the lag states APPLIED_NAMES (applied thrusts, N)
+        to the states and outputs; 0: ideal thrusters.
+    current : bool
+        True appends the inputs CURRENT_NAMES: the water's velocity (north, east, down) in m/s,
+        a current held constant.
+
+    Returns
+    -------
+    control.NonlinearIOSystem
+        Continuous-time system with 12 or 16 states and 4 or 7 inputs.
     """
     states = STATE_NAMES + (APPLIED_NAMES if T_thruster else ())
     inputs = INPUT_NAMES + (CURRENT_NAMES if current else ())
@@ -69,14 +92,47 @@ def vehicle_system(params=None, T_thruster=0.0, current=False):
 
 
 def speed_range(params=None):
-    """Surge speeds (m/s) at full reverse and full forward thrust on all four thrusters: 4 F cos(alpha) / d1."""
+    """Surge speeds at full reverse and full forward thrust on all four thrusters.
+
+    The terminal speed 4 F cos(alpha) / d1 in still water, for F = F_min and F = F_max.
+
+    Parameters
+    ----------
+    params : VehicleParameters or None
+        The vehicle; None: the default `VehicleParameters()`.
+
+    Returns
+    -------
+    slowest, fastest : float
+        The speeds in m/s at F_min (astern, negative for the default vehicle) and at F_max.
+
+    Raises
+    ------
+    ParameterError
+        If `params` is not a usable vehicle (see `VehicleParameters.validate`).
+    """
     v = vehicle_for(params)
     per_unit = 4 * math.cos(v.params.alpha) / v.dampings[0]
     return v.F_min * per_unit, v.F_max * per_unit
 
 
 def requested_state(speed, depth, yaw_rate):
-    """The state a trim request names (other entries 0): u = speed, z = depth, r = yaw_rate."""
+    """The state a trim request names: u = speed, z = depth, r = yaw_rate, other entries 0.
+
+    Parameters
+    ----------
+    speed : float
+        Surge speed u in m/s.
+    depth : float
+        Depth z in m (positive down).
+    yaw_rate : float
+        Body yaw rate r in rad/s.
+
+    Returns
+    -------
+    numpy.ndarray
+        The 12 states in STATE_NAMES order.
+    """
     x = np.zeros(len(STATE_NAMES))
     x[[STATE_NAMES.index(n) for n in ("u", "z", "r")]] = speed, depth, yaw_rate
     return x
@@ -85,11 +141,38 @@ def requested_state(speed, depth, yaw_rate):
 def trim(speed=1.0, depth=10.0, yaw_rate=0.0, params=None):
     """Steady straight cruise (yaw_rate = 0) or steady level turn at body yaw rate r = yaw_rate.
 
-    speed U in m/s (surge u), depth Z in m, yaw_rate R in rad/s. Free: theta, v, w, p, q and
-    the thrusts; pitch is free because the yaw moment of a turn comes with a pitch moment (beta)
-    that restoring and Munk moments must balance, heave w keeps the depth, sway v is the
-    unactuated sideslip. Returns the control.OperatingPoint (states, inputs = thrusts F1..F4 in
-    N, result); raises TrimError if thrust saturates or the point is not an equilibrium.
+    Solved in still water with `control.find_operating_point` (scipy.optimize.root, method hybr,
+    ROOT_OPTIONS), starting from equal thrusts d1 U / (4 cos alpha). The states HELD are fixed
+    at the request (x = y = psi = 0, phi = 0, u = U, r = R, z = Z) and the derivatives STEADY are
+    zero. Free: theta, v, w, p, q and the thrusts; pitch is free because the yaw moment of a turn
+    comes with a pitch moment (beta) that restoring and Munk moments must balance, heave w keeps
+    the depth, sway v is the unactuated sideslip.
+
+    Parameters
+    ----------
+    speed : float
+        Surge speed U (body u) in m/s, strictly inside `speed_range(params)`.
+    depth : float
+        Depth Z in m (positive down).
+    yaw_rate : float
+        Body yaw rate R in rad/s; 0: straight cruise.
+    params : VehicleParameters or None
+        The vehicle; None: the default `VehicleParameters()`.
+
+    Returns
+    -------
+    control.OperatingPoint
+        `states` (12, STATE_NAMES order, SI units), `inputs` (the thrusts F1..F4 in N) and
+        `result` (the scipy.optimize.OptimizeResult of the root finder).
+
+    Raises
+    ------
+    TrimError
+        If saturated thrust cannot hold the speed, the thrusts reach F_min or F_max, or the
+        solver's point is not an equilibrium (`trim_residual` above TRIM_TOLERANCE, or the solver
+        reports no success).
+    ParameterError
+        If `params` is not a usable vehicle.
     """
     request = f"trim at U = {speed!r} m/s, Z = {depth!r} m, R = {yaw_rate!r} rad/s"
     slowest, fastest = speed_range(params)
@@ -108,7 +191,23 @@ def trim(speed=1.0, depth=10.0, yaw_rate=0.0, params=None):
 
 
 def trim_residual(point, x0, params=None):
-    """Largest |residual| (SI) of the trim equations: STEADY derivatives and HELD states vs x0."""
+    """Largest |residual| of the trim equations: the STEADY derivatives and the HELD states vs x0.
+
+    Parameters
+    ----------
+    point : control.OperatingPoint
+        A candidate trim: 12 states, thrusts F1..F4 in N.
+    x0 : numpy.ndarray
+        The requested state (12 values, see `requested_state`); only its HELD entries are used.
+    params : VehicleParameters or None
+        The vehicle; None: the default `VehicleParameters()`.
+
+    Returns
+    -------
+    float
+        The largest |residual| in SI units: m/s, rad/s, m/s^2, rad/s^2 for the derivatives,
+        m, rad, m/s, rad/s for the held states.
+    """
     held = [STATE_NAMES.index(n) for n in HELD]
     steady = [STATE_NAMES.index(n) for n in STEADY]
     f = derivative(point.states, point.inputs, params)
@@ -129,13 +228,40 @@ def _check_trim(point, x0, params, request):
 
 
 def linearize(speed=1.0, depth=10.0, yaw_rate=0.0, params=None, T_thruster=0.0, current=False):
-    """Trim (see `trim`) and linearise: (StateSpace with A 12x12, B 12x4, C = I, D = 0, OperatingPoint).
+    """Trim (see `trim`) and linearise `vehicle_system` there.
 
+    The Jacobians come from `control.linearize`'s forward differences with step LINEARIZE_EPS.
     Signal names are those of `vehicle_system`. In a turn the rows of x, y and psi hold at the
-    instant psi = 0 only; the other rows are the same all along the turn. T_thruster > 0 (s): 16
-    states, the lag states at the trim thrusts. current = True: three more inputs, the current
-    (m/s) about still water; a constant current v_c is then the input step v_c on them. The
-    OperatingPoint is the trim's (12 states, 4 thrusts); see `operating_state`.
+    instant psi = 0 only; the other rows are the same all along the turn.
+
+    Parameters
+    ----------
+    speed : float
+        Surge speed U in m/s.
+    depth : float
+        Depth Z in m (positive down).
+    yaw_rate : float
+        Body yaw rate R in rad/s; 0: straight cruise.
+    params : VehicleParameters or None
+        The vehicle; None: the default `VehicleParameters()`.
+    T_thruster : float
+        Thruster time constant in s; > 0: 16 states, the lag states at the trim thrusts.
+    current : bool
+        True: three more inputs, the current (m/s, north, east, down) about still water; a
+        constant current v_c is then the input step v_c on them.
+
+    Returns
+    -------
+    linear : control.StateSpace
+        Continuous-time, named "qauv_linear": A 12x12 (16x16 with the lag), B 12x4 (7 columns
+        with the current), C = I, D = 0.
+    point : control.OperatingPoint
+        The trim's (12 states, 4 thrusts in N); see `operating_state` for the lagged model's state.
+
+    Raises
+    ------
+    TrimError
+        If there is no usable trim at the request (see `trim`).
     """
     point = trim(speed, depth, yaw_rate, params)
     inputs = np.concatenate([point.inputs, np.zeros(len(CURRENT_NAMES) if current else 0)])
@@ -181,10 +307,21 @@ def thrust_part(linear):
 
 
 def modes(linear):
-    """[(eigenvalue, natural frequency wn in rad/s, damping ratio zeta)], slowest first.
+    """The modes of a linear model, slowest first, from `control.damp`.
 
-    Eigenvalues below RANK_TOLERANCE |A| in magnitude are the integrators of position and
-    heading: reported as 0 with zeta nan.
+    Eigenvalues below RANK_TOLERANCE |A| (2-norm) in magnitude are the integrators of position
+    and heading: reported as 0 with zeta nan.
+
+    Parameters
+    ----------
+    linear : control.StateSpace
+        A continuous-time linear model (e.g. from `linearize`).
+
+    Returns
+    -------
+    list of (complex, float, float)
+        (eigenvalue in 1/s, natural frequency wn in rad/s, damping ratio zeta) for each
+        eigenvalue, by increasing wn, then imaginary part.
     """
     with np.errstate(invalid="ignore", divide="ignore"):
         wn, zeta, poles = control.damp(linear, doprint=False)
@@ -194,10 +331,24 @@ def modes(linear):
 
 
 def reachable_basis(A, B):
-    """Orthonormal basis (columns) of span{B, AB, A^2 B, ...}, grown one Krylov block at a time.
+    """Orthonormal basis of the reachable subspace span{B, AB, A^2 B, ...}, one Krylov block at a time.
 
     Orthogonalising each block against the basis (the staircase idea) avoids the powers of A,
-    whose spread of magnitudes hides the rank of the plain controllability matrix.
+    whose spread of magnitudes hides the rank of the plain controllability matrix. A is scaled
+    to unit 2-norm; singular values below RANK_TOLERANCE times the 2-norm of B (first block)
+    or of the scaled A (later blocks) count as zero.
+
+    Parameters
+    ----------
+    A : numpy.ndarray
+        State matrix, n x n.
+    B : numpy.ndarray
+        Input matrix, n x m.
+
+    Returns
+    -------
+    numpy.ndarray
+        n x k with orthonormal columns, k the dimension of the reachable subspace.
     """
     A = A / max(np.linalg.norm(A, 2), 1e-300)
     basis = _orthonormal(B, np.linalg.norm(B, 2))
@@ -217,31 +368,76 @@ def _orthonormal(M, scale):
 
 
 def controllability_rank(linear):
-    """Dimension of the controllable subspace of (A, B)."""
+    """Dimension of the controllable subspace of (A, B), from `reachable_basis`.
+
+    Parameters
+    ----------
+    linear : control.StateSpace
+        A linear model; all its inputs count.
+
+    Returns
+    -------
+    int
+        Between 0 and the number of states.
+    """
     return reachable_basis(linear.A, linear.B).shape[1]
 
 
 def observability_rank(linear):
-    """Dimension of the observable subspace: the controllable subspace of the dual (A^T, C^T)."""
+    """Dimension of the observable subspace: the controllable subspace of the dual (A^T, C^T).
+
+    Parameters
+    ----------
+    linear : control.StateSpace
+        A linear model; all its outputs count.
+
+    Returns
+    -------
+    int
+        Between 0 and the number of states.
+    """
     return reachable_basis(linear.A.T, linear.C.T).shape[1]
 
 
 def uncontrollable_directions(linear):
-    """Basis (n x k, reduced echelon columns) of the orthogonal complement of the controllable subspace.
+    """Basis of the orthogonal complement of the controllable subspace.
 
     It is the left null space of the controllability matrix: w^T x(t) does not depend on the
     input for any w in it.
+
+    Parameters
+    ----------
+    linear : control.StateSpace
+        A linear model; all its inputs count.
+
+    Returns
+    -------
+    numpy.ndarray
+        n x k, n the number of states, k = n - `controllability_rank(linear)`; reduced echelon
+        columns (one pivot entry 1 each), entries below DIRECTION_TOLERANCE set to 0.
     """
     basis = reachable_basis(linear.A, linear.B)
     return _echelon(np.linalg.svd(basis, full_matrices=True)[0][:, basis.shape[1]:])
 
 
 def unactuated_directions(linear):
-    """Basis (6 x k over NU_NAMES, echelon columns) of the left null space of d nu_dot / d F.
+    """Basis of the left null space of d nu_dot / d F: the body-velocity directions thrust cannot reach.
 
     w^T nu_dot does not depend on thrust: sway v (no lateral force) and q - m6/(beta m5) r
     (the yaw moment is beta times the pitch moment). d nu_dot / d F: rows u..r of B, or with the
     thruster lag of A in the columns of the lag states.
+
+    Parameters
+    ----------
+    linear : control.StateSpace
+        A linearisation of `vehicle_system`, with or without the thruster lag (recognised by the
+        state labels APPLIED_NAMES) and the current inputs (not counted).
+
+    Returns
+    -------
+    numpy.ndarray
+        6 x k over NU_NAMES (u, v, w, p, q, r); reduced echelon columns, entries below
+        DIRECTION_TOLERANCE set to 0.
     """
     rows = [STATE_NAMES.index(n) for n in NU_NAMES]
     labels = list(linear.state_labels)
@@ -272,7 +468,21 @@ def _echelon(N):
 
 
 def describe_direction(vector, names):
-    """A direction as text, largest component 1, e.g. 'q - 0.849 r' (below DIRECTION_TOLERANCE left out)."""
+    """A direction as text, scaled so that its largest component is 1, e.g. 'q - 0.849 r'.
+
+    Parameters
+    ----------
+    vector : numpy.ndarray
+        The direction's components, not all zero.
+    names : sequence of str
+        The name of each component (e.g. NU_NAMES or STATE_NAMES).
+
+    Returns
+    -------
+    str
+        Signed terms with three significant digits, coefficient 1 not written; components of
+        magnitude up to DIRECTION_TOLERANCE (after scaling) left out.
+    """
     terms = []
     for c, name in zip(vector / vector[np.argmax(np.abs(vector))], names):
         if abs(c) > DIRECTION_TOLERANCE:
@@ -282,7 +492,21 @@ def describe_direction(vector, names):
 
 
 def decoupled(linear, params=None):
-    """The linear model driven by the decoupled inputs Fbar1..Fbar4 (F = T Fbar; no current inputs)."""
+    """The linear model driven by the decoupled inputs Fbar1..Fbar4 instead of the thrusts (F = T Fbar).
+
+    Parameters
+    ----------
+    linear : control.StateSpace
+        A linearisation of `vehicle_system`; its current inputs, if any, are dropped.
+    params : VehicleParameters or None
+        The vehicle whose decoupling matrix T is used; None: the default `VehicleParameters()`.
+
+    Returns
+    -------
+    control.StateSpace
+        Named "qauv_decoupled": the same A and C, B T and D T; inputs DECOUPLED_NAMES (surge force,
+        heave force in N, roll and pitch moment in N m).
+    """
     T = np.array(vehicle_for(params).T)
     thrust = thrust_part(linear)
     return control.ss(thrust.A, thrust.B @ T, thrust.C, thrust.D @ T, name="qauv_decoupled",
@@ -294,7 +518,23 @@ TRANSFER_PAIRS = (("Fbar1", "u"), ("Fbar2", "w"), ("Fbar4", "r"))
 
 
 def transfer_functions(linear, params=None):
-    """{(input, output): minimal TransferFunction} for TRANSFER_PAIRS, from Fbar in N or N m."""
+    """The transfer functions TRANSFER_PAIRS of the decoupled model (see `decoupled`), minimal.
+
+    Each is `control.minreal` (tolerance 1e-6) of the single-input single-output part.
+
+    Parameters
+    ----------
+    linear : control.StateSpace
+        A linearisation of `vehicle_system`.
+    params : VehicleParameters or None
+        The vehicle whose decoupling matrix T is used; None: the default `VehicleParameters()`.
+
+    Returns
+    -------
+    dict of (str, str) to control.TransferFunction
+        {(input, output): transfer function named "<input>_to_<output>"}, from Fbar in N or N m
+        to u, w in m/s or r in rad/s.
+    """
     system = decoupled(linear, params)
     tfs = {}
     for i, o in TRANSFER_PAIRS:

@@ -32,17 +32,62 @@ RELATIVE_STEP = 1e-5
 
 
 class FmuLinearizationError(ConfigurationError):
-    """The FMU cannot be linearised as asked; the message names the variable or value at fault."""
+    """The FMU cannot be linearised as asked; the message names the FMU and the variable or value at fault.
+
+    Raised by `linearize_fmu` when the file is missing or unreadable, a named variable is missing
+    or has another causality than expected, no step is given and the FMU has no DefaultExperiment
+    stepSize, the outputs after initialisation do not show the initial state (a wrong state
+    mapping), or an FMI call fails; and by `continuous_equivalent` when the step has no real
+    matrix logarithm. A ConfigurationError: `qauv` reports it with exit code 2.
+    """
 
 
 def linearize_fmu(path, x0, u0, h=None, states=QAUV_STATES, inputs=INPUT_NAMES, parameters=None,
                   relative_step=RELATIVE_STEP):
-    """(discrete StateSpace with dt = h, continuous-time StateSpace) of FMU `path` at (x0, u0).
+    """Linearise a co-simulation FMU at (x0, u0) by central differences over one step of h seconds.
 
-    x0: the states in the order of `states` (ours by default), in the FMU's units; u0: the
-    inputs `inputs`. h: the communication step in s (default: the FMU's DefaultExperiment step).
-    parameters: {name: value} set before initialisation (e.g. {"n_substeps": 4}). Outputs are
-    the states (C = I, D = 0).
+    Each input and each initial state is moved by +-delta in turn, delta = relative_step
+    max(1, |value|), and the FMU stepped once from t = 0 with the inputs held; inputs are moved
+    from the initialised state restored by get/set FMU state where the FMU offers it, by
+    re-initialisation otherwise, and states by re-initialisation. Outputs of both models are the
+    states (C = I, D = 0); signal names are the keys of `states` (states), `inputs` (inputs) and
+    the output names of `states` (outputs).
+
+    Parameters
+    ----------
+    path : str or pathlib.Path
+        The FMI 2.0 co-simulation FMU (.fmu file).
+    x0 : array_like
+        The operating state, in the order of `states`, in the FMU's units.
+    u0 : array_like
+        The operating inputs, in the order of `inputs`, in the FMU's units.
+    h : float or None
+        The communication step in s; None (or 0): the FMU's DefaultExperiment stepSize.
+    states : dict of str to (str, str)
+        {state name: (output name, initial-value parameter name)}; the default QAUV_STATES is the
+        plant FMU without thruster lag (QAUV_LAGGED_STATES with it).
+    inputs : sequence of str
+        The names of the FMU's inputs to perturb; default F1..F4.
+    parameters : dict of str to float, int or bool, or None
+        {name: value} of parameters set before each initialisation (e.g. {"n_substeps": 4});
+        the FMU variable's type picks the FMI setter.
+    relative_step : float
+        The central-difference step relative to max(1, |value|) (RELATIVE_STEP: both truncation
+        and rounding stay below 1e-8 in Ad for this plant).
+
+    Returns
+    -------
+    discrete : control.StateSpace
+        x(k+1) = Ad x(k) + Bd u(k), named "fmu_discrete", with dt = h.
+    continuous : control.StateSpace
+        The continuous-time equivalent (see `continuous_equivalent`), named "fmu_continuous".
+
+    Raises
+    ------
+    FmuLinearizationError
+        If the FMU is missing or unreadable, a variable is missing or of the wrong causality,
+        there is no step, the outputs after initialisation are not the initial state, an FMI call
+        fails, or the step has no real matrix logarithm.
     """
     from fmpy.fmi1 import FMICallException
 
@@ -75,9 +120,30 @@ def _central_columns(step, centre, relative_step):
 
 
 def continuous_equivalent(Ad, Bd, h):
-    """(A, B) with exp([[A, B], [0, 0]] h) = [[Ad, Bd], [0, I]]: the zero-order-hold inverse.
+    """The continuous-time (A, B) whose zero-order-hold discretisation over h is (Ad, Bd).
 
-    The principal logarithm is the answer when every eigenvalue of A h has |imaginary part| < pi.
+    The solution of exp([[A, B], [0, 0]] h) = [[Ad, Bd], [0, I]] by the principal matrix
+    logarithm, which is the answer when every eigenvalue of A h has |imaginary part| < pi.
+
+    Parameters
+    ----------
+    Ad : numpy.ndarray
+        Discrete state matrix, n x n.
+    Bd : numpy.ndarray
+        Discrete input matrix, n x m (inputs held over the step).
+    h : float
+        The step in s.
+
+    Returns
+    -------
+    A, B : numpy.ndarray
+        n x n (1/s) and n x m (units of x per unit of u, per s).
+
+    Raises
+    ------
+    FmuLinearizationError
+        If the logarithm is not real (imaginary part above 1e-9 of its largest entry): an
+        eigenvalue of Ad on the negative real axis; a smaller h is then needed.
     """
     n, m = Bd.shape
     log = scipy.linalg.logm(np.block([[Ad, Bd], [np.zeros((m, n)), np.eye(m)]])) / h
