@@ -190,7 +190,7 @@ def _repackage(raw, target, name, loader, variables, script):
                 continue
             data = src.read(item)
             if arc == "modelDescription.xml":
-                data = complete(data, variables)
+                data = complete(data, variables, name)
             elif arc == "resources/slavemodule.txt":
                 data = entry.encode()
             dst.writestr(renamed.get(arc, arc), data)

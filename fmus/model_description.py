@@ -2,8 +2,16 @@
 
 pythonfmu writes no units, no ModelStructure/InitialUnknowns and declares
 needsExecutionTool="true". `complete()` adds UnitDefinitions and the unit of
-every Real, writes Outputs and InitialUnknowns, and sets the capability flags
-to what the FMUs built here really offer.
+every Real, writes Outputs and InitialUnknowns with their `dependencies`, and
+sets the capability flags to what the FMUs built here really offer.
+
+Dependencies (FMI 2.0 ModelStructure): at communication points no output of
+either FMU depends on an input (`dependencies=""`): the plant's outputs are its
+state and the thrust it applied over the last step, the controller's the
+command it sampled at the start of the last step and holds; both change only
+in fmi2DoStep. In Initialization Mode the knowns are the inputs and the
+variables with initial="exact" (here: every parameter); INITIAL_DEPENDENCIES
+gives, per FMU, the knowns each output is computed from then.
 """
 import xml.etree.ElementTree as ET
 from xml.dom.minidom import parseString
@@ -23,8 +31,22 @@ _ORDER = ("UnitDefinitions", "TypeDefinitions", "LogCategories", "DefaultExperim
           "VendorAnnotations", "ModelVariables", "ModelStructure")
 
 
-def complete(xml_bytes, variables):
-    """Return the completed model description (bytes) for the slave's Var declarations."""
+def _plant_initial(output, variables):
+    """A state output is its parameter `<state>_init`; the applied thrusts are 0 until the first step."""
+    return (f"{output}_init",) if any(v.name == f"{output}_init" for v in variables) else ()
+
+
+def _controller_initial(output, variables):
+    """Every output is the law evaluated on the inputs at exitInitializationMode, with every parameter."""
+    return tuple(v.name for v in variables if v.causality in ("input", "parameter"))
+
+
+#: Per FMU: (output name, the slave's Var declarations) -> names of the knowns it depends on at initialization.
+INITIAL_DEPENDENCIES = {"QAUVPlant": _plant_initial, "QAUVController": _controller_initial}
+
+
+def complete(xml_bytes, variables, name):
+    """Return the completed model description (bytes) of FMU `name` for the slave's Var declarations."""
     root = ET.fromstring(xml_bytes)
     root.find("CoSimulation").attrib.update(CAPABILITIES)
     declared = {v.name: v for v in variables}
@@ -38,7 +60,7 @@ def complete(xml_bytes, variables):
             if unit not in used_units:
                 used_units.append(unit)
     _replace(root, _unit_definitions(used_units))
-    _replace(root, _model_structure(scalars))
+    _replace(root, _model_structure(scalars, lambda output: INITIAL_DEPENDENCIES[name](output, variables)))
     root[:] = sorted(root, key=lambda e: _ORDER.index(e.tag) if e.tag in _ORDER else -1)
     return parseString(ET.tostring(root, "UTF-8")).toprettyxml(indent="  ", encoding="UTF-8")
 
@@ -57,12 +79,19 @@ def _unit_definitions(names):
     return defs
 
 
-def _model_structure(scalars):
-    """Outputs and InitialUnknowns: every output (1-based index), depending on all inputs and parameters."""
+def _model_structure(scalars, initial_dependencies):
+    """Outputs (no input feeds through within a step) and InitialUnknowns (`initial_dependencies(output)`).
+
+    Every output is an initial unknown (initial="calculated"); indices are 1-based ScalarVariable positions.
+    """
+    index = {sv.get("name"): i for i, sv in enumerate(scalars, start=1)}
+    outputs = [sv.get("name") for sv in scalars if sv.get("causality") == "output"]
     structure = ET.Element("ModelStructure")
-    outputs = [str(i) for i, sv in enumerate(scalars, start=1) if sv.get("causality") == "output"]
-    for tag in ("Outputs", "InitialUnknowns"):
-        node = ET.SubElement(structure, tag)
-        for index in outputs:
-            ET.SubElement(node, "Unknown", index=index)
+    node = ET.SubElement(structure, "Outputs")
+    for output in outputs:
+        ET.SubElement(node, "Unknown", index=str(index[output]), dependencies="")
+    node = ET.SubElement(structure, "InitialUnknowns")
+    for output in outputs:
+        knowns = sorted(index[k] for k in initial_dependencies(output))
+        ET.SubElement(node, "Unknown", index=str(index[output]), dependencies=" ".join(map(str, knowns)))
     return structure

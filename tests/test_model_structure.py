@@ -1,0 +1,76 @@
+"""The FMUs' ModelStructure read back with fmpy, and what it declares checked against the FMUs' behaviour.
+
+FMI 2.0: `dependencies` of an output lists the inputs it depends on at a
+communication point ("" for none); of an initial unknown, the knowns of
+Initialization Mode it is computed from (inputs and variables with
+initial="exact", which are our parameters).
+"""
+import math
+
+import pytest
+from fmpy import read_model_description
+
+from fmi_host import Slave
+from qauv.plant import STATE_NAMES
+
+
+def knowns_of_initialization(model):
+    """Inputs and variables whose `initial` is exact (explicitly, or the default of a parameter)."""
+    return {v for v in model.modelVariables
+            if v.causality == "input" or v.initial == "exact" or (v.causality == "parameter" and v.initial is None)}
+
+
+@pytest.mark.parametrize("fmu", ["plant_fmu", "controller_fmu"])
+def test_outputs_depend_on_no_input_and_initial_unknowns_only_on_knowns(fmu, request):
+    model = read_model_description(str(request.getfixturevalue(fmu)))
+    outputs = [v for v in model.modelVariables if v.causality == "output"]
+    assert [u.variable for u in model.outputs] == outputs
+    assert all(u.dependencies == [] for u in model.outputs), "an output declares a direct input dependency"
+    assert [u.variable for u in model.initialUnknowns] == outputs
+    knowns = knowns_of_initialization(model)
+    for unknown in model.initialUnknowns:
+        assert unknown.dependencies is not None, f"{unknown.variable.name}: no dependencies attribute"
+        strays = [v.name for v in unknown.dependencies if v not in knowns]
+        assert not strays, f"{unknown.variable.name} depends on {strays}, which are not knowns of initialization"
+
+
+def test_plant_initial_unknowns_come_from_their_listed_knowns_only(plant_fmu, plant_dir):
+    """Every known changed: each state output is its listed `<state>_init`; the applied thrusts stay 0."""
+    model = read_model_description(str(plant_fmu))
+    listed = {u.variable.name: [v.name for v in u.dependencies] for u in model.initialUnknowns}
+    assert listed == {**{s: [f"{s}_init"] for s in STATE_NAMES}, **{f"F{i}_applied": [] for i in range(1, 5)}}
+    initial = {f"{s}_init": 0.1 * (k + 1) for k, s in enumerate(STATE_NAMES)}
+    others = {v.name: 1.1 * float(v.start) if v.type == "Real" else 2 for v in model.modelVariables
+              if v.causality == "parameter" and v.name not in initial}
+    slave = Slave(plant_dir, "changed_knowns", {**initial, **others})
+    try:
+        slave.set({f"F{i}": 7.0 * i for i in range(1, 5)})
+        slave.initialize()
+        names = list(listed)
+        values = dict(zip(names, slave.get(names)))
+    finally:
+        slave.free()
+    assert values == {**{s: initial[f"{s}_init"] for s in STATE_NAMES}, **{f"F{i}_applied": 0.0 for i in range(1, 5)}}
+
+
+@pytest.mark.parametrize("fmu, inputs, changed", [
+    ("plant_dir", {f"F{i}": 10.0 for i in range(1, 5)}, {f"F{i}": -30.0 for i in range(1, 5)}),
+    ("controller_dir", {"x": 40.0, "psi": math.pi / 2}, {"x": 41.0, "y": 2.0, "z": 1.0, "psi": 1.0, "u": 0.5}),
+])
+def test_outputs_change_only_in_do_step(fmu, inputs, changed, request):
+    """Inputs set after a step leave every output as it was until the next fmi2DoStep (no feedthrough)."""
+    unzipdir = request.getfixturevalue(fmu)
+    slave = Slave(unzipdir, f"feedthrough_{fmu}")
+    try:
+        outputs = [n for n, v in slave.variables.items() if v.causality == "output"]
+        slave.set(inputs)
+        slave.initialize()
+        slave.step(0.0, 0.01)
+        before = slave.get(outputs)
+        slave.set(changed)
+        assert slave.get(outputs) == before, "an output changed when an input was set"
+        slave.step(0.01, 0.01)
+        after_step = slave.get(outputs)
+    finally:
+        slave.free()
+    assert after_step != before, "the test cannot see the inputs act at all"
