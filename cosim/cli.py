@@ -29,7 +29,9 @@ def parser():
 
 
 def main(argv=None):
+    argv = list(sys.argv[1:] if argv is None else argv)
     args = parser().parse_args(argv)
+    args.argv = argv
     try:
         return args.run(args)
     except (ConfigurationError, SimulationError) as error:

@@ -61,8 +61,8 @@ BAD = [
     (["--step", "-0.01"], "step = -0.01 s: expected a communication step > 0"),
     (["--stop-time", "-1"], "stop time = -1.0 s is not after start time = 0.0 s"),
     (["--stop-time", "1.005"], "is not a whole number of steps of 0.01 s"),
-    (["--set", "plant.x=1"], "parameter plant.x: x is not a settable parameter (causality output"),
-    (["--set", "plant.F1=1"], "parameter plant.F1: F1 is not a settable parameter (causality input"),
+    (["--set", "plant.x=1"], "parameter plant.x: x is not a settable parameter or input (causality output"),
+    (["--set", "plant.F1=1"], "input plant.F1 is connected and set (by a constant and controller.F1)"),
     (["--set", "plant.n_substeps=1.5"], "parameter plant.n_substeps = '1.5': expected a value of type Integer"),
     (["--set", "plant.m=heavy"], "parameter plant.m = 'heavy': expected a value of type Real"),
     (["--set", "controller.use_signum=maybe"], "controller.use_signum = 'maybe': expected a value of type Boolean"),
@@ -140,7 +140,7 @@ def test_fmu_refusing_a_parameter_at_initialization(tmp_path, plant_fmu, capsys)
     err = capsys.readouterr().err.strip()
     assert "plant: fmi2ExitInitializationMode at t = 0 s returned error" in err and "m = -40.0" in err, err
     with open(tmp_path / "out" / "result.csv", newline="") as f:
-        assert len(list(csv.reader(f))) == 2, "a run that never started has the two header rows only"
+        assert len(list(csv.reader(f))) == 1, "a run that never started has the header row only"
 
 
 def test_paper_makes_every_figure_and_the_summary(workdir, capsys):

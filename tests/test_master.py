@@ -1,9 +1,12 @@
 """The master with the plant and controller FMUs: result file, exactness, initialization, coupling, plan."""
-import csv
+import json
 import math
 
 import numpy as np
+import pandas
 import pytest
+
+from fmpy import read_model_description
 
 from qauv.controller import Tracker
 from qauv.cosim.errors import ConfigurationError
@@ -38,14 +41,24 @@ def test_result_file_holds_every_output_with_units_and_the_exact_values(plant_fm
     h, n = 0.01, CHUNK + 234
     initial = {"theta_init": 0.1, "u_init": 0.5}
     system = System([Component("plant", plant_fmu, initial)], stop_time=n * h, step=h)
-    run = run_system(system, tmp_path / "result.csv")
-    assert run.rows == n + 1
-    with open(tmp_path / "result.csv", newline="") as f:
-        names, units = next(csv.reader(f)), next(csv.reader(f))
+    run = run_system(system, tmp_path / "result.csv", provenance={"command": "a test"})
+    assert run.rows == n + 1 and run.ended_by is None
     outputs = list(STATE_NAMES) + [f"F{i}_applied" for i in range(1, 5)]
-    assert names == ["time"] + [f"plant.{v}" for v in outputs]
-    assert units == ["s"] + list(STATE_UNITS) + ["N"] * 4
+    names = ["time"] + [f"plant.{v}" for v in outputs]
+    frame = pandas.read_csv(tmp_path / "result.csv")
+    assert list(frame.columns) == names
+    assert all(frame[c].dtype == np.float64 for c in names), "a column pandas does not read as numbers"
+    plain = np.loadtxt(tmp_path / "result.csv", skiprows=1, delimiter=",")
+    assert np.array_equal(plain, frame.to_numpy())
+    info = json.loads((tmp_path / "run.json").read_text())
+    units = ["s"] + list(STATE_UNITS) + ["N"] * 4
+    assert [(c["name"], c["unit"], c["type"]) for c in info["columns"]] == [(n, u, "Real") for n, u in zip(names, units)]
+    assert info["command"] == "a test" and info["ended"] == "stop time"
+    assert info["instances"]["plant"]["parameters"] == initial
+    assert info["instances"]["plant"]["guid"] == read_model_description(str(plant_fmu)).guid
     result = read_result(tmp_path / "result.csv")
+    assert result.units == units
+    assert np.array_equal(result.data, plain)
     assert np.array_equal(result.time, h * np.arange(n + 1)), "time column is not k * h"
     sim = PlantSimulator(Vehicle(), [initial.get(f"{s}_init", 0.0) for s in STATE_NAMES])
     expected = [sim.state]

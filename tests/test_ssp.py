@@ -107,7 +107,7 @@ def test_qauv_run_of_the_exported_default_system_gives_the_same_result(workdir):
     assert main(["run", "--stop-time", "20", "--out", "default"]) == 0
     assert main(["run", "qauv.ssp", "--stop-time", "20", "--out", "ssp"]) == 0
     default, ssp = ((workdir / d / "result.csv").read_text() for d in ("default", "ssp"))
-    assert len(default.splitlines()) == 2 + 2001
+    assert len(default.splitlines()) == 1 + 2001
     assert ssp == default
 
 

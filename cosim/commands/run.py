@@ -6,9 +6,14 @@ first), with the FMUs in fmus/, built first when missing or stale.
 SYSTEM is a system file (.toml, see cosim.system_file), an SSP archive (.ssp)
 or an OSP configuration (OspSystemStructure.xml), as `qauv export` writes them.
 Exit code 2: the system cannot run (nothing ran); 1: an FMU failed (result.csv
-holds every row up to the failure).
+holds every row up to the failure). An FMU that ends the run the FMI 2.0 way
+(fmi2Discard with fmi2Terminated) ends it normally, with one line saying so.
+Figures: only for a system with our plant and controller (instances `plant`
+and `controller` with their interfaces); the tracking summary needs the
+controller only.
 """
 import importlib
+import shlex
 import sys
 from pathlib import Path
 
@@ -29,7 +34,8 @@ def add_arguments(parser):
     parser.add_argument("--step", type=float, metavar="H", help="communication step in s (default: the system's)")
     parser.add_argument("--coupling", choices=COUPLINGS, help="default: the system's (gauss-seidel)")
     parser.add_argument("--set", action="append", default=[], metavar="INSTANCE.NAME=VALUE",
-                        help="set a parameter, e.g. controller.delta=-0.1 (repeatable)")
+                        help="set a parameter or hold an unconnected input, e.g. controller.delta=-0.1, "
+                             "plant.F1=10 (repeatable)")
     parser.add_argument("--out", type=Path, default=Path("results/run"), help="output folder (default: results/run)")
 
 
@@ -49,11 +55,15 @@ def run(args):
         return 1
     plan = make_plan(system)
     bar = ProgressBar()
+    provenance = {"command": shlex.join(["qauv", *getattr(args, "argv", ["run"])]),
+                  "system": "the paper's closed loop" if args.system is None else str(args.system)}
     try:
-        outcome = Master(plan).run(args.out / "result.csv", bar)
+        outcome = Master(plan).run(args.out / "result.csv", bar, provenance)
     finally:
         bar.close()
-    print(f"wrote {outcome.path}")
+    print(f"wrote {outcome.path} and {args.out / 'run.json'}")
+    if outcome.ended_by:
+        print(f"ended early: {outcome.ended_by}")
     report(plan, outcome, args.out)
     return 0
 
@@ -83,7 +93,7 @@ def configure(system, args):
 
 
 def set_parameter(system, text):
-    """Apply one INSTANCE.NAME=VALUE; the value is checked against the FMU by the plan."""
+    """Apply one INSTANCE.NAME=VALUE (a parameter, or an input to hold); the plan checks it against the FMU."""
     from qauv.cosim.errors import ConfigurationError
 
     target, equals, value = text.partition("=")
@@ -97,14 +107,18 @@ def set_parameter(system, text):
 
 
 def report(plan, outcome, out):
-    """Write the figures and print the summary line; what the result's columns do not allow is skipped."""
+    """Write the figures and print the summary line; what the system or the result's columns do not allow is skipped."""
     from qauv.cosim.studies.plots import run_figures
     from qauv.cosim.engine.results import read_result
-    from qauv.cosim.studies.scenario import thrust_limits
+    from qauv.cosim.studies.scenario import CONTROLLER_INTERFACE, PLANT_INTERFACE, interface_mismatch, thrust_limits
     from qauv.cosim.studies.tracking import tracking
 
     result = read_result(outcome.path)
+    controller = interface_mismatch(plan, "controller", CONTROLLER_INTERFACE, "the QAUV controller")
+    loop = interface_mismatch(plan, "plant", PLANT_INTERFACE, "the QAUV plant") or controller
     try:
+        if loop:
+            raise KeyError(loop)
         for path in run_figures(result, out, thrust_limits(plan)):
             print(f"wrote {path}")
     except KeyError as error:
@@ -112,6 +126,8 @@ def report(plan, outcome, out):
     parts = [f"{outcome.sim_time:g} s simulated in {outcome.wall_time:.2f} s wall, "
              f"real-time factor {outcome.sim_time / outcome.wall_time:.1f}"]
     try:
+        if controller:
+            raise KeyError(controller)
         t = tracking(result)
         (ex, ey, ez), start = t.max_error, t.transient_end
         parts.insert(0, f"max |e_x| {ex:.3f} m, |e_y| {ey:.3f} m, |e_z| {ez:.3f} m; steady-state error "

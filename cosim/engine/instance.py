@@ -1,10 +1,11 @@
 """One FMU instance as the master drives it: fmpy's FMU2Slave, raw FMI calls and its log.
 
-The per-step calls (fmi2GetReal, fmi2SetReal, fmi2DoStep) are the FMU's own
-functions with pointer arguments passed as addresses, so that a call costs no
-ctypes array construction. Every status is checked by the caller; a failure
-becomes a SimulationError naming the instance, the call, the time and what the
-FMU logged.
+The per-step calls (fmi2Get/fmi2Set of Real, Integer and Boolean, fmi2DoStep)
+are the FMU's own functions with pointer arguments passed as addresses, so that
+a call costs no ctypes array construction. Every status is checked by the
+caller; a failure becomes a SimulationError naming the instance, the call, the
+time and what the FMU logged. A step that returns fmi2Discard with
+fmi2Terminated true raises Terminated: the FMU ended the run (FMI 2.0 §4.2.3).
 """
 import ctypes
 import itertools
@@ -13,7 +14,8 @@ from collections import deque
 from fmpy import calloc, free
 from fmpy.fmi1 import FMICallException, printLogMessage
 from fmpy.fmi2 import (FMU2Slave, fmi2CallbackAllocateMemoryTYPE, fmi2CallbackFreeMemoryTYPE,
-                       fmi2CallbackFunctions, fmi2CallbackLoggerTYPE, fmi2Error, fmi2Fatal, fmi2Warning)
+                       fmi2CallbackFunctions, fmi2CallbackLoggerTYPE, fmi2Discard, fmi2Error, fmi2Fatal,
+                       fmi2LastSuccessfulTime, fmi2Terminated, fmi2Warning)
 from fmpy.logging import addLoggerProxy
 
 from qauv.cosim.errors import SimulationError
@@ -21,11 +23,24 @@ from qauv.cosim.errors import SimulationError
 STATUS = ("ok", "warning", "discard", "error", "fatal", "pending")
 _LOG_LENGTH = 20
 _ADDRESS = ctypes.c_void_p
+_VALUES = [_ADDRESS, _ADDRESS, ctypes.c_size_t, _ADDRESS]
 _RAW = {  # attribute: (FMI function, argument types)
-    "get_real": ("fmi2GetReal", [_ADDRESS, _ADDRESS, ctypes.c_size_t, _ADDRESS]),
-    "set_real": ("fmi2SetReal", [_ADDRESS, _ADDRESS, ctypes.c_size_t, _ADDRESS]),
+    "get_real": ("fmi2GetReal", _VALUES), "set_real": ("fmi2SetReal", _VALUES),
+    "get_integer": ("fmi2GetInteger", _VALUES), "set_integer": ("fmi2SetInteger", _VALUES),
+    "get_boolean": ("fmi2GetBoolean", _VALUES), "set_boolean": ("fmi2SetBoolean", _VALUES),
     "do_step": ("fmi2DoStep", [_ADDRESS, ctypes.c_double, ctypes.c_double, ctypes.c_int]),
 }
+
+
+class Terminated(Exception):
+    """An FMU ended the run: fmi2DoStep returned fmi2Discard and fmi2Terminated is true.
+
+    `time`: its fmi2LastSuccessfulTime (s); `message`: what it logged last.
+    """
+
+    def __init__(self, instance, time, message):
+        super().__init__(f"{instance} ended the run at t = {time:.10g} s (fmi2Terminated): {message}")
+        self.instance, self.time, self.message = instance, time, message
 
 # fmpy's logger proxy (which formats the variadic message) forwards to one Python
 # function per process, so one logger serves every instance, keyed by the
@@ -49,7 +64,8 @@ _LOGGER = fmi2CallbackLoggerTYPE(_dispatch)
 class Instance:
     """An instantiated FMU under its instance name.
 
-    Attributes `get_real`, `set_real`, `do_step` are the FMU's functions taking
+    Attributes `get_real`, `set_real`, `get_integer`, `set_integer`,
+    `get_boolean`, `set_boolean` and `do_step` are the FMU's functions taking
     (component, address of value references, count, address of values) and
     (component, t, h, 1); `component` is the handle to pass.
     """
@@ -92,6 +108,20 @@ class Instance:
         """Accept ok and warning from a raw call; raise SimulationError on anything else."""
         if status > fmi2Warning:
             self.fail(what, time, status)
+
+    def check_step(self, status, time):
+        """Accept ok and warning from fmi2DoStep at `time`; Terminated when the FMU ended the run, else fail."""
+        if status <= fmi2Warning:
+            return
+        if status == fmi2Discard:
+            terminated = self.call("fmi2GetBooleanStatus(fmi2Terminated)", time,
+                                   lambda: self.slave.getBooleanStatus(fmi2Terminated))
+            if terminated:
+                end = self.call("fmi2GetRealStatus(fmi2LastSuccessfulTime)", time,
+                                lambda: self.slave.getRealStatus(fmi2LastSuccessfulTime))
+                raise Terminated(self.name, end, self.last_message())
+            self.fail("fmi2DoStep", time, status, f"{self.last_message()} (fmi2Terminated is false)")
+        self.fail("fmi2DoStep", time, status)
 
     def fail(self, what, time, status, detail=None):
         self.fatal = self.fatal or status == fmi2Fatal

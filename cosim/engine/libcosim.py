@@ -27,16 +27,17 @@ def run_libcosim(path, variables, stop_time=None):
     from libcosimpy.CosimObserver import CosimObserver
     from libcosimpy._internal import get_last_error_message
 
+    from qauv.cosim.engine.plan import make_plan
     from qauv.cosim.formats.osp import read_osp
     from qauv.cosim.formats.ssp import read_ssp
 
     path = Path(path)
-    system = read_ssp(path) if path.suffix == ".ssp" else read_osp(path)
-    stop = system.stop_time if stop_time is None else stop_time
-    n_steps = round((stop - system.start_time) / system.step)
+    plan = make_plan(read_ssp(path) if path.suffix == ".ssp" else read_osp(path))
+    stop = plan.stop_time if stop_time is None else stop_time
+    n_steps = round((stop - plan.start_time) / plan.step)
     log_output_level(CosimLogLevel.ERROR)
     try:
-        execution = (CosimExecution.from_ssp_file(str(path), _ns(system.step)) if path.suffix == ".ssp"
+        execution = (CosimExecution.from_ssp_file(str(path), _ns(plan.step)) if path.suffix == ".ssp"
                      else CosimExecution.from_osp_config_file(str(path)))
     except AssertionError:
         raise SimulationError(f"libcosim cannot load {path}: {get_last_error_message()}") from None
@@ -45,7 +46,7 @@ def run_libcosim(path, variables, stop_time=None):
     references = [_reference(execution, name) for name in variables]
     for index, reference in references:
         observer.start_time_series(index, reference, CosimVariableType.REAL)
-    if not execution.simulate_until(_ns(system.start_time) + n_steps * _ns(system.step)):
+    if not execution.simulate_until(_ns(plan.start_time) + n_steps * _ns(plan.step)):
         raise SimulationError(f"libcosim failed running {path}: {get_last_error_message()}")
     result = {}
     for name, (index, reference) in zip(variables, references):

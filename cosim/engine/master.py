@@ -4,14 +4,26 @@ Coupling at each communication step t -> t + h:
 - Jacobi: every FMU gets its inputs from the outputs at t, then all step;
 - Gauss-Seidel: the FMUs step one after another in `order`, each getting its
   inputs from the newest outputs (those of FMUs earlier in the order are at t + h).
-Initialization: parameters are set, all FMUs enter initialization mode, and then,
-in the stepping order, each FMU gets its inputs from the current outputs of its
-sources and leaves initialization mode; row 0 holds the outputs after that.
+Initialization: parameters and constant inputs are set, all FMUs enter
+initialization mode, and then, in the stepping order, each FMU gets its inputs
+(from its sources' current outputs and its input table at the start time) and
+leaves initialization mode; row 0 holds the outputs after that. Input tables
+give the inputs of the step t -> t + h their value at t.
 
-Values are exchanged through one preallocated buffer of rows: each FMU's outputs
-are read straight into the row of the communication point and its inputs set
-straight from the row its sources were read into. Full chunks of rows go to the
-result file as the run goes.
+End: at the stop time, or when an FMU's fmi2DoStep returns fmi2Discard with
+fmi2Terminated true. Then, as fmpy and fmusim do, one last row is written at
+that FMU's fmi2LastSuccessfulTime with every FMU's outputs as they are then,
+and the run ends normally (Run.ended_by names the FMU). Any other failure is a
+SimulationError, after every completed row is written.
+
+Values are exchanged through one preallocated buffer of rows: each row holds
+float64 Reals (column 0 is time) followed by int32 Integers, Enumerations and
+Booleans (fmi2Integer, fmi2Boolean), so that each FMU's outputs of a type are
+read by one raw call straight into the row of the communication point and its
+inputs set straight from the row their sources were read into. Strings go
+through fmpy's calls into a list of rows beside it. Full chunks of rows go to
+the result file as the run goes; run.json beside it holds the units and the
+provenance.
 """
 import shutil
 import time
@@ -21,32 +33,36 @@ from ctypes import addressof, c_uint
 import numpy as np
 from fmpy import extract
 
+import qauv
 from qauv.cosim.errors import SimulationError
-from qauv.cosim.engine.instance import Instance
+from qauv.cosim.engine.instance import Instance, Terminated
 from qauv.cosim.engine.plan import make_plan
-from qauv.cosim.engine.results import ResultWriter, unit_of
+from qauv.cosim.engine.results import ResultWriter, unit_of, write_run_info
 
 #: Communication points per chunk written to the result file.
 CHUNK = 1000
-_BYTES = 8  # per float64
+#: Transfer kind of each FMI type, and the bytes of one value in a buffer row.
+KIND = {"Real": "real", "Integer": "integer", "Enumeration": "integer", "Boolean": "boolean", "String": "string"}
+_SIZE = {"real": 8, "integer": 4, "boolean": 4}
+_CALL = {"real": "Real", "integer": "Integer", "boolean": "Boolean"}
 
-Run = namedtuple("Run", "path rows sim_time wall_time")
-# fmi2GetReal/fmi2SetReal of n values; `offset` (bytes) places them relative to a buffer row
-_Transfer = namedtuple("_Transfer", "function component vrs n offset instance")
-_Phase = namedtuple("_Phase", "instances sets steps reads")
+Run = namedtuple("Run", "path rows sim_time wall_time ended_by", defaults=(None,))
+# raw fmi2Get<Type>/fmi2Set<Type> of n values; `offset` (bytes) places them relative to a buffer row
+_Transfer = namedtuple("_Transfer", "function component vrs n offset instance what")
+_Phase = namedtuple("_Phase", "instances sets steps reads string_sets string_reads")
 
 
-def run_system(system, result_path, progress=None, wrap=None):
-    """Check `system`, run it and write result_path (CSV); return a Run.
+def run_system(system, result_path, progress=None, wrap=None, provenance=None):
+    """Check `system`, run it and write result_path (CSV) and run.json beside it; return a Run.
 
     progress(fraction) is called after every chunk; wrap(instance, kind,
     function) may replace each raw FMI function (kind 'get', 'set', 'step') of
-    instance `instance`, e.g. to time it. Raises ConfigurationError before
-    anything runs, SimulationError (after writing every completed row) when an
-    FMU fails.
+    instance `instance`, e.g. to time it; provenance: extra entries for run.json.
+    Raises ConfigurationError before anything runs, SimulationError (after
+    writing every completed row) when an FMU fails.
     """
     plan = make_plan(system)
-    return Master(plan, wrap).run(result_path, progress)
+    return Master(plan, wrap).run(result_path, progress, provenance)
 
 
 class Master:
@@ -57,106 +73,161 @@ class Master:
         self.wrap = wrap or (lambda instance, kind, function: function)
         self.layout = _Layout(plan)
 
-    def run(self, result_path, progress=None):
+    def run(self, result_path, progress=None, provenance=None):
+        """Run the plan into result_path and run.json; return a Run (see run_system)."""
         plan = self.plan
         started = time.perf_counter()
-        names = ["time"] + [f"{i}.{v}" for i, v in plan.record]
-        units = ["s"] + [unit_of(plan.instance(i).variables[v]) for i, v in plan.record]
-        writer = ResultWriter(result_path, names, units)
+        columns = [("time", "s", "Real")] + [
+            (f"{i}.{v}", unit_of(plan.instance(i).variables[v]), plan.instance(i).variables[v].type)
+            for i, v in plan.record]
+        info = _run_info(plan, columns, provenance)
+        writer = ResultWriter(result_path, [c[0] for c in columns], [c[2] for c in columns])
+        write_run_info(result_path, info)
         directories, instances = {}, {}
         finished = False
+        outcome = "failed"
         try:
             for p in plan.instances:
                 if p.fmu not in directories:
                     directories[p.fmu] = extract(str(p.fmu))
                 instances[p.name] = Instance(p, directories[p.fmu])
-            rows = self._simulate(instances, writer, progress)
+            rows, end, ended_by = self._simulate(instances, writer, progress)
             finished = True
+            outcome = "stop time" if ended_by is None else str(ended_by)
+        except SimulationError as error:
+            outcome = f"failed: {error}"
+            raise
         finally:
             for instance in instances.values():
                 instance.free(terminate=finished)
             writer.close()
             for directory in directories.values():
                 shutil.rmtree(directory, ignore_errors=True)
-        return Run(result_path, rows, plan.n_steps * plan.step, time.perf_counter() - started)
+            wall = time.perf_counter() - started
+            write_run_info(result_path, {**info, "ended": outcome, "wall_time_s": round(wall, 3)})
+        return Run(result_path, rows, end - plan.start_time, wall, ended_by)
 
     def _simulate(self, instances, writer, progress):
-        """Initialize, step to the stop time; return the number of rows written."""
+        """Initialize, step to the stop time or an FMU's end; return (rows written, end time, Terminated or None)."""
         plan, layout = self.plan, self.layout
-        buffer = np.zeros((CHUNK + 1, layout.width))
-        self._initialize(instances, buffer.ctypes.data)
-        phases = layout.phases(instances, plan.coupling == "gauss-seidel", self.wrap)
-        self._write(writer, buffer[0:1], 0)
+        buffer = layout.buffer(CHUNK + 1)
+        strings = [[""] * layout.n_strings for _ in range(CHUNK + 1)]
+        base = buffer.ctypes.data
+        self._fill_tables(buffer, 0, 1)
+        self._initialize(instances, base, strings)
+        phases = layout.phases(instances, plan.coupling == "gauss-seidel", self.wrap, strings)
+        self._write(writer, buffer, strings, 0, 1, 0)
         done = 0
         while done < plan.n_steps:
             count = min(CHUNK, plan.n_steps - done)
-            steps, error = self._advance(phases, done, count, buffer.ctypes.data)
-            self._write(writer, buffer[1:steps + 1], done + 1)
+            self._fill_tables(buffer, done, count + 1)
+            steps, error, ended = self._advance(phases, done, count, base)
+            self._write(writer, buffer, strings, 1, steps + 1, done + 1, ended and ended.time)
             done += steps
             if error:
                 raise error
+            if ended:
+                return done + 1, ended.time, ended
             buffer[0] = buffer[steps]
+            strings[0] = list(strings[steps])
             if progress:
                 progress(done / plan.n_steps)
-        return done + 1
+        return done + 1, plan.stop_time, None
 
-    def _initialize(self, instances, row):
-        """Set parameters, enter initialization, then leave it in order with inputs propagated; fill `row`."""
+    def _initialize(self, instances, row, strings):
+        """Set parameters and constant inputs, enter initialization, leave it in order with inputs propagated."""
         plan = self.plan
         t = plan.start_time
         for p in plan.instances:
             instance = instances[p.name]
             instance.call("fmi2SetupExperiment", t, lambda: instance.slave.setupExperiment(
                 startTime=t, stopTime=plan.stop_time))
-            _set_parameters(instance, p.parameters, t)
+            _set_values(instance, p.parameters, t, "parameter")
             instance.call("fmi2EnterInitializationMode", t, instance.slave.enterInitializationMode)
-        phases = self.layout.phases(instances, True, self.wrap, lagged=False)
+            _set_values(instance, p.inputs, t, "input")
+        phases = self.layout.phases(instances, True, self.wrap, strings, lagged=False)
         for phase in phases:
-            _transfer(phase.reads, row, "fmi2GetReal", t)
+            _transfer(phase.reads, phase.string_reads, row, t)
         for phase in phases:
-            _transfer(phase.sets, row, "fmi2SetReal", t)
+            _transfer(phase.sets, phase.string_sets, row, t)
             for instance in phase.instances:
                 instance.call("fmi2ExitInitializationMode", t, instance.slave.exitInitializationMode)
-            _transfer(phase.reads, row, "fmi2GetReal", t)
+            _transfer(phase.reads, phase.string_reads, row, t)
 
     def _advance(self, phases, first, count, base):
-        """Steps first .. first+count-1 into buffer rows 1..count; return (steps done, error or None)."""
+        """Steps first .. first+count-1 into buffer rows 1..count; return (steps done, error, Terminated)."""
         t0, h = self.plan.start_time, self.plan.step
-        stride = self.layout.width * _BYTES
+        stride = self.layout.stride
         row = base + stride
         k = first
         try:
             for k in range(first, first + count):
                 t = t0 + k * h
                 for phase in phases:
-                    for f, c, vrs, n, offset, instance in phase.sets:
+                    for f, c, vrs, n, offset, instance, what in phase.sets:
                         status = f(c, vrs, n, row + offset)
                         if status:
-                            instance.check(status, "fmi2SetReal", t)
+                            instance.check(status, what, t)
+                    for f in phase.string_sets:
+                        f(k - first + 1, t)
                     for f, c, instance in phase.steps:
                         status = f(c, t, h, 1)
                         if status:
-                            instance.check(status, "fmi2DoStep", t)
-                    for f, c, vrs, n, offset, instance in phase.reads:
+                            instance.check_step(status, t)
+                    for f, c, vrs, n, offset, instance, what in phase.reads:
                         status = f(c, vrs, n, row + offset)
                         if status:
-                            instance.check(status, "fmi2GetReal", t + h)
+                            instance.check(status, what, t + h)
+                    for f in phase.string_reads:
+                        f(k - first + 1, t + h)
                 row += stride
         except SimulationError as error:
-            return k - first, error
-        return count, None
+            return k - first, error, None
+        except Terminated as ended:
+            try:  # the last row: every FMU's outputs as they are now
+                for phase in phases:
+                    _transfer(phase.reads, (), row, ended.time)
+                    for f in phase.string_reads:
+                        f(k - first + 1, ended.time)
+            except SimulationError as error:
+                return k - first, error, None
+            return k - first + 1, None, ended
+        return count, None, None
 
-    def _write(self, writer, rows, first):
-        if len(rows):
-            rows[:, 0] = self.plan.start_time + self.plan.step * np.arange(first, first + len(rows))
-            writer.write(rows[:, self.layout.columns])
+    def _fill_tables(self, buffer, first, count):
+        """Input-table values at the communication points first .. first+count-1 into buffer rows 0..count-1."""
+        times = self.plan.start_time + self.plan.step * np.arange(first, first + count)
+        for table, columns in self.layout.tables:
+            values = table.at(times)
+            for j, (view, column) in enumerate(columns):
+                buffer_view = self.layout.view(buffer, view)
+                buffer_view[:count, column] = values[:, j]
+
+    def _write(self, writer, buffer, strings, start, stop, first, last_time=None):
+        """Rows start..stop-1 of the buffer as communication points first, first+1, ...; `last_time` for the last."""
+        n = stop - start
+        if n <= 0:
+            return
+        layout = self.layout
+        block = np.zeros((n, len(layout.record)))
+        for j, (view, column) in enumerate(layout.record):
+            if view != "string":
+                block[:, j] = layout.view(buffer, view)[start:stop, column]
+        block[:, 0] = self.plan.start_time + self.plan.step * np.arange(first, first + n)
+        if last_time is not None:
+            block[-1, 0] = last_time
+        cells = [strings[r][column] for r in range(start, stop) for view, column in layout.record if view == "string"]
+        writer.write(block, cells)
 
 
 class _Layout:
     """Where each value lives in a buffer row, and the transfers of one communication step.
 
-    Column 0 is time; each instance's read variables (its recorded ones, then
-    outputs it feeds and are not recorded) are a contiguous block.
+    A row is float64 columns (0: time, then Reals) followed by int32 columns
+    (Integers, Enumerations, Booleans); Strings have columns of their own in a
+    list of rows. Each instance's read variables of one kind (its recorded ones,
+    then outputs it feeds and are not recorded) are a contiguous block; each
+    input table column has a slot of its variable's kind.
     """
 
     def __init__(self, plan):
@@ -165,79 +236,182 @@ class _Layout:
         for c in plan.connections:
             if c.source_variable not in reads[c.source]:
                 reads[c.source].append(c.source_variable)
-        self.reads = reads
-        self.column = {}
+        self.reads = {}  # (instance, kind) -> variable names, in slot order
+        self.slot = {}  # ("out" | "table", instance, name) -> (kind, column in its view)
+        counts = {"real": 1, "int": 0, "string": 0}
         for instance in plan.instances:
-            for name in reads[instance.name]:
-                self.column[instance.name, name] = len(self.column) + 1
-        self.width = len(self.column) + 1
-        self.columns = [0] + [self.column[key] for key in plan.record]
+            variables = instance.variables
+            for kind in ("real", "integer", "boolean", "string"):
+                names = [n for n in reads[instance.name] if KIND[variables[n].type] == kind]
+                self.reads[instance.name, kind] = names
+                for name in names:
+                    self.slot["out", instance.name, name] = (kind, self._allocate(counts, kind))
+        self.tables = []  # (InputTable, [(view, column) per table column])
+        for instance in plan.instances:
+            if instance.table:
+                columns = []
+                for variable in instance.table.variables:
+                    kind = KIND[variable.type]
+                    self.slot["table", instance.name, variable.name] = (kind, self._allocate(counts, kind))
+                    columns.append(_view_column(*self.slot["table", instance.name, variable.name]))
+                self.tables.append((instance.table, columns))
+        self.n_reals, self.n_ints, self.n_strings = counts["real"], counts["int"], counts["string"]
+        self.stride = 8 * (self.n_reals + (self.n_ints + 1) // 2)  # bytes, whole float64 columns
+        self.record = [("real", 0)] + [_view_column(*self.slot["out", i, v]) for i, v in plan.record]
         self.arrays = []  # the value-reference arrays, alive while their addresses are in use
 
-    def phases(self, instances, sequential, wrap, lagged=True):
+    @staticmethod
+    def _allocate(counts, kind):
+        pool = {"real": "real", "integer": "int", "boolean": "int", "string": "string"}[kind]
+        counts[pool] += 1
+        return counts[pool] - 1
+
+    def buffer(self, rows):
+        """A zeroed float64 array of `rows` buffer rows."""
+        return np.zeros((rows, self.stride // 8))
+
+    def view(self, buffer, view):
+        """The float64 ("real") or int32 ("int") columns of `buffer`."""
+        if view == "real":
+            return buffer
+        return buffer.view(np.int32)[:, 2 * self.n_reals:]
+
+    def offset(self, kind, column):
+        """Byte offset of a slot within a row."""
+        return 8 * column if kind == "real" else 8 * self.n_reals + 4 * column
+
+    def phases(self, instances, sequential, wrap, strings, lagged=True):
         """The _Phase list of one step: one per instance in order (sequential: Gauss-Seidel) or one for all.
 
         Inputs come from the row being filled when their source is in an earlier
-        phase, else (lagged) from the row before it; not lagged: always the same row.
+        phase, else (lagged) from the row before it; not lagged: always the same
+        row. Input tables are read from the row before (lagged) or the same row.
         """
         order = self.plan.order
         groups = [[name] for name in order] if sequential else [list(order)]
         phase_of = {name: g for g, group in enumerate(groups) for name in group}
-        stride = self.width * _BYTES
+        stride = self.stride
         phases = []
         for g, group in enumerate(groups):
-            sets, steps, reads = [], [], []
+            sets, steps, reads, string_sets, string_reads = [], [], [], [], []
             for name in group:
                 instance = instances[name]
-                for source, runs in self._input_runs(name):
-                    behind = -stride if lagged and phase_of[source] >= g else 0
+                for source, kind, runs in self._input_runs(name):
+                    behind = -stride if lagged and (source is None or phase_of[source] >= g) else 0
                     for column, targets in runs:
-                        sets.append(self._transfer(instance, "set", targets, behind + column * _BYTES, wrap))
+                        if kind == "string":
+                            string_sets.append(_string_set(instance, self.plan, targets, column, strings,
+                                                           behind and -1))
+                        else:
+                            sets.append(self._transfer(instance, kind, "set", targets,
+                                                       behind + self.offset(kind, column), wrap))
                 steps.append((wrap(name, "step", instance.do_step), instance.component, instance))
-                names = self.reads[name]
+                for kind in ("real", "integer", "boolean"):
+                    names = self.reads[name, kind]
+                    if names:
+                        column = self.slot["out", name, names[0]][1]
+                        reads.append(self._transfer(instance, kind, "get", names, self.offset(kind, column), wrap))
+                names = self.reads[name, "string"]
                 if names:
-                    column = self.column[name, names[0]]
-                    reads.append(self._transfer(instance, "get", names, column * _BYTES, wrap))
-            phases.append(_Phase([instances[n] for n in group], sets, steps, reads))
+                    string_reads.append(_string_get(instance, self.plan, names, self.slot["out", name, names[0]][1],
+                                                    strings))
+            phases.append(_Phase([instances[n] for n in group], sets, steps, reads, string_sets, string_reads))
         return phases
 
     def _input_runs(self, target):
-        """Per source instance, the connected inputs of `target` as runs of consecutive source columns."""
+        """Per source (instance, or None for the input table) and kind: the inputs of `target` it feeds,
+        as runs [(first source column, [input names])] of consecutive source columns."""
         by_source = {}
         for c in self.plan.connections:
             if c.target == target:
-                by_source.setdefault(c.source, []).append((self.column[c.source, c.source_variable],
-                                                           c.target_variable))
+                kind, column = self.slot["out", c.source, c.source_variable]
+                by_source.setdefault((c.source, kind), []).append((column, c.target_variable))
+        table = self.plan.instance(target).table
+        for name in (table.names if table else ()):
+            kind, column = self.slot["table", target, name]
+            by_source.setdefault((None, kind), []).append((column, name))
         result = []
-        for source, pairs in by_source.items():
+        for (source, kind), pairs in by_source.items():
             runs = []
             for column, name in sorted(pairs):
                 if runs and column == runs[-1][0] + len(runs[-1][1]):
                     runs[-1][1].append(name)
                 else:
                     runs.append((column, [name]))
-            result.append((source, runs))
+            result.append((source, kind, runs))
         return result
 
-    def _transfer(self, instance, kind, names, offset, wrap):
+    def _transfer(self, instance, kind, direction, names, offset, wrap):
         variables = self.plan.instance(instance.name).variables
         vrs = (c_uint * len(names))(*[variables[n].valueReference for n in names])
         self.arrays.append(vrs)
-        function = instance.get_real if kind == "get" else instance.set_real
-        return _Transfer(wrap(instance.name, kind, function), instance.component, addressof(vrs), len(names),
-                         offset, instance)
+        function = getattr(instance, f"{direction}_{kind}")
+        return _Transfer(wrap(instance.name, direction, function), instance.component, addressof(vrs), len(names),
+                         offset, instance, f"fmi2{direction.capitalize()}{_CALL[kind]}")
 
 
-def _transfer(transfers, row, what, t):
-    """Run get or set transfers against buffer row address `row` outside the stepping loop."""
-    for f, c, vrs, n, offset, instance in transfers:
+def _view_column(kind, column):
+    return ("real" if kind == "real" else "string" if kind == "string" else "int"), column
+
+
+def _string_get(instance, plan, names, column, strings):
+    """f(row index, t): fmi2GetString of `names` into strings[row][column:]."""
+    variables = plan.instance(instance.name).variables
+    vrs = [variables[n].valueReference for n in names]
+    end = column + len(names)
+
+    def get(row, t):
+        values = instance.call("fmi2GetString", t, lambda: instance.slave.getString(vrs))
+        strings[row][column:end] = [(v or b"").decode("utf-8", "replace") for v in values]
+    return get
+
+
+def _string_set(instance, plan, names, column, strings, lag):
+    """f(row index, t): fmi2SetString of `names` from strings[row + lag][column:]."""
+    variables = plan.instance(instance.name).variables
+    vrs = [variables[n].valueReference for n in names]
+    end = column + len(names)
+
+    def set_(row, t):
+        values = strings[row + lag][column:end]
+        instance.call("fmi2SetString", t, lambda: instance.slave.setString(vrs, values))
+    return set_
+
+
+def _transfer(transfers, string_transfers, row, t):
+    """Run get or set transfers against buffer row address `row` outside the stepping loop (row index 0)."""
+    for f, c, vrs, n, offset, instance, what in transfers:
         instance.check(f(c, vrs, n, row + offset), what, t)
+    for f in string_transfers:
+        f(0, t)
 
 
-def _set_parameters(instance, parameters, t):
+def _set_values(instance, values, t, what):
+    """fmi2Set<Type> each (variable, value) through fmpy; `what`: 'parameter' or 'input' for messages."""
     setters = {"Real": instance.slave.setReal, "Integer": instance.slave.setInteger,
                "Enumeration": instance.slave.setInteger, "Boolean": instance.slave.setBoolean,
                "String": instance.slave.setString}
-    for variable, value in parameters:
-        instance.call(f"setting parameter {variable.name} = {value!r}", t,
+    for variable, value in values:
+        instance.call(f"setting {what} {variable.name} = {value!r}", t,
                       lambda: setters[variable.type]([variable.valueReference], [value]))
+
+
+def _run_info(plan, columns, provenance):
+    """run.json's content before the run: columns with units and types, the experiment and the FMUs."""
+    return {
+        **(provenance or {}),
+        "qauv_version": qauv.__version__,
+        "columns": [{"name": n, "unit": u, "type": t} for n, u, t in columns],
+        "start_time": plan.start_time, "stop_time": plan.stop_time, "step": plan.step,
+        "coupling": plan.coupling, "order": plan.order,
+        "instances": {i.name: {
+            "fmu": str(i.fmu), "model": i.model.modelName, "guid": i.model.guid, "version": i.model.version,
+            "generation_tool": i.model.generationTool,
+            "parameters": {v.name: value for v, value in i.parameters},
+            "inputs": {v.name: value for v, value in i.inputs},
+            "input_table": None if i.table is None else {"file": str(i.table.path), "columns": list(i.table.names),
+                                                         "interpolation": i.table.interpolation},
+        } for i in plan.instances},
+        "connections": [f"{c.source}.{c.source_variable} -> {c.target}.{c.target_variable}"
+                        for c in plan.connections],
+    }

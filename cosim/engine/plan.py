@@ -5,18 +5,23 @@ a system that cannot run is refused with one line naming the problem
 (ConfigurationError, exit code 2) before any FMU runs.
 """
 import math
-from dataclasses import dataclass
+from dataclasses import dataclass, field
 from pathlib import Path
 
 from fmpy import read_model_description
 
 from qauv.cosim.errors import ConfigurationError
+from qauv.cosim.engine.input_table import InputTable, read_input_table
 from qauv.cosim.engine.system import Connection
 
 COUPLINGS = ("jacobi", "gauss-seidel")
-#: Variable types the master connects and records (the others can only be parameters).
-EXCHANGED_TYPES = ("Real",)
+#: Variable types the master connects, records and sets as inputs.
+EXCHANGED_TYPES = ("Real", "Integer", "Enumeration", "Boolean", "String")
+#: Connections allowed between different types: both go through fmi2GetInteger/fmi2SetInteger.
+_COMPATIBLE = {("Integer", "Enumeration"), ("Enumeration", "Integer")}
 _SETTABLE = ("fixed", "tunable")
+#: Used when neither the system nor any FMU's DefaultExperiment gives a start time (s).
+DEFAULT_START = 0.0
 
 
 @dataclass
@@ -28,6 +33,8 @@ class InstancePlan:
     model: object  # fmpy ModelDescription
     variables: dict  # name -> fmpy ModelVariable
     parameters: list  # (ModelVariable, value) in the order given
+    inputs: list = field(default_factory=list)  # (ModelVariable, value): unconnected inputs held constant
+    table: InputTable = None  # unconnected inputs from a time table
 
     def parameter_value(self, name):
         """The value `name` runs with: the one set here or the FMU's start value (as its type)."""
@@ -58,13 +65,23 @@ class Plan:
     def instance(self, name):
         return next(i for i in self.instances if i.name == name)
 
+    def check_exportable(self, what):
+        """ConfigurationError when an instance's inputs are set by the master, which `what` cannot carry."""
+        for i in self.instances:
+            names = [v.name for v, _ in i.inputs] + (list(i.table.names) if i.table else [])
+            if names:
+                raise ConfigurationError(f"{what}: instance {i.name} has inputs set by the master "
+                                         f"({', '.join(names)}), which {what} cannot carry; connect them "
+                                         "or run the system with `qauv run`")
+
 
 def make_plan(system):
     """Resolve `system` (cosim.system.System); raise ConfigurationError naming the first problem."""
-    n_steps = _steps(system.start_time, system.stop_time, system.step)
     if system.coupling not in COUPLINGS:
         raise ConfigurationError(f"coupling {system.coupling!r}: expected one of {', '.join(COUPLINGS)}")
     instances = _instances(system.components)
+    start, stop, step = _experiment(system, instances)
+    n_steps = _steps(start, stop, step)
     by_name = {i.name: i for i in instances}
     connections = (_default_connections(instances) if system.connections is None
                    else [_check_connection(c, by_name) for c in system.connections])
@@ -72,18 +89,58 @@ def make_plan(system):
     return Plan(instances=instances, connections=connections,
                 record=_record(system.record, instances, by_name),
                 order=_order(system.order, [i.name for i in instances]),
-                coupling=system.coupling, start_time=float(system.start_time),
-                step=float(system.step), n_steps=n_steps)
+                coupling=system.coupling, start_time=float(start), step=float(step), n_steps=n_steps)
+
+
+def _experiment(system, instances):
+    """(start, stop, step): the system's values; where it gives none, the FMUs' DefaultExperiment.
+
+    Several FMUs declaring different values: the earliest start, the latest stop
+    (every FMU's experiment is covered) and the smallest step (no FMU is stepped
+    coarser than it asks for). Start defaults to DEFAULT_START; a stop or step
+    that neither the system nor any FMU gives is an error.
+    """
+    declared = {"start": {}, "stop": {}, "step": {}}
+    for i in instances:
+        experiment = i.model.defaultExperiment
+        for key, attribute in (("start", "startTime"), ("stop", "stopTime"), ("step", "stepSize")):
+            text = getattr(experiment, attribute, None) if experiment is not None else None
+            if text is not None:
+                try:
+                    declared[key][i.name] = float(text)
+                except ValueError:
+                    raise ConfigurationError(f"instance {i.name}: DefaultExperiment {attribute} = {text!r}: "
+                                             "expected a number (s)") from None
+    rules = {"start": min, "stop": max, "step": min}
+    values = []
+    for key, given in (("start", system.start_time), ("stop", system.stop_time), ("step", system.step)):
+        if given is None and declared[key]:
+            given = rules[key](declared[key].values())
+        elif given is None and key == "start":
+            given = DEFAULT_START
+        elif given is None:
+            name = "stop_time" if key == "stop" else "step"
+            raise ConfigurationError(f"no {name}: the system gives none and no FMU's DefaultExperiment declares "
+                                     f"one (instances: {', '.join(i.name for i in instances)})")
+        values.append(given)
+    return tuple(values)
 
 
 def coerce(variable, value, what):
-    """`value` (TOML value or text) as the Python value of the FMI variable's type."""
+    """`value` (TOML value or text) as the Python value of the FMI variable's type.
+
+    An Enumeration takes its integer value or the name of one of its items.
+    """
     kind = variable.type
     try:
         if kind == "Real":
             if isinstance(value, bool):
                 raise ValueError
             return float(value)
+        if kind == "Enumeration" and isinstance(value, str):
+            items = {item.name: int(item.value) for item in getattr(variable.declaredType, "items", [])}
+            if value in items:
+                return items[value]
         if kind in ("Integer", "Enumeration"):
             if isinstance(value, str):
                 return int(value)
@@ -128,12 +185,21 @@ def _instances(components):
         seen.add(name)
         model = _model_description(name, Path(component.fmu))
         variables = {v.name: v for v in model.modelVariables}
-        parameters = [_parameter(name, variables, key, value) for key, value in component.parameters.items()]
-        instances.append(InstancePlan(name, Path(component.fmu), model, variables, parameters))
+        settings = [_setting(name, variables, key, value) for key, value in component.parameters.items()]
+        inputs = [s for s in settings if s[0].causality == "input"]
+        inputs += [_input(name, variables, key, value) for key, value in component.inputs.items()]
+        instance = InstancePlan(name, Path(component.fmu), model, variables,
+                                [s for s in settings if s[0].causality != "input"], inputs)
+        if component.input_table is not None:
+            instance.table = read_input_table(component.input_table, component.interpolation,
+                                              lambda column: _input(name, variables, column, 0.0, table=True)[0])
+        instances.append(instance)
     return instances
 
 
 def _model_description(name, fmu):
+    if fmu.is_dir():
+        raise ConfigurationError(f"instance {name}: FMU path {fmu} is a directory, expected an .fmu file")
     if not fmu.is_file():
         raise ConfigurationError(f"instance {name}: FMU file {fmu} does not exist")
     try:
@@ -149,14 +215,30 @@ def _model_description(name, fmu):
     return model
 
 
-def _parameter(instance, variables, name, value):
-    where = f"parameter {instance}.{name}"
+def _setting(instance, variables, name, value):
+    """A `parameters` entry: a settable parameter, or an input (then held at `value`)."""
     variable = variables.get(name)
+    if variable is not None and variable.causality == "input":
+        return _input(instance, variables, name, value)
+    where = f"parameter {instance}.{name}"
     if variable is None:
         raise ConfigurationError(f"{where}: {instance} has no variable {name!r}")
     if variable.causality != "parameter" or variable.variability not in _SETTABLE:
-        raise ConfigurationError(f"{where}: {name} is not a settable parameter (causality "
+        raise ConfigurationError(f"{where}: {name} is not a settable parameter or input (causality "
                                  f"{variable.causality}, variability {variable.variability})")
+    return variable, coerce(variable, value, where)
+
+
+def _input(instance, variables, name, value, table=False):
+    """(variable, value) of an input the master sets; `table`: a column of an input table."""
+    where = f"input {instance}.{name}" + (" (input table column)" if table else "")
+    variable = variables.get(name)
+    if variable is None:
+        raise ConfigurationError(f"{where}: {instance} has no variable {name!r}")
+    if variable.causality != "input":
+        raise ConfigurationError(f"{where}: {name} is not an input (causality {variable.causality})")
+    if table and variable.type == "String":
+        raise ConfigurationError(f"{where}: String inputs cannot come from a table; set a constant")
     return variable, coerce(variable, value, where)
 
 
@@ -197,23 +279,42 @@ def _check_connection(connection, by_name):
             raise ConfigurationError(f"{text}: {instance}.{name} is an {variable.causality}, expected an {causality}")
         ends.append(variable)
     source, target = ends
-    if source.type != target.type:
+    if source.type != target.type and (source.type, target.type) not in _COMPATIBLE:
         raise ConfigurationError(f"{text}: types differ ({source.type} -> {target.type})")
     if source.type not in EXCHANGED_TYPES:
         raise ConfigurationError(f"{text}: {source.type} connections are not supported (only "
                                  f"{', '.join(EXCHANGED_TYPES)})")
+    if source.type == target.type == "Enumeration" and _type_name(source) != _type_name(target):
+        raise ConfigurationError(f"{text}: enumeration types differ ({_type_name(source)} -> "
+                                 f"{_type_name(target)})")
     return connection
 
 
+def _type_name(variable):
+    return getattr(variable.declaredType, "name", None)
+
+
 def _check_inputs(instances, connections):
-    """Each input is fed at most once, and an unfed input must have a start value."""
+    """Each input is fed at most once (connection, constant or table); an unfed input must have a start value."""
     fed = {}
+    for instance in instances:
+        sources = [(v.name, "a constant") for v, _ in instance.inputs]
+        sources += [(name, f"the input table {instance.table.path}") for name in
+                    (instance.table.names if instance.table else ())]
+        for name, source in sources:
+            key = (instance.name, name)
+            if key in fed:
+                raise ConfigurationError(f"input {instance.name}.{name} is set twice (by {fed[key]} and {source})")
+            fed[key] = source
+    connected = set()
     for c in connections:
         key = (c.target, c.target_variable)
         if key in fed:
-            raise ConfigurationError(f"input {c.target}.{c.target_variable} is connected twice "
-                                     f"(from {fed[key]} and {c.source}.{c.source_variable})")
+            how = "connected twice (from" if key in connected else "connected and set (by"
+            raise ConfigurationError(f"input {c.target}.{c.target_variable} is {how} {fed[key]} and "
+                                     f"{c.source}.{c.source_variable})")
         fed[key] = f"{c.source}.{c.source_variable}"
+        connected.add(key)
     for instance in instances:
         for variable in instance.variables.values():
             if variable.causality == "input" and (instance.name, variable.name) not in fed and variable.start is None:

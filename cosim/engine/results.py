@@ -1,27 +1,39 @@
-"""result.csv: written as the run goes, read back for figures and checks.
+"""result.csv and run.json: written as the run goes, read back for figures and checks.
 
-Format: a header row of column names (`time`, then `instance.variable`), a
-second header row with each column's unit (`s`, then the unit the FMU declares,
-empty when it declares none), then one row per communication point. Numbers are
-written in Python's shortest round-trip form, so reading them back gives the
-exact values the FMUs produced.
+result.csv: a header row of column names (`time`, then `instance.variable`),
+then one row per communication point, numbers only: Reals in Python's shortest
+round-trip form (reading them back gives the exact values the FMUs produced),
+Integers and Enumerations as integers, Booleans as 0 or 1, and Strings (the
+only non-numbers) always quoted. `pandas.read_csv(path)` and, without String
+columns, `numpy.loadtxt(path, delimiter=",", skiprows=1)` read it.
 
-The rows are formatted by a child process (`qauv.cosim.engine.csv_sink`) fed with raw
-float64 rows through a pipe, so that the master's core is left to the FMUs.
-Every row handed to `ResultWriter.write` is in the file once `close` returns,
-also when the master stops on an error.
+run.json beside it: each column's unit and type, and the run's provenance
+(see `cosim.engine.master`); `read_result` takes the units from there.
+
+The rows are formatted by a child process (`qauv.cosim.engine.csv_sink`) fed
+with raw float64 rows (and String cells) through a pipe, so that the master's
+core is left to the FMUs. Every row handed to `ResultWriter.write` is in the
+file once `close` returns, also when the master stops on an error.
 """
 import csv
 import fcntl
+import json
+import struct
 import subprocess
 import sys
-from dataclasses import dataclass
+from dataclasses import dataclass, field
 from pathlib import Path
 
 import numpy as np
 
 #: Pipe capacity asked for (bytes): Linux's default maximum for an unprivileged process.
 PIPE_BYTES = 1 << 20
+#: Column kind letters of csv_sink by FMI type: Real, integer (Integer, Enumeration), Boolean, String.
+KINDS = {"Real": "r", "Integer": "i", "Enumeration": "i", "Boolean": "b", "String": "s"}
+#: Name of the provenance file beside result.csv.
+RUN_INFO = "run.json"
+#: Frame header of the pipe to csv_sink: number of rows, bytes of String cells.
+FRAME = struct.Struct("<QQ")
 
 
 def unit_of(variable):
@@ -32,25 +44,44 @@ def unit_of(variable):
     return getattr(declared, "unit", None) or ""
 
 
-class ResultWriter:
-    """Writes the header now and float64 row blocks in order; `close()` waits until all are on disk."""
+def run_info_path(result_path):
+    """run.json beside the result file `result_path`."""
+    return Path(result_path).with_name(RUN_INFO)
 
-    def __init__(self, path, names, units):
+
+def write_run_info(result_path, info):
+    """Write `info` (JSON-serialisable dict) to run.json beside result_path."""
+    path = run_info_path(result_path)
+    path.write_text(json.dumps(info, indent=1) + "\n")
+    return path
+
+
+class ResultWriter:
+    """Writes the header now and row blocks in order; `close()` waits until all are on disk.
+
+    `types`: the FMI type of each column (time: "Real").
+    """
+
+    def __init__(self, path, names, types):
         self.path = Path(path)
         self.path.parent.mkdir(parents=True, exist_ok=True)
         with open(self.path, "w", newline="") as f:
-            csv.writer(f, lineterminator="\n").writerows([names, units])
+            csv.writer(f, lineterminator="\n").writerow(names)
         self.width = len(names)
-        self.sink = subprocess.Popen([sys.executable, "-m", "qauv.cosim.engine.csv_sink", str(self.path), str(self.width)],
+        kinds = "".join(KINDS[t] for t in types)
+        self.sink = subprocess.Popen([sys.executable, "-m", "qauv.cosim.engine.csv_sink", str(self.path), kinds],
                                      stdin=subprocess.PIPE, stderr=subprocess.PIPE)
         # a pipe that holds a whole chunk lets the master write it without waiting for the formatting
         fcntl.fcntl(self.sink.stdin.fileno(), getattr(fcntl, "F_SETPIPE_SZ", 1031), PIPE_BYTES)
 
-    def write(self, rows):
-        """Append a (rows, width) float64 block."""
+    def write(self, rows, strings=()):
+        """Append a (rows, width) float64 block; `strings`: the String cells, row by row (no NUL in them)."""
         block = np.ascontiguousarray(rows, dtype=np.float64)
+        text = "\0".join(strings).encode("utf-8") if len(strings) else b""
         try:
+            self.sink.stdin.write(FRAME.pack(len(block), len(text)))
             self.sink.stdin.write(memoryview(block).cast("B"))
+            self.sink.stdin.write(text)
             self.sink.stdin.flush()
         except BrokenPipeError:
             self.close()
@@ -70,14 +101,20 @@ class ResultWriter:
 
 @dataclass
 class Result:
-    """A result file in memory: column names, units and the (rows, columns) data."""
+    """A result file in memory: column names, units, the (rows, columns) numbers and the String columns.
+
+    String columns are NaN in `data`; `text` holds them by name.
+    """
 
     names: list
     units: list
     data: np.ndarray
+    text: dict = field(default_factory=dict)
 
     def __getitem__(self, name):
         """The column `name` (e.g. 'plant.x'); KeyError naming the columns there are."""
+        if name in self.text:
+            return np.array(self.text[name], dtype=object)
         try:
             return self.data[:, self.names.index(name)]
         except ValueError:
@@ -92,9 +129,19 @@ class Result:
 
 
 def read_result(path):
-    """The Result stored in the CSV file at `path`."""
+    """The Result stored in the CSV file at `path`, with the units of its run.json (empty without one)."""
     with open(path, newline="") as f:
-        reader = csv.reader(f)
-        names, units = next(reader), next(reader)
-    data = np.loadtxt(path, delimiter=",", skiprows=2, ndmin=2)
-    return Result(names, units, data.reshape(-1, len(names)))
+        names = next(csv.reader(f))
+    info = run_info_path(path)
+    columns = json.loads(info.read_text())["columns"] if info.exists() else []
+    units = {c["name"]: c["unit"] for c in columns}
+    strings = [c["name"] for c in columns if c["type"] == "String"]
+    units = [units.get(name, "") for name in names]
+    if not strings:
+        data = np.loadtxt(path, delimiter=",", skiprows=1, ndmin=2)
+        return Result(names, units, data.reshape(-1, len(names)))
+    with open(path, newline="") as f:
+        rows = list(csv.reader(f))[1:]
+    text = {name: [row[names.index(name)] for row in rows] for name in strings}
+    data = np.array([[np.nan if name in text else float(cell) for name, cell in zip(names, row)] for row in rows])
+    return Result(names, units, data.reshape(-1, len(names)), text)

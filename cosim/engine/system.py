@@ -1,7 +1,8 @@
 """The description of a co-simulated system: which FMUs, how connected, how stepped.
 
 Read from a TOML file by `cosim.system_file` (and from SSP by the SSP import);
-checked before anything runs by the master. Times in s.
+checked before anything runs by the master. Times in s; a time left None is
+taken from the FMUs' DefaultExperiment (see `cosim.engine.plan`).
 """
 from dataclasses import dataclass, field
 from pathlib import Path
@@ -9,11 +10,20 @@ from pathlib import Path
 
 @dataclass
 class Component:
-    """One FMU instance: its name in the system, the FMU file and parameter values to apply."""
+    """One FMU instance: its name in the system, the FMU file, parameter values and unconnected inputs.
+
+    `parameters` may also name inputs (as `--set` does): those are held at the
+    value given, like `inputs`. `input_table`: a CSV file of columns `time` and
+    input names, applied at every communication point with `interpolation`
+    ("linear" or "hold"; Integer, Boolean and Enumeration columns are always held).
+    """
 
     name: str
     fmu: Path
     parameters: dict = field(default_factory=dict)
+    inputs: dict = field(default_factory=dict)  # input name -> constant value
+    input_table: Path = None
+    interpolation: str = "linear"
 
 
 @dataclass(frozen=True)
@@ -32,9 +42,9 @@ class System:
 
     components: list
     connections: list = None
-    start_time: float = 0.0
-    stop_time: float = 600.0
-    step: float = 0.01
+    start_time: float = None
+    stop_time: float = None
+    step: float = None
     coupling: str = "gauss-seidel"  # or "jacobi"
     order: list = None  # Gauss-Seidel stepping order of instance names; None: as listed
     record: list = None  # "instance.variable" names; None: every output of every instance

@@ -35,6 +35,7 @@ def write_container(system, path):
 
     path = Path(path)
     plan = make_plan(system)
+    plan.check_exportable("the container FMU")
     configuration = _configuration(plan, path.stem)
     files = fmu_files(plan)
     with tempfile.TemporaryDirectory(prefix="qauv_container_") as tmp, replacing(path) as scratch:

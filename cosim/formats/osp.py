@@ -38,6 +38,7 @@ def write_osp(system, directory):
     """Write `system` as directory/OspSystemStructure.xml with its FMUs; return the file's path."""
     directory = Path(directory)
     plan = make_plan(system)
+    plan.check_exportable("OSP export")
     files = fmu_files(plan)
     root = ET.Element("OspSystemStructure", xmlns=NAMESPACE, version="0.1")
     for tag, value in (("StartTime", plan.start_time), ("EndTime", plan.stop_time), ("BaseStepSize", plan.step)):

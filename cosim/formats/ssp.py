@@ -51,6 +51,7 @@ def write_ssp(system, path):
     """Write `system` as the SSP archive `path` with its FMUs; return the path."""
     path = Path(path)
     plan = make_plan(system)
+    plan.check_exportable("SSP export")
     sources = {name: f"resources/{file}" for name, file in fmu_files(plan).items()}
     root = ET.Element(_q("ssd:SystemStructureDescription"), version="1.0", name=path.stem,
                       generationTool="qauv-fmi")

@@ -1,15 +1,18 @@
 """Read a system description (TOML) into a `cosim.system.System`.
 
-    start_time = 0.0                # s
-    stop_time = 600.0               # s
+    start_time = 0.0                # s; start_time, stop_time, step: default from the
+    stop_time = 600.0               # s  FMUs' DefaultExperiment (see cosim.engine.plan)
     step = 0.01                     # s, communication step
     coupling = "gauss-seidel"       # or "jacobi"
     order = ["controller", "plant"] # Gauss-Seidel stepping order (default: as listed)
-    record = ["plant.x"]            # default: every Real output of every instance
+    record = ["plant.x"]            # default: every output of every instance
 
     [components.plant]
     fmu = "fmus/QAUVPlant.fmu"      # relative to this file
     parameters = { x_init = 40.0 }
+    inputs = { F1 = 10.0 }          # unconnected inputs held constant, or a table:
+    # inputs = "thrust.csv"         # columns time, <input>...; relative to this file
+    # interpolation = "linear"      # or "hold" (see cosim.engine.input_table)
 
     [[connections]]                 # default: outputs feed the inputs of the same name
     from = "controller.F1"
@@ -64,12 +67,26 @@ def load_system(path):
 def _component(name, table, path):
     where = f"{path}: components.{name}"
     table = _typed(table, dict, f"components.{name}", path)
-    _refuse_unknown(table, {"fmu", "parameters"}, where)
+    _refuse_unknown(table, {"fmu", "parameters", "inputs", "interpolation"}, where)
     if "fmu" not in table:
         raise ConfigurationError(f"{where}: no `fmu` (path of the FMU file)")
     fmu = Path(_typed(table["fmu"], str, f"components.{name}.fmu", path))
-    return Component(name=name, fmu=fmu if fmu.is_absolute() else path.parent / fmu,
-                     parameters=dict(_table(table, "parameters", path)))
+    component = Component(name=name, fmu=_relative(fmu, path), parameters=dict(_table(table, "parameters", path)))
+    inputs = table.get("inputs", {})
+    if isinstance(inputs, str):
+        component.input_table = _relative(Path(inputs), path)
+    else:
+        component.inputs = dict(_typed(inputs, dict, f"components.{name}.inputs (a table or a CSV file name)", path))
+    if "interpolation" in table:
+        if component.input_table is None:
+            raise ConfigurationError(f"{where}: `interpolation` is for an input table (inputs = \"file.csv\")")
+        component.interpolation = _typed(table["interpolation"], str, f"components.{name}.interpolation", path)
+    return component
+
+
+def _relative(file, path):
+    """`file` as given when absolute, else relative to the folder of the system file `path`."""
+    return file if file.is_absolute() else path.parent / file
 
 
 def _connection(entry, path):

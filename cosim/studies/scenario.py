@@ -9,7 +9,9 @@ controller first: F_c(t) drives the plant over [t, t + h]. 600 s at 0.01 s.
 import math
 from pathlib import Path
 
+from qauv.controller.tracker import OUTPUTS
 from qauv.cosim.engine.system import Component, System
+from qauv.plant import STATE_NAMES
 
 #: Where `qauv build`, `qauv run` and `qauv paper` keep the FMUs, relative to the working directory.
 FMU_DIR = Path("fmus")
@@ -22,7 +24,27 @@ def paper_system(controller=None, fmu_dir=FMU_DIR, stop_time=600.0, step=0.01):
     fmu_dir = Path(fmu_dir)
     return System(components=[Component("plant", fmu_dir / "QAUVPlant.fmu", dict(INITIAL_STATE)),
                               Component("controller", fmu_dir / "QAUVController.fmu", dict(controller or {}))],
-                  stop_time=stop_time, step=step, coupling="gauss-seidel", order=["controller", "plant"])
+                  start_time=0.0, stop_time=stop_time, step=step, coupling="gauss-seidel",
+                  order=["controller", "plant"])
+
+
+#: The variables (name: causality) by which a system's instance is recognised as our plant or controller.
+PLANT_INTERFACE = {**{f"F{i}": "input" for i in range(1, 5)}, **{s: "output" for s in STATE_NAMES},
+                   **{f"F{i}_applied": "output" for i in range(1, 5)}, "F_min": "parameter", "F_max": "parameter"}
+CONTROLLER_INTERFACE = {**{s: "input" for s in STATE_NAMES}, **{name: "output" for name, _, _ in OUTPUTS}}
+
+
+def interface_mismatch(plan, name, interface, what):
+    """None when instance `name` of the Plan has every Real variable of `interface`; else why not (one line)."""
+    if name not in [i.name for i in plan.instances]:
+        return f"no instance {name!r} ({what})"
+    variables = plan.instance(name).variables
+    missing = [n for n, causality in interface.items()
+               if n not in variables or variables[n].causality != causality or variables[n].type != "Real"]
+    if missing:
+        return (f"instance {name!r} is not {what}: it lacks the Real {interface[missing[0]]} {missing[0]}"
+                + (f" and {len(missing) - 1} more" if len(missing) > 1 else ""))
+    return None
 
 
 def thrust_limits(plan):
