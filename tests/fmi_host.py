@@ -69,7 +69,10 @@ _HOST_PARAMETER = {"Integer": ("intparam", int), "Boolean": ("boolparam", int)}
 
 
 def run_c_host(host, unzipdir, start_time, step_size, n_steps, inputs=None, parameters=None, outputs=()):
-    """Run the extracted FMU in `host` (see host_binary) in a Python-free environment."""
+    """Run the extracted FMU in `host` (see host_binary) in a Python-free environment.
+
+    `outputs` may name Real, Integer and Enumeration variables; inputs are Real.
+    """
     md, variables = _variables(unzipdir)
     args = [str(host), str(_shared_library(md, unzipdir)), md.guid, (Path(unzipdir) / "resources").as_uri(),
             repr(float(start_time)), repr(float(step_size)), str(int(n_steps))]
@@ -77,11 +80,15 @@ def run_c_host(host, unzipdir, start_time, step_size, n_steps, inputs=None, para
         kind, convert = _HOST_PARAMETER.get(variables[name].type, ("param", float))
         args.append(f"{kind}:{variables[name].valueReference}={convert(value)!r}")
     args += [f"set:{variables[name].valueReference}={float(value)!r}" for name, value in (inputs or {}).items()]
-    if outputs:
-        args.append("get:" + ",".join(str(variables[name].valueReference) for name in outputs))
+    reals = [name for name in outputs if variables[name].type == "Real"]
+    integers = [name for name in outputs if variables[name].type != "Real"]
+    for kind, names in (("get", reals), ("geti", integers)):
+        if names:
+            args.append(f"{kind}:" + ",".join(str(variables[name].valueReference) for name in names))
     result = subprocess.run(args, capture_output=True, text=True, env=python_free_environment(), timeout=120)
     rows = np.array([[float(s) for s in line.split()] for line in result.stdout.splitlines()]).reshape(-1, 1 + len(outputs))
-    return Run(result.returncode, rows[:, 0], {name: rows[:, 1 + i] for i, name in enumerate(outputs)}, result.stderr)
+    columns = reals + integers
+    return Run(result.returncode, rows[:, 0], {name: rows[:, 1 + columns.index(name)] for name in outputs}, result.stderr)
 
 
 def run_fmpy(unzipdir, start_time, step_size, n_steps, inputs=None, parameters=None, outputs=()):

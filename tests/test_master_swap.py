@@ -6,11 +6,7 @@ serves where the master's exact coupling semantics and its checks of types and
 start values need an FMU of our choosing.
 """
 import shutil
-import subprocess
-import zipfile
-from pathlib import Path
 
-import fmpy
 import numpy as np
 import pytest
 from fmpy.validation import validate_fmu
@@ -21,23 +17,12 @@ from qauv.cosim.engine.results import read_result
 from qauv.cosim.engine.system import Component, Connection, System
 from qauv.cosim.studies.tracking import after_transient, tracking
 from qauv.plant import Vehicle
-
-SOURCES = Path(__file__).parent / "fmus"
+from c_fmus import SOURCES, build_c_fmu
 
 
 def build_simple_vehicle(out_dir, model_description=None):
     """Compile and zip SimpleVehicle into out_dir/simple_vehicle.fmu (model_description: replacement XML text)."""
-    out_dir = Path(out_dir)
-    library = out_dir / "simple_vehicle.so"
-    command = ["cc", "-shared", "-fPIC", "-O2", f"-I{Path(fmpy.__file__).parent / 'c-code'}",
-               str(SOURCES / "simple_vehicle.c"), "-o", str(library), "-lm"]
-    result = subprocess.run(command, capture_output=True, text=True)
-    assert result.returncode == 0, f"compiling SimpleVehicle failed:\n{result.stderr}"
-    fmu = out_dir / "simple_vehicle.fmu"
-    with zipfile.ZipFile(fmu, "w") as archive:
-        archive.writestr("modelDescription.xml", model_description or (SOURCES / "simple_vehicle.xml").read_text())
-        archive.write(library, "binaries/linux64/simple_vehicle.so")
-    return fmu
+    return build_c_fmu("simple_vehicle", out_dir, model_description)
 
 
 @pytest.fixture(scope="module")

@@ -87,8 +87,8 @@ def read_input_table(path, interpolation, variable_of):
     times = table[:, 0]
     if not np.all(np.diff(times) > 0):
         k = int(np.argmax(np.diff(times) <= 0))
-        raise ConfigurationError(f"input table {path}, row {k + 3}: time {times[k + 1]!r} s is not after "
-                                 f"{times[k]!r} s: expected strictly increasing times")
+        raise ConfigurationError(f"input table {path}, row {k + 3}: time {float(times[k + 1])!r} s is not after "
+                                 f"{float(times[k])!r} s: expected strictly increasing times")
     return InputTable(path, interpolation, variables, times, table[:, 1:])
 
 

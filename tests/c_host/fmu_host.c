@@ -7,11 +7,14 @@
  *   boolparam:VR=0|1   set Boolean VR once, after fmi2Instantiate
  *   set:VR=VALUE       set Real VR before every fmi2DoStep
  *   get:VR,VR,...      Real VRs to read after initialization and after every step
+ *   geti:VR,VR,...     Integer VRs to read then too (printed after the Real ones)
  *
  * Runs fmi2Instantiate, fmi2SetupExperiment, fmi2EnterInitializationMode,
  * fmi2ExitInitializationMode, N_STEPS fmi2DoStep (time START + k*STEP),
  * fmi2Terminate and fmi2FreeInstance. Prints one line per communication point
- * to stdout: the time, then the values of the get: list, all as %.17g.
+ * to stdout: the time, then the values of the get: and geti: lists, all as %.17g.
+ * A step returning fmi2Discard with fmi2Terminated true ends the run as fmusim
+ * does: one more line at fmi2LastSuccessfulTime, then fmi2Terminate (exit 0).
  * The FMU's log messages go to stderr as "log <status> <category>: <message>".
  *
  * Exit status: 0 on success, 2 for bad arguments, 3 if the library or a
@@ -160,35 +163,59 @@ static void apply(const Assignment *a, size_t n, const char *kind, double time)
     }
 }
 
-static void print_values(const fmi2ValueReference *vrs, size_t n, double time)
+static void print_values(const fmi2ValueReference *vrs, size_t n, const fmi2ValueReference *ivrs, size_t ni,
+                         double time)
 {
     fmi2GetRealTYPE *get_real = (fmi2GetRealTYPE *)symbol(lib, "fmi2GetReal");
+    fmi2GetIntegerTYPE *get_integer = (fmi2GetIntegerTYPE *)symbol(lib, "fmi2GetInteger");
     fmi2Real values[MAX_VARS];
+    fmi2Integer integers[MAX_VARS];
     size_t i;
     if (n > 0) {
         check(get_real(instance, vrs, n, values), "fmi2GetReal", time);
+    }
+    if (ni > 0) {
+        check(get_integer(instance, ivrs, ni, integers), "fmi2GetInteger", time);
     }
     printf("%.17g", time);
     for (i = 0; i < n; i++) {
         printf(" %.17g", values[i]);
     }
+    for (i = 0; i < ni; i++) {
+        printf(" %d", (int)integers[i]);
+    }
     putchar('\n');
+}
+
+/* After fmi2DoStep returned fmi2Discard: the time the FMU ended the run at, or exit as check() does. */
+static double terminated_at(double time)
+{
+    fmi2Boolean terminated = fmi2False;
+    fmi2Real last = time;
+    check(((fmi2GetBooleanStatusTYPE *)symbol(lib, "fmi2GetBooleanStatus"))(instance, fmi2Terminated, &terminated),
+          "fmi2GetBooleanStatus", time);
+    if (!terminated) {
+        check(fmi2Discard, "fmi2DoStep", time);
+    }
+    check(((fmi2GetRealStatusTYPE *)symbol(lib, "fmi2GetRealStatus"))(instance, fmi2LastSuccessfulTime, &last),
+          "fmi2GetRealStatus", time);
+    return last;
 }
 
 int main(int argc, char **argv)
 {
     static Assignment assignments[MAX_VARS];
-    static fmi2ValueReference gets[MAX_VARS];
+    static fmi2ValueReference gets[MAX_VARS], igets[MAX_VARS];
     fmi2CallbackFunctions callbacks = {logger, calloc, free, NULL, NULL};
-    size_t n_assignments = 0, n_gets = 0;
-    double start, step, time;
+    size_t n_assignments = 0, n_gets = 0, n_igets = 0;
+    double start, step, time = 0.0;
     long n_steps, k;
     char *end;
     int i;
 
     if (argc < 7) {
         fprintf(stderr, "usage: %s SO GUID RESOURCE_URI START STEP N_STEPS [param:VR=V] [intparam:VR=V] "
-                        "[boolparam:VR=0|1] [set:VR=V] [get:VR,...]\n", argv[0]);
+                        "[boolparam:VR=0|1] [set:VR=V] [get:VR,...] [geti:VR,...]\n", argv[0]);
         return 2;
     }
     start = parse_double(argv[4], argv[4]);
@@ -212,6 +239,8 @@ int main(int argc, char **argv)
             assignments[n_assignments++] = parse_assignment("set", arg + 4, arg);
         } else if (strncmp(arg, "get:", 4) == 0) {
             n_gets = parse_vr_list(arg + 4, gets, arg);
+        } else if (strncmp(arg, "geti:", 5) == 0) {
+            n_igets = parse_vr_list(arg + 5, igets, arg);
         } else {
             fail_usage("unknown argument", arg);
         }
@@ -238,14 +267,22 @@ int main(int argc, char **argv)
           "fmi2EnterInitializationMode", start);
     check(((fmi2ExitInitializationModeTYPE *)symbol(lib, "fmi2ExitInitializationMode"))(instance),
           "fmi2ExitInitializationMode", start);
-    print_values(gets, n_gets, start);
+    print_values(gets, n_gets, igets, n_igets, start);
     for (k = 0; k < n_steps; k++) {
+        fmi2Status status;
         time = start + (double)k * step;
         apply(assignments, n_assignments, "set", time);
-        check(((fmi2DoStepTYPE *)symbol(lib, "fmi2DoStep"))(instance, time, step, fmi2True), "fmi2DoStep", time);
-        print_values(gets, n_gets, start + (double)(k + 1) * step);
+        status = ((fmi2DoStepTYPE *)symbol(lib, "fmi2DoStep"))(instance, time, step, fmi2True);
+        if (status == fmi2Discard) {
+            time = terminated_at(time);
+            print_values(gets, n_gets, igets, n_igets, time);
+            break;
+        }
+        check(status, "fmi2DoStep", time);
+        time = start + (double)(k + 1) * step;
+        print_values(gets, n_gets, igets, n_igets, time);
     }
-    check(((fmi2TerminateTYPE *)symbol(lib, "fmi2Terminate"))(instance), "fmi2Terminate", start + (double)n_steps * step);
+    check(((fmi2TerminateTYPE *)symbol(lib, "fmi2Terminate"))(instance), "fmi2Terminate", time);
     ((fmi2FreeInstanceTYPE *)symbol(lib, "fmi2FreeInstance"))(instance);
     return 0;
 }
