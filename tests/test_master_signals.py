@@ -45,9 +45,9 @@ def test_signals_is_a_valid_fmu(signals_fmu):
 
 def test_every_type_is_connected_set_and_recorded(signals_fmu, tmp_path):
     """a (inputs from constants and a held table) feeds b (Gauss-Seidel, a first) with every type."""
-    table = write_table(tmp_path / "r.csv", ["time", "r_in"], [[0.0, 1.0], [0.1, 2.5], [0.2, -4.0]])
+    table = write_table(tmp_path / "r.csv", ["time", "r_in", "b_in"], [[0.0, 1.0, 1], [0.1, 2.5, 1], [0.2, -4.0, 1]])
     a = Component("a", signals_fmu, {"i_in": "5", "label": 'say "hi", '},
-                  inputs={"b_in": True, "e_in": "high", "s_in": "x"}, input_table=table, interpolation="hold")
+                  inputs={"e_in": "high", "s_in": "x"}, input_table=table, interpolation="hold")
     b = Component("b", signals_fmu, inputs={"e_in": 2})
     links = [Connection("a", "r_out", "b", "r_in"), Connection("a", "e_out", "b", "i_in"),
              Connection("a", "b_out", "b", "b_in"), Connection("a", "s_out", "b", "s_in")]

@@ -111,7 +111,7 @@ class Master:
         """Initialize, step to the stop time or an FMU's end; return (rows written, end time, Terminated or None)."""
         plan, layout = self.plan, self.layout
         buffer = layout.buffer(CHUNK + 1)
-        strings = [[""] * layout.n_strings for _ in range(CHUNK + 1)]
+        strings = [[""] * layout.n_strings for _ in range(CHUNK + 1)] if layout.n_strings else None
         base = buffer.ctypes.data
         self._fill_tables(buffer, 0, 1)
         self._initialize(instances, base, strings)
@@ -129,7 +129,8 @@ class Master:
             if ended:
                 return done + 1, ended.time, ended
             buffer[0] = buffer[steps]
-            strings[0] = list(strings[steps])
+            if strings:
+                strings[0] = list(strings[steps])
             if progress:
                 progress(done / plan.n_steps)
         return done + 1, plan.stop_time, None
@@ -216,7 +217,8 @@ class Master:
         block[:, 0] = self.plan.start_time + self.plan.step * np.arange(first, first + n)
         if last_time is not None:
             block[-1, 0] = last_time
-        cells = [strings[r][column] for r in range(start, stop) for view, column in layout.record if view == "string"]
+        cells = [strings[r][column] for r in range(start, stop) for view, column in layout.record
+                 if view == "string"] if strings else ()
         writer.write(block, cells)
 
 

@@ -192,7 +192,7 @@ def _instances(components):
                                 [s for s in settings if s[0].causality != "input"], inputs)
         if component.input_table is not None:
             instance.table = read_input_table(component.input_table, component.interpolation,
-                                              lambda column: _input(name, variables, column, 0.0, table=True)[0])
+                                              lambda column: _input_variable(name, variables, column, table=True))
         instances.append(instance)
     return instances
 
@@ -229,8 +229,14 @@ def _setting(instance, variables, name, value):
     return variable, coerce(variable, value, where)
 
 
-def _input(instance, variables, name, value, table=False):
-    """(variable, value) of an input the master sets; `table`: a column of an input table."""
+def _input(instance, variables, name, value):
+    """(variable, value) of an input the master holds at a constant value."""
+    variable = _input_variable(instance, variables, name)
+    return variable, coerce(variable, value, f"input {instance}.{name}")
+
+
+def _input_variable(instance, variables, name, table=False):
+    """The variable of input `name`; `table`: for a column of an input table (numbers only)."""
     where = f"input {instance}.{name}" + (" (input table column)" if table else "")
     variable = variables.get(name)
     if variable is None:
@@ -239,7 +245,7 @@ def _input(instance, variables, name, value, table=False):
         raise ConfigurationError(f"{where}: {name} is not an input (causality {variable.causality})")
     if table and variable.type == "String":
         raise ConfigurationError(f"{where}: String inputs cannot come from a table; set a constant")
-    return variable, coerce(variable, value, where)
+    return variable
 
 
 def _default_connections(instances):
