@@ -46,3 +46,23 @@ def test_rows_with_nan_or_infinity_are_written_with_repr():
 def test_one_column_and_one_row():
     assert format_rows(np.array([[0.5], [-2.0]])) == b"0.5\n-2.0\n"
     assert format_rows(np.array([[0.1, 3.0]])) == b"0.1,3.0\n"
+
+
+def test_mixed_kinds_read_back_by_pandas_as_what_was_written():
+    """Reals exact, Integers as integers, Booleans 0/1, Strings quoted (commas, quotes, newlines inside)."""
+    import io
+
+    import pandas as pd
+
+    from qauv.cosim.engine.csv_sink import format_block
+
+    kinds = "ribssr"  # String columns hold placeholders in the float64 rows
+    rows = np.array([[0.1, -2147483648.0, 1.0, 0.0, 0.0, math.nan], [1 / 3, 2147483647.0, 0.0, 0.0, 0.0, math.inf]])
+    strings = ['a,"b"', "", "x\ny", "plain"]  # row by row
+    text = format_block(rows, kinds, strings).decode()
+    assert text.splitlines()[0].split(",")[:3] == ["0.1", "-2147483648", "1"]
+    back = pd.read_csv(io.StringIO("r,i,b,s1,s2,r2\n" + text), keep_default_na=False)
+    assert back["r"].tolist() == [0.1, 1 / 3] and back["i"].tolist() == [-2147483648, 2147483647]
+    assert back["b"].tolist() == [1, 0]
+    assert back["s1"].tolist() == ['a,"b"', "x\ny"] and back["s2"].tolist() == ["", "plain"]
+    assert text.splitlines()[0].endswith(",nan") and ",inf" in text

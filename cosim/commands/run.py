@@ -1,4 +1,4 @@
-"""`qauv run`: run a co-simulated system and write DIR/result.csv and the figures.
+"""`qauv run`: run a co-simulated system and write DIR/result.csv, DIR/run.json and the figures.
 
 With no SYSTEM: the paper's closed loop (the spiral, controller Type 3, the
 scenario's initial state of docs/model.md, 600 s at 0.01 s, Gauss-Seidel with
@@ -7,9 +7,14 @@ the controller first), with the FMUs in fmus/, built first when missing or stale
 SYSTEM is a system file (.toml, see qauv.cosim.formats.system_file), an SSP
 archive (.ssp) or an OSP configuration (OspSystemStructure.xml), as `qauv export`
 writes them. Exit code 2: the system cannot run (nothing ran); 1: an FMU failed
-(result.csv holds every row up to the failure).
+(result.csv holds every row up to the failure). An FMU that ends the run the
+FMI 2.0 way (fmi2Discard with fmi2Terminated) ends it normally, with one line
+saying so. Figures: only for a system with our plant and controller (instances
+`plant` and `controller` with their interfaces); the tracking summary needs the
+controller only.
 """
 import importlib
+import shlex
 import threading
 from pathlib import Path
 
@@ -29,7 +34,8 @@ def add_arguments(parser):
     parser.add_argument("--ocean", action="store_true",
                         help="add the ocean current (fmus/OceanCurrent.fmu, instance ocean) to the paper's closed loop")
     parser.add_argument("--set", action="append", default=[], metavar="INSTANCE.NAME=VALUE",
-                        help="set a parameter, e.g. controller.delta=-0.1 (repeatable)")
+                        help="set a parameter or hold an unconnected input, e.g. controller.delta=-0.1, "
+                             "plant.F1=10 (repeatable)")
     parser.add_argument("--out", type=Path, default=Path("results/run"), help="output folder (default: results/run)")
 
 
@@ -51,10 +57,14 @@ def run(args):
 
     plan = load_plan(args.system, prepare, args.ocean)
     bar = ProgressBar()
+    provenance = {"command": shlex.join(["qauv", *getattr(args, "argv", ["run"])]),
+                  "system": "the paper's closed loop" if args.system is None else str(args.system)}
     try:
-        outcome = Master(plan).run(args.out / "result.csv", bar)
+        outcome = Master(plan).run(args.out / "result.csv", bar, provenance)
     finally:
         bar.close()
-    print(f"wrote {outcome.path}")
+    print(f"wrote {outcome.path} and {args.out / 'run.json'}")
+    if outcome.ended_by:
+        print(f"ended early: {outcome.ended_by}")
     report(plan, outcome, args.out)
     return 0

@@ -2,12 +2,15 @@
 import sys
 
 from qauv.cosim.engine.results import read_result
-from qauv.cosim.studies.scenario import thrust_limits
+from qauv.cosim.studies.scenario import CONTROLLER_INTERFACE, PLANT_INTERFACE, interface_mismatch, thrust_limits
 from qauv.cosim.studies.tracking import tracking
 
 
 def report(plan, outcome, out):
-    """Write the run's figures into `out` and print the summary line; skip what the result's columns do not allow.
+    """Write the run's figures into `out` and print the summary line; skip what the system or the result cannot give.
+
+    Figures need our plant and controller (instances `plant` and `controller`
+    with their interfaces); the tracking summary needs the controller only.
 
     Parameters
     ----------
@@ -21,7 +24,11 @@ def report(plan, outcome, out):
     from qauv.cosim.studies.plots import run_figures
 
     result = read_result(outcome.path)
+    controller = interface_mismatch(plan, "controller", CONTROLLER_INTERFACE, "the QAUV controller")
+    loop = interface_mismatch(plan, "plant", PLANT_INTERFACE, "the QAUV plant") or controller
     try:
+        if loop:
+            raise KeyError(loop)
         for path in run_figures(result, out, thrust_limits(plan)):
             print(f"wrote {path}")
     except KeyError as error:
@@ -29,6 +36,8 @@ def report(plan, outcome, out):
     parts = [f"{outcome.sim_time:g} s simulated in {outcome.wall_time:.2f} s wall, "
              f"real-time factor {outcome.sim_time / outcome.wall_time:.1f}"]
     try:
+        if controller:
+            raise KeyError(controller)
         t = tracking(result)
         (ex, ey, ez), start = t.max_error, t.transient_end
         parts.insert(0, f"max |e_x| {ex:.3f} m, |e_y| {ey:.3f} m, |e_z| {ez:.3f} m; steady-state error "
