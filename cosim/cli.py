@@ -46,7 +46,9 @@ def main(argv=None):
     int
         0 when the command succeeded, else the `exit_code` of the QAUVError it raised.
     """
+    argv = list(sys.argv[1:] if argv is None else argv)
     args = parser().parse_args(argv)
+    args.argv = argv
     try:
         return args.run(args)
     except QAUVError as error:

@@ -141,7 +141,7 @@ def build_fmu(name, out_dir="fmus", source_root=QAUV):
         binaries = _compile_binaries(name, package.name, tmp)
         target = out_dir / f"{name}.fmu"
         partial = out_dir / f".{name}.fmu.partial"
-        _repackage(Path(raw), partial, variables, binaries, drop={f"resources/{script.name}"})
+        _repackage(Path(raw), partial, name, variables, binaries, drop={f"resources/{script.name}"})
         os.replace(partial, target)
     return target
 
@@ -270,8 +270,8 @@ def _compile(command):
         raise BuildError(f"compiling an FMU binary failed:\n{' '.join(command)}\n{result.stderr}")
 
 
-def _repackage(raw, target, variables, binaries, drop):
-    """Copy pythonfmu's FMU with our model description and binaries, without pythonfmu's wrapper or `drop`."""
+def _repackage(raw, target, name, variables, binaries, drop):
+    """Copy pythonfmu's FMU `name` with our model description and binaries, without pythonfmu's wrapper or `drop`."""
     from qauv.fmus.model_description import complete
 
     drop = set(drop) | {"resources/slavemodule.txt"}
@@ -281,7 +281,7 @@ def _repackage(raw, target, variables, binaries, drop):
             if arc.startswith("binaries/") or arc in drop:
                 continue
             data = src.read(item)
-            dst.writestr(arc, complete(data, variables) if arc == "modelDescription.xml" else data)
+            dst.writestr(arc, complete(data, variables, name) if arc == "modelDescription.xml" else data)
         for arc, path in binaries.items():
             dst.write(path, arc)
 

@@ -1,23 +1,31 @@
-"""Child process of `qauv.cosim.engine.results.ResultWriter`: raw float64 rows on stdin -> CSV rows appended to a file.
+"""Child process of `qauv.cosim.engine.results.ResultWriter`: row blocks on stdin -> CSV rows appended to a file.
 
-Usage: python -m qauv.cosim.engine.csv_sink PATH WIDTH. Each block read is written and
-flushed before the next is read; end of input ends the process.
+Usage: python -m qauv.cosim.engine.csv_sink PATH KINDS. KINDS has one letter per
+column: r (Real), i (Integer, Enumeration), b (Boolean: 0 or 1), s (String,
+always quoted). Each block is a frame: the number of rows and of String bytes
+(two little-endian uint64), the rows as float64 (String columns as
+placeholders), then the String cells of the block, row by row, separated by
+NUL. Each block is written and flushed before the next is read; end of input
+ends the process.
 
-Numbers are written in their shortest round-trip form: the digits of Python's
+Reals are written in their shortest round-trip form: the digits of Python's
 repr, formatted by orjson's compiled shortest-digits (Ryu) formatter, about
 twenty times faster than repr. The notation may differ from repr's
 (1e-7 for 1e-07, 0.000025 for 2.5e-05); every number reads back to the exact
 double. NaN and infinities, which orjson cannot write, are written with repr
-(nan, inf, -inf) in the rows that hold them.
+(nan, inf, -inf). Integers are written as integers, also through orjson.
 """
+import struct
 import sys
 
 import numpy as np
 import orjson
 
+FRAME = struct.Struct("<QQ")
+
 
 def format_rows(rows):
-    """CSV text (bytes, one line per row, comma-separated) of a (rows, width) float64 array."""
+    """CSV text (bytes, one line per row, comma-separated) of a (rows, width) float64 array of Reals."""
     text = orjson.dumps(rows, option=orjson.OPT_SERIALIZE_NUMPY)[2:-2].replace(b"],[", b"\n") + b"\n"
     if b"null" not in text:
         return text
@@ -27,24 +35,74 @@ def format_rows(rows):
     return b"".join(lines)
 
 
-def main(path, width):
-    row_bytes = 8 * width
-    pending = b""
+def _cells(column, kind):
+    """The CSV cells (bytes) of one float64 column of kind r, i or b."""
+    column = np.ascontiguousarray(column)
+    if kind == "r":
+        cells = orjson.dumps(column, option=orjson.OPT_SERIALIZE_NUMPY)[1:-1].split(b",")
+        for i in np.flatnonzero(~np.isfinite(column)):
+            cells[i] = repr(float(column[i])).encode()
+        return cells
+    values = (column != 0) if kind == "b" else column
+    return orjson.dumps(values.astype(np.int64), option=orjson.OPT_SERIALIZE_NUMPY)[1:-1].split(b",")
+
+
+def _quoted(cell):
+    return b'"' + cell.replace('"', '""').encode("utf-8") + b'"'
+
+
+def format_block(rows, kinds, strings=()):
+    """CSV text (bytes) of a (rows, width) float64 block whose columns are of `kinds`.
+
+    Parameters
+    ----------
+    rows : numpy.ndarray
+        (rows, len(kinds)) float64; Integer and Boolean columns hold their values, String columns anything.
+    kinds : str
+        One letter per column: r, i, b or s (see the module docstring).
+    strings : sequence of str
+        The String cells, row by row (all String columns of row 0, then of row 1, ...).
+
+    Returns
+    -------
+    bytes
+        One line per row, comma-separated, each ending in a newline.
+    """
+    if len(rows) == 0:
+        return b""
+    if set(kinds) == {"r"}:
+        return format_rows(rows)
+    n_strings = kinds.count("s")
+    columns = []
+    for j, kind in enumerate(kinds):
+        if kind == "s":
+            k = kinds[:j].count("s")
+            columns.append([_quoted(cell) for cell in strings[k::n_strings]])
+        else:
+            columns.append(_cells(rows[:, j], kind))
+    return b"".join([b",".join(line) + b"\n" for line in zip(*columns)])
+
+
+def main(path, kinds):
+    width = len(kinds)
     source = sys.stdin.buffer
     with open(path, "ab") as out:
         while True:
-            data = source.read1(1 << 20)
-            if not data:
+            header = source.read(FRAME.size)
+            if not header:
                 break
-            data = pending + data
-            usable = len(data) - len(data) % row_bytes
-            pending = data[usable:]
-            if usable:
-                out.write(format_rows(np.frombuffer(data, dtype=np.float64, count=usable // 8).reshape(-1, width)))
-                out.flush()
-    if pending:
-        sys.exit(f"{path}: input ended inside a row ({len(pending)} of {row_bytes} bytes)")
+            if len(header) < FRAME.size:
+                sys.exit(f"{path}: input ended inside a frame header")
+            n, n_text = FRAME.unpack(header)
+            data = source.read(8 * n * width)
+            cells = source.read(n_text)
+            if len(data) < 8 * n * width or len(cells) < n_text:
+                sys.exit(f"{path}: input ended inside a block of {n} rows")
+            rows = np.frombuffer(data, dtype=np.float64).reshape(n, width)
+            strings = cells.decode("utf-8").split("\0") if "s" in kinds and n else ()
+            out.write(format_block(rows, kinds, strings))
+            out.flush()
 
 
 if __name__ == "__main__":
-    main(sys.argv[1], int(sys.argv[2]))
+    main(sys.argv[1], sys.argv[2])

@@ -46,12 +46,14 @@ def write_container(plan, path):
     Raises
     ------
     qauv.errors.ConfigurationError
-        `path` cannot be written, or two different FMUs share a file name.
+        `path` cannot be written, or two different FMUs share a file name, or an instance has inputs
+        set by the master (constants or an input table), which the export cannot carry.
     """
     from fmpy.container_fmu import write_configuration
     from fmpy.model_description import write_model_description
 
     path = Path(path)
+    plan.check_exportable("the container FMU")
     configuration = _configuration(plan, path.stem)
     files = fmu_files(plan)
     with tempfile.TemporaryDirectory(prefix="qauv_container_") as tmp, replacing(path) as scratch:

@@ -52,9 +52,11 @@ def write_osp(plan, directory):
     Raises
     ------
     qauv.errors.ConfigurationError
-        A file cannot be written, or two different FMUs share a file name.
+        A file cannot be written, or two different FMUs share a file name, or an instance has inputs
+        set by the master (constants or an input table), which the export cannot carry.
     """
     directory = Path(directory)
+    plan.check_exportable("OSP export")
     files = fmu_files(plan)
     root = ET.Element("OspSystemStructure", xmlns=NAMESPACE, version="0.1")
     for tag, value in (("StartTime", plan.start_time), ("EndTime", plan.stop_time), ("BaseStepSize", plan.step)):

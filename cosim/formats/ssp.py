@@ -64,9 +64,11 @@ def write_ssp(plan, path):
     Raises
     ------
     qauv.errors.ConfigurationError
-        `path` cannot be written, or two different FMUs share a file name.
+        `path` cannot be written, or two different FMUs share a file name, or an instance has inputs
+        set by the master (constants or an input table), which the export cannot carry.
     """
     path = Path(path)
+    plan.check_exportable("SSP export")
     sources = {name: f"resources/{file}" for name, file in fmu_files(plan).items()}
     root = ET.Element(_q("ssd:SystemStructureDescription"), version="1.0", name=path.stem,
                       generationTool="qauv-fmi")

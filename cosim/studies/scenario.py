@@ -13,7 +13,9 @@ import math
 from pathlib import Path
 
 from qauv.cosim.engine.plan import make_plan
+from qauv.controller.tracker import OUTPUTS
 from qauv.cosim.engine.system import Component, System
+from qauv.plant import STATE_NAMES
 
 #: Where `qauv build`, `qauv run` and `qauv paper` keep the FMUs, relative to the working directory.
 FMU_DIR = Path("fmus")
@@ -34,7 +36,28 @@ def paper_system(controller=None, fmu_dir=FMU_DIR, stop_time=600.0, step=0.01, o
     if ocean is not None:
         components.insert(0, Component("ocean", fmu_dir / "OceanCurrent.fmu", dict(ocean)))
         order.insert(0, "ocean")
-    return System(components=components, stop_time=stop_time, step=step, coupling="gauss-seidel", order=order)
+    return System(components=components, start_time=0.0, stop_time=stop_time, step=step, coupling="gauss-seidel",
+                  order=order)
+
+
+
+#: The variables (name: causality) by which a system's instance is recognised as our plant or controller.
+PLANT_INTERFACE = {**{f"F{i}": "input" for i in range(1, 5)}, **{s: "output" for s in STATE_NAMES},
+                   **{f"F{i}_applied": "output" for i in range(1, 5)}, "F_min": "parameter", "F_max": "parameter"}
+CONTROLLER_INTERFACE = {**{s: "input" for s in STATE_NAMES}, **{name: "output" for name, _, _ in OUTPUTS}}
+
+
+def interface_mismatch(plan, name, interface, what):
+    """None when instance `name` of the Plan has every Real variable of `interface`; else why not (one line)."""
+    if name not in [i.name for i in plan.instances]:
+        return f"no instance {name!r} ({what})"
+    variables = plan.instance(name).variables
+    missing = [n for n, causality in interface.items()
+               if n not in variables or variables[n].causality != causality or variables[n].type != "Real"]
+    if missing:
+        return (f"instance {name!r} is not {what}: it lacks the Real {interface[missing[0]]} {missing[0]}"
+                + (f" and {len(missing) - 1} more" if len(missing) > 1 else ""))
+    return None
 
 
 def thrust_limits(plan):

@@ -31,7 +31,7 @@ def apply_settings(system, stop_time=None, step=None, coupling=None, parameters=
 
 
 def set_parameter(system, text):
-    """Apply one "INSTANCE.NAME=VALUE" to `system`.
+    """Apply one "INSTANCE.NAME=VALUE" (a parameter, or an unconnected input to hold) to `system`.
 
     Parameters
     ----------

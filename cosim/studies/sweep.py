@@ -20,6 +20,7 @@ from pathlib import Path
 
 from distributed import WorkerPlugin
 
+from qauv.cosim.engine.results import RUN_INFO
 from qauv.cosim.studies.case_run import one_line, run_case
 from qauv.cosim.studies.cases_table import CasesTable, columns
 from qauv.cosim.studies.metrics import COLUMNS
@@ -28,6 +29,8 @@ from qauv.cosim.studies.sweep_spec import (ConfigurationError, apply_parameters,
                                            spec_toml)
 
 SPEC_FILE, CASES_FILE, CASES_DIR = "sweep.toml", "cases.csv", "cases"
+#: What a kept case leaves in DIR/cases/<case>/: its result and the result's units and provenance.
+KEPT_FILES = ("result.csv", RUN_INFO)
 
 
 class FMUFiles(WorkerPlugin):
@@ -90,7 +93,7 @@ def run_sweep(spec, out, scheduler=None, workers=None, progress=None):
 
 
 def run_case_task(spec, case, plugin, keep):
-    """On a worker: run `case` of `spec`; its cases.csv fields and kept result (zlib)."""
+    """On a worker: run `case` of `spec`; its cases.csv fields and kept files ({name: zlib bytes} or None)."""
     from distributed import get_worker
 
     worker = get_worker()
@@ -101,10 +104,10 @@ def run_case_task(spec, case, plugin, keep):
     started = time.perf_counter()
     with tempfile.TemporaryDirectory(prefix="qauv-case-") as tmp:
         outcome = run_case(system, tmp, spec.t_steady)
-        result = Path(tmp, "result.csv")
         failed = outcome["status"] != "ok"
-        kept = (zlib.compress(result.read_bytes()) if result.exists() and (keep == "all" or keep == "failed" and failed)
-                else None)
+        files = [Path(tmp, name) for name in KEPT_FILES]
+        kept = ({f.name: zlib.compress(f.read_bytes()) for f in files if f.exists()}
+                if files[0].exists() and (keep == "all" or keep == "failed" and failed) else None)
     return {"case": case.index, "seed": case.seed, **case.values, **outcome,
             "wall_time": round(time.perf_counter() - started, 3), "worker": worker.address}, kept
 
@@ -126,9 +129,10 @@ def _run_cases(spec, todo, table, out, scheduler, workers, progress, total):
                 row, kept = {"case": case.index, "seed": case.seed, **case.values, "status": one_line(error)}, None
             table.append(row)
             if kept is not None:
-                path = out / CASES_DIR / str(case.index) / "result.csv"
-                path.parent.mkdir(parents=True, exist_ok=True)
-                path.write_bytes(zlib.decompress(kept))
+                folder = out / CASES_DIR / str(case.index)
+                folder.mkdir(parents=True, exist_ok=True)
+                for name, data in kept.items():
+                    (folder / name).write_bytes(zlib.decompress(data))
             failed += row["status"] != "ok"
             if progress:
                 rate = 60 * n / (time.perf_counter() - started)
