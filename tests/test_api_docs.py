@@ -8,8 +8,9 @@ import pytest
 #: Modules whose public functions carry numpydoc Parameters sections.
 MODULES = ["qauv.cosim.formats.loading", "qauv.cosim.formats.ssp", "qauv.cosim.formats.osp",
            "qauv.cosim.formats.container", "qauv.cosim.formats.system_file", "qauv.cosim.studies.linear_report",
-           "qauv.cosim.studies.settings", "qauv.cosim.studies.run_report", "qauv.cosim.cli", "qauv.fmus.build", "qauv.cosim.engine.master", "qauv.cosim.engine.results",
-           "qauv.plant.linear", "qauv.plant.analysis", "qauv.cosim.engine.linearize_fmu"]
+           "qauv.cosim.studies.settings", "qauv.cosim.studies.run_report", "qauv.cosim.cli", "qauv.fmus.build",
+           "qauv.cosim.engine.master", "qauv.cosim.engine.results", "qauv.cosim.engine.linearize_fmu",
+           "qauv.plant.linear", "qauv.plant.analysis"]
 
 
 def public_functions(name):
