@@ -5,7 +5,7 @@
 Prints:
 1. cases per minute of a sweep of N cases (the paper's closed loop, random
    plant parameters) of S-s runs on a LocalCluster of 1 and of 2 worker
-   processes (started before the clock; each case in its own child process,
+   processes (started before the clock; each case in its worker's process,
    result.csv with the metrics' columns only), and the scaling efficiency
    rate(2) / (2 rate(1));
 2. the wall time of `qauv robustness --study NAME --stop-time S` (cluster
