@@ -2,6 +2,7 @@
 import json
 import math
 import shutil
+from pathlib import Path
 
 import numpy as np
 import pandas
@@ -12,7 +13,7 @@ from fmpy import read_model_description
 from qauv.controller import Tracker
 from qauv.cosim.errors import ConfigurationError
 from qauv.cosim.studies.in_process import closed_loop
-from qauv.cosim.engine.master import CHUNK, run_system
+from qauv.cosim.engine.master import CHUNK, Master, run_system
 from qauv.cosim.engine.plan import make_plan
 from qauv.cosim.engine.results import read_result
 from qauv.cosim.studies.scenario import INITIAL_STATE, paper_system
@@ -174,3 +175,16 @@ def test_parameter_values_take_the_variable_type(fmus):
     assert values == {"controller_type": 2, "use_signum": False, "delta": -0.2}
     assert controller.parameter_value("sigma") == 0.1
     assert make_plan(system).instance("plant").parameter_value("psi_init") == math.pi / 2
+
+
+def test_a_run_kept_in_memory_holds_the_rows_of_the_file_run(fmus, tmp_path, monkeypatch):
+    system = paper_system(fmu_dir=fmus, stop_time=12.0)  # more than one chunk of CHUNK rows
+    on_disk = run_system(system, tmp_path / "result.csv")
+    written = read_result(tmp_path / "result.csv")
+    (tmp_path / "empty").mkdir()
+    monkeypatch.chdir(tmp_path / "empty")
+    in_memory = Master(make_plan(system)).run(None)
+    assert on_disk.result is None and not list(Path().iterdir()), "a run in memory writes no file"
+    assert in_memory.rows == on_disk.rows == len(written.time) == 1201
+    assert in_memory.result.names == written.names and in_memory.result.units == written.units
+    assert np.array_equal(in_memory.result.data, written.data)  # the file's numbers round-trip exactly

@@ -37,7 +37,7 @@ import qauv
 from qauv.cosim.errors import SimulationError
 from qauv.cosim.engine.instance import Instance, Terminated
 from qauv.cosim.engine.plan import make_plan
-from qauv.cosim.engine.results import ResultWriter, unit_of, write_run_info
+from qauv.cosim.engine.results import MemoryWriter, ResultWriter, unit_of, write_run_info
 
 #: Communication points per chunk written to the result file.
 CHUNK = 1000
@@ -46,7 +46,7 @@ KIND = {"Real": "real", "Integer": "integer", "Enumeration": "integer", "Boolean
 _SIZE = {"real": 8, "integer": 4, "boolean": 4}
 _CALL = {"real": "Real", "integer": "Integer", "boolean": "Boolean"}
 
-Run = namedtuple("Run", "path rows sim_time wall_time ended_by", defaults=(None,))
+Run = namedtuple("Run", "path rows sim_time wall_time ended_by result", defaults=(None, None))
 # raw fmi2Get<Type>/fmi2Set<Type> of n values; `offset` (bytes) places them relative to a buffer row
 _Transfer = namedtuple("_Transfer", "function component vrs n offset instance what")
 _Phase = namedtuple("_Phase", "instances sets steps reads string_sets string_reads")
@@ -94,15 +94,22 @@ class Master:
         self.layout = _Layout(plan)
 
     def run(self, result_path, progress=None, provenance=None):
-        """Run the plan into result_path and run.json; return a Run (see run_system)."""
+        """Run the plan into result_path and run.json; return a Run (see run_system).
+
+        With result_path None nothing is written: the rows stay in memory, Run.result.
+        """
         plan = self.plan
         started = time.perf_counter()
         columns = [("time", "s", "Real")] + [
             (f"{i}.{v}", unit_of(plan.instance(i).variables[v]), plan.instance(i).variables[v].type)
             for i, v in plan.record]
         info = _run_info(plan, columns, provenance)
-        writer = ResultWriter(result_path, [c[0] for c in columns], [c[2] for c in columns])
-        write_run_info(result_path, info)
+        names, units, types = ([c[k] for c in columns] for k in range(3))
+        if result_path is None:
+            writer = MemoryWriter(names, units, types)
+        else:
+            writer = ResultWriter(result_path, names, types)
+            write_run_info(result_path, info)
         directories, instances = {}, {}
         finished = False
         outcome = "failed"
@@ -124,8 +131,10 @@ class Master:
             for directory in directories.values():
                 shutil.rmtree(directory, ignore_errors=True)
             wall = time.perf_counter() - started
-            write_run_info(result_path, {**info, "ended": outcome, "wall_time_s": round(wall, 3)})
-        return Run(result_path, rows, end - plan.start_time, wall, ended_by)
+            if result_path is not None:
+                write_run_info(result_path, {**info, "ended": outcome, "wall_time_s": round(wall, 3)})
+        return Run(result_path, rows, end - plan.start_time, wall, ended_by,
+                   writer.result() if result_path is None else None)
 
     def _simulate(self, instances, writer, progress):
         """Initialize, step to the stop time or an FMU's end; return (rows written, end time, Terminated or None)."""

@@ -134,6 +134,33 @@ class ResultWriter:
             raise OSError(f"writing {self.path} failed: {error.splitlines()[-1] if error else 'no message'}")
 
 
+class MemoryWriter:
+    """Keeps the row blocks of a run in memory (ResultWriter's interface); `result()` gives them back.
+
+    For callers that need the numbers, not a file: a sweep case that keeps no
+    result.csv computes its metrics from it, with no writer process beside it.
+    """
+
+    def __init__(self, names, units, types):
+        self.names, self.units, self.types = list(names), list(units), list(types)
+        self.blocks, self.strings = [], []
+
+    def write(self, rows, strings=()):
+        """Keep a copy of a (rows, width) float64 block and its String cells (row by row)."""
+        self.blocks.append(np.array(rows, dtype=np.float64))
+        self.strings.extend(strings)
+
+    def close(self):
+        """Nothing to wait for."""
+
+    def result(self):
+        """The rows written so far as a Result."""
+        data = np.vstack(self.blocks) if self.blocks else np.zeros((0, len(self.names)))
+        columns = [n for n, kind in zip(self.names, self.types) if kind == "String"]
+        text = {name: self.strings[i::len(columns)] for i, name in enumerate(columns)}
+        return Result(self.names, self.units, data, text)
+
+
 @dataclass
 class Result:
     """A result file in memory: column names, units, the (rows, columns) numbers and the String columns.

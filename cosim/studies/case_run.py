@@ -8,7 +8,11 @@ from pathlib import Path
 
 
 def run_case(system, out, t_steady):
-    """Run `system` into out/result.csv; {"status": ..., metrics} (metrics only when it ran to the end)."""
+    """Run `system` and compute its metrics: {"status": ..., metrics} (metrics only when it ran to the end).
+
+    out: the folder of its result.csv and run.json, or None to keep the rows in
+    memory only (no files, no writer process).
+    """
     from qauv.cosim.engine.master import Master
     from qauv.cosim.engine.plan import make_plan
     from qauv.cosim.engine.results import read_result
@@ -17,9 +21,10 @@ def run_case(system, out, t_steady):
 
     try:
         plan = make_plan(system)
-        Master(plan).run(Path(out) / "result.csv")
+        run = Master(plan).run(None if out is None else Path(out) / "result.csv")
+        result = run.result if out is None else read_result(Path(out) / "result.csv")
         F_min, F_max = thrust_limits(plan)
-        return {"status": "ok", **case_metrics(read_result(Path(out) / "result.csv"), t_steady, F_min, F_max)}
+        return {"status": "ok", **case_metrics(result, t_steady, F_min, F_max)}
     except Exception as error:  # a case's failure of any kind is its row, not the end of the sweep
         return {"status": one_line(error)}
 

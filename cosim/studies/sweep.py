@@ -99,15 +99,17 @@ def run_case_task(spec, case, plugin, keep):
     worker = get_worker()
     system = base_system(spec, worker.plugins[plugin].directory)
     apply_parameters(system, case.values)
-    if keep == "none":
-        system.record = list(COLUMNS)
     started = time.perf_counter()
-    with tempfile.TemporaryDirectory(prefix="qauv-case-") as tmp:
-        outcome = run_case(system, tmp, spec.t_steady)
-        failed = outcome["status"] != "ok"
-        files = [Path(tmp, name) for name in KEPT_FILES]
-        kept = ({f.name: zlib.compress(f.read_bytes()) for f in files if f.exists()}
-                if files[0].exists() and (keep == "all" or keep == "failed" and failed) else None)
+    if keep == "none":  # nothing to keep: the metrics' columns only, in memory (no files, no writer process)
+        system.record = list(COLUMNS)
+        outcome, kept = run_case(system, None, spec.t_steady), None
+    else:
+        with tempfile.TemporaryDirectory(prefix="qauv-case-") as tmp:
+            outcome = run_case(system, tmp, spec.t_steady)
+            files = [Path(tmp, name) for name in KEPT_FILES]
+            wanted = keep == "all" or outcome["status"] != "ok"
+            kept = {f.name: zlib.compress(f.read_bytes()) for f in files if f.exists()} if wanted and \
+                files[0].exists() else None
     return {"case": case.index, "seed": case.seed, **case.values, **outcome,
             "wall_time": round(time.perf_counter() - started, 3), "worker": worker.address}, kept
 
