@@ -15,11 +15,28 @@ NANOSECONDS = 1_000_000_000
 
 
 def run_libcosim(path, variables, stop_time=None):
-    """{"time": t, "instance.variable": values} after each communication step up to the stop time.
+    """Run an OSP configuration or an SSP archive in libcosim and sample variables after each step.
 
-    `path` is an OspSystemStructure.xml (or its folder) or an .ssp archive; it is
-    read and checked first (ConfigurationError), then run in libcosim
-    (SimulationError with libcosim's message when it fails).
+    Parameters
+    ----------
+    path : path-like
+        An OspSystemStructure.xml (or its folder) or an .ssp archive; read and checked first.
+    variables : list of str
+        "instance.variable" names of Real variables to sample.
+    stop_time : float, optional
+        s; default: the system's stop time.
+
+    Returns
+    -------
+    dict
+        {"time": array of t (s), "instance.variable": array of values} at every communication point.
+
+    Raises
+    ------
+    qauv.errors.ConfigurationError
+        The file cannot run (checked before libcosim starts).
+    qauv.errors.SimulationError
+        libcosim failed; the message is libcosim's.
     """
     from libcosimpy.CosimEnums import CosimVariableType
     from libcosimpy.CosimExecution import CosimExecution
