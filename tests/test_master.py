@@ -188,3 +188,11 @@ def test_a_run_kept_in_memory_holds_the_rows_of_the_file_run(fmus, tmp_path, mon
     assert in_memory.rows == on_disk.rows == len(written.time) == 1201
     assert in_memory.result.names == written.names and in_memory.result.units == written.units
     assert np.array_equal(in_memory.result.data, written.data)  # the file's numbers round-trip exactly
+
+
+def test_a_run_that_keeps_its_rows_writes_the_same_file_too(fmus, tmp_path):
+    system = paper_system(fmu_dir=fmus, stop_time=12.0)
+    kept = Master(make_plan(system)).run(tmp_path / "result.csv", keep=True)
+    written = read_result(tmp_path / "result.csv")
+    assert kept.result.names == written.names and kept.result.units == written.units
+    assert np.array_equal(kept.result.data, written.data)

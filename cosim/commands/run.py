@@ -60,7 +60,7 @@ def run(args):
     provenance = {"command": shlex.join(["qauv", *getattr(args, "argv", ["run"])]),
                   "system": "the paper's closed loop" if args.system is None else str(args.system)}
     try:
-        outcome = Master(plan).run(args.out / "result.csv", bar, provenance)
+        outcome = Master(plan).run(args.out / "result.csv", bar, provenance, keep=True)
     finally:
         bar.close()
     print(f"wrote {outcome.path} and {args.out / 'run.json'}")

@@ -93,10 +93,11 @@ class Master:
         self.wrap = wrap or (lambda instance, kind, function: function)
         self.layout = _Layout(plan)
 
-    def run(self, result_path, progress=None, provenance=None):
+    def run(self, result_path, progress=None, provenance=None, keep=False):
         """Run the plan into result_path and run.json; return a Run (see run_system).
 
-        With result_path None nothing is written: the rows stay in memory, Run.result.
+        keep: also keep the rows in memory, as Run.result. With result_path None
+        nothing is written and the rows are kept.
         """
         plan = self.plan
         started = time.perf_counter()
@@ -105,11 +106,12 @@ class Master:
             for i, v in plan.record]
         info = _run_info(plan, columns, provenance)
         names, units, types = ([c[k] for c in columns] for k in range(3))
-        if result_path is None:
-            writer = MemoryWriter(names, units, types)
-        else:
+        writer = None
+        if result_path is not None:
             writer = ResultWriter(result_path, names, types)
             write_run_info(result_path, info)
+        if keep or writer is None:
+            writer = MemoryWriter(names, units, types, then=writer)
         directories, instances = {}, {}
         finished = False
         outcome = "failed"
@@ -134,7 +136,7 @@ class Master:
             if result_path is not None:
                 write_run_info(result_path, {**info, "ended": outcome, "wall_time_s": round(wall, 3)})
         return Run(result_path, rows, end - plan.start_time, wall, ended_by,
-                   writer.result() if result_path is None else None)
+                   writer.result() if isinstance(writer, MemoryWriter) else None)
 
     def _simulate(self, instances, writer, progress):
         """Initialize, step to the stop time or an FMU's end; return (rows written, end time, Terminated or None)."""

@@ -137,21 +137,27 @@ class ResultWriter:
 class MemoryWriter:
     """Keeps the row blocks of a run in memory (ResultWriter's interface); `result()` gives them back.
 
-    For callers that need the numbers, not a file: a sweep case that keeps no
-    result.csv computes its metrics from it, with no writer process beside it.
+    For callers that need the numbers: a sweep case that keeps no result.csv
+    computes its metrics from them, with no writer process beside it; `qauv run`
+    draws its figures from them instead of reading result.csv back. `then`: a
+    ResultWriter that gets every block too (the file), or None.
     """
 
-    def __init__(self, names, units, types):
+    def __init__(self, names, units, types, then=None):
         self.names, self.units, self.types = list(names), list(units), list(types)
-        self.blocks, self.strings = [], []
+        self.blocks, self.strings, self.then = [], [], then
 
     def write(self, rows, strings=()):
-        """Keep a copy of a (rows, width) float64 block and its String cells (row by row)."""
+        """Keep a copy of a (rows, width) float64 block and its String cells (row by row); pass them on."""
         self.blocks.append(np.array(rows, dtype=np.float64))
         self.strings.extend(strings)
+        if self.then is not None:
+            self.then.write(rows, strings)
 
     def close(self):
-        """Nothing to wait for."""
+        """Close the file writer, if any."""
+        if self.then is not None:
+            self.then.close()
 
     def result(self):
         """The rows written so far as a Result."""

@@ -17,13 +17,13 @@ def report(plan, outcome, out):
     plan : qauv.cosim.engine.plan.Plan
         The system that ran.
     outcome : qauv.cosim.engine.master.Run
-        What the master returned (result path, simulated and wall time).
+        What the master returned (result path, simulated and wall time, and the rows when it kept them).
     out : pathlib.Path
         The folder for the figures.
     """
     from qauv.cosim.studies.plots import run_figures
 
-    result = read_result(outcome.path)
+    result = read_result(outcome.path) if outcome.result is None else outcome.result
     controller = interface_mismatch(plan, "controller", CONTROLLER_INTERFACE, "the QAUV controller")
     loop = interface_mismatch(plan, "plant", PLANT_INTERFACE, "the QAUV plant") or controller
     try:
