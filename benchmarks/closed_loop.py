@@ -28,7 +28,6 @@ import subprocess
 import sys
 import tempfile
 import time
-from collections import Counter
 from pathlib import Path
 
 from qauv.cosim.engine.master import run_system
@@ -73,22 +72,6 @@ per_call = {name: min(timeit.repeat(f, number=20000, repeat=5)) / 20000
             for name, f in (("plant", plant_step), ("controller", controller_step))}
 print(json.dumps({"loop": min(loop), "compiled": compilation_note("qauv") is None, **per_call}))
 """
-
-
-def timed(totals):
-    """A master `wrap` that adds each call's duration (s) to totals[(instance, kind)]."""
-    clock = time.perf_counter
-
-    def wrap(instance, kind, function):
-        key = (instance, kind)
-
-        def call(*args):
-            start = clock()
-            status = function(*args)
-            totals[key] += clock() - start
-            return status
-        return call
-    return wrap
 
 
 def child_cpu():
@@ -137,9 +120,8 @@ def report_master(system, steps, repeat, result):
         return run.wall_time, child_cpu() - cpu
 
     def instrumented():
-        totals = Counter()
-        run = run_system(system, result, wrap=timed(totals))
-        return run.wall_time, totals
+        run = run_system(system, result, timed=True)
+        return run.wall_time, run.timings
 
     wall, writer_cpu = best(repeat, plain)
     _, totals = best(repeat, instrumented)

@@ -28,12 +28,11 @@ from qauv.fmus.slaves.compiled import compilation_note
 fmu_dir, out = sys.argv[1:]
 notes = {}
 
-def note(instance, kind, function):  # called once the FMUs are loaded, while their files are there
+def note(fraction):  # called while the FMUs are loaded and their files are there
     for package in [name for name in sys.modules if re.fullmatch("qauv_[0-9a-f]{16}", name)]:  # the FMUs' own
         notes.setdefault(package, compilation_note(package))
-    return function
 
-run_system(paper_system(fmu_dir=fmu_dir), out + ".csv", wrap=note)
+run_system(paper_system(fmu_dir=fmu_dir), out + ".csv", progress=note)
 np.save(out + ".npy", read_result(out + ".csv").data)
 print(json.dumps(notes))
 """

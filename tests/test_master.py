@@ -196,3 +196,17 @@ def test_a_run_that_keeps_its_rows_writes_the_same_file_too(fmus, tmp_path):
     written = read_result(tmp_path / "result.csv")
     assert kept.result.names == written.names and kept.result.units == written.units
     assert np.array_equal(kept.result.data, written.data)
+
+
+def test_a_timed_run_gives_the_same_rows_and_the_time_of_every_kind_of_call(fmus):
+    system = paper_system(fmu_dir=fmus, stop_time=12.0)
+    plain = Master(make_plan(system)).run(None)
+    timed = Master(make_plan(system), timed=True).run(None)
+    assert plain.timings is None
+    assert np.array_equal(timed.result.data, plain.result.data)
+    assert set(timed.timings) == {(i, kind) for i in ("controller", "plant") for kind in ("get", "set", "step")}
+    assert all(seconds > 0 for seconds in timed.timings.values())
+    assert sum(timed.timings.values()) < timed.wall_time
+    # a step of either FMU does more than copy a dozen values
+    for instance in ("controller", "plant"):
+        assert timed.timings[instance, "step"] > timed.timings[instance, "get"]

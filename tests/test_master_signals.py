@@ -75,6 +75,23 @@ def test_every_type_is_connected_set_and_recorded(signals_fmu, tmp_path):
     assert list(result["b.s_out"]) == expected["b.s_out"] and list(result["a.i_out"]) == list(5 + steps)
 
 
+def test_warnings_go_on_with_the_rest_of_the_step(signals_fmu, tmp_path):
+    """FMUs returning fmi2Warning from fmi2DoStep, fmi2GetReal and fmi2SetReal give the rows of a run without."""
+    def run(name, warn_from):
+        table = write_table(tmp_path / "r.csv", ["time", "r_in"], [[0.0, 1.0], [0.1, 2.5], [0.2, -4.0]])
+        a = Component("a", signals_fmu, {"warn_from": warn_from, "i_in": 5}, inputs={"s_in": "x"},
+                      input_table=table, interpolation="linear")
+        b = Component("b", signals_fmu, {"warn_from": warn_from})
+        links = [Connection("a", "r_out", "b", "r_in"), Connection("a", "i_out", "b", "i_in"),
+                 Connection("a", "s_out", "b", "s_in")]
+        run_system(System([a, b], links, stop_time=0.5, step=H), tmp_path / name)
+        return pandas.read_csv(tmp_path / name, keep_default_na=False)
+
+    warned, quiet = run("warned.csv", 0.12), run("quiet.csv", -1.0)
+    assert list(warned["a.steps"]) == list(range(11))
+    assert warned.equals(quiet)
+
+
 def test_connections_between_types(signals_fmu):
     """Enumeration -> Integer is an fmi2Integer exchange; Real -> Integer and Boolean -> Integer are refused."""
     def plan(source):

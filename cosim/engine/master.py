@@ -24,11 +24,16 @@ inputs set straight from the row their sources were read into. Strings go
 through fmpy's calls into a list of rows beside it. Full chunks of rows go to
 the result file as the run goes; run.json beside it holds the units and the
 provenance.
+
+The steps themselves run in C (cosim/engine/stepper.c): the transfers and
+fmi2DoStep calls of one step are a list of operations built once, and the C
+loop runs a chunk of steps through it, handing back the first status that is
+not fmi2OK for the master to judge here.
 """
 import shutil
 import time
 from collections import namedtuple
-from ctypes import addressof, c_uint
+from ctypes import Structure, addressof, c_double, c_int32, c_size_t, c_ssize_t, c_uint, c_void_p, cast
 
 import numpy as np
 from fmpy import extract
@@ -39,6 +44,8 @@ from qauv.cosim.engine.instance import Instance, Terminated
 from qauv.cosim.engine.plan import make_plan
 from qauv.cosim.engine.results import MemoryWriter, ResultWriter, unit_of, write_run_info
 
+from . import _stepper
+
 #: Communication points per chunk written to the result file.
 CHUNK = 1000
 #: Transfer kind of each FMI type, and the bytes of one value in a buffer row.
@@ -46,13 +53,14 @@ KIND = {"Real": "real", "Integer": "integer", "Enumeration": "integer", "Boolean
 _SIZE = {"real": 8, "integer": 4, "boolean": 4}
 _CALL = {"real": "Real", "integer": "Integer", "boolean": "Boolean"}
 
-Run = namedtuple("Run", "path rows sim_time wall_time ended_by result", defaults=(None, None))
-# raw fmi2Get<Type>/fmi2Set<Type> of n values; `offset` (bytes) places them relative to a buffer row
-_Transfer = namedtuple("_Transfer", "function component vrs n offset instance what")
+Run = namedtuple("Run", "path rows sim_time wall_time ended_by result timings", defaults=(None, None, None))
+# raw fmi2Get<Type>/fmi2Set<Type> of n values; `offset` (bytes) places them relative to a buffer row;
+# `direction`: 'get' or 'set'
+_Transfer = namedtuple("_Transfer", "function component vrs n offset instance what direction")
 _Phase = namedtuple("_Phase", "instances sets steps reads string_sets string_reads")
 
 
-def run_system(system, result_path, progress=None, wrap=None, provenance=None):
+def run_system(system, result_path, progress=None, provenance=None, timed=False):
     """Check a system, run it, and write its result.csv and run.json.
 
     Parameters
@@ -63,16 +71,16 @@ def run_system(system, result_path, progress=None, wrap=None, provenance=None):
         The CSV file to write (rows streamed as the run goes); run.json goes beside it.
     progress : callable, optional
         progress(fraction) is called after every chunk of communication points.
-    wrap : callable, optional
-        wrap(instance, kind, function) may replace each raw FMI function (kind 'get',
-        'set', 'step') of instance `instance`, e.g. to time it.
     provenance : dict, optional
         Extra entries for run.json (the command line, say).
+    timed : bool
+        Time every FMI call of the stepping loop (a clock read around each: a little slower).
 
     Returns
     -------
     Run
-        path, rows written, simulated time (s), wall time (s) and who ended the run early (or None).
+        path, rows written, simulated time (s), wall time (s), who ended the run early (or None),
+        and with `timed` the seconds spent in the FMUs' functions, {(instance, 'get' | 'set' | 'step'): s}.
 
     Raises
     ------
@@ -82,16 +90,17 @@ def run_system(system, result_path, progress=None, wrap=None, provenance=None):
         When an FMU fails, after every completed row is on disk.
     """
     plan = make_plan(system)
-    return Master(plan, wrap).run(result_path, progress, provenance)
+    return Master(plan, timed).run(result_path, progress, provenance)
 
 
 class Master:
-    """Runs one checked Plan; see the module docstring for the semantics."""
+    """Runs one checked Plan; see the module docstring for the semantics. timed: see run_system."""
 
-    def __init__(self, plan, wrap=None):
+    def __init__(self, plan, timed=False):
         self.plan = plan
-        self.wrap = wrap or (lambda instance, kind, function: function)
+        self.timed = timed
         self.layout = _Layout(plan)
+        self.timings = None
 
     def run(self, result_path, progress=None, provenance=None, keep=False):
         """Run the plan into result_path and run.json; return a Run (see run_system).
@@ -136,7 +145,7 @@ class Master:
             if result_path is not None:
                 write_run_info(result_path, {**info, "ended": outcome, "wall_time_s": round(wall, 3)})
         return Run(result_path, rows, end - plan.start_time, wall, ended_by,
-                   writer.result() if isinstance(writer, MemoryWriter) else None)
+                   writer.result() if isinstance(writer, MemoryWriter) else None, self.timings)
 
     def _simulate(self, instances, writer, progress):
         """Initialize, step to the stop time or an FMU's end; return (rows written, end time, Terminated or None)."""
@@ -146,25 +155,28 @@ class Master:
         base = buffer.ctypes.data
         self._fill_tables(buffer, 0, 1)
         self._initialize(instances, base, strings)
-        phases = layout.phases(instances, plan.coupling == "gauss-seidel", self.wrap, strings)
+        program = _Program(layout.phases(instances, plan.coupling == "gauss-seidel", strings), self.timed)
         self._write(writer, buffer, strings, 0, 1, 0)
         done = 0
-        while done < plan.n_steps:
-            count = min(CHUNK, plan.n_steps - done)
-            self._fill_tables(buffer, done, count + 1)
-            steps, error, ended = self._advance(phases, done, count, base)
-            self._write(writer, buffer, strings, 1, steps + 1, done + 1, ended and ended.time)
-            done += steps
-            if error:
-                raise error
-            if ended:
-                return done + 1, ended.time, ended
-            buffer[0] = buffer[steps]
-            if strings:
-                strings[0] = list(strings[steps])
-            if progress:
-                progress(done / plan.n_steps)
-        return done + 1, plan.stop_time, None
+        try:
+            while done < plan.n_steps:
+                count = min(CHUNK, plan.n_steps - done)
+                self._fill_tables(buffer, done, count + 1)
+                steps, error, ended = self._advance(program, done, count, base)
+                self._write(writer, buffer, strings, 1, steps + 1, done + 1, ended and ended.time)
+                done += steps
+                if error:
+                    raise error
+                if ended:
+                    return done + 1, ended.time, ended
+                buffer[0] = buffer[steps]
+                if strings:
+                    strings[0] = list(strings[steps])
+                if progress:
+                    progress(done / plan.n_steps)
+            return done + 1, plan.stop_time, None
+        finally:
+            self.timings = program.timings()
 
     def _initialize(self, instances, row, strings):
         """Set parameters and constant inputs, enter initialization, leave it in order with inputs propagated."""
@@ -177,7 +189,7 @@ class Master:
             _set_values(instance, p.parameters, t, "parameter")
             instance.call("fmi2EnterInitializationMode", t, instance.slave.enterInitializationMode)
             _set_values(instance, p.inputs, t, "input")
-        phases = self.layout.phases(instances, True, self.wrap, strings, lagged=False)
+        phases = self.layout.phases(instances, True, strings, lagged=False)
         for phase in phases:
             _transfer(phase.reads, phase.string_reads, row, t)
         for phase in phases:
@@ -186,45 +198,31 @@ class Master:
                 instance.call("fmi2ExitInitializationMode", t, instance.slave.exitInitializationMode)
             _transfer(phase.reads, phase.string_reads, row, t)
 
-    def _advance(self, phases, first, count, base):
+    def _advance(self, program, first, count, base):
         """Steps first .. first+count-1 into buffer rows 1..count; return (steps done, error, Terminated)."""
-        t0, h = self.plan.start_time, self.plan.step
-        stride = self.layout.stride
-        row = base + stride
-        k = first
-        try:
-            for k in range(first, first + count):
-                t = t0 + k * h
-                for phase in phases:
-                    for f, c, vrs, n, offset, instance, what in phase.sets:
-                        status = f(c, vrs, n, row + offset)
-                        if status:
-                            instance.check(status, what, t)
-                    for f in phase.string_sets:
-                        f(k - first + 1, t)
-                    for f, c, instance in phase.steps:
-                        status = f(c, t, h, 1)
-                        if status:
-                            instance.check_step(status, t)
-                    for f, c, vrs, n, offset, instance, what in phase.reads:
-                        status = f(c, vrs, n, row + offset)
-                        if status:
-                            instance.check(status, what, t + h)
-                    for f in phase.string_reads:
-                        f(k - first + 1, t + h)
-                row += stride
-        except SimulationError as error:
-            return k - first, error, None
-        except Terminated as ended:
-            try:  # the last row: every FMU's outputs as they are now
-                for phase in phases:
-                    _transfer(phase.reads, (), row, ended.time)
-                    for f in phase.string_reads:
-                        f(k - first + 1, ended.time)
+        t0, h, stride = self.plan.start_time, self.plan.step, self.layout.stride
+        k, j = first, 0
+        while True:
+            k, j, status, exception = program.run(t0, h, first, k, first + count, j, base + stride, stride)
+            if k == first + count:
+                return count, None, None
+            try:
+                if exception is not None:
+                    raise exception
+                program.check(j, status, t0 + k * h, h)
             except SimulationError as error:
                 return k - first, error, None
-            return k - first + 1, None, ended
-        return count, None, None
+            except Terminated as ended:
+                row = base + stride * (k - first + 1)
+                try:  # the last row: every FMU's outputs as they are now
+                    for phase in program.phases:
+                        _transfer(phase.reads, (), row, ended.time)
+                        for f in phase.string_reads:
+                            f(k - first + 1, ended.time)
+                except SimulationError as error:
+                    return k - first, error, None
+                return k - first + 1, None, ended
+            j += 1  # a warning: go on with the next call
 
     def _fill_tables(self, buffer, first, count):
         """Input-table values at the communication points first .. first+count-1 into buffer rows 0..count-1."""
@@ -313,7 +311,7 @@ class _Layout:
         """Byte offset of a slot within a row."""
         return 8 * column if kind == "real" else 8 * self.n_reals + 4 * column
 
-    def phases(self, instances, sequential, wrap, strings, lagged=True):
+    def phases(self, instances, sequential, strings, lagged=True):
         """The _Phase list of one step: one per instance in order (sequential: Gauss-Seidel) or one for all.
 
         Inputs come from the row being filled when their source is in an earlier
@@ -337,13 +335,13 @@ class _Layout:
                                                            behind and -1))
                         else:
                             sets.append(self._transfer(instance, kind, "set", targets,
-                                                       behind + self.offset(kind, column), wrap))
-                steps.append((wrap(name, "step", instance.do_step), instance.component, instance))
+                                                       behind + self.offset(kind, column)))
+                steps.append((instance.do_step, instance.component, instance))
                 for kind in ("real", "integer", "boolean"):
                     names = self.reads[name, kind]
                     if names:
                         column = self.slot["out", name, names[0]][1]
-                        reads.append(self._transfer(instance, kind, "get", names, self.offset(kind, column), wrap))
+                        reads.append(self._transfer(instance, kind, "get", names, self.offset(kind, column)))
                 names = self.reads[name, "string"]
                 if names:
                     string_reads.append(_string_get(instance, self.plan, names, self.slot["out", name, names[0]][1],
@@ -374,13 +372,78 @@ class _Layout:
             result.append((source, kind, runs))
         return result
 
-    def _transfer(self, instance, kind, direction, names, offset, wrap):
+    def _transfer(self, instance, kind, direction, names, offset):
         variables = self.plan.instance(instance.name).variables
         vrs = (c_uint * len(names))(*[variables[n].valueReference for n in names])
         self.arrays.append(vrs)
         function = getattr(instance, f"{direction}_{kind}")
-        return _Transfer(wrap(instance.name, direction, function), instance.component, addressof(vrs), len(names),
-                         offset, instance, f"fmi2{direction.capitalize()}{_CALL[kind]}")
+        return _Transfer(function, instance.component, addressof(vrs), len(names), offset, instance,
+                         f"fmi2{direction.capitalize()}{_CALL[kind]}", direction)
+
+
+class _Op(Structure):
+    """One operation of the C stepping loop: the layout of qauv_op in cosim/engine/stepper.c."""
+    _fields_ = [("kind", c_int32), ("late", c_int32), ("function", c_void_p), ("component", c_void_p),
+                ("vrs", c_void_p), ("n", c_size_t), ("offset", c_ssize_t), ("index", c_ssize_t)]
+
+
+_TRANSFER, _STEP, _PYTHON = 0, 1, 2
+
+
+class _Program:
+    """The calls of one communication step as C operations, in order, and how to judge each one's status.
+
+    Per phase: its input transfers (at t), its String inputs, its fmi2DoStep
+    calls, its output transfers (at t + h), its String outputs. With `timed`,
+    the C loop adds each call's duration to a per-operation total.
+    """
+
+    def __init__(self, phases, timed):
+        self.phases = phases
+        ops, self.callables, self.checks = [], [], []
+
+        def add(op, check):
+            ops.append(op)
+            self.checks.append(check)
+
+        for phase in phases:
+            for late, transfers, string_transfers in ((0, phase.sets, phase.string_sets),
+                                                      (1, phase.reads, phase.string_reads)):
+                for t in transfers:
+                    add(_Op(_TRANSFER, late, cast(t.function, c_void_p).value, t.component, t.vrs, t.n, t.offset),
+                        (t.instance, t.direction, t.what))
+                for f in string_transfers:
+                    add(_Op(_PYTHON, late, index=len(self.callables)), (None, None, None))
+                    self.callables.append(f)
+                if not late:
+                    for f, c, instance in phase.steps:
+                        add(_Op(_STEP, 0, cast(f, c_void_p).value, c), (instance, "step", None))
+        self.ops = (_Op * len(ops))(*ops)
+        self.callables = tuple(self.callables)
+        self.seconds = (c_double * len(ops))() if timed else None
+
+    def run(self, t0, h, first, start, stop, start_op, row0, stride):
+        """The C loop over steps start..stop-1 of the chunk that begins at step `first` (row address row0)."""
+        return _stepper.run(addressof(self.ops), len(self.ops), t0, h, first, start, stop, start_op, row0, stride,
+                            self.callables, 0 if self.seconds is None else addressof(self.seconds))
+
+    def check(self, j, status, t, h):
+        """Judge status of operation j at the step from t (s): return on a warning, else raise."""
+        instance, kind, what = self.checks[j]
+        if kind == "step":
+            instance.check_step(status, t)
+        else:
+            instance.check(status, what, t + h if self.ops[j].late else t)
+
+    def timings(self):
+        """{(instance, 'get' | 'set' | 'step'): seconds in those calls}, or None when not timed."""
+        if self.seconds is None:
+            return None
+        totals = {}
+        for (instance, kind, _), seconds in zip(self.checks, self.seconds):
+            if instance is not None:
+                totals[instance.name, kind] = totals.get((instance.name, kind), 0.0) + seconds
+        return totals
 
 
 def _view_column(kind, column):
@@ -413,8 +476,9 @@ def _string_set(instance, plan, names, column, strings, lag):
 
 def _transfer(transfers, string_transfers, row, t):
     """Run get or set transfers against buffer row address `row` outside the stepping loop (row index 0)."""
-    for f, c, vrs, n, offset, instance, what in transfers:
-        instance.check(f(c, vrs, n, row + offset), what, t)
+    for transfer in transfers:
+        transfer.instance.check(transfer.function(transfer.component, transfer.vrs, transfer.n, row + transfer.offset),
+                                transfer.what, t)
     for f in string_transfers:
         f(0, t)
 

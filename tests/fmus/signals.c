@@ -15,6 +15,9 @@
  * fmi2LastSuccessfulTime = stop_at (the FMU ended the simulation).
  * discard_at >= 0: a step that would pass discard_at returns fmi2Discard with
  * fmi2Terminated false and changes nothing.
+ * warn_from >= 0: every step that ends past warn_from does its work as usual,
+ * logs a warning and returns fmi2Warning, and so do fmi2GetReal and fmi2SetReal
+ * once the time reached is past it.
  */
 #include <stdarg.h>
 #include <stdio.h>
@@ -23,7 +26,7 @@
 
 #include "fmi2Functions.h"
 
-enum { R_IN, R_OUT, R_DIRECT, CLOCK, STOP_AT, DISCARD_AT, N_REALS };
+enum { R_IN, R_OUT, R_DIRECT, CLOCK, STOP_AT, DISCARD_AT, WARN_FROM, N_REALS };
 enum { I_IN, I_OUT, STEPS, E_IN, E_OUT, N_INTEGERS };
 enum { B_IN, B_OUT, N_BOOLEANS };
 enum { S_IN, S_OUT, LABEL, N_STRINGS };
@@ -61,6 +64,9 @@ static void sample(Signals *m, double time)
     snprintf(m->s[S_OUT], TEXT, "%s%s", m->s[LABEL], m->s[S_IN]);
 }
 
+/* Whether the time reached is past warn_from. */
+static int warning(const Signals *m) { return m->r[WARN_FROM] >= 0 && m->last_successful_time > m->r[WARN_FROM]; }
+
 const char *fmi2GetTypesPlatform(void) { return fmi2TypesPlatform; }
 const char *fmi2GetVersion(void) { return fmi2Version; }
 
@@ -71,7 +77,7 @@ fmi2Component fmi2Instantiate(fmi2String name, fmi2Type type, fmi2String guid, f
     if (type != fmi2CoSimulation || strcmp(guid, "{8c4e2a61-signals-fmu-test-0001}") != 0) return NULL;
     Signals *m = calloc(1, sizeof *m);
     if (!m) return NULL;
-    m->r[STOP_AT] = m->r[DISCARD_AT] = -1;
+    m->r[STOP_AT] = m->r[DISCARD_AT] = m->r[WARN_FROM] = -1;
     m->i[E_IN] = 1;
     strcpy(m->s[LABEL], "got ");
     m->callbacks = *callbacks;
@@ -135,6 +141,10 @@ fmi2Status fmi2DoStep(fmi2Component c, fmi2Real t, fmi2Real h, fmi2Boolean no_se
     }
     sample(m, end);
     m->last_successful_time = end;
+    if (warning(m)) {
+        log_message(m, fmi2Warning, "stepped past warn_from = %g s", m->r[WARN_FROM]);
+        return fmi2Warning;
+    }
     return fmi2OK;
 }
 
@@ -146,7 +156,7 @@ fmi2Status fmi2GetReal(fmi2Component c, const fmi2ValueReference vr[], size_t n,
     CHECK(N_REALS);
     m->r[R_DIRECT] = 3 * m->r[R_IN] + m->i[I_IN];
     for (size_t k = 0; k < n; k++) value[k] = m->r[vr[k]];
-    return fmi2OK;
+    return warning(m) ? fmi2Warning : fmi2OK;
 }
 
 fmi2Status fmi2GetInteger(fmi2Component c, const fmi2ValueReference vr[], size_t n, fmi2Integer value[])
@@ -175,10 +185,10 @@ fmi2Status fmi2SetReal(fmi2Component c, const fmi2ValueReference vr[], size_t n,
 {
     CHECK(N_REALS);
     for (size_t k = 0; k < n; k++) {
-        if (vr[k] != R_IN && vr[k] != STOP_AT && vr[k] != DISCARD_AT) return fmi2Error;
+        if (vr[k] != R_IN && vr[k] != STOP_AT && vr[k] != DISCARD_AT && vr[k] != WARN_FROM) return fmi2Error;
         ((Signals *)c)->r[vr[k]] = value[k];
     }
-    return fmi2OK;
+    return warning(c) ? fmi2Warning : fmi2OK;
 }
 
 fmi2Status fmi2SetInteger(fmi2Component c, const fmi2ValueReference vr[], size_t n, const fmi2Integer value[])

@@ -36,6 +36,7 @@
     <ScalarVariable name="s_in" valueReference="0" causality="input" variability="discrete" description="String input"><String start=""/></ScalarVariable>
     <ScalarVariable name="s_out" valueReference="1" causality="output" variability="discrete" initial="calculated" description="label then s_in at the step start"><String/></ScalarVariable>
     <ScalarVariable name="label" valueReference="2" causality="parameter" variability="fixed" initial="exact" description="prefix of s_out"><String start="got "/></ScalarVariable>
+    <ScalarVariable name="warn_from" valueReference="6" causality="parameter" variability="fixed" initial="exact" description="return fmi2Warning from steps, fmi2GetReal and fmi2SetReal past this time (negative: never)"><Real unit="s" start="-1"/></ScalarVariable>
   </ModelVariables>
   <ModelStructure>
     <Outputs>
