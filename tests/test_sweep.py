@@ -1,6 +1,7 @@
 """`qauv sweep`: cases as specified, refusals (exit 2), and on a real Dask LocalCluster of worker
 processes: 1 and 2 workers agree, a case equals `qauv run` of its row, resume, failing cases."""
 import csv
+import hashlib
 import itertools
 import math
 import shutil
@@ -9,12 +10,12 @@ from pathlib import Path
 import numpy as np
 import pandas as pd
 import pytest
-from distributed import LocalCluster
+from distributed import Client, LocalCluster
 
 from qauv.cosim.cli import main
 from qauv.cosim.engine.results import Result, read_result
 from qauv.cosim.studies.metrics import METRICS, case_metrics
-from qauv.cosim.studies.sweep import run_sweep
+from qauv.cosim.studies.sweep import FMUFiles, run_sweep
 from qauv.cosim.studies.sweep_cases import sweep_cases
 from qauv.cosim.studies.sweep_spec import check_spec, load_spec, loads_spec, spec_toml
 
@@ -219,6 +220,35 @@ def test_a_failing_case_is_a_row_and_the_others_complete(workdir, cluster):
     kept = sorted(p.parent.name for p in (workdir / "out" / "cases").glob("*/result.csv"))
     assert kept == ["1"], "keep = 'failed' keeps the failed case's result.csv only"
     assert pd.api.types.is_float_dtype(table["max_error"]) and pd.api.types.is_float_dtype(table["plant.m"])
+
+
+def extracted_on_workers(client):
+    """{worker address: {folder name: (inode, mtime in ns) of its modelDescription.xml}} of every FMUFiles."""
+    def stamps(dask_worker):
+        plugins = [p for p in dask_worker.plugins.values() if isinstance(p, FMUFiles)]
+        files = [(f.name, (f / "modelDescription.xml").stat()) for p in plugins for f in p.extracted.root.iterdir()]
+        return {name: (stat.st_ino, stat.st_mtime_ns) for name, stat in files}
+    return client.run(stamps)
+
+
+@pytest.mark.slow
+def test_a_worker_extracts_each_fmu_once_for_its_later_cases_and_sweeps(workdir, cluster):
+    spec = load_spec(spec_file(workdir / "s.toml", SPEC))
+    digests = {hashlib.sha256((workdir / "fmus" / name).read_bytes()).hexdigest()
+               for name in ("QAUVPlant.fmu", "QAUVController.fmu")}
+    with Client(cluster) as client:
+        run_sweep(spec, workdir / "first", scheduler=cluster.scheduler_address)
+        before = extracted_on_workers(client)
+        run_sweep(spec, workdir / "second", scheduler=cluster.scheduler_address)
+        after = extracted_on_workers(client)
+    first, _ = read_cases(workdir / "first" / "cases.csv")
+    second, _ = read_cases(workdir / "second" / "cases.csv")
+    for worker in set(first["worker"]) | set(second["worker"]):
+        assert digests <= set(before[worker]), f"{worker} ran cases without a folder per FMU content"
+    assert after == before, "a later case extracted an FMU again"
+    assert (first["status"] == "ok").all()
+    for metric in METRICS:
+        assert first[metric].tolist() == second[metric].tolist(), metric
 
 
 def test_the_readme_example_spec_is_a_valid_sweep_of_32_cases(workdir):

@@ -93,11 +93,13 @@ class Master:
         self.wrap = wrap or (lambda instance, kind, function: function)
         self.layout = _Layout(plan)
 
-    def run(self, result_path, progress=None, provenance=None, keep=False):
+    def run(self, result_path, progress=None, provenance=None, keep=False, unpacked=None):
         """Run the plan into result_path and run.json; return a Run (see run_system).
 
         keep: also keep the rows in memory, as Run.result. With result_path None
-        nothing is written and the rows are kept.
+        nothing is written and the rows are kept. unpacked: {FMU path: folder the
+        FMU is already extracted into}, used and left as they are; every other
+        FMU is extracted for this run and its folder deleted at the end.
         """
         plan = self.plan
         started = time.perf_counter()
@@ -112,13 +114,14 @@ class Master:
             write_run_info(result_path, info)
         if keep or writer is None:
             writer = MemoryWriter(names, units, types, then=writer)
-        directories, instances = {}, {}
+        directories, instances, extracted = dict(unpacked or {}), {}, []
         finished = False
         outcome = "failed"
         try:
             for p in plan.instances:
                 if p.fmu not in directories:
                     directories[p.fmu] = extract(str(p.fmu))
+                    extracted.append(directories[p.fmu])
                 instances[p.name] = Instance(p, directories[p.fmu])
             rows, end, ended_by = self._simulate(instances, writer, progress)
             finished = True
@@ -130,7 +133,7 @@ class Master:
             for instance in instances.values():
                 instance.free(terminate=finished)
             writer.close()
-            for directory in directories.values():
+            for directory in extracted:
                 shutil.rmtree(directory, ignore_errors=True)
             wall = time.perf_counter() - started
             if result_path is not None:

@@ -7,11 +7,13 @@ SimulationError, not a crash.
 from pathlib import Path
 
 
-def run_case(system, out, t_steady):
+def run_case(system, out, t_steady, fmus=None):
     """Run `system` and compute its metrics: {"status": ..., metrics} (metrics only when it ran to the end).
 
     out: the folder of its result.csv and run.json, or None to keep the rows in
-    memory only (no files, no writer process).
+    memory only (no files, no writer process). fmus: an ExtractedFMUs that
+    reads and extracts each FMU once for every case it serves, or None to do
+    both for this case alone.
     """
     from qauv.cosim.engine.master import Master
     from qauv.cosim.engine.plan import make_plan
@@ -20,8 +22,9 @@ def run_case(system, out, t_steady):
     from qauv.cosim.studies.scenario import thrust_limits
 
     try:
-        plan = make_plan(system)
-        run = Master(plan).run(None if out is None else Path(out) / "result.csv")
+        models, folders = fmus.prepare(system) if fmus else ({}, {})
+        plan = make_plan(system, models)
+        run = Master(plan).run(None if out is None else Path(out) / "result.csv", unpacked=folders)
         result = run.result if out is None else read_result(Path(out) / "result.csv")
         F_min, F_max = thrust_limits(plan)
         return {"status": "ok", **case_metrics(result, t_steady, F_min, F_max)}

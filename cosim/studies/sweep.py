@@ -2,7 +2,9 @@
 
 The client checks the spec, sends the FMU files to the workers as bytes (a
 worker plugin writes them once into the worker's own temporary folder: no
-shared file system is needed) and submits one task per case not yet in
+shared file system is needed; each FMU is extracted there at its first case
+and reused by the worker's later cases, also those of later sweeps of the same
+files on the same cluster) and submits one task per case not yet in
 cases.csv. Each task runs its case in the worker's process
 (cosim.studies.case_run) and returns the metrics, which the client appends to
 cases.csv as they arrive. A case that fails, or whose worker dies, is a row
@@ -20,6 +22,7 @@ from pathlib import Path
 
 from distributed import WorkerPlugin
 
+from qauv.cosim.engine.extracted import ExtractedFMUs
 from qauv.cosim.engine.results import RUN_INFO
 from qauv.cosim.studies.case_run import one_line, run_case
 from qauv.cosim.studies.cases_table import CasesTable, columns
@@ -34,20 +37,33 @@ KEPT_FILES = ("result.csv", RUN_INFO)
 
 
 class FMUFiles(WorkerPlugin):
-    """The FMU files {file name: bytes}, written once into a temporary folder of each worker."""
+    """The FMU files {file name: bytes}, written once into a temporary folder of each worker.
+
+    `extracted` (ExtractedFMUs) extracts each of them once for all the cases the
+    worker runs; teardown (the worker's end) deletes the files and the folders.
+    Named by the files' names and content, and registered once per cluster: a
+    later sweep of the same files finds them written and extracted.
+    """
+
+    idempotent = True
 
     def __init__(self, files):
         self.files = files
-        self.name = "qauv-fmus-" + hashlib.sha256(b"".join(files[n] for n in sorted(files))).hexdigest()[:16]
-        self.directory = None
+        digest = hashlib.sha256()
+        for name in sorted(files):
+            digest.update(hashlib.sha256(name.encode()).digest() + hashlib.sha256(files[name]).digest())
+        self.name = "qauv-fmus-" + digest.hexdigest()[:16]
+        self.directory = self.extracted = None
 
     def setup(self, worker):
         self.directory = tempfile.mkdtemp(prefix="qauv-fmus-")
         for name, data in self.files.items():
             Path(self.directory, name).write_bytes(data)
+        self.extracted = ExtractedFMUs()
 
     def teardown(self, worker):
         shutil.rmtree(self.directory, ignore_errors=True)
+        self.extracted.close()
 
 
 def run_sweep(spec, out, scheduler=None, workers=None, progress=None):
@@ -97,15 +113,16 @@ def run_case_task(spec, case, plugin, keep):
     from distributed import get_worker
 
     worker = get_worker()
-    system = base_system(spec, worker.plugins[plugin].directory)
+    fmus = worker.plugins[plugin]
+    system = base_system(spec, fmus.directory)
     apply_parameters(system, case.values)
     started = time.perf_counter()
     if keep == "none":  # nothing to keep: the metrics' columns only, in memory (no files, no writer process)
         system.record = list(COLUMNS)
-        outcome, kept = run_case(system, None, spec.t_steady), None
+        outcome, kept = run_case(system, None, spec.t_steady, fmus.extracted), None
     else:
         with tempfile.TemporaryDirectory(prefix="qauv-case-") as tmp:
-            outcome = run_case(system, tmp, spec.t_steady)
+            outcome = run_case(system, tmp, spec.t_steady, fmus.extracted)
             files = [Path(tmp, name) for name in KEPT_FILES]
             wanted = keep == "all" or outcome["status"] != "ok"
             kept = {f.name: zlib.compress(f.read_bytes()) for f in files if f.exists()} if wanted and \
