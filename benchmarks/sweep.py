@@ -6,8 +6,9 @@ Prints:
 1. cases per minute of a sweep of N cases (the paper's closed loop, random
    plant parameters) of S-s runs on a LocalCluster of 1 and of 2 worker
    processes (started before the clock; each case in its worker's process,
-   result.csv with the metrics' columns only), and the scaling efficiency
-   rate(2) / (2 rate(1));
+   in memory with the metrics' columns only), counted until the last case is
+   done, with the whole sweep's wall time (its figures drawn after) beside it,
+   and the scaling efficiency rate(2) / (2 rate(1));
 2. the wall time of `qauv robustness --study NAME --stop-time S` (cluster
    start-up included), with the FMUs in fmus/ (built first when missing or stale).
 """
@@ -25,12 +26,18 @@ from qauv.cosim.studies.sweep_spec import loads_spec
 
 
 def rate(spec, workers, out):
-    """Cases per minute of `spec` on a fresh LocalCluster of `workers` processes (start-up not timed)."""
+    """(cases per minute, whole sweep in s) of `spec` on a fresh LocalCluster of `workers` processes.
+
+    The cluster's start-up is not timed. The rate counts from the call of run_sweep (spec check, FMU
+    files sent to the workers) to the last case done; the whole sweep adds the figures drawn after it.
+    """
     with LocalCluster(n_workers=workers, threads_per_worker=1, processes=True, host="127.0.0.1",
                       dashboard_address="127.0.0.1:0") as cluster:
+        done = []
         started = time.perf_counter()
-        run_sweep(spec, out, scheduler=cluster.scheduler_address)
-        return 60 * (spec.samples / (time.perf_counter() - started))
+        run_sweep(spec, out, scheduler=cluster.scheduler_address,
+                  progress=lambda fraction, detail: done.append(time.perf_counter()))
+        return 60 * spec.samples / (done[-1] - started), time.perf_counter() - started
 
 
 def main():
@@ -45,9 +52,11 @@ def main():
                       "benchmark")
     prepare([spec, study_spec(args.study)], argparse.Namespace(workers=None, command="benchmark"))
     with tempfile.TemporaryDirectory() as tmp:
-        rates = {n: rate(spec, n, Path(tmp) / f"w{n}") for n in (1, 2)}
-        for n, r in rates.items():
-            print(f"{args.cases} cases of {args.stop_time:g} s, {n} worker{'s' * (n > 1)}: {r:.1f} cases/min")
+        runs = {n: rate(spec, n, Path(tmp) / f"w{n}") for n in (1, 2)}
+        rates = {n: r for n, (r, _) in runs.items()}
+        for n, (r, wall) in runs.items():
+            print(f"{args.cases} cases of {args.stop_time:g} s, {n} worker{'s' * (n > 1)}: {r:.1f} cases/min "
+                  f"(whole sweep with its figures {wall:.1f} s)")
         print(f"2 workers / 1 worker: {rates[2] / rates[1]:.2f}x (scaling efficiency {rates[2] / (2 * rates[1]):.0%})")
         specs = checked_studies([args.study], args.study_stop_time)
         started = time.perf_counter()
