@@ -4,8 +4,7 @@ from libc cimport math
 
 from ..plant.dynamics cimport Vehicle, vec6
 from ..plant.kinematics cimport mat3, matTvec, vec3
-
-ctypedef (double, double, double, double) vec4
+from ..plant.thrusters cimport dot4, mat4, vec4
 
 
 @cython.locals(e1=double, e2=double, e3=double, a1=double, a2=double, a3=double)
@@ -26,10 +25,9 @@ cpdef vec4 decoupled_forces(Vehicle vehicle, vec6 n, double phi, vec3 z1, vec3 z
                             vec3 K2, double k_p, double sg, double delta)
 
 
-@cython.locals(f1=double, f2=double, f3=double, f4=double, t1=vec4, t2=vec4, t3=vec4, t4=vec4)
-cpdef vec4 thrust_command(tuple T, vec4 Fbar, vec4 Ks, vec4 xi)
+@cython.locals(t1=vec4, t2=vec4, t3=vec4, t4=vec4)
+cpdef vec4 thrust_command(mat4 T, vec4 Fbar, vec4 Ks, vec4 xi)
 
 
-@cython.locals(d1=double, d2=double, d3=double, d4=double, zB_dF=double, z=double,
-               b1=double, b2=double, b3=double, b4=double)
-cpdef double antiwindup_coupling(vec4 dF, z_xi, tuple B_xi)
+@cython.locals(row1=vec4, row2=vec4, row3=vec4, row4=vec4, zB_dF=double)
+cpdef double antiwindup_coupling(vec4 dF, vec4 z_xi, mat4 B_xi)

@@ -8,6 +8,7 @@ Standard library only: this module runs inside the controller FMU.
 import math
 
 from ..plant.kinematics import matTvec
+from ..plant.thrusters import dot4
 
 
 def hand_position_error(J, position_error, eta1_d_dot, v, q, sg, delta):
@@ -55,12 +56,9 @@ def decoupled_forces(vehicle, n, phi, z1, z2, p_e, rates_f, K2, k_p, sg, delta):
 
 def thrust_command(T, Fbar, Ks, xi):
     """F_c = T Fbar + Ks xi (eq. 21), N."""
-    f1, f2, f3, f4 = Fbar
     t1, t2, t3, t4 = T
-    return (t1[0] * f1 + t1[1] * f2 + t1[2] * f3 + t1[3] * f4 + Ks[0] * xi[0],
-            t2[0] * f1 + t2[1] * f2 + t2[2] * f3 + t2[3] * f4 + Ks[1] * xi[1],
-            t3[0] * f1 + t3[1] * f2 + t3[2] * f3 + t3[3] * f4 + Ks[2] * xi[2],
-            t4[0] * f1 + t4[1] * f2 + t4[2] * f3 + t4[3] * f4 + Ks[3] * xi[3])
+    return (dot4(t1, Fbar) + Ks[0] * xi[0], dot4(t2, Fbar) + Ks[1] * xi[1], dot4(t3, Fbar) + Ks[2] * xi[2],
+            dot4(t4, Fbar) + Ks[3] * xi[3])
 
 
 def antiwindup_coupling(dF, z_xi, B_xi):
@@ -69,9 +67,7 @@ def antiwindup_coupling(dF, z_xi, B_xi):
     z_xi = (u_e, w_e, p_e, r_e), B_xi = rows 1, 3, 4, 6 of B. That form holds
     for |xi| >= sigma; inside, xi_dot = -K_xi xi + dF (a choice: docs/model.md §8).
     """
-    d1, d2, d3, d4 = dF
-    zB_dF = 0.0
-    for z, (b1, b2, b3, b4) in zip(z_xi, B_xi):
-        zB_dF += z * (b1 * d1 + b2 * d2 + b3 * d3 + b4 * d4)
-    return abs(zB_dF) + 0.5 * (d1 * d1 + d2 * d2 + d3 * d3 + d4 * d4)
+    row1, row2, row3, row4 = B_xi
+    zB_dF = z_xi[0] * dot4(row1, dF) + z_xi[1] * dot4(row2, dF) + z_xi[2] * dot4(row3, dF) + z_xi[3] * dot4(row4, dF)
+    return abs(zB_dF) + 0.5 * dot4(dF, dF)
 

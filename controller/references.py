@@ -1,13 +1,13 @@
-"""Desired trajectories eta1_d(t) with their analytic velocities (docs/model.md §6).
+"""Which desired trajectory eta1_d(t) the controller tracks, and its data (docs/model.md §6).
 
-A trajectory is a function of time t (s) returning
-(x_d, y_d, z_d, x_d_dot, y_d_dot, z_d_dot) in m and m/s, NED (z down).
+The trajectories themselves are in `controller.trajectories`.
 Standard library only: this module runs inside the controller FMU.
 """
 import math
 from dataclasses import dataclass, fields
 
 from ..plant.parameters import require
+from .trajectories import Helix, Line
 
 REFERENCE_SPIRAL = 1  # the paper's eq. (52) with the defaults
 REFERENCE_LINE = 2
@@ -44,33 +44,12 @@ class ReferenceParameters:
         """The trajectory function t -> eta1_d, eta1_d_dot; None for the external reference."""
         origin = (self.ref_x0, self.ref_y0, self.ref_z0)
         if self.reference == REFERENCE_SPIRAL:
-            return helix(self.ref_radius, self.ref_omega, self.ref_z_rate, origin)
+            return Helix(self.ref_radius, self.ref_omega, self.ref_z_rate, origin)
         if self.reference == REFERENCE_CIRCLE:
-            return helix(self.ref_radius, self.ref_omega, 0.0, origin)
+            return Helix(self.ref_radius, self.ref_omega, 0.0, origin)
         if self.reference == REFERENCE_LINE:
-            return line(self.ref_speed, self.ref_heading, self.ref_z_rate, origin)
+            return Line(self.ref_speed, self.ref_heading, self.ref_z_rate, origin)
         return None
-
-
-def helix(radius, omega, z_rate, origin):
-    """x_d = x0 + R cos(wt), y_d = y0 + R sin(wt), z_d = z0 + z_rate t; a circle for z_rate = 0."""
-    x0, y0, z0 = origin
-
-    def trajectory(t):
-        c, s = math.cos(omega * t), math.sin(omega * t)
-        return (x0 + radius * c, y0 + radius * s, z0 + z_rate * t,
-                -radius * omega * s, radius * omega * c, z_rate)
-    return trajectory
-
-
-def line(speed, heading, z_rate, origin):
-    """Straight line from origin at horizontal speed along heading, with z changing at z_rate."""
-    x0, y0, z0 = origin
-    vx, vy = speed * math.cos(heading), speed * math.sin(heading)
-
-    def trajectory(t):
-        return (x0 + vx * t, y0 + vy * t, z0 + z_rate * t, vx, vy, z_rate)
-    return trajectory
 
 
 #: {reference value: what it selects}.

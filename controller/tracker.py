@@ -35,12 +35,11 @@ sampled loop with zero-order hold and no delay: F_c(t) drives the plant over
 Standard library only: this module runs inside the controller FMU.
 """
 import math
-from collections import namedtuple
 
 from ..plant.dynamics import Vehicle, n
 from ..plant.kinematics import euler_rate_map, rotation
 from ..plant.simulator import THETA_LIMIT
-from ..plant.thrusters import saturate
+from ..plant.thrusters import dot4, saturate
 
 from . import law
 from .gains import ControllerGains
@@ -64,13 +63,29 @@ OUTPUTS = (
 OUTPUT_NAMES = tuple(name for name, _, _ in OUTPUTS)
 _PSI_REF = OUTPUT_NAMES.index("psi_ref")
 
-#: One evaluation of the law at a sample time: `outputs` in OUTPUT_NAMES order,
-#: and what `advance` needs: virtual = (u_d, r_d, w_d, p_d), filters = the filter
-#: states, dF = sat(F_c) - F_c, c = the coupling of eq. (20).
-Sample = namedtuple("Sample", "outputs virtual filters dF c")
-
 _ZERO4 = (0.0, 0.0, 0.0, 0.0)
 _ON_SPHERE = 1.0 + 1e-9  # |xi|^2 / sigma^2 up to which xi counts as on the dead-zone boundary
+
+
+class Sample:
+    """One evaluation of the law at a sample time.
+
+    outputs: the values of OUTPUT_NAMES, in order; and what `Tracker.advance`
+    needs: virtual = (u_d, r_d, w_d, p_d), filters = the filter states,
+    dF = sat(F_c) - F_c, c = the coupling of eq. (20).
+    """
+
+    def __init__(self, outputs, virtual, filters, dF, c):
+        self.outputs, self.virtual, self.filters, self.dF, self.c = outputs, virtual, filters, dF, c
+
+    def _fields(self):
+        return self.outputs, self.virtual, self.filters, self.dF, self.c
+
+    def __eq__(self, other):
+        return isinstance(other, Sample) and self._fields() == other._fields()
+
+    def __repr__(self):
+        return "Sample(outputs={!r}, virtual={!r}, filters={!r}, dF={!r}, c={!r})".format(*self._fields())
 
 
 class Tracker:
@@ -88,7 +103,7 @@ class Tracker:
         self._backward = g.uses_backward_difference
         B = self.vehicle.B
         self._B_xi = (B[0], B[2], B[3], B[5])
-        self._h = None
+        self._h = 0.0  # the step size of _filter_gain and _xi_decay (0: none yet)
         self.filters = None  # (u_f, r_f, w_f, p_f) (Type 2: the dirty derivative's s) once it has advanced
         self.previous = None  # (virtual control, h) of the previous sample, Type 2
         self.xi = _ZERO4
@@ -105,7 +120,10 @@ class Tracker:
             raise ValueError(f"input theta = {theta!r} rad at t = {t!r} s: expected |theta| < "
                              f"{math.degrees(THETA_LIMIT):g} deg (J2 is singular at 90 deg)")
         sg, delta, vehicle = self._sg, self._delta, self.vehicle
-        xd, yd, zd, xd_dot, yd_dot, zd_dot = self.trajectory(t) if self.trajectory else reference
+        if self.trajectory is None:
+            xd, yd, zd, xd_dot, yd_dot, zd_dot = reference
+        else:
+            xd, yd, zd, xd_dot, yd_dot, zd_dot = self.trajectory.at(t)
         cf, sf, ct, st = math.cos(phi), math.sin(phi), math.cos(theta), math.sin(theta)
         J = rotation(cf, sf, ct, st, math.cos(psi), math.sin(psi))
         z1, drift = law.hand_position_error(J, (xd - x, yd - y_, zd - z), (xd_dot, yd_dot, zd_dot), v, q, sg, delta)
@@ -125,7 +143,7 @@ class Tracker:
         F = saturate(F_c, vehicle.F_min, vehicle.F_max)
         dF = (F[0] - F_c[0], F[1] - F_c[1], F[2] - F_c[2], F[3] - F_c[3])
         c = (law.antiwindup_coupling(dF, (z2[0], z2[2], p_e, z2[1]), self._B_xi)
-             if self._antiwindup and dF != _ZERO4 else 0.0)
+             if self._antiwindup and not _is_zero(dF) else 0.0)
         psi_ref = _unwrapped_heading(xd_dot, yd_dot, self.psi_ref)
         outputs = (F_c[0], F_c[1], F_c[2], F_c[3], xd, yd, zd, psi_ref, x - xd, y_ - yd, z - zd,
                    z1[0], z1[1], z1[2], z2[0], z2[1], z2[2], p_e, xi[0], xi[1], xi[2], xi[3], u_d, r_d, w_d, p_d)
@@ -168,19 +186,20 @@ class Tracker:
     def _set_step(self, h):
         self._h = h
         self._filter_gain = tuple([1.0 - math.exp(-h / k) for k in self._kappa])
-        self._xi_decay = tuple([math.exp(-k * h) for k in self._K_xi])
+        self._xi_decay = _decays(self._K_xi, h)
 
     def _xi_step(self, dF, c, h):
         """xi at t + h (see the module docstring), dF and c held over h."""
         xi, K, sigma = self.xi, self._K_xi, self._sigma
-        if c == 0.0 and xi == _ZERO4:
+        if c == 0.0 and _is_zero(xi):
             return _ZERO4  # nothing saturates and xi is at rest
-        xi_sq = _dot(xi, xi)
+        xi_sq = dot4(xi, xi)
         if xi_sq > sigma * sigma * _ON_SPHERE:
-            rates = [k + c / xi_sq for k in K]
-            return _relaxed(xi, dF, rates, [math.exp(-a * h) for a in rates])
+            g = c / xi_sq
+            rates = (K[0] + g, K[1] + g, K[2] + g, K[3] + g)
+            return _relaxed(xi, dF, rates, _decays(rates, h))
         inside = _relaxed(xi, dF, K, self._xi_decay)
-        inside_sq = _dot(inside, inside)
+        inside_sq = dot4(inside, inside)
         if inside_sq <= sigma * sigma:
             return inside
         scale = sigma / math.sqrt(inside_sq)
@@ -202,13 +221,25 @@ class Tracker:
         self.psi_ref = snapshot["psi_ref"]
 
 
-def _dot(a, b):
-    return a[0] * b[0] + a[1] * b[1] + a[2] * b[2] + a[3] * b[3]
+def _is_zero(a):
+    """True if the four values of a are zero."""
+    return a[0] == 0.0 and a[1] == 0.0 and a[2] == 0.0 and a[3] == 0.0
+
+
+def _decays(rates, h):
+    """exp(-rate h) of each of the four rates (1/s) over h (s)."""
+    return math.exp(-rates[0] * h), math.exp(-rates[1] * h), math.exp(-rates[2] * h), math.exp(-rates[3] * h)
 
 
 def _relaxed(x, target_rate, rates, decay):
-    """x_i after x_i_dot = target_rate_i - rates_i x_i over a step with decay_i = exp(-rates_i h)."""
-    return tuple([d / a + (v - d / a) * e for v, d, a, e in zip(x, target_rate, rates, decay)])
+    """x_i after x_i_dot = target_rate_i - rates_i x_i over a step with decay_i = exp(-rates_i h), i = 1..4."""
+    return (_relax(x[0], target_rate[0], rates[0], decay[0]), _relax(x[1], target_rate[1], rates[1], decay[1]),
+            _relax(x[2], target_rate[2], rates[2], decay[2]), _relax(x[3], target_rate[3], rates[3], decay[3]))
+
+
+def _relax(x, d, a, e):
+    """x after x_dot = d - a x over a step with e = exp(-a h): the exact solution."""
+    return d / a + (x - d / a) * e
 
 
 def _unwrapped_heading(x_dot, y_dot, previous):

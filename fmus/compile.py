@@ -94,7 +94,8 @@ def _compile(sources, outputs):
     jobs = [(out, subprocess.Popen([compiler, *CFLAGS, include, str(s.with_suffix(".c")), "-o", str(out)],
                                    stdout=subprocess.PIPE, stderr=subprocess.STDOUT, text=True))
             for s, out in zip(sources, outputs)]
-    failures = [f"{out.name}:\n{job.communicate()[0]}" for out, job in jobs if job.wait() != 0]
+    results = [(out, job.communicate()[0], job.returncode) for out, job in jobs]  # read, then wait: no full pipe
+    failures = [f"{out.name}:\n{text}" for out, text, code in results if code != 0]
     for s in sources:
         s.with_suffix(".c").unlink()
     if failures:

@@ -7,7 +7,7 @@ import math
 
 from .kinematics import euler_rate_map, rotation
 from .parameters import VehicleParameters
-from .thrusters import allocation_matrix, coupling_beta, decoupling_matrix, lag_rate
+from .thrusters import allocation_matrix, coupling_beta, decoupling_matrix, dot4, lag_rate
 
 STATE_NAMES = ("x", "y", "z", "phi", "theta", "psi", "u", "v", "w", "p", "q", "r")
 STATE_UNITS = ("m",) * 3 + ("rad",) * 3 + ("m/s",) * 3 + ("rad/s",) * 3
@@ -58,12 +58,23 @@ def _n(vehicle, cf, sf, ct, st, u, v, w, p, q, r):
 
 def generalized_force(vehicle, F):
     """tau = B F (6 values, N and N m) for thrusts F1..F4 in N."""
-    f1, f2, f3, f4 = F
-    return tuple([b1 * f1 + b2 * f2 + b3 * f3 + b4 * f4 for b1, b2, b3, b4 in vehicle.B])
+    row1, row2, row3, row4, row5, row6 = vehicle.B
+    return dot4(row1, F), dot4(row2, F), dot4(row3, F), dot4(row4, F), dot4(row5, F), dot4(row6, F)
 
 
 def state_derivative(vehicle, x, tau, current=None):
     """dx/dt (12 values) for state x (12 values) under generalised force tau (6 values).
+
+    current: the water's velocity (north, east, down) in m/s, or None; see `write_state_derivative`.
+    """
+    state = list(x)
+    dx = [0.0] * 12  # state and dx: C arrays in the compiled build
+    write_state_derivative(vehicle, state, tau, current, dx)
+    return tuple([dx[i] for i in range(12)])
+
+
+def write_state_derivative(vehicle, x, tau, current, dx):
+    """dx/dt of state x (12 values) under generalised force tau (6 values), written into dx[0:12].
 
     current: the water's velocity v_c = (north, east, down) in m/s, held over the
     step, or None for still water. The hydrodynamics then act on the relative
@@ -73,7 +84,7 @@ def state_derivative(vehicle, x, tau, current=None):
     step: each trigonometric function is evaluated once and shared by J1, J2
     and n; the products are written out.
     """
-    _, _, _, phi, theta, psi, u, v, w, p, q, r = x
+    phi, theta, psi, u, v, w, p, q, r = x[3], x[4], x[5], x[6], x[7], x[8], x[9], x[10], x[11]
     cf, sf, ct, st = math.cos(phi), math.sin(phi), math.cos(theta), math.sin(theta)
     cp, sp = math.cos(psi), math.sin(psi)
     # one row at a time: Cython 3.3 cannot compile a nested unpacking of C tuples
@@ -101,9 +112,10 @@ def state_derivative(vehicle, x, tau, current=None):
         t1 -= m1 * (q * wc - r * vc)
         t2 -= m2 * (r * uc - p * wc)
         t3 -= m3 * (p * vc - q * uc)
-    return (a11 * u + a12 * v + a13 * w, a21 * u + a22 * v + a23 * w, a31 * u + a32 * v + a33 * w,
-            p + b12 * q + b13 * r, b22 * q + b23 * r, b32 * q + b33 * r,
-            (n1 + t1) / m1, (n2 + t2) / m2, (n3 + t3) / m3, (n4 + t4) / m4, (n5 + t5) / m5, (n6 + t6) / m6)
+    dx[0], dx[1], dx[2] = a11 * u + a12 * v + a13 * w, a21 * u + a22 * v + a23 * w, a31 * u + a32 * v + a33 * w
+    dx[3], dx[4], dx[5] = p + b12 * q + b13 * r, b22 * q + b23 * r, b32 * q + b33 * r
+    dx[6], dx[7], dx[8] = (n1 + t1) / m1, (n2 + t2) / m2, (n3 + t3) / m3
+    dx[9], dx[10], dx[11] = (n4 + t4) / m4, (n5 + t5) / m5, (n6 + t6) / m6
 
 
 def lagged_state_derivative(vehicle, x, F_target, T, current=None):
@@ -126,5 +138,22 @@ def lagged_state_derivative(vehicle, x, F_target, T, current=None):
     tuple of float
         16 derivatives.
     """
-    F = x[12:]
-    return state_derivative(vehicle, x[:12], generalized_force(vehicle, F), current) + lag_rate(F_target, F, T)
+    state = list(x)
+    dx = [0.0] * 16  # state and dx: C arrays in the compiled build
+    write_derivative(vehicle, state, F_target, T, current, dx)
+    return tuple([dx[i] for i in range(16)])
+
+
+def write_derivative(vehicle, x, F, T, current, dx):
+    """The plant's dx/dt written into dx: the form `integrator.rk4` integrates.
+
+    T = 0 (ideal thrusters): x and dx hold the 12 states and the thrusts F1..F4
+    (N) act on the body. T > 0: x and dx hold the 12 states then the applied
+    thrusts, which lag toward the targets F with time constant T (s). current:
+    as in `write_state_derivative`.
+    """
+    if T:
+        dx[12], dx[13] = lag_rate(F[0], x[12], T), lag_rate(F[1], x[13], T)
+        dx[14], dx[15] = lag_rate(F[2], x[14], T), lag_rate(F[3], x[15], T)
+        F = (x[12], x[13], x[14], x[15])
+    write_state_derivative(vehicle, x, generalized_force(vehicle, F), current, dx)

@@ -1,14 +1,33 @@
-"""Fixed-step classical Runge-Kutta (RK4). Standard library only."""
+"""Fixed-step classical Runge-Kutta (RK4) of the plant's state. Standard library only."""
+from . import dynamics
 
 
-def rk4(f, x, h, n_substeps=1):
-    """Advance state x by h seconds with n_substeps RK4 steps of dx/dt = f(x)."""
+def rk4(vehicle, x, F, T, current, h, n_substeps=1):
+    """Advance the plant state x (a list, changed in place) by h seconds with n_substeps RK4 steps.
+
+    x: the 12 states, then with a thruster lag (T > 0) the four applied thrusts;
+    the thrusts F, the time constant T and the current are held over the step
+    (see `dynamics.write_derivative`).
+    """
+    size = 16 if T else 12
     dt = h / n_substeps
     half, sixth = 0.5 * dt, dt / 6.0
+    # the stage state and the four slopes: C arrays of the largest state in the compiled build
+    y = [0.0] * 16
+    k1 = [0.0] * 16
+    k2 = [0.0] * 16
+    k3 = [0.0] * 16
+    k4 = [0.0] * 16
     for _ in range(n_substeps):
-        k1 = f(x)
-        k2 = f([xi + half * k for xi, k in zip(x, k1)])
-        k3 = f([xi + half * k for xi, k in zip(x, k2)])
-        k4 = f([xi + dt * k for xi, k in zip(x, k3)])
-        x = tuple([xi + sixth * (a + 2.0 * (b + c) + d) for xi, a, b, c, d in zip(x, k1, k2, k3, k4)])
-    return x
+        dynamics.write_derivative(vehicle, x, F, T, current, k1)
+        for i in range(size):
+            y[i] = x[i] + half * k1[i]
+        dynamics.write_derivative(vehicle, y, F, T, current, k2)
+        for i in range(size):
+            y[i] = x[i] + half * k2[i]
+        dynamics.write_derivative(vehicle, y, F, T, current, k3)
+        for i in range(size):
+            y[i] = x[i] + dt * k3[i]
+        dynamics.write_derivative(vehicle, y, F, T, current, k4)
+        for i in range(size):
+            x[i] = x[i] + sixth * (k1[i] + 2.0 * (k2[i] + k3[i]) + k4[i])

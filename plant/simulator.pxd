@@ -1,9 +1,10 @@
 # C types for the compiled build of simulator.py (Cython's augmenting .pxd; see fmus/compile.py).
+cimport cython
 from libc cimport math
 
-from .dynamics cimport Vehicle, generalized_force, state_derivative
-from .integrator cimport rk4
-from .thrusters cimport saturate
+from .dynamics cimport Vehicle
+from . cimport integrator
+from .thrusters cimport saturate, vec4
 
 
 cdef class PlantSimulator:
@@ -12,3 +13,11 @@ cdef class PlantSimulator:
     cdef public double T_thruster
     cdef public tuple state, F_applied
 
+    @cython.locals(v=Vehicle, F=vec4, T=double, x=double[16], i=int, new_state=tuple)
+    cpdef step(self, F_command, double h, double time=*, current=*)
+
+    cpdef double _lag_time_constant(self, double h, double time) except? -1
+
+
+@cython.locals(s=double)
+cpdef _check_state(tuple state, time=*)

@@ -5,8 +5,8 @@ Standard library only.
 """
 import math
 
-from .dynamics import STATE_NAMES, Vehicle, generalized_force, lagged_state_derivative, state_derivative
-from .integrator import rk4
+from .dynamics import STATE_NAMES, Vehicle
+from . import integrator
 from .thrusters import saturate
 
 #: |theta| at which the Euler-angle kinematics are refused (J2 is singular at 90 deg).
@@ -51,18 +51,18 @@ class PlantSimulator:
         F = saturate(F_command, v.F_min, v.F_max)
         if current is not None and not any(current):
             current = None
-        if not self.T_thruster:
-            tau = generalized_force(v, F)
-            new_state = rk4(lambda x: state_derivative(v, x, tau, current), self.state, h, self.n_substeps)
-            F_applied = F
-        else:
-            T = self._lag_time_constant(h, time)
-            lagged = rk4(lambda x: lagged_state_derivative(v, x, F, T, current), self.state + self.F_applied,
-                         h, self.n_substeps)
-            new_state, F_applied = lagged[:12], lagged[12:]
+        T = self._lag_time_constant(h, time) if self.T_thruster else 0.0
+        x = [0.0] * 16  # the 12 states, then the applied thrusts (the lag states): a C array in the compiled build
+        for i in range(12):
+            x[i] = self.state[i]
+        if T:
+            for i in range(4):
+                x[12 + i] = self.F_applied[i]
+        integrator.rk4(v, x, F, T, current, h, self.n_substeps)
+        new_state = tuple([x[i] for i in range(12)])
         _check_state(new_state, time + h)
         self.state = new_state
-        self.F_applied = F_applied
+        self.F_applied = tuple([x[i] for i in range(12, 16)]) if T else F
 
     def _lag_time_constant(self, h, time):
         """T_thruster, after checking that RK4 with steps of h / n_substeps is stable on the lag."""
@@ -76,8 +76,12 @@ class PlantSimulator:
 
 def _check_state(state, time=None):
     """Raise StepError if a value is not finite or |theta| >= THETA_LIMIT; time (s) is for the message."""
-    if all(math.isfinite(s) for s in state) and abs(state[4]) < THETA_LIMIT:
-        return
+    for s in state:
+        if not math.isfinite(s):
+            break
+    else:
+        if abs(state[4]) < THETA_LIMIT:
+            return
     what = "initial state" if time is None else f"state at t = {time!r} s"
     bad = [f"{n} = {s!r}" for n, s in zip(STATE_NAMES, state) if not math.isfinite(s)]
     if bad:

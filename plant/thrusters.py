@@ -37,11 +37,22 @@ APPLIED_NAMES = ("F1_applied", "F2_applied", "F3_applied", "F4_applied")
 
 
 def lag_rate(F_target, F, T):
-    """F_dot = (F_target - F) / T (N/s): first-order thruster lag with time constant T (s) toward F_target (N)."""
-    return tuple([(target - f) / T for target, f in zip(F_target, F)])
+    """F_dot = (F_target - F) / T (N/s) of one thruster: a first-order lag, time constant T (s), toward F_target (N)."""
+    return (F_target - F) / T
 
 
 def saturate(F, F_min, F_max):
-    """Per-thruster saturation of eq. (7)."""
-    return tuple([F_min if f < F_min else F_max if f > F_max else f for f in F])
+    """Per-thruster saturation of eq. (7): the four thrusts F (N) each clipped to [F_min, F_max]."""
+    f1, f2, f3, f4 = F
+    return (_clipped(f1, F_min, F_max), _clipped(f2, F_min, F_max), _clipped(f3, F_min, F_max),
+            _clipped(f4, F_min, F_max))
+
+
+def _clipped(f, F_min, F_max):
+    return F_min if f < F_min else F_max if f > F_max else f
+
+
+def dot4(a, b):
+    """a . b of two 4-vectors (thrusts, rows of B and T), summed in index order."""
+    return a[0] * b[0] + a[1] * b[1] + a[2] * b[2] + a[3] * b[3]
 

@@ -13,8 +13,8 @@ from pathlib import Path
 
 #: The model modules (relative to the package that holds plant/ and controller/) that are compiled.
 #: Order: a module after those it cimports.
-COMPILED_MODULES = ("plant.kinematics", "plant.thrusters", "plant.integrator", "plant.dynamics", "plant.simulator",
-                    "controller.law", "controller.tracker")
+COMPILED_MODULES = ("plant.kinematics", "plant.thrusters", "plant.dynamics", "plant.integrator", "plant.simulator",
+                    "controller.law", "controller.trajectories", "controller.tracker")
 
 
 def compilation_note(package):
