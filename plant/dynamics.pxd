@@ -17,7 +17,7 @@ cdef class Vehicle:
 
 
 @cython.locals(u=double, v=double, w=double, p=double, q=double, r=double)
-cpdef vec6 n(Vehicle vehicle, double phi, double theta, nu)
+cpdef vec6 n(Vehicle vehicle, double phi, double theta, vec6 nu)
 
 
 @cython.locals(m1=double, m2=double, m3=double, m4=double, m5=double, m6=double,

@@ -70,19 +70,31 @@ def state_derivative(vehicle, x, tau, current=None):
     state = list(x)
     dx = [0.0] * 12  # state and dx: C arrays in the compiled build
     write_state_derivative(vehicle, state, tau, current, dx)
-    return tuple([dx[i] for i in range(12)])
+    return tuple(dx)
 
 
 def write_state_derivative(vehicle, x, tau, current, dx):
-    """dx/dt of state x (12 values) under generalised force tau (6 values), written into dx[0:12].
+    """dx/dt of the state x under the generalised force tau, written into dx[0:12].
 
-    current: the water's velocity v_c = (north, east, down) in m/s, held over the
-    step, or None for still water. The hydrodynamics then act on the relative
-    velocity nu_r = nu - (J1^T v_c, 0, 0, 0): M nu_r_dot = n(eta, nu_r) + tau and
+    With a current v_c the hydrodynamics act on the relative velocity
+    nu_r = nu - (J1^T v_c, 0, 0, 0): M nu_r_dot = n(eta, nu_r) + tau and
     nu1_dot = nu_r1_dot - omega x J1^T v_c, while the state keeps the absolute
     velocities (docs/model.md §9). The inner loop of every plant
     step: each trigonometric function is evaluated once and shared by J1, J2
     and n; the products are written out.
+
+    Parameters
+    ----------
+    vehicle : Vehicle
+    x : sequence of float
+        The 12 states (STATE_NAMES) first; later entries are not read.
+    tau : sequence of float
+        tau1..tau6 in N and N m.
+    current : tuple of float or None
+        The water's velocity v_c = (north, east, down) in m/s, held over the
+        step, or None for still water.
+    dx : list of float
+        At least 12 entries; the first 12 are set.
     """
     phi, theta, psi, u, v, w, p, q, r = x[3], x[4], x[5], x[6], x[7], x[8], x[9], x[10], x[11]
     cf, sf, ct, st = math.cos(phi), math.sin(phi), math.cos(theta), math.sin(theta)
@@ -141,19 +153,28 @@ def lagged_state_derivative(vehicle, x, F_target, T, current=None):
     state = list(x)
     dx = [0.0] * 16  # state and dx: C arrays in the compiled build
     write_derivative(vehicle, state, F_target, T, current, dx)
-    return tuple([dx[i] for i in range(16)])
+    return tuple(dx)
 
 
 def write_derivative(vehicle, x, F, T, current, dx):
-    """The plant's dx/dt written into dx: the form `integrator.rk4` integrates.
+    """The plant's dx/dt, written into dx: what `integrator.rk4` integrates.
 
-    T = 0 (ideal thrusters): x and dx hold the 12 states and the thrusts F1..F4
-    (N) act on the body. T > 0: x and dx hold the 12 states then the applied
-    thrusts, which lag toward the targets F with time constant T (s). current:
-    as in `write_state_derivative`.
+    Parameters
+    ----------
+    vehicle : Vehicle
+    x : sequence of float
+        The 12 states (STATE_NAMES), then with T > 0 the applied thrusts F1..F4 in N.
+    F : sequence of float
+        The four saturated commands in N, held: the applied thrusts (T = 0) or the lag's targets.
+    T : float
+        Thruster time constant in s; 0: ideal thrusters.
+    current : tuple of float or None
+        As in `write_state_derivative`.
+    dx : list of float
+        At least as many entries as x is read: 12 (T = 0) or 16 derivatives are set.
     """
     if T:
         dx[12], dx[13] = lag_rate(F[0], x[12], T), lag_rate(F[1], x[13], T)
         dx[14], dx[15] = lag_rate(F[2], x[14], T), lag_rate(F[3], x[15], T)
-        F = (x[12], x[13], x[14], x[15])
+        F = (x[12], x[13], x[14], x[15])  # the body feels the applied thrusts
     write_state_derivative(vehicle, x, generalized_force(vehicle, F), current, dx)

@@ -3,11 +3,20 @@ from . import dynamics
 
 
 def rk4(vehicle, x, F, T, current, h, n_substeps=1):
-    """Advance the plant state x (a list, changed in place) by h seconds with n_substeps RK4 steps.
+    """Advance the plant state x in place by h seconds with n_substeps RK4 steps of `dynamics.write_derivative`.
 
-    x: the 12 states, then with a thruster lag (T > 0) the four applied thrusts;
-    the thrusts F, the time constant T and the current are held over the step
-    (see `dynamics.write_derivative`).
+    Parameters
+    ----------
+    vehicle : Vehicle
+    x : list of float
+        The 12 states, then with a thruster lag (T > 0) the four applied thrusts in N;
+        16 entries (with T = 0 the last four are not used).
+    F, T, current
+        Held over the step, as in `dynamics.write_derivative`.
+    h : float
+        The step in s.
+    n_substeps : int
+        RK4 steps of h / n_substeps each.
     """
     size = 16 if T else 12
     dt = h / n_substeps

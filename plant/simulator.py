@@ -52,7 +52,7 @@ class PlantSimulator:
         if current is not None and not any(current):
             current = None
         T = self._lag_time_constant(h, time) if self.T_thruster else 0.0
-        x = [0.0] * 16  # the 12 states, then the applied thrusts (the lag states): a C array in the compiled build
+        x = [0.0] * 16  # the 12 states, then the lag's applied thrusts: a C array in the compiled build
         for i in range(12):
             x[i] = self.state[i]
         if T:
