@@ -15,6 +15,11 @@
  * vectorcall of the slave's bound do_step. Before the first step the outputs
  * may depend on Real parameters set through the fast path: such a set marks
  * the outputs stale and the next fmi2GetReal has the slave refresh them.
+ * While the slave steps (exitInitializationMode done) with finite inputs,
+ * fmi2DoStep reads the inputs and writes the outputs itself around one call of
+ * the slave's step(t, h, inputs) (QAUVSlave.binding_step); otherwise, and for
+ * anything out of the ordinary (outputs not a tuple of floats, an exception),
+ * the slave's Python methods decide, as its do_step would.
  *
  * Everything else (Integer, Boolean, String, modes, FMU state) calls the
  * slave's Python methods under the GIL.
@@ -33,6 +38,7 @@
 #define PY_SSIZE_T_CLEAN
 #include <Python.h>
 
+#include <math.h>
 #include <pthread.h>
 #include <stdarg.h>
 #include <stdio.h>
@@ -86,8 +92,18 @@ typedef struct {
     Py_ssize_t *slot;     /* Real slot of each value reference, -1 for a non-Real */
     unsigned char *settable;
     int stepping;         /* exitInitializationMode succeeded: outputs are published by the slave */
+    PyObject *step;       /* fmi2DoStep's fast path (QAUVSlave.binding_step): bound step(t, h, *inputs), */
+    PyObject *publish;    /*   publish_outputs(outputs) for outputs not a tuple of floats, */
+    PyObject *refused;    /*   step_refused(error) for an exception; NULL: no fast path */
+    Py_ssize_t n_outputs; /* Real outputs: slots 0 .. n_outputs - 1; the inputs follow */
+    Py_ssize_t n_groups;  /* groups of inputs passed to step, each a tuple of floats */
+    Py_ssize_t *group;    /* the size of each group */
+    PyObject **inputs;    /* the tuple of each group passed last (NULL before), passed again while its values stay */
     int stale;            /* a Real was set since the outputs were last published */
 } Component;
+
+/* The most groups of inputs that fmi2DoStep's fast path passes to the slave's step. */
+#define MAX_INPUT_GROUPS 8
 
 static pthread_once_t python_once = PTHREAD_ONCE_INIT;
 static PyObject *slave_class_loader = NULL; /* BOOTSTRAP's slave_class, created under the GIL */
@@ -274,6 +290,52 @@ static PyObject *get_slave_class(Component *c)
     return PyObject_CallFunction(slave_class_loader, "ssss", c->resources, QAUV_PACKAGE, QAUV_MODULE, QAUV_CLASS);
 }
 
+/* Resolve the slave's binding_step() for fmi2DoStep's fast path (none when it has no such method); 0 with
+ * the reason logged on failure. */
+static int fast_step_table(Component *c)
+{
+    PyObject *spec, *groups = NULL;
+    Py_ssize_t i, n_inputs = 0;
+
+    if (!PyObject_HasAttrString(c->slave, "binding_step")) {
+        return 1;
+    }
+    spec = PyObject_CallMethod(c->slave, "binding_step", NULL);
+    if (spec != NULL && PyArg_ParseTuple(spec, "OOOnO", &c->step, &c->publish, &c->refused, &c->n_outputs, &groups)
+        && (groups = PySequence_Fast(groups, "input groups")) != NULL) {
+        Py_INCREF(c->step);
+        Py_INCREF(c->publish);
+        Py_INCREF(c->refused);
+        c->n_groups = PySequence_Fast_GET_SIZE(groups);
+        c->group = (Py_ssize_t *)malloc((c->n_groups ? c->n_groups : 1) * sizeof *c->group);
+        c->inputs = (PyObject **)calloc(c->n_groups ? c->n_groups : 1, sizeof *c->inputs);
+        if (c->group == NULL || c->inputs == NULL) {
+            PyErr_NoMemory();
+        }
+        for (i = 0; c->group != NULL && i < c->n_groups && !PyErr_Occurred(); i++) {
+            c->group[i] = PyLong_AsSsize_t(PySequence_Fast_GET_ITEM(groups, i));
+            n_inputs += c->group[i];
+            if (c->group[i] < 0 && !PyErr_Occurred()) {
+                PyErr_SetString(PyExc_ValueError, "an input group of negative size");
+            }
+        }
+        if (!PyErr_Occurred() && c->n_groups > MAX_INPUT_GROUPS) {
+            PyErr_Format(PyExc_ValueError, "%zd input groups: at most %d", c->n_groups, MAX_INPUT_GROUPS);
+        }
+        if (!PyErr_Occurred() && (c->n_outputs < 0 ||
+                                  c->n_outputs + n_inputs > c->reals.len / (Py_ssize_t)sizeof(double))) {
+            PyErr_SetString(PyExc_IndexError, "the outputs and inputs of binding_step are outside the Real array");
+        }
+        Py_DECREF(groups);
+    }
+    Py_XDECREF(spec);
+    if (PyErr_Occurred()) {
+        report_exception(c, "fmi2Instantiate: the slave's binding_step");
+        return 0;
+    }
+    return 1;
+}
+
 /* Create the Python slave and resolve its tables; 0 with the reason logged on failure. */
 static int create_slave(Component *c)
 {
@@ -365,7 +427,7 @@ static int create_slave(Component *c)
         report_exception(c, "fmi2Instantiate: the slave's binding table");
         goto done;
     }
-    ok = 1;
+    ok = fast_step_table(c);
 done:
     Py_XDECREF(table);
     return ok;
@@ -378,6 +440,17 @@ static void release_slave(Component *c)
         c->reals.obj = NULL;
     }
     Py_CLEAR(c->do_step);
+    Py_CLEAR(c->step);
+    Py_CLEAR(c->publish);
+    Py_CLEAR(c->refused);
+    for (Py_ssize_t g = 0; c->inputs != NULL && g < c->n_groups; g++) {
+        Py_CLEAR(c->inputs[g]);
+    }
+    free(c->inputs);
+    free(c->group);
+    c->inputs = NULL;
+    c->group = NULL;
+    c->n_groups = 0;
     Py_CLEAR(c->log_queue);
     Py_CLEAR(c->slave);
     free(c->slot);
@@ -530,17 +603,142 @@ static fmi2Status reset(fmi2Component component)
     return status;
 }
 
+/* Whether `group` (a tuple of floats) holds the doubles values[0 .. n - 1], bit for bit. */
+static int holds(PyObject *group, const double *values, Py_ssize_t n)
+{
+    Py_ssize_t i;
+    for (i = 0; i < n; i++) {
+        double held = PyFloat_AS_DOUBLE(PyTuple_GET_ITEM(group, i));
+        if (memcmp(&held, &values[i], sizeof held) != 0) {
+            return 0;
+        }
+    }
+    return 1;
+}
+
+/* Update c->inputs to the input groups as step() takes them, each a tuple of floats; a group whose values
+ * are those of the last step keeps its tuple. 1, or 0 (nothing passed) when an input is NaN or infinite,
+ * -1 on failure (an exception set). */
+static int read_inputs(Component *c)
+{
+    const double *reals = (const double *)c->reals.buf;
+    Py_ssize_t g, i, slot = c->n_outputs;
+
+    for (g = 0; g < c->n_groups; slot += c->group[g], g++) {
+        PyObject *group;
+        if (c->inputs[g] != NULL && holds(c->inputs[g], reals + slot, c->group[g])) {
+            continue; /* finite: they were when the tuple was made */
+        }
+        for (i = 0; i < c->group[g]; i++) {
+            if (!isfinite(reals[slot + i])) {
+                return 0;
+            }
+        }
+        if ((group = PyTuple_New(c->group[g])) == NULL) {
+            return -1;
+        }
+        for (i = 0; i < c->group[g]; i++) {
+            PyObject *value = PyFloat_FromDouble(reals[slot + i]);
+            if (value == NULL) {
+                Py_DECREF(group);
+                return -1;
+            }
+            PyTuple_SET_ITEM(group, i, value);
+        }
+        Py_XSETREF(c->inputs[g], group);
+    }
+    return 1;
+}
+
+/* Write `outputs` into the output slots if it is a tuple of n_outputs floats; 0 if not (then some slots
+ * may be written: the caller has the slave write them all). */
+static int write_outputs(Component *c, PyObject *outputs)
+{
+    double *reals = (double *)c->reals.buf;
+    Py_ssize_t i;
+
+    if (!PyTuple_CheckExact(outputs) || PyTuple_GET_SIZE(outputs) != c->n_outputs) {
+        return 0;
+    }
+    for (i = 0; i < c->n_outputs; i++) {
+        PyObject *value = PyTuple_GET_ITEM(outputs, i);
+        if (!PyFloat_CheckExact(value)) {
+            return 0;
+        }
+        reals[i] = PyFloat_AS_DOUBLE(value);
+    }
+    return 1;
+}
+
+/* Have the slave log the pending exception as the reason of a refused step (step_refused); NULL if that
+ * fails or the exception is no Exception (do_step lets those through), else Py_False. */
+static PyObject *refuse_step(Component *c)
+{
+    PyObject *type, *value, *traceback, *logged;
+
+    if (!PyErr_ExceptionMatches(PyExc_Exception)) {
+        return NULL;
+    }
+    PyErr_Fetch(&type, &value, &traceback);
+    PyErr_NormalizeException(&type, &value, &traceback);
+    logged = PyObject_CallOneArg(c->refused, value);
+    Py_XDECREF(type);
+    Py_XDECREF(value);
+    Py_XDECREF(traceback);
+    if (logged == NULL) {
+        return NULL;
+    }
+    Py_DECREF(logged);
+    Py_RETURN_FALSE;
+}
+
+/* One step as the slave's do_step(t, h) takes it, the inputs read and the outputs written here while the
+ * slave steps and its inputs are finite: Py_True, Py_False (refused: the reason is logged) or NULL (an
+ * exception). */
+static PyObject *step_slave(Component *c, PyObject *args[2])
+{
+    PyObject *call[2 + MAX_INPUT_GROUPS], *outputs, *published;
+    int ready = c->step != NULL && c->stepping ? read_inputs(c) : 0;
+
+    if (ready == 0) {
+        return PyObject_Vectorcall(c->do_step, args, 2, NULL);
+    }
+    if (ready < 0) {
+        return refuse_step(c);
+    }
+    call[0] = args[0];
+    call[1] = args[1];
+    memcpy(call + 2, c->inputs, c->n_groups * sizeof *call);
+    outputs = PyObject_Vectorcall(c->step, call, 2 + c->n_groups, NULL);
+    if (outputs == NULL) {
+        return refuse_step(c);
+    }
+    if (write_outputs(c, outputs)) {
+        Py_DECREF(outputs);
+        Py_RETURN_TRUE;
+    }
+    published = PyObject_CallOneArg(c->publish, outputs);
+    Py_DECREF(outputs);
+    if (published == NULL) {
+        return refuse_step(c);
+    }
+    Py_DECREF(published);
+    Py_RETURN_TRUE;
+}
+
 static fmi2Status do_step(fmi2Component component, fmi2Real t, fmi2Real h, fmi2Boolean no_set_prior)
 {
     Component *c = (Component *)component;
     PyGILState_STATE gil = PyGILState_Ensure();
-    PyObject *args[2], *result;
+    PyObject *args[2], *result = NULL;
     fmi2Status status;
 
     (void)no_set_prior;
     args[0] = PyFloat_FromDouble(t);
     args[1] = PyFloat_FromDouble(h);
-    result = args[0] != NULL && args[1] != NULL ? PyObject_Vectorcall(c->do_step, args, 2, NULL) : NULL;
+    if (args[0] != NULL && args[1] != NULL) {
+        result = step_slave(c, args);
+    }
     Py_XDECREF(args[0]);
     Py_XDECREF(args[1]);
     if (result == NULL) {

@@ -38,6 +38,7 @@ class OceanCurrent(QAUVSlave):
 
     def step(self, t, h):
         self.current.advance(h)
+        return self.current.velocity
 
     def snapshot(self):
         return self.current.snapshot()

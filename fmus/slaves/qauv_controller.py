@@ -44,6 +44,7 @@ class QAUVController(QAUVSlave):
         + _parameters(ReferenceParameters(), REFERENCE_PARAMETER_DOC)
         + tuple(real(n, "parameter", *PARAMETER_DOC[n], getattr(VehicleParameters(), n)) for n in PARAMETER_NAMES)
     )
+    INPUT_GROUPS = (len(STATE_NAMES), len(_REFERENCE_INPUTS))  # the plant's 12 outputs, the external reference
     _outputs = (0.0,) * len(OUTPUTS)  # held outputs; zero until exitInitializationMode
     _start_time = 0.0
 
@@ -61,17 +62,15 @@ class QAUVController(QAUVSlave):
             ReferenceParameters(**{f.name: values[f.name] for f in fields(ReferenceParameters)}))
 
     def initialize(self):
-        self.check_inputs(self._start_time)
-        self._outputs = self._sample(self._start_time).outputs
+        y, reference = self.inputs(self._start_time)
+        self._outputs = self.tracker.sample(self._start_time, y, reference).outputs
 
-    def step(self, t, h):
-        sample = self._sample(t)
-        self.tracker.advance(sample, h)
-        self._outputs = sample.outputs
-
-    def _sample(self, t):
-        inputs = self.input_values()  # the plant's 12 outputs, then the external reference x_d .. z_d_dot
-        return self.tracker.sample(t, inputs[:12], inputs[12:])
+    def step(self, t, h, y, reference):
+        tracker = self.tracker
+        sample = tracker.sample(t, y, reference)
+        tracker.advance(sample, h)
+        self._outputs = outputs = sample.outputs
+        return outputs
 
     def snapshot(self):
         return {"tracker": self.tracker.snapshot(), "outputs": list(self._outputs)}

@@ -37,6 +37,7 @@ class QAUVPlant(QAUVSlave):
         + tuple(real(f"{n}_init", "parameter", "N", f"initial thrust of thruster {i} (the lag state; 0: from rest)")
                 for i, n in enumerate(APPLIED_NAMES, start=1))
     )
+    INPUT_GROUPS = (4, len(CURRENT_INPUTS))  # F1..F4, the current
 
     def output_values(self):
         if self.started:
@@ -50,9 +51,10 @@ class QAUVPlant(QAUVSlave):
         self.sim = PlantSimulator(vehicle, initial, int(values["n_substeps"]), float(values["T_thruster"]),
                                   [float(values[f"{n}_init"]) for n in APPLIED_NAMES])
 
-    def step(self, t, h):
-        inputs = self.input_values()  # F1..F4, then current_north, current_east, current_down
-        self.sim.step(inputs[:4], h, t, inputs[4:])
+    def step(self, t, h, F, current):
+        sim = self.sim
+        sim.step(F, h, t, current)
+        return sim.state + sim.F_applied
 
     def snapshot(self):
         return {"state": list(self.sim.state), "F_applied": list(self.sim.F_applied)}

@@ -8,8 +8,10 @@ Values. Every Real variable lives in one `array('d')`, `self.reals`: the
 outputs first, then the inputs, then the parameters, each in declaration order. The
 binding reads and writes it directly for fmi2GetReal/fmi2SetReal, so a slave
 must keep the output slots current: `publish()` writes `output_values()` into
-them after initialization, each step and a restored FMU state, and whenever
-the binding finds them stale before the first step. A Real variable is also
+them after initialization, a restored FMU state, and whenever the binding finds
+them stale before the first step; each step writes what `step()` returns. While
+the slave steps, the binding's fmi2DoStep reads the inputs and writes the
+outputs itself around `step()` (see `binding_step`). A Real variable is also
 an attribute of the slave under its FMI name (a property on that slot);
 Integer and Boolean variables are plain attributes.
 
@@ -61,12 +63,16 @@ class QAUVSlave(Fmi2Slave):
     Subclasses implement `output_values()` (the outputs in declaration order;
     until exitInitializationMode what the parameters imply), `start()` (build
     the model from the parameters), optionally `initialize()` (outputs from the
-    inputs at exitInitializationMode), `step(t, h)` (may raise ValueError: the
-    step is refused and the state kept) and `snapshot()`/`restore()` of their
+    inputs at exitInitializationMode), `step(t, h, *inputs)` (advance over
+    [t, t + h] from the Real inputs, one tuple of floats per group of
+    INPUT_GROUPS, and return the new outputs as `output_values()` would; may
+    raise ValueError: the step is refused and the state kept) and `snapshot()`/`restore()` of their
     internal state.
     """
 
     VARIABLES = ()
+    #: The sizes of the groups of Real inputs (in declaration order), each an argument of `step()`; None: all in one.
+    INPUT_GROUPS = None
     default_experiment = PAPER_EXPERIMENT
 
     def __init_subclass__(cls, **kwargs):
@@ -85,8 +91,13 @@ class QAUVSlave(Fmi2Slave):
         # the outputs are written and the inputs read as packed doubles: one call each, no per-value Python
         self._raw = memoryview(self.reals).cast("B")
         self._pack_outputs = struct.Struct(f"={self._N_OUTPUTS}d").pack_into
-        inputs = struct.Struct(f"={self._INPUTS.stop - self._INPUTS.start}d")
-        self._unpack_inputs, self._inputs_offset = inputs.unpack_from, self._INPUTS.start * self.reals.itemsize
+        n_inputs = self._INPUTS.stop - self._INPUTS.start
+        self._unpack_inputs = struct.Struct(f"={n_inputs}d").unpack_from
+        self._inputs_offset = self._INPUTS.start * self.reals.itemsize
+        self._input_groups = tuple((n_inputs,) if self.INPUT_GROUPS is None and n_inputs else self.INPUT_GROUPS or ())
+        if sum(self._input_groups) != n_inputs or min(self._input_groups, default=0) < 0:
+            raise TypeError(f"{type(self).__name__}.INPUT_GROUPS = {self.INPUT_GROUPS!r}: expected sizes >= 0 "
+                            f"summing to its {n_inputs} Real inputs")
         slot = {v.name: i for i, v in enumerate(self._REAL_ORDER)}
         for var in self.VARIABLES:
             if var.type is not float:
@@ -129,9 +140,25 @@ class QAUVSlave(Fmi2Slave):
         except Exception as error:  # noqa: BLE001 (nothing may raise into the binding)
             self.log(f"{self.instance_name}: outputs: {_reason(error)}", Fmi2Status.error)
 
-    def input_values(self):
-        """The Real inputs in declaration order (a tuple): one slice of `reals`."""
-        return self._unpack_inputs(self._raw, self._inputs_offset)
+    def inputs(self, time):
+        """The Real inputs as `step()` takes them: one tuple of floats per group of INPUT_GROUPS (a list).
+
+        Raises ValueError naming the first input that is NaN or infinite, its value and `time` (s).
+        """
+        values = self._unpack_inputs(self._raw, self._inputs_offset)
+        if not math.isfinite(sum(values)):  # NaN and inf propagate
+            for var, value in zip(self._REAL_ORDER[self._INPUTS], values):
+                if not math.isfinite(value):
+                    raise ValueError(f"input {var.name} = {value!r} at t = {time!r} s: expected a finite number")
+        groups, first = [], 0
+        for size in self._input_groups:
+            groups.append(values[first:first + size])
+            first += size
+        return groups
+
+    def publish_outputs(self, outputs):
+        """Write `outputs` (the Real outputs in declaration order, numbers) into their slots of `reals`."""
+        self._pack_outputs(self._raw, 0, *outputs)
 
     def binding_table(self):
         """(reals, [(value reference, slot, settable)]) of every Real variable, for the FMU's binding."""
@@ -144,15 +171,6 @@ class QAUVSlave(Fmi2Slave):
 
     def initialize(self):
         """After start() at exitInitializationMode: compute outputs from the inputs then present (default: none)."""
-
-    def check_inputs(self, time):
-        """Raise ValueError naming the first input that is NaN or infinite."""
-        if math.isfinite(sum(self._unpack_inputs(self._raw, self._inputs_offset))):  # NaN and inf propagate
-            return
-        for i in range(self._INPUTS.start, self._INPUTS.stop):
-            if not math.isfinite(self.reals[i]):
-                raise ValueError(f"input {self._REAL_ORDER[i].name} = {self.reals[i]!r} at t = {time!r} s: "
-                                 "expected a finite number")
 
     def exit_initialization_mode(self):
         try:
@@ -172,13 +190,29 @@ class QAUVSlave(Fmi2Slave):
             self.log("doStep called before exitInitializationMode", Fmi2Status.error)
             return False
         try:
-            self.check_inputs(current_time)
-            self.step(current_time, step_size)
-            self._pack_outputs(self._raw, 0, *self.output_values())
+            self.publish_outputs(self.step(current_time, step_size, *self.inputs(current_time)))
         except Exception as error:  # noqa: BLE001 (nothing may raise into the binding)
-            self.log(f"{self.instance_name}: {_reason(error)}; step refused, state kept", Fmi2Status.error)
+            self.step_refused(error)
             return False
         return True
+
+    def step_refused(self, error):
+        """Log why a step was refused: `error`, raised by it; the state is kept."""
+        self.log(f"{self.instance_name}: {_reason(error)}; step refused, state kept", Fmi2Status.error)
+
+    def binding_step(self):
+        """What fmi2DoStep calls instead of `do_step` while the slave steps and its inputs are finite.
+
+        Returns
+        -------
+        tuple
+            (step, publish_outputs, step_refused, number of Real outputs, INPUT_GROUPS as sizes): the
+            binding calls step(t, h, *inputs) with the inputs read from `reals` as `inputs()` gives them,
+            writes the outputs step returns into `reals` itself when they are a tuple of floats, else
+            through publish_outputs, and passes an exception of either to step_refused: `do_step`'s
+            work, with its results.
+        """
+        return self.step, self.publish_outputs, self.step_refused, self._N_OUTPUTS, self._input_groups
 
     # fmi2Get/fmi2Set of the kinds the binding does not handle itself (and of Reals for other
     # callers): one dictionary look-up and call per value reference; an unknown or mistyped
