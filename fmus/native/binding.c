@@ -99,6 +99,7 @@ typedef struct {
     Py_ssize_t n_groups;  /* groups of inputs passed to step, each a tuple of floats */
     Py_ssize_t *group;    /* the size of each group */
     PyObject **inputs;    /* the tuple of each group passed last (NULL before), passed again while its values stay */
+    PyObject *times[2];   /* the floats t and h passed last to do_step or step (NULL before) */
     int stale;            /* a Real was set since the outputs were last published */
 } Component;
 
@@ -446,6 +447,8 @@ static void release_slave(Component *c)
     for (Py_ssize_t g = 0; c->inputs != NULL && g < c->n_groups; g++) {
         Py_CLEAR(c->inputs[g]);
     }
+    Py_CLEAR(c->times[0]);
+    Py_CLEAR(c->times[1]);
     free(c->inputs);
     free(c->group);
     c->inputs = NULL;
@@ -616,16 +619,34 @@ static int holds(PyObject *group, const double *values, Py_ssize_t n)
     return 1;
 }
 
-/* Update c->inputs to the input groups as step() takes them, each a tuple of floats; a group whose values
- * are those of the last step keeps its tuple. 1, or 0 (nothing passed) when an input is NaN or infinite,
- * -1 on failure (an exception set). */
+/* Make *held (a float or NULL) a float of value v: refilled in place when nobody else holds it (no one can
+ * tell it from a new float then), else a new one; 0 on failure (an exception set). */
+static int refill(PyObject **held, double v)
+{
+    PyObject *value;
+
+    if (*held != NULL && Py_REFCNT(*held) == 1) {
+        ((PyFloatObject *)*held)->ob_fval = v;
+        return 1;
+    }
+    if ((value = PyFloat_FromDouble(v)) == NULL) {
+        return 0;
+    }
+    Py_XSETREF(*held, value);
+    return 1;
+}
+
+/* Update c->inputs to the input groups as step() takes them, each a tuple of floats: a group whose values
+ * are those of the last step keeps its tuple; a tuple nobody else holds is refilled in place (as zip()
+ * reuses its result tuple). 1, or 0 (nothing passed) when an input is NaN or infinite, -1 on failure (an
+ * exception set). */
 static int read_inputs(Component *c)
 {
     const double *reals = (const double *)c->reals.buf;
     Py_ssize_t g, i, slot = c->n_outputs;
 
     for (g = 0; g < c->n_groups; slot += c->group[g], g++) {
-        PyObject *group;
+        PyObject **items;
         if (c->inputs[g] != NULL && holds(c->inputs[g], reals + slot, c->group[g])) {
             continue; /* finite: they were when the tuple was made */
         }
@@ -634,18 +655,20 @@ static int read_inputs(Component *c)
                 return 0;
             }
         }
-        if ((group = PyTuple_New(c->group[g])) == NULL) {
-            return -1;
-        }
-        for (i = 0; i < c->group[g]; i++) {
-            PyObject *value = PyFloat_FromDouble(reals[slot + i]);
-            if (value == NULL) {
-                Py_DECREF(group);
+        if (c->inputs[g] == NULL || Py_REFCNT(c->inputs[g]) != 1) {
+            PyObject *group = PyTuple_New(c->group[g]);
+            if (group == NULL) {
                 return -1;
             }
-            PyTuple_SET_ITEM(group, i, value);
+            Py_XSETREF(c->inputs[g], group);
         }
-        Py_XSETREF(c->inputs[g], group);
+        items = PySequence_Fast_ITEMS(c->inputs[g]);
+        for (i = 0; i < c->group[g]; i++) {
+            if (!refill(&items[i], reals[slot + i])) {
+                Py_CLEAR(c->inputs[g]); /* not passed with an item missing */
+                return -1;
+            }
+        }
     }
     return 1;
 }
@@ -730,17 +753,13 @@ static fmi2Status do_step(fmi2Component component, fmi2Real t, fmi2Real h, fmi2B
 {
     Component *c = (Component *)component;
     PyGILState_STATE gil = PyGILState_Ensure();
-    PyObject *args[2], *result = NULL;
+    PyObject *result = NULL;
     fmi2Status status;
 
     (void)no_set_prior;
-    args[0] = PyFloat_FromDouble(t);
-    args[1] = PyFloat_FromDouble(h);
-    if (args[0] != NULL && args[1] != NULL) {
-        result = step_slave(c, args);
+    if (refill(&c->times[0], t) && refill(&c->times[1], h)) {
+        result = step_slave(c, c->times);
     }
-    Py_XDECREF(args[0]);
-    Py_XDECREF(args[1]);
     if (result == NULL) {
         status = report_exception(c, "fmi2DoStep");
     } else {
