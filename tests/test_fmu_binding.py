@@ -108,6 +108,35 @@ def test_a_python_exception_in_the_slave_is_an_error_and_the_instance_goes_on(pl
         reference.free()
 
 
+def test_inputs_a_model_keeps_are_not_overwritten_by_the_next_step(plant_dir, monkeypatch):
+    """fmi2DoStep refills an input tuple in place only while nobody else holds it: a model that keeps the
+    tuples it is given finds in each the thrusts set for its own step, and steps as one that does not."""
+    thrusts = [{n: f * (1 + k / 10) for n, f in THRUST.items()} for k in range(20)]
+    reference = Slave(plant_dir, "reference")  # imports the FMU's code: its slave class is the one to patch
+    plant_class = next(m.QAUVPlant for name, m in sys.modules.items()
+                       if name.endswith(".fmus.slaves.qauv_plant") and Path(m.__file__).is_relative_to(plant_dir))
+    kept, step = [], plant_class.step
+
+    def keeping_step(self, t, h, F, current):
+        kept.append(F)
+        return step(self, t, h, F, current)
+
+    monkeypatch.setattr(plant_class, "step", keeping_step)
+    keeper = Slave(plant_dir, "keeper")
+    try:
+        for s in (reference, keeper):
+            s.initialize()
+        for k, thrust in enumerate(thrusts):
+            for s in (reference, keeper):
+                s.set(thrust)
+                s.step(k * H, H)
+            assert keeper.get(STATES) == reference.get(STATES)
+    finally:
+        reference.free()
+        keeper.free()
+    assert kept == [tuple(thrust.values()) for thrust in thrusts]
+
+
 def test_fmu_states_set_and_freed_are_released(plant_dir):
     slave = Slave(plant_dir, "states")
     try:
