@@ -5,7 +5,10 @@
  *   SET_VRS, GET_VRS: comma-separated Real value references
  * Instantiates and initializes the FMU, then times N calls each of
  * fmi2SetReal(SET_VRS), fmi2GetReal(GET_VRS) and fmi2DoStep(t, 0.01) and
- * prints "set NS", "get NS", "step NS": nanoseconds per call.
+ * prints "set NS", "get NS", "step NS": nanoseconds per call. Each step follows
+ * an fmi2SetReal(SET_VRS) whose first value changed, as in a co-simulation (the
+ * binding passes unchanged inputs on without new objects); "step" is less the
+ * time of that set.
  */
 #include <dlfcn.h>
 #include <stdarg.h>
@@ -59,7 +62,7 @@ int main(int argc, char **argv)
     fmi2Real values[MAX_VARS] = {0};
     size_t n_set, n_get;
     long i, n;
-    double t0;
+    double t0, set_ns;
     void *so;
     fmi2Component c;
 
@@ -87,7 +90,8 @@ int main(int argc, char **argv)
     for (i = 0; i < n; i++) {
         CHECK(fmi2SetReal(c, set_vrs, n_set, values));
     }
-    printf("set %.1f\n", 1e9 * (now() - t0) / n);
+    set_ns = 1e9 * (now() - t0) / n;
+    printf("set %.1f\n", set_ns);
     t0 = now();
     for (i = 0; i < n; i++) {
         CHECK(fmi2GetReal(c, get_vrs, n_get, values + n_set));
@@ -95,9 +99,11 @@ int main(int argc, char **argv)
     printf("get %.1f\n", 1e9 * (now() - t0) / n);
     t0 = now();
     for (i = 0; i < n; i++) {
+        values[0] += 1e-6;
+        CHECK(fmi2SetReal(c, set_vrs, n_set, values));
         CHECK(fmi2DoStep(c, 0.01 * i, 0.01, fmi2True));
     }
-    printf("step %.1f\n", 1e9 * (now() - t0) / n);
+    printf("step %.1f\n", 1e9 * (now() - t0) / n - set_ns);
     fmi2FreeInstance(c);
     return 0;
 }
