@@ -66,8 +66,8 @@ class QAUVSlave(Fmi2Slave):
     inputs at exitInitializationMode), `step(t, h, *inputs)` (advance over
     [t, t + h] from the Real inputs, one tuple of floats per group of
     INPUT_GROUPS, and return the new outputs as `output_values()` would; may
-    raise ValueError: the step is refused and the state kept) and `snapshot()`/`restore()` of their
-    internal state.
+    raise ValueError: the step is refused and the state kept) and
+    `snapshot()`/`restore()` of their internal state.
     """
 
     VARIABLES = ()
@@ -94,7 +94,8 @@ class QAUVSlave(Fmi2Slave):
         n_inputs = self._INPUTS.stop - self._INPUTS.start
         self._unpack_inputs = struct.Struct(f"={n_inputs}d").unpack_from
         self._inputs_offset = self._INPUTS.start * self.reals.itemsize
-        self._input_groups = tuple((n_inputs,) if self.INPUT_GROUPS is None and n_inputs else self.INPUT_GROUPS or ())
+        groups = self.INPUT_GROUPS if self.INPUT_GROUPS is not None else (n_inputs,) if n_inputs else ()
+        self._input_groups = tuple(groups)
         if sum(self._input_groups) != n_inputs or min(self._input_groups, default=0) < 0:
             raise TypeError(f"{type(self).__name__}.INPUT_GROUPS = {self.INPUT_GROUPS!r}: expected sizes >= 0 "
                             f"summing to its {n_inputs} Real inputs")
@@ -136,7 +137,7 @@ class QAUVSlave(Fmi2Slave):
     def publish(self):
         """Write `output_values()` into the output slots of `reals`."""
         try:
-            self._pack_outputs(self._raw, 0, *self.output_values())
+            self.publish_outputs(self.output_values())
         except Exception as error:  # noqa: BLE001 (nothing may raise into the binding)
             self.log(f"{self.instance_name}: outputs: {_reason(error)}", Fmi2Status.error)
 
