@@ -112,18 +112,19 @@ def test_inputs_a_model_keeps_are_not_overwritten_by_the_next_step(plant_dir, mo
     """fmi2DoStep refills an input tuple in place only while nobody else holds it: a model that keeps the
     tuples it is given finds in each the thrusts set for its own step, and steps as one that does not."""
     thrusts = [{n: f * (1 + k / 10) for n, f in THRUST.items()} for k in range(20)]
-    reference = Slave(plant_dir, "reference")  # imports the FMU's code: its slave class is the one to patch
-    plant_class = next(m.QAUVPlant for name, m in sys.modules.items()
-                       if name.endswith(".fmus.slaves.qauv_plant") and Path(m.__file__).is_relative_to(plant_dir))
-    kept, step = [], plant_class.step
-
-    def keeping_step(self, t, h, F, current):
-        kept.append(F)
-        return step(self, t, h, F, current)
-
-    monkeypatch.setattr(plant_class, "step", keeping_step)
-    keeper = Slave(plant_dir, "keeper")
+    kept, keeper = [], None
+    reference = Slave(plant_dir, "reference")  # the FMU's code is imported now (if not before, by another copy)
     try:
+        package = next(p.name for p in (Path(plant_dir) / "resources").iterdir() if p.name.startswith("qauv_"))
+        plant_class = sys.modules[f"{package}.fmus.slaves.qauv_plant"].QAUVPlant
+        step = plant_class.step
+
+        def keeping_step(self, t, h, F, current):
+            kept.append(F)
+            return step(self, t, h, F, current)
+
+        monkeypatch.setattr(plant_class, "step", keeping_step)
+        keeper = Slave(plant_dir, "keeper")
         for s in (reference, keeper):
             s.initialize()
         for k, thrust in enumerate(thrusts):
@@ -133,7 +134,8 @@ def test_inputs_a_model_keeps_are_not_overwritten_by_the_next_step(plant_dir, mo
             assert keeper.get(STATES) == reference.get(STATES)
     finally:
         reference.free()
-        keeper.free()
+        if keeper is not None:
+            keeper.free()
     assert kept == [tuple(thrust.values()) for thrust in thrusts]
 
 
