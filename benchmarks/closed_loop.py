@@ -5,11 +5,13 @@
 Prints, best of N, on the machine it names:
 1. wall time and real-time factor (simulated s per wall s) of the paper's
    closed loop with the FMUs in fmus/ (built first when missing or stale),
-   result.csv included;
+   result.csv included, and of the same run in memory (no file);
 2. where that time goes: a second, instrumented run times every fmi2DoStep
-   and fmi2GetReal/fmi2SetReal call; the master's own share is the plain run's
-   wall time minus the time inside the FMUs' functions; the CPU time of the
-   process that formats result.csv (it runs beside the master, on another core);
+   and fmi2GetReal/fmi2SetReal call (the master's C loop reads the clock
+   around each); the master's own code is that run's CPU time in this process
+   minus the time inside the FMUs' functions; the plain run's wall time beyond
+   its CPU time is spent waiting for the process that formats result.csv (it
+   runs beside the master, on another core), whose CPU time is printed too;
 3. the model code alone: the same loop in-process without FMI (PlantSimulator +
    Tracker), compiled (fmus/compile.py) and from the Python source, with the
    cost of one plant step (RK4) and one controller sample + advance, each route
@@ -30,7 +32,8 @@ import tempfile
 import time
 from pathlib import Path
 
-from qauv.cosim.engine.master import run_system
+from qauv.cosim.engine.master import Master
+from qauv.cosim.engine.plan import make_plan
 from qauv.cosim.studies.prebuild import build_stale
 from qauv.cosim.studies.scenario import INITIAL_STATE, paper_system
 from qauv.fmus.compile import PURE_PYTHON_VARIABLE, compile_installed
@@ -113,31 +116,43 @@ def main(argv=None):
 
 def report_master(system, steps, repeat, result):
     """1. and 2. of the module docstring."""
+    plan = make_plan(system)
 
     def plain():
-        cpu = child_cpu()
-        run = run_system(system, result)
-        return run.wall_time, child_cpu() - cpu
+        cpu, own = child_cpu(), time.process_time()
+        run = Master(plan).run(result)
+        return run.wall_time, child_cpu() - cpu, time.process_time() - own
+
+    def in_memory():
+        return (Master(plan).run(None).wall_time,)
 
     def instrumented():
-        run = run_system(system, result, timed=True)
-        return run.wall_time, run.timings
+        own = time.process_time()
+        run = Master(plan, timed=True).run(result)
+        return run.wall_time, run.timings, time.process_time() - own
 
-    wall, writer_cpu = best(repeat, plain)
-    _, totals = best(repeat, instrumented)
+    wall, writer_cpu, master_cpu = best(repeat, plain)
+    memory_wall, = best(repeat, in_memory)
+    _, totals, timed_cpu = best(repeat, instrumented)
     do_step = {i: t for (i, kind), t in totals.items() if kind == "step"}
     exchange = sum(t for (_, kind), t in totals.items() if kind != "step")
-    master = wall - sum(do_step.values()) - exchange
+    own = timed_cpu - sum(do_step.values()) - exchange  # both from the timed run
+    waiting = wall - master_cpu
+
+    def line(label, seconds, per_step=True):
+        rate = f"  {seconds / steps * 1e6:5.2f} us/step" if per_step else ""
+        print(f"  {label:<26} {seconds:6.3f} s  {seconds / wall:4.0%}{rate}")
+
     print(f"mission: {system.stop_time:g} s at {system.step:g} s ({steps} exchanges), Gauss-Seidel [controller, plant]")
-    print(f"master run: {wall:.2f} s wall, real-time factor {system.stop_time / wall:.0f}")
+    print(f"master run, result.csv written: {wall:.3f} s wall, real-time factor {system.stop_time / wall:.0f}")
     for instance, t in sorted(do_step.items()):
-        print(f"  fmi2DoStep {instance:<10} {t:6.2f} s  {t / wall:4.0%}  {t / steps * 1e6:5.1f} us/step")
-    print(f"  fmi2GetReal/SetReal   {exchange:6.2f} s  {exchange / wall:4.0%}  {exchange / steps * 1e6:5.1f} us/step"
-          "  (inside the FMUs)")
-    print(f"  master's own code     {master:6.2f} s  {master / wall:4.0%}  {master / steps * 1e6:5.1f} us/step")
-    print(f"  outside fmi2DoStep    {wall - sum(do_step.values()):6.2f} s  "
-          f"{(wall - sum(do_step.values())) / wall:4.0%}")
-    print(f"  result.csv formatting {writer_cpu:6.2f} s CPU in the writer process, beside the master")
+        line(f"fmi2DoStep {instance}", t)
+    line("fmi2GetReal/SetReal", exchange)
+    line("master's own code (CPU)", own)
+    line("waiting for result.csv", waiting, per_step=False)
+    print(f"  result.csv formatting: {writer_cpu:.3f} s CPU in the writer process, beside the master")
+    print(f"the same run in memory (no result.csv): {memory_wall:.3f} s wall, "
+          f"real-time factor {system.stop_time / memory_wall:.0f}")
 
 
 def report_model_code(steps, repeat):

@@ -1,6 +1,7 @@
 """Child process of `qauv.cosim.engine.results.ResultWriter`: row blocks on stdin -> CSV rows appended to a file.
 
-Usage: python -m qauv.cosim.engine.csv_sink PATH KINDS. KINDS has one letter per
+Usage: python .../qauv/cosim/engine/csv_sink.py PATH KINDS (by path, so that
+starting it imports no more than numpy and orjson). KINDS has one letter per
 column: r (Real), i (Integer, Enumeration), b (Boolean: 0 or 1), s (String,
 always quoted). Each block is a frame: the number of rows and of String bytes
 (two little-endian uint64), the rows as float64 (String columns as
@@ -18,19 +19,35 @@ double. NaN and infinities, which orjson cannot write, are written with repr
 import struct
 import sys
 
-import numpy as np
-import orjson
+if __name__ == "__main__":  # run by path (see ResultWriter): its folder must not shadow other modules (python -P)
+    del sys.path[0]
+
+import numpy as np  # noqa: E402
+import orjson  # noqa: E402
 
 FRAME = struct.Struct("<QQ")
 
 
+#: bytes.translate table of format_rows: each row's ']' becomes its line's end ('[' is deleted).
+_ROW_ENDS = bytes.maketrans(b"]", b"\n")
+
+
 def format_rows(rows):
-    """CSV text (bytes, one line per row, comma-separated) of a (rows, width) float64 array of Reals."""
-    text = orjson.dumps(rows, option=orjson.OPT_SERIALIZE_NUMPY)[2:-2].replace(b"],[", b"\n") + b"\n"
-    if b"null" not in text:
+    """CSV text (a bytearray, one line per row, comma-separated) of a (rows, width) float64 array of Reals.
+
+    orjson writes the block as [[a,b],[c,d]]: the comma after each row's ']' and the outer ']' are
+    turned into '[', then one translate makes every ']' a newline and drops every '['.
+    """
+    text = bytearray(orjson.dumps(rows, option=orjson.OPT_SERIALIZE_NUMPY))
+    chars = np.frombuffer(text, dtype=np.uint8)
+    row_ends = np.flatnonzero(chars == ord("]"))[:-1]  # the last ']' is the outer one, just after the last row's
+    chars[row_ends + 1] = ord("[")
+    text = text.translate(_ROW_ENDS, b"[")
+    finite = np.isfinite(rows).all(axis=1)
+    if finite.all():
         return text
-    lines = text.splitlines(keepends=True)
-    for i in np.flatnonzero(~np.isfinite(rows).all(axis=1)):
+    lines = text.splitlines(keepends=True)  # orjson wrote NaN and infinities as null: these rows through repr
+    for i in np.flatnonzero(~finite):
         lines[i] = (",".join(map(repr, rows[i].tolist())) + "\n").encode()
     return b"".join(lines)
 

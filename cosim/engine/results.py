@@ -10,7 +10,7 @@ columns, `numpy.loadtxt(path, delimiter=",", skiprows=1)` read it.
 run.json beside it: each column's unit and type, and the run's provenance
 (see `qauv.cosim.engine.master`); `read_result` takes the units from there.
 
-The rows are formatted by a child process (`qauv.cosim.engine.csv_sink`) fed
+The rows are formatted by a child process (`qauv.cosim.engine.csv_sink`, run as a script) fed
 with raw float64 rows (and String cells) through a pipe, so that the master's
 core is left to the FMUs. Every row handed to `ResultWriter.write` is in the
 file once `close` returns, also when the master stops on an error.
@@ -25,6 +25,8 @@ from dataclasses import dataclass, field
 from pathlib import Path
 
 import numpy as np
+
+from qauv.cosim.engine import csv_sink
 
 #: Pipe capacity asked for (bytes): Linux's default maximum for an unprivileged process.
 PIPE_BYTES = 1 << 20
@@ -104,7 +106,8 @@ class ResultWriter:
             csv.writer(f, lineterminator="\n").writerow(names)
         self.width = len(names)
         kinds = "".join(KINDS[t] for t in types)
-        self.sink = subprocess.Popen([sys.executable, "-m", "qauv.cosim.engine.csv_sink", str(self.path), kinds],
+        # run by path, so that it imports numpy and orjson only, not qauv
+        self.sink = subprocess.Popen([sys.executable, csv_sink.__file__, str(self.path), kinds],
                                      stdin=subprocess.PIPE, stderr=subprocess.PIPE)
         # a pipe that holds a whole chunk lets the master write it without waiting for the formatting
         fcntl.fcntl(self.sink.stdin.fileno(), getattr(fcntl, "F_SETPIPE_SZ", 1031), PIPE_BYTES)
