@@ -1,6 +1,6 @@
 """Benchmark: cases per minute of `qauv sweep` with 1 and 2 Dask workers, and a whole robustness study.
 
-    python benchmarks/sweep.py [--cases N] [--stop-time S] [--study NAME] [--study-stop-time S]
+    python benchmarks/sweep.py [--cases N] [--stop-time S] [--repeat R] [--study NAME] [--study-stop-time S]
 
 Prints:
 1. cases per minute of a sweep of N cases (the paper's closed loop, random
@@ -46,13 +46,18 @@ def main():
     p.add_argument("--stop-time", type=float, default=60.0)
     p.add_argument("--study", default="model")
     p.add_argument("--study-stop-time", type=float, default=60.0)
+    p.add_argument("--repeat", type=int, default=1,
+                   help="sweeps of each worker count, 1 and 2 workers in turn; the fastest of each counts")
     args = p.parse_args()
     spec = loads_spec(f"stop_time = {args.stop_time}\nt_steady = {args.stop_time / 2}\n[random]\n"
                       f"samples = {args.cases}\nseed = 1\n[random.parameters]\nplant.m = {{ relative = 0.2 }}\n",
                       "benchmark")
     prepare([spec, study_spec(args.study)], argparse.Namespace(workers=None, command="benchmark"))
     with tempfile.TemporaryDirectory() as tmp:
-        runs = {n: rate(spec, n, Path(tmp) / f"w{n}") for n in (1, 2)}
+        runs = {1: (0.0, 0.0), 2: (0.0, 0.0)}
+        for k in range(args.repeat):
+            for n in (1, 2):
+                runs[n] = max(runs[n], rate(spec, n, Path(tmp) / f"w{n}-{k}"))
         rates = {n: r for n, (r, _) in runs.items()}
         for n, (r, wall) in runs.items():
             print(f"{args.cases} cases of {args.stop_time:g} s, {n} worker{'s' * (n > 1)}: {r:.1f} cases/min "
