@@ -18,6 +18,7 @@ file once `close` returns, also when the master stops on an error.
 import csv
 import fcntl
 import json
+import os
 import struct
 import subprocess
 import sys
@@ -107,8 +108,10 @@ class ResultWriter:
         self.width = len(names)
         kinds = "".join(KINDS[t] for t in types)
         # run by path, so that it imports numpy and orjson only, not qauv
+        # numpy's BLAS thread pool would only compete with the master for the cores
+        env = {**os.environ, "OPENBLAS_NUM_THREADS": "1", "OMP_NUM_THREADS": "1", "MKL_NUM_THREADS": "1"}
         self.sink = subprocess.Popen([sys.executable, csv_sink.__file__, str(self.path), kinds],
-                                     stdin=subprocess.PIPE, stderr=subprocess.PIPE)
+                                     stdin=subprocess.PIPE, stderr=subprocess.PIPE, env=env)
         # a pipe that holds a whole chunk lets the master write it without waiting for the formatting
         fcntl.fcntl(self.sink.stdin.fileno(), getattr(fcntl, "F_SETPIPE_SZ", 1031), PIPE_BYTES)
 
