@@ -5,13 +5,14 @@
 Prints, best of N, on the machine it names:
 1. wall time and real-time factor (simulated s per wall s) of the paper's
    closed loop with the FMUs in fmus/ (built first when missing or stale),
-   result.csv included, and of the same run in memory (no file);
-2. where that time goes: a second, instrumented run times every fmi2DoStep
-   and fmi2GetReal/fmi2SetReal call (the master's C loop reads the clock
-   around each); the master's own code is that run's CPU time in this process
-   minus the time inside the FMUs' functions; the plain run's wall time beyond
-   its CPU time is spent waiting for the process that formats result.csv (it
-   runs beside the master, on another core), whose CPU time is printed too;
+   result.csv included, with the CPU time of the process that formats
+   result.csv (beside the master, on another core), and of the same run in
+   memory (no file);
+2. where that time goes, in a run that times every fmi2DoStep and
+   fmi2GetReal/fmi2SetReal call (the master's C loop reads the clock around
+   each, which makes it a little slower): the time inside the FMUs' functions,
+   the master's own code (this process's CPU time less that), and the rest of
+   the wall time, spent waiting for the writer process;
 3. the model code alone: the same loop in-process without FMI (PlantSimulator +
    Tracker), compiled (fmus/compile.py) and from the Python source, with the
    cost of one plant step (RK4) and one controller sample + advance, each route
@@ -119,40 +120,39 @@ def report_master(system, steps, repeat, result):
     plan = make_plan(system)
 
     def plain():
-        cpu, own = child_cpu(), time.process_time()
+        cpu = child_cpu()
         run = Master(plan).run(result)
-        return run.wall_time, child_cpu() - cpu, time.process_time() - own
+        return run.wall_time, child_cpu() - cpu
 
     def in_memory():
         return (Master(plan).run(None).wall_time,)
 
-    def instrumented():
-        own = time.process_time()
+    def instrumented():  # (wall time, time in the FMU calls, this process's CPU time), all of one run
+        cpu = time.process_time()
         run = Master(plan, timed=True).run(result)
-        return run.wall_time, run.timings, time.process_time() - own
+        return run.wall_time, run.timings, time.process_time() - cpu
 
-    wall, writer_cpu, master_cpu = best(repeat, plain)
+    wall, writer_cpu = best(repeat, plain)
     memory_wall, = best(repeat, in_memory)
-    _, totals, timed_cpu = best(repeat, instrumented)
+    timed_wall, totals, timed_cpu = best(repeat, instrumented)
     do_step = {i: t for (i, kind), t in totals.items() if kind == "step"}
     exchange = sum(t for (_, kind), t in totals.items() if kind != "step")
-    own = timed_cpu - sum(do_step.values()) - exchange  # both from the timed run
-    waiting = wall - master_cpu
 
     def line(label, seconds, per_step=True):
         rate = f"  {seconds / steps * 1e6:5.2f} us/step" if per_step else ""
-        print(f"  {label:<26} {seconds:6.3f} s  {seconds / wall:4.0%}{rate}")
+        print(f"  {label:<26} {seconds:6.3f} s  {seconds / timed_wall:4.0%}{rate}")
 
     print(f"mission: {system.stop_time:g} s at {system.step:g} s ({steps} exchanges), Gauss-Seidel [controller, plant]")
-    print(f"master run, result.csv written: {wall:.3f} s wall, real-time factor {system.stop_time / wall:.0f}")
+    print(f"master run, result.csv written: {wall:.3f} s wall, real-time factor {system.stop_time / wall:.0f}; "
+          f"its writer process formats result.csv in {writer_cpu:.3f} s CPU beside the master")
+    print(f"the same run in memory (no result.csv): {memory_wall:.3f} s wall, "
+          f"real-time factor {system.stop_time / memory_wall:.0f}")
+    print(f"where the time goes, a run with every FMI call timed ({timed_wall:.3f} s wall):")
     for instance, t in sorted(do_step.items()):
         line(f"fmi2DoStep {instance}", t)
     line("fmi2GetReal/SetReal", exchange)
-    line("master's own code (CPU)", own)
-    line("waiting for result.csv", waiting, per_step=False)
-    print(f"  result.csv formatting: {writer_cpu:.3f} s CPU in the writer process, beside the master")
-    print(f"the same run in memory (no result.csv): {memory_wall:.3f} s wall, "
-          f"real-time factor {system.stop_time / memory_wall:.0f}")
+    line("master's own code (CPU)", timed_cpu - sum(do_step.values()) - exchange)
+    line("waiting for result.csv", timed_wall - timed_cpu, per_step=False)
 
 
 def report_model_code(steps, repeat):

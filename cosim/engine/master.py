@@ -243,9 +243,8 @@ class Master:
             return
         layout = self.layout
         block = np.zeros((n, len(layout.record)))
-        for j, (view, column) in enumerate(layout.record):
-            if view != "string":
-                block[:, j] = layout.view(buffer, view)[start:stop, column]
+        for view, (positions, columns) in layout.record_columns.items():
+            block[:, positions] = layout.view(buffer, view)[start:stop, columns]
         block[:, 0] = self.plan.start_time + self.plan.step * np.arange(first, first + n)
         if last_time is not None:
             block[-1, 0] = last_time
@@ -292,6 +291,12 @@ class _Layout:
         self.n_reals, self.n_ints, self.n_strings = counts["real"], counts["int"], counts["string"]
         self.stride = 8 * (self.n_reals + (self.n_ints + 1) // 2)  # bytes, whole float64 columns
         self.record = [("real", 0)] + [_view_column(*self.slot["out", i, v]) for i, v in plan.record]
+        # per view ("real", "int"): (positions in a result row, columns of the view), for one copy each
+        self.record_columns = {}
+        for view in ("real", "int"):
+            pairs = [(j, column) for j, (v, column) in enumerate(self.record) if v == view]
+            if pairs:
+                self.record_columns[view] = tuple(np.array(p) for p in zip(*pairs))
         self.arrays = []  # the value-reference arrays, alive while their addresses are in use
 
     @staticmethod
