@@ -48,9 +48,8 @@ from . import _stepper
 
 #: Communication points per chunk written to the result file.
 CHUNK = 1000
-#: Transfer kind of each FMI type, and the bytes of one value in a buffer row.
+#: Transfer kind of each FMI type.
 KIND = {"Real": "real", "Integer": "integer", "Enumeration": "integer", "Boolean": "boolean", "String": "string"}
-_SIZE = {"real": 8, "integer": 4, "boolean": 4}
 _CALL = {"real": "Real", "integer": "Integer", "boolean": "Boolean"}
 
 Run = namedtuple("Run", "path rows sim_time wall_time ended_by result timings", defaults=(None, None, None))
@@ -408,27 +407,28 @@ class _Program:
 
     def __init__(self, phases, timed):
         self.phases = phases
-        ops, self.callables, self.checks = [], [], []
-
-        def add(op, check):
-            ops.append(op)
-            self.checks.append(check)
-
+        self.callables, self.checks, ops = [], [], []
         for phase in phases:
-            for late, transfers, string_transfers in ((0, phase.sets, phase.string_sets),
-                                                      (1, phase.reads, phase.string_reads)):
-                for t in transfers:
-                    add(_Op(_TRANSFER, late, cast(t.function, c_void_p).value, t.component, t.vrs, t.n, t.offset),
-                        (t.instance, t.direction, t.what))
-                for f in string_transfers:
-                    add(_Op(_PYTHON, late, index=len(self.callables)), (None, None, None))
-                    self.callables.append(f)
-                if not late:
-                    for f, c, instance in phase.steps:
-                        add(_Op(_STEP, 0, cast(f, c_void_p).value, c), (instance, "step", None))
+            ops += self._transfers(phase.sets, phase.string_sets, late=0)
+            for f, c, instance in phase.steps:
+                ops.append(_Op(_STEP, 0, cast(f, c_void_p).value, c))
+                self.checks.append((instance, "step", None))
+            ops += self._transfers(phase.reads, phase.string_reads, late=1)
         self.ops = (_Op * len(ops))(*ops)
         self.callables = tuple(self.callables)
         self.seconds = (c_double * len(ops))() if timed else None
+
+    def _transfers(self, transfers, string_transfers, late):
+        """The operations of raw transfers, then of String transfers (Python callables); late: at t + h."""
+        ops = []
+        for t in transfers:
+            ops.append(_Op(_TRANSFER, late, cast(t.function, c_void_p).value, t.component, t.vrs, t.n, t.offset))
+            self.checks.append((t.instance, t.direction, t.what))
+        for f in string_transfers:
+            ops.append(_Op(_PYTHON, late, index=len(self.callables)))
+            self.callables.append(f)
+            self.checks.append((None, None, None))
+        return ops
 
     def run(self, t0, h, first, start, stop, start_op, row0, stride):
         """The C loop over steps start..stop-1 of the chunk that begins at step `first` (row address row0)."""
