@@ -228,6 +228,23 @@ def libpython_soname():
     return sysconfig.get_config_var("INSTSONAME")
 
 
+def python_version():
+    """The CPython the FMU is built for, "major.minor": its loader checks its host's against it (fmus/native/loader.c).
+
+    Returns
+    -------
+    str
+
+    Raises
+    ------
+    BuildError
+        This CPython is a free-threaded build, for which the binding is not made.
+    """
+    if sysconfig.get_config_var("Py_GIL_DISABLED"):
+        raise BuildError(f"{sys.executable} is a free-threaded CPython: the FMU binding needs a CPython with the GIL")
+    return f"{sys.version_info.major}.{sys.version_info.minor}"
+
+
 def binding_name(name):
     """File name of the binding library beside the FMU's loader binaries/<platform>/<name>.so.
 
@@ -256,7 +273,8 @@ def _compile_binaries(name, package, tmp):
     loader, binding = tmp / f"{name}.so", tmp / binding_name(name)
     _compile(common + [f'-DQAUV_LIBPYTHON="{libpython_path()}"',
                        f'-DQAUV_LIBPYTHON_SONAME="{libpython_soname()}"',
-                       f'-DQAUV_BINDING="{binding_name(name)}"', str(native / "loader.c"),
+                       f'-DQAUV_BINDING="{binding_name(name)}"', f'-DQAUV_PYTHON_VERSION="{python_version()}"',
+                       str(native / "loader.c"),
                        "-o", str(loader), "-ldl"])
     _compile(common + [f"-I{sysconfig.get_paths()['include']}", f'-DQAUV_PACKAGE="{package}"',
                        f'-DQAUV_MODULE="fmus.slaves.{SLAVES[name].module}"', f'-DQAUV_CLASS="{name}"',

@@ -168,8 +168,12 @@ def test_corrupt_serialized_state_is_refused_and_the_instance_carries_on(plant_d
     try:
         steps(slave, 10)
         before = slave.get(OUTPUTS)
-        with pytest.raises(FMICallException, match="status 3"):
-            slave.fmu.setFMUstate(slave.fmu.deSerializeFMUstate(b"{not a serialized state"))
+        with pytest.raises(FMICallException, match="status 3"):  # no state of the binding's form
+            slave.fmu.deSerializeFMUstate(b"{not a serialized state")
+        assert any("fmi2DeSerializeFMUstate" in message for status, message in slave.log if status == 3)
+        stepping = bytes([4])  # the binding's first byte: the call state, stepComplete (docs/binding.md)
+        with pytest.raises(FMICallException, match="status 3"):  # the slave's part corrupt
+            slave.fmu.setFMUstate(slave.fmu.deSerializeFMUstate(stepping + b"{not a serialized state"))
         assert any("fmi2SetFMUstate" in message for status, message in slave.log if status == 3)
         assert slave.get(OUTPUTS) == before
         steps(slave, 10, t0=0.1)
@@ -270,7 +274,7 @@ def test_errors_are_reported_with_logging_off(plant_dir):
 @pytest.mark.parametrize("call, name, vr, found", [
     ("getReal", "n_substeps", None, "it is n_substeps, parameter of type Integer"),
     ("getInteger", "m", None, "it is m, parameter of type Real"),
-    ("setReal", "x", None, "it is x, output of type Real"),
+    ("setReal", "x", None, "x (output, continuous), value reference {vr}, cannot be set in state stepComplete"),
     ("setReal", None, 10**6, "no variable has it"),
 ])
 def test_a_mistyped_value_reference_is_refused_and_the_instance_goes_on(plant_dir, call, name, vr, found):
@@ -282,7 +286,8 @@ def test_a_mistyped_value_reference_is_refused_and_the_instance_goes_on(plant_di
         with pytest.raises(FMICallException) as refused:
             getattr(slave.fmu, call)(*([[vr]] if call.startswith("get") else [[vr], [1.0]]))
         assert refused.value.status == 3
-        assert any(f"value reference {vr}: {found}" in m for m in error_messages(slave)), slave.log
+        found = found.format(vr=vr) if "{vr}" in found else f"value reference {vr}: {found}"
+        assert any(found in m for m in error_messages(slave)), slave.log
         assert steps(slave, 10, t0=0.1) == expected
     finally:
         slave.free()

@@ -24,6 +24,17 @@
  * Everything else (Integer, Boolean, String, modes, FMU state) calls the
  * slave's Python methods under the GIL.
  *
+ * Call states. Every call is checked against the FMI 2.0 co-simulation state machine
+ * (docs/binding.md): the component's state is one of the bits below, each FMI function has the
+ * mask of the states it is allowed in, and each variable the mask of the states in which fmi2Set
+ * may write it (from its causality and variability, given by the slave's binding_table). A call
+ * not allowed returns fmi2Error, logs one line naming the call, the variable and the state, and
+ * changes nothing. A failed fmi2ExitInitializationMode, fmi2Terminate or fmi2SetFMUstate, or an
+ * exception escaping the slave in fmi2DoStep, puts the component in state error; a failed
+ * fmi2Reset leaves it without a slave, in state error, where every call but fmi2FreeInstance and
+ * fmi2Reset is refused. A step refused by the model (a non-finite input, a ValueError) changes
+ * nothing and keeps the state stepComplete.
+ *
  * Errors. No Python exception leaves this library: one raised by the slave is
  * logged with status fmi2Error (its type and message) and the call returns
  * fmi2Error. The slave logs refusals through Fmi2Slave.log; after each call
@@ -78,6 +89,31 @@ static const char BOOTSTRAP[] =
     "        _load(package, resources + '/' + package)\n"
     "    return getattr(importlib.import_module(package + '.' + module), name)\n";
 
+/* The states of the FMI 2.0 co-simulation state machine that our FMUs can be in (stepInProgress,
+ * stepCanceled: no asynchronous step; fatal: never reported), one bit each; their values are
+ * slave_support.STATES. */
+enum {
+    INSTANTIATED = 1 << 0,
+    INITIALIZATION_MODE = 1 << 1,
+    STEP_COMPLETE = 1 << 2,
+    STEP_FAILED = 1 << 3,
+    TERMINATED = 1 << 4,
+    ERROR_STATE = 1 << 5,
+};
+static const char *const STATE_NAMES[] = {"instantiated", "initializationMode", "stepComplete", "stepFailed",
+                                          "terminated", "error"};
+#define N_STATES 6
+
+/* The states each call is allowed in (FMI 2.0.4 §4.2.4, the co-simulation table). */
+#define ALL_STATES (INSTANTIATED | INITIALIZATION_MODE | STEP_COMPLETE | STEP_FAILED | TERMINATED | ERROR_STATE)
+#define MODE_SETUP INSTANTIATED                     /* fmi2SetupExperiment, fmi2EnterInitializationMode */
+#define MODE_EXIT INITIALIZATION_MODE               /* fmi2ExitInitializationMode */
+#define MODE_TERMINATE (STEP_COMPLETE | STEP_FAILED) /* fmi2Terminate */
+#define MODE_GET (INITIALIZATION_MODE | STEP_COMPLETE | STEP_FAILED | TERMINATED | ERROR_STATE)
+#define MODE_SET (INSTANTIATED | INITIALIZATION_MODE | STEP_COMPLETE)
+#define MODE_STEP STEP_COMPLETE                     /* fmi2DoStep */
+#define MODE_STATUS (STEP_COMPLETE | STEP_FAILED | TERMINATED) /* fmi2Get*Status */
+
 typedef struct {
     fmi2CallbackFunctions host;
     char *name;
@@ -88,9 +124,12 @@ typedef struct {
     PyObject *log_queue;  /* the slave's list of pythonfmu LogMsg, drained after every call */
     PyObject *do_step;    /* bound method */
     Py_buffer reals;      /* export of the slave's array('d') of Real values */
+    int state;            /* one of the state bits */
     size_t n_vr;          /* value references 0 .. n_vr - 1 are known */
     Py_ssize_t *slot;     /* Real slot of each value reference, -1 for a non-Real */
-    unsigned char *settable;
+    char *kind;           /* 'R', 'I', 'B', 'S' of each value reference, 0 for none */
+    unsigned char *settable; /* the states in which fmi2Set may write it */
+    char **label;         /* "name (causality, variability)" of each value reference, NULL for none */
     int stepping;         /* exitInitializationMode succeeded: outputs are published by the slave */
     PyObject *step;       /* fmi2DoStep's fast path (QAUVSlave.binding_step): bound step(t, h, *inputs), */
     PyObject *publish;    /*   publish_outputs(outputs) for outputs not a tuple of floats, */
@@ -195,6 +234,78 @@ static fmi2Status finish(Component *c, fmi2Status status)
     return logged > status ? logged : status;
 }
 
+/* ---- call states -------------------------------------------------------------------------- */
+
+static const char *state_name(int state)
+{
+    int i;
+    for (i = 0; i < N_STATES; i++) {
+        if (state == 1 << i) {
+            return STATE_NAMES[i];
+        }
+    }
+    return "?";
+}
+
+/* The names of the states in `states`, comma-separated, into text (size bytes); "none" for none. */
+static const char *state_list(int states, char *text, size_t size)
+{
+    size_t used = 0;
+    int i;
+    text[0] = '\0';
+    for (i = 0; i < N_STATES; i++) {
+        if (states & (1 << i)) {
+            used += (size_t)snprintf(text + used, used < size ? size - used : 0, "%s%s", used ? ", " : "",
+                                     STATE_NAMES[i]);
+        }
+    }
+    return used ? text : "none";
+}
+
+/* Whether `call` may run now: the component has its slave and is in one of `states`; else fmi2Error is
+ * logged as one line naming the call and the state, and 0 returned. */
+static int may(Component *c, const char *call, int states)
+{
+    char line[512], allowed[128];
+
+    if (c == NULL) {
+        return 0;
+    }
+    if (c->slave == NULL) {
+        snprintf(line, sizeof line, "%s: %s refused in state error: the instance has no model since fmi2Reset "
+                 "failed; expected fmi2FreeInstance or fmi2Reset", c->name, call);
+    } else if (c->state & states) {
+        return 1;
+    } else {
+        snprintf(line, sizeof line, "%s: %s is not allowed in state %s (FMI 2.0 co-simulation: allowed in %s)",
+                 c->name, call, state_name(c->state), state_list(states, allowed, sizeof allowed));
+    }
+    host_log(c, fmi2Error, "logStatusError", line);
+    return 0;
+}
+
+/* Whether fmi2Set<kind> (`call`) may write value reference vr (known, of that kind) in the current state;
+ * else one line naming the call, the variable and the state is logged and 0 returned. */
+static int may_set(Component *c, const char *call, fmi2ValueReference vr)
+{
+    char line[640], allowed[128];
+
+    if (c->settable[vr] & c->state) {
+        return 1;
+    }
+    snprintf(line, sizeof line, "%s: %s: %s, value reference %u, cannot be set in state %s (settable in: %s)",
+             c->name, call, c->label[vr], vr, state_name(c->state),
+             state_list(c->settable[vr], allowed, sizeof allowed));
+    host_log(c, fmi2Error, "logStatusError", line);
+    return 0;
+}
+
+/* The state after a call that ended with `status`: `next` if it succeeded, else `failed`. */
+static void move(Component *c, fmi2Status status, int next, int failed)
+{
+    c->state = status <= fmi2Warning ? next : failed;
+}
+
 /* Call slave.<method>(*args) (args a new tuple, stolen); its result (new reference) or NULL after logging. */
 static PyObject *call_method(Component *c, const char *method, PyObject *args, const char *call)
 {
@@ -295,18 +406,19 @@ static PyObject *get_slave_class(Component *c)
  * the reason logged on failure. */
 static int fast_step_table(Component *c)
 {
-    PyObject *spec, *groups = NULL;
+    PyObject *spec, *step, *publish, *refused, *groups = NULL;
     Py_ssize_t i, n_inputs = 0;
 
     if (!PyObject_HasAttrString(c->slave, "binding_step")) {
         return 1;
     }
     spec = PyObject_CallMethod(c->slave, "binding_step", NULL);
-    if (spec != NULL && PyArg_ParseTuple(spec, "OOOnO", &c->step, &c->publish, &c->refused, &c->n_outputs, &groups)
+    /* borrowed references until the whole spec is read: release_slave clears what is stored here */
+    if (spec != NULL && PyArg_ParseTuple(spec, "OOOnO", &step, &publish, &refused, &c->n_outputs, &groups)
         && (groups = PySequence_Fast(groups, "input groups")) != NULL) {
-        Py_INCREF(c->step);
-        Py_INCREF(c->publish);
-        Py_INCREF(c->refused);
+        c->step = Py_NewRef(step);
+        c->publish = Py_NewRef(publish);
+        c->refused = Py_NewRef(refused);
         c->n_groups = PySequence_Fast_GET_SIZE(groups);
         c->group = (Py_ssize_t *)malloc((c->n_groups ? c->n_groups : 1) * sizeof *c->group);
         c->inputs = (PyObject **)calloc(c->n_groups ? c->n_groups : 1, sizeof *c->inputs);
@@ -373,7 +485,7 @@ static int create_slave(Component *c)
         report_exception(c, "fmi2Instantiate: the slave's binding table");
         goto done;
     }
-    /* table = (array('d') of Real values, [(value reference, slot, settable), ...]) */
+    /* table = (array('d') of Real values, [(value reference, kind, slot, states settable, label), ...]) */
     if (!PyArg_ParseTuple(table, "OO", &reals, &entries) || PyObject_GetBuffer(reals, &c->reals, PyBUF_WRITABLE) < 0) {
         report_exception(c, "fmi2Instantiate: the slave's binding table");
         goto done;
@@ -389,8 +501,9 @@ static int create_slave(Component *c)
     for (i = 0; i < n; i++) {
         unsigned long vr = 0;
         Py_ssize_t slot = 0;
-        int settable = 0;
-        if (!PyArg_ParseTuple(PySequence_Fast_GET_ITEM(entries, i), "knp", &vr, &slot, &settable)) {
+        int kind = 0, states = 0;
+        const char *label = NULL;
+        if (!PyArg_ParseTuple(PySequence_Fast_GET_ITEM(entries, i), "kCnis", &vr, &kind, &slot, &states, &label)) {
             break;
         }
         if (vr + 1 > max_vr) {
@@ -400,8 +513,10 @@ static int create_slave(Component *c)
     if (!PyErr_Occurred()) {
         c->n_vr = max_vr;
         c->slot = (Py_ssize_t *)malloc((max_vr ? max_vr : 1) * sizeof *c->slot);
+        c->kind = (char *)calloc(max_vr ? max_vr : 1, 1);
         c->settable = (unsigned char *)calloc(max_vr ? max_vr : 1, 1);
-        if (c->slot == NULL || c->settable == NULL) {
+        c->label = (char **)calloc(max_vr ? max_vr : 1, sizeof *c->label);
+        if (c->slot == NULL || c->kind == NULL || c->settable == NULL || c->label == NULL) {
             PyErr_NoMemory();
         }
     }
@@ -410,17 +525,23 @@ static int create_slave(Component *c)
         for (k = 0; k < max_vr; k++) {
             c->slot[k] = -1;
         }
-        for (i = 0; i < n; i++) {
+        for (i = 0; i < n && !PyErr_Occurred(); i++) {
             unsigned long vr;
             Py_ssize_t slot;
-            int settable;
-            PyArg_ParseTuple(PySequence_Fast_GET_ITEM(entries, i), "knp", &vr, &slot, &settable);
-            if (slot < 0 || slot >= c->reals.len / (Py_ssize_t)sizeof(double)) {
+            int kind, states;
+            const char *label;
+            PyArg_ParseTuple(PySequence_Fast_GET_ITEM(entries, i), "kCnis", &vr, &kind, &slot, &states, &label);
+            if (kind == 'R' && (slot < 0 || slot >= c->reals.len / (Py_ssize_t)sizeof(double))) {
                 PyErr_Format(PyExc_IndexError, "slot %zd of value reference %lu is outside the Real array", slot, vr);
                 break;
             }
-            c->slot[vr] = slot;
-            c->settable[vr] = (unsigned char)settable;
+            c->slot[vr] = kind == 'R' ? slot : -1;
+            c->kind[vr] = (char)kind;
+            c->settable[vr] = (unsigned char)states;
+            free(c->label[vr]);
+            if ((c->label[vr] = strdup(label)) == NULL) {
+                PyErr_NoMemory();
+            }
         }
     }
     Py_DECREF(entries);
@@ -456,10 +577,17 @@ static void release_slave(Component *c)
     c->n_groups = 0;
     Py_CLEAR(c->log_queue);
     Py_CLEAR(c->slave);
+    for (size_t k = 0; c->label != NULL && k < c->n_vr; k++) {
+        free(c->label[k]);
+    }
     free(c->slot);
+    free(c->kind);
     free(c->settable);
+    free(c->label);
     c->slot = NULL;
+    c->kind = NULL;
     c->settable = NULL;
+    c->label = NULL;
     c->n_vr = 0;
     c->stepping = 0;
     c->stale = 1;
@@ -490,6 +618,7 @@ static fmi2Component instantiate(fmi2String instanceName, fmi2Type fmuType, fmi2
     c->resources = resources_path(fmuResourceLocation);
     c->visible = visible;
     c->logging_on = loggingOn;
+    c->state = INSTANTIATED;
     c->stale = 1;
     if (fmuType != fmi2CoSimulation || c->resources == NULL || c->name == NULL) {
         host_log(c, fmi2Error, "logStatusError",
@@ -530,6 +659,9 @@ static fmi2Status set_debug_logging(fmi2Component c, fmi2Boolean on, size_t n, c
 {
     (void)n;
     (void)categories;
+    if (!may((Component *)c, "fmi2SetDebugLogging", ALL_STATES)) {
+        return fmi2Error;
+    }
     ((Component *)c)->logging_on = on;
     return fmi2OK;
 }
@@ -553,12 +685,23 @@ static fmi2Status setup_experiment(fmi2Component c, fmi2Boolean tolerance_define
                                    fmi2Real t0, fmi2Boolean stop_defined, fmi2Real stop)
 {
     Experiment e = {t0, tolerance, stop, tolerance_defined, stop_defined};
+    if (!may((Component *)c, "fmi2SetupExperiment", MODE_SETUP)) {
+        return fmi2Error;
+    }
     return run_method((Component *)c, "setup_experiment", experiment_args, &e, "fmi2SetupExperiment");
 }
 
-static fmi2Status enter_initialization_mode(fmi2Component c)
+static fmi2Status enter_initialization_mode(fmi2Component component)
 {
-    return run_method((Component *)c, "enter_initialization_mode", NULL, NULL, "fmi2EnterInitializationMode");
+    Component *c = (Component *)component;
+    fmi2Status status;
+
+    if (!may(c, "fmi2EnterInitializationMode", MODE_SETUP)) {
+        return fmi2Error;
+    }
+    status = run_method(c, "enter_initialization_mode", NULL, NULL, "fmi2EnterInitializationMode");
+    move(c, status, INITIALIZATION_MODE, c->state);
+    return status;
 }
 
 /* True when the slave reports started (its attribute `started`); the GIL is held by the caller. */
@@ -574,34 +717,58 @@ static int slave_started(Component *c)
 static fmi2Status exit_initialization_mode(fmi2Component component)
 {
     Component *c = (Component *)component;
-    PyGILState_STATE gil = PyGILState_Ensure();
-    PyObject *result = call_method(c, "exit_initialization_mode", PyTuple_New(0), "fmi2ExitInitializationMode");
-    fmi2Status status = finish(c, result != NULL ? fmi2OK : fmi2Error);
+    PyGILState_STATE gil;
+    PyObject *result;
+    fmi2Status status;
 
+    if (!may(c, "fmi2ExitInitializationMode", MODE_EXIT)) {
+        return fmi2Error;
+    }
+    gil = PyGILState_Ensure();
+    result = call_method(c, "exit_initialization_mode", PyTuple_New(0), "fmi2ExitInitializationMode");
+    status = finish(c, result != NULL ? fmi2OK : fmi2Error);
     Py_XDECREF(result);
     c->stepping = status <= fmi2Warning && slave_started(c);
     c->stale = !c->stepping;
+    move(c, c->stepping ? fmi2OK : fmi2Error, STEP_COMPLETE, ERROR_STATE);
     PyGILState_Release(gil);
     return status;
 }
 
-static fmi2Status terminate(fmi2Component c)
+static fmi2Status terminate(fmi2Component component)
 {
-    return run_method((Component *)c, "terminate", NULL, NULL, "fmi2Terminate");
+    Component *c = (Component *)component;
+    fmi2Status status;
+
+    if (!may(c, "fmi2Terminate", MODE_TERMINATE)) {
+        return fmi2Error;
+    }
+    status = run_method(c, "terminate", NULL, NULL, "fmi2Terminate");
+    move(c, status, TERMINATED, ERROR_STATE);
+    return status;
 }
 
-/* FMI 2.0 reset: back to the state after fmi2Instantiate, i.e. a new slave. */
+/* FMI 2.0 reset: back to the state after fmi2Instantiate, i.e. a new slave. A failure leaves the component
+ * without a slave, in state error: every later call but fmi2FreeInstance and fmi2Reset is refused. */
 static fmi2Status reset(fmi2Component component)
 {
     Component *c = (Component *)component;
-    PyGILState_STATE gil = PyGILState_Ensure();
+    PyGILState_STATE gil;
     fmi2Status status;
 
+    if (c == NULL) {
+        return fmi2Error;
+    }
+    gil = PyGILState_Ensure();
     release_slave(c);
     status = create_slave(c) ? fmi2OK : fmi2Error;
     if (c->log_queue != NULL) {
         status = finish(c, status);
     }
+    if (status > fmi2Warning) {
+        release_slave(c);
+    }
+    move(c, status, INSTANTIATED, ERROR_STATE);
     PyGILState_Release(gil);
     return status;
 }
@@ -752,16 +919,28 @@ static PyObject *step_slave(Component *c, PyObject *args[2])
 static fmi2Status do_step(fmi2Component component, fmi2Real t, fmi2Real h, fmi2Boolean no_set_prior)
 {
     Component *c = (Component *)component;
-    PyGILState_STATE gil = PyGILState_Ensure();
+    PyGILState_STATE gil;
     PyObject *result = NULL;
     fmi2Status status;
 
     (void)no_set_prior;
+    if (!may(c, "fmi2DoStep", MODE_STEP)) {
+        return fmi2Error;
+    }
+    if (!isfinite(t) || !isfinite(h) || h <= 0.0) {
+        char line[256];
+        snprintf(line, sizeof line, "%s: fmi2DoStep: currentCommunicationPoint = %.17g, communicationStepSize = "
+                 "%.17g: expected a finite time and a finite step > 0; step refused, state kept", c->name, t, h);
+        host_log(c, fmi2Error, "logStatusError", line);
+        return fmi2Error;
+    }
+    gil = PyGILState_Ensure();
     if (refill(&c->times[0], t) && refill(&c->times[1], h)) {
         result = step_slave(c, c->times);
     }
     if (result == NULL) {
         status = report_exception(c, "fmi2DoStep");
+        c->state = ERROR_STATE; /* an exception escaped the slave: its state is not known */
     } else {
         status = result == Py_True ? fmi2OK : fmi2Error; /* False: refused, the reason is logged */
         Py_DECREF(result);
@@ -775,6 +954,9 @@ static fmi2Status do_step(fmi2Component component, fmi2Real t, fmi2Real h, fmi2B
 
 static fmi2Status cancel_step(fmi2Component c)
 {
+    if (!may((Component *)c, "fmi2CancelStep", ALL_STATES)) {
+        return fmi2Error;
+    }
     host_log((Component *)c, fmi2Error, "logStatusError", "fmi2CancelStep: doStep never returns fmi2Pending");
     return fmi2Error;
 }
@@ -809,10 +991,15 @@ static fmi2Status refresh(Component *c)
 static fmi2Status get_real(fmi2Component component, const fmi2ValueReference vr[], size_t n, fmi2Real value[])
 {
     Component *c = (Component *)component;
-    const double *reals = (const double *)c->reals.buf;
-    fmi2Status status = refresh(c);
+    const double *reals;
+    fmi2Status status;
     size_t i;
 
+    if (!may(c, "fmi2GetReal", MODE_GET)) {
+        return fmi2Error;
+    }
+    reals = (const double *)c->reals.buf;
+    status = refresh(c);
     if (status > fmi2Warning) {
         return status;
     }
@@ -829,13 +1016,22 @@ static fmi2Status get_real(fmi2Component component, const fmi2ValueReference vr[
 static fmi2Status set_real(fmi2Component component, const fmi2ValueReference vr[], size_t n, const fmi2Real value[])
 {
     Component *c = (Component *)component;
-    double *reals = (double *)c->reals.buf;
+    double *reals;
     size_t i;
 
-    for (i = 0; i < n; i++) {
-        if (vr[i] >= c->n_vr || c->slot[vr[i]] < 0 || !c->settable[vr[i]]) {
+    if (!may(c, "fmi2SetReal", MODE_SET)) {
+        return fmi2Error;
+    }
+    for (i = 0; i < n; i++) { /* all checked before any is written */
+        if (vr[i] >= c->n_vr || c->kind[vr[i]] != 'R') {
             return refuse(c, "set", "Real", vr[i]);
         }
+        if (!may_set(c, "fmi2SetReal", vr[i])) {
+            return fmi2Error;
+        }
+    }
+    reals = (double *)c->reals.buf;
+    for (i = 0; i < n; i++) {
         reals[c->slot[vr[i]]] = value[i];
     }
     if (!c->stepping) {
@@ -865,6 +1061,7 @@ static const char *const GETTERS[] = {"get_integer", "get_boolean", "get_string"
 static const char *const SETTERS[] = {"set_integer", "set_boolean", "set_string"};
 static const char *const GET_CALLS[] = {"fmi2GetInteger", "fmi2GetBoolean", "fmi2GetString"};
 static const char *const SET_CALLS[] = {"fmi2SetInteger", "fmi2SetBoolean", "fmi2SetString"};
+static const char KIND_CODES[] = {'I', 'B', 'S'};
 
 static int store(Kind kind, PyObject *item, void *values, size_t i)
 {
@@ -905,11 +1102,18 @@ static PyObject *load(Kind kind, const void *values, size_t i)
 
 static fmi2Status get_values(Component *c, Kind kind, const fmi2ValueReference vr[], size_t n, void *values)
 {
-    PyGILState_STATE gil = PyGILState_Ensure();
-    PyObject *result = call_method(c, GETTERS[kind], Py_BuildValue("(N)", reference_list(vr, n)), GET_CALLS[kind]);
-    fmi2Status status = result != NULL ? fmi2OK : fmi2Error;
-    PyObject *items = result != NULL ? PySequence_Fast(result, "values") : NULL;
+    PyGILState_STATE gil;
+    PyObject *result, *items;
+    fmi2Status status;
     size_t i;
+
+    if (!may(c, GET_CALLS[kind], MODE_GET)) {
+        return fmi2Error;
+    }
+    gil = PyGILState_Ensure();
+    result = call_method(c, GETTERS[kind], Py_BuildValue("(N)", reference_list(vr, n)), GET_CALLS[kind]);
+    status = result != NULL ? fmi2OK : fmi2Error;
+    items = result != NULL ? PySequence_Fast(result, "values") : NULL;
 
     if (items != NULL) {
         if ((size_t)PySequence_Fast_GET_SIZE(items) != n) {
@@ -932,11 +1136,21 @@ static fmi2Status get_values(Component *c, Kind kind, const fmi2ValueReference v
 
 static fmi2Status set_values(Component *c, Kind kind, const fmi2ValueReference vr[], size_t n, const void *values)
 {
-    PyGILState_STATE gil = PyGILState_Ensure();
-    PyObject *list = PyList_New((Py_ssize_t)n), *result;
+    PyGILState_STATE gil;
+    PyObject *list, *result;
     fmi2Status status;
     size_t i;
 
+    if (!may(c, SET_CALLS[kind], MODE_SET)) {
+        return fmi2Error;
+    }
+    for (i = 0; i < n; i++) { /* unknown and mistyped value references are the slave's to refuse */
+        if (vr[i] < c->n_vr && c->kind[vr[i]] == KIND_CODES[kind] && !may_set(c, SET_CALLS[kind], vr[i])) {
+            return fmi2Error;
+        }
+    }
+    gil = PyGILState_Ensure();
+    list = PyList_New((Py_ssize_t)n);
     for (i = 0; list != NULL && i < n; i++) {
         PyObject *item = load(kind, values, i);
         if (item == NULL) {
@@ -986,20 +1200,42 @@ static fmi2Status set_string(fmi2Component c, const fmi2ValueReference vr[], siz
     return set_values((Component *)c, STRING, vr, n, (const void *)v);
 }
 
-/* ---- FMU state: a Python object (the slave's _get_fmu_state()), serialized by the slave ----- */
+/* ---- FMU state: the slave's state (a Python object, _get_fmu_state()) and the call state it was taken in */
+
+typedef struct {
+    PyObject *value; /* serialized by the slave */
+    int state;       /* a state bit; the first byte of the serialized form */
+} FmuState;
 
 static fmi2Status get_fmu_state(fmi2Component component, fmi2FMUstate *state)
 {
     Component *c = (Component *)component;
-    PyGILState_STATE gil = PyGILState_Ensure();
-    PyObject *value = call_method(c, "_get_fmu_state", PyTuple_New(0), "fmi2GetFMUstate");
-    fmi2Status status = value != NULL ? fmi2OK : fmi2Error;
+    PyGILState_STATE gil;
+    PyObject *value;
+    fmi2Status status;
+    FmuState *held;
 
-    if (value != NULL) {
-        Py_XDECREF((PyObject *)*state); /* FMI 2.0: a given state is overwritten */
-        *state = (fmi2FMUstate)value;
+    if (!may(c, "fmi2GetFMUstate", ALL_STATES)) {
+        return fmi2Error;
     }
-    status = finish(c, status);
+    if (state == NULL) {
+        host_log(c, fmi2Error, "logStatusError", "fmi2GetFMUstate: no place for the state given (NULL)");
+        return fmi2Error;
+    }
+    gil = PyGILState_Ensure();
+    value = call_method(c, "_get_fmu_state", PyTuple_New(0), "fmi2GetFMUstate");
+    held = (FmuState *)*state; /* FMI 2.0: a given state is overwritten */
+    if (value != NULL && held == NULL && (held = (FmuState *)calloc(1, sizeof *held)) == NULL) {
+        Py_CLEAR(value);
+        PyErr_NoMemory();
+        report_exception(c, "fmi2GetFMUstate");
+    }
+    if (value != NULL) {
+        Py_XSETREF(held->value, value);
+        held->state = c->state;
+        *state = (fmi2FMUstate)held;
+    }
+    status = finish(c, value != NULL ? fmi2OK : fmi2Error);
     PyGILState_Release(gil);
     return status;
 }
@@ -1007,20 +1243,26 @@ static fmi2Status get_fmu_state(fmi2Component component, fmi2FMUstate *state)
 static fmi2Status set_fmu_state(fmi2Component component, fmi2FMUstate state)
 {
     Component *c = (Component *)component;
+    const FmuState *held = (const FmuState *)state;
     PyGILState_STATE gil;
     PyObject *result;
     fmi2Status status;
 
-    if (state == NULL) {
+    if (!may(c, "fmi2SetFMUstate", ALL_STATES)) {
+        return fmi2Error;
+    }
+    if (held == NULL) {
         host_log(c, fmi2Error, "logStatusError", "fmi2SetFMUstate: no state given");
         return fmi2Error;
     }
     gil = PyGILState_Ensure();
-    result = call_method(c, "_set_fmu_state", Py_BuildValue("(O)", (PyObject *)state), "fmi2SetFMUstate");
+    result = call_method(c, "_set_fmu_state", Py_BuildValue("(O)", held->value), "fmi2SetFMUstate");
     status = finish(c, result != NULL ? fmi2OK : fmi2Error);
-    Py_XDECREF(result);
     c->stepping = slave_started(c);
     c->stale = 1;
+    /* Py_False: refused unread, nothing changed; any other failure may have restored part of it */
+    move(c, status, held->state, result == Py_False ? c->state : ERROR_STATE);
+    Py_XDECREF(result);
     PyGILState_Release(gil);
     return status;
 }
@@ -1028,18 +1270,22 @@ static fmi2Status set_fmu_state(fmi2Component component, fmi2FMUstate state)
 static fmi2Status free_fmu_state(fmi2Component c, fmi2FMUstate *state)
 {
     PyGILState_STATE gil;
-    (void)c;
+
+    if (!may((Component *)c, "fmi2FreeFMUstate", ALL_STATES)) {
+        return fmi2Error;
+    }
     if (state == NULL || *state == NULL) {
         return fmi2OK;
     }
     gil = PyGILState_Ensure();
-    Py_DECREF((PyObject *)*state);
-    *state = NULL;
+    Py_XDECREF(((FmuState *)*state)->value);
     PyGILState_Release(gil);
+    free(*state);
+    *state = NULL;
     return fmi2OK;
 }
 
-/* The serialized bytes of `state` (new reference) or NULL after logging; the GIL is held. */
+/* The slave's serialized bytes of `state` (new reference) or NULL after logging; the GIL is held. */
 static PyObject *serialized(Component *c, fmi2FMUstate state, const char *call)
 {
     PyObject *data;
@@ -1048,7 +1294,7 @@ static PyObject *serialized(Component *c, fmi2FMUstate state, const char *call)
         report_exception(c, call);
         return NULL;
     }
-    data = call_method(c, "_fmu_state_to_bytes", Py_BuildValue("(O)", (PyObject *)state), call);
+    data = call_method(c, "_fmu_state_to_bytes", Py_BuildValue("(O)", ((const FmuState *)state)->value), call);
     if (data != NULL && !PyBytes_Check(data)) {
         Py_CLEAR(data);
         PyErr_SetString(PyExc_TypeError, "the serialized state is not bytes");
@@ -1060,12 +1306,18 @@ static PyObject *serialized(Component *c, fmi2FMUstate state, const char *call)
 static fmi2Status serialized_fmu_state_size(fmi2Component component, fmi2FMUstate state, size_t *size)
 {
     Component *c = (Component *)component;
-    PyGILState_STATE gil = PyGILState_Ensure();
-    PyObject *data = serialized(c, state, "fmi2SerializedFMUstateSize");
-    fmi2Status status = data != NULL ? fmi2OK : fmi2Error;
+    PyGILState_STATE gil;
+    PyObject *data;
+    fmi2Status status;
 
+    if (!may(c, "fmi2SerializedFMUstateSize", ALL_STATES)) {
+        return fmi2Error;
+    }
+    gil = PyGILState_Ensure();
+    data = serialized(c, state, "fmi2SerializedFMUstateSize");
+    status = data != NULL ? fmi2OK : fmi2Error;
     if (data != NULL) {
-        *size = (size_t)PyBytes_GET_SIZE(data);
+        *size = 1 + (size_t)PyBytes_GET_SIZE(data);
         Py_DECREF(data);
     }
     status = finish(c, status);
@@ -1076,19 +1328,27 @@ static fmi2Status serialized_fmu_state_size(fmi2Component component, fmi2FMUstat
 static fmi2Status serialize_fmu_state(fmi2Component component, fmi2FMUstate state, fmi2Byte bytes[], size_t size)
 {
     Component *c = (Component *)component;
-    PyGILState_STATE gil = PyGILState_Ensure();
-    PyObject *data = serialized(c, state, "fmi2SerializeFMUstate");
-    fmi2Status status = data != NULL ? fmi2OK : fmi2Error;
+    PyGILState_STATE gil;
+    PyObject *data;
+    fmi2Status status;
 
+    if (!may(c, "fmi2SerializeFMUstate", ALL_STATES)) {
+        return fmi2Error;
+    }
+    gil = PyGILState_Ensure();
+    data = serialized(c, state, "fmi2SerializeFMUstate");
+    status = data != NULL ? fmi2OK : fmi2Error;
     if (data != NULL) {
-        if ((size_t)PyBytes_GET_SIZE(data) > size) {
+        size_t needed = 1 + (size_t)PyBytes_GET_SIZE(data);
+        if (needed > size) {
             char line[256];
             snprintf(line, sizeof line, "%s: fmi2SerializeFMUstate: the state needs %zu bytes, %zu given", c->name,
-                     (size_t)PyBytes_GET_SIZE(data), size);
+                     needed, size);
             host_log(c, fmi2Error, "logStatusError", line);
             status = fmi2Error;
         } else {
-            memcpy(bytes, PyBytes_AS_STRING(data), (size_t)PyBytes_GET_SIZE(data));
+            bytes[0] = (fmi2Byte)((const FmuState *)state)->state;
+            memcpy(bytes + 1, PyBytes_AS_STRING(data), needed - 1);
         }
         Py_DECREF(data);
     }
@@ -1101,16 +1361,37 @@ static fmi2Status deserialize_fmu_state(fmi2Component component, const fmi2Byte 
                                         fmi2FMUstate *state)
 {
     Component *c = (Component *)component;
-    PyGILState_STATE gil = PyGILState_Ensure();
-    PyObject *value = call_method(c, "_fmu_state_from_bytes", Py_BuildValue("(y#)", bytes, (Py_ssize_t)size),
-                                  "fmi2DeSerializeFMUstate");
-    fmi2Status status = value != NULL ? fmi2OK : fmi2Error;
+    PyGILState_STATE gil;
+    PyObject *value;
+    fmi2Status status;
+    FmuState *held;
+    int call_state = size > 0 ? (unsigned char)bytes[0] : 0;
 
-    if (value != NULL) {
-        Py_XDECREF((PyObject *)*state);
-        *state = (fmi2FMUstate)value;
+    if (!may(c, "fmi2DeSerializeFMUstate", ALL_STATES)) {
+        return fmi2Error;
     }
-    status = finish(c, status);
+    if (state == NULL || call_state == 0 || (call_state & (call_state - 1)) != 0 || !(call_state & ALL_STATES)) {
+        char line[256];
+        snprintf(line, sizeof line, "%s: fmi2DeSerializeFMUstate: %zu bytes that are no state of this FMU "
+                 "(expected what fmi2SerializeFMUstate wrote)", c->name, size);
+        host_log(c, fmi2Error, "logStatusError", line);
+        return fmi2Error;
+    }
+    gil = PyGILState_Ensure();
+    value = call_method(c, "_fmu_state_from_bytes", Py_BuildValue("(y#)", bytes + 1, (Py_ssize_t)(size - 1)),
+                        "fmi2DeSerializeFMUstate");
+    held = (FmuState *)*state;
+    if (value != NULL && held == NULL && (held = (FmuState *)calloc(1, sizeof *held)) == NULL) {
+        Py_CLEAR(value);
+        PyErr_NoMemory();
+        report_exception(c, "fmi2DeSerializeFMUstate");
+    }
+    if (value != NULL) {
+        Py_XSETREF(held->value, value);
+        held->state = call_state;
+        *state = (fmi2FMUstate)held;
+    }
+    status = finish(c, value != NULL ? fmi2OK : fmi2Error);
     PyGILState_Release(gil);
     return status;
 }
@@ -1120,6 +1401,9 @@ static fmi2Status deserialize_fmu_state(fmi2Component component, const fmi2Byte 
 static fmi2Status unsupported(fmi2Component c, const char *call)
 {
     char line[256];
+    if (!may((Component *)c, call, ALL_STATES)) {
+        return fmi2Error;
+    }
     snprintf(line, sizeof line, "%s: %s is not supported by this FMU", ((Component *)c)->name, call);
     host_log((Component *)c, fmi2Error, "logStatusError", line);
     return fmi2Error;
@@ -1150,7 +1434,9 @@ static fmi2Status get_real_output_derivatives(fmi2Component c, const fmi2ValueRe
 /* fmi2GetStatus and friends: no asynchronous step, never terminated by the FMU itself. */
 static fmi2Status get_status(fmi2Component c, const fmi2StatusKind kind, fmi2Status *value)
 {
-    (void)c;
+    if (!may((Component *)c, "fmi2GetStatus", MODE_STATUS)) {
+        return fmi2Error;
+    }
     if (kind != fmi2DoStepStatus) {
         return fmi2Discard;
     }
@@ -1160,19 +1446,27 @@ static fmi2Status get_status(fmi2Component c, const fmi2StatusKind kind, fmi2Sta
 
 static fmi2Status get_real_status(fmi2Component c, const fmi2StatusKind kind, fmi2Real *value)
 {
-    (void)c, (void)kind, (void)value;
+    (void)kind, (void)value;
+    if (!may((Component *)c, "fmi2GetRealStatus", MODE_STATUS)) {
+        return fmi2Error;
+    }
     return fmi2Discard;
 }
 
 static fmi2Status get_integer_status(fmi2Component c, const fmi2StatusKind kind, fmi2Integer *value)
 {
-    (void)c, (void)kind, (void)value;
+    (void)kind, (void)value;
+    if (!may((Component *)c, "fmi2GetIntegerStatus", MODE_STATUS)) {
+        return fmi2Error;
+    }
     return fmi2Discard;
 }
 
 static fmi2Status get_boolean_status(fmi2Component c, const fmi2StatusKind kind, fmi2Boolean *value)
 {
-    (void)c;
+    if (!may((Component *)c, "fmi2GetBooleanStatus", MODE_STATUS)) {
+        return fmi2Error;
+    }
     if (kind != fmi2Terminated) {
         return fmi2Discard;
     }
@@ -1182,7 +1476,10 @@ static fmi2Status get_boolean_status(fmi2Component c, const fmi2StatusKind kind,
 
 static fmi2Status get_string_status(fmi2Component c, const fmi2StatusKind kind, fmi2String *value)
 {
-    (void)c, (void)kind, (void)value;
+    (void)kind, (void)value;
+    if (!may((Component *)c, "fmi2GetStringStatus", MODE_STATUS)) {
+        return fmi2Error;
+    }
     return fmi2Discard;
 }
 

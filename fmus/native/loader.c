@@ -12,6 +12,11 @@
  * Extension modules such as `math` resolve CPython's symbols from the global
  * scope, so RTLD_GLOBAL is required.
  *
+ * The binding is built against one CPython's headers, QAUV_PYTHON_VERSION
+ * ("3.11"): its ABI holds for that minor version with the GIL only. A host
+ * whose running CPython is another version, or a free-threaded build, is
+ * refused before the binding is loaded.
+ *
  * A failure to load is reported through the logger of fmi2Instantiate, which
  * then returns NULL: the host process never aborts on it.
  */
@@ -32,6 +37,12 @@
 #ifndef QAUV_BINDING
 #error "QAUV_BINDING (file name of the binding library beside this one) must be defined"
 #endif
+#ifndef QAUV_PYTHON_VERSION
+#error "QAUV_PYTHON_VERSION (major.minor of the CPython the binding is built for) must be defined"
+#endif
+
+/* Exported for a look at a built FMU (`strings`, `nm`): the CPython this FMU was built for. */
+__attribute__((visibility("default"))) const char qauv_built_for_cpython[] = QAUV_PYTHON_VERSION;
 
 static const Binding *binding = NULL;
 static char load_error[8192] = "";
@@ -55,6 +66,29 @@ static int load_python(void)
              "cannot load the CPython library that built this FMU: %s; nor %s by its soname: %s "
              "(install that CPython, with its shared library, or rebuild the FMU with `qauv build`)",
              first, QAUV_LIBPYTHON_SONAME, dlerror());
+    return 0;
+}
+
+/* 1 when the CPython whose symbols are now global is the one the binding was built for; else 0 with the
+ * reason, naming both versions, in load_error. */
+static int same_python(void)
+{
+    typedef const char *VersionFunction(void);
+    VersionFunction *version = (VersionFunction *)dlsym(RTLD_DEFAULT, "Py_GetVersion");
+    const char *running = version != NULL ? version() : "(unknown: no Py_GetVersion)";
+    size_t n = strlen(QAUV_PYTHON_VERSION), shown = strcspn(running, "(");
+    int same_minor = strncmp(running, QAUV_PYTHON_VERSION, n) == 0 && (running[n] == '.' || running[n] == ' ');
+
+    if (same_minor && strstr(running, "free-threading") == NULL) {
+        return 1;
+    }
+    while (shown > 0 && running[shown - 1] == ' ') {
+        shown--;
+    }
+    snprintf(load_error, sizeof load_error,
+             "this FMU's binding is built for CPython %s (with the GIL); the host runs CPython %.*s: "
+             "run it in a CPython %s host or a host without Python, or rebuild it there with `qauv build`",
+             QAUV_PYTHON_VERSION, (int)shown, running, QAUV_PYTHON_VERSION);
     return 0;
 }
 
@@ -92,7 +126,7 @@ static void load_binding(void)
 
 __attribute__((constructor)) static void on_load(void)
 {
-    if (load_python()) {
+    if (load_python() && same_python()) {
         load_binding();
     }
 }

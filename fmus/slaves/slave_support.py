@@ -18,6 +18,11 @@ Integer and Boolean variables are plain attributes.
 Errors. A refused call logs the reason with status error and keeps the
 state; the binding returns fmi2Error for it (doStep also returns False).
 Nothing raises into the binding: an exception is logged as an internal error.
+
+Call states. The binding checks every FMI call against the FMI 2.0
+co-simulation state machine (docs/binding.md); `binding_table` gives it, per
+variable, the states in which fmi2Set may write it (`settable_states`), so
+that every slave built on this class is checked the same way.
 """
 import math
 import struct
@@ -26,7 +31,7 @@ from collections import namedtuple
 from functools import partial
 
 from pythonfmu import Boolean, DefaultExperiment, Fmi2Causality, Fmi2Slave, Fmi2Variability, Integer, Real
-from pythonfmu.enums import Fmi2Status
+from pythonfmu.enums import Fmi2Initial, Fmi2Status
 
 from .compiled import compilation_note
 
@@ -40,6 +45,43 @@ _KIND_NAMES = {kind.__name__: kind for kind in _KINDS.values()}
 _FILLER = {Real: math.nan, Integer: 0, Boolean: False}
 _VARIABILITY = {"parameter": Fmi2Variability.fixed, "input": Fmi2Variability.continuous,
                 "output": Fmi2Variability.continuous}
+
+#: The FMI 2.0 co-simulation states of the binding (fmus/native/binding.c), one bit each.
+STATES = {"instantiated": 1, "initializationMode": 2, "stepComplete": 4, "stepFailed": 8, "terminated": 16,
+          "error": 32}
+#: The binding's code of each kind of variable.
+_KIND_CODES = {Real: "R", Integer: "I", Boolean: "B"}
+
+
+def settable_states(causality, variability, initial=None):
+    """The states in which fmi2Set may write a variable (FMI 2.0.4 §4.2.4, the notes to fmi2SetXXX), as a mask.
+
+    Parameters
+    ----------
+    causality : pythonfmu.Fmi2Causality
+    variability : pythonfmu.Fmi2Variability
+    initial : pythonfmu.Fmi2Initial, optional
+        None: the standard's default for the causality and variability (exact for a parameter,
+        calculated for an output, a local or a calculated parameter).
+
+    Returns
+    -------
+    int
+        The sum of the STATES bits: instantiated for initial exact or approx, initializationMode for
+        initial exact, stepComplete for a tunable parameter; an input in all three; a constant, an
+        independent variable or a calculated parameter in none.
+    """
+    if variability == Fmi2Variability.constant or causality == Fmi2Causality.calculatedParameter:
+        return 0
+    if causality == Fmi2Causality.input:
+        return STATES["instantiated"] | STATES["initializationMode"] | STATES["stepComplete"]
+    if initial is None:
+        initial = Fmi2Initial.exact if causality == Fmi2Causality.parameter else Fmi2Initial.calculated
+    states = STATES["instantiated"] if initial in (Fmi2Initial.exact, Fmi2Initial.approx) else 0
+    states |= STATES["initializationMode"] if initial == Fmi2Initial.exact else 0
+    tunable = causality == Fmi2Causality.parameter and variability == Fmi2Variability.tunable
+    return states | (STATES["stepComplete"] if tunable else 0)
+
 
 #: Whether this process has been told how the model code runs (compiled or from source), see `_note_compilation`.
 _COMPILATION_NOTED = []
@@ -162,9 +204,19 @@ class QAUVSlave(Fmi2Slave):
         self._pack_outputs(self._raw, 0, *outputs)
 
     def binding_table(self):
-        """(reals, [(value reference, slot, settable)]) of every Real variable, for the FMU's binding."""
-        return self.reals, [(vr, slot, self.vars[vr].causality != Fmi2Causality.output)
-                            for vr, slot in self._slots.items()]
+        """The FMU binding's table of the variables.
+
+        Returns
+        -------
+        tuple
+            (reals, [(value reference, kind, slot, states, label)]): `reals`, then per variable its
+            kind ('R', 'I', 'B'), its slot in `reals` (-1 for a non-Real), the states in which fmi2Set
+            may write it (`settable_states`) and "name (causality, variability)" for messages.
+        """
+        return self.reals, [(vr, _KIND_CODES[type(var)], self._slots.get(vr, -1),
+                             settable_states(var.causality, var.variability, var.initial),
+                             f"{var.name} ({var.causality.name}, {var.variability.name})")
+                            for vr, var in self.vars.items()]
 
     def parameters(self):
         """{parameter name: value} as set by the importer."""
@@ -277,11 +329,26 @@ class QAUVSlave(Fmi2Slave):
             return {"undecodable": _reason(error)}
 
     def _set_fmu_state(self, state):
+        """Restore `state`; False when it is refused unread (not a state of this slave: nothing changed)."""
+        problem = self._foreign_state(state)
+        if problem:
+            self.log(f"{self.instance_name}: fmi2SetFMUstate: {problem}; state kept", Fmi2Status.error)
+            return False
         try:
             self._restore_fmu_state(state)
-        except Exception as error:  # noqa: BLE001 (a corrupt serialized state, say)
+        except Exception as error:  # noqa: BLE001 (nothing may raise into the binding)
             self.log(f"{self.instance_name}: fmi2SetFMUstate: {_reason(error)}", Fmi2Status.error)
         self.publish()
+        return True
+
+    def _foreign_state(self, state):
+        """Why `state` is no FMU state of this slave (a str), or None when it is one."""
+        if not isinstance(state, dict) or "undecodable" in state:
+            return f"not a state of this FMU ({state.get('undecodable') if isinstance(state, dict) else state!r})"
+        declared = {v.name for v in self.VARIABLES if v.causality != "output"}
+        if set(state) != {"variables", "started", "model"} or set(state["variables"]) != declared:
+            return "not a state of this FMU (other keys or variables)"
+        return None
 
     def _restore_fmu_state(self, state):
         for name, value in state["variables"].items():
