@@ -4,12 +4,14 @@ The per-step calls (fmi2Get/fmi2Set of Real, Integer and Boolean, fmi2DoStep)
 are the FMU's own functions with pointer arguments passed as addresses, so that
 a call costs no ctypes array construction. Every status is checked by the
 caller; a failure becomes a SimulationError naming the instance, the call, the
-time and what the FMU logged. A step that returns fmi2Discard with
+time and what the FMU logged (or, for a Python exception in the call, that
+exception). A step that returns fmi2Discard with
 fmi2Terminated true raises Terminated: the FMU ended the run (FMI 2.0 §4.2.3).
 """
 import ctypes
 import itertools
 from collections import deque
+from pathlib import Path
 
 from fmpy import calloc, free
 from fmpy.fmi1 import FMICallException, printLogMessage
@@ -19,6 +21,7 @@ from fmpy.fmi2 import (FMU2Slave, fmi2CallbackAllocateMemoryTYPE, fmi2CallbackFr
 from fmpy.logging import addLoggerProxy
 
 from qauv.cosim.errors import SimulationError
+from qauv.fmus.build import PLATFORM, binding_name
 
 STATUS = ("ok", "warning", "discard", "error", "fatal", "pending")
 _LOG_LENGTH = 20
@@ -67,7 +70,9 @@ class Instance:
     Attributes `get_real`, `set_real`, `get_integer`, `set_integer`,
     `get_boolean`, `set_boolean` and `do_step` are the FMU's functions taking
     (component, address of value references, count, address of values) and
-    (component, t, h, 1); `component` is the handle to pass.
+    (component, t, h, 1); `component` is the handle to pass. `runs_python`:
+    whether the FMU runs Python code (ours, or any pythonfmu FMU), which the
+    master's C loop calls with the GIL held.
     """
 
     def __init__(self, plan, unzip_dir):
@@ -76,6 +81,7 @@ class Instance:
         self.log = deque(maxlen=_LOG_LENGTH)
         self.callbacks = _callbacks(self.environment)
         self.fatal = False
+        self.runs_python = runs_python(unzip_dir, plan.model.coSimulation.modelIdentifier)
         try:
             self.slave = FMU2Slave(guid=plan.model.guid, unzipDirectory=unzip_dir, instanceName=plan.name,
                                    modelIdentifier=plan.model.coSimulation.modelIdentifier)
@@ -101,8 +107,10 @@ class Instance:
             return function()
         except FMICallException as error:
             self.fail(what, time, error.status)
-        except Exception as error:  # fmpy raises a plain Exception when instantiation returns NULL
-            self.fail(what, time, fmi2Error, self.last_message() if self.log else str(error))
+        except Exception as error:
+            if type(error) is Exception:  # fmpy's own, when instantiation returns NULL: the FMU says why
+                self.fail(what, time, fmi2Error, self.last_message() if self.log else str(error))
+            raise SimulationError(f"{self.name}: {what}{_when(time)} raised {type(error).__name__}: {error}") from error
 
     def check(self, status, what, time):
         """Accept ok and warning from a raw call; raise SimulationError on anything else."""
@@ -126,8 +134,7 @@ class Instance:
     def fail(self, what, time, status, detail=None):
         self.fatal = self.fatal or status == fmi2Fatal
         label = STATUS[status] if 0 <= status < len(STATUS) else f"status {status}"
-        when = "" if time is None else f" at t = {time:.10g} s"
-        raise SimulationError(f"{self.name}: {what}{when} returned {label}: {detail or self.last_message()}")
+        raise SimulationError(f"{self.name}: {what}{_when(time)} returned {label}: {detail or self.last_message()}")
 
     def last_message(self):
         """The latest message the FMU logged with error status or worse, else its latest message."""
@@ -145,6 +152,29 @@ class Instance:
                 except Exception:  # the run's own outcome is what gets reported
                     pass
         _logs.pop(self.environment, None)
+
+
+def _when(time):
+    return "" if time is None else f" at t = {time:.10g} s"
+
+
+def runs_python(unzip_dir, model_identifier):
+    """Whether an extracted FMU runs Python: our binding beside its binary, or pythonfmu's slave module.
+
+    Parameters
+    ----------
+    unzip_dir : str or pathlib.Path
+        The folder the FMU is extracted into.
+    model_identifier : str
+        Its co-simulation model identifier.
+
+    Returns
+    -------
+    bool
+    """
+    root = Path(unzip_dir)
+    return ((root / "binaries" / PLATFORM / binding_name(model_identifier)).exists()
+            or (root / "resources" / "slavemodule.txt").exists())
 
 
 def _callbacks(environment):

@@ -28,7 +28,9 @@ provenance.
 The steps themselves run in C (cosim/engine/stepper.c): the transfers and
 fmi2DoStep calls of one step are a list of operations built once, and the C
 loop runs a chunk of steps through it, handing back the first status that is
-not fmi2OK for the master to judge here.
+not fmi2OK for the master to judge here. It releases the GIL around the calls
+into FMUs that run no Python (`Instance.runs_python`), and for the whole chunk
+when no FMU of the plan does.
 """
 import shutil
 import time
@@ -140,12 +142,19 @@ class Master:
         finally:
             for instance in instances.values():
                 instance.free(terminate=finished)
-            writer.close()
+            try:
+                writer.close()
+                writer_error = None
+            except OSError as error:  # raised below when it is the run's only error
+                writer_error = error
+                outcome = f"{outcome}; {error}" if not finished else f"failed: {error}"
             for directory in extracted:
                 shutil.rmtree(directory, ignore_errors=True)
             wall = time.perf_counter() - started
             if result_path is not None:
                 write_run_info(result_path, {**info, "ended": outcome, "wall_time_s": round(wall, 3)})
+            if writer_error is not None and finished:
+                raise writer_error
         return Run(result_path, rows, end - plan.start_time, wall, ended_by,
                    writer.result() if isinstance(writer, MemoryWriter) else None, self.timings)
 
@@ -391,7 +400,7 @@ class _Layout:
 class _Op(Structure):
     """One operation of the C stepping loop: the layout of qauv_op in cosim/engine/stepper.c."""
     _fields_ = [("kind", c_int32), ("late", c_int32), ("function", c_void_p), ("component", c_void_p),
-                ("vrs", c_void_p), ("n", c_size_t), ("offset", c_ssize_t), ("index", c_ssize_t)]
+                ("vrs", c_void_p), ("n", c_size_t), ("offset", c_ssize_t), ("index", c_ssize_t), ("gil", c_int32)]
 
 
 _TRANSFER, _STEP, _PYTHON = 0, 1, 2
@@ -411,7 +420,7 @@ class _Program:
         for phase in phases:
             ops += self._transfers(phase.sets, phase.string_sets, late=0)
             for f, c, instance in phase.steps:
-                ops.append(_Op(_STEP, 0, cast(f, c_void_p).value, c))
+                ops.append(_Op(_STEP, 0, cast(f, c_void_p).value, c, gil=instance.runs_python))
                 self.checks.append((instance, "step", None))
             ops += self._transfers(phase.reads, phase.string_reads, late=1)
         self.ops = (_Op * len(ops))(*ops)
@@ -422,7 +431,8 @@ class _Program:
         """The operations of raw transfers, then of String transfers (Python callables); late: at t + h."""
         ops = []
         for t in transfers:
-            ops.append(_Op(_TRANSFER, late, cast(t.function, c_void_p).value, t.component, t.vrs, t.n, t.offset))
+            ops.append(_Op(_TRANSFER, late, cast(t.function, c_void_p).value, t.component, t.vrs, t.n, t.offset,
+                           gil=t.instance.runs_python))
             self.checks.append((t.instance, t.direction, t.what))
         for f in string_transfers:
             ops.append(_Op(_PYTHON, late, index=len(self.callables)))

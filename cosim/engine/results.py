@@ -112,8 +112,12 @@ class ResultWriter:
         env = {**os.environ, "OPENBLAS_NUM_THREADS": "1", "OMP_NUM_THREADS": "1", "MKL_NUM_THREADS": "1"}
         self.sink = subprocess.Popen([sys.executable, csv_sink.__file__, str(self.path), kinds],
                                      stdin=subprocess.PIPE, stderr=subprocess.PIPE, env=env)
-        # a pipe that holds a whole chunk lets the master write it without waiting for the formatting
-        fcntl.fcntl(self.sink.stdin.fileno(), getattr(fcntl, "F_SETPIPE_SZ", 1031), PIPE_BYTES)
+        # a pipe that holds a whole chunk lets the master write it without waiting for the formatting; where
+        # the system refuses that size (pipe-max-size, a container's limits) the default pipe only waits more
+        try:
+            fcntl.fcntl(self.sink.stdin.fileno(), getattr(fcntl, "F_SETPIPE_SZ", 1031), PIPE_BYTES)
+        except OSError:
+            pass
 
     def write(self, rows, strings=()):
         """Append a (rows, width) float64 block; `strings`: the String cells, row by row (no NUL in them)."""

@@ -5,9 +5,13 @@
  * FMU and a buffer row, an fmi2DoStep, or a Python callable (the String transfers, which go
  * through fmpy). Row k of the chunk is at row0 + (k - first) * stride bytes. The loop stops at
  * the first status other than fmi2OK and hands it back, with where it happened, for the master
- * to judge (a warning is accepted and the loop resumed after that operation). It runs with the
- * GIL held: an FMU of ours then re-enters Python without waiting for the GIL, and any other FMU
- * is called as a plain C function.
+ * to judge (a warning is accepted and the loop resumed after that operation).
+ *
+ * The GIL. A call into a Python FMU (`gil` set: ours, or any that runs Python) is made with the
+ * GIL held, so that it re-enters Python without waiting for it; every other FMU is called with
+ * the GIL released, so that a slow FMU does not stall the process's other threads (Dask's
+ * heartbeats among them). When no operation of the chunk needs the GIL, it is released once for
+ * the whole chunk.
  *
  * Times are computed as the master's Python did: t = t0 + k * h, reads at t + h.
  */
@@ -31,7 +35,27 @@ typedef struct {
     size_t n;
     intptr_t offset;    /* bytes from the start of the row (TRANSFER) */
     Py_ssize_t index;   /* position in `callables` (PYTHON) */
+    int32_t gil;        /* 1: call with the GIL held (a Python FMU; PYTHON always), 0: with it released */
 } qauv_op;
+
+/* One FMI call of operation `op` at row `row`, time t: its status. */
+static int call_fmu(const qauv_op *op, char *row, double t, double h) {
+    if (op->kind == TRANSFER)
+        return ((transfer_function)op->function)(op->component, op->vrs, op->n, row + op->offset);
+    return ((step_function)op->function)(op->component, t, h, 1);
+}
+
+/* The exception a PYTHON operation raised (pending), with its traceback: (k, j, -1, exception). */
+static PyObject *raised(long long k, Py_ssize_t j) {
+    PyObject *type, *value, *traceback;
+    PyErr_Fetch(&type, &value, &traceback);
+    PyErr_NormalizeException(&type, &value, &traceback);
+    if (traceback != NULL)
+        PyException_SetTraceback(value, traceback);
+    Py_XDECREF(type);
+    Py_XDECREF(traceback);
+    return Py_BuildValue("LniN", k, j, -1, value);
+}
 
 static double now(void) {
     struct timespec ts;
@@ -48,7 +72,7 @@ PyDoc_STRVAR(run_doc,
 "f(row index in the chunk, t) -> status or None; timings: address of n_ops doubles to add each\n"
 "operation's seconds to, or 0. Returns (step, operation, status, exception):\n"
 "(stop, 0, 0, None) when all ran, else where the first status other than fmi2OK came, or the\n"
-"exception a callable raised (status -1).");
+"exception a callable raised or a TypeError for a result that is no int or None (status -1).");
 
 static PyObject *run(PyObject *module, PyObject *args) {
     unsigned long long ops_address, row0, timings_address;
@@ -61,40 +85,49 @@ static PyObject *run(PyObject *module, PyObject *args) {
         return NULL;
     const qauv_op *ops = (const qauv_op *)(uintptr_t)ops_address;
     double *timings = (double *)(uintptr_t)timings_address;
+    int released = 1; /* no operation needs the GIL: release it for the whole chunk */
+    for (Py_ssize_t i = 0; i < n_ops; i++)
+        released = released && ops[i].kind != PYTHON && !ops[i].gil;
+    PyThreadState *thread = released ? PyEval_SaveThread() : NULL;
     Py_ssize_t j = start_op;
-    for (long long k = start; k < stop; k++, j = 0) {
+    long long k;
+    int status = 0;
+    for (k = start; k < stop; k++, j = 0) {
         double t = t0 + (double)k * h;
         char *row = (char *)(uintptr_t)row0 + (k - first) * stride;
         for (; j < n_ops; j++) {
             const qauv_op *op = &ops[j];
             double started = timings ? now() : 0.0;
-            int status;
-            if (op->kind == TRANSFER) {
-                status = ((transfer_function)op->function)(op->component, op->vrs, op->n, row + op->offset);
-            } else if (op->kind == STEP) {
-                status = ((step_function)op->function)(op->component, t, h, 1);
+            if (released || op->gil) {
+                status = call_fmu(op, row, t, h);
+            } else if (op->kind != PYTHON) {
+                Py_BEGIN_ALLOW_THREADS
+                status = call_fmu(op, row, t, h);
+                Py_END_ALLOW_THREADS
             } else {
                 PyObject *f = PyTuple_GET_ITEM(callables, op->index);
                 PyObject *result = PyObject_CallFunction(f, "Ld", k - first + 1, op->late ? t + h : t);
-                if (result == NULL) {
-                    PyObject *type, *value, *traceback;
-                    PyErr_Fetch(&type, &value, &traceback);
-                    PyErr_NormalizeException(&type, &value, &traceback);
-                    if (traceback != NULL)
-                        PyException_SetTraceback(value, traceback);
-                    Py_XDECREF(type);
-                    Py_XDECREF(traceback);
-                    return Py_BuildValue("LniN", k, j, -1, value);
+                if (result != NULL && result != Py_None && !PyLong_Check(result)) {
+                    PyErr_Format(PyExc_TypeError, "operation %zd returned %R: expected an FMI status (int) or None",
+                                 j, result);
+                    Py_CLEAR(result);
                 }
-                status = result == Py_None ? 0 : (int)PyLong_AsLong(result);
-                Py_DECREF(result);
+                status = result == NULL || result == Py_None ? 0 : (int)PyLong_AsLong(result);
+                Py_XDECREF(result);
+                if (result == NULL || PyErr_Occurred())
+                    return raised(k, j);
             }
             if (timings)
                 timings[j] += now() - started;
             if (status != 0)
-                return Py_BuildValue("LniO", k, j, status, Py_None);
+                goto stopped;
         }
     }
+stopped:
+    if (thread != NULL)
+        PyEval_RestoreThread(thread);
+    if (k < stop)
+        return Py_BuildValue("LniO", k, j, status, Py_None);
     return Py_BuildValue("LniO", stop, (Py_ssize_t)0, 0, Py_None);
 }
 

@@ -89,9 +89,9 @@ static const char BOOTSTRAP[] =
     "        _load(package, resources + '/' + package)\n"
     "    return getattr(importlib.import_module(package + '.' + module), name)\n";
 
-/* The states of the FMI 2.0 co-simulation state machine that our FMUs can be in (stepInProgress,
- * stepCanceled: no asynchronous step; fatal: never reported), one bit each; their values are
- * slave_support.STATES. */
+/* The states of the FMI 2.0 co-simulation state machine, one bit each; their values are
+ * slave_support.STATES. A component is never in stepInProgress (no asynchronous step; stepCanceled
+ * neither) nor fatal (never reported): the bit names the state where fmi2CancelStep is allowed. */
 enum {
     INSTANTIATED = 1 << 0,
     INITIALIZATION_MODE = 1 << 1,
@@ -99,10 +99,11 @@ enum {
     STEP_FAILED = 1 << 3,
     TERMINATED = 1 << 4,
     ERROR_STATE = 1 << 5,
+    STEP_IN_PROGRESS = 1 << 6,
 };
 static const char *const STATE_NAMES[] = {"instantiated", "initializationMode", "stepComplete", "stepFailed",
-                                          "terminated", "error"};
-#define N_STATES 6
+                                          "terminated", "error", "stepInProgress"};
+#define N_STATES 7
 
 /* The states each call is allowed in (FMI 2.0.4 §4.2.4, the co-simulation table). */
 #define ALL_STATES (INSTANTIATED | INITIALIZATION_MODE | STEP_COMPLETE | STEP_FAILED | TERMINATED | ERROR_STATE)
@@ -112,7 +113,7 @@ static const char *const STATE_NAMES[] = {"instantiated", "initializationMode", 
 #define MODE_GET (INITIALIZATION_MODE | STEP_COMPLETE | STEP_FAILED | TERMINATED | ERROR_STATE)
 #define MODE_SET (INSTANTIATED | INITIALIZATION_MODE | STEP_COMPLETE)
 #define MODE_STEP STEP_COMPLETE                     /* fmi2DoStep */
-#define MODE_STATUS (STEP_COMPLETE | STEP_FAILED | TERMINATED) /* fmi2Get*Status */
+#define MODE_STATUS (STEP_COMPLETE | STEP_IN_PROGRESS | STEP_FAILED | TERMINATED) /* fmi2Get*Status */
 
 typedef struct {
     fmi2CallbackFunctions host;
@@ -954,10 +955,7 @@ static fmi2Status do_step(fmi2Component component, fmi2Real t, fmi2Real h, fmi2B
 
 static fmi2Status cancel_step(fmi2Component c)
 {
-    if (!may((Component *)c, "fmi2CancelStep", ALL_STATES)) {
-        return fmi2Error;
-    }
-    host_log((Component *)c, fmi2Error, "logStatusError", "fmi2CancelStep: doStep never returns fmi2Pending");
+    may((Component *)c, "fmi2CancelStep", STEP_IN_PROGRESS); /* logs the refusal: doStep never returns fmi2Pending */
     return fmi2Error;
 }
 

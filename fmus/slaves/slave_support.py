@@ -48,7 +48,7 @@ _VARIABILITY = {"parameter": Fmi2Variability.fixed, "input": Fmi2Variability.con
 
 #: The FMI 2.0 co-simulation states of the binding (fmus/native/binding.c), one bit each.
 STATES = {"instantiated": 1, "initializationMode": 2, "stepComplete": 4, "stepFailed": 8, "terminated": 16,
-          "error": 32}
+          "error": 32, "stepInProgress": 64}
 #: The binding's code of each kind of variable.
 _KIND_CODES = {Real: "R", Integer: "I", Boolean: "B"}
 
@@ -297,13 +297,14 @@ class QAUVSlave(Fmi2Slave):
             return [_FILLER[kind]] * len(vrs)
 
     def _set(self, kind, vrs, values):
+        """Set all or, when one value reference is unknown or mistyped, none."""
         setters = self._setters[kind]
+        refused = next((vr for vr in vrs if vr not in setters), None)
+        if refused is not None:
+            self._refuse(kind, "set", refused)
+            return
         for vr, value in zip(vrs, values):
-            setter = setters.get(vr)
-            if setter is None:
-                self._refuse(kind, "set", vr)
-                return
-            setter(value)
+            setters[vr](value)
 
     def refuse_access(self, action, kind, vr):
         """Log why value reference `vr` cannot be read or written ('get'/'set') as kind 'Real', 'Integer', ..."""
