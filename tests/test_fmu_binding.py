@@ -19,7 +19,7 @@ from fmpy.fmi1 import FMICallException
 
 import qauv.controller
 import qauv.plant
-from fmi_host import Slave, error_messages, host_binary, run_c_host
+from fmi_host import _LOGS, Slave, error_messages, host_binary, run_c_host
 from qauv.fmus import build
 from qauv.plant import PlantSimulator, Vehicle, VehicleParameters
 
@@ -192,3 +192,129 @@ def test_no_libpython_is_a_clear_instantiate_error_naming_both_places(tmp_path, 
     assert lost.returncode != 0
     assert "fmi2Instantiate" in lost.log or "instantiate" in lost.log.lower(), lost.log
     assert str(moved) in lost.log and "libpython-none.so.1.0" in lost.log, lost.log
+
+
+def _spare(*args):
+    """A module function handed to the binding by a malformed slave."""
+
+
+def plant_class(plant_dir):
+    """The slave class of the plant FMU's code, imported (into sys.modules) by a first instance."""
+    Slave(plant_dir, "importer").free()
+    package = next(p.name for p in (Path(plant_dir) / "resources").iterdir() if p.name.startswith("qauv_"))
+    return sys.modules[f"{package}.fmus.slaves.qauv_plant"].QAUVPlant
+
+
+def test_a_malformed_binding_step_fails_instantiation_and_keeps_reference_counts(plant_dir, monkeypatch):
+    """binding_step's objects are taken (their references counted) only once all of it is read: a spec
+    whose input groups are no sequence fails fmi2Instantiate and leaves every count as it was."""
+    cls = plant_class(plant_dir)
+    monkeypatch.setattr(cls, "binding_step", lambda self: (_spare, _spare, _spare, 4, 5))
+    count = sys.getrefcount(_spare)
+    for i in range(5):
+        with pytest.raises(Exception, match="Failed to instantiate"):
+            Slave(plant_dir, f"malformed{i}")
+        gc.collect()
+    assert sys.getrefcount(_spare) == count
+    assert any("binding_step" in m for _, m in _LOGS.pop("malformed0")), "the reason must be logged"
+
+
+#: Every FMI call of a component, as an fmpy call (valid arguments): after a failed fmi2Reset each is refused.
+AFTER_RESET = {
+    "fmi2SetDebugLogging": lambda f: f.setDebugLogging(True, []),
+    "fmi2SetupExperiment": lambda f: f.setupExperiment(startTime=0.0),
+    "fmi2EnterInitializationMode": lambda f: f.enterInitializationMode(),
+    "fmi2ExitInitializationMode": lambda f: f.exitInitializationMode(),
+    "fmi2DoStep": lambda f: f.doStep(0.0, H),
+    "fmi2Terminate": lambda f: f.terminate(),
+    "fmi2GetReal": lambda f: f.getReal([0]),
+    "fmi2SetReal": lambda f: f.setReal([0], [1.0]),
+    "fmi2GetInteger": lambda f: f.getInteger([]),
+    "fmi2SetBoolean": lambda f: f.setBoolean([], []),
+    "fmi2GetFMUstate": lambda f: f.getFMUstate(),
+    "fmi2GetBooleanStatus": lambda f: f.getBooleanStatus(2),
+    "fmi2Reset": lambda f: f.reset(),
+}
+
+
+def test_after_a_failed_reset_every_call_is_refused_and_the_instance_still_frees(plant_dir, monkeypatch):
+    cls = plant_class(plant_dir)
+    slave = Slave(plant_dir, "reset_fails")
+    slave.initialize()
+    monkeypatch.setattr(cls, "binding_table", lambda self: 1 / 0)  # a new slave cannot be made
+    with pytest.raises(FMICallException) as refused:
+        slave.fmu.reset()
+    assert refused.value.status == 3 and any("ZeroDivisionError" in m for m in error_messages(slave)), slave.log
+    for call, make in AFTER_RESET.items():
+        del slave.log[:]
+        with pytest.raises(FMICallException) as refused:
+            make(slave.fmu)
+        assert refused.value.status == 3, call
+        assert any(call in m and "fmi2Reset failed" in m for m in error_messages(slave)) or call == "fmi2Reset", (
+            call, slave.log)
+    slave.free()
+
+
+#: Run by another CPython: load the plant FMU's binary, instantiate it, print what came back (JSON).
+OTHER_HOST = """
+import ctypes, json, sys
+so, resources = sys.argv[1], sys.argv[2]
+messages = []
+LOGGER = ctypes.CFUNCTYPE(None, ctypes.c_void_p, ctypes.c_char_p, ctypes.c_int, ctypes.c_char_p, ctypes.c_char_p,
+                          ctypes.c_char_p)
+def log(env, name, status, category, fmt, text):
+    messages.append([status, (text or fmt).decode()])
+class Callbacks(ctypes.Structure):
+    _fields_ = [("logger", LOGGER), ("allocate", ctypes.c_void_p), ("free", ctypes.c_void_p),
+                ("stepFinished", ctypes.c_void_p), ("environment", ctypes.c_void_p)]
+callbacks = Callbacks(LOGGER(log), None, None, None, None)
+fmu = ctypes.CDLL(so)
+fmu.fmi2Instantiate.restype = ctypes.c_void_p
+component = fmu.fmi2Instantiate(b"other", 1, b"", resources.encode(), ctypes.byref(callbacks), 0, 0)
+print(json.dumps({"null": component is None, "messages": messages}))
+"""
+
+
+def other_cpythons():
+    """CPython executables of another major.minor than this one: QAUV_OTHER_PYTHONS (paths joined by os.pathsep),
+    else python3.N on PATH and in pyenv's versions (`pyenv root`)."""
+    import os
+    import subprocess
+
+    listed = [p for p in os.environ.get("QAUV_OTHER_PYTHONS", "").split(os.pathsep) if p]
+    if not listed:
+        listed = [shutil.which(f"python3.{minor}") for minor in range(6, 20)]
+        if shutil.which("pyenv"):
+            root = subprocess.run(["pyenv", "root"], capture_output=True, text=True).stdout.strip()
+            listed += sorted(str(p) for p in Path(root).glob("versions/3.*/bin/python3"))
+    found = {}
+    for executable in filter(None, listed):
+        probe = subprocess.run([executable, "-c", "import sys; print('%d.%d' % sys.version_info[:2])"],
+                               capture_output=True, text=True)
+        version = probe.stdout.strip()
+        if probe.returncode == 0 and version != f"{sys.version_info.major}.{sys.version_info.minor}":
+            found.setdefault(version, executable)
+    return found
+
+
+def test_a_host_running_another_cpython_gets_null_and_one_line_naming_both_versions(plant_dir, tmp_path):
+    import json
+    import subprocess
+
+    others = other_cpythons()
+    if not others:
+        pytest.skip("no CPython other than this one found (set QAUV_OTHER_PYTHONS to some)")
+    built = f"{sys.version_info.major}.{sys.version_info.minor}"
+    host = tmp_path / "other_host.py"
+    host.write_text(OTHER_HOST)
+    so = Path(plant_dir) / "binaries" / "linux64" / "QAUVPlant.so"
+    for version, executable in others.items():
+        run = subprocess.run([executable, str(host), str(so), (Path(plant_dir) / "resources").as_uri()],
+                             capture_output=True, text=True, timeout=120)
+        assert run.returncode == 0, (version, run.stderr[-2000:])
+        outcome = json.loads(run.stdout)
+        assert outcome["null"], (version, outcome)
+        assert len(outcome["messages"]) == 1, (version, outcome)
+        status, message = outcome["messages"][0]
+        assert status == 4 and f"built for CPython {built}" in message and f"runs CPython {version}." in message, (
+            version, message)

@@ -1,0 +1,108 @@
+"""The master's C stepping loop and error paths (cosim/engine/stepper.c, master.py, instance.py, results.py):
+the GIL around foreign FMUs, statuses of Python operations, and errors that must not hide one another."""
+import ctypes
+import json
+from ctypes import addressof, c_void_p, cast
+
+import pandas
+import pytest
+from fmpy import extract
+
+from c_fmus import build_c_fmu
+from qauv.cosim.engine import _stepper, results
+from qauv.cosim.engine.instance import Instance, runs_python
+from qauv.cosim.engine.master import _PYTHON, _STEP, Master, _Op
+from qauv.cosim.engine.plan import make_plan
+from qauv.cosim.engine.results import ResultWriter
+from qauv.cosim.engine.system import Component, System
+from qauv.cosim.errors import SimulationError
+
+#: A C function in the place of an FMU's fmi2DoStep: PyGILState_Check takes no arguments (the four passed are
+#: ignored under the x86-64 System V calling convention) and returns 1, which the loop reads as fmi2Warning,
+#: exactly when the calling thread holds the GIL.
+GIL_HELD = cast(ctypes.pythonapi.PyGILState_Check, c_void_p).value
+
+
+def run_ops(ops, callables=(), steps=3):
+    """_stepper.run over `steps` steps of the operations (no buffer rows): (step, operation, status, exception)."""
+    array = (_Op * len(ops))(*ops)
+    return _stepper.run(addressof(array), len(ops), 0.0, 0.01, 0, 0, steps, 0, 0, 0, tuple(callables), 0)
+
+
+def test_a_foreign_fmu_is_called_without_the_gil_for_a_chunk_of_foreign_fmus_only():
+    assert run_ops([_Op(_STEP, 0, GIL_HELD, None, gil=0)] * 2) == (3, 0, 0, None)
+
+
+def test_a_foreign_fmu_beside_python_operations_is_called_without_the_gil():
+    ops = [_Op(_PYTHON, 0, index=0), _Op(_STEP, 0, GIL_HELD, None, gil=0)]
+    assert run_ops(ops, [lambda row, t: None]) == (3, 0, 0, None)
+
+
+def test_a_python_fmu_is_called_with_the_gil_held():
+    ops = [_Op(_STEP, 0, GIL_HELD, None, gil=0), _Op(_STEP, 0, GIL_HELD, None, gil=1)]
+    assert run_ops(ops) == (0, 1, 1, None)  # the second operation saw the GIL held: "fmi2Warning"
+
+
+def test_the_status_a_python_operation_returns_stops_the_loop_there():
+    assert run_ops([_Op(_PYTHON, 0, index=0)], [lambda row, t: 3 if row == 2 else None]) == (1, 0, 3, None)
+
+
+@pytest.mark.parametrize("result", ["ok", 1.5, [0]])
+def test_a_python_operation_returning_no_status_is_a_type_error_naming_it(result):
+    step, operation, status, error = run_ops([_Op(_PYTHON, 0, index=0)], [lambda row, t: result])
+    assert (step, operation, status) == (0, 0, -1)
+    assert isinstance(error, TypeError) and repr(result) in str(error), error
+
+
+def test_our_fmus_run_python_and_a_c_fmu_does_not(plant_dir, tmp_path):
+    signals = extract(str(build_c_fmu("signals", tmp_path)), unzipdir=tmp_path / "signals")
+    assert runs_python(plant_dir, "QAUVPlant") and not runs_python(signals, "signals")
+
+
+def signals_plan(tmp_path, parameters):
+    fmu = build_c_fmu("signals", tmp_path)
+    return make_plan(System([Component("s", fmu, parameters)], [], stop_time=0.5, step=0.05))
+
+
+def test_a_python_exception_in_a_call_is_reported_as_itself_not_as_the_fmus_last_message(tmp_path):
+    plan = signals_plan(tmp_path, {})
+    instance = Instance(plan.instances[0], extract(str(plan.instances[0].fmu), unzipdir=tmp_path / "unzipped"))
+    try:
+        instance.log.append((3, "an older message of the FMU"))
+
+        def broken():
+            raise TypeError("a wrong argument")
+
+        with pytest.raises(SimulationError, match="TypeError: a wrong argument") as raised:
+            instance.call("fmi2SetupExperiment", 0.0, broken)
+        assert "older message" not in str(raised.value)
+    finally:
+        instance.free(terminate=False)
+
+
+def test_a_pipe_size_the_system_refuses_leaves_the_default_pipe(tmp_path, monkeypatch):
+    real = results.fcntl.fcntl
+
+    def refusing(fd, command, *args):
+        if command == getattr(results.fcntl, "F_SETPIPE_SZ", 1031):
+            raise PermissionError(1, "Operation not permitted")
+        return real(fd, command, *args)
+
+    monkeypatch.setattr(results.fcntl, "fcntl", refusing)
+    writer = ResultWriter(tmp_path / "result.csv", ["time", "x"], ["Real", "Real"])
+    writer.write([[0.0, 1.5], [0.1, -2.0]])
+    writer.close()
+    assert pandas.read_csv(tmp_path / "result.csv").values.tolist() == [[0.0, 1.5], [0.1, -2.0]]
+
+
+def test_a_writer_failing_at_close_does_not_hide_the_error_that_stopped_the_run(tmp_path, monkeypatch):
+    plan = signals_plan(tmp_path, {"discard_at": 0.2})
+
+    def failing_close(self):
+        raise OSError("writing result.csv failed: disk full")
+
+    monkeypatch.setattr(ResultWriter, "close", failing_close)
+    with pytest.raises(SimulationError, match="discard_at"):
+        Master(plan).run(tmp_path / "out" / "result.csv")
+    ended = json.loads((tmp_path / "out" / "run.json").read_text())["ended"]
+    assert "discard_at" in ended and "disk full" in ended, ended
