@@ -5,7 +5,7 @@ imports what it needs inside run(), so that `qauv --help` stays fast. Errors
 are mapped to exit codes here and only here: a `qauv.errors.QAUVError` exits
 with its `exit_code` (ConfigurationError 2: the input was refused before
 anything ran; SimulationError and BuildError 1), after one line
-`qauv COMMAND: message` on stderr.
+`qauv COMMAND: message` on stderr; SIGINT exits 130 with one line.
 """
 import argparse
 import importlib
@@ -54,6 +54,9 @@ def main(argv=None):
     except QAUVError as error:
         print(f"qauv {args.command}: {error}", file=sys.stderr)
         return error.exit_code
+    except KeyboardInterrupt:  # SIGINT outside a campaign's own handling: one line, not a traceback
+        print(f"qauv {args.command}: interrupted", file=sys.stderr)
+        return 130
 
 
 if __name__ == "__main__":

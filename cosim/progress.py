@@ -1,18 +1,26 @@
 """A one-line progress bar on a terminal (stderr), for the master's progress(fraction) callback."""
 import sys
+import time
+
+#: Off a terminal (lines=True): a line per this share of the work done, or after this many seconds.
+LINE_STEP, LINE_PERIOD = 0.05, 10.0
 
 
 class ProgressBar:
     """Call with the fraction done (0..1) and an optional detail text; `close()` clears the line.
 
-    Draws only on a terminal.
+    Draws only on a terminal. With `lines`, off a terminal (CI, nohup) it writes
+    a plain line instead, when LINE_STEP more of the work is done or LINE_PERIOD
+    seconds have passed since the last line, and at the end.
     """
 
-    def __init__(self, label="", stream=None, width=40):
+    def __init__(self, label="", stream=None, width=40, lines=False):
         stream = stream or sys.stderr
         self.label, self.stream, self.width = label, stream, width
         self.active = stream.isatty()
+        self.lines = lines and not self.active
         self.length = 0
+        self.last = None  # (fraction, time.monotonic()) of the last plain line
 
     def __call__(self, fraction, detail=""):
         if self.active:
@@ -21,6 +29,17 @@ class ProgressBar:
             self.stream.write("\r" + line.ljust(self.length))
             self.stream.flush()
             self.length = len(line)
+        elif self.lines and self._line_due(fraction):
+            self.stream.write(f"{self.label}{fraction:.0%} {detail}".rstrip() + "\n")
+            self.stream.flush()
+            self.last = (fraction, time.monotonic())
+
+    def _line_due(self, fraction):
+        if self.last is None:
+            return True
+        done, at = self.last
+        return (fraction >= done + LINE_STEP or fraction < done or (fraction >= 1 > done)
+                or time.monotonic() - at >= LINE_PERIOD)
 
     def close(self):
         if self.active:

@@ -60,16 +60,17 @@ def run(args):
 
 
 def _validate(args, stop_time, specs):
-    from qauv.cosim.commands.sweep import prepare
+    from qauv.cosim.commands.sweep import summary_printer, prepare
     from qauv.cosim.progress import ProgressBar
     from qauv.cosim.studies.sensitivity import run_sensitivity
     from qauv.cosim.studies.validation_docs import update_docs
 
     if not prepare(specs, args):
         return 1
-    bar = ProgressBar(f"{args.out / 'sensitivity'} ")
+    bar = ProgressBar(f"{args.out / 'sensitivity'} ", lines=True)
     try:
-        paths = run_sensitivity(args.out / "sensitivity", args.study, stop_time, args.scheduler, args.workers, bar)
+        paths = run_sensitivity(args.out / "sensitivity", args.study, stop_time, args.scheduler, args.workers, bar,
+                                args.wait_workers, summary_printer(bar))
     finally:
         bar.close()
     if args.docs:

@@ -8,7 +8,9 @@ parameters ±20 %, controller nominal, 64 samples), thruster_lag (T_thruster
 figures); DIR/robustness.md has the metrics per factor (median and worst) and
 what breaks first, generated from the numbers. Studies that need variables the
 FMUs lack (the ocean-current FMU, T_thruster) are refused before anything runs
-(exit code 2); choose others with --study.
+(exit code 2); choose others with --study. Each study ends with its line
+`N cases: K ok, F failed, R not run → DIR/<study>/cases.csv`; the exit codes
+are those of `qauv sweep` (docs/campaigns.md).
 """
 from pathlib import Path
 
@@ -31,7 +33,7 @@ def add_arguments(parser):
 
 
 def run(args):
-    from qauv.cosim.commands.sweep import prepare
+    from qauv.cosim.commands.sweep import summary_printer, prepare
     from qauv.cosim.progress import ProgressBar
     from qauv.cosim.studies.robustness import STUDIES, checked_studies, run_robustness, study_spec
 
@@ -39,9 +41,10 @@ def run(args):
     if not prepare([study_spec(n) for n in names], args):
         return 1
     specs = checked_studies(names, args.stop_time, args.quick)
-    bar = ProgressBar(f"{args.out} ")
+    bar = ProgressBar(f"{args.out} ", lines=True)
     try:
-        paths = run_robustness(specs, args.out, args.scheduler, args.workers, bar)
+        paths = run_robustness(specs, args.out, args.scheduler, args.workers, bar, args.wait_workers,
+                               summary_printer(bar))
     finally:
         bar.close()
     for path in paths:

@@ -6,8 +6,13 @@ and random draws (README.md, "qauv sweep"). DIR/cases.csv gets one row per
 case as it finishes: its parameters, metrics, status, wall time and worker;
 DIR/sweep.toml the spec as run; DIR/metrics_vs_<parameter>.png and
 DIR/metrics.png the figures. Run again with the same DIR to finish an
-interrupted sweep. Exit code 2: the spec was refused (nothing ran); a failing
-case is a row with its error.
+interrupted sweep. It ends with one line `N cases: K ok, F failed, R not run →
+DIR/cases.csv`. Exit codes (docs/campaigns.md): 0 every case ran (a case the
+model failed is a row with its error); 1 an FMU build failed; 2 refused,
+nothing ran (the spec, DIR held by another campaign, no worker within
+--wait-workers, a worker at other versions, TLS settings); 3 some cases not
+run (a lost scheduler or worker): run the same command to run them; 130
+interrupted (SIGINT), the rows so far kept.
 """
 from pathlib import Path
 
@@ -21,12 +26,16 @@ def add_arguments(parser):
 
 
 def add_cluster_arguments(parser):
-    """--scheduler and --workers, shared with `qauv robustness`."""
+    """--scheduler, --workers and --wait-workers, shared with `qauv robustness` and `qauv paper`."""
+    from qauv.cosim.studies.cluster import WAIT_WORKERS
+
     parser.add_argument("--scheduler", metavar="ADDRESS",
                         help="a running Dask scheduler (tcp://host:port or tls://..., security from Dask's "
                              "configuration); default: a local cluster")
     parser.add_argument("--workers", type=int, metavar="N",
                         help="worker processes of the local cluster (default: the cores)")
+    parser.add_argument("--wait-workers", type=float, default=WAIT_WORKERS, metavar="S",
+                        help=f"seconds to wait for a first worker before giving up (default {WAIT_WORKERS:g})")
 
 
 def run(args):
@@ -37,13 +46,16 @@ def run(args):
     spec = load_spec(args.spec)
     if not prepare([spec], args):
         return 1
-    bar = ProgressBar(f"{args.spec.name} ")
+    bar = ProgressBar(f"{args.spec.name} ", lines=True)
+    lines = []
     try:
-        paths = run_sweep(spec, args.out or Path("results/sweep") / args.spec.stem, args.scheduler, args.workers, bar)
+        paths = run_sweep(spec, args.out or Path("results/sweep") / args.spec.stem, args.scheduler, args.workers, bar,
+                          args.wait_workers, lines.append)
     finally:
         bar.close()
     for path in paths:
         print(f"wrote {path}")
+    print(*lines, sep="\n")
     return 0
 
 
@@ -64,3 +76,11 @@ def prepare(specs, args):
         print(f"qauv {args.command}: {error}", file=sys.stderr)
         return False
     return True
+
+
+def summary_printer(bar):
+    """print, after clearing the progress bar `bar` (the closing line of each sweep, as it ends)."""
+    def summary(line):
+        bar.close()
+        print(line)
+    return summary

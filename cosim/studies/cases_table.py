@@ -6,14 +6,23 @@ or the one-line error), wall_time (s) and worker. Numbers are written in
 Python's shortest round-trip form, so a case reruns exactly from its row; a
 failed case leaves its metrics empty. Reopening the file for the same columns
 resumes it: the rows there are done, a last line cut short by an interruption
-is dropped.
+is dropped. Rows are flushed as they come and synced to the disk in batches
+(every SYNC_ROWS rows or SYNC_SECONDS, and at close); the file is only ever
+rewritten whole through a temporary file and a rename, so a crash leaves
+either the old or the new file, never an empty or torn one.
 """
 import csv
 import io
 import math
+import os
+import tempfile
+import time
+from dataclasses import dataclass
 
 from qauv.cosim.studies.metrics import METRICS
 from qauv.cosim.studies.sweep_spec import ConfigurationError
+
+SYNC_ROWS, SYNC_SECONDS = 32, 5.0
 
 
 def columns(spec):
@@ -22,34 +31,95 @@ def columns(spec):
 
 
 class CasesTable:
-    """cases.csv at `path` opened for appending rows with `columns`; `done` holds the case indices there."""
+    """cases.csv at `path` opened for appending rows with `columns`; `done` holds {case index: status} there."""
 
     def __init__(self, path, columns):
         self.path, self.columns = path, list(columns)
-        self.done = self._resume() if path.exists() else set()
+        self.done = self._resume() if path.exists() else {}
         if not path.exists():
-            path.write_text(_line(self.columns))
+            replace_atomically(path, _line(self.columns))
         self.file = open(path, "a", newline="")  # noqa: SIM115 (open for the life of the table, closed by close())
+        self.unsynced, self.synced_at = 0, time.monotonic()
 
     def append(self, values):
-        """Write one row from {column: value} (missing columns empty) and flush it to the file."""
+        """Write one row from {column: value} (missing columns empty), flush it, sync a batch to the disk."""
         self.file.write(_line([_text(values.get(name)) for name in self.columns]))
         self.file.flush()
-        self.done.add(values["case"])
+        self.done[values["case"]] = values["status"]
+        self.unsynced += 1
+        if self.unsynced >= SYNC_ROWS or time.monotonic() - self.synced_at >= SYNC_SECONDS:
+            self.sync()
+
+    @property
+    def failed(self):
+        """The number of done cases whose status is not "ok"."""
+        return sum(status != "ok" for status in self.done.values())
+
+    def tally(self, total):
+        """The Tally of a campaign of `total` cases, from the rows so far."""
+        return Tally(total, len(self.done) - self.failed, self.failed, self.path)
+
+    def sync(self):
+        """Sync the rows written so far to the disk."""
+        os.fsync(self.file.fileno())
+        self.unsynced, self.synced_at = 0, time.monotonic()
 
     def close(self):
-        self.file.close()
+        """Sync and close the file."""
+        if not self.file.closed:
+            self.sync()
+            self.file.close()
 
     def _resume(self):
         text = self.path.read_text()
         complete = text[:text.rfind("\n") + 1]
         if complete != text:
-            self.path.write_text(complete)
+            replace_atomically(self.path, complete)
         rows = list(csv.reader(complete.splitlines()))
         if not rows or rows[0] != self.columns:
             raise ConfigurationError(f"{self.path} has other columns than this sweep's "
                                      f"({', '.join(self.columns)}): use another output folder")
-        return {int(row[0]) for row in rows[1:] if row}
+        status = self.columns.index("status")
+        return {int(row[0]): row[status] for row in rows[1:] if row}
+
+
+@dataclass
+class Tally:
+    """How the `total` cases of one cases.csv ended: `ok`, `failed` (rows) and the rest not run."""
+
+    total: int
+    ok: int
+    failed: int
+    path: object
+
+    @property
+    def not_run(self):
+        return self.total - self.ok - self.failed
+
+    def line(self):
+        """`N cases: K ok, F failed, R not run → DIR/cases.csv`."""
+        return f"{self.total} cases: {self.ok} ok, {self.failed} failed, {self.not_run} not run → {self.path}"
+
+
+def replace_atomically(path, text):
+    """Write `text` to `path` through a synced temporary file in its folder and a rename."""
+    handle, temporary = tempfile.mkstemp(prefix=f".{path.name}.", dir=path.parent)
+    try:
+        os.fchmod(handle, path.stat().st_mode if path.exists() else 0o666 & ~_umask())
+        with os.fdopen(handle, "w", newline="") as file:
+            file.write(text)
+            file.flush()
+            os.fsync(file.fileno())
+        os.replace(temporary, path)
+    except BaseException:
+        os.unlink(temporary)
+        raise
+
+
+def _umask():
+    mask = os.umask(0)
+    os.umask(mask)
+    return mask
 
 
 def _text(value):

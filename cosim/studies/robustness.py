@@ -11,6 +11,7 @@ DIR/<name>/; DIR/robustness.md reports them (cosim.studies.robustness_report).
 """
 from importlib.resources import files
 
+from qauv.cosim.studies.cluster import WAIT_WORKERS
 from qauv.cosim.studies.sweep_spec import ConfigurationError, check_spec, loads_spec
 
 #: Study name -> what it varies (the report's headings).
@@ -50,8 +51,12 @@ def checked_studies(names, stop_time=None, quick=False):
     return specs
 
 
-def run_robustness(specs, out, scheduler=None, workers=None, progress=None):
-    """Run the checked studies {name: SweepSpec} into out/<name>/ and write out/robustness.md; the paths."""
+def run_robustness(specs, out, scheduler=None, workers=None, progress=None, wait_workers=WAIT_WORKERS, summary=None):
+    """Run the checked studies {name: SweepSpec} into out/<name>/ and write out/robustness.md; the paths.
+
+    The cluster arguments, `progress` and `summary` are run_sweep's; a study with cases not run stops the
+    study there (CasesNotRun), before the report.
+    """
     import pandas as pd
 
     from qauv.cosim.studies.robustness_report import write_report
@@ -59,6 +64,6 @@ def run_robustness(specs, out, scheduler=None, workers=None, progress=None):
 
     paths, tables = [], {}
     for name, spec in specs.items():
-        paths += run_sweep(spec, out / name, scheduler, workers, progress)
+        paths += run_sweep(spec, out / name, scheduler, workers, progress, wait_workers, summary)
         tables[name] = pd.read_csv(out / name / CASES_FILE)
     return paths + [write_report(out / "robustness.md", specs, tables)]

@@ -16,6 +16,7 @@ import math
 from importlib.resources import files
 
 from qauv.cosim.errors import ConfigurationError
+from qauv.cosim.studies.cluster import WAIT_WORKERS
 from qauv.cosim.studies.sweep_spec import parse_spec, tomllib
 from qauv.cosim.studies.validation import AXES, ORDER, TABLE2, ordering_holds, table2_distance, table2_rows
 
@@ -62,7 +63,8 @@ def study_specs(name, stop_time=None):
     return specs
 
 
-def run_sensitivity(out, names=None, stop_time=None, scheduler=None, workers=None, progress=None):
+def run_sensitivity(out, names=None, stop_time=None, scheduler=None, workers=None, progress=None,
+                    wait_workers=WAIT_WORKERS, summary=None):
     """Run the studies `names` (default all) into out/<name>/ and write out/sensitivity.md and its figures.
 
     Parameters
@@ -73,7 +75,7 @@ def run_sensitivity(out, names=None, stop_time=None, scheduler=None, workers=Non
         Studies of STUDIES to run.
     stop_time : float, optional
         Length of every run (s); default the specs' 600 s.
-    scheduler, workers, progress
+    scheduler, workers, progress, wait_workers, summary
         As for cosim.studies.sweep.run_sweep.
 
     Returns
@@ -87,7 +89,7 @@ def run_sensitivity(out, names=None, stop_time=None, scheduler=None, workers=Non
     for name in names or list(STUDIES):
         tables[name] = []
         for folder, spec in study_specs(name, stop_time):
-            run_sweep(spec, out / name / folder, scheduler, workers, progress)
+            run_sweep(spec, out / name / folder, scheduler, workers, progress, wait_workers, summary)
             tables[name].append((spec, out / name / folder / "cases.csv"))
     return write_sensitivity(out, {name: settings(parts) for name, parts in tables.items()})
 

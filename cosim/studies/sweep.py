@@ -1,35 +1,37 @@
 """Run a sweep's cases on Dask workers and collect them into DIR/cases.csv.
 
-The client checks the spec, sends the FMU files to the workers as bytes (a
-worker plugin writes them once into the worker's own temporary folder: no
+The client checks the spec, takes DIR for this campaign alone
+(cosim.studies.campaign.campaign_lock), connects to the cluster and checks its
+workers (cosim.studies.cluster), sends the FMU files to the workers as bytes
+(a worker plugin writes them once into the worker's own temporary folder: no
 shared file system is needed; each FMU is extracted there at its first case
 and reused by the worker's later cases, also those of later sweeps of the same
 files on the same cluster) and submits one task per case not yet in
 cases.csv. Each task runs its case in the worker's process
 (cosim.studies.case_run) and returns the metrics, which the client appends to
-cases.csv as they arrive. A case that fails, or whose worker dies, is a row
-with its error. Without a scheduler address the cluster is local: worker
-processes with one thread each (the FMUs hold the GIL), on the loopback interface.
+cases.csv as they arrive. A case that fails in the model is a row with its
+error; a case the infrastructure did not run (a lost scheduler or worker) is
+no row and runs when the same command is run again (docs/campaigns.md).
 """
 import hashlib
-import os
 import shutil
 import tempfile
+import threading
 import time
 import zlib
-from contextlib import contextmanager
 from pathlib import Path
 
 from distributed import WorkerPlugin
 
 from qauv.cosim.engine.extracted import ExtractedFMUs
 from qauv.cosim.engine.results import RUN_INFO
-from qauv.cosim.studies.case_run import one_line, run_case
-from qauv.cosim.studies.cases_table import CasesTable, columns
+from qauv.cosim.studies.campaign import CasesNotRun, Interrupted, campaign_lock, collect
+from qauv.cosim.studies.case_run import run_case
+from qauv.cosim.studies.cases_table import CasesTable, columns, replace_atomically
+from qauv.cosim.studies.cluster import WAIT_WORKERS, campaign_client
 from qauv.cosim.studies.metrics import COLUMNS
 from qauv.cosim.studies.sweep_cases import sweep_cases
-from qauv.cosim.studies.sweep_spec import (ConfigurationError, apply_parameters, base_system, check_spec,
-                                           spec_toml)
+from qauv.cosim.studies.sweep_spec import ConfigurationError, apply_parameters, base_system, check_spec, spec_toml
 
 SPEC_FILE, CASES_FILE, CASES_DIR = "sweep.toml", "cases.csv", "cases"
 #: What a kept case leaves in DIR/cases/<case>/: its result and the result's units and provenance.
@@ -66,7 +68,7 @@ class FMUFiles(WorkerPlugin):
         self.extracted.close()
 
 
-def run_sweep(spec, out, scheduler=None, workers=None, progress=None):
+def run_sweep(spec, out, scheduler=None, workers=None, progress=None, wait_workers=WAIT_WORKERS, summary=None):
     """Run the cases of `spec` not yet in out/cases.csv; write sweep.toml, cases.csv and the figures.
 
     Parameters
@@ -81,31 +83,56 @@ def run_sweep(spec, out, scheduler=None, workers=None, progress=None):
     workers : int, optional
         Worker processes of the local cluster (default: the cores).
     progress : callable, optional
-        progress(fraction, detail) after each case.
+        progress(fraction, detail) after each case and about every second.
+    wait_workers : float
+        Seconds to wait for a first worker (s).
+    summary : callable, optional
+        summary(line) with the closing line `N cases: K ok, F failed, 0 not run → DIR/cases.csv`.
 
     Returns
     -------
     list of Path
         The files written: cases.csv, then the figures.
+
+    Raises
+    ------
+    qauv.errors.ConfigurationError
+        The spec, the folder or the cluster was refused; nothing ran.
+    CasesNotRun
+        Some cases were not run (the infrastructure's fault); the message is the closing line.
+    Interrupted
+        SIGINT; the rows so far are on disk.
     """
     from qauv.cosim.studies.sweep_figures import sweep_figures
 
-    if scheduler and workers:
-        raise ConfigurationError(f"--workers {workers} is for the local cluster; the cluster at {scheduler} "
-                                 "has its own workers")
     nominal = check_spec(spec)
     cases = sweep_cases(spec, nominal)
     out = Path(out)
     out.mkdir(parents=True, exist_ok=True)
-    _record_spec(out / SPEC_FILE, spec)
-    table = CasesTable(out / CASES_FILE, columns(spec))
-    try:
-        todo = [case for case in cases if case.index not in table.done]
-        if todo:
-            _run_cases(spec, todo, table, out, scheduler, workers, progress, len(cases))
-    finally:
-        table.close()
+    with campaign_lock(out):
+        _record_spec(out / SPEC_FILE, spec)
+        table = CasesTable(out / CASES_FILE, columns(spec))
+        not_run = {}
+        try:
+            todo = [case for case in cases if case.index not in table.done]
+            if todo:
+                not_run = _run_cases(spec, todo, table, out, scheduler, workers, progress, len(cases), wait_workers)
+        except KeyboardInterrupt:
+            raise Interrupted(f"interrupted: {len(table.done)} of {len(cases)} cases done; run the same command "
+                              "to resume") from None
+        finally:
+            table.close()
+        tally = table.tally(len(cases))
+    if not_run:
+        reason = next(iter(not_run.values()))
+        raise CasesNotRun(f"{tally.line()} (first reason: {reason}); run the same command to run them")
+    if summary:
+        summary(tally.line())
     return [out / CASES_FILE] + sweep_figures(out / CASES_FILE, spec, out)
+
+
+#: The FMUs hold the GIL: a worker's threads run its cases one at a time, each with the whole process.
+_ONE_CASE_AT_A_TIME = threading.Lock()
 
 
 def run_case_task(spec, case, plugin, keep):
@@ -114,67 +141,50 @@ def run_case_task(spec, case, plugin, keep):
 
     worker = get_worker()
     fmus = worker.plugins[plugin]
-    system = base_system(spec, fmus.directory)
-    apply_parameters(system, case.values)
-    started = time.perf_counter()
-    if keep == "none":  # nothing to keep: the metrics' columns only, in memory (no files, no writer process)
-        system.record = list(COLUMNS)
-        outcome, kept = run_case(system, None, spec.t_steady, fmus.extracted), None
-    else:
-        with tempfile.TemporaryDirectory(prefix="qauv-case-") as tmp:
-            outcome = run_case(system, tmp, spec.t_steady, fmus.extracted)
-            files = [Path(tmp, name) for name in KEPT_FILES]
-            wanted = keep == "all" or outcome["status"] != "ok"
-            kept = {f.name: zlib.compress(f.read_bytes()) for f in files if f.exists()} if wanted and \
-                files[0].exists() else None
+    with _ONE_CASE_AT_A_TIME:
+        system = base_system(spec, fmus.directory)
+        apply_parameters(system, case.values)
+        started = time.perf_counter()
+        if keep == "none":  # nothing to keep: the metrics' columns only, in memory (no files, no writer process)
+            system.record = list(COLUMNS)
+            outcome, kept = run_case(system, None, spec.t_steady, fmus.extracted), None
+        else:
+            with tempfile.TemporaryDirectory(prefix="qauv-case-") as tmp:
+                outcome = run_case(system, tmp, spec.t_steady, fmus.extracted)
+                files = [Path(tmp, name) for name in KEPT_FILES]
+                wanted = keep == "all" or outcome["status"] != "ok"
+                kept = {f.name: zlib.compress(f.read_bytes()) for f in files if f.exists()} if wanted and \
+                    files[0].exists() else None
+        wall_time = round(time.perf_counter() - started, 3)
     return {"case": case.index, "seed": case.seed, **case.values, **outcome,
-            "wall_time": round(time.perf_counter() - started, 3), "worker": worker.address}, kept
+            "wall_time": wall_time, "worker": worker.address}, kept
 
 
-def _run_cases(spec, todo, table, out, scheduler, workers, progress, total):
-    from distributed import as_completed
-
+def _run_cases(spec, todo, table, out, scheduler, workers, progress, total, wait_workers):
+    """Run the cases `todo` and append their rows to `table`; the cases not run {index: reason}."""
     files = {Path(c.fmu).name: Path(c.fmu).read_bytes() for c in base_system(spec).components}
     plugin = FMUFiles(files)
-    failed, started = 0, time.perf_counter()
-    with _client(scheduler, workers) as client:
+    started, ran = time.perf_counter(), len(table.done)
+
+    def submit(client, case):
+        return client.submit(run_case_task, spec, case, plugin.name, spec.keep, pure=False)
+
+    def record(case, row, kept):
+        if kept is not None:  # the files first: a row on disk means its files are complete
+            folder = out / CASES_DIR / str(case.index)
+            folder.mkdir(parents=True, exist_ok=True)
+            for name, data in kept.items():
+                (folder / name).write_bytes(zlib.decompress(data))
+        table.append(row)
+
+    def report():
+        done = len(table.done)
+        rate = 60 * (done - ran) / (time.perf_counter() - started)
+        progress(done / total, f"{done}/{total} cases, {table.failed} failed, {rate:.1f} cases/min")
+
+    with campaign_client(scheduler, workers, wait_workers) as client:
         client.register_plugin(plugin)
-        futures = {client.submit(run_case_task, spec, case, plugin.name, spec.keep, pure=False): case for case in todo}
-        for n, future in enumerate(as_completed(futures), 1):
-            case = futures.pop(future)
-            try:
-                row, kept = future.result()
-            except Exception as error:  # e.g. KilledWorker: the case took its worker down each time it ran
-                row, kept = {"case": case.index, "seed": case.seed, **case.values, "status": one_line(error)}, None
-            table.append(row)
-            if kept is not None:
-                folder = out / CASES_DIR / str(case.index)
-                folder.mkdir(parents=True, exist_ok=True)
-                for name, data in kept.items():
-                    (folder / name).write_bytes(zlib.decompress(data))
-            failed += row["status"] != "ok"
-            if progress:
-                rate = 60 * n / (time.perf_counter() - started)
-                progress(len(table.done) / total, f"{len(table.done)}/{total} cases, {failed} failed, "
-                                                  f"{rate:.1f} cases/min")
-
-
-@contextmanager
-def _client(scheduler, workers):
-    from distributed import Client, LocalCluster
-
-    if scheduler:
-        try:
-            client = Client(scheduler)
-        except (OSError, ValueError) as error:
-            raise ConfigurationError(f"--scheduler {scheduler}: cannot connect: {one_line(error)}") from None
-        with client:
-            yield client
-        return
-    n = workers or os.cpu_count() or 1
-    with LocalCluster(n_workers=n, threads_per_worker=1, processes=True, host="127.0.0.1",
-                      dashboard_address="127.0.0.1:0") as cluster, Client(cluster) as client:
-        yield client
+        return collect(client, submit, todo, record, report if progress else None)
 
 
 def _record_spec(path, spec):
@@ -183,4 +193,4 @@ def _record_spec(path, spec):
     if path.exists() and path.read_text() != text:
         raise ConfigurationError(f"{path.parent} holds another sweep ({path} differs from this spec): "
                                  "use another output folder")
-    path.write_text(text)
+    replace_atomically(path, text)

@@ -14,6 +14,7 @@ from pathlib import Path
 from qauv.cosim.engine.plan import coerce, make_plan
 from qauv.cosim.errors import ConfigurationError
 from qauv.cosim.studies.scenario import FMU_DIR, paper_system
+from qauv.cosim.studies.tracking import TRANSIENT, transient_length
 
 try:
     import tomllib
@@ -22,7 +23,6 @@ except ModuleNotFoundError:  # Python < 3.11
 
 KEEP = ("none", "failed", "all")
 DISTRIBUTIONS = ("uniform", "normal", "relative")
-T_STEADY = 100.0  # s, default start of the steady state
 _TOP = {"stop_time", "step", "t_steady", "keep", "system", "settings", "grid", "random", "linked"}
 _SYSTEM = {"ocean", "fmu_dir"}
 _RANDOM = {"samples", "seed", "case_seed", "parameters"}
@@ -54,7 +54,7 @@ class SweepSpec:
 
     stop_time: float = 600.0  # s
     step: float = 0.01  # s
-    t_steady: float = T_STEADY  # s
+    t_steady: float = TRANSIENT  # s; parse_spec's default: transient_length(stop_time), as `qauv run` takes it
     keep: str = "none"  # which cases keep their result.csv
     ocean: bool = False
     fmu_dir: Path = FMU_DIR
@@ -98,6 +98,8 @@ def parse_spec(data):
     for key in ("stop_time", "step", "t_steady"):
         if key in data:
             setattr(spec, key, _number(data[key], key))
+    if "t_steady" not in data:
+        spec.t_steady = transient_length(spec.stop_time)
     spec.keep = data.get("keep", spec.keep)
     if spec.keep not in KEEP:
         raise ConfigurationError(f"keep = {spec.keep!r}: expected one of {', '.join(map(repr, KEEP))}")
@@ -133,9 +135,15 @@ def check_spec(spec):
     for name in spec.swept:
         if name in spec.settings:
             raise ConfigurationError(f"{name} is both a setting and swept: give it in one place")
+    for name, value in spec.settings.items():
+        _typed(_variable(plan, name, "settings"), value, f"settings.{name}")
     for name, values in spec.grid.items():
         variable = _variable(plan, name, "grid")
-        spec.grid[name] = [coerce(variable, v, f"grid.{name} value") for v in values]
+        spec.grid[name] = [_typed(variable, v, f"grid.{name} value") for v in values]
+        repeated = next((v for k, v in enumerate(spec.grid[name]) if v in spec.grid[name][:k]), None)
+        if repeated is not None:
+            raise ConfigurationError(f"grid.{name} = {values!r}: the value {repeated!r} is given twice "
+                                     "(it would run the same cases twice); expected distinct values")
     for name in spec.distributions:
         if _variable(plan, name, "random.parameters").type != "Real":
             raise ConfigurationError(f"random.parameters.{name}: only Real parameters can be drawn")
@@ -258,16 +266,29 @@ def _variable(plan, name, where):
     return variable
 
 
+def _typed(variable, value, what):
+    """`value` as the type of `variable` (coerce); a string is refused for a Real, Integer or Boolean."""
+    if isinstance(value, str) and variable.type in ("Real", "Integer", "Boolean"):
+        raise ConfigurationError(f"{what} = {value!r}: expected a value of type {variable.type}, not a string")
+    return coerce(variable, value, what)
+
+
 def _parameters(table, where):
     """{"instance.parameter": value} from a table keyed "instance.parameter" or by instance, then parameter."""
     flat = {}
     for key, value in table.items():
         if "." in key:
-            flat[key] = value
+            items = {key: value}
         elif isinstance(value, dict) and value:
-            flat.update({f"{key}.{name}": v for name, v in value.items()})
+            items = {f"{key}.{name}": v for name, v in value.items()}
         else:
             raise ConfigurationError(f"{where}.{key} = {value!r}: expected \"instance.parameter\" keys")
+        for name, v in items.items():
+            if name in flat:
+                instance, _, parameter = name.partition(".")
+                raise ConfigurationError(f"{where}.{name}: given twice, as \"{name}\" and as [{where}.{instance}] "
+                                         f"{parameter}; expected it once")
+            flat[name] = v
     return flat
 
 

@@ -27,7 +27,12 @@ class Tracking:
 def transient_end(time):
     """End of the start-up transient (s) for a run over the times `time`."""
     start, stop = time[0], time[-1]
-    return start + min(TRANSIENT, (stop - start) / 2)
+    return start + transient_length(stop - start)
+
+
+def transient_length(duration):
+    """The start-up transient (s) of a run of `duration` s: TRANSIENT, or half the run when that is shorter."""
+    return min(TRANSIENT, duration / 2)
 
 
 def errors(result, controller="controller"):

@@ -1,0 +1,145 @@
+"""A campaign's cases on a Dask cluster, each accounted for: done (a row of cases.csv) or not run.
+
+A case is done when its task returns: ok, or failed by the model (a row with
+the FMU's message). Any other ending is the infrastructure's: the task was
+cancelled, the scheduler or its worker was lost, the worker could not run it.
+Such a case is not run: it gets no row and runs again when the same command
+is run again. Dask gives up on a case whose workers died while running it
+(KilledWorker, after distributed.scheduler.allowed-failures deaths); it is
+submitted once more, and a second KilledWorker makes it a row saying that it
+crashed its worker (docs/campaigns.md, "Fault model"). One campaign at a time
+writes into a folder (campaign_lock).
+"""
+import getpass
+import json
+import os
+import socket
+import time
+from contextlib import contextmanager
+
+from qauv.cosim.errors import ConfigurationError
+from qauv.cosim.studies.case_run import one_line
+from qauv.cosim.studies.cases_table import replace_atomically
+from qauv.errors import QAUVError
+
+LOCK_FILE, HOLDER_FILE = ".campaign.lock", ".campaign.holder"
+#: Submissions of a case that each ended in KilledWorker before it is a row saying so.
+CRASH_ATTEMPTS = 2
+#: Seconds between two looks at the futures (progress, lost workers, SIGINT).
+POLL = 1.0
+
+
+class CasesNotRun(QAUVError):
+    """Some cases were not run (infrastructure); the message is the closing line. Exit code 3."""
+
+    exit_code = 3
+
+
+class Interrupted(QAUVError):
+    """SIGINT: the rows so far are on disk; the same command resumes. Exit code 130."""
+
+    exit_code = 130
+
+
+@contextmanager
+def campaign_lock(folder):
+    """Hold `folder` for one campaign; a second is refused with one line naming the holder.
+
+    Raises
+    ------
+    qauv.errors.ConfigurationError
+        Another process holds the folder.
+    """
+    from filelock import FileLock, Timeout
+
+    lock = FileLock(folder / LOCK_FILE)
+    try:
+        lock.acquire(timeout=0)
+    except Timeout:
+        raise ConfigurationError(f"{folder} is in use by another campaign ({_holder(folder)}): wait for it to end "
+                                 "or use another output folder") from None
+    try:
+        replace_atomically(folder / HOLDER_FILE, json.dumps(
+            {"pid": os.getpid(), "host": socket.gethostname(), "user": getpass.getuser(),
+             "since": time.strftime("%Y-%m-%d %H:%M:%S UTC", time.gmtime())}))
+        yield
+    finally:
+        lock.release()
+
+
+def _holder(folder):
+    try:
+        holder = json.loads((folder / HOLDER_FILE).read_text())
+        return f"pid {holder['pid']} of {holder['user']} on {holder['host']}, since {holder['since']}"
+    except (OSError, ValueError, KeyError):
+        return "holder not yet recorded"
+
+
+def collect(client, submit, cases, record, progress=None):
+    """Run `cases` on `client` and hand each done case's result to `record`; the cases not run {index: reason}.
+
+    Parameters
+    ----------
+    client : distributed.Client
+    submit : callable
+        submit(client, case) -> the case's future, whose result is (row, files).
+    cases : list of Case
+        The cases to run.
+    record : callable
+        record(case, row, files) for each done case; a case without a row is not run.
+    progress : callable, optional
+        progress() about every POLL seconds and after each case.
+
+    Returns
+    -------
+    dict
+        {case index: one-line reason} of the cases not run.
+    """
+    from distributed import KilledWorker, wait
+    from distributed.client import FuturesCancelledError
+    from distributed.client import TimeoutError as DaskTimeout
+
+    futures = {submit(client, case): case for case in cases}
+    crashes, not_run = {}, {}
+    try:
+        while futures:
+            try:
+                wait(list(futures), timeout=POLL, return_when="FIRST_COMPLETED")
+            except (TimeoutError, DaskTimeout, FuturesCancelledError):  # nothing yet, or cancelled: see below
+                pass
+            for future in [f for f in futures if f.done()]:
+                case = futures.pop(future)
+                try:
+                    row, files = future.result()
+                except KilledWorker as error:
+                    crashes[case.index] = crashes.get(case.index, 0) + 1
+                    if crashes[case.index] < CRASH_ATTEMPTS:
+                        futures[submit(client, case)] = case
+                        continue
+                    row, files = crash_row(case, error), None
+                except Exception as error:  # the infrastructure's: not a row, run again on resume
+                    not_run[case.index] = _reason(error)
+                    continue
+                record(case, row, files)
+            if progress:
+                progress()
+    except KeyboardInterrupt:
+        client.cancel(list(futures))
+        raise
+    return not_run
+
+
+def crash_row(case, error):
+    """The row of a case that took its worker process down each time it ran."""
+    return {"case": case.index, "seed": case.seed, **case.values,
+            "status": f"crashed its worker process on each of {CRASH_ATTEMPTS} submissions ({one_line(error)})"}
+
+
+def _reason(error):
+    """Why a case was not run, in one line: a cancellation's reason (e.g. scheduler-connection-lost), else the error."""
+    from distributed.comm import CommClosedError
+
+    reason = getattr(error, "reason", None)
+    if isinstance(reason, str):
+        return f"cancelled, {reason}"
+    return f"connection lost ({type(error).__name__})" if isinstance(error, CommClosedError) else one_line(error)

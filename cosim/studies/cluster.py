@@ -1,0 +1,121 @@
+"""The Dask cluster a campaign runs on: connected, with workers, and the workers checked before any case.
+
+Without a scheduler address the cluster is local: worker processes with one
+thread each, on the loopback interface, dashboard on loopback too. With one,
+the client connects to it (tcp://, or tls:// with the certificates of Dask's
+configuration), waits up to `wait_workers` seconds for a worker, and checks
+that every worker runs this package, distributed and CPython at the client's
+versions (docs/campaigns.md, "Fault model"). Every refusal is one
+ConfigurationError line.
+"""
+import importlib.metadata
+import logging
+import os
+import platform
+from contextlib import contextmanager
+
+from qauv.cosim.errors import ConfigurationError
+from qauv.cosim.studies.case_run import one_line
+
+#: Seconds to wait for a first worker, by default (`--wait-workers`).
+WAIT_WORKERS = 60.0
+#: What a worker must have as the client has it: name -> (function, arguments) giving its version.
+VERSIONS = {"qauv-fmi": (importlib.metadata.version, ("qauv-fmi",)),
+            "distributed": (importlib.metadata.version, ("distributed",)),
+            "CPython": (platform.python_version, ())}
+_TLS_KEYS = ("distributed.comm.tls.ca-file", "distributed.comm.tls.client.cert")
+
+
+@contextmanager
+def campaign_client(scheduler=None, workers=None, wait_workers=WAIT_WORKERS):
+    """A distributed.Client on the cluster at `scheduler` (default: a LocalCluster of `workers` processes).
+
+    Parameters
+    ----------
+    scheduler : str, optional
+        tcp://host:port or tls://host:port of a running scheduler.
+    workers : int, optional
+        Worker processes of the local cluster (default: the cores).
+    wait_workers : float
+        Seconds to wait for a first worker (s).
+
+    Raises
+    ------
+    qauv.errors.ConfigurationError
+        No connection, TLS without its settings, no worker within `wait_workers`,
+        or a worker whose versions differ from the client's.
+    """
+    from distributed import Client, LocalCluster
+
+    if scheduler and workers:
+        raise ConfigurationError(f"--workers {workers} is for the local cluster; the cluster at {scheduler} "
+                                 "has its own workers")
+    if not wait_workers > 0:
+        raise ConfigurationError(f"--wait-workers {wait_workers!r}: expected a number of seconds > 0")
+    if not scheduler:
+        n = workers or os.cpu_count() or 1
+        with LocalCluster(n_workers=n, threads_per_worker=1, processes=True, host="127.0.0.1",
+                          dashboard_address="127.0.0.1:0") as cluster, Client(cluster) as client:
+            _check_workers(client, "the local cluster", wait_workers)
+            yield client
+        return
+    _check_tls(scheduler)
+    try:
+        client = Client(scheduler)
+    except (OSError, ValueError, TypeError) as error:
+        raise ConfigurationError(f"--scheduler {scheduler}: cannot connect: {one_line(error)}") from None
+    log = logging.getLogger("distributed.client")
+    level = log.level
+    log.setLevel(logging.CRITICAL)  # a lost scheduler is the campaign's closing line, not a logged traceback
+    try:
+        with client:
+            _check_workers(client, f"--scheduler {scheduler}", wait_workers)
+            yield client
+    finally:
+        log.setLevel(level)
+
+
+def local_versions():
+    """{name: version} of VERSIONS in this process."""
+    return {name: function(*args) for name, (function, args) in VERSIONS.items()}
+
+
+def mismatches(expected, found):
+    """The differences of a worker's versions `found` from `expected` ({name: version or exception}), as text."""
+    differences = []
+    for name, version in expected.items():
+        theirs = found.get(name)
+        if isinstance(theirs, importlib.metadata.PackageNotFoundError):
+            differences.append(f"{name} is not installed (client: {version})")
+        elif isinstance(theirs, BaseException):
+            differences.append(f"{name}: {one_line(theirs)}")
+        elif theirs != version:
+            differences.append(f"{name} {theirs} (client: {version})")
+    return "; ".join(differences)
+
+
+def _check_workers(client, where, wait_workers):
+    """Wait for a first worker, then refuse the cluster if any worker's versions differ from the client's."""
+    try:
+        client.wait_for_workers(1, timeout=wait_workers)
+    except TimeoutError:
+        raise ConfigurationError(f"{where}: no worker joined within {wait_workers:g} s (--wait-workers); "
+                                 "start workers with `dask worker ADDRESS`") from None
+    expected = local_versions()
+    found = {}
+    for name, (function, args) in VERSIONS.items():
+        for worker, version in client.run(function, *args, on_error="return").items():
+            found.setdefault(worker, {})[name] = version
+    for worker in sorted(found):
+        differences = mismatches(expected, found[worker])
+        if differences:
+            raise ConfigurationError(f"{where}: worker {worker}: {differences}; nothing was run")
+
+
+def _check_tls(scheduler):
+    import dask
+
+    if scheduler.startswith("tls://") and not all(dask.config.get(key, None) for key in _TLS_KEYS):
+        raise ConfigurationError(f"--scheduler {scheduler}: tls:// needs the client's certificates in Dask's "
+                                 "configuration (distributed.comm.tls.ca-file, distributed.comm.tls.client.cert "
+                                 "and .key, e.g. DASK_DISTRIBUTED__COMM__TLS__CA_FILE)")
