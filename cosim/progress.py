@@ -1,4 +1,5 @@
 """A one-line progress bar on a terminal (stderr), for the master's progress(fraction) callback."""
+import math
 import sys
 import time
 
@@ -10,8 +11,8 @@ class ProgressBar:
     """Call with the fraction done (0..1) and an optional detail text; `close()` clears the line.
 
     Draws only on a terminal. With `lines`, off a terminal (CI, nohup) it writes
-    a plain line instead, when LINE_STEP more of the work is done or LINE_PERIOD
-    seconds have passed since the last line, and at the end.
+    a plain line instead, when the work done crosses a multiple of LINE_STEP or
+    LINE_PERIOD seconds have passed since the last line.
     """
 
     def __init__(self, label="", stream=None, width=40, lines=False):
@@ -38,10 +39,14 @@ class ProgressBar:
         if self.last is None:
             return True
         done, at = self.last
-        return (fraction >= done + LINE_STEP or fraction < done or (fraction >= 1 > done)
-                or time.monotonic() - at >= LINE_PERIOD)
+        return _step(fraction) != _step(done) or time.monotonic() - at >= LINE_PERIOD
 
     def close(self):
         if self.active:
             self.stream.write("\r" + " " * self.length + "\r")
             self.stream.flush()
+
+
+def _step(fraction):
+    """The number of whole LINE_STEPs in `fraction` (robust to its rounding)."""
+    return math.floor(fraction / LINE_STEP + 1e-9)

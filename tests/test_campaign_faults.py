@@ -249,3 +249,35 @@ def test_tls_without_its_settings_is_one_line(faults_dir, capsys, monkeypatch):
     assert main(["sweep", "faults.toml", "--out", "out", "--scheduler", "tls://127.0.0.1:8786"]) == 2
     err = capsys.readouterr().err.strip()
     assert len(err.splitlines()) == 1 and "tls:// needs the client's certificates" in err, err
+
+
+def crash_or_row(case):
+    """A task that takes its worker process down for case 1 and returns a row for the others."""
+    if case.index == 1:
+        os._exit(1)
+    return {"case": case.index, "seed": case.seed, "status": "ok"}, None
+
+
+@pytest.mark.slow
+def test_a_case_that_crashes_its_worker_each_time_is_a_row_saying_so_and_the_others_run():
+    """Dask gives up at the first death (allowed-failures 0), also on cases queued on the same worker: only
+    the case that crashes it is a crash row."""
+    import cloudpickle
+    import dask.config
+    from distributed import Client, LocalCluster
+
+    from qauv.cosim.studies.campaign import collect
+    from qauv.cosim.studies.sweep_cases import Case
+
+    cloudpickle.register_pickle_by_value(sys.modules[__name__])  # the workers do not import the tests
+    cases = [Case(k, 100 + k, {}) for k in range(4)]
+    rows = {}
+    with dask.config.set({"distributed.scheduler.allowed-failures": 0}), \
+            LocalCluster(n_workers=1, threads_per_worker=1, processes=True, host="127.0.0.1",
+                         dashboard_address=None) as cluster, Client(cluster) as client:
+        not_run = collect(client, lambda c, case: c.submit(crash_or_row, case, pure=False), cases,
+                          lambda case, row, files: rows.setdefault(case.index, row))
+    assert not_run == {} and sorted(rows) == [0, 1, 2, 3], "every case is a row"
+    assert [rows[k]["status"] for k in (0, 2, 3)] == ["ok"] * 3
+    assert rows[1]["status"].startswith("crashed its worker process each time it ran, also alone (KilledWorker: "), \
+        rows[1]["status"]

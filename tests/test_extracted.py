@@ -1,12 +1,15 @@
 """ExtractedFMUs: each FMU content extracted once and reused by later runs, with the numbers of a run that
-extracts its own; different content never shares a folder."""
+extracts its own; different content never shares a folder; threads share the cache safely and an incomplete
+folder is never used."""
 import shutil
+import threading
+import zipfile
 
 import numpy as np
 import pytest
 from fmpy import read_model_description
 
-from qauv.cosim.engine.extracted import ExtractedFMUs
+from qauv.cosim.engine.extracted import COMPLETE, ExtractedFMUs
 from qauv.cosim.engine.master import Master
 from qauv.cosim.engine.plan import make_plan
 from qauv.cosim.engine.system import Component, System
@@ -68,5 +71,53 @@ def test_a_missing_fmu_is_refused_naming_its_instance(tmp_path):
     try:
         with pytest.raises(ConfigurationError, match=r"instance plant: FMU file .*Nothing\.fmu does not exist"):
             fmus.prepare(System(components=[Component("plant", tmp_path / "Nothing.fmu")]))
+    finally:
+        fmus.close()
+
+
+def test_threads_sharing_the_cache_get_one_complete_folder_per_content(workdir):
+    """Eight threads prepare the same system at once: one folder per FMU, each complete, nothing partial left."""
+    system = paper_system(fmu_dir=workdir / "fmus", stop_time=2.0)
+    fmus = ExtractedFMUs()
+    start, results, errors = threading.Barrier(8), [], []
+
+    def prepare():
+        start.wait()
+        try:
+            results.append(fmus.prepare(system)[1])
+        except Exception as error:
+            errors.append(error)
+
+    threads = [threading.Thread(target=prepare) for _ in range(8)]
+    try:
+        for thread in threads:
+            thread.start()
+        for thread in threads:
+            thread.join()
+        assert not errors, errors
+        assert all(folders == results[0] for folders in results)
+        assert sorted(p.name for p in fmus.root.iterdir()) == sorted(f.name for f in results[0].values())
+        for fmu, folder in results[0].items():
+            with zipfile.ZipFile(fmu) as archive:
+                expected = {name for name in archive.namelist() if not name.endswith("/")}
+            found = {str(p.relative_to(folder)) for p in folder.rglob("*") if p.is_file()}
+            assert found == expected | {COMPLETE}, f"{folder} is not the complete extraction of {fmu.name}"
+    finally:
+        fmus.close()
+
+
+def test_a_folder_without_its_completeness_marker_is_never_reused(workdir):
+    system = paper_system(fmu_dir=workdir / "fmus", stop_time=2.0)
+    own = Master(make_plan(system)).run(None).result
+    fmus = ExtractedFMUs()
+    try:
+        _, folders = fmus.prepare(system)
+        plant = folders[workdir / "fmus" / "QAUVPlant.fmu"]
+        (plant / COMPLETE).unlink()  # as an extraction cut short leaves it: some files, no marker
+        shutil.rmtree(plant / "binaries")
+        models, again = fmus.prepare(system)
+        assert again == folders and (plant / COMPLETE).is_file() and (plant / "binaries").is_dir()
+        run = Master(make_plan(system, models)).run(None, unpacked=again).result
+        assert np.array_equal(run.data, own.data)
     finally:
         fmus.close()

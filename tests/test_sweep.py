@@ -18,6 +18,7 @@ from qauv.cosim.studies.metrics import METRICS, case_metrics
 from qauv.cosim.studies.sweep import FMUFiles, run_sweep
 from qauv.cosim.studies.sweep_cases import sweep_cases
 from qauv.cosim.studies.sweep_spec import check_spec, load_spec, loads_spec, spec_toml
+from qauv.cosim.studies.tracking import transient_end
 
 STOP = 4.0  # s, the missions of the cluster tests
 
@@ -123,6 +124,18 @@ BAD_SPECS = [
     ('[grid]\nplant.m = [40.0]\n[linked]\nplant.mass = "plant.m"\n',
      "linked.plant.mass: plant (QAUVPlant.fmu) has no parameter 'mass'"),
     ('[grid]\nplant.m = [40.0]\nplant.Ix = [1.0]\n[linked]\nplant.Ix = "plant.m"\n', "plant.Ix: swept twice"),
+    ('[grid]\n"plant.F_max" = [30.0, 40, 30]\n',
+     "grid.plant.F_max = [30.0, 40, 30]: the value 30.0 is given twice (it would run the same cases twice)"),
+    ('[grid]\n"plant.F_max" = [30.0]\n[grid.plant]\nF_max = [40.0]\n',
+     'grid.plant.F_max: given twice, as "plant.F_max" and as [grid.plant] F_max; expected it once'),
+    ('[settings]\n"plant.m" = 41.0\n[settings.plant]\nm = 42.0\n[grid]\nplant.Ix = [1.0]\n',
+     'settings.plant.m: given twice, as "plant.m" and as [settings.plant] m'),
+    ('[grid]\n"plant.F_max" = ["30"]\n',
+     "grid.plant.F_max value = '30': expected a value of type Real, not a string"),
+    ('[settings]\n"plant.m" = "41"\n[grid]\nplant.Ix = [1.0]\n',
+     "settings.plant.m = '41': expected a value of type Real, not a string"),
+    ('[grid]\n"plant.n_substeps" = ["2"]\n',
+     "grid.plant.n_substeps value = '2': expected a value of type Integer, not a string"),
 ]
 
 
@@ -141,6 +154,14 @@ def test_t_steady_must_lie_in_the_run(workdir, capsys):
     path = spec_file(workdir / "bad.toml", "[grid]\nplant.m = [40.0]\n", stop=4.0, t_steady=4.0)
     assert main(["sweep", str(path), "--out", "out"]) == 2
     assert "t_steady = 4.0 s: expected 0 <= t_steady < stop_time = 4.0 s" in capsys.readouterr().err
+
+
+@pytest.mark.parametrize("stop", [4.0, 150.0, 600.0])
+def test_t_steady_defaults_to_the_start_of_the_steady_state_of_qauv_run(stop):
+    spec = loads_spec(f"stop_time = {stop}\n[grid]\nplant.m = [40.0]\n", "test")
+    assert spec.t_steady == transient_end(np.linspace(0.0, stop, 401))  # the rule of `qauv run`'s report
+    assert spec.t_steady == min(100.0, stop / 2)
+    assert loads_spec(spec_toml(spec), "again") == spec
 
 
 SPEC = ('[grid]\n"controller.delta" = [0.1, -0.1]\n"controller.controller_type" = [1, 3]\n'

@@ -5,10 +5,12 @@ the FMU's message). Any other ending is the infrastructure's: the task was
 cancelled, the scheduler or its worker was lost, the worker could not run it.
 Such a case is not run: it gets no row and runs again when the same command
 is run again. Dask gives up on a case whose workers died while running it
-(KilledWorker, after distributed.scheduler.allowed-failures deaths); it is
-submitted once more, and a second KilledWorker makes it a row saying that it
-crashed its worker (docs/campaigns.md, "Fault model"). One campaign at a time
-writes into a folder (campaign_lock).
+(KilledWorker, after distributed.scheduler.allowed-failures deaths), also on
+an innocent case that shared a worker with the one that crashed it; so such a
+case runs again once the others are done, alone on the cluster, and only a
+KilledWorker then makes it a row saying that it crashed its worker
+(docs/campaigns.md, "Fault model"). One campaign at a time writes into a
+folder (campaign_lock).
 """
 import getpass
 import json
@@ -23,8 +25,6 @@ from qauv.cosim.studies.cases_table import replace_atomically
 from qauv.errors import QAUVError
 
 LOCK_FILE, HOLDER_FILE = ".campaign.lock", ".campaign.holder"
-#: Submissions of a case that each ended in KilledWorker before it is a row saying so.
-CRASH_ATTEMPTS = 2
 #: Seconds between two looks at the futures (progress, lost workers, SIGINT).
 POLL = 1.0
 
@@ -100,9 +100,15 @@ def collect(client, submit, cases, record, progress=None):
     from distributed.client import TimeoutError as DaskTimeout
 
     futures = {submit(client, case): case for case in cases}
-    crashes, not_run = {}, {}
+    suspects, not_run = [], {}  # suspects: the cases of a first KilledWorker, each run again alone at the end
     try:
-        while futures:
+        while futures or suspects:
+            if not futures:
+                case = suspects.pop(0)
+                futures[submit(client, case)] = case
+                alone = True
+            else:
+                alone = False
             try:
                 wait(list(futures), timeout=POLL, return_when="FIRST_COMPLETED")
             except (TimeoutError, DaskTimeout, FuturesCancelledError):  # nothing yet, or cancelled: see below
@@ -112,9 +118,8 @@ def collect(client, submit, cases, record, progress=None):
                 try:
                     row, files = future.result()
                 except KilledWorker as error:
-                    crashes[case.index] = crashes.get(case.index, 0) + 1
-                    if crashes[case.index] < CRASH_ATTEMPTS:
-                        futures[submit(client, case)] = case
+                    if not alone:
+                        suspects.append(case)  # it may have shared a worker with the case that crashed it
                         continue
                     row, files = crash_row(case, error), None
                 except Exception as error:  # the infrastructure's: not a row, run again on resume
@@ -130,9 +135,9 @@ def collect(client, submit, cases, record, progress=None):
 
 
 def crash_row(case, error):
-    """The row of a case that took its worker process down each time it ran."""
+    """The row of a case that took its worker process down each time it ran, the last time alone."""
     return {"case": case.index, "seed": case.seed, **case.values,
-            "status": f"crashed its worker process on each of {CRASH_ATTEMPTS} submissions ({one_line(error)})"}
+            "status": f"crashed its worker process each time it ran, also alone ({one_line(error)})"}
 
 
 def _reason(error):
