@@ -211,6 +211,7 @@ def test_sigint_is_one_line_keeps_every_row_and_the_same_command_resumes(faults_
     assert_accounted_and_equal(out, reference)
 
 
+@pytest.mark.slow
 def test_a_scheduler_without_workers_is_one_line_after_wait_workers(faults_dir):
     with processes() as started:
         _, address = start_scheduler(started, faults_dir)
@@ -281,3 +282,15 @@ def test_a_case_that_crashes_its_worker_each_time_is_a_row_saying_so_and_the_oth
     assert [rows[k]["status"] for k in (0, 2, 3)] == ["ok"] * 3
     assert rows[1]["status"].startswith("crashed its worker process each time it ran, also alone (KilledWorker: "), \
         rows[1]["status"]
+
+
+def test_a_workers_versions_are_compared_with_the_clients_one_by_one():
+    import importlib.metadata
+
+    from qauv.cosim.studies.cluster import local_versions, mismatches
+
+    mine = local_versions()
+    assert set(mine) == {"qauv-fmi", "distributed", "CPython"} and mismatches(mine, dict(mine)) == ""
+    theirs = {**mine, "qauv-fmi": importlib.metadata.PackageNotFoundError("qauv-fmi"), "distributed": "1.0"}
+    assert mismatches(mine, theirs) == (f"qauv-fmi is not installed (client: {mine['qauv-fmi']}); "
+                                        f"distributed 1.0 (client: {mine['distributed']})")

@@ -272,11 +272,11 @@ def test_a_worker_extracts_each_fmu_once_for_its_later_cases_and_sweeps(workdir,
         assert first[metric].tolist() == second[metric].tolist(), metric
 
 
-def test_the_readme_example_spec_is_a_valid_sweep_of_32_cases(workdir):
-    readme = (Path(__file__).parent.parent / "README.md").read_text()
-    section = readme[readme.index("### `qauv sweep`"):]
+def test_the_documented_example_spec_is_a_valid_sweep_of_32_cases(workdir):
+    page = (Path(__file__).parent.parent / "docs" / "campaigns.md").read_text()
+    section = page[page.index("## The spec"):]
     example = section[section.index("```toml\n") + 8:section.index("```\n", section.index("```toml\n"))]
-    spec = loads_spec(example, "README.md")
+    spec = loads_spec(example, "docs/campaigns.md")
     cases = sweep_cases(spec, check_spec(spec))
     assert len(cases) == 32 and spec.keep == "failed"
     assert {(c.values["controller.delta"], c.values["plant.F_max"]) for c in cases} == {

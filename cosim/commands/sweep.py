@@ -2,7 +2,7 @@
 
 SPEC.toml names the base system (the paper's closed loop, optionally with the
 ocean-current FMU), the experiment, settings common to all cases, grid axes
-and random draws (README.md, "qauv sweep"). DIR/cases.csv gets one row per
+and random draws (docs/campaigns.md). DIR/cases.csv gets one row per
 case as it finishes: its parameters, metrics, status, wall time and worker;
 DIR/sweep.toml the spec as run; DIR/metrics_vs_<parameter>.png and
 DIR/metrics.png the figures. Run again with the same DIR to finish an

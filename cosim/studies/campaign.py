@@ -45,6 +45,12 @@ class Interrupted(QAUVError):
 def campaign_lock(folder):
     """Hold `folder` for one campaign; a second is refused with one line naming the holder.
 
+    Parameters
+    ----------
+    folder : Path
+        The campaign's output folder (it exists); the lock is folder/.campaign.lock, the holder
+        (pid, user, host, since when) in folder/.campaign.holder.
+
     Raises
     ------
     qauv.errors.ConfigurationError
@@ -121,7 +127,7 @@ def collect(client, submit, cases, record, progress=None):
                     if not alone:
                         suspects.append(case)  # it may have shared a worker with the case that crashed it
                         continue
-                    row, files = crash_row(case, error), None
+                    row, files = _crash_row(case, error), None
                 except Exception as error:  # the infrastructure's: not a row, run again on resume
                     not_run[case.index] = _reason(error)
                     continue
@@ -134,7 +140,7 @@ def collect(client, submit, cases, record, progress=None):
     return not_run
 
 
-def crash_row(case, error):
+def _crash_row(case, error):
     """The row of a case that took its worker process down each time it ran, the last time alone."""
     return {"case": case.index, "seed": case.seed, **case.values,
             "status": f"crashed its worker process each time it ran, also alone ({one_line(error)})"}

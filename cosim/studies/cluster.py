@@ -81,7 +81,20 @@ def local_versions():
 
 
 def mismatches(expected, found):
-    """The differences of a worker's versions `found` from `expected` ({name: version or exception}), as text."""
+    """The differences of a worker's versions from the client's, as one line ("" when none).
+
+    Parameters
+    ----------
+    expected : dict
+        {name: version} of the client (local_versions()).
+    found : dict
+        {name: version, or the exception the worker raised finding it}.
+
+    Returns
+    -------
+    str
+        "; "-separated differences, e.g. "CPython 3.12.1 (client: 3.11.9)".
+    """
     differences = []
     for name, version in expected.items():
         theirs = found.get(name)

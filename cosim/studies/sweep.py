@@ -28,7 +28,7 @@ from qauv.cosim.engine.results import RUN_INFO
 from qauv.cosim.studies.campaign import CasesNotRun, Interrupted, campaign_lock, collect
 from qauv.cosim.studies.case_run import run_case
 from qauv.cosim.studies.cases_table import CasesTable, columns, replace_atomically
-from qauv.cosim.studies.cluster import WAIT_WORKERS, campaign_client
+from qauv.cosim.studies.cluster import WAIT_WORKERS, campaign_client, local_versions, mismatches
 from qauv.cosim.studies.metrics import COLUMNS
 from qauv.cosim.studies.sweep_cases import sweep_cases
 from qauv.cosim.studies.sweep_spec import ConfigurationError, apply_parameters, base_system, check_spec, spec_toml
@@ -44,7 +44,9 @@ class FMUFiles(WorkerPlugin):
     `extracted` (ExtractedFMUs) extracts each of them once for all the cases the
     worker runs; teardown (the worker's end) deletes the files and the folders.
     Named by the files' names and content, and registered once per cluster: a
-    later sweep of the same files finds them written and extracted.
+    later sweep of the same files finds them written and extracted. A worker
+    that joins with other versions than the client's (cluster.VERSIONS) keeps
+    them in `mismatch`, and its cases are not run.
     """
 
     idempotent = True
@@ -56,8 +58,10 @@ class FMUFiles(WorkerPlugin):
             digest.update(hashlib.sha256(name.encode()).digest() + hashlib.sha256(files[name]).digest())
         self.name = "qauv-fmus-" + digest.hexdigest()[:16]
         self.directory = self.extracted = None
+        self.versions, self.mismatch = local_versions(), ""
 
     def setup(self, worker):
+        self.mismatch = mismatches(self.versions, local_versions())
         self.directory = tempfile.mkdtemp(prefix="qauv-fmus-")
         for name, data in self.files.items():
             Path(self.directory, name).write_bytes(data)
@@ -141,6 +145,8 @@ def run_case_task(spec, case, plugin, keep):
 
     worker = get_worker()
     fmus = worker.plugins[plugin]
+    if fmus.mismatch:
+        raise RuntimeError(f"worker {worker.address}: {fmus.mismatch}")
     with _ONE_CASE_AT_A_TIME:
         system = base_system(spec, fmus.directory)
         apply_parameters(system, case.values)

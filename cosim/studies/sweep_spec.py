@@ -2,8 +2,8 @@
 
 A spec names the base system (the paper's closed loop, optionally with the
 ocean-current FMU), the experiment, parameter settings common to all cases,
-grid axes (the cases are their product) and random draws; README.md
-("qauv sweep") has a complete example. Every problem is a ConfigurationError
+grid axes (the cases are their product) and random draws; docs/campaigns.md
+has a complete example. Every problem is a ConfigurationError
 (exit code 2) naming the key, its value and what was expected.
 """
 import json
