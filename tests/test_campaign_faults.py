@@ -85,9 +85,9 @@ def workers_of(address):
 
 
 def sweep(spec, out, *args):
-    """`qauv sweep` as a process, its output captured."""
+    """`qauv sweep` as a process in a session of its own (as a terminal's foreground job), its output captured."""
     return subprocess.Popen([sys.executable, "-m", "qauv.cosim.cli", "sweep", str(spec), "--out", str(out), *args],
-                            stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True)
+                            stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True, start_new_session=True)
 
 
 def rows(out):
@@ -199,7 +199,7 @@ def test_sigint_is_one_line_keeps_every_row_and_the_same_command_resumes(faults_
     out = faults_dir / "out"
     run = sweep(faults_dir / "faults.toml", out, "--workers", "1")
     wait_for(lambda: rows(out) >= 1 or run.poll() is not None, "a first case")
-    run.send_signal(signal.SIGINT)
+    os.killpg(run.pid, signal.SIGINT)  # as Ctrl-C does: to the command and its local cluster's processes
     _, err = run.communicate(timeout=TIMEOUT)
     done = rows(out)
     assert run.returncode == 130, err

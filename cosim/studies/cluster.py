@@ -12,6 +12,8 @@ import importlib.metadata
 import logging
 import os
 import platform
+import signal
+import threading
 from contextlib import contextmanager
 
 from qauv.cosim.errors import ConfigurationError
@@ -53,9 +55,10 @@ def campaign_client(scheduler=None, workers=None, wait_workers=WAIT_WORKERS):
     if not wait_workers > 0:
         raise ConfigurationError(f"--wait-workers {wait_workers!r}: expected a number of seconds > 0")
     if not scheduler:
-        n = workers or os.cpu_count() or 1
-        with LocalCluster(n_workers=n, threads_per_worker=1, processes=True, host="127.0.0.1",
-                          dashboard_address="127.0.0.1:0") as cluster, Client(cluster) as client:
+        with _sigint_ignored():  # the worker processes inherit it: SIGINT (Ctrl-C) is this process's to handle
+            cluster = LocalCluster(n_workers=workers or os.cpu_count() or 1, threads_per_worker=1, processes=True,
+                                   host="127.0.0.1", dashboard_address="127.0.0.1:0")
+        with cluster, Client(cluster) as client:
             _check_workers(client, "the local cluster", wait_workers)
             yield client
         return
@@ -123,6 +126,19 @@ def _check_workers(client, where, wait_workers):
         differences = mismatches(expected, found[worker])
         if differences:
             raise ConfigurationError(f"{where}: worker {worker}: {differences}; nothing was run")
+
+
+@contextmanager
+def _sigint_ignored():
+    """SIGINT ignored in the main thread while in the block (elsewhere, nothing changes)."""
+    if threading.current_thread() is not threading.main_thread():
+        yield
+        return
+    previous = signal.signal(signal.SIGINT, signal.SIG_IGN)
+    try:
+        yield
+    finally:
+        signal.signal(signal.SIGINT, previous)
 
 
 def _check_tls(scheduler):
