@@ -25,7 +25,7 @@ from qauv.cosim.studies.cases_table import replace_atomically
 from qauv.errors import QAUVError
 
 LOCK_FILE, HOLDER_FILE = ".campaign.lock", ".campaign.holder"
-#: Seconds between two looks at the futures (progress, lost workers, SIGINT).
+#: Seconds between two looks at the futures (progress lines, SIGINT).
 POLL = 1.0
 
 
@@ -66,11 +66,18 @@ def campaign_lock(folder):
                                  "or use another output folder") from None
     try:
         replace_atomically(folder / HOLDER_FILE, json.dumps(
-            {"pid": os.getpid(), "host": socket.gethostname(), "user": getpass.getuser(),
+            {"pid": os.getpid(), "host": socket.gethostname(), "user": _user(),
              "since": time.strftime("%Y-%m-%d %H:%M:%S UTC", time.gmtime())}))
         yield
     finally:
         lock.release()
+
+
+def _user():
+    try:
+        return getpass.getuser()
+    except (OSError, KeyError):  # no user name for this uid (e.g. in a container)
+        return f"uid {os.getuid()}"
 
 
 def _holder(folder):
