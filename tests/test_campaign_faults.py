@@ -294,3 +294,13 @@ def test_a_workers_versions_are_compared_with_the_clients_one_by_one():
     theirs = {**mine, "qauv-fmi": importlib.metadata.PackageNotFoundError("qauv-fmi"), "distributed": "1.0"}
     assert mismatches(mine, theirs) == (f"qauv-fmi is not installed (client: {mine['qauv-fmi']}); "
                                         f"distributed 1.0 (client: {mine['distributed']})")
+
+
+@pytest.mark.parametrize("seconds", ["0", "-5", "nan"])
+def test_wait_workers_must_be_a_positive_time(faults_dir, capsys, seconds):
+    from qauv.cosim.cli import main
+
+    assert main(["sweep", "faults.toml", "--out", "out", "--wait-workers", seconds]) == 2
+    err = capsys.readouterr().err.strip()
+    assert err == f"qauv sweep: --wait-workers {float(seconds):g}: expected a number of seconds > 0", err
+    assert not (faults_dir / "out").exists()

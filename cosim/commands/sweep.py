@@ -60,7 +60,7 @@ def run(args):
 
 
 def prepare(specs, args):
-    """Check --workers and build the package's FMUs the specs use when stale; False if a build failed."""
+    """Check --workers and --wait-workers; build the FMUs the specs use when stale; False if a build failed."""
     import sys
 
     from qauv.cosim.studies.prebuild import build_stale
@@ -69,6 +69,8 @@ def prepare(specs, args):
 
     if args.workers is not None and args.workers < 1:
         raise ConfigurationError(f"--workers {args.workers}: expected at least 1")
+    if not args.wait_workers > 0:
+        raise ConfigurationError(f"--wait-workers {args.wait_workers:g}: expected a number of seconds > 0")
     try:
         for spec in specs:
             build_stale(base_system(spec))

@@ -52,8 +52,6 @@ def campaign_client(scheduler=None, workers=None, wait_workers=WAIT_WORKERS):
     if scheduler and workers:
         raise ConfigurationError(f"--workers {workers} is for the local cluster; the cluster at {scheduler} "
                                  "has its own workers")
-    if not wait_workers > 0:
-        raise ConfigurationError(f"--wait-workers {wait_workers!r}: expected a number of seconds > 0")
     if not scheduler:
         with _sigint_ignored():  # the worker processes inherit it: SIGINT (Ctrl-C) is this process's to handle
             cluster = LocalCluster(n_workers=workers or os.cpu_count() or 1, threads_per_worker=1, processes=True,
