@@ -33,11 +33,11 @@ def rate(spec, workers, out):
     """
     with LocalCluster(n_workers=workers, threads_per_worker=1, processes=True, host="127.0.0.1",
                       dashboard_address="127.0.0.1:0") as cluster:
-        done = []
+        done = []  # when the last case was done (progress is also called while nothing changes)
         started = time.perf_counter()
         run_sweep(spec, out, scheduler=cluster.scheduler_address,
-                  progress=lambda fraction, detail: done.append(time.perf_counter()))
-        return 60 * spec.samples / (done[-1] - started), time.perf_counter() - started
+                  progress=lambda fraction, detail: fraction < 1 or done or done.append(time.perf_counter()))
+        return 60 * spec.samples / (done[0] - started), time.perf_counter() - started
 
 
 def main():
@@ -52,7 +52,7 @@ def main():
     spec = loads_spec(f"stop_time = {args.stop_time}\nt_steady = {args.stop_time / 2}\n[random]\n"
                       f"samples = {args.cases}\nseed = 1\n[random.parameters]\nplant.m = {{ relative = 0.2 }}\n",
                       "benchmark")
-    prepare([spec, study_spec(args.study)], argparse.Namespace(workers=None, command="benchmark"))
+    prepare([spec, study_spec(args.study)], argparse.Namespace(workers=None, wait_workers=60.0, command="benchmark"))
     with tempfile.TemporaryDirectory() as tmp:
         runs = {1: (0.0, 0.0), 2: (0.0, 0.0)}
         for k in range(args.repeat):
