@@ -24,6 +24,7 @@ CURRENT_NAMES = ("current_north", "current_east", "current_down")
 NU_NAMES = ("u", "v", "w", "p", "q", "r")
 #: Decoupled inputs, F = T Fbar: surge force, heave force (N), roll and pitch moment (N m).
 DECOUPLED_NAMES = ("Fbar1", "Fbar2", "Fbar3", "Fbar4")
+DECOUPLED_UNITS = ("N", "N", "N.m", "N.m")
 
 #: Largest |residual| accepted at a trim: constrained derivatives (m/s, rad/s, m/s^2, rad/s^2)
 #: and held states (m, rad, m/s, rad/s). With ROOT_OPTIONS the solver reaches <= 1e-11 for

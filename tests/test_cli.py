@@ -127,7 +127,7 @@ def test_fmu_failing_mid_run_keeps_every_row_before_it(tmp_path, plant_fmu, caps
 def test_fmu_refusing_a_parameter_at_initialization(tmp_path, plant_fmu, capsys):
     path = plant_toml(tmp_path / "system.toml", plant_fmu)
     path.write_text(path.read_text() + "parameters = { m = -40.0 }\n")
-    assert main(["run", str(path), "--out", str(tmp_path / "out")]) == 1
+    assert main(["run", str(path), "--out", str(tmp_path / "out")]) == 2, "refused before the first step"
     err = capsys.readouterr().err.strip()
     assert "plant: fmi2ExitInitializationMode at t = 0 s returned error" in err and "m = -40.0" in err, err
     with open(tmp_path / "out" / "result.csv", newline="") as f:

@@ -101,7 +101,7 @@ def test_fmu_refusing_to_initialize_reports_its_formatted_log_message(vehicle_fm
     toml = tmp_path / "system.toml"
     toml.write_text(f'stop_time = 1.0\n[components.vehicle]\nfmu = "{vehicle_fmu}"\n'
                     'parameters = { mass_surge = 0.0 }\n')
-    assert main(["run", str(toml), "--out", str(tmp_path / "out")]) == 1
+    assert main(["run", str(toml), "--out", str(tmp_path / "out")]) == 2, "refused before the first step"
     err = capsys.readouterr().err.strip().splitlines()
     assert len(err) == 1, err
     assert "vehicle: fmi2ExitInitializationMode at t = 0 s returned error" in err[0], err[0]

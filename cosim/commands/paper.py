@@ -39,6 +39,7 @@ def add_arguments(parser):
 
 
 def run(args):
+    from qauv.cosim.commands.output import check_out_dir
     from qauv.cosim.errors import ConfigurationError
     from qauv.cosim.studies.paper import run_campaign
     from qauv.cosim.studies.prebuild import build_stale
@@ -47,6 +48,10 @@ def run(args):
 
     if args.docs and not args.validate:
         raise ConfigurationError(f"--docs {args.docs}: needs --validate")
+    if args.study and not args.validate:
+        raise ConfigurationError(f"--study {' '.join(args.study)}: needs --validate (the studies are its sensitivity "
+                                 "study)")
+    check_out_dir(args.out)
     stop_time = QUICK_STOP if args.quick else args.stop_time
     specs = [spec for name in args.study or STUDIES for _, spec in study_specs(name)]
     build_stale(paper_system())

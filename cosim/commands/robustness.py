@@ -31,10 +31,12 @@ def add_arguments(parser):
 
 
 def run(args):
+    from qauv.cosim.commands.output import check_out_dir
     from qauv.cosim.commands.sweep import prepare
     from qauv.cosim.progress import ProgressBar
     from qauv.cosim.studies.robustness import STUDIES, checked_studies, run_robustness, study_spec
 
+    check_out_dir(args.out)
     names = args.study or list(STUDIES)
     if not prepare([study_spec(n) for n in names], args):
         return 1

@@ -5,8 +5,9 @@ scenario's initial state of docs/model.md, 600 s at 0.01 s, Gauss-Seidel with
 the controller first), with the FMUs in fmus/, built first when missing or stale;
 --ocean adds the ocean current (instance ocean, e.g. --set ocean.V_c_mean=0.3).
 SYSTEM is a system file (.toml, see qauv.cosim.formats.system_file), an SSP
-archive (.ssp) or an OSP configuration (OspSystemStructure.xml), as `qauv export`
-writes them. Exit code 2: the system cannot run (nothing ran); 1: an FMU failed
+archive (.ssp), an OSP configuration (OspSystemStructure.xml), as `qauv export`
+writes them, or a single FMU (.fmu: instance <file name>, its inputs from their
+start values, --set or --inputs). Exit code 2: the system cannot run (nothing ran); 1: an FMU failed
 (result.csv holds every row up to the failure). An FMU that ends the run the
 FMI 2.0 way (fmi2Discard with fmi2Terminated) ends it normally, with one line
 saying so. Figures: only for a system with our plant and controller (instances
@@ -25,7 +26,7 @@ def add_arguments(parser):
     from qauv.cosim.engine.plan import COUPLINGS
 
     parser.add_argument("system", nargs="?", type=Path,
-                        help="system file (.toml, .ssp, OSP .xml); default: the paper's closed loop")
+                        help="system file (.toml, .ssp, OSP .xml) or one FMU (.fmu); default: the paper's closed loop")
     parser.add_argument("--type", type=int, choices=(1, 2, 3),
                         help="controller type (sets controller.controller_type; default 3)")
     parser.add_argument("--stop-time", type=float, metavar="S", help="stop time in s (default: the system's)")
@@ -36,16 +37,20 @@ def add_arguments(parser):
     parser.add_argument("--set", action="append", default=[], metavar="INSTANCE.NAME=VALUE",
                         help="set a parameter or hold an unconnected input, e.g. controller.delta=-0.1, "
                              "plant.F1=10 (repeatable)")
+    parser.add_argument("--inputs", action="append", default=[], metavar="[INSTANCE=]FILE.csv",
+                        help="feed unconnected inputs of INSTANCE from a table (columns time and input names; "
+                             "INSTANCE may be left out for a single FMU; repeatable)")
     parser.add_argument("--out", type=Path, default=Path("results/run"), help="output folder (default: results/run)")
 
 
 def run(args):
+    from qauv.cosim.commands.output import check_out_dir
     from qauv.cosim.engine.master import Master
     from qauv.cosim.progress import ProgressBar
     from qauv.cosim.studies.prebuild import build_stale
-    from qauv.cosim.studies.run_report import report
+    from qauv.cosim.studies.run_report import remove_figures, report
     from qauv.cosim.studies.scenario import load_plan
-    from qauv.cosim.studies.settings import apply_settings
+    from qauv.cosim.studies.settings import apply_settings, set_input_table
 
     # matplotlib's import (a quarter of a second) overlaps the run, which waits on its writer process
     threading.Thread(target=importlib.import_module, args=("qauv.cosim.studies.plots",), daemon=True).start()
@@ -53,9 +58,13 @@ def run(args):
 
     def prepare(system):
         apply_settings(system, args.stop_time, args.step, args.coupling, settings)
+        for text in args.inputs:
+            set_input_table(system, text)
         build_stale(system)
 
+    check_out_dir(args.out)
     plan = load_plan(args.system, prepare, args.ocean)
+    remove_figures(args.out)
     bar = ProgressBar()
     provenance = {"command": shlex.join(["qauv", *getattr(args, "argv", ["run"])]),
                   "system": "the paper's closed loop" if args.system is None else str(args.system)}

@@ -30,16 +30,18 @@ def add_cluster_arguments(parser):
 
 
 def run(args):
+    from qauv.cosim.commands.output import check_out_dir
     from qauv.cosim.progress import ProgressBar
     from qauv.cosim.studies.sweep import run_sweep
     from qauv.cosim.studies.sweep_spec import load_spec
 
     spec = load_spec(args.spec)
+    out = check_out_dir(args.out or Path("results/sweep") / args.spec.stem)
     if not prepare([spec], args):
         return 1
     bar = ProgressBar(f"{args.spec.name} ")
     try:
-        paths = run_sweep(spec, args.out or Path("results/sweep") / args.spec.stem, args.scheduler, args.workers, bar)
+        paths = run_sweep(spec, out, args.scheduler, args.workers, bar)
     finally:
         bar.close()
     for path in paths:

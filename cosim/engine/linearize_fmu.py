@@ -17,6 +17,7 @@ import control
 import numpy as np
 import scipy.linalg
 
+from qauv.cosim.engine.names import did_you_mean, with_article
 from qauv.errors import ConfigurationError
 from qauv.plant.dynamics import STATE_NAMES
 from qauv.plant.linear import INPUT_NAMES
@@ -194,9 +195,10 @@ class _SteppedFmu:
     def _check(self, name, causality):
         v = self.variables.get(name)
         if v is None or v.causality != causality:
-            found = "missing" if v is None else f"a {v.causality}"
+            found = "missing" if v is None else with_article(v.causality)
+            hint = did_you_mean(name, self.variables) if v is None else ""
             raise FmuLinearizationError(f"FMU {self.md.modelName}: variable {name!r} is {found}, "
-                                        f"expected a {causality}")
+                                        f"expected {with_article(causality)}{hint}")
         return name
 
     def _reference(self, name, causality):

@@ -14,7 +14,9 @@ End: at the stop time, or when an FMU's fmi2DoStep returns fmi2Discard with
 fmi2Terminated true. Then, as fmpy and fmusim do, one last row is written at
 that FMU's fmi2LastSuccessfulTime with every FMU's outputs as they are then,
 and the run ends normally (Run.ended_by names the FMU). Any other failure is a
-SimulationError, after every completed row is written.
+SimulationError, after every completed row is written; a refusal during
+initialization (a parameter or input the FMU rejects) is an InitializationError
+(exit code 2: nothing ran).
 
 Values are exchanged through one preallocated buffer of rows: each row holds
 float64 Reals (column 0 is time) followed by int32 Integers, Enumerations and
@@ -40,6 +42,7 @@ from fmpy import extract
 
 import qauv
 from qauv.cosim.errors import SimulationError
+from qauv.errors import InitializationError
 from qauv.cosim.engine.instance import Instance, Terminated
 from qauv.cosim.engine.plan import make_plan
 from qauv.cosim.engine.results import MemoryWriter, ResultWriter, unit_of, write_run_info
@@ -156,7 +159,10 @@ class Master:
         strings = [[""] * layout.n_strings for _ in range(CHUNK + 1)] if layout.n_strings else None
         base = buffer.ctypes.data
         self._fill_tables(buffer, 0, 1)
-        self._initialize(instances, base, strings)
+        try:
+            self._initialize(instances, base, strings)
+        except SimulationError as error:
+            raise InitializationError(str(error)) from None
         program = _Program(layout.phases(instances, plan.coupling == "gauss-seidel", strings), self.timed)
         self._write(writer, buffer, strings, 0, 1, 0)
         done = 0

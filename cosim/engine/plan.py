@@ -13,6 +13,7 @@ from fmpy import read_model_description
 
 from qauv.cosim.errors import ConfigurationError
 from qauv.cosim.engine.input_table import InputTable, read_input_table
+from qauv.cosim.engine.names import did_you_mean, with_article
 from qauv.cosim.engine.system import Connection
 
 COUPLINGS = ("jacobi", "gauss-seidel")
@@ -263,7 +264,7 @@ def _setting(instance, variables, name, value):
         return _input(instance, variables, name, value)
     where = f"parameter {instance}.{name}"
     if variable is None:
-        raise ConfigurationError(f"{where}: {instance} has no variable {name!r}")
+        raise ConfigurationError(f"{where}: {instance} has no variable {name!r}{did_you_mean(name, variables)}")
     if variable.causality != "parameter" or variable.variability not in _SETTABLE:
         raise ConfigurationError(f"{where}: {name} is not a settable parameter or input (causality "
                                  f"{variable.causality}, variability {variable.variability})")
@@ -281,7 +282,7 @@ def _input_variable(instance, variables, name, table=False):
     where = f"input {instance}.{name}" + (" (input table column)" if table else "")
     variable = variables.get(name)
     if variable is None:
-        raise ConfigurationError(f"{where}: {instance} has no variable {name!r}")
+        raise ConfigurationError(f"{where}: {instance} has no variable {name!r}{did_you_mean(name, variables)}")
     if variable.causality != "input":
         raise ConfigurationError(f"{where}: {name} is not an input (causality {variable.causality})")
     if table and variable.type == "String":
@@ -318,12 +319,15 @@ def _check_connection(connection, by_name):
     for instance, name, causality in ((connection.source, connection.source_variable, "output"),
                                       (connection.target, connection.target_variable, "input")):
         if instance not in by_name:
-            raise ConfigurationError(f"{text}: no instance {instance!r} (instances: {', '.join(by_name)})")
+            raise ConfigurationError(f"{text}: no instance {instance!r}{did_you_mean(instance, by_name)} "
+                                     f"(instances: {', '.join(by_name)})")
         variable = by_name[instance].variables.get(name)
         if variable is None:
-            raise ConfigurationError(f"{text}: {instance} has no variable {name!r}")
+            raise ConfigurationError(f"{text}: {instance} has no variable {name!r}"
+                                     f"{did_you_mean(name, by_name[instance].variables)}")
         if variable.causality != causality:
-            raise ConfigurationError(f"{text}: {instance}.{name} is an {variable.causality}, expected an {causality}")
+            raise ConfigurationError(f"{text}: {instance}.{name} is {with_article(variable.causality)}, "
+                                     f"expected {with_article(causality)}")
         ends.append(variable)
     source, target = ends
     if source.type != target.type and (source.type, target.type) not in _COMPATIBLE:
@@ -377,7 +381,9 @@ def _record(names, instances, by_name):
     for text in names:
         instance, _, name = text.partition(".")
         if instance not in by_name or name not in by_name[instance].variables:
-            raise ConfigurationError(f"record {text!r}: no such variable (expected \"instance.variable\")")
+            known = [f"{i}.{v}" for i in by_name for v in by_name[i].variables]
+            raise ConfigurationError(f"record {text!r}: no such variable (expected \"instance.variable\")"
+                                     f"{did_you_mean(text, known)}")
         if by_name[instance].variables[name].type not in EXCHANGED_TYPES:
             raise ConfigurationError(f"record {text!r}: only {', '.join(EXCHANGED_TYPES)} variables are recorded")
         if (instance, name) in record:

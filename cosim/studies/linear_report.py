@@ -117,14 +117,14 @@ def summary(report):
     n = len(names)
     lines = [f"QAUV linearised ({source}) at {kind}: U = {report.speed:g} m/s, Z = {report.depth:g} m, "
              f"R = {report.yaw_rate:g} rad/s{lag}",
-             "operating point: " + ", ".join(f"{s} = {v:.4f} {u}"
+             "operating point: " + ", ".join(f"{s} = {_fixed(v, 4)} {u}"
                                              for s, v, u in zip(STATE_NAMES, point.states, STATE_UNITS)),
-             "trim thrusts F1..F4: " + ", ".join(f"{f:.3f}" for f in point.inputs) + " N",
-             "eigenvalue               wn (rad/s)  zeta"]
+             "trim thrusts F1..F4: " + ", ".join(_fixed(f, 3) for f in point.inputs) + " N",
+             f"  {'eigenvalue (1/s)':<22}{'wn (rad/s)':>10}  {'zeta':>6}"]
     for value, wn, zeta in lin.modes(linear):
         if value.imag >= 0:
-            text = f"{value.real:.4f} ± {value.imag:.4f}j" if value.imag else f"{value.real:.4f}"
-            lines.append(f"  {text:<22} {wn:9.4f}  {'-' if wn == 0 else f'{zeta:.3f}':>6}")
+            text = f"{_fixed(value.real, 4):>8}" + (f" ± {_fixed(value.imag, 4)}j" if value.imag else "")
+            lines.append(f"  {text:<22}{_fixed(wn, 4):>10}  {'-' if wn == 0 else _fixed(zeta, 3):>6}")
     uncontrollable = lin.uncontrollable_directions(thrust)
     lines += [f"controllability rank {lin.controllability_rank(thrust)} of {n} (by thrust), "
               f"observability rank {lin.observability_rank(linear)} of {n}",
@@ -136,6 +136,12 @@ def summary(report):
         lines.append(f"FMU vs model: max |A_fmu - A_model| = {abs(linear.A - report.model.A).max():.2e}, "
                      f"max |B_fmu - B_model| = {abs(linear.B - report.model.B).max():.2e}")
     return "\n".join(lines)
+
+
+def _fixed(value, digits):
+    """`value` with `digits` decimals, without the sign of a value that rounds to zero ("0.0000", not "-0.0000")."""
+    text = f"{value:.{digits}f}"
+    return text[1:] if text.startswith("-") and float(text) == 0 else text
 
 
 def write_json(path, report):
@@ -187,15 +193,20 @@ def write_plots(linear, out):
 
     out = Path(out)
     tfs = lin.transfer_functions(linear)
-    labels = [f"{i} -> {o}" for i, o in tfs]
+    units = {**dict(zip(lin.DECOUPLED_NAMES, lin.DECOUPLED_UNITS)), **dict(zip(STATE_NAMES, STATE_UNITS))}
+    labels = [f"{i} ({units[i]}) -> {o} ({units[o]})" for i, o in tfs]
     paths = [out / "bode.png", out / "poles.png"]
     plot = control.bode_plot(list(tfs.values()), label=labels, title="Decoupled inputs to velocities")
+    magnitude, phase = plot.axes[:, 0]
+    magnitude.set_ylabel("|G(jω)| (output unit / input unit)")
+    phase.set(ylabel="phase (deg)", xlabel="ω (rad/s)")
     plot.figure.savefig(paths[0], dpi=120)
     plt.close(plot.figure)
     eigenvalues = control.PoleZeroData(linear.poles(), np.array([]), sysname="A")
     plot = control.pole_zero_plot([eigenvalues] + [control.pole_zero_map(g) for g in tfs.values()],
                                   label=["eigenvalues of A"] + labels, grid=False,
                                   title="Eigenvalues of A; transfer-function poles (x) and zeros (o)")
+    plot.axes[0, 0].set(xlabel="Re s (1/s)", ylabel="Im s (rad/s)")
     plot.figure.savefig(paths[1], dpi=120)
     plt.close(plot.figure)
     return paths

@@ -40,6 +40,7 @@ RATES = [Case(f"rate_{k:03d}pi", f"{k / 1000:g}π rad/s", {"ref_omega": k / 1000
 DELTA = [Case("delta_neg_signum", "δ = -0.1, with sgn(δ)", {"delta": -0.1}),
          Case("delta_neg_no_signum", "δ = -0.1, without sgn(δ)", {"delta": -0.1, "use_signum": False})]
 STARTUP = 20.0  # s shown in Fig. 12: the start-up, where the thrusters saturate
+ERRORS_WINDOW = 60.0  # s shown beside each panel of Fig. 7: the transient, where the types differ
 NO_ANTIWINDUP = Case("no_antiwindup", "without anti-windup", {"use_antiwindup": False})
 CASES = TYPES + RATES + DELTA + [NO_ANTIWINDUP]
 
@@ -81,7 +82,7 @@ def figures(results, out, limits):
 
     types = runs(TYPES)
     return [plots.path_figure(types, out / "fig6_path.png"),
-            plots.errors_figure(types, out / "fig7_errors.png"),
+            plots.errors_figure(types, out / "fig7_errors.png", window=ERRORS_WINDOW),
             plots.attitude_figure(types, out / "fig8_attitude.png",
                                   pitch_runs=runs(RATES) + [("0.01π rad/s", results[BASE.name])]),
             plots.velocities_figure(types, out / "fig9_velocities.png"),

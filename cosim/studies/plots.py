@@ -5,6 +5,7 @@ run, and the path to write; the columns are those of the paper's system
 (instances `plant` and `controller`, and `ocean` when there is a current). NED: z
 is depth, drawn downwards.
 """
+import itertools
 import os
 import sys
 
@@ -18,6 +19,7 @@ _STATES = (("phi", "rad"), ("theta", "rad"), ("psi", "rad"))
 _VELOCITIES = (("u", "m/s"), ("v", "m/s"), ("w", "m/s"), ("p", "rad/s"), ("q", "rad/s"), ("r", "rad/s"))
 _THRUSTS = tuple(f"plant.F{i}_applied" for i in range(1, 5))
 _CURRENT = tuple(f"ocean.current_{axis}" for axis in ("north", "east", "down"))
+_STYLES = ("-", "--", ":", "-.")
 
 
 def path_figure(runs, path):
@@ -35,12 +37,24 @@ def path_figure(runs, path):
     return _save(fig, path)
 
 
-def errors_figure(runs, path):
-    """Position errors x - x_d, y - y_d, z - z_d and |z1| (Fig. 7)."""
+def errors_figure(runs, path, window=None):
+    """Position errors x - x_d, y - y_d, z - z_d and |z1| (Fig. 7).
+
+    window: beside each panel the same over the first `window` seconds, where runs differ most.
+    """
     panels = [(f"{axis}_e (m)", _column(f"controller.e_{axis}")) for axis in "xyz"]
     panels.append(("|z1| (m)", lambda r: np.linalg.norm(np.column_stack(
         [r[f"controller.z1_{i}"] for i in (1, 2, 3)]), axis=1)))
-    return _time_panels(runs, panels, path, ncols=2)
+    if not window:
+        return _time_panels(runs, panels, path, ncols=2)
+    fig, axes = _time_panels(runs, [p for p in panels for _ in range(2)], None, ncols=2)
+    start = runs[0][1].time[0]
+    for ax in axes[1::2]:
+        shown = np.concatenate([line.get_ydata()[line.get_xdata() <= start + window] for line in ax.get_lines()])
+        pad = 0.05 * (shown.max() - shown.min()) or 1e-3
+        ax.set(xlim=(start, start + window), ylim=(shown.min() - pad, shown.max() + pad))
+        ax.set_title(f"the first {window:g} s", fontsize=8)
+    return _save(fig, path)
 
 
 def attitude_figure(runs, path, pitch_runs=None):
@@ -70,9 +84,12 @@ def thrusts_figure(runs, path, limits, norm_panel=True, window=None):
     for ax, (label, r) in zip(axes, runs):
         for i, name in enumerate(_THRUSTS, start=1):
             ax.plot(r.time, r[name], lw=0.8, label=f"F{i}")
-        for limit in limits:
+        for limit, name, where in zip(limits, ("F_min", "F_max"), ("bottom", "top")):
             ax.axhline(limit, color="k", ls=":", lw=0.8)
-        ax.set(title=label, xlabel="t (s)", ylabel="F (N)")
+            ax.text(0.995, limit, f"{name} = {limit:g} N", transform=ax.get_yaxis_transform(), ha="right",
+                    va=where, fontsize=7)
+        ax.set(title=f"applied thrust, {label}" if len(runs) > 1 else "applied thrust", xlabel="t (s)",
+               ylabel="F (N)")
         if window:
             ax.set_xlim(r.time[0], r.time[0] + window)
         ax.legend(fontsize=7, ncol=4)
@@ -113,8 +130,9 @@ def _time_panels(runs, panels, path, ncols=1, n_panels=None):
 
 
 def _lines(ax, runs, values, ylabel):
-    for label, r in runs:
-        ax.plot(r.time, values(r), lw=0.9, label=label)
+    """One line per run, each in its own colour and dash pattern (told apart where they overlap)."""
+    for (label, r), style in zip(runs, itertools.cycle(_STYLES)):
+        ax.plot(r.time, values(r), lw=0.9, ls=style, label=label)
     ax.set(xlabel="t (s)", ylabel=ylabel)
     ax.grid(alpha=0.3)
     if len(runs) > 1:

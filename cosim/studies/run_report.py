@@ -6,6 +6,22 @@ from qauv.cosim.studies.scenario import CONTROLLER_INTERFACE, PLANT_INTERFACE, i
 from qauv.cosim.studies.tracking import tracking
 
 
+#: Every figure `qauv run` may draw into its folder (cosim.studies.plots.run_figures).
+FIGURES = ("path.png", "errors.png", "attitude.png", "velocities.png", "thrusts.png", "current.png")
+
+
+def remove_figures(out):
+    """Remove the figures an earlier run drew into the folder `out`, so that none outlives the run it shows.
+
+    Parameters
+    ----------
+    out : pathlib.Path
+        The run's folder.
+    """
+    for name in FIGURES:
+        (out / name).unlink(missing_ok=True)
+
+
 def report(plan, outcome, out):
     """Write the run's figures into `out` and print the summary line; skip what the system or the result cannot give.
 

@@ -28,6 +28,8 @@ TYPE = "controller.controller_type"
 STEPS = "steps"  # the validation specs' extra key: one sweep per communication step
 #: --quick: every run this long (s).
 QUICK_STOP = 20.0
+#: The length of the paper's runs (s), which its Table 2 holds.
+PAPER_STOP = 600.0
 #: Setting labels: parameter -> short name.
 LABELS = {"plant.psi_init": "ψ0", "plant.x_init": "x0", "plant.y_init": "y0", "plant.u_init": "u0",
           "controller.kappa_u": "κ", "controller.type2_derivative": "T2 derivative", "controller.kappa_d": "κ_d",
@@ -83,13 +85,14 @@ def run_sensitivity(out, names=None, stop_time=None, scheduler=None, workers=Non
     """
     from qauv.cosim.studies.sweep import run_sweep
 
-    tables = {}
+    tables, lengths = {}, set()
     for name in names or list(STUDIES):
         tables[name] = []
         for folder, spec in study_specs(name, stop_time):
             run_sweep(spec, out / name / folder, scheduler, workers, progress)
             tables[name].append((spec, out / name / folder / "cases.csv"))
-    return write_sensitivity(out, {name: settings(parts) for name, parts in tables.items()})
+            lengths.add(spec.stop_time)
+    return write_sensitivity(out, {name: settings(parts) for name, parts in tables.items()}, sorted(lengths))
 
 
 def settings(parts):
@@ -129,25 +132,32 @@ def closest(studies):
                key=lambda item: item[0])
 
 
-def write_sensitivity(out, studies):
-    """out/sensitivity.md and out/figures/sensitivity_<study>.png from {study: settings(...)}; their paths."""
+def write_sensitivity(out, studies, lengths):
+    """out/sensitivity.md and out/figures/sensitivity_<study>.png from {study: settings(...)}; their paths.
+
+    lengths: the stop times (s) of the runs, which the report states.
+    """
     figures = out / "figures"
     figures.mkdir(parents=True, exist_ok=True)
     paths = [sensitivity_figure(rows, figures / f"sensitivity_{name}.png", STUDIES[name])
              for name, rows in studies.items()]
-    lines = sensitivity_lines(studies)
+    lines = sensitivity_lines(studies, lengths)
     path = out / "sensitivity.md"
     path.write_text("\n".join(lines) + "\n")
     return [path] + paths
 
 
-def sensitivity_lines(studies):
-    """The Markdown of sensitivity.md (figures linked as figures/sensitivity_<study>.png)."""
+def sensitivity_lines(studies, lengths):
+    """The Markdown of sensitivity.md (figures linked as figures/sensitivity_<study>.png); lengths: the runs' (s)."""
     order = " < ".join(f"Type {k}" for k in ORDER)
     every = [(name, label) for name, rows in studies.items() for label, e in rows if ordering_holds(e)]
     distance, best_study, best_label, best = closest(studies)
     count = sum(len(rows) for rows in studies.values())
-    lines = [f"Settings run: {count}. The paper's ordering ({order} in max \\|y_e\\| and max \\|z_e\\|) holds in "
+    length = " and ".join(f"{t:g}" for t in lengths)
+    short = "" if lengths == [PAPER_STOP] else (f", shorter than the paper's {PAPER_STOP:g} s: a smoke run whose "
+                                                 "errors are not comparable with Table 2")
+    lines = [f"Every run {length} s{short}.", "",
+             f"Settings run: {count}. The paper's ordering ({order} in max \\|y_e\\| and max \\|z_e\\|) holds in "
              f"{len(every)} of them" + (": " + "; ".join(f"{n}: {lab}" for n, lab in every) if every else "") + ".",
              "", f"Closest to Table 2: study {best_study}, {best_label} (largest relative difference "
              f"{distance:.2f}):", "", *table2_rows(best), ""]

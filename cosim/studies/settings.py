@@ -1,4 +1,7 @@
-"""Changes to a System before it is planned: experiment settings and INSTANCE.NAME=VALUE parameters."""
+"""Changes to a System before it is planned: experiment settings, INSTANCE.NAME=VALUE parameters, input tables."""
+from pathlib import Path
+
+from qauv.cosim.engine.names import did_you_mean
 from qauv.errors import ConfigurationError
 
 
@@ -51,5 +54,35 @@ def set_parameter(system, text):
         raise ConfigurationError(f"--set {text!r}: expected INSTANCE.NAME=VALUE")
     components = {c.name: c for c in system.components}
     if instance not in components:
-        raise ConfigurationError(f"--set {text!r}: no instance {instance!r} (instances: {', '.join(components)})")
+        raise ConfigurationError(f"--set {text!r}: no instance {instance!r}{did_you_mean(instance, components)} "
+                                 f"(instances: {', '.join(components)})")
     components[instance].parameters[name] = value
+
+
+def set_input_table(system, text):
+    """Feed unconnected inputs of one instance from a CSV table: "[INSTANCE=]FILE.csv".
+
+    Parameters
+    ----------
+    system : qauv.cosim.engine.system.System
+        The system to change.
+    text : str
+        "INSTANCE=FILE.csv", or "FILE.csv" when the system has one instance (a single FMU):
+        columns `time` and input names, Real columns linearly interpolated.
+
+    Raises
+    ------
+    qauv.errors.ConfigurationError
+        No instance named, or an unknown one; the plan then checks the table itself.
+    """
+    components = {c.name: c for c in system.components}
+    instance, equals, table = text.rpartition("=")
+    if not equals:
+        if len(components) != 1:
+            raise ConfigurationError(f"--inputs {text!r}: expected INSTANCE=FILE.csv (instances: "
+                                     f"{', '.join(components)})")
+        instance = next(iter(components))
+    if instance not in components:
+        raise ConfigurationError(f"--inputs {text!r}: no instance {instance!r}{did_you_mean(instance, components)} "
+                                 f"(instances: {', '.join(components)})")
+    components[instance].input_table = Path(table)

@@ -34,3 +34,13 @@ class BuildError(QAUVError, RuntimeError):
     """An FMU cannot be built on this machine; the message says what is missing. Exit code 1."""
 
     exit_code = 1
+
+
+class InitializationError(SimulationError):
+    """An FMU refused its parameters or inputs at initialization, before the first step. Exit code 2.
+
+    Nothing ran, as for a ConfigurationError; it stays a SimulationError for code that
+    treats every FMU failure alike (a sweep's failed case).
+    """
+
+    exit_code = 2

@@ -1,0 +1,36 @@
+"""Names in messages: a suggestion for a misspelt instance or variable name, and the article before a noun."""
+import difflib
+
+
+def did_you_mean(name, known):
+    """"; did you mean 'x'?" naming the closest of `known` to `name`, or "" when none is close.
+
+    Parameters
+    ----------
+    name : str
+        The name that was not found.
+    known : iterable of str
+        The names that exist.
+
+    Returns
+    -------
+    str
+        The suffix for an error message (difflib's closest match, similarity ratio at least 0.6).
+    """
+    matches = difflib.get_close_matches(name, list(known), n=1)
+    return f"; did you mean {matches[0]!r}?" if matches else ""
+
+
+def with_article(word):
+    """`word` after its indefinite article: "an input", "a parameter".
+
+    Parameters
+    ----------
+    word : str
+        A causality or another noun.
+
+    Returns
+    -------
+    str
+    """
+    return f"{'an' if word[0] in 'aeiou' else 'a'} {word}"

@@ -1,0 +1,96 @@
+"""What the commands check before anything runs, and what they leave behind.
+
+Output folders are checked first (one line, exit code 2, nothing printed or
+run); a misspelt name gets the closest known one; a refusal at initialization
+exits 2 like any refused input; a failed run leaves no figure of an earlier run.
+"""
+import csv
+
+import pytest
+
+from qauv.cosim.cli import main
+from qauv.cosim.engine.names import did_you_mean, with_article
+from qauv.cosim.studies.run_report import FIGURES
+
+SPEC = 'stop_time = 1.0\nt_steady = 0.5\n[grid]\n"controller.delta" = [0.1, 0.2]\n'
+#: Each command with the arguments it needs before --out.
+COMMANDS = {"run": ["run", "--stop-time", "0.05"], "linearize": ["linearize"], "sweep": ["sweep", "spec.toml"],
+            "robustness": ["robustness", "--quick"], "paper": ["paper", "--stop-time", "0.05"]}
+
+
+@pytest.mark.parametrize("command", COMMANDS)
+@pytest.mark.parametrize("out", ["taken", "taken/sub"])
+def test_an_output_folder_that_is_a_file_is_refused_first(command, out, tmp_path, monkeypatch, capsys):
+    monkeypatch.chdir(tmp_path)
+    (tmp_path / "spec.toml").write_text(SPEC)
+    (tmp_path / "taken").write_text("a file\n")
+    assert main([*COMMANDS[command], "--out", out]) == 2
+    captured = capsys.readouterr()
+    assert captured.err.splitlines() == [f"qauv {command}: --out {out}: taken is a file, expected a folder"]
+    assert captured.out == "", "nothing may run (or print its analysis) before the output folder is checked"
+    assert not (tmp_path / "fmus").exists(), "no FMU is built for a command that cannot write its results"
+
+
+def test_an_output_folder_that_cannot_be_made_is_refused(tmp_path, monkeypatch, capsys):
+    monkeypatch.chdir(tmp_path)
+    assert main(["linearize", "--out", "/proc/qauv-out"]) == 2
+    err = capsys.readouterr().err.splitlines()
+    assert len(err) == 1 and err[0].startswith("qauv linearize: --out /proc/qauv-out: cannot write there ("), err
+    assert err[0].endswith("expected a writable folder"), err
+
+
+def test_a_failed_run_leaves_no_figure_of_an_earlier_run(workdir, capsys):
+    assert main(["run", "--stop-time", "0.05", "--out", "out"]) == 0
+    drawn = {p.name for p in (workdir / "out").glob("*.png")}
+    assert drawn and drawn <= set(FIGURES), f"figures {drawn - set(FIGURES)} are not in run_report.FIGURES"
+    # pitching up fast: the plant refuses its first step (the Euler-angle singularity)
+    assert main(["run", "--stop-time", "0.05", "--set", "plant.theta_init=1.5", "--set", "plant.q_init=5",
+                 "--out", "out"]) == 1
+    assert not list((workdir / "out").glob("*.png")), "the failed run drew none of the figures left in its folder"
+    with open(workdir / "out" / "result.csv", newline="") as f:
+        assert [row[0] for row in csv.reader(f)] == ["time", "0.0", "0.01"], "the rows up to the failing step"
+
+
+def test_paper_study_without_validate_is_refused(tmp_path, monkeypatch, capsys):
+    monkeypatch.chdir(tmp_path)
+    assert main(["paper", "--study", "kappa", "--out", "out"]) == 2
+    err = capsys.readouterr().err.splitlines()
+    assert err == ["qauv paper: --study kappa: needs --validate (the studies are its sensitivity study)"], err
+    assert not (tmp_path / "out").exists()
+
+
+@pytest.mark.parametrize("setting, message", [
+    ("controller.dleta=0.1", "controller has no variable 'dleta'; did you mean 'delta'?"),
+    ("contrller.delta=0.1", "no instance 'contrller'; did you mean 'controller'? (instances: plant, controller)"),
+    ("plant.F_mx=30", "plant has no variable 'F_mx'; did you mean 'F_max'?"),
+])
+def test_a_misspelt_name_gets_the_closest_known_one(setting, message, workdir, capsys):
+    assert main(["run", "--set", setting, "--out", "out"]) == 2
+    err = capsys.readouterr().err.strip()
+    assert len(err.splitlines()) == 1 and message in err, err
+
+
+def test_a_misspelt_connection_end_gets_the_closest_known_one(tmp_path, plant_fmu, capsys):
+    path = tmp_path / "system.toml"
+    path.write_text(f'[components.plant]\nfmu = "{plant_fmu}"\n[[connections]]\nfrom = "plant.theeta"\n'
+                    'to = "plant.F1"\n')
+    assert main(["run", str(path), "--out", str(tmp_path / "out")]) == 2
+    assert "plant has no variable 'theeta'; did you mean 'theta'?" in capsys.readouterr().err
+
+
+def test_did_you_mean_only_for_a_close_name():
+    assert did_you_mean("kappa_x", ["kappa_u", "kappa_r", "delta"]) in ("; did you mean 'kappa_u'?",
+                                                                         "; did you mean 'kappa_r'?")
+    assert did_you_mean("mass", ["m", "Ix", "W"]) == ""
+    assert did_you_mean("x", []) == ""
+    assert [with_article(w) for w in ("input", "output", "parameter", "local")] == \
+        ["an input", "an output", "a parameter", "a local"]
+
+
+def test_a_parameter_refused_at_initialization_exits_2_like_one_refused_by_the_command(workdir, capsys):
+    assert main(["run", "--set", "controller.controller_type=7", "--out", "out"]) == 2
+    err = capsys.readouterr().err.strip().splitlines()
+    assert len(err) == 1 and "controller: fmi2ExitInitializationMode at t = 0 s returned error" in err[0], err
+    with pytest.raises(SystemExit) as refused:  # the same refusal through --type, by argparse
+        main(["run", "--type", "7", "--out", "out"])
+    assert refused.value.code == 2
