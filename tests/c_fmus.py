@@ -1,5 +1,8 @@
 """Build the C test FMUs of tests/fmus/ (NAME.c and NAME.xml): compiled with the system C compiler against
-fmpy's FMI headers and zipped with their model description."""
+fmpy's FMI headers and zipped with their model description.
+
+`python tests/c_fmus.py simple_vehicle tests/fmus` builds tests/fmus/simple_vehicle.fmu by hand (docs/system-files.md).
+"""
 import subprocess
 import zipfile
 from pathlib import Path
@@ -22,3 +25,9 @@ def build_c_fmu(name, out_dir, model_description=None):
         archive.writestr("modelDescription.xml", model_description or (SOURCES / f"{name}.xml").read_text())
         archive.write(library, f"binaries/linux64/{name}.so")
     return fmu
+
+
+if __name__ == "__main__":  # python tests/c_fmus.py NAME OUT_DIR: e.g. simple_vehicle tests/fmus
+    import sys
+
+    print(f"wrote {build_c_fmu(sys.argv[1], sys.argv[2])}")

@@ -96,3 +96,16 @@ def test_c_host_without_python_runs_the_container_like_fmpy(container, tmp_path,
     for name in OUTPUTS:
         assert np.array_equal(c_run.outputs[name], py_run.outputs[name]), name
     assert c_run.outputs["plant.y"][-1] > 1.0 and c_run.outputs["controller.F1"][-1] != 0.0
+
+
+def test_qauv_run_runs_the_container_alone_as_fmpy_does(container, tmp_path, capsys):
+    """A single FMU is a system: instance QAUVClosedLoop, its free inputs at their start values."""
+    from qauv.cosim.cli import main
+
+    assert main(["run", str(container), "--stop-time", "5", "--out", str(tmp_path)]) == 0
+    assert "figures skipped" in capsys.readouterr().err
+    ours = read_result(tmp_path / "result.csv")
+    theirs = simulate_fmu(str(container), stop_time=5.0, step_size=H, output_interval=H, output=list(OUTPUTS))
+    assert len(ours.time) == len(theirs) == 501
+    for name in OUTPUTS:
+        assert np.abs(ours[f"QAUVClosedLoop.{name}"] - theirs[name]).max() <= 1e-12, name

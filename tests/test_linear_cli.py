@@ -1,6 +1,7 @@
 """`qauv linearize`: summary, linear.json and plots, for the model and for the plant FMU."""
 import json
 import math
+import re
 
 import numpy as np
 
@@ -50,3 +51,17 @@ def test_infeasible_speed_is_one_line_and_exit_code_2(tmp_path, capsys):
     error = capsys.readouterr().err
     assert error.startswith("qauv linearize: trim at U = 7.0 m/s") and "infeasible" in error, error
     assert error.count("\n") == 1 and not (tmp_path / "linear.json").exists()
+
+
+def test_summary_columns_line_up_and_no_value_prints_as_negative_zero(tmp_path, capsys):
+    """At cruise the trim's zero roll and sway come out of the solver as tiny negative numbers."""
+    assert main(["linearize", "--out", str(tmp_path)]) == 0
+    lines = capsys.readouterr().out.splitlines()
+    assert not [line for line in lines if re.search(r"-0\.0+(?![0-9])", line)], lines
+    header = next(k for k, line in enumerate(lines) if "eigenvalue" in line)
+    rows = lines[header + 1:header + 11]
+    wn_end, zeta_end = lines[header].index("wn (rad/s)") + len("wn (rad/s)"), len(lines[header])
+    for row in rows:
+        assert row[wn_end - 1].isdigit() and row[wn_end] == " " and len(row) == zeta_end, (lines[header], row)
+    decimals = [re.match(r"\s*-?\d+\.\d+", row).end() for row in rows]
+    assert len(set(decimals)) == 1, f"the real parts do not line up: {rows}"

@@ -15,7 +15,7 @@ import pytest
 from qauv.cosim.cli import main
 from qauv.cosim.engine.results import read_result
 from qauv.cosim.studies import validation
-from qauv.cosim.studies.sensitivity import run_sensitivity, study_specs
+from qauv.cosim.studies.sensitivity import run_sensitivity, sensitivity_lines, study_specs
 from qauv.cosim.studies.validation_docs import update_docs, with_section
 
 STOP = 30.0  # s: long enough for roll and the commands to settle, short for a test
@@ -175,3 +175,12 @@ def test_sensitivity_tables_follow_the_cases(tmp_path, monkeypatch, plant_fmu, c
     best = min(distances, key=distances.get)
     assert f"Closest to Table 2: study kappa, κ = {best:g} (largest relative difference {distances[best]:.2f})" in text
     assert (tmp_path / "out" / "figures" / "sensitivity_kappa.png").stat().st_size > 0
+
+
+@pytest.mark.parametrize("lengths, says", [([600.0], "Every run 600 s."),
+                                           ([20.0], "Every run 20 s, shorter than the paper's 600 s: a smoke run")])
+def test_sensitivity_report_states_the_length_of_its_runs(lengths, says):
+    errors = {k: tuple(validation.TABLE2[k]) for k in (1, 2, 3)}
+    first = sensitivity_lines({"kappa": [("κ = 0.02", errors)]}, lengths)[0]
+    assert first.startswith(says), first
+    assert ("shorter" in first) == (lengths != [600.0])
