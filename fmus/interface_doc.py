@@ -1,9 +1,9 @@
 """Markdown tables of an FMU's interface, read from its modelDescription.xml.
 
-The README's interface tables are this module's output for the built FMUs,
-between the markers `<!-- interface:NAME -->` and `<!-- /interface:NAME -->`;
-`python -m qauv.fmus.interface_doc README.md fmus/QAUVPlant.fmu fmus/QAUVController.fmu`
-rewrites them, and a test keeps them in step with the FMUs.
+The interface tables of docs/fmus.md are this module's output for the built
+FMUs, between the markers `<!-- interface:NAME -->` and `<!-- /interface:NAME -->`;
+`python -m qauv.fmus.interface_doc docs/fmus.md fmus/QAUVPlant.fmu fmus/QAUVController.fmu
+fmus/OceanCurrent.fmu` rewrites them, and a test keeps them in step with the FMUs.
 """
 import re
 import sys
@@ -40,5 +40,5 @@ def with_tables(text, fmu_paths):
 
 
 if __name__ == "__main__":
-    readme = Path(sys.argv[1])
-    readme.write_text(with_tables(readme.read_text(), sys.argv[2:]))
+    page = Path(sys.argv[1])
+    page.write_text(with_tables(page.read_text(), sys.argv[2:]))
