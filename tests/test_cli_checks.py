@@ -5,6 +5,7 @@ run); a misspelt name gets the closest known one; a refusal at initialization
 exits 2 like any refused input; a failed run leaves no figure of an earlier run.
 """
 import csv
+from pathlib import Path
 
 import pytest
 
@@ -31,12 +32,17 @@ def test_an_output_folder_that_is_a_file_is_refused_first(command, out, tmp_path
     assert not (tmp_path / "fmus").exists(), "no FMU is built for a command that cannot write its results"
 
 
-def test_an_output_folder_that_cannot_be_made_is_refused(tmp_path, monkeypatch, capsys):
+def test_an_output_folder_the_system_will_not_let_us_write_is_refused(tmp_path, monkeypatch, capsys):
+    """As root every folder is writable by its mode bits: the answer of os.access is what the check reads."""
+    import qauv.cosim.commands.output as output
+
     monkeypatch.chdir(tmp_path)
-    assert main(["linearize", "--out", "/proc/qauv-out"]) == 2
+    (tmp_path / "locked").mkdir()
+    monkeypatch.setattr(output.os, "access", lambda path, mode: Path(path).resolve() != tmp_path / "locked")
+    assert main(["linearize", "--out", "locked/new"]) == 2
     err = capsys.readouterr().err.splitlines()
-    assert len(err) == 1 and err[0].startswith("qauv linearize: --out /proc/qauv-out: cannot write there ("), err
-    assert err[0].endswith("expected a writable folder"), err
+    assert err == ["qauv linearize: --out locked/new: locked cannot be written, expected a writable folder"], err
+    assert not (tmp_path / "locked" / "new").exists(), "a refused command makes no folder"
 
 
 def test_a_failed_run_leaves_no_figure_of_an_earlier_run(workdir, capsys):

@@ -184,3 +184,4 @@ def test_sensitivity_report_states_the_length_of_its_runs(lengths, says):
     first = sensitivity_lines({"kappa": [("κ = 0.02", errors)]}, lengths)[0]
     assert first.startswith(says), first
     assert ("shorter" in first) == (lengths != [600.0])
+    assert validation.run_length(lengths) == first, "validation.md states its runs' length in the same words"

@@ -32,6 +32,7 @@ def run(args):
     check_out_dir(args.out)
     report = linear_report(args.speed, args.depth, args.yaw_rate, args.fmu, args.thruster_lag, args.current)
     print(summary(report))
+    args.out.mkdir(parents=True, exist_ok=True)
     for path in (write_json(args.out / "linear.json", report), *write_plots(report.linear, args.out)):
         print(f"wrote {path}")
     return 0

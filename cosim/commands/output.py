@@ -1,12 +1,12 @@
-"""The output folder of a command, checked before anything runs."""
-import tempfile
+"""The output folder of a command, checked before anything runs (and before anything is made)."""
+import os
 from pathlib import Path
 
 from qauv.errors import ConfigurationError
 
 
 def check_out_dir(path, option="--out"):
-    """Make the folder `path` (and its parents) and check that a file can be written in it.
+    """Check that the folder `path` exists or can be made, and can be written; nothing is created.
 
     Parameters
     ----------
@@ -18,22 +18,17 @@ def check_out_dir(path, option="--out"):
     Returns
     -------
     pathlib.Path
-        `path`, an existing, writable folder.
+        `path`.
 
     Raises
     ------
     qauv.errors.ConfigurationError
-        `path` or one of its parents is a file, or the folder cannot be made or written.
+        `path` or one of its parents is a file, or the nearest existing folder cannot be written.
     """
     path = Path(path)
-    try:
-        path.mkdir(parents=True, exist_ok=True)
-        with tempfile.TemporaryFile(dir=path):
-            pass
-    except (FileExistsError, NotADirectoryError):
-        blocking = next(p for p in (path, *path.parents) if p.exists())
-        raise ConfigurationError(f"{option} {path}: {blocking} is a file, expected a folder") from None
-    except OSError as error:
-        raise ConfigurationError(f"{option} {path}: cannot write there ({error.strerror or error}), "
-                                 "expected a writable folder") from None
+    existing = next(p for p in (path, *path.parents) if p.exists())
+    if not existing.is_dir():
+        raise ConfigurationError(f"{option} {path}: {existing} is a file, expected a folder")
+    if not os.access(existing, os.W_OK | os.X_OK):
+        raise ConfigurationError(f"{option} {path}: {existing} cannot be written, expected a writable folder")
     return path

@@ -17,7 +17,8 @@ from importlib.resources import files
 
 from qauv.cosim.errors import ConfigurationError
 from qauv.cosim.studies.sweep_spec import parse_spec, tomllib
-from qauv.cosim.studies.validation import AXES, ORDER, TABLE2, ordering_holds, table2_distance, table2_rows
+from qauv.cosim.studies.validation import (AXES, ORDER, TABLE2, ordering_holds, run_length, table2_distance,
+                                          table2_rows)
 
 #: Study name -> what it varies (the report's headings).
 STUDIES = {"heading": "Initial heading psi_init", "position": "Initial position x_init, y_init",
@@ -28,8 +29,6 @@ TYPE = "controller.controller_type"
 STEPS = "steps"  # the validation specs' extra key: one sweep per communication step
 #: --quick: every run this long (s).
 QUICK_STOP = 20.0
-#: The length of the paper's runs (s), which its Table 2 holds.
-PAPER_STOP = 600.0
 #: Setting labels: parameter -> short name.
 LABELS = {"plant.psi_init": "ψ0", "plant.x_init": "x0", "plant.y_init": "y0", "plant.u_init": "u0",
           "controller.kappa_u": "κ", "controller.type2_derivative": "T2 derivative", "controller.kappa_d": "κ_d",
@@ -153,10 +152,7 @@ def sensitivity_lines(studies, lengths):
     every = [(name, label) for name, rows in studies.items() for label, e in rows if ordering_holds(e)]
     distance, best_study, best_label, best = closest(studies)
     count = sum(len(rows) for rows in studies.values())
-    length = " and ".join(f"{t:g}" for t in lengths)
-    short = "" if lengths == [PAPER_STOP] else (f", shorter than the paper's {PAPER_STOP:g} s: a smoke run whose "
-                                                 "errors are not comparable with Table 2")
-    lines = [f"Every run {length} s{short}.", "",
+    lines = [run_length(lengths), "",
              f"Settings run: {count}. The paper's ordering ({order} in max \\|y_e\\| and max \\|z_e\\|) holds in "
              f"{len(every)} of them" + (": " + "; ".join(f"{n}: {lab}" for n, lab in every) if every else "") + ".",
              "", f"Closest to Table 2: study {best_study}, {best_label} (largest relative difference "

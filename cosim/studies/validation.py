@@ -24,6 +24,8 @@ SURGE_BOUND = 0.01  # m/s: surge has converged once |u - steady surge| stays bel
 YAW_BOUND = 0.1  # rad: the steady yaw error is 2k pi (or (2k + 1) pi) within this
 STARTUP = 20.0  # s: the start-up, after which the commands must lie within the thrust limits
 STEADY_WINDOW = 100.0  # s: the steady value of a signal is its mean over the run's last STEADY_WINDOW
+#: The length of the paper's runs (s), which its Table 2 holds.
+PAPER_STOP = 600.0
 
 
 def max_errors(result):
@@ -253,6 +255,24 @@ def table2_rows(errors):
     return lines
 
 
+def run_length(lengths):
+    """The sentence a report states the length of its runs with; shorter runs than the paper's are a smoke run.
+
+    Parameters
+    ----------
+    lengths : list of float
+        The stop times of the report's runs (s), ascending.
+
+    Returns
+    -------
+    str
+    """
+    length = " and ".join(f"{t:g}" for t in lengths)
+    short = "" if lengths == [PAPER_STOP] else (f", shorter than the paper's {PAPER_STOP:g} s: a smoke run whose "
+                                                 "errors are not comparable with Table 2")
+    return f"Every run {length} s{short}."
+
+
 def write_validation(path, runs, limits, stop_time):
     """DIR/validation.md of the paper campaign: Table 2 beside ours and every claim judged.
 
@@ -274,7 +294,7 @@ def write_validation(path, runs, limits, stop_time):
     """
     errors = _types(runs, max_errors)
     verdicts = judge_claims(runs, limits)
-    lines = [f"# Section 5 of the paper beside our runs ({stop_time:g} s)", "",
+    lines = [f"# Section 5 of the paper beside our runs ({stop_time:g} s)", "", run_length([stop_time]), "",
              "## Table 2: maximum absolute position errors over the run", "", *table2_rows(errors), "",
              f"Largest relative difference over the nine numbers: {table2_distance(errors):.2f}. "
              f"The paper's ordering (Type 3 < Type 1 < Type 2 in max \\|y_e\\| and max \\|z_e\\|) "
