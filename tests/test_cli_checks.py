@@ -100,3 +100,8 @@ def test_a_parameter_refused_at_initialization_exits_2_like_one_refused_by_the_c
     with pytest.raises(SystemExit) as refused:  # the same refusal through --type, by argparse
         main(["run", "--type", "7", "--out", "out"])
     assert refused.value.code == 2
+
+
+def test_a_new_nested_output_folder_is_made_once_the_command_runs(tmp_path, capsys):
+    assert main(["linearize", "--out", str(tmp_path / "a" / "b")]) == 0
+    assert {p.name for p in (tmp_path / "a" / "b").iterdir()} == {"linear.json", "bode.png", "poles.png"}
