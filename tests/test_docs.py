@@ -123,3 +123,15 @@ def test_readme_gives_the_set_up_commands_and_the_test_command_that_ci_runs():
     assert "pip install '.[test]' && pytest" in text
     ci = [line for line in (ROOT / ".ci" / "run").read_text().splitlines() if line.strip()]
     assert "pytest" in ci, "CI runs the README's test command"
+
+
+PAGES = [*DOCS.rglob("*.md"), ROOT / "README.md", ROOT / "CONTRIBUTING.md", ROOT / "CHANGELOG.md"]
+
+
+@pytest.mark.parametrize("page", sorted(p.relative_to(ROOT).as_posix() for p in PAGES))
+def test_every_code_fence_is_closed(page):
+    """A fence is a line of its own (```, or ``` and a language), and they come in pairs."""
+    lines = (ROOT / page).read_text().splitlines()
+    fences = [k + 1 for k, line in enumerate(lines) if "```" in line]
+    malformed = [k for k in fences if not re.fullmatch(r"```[\w-]*", lines[k - 1])]
+    assert not malformed and len(fences) % 2 == 0, f"{page}: fences at lines {fences}, malformed {malformed}"
