@@ -18,7 +18,8 @@ from importlib.resources import files
 from qauv.cosim.errors import ConfigurationError
 from qauv.cosim.studies.cluster import WAIT_WORKERS
 from qauv.cosim.studies.sweep_spec import parse_spec, tomllib
-from qauv.cosim.studies.validation import AXES, ORDER, TABLE2, ordering_holds, table2_distance, table2_rows
+from qauv.cosim.studies.validation import (AXES, ORDER, TABLE2, ordering_holds, run_length, table2_distance,
+                                          table2_rows)
 
 #: Study name -> what it varies (the report's headings).
 STUDIES = {"heading": "Initial heading psi_init", "position": "Initial position x_init, y_init",
@@ -85,13 +86,14 @@ def run_sensitivity(out, names=None, stop_time=None, scheduler=None, workers=Non
     """
     from qauv.cosim.studies.sweep import run_sweep
 
-    tables = {}
+    tables, lengths = {}, set()
     for name in names or list(STUDIES):
         tables[name] = []
         for folder, spec in study_specs(name, stop_time):
             run_sweep(spec, out / name / folder, scheduler, workers, progress, wait_workers, summary)
             tables[name].append((spec, out / name / folder / "cases.csv"))
-    return write_sensitivity(out, {name: settings(parts) for name, parts in tables.items()})
+            lengths.add(spec.stop_time)
+    return write_sensitivity(out, {name: settings(parts) for name, parts in tables.items()}, sorted(lengths))
 
 
 def settings(parts):
@@ -131,25 +133,29 @@ def closest(studies):
                key=lambda item: item[0])
 
 
-def write_sensitivity(out, studies):
-    """out/sensitivity.md and out/figures/sensitivity_<study>.png from {study: settings(...)}; their paths."""
+def write_sensitivity(out, studies, lengths):
+    """out/sensitivity.md and out/figures/sensitivity_<study>.png from {study: settings(...)}; their paths.
+
+    lengths: the stop times (s) of the runs, which the report states.
+    """
     figures = out / "figures"
     figures.mkdir(parents=True, exist_ok=True)
     paths = [sensitivity_figure(rows, figures / f"sensitivity_{name}.png", STUDIES[name])
              for name, rows in studies.items()]
-    lines = sensitivity_lines(studies)
+    lines = sensitivity_lines(studies, lengths)
     path = out / "sensitivity.md"
     path.write_text("\n".join(lines) + "\n")
     return [path] + paths
 
 
-def sensitivity_lines(studies):
-    """The Markdown of sensitivity.md (figures linked as figures/sensitivity_<study>.png)."""
+def sensitivity_lines(studies, lengths):
+    """The Markdown of sensitivity.md (figures linked as figures/sensitivity_<study>.png); lengths: the runs' (s)."""
     order = " < ".join(f"Type {k}" for k in ORDER)
     every = [(name, label) for name, rows in studies.items() for label, e in rows if ordering_holds(e)]
     distance, best_study, best_label, best = closest(studies)
     count = sum(len(rows) for rows in studies.values())
-    lines = [f"Settings run: {count}. The paper's ordering ({order} in max \\|y_e\\| and max \\|z_e\\|) holds in "
+    lines = [run_length(lengths), "",
+             f"Settings run: {count}. The paper's ordering ({order} in max \\|y_e\\| and max \\|z_e\\|) holds in "
              f"{len(every)} of them" + (": " + "; ".join(f"{n}: {lab}" for n, lab in every) if every else "") + ".",
              "", f"Closest to Table 2: study {best_study}, {best_label} (largest relative difference "
              f"{distance:.2f}):", "", *table2_rows(best), ""]
