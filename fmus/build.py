@@ -38,6 +38,7 @@ SLAVES = {
     "QAUVPlant": SlaveSpec("qauv_plant", ("plant",)),
     "QAUVController": SlaveSpec("qauv_controller", ("plant", "controller")),
     "OceanCurrent": SlaveSpec("ocean_current", ("ocean",)),
+    "QAUVBaseline": SlaveSpec("qauv_baseline", ("plant", "controller")),
 }
 SLAVE_FILES = ("__init__.py", "slave_support.py", "compiled.py")
 PLATFORM = "linux64"

@@ -12,6 +12,7 @@ import pandas as pd
 import pytest
 from distributed import Client, LocalCluster
 
+from qauv.controller.trajectories import Line
 from qauv.cosim.cli import main
 from qauv.cosim.engine.results import Result, read_result
 from qauv.cosim.studies.metrics import METRICS, case_metrics
@@ -77,20 +78,25 @@ def test_linked_parameters_take_their_leaders_value_in_every_case_and_round_trip
 
 
 def test_metrics_of_a_known_signal():
-    """e = (3t, 4t, 0): |e| = 5t; one command of 50 N (limits ±40) on every other point; |F_applied| = 2 N each."""
+    """The plant 3t, 4t, 0 m off a straight-line reference: |e| = 5t; one command of 50 N (limits ±40) on every
+    other point; |F_applied| = 2 N each."""
     h, N = 0.5, 8
     t = h * np.arange(N + 1)
+    reference = Line(speed=1.0, heading=0.3, z_rate=0.2, origin=(5.0, -2.0, 1.0))
+    x_d, y_d, z_d = np.array([reference(time)[:3] for time in t]).T
     commands = np.where(np.arange(N + 1) % 2 == 0, 50.0, 10.0)
-    columns = {"controller.e_x": 3 * t, "controller.e_y": 4 * t, "controller.e_z": 0 * t,
+    columns = {"plant.x": x_d + 3 * t, "plant.y": y_d + 4 * t, "plant.z": z_d + 0 * t,
                "controller.F1": commands, **{f"controller.F{i}": 0 * t for i in (2, 3, 4)},
                **{f"plant.F{i}_applied": np.r_[0.0, np.full(N, -2.0)] for i in (1, 2, 3, 4)}}
     result = Result(["time", *columns], [""] * (len(columns) + 1), np.column_stack([t, *columns.values()]))
-    m = case_metrics(result, 2.0, -40.0, 40.0)
-    assert m["max_error"] == 5 * t[-1]
-    assert m["steady_error"] == pytest.approx(5 * t[t >= 2.0].mean()) and m["max_steady_error"] == 5 * t[-1]
+    m = case_metrics(result, 2.0, -40.0, 40.0, reference)
+    assert m["max_error"] == pytest.approx(5 * t[-1], abs=1e-12)
+    assert m["steady_error"] == pytest.approx(5 * t[t >= 2.0].mean())
+    assert m["max_steady_error"] == pytest.approx(5 * t[-1], abs=1e-12)
     assert m["saturation_fraction"] == 5 / 9  # points 0, 2, 4, 6, 8
     assert m["thrust_integral"] == pytest.approx(4 * 2.0 * N * h)
-    assert (m["max_abs_e_x"], m["max_abs_e_y"], m["max_abs_e_z"]) == (3 * t[-1], 4 * t[-1], 0.0)
+    assert (m["max_abs_e_x"], m["max_abs_e_y"], m["max_abs_e_z"]) == pytest.approx((3 * t[-1], 4 * t[-1], 0.0),
+                                                                                  abs=1e-12)
 
 
 BAD_SPECS = [

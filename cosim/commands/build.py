@@ -1,9 +1,11 @@
-"""`qauv build`: build fmus/QAUVPlant.fmu, fmus/QAUVController.fmu and fmus/OceanCurrent.fmu from the sources.
+"""`qauv build`: build fmus/QAUVPlant.fmu, fmus/QAUVController.fmu, fmus/OceanCurrent.fmu and fmus/QAUVBaseline.fmu.
+
+Each from its sources (the baseline controller: docs/controllers.md §4).
 
 It also compiles the installed qauv.plant and qauv.controller (see qauv.fmus.compile), which the
 in-process loop and the linearisation then run.
 """
-HELP = "build fmus/QAUVPlant.fmu, fmus/QAUVController.fmu and fmus/OceanCurrent.fmu"
+HELP = "build fmus/QAUVPlant.fmu, fmus/QAUVController.fmu, fmus/OceanCurrent.fmu and fmus/QAUVBaseline.fmu"
 
 
 def add_arguments(parser):

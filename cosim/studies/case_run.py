@@ -10,6 +10,9 @@ from pathlib import Path
 def run_case(system, out, t_steady, fmus=None):
     """Run `system` and compute its metrics: {"status": ..., metrics} (metrics only when it ran to the end).
 
+    The metrics come from the plant's outputs and the scenario's reference
+    (cosim.studies.metrics), whatever the controller outputs besides F1..F4.
+
     out: the folder of its result.csv and run.json, or None to keep the rows in
     memory only (no files, no writer process). fmus: an ExtractedFMUs that
     reads and extracts each FMU once for every case it serves, or None to do
@@ -19,7 +22,7 @@ def run_case(system, out, t_steady, fmus=None):
     from qauv.cosim.engine.plan import make_plan
     from qauv.cosim.engine.results import read_result
     from qauv.cosim.studies.metrics import case_metrics
-    from qauv.cosim.studies.scenario import thrust_limits
+    from qauv.cosim.studies.scenario import scenario_reference, thrust_limits
 
     try:
         models, folders = fmus.prepare(system) if fmus else ({}, {})
@@ -27,7 +30,7 @@ def run_case(system, out, t_steady, fmus=None):
         run = Master(plan).run(None if out is None else Path(out) / "result.csv", unpacked=folders)
         result = run.result if out is None else read_result(Path(out) / "result.csv")
         F_min, F_max = thrust_limits(plan)
-        return {"status": "ok", **case_metrics(result, t_steady, F_min, F_max)}
+        return {"status": "ok", **case_metrics(result, t_steady, F_min, F_max, scenario_reference(plan))}
     except Exception as error:  # a case's failure of any kind is its row, not the end of the sweep
         return {"status": one_line(error)}
 

@@ -60,6 +60,30 @@ def interface_mismatch(plan, name, interface, what):
     return None
 
 
+def scenario_reference(plan):
+    """The scenario's reference trajectory of a Plan: t (s) -> (x_d, y_d, z_d, x_d_dot, y_d_dot, z_d_dot), m and m/s.
+
+    The paper's spiral (eq. (52), controller.references defaults), with each
+    reference parameter (`reference`, `ref_*`) that instance `controller` has
+    taken from it, so that a study of our controller's trajectories measures
+    against the one it tracked; a controller without them is measured against the
+    spiral (docs/controllers.md §2). ConfigurationError for the external reference,
+    which the study does not know.
+    """
+    from qauv.controller.references import REFERENCE_EXTERNAL, REFERENCE_NAMES, ReferenceParameters
+    from qauv.errors import ConfigurationError
+
+    names = [i.name for i in plan.instances]
+    variables = plan.instance("controller").variables if "controller" in names else {}
+    given = {n: plan.instance("controller").parameter_value(n) for n in REFERENCE_NAMES
+             if n in variables and variables[n].causality == "parameter"}
+    parameters = ReferenceParameters(**given)
+    if parameters.reference == REFERENCE_EXTERNAL:
+        raise ConfigurationError(f"controller.reference = {REFERENCE_EXTERNAL} (external): the metrics need the "
+                                 "scenario's trajectory, which an external reference does not give")
+    return parameters.validate().trajectory()
+
+
 def thrust_limits(plan):
     """(F_min, F_max) in N of the instance `plant` of a Plan; KeyError when there is no such instance."""
     if "plant" not in [i.name for i in plan.instances]:

@@ -66,7 +66,7 @@ class FMUFiles(WorkerPlugin):
         self.extracted.close()
 
 
-def run_sweep(spec, out, scheduler=None, workers=None, progress=None):
+def run_sweep(spec, out, scheduler=None, workers=None, progress=None, figures=True):
     """Run the cases of `spec` not yet in out/cases.csv; write sweep.toml, cases.csv and the figures.
 
     Parameters
@@ -82,6 +82,8 @@ def run_sweep(spec, out, scheduler=None, workers=None, progress=None):
         Worker processes of the local cluster (default: the cores).
     progress : callable, optional
         progress(fraction, detail) after each case.
+    figures : bool
+        Draw the figures (a league draws its own instead).
 
     Returns
     -------
@@ -105,7 +107,7 @@ def run_sweep(spec, out, scheduler=None, workers=None, progress=None):
             _run_cases(spec, todo, table, out, scheduler, workers, progress, len(cases))
     finally:
         table.close()
-    return [out / CASES_FILE] + sweep_figures(out / CASES_FILE, spec, out)
+    return [out / CASES_FILE] + (sweep_figures(out / CASES_FILE, spec, out) if figures else [])
 
 
 def run_case_task(spec, case, plugin, keep):

@@ -13,7 +13,7 @@ from pathlib import Path
 
 from qauv.cosim.engine.plan import coerce, make_plan
 from qauv.cosim.errors import ConfigurationError
-from qauv.cosim.studies.scenario import FMU_DIR, paper_system
+from qauv.cosim.studies.scenario import FMU_DIR, paper_system, scenario_reference
 
 try:
     import tomllib
@@ -151,6 +151,7 @@ def check_spec(spec):
     missing = [c for c in COLUMNS if c not in recorded]
     if missing:
         raise ConfigurationError(f"the metrics need the outputs {', '.join(missing)}, which the system lacks")
+    scenario_reference(plan)  # the metrics' reference trajectory: refused here if the study does not know it
     return {name: plan.instance(name.partition(".")[0]).parameter_value(name.partition(".")[2])
             for name in spec.swept}
 

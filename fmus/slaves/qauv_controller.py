@@ -18,16 +18,11 @@ from ...controller.gains import GAIN_DOC
 from ...controller.references import REFERENCE_PARAMETER_DOC
 from ...controller.tracker import OUTPUTS
 from ...plant import PARAMETER_DOC, PARAMETER_NAMES, STATE_DOC, STATE_NAMES, STATE_UNITS, Vehicle, VehicleParameters
-from .slave_support import QAUVSlave, Var, real
+from .slave_support import QAUVSlave, parameter_vars, real
 
 _REFERENCE_INPUTS = (("x_d", "m", "north"), ("y_d", "m", "east"), ("z_d", "m", "depth"),
                      ("x_d_dot", "m/s", "north velocity"), ("y_d_dot", "m/s", "east velocity"),
                      ("z_d_dot", "m/s", "depth rate"))
-
-
-def _parameters(defaults, doc):
-    """Var declarations of the fields of a parameter dataclass instance, its values as start values."""
-    return tuple(Var(f.name, f.type, "parameter", *doc[f.name], getattr(defaults, f.name)) for f in fields(defaults))
 
 
 class QAUVController(QAUVSlave):
@@ -40,8 +35,8 @@ class QAUVController(QAUVSlave):
         tuple(real(n, "input", u, f"measured {d} (plant output {n})") for n, u, d in zip(STATE_NAMES, STATE_UNITS, STATE_DOC))
         + tuple(real(n, "input", u, f"external reference {d} (used when reference = 4)") for n, u, d in _REFERENCE_INPUTS)
         + tuple(real(n, "output", u, d) for n, u, d in OUTPUTS)
-        + _parameters(ControllerGains(), GAIN_DOC)
-        + _parameters(ReferenceParameters(), REFERENCE_PARAMETER_DOC)
+        + parameter_vars(ControllerGains(), GAIN_DOC)
+        + parameter_vars(ReferenceParameters(), REFERENCE_PARAMETER_DOC)
         + tuple(real(n, "parameter", *PARAMETER_DOC[n], getattr(VehicleParameters(), n)) for n in PARAMETER_NAMES)
     )
     INPUT_GROUPS = (len(STATE_NAMES), len(_REFERENCE_INPUTS))  # the plant's 12 outputs, the external reference

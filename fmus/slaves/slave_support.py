@@ -21,6 +21,7 @@ Nothing raises into the binding: an exception is logged as an internal error.
 """
 import math
 import struct
+from dataclasses import fields
 from array import array
 from collections import namedtuple
 from functools import partial
@@ -50,6 +51,14 @@ PAPER_EXPERIMENT = DefaultExperiment(start_time=0.0, stop_time=600.0, step_size=
 
 def real(name, causality, unit, description, start=0.0):
     return Var(name, float, causality, unit, description, float(start))
+
+
+def parameter_vars(defaults, doc):
+    """Var declarations of the fields of a parameter dataclass instance, its values as start values.
+
+    doc: {field name: (unit, description)}.
+    """
+    return tuple(Var(f.name, f.type, "parameter", *doc[f.name], getattr(defaults, f.name)) for f in fields(defaults))
 
 
 def _slot_property(slot):

@@ -1,0 +1,243 @@
+"""The controller league of `qauv compare`: controller FMUs run through the same robustness studies.
+
+Each contestant is a controller FMU file (ours with parameter settings, or any
+other tool's) that takes the place of instance `controller` in the paper's
+closed loop; it must fit the controller contract (docs/controllers.md §1),
+checked here before anything runs. Every (contestant, study) is a sweep
+(cosim.studies.sweep.run_sweep) into DIR/<contestant>/<study>/, with the same
+cases and seeds for every contestant, all on one Dask cluster; its FMU folder
+DIR/fmus/<contestant>/ links the plant, the ocean current and the contestant's
+FMU under the names of the paper's system. DIR/league.toml records the league,
+so that the same command finishes an interrupted league (each sweep resumes)
+and another league in that folder is refused. DIR/league.csv gathers the cases;
+cosim.studies.league_report writes DIR/league.md and the figures.
+"""
+import hashlib
+import json
+import os
+import re
+import tempfile
+from contextlib import contextmanager
+from dataclasses import dataclass, field, replace
+from pathlib import Path
+
+from qauv.cosim.engine.plan import coerce, read_model
+from qauv.cosim.studies.robustness import study_spec
+from qauv.cosim.studies.scenario import FMU_DIR
+from qauv.cosim.studies.sweep_spec import ConfigurationError, check_spec
+
+#: How a contestant is given on the command line.
+CONTESTANT_FORM = "NAME=PATH.fmu[:PARAM=VALUE,...]"
+#: The contestants of `qauv compare` without --controller: the paper's law and the baseline.
+DEFAULT_CONTESTANTS = ("type3=fmus/QAUVController.fmu:controller_type=3", "baseline=fmus/QAUVBaseline.fmu")
+#: What every contestant must output (Real, N): the commanded thrusts, before saturation.
+THRUSTS = tuple(f"F{i}" for i in range(1, 5))
+#: --quick: at most this many values per grid axis (first, middle, last).
+QUICK_AXIS = 3
+LEAGUE_FILE, CSV_FILE, FMUS_DIR = "league.toml", "league.csv", "fmus"
+_NAME = re.compile(r"[A-Za-z0-9][A-Za-z0-9_-]*")
+#: The FMU files of the paper's system: the contestant's goes in as the controller's.
+_CONTROLLER_FILE, _SHARED_FILES = "QAUVController.fmu", ("QAUVPlant.fmu", "OceanCurrent.fmu")
+
+
+@dataclass(frozen=True)
+class Contestant:
+    """A controller FMU in the league: its name, file and parameter settings {name: value}."""
+
+    name: str
+    fmu: Path
+    parameters: dict = field(default_factory=dict)
+
+
+def parse_contestant(text):
+    """The Contestant of a --controller value NAME=PATH.fmu[:PARAM=VALUE,...] (values still text)."""
+    name, eq, rest = text.partition("=")
+    path, colon, settings = rest.partition(".fmu:")
+    path += ".fmu" if colon else ""
+    if not eq or not _NAME.fullmatch(name) or not path.endswith(".fmu") or path == ".fmu":
+        raise ConfigurationError(f"--controller {text!r}: expected {CONTESTANT_FORM} (NAME: letters, digits, "
+                                 "'_', '-')")
+    parameters = {}
+    for item in settings.split(",") if colon else ():
+        key, eq, value = item.partition("=")
+        if not eq or not key or key in parameters:
+            raise ConfigurationError(f"--controller {text!r}: setting {item!r}: expected PARAM=VALUE, each "
+                                     "parameter once")
+        parameters[key] = value
+    return Contestant(name, Path(path), parameters)
+
+
+def league_specs(names, stop_time=None, quick=False):
+    """{name: SweepSpec} of the robustness studies `names`; --quick also keeps at most QUICK_AXIS values per axis."""
+    specs = {}
+    for name in names:
+        spec = study_spec(name, stop_time, quick)
+        if quick:
+            spec.grid = {axis: _thinned(values) for axis, values in spec.grid.items()}
+        specs[name] = spec
+    return specs
+
+
+def check_league(contestants, specs, fmu_dir=FMU_DIR):
+    """Check the contestants against the contract and every study; their settings as the FMUs' types.
+
+    Parameters
+    ----------
+    contestants : list of Contestant
+        As parse_contestant gives them.
+    specs : dict
+        {study name: SweepSpec}, each run on the paper's closed loop with the FMUs of `fmu_dir`.
+    fmu_dir : path
+        Where the plant (and ocean-current) FMUs are.
+
+    Returns
+    -------
+    list of Contestant
+        The contestants with their parameter values coerced to the FMU's declared types.
+
+    Raises
+    ------
+    ConfigurationError
+        One line naming the contestant and what does not fit: two contestants with one name, a
+        missing or unreadable file, a missing F1..F4 output, a parameter the FMU lacks, or a study
+        whose check fails with it (e.g. an input that nothing feeds and that has no start value).
+    """
+    if not contestants:
+        raise ConfigurationError("no contestants: give --controller NAME=PATH.fmu at least once")
+    names = [c.name for c in contestants]
+    twice = sorted({n for n in names if names.count(n) > 1})
+    if twice:
+        raise ConfigurationError(f"--controller {twice[0]}: two contestants with one name; give each its own")
+    checked = [_checked_contestant(c) for c in contestants]
+    with tempfile.TemporaryDirectory(prefix="qauv-league-") as tmp:
+        for contestant in checked:
+            folder = stage_fmus(contestant, fmu_dir, Path(tmp) / contestant.name)
+            for study, spec in specs.items():
+                try:
+                    check_spec(contestant_spec(spec, contestant, folder))
+                except ConfigurationError as error:
+                    raise ConfigurationError(f"contestant {contestant.name} ({contestant.fmu}), study {study}: "
+                                             f"{error}") from None
+    return checked
+
+
+def contestant_spec(spec, contestant, folder):
+    """The SweepSpec of a study for one contestant: its FMU folder, its settings before the study's own."""
+    settings = {f"controller.{name}": value for name, value in contestant.parameters.items()}
+    return replace(spec, fmu_dir=Path(folder), settings={**settings, **spec.settings},
+                   grid=dict(spec.grid), distributions=dict(spec.distributions), linked=dict(spec.linked))
+
+
+def stage_fmus(contestant, fmu_dir, folder):
+    """Make `folder` the FMU folder of the contestant's closed loop (symbolic links); return it."""
+    folder = Path(folder)
+    folder.mkdir(parents=True, exist_ok=True)
+    links = {_CONTROLLER_FILE: Path(contestant.fmu)}
+    links.update({name: Path(fmu_dir) / name for name in _SHARED_FILES if (Path(fmu_dir) / name).exists()})
+    for name, target in links.items():
+        link = folder / name
+        if link.is_symlink() or link.exists():
+            link.unlink()
+        link.symlink_to(target.resolve())
+    return folder
+
+
+def run_league(contestants, specs, out, scheduler=None, workers=None, progress=None, fmu_dir=FMU_DIR,
+               v_star=None):
+    """Run every checked contestant through every study into `out`; write league.csv, league.md, figures.
+
+    Parameters
+    ----------
+    contestants : list of Contestant
+        As check_league returns them.
+    specs : dict
+        {study name: SweepSpec}.
+    out : path
+        The output folder; a folder of the same league is resumed, one of another is refused.
+    scheduler : str, optional
+        Address of a running Dask scheduler; default a LocalCluster of `workers` processes.
+    workers : int, optional
+        Worker processes of the local cluster (default: the cores).
+    progress : callable, optional
+        progress(fraction, detail) after each case of each sweep.
+    fmu_dir : path
+        Where the plant (and ocean-current) FMUs are.
+    v_star : dict, optional
+        {label: speed in m/s} of the current speed the thrusters can hold (`qauv limit`), for league.md.
+
+    Returns
+    -------
+    list of Path
+        league.csv, league.md, then the figures.
+    """
+    from qauv.cosim.studies.league_report import league_table, write_league_report
+    from qauv.cosim.studies.sweep import run_sweep
+
+    out = Path(out)
+    out.mkdir(parents=True, exist_ok=True)
+    _record_league(out / LEAGUE_FILE, contestants, specs)
+    with _cluster(scheduler, workers) as address:
+        for contestant in contestants:
+            folder = stage_fmus(contestant, fmu_dir, out / FMUS_DIR / contestant.name)
+            for study, spec in specs.items():
+                run_sweep(contestant_spec(spec, contestant, folder), out / contestant.name / study, address,
+                          None, progress, figures=False)
+    table = league_table(out, contestants, specs)
+    table.to_csv(out / CSV_FILE, index=False)
+    return [out / CSV_FILE, *write_league_report(out, table, specs, v_star)]
+
+
+def _checked_contestant(contestant):
+    where = f"contestant {contestant.name}"
+    try:
+        model = read_model(contestant.name, contestant.fmu)
+    except ConfigurationError as error:  # its message names the instance: name the contestant instead
+        raise ConfigurationError(f"{where}: {str(error).removeprefix(f'instance {contestant.name}: ')}") from None
+    variables = {v.name: v for v in model.modelVariables}
+    for name in THRUSTS:
+        variable = variables.get(name)
+        if variable is None or variable.causality != "output" or variable.type != "Real":
+            raise ConfigurationError(f"{where} ({contestant.fmu}): no Real output {name}; a controller outputs "
+                                     "F1..F4, the commanded thrusts in N (docs/controllers.md §1)")
+    parameters = {}
+    for name, value in contestant.parameters.items():
+        variable = variables.get(name)
+        if variable is None or variable.causality != "parameter":
+            raise ConfigurationError(f"{where} ({contestant.fmu}): {model.modelName} has no parameter {name!r}")
+        parameters[name] = coerce(variable, value, f"{where} parameter {name}")
+    return replace(contestant, parameters=parameters)
+
+
+def _thinned(values):
+    if len(values) <= QUICK_AXIS:
+        return list(values)
+    return [values[0], values[(len(values) - 1) // 2], values[-1]]
+
+
+def _record_league(path, contestants, specs):
+    """Write league.toml, or check that the one there is this league (a resumed league)."""
+    lines = [f"studies = {json.dumps(list(specs))}",
+             "stop_time = { " + ", ".join(f"{n} = {s.stop_time!r}" for n, s in specs.items()) + " }"]
+    for c in contestants:
+        digest = hashlib.sha256(Path(c.fmu).read_bytes()).hexdigest()
+        settings = ", ".join(f"{json.dumps(k)} = {json.dumps(v)}" for k, v in c.parameters.items())
+        lines += ["", "[[contestant]]", f"name = {json.dumps(c.name)}", f"fmu = {json.dumps(str(c.fmu))}",
+                  f"sha256 = {json.dumps(digest)}", f"parameters = {{ {settings} }}"]
+    text = "\n".join(lines) + "\n"
+    if path.exists() and path.read_text() != text:
+        raise ConfigurationError(f"{path.parent} holds another league ({path} differs: other contestants, "
+                                 "studies or FMU files): use another output folder")
+    path.write_text(text)
+
+
+@contextmanager
+def _cluster(scheduler, workers):
+    """The scheduler address every sweep of the league uses: `scheduler`, or one LocalCluster's for all."""
+    if scheduler:
+        yield scheduler
+        return
+    from distributed import LocalCluster
+
+    with LocalCluster(n_workers=workers or os.cpu_count() or 1, threads_per_worker=1, processes=True,
+                      host="127.0.0.1", dashboard_address="127.0.0.1:0") as cluster:
+        yield cluster.scheduler_address

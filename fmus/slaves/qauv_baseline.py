@@ -1,0 +1,64 @@
+"""QAUVBaseline: look-ahead line-of-sight guidance with PID loops as an FMI 2.0 co-simulation slave.
+
+The yardstick controller of docs/controllers.md §4 (`controller.baseline`).
+Inputs: the plant's 12 outputs under their names. Outputs: the thrust commands
+F1..F4 (the plant's inputs by name) and the guidance diagnostics of
+`controller.baseline.BASELINE_OUTPUTS`. Parameters: the gains of
+`controller.baseline.BaselineGains`, the reference of `controller.references`,
+and the vehicle parameters under the plant's names. Sampled like
+QAUVController: doStep(t, h) computes F(t) from the inputs at t, outputs it for
+[t, t + h] and advances the integrals to t + h. Standard library only.
+"""
+from ...controller import ReferenceParameters
+from ...controller.baseline import BASELINE_GAIN_DOC, BASELINE_OUTPUTS, BaselineGains, BaselineTracker
+from ...controller.references import REFERENCE_PARAMETER_DOC
+from ...plant import PARAMETER_DOC, PARAMETER_NAMES, STATE_DOC, STATE_NAMES, STATE_UNITS, Vehicle, VehicleParameters
+from .slave_support import QAUVSlave, parameter_vars, real
+
+
+class QAUVBaseline(QAUVSlave):
+    """Line-of-sight guidance with PID on heading, surge, depth and roll, sampled once per step."""
+
+    description = "Baseline controller for the QAUV: look-ahead line-of-sight guidance with PID loops"
+    author = "qauv-fmi contributors"
+    license = "MIT"
+    VARIABLES = (
+        tuple(real(n, "input", u, f"measured {d} (plant output {n})") for n, u, d in zip(STATE_NAMES, STATE_UNITS, STATE_DOC))
+        + tuple(real(n, "output", u, d) for n, u, d in BASELINE_OUTPUTS)
+        + parameter_vars(BaselineGains(), BASELINE_GAIN_DOC)
+        + parameter_vars(ReferenceParameters(), REFERENCE_PARAMETER_DOC)
+        + tuple(real(n, "parameter", *PARAMETER_DOC[n], getattr(VehicleParameters(), n)) for n in PARAMETER_NAMES)
+    )
+    _outputs = (0.0,) * len(BASELINE_OUTPUTS)  # held outputs; zero until exitInitializationMode
+    _start_time = 0.0
+
+    def output_values(self):
+        return self._outputs
+
+    def setup_experiment(self, start_time, stop_time, tolerance):
+        self._start_time = start_time
+
+    def start(self):
+        values = self.parameters()
+        self.tracker = BaselineTracker(
+            BaselineGains(**{n: values[n] for n in BASELINE_GAIN_DOC}),
+            Vehicle(VehicleParameters(**{n: float(values[n]) for n in PARAMETER_NAMES})),
+            ReferenceParameters(**{n: values[n] for n in REFERENCE_PARAMETER_DOC}))
+
+    def initialize(self):
+        (y,) = self.inputs(self._start_time)
+        self._outputs = self.tracker.sample(self._start_time, y).outputs
+
+    def step(self, t, h, y):
+        tracker = self.tracker
+        sample = tracker.sample(t, y)
+        tracker.advance(sample, h)
+        self._outputs = outputs = sample.outputs
+        return outputs
+
+    def snapshot(self):
+        return {"tracker": self.tracker.snapshot(), "outputs": list(self._outputs)}
+
+    def restore(self, snapshot):
+        self.tracker.restore(snapshot["tracker"])
+        self._outputs = tuple(snapshot["outputs"])
