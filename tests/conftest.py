@@ -25,6 +25,12 @@ def controller_fmu(fmu_dir):
 
 
 @pytest.fixture(scope="session")
+def baseline_fmu(fmu_dir):
+    """Path of a freshly built QAUVBaseline.fmu."""
+    return build_fmu("QAUVBaseline", fmu_dir)
+
+
+@pytest.fixture(scope="session")
 def plant_dir(plant_fmu, tmp_path_factory):
     """The built QAUVPlant.fmu, extracted."""
     return extract(plant_fmu, unzipdir=tmp_path_factory.mktemp("plant"))

@@ -155,9 +155,12 @@ SPEC = ('[grid]\n"controller.delta" = [0.1, -0.1]\n"controller.controller_type" 
 
 
 def independent_metrics(result, t_steady, F_min=-40.0, F_max=40.0):
-    """The metrics straight from their definitions, on a result read back from `qauv run`."""
+    """The metrics straight from their definitions, on a result read back from `qauv run`: the plant's position
+    against the paper's spiral, eq. (52) (radius 40 m, 0.01π rad/s, diving at 0.1 m/s)."""
     t = result.time
-    e = np.sqrt(sum(result[f"controller.e_{a}"] ** 2 for a in "xyz"))
+    spiral = {"x": 40 * np.cos(0.01 * np.pi * t), "y": 40 * np.sin(0.01 * np.pi * t), "z": 0.1 * t}
+    error = {a: result[f"plant.{a}"] - spiral[a] for a in "xyz"}
+    e = np.sqrt(sum(error[a] ** 2 for a in "xyz"))
     F = [result[f"controller.F{i}"] for i in (1, 2, 3, 4)]
     saturated = np.zeros(len(t), bool)
     for f in F:
@@ -166,7 +169,7 @@ def independent_metrics(result, t_steady, F_min=-40.0, F_max=40.0):
     return {"max_error": e.max(), "steady_error": e[t >= t_steady].mean(), "max_steady_error": e[t >= t_steady].max(),
             "saturation_fraction": saturated.sum() / len(t),
             "thrust_integral": sum(applied[k] * (t[k] - t[k - 1]) for k in range(1, len(t))),
-            **{f"max_abs_e_{a}": max(abs(result[f"controller.e_{a}"])) for a in "xyz"}}
+            **{f"max_abs_e_{a}": max(abs(error[a])) for a in "xyz"}}
 
 
 @pytest.mark.slow

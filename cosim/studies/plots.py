@@ -146,16 +146,18 @@ def _save(fig, path):
     return path
 
 
-def run_figures(result, out_dir, limits):
+def run_figures(result, out_dir, limits, plant_only=False):
     """The figures of `qauv run` in out_dir: path, errors, attitude, velocities, thrusts, and the current
-    when the result has an instance `ocean`; their paths.
+    when the result has an instance `ocean`; their paths. plant_only: only those drawn from the plant's
+    (and the ocean's) outputs alone, for a controller other than ours: velocities, thrusts, current.
 
     matplotlib draws on one core: a fork of this process draws the figures after the first three
     meanwhile, where the platform forks (else, or if the fork fails, this process draws them).
     """
     runs = [("run", result)]
-    figures = [(path_figure, "path.png", ()), (errors_figure, "errors.png", ()), (attitude_figure, "attitude.png", ()),
-               (velocities_figure, "velocities.png", ()), (thrusts_figure, "thrusts.png", (limits, False))]
+    figures = [] if plant_only else [(path_figure, "path.png", ()), (errors_figure, "errors.png", ()),
+                                     (attitude_figure, "attitude.png", ())]
+    figures += [(velocities_figure, "velocities.png", ()), (thrusts_figure, "thrusts.png", (limits, False))]
     if _CURRENT[0] in result:
         figures.append((current_figure, "current.png", ()))
     draws = [lambda f=f, name=name, args=args: f(runs, out_dir / name, *args) for f, name, args in figures]

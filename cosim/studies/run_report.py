@@ -9,8 +9,10 @@ from qauv.cosim.studies.tracking import tracking
 def report(plan, outcome, out):
     """Write the run's figures into `out` and print the summary line; skip what the system or the result cannot give.
 
-    Figures need our plant and controller (instances `plant` and `controller`
-    with their interfaces); the tracking summary needs the controller only.
+    Figures need our plant (instance `plant` with its interface): with our
+    controller (instance `controller` with its interface) all of them, with any
+    other controller those drawn from the plant's outputs alone (velocities,
+    thrusts, current); the tracking summary needs our controller.
 
     Parameters
     ----------
@@ -25,12 +27,14 @@ def report(plan, outcome, out):
 
     result = read_result(outcome.path) if outcome.result is None else outcome.result
     controller = interface_mismatch(plan, "controller", CONTROLLER_INTERFACE, "the QAUV controller")
-    loop = interface_mismatch(plan, "plant", PLANT_INTERFACE, "the QAUV plant") or controller
+    plant = interface_mismatch(plan, "plant", PLANT_INTERFACE, "the QAUV plant")
     try:
-        if loop:
-            raise KeyError(loop)
-        for path in run_figures(result, out, thrust_limits(plan)):
+        if plant:
+            raise KeyError(plant)
+        for path in run_figures(result, out, thrust_limits(plan), plant_only=bool(controller)):
             print(f"wrote {path}")
+        if controller:
+            print(f"figures of the controller's outputs skipped: {controller}", file=sys.stderr)
     except KeyError as error:
         print(f"figures skipped: {error.args[0]}", file=sys.stderr)
     parts = [f"{outcome.sim_time:g} s simulated in {outcome.wall_time:.2f} s wall, "

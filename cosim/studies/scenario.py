@@ -63,21 +63,20 @@ def interface_mismatch(plan, name, interface, what):
 def scenario_reference(plan):
     """The scenario's reference trajectory of a Plan: t (s) -> (x_d, y_d, z_d, x_d_dot, y_d_dot, z_d_dot), m and m/s.
 
-    The paper's spiral (eq. (52), controller.references defaults), with each
-    reference parameter (`reference`, `ref_*`) that instance `controller` has
-    taken from it, so that a study of our controller's trajectories measures
-    against the one it tracked; a controller without them is measured against the
-    spiral (docs/controllers.md §2). ConfigurationError for the external reference,
-    which the study does not know.
+    The paper's spiral (eq. (52), the defaults of controller.references), with
+    each reference parameter (`reference`, `ref_*`) that the system sets on
+    instance `controller`, so that a study of our controller's trajectories
+    measures against the one it tracked (docs/controllers.md §2). The defaults
+    are this package's, not read back from a model description, whose decimal
+    start values need not be the same doubles. ConfigurationError for the
+    external reference, which the study does not know.
     """
     from qauv.controller.references import REFERENCE_EXTERNAL, REFERENCE_NAMES, ReferenceParameters
     from qauv.errors import ConfigurationError
 
     names = [i.name for i in plan.instances]
-    variables = plan.instance("controller").variables if "controller" in names else {}
-    given = {n: plan.instance("controller").parameter_value(n) for n in REFERENCE_NAMES
-             if n in variables and variables[n].causality == "parameter"}
-    parameters = ReferenceParameters(**given)
+    settings = plan.instance("controller").parameters if "controller" in names else []
+    parameters = ReferenceParameters(**{v.name: value for v, value in settings if v.name in REFERENCE_NAMES})
     if parameters.reference == REFERENCE_EXTERNAL:
         raise ConfigurationError(f"controller.reference = {REFERENCE_EXTERNAL} (external): the metrics need the "
                                  "scenario's trajectory, which an external reference does not give")
