@@ -50,7 +50,18 @@ class Contestant:
 
 
 def parse_contestant(text):
-    """The Contestant of a --controller value NAME=PATH.fmu[:PARAM=VALUE,...] (values still text)."""
+    """The Contestant of a --controller value.
+
+    Parameters
+    ----------
+    text : str
+        NAME=PATH.fmu[:PARAM=VALUE,...]; NAME of letters, digits, '_' and '-'.
+
+    Returns
+    -------
+    Contestant
+        Its parameter values still text (check_league coerces them).
+    """
     name, eq, rest = text.partition("=")
     path, colon, settings = rest.partition(".fmu:")
     path += ".fmu" if colon else ""
@@ -68,7 +79,23 @@ def parse_contestant(text):
 
 
 def league_specs(names, stop_time=None, quick=False):
-    """{name: SweepSpec} of the robustness studies `names`; --quick also keeps at most QUICK_AXIS values per axis."""
+    """The SweepSpecs of the robustness studies a league runs.
+
+    Parameters
+    ----------
+    names : list of str
+        Study names (cosim.studies.robustness.STUDIES).
+    stop_time : float, optional
+        Length of every run (s); t_steady becomes at most half of it.
+    quick : bool
+        The robustness study's --quick (10-s runs, at most 4 samples), and at most
+        QUICK_AXIS values per grid axis (first, middle, last).
+
+    Returns
+    -------
+    dict
+        {name: SweepSpec}, not yet checked.
+    """
     specs = {}
     for name in names:
         spec = study_spec(name, stop_time, quick)
@@ -122,14 +149,44 @@ def check_league(contestants, specs, fmu_dir=FMU_DIR):
 
 
 def contestant_spec(spec, contestant, folder):
-    """The SweepSpec of a study for one contestant: its FMU folder, its settings before the study's own."""
+    """The SweepSpec of a study for one contestant.
+
+    Parameters
+    ----------
+    spec : SweepSpec
+        The study's spec.
+    contestant : Contestant
+        The contestant; its parameters become settings "controller.<name>", before the study's own.
+    folder : path
+        The contestant's FMU folder (stage_fmus).
+
+    Returns
+    -------
+    SweepSpec
+        A copy; `spec` is left as it is.
+    """
     settings = {f"controller.{name}": value for name, value in contestant.parameters.items()}
     return replace(spec, fmu_dir=Path(folder), settings={**settings, **spec.settings},
                    grid=dict(spec.grid), distributions=dict(spec.distributions), linked=dict(spec.linked))
 
 
 def stage_fmus(contestant, fmu_dir, folder):
-    """Make `folder` the FMU folder of the contestant's closed loop (symbolic links); return it."""
+    """Make `folder` the FMU folder of the contestant's closed loop, with symbolic links.
+
+    Parameters
+    ----------
+    contestant : Contestant
+        Its FMU becomes folder/QAUVController.fmu, the controller of the paper's system.
+    fmu_dir : path
+        Where QAUVPlant.fmu (and OceanCurrent.fmu) are; linked under their names.
+    folder : path
+        Made if missing; links there are replaced.
+
+    Returns
+    -------
+    pathlib.Path
+        `folder`.
+    """
     folder = Path(folder)
     folder.mkdir(parents=True, exist_ok=True)
     links = {_CONTROLLER_FILE: Path(contestant.fmu)}

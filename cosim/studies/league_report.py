@@ -23,10 +23,22 @@ _DPI = 110
 
 
 def league_table(out, contestants, specs):
-    """The tidy table of every case: contestant, study, case, seed, the swept parameters, metrics, status, ...
+    """The tidy table of every case of a league, from out/<contestant>/<study>/cases.csv.
 
-    Read from out/<contestant>/<study>/cases.csv; rows sorted by contestant (in the
-    order given), study (in the order of `specs`) and case.
+    Parameters
+    ----------
+    out : pathlib.Path
+        The league's folder.
+    contestants : list of Contestant
+        In the order of the rows.
+    specs : dict
+        {study name: SweepSpec}, in the order of the rows.
+
+    Returns
+    -------
+    pandas.DataFrame
+        Columns contestant, study, case, seed, the swept parameters, the metrics, status,
+        wall_time, worker; sorted by contestant, study and case.
     """
     frames = []
     for contestant in contestants:
@@ -39,9 +51,17 @@ def league_table(out, contestants, specs):
 
 
 def break_speed(cases):
-    """The largest current speed (m/s) up to which every case of every direction holds the path (HOLDS); None if none.
+    """The largest current speed up to which every case, in every direction, holds the path (HOLDS).
 
-    cases: one contestant's cases of the current study (columns ocean.V_c_mean, the metrics, status).
+    Parameters
+    ----------
+    cases : pandas.DataFrame
+        One contestant's cases of the current study (columns ocean.V_c_mean, the metrics, status).
+
+    Returns
+    -------
+    float or None
+        The speed (m/s); None when the slowest speed already misses it.
     """
     held = None
     for speed, group in cases.groupby(SPEED, sort=True):
@@ -84,9 +104,23 @@ def v_star_from_limit(path, F_max):
 
 
 def write_league_report(out, table, specs, v_star=None):
-    """Write out/league.md and out/league_<study>.png from the league's `table`; their paths.
+    """Write out/league.md and out/league_<study>.png.
 
-    v_star: {label: speed in m/s or None} from v_star_from_limit, or None when not known.
+    Parameters
+    ----------
+    out : pathlib.Path
+        The league's folder.
+    table : pandas.DataFrame
+        The league's cases (league_table).
+    specs : dict
+        {study name: SweepSpec}.
+    v_star : dict, optional
+        {label: speed in m/s or None} from v_star_from_limit; None when not known.
+
+    Returns
+    -------
+    list of pathlib.Path
+        league.md, then the figures.
     """
     from qauv.cosim.studies.robustness import STUDIES
 
@@ -109,7 +143,19 @@ def write_league_report(out, table, specs, v_star=None):
 
 
 def contestant_summary(cases):
-    """{column: value} of one contestant's cases of one study: the numbers of its league.md row."""
+    """The numbers of one contestant's row of league.md for one study.
+
+    Parameters
+    ----------
+    cases : pandas.DataFrame
+        Its cases of that study.
+
+    Returns
+    -------
+    dict
+        cases, failed, steady_error_median, steady_error_worst, saturation_fraction_worst,
+        thrust_integral_median (over the cases that ran to the end).
+    """
     ok = cases[cases["status"] == "ok"]
     return {"cases": len(cases), "failed": len(cases) - len(ok),
             "steady_error_median": ok["steady_error"].median(), "steady_error_worst": ok["steady_error"].max(),
