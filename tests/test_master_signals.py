@@ -128,7 +128,8 @@ def test_plant_alone_under_a_thrust_table_agrees_with_fmpy(plant_fmu, tmp_path, 
                                          f'parameters = {{ {parameters} }}\ninputs = "thrust.csv"\n'
                                          'interpolation = "linear"\n')
     assert main(["run", str(tmp_path / "alone.toml"), "--out", str(tmp_path / "out")]) == 0
-    assert capsys.readouterr().err.startswith("figures skipped: no instance 'controller'")
+    assert capsys.readouterr().err.startswith("figures of the controller's outputs skipped: no instance 'controller'")
+    assert {p.name for p in (tmp_path / "out").glob("*.png")} == {"velocities.png", "thrusts.png"}  # the plant's
     ours = read_result(tmp_path / "out" / "result.csv")
     signal = np.array([tuple(r) for r in rows], dtype=[(n, float) for n in header])
     theirs = simulate_fmu(str(plant_fmu), stop_time=8.0, step_size=0.01, output_interval=0.01, input=signal,

@@ -216,7 +216,7 @@ def run_league(contestants, specs, out, scheduler=None, workers=None, progress=N
     workers : int, optional
         Worker processes of the local cluster (default: the cores).
     progress : callable, optional
-        progress(fraction, detail) after each case of each sweep.
+        progress(fraction of the league, detail naming the contestant and study) after each case.
     fmu_dir : path
         Where the plant (and ocean-current) FMUs are.
     v_star : dict, optional
@@ -233,12 +233,14 @@ def run_league(contestants, specs, out, scheduler=None, workers=None, progress=N
     out = Path(out)
     out.mkdir(parents=True, exist_ok=True)
     _record_league(out / LEAGUE_FILE, contestants, specs)
+    sweeps = [(contestant, study) for contestant in contestants for study in specs]
     with _cluster(scheduler, workers) as address:
-        for contestant in contestants:
+        for n, (contestant, study) in enumerate(sweeps):
             folder = stage_fmus(contestant, fmu_dir, out / FMUS_DIR / contestant.name)
-            for study, spec in specs.items():
-                run_sweep(contestant_spec(spec, contestant, folder), out / contestant.name / study, address,
-                          None, progress, figures=False)
+            report = progress and (lambda fraction, detail, n=n, where=f"{contestant.name}/{study}":
+                                   progress((n + fraction) / len(sweeps), f"{where}: {detail}"))
+            run_sweep(contestant_spec(specs[study], contestant, folder), out / contestant.name / study, address,
+                      None, report, figures=False)
     table = league_table(out, contestants, specs)
     table.to_csv(out / CSV_FILE, index=False)
     return [out / CSV_FILE, *write_league_report(out, table, specs, v_star)]
