@@ -11,6 +11,7 @@ MODULES = ["qauv.cosim.formats.loading", "qauv.cosim.formats.ssp", "qauv.cosim.f
            "qauv.cosim.studies.settings", "qauv.cosim.studies.run_report", "qauv.cosim.cli", "qauv.fmus.build",
            "qauv.cosim.engine.master", "qauv.cosim.engine.results", "qauv.cosim.engine.linearize_fmu",
            "qauv.cosim.engine.libcosim", "qauv.cosim.engine.names", "qauv.cosim.commands.output",
+           "qauv.cosim.studies.league", "qauv.cosim.studies.league_report",
            "qauv.plant.linear", "qauv.plant.analysis"]
 
 

@@ -12,6 +12,7 @@ import pandas as pd
 import pytest
 from distributed import Client, LocalCluster
 
+from qauv.controller.trajectories import Line
 from qauv.cosim.cli import main
 from qauv.cosim.engine.results import Result, read_result
 from qauv.cosim.studies.metrics import METRICS, case_metrics
@@ -78,20 +79,25 @@ def test_linked_parameters_take_their_leaders_value_in_every_case_and_round_trip
 
 
 def test_metrics_of_a_known_signal():
-    """e = (3t, 4t, 0): |e| = 5t; one command of 50 N (limits ±40) on every other point; |F_applied| = 2 N each."""
+    """The plant 3t, 4t, 0 m off a straight-line reference: |e| = 5t; one command of 50 N (limits ±40) on every
+    other point; |F_applied| = 2 N each."""
     h, N = 0.5, 8
     t = h * np.arange(N + 1)
+    reference = Line(speed=1.0, heading=0.3, z_rate=0.2, origin=(5.0, -2.0, 1.0))
+    x_d, y_d, z_d = np.array([reference(time)[:3] for time in t]).T
     commands = np.where(np.arange(N + 1) % 2 == 0, 50.0, 10.0)
-    columns = {"controller.e_x": 3 * t, "controller.e_y": 4 * t, "controller.e_z": 0 * t,
+    columns = {"plant.x": x_d + 3 * t, "plant.y": y_d + 4 * t, "plant.z": z_d + 0 * t,
                "controller.F1": commands, **{f"controller.F{i}": 0 * t for i in (2, 3, 4)},
                **{f"plant.F{i}_applied": np.r_[0.0, np.full(N, -2.0)] for i in (1, 2, 3, 4)}}
     result = Result(["time", *columns], [""] * (len(columns) + 1), np.column_stack([t, *columns.values()]))
-    m = case_metrics(result, 2.0, -40.0, 40.0)
-    assert m["max_error"] == 5 * t[-1]
-    assert m["steady_error"] == pytest.approx(5 * t[t >= 2.0].mean()) and m["max_steady_error"] == 5 * t[-1]
+    m = case_metrics(result, 2.0, -40.0, 40.0, reference)
+    assert m["max_error"] == pytest.approx(5 * t[-1], abs=1e-12)
+    assert m["steady_error"] == pytest.approx(5 * t[t >= 2.0].mean())
+    assert m["max_steady_error"] == pytest.approx(5 * t[-1], abs=1e-12)
     assert m["saturation_fraction"] == 5 / 9  # points 0, 2, 4, 6, 8
     assert m["thrust_integral"] == pytest.approx(4 * 2.0 * N * h)
-    assert (m["max_abs_e_x"], m["max_abs_e_y"], m["max_abs_e_z"]) == (3 * t[-1], 4 * t[-1], 0.0)
+    assert (m["max_abs_e_x"], m["max_abs_e_y"], m["max_abs_e_z"]) == pytest.approx((3 * t[-1], 4 * t[-1], 0.0),
+                                                                                  abs=1e-12)
 
 
 BAD_SPECS = [
@@ -170,9 +176,12 @@ SPEC = ('[grid]\n"controller.delta" = [0.1, -0.1]\n"controller.controller_type" 
 
 
 def independent_metrics(result, t_steady, F_min=-40.0, F_max=40.0):
-    """The metrics straight from their definitions, on a result read back from `qauv run`."""
+    """The metrics straight from their definitions, on a result read back from `qauv run`: the plant's position
+    against the paper's spiral, eq. (52) (radius 40 m, 0.01π rad/s, diving at 0.1 m/s)."""
     t = result.time
-    e = np.sqrt(sum(result[f"controller.e_{a}"] ** 2 for a in "xyz"))
+    spiral = {"x": 40 * np.cos(0.01 * np.pi * t), "y": 40 * np.sin(0.01 * np.pi * t), "z": 0.1 * t}
+    error = {a: result[f"plant.{a}"] - spiral[a] for a in "xyz"}
+    e = np.sqrt(sum(error[a] ** 2 for a in "xyz"))
     F = [result[f"controller.F{i}"] for i in (1, 2, 3, 4)]
     saturated = np.zeros(len(t), bool)
     for f in F:
@@ -181,7 +190,7 @@ def independent_metrics(result, t_steady, F_min=-40.0, F_max=40.0):
     return {"max_error": e.max(), "steady_error": e[t >= t_steady].mean(), "max_steady_error": e[t >= t_steady].max(),
             "saturation_fraction": saturated.sum() / len(t),
             "thrust_integral": sum(applied[k] * (t[k] - t[k - 1]) for k in range(1, len(t))),
-            **{f"max_abs_e_{a}": max(abs(result[f"controller.e_{a}"])) for a in "xyz"}}
+            **{f"max_abs_e_{a}": max(abs(error[a])) for a in "xyz"}}
 
 
 @pytest.mark.slow

@@ -72,7 +72,8 @@ class FMUFiles(WorkerPlugin):
         self.extracted.close()
 
 
-def run_sweep(spec, out, scheduler=None, workers=None, progress=None, wait_workers=WAIT_WORKERS, summary=None):
+def run_sweep(spec, out, scheduler=None, workers=None, progress=None, wait_workers=WAIT_WORKERS, summary=None,
+              figures=True):
     """Run the cases of `spec` not yet in out/cases.csv; write sweep.toml, cases.csv and the figures.
 
     Parameters
@@ -92,6 +93,8 @@ def run_sweep(spec, out, scheduler=None, workers=None, progress=None, wait_worke
         Seconds to wait for a first worker (s).
     summary : callable, optional
         summary(line) with the closing line `N cases: K ok, F failed, 0 not run → DIR/cases.csv`.
+    figures : bool
+        Draw the figures (a league draws its own instead).
 
     Returns
     -------
@@ -132,7 +135,7 @@ def run_sweep(spec, out, scheduler=None, workers=None, progress=None, wait_worke
         raise CasesNotRun(f"{tally.line()} (first reason: {reason}); run the same command to run them")
     if summary:
         summary(tally.line())
-    return [out / CASES_FILE] + sweep_figures(out / CASES_FILE, spec, out)
+    return [out / CASES_FILE] + (sweep_figures(out / CASES_FILE, spec, out) if figures else [])
 
 
 #: The FMUs hold the GIL: a worker's threads run its cases one at a time, each with the whole process.
