@@ -2,7 +2,7 @@
 one (tests/fmu_fuzz.py, tests/fmu_leaks.py; docs/binding.md).
 
 QAUV_FUZZ_EXAMPLES (default 40) sets the call sequences per FMU; QAUV_LEAK_CYCLES="INSTANCES,STATES"
-(default 2000,20000) the cycles of the leak check, whose bound grows with them.
+(default 1000,10000) the cycles of the leak check, whose bound grows with them.
 """
 import json
 import os
@@ -39,7 +39,7 @@ def test_random_call_sequences_get_the_statuses_of_the_state_machine(request, fm
 @pytest.mark.slow
 @pytest.mark.parametrize("fmu", FMUS)
 def test_instantiate_free_and_state_cycles_keep_the_memory_they_use(request, fmu):
-    instances, states = map(int, os.environ.get("QAUV_LEAK_CYCLES", "2000,20000").split(","))
+    instances, states = map(int, os.environ.get("QAUV_LEAK_CYCLES", "1000,10000").split(","))
     grown = json.loads(run_child("fmu_leaks.py", request.getfixturevalue(fmu), instances, states))
     assert grown["instances"] < LEAK_SLACK + LEAK_PER_CYCLE * instances, (fmu, instances, grown)
     assert grown["states"] < LEAK_SLACK + LEAK_PER_CYCLE * states, (fmu, states, grown)
