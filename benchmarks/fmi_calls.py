@@ -20,7 +20,7 @@ import fmpy
 from fmpy import extract, read_model_description
 
 from qauv.cosim.studies.prebuild import build_stale
-from qauv.cosim.studies.scenario import FMU_DIR, paper_system
+from qauv.cosim.studies.scenario import fmu_folder, paper_system
 from qauv.fmus.build import SLAVES
 from qauv.fmus.compile import SUFFIX
 
@@ -98,7 +98,7 @@ def main(argv=None):
             if name not in TRANSFERS:
                 continue
             inputs, outputs = TRANSFERS[name]
-            unzipdir = extract(str(FMU_DIR / f"{name}.fmu"), unzipdir=tmp / name)
+            unzipdir = extract(str(fmu_folder() / f"{name}.fmu"), unzipdir=tmp / name)
             md = read_model_description(unzipdir)
             library = Path(unzipdir) / "binaries" / "linux64" / f"{name}.so"
             costs = c_host_costs(host, library, md, unzipdir, inputs, outputs, args.calls)

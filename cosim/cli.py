@@ -9,13 +9,19 @@ anything ran; SimulationError and BuildError 1), after one line
 """
 import argparse
 import importlib
+import os
+import shlex
 import sys
+from contextlib import contextmanager
+from pathlib import Path
 
 from qauv import __version__
 from qauv.errors import QAUVError
 
 #: Subcommand names, each the module qauv.cosim.commands.<name>.
 COMMANDS = ("build", "run", "paper", "linearize", "export", "sweep", "robustness", "compare")
+#: The subcommands that run the package's own FMUs, found or built in the FMU folder (qauv.fmus.cache).
+FMU_COMMANDS = ("run", "paper", "export", "sweep", "robustness", "compare")
 
 
 def parser():
@@ -29,6 +35,10 @@ def parser():
         command = sub.add_parser(name, help=module.HELP, description=module.__doc__,
                                  formatter_class=argparse.RawDescriptionHelpFormatter)
         module.add_arguments(command)
+        if name in FMU_COMMANDS:
+            command.add_argument("--fmu-dir", type=Path, metavar="DIR",
+                                 help="folder of the package's FMUs, built there when missing or stale (default: "
+                                      "$QAUV_FMU_DIR, else the user cache keyed by the sources' hash)")
         command.set_defaults(run=module.run)
     return p
 
@@ -49,14 +59,38 @@ def main(argv=None):
     argv = list(sys.argv[1:] if argv is None else argv)
     args = parser().parse_args(argv)
     args.argv = argv
+    from qauv.cosim.engine.provenance import invoked
+
     try:
-        return args.run(args)
+        with _fmu_folder(getattr(args, "fmu_dir", None)), invoked(shlex.join(["qauv", *argv]),
+                                                                  getattr(args, "quick", None)):
+            return args.run(args)
     except QAUVError as error:
         print(f"qauv {args.command}: {error}", file=sys.stderr)
         return error.exit_code
     except KeyboardInterrupt:  # SIGINT outside a campaign's own handling: one line, not a traceback
         print(f"qauv {args.command}: interrupted", file=sys.stderr)
         return 130
+
+
+@contextmanager
+def _fmu_folder(folder):
+    """With `folder` (--fmu-dir) given, $QAUV_FMU_DIR names it for the block: every default of the FMU folder, a
+    local cluster's workers' too, reads it."""
+    if folder is None:
+        yield
+        return
+    from qauv.fmus.cache import ENV
+
+    previous = os.environ.get(ENV)
+    os.environ[ENV] = str(folder.resolve())
+    try:
+        yield
+    finally:
+        if previous is None:
+            del os.environ[ENV]
+        else:
+            os.environ[ENV] = previous
 
 
 if __name__ == "__main__":

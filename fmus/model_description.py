@@ -17,6 +17,7 @@ gives, per FMU, the knowns each output is computed from then.
 import xml.etree.ElementTree as ET
 from xml.dom.minidom import parseString
 
+import qauv
 from qauv.fmus.units import UNITS
 
 #: Capability flags of the FMUs built here (FMI 2.0 CoSimulation attributes).
@@ -56,6 +57,7 @@ INITIAL_DEPENDENCIES = {"QAUVPlant": _plant_initial, "QAUVController": _controll
 def complete(xml_bytes, variables, name):
     """Return the completed model description (bytes) of FMU `name` for the slave's Var declarations."""
     root = ET.fromstring(xml_bytes)
+    root.set("version", qauv.__version__)
     root.find("CoSimulation").attrib.update(CAPABILITIES)
     declared = {v.name: v for v in variables}
     used_units = []

@@ -1,10 +1,23 @@
-"""Shared fixtures: the FMUs are built once per test session from the sources in this tree."""
+"""Shared fixtures: the FMUs are built once per test session from the sources in this tree; the user cache
+(qauv.fmus.cache) is a folder of the session's, never the user's."""
 import shutil
 
 import pytest
 from fmpy import extract
 
 from qauv.fmus.build import build_fmu
+
+
+@pytest.fixture(scope="session")
+def user_cache(tmp_path_factory):
+    """The session's XDG_CACHE_HOME."""
+    return tmp_path_factory.mktemp("cache")
+
+
+@pytest.fixture(autouse=True)
+def _user_cache(user_cache, monkeypatch):
+    monkeypatch.setenv("XDG_CACHE_HOME", str(user_cache))
+    monkeypatch.delenv("QAUV_FMU_DIR", raising=False)
 
 
 @pytest.fixture(scope="session")
@@ -56,8 +69,9 @@ def ocean_dir(ocean_fmu, tmp_path_factory):
 
 @pytest.fixture
 def workdir(tmp_path, monkeypatch, plant_fmu, controller_fmu, ocean_fmu):
-    """A working directory whose fmus/ holds the three freshly built FMUs (newer than their sources), as
-    `qauv run` expects."""
+    """A working directory whose fmus/ holds the three freshly built FMUs (newer than their sources), named as the
+    FMU folder by QAUV_FMU_DIR (relative: fmus)."""
+    monkeypatch.setenv("QAUV_FMU_DIR", "fmus")
     (tmp_path / "fmus").mkdir()
     for fmu in (plant_fmu, controller_fmu, ocean_fmu):
         shutil.copy(fmu, tmp_path / "fmus")

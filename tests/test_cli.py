@@ -28,14 +28,6 @@ def test_default_run_writes_result_figures_and_the_summary_line(workdir, capsys)
     assert read_result(workdir / "out" / "result.csv").time[-1] == 20.0
 
 
-def test_run_builds_missing_fmus(tmp_path, monkeypatch, capsys):
-    monkeypatch.chdir(tmp_path)
-    assert main(["run", "--stop-time", "0.05", "--out", "out"]) == 0
-    err = capsys.readouterr().err
-    assert "building fmus/QAUVPlant.fmu" in err and "building fmus/QAUVController.fmu" in err, err
-    assert (tmp_path / "fmus" / "QAUVPlant.fmu").exists() and (tmp_path / "fmus" / "QAUVController.fmu").exists()
-
-
 def test_type_and_set_reach_the_controller(workdir, capsys):
     assert main(["run", "--type", "2", "--set", "controller.delta=-0.1", "--set", "controller.use_signum=false",
                  "--stop-time", "30", "--coupling", "jacobi", "--step", "0.02", "--out", "out"]) == 0

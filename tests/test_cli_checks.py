@@ -11,6 +11,7 @@ import pytest
 
 from qauv.cosim.cli import main
 from qauv.cosim.engine.names import did_you_mean, with_article
+from qauv.fmus.cache import fmu_dir
 from qauv.cosim.studies.run_report import FIGURES
 
 SPEC = 'stop_time = 1.0\nt_steady = 0.5\n[grid]\n"controller.delta" = [0.1, 0.2]\n'
@@ -29,7 +30,8 @@ def test_an_output_folder_that_is_a_file_is_refused_first(command, out, tmp_path
     captured = capsys.readouterr()
     assert captured.err.splitlines() == [f"qauv {command}: --out {out}: taken is a file, expected a folder"]
     assert captured.out == "", "nothing may run (or print its analysis) before the output folder is checked"
-    assert not (tmp_path / "fmus").exists(), "no FMU is built for a command that cannot write its results"
+    assert not (tmp_path / "fmus").exists() and not fmu_dir().exists(), \
+        "no FMU is built for a command that cannot write its results"
 
 
 def test_an_output_folder_the_system_will_not_let_us_write_is_refused(tmp_path, monkeypatch, capsys):

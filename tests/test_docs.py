@@ -48,6 +48,7 @@ BLOCKS = python_blocks()
 
 @pytest.fixture
 def docs_workdir(tmp_path, monkeypatch, plant_fmu, controller_fmu, ocean_fmu):
+    monkeypatch.setenv("QAUV_FMU_DIR", "fmus")
     (tmp_path / "fmus").mkdir()
     for fmu in (plant_fmu, controller_fmu, ocean_fmu):
         shutil.copy(fmu, tmp_path / "fmus")

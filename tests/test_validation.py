@@ -30,6 +30,7 @@ def paper(tmp_path_factory, plant_fmu, controller_fmu):
         shutil.copy(fmu, root / "fmus")
     with pytest.MonkeyPatch.context() as patch:
         patch.chdir(root)
+        patch.setenv("QAUV_FMU_DIR", "fmus")
         assert main(["paper", "--stop-time", str(STOP), "--out", "paper"]) == 0
     return root
 
@@ -94,7 +95,7 @@ def test_qauv_paper_prints_validation_md(tmp_path, monkeypatch, capsys, plant_fm
     for fmu in (plant_fmu, controller_fmu):
         shutil.copy(fmu, tmp_path / "fmus")
     monkeypatch.chdir(tmp_path)
-    assert main(["paper", "--stop-time", "2", "--out", "paper"]) == 0
+    assert main(["paper", "--stop-time", "2", "--fmu-dir", "fmus", "--out", "paper"]) == 0
     text = (tmp_path / "paper" / "validation.md").read_text()
     assert "| Type 3 | max \\|z_e\\| | 0.19 |" in text and text in capsys.readouterr().out
 
@@ -153,6 +154,7 @@ def test_sensitivity_tables_follow_the_cases(tmp_path, monkeypatch, plant_fmu, c
     for fmu in (plant_fmu, controller_fmu):
         shutil.copy(fmu, tmp_path / "fmus")
     monkeypatch.chdir(tmp_path)
+    monkeypatch.setenv("QAUV_FMU_DIR", "fmus")
     paths = run_sensitivity(tmp_path / "out", ["kappa"], stop_time=5.0, workers=2)
     cases = pd.read_csv(tmp_path / "out" / "kappa" / "cases.csv")
     assert (cases["status"] == "ok").all() and len(cases) == 15
@@ -185,3 +187,23 @@ def test_sensitivity_report_states_the_length_of_its_runs(lengths, says):
     assert first.startswith(says), first
     assert ("shorter" in first) == (lengths != [600.0])
     assert validation.run_length(lengths) == first, "validation.md states its runs' length in the same words"
+
+
+def test_the_campaign_and_each_run_record_their_facts(paper):
+    """run.json beside summary.csv, each case's run.json and validation.md carry the facts of one campaign."""
+    import hashlib
+    import json
+
+    campaign = json.loads((paper / "paper" / "run.json").read_text())
+    assert campaign["command"] == f"qauv paper --stop-time {STOP} --out paper"
+    assert campaign["system"] == "the paper's Section 5 campaign" and "quick" in campaign and not campaign["quick"]
+    assert sorted(campaign["fmus"]) == ["controller", "plant"]
+    for facts in campaign["fmus"].values():
+        assert facts["sha256"] == hashlib.sha256((paper / facts["file"]).read_bytes()).hexdigest()
+    case = json.loads((paper / "paper" / "runs" / "type3" / "run.json").read_text())
+    assert case["command"] == campaign["command"]
+    assert case["system"] == "the paper's closed loop, case type3 of its Section 5 campaign"
+    assert case["fmus"] == campaign["fmus"]
+    text = (paper / "paper" / "validation.md").read_text()
+    assert f"> Generated {campaign['started_utc']} on {campaign['host']} by `{campaign['command']}`" in text
+    assert "A quick (smoke) run" not in text

@@ -24,7 +24,8 @@ def add_arguments(parser):
     from qauv.cosim.studies.robustness import QUICK, STUDIES
 
     parser.add_argument("--controller", action="append", metavar=CONTESTANT_FORM,
-                        help="a contestant (repeatable; default: " + " ".join(DEFAULT_CONTESTANTS) + ")")
+                        help="a contestant (repeatable; default, in the FMU folder: " + " ".join(DEFAULT_CONTESTANTS)
+                             + ")")
     parser.add_argument("--study", action="append", choices=list(STUDIES),
                         help="run only this study (repeatable; default: current and model)")
     parser.add_argument("--stop-time", type=float, metavar="S",
@@ -43,7 +44,7 @@ def run(args):
     import sys
 
     from qauv.cosim.progress import ProgressBar
-    from qauv.cosim.studies.league import (DEFAULT_CONTESTANTS, check_league, league_specs, parse_contestant,
+    from qauv.cosim.studies.league import (check_league, default_contestants, league_specs, parse_contestant,
                                            run_league)
     from qauv.cosim.studies.league_report import v_star_from_limit
     from qauv.cosim.studies.prebuild import build_stale
@@ -59,7 +60,7 @@ def run(args):
         raise ConfigurationError(f"--workers {args.workers}: expected at least 1")
     if args.stop_time is not None and not args.stop_time > 0:
         raise ConfigurationError(f"--stop-time {args.stop_time!r}: expected a run length > 0 s")
-    contestants = [parse_contestant(text) for text in args.controller or DEFAULT_CONTESTANTS]
+    contestants = [parse_contestant(text) for text in args.controller or default_contestants()]
     specs = league_specs(args.study or ["current", "model"], args.stop_time, args.quick)
     try:
         for spec in specs.values():

@@ -2,12 +2,15 @@
 
 With no SYSTEM: the paper's closed loop (the spiral, controller Type 3, the
 scenario's initial state of docs/model.md, 600 s at 0.01 s, Gauss-Seidel with
-the controller first), with the FMUs in fmus/, built first when missing or stale;
---ocean adds the ocean current (instance ocean, e.g. --set ocean.V_c_mean=0.3).
-SYSTEM is a system file (.toml, see qauv.cosim.formats.system_file), an SSP
-archive (.ssp), an OSP configuration (OspSystemStructure.xml), as `qauv export`
-writes them, or a single FMU (.fmu: instance <file name>, its inputs from their
-start values, --set or --inputs). Exit code 2: the system cannot run (nothing ran); 1: an FMU failed
+the controller first), with the FMUs of the FMU folder (--fmu-dir,
+$QAUV_FMU_DIR, else the user cache keyed by the sources' hash), built there
+when missing; --ocean adds the ocean current (instance ocean, e.g. --set
+ocean.V_c_mean=0.3). SYSTEM is a system file (.toml, see
+qauv.cosim.formats.system_file), an SSP archive (.ssp), an OSP configuration
+(OspSystemStructure.xml), as `qauv export` writes them, or a single FMU (.fmu:
+instance <file name>, its inputs from their start values, --set or --inputs).
+Every FMU is extracted once into the user cache, by content, and reused by
+later runs. Exit code 2: the system cannot run (nothing ran); 1: an FMU failed
 (result.csv holds every row up to the failure). An FMU that ends the run the
 FMI 2.0 way (fmi2Discard with fmi2Terminated) ends it normally, with one line
 saying so. Figures: only for a system with our plant and controller (instances
@@ -15,7 +18,6 @@ saying so. Figures: only for a system with our plant and controller (instances
 controller only.
 """
 import importlib
-import shlex
 import threading
 from pathlib import Path
 
@@ -33,7 +35,7 @@ def add_arguments(parser):
     parser.add_argument("--step", type=float, metavar="H", help="communication step in s (default: the system's)")
     parser.add_argument("--coupling", choices=COUPLINGS, help="default: the system's (gauss-seidel)")
     parser.add_argument("--ocean", action="store_true",
-                        help="add the ocean current (fmus/OceanCurrent.fmu, instance ocean) to the paper's closed loop")
+                        help="add the ocean current (OceanCurrent.fmu, instance ocean) to the paper's closed loop")
     parser.add_argument("--set", action="append", default=[], metavar="INSTANCE.NAME=VALUE",
                         help="set a parameter or hold an unconnected input, e.g. controller.delta=-0.1, "
                              "plant.F1=10 (repeatable)")
@@ -45,12 +47,14 @@ def add_arguments(parser):
 
 def run(args):
     from qauv.cosim.commands.output import check_out_dir
+    from qauv.cosim.engine.extracted import ExtractedFMUs
     from qauv.cosim.engine.master import Master
     from qauv.cosim.progress import ProgressBar
     from qauv.cosim.studies.prebuild import build_stale
     from qauv.cosim.studies.run_report import remove_figures, report
     from qauv.cosim.studies.scenario import load_plan
     from qauv.cosim.studies.settings import apply_settings, set_input_table
+    from qauv.fmus.cache import cache_root
 
     # matplotlib's import (a quarter of a second) overlaps the run, which waits on its writer process
     threading.Thread(target=importlib.import_module, args=("qauv.cosim.studies.plots",), daemon=True).start()
@@ -64,12 +68,12 @@ def run(args):
 
     check_out_dir(args.out)
     plan = load_plan(args.system, prepare, args.ocean)
+    unpacked = ExtractedFMUs(cache_root() / "extracted").unpacked(plan)
     remove_figures(args.out)
     bar = ProgressBar()
-    provenance = {"command": shlex.join(["qauv", *getattr(args, "argv", ["run"])]),
-                  "system": "the paper's closed loop" if args.system is None else str(args.system)}
+    provenance = {"system": "the paper's closed loop" if args.system is None else str(args.system)}
     try:
-        outcome = Master(plan).run(args.out / "result.csv", bar, provenance, keep=True)
+        outcome = Master(plan).run(args.out / "result.csv", bar, provenance, keep=True, unpacked=unpacked)
     finally:
         bar.close()
     print(f"wrote {outcome.path} and {args.out / 'run.json'}")

@@ -1,17 +1,20 @@
-"""FMU files extracted once and reused by every run of a process, keyed by the SHA-256 of their content.
+"""FMU files extracted once and reused by later runs, keyed by the SHA-256 of their content.
 
 A host that runs many systems of the same FMUs (a sweep's worker) reads each
 model description and extracts each FMU once, instead of once per run:
 make_plan takes the model descriptions (`models`), Master.run the folders
 (`unpacked`) and leaves them in place. The same content under any path shares
-one folder; different content never does. close() deletes the folders.
+one folder; different content never does. With no root the folders live in a
+temporary directory that close() deletes; with a root (`qauv run`: the user
+cache, qauv.fmus.cache) they stay there for the next process.
 
 Extraction is atomic: each FMU is extracted into a temporary folder of its
 own, a completeness marker is written last, and the folder is renamed to its
 digest. A folder is used only when it holds the marker, so an extraction cut
 short (a crash, a full disk) is never taken for a complete one; a lock makes
 the threads of one process (a Dask worker with several threads) share the
-cache safely.
+cache safely, and the rename lets processes share a root: the first complete
+folder wins.
 """
 import hashlib
 import shutil
@@ -28,10 +31,16 @@ COMPLETE = ".qauv-complete"
 
 
 class ExtractedFMUs:
-    """FMU files extracted into folders of one temporary directory, named by the SHA-256 of each file."""
+    """FMU files extracted into folders of one directory, named by the SHA-256 of each file.
 
-    def __init__(self):
-        self.root = Path(tempfile.mkdtemp(prefix="qauv-extracted-"))
+    root: a folder kept after close() (made if missing); None: a temporary one that close() deletes.
+    """
+
+    def __init__(self, root=None):
+        self.kept = root is not None
+        if self.kept:
+            Path(root).mkdir(parents=True, exist_ok=True)
+        self.root = Path(root) if self.kept else Path(tempfile.mkdtemp(prefix="qauv-extracted-"))
         self.models = {}  # digest -> fmpy ModelDescription
         self.lock = threading.Lock()
 
@@ -66,6 +75,25 @@ class ExtractedFMUs:
                 models[fmu], folders[fmu] = self.models[digest], self._folder(fmu, digest)
         return models, folders
 
+    def unpacked(self, plan):
+        """The extracted folder of each FMU of a Plan, for Master.run(..., unpacked=...).
+
+        Parameters
+        ----------
+        plan : qauv.cosim.engine.plan.Plan
+
+        Returns
+        -------
+        dict
+            {FMU path: folder}.
+        """
+        folders = {}
+        for instance in plan.instances:
+            if instance.fmu not in folders:
+                with self.lock:
+                    folders[instance.fmu] = self._folder(instance.fmu, _digest(instance.name, Path(instance.fmu)))
+        return folders
+
     def _folder(self, fmu, digest):
         """The complete folder of `digest`, extracted from `fmu` unless a complete one is there."""
         folder = self.root / digest
@@ -77,13 +105,17 @@ class ExtractedFMUs:
             extract(str(fmu), unzipdir=str(partial))
             (partial / COMPLETE).write_text(digest)
             partial.rename(folder)
+        except OSError:
+            if not (folder / COMPLETE).is_file():  # else another process renamed its complete copy first
+                raise
         finally:
             shutil.rmtree(partial, ignore_errors=True)
         return folder
 
     def close(self):
-        """Delete every extracted folder."""
-        shutil.rmtree(self.root, ignore_errors=True)
+        """Delete every extracted folder, unless the root is one to keep."""
+        if not self.kept:
+            shutil.rmtree(self.root, ignore_errors=True)
 
 
 def _digest(name, fmu):

@@ -42,11 +42,11 @@ from ctypes import Structure, addressof, c_double, c_int32, c_size_t, c_ssize_t,
 import numpy as np
 from fmpy import extract
 
-import qauv
 from qauv.cosim.errors import SimulationError
 from qauv.errors import InitializationError
 from qauv.cosim.engine.instance import Instance, Terminated
 from qauv.cosim.engine.plan import make_plan
+from qauv.cosim.engine.provenance import provenance as run_facts
 from qauv.cosim.engine.results import MemoryWriter, ResultWriter, unit_of, write_run_info
 
 from . import _stepper
@@ -518,10 +518,11 @@ def _set_values(instance, values, t, what):
 
 
 def _run_info(plan, columns, provenance):
-    """run.json's content before the run: columns with units and types, the experiment and the FMUs."""
+    """run.json's content before the run: the facts (provenance()), columns with units and types, the experiment
+    and the FMUs."""
     return {
-        **(provenance or {}),
-        "qauv_version": qauv.__version__,
+        **run_facts({i.name: i.fmu for i in plan.instances}, {i.name: i.model for i in plan.instances}),
+        **{key: value for key, value in (provenance or {}).items() if value is not None},
         "columns": [{"name": n, "unit": u, "type": t} for n, u, t in columns],
         "start_time": plan.start_time, "stop_time": plan.stop_time, "step": plan.step,
         "coupling": plan.coupling, "order": plan.order,

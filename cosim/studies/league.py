@@ -23,18 +23,32 @@ from pathlib import Path
 
 from qauv.cosim.engine.plan import coerce, read_model
 from qauv.cosim.studies.robustness import study_spec
-from qauv.cosim.studies.scenario import FMU_DIR
-from qauv.cosim.studies.sweep_spec import ConfigurationError, check_spec
+from qauv.cosim.studies.scenario import fmu_folder
+from qauv.cosim.studies.sweep_spec import ConfigurationError, check_spec, spec_fmus
 
 #: How a contestant is given on the command line.
 CONTESTANT_FORM = "NAME=PATH.fmu[:PARAM=VALUE,...]"
-#: The contestants of `qauv compare` without --controller: the paper's law and the baseline.
-DEFAULT_CONTESTANTS = ("type3=fmus/QAUVController.fmu:controller_type=3", "baseline=fmus/QAUVBaseline.fmu")
+#: The contestants of `qauv compare` without --controller: the paper's law and the baseline, their FMU files in
+#: the paper's FMU folder (default_contestants).
+DEFAULT_CONTESTANTS = ("type3=QAUVController.fmu:controller_type=3", "baseline=QAUVBaseline.fmu")
 #: What every contestant must output (Real, N): the commanded thrusts, before saturation.
 THRUSTS = tuple(f"F{i}" for i in range(1, 5))
 #: --quick: at most this many values per grid axis (first, middle, last).
 QUICK_AXIS = 3
 LEAGUE_FILE, CSV_FILE, FMUS_DIR = "league.toml", "league.csv", "fmus"
+
+
+def default_contestants():
+    """DEFAULT_CONTESTANTS as --controller values, with their FMUs in scenario.fmu_folder().
+
+    Returns
+    -------
+    list of str
+    """
+    folder = fmu_folder()
+    return [f"{name}={folder / rest}" for name, rest in (text.split("=", 1) for text in DEFAULT_CONTESTANTS)]
+
+
 _NAME = re.compile(r"[A-Za-z0-9][A-Za-z0-9_-]*")
 #: The FMU files of the paper's system: the contestant's goes in as the controller's.
 _CONTROLLER_FILE, _SHARED_FILES = "QAUVController.fmu", ("QAUVPlant.fmu", "OceanCurrent.fmu")
@@ -105,7 +119,7 @@ def league_specs(names, stop_time=None, quick=False):
     return specs
 
 
-def check_league(contestants, specs, fmu_dir=FMU_DIR):
+def check_league(contestants, specs, fmu_dir=None):
     """Check the contestants against the contract and every study; their settings as the FMUs' types.
 
     Parameters
@@ -190,7 +204,8 @@ def stage_fmus(contestant, fmu_dir, folder):
     folder = Path(folder)
     folder.mkdir(parents=True, exist_ok=True)
     links = {_CONTROLLER_FILE: Path(contestant.fmu)}
-    links.update({name: Path(fmu_dir) / name for name in _SHARED_FILES if (Path(fmu_dir) / name).exists()})
+    fmu_dir = fmu_folder(fmu_dir)
+    links.update({name: fmu_dir / name for name in _SHARED_FILES if (fmu_dir / name).exists()})
     for name, target in links.items():
         link = folder / name
         if link.is_symlink() or link.exists():
@@ -199,7 +214,7 @@ def stage_fmus(contestant, fmu_dir, folder):
     return folder
 
 
-def run_league(contestants, specs, out, scheduler=None, workers=None, progress=None, fmu_dir=FMU_DIR,
+def run_league(contestants, specs, out, scheduler=None, workers=None, progress=None, fmu_dir=None,
                v_star=None):
     """Run every checked contestant through every study into `out`; write league.csv, league.md, figures.
 
@@ -243,7 +258,8 @@ def run_league(contestants, specs, out, scheduler=None, workers=None, progress=N
                       None, report, figures=False)
     table = league_table(out, contestants, specs)
     table.to_csv(out / CSV_FILE, index=False)
-    return [out / CSV_FILE, *write_league_report(out, table, specs, v_star)]
+    fmus = {**spec_fmus(specs.values()), **{c.name: Path(c.fmu) for c in contestants}}
+    return [out / CSV_FILE, *write_league_report(out, table, specs, v_star, fmus)]
 
 
 def _checked_contestant(contestant):

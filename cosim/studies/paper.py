@@ -2,7 +2,8 @@
 
 Every run is the paper's closed loop (cosim.scenario) with some controller
 parameters changed. The runs go to DIR/runs/<name>/result.csv, in parallel
-processes; the figures to DIR/fig*.png; DIR/summary.csv has one row per run;
+processes; the figures to DIR/fig*.png; DIR/summary.csv has one row per run,
+DIR/run.json beside it the campaign's facts (cosim.engine.provenance);
 DIR/validation.md compares them with the paper's Table 2 and claims
 (cosim.studies.validation).
 """
@@ -17,8 +18,9 @@ from pathlib import Path
 
 from qauv.cosim.engine.master import Master
 from qauv.cosim.engine.plan import make_plan
-from qauv.cosim.engine.results import read_result
-from qauv.cosim.studies.scenario import FMU_DIR, paper_system, thrust_limits
+from qauv.cosim.engine.provenance import provenance
+from qauv.cosim.engine.results import read_result, write_run_info
+from qauv.cosim.studies.scenario import paper_system, thrust_limits
 from qauv.cosim.studies.tracking import tracking
 
 #: Controller parameters that summary.csv lists for every run.
@@ -45,8 +47,9 @@ NO_ANTIWINDUP = Case("no_antiwindup", "without anti-windup", {"use_antiwindup": 
 CASES = TYPES + RATES + DELTA + [NO_ANTIWINDUP]
 
 
-def run_campaign(out, stop_time=600.0, jobs=None, fmu_dir=FMU_DIR):
-    """Run every case (`jobs` processes, default: one per core, at most 2), write figures, summary.csv, validation.md.
+def run_campaign(out, stop_time=600.0, jobs=None, fmu_dir=None):
+    """Run every case (`jobs` processes, default: one per core, at most 2); write figures, summary.csv with run.json
+    beside it, validation.md.
 
     Returns the paths written, validation.md last. A failing run raises its SimulationError after the others finish.
     """
@@ -54,19 +57,27 @@ def run_campaign(out, stop_time=600.0, jobs=None, fmu_dir=FMU_DIR):
 
     out = Path(out)
     jobs = jobs or min(2, os.cpu_count() or 1)
+    system = paper_system(fmu_dir=fmu_dir)
+    facts = provenance({c.name: c.fmu for c in system.components}, system="the paper's Section 5 campaign")
     with ProcessPoolExecutor(max_workers=jobs, mp_context=get_context("spawn")) as pool:
-        futures = [pool.submit(run_case, case, out / "runs" / case.name, stop_time, fmu_dir) for case in CASES]
+        futures = [pool.submit(run_case, case, out / "runs" / case.name, stop_time, fmu_dir, facts.get("command"))
+                   for case in CASES]
         rows = [f.result() for f in futures]
     results = {case.name: read_result(out / "runs" / case.name / "result.csv") for case in CASES}
-    limits = thrust_limits(make_plan(paper_system(fmu_dir=fmu_dir)))
-    return figures(results, out, limits) + [write_summary(out / "summary.csv", rows, results),
-                                            write_validation(out / "validation.md", results, limits, stop_time)]
+    limits = thrust_limits(make_plan(system))
+    summary = write_summary(out / "summary.csv", rows, results)
+    return figures(results, out, limits) + [summary, write_run_info(summary, facts),
+                                            write_validation(out / "validation.md", results, limits, stop_time, facts)]
 
 
-def run_case(case, out, stop_time, fmu_dir):
-    """Run one case into out/result.csv; return its summary fields (controller parameters, wall time)."""
+def run_case(case, out, stop_time, fmu_dir, command=None):
+    """Run one case into out/result.csv; return its summary fields (controller parameters, wall time).
+
+    command: the command line of the campaign, for the run's run.json.
+    """
     plan = make_plan(paper_system(case.controller, fmu_dir, stop_time=stop_time))
-    outcome = Master(plan).run(Path(out) / "result.csv")
+    system = f"the paper's closed loop, case {case.name} of its Section 5 campaign"
+    outcome = Master(plan).run(Path(out) / "result.csv", provenance={"command": command, "system": system})
     print(f"{case.name}: {outcome.sim_time:g} s in {outcome.wall_time:.1f} s", file=sys.stderr)
     controller = plan.instance("controller")
     return {"run": case.name, **{n: controller.parameter_value(n) for n in SUMMARY_PARAMETERS},

@@ -1,20 +1,44 @@
-"""Build the package's own FMUs that a system uses when they are missing or older than their sources."""
+"""Build the package's own FMUs that a system uses, in the FMU folder (qauv.fmus.cache), when they are needed."""
 import sys
 from pathlib import Path
 
-from qauv.fmus.build import SLAVES, build_fmu, is_stale
+from filelock import FileLock
 
-from qauv.cosim.studies.scenario import FMU_DIR
+from qauv.fmus.build import SLAVES, build_fmu, is_stale
+from qauv.fmus.cache import is_cache
+
+from qauv.cosim.studies.scenario import fmu_folder
 
 
 def build_stale(system, log=None):
-    """(Re)build each fmus/<name>.fmu (relative to the working directory) of `system` that is stale.
+    """Build each FMU of `system` that lies in the FMU folder (`fmu_folder()`) and is missing or stale there.
 
-    Only the FMUs `qauv build` makes, and only in fmus/: an FMU elsewhere is used as it is.
+    In the cache (keyed by the sources' hash) an FMU is built when missing; in a
+    folder the user named (--fmu-dir, QAUV_FMU_DIR) also when older than its
+    sources. Only the FMUs `qauv build` makes: an FMU elsewhere is used as it is.
+    A lock in the folder makes concurrent commands build each FMU once.
+
+    Parameters
+    ----------
+    system : qauv.cosim.engine.system.System
+        Its components' FMU paths.
+    log : file, optional
+        Where "building PATH" lines go (default: stderr).
     """
-    fmu_dir = FMU_DIR.resolve()
-    for component in system.components:
-        path = Path(component.fmu).resolve()
-        if path.parent == fmu_dir and path.suffix == ".fmu" and path.stem in SLAVES and is_stale(path.stem, fmu_dir):
-            print(f"building {FMU_DIR / path.name}", file=log or sys.stderr)
-            build_fmu(path.stem, fmu_dir)
+    folder = fmu_folder()
+    cache = is_cache(folder)
+    wanted = [Path(c.fmu) for c in system.components
+              if Path(c.fmu).resolve().parent == folder.resolve() and Path(c.fmu).suffix == ".fmu"
+              and Path(c.fmu).stem in SLAVES]
+
+    def needed(path):
+        return not path.exists() if cache else is_stale(path.stem, folder)
+
+    if not any(needed(p) for p in wanted):
+        return
+    folder.mkdir(parents=True, exist_ok=True)
+    with FileLock(folder / ".build.lock"):
+        for path in dict.fromkeys(wanted):
+            if needed(path):
+                print(f"building {path}", file=log or sys.stderr)
+                build_fmu(path.stem, folder)

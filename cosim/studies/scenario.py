@@ -1,44 +1,64 @@
-"""The paper's closed loop as a System: plant and controller from fmus/, docs/model.md §6 scenario.
+"""The paper's closed loop as a System: plant and controller from the FMU folder, docs/model.md §6 scenario.
 
-Instance `plant` (fmus/QAUVPlant.fmu) starts on the spiral at eta1 = (40, 0, 0) m,
+The FMU folder is `fmu_folder()` (qauv.fmus.cache: --fmu-dir, QAUV_FMU_DIR or
+the user cache). Instance `plant` (QAUVPlant.fmu) starts on the spiral at eta1 = (40, 0, 0) m,
 heading along it (psi = pi/2 rad), at rest; instance `controller`
-(fmus/QAUVController.fmu) tracks the spiral of eq. (52) with its default
+(QAUVController.fmu) tracks the spiral of eq. (52) with its default
 (Table 1) gains and Type 3. They connect by name; Gauss-Seidel with the
 controller first: F_c(t) drives the plant over [t, t + h]. 600 s at 0.01 s.
-With an ocean, instance `ocean` (fmus/OceanCurrent.fmu) feeds the plant's
+With an ocean, instance `ocean` (OceanCurrent.fmu) feeds the plant's
 current inputs by name and steps first (as in the sweeps): over [t, t + h] the
 plant sees the current the ocean sampled at t + h.
 """
 import math
-from pathlib import Path
 
 from qauv.cosim.engine.plan import make_plan
 from qauv.controller.tracker import OUTPUTS
 from qauv.cosim.engine.system import Component, System
 from qauv.plant import STATE_NAMES
 
-#: Where `qauv build`, `qauv run` and `qauv paper` keep the FMUs, relative to the working directory.
-FMU_DIR = Path("fmus")
+#: The instances of the paper's closed loop and the model identifier of the FMU each runs.
+FMUS = {"ocean": "OceanCurrent", "plant": "QAUVPlant", "controller": "QAUVController"}
 #: docs/model.md §6 (a choice): on the spiral at t = 0, heading along it, at rest (plant parameters).
 INITIAL_STATE = {"x_init": 40.0, "y_init": 0.0, "z_init": 0.0, "psi_init": math.pi / 2}
 
 
-def paper_system(controller=None, fmu_dir=FMU_DIR, stop_time=600.0, step=0.01, ocean=None):
+def fmu_folder(fmu_dir=None):
+    """The folder of the paper's FMUs: `fmu_dir` if given, else --fmu-dir / QAUV_FMU_DIR, else the user cache.
+
+    Parameters
+    ----------
+    fmu_dir : str or pathlib.Path, optional
+
+    Returns
+    -------
+    pathlib.Path
+        See qauv.fmus.cache.fmu_dir.
+    """
+    from qauv.fmus.cache import fmu_dir as package_fmu_dir
+
+    return package_fmu_dir(fmu_dir)
+
+
+def paper_fmu(instance, fmu_dir=None):
+    """The FMU file of the paper's instance `instance` ("plant", "controller", "ocean") in fmu_folder(fmu_dir)."""
+    return fmu_folder(fmu_dir) / f"{FMUS[instance]}.fmu"
+
+
+def paper_system(controller=None, fmu_dir=None, stop_time=600.0, step=0.01, ocean=None):
     """The System of the paper's Section 5; `controller`: controller parameters to set, by FMU name.
 
-    ocean: None for still water (the paper), else the OceanCurrent parameters to
-    set ({} for its defaults) to add the instance `ocean`.
+    fmu_dir: the folder of the FMUs (default: fmu_folder()). ocean: None for
+    still water (the paper), else the OceanCurrent parameters to set ({} for
+    its defaults) to add the instance `ocean`.
     """
-    fmu_dir = Path(fmu_dir)
-    components = [Component("plant", fmu_dir / "QAUVPlant.fmu", dict(INITIAL_STATE)),
-                  Component("controller", fmu_dir / "QAUVController.fmu", dict(controller or {}))]
-    order = ["controller", "plant"]
-    if ocean is not None:
-        components.insert(0, Component("ocean", fmu_dir / "OceanCurrent.fmu", dict(ocean)))
-        order.insert(0, "ocean")
+    settings = {"plant": dict(INITIAL_STATE), "controller": dict(controller or {}),
+                "ocean": None if ocean is None else dict(ocean)}
+    components = [Component(name, paper_fmu(name, fmu_dir), settings[name]) for name in FMUS
+                  if settings[name] is not None]
+    order = ["ocean", "controller", "plant"][ocean is None:]
     return System(components=components, start_time=0.0, stop_time=stop_time, step=step, coupling="gauss-seidel",
                   order=order)
-
 
 
 #: The variables (name: causality) by which a system's instance is recognised as our plant or controller.

@@ -15,9 +15,10 @@ and the figures DIR/figures/sensitivity_<name>.png.
 import math
 from importlib.resources import files
 
+from qauv.cosim.engine.provenance import markdown, provenance
 from qauv.cosim.errors import ConfigurationError
 from qauv.cosim.studies.cluster import WAIT_WORKERS
-from qauv.cosim.studies.sweep_spec import parse_spec, tomllib
+from qauv.cosim.studies.sweep_spec import parse_spec, spec_fmus, tomllib
 from qauv.cosim.studies.validation import (AXES, ORDER, TABLE2, ordering_holds, run_length, table2_distance,
                                           table2_rows)
 
@@ -93,7 +94,8 @@ def run_sensitivity(out, names=None, stop_time=None, scheduler=None, workers=Non
             run_sweep(spec, out / name / folder, scheduler, workers, progress, wait_workers, summary)
             tables[name].append((spec, out / name / folder / "cases.csv"))
             lengths.add(spec.stop_time)
-    return write_sensitivity(out, {name: settings(parts) for name, parts in tables.items()}, sorted(lengths))
+    facts = provenance(spec_fmus(spec for parts in tables.values() for spec, _ in parts))
+    return write_sensitivity(out, {name: settings(parts) for name, parts in tables.items()}, sorted(lengths), facts)
 
 
 def settings(parts):
@@ -133,16 +135,17 @@ def closest(studies):
                key=lambda item: item[0])
 
 
-def write_sensitivity(out, studies, lengths):
+def write_sensitivity(out, studies, lengths, facts=None):
     """out/sensitivity.md and out/figures/sensitivity_<study>.png from {study: settings(...)}; their paths.
 
-    lengths: the stop times (s) of the runs, which the report states.
+    lengths: the stop times (s) of the runs, which the report states; facts: the provenance (cosim.engine.provenance)
+    it opens with.
     """
     figures = out / "figures"
     figures.mkdir(parents=True, exist_ok=True)
     paths = [sensitivity_figure(rows, figures / f"sensitivity_{name}.png", STUDIES[name])
              for name, rows in studies.items()]
-    lines = sensitivity_lines(studies, lengths)
+    lines = ([markdown(facts).rstrip("\n"), ""] if facts else []) + sensitivity_lines(studies, lengths)
     path = out / "sensitivity.md"
     path.write_text("\n".join(lines) + "\n")
     return [path] + paths

@@ -12,6 +12,7 @@ cases.csv. Each task runs its case in the worker's process
 cases.csv as they arrive. A case that fails in the model is a row with its
 error; a case the infrastructure did not run (a lost scheduler or worker) is
 no row and runs when the same command is run again (docs/campaigns.md).
+DIR/run.json has the facts of the sweep's last start (cosim.engine.provenance).
 """
 import hashlib
 import shutil
@@ -24,14 +25,16 @@ from pathlib import Path
 from distributed import WorkerPlugin
 
 from qauv.cosim.engine.extracted import ExtractedFMUs
-from qauv.cosim.engine.results import RUN_INFO
+from qauv.cosim.engine.provenance import provenance
+from qauv.cosim.engine.results import RUN_INFO, write_run_info
 from qauv.cosim.studies.campaign import CasesNotRun, Interrupted, campaign_lock, collect
 from qauv.cosim.studies.case_run import run_case
 from qauv.cosim.studies.cases_table import CasesTable, columns, replace_atomically
 from qauv.cosim.studies.cluster import WAIT_WORKERS, campaign_client, local_versions, mismatches
 from qauv.cosim.studies.metrics import COLUMNS
 from qauv.cosim.studies.sweep_cases import sweep_cases
-from qauv.cosim.studies.sweep_spec import ConfigurationError, apply_parameters, base_system, check_spec, spec_toml
+from qauv.cosim.studies.sweep_spec import (ConfigurationError, apply_parameters, base_system, check_spec, spec_fmus,
+                                          spec_toml)
 
 SPEC_FILE, CASES_FILE, CASES_DIR = "sweep.toml", "cases.csv", "cases"
 #: What a kept case leaves in DIR/cases/<case>/: its result and the result's units and provenance.
@@ -118,6 +121,7 @@ def run_sweep(spec, out, scheduler=None, workers=None, progress=None, wait_worke
     out.mkdir(parents=True, exist_ok=True)
     with campaign_lock(out):
         _record_spec(out / SPEC_FILE, spec)
+        write_run_info(out / CASES_FILE, provenance(spec_fmus([spec]), system=f"the sweep of {out / SPEC_FILE}"))
         table = CasesTable(out / CASES_FILE, columns(spec))
         not_run = {}
         try:

@@ -13,7 +13,7 @@ from pathlib import Path
 
 from qauv.cosim.engine.plan import coerce, make_plan
 from qauv.cosim.errors import ConfigurationError
-from qauv.cosim.studies.scenario import FMU_DIR, paper_system, scenario_reference
+from qauv.cosim.studies.scenario import paper_system, scenario_reference
 from qauv.cosim.studies.tracking import TRANSIENT, transient_length
 
 try:
@@ -57,7 +57,7 @@ class SweepSpec:
     t_steady: float = TRANSIENT  # s; parse_spec's default: transient_length(stop_time), as `qauv run` takes it
     keep: str = "none"  # which cases keep their result.csv
     ocean: bool = False
-    fmu_dir: Path = FMU_DIR
+    fmu_dir: Path = None  # None: the paper's FMU folder (scenario.fmu_folder) where the case runs
     settings: dict = field(default_factory=dict)
     grid: dict = field(default_factory=dict)  # name -> list of values
     samples: int = None  # random draws per grid point; None: no [random] table
@@ -108,7 +108,7 @@ def parse_spec(data):
     spec.ocean = system.get("ocean", False)
     if not isinstance(spec.ocean, bool):
         raise ConfigurationError(f"system.ocean = {spec.ocean!r}: expected true or false")
-    spec.fmu_dir = Path(system.get("fmu_dir", FMU_DIR))
+    spec.fmu_dir = Path(system["fmu_dir"]) if "fmu_dir" in system else None
     spec.settings = _parameters(_table(data, "settings"), "settings")
     spec.grid = _parameters(_table(data, "grid"), "grid")
     for name, values in spec.grid.items():
@@ -169,7 +169,7 @@ def base_system(spec, fmu_dir=None):
 
     `fmu_dir` replaces the spec's FMU folder (a worker's local copy).
     """
-    system = paper_system(fmu_dir=Path(fmu_dir or spec.fmu_dir), stop_time=spec.stop_time, step=spec.step,
+    system = paper_system(fmu_dir=fmu_dir or spec.fmu_dir, stop_time=spec.stop_time, step=spec.step,
                           ocean={} if spec.ocean else None)
     apply_parameters(system, spec.settings)
     return system
@@ -185,10 +185,25 @@ def apply_parameters(system, values):
         components[instance].parameters[parameter] = value
 
 
+def spec_fmus(specs):
+    """{instance name: FMU path} of the base systems of `specs`, for their reports' provenance.
+
+    Parameters
+    ----------
+    specs : iterable of SweepSpec
+
+    Returns
+    -------
+    dict
+    """
+    return {c.name: Path(c.fmu) for spec in specs for c in base_system(spec).components}
+
+
 def spec_toml(spec):
     """`spec` as TOML text that load_spec reads back to the same spec."""
     lines = [f"{key} = {_toml_value(getattr(spec, key))}" for key in ("stop_time", "step", "t_steady", "keep")]
-    lines += ["", "[system]", f"ocean = {_toml_value(spec.ocean)}", f"fmu_dir = {_toml_value(str(spec.fmu_dir))}"]
+    lines += ["", "[system]", f"ocean = {_toml_value(spec.ocean)}"]
+    lines += [] if spec.fmu_dir is None else [f"fmu_dir = {_toml_value(str(spec.fmu_dir))}"]
     for table, values in (("settings", spec.settings), ("grid", spec.grid)):
         lines += ["", f"[{table}]"] + [f"{_toml_key(n)} = {_toml_value(v)}" for n, v in values.items()]
     if spec.samples is not None:

@@ -10,6 +10,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
+from qauv.cosim.engine.provenance import markdown
 from qauv.cosim.studies.tracking import after_transient, yaw_error
 
 #: The paper's Table 2: max |x_e|, |y_e|, |z_e| over the 600-s run (m), by controller type.
@@ -273,7 +274,7 @@ def run_length(lengths):
     return f"Every run {length} s{short}."
 
 
-def write_validation(path, runs, limits, stop_time):
+def write_validation(path, runs, limits, stop_time, facts=None):
     """DIR/validation.md of the paper campaign: Table 2 beside ours and every claim judged.
 
     Parameters
@@ -286,6 +287,8 @@ def write_validation(path, runs, limits, stop_time):
         (F_min, F_max) of the plant (N).
     stop_time : float
         Length of the runs (s), stated in the file.
+    facts : dict, optional
+        The campaign's provenance (cosim.engine.provenance), below the title.
 
     Returns
     -------
@@ -294,7 +297,8 @@ def write_validation(path, runs, limits, stop_time):
     """
     errors = _types(runs, max_errors)
     verdicts = judge_claims(runs, limits)
-    lines = [f"# Section 5 of the paper beside our runs ({stop_time:g} s)", "", run_length([stop_time]), "",
+    lines = [f"# Section 5 of the paper beside our runs ({stop_time:g} s)", "",
+             *([markdown(facts).rstrip("\n"), ""] if facts else []), run_length([stop_time]), "",
              "## Table 2: maximum absolute position errors over the run", "", *table2_rows(errors), "",
              f"Largest relative difference over the nine numbers: {table2_distance(errors):.2f}. "
              f"The paper's ordering (Type 3 < Type 1 < Type 2 in max \\|y_e\\| and max \\|z_e\\|) "

@@ -1,0 +1,77 @@
+"""Where the package's own FMUs are kept when nobody asks for a folder: a user cache keyed by the sources' hash.
+
+The FMU folder is, in this order: the folder named by the environment
+variable QAUV_FMU_DIR (set by `--fmu-dir`), else
+`$XDG_CACHE_HOME/qauv-fmi/fmus/<hash>` (`~/.cache` when XDG_CACHE_HOME is
+unset), where <hash> is the SHA-256 of every source file of every FMU
+(fmus/build.py `sources`). A cache folder holds FMUs of exactly those sources,
+so an FMU there is built only when missing; in a folder named by the user an
+FMU is rebuilt when older than its sources. `cache_root()/extracted` keeps the
+FMUs extracted by content (qauv.cosim.engine.extracted). Deleting
+`cache_root()` is always safe: what is needed is built again.
+"""
+import hashlib
+import os
+from pathlib import Path
+
+from qauv.fmus.build import QAUV, SLAVES, sources
+
+#: The environment variable naming the FMU folder (a path; relative to the working directory).
+ENV = "QAUV_FMU_DIR"
+
+
+def cache_root():
+    """The package's user cache folder, `$XDG_CACHE_HOME/qauv-fmi` (default `~/.cache/qauv-fmi`).
+
+    Returns
+    -------
+    pathlib.Path
+    """
+    base = os.environ.get("XDG_CACHE_HOME") or Path.home() / ".cache"
+    return Path(base) / "qauv-fmi"
+
+
+def sources_digest():
+    """The SHA-256 (hex, first 16 digits) of the sources of every FMU: names inside the package and contents.
+
+    Returns
+    -------
+    str
+    """
+    digest = hashlib.sha256()
+    for path in sorted({f for name in SLAVES for f in sources(name)}):
+        digest.update(path.relative_to(QAUV).as_posix().encode() + b"\0" + path.read_bytes() + b"\0")
+    return digest.hexdigest()[:16]
+
+
+def fmu_dir(folder=None):
+    """The folder of the package's FMUs: `folder` if given, else $QAUV_FMU_DIR, else the cache of these sources.
+
+    Parameters
+    ----------
+    folder : str or pathlib.Path, optional
+        A folder asked for explicitly.
+
+    Returns
+    -------
+    pathlib.Path
+    """
+    if folder is not None:
+        return Path(folder)
+    if os.environ.get(ENV):
+        return Path(os.environ[ENV])
+    return cache_root() / "fmus" / sources_digest()
+
+
+def is_cache(folder):
+    """Whether `folder` is a cache folder of fmu_dir (keyed by the sources' hash), not one a user named.
+
+    Parameters
+    ----------
+    folder : str or pathlib.Path
+
+    Returns
+    -------
+    bool
+    """
+    return Path(folder).resolve().parent == (cache_root() / "fmus").resolve()

@@ -1,0 +1,81 @@
+"""The FMU folder (docs/getting-started.md §The FMU folder): the user cache keyed by the sources' hash, QAUV_FMU_DIR
+and --fmu-dir; `qauv run` from any folder writes only its results there and a second run extracts nothing."""
+import json
+import os
+import shutil
+
+import pytest
+
+import qauv.cosim.engine.extracted as extracted
+import qauv.cosim.engine.master as master
+from qauv.cosim.cli import main
+from qauv.fmus.cache import cache_root, fmu_dir, sources_digest
+
+
+def files_under(folder):
+    return sorted(p.relative_to(folder).as_posix() for p in folder.rglob("*") if p.is_file())
+
+
+@pytest.fixture
+def extractions(monkeypatch):
+    """The FMU files extracted by the engine (both routes: the cache of extracted FMUs and the master's own)."""
+    seen = []
+    for module in (extracted, master):
+        def counting(filename, *args, original=module.extract, **kwargs):
+            seen.append(filename)
+            return original(filename, *args, **kwargs)
+        monkeypatch.setattr(module, "extract", counting)
+    return seen
+
+
+def test_the_folder_is_the_cache_of_these_sources_unless_named(tmp_path, monkeypatch, user_cache):
+    assert cache_root() == user_cache / "qauv-fmi"
+    assert fmu_dir() == user_cache / "qauv-fmi" / "fmus" / sources_digest()
+    assert len(sources_digest()) == 16 and sources_digest() == sources_digest()
+    monkeypatch.setenv("QAUV_FMU_DIR", str(tmp_path / "mine"))
+    assert fmu_dir() == tmp_path / "mine"
+    assert fmu_dir(tmp_path / "asked") == tmp_path / "asked"
+    monkeypatch.delenv("XDG_CACHE_HOME")
+    monkeypatch.setenv("HOME", str(tmp_path))
+    assert cache_root() == tmp_path / ".cache" / "qauv-fmi"
+
+
+@pytest.mark.slow
+def test_run_from_an_empty_folder_builds_into_the_cache_and_a_second_run_extracts_nothing(
+        tmp_path, monkeypatch, capsys, plant_fmu, extractions):
+    """The plant is in the cache already (found, not rebuilt), the controller is not (built there); the working
+    folder gets the results only."""
+    cache = fmu_dir()
+    cache.mkdir(parents=True)
+    shutil.copy(plant_fmu, cache)
+    monkeypatch.chdir(tmp_path)
+    assert main(["run", "--stop-time", "0.05", "--out", "out"]) == 0
+    err = capsys.readouterr().err
+    assert f"building {cache / 'QAUVController.fmu'}" in err and "QAUVPlant" not in err, err
+    assert (cache / "QAUVController.fmu").is_file()
+    assert {p.split("/")[0] for p in files_under(tmp_path)} == {"out"}, files_under(tmp_path)
+    assert len(extractions) == 2, "the first run extracts the plant and the controller"
+    first = json.loads((tmp_path / "out" / "run.json").read_text())
+    assert first["instances"]["plant"]["fmu"] == str(cache / "QAUVPlant.fmu")
+
+    del extractions[:]
+    assert main(["run", "--stop-time", "0.05", "--out", "again"]) == 0
+    assert "building" not in capsys.readouterr().err
+    assert extractions == [], "the second run extracted FMUs again"
+    assert (tmp_path / "again" / "result.csv").read_text() == (tmp_path / "out" / "result.csv").read_text()
+
+
+def test_fmu_dir_names_the_folder_for_the_command(tmp_path, monkeypatch, capsys, plant_fmu, controller_fmu):
+    monkeypatch.setenv("XDG_CACHE_HOME", str(tmp_path / "cache"))
+    mine = tmp_path / "mine"
+    mine.mkdir()
+    for fmu in (plant_fmu, controller_fmu):
+        shutil.copy2(fmu, mine)  # newer than the sources: not rebuilt
+    monkeypatch.chdir(tmp_path)
+    assert main(["run", "--stop-time", "0.05", "--fmu-dir", "mine", "--out", "out"]) == 0
+    assert "building" not in capsys.readouterr().err
+    info = json.loads((tmp_path / "out" / "run.json").read_text())
+    assert {name: i["fmu"] for name, i in info["instances"].items()} == {
+        "plant": str(mine / "QAUVPlant.fmu"), "controller": str(mine / "QAUVController.fmu")}
+    assert not (cache_root() / "fmus").exists(), "the cache was used although --fmu-dir named a folder"
+    assert "QAUV_FMU_DIR" not in os.environ, "--fmu-dir outlived its command"
