@@ -21,7 +21,7 @@ from fmpy import extract, read_model_description
 
 from qauv.cosim.studies.prebuild import build_stale
 from qauv.cosim.studies.scenario import fmu_folder, paper_system
-from qauv.fmus.build import SLAVES
+from qauv.fmus.sources import SLAVES
 from qauv.fmus.compile import SUFFIX
 
 HERE = Path(__file__).resolve().parent

@@ -34,7 +34,7 @@ from pathlib import Path
 
 from qauv.errors import BuildError
 
-from .build import QAUV, model_files
+from .sources import QAUV, model_files
 from .slaves.compiled import COMPILED_MODULES
 
 #: This CPython's extension-module suffix, e.g. '.cpython-311-x86_64-linux-gnu.so'.

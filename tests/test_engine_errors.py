@@ -15,7 +15,7 @@ from qauv.cosim.engine.master import _PYTHON, _STEP, Master, _Op
 from qauv.cosim.engine.plan import make_plan
 from qauv.cosim.engine.results import ResultWriter
 from qauv.cosim.engine.system import Component, System
-from qauv.cosim.errors import SimulationError
+from qauv.errors import SimulationError
 
 #: A C function in the place of an FMU's fmi2DoStep: PyGILState_Check takes no arguments (the four passed are
 #: ignored under the x86-64 System V calling convention) and returns 1, which the loop reads as fmi2Warning,

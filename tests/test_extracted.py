@@ -13,7 +13,7 @@ from qauv.cosim.engine.extracted import COMPLETE, ExtractedFMUs
 from qauv.cosim.engine.master import Master
 from qauv.cosim.engine.plan import make_plan
 from qauv.cosim.engine.system import Component, System
-from qauv.cosim.errors import ConfigurationError
+from qauv.errors import ConfigurationError
 from qauv.cosim.studies.scenario import paper_system
 
 

@@ -11,7 +11,7 @@ import pytest
 from fmpy import read_model_description
 
 from qauv.controller import Tracker
-from qauv.cosim.errors import ConfigurationError
+from qauv.errors import ConfigurationError
 from qauv.cosim.studies.in_process import closed_loop
 from qauv.cosim.engine.master import CHUNK, Master, run_system
 from qauv.cosim.engine.plan import make_plan

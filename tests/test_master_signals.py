@@ -22,7 +22,7 @@ from qauv.cosim.engine.master import run_system
 from qauv.cosim.engine.plan import make_plan
 from qauv.cosim.engine.results import read_result
 from qauv.cosim.engine.system import Component, Connection, System
-from qauv.cosim.errors import ConfigurationError
+from qauv.errors import ConfigurationError
 from qauv.cosim.studies.scenario import INITIAL_STATE
 from qauv.plant import STATE_NAMES
 

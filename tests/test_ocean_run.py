@@ -7,7 +7,7 @@ import pytest
 from fmpy import simulate_fmu
 
 from qauv.cosim.cli import main
-from qauv.cosim.engine.libcosim import run_libcosim
+from qauv.cosim.formats.libcosim import run_libcosim
 from qauv.cosim.engine.master import run_system
 from qauv.cosim.engine.plan import make_plan
 from qauv.cosim.engine.results import read_result

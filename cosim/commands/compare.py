@@ -48,9 +48,9 @@ def run(args):
                                            run_league)
     from qauv.cosim.studies.league_report import v_star_from_limit
     from qauv.cosim.studies.prebuild import build_stale
-    from qauv.cosim.studies.sweep_spec import ConfigurationError, base_system
+    from qauv.cosim.studies.sweep_spec import base_system
     from qauv.cosim.engine.system import Component, System
-    from qauv.fmus.build import BuildError
+    from qauv.errors import BuildError, ConfigurationError
     from qauv.plant import VehicleParameters
 
     if args.scheduler and args.workers:

@@ -40,7 +40,7 @@ def add_arguments(parser):
 
 def run(args):
     from qauv.cosim.commands.output import check_out_dir
-    from qauv.cosim.errors import ConfigurationError
+    from qauv.errors import ConfigurationError
     from qauv.cosim.studies.paper import run_campaign
     from qauv.cosim.studies.prebuild import build_stale
     from qauv.cosim.studies.scenario import paper_system

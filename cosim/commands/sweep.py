@@ -65,8 +65,8 @@ def prepare(specs, args):
     import sys
 
     from qauv.cosim.studies.prebuild import build_stale
-    from qauv.cosim.studies.sweep_spec import ConfigurationError, base_system
-    from qauv.fmus.build import BuildError
+    from qauv.cosim.studies.sweep_spec import base_system
+    from qauv.errors import BuildError, ConfigurationError
 
     if args.workers is not None and args.workers < 1:
         raise ConfigurationError(f"--workers {args.workers}: expected at least 1")

@@ -18,7 +18,7 @@ from pathlib import Path
 
 import numpy as np
 
-from qauv.cosim.errors import ConfigurationError
+from qauv.errors import ConfigurationError
 
 INTERPOLATIONS = ("linear", "hold")
 #: Times within this fraction (of max(1, |t|)) of a table time count as that time for "hold".

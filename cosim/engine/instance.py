@@ -20,7 +20,7 @@ from fmpy.fmi2 import (FMU2Slave, fmi2CallbackAllocateMemoryTYPE, fmi2CallbackFr
                        fmi2LastSuccessfulTime, fmi2Terminated, fmi2Warning)
 from fmpy.logging import addLoggerProxy
 
-from qauv.cosim.errors import SimulationError
+from qauv.errors import SimulationError
 from qauv.fmus.build import PLATFORM, binding_name
 
 STATUS = ("ok", "warning", "discard", "error", "fatal", "pending")

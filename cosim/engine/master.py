@@ -42,7 +42,7 @@ from ctypes import Structure, addressof, c_double, c_int32, c_size_t, c_ssize_t,
 import numpy as np
 from fmpy import extract
 
-from qauv.cosim.errors import SimulationError
+from qauv.errors import SimulationError
 from qauv.errors import InitializationError
 from qauv.cosim.engine.instance import Instance, Terminated
 from qauv.cosim.engine.plan import make_plan

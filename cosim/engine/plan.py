@@ -11,7 +11,7 @@ from pathlib import Path
 
 from fmpy import read_model_description
 
-from qauv.cosim.errors import ConfigurationError
+from qauv.errors import ConfigurationError
 from qauv.cosim.engine.input_table import InputTable, read_input_table
 from qauv.cosim.engine.names import did_you_mean, with_article
 from qauv.cosim.engine.system import Connection

@@ -19,7 +19,7 @@ import socket
 import time
 from contextlib import contextmanager
 
-from qauv.cosim.errors import ConfigurationError
+from qauv.errors import ConfigurationError
 from qauv.cosim.studies.case_run import one_line
 from qauv.cosim.studies.cases_table import replace_atomically
 from qauv.errors import QAUVError

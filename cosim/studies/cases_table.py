@@ -20,7 +20,7 @@ import time
 from dataclasses import dataclass
 
 from qauv.cosim.studies.metrics import METRICS
-from qauv.cosim.studies.sweep_spec import ConfigurationError
+from qauv.errors import ConfigurationError
 
 SYNC_ROWS, SYNC_SECONDS = 32, 5.0
 

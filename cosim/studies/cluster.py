@@ -16,7 +16,7 @@ import signal
 import threading
 from contextlib import contextmanager
 
-from qauv.cosim.errors import ConfigurationError
+from qauv.errors import ConfigurationError
 from qauv.cosim.studies.case_run import one_line
 
 #: Seconds to wait for a first worker, by default (`--wait-workers`).

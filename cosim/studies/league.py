@@ -24,7 +24,8 @@ from pathlib import Path
 from qauv.cosim.engine.plan import coerce, read_model
 from qauv.cosim.studies.robustness import study_spec
 from qauv.cosim.studies.scenario import fmu_folder
-from qauv.cosim.studies.sweep_spec import ConfigurationError, check_spec, spec_fmus
+from qauv.cosim.studies.sweep_spec import check_spec, spec_fmus
+from qauv.errors import ConfigurationError
 
 #: How a contestant is given on the command line.
 CONTESTANT_FORM = "NAME=PATH.fmu[:PARAM=VALUE,...]"

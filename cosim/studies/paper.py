@@ -8,11 +8,9 @@ DIR/validation.md compares them with the paper's Table 2 and claims
 (cosim.studies.validation).
 """
 import csv
-import math
 import os
 import sys
 from concurrent.futures import ProcessPoolExecutor
-from dataclasses import dataclass, field
 from multiprocessing import get_context
 from pathlib import Path
 
@@ -20,31 +18,17 @@ from qauv.cosim.engine.master import Master
 from qauv.cosim.engine.plan import make_plan
 from qauv.cosim.engine.provenance import provenance
 from qauv.cosim.engine.results import read_result, write_run_info
+from qauv.cosim.studies.paper_cases import BASE, CASES, DELTA, NO_ANTIWINDUP, RATES, TYPES
 from qauv.cosim.studies.scenario import paper_system, thrust_limits
 from qauv.cosim.studies.tracking import tracking
+from qauv.cosim.studies.validation import write_validation
 
 #: Controller parameters that summary.csv lists for every run.
 SUMMARY_PARAMETERS = ("controller_type", "ref_omega", "delta", "use_signum", "use_antiwindup")
 
 
-@dataclass(frozen=True)
-class Case:
-    """One run: its name (folder), legend label and the controller parameters it changes."""
-
-    name: str
-    label: str
-    controller: dict = field(default_factory=dict)
-
-
-TYPES = [Case(f"type{k}", f"Type{k}", {"controller_type": k}) for k in (1, 2, 3)]
-BASE = TYPES[2]  # Type 3, spiral at 0.01 pi rad/s, delta = 0.1, signum and anti-windup on
-RATES = [Case(f"rate_{k:03d}pi", f"{k / 1000:g}π rad/s", {"ref_omega": k / 1000 * math.pi}) for k in (4, 6, 8)]
-DELTA = [Case("delta_neg_signum", "δ = -0.1, with sgn(δ)", {"delta": -0.1}),
-         Case("delta_neg_no_signum", "δ = -0.1, without sgn(δ)", {"delta": -0.1, "use_signum": False})]
 STARTUP = 20.0  # s shown in Fig. 12: the start-up, where the thrusters saturate
 ERRORS_WINDOW = 60.0  # s shown beside each panel of Fig. 7: the transient, where the types differ
-NO_ANTIWINDUP = Case("no_antiwindup", "without anti-windup", {"use_antiwindup": False})
-CASES = TYPES + RATES + DELTA + [NO_ANTIWINDUP]
 
 
 def run_campaign(out, stop_time=600.0, jobs=None, fmu_dir=None):
@@ -53,8 +37,6 @@ def run_campaign(out, stop_time=600.0, jobs=None, fmu_dir=None):
 
     Returns the paths written, validation.md last. A failing run raises its SimulationError after the others finish.
     """
-    from qauv.cosim.studies.validation import write_validation
-
     out = Path(out)
     jobs = jobs or min(2, os.cpu_count() or 1)
     system = paper_system(fmu_dir=fmu_dir)

@@ -4,8 +4,9 @@ from pathlib import Path
 
 from filelock import FileLock
 
-from qauv.fmus.build import SLAVES, build_fmu, is_stale
+from qauv.fmus.build import build_fmu, is_stale
 from qauv.fmus.cache import is_cache
+from qauv.fmus.sources import SLAVES
 
 from qauv.cosim.studies.scenario import fmu_folder
 

@@ -12,7 +12,8 @@ DIR/<name>/; DIR/robustness.md reports them (cosim.studies.robustness_report).
 from importlib.resources import files
 
 from qauv.cosim.studies.cluster import WAIT_WORKERS
-from qauv.cosim.studies.sweep_spec import ConfigurationError, check_spec, loads_spec
+from qauv.cosim.studies.sweep_spec import check_spec, loads_spec
+from qauv.errors import ConfigurationError
 
 #: Study name -> what it varies (the report's headings).
 STUDIES = {"current": "Constant ocean current: speed × direction",

@@ -16,7 +16,7 @@ import math
 from importlib.resources import files
 
 from qauv.cosim.engine.provenance import markdown, provenance
-from qauv.cosim.errors import ConfigurationError
+from qauv.errors import ConfigurationError
 from qauv.cosim.studies.cluster import WAIT_WORKERS
 from qauv.cosim.studies.sweep_spec import parse_spec, spec_fmus, tomllib
 from qauv.cosim.studies.validation import (AXES, ORDER, TABLE2, ordering_holds, run_length, table2_distance,

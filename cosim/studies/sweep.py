@@ -33,8 +33,8 @@ from qauv.cosim.studies.cases_table import CasesTable, columns, replace_atomical
 from qauv.cosim.studies.cluster import WAIT_WORKERS, campaign_client, local_versions, mismatches
 from qauv.cosim.studies.metrics import COLUMNS
 from qauv.cosim.studies.sweep_cases import sweep_cases
-from qauv.cosim.studies.sweep_spec import (ConfigurationError, apply_parameters, base_system, check_spec, spec_fmus,
-                                          spec_toml)
+from qauv.cosim.studies.sweep_spec import apply_parameters, base_system, check_spec, spec_fmus, spec_toml
+from qauv.errors import ConfigurationError
 
 SPEC_FILE, CASES_FILE, CASES_DIR = "sweep.toml", "cases.csv", "cases"
 #: What a kept case leaves in DIR/cases/<case>/: its result and the result's units and provenance.

@@ -12,7 +12,7 @@ from dataclasses import dataclass, field
 from pathlib import Path
 
 from qauv.cosim.engine.plan import coerce, make_plan
-from qauv.cosim.errors import ConfigurationError
+from qauv.errors import ConfigurationError
 from qauv.cosim.studies.scenario import paper_system, scenario_reference
 from qauv.cosim.studies.tracking import TRANSIENT, transient_length
 

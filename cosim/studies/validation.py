@@ -11,6 +11,7 @@ from dataclasses import dataclass
 import numpy as np
 
 from qauv.cosim.engine.provenance import markdown
+from qauv.cosim.studies.paper_cases import BASE, RATES
 from qauv.cosim.studies.tracking import after_transient, yaw_error
 
 #: The paper's Table 2: max |x_e|, |y_e|, |z_e| over the 600-s run (m), by controller type.
@@ -189,8 +190,6 @@ def _within_limits(runs, limits):
 
 
 def _pitch_grows_with_rate(runs, limits):
-    from qauv.cosim.studies.paper import BASE, RATES
-
     labels = [c.label for c in RATES] + ["0.01π rad/s"]
     values = [mean_abs_pitch(runs[c.name]) for c in RATES + [BASE]]
     holds = all(a < b for a, b in zip(values, values[1:]))
@@ -282,7 +281,7 @@ def write_validation(path, runs, limits, stop_time, facts=None):
     path : path-like
         The file to write.
     runs : dict
-        {run name: Result} of the campaign (cosim.studies.paper.CASES).
+        {run name: Result} of the campaign (cosim.studies.paper_cases.CASES).
     limits : tuple
         (F_min, F_max) of the plant (N).
     stop_time : float

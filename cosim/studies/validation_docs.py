@@ -9,7 +9,7 @@ import re
 import shutil
 from pathlib import Path
 
-from qauv.cosim.errors import ConfigurationError
+from qauv.errors import ConfigurationError
 
 
 def with_section(text, name, body):

@@ -9,7 +9,8 @@ from pathlib import Path
 
 import numpy as np
 
-from qauv.cosim.errors import SimulationError
+from qauv.cosim.formats.loading import load_system
+from qauv.errors import SimulationError
 
 NANOSECONDS = 1_000_000_000
 
@@ -43,8 +44,6 @@ def run_libcosim(path, variables, stop_time=None):
     from libcosimpy.CosimLogging import CosimLogLevel, log_output_level
     from libcosimpy.CosimObserver import CosimObserver
     from libcosimpy._internal import get_last_error_message
-
-    from qauv.cosim.formats import load_system
 
     path = Path(path)
     plan = load_system(path)

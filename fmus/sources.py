@@ -1,0 +1,66 @@
+"""What each of the package's FMUs is built from: its slave module, the model packages it carries, and the
+list of every source file whose change calls for a rebuild (fmus/build.py builds, fmus/cache.py hashes them,
+fmus/compile.py compiles the model packages)."""
+from dataclasses import dataclass
+from pathlib import Path
+
+HERE = Path(__file__).resolve().parent
+#: The qauv package folder: the model packages an FMU carries are its subpackages.
+QAUV = HERE.parent
+
+
+@dataclass(frozen=True)
+class SlaveSpec:
+    """What goes into one FMU: its slave module (in qauv.fmus.slaves) and the model packages it imports."""
+
+    module: str
+    packages: tuple
+
+
+SLAVES = {
+    "QAUVPlant": SlaveSpec("qauv_plant", ("plant",)),
+    "QAUVController": SlaveSpec("qauv_controller", ("plant", "controller")),
+    "OceanCurrent": SlaveSpec("ocean_current", ("ocean",)),
+    "QAUVBaseline": SlaveSpec("qauv_baseline", ("plant", "controller")),
+}
+SLAVE_FILES = ("__init__.py", "slave_support.py", "compiled.py")
+
+
+def sources(name):
+    """Every file whose change calls for a rebuild of an FMU.
+
+    Parameters
+    ----------
+    name : str
+        The FMU's model identifier, a key of SLAVES.
+
+    Returns
+    -------
+    list of pathlib.Path
+    """
+    spec = SLAVES[name]
+    files = [HERE / "slaves" / f"{spec.module}.py", *sorted((HERE / "native").glob("*.[ch]")), Path(__file__).resolve(),
+             HERE / "build.py", HERE / "model_description.py", HERE / "units.py", HERE / "compile.py"]
+    files += [HERE / "slaves" / s for s in SLAVE_FILES]
+    for package in spec.packages:
+        files += model_files(package)
+    return files
+
+
+def model_files(package, root=QAUV):
+    """The files of a model package that an FMU carries and compiles.
+
+    Parameters
+    ----------
+    package : str
+        The model package's folder name ("plant", "controller").
+    root : str or pathlib.Path
+        The folder holding it (default: this qauv package).
+
+    Returns
+    -------
+    list of pathlib.Path
+        Its Python sources, then the augmenting .pxd files that give the compiled build its C
+        types (see fmus/compile.py).
+    """
+    return sorted((Path(root) / package).glob("*.py")) + sorted((Path(root) / package).glob("*.pxd"))

@@ -1,0 +1,105 @@
+"""The installed package's import graph: no cycle between modules, counting every import a module makes (at module
+level and inside its functions), and the engine and the formats below the studies and the commands."""
+import ast
+import importlib
+import importlib.util
+import pkgutil
+from pathlib import Path
+
+import pytest
+
+from qauv.cosim import engine, formats
+
+
+def modules():
+    """{dotted name: source file} of every Python module of the installed qauv, walking its packages from qauv and
+    from the subpackages it maps from folders of their own (qauv.plant, qauv.cosim, ...)."""
+    found, todo = {}, ["qauv"] + [f"qauv.{name}" for name in ("plant", "controller", "ocean", "fmus", "cosim")]
+    while todo:
+        package = importlib.import_module(todo.pop())
+        found[package.__name__] = Path(package.__file__)
+        for info in pkgutil.iter_modules(package.__path__, f"{package.__name__}."):
+            if info.ispkg:
+                todo.append(info.name)
+            elif importlib.util.find_spec(info.name).origin.endswith(".py"):
+                found[info.name] = Path(importlib.util.find_spec(info.name).origin)
+    return found
+
+
+MODULES = modules()
+
+
+def imports(name, path):
+    """The package's modules that module `name` (file `path`) imports anywhere in its source."""
+    package = name if path.name == "__init__.py" else name.rpartition(".")[0]
+    targets = set()
+    for node in ast.walk(ast.parse(path.read_text())):
+        if isinstance(node, ast.Import):
+            targets |= {a.name for a in node.names if a.name in MODULES}
+        elif isinstance(node, ast.ImportFrom):
+            base = node.module or ""
+            if node.level:
+                parts = package.split(".")[:len(package.split(".")) - node.level + 1]
+                base = ".".join(parts + ([node.module] if node.module else []))
+            for alias in node.names:
+                target = f"{base}.{alias.name}"
+                targets.add(target if target in MODULES else base)
+    return {t for t in targets if t in MODULES} - {name}
+
+
+GRAPH = {name: imports(name, path) for name, path in MODULES.items()}
+
+
+def cycles(graph):
+    """The strongly connected components of more than one node (Tarjan), each sorted."""
+    index, low, stack, on_stack, found = {}, {}, [], set(), []
+
+    def visit(v):
+        index[v] = low[v] = len(index)
+        stack.append(v)
+        on_stack.add(v)
+        for w in sorted(graph[v]):
+            if w not in index:
+                visit(w)
+                low[v] = min(low[v], low[w])
+            elif w in on_stack:
+                low[v] = min(low[v], index[w])
+        if low[v] == index[v]:
+            component = []
+            while not component or component[-1] != v:
+                component.append(stack.pop())
+                on_stack.discard(component[-1])
+            if len(component) > 1:
+                found.append(sorted(component))
+
+    for v in sorted(graph):
+        if v not in index:
+            visit(v)
+    return found
+
+
+def test_the_walk_finds_the_whole_package():
+    assert {"qauv", "qauv.errors", "qauv.plant.dynamics", "qauv.fmus.build", "qauv.fmus.slaves.qauv_plant",
+            "qauv.cosim.engine.master", "qauv.cosim.formats.ssp", "qauv.cosim.studies.scenario",
+            "qauv.cosim.commands.run"} <= set(MODULES)
+    assert "qauv.cosim.engine.plan" in GRAPH["qauv.cosim.engine.master"]
+    assert "qauv.fmus.sources" in GRAPH["qauv.fmus.compile"], "an import inside a function counts"
+
+
+def test_the_cycle_finder_finds_a_planted_cycle():
+    graph = {"a": {"b"}, "b": {"c"}, "c": {"a"}, "d": {"a"}, "e": set()}
+    assert cycles(graph) == [["a", "b", "c"]]
+    assert cycles({**graph, "c": set()}) == []
+
+
+def test_no_module_imports_itself_back():
+    found = cycles(GRAPH)
+    assert not found, f"import cycles: {found}"
+
+
+@pytest.mark.parametrize("layer", [engine, formats], ids=lambda p: p.__name__)
+def test_the_engine_and_the_formats_import_no_study_and_no_command(layer):
+    above = ("qauv.cosim.studies", "qauv.cosim.commands", "qauv.cosim.cli")
+    offending = {name: sorted(t for t in targets if t.startswith(above))
+                 for name, targets in GRAPH.items() if name.startswith(layer.__name__)}
+    assert not {k: v for k, v in offending.items() if v}
