@@ -66,7 +66,8 @@ def wall(command, cwd):
 def main(argv=None):
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("--pairs", type=int, default=7, help="pairs run in turn (default 7)")
-    parser.add_argument("--qauv", default=shutil.which("qauv"), help="the qauv command to time (default: on PATH)")
+    parser.add_argument("--qauv", default=shutil.which("qauv", path=Path(sys.executable).parent),
+                        help="the qauv command to time (default: this Python's)")
     args = parser.parse_args(argv)
     with tempfile.TemporaryDirectory(prefix="qauv_startup_") as tmp:
         tmp = Path(tmp)
