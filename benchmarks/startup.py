@@ -24,7 +24,7 @@ from pathlib import Path
 #: The imports `qauv run` cannot avoid: the array library, the FMI library and the plotting library.
 BASELINE = [sys.executable, "-c", "import numpy, fmpy, matplotlib.pyplot"]
 
-#: One run of `qauv run`'s steps in one process, each timed (perf_counter), printed as `name seconds` lines.
+#: One run of `qauv run`'s steps in one process, each timed (perf_counter), printed as `split NAME: SECONDS` lines.
 SPLIT = """
 import sys, tempfile, time
 from pathlib import Path
@@ -52,7 +52,7 @@ t6 = time.perf_counter()
 for name, seconds in (("imports", t1 - t0), ("planning (model descriptions)", t2 - t1),
                       ("extraction (cached)", t3 - t2), ("extraction (fresh, not in qauv run)", t4 - t3),
                       ("simulation", t5 - t4), ("figures", t6 - t5)):
-    print(f"{name} {seconds:.3f}")
+    print(f"split {name}: {seconds:.3f}")
 """
 
 
@@ -85,8 +85,9 @@ def main(argv=None):
     print(f"  ratio (median of the pairs' ratios)       {statistics.median(r / i for r, i in pairs):.2f}")
     print("split of one run in one process (s):")
     for line in split.splitlines():
-        name, seconds = line.rsplit(" ", 1)
-        print(f"  {name:38} {float(seconds):.2f}")
+        if line.startswith("split "):  # the figures' "wrote ..." lines are not
+            name, seconds = line.removeprefix("split ").rsplit(": ", 1)
+            print(f"  {name:38} {float(seconds):.2f}")
     return 0
 
 
