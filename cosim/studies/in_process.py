@@ -10,12 +10,13 @@ from qauv.controller import ControllerGains, ReferenceParameters, Tracker
 from qauv.plant import STATE_NAMES, PlantSimulator, Vehicle
 
 
-def closed_loop(initial_state, n_steps, step, gains=None, reference=None, start_time=0.0):
+def closed_loop(initial_state, n_steps, step, gains=None, reference=None, start_time=0.0, current=None):
     """Plant states (n_steps + 1, 12) and thrust commands F_c (n_steps + 1, 4) at each communication point.
 
     initial_state: {name: value} of the plant's *_init parameters (others zero);
     row k holds the state at start_time + k step and the command computed there
-    (the last row: computed but not applied).
+    (the last row: computed but not applied). current: a constant NED water
+    velocity (m/s) for the plant (docs/model.md §9), or None for still water.
     """
     vehicle = Vehicle()
     state = [float(initial_state.get(f"{n}_init", 0.0)) for n in STATE_NAMES]
@@ -29,5 +30,5 @@ def closed_loop(initial_state, n_steps, step, gains=None, reference=None, start_
         states[k], commands[k] = plant.state, sample.outputs[:4]
         if k < n_steps:
             tracker.advance(sample, step)
-            plant.step(sample.outputs[:4], step, t)
+            plant.step(sample.outputs[:4], step, t, current)
     return states, commands
