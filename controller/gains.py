@@ -12,6 +12,7 @@ from ..plant.parameters import require
 TYPE_DSC = 1  # first-order filters, linear virtual control
 TYPE_NO_DSC = 2  # no filters: backward-difference derivative of the virtual control
 TYPE_DSC_ARCTAN = 3  # first-order filters, arctan-limited virtual control
+TYPE_OBSERVER = 4  # Type 3 with the current observer and disturbance compensation (docs/model.md §11)
 #: How Type 2 differentiates its virtual control (docs/model.md §8).
 DERIVATIVE_BACKWARD = 1  # backward difference over one controller step
 DERIVATIVE_DIRTY = 2  # dirty derivative s / (kappa_d s + 1)
@@ -53,6 +54,11 @@ class ControllerGains:
     kappa_d: float = 0.02  # s, time constant of Type 2's dirty derivative
     use_signum: bool = True
     use_antiwindup: bool = True
+    # Type 4's observer (docs/model.md §11): each axis's error obeys s^2 + L_nu s + L_c (or L_d);
+    # the defaults put both poles at -1 rad/s (critically damped).
+    L_nu: float = 2.0  # 1/s
+    L_c: float = 1.0  # 1/s^2
+    L_d: float = 1.0  # 1/s^2
 
     @property
     def K1(self):
@@ -81,6 +87,11 @@ class ControllerGains:
         return math.copysign(1.0, self.delta) if self.use_signum else 1.0
 
     @property
+    def observer_gains(self):
+        """(L_nu, L_c, L_d) of Type 4's observer, in 1/s, 1/s^2, 1/s^2."""
+        return (self.L_nu, self.L_c, self.L_d)
+
+    @property
     def uses_filters(self):
         return self.controller_type != TYPE_NO_DSC
 
@@ -90,7 +101,11 @@ class ControllerGains:
 
     @property
     def uses_arctan(self):
-        return self.controller_type == TYPE_DSC_ARCTAN
+        return self.controller_type in (TYPE_DSC_ARCTAN, TYPE_OBSERVER)
+
+    @property
+    def uses_observer(self):
+        return self.controller_type == TYPE_OBSERVER
 
     def validate(self):
         """Raise ParameterError naming the first parameter the law cannot use; return self."""
@@ -102,8 +117,8 @@ class ControllerGains:
                 if f.name != "delta":
                     require(value > 0, f.name, value, f"{f.name} > 0")
         require(self.delta != 0, "delta", self.delta, "delta != 0 (sgn(delta) and P^-1 need it)")
-        require(self.controller_type in (TYPE_DSC, TYPE_NO_DSC, TYPE_DSC_ARCTAN), "controller_type",
-                self.controller_type, "1 (DSC), 2 (no DSC) or 3 (DSC and arctan)")
+        require(self.controller_type in (TYPE_DSC, TYPE_NO_DSC, TYPE_DSC_ARCTAN, TYPE_OBSERVER), "controller_type",
+                self.controller_type, "1 (DSC), 2 (no DSC), 3 (DSC and arctan) or 4 (Type 3 and current observer)")
         require(self.type2_derivative in (DERIVATIVE_BACKWARD, DERIVATIVE_DIRTY), "type2_derivative",
                 self.type2_derivative, "1 (backward difference) or 2 (dirty derivative)")
         for name in ("use_signum", "use_antiwindup"):
@@ -128,11 +143,15 @@ GAIN_DOC = {
     "kappa_r": ("s", "time constant of the yaw-rate filter (Types 1, 3)"),
     "kappa_w": ("s", "time constant of the heave-velocity filter (Types 1, 3)"),
     "kappa_p": ("s", "time constant of the roll-rate filter (Types 1, 3)"),
-    "controller_type": ("", "1: DSC filters; 2: no filters (backward difference); 3: DSC filters and arctan"),
+    "controller_type": ("", "1: DSC filters; 2: no filters (backward difference); 3: DSC filters and arctan; "
+                            "4: Type 3 with current observer and disturbance compensation"),
     "type2_derivative": ("", "Type 2's derivative of the virtual control: 1 backward difference over a step; "
                                  "2 dirty derivative with time constant kappa_d"),
     "kappa_d": ("s", "time constant of Type 2's dirty derivative (type2_derivative = 2)"),
     "use_signum": ("", "true: z1 uses sgn(delta) (this paper); false: sgn taken as 1 (reference [15])"),
     "use_antiwindup": ("", "true: anti-windup state xi active; false: xi = 0"),
+    "L_nu": ("1/s", "Type 4 observer: gain on the velocity prediction error nu - nu_hat"),
+    "L_c": ("1/s2", "Type 4 observer: gain of the current estimate (error poles: s^2 + L_nu s + L_c)"),
+    "L_d": ("1/s2", "Type 4 observer: gain of the roll and yaw disturbance estimates (s^2 + L_nu s + L_d)"),
 }
 GAIN_NAMES = tuple(f.name for f in fields(ControllerGains))

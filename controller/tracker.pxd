@@ -2,14 +2,15 @@
 cimport cython
 from libc cimport math
 
-from ..plant.dynamics cimport Vehicle, n, vec6
+from ..plant.dynamics cimport Vehicle, generalized_force, n, n_current, vec6
 from ..plant.kinematics cimport euler_rate_map, mat3, rotation, vec3
 from ..plant.thrusters cimport dot4, mat4, saturate, vec4
-from . cimport law
+from . cimport law, observer
 from .trajectories cimport Trajectory
 
 cdef vec4 _ZERO4
 cdef double _ON_SPHERE
+cdef tuple _NO_ESTIMATE
 
 
 @cython.final
@@ -17,6 +18,7 @@ cdef class Sample:
     cdef readonly tuple outputs
     cdef readonly vec4 virtual, filters, dF
     cdef readonly double c
+    cdef readonly tuple estimate, estimate_rate
 
 
 @cython.final
@@ -24,21 +26,23 @@ cdef class Tracker:
     cdef public object gains, previous, psi_ref
     cdef public Trajectory trajectory
     cdef public Vehicle vehicle
-    cdef public tuple filters
+    cdef public tuple filters, estimate
     cdef public vec4 xi
     cdef double _h
     cdef double _sg, _delta, _k_phi, _k_p, _sigma
     cdef vec3 _K1, _K2
     cdef vec4 _Ks, _K_xi, _kappa, _filter_gain, _xi_decay
     cdef mat4 _B_xi
-    cdef bint _arctan, _filters_on, _antiwindup, _backward
+    cdef bint _arctan, _filters_on, _antiwindup, _backward, _observer
+    cdef vec3 _L
 
     @cython.locals(x=double, y_=double, z=double, phi=double, theta=double, psi=double, u=double, v=double,
                    w=double, p=double, q=double, r=double, sg=double, delta=double, vehicle=Vehicle,
                    xd=double, yd=double, zd=double, xd_dot=double, yd_dot=double, zd_dot=double,
                    cf=double, sf=double, ct=double, st=double, J=mat3, z1=vec3, drift=vec3,
                    u_d=double, r_d=double, w_d=double, p_d=double, virtual=vec4, filters=vec4, rates=vec4, used=vec4,
-                   z2=vec3, p_e=double, Fbar=vec4, xi=vec4, F_c=vec4, F=vec4, dF=vec4, c=double, psi_ref=double)
+                   z2=vec3, p_e=double, Fbar=vec4, xi=vec4, F_c=vec4, F=vec4, dF=vec4, c=double, psi_ref=double,
+                   nu=vec6, forces=vec6, model=vec6, estimate=tuple, rate=tuple)
     cpdef Sample sample(self, double t, y, reference=*)
 
     @cython.locals(a1=double, a2=double, a3=double, a4=double, h=double, f=vec4,
@@ -53,6 +57,9 @@ cdef class Tracker:
     @cython.locals(xi=vec4, K=vec4, sigma=double, xi_sq=double, g=double, rates=vec4, inside=vec4, inside_sq=double,
                    scale=double, on=vec4, outward=double)
     cdef vec4 _xi_step(self, vec4 dF, double c, double h)
+
+
+cdef tuple _euler_step(tuple x, tuple rate, double h)
 
 
 cdef bint _is_zero(vec4 a) noexcept

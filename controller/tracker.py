@@ -36,12 +36,12 @@ Standard library only: this module runs inside the controller FMU.
 """
 import math
 
-from ..plant.dynamics import Vehicle, n
+from ..plant.dynamics import Vehicle, generalized_force, n, n_current
 from ..plant.kinematics import euler_rate_map, rotation
 from ..plant.simulator import THETA_LIMIT
 from ..plant.thrusters import dot4, saturate
 
-from . import law
+from . import law, observer
 from .gains import ControllerGains
 from .references import ReferenceParameters
 
@@ -59,11 +59,16 @@ OUTPUTS = (
     + tuple((f"xi_{i}", "N.s", f"anti-windup state xi_{i}") for i in (1, 2, 3, 4))
     + (("u_d", "m/s", "virtual surge velocity"), ("r_d", "rad/s", "virtual yaw rate"),
        ("w_d", "m/s", "virtual heave velocity"), ("p_d", "rad/s", "virtual roll rate"))
+    + tuple((f"current_{axis}_est", "m/s", f"estimated {axis} velocity of the water (NED; Type 4, else 0)")
+            for axis in ("north", "east", "down"))
+    + (("disturbance_roll_est", "N.m", "estimated roll disturbance moment d_K (Type 4, else 0)"),
+       ("disturbance_yaw_est", "N.m", "estimated yaw disturbance moment d_N (Type 4, else 0)"))
 )
 OUTPUT_NAMES = tuple(name for name, _, _ in OUTPUTS)
 _PSI_REF = OUTPUT_NAMES.index("psi_ref")
 
 _ZERO4 = (0.0, 0.0, 0.0, 0.0)
+_NO_ESTIMATE = (0.0,) * 5  # the estimate outputs of Types 1-3
 _ON_SPHERE = 1.0 + 1e-9  # |xi|^2 / sigma^2 up to which xi counts as on the dead-zone boundary
 
 
@@ -72,24 +77,27 @@ class Sample:
 
     outputs: the values of OUTPUT_NAMES, in order; and what `Tracker.advance`
     needs: virtual = (u_d, r_d, w_d, p_d), filters = the filter states,
-    dF = sat(F_c) - F_c, c = the coupling of eq. (20).
+    dF = sat(F_c) - F_c, c = the coupling of eq. (20); Type 4: the observer's
+    estimate at the sample and its rate (`controller.observer`), else None.
     """
 
-    def __init__(self, outputs, virtual, filters, dF, c):
+    def __init__(self, outputs, virtual, filters, dF, c, estimate=None, estimate_rate=None):
         self.outputs, self.virtual, self.filters, self.dF, self.c = outputs, virtual, filters, dF, c
+        self.estimate, self.estimate_rate = estimate, estimate_rate
 
     def _fields(self):
-        return self.outputs, self.virtual, self.filters, self.dF, self.c
+        return self.outputs, self.virtual, self.filters, self.dF, self.c, self.estimate, self.estimate_rate
 
     def __eq__(self, other):
         return isinstance(other, Sample) and self._fields() == other._fields()
 
     def __repr__(self):
-        return "Sample(outputs={!r}, virtual={!r}, filters={!r}, dF={!r}, c={!r})".format(*self._fields())
+        return ("Sample(outputs={!r}, virtual={!r}, filters={!r}, dF={!r}, c={!r}, estimate={!r}, "
+                "estimate_rate={!r})").format(*self._fields())
 
 
 class Tracker:
-    """The controller's state (filters, xi, previous virtual control, heading unwrap) and its step."""
+    """The controller's state (filters, xi, previous virtual control, heading unwrap, Type 4's estimate), its step."""
 
     def __init__(self, gains=None, vehicle=None, reference=None):
         g = self.gains = (gains or ControllerGains()).validate()
@@ -101,6 +109,7 @@ class Tracker:
         self._kappa = g.kappa if g.uses_filters else (g.kappa_d,) * 4  # Type 2: its dirty derivative's
         self._arctan, self._filters_on, self._antiwindup = g.uses_arctan, g.uses_filters, g.use_antiwindup
         self._backward = g.uses_backward_difference
+        self._observer, self._L = g.uses_observer, g.observer_gains
         B = self.vehicle.B
         self._B_xi = (B[0], B[2], B[3], B[5])
         self._h = 0.0  # the step size of _filter_gain and _xi_decay (0: none yet)
@@ -108,6 +117,7 @@ class Tracker:
         self.previous = None  # (virtual control, h) of the previous sample, Type 2
         self.xi = _ZERO4
         self.psi_ref = None  # psi_ref of the previous sample, to unwrap the next from
+        self.estimate = None  # Type 4: the observer's state (controller.observer) once it has advanced
 
     def sample(self, t, y, reference=None):
         """Evaluate the law at time t (s) for measurement y (the plant's 12 outputs).
@@ -134,8 +144,14 @@ class Tracker:
         used = filters if self._filters_on else virtual
         z2 = (u - used[0], r - used[1], w - used[2])
         p_e = p - used[3]
-        Fbar = law.decoupled_forces(vehicle, n(vehicle, phi, theta, (u, v, w, p, q, r)), phi,
-                                    z1, z2, p_e, rates, self._K2, self._k_p, sg, delta)
+        nu = (u, v, w, p, q, r)
+        if self._observer:
+            estimate = observer.initial_estimate(nu) if self.estimate is None else self.estimate
+            forces = n_current(vehicle, phi, theta, J, nu, (estimate[5], estimate[6], estimate[7]))
+            model = observer.compensated_forces(forces, estimate)
+        else:
+            model = n(vehicle, phi, theta, nu)
+        Fbar = law.decoupled_forces(vehicle, model, phi, z1, z2, p_e, rates, self._K2, self._k_p, sg, delta)
         xi = self.xi
         F_c = law.thrust_command(vehicle.T, Fbar, self._Ks, xi)
         if not math.isfinite(F_c[0] + F_c[1] + F_c[2] + F_c[3]):
@@ -147,7 +163,10 @@ class Tracker:
         psi_ref = _unwrapped_heading(xd_dot, yd_dot, self.psi_ref)
         outputs = (F_c[0], F_c[1], F_c[2], F_c[3], xd, yd, zd, psi_ref, x - xd, y_ - yd, z - zd,
                    z1[0], z1[1], z1[2], z2[0], z2[1], z2[2], p_e, xi[0], xi[1], xi[2], xi[3], u_d, r_d, w_d, p_d)
-        return Sample(outputs, virtual, filters, dF, c)
+        if not self._observer:
+            return Sample(outputs + _NO_ESTIMATE, virtual, filters, dF, c)
+        rate = observer.estimate_rate(vehicle, J, forces, generalized_force(vehicle, F), nu, estimate, self._L)
+        return Sample(outputs + estimate[5:], virtual, filters, dF, c, estimate, rate)
 
     def _filter(self, virtual):
         """(filter states, rates) at the sample: (u_f, r_f, w_f, p_f) and their time derivatives.
@@ -181,6 +200,8 @@ class Tracker:
             self.previous = (v, h)
         if self._antiwindup:
             self.xi = self._xi_step(sample.dF, sample.c, h)
+        if self._observer:
+            self.estimate = _euler_step(sample.estimate, sample.estimate_rate, h)
         self.psi_ref = sample.outputs[_PSI_REF]
 
     def _set_step(self, h):
@@ -210,7 +231,8 @@ class Tracker:
 
     def snapshot(self):
         """The internal state as JSON-compatible data."""
-        return {"filters": self.filters, "previous": self.previous, "xi": self.xi, "psi_ref": self.psi_ref}
+        return {"filters": self.filters, "previous": self.previous, "xi": self.xi, "psi_ref": self.psi_ref,
+                "estimate": self.estimate}
 
     def restore(self, snapshot):
         """Set the internal state from `snapshot()` output (also after a JSON round trip)."""
@@ -219,6 +241,13 @@ class Tracker:
         self.previous = None if previous is None else (tuple(previous[0]), previous[1])
         self.xi = tuple(snapshot["xi"])
         self.psi_ref = snapshot["psi_ref"]
+        estimate = snapshot.get("estimate")
+        self.estimate = None if estimate is None else tuple(estimate)
+
+
+def _euler_step(x, rate, h):
+    """x + h rate, elementwise: the observer's explicit Euler step (docs/model.md §11)."""
+    return tuple([xi + h * ri for xi, ri in zip(x, rate)])
 
 
 def _is_zero(a):

@@ -15,7 +15,7 @@ from qauv import __version__
 from qauv.errors import QAUVError
 
 #: Subcommand names, each the module qauv.cosim.commands.<name>.
-COMMANDS = ("build", "run", "paper", "linearize", "export", "sweep", "robustness")
+COMMANDS = ("build", "run", "paper", "linearize", "export", "sweep", "robustness", "limit")
 
 
 def parser():

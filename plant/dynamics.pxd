@@ -2,7 +2,7 @@
 cimport cython
 from libc cimport math
 
-from .kinematics cimport euler_rate_map, rotation, vec3
+from .kinematics cimport euler_rate_map, mat3, matTvec, rotation, vec3
 from .thrusters cimport dot4, lag_rate, mat4, vec4
 
 ctypedef (double, double, double, double, double, double) vec6
@@ -24,6 +24,11 @@ cpdef vec6 n(Vehicle vehicle, double phi, double theta, vec6 nu)
                d1=double, d2=double, d3=double, d4=double, d5=double, d6=double, g=double)
 cdef vec6 _n(Vehicle vehicle, double cf, double sf, double ct, double st,
              double u, double v, double w, double p, double q, double r)
+
+
+@cython.locals(u=double, v=double, w=double, p=double, q=double, r=double, uc=double, vc=double, wc=double,
+               n1=double, n2=double, n3=double, n4=double, n5=double, n6=double, m1=double, m2=double, m3=double)
+cpdef vec6 n_current(Vehicle vehicle, double phi, double theta, mat3 J, vec6 nu, vec3 current)
 
 
 @cython.locals(row1=vec4, row2=vec4, row3=vec4, row4=vec4, row5=vec4, row6=vec4)

@@ -5,7 +5,7 @@ Standard library only: this module runs inside the plant FMU.
 """
 import math
 
-from .kinematics import euler_rate_map, rotation
+from .kinematics import euler_rate_map, matTvec, rotation
 from .parameters import VehicleParameters
 from .thrusters import allocation_matrix, coupling_beta, decoupling_matrix, dot4, lag_rate
 
@@ -54,6 +54,20 @@ def _n(vehicle, cf, sf, ct, st, u, v, w, p, q, r):
             (m2 - m3) * v * w + (m5 - m6) * q * r - d4 * p - g * ct * sf,
             (m3 - m1) * u * w + (m6 - m4) * p * r - d5 * q - g * st,
             (m1 - m2) * u * v + (m4 - m5) * p * q - d6 * r)
+
+
+def n_current(vehicle, phi, theta, J, nu, current):
+    """n_c(eta, nu, v_c) (N, N m): n of the vehicle moving at nu (over ground) in a constant current v_c (NED, m/s).
+
+    n(eta, nu_r) with nu_r = nu - (J1^T v_c, 0), less m_i (omega x J1^T v_c)_i in
+    rows 1-3, the frame-rotation term of a constant NED current (docs/model.md §9),
+    so that M nu_dot = n_c + tau; J = J1(eta2). v_c = 0 gives n(eta, nu).
+    """
+    u, v, w, p, q, r = nu
+    uc, vc, wc = matTvec(J, current)
+    n1, n2, n3, n4, n5, n6 = n(vehicle, phi, theta, (u - uc, v - vc, w - wc, p, q, r))
+    m1, m2, m3, _, _, _ = vehicle.masses
+    return (n1 - m1 * (q * wc - r * vc), n2 - m2 * (r * uc - p * wc), n3 - m3 * (p * vc - q * uc), n4, n5, n6)
 
 
 def generalized_force(vehicle, F):

@@ -21,10 +21,12 @@ FAR = (30.0, -10.0, 5.0, 0.1, -0.1, 0.0, 0.2, 0.0, 0.1, 0.0, 0.0, 0.0)  # thrust
 #: The interface contract of the controller FMU.
 OUTPUTS = (("F1", "F2", "F3", "F4", "x_ref", "y_ref", "z_ref", "psi_ref", "e_x", "e_y", "e_z")
            + tuple(f"z1_{i}" for i in (1, 2, 3)) + tuple(f"z2_{i}" for i in (1, 2, 3)) + ("p_e",)
-           + tuple(f"xi_{i}" for i in (1, 2, 3, 4)) + ("u_d", "r_d", "w_d", "p_d"))
+           + tuple(f"xi_{i}" for i in (1, 2, 3, 4)) + ("u_d", "r_d", "w_d", "p_d")
+           + ("current_north_est", "current_east_est", "current_down_est", "disturbance_roll_est",
+              "disturbance_yaw_est"))
 GAINS = (tuple(f"K1_{i}" for i in (1, 2, 3)) + tuple(f"K2_{i}" for i in (1, 2, 3)) + ("k_phi", "k_p")
          + tuple(f"Ks_{i}" for i in (1, 2, 3, 4)) + tuple(f"K_xi_{i}" for i in (1, 2, 3, 4))
-         + ("sigma", "delta", "kappa_u", "kappa_r", "kappa_w", "kappa_p"))
+         + ("sigma", "delta", "kappa_u", "kappa_r", "kappa_w", "kappa_p", "L_nu", "L_c", "L_d"))
 #: Parameter sets that change every part of the law: type, sign, signum, reference, vehicle.
 CASES = [
     {},
@@ -33,6 +35,7 @@ CASES = [
     {"controller_type": 1, "use_antiwindup": False, "reference": 3, "ref_radius": 20.0, "kappa_w": 0.1,
      "alpha": 0.6},
     {"reference": 4, "K_xi_3": 4.0, "sigma": 0.3},
+    {"controller_type": 4, "L_nu": 3.0, "L_c": 2.0, "L_d": 0.5, "m": 38.0},
 ]
 
 
@@ -206,7 +209,7 @@ def test_c_host_without_python_runs_the_fmu_like_fmpy(controller_dir, tmp_path_f
 INVALID_PARAMETERS = [
     ("delta", 0.0), ("K1_2", -1.0), ("K2_3", 0.0), ("k_phi", 0.0), ("k_p", -4.0), ("Ks_1", 0.0), ("K_xi_2", -10.0),
     ("sigma", 0.0), ("kappa_u", 0.0), ("kappa_r", -0.05), ("kappa_w", 0.0), ("kappa_p", 0.0),
-    ("controller_type", 0), ("controller_type", 4), ("reference", 5), ("ref_radius", 0.0),
+    ("controller_type", 0), ("controller_type", 5), ("L_c", 0.0), ("reference", 5), ("ref_radius", 0.0),
     ("F_min", 40.0), ("F_min", 50.0), ("alpha", 2.0), ("delta", math.nan), ("ref_omega", math.inf),
 ]
 

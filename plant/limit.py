@@ -1,0 +1,184 @@
+"""The thrusters' physical limit on the paper's spiral in a current: quasi-steady trims (docs/model.md §12).
+
+At each point of one revolution the vehicle is held on the spiral: its velocity
+over ground is the spiral's and its yaw rate the spiral's, its roll given, and
+the pitch theta and the crab angle chi (heading minus the path's direction)
+are the unknowns with the four thrusts, so that every body acceleration is zero
+under the relative-velocity model of docs/model.md §9:
+
+    0 = n_c(eta, nu, v_c) + B F     (six rows: sway and the yaw/pitch coupling fix theta and chi,
+                                      surge, heave, roll and pitch then give F = T Fbar)
+
+`peak_thrust` is the largest |F_i| over the revolution; on a circle it does not
+depend on the current's direction (turning the current turns the point of the
+revolution where each trim occurs). Units SI. Uses numpy and scipy: not carried
+by the FMUs.
+"""
+import math
+from dataclasses import dataclass
+
+import numpy as np
+from scipy.optimize import brentq, minimize_scalar, root
+
+from .dynamics import Vehicle, n_current
+from .kinematics import J1, matTvec
+
+#: The paper's spiral (docs/model.md §6): radius (m), angular rate (rad/s), dive rate (m/s).
+SPIRAL = (40.0, 0.01 * math.pi, 0.1)
+#: Points per revolution at which the trim is solved.
+POINTS = 72
+#: Residual (N, N m) up to which the sway row and the yaw/pitch coupling count as met
+#: (the solver reaches ~1e-12 on the paper's spiral up to 0.5 m/s).
+TOLERANCE = 1e-8
+#: (theta, chi) from which the first trim of a revolution starts (rad): near the still-water trim.
+GUESS = (0.25, 0.0)
+#: Further starts when that one fails (strong currents pitch the vehicle by up to 60 deg at 0.8 m/s).
+RETRIES = ((0.5, 0.2), (0.75, 0.4), (0.0, 0.0))
+#: Roll angles (rad) searched for the free-roll trim.
+ROLL_BOUNDS = (-0.6, 0.6)
+
+
+class LimitError(ValueError):
+    """No quasi-steady trim at a point of the revolution (the message names speed, direction and point)."""
+
+
+@dataclass(frozen=True)
+class Trim:
+    """One quasi-steady trim: the spiral's point lam (rad), roll phi, pitch theta, crab angle chi (rad),
+    the thrusts F (N) and the state (STATE_NAMES) that holds it."""
+
+    lam: float
+    phi: float
+    theta: float
+    chi: float
+    F: tuple
+    state: tuple
+
+    @property
+    def peak(self):
+        """max |F_i| (N)."""
+        return max(abs(f) for f in self.F)
+
+
+def spiral_motion(lam, spiral=SPIRAL):
+    """(position, velocity over ground, path direction) of the spiral at angle lam (rad): m, m/s, rad."""
+    radius, omega, dive = spiral
+    position = (radius * math.cos(lam), radius * math.sin(lam), dive * lam / omega)
+    velocity = (-radius * omega * math.sin(lam), radius * omega * math.cos(lam), dive)
+    return position, velocity, math.atan2(velocity[1], velocity[0])
+
+
+def trim_state(lam, phi, theta, chi, spiral=SPIRAL):
+    """The state (12 values) on the spiral at lam with attitude (phi, theta, path direction + chi).
+
+    nu1 = J1^T (spiral velocity); nu2 = J2^-1 (0, 0, omega): the Euler angles' only rate is psi_dot = omega.
+    """
+    position, velocity, heading = spiral_motion(lam, spiral)
+    psi = heading + chi
+    u, v, w = matTvec(J1(phi, theta, psi), velocity)
+    omega = spiral[1]
+    p, q, r = -omega * math.sin(theta), omega * math.cos(theta) * math.sin(phi), omega * math.cos(theta) * math.cos(phi)
+    return (*position, phi, theta, psi, u, v, w, p, q, r)
+
+
+def _forces(vehicle, state, current):
+    phi, theta, psi = state[3:6]
+    return n_current(vehicle, phi, theta, J1(phi, theta, psi), state[6:12], current)
+
+
+def trim_at(lam, current, phi=0.0, vehicle=None, spiral=SPIRAL, guess=GUESS):
+    """The quasi-steady trim at the spiral's point lam (rad) in a constant current (NED, m/s), roll phi (rad).
+
+    Parameters
+    ----------
+    lam : float
+        Angle of the point on the spiral (rad; 0: north of the centre).
+    current : tuple of float
+        The water's velocity (north, east, down) in m/s.
+    phi : float
+        Roll angle held (rad).
+    vehicle : Vehicle or None
+        The plant; None: the paper's.
+    spiral : tuple of float
+        Radius (m), angular rate (rad/s), dive rate (m/s).
+    guess : tuple of float
+        Starting (theta, chi) in rad.
+
+    Returns
+    -------
+    Trim
+    """
+    vehicle = vehicle or Vehicle()
+    beta = vehicle.beta
+
+    def residual(x):
+        f = _forces(vehicle, trim_state(lam, phi, x[0], x[1], spiral), current)
+        return [f[1], f[5] - beta * f[4]]  # tau2 = 0 and tau6 = beta tau5
+
+    for start in (guess, *RETRIES):
+        solution = root(residual, start, method="hybr", options={"xtol": 1e-13})
+        if max(abs(r) for r in residual(solution.x)) < TOLERANCE:
+            break
+    else:
+        raise LimitError(f"no quasi-steady trim at lam = {lam!r} rad, current {tuple(current)!r} m/s, "
+                         f"phi = {phi!r} rad: {solution.message}")
+    theta, chi = solution.x
+    state = trim_state(lam, phi, theta, chi, spiral)
+    f = _forces(vehicle, state, current)
+    Fbar = (-f[0], -f[2], -f[3], -f[4])
+    F = tuple(float(np.dot(row, Fbar)) for row in vehicle.T)
+    return Trim(lam, phi, float(theta), float(chi), F, state)
+
+
+def free_roll_trim(lam, current, vehicle=None, spiral=SPIRAL, guess=GUESS):
+    """The trim at lam whose roll (within ROLL_BOUNDS) minimises max |F_i|; arguments as `trim_at`."""
+    best = minimize_scalar(lambda phi: trim_at(lam, current, phi, vehicle, spiral, guess).peak,
+                           bounds=ROLL_BOUNDS, method="bounded", options={"xatol": 1e-6})
+    return trim_at(lam, current, float(best.x), vehicle, spiral, guess)
+
+
+def revolution(speed, direction=0.0, free_roll=False, vehicle=None, spiral=SPIRAL, points=POINTS):
+    """The trims at `points` equally spaced points of one revolution in a horizontal current.
+
+    Parameters
+    ----------
+    speed : float
+        Current speed (m/s, >= 0).
+    direction : float
+        Direction the water flows toward, from north, clockwise (rad).
+    free_roll : bool
+        False: roll held at zero; True: the roll that minimises max |F_i| at each point.
+    vehicle, spiral :
+        As in `trim_at`.
+    points : int
+        Points per revolution.
+
+    Returns
+    -------
+    list of Trim
+    """
+    current = (speed * math.cos(direction), speed * math.sin(direction), 0.0)
+    solve = free_roll_trim if free_roll else trim_at
+    trims, guess = [], GUESS
+    for k in range(points):
+        trim = solve(2 * math.pi * k / points, current, vehicle=vehicle, spiral=spiral, guess=guess)
+        trims.append(trim)
+        guess = (trim.theta, trim.chi)
+    return trims
+
+
+def peak_thrust(speed, free_roll=False, vehicle=None, spiral=SPIRAL, points=POINTS):
+    """The largest |F_i| (N) over one revolution of quasi-steady trims in a current of `speed` (m/s)."""
+    return max(trim.peak for trim in revolution(speed, 0.0, free_roll, vehicle, spiral, points))
+
+
+def limit_speed(free_roll=False, vehicle=None, spiral=SPIRAL, points=POINTS, upper=0.5):
+    """V* (m/s): the smallest current speed at which the trim needs more than F_max on some thruster.
+
+    None when even `upper` (m/s) does not, or when still water already does.
+    """
+    vehicle = vehicle or Vehicle()
+    excess = lambda speed: peak_thrust(speed, free_roll, vehicle, spiral, points) - vehicle.F_max
+    if excess(0.0) > 0 or excess(upper) <= 0:
+        return None
+    return brentq(excess, 0.0, upper, xtol=1e-5)

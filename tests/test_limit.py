@@ -1,0 +1,76 @@
+"""The thrusters' physical limit (docs/model.md §12): quasi-steady trims on the spiral in a current.
+
+Each trim is checked as an equilibrium of the plant's own equations
+(`plant.dynamics.state_derivative`, the code the FMU integrates), not of the
+function the trim solves.
+"""
+import math
+
+import pandas as pd
+import pytest
+
+from qauv.cosim.cli import main
+from qauv.plant import Vehicle
+from qauv.plant.dynamics import generalized_force, state_derivative
+from qauv.plant.limit import SPIRAL, peak_thrust, revolution, trim_at
+
+#: The thrusts on which the paper's closed loop (Type 3, 600 s) settles in still water, N
+#: (docs/robustness.md rounds them to 22.8, -8.3, 28.1, -9.4).
+CLOSED_LOOP_THRUSTS = (22.7501, -8.2649, 28.1257, -9.3924)
+
+
+def test_still_water_trim_is_the_closed_loop_thrusts_at_every_point():
+    # the closed loop holds the hand, |delta| ahead, on the path: its own sway velocity differs from
+    # the trim's by delta r = 0.003 m/s, a few mN on each thrust
+    for trim in revolution(0.0, points=12):
+        assert trim.F == pytest.approx(CLOSED_LOOP_THRUSTS, abs=0.01)
+
+
+@pytest.mark.parametrize("speed, direction, phi", [(0.0, 0.0, 0.0), (0.1, 0.4, 0.0), (0.17, 2.5, 0.05),
+                                                   (0.3, -1.0, -0.1)])
+def test_each_trim_is_an_equilibrium_of_the_plant(speed, direction, phi):
+    current = (speed * math.cos(direction), speed * math.sin(direction), 0.0)
+    vehicle = Vehicle()
+    radius, omega, dive = SPIRAL
+    for lam in (0.0, 1.3, 3.9):
+        trim = trim_at(lam, current, phi)
+        dx = state_derivative(vehicle, trim.state, generalized_force(vehicle, trim.F), current)
+        assert max(abs(a) for a in dx[6:12]) < 1e-8  # m/s^2, rad/s^2: no body acceleration
+        assert dx[0:3] == pytest.approx((-radius * omega * math.sin(lam), radius * omega * math.cos(lam), dive),
+                                        abs=1e-12)  # over ground: the spiral's velocity
+        assert dx[3:6] == pytest.approx((0.0, 0.0, omega), abs=1e-12)  # steady roll and pitch, the spiral's yaw rate
+
+
+def test_peak_does_not_depend_on_the_current_direction():
+    points = 36
+    reference = max(t.peak for t in revolution(0.12, 0.0, points=points))
+    # a direction on the grid of points turns the revolution onto itself
+    assert max(t.peak for t in revolution(0.12, 2 * math.pi * 7 / points, points=points)) == \
+        pytest.approx(reference, abs=1e-9)
+    # any other: the same maximum, up to the grid's resolution (the peak's curvature over 10 deg)
+    assert max(t.peak for t in revolution(0.12, 1.234, points=points)) == pytest.approx(reference, abs=0.1)
+
+
+def test_free_roll_never_needs_more_than_zero_roll_and_peak_grows_with_speed():
+    peaks = [peak_thrust(v, points=12) for v in (0.0, 0.1, 0.2)]
+    free = [peak_thrust(v, free_roll=True, points=12) for v in (0.0, 0.1, 0.2)]
+    assert peaks[0] < peaks[1] < peaks[2]
+    assert all(f <= p + 1e-9 for f, p in zip(free, peaks))
+
+
+@pytest.mark.slow
+def test_limit_command_writes_the_table_and_v_star(tmp_path, capsys):
+    assert main(["limit", "--speed", "0.1", "0.2", "--out", str(tmp_path)]) == 0
+    table = pd.read_csv(tmp_path / "limit.csv")
+    assert list(table.columns) == ["speed", "peak_thrust_zero_roll", "peak_thrust_free_roll"]
+    assert table["peak_thrust_zero_roll"].tolist() == pytest.approx([peak_thrust(0.1), peak_thrust(0.2)], rel=1e-12)
+    assert (tmp_path / "limit.png").stat().st_size > 0
+    printed = capsys.readouterr().out
+    v_star = float(printed.split("V* (roll held at zero): ")[1].split(" m/s")[0])
+    assert peak_thrust(v_star - 0.002) < Vehicle().F_max < peak_thrust(v_star + 0.002)
+
+
+@pytest.mark.parametrize("speed", ["-0.1", "nan", "2"])
+def test_limit_refuses_a_bad_speed(speed, tmp_path, capsys):
+    assert main(["limit", "--speed", speed, "--out", str(tmp_path)]) == 2
+    assert "--speed" in capsys.readouterr().err
