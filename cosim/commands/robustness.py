@@ -8,7 +8,10 @@ parameters ±20 %, controller nominal, 64 samples), thruster_lag (T_thruster
 figures); DIR/robustness.md has the metrics per factor (median and worst) and
 what breaks first, generated from the numbers. Studies that need variables the
 FMUs lack (the ocean-current FMU, T_thruster) are refused before anything runs
-(exit code 2); choose others with --study.
+(exit code 2); choose others with --study. --set applies a setting to every
+study (e.g. controller.controller_type=4); --types 3 4 runs them all once per
+controller type into DIR/type<N>/ and compares the types in DIR/comparison.md
+and DIR/current.png (with V* of `qauv limit`).
 """
 from pathlib import Path
 
@@ -16,7 +19,7 @@ HELP = "run the robustness study (ocean current, model mismatch, thruster lag); 
 
 
 def add_arguments(parser):
-    from qauv.cosim.commands.sweep import add_cluster_arguments
+    from qauv.cosim.commands.sweep import add_cluster_arguments, add_settings_argument
     from qauv.cosim.studies.robustness import QUICK, STUDIES
 
     parser.add_argument("--out", type=Path, default=Path("results/robustness"),
@@ -27,6 +30,10 @@ def add_arguments(parser):
                         help="length of every run in s (default 600; t_steady becomes at most S/2)")
     parser.add_argument("--quick", action="store_true",
                         help=f"smoke run: {QUICK['stop_time']:g}-s runs, at most {QUICK['samples']} random samples")
+    parser.add_argument("--types", type=int, nargs="+", choices=(1, 2, 3, 4), metavar="N",
+                        help="run every study once per controller type into DIR/type<N>/ and compare them in "
+                             "DIR/comparison.md and DIR/current.png (e.g. --types 3 4)")
+    add_settings_argument(parser)
     add_cluster_arguments(parser)
 
 
@@ -38,12 +45,22 @@ def run(args):
     names = args.study or list(STUDIES)
     if not prepare([study_spec(n) for n in names], args):
         return 1
-    specs = checked_studies(names, args.stop_time, args.quick)
-    bar = ProgressBar(f"{args.out} ")
-    try:
-        paths = run_robustness(specs, args.out, args.scheduler, args.workers, bar)
-    finally:
-        bar.close()
+    runs = {args.out: checked_studies(names, args.stop_time, args.quick, args.set)} if not args.types else {
+        args.out / f"type{t}": checked_studies(names, args.stop_time, args.quick,
+                                               [*args.set, f"controller.controller_type={t}"]) for t in args.types}
+    paths = []
+    for out, specs in runs.items():
+        bar = ProgressBar(f"{out} ")
+        try:
+            paths += run_robustness(specs, out, args.scheduler, args.workers, bar)
+        finally:
+            bar.close()
+    if args.types:
+        from qauv.cosim.studies.robustness_comparison import type_tables, write_comparison
+        from qauv.plant.limit import limit_speed
+
+        v_star = (limit_speed(), limit_speed(free_roll=True)) if "current" in names else (None, None)
+        paths += write_comparison(args.out, type_tables(args.out, args.types, names), v_star)
     for path in paths:
         print(f"wrote {path}")
     return 0

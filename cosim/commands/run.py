@@ -26,7 +26,7 @@ def add_arguments(parser):
 
     parser.add_argument("system", nargs="?", type=Path,
                         help="system file (.toml, .ssp, OSP .xml); default: the paper's closed loop")
-    parser.add_argument("--type", type=int, choices=(1, 2, 3),
+    parser.add_argument("--type", type=int, choices=(1, 2, 3, 4),
                         help="controller type (sets controller.controller_type; default 3)")
     parser.add_argument("--stop-time", type=float, metavar="S", help="stop time in s (default: the system's)")
     parser.add_argument("--step", type=float, metavar="H", help="communication step in s (default: the system's)")

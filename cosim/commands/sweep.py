@@ -17,7 +17,14 @@ HELP = "run a campaign of cases (grid and random draws) on Dask; write DIR/cases
 def add_arguments(parser):
     parser.add_argument("spec", type=Path, help="sweep spec (TOML)")
     parser.add_argument("--out", type=Path, help="output folder (default: results/sweep/<SPEC name>)")
+    add_settings_argument(parser)
     add_cluster_arguments(parser)
+
+
+def add_settings_argument(parser):
+    """--set, shared with `qauv robustness`."""
+    parser.add_argument("--set", action="append", default=[], metavar="INSTANCE.NAME=VALUE",
+                        help="a setting for every case, e.g. controller.controller_type=4 (repeatable)")
 
 
 def add_cluster_arguments(parser):
@@ -32,9 +39,9 @@ def add_cluster_arguments(parser):
 def run(args):
     from qauv.cosim.progress import ProgressBar
     from qauv.cosim.studies.sweep import run_sweep
-    from qauv.cosim.studies.sweep_spec import load_spec
+    from qauv.cosim.studies.sweep_spec import load_spec, with_settings
 
-    spec = load_spec(args.spec)
+    spec = with_settings(load_spec(args.spec), args.set)
     if not prepare([spec], args):
         return 1
     bar = ProgressBar(f"{args.spec.name} ")

@@ -1,6 +1,6 @@
 """The robustness study: four sweeps shipped with the package, on the paper's 600-s scenario (Type 3).
 
-- current: constant ocean current 0-0.5 m/s in 0.1 m/s steps × 8 directions;
+- current: constant ocean current 0-0.3 m/s in 0.05 m/s steps, 0.4 and 0.5 m/s, × 8 directions;
 - gauss_markov: Gauss-Markov currents around 0.2 m/s, 32 realisations;
 - model: the plant's masses, inertias, hydrodynamic derivatives and BG_z each
   within ±20 % (uniform), the controller nominal, 64 samples;
@@ -11,7 +11,7 @@ DIR/<name>/; DIR/robustness.md reports them (cosim.studies.robustness_report).
 """
 from importlib.resources import files
 
-from qauv.cosim.studies.sweep_spec import ConfigurationError, check_spec, loads_spec
+from qauv.cosim.studies.sweep_spec import ConfigurationError, check_spec, loads_spec, with_settings
 
 #: Study name -> what it varies (the report's headings).
 STUDIES = {"current": "Constant ocean current: speed × direction",
@@ -37,11 +37,14 @@ def study_spec(name, stop_time=None, quick=False):
     return spec
 
 
-def checked_studies(names, stop_time=None, quick=False):
-    """{name: SweepSpec} of the studies `names`, each checked against the FMUs; the first refusal names its study."""
+def checked_studies(names, stop_time=None, quick=False, settings=()):
+    """{name: SweepSpec} of the studies `names`, each checked against the FMUs; the first refusal names its study.
+
+    settings: "INSTANCE.NAME=VALUE" texts added to every study's settings (`qauv robustness --set`).
+    """
     specs = {}
     for name in names:
-        spec = study_spec(name, stop_time, quick)
+        spec = with_settings(study_spec(name, stop_time, quick), settings)
         try:
             check_spec(spec)
         except ConfigurationError as error:

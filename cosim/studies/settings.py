@@ -45,11 +45,17 @@ def set_parameter(system, text):
     qauv.errors.ConfigurationError
         `text` is not of that form, or names no instance of `system`.
     """
-    target, equals, value = text.partition("=")
-    instance, dot, name = target.partition(".")
-    if not (equals and dot and instance and name):
-        raise ConfigurationError(f"--set {text!r}: expected INSTANCE.NAME=VALUE")
+    instance, name, value = parse_setting(text)
     components = {c.name: c for c in system.components}
     if instance not in components:
         raise ConfigurationError(f"--set {text!r}: no instance {instance!r} (instances: {', '.join(components)})")
     components[instance].parameters[name] = value
+
+
+def parse_setting(text):
+    """(instance, name, value text) of one "INSTANCE.NAME=VALUE"; ConfigurationError if it is not of that form."""
+    target, equals, value = text.partition("=")
+    instance, dot, name = target.partition(".")
+    if not (equals and dot and instance and name):
+        raise ConfigurationError(f"--set {text!r}: expected INSTANCE.NAME=VALUE")
+    return instance, name, value

@@ -155,6 +155,20 @@ def check_spec(spec):
             for name in spec.swept}
 
 
+def with_settings(spec, texts):
+    """`spec` with the command line's "INSTANCE.NAME=VALUE" texts added to its settings (VALUE parsed by the
+    variable's type when the spec is checked); a parameter the spec already sets or sweeps is refused."""
+    from qauv.cosim.studies.settings import parse_setting
+
+    for text in texts:
+        instance, name, value = parse_setting(text)
+        key = f"{instance}.{name}"
+        if key in spec.settings:
+            raise ConfigurationError(f"--set {text!r}: the spec sets {key} = {spec.settings[key]!r} already")
+        spec.settings[key] = value
+    return spec
+
+
 def base_system(spec, fmu_dir=None):
     """The System every case starts from: the paper's closed loop (+ ocean), the experiment and settings.
 
