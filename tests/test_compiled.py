@@ -45,11 +45,14 @@ from qauv.cosim.studies.scenario import INITIAL_STATE
 from qauv.fmus.slaves.compiled import compilation_note
 from qauv.plant.analysis import derivative
 from qauv.plant.linear import linearize
+from qauv.controller import ControllerGains
 states, commands = closed_loop(INITIAL_STATE, int(sys.argv[2]), 0.01)
+observer = closed_loop(INITIAL_STATE, int(sys.argv[2]), 0.01, ControllerGains(controller_type=4),
+                       current=(0.08, -0.05, 0.01))  # Type 4 in a current: the observer's code
 rng = np.random.default_rng(3)
 f = [derivative(rng.normal(size=12), rng.normal(scale=30, size=4)) for _ in range(100)]
 A = linearize(1.2, 5.0, 0.05)[0].A
-np.savez(sys.argv[1], loop=np.hstack([states, commands]), f=np.array(f), A=A)
+np.savez(sys.argv[1], loop=np.hstack([states, commands]), observer=np.hstack(observer), f=np.array(f), A=A)
 print(json.dumps(compilation_note("qauv")))
 """
 
@@ -117,7 +120,7 @@ def test_in_process_loop_and_linearisation_run_compiled_with_the_pure_results(tm
     assert run_python(IN_PROCESS, tmp_path / "compiled.npz", STEPS) is None
     assert "controller/tracker.py" in run_python(IN_PROCESS, tmp_path / "pure.npz", STEPS, pure=True)
     compiled, pure = np.load(tmp_path / "compiled.npz"), np.load(tmp_path / "pure.npz")
-    for key in ("loop", "f", "A"):
+    for key in ("loop", "observer", "f", "A"):
         assert np.array_equal(compiled[key], pure[key]), key
 
 

@@ -9,11 +9,15 @@ import pandas as pd
 from matplotlib.figure import Figure
 
 from qauv.cosim.studies.sweep import CASES_FILE
+from qauv.plant import Vehicle, VehicleParameters
+from qauv.plant.limit import peak_thrust
 
 #: A current speed holds when every direction keeps steady_error and saturation_fraction within these.
 HOLDS = {"steady_error": 0.15, "saturation_fraction": 0.05}
 SPEED, DIRECTION, LAG = "ocean.V_c_mean", "ocean.beta_c_mean", "plant.T_thruster"
 MAX_ERRORS = ("max_abs_e_x", "max_abs_e_y", "max_abs_e_z")
+#: Points of the revolution for a still-water trim: in still water every point is the same trim.
+TRIM_POINTS = 1
 
 
 def type_tables(out, types, names):
@@ -57,11 +61,28 @@ def target_rows(tables):
         f" (worst {ok(c)['steady_error'].max():.3g}); {int((c['status'] != 'ok').sum())} failed")
     add("plant parameters ±20 %", "model", lambda c: f"median steady {ok(c)['steady_error'].median():.3g} m, "
         f"worst {ok(c)['steady_error'].max():.3g} m; {int((c['status'] != 'ok').sum())} failed")
+    add("plant parameters ±20 %, only the samples whose still-water trim needs ≤ F_max", "model", _within_limit)
     add("thruster lag 0.2 s", "thruster_lag", lambda c: f"steady {ok(_at(c, LAG, 0.2))['steady_error'].max():.3f} m, "
         f"saturation {ok(_at(c, LAG, 0.2))['saturation_fraction'].max():.3f}" if len(_at(c, LAG, 0.2)) else "–")
     add("break speed (every direction: steady ≤ 0.15 m, saturation ≤ 0.05)", "current",
         lambda c: "below the smallest speed" if break_speed(c) is None else f"{break_speed(c):g} m/s")
     return rows
+
+
+def trim_peaks(cases):
+    """The peak thrust (N) of the still-water trim on the spiral of each case's drawn plant (docs/model.md §12)."""
+    names = [c for c in cases.columns if c.startswith("plant.")]
+    return pd.Series([peak_thrust(0.0, vehicle=Vehicle(VehicleParameters(**{n[6:]: float(row[n]) for n in names})),
+                                  points=TRIM_POINTS) for _, row in cases.iterrows()], index=cases.index)
+
+
+def _within_limit(cases):
+    peaks = trim_peaks(cases)
+    F_max = Vehicle().F_max
+    held = cases[(peaks <= F_max) & (cases["status"] == "ok")]
+    return (f"{len(held)} of {len(cases)} samples (the others need {peaks[peaks > F_max].min():.1f}–"
+            f"{peaks.max():.1f} N): median steady {held['steady_error'].median():.3g} m, "
+            f"worst {held['steady_error'].max():.3g} m" if len(held) < len(cases) else "every sample")
 
 
 def _worst(cases):
