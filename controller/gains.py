@@ -59,6 +59,8 @@ class ControllerGains:
     L_nu: float = 2.0  # 1/s
     L_c: float = 1.0  # 1/s^2
     L_d: float = 1.0  # 1/s^2
+    # Type 4's compensation of a first-order thruster lag (docs/model.md §11): the assumed time constant.
+    T_lag: float = 0.0  # s; 0: none
 
     @property
     def K1(self):
@@ -114,7 +116,9 @@ class ControllerGains:
             if f.type is float:
                 require(isinstance(value, (int, float)) and math.isfinite(value), f.name, value,
                         "a finite number")
-                if f.name != "delta":
+                if f.name == "T_lag":
+                    require(value >= 0, f.name, value, "T_lag >= 0 s (0: no lag compensation)")
+                elif f.name != "delta":
                     require(value > 0, f.name, value, f"{f.name} > 0")
         require(self.delta != 0, "delta", self.delta, "delta != 0 (sgn(delta) and P^-1 need it)")
         require(self.controller_type in (TYPE_DSC, TYPE_NO_DSC, TYPE_DSC_ARCTAN, TYPE_OBSERVER), "controller_type",
@@ -153,5 +157,6 @@ GAIN_DOC = {
     "L_nu": ("1/s", "Type 4 observer: gain on the velocity prediction error nu - nu_hat"),
     "L_c": ("1/s2", "Type 4 observer: gain of the current estimate (error poles: s^2 + L_nu s + L_c)"),
     "L_d": ("1/s2", "Type 4 observer: gain of the roll and yaw disturbance estimates (s^2 + L_nu s + L_d)"),
+    "T_lag": ("s", "Type 4: assumed thruster time constant; the command leads by T_lag dF/dt (0: no compensation)"),
 }
 GAIN_NAMES = tuple(f.name for f in fields(ControllerGains))

@@ -16,7 +16,7 @@ cdef tuple _NO_ESTIMATE
 @cython.final
 cdef class Sample:
     cdef readonly tuple outputs
-    cdef readonly vec4 virtual, filters, dF
+    cdef readonly vec4 virtual, filters, dF, command
     cdef readonly double c
     cdef readonly tuple estimate, estimate_rate
 
@@ -26,10 +26,10 @@ cdef class Tracker:
     cdef public object gains, previous, psi_ref
     cdef public Trajectory trajectory
     cdef public Vehicle vehicle
-    cdef public tuple filters, estimate
+    cdef public tuple filters, estimate, command
     cdef public vec4 xi
     cdef double _h
-    cdef double _sg, _delta, _k_phi, _k_p, _sigma
+    cdef double _sg, _delta, _k_phi, _k_p, _sigma, _T_lag
     cdef vec3 _K1, _K2
     cdef vec4 _Ks, _K_xi, _kappa, _filter_gain, _xi_decay
     cdef mat4 _B_xi
@@ -42,7 +42,7 @@ cdef class Tracker:
                    cf=double, sf=double, ct=double, st=double, J=mat3, z1=vec3, drift=vec3,
                    u_d=double, r_d=double, w_d=double, p_d=double, virtual=vec4, filters=vec4, rates=vec4, used=vec4,
                    z2=vec3, p_e=double, Fbar=vec4, xi=vec4, F_c=vec4, F=vec4, dF=vec4, c=double, psi_ref=double,
-                   nu=vec6, forces=vec6, model=vec6, estimate=tuple, rate=tuple)
+                   nu=vec6, forces=vec6, model=vec6, estimate=tuple, rate=tuple, last=vec4, lead=double)
     cpdef Sample sample(self, double t, y, reference=*)
 
     @cython.locals(a1=double, a2=double, a3=double, a4=double, h=double, f=vec4,

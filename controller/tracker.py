@@ -78,22 +78,24 @@ class Sample:
     outputs: the values of OUTPUT_NAMES, in order; and what `Tracker.advance`
     needs: virtual = (u_d, r_d, w_d, p_d), filters = the filter states,
     dF = sat(F_c) - F_c, c = the coupling of eq. (20); Type 4: the observer's
-    estimate at the sample and its rate (`controller.observer`), else None.
+    estimate at the sample and its rate (`controller.observer`), else None, and
+    the law's command before the lag compensation.
     """
 
-    def __init__(self, outputs, virtual, filters, dF, c, estimate=None, estimate_rate=None):
+    def __init__(self, outputs, virtual, filters, dF, c, estimate=None, estimate_rate=None, command=_ZERO4):
         self.outputs, self.virtual, self.filters, self.dF, self.c = outputs, virtual, filters, dF, c
-        self.estimate, self.estimate_rate = estimate, estimate_rate
+        self.estimate, self.estimate_rate, self.command = estimate, estimate_rate, command
 
     def _fields(self):
-        return self.outputs, self.virtual, self.filters, self.dF, self.c, self.estimate, self.estimate_rate
+        return (self.outputs, self.virtual, self.filters, self.dF, self.c, self.estimate, self.estimate_rate,
+                self.command)
 
     def __eq__(self, other):
         return isinstance(other, Sample) and self._fields() == other._fields()
 
     def __repr__(self):
         return ("Sample(outputs={!r}, virtual={!r}, filters={!r}, dF={!r}, c={!r}, estimate={!r}, "
-                "estimate_rate={!r})").format(*self._fields())
+                "estimate_rate={!r}, command={!r})").format(*self._fields())
 
 
 class Tracker:
@@ -110,6 +112,7 @@ class Tracker:
         self._arctan, self._filters_on, self._antiwindup = g.uses_arctan, g.uses_filters, g.use_antiwindup
         self._backward = g.uses_backward_difference
         self._observer, self._L = g.uses_observer, g.observer_gains
+        self._T_lag = g.T_lag if g.uses_observer else 0.0
         B = self.vehicle.B
         self._B_xi = (B[0], B[2], B[3], B[5])
         self._h = 0.0  # the step size of _filter_gain and _xi_decay (0: none yet)
@@ -118,6 +121,7 @@ class Tracker:
         self.xi = _ZERO4
         self.psi_ref = None  # psi_ref of the previous sample, to unwrap the next from
         self.estimate = None  # Type 4: the observer's state (controller.observer) once it has advanced
+        self.command = None  # Type 4 with T_lag > 0: the law's command of the previous sample
 
     def sample(self, t, y, reference=None):
         """Evaluate the law at time t (s) for measurement y (the plant's 12 outputs).
@@ -166,7 +170,12 @@ class Tracker:
         if not self._observer:
             return Sample(outputs + _NO_ESTIMATE, virtual, filters, dF, c)
         rate = observer.estimate_rate(vehicle, J, forces, generalized_force(vehicle, F), nu, estimate, self._L)
-        return Sample(outputs + estimate[5:], virtual, filters, dF, c, estimate, rate)
+        if self._T_lag and self.command is not None:
+            # lead by T_lag dF_c/dt (backward difference), the inverse of the thrusters' lag
+            last, lead = self.command, self._T_lag / self._h
+            outputs = (F_c[0] + lead * (F_c[0] - last[0]), F_c[1] + lead * (F_c[1] - last[1]),
+                       F_c[2] + lead * (F_c[2] - last[2]), F_c[3] + lead * (F_c[3] - last[3])) + outputs[4:]
+        return Sample(outputs + estimate[5:], virtual, filters, dF, c, estimate, rate, F_c)
 
     def _filter(self, virtual):
         """(filter states, rates) at the sample: (u_f, r_f, w_f, p_f) and their time derivatives.
@@ -202,6 +211,8 @@ class Tracker:
             self.xi = self._xi_step(sample.dF, sample.c, h)
         if self._observer:
             self.estimate = _euler_step(sample.estimate, sample.estimate_rate, h)
+            if self._T_lag:
+                self.command = sample.command
         self.psi_ref = sample.outputs[_PSI_REF]
 
     def _set_step(self, h):
@@ -232,7 +243,7 @@ class Tracker:
     def snapshot(self):
         """The internal state as JSON-compatible data."""
         return {"filters": self.filters, "previous": self.previous, "xi": self.xi, "psi_ref": self.psi_ref,
-                "estimate": self.estimate}
+                "estimate": self.estimate, "command": self.command}
 
     def restore(self, snapshot):
         """Set the internal state from `snapshot()` output (also after a JSON round trip)."""
@@ -243,6 +254,8 @@ class Tracker:
         self.psi_ref = snapshot["psi_ref"]
         estimate = snapshot.get("estimate")
         self.estimate = None if estimate is None else tuple(estimate)
+        command = snapshot.get("command")
+        self.command = None if command is None else tuple(command)
 
 
 def _euler_step(x, rate, h):

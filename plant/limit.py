@@ -61,7 +61,20 @@ class Trim:
 
 
 def spiral_motion(lam, spiral=SPIRAL):
-    """(position, velocity over ground, path direction) of the spiral at angle lam (rad): m, m/s, rad."""
+    """The spiral at one point: position (m), velocity over ground (m/s), path direction (rad).
+
+    Parameters
+    ----------
+    lam : float
+        Angle of the point (rad; 0: north of the centre).
+    spiral : tuple of float
+        Radius (m), angular rate (rad/s), dive rate (m/s).
+
+    Returns
+    -------
+    tuple
+        (position, velocity, direction): two NED 3-tuples and the direction from north, clockwise.
+    """
     radius, omega, dive = spiral
     position = (radius * math.cos(lam), radius * math.sin(lam), dive * lam / omega)
     velocity = (-radius * omega * math.sin(lam), radius * omega * math.cos(lam), dive)
@@ -69,9 +82,25 @@ def spiral_motion(lam, spiral=SPIRAL):
 
 
 def trim_state(lam, phi, theta, chi, spiral=SPIRAL):
-    """The state (12 values) on the spiral at lam with attitude (phi, theta, path direction + chi).
+    """The state on the spiral at lam with attitude (phi, theta, path direction + chi).
 
     nu1 = J1^T (spiral velocity); nu2 = J2^-1 (0, 0, omega): the Euler angles' only rate is psi_dot = omega.
+
+    Parameters
+    ----------
+    lam : float
+        Angle of the point on the spiral (rad).
+    phi, theta : float
+        Roll and pitch (rad).
+    chi : float
+        Crab angle: heading minus the path's direction (rad).
+    spiral : tuple of float
+        Radius (m), angular rate (rad/s), dive rate (m/s).
+
+    Returns
+    -------
+    tuple of float
+        The 12 states (STATE_NAMES).
     """
     position, velocity, heading = spiral_motion(lam, spiral)
     psi = heading + chi
@@ -131,7 +160,17 @@ def trim_at(lam, current, phi=0.0, vehicle=None, spiral=SPIRAL, guess=GUESS):
 
 
 def free_roll_trim(lam, current, vehicle=None, spiral=SPIRAL, guess=GUESS):
-    """The trim at lam whose roll (within ROLL_BOUNDS) minimises max |F_i|; arguments as `trim_at`."""
+    """The trim at lam whose roll (within ROLL_BOUNDS) minimises max |F_i|.
+
+    Parameters
+    ----------
+    lam, current, vehicle, spiral, guess :
+        As in `trim_at`.
+
+    Returns
+    -------
+    Trim
+    """
     best = minimize_scalar(lambda phi: trim_at(lam, current, phi, vehicle, spiral, guess).peak,
                            bounds=ROLL_BOUNDS, method="bounded", options={"xatol": 1e-6})
     return trim_at(lam, current, float(best.x), vehicle, spiral, guess)
@@ -168,14 +207,36 @@ def revolution(speed, direction=0.0, free_roll=False, vehicle=None, spiral=SPIRA
 
 
 def peak_thrust(speed, free_roll=False, vehicle=None, spiral=SPIRAL, points=POINTS):
-    """The largest |F_i| (N) over one revolution of quasi-steady trims in a current of `speed` (m/s)."""
+    """The largest |F_i| (N) over one revolution of quasi-steady trims in a horizontal current.
+
+    Parameters
+    ----------
+    speed : float
+        Current speed (m/s); its direction does not matter on a circle.
+    free_roll, vehicle, spiral, points :
+        As in `revolution`.
+
+    Returns
+    -------
+    float
+    """
     return max(trim.peak for trim in revolution(speed, 0.0, free_roll, vehicle, spiral, points))
 
 
 def limit_speed(free_roll=False, vehicle=None, spiral=SPIRAL, points=POINTS, upper=0.5):
-    """V* (m/s): the smallest current speed at which the trim needs more than F_max on some thruster.
+    """V*: the smallest current speed at which the trim needs more than F_max on some thruster.
 
-    None when even `upper` (m/s) does not, or when still water already does.
+    Parameters
+    ----------
+    free_roll, vehicle, spiral, points :
+        As in `revolution`.
+    upper : float
+        The largest speed searched (m/s).
+
+    Returns
+    -------
+    float or None
+        V* in m/s (to 1e-5), or None when even `upper` does not need more, or still water already does.
     """
     vehicle = vehicle or Vehicle()
     excess = lambda speed: peak_thrust(speed, free_roll, vehicle, spiral, points) - vehicle.F_max

@@ -11,7 +11,7 @@ MODULES = ["qauv.cosim.formats.loading", "qauv.cosim.formats.ssp", "qauv.cosim.f
            "qauv.cosim.studies.settings", "qauv.cosim.studies.run_report", "qauv.cosim.cli", "qauv.fmus.build",
            "qauv.cosim.engine.master", "qauv.cosim.engine.results", "qauv.cosim.engine.linearize_fmu",
            "qauv.cosim.engine.libcosim",
-           "qauv.plant.linear", "qauv.plant.analysis"]
+           "qauv.plant.linear", "qauv.plant.analysis", "qauv.plant.limit"]
 
 
 def public_functions(name):

@@ -26,7 +26,7 @@ OUTPUTS = (("F1", "F2", "F3", "F4", "x_ref", "y_ref", "z_ref", "psi_ref", "e_x",
               "disturbance_yaw_est"))
 GAINS = (tuple(f"K1_{i}" for i in (1, 2, 3)) + tuple(f"K2_{i}" for i in (1, 2, 3)) + ("k_phi", "k_p")
          + tuple(f"Ks_{i}" for i in (1, 2, 3, 4)) + tuple(f"K_xi_{i}" for i in (1, 2, 3, 4))
-         + ("sigma", "delta", "kappa_u", "kappa_r", "kappa_w", "kappa_p", "L_nu", "L_c", "L_d"))
+         + ("sigma", "delta", "kappa_u", "kappa_r", "kappa_w", "kappa_p", "L_nu", "L_c", "L_d", "T_lag"))
 #: Parameter sets that change every part of the law: type, sign, signum, reference, vehicle.
 CASES = [
     {},
@@ -36,6 +36,7 @@ CASES = [
      "alpha": 0.6},
     {"reference": 4, "K_xi_3": 4.0, "sigma": 0.3},
     {"controller_type": 4, "L_nu": 3.0, "L_c": 2.0, "L_d": 0.5, "m": 38.0},
+    {"controller_type": 4, "T_lag": 0.1, "reference": 3},
 ]
 
 

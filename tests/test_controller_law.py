@@ -254,7 +254,7 @@ def test_type2_feedforward_uses_the_chosen_derivative_of_the_virtual_control(del
     ("K_xi_4", 0.0), ("sigma", 0.0), ("kappa_u", 0.0), ("kappa_p", -0.05), ("K1_1", math.nan),
     ("delta", math.inf), ("controller_type", 5), ("controller_type", 0), ("use_signum", 1),
     ("type2_derivative", 3), ("kappa_d", 0.0), ("L_nu", 0.0), ("L_c", -1.0), ("L_d", math.nan),
-    ("L_nu", math.inf)])
+    ("L_nu", math.inf), ("T_lag", -0.1), ("T_lag", math.nan)])
 def test_unusable_gain_is_refused_naming_it(name, value):
     with pytest.raises(ParameterError, match=rf"parameter {name} = {value!r}: expected"):
         Tracker(ControllerGains(**{name: value}))

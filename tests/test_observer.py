@@ -88,11 +88,12 @@ def test_estimate_converges_to_the_current_of_the_ocean_fmu(plant_fmu, controlle
     assert error[0] == np.abs(truth[0]).max()  # it starts from still water
 
 
-def closed_loop(controller_type, current, duration=600.0):
+def closed_loop(controller_type, current, duration=600.0, T_thruster=0.0, T_lag=0.0):
     """Steady error (mean |e| after 100 s, m) and saturation fraction of the in-process loop."""
     vehicle = Vehicle()
-    plant = PlantSimulator(vehicle, [float(INITIAL_STATE.get(f"{n}_init", 0.0)) for n in STATE_NAMES])
-    tracker = Tracker(ControllerGains(controller_type=controller_type), vehicle, ReferenceParameters())
+    plant = PlantSimulator(vehicle, [float(INITIAL_STATE.get(f"{n}_init", 0.0)) for n in STATE_NAMES],
+                           T_thruster=T_thruster)
+    tracker = Tracker(ControllerGains(controller_type=controller_type, T_lag=T_lag), vehicle, ReferenceParameters())
     errors, saturated = [], 0
     steps = int(round(duration / H))
     for k in range(steps + 1):
@@ -111,3 +112,12 @@ def test_compensation_holds_the_spiral_where_type_3_cannot():
     type3, type4 = closed_loop(3, CURRENT), closed_loop(4, CURRENT)
     assert type4[0] < type3[0] and type4[1] < type3[1]
     assert type4[0] <= 0.12 and type4[1] <= 0.05  # m; the share of saturated points
+
+
+@pytest.mark.slow
+def test_lag_compensation_restores_the_hand_offset():
+    """Thrusters with a 0.15-s lag (a time constant the robustness study does not contain)."""
+    uncompensated, compensated = closed_loop(4, None, T_thruster=0.15), closed_loop(4, None, T_thruster=0.15,
+                                                                                    T_lag=0.15)
+    assert uncompensated[0] > 0.12  # the lag's limit cycle
+    assert compensated[0] == pytest.approx(0.1, abs=0.002) and compensated[1] < 0.01

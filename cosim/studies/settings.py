@@ -53,7 +53,23 @@ def set_parameter(system, text):
 
 
 def parse_setting(text):
-    """(instance, name, value text) of one "INSTANCE.NAME=VALUE"; ConfigurationError if it is not of that form."""
+    """Split one "INSTANCE.NAME=VALUE" setting.
+
+    Parameters
+    ----------
+    text : str
+        The setting, e.g. "controller.controller_type=4".
+
+    Returns
+    -------
+    tuple of str
+        (instance, name, value text); the value is parsed later, by the variable's type.
+
+    Raises
+    ------
+    qauv.errors.ConfigurationError
+        `text` is not of that form.
+    """
     target, equals, value = text.partition("=")
     instance, dot, name = target.partition(".")
     if not (equals and dot and instance and name):
