@@ -8,7 +8,9 @@ parameters ±20 %, controller nominal, 64 samples), thruster_lag (T_thruster
 figures); DIR/robustness.md has the metrics per factor (median and worst) and
 what breaks first, generated from the numbers. Studies that need variables the
 FMUs lack (the ocean-current FMU, T_thruster) are refused before anything runs
-(exit code 2); choose others with --study. --set applies a setting to every
+(exit code 2); choose others with --study. Each study ends with its line
+`N cases: K ok, F failed, R not run → DIR/<study>/cases.csv`; the exit codes
+are those of `qauv sweep` (docs/campaigns.md). --set applies a setting to every
 study (e.g. controller.controller_type=4); --types 3 4 runs them all once per
 controller type into DIR/type<N>/ and compares the types in DIR/comparison.md
 and DIR/current.png (with V* of `qauv limit`).
@@ -38,10 +40,12 @@ def add_arguments(parser):
 
 
 def run(args):
-    from qauv.cosim.commands.sweep import prepare
+    from qauv.cosim.commands.output import check_out_dir
+    from qauv.cosim.commands.sweep import prepare, summary_printer
     from qauv.cosim.progress import ProgressBar
     from qauv.cosim.studies.robustness import STUDIES, checked_studies, run_robustness, study_spec
 
+    check_out_dir(args.out)
     names = args.study or list(STUDIES)
     if not prepare([study_spec(n) for n in names], args):
         return 1
@@ -50,9 +54,10 @@ def run(args):
                                                [*args.set, f"controller.controller_type={t}"]) for t in args.types}
     paths = []
     for out, specs in runs.items():
-        bar = ProgressBar(f"{out} ")
+        bar = ProgressBar(f"{out} ", lines=True)
         try:
-            paths += run_robustness(specs, out, args.scheduler, args.workers, bar)
+            paths += run_robustness(specs, out, args.scheduler, args.workers, bar, args.wait_workers,
+                                    summary_printer(bar))
         finally:
             bar.close()
     if args.types:

@@ -6,11 +6,29 @@ from qauv.cosim.studies.scenario import CONTROLLER_INTERFACE, PLANT_INTERFACE, i
 from qauv.cosim.studies.tracking import tracking
 
 
+#: Every figure `qauv run` may draw into its folder (cosim.studies.plots.run_figures).
+FIGURES = ("path.png", "errors.png", "attitude.png", "velocities.png", "thrusts.png", "current.png")
+
+
+def remove_figures(out):
+    """Remove the figures an earlier run drew into the folder `out`, so that none outlives the run it shows.
+
+    Parameters
+    ----------
+    out : pathlib.Path
+        The run's folder.
+    """
+    for name in FIGURES:
+        (out / name).unlink(missing_ok=True)
+
+
 def report(plan, outcome, out):
     """Write the run's figures into `out` and print the summary line; skip what the system or the result cannot give.
 
-    Figures need our plant and controller (instances `plant` and `controller`
-    with their interfaces); the tracking summary needs the controller only.
+    Figures need our plant (instance `plant` with its interface): with our
+    controller (instance `controller` with its interface) all of them, with any
+    other controller those drawn from the plant's outputs alone (velocities,
+    thrusts, current); the tracking summary needs our controller.
 
     Parameters
     ----------
@@ -25,12 +43,14 @@ def report(plan, outcome, out):
 
     result = read_result(outcome.path) if outcome.result is None else outcome.result
     controller = interface_mismatch(plan, "controller", CONTROLLER_INTERFACE, "the QAUV controller")
-    loop = interface_mismatch(plan, "plant", PLANT_INTERFACE, "the QAUV plant") or controller
+    plant = interface_mismatch(plan, "plant", PLANT_INTERFACE, "the QAUV plant")
     try:
-        if loop:
-            raise KeyError(loop)
-        for path in run_figures(result, out, thrust_limits(plan)):
+        if plant:
+            raise KeyError(plant)
+        for path in run_figures(result, out, thrust_limits(plan), plant_only=bool(controller)):
             print(f"wrote {path}")
+        if controller:
+            print(f"figures of the controller's outputs skipped: {controller}", file=sys.stderr)
     except KeyError as error:
         print(f"figures skipped: {error.args[0]}", file=sys.stderr)
     parts = [f"{outcome.sim_time:g} s simulated in {outcome.wall_time:.2f} s wall, "
