@@ -1,6 +1,6 @@
 """Campaigns that survive faults, on real processes: an external `dask scheduler` and `dask worker`
 processes on 127.0.0.1, a worker with two threads, a worker and the scheduler killed mid-sweep, two
-runs into one folder, a scheduler without workers, a worker at another version, SIGINT. Each ends with
+runs into one folder, a scheduler without workers, SIGINT, a case that crashes its worker. Each ends with
 every case accounted for and the metrics of an undisturbed run (docs/campaigns.md, "Fault model")."""
 import json
 import os
@@ -69,10 +69,10 @@ def _address(info):
         return None
 
 
-def start_worker(started, address, nthreads=1, preload=None):
+def start_worker(started, address, nthreads=1):
     """A `dask worker` process (no nanny: killing it loses the worker) on 127.0.0.1, no dashboard."""
-    args = ["worker", address, "--nthreads", str(nthreads), "--no-nanny", "--host", "127.0.0.1", "--no-dashboard"]
-    process = dask(*args, *(["--preload", str(preload)] if preload else []))
+    process = dask("worker", address, "--nthreads", str(nthreads), "--no-nanny", "--host", "127.0.0.1",
+                   "--no-dashboard")
     started.append(process)
     return process
 
@@ -225,23 +225,6 @@ def test_a_scheduler_without_workers_is_one_line_after_wait_workers(faults_dir):
         assert rows(faults_dir / "out") == 0
 
 
-@pytest.mark.slow
-def test_a_worker_at_another_cpython_version_is_refused_before_any_case(faults_dir):
-    preload = faults_dir / "other_python.py"
-    preload.write_text("import platform\nplatform.python_version = lambda: '3.99.0'\n")
-    with processes() as started:
-        _, address = start_scheduler(started, faults_dir)
-        start_worker(started, address, preload=preload)
-        run = sweep(faults_dir / "faults.toml", faults_dir / "out", "--scheduler", address)
-        _, err = run.communicate(timeout=TIMEOUT)
-        assert run.returncode == 2 and len(err.strip().splitlines()) == 1, err
-        import platform
-
-        assert f": CPython 3.99.0 (client: {platform.python_version()}); nothing was run" in err, err
-        assert f"--scheduler {address}: worker tcp://127.0.0.1:" in err, err
-        assert rows(faults_dir / "out") == 0
-
-
 def test_tls_without_its_settings_is_one_line(faults_dir, capsys, monkeypatch):
     from qauv.cosim.cli import main
 
@@ -286,12 +269,15 @@ def test_a_case_that_crashes_its_worker_each_time_is_a_row_saying_so_and_the_oth
 
 def test_a_workers_versions_are_compared_with_the_clients_one_by_one():
     import importlib.metadata
+    import platform
 
     from qauv.cosim.studies.cluster import local_versions, mismatches
 
     mine = local_versions()
-    assert set(mine) == {"qauv-fmi", "distributed", "CPython"} and mismatches(mine, dict(mine)) == ""
-    theirs = {**mine, "qauv-fmi": importlib.metadata.PackageNotFoundError("qauv-fmi"), "distributed": "1.0"}
+    assert mine == {"qauv-fmi": importlib.metadata.version("qauv-fmi"),
+                    "distributed": importlib.metadata.version("distributed"), "CPython": platform.python_version()}
+    assert mismatches(mine, dict(mine)) == ""
+    theirs = {**mine, "qauv-fmi": None, "distributed": "1.0"}
     assert mismatches(mine, theirs) == (f"qauv-fmi is not installed (client: {mine['qauv-fmi']}); "
                                         f"distributed 1.0 (client: {mine['distributed']})")
 

@@ -8,10 +8,8 @@ that every worker runs this package, distributed and CPython at the client's
 versions (docs/campaigns.md, "Fault model"). Every refusal is one
 ConfigurationError line.
 """
-import importlib.metadata
 import logging
 import os
-import platform
 import signal
 import threading
 from contextlib import contextmanager
@@ -21,10 +19,8 @@ from qauv.cosim.studies.case_run import one_line
 
 #: Seconds to wait for a first worker, by default (`--wait-workers`).
 WAIT_WORKERS = 60.0
-#: What a worker must have as the client has it: name -> (function, arguments) giving its version.
-VERSIONS = {"qauv-fmi": (importlib.metadata.version, ("qauv-fmi",)),
-            "distributed": (importlib.metadata.version, ("distributed",)),
-            "CPython": (platform.python_version, ())}
+#: What a worker must have at the client's version (the names distributed.versions reports them by).
+VERSIONS = {"qauv-fmi": "qauv-fmi", "distributed": "distributed", "CPython": "python"}
 _TLS_KEYS = ("distributed.comm.tls.ca-file", "distributed.comm.tls.client.cert")
 
 
@@ -77,8 +73,17 @@ def campaign_client(scheduler=None, workers=None, wait_workers=WAIT_WORKERS):
 
 
 def local_versions():
-    """{name: version} of VERSIONS in this process."""
-    return {name: function(*args) for name, (function, args) in VERSIONS.items()}
+    """{name: version or None (not installed)} of VERSIONS in this process."""
+    from distributed.versions import get_versions
+
+    return _named(get_versions(packages=[VERSIONS["qauv-fmi"]])["packages"])
+
+
+def _named(packages):
+    """VERSIONS' versions from distributed.versions' {package: version}; CPython as major.minor.micro."""
+    found = {name: packages.get(key) for name, key in VERSIONS.items()}
+    found["CPython"] = ".".join(found["CPython"].split(".")[:3]) if found["CPython"] else None
+    return found
 
 
 def mismatches(expected, found):
@@ -89,7 +94,7 @@ def mismatches(expected, found):
     expected : dict
         {name: version} of the client (local_versions()).
     found : dict
-        {name: version, or the exception the worker raised finding it}.
+        {name: version, or None where it is not installed} of the worker.
 
     Returns
     -------
@@ -99,10 +104,8 @@ def mismatches(expected, found):
     differences = []
     for name, version in expected.items():
         theirs = found.get(name)
-        if isinstance(theirs, importlib.metadata.PackageNotFoundError):
+        if theirs is None:
             differences.append(f"{name} is not installed (client: {version})")
-        elif isinstance(theirs, BaseException):
-            differences.append(f"{name}: {one_line(theirs)}")
         elif theirs != version:
             differences.append(f"{name} {theirs} (client: {version})")
     return "; ".join(differences)
@@ -116,12 +119,12 @@ def _check_workers(client, where, wait_workers):
         raise ConfigurationError(f"{where}: no worker joined within {wait_workers:g} s (--wait-workers); "
                                  "start workers with `dask worker ADDRESS`") from None
     expected = local_versions()
-    found = {}
-    for name, (function, args) in VERSIONS.items():
-        for worker, version in client.run(function, *args, on_error="return").items():
-            found.setdefault(worker, {})[name] = version
+    found = client.get_versions(check=False, packages=[VERSIONS["qauv-fmi"]])["workers"]
+    silent = sorted(set(client.scheduler_info()["workers"]) - set(found))
+    if silent:
+        raise ConfigurationError(f"{where}: worker {silent[0]} did not report its versions; nothing was run")
     for worker in sorted(found):
-        differences = mismatches(expected, found[worker])
+        differences = mismatches(expected, _named(found[worker]["packages"]))
         if differences:
             raise ConfigurationError(f"{where}: worker {worker}: {differences}; nothing was run")
 
