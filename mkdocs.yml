@@ -56,6 +56,7 @@ nav:
   - The FMU binding: fmu-binding.md
   - "Binding: call states, CPython, GIL": binding.md
   - Campaigns on Dask: campaigns.md
+  - Robustness and the physical limit: robustness.md
   - Model: model.md
   - Validation: validation.md
   - Linearisation: linearization.md

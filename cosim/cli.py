@@ -19,7 +19,7 @@ from qauv import __version__
 from qauv.errors import QAUVError
 
 #: Subcommand names, each the module qauv.cosim.commands.<name>.
-COMMANDS = ("build", "run", "paper", "linearize", "export", "sweep", "robustness", "compare")
+COMMANDS = ("build", "run", "paper", "linearize", "export", "sweep", "robustness", "compare", "limit")
 #: The subcommands that run the package's own FMUs, found or built in the FMU folder (qauv.fmus.cache).
 FMU_COMMANDS = ("run", "paper", "export", "sweep", "robustness", "compare")
 

@@ -1,6 +1,7 @@
-"""`qauv build`: build fmus/QAUVPlant.fmu, fmus/QAUVController.fmu, fmus/OceanCurrent.fmu and fmus/QAUVBaseline.fmu.
+"""`qauv build`: build QAUVPlant.fmu, QAUVController.fmu, OceanCurrent.fmu and QAUVBaseline.fmu into DIR.
 
-Each from its sources (the baseline controller: docs/controllers.md §4).
+DIR defaults to fmus/, for handing them to other tools: the other commands find or build their FMUs in the FMU
+folder (qauv.fmus.cache). Each from its sources (the baseline controller: docs/controllers.md §4).
 
 It also compiles the installed qauv.plant and qauv.controller (see qauv.fmus.compile), which the
 in-process loop and the linearisation then run.
