@@ -49,7 +49,7 @@ from qauv.cosim.engine.plan import make_plan
 from qauv.cosim.engine.provenance import provenance as run_facts
 from qauv.cosim.engine.results import MemoryWriter, ResultWriter, unit_of, write_run_info
 
-from . import _stepper
+from . import _stepper  # pyright: ignore[reportAttributeAccessIssue]  (a C extension, no stub)
 
 #: Communication points per chunk written to the result file.
 CHUNK = 1000
@@ -422,7 +422,7 @@ class _Program:
 
     def __init__(self, phases, timed):
         self.phases = phases
-        self.callables, self.checks, ops = [], [], []
+        self._calls, self.checks, ops = [], [], []
         for phase in phases:
             ops += self._transfers(phase.sets, phase.string_sets, late=0)
             for f, c, instance in phase.steps:
@@ -430,7 +430,7 @@ class _Program:
                 self.checks.append((instance, "step", None))
             ops += self._transfers(phase.reads, phase.string_reads, late=1)
         self.ops = (_Op * len(ops))(*ops)
-        self.callables = tuple(self.callables)
+        self.callables = tuple(self._calls)
         self.seconds = (c_double * len(ops))() if timed else None
 
     def _transfers(self, transfers, string_transfers, late):
@@ -441,8 +441,8 @@ class _Program:
                            gil=t.instance.runs_python))
             self.checks.append((t.instance, t.direction, t.what))
         for f in string_transfers:
-            ops.append(_Op(_PYTHON, late, index=len(self.callables)))
-            self.callables.append(f)
+            ops.append(_Op(_PYTHON, late, index=len(self._calls)))
+            self._calls.append(f)
             self.checks.append((None, None, None))
         return ops
 

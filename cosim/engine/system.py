@@ -22,7 +22,7 @@ class Component:
     fmu: Path
     parameters: dict = field(default_factory=dict)
     inputs: dict = field(default_factory=dict)  # input name -> constant value
-    input_table: Path = None
+    input_table: Path | None = None
     interpolation: str = "linear"
 
 
@@ -41,10 +41,10 @@ class System:
     """Components, connections (None: connect outputs to inputs of the same name) and the experiment."""
 
     components: list
-    connections: list = None
-    start_time: float = None
-    stop_time: float = None
-    step: float = None
+    connections: list | None = None
+    start_time: float | None = None
+    stop_time: float | None = None
+    step: float | None = None
     coupling: str = "gauss-seidel"  # or "jacobi"
-    order: list = None  # Gauss-Seidel stepping order of instance names; None: as listed
-    record: list = None  # "instance.variable" names; None: every output of every instance
+    order: list | None = None  # Gauss-Seidel stepping order of instance names; None: as listed
+    record: list | None = None  # "instance.variable" names; None: every output of every instance
