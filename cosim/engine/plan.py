@@ -36,7 +36,7 @@ class InstancePlan:
     variables: dict  # name -> fmpy ModelVariable
     parameters: list  # (ModelVariable, value) in the order given
     inputs: list = field(default_factory=list)  # (ModelVariable, value): unconnected inputs held constant
-    table: InputTable = None  # unconnected inputs from a time table
+    table: InputTable | None = None  # unconnected inputs from a time table
 
     def parameter_value(self, name):
         """The value `name` runs with: the one set here or the FMU's start value (as its type)."""
