@@ -3,6 +3,7 @@ processes: 1 and 2 workers agree, a case equals `qauv run` of its row, resume, f
 import csv
 import hashlib
 import itertools
+import json
 import math
 import shutil
 from pathlib import Path
@@ -213,6 +214,12 @@ def test_one_and_two_workers_agree_and_a_case_equals_qauv_run(workdir, capsys):
     for metric in METRICS:
         assert one.loc[5, metric] == pytest.approx(expected[metric], rel=1e-12, abs=1e-12), metric
     assert len(list(workdir.glob("out1/metrics_vs_*.png"))) == 4 and (workdir / "out1" / "metrics.png").exists()
+    facts = json.loads((workdir / "out1" / "run.json").read_text())  # the sweep's provenance, read back
+    assert facts["command"] == f"qauv sweep {path} --out out1 --workers 1"
+    assert facts["system"] == f"the sweep of {Path('out1') / 'sweep.toml'}"
+    assert {name: f["sha256"] for name, f in facts["fmus"].items()} == {
+        name: hashlib.sha256((workdir / "fmus" / f"{fmu}.fmu").read_bytes()).hexdigest()
+        for name, fmu in (("plant", "QAUVPlant"), ("controller", "QAUVController"))}
 
 
 @pytest.mark.slow
