@@ -142,7 +142,7 @@ def test_export_into_a_folder_that_cannot_be_made_is_refused_with_one_line(tmp_p
         shutil.copy2(fmu, tmp_path / "fmus" / fmu.name)
     monkeypatch.chdir(tmp_path)
     (tmp_path / "taken").write_text("a file, not a folder")
-    assert main(["export", "--osp", "taken"]) == 2
+    assert main(["export", "--osp", "taken", "--fmu-dir", "fmus"]) == 2
     err = capsys.readouterr().err.strip()
     assert len(err.splitlines()) == 1, err
     assert "qauv export: cannot write taken/QAUVPlant.fmu: taken is not a folder" in err, err
