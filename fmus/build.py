@@ -7,6 +7,10 @@ system C compiler: binaries/linux64/<id>.so is fmus/native/loader.c (it loads
 this CPython's libpython when the host has none), <id>.binding.so is
 fmus/native/binding.c (the FMI functions, calling the slave object directly).
 pythonfmu's own wrapper library is not shipped.
+
+`build_fmu(..., fmi_version=3)` builds the same slave as an FMI 3.0 co-simulation FMU: the
+model description is the FMI 2.0 one translated (model_description.as_fmi3), the loader has
+the FMI 3.0 entry points of fmus/native/fmi3.c over the same binding (docs/fmi3.md).
 """
 import hashlib
 import os
@@ -15,6 +19,7 @@ import subprocess
 import sys
 import sysconfig
 import tempfile
+import xml.etree.ElementTree as ET
 import zipfile
 from dataclasses import dataclass
 from pathlib import Path
@@ -42,6 +47,10 @@ SLAVES = {
 }
 SLAVE_FILES = ("__init__.py", "slave_support.py", "compiled.py")
 PLATFORM = "linux64"
+#: The binaries folder of each FMI version (FMI 3.0 names platforms <architecture>-<system>).
+PLATFORMS = {2: PLATFORM, 3: "x86_64-linux"}
+#: The FMI versions `build_fmu` builds.
+FMI_VERSIONS = (2, 3)
 
 
 def sources(name):
@@ -106,7 +115,7 @@ def is_stale(name, out_dir):
     return any(f.stat().st_mtime > built for f in sources(name))
 
 
-def build_fmu(name, out_dir="fmus", source_root=QAUV):
+def build_fmu(name, out_dir="fmus", source_root=QAUV, fmi_version=2):
     """Build one of the package's FMUs.
 
     Parameters
@@ -118,6 +127,8 @@ def build_fmu(name, out_dir="fmus", source_root=QAUV):
     source_root : str or pathlib.Path
         The folder whose plant/, controller/ and fmus/slaves/ the FMU carries
         (default: this qauv package).
+    fmi_version : int
+        2 (FMI 2.0, the default) or 3 (FMI 3.0 co-simulation, docs/fmi3.md).
 
     Returns
     -------
@@ -127,10 +138,12 @@ def build_fmu(name, out_dir="fmus", source_root=QAUV):
     Raises
     ------
     BuildError
-        Unknown name, another platform, no C compiler, or a CPython without a shared libpython.
+        Unknown name or FMI version, another platform, no C compiler, or a CPython without a shared libpython.
     """
     if name not in SLAVES:
         raise BuildError(f"unknown FMU {name!r}: expected one of {sorted(SLAVES)}")
+    if fmi_version not in FMI_VERSIONS:
+        raise BuildError(f"fmi_version = {fmi_version!r}: expected one of {', '.join(map(str, FMI_VERSIONS))}")
     if not sys.platform.startswith("linux") or sys.maxsize < 2**32:
         raise BuildError(f"platform {sys.platform!r}: the FMU binaries are built for {PLATFORM} only")
     out_dir = Path(out_dir)
@@ -139,10 +152,11 @@ def build_fmu(name, out_dir="fmus", source_root=QAUV):
         tmp = Path(tmp)
         script, package = _stage(name, Path(source_root), tmp / "stage")
         raw, variables = _pythonfmu_build(name, script, package, tmp / f"{name}.raw.fmu")
-        binaries = _compile_binaries(name, package.name, tmp)
+        description = _model_description(Path(raw), name, variables, fmi_version)
+        binaries = _compile_binaries(name, package.name, tmp, fmi_version, description)
         target = out_dir / f"{name}.fmu"
         partial = out_dir / f".{name}.fmu.partial"
-        _repackage(Path(raw), partial, name, variables, binaries, drop={f"resources/{script.name}"})
+        _repackage(Path(raw), partial, description, binaries, drop={f"resources/{script.name}"})
         os.replace(partial, target)
     return target
 
@@ -261,9 +275,23 @@ def binding_name(name):
     return f"{name}.binding.so"
 
 
-def _compile_binaries(name, package, tmp):
-    """{archive name: file} of the loader (no CPython references) and the binding (CPython's C API)."""
+def _model_description(raw, name, variables, fmi_version):
+    """The model description (bytes) of FMU `name`: pythonfmu's in `raw` completed, as FMI `fmi_version`."""
+    from qauv.fmus.model_description import as_fmi3, complete
+
+    with zipfile.ZipFile(raw) as src:
+        description = complete(src.read("modelDescription.xml"), variables, name)
+    return as_fmi3(description) if fmi_version == 3 else description
+
+
+def _compile_binaries(name, package, tmp, fmi_version, description):
+    """{archive name: file} of the loader (no CPython references) and the binding (CPython's C API).
+
+    FMI 3.0: the loader has fmi3.c's entry points instead of the FMI 2.0 ones; `description` gives the
+    value reference of its independent variable.
+    """
     import fmpy
+    from qauv.fmus.model_description import TIME_NAME
 
     compiler = os.environ.get("CC", "cc")
     if shutil.which(compiler) is None:
@@ -272,15 +300,21 @@ def _compile_binaries(name, package, tmp):
     common = [compiler, "-shared", "-fPIC", "-O2", "-fvisibility=hidden", "-Wall", "-Werror",
               f"-I{Path(fmpy.__file__).parent / 'c-code'}", f"-I{native}"]
     loader, binding = tmp / f"{name}.so", tmp / binding_name(name)
+    fmi3 = []
+    if fmi_version == 3:
+        time_vr = next(v.get("valueReference") for v in ET.fromstring(description).find("ModelVariables")
+                       if v.get("name") == TIME_NAME)
+        fmi3 = [f"-I{native / 'fmi3'}", "-DQAUV_FMI3", f"-DQAUV_TIME_VR={time_vr}", str(native / "fmi3.c")]
     _compile(common + [f'-DQAUV_LIBPYTHON="{libpython_path()}"',
                        f'-DQAUV_LIBPYTHON_SONAME="{libpython_soname()}"',
                        f'-DQAUV_BINDING="{binding_name(name)}"', f'-DQAUV_PYTHON_VERSION="{python_version()}"',
-                       str(native / "loader.c"),
+                       str(native / "loader.c"), *fmi3,
                        "-o", str(loader), "-ldl"])
     _compile(common + [f"-I{sysconfig.get_paths()['include']}", f'-DQAUV_PACKAGE="{package}"',
                        f'-DQAUV_MODULE="fmus.slaves.{SLAVES[name].module}"', f'-DQAUV_CLASS="{name}"',
                        str(native / "binding.c"), "-o", str(binding), "-pthread"])
-    return {f"binaries/{PLATFORM}/{loader.name}": loader, f"binaries/{PLATFORM}/{binding.name}": binding}
+    folder = f"binaries/{PLATFORMS[fmi_version]}"
+    return {f"{folder}/{loader.name}": loader, f"{folder}/{binding.name}": binding}
 
 
 def _compile(command):
@@ -289,10 +323,8 @@ def _compile(command):
         raise BuildError(f"compiling an FMU binary failed:\n{' '.join(command)}\n{result.stderr}")
 
 
-def _repackage(raw, target, name, variables, binaries, drop):
-    """Copy pythonfmu's FMU `name` with our model description and binaries, without pythonfmu's wrapper or `drop`."""
-    from qauv.fmus.model_description import complete
-
+def _repackage(raw, target, description, binaries, drop):
+    """Copy pythonfmu's FMU with our model description and binaries, without pythonfmu's wrapper or `drop`."""
     drop = set(drop) | {"resources/slavemodule.txt"}
     with zipfile.ZipFile(raw) as src, zipfile.ZipFile(target, "w", zipfile.ZIP_DEFLATED) as dst:
         for item in src.infolist():
@@ -300,12 +332,12 @@ def _repackage(raw, target, name, variables, binaries, drop):
             if arc.startswith("binaries/") or arc in drop:
                 continue
             data = src.read(item)
-            dst.writestr(arc, complete(data, variables, name) if arc == "modelDescription.xml" else data)
+            dst.writestr(arc, description if arc == "modelDescription.xml" else data)
         for arc, path in binaries.items():
             dst.write(path, arc)
 
 
-def main(names=None, out_dir="fmus"):
+def main(names=None, out_dir="fmus", fmi_version=2):
     """Build several of the package's FMUs.
 
     Parameters
@@ -314,9 +346,11 @@ def main(names=None, out_dir="fmus"):
         Model identifiers (keys of SLAVES); default: all.
     out_dir : str or pathlib.Path
         Folder of the FMUs.
+    fmi_version : int
+        2 or 3, see `build_fmu`.
 
     Returns
     -------
     list of pathlib.Path
     """
-    return [build_fmu(n, out_dir) for n in (names or SLAVES)]
+    return [build_fmu(n, out_dir, fmi_version=fmi_version) for n in (names or SLAVES)]

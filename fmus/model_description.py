@@ -103,3 +103,109 @@ def _model_structure(scalars, initial_dependencies):
         knowns = sorted(index[k] for k in initial_dependencies(output))
         ET.SubElement(node, "Unknown", index=str(index[output]), dependencies=" ".join(map(str, knowns)))
     return structure
+
+
+#: The name of the FMI 3.0 FMUs' independent variable.
+TIME_NAME = "time"
+#: FMI 3.0 element of each FMI 2.0 variable type.
+_FMI3_TYPES = {"Real": "Float64", "Integer": "Int32", "Boolean": "Boolean", "String": "String"}
+#: Capability flags of the FMUs built here as FMI 3.0 co-simulation FMUs (docs/fmi3.md §1).
+CAPABILITIES_FMI3 = {
+    "needsExecutionTool": "false",
+    "canBeInstantiatedOnlyOncePerProcess": "false",
+    "canGetAndSetFMUState": "true",
+    "canSerializeFMUState": "true",
+    "canHandleVariableCommunicationStepSize": "true",
+    "hasEventMode": "false",
+    "providesIntermediateUpdate": "false",
+    "canReturnEarlyAfterIntermediateUpdate": "false",
+}
+_FMI3_ORDER = ("CoSimulation", "UnitDefinitions", "LogCategories", "DefaultExperiment", "ModelVariables",
+               "ModelStructure")
+
+
+def time_reference(fmi2_xml):
+    """The value reference of the FMI 3.0 FMU's independent variable `time`: one above the slave's highest.
+
+    Parameters
+    ----------
+    fmi2_xml : bytes
+        The completed FMI 2.0 model description (`complete`).
+
+    Returns
+    -------
+    int
+    """
+    root = ET.fromstring(fmi2_xml)
+    return 1 + max(int(sv.get("valueReference")) for sv in root.find("ModelVariables").findall("ScalarVariable"))
+
+
+def as_fmi3(fmi2_xml):
+    """The FMI 3.0 co-simulation model description of the FMU whose FMI 2.0 one is `fmi2_xml` (bytes).
+
+    The same variables (names, value references, units, start values, causalities,
+    variabilities, descriptions) as Float64, Int32, Boolean and String, plus the
+    independent variable `time` (`time_reference`, unit s); the same dependencies,
+    given by value reference; the instantiationToken is the FMI 2.0 guid.
+
+    Parameters
+    ----------
+    fmi2_xml : bytes
+        The completed FMI 2.0 model description (`complete`).
+
+    Returns
+    -------
+    bytes
+    """
+    old = ET.fromstring(fmi2_xml)
+    root = ET.Element("fmiModelDescription", {k: v for k, v in old.attrib.items() if k not in ("fmiVersion", "guid")})
+    root.set("fmiVersion", "3.0")
+    root.set("instantiationToken", old.get("guid"))
+    ET.SubElement(root, "CoSimulation", modelIdentifier=old.find("CoSimulation").get("modelIdentifier"),
+                  **CAPABILITIES_FMI3)
+    units = old.find("UnitDefinitions")
+    if units is None:
+        units = ET.Element("UnitDefinitions")
+    if not any(u.get("name") == "s" for u in units):
+        units.extend(_unit_definitions(["s"]))
+    root.append(units)
+    for tag in ("LogCategories", "DefaultExperiment"):
+        if old.find(tag) is not None:
+            root.append(old.find(tag))
+    for category in root.iter("Category"):
+        category.set("description", category.get("description", "").replace("fmi2", "fmi3"))
+    scalars = old.find("ModelVariables").findall("ScalarVariable")
+    variables = ET.SubElement(root, "ModelVariables")
+    ET.SubElement(variables, "Float64", name=TIME_NAME, valueReference=str(time_reference(fmi2_xml)),
+                  causality="independent", variability="continuous", unit="s",
+                  description="the independent variable: simulation time")
+    for sv in scalars:
+        variables.append(_variable_fmi3(sv))
+    root.append(_model_structure_fmi3(old.find("ModelStructure"), [sv.get("valueReference") for sv in scalars]))
+    root[:] = sorted(root, key=lambda e: _FMI3_ORDER.index(e.tag))
+    return parseString(ET.tostring(root, "UTF-8")).toprettyxml(indent="  ", encoding="UTF-8")
+
+
+def _variable_fmi3(sv):
+    """The FMI 3.0 element of one FMI 2.0 ScalarVariable: its attributes and its type's."""
+    typed = next(child for child in sv if child.tag in _FMI3_TYPES)
+    variable = ET.Element(_FMI3_TYPES[typed.tag], {k: v for k, v in sv.attrib.items()
+                                                    if k in ("name", "valueReference", "description", "causality",
+                                                             "variability", "initial")})
+    for key, value in typed.attrib.items():
+        if typed.tag == "String" and key == "start":
+            ET.SubElement(variable, "Start", value=value)
+        else:
+            variable.set(key, value)
+    return variable
+
+
+def _model_structure_fmi3(structure, references):
+    """FMI 3.0 ModelStructure: the FMI 2.0 Outputs and InitialUnknowns, indices given as value references."""
+    result = ET.Element("ModelStructure")
+    for group, tag in (("Outputs", "Output"), ("InitialUnknowns", "InitialUnknown")):
+        for unknown in structure.find(group):
+            dependencies = " ".join(references[int(i) - 1] for i in unknown.get("dependencies", "").split())
+            ET.SubElement(result, tag, valueReference=references[int(unknown.get("index")) - 1],
+                          dependencies=dependencies)
+    return result

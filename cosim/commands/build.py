@@ -1,23 +1,28 @@
 """`qauv build`: build fmus/QAUVPlant.fmu, fmus/QAUVController.fmu, fmus/OceanCurrent.fmu and fmus/QAUVBaseline.fmu.
 
-Each from its sources (the baseline controller: docs/controllers.md §4).
+Each from its sources (the baseline controller: docs/controllers.md §4); with `--fmi-version 3`
+as FMI 3.0 co-simulation FMUs, into fmus/fmi3/ unless --out says otherwise (docs/fmi3.md).
 
 It also compiles the installed qauv.plant and qauv.controller (see qauv.fmus.compile), which the
 in-process loop and the linearisation then run.
 """
 HELP = "build fmus/QAUVPlant.fmu, fmus/QAUVController.fmu, fmus/OceanCurrent.fmu and fmus/QAUVBaseline.fmu"
+#: Default output folder per FMI version: the FMI 2.0 FMUs stay where `qauv run` looks for them.
+DEFAULT_OUT = {2: "fmus", 3: "fmus/fmi3"}
 
 
 def add_arguments(parser):
     parser.add_argument("names", nargs="*", help="FMUs to build (default: all)")
-    parser.add_argument("--out", default="fmus", help="output folder (default: fmus)")
+    parser.add_argument("--out", default=None, help="output folder (default: fmus, or fmus/fmi3 for FMI 3.0)")
+    parser.add_argument("--fmi-version", type=int, choices=sorted(DEFAULT_OUT), default=2,
+                        help="FMI version of the FMUs: 2 (default) or 3 (co-simulation, docs/fmi3.md)")
 
 
 def run(args):
     from qauv.fmus.build import main as build
     from qauv.fmus.compile import compile_installed
 
-    for path in build(args.names, args.out):
+    for path in build(args.names, args.out or DEFAULT_OUT[args.fmi_version], args.fmi_version):
         print(f"wrote {path}")
     print(f"compiled the model code of this installation into {compile_installed()}")
     return 0

@@ -49,6 +49,7 @@
 #define PY_SSIZE_T_CLEAN
 #include <Python.h>
 
+#include <ctype.h>
 #include <math.h>
 #include <pthread.h>
 #include <stdarg.h>
@@ -101,9 +102,13 @@ enum {
     ERROR_STATE = 1 << 5,
     STEP_IN_PROGRESS = 1 << 6,
 };
-static const char *const STATE_NAMES[] = {"instantiated", "initializationMode", "stepComplete", "stepFailed",
-                                          "terminated", "error", "stepInProgress"};
 #define N_STATES 7
+/* The names of the states, per FMI version of the importer (FMI 3.0.1 §4.2.5 names them as modes: stepComplete
+ * is StepMode; FMI 3.0 has no stepFailed, which these FMUs never reach either). */
+static const char *const STATE_NAMES[2][N_STATES] = {
+    {"instantiated", "initializationMode", "stepComplete", "stepFailed", "terminated", "error", "stepInProgress"},
+    {"Instantiated", "InitializationMode", "StepMode", "StepDiscarded", "Terminated", "error", "stepInProgress"},
+};
 
 /* The states each call is allowed in (FMI 2.0.4 §4.2.4, the co-simulation table). */
 #define ALL_STATES (INSTANTIATED | INITIALIZATION_MODE | STEP_COMPLETE | STEP_FAILED | TERMINATED | ERROR_STATE)
@@ -141,6 +146,7 @@ typedef struct {
     PyObject **inputs;    /* the tuple of each group passed last (NULL before), passed again while its values stay */
     PyObject *times[2];   /* the floats t and h passed last to do_step or step (NULL before) */
     int stale;            /* a Real was set since the outputs were last published */
+    int fmi3;             /* instantiated for an FMI 3.0 importer: messages name FMI 3.0 calls and states */
 } Component;
 
 /* The most groups of inputs that fmi2DoStep's fast path passes to the slave's step. */
@@ -160,10 +166,57 @@ static void start_python(void)
 
 /* ---- logging ------------------------------------------------------------------------------- */
 
+/* The FMI 3.0 names of the FMI 2.0 calls whose name is not the FMI 2.0 one with prefix fmi3; the FMI version
+ * named in messages is translated as well. */
+static const char *const FMI3_NAMES[][2] = {
+    {"fmi2Instantiate", "fmi3InstantiateCoSimulation"}, {"fmi2SetupExperiment", "fmi3EnterInitializationMode"},
+    {"fmi2GetReal", "fmi3GetFloat64"}, {"fmi2SetReal", "fmi3SetFloat64"},
+    {"fmi2GetInteger", "fmi3GetInt32"}, {"fmi2SetInteger", "fmi3SetInt32"},
+    {"fmi2GetFMUstate", "fmi3GetFMUState"}, {"fmi2SetFMUstate", "fmi3SetFMUState"},
+    {"fmi2FreeFMUstate", "fmi3FreeFMUState"}, {"fmi2SerializedFMUstateSize", "fmi3SerializedFMUStateSize"},
+    {"fmi2SerializeFMUstate", "fmi3SerializeFMUState"}, {"fmi2DeSerializeFMUstate", "fmi3DeserializeFMUState"},
+    {"FMI 2.0", "FMI 3.0"},
+};
+
+/* `message` with every FMI 2.0 call name (fmi2 followed by letters) and "FMI 2.0" in their FMI 3.0 form. */
+static const char *as_fmi3(const char *message, char *text, size_t size)
+{
+    size_t used = 0, n_names = sizeof FMI3_NAMES / sizeof FMI3_NAMES[0];
+    const char *p = message;
+
+    while (*p && used + 1 < size) {
+        int call = strncmp(p, "fmi2", 4) == 0;
+        size_t k, length = call ? 4 : strncmp(p, "FMI 2.0", 7) == 0 ? 7 : 0;
+        if (length == 0) {
+            text[used++] = *p++;
+            continue;
+        }
+        while (call && isalpha((unsigned char)p[length])) {
+            length++;
+        }
+        for (k = 0; k < n_names; k++) {
+            if (strlen(FMI3_NAMES[k][0]) == length && strncmp(p, FMI3_NAMES[k][0], length) == 0) {
+                break;
+            }
+        }
+        if (k < n_names) {
+            used += (size_t)snprintf(text + used, size - used, "%s", FMI3_NAMES[k][1]);
+        } else {
+            used += (size_t)snprintf(text + used, size - used, "fmi3%.*s", (int)(length - 4), p + 4);
+        }
+        p += length;
+    }
+    text[used < size ? used : size - 1] = '\0';
+    return text;
+}
+
 static void host_log(Component *c, fmi2Status status, const char *category, const char *message)
 {
+    char text[4096];
+
     if (c->host.logger != NULL && (status != fmi2OK || c->logging_on)) {
-        c->host.logger(c->host.componentEnvironment, c->name, status, category, "%s", message);
+        c->host.logger(c->host.componentEnvironment, c->name, status, category, "%s",
+                       c->fmi3 ? as_fmi3(message, text, sizeof text) : message);
     }
 }
 
@@ -237,19 +290,19 @@ static fmi2Status finish(Component *c, fmi2Status status)
 
 /* ---- call states -------------------------------------------------------------------------- */
 
-static const char *state_name(int state)
+static const char *state_name(const Component *c, int state)
 {
     int i;
     for (i = 0; i < N_STATES; i++) {
         if (state == 1 << i) {
-            return STATE_NAMES[i];
+            return STATE_NAMES[c->fmi3][i];
         }
     }
     return "?";
 }
 
 /* The names of the states in `states`, comma-separated, into text (size bytes); "none" for none. */
-static const char *state_list(int states, char *text, size_t size)
+static const char *state_list(const Component *c, int states, char *text, size_t size)
 {
     size_t used = 0;
     int i;
@@ -257,7 +310,7 @@ static const char *state_list(int states, char *text, size_t size)
     for (i = 0; i < N_STATES; i++) {
         if (states & (1 << i)) {
             used += (size_t)snprintf(text + used, used < size ? size - used : 0, "%s%s", used ? ", " : "",
-                                     STATE_NAMES[i]);
+                                     STATE_NAMES[c->fmi3][i]);
         }
     }
     return used ? text : "none";
@@ -279,7 +332,7 @@ static int may(Component *c, const char *call, int states)
         return 1;
     } else {
         snprintf(line, sizeof line, "%s: %s is not allowed in state %s (FMI 2.0 co-simulation: allowed in %s)",
-                 c->name, call, state_name(c->state), state_list(states, allowed, sizeof allowed));
+                 c->name, call, state_name(c, c->state), state_list(c, states, allowed, sizeof allowed));
     }
     host_log(c, fmi2Error, "logStatusError", line);
     return 0;
@@ -295,8 +348,8 @@ static int may_set(Component *c, const char *call, fmi2ValueReference vr)
         return 1;
     }
     snprintf(line, sizeof line, "%s: %s: %s, value reference %u, cannot be set in state %s (settable in: %s)",
-             c->name, call, c->label[vr], vr, state_name(c->state),
-             state_list(c->settable[vr], allowed, sizeof allowed));
+             c->name, call, c->label[vr], vr, state_name(c, c->state),
+             state_list(c, c->settable[vr], allowed, sizeof allowed));
     host_log(c, fmi2Error, "logStatusError", line);
     return 0;
 }
@@ -601,9 +654,9 @@ static void free_component(Component *c)
     free(c);
 }
 
-static fmi2Component instantiate(fmi2String instanceName, fmi2Type fmuType, fmi2String fmuGUID,
-                                 fmi2String fmuResourceLocation, const fmi2CallbackFunctions *functions,
-                                 fmi2Boolean visible, fmi2Boolean loggingOn)
+static fmi2Component instantiate_as(int fmi_version, fmi2String instanceName, fmi2Type fmuType, fmi2String fmuGUID,
+                                    fmi2String fmuResourceLocation, const fmi2CallbackFunctions *functions,
+                                    fmi2Boolean visible, fmi2Boolean loggingOn)
 {
     Component *c;
     PyGILState_STATE gil;
@@ -621,6 +674,7 @@ static fmi2Component instantiate(fmi2String instanceName, fmi2Type fmuType, fmi2
     c->logging_on = loggingOn;
     c->state = INSTANTIATED;
     c->stale = 1;
+    c->fmi3 = fmi_version == 3;
     if (fmuType != fmi2CoSimulation || c->resources == NULL || c->name == NULL) {
         host_log(c, fmi2Error, "logStatusError",
                  fmuType != fmi2CoSimulation ? "this FMU supports co-simulation only"
@@ -640,6 +694,13 @@ static fmi2Component instantiate(fmi2String instanceName, fmi2Type fmuType, fmi2
     }
     PyGILState_Release(gil);
     return c;
+}
+
+static fmi2Component instantiate(fmi2String instanceName, fmi2Type fmuType, fmi2String fmuGUID,
+                                 fmi2String fmuResourceLocation, const fmi2CallbackFunctions *functions,
+                                 fmi2Boolean visible, fmi2Boolean loggingOn)
+{
+    return instantiate_as(2, instanceName, fmuType, fmuGUID, fmuResourceLocation, functions, visible, loggingOn);
 }
 
 static void free_instance(fmi2Component component)
@@ -1487,7 +1548,7 @@ static const Binding BINDING = {
     set_integer, set_boolean, set_string, get_fmu_state, set_fmu_state, free_fmu_state,
     serialized_fmu_state_size, serialize_fmu_state, deserialize_fmu_state, get_directional_derivative,
     set_real_input_derivatives, get_real_output_derivatives, do_step, cancel_step, get_status,
-    get_real_status, get_integer_status, get_boolean_status, get_string_status,
+    get_real_status, get_integer_status, get_boolean_status, get_string_status, instantiate_as,
 };
 
 __attribute__((visibility("default"))) const Binding *qauv_binding(void)

@@ -1,6 +1,8 @@
 /*
  * The table of FMI 2.0 co-simulation functions that binding.c implements and
  * loader.c forwards to: the one interface between the two libraries of a QAUV FMU.
+ * An FMI 3.0 FMU's loader (fmi3.c) calls the same table, through instantiateAs(3, ...):
+ * the instance then checks calls and logs them under their FMI 3.0 names and states.
  */
 #ifndef QAUV_BINDING_H
 #define QAUV_BINDING_H
@@ -40,7 +42,16 @@ typedef struct {
     fmi2GetIntegerStatusTYPE *getIntegerStatus;
     fmi2GetBooleanStatusTYPE *getBooleanStatus;
     fmi2GetStringStatusTYPE *getStringStatus;
+    /* fmi2Instantiate for an importer of FMI version `fmi_version` (2 or 3): its messages name the calls
+     * and states of that version. */
+    fmi2Component (*instantiateAs)(int fmi_version, fmi2String instanceName, fmi2Type fmuType, fmi2String fmuGUID,
+                                   fmi2String fmuResourceLocation, const fmi2CallbackFunctions *functions,
+                                   fmi2Boolean visible, fmi2Boolean loggingOn);
 } Binding;
+
+/* The loader's (loader.c) binding table, NULL when it could not load; then qauv_load_error says why. */
+extern const Binding *qauv_loaded_binding;
+extern char qauv_load_error[8192];
 
 /* Exported by the binding library: its table, valid for the life of the process. */
 typedef const Binding *QauvBindingFunction(void);

@@ -19,6 +19,9 @@
  *
  * A failure to load is reported through the logger of fmi2Instantiate, which
  * then returns NULL: the host process never aborts on it.
+ *
+ * Built with QAUV_FMI3 defined, it has no FMI 2.0 entry points: fmi3.c, linked
+ * with it, has the FMI 3.0 ones, over the same binding (docs/fmi3.md).
  */
 #define _GNU_SOURCE
 #include <dlfcn.h>
@@ -44,8 +47,8 @@
 /* Exported for a look at a built FMU (`strings`, `nm`): the CPython this FMU was built for. */
 __attribute__((visibility("default"))) const char qauv_built_for_cpython[] = QAUV_PYTHON_VERSION;
 
-static const Binding *binding = NULL;
-static char load_error[8192] = "";
+const Binding *qauv_loaded_binding = NULL;
+char qauv_load_error[8192] = "";
 
 static int load_python(void)
 {
@@ -62,7 +65,7 @@ static int load_python(void)
     if (dlopen(QAUV_LIBPYTHON_SONAME, RTLD_NOW | RTLD_GLOBAL) != NULL) {
         return 1;
     }
-    snprintf(load_error, sizeof load_error,
+    snprintf(qauv_load_error, sizeof qauv_load_error,
              "cannot load the CPython library that built this FMU: %s; nor %s by its soname: %s "
              "(install that CPython, with its shared library, or rebuild the FMU with `qauv build`)",
              first, QAUV_LIBPYTHON_SONAME, dlerror());
@@ -70,7 +73,7 @@ static int load_python(void)
 }
 
 /* 1 when the CPython whose symbols are now global is the one the binding was built for; else 0 with the
- * reason, naming both versions, in load_error. */
+ * reason, naming both versions, in qauv_load_error. */
 static int same_python(void)
 {
     typedef const char *VersionFunction(void);
@@ -85,7 +88,7 @@ static int same_python(void)
     while (shown > 0 && running[shown - 1] == ' ') {
         shown--;
     }
-    snprintf(load_error, sizeof load_error,
+    snprintf(qauv_load_error, sizeof qauv_load_error,
              "this FMU's binding is built for CPython %s (with the GIL); the host runs CPython %.*s: "
              "run it in a CPython %s host or a host without Python, or rebuild it there with `qauv build`",
              QAUV_PYTHON_VERSION, (int)shown, running, QAUV_PYTHON_VERSION);
@@ -101,7 +104,7 @@ static void load_binding(void)
     QauvBindingFunction *table;
 
     if (!dladdr((void *)&load_binding, &self) || self.dli_fname == NULL) {
-        snprintf(load_error, sizeof load_error, "cannot locate the FMU binary: %s", dlerror());
+        snprintf(qauv_load_error, sizeof qauv_load_error, "cannot locate the FMU binary: %s", dlerror());
         return;
     }
     snprintf(path, sizeof path, "%s", self.dli_fname);
@@ -113,15 +116,15 @@ static void load_binding(void)
     }
     library = dlopen(path, RTLD_NOW | RTLD_LOCAL);
     if (library == NULL) {
-        snprintf(load_error, sizeof load_error, "cannot load the FMU's binding %s: %s", path, dlerror());
+        snprintf(qauv_load_error, sizeof qauv_load_error, "cannot load the FMU's binding %s: %s", path, dlerror());
         return;
     }
     table = (QauvBindingFunction *)dlsym(library, "qauv_binding");
     if (table == NULL) {
-        snprintf(load_error, sizeof load_error, "%s has no qauv_binding: %s", path, dlerror());
+        snprintf(qauv_load_error, sizeof qauv_load_error, "%s has no qauv_binding: %s", path, dlerror());
         return;
     }
-    binding = table();
+    qauv_loaded_binding = table();
 }
 
 __attribute__((constructor)) static void on_load(void)
@@ -131,6 +134,7 @@ __attribute__((constructor)) static void on_load(void)
     }
 }
 
+#ifndef QAUV_FMI3 /* an FMI 3.0 FMU's entry points are fmi3.c's */
 const char *fmi2GetTypesPlatform(void) { return fmi2TypesPlatform; }
 const char *fmi2GetVersion(void) { return fmi2Version; }
 
@@ -138,24 +142,24 @@ fmi2Component fmi2Instantiate(fmi2String instanceName, fmi2Type fmuType, fmi2Str
                               fmi2String fmuResourceLocation, const fmi2CallbackFunctions *functions,
                               fmi2Boolean visible, fmi2Boolean loggingOn)
 {
-    if (binding == NULL) {
+    if (qauv_loaded_binding == NULL) {
         if (functions != NULL && functions->logger != NULL) {
             functions->logger(functions->componentEnvironment, instanceName, fmi2Fatal, "logStatusFatal", "%s",
-                              load_error);
+                              qauv_load_error);
         }
         return NULL;
     }
-    return binding->instantiate(instanceName, fmuType, fmuGUID, fmuResourceLocation, functions, visible, loggingOn);
+    return qauv_loaded_binding->instantiate(instanceName, fmuType, fmuGUID, fmuResourceLocation, functions, visible, loggingOn);
 }
 
 /* Every other function exists only for an instantiated component, hence with a loaded binding. */
 #define FORWARD(name, member, params, args) \
-    fmi2Status name params { return binding->member args; }
+    fmi2Status name params { return qauv_loaded_binding->member args; }
 
 void fmi2FreeInstance(fmi2Component c)
 {
-    if (binding != NULL) {
-        binding->freeInstance(c);
+    if (qauv_loaded_binding != NULL) {
+        qauv_loaded_binding->freeInstance(c);
     }
 }
 FORWARD(fmi2SetDebugLogging, setDebugLogging, (fmi2Component c, fmi2Boolean on, size_t n, const fmi2String cat[]), (c, on, n, cat))
@@ -188,3 +192,4 @@ FORWARD(fmi2GetRealStatus, getRealStatus, (fmi2Component c, const fmi2StatusKind
 FORWARD(fmi2GetIntegerStatus, getIntegerStatus, (fmi2Component c, const fmi2StatusKind k, fmi2Integer *v), (c, k, v))
 FORWARD(fmi2GetBooleanStatus, getBooleanStatus, (fmi2Component c, const fmi2StatusKind k, fmi2Boolean *v), (c, k, v))
 FORWARD(fmi2GetStringStatus, getStringStatus, (fmi2Component c, const fmi2StatusKind k, fmi2String *v), (c, k, v))
+#endif
