@@ -1,12 +1,15 @@
-"""One FMU instance as the master drives it: fmpy's FMU2Slave, raw FMI calls and its log.
+"""One FMU instance as the master drives it: fmpy's FMU2Slave or FMU3Slave, raw FMI calls and its log.
 
-The per-step calls (fmi2Get/fmi2Set of Real, Integer and Boolean, fmi2DoStep)
+The per-step calls (fmi2Get/fmi2Set of Real, Integer and Boolean, fmi2DoStep;
+for an FMI 3.0 FMU fmi3Get/fmi3Set of Float64, Int32 and Boolean, fmi3DoStep)
 are the FMU's own functions with pointer arguments passed as addresses, so that
 a call costs no ctypes array construction. Every status is checked by the
 caller; a failure becomes a SimulationError naming the instance, the call, the
 time and what the FMU logged (or, for a Python exception in the call, that
 exception). A step that returns fmi2Discard with
-fmi2Terminated true raises Terminated: the FMU ended the run (FMI 2.0 §4.2.3).
+fmi2Terminated true raises Terminated: the FMU ended the run (FMI 2.0 §4.2.3);
+so does an fmi3DoStep with terminateSimulation true (FMI 3.0 §4.3.2,
+docs/fmi3.md §3).
 """
 import ctypes
 import itertools
@@ -18,10 +21,11 @@ from fmpy.fmi1 import FMICallException, printLogMessage
 from fmpy.fmi2 import (FMU2Slave, fmi2CallbackAllocateMemoryTYPE, fmi2CallbackFreeMemoryTYPE,
                        fmi2CallbackFunctions, fmi2CallbackLoggerTYPE, fmi2Discard, fmi2Error, fmi2Fatal,
                        fmi2LastSuccessfulTime, fmi2Terminated, fmi2Warning)
+from fmpy.fmi3 import FMU3Slave
 from fmpy.logging import addLoggerProxy
 
 from qauv.cosim.errors import SimulationError
-from qauv.fmus.build import PLATFORM, binding_name
+from qauv.fmus.build import PLATFORMS, binding_name
 
 STATUS = ("ok", "warning", "discard", "error", "fatal", "pending")
 _LOG_LENGTH = 20
@@ -33,6 +37,18 @@ _RAW = {  # attribute: (FMI function, argument types)
     "get_boolean": ("fmi2GetBoolean", _VALUES), "set_boolean": ("fmi2SetBoolean", _VALUES),
     "do_step": ("fmi2DoStep", [_ADDRESS, ctypes.c_double, ctypes.c_double, ctypes.c_int]),
 }
+_VALUES3 = _VALUES + [ctypes.c_size_t]
+_RAW3 = {  # FMI 3.0: (instance, vrs, nvr, values, nValues); fmi3DoStep with its four outputs
+    "get_real": ("fmi3GetFloat64", _VALUES3), "set_real": ("fmi3SetFloat64", _VALUES3),
+    "get_integer": ("fmi3GetInt32", _VALUES3), "set_integer": ("fmi3SetInt32", _VALUES3),
+    "get_boolean": ("fmi3GetBoolean", _VALUES3), "set_boolean": ("fmi3SetBoolean", _VALUES3),
+    "do_step": ("fmi3DoStep", [_ADDRESS, ctypes.c_double, ctypes.c_double, ctypes.c_bool] + [_ADDRESS] * 4),
+}
+#: The name of each call of the master, per FMI version.
+CALLS = {
+    2: {"real": "Real", "integer": "Integer", "boolean": "Boolean", "string": "String"},
+    3: {"real": "Float64", "integer": "Int32", "boolean": "Boolean", "string": "String"},
+}
 
 
 class Terminated(Exception):
@@ -41,8 +57,8 @@ class Terminated(Exception):
     `time`: its fmi2LastSuccessfulTime (s); `message`: what it logged last.
     """
 
-    def __init__(self, instance, time, message):
-        super().__init__(f"{instance} ended the run at t = {time:.10g} s (fmi2Terminated): {message}")
+    def __init__(self, instance, time, message, flag="fmi2Terminated"):
+        super().__init__(f"{instance} ended the run at t = {time:.10g} s ({flag}): {message}")
         self.instance, self.time, self.message = instance, time, message
 
 # fmpy's logger proxy (which formats the variadic message) forwards to one Python
@@ -77,29 +93,81 @@ class Instance:
 
     def __init__(self, plan, unzip_dir):
         self.name = plan.name
+        self.fmi_version = 3 if plan.model.fmiVersion.startswith("3") else 2
         self.environment = next(_environments)
         self.log = deque(maxlen=_LOG_LENGTH)
         self.callbacks = _callbacks(self.environment)
         self.fatal = False
-        self.runs_python = runs_python(unzip_dir, plan.model.coSimulation.modelIdentifier)
+        identifier = plan.model.coSimulation.modelIdentifier
+        self.runs_python = runs_python(unzip_dir, identifier, self.fmi_version)
         try:
-            self.slave = FMU2Slave(guid=plan.model.guid, unzipDirectory=unzip_dir, instanceName=plan.name,
-                                   modelIdentifier=plan.model.coSimulation.modelIdentifier)
+            self.slave = (FMU3Slave if self.fmi_version == 3 else FMU2Slave)(
+                guid=plan.model.guid, unzipDirectory=unzip_dir, instanceName=plan.name, modelIdentifier=identifier)
         except Exception as error:  # fmpy raises plain Exceptions when the binary cannot load
             raise SimulationError(f"{self.name}: cannot load {plan.fmu}: {error}") from None
-        for attribute, (name, argtypes) in _RAW.items():
+        for attribute, (name, argtypes) in (_RAW3 if self.fmi_version == 3 else _RAW).items():
             function = self.slave.dll[name]  # a fresh function object: fmpy's own keeps its argtypes
             function.argtypes, function.restype = argtypes, ctypes.c_int
             setattr(self, attribute, function)
         _logs[self.environment] = self.log
-        addLoggerProxy(ctypes.byref(self.callbacks))
+        if self.fmi_version == 3:
+            instantiate, what = (lambda: self.slave.instantiate(loggingOn=True, logMessage=self._log3),
+                                 "fmi3InstantiateCoSimulation")
+        else:
+            addLoggerProxy(ctypes.byref(self.callbacks))
+            instantiate, what = lambda: self.slave.instantiate(callbacks=self.callbacks, loggingOn=True), \
+                "fmi2Instantiate"
         try:
-            self.call("fmi2Instantiate", None, lambda: self.slave.instantiate(callbacks=self.callbacks,
-                                                                                 loggingOn=True))
+            self.call(what, None, instantiate)
         except SimulationError:
             del _logs[self.environment]
             raise
         self.component = self.slave.component
+
+    def _log3(self, environment, status, category, message):
+        """fmi3LogMessageCallback: the FMU's message, kept in this instance's log."""
+        self.log.append((status, (message or b"").decode("utf-8", "replace")))
+
+    def call_name(self, kind, direction):
+        """The FMI function the master calls to `direction` ('get', 'set') values of `kind` ('real', ...)."""
+        return f"fmi{self.fmi_version}{direction.capitalize()}{CALLS[self.fmi_version][kind]}"
+
+    def transfer(self, transfer, address):
+        """One raw get or set of a master's transfer (master._Transfer) against the values at `address`; its status.
+
+        The buffer holds int32 where fmi3Boolean is one byte: FMI 3.0 Booleans are converted.
+        """
+        if self.fmi_version == 2:
+            return transfer.function(transfer.component, transfer.vrs, transfer.n, address)
+        if transfer.kind != "boolean":
+            return transfer.function(transfer.component, transfer.vrs, transfer.n, address, transfer.n)
+        slots = (ctypes.c_int32 * transfer.n).from_address(address)
+        values = (ctypes.c_bool * transfer.n)(*(transfer.direction == "set" and [v != 0 for v in slots] or ()))
+        status = transfer.function(transfer.component, transfer.vrs, transfer.n, ctypes.addressof(values), transfer.n)
+        if transfer.direction == "get" and status <= fmi2Warning:
+            slots[:] = [int(v) for v in values]
+        return status
+
+    def enter_initialization(self, start, stop):
+        """Set up the experiment [start, stop] (s) and enter initialization mode (one call in FMI 3.0)."""
+        if self.fmi_version == 3:
+            self.call("fmi3EnterInitializationMode", start,
+                      lambda: self.slave.enterInitializationMode(startTime=start, stopTime=stop))
+            return
+        self.call("fmi2SetupExperiment", start, lambda: self.slave.setupExperiment(startTime=start, stopTime=stop))
+        self.call("fmi2EnterInitializationMode", start, self.slave.enterInitializationMode)
+
+    def exit_initialization(self, time):
+        self.call(f"fmi{self.fmi_version}ExitInitializationMode", time, self.slave.exitInitializationMode)
+
+    def setter(self, variable_type):
+        """fmpy's setter of values of an FMI type (FMI 2.0 or 3.0 type name)."""
+        kind = {"Float64": "Real", "Int32": "Integer"}.get(variable_type, variable_type)
+        if self.fmi_version == 3:
+            kind = {"Real": "Float64", "Integer": "Int32", "Enumeration": "Int64"}.get(kind, kind)
+        elif kind == "Enumeration":
+            kind = "Integer"
+        return getattr(self.slave, f"set{kind}")
 
     def call(self, what, time, function):
         """Run an fmpy call `function()`; a failing status becomes a SimulationError."""
@@ -117,8 +185,13 @@ class Instance:
         if status > fmi2Warning:
             self.fail(what, time, status)
 
-    def check_step(self, status, time):
-        """Accept ok and warning from fmi2DoStep at `time`; Terminated when the FMU ended the run, else fail."""
+    def check_step(self, status, time, outcome=None):
+        """Accept ok and warning from fmi2DoStep at `time`; Terminated when the FMU ended the run, else fail.
+
+        outcome: for an FMI 3.0 FMU, fmi3DoStep's (terminateSimulation, earlyReturn, lastSuccessfulTime).
+        """
+        if self.fmi_version == 3:
+            return self._check_step3(status, time, *outcome)
         if status <= fmi2Warning:
             return
         if status == fmi2Discard:
@@ -130,6 +203,19 @@ class Instance:
                 raise Terminated(self.name, end, self.last_message())
             self.fail("fmi2DoStep", time, status, f"{self.last_message()} (fmi2Terminated is false)")
         self.fail("fmi2DoStep", time, status)
+
+    def _check_step3(self, status, time, terminate, early, last_time):
+        """fmi3DoStep: terminateSimulation ends the run at lastSuccessfulTime (with ok, warning or discard);
+        an early return (never allowed by this master) or another failure is an error."""
+        if terminate and status <= fmi2Discard:
+            raise Terminated(self.name, last_time, self.last_message(), "terminateSimulation")
+        if status <= fmi2Warning and early:
+            self.fail("fmi3DoStep", time, status, f"returned early at t = {last_time:.10g} s although early "
+                      "return was not allowed (earlyReturnAllowed = false)")
+        if status == fmi2Discard:
+            self.fail("fmi3DoStep", time, status, f"{self.last_message()} (terminateSimulation is false)")
+        if status > fmi2Warning:
+            self.fail("fmi3DoStep", time, status)
 
     def fail(self, what, time, status, detail=None):
         self.fatal = self.fatal or status == fmi2Fatal
@@ -158,7 +244,7 @@ def _when(time):
     return "" if time is None else f" at t = {time:.10g} s"
 
 
-def runs_python(unzip_dir, model_identifier):
+def runs_python(unzip_dir, model_identifier, fmi_version=2):
     """Whether an extracted FMU runs Python: our binding beside its binary, or pythonfmu's slave module.
 
     Parameters
@@ -167,13 +253,15 @@ def runs_python(unzip_dir, model_identifier):
         The folder the FMU is extracted into.
     model_identifier : str
         Its co-simulation model identifier.
+    fmi_version : int
+        2 or 3: which binaries folder to look in.
 
     Returns
     -------
     bool
     """
     root = Path(unzip_dir)
-    return ((root / "binaries" / PLATFORM / binding_name(model_identifier)).exists()
+    return ((root / "binaries" / PLATFORMS[fmi_version] / binding_name(model_identifier)).exists()
             or (root / "resources" / "slavemodule.txt").exists())
 
 

@@ -1,4 +1,4 @@
-"""The fixed-step co-simulation master: load, initialize and step FMI 2.0 co-simulation FMUs.
+"""The fixed-step co-simulation master: load, initialize and step FMI 2.0 and 3.0 co-simulation FMUs.
 
 Coupling at each communication step t -> t + h:
 - Jacobi: every FMU gets its inputs from the outputs at t, then all step;
@@ -54,13 +54,13 @@ from . import _stepper
 #: Communication points per chunk written to the result file.
 CHUNK = 1000
 #: Transfer kind of each FMI type.
-KIND = {"Real": "real", "Integer": "integer", "Enumeration": "integer", "Boolean": "boolean", "String": "string"}
-_CALL = {"real": "Real", "integer": "Integer", "boolean": "Boolean"}
+KIND = {"Real": "real", "Integer": "integer", "Enumeration": "integer", "Boolean": "boolean", "String": "string",
+        "Float64": "real", "Int32": "integer"}
 
 Run = namedtuple("Run", "path rows sim_time wall_time ended_by result timings", defaults=(None, None, None))
 # raw fmi2Get<Type>/fmi2Set<Type> of n values; `offset` (bytes) places them relative to a buffer row;
 # `direction`: 'get' or 'set'
-_Transfer = namedtuple("_Transfer", "function component vrs n offset instance what direction")
+_Transfer = namedtuple("_Transfer", "function component vrs n offset instance what direction kind")
 _Phase = namedtuple("_Phase", "instances sets steps reads string_sets string_reads")
 
 
@@ -201,10 +201,8 @@ class Master:
         t = plan.start_time
         for p in plan.instances:
             instance = instances[p.name]
-            instance.call("fmi2SetupExperiment", t, lambda: instance.slave.setupExperiment(
-                startTime=t, stopTime=plan.stop_time))
             _set_values(instance, p.parameters, t, "parameter")
-            instance.call("fmi2EnterInitializationMode", t, instance.slave.enterInitializationMode)
+            instance.enter_initialization(t, plan.stop_time)
             _set_values(instance, p.inputs, t, "input")
         phases = self.layout.phases(instances, True, strings, lagged=False)
         for phase in phases:
@@ -212,7 +210,7 @@ class Master:
         for phase in phases:
             _transfer(phase.sets, phase.string_sets, row, t)
             for instance in phase.instances:
-                instance.call("fmi2ExitInitializationMode", t, instance.slave.exitInitializationMode)
+                instance.exit_initialization(t)
             _transfer(phase.reads, phase.string_reads, row, t)
 
     def _advance(self, program, first, count, base):
@@ -400,16 +398,19 @@ class _Layout:
         self.arrays.append(vrs)
         function = getattr(instance, f"{direction}_{kind}")
         return _Transfer(function, instance.component, addressof(vrs), len(names), offset, instance,
-                         f"fmi2{direction.capitalize()}{_CALL[kind]}", direction)
+                         instance.call_name(kind, direction), direction, kind)
 
 
 class _Op(Structure):
     """One operation of the C stepping loop: the layout of qauv_op in cosim/engine/stepper.c."""
     _fields_ = [("kind", c_int32), ("late", c_int32), ("function", c_void_p), ("component", c_void_p),
-                ("vrs", c_void_p), ("n", c_size_t), ("offset", c_ssize_t), ("index", c_ssize_t), ("gil", c_int32)]
+                ("vrs", c_void_p), ("n", c_size_t), ("offset", c_ssize_t), ("index", c_ssize_t), ("gil", c_int32),
+                ("terminate", c_int32), ("early", c_int32), ("status", c_int32), ("last_time", c_double)]
 
 
-_TRANSFER, _STEP, _PYTHON = 0, 1, 2
+_TRANSFER, _STEP, _PYTHON, _TRANSFER3, _BOOLEANS3, _STEP3 = 0, 1, 2, 3, 4, 5
+#: The status with which stepper.c stops at an fmi3DoStep that ended the run or returned early.
+_STOPPED = -2
 
 
 class _Program:
@@ -426,7 +427,8 @@ class _Program:
         for phase in phases:
             ops += self._transfers(phase.sets, phase.string_sets, late=0)
             for f, c, instance in phase.steps:
-                ops.append(_Op(_STEP, 0, cast(f, c_void_p).value, c, gil=instance.runs_python))
+                kind = _STEP3 if instance.fmi_version == 3 else _STEP
+                ops.append(_Op(kind, 0, cast(f, c_void_p).value, c, gil=instance.runs_python))
                 self.checks.append((instance, "step", None))
             ops += self._transfers(phase.reads, phase.string_reads, late=1)
         self.ops = (_Op * len(ops))(*ops)
@@ -437,7 +439,8 @@ class _Program:
         """The operations of raw transfers, then of String transfers (Python callables); late: at t + h."""
         ops = []
         for t in transfers:
-            ops.append(_Op(_TRANSFER, late, cast(t.function, c_void_p).value, t.component, t.vrs, t.n, t.offset,
+            kind = _TRANSFER if t.instance.fmi_version == 2 else _BOOLEANS3 if t.kind == "boolean" else _TRANSFER3
+            ops.append(_Op(kind, late, cast(t.function, c_void_p).value, t.component, t.vrs, t.n, t.offset,
                            gil=t.instance.runs_python))
             self.checks.append((t.instance, t.direction, t.what))
         for f in string_transfers:
@@ -454,7 +457,11 @@ class _Program:
     def check(self, j, status, t, h):
         """Judge status of operation j at the step from t (s): return on a warning, else raise."""
         instance, kind, what = self.checks[j]
-        if kind == "step":
+        op = self.ops[j]
+        if kind == "step" and op.kind == _STEP3:
+            instance.check_step(op.status if status == _STOPPED else status, t,
+                                (op.terminate, op.early, op.last_time))
+        elif kind == "step":
             instance.check_step(status, t)
         else:
             instance.check(status, what, t + h if self.ops[j].late else t)
@@ -501,20 +508,16 @@ def _string_set(instance, plan, names, column, strings, lag):
 def _transfer(transfers, string_transfers, row, t):
     """Run get or set transfers against buffer row address `row` outside the stepping loop (row index 0)."""
     for transfer in transfers:
-        transfer.instance.check(transfer.function(transfer.component, transfer.vrs, transfer.n, row + transfer.offset),
-                                transfer.what, t)
+        transfer.instance.check(transfer.instance.transfer(transfer, row + transfer.offset), transfer.what, t)
     for f in string_transfers:
         f(0, t)
 
 
 def _set_values(instance, values, t, what):
     """fmi2Set<Type> each (variable, value) through fmpy; `what`: 'parameter' or 'input' for messages."""
-    setters = {"Real": instance.slave.setReal, "Integer": instance.slave.setInteger,
-               "Enumeration": instance.slave.setInteger, "Boolean": instance.slave.setBoolean,
-               "String": instance.slave.setString}
     for variable, value in values:
         instance.call(f"setting {what} {variable.name} = {value!r}", t,
-                      lambda: setters[variable.type]([variable.valueReference], [value]))
+                      lambda: instance.setter(variable.type)([variable.valueReference], [value]))
 
 
 def _run_info(plan, columns, provenance):

@@ -18,9 +18,18 @@ from qauv.cosim.engine.system import Connection
 
 COUPLINGS = ("jacobi", "gauss-seidel")
 #: Variable types the master connects, records and sets as inputs.
-EXCHANGED_TYPES = ("Real", "Integer", "Enumeration", "Boolean", "String")
-#: Connections allowed between different types: both go through fmi2GetInteger/fmi2SetInteger.
-_COMPATIBLE = {("Integer", "Enumeration"), ("Enumeration", "Integer")}
+EXCHANGED_TYPES = ("Real", "Integer", "Enumeration", "Boolean", "String", "Float64", "Int32")
+#: Connections allowed between different types: an FMI 2.0 Integer or Enumeration and an FMI 3.0 Int32 are int32,
+#: an FMI 2.0 Real and an FMI 3.0 Float64 double.
+_SAME = ({"Integer", "Enumeration", "Int32"}, {"Real", "Float64"})
+_COMPATIBLE = {(a, b) for group in _SAME for a in group for b in group if a != b}
+#: FMI 3.0 features outside fixed-step co-simulation: (test on the model description, what to say).
+_FMI3_REFUSED = (
+    (lambda m: any(v.type == "Clock" for v in m.modelVariables), "has clocks"),
+    (lambda m: getattr(m.coSimulation, "hasEventMode", False), "declares event mode (hasEventMode)"),
+)
+#: The FMI versions read_model accepts.
+FMI_VERSIONS = ("2.0", "3.0")
 _SETTABLE = ("fixed", "tunable")
 #: Used when neither the system nor any FMU's DefaultExperiment gives a start time (s).
 DEFAULT_START = 0.0
@@ -154,6 +163,7 @@ def coerce(variable, value, what):
     """
     kind = variable.type
     try:
+        kind = {"Float64": "Real", "Float32": "Real"}.get(kind, "Integer" if kind.startswith(("Int", "UInt")) else kind)
         if kind == "Real":
             if isinstance(value, bool):
                 raise ValueError
@@ -176,7 +186,7 @@ def coerce(variable, value, what):
             return value
     except (ValueError, KeyError, TypeError):
         pass
-    raise ConfigurationError(f"{what} = {value!r}: expected a value of type {kind}")
+    raise ConfigurationError(f"{what} = {value!r}: expected a value of type {variable.type}")
 
 
 def _steps(start, stop, step):
@@ -238,7 +248,8 @@ def read_model(name, fmu):
     Raises
     ------
     qauv.errors.ConfigurationError
-        The file is missing or a directory, unreadable, or not an FMI 2.0 co-simulation FMU.
+        The file is missing or a directory, unreadable, or not an FMI 2.0 or 3.0 co-simulation FMU, or an
+        FMI 3.0 one that needs more than fixed-step co-simulation (clocks, event mode).
     """
     if fmu.is_dir():
         raise ConfigurationError(f"instance {name}: FMU path {fmu} is a directory, expected an .fmu file")
@@ -250,10 +261,14 @@ def read_model(name, fmu):
     except Exception as error:  # fmpy raises plain Exceptions for malformed FMUs
         detail = "; ".join(line.strip() for line in str(error).splitlines() if line.strip())
         raise ConfigurationError(f"instance {name}: {fmu} is not a readable FMU: {detail}") from None
-    if model.fmiVersion != "2.0" or model.coSimulation is None:
-        raise ConfigurationError(f"instance {name}: {fmu} is not an FMI 2.0 co-simulation FMU "
+    if model.fmiVersion not in FMI_VERSIONS or model.coSimulation is None:
+        raise ConfigurationError(f"instance {name}: {fmu} is not an FMI 2.0 or 3.0 co-simulation FMU "
                                  f"(fmiVersion {model.fmiVersion}, co-simulation "
                                  f"{'yes' if model.coSimulation else 'no'})")
+    for refused, what in _FMI3_REFUSED:
+        if model.fmiVersion == "3.0" and refused(model):
+            raise ConfigurationError(f"instance {name}: {fmu} {what}, which fixed-step co-simulation does not "
+                                     "run (docs/fmi3.md §3)")
     return model
 
 

@@ -31,8 +31,9 @@ from qauv.cosim.engine import csv_sink
 
 #: Pipe capacity asked for (bytes): Linux's default maximum for an unprivileged process.
 PIPE_BYTES = 1 << 20
-#: Column kind letters of csv_sink by FMI type: Real, integer (Integer, Enumeration), Boolean, String.
-KINDS = {"Real": "r", "Integer": "i", "Enumeration": "i", "Boolean": "b", "String": "s"}
+#: Column kind letters of csv_sink by FMI type: Real (FMI 3.0 Float64), integer (Integer, Enumeration, Int32),
+#: Boolean, String.
+KINDS = {"Real": "r", "Integer": "i", "Enumeration": "i", "Boolean": "b", "String": "s", "Float64": "r", "Int32": "i"}
 #: Name of the provenance file beside result.csv.
 RUN_INFO = "run.json"
 #: Frame header of the pipe to csv_sink: number of rows, bytes of String cells.

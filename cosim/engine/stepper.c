@@ -14,16 +14,30 @@
  * the whole chunk.
  *
  * Times are computed as the master's Python did: t = t0 + k * h, reads at t + h.
+ *
+ * FMI 3.0 FMUs (docs/fmi3.md §3): fmi3Get/Set<Float64|Int32> take nValues after the values
+ * (TRANSFER3), fmi3Boolean is one byte where a buffer row holds int32 (BOOLEANS3 converts), and
+ * fmi3DoStep has four outputs (STEP3): they are kept in the operation, and a step that returns
+ * ok or warning with terminateSimulation or earlyReturn set stops the loop with status STOPPED.
  */
 #define PY_SSIZE_T_CLEAN
 #include <Python.h>
+#include <stdbool.h>
 #include <stdint.h>
 #include <time.h>
 
 typedef int (*transfer_function)(void *component, const unsigned int *vrs, size_t n, void *values);
 typedef int (*step_function)(void *component, double t, double h, int no_set_prior_state);
+typedef int (*transfer3_function)(void *instance, const unsigned int *vrs, size_t n, void *values, size_t n_values);
+typedef int (*step3_function)(void *instance, double t, double h, bool no_set_prior_state, bool *event_handling_needed,
+                              bool *terminate_simulation, bool *early_return, double *last_successful_time);
 
-enum { TRANSFER = 0, STEP = 1, PYTHON = 2 };
+enum { TRANSFER = 0, STEP = 1, PYTHON = 2, TRANSFER3 = 3, BOOLEANS3 = 4, STEP3 = 5 };
+/* The status with which an fmi3DoStep of status ok or warning stops the loop: the FMU asked to end the run, or
+ * returned early; the status it returned is the operation's `status`. */
+#define STOPPED (-2)
+/* Booleans converted per fmi3Get/SetBoolean call of BOOLEANS3 (more are passed in several calls). */
+#define BOOLEAN_BLOCK 256
 
 /* One operation; the layout is mirrored by master.py's ctypes structure _Op. */
 typedef struct {
@@ -36,13 +50,53 @@ typedef struct {
     intptr_t offset;    /* bytes from the start of the row (TRANSFER) */
     Py_ssize_t index;   /* position in `callables` (PYTHON) */
     int32_t gil;        /* 1: call with the GIL held (a Python FMU; PYTHON always), 0: with it released */
+    int32_t terminate;  /* STEP3, written here: terminateSimulation, */
+    int32_t early;      /*   earlyReturn, */
+    int32_t status;     /*   the status fmi3DoStep returned, */
+    double last_time;   /*   lastSuccessfulTime */
 } qauv_op;
 
+/* fmi3Get/SetBoolean of op's n values between the row's int32 slots and fmi3Booleans; `late`: a get. */
+static int transfer_booleans(const qauv_op *op, char *row) {
+    int32_t *slots = (int32_t *)(row + op->offset);
+    bool values[BOOLEAN_BLOCK];
+    int status = 0;
+    for (size_t first = 0; first < op->n && status <= 1; first += BOOLEAN_BLOCK) {
+        size_t n = op->n - first < BOOLEAN_BLOCK ? op->n - first : BOOLEAN_BLOCK;
+        for (size_t i = 0; !op->late && i < n; i++)
+            values[i] = slots[first + i] != 0;
+        status = ((transfer3_function)op->function)(op->component, op->vrs + first, n, values, n);
+        for (size_t i = 0; op->late && status <= 1 && i < n; i++)
+            slots[first + i] = values[i];
+    }
+    return status;
+}
+
+static int step3(qauv_op *op, double t, double h) {
+    bool event = false, terminate = false, early = false;
+    double last = t + h;
+    int status = ((step3_function)op->function)(op->component, t, h, true, &event, &terminate, &early, &last);
+    op->terminate = terminate;
+    op->early = early;
+    op->status = status;
+    op->last_time = last;
+    return status <= 1 && (terminate || early) ? STOPPED : status;
+}
+
 /* One FMI call of operation `op` at row `row`, time t: its status. */
-static int call_fmu(const qauv_op *op, char *row, double t, double h) {
-    if (op->kind == TRANSFER)
+static int call_fmu(qauv_op *op, char *row, double t, double h) {
+    switch (op->kind) {
+    case TRANSFER:
         return ((transfer_function)op->function)(op->component, op->vrs, op->n, row + op->offset);
-    return ((step_function)op->function)(op->component, t, h, 1);
+    case TRANSFER3:
+        return ((transfer3_function)op->function)(op->component, op->vrs, op->n, row + op->offset, op->n);
+    case BOOLEANS3:
+        return transfer_booleans(op, row);
+    case STEP3:
+        return step3(op, t, h);
+    default:
+        return ((step_function)op->function)(op->component, t, h, 1);
+    }
 }
 
 /* The exception a PYTHON operation raised (pending), with its traceback: (k, j, -1, exception). */
@@ -83,7 +137,7 @@ static PyObject *run(PyObject *module, PyObject *args) {
     if (!PyArg_ParseTuple(args, "KnddLLLnKnO!K", &ops_address, &n_ops, &t0, &h, &first, &start, &stop, &start_op,
                           &row0, &stride, &PyTuple_Type, &callables, &timings_address))
         return NULL;
-    const qauv_op *ops = (const qauv_op *)(uintptr_t)ops_address;
+    qauv_op *ops = (qauv_op *)(uintptr_t)ops_address;
     double *timings = (double *)(uintptr_t)timings_address;
     int released = 1; /* no operation needs the GIL: release it for the whole chunk */
     for (Py_ssize_t i = 0; i < n_ops; i++)
@@ -96,7 +150,7 @@ static PyObject *run(PyObject *module, PyObject *args) {
         double t = t0 + (double)k * h;
         char *row = (char *)(uintptr_t)row0 + (k - first) * stride;
         for (; j < n_ops; j++) {
-            const qauv_op *op = &ops[j];
+            qauv_op *op = &ops[j];
             double started = timings ? now() : 0.0;
             if (released || op->gil) {
                 status = call_fmu(op, row, t, h);
