@@ -76,6 +76,23 @@ def test_connector_types_units_and_default_experiment(archive, system):
                                                                  "order": "controller plant", "record": record}
 
 
+def test_omsimulator_annotation_gives_a_fixed_step_co_simulation_system(archive, system):
+    """OMSimulator's command line takes the system type and step only from org.openmodelica (docs/fmi3.md §4)."""
+    root = _ssd(archive)
+    system_annotations = [a for a in root.find(_q("ssd:System")).find(_q("ssd:Annotations"))
+                          if a.get("type") == "org.openmodelica"]
+    assert len(system_annotations) == 1
+    masters = list(system_annotations[0].iter(_q("oms:FixedStepMaster")))
+    assert [float(m.get("stepSize")) for m in masters] == [make_plan(system).step]
+    assert not list(root.iter(_q("oms:VariableStepSolver")))
+    experiment = root.find(_q("ssd:DefaultExperiment"))
+    information = [a for a in experiment.iter(_q("ssc:Annotation")) if a.get("type") == "org.openmodelica"]
+    assert len(information) == 1 and information[0].find(f".//{_q('oms:SimulationInformation')}") is not None
+    plan = make_plan(system)
+    assert (float(experiment.get("startTime")), float(experiment.get("stopTime"))) == (plan.start_time,
+                                                                                        plan.stop_time)
+
+
 def test_archive_holds_the_fmus_unchanged(archive, plant_fmu, controller_fmu):
     with zipfile.ZipFile(archive) as z:
         assert sorted(z.namelist()) == [SSD_NAME, "resources/QAUVController.fmu", "resources/QAUVPlant.fmu"]

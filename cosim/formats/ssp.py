@@ -6,7 +6,12 @@ parameter values inline (ssd:ParameterBindings), the units and the
 DefaultExperiment, and the FMUs under resources/. The communication step goes
 into the DefaultExperiment as the Open Simulation Platform's FixedStepAlgorithm
 annotation, which libcosim reads; the master's own settings (coupling, order,
-record) into an annotation of type org.qauv-fmi.master. `read_ssp(path)`
+record) into an annotation of type org.qauv-fmi.master. OMSimulator takes the
+system's type and step only from its own annotation, org.openmodelica: the
+system carries an oms:FixedStepMaster (a weakly coupled, co-simulation system,
+its stepSize the communication step) and the DefaultExperiment OMSimulator's
+SimulationInformation (its result file), beside the start and stop time that
+every reader takes from the DefaultExperiment (docs/fmi3.md §4). `read_ssp(path)`
 returns the Plan, with the FMUs unpacked.
 """
 import atexit
@@ -26,6 +31,7 @@ NS = {
     "ssv": "http://ssp-standard.org/SSP1/SystemStructureParameterValues",
     "osp": "http://opensimulationplatform.com/SSP/OSPAnnotations",
     "qauv": "urn:qauv-fmi:master",
+    "oms": "https://raw.githubusercontent.com/OpenModelica/OMSimulator/master/schema/oms.xsd",
 }
 for _prefix, _uri in NS.items():  # libcosim reads the prefixes literally
     ET.register_namespace(_prefix, _uri)
@@ -33,6 +39,7 @@ for _prefix, _uri in NS.items():  # libcosim reads the prefixes literally
 SSD_NAME = "SystemStructure.ssd"
 OSP_ANNOTATION = "com.opensimulationplatform"
 MASTER_ANNOTATION = "org.qauv-fmi.master"
+OMS_ANNOTATION = "org.openmodelica"
 _KINDS = ("input", "output", "parameter")
 _BASE_UNIT = ("kg", "m", "s", "A", "K", "mol", "cd", "rad", "factor", "offset")
 
@@ -80,6 +87,8 @@ def write_ssp(plan, path):
     for c in plan.connections:
         _sub(links, "ssd:Connection", startElement=c.source, startConnector=c.source_variable,
              endElement=c.target, endConnector=c.target_variable)
+    master = _oms_information(ssd_system)
+    _sub(master, "oms:FixedStepMaster", description="oms-ma", stepSize=literal(plan.step))
     _units(root, plan.instances)
     _experiment(root, plan)
     ET.indent(root)
@@ -108,7 +117,9 @@ def _component(elements, instance, source):
 
 
 def _typed(parent, prefix, kind, unit, **attributes):
-    """The type element (ssc:Real, ssv:Integer, ...) of a connector or parameter."""
+    """The type element (ssc:Real, ssv:Integer, ...) of a connector or parameter (FMI 3.0 Float64 and Int32: Real
+    and Integer)."""
+    kind = {"Float64": "Real", "Int32": "Integer"}.get(kind, kind)
     if kind == "Real" and unit:
         attributes["unit"] = unit
     _sub(parent, f"{prefix}:{kind}", **attributes)
@@ -137,6 +148,14 @@ def _experiment(root, plan):
     master = {"coupling": plan.coupling, "order": " ".join(plan.order),
               "record": " ".join(f"{instance}.{name}" for instance, name in plan.record)}
     _sub(_sub(annotations, "ssc:Annotation", type=MASTER_ANNOTATION), "qauv:Master", **master)
+    oms = _sub(_sub(annotations, "ssc:Annotation", type=OMS_ANNOTATION), "oms:Annotations")
+    _sub(oms, "oms:SimulationInformation", resultFile=f"{root.get('name')}_res.mat")
+
+
+def _oms_information(element):
+    """The oms:SimulationInformation of a new org.openmodelica annotation at the end of `element`."""
+    annotation = _sub(_sub(element, "ssd:Annotations"), "ssc:Annotation", type=OMS_ANNOTATION)
+    return _sub(_sub(annotation, "oms:Annotations"), "oms:SimulationInformation")
 
 
 def read_ssp(path, unpack_dir=None, prepare=None):
