@@ -63,3 +63,13 @@ def workdir(tmp_path, monkeypatch, plant_fmu, controller_fmu, ocean_fmu):
         shutil.copy(fmu, tmp_path / "fmus")
     monkeypatch.chdir(tmp_path)
     return tmp_path
+
+
+@pytest.fixture(scope="session")
+def fmi3_dir(tmp_path_factory, plant_fmu, controller_fmu, ocean_fmu):
+    """A folder with QAUVPlant.fmu, QAUVController.fmu and OceanCurrent.fmu built as FMI 3.0 FMUs (docs/fmi3.md),
+    after the FMI 2.0 ones (whose compiled model code they reuse)."""
+    folder = tmp_path_factory.mktemp("fmus3")
+    for name in ("QAUVPlant", "QAUVController", "OceanCurrent"):
+        build_fmu(name, folder, fmi_version=3)
+    return folder
