@@ -23,16 +23,18 @@ from fmpy.logging import addLoggerProxy
 HOST_SOURCE = Path(__file__).resolve().parent / "c_host" / "fmu_host.c"
 
 
-def host_binary(tmp_path_factory):
-    """Path of the compiled C host, built with the system C compiler on first use in the session."""
-    binary = tmp_path_factory.getbasetemp() / "c_host" / "fmu_host"
+def host_binary(tmp_path_factory, fmi_version=2):
+    """Path of the compiled C host (fmi_version 3: its FMI 3.0 build), built with the system C compiler on first use
+    in the session."""
+    binary = tmp_path_factory.getbasetemp() / "c_host" / ("fmu_host" if fmi_version == 2 else "fmu3_host")
     if not binary.exists():
         compiler = os.environ.get("CC", "cc")
         if shutil.which(compiler) is None:
             raise RuntimeError(f"C compiler {compiler!r} not found: the C host test needs one")
         binary.parent.mkdir(exist_ok=True)
         command = [compiler, "-std=c99", "-Wall", "-Wextra", "-Werror", "-O1",
-                   f"-I{Path(fmpy.__file__).parent / 'c-code'}", str(HOST_SOURCE), "-o", str(binary), "-ldl"]
+                   f"-I{Path(fmpy.__file__).parent / 'c-code'}", *(["-DQAUV_HOST_FMI3"] if fmi_version == 3 else []),
+                   str(HOST_SOURCE), "-o", str(binary), "-ldl"]
         result = subprocess.run(command, capture_output=True, text=True)
         if result.returncode != 0:
             raise RuntimeError(f"compiling the C host failed:\n{' '.join(command)}\n{result.stderr}")
@@ -61,11 +63,13 @@ def _variables(unzipdir):
 
 
 def _shared_library(md, unzipdir):
-    return Path(unzipdir) / "binaries" / "linux64" / f"{md.coSimulation.modelIdentifier}.so"
+    platform = "x86_64-linux" if md.fmiVersion == "3.0" else "linux64"
+    return Path(unzipdir) / "binaries" / platform / f"{md.coSimulation.modelIdentifier}.so"
 
 
 #: fmu_host argument kind and value conversion of a parameter, by type (default Real).
-_HOST_PARAMETER = {"Integer": ("intparam", int), "Boolean": ("boolparam", int)}
+_HOST_PARAMETER = {"Integer": ("intparam", int), "Int32": ("intparam", int), "Boolean": ("boolparam", int)}
+_REALS = ("Real", "Float64")
 
 
 def run_c_host(host, unzipdir, start_time, step_size, n_steps, inputs=None, parameters=None, outputs=(), keep=()):
@@ -74,14 +78,15 @@ def run_c_host(host, unzipdir, start_time, step_size, n_steps, inputs=None, para
     `outputs` may name Real, Integer and Enumeration variables; inputs are Real.
     """
     md, variables = _variables(unzipdir)
-    args = [str(host), str(_shared_library(md, unzipdir)), md.guid, (Path(unzipdir) / "resources").as_uri(),
+    resources = (Path(unzipdir) / "resources").as_uri() if md.fmiVersion == "2.0" else f"{Path(unzipdir)}/resources/"
+    args = [str(host), str(_shared_library(md, unzipdir)), md.guid, resources,
             repr(float(start_time)), repr(float(step_size)), str(int(n_steps))]
     for name, value in (parameters or {}).items():
         kind, convert = _HOST_PARAMETER.get(variables[name].type, ("param", float))
         args.append(f"{kind}:{variables[name].valueReference}={convert(value)!r}")
     args += [f"set:{variables[name].valueReference}={float(value)!r}" for name, value in (inputs or {}).items()]
-    reals = [name for name in outputs if variables[name].type == "Real"]
-    integers = [name for name in outputs if variables[name].type != "Real"]
+    reals = [name for name in outputs if variables[name].type in _REALS]
+    integers = [name for name in outputs if variables[name].type not in _REALS]
     for kind, names in (("get", reals), ("geti", integers)):
         if names:
             args.append(f"{kind}:" + ",".join(str(variables[name].valueReference) for name in names))

@@ -148,3 +148,21 @@ def test_building_an_unknown_fmi_version_is_refused(tmp_path):
     from qauv.errors import BuildError
     with pytest.raises(BuildError, match="fmi_version = 4: expected one of 2, 3"):
         build_fmu("QAUVPlant", tmp_path, fmi_version=4)
+
+
+def test_a_c_host_with_no_python_runs_the_fmi3_controller_as_fmpy_runs_the_fmi2_one(fmi3_dir, controller_fmu,
+                                                                                    tmp_path_factory):
+    """Float64 inputs, Int32, Boolean and Float64 parameters, Float64 outputs: the same numbers."""
+    from fmi_host import host_binary, run_c_host, run_fmpy
+
+    inputs = {"x": 30.0, "y": -10.0, "psi": 0.1, "u": 0.2}
+    parameters = {"delta": -0.3, "use_antiwindup": False, "controller_type": 2}
+    outputs = ("F1", "F2", "F3", "F4", "xi_1")
+    three = fmpy.extract(str(fmi3_dir / "QAUVController.fmu"), unzipdir=tmp_path_factory.mktemp("host3"))
+    two = fmpy.extract(str(controller_fmu), unzipdir=tmp_path_factory.mktemp("host2"))
+    c_run = run_c_host(host_binary(tmp_path_factory, 3), three, 0.0, 0.01, 50, inputs, parameters, outputs)
+    py_run = run_fmpy(two, 0.0, 0.01, 50, inputs, parameters, outputs)
+    assert c_run.returncode == 0, c_run.log
+    for name in outputs:
+        assert np.array_equal(c_run.outputs[name], py_run.outputs[name]), name
+    assert np.ptp(c_run.outputs["F1"]) > 0

@@ -1,7 +1,10 @@
 /*
- * A minimal FMI 2.0 co-simulation host with no Python in it, for the tests.
+ * A minimal FMI 2.0 co-simulation host with no Python in it, for the tests; compiled with
+ * QAUV_HOST_FMI3 defined, the same host for FMI 3.0 co-simulation FMUs (fmu3_host): the FMI
+ * calls are those of the adapter below, everything else is shared.
  *
  * usage: fmu_host SO GUID RESOURCE_URI START STEP N_STEPS [ARG...]
+ *        fmu3_host SO INSTANTIATION_TOKEN RESOURCE_PATH START STEP N_STEPS [ARG...]
  *   param:VR=VALUE     set Real VR once, after fmi2Instantiate
  *   intparam:VR=VALUE  set Integer VR once, after fmi2Instantiate
  *   boolparam:VR=0|1   set Boolean VR once, after fmi2Instantiate
@@ -13,8 +16,10 @@
  * fmi2ExitInitializationMode, N_STEPS fmi2DoStep (time START + k*STEP),
  * fmi2Terminate and fmi2FreeInstance. Prints one line per communication point
  * to stdout: the time, then the values of the get: and geti: lists, all as %.17g.
- * A step returning fmi2Discard with fmi2Terminated true ends the run as fmusim
- * does: one more line at fmi2LastSuccessfulTime, then fmi2Terminate (exit 0).
+ * A step returning fmi2Discard with fmi2Terminated true (FMI 3.0: fmi3DoStep with
+ * terminateSimulation true) ends the run as fmusim does: one more line at the last
+ * successful time, then fmi2Terminate (exit 0). FMI 3.0: fmi3EnterInitializationMode
+ * stands for fmi2SetupExperiment and fmi2EnterInitializationMode.
  * The FMU's log messages go to stderr as "log <status> <category>: <message>".
  *
  * Exit status: 0 on success, 2 for bad arguments, 3 if the library or a
@@ -28,32 +33,170 @@
 #include <stdlib.h>
 #include <string.h>
 
-#include "fmi2Functions.h"
-
 #define MAX_VARS 256
 
-typedef struct {
-    const char *kind;  /* "param", "intparam", "boolparam" or "set" */
-    fmi2ValueReference vr;
-    double value;
-} Assignment;
+/* ---- the FMI calls of the host, per FMI version ---------------------------------------------------------- */
 
-static const char *status_name(fmi2Status status)
+static void *lib = NULL;
+static void *symbol(void *library, const char *name);
+
+#ifdef QAUV_HOST_FMI3
+#include "fmi3Functions.h"
+typedef fmi3Status Status;
+typedef fmi3ValueReference ValueReference;
+typedef fmi3Int32 Integer;
+#define FMI(name) "fmi3" name
+#define CALL(name) ((name##TYPE *)symbol(lib, #name))
+static const char *const STATUS_NAMES[] = {"fmi3OK", "fmi3Warning", "fmi3Discard", "fmi3Error", "fmi3Fatal"};
+static const char *const SET_REAL = "fmi3SetFloat64", *const SET_INTEGER = "fmi3SetInt32",
+                         *const GET_REAL = "fmi3GetFloat64", *const GET_INTEGER = "fmi3GetInt32";
+static fmi3Instance instance = NULL;
+
+static const char *status_name(Status status);
+
+static void logger(fmi3InstanceEnvironment env, fmi3Status status, fmi3String category, fmi3String message)
 {
-    static const char *names[] = {"fmi2OK", "fmi2Warning", "fmi2Discard", "fmi2Error", "fmi2Fatal", "fmi2Pending"};
-    return status >= 0 && status <= fmi2Pending ? names[status] : "unknown status";
+    (void)env;
+    fprintf(stderr, "log %s %s [host]: %s\n", status_name(status), category ? category : "", message);
 }
 
-static void logger(fmi2ComponentEnvironment env, fmi2String instance, fmi2Status status,
+static void *instantiate(const char *token, const char *resources)
+{
+    return CALL(fmi3InstantiateCoSimulation)(
+        "host", token, resources, fmi3False, fmi3True, fmi3False, fmi3False, NULL, 0, NULL, logger, NULL);
+}
+static void free_instance(void) { CALL(fmi3FreeInstance)(instance); }
+static Status set_reals(const ValueReference *vr, size_t n, const double *v)
+{
+    return CALL(fmi3SetFloat64)(instance, vr, n, v, n);
+}
+static Status set_integers(const ValueReference *vr, size_t n, const Integer *v)
+{
+    return CALL(fmi3SetInt32)(instance, vr, n, v, n);
+}
+static Status set_boolean(const ValueReference *vr, int on)
+{
+    fmi3Boolean value = on != 0;
+    return CALL(fmi3SetBoolean)(instance, vr, 1, &value, 1);
+}
+static Status get_reals(const ValueReference *vr, size_t n, double *v)
+{
+    return CALL(fmi3GetFloat64)(instance, vr, n, v, n);
+}
+static Status get_integers(const ValueReference *vr, size_t n, Integer *v)
+{
+    return CALL(fmi3GetInt32)(instance, vr, n, v, n);
+}
+static Status enter_initialization(double start)
+{
+    return CALL(fmi3EnterInitializationMode)(instance, fmi3False, 0.0, start, fmi3False,
+                                                                           0.0);
+}
+static Status exit_initialization(void) { return CALL(fmi3ExitInitializationMode)(instance); }
+static Status terminate(void) { return CALL(fmi3Terminate)(instance); }
+/* One step; *ended: the FMU ended the run at *last. */
+static Status do_step(double t, double h, int *ended, double *last)
+{
+    fmi3Boolean event = fmi3False, stop = fmi3False, early = fmi3False;
+    Status status = CALL(fmi3DoStep)(instance, t, h, fmi3True, &event, &stop, &early, last);
+    *ended = stop;
+    return status;
+}
+#else
+#include "fmi2Functions.h"
+typedef fmi2Status Status;
+typedef fmi2ValueReference ValueReference;
+typedef fmi2Integer Integer;
+#define FMI(name) "fmi2" name
+#define CALL(name) ((name##TYPE *)symbol(lib, #name))
+static const char *const STATUS_NAMES[] = {"fmi2OK", "fmi2Warning", "fmi2Discard", "fmi2Error", "fmi2Fatal",
+                                           "fmi2Pending"};
+static const char *const SET_REAL = "fmi2SetReal", *const SET_INTEGER = "fmi2SetInteger",
+                         *const GET_REAL = "fmi2GetReal", *const GET_INTEGER = "fmi2GetInteger";
+static fmi2Component instance = NULL;
+
+static const char *status_name(Status status);
+
+static void logger(fmi2ComponentEnvironment env, fmi2String name, fmi2Status status,
                    fmi2String category, fmi2String message, ...)
 {
     va_list args;
     (void)env;
-    fprintf(stderr, "log %s %s [%s]: ", status_name(status), category ? category : "", instance ? instance : "");
+    fprintf(stderr, "log %s %s [%s]: ", status_name(status), category ? category : "", name ? name : "");
     va_start(args, message);
     vfprintf(stderr, message, args);
     va_end(args);
     fputc('\n', stderr);
+}
+
+static fmi2CallbackFunctions callbacks = {logger, calloc, free, NULL, NULL};
+
+static void *instantiate(const char *guid, const char *resources)
+{
+    return CALL(fmi2Instantiate)("host", fmi2CoSimulation, guid, resources, &callbacks, fmi2False,
+                                                  fmi2True);
+}
+static void free_instance(void) { CALL(fmi2FreeInstance)(instance); }
+static Status set_reals(const ValueReference *vr, size_t n, const double *v)
+{
+    return CALL(fmi2SetReal)(instance, vr, n, v);
+}
+static Status set_integers(const ValueReference *vr, size_t n, const Integer *v)
+{
+    return CALL(fmi2SetInteger)(instance, vr, n, v);
+}
+static Status set_boolean(const ValueReference *vr, int on)
+{
+    fmi2Boolean value = on ? fmi2True : fmi2False;
+    return CALL(fmi2SetBoolean)(instance, vr, 1, &value);
+}
+static Status get_reals(const ValueReference *vr, size_t n, double *v)
+{
+    return CALL(fmi2GetReal)(instance, vr, n, v);
+}
+static Status get_integers(const ValueReference *vr, size_t n, Integer *v)
+{
+    return CALL(fmi2GetInteger)(instance, vr, n, v);
+}
+static Status enter_initialization(double start)
+{
+    Status status = CALL(fmi2SetupExperiment)(instance, fmi2False, 0.0, start, fmi2False, 0.0);
+    return status != fmi2OK ? status : CALL(fmi2EnterInitializationMode)(instance);
+}
+static Status exit_initialization(void) { return CALL(fmi2ExitInitializationMode)(instance); }
+static Status terminate(void) { return CALL(fmi2Terminate)(instance); }
+/* One step; *ended: the FMU ended the run (fmi2Discard with fmi2Terminated true) at *last. */
+static Status do_step(double t, double h, int *ended, double *last)
+{
+    Status status = CALL(fmi2DoStep)(instance, t, h, fmi2True);
+    fmi2Boolean terminated = fmi2False;
+    *ended = 0;
+    *last = t + h;
+    if (status == fmi2Discard
+        && CALL(fmi2GetBooleanStatus)(instance, fmi2Terminated, &terminated) == fmi2OK
+        && terminated
+        && CALL(fmi2GetRealStatus)(instance, fmi2LastSuccessfulTime, last) == fmi2OK) {
+        *ended = 1;
+        return fmi2OK;
+    }
+    return status;
+}
+#endif
+
+/* ---- shared --------------------------------------------------------------------------------------------- */
+
+#define OK 0 /* fmi2OK, fmi3OK */
+
+typedef struct {
+    const char *kind;  /* "param", "intparam", "boolparam" or "set" */
+    ValueReference vr;
+    double value;
+} Assignment;
+
+static const char *status_name(Status status)
+{
+    int n = (int)(sizeof STATUS_NAMES / sizeof STATUS_NAMES[0]);
+    return (int)status >= 0 && (int)status < n ? STATUS_NAMES[status] : "unknown status";
 }
 
 static void fail_usage(const char *message, const char *arg)
@@ -72,16 +215,13 @@ static void *symbol(void *library, const char *name)
     return f;
 }
 
-static void *lib = NULL;
-static fmi2Component instance = NULL;
-
-/* Unless status is fmi2OK: report it, free the instance and exit with 10 + status. */
-static void check(fmi2Status status, const char *call, double time)
+/* Unless status is OK: report it, free the instance and exit with 10 + status. */
+static void check(Status status, const char *call, double time)
 {
-    if (status != fmi2OK) {
+    if ((int)status != OK) {
         fflush(stdout);
         fprintf(stderr, "error: %s at t = %.17g returned %s (%d)\n", call, time, status_name(status), (int)status);
-        ((fmi2FreeInstanceTYPE *)symbol(lib, "fmi2FreeInstance"))(instance);
+        free_instance();
         exit(10 + (int)status);
     }
 }
@@ -96,13 +236,13 @@ static double parse_double(const char *text, const char *arg)
     return value;
 }
 
-static fmi2ValueReference parse_vr(const char *text, char **end, const char *arg)
+static ValueReference parse_vr(const char *text, char **end, const char *arg)
 {
     unsigned long vr = strtoul(text, end, 10);
     if (*end == text) {
         fail_usage("not a value reference", arg);
     }
-    return (fmi2ValueReference)vr;
+    return (ValueReference)vr;
 }
 
 /* Parse "kind:VR=VALUE" (the part after the colon is `spec`). */
@@ -120,7 +260,7 @@ static Assignment parse_assignment(const char *kind, const char *spec, const cha
 }
 
 /* Parse "VR,VR,..." into vrs; return the count. */
-static size_t parse_vr_list(const char *spec, fmi2ValueReference *vrs, const char *arg)
+static size_t parse_vr_list(const char *spec, ValueReference *vrs, const char *arg)
 {
     size_t n = 0;
     char *end;
@@ -143,39 +283,32 @@ static size_t parse_vr_list(const char *spec, fmi2ValueReference *vrs, const cha
 /* Apply every assignment of `kind`. */
 static void apply(const Assignment *a, size_t n, const char *kind, double time)
 {
-    fmi2SetRealTYPE *set_real = (fmi2SetRealTYPE *)symbol(lib, "fmi2SetReal");
-    fmi2SetIntegerTYPE *set_integer = (fmi2SetIntegerTYPE *)symbol(lib, "fmi2SetInteger");
-    fmi2SetBooleanTYPE *set_boolean = (fmi2SetBooleanTYPE *)symbol(lib, "fmi2SetBoolean");
     size_t i;
     for (i = 0; i < n; i++) {
         if (strcmp(a[i].kind, kind) != 0) {
             continue;
         }
         if (strcmp(kind, "intparam") == 0) {
-            fmi2Integer value = (fmi2Integer)a[i].value;
-            check(set_integer(instance, &a[i].vr, 1, &value), "fmi2SetInteger", time);
+            Integer value = (Integer)a[i].value;
+            check(set_integers(&a[i].vr, 1, &value), SET_INTEGER, time);
         } else if (strcmp(kind, "boolparam") == 0) {
-            fmi2Boolean value = a[i].value != 0.0 ? fmi2True : fmi2False;
-            check(set_boolean(instance, &a[i].vr, 1, &value), "fmi2SetBoolean", time);
+            check(set_boolean(&a[i].vr, a[i].value != 0.0), FMI("SetBoolean"), time);
         } else {
-            check(set_real(instance, &a[i].vr, 1, &a[i].value), "fmi2SetReal", time);
+            check(set_reals(&a[i].vr, 1, &a[i].value), SET_REAL, time);
         }
     }
 }
 
-static void print_values(const fmi2ValueReference *vrs, size_t n, const fmi2ValueReference *ivrs, size_t ni,
-                         double time)
+static void print_values(const ValueReference *vrs, size_t n, const ValueReference *ivrs, size_t ni, double time)
 {
-    fmi2GetRealTYPE *get_real = (fmi2GetRealTYPE *)symbol(lib, "fmi2GetReal");
-    fmi2GetIntegerTYPE *get_integer = (fmi2GetIntegerTYPE *)symbol(lib, "fmi2GetInteger");
-    fmi2Real values[MAX_VARS];
-    fmi2Integer integers[MAX_VARS];
+    double values[MAX_VARS];
+    Integer integers[MAX_VARS];
     size_t i;
     if (n > 0) {
-        check(get_real(instance, vrs, n, values), "fmi2GetReal", time);
+        check(get_reals(vrs, n, values), GET_REAL, time);
     }
     if (ni > 0) {
-        check(get_integer(instance, ivrs, ni, integers), "fmi2GetInteger", time);
+        check(get_integers(ivrs, ni, integers), GET_INTEGER, time);
     }
     printf("%.17g", time);
     for (i = 0; i < n; i++) {
@@ -187,26 +320,10 @@ static void print_values(const fmi2ValueReference *vrs, size_t n, const fmi2Valu
     putchar('\n');
 }
 
-/* After fmi2DoStep returned fmi2Discard: the time the FMU ended the run at, or exit as check() does. */
-static double terminated_at(double time)
-{
-    fmi2Boolean terminated = fmi2False;
-    fmi2Real last = time;
-    check(((fmi2GetBooleanStatusTYPE *)symbol(lib, "fmi2GetBooleanStatus"))(instance, fmi2Terminated, &terminated),
-          "fmi2GetBooleanStatus", time);
-    if (!terminated) {
-        check(fmi2Discard, "fmi2DoStep", time);
-    }
-    check(((fmi2GetRealStatusTYPE *)symbol(lib, "fmi2GetRealStatus"))(instance, fmi2LastSuccessfulTime, &last),
-          "fmi2GetRealStatus", time);
-    return last;
-}
-
 int main(int argc, char **argv)
 {
     static Assignment assignments[MAX_VARS];
-    static fmi2ValueReference gets[MAX_VARS], igets[MAX_VARS];
-    fmi2CallbackFunctions callbacks = {logger, calloc, free, NULL, NULL};
+    static ValueReference gets[MAX_VARS], igets[MAX_VARS];
     size_t n_assignments = 0, n_gets = 0, n_igets = 0;
     double start, step, time = 0.0;
     long n_steps, k;
@@ -251,38 +368,35 @@ int main(int argc, char **argv)
         fprintf(stderr, "error: cannot load %s: %s\n", argv[1], dlerror());
         return 3;
     }
-    instance = ((fmi2InstantiateTYPE *)symbol(lib, "fmi2Instantiate"))("host", fmi2CoSimulation, argv[2], argv[3],
-                                                                 &callbacks, fmi2False, fmi2True);
+    instance = instantiate(argv[2], argv[3]);
     if (instance == NULL) {
-        fprintf(stderr, "error: fmi2Instantiate returned NULL\n");
+        fprintf(stderr, "error: %s returned NULL\n", FMI("Instantiate"));
         return 4;
     }
     apply(assignments, n_assignments, "param", start);
     apply(assignments, n_assignments, "intparam", start);
     apply(assignments, n_assignments, "boolparam", start);
     apply(assignments, n_assignments, "set", start);
-    check(((fmi2SetupExperimentTYPE *)symbol(lib, "fmi2SetupExperiment"))(instance, fmi2False, 0.0, start, fmi2False, 0.0),
-          "fmi2SetupExperiment", start);
-    check(((fmi2EnterInitializationModeTYPE *)symbol(lib, "fmi2EnterInitializationMode"))(instance),
-          "fmi2EnterInitializationMode", start);
-    check(((fmi2ExitInitializationModeTYPE *)symbol(lib, "fmi2ExitInitializationMode"))(instance),
-          "fmi2ExitInitializationMode", start);
+    check(enter_initialization(start), FMI("EnterInitializationMode"), start);
+    check(exit_initialization(), FMI("ExitInitializationMode"), start);
     print_values(gets, n_gets, igets, n_igets, start);
     for (k = 0; k < n_steps; k++) {
-        fmi2Status status;
+        int ended = 0;
+        double last = 0.0;
+        Status status;
         time = start + (double)k * step;
         apply(assignments, n_assignments, "set", time);
-        status = ((fmi2DoStepTYPE *)symbol(lib, "fmi2DoStep"))(instance, time, step, fmi2True);
-        if (status == fmi2Discard) {
-            time = terminated_at(time);
+        status = do_step(time, step, &ended, &last);
+        check(status, FMI("DoStep"), time);
+        if (ended) {
+            time = last;
             print_values(gets, n_gets, igets, n_igets, time);
             break;
         }
-        check(status, "fmi2DoStep", time);
         time = start + (double)(k + 1) * step;
         print_values(gets, n_gets, igets, n_igets, time);
     }
-    check(((fmi2TerminateTYPE *)symbol(lib, "fmi2Terminate"))(instance), "fmi2Terminate", time);
-    ((fmi2FreeInstanceTYPE *)symbol(lib, "fmi2FreeInstance"))(instance);
+    check(terminate(), FMI("Terminate"), time);
+    free_instance();
     return 0;
 }
