@@ -12,7 +12,10 @@ Prints, best of N, on the machine it names:
    fmi2GetReal/fmi2SetReal call (the master's C loop reads the clock around
    each, which makes it a little slower): the time inside the FMUs' functions,
    the master's own code (this process's CPU time less that), and the rest of
-   the wall time, spent waiting for the writer process;
+   the wall time, spent waiting for the writer process; then the same closed
+   loop of the FMI 3.0 FMUs in fmus/fmi3/ (built first when missing or stale),
+   in memory beside the FMI 2.0 one, and whether their rows are equal bit for
+   bit (docs/fmi3.md);
 3. the model code alone: the same loop in-process without FMI (PlantSimulator +
    Tracker), compiled (fmus/compile.py) and from the Python source, with the
    cost of one plant step (RK4) and one controller sample + advance, each route
@@ -33,10 +36,13 @@ import tempfile
 import time
 from pathlib import Path
 
+import numpy as np
+
 from qauv.cosim.engine.master import Master
 from qauv.cosim.engine.plan import make_plan
 from qauv.cosim.studies.prebuild import build_stale
 from qauv.cosim.studies.scenario import INITIAL_STATE, paper_system
+from qauv.fmus.build import build_fmu, is_stale
 from qauv.fmus.compile import PURE_PYTHON_VARIABLE, compile_installed
 
 #: Run in a process of its own: the in-process loop and the per-step costs of the model code, as JSON.
@@ -109,6 +115,7 @@ def main(argv=None):
     print(f"machine: {machine()}")
     with tempfile.TemporaryDirectory(prefix="qauv_benchmark_") as tmp:
         report_master(system, steps, args.repeat, Path(tmp) / "result.csv")
+        report_fmi3(system, args.repeat)
         report_model_code(steps, args.repeat)
         report_fmpy(system, steps, args.repeat)
         report_command(system, args.repeat, Path(tmp))
@@ -155,6 +162,21 @@ def report_master(system, steps, repeat, result):
     line("waiting for result.csv", timed_wall - timed_cpu, per_step=False)
 
 
+def report_fmi3(system, repeat, folder=Path("fmus/fmi3")):
+    """1. of the module docstring, its FMI 3.0 part: both runs in memory, the faster of `repeat` each."""
+    fmi3 = paper_system(fmu_dir=folder, stop_time=system.stop_time)
+    for component in fmi3.components:
+        if is_stale(component.fmu.stem, folder):
+            build_fmu(component.fmu.stem, folder, fmi_version=3)
+    runs = {}
+    for label, plan in (("FMI 2.0", make_plan(system)), ("FMI 3.0", make_plan(fmi3))):
+        runs[label] = min((Master(plan).run(None) for _ in range(repeat)), key=lambda run: run.wall_time)
+    same = np.array_equal(runs["FMI 2.0"].result.data, runs["FMI 3.0"].result.data)
+    print("the closed loop in memory, FMI 2.0 and FMI 3.0 FMUs: " + ", ".join(
+        f"{label} {run.wall_time:.3f} s wall (real-time factor {system.stop_time / run.wall_time:.0f})"
+        for label, run in runs.items()) + f"; rows equal bit for bit: {'yes' if same else 'NO'}")
+
+
 def report_model_code(steps, repeat):
     """3. of the module docstring: each route in a process of its own."""
     print("model code in-process (PlantSimulator + Tracker, no FMI):")
@@ -173,8 +195,6 @@ def report_model_code(steps, repeat):
 def report_fmpy(system, steps, repeat):
     """4. of the module docstring."""
     import fmpy
-    import numpy as np
-
     from qauv.cosim.studies.in_process import closed_loop
     from qauv.plant import STATE_NAMES
 
