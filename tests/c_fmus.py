@@ -1,5 +1,6 @@
 """Build the C test FMUs of tests/fmus/ (NAME.c and NAME.xml): compiled with the system C compiler against
-fmpy's FMI headers and zipped with their model description.
+fmpy's FMI 2.0 headers (an FMI 3.0 model description: the package's FMI 3.0 headers, fmus/native/fmi3/) and
+zipped with their model description.
 
 `python tests/c_fmus.py simple_vehicle tests/fmus` builds tests/fmus/simple_vehicle.fmu by hand (docs/system-files.md).
 """
@@ -10,20 +11,23 @@ from pathlib import Path
 import fmpy
 
 SOURCES = Path(__file__).parent / "fmus"
+FMI3_HEADERS = Path(__file__).resolve().parent.parent / "fmus" / "native" / "fmi3"
 
 
 def build_c_fmu(name, out_dir, model_description=None):
     """Compile tests/fmus/NAME.c into out_dir/NAME.fmu (model_description: replacement XML text); its path."""
     out_dir = Path(out_dir)
     library = out_dir / f"{name}.so"
-    command = ["cc", "-shared", "-fPIC", "-O2", f"-I{Path(fmpy.__file__).parent / 'c-code'}",
-               str(SOURCES / f"{name}.c"), "-o", str(library), "-lm"]
+    xml = model_description or (SOURCES / f"{name}.xml").read_text()
+    fmi3 = 'fmiVersion="3.0"' in xml
+    headers = FMI3_HEADERS if fmi3 else Path(fmpy.__file__).parent / "c-code"
+    command = ["cc", "-shared", "-fPIC", "-O2", f"-I{headers}", str(SOURCES / f"{name}.c"), "-o", str(library), "-lm"]
     result = subprocess.run(command, capture_output=True, text=True)
     assert result.returncode == 0, f"compiling {name} failed:\n{result.stderr}"
     fmu = out_dir / f"{name}.fmu"
     with zipfile.ZipFile(fmu, "w") as archive:
-        archive.writestr("modelDescription.xml", model_description or (SOURCES / f"{name}.xml").read_text())
-        archive.write(library, f"binaries/linux64/{name}.so")
+        archive.writestr("modelDescription.xml", xml)
+        archive.write(library, f"binaries/{'x86_64-linux' if fmi3 else 'linux64'}/{name}.so")
     return fmu
 
 

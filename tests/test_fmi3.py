@@ -166,3 +166,48 @@ def test_a_c_host_with_no_python_runs_the_fmi3_controller_as_fmpy_runs_the_fmi2_
     for name in outputs:
         assert np.array_equal(c_run.outputs[name], py_run.outputs[name]), name
     assert np.ptp(c_run.outputs["F1"]) > 0
+
+
+@pytest.fixture(scope="module")
+def signals3_fmu(tmp_path_factory):
+    """tests/fmus/signals3.c: an FMI 3.0 C test FMU with Float64, Int32, Boolean and String inputs and outputs."""
+    from c_fmus import build_c_fmu
+    return build_c_fmu("signals3", tmp_path_factory.mktemp("signals3"))
+
+
+def test_an_fmi3_c_fmu_exchanges_every_type_with_an_fmi2_one(signals3_fmu, tmp_path):
+    """b (FMI 2.0 signals, constant inputs) feeds a (FMI 3.0 signals3), Jacobi: row k of a holds its outputs from
+    b's at row k - 1 (r_out = 2 r_in, i_out = i_in + steps, b_out = not b_in, s_out = label + s_in)."""
+    import pandas
+    from c_fmus import build_c_fmu
+    from qauv.cosim.engine.system import Component, Connection, System
+
+    assert validate_fmu(str(signals3_fmu)) == []
+    signals = build_c_fmu("signals", tmp_path)
+    b = Component("b", signals, {"label": "b:"}, inputs={"r_in": 1.5, "i_in": 2, "b_in": True, "s_in": "x"})
+    a = Component("a", signals3_fmu, {"label": "a:"})
+    links = [Connection("b", f"{kind}_out", "a", f"{kind}_in") for kind in ("r", "i", "b", "s")]
+    run = run_system(System([b, a], links, coupling="jacobi", stop_time=0.5, step=0.05), tmp_path / "result.csv")
+    frame = pandas.read_csv(tmp_path / "result.csv", keep_default_na=False)
+    assert run.rows == 11 and run.ended_by is None
+    steps = np.arange(1, 11)
+    assert list(frame["a.steps"][1:]) == list(steps)
+    assert list(frame["a.r_out"][1:]) == list(2 * frame["b.r_out"][:-1])
+    assert list(frame["a.i_out"][1:]) == list(frame["b.i_out"][:-1] + steps - 1)
+    assert list(frame["a.b_out"][1:]) == list(1 - frame["b.b_out"][:-1])
+    assert list(frame["a.s_out"][1:]) == ["a:" + s for s in frame["b.s_out"][:-1]]
+    assert set(frame["b.b_out"]) == {0} and set(frame["a.b_out"][1:]) == {1} and frame["a.r_out"].iloc[-1] == 6.0
+
+
+@pytest.mark.parametrize("stop_at, rows, status", [(0.52, 12, "discard"), (0.5, 11, "ok")])
+def test_terminate_simulation_ends_the_run_at_the_last_successful_time(signals3_fmu, tmp_path, stop_at, rows,
+                                                                       status):
+    """fmi3DoStep with terminateSimulation (returning ok at the step's end, discard inside it): one last row
+    at lastSuccessfulTime and a normal end, as fmi2Terminated (docs/fmi3.md §3)."""
+    from qauv.cosim.engine.system import Component, System
+
+    system = System([Component("a", signals3_fmu, {"stop_at": stop_at})], None, stop_time=2.0, step=0.05)
+    run = run_system(system, tmp_path / "result.csv")
+    times = np.genfromtxt(tmp_path / "result.csv", delimiter=",", names=True)["time"]
+    assert run.rows == rows == len(times) and times[-1] == stop_at
+    assert run.ended_by.instance == "a" and "terminateSimulation" in str(run.ended_by)

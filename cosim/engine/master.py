@@ -489,7 +489,7 @@ def _string_get(instance, plan, names, column, strings):
 
     def get(row, t):
         values = instance.call("fmi2GetString", t, lambda: instance.slave.getString(vrs))
-        strings[row][column:end] = [(v or b"").decode("utf-8", "replace") for v in values]
+        strings[row][column:end] = [v.decode("utf-8", "replace") if isinstance(v, bytes) else v or "" for v in values]
     return get
 
 

@@ -19,6 +19,8 @@ from qauv.cosim.engine.system import Connection
 COUPLINGS = ("jacobi", "gauss-seidel")
 #: Variable types the master connects, records and sets as inputs.
 EXCHANGED_TYPES = ("Real", "Integer", "Enumeration", "Boolean", "String", "Float64", "Int32")
+#: Of those, the ones an FMI 3.0 FMU exchanges (its Enumeration is an Int64: not exchanged).
+EXCHANGED_TYPES_FMI3 = ("Float64", "Int32", "Boolean", "String")
 #: Connections allowed between different types: an FMI 2.0 Integer or Enumeration and an FMI 3.0 Int32 are int32,
 #: an FMI 2.0 Real and an FMI 3.0 Float64 double.
 _SAME = ({"Integer", "Enumeration", "Int32"}, {"Real", "Float64"})
@@ -347,13 +349,34 @@ def _check_connection(connection, by_name):
     source, target = ends
     if source.type != target.type and (source.type, target.type) not in _COMPATIBLE:
         raise ConfigurationError(f"{text}: types differ ({source.type} -> {target.type})")
-    if source.type not in EXCHANGED_TYPES:
-        raise ConfigurationError(f"{text}: {source.type} connections are not supported (only "
-                                 f"{', '.join(EXCHANGED_TYPES)})")
+    for end, variable in zip((connection.source, connection.target), ends):
+        if not exchanged(by_name[end], variable):
+            raise ConfigurationError(f"{text}: {variable.type} connections are not supported (only "
+                                     f"{', '.join(_exchanged_types(by_name[end]))})")
     if source.type == target.type == "Enumeration" and _type_name(source) != _type_name(target):
         raise ConfigurationError(f"{text}: enumeration types differ ({_type_name(source)} -> "
                                  f"{_type_name(target)})")
     return connection
+
+
+def _exchanged_types(instance):
+    return EXCHANGED_TYPES_FMI3 if instance.model.fmiVersion == "3.0" else EXCHANGED_TYPES[:5]
+
+
+def exchanged(instance, variable):
+    """Whether the master connects and records `variable` of `instance` (an InstancePlan).
+
+    Parameters
+    ----------
+    instance : InstancePlan
+    variable : fmpy.model_description.ModelVariable
+
+    Returns
+    -------
+    bool
+        Its type is one of EXCHANGED_TYPES for an FMI 2.0 FMU, of EXCHANGED_TYPES_FMI3 for an FMI 3.0 one.
+    """
+    return variable.type in _exchanged_types(instance)
 
 
 def _type_name(variable):
@@ -391,7 +414,7 @@ def _check_inputs(instances, connections):
 def _record(names, instances, by_name):
     if names is None:
         return [(i.name, v.name) for i in instances for v in i.variables.values()
-                if v.causality == "output" and v.type in EXCHANGED_TYPES]
+                if v.causality == "output" and exchanged(i, v)]
     record = []
     for text in names:
         instance, _, name = text.partition(".")
@@ -399,8 +422,9 @@ def _record(names, instances, by_name):
             known = [f"{i}.{v}" for i in by_name for v in by_name[i].variables]
             raise ConfigurationError(f"record {text!r}: no such variable (expected \"instance.variable\")"
                                      f"{did_you_mean(text, known)}")
-        if by_name[instance].variables[name].type not in EXCHANGED_TYPES:
-            raise ConfigurationError(f"record {text!r}: only {', '.join(EXCHANGED_TYPES)} variables are recorded")
+        if not exchanged(by_name[instance], by_name[instance].variables[name]):
+            raise ConfigurationError(f"record {text!r}: only {', '.join(_exchanged_types(by_name[instance]))} "
+                                     "variables are recorded")
         if (instance, name) in record:
             raise ConfigurationError(f"record {text!r} is listed twice")
         record.append((instance, name))
