@@ -25,10 +25,10 @@ EXCHANGED_TYPES_FMI3 = ("Float64", "Int32", "Boolean", "String")
 #: an FMI 2.0 Real and an FMI 3.0 Float64 double.
 _SAME = ({"Integer", "Enumeration", "Int32"}, {"Real", "Float64"})
 _COMPATIBLE = {(a, b) for group in _SAME for a in group for b in group if a != b}
-#: FMI 3.0 features outside fixed-step co-simulation: (test on the model description, what to say).
+#: FMI 3.0 features outside fixed-step co-simulation: (test on the model description, what to say). Event mode is
+#: the importer's choice (eventModeUsed): an FMU that offers it runs without it.
 _FMI3_REFUSED = (
     (lambda m: any(v.type == "Clock" for v in m.modelVariables), "has clocks"),
-    (lambda m: getattr(m.coSimulation, "hasEventMode", False), "declares event mode (hasEventMode)"),
 )
 #: The FMI versions read_model accepts.
 FMI_VERSIONS = ("2.0", "3.0")
@@ -251,7 +251,7 @@ def read_model(name, fmu):
     ------
     qauv.errors.ConfigurationError
         The file is missing or a directory, unreadable, or not an FMI 2.0 or 3.0 co-simulation FMU, or an
-        FMI 3.0 one that needs more than fixed-step co-simulation (clocks, event mode).
+        FMI 3.0 one that needs more than fixed-step co-simulation (clocks).
     """
     if fmu.is_dir():
         raise ConfigurationError(f"instance {name}: FMU path {fmu} is a directory, expected an .fmu file")
