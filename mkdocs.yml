@@ -55,6 +55,7 @@ nav:
   - The FMUs: fmus.md
   - The FMU binding: fmu-binding.md
   - "Binding: call states, CPython, GIL": binding.md
+  - "FMI 3.0 and OMSimulator": fmi3.md
   - Campaigns on Dask: campaigns.md
   - Model: model.md
   - Validation: validation.md
