@@ -194,8 +194,11 @@ fmi3Status fmi3Terminate(fmi3Instance instance) { return (fmi3Status)BINDING->te
 
 fmi3Status fmi3Reset(fmi3Instance instance)
 {
-    ((Instance *)instance)->time = 0.0;
-    return (fmi3Status)BINDING->reset(INNER(instance));
+    fmi2Status status = BINDING->reset(INNER(instance));
+    if (status <= fmi2Warning) {
+        ((Instance *)instance)->time = 0.0;
+    }
+    return (fmi3Status)status;
 }
 
 fmi3Status fmi3DoStep(fmi3Instance instance, fmi3Float64 currentCommunicationPoint,
@@ -206,6 +209,9 @@ fmi3Status fmi3DoStep(fmi3Instance instance, fmi3Float64 currentCommunicationPoi
     Instance *w = (Instance *)instance;
     fmi2Status status;
 
+    if (w == NULL) {
+        return fmi3Error;
+    }
     if (eventHandlingNeeded == NULL || terminateSimulation == NULL || earlyReturn == NULL
         || lastSuccessfulTime == NULL) {
         return refuse(instance, "fmi3DoStep:", "an output argument is NULL (eventHandlingNeeded, "
@@ -245,7 +251,7 @@ fmi3Status fmi3GetFloat64(fmi3Instance instance, const fmi3ValueReference vr[], 
     size_t i;
     fmi2Status status = fmi2OK;
 
-    if (!scalars(instance, "fmi3GetFloat64:", n, nValues)) {
+    if (instance == NULL || !scalars(instance, "fmi3GetFloat64:", n, nValues)) {
         return fmi3Error;
     }
     for (i = 0; i < n && vr[i] != QAUV_TIME_VR; i++) {
