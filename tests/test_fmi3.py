@@ -211,3 +211,14 @@ def test_terminate_simulation_ends_the_run_at_the_last_successful_time(signals3_
     times = np.genfromtxt(tmp_path / "result.csv", delimiter=",", names=True)["time"]
     assert run.rows == rows == len(times) and times[-1] == stop_at
     assert run.ended_by.instance == "a" and "terminateSimulation" in str(run.ended_by)
+
+
+def test_qauv_build_fmi_version_3_writes_an_fmi3_fmu_and_refuses_other_versions(fmi3_dir, tmp_path, capsys):
+    from qauv.cosim.cli import main
+
+    assert main(["build", "--fmi-version", "3", "--out", str(tmp_path), "OceanCurrent"]) == 0
+    assert read_model_description(str(tmp_path / "OceanCurrent.fmu")).fmiVersion == "3.0"
+    assert f"wrote {tmp_path / 'OceanCurrent.fmu'}" in capsys.readouterr().out
+    with pytest.raises(SystemExit) as exit_:
+        main(["build", "--fmi-version", "4", "--out", str(tmp_path), "OceanCurrent"])
+    assert exit_.value.code == 2 and "--fmi-version: invalid choice: 4" in capsys.readouterr().err
