@@ -222,3 +222,16 @@ def test_qauv_build_fmi_version_3_writes_an_fmi3_fmu_and_refuses_other_versions(
     with pytest.raises(SystemExit) as exit_:
         main(["build", "--fmi-version", "4", "--out", str(tmp_path), "OceanCurrent"])
     assert exit_.value.code == 2 and "--fmi-version: invalid choice: 4" in capsys.readouterr().err
+
+
+@pytest.mark.parametrize("what", ["OSP export", "the container FMU"])
+def test_exports_of_fmi2_fmus_only_refuse_an_fmi3_fmu_with_one_line(fmi3_dir, tmp_path, what):
+    from qauv.cosim.formats.container import write_container
+    from qauv.cosim.formats.osp import write_osp
+
+    write = {"OSP export": write_osp, "the container FMU": write_container}[what]
+    plan = make_plan(paper_system(fmu_dir=fmi3_dir, stop_time=1.0))
+    with pytest.raises(ConfigurationError, match=rf"^{what}: instance \w+ is an FMI 3.0 FMU .*holds FMI 2.0 FMUs "
+                                                 r"only \(docs/fmi3.md §3\)$"):
+        write(plan, tmp_path / "export")
+    assert not (tmp_path / "export").exists()

@@ -56,7 +56,7 @@ def write_osp(plan, directory):
         set by the master (constants or an input table), which the export cannot carry.
     """
     directory = Path(directory)
-    plan.check_exportable("OSP export")
+    plan.check_exportable("OSP export", fmi2_only=True)
     files = fmu_files(plan)
     root = ET.Element("OspSystemStructure", xmlns=NAMESPACE, version="0.1")
     for tag, value in (("StartTime", plan.start_time), ("EndTime", plan.stop_time), ("BaseStepSize", plan.step)):
