@@ -9,7 +9,7 @@ from qauv.cosim.studies.robustness_comparison import break_speed
 
 def test_set_reaches_every_study(workdir):
     specs = checked_studies(["model", "thruster_lag"], quick=True, settings=["controller.controller_type=4"])
-    assert all(spec.settings["controller.controller_type"] == "4" for spec in specs.values())
+    assert all(spec.settings["controller.controller_type"] == 4 for spec in specs.values())
 
 
 @pytest.mark.parametrize("setting, named", [("controller.nope=1", "nope"), ("controller.controller_type=abc", "abc"),

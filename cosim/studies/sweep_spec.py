@@ -165,8 +165,9 @@ def check_spec(spec):
 
 
 def with_settings(spec, texts):
-    """`spec` with the command line's "INSTANCE.NAME=VALUE" texts added to its settings (VALUE parsed by the
-    variable's type when the spec is checked); a parameter the spec already sets or sweeps is refused."""
+    """`spec` with the command line's "INSTANCE.NAME=VALUE" texts added to its settings, VALUE read as a TOML
+    value (4, 0.5, true; anything else stays text), as the spec's own settings are; the spec check then
+    judges its type. A parameter the spec already sets or sweeps is refused."""
     from qauv.cosim.studies.settings import parse_setting
 
     for text in texts:
@@ -174,7 +175,10 @@ def with_settings(spec, texts):
         key = f"{instance}.{name}"
         if key in spec.settings:
             raise ConfigurationError(f"--set {text!r}: the spec sets {key} = {spec.settings[key]!r} already")
-        spec.settings[key] = value
+        try:
+            spec.settings[key] = tomllib.loads(f"v = {value}")["v"]
+        except tomllib.TOMLDecodeError:
+            spec.settings[key] = value
     return spec
 
 
