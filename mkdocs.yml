@@ -57,6 +57,7 @@ nav:
   - "Binding: call states, CPython, GIL": binding.md
   - "FMI 3.0 and OMSimulator": fmi3.md
   - Campaigns on Dask: campaigns.md
+  - Robustness and the physical limit: robustness.md
   - Model: model.md
   - Validation: validation.md
   - Linearisation: linearization.md

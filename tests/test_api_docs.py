@@ -12,7 +12,7 @@ MODULES = ["qauv.cosim.formats.loading", "qauv.cosim.formats.ssp", "qauv.cosim.f
            "qauv.cosim.engine.master", "qauv.cosim.engine.results", "qauv.cosim.engine.linearize_fmu",
            "qauv.cosim.engine.libcosim", "qauv.cosim.engine.names", "qauv.cosim.commands.output",
            "qauv.cosim.studies.league", "qauv.cosim.studies.league_report",
-           "qauv.plant.linear", "qauv.plant.analysis"]
+           "qauv.plant.linear", "qauv.plant.analysis", "qauv.plant.limit"]
 
 
 def public_functions(name):

@@ -48,10 +48,7 @@ def set_parameter(system, text):
     qauv.errors.ConfigurationError
         `text` is not of that form, or names no instance of `system`.
     """
-    target, equals, value = text.partition("=")
-    instance, dot, name = target.partition(".")
-    if not (equals and dot and instance and name):
-        raise ConfigurationError(f"--set {text!r}: expected INSTANCE.NAME=VALUE")
+    instance, name, value = parse_setting(text)
     components = {c.name: c for c in system.components}
     if instance not in components:
         raise ConfigurationError(f"--set {text!r}: no instance {instance!r}{did_you_mean(instance, components)} "
@@ -86,3 +83,28 @@ def set_input_table(system, text):
         raise ConfigurationError(f"--inputs {text!r}: no instance {instance!r}{did_you_mean(instance, components)} "
                                  f"(instances: {', '.join(components)})")
     components[instance].input_table = Path(table)
+
+
+def parse_setting(text):
+    """Split one "INSTANCE.NAME=VALUE" setting.
+
+    Parameters
+    ----------
+    text : str
+        The setting, e.g. "controller.controller_type=4".
+
+    Returns
+    -------
+    tuple of str
+        (instance, name, value text); the value is parsed later, by the variable's type.
+
+    Raises
+    ------
+    qauv.errors.ConfigurationError
+        `text` is not of that form.
+    """
+    target, equals, value = text.partition("=")
+    instance, dot, name = target.partition(".")
+    if not (equals and dot and instance and name):
+        raise ConfigurationError(f"--set {text!r}: expected INSTANCE.NAME=VALUE")
+    return instance, name, value
