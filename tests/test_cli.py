@@ -6,7 +6,7 @@ import numpy as np
 import pytest
 
 from qauv.cosim.cli import main
-from qauv.cosim.studies.paper import CASES
+from qauv.cosim.studies.paper_cases import CASES
 from qauv.cosim.progress import ProgressBar
 from qauv.cosim.engine.results import read_result
 
@@ -26,14 +26,6 @@ def test_default_run_writes_result_figures_and_the_summary_line(workdir, capsys)
     for part in ("max |e_x|", "|e_y|", "|e_z|", "steady-state error", "s wall", "real-time factor"):
         assert part in summary, f"{part!r} missing from the summary line {summary!r}"
     assert read_result(workdir / "out" / "result.csv").time[-1] == 20.0
-
-
-def test_run_builds_missing_fmus(tmp_path, monkeypatch, capsys):
-    monkeypatch.chdir(tmp_path)
-    assert main(["run", "--stop-time", "0.05", "--out", "out"]) == 0
-    err = capsys.readouterr().err
-    assert "building fmus/QAUVPlant.fmu" in err and "building fmus/QAUVController.fmu" in err, err
-    assert (tmp_path / "fmus" / "QAUVPlant.fmu").exists() and (tmp_path / "fmus" / "QAUVController.fmu").exists()
 
 
 def test_type_and_set_reach_the_controller(workdir, capsys):

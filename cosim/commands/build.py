@@ -1,13 +1,14 @@
-"""`qauv build`: build fmus/QAUVPlant.fmu, fmus/QAUVController.fmu, fmus/OceanCurrent.fmu and fmus/QAUVBaseline.fmu.
+"""`qauv build`: build QAUVPlant.fmu, QAUVController.fmu, OceanCurrent.fmu and QAUVBaseline.fmu into DIR.
 
-Each from its sources (the baseline controller: docs/controllers.md §4); with `--fmi-version 3`
-as FMI 3.0 co-simulation FMUs, into fmus/fmi3/ unless --out says otherwise (docs/fmi3.md).
+DIR defaults to fmus/ (fmus/fmi3/ with `--fmi-version 3`, docs/fmi3.md), for handing them to other tools: the
+other commands find or build their FMUs in the FMU folder (qauv.fmus.cache). Each from its sources (the baseline
+controller: docs/controllers.md §4).
 
 It also compiles the installed qauv.plant and qauv.controller (see qauv.fmus.compile), which the
 in-process loop and the linearisation then run.
 """
 HELP = "build fmus/QAUVPlant.fmu, fmus/QAUVController.fmu, fmus/OceanCurrent.fmu and fmus/QAUVBaseline.fmu"
-#: Default output folder per FMI version: the FMI 2.0 FMUs stay where `qauv run` looks for them.
+#: Default output folder per FMI version, for handing the FMUs to other tools.
 DEFAULT_OUT = {2: "fmus", 3: "fmus/fmi3"}
 
 

@@ -7,7 +7,8 @@
                        FMU; its FMUs couple Jacobi-wise at the system's step)
 
 With no SYSTEM: the paper's closed loop of `qauv run` (with --ocean, its ocean
-current too), with the FMUs in fmus/, built first when missing or stale. SYSTEM is any file `qauv run` reads.
+current too), with the FMUs of the FMU folder (--fmu-dir, $QAUV_FMU_DIR or the
+user cache), built when needed. SYSTEM is any file `qauv run` reads.
 Exit code 2 when the system or a target path is unusable.
 """
 import sys

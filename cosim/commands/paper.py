@@ -1,4 +1,4 @@
-"""`qauv paper`: reproduce the paper's Section 5 with the FMUs in fmus/ (built first when missing or stale).
+"""`qauv paper`: reproduce the paper's Section 5 with the FMUs of the FMU folder (built there when needed).
 
 Runs Types 1-3 (Figs. 6-10), Type 3 at spiral rates 0.004π, 0.006π, 0.008π
 and 0.01π rad/s (Fig. 8d), δ = -0.1 with and without sgn(δ) (Fig. 11) and
@@ -40,7 +40,7 @@ def add_arguments(parser):
 
 def run(args):
     from qauv.cosim.commands.output import check_out_dir
-    from qauv.cosim.errors import ConfigurationError
+    from qauv.errors import ConfigurationError
     from qauv.cosim.studies.paper import run_campaign
     from qauv.cosim.studies.prebuild import build_stale
     from qauv.cosim.studies.scenario import paper_system

@@ -24,7 +24,7 @@ from fmpy.fmi2 import (FMU2Slave, fmi2CallbackAllocateMemoryTYPE, fmi2CallbackFr
 from fmpy.fmi3 import FMU3Slave
 from fmpy.logging import addLoggerProxy
 
-from qauv.cosim.errors import SimulationError
+from qauv.errors import SimulationError
 from qauv.fmus.build import PLATFORMS, binding_name
 
 STATUS = ("ok", "warning", "discard", "error", "fatal", "pending")

@@ -42,14 +42,14 @@ from ctypes import Structure, addressof, c_double, c_int32, c_size_t, c_ssize_t,
 import numpy as np
 from fmpy import extract
 
-import qauv
-from qauv.cosim.errors import SimulationError
+from qauv.errors import SimulationError
 from qauv.errors import InitializationError
 from qauv.cosim.engine.instance import Instance, Terminated
 from qauv.cosim.engine.plan import make_plan
+from qauv.cosim.engine.provenance import provenance as run_facts
 from qauv.cosim.engine.results import MemoryWriter, ResultWriter, unit_of, write_run_info
 
-from . import _stepper
+from . import _stepper  # pyright: ignore[reportAttributeAccessIssue]  (a C extension, no stub)
 
 #: Communication points per chunk written to the result file.
 CHUNK = 1000
@@ -423,7 +423,7 @@ class _Program:
 
     def __init__(self, phases, timed):
         self.phases = phases
-        self.callables, self.checks, ops = [], [], []
+        self._calls, self.checks, ops = [], [], []
         for phase in phases:
             ops += self._transfers(phase.sets, phase.string_sets, late=0)
             for f, c, instance in phase.steps:
@@ -432,7 +432,7 @@ class _Program:
                 self.checks.append((instance, "step", None))
             ops += self._transfers(phase.reads, phase.string_reads, late=1)
         self.ops = (_Op * len(ops))(*ops)
-        self.callables = tuple(self.callables)
+        self.callables = tuple(self._calls)
         self.seconds = (c_double * len(ops))() if timed else None
 
     def _transfers(self, transfers, string_transfers, late):
@@ -444,8 +444,8 @@ class _Program:
                            gil=t.instance.runs_python))
             self.checks.append((t.instance, t.direction, t.what))
         for f in string_transfers:
-            ops.append(_Op(_PYTHON, late, index=len(self.callables)))
-            self.callables.append(f)
+            ops.append(_Op(_PYTHON, late, index=len(self._calls)))
+            self._calls.append(f)
             self.checks.append((None, None, None))
         return ops
 
@@ -521,10 +521,11 @@ def _set_values(instance, values, t, what):
 
 
 def _run_info(plan, columns, provenance):
-    """run.json's content before the run: columns with units and types, the experiment and the FMUs."""
+    """run.json's content before the run: the facts (provenance()), columns with units and types, the experiment
+    and the FMUs."""
     return {
-        **(provenance or {}),
-        "qauv_version": qauv.__version__,
+        **run_facts({i.name: i.fmu for i in plan.instances}, {i.name: i.model for i in plan.instances}),
+        **{key: value for key, value in (provenance or {}).items() if value is not None},
         "columns": [{"name": n, "unit": u, "type": t} for n, u, t in columns],
         "start_time": plan.start_time, "stop_time": plan.stop_time, "step": plan.step,
         "coupling": plan.coupling, "order": plan.order,

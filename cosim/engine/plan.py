@@ -11,7 +11,7 @@ from pathlib import Path
 
 from fmpy import read_model_description
 
-from qauv.cosim.errors import ConfigurationError
+from qauv.errors import ConfigurationError
 from qauv.cosim.engine.input_table import InputTable, read_input_table
 from qauv.cosim.engine.names import did_you_mean, with_article
 from qauv.cosim.engine.system import Connection
@@ -47,7 +47,7 @@ class InstancePlan:
     variables: dict  # name -> fmpy ModelVariable
     parameters: list  # (ModelVariable, value) in the order given
     inputs: list = field(default_factory=list)  # (ModelVariable, value): unconnected inputs held constant
-    table: InputTable = None  # unconnected inputs from a time table
+    table: InputTable | None = None  # unconnected inputs from a time table
 
     def parameter_value(self, name):
         """The value `name` runs with: the one set here or the FMU's start value (as its type)."""

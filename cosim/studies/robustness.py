@@ -12,7 +12,8 @@ DIR/<name>/; DIR/robustness.md reports them (cosim.studies.robustness_report).
 from importlib.resources import files
 
 from qauv.cosim.studies.cluster import WAIT_WORKERS
-from qauv.cosim.studies.sweep_spec import ConfigurationError, check_spec, loads_spec, with_settings
+from qauv.cosim.studies.sweep_spec import check_spec, loads_spec, with_settings
+from qauv.errors import ConfigurationError
 
 #: Study name -> what it varies (the report's headings).
 STUDIES = {"current": "Constant ocean current: speed × direction",
@@ -69,4 +70,4 @@ def run_robustness(specs, out, scheduler=None, workers=None, progress=None, wait
     for name, spec in specs.items():
         paths += run_sweep(spec, out / name, scheduler, workers, progress, wait_workers, summary)
         tables[name] = pd.read_csv(out / name / CASES_FILE)
-    return paths + [write_report(out / "robustness.md", specs, tables)]
+    return paths + [write_report(out / "robustness.md", specs, tables, STUDIES)]
