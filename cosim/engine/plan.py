@@ -18,9 +18,20 @@ from qauv.cosim.engine.system import Connection
 
 COUPLINGS = ("jacobi", "gauss-seidel")
 #: Variable types the master connects, records and sets as inputs.
-EXCHANGED_TYPES = ("Real", "Integer", "Enumeration", "Boolean", "String")
-#: Connections allowed between different types: both go through fmi2GetInteger/fmi2SetInteger.
-_COMPATIBLE = {("Integer", "Enumeration"), ("Enumeration", "Integer")}
+EXCHANGED_TYPES = ("Real", "Integer", "Enumeration", "Boolean", "String", "Float64", "Int32")
+#: Of those, the ones an FMI 3.0 FMU exchanges (its Enumeration is an Int64: not exchanged).
+EXCHANGED_TYPES_FMI3 = ("Float64", "Int32", "Boolean", "String")
+#: Connections allowed between different types: an FMI 2.0 Integer or Enumeration and an FMI 3.0 Int32 are int32,
+#: an FMI 2.0 Real and an FMI 3.0 Float64 double.
+_SAME = ({"Integer", "Enumeration", "Int32"}, {"Real", "Float64"})
+_COMPATIBLE = {(a, b) for group in _SAME for a in group for b in group if a != b}
+#: FMI 3.0 features outside fixed-step co-simulation: (test on the model description, what to say). Event mode is
+#: the importer's choice (eventModeUsed): an FMU that offers it runs without it.
+_FMI3_REFUSED = (
+    (lambda m: any(v.type == "Clock" for v in m.modelVariables), "has clocks"),
+)
+#: The FMI versions read_model accepts.
+FMI_VERSIONS = ("2.0", "3.0")
 _SETTABLE = ("fixed", "tunable")
 #: Used when neither the system nor any FMU's DefaultExperiment gives a start time (s).
 DEFAULT_START = 0.0
@@ -67,9 +78,13 @@ class Plan:
     def instance(self, name):
         return next(i for i in self.instances if i.name == name)
 
-    def check_exportable(self, what):
-        """ConfigurationError when an instance's inputs are set by the master, which `what` cannot carry."""
+    def check_exportable(self, what, fmi2_only=False):
+        """ConfigurationError when an instance's inputs are set by the master, which `what` cannot carry, or
+        (`fmi2_only`) when an instance is an FMI 3.0 FMU."""
         for i in self.instances:
+            if fmi2_only and i.model.fmiVersion != "2.0":
+                raise ConfigurationError(f"{what}: instance {i.name} is an FMI {i.model.fmiVersion} FMU ({i.fmu}); "
+                                         f"{what} holds FMI 2.0 FMUs only (docs/fmi3.md §3)")
             names = [v.name for v, _ in i.inputs] + (list(i.table.names) if i.table else [])
             if names:
                 raise ConfigurationError(f"{what}: instance {i.name} has inputs set by the master "
@@ -154,6 +169,7 @@ def coerce(variable, value, what):
     """
     kind = variable.type
     try:
+        kind = {"Float64": "Real", "Float32": "Real"}.get(kind, "Integer" if kind.startswith(("Int", "UInt")) else kind)
         if kind == "Real":
             if isinstance(value, bool):
                 raise ValueError
@@ -176,7 +192,7 @@ def coerce(variable, value, what):
             return value
     except (ValueError, KeyError, TypeError):
         pass
-    raise ConfigurationError(f"{what} = {value!r}: expected a value of type {kind}")
+    raise ConfigurationError(f"{what} = {value!r}: expected a value of type {variable.type}")
 
 
 def _steps(start, stop, step):
@@ -238,7 +254,8 @@ def read_model(name, fmu):
     Raises
     ------
     qauv.errors.ConfigurationError
-        The file is missing or a directory, unreadable, or not an FMI 2.0 co-simulation FMU.
+        The file is missing or a directory, unreadable, or not an FMI 2.0 or 3.0 co-simulation FMU, or an
+        FMI 3.0 one that needs more than fixed-step co-simulation (clocks).
     """
     if fmu.is_dir():
         raise ConfigurationError(f"instance {name}: FMU path {fmu} is a directory, expected an .fmu file")
@@ -250,10 +267,14 @@ def read_model(name, fmu):
     except Exception as error:  # fmpy raises plain Exceptions for malformed FMUs
         detail = "; ".join(line.strip() for line in str(error).splitlines() if line.strip())
         raise ConfigurationError(f"instance {name}: {fmu} is not a readable FMU: {detail}") from None
-    if model.fmiVersion != "2.0" or model.coSimulation is None:
-        raise ConfigurationError(f"instance {name}: {fmu} is not an FMI 2.0 co-simulation FMU "
+    if model.fmiVersion not in FMI_VERSIONS or model.coSimulation is None:
+        raise ConfigurationError(f"instance {name}: {fmu} is not an FMI 2.0 or 3.0 co-simulation FMU "
                                  f"(fmiVersion {model.fmiVersion}, co-simulation "
                                  f"{'yes' if model.coSimulation else 'no'})")
+    for refused, what in _FMI3_REFUSED:
+        if model.fmiVersion == "3.0" and refused(model):
+            raise ConfigurationError(f"instance {name}: {fmu} {what}, which fixed-step co-simulation does not "
+                                     "run (docs/fmi3.md §3)")
     return model
 
 
@@ -332,13 +353,34 @@ def _check_connection(connection, by_name):
     source, target = ends
     if source.type != target.type and (source.type, target.type) not in _COMPATIBLE:
         raise ConfigurationError(f"{text}: types differ ({source.type} -> {target.type})")
-    if source.type not in EXCHANGED_TYPES:
-        raise ConfigurationError(f"{text}: {source.type} connections are not supported (only "
-                                 f"{', '.join(EXCHANGED_TYPES)})")
+    for end, variable in zip((connection.source, connection.target), ends):
+        if not exchanged(by_name[end], variable):
+            raise ConfigurationError(f"{text}: {variable.type} connections are not supported (only "
+                                     f"{', '.join(_exchanged_types(by_name[end]))})")
     if source.type == target.type == "Enumeration" and _type_name(source) != _type_name(target):
         raise ConfigurationError(f"{text}: enumeration types differ ({_type_name(source)} -> "
                                  f"{_type_name(target)})")
     return connection
+
+
+def _exchanged_types(instance):
+    return EXCHANGED_TYPES_FMI3 if instance.model.fmiVersion == "3.0" else EXCHANGED_TYPES[:5]
+
+
+def exchanged(instance, variable):
+    """Whether the master connects and records `variable` of `instance` (an InstancePlan).
+
+    Parameters
+    ----------
+    instance : InstancePlan
+    variable : fmpy.model_description.ModelVariable
+
+    Returns
+    -------
+    bool
+        Its type is one of EXCHANGED_TYPES for an FMI 2.0 FMU, of EXCHANGED_TYPES_FMI3 for an FMI 3.0 one.
+    """
+    return variable.type in _exchanged_types(instance)
 
 
 def _type_name(variable):
@@ -376,7 +418,7 @@ def _check_inputs(instances, connections):
 def _record(names, instances, by_name):
     if names is None:
         return [(i.name, v.name) for i in instances for v in i.variables.values()
-                if v.causality == "output" and v.type in EXCHANGED_TYPES]
+                if v.causality == "output" and exchanged(i, v)]
     record = []
     for text in names:
         instance, _, name = text.partition(".")
@@ -384,8 +426,9 @@ def _record(names, instances, by_name):
             known = [f"{i}.{v}" for i in by_name for v in by_name[i].variables]
             raise ConfigurationError(f"record {text!r}: no such variable (expected \"instance.variable\")"
                                      f"{did_you_mean(text, known)}")
-        if by_name[instance].variables[name].type not in EXCHANGED_TYPES:
-            raise ConfigurationError(f"record {text!r}: only {', '.join(EXCHANGED_TYPES)} variables are recorded")
+        if not exchanged(by_name[instance], by_name[instance].variables[name]):
+            raise ConfigurationError(f"record {text!r}: only {', '.join(_exchanged_types(by_name[instance]))} "
+                                     "variables are recorded")
         if (instance, name) in record:
             raise ConfigurationError(f"record {text!r} is listed twice")
         record.append((instance, name))
