@@ -1,5 +1,5 @@
 """`qauv compare` (docs/controllers.md §3): bad contestants refused before anything runs (exit 2); on a real
-Dask LocalCluster, a quick league of Type 3, Type 2, the baseline and the example controller built by
+Dask LocalCluster, a quick league of Type 3, Type 4, the baseline and the example controller built by
 pythonfmu's own builder agrees with `qauv sweep` of the same cases and with its own league.md, and resumes;
 the example runs in `qauv run SYSTEM.toml` with the plant's figures."""
 import math
@@ -16,6 +16,7 @@ from distributed import LocalCluster
 from qauv.cosim.cli import main
 from qauv.cosim.studies.league_report import v_star_from_limit
 from qauv.cosim.studies.metrics import METRICS
+from qauv.plant.limit import limit_speed
 
 EXAMPLE = Path(__file__).resolve().parent.parent / "examples" / "own_controller"
 
@@ -47,7 +48,7 @@ def league_dir(workdir, baseline_fmu, example_fmu):
     return workdir
 
 
-CONTESTANTS = ["type3=fmus/QAUVController.fmu:controller_type=3", "type2=fmus/QAUVController.fmu:controller_type=2",
+CONTESTANTS = ["type3=fmus/QAUVController.fmu:controller_type=3", "type4=fmus/QAUVController.fmu:controller_type=4",
                "baseline=fmus/QAUVBaseline.fmu", "mine=examples/own_controller/OwnController.fmu"]
 
 
@@ -68,6 +69,18 @@ def test_bad_contestants_are_refused_with_one_line_before_anything_runs(league_d
     err = capsys.readouterr().err.strip()
     assert len(err.splitlines()) == 1 and message in err, err
     assert not (league_dir / "out").exists()
+
+
+def test_a_league_refuses_its_output_folder_and_a_cluster_without_workers_with_one_line(league_dir, capsys):
+    (league_dir / "taken").write_text("a file")
+    assert main(["compare", "--quick", "--out", "taken/league"]) == 2
+    assert capsys.readouterr().err.strip() == "qauv compare: --out taken/league: taken is a file, expected a folder"
+    with LocalCluster(n_workers=0, processes=True, host="127.0.0.1", dashboard_address="127.0.0.1:0") as empty:
+        address = empty.scheduler_address
+        assert main(["compare", "--quick", "--scheduler", address, "--wait-workers", "1", "--out", "league"]) == 2
+    assert capsys.readouterr().err.strip() == (f"qauv compare: --scheduler {address}: no worker joined within 1 s "
+                                               "(--wait-workers); start workers with `dask worker ADDRESS`")
+    assert all(len(f.read_text().splitlines()) == 1 for f in (league_dir / "league").glob("*/*/cases.csv"))
 
 
 def test_v_star_is_where_the_peak_thrust_crosses_F_max(tmp_path):
@@ -120,12 +133,19 @@ def expected_break_speed(cases):
 @pytest.mark.slow
 def test_a_quick_league_agrees_with_qauv_sweep_and_its_report_and_resumes(league_dir, cluster, capsys):
     address = cluster.scheduler_address
+    names = ["type3", "type4", "baseline", "mine"]
     args = ["compare", *[a for c in CONTESTANTS for a in ("--controller", c)], "--quick", "--scheduler", address,
             "--out", "league"]
     assert main(args) == 0
     out = league_dir / "league"
     league = pd.read_csv(out / "league.csv")
-    names = ["type3", "type2", "baseline", "mine"]
+    # each sweep's closing line, then the league's total
+    printed = capsys.readouterr().out.splitlines()
+    closing = [line for line in printed if " cases: " in line]
+    assert closing == [f"{9 if study == 'current' else 4} cases: {9 if study == 'current' else 4} ok, 0 failed, 0 not "
+                       f"run → league/{name}/{study}/cases.csv" for name in names for study in ("current", "model")] \
+        + ["52 cases: 52 ok, 0 failed, 0 not run → league/league.csv"]
+    names = ["type3", "type4", "baseline", "mine"]
     assert league["contestant"].unique().tolist() == names and league["study"].unique().tolist() == ["current",
                                                                                                     "model"]
     for column in (*METRICS, "ocean.V_c_mean", "plant.m"):
@@ -165,7 +185,9 @@ def test_a_quick_league_agrees_with_qauv_sweep_and_its_report_and_resumes(league
                 assert cells[8] == expected_break_speed(cases), name
         medians = [float(rows[n][4]) for n in sorted(rows, key=lambda n: int(rows[n][0]))]
         assert medians == sorted(medians)
-    assert "V* (the current speed the thrusters can hold, `qauv limit`): not given" in report
+    # V* without --limit: computed as `qauv limit` computes it
+    v_star = f"zero roll {limit_speed():.4g} m/s, free roll {limit_speed(free_roll=True):.4g} m/s."
+    assert v_star in report, report
     assert (out / "league_current.png").stat().st_size > 0 and (out / "league_model.png").stat().st_size > 0
 
     # resumable: a case lost to an interruption runs again, the others are not rerun

@@ -11,7 +11,15 @@ per study with the break speed of the current study beside V*,
 DIR/league_<study>.png the figures; DIR/<contestant>/<study>/ the sweeps. Run
 again with the same DIR to finish an interrupted league. A contestant that
 does not fit the controller contract (docs/controllers.md) is refused before
-anything runs (exit code 2); a failing case is a row.
+anything runs; a failing case is a row. V* is that of --limit LIMIT.csv, else
+computed as `qauv limit` computes it. Each sweep ends with its line `N cases:
+K ok, F failed, R not run → DIR/<contestant>/<study>/cases.csv`, the league
+with its total `… → DIR/league.csv`. Exit codes as `qauv sweep`'s
+(docs/campaigns.md): 0 every case ran; 1 an FMU build failed; 2 refused,
+nothing ran (a contestant, the output folder, DIR held by another campaign
+or league, no worker within --wait-workers); 3 some cases not run (the league
+stops at that sweep): run the same command to run them; 130 interrupted
+(SIGINT), the rows so far kept.
 """
 from pathlib import Path
 
@@ -33,52 +41,66 @@ def add_arguments(parser):
                         help=f"smoke run: {QUICK['stop_time']:g}-s runs, at most {QUICK['samples']} random samples "
                              f"and {QUICK_AXIS} values per grid axis")
     parser.add_argument("--limit", type=Path, metavar="LIMIT.csv",
-                        help="limit.csv of `qauv limit`: V* beside the break speeds in league.md and the figures")
+                        help="limit.csv of `qauv limit`: V* beside the break speeds in league.md and the figures "
+                             "(default: computed as `qauv limit` does)")
     parser.add_argument("--out", type=Path, default=Path("results/compare"),
                         help="output folder (default: results/compare)")
     add_cluster_arguments(parser)
 
 
 def run(args):
-    import sys
-
+    from qauv.cosim.commands.output import check_out_dir
+    from qauv.cosim.commands.sweep import prepare, summary_printer
     from qauv.cosim.progress import ProgressBar
     from qauv.cosim.studies.league import (DEFAULT_CONTESTANTS, check_league, league_specs, parse_contestant,
                                            run_league)
-    from qauv.cosim.studies.league_report import v_star_from_limit
-    from qauv.cosim.studies.prebuild import build_stale
-    from qauv.cosim.studies.sweep_spec import ConfigurationError, base_system
-    from qauv.cosim.engine.system import Component, System
-    from qauv.fmus.build import BuildError
-    from qauv.plant import VehicleParameters
+    from qauv.cosim.studies.sweep_spec import ConfigurationError
 
-    if args.scheduler and args.workers:
-        raise ConfigurationError(f"--workers {args.workers} is for the local cluster; the cluster at "
-                                 f"{args.scheduler} has its own workers")
-    if args.workers is not None and args.workers < 1:
-        raise ConfigurationError(f"--workers {args.workers}: expected at least 1")
+    out = check_out_dir(args.out)
     if args.stop_time is not None and not args.stop_time > 0:
         raise ConfigurationError(f"--stop-time {args.stop_time!r}: expected a run length > 0 s")
     contestants = [parse_contestant(text) for text in args.controller or DEFAULT_CONTESTANTS]
     specs = league_specs(args.study or ["current", "model"], args.stop_time, args.quick)
-    try:
-        for spec in specs.values():
-            build_stale(base_system(spec))
-        build_stale(System([Component(c.name, c.fmu) for c in contestants]))
-    except BuildError as error:
-        print(f"qauv {args.command}: {error}", file=sys.stderr)
+    if not prepare(list(specs.values()), args) or not _built(contestants, args):
         return 1
     contestants = check_league(contestants, specs)
-    v_star = None
-    if args.limit is not None:
-        if not args.limit.is_file():
-            raise ConfigurationError(f"--limit {args.limit}: no such file (expected limit.csv of `qauv limit`)")
-        v_star = v_star_from_limit(args.limit, VehicleParameters().F_max)
-    bar = ProgressBar(f"{args.out} ")
+    v_star = _v_star(args.limit) if "current" in specs else None
+    bar = ProgressBar(f"{out} ", lines=True)
     try:
-        paths = run_league(contestants, specs, args.out, args.scheduler, args.workers, bar, v_star=v_star)
+        paths = run_league(contestants, specs, out, args.scheduler, args.workers, bar, v_star=v_star,
+                           wait_workers=args.wait_workers, summary=summary_printer(bar))
     finally:
         bar.close()
     for path in paths:
         print(f"wrote {path}")
     return 0
+
+
+def _built(contestants, args):
+    """Build the contestants' FMUs that come from this package's sources when stale; False if a build failed."""
+    import sys
+
+    from qauv.cosim.engine.system import Component, System
+    from qauv.cosim.studies.prebuild import build_stale
+    from qauv.fmus.build import BuildError
+
+    try:
+        build_stale(System([Component(c.name, c.fmu) for c in contestants]))
+    except BuildError as error:
+        print(f"qauv {args.command}: {error}", file=sys.stderr)
+        return False
+    return True
+
+
+def _v_star(limit):
+    """{"zero roll": V*, "free roll": V*} (m/s): from limit.csv at `limit`, else computed (qauv.plant.limit)."""
+    from qauv.cosim.studies.league_report import v_star_from_limit
+    from qauv.cosim.studies.sweep_spec import ConfigurationError
+    from qauv.plant import VehicleParameters
+    from qauv.plant.limit import limit_speed
+
+    if limit is None:
+        return {"zero roll": limit_speed(), "free roll": limit_speed(free_roll=True)}
+    if not limit.is_file():
+        raise ConfigurationError(f"--limit {limit}: no such file (expected limit.csv of `qauv limit`)")
+    return v_star_from_limit(limit, VehicleParameters().F_max)

@@ -90,7 +90,7 @@ def prepare(specs, args):
 
 def summary_printer(bar):
     """print, after clearing the progress bar `bar` (the closing line of each sweep, as it ends)."""
-    def summary(line):
+    def summary(tally):
         bar.close()
-        print(line)
+        print(tally)
     return summary

@@ -30,9 +30,13 @@ POLL = 1.0
 
 
 class CasesNotRun(QAUVError):
-    """Some cases were not run (infrastructure); the message is the closing line. Exit code 3."""
+    """Some cases were not run (infrastructure); the message is the closing line, `tally` the Tally. Exit code 3."""
 
     exit_code = 3
+
+    def __init__(self, message, tally=None):
+        super().__init__(message)
+        self.tally = tally
 
 
 class Interrupted(QAUVError):

@@ -100,6 +100,12 @@ class Tally:
         """`N cases: K ok, F failed, R not run → DIR/cases.csv`."""
         return f"{self.total} cases: {self.ok} ok, {self.failed} failed, {self.not_run} not run → {self.path}"
 
+    __str__ = line
+
+    def __add__(self, other):
+        """The Tally of two campaigns together, at this one's path (e.g. a league's league.csv)."""
+        return Tally(self.total + other.total, self.ok + other.ok, self.failed + other.failed, self.path)
+
 
 def replace_atomically(path, text):
     """Write `text` to `path` through a synced temporary file in its folder and a rename."""

@@ -43,19 +43,14 @@ def campaign_client(scheduler=None, workers=None, wait_workers=WAIT_WORKERS):
         No connection, TLS without its settings, no worker within `wait_workers`,
         or a worker whose versions differ from the client's.
     """
-    from distributed import Client, LocalCluster
+    from distributed import Client
 
-    if scheduler and workers:
-        raise ConfigurationError(f"--workers {workers} is for the local cluster; the cluster at {scheduler} "
-                                 "has its own workers")
     if not scheduler:
-        with _sigint_ignored():  # the worker processes inherit it: SIGINT (Ctrl-C) is this process's to handle
-            cluster = LocalCluster(n_workers=workers or os.cpu_count() or 1, threads_per_worker=1, processes=True,
-                                   host="127.0.0.1", dashboard_address="127.0.0.1:0")
-        with cluster, Client(cluster) as client:
+        with cluster_address(None, workers) as address, Client(address) as client:
             _check_workers(client, "the local cluster", wait_workers)
             yield client
         return
+    _check_cluster_options(scheduler, workers)
     _check_tls(scheduler)
     try:
         client = Client(scheduler)
@@ -70,6 +65,36 @@ def campaign_client(scheduler=None, workers=None, wait_workers=WAIT_WORKERS):
             yield client
     finally:
         log.setLevel(level)
+
+
+@contextmanager
+def cluster_address(scheduler=None, workers=None):
+    """The scheduler address of one or more campaigns: `scheduler`, or that of a LocalCluster for the block.
+
+    Parameters
+    ----------
+    scheduler : str, optional
+        Address of a running scheduler, yielded as it is.
+    workers : int, optional
+        Worker processes of the local cluster (default: the cores): one thread each, on loopback,
+        started with SIGINT ignored (Ctrl-C is the client's to handle).
+
+    Raises
+    ------
+    qauv.errors.ConfigurationError
+        Both `scheduler` and `workers` given.
+    """
+    from distributed import LocalCluster
+
+    _check_cluster_options(scheduler, workers)
+    if scheduler:
+        yield scheduler
+        return
+    with _sigint_ignored():  # the worker processes inherit it: SIGINT (Ctrl-C) is this process's to handle
+        cluster = LocalCluster(n_workers=workers or os.cpu_count() or 1, threads_per_worker=1, processes=True,
+                               host="127.0.0.1", dashboard_address="127.0.0.1:0")
+    with cluster:
+        yield cluster.scheduler_address
 
 
 def local_versions():
@@ -109,6 +134,12 @@ def mismatches(expected, found):
         elif theirs != version:
             differences.append(f"{name} {theirs} (client: {version})")
     return "; ".join(differences)
+
+
+def _check_cluster_options(scheduler, workers):
+    if scheduler and workers:
+        raise ConfigurationError(f"--workers {workers} is for the local cluster; the cluster at {scheduler} "
+                                 "has its own workers")
 
 
 def _check_workers(client, where, wait_workers):

@@ -14,16 +14,18 @@ cosim.studies.league_report writes DIR/league.md and the figures.
 """
 import hashlib
 import json
-import os
 import re
 import tempfile
-from contextlib import contextmanager
 from dataclasses import dataclass, field, replace
 from pathlib import Path
 
 from qauv.cosim.engine.plan import coerce, read_model
+from qauv.cosim.studies.campaign import CasesNotRun, Interrupted
+from qauv.cosim.studies.cases_table import Tally
+from qauv.cosim.studies.cluster import WAIT_WORKERS, cluster_address
 from qauv.cosim.studies.robustness import study_spec
 from qauv.cosim.studies.scenario import FMU_DIR
+from qauv.cosim.studies.sweep_cases import sweep_cases
 from qauv.cosim.studies.sweep_spec import ConfigurationError, check_spec
 
 #: How a contestant is given on the command line.
@@ -200,8 +202,11 @@ def stage_fmus(contestant, fmu_dir, folder):
 
 
 def run_league(contestants, specs, out, scheduler=None, workers=None, progress=None, fmu_dir=FMU_DIR,
-               v_star=None):
+               v_star=None, wait_workers=WAIT_WORKERS, summary=None):
     """Run every checked contestant through every study into `out`; write league.csv, league.md, figures.
+
+    Every sweep is cosim.studies.sweep.run_sweep, on one cluster for the whole league
+    (cosim.studies.cluster.cluster_address), with its fault handling (docs/campaigns.md).
 
     Parameters
     ----------
@@ -221,11 +226,23 @@ def run_league(contestants, specs, out, scheduler=None, workers=None, progress=N
         Where the plant (and ocean-current) FMUs are.
     v_star : dict, optional
         {label: speed in m/s} of the current speed the thrusters can hold (`qauv limit`), for league.md.
+    wait_workers : float
+        Seconds to wait for a first worker (s).
+    summary : callable, optional
+        summary(tally) with the cases_table.Tally of each sweep as it ends, then with the league's
+        (its str `N cases: K ok, F failed, R not run → DIR/league.csv`).
 
     Returns
     -------
     list of Path
         league.csv, league.md, then the figures.
+
+    Raises
+    ------
+    CasesNotRun
+        A sweep had cases not run: the league stops there; the message is the league's closing line.
+    Interrupted
+        SIGINT; the rows so far are on disk.
     """
     from qauv.cosim.studies.league_report import league_table, write_league_report
     from qauv.cosim.studies.sweep import run_sweep
@@ -234,16 +251,40 @@ def run_league(contestants, specs, out, scheduler=None, workers=None, progress=N
     out.mkdir(parents=True, exist_ok=True)
     _record_league(out / LEAGUE_FILE, contestants, specs)
     sweeps = [(contestant, study) for contestant in contestants for study in specs]
-    with _cluster(scheduler, workers) as address:
+    total, ended = Tally(0, 0, 0, out / CSV_FILE), []
+
+    def sweep_summary(tally):
+        ended.append(tally)
+        if summary:
+            summary(tally)
+
+    with cluster_address(scheduler, workers) as address:
         for n, (contestant, study) in enumerate(sweeps):
             folder = stage_fmus(contestant, fmu_dir, out / FMUS_DIR / contestant.name)
-            report = progress and (lambda fraction, detail, n=n, where=f"{contestant.name}/{study}":
+            where = f"{contestant.name}/{study}"
+            report = progress and (lambda fraction, detail, n=n, where=where:
                                    progress((n + fraction) / len(sweeps), f"{where}: {detail}"))
-            run_sweep(contestant_spec(specs[study], contestant, folder), out / contestant.name / study, address,
-                      None, report, figures=False)
+            try:
+                run_sweep(contestant_spec(specs[study], contestant, folder), out / contestant.name / study, address,
+                          None, report, wait_workers, sweep_summary, figures=False)
+            except CasesNotRun as error:
+                later = sum(_size(contestant_spec(specs[s], contestant, folder)) for _, s in sweeps[n + 1:])
+                total += replace(error.tally, total=error.tally.total + later)
+                raise CasesNotRun(f"{where}: {error}\n{total}; run the same command to run them", total) from None
+            except Interrupted as error:
+                raise Interrupted(f"{where}: {error}") from None
+            total += ended[-1]
     table = league_table(out, contestants, specs)
     table.to_csv(out / CSV_FILE, index=False)
-    return [out / CSV_FILE, *write_league_report(out, table, specs, v_star)]
+    paths = [out / CSV_FILE, *write_league_report(out, table, specs, v_star)]
+    if summary:
+        summary(total)
+    return paths
+
+
+def _size(spec):
+    """The number of cases of a SweepSpec."""
+    return len(sweep_cases(spec, check_spec(spec)))
 
 
 def _checked_contestant(contestant):
@@ -287,16 +328,3 @@ def _record_league(path, contestants, specs):
         raise ConfigurationError(f"{path.parent} holds another league ({path} differs: other contestants, "
                                  "studies or FMU files): use another output folder")
     path.write_text(text)
-
-
-@contextmanager
-def _cluster(scheduler, workers):
-    """The scheduler address every sweep of the league uses: `scheduler`, or one LocalCluster's for all."""
-    if scheduler:
-        yield scheduler
-        return
-    from distributed import LocalCluster
-
-    with LocalCluster(n_workers=workers or os.cpu_count() or 1, threads_per_worker=1, processes=True,
-                      host="127.0.0.1", dashboard_address="127.0.0.1:0") as cluster:
-        yield cluster.scheduler_address

@@ -92,7 +92,8 @@ def run_sweep(spec, out, scheduler=None, workers=None, progress=None, wait_worke
     wait_workers : float
         Seconds to wait for a first worker (s).
     summary : callable, optional
-        summary(line) with the closing line `N cases: K ok, F failed, 0 not run → DIR/cases.csv`.
+        summary(tally) with the cases_table.Tally, whose str is the closing line
+        `N cases: K ok, F failed, 0 not run → DIR/cases.csv`.
     figures : bool
         Draw the figures (a league draws its own instead).
 
@@ -132,9 +133,9 @@ def run_sweep(spec, out, scheduler=None, workers=None, progress=None, wait_worke
         tally = table.tally(len(cases))
     if not_run:
         reason = next(iter(not_run.values()))
-        raise CasesNotRun(f"{tally.line()} (first reason: {reason}); run the same command to run them")
+        raise CasesNotRun(f"{tally} (first reason: {reason}); run the same command to run them", tally)
     if summary:
-        summary(tally.line())
+        summary(tally)
     return [out / CASES_FILE] + (sweep_figures(out / CASES_FILE, spec, out) if figures else [])
 
 
