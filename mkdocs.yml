@@ -57,6 +57,7 @@ nav:
   - "Binding: call states, CPython, GIL": binding.md
   - Campaigns on Dask: campaigns.md
   - Robustness and the physical limit: robustness.md
+  - "Controllers: contract, league, baseline, your own": controllers.md
   - Model: model.md
   - Validation: validation.md
   - Linearisation: linearization.md
