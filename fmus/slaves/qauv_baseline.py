@@ -13,10 +13,10 @@ from ...controller import ReferenceParameters
 from ...controller.baseline import BASELINE_GAIN_DOC, BASELINE_OUTPUTS, BaselineGains, BaselineTracker
 from ...controller.references import REFERENCE_PARAMETER_DOC
 from ...plant import PARAMETER_DOC, PARAMETER_NAMES, STATE_DOC, STATE_NAMES, STATE_UNITS, Vehicle, VehicleParameters
-from .slave_support import QAUVSlave, parameter_vars, real
+from .slave_support import SampledControllerSlave, parameter_vars, real
 
 
-class QAUVBaseline(QAUVSlave):
+class QAUVBaseline(SampledControllerSlave):
     """Line-of-sight guidance with PID on heading, surge, depth and roll, sampled once per step."""
 
     description = "Baseline controller for the QAUV: look-ahead line-of-sight guidance with PID loops"
@@ -29,14 +29,6 @@ class QAUVBaseline(QAUVSlave):
         + parameter_vars(ReferenceParameters(), REFERENCE_PARAMETER_DOC)
         + tuple(real(n, "parameter", *PARAMETER_DOC[n], getattr(VehicleParameters(), n)) for n in PARAMETER_NAMES)
     )
-    _outputs = (0.0,) * len(BASELINE_OUTPUTS)  # held outputs; zero until exitInitializationMode
-    _start_time = 0.0
-
-    def output_values(self):
-        return self._outputs
-
-    def setup_experiment(self, start_time, stop_time, tolerance):
-        self._start_time = start_time
 
     def start(self):
         values = self.parameters()
@@ -44,21 +36,3 @@ class QAUVBaseline(QAUVSlave):
             BaselineGains(**{n: values[n] for n in BASELINE_GAIN_DOC}),
             Vehicle(VehicleParameters(**{n: float(values[n]) for n in PARAMETER_NAMES})),
             ReferenceParameters(**{n: values[n] for n in REFERENCE_PARAMETER_DOC}))
-
-    def initialize(self):
-        (y,) = self.inputs(self._start_time)
-        self._outputs = self.tracker.sample(self._start_time, y).outputs
-
-    def step(self, t, h, y):
-        tracker = self.tracker
-        sample = tracker.sample(t, y)
-        tracker.advance(sample, h)
-        self._outputs = outputs = sample.outputs
-        return outputs
-
-    def snapshot(self):
-        return {"tracker": self.tracker.snapshot(), "outputs": list(self._outputs)}
-
-    def restore(self, snapshot):
-        self.tracker.restore(snapshot["tracker"])
-        self._outputs = tuple(snapshot["outputs"])

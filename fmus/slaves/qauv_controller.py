@@ -18,14 +18,14 @@ from ...controller.gains import GAIN_DOC
 from ...controller.references import REFERENCE_PARAMETER_DOC
 from ...controller.tracker import OUTPUTS
 from ...plant import PARAMETER_DOC, PARAMETER_NAMES, STATE_DOC, STATE_NAMES, STATE_UNITS, Vehicle, VehicleParameters
-from .slave_support import QAUVSlave, parameter_vars, real
+from .slave_support import SampledControllerSlave, parameter_vars, real
 
 _REFERENCE_INPUTS = (("x_d", "m", "north"), ("y_d", "m", "east"), ("z_d", "m", "depth"),
                      ("x_d_dot", "m/s", "north velocity"), ("y_d_dot", "m/s", "east velocity"),
                      ("z_d_dot", "m/s", "depth rate"))
 
 
-class QAUVController(QAUVSlave):
+class QAUVController(SampledControllerSlave):
     """The trajectory-tracking controller of Cheng et al. (JMSE 2025), sampled once per step."""
 
     description = "Hand-position DSC trajectory-tracking controller with anti-windup for the QAUV (Cheng et al., JMSE 2025)"
@@ -40,14 +40,6 @@ class QAUVController(QAUVSlave):
         + tuple(real(n, "parameter", *PARAMETER_DOC[n], getattr(VehicleParameters(), n)) for n in PARAMETER_NAMES)
     )
     INPUT_GROUPS = (len(STATE_NAMES), len(_REFERENCE_INPUTS))  # the plant's 12 outputs, the external reference
-    _outputs = (0.0,) * len(OUTPUTS)  # held outputs; zero until exitInitializationMode
-    _start_time = 0.0
-
-    def output_values(self):
-        return self._outputs
-
-    def setup_experiment(self, start_time, stop_time, tolerance):
-        self._start_time = start_time
 
     def start(self):
         values = self.parameters()
@@ -55,21 +47,3 @@ class QAUVController(QAUVSlave):
             ControllerGains(**{f.name: values[f.name] for f in fields(ControllerGains)}),
             Vehicle(VehicleParameters(**{n: float(values[n]) for n in PARAMETER_NAMES})),
             ReferenceParameters(**{f.name: values[f.name] for f in fields(ReferenceParameters)}))
-
-    def initialize(self):
-        y, reference = self.inputs(self._start_time)
-        self._outputs = self.tracker.sample(self._start_time, y, reference).outputs
-
-    def step(self, t, h, y, reference):
-        tracker = self.tracker
-        sample = tracker.sample(t, y, reference)
-        tracker.advance(sample, h)
-        self._outputs = outputs = sample.outputs
-        return outputs
-
-    def snapshot(self):
-        return {"tracker": self.tracker.snapshot(), "outputs": list(self._outputs)}
-
-    def restore(self, snapshot):
-        self.tracker.restore(snapshot["tracker"])
-        self._outputs = tuple(snapshot["outputs"])

@@ -373,3 +373,43 @@ class QAUVSlave(Fmi2Slave):
 def _reason(error):
     """The message of a refusal (ValueError), or the type and message of an unexpected exception."""
     return str(error) if isinstance(error, ValueError) else f"internal error {type(error).__name__}: {error}"
+
+
+class SampledControllerSlave(QAUVSlave):
+    """A controller slave sampled once per step; `start()` builds `self.tracker`, the law and its state.
+
+    The tracker has `sample(t, *inputs)` (a sample whose `outputs` are the slave's
+    outputs), `advance(sample, h)`, `snapshot()` and `restore()`. The outputs are
+    held: zero until exitInitializationMode, then the sample at the start time;
+    doStep(t, h) samples at t from the inputs at t, outputs it over [t, t + h] and
+    advances the tracker to t + h.
+    """
+
+    _start_time = 0.0
+
+    def __init_subclass__(cls, **kwargs):
+        super().__init_subclass__(**kwargs)
+        cls._outputs = (0.0,) * cls._N_OUTPUTS
+
+    def output_values(self):
+        return self._outputs
+
+    def setup_experiment(self, start_time, stop_time, tolerance):
+        self._start_time = start_time
+
+    def initialize(self):
+        self._outputs = self.tracker.sample(self._start_time, *self.inputs(self._start_time)).outputs
+
+    def step(self, t, h, *inputs):
+        tracker = self.tracker
+        sample = tracker.sample(t, *inputs)
+        tracker.advance(sample, h)
+        self._outputs = outputs = sample.outputs
+        return outputs
+
+    def snapshot(self):
+        return {"tracker": self.tracker.snapshot(), "outputs": list(self._outputs)}
+
+    def restore(self, snapshot):
+        self.tracker.restore(snapshot["tracker"])
+        self._outputs = tuple(snapshot["outputs"])
