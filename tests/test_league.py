@@ -1,11 +1,15 @@
 """`qauv compare` (docs/controllers.md §3): bad contestants refused before anything runs (exit 2); on a real
 Dask LocalCluster, a quick league of Type 3, Type 4, the baseline and the example controller built by
 pythonfmu's own builder agrees with `qauv sweep` of the same cases and with its own league.md, and resumes;
-the example runs in `qauv run SYSTEM.toml` with the plant's figures."""
+the example runs in `qauv run SYSTEM.toml` with the plant's figures; the campaigns' fault handling
+(docs/campaigns.md): the output folder checked first, --wait-workers, the closing lines, SIGINT and resume."""
 import math
+import os
 import shutil
+import signal
 import subprocess
 import sys
+import time
 from pathlib import Path
 
 import numpy as np
@@ -218,3 +222,25 @@ def test_the_example_runs_in_qauv_run_with_the_plants_figures(league_dir, capsys
     error = np.hypot(result["plant.x"] - 40 * np.cos(angle), result["plant.y"] - 40 * np.sin(angle))
     assert error.iloc[0] < 1e-12 and error.iloc[-1] < 2.0
     assert "figures of the controller's outputs skipped" in capsys.readouterr().err
+
+
+@pytest.mark.slow
+def test_sigint_in_a_league_is_one_line_naming_the_sweep_and_the_same_command_finishes_it(league_dir):
+    command = [sys.executable, "-m", "qauv.cosim.cli", "compare", "--controller", CONTESTANTS[0], "--study", "model",
+               "--quick", "--workers", "1", "--out", "league"]
+    cases = league_dir / "league" / "type3" / "model" / "cases.csv"
+    done = lambda: max(0, len(cases.read_text().splitlines()) - 1) if cases.exists() else 0  # noqa: E731
+    run = subprocess.Popen(command, cwd=league_dir, stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True,
+                           start_new_session=True)
+    while done() < 1 and run.poll() is None:
+        time.sleep(0.1)
+    os.killpg(run.pid, signal.SIGINT)  # as Ctrl-C does: to the command and its local cluster's processes
+    _, err = run.communicate(timeout=240)
+    assert run.returncode == 130, err
+    assert err.strip().splitlines()[-1] == (f"qauv compare: type3/model: interrupted: {done()} of 4 cases done; "
+                                            "run the same command to resume"), err
+    assert "Traceback" not in err, err
+    finished = subprocess.run(command, cwd=league_dir, capture_output=True, text=True, timeout=240)
+    assert finished.returncode == 0, finished.stderr
+    assert "4 cases: 4 ok, 0 failed, 0 not run → league/league.csv" in finished.stdout
+    assert len(pd.read_csv(league_dir / "league" / "league.csv")) == 4
