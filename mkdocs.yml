@@ -58,6 +58,7 @@ nav:
   - "FMI 3.0 and OMSimulator": fmi3.md
   - Campaigns on Dask: campaigns.md
   - Robustness and the physical limit: robustness.md
+  - "Controllers: contract, league, baseline, your own": controllers.md
   - Model: model.md
   - Validation: validation.md
   - Linearisation: linearization.md

@@ -1,11 +1,15 @@
 """`qauv compare` (docs/controllers.md §3): bad contestants refused before anything runs (exit 2); on a real
-Dask LocalCluster, a quick league of Type 3, Type 2, the baseline and the example controller built by
+Dask LocalCluster, a quick league of Type 3, Type 4, the baseline and the example controller built by
 pythonfmu's own builder agrees with `qauv sweep` of the same cases and with its own league.md, and resumes;
-the example runs in `qauv run SYSTEM.toml` with the plant's figures."""
+the example runs in `qauv run SYSTEM.toml` with the plant's figures; the campaigns' fault handling
+(docs/campaigns.md): the output folder checked first, --wait-workers, the closing lines, SIGINT and resume."""
 import math
+import os
 import shutil
+import signal
 import subprocess
 import sys
+import time
 from pathlib import Path
 
 import numpy as np
@@ -16,6 +20,7 @@ from distributed import LocalCluster
 from qauv.cosim.cli import main
 from qauv.cosim.studies.league_report import v_star_from_limit
 from qauv.cosim.studies.metrics import METRICS
+from qauv.plant.limit import limit_speed
 
 EXAMPLE = Path(__file__).resolve().parent.parent / "examples" / "own_controller"
 
@@ -47,7 +52,7 @@ def league_dir(workdir, baseline_fmu, example_fmu):
     return workdir
 
 
-CONTESTANTS = ["type3=fmus/QAUVController.fmu:controller_type=3", "type2=fmus/QAUVController.fmu:controller_type=2",
+CONTESTANTS = ["type3=fmus/QAUVController.fmu:controller_type=3", "type4=fmus/QAUVController.fmu:controller_type=4",
                "baseline=fmus/QAUVBaseline.fmu", "mine=examples/own_controller/OwnController.fmu"]
 
 
@@ -68,6 +73,18 @@ def test_bad_contestants_are_refused_with_one_line_before_anything_runs(league_d
     err = capsys.readouterr().err.strip()
     assert len(err.splitlines()) == 1 and message in err, err
     assert not (league_dir / "out").exists()
+
+
+def test_a_league_refuses_its_output_folder_and_a_cluster_without_workers_with_one_line(league_dir, capsys):
+    (league_dir / "taken").write_text("a file")
+    assert main(["compare", "--quick", "--out", "taken/league"]) == 2
+    assert capsys.readouterr().err.strip() == "qauv compare: --out taken/league: taken is a file, expected a folder"
+    with LocalCluster(n_workers=0, processes=True, host="127.0.0.1", dashboard_address="127.0.0.1:0") as empty:
+        address = empty.scheduler_address
+        assert main(["compare", "--quick", "--scheduler", address, "--wait-workers", "1", "--out", "league"]) == 2
+    assert capsys.readouterr().err.strip() == (f"qauv compare: --scheduler {address}: no worker joined within 1 s "
+                                               "(--wait-workers); start workers with `dask worker ADDRESS`")
+    assert all(len(f.read_text().splitlines()) == 1 for f in (league_dir / "league").glob("*/*/cases.csv"))
 
 
 def test_v_star_is_where_the_peak_thrust_crosses_F_max(tmp_path):
@@ -120,12 +137,19 @@ def expected_break_speed(cases):
 @pytest.mark.slow
 def test_a_quick_league_agrees_with_qauv_sweep_and_its_report_and_resumes(league_dir, cluster, capsys):
     address = cluster.scheduler_address
+    names = ["type3", "type4", "baseline", "mine"]
     args = ["compare", *[a for c in CONTESTANTS for a in ("--controller", c)], "--quick", "--scheduler", address,
             "--out", "league"]
     assert main(args) == 0
     out = league_dir / "league"
     league = pd.read_csv(out / "league.csv")
-    names = ["type3", "type2", "baseline", "mine"]
+    # each sweep's closing line, then the league's total
+    printed = capsys.readouterr().out.splitlines()
+    closing = [line for line in printed if " cases: " in line]
+    assert closing == [f"{9 if study == 'current' else 4} cases: {9 if study == 'current' else 4} ok, 0 failed, 0 not "
+                       f"run → league/{name}/{study}/cases.csv" for name in names for study in ("current", "model")] \
+        + ["52 cases: 52 ok, 0 failed, 0 not run → league/league.csv"]
+    names = ["type3", "type4", "baseline", "mine"]
     assert league["contestant"].unique().tolist() == names and league["study"].unique().tolist() == ["current",
                                                                                                     "model"]
     for column in (*METRICS, "ocean.V_c_mean", "plant.m"):
@@ -165,7 +189,9 @@ def test_a_quick_league_agrees_with_qauv_sweep_and_its_report_and_resumes(league
                 assert cells[8] == expected_break_speed(cases), name
         medians = [float(rows[n][4]) for n in sorted(rows, key=lambda n: int(rows[n][0]))]
         assert medians == sorted(medians)
-    assert "V* (the current speed the thrusters can hold, `qauv limit`): not given" in report
+    # V* without --limit: computed as `qauv limit` computes it
+    v_star = f"zero roll {limit_speed():.4g} m/s, free roll {limit_speed(free_roll=True):.4g} m/s."
+    assert v_star in report, report
     assert (out / "league_current.png").stat().st_size > 0 and (out / "league_model.png").stat().st_size > 0
 
     # resumable: a case lost to an interruption runs again, the others are not rerun
@@ -196,3 +222,25 @@ def test_the_example_runs_in_qauv_run_with_the_plants_figures(league_dir, capsys
     error = np.hypot(result["plant.x"] - 40 * np.cos(angle), result["plant.y"] - 40 * np.sin(angle))
     assert error.iloc[0] < 1e-12 and error.iloc[-1] < 2.0
     assert "figures of the controller's outputs skipped" in capsys.readouterr().err
+
+
+@pytest.mark.slow
+def test_sigint_in_a_league_is_one_line_naming_the_sweep_and_the_same_command_finishes_it(league_dir):
+    command = [sys.executable, "-m", "qauv.cosim.cli", "compare", "--controller", CONTESTANTS[0], "--study", "model",
+               "--quick", "--workers", "1", "--out", "league"]
+    cases = league_dir / "league" / "type3" / "model" / "cases.csv"
+    done = lambda: max(0, len(cases.read_text().splitlines()) - 1) if cases.exists() else 0  # noqa: E731
+    run = subprocess.Popen(command, cwd=league_dir, stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True,
+                           start_new_session=True)
+    while done() < 1 and run.poll() is None:
+        time.sleep(0.1)
+    os.killpg(run.pid, signal.SIGINT)  # as Ctrl-C does: to the command and its local cluster's processes
+    _, err = run.communicate(timeout=240)
+    assert run.returncode == 130, err
+    assert err.strip().splitlines()[-1] == (f"qauv compare: type3/model: interrupted: {done()} of 4 cases done; "
+                                            "run the same command to resume"), err
+    assert "Traceback" not in err, err
+    finished = subprocess.run(command, cwd=league_dir, capture_output=True, text=True, timeout=240)
+    assert finished.returncode == 0, finished.stderr
+    assert "4 cases: 4 ok, 0 failed, 0 not run → league/league.csv" in finished.stdout
+    assert len(pd.read_csv(league_dir / "league" / "league.csv")) == 4
