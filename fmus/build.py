@@ -243,8 +243,10 @@ def _compile_binaries(name, package, tmp, fmi_version, description):
     loader, binding = tmp / f"{name}.so", tmp / binding_name(name)
     fmi3 = []
     if fmi_version == 3:
-        time_vr = next(v.get("valueReference") for v in ET.fromstring(description).find("ModelVariables")
-                       if v.get("name") == TIME_NAME)
+        variables = ET.fromstring(description).find("ModelVariables")
+        if variables is None:
+            raise BuildError(f"{name}: the FMI 3.0 model description has no ModelVariables")
+        time_vr = next(v.get("valueReference") for v in variables if v.get("name") == TIME_NAME)
         fmi3 = [f"-I{native / 'fmi3'}", "-DQAUV_FMI3", f"-DQAUV_TIME_VR={time_vr}", str(native / "fmi3.c")]
     _compile(common + [f'-DQAUV_LIBPYTHON="{libpython_path()}"',
                        f'-DQAUV_LIBPYTHON_SONAME="{libpython_soname()}"',
