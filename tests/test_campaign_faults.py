@@ -19,7 +19,9 @@ from qauv.cosim.studies.sweep_spec import load_spec
 
 STOP = 3.0  # s, short missions
 #: 12 cases, enough for a fault to land mid-sweep
-SPEC = ('stop_time = 3.0\nstep = 0.01\n[grid]\n"controller.delta" = [0.1, -0.1]\n'
+# Runs of 300 s (about 0.15 s each on an idle machine), so that a fault injected after the first row
+# lands while cases remain: the tests that kill or interrupt mid-sweep need 0 < done < N.
+SPEC = ('stop_time = 300.0\nstep = 0.01\n[grid]\n"controller.delta" = [0.1, -0.1]\n'
         '"controller.controller_type" = [1, 2, 3]\n"plant.BG_z" = [0.1, 0.2]\n')
 N = 12
 TIMEOUT = 240.0  # s, generous: the machine may be loaded

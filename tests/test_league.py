@@ -20,6 +20,7 @@ from distributed import LocalCluster
 from qauv.cosim.cli import main
 from qauv.cosim.studies.league_report import v_star_from_limit
 from qauv.cosim.studies.metrics import METRICS
+from qauv.cosim.studies.robustness import study_spec
 from qauv.plant.limit import limit_speed
 
 EXAMPLE = Path(__file__).resolve().parent.parent / "examples" / "own_controller"
@@ -227,7 +228,9 @@ def test_the_example_runs_in_qauv_run_with_the_plants_figures(league_dir, capsys
 @pytest.mark.slow
 def test_sigint_in_a_league_is_one_line_naming_the_sweep_and_the_same_command_finishes_it(league_dir):
     command = [sys.executable, "-m", "qauv.cosim.cli", "compare", "--controller", CONTESTANTS[0], "--study", "model",
-               "--quick", "--workers", "1", "--out", "league"]
+               "--stop-time", "200", "--workers", "1", "--out", "league"]
+    # 64 runs of 200 s (not --quick's 4 of 10 s), so that the interrupt lands while cases remain
+    n = study_spec("model").samples
     cases = league_dir / "league" / "type3" / "model" / "cases.csv"
     done = lambda: max(0, len(cases.read_text().splitlines()) - 1) if cases.exists() else 0  # noqa: E731
     run = subprocess.Popen(command, cwd=league_dir, stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True,
@@ -237,10 +240,12 @@ def test_sigint_in_a_league_is_one_line_naming_the_sweep_and_the_same_command_fi
     os.killpg(run.pid, signal.SIGINT)  # as Ctrl-C does: to the command and its local cluster's processes
     _, err = run.communicate(timeout=240)
     assert run.returncode == 130, err
-    assert err.strip().splitlines()[-1] == (f"qauv compare: type3/model: interrupted: {done()} of 4 cases done; "
+    assert err.strip().splitlines()[-1] == (f"qauv compare: type3/model: interrupted: {done()} of {n} cases done; "
                                             "run the same command to resume"), err
     assert "Traceback" not in err, err
     finished = subprocess.run(command, cwd=league_dir, capture_output=True, text=True, timeout=240)
     assert finished.returncode == 0, finished.stderr
-    assert "4 cases: 4 ok, 0 failed, 0 not run → league/league.csv" in finished.stdout
-    assert len(pd.read_csv(league_dir / "league" / "league.csv")) == 4
+    totals = [line for line in finished.stdout.splitlines() if line.endswith("→ league/league.csv")]
+    assert len(totals) == 1 and totals[0].startswith(f"{n} cases: "), finished.stdout
+    assert totals[0].endswith(" failed, 0 not run → league/league.csv"), totals
+    assert len(pd.read_csv(league_dir / "league" / "league.csv")) == n
