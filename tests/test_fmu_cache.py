@@ -48,6 +48,7 @@ def test_run_from_an_empty_folder_builds_into_the_cache_and_a_second_run_extract
     cache = fmu_dir()
     cache.mkdir(parents=True)
     shutil.copy(plant_fmu, cache)
+    shutil.rmtree(cache_root() / "extracted", ignore_errors=True)  # earlier tests of the session extracted these
     monkeypatch.chdir(tmp_path)
     assert main(["run", "--stop-time", "0.05", "--out", "out"]) == 0
     err = capsys.readouterr().err
