@@ -58,16 +58,18 @@ def checked_studies(names, stop_time=None, quick=False, settings=()):
 def run_robustness(specs, out, scheduler=None, workers=None, progress=None, wait_workers=WAIT_WORKERS, summary=None):
     """Run the checked studies {name: SweepSpec} into out/<name>/ and write out/robustness.md; the paths.
 
-    The cluster arguments, `progress` and `summary` are run_sweep's; a study with cases not run stops the
-    study there (CasesNotRun), before the report.
+    The cluster arguments, `progress` and `summary` are run_sweep's; every study runs on one cluster
+    (cluster.cluster_address); a study with cases not run stops the study there (CasesNotRun), before the report.
     """
     import pandas as pd
 
+    from qauv.cosim.studies.cluster import cluster_address
     from qauv.cosim.studies.robustness_report import write_report
     from qauv.cosim.studies.sweep import CASES_FILE, run_sweep
 
     paths, tables = [], {}
-    for name, spec in specs.items():
-        paths += run_sweep(spec, out / name, scheduler, workers, progress, wait_workers, summary)
-        tables[name] = pd.read_csv(out / name / CASES_FILE)
+    with cluster_address(scheduler, workers) as address:
+        for name, spec in specs.items():
+            paths += run_sweep(spec, out / name, address, None, progress, wait_workers, summary)
+            tables[name] = pd.read_csv(out / name / CASES_FILE)
     return paths + [write_report(out / "robustness.md", specs, tables, STUDIES)]
