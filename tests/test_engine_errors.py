@@ -89,7 +89,7 @@ def test_a_pipe_size_the_system_refuses_leaves_the_default_pipe(tmp_path, monkey
         return real(fd, command, *args)
 
     monkeypatch.setattr(results.fcntl, "fcntl", refusing)
-    writer = ResultWriter(tmp_path / "result.csv", ["time", "x"], ["Real", "Real"])
+    writer = ResultWriter(tmp_path / "result.csv", ["time", "x"], "rr")
     writer.write([[0.0, 1.5], [0.1, -2.0]])
     writer.close()
     assert pandas.read_csv(tmp_path / "result.csv").values.tolist() == [[0.0, 1.5], [0.1, -2.0]]

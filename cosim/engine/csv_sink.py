@@ -2,8 +2,9 @@
 
 Usage: python .../qauv/cosim/engine/csv_sink.py PATH KINDS (by path, so that
 starting it imports no more than numpy and orjson). KINDS has one letter per
-column: r (Real), i (Integer, Enumeration), b (Boolean: 0 or 1), s (String,
-always quoted). Each block is a frame: the number of rows and of String bytes
+column: r (Real), i (Integer, Enumeration), l and u (an FMI 3.0 Int64 or
+UInt64: the float64 cell holds the value's 64 bits, so that no value is
+rounded), b (Boolean: 0 or 1), s (String, always quoted). Each block is a frame: the number of rows and of String bytes
 (two little-endian uint64), the rows as float64 (String columns as
 placeholders), then the String cells of the block, row by row, separated by
 NUL. Each block is written and flushed before the next is read; end of input
@@ -26,6 +27,8 @@ import numpy as np  # noqa: E402
 import orjson  # noqa: E402
 
 FRAME = struct.Struct("<QQ")
+#: Column letters whose float64 cells are the bits of an integer of this type.
+_BITS = {"l": np.int64, "u": np.uint64}
 
 
 #: bytes.translate table of format_rows: each row's ']' becomes its line's end ('[' is deleted).
@@ -53,15 +56,18 @@ def format_rows(rows):
 
 
 def _cells(column, kind):
-    """The CSV cells (bytes) of one float64 column of kind r, i or b."""
+    """The CSV cells (bytes) of one float64 column of kind r, i, l, u or b."""
     column = np.ascontiguousarray(column)
     if kind == "r":
         cells = orjson.dumps(column, option=orjson.OPT_SERIALIZE_NUMPY)[1:-1].split(b",")
         for i in np.flatnonzero(~np.isfinite(column)):
             cells[i] = repr(float(column[i])).encode()
         return cells
-    values = (column != 0) if kind == "b" else column
-    return orjson.dumps(values.astype(np.int64), option=orjson.OPT_SERIALIZE_NUMPY)[1:-1].split(b",")
+    if kind in _BITS:
+        values = column.view(_BITS[kind])
+    else:
+        values = ((column != 0) if kind == "b" else column).astype(np.int64)
+    return orjson.dumps(values, option=orjson.OPT_SERIALIZE_NUMPY)[1:-1].split(b",")
 
 
 def _quoted(cell):
@@ -74,9 +80,10 @@ def format_block(rows, kinds, strings=()):
     Parameters
     ----------
     rows : numpy.ndarray
-        (rows, len(kinds)) float64; Integer and Boolean columns hold their values, String columns anything.
+        (rows, len(kinds)) float64; Integer and Boolean columns hold their values, l and u columns their bits,
+        String columns anything.
     kinds : str
-        One letter per column: r, i, b or s (see the module docstring).
+        One letter per column: r, i, l, u, b or s (see the module docstring).
     strings : sequence of str
         The String cells, row by row (all String columns of row 0, then of row 1, ...).
 

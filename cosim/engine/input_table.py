@@ -4,25 +4,33 @@ The CSV file has a header row `time,<input>,<input>,...` and then numbers
 (Booleans as 0 or 1), times strictly increasing, in s. At a communication
 point t the master sets each input to the table's value at t:
 
-- "linear": Real columns interpolated linearly between the rows around t;
-- "hold": the value of the last row with time <= t (Integer, Boolean and
-  Enumeration columns are always held);
+- "linear": Real (Float64, Float32) columns interpolated linearly between
+  the rows around t;
+- "hold": the value of the last row with time <= t (integer, Boolean and
+  Enumeration columns are always held, with their exact values: an Int64 or
+  UInt64 column is read as integers, never through a float64);
 - before the first row the first row's values, after the last the last's.
 
 fmpy's `Input` does the same for continuous Real inputs (linear) and discrete
 ones (hold), so a table gives the same run in both.
 """
 import csv
-from dataclasses import dataclass
+from dataclasses import dataclass, field
 from pathlib import Path
 
 import numpy as np
 
 from qauv.errors import ConfigurationError
+from qauv.cosim.engine.value_types import FMI2, FMI3
+
+#: Integer ranges by type name (an Enumeration: FMI 3.0's Int64; the FMU refuses what its own type cannot hold).
+_RANGES = {name: (t.low, t.high) for name, t in {**FMI3, "Integer": FMI2["Integer"]}.items() if t.low is not None}
 
 INTERPOLATIONS = ("linear", "hold")
 #: Times within this fraction (of max(1, |t|)) of a table time count as that time for "hold".
 _TIME_TOLERANCE = 1e-9
+#: Interpolated by "linear".
+_REAL = ("Real", "Float64", "Float32")
 
 
 @dataclass
@@ -33,22 +41,25 @@ class InputTable:
     interpolation: str
     variables: list  # fmpy ModelVariable per column
     times: np.ndarray
-    values: np.ndarray
+    values: np.ndarray  # float64; integer columns also exactly in `integers`
+    integers: dict = field(default_factory=dict)  # column -> int64 (uint64 for UInt64) values
 
     @property
     def names(self):
         return tuple(v.name for v in self.variables)
 
     def at(self, t):
-        """The (len(t), columns) input values at the times `t` (s)."""
+        """The input values at the times `t` (s): one array per column, float64 or (integer columns) exact."""
         t = np.asarray(t, dtype=float)
-        held = np.searchsorted(self.times, t + _TIME_TOLERANCE * np.maximum(1.0, np.abs(t)), side="right") - 1
-        result = self.values[np.maximum(held, 0)]
-        if self.interpolation == "linear":
-            for j, variable in enumerate(self.variables):
-                if variable.type == "Real":
-                    result[:, j] = np.interp(t, self.times, self.values[:, j])
-        return result
+        held = np.maximum(np.searchsorted(self.times, t + _TIME_TOLERANCE * np.maximum(1.0, np.abs(t)),
+                                          side="right") - 1, 0)
+        columns = []
+        for j, variable in enumerate(self.variables):
+            if self.interpolation == "linear" and variable.type in _REAL:
+                columns.append(np.interp(t, self.times, self.values[:, j]))
+            else:
+                columns.append(self.integers[j][held] if j in self.integers else self.values[held, j])
+        return columns
 
 
 def read_input_table(path, interpolation, variable_of):
@@ -83,25 +94,40 @@ def read_input_table(path, interpolation, variable_of):
                      for column, text, variable in zip(rows[0], row, [None] + variables)])
     if not data:
         raise ConfigurationError(f"input table {path}: no rows after the header")
-    table = np.array(data, dtype=float)
+    table = np.array([[float(x) for x in row] for row in data], dtype=float)
     times = table[:, 0]
     if not np.all(np.diff(times) > 0):
         k = int(np.argmax(np.diff(times) <= 0))
         raise ConfigurationError(f"input table {path}, row {k + 3}: time {float(times[k + 1])!r} s is not after "
                                  f"{float(times[k])!r} s: expected strictly increasing times")
-    return InputTable(path, interpolation, variables, times, table[:, 1:])
+    integers = {j: np.array([row[j + 1] for row in data], dtype=np.uint64 if v.type == "UInt64" else np.int64)
+                for j, v in enumerate(variables) if _integer(v)}
+    return InputTable(path, interpolation, variables, times, table[:, 1:], integers)
+
+
+def _integer(variable):
+    return variable is not None and variable.type not in _REAL + ("Boolean",)
 
 
 def _number(path, row, column, text, variable):
+    """The cell's value: a float, or an int for an integer column (exact, within the type's range)."""
+    kind = "Real" if variable is None else variable.type
     try:
         value = float(text)
     except ValueError:
         value = None
-    kind = "Real" if variable is None else variable.type
+    if value is not None and _integer(variable):
+        try:
+            value = int(text)
+        except ValueError:  # 5.0, 1e3: integral floats
+            value = int(value) if np.isfinite(value) and value == int(value) else None
+        low, high = _RANGES.get(kind, (None, None))
+        if value is not None and low is not None and not low <= value <= high:
+            raise ConfigurationError(f"input table {path}, row {row}, column {column.strip()}: {text!r}: "
+                                     f"out of the range of {kind} ({low} .. {high})")
     if (value is None or not np.isfinite(value)
-            or (kind in ("Integer", "Enumeration") and value != int(value))
             or (kind == "Boolean" and value not in (0.0, 1.0))):
-        expected = {"Boolean": "0 or 1", "Integer": "an integer", "Enumeration": "an integer"}.get(kind, "a number")
+        expected = "0 or 1" if kind == "Boolean" else "an integer" if _integer(variable) else "a number"
         raise ConfigurationError(f"input table {path}, row {row}, column {column.strip()}: {text!r}: "
                                  f"expected {expected}")
     return value

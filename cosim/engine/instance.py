@@ -1,7 +1,7 @@
 """One FMU instance as the master drives it: fmpy's FMU2Slave or FMU3Slave, raw FMI calls and its log.
 
 The per-step calls (fmi2Get/fmi2Set of Real, Integer and Boolean, fmi2DoStep;
-for an FMI 3.0 FMU fmi3Get/fmi3Set of Float64, Int32 and Boolean, fmi3DoStep)
+for an FMI 3.0 FMU fmi3Get/fmi3Set of each numeric type and Boolean, fmi3DoStep)
 are the FMU's own functions with pointer arguments passed as addresses, so that
 a call costs no ctypes array construction. Every status is checked by the
 caller; a failure becomes a SimulationError naming the instance, the call, the
@@ -26,29 +26,17 @@ from fmpy.logging import addLoggerProxy
 
 from qauv.errors import SimulationError
 from qauv.fmus.build import PLATFORMS, binding_name
+from qauv.cosim.engine.value_types import FMI2, FMI3
 
 STATUS = ("ok", "warning", "discard", "error", "fatal", "pending")
 _LOG_LENGTH = 20
 _ADDRESS = ctypes.c_void_p
 _VALUES = [_ADDRESS, _ADDRESS, ctypes.c_size_t, _ADDRESS]
-_RAW = {  # attribute: (FMI function, argument types)
-    "get_real": ("fmi2GetReal", _VALUES), "set_real": ("fmi2SetReal", _VALUES),
-    "get_integer": ("fmi2GetInteger", _VALUES), "set_integer": ("fmi2SetInteger", _VALUES),
-    "get_boolean": ("fmi2GetBoolean", _VALUES), "set_boolean": ("fmi2SetBoolean", _VALUES),
-    "do_step": ("fmi2DoStep", [_ADDRESS, ctypes.c_double, ctypes.c_double, ctypes.c_int]),
-}
-_VALUES3 = _VALUES + [ctypes.c_size_t]
-_RAW3 = {  # FMI 3.0: (instance, vrs, nvr, values, nValues); fmi3DoStep with its four outputs
-    "get_real": ("fmi3GetFloat64", _VALUES3), "set_real": ("fmi3SetFloat64", _VALUES3),
-    "get_integer": ("fmi3GetInt32", _VALUES3), "set_integer": ("fmi3SetInt32", _VALUES3),
-    "get_boolean": ("fmi3GetBoolean", _VALUES3), "set_boolean": ("fmi3SetBoolean", _VALUES3),
-    "do_step": ("fmi3DoStep", [_ADDRESS, ctypes.c_double, ctypes.c_double, ctypes.c_bool] + [_ADDRESS] * 4),
-}
-#: The name of each call of the master, per FMI version.
-CALLS = {
-    2: {"real": "Real", "integer": "Integer", "boolean": "Boolean", "string": "String"},
-    3: {"real": "Float64", "integer": "Int32", "boolean": "Boolean", "string": "String"},
-}
+_VALUES3 = _VALUES + [ctypes.c_size_t]  # FMI 3.0: (instance, vrs, nvr, values, nValues)
+_STEP = {2: [_ADDRESS, ctypes.c_double, ctypes.c_double, ctypes.c_int],
+         3: [_ADDRESS, ctypes.c_double, ctypes.c_double, ctypes.c_bool] + [_ADDRESS] * 4}  # fmi3DoStep's 4 outputs
+#: The type in the name of the master's call of each transfer kind, per FMI version (fmi2GetReal, fmi3GetInt64).
+CALLS = {version: {t.kind: t.call for t in table.values()} for version, table in ((2, FMI2), (3, FMI3))}
 
 
 class Terminated(Exception):
@@ -83,10 +71,10 @@ _LOGGER = fmi2CallbackLoggerTYPE(_dispatch)
 class Instance:
     """An instantiated FMU under its instance name.
 
-    Attributes `get_real`, `set_real`, `get_integer`, `set_integer`,
-    `get_boolean`, `set_boolean` and `do_step` are the FMU's functions taking
-    (component, address of value references, count, address of values) and
-    (component, t, h, 1); `component` is the handle to pass. `runs_python`:
+    `function(direction, kind)` is the FMU's raw get or set of a transfer kind
+    (value_types.ValueType.kind), taking (component, address of value
+    references, count, address of values[, count]); `do_step` its raw
+    fmi2DoStep or fmi3DoStep; `component` is the handle to pass. `runs_python`:
     whether the FMU runs Python code (ours, or any pythonfmu FMU), which the
     master's C loop calls with the GIL held.
     """
@@ -105,10 +93,8 @@ class Instance:
                 guid=plan.model.guid, unzipDirectory=unzip_dir, instanceName=plan.name, modelIdentifier=identifier)
         except Exception as error:  # fmpy raises plain Exceptions when the binary cannot load
             raise SimulationError(f"{self.name}: cannot load {plan.fmu}: {error}") from None
-        for attribute, (name, argtypes) in (_RAW3 if self.fmi_version == 3 else _RAW).items():
-            function = self.slave.dll[name]  # a fresh function object: fmpy's own keeps its argtypes
-            function.argtypes, function.restype = argtypes, ctypes.c_int
-            setattr(self, attribute, function)
+        self._functions = {}
+        self.do_step = self._raw(f"fmi{self.fmi_version}DoStep", _STEP[self.fmi_version])
         _logs[self.environment] = self.log
         if self.fmi_version == 3:
             instantiate, what = (lambda: self.slave.instantiate(loggingOn=True, logMessage=self._log3),
@@ -123,6 +109,19 @@ class Instance:
             del _logs[self.environment]
             raise
         self.component = self.slave.component
+
+    def _raw(self, name, argtypes):
+        function = self.slave.dll[name]  # a fresh function object: fmpy's own keeps its argtypes
+        function.argtypes, function.restype = argtypes, ctypes.c_int
+        return function
+
+    def function(self, direction, kind):
+        """The FMU's raw function to `direction` ('get', 'set') values of transfer kind `kind` ('real', 'int64' ...)."""
+        key = direction, kind
+        if key not in self._functions:
+            self._functions[key] = self._raw(self.call_name(kind, direction),
+                                             _VALUES3 if self.fmi_version == 3 else _VALUES)
+        return self._functions[key]
 
     def _log3(self, environment, status, category, message):
         """fmi3LogMessageCallback: the FMU's message, kept in this instance's log."""
@@ -161,13 +160,9 @@ class Instance:
         self.call(f"fmi{self.fmi_version}ExitInitializationMode", time, self.slave.exitInitializationMode)
 
     def setter(self, variable_type):
-        """fmpy's setter of values of an FMI type (FMI 2.0 or 3.0 type name)."""
-        kind = {"Float64": "Real", "Int32": "Integer"}.get(variable_type, variable_type)
-        if self.fmi_version == 3:
-            kind = {"Real": "Float64", "Integer": "Int32", "Enumeration": "Int64"}.get(kind, kind)
-        elif kind == "Enumeration":
-            kind = "Integer"
-        return getattr(self.slave, f"set{kind}")
+        """fmpy's setter of values of an FMI type of this FMU's version (an Enumeration: setInteger, setInt64)."""
+        typed = (FMI3 if self.fmi_version == 3 else FMI2).get(variable_type)
+        return getattr(self.slave, f"set{typed.call if typed else variable_type}")
 
     def call(self, what, time, function):
         """Run an fmpy call `function()`; a failing status becomes a SimulationError."""

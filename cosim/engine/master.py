@@ -19,10 +19,12 @@ initialization (a parameter or input the FMU rejects) is an InitializationError
 (exit code 2: nothing ran).
 
 Values are exchanged through one preallocated buffer of rows: each row holds
-float64 Reals (column 0 is time) followed by int32 Integers, Enumerations and
-Booleans (fmi2Integer, fmi2Boolean), so that each FMU's outputs of a type are
-read by one raw call straight into the row of the communication point and its
-inputs set straight from the row their sources were read into. Strings go
+every value in its own C type (`qauv.cosim.engine.value_types`): float64 Reals
+(column 0 is time), then the FMI 3.0 Int64 and UInt64, Float32, the int32
+Integers, Enumerations and Booleans (fmi2Integer, fmi2Boolean) and the narrower
+FMI 3.0 integers, so that each FMU's outputs of a type are read by one raw call
+straight into the row of the communication point and its inputs set straight
+from the row their sources were read into. Strings go
 through fmpy's calls into a list of rows beside it. Full chunks of rows go to
 the result file as the run goes; run.json beside it holds the units and the
 provenance.
@@ -48,14 +50,12 @@ from qauv.cosim.engine.instance import Instance, Terminated
 from qauv.cosim.engine.plan import make_plan
 from qauv.cosim.engine.provenance import provenance as run_facts
 from qauv.cosim.engine.results import MemoryWriter, ResultWriter, unit_of, write_run_info
+from qauv.cosim.engine.value_types import SLOTS, value_type
 
 from . import _stepper  # pyright: ignore[reportAttributeAccessIssue]  (a C extension, no stub)
 
 #: Communication points per chunk written to the result file.
 CHUNK = 1000
-#: Transfer kind of each FMI type.
-KIND = {"Real": "real", "Integer": "integer", "Enumeration": "integer", "Boolean": "boolean", "String": "string",
-        "Float64": "real", "Int32": "integer"}
 
 Run = namedtuple("Run", "path rows sim_time wall_time ended_by result timings", defaults=(None, None, None))
 # raw fmi2Get<Type>/fmi2Set<Type> of n values; `offset` (bytes) places them relative to a buffer row;
@@ -120,13 +120,14 @@ class Master:
             (f"{i}.{v}", unit_of(plan.instance(i).variables[v]), plan.instance(i).variables[v].type)
             for i, v in plan.record]
         info = _run_info(plan, columns, provenance)
-        names, units, types = ([c[k] for c in columns] for k in range(3))
+        names, units = ([c[k] for c in columns] for k in range(2))
+        kinds = "r" + "".join(self.layout.value_type(i, v).csv for i, v in plan.record)
         writer = None
         if result_path is not None:
-            writer = ResultWriter(result_path, names, types)
+            writer = ResultWriter(result_path, names, kinds)
             write_run_info(result_path, info)
         if keep or writer is None:
-            writer = MemoryWriter(names, units, types, then=writer)
+            writer = MemoryWriter(names, units, kinds, then=writer)
         directories, instances, extracted = dict(unpacked or {}), {}, []
         finished = False
         outcome = "failed"
@@ -243,10 +244,8 @@ class Master:
         """Input-table values at the communication points first .. first+count-1 into buffer rows 0..count-1."""
         times = self.plan.start_time + self.plan.step * np.arange(first, first + count)
         for table, columns in self.layout.tables:
-            values = table.at(times)
-            for j, (view, column) in enumerate(columns):
-                buffer_view = self.layout.view(buffer, view)
-                buffer_view[:count, column] = values[:, j]
+            for values, (view, column) in zip(table.at(times), columns):
+                self.layout.view(buffer, view)[:count, column] = values
 
     def _write(self, writer, buffer, strings, start, stop, first, last_time=None):
         """Rows start..stop-1 of the buffer as communication points first, first+1, ...; `last_time` for the last."""
@@ -256,7 +255,9 @@ class Master:
         layout = self.layout
         block = np.zeros((n, len(layout.record)))
         for view, (positions, columns) in layout.record_columns.items():
-            block[:, positions] = layout.view(buffer, view)[start:stop, columns]
+            # Int64 and UInt64 travel as their bits (results.py): exact, where a float64 would round them
+            target = block.view(view) if view in _BITS else block
+            target[:, positions] = layout.view(buffer, view)[start:stop, columns]
         block[:, 0] = self.plan.start_time + self.plan.step * np.arange(first, first + n)
         if last_time is not None:
             block[-1, 0] = last_time
@@ -268,11 +269,12 @@ class Master:
 class _Layout:
     """Where each value lives in a buffer row, and the transfers of one communication step.
 
-    A row is float64 columns (0: time, then Reals) followed by int32 columns
-    (Integers, Enumerations, Booleans); Strings have columns of their own in a
-    list of rows. Each instance's read variables of one kind (its recorded ones,
-    then outputs it feeds and are not recorded) are a contiguous block; each
-    input table column has a slot of its variable's kind.
+    A row is, per slot type of `value_types.SLOTS` (float64 first: column 0 is
+    time, then Reals), the columns of that C type, each group aligned; Strings
+    have columns of their own in a list of rows. Each instance's read variables
+    of one kind (its recorded ones, then outputs it feeds and are not recorded)
+    are a contiguous block; each input table column has a slot of its
+    variable's type.
     """
 
     def __init__(self, plan):
@@ -282,54 +284,67 @@ class _Layout:
             if c.source_variable not in reads[c.source]:
                 reads[c.source].append(c.source_variable)
         self.reads = {}  # (instance, kind) -> variable names, in slot order
-        self.slot = {}  # ("out" | "table", instance, name) -> (kind, column in its view)
-        counts = {"real": 1, "int": 0, "string": 0}
+        self.slot = {}  # ("out" | "table", instance, name) -> (kind, view, column in its view)
+        self.counts = {view: 0 for view in SLOTS + ("string",)}
+        self.counts["f8"] = 1
+        # every transfer kind read, in first-use order
+        self.kinds = list(dict.fromkeys(self.value_type(i, n).kind for i in reads for n in reads[i]))
         for instance in plan.instances:
-            variables = instance.variables
-            for kind in ("real", "integer", "boolean", "string"):
-                names = [n for n in reads[instance.name] if KIND[variables[n].type] == kind]
+            for kind in self.kinds:
+                names = [n for n in reads[instance.name] if self.value_type(instance.name, n).kind == kind]
                 self.reads[instance.name, kind] = names
                 for name in names:
-                    self.slot["out", instance.name, name] = (kind, self._allocate(counts, kind))
+                    self.slot["out", instance.name, name] = self._allocate(instance.name, name)
         self.tables = []  # (InputTable, [(view, column) per table column])
         for instance in plan.instances:
             if instance.table:
                 columns = []
                 for variable in instance.table.variables:
-                    kind = KIND[variable.type]
-                    self.slot["table", instance.name, variable.name] = (kind, self._allocate(counts, kind))
-                    columns.append(_view_column(*self.slot["table", instance.name, variable.name]))
+                    self.slot["table", instance.name, variable.name] = self._allocate(instance.name, variable.name)
+                    columns.append(self.slot["table", instance.name, variable.name][1:])
                 self.tables.append((instance.table, columns))
-        self.n_reals, self.n_ints, self.n_strings = counts["real"], counts["int"], counts["string"]
-        self.stride = 8 * (self.n_reals + (self.n_ints + 1) // 2)  # bytes, whole float64 columns
-        self.record = [("real", 0)] + [_view_column(*self.slot["out", i, v]) for i, v in plan.record]
-        # per view ("real", "int"): (positions in a result row, columns of the view), for one copy each
+        self.n_strings = self.counts["string"]
+        self.starts, size = {}, 0  # view -> byte offset of its first column in a row
+        for view in SLOTS:
+            self.starts[view] = size
+            size += np.dtype(view).itemsize * self.counts[view]
+        self.stride = 8 * ((size + 7) // 8)  # bytes, whole float64 columns
+        self.record = [("f8", 0)] + [self.slot["out", i, v][1:] for i, v in plan.record]
+        # per view: (positions in a result row, columns of the view), for one copy each
         self.record_columns = {}
-        for view in ("real", "int"):
+        for view in SLOTS:
             pairs = [(j, column) for j, (v, column) in enumerate(self.record) if v == view]
             if pairs:
                 self.record_columns[view] = tuple(np.array(p) for p in zip(*pairs))
         self.arrays = []  # the value-reference arrays, alive while their addresses are in use
 
-    @staticmethod
-    def _allocate(counts, kind):
-        pool = {"real": "real", "integer": "int", "boolean": "int", "string": "string"}[kind]
-        counts[pool] += 1
-        return counts[pool] - 1
+    def value_type(self, instance, name):
+        """The ValueType of variable `name` of instance `instance` (the plan has checked it is exchanged)."""
+        plan = self.plan.instance(instance)
+        return value_type(plan.fmi_version, plan.variables[name])
+
+    def _allocate(self, instance, name):
+        """A new slot for the variable: (kind, view, column)."""
+        typed = self.value_type(instance, name)
+        view = typed.slot or "string"
+        self.counts[view] += 1
+        return typed.kind, view, self.counts[view] - 1
 
     def buffer(self, rows):
         """A zeroed float64 array of `rows` buffer rows."""
         return np.zeros((rows, self.stride // 8))
 
     def view(self, buffer, view):
-        """The float64 ("real") or int32 ("int") columns of `buffer`."""
-        if view == "real":
+        """The columns of `buffer` of slot type `view` ('f8', 'i4', ...), as an array of that dtype."""
+        if view == "f8":
             return buffer
-        return buffer.view(np.int32)[:, 2 * self.n_reals:]
+        dtype = np.dtype(view)
+        return np.ndarray((len(buffer), self.counts[view]), dtype, buffer, self.starts[view],
+                          (self.stride, dtype.itemsize))
 
-    def offset(self, kind, column):
+    def offset(self, view, column):
         """Byte offset of a slot within a row."""
-        return 8 * column if kind == "real" else 8 * self.n_reals + 4 * column
+        return self.starts[view] + np.dtype(view).itemsize * column
 
     def phases(self, instances, sequential, strings, lagged=True):
         """The _Phase list of one step: one per instance in order (sequential: Gauss-Seidel) or one for all.
@@ -347,7 +362,7 @@ class _Layout:
             sets, steps, reads, string_sets, string_reads = [], [], [], [], []
             for name in group:
                 instance = instances[name]
-                for source, kind, runs in self._input_runs(name):
+                for source, (kind, view), runs in self._input_runs(name):
                     behind = -stride if lagged and (source is None or phase_of[source] >= g) else 0
                     for column, targets in runs:
                         if kind == "string":
@@ -355,16 +370,16 @@ class _Layout:
                                                            behind and -1))
                         else:
                             sets.append(self._transfer(instance, kind, "set", targets,
-                                                       behind + self.offset(kind, column)))
+                                                       behind + self.offset(view, column)))
                 steps.append((instance.do_step, instance.component, instance))
-                for kind in ("real", "integer", "boolean"):
-                    names = self.reads[name, kind]
-                    if names:
-                        column = self.slot["out", name, names[0]][1]
-                        reads.append(self._transfer(instance, kind, "get", names, self.offset(kind, column)))
-                names = self.reads[name, "string"]
+                for kind in self.kinds:
+                    names = self.reads.get((name, kind))
+                    if names and kind != "string":
+                        _, view, column = self.slot["out", name, names[0]]
+                        reads.append(self._transfer(instance, kind, "get", names, self.offset(view, column)))
+                names = self.reads.get((name, "string"))
                 if names:
-                    string_reads.append(_string_get(instance, self.plan, names, self.slot["out", name, names[0]][1],
+                    string_reads.append(_string_get(instance, self.plan, names, self.slot["out", name, names[0]][2],
                                                     strings))
             phases.append(_Phase([instances[n] for n in group], sets, steps, reads, string_sets, string_reads))
         return phases
@@ -375,12 +390,12 @@ class _Layout:
         by_source = {}
         for c in self.plan.connections:
             if c.target == target:
-                kind, column = self.slot["out", c.source, c.source_variable]
-                by_source.setdefault((c.source, kind), []).append((column, c.target_variable))
+                kind, view, column = self.slot["out", c.source, c.source_variable]
+                by_source.setdefault((c.source, (kind, view)), []).append((column, c.target_variable))
         table = self.plan.instance(target).table
         for name in (table.names if table else ()):
-            kind, column = self.slot["table", target, name]
-            by_source.setdefault((None, kind), []).append((column, name))
+            kind, view, column = self.slot["table", target, name]
+            by_source.setdefault((None, (kind, view)), []).append((column, name))
         result = []
         for (source, kind), pairs in by_source.items():
             runs = []
@@ -396,7 +411,7 @@ class _Layout:
         variables = self.plan.instance(instance.name).variables
         vrs = (c_uint * len(names))(*[variables[n].valueReference for n in names])
         self.arrays.append(vrs)
-        function = getattr(instance, f"{direction}_{kind}")
+        function = instance.function(direction, kind)
         return _Transfer(function, instance.component, addressof(vrs), len(names), offset, instance,
                          instance.call_name(kind, direction), direction, kind)
 
@@ -409,6 +424,8 @@ class _Op(Structure):
 
 
 _TRANSFER, _STEP, _PYTHON, _TRANSFER3, _BOOLEANS3, _STEP3 = 0, 1, 2, 3, 4, 5
+#: Slot types whose values a result block carries as their bits (a float64 cannot hold every Int64 or UInt64).
+_BITS = ("i8", "u8")
 #: The status with which stepper.c stops at an fmi3DoStep that ended the run or returned early.
 _STOPPED = -2
 
@@ -475,10 +492,6 @@ class _Program:
             if instance is not None:
                 totals[instance.name, kind] = totals.get((instance.name, kind), 0.0) + seconds
         return totals
-
-
-def _view_column(kind, column):
-    return ("real" if kind == "real" else "string" if kind == "string" else "int"), column
 
 
 def _string_get(instance, plan, names, column, strings):

@@ -15,16 +15,9 @@ from qauv.errors import ConfigurationError
 from qauv.cosim.engine.input_table import InputTable, read_input_table
 from qauv.cosim.engine.names import did_you_mean, with_article
 from qauv.cosim.engine.system import Connection
+from qauv.cosim.engine.value_types import FLOAT32_MAX, exchanged_types, value_type
 
 COUPLINGS = ("jacobi", "gauss-seidel")
-#: Variable types the master connects, records and sets as inputs.
-EXCHANGED_TYPES = ("Real", "Integer", "Enumeration", "Boolean", "String", "Float64", "Int32")
-#: Of those, the ones an FMI 3.0 FMU exchanges (its Enumeration is an Int64: not exchanged).
-EXCHANGED_TYPES_FMI3 = ("Float64", "Int32", "Boolean", "String")
-#: Connections allowed between different types: an FMI 2.0 Integer or Enumeration and an FMI 3.0 Int32 are int32,
-#: an FMI 2.0 Real and an FMI 3.0 Float64 double.
-_SAME = ({"Integer", "Enumeration", "Int32"}, {"Real", "Float64"})
-_COMPATIBLE = {(a, b) for group in _SAME for a in group for b in group if a != b}
 #: FMI 3.0 features outside fixed-step co-simulation: (test on the model description, what to say). Event mode is
 #: the importer's choice (eventModeUsed): an FMU that offers it runs without it.
 _FMI3_REFUSED = (
@@ -49,13 +42,18 @@ class InstancePlan:
     inputs: list = field(default_factory=list)  # (ModelVariable, value): unconnected inputs held constant
     table: InputTable | None = None  # unconnected inputs from a time table
 
+    @property
+    def fmi_version(self):
+        """2 or 3."""
+        return 3 if self.model.fmiVersion == "3.0" else 2
+
     def parameter_value(self, name):
         """The value `name` runs with: the one set here or the FMU's start value (as its type)."""
         for variable, value in self.parameters:
             if variable.name == name:
                 return value
         variable = self.variables[name]
-        return coerce(variable, variable.start, f"{self.name}.{name} start")
+        return coerce(variable, variable.start, f"{self.name}.{name} start", self.fmi_version)
 
 
 @dataclass
@@ -162,27 +160,37 @@ def _experiment(system, instances):
     return tuple(values)
 
 
-def coerce(variable, value, what):
+def coerce(variable, value, what, fmi_version=None):
     """`value` (TOML value or text) as the Python value of the FMI variable's type.
 
-    An Enumeration takes its integer value or the name of one of its items.
+    An Enumeration takes its integer value or the name of one of its items. Integers must lie in their type's
+    range (an Enumeration: int32 in FMI 2.0, int64 in FMI 3.0; `fmi_version` None: FMI 3.0's range), a Float32
+    within its finite range.
     """
     kind = variable.type
+    typed = value_type(2 if kind in ("Real", "Integer") or (kind == "Enumeration" and fmi_version == 2) else 3,
+                       variable)
     try:
         kind = {"Float64": "Real", "Float32": "Real"}.get(kind, "Integer" if kind.startswith(("Int", "UInt")) else kind)
         if kind == "Real":
             if isinstance(value, bool):
                 raise ValueError
-            return float(value)
+            number = float(value)
+            if variable.type == "Float32" and math.isfinite(number) and abs(number) > FLOAT32_MAX:
+                raise ValueError
+            return number
         if kind == "Enumeration" and isinstance(value, str):
             items = {item.name: int(item.value) for item in getattr(variable.declaredType, "items", [])}
             if value in items:
                 return items[value]
         if kind in ("Integer", "Enumeration"):
             if isinstance(value, str):
-                return int(value)
+                value = int(value)
             if isinstance(value, bool) or not isinstance(value, int):
                 raise ValueError
+            if typed is not None and typed.low is not None and not typed.low <= value <= typed.high:
+                raise ConfigurationError(f"{what} = {value!r}: out of the range of {variable.type} "
+                                         f"({typed.low} .. {typed.high})")
             return value
         if kind == "Boolean":
             if isinstance(value, bool):
@@ -190,8 +198,9 @@ def coerce(variable, value, what):
             return {"true": True, "1": True, "false": False, "0": False}[str(value).lower()]
         if kind == "String" and isinstance(value, str):
             return value
-    except (ValueError, KeyError, TypeError):
-        pass
+    except (ValueError, KeyError, TypeError) as error:
+        if isinstance(error, ConfigurationError):
+            raise
     raise ConfigurationError(f"{what} = {value!r}: expected a value of type {variable.type}")
 
 
@@ -225,14 +234,15 @@ def _instances(components, models):
             models[fmu] = read_model(name, fmu)
         model = models[fmu]
         variables = {v.name: v for v in model.modelVariables}
-        settings = [_setting(name, variables, key, value) for key, value in component.parameters.items()]
+        version = 3 if model.fmiVersion == "3.0" else 2
+        settings = [_setting(name, variables, key, value, version) for key, value in component.parameters.items()]
         inputs = [s for s in settings if s[0].causality == "input"]
-        inputs += [_input(name, variables, key, value) for key, value in component.inputs.items()]
+        inputs += [_input(name, variables, key, value, version) for key, value in component.inputs.items()]
         instance = InstancePlan(name, fmu, model, variables,
                                 [s for s in settings if s[0].causality != "input"], inputs)
         if component.input_table is not None:
             instance.table = read_input_table(component.input_table, component.interpolation,
-                                              partial(_input_variable, name, variables, table=True))
+                                              partial(_input_variable, name, variables, table=version))
         instances.append(instance)
     return instances
 
@@ -278,28 +288,28 @@ def read_model(name, fmu):
     return model
 
 
-def _setting(instance, variables, name, value):
+def _setting(instance, variables, name, value, fmi_version):
     """A `parameters` entry: a settable parameter, or an input (then held at `value`)."""
     variable = variables.get(name)
     if variable is not None and variable.causality == "input":
-        return _input(instance, variables, name, value)
+        return _input(instance, variables, name, value, fmi_version)
     where = f"parameter {instance}.{name}"
     if variable is None:
         raise ConfigurationError(f"{where}: {instance} has no variable {name!r}{did_you_mean(name, variables)}")
     if variable.causality != "parameter" or variable.variability not in _SETTABLE:
         raise ConfigurationError(f"{where}: {name} is not a settable parameter or input (causality "
                                  f"{variable.causality}, variability {variable.variability})")
-    return variable, coerce(variable, value, where)
+    return variable, coerce(variable, value, where, fmi_version)
 
 
-def _input(instance, variables, name, value):
+def _input(instance, variables, name, value, fmi_version):
     """(variable, value) of an input the master holds at a constant value."""
     variable = _input_variable(instance, variables, name)
-    return variable, coerce(variable, value, f"input {instance}.{name}")
+    return variable, coerce(variable, value, f"input {instance}.{name}", fmi_version)
 
 
-def _input_variable(instance, variables, name, table=False):
-    """The variable of input `name`; `table`: for a column of an input table (numbers only)."""
+def _input_variable(instance, variables, name, table=None):
+    """The variable of input `name`; `table`: the FMI version (2, 3) for a column of an input table (numbers only)."""
     where = f"input {instance}.{name}" + (" (input table column)" if table else "")
     variable = variables.get(name)
     if variable is None:
@@ -308,6 +318,9 @@ def _input_variable(instance, variables, name, table=False):
         raise ConfigurationError(f"{where}: {name} is not an input (causality {variable.causality})")
     if table and variable.type == "String":
         raise ConfigurationError(f"{where}: String inputs cannot come from a table; set a constant")
+    if table and value_type(table, variable) is None:
+        raise ConfigurationError(f"{where}: {variable.type} inputs cannot come from a table (only "
+                                 f"{', '.join(t for t in exchanged_types(table) if t != 'String')})")
     return variable
 
 
@@ -351,20 +364,27 @@ def _check_connection(connection, by_name):
                                      f"expected {with_article(causality)}")
         ends.append(variable)
     source, target = ends
-    if source.type != target.type and (source.type, target.type) not in _COMPATIBLE:
-        raise ConfigurationError(f"{text}: types differ ({source.type} -> {target.type})")
     for end, variable in zip((connection.source, connection.target), ends):
         if not exchanged(by_name[end], variable):
-            raise ConfigurationError(f"{text}: {variable.type} connections are not supported (only "
-                                     f"{', '.join(_exchanged_types(by_name[end]))})")
+            raise ConfigurationError(f"{text}: {_described(by_name[end], variable)} connections are not supported "
+                                     f"(only {', '.join(exchanged_types(by_name[end].fmi_version))})")
+    versions = [by_name[end].fmi_version for end in (connection.source, connection.target)]
+    kinds = [getattr(value_type(v, variable), "kind", None) for v, variable in zip(versions, ends)]
+    if kinds[0] != kinds[1] or (versions == [3, 3] and source.type != target.type):
+        names = [_described(by_name[end], v) if versions[0] != versions[1] else v.type
+                 for end, v in zip((connection.source, connection.target), ends)]
+        raise ConfigurationError(f"{text}: types differ ({names[0]} -> {names[1]}); the master connects "
+                                 "variables of one type and does not convert (docs/fmi3.md §3)")
     if source.type == target.type == "Enumeration" and _type_name(source) != _type_name(target):
         raise ConfigurationError(f"{text}: enumeration types differ ({_type_name(source)} -> "
                                  f"{_type_name(target)})")
     return connection
 
 
-def _exchanged_types(instance):
-    return EXCHANGED_TYPES_FMI3 if instance.model.fmiVersion == "3.0" else EXCHANGED_TYPES[:5]
+def _described(instance, variable):
+    """The variable's type as the messages name it: 'Float32', 'Float64 array', 'FMI 2.0 Enumeration'."""
+    array = " array" if instance.fmi_version == 3 and getattr(variable, "dimensions", None) else ""
+    return f"FMI {instance.model.fmiVersion} {variable.type}{array}"
 
 
 def exchanged(instance, variable):
@@ -378,9 +398,10 @@ def exchanged(instance, variable):
     Returns
     -------
     bool
-        Its type is one of EXCHANGED_TYPES for an FMI 2.0 FMU, of EXCHANGED_TYPES_FMI3 for an FMI 3.0 one.
+        Whether `qauv.cosim.engine.value_types.value_type` knows it: a scalar of one of the FMI version's
+        exchanged types (FMI 3.0: not Binary, Clock or an array).
     """
-    return variable.type in _exchanged_types(instance)
+    return value_type(instance.fmi_version, variable) is not None
 
 
 def _type_name(variable):
@@ -427,8 +448,8 @@ def _record(names, instances, by_name):
             raise ConfigurationError(f"record {text!r}: no such variable (expected \"instance.variable\")"
                                      f"{did_you_mean(text, known)}")
         if not exchanged(by_name[instance], by_name[instance].variables[name]):
-            raise ConfigurationError(f"record {text!r}: only {', '.join(_exchanged_types(by_name[instance]))} "
-                                     "variables are recorded")
+            types = ", ".join(exchanged_types(by_name[instance].fmi_version))
+            raise ConfigurationError(f"record {text!r}: only scalar {types} variables are recorded")
         if (instance, name) in record:
             raise ConfigurationError(f"record {text!r} is listed twice")
         record.append((instance, name))

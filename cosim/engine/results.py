@@ -2,10 +2,14 @@
 
 result.csv: a header row of column names (`time`, then `instance.variable`),
 then one row per communication point, numbers only: Reals in their shortest
-round-trip form (reading them back gives the exact values the FMUs produced),
-Integers and Enumerations as integers, Booleans as 0 or 1, and Strings (the
-only non-numbers) always quoted. `pandas.read_csv(path)` and, without String
-columns, `numpy.loadtxt(path, delimiter=",", skiprows=1)` read it.
+round-trip form (reading them back gives the exact values the FMUs produced;
+an FMI 3.0 Float32 as the float64 it widens to exactly), Integers and
+Enumerations as integers (an FMI 3.0 Int64 or UInt64 exactly, also beyond
+2^53: `pandas.read_csv` reads such a column as int64, uint64 above 2^63),
+Booleans as 0 or 1, and Strings (the only non-numbers) always quoted.
+`pandas.read_csv(path)` and, without String columns,
+`numpy.loadtxt(path, delimiter=",", skiprows=1)` read it (the latter as
+floats).
 
 run.json beside it: each column's unit and type, and the run's provenance
 (see `qauv.cosim.engine.master`); `read_result` takes the units from there.
@@ -31,9 +35,10 @@ from qauv.cosim.engine import csv_sink
 
 #: Pipe capacity asked for (bytes): Linux's default maximum for an unprivileged process.
 PIPE_BYTES = 1 << 20
-#: Column kind letters of csv_sink by FMI type: Real (FMI 3.0 Float64), integer (Integer, Enumeration, Int32),
-#: Boolean, String.
-KINDS = {"Real": "r", "Integer": "i", "Enumeration": "i", "Boolean": "b", "String": "s", "Float64": "r", "Int32": "i"}
+#: csv_sink column letters whose float64 cells carry the bits of an int64 (l) or uint64 (u) value.
+BITS = {"l": np.int64, "u": np.uint64}
+#: run.json column types read back exactly as integers (an FMI 3.0 Enumeration is an Int64).
+EXACT_TYPES = {"Int64": np.int64, "UInt64": np.uint64, "Enumeration": np.int64}
 #: Name of the provenance file beside result.csv.
 RUN_INFO = "run.json"
 #: Frame header of the pipe to csv_sink: number of rows, bytes of String cells.
@@ -98,16 +103,15 @@ def write_run_info(result_path, info):
 class ResultWriter:
     """Writes the header now and row blocks in order; `close()` waits until all are on disk.
 
-    `types`: the FMI type of each column (time: "Real").
+    `kinds`: the csv_sink letter of each column (time: "r"; value_types.ValueType.csv).
     """
 
-    def __init__(self, path, names, types):
+    def __init__(self, path, names, kinds):
         self.path = Path(path)
         self.path.parent.mkdir(parents=True, exist_ok=True)
         with open(self.path, "w", newline="") as f:
             csv.writer(f, lineterminator="\n").writerow(names)
         self.width = len(names)
-        kinds = "".join(KINDS[t] for t in types)
         # run by path, so that it imports numpy and orjson only, not qauv
         # numpy's BLAS thread pool would only compete with the master for the cores
         env = {**os.environ, "OPENBLAS_NUM_THREADS": "1", "OMP_NUM_THREADS": "1", "MKL_NUM_THREADS": "1"}
@@ -121,7 +125,8 @@ class ResultWriter:
             pass
 
     def write(self, rows, strings=()):
-        """Append a (rows, width) float64 block; `strings`: the String cells, row by row (no NUL in them)."""
+        """Append a (rows, width) float64 block (l and u columns: the values' bits); `strings`: the String cells,
+        row by row (no NUL in them)."""
         block = np.ascontiguousarray(rows, dtype=np.float64)
         text = "\0".join(strings).encode("utf-8") if len(strings) else b""
         try:
@@ -154,8 +159,8 @@ class MemoryWriter:
     ResultWriter that gets every block too (the file), or None.
     """
 
-    def __init__(self, names, units, types, then=None):
-        self.names, self.units, self.types = list(names), list(units), list(types)
+    def __init__(self, names, units, kinds, then=None):
+        self.names, self.units, self.kinds = list(names), list(units), kinds
         self.blocks, self.strings, self.then = [], [], then
 
     def write(self, rows, strings=()):
@@ -173,27 +178,37 @@ class MemoryWriter:
     def result(self):
         """The rows written so far as a Result."""
         data = np.vstack(self.blocks) if self.blocks else np.zeros((0, len(self.names)))
-        columns = [n for n, kind in zip(self.names, self.types) if kind == "String"]
+        columns = [n for n, kind in zip(self.names, self.kinds) if kind == "s"]
         text = {name: self.strings[i::len(columns)] for i, name in enumerate(columns)}
-        return Result(self.names, self.units, data, text)
+        exact = {}
+        for j, (name, kind) in enumerate(zip(self.names, self.kinds)):
+            if kind in BITS:
+                exact[name] = data[:, j].view(BITS[kind]).copy()
+                data[:, j] = exact[name]
+        return Result(self.names, self.units, data, text, exact)
 
 
 @dataclass
 class Result:
     """A result file in memory: column names, units, the (rows, columns) numbers and the String columns.
 
-    String columns are NaN in `data`; `text` holds them by name.
+    String columns are NaN in `data`; `text` holds them by name. Int64 and UInt64 columns (and FMI 3.0
+    Enumerations) are in `data` as the nearest float64; `exact` holds their values by name.
     """
 
     names: list
     units: list
     data: np.ndarray
     text: dict = field(default_factory=dict)
+    exact: dict = field(default_factory=dict)
 
     def __getitem__(self, name):
-        """The column `name` (e.g. 'plant.x'); KeyError naming the columns there are."""
+        """The column `name` (e.g. 'plant.x'; an exact one as int64 or uint64); KeyError naming the columns there
+        are."""
         if name in self.text:
             return np.array(self.text[name], dtype=object)
+        if name in self.exact:
+            return self.exact[name]
         try:
             return self.data[:, self.names.index(name)]
         except ValueError:
@@ -228,12 +243,17 @@ def read_result(path):
     columns = json.loads(info.read_text())["columns"] if info.exists() else []
     units = {c["name"]: c["unit"] for c in columns}
     strings = [c["name"] for c in columns if c["type"] == "String"]
+    integers = {c["name"]: EXACT_TYPES[c["type"]] for c in columns if c["type"] in EXACT_TYPES}
     units = [units.get(name, "") for name in names]
     if not strings:
-        data = np.loadtxt(path, delimiter=",", skiprows=1, ndmin=2)
-        return Result(names, units, data.reshape(-1, len(names)))
+        data = np.loadtxt(path, delimiter=",", skiprows=1, ndmin=2).reshape(-1, len(names))
+        exact = {name: np.loadtxt(path, delimiter=",", skiprows=1, ndmin=1, usecols=names.index(name),
+                                  dtype=dtype).reshape(-1) for name, dtype in integers.items() if name in names}
+        return Result(names, units, data, exact=exact)
     with open(path, newline="") as f:
         rows = list(csv.reader(f))[1:]
     text = {name: [row[names.index(name)] for row in rows] for name in strings}
+    exact = {name: np.array([int(row[names.index(name)]) for row in rows], dtype=dtype)
+             for name, dtype in integers.items() if name in names}
     data = np.array([[np.nan if name in text else float(cell) for name, cell in zip(names, row)] for row in rows])
-    return Result(names, units, data.reshape(-1, len(names)), text)
+    return Result(names, units, data.reshape(-1, len(names)), text, exact)
