@@ -34,34 +34,32 @@ class ValueType:
     high: int | None = None
 
 
-def _integer(kind, call, bits, signed):
+def _integer(name, kind=None):
+    """The ValueType of integer type `name` ('Int8' ... 'UInt64'; FMI 2.0's 'Integer' is an Int32)."""
+    bits = 32 if name == "Integer" else int(name.removeprefix("U").removeprefix("Int"))
+    signed = not name.startswith("U")
     low, high = (-(1 << (bits - 1)), (1 << (bits - 1)) - 1) if signed else (0, (1 << bits) - 1)
     slot = f"{'i' if signed else 'u'}{bits // 8}"
-    csv = "l" if slot == "i8" else "u" if slot == "u8" else "i"
-    return ValueType(kind, call, slot, csv, low, high)
+    csv = {"i8": "l", "u8": "u"}.get(slot, "i")
+    return ValueType(kind or name.lower(), name, slot, csv, low, high)
 
 
-_INT32 = _integer("integer", "Integer", 32, True)
 #: FMI 2.0 types by name.
 FMI2 = {
     "Real": ValueType("real", "Real", "f8", "r"),
-    "Integer": _INT32,
-    "Enumeration": _INT32,
+    "Integer": _integer("Integer", "integer"),
+    "Enumeration": _integer("Integer", "integer"),
     "Boolean": ValueType("boolean", "Boolean", "i4", "b"),
     "String": ValueType("string", "String", "", "s"),
 }
-#: FMI 3.0 types by name.
+#: FMI 3.0 types by name (Int32 moves as FMI 2.0's Integer does, and connects to it).
 FMI3 = {
     "Float64": ValueType("real", "Float64", "f8", "r"),
     "Float32": ValueType("float32", "Float32", "f4", "r"),
-    **{f"{'' if signed else 'U'}Int{bits}": _integer("integer" if (bits, signed) == (32, True)
-                                                     else f"{'' if signed else 'u'}int{bits}",
-                                                     f"{'' if signed else 'U'}Int{bits}", bits, signed)
-       for bits in (8, 16, 32, 64) for signed in (True, False)},
-    "Boolean": ValueType("boolean", "Boolean", "i4", "b"),
-    "String": ValueType("string", "String", "", "s"),
+    **{name: _integer(name, "integer" if name == "Int32" else None)
+       for name in ("Int8", "UInt8", "Int16", "UInt16", "Int32", "UInt32", "Int64", "UInt64")},
 }
-FMI3["Enumeration"] = FMI3["Int64"]
+FMI3.update(Enumeration=FMI3["Int64"], Boolean=FMI2["Boolean"], String=FMI2["String"])
 #: Buffer slot dtypes in row order: widest first, so that every slot is aligned to its size.
 SLOTS = ("f8", "i8", "u8", "f4", "i4", "u4", "i2", "u2", "i1", "u1")
 #: The largest finite Float32.
