@@ -256,3 +256,20 @@ def test_qauv_run_stops_where_an_fmi3_fmu_asks_to_terminate_and_says_so(signals3
     assert len(frame) == 12 and frame["time"].iloc[-1] == 0.52 and frame["time"].iloc[-2] == 0.5
     assert list(frame["signals3.i64_out"][-2:]) == [I64_IN + 9, I64_IN + 10]
     assert json.loads((tmp_path / "run.json").read_text())["ended"].startswith("signals3 ended the run at t = 0.52")
+
+
+def test_an_ssp_export_carries_fmi3_types_and_reads_back_to_the_same_rows(signals3, tmp_path):
+    """SSP 1.0 has Real and Integer only: Float32 and Int8 ... UInt64 connectors are written as those (each
+    Enumeration with its type's name, which the schema requires); an Int64 parameter beyond 2^53 comes back
+    exact, and the archive read back through fmpy's schema-validating reader runs to the same rows."""
+    from qauv.cosim.formats.ssp import read_ssp, write_ssp
+
+    a = Component("a", signals3, {"i64_step": 2**53 + 3, "early_at": 5.0})
+    links = [Connection("a", f"{kind}_out", "b", f"{kind}_in") for kind in ("i64", "u64", "i8", "f32", "e")]
+    plan = make_plan(System([a, Component("b", signals3, {})], links, coupling="jacobi", stop_time=0.2, step=0.05))
+    back = read_ssp(write_ssp(plan, tmp_path / "types.ssp"))
+    assert [(v.name, value) for v, value in back.instance("a").parameters] == [("i64_step", 2**53 + 3),
+                                                                               ("early_at", 5.0)]
+    rows = [Master(p).run(None).result for p in (plan, back)]
+    assert rows[0].names == rows[1].names and np.array_equal(rows[0].data, rows[1].data)
+    assert np.array_equal(rows[0]["b.i64_out"], rows[1]["b.i64_out"]) and rows[1]["b.i64_out"][-1] > 2**54

@@ -44,6 +44,11 @@ def parse_literal(kind, text, where):
     """
     if kind not in LITERAL_TYPES:
         raise ConfigurationError(f"{where}: type {kind} is not supported, expected one of {', '.join(LITERAL_TYPES)}")
+    if kind == "Integer":  # of any width here (an FMI 3.0 Int64, UInt64): the plan checks it against its variable
+        try:
+            return int(text)
+        except ValueError:
+            raise ConfigurationError(f"{where} = {text!r}: expected a value of type Integer") from None
     return coerce(SimpleNamespace(type=kind), text, where)
 
 

@@ -106,23 +106,32 @@ def _component(elements, instance, source):
     connectors = _sub(element, "ssd:Connectors")
     for v in instance.model.modelVariables:
         if v.causality in _KINDS:
-            _typed(_sub(connectors, "ssd:Connector", name=v.name, kind=v.causality), "ssc", v.type, v.unit)
+            _typed(_sub(connectors, "ssd:Connector", name=v.name, kind=v.causality), "ssc", v.type, v.unit,
+                   **_enumeration(v))
     if instance.parameters:
         binding = _sub(_sub(element, "ssd:ParameterBindings"), "ssd:ParameterBinding")
         parameter_set = _sub(_sub(binding, "ssd:ParameterValues"), "ssv:ParameterSet",
                              version="1.0", name=instance.name)
         parameters = _sub(parameter_set, "ssv:Parameters")
         for v, value in instance.parameters:
-            _typed(_sub(parameters, "ssv:Parameter", name=v.name), "ssv", v.type, v.unit, value=literal(value))
+            _typed(_sub(parameters, "ssv:Parameter", name=v.name), "ssv", v.type, v.unit, value=literal(value),
+                   **_enumeration(v))
 
 
 def _typed(parent, prefix, kind, unit, **attributes):
-    """The type element (ssc:Real, ssv:Integer, ...) of a connector or parameter (FMI 3.0 Float64 and Int32: Real
-    and Integer)."""
-    kind = {"Float64": "Real", "Int32": "Integer"}.get(kind, kind)
+    """The type element (ssc:Real, ssv:Integer, ...) of a connector or parameter: SSP 1.0's types (FMI 3.0 Float64
+    and Float32: Real; Int8 ... UInt64: Integer)."""
+    kind = "Real" if kind in ("Float64", "Float32") else "Integer" if kind.startswith(("Int", "UInt")) else kind
     if kind == "Real" and unit:
         attributes["unit"] = unit
     _sub(parent, f"{prefix}:{kind}", **attributes)
+
+
+def _enumeration(variable):
+    """An Enumeration's `name` attribute (SSP 1.0 requires it): its declared type's name."""
+    if variable.type != "Enumeration":
+        return {}
+    return {"name": getattr(variable.declaredType, "name", None) or variable.name}
 
 
 def _units(root, instances):
