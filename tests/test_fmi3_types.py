@@ -118,7 +118,7 @@ def test_a_mixed_fmi2_fmi3_system_exchanges_the_types_both_versions_share_and_re
 
 @pytest.fixture(scope="module")
 def odd(tmp_path_factory):
-    """signals3 with a second enumeration type on e_in, a Binary output and a Float64 array output added."""
+    """signals3 with a second enumeration type on e_in, a Binary output and a Float64 array output and input."""
     xml = (SOURCES / "signals3.xml").read_text()
     xml = xml.replace("<TypeDefinitions>", '<TypeDefinitions>\n    <EnumerationType name="Gear"><Item name="low" '
                       'value="1"/></EnumerationType>')
@@ -126,7 +126,9 @@ def odd(tmp_path_factory):
                       'name="e_in" valueReference="21" declaredType="Gear"')
     xml = xml.replace("  </ModelVariables>", '    <Binary name="blob" valueReference="30" causality="output" '
                       'variability="discrete"/>\n    <Float64 name="pair" valueReference="31" causality="output" '
-                      'variability="discrete"><Dimension start="2"/></Float64>\n  </ModelVariables>')
+                      'variability="discrete"><Dimension start="2"/></Float64>\n    <Float64 name="pair_in" '
+                      'valueReference="32" causality="input" variability="discrete" start="0 0"><Dimension '
+                      'start="2"/></Float64>\n  </ModelVariables>')
     return build_c_fmu("signals3", tmp_path_factory.mktemp("odd"), xml)
 
 
@@ -162,6 +164,9 @@ def test_binary_and_array_variables_are_left_out_of_the_record_and_refused_by_na
     with pytest.raises(ConfigurationError, match=r"^record 'odd\.pair': only scalar Float64, Float32, .*Enumeration"
                                                  r", Boolean, String variables are recorded$"):
         make_plan(System([Component("odd", fmu, {})], None, stop_time=1.0, step=0.05, record=["odd.pair"]))
+    with pytest.raises(ConfigurationError, match=r"^input odd\.pair_in: pair_in is a Float64 array, which the master "
+                                                 r"does not set \(scalars only, docs/fmi3.md §3\)$"):
+        make_plan(System([Component("odd", fmu, {"pair_in": 1.0})], None, stop_time=1.0, step=0.05))
 
 
 @pytest.mark.parametrize("setting, value, message", [

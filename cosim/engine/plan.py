@@ -299,6 +299,7 @@ def _setting(instance, variables, name, value, fmi_version):
     if variable.causality != "parameter" or variable.variability not in _SETTABLE:
         raise ConfigurationError(f"{where}: {name} is not a settable parameter or input (causality "
                                  f"{variable.causality}, variability {variable.variability})")
+    _check_scalar(where, variable)
     return variable, coerce(variable, value, where, fmi_version)
 
 
@@ -316,12 +317,20 @@ def _input_variable(instance, variables, name, table=None):
         raise ConfigurationError(f"{where}: {instance} has no variable {name!r}{did_you_mean(name, variables)}")
     if variable.causality != "input":
         raise ConfigurationError(f"{where}: {name} is not an input (causality {variable.causality})")
+    _check_scalar(where, variable)
     if table and variable.type == "String":
         raise ConfigurationError(f"{where}: String inputs cannot come from a table; set a constant")
     if table and value_type(table, variable) is None:
         raise ConfigurationError(f"{where}: {variable.type} inputs cannot come from a table (only "
                                  f"{', '.join(t for t in exchanged_types(table) if t != 'String')})")
     return variable
+
+
+def _check_scalar(where, variable):
+    """ConfigurationError for an FMI 3.0 array variable, which the master does not set."""
+    if getattr(variable, "dimensions", None):
+        raise ConfigurationError(f"{where}: {variable.name} is a {variable.type} array, which the master does not "
+                                 "set (scalars only, docs/fmi3.md §3)")
 
 
 def _default_connections(instances):

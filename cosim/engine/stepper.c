@@ -15,10 +15,11 @@
  *
  * Times are computed as the master's Python did: t = t0 + k * h, reads at t + h.
  *
- * FMI 3.0 FMUs (docs/fmi3.md §3): fmi3Get/Set<Float64|Int32> take nValues after the values
- * (TRANSFER3), fmi3Boolean is one byte where a buffer row holds int32 (BOOLEANS3 converts), and
- * fmi3DoStep has four outputs (STEP3): they are kept in the operation, and a step that returns
- * ok or warning with terminateSimulation or earlyReturn set stops the loop with status STOPPED.
+ * FMI 3.0 FMUs (docs/fmi3.md §3): fmi3Get/Set of every numeric type (Float64, Float32, Int8 ... UInt64,
+ * an Enumeration's Int64) take nValues after the values (TRANSFER3: the buffer row holds each type's values in
+ * its own C type, so one operation kind moves them all), fmi3Boolean is one byte where a buffer row holds
+ * int32 (BOOLEANS3 converts), and fmi3DoStep has four outputs (STEP3): they are kept in the operation, and a
+ * step that returns ok or warning with terminateSimulation or earlyReturn set stops the loop with status STOPPED.
  */
 #define PY_SSIZE_T_CLEAN
 #include <Python.h>

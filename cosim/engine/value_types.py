@@ -86,5 +86,16 @@ def value_type(fmi_version, variable):
 
 
 def exchanged_types(fmi_version):
-    """The names of the types the master exchanges for an FMU of `fmi_version` (2 or 3), in table order."""
+    """The names of the types the master exchanges for an FMU of one FMI version.
+
+    Parameters
+    ----------
+    fmi_version : int
+        2 or 3.
+
+    Returns
+    -------
+    tuple of str
+        In table order (FMI2, FMI3).
+    """
     return tuple(FMI3 if fmi_version == 3 else FMI2)
