@@ -321,7 +321,10 @@ class _Layout:
     def value_type(self, instance, name):
         """The ValueType of variable `name` of instance `instance` (the plan has checked it is exchanged)."""
         plan = self.plan.instance(instance)
-        return value_type(plan.fmi_version, plan.variables[name])
+        typed = value_type(plan.fmi_version, plan.variables[name])
+        if typed is None:  # make_plan refuses such a connection or record
+            raise ValueError(f"{instance}.{name}: the master does not exchange {plan.variables[name].type} variables")
+        return typed
 
     def _allocate(self, instance, name):
         """A new slot for the variable: (kind, view, column)."""

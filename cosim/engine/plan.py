@@ -45,7 +45,7 @@ class InstancePlan:
     @property
     def fmi_version(self):
         """2 or 3."""
-        return 3 if self.model.fmiVersion == "3.0" else 2
+        return 3 if getattr(self.model, "fmiVersion", None) == "3.0" else 2
 
     def parameter_value(self, name):
         """The value `name` runs with: the one set here or the FMU's start value (as its type)."""
@@ -188,9 +188,9 @@ def coerce(variable, value, what, fmi_version=None):
                 value = int(value)
             if isinstance(value, bool) or not isinstance(value, int):
                 raise ValueError
-            if typed is not None and typed.low is not None and not typed.low <= value <= typed.high:
-                raise ConfigurationError(f"{what} = {value!r}: out of the range of {variable.type} "
-                                         f"({typed.low} .. {typed.high})")
+            low, high = (typed.low, typed.high) if typed is not None else (None, None)
+            if low is not None and high is not None and not low <= value <= high:
+                raise ConfigurationError(f"{what} = {value!r}: out of the range of {variable.type} ({low} .. {high})")
             return value
         if kind == "Boolean":
             if isinstance(value, bool):
