@@ -8,8 +8,9 @@ set of types at a time: Float64, Int32 and Boolean (the types of our FMUs);
 Int64, UInt64 and Int8; Float32, an Enumeration and Int32. Each step is the
 same number of FMI calls (3 sets, 2 fmi3DoStep, 6 gets: each output kind of
 each instance is read by one call), so equal times say that the new types cost
-what the others do. Prints, best of N, the wall time per communication step
-and the time inside the FMUs' functions (a run with every call timed).
+what the others do. Prints, best of N (the sets run in turn, N rounds, so
+that a change of the machine's load falls on all of them), the wall time per
+communication step.
 """
 import argparse
 import sys
@@ -44,14 +45,14 @@ def main(argv=None):
     args = parser.parse_args(argv)
     with tempfile.TemporaryDirectory(prefix="qauv_benchmark_") as tmp:
         fmu = build_c_fmu("signals3", tmp)
+        plans = {label: make_plan(system(fmu, prefixes, args.steps)) for label, prefixes in SETS.items()}
+        best = {label: float("inf") for label in plans}
+        for _ in range(args.repeat):
+            for label, plan in plans.items():
+                best[label] = min(best[label], Master(plan).run(None).wall_time)
         print(f"signals3 a -> b, Jacobi, {args.steps} steps, in memory, best of {args.repeat}:")
-        for label, prefixes in SETS.items():
-            plan = make_plan(system(fmu, prefixes, args.steps))
-            wall = min(Master(plan).run(None).wall_time for _ in range(args.repeat))
-            timed = min((Master(plan, timed=True).run(None) for _ in range(args.repeat)), key=lambda r: r.wall_time)
-            inside = sum(timed.timings.values())
-            print(f"  {label:<28} {wall / args.steps * 1e6:6.3f} us/step wall, "
-                  f"{inside / args.steps * 1e6:6.3f} us/step inside the FMUs' functions")
+        for label, wall in best.items():
+            print(f"  {label:<28} {wall / args.steps * 1e6:6.3f} us/step wall")
     return 0
 
 
