@@ -278,3 +278,19 @@ def test_an_ssp_export_carries_fmi3_types_and_reads_back_to_the_same_rows(signal
     rows = [Master(p).run(None).result for p in (plan, back)]
     assert rows[0].names == rows[1].names and np.array_equal(rows[0].data, rows[1].data)
     assert np.array_equal(rows[0]["b.i64_out"], rows[1]["b.i64_out"]) and rows[1]["b.i64_out"][-1] > 2**54
+
+
+def test_csv_sink_writes_int64_and_uint64_cells_from_their_bits_also_where_the_bits_are_a_nan():
+    """The writer process gets Int64/UInt64 cells as the 64 bits of a float64 (columns l, u): -1 and 2^63 - 1 are
+    NaN patterns as float64, 2^64 - 1 too; each comes out as its integer."""
+    from qauv.cosim.engine.csv_sink import format_block
+
+    signed = np.array([-1, 2**63 - 1, -(2**63), 2**53 + 1], dtype=np.int64)
+    unsigned = np.array([2**64 - 1, 0, 2**63 + 1, 7], dtype=np.uint64)
+    block = np.zeros((4, 3))
+    block[:, 0] = [0.0, 0.1, 0.2, 0.3]
+    block[:, 1], block[:, 2] = signed.view(np.float64), unsigned.view(np.float64)
+    assert np.isnan(block[:2, 1]).all()
+    lines = format_block(block, "rlu").decode().splitlines()
+    assert lines == [f"{t},{a},{b}" for t, a, b in zip(("0.0", "0.1", "0.2", "0.3"), signed.tolist(),
+                                                        unsigned.tolist())]
