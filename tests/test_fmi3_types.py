@@ -294,3 +294,17 @@ def test_csv_sink_writes_int64_and_uint64_cells_from_their_bits_also_where_the_b
     lines = format_block(block, "rlu").decode().splitlines()
     assert lines == [f"{t},{a},{b}" for t, a, b in zip(("0.0", "0.1", "0.2", "0.3"), signed.tolist(),
                                                         unsigned.tolist())]
+
+
+def test_an_fmi3_fmu_for_model_exchange_only_is_refused_with_one_line(tmp_path):
+    """Model exchange is outside fixed-step co-simulation: an FMU without a CoSimulation element is refused before
+    anything runs."""
+    from qauv.cosim.engine.plan import read_model
+
+    xml = (SOURCES / "signals3.xml").read_text()
+    start = xml.index("<CoSimulation")
+    xml = xml[:start] + '<ModelExchange modelIdentifier="signals3"/>' + xml[xml.index("/>", start) + 2:]
+    fmu = build_c_fmu("signals3", tmp_path, xml)
+    with pytest.raises(ConfigurationError, match=r"^instance m: .*signals3.fmu is not an FMI 2.0 or 3.0 "
+                                                 r"co-simulation FMU \(fmiVersion 3.0, co-simulation no\)$"):
+        read_model("m", fmu)
