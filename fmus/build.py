@@ -56,7 +56,7 @@ def is_stale(name, out_dir):
     return any(f.stat().st_mtime > built for f in sources(name))
 
 
-def build_fmu(name, out_dir="fmus", source_root=QAUV, fmi_version=2):
+def build_fmu(name, out_dir="fmus", source_root=QAUV, fmi_version=2, standalone=False):
     """Build one of the package's FMUs.
 
     Parameters
@@ -70,6 +70,8 @@ def build_fmu(name, out_dir="fmus", source_root=QAUV, fmi_version=2):
         (default: this qauv package).
     fmi_version : int
         2 (FMI 2.0, the default) or 3 (FMI 3.0 co-simulation, docs/fmi3.md).
+    standalone : bool
+        Carry this CPython's runtime and start it isolated (qauv.fmus.standalone, docs/standalone.md).
 
     Returns
     -------
@@ -94,7 +96,9 @@ def build_fmu(name, out_dir="fmus", source_root=QAUV, fmi_version=2):
         script, package = _stage(name, Path(source_root), tmp / "stage")
         raw, variables = _pythonfmu_build(name, script, package, tmp / f"{name}.raw.fmu")
         description = _model_description(Path(raw), name, variables, fmi_version)
-        binaries = _compile_binaries(name, package.name, tmp, fmi_version, description)
+        binaries = _compile_binaries(name, package.name, tmp, fmi_version, description, standalone)
+        if standalone:
+            binaries.update(_standalone_runtime(name, source_root, tmp, fmi_version))
         target = out_dir / f"{name}.fmu"
         partial = out_dir / f".{name}.fmu.partial"
         _repackage(Path(raw), partial, description, binaries, drop={f"resources/{script.name}"})
@@ -225,12 +229,24 @@ def _model_description(raw, name, variables, fmi_version):
     return as_fmi3(description) if fmi_version == 3 else description
 
 
-def _compile_binaries(name, package, tmp, fmi_version, description):
+def _standalone_runtime(name, source_root, tmp, fmi_version):
+    """{archive name: file} of the runtime of standalone FMU `name`, traced on its normal FMI 2.0 build."""
+    from .standalone import runtime_files
+
+    normal = build_fmu(name, tmp / "normal", source_root)
+    with zipfile.ZipFile(normal) as zf:
+        zf.extractall(tmp / "normal" / name)
+    return runtime_files(tmp / "normal" / name, libpython_path(), f"binaries/{PLATFORMS[fmi_version]}", tmp)
+
+
+def _compile_binaries(name, package, tmp, fmi_version, description, standalone=False):
     """{archive name: file} of the loader (no CPython references) and the binding (CPython's C API).
 
     FMI 3.0: the loader has fmi3.c's entry points instead of the FMI 2.0 ones; `description` gives the
-    value reference of its independent variable.
+    value reference of its independent variable. Standalone: both built with QAUV_STANDALONE, the binding
+    linked against libpython (qauv.fmus.standalone.binding_flags).
     """
+    from .standalone import binding_flags
     import fmpy
     from qauv.fmus.model_description import TIME_NAME
 
@@ -248,14 +264,16 @@ def _compile_binaries(name, package, tmp, fmi_version, description):
             raise BuildError(f"{name}: the FMI 3.0 model description has no ModelVariables")
         time_vr = next(v.get("valueReference") for v in variables if v.get("name") == TIME_NAME)
         fmi3 = [f"-I{native / 'fmi3'}", "-DQAUV_FMI3", f"-DQAUV_TIME_VR={time_vr}", str(native / "fmi3.c")]
-    _compile(common + [f'-DQAUV_LIBPYTHON="{libpython_path()}"',
+    own = ["-DQAUV_STANDALONE"] if standalone else []
+    _compile(common + own + [f'-DQAUV_LIBPYTHON="{libpython_path()}"',
                        f'-DQAUV_LIBPYTHON_SONAME="{libpython_soname()}"',
                        f'-DQAUV_BINDING="{binding_name(name)}"', f'-DQAUV_PYTHON_VERSION="{python_version()}"',
                        str(native / "loader.c"), *fmi3,
                        "-o", str(loader), "-ldl"])
     _compile(common + [f"-I{sysconfig.get_paths()['include']}", f'-DQAUV_PACKAGE="{package}"',
                        f'-DQAUV_MODULE="fmus.slaves.{SLAVES[name].module}"', f'-DQAUV_CLASS="{name}"',
-                       str(native / "binding.c"), "-o", str(binding), "-pthread"])
+                       str(native / "binding.c"), "-o", str(binding), "-pthread",
+                       *(binding_flags(libpython_path()) if standalone else [])])
     folder = f"binaries/{PLATFORMS[fmi_version]}"
     return {f"{folder}/{loader.name}": loader, f"{folder}/{binding.name}": binding}
 
@@ -280,7 +298,7 @@ def _repackage(raw, target, description, binaries, drop):
             dst.write(path, arc)
 
 
-def main(names=None, out_dir="fmus", fmi_version=2):
+def main(names=None, out_dir="fmus", fmi_version=2, standalone=False):
     """Build several of the package's FMUs.
 
     Parameters
@@ -291,9 +309,11 @@ def main(names=None, out_dir="fmus", fmi_version=2):
         Folder of the FMUs.
     fmi_version : int
         2 or 3, see `build_fmu`.
+    standalone : bool
+        Standalone FMUs, see `build_fmu`.
 
     Returns
     -------
     list of pathlib.Path
     """
-    return [build_fmu(n, out_dir, fmi_version=fmi_version) for n in (names or SLAVES)]
+    return [build_fmu(n, out_dir, fmi_version=fmi_version, standalone=standalone) for n in (names or SLAVES)]

@@ -155,13 +155,25 @@ typedef struct {
 static pthread_once_t python_once = PTHREAD_ONCE_INIT;
 static PyObject *slave_class_loader = NULL; /* BOOTSTRAP's slave_class, created under the GIL */
 
+#ifdef QAUV_STANDALONE /* the FMU's own interpreter, isolated (standalone.c, docs/standalone.md) */
+#include "standalone.h"
+static const char *standalone_resources = NULL; /* the first instance's resources: the interpreter's home */
+static char standalone_error[4096] = "the FMU's embedded Python did not start";
+#endif
+
 /* A host without a running interpreter gets one, its GIL released for PyGILState_Ensure. */
 static void start_python(void)
 {
+#ifdef QAUV_STANDALONE
+    if (standalone_start_python(standalone_resources, standalone_error, sizeof standalone_error)) {
+        PyEval_SaveThread();
+    }
+#else
     if (!Py_IsInitialized()) {
         Py_InitializeEx(0);
         PyEval_SaveThread();
     }
+#endif
 }
 
 /* ---- logging ------------------------------------------------------------------------------- */
@@ -682,7 +694,17 @@ static fmi2Component instantiate_as(int fmi_version, fmi2String instanceName, fm
         free_component(c);
         return NULL;
     }
+#ifdef QAUV_STANDALONE
+    standalone_resources = c->resources;
+#endif
     pthread_once(&python_once, start_python);
+#ifdef QAUV_STANDALONE
+    if (!Py_IsInitialized()) {
+        host_log(c, fmi2Fatal, "logStatusFatal", standalone_error);
+        free_component(c);
+        return NULL;
+    }
+#endif
     gil = PyGILState_Ensure();
     ok = create_slave(c);
     logged = c->log_queue != NULL ? drain_log(c) : fmi2OK;

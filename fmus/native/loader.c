@@ -20,6 +20,10 @@
  * A failure to load is reported through the logger of fmi2Instantiate, which
  * then returns NULL: the host process never aborts on it.
  *
+ * Built with QAUV_STANDALONE defined (`qauv build --standalone`), it loads no CPython itself: the binding
+ * beside it carries its own (linked against the FMU's copy of libpython) and is loaded into a new link-map
+ * namespace with dlmopen, given the host's thread-key functions (standalone.h, docs/standalone.md §2).
+ *
  * Built with QAUV_FMI3 defined, it has no FMI 2.0 entry points: fmi3.c, linked
  * with it, has the FMI 3.0 ones, over the same binding (docs/fmi3.md).
  */
@@ -30,12 +34,17 @@
 
 #include "fmi2Functions.h"
 #include "binding.h"
+#ifdef QAUV_STANDALONE
+#include "standalone.h"
+#endif
 
+#ifndef QAUV_STANDALONE
 #ifndef QAUV_LIBPYTHON
 #error "QAUV_LIBPYTHON (path of the libpython to load) must be defined"
 #endif
 #ifndef QAUV_LIBPYTHON_SONAME
 #error "QAUV_LIBPYTHON_SONAME (soname of that libpython) must be defined"
+#endif
 #endif
 #ifndef QAUV_BINDING
 #error "QAUV_BINDING (file name of the binding library beside this one) must be defined"
@@ -50,6 +59,7 @@ __attribute__((visibility("default"))) const char qauv_built_for_cpython[] = QAU
 const Binding *qauv_loaded_binding = NULL;
 char qauv_load_error[8192] = "";
 
+#ifndef QAUV_STANDALONE
 static int load_python(void)
 {
     char first[1024];
@@ -95,6 +105,31 @@ static int same_python(void)
     return 0;
 }
 
+#endif
+
+/* The binding library at `path`: standalone, in a link-map namespace of its own with the host's thread keys. */
+static void *open_binding(const char *path)
+{
+#ifdef QAUV_STANDALONE
+    static const HostThreadKeys keys = {pthread_key_create, pthread_key_delete, pthread_getspecific,
+                                        pthread_setspecific};
+    void *library = dlmopen(LM_ID_NEWLM, path, RTLD_NOW | RTLD_LOCAL);
+    QauvUseHostThreadKeys *use;
+
+    if (library == NULL) {
+        return NULL;
+    }
+    use = (QauvUseHostThreadKeys *)dlsym(library, "qauv_use_host_thread_keys");
+    if (use == NULL) {
+        return NULL;
+    }
+    use(&keys);
+    return library;
+#else
+    return dlopen(path, RTLD_NOW | RTLD_LOCAL);
+#endif
+}
+
 static void load_binding(void)
 {
     Dl_info self;
@@ -114,7 +149,7 @@ static void load_binding(void)
     } else {
         snprintf(slash + 1, sizeof path - (size_t)(slash + 1 - path), "%s", QAUV_BINDING);
     }
-    library = dlopen(path, RTLD_NOW | RTLD_LOCAL);
+    library = open_binding(path);
     if (library == NULL) {
         snprintf(qauv_load_error, sizeof qauv_load_error, "cannot load the FMU's binding %s: %s", path, dlerror());
         return;
@@ -129,9 +164,13 @@ static void load_binding(void)
 
 __attribute__((constructor)) static void on_load(void)
 {
+#ifdef QAUV_STANDALONE
+    load_binding();
+#else
     if (load_python() && same_python()) {
         load_binding();
     }
+#endif
 }
 
 #ifndef QAUV_FMI3 /* an FMI 3.0 FMU's entry points are fmi3.c's */
