@@ -87,3 +87,34 @@ def fmi3_dir(tmp_path_factory, plant_fmu, controller_fmu, ocean_fmu):
     for name in ("QAUVPlant", "QAUVController", "OceanCurrent"):
         build_fmu(name, folder, fmi_version=3)
     return folder
+
+
+@pytest.fixture(scope="session")
+def standalone_fmu_dir(tmp_path_factory):
+    """The folder of the session's standalone FMUs (docs/standalone.md), each built on first use."""
+    return tmp_path_factory.mktemp("standalone")
+
+
+def _standalone(name, folder, tmp_path_factory):
+    fmu = folder / f"{name}.fmu"
+    if not fmu.exists():
+        build_fmu(name, folder, standalone=True)
+    return extract(fmu, unzipdir=tmp_path_factory.mktemp(f"standalone_{name}"))
+
+
+@pytest.fixture(scope="session")
+def standalone_plant_dir(standalone_fmu_dir, tmp_path_factory):
+    """QAUVPlant.fmu built with `standalone=True`, extracted."""
+    return _standalone("QAUVPlant", standalone_fmu_dir, tmp_path_factory)
+
+
+@pytest.fixture(scope="session")
+def standalone_controller_dir(standalone_fmu_dir, tmp_path_factory):
+    """QAUVController.fmu built with `standalone=True`, extracted."""
+    return _standalone("QAUVController", standalone_fmu_dir, tmp_path_factory)
+
+
+@pytest.fixture(scope="session")
+def standalone_ocean_dir(standalone_fmu_dir, tmp_path_factory):
+    """OceanCurrent.fmu built with `standalone=True`, extracted."""
+    return _standalone("OceanCurrent", standalone_fmu_dir, tmp_path_factory)

@@ -72,10 +72,12 @@ _HOST_PARAMETER = {"Integer": ("intparam", int), "Int32": ("intparam", int), "Bo
 _REALS = ("Real", "Float64")
 
 
-def run_c_host(host, unzipdir, start_time, step_size, n_steps, inputs=None, parameters=None, outputs=(), keep=()):
+def run_c_host(host, unzipdir, start_time, step_size, n_steps, inputs=None, parameters=None, outputs=(), keep=(),
+               wrap=None):
     """Run the extracted FMU in `host` (see host_binary) in a Python-free environment (but variables `keep`).
 
-    `outputs` may name Real, Integer and Enumeration variables; inputs are Real.
+    `outputs` may name Real, Integer and Enumeration variables; inputs are Real. `wrap(command)` gives the
+    command that runs the host's command line (e.g. other_hosts.without_python).
     """
     md, variables = _variables(unzipdir)
     resources = (Path(unzipdir) / "resources").as_uri() if md.fmiVersion == "2.0" else f"{Path(unzipdir)}/resources/"
@@ -90,7 +92,8 @@ def run_c_host(host, unzipdir, start_time, step_size, n_steps, inputs=None, para
     for kind, names in (("get", reals), ("geti", integers)):
         if names:
             args.append(f"{kind}:" + ",".join(str(variables[name].valueReference) for name in names))
-    result = subprocess.run(args, capture_output=True, text=True, env=python_free_environment(keep), timeout=120)
+    result = subprocess.run(wrap(args) if wrap else args, capture_output=True, text=True,
+                            env=python_free_environment(keep), timeout=120)
     rows = np.array([[float(s) for s in line.split()] for line in result.stdout.splitlines()])
     rows = rows.reshape(-1, 1 + len(outputs))
     columns = reals + integers

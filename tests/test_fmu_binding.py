@@ -20,6 +20,7 @@ from fmpy.fmi1 import FMICallException
 import qauv.controller
 import qauv.plant
 from fmi_host import _LOGS, Slave, error_messages, host_binary, run_c_host
+from other_hosts import other_cpythons
 from qauv.fmus import build
 from qauv.plant import PlantSimulator, Vehicle, VehicleParameters
 
@@ -273,28 +274,6 @@ fmu.fmi2Instantiate.restype = ctypes.c_void_p
 component = fmu.fmi2Instantiate(b"other", 1, b"", resources.encode(), ctypes.byref(callbacks), 0, 0)
 print(json.dumps({"null": component is None, "messages": messages}))
 """
-
-
-def other_cpythons():
-    """CPython executables of another major.minor than this one: QAUV_OTHER_PYTHONS (paths joined by os.pathsep),
-    else python3.N on PATH and in pyenv's versions (`pyenv root`)."""
-    import os
-    import subprocess
-
-    listed = [p for p in os.environ.get("QAUV_OTHER_PYTHONS", "").split(os.pathsep) if p]
-    if not listed:
-        listed = [shutil.which(f"python3.{minor}") for minor in range(6, 20)]
-        if shutil.which("pyenv"):
-            root = subprocess.run(["pyenv", "root"], capture_output=True, text=True).stdout.strip()
-            listed += sorted(str(p) for p in Path(root).glob("versions/3.*/bin/python3"))
-    found = {}
-    for executable in filter(None, listed):
-        probe = subprocess.run([executable, "-c", "import sys; print('%d.%d' % sys.version_info[:2])"],
-                               capture_output=True, text=True)
-        version = probe.stdout.strip()
-        if probe.returncode == 0 and version != f"{sys.version_info.major}.{sys.version_info.minor}":
-            found.setdefault(version, executable)
-    return found
 
 
 def test_a_host_running_another_cpython_gets_null_and_one_line_naming_both_versions(plant_dir, tmp_path):

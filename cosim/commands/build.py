@@ -2,7 +2,8 @@
 
 DIR defaults to fmus/ (fmus/fmi3/ with `--fmi-version 3`, docs/fmi3.md), for handing them to other tools: the
 other commands find or build their FMUs in the FMU folder (qauv.fmus.cache). Each from its sources (the baseline
-controller: docs/controllers.md §4).
+controller: docs/controllers.md §4). With `--standalone`, FMUs that carry their own Python runtime
+(fmus/standalone by default, docs/standalone.md).
 
 It also compiles the installed qauv.plant and qauv.controller (see qauv.fmus.compile), which the
 in-process loop and the linearisation then run.
@@ -17,13 +18,17 @@ def add_arguments(parser):
     parser.add_argument("--out", default=None, help="output folder (default: fmus, or fmus/fmi3 for FMI 3.0)")
     parser.add_argument("--fmi-version", type=int, choices=sorted(DEFAULT_OUT), default=2,
                         help="FMI version of the FMUs: 2 (default) or 3 (co-simulation, docs/fmi3.md)")
+    parser.add_argument("--standalone", action="store_true",
+                        help="FMUs that carry their own Python runtime, isolated from the host's (docs/standalone.md); "
+                             "default folder: DIR/standalone")
 
 
 def run(args):
     from qauv.fmus.build import main as build
     from qauv.fmus.compile import compile_installed
 
-    for path in build(args.names, args.out or DEFAULT_OUT[args.fmi_version], args.fmi_version):
+    out = args.out or DEFAULT_OUT[args.fmi_version] + ("/standalone" if args.standalone else "")
+    for path in build(args.names, out, args.fmi_version, args.standalone):
         print(f"wrote {path}")
     print(f"compiled the model code of this installation into {compile_installed()}")
     return 0
