@@ -30,8 +30,9 @@ for unzipdir in sys.argv[1:]:
 
 @pytest.mark.slow
 @pytest.mark.skipif(shutil.which("valgrind") is None, reason="valgrind is not installed")
-def test_no_invalid_memory_access_from_the_fmu_binaries_at_exit(plant_dir, controller_dir, tmp_path):
-    dirs = [str(plant_dir), str(controller_dir)]
+def test_no_invalid_memory_access_from_the_fmu_binaries_at_exit(plant_dir, controller_dir, standalone_plant_dir,
+                                                                 tmp_path):
+    dirs = [str(plant_dir), str(controller_dir), str(standalone_plant_dir)]  # docs/standalone.md §5
     probe = tmp_path / "probe.py"
     probe.write_text(PROBE)
     run = subprocess.run(["valgrind", "--num-callers=30", sys.executable, str(probe), *dirs],

@@ -13,7 +13,7 @@ from pathlib import Path
 import pytest
 
 HERE = Path(__file__).resolve().parent
-FMUS = ("plant_dir", "controller_dir", "ocean_dir")
+FMUS = ("plant_dir", "controller_dir", "ocean_dir", "standalone_ocean_dir")  # docs/standalone.md §5
 #: Resident memory a cycle may add on average (bytes): a leaked slave or FMU state is kilobytes or more.
 LEAK_PER_CYCLE = 100
 #: Resident memory the allocator may add over any run of cycles (bytes).

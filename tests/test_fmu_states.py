@@ -11,7 +11,7 @@ from fmi2_states import (ALLOWED, ERROR, INITIALIZATION, INSTANTIATED, REACHABLE
 from fmi_host import Slave, error_messages
 
 H = 0.01  # s
-FMUS = ("plant_dir", "controller_dir", "ocean_dir")
+FMUS = ("plant_dir", "controller_dir", "ocean_dir", "standalone_plant_dir")  # docs/standalone.md §5
 
 
 def status(call):

@@ -5,6 +5,8 @@
   --osp DIR            DIR/OspSystemStructure.xml and the FMUs, for libcosim and cosim-cli
   --container PATH.fmu the closed loop as one FMI 2.0 co-simulation FMU (fmpy's container
                        FMU; its FMUs couple Jacobi-wise at the system's step)
+  --standalone         pack standalone builds of the package's FMUs (their own Python runtime,
+                       docs/standalone.md), built into the FMU folder's standalone/ when needed
 
 With no SYSTEM: the paper's closed loop of `qauv run` (with --ocean, its ocean
 current too), with the FMUs of the FMU folder (--fmu-dir, $QAUV_FMU_DIR or the
@@ -23,6 +25,8 @@ def add_arguments(parser):
     parser.add_argument("--ssp", type=Path, metavar="PATH.ssp", help="write an SSP archive")
     parser.add_argument("--osp", type=Path, metavar="DIR", help="write an OSP configuration into DIR")
     parser.add_argument("--container", type=Path, metavar="PATH.fmu", help="write one container FMU")
+    parser.add_argument("--standalone", action="store_true",
+                        help="pack standalone FMUs, which carry their own Python runtime (docs/standalone.md)")
 
 
 def run(args):
@@ -35,9 +39,30 @@ def run(args):
                                                   (write_container, args.container)) if path is not None]
     if not targets:
         raise ConfigurationError("nothing to export: give --ssp PATH.ssp, --osp DIR or --container PATH.fmu")
-    plan = load_plan(args.system, build_stale, args.ocean)
+    plan = load_plan(args.system, _standalone if args.standalone else build_stale, args.ocean)
     for write, path in targets:
         print(f"wrote {write(plan, path)}")
     if args.container is not None and plan.coupling != "jacobi":
         print(f"note: inside {args.container} the FMUs couple Jacobi-wise, not {plan.coupling}", file=sys.stderr)
     return 0
+
+
+def _standalone(system):
+    """Build the system's stale FMUs, then point each of the package's FMUs in the FMU folder at its standalone
+    build in the folder's standalone/ (built when missing or older than the normal one)."""
+    from qauv.cosim.studies.prebuild import build_stale
+    from qauv.cosim.studies.scenario import fmu_folder
+    from qauv.fmus.build import build_fmu
+    from qauv.fmus.sources import SLAVES
+
+    build_stale(system)
+    folder = fmu_folder().resolve()
+    for component in system.components:
+        fmu = Path(component.fmu)
+        if fmu.resolve().parent != folder or fmu.stem not in SLAVES:
+            continue
+        own = folder / "standalone" / fmu.name
+        if not own.exists() or own.stat().st_mtime < fmu.stat().st_mtime:
+            print(f"building {own}", file=sys.stderr)
+            build_fmu(fmu.stem, own.parent, standalone=True)
+        component.fmu = own
