@@ -49,13 +49,17 @@ def model_description(unzipdir):
     """
     import xml.etree.ElementTree as ET
 
-    root = ET.parse(f"{unzipdir}/modelDescription.xml").getroot()
+    path = f"{unzipdir}/modelDescription.xml"
+    root = ET.parse(path).getroot()
+    listed, cosimulation = root.find("ModelVariables"), root.find("CoSimulation")
+    if listed is None or cosimulation is None or root.get("fmiVersion") != "2.0":
+        raise ValueError(f"{path}: expected an FMI 2.0 co-simulation model description with ModelVariables")
     variables = {}
-    for v in root.find("ModelVariables"):
+    for v in listed:
         kind = v[0]
-        variables[v.get("name")] = (int(v.get("valueReference")), kind.tag, v.get("causality", "local"),
+        variables[v.get("name")] = (int(v.get("valueReference", "-1")), kind.tag, v.get("causality", "local"),
                                     kind.get("start"))
-    return root.get("guid"), root.find("CoSimulation").get("modelIdentifier"), variables
+    return root.get("guid", ""), cosimulation.get("modelIdentifier", ""), variables
 
 
 class FMU:

@@ -167,6 +167,31 @@ def test_fmpy_in_this_cpython_runs_two_standalone_fmus_in_one_process_as_the_nor
     assert forces[0] == forces[1] and any(forces[0])
 
 
+def test_a_standalone_fmu_called_from_other_threads_logs_through_the_hosts_python(standalone_plant_dir, plant_dir):
+    from concurrent.futures import ThreadPoolExecutor
+
+    from fmpy.fmi1 import FMICallException
+
+    def run(unzipdir, name):
+        slave = Slave(unzipdir, name)
+        try:
+            with ThreadPoolExecutor(1) as other:
+                other.submit(slave.initialize).result()
+                for k in range(10):
+                    slave.set(PLANT_INPUTS)
+                    other.submit(slave.step, k * H, H).result()
+                slave.set({"F2": math.nan})
+                with pytest.raises(FMICallException):
+                    other.submit(slave.step, 10 * H, H).result()  # its error is logged from that thread
+            return slave.get(list(PLANT_OUTPUTS)), [m for status, m in slave.log if status == 3]
+        finally:
+            slave.free()
+
+    (values, errors), (reference, reference_errors) = run(standalone_plant_dir, "own"), run(plant_dir, "normal")
+    assert values == reference and any(values)
+    assert len(errors) == 1 and "F2" in errors[0] and errors == [e.replace("normal", "own") for e in reference_errors]
+
+
 MARKER = """import posix
 posix.close(posix.open({folder!r} + "/" + {name!r} + ".imported", posix.O_CREAT | posix.O_WRONLY))
 """
@@ -245,3 +270,16 @@ def test_fmusim_gives_the_normal_plants_rows_for_the_standalone_plant_with_no_py
         assert run.returncode == 0, (label, run.stderr[-3000:])
         outputs[label] = out.read_text()
     assert outputs["standalone"] == outputs["normal"] and len(outputs["normal"].splitlines()) > 100
+
+
+@pytest.mark.slow
+def test_qauv_build_standalone_writes_a_standalone_fmu_into_out(tmp_path, capsys):
+    from qauv.cosim.cli import main
+
+    assert main(["build", "--standalone", "--out", str(tmp_path), "OceanCurrent"]) == 0
+    assert f"wrote {tmp_path / 'OceanCurrent.fmu'}" in capsys.readouterr().out
+    with zipfile.ZipFile(tmp_path / "OceanCurrent.fmu") as zf:
+        names = set(zf.namelist())
+    assert {f"binaries/linux64/{libpython_path().name}", standalone.LICENSE,
+            f"{standalone.HOME}/{standalone.STDLIB_ZIP}"} <= names
+    assert validate_fmu(str(tmp_path / "OceanCurrent.fmu")) == []
