@@ -23,10 +23,10 @@ from fmpy.logging import addLoggerProxy
 HOST_SOURCE = Path(__file__).resolve().parent / "c_host" / "fmu_host.c"
 
 
-def host_binary(tmp_path_factory, fmi_version=2):
+def host_binary(tmp_path_factory, fmi_version=2, program="fmu_host"):
     """Path of the compiled C host (fmi_version 3: its FMI 3.0 build), built with the system C compiler on first use
-    in the session."""
-    binary = tmp_path_factory.getbasetemp() / "c_host" / ("fmu_host" if fmi_version == 2 else "fmu3_host")
+    in the session; program "loop_host": tests/c_host/loop_host.c, FMI 2.0 FMUs in a loop."""
+    binary = tmp_path_factory.getbasetemp() / "c_host" / (program if fmi_version == 2 else "fmu3_host")
     if not binary.exists():
         compiler = os.environ.get("CC", "cc")
         if shutil.which(compiler) is None:
@@ -34,7 +34,7 @@ def host_binary(tmp_path_factory, fmi_version=2):
         binary.parent.mkdir(exist_ok=True)
         command = [compiler, "-std=c99", "-Wall", "-Wextra", "-Werror", "-O1",
                    f"-I{Path(fmpy.__file__).parent / 'c-code'}", *(["-DQAUV_HOST_FMI3"] if fmi_version == 3 else []),
-                   str(HOST_SOURCE), "-o", str(binary), "-ldl"]
+                   str(HOST_SOURCE.with_name(f"{program}.c")), "-o", str(binary), "-ldl"]
         result = subprocess.run(command, capture_output=True, text=True)
         if result.returncode != 0:
             raise RuntimeError(f"compiling the C host failed:\n{' '.join(command)}\n{result.stderr}")

@@ -14,7 +14,7 @@ import pytest
 from fmpy.validation import validate_fmu
 
 import qauv.fmus.ctypes_host
-from fmi_host import Slave, host_binary, run_c_host, run_fmpy
+from fmi_host import Slave, host_binary, python_free_environment, run_c_host, run_fmpy
 from other_hosts import other_cpythons, without_python
 from qauv.fmus import standalone
 from qauv.fmus.build import libpython_path
@@ -49,6 +49,27 @@ def closed_loop(plant_dir, controller_dir, steps):
     return {"fmus": [str(plant_dir), str(controller_dir)], "start": 0.0, "step": H, "steps": steps,
             "parameters": [[0, variables[n][0], v] for n, v in START.items()], "connections": connections,
             "outputs": [[0, vr] for vr in plant.values()] + [[1, vr] for vr in controller.values()]}
+
+
+def run_loop_host(host, spec, tmp_path, wrap=list, env=None):
+    """The rows (a float array) of tests/c_host/loop_host running ctypes_host's loop `spec`, its command wrap()ped,
+    in environment `env` (default: python_free_environment())."""
+    lines = []
+    for unzipdir in spec["fmus"]:
+        guid, identifier, _ = model_description(unzipdir)
+        resources = (Path(unzipdir) / "resources").as_uri()
+        lines.append(f"fmu {unzipdir}/binaries/linux64/{identifier}.so {guid} {resources}")
+    lines += [f"param {i} {vr} {value!r}" for i, vr, value in spec.get("parameters", [])]
+    lines += [f"input {i} {vr} {value!r}" for i, vr, value in spec.get("inputs", [])]
+    lines += ["connect " + " ".join(map(str, c)) for c in spec.get("connections", [])]
+    lines += [f"output {i} {vr}" for i, vr in spec["outputs"]]
+    lines.append(f"run {spec['start']!r} {spec['step']!r} {spec['steps']}")
+    path = tmp_path / "loop.spec"
+    path.write_text("\n".join(lines) + "\n")
+    run = subprocess.run(wrap([host, path]), capture_output=True, text=True, timeout=300,
+                         env=env or python_free_environment())
+    assert run.returncode == 0, run.stderr[-3000:]
+    return np.array([[float(v) for v in line.split()] for line in run.stdout.splitlines()])
 
 
 def run_ctypes_host(python, spec, tmp_path, env=None):
@@ -126,6 +147,21 @@ def test_with_no_python_on_the_machine_the_standalone_plant_and_controller_give_
         assert np.ptp(reference.outputs[outputs[0]]) > 0  # the run moves: equal rows are not two zero runs
         blind = run_c_host(host, normal, 0.0, H, 2, inputs, parameters, outputs, wrap=without_python)
         assert blind.returncode == 4 and "cannot load the CPython library" in blind.log, blind.log
+
+
+@pytest.mark.slow
+def test_with_no_python_on_the_machine_the_standalone_closed_loop_gives_the_normal_fmus_rows(
+        plant_dir, controller_dir, standalone_plant_dir, standalone_controller_dir, tmp_path, tmp_path_factory):
+    host = host_binary(tmp_path_factory, program="loop_host")
+    own = run_loop_host(host, closed_loop(standalone_plant_dir, standalone_controller_dir, 300), tmp_path,
+                        without_python, env={"PATH": "/usr/bin:/bin"})
+    normal = closed_loop(plant_dir, controller_dir, 300)
+    in_c = run_loop_host(host, normal, tmp_path)
+    in_python = np.array([[float(v) for v in line.split()]
+                          for line in run_ctypes_host(sys.executable, normal, tmp_path).splitlines()])
+    assert np.array_equal(in_c, in_python)  # the two hosts run the same loop
+    assert np.array_equal(own, in_c)
+    assert math.hypot(in_c[-1, 1] - 40.0, in_c[-1, 2]) > 0.01  # the vehicle moved along the spiral
 
 
 @pytest.mark.slow
