@@ -49,10 +49,12 @@ def run(args):
 
 def _standalone(system):
     """Build the system's stale FMUs, then point each of the package's FMUs in the FMU folder at its standalone
-    build in the folder's standalone/ (built when missing or older than the normal one)."""
+    build in the folder's standalone/ (built when missing, stale, or older than the normal one or the packing
+    code)."""
     from qauv.cosim.studies.prebuild import build_stale
     from qauv.cosim.studies.scenario import fmu_folder
-    from qauv.fmus.build import build_fmu
+    from qauv.fmus import ctypes_host, standalone
+    from qauv.fmus.build import build_fmu, is_stale
     from qauv.fmus.sources import SLAVES
 
     build_stale(system)
@@ -62,7 +64,8 @@ def _standalone(system):
         if fmu.resolve().parent != folder or fmu.stem not in SLAVES:
             continue
         own = folder / "standalone" / fmu.name
-        if not own.exists() or own.stat().st_mtime < fmu.stat().st_mtime:
+        newest = max(Path(f).stat().st_mtime for f in (fmu, standalone.__file__, ctypes_host.__file__))
+        if is_stale(fmu.stem, own.parent) or own.stat().st_mtime < newest:
             print(f"building {own}", file=sys.stderr)
             build_fmu(fmu.stem, own.parent, standalone=True)
         component.fmu = own
