@@ -264,7 +264,7 @@ def _compile_binaries(name, package, tmp, fmi_version, description, standalone=F
             raise BuildError(f"{name}: the FMI 3.0 model description has no ModelVariables")
         time_vr = next(v.get("valueReference") for v in variables if v.get("name") == TIME_NAME)
         fmi3 = [f"-I{native / 'fmi3'}", "-DQAUV_FMI3", f"-DQAUV_TIME_VR={time_vr}", str(native / "fmi3.c")]
-    own = ["-DQAUV_STANDALONE"] if standalone else []
+    own = ["-DQAUV_STANDALONE", "-Wl,-z,nodelete"] if standalone else []  # nodelete: docs/standalone.md §2
     _compile(common + own + [f'-DQAUV_LIBPYTHON="{libpython_path()}"',
                        f'-DQAUV_LIBPYTHON_SONAME="{libpython_soname()}"',
                        f'-DQAUV_BINDING="{binding_name(name)}"', f'-DQAUV_PYTHON_VERSION="{python_version()}"',

@@ -228,6 +228,16 @@ def test_a_standalone_fmu_called_from_other_threads_logs_through_the_hosts_pytho
     assert len(errors) == 1 and "F2" in errors[0] and errors == [e.replace("normal", "own") for e in reference_errors]
 
 
+def test_a_host_that_unloads_the_fmu_after_each_instance_gets_its_namespace_back(standalone_ocean_dir):
+    for k in range(16):  # beyond the namespaces glibc can make (docs/standalone.md §3): fmpy dlcloses at each free
+        slave = Slave(standalone_ocean_dir, f"reloaded{k}")
+        try:
+            slave.initialize()
+            slave.step(0.0, H)
+        finally:
+            slave.free()
+
+
 MARKER = """import posix
 posix.close(posix.open({folder!r} + "/" + {name!r} + ".imported", posix.O_CREAT | posix.O_WRONLY))
 """

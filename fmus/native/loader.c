@@ -22,7 +22,9 @@
  *
  * Built with QAUV_STANDALONE defined (`qauv build --standalone`), it loads no CPython itself: the binding
  * beside it carries its own (linked against the FMU's copy of libpython) and is loaded into a new link-map
- * namespace with dlmopen, given the host's thread-key functions (standalone.h, docs/standalone.md §2).
+ * namespace with dlmopen, given the host's thread-key functions (standalone.h, docs/standalone.md §2). It is
+ * linked with -z nodelete: a host that unloads and reloads it (fmpy does at each fmi2FreeInstance) finds it,
+ * and the namespace it made, still loaded, rather than making a new namespace each time.
  *
  * Built with QAUV_FMI3 defined, it has no FMI 2.0 entry points: fmi3.c, linked
  * with it, has the FMI 3.0 ones, over the same binding (docs/fmi3.md).
