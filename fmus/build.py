@@ -184,6 +184,19 @@ def libpython_soname():
     return sysconfig.get_config_var("INSTSONAME")
 
 
+def python_executable():
+    """The executable of this CPython (its base installation's, not a virtual environment's).
+
+    The binding starts CPython as that program in a host that has none, so that the standard library it
+    finds is this CPython's (fmus/native/binding.c, docs/binding.md §2).
+
+    Returns
+    -------
+    pathlib.Path
+    """
+    return Path(sysconfig.get_config_var("BINDIR")) / f"python{sysconfig.get_config_var('VERSION')}"
+
+
 def python_version():
     """The CPython the FMU is built for, "major.minor": its loader checks its host's against it (fmus/native/loader.c).
 
@@ -255,6 +268,7 @@ def _compile_binaries(name, package, tmp, fmi_version, description):
                        "-o", str(loader), "-ldl"])
     _compile(common + [f"-I{sysconfig.get_paths()['include']}", f'-DQAUV_PACKAGE="{package}"',
                        f'-DQAUV_MODULE="fmus.slaves.{SLAVES[name].module}"', f'-DQAUV_CLASS="{name}"',
+                       f'-DQAUV_PYTHON_EXECUTABLE="{python_executable()}"',
                        str(native / "binding.c"), "-o", str(binding), "-pthread"])
     folder = f"binaries/{PLATFORMS[fmi_version]}"
     return {f"{folder}/{loader.name}": loader, f"{folder}/{binding.name}": binding}

@@ -6,6 +6,7 @@ the slave twice, leaked a reference to every state given to fmi2SetFMUstate, put
 folder on sys.path once per instance, and imported the model code by a name shared by every FMU.
 """
 import gc
+import os
 import shutil
 import sys
 import sysconfig
@@ -183,6 +184,24 @@ def test_libpython_is_found_by_its_soname_when_the_recorded_path_is_gone(tmp_pat
                        keep=("LD_LIBRARY_PATH",))
     assert found.returncode == 0, found.log
     assert found.outputs["x"][-1] == simulated(VehicleParameters(), 5)[0]
+
+
+def test_a_host_without_python_starts_the_cpython_that_built_the_fmu_whatever_python3_is_on_path(
+        plant_dir, tmp_path, tmp_path_factory, monkeypatch):
+    """A `python3` first on the host's PATH whose prefix has an empty standard library (as another CPython's
+    would be the wrong one) must not become the FMU's interpreter (docs/binding.md §2): before, CPython took
+    its prefix from it and the FMU failed to import `math` or aborted the host."""
+    decoy = tmp_path / "decoy"
+    (decoy / "bin").mkdir(parents=True)
+    (decoy / "bin" / "python3").write_text("#!/bin/sh\nexit 1\n")
+    (decoy / "bin" / "python3").chmod(0o755)
+    stdlib = decoy / "lib" / f"python{sys.version_info.major}.{sys.version_info.minor}"
+    (stdlib / "lib-dynload").mkdir(parents=True)
+    (stdlib / "os.py").write_text("")  # the landmark by which CPython takes a folder for its prefix
+    monkeypatch.setenv("PATH", f"{decoy / 'bin'}:{os.environ['PATH']}")
+    run = run_c_host(host_binary(tmp_path_factory), plant_dir, 0.0, H, 5, inputs=THRUST, outputs=("x",))
+    assert run.returncode == 0, run.log
+    assert run.outputs["x"][-1] == simulated(VehicleParameters(), 5)[0]
 
 
 def test_no_libpython_is_a_clear_instantiate_error_naming_both_places(tmp_path, tmp_path_factory, monkeypatch):

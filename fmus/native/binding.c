@@ -69,6 +69,9 @@
 #ifndef QAUV_CLASS
 #error "QAUV_CLASS (the slave class name, the model identifier) must be defined"
 #endif
+#ifndef QAUV_PYTHON_EXECUTABLE
+#error "QAUV_PYTHON_EXECUTABLE (the executable of the CPython that built the FMU) must be defined"
+#endif
 
 /* Python run once per process by this library: imports the slave class without changing sys.path. */
 static const char BOOTSTRAP[] =
@@ -155,13 +158,36 @@ typedef struct {
 static pthread_once_t python_once = PTHREAD_ONCE_INIT;
 static PyObject *slave_class_loader = NULL; /* BOOTSTRAP's slave_class, created under the GIL */
 
-/* A host without a running interpreter gets one, its GIL released for PyGILState_Ensure. */
+static char python_start_error[512] = ""; /* why start_python could not start an interpreter, if it could not */
+
+/* A host without a running interpreter gets one, its GIL released for PyGILState_Ensure. It is started as
+ * the CPython that built the FMU, QAUV_PYTHON_EXECUTABLE, so that its standard library is that CPython's:
+ * left to itself, CPython would take the first `python3` on the host's PATH for its prefix, another CPython's
+ * (docs/binding.md §2). Where that file is gone, the libpython loaded falls back on its own prefix. */
 static void start_python(void)
 {
-    if (!Py_IsInitialized()) {
-        Py_InitializeEx(0);
-        PyEval_SaveThread();
+    PyConfig config;
+    PyStatus status;
+
+    if (Py_IsInitialized()) {
+        return;
     }
+    PyConfig_InitPythonConfig(&config);
+    config.install_signal_handlers = 0;
+    config.parse_argv = 0;
+    config.configure_c_stdio = 0;
+    status = PyConfig_SetBytesString(&config, &config.program_name, QAUV_PYTHON_EXECUTABLE);
+    if (!PyStatus_Exception(status)) {
+        status = Py_InitializeFromConfig(&config);
+    }
+    PyConfig_Clear(&config);
+    if (PyStatus_Exception(status)) {
+        snprintf(python_start_error, sizeof python_start_error, "starting CPython (as %s) failed: %s%s%s",
+                 QAUV_PYTHON_EXECUTABLE, status.func != NULL ? status.func : "", status.func != NULL ? ": " : "",
+                 status.err_msg != NULL ? status.err_msg : "(no message)");
+        return;
+    }
+    PyEval_SaveThread();
 }
 
 /* ---- logging ------------------------------------------------------------------------------- */
@@ -683,6 +709,11 @@ static fmi2Component instantiate_as(int fmi_version, fmi2String instanceName, fm
         return NULL;
     }
     pthread_once(&python_once, start_python);
+    if (!Py_IsInitialized()) {
+        host_log(c, fmi2Fatal, "logStatusFatal", python_start_error);
+        free_component(c);
+        return NULL;
+    }
     gil = PyGILState_Ensure();
     ok = create_slave(c);
     logged = c->log_queue != NULL ? drain_log(c) : fmi2OK;
