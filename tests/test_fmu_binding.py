@@ -337,3 +337,51 @@ def test_a_host_running_another_cpython_gets_null_and_one_line_naming_both_versi
         status, message = outcome["messages"][0]
         assert status == 4 and f"built for CPython {built}" in message and f"runs CPython {version}." in message, (
             version, message)
+
+
+def free_threaded_cpythons():
+    """{major.minor: executable} of free-threaded CPythons: QAUV_FREE_THREADED_PYTHON (paths joined by
+    os.pathsep), else python3.Nt on PATH and pyenv's versions whose name ends in `t` (`pyenv root`)."""
+    import os
+    import subprocess
+
+    listed = [p for p in os.environ.get("QAUV_FREE_THREADED_PYTHON", "").split(os.pathsep) if p]
+    if not listed:
+        listed = [shutil.which(f"python3.{minor}t") for minor in range(13, 20)]
+        if shutil.which("pyenv"):
+            root = subprocess.run(["pyenv", "root"], capture_output=True, text=True).stdout.strip()
+            listed += sorted(str(p) for p in Path(root).glob("versions/3.*t/bin/python3*t"))
+    found = {}
+    for executable in filter(None, listed):
+        probe = subprocess.run([executable, "-c", "import sys, sysconfig; print('%d.%d' % sys.version_info[:2], "
+                                "sysconfig.get_config_var('Py_GIL_DISABLED'))"], capture_output=True, text=True)
+        version, _, disabled = probe.stdout.strip().partition(" ")
+        if probe.returncode == 0 and disabled == "1":
+            found.setdefault(version, executable)
+    return found
+
+
+def test_a_free_threaded_host_of_the_fmu_s_own_version_gets_null_and_one_line_naming_both(
+        tmp_path, monkeypatch):
+    """The loader's check of a free-threaded host (docs/binding.md §2): the FMU is recorded as built for the
+    host's major.minor, so that only the free-threading is left to refuse, before the binding is loaded."""
+    import json
+    import subprocess
+
+    hosts = free_threaded_cpythons()
+    if not hosts:
+        pytest.skip("no free-threaded CPython found (set QAUV_FREE_THREADED_PYTHON to one, e.g. a 3.13t)")
+    host = tmp_path / "free_threaded_host.py"
+    host.write_text(OTHER_HOST)
+    for version, executable in hosts.items():
+        monkeypatch.setattr(build, "python_version", lambda version=version: version)
+        unzipdir = extract(build.build_fmu("QAUVPlant", tmp_path / version / "fmu"), unzipdir=tmp_path / version / "x")
+        so = Path(unzipdir) / "binaries" / "linux64" / "QAUVPlant.so"
+        run = subprocess.run([executable, str(host), str(so), (Path(unzipdir) / "resources").as_uri()],
+                             capture_output=True, text=True, timeout=120)
+        assert run.returncode == 0, (version, run.stderr[-2000:])
+        outcome = json.loads(run.stdout)
+        assert outcome["null"] and len(outcome["messages"]) == 1, (version, outcome)
+        status, message = outcome["messages"][0]
+        assert status == 4 and f"built for CPython {version} (with the GIL)" in message, (version, message)
+        assert f"the host runs CPython {version}." in message and "free-threading build:" in message, message

@@ -1,0 +1,142 @@
+"""Our FMUs in the external tools of docs/compliance.md: the FMI Compliance Checker and fmusim.
+
+Each tool is the file named by QAUV_FMUCHECK or QAUV_FMUSIM, else `fmuCheck.linux64` or `fmusim` on PATH;
+a test whose tool is not there skips, naming it. The tools run as `env -i PATH=/usr/bin:/bin` would run
+them (no Python variable, no virtual environment, the system's `python3` first on PATH), and their rows
+are compared with the master's run of the same FMU (`qauv run X.fmu`): the same experiment by two hosts.
+
+The communication step is 2**-6 s, so that a host that adds steps up (the checker) or multiplies them
+(fmusim, the master) reaches the same times and passes the same step sizes, bit for bit.
+"""
+import os
+import shutil
+import subprocess
+
+import numpy as np
+import pandas as pd
+import pytest
+
+from qauv.cosim.cli import main
+from qauv.cosim.engine.results import read_result
+
+H = 2.0 ** -6  # s
+STOP = 10.0  # s, 640 steps
+THRUST = {"F1": 12.0, "F2": -7.5, "F3": 30.0, "F4": 25.0}  # N, held for the whole run
+#: The environment of `env -i PATH=/usr/bin:/bin`: what a tool sees when its user has no Python set up.
+BARE = {"PATH": "/usr/bin:/bin"}
+
+
+def external_tool(variable, program):
+    """Path of an external tool: $variable if set (an executable file), else `program` on PATH, else a skip."""
+    configured = os.environ.get(variable)
+    if configured:
+        if not (os.path.isfile(configured) and os.access(configured, os.X_OK)):
+            pytest.fail(f"{variable}={configured!r}: expected the path of an executable file")
+        return configured
+    found = shutil.which(program)
+    if found is None:
+        pytest.skip(f"{program} not found: set {variable} or put it on PATH (docs/compliance.md §1-§2)")
+    return found
+
+
+@pytest.fixture(scope="session")
+def fmucheck():
+    """The FMI Compliance Checker (before any FMU is built for a test that would skip)."""
+    return external_tool("QAUV_FMUCHECK", "fmuCheck.linux64")
+
+
+@pytest.fixture(scope="session")
+def fmusim():
+    """fmusim (before any FMU is built for a test that would skip)."""
+    return external_tool("QAUV_FMUSIM", "fmusim")
+
+
+def master_rows(fmu, out, inputs=None):
+    """The master's result of `fmu` alone for STOP s at H, its inputs at start values but `inputs` (held)."""
+    name = fmu.stem
+    settings = [f"--set={name}.{k}={v!r}" for k, v in (inputs or {}).items()]
+    assert main(["run", str(fmu), "--stop-time", repr(STOP), "--step", repr(H), *settings, "--out", str(out)]) == 0
+    result = read_result(out / "result.csv")
+    prefix = f"{name}."
+    return pd.DataFrame({("time" if n == "time" else n.removeprefix(prefix)): result.data[:, i]
+                         for i, n in enumerate(result.names)})
+
+
+def assert_rows_equal(theirs, ours, tool, digits=None):
+    """Every column of `theirs` equals `ours` bit for bit (or as `ours` prints with `digits` significant digits)."""
+    assert len(theirs) == len(ours) == round(STOP / H) + 1, (tool, len(theirs), len(ours))
+    moving = 0
+    for column in theirs.columns:
+        mine = ours[column].to_numpy(float)
+        if digits is not None:
+            mine = np.array([float(f"{v:.{digits}g}") for v in mine])
+        assert np.array_equal(theirs[column].to_numpy(float), mine), (tool, column)
+        moving += int(np.ptp(mine) > 0)
+    return moving
+
+
+# ---- §1 the FMI Compliance Checker ----------------------------------------------------------------------------
+
+def fmu_check(checker, fmu, tmp_path, inputs=None):
+    """Run the checker on `fmu` for STOP s at H, every step an output row; (exit code, log, rows)."""
+    log, rows = tmp_path / "fmucheck.log", tmp_path / "fmucheck.csv"
+    args = [checker, "-h", repr(H), "-s", repr(STOP), "-n", "0", "-l", "4", "-e", str(log), "-o", str(rows),
+            "-t", str(tmp_path)]
+    if inputs:
+        # a row at every communication point: the checker interpolates linearly between rows, exactly only there
+        table = tmp_path / "inputs.csv"
+        times = np.arange(round(STOP / H) + 1) * H
+        pd.DataFrame({"time": times, **{k: np.full(len(times), v) for k, v in inputs.items()}}).to_csv(
+            table, index=False, float_format="%.17g")
+        args += ["-i", str(table)]
+    run = subprocess.run([*args, str(fmu)], capture_output=True, text=True, env=BARE, timeout=300)
+    text = log.read_text() if log.exists() else run.stderr
+    return run.returncode, text, pd.read_csv(rows) if rows.exists() and run.returncode == 0 else None
+
+
+FMI2_FMUS = [("plant_fmu", THRUST), ("controller_fmu", None), ("ocean_fmu", None), ("baseline_fmu", None)]
+
+
+@pytest.mark.parametrize("fixture, inputs", FMI2_FMUS, ids=[f for f, _ in FMI2_FMUS])
+def test_the_compliance_checker_reports_no_error_and_no_warning(fmucheck, fixture, inputs, request, tmp_path):
+    fmu = request.getfixturevalue(fixture)
+    code, log, rows = fmu_check(fmucheck, fmu, tmp_path, inputs)
+    assert code == 0, log
+    flagged = [line for line in log.splitlines() if line.startswith(("[WARNING]", "[ERROR]", "[FATAL]"))]
+    assert flagged == [], log
+    summary = log[log.index("FMU check summary:"):]
+    assert "FMU reported:\n\t0 warning(s) and error(s)" in summary, summary
+    assert "Checker reported:\n\t0 Warning(s)\n\t0 Error(s)" in summary, summary
+    assert rows is not None
+    moving = assert_rows_equal(rows, master_rows(fmu, tmp_path / "master", inputs), "fmuCheck")
+    assert moving >= (10 if fixture in ("plant_fmu", "controller_fmu") else 0), moving
+
+
+# ---- §2 fmusim ------------------------------------------------------------------------------------------------
+
+def fmusim_rows(fmusim, fmu, tmp_path, inputs=None):
+    """fmusim's co-simulation of `fmu` for STOP s at H, the inputs at start values but `inputs`: rows, log."""
+    out, log = tmp_path / "fmusim.csv", tmp_path / "fmusim.log"
+    starts = [a for k, v in (inputs or {}).items() for a in ("--start-value", k, repr(v))]
+    run = subprocess.run([fmusim, "--interface-type", "cs", "--stop-time", repr(STOP), "--output-interval", repr(H),
+                          *starts, "--log-file", str(log), "--output-file", str(out), str(fmu)],
+                         capture_output=True, text=True, env=BARE, timeout=300)
+    text = (log.read_text() if log.exists() else "") + run.stdout + run.stderr
+    assert run.returncode == 0, text
+    return pd.read_csv(out), text
+
+
+@pytest.mark.parametrize("fmi_version", [2, 3])
+@pytest.mark.parametrize("name, inputs", [("QAUVPlant", THRUST), ("QAUVController", None)])
+def test_fmusim_gives_the_master_s_rows(fmusim, name, inputs, fmi_version, request, tmp_path):
+    """fmusim writes 16 significant digits: the master's values printed so equal its values bit for bit."""
+    if fmi_version == 2:
+        fmu = request.getfixturevalue({"QAUVPlant": "plant_fmu", "QAUVController": "controller_fmu"}[name])
+    else:
+        fmu = request.getfixturevalue("fmi3_dir") / f"{name}.fmu"
+    theirs, log = fmusim_rows(fmusim, fmu, tmp_path, inputs)
+    assert "error" not in log.lower() and "warning" not in log.lower(), log
+    ours = master_rows(fmu, tmp_path / "master", inputs)
+    assert set(theirs.columns) <= set(ours.columns), sorted(set(theirs.columns) - set(ours.columns))
+    assert len(theirs.columns) > 10, theirs.columns
+    assert assert_rows_equal(theirs, ours, f"fmusim FMI {fmi_version}", digits=16) >= 10
