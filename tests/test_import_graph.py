@@ -21,8 +21,11 @@ def modules():
         for info in pkgutil.iter_modules(package.__path__, f"{package.__name__}."):
             if info.ispkg:
                 todo.append(info.name)
-            elif importlib.util.find_spec(info.name).origin.endswith(".py"):
-                found[info.name] = Path(importlib.util.find_spec(info.name).origin)
+            else:
+                # the source beside the package, also where `qauv build` compiled the module (qauv.fmus.compile)
+                source = Path(package.__file__).with_name(info.name.rpartition(".")[2] + ".py")
+                if source.exists():
+                    found[info.name] = source
     return found
 
 
