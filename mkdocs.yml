@@ -57,6 +57,7 @@ nav:
   - "Binding: call states, CPython, GIL": binding.md
   - "FMI 3.0 and OMSimulator": fmi3.md
   - "Standalone FMUs: their own Python": standalone.md
+  - "External tools: fmuCheck, fmusim, free-threaded CPython": compliance.md
   - Campaigns on Dask: campaigns.md
   - Robustness and the physical limit: robustness.md
   - "Controllers: contract, league, baseline, your own": controllers.md

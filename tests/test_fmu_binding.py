@@ -6,6 +6,7 @@ the slave twice, leaked a reference to every state given to fmi2SetFMUstate, put
 folder on sys.path once per instance, and imported the model code by a name shared by every FMU.
 """
 import gc
+import os
 import shutil
 import sys
 import sysconfig
@@ -186,6 +187,24 @@ def test_libpython_is_found_by_its_soname_when_the_recorded_path_is_gone(tmp_pat
     assert found.outputs["x"][-1] == simulated(VehicleParameters(), 5)[0]
 
 
+def test_a_host_without_python_starts_the_cpython_that_built_the_fmu_whatever_python3_is_on_path(
+        plant_dir, tmp_path, tmp_path_factory, monkeypatch):
+    """A `python3` first on the host's PATH whose prefix has an empty standard library (as another CPython's
+    would be the wrong one) must not become the FMU's interpreter (docs/binding.md §2): before, CPython took
+    its prefix from it and the FMU failed to import `math` or aborted the host."""
+    decoy = tmp_path / "decoy"
+    (decoy / "bin").mkdir(parents=True)
+    (decoy / "bin" / "python3").write_text("#!/bin/sh\nexit 1\n")
+    (decoy / "bin" / "python3").chmod(0o755)
+    stdlib = decoy / "lib" / f"python{sys.version_info.major}.{sys.version_info.minor}"
+    (stdlib / "lib-dynload").mkdir(parents=True)
+    (stdlib / "os.py").write_text("")  # the landmark by which CPython takes a folder for its prefix
+    monkeypatch.setenv("PATH", f"{decoy / 'bin'}:{os.environ['PATH']}")
+    run = run_c_host(host_binary(tmp_path_factory), plant_dir, 0.0, H, 5, inputs=THRUST, outputs=("x",))
+    assert run.returncode == 0, run.log
+    assert run.outputs["x"][-1] == simulated(VehicleParameters(), 5)[0]
+
+
 def test_no_libpython_is_a_clear_instantiate_error_naming_both_places(tmp_path, tmp_path_factory, monkeypatch):
     moved = tmp_path / "elsewhere" / sysconfig.get_config_var("INSTSONAME")
     unzipdir = plant_built_with(tmp_path, monkeypatch, moved, "libpython-none.so.1.0")
@@ -297,3 +316,51 @@ def test_a_host_running_another_cpython_gets_null_and_one_line_naming_both_versi
         status, message = outcome["messages"][0]
         assert status == 4 and f"built for CPython {built}" in message and f"runs CPython {version}." in message, (
             version, message)
+
+
+def free_threaded_cpythons():
+    """{major.minor: executable} of free-threaded CPythons: QAUV_FREE_THREADED_PYTHON (paths joined by
+    os.pathsep), else python3.Nt on PATH and pyenv's versions whose name ends in `t` (`pyenv root`)."""
+    import os
+    import subprocess
+
+    listed = [p for p in os.environ.get("QAUV_FREE_THREADED_PYTHON", "").split(os.pathsep) if p]
+    if not listed:
+        listed = [shutil.which(f"python3.{minor}t") for minor in range(13, 20)]
+        if shutil.which("pyenv"):
+            root = subprocess.run(["pyenv", "root"], capture_output=True, text=True).stdout.strip()
+            listed += sorted(str(p) for p in Path(root).glob("versions/3.*t/bin/python3*t"))
+    found = {}
+    for executable in filter(None, listed):
+        probe = subprocess.run([executable, "-c", "import sys, sysconfig; print('%d.%d' % sys.version_info[:2], "
+                                "sysconfig.get_config_var('Py_GIL_DISABLED'))"], capture_output=True, text=True)
+        version, _, disabled = probe.stdout.strip().partition(" ")
+        if probe.returncode == 0 and disabled == "1":
+            found.setdefault(version, executable)
+    return found
+
+
+def test_a_free_threaded_host_of_the_fmu_s_own_version_gets_null_and_one_line_naming_both(
+        tmp_path, monkeypatch):
+    """The loader's check of a free-threaded host (docs/binding.md §2): the FMU is recorded as built for the
+    host's major.minor, so that only the free-threading is left to refuse, before the binding is loaded."""
+    import json
+    import subprocess
+
+    hosts = free_threaded_cpythons()
+    if not hosts:
+        pytest.skip("no free-threaded CPython found (set QAUV_FREE_THREADED_PYTHON to one, e.g. a 3.13t)")
+    host = tmp_path / "free_threaded_host.py"
+    host.write_text(OTHER_HOST)
+    for version, executable in hosts.items():
+        monkeypatch.setattr(build, "python_version", lambda version=version: version)
+        unzipdir = extract(build.build_fmu("QAUVPlant", tmp_path / version / "fmu"), unzipdir=tmp_path / version / "x")
+        so = Path(unzipdir) / "binaries" / "linux64" / "QAUVPlant.so"
+        run = subprocess.run([executable, str(host), str(so), (Path(unzipdir) / "resources").as_uri()],
+                             capture_output=True, text=True, timeout=120)
+        assert run.returncode == 0, (version, run.stderr[-2000:])
+        outcome = json.loads(run.stdout)
+        assert outcome["null"] and len(outcome["messages"]) == 1, (version, outcome)
+        status, message = outcome["messages"][0]
+        assert status == 4 and f"built for CPython {version} (with the GIL)" in message, (version, message)
+        assert f"the host runs CPython {version}." in message and "free-threading build:" in message, message
