@@ -40,8 +40,8 @@ import numpy as np
 
 from qauv.cosim.engine.master import Master
 from qauv.cosim.engine.plan import make_plan
-from qauv.cosim.studies.prebuild import build_stale
-from qauv.cosim.studies.scenario import INITIAL_STATE, paper_system
+from qauv.studies.prebuild import build_stale
+from qauv.studies.scenario import INITIAL_STATE, paper_system
 from qauv.fmus.build import build_fmu, is_stale
 from qauv.fmus.compile import PURE_PYTHON_VARIABLE, compile_installed
 
@@ -49,8 +49,8 @@ from qauv.fmus.compile import PURE_PYTHON_VARIABLE, compile_installed
 MODEL_CODE = """
 import json, sys, time, timeit
 from qauv.controller import Tracker
-from qauv.cosim.studies.in_process import closed_loop
-from qauv.cosim.studies.scenario import INITIAL_STATE
+from qauv.studies.in_process import closed_loop
+from qauv.studies.scenario import INITIAL_STATE
 from qauv.fmus.slaves.compiled import compilation_note
 from qauv.plant import STATE_NAMES, PlantSimulator, Vehicle
 
@@ -195,7 +195,7 @@ def report_model_code(steps, repeat):
 def report_fmpy(system, steps, repeat):
     """4. of the module docstring."""
     import fmpy
-    from qauv.cosim.studies.in_process import closed_loop
+    from qauv.studies.in_process import closed_loop
     from qauv.plant import STATE_NAMES
 
     states, commands = closed_loop(INITIAL_STATE, steps, system.step)

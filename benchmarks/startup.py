@@ -32,9 +32,9 @@ t0 = time.perf_counter()
 import numpy, fmpy, matplotlib.pyplot
 from qauv.cosim.engine.extracted import ExtractedFMUs
 from qauv.cosim.engine.master import Master
-from qauv.cosim.studies import plots
-from qauv.cosim.studies.run_report import report
-from qauv.cosim.studies.scenario import load_plan
+from qauv.studies import plots
+from qauv.studies.run_report import report
+from qauv.studies.scenario import load_plan
 from qauv.fmus.cache import cache_root
 t1 = time.perf_counter()
 plan = load_plan()

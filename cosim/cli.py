@@ -18,8 +18,11 @@ from pathlib import Path
 from qauv import __version__
 from qauv.errors import QAUVError
 
-#: Subcommand names, each the module qauv.cosim.commands.<name>.
-COMMANDS = ("build", "run", "paper", "linearize", "export", "sweep", "robustness", "compare", "limit")
+#: Subcommand names, each the module qauv.cosim.commands.<name> or qauv.studies.commands.<name>.
+COMMANDS = {"build": "qauv.cosim.commands", "run": "qauv.cosim.commands", "paper": "qauv.studies.commands",
+            "linearize": "qauv.studies.commands", "export": "qauv.cosim.commands", "sweep": "qauv.studies.commands",
+            "robustness": "qauv.studies.commands", "compare": "qauv.studies.commands",
+            "limit": "qauv.studies.commands"}
 #: The subcommands that run the package's own FMUs, found or built in the FMU folder (qauv.fmus.cache).
 FMU_COMMANDS = ("run", "paper", "export", "sweep", "robustness", "compare")
 
@@ -30,8 +33,8 @@ def parser():
                                 "build them, run them, reproduce the paper's results.")
     p.add_argument("--version", action="version", version=f"%(prog)s {__version__}")
     sub = p.add_subparsers(dest="command", required=True)
-    for name in COMMANDS:
-        module = importlib.import_module(f"qauv.cosim.commands.{name}")
+    for name, package in COMMANDS.items():
+        module = importlib.import_module(f"{package}.{name}")
         command = sub.add_parser(name, help=module.HELP, description=module.__doc__,
                                  formatter_class=argparse.RawDescriptionHelpFormatter)
         module.add_arguments(command)

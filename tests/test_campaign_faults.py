@@ -13,9 +13,9 @@ from contextlib import contextmanager
 import pandas as pd
 import pytest
 
-from qauv.cosim.studies.metrics import METRICS
-from qauv.cosim.studies.sweep import run_sweep
-from qauv.cosim.studies.sweep_spec import load_spec
+from qauv.studies.metrics import METRICS
+from qauv.studies.sweep import run_sweep
+from qauv.studies.sweep_spec import load_spec
 
 STOP = 3.0  # s, short missions
 #: 12 cases, enough for a fault to land mid-sweep
@@ -252,8 +252,8 @@ def test_a_case_that_crashes_its_worker_each_time_is_a_row_saying_so_and_the_oth
     import dask.config
     from distributed import Client, LocalCluster
 
-    from qauv.cosim.studies.campaign import collect
-    from qauv.cosim.studies.sweep_cases import Case
+    from qauv.studies.campaign import collect
+    from qauv.studies.sweep_cases import Case
 
     cloudpickle.register_pickle_by_value(sys.modules[__name__])  # the workers do not import the tests
     cases = [Case(k, 100 + k, {}) for k in range(4)]
@@ -273,7 +273,7 @@ def test_a_workers_versions_are_compared_with_the_clients_one_by_one():
     import importlib.metadata
     import platform
 
-    from qauv.cosim.studies.cluster import local_versions, mismatches
+    from qauv.studies.cluster import local_versions, mismatches
 
     mine = local_versions()
     assert mine == {"qauv-fmi": importlib.metadata.version("qauv-fmi"),

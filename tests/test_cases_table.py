@@ -8,8 +8,8 @@ import pytest
 
 from qauv.cosim import progress
 from qauv.cosim.progress import ProgressBar
-from qauv.cosim.studies import cases_table
-from qauv.cosim.studies.cases_table import SYNC_ROWS, CasesTable
+from qauv.studies import cases_table
+from qauv.studies.cases_table import SYNC_ROWS, CasesTable
 
 COLUMNS = ["case", "seed", "max_error", "status", "wall_time", "worker"]
 

@@ -6,7 +6,7 @@ import numpy as np
 import pytest
 
 from qauv.cosim.cli import main
-from qauv.cosim.studies.paper_cases import CASES
+from qauv.studies.paper_cases import CASES
 from qauv.cosim.progress import ProgressBar
 from qauv.cosim.engine.results import read_result
 

@@ -12,7 +12,7 @@ import pytest
 from qauv.cosim.cli import main
 from qauv.cosim.engine.names import did_you_mean, with_article
 from qauv.fmus.cache import fmu_dir
-from qauv.cosim.studies.run_report import FIGURES
+from qauv.studies.run_report import FIGURES
 
 SPEC = 'stop_time = 1.0\nt_steady = 0.5\n[grid]\n"controller.delta" = [0.1, 0.2]\n'
 #: Each command with the arguments it needs before --out.

@@ -11,8 +11,8 @@ import pytest
 from qauv.cosim.engine.master import run_system
 from qauv.cosim.engine.plan import make_plan
 from qauv.cosim.engine.results import read_result
-from qauv.cosim.studies.scenario import paper_system, thrust_limits
-from qauv.cosim.studies.tracking import after_transient, errors, yaw_error
+from qauv.studies.scenario import paper_system, thrust_limits
+from qauv.studies.tracking import after_transient, errors, yaw_error
 
 MISSION = 200.0  # s
 NEAR = 0.1  # "near |delta|": within this fraction of |delta|
@@ -130,8 +130,8 @@ def test_the_yaw_rate_filter_must_be_fast_enough_for_the_spiral(kappa_r, stable)
     than 1 mm (a limit cycle) when not.
     """
     from qauv.controller import ControllerGains
-    from qauv.cosim.studies.in_process import closed_loop
-    from qauv.cosim.studies.scenario import INITIAL_STATE
+    from qauv.studies.in_process import closed_loop
+    from qauv.studies.scenario import INITIAL_STATE
 
     h, n = 0.01, 25000
     states, _ = closed_loop(INITIAL_STATE, n, h, ControllerGains(kappa_r=kappa_r))

@@ -23,7 +23,7 @@ import json, re, sys
 import numpy as np
 from qauv.cosim.engine.master import run_system
 from qauv.cosim.engine.results import read_result
-from qauv.cosim.studies.scenario import paper_system
+from qauv.studies.scenario import paper_system
 from qauv.fmus.slaves.compiled import compilation_note
 fmu_dir, out = sys.argv[1:]
 notes = {}
@@ -40,8 +40,8 @@ print(json.dumps(notes))
 IN_PROCESS = """
 import json, sys
 import numpy as np
-from qauv.cosim.studies.in_process import closed_loop
-from qauv.cosim.studies.scenario import INITIAL_STATE
+from qauv.studies.in_process import closed_loop
+from qauv.studies.scenario import INITIAL_STATE
 from qauv.fmus.slaves.compiled import compilation_note
 from qauv.plant.analysis import derivative
 from qauv.plant.linear import linearize

@@ -11,7 +11,7 @@ from qauv.cosim.formats.container import write_container
 from qauv.cosim.engine.master import run_system
 from qauv.cosim.engine.plan import make_plan
 from qauv.cosim.engine.results import read_result
-from qauv.cosim.studies.scenario import paper_system
+from qauv.studies.scenario import paper_system
 from fmi_host import host_binary, run_c_host, run_fmpy
 
 STOP, H = 60.0, 0.01  # s

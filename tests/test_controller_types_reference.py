@@ -11,7 +11,7 @@ from pathlib import Path
 import pytest
 
 from qauv.controller import ControllerGains, ReferenceParameters, Tracker
-from qauv.cosim.studies.scenario import INITIAL_STATE
+from qauv.studies.scenario import INITIAL_STATE
 from qauv.plant import STATE_NAMES, PlantSimulator, Vehicle
 
 REFERENCE = Path(__file__).resolve().parent / "data" / "controller_types_reference.json"

@@ -77,8 +77,10 @@ def test_interface_tables_match_the_built_fmus(plant_fmu, controller_fmu, ocean_
 
 
 def public_modules():
-    """Every module of the packages pyproject.toml installs whose dotted name has no part starting with '_'."""
-    packages = tomllib.loads((ROOT / "pyproject.toml").read_text())["tool"]["setuptools"]["packages"]
+    """Every module of the packages pyproject.toml installs whose dotted name has no part starting with '_' (the
+    folders of package data it lists, which have no __init__.py, hold none)."""
+    packages = [p for p in tomllib.loads((ROOT / "pyproject.toml").read_text())["tool"]["setuptools"]["packages"]
+                if importlib.import_module(p).__file__ is not None]
     names = list(packages)
     for package in packages:
         names += [f"{package}.{m.name}" for m in pkgutil.iter_modules(importlib.import_module(package).__path__)

@@ -14,7 +14,7 @@ from qauv.cosim.engine.master import Master
 from qauv.cosim.engine.plan import make_plan
 from qauv.cosim.engine.system import Component, System
 from qauv.errors import ConfigurationError
-from qauv.cosim.studies.scenario import paper_system
+from qauv.studies.scenario import paper_system
 
 
 def stamps(folders):

@@ -12,7 +12,7 @@ from fmpy.validation import validate_fmu
 
 from qauv.cosim.engine.master import run_system
 from qauv.cosim.engine.plan import make_plan, read_model
-from qauv.cosim.studies.scenario import paper_system
+from qauv.studies.scenario import paper_system
 from qauv.errors import ConfigurationError
 from qauv.fmus.build import build_fmu
 

@@ -2,7 +2,6 @@
 level and inside its functions), and the engine and the formats below the studies and the commands."""
 import ast
 import importlib
-import importlib.util
 import pkgutil
 from pathlib import Path
 
@@ -14,15 +13,18 @@ from qauv.cosim import engine, formats
 def modules():
     """{dotted name: source file} of every Python module of the installed qauv, walking its packages from qauv and
     from the subpackages it maps from folders of their own (qauv.plant, qauv.cosim, ...)."""
-    found, todo = {}, ["qauv"] + [f"qauv.{name}" for name in ("plant", "controller", "ocean", "fmus", "cosim")]
+    found = {}
+    todo = ["qauv"] + [f"qauv.{name}" for name in ("plant", "controller", "ocean", "fmus", "cosim", "studies")]
     while todo:
         package = importlib.import_module(todo.pop())
         found[package.__name__] = Path(package.__file__)
         for info in pkgutil.iter_modules(package.__path__, f"{package.__name__}."):
             if info.ispkg:
                 todo.append(info.name)
-            elif importlib.util.find_spec(info.name).origin.endswith(".py"):
-                found[info.name] = Path(importlib.util.find_spec(info.name).origin)
+            else:  # the source, also where the compiled copy of the model code is what an import loads
+                source = Path(info.module_finder.path) / f"{info.name.rpartition('.')[2]}.py"  # type: ignore
+                if source.is_file():
+                    found[info.name] = source
     return found
 
 
@@ -80,7 +82,7 @@ def cycles(graph):
 
 def test_the_walk_finds_the_whole_package():
     assert {"qauv", "qauv.errors", "qauv.plant.dynamics", "qauv.fmus.build", "qauv.fmus.slaves.qauv_plant",
-            "qauv.cosim.engine.master", "qauv.cosim.formats.ssp", "qauv.cosim.studies.scenario",
+            "qauv.cosim.engine.master", "qauv.cosim.formats.ssp", "qauv.studies.scenario",
             "qauv.cosim.commands.run"} <= set(MODULES)
     assert "qauv.cosim.engine.plan" in GRAPH["qauv.cosim.engine.master"]
     assert "qauv.fmus.sources" in GRAPH["qauv.fmus.compile"], "an import inside a function counts"
@@ -99,7 +101,7 @@ def test_no_module_imports_itself_back():
 
 @pytest.mark.parametrize("layer", [engine, formats], ids=lambda p: p.__name__)
 def test_the_engine_and_the_formats_import_no_study_and_no_command(layer):
-    above = ("qauv.cosim.studies", "qauv.cosim.commands", "qauv.cosim.cli")
+    above = ("qauv.studies", "qauv.cosim.commands", "qauv.cosim.cli")
     offending = {name: sorted(t for t in targets if t.startswith(above))
                  for name, targets in GRAPH.items() if name.startswith(layer.__name__)}
     assert not {k: v for k, v in offending.items() if v}

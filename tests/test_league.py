@@ -18,9 +18,9 @@ import pytest
 from distributed import LocalCluster
 
 from qauv.cosim.cli import main
-from qauv.cosim.studies.league_report import v_star_from_limit
-from qauv.cosim.studies.metrics import METRICS
-from qauv.cosim.studies.robustness import study_spec
+from qauv.studies.league_report import v_star_from_limit
+from qauv.studies.metrics import METRICS
+from qauv.studies.robustness import study_spec
 from qauv.plant.limit import limit_speed
 
 EXAMPLE = Path(__file__).resolve().parent.parent / "examples" / "own_controller"

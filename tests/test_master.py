@@ -12,11 +12,11 @@ from fmpy import read_model_description
 
 from qauv.controller import Tracker
 from qauv.errors import ConfigurationError
-from qauv.cosim.studies.in_process import closed_loop
+from qauv.studies.in_process import closed_loop
 from qauv.cosim.engine.master import CHUNK, Master, run_system
 from qauv.cosim.engine.plan import make_plan
 from qauv.cosim.engine.results import read_result
-from qauv.cosim.studies.scenario import INITIAL_STATE, paper_system
+from qauv.studies.scenario import INITIAL_STATE, paper_system
 from qauv.cosim.engine.system import Component, System
 from qauv.cosim.formats.system_file import read_toml
 from qauv.plant import STATE_NAMES, STATE_UNITS, PlantSimulator, Vehicle

@@ -23,7 +23,7 @@ from qauv.cosim.engine.plan import make_plan
 from qauv.cosim.engine.results import read_result
 from qauv.cosim.engine.system import Component, Connection, System
 from qauv.errors import ConfigurationError
-from qauv.cosim.studies.scenario import INITIAL_STATE
+from qauv.studies.scenario import INITIAL_STATE
 from qauv.plant import STATE_NAMES
 
 H = 0.05

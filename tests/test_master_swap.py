@@ -15,7 +15,7 @@ from qauv.cosim.cli import main
 from qauv.cosim.engine.master import run_system
 from qauv.cosim.engine.results import read_result
 from qauv.cosim.engine.system import Component, Connection, System
-from qauv.cosim.studies.tracking import after_transient, tracking
+from qauv.studies.tracking import after_transient, tracking
 from qauv.plant import Vehicle
 from c_fmus import SOURCES, build_c_fmu
 

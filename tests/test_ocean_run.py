@@ -13,7 +13,7 @@ from qauv.cosim.engine.plan import make_plan
 from qauv.cosim.engine.results import read_result
 from qauv.cosim.formats.container import write_container
 from qauv.cosim.formats.osp import write_osp
-from qauv.cosim.studies.scenario import paper_system
+from qauv.studies.scenario import paper_system
 from qauv.ocean import current_velocity
 
 STATES = ("x", "y", "z", "phi", "theta", "psi", "u", "v", "w", "p", "q", "r")

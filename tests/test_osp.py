@@ -13,7 +13,7 @@ from qauv.cosim.engine.master import run_system
 from qauv.cosim.formats.osp import FILE_NAME, NAMESPACE, read_osp, write_osp
 from qauv.cosim.engine.plan import make_plan
 from qauv.cosim.engine.results import read_result
-from qauv.cosim.studies.scenario import paper_system
+from qauv.studies.scenario import paper_system
 from qauv.cosim.formats.ssp import write_ssp
 
 STOP = 60.0  # s of the paper's scenario: the start-up transient and the settled spiral

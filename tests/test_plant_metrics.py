@@ -8,8 +8,8 @@ from qauv.controller.references import ReferenceParameters
 from qauv.cosim.engine.master import Master
 from qauv.cosim.engine.plan import make_plan
 from qauv.cosim.engine.results import Result
-from qauv.cosim.studies.metrics import case_metrics, position_errors
-from qauv.cosim.studies.scenario import paper_system, scenario_reference
+from qauv.studies.metrics import case_metrics, position_errors
+from qauv.studies.scenario import paper_system, scenario_reference
 from qauv.errors import ConfigurationError
 
 STOP, T_STEADY = 20.0, 10.0  # s

@@ -6,7 +6,7 @@ import pytest
 from fmpy import read_model_description
 
 from qauv.cosim.cli import main
-from qauv.cosim.studies.robustness import STUDIES, checked_studies
+from qauv.studies.robustness import STUDIES, checked_studies
 
 
 def test_studies_are_refused_exactly_when_the_fmus_lack_their_variables(workdir, capsys):

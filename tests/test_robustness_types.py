@@ -3,8 +3,8 @@ import pandas as pd
 import pytest
 
 from qauv.cosim.cli import main
-from qauv.cosim.studies.robustness import checked_studies
-from qauv.cosim.studies.robustness_comparison import break_speed
+from qauv.studies.robustness import checked_studies
+from qauv.studies.robustness_comparison import break_speed
 
 
 def test_set_reaches_every_study(workdir):

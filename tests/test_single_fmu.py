@@ -5,7 +5,7 @@ from fmpy import simulate_fmu
 
 from qauv.cosim.cli import main
 from qauv.cosim.engine.results import read_result
-from qauv.cosim.studies.scenario import INITIAL_STATE
+from qauv.studies.scenario import INITIAL_STATE
 from qauv.plant import STATE_NAMES
 
 

@@ -8,7 +8,7 @@ from fmpy.ssp.ssd import read_ssd
 
 from qauv.cosim.cli import main
 from qauv.cosim.engine.plan import make_plan
-from qauv.cosim.studies.scenario import paper_system
+from qauv.studies.scenario import paper_system
 from qauv.cosim.formats.ssp import NS, SSD_NAME, read_ssp, write_ssp
 
 CONTROLLER = {"controller_type": 2, "use_signum": False, "delta": -0.1}

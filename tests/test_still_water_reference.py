@@ -12,8 +12,8 @@ from pathlib import Path
 from fmpy import extract
 
 from fmi_host import Slave
-from qauv.cosim.studies.in_process import closed_loop
-from qauv.cosim.studies.scenario import INITIAL_STATE
+from qauv.studies.in_process import closed_loop
+from qauv.studies.scenario import INITIAL_STATE
 from qauv.plant import PlantSimulator, Vehicle, VehicleParameters
 from qauv.plant.analysis import derivative
 from qauv.plant.linear import linearize

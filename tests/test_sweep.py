@@ -16,11 +16,11 @@ from distributed import Client, LocalCluster
 from qauv.controller.trajectories import Line
 from qauv.cosim.cli import main
 from qauv.cosim.engine.results import Result, read_result
-from qauv.cosim.studies.metrics import METRICS, case_metrics
-from qauv.cosim.studies.sweep import FMUFiles, run_sweep
-from qauv.cosim.studies.sweep_cases import sweep_cases
-from qauv.cosim.studies.sweep_spec import check_spec, load_spec, loads_spec, spec_toml
-from qauv.cosim.studies.tracking import transient_end
+from qauv.studies.metrics import METRICS, case_metrics
+from qauv.studies.sweep import FMUFiles, run_sweep
+from qauv.studies.sweep_cases import sweep_cases
+from qauv.studies.sweep_spec import check_spec, load_spec, loads_spec, spec_toml
+from qauv.studies.tracking import transient_end
 
 STOP = 4.0  # s, the missions of the cluster tests
 

@@ -1,9 +1,9 @@
 """The sweep figures: axes in the units the FMUs declare, histogram counts on whole numbers."""
 from fmpy import read_model_description
 
-from qauv.cosim.studies.metrics import METRICS
-from qauv.cosim.studies.sweep_figures import metrics_figure, parameter_labels
-from qauv.cosim.studies.sweep_spec import loads_spec
+from qauv.studies.metrics import METRICS
+from qauv.studies.sweep_figures import metrics_figure, parameter_labels
+from qauv.studies.sweep_spec import loads_spec
 
 SPEC = """stop_time = 1.0
 t_steady = 0.5

@@ -14,9 +14,9 @@ import pytest
 
 from qauv.cosim.cli import main
 from qauv.cosim.engine.results import read_result
-from qauv.cosim.studies import validation
-from qauv.cosim.studies.sensitivity import run_sensitivity, sensitivity_lines, study_specs
-from qauv.cosim.studies.validation_docs import update_docs, with_section
+from qauv.studies import validation
+from qauv.studies.sensitivity import run_sensitivity, sensitivity_lines, study_specs
+from qauv.studies.validation_docs import update_docs, with_section
 
 STOP = 30.0  # s: long enough for roll and the commands to settle, short for a test
 

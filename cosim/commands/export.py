@@ -27,8 +27,8 @@ def add_arguments(parser):
 
 def run(args):
     from qauv.cosim.formats import write_container, write_osp, write_ssp
-    from qauv.cosim.studies.prebuild import build_stale
-    from qauv.cosim.studies.scenario import load_plan
+    from qauv.studies.prebuild import build_stale
+    from qauv.studies.scenario import load_plan
     from qauv.errors import ConfigurationError
 
     targets = [(write, path) for write, path in ((write_ssp, args.ssp), (write_osp, args.osp),

@@ -50,14 +50,14 @@ def run(args):
     from qauv.cosim.engine.extracted import ExtractedFMUs
     from qauv.cosim.engine.master import Master
     from qauv.cosim.progress import ProgressBar
-    from qauv.cosim.studies.prebuild import build_stale
-    from qauv.cosim.studies.run_report import remove_figures, report
-    from qauv.cosim.studies.scenario import load_plan
-    from qauv.cosim.studies.settings import apply_settings, set_input_table
+    from qauv.studies.prebuild import build_stale
+    from qauv.studies.run_report import remove_figures, report
+    from qauv.studies.scenario import load_plan
+    from qauv.studies.settings import apply_settings, set_input_table
     from qauv.fmus.cache import cache_root
 
     # matplotlib's import (a quarter of a second) overlaps the run, which waits on its writer process
-    threading.Thread(target=importlib.import_module, args=("qauv.cosim.studies.plots",), daemon=True).start()
+    threading.Thread(target=importlib.import_module, args=("qauv.studies.plots",), daemon=True).start()
     settings = ([f"controller.controller_type={args.type}"] if args.type else []) + args.set
 
     def prepare(system):

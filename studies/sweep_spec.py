@@ -13,8 +13,8 @@ from pathlib import Path
 
 from qauv.cosim.engine.plan import coerce, make_plan
 from qauv.errors import ConfigurationError
-from qauv.cosim.studies.scenario import paper_system, scenario_reference
-from qauv.cosim.studies.tracking import TRANSIENT, transient_length
+from qauv.studies.scenario import paper_system, scenario_reference
+from qauv.studies.tracking import TRANSIENT, transient_length
 
 try:
     import tomllib
@@ -154,7 +154,7 @@ def check_spec(spec):
         if kind != leader_kind:
             raise ConfigurationError(f"linked.{name} = {leader!r}: {name} is {kind}, {leader} is {leader_kind}")
     recorded = {f"{i}.{v}" for i, v in plan.record}
-    from qauv.cosim.studies.metrics import COLUMNS
+    from qauv.studies.metrics import COLUMNS
 
     missing = [c for c in COLUMNS if c not in recorded]
     if missing:
@@ -168,7 +168,7 @@ def with_settings(spec, texts):
     """`spec` with the command line's "INSTANCE.NAME=VALUE" texts added to its settings, VALUE read as a TOML
     value (4, 0.5, true; anything else stays text), as the spec's own settings are; the spec check then
     judges its type. A parameter the spec already sets or sweeps is refused."""
-    from qauv.cosim.studies.settings import parse_setting
+    from qauv.studies.settings import parse_setting
 
     for text in texts:
         instance, name, value = parse_setting(text)

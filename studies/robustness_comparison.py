@@ -9,7 +9,7 @@ import pandas as pd
 from matplotlib.figure import Figure
 
 from qauv.cosim.engine.provenance import markdown, provenance
-from qauv.cosim.studies.sweep import CASES_FILE
+from qauv.studies.sweep import CASES_FILE
 from qauv.plant import Vehicle, VehicleParameters
 from qauv.plant.limit import peak_thrust
 

@@ -11,7 +11,7 @@ def run_case(system, out, t_steady, fmus=None):
     """Run `system` and compute its metrics: {"status": ..., metrics} (metrics only when it ran to the end).
 
     The metrics come from the plant's outputs and the scenario's reference
-    (cosim.studies.metrics), whatever the controller outputs besides F1..F4.
+    (qauv.studies.metrics), whatever the controller outputs besides F1..F4.
 
     out: the folder of its result.csv and run.json, or None to keep the rows in
     memory only (no files, no writer process). fmus: an ExtractedFMUs that
@@ -21,8 +21,8 @@ def run_case(system, out, t_steady, fmus=None):
     from qauv.cosim.engine.master import Master
     from qauv.cosim.engine.plan import make_plan
     from qauv.cosim.engine.results import read_result
-    from qauv.cosim.studies.metrics import case_metrics
-    from qauv.cosim.studies.scenario import scenario_reference, thrust_limits
+    from qauv.studies.metrics import case_metrics
+    from qauv.studies.scenario import scenario_reference, thrust_limits
 
     try:
         models, folders = fmus.prepare(system) if fmus else ({}, {})

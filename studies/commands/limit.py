@@ -26,7 +26,7 @@ def add_arguments(parser):
 
 def run(args):
     from qauv.errors import ConfigurationError
-    from qauv.cosim.studies.limit_report import compute_limit, draw, summary, write_csv
+    from qauv.studies.limit_report import compute_limit, draw, summary, write_csv
 
     for v in args.speed:
         if not (math.isfinite(v) and 0.0 <= v <= MAX_SPEED):

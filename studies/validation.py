@@ -1,9 +1,9 @@
 """The paper's Section 5 as data: Table 2 and the qualitative claims, each with the criterion that judges it.
 
-`qauv paper` compares its runs (cosim.studies.paper) with them and writes
+`qauv paper` compares its runs (qauv.studies.paper) with them and writes
 DIR/validation.md: Table 2 beside ours (ratio ours / paper), and per claim
 the criterion, our numbers and whether our run shows it. The sensitivity
-study (cosim.studies.sensitivity) uses TABLE2, ORDER and table2_distance.
+study (qauv.studies.sensitivity) uses TABLE2, ORDER and table2_distance.
 """
 import math
 from dataclasses import dataclass
@@ -11,8 +11,8 @@ from dataclasses import dataclass
 import numpy as np
 
 from qauv.cosim.engine.provenance import markdown
-from qauv.cosim.studies.paper_cases import BASE, RATES
-from qauv.cosim.studies.tracking import after_transient, yaw_error
+from qauv.studies.paper_cases import BASE, RATES
+from qauv.studies.tracking import after_transient, yaw_error
 
 #: The paper's Table 2: max |x_e|, |y_e|, |z_e| over the 600-s run (m), by controller type.
 TABLE2 = {1: (0.10, 0.75, 0.35), 2: (0.12, 0.83, 0.43), 3: (0.10, 0.61, 0.19)}
@@ -281,7 +281,7 @@ def write_validation(path, runs, limits, stop_time, facts=None):
     path : path-like
         The file to write.
     runs : dict
-        {run name: Result} of the campaign (cosim.studies.paper_cases.CASES).
+        {run name: Result} of the campaign (qauv.studies.paper_cases.CASES).
     limits : tuple
         (F_min, F_max) of the plant (N).
     stop_time : float

@@ -4,13 +4,13 @@ Each contestant is a controller FMU file (ours with parameter settings, or any
 other tool's) that takes the place of instance `controller` in the paper's
 closed loop; it must fit the controller contract (docs/controllers.md §1),
 checked here before anything runs. Every (contestant, study) is a sweep
-(cosim.studies.sweep.run_sweep) into DIR/<contestant>/<study>/, with the same
+(qauv.studies.sweep.run_sweep) into DIR/<contestant>/<study>/, with the same
 cases and seeds for every contestant, all on one Dask cluster; its FMU folder
 DIR/fmus/<contestant>/ links the plant, the ocean current and the contestant's
 FMU under the names of the paper's system. DIR/league.toml records the league,
 so that the same command finishes an interrupted league (each sweep resumes)
 and another league in that folder is refused. DIR/league.csv gathers the cases;
-cosim.studies.league_report writes DIR/league.md and the figures.
+qauv.studies.league_report writes DIR/league.md and the figures.
 """
 import hashlib
 import json
@@ -20,13 +20,13 @@ from dataclasses import dataclass, field, replace
 from pathlib import Path
 
 from qauv.cosim.engine.plan import coerce, read_model
-from qauv.cosim.studies.campaign import CasesNotRun, Interrupted
-from qauv.cosim.studies.cases_table import Tally
-from qauv.cosim.studies.cluster import WAIT_WORKERS, cluster_address
-from qauv.cosim.studies.robustness import study_spec
-from qauv.cosim.studies.scenario import fmu_folder
-from qauv.cosim.studies.sweep_cases import sweep_cases
-from qauv.cosim.studies.sweep_spec import check_spec, spec_fmus
+from qauv.studies.campaign import CasesNotRun, Interrupted
+from qauv.studies.cases_table import Tally
+from qauv.studies.cluster import WAIT_WORKERS, cluster_address
+from qauv.studies.robustness import study_spec
+from qauv.studies.scenario import fmu_folder
+from qauv.studies.sweep_cases import sweep_cases
+from qauv.studies.sweep_spec import check_spec, spec_fmus
 from qauv.errors import ConfigurationError
 
 #: How a contestant is given on the command line.
@@ -101,7 +101,7 @@ def league_specs(names, stop_time=None, quick=False):
     Parameters
     ----------
     names : list of str
-        Study names (cosim.studies.robustness.STUDIES).
+        Study names (qauv.studies.robustness.STUDIES).
     stop_time : float, optional
         Length of every run (s); t_steady becomes at most half of it.
     quick : bool
@@ -221,8 +221,8 @@ def run_league(contestants, specs, out, scheduler=None, workers=None, progress=N
                v_star=None, wait_workers=WAIT_WORKERS, summary=None):
     """Run every checked contestant through every study into `out`; write league.csv, league.md, figures.
 
-    Every sweep is cosim.studies.sweep.run_sweep, on one cluster for the whole league
-    (cosim.studies.cluster.cluster_address), with its fault handling (docs/campaigns.md).
+    Every sweep is qauv.studies.sweep.run_sweep, on one cluster for the whole league
+    (qauv.studies.cluster.cluster_address), with its fault handling (docs/campaigns.md).
 
     Parameters
     ----------
@@ -260,8 +260,8 @@ def run_league(contestants, specs, out, scheduler=None, workers=None, progress=N
     Interrupted
         SIGINT; the rows so far are on disk.
     """
-    from qauv.cosim.studies.league_report import league_table, write_league_report
-    from qauv.cosim.studies.sweep import run_sweep
+    from qauv.studies.league_report import league_table, write_league_report
+    from qauv.studies.sweep import run_sweep
 
     out = Path(out)
     out.mkdir(parents=True, exist_ok=True)

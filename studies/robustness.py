@@ -6,13 +6,13 @@
   within ±20 % (uniform), the controller nominal, 64 samples;
 - thruster_lag: thruster time constant T_thruster 0, 0.05, 0.1, 0.2, 0.5 s.
 
-Each is a sweep spec (cosim/studies/robustness_specs/<name>.toml) run into
-DIR/<name>/; DIR/robustness.md reports them (cosim.studies.robustness_report).
+Each is a sweep spec (studies/robustness_specs/<name>.toml) run into
+DIR/<name>/; DIR/robustness.md reports them (qauv.studies.robustness_report).
 """
 from importlib.resources import files
 
-from qauv.cosim.studies.cluster import WAIT_WORKERS
-from qauv.cosim.studies.sweep_spec import check_spec, loads_spec, with_settings
+from qauv.studies.cluster import WAIT_WORKERS
+from qauv.studies.sweep_spec import check_spec, loads_spec, with_settings
 from qauv.errors import ConfigurationError
 
 #: Study name -> what it varies (the report's headings).
@@ -28,7 +28,7 @@ def study_spec(name, stop_time=None, quick=False):
     """The SweepSpec of study `name`, with the stop time replaced (t_steady at most half of it) or --quick."""
     if name not in STUDIES:
         raise ConfigurationError(f"study {name!r}: expected one of {', '.join(STUDIES)}")
-    spec = loads_spec((files("qauv.cosim.studies") / "robustness_specs" / f"{name}.toml").read_text(), f"study {name}")
+    spec = loads_spec((files("qauv.studies") / "robustness_specs" / f"{name}.toml").read_text(), f"study {name}")
     if quick:
         stop_time = QUICK["stop_time"]
         if spec.samples:
@@ -63,9 +63,9 @@ def run_robustness(specs, out, scheduler=None, workers=None, progress=None, wait
     """
     import pandas as pd
 
-    from qauv.cosim.studies.cluster import cluster_address
-    from qauv.cosim.studies.robustness_report import write_report
-    from qauv.cosim.studies.sweep import CASES_FILE, run_sweep
+    from qauv.studies.cluster import cluster_address
+    from qauv.studies.robustness_report import write_report
+    from qauv.studies.sweep import CASES_FILE, run_sweep
 
     paths, tables = [], {}
     with cluster_address(scheduler, workers) as address:

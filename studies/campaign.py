@@ -20,8 +20,8 @@ import time
 from contextlib import contextmanager
 
 from qauv.errors import ConfigurationError
-from qauv.cosim.studies.case_run import one_line
-from qauv.cosim.studies.cases_table import replace_atomically
+from qauv.studies.case_run import one_line
+from qauv.studies.cases_table import replace_atomically
 from qauv.errors import QAUVError
 
 LOCK_FILE, HOLDER_FILE = ".campaign.lock", ".campaign.holder"

@@ -34,7 +34,7 @@ def add_settings_argument(parser):
 
 def add_cluster_arguments(parser):
     """--scheduler, --workers and --wait-workers, shared with `qauv robustness` and `qauv paper`."""
-    from qauv.cosim.studies.cluster import WAIT_WORKERS
+    from qauv.studies.cluster import WAIT_WORKERS
 
     parser.add_argument("--scheduler", metavar="ADDRESS",
                         help="a running Dask scheduler (tcp://host:port or tls://..., security from Dask's "
@@ -48,8 +48,8 @@ def add_cluster_arguments(parser):
 def run(args):
     from qauv.cosim.commands.output import check_out_dir
     from qauv.cosim.progress import ProgressBar
-    from qauv.cosim.studies.sweep import run_sweep
-    from qauv.cosim.studies.sweep_spec import load_spec, with_settings
+    from qauv.studies.sweep import run_sweep
+    from qauv.studies.sweep_spec import load_spec, with_settings
 
     spec = with_settings(load_spec(args.spec), args.set)
     out = check_out_dir(args.out or Path("results/sweep") / args.spec.stem)
@@ -71,8 +71,8 @@ def prepare(specs, args):
     """Check --workers and --wait-workers; build the FMUs the specs use when stale; False if a build failed."""
     import sys
 
-    from qauv.cosim.studies.prebuild import build_stale
-    from qauv.cosim.studies.sweep_spec import base_system
+    from qauv.studies.prebuild import build_stale
+    from qauv.studies.sweep_spec import base_system
     from qauv.errors import BuildError, ConfigurationError
 
     if args.workers is not None and args.workers < 1:

@@ -8,7 +8,7 @@ from qauv.fmus.build import build_fmu, is_stale
 from qauv.fmus.cache import is_cache
 from qauv.fmus.sources import SLAVES
 
-from qauv.cosim.studies.scenario import fmu_folder
+from qauv.studies.scenario import fmu_folder
 
 
 def build_stale(system, log=None):

@@ -27,9 +27,9 @@ HELP = "rank controller FMUs on the robustness studies' cases; write DIR/league.
 
 
 def add_arguments(parser):
-    from qauv.cosim.commands.sweep import add_cluster_arguments
-    from qauv.cosim.studies.league import CONTESTANT_FORM, DEFAULT_CONTESTANTS, QUICK_AXIS
-    from qauv.cosim.studies.robustness import QUICK, STUDIES
+    from qauv.studies.commands.sweep import add_cluster_arguments
+    from qauv.studies.league import CONTESTANT_FORM, DEFAULT_CONTESTANTS, QUICK_AXIS
+    from qauv.studies.robustness import QUICK, STUDIES
 
     parser.add_argument("--controller", action="append", metavar=CONTESTANT_FORM,
                         help="a contestant (repeatable; default, in the FMU folder: " + " ".join(DEFAULT_CONTESTANTS)
@@ -51,9 +51,9 @@ def add_arguments(parser):
 
 def run(args):
     from qauv.cosim.commands.output import check_out_dir
-    from qauv.cosim.commands.sweep import prepare, summary_printer
+    from qauv.studies.commands.sweep import prepare, summary_printer
     from qauv.cosim.progress import ProgressBar
-    from qauv.cosim.studies.league import (check_league, default_contestants, league_specs, parse_contestant,
+    from qauv.studies.league import (check_league, default_contestants, league_specs, parse_contestant,
                                            run_league)
     from qauv.errors import ConfigurationError
 
@@ -82,7 +82,7 @@ def _built(contestants, args):
     import sys
 
     from qauv.cosim.engine.system import Component, System
-    from qauv.cosim.studies.prebuild import build_stale
+    from qauv.studies.prebuild import build_stale
     from qauv.errors import BuildError
 
     try:
@@ -95,7 +95,7 @@ def _built(contestants, args):
 
 def _v_star(limit):
     """{"zero roll": V*, "free roll": V*} (m/s): from limit.csv at `limit`, else computed (qauv.plant.limit)."""
-    from qauv.cosim.studies.league_report import v_star_from_limit
+    from qauv.studies.league_report import v_star_from_limit
     from qauv.errors import ConfigurationError
     from qauv.plant import VehicleParameters
     from qauv.plant.limit import limit_speed

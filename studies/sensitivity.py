@@ -1,6 +1,6 @@
 """Sensitivity of Table 2 to what the paper leaves unstated, as sweep campaigns on the paper's scenario.
 
-Studies (sweep specs in cosim/studies/validation_specs/<name>.toml, each with
+Studies (sweep specs in studies/validation_specs/<name>.toml, each with
 the three controller types in its grid): heading (psi_init), position
 (x_init, y_init), surge (u_init), kappa (the four filter time constants
 together, [linked]), type2 (Type 2's backward difference or dirty derivative,
@@ -17,9 +17,9 @@ from importlib.resources import files
 
 from qauv.cosim.engine.provenance import markdown, provenance
 from qauv.errors import ConfigurationError
-from qauv.cosim.studies.cluster import WAIT_WORKERS
-from qauv.cosim.studies.sweep_spec import parse_spec, spec_fmus, tomllib
-from qauv.cosim.studies.validation import (AXES, ORDER, TABLE2, ordering_holds, run_length, table2_distance,
+from qauv.studies.cluster import WAIT_WORKERS
+from qauv.studies.sweep_spec import parse_spec, spec_fmus, tomllib
+from qauv.studies.validation import (AXES, ORDER, TABLE2, ordering_holds, run_length, table2_distance,
                                           table2_rows)
 
 #: Study name -> what it varies (the report's headings).
@@ -53,7 +53,7 @@ def study_specs(name, stop_time=None):
     """
     if name not in STUDIES:
         raise ConfigurationError(f"study {name!r}: expected one of {', '.join(STUDIES)}")
-    data = tomllib.loads((files("qauv.cosim.studies") / "validation_specs" / f"{name}.toml").read_text())
+    data = tomllib.loads((files("qauv.studies") / "validation_specs" / f"{name}.toml").read_text())
     steps = data.pop(STEPS, None)
     variants = [("", data)] if steps is None else [(f"h_{h:g}", {**data, "step": h}) for h in steps]
     specs = []
@@ -78,14 +78,14 @@ def run_sensitivity(out, names=None, stop_time=None, scheduler=None, workers=Non
     stop_time : float, optional
         Length of every run (s); default the specs' 600 s.
     scheduler, workers, progress, wait_workers, summary
-        As for cosim.studies.sweep.run_sweep.
+        As for qauv.studies.sweep.run_sweep.
 
     Returns
     -------
     list of Path
         sensitivity.md, then the figures.
     """
-    from qauv.cosim.studies.sweep import run_sweep
+    from qauv.studies.sweep import run_sweep
 
     tables, lengths = {}, set()
     for name in names or list(STUDIES):

@@ -41,7 +41,7 @@ def case_metrics(result, t_steady, F_min, F_max, reference):
         The plant's thrust limits (N).
     reference : callable
         The scenario's reference trajectory, t (s) -> (x_d, y_d, z_d, ...) in m
-        (cosim.studies.scenario.scenario_reference).
+        (qauv.studies.scenario.scenario_reference).
 
     Returns
     -------

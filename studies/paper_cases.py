@@ -1,5 +1,5 @@
 """The runs of the paper's Section 5 campaign (Figs. 6-12): each the paper's closed loop with some controller
-parameters changed (cosim.studies.paper runs them, cosim.studies.validation judges them)."""
+parameters changed (qauv.studies.paper runs them, qauv.studies.validation judges them)."""
 import math
 from dataclasses import dataclass, field
 

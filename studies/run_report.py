@@ -2,11 +2,11 @@
 import sys
 
 from qauv.cosim.engine.results import read_result
-from qauv.cosim.studies.scenario import CONTROLLER_INTERFACE, PLANT_INTERFACE, interface_mismatch, thrust_limits
-from qauv.cosim.studies.tracking import tracking
+from qauv.studies.scenario import CONTROLLER_INTERFACE, PLANT_INTERFACE, interface_mismatch, thrust_limits
+from qauv.studies.tracking import tracking
 
 
-#: Every figure `qauv run` may draw into its folder (cosim.studies.plots.run_figures).
+#: Every figure `qauv run` may draw into its folder (qauv.studies.plots.run_figures).
 FIGURES = ("path.png", "errors.png", "attitude.png", "velocities.png", "thrusts.png", "current.png")
 
 
@@ -39,7 +39,7 @@ def report(plan, outcome, out):
     out : pathlib.Path
         The folder for the figures.
     """
-    from qauv.cosim.studies.plots import run_figures
+    from qauv.studies.plots import run_figures
 
     result = read_result(outcome.path) if outcome.result is None else outcome.result
     controller = interface_mismatch(plan, "controller", CONTROLLER_INTERFACE, "the QAUV controller")

@@ -1,7 +1,7 @@
 """DIR/cases.csv: one row per finished case, appended and flushed as the cases finish.
 
 Columns: case (index), seed (its derived seed), the swept parameters as
-"instance.parameter", the metrics (cosim.studies.metrics.METRICS), status ("ok"
+"instance.parameter", the metrics (qauv.studies.metrics.METRICS), status ("ok"
 or the one-line error), wall_time (s) and worker. Numbers are written in
 Python's shortest round-trip form, so a case reruns exactly from its row; a
 failed case leaves its metrics empty. Reopening the file for the same columns
@@ -19,7 +19,7 @@ import tempfile
 import time
 from dataclasses import dataclass
 
-from qauv.cosim.studies.metrics import METRICS
+from qauv.studies.metrics import METRICS
 from qauv.errors import ConfigurationError
 
 SYNC_ROWS, SYNC_SECONDS = 32, 5.0

@@ -21,8 +21,8 @@ HELP = "run the robustness study (ocean current, model mismatch, thruster lag); 
 
 
 def add_arguments(parser):
-    from qauv.cosim.commands.sweep import add_cluster_arguments, add_settings_argument
-    from qauv.cosim.studies.robustness import QUICK, STUDIES
+    from qauv.studies.commands.sweep import add_cluster_arguments, add_settings_argument
+    from qauv.studies.robustness import QUICK, STUDIES
 
     parser.add_argument("--out", type=Path, default=Path("results/robustness"),
                         help="output folder (default: results/robustness)")
@@ -41,9 +41,9 @@ def add_arguments(parser):
 
 def run(args):
     from qauv.cosim.commands.output import check_out_dir
-    from qauv.cosim.commands.sweep import prepare, summary_printer
+    from qauv.studies.commands.sweep import prepare, summary_printer
     from qauv.cosim.progress import ProgressBar
-    from qauv.cosim.studies.robustness import STUDIES, checked_studies, run_robustness, study_spec
+    from qauv.studies.robustness import STUDIES, checked_studies, run_robustness, study_spec
 
     check_out_dir(args.out)
     names = args.study or list(STUDIES)
@@ -61,7 +61,7 @@ def run(args):
         finally:
             bar.close()
     if args.types:
-        from qauv.cosim.studies.robustness_comparison import type_tables, write_comparison
+        from qauv.studies.robustness_comparison import type_tables, write_comparison
         from qauv.plant.limit import limit_speed
 
         v_star = (limit_speed(), limit_speed(free_roll=True)) if "current" in names else (None, None)

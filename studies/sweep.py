@@ -1,14 +1,14 @@
 """Run a sweep's cases on Dask workers and collect them into DIR/cases.csv.
 
 The client checks the spec, takes DIR for this campaign alone
-(cosim.studies.campaign.campaign_lock), connects to the cluster and checks its
-workers (cosim.studies.cluster), sends the FMU files to the workers as bytes
+(qauv.studies.campaign.campaign_lock), connects to the cluster and checks its
+workers (qauv.studies.cluster), sends the FMU files to the workers as bytes
 (a worker plugin writes them once into the worker's own temporary folder: no
 shared file system is needed; each FMU is extracted there at its first case
 and reused by the worker's later cases, also those of later sweeps of the same
 files on the same cluster) and submits one task per case not yet in
 cases.csv. Each task runs its case in the worker's process
-(cosim.studies.case_run) and returns the metrics, which the client appends to
+(qauv.studies.case_run) and returns the metrics, which the client appends to
 cases.csv as they arrive. A case that fails in the model is a row with its
 error; a case the infrastructure did not run (a lost scheduler or worker) is
 no row and runs when the same command is run again (docs/campaigns.md).
@@ -27,13 +27,13 @@ from distributed import WorkerPlugin
 from qauv.cosim.engine.extracted import ExtractedFMUs
 from qauv.cosim.engine.provenance import provenance
 from qauv.cosim.engine.results import RUN_INFO, write_run_info
-from qauv.cosim.studies.campaign import CasesNotRun, Interrupted, campaign_lock, collect
-from qauv.cosim.studies.case_run import run_case
-from qauv.cosim.studies.cases_table import CasesTable, columns, replace_atomically
-from qauv.cosim.studies.cluster import WAIT_WORKERS, campaign_client, local_versions, mismatches
-from qauv.cosim.studies.metrics import COLUMNS
-from qauv.cosim.studies.sweep_cases import sweep_cases
-from qauv.cosim.studies.sweep_spec import apply_parameters, base_system, check_spec, spec_fmus, spec_toml
+from qauv.studies.campaign import CasesNotRun, Interrupted, campaign_lock, collect
+from qauv.studies.case_run import run_case
+from qauv.studies.cases_table import CasesTable, columns, replace_atomically
+from qauv.studies.cluster import WAIT_WORKERS, campaign_client, local_versions, mismatches
+from qauv.studies.metrics import COLUMNS
+from qauv.studies.sweep_cases import sweep_cases
+from qauv.studies.sweep_spec import apply_parameters, base_system, check_spec, spec_fmus, spec_toml
 from qauv.errors import ConfigurationError
 
 SPEC_FILE, CASES_FILE, CASES_DIR = "sweep.toml", "cases.csv", "cases"
@@ -114,7 +114,7 @@ def run_sweep(spec, out, scheduler=None, workers=None, progress=None, wait_worke
     Interrupted
         SIGINT; the rows so far are on disk.
     """
-    from qauv.cosim.studies.sweep_figures import sweep_figures
+    from qauv.studies.sweep_figures import sweep_figures
 
     nominal = check_spec(spec)
     cases = sweep_cases(spec, nominal)

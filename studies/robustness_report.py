@@ -6,8 +6,8 @@ failed, or when a metric exceeds its LIMITS.
 import pandas as pd
 
 from qauv.cosim.engine.provenance import markdown, provenance
-from qauv.cosim.studies.metrics import METRICS
-from qauv.cosim.studies.sweep_spec import spec_fmus
+from qauv.studies.metrics import METRICS
+from qauv.studies.sweep_spec import spec_fmus
 
 #: Limits past which a case counts as broken: the steady error twice the 0.1-m
 #: hand-position offset the nominal loop settles at; saturation on 5 % of the points.

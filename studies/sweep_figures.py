@@ -12,8 +12,8 @@ from matplotlib.ticker import MaxNLocator
 
 from qauv.cosim.engine.plan import make_plan
 from qauv.cosim.engine.results import unit_of
-from qauv.cosim.studies.metrics import METRICS
-from qauv.cosim.studies.sweep_spec import base_system
+from qauv.studies.metrics import METRICS
+from qauv.studies.sweep_spec import base_system
 
 _DPI = 110
 

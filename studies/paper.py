@@ -5,7 +5,7 @@ parameters changed. The runs go to DIR/runs/<name>/result.csv, in parallel
 processes; the figures to DIR/fig*.png; DIR/summary.csv has one row per run,
 DIR/run.json beside it the campaign's facts (cosim.engine.provenance);
 DIR/validation.md compares them with the paper's Table 2 and claims
-(cosim.studies.validation).
+(qauv.studies.validation).
 """
 import csv
 import os
@@ -18,10 +18,10 @@ from qauv.cosim.engine.master import Master
 from qauv.cosim.engine.plan import make_plan
 from qauv.cosim.engine.provenance import provenance
 from qauv.cosim.engine.results import read_result, write_run_info
-from qauv.cosim.studies.paper_cases import BASE, CASES, DELTA, NO_ANTIWINDUP, RATES, TYPES
-from qauv.cosim.studies.scenario import paper_system, thrust_limits
-from qauv.cosim.studies.tracking import tracking
-from qauv.cosim.studies.validation import write_validation
+from qauv.studies.paper_cases import BASE, CASES, DELTA, NO_ANTIWINDUP, RATES, TYPES
+from qauv.studies.scenario import paper_system, thrust_limits
+from qauv.studies.tracking import tracking
+from qauv.studies.validation import write_validation
 
 #: Controller parameters that summary.csv lists for every run.
 SUMMARY_PARAMETERS = ("controller_type", "ref_omega", "delta", "use_signum", "use_antiwindup")
@@ -68,7 +68,7 @@ def run_case(case, out, stop_time, fmu_dir, command=None):
 
 def figures(results, out, limits):
     """Figs. 6-12 from the results by case name; their paths."""
-    from qauv.cosim.studies import plots
+    from qauv.studies import plots
 
     def runs(cases):
         return [(c.label, results[c.name]) for c in cases]

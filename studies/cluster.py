@@ -15,7 +15,7 @@ import threading
 from contextlib import contextmanager
 
 from qauv.errors import ConfigurationError
-from qauv.cosim.studies.case_run import one_line
+from qauv.studies.case_run import one_line
 
 #: Seconds to wait for a first worker, by default (`--wait-workers`).
 WAIT_WORKERS = 60.0

@@ -19,8 +19,8 @@ HELP = "reproduce the paper's Section 5: Figs. 6-12, summary.csv, validation.md 
 
 
 def add_arguments(parser):
-    from qauv.cosim.commands.sweep import add_cluster_arguments
-    from qauv.cosim.studies.sensitivity import QUICK_STOP, STUDIES
+    from qauv.studies.commands.sweep import add_cluster_arguments
+    from qauv.studies.sensitivity import QUICK_STOP, STUDIES
 
     parser.add_argument("--out", type=Path, default=Path("results/paper"),
                         help="output folder (default: results/paper)")
@@ -41,10 +41,10 @@ def add_arguments(parser):
 def run(args):
     from qauv.cosim.commands.output import check_out_dir
     from qauv.errors import ConfigurationError
-    from qauv.cosim.studies.paper import run_campaign
-    from qauv.cosim.studies.prebuild import build_stale
-    from qauv.cosim.studies.scenario import paper_system
-    from qauv.cosim.studies.sensitivity import QUICK_STOP, STUDIES, study_specs
+    from qauv.studies.paper import run_campaign
+    from qauv.studies.prebuild import build_stale
+    from qauv.studies.scenario import paper_system
+    from qauv.studies.sensitivity import QUICK_STOP, STUDIES, study_specs
 
     if args.docs and not args.validate:
         raise ConfigurationError(f"--docs {args.docs}: needs --validate")
@@ -65,10 +65,10 @@ def run(args):
 
 
 def _validate(args, stop_time, specs):
-    from qauv.cosim.commands.sweep import summary_printer, prepare
+    from qauv.studies.commands.sweep import summary_printer, prepare
     from qauv.cosim.progress import ProgressBar
-    from qauv.cosim.studies.sensitivity import run_sensitivity
-    from qauv.cosim.studies.validation_docs import update_docs
+    from qauv.studies.sensitivity import run_sensitivity
+    from qauv.studies.validation_docs import update_docs
 
     if not prepare(specs, args):
         return 1

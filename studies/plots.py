@@ -12,7 +12,7 @@ import sys
 import numpy as np
 from matplotlib.figure import Figure
 
-from qauv.cosim.studies.tracking import yaw_error
+from qauv.studies.tracking import yaw_error
 
 _DPI = 110
 _STATES = (("phi", "rad"), ("theta", "rad"), ("psi", "rad"))
