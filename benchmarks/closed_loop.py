@@ -40,7 +40,7 @@ import numpy as np
 
 from qauv.cosim.engine.master import Master
 from qauv.cosim.engine.plan import make_plan
-from qauv.studies.prebuild import build_stale
+from qauv.cosim.commands.prebuild import build_stale
 from qauv.studies.scenario import INITIAL_STATE, paper_system
 from qauv.fmus.build import build_fmu, is_stale
 from qauv.fmus.compile import PURE_PYTHON_VARIABLE, compile_installed
@@ -229,7 +229,7 @@ def report_command(system, repeat, tmp):
     def command(*arguments):
         def run():
             start = time.perf_counter()
-            subprocess.run([sys.executable, "-m", "qauv.cosim.cli", "run", *arguments, "--out", str(tmp / "run")],
+            subprocess.run([sys.executable, "-m", "qauv.cli", "run", *arguments, "--out", str(tmp / "run")],
                            check=True, capture_output=True)
             return time.perf_counter() - start, None
         return best(repeat, run)[0]

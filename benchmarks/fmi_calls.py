@@ -19,7 +19,7 @@ from pathlib import Path
 import fmpy
 from fmpy import extract, read_model_description
 
-from qauv.studies.prebuild import build_stale
+from qauv.cosim.commands.prebuild import build_stale
 from qauv.studies.scenario import fmu_folder, paper_system
 from qauv.fmus.sources import SLAVES
 from qauv.fmus.compile import SUFFIX

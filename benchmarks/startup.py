@@ -32,12 +32,13 @@ t0 = time.perf_counter()
 import numpy, fmpy, matplotlib.pyplot
 from qauv.cosim.engine.extracted import ExtractedFMUs
 from qauv.cosim.engine.master import Master
+from qauv.cosim.commands.planning import planned
 from qauv.studies import plots
+from qauv.studies.default_system import PAPER
 from qauv.studies.run_report import report
-from qauv.studies.scenario import load_plan
 from qauv.fmus.cache import cache_root
 t1 = time.perf_counter()
-plan = load_plan()
+plan = planned(None, PAPER)
 t2 = time.perf_counter()
 unpacked = ExtractedFMUs(cache_root() / "extracted").unpacked(plan)
 t3 = time.perf_counter()
@@ -74,7 +75,7 @@ def main(argv=None):
         run = [args.qauv, "run", "--out", str(tmp / "run")]
         wall(run, tmp)  # finds or builds the FMUs (and fills the extraction cache) untimed
         pairs = [(wall(run, tmp), wall(BASELINE, tmp)) for _ in range(args.pairs)]
-        wall([sys.executable, "-m", "qauv.cosim.cli", "run", "--stop-time", "0.01", "--out", str(tmp / "warm")],
+        wall([sys.executable, "-m", "qauv.cli", "run", "--stop-time", "0.01", "--out", str(tmp / "warm")],
              tmp)  # this installation's FMUs, for the split
         split = subprocess.run([sys.executable, "-c", SPLIT, str(tmp / "split")], cwd=tmp, check=True,
                                capture_output=True, text=True).stdout

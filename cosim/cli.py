@@ -1,7 +1,10 @@
-"""The `qauv` command line: one subcommand per module of `cosim.commands`.
+"""A `qauv` command line over a list of subcommand modules; on its own, the generic commands of `cosim.commands`.
 
 Each module has HELP (one line), add_arguments(parser) and run(args) -> 0; it
-imports what it needs inside run(), so that `qauv --help` stays fast. Errors
+imports what it needs inside run(), so that `qauv --help` stays fast. The
+`qauv` entry point (qauv.cli) passes the package's whole list, with the studies'
+commands and the default system of `run` and `export` (args.default_system,
+a qauv.cosim.commands.planning.DefaultSystem or None). Errors
 are mapped to exit codes here and only here: a `qauv.errors.QAUVError` exits
 with its `exit_code` (ConfigurationError 2: the input was refused before
 anything ran; SimulationError and BuildError 1), after one line
@@ -18,41 +21,58 @@ from pathlib import Path
 from qauv import __version__
 from qauv.errors import QAUVError
 
-#: Subcommand names, each the module qauv.cosim.commands.<name> or qauv.studies.commands.<name>.
-COMMANDS = {"build": "qauv.cosim.commands", "run": "qauv.cosim.commands", "paper": "qauv.studies.commands",
-            "linearize": "qauv.studies.commands", "export": "qauv.cosim.commands", "sweep": "qauv.studies.commands",
-            "robustness": "qauv.studies.commands", "compare": "qauv.studies.commands",
-            "limit": "qauv.studies.commands"}
-#: The subcommands that run the package's own FMUs, found or built in the FMU folder (qauv.fmus.cache).
-FMU_COMMANDS = ("run", "paper", "export", "sweep", "robustness", "compare")
+#: The generic subcommands: name -> the module that holds it.
+COMMANDS = {name: f"qauv.cosim.commands.{name}" for name in ("build", "run", "export")}
+#: The generic subcommands that run the package's own FMUs, found or built in the FMU folder (qauv.fmus.cache).
+FMU_COMMANDS = ("run", "export")
 
 
-def parser():
-    """The argument parser of `qauv`, one subparser per module of COMMANDS."""
+def parser(commands=COMMANDS, fmu_commands=FMU_COMMANDS, default_system=None):
+    """The argument parser of `qauv`, one subparser per module of `commands`.
+
+    Parameters
+    ----------
+    commands : dict
+        Subcommand name -> module name.
+    fmu_commands : sequence of str
+        The subcommands that take --fmu-dir.
+    default_system : qauv.cosim.commands.planning.DefaultSystem, optional
+        Given to every subcommand as args.default_system.
+
+    Returns
+    -------
+    argparse.ArgumentParser
+    """
     p = argparse.ArgumentParser(prog="qauv", description="The QAUV FMUs of Cheng et al. (JMSE 2025): "
                                 "build them, run them, reproduce the paper's results.")
     p.add_argument("--version", action="version", version=f"%(prog)s {__version__}")
     sub = p.add_subparsers(dest="command", required=True)
-    for name, package in COMMANDS.items():
-        module = importlib.import_module(f"{package}.{name}")
+    for name, module_name in commands.items():
+        module = importlib.import_module(module_name)
         command = sub.add_parser(name, help=module.HELP, description=module.__doc__,
                                  formatter_class=argparse.RawDescriptionHelpFormatter)
         module.add_arguments(command)
-        if name in FMU_COMMANDS:
+        if name in fmu_commands:
             command.add_argument("--fmu-dir", type=Path, metavar="DIR",
                                  help="folder of the package's FMUs, built there when missing or stale (default: "
                                       "$QAUV_FMU_DIR, else the user cache keyed by the sources' hash)")
-        command.set_defaults(run=module.run)
+        command.set_defaults(run=module.run, default_system=default_system)
     return p
 
 
-def main(argv=None):
+def main(argv=None, commands=COMMANDS, fmu_commands=FMU_COMMANDS, default_system=None):
     """Run `qauv` with the arguments `argv` (default: the command line); return the exit code.
 
     Parameters
     ----------
     argv : list of str, optional
         The arguments after the program name.
+    commands : dict
+        Subcommand name -> module name (default: the generic commands).
+    fmu_commands : sequence of str
+        The subcommands that take --fmu-dir.
+    default_system : qauv.cosim.commands.planning.DefaultSystem, optional
+        What `run` and `export` run when no SYSTEM is given (default: none; qauv.cli gives the paper's).
 
     Returns
     -------
@@ -60,7 +80,7 @@ def main(argv=None):
         0 when the command succeeded, else the `exit_code` of the QAUVError it raised.
     """
     argv = list(sys.argv[1:] if argv is None else argv)
-    args = parser().parse_args(argv)
+    args = parser(commands, fmu_commands, default_system).parse_args(argv)
     args.argv = argv
     from qauv.cosim.engine.provenance import invoked
 

@@ -15,6 +15,12 @@ import numpy as np
 from qauv.errors import ConfigurationError
 from qauv.plant import linear as lin
 from qauv.plant.dynamics import STATE_NAMES, STATE_UNITS
+from qauv.plant.thrusters import APPLIED_NAMES
+
+#: QAUVPlant: each state is output under its own name and initialised by parameter `<name>_init`.
+QAUV_STATES = {n: (n, f"{n}_init") for n in STATE_NAMES}
+#: QAUVPlant with T_thruster > 0: the lag states too (outputs F1_applied.., parameters F1_applied_init..).
+QAUV_LAGGED_STATES = {**QAUV_STATES, **{n: (n, f"{n}_init") for n in APPLIED_NAMES}}
 
 
 @dataclass(frozen=True)
@@ -79,7 +85,7 @@ def linear_report(speed=1.0, depth=10.0, yaw_rate=0.0, fmu=None, T_thruster=0.0,
         The operating point is not a usable trim, T_thruster is no time constant, or the FMU cannot
         be linearised.
     """
-    from qauv.cosim.engine.linearize_fmu import QAUV_LAGGED_STATES, QAUV_STATES, linearize_fmu
+    from qauv.cosim.engine.linearize_fmu import linearize_fmu
 
     if not (math.isfinite(T_thruster) and T_thruster >= 0):
         raise ConfigurationError(f"--thruster-lag {T_thruster!r}: expected a time constant >= 0 s (0: ideal thrusters)")

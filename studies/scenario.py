@@ -12,7 +12,6 @@ plant sees the current the ocean sampled at t + h.
 """
 import math
 
-from qauv.cosim.engine.plan import make_plan
 from qauv.controller.tracker import OUTPUTS
 from qauv.cosim.engine.system import Component, System
 from qauv.plant import STATE_NAMES
@@ -109,34 +108,3 @@ def thrust_limits(plan):
         raise KeyError("no instance 'plant'")
     plant = plan.instance("plant")
     return plant.parameter_value("F_min"), plant.parameter_value("F_max")
-
-
-def load_plan(path=None, prepare=None, ocean=False):
-    """The Plan of system file `path`, or of the paper's closed loop when `path` is None.
-
-    Parameters
-    ----------
-    path : path-like or None
-        A system file `qauv.cosim.formats.load_system` reads; None: `paper_system()`.
-    prepare : callable, optional
-        prepare(system) is called on the System before it is planned (settings, building FMUs).
-    ocean : bool
-        Add the ocean current (instance `ocean`, its defaults) to the paper's closed loop; refused
-        with a system file.
-
-    Returns
-    -------
-    qauv.cosim.engine.plan.Plan
-    """
-    from qauv.cosim.formats import load_system
-    from qauv.errors import ConfigurationError
-
-    if path is not None:
-        if ocean:
-            raise ConfigurationError(f"--ocean with system file {path}: --ocean extends the paper's closed loop; "
-                                     "add the OceanCurrent FMU to the system file instead")
-        return load_system(path, prepare)
-    system = paper_system(ocean={} if ocean else None)
-    if prepare is not None:
-        prepare(system)
-    return make_plan(system)

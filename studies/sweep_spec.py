@@ -168,7 +168,7 @@ def with_settings(spec, texts):
     """`spec` with the command line's "INSTANCE.NAME=VALUE" texts added to its settings, VALUE read as a TOML
     value (4, 0.5, true; anything else stays text), as the spec's own settings are; the spec check then
     judges its type. A parameter the spec already sets or sweeps is refused."""
-    from qauv.studies.settings import parse_setting
+    from qauv.cosim.engine.settings import parse_setting
 
     for text in texts:
         instance, name, value = parse_setting(text)

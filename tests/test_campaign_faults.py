@@ -88,7 +88,7 @@ def workers_of(address):
 
 def sweep(spec, out, *args):
     """`qauv sweep` as a process in a session of its own (as a terminal's foreground job), its output captured."""
-    return subprocess.Popen([sys.executable, "-m", "qauv.cosim.cli", "sweep", str(spec), "--out", str(out), *args],
+    return subprocess.Popen([sys.executable, "-m", "qauv.cli", "sweep", str(spec), "--out", str(out), *args],
                             stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True, start_new_session=True)
 
 
@@ -228,7 +228,7 @@ def test_a_scheduler_without_workers_is_one_line_after_wait_workers(faults_dir):
 
 
 def test_tls_without_its_settings_is_one_line(faults_dir, capsys, monkeypatch):
-    from qauv.cosim.cli import main
+    from qauv.cli import main
 
     for key in [k for k in os.environ if k.startswith("DASK_DISTRIBUTED__COMM__TLS")]:
         monkeypatch.delenv(key)
@@ -286,7 +286,7 @@ def test_a_workers_versions_are_compared_with_the_clients_one_by_one():
 
 @pytest.mark.parametrize("seconds", ["0", "-5", "nan"])
 def test_wait_workers_must_be_a_positive_time(faults_dir, capsys, seconds):
-    from qauv.cosim.cli import main
+    from qauv.cli import main
 
     assert main(["sweep", "faults.toml", "--out", "out", "--wait-workers", seconds]) == 2
     err = capsys.readouterr().err.strip()

@@ -5,7 +5,7 @@ import io
 import numpy as np
 import pytest
 
-from qauv.cosim.cli import main
+from qauv.cli import main
 from qauv.studies.paper_cases import CASES
 from qauv.cosim.progress import ProgressBar
 from qauv.cosim.engine.results import read_result

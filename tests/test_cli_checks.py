@@ -9,7 +9,7 @@ from pathlib import Path
 
 import pytest
 
-from qauv.cosim.cli import main
+from qauv.cli import main
 from qauv.cosim.engine.names import did_you_mean, with_article
 from qauv.fmus.cache import fmu_dir
 from qauv.studies.run_report import FIGURES

@@ -100,7 +100,7 @@ def test_c_host_without_python_runs_the_container_like_fmpy(container, tmp_path,
 
 def test_qauv_run_runs_the_container_alone_as_fmpy_does(container, tmp_path, capsys):
     """A single FMU is a system: instance QAUVClosedLoop, its free inputs at their start values."""
-    from qauv.cosim.cli import main
+    from qauv.cli import main
 
     assert main(["run", str(container), "--stop-time", "5", "--out", str(tmp_path)]) == 0
     assert "figures skipped" in capsys.readouterr().err

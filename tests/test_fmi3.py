@@ -214,7 +214,7 @@ def test_terminate_simulation_ends_the_run_at_the_last_successful_time(signals3_
 
 
 def test_qauv_build_fmi_version_3_writes_an_fmi3_fmu_and_refuses_other_versions(fmi3_dir, tmp_path, capsys):
-    from qauv.cosim.cli import main
+    from qauv.cli import main
 
     assert main(["build", "--fmi-version", "3", "--out", str(tmp_path), "OceanCurrent"]) == 0
     assert read_model_description(str(tmp_path / "OceanCurrent.fmu")).fmiVersion == "3.0"

@@ -8,7 +8,7 @@ import pytest
 
 import qauv.cosim.engine.extracted as extracted
 import qauv.cosim.engine.master as master
-from qauv.cosim.cli import main
+from qauv.cli import main
 from qauv.fmus.cache import cache_root, fmu_dir, sources_digest
 
 

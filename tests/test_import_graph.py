@@ -1,8 +1,11 @@
 """The installed package's import graph: no cycle between modules, counting every import a module makes (at module
-level and inside its functions), and the engine and the formats below the studies and the commands."""
+level and inside its functions); the engine and the formats below the studies and the commands; qauv.cosim below
+qauv.studies."""
 import ast
 import importlib
 import pkgutil
+import subprocess
+import sys
 from pathlib import Path
 
 import pytest
@@ -105,3 +108,25 @@ def test_the_engine_and_the_formats_import_no_study_and_no_command(layer):
     offending = {name: sorted(t for t in targets if t.startswith(above))
                  for name, targets in GRAPH.items() if name.startswith(layer.__name__)}
     assert not {k: v for k, v in offending.items() if v}
+
+
+def test_the_cosim_package_imports_nothing_from_the_studies():
+    offending = {name: sorted(t for t in targets if t.startswith("qauv.studies"))
+                 for name, targets in GRAPH.items() if name.startswith("qauv.cosim")}
+    assert not {k: v for k, v in offending.items() if v}
+
+
+def test_importing_every_cosim_module_loads_no_study():
+    """The same at run time, a second route: a fresh interpreter imports every qauv.cosim module."""
+    names = sorted(name for name in MODULES if name.startswith("qauv.cosim"))
+    assert len(names) > 30
+    code = f"import importlib, sys\nfor n in {names!r}: importlib.import_module(n)\n" \
+           "print(sorted(m for m in sys.modules if m.startswith('qauv.studies')))"
+    loaded = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, check=True).stdout
+    assert loaded.strip() == "[]"
+
+
+def test_the_walk_sees_a_planted_study_import(tmp_path):
+    module = tmp_path / "planted.py"
+    module.write_text("def f():\n    from qauv.studies.scenario import paper_system\n")
+    assert imports("qauv.cosim.planted", module) == {"qauv.studies.scenario"}

@@ -17,7 +17,7 @@ import pandas as pd
 import pytest
 from distributed import LocalCluster
 
-from qauv.cosim.cli import main
+from qauv.cli import main
 from qauv.studies.league_report import v_star_from_limit
 from qauv.studies.metrics import METRICS
 from qauv.studies.robustness import study_spec
@@ -227,7 +227,7 @@ def test_the_example_runs_in_qauv_run_with_the_plants_figures(league_dir, capsys
 
 @pytest.mark.slow
 def test_sigint_in_a_league_is_one_line_naming_the_sweep_and_the_same_command_finishes_it(league_dir):
-    command = [sys.executable, "-m", "qauv.cosim.cli", "compare", "--controller", CONTESTANTS[0], "--study", "model",
+    command = [sys.executable, "-m", "qauv.cli", "compare", "--controller", CONTESTANTS[0], "--study", "model",
                "--stop-time", "200", "--workers", "1", "--out", "league"]
     # 64 runs of 200 s (not --quick's 4 of 10 s), so that the interrupt lands while cases remain
     n = study_spec("model").samples

@@ -9,7 +9,7 @@ import math
 import pandas as pd
 import pytest
 
-from qauv.cosim.cli import main
+from qauv.cli import main
 from qauv.plant import Vehicle
 from qauv.plant.dynamics import generalized_force, state_derivative
 from qauv.plant.limit import SPIRAL, peak_thrust, revolution, trim_at

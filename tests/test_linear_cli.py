@@ -5,7 +5,7 @@ import re
 
 import numpy as np
 
-from qauv.cosim.cli import main
+from qauv.cli import main
 from qauv.plant import VehicleParameters
 from qauv.plant import linear as lin
 from qauv.plant.thrusters import coupling_beta

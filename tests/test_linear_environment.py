@@ -11,8 +11,9 @@ import json
 import numpy as np
 import pytest
 
-from qauv.cosim.cli import main
-from qauv.cosim.engine.linearize_fmu import QAUV_LAGGED_STATES, linearize_fmu
+from qauv.cli import main
+from qauv.cosim.engine.linearize_fmu import linearize_fmu
+from qauv.studies.linear_report import QAUV_LAGGED_STATES
 from qauv.plant import linear as lin
 from qauv.plant.kinematics import J1
 

@@ -15,8 +15,9 @@ tolerance is what the finite differences leave:
 import numpy as np
 import pytest
 
-from qauv.cosim.engine.linearize_fmu import FmuLinearizationError, QAUV_STATES, linearize_fmu
+from qauv.cosim.engine.linearize_fmu import FmuLinearizationError, linearize_fmu
 from qauv.plant import linear as lin
+from qauv.studies.linear_report import QAUV_STATES
 
 H = 0.01  # s, the FMU's default communication step
 
@@ -35,8 +36,8 @@ def rk4_series(M, dt):
 @pytest.mark.parametrize("n_substeps", [1, 4])
 def test_fmu_and_model_linearisations_agree(plant_fmu, model, n_substeps):
     linear, point = model
-    discrete, continuous = linearize_fmu(plant_fmu, point.states, point.inputs, h=H,
-                                         parameters={"n_substeps": n_substeps})
+    discrete, continuous = linearize_fmu(plant_fmu, point.states, point.inputs, h=H, states=QAUV_STATES,
+                                         inputs=lin.INPUT_NAMES, parameters={"n_substeps": n_substeps})
     assert discrete.dt == H and list(continuous.state_labels) == list(linear.state_labels)
     n = linear.nstates
     augmented = np.block([[linear.A, linear.B], [np.zeros((4, n + 4))]])
@@ -68,7 +69,8 @@ def test_without_get_set_state_the_inputs_are_perturbed_by_reinitialisation(plan
         monkeypatch.setattr(FMU2Slave, name, counted)
     _, point = model
     n, m = len(point.states), len(point.inputs)
-    with_state, _ = linearize_fmu(plant_fmu, point.states, point.inputs, h=H)
+    with_state, _ = linearize_fmu(plant_fmu, point.states, point.inputs, h=H, states=QAUV_STATES,
+                                  inputs=lin.INPUT_NAMES)
     assert calls == {"getFMUstate": 1, "setFMUstate": 2 * m, "reset": 2 * n}, calls
     read = fmpy.read_model_description
 
@@ -79,7 +81,8 @@ def test_without_get_set_state_the_inputs_are_perturbed_by_reinitialisation(plan
 
     monkeypatch.setattr(fmpy, "read_model_description", without_get_set)
     calls.clear()
-    reinitialised, _ = linearize_fmu(plant_fmu, point.states, point.inputs, h=H)
+    reinitialised, _ = linearize_fmu(plant_fmu, point.states, point.inputs, h=H, states=QAUV_STATES,
+                                  inputs=lin.INPUT_NAMES)
     assert calls == {"reset": 2 * m + 2 * n}, calls
     np.testing.assert_array_equal(reinitialised.B, with_state.B)
     np.testing.assert_array_equal(reinitialised.A, with_state.A)
@@ -89,11 +92,11 @@ def test_a_mapping_to_a_missing_variable_is_named(plant_fmu, model):
     _, point = model
     states = dict(QAUV_STATES, z=("z", "depth_init"))
     with pytest.raises(FmuLinearizationError, match="variable 'depth_init' is missing, expected a parameter"):
-        linearize_fmu(plant_fmu, point.states, point.inputs, h=H, states=states)
+        linearize_fmu(plant_fmu, point.states, point.inputs, h=H, states=states, inputs=lin.INPUT_NAMES)
 
 
 def test_a_mapping_to_the_wrong_output_is_caught_at_initialisation(plant_fmu, model):
     _, point = model
     states = dict(QAUV_STATES, z=("x", "z_init"))  # z = 10 m is read from output x = 0 m
     with pytest.raises(FmuLinearizationError, match=r"state z: output x = 0.0 with z_init = 10.0"):
-        linearize_fmu(plant_fmu, point.states, point.inputs, h=H, states=states)
+        linearize_fmu(plant_fmu, point.states, point.inputs, h=H, states=states, inputs=lin.INPUT_NAMES)

@@ -17,7 +17,7 @@ from fmpy.validation import validate_fmu
 
 from c_fmus import SOURCES, build_c_fmu
 from fmi_host import host_binary, run_c_host
-from qauv.cosim.cli import main
+from qauv.cli import main
 from qauv.cosim.engine.master import run_system
 from qauv.cosim.engine.plan import make_plan
 from qauv.cosim.engine.results import read_result

@@ -11,7 +11,7 @@ import numpy as np
 import pytest
 from fmpy.validation import validate_fmu
 
-from qauv.cosim.cli import main
+from qauv.cli import main
 from qauv.cosim.engine.master import run_system
 from qauv.cosim.engine.results import read_result
 from qauv.cosim.engine.system import Component, Connection, System

@@ -6,7 +6,7 @@ import numpy as np
 import pytest
 from fmpy import simulate_fmu
 
-from qauv.cosim.cli import main
+from qauv.cli import main
 from qauv.cosim.formats.libcosim import run_libcosim
 from qauv.cosim.engine.master import run_system
 from qauv.cosim.engine.plan import make_plan

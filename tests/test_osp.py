@@ -7,7 +7,7 @@ import zipfile
 import numpy as np
 import pytest
 
-from qauv.cosim.cli import main
+from qauv.cli import main
 from qauv.cosim.formats.libcosim import run_libcosim
 from qauv.cosim.engine.master import run_system
 from qauv.cosim.formats.osp import FILE_NAME, NAMESPACE, read_osp, write_osp

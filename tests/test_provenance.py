@@ -13,7 +13,7 @@ import pythonfmu
 from fmpy import read_model_description
 
 import qauv
-from qauv.cosim.cli import main
+from qauv.cli import main
 from qauv.cosim.engine.provenance import invoked, markdown, provenance
 
 

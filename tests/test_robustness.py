@@ -5,7 +5,7 @@ import pandas as pd
 import pytest
 from fmpy import read_model_description
 
-from qauv.cosim.cli import main
+from qauv.cli import main
 from qauv.studies.robustness import STUDIES, checked_studies
 
 

@@ -2,7 +2,7 @@
 import pandas as pd
 import pytest
 
-from qauv.cosim.cli import main
+from qauv.cli import main
 from qauv.studies.robustness import checked_studies
 from qauv.studies.robustness_comparison import break_speed
 

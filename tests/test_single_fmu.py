@@ -3,7 +3,7 @@ import numpy as np
 import pytest
 from fmpy import simulate_fmu
 
-from qauv.cosim.cli import main
+from qauv.cli import main
 from qauv.cosim.engine.results import read_result
 from qauv.studies.scenario import INITIAL_STATE
 from qauv.plant import STATE_NAMES

@@ -6,7 +6,7 @@ import zipfile
 import pytest
 from fmpy.ssp.ssd import read_ssd
 
-from qauv.cosim.cli import main
+from qauv.cli import main
 from qauv.cosim.engine.plan import make_plan
 from qauv.studies.scenario import paper_system
 from qauv.cosim.formats.ssp import NS, SSD_NAME, read_ssp, write_ssp

@@ -14,7 +14,7 @@ import pytest
 from distributed import Client, LocalCluster
 
 from qauv.controller.trajectories import Line
-from qauv.cosim.cli import main
+from qauv.cli import main
 from qauv.cosim.engine.results import Result, read_result
 from qauv.studies.metrics import METRICS, case_metrics
 from qauv.studies.sweep import FMUFiles, run_sweep

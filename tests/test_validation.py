@@ -12,7 +12,7 @@ import numpy as np
 import pandas as pd
 import pytest
 
-from qauv.cosim.cli import main
+from qauv.cli import main
 from qauv.cosim.engine.results import read_result
 from qauv.studies import validation
 from qauv.studies.sensitivity import run_sensitivity, sensitivity_lines, study_specs

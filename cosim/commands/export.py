@@ -6,8 +6,8 @@
   --container PATH.fmu the closed loop as one FMI 2.0 co-simulation FMU (fmpy's container
                        FMU; its FMUs couple Jacobi-wise at the system's step)
 
-With no SYSTEM: the paper's closed loop of `qauv run` (with --ocean, its ocean
-current too), with the FMUs of the FMU folder (--fmu-dir, $QAUV_FMU_DIR or the
+With no SYSTEM: the default system of `qauv run` (the paper's closed loop; with
+--ocean, its ocean current too), with the FMUs of the FMU folder (--fmu-dir, $QAUV_FMU_DIR or the
 user cache), built when needed. SYSTEM is any file `qauv run` reads.
 Exit code 2 when the system or a target path is unusable.
 """
@@ -26,16 +26,16 @@ def add_arguments(parser):
 
 
 def run(args):
+    """Write the system (args.system, else args.default_system) to each target asked; 0."""
+    from qauv.cosim.commands.planning import planned
     from qauv.cosim.formats import write_container, write_osp, write_ssp
-    from qauv.studies.prebuild import build_stale
-    from qauv.studies.scenario import load_plan
     from qauv.errors import ConfigurationError
 
     targets = [(write, path) for write, path in ((write_ssp, args.ssp), (write_osp, args.osp),
                                                   (write_container, args.container)) if path is not None]
     if not targets:
         raise ConfigurationError("nothing to export: give --ssp PATH.ssp, --osp DIR or --container PATH.fmu")
-    plan = load_plan(args.system, build_stale, args.ocean)
+    plan = planned(args.system, args.default_system, args.ocean)
     for write, path in targets:
         print(f"wrote {write(plan, path)}")
     if args.container is not None and plan.coupling != "jacobi":

@@ -1,11 +1,11 @@
 """`qauv run`: run a co-simulated system and write DIR/result.csv, DIR/run.json and the figures.
 
-With no SYSTEM: the paper's closed loop (the spiral, controller Type 3, the
-scenario's initial state of docs/model.md, 600 s at 0.01 s, Gauss-Seidel with
-the controller first), with the FMUs of the FMU folder (--fmu-dir,
-$QAUV_FMU_DIR, else the user cache keyed by the sources' hash), built there
-when missing; --ocean adds the ocean current (instance ocean, e.g. --set
-ocean.V_c_mean=0.3). SYSTEM is a system file (.toml, see
+With no SYSTEM: the default system of the `qauv` command (qauv.cli: the
+paper's closed loop, the spiral, controller Type 3, the scenario's initial
+state of docs/model.md, 600 s at 0.01 s, Gauss-Seidel with the controller
+first), with the FMUs of the FMU folder (--fmu-dir, $QAUV_FMU_DIR, else the
+user cache keyed by the sources' hash), built there when missing; --ocean adds
+the ocean current (instance ocean, e.g. --set ocean.V_c_mean=0.3). SYSTEM is a system file (.toml, see
 qauv.cosim.formats.system_file), an SSP archive (.ssp), an OSP configuration
 (OspSystemStructure.xml), as `qauv export` writes them, or a single FMU (.fmu:
 instance <file name>, its inputs from their start values, --set or --inputs).
@@ -13,9 +13,10 @@ Every FMU is extracted once into the user cache, by content, and reused by
 later runs. Exit code 2: the system cannot run (nothing ran); 1: an FMU failed
 (result.csv holds every row up to the failure). An FMU that ends the run the
 FMI 2.0 way (fmi2Discard with fmi2Terminated) ends it normally, with one line
-saying so. Figures: only for a system with our plant and controller (instances
-`plant` and `controller` with their interfaces); the tracking summary needs the
-controller only.
+saying so. Figures (the default system's report, qauv.studies.run_report):
+only for a system with our plant and controller (instances `plant` and
+`controller` with their interfaces); the tracking summary needs the controller
+only.
 """
 import importlib
 import threading
@@ -46,32 +47,34 @@ def add_arguments(parser):
 
 
 def run(args):
+    """Run the system (args.system, else args.default_system) into args.out; 0."""
     from qauv.cosim.commands.output import check_out_dir
+    from qauv.cosim.commands.planning import planned
     from qauv.cosim.engine.extracted import ExtractedFMUs
     from qauv.cosim.engine.master import Master
+    from qauv.cosim.engine.settings import apply_settings, set_input_table
     from qauv.cosim.progress import ProgressBar
-    from qauv.studies.prebuild import build_stale
-    from qauv.studies.run_report import remove_figures, report
-    from qauv.studies.scenario import load_plan
-    from qauv.studies.settings import apply_settings, set_input_table
     from qauv.fmus.cache import cache_root
 
-    # matplotlib's import (a quarter of a second) overlaps the run, which waits on its writer process
-    threading.Thread(target=importlib.import_module, args=("qauv.studies.plots",), daemon=True).start()
+    default = args.default_system
+    if default is not None:
+        # the report's imports (matplotlib's: a quarter of a second) overlap the run, which waits on its writer
+        threading.Thread(target=lambda: [importlib.import_module(m) for m in default.report_modules],
+                         daemon=True).start()
     settings = ([f"controller.controller_type={args.type}"] if args.type else []) + args.set
 
-    def prepare(system):
+    def change(system):
         apply_settings(system, args.stop_time, args.step, args.coupling, settings)
         for text in args.inputs:
             set_input_table(system, text)
-        build_stale(system)
 
     check_out_dir(args.out)
-    plan = load_plan(args.system, prepare, args.ocean)
+    plan = planned(args.system, default, args.ocean, change)
     unpacked = ExtractedFMUs(cache_root() / "extracted").unpacked(plan)
-    remove_figures(args.out)
+    if default is not None and default.clear is not None:
+        default.clear(args.out)
     bar = ProgressBar()
-    provenance = {"system": "the paper's closed loop" if args.system is None else str(args.system)}
+    provenance = {"system": default.description if args.system is None else str(args.system)}
     try:
         outcome = Master(plan).run(args.out / "result.csv", bar, provenance, keep=True, unpacked=unpacked)
     finally:
@@ -79,5 +82,6 @@ def run(args):
     print(f"wrote {outcome.path} and {args.out / 'run.json'}")
     if outcome.ended_by:
         print(f"ended early: {outcome.ended_by}")
-    report(plan, outcome, args.out)
+    if default is not None and default.report is not None:
+        default.report(plan, outcome, args.out)
     return 0

@@ -19,14 +19,6 @@ import scipy.linalg
 
 from qauv.cosim.engine.names import did_you_mean, with_article
 from qauv.errors import ConfigurationError
-from qauv.plant.dynamics import STATE_NAMES
-from qauv.plant.linear import INPUT_NAMES
-from qauv.plant.thrusters import APPLIED_NAMES
-
-#: QAUVPlant: each state is output under its own name and initialised by parameter `<name>_init`.
-QAUV_STATES = {n: (n, f"{n}_init") for n in STATE_NAMES}
-#: QAUVPlant with T_thruster > 0: the lag states too (outputs F1_applied.., parameters F1_applied_init..).
-QAUV_LAGGED_STATES = {**QAUV_STATES, **{n: (n, f"{n}_init") for n in APPLIED_NAMES}}
 #: Central-difference step, relative to max(1, |value|). Truncation ~ delta^2 |d3 x(h)| / 6 and
 #: rounding ~ 1e-16 |x(h)| / delta balance near 1e-5; both stay below 1e-8 in Ad for this plant.
 RELATIVE_STEP = 1e-5
@@ -43,8 +35,7 @@ class FmuLinearizationError(ConfigurationError):
     """
 
 
-def linearize_fmu(path, x0, u0, h=None, states=QAUV_STATES, inputs=INPUT_NAMES, parameters=None,
-                  relative_step=RELATIVE_STEP):
+def linearize_fmu(path, x0, u0, h=None, *, states, inputs, parameters=None, relative_step=RELATIVE_STEP):
     """Linearise a co-simulation FMU at (x0, u0) by central differences over one step of h seconds.
 
     Each input and each initial state is moved by +-delta in turn, delta = relative_step
@@ -65,10 +56,10 @@ def linearize_fmu(path, x0, u0, h=None, states=QAUV_STATES, inputs=INPUT_NAMES, 
     h : float or None
         The communication step in s; None (or 0): the FMU's DefaultExperiment stepSize.
     states : dict of str to (str, str)
-        {state name: (output name, initial-value parameter name)}; the default QAUV_STATES is the
-        plant FMU without thruster lag (QAUV_LAGGED_STATES with it).
+        {state name: (output name, initial-value parameter name)}, from the caller (the QAUV plant's:
+        qauv.studies.linear_report.QAUV_STATES, QAUV_LAGGED_STATES with thruster lag).
     inputs : sequence of str
-        The names of the FMU's inputs to perturb; default F1..F4.
+        The names of the FMU's inputs to perturb, in the order of `u0`.
     parameters : dict of str to float, int or bool, or None
         {name: value} of parameters set before each initialisation (e.g. {"n_substeps": 4});
         the FMU variable's type picks the FMI setter.

@@ -1,9 +1,10 @@
 """What the system formats share: FMU file names, XML literals, connection ends, planning what was read, safe writing.
 
-Readers parse a file into a System and plan it once (`plan_read`), so that
-each model description is read and checked once, exactly as the master checks
-it; writers take that Plan. Problems raise ConfigurationError (exit code 2)
-with one line naming the file and what is at fault.
+Readers parse a file into a System (`*_system`) and plan it once (`plan_read`),
+so that each model description is read and checked once, exactly as the master
+checks it; writers take that Plan. They read and write files and build
+nothing. Problems raise ConfigurationError (exit code 2) with one line naming
+the file and what is at fault.
 """
 import os
 import shutil
@@ -59,15 +60,12 @@ def oriented(first, second, causality):
     return Connection(*first, *second)
 
 
-def plan_read(path, system, prepare=None, models=None):
-    """The Plan of `system` read from `path`: prepare(system), then the one check against its FMUs.
+def plan_read(path, system, models=None):
+    """The Plan of `system` read from `path`: the one check against its FMUs.
 
-    prepare(system) may change the System before it is planned (settings, building
-    its FMUs); models: the model descriptions the reader already read, by FMU path.
-    A ConfigurationError of the check names `path`.
+    models: the model descriptions the reader already read, by FMU path. A
+    ConfigurationError of the check names `path`.
     """
-    if prepare is not None:
-        prepare(system)
     try:
         return make_plan(system, models)
     except ConfigurationError as error:

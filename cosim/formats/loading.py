@@ -1,16 +1,17 @@
 """One entry to every system format: the reader chosen by the file's suffix."""
 from pathlib import Path
 
+from qauv.cosim.engine.plan import Plan
 from qauv.cosim.engine.system import Component, System
 from qauv.cosim.formats.exchange import plan_read
-from qauv.cosim.formats.osp import read_osp
-from qauv.cosim.formats.ssp import read_ssp
-from qauv.cosim.formats.system_file import read_toml
+from qauv.cosim.formats.osp import osp_system
+from qauv.cosim.formats.ssp import ssp_system
+from qauv.cosim.formats.system_file import toml_system
 from qauv.errors import ConfigurationError
 
 
-def read_fmu(path, prepare=None):
-    """The Plan of one FMU run alone, as instance `<file name without .fmu>` (dots made underscores).
+def fmu_system(path):
+    """(System, None) of one FMU run alone, as instance `<file name without .fmu>` (dots made underscores).
 
     Its inputs are unconnected: each takes its start value, unless set (a
     parameter entry, `--set`) or given by an input table, as in any system.
@@ -20,37 +21,35 @@ def read_fmu(path, prepare=None):
     ----------
     path : path-like
         The .fmu file.
-    prepare : callable, optional
-        prepare(system) is called on the System before it is planned.
 
     Returns
     -------
-    qauv.cosim.engine.plan.Plan
+    tuple
+        (qauv.cosim.engine.system.System, None): no model description is read yet.
     """
     path = Path(path)
-    return plan_read(path, System(components=[Component(path.stem.replace(".", "_"), path)]), prepare)
+    return System(components=[Component(path.stem.replace(".", "_"), path)]), None
 
 
-#: Reader of each system-file suffix; each returns a Plan. A folder is read as an OSP configuration.
-READERS = {".toml": read_toml, ".ssp": read_ssp, ".xml": read_osp, ".fmu": read_fmu}
+#: Reader of each system-file suffix: path -> (System, {FMU path: model description read} or None).
+#: A folder is read as an OSP configuration.
+READERS = {".toml": toml_system, ".ssp": ssp_system, ".xml": osp_system, ".fmu": fmu_system}
 
 
-def load_system(path, prepare=None):
-    """The Plan of a system file: TOML (.toml), SSP archive (.ssp), OSP configuration (.xml or its folder)
-    or one FMU (.fmu, see read_fmu).
+def read_system(path):
+    """The System of a system file, not yet planned: TOML (.toml), SSP archive (.ssp), OSP configuration (.xml
+    or its folder) or one FMU (.fmu, see fmu_system).
 
     Parameters
     ----------
     path : path-like
         The system file.
-    prepare : callable, optional
-        prepare(system) is called on the System read before it is planned, e.g. to
-        change its settings or build its FMUs.
 
     Returns
     -------
-    qauv.cosim.engine.plan.Plan
-        The system checked once against its FMUs' model descriptions.
+    tuple
+        (qauv.cosim.engine.system.System, models): models are the model descriptions the reader read, by FMU
+        path (or None), for `plan_read(path, system, models)` after the System is changed or its FMUs built.
 
     Raises
     ------
@@ -59,7 +58,27 @@ def load_system(path, prepare=None):
     """
     path = Path(path)
     if path.is_dir():
-        return read_osp(path, prepare=prepare)
+        return osp_system(path)
     if path.suffix not in READERS:
         raise ConfigurationError(f"system file {path}: unknown kind {path.suffix!r} (expected {', '.join(READERS)})")
-    return READERS[path.suffix](path, prepare=prepare)
+    return READERS[path.suffix](path)
+
+
+def load_system(path) -> Plan:
+    """The Plan of a system file (see read_system), checked once against its FMUs' model descriptions.
+
+    Parameters
+    ----------
+    path : path-like
+        The system file.
+
+    Returns
+    -------
+    qauv.cosim.engine.plan.Plan
+
+    Raises
+    ------
+    qauv.errors.ConfigurationError
+        An unknown suffix, or what the reader or the check refuses, naming the file.
+    """
+    return plan_read(path, *read_system(path))

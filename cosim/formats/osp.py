@@ -84,8 +84,8 @@ def write_osp(plan, directory):
     return directory / FILE_NAME
 
 
-def read_osp(path, prepare=None):
-    """The Plan of an OSP configuration.
+def read_osp(path):
+    """The Plan of an OSP configuration (the System of `osp_system`, planned).
 
     Supports fixed-step configurations of FMU simulators, their initial values
     and variable connections; the coupling is Jacobi, as in libcosim.
@@ -94,8 +94,6 @@ def read_osp(path, prepare=None):
     ----------
     path : path-like
         The OspSystemStructure.xml file, or the folder that holds it.
-    prepare : callable, optional
-        prepare(system) is called on the System read before it is planned.
 
     Returns
     -------
@@ -106,14 +104,35 @@ def read_osp(path, prepare=None):
     qauv.errors.ConfigurationError
         Naming the file and what is at fault.
     """
+    return plan_read(path, *osp_system(path))
+
+
+def osp_system(path):
+    """The System of an OSP configuration, not yet planned.
+
+    Parameters
+    ----------
+    path : path-like
+        The OspSystemStructure.xml file, or the folder that holds it.
+
+    Returns
+    -------
+    tuple
+        (qauv.cosim.engine.system.System, {FMU path: model description}): the descriptions are read to orient
+        the connections, so its FMUs must exist.
+
+    Raises
+    ------
+    qauv.errors.ConfigurationError
+        Naming the file and what is at fault.
+    """
     path = Path(path)
     if path.is_dir():
         path = path / FILE_NAME
     try:
-        system, models = _read(path)
+        return _read(path)
     except ConfigurationError as error:
         raise ConfigurationError(f"{path}: {error}") from None
-    return plan_read(path, system, prepare, models)
 
 
 def _read(path):

@@ -158,8 +158,8 @@ def _oms_information(element):
     return _sub(_sub(annotation, "oms:Annotations"), "oms:SimulationInformation")
 
 
-def read_ssp(path, unpack_dir=None, prepare=None):
-    """The Plan of an SSP archive, its FMUs unpacked.
+def read_ssp(path, unpack_dir=None):
+    """The Plan of an SSP archive, its FMUs unpacked (the System of `ssp_system`, planned).
 
     Supports what write_ssp writes and the like: FMU components of one system,
     component-level inline or .ssv parameter values, connections without transformations.
@@ -170,8 +170,6 @@ def read_ssp(path, unpack_dir=None, prepare=None):
         The .ssp archive.
     unpack_dir : path-like, optional
         Where the FMUs are unpacked (default: a temporary folder removed at exit).
-    prepare : callable, optional
-        prepare(system) is called on the System read before it is planned.
 
     Returns
     -------
@@ -182,12 +180,34 @@ def read_ssp(path, unpack_dir=None, prepare=None):
     qauv.errors.ConfigurationError
         Naming the file and the element, connector or parameter at fault.
     """
+    return plan_read(path, *ssp_system(path, unpack_dir))
+
+
+def ssp_system(path, unpack_dir=None):
+    """The System of an SSP archive, its FMUs unpacked, not yet planned.
+
+    Parameters
+    ----------
+    path : path-like
+        The .ssp archive.
+    unpack_dir : path-like, optional
+        Where the FMUs are unpacked (default: a temporary folder removed at exit).
+
+    Returns
+    -------
+    tuple
+        (qauv.cosim.engine.system.System, None): no model description is read yet.
+
+    Raises
+    ------
+    qauv.errors.ConfigurationError
+        Naming the file and the element, connector or parameter at fault.
+    """
     path = Path(path)
     try:
-        system = _read(path, unpack_dir)
+        return _read(path, unpack_dir), None
     except ConfigurationError as error:
         raise ConfigurationError(f"{path}: {error}") from None
-    return plan_read(path, system, prepare)
 
 
 def _read(path, unpack_dir):

@@ -37,15 +37,13 @@ _LISTS = ("order", "record")
 _TOP = set(_NUMBERS + _LISTS) | {"coupling", "components", "connections"}
 
 
-def read_toml(path, prepare=None):
-    """The Plan of a TOML system file.
+def read_toml(path):
+    """The Plan of a TOML system file (the System of `toml_system`, planned).
 
     Parameters
     ----------
     path : path-like
         The .toml file; relative FMU paths are taken from its folder.
-    prepare : callable, optional
-        prepare(system) is called on the System read before it is planned.
 
     Returns
     -------
@@ -56,8 +54,28 @@ def read_toml(path, prepare=None):
     qauv.errors.ConfigurationError
         Naming the file and the key or value at fault.
     """
-    path = Path(path)
-    return plan_read(path, _system(path), prepare)
+    return plan_read(path, *toml_system(path))
+
+
+def toml_system(path):
+    """The System of a TOML system file, not yet planned.
+
+    Parameters
+    ----------
+    path : path-like
+        The .toml file; relative FMU paths are taken from its folder.
+
+    Returns
+    -------
+    tuple
+        (qauv.cosim.engine.system.System, None): no model description is read.
+
+    Raises
+    ------
+    qauv.errors.ConfigurationError
+        Naming the file and the key or value at fault.
+    """
+    return _system(Path(path)), None
 
 
 def _system(path):

@@ -2,8 +2,10 @@
 
 Subpackages: `qauv.plant` (the vehicle model), `qauv.controller` (the tracking
 law), `qauv.ocean` (the ocean current), `qauv.fmus` (FMU packaging and build),
-`qauv.cosim` (the co-simulation engine, system formats, the paper's studies and
-the `qauv` command). Importing qauv makes qauv.plant and qauv.controller load
+`qauv.cosim` (the co-simulation engine, system formats and the generic
+commands), `qauv.studies` (the paper's application: scenario, validation,
+sweeps, robustness, figures, the study commands); `qauv.cli` assembles the
+`qauv` command. Importing qauv makes qauv.plant and qauv.controller load
 their compiled copy where `qauv build` made one for these sources (see
 `qauv.fmus.compile`).
 """

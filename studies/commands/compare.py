@@ -82,7 +82,7 @@ def _built(contestants, args):
     import sys
 
     from qauv.cosim.engine.system import Component, System
-    from qauv.studies.prebuild import build_stale
+    from qauv.cosim.commands.prebuild import build_stale
     from qauv.errors import BuildError
 
     try:

@@ -42,7 +42,7 @@ def run(args):
     from qauv.cosim.commands.output import check_out_dir
     from qauv.errors import ConfigurationError
     from qauv.studies.paper import run_campaign
-    from qauv.studies.prebuild import build_stale
+    from qauv.cosim.commands.prebuild import build_stale
     from qauv.studies.scenario import paper_system
     from qauv.studies.sensitivity import QUICK_STOP, STUDIES, study_specs
 

@@ -71,7 +71,7 @@ def prepare(specs, args):
     """Check --workers and --wait-workers; build the FMUs the specs use when stale; False if a build failed."""
     import sys
 
-    from qauv.studies.prebuild import build_stale
+    from qauv.cosim.commands.prebuild import build_stale
     from qauv.studies.sweep_spec import base_system
     from qauv.errors import BuildError, ConfigurationError
 

@@ -5,14 +5,12 @@ from pathlib import Path
 from filelock import FileLock
 
 from qauv.fmus.build import build_fmu, is_stale
-from qauv.fmus.cache import is_cache
+from qauv.fmus.cache import fmu_dir, is_cache
 from qauv.fmus.sources import SLAVES
-
-from qauv.studies.scenario import fmu_folder
 
 
 def build_stale(system, log=None):
-    """Build each FMU of `system` that lies in the FMU folder (`fmu_folder()`) and is missing or stale there.
+    """Build each FMU of `system` that lies in the FMU folder (qauv.fmus.cache.fmu_dir) and is missing or stale there.
 
     In the cache (keyed by the sources' hash) an FMU is built when missing; in a
     folder the user named (--fmu-dir, QAUV_FMU_DIR) also when older than its
@@ -26,7 +24,7 @@ def build_stale(system, log=None):
     log : file, optional
         Where "building PATH" lines go (default: stderr).
     """
-    folder = fmu_folder()
+    folder = fmu_dir()
     cache = is_cache(folder)
     wanted = [Path(c.fmu) for c in system.components
               if Path(c.fmu).resolve().parent == folder.resolve() and Path(c.fmu).suffix == ".fmu"

@@ -1,0 +1,83 @@
+"""The system a generic command (`qauv run`, `qauv export`) runs: a system file, or the default system.
+
+The default system is the one of the application that assembles the `qauv`
+command (qauv.cli: the paper's closed loop of qauv.studies); qauv.cosim's own
+command line has none. Either is read, changed (settings), its FMUs of this
+package built where stale (qauv.cosim.commands.prebuild), and only then planned:
+the formats read files and build nothing.
+"""
+from collections.abc import Callable
+from dataclasses import dataclass
+from pathlib import Path
+
+from qauv.cosim.commands.prebuild import build_stale
+from qauv.cosim.engine.plan import make_plan
+from qauv.cosim.engine.system import System
+from qauv.errors import ConfigurationError
+
+
+@dataclass(frozen=True)
+class DefaultSystem:
+    """What the generic commands take from the application that assembles `qauv`: the system when none is given, the
+    report of a run.
+
+    Attributes
+    ----------
+    description : str
+        How run.json and messages name the system, e.g. "the paper's closed loop".
+    system : callable
+        system(ocean) -> System: the default system, with the ocean current when `ocean` is true.
+    report : callable, optional
+        report(plan, outcome, out) after every `qauv run`, of this system or a system file: figures into the
+        folder `out` and a summary line, as far as the system's instances allow.
+    clear : callable, optional
+        clear(out) before `qauv run` writes into the folder `out`: removes what an earlier report drew.
+    report_modules : tuple of str
+        The modules `report` imports, imported in a thread while the system runs (matplotlib's import overlaps it).
+    """
+
+    description: str
+    system: Callable[[bool], System]
+    report: Callable[..., None] | None = None
+    clear: Callable[[Path], None] | None = None
+    report_modules: tuple[str, ...] = ()
+
+
+def planned(path, default=None, ocean=False, change=None):
+    """The Plan of system file `path`, or of the default system when `path` is None.
+
+    Parameters
+    ----------
+    path : path-like or None
+        A system file `qauv.cosim.formats.loading.read_system` reads; None: `default.system(ocean)`.
+    default : DefaultSystem, optional
+        The default system; None: a SYSTEM must be given.
+    ocean : bool
+        The default system with the ocean current; refused with a system file.
+    change : callable, optional
+        change(system) before the FMUs are built and the system planned (settings, input tables).
+
+    Returns
+    -------
+    qauv.cosim.engine.plan.Plan
+
+    Raises
+    ------
+    qauv.errors.ConfigurationError
+        No SYSTEM and no default, --ocean with a system file, or what the reader and the plan refuse.
+    """
+    from qauv.cosim.formats.exchange import plan_read
+    from qauv.cosim.formats.loading import read_system
+
+    if path is not None and ocean:
+        extends = default.description if default is not None else "the default system"
+        raise ConfigurationError(f"--ocean with system file {path}: --ocean extends {extends}; "
+                                 "add the OceanCurrent FMU to the system file instead")
+    if path is None and default is None:
+        raise ConfigurationError("no SYSTEM given and this command has no default system: expected a system file "
+                                 "(.toml, .ssp, OSP .xml or .fmu)")
+    system, models = (default.system(ocean), None) if path is None else read_system(path)
+    if change is not None:
+        change(system)
+    build_stale(system)
+    return make_plan(system) if path is None else plan_read(path, system, models)
