@@ -231,7 +231,6 @@ def _compile_binaries(name, package, tmp, fmi_version, description):
     FMI 3.0: the loader has fmi3.c's entry points instead of the FMI 2.0 ones; `description` gives the
     value reference of its independent variable.
     """
-    import fmpy
     from qauv.fmus.model_description import TIME_NAME
 
     compiler = os.environ.get("CC", "cc")
@@ -239,7 +238,7 @@ def _compile_binaries(name, package, tmp, fmi_version, description):
         raise BuildError(f"C compiler {compiler!r} not found: install gcc (or set CC) to build the FMU binaries")
     native = HERE / "native"
     common = [compiler, "-shared", "-fPIC", "-O2", "-fvisibility=hidden", "-Wall", "-Werror",
-              f"-I{Path(fmpy.__file__).parent / 'c-code'}", f"-I{native}"]
+              f"-I{native / 'fmi2'}", f"-I{native}"]  # the vendored FMI 2.0 headers (fmus/native/fmi2/LICENSE.txt)
     loader, binding = tmp / f"{name}.so", tmp / binding_name(name)
     fmi3 = []
     if fmi_version == 3:

@@ -1,6 +1,6 @@
 """Build the C test FMUs of tests/fmus/ (NAME.c and NAME.xml): compiled with the system C compiler against
-fmpy's FMI 2.0 headers (an FMI 3.0 model description: the package's FMI 3.0 headers, fmus/native/fmi3/) and
-zipped with their model description.
+the package's FMI 2.0 headers (fmus/native/fmi2/; an FMI 3.0 model description: its FMI 3.0 headers,
+fmus/native/fmi3/) and zipped with their model description.
 
 `python tests/c_fmus.py simple_vehicle tests/fmus` builds tests/fmus/simple_vehicle.fmu by hand (docs/system-files.md).
 """
@@ -8,10 +8,8 @@ import subprocess
 import zipfile
 from pathlib import Path
 
-import fmpy
-
 SOURCES = Path(__file__).parent / "fmus"
-FMI3_HEADERS = Path(__file__).resolve().parent.parent / "fmus" / "native" / "fmi3"
+FMI2_HEADERS, FMI3_HEADERS = (Path(__file__).resolve().parent.parent / "fmus" / "native" / v for v in ("fmi2", "fmi3"))
 
 
 def build_c_fmu(name, out_dir, model_description=None):
@@ -20,7 +18,7 @@ def build_c_fmu(name, out_dir, model_description=None):
     library = out_dir / f"{name}.so"
     xml = model_description or (SOURCES / f"{name}.xml").read_text()
     fmi3 = 'fmiVersion="3.0"' in xml
-    headers = FMI3_HEADERS if fmi3 else Path(fmpy.__file__).parent / "c-code"
+    headers = FMI3_HEADERS if fmi3 else FMI2_HEADERS
     command = ["cc", "-shared", "-fPIC", "-O2", f"-I{headers}", str(SOURCES / f"{name}.c"), "-o", str(library), "-lm"]
     result = subprocess.run(command, capture_output=True, text=True)
     assert result.returncode == 0, f"compiling {name} failed:\n{result.stderr}"

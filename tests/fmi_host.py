@@ -21,6 +21,8 @@ from fmpy.fmi2 import (FMU2Slave, fmi2CallbackAllocateMemoryTYPE, fmi2CallbackFr
 from fmpy.logging import addLoggerProxy
 
 HOST_SOURCE = Path(__file__).resolve().parent / "c_host" / "fmu_host.c"
+#: The package's vendored FMI headers (fmus/native/fmi2/, fmus/native/fmi3/), the C host's includes.
+NATIVE = Path(__file__).resolve().parent.parent / "fmus" / "native"
 
 
 def host_binary(tmp_path_factory, fmi_version=2):
@@ -33,7 +35,7 @@ def host_binary(tmp_path_factory, fmi_version=2):
             raise RuntimeError(f"C compiler {compiler!r} not found: the C host test needs one")
         binary.parent.mkdir(exist_ok=True)
         command = [compiler, "-std=c99", "-Wall", "-Wextra", "-Werror", "-O1",
-                   f"-I{Path(fmpy.__file__).parent / 'c-code'}", *(["-DQAUV_HOST_FMI3"] if fmi_version == 3 else []),
+                   *(f"-I{NATIVE / v}" for v in ("fmi2", "fmi3")), *(["-DQAUV_HOST_FMI3"] if fmi_version == 3 else []),
                    str(HOST_SOURCE), "-o", str(binary), "-ldl"]
         result = subprocess.run(command, capture_output=True, text=True)
         if result.returncode != 0:
