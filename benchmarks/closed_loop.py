@@ -17,7 +17,7 @@ Prints, best of N, on the machine it names:
    in memory beside the FMI 2.0 one, and whether their rows are equal bit for
    bit (docs/fmi3.md);
 3. the model code alone: the same loop in-process without FMI (PlantSimulator +
-   Tracker), compiled (fmus/compile.py) and from the Python source, with the
+   Tracker), compiled (fmus/packaging/compile.py) and from the Python source, with the
    cost of one plant step (RK4) and one controller sample + advance, each route
    in its own process;
 4. each FMU through fmpy's convenience call `fmpy.simulate_fmu` over the same
@@ -42,8 +42,8 @@ from qauv.cosim.engine.master import Master
 from qauv.cosim.engine.plan import make_plan
 from qauv.cosim.commands.prebuild import build_stale
 from qauv.studies.scenario import INITIAL_STATE, paper_system
-from qauv.fmus.build import build_fmu, is_stale
-from qauv.fmus.compile import PURE_PYTHON_VARIABLE, compile_installed
+from qauv.fmus.packaging.build import build_fmu, is_stale
+from qauv.fmus.packaging.compile import PURE_PYTHON_VARIABLE, compile_installed
 
 #: Run in a process of its own: the in-process loop and the per-step costs of the model code, as JSON.
 MODEL_CODE = """

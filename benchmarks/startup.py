@@ -36,7 +36,7 @@ from qauv.cosim.commands.planning import planned
 from qauv.studies import plots
 from qauv.studies.default_system import PAPER
 from qauv.studies.run_report import report
-from qauv.fmus.cache import cache_root
+from qauv.fmus.packaging.cache import cache_root
 t1 = time.perf_counter()
 plan = planned(None, PAPER)
 t2 = time.perf_counter()

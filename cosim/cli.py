@@ -23,7 +23,8 @@ from qauv.errors import QAUVError
 
 #: The generic subcommands: name -> the module that holds it.
 COMMANDS = {name: f"qauv.cosim.commands.{name}" for name in ("build", "run", "export")}
-#: The generic subcommands that run the package's own FMUs, found or built in the FMU folder (qauv.fmus.cache).
+#: The generic subcommands that run the package's own FMUs, found or built in the FMU folder
+#: (qauv.fmus.packaging.cache).
 FMU_COMMANDS = ("run", "export")
 
 
@@ -103,7 +104,7 @@ def _fmu_folder(folder):
     if folder is None:
         yield
         return
-    from qauv.fmus.cache import ENV
+    from qauv.fmus.packaging.cache import ENV
 
     previous = os.environ.get(ENV)
     os.environ[ENV] = str(folder.resolve())

@@ -1,4 +1,4 @@
-# C types for the compiled build of dynamics.py (Cython's augmenting .pxd; see fmus/compile.py).
+# C types for the compiled build of dynamics.py (Cython's augmenting .pxd; see fmus/packaging/compile.py).
 cimport cython
 from libc cimport math
 

@@ -1,4 +1,4 @@
-# C types for the compiled build of kinematics.py (Cython's augmenting .pxd; see fmus/compile.py).
+# C types for the compiled build of kinematics.py (Cython's augmenting .pxd; see fmus/packaging/compile.py).
 ctypedef (double, double, double) vec3
 ctypedef (vec3, vec3, vec3) mat3
 

@@ -1,6 +1,6 @@
 """The paper's closed loop as a System: plant and controller from the FMU folder, docs/model.md §6 scenario.
 
-The FMU folder is `fmu_folder()` (qauv.fmus.cache: --fmu-dir, QAUV_FMU_DIR or
+The FMU folder is `fmu_folder()` (qauv.fmus.packaging.cache: --fmu-dir, QAUV_FMU_DIR or
 the user cache). Instance `plant` (QAUVPlant.fmu) starts on the spiral at eta1 = (40, 0, 0) m,
 heading along it (psi = pi/2 rad), at rest; instance `controller`
 (QAUVController.fmu) tracks the spiral of eq. (52) with its default
@@ -32,9 +32,9 @@ def fmu_folder(fmu_dir=None):
     Returns
     -------
     pathlib.Path
-        See qauv.fmus.cache.fmu_dir.
+        See qauv.fmus.packaging.cache.fmu_dir.
     """
-    from qauv.fmus.cache import fmu_dir as package_fmu_dir
+    from qauv.fmus.packaging.cache import fmu_dir as package_fmu_dir
 
     return package_fmu_dir(fmu_dir)
 

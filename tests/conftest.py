@@ -1,11 +1,11 @@
 """Shared fixtures: the FMUs are built once per test session from the sources in this tree; the user cache
-(qauv.fmus.cache) is a folder of the session's, never the user's."""
+(qauv.fmus.packaging.cache) is a folder of the session's, never the user's."""
 import shutil
 
 import pytest
 from fmpy import extract
 
-from qauv.fmus.build import build_fmu
+from qauv.fmus.packaging.build import build_fmu
 
 
 @pytest.fixture(scope="session")

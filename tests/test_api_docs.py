@@ -8,7 +8,8 @@ import pytest
 #: Modules whose public functions carry numpydoc Parameters sections.
 MODULES = ["qauv.cosim.formats.loading", "qauv.cosim.formats.ssp", "qauv.cosim.formats.osp",
            "qauv.cosim.formats.container", "qauv.cosim.formats.system_file", "qauv.studies.linear_report",
-           "qauv.cosim.engine.settings", "qauv.studies.run_report", "qauv.cosim.cli", "qauv.cli", "qauv.fmus.build",
+           "qauv.cosim.engine.settings", "qauv.studies.run_report", "qauv.cosim.cli", "qauv.cli",
+           "qauv.fmus.packaging.build",
            "qauv.cosim.engine.master", "qauv.cosim.engine.results", "qauv.cosim.engine.linearize_fmu",
            "qauv.cosim.formats.libcosim", "qauv.cosim.engine.names", "qauv.cosim.commands.output",
            "qauv.cosim.commands.planning", "qauv.studies.default_system",

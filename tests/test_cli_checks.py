@@ -11,7 +11,7 @@ import pytest
 
 from qauv.cli import main
 from qauv.cosim.engine.names import did_you_mean, with_article
-from qauv.fmus.cache import fmu_dir
+from qauv.fmus.packaging.cache import fmu_dir
 from qauv.studies.run_report import FIGURES
 
 SPEC = 'stop_time = 1.0\nt_steady = 0.5\n[grid]\n"controller.delta" = [0.1, 0.2]\n'

@@ -1,4 +1,4 @@
-"""Compiled model code (fmus/compile.py) against the pure-Python route: the same numbers, bit for bit.
+"""Compiled model code (fmus/packaging/compile.py) against the pure-Python route: the same numbers, bit for bit.
 
 Each route runs in its own process: a process imports a model package once, so
 an FMU without its extension modules run after one with them (same package
@@ -13,7 +13,7 @@ import zipfile
 import numpy as np
 import pytest
 
-from qauv.fmus.compile import PURE_PYTHON_VARIABLE, SUFFIX, compile_installed
+from qauv.fmus.packaging.compile import PURE_PYTHON_VARIABLE, SUFFIX, compile_installed
 from qauv.fmus.slaves.compiled import COMPILED_MODULES
 
 STEPS = 60000  # the 600-s mission at 0.01 s

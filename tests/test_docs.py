@@ -17,7 +17,7 @@ from pathlib import Path
 import matplotlib
 import pytest
 
-from qauv.fmus.interface_doc import with_tables
+from qauv.fmus.packaging.interface_doc import with_tables
 
 try:
     import tomllib
@@ -72,7 +72,8 @@ def test_interface_tables_match_the_built_fmus(plant_fmu, controller_fmu, ocean_
     page = DOCS / "fmus.md"
     text = page.read_text()
     assert with_tables(text, [plant_fmu, controller_fmu, ocean_fmu]) == text, \
-        "docs/fmus.md's interface tables differ from the FMUs: run python -m qauv.fmus.interface_doc docs/fmus.md " \
+        "docs/fmus.md's interface tables differ from the FMUs: run " \
+        "python -m qauv.fmus.packaging.interface_doc docs/fmus.md " \
         "fmus/QAUVPlant.fmu fmus/QAUVController.fmu fmus/OceanCurrent.fmu"
 
 

@@ -14,7 +14,7 @@ from qauv.cosim.engine.master import run_system
 from qauv.cosim.engine.plan import make_plan, read_model
 from qauv.studies.scenario import paper_system
 from qauv.errors import ConfigurationError
-from qauv.fmus.build import build_fmu
+from qauv.fmus.packaging.build import build_fmu
 
 NAMES = ("QAUVPlant", "QAUVController", "OceanCurrent")
 

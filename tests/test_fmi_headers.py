@@ -6,9 +6,9 @@ from pathlib import Path
 import fmpy
 import pytest
 
-from qauv.fmus import build
+from qauv.fmus.packaging import build
 
-NATIVE = Path(build.__file__).resolve().parent / "native"
+NATIVE = Path(build.__file__).resolve().parent.parent / "native"
 FMPY = Path(fmpy.__file__).resolve().parent
 
 

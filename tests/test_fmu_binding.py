@@ -20,7 +20,7 @@ from fmpy.fmi1 import FMICallException
 import qauv.controller
 import qauv.plant
 from fmi_host import _LOGS, Slave, error_messages, host_binary, run_c_host
-from qauv.fmus import build
+from qauv.fmus.packaging import build
 from qauv.plant import PlantSimulator, Vehicle, VehicleParameters
 
 H = 0.01  # s
@@ -54,7 +54,7 @@ def heavy_plant(tmp_path_factory):
     root = tmp_path_factory.mktemp("sources")
     shutil.copytree(Path(qauv.plant.__file__).parent, root / "plant")
     shutil.copytree(Path(qauv.controller.__file__).parent, root / "controller")
-    shutil.copytree(Path(build.__file__).parent / "slaves", root / "fmus" / "slaves")
+    shutil.copytree(Path(build.__file__).parent.parent / "slaves", root / "fmus" / "slaves")
     parameters = root / "plant" / "parameters.py"
     source = parameters.read_text()
     assert "    m: float = 40.0" in source

@@ -9,7 +9,7 @@ import pytest
 import qauv.cosim.engine.extracted as extracted
 import qauv.cosim.engine.master as master
 from qauv.cli import main
-from qauv.fmus.cache import cache_root, fmu_dir, sources_digest
+from qauv.fmus.packaging.cache import cache_root, fmu_dir, sources_digest
 
 
 def files_under(folder):

@@ -84,11 +84,11 @@ def cycles(graph):
 
 
 def test_the_walk_finds_the_whole_package():
-    assert {"qauv", "qauv.errors", "qauv.plant.dynamics", "qauv.fmus.build", "qauv.fmus.slaves.qauv_plant",
+    assert {"qauv", "qauv.errors", "qauv.plant.dynamics", "qauv.fmus.packaging.build", "qauv.fmus.slaves.qauv_plant",
             "qauv.cosim.engine.master", "qauv.cosim.formats.ssp", "qauv.studies.scenario",
             "qauv.cosim.commands.run"} <= set(MODULES)
     assert "qauv.cosim.engine.plan" in GRAPH["qauv.cosim.engine.master"]
-    assert "qauv.fmus.sources" in GRAPH["qauv.fmus.compile"], "an import inside a function counts"
+    assert "qauv.fmus.packaging.sources" in GRAPH["qauv.fmus.packaging.compile"], "an import inside a function counts"
 
 
 def test_the_cycle_finder_finds_a_planted_cycle():

@@ -21,6 +21,7 @@ def test_only_qauv_is_a_top_level_package(name, tmp_path):
 def test_the_repository_root_does_not_shadow_the_installed_package():
     """Commands run from the repository root (as the README says) and their child processes import qauv
     with the current folder first on sys.path."""
-    run = python("import qauv.fmus.build, qauv.cosim.engine.csv_sink, qauv.ocean; print(qauv.__version__)", ROOT)
+    run = python("import qauv.fmus.packaging.build, qauv.cosim.engine.csv_sink, qauv.ocean; print(qauv.__version__)",
+                 ROOT)
     assert run.returncode == 0, run.stderr
     assert run.stdout.strip() == __import__("qauv").__version__

@@ -1,10 +1,10 @@
 """`qauv build`: build QAUVPlant.fmu, QAUVController.fmu, OceanCurrent.fmu and QAUVBaseline.fmu into DIR.
 
 DIR defaults to fmus/ (fmus/fmi3/ with `--fmi-version 3`, docs/fmi3.md), for handing them to other tools: the
-other commands find or build their FMUs in the FMU folder (qauv.fmus.cache). Each from its sources (the baseline
-controller: docs/controllers.md §4).
+other commands find or build their FMUs in the FMU folder (qauv.fmus.packaging.cache). Each from its sources
+(the baseline controller: docs/controllers.md §4).
 
-It also compiles the installed qauv.plant and qauv.controller (see qauv.fmus.compile), which the
+It also compiles the installed qauv.plant and qauv.controller (see qauv.fmus.packaging.compile), which the
 in-process loop and the linearisation then run.
 """
 HELP = "build fmus/QAUVPlant.fmu, fmus/QAUVController.fmu, fmus/OceanCurrent.fmu and fmus/QAUVBaseline.fmu"
@@ -20,8 +20,8 @@ def add_arguments(parser):
 
 
 def run(args):
-    from qauv.fmus.build import main as build
-    from qauv.fmus.compile import compile_installed
+    from qauv.fmus.packaging.build import main as build
+    from qauv.fmus.packaging.compile import compile_installed
 
     for path in build(args.names, args.out or DEFAULT_OUT[args.fmi_version], args.fmi_version):
         print(f"wrote {path}")

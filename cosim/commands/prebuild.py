@@ -1,16 +1,16 @@
-"""Build the package's own FMUs that a system uses, in the FMU folder (qauv.fmus.cache), when they are needed."""
+"""Build the package's own FMUs that a system uses, in the FMU folder (qauv.fmus.packaging.cache), when needed."""
 import sys
 from pathlib import Path
 
 from filelock import FileLock
 
-from qauv.fmus.build import build_fmu, is_stale
-from qauv.fmus.cache import fmu_dir, is_cache
-from qauv.fmus.sources import SLAVES
+from qauv.fmus.packaging.build import build_fmu, is_stale
+from qauv.fmus.packaging.cache import fmu_dir, is_cache
+from qauv.fmus.packaging.sources import SLAVES
 
 
 def build_stale(system, log=None):
-    """Build each FMU of `system` that lies in the FMU folder (qauv.fmus.cache.fmu_dir) and is missing or stale there.
+    """Build each FMU of `system` that lies in the FMU folder (qauv.fmus.packaging.cache.fmu_dir), missing or stale.
 
     In the cache (keyed by the sources' hash) an FMU is built when missing; in a
     folder the user named (--fmu-dir, QAUV_FMU_DIR) also when older than its

@@ -54,7 +54,7 @@ def run(args):
     from qauv.cosim.engine.master import Master
     from qauv.cosim.engine.settings import apply_settings, set_input_table
     from qauv.cosim.progress import ProgressBar
-    from qauv.fmus.cache import cache_root
+    from qauv.fmus.packaging.cache import cache_root
 
     default = args.default_system
     if default is not None:

@@ -6,7 +6,7 @@ make_plan takes the model descriptions (`models`), Master.run the folders
 (`unpacked`) and leaves them in place. The same content under any path shares
 one folder; different content never does. With no root the folders live in a
 temporary directory that close() deletes; with a root (`qauv run`: the user
-cache, qauv.fmus.cache) they stay there for the next process.
+cache, qauv.fmus.packaging.cache) they stay there for the next process.
 
 Extraction is atomic: each FMU is extracted into a temporary folder of its
 own, a completeness marker is written last, and the folder is renamed to its

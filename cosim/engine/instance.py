@@ -25,7 +25,7 @@ from fmpy.fmi3 import FMU3Slave
 from fmpy.logging import addLoggerProxy
 
 from qauv.errors import SimulationError
-from qauv.fmus.build import PLATFORMS, binding_name
+from qauv.fmus.packaging.build import PLATFORMS, binding_name
 
 STATUS = ("ok", "warning", "discard", "error", "fatal", "pending")
 _LOG_LENGTH = 20

@@ -1,6 +1,6 @@
 """Whether the model code of a package runs compiled: the extension modules `qauv build` puts beside the sources.
 
-`fmus/compile.py` compiles each module of COMPILED_MODULES into
+`fmus/packaging/compile.py` compiles each module of COMPILED_MODULES into
 <module><suffix> next to <module>.py, the suffix naming the CPython that built
 it (e.g. dynamics.cpython-311-x86_64-linux-gnu.so). Python imports the
 extension when its suffix is this interpreter's and the .py source otherwise,

@@ -7,10 +7,10 @@ commands), `qauv.studies` (the paper's application: scenario, validation,
 sweeps, robustness, figures, the study commands); `qauv.cli` assembles the
 `qauv` command. Importing qauv makes qauv.plant and qauv.controller load
 their compiled copy where `qauv build` made one for these sources (see
-`qauv.fmus.compile`).
+`qauv.fmus.packaging.compile`).
 """
 __version__ = "0.2.0"
 
-from .fmus.compile import use_compiled_model
+from .fmus.packaging.compile import use_compiled_model
 
 use_compiled_model()

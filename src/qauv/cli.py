@@ -12,7 +12,8 @@ import sys
 #: Subcommand name: the module that holds it (HELP, add_arguments(parser), run(args)), in the order of `qauv --help`.
 COMMANDS = {name: f"qauv.{'cosim' if name in ('build', 'run', 'export') else 'studies'}.commands.{name}"
             for name in ("build", "run", "paper", "linearize", "export", "sweep", "robustness", "compare", "limit")}
-#: The subcommands that run the package's own FMUs, found or built in the FMU folder (qauv.fmus.cache): --fmu-dir.
+#: The subcommands that run the package's own FMUs, found or built in the FMU folder (qauv.fmus.packaging.cache):
+#: --fmu-dir.
 FMU_COMMANDS = ("run", "paper", "export", "sweep", "robustness", "compare")
 
 

@@ -18,7 +18,7 @@ import xml.etree.ElementTree as ET
 from xml.dom.minidom import parseString
 
 import qauv
-from qauv.fmus.units import UNITS
+from qauv.fmus.packaging.units import UNITS
 
 #: Capability flags of the FMUs built here (FMI 2.0 CoSimulation attributes).
 CAPABILITIES = {

@@ -4,7 +4,7 @@ The FMU folder is, in this order: the folder named by the environment
 variable QAUV_FMU_DIR (set by `--fmu-dir`), else
 `$XDG_CACHE_HOME/qauv-fmi/fmus/<hash>` (`~/.cache` when XDG_CACHE_HOME is
 unset), where <hash> is the SHA-256 of every source file of every FMU
-(qauv.fmus.sources). A cache folder holds FMUs of exactly those sources,
+(qauv.fmus.packaging.sources). A cache folder holds FMUs of exactly those sources,
 so an FMU there is built only when missing; in a folder named by the user an
 FMU is rebuilt when older than its sources. `cache_root()/extracted` keeps the
 FMUs extracted by content (qauv.cosim.engine.extracted). Deleting
@@ -14,7 +14,7 @@ import hashlib
 import os
 from pathlib import Path
 
-from qauv.fmus.sources import QAUV, SLAVES, sources
+from qauv.fmus.packaging.sources import QAUV, SLAVES, sources
 
 #: The environment variable naming the FMU folder (a path; relative to the working directory).
 ENV = "QAUV_FMU_DIR"

@@ -24,9 +24,9 @@ import zipfile
 from pathlib import Path
 
 from qauv.errors import BuildError
-from qauv.fmus.sources import QAUV, SLAVE_FILES, SLAVES, model_files, sources
+from qauv.fmus.packaging.sources import QAUV, SLAVE_FILES, SLAVES, model_files, sources
 
-HERE = Path(__file__).resolve().parent
+HERE = Path(__file__).resolve().parent.parent  # the fmus folder
 PLATFORM = "linux64"
 #: The binaries folder of each FMI version (FMI 3.0 names platforms <architecture>-<system>).
 PLATFORMS = {2: PLATFORM, 3: "x86_64-linux"}
@@ -218,7 +218,7 @@ def binding_name(name):
 
 def _model_description(raw, name, variables, fmi_version):
     """The model description (bytes) of FMU `name`: pythonfmu's in `raw` completed, as FMI `fmi_version`."""
-    from qauv.fmus.model_description import as_fmi3, complete
+    from qauv.fmus.packaging.model_description import as_fmi3, complete
 
     with zipfile.ZipFile(raw) as src:
         description = complete(src.read("modelDescription.xml"), variables, name)
@@ -231,7 +231,7 @@ def _compile_binaries(name, package, tmp, fmi_version, description):
     FMI 3.0: the loader has fmi3.c's entry points instead of the FMI 2.0 ones; `description` gives the
     value reference of its independent variable.
     """
-    from qauv.fmus.model_description import TIME_NAME
+    from qauv.fmus.packaging.model_description import TIME_NAME
 
     compiler = os.environ.get("CC", "cc")
     if shutil.which(compiler) is None:

@@ -8,7 +8,7 @@ classes, so the .py stays plain Python that runs without Cython.
 as the top-level package, so that the module names inside the extensions are
 those the code is imported under:
 
-- the FMU build compiles the copy each FMU carries (qauv_<hash>, fmus/build.py);
+- the FMU build compiles the copy each FMU carries (qauv_<hash>, fmus/packaging/build.py);
 - `compile_installed` (run by `qauv build`) compiles a copy of the installed
   qauv.plant and qauv.controller into a cache folder named by the hash of their
   sources, and `use_compiled_model` (run when qauv is imported) makes Python
@@ -35,7 +35,7 @@ from pathlib import Path
 from qauv.errors import BuildError
 
 from .sources import QAUV, model_files
-from .slaves.compiled import COMPILED_MODULES
+from ..slaves.compiled import COMPILED_MODULES
 
 #: This CPython's extension-module suffix, e.g. '.cpython-311-x86_64-linux-gnu.so'.
 SUFFIX = importlib.machinery.EXTENSION_SUFFIXES[0]

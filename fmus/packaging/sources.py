@@ -1,10 +1,10 @@
 """What each of the package's FMUs is built from: its slave module, the model packages it carries, and the
-list of every source file whose change calls for a rebuild (fmus/build.py builds, fmus/cache.py hashes them,
-fmus/compile.py compiles the model packages)."""
+list of every source file whose change calls for a rebuild (fmus/packaging/build.py builds,
+fmus/packaging/cache.py hashes them, fmus/packaging/compile.py compiles the model packages)."""
 from dataclasses import dataclass
 from pathlib import Path
 
-HERE = Path(__file__).resolve().parent
+HERE = Path(__file__).resolve().parent.parent  # the fmus folder
 #: The qauv package folder: the model packages an FMU carries are its subpackages.
 QAUV = HERE.parent
 
@@ -40,7 +40,7 @@ def sources(name):
     """
     spec = SLAVES[name]
     files = [HERE / "slaves" / f"{spec.module}.py", *sorted((HERE / "native").glob("*.[ch]")), Path(__file__).resolve(),
-             HERE / "build.py", HERE / "model_description.py", HERE / "units.py", HERE / "compile.py"]
+             *(HERE / "packaging" / f for f in ("build.py", "model_description.py", "units.py", "compile.py"))]
     files += [HERE / "slaves" / s for s in SLAVE_FILES]
     for package in spec.packages:
         files += model_files(package)
@@ -61,6 +61,6 @@ def model_files(package, root=QAUV):
     -------
     list of pathlib.Path
         Its Python sources, then the augmenting .pxd files that give the compiled build its C
-        types (see fmus/compile.py).
+        types (see fmus/packaging/compile.py).
     """
     return sorted((Path(root) / package).glob("*.py")) + sorted((Path(root) / package).glob("*.pxd"))

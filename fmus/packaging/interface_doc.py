@@ -2,7 +2,7 @@
 
 The interface tables of docs/fmus.md are this module's output for the built
 FMUs, between the markers `<!-- interface:NAME -->` and `<!-- /interface:NAME -->`;
-`python -m qauv.fmus.interface_doc docs/fmus.md fmus/QAUVPlant.fmu fmus/QAUVController.fmu
+`python -m qauv.fmus.packaging.interface_doc docs/fmus.md fmus/QAUVPlant.fmu fmus/QAUVController.fmu
 fmus/OceanCurrent.fmu` rewrites them, and a test keeps them in step with the FMUs.
 """
 import re
