@@ -34,14 +34,13 @@ from pathlib import Path
 
 from qauv.errors import BuildError
 
-from .sources import QAUV, model_files
+from .sources import MODEL_PACKAGES, QAUV, model_files
 from ..slaves.compiled import COMPILED_MODULES
 
 #: This CPython's extension-module suffix, e.g. '.cpython-311-x86_64-linux-gnu.so'.
 SUFFIX = importlib.machinery.EXTENSION_SUFFIXES[0]
 #: C compiler flags: no contraction into fused multiply-adds, so results match CPython's bit for bit.
 CFLAGS = ("-shared", "-fPIC", "-s", "-O2", "-ffp-contract=off", "-fno-strict-aliasing", "-fwrapv")
-MODEL_PACKAGES = ("plant", "controller")
 #: Set to 1 in the environment to import qauv.plant and qauv.controller from their .py sources.
 PURE_PYTHON_VARIABLE = "QAUV_PURE_PYTHON"
 

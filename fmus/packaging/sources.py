@@ -24,6 +24,8 @@ SLAVES = {
     "QAUVBaseline": SlaveSpec("qauv_baseline", ("plant", "controller")),
 }
 SLAVE_FILES = ("__init__.py", "slave_support.py", "compiled.py")
+#: The model packages compiled with Cython (fmus/packaging/compile.py): in each FMU and for the installed qauv.
+MODEL_PACKAGES = ("plant", "controller")
 
 
 def sources(name):
