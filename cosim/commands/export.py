@@ -6,9 +6,9 @@
   --container PATH.fmu the closed loop as one FMI 2.0 co-simulation FMU (fmpy's container
                        FMU; its FMUs couple Jacobi-wise at the system's step)
 
-With no SYSTEM: the default system of `qauv run` (the paper's closed loop; with
---ocean, its ocean current too), with the FMUs of the FMU folder (--fmu-dir, $QAUV_FMU_DIR or the
-user cache), built when needed. SYSTEM is any file `qauv run` reads.
+With no SYSTEM: the default system of `qauv run` (the paper's closed loop;
+with --ocean, its ocean current too), with the FMUs of the FMU folder
+(--fmu-dir, $QAUV_FMU_DIR or the user cache), built when needed. SYSTEM is any file `qauv run` reads.
 Exit code 2 when the system or a target path is unusable.
 """
 import sys

@@ -5,8 +5,8 @@ paper's closed loop, the spiral, controller Type 3, the scenario's initial
 state of docs/model.md, 600 s at 0.01 s, Gauss-Seidel with the controller
 first), with the FMUs of the FMU folder (--fmu-dir, $QAUV_FMU_DIR, else the
 user cache keyed by the sources' hash), built there when missing; --ocean adds
-the ocean current (instance ocean, e.g. --set ocean.V_c_mean=0.3). SYSTEM is a system file (.toml, see
-qauv.cosim.formats.system_file), an SSP archive (.ssp), an OSP configuration
+the ocean current (instance ocean, e.g. --set ocean.V_c_mean=0.3). SYSTEM is a
+system file (.toml, see qauv.cosim.formats.system_file), an SSP archive (.ssp), an OSP configuration
 (OspSystemStructure.xml), as `qauv export` writes them, or a single FMU (.fmu:
 instance <file name>, its inputs from their start values, --set or --inputs).
 Every FMU is extracted once into the user cache, by content, and reused by
