@@ -10,8 +10,6 @@ from collections.abc import Callable
 from dataclasses import dataclass
 from pathlib import Path
 
-from qauv.cosim.commands.prebuild import build_stale
-from qauv.cosim.engine.plan import make_plan
 from qauv.cosim.engine.system import System
 from qauv.errors import ConfigurationError
 
@@ -66,6 +64,8 @@ def planned(path, default=None, ocean=False, change=None):
     qauv.errors.ConfigurationError
         No SYSTEM and no default, --ocean with a system file, or what the reader and the plan refuse.
     """
+    from qauv.cosim.commands.prebuild import build_stale
+    from qauv.cosim.engine.plan import make_plan
     from qauv.cosim.formats.exchange import plan_read
     from qauv.cosim.formats.loading import read_system
 
