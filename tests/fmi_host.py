@@ -25,10 +25,10 @@ HOST_SOURCE = Path(__file__).resolve().parent / "c_host" / "fmu_host.c"
 NATIVE = Path(__file__).resolve().parent.parent / "fmus" / "native"
 
 
-def host_binary(tmp_path_factory, fmi_version=2):
+def host_binary(tmp_path_factory, fmi_version=2, program="fmu_host"):
     """Path of the compiled C host (fmi_version 3: its FMI 3.0 build), built with the system C compiler on first use
-    in the session."""
-    binary = tmp_path_factory.getbasetemp() / "c_host" / ("fmu_host" if fmi_version == 2 else "fmu3_host")
+    in the session; program "loop_host": tests/c_host/loop_host.c, FMI 2.0 FMUs in a loop."""
+    binary = tmp_path_factory.getbasetemp() / "c_host" / (program if fmi_version == 2 else "fmu3_host")
     if not binary.exists():
         compiler = os.environ.get("CC", "cc")
         if shutil.which(compiler) is None:
@@ -36,7 +36,7 @@ def host_binary(tmp_path_factory, fmi_version=2):
         binary.parent.mkdir(exist_ok=True)
         command = [compiler, "-std=c99", "-Wall", "-Wextra", "-Werror", "-O1",
                    *(f"-I{NATIVE / v}" for v in ("fmi2", "fmi3")), *(["-DQAUV_HOST_FMI3"] if fmi_version == 3 else []),
-                   str(HOST_SOURCE), "-o", str(binary), "-ldl"]
+                   str(HOST_SOURCE.with_name(f"{program}.c")), "-o", str(binary), "-ldl"]
         result = subprocess.run(command, capture_output=True, text=True)
         if result.returncode != 0:
             raise RuntimeError(f"compiling the C host failed:\n{' '.join(command)}\n{result.stderr}")
@@ -74,10 +74,12 @@ _HOST_PARAMETER = {"Integer": ("intparam", int), "Int32": ("intparam", int), "Bo
 _REALS = ("Real", "Float64")
 
 
-def run_c_host(host, unzipdir, start_time, step_size, n_steps, inputs=None, parameters=None, outputs=(), keep=()):
+def run_c_host(host, unzipdir, start_time, step_size, n_steps, inputs=None, parameters=None, outputs=(), keep=(),
+               wrap=None):
     """Run the extracted FMU in `host` (see host_binary) in a Python-free environment (but variables `keep`).
 
-    `outputs` may name Real, Integer and Enumeration variables; inputs are Real.
+    `outputs` may name Real, Integer and Enumeration variables; inputs are Real. `wrap(command)` gives the
+    command that runs the host's command line (e.g. other_hosts.without_python).
     """
     md, variables = _variables(unzipdir)
     resources = (Path(unzipdir) / "resources").as_uri() if md.fmiVersion == "2.0" else f"{Path(unzipdir)}/resources/"
@@ -92,7 +94,8 @@ def run_c_host(host, unzipdir, start_time, step_size, n_steps, inputs=None, para
     for kind, names in (("get", reals), ("geti", integers)):
         if names:
             args.append(f"{kind}:" + ",".join(str(variables[name].valueReference) for name in names))
-    result = subprocess.run(args, capture_output=True, text=True, env=python_free_environment(keep), timeout=120)
+    result = subprocess.run(wrap(args) if wrap else args, capture_output=True, text=True,
+                            env=python_free_environment(keep), timeout=120)
     rows = np.array([[float(s) for s in line.split()] for line in result.stdout.splitlines()])
     rows = rows.reshape(-1, 1 + len(outputs))
     columns = reals + integers

@@ -5,6 +5,8 @@
   --osp DIR            DIR/OspSystemStructure.xml and the FMUs, for libcosim and cosim-cli
   --container PATH.fmu the closed loop as one FMI 2.0 co-simulation FMU (fmpy's container
                        FMU; its FMUs couple Jacobi-wise at the system's step)
+  --standalone         pack standalone builds of the package's FMUs (their own Python runtime,
+                       docs/standalone.md), built into the FMU folder's standalone/ when needed
 
 With no SYSTEM: the default system of `qauv run` (the paper's closed loop;
 with --ocean, its ocean current too), with the FMUs of the FMU folder
@@ -23,6 +25,8 @@ def add_arguments(parser):
     parser.add_argument("--ssp", type=Path, metavar="PATH.ssp", help="write an SSP archive")
     parser.add_argument("--osp", type=Path, metavar="DIR", help="write an OSP configuration into DIR")
     parser.add_argument("--container", type=Path, metavar="PATH.fmu", help="write one container FMU")
+    parser.add_argument("--standalone", action="store_true",
+                        help="pack standalone FMUs, which carry their own Python runtime (docs/standalone.md)")
 
 
 def run(args):
@@ -35,9 +39,33 @@ def run(args):
                                                   (write_container, args.container)) if path is not None]
     if not targets:
         raise ConfigurationError("nothing to export: give --ssp PATH.ssp, --osp DIR or --container PATH.fmu")
-    plan = planned(args.system, args.default_system, args.ocean)
+    plan = planned(args.system, args.default_system, args.ocean, build=_standalone if args.standalone else None)
     for write, path in targets:
         print(f"wrote {write(plan, path)}")
     if args.container is not None and plan.coupling != "jacobi":
         print(f"note: inside {args.container} the FMUs couple Jacobi-wise, not {plan.coupling}", file=sys.stderr)
     return 0
+
+
+def _standalone(system):
+    """Build the system's stale FMUs, then point each of the package's FMUs in the FMU folder at its standalone
+    build in the folder's standalone/ (built when missing, stale, or older than the normal one or the packing
+    code)."""
+    from qauv.cosim.commands.prebuild import build_stale
+    from qauv.fmus import ctypes_host, standalone
+    from qauv.fmus.packaging.cache import fmu_dir
+    from qauv.fmus.packaging.build import build_fmu, is_stale
+    from qauv.fmus.packaging.sources import SLAVES
+
+    build_stale(system)
+    folder = fmu_dir().resolve()
+    for component in system.components:
+        fmu = Path(component.fmu)
+        if fmu.resolve().parent != folder or fmu.stem not in SLAVES:
+            continue
+        own = folder / "standalone" / fmu.name
+        newest = max(Path(f).stat().st_mtime for f in (fmu, standalone.__file__, ctypes_host.__file__))
+        if is_stale(fmu.stem, own.parent) or own.stat().st_mtime < newest:
+            print(f"building {own}", file=sys.stderr)
+            build_fmu(fmu.stem, own.parent, standalone=True)
+        component.fmu = own

@@ -41,7 +41,7 @@ class DefaultSystem:
     report_modules: tuple[str, ...] = ()
 
 
-def planned(path, default=None, ocean=False, change=None):
+def planned(path, default=None, ocean=False, change=None, build=None):
     """The Plan of system file `path`, or of the default system when `path` is None.
 
     Parameters
@@ -54,6 +54,9 @@ def planned(path, default=None, ocean=False, change=None):
         The default system with the ocean current; refused with a system file.
     change : callable, optional
         change(system) before the FMUs are built and the system planned (settings, input tables).
+    build : callable, optional
+        build(system) makes the system's FMUs ready before it is planned (default: build_stale, which builds
+        the package's FMUs in the FMU folder that are missing or stale).
 
     Returns
     -------
@@ -79,5 +82,5 @@ def planned(path, default=None, ocean=False, change=None):
     system, models = (default.system(ocean), None) if path is None else read_system(path)
     if change is not None:
         change(system)
-    build_stale(system)
+    (build or build_stale)(system)
     return make_plan(system) if path is None else plan_read(path, system, models)
