@@ -17,7 +17,7 @@ Prints, best of N, on the machine it names:
    in memory beside the FMI 2.0 one, and whether their rows are equal bit for
    bit (docs/fmi3.md);
 3. the model code alone: the same loop in-process without FMI (PlantSimulator +
-   Tracker), compiled (fmus/compile.py) and from the Python source, with the
+   Tracker), compiled (fmus/packaging/compile.py) and from the Python source, with the
    cost of one plant step (RK4) and one controller sample + advance, each route
    in its own process;
 4. each FMU through fmpy's convenience call `fmpy.simulate_fmu` over the same
@@ -40,17 +40,17 @@ import numpy as np
 
 from qauv.cosim.engine.master import Master
 from qauv.cosim.engine.plan import make_plan
-from qauv.cosim.studies.prebuild import build_stale
-from qauv.cosim.studies.scenario import INITIAL_STATE, paper_system
-from qauv.fmus.build import build_fmu, is_stale
-from qauv.fmus.compile import PURE_PYTHON_VARIABLE, compile_installed
+from qauv.cosim.commands.prebuild import build_stale
+from qauv.studies.scenario import INITIAL_STATE, paper_system
+from qauv.fmus.packaging.build import build_fmu, is_stale
+from qauv.fmus.packaging.compile import PURE_PYTHON_VARIABLE, compile_installed
 
 #: Run in a process of its own: the in-process loop and the per-step costs of the model code, as JSON.
 MODEL_CODE = """
 import json, sys, time, timeit
 from qauv.controller import Tracker
-from qauv.cosim.studies.in_process import closed_loop
-from qauv.cosim.studies.scenario import INITIAL_STATE
+from qauv.studies.in_process import closed_loop
+from qauv.studies.scenario import INITIAL_STATE
 from qauv.fmus.slaves.compiled import compilation_note
 from qauv.plant import STATE_NAMES, PlantSimulator, Vehicle
 
@@ -195,7 +195,7 @@ def report_model_code(steps, repeat):
 def report_fmpy(system, steps, repeat):
     """4. of the module docstring."""
     import fmpy
-    from qauv.cosim.studies.in_process import closed_loop
+    from qauv.studies.in_process import closed_loop
     from qauv.plant import STATE_NAMES
 
     states, commands = closed_loop(INITIAL_STATE, steps, system.step)
@@ -229,7 +229,7 @@ def report_command(system, repeat, tmp):
     def command(*arguments):
         def run():
             start = time.perf_counter()
-            subprocess.run([sys.executable, "-m", "qauv.cosim.cli", "run", *arguments, "--out", str(tmp / "run")],
+            subprocess.run([sys.executable, "-m", "qauv.cli", "run", *arguments, "--out", str(tmp / "run")],
                            check=True, capture_output=True)
             return time.perf_counter() - start, None
         return best(repeat, run)[0]

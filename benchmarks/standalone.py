@@ -22,7 +22,7 @@ import tempfile
 import zipfile
 from pathlib import Path
 
-from qauv.fmus.build import build_fmu
+from qauv.fmus.packaging.build import build_fmu
 from qauv.fmus.ctypes_host import model_description
 from qauv.fmus.standalone import HOME
 

@@ -1,7 +1,7 @@
 """A standard-library FMI 2.0 co-simulation host (ctypes): drive extracted FMUs from any CPython 3.
 
 It imports nothing outside the standard library, so that it runs as a script in a CPython that has
-no fmpy and no qauv (docs/standalone.md §4): `fmus/build.py` runs it with `trace` in a child of the
+no fmpy and no qauv (docs/standalone.md §4): `fmus/packaging/build.py` runs it with `trace` in a child of the
 building CPython to find the standard-library modules a standalone FMU must carry, and the tests run
 it with `loop` in other CPythons to show a standalone FMU's results unchanged there.
 

@@ -1,6 +1,6 @@
 """The runtime a standalone FMU carries: this CPython's libpython, stripped, and the standard library its code imports.
 
-`qauv build --standalone` (fmus/build.py) builds each FMU as usual, runs it once through every call its
+`qauv build --standalone` (fmus/packaging/build.py) builds each FMU as usual, runs it once through every call its
 code serves (qauv.fmus.ctypes_host `trace`, in a child of this CPython started with -I -S) and packs
 what that run imported (docs/standalone.md §1):
 

@@ -13,9 +13,9 @@ from contextlib import contextmanager
 import pandas as pd
 import pytest
 
-from qauv.cosim.studies.metrics import METRICS
-from qauv.cosim.studies.sweep import run_sweep
-from qauv.cosim.studies.sweep_spec import load_spec
+from qauv.studies.metrics import METRICS
+from qauv.studies.sweep import run_sweep
+from qauv.studies.sweep_spec import load_spec
 
 STOP = 3.0  # s, short missions
 #: 12 cases, enough for a fault to land mid-sweep
@@ -88,7 +88,7 @@ def workers_of(address):
 
 def sweep(spec, out, *args):
     """`qauv sweep` as a process in a session of its own (as a terminal's foreground job), its output captured."""
-    return subprocess.Popen([sys.executable, "-m", "qauv.cosim.cli", "sweep", str(spec), "--out", str(out), *args],
+    return subprocess.Popen([sys.executable, "-m", "qauv.cli", "sweep", str(spec), "--out", str(out), *args],
                             stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True, start_new_session=True)
 
 
@@ -228,7 +228,7 @@ def test_a_scheduler_without_workers_is_one_line_after_wait_workers(faults_dir):
 
 
 def test_tls_without_its_settings_is_one_line(faults_dir, capsys, monkeypatch):
-    from qauv.cosim.cli import main
+    from qauv.cli import main
 
     for key in [k for k in os.environ if k.startswith("DASK_DISTRIBUTED__COMM__TLS")]:
         monkeypatch.delenv(key)
@@ -252,8 +252,8 @@ def test_a_case_that_crashes_its_worker_each_time_is_a_row_saying_so_and_the_oth
     import dask.config
     from distributed import Client, LocalCluster
 
-    from qauv.cosim.studies.campaign import collect
-    from qauv.cosim.studies.sweep_cases import Case
+    from qauv.studies.campaign import collect
+    from qauv.studies.sweep_cases import Case
 
     cloudpickle.register_pickle_by_value(sys.modules[__name__])  # the workers do not import the tests
     cases = [Case(k, 100 + k, {}) for k in range(4)]
@@ -273,7 +273,7 @@ def test_a_workers_versions_are_compared_with_the_clients_one_by_one():
     import importlib.metadata
     import platform
 
-    from qauv.cosim.studies.cluster import local_versions, mismatches
+    from qauv.studies.cluster import local_versions, mismatches
 
     mine = local_versions()
     assert mine == {"qauv-fmi": importlib.metadata.version("qauv-fmi"),
@@ -286,7 +286,7 @@ def test_a_workers_versions_are_compared_with_the_clients_one_by_one():
 
 @pytest.mark.parametrize("seconds", ["0", "-5", "nan"])
 def test_wait_workers_must_be_a_positive_time(faults_dir, capsys, seconds):
-    from qauv.cosim.cli import main
+    from qauv.cli import main
 
     assert main(["sweep", "faults.toml", "--out", "out", "--wait-workers", seconds]) == 2
     err = capsys.readouterr().err.strip()

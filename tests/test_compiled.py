@@ -1,4 +1,4 @@
-"""Compiled model code (fmus/compile.py) against the pure-Python route: the same numbers, bit for bit.
+"""Compiled model code (fmus/packaging/compile.py) against the pure-Python route: the same numbers, bit for bit.
 
 Each route runs in its own process: a process imports a model package once, so
 an FMU without its extension modules run after one with them (same package
@@ -13,7 +13,7 @@ import zipfile
 import numpy as np
 import pytest
 
-from qauv.fmus.compile import PURE_PYTHON_VARIABLE, SUFFIX, compile_installed
+from qauv.fmus.packaging.compile import PURE_PYTHON_VARIABLE, SUFFIX, compile_installed
 from qauv.fmus.slaves.compiled import COMPILED_MODULES
 
 STEPS = 60000  # the 600-s mission at 0.01 s
@@ -23,7 +23,7 @@ import json, re, sys
 import numpy as np
 from qauv.cosim.engine.master import run_system
 from qauv.cosim.engine.results import read_result
-from qauv.cosim.studies.scenario import paper_system
+from qauv.studies.scenario import paper_system
 from qauv.fmus.slaves.compiled import compilation_note
 fmu_dir, out = sys.argv[1:]
 notes = {}
@@ -40,8 +40,8 @@ print(json.dumps(notes))
 IN_PROCESS = """
 import json, sys
 import numpy as np
-from qauv.cosim.studies.in_process import closed_loop
-from qauv.cosim.studies.scenario import INITIAL_STATE
+from qauv.studies.in_process import closed_loop
+from qauv.studies.scenario import INITIAL_STATE
 from qauv.fmus.slaves.compiled import compilation_note
 from qauv.plant.analysis import derivative
 from qauv.plant.linear import linearize

@@ -11,7 +11,7 @@ from qauv.cosim.formats.container import write_container
 from qauv.cosim.engine.master import run_system
 from qauv.cosim.engine.plan import make_plan
 from qauv.cosim.engine.results import read_result
-from qauv.cosim.studies.scenario import paper_system
+from qauv.studies.scenario import paper_system
 from fmi_host import host_binary, run_c_host, run_fmpy
 
 STOP, H = 60.0, 0.01  # s
@@ -100,7 +100,7 @@ def test_c_host_without_python_runs_the_container_like_fmpy(container, tmp_path,
 
 def test_qauv_run_runs_the_container_alone_as_fmpy_does(container, tmp_path, capsys):
     """A single FMU is a system: instance QAUVClosedLoop, its free inputs at their start values."""
-    from qauv.cosim.cli import main
+    from qauv.cli import main
 
     assert main(["run", str(container), "--stop-time", "5", "--out", str(tmp_path)]) == 0
     assert "figures skipped" in capsys.readouterr().err

@@ -17,7 +17,7 @@ from pathlib import Path
 import matplotlib
 import pytest
 
-from qauv.fmus.interface_doc import with_tables
+from qauv.fmus.packaging.interface_doc import with_tables
 
 try:
     import tomllib
@@ -72,13 +72,16 @@ def test_interface_tables_match_the_built_fmus(plant_fmu, controller_fmu, ocean_
     page = DOCS / "fmus.md"
     text = page.read_text()
     assert with_tables(text, [plant_fmu, controller_fmu, ocean_fmu]) == text, \
-        "docs/fmus.md's interface tables differ from the FMUs: run python -m qauv.fmus.interface_doc docs/fmus.md " \
+        "docs/fmus.md's interface tables differ from the FMUs: run " \
+        "python -m qauv.fmus.packaging.interface_doc docs/fmus.md " \
         "fmus/QAUVPlant.fmu fmus/QAUVController.fmu fmus/OceanCurrent.fmu"
 
 
 def public_modules():
-    """Every module of the packages pyproject.toml installs whose dotted name has no part starting with '_'."""
-    packages = tomllib.loads((ROOT / "pyproject.toml").read_text())["tool"]["setuptools"]["packages"]
+    """Every module of the packages pyproject.toml installs whose dotted name has no part starting with '_' (the
+    folders of package data it lists, which have no __init__.py, hold none)."""
+    packages = [p for p in tomllib.loads((ROOT / "pyproject.toml").read_text())["tool"]["setuptools"]["packages"]
+                if importlib.import_module(p).__file__ is not None]
     names = list(packages)
     for package in packages:
         names += [f"{package}.{m.name}" for m in pkgutil.iter_modules(importlib.import_module(package).__path__)

@@ -186,7 +186,7 @@ def test_values_outside_their_fmi3_type_are_refused_with_one_line(signals3, sett
 
 
 def test_a_system_file_and_set_give_exact_values_beyond_2_to_the_53(signals3, tmp_path, capsys):
-    from qauv.cosim.cli import main
+    from qauv.cli import main
 
     system = tmp_path / "system.toml"
     system.write_text(f'stop_time = 0.2\nstep = 0.05\n[components.a]\nfmu = "{signals3}"\n'
@@ -251,7 +251,7 @@ def test_an_early_return_the_master_did_not_allow_fails_the_run_after_writing_th
 def test_qauv_run_stops_where_an_fmi3_fmu_asks_to_terminate_and_says_so(signals3, tmp_path, capsys):
     """stop_at inside a step: fmi3DoStep returns discard with terminateSimulation; the last row is at
     lastSuccessfulTime with every output as the FMU left it, the exit code is 0 and the command says why."""
-    from qauv.cosim.cli import main
+    from qauv.cli import main
 
     assert main(["run", str(signals3), "--set", "signals3.stop_at=0.52", "--stop-time", "2",
                  "--out", str(tmp_path)]) == 0

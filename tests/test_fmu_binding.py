@@ -22,7 +22,7 @@ import qauv.controller
 import qauv.plant
 from fmi_host import _LOGS, Slave, error_messages, host_binary, run_c_host
 from other_hosts import other_cpythons
-from qauv.fmus import build
+from qauv.fmus.packaging import build
 from qauv.plant import PlantSimulator, Vehicle, VehicleParameters
 
 H = 0.01  # s
@@ -56,7 +56,7 @@ def heavy_plant(tmp_path_factory):
     root = tmp_path_factory.mktemp("sources")
     shutil.copytree(Path(qauv.plant.__file__).parent, root / "plant")
     shutil.copytree(Path(qauv.controller.__file__).parent, root / "controller")
-    shutil.copytree(Path(build.__file__).parent / "slaves", root / "fmus" / "slaves")
+    shutil.copytree(Path(build.__file__).parent.parent / "slaves", root / "fmus" / "slaves")
     parameters = root / "plant" / "parameters.py"
     source = parameters.read_text()
     assert "    m: float = 40.0" in source

@@ -1,9 +1,11 @@
 """The installed package's import graph: no cycle between modules, counting every import a module makes (at module
-level and inside its functions), and the engine and the formats below the studies and the commands."""
+level and inside its functions); the engine and the formats below the studies and the commands; qauv.cosim below
+qauv.studies."""
 import ast
 import importlib
-import importlib.util
 import pkgutil
+import subprocess
+import sys
 from pathlib import Path
 
 import pytest
@@ -14,17 +16,17 @@ from qauv.cosim import engine, formats
 def modules():
     """{dotted name: source file} of every Python module of the installed qauv, walking its packages from qauv and
     from the subpackages it maps from folders of their own (qauv.plant, qauv.cosim, ...)."""
-    found, todo = {}, ["qauv"] + [f"qauv.{name}" for name in ("plant", "controller", "ocean", "fmus", "cosim")]
+    found = {}
+    todo = ["qauv"] + [f"qauv.{name}" for name in ("plant", "controller", "ocean", "fmus", "cosim", "studies")]
     while todo:
         package = importlib.import_module(todo.pop())
         found[package.__name__] = Path(package.__file__)
         for info in pkgutil.iter_modules(package.__path__, f"{package.__name__}."):
             if info.ispkg:
                 todo.append(info.name)
-            else:
-                # the source beside the package, also where `qauv build` compiled the module (qauv.fmus.compile)
-                source = Path(package.__file__).with_name(info.name.rpartition(".")[2] + ".py")
-                if source.exists():
+            else:  # the source, also where the compiled copy of the model code is what an import loads
+                source = Path(info.module_finder.path) / f"{info.name.rpartition('.')[2]}.py"  # type: ignore
+                if source.is_file():
                     found[info.name] = source
     return found
 
@@ -82,11 +84,11 @@ def cycles(graph):
 
 
 def test_the_walk_finds_the_whole_package():
-    assert {"qauv", "qauv.errors", "qauv.plant.dynamics", "qauv.fmus.build", "qauv.fmus.slaves.qauv_plant",
-            "qauv.cosim.engine.master", "qauv.cosim.formats.ssp", "qauv.cosim.studies.scenario",
+    assert {"qauv", "qauv.errors", "qauv.plant.dynamics", "qauv.fmus.packaging.build", "qauv.fmus.slaves.qauv_plant",
+            "qauv.cosim.engine.master", "qauv.cosim.formats.ssp", "qauv.studies.scenario",
             "qauv.cosim.commands.run"} <= set(MODULES)
     assert "qauv.cosim.engine.plan" in GRAPH["qauv.cosim.engine.master"]
-    assert "qauv.fmus.sources" in GRAPH["qauv.fmus.compile"], "an import inside a function counts"
+    assert "qauv.fmus.packaging.sources" in GRAPH["qauv.fmus.packaging.compile"], "an import inside a function counts"
 
 
 def test_the_cycle_finder_finds_a_planted_cycle():
@@ -102,7 +104,29 @@ def test_no_module_imports_itself_back():
 
 @pytest.mark.parametrize("layer", [engine, formats], ids=lambda p: p.__name__)
 def test_the_engine_and_the_formats_import_no_study_and_no_command(layer):
-    above = ("qauv.cosim.studies", "qauv.cosim.commands", "qauv.cosim.cli")
+    above = ("qauv.studies", "qauv.cosim.commands", "qauv.cosim.cli")
     offending = {name: sorted(t for t in targets if t.startswith(above))
                  for name, targets in GRAPH.items() if name.startswith(layer.__name__)}
     assert not {k: v for k, v in offending.items() if v}
+
+
+def test_the_cosim_package_imports_nothing_from_the_studies():
+    offending = {name: sorted(t for t in targets if t.startswith("qauv.studies"))
+                 for name, targets in GRAPH.items() if name.startswith("qauv.cosim")}
+    assert not {k: v for k, v in offending.items() if v}
+
+
+def test_importing_every_cosim_module_loads_no_study():
+    """The same at run time, a second route: a fresh interpreter imports every qauv.cosim module."""
+    names = sorted(name for name in MODULES if name.startswith("qauv.cosim"))
+    assert len(names) > 30
+    code = f"import importlib, sys\nfor n in {names!r}: importlib.import_module(n)\n" \
+           "print(sorted(m for m in sys.modules if m.startswith('qauv.studies')))"
+    loaded = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, check=True).stdout
+    assert loaded.strip() == "[]"
+
+
+def test_the_walk_sees_a_planted_study_import(tmp_path):
+    module = tmp_path / "planted.py"
+    module.write_text("def f():\n    from qauv.studies.scenario import paper_system\n")
+    assert imports("qauv.cosim.planted", module) == {"qauv.studies.scenario"}

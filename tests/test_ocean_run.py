@@ -6,14 +6,14 @@ import numpy as np
 import pytest
 from fmpy import simulate_fmu
 
-from qauv.cosim.cli import main
+from qauv.cli import main
 from qauv.cosim.formats.libcosim import run_libcosim
 from qauv.cosim.engine.master import run_system
 from qauv.cosim.engine.plan import make_plan
 from qauv.cosim.engine.results import read_result
 from qauv.cosim.formats.container import write_container
 from qauv.cosim.formats.osp import write_osp
-from qauv.cosim.studies.scenario import paper_system
+from qauv.studies.scenario import paper_system
 from qauv.ocean import current_velocity
 
 STATES = ("x", "y", "z", "phi", "theta", "psi", "u", "v", "w", "p", "q", "r")

@@ -17,7 +17,7 @@ import qauv.fmus.ctypes_host
 from fmi_host import Slave, host_binary, python_free_environment, run_c_host, run_fmpy
 from other_hosts import other_cpythons, without_python
 from qauv.fmus import standalone
-from qauv.fmus.build import libpython_path
+from qauv.fmus.packaging.build import libpython_path
 from qauv.fmus.ctypes_host import model_description
 
 H = 0.01  # s
@@ -320,7 +320,7 @@ def test_fmusim_gives_the_normal_plants_rows_for_the_standalone_plant_with_no_py
 
 @pytest.mark.slow
 def test_qauv_build_standalone_writes_a_standalone_fmu_into_out(tmp_path, capsys):
-    from qauv.cosim.cli import main
+    from qauv.cli import main
 
     assert main(["build", "--standalone", "--out", str(tmp_path), "OceanCurrent"]) == 0
     assert f"wrote {tmp_path / 'OceanCurrent.fmu'}" in capsys.readouterr().out

@@ -10,8 +10,8 @@ import pytest
 
 from fmi_host import host_binary, run_c_host
 from other_hosts import without_python
-from qauv.cosim.cli import main
-from qauv.fmus.build import build_fmu, libpython_path
+from qauv.cli import main
+from qauv.fmus.packaging.build import build_fmu, libpython_path
 
 LIBPYTHON = libpython_path().name
 

@@ -1,11 +1,11 @@
 """`qauv build`: build QAUVPlant.fmu, QAUVController.fmu, OceanCurrent.fmu and QAUVBaseline.fmu into DIR.
 
 DIR defaults to fmus/ (fmus/fmi3/ with `--fmi-version 3`, docs/fmi3.md), for handing them to other tools: the
-other commands find or build their FMUs in the FMU folder (qauv.fmus.cache). Each from its sources (the baseline
-controller: docs/controllers.md §4). With `--standalone`, FMUs that carry their own Python runtime
+other commands find or build their FMUs in the FMU folder (qauv.fmus.packaging.cache). Each from its sources
+(the baseline controller: docs/controllers.md §4). With `--standalone`, FMUs that carry their own Python runtime
 (fmus/standalone by default, docs/standalone.md).
 
-It also compiles the installed qauv.plant and qauv.controller (see qauv.fmus.compile), which the
+It also compiles the installed qauv.plant and qauv.controller (see qauv.fmus.packaging.compile), which the
 in-process loop and the linearisation then run.
 """
 HELP = "build fmus/QAUVPlant.fmu, fmus/QAUVController.fmu, fmus/OceanCurrent.fmu and fmus/QAUVBaseline.fmu"
@@ -24,8 +24,8 @@ def add_arguments(parser):
 
 
 def run(args):
-    from qauv.fmus.build import main as build
-    from qauv.fmus.compile import compile_installed
+    from qauv.fmus.packaging.build import main as build
+    from qauv.fmus.packaging.compile import compile_installed
 
     out = args.out or DEFAULT_OUT[args.fmi_version] + ("/standalone" if args.standalone else "")
     for path in build(args.names, out, args.fmi_version, args.standalone):

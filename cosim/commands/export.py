@@ -8,9 +8,9 @@
   --standalone         pack standalone builds of the package's FMUs (their own Python runtime,
                        docs/standalone.md), built into the FMU folder's standalone/ when needed
 
-With no SYSTEM: the paper's closed loop of `qauv run` (with --ocean, its ocean
-current too), with the FMUs of the FMU folder (--fmu-dir, $QAUV_FMU_DIR or the
-user cache), built when needed. SYSTEM is any file `qauv run` reads.
+With no SYSTEM: the default system of `qauv run` (the paper's closed loop;
+with --ocean, its ocean current too), with the FMUs of the FMU folder
+(--fmu-dir, $QAUV_FMU_DIR or the user cache), built when needed. SYSTEM is any file `qauv run` reads.
 Exit code 2 when the system or a target path is unusable.
 """
 import sys
@@ -30,16 +30,16 @@ def add_arguments(parser):
 
 
 def run(args):
+    """Write the system (args.system, else args.default_system) to each target asked; 0."""
+    from qauv.cosim.commands.planning import planned
     from qauv.cosim.formats import write_container, write_osp, write_ssp
-    from qauv.cosim.studies.prebuild import build_stale
-    from qauv.cosim.studies.scenario import load_plan
     from qauv.errors import ConfigurationError
 
     targets = [(write, path) for write, path in ((write_ssp, args.ssp), (write_osp, args.osp),
                                                   (write_container, args.container)) if path is not None]
     if not targets:
         raise ConfigurationError("nothing to export: give --ssp PATH.ssp, --osp DIR or --container PATH.fmu")
-    plan = load_plan(args.system, _standalone if args.standalone else build_stale, args.ocean)
+    plan = planned(args.system, args.default_system, args.ocean, build=_standalone if args.standalone else None)
     for write, path in targets:
         print(f"wrote {write(plan, path)}")
     if args.container is not None and plan.coupling != "jacobi":
@@ -51,14 +51,14 @@ def _standalone(system):
     """Build the system's stale FMUs, then point each of the package's FMUs in the FMU folder at its standalone
     build in the folder's standalone/ (built when missing, stale, or older than the normal one or the packing
     code)."""
-    from qauv.cosim.studies.prebuild import build_stale
-    from qauv.cosim.studies.scenario import fmu_folder
+    from qauv.cosim.commands.prebuild import build_stale
     from qauv.fmus import ctypes_host, standalone
-    from qauv.fmus.build import build_fmu, is_stale
-    from qauv.fmus.sources import SLAVES
+    from qauv.fmus.packaging.cache import fmu_dir
+    from qauv.fmus.packaging.build import build_fmu, is_stale
+    from qauv.fmus.packaging.sources import SLAVES
 
     build_stale(system)
-    folder = fmu_folder().resolve()
+    folder = fmu_dir().resolve()
     for component in system.components:
         fmu = Path(component.fmu)
         if fmu.resolve().parent != folder or fmu.stem not in SLAVES:

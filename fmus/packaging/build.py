@@ -1,0 +1,332 @@
+"""Build the QAUV FMUs: pythonfmu packaging, a completed model description and our FMI binaries.
+
+`build_fmu("QAUVPlant", out_dir)` writes out_dir/QAUVPlant.fmu. pythonfmu's
+builder writes the model description of the slave class and collects the
+resources; the FMU's binaries are this package's own, compiled here with the
+system C compiler: binaries/linux64/<id>.so is fmus/native/loader.c (it loads
+this CPython's libpython when the host has none), <id>.binding.so is
+fmus/native/binding.c (the FMI functions, calling the slave object directly).
+pythonfmu's own wrapper library is not shipped.
+
+`build_fmu(..., fmi_version=3)` builds the same slave as an FMI 3.0 co-simulation FMU: the
+model description is the FMI 2.0 one translated (model_description.as_fmi3), the loader has
+the FMI 3.0 entry points of fmus/native/fmi3.c over the same binding (docs/fmi3.md).
+"""
+import hashlib
+import os
+import shutil
+import subprocess
+import sys
+import sysconfig
+import tempfile
+import xml.etree.ElementTree as ET
+import zipfile
+from pathlib import Path
+
+from qauv.errors import BuildError
+from qauv.fmus.packaging.sources import QAUV, SLAVE_FILES, SLAVES, model_files, sources
+
+HERE = Path(__file__).resolve().parent.parent  # the fmus folder
+PLATFORM = "linux64"
+#: The binaries folder of each FMI version (FMI 3.0 names platforms <architecture>-<system>).
+PLATFORMS = {2: PLATFORM, 3: "x86_64-linux"}
+#: The FMI versions `build_fmu` builds.
+FMI_VERSIONS = (2, 3)
+
+
+def is_stale(name, out_dir):
+    """Whether an FMU must be rebuilt.
+
+    Parameters
+    ----------
+    name : str
+        The FMU's model identifier, a key of SLAVES.
+    out_dir : str or pathlib.Path
+        Where the FMU is kept.
+
+    Returns
+    -------
+    bool
+        True when out_dir/<name>.fmu is missing or older than one of its sources.
+    """
+    fmu = Path(out_dir) / f"{name}.fmu"
+    if not fmu.exists():
+        return True
+    built = fmu.stat().st_mtime
+    return any(f.stat().st_mtime > built for f in sources(name))
+
+
+def build_fmu(name, out_dir="fmus", source_root=QAUV, fmi_version=2, standalone=False):
+    """Build one of the package's FMUs.
+
+    Parameters
+    ----------
+    name : str
+        The model identifier, a key of SLAVES ("QAUVPlant", "QAUVController", ...).
+    out_dir : str or pathlib.Path
+        Folder of the FMU, made if missing; the FMU replaces any older one atomically.
+    source_root : str or pathlib.Path
+        The folder whose plant/, controller/ and fmus/slaves/ the FMU carries
+        (default: this qauv package).
+    fmi_version : int
+        2 (FMI 2.0, the default) or 3 (FMI 3.0 co-simulation, docs/fmi3.md).
+    standalone : bool
+        Carry this CPython's runtime and start it isolated (qauv.fmus.standalone, docs/standalone.md).
+
+    Returns
+    -------
+    pathlib.Path
+        out_dir/<name>.fmu.
+
+    Raises
+    ------
+    BuildError
+        Unknown name or FMI version, another platform, no C compiler, or a CPython without a shared libpython.
+    """
+    if name not in SLAVES:
+        raise BuildError(f"unknown FMU {name!r}: expected one of {sorted(SLAVES)}")
+    if fmi_version not in FMI_VERSIONS:
+        raise BuildError(f"fmi_version = {fmi_version!r}: expected one of {', '.join(map(str, FMI_VERSIONS))}")
+    if not sys.platform.startswith("linux") or sys.maxsize < 2**32:
+        raise BuildError(f"platform {sys.platform!r}: the FMU binaries are built for {PLATFORM} only")
+    out_dir = Path(out_dir)
+    out_dir.mkdir(parents=True, exist_ok=True)
+    with tempfile.TemporaryDirectory(prefix="qauv_build_") as tmp:
+        tmp = Path(tmp)
+        script, package = _stage(name, Path(source_root), tmp / "stage")
+        raw, variables = _pythonfmu_build(name, script, package, tmp / f"{name}.raw.fmu")
+        description = _model_description(Path(raw), name, variables, fmi_version)
+        binaries = _compile_binaries(name, package.name, tmp, fmi_version, description, standalone)
+        if standalone:
+            binaries.update(_standalone_runtime(name, source_root, tmp, fmi_version))
+        target = out_dir / f"{name}.fmu"
+        partial = out_dir / f".{name}.fmu.partial"
+        _repackage(Path(raw), partial, description, binaries, drop={f"resources/{script.name}"})
+        os.replace(partial, target)
+    return target
+
+
+def _stage(name, root, dest):
+    """Copy what FMU `name` carries under a package name unique to these sources; return (script, package dir).
+
+    The package, qauv_<hash of the sources>, holds the model packages and the
+    slave modules with their relative imports intact, so the FMU runs the code it
+    carries whatever the host process has imported (the installed qauv, or
+    another FMU's copy). The script is what pythonfmu's builder imports to write
+    the model description; the FMU does not carry it.
+    """
+    from .compile import compile_package
+
+    spec = SLAVES[name]
+    files = {f"{package}/{f.name}": f.read_bytes()
+             for package in spec.packages for f in model_files(package, root)}
+    files["__init__.py"] = b'"""The model code of one QAUV FMU build, under a name of its own."""\n'
+    files["fmus/__init__.py"] = b""
+    for f in SLAVE_FILES + (f"{spec.module}.py",):
+        files[f"fmus/slaves/{f}"] = (root / "fmus" / "slaves" / f).read_bytes()
+    digest = hashlib.sha256()
+    for arc in sorted(files):
+        digest.update(arc.encode() + b"\0" + files[arc] + b"\0")
+    package = dest / f"qauv_{digest.hexdigest()[:16]}"
+    for arc, data in files.items():
+        (package / arc).parent.mkdir(parents=True, exist_ok=True)
+        (package / arc).write_bytes(data)
+    compile_package(package, reuse=True)
+    script = dest / f"{package.name}_build.py"
+    script.write_text(f"from {package.name}.fmus.slaves.{spec.module} import {name}  # noqa: F401\n")
+    return script, package
+
+
+def _pythonfmu_build(name, script, package, dest):
+    """(pythonfmu's FMU of `script` with `package` in its resources, the staged slave's VARIABLES).
+
+    sys.path and sys.modules are restored after.
+    """
+    from pythonfmu import FmuBuilder
+
+    path, modules = list(sys.path), set(sys.modules)
+    try:
+        raw = FmuBuilder.build_FMU(script, dest=dest, project_files=[package])
+        return raw, getattr(sys.modules[f"{package.name}.fmus.slaves.{SLAVES[name].module}"], name).VARIABLES
+    finally:
+        sys.path[:] = path
+        for module in set(sys.modules) - modules:
+            if module.startswith(package.name):
+                del sys.modules[module]
+
+
+def libpython_path():
+    """Absolute path of this CPython's shared library, which the FMU loads when its host has no Python.
+
+    Returns
+    -------
+    pathlib.Path
+
+    Raises
+    ------
+    BuildError
+        This CPython has no shared library.
+    """
+    if not sysconfig.get_config_var("Py_ENABLE_SHARED"):
+        raise BuildError(f"{sys.executable} is a CPython built without --enable-shared: the FMU "
+                         "needs libpython as a shared library; use a CPython that has one")
+    path = Path(sysconfig.get_config_var("LIBDIR")) / sysconfig.get_config_var("INSTSONAME")
+    if not path.exists():
+        raise BuildError(f"libpython {path} does not exist")
+    return path
+
+
+def libpython_soname():
+    """The soname of this CPython's shared library (e.g. libpython3.11.so.1.0).
+
+    The FMU asks the dynamic loader for it when the recorded path is gone.
+
+    Returns
+    -------
+    str
+    """
+    return sysconfig.get_config_var("INSTSONAME")
+
+
+def python_executable():
+    """The executable of this CPython (its base installation's, not a virtual environment's).
+
+    The binding starts CPython as that program in a host that has none, so that the standard library it
+    finds is this CPython's (fmus/native/binding.c, docs/binding.md §2).
+
+    Returns
+    -------
+    pathlib.Path
+    """
+    return Path(sysconfig.get_config_var("BINDIR")) / f"python{sysconfig.get_config_var('VERSION')}"
+
+
+def python_version():
+    """The CPython the FMU is built for, "major.minor": its loader checks its host's against it (fmus/native/loader.c).
+
+    Returns
+    -------
+    str
+
+    Raises
+    ------
+    BuildError
+        This CPython is a free-threaded build, for which the binding is not made.
+    """
+    if sysconfig.get_config_var("Py_GIL_DISABLED"):
+        raise BuildError(f"{sys.executable} is a free-threaded CPython: the FMU binding needs a CPython with the GIL")
+    return f"{sys.version_info.major}.{sys.version_info.minor}"
+
+
+def binding_name(name):
+    """File name of the binding library beside the FMU's loader binaries/<platform>/<name>.so.
+
+    Parameters
+    ----------
+    name : str
+        The FMU's model identifier.
+
+    Returns
+    -------
+    str
+    """
+    return f"{name}.binding.so"
+
+
+def _model_description(raw, name, variables, fmi_version):
+    """The model description (bytes) of FMU `name`: pythonfmu's in `raw` completed, as FMI `fmi_version`."""
+    from qauv.fmus.packaging.model_description import as_fmi3, complete
+
+    with zipfile.ZipFile(raw) as src:
+        description = complete(src.read("modelDescription.xml"), variables, name)
+    return as_fmi3(description) if fmi_version == 3 else description
+
+
+def _standalone_runtime(name, source_root, tmp, fmi_version):
+    """{archive name: file} of the runtime of standalone FMU `name`, traced on its normal FMI 2.0 build."""
+    from qauv.fmus.standalone import runtime_files
+
+    normal = build_fmu(name, tmp / "normal", source_root)
+    with zipfile.ZipFile(normal) as zf:
+        zf.extractall(tmp / "normal" / name)
+    return runtime_files(tmp / "normal" / name, libpython_path(), f"binaries/{PLATFORMS[fmi_version]}", tmp)
+
+
+def _compile_binaries(name, package, tmp, fmi_version, description, standalone=False):
+    """{archive name: file} of the loader (no CPython references) and the binding (CPython's C API).
+
+    FMI 3.0: the loader has fmi3.c's entry points instead of the FMI 2.0 ones; `description` gives the
+    value reference of its independent variable. Standalone: both built with QAUV_STANDALONE, the binding
+    linked against libpython (qauv.fmus.standalone.binding_flags).
+    """
+    from qauv.fmus.packaging.model_description import TIME_NAME
+    from qauv.fmus.standalone import binding_flags
+
+    compiler = os.environ.get("CC", "cc")
+    if shutil.which(compiler) is None:
+        raise BuildError(f"C compiler {compiler!r} not found: install gcc (or set CC) to build the FMU binaries")
+    native = HERE / "native"
+    common = [compiler, "-shared", "-fPIC", "-O2", "-fvisibility=hidden", "-Wall", "-Werror",
+              f"-I{native / 'fmi2'}", f"-I{native}"]  # the vendored FMI 2.0 headers (fmus/native/fmi2/LICENSE.txt)
+    loader, binding = tmp / f"{name}.so", tmp / binding_name(name)
+    fmi3 = []
+    if fmi_version == 3:
+        variables = ET.fromstring(description).find("ModelVariables")
+        if variables is None:
+            raise BuildError(f"{name}: the FMI 3.0 model description has no ModelVariables")
+        time_vr = next(v.get("valueReference") for v in variables if v.get("name") == TIME_NAME)
+        fmi3 = [f"-I{native / 'fmi3'}", "-DQAUV_FMI3", f"-DQAUV_TIME_VR={time_vr}", str(native / "fmi3.c")]
+    own = ["-DQAUV_STANDALONE", "-Wl,-z,nodelete"] if standalone else []  # nodelete: docs/standalone.md §2
+    _compile(common + own + [f'-DQAUV_LIBPYTHON="{libpython_path()}"',
+                       f'-DQAUV_LIBPYTHON_SONAME="{libpython_soname()}"',
+                       f'-DQAUV_BINDING="{binding_name(name)}"', f'-DQAUV_PYTHON_VERSION="{python_version()}"',
+                       str(native / "loader.c"), *fmi3,
+                       "-o", str(loader), "-ldl"])
+    _compile(common + [f"-I{sysconfig.get_paths()['include']}", f'-DQAUV_PACKAGE="{package}"',
+                       f'-DQAUV_MODULE="fmus.slaves.{SLAVES[name].module}"', f'-DQAUV_CLASS="{name}"',
+                       str(native / "binding.c"), "-o", str(binding), "-pthread",
+                       *(binding_flags(libpython_path()) if standalone
+                         else [f'-DQAUV_PYTHON_EXECUTABLE="{python_executable()}"'])])
+    folder = f"binaries/{PLATFORMS[fmi_version]}"
+    return {f"{folder}/{loader.name}": loader, f"{folder}/{binding.name}": binding}
+
+
+def _compile(command):
+    result = subprocess.run(command, capture_output=True, text=True)
+    if result.returncode != 0:
+        raise BuildError(f"compiling an FMU binary failed:\n{' '.join(command)}\n{result.stderr}")
+
+
+def _repackage(raw, target, description, binaries, drop):
+    """Copy pythonfmu's FMU with our model description and binaries, without pythonfmu's wrapper or `drop`."""
+    drop = set(drop) | {"resources/slavemodule.txt"}
+    with zipfile.ZipFile(raw) as src, zipfile.ZipFile(target, "w", zipfile.ZIP_DEFLATED) as dst:
+        for item in src.infolist():
+            arc = item.filename
+            if arc.startswith("binaries/") or arc in drop:
+                continue
+            data = src.read(item)
+            dst.writestr(arc, description if arc == "modelDescription.xml" else data)
+        for arc, path in binaries.items():
+            dst.write(path, arc)
+
+
+def main(names=None, out_dir="fmus", fmi_version=2, standalone=False):
+    """Build several of the package's FMUs.
+
+    Parameters
+    ----------
+    names : list of str, optional
+        Model identifiers (keys of SLAVES); default: all.
+    out_dir : str or pathlib.Path
+        Folder of the FMUs.
+    fmi_version : int
+        2 or 3, see `build_fmu`.
+    standalone : bool
+        Standalone FMUs, see `build_fmu`.
+
+    Returns
+    -------
+    list of pathlib.Path
+    """
+    return [build_fmu(n, out_dir, fmi_version=fmi_version, standalone=standalone) for n in (names or SLAVES)]

@@ -1,0 +1,213 @@
+"""Complete the modelDescription.xml that pythonfmu writes, so that it is valid FMI 2.0.
+
+pythonfmu writes no units, no ModelStructure/InitialUnknowns and declares
+needsExecutionTool="true". `complete()` adds UnitDefinitions and the unit of
+every Real, writes Outputs and InitialUnknowns with their `dependencies`, and
+sets the capability flags to what the FMUs built here really offer.
+
+Dependencies (FMI 2.0 ModelStructure): at communication points no output of
+any FMU depends on an input (`dependencies=""`): the plant's outputs are its
+state and the thrust it applied (the thruster lag's state), the controller's
+the command it sampled at the start of the last step and holds, the ocean's
+the current it sampled (it has no inputs); all change only in fmi2DoStep.
+In Initialization Mode the knowns are the inputs and the
+variables with initial="exact" (here: every parameter); INITIAL_DEPENDENCIES
+gives, per FMU, the knowns each output is computed from then.
+"""
+import xml.etree.ElementTree as ET
+from xml.dom.minidom import parseString
+
+import qauv
+from qauv.fmus.packaging.units import UNITS
+
+#: Capability flags of the FMUs built here (FMI 2.0 CoSimulation attributes).
+CAPABILITIES = {
+    "needsExecutionTool": "false",  # a CPython shared library is needed, not a tool
+    "canHandleVariableCommunicationStepSize": "true",
+    "canGetAndSetFMUstate": "true",
+    "canSerializeFMUstate": "true",
+    "canBeInstantiatedOnlyOncePerProcess": "false",
+}
+
+_ORDER = ("UnitDefinitions", "TypeDefinitions", "LogCategories", "DefaultExperiment",
+          "VendorAnnotations", "ModelVariables", "ModelStructure")
+
+
+def _plant_initial(output, variables):
+    """A state output is its parameter `<state>_init`; an applied thrust its lag's `F<i>_applied_init`."""
+    return (f"{output}_init",) if any(v.name == f"{output}_init" for v in variables) else ()
+
+
+def _controller_initial(output, variables):
+    """Every output is the law (ours or the baseline's) evaluated on the inputs at exitInitializationMode, with
+    every parameter."""
+    return tuple(v.name for v in variables if v.causality in ("input", "parameter"))
+
+
+def _ocean_initial(output, variables):
+    """Before the first step the current is its mean: speed V_c_mean, direction beta_c_mean, dip alpha_c."""
+    return ("V_c_mean", "beta_c_mean", "alpha_c")
+
+
+#: Per FMU: (output name, the slave's Var declarations) -> names of the knowns it depends on at initialization.
+INITIAL_DEPENDENCIES = {"QAUVPlant": _plant_initial, "QAUVController": _controller_initial,
+                        "OceanCurrent": _ocean_initial, "QAUVBaseline": _controller_initial}
+
+
+def complete(xml_bytes, variables, name):
+    """Return the completed model description (bytes) of FMU `name` for the slave's Var declarations."""
+    root = ET.fromstring(xml_bytes)
+    root.set("version", qauv.__version__)
+    root.find("CoSimulation").attrib.update(CAPABILITIES)
+    declared = {v.name: v for v in variables}
+    used_units = []
+    scalars = root.find("ModelVariables").findall("ScalarVariable")
+    for sv in scalars:
+        unit = declared[sv.get("name")].unit
+        real = sv.find("Real")
+        if real is not None and unit:
+            real.set("unit", unit)
+            if unit not in used_units:
+                used_units.append(unit)
+    _replace(root, _unit_definitions(used_units))
+    _replace(root, _model_structure(scalars, lambda output: INITIAL_DEPENDENCIES[name](output, variables)))
+    root[:] = sorted(root, key=lambda e: _ORDER.index(e.tag) if e.tag in _ORDER else -1)
+    return parseString(ET.tostring(root, "UTF-8")).toprettyxml(indent="  ", encoding="UTF-8")
+
+
+def _replace(root, element):
+    for old in root.findall(element.tag):
+        root.remove(old)
+    root.append(element)
+
+
+def _unit_definitions(names):
+    defs = ET.Element("UnitDefinitions")
+    for name in names:
+        unit = ET.SubElement(defs, "Unit", name=name)
+        ET.SubElement(unit, "BaseUnit", {k: str(v) for k, v in UNITS[name].items()})
+    return defs
+
+
+def _model_structure(scalars, initial_dependencies):
+    """Outputs (no input feeds through within a step) and InitialUnknowns (`initial_dependencies(output)`).
+
+    Every output is an initial unknown (initial="calculated"); indices are 1-based ScalarVariable positions.
+    """
+    index = {sv.get("name"): i for i, sv in enumerate(scalars, start=1)}
+    outputs = [sv.get("name") for sv in scalars if sv.get("causality") == "output"]
+    structure = ET.Element("ModelStructure")
+    node = ET.SubElement(structure, "Outputs")
+    for output in outputs:
+        ET.SubElement(node, "Unknown", index=str(index[output]), dependencies="")
+    node = ET.SubElement(structure, "InitialUnknowns")
+    for output in outputs:
+        knowns = sorted(index[k] for k in initial_dependencies(output))
+        ET.SubElement(node, "Unknown", index=str(index[output]), dependencies=" ".join(map(str, knowns)))
+    return structure
+
+
+#: The name of the FMI 3.0 FMUs' independent variable.
+TIME_NAME = "time"
+#: FMI 3.0 element of each FMI 2.0 variable type.
+_FMI3_TYPES = {"Real": "Float64", "Integer": "Int32", "Boolean": "Boolean", "String": "String"}
+#: Capability flags of the FMUs built here as FMI 3.0 co-simulation FMUs (docs/fmi3.md §1).
+CAPABILITIES_FMI3 = {
+    "needsExecutionTool": "false",
+    "canBeInstantiatedOnlyOncePerProcess": "false",
+    "canGetAndSetFMUState": "true",
+    "canSerializeFMUState": "true",
+    "canHandleVariableCommunicationStepSize": "true",
+    "hasEventMode": "false",
+    "providesIntermediateUpdate": "false",
+    "canReturnEarlyAfterIntermediateUpdate": "false",
+}
+_FMI3_ORDER = ("CoSimulation", "UnitDefinitions", "LogCategories", "DefaultExperiment", "ModelVariables",
+               "ModelStructure")
+
+
+def time_reference(fmi2_xml):
+    """The value reference of the FMI 3.0 FMU's independent variable `time`: one above the slave's highest.
+
+    Parameters
+    ----------
+    fmi2_xml : bytes
+        The completed FMI 2.0 model description (`complete`).
+
+    Returns
+    -------
+    int
+    """
+    root = ET.fromstring(fmi2_xml)
+    return 1 + max(int(sv.get("valueReference")) for sv in root.find("ModelVariables").findall("ScalarVariable"))
+
+
+def as_fmi3(fmi2_xml):
+    """The FMI 3.0 co-simulation model description of the FMU whose FMI 2.0 one is `fmi2_xml` (bytes).
+
+    The same variables (names, value references, units, start values, causalities,
+    variabilities, descriptions) as Float64, Int32, Boolean and String, plus the
+    independent variable `time` (`time_reference`, unit s); the same dependencies,
+    given by value reference; the instantiationToken is the FMI 2.0 guid.
+
+    Parameters
+    ----------
+    fmi2_xml : bytes
+        The completed FMI 2.0 model description (`complete`).
+
+    Returns
+    -------
+    bytes
+    """
+    old = ET.fromstring(fmi2_xml)
+    root = ET.Element("fmiModelDescription", {k: v for k, v in old.attrib.items() if k not in ("fmiVersion", "guid")})
+    root.set("fmiVersion", "3.0")
+    root.set("instantiationToken", old.get("guid"))
+    ET.SubElement(root, "CoSimulation", modelIdentifier=old.find("CoSimulation").get("modelIdentifier"),
+                  **CAPABILITIES_FMI3)
+    units = old.find("UnitDefinitions")
+    if units is None:
+        units = ET.Element("UnitDefinitions")
+    if not any(u.get("name") == "s" for u in units):
+        units.extend(_unit_definitions(["s"]))
+    root.append(units)
+    for tag in ("LogCategories", "DefaultExperiment"):
+        if old.find(tag) is not None:
+            root.append(old.find(tag))
+    for category in root.iter("Category"):
+        category.set("description", category.get("description", "").replace("fmi2", "fmi3"))
+    scalars = old.find("ModelVariables").findall("ScalarVariable")
+    variables = ET.SubElement(root, "ModelVariables")
+    ET.SubElement(variables, "Float64", name=TIME_NAME, valueReference=str(time_reference(fmi2_xml)),
+                  causality="independent", variability="continuous", unit="s",
+                  description="the independent variable: simulation time")
+    for sv in scalars:
+        variables.append(_variable_fmi3(sv))
+    root.append(_model_structure_fmi3(old.find("ModelStructure"), [sv.get("valueReference") for sv in scalars]))
+    root[:] = sorted(root, key=lambda e: _FMI3_ORDER.index(e.tag))
+    return parseString(ET.tostring(root, "UTF-8")).toprettyxml(indent="  ", encoding="UTF-8")
+
+
+def _variable_fmi3(sv):
+    """The FMI 3.0 element of one FMI 2.0 ScalarVariable: its attributes and its type's."""
+    typed = next(child for child in sv if child.tag in _FMI3_TYPES)
+    variable = ET.Element(_FMI3_TYPES[typed.tag], {k: v for k, v in sv.attrib.items()
+                                                    if k in ("name", "valueReference", "description", "causality",
+                                                             "variability", "initial")})
+    for key, value in typed.attrib.items():
+        if typed.tag == "String" and key == "start":
+            ET.SubElement(variable, "Start", value=value)
+        else:
+            variable.set(key, value)
+    return variable
+
+
+def _model_structure_fmi3(structure, references):
+    """FMI 3.0 ModelStructure: the FMI 2.0 Outputs and InitialUnknowns, indices given as value references."""
+    result = ET.Element("ModelStructure")
+    for group, tag in (("Outputs", "Output"), ("InitialUnknowns", "InitialUnknown")):
+        for unknown in structure.find(group):
+            dependencies = " ".join(references[int(i) - 1] for i in unknown.get("dependencies", "").split())
+            ET.SubElement(result, tag, valueReference=references[int(unknown.get("index")) - 1],
+                          dependencies=dependencies)
+    return result

@@ -1,0 +1,107 @@
+"""`qauv compare`: a league of controller FMUs on the robustness studies' cases; DIR/league.csv, league.md, figures.
+
+Each --controller NAME=PATH.fmu[:PARAM=VALUE,...] is a contestant: a
+controller FMU (ours with parameter settings, or any other tool's) put in
+place of the paper's controller, in the same closed loop (our plant, the ocean
+FMU where a study needs it), through the same studies with the same cases and
+seeds, on Dask as `qauv sweep` runs. Default contestants: the paper's law
+(Type 3) and the baseline. DIR/league.csv has every case (contestant, study,
+case, the swept parameters, the metrics, status), DIR/league.md the ranking
+per study with the break speed of the current study beside V*,
+DIR/league_<study>.png the figures; DIR/<contestant>/<study>/ the sweeps. Run
+again with the same DIR to finish an interrupted league. A contestant that
+does not fit the controller contract (docs/controllers.md) is refused before
+anything runs; a failing case is a row. V* is that of --limit LIMIT.csv, else
+computed as `qauv limit` computes it. Each sweep ends with its line `N cases:
+K ok, F failed, R not run → DIR/<contestant>/<study>/cases.csv`, the league
+with its total `… → DIR/league.csv`. Exit codes as `qauv sweep`'s
+(docs/campaigns.md): 0 every case ran; 1 an FMU build failed; 2 refused,
+nothing ran (a contestant, the output folder, DIR held by another campaign
+or league, no worker within --wait-workers); 3 some cases not run (the league
+stops at that sweep): run the same command to run them; 130 interrupted
+(SIGINT), the rows so far kept.
+"""
+from pathlib import Path
+
+HELP = "rank controller FMUs on the robustness studies' cases; write DIR/league.csv, league.md and figures"
+
+
+def add_arguments(parser):
+    from qauv.studies.commands.sweep import add_cluster_arguments
+    from qauv.studies.league import CONTESTANT_FORM, DEFAULT_CONTESTANTS, QUICK_AXIS
+    from qauv.studies.robustness import QUICK, STUDIES
+
+    parser.add_argument("--controller", action="append", metavar=CONTESTANT_FORM,
+                        help="a contestant (repeatable; default, in the FMU folder: " + " ".join(DEFAULT_CONTESTANTS)
+                             + ")")
+    parser.add_argument("--study", action="append", choices=list(STUDIES),
+                        help="run only this study (repeatable; default: current and model)")
+    parser.add_argument("--stop-time", type=float, metavar="S",
+                        help="length of every run in s (default 600; t_steady becomes at most S/2)")
+    parser.add_argument("--quick", action="store_true",
+                        help=f"smoke run: {QUICK['stop_time']:g}-s runs, at most {QUICK['samples']} random samples "
+                             f"and {QUICK_AXIS} values per grid axis")
+    parser.add_argument("--limit", type=Path, metavar="LIMIT.csv",
+                        help="limit.csv of `qauv limit`: V* beside the break speeds in league.md and the figures "
+                             "(default: computed as `qauv limit` does)")
+    parser.add_argument("--out", type=Path, default=Path("results/compare"),
+                        help="output folder (default: results/compare)")
+    add_cluster_arguments(parser)
+
+
+def run(args):
+    from qauv.cosim.commands.output import check_out_dir
+    from qauv.studies.commands.sweep import prepare, summary_printer
+    from qauv.cosim.progress import ProgressBar
+    from qauv.studies.league import (check_league, default_contestants, league_specs, parse_contestant,
+                                           run_league)
+    from qauv.errors import ConfigurationError
+
+    out = check_out_dir(args.out)
+    if args.stop_time is not None and not args.stop_time > 0:
+        raise ConfigurationError(f"--stop-time {args.stop_time!r}: expected a run length > 0 s")
+    contestants = [parse_contestant(text) for text in args.controller or default_contestants()]
+    specs = league_specs(args.study or ["current", "model"], args.stop_time, args.quick)
+    if not prepare(list(specs.values()), args) or not _built(contestants, args):
+        return 1
+    contestants = check_league(contestants, specs)
+    v_star = _v_star(args.limit) if "current" in specs else None
+    bar = ProgressBar(f"{out} ", lines=True)
+    try:
+        paths = run_league(contestants, specs, out, args.scheduler, args.workers, bar, v_star=v_star,
+                           wait_workers=args.wait_workers, summary=summary_printer(bar))
+    finally:
+        bar.close()
+    for path in paths:
+        print(f"wrote {path}")
+    return 0
+
+
+def _built(contestants, args):
+    """Build the contestants' FMUs that come from this package's sources when stale; False if a build failed."""
+    import sys
+
+    from qauv.cosim.engine.system import Component, System
+    from qauv.cosim.commands.prebuild import build_stale
+    from qauv.errors import BuildError
+
+    try:
+        build_stale(System([Component(c.name, c.fmu) for c in contestants]))
+    except BuildError as error:
+        print(f"qauv {args.command}: {error}", file=sys.stderr)
+        return False
+    return True
+
+
+def _v_star(limit):
+    """{"zero roll": V*, "free roll": V*} (m/s): from limit.csv at `limit`, else computed (qauv.plant.limit)."""
+    from qauv.studies.league_report import v_star_from_limit
+    from qauv.errors import ConfigurationError
+    from qauv.plant import VehicleParameters
+    from qauv.plant.limit import limit_speed
+
+    if limit is None:
+        return {"zero roll": limit_speed(), "free roll": limit_speed(free_roll=True)}
+    if not limit.is_file():
+        raise ConfigurationError(f"--limit {limit}: no such file (expected limit.csv of `qauv limit`)")
+    return v_star_from_limit(limit, VehicleParameters().F_max)

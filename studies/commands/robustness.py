@@ -1,0 +1,71 @@
+"""`qauv robustness`: the robustness study, four sweeps shipped with the package; DIR/robustness.md.
+
+Studies (each the paper's 600-s scenario, Type 3, steady state from 100 s):
+current (constant ocean current 0-0.5 m/s × 8 directions), gauss_markov
+(Gauss-Markov currents around 0.2 m/s, 32 realisations), model (plant
+parameters ±20 %, controller nominal, 64 samples), thruster_lag (T_thruster
+0-0.5 s). Each runs as `qauv sweep` into DIR/<study>/ (cases.csv, sweep.toml,
+figures); DIR/robustness.md has the metrics per factor (median and worst) and
+what breaks first, generated from the numbers. Studies that need variables the
+FMUs lack (the ocean-current FMU, T_thruster) are refused before anything runs
+(exit code 2); choose others with --study. Each study ends with its line
+`N cases: K ok, F failed, R not run → DIR/<study>/cases.csv`; the exit codes
+are those of `qauv sweep` (docs/campaigns.md). --set applies a setting to every
+study (e.g. controller.controller_type=4); --types 3 4 runs them all once per
+controller type into DIR/type<N>/ and compares the types in DIR/comparison.md
+and DIR/current.png (with V* of `qauv limit`).
+"""
+from pathlib import Path
+
+HELP = "run the robustness study (ocean current, model mismatch, thruster lag); write DIR/robustness.md"
+
+
+def add_arguments(parser):
+    from qauv.studies.commands.sweep import add_cluster_arguments, add_settings_argument
+    from qauv.studies.robustness import QUICK, STUDIES
+
+    parser.add_argument("--out", type=Path, default=Path("results/robustness"),
+                        help="output folder (default: results/robustness)")
+    parser.add_argument("--study", action="append", choices=list(STUDIES),
+                        help="run only this study (repeatable; default: all)")
+    parser.add_argument("--stop-time", type=float, metavar="S",
+                        help="length of every run in s (default 600; t_steady becomes at most S/2)")
+    parser.add_argument("--quick", action="store_true",
+                        help=f"smoke run: {QUICK['stop_time']:g}-s runs, at most {QUICK['samples']} random samples")
+    parser.add_argument("--types", type=int, nargs="+", choices=(1, 2, 3, 4), metavar="N",
+                        help="run every study once per controller type into DIR/type<N>/ and compare them in "
+                             "DIR/comparison.md and DIR/current.png (e.g. --types 3 4)")
+    add_settings_argument(parser)
+    add_cluster_arguments(parser)
+
+
+def run(args):
+    from qauv.cosim.commands.output import check_out_dir
+    from qauv.studies.commands.sweep import prepare, summary_printer
+    from qauv.cosim.progress import ProgressBar
+    from qauv.studies.robustness import STUDIES, checked_studies, run_robustness, study_spec
+
+    check_out_dir(args.out)
+    names = args.study or list(STUDIES)
+    if not prepare([study_spec(n) for n in names], args):
+        return 1
+    runs = {args.out: checked_studies(names, args.stop_time, args.quick, args.set)} if not args.types else {
+        args.out / f"type{t}": checked_studies(names, args.stop_time, args.quick,
+                                               [*args.set, f"controller.controller_type={t}"]) for t in args.types}
+    paths = []
+    for out, specs in runs.items():
+        bar = ProgressBar(f"{out} ", lines=True)
+        try:
+            paths += run_robustness(specs, out, args.scheduler, args.workers, bar, args.wait_workers,
+                                    summary_printer(bar))
+        finally:
+            bar.close()
+    if args.types:
+        from qauv.studies.robustness_comparison import type_tables, write_comparison
+        from qauv.plant.limit import limit_speed
+
+        v_star = (limit_speed(), limit_speed(free_roll=True)) if "current" in names else (None, None)
+        paths += write_comparison(args.out, type_tables(args.out, args.types, names), v_star)
+    for path in paths:
+        print(f"wrote {path}")
+    return 0

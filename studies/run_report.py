@@ -1,0 +1,67 @@
+"""What `qauv run` shows after a run: the figures and one summary line of tracking errors and speed."""
+import sys
+
+from qauv.cosim.engine.results import read_result
+from qauv.studies.scenario import CONTROLLER_INTERFACE, PLANT_INTERFACE, interface_mismatch, thrust_limits
+from qauv.studies.tracking import tracking
+
+
+#: Every figure `qauv run` may draw into its folder (qauv.studies.plots.run_figures).
+FIGURES = ("path.png", "errors.png", "attitude.png", "velocities.png", "thrusts.png", "current.png")
+
+
+def remove_figures(out):
+    """Remove the figures an earlier run drew into the folder `out`, so that none outlives the run it shows.
+
+    Parameters
+    ----------
+    out : pathlib.Path
+        The run's folder.
+    """
+    for name in FIGURES:
+        (out / name).unlink(missing_ok=True)
+
+
+def report(plan, outcome, out):
+    """Write the run's figures into `out` and print the summary line; skip what the system or the result cannot give.
+
+    Figures need our plant (instance `plant` with its interface): with our
+    controller (instance `controller` with its interface) all of them, with any
+    other controller those drawn from the plant's outputs alone (velocities,
+    thrusts, current); the tracking summary needs our controller.
+
+    Parameters
+    ----------
+    plan : qauv.cosim.engine.plan.Plan
+        The system that ran.
+    outcome : qauv.cosim.engine.master.Run
+        What the master returned (result path, simulated and wall time, and the rows when it kept them).
+    out : pathlib.Path
+        The folder for the figures.
+    """
+    from qauv.studies.plots import run_figures
+
+    result = read_result(outcome.path) if outcome.result is None else outcome.result
+    controller = interface_mismatch(plan, "controller", CONTROLLER_INTERFACE, "the QAUV controller")
+    plant = interface_mismatch(plan, "plant", PLANT_INTERFACE, "the QAUV plant")
+    try:
+        if plant:
+            raise KeyError(plant)
+        for path in run_figures(result, out, thrust_limits(plan), plant_only=bool(controller)):
+            print(f"wrote {path}")
+        if controller:
+            print(f"figures of the controller's outputs skipped: {controller}", file=sys.stderr)
+    except KeyError as error:
+        print(f"figures skipped: {error.args[0]}", file=sys.stderr)
+    parts = [f"{outcome.sim_time:g} s simulated in {outcome.wall_time:.2f} s wall, "
+             f"real-time factor {outcome.sim_time / outcome.wall_time:.1f}"]
+    try:
+        if controller:
+            raise KeyError(controller)
+        t = tracking(result)
+        (ex, ey, ez), start = t.max_error, t.transient_end
+        parts.insert(0, f"max |e_x| {ex:.3f} m, |e_y| {ey:.3f} m, |e_z| {ez:.3f} m; steady-state error "
+                        f"{t.steady_error:.3f} m (mean |e| after t = {start:g} s)")
+    except KeyError as error:
+        print(f"tracking errors skipped: {error.args[0]}", file=sys.stderr)
+    print("; ".join(parts))

@@ -1,0 +1,110 @@
+"""The paper's closed loop as a System: plant and controller from the FMU folder, docs/model.md §6 scenario.
+
+The FMU folder is `fmu_folder()` (qauv.fmus.packaging.cache: --fmu-dir, QAUV_FMU_DIR or
+the user cache). Instance `plant` (QAUVPlant.fmu) starts on the spiral at eta1 = (40, 0, 0) m,
+heading along it (psi = pi/2 rad), at rest; instance `controller`
+(QAUVController.fmu) tracks the spiral of eq. (52) with its default
+(Table 1) gains and Type 3. They connect by name; Gauss-Seidel with the
+controller first: F_c(t) drives the plant over [t, t + h]. 600 s at 0.01 s.
+With an ocean, instance `ocean` (OceanCurrent.fmu) feeds the plant's
+current inputs by name and steps first (as in the sweeps): over [t, t + h] the
+plant sees the current the ocean sampled at t + h.
+"""
+import math
+
+from qauv.controller.tracker import OUTPUTS
+from qauv.cosim.engine.system import Component, System
+from qauv.plant import STATE_NAMES
+
+#: The instances of the paper's closed loop and the model identifier of the FMU each runs.
+FMUS = {"ocean": "OceanCurrent", "plant": "QAUVPlant", "controller": "QAUVController"}
+#: docs/model.md §6 (a choice): on the spiral at t = 0, heading along it, at rest (plant parameters).
+INITIAL_STATE = {"x_init": 40.0, "y_init": 0.0, "z_init": 0.0, "psi_init": math.pi / 2}
+
+
+def fmu_folder(fmu_dir=None):
+    """The folder of the paper's FMUs: `fmu_dir` if given, else --fmu-dir / QAUV_FMU_DIR, else the user cache.
+
+    Parameters
+    ----------
+    fmu_dir : str or pathlib.Path, optional
+
+    Returns
+    -------
+    pathlib.Path
+        See qauv.fmus.packaging.cache.fmu_dir.
+    """
+    from qauv.fmus.packaging.cache import fmu_dir as package_fmu_dir
+
+    return package_fmu_dir(fmu_dir)
+
+
+def paper_fmu(instance, fmu_dir=None):
+    """The FMU file of the paper's instance `instance` ("plant", "controller", "ocean") in fmu_folder(fmu_dir)."""
+    return fmu_folder(fmu_dir) / f"{FMUS[instance]}.fmu"
+
+
+def paper_system(controller=None, fmu_dir=None, stop_time=600.0, step=0.01, ocean=None):
+    """The System of the paper's Section 5; `controller`: controller parameters to set, by FMU name.
+
+    fmu_dir: the folder of the FMUs (default: fmu_folder()). ocean: None for
+    still water (the paper), else the OceanCurrent parameters to set ({} for
+    its defaults) to add the instance `ocean`.
+    """
+    settings = {"plant": dict(INITIAL_STATE), "controller": dict(controller or {}),
+                "ocean": None if ocean is None else dict(ocean)}
+    components = [Component(name, paper_fmu(name, fmu_dir), settings[name]) for name in FMUS
+                  if settings[name] is not None]
+    order = ["ocean", "controller", "plant"][ocean is None:]
+    return System(components=components, start_time=0.0, stop_time=stop_time, step=step, coupling="gauss-seidel",
+                  order=order)
+
+
+#: The variables (name: causality) by which a system's instance is recognised as our plant or controller.
+PLANT_INTERFACE = {**{f"F{i}": "input" for i in range(1, 5)}, **{s: "output" for s in STATE_NAMES},
+                   **{f"F{i}_applied": "output" for i in range(1, 5)}, "F_min": "parameter", "F_max": "parameter"}
+CONTROLLER_INTERFACE = {**{s: "input" for s in STATE_NAMES}, **{name: "output" for name, _, _ in OUTPUTS}}
+
+
+def interface_mismatch(plan, name, interface, what):
+    """None when instance `name` of the Plan has every Real variable of `interface`; else why not (one line)."""
+    if name not in [i.name for i in plan.instances]:
+        return f"no instance {name!r} ({what})"
+    variables = plan.instance(name).variables
+    missing = [n for n, causality in interface.items()
+               if n not in variables or variables[n].causality != causality or variables[n].type != "Real"]
+    if missing:
+        return (f"instance {name!r} is not {what}: it lacks the Real {interface[missing[0]]} {missing[0]}"
+                + (f" and {len(missing) - 1} more" if len(missing) > 1 else ""))
+    return None
+
+
+def scenario_reference(plan):
+    """The scenario's reference trajectory of a Plan: t (s) -> (x_d, y_d, z_d, x_d_dot, y_d_dot, z_d_dot), m and m/s.
+
+    The paper's spiral (eq. (52), the defaults of controller.references), with
+    each reference parameter (`reference`, `ref_*`) that the system sets on
+    instance `controller`, so that a study of our controller's trajectories
+    measures against the one it tracked (docs/controllers.md §2). The defaults
+    are this package's, not read back from a model description, whose decimal
+    start values need not be the same doubles. ConfigurationError for the
+    external reference, which the study does not know.
+    """
+    from qauv.controller.references import REFERENCE_EXTERNAL, REFERENCE_NAMES, ReferenceParameters
+    from qauv.errors import ConfigurationError
+
+    names = [i.name for i in plan.instances]
+    settings = plan.instance("controller").parameters if "controller" in names else []
+    parameters = ReferenceParameters(**{v.name: value for v, value in settings if v.name in REFERENCE_NAMES})
+    if parameters.reference == REFERENCE_EXTERNAL:
+        raise ConfigurationError(f"controller.reference = {REFERENCE_EXTERNAL} (external): the metrics need the "
+                                 "scenario's trajectory, which an external reference does not give")
+    return parameters.validate().trajectory()
+
+
+def thrust_limits(plan):
+    """(F_min, F_max) in N of the instance `plant` of a Plan; KeyError when there is no such instance."""
+    if "plant" not in [i.name for i in plan.instances]:
+        raise KeyError("no instance 'plant'")
+    plant = plan.instance("plant")
+    return plant.parameter_value("F_min"), plant.parameter_value("F_max")

@@ -1,0 +1,210 @@
+"""Run a sweep's cases on Dask workers and collect them into DIR/cases.csv.
+
+The client checks the spec, takes DIR for this campaign alone
+(qauv.studies.campaign.campaign_lock), connects to the cluster and checks its
+workers (qauv.studies.cluster), sends the FMU files to the workers as bytes
+(a worker plugin writes them once into the worker's own temporary folder: no
+shared file system is needed; each FMU is extracted there at its first case
+and reused by the worker's later cases, also those of later sweeps of the same
+files on the same cluster) and submits one task per case not yet in
+cases.csv. Each task runs its case in the worker's process
+(qauv.studies.case_run) and returns the metrics, which the client appends to
+cases.csv as they arrive. A case that fails in the model is a row with its
+error; a case the infrastructure did not run (a lost scheduler or worker) is
+no row and runs when the same command is run again (docs/campaigns.md).
+DIR/run.json has the facts of the sweep's last start (cosim.engine.provenance).
+"""
+import hashlib
+import shutil
+import tempfile
+import threading
+import time
+import zlib
+from pathlib import Path
+
+from distributed import WorkerPlugin
+
+from qauv.cosim.engine.extracted import ExtractedFMUs
+from qauv.cosim.engine.provenance import provenance
+from qauv.cosim.engine.results import RUN_INFO, write_run_info
+from qauv.studies.campaign import CasesNotRun, Interrupted, campaign_lock, collect
+from qauv.studies.case_run import run_case
+from qauv.studies.cases_table import CasesTable, columns, replace_atomically
+from qauv.studies.cluster import WAIT_WORKERS, campaign_client, local_versions, mismatches
+from qauv.studies.metrics import COLUMNS
+from qauv.studies.sweep_cases import sweep_cases
+from qauv.studies.sweep_spec import apply_parameters, base_system, check_spec, spec_fmus, spec_toml
+from qauv.errors import ConfigurationError
+
+SPEC_FILE, CASES_FILE, CASES_DIR = "sweep.toml", "cases.csv", "cases"
+#: What a kept case leaves in DIR/cases/<case>/: its result and the result's units and provenance.
+KEPT_FILES = ("result.csv", RUN_INFO)
+
+
+class FMUFiles(WorkerPlugin):
+    """The FMU files {file name: bytes}, written once into a temporary folder of each worker.
+
+    `extracted` (ExtractedFMUs) extracts each of them once for all the cases the
+    worker runs; teardown (the worker's end) deletes the files and the folders.
+    Named by the files' names and content, and registered once per cluster: a
+    later sweep of the same files finds them written and extracted. A worker
+    that joins with other versions than the client's (cluster.VERSIONS) keeps
+    them in `mismatch`, and its cases are not run.
+    """
+
+    idempotent = True
+
+    def __init__(self, files):
+        self.files = files
+        digest = hashlib.sha256()
+        for name in sorted(files):
+            digest.update(hashlib.sha256(name.encode()).digest() + hashlib.sha256(files[name]).digest())
+        self.name = "qauv-fmus-" + digest.hexdigest()[:16]
+        self.directory = self.extracted = None
+        self.versions, self.mismatch = local_versions(), ""
+
+    def setup(self, worker):
+        self.mismatch = mismatches(self.versions, local_versions())
+        self.directory = tempfile.mkdtemp(prefix="qauv-fmus-")
+        for name, data in self.files.items():
+            Path(self.directory, name).write_bytes(data)
+        self.extracted = ExtractedFMUs()
+
+    def teardown(self, worker):
+        shutil.rmtree(self.directory, ignore_errors=True)
+        self.extracted.close()
+
+
+def run_sweep(spec, out, scheduler=None, workers=None, progress=None, wait_workers=WAIT_WORKERS, summary=None,
+              figures=True):
+    """Run the cases of `spec` not yet in out/cases.csv; write sweep.toml, cases.csv and the figures.
+
+    Parameters
+    ----------
+    spec : SweepSpec
+        As load_spec gives it; checked here against the FMUs before anything runs.
+    out : path
+        The output folder; a folder of the same sweep is resumed.
+    scheduler : str, optional
+        Address of a running Dask scheduler (tcp:// or tls://, security from
+        Dask's configuration); default a LocalCluster of `workers` processes.
+    workers : int, optional
+        Worker processes of the local cluster (default: the cores).
+    progress : callable, optional
+        progress(fraction, detail) after each case and about every second.
+    wait_workers : float
+        Seconds to wait for a first worker (s).
+    summary : callable, optional
+        summary(tally) with the cases_table.Tally, whose str is the closing line
+        `N cases: K ok, F failed, 0 not run → DIR/cases.csv`.
+    figures : bool
+        Draw the figures (a league draws its own instead).
+
+    Returns
+    -------
+    list of Path
+        The files written: cases.csv, then the figures.
+
+    Raises
+    ------
+    qauv.errors.ConfigurationError
+        The spec, the folder or the cluster was refused; nothing ran.
+    CasesNotRun
+        Some cases were not run (the infrastructure's fault); the message is the closing line.
+    Interrupted
+        SIGINT; the rows so far are on disk.
+    """
+    from qauv.studies.sweep_figures import sweep_figures
+
+    nominal = check_spec(spec)
+    cases = sweep_cases(spec, nominal)
+    out = Path(out)
+    out.mkdir(parents=True, exist_ok=True)
+    with campaign_lock(out):
+        _record_spec(out / SPEC_FILE, spec)
+        write_run_info(out / CASES_FILE, provenance(spec_fmus([spec]), system=f"the sweep of {out / SPEC_FILE}"))
+        table = CasesTable(out / CASES_FILE, columns(spec))
+        not_run = {}
+        try:
+            todo = [case for case in cases if case.index not in table.done]
+            if todo:
+                not_run = _run_cases(spec, todo, table, out, scheduler, workers, progress, len(cases), wait_workers)
+        except KeyboardInterrupt:
+            raise Interrupted(f"interrupted: {len(table.done)} of {len(cases)} cases done; run the same command "
+                              "to resume") from None
+        finally:
+            table.close()
+        tally = table.tally(len(cases))
+    if not_run:
+        reason = next(iter(not_run.values()))
+        raise CasesNotRun(f"{tally} (first reason: {reason}); run the same command to run them", tally)
+    if summary:
+        summary(tally)
+    return [out / CASES_FILE] + (sweep_figures(out / CASES_FILE, spec, out) if figures else [])
+
+
+#: The FMUs hold the GIL: a worker's threads run its cases one at a time, each with the whole process.
+_ONE_CASE_AT_A_TIME = threading.Lock()
+
+
+def run_case_task(spec, case, plugin, keep):
+    """On a worker: run `case` of `spec`; its cases.csv fields and kept files ({name: zlib bytes} or None)."""
+    from distributed import get_worker
+
+    worker = get_worker()
+    fmus = worker.plugins[plugin]
+    if fmus.mismatch:
+        raise RuntimeError(f"worker {worker.address}: {fmus.mismatch}")
+    with _ONE_CASE_AT_A_TIME:
+        system = base_system(spec, fmus.directory)
+        apply_parameters(system, case.values)
+        started = time.perf_counter()
+        if keep == "none":  # nothing to keep: the metrics' columns only, in memory (no files, no writer process)
+            system.record = list(COLUMNS)
+            outcome, kept = run_case(system, None, spec.t_steady, fmus.extracted), None
+        else:
+            with tempfile.TemporaryDirectory(prefix="qauv-case-") as tmp:
+                outcome = run_case(system, tmp, spec.t_steady, fmus.extracted)
+                files = [Path(tmp, name) for name in KEPT_FILES]
+                wanted = keep == "all" or outcome["status"] != "ok"
+                kept = {f.name: zlib.compress(f.read_bytes()) for f in files if f.exists()} if wanted and \
+                    files[0].exists() else None
+        wall_time = round(time.perf_counter() - started, 3)
+    return {"case": case.index, "seed": case.seed, **case.values, **outcome,
+            "wall_time": wall_time, "worker": worker.address}, kept
+
+
+def _run_cases(spec, todo, table, out, scheduler, workers, progress, total, wait_workers):
+    """Run the cases `todo` and append their rows to `table`; the cases not run {index: reason}."""
+    files = {Path(c.fmu).name: Path(c.fmu).read_bytes() for c in base_system(spec).components}
+    plugin = FMUFiles(files)
+    started, ran = time.perf_counter(), len(table.done)
+
+    def submit(client, case):
+        return client.submit(run_case_task, spec, case, plugin.name, spec.keep, pure=False)
+
+    def record(case, row, kept):
+        if kept is not None:  # the files first: a row on disk means its files are complete
+            folder = out / CASES_DIR / str(case.index)
+            folder.mkdir(parents=True, exist_ok=True)
+            for name, data in kept.items():
+                (folder / name).write_bytes(zlib.decompress(data))
+        table.append(row)
+
+    def report():
+        done = len(table.done)
+        rate = 60 * (done - ran) / (time.perf_counter() - started)
+        progress(done / total, f"{done}/{total} cases, {table.failed} failed, {rate:.1f} cases/min")
+
+    with campaign_client(scheduler, workers, wait_workers) as client:
+        client.register_plugin(plugin)
+        return collect(client, submit, todo, record, report if progress else None)
+
+
+def _record_spec(path, spec):
+    """Write sweep.toml, or check that the one there is this spec (a resumed sweep)."""
+    text = spec_toml(spec)
+    if path.exists() and path.read_text() != text:
+        raise ConfigurationError(f"{path.parent} holds another sweep ({path} differs from this spec): "
+                                 "use another output folder")
+    replace_atomically(path, text)
