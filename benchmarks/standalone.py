@@ -8,7 +8,7 @@ default), then prints:
    standalone one taken by libpython, the standard-library zip and lib-dynload;
 2. the wall time of the first fmi2Instantiate (the loader's load included: dlopen or dlmopen, the CPython
    start of a standalone FMU) and of a second one, best of N fresh processes, in two hosts: the
-   standard-library ctypes host (qauv.fmus.ctypes_host) in this CPython, where a normal FMU shares the
+   standard-library ctypes host (qauv.fmus.packaging.ctypes_host) in this CPython, where a normal FMU shares the
    host's interpreter, and the C host of tests/c_host (no Python in the process: a normal FMU starts
    the system's CPython, a standalone one its own).
 """
@@ -23,8 +23,8 @@ import zipfile
 from pathlib import Path
 
 from qauv.fmus.packaging.build import build_fmu
-from qauv.fmus.ctypes_host import model_description
-from qauv.fmus.standalone import HOME
+from qauv.fmus.packaging.ctypes_host import model_description
+from qauv.fmus.packaging.standalone import HOME
 
 NAMES = ("QAUVPlant", "QAUVController", "OceanCurrent")
 ROOT = Path(__file__).resolve().parent.parent
@@ -63,7 +63,7 @@ def sizes(fmu):
 
 def ctypes_instantiate(unzipdir, repeat):
     """Best of `repeat` processes of this CPython: (first, second) fmi2Instantiate in s, load included."""
-    folder = Path(sys.modules["qauv.fmus.ctypes_host"].__file__).parent
+    folder = Path(sys.modules["qauv.fmus.packaging.ctypes_host"].__file__).parent
     runs = []
     for _ in range(repeat):
         out = subprocess.run([sys.executable, "-c", PROBE, str(folder), str(unzipdir)], capture_output=True,

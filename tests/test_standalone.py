@@ -13,15 +13,15 @@ import numpy as np
 import pytest
 from fmpy.validation import validate_fmu
 
-import qauv.fmus.ctypes_host
+import qauv.fmus.packaging.ctypes_host
 from fmi_host import Slave, host_binary, python_free_environment, run_c_host, run_fmpy
 from other_hosts import other_cpythons, without_python
 from qauv.fmus import standalone
 from qauv.fmus.packaging.build import libpython_path
-from qauv.fmus.ctypes_host import model_description
+from qauv.fmus.packaging.ctypes_host import model_description
 
 H = 0.01  # s
-CTYPES_HOST = Path(qauv.fmus.ctypes_host.__file__)
+CTYPES_HOST = Path(qauv.fmus.packaging.ctypes_host.__file__)
 PLANT_INPUTS = {"F1": 3.0, "F2": -1.5, "F3": 2.0, "F4": 0.5, "current_north": 0.1, "current_down": -0.05}
 PLANT_OUTPUTS = ("x", "y", "z", "phi", "theta", "psi", "u", "v", "w", "p", "q", "r", "F1_applied")
 #: The paper's start (docs/model.md §6): on the spiral at (40, 0, 0) m, heading along it.

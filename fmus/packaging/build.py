@@ -71,7 +71,7 @@ def build_fmu(name, out_dir="fmus", source_root=QAUV, fmi_version=2, standalone=
     fmi_version : int
         2 (FMI 2.0, the default) or 3 (FMI 3.0 co-simulation, docs/fmi3.md).
     standalone : bool
-        Carry this CPython's runtime and start it isolated (qauv.fmus.standalone, docs/standalone.md).
+        Carry this CPython's runtime and start it isolated (qauv.fmus.packaging.standalone, docs/standalone.md).
 
     Returns
     -------
@@ -244,7 +244,7 @@ def _model_description(raw, name, variables, fmi_version):
 
 def _standalone_runtime(name, source_root, tmp, fmi_version):
     """{archive name: file} of the runtime of standalone FMU `name`, traced on its normal FMI 2.0 build."""
-    from qauv.fmus.standalone import runtime_files
+    from qauv.fmus.packaging.standalone import runtime_files
 
     normal = build_fmu(name, tmp / "normal", source_root)
     with zipfile.ZipFile(normal) as zf:
@@ -257,10 +257,10 @@ def _compile_binaries(name, package, tmp, fmi_version, description, standalone=F
 
     FMI 3.0: the loader has fmi3.c's entry points instead of the FMI 2.0 ones; `description` gives the
     value reference of its independent variable. Standalone: both built with QAUV_STANDALONE, the binding
-    linked against libpython (qauv.fmus.standalone.binding_flags).
+    linked against libpython (qauv.fmus.packaging.standalone.binding_flags).
     """
     from qauv.fmus.packaging.model_description import TIME_NAME
-    from qauv.fmus.standalone import binding_flags
+    from qauv.fmus.packaging.standalone import binding_flags
 
     compiler = os.environ.get("CC", "cc")
     if shutil.which(compiler) is None:

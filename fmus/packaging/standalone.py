@@ -1,7 +1,7 @@
 """The runtime a standalone FMU carries: this CPython's libpython, stripped, and the standard library its code imports.
 
 `qauv build --standalone` (fmus/packaging/build.py) builds each FMU as usual, runs it once through every call its
-code serves (qauv.fmus.ctypes_host `trace`, in a child of this CPython started with -I -S) and packs
+code serves (qauv.fmus.packaging.ctypes_host `trace`, in a child of this CPython started with -I -S) and packs
 what that run imported (docs/standalone.md §1):
 
 - binaries/linux64/libpython3.X.so.1.0: this CPython's shared library, `strip --strip-unneeded`;
@@ -226,5 +226,5 @@ def binding_flags(libpython):
     library = sysconfig.get_config_var("LDLIBRARY") or libpython.name
     name = library.removeprefix("lib").split(".so")[0]
     return ["-DQAUV_STANDALONE", f'-DQAUV_STDLIB_ZIP="{STDLIB_ZIP}"',
-            str(Path(__file__).resolve().parent / "native" / "standalone.c"),
+            str(Path(__file__).resolve().parents[1] / "native" / "standalone.c"),
             f"-L{libpython.parent}", f"-l{name}", "-Wl,-rpath,$ORIGIN", "-ldl"]
