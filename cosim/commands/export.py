@@ -52,7 +52,7 @@ def _standalone(system):
     build in the folder's standalone/ (built when missing, stale, or older than the normal one or the packing
     code)."""
     from qauv.cosim.commands.prebuild import build_stale
-    from qauv.fmus import ctypes_host, standalone
+    from qauv.fmus.packaging import ctypes_host, standalone
     from qauv.fmus.packaging.cache import fmu_dir
     from qauv.fmus.packaging.build import build_fmu, is_stale
     from qauv.fmus.packaging.sources import SLAVES
