@@ -10,23 +10,39 @@ from pathlib import Path
 import pytest
 
 
-def other_cpythons():
-    """CPython executables of another major.minor than this one: QAUV_OTHER_PYTHONS (paths joined by os.pathsep),
-    else python3.N on PATH and in pyenv's versions (`pyenv root`)."""
-    listed = [p for p in os.environ.get("QAUV_OTHER_PYTHONS", "").split(os.pathsep) if p]
+def cpythons(variable, names, pyenv_glob, wanted):
+    """{major.minor: executable} of the CPythons that `wanted(version, free_threaded)` accepts, among those listed
+    in environment variable `variable` (paths joined by os.pathsep), else `names` on PATH and pyenv's versions
+    matching `pyenv_glob` below `pyenv root`."""
+    listed = [p for p in os.environ.get(variable, "").split(os.pathsep) if p]
     if not listed:
-        listed = [shutil.which(f"python3.{minor}") for minor in range(6, 20)]
+        listed = [shutil.which(name) for name in names]
         if shutil.which("pyenv"):
             root = subprocess.run(["pyenv", "root"], capture_output=True, text=True).stdout.strip()
-            listed += sorted(str(p) for p in Path(root).glob("versions/3.*/bin/python3"))
+            listed += sorted(str(p) for p in Path(root).glob(pyenv_glob))
     found = {}
     for executable in filter(None, listed):
-        probe = subprocess.run([executable, "-c", "import sys; print('%d.%d' % sys.version_info[:2])"],
-                               capture_output=True, text=True)
-        version = probe.stdout.strip()
-        if probe.returncode == 0 and version != f"{sys.version_info.major}.{sys.version_info.minor}":
+        probe = subprocess.run([executable, "-c", "import sys, sysconfig; print('%d.%d' % sys.version_info[:2], "
+                                "sysconfig.get_config_var('Py_GIL_DISABLED'))"], capture_output=True, text=True)
+        version, _, disabled = probe.stdout.strip().partition(" ")
+        if probe.returncode == 0 and wanted(version, disabled == "1"):
             found.setdefault(version, executable)
     return found
+
+
+def other_cpythons():
+    """CPython executables (with the GIL) of another major.minor than this one: QAUV_OTHER_PYTHONS, else
+    python3.N on PATH and in pyenv's versions."""
+    own = f"{sys.version_info.major}.{sys.version_info.minor}"
+    return cpythons("QAUV_OTHER_PYTHONS", [f"python3.{minor}" for minor in range(6, 20)], "versions/3.*/bin/python3",
+                    lambda version, free_threaded: version != own and not free_threaded)
+
+
+def free_threaded_cpythons():
+    """Free-threaded CPython executables: QAUV_FREE_THREADED_PYTHON, else python3.Nt on PATH and pyenv's versions
+    whose name ends in `t`."""
+    return cpythons("QAUV_FREE_THREADED_PYTHON", [f"python3.{minor}t" for minor in range(13, 20)],
+                    "versions/3.*t/bin/python3*t", lambda version, free_threaded: free_threaded)
 
 
 def python_locations():

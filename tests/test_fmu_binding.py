@@ -21,7 +21,7 @@ from fmpy.fmi1 import FMICallException
 import qauv.controller
 import qauv.plant
 from fmi_host import _LOGS, Slave, error_messages, host_binary, run_c_host
-from other_hosts import other_cpythons
+from other_hosts import free_threaded_cpythons, other_cpythons
 from qauv.fmus.packaging import build
 from qauv.plant import PlantSimulator, Vehicle, VehicleParameters
 
@@ -316,28 +316,6 @@ def test_a_host_running_another_cpython_gets_null_and_one_line_naming_both_versi
         status, message = outcome["messages"][0]
         assert status == 4 and f"built for CPython {built}" in message and f"runs CPython {version}." in message, (
             version, message)
-
-
-def free_threaded_cpythons():
-    """{major.minor: executable} of free-threaded CPythons: QAUV_FREE_THREADED_PYTHON (paths joined by
-    os.pathsep), else python3.Nt on PATH and pyenv's versions whose name ends in `t` (`pyenv root`)."""
-    import os
-    import subprocess
-
-    listed = [p for p in os.environ.get("QAUV_FREE_THREADED_PYTHON", "").split(os.pathsep) if p]
-    if not listed:
-        listed = [shutil.which(f"python3.{minor}t") for minor in range(13, 20)]
-        if shutil.which("pyenv"):
-            root = subprocess.run(["pyenv", "root"], capture_output=True, text=True).stdout.strip()
-            listed += sorted(str(p) for p in Path(root).glob("versions/3.*t/bin/python3*t"))
-    found = {}
-    for executable in filter(None, listed):
-        probe = subprocess.run([executable, "-c", "import sys, sysconfig; print('%d.%d' % sys.version_info[:2], "
-                                "sysconfig.get_config_var('Py_GIL_DISABLED'))"], capture_output=True, text=True)
-        version, _, disabled = probe.stdout.strip().partition(" ")
-        if probe.returncode == 0 and disabled == "1":
-            found.setdefault(version, executable)
-    return found
 
 
 def test_a_free_threaded_host_of_the_fmu_s_own_version_gets_null_and_one_line_naming_both(
