@@ -3,6 +3,7 @@ and --fmu-dir; `qauv run` from any folder writes only its results there and a se
 import json
 import os
 import shutil
+from pathlib import Path
 
 import pytest
 
@@ -80,3 +81,23 @@ def test_fmu_dir_names_the_folder_for_the_command(tmp_path, monkeypatch, capsys,
         "plant": str(mine / "QAUVPlant.fmu"), "controller": str(mine / "QAUVController.fmu")}
     assert not (cache_root() / "fmus").exists(), "the cache was used although --fmu-dir named a folder"
     assert "QAUV_FMU_DIR" not in os.environ, "--fmu-dir outlived its command"
+
+
+
+def test_a_standalone_build_counts_its_packing_code_among_its_sources(tmp_path):
+    """The standalone build's sources are the normal build's and the code that packs the runtime
+    (qauv.fmus.packaging.standalone, ctypes_host): an FMU older than that code is stale as a standalone build."""
+    from qauv.fmus.packaging import ctypes_host, standalone
+    from qauv.fmus.packaging.build import is_stale
+    from qauv.fmus.packaging.sources import sources
+
+    packing = {Path(standalone.__file__).resolve(), Path(ctypes_host.__file__).resolve()}
+    assert set(sources("QAUVPlant", standalone=True)) - set(sources("QAUVPlant")) == packing
+    fmu = tmp_path / "QAUVPlant.fmu"
+    fmu.write_bytes(b"")
+    newest = max(f.stat().st_mtime for f in sources("QAUVPlant", standalone=True))
+    os.utime(fmu, (newest + 1, newest + 1))
+    assert not is_stale("QAUVPlant", tmp_path) and not is_stale("QAUVPlant", tmp_path, standalone=True)
+    older = min(f.stat().st_mtime for f in packing) - 1
+    os.utime(fmu, (older, older))
+    assert is_stale("QAUVPlant", tmp_path, standalone=True)

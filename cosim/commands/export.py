@@ -49,10 +49,9 @@ def run(args):
 
 def _standalone(system):
     """Build the system's stale FMUs, then point each of the package's FMUs in the FMU folder at its standalone
-    build in the folder's standalone/ (built when missing, stale, or older than the normal one or the packing
-    code)."""
+    build in the folder's standalone/ (built when missing or older than its sources, the packing code among
+    them)."""
     from qauv.cosim.commands.prebuild import build_stale
-    from qauv.fmus.packaging import ctypes_host, standalone
     from qauv.fmus.packaging.cache import fmu_dir
     from qauv.fmus.packaging.build import build_fmu, is_stale
     from qauv.fmus.packaging.sources import SLAVES
@@ -64,8 +63,7 @@ def _standalone(system):
         if fmu.resolve().parent != folder or fmu.stem not in SLAVES:
             continue
         own = folder / "standalone" / fmu.name
-        newest = max(Path(f).stat().st_mtime for f in (fmu, standalone.__file__, ctypes_host.__file__))
-        if is_stale(fmu.stem, own.parent) or own.stat().st_mtime < newest:
+        if is_stale(fmu.stem, own.parent, standalone=True):
             print(f"building {own}", file=sys.stderr)
             build_fmu(fmu.stem, own.parent, standalone=True)
         component.fmu = own

@@ -34,7 +34,7 @@ PLATFORMS = {2: PLATFORM, 3: "x86_64-linux"}
 FMI_VERSIONS = (2, 3)
 
 
-def is_stale(name, out_dir):
+def is_stale(name, out_dir, standalone=False):
     """Whether an FMU must be rebuilt.
 
     Parameters
@@ -43,6 +43,8 @@ def is_stale(name, out_dir):
         The FMU's model identifier, a key of SLAVES.
     out_dir : str or pathlib.Path
         Where the FMU is kept.
+    standalone : bool
+        Whether it is the standalone build (its packing code counts among its sources).
 
     Returns
     -------
@@ -53,7 +55,7 @@ def is_stale(name, out_dir):
     if not fmu.exists():
         return True
     built = fmu.stat().st_mtime
-    return any(f.stat().st_mtime > built for f in sources(name))
+    return any(f.stat().st_mtime > built for f in sources(name, standalone))
 
 
 def build_fmu(name, out_dir="fmus", source_root=QAUV, fmi_version=2, standalone=False):

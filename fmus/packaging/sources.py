@@ -28,21 +28,25 @@ SLAVE_FILES = ("__init__.py", "slave_support.py", "compiled.py")
 MODEL_PACKAGES = ("plant", "controller")
 
 
-def sources(name):
+def sources(name, standalone=False):
     """Every file whose change calls for a rebuild of an FMU.
 
     Parameters
     ----------
     name : str
         The FMU's model identifier, a key of SLAVES.
+    standalone : bool
+        For its standalone build: with the code that packs the runtime (docs/standalone.md).
 
     Returns
     -------
     list of pathlib.Path
     """
     spec = SLAVES[name]
+    packaging = ("build.py", "model_description.py", "units.py", "compile.py")
+    packaging += ("standalone.py", "ctypes_host.py") if standalone else ()
     files = [HERE / "slaves" / f"{spec.module}.py", *sorted((HERE / "native").glob("*.[ch]")), Path(__file__).resolve(),
-             *(HERE / "packaging" / f for f in ("build.py", "model_description.py", "units.py", "compile.py"))]
+             *(HERE / "packaging" / f for f in packaging)]
     files += [HERE / "slaves" / s for s in SLAVE_FILES]
     for package in spec.packages:
         files += model_files(package)

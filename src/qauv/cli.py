@@ -9,12 +9,15 @@ no SYSTEM is given.
 """
 import sys
 
-#: Subcommand name: the module that holds it (HELP, add_arguments(parser), run(args)), in the order of `qauv --help`.
-COMMANDS = {name: f"qauv.{'cosim' if name in ('build', 'run', 'export') else 'studies'}.commands.{name}"
-            for name in ("build", "run", "paper", "linearize", "export", "sweep", "robustness", "compare", "limit")}
+from qauv.cosim import cli as cosim_cli
+
+#: Subcommand name: the module that holds it (HELP, add_arguments(parser), run(args)), in the order of `qauv --help`:
+#: qauv.cosim's generic commands, then the studies'.
+COMMANDS = {**cosim_cli.COMMANDS, **{name: f"qauv.studies.commands.{name}"
+                                     for name in ("paper", "linearize", "sweep", "robustness", "compare", "limit")}}
 #: The subcommands that run the package's own FMUs, found or built in the FMU folder (qauv.fmus.packaging.cache):
 #: --fmu-dir.
-FMU_COMMANDS = ("run", "paper", "export", "sweep", "robustness", "compare")
+FMU_COMMANDS = (*cosim_cli.FMU_COMMANDS, "paper", "sweep", "robustness", "compare")
 
 
 def main(argv=None):
@@ -30,10 +33,9 @@ def main(argv=None):
     int
         0 when the command succeeded, else the `exit_code` of the QAUVError it raised (see qauv.cosim.cli.main).
     """
-    from qauv.cosim.cli import main as run_command
     from qauv.studies.default_system import PAPER
 
-    return run_command(argv, COMMANDS, FMU_COMMANDS, PAPER)
+    return cosim_cli.main(argv, COMMANDS, FMU_COMMANDS, PAPER)
 
 
 if __name__ == "__main__":
