@@ -1,4 +1,6 @@
 """The paper's closed loop as the default system of the generic commands (`qauv run`, `qauv export`; qauv.cli)."""
+from contextlib import contextmanager
+
 from qauv.cosim.commands.planning import DefaultSystem
 
 
@@ -9,11 +11,23 @@ def _system(ocean):
     return paper_system(ocean={} if ocean else None)
 
 
-def _report(plan, outcome, out):
-    """qauv.studies.run_report.report: the figures and the summary line."""
-    from qauv.studies.run_report import report
+@contextmanager
+def _report():
+    """qauv.studies.run_report.report, its figures drawn by a qauv.studies.figure_worker.FigureWorker started now:
+    before this process imports numpy (the import of run_report's modules waits for the run)."""
+    from qauv.studies.figure_worker import FigureWorker
 
-    report(plan, outcome, out)
+    worker = FigureWorker()
+
+    def report(plan, outcome, out):
+        from qauv.studies.run_report import report
+
+        report(plan, outcome, out, worker)
+
+    try:
+        yield report
+    finally:
+        worker.close()
 
 
 def _clear(out):
@@ -24,4 +38,4 @@ def _clear(out):
 
 
 #: The paper's closed loop (docs/model.md §6), its figures after `qauv run`.
-PAPER = DefaultSystem("the paper's closed loop", _system, _report, _clear, ("qauv.studies.plots",))
+PAPER = DefaultSystem("the paper's closed loop", _system, _report, _clear)

@@ -22,7 +22,7 @@ def remove_figures(out):
         (out / name).unlink(missing_ok=True)
 
 
-def report(plan, outcome, out):
+def report(plan, outcome, out, worker=None):
     """Write the run's figures into `out` and print the summary line; skip what the system or the result cannot give.
 
     Figures need our plant (instance `plant` with its interface): with our
@@ -38,16 +38,16 @@ def report(plan, outcome, out):
         What the master returned (result path, simulated and wall time, and the rows when it kept them).
     out : pathlib.Path
         The folder for the figures.
+    worker : qauv.studies.figure_worker.FigureWorker, optional
+        Draws the figures; without one, or when it fails, they are drawn here.
     """
-    from qauv.studies.plots import run_figures
-
     result = read_result(outcome.path) if outcome.result is None else outcome.result
     controller = interface_mismatch(plan, "controller", CONTROLLER_INTERFACE, "the QAUV controller")
     plant = interface_mismatch(plan, "plant", PLANT_INTERFACE, "the QAUV plant")
     try:
         if plant:
             raise KeyError(plant)
-        for path in run_figures(result, out, thrust_limits(plan), plant_only=bool(controller)):
+        for path in _figures(worker, result, out, thrust_limits(plan), bool(controller)):
             print(f"wrote {path}")
         if controller:
             print(f"figures of the controller's outputs skipped: {controller}", file=sys.stderr)
@@ -65,3 +65,13 @@ def report(plan, outcome, out):
     except KeyError as error:
         print(f"tracking errors skipped: {error.args[0]}", file=sys.stderr)
     print("; ".join(parts))
+
+
+def _figures(worker, result, out, limits, plant_only):
+    """The figures of plots.run_figures, drawn by `worker` when it can, else here."""
+    paths = worker.figures(result, out, limits, plant_only) if worker is not None else None
+    if paths is None:
+        from qauv.studies.plots import run_figures
+
+        paths = run_figures(result, out, limits, plant_only)
+    return paths

@@ -1,6 +1,7 @@
 """qauv.cosim's command line on its own (the generic commands, no default system) and with a default system that is
 not the paper's: the generic `run` takes its system from its caller (docs/python-api.md)."""
 import json
+from contextlib import nullcontext
 
 import numpy as np
 
@@ -29,9 +30,13 @@ def test_run_takes_the_default_system_its_caller_gives(plant_fmu, tmp_path, caps
     def system(ocean):
         return System([Component("vehicle", plant_fmu, {"z_init": 5.0})], stop_time=1.0, step=0.01)
 
-    default = DefaultSystem("one resting plant", system, report=lambda plan, outcome, out: reports.append(out))
+    def report():  # prepared before the run: what it gives draws after it
+        reports.append("prepared")
+        return nullcontext(lambda plan, outcome, out: reports.append(out))
+
+    default = DefaultSystem("one resting plant", system, report=report)
     assert cli.main(["run", "--out", str(tmp_path)], default_system=default) == 0
     result = read_result(tmp_path / "result.csv")
     assert result.time[-1] == 1.0 and np.all(result["vehicle.z"] == 5.0)
     assert json.loads((tmp_path / "run.json").read_text())["system"] == "one resting plant"
-    assert reports == [tmp_path], "the default's report runs once, after the run"
+    assert reports == ["prepared", tmp_path], "the default's report is prepared once and draws once, after the run"

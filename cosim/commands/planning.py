@@ -7,6 +7,7 @@ package built where stale (qauv.cosim.commands.prebuild), and only then planned:
 the formats read files and build nothing.
 """
 from collections.abc import Callable
+from contextlib import AbstractContextManager
 from dataclasses import dataclass
 from pathlib import Path
 
@@ -26,19 +27,18 @@ class DefaultSystem:
     system : callable
         system(ocean) -> System: the default system, with the ocean current when `ocean` is true.
     report : callable, optional
-        report(plan, outcome, out) after every `qauv run`, of this system or a system file: figures into the
-        folder `out` and a summary line, as far as the system's instances allow.
+        report() -> a context manager that gives draw(plan, outcome, out), called after every `qauv run`, of this
+        system or a system file: figures into the folder `out` and a summary line, as far as the system's
+        instances allow. `qauv run` enters it before it plans the system, so that what the report prepares
+        (qauv.studies: a process that imports matplotlib) overlaps the run, and leaves it when the command ends.
     clear : callable, optional
         clear(out) before `qauv run` writes into the folder `out`: removes what an earlier report drew.
-    report_modules : tuple of str
-        The modules `report` imports, imported in a thread while the system runs (matplotlib's import overlaps it).
     """
 
     description: str
     system: Callable[[bool], System]
-    report: Callable[..., None] | None = None
+    report: Callable[[], AbstractContextManager[Callable[..., None]]] | None = None
     clear: Callable[[Path], None] | None = None
-    report_modules: tuple[str, ...] = ()
 
 
 def planned(path, default=None, ocean=False, change=None, build=None):

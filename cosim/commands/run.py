@@ -18,15 +18,14 @@ only for a system with our plant and controller (instances `plant` and
 `controller` with their interfaces); the tracking summary needs the controller
 only.
 """
-import importlib
-import threading
+from contextlib import nullcontext
 from pathlib import Path
 
 HELP = "run a system (default: the paper's closed loop); write DIR/result.csv and figures"
 
 
 def add_arguments(parser):
-    from qauv.cosim.engine.plan import COUPLINGS
+    from qauv.cosim.engine.system import COUPLINGS
 
     parser.add_argument("system", nargs="?", type=Path,
                         help="system file (.toml, .ssp, OSP .xml) or one FMU (.fmu); default: the paper's closed loop")
@@ -48,6 +47,14 @@ def add_arguments(parser):
 
 def run(args):
     """Run the system (args.system, else args.default_system) into args.out; 0."""
+    default = args.default_system
+    # the report is prepared first, so that its preparation (e.g. a process importing matplotlib) overlaps the run
+    with (default.report() if default is not None and default.report is not None else nullcontext()) as report:
+        return _run(args, default, report)
+
+
+def _run(args, default, report):
+    """run(), with the default system's prepared report (draw(plan, outcome, out)) or None."""
     from qauv.cosim.commands.output import check_out_dir
     from qauv.cosim.commands.planning import planned
     from qauv.cosim.engine.extracted import ExtractedFMUs
@@ -56,11 +63,6 @@ def run(args):
     from qauv.cosim.progress import ProgressBar
     from qauv.fmus.packaging.cache import cache_root
 
-    default = args.default_system
-    if default is not None:
-        # the report's imports (matplotlib's: a quarter of a second) overlap the run, which waits on its writer
-        threading.Thread(target=lambda: [importlib.import_module(m) for m in default.report_modules],
-                         daemon=True).start()
     settings = ([f"controller.controller_type={args.type}"] if args.type else []) + args.set
 
     def change(system):
@@ -82,6 +84,6 @@ def run(args):
     print(f"wrote {outcome.path} and {args.out / 'run.json'}")
     if outcome.ended_by:
         print(f"ended early: {outcome.ended_by}")
-    if default is not None and default.report is not None:
-        default.report(plan, outcome, args.out)
+    if report is not None:
+        report(plan, outcome, args.out)
     return 0

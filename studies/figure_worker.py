@@ -1,0 +1,98 @@
+"""A child process that draws `qauv run`'s figures (qauv.studies.plots.run_figures), started before the run.
+
+After the simulation, most of `qauv run`'s time is matplotlib's: its import
+(about half a second of one core) and the five figures (about 1.5 s of
+drawing). A FigureWorker is started when the command starts: the child imports
+matplotlib on the other core while the master simulates on this one, and once
+handed the result it draws the figures, part of them in a fork of itself
+(run_figures). Its numpy runs without a BLAS thread pool, so that the child
+forks with a single thread.
+
+The child is run by path (like qauv.cosim.engine.csv_sink, so that the working
+folder cannot shadow a module). Protocol: one pickled job on its stdin,
+(result, out_dir, limits, plant_only), the arguments of run_figures; one
+pickled reply on its stdout: ("drawn", paths), or ("missing", message) when
+the result lacks a column that a figure needs. Anything else (the child
+could not start, died, or its figures raised) makes `figures` return None,
+and the caller draws the figures itself.
+"""
+import contextlib
+import os
+import pickle
+import subprocess
+import sys
+
+if __name__ == "__main__":  # run by path: its folder must not shadow other modules (python -P)
+    del sys.path[0]
+
+
+class FigureWorker:
+    """The child process, started now; `figures(...)` hands it the result and returns what it drew."""
+
+    def __init__(self):
+        env = {**os.environ, "OPENBLAS_NUM_THREADS": "1", "OMP_NUM_THREADS": "1", "MKL_NUM_THREADS": "1"}
+        try:
+            # its own session: Ctrl-C at the terminal is the parent's to handle, which then ends the child
+            self.process = subprocess.Popen([sys.executable, __file__], stdin=subprocess.PIPE,
+                                            stdout=subprocess.PIPE, env=env, start_new_session=True)
+        except OSError:
+            self.process = None
+
+    def figures(self, result, out_dir, limits, plant_only=False):
+        """The paths of the figures the child drew into `out_dir` (arguments of plots.run_figures).
+
+        Returns
+        -------
+        list of pathlib.Path or None
+            None when the child did not draw them: it could not start or it failed (its error is on stderr).
+
+        Raises
+        ------
+        KeyError
+            The result lacks a column a figure needs (the message names it).
+        """
+        if self.process is None:
+            return None
+        try:
+            pickle.dump((result, out_dir, limits, plant_only), self.process.stdin, protocol=pickle.HIGHEST_PROTOCOL)
+            self.process.stdin.close()
+            kind, value = pickle.load(self.process.stdout)
+        except (OSError, EOFError, pickle.UnpicklingError, ValueError):
+            return None
+        finally:
+            self.close()
+        if kind == "missing":
+            raise KeyError(value)
+        return value
+
+    def close(self):
+        """End the child (at once: once it has replied, every figure is on disk)."""
+        if self.process is None:
+            return
+        if self.process.poll() is None:
+            self.process.kill()
+        self.process.wait()
+        for stream in (self.process.stdin, self.process.stdout):
+            with contextlib.suppress(OSError):  # a child that died leaves a broken pipe
+                stream.close()
+
+
+def main():
+    from qauv.studies.plots import run_figures  # matplotlib: imported while the parent simulates
+
+    try:
+        job = pickle.load(sys.stdin.buffer)
+    except EOFError:  # the parent ended without asking for figures
+        return
+    try:
+        reply = ("drawn", run_figures(*job))
+    except KeyError as error:
+        reply = ("missing", error.args[0])
+    pickle.dump(reply, sys.stdout.buffer)
+    sys.stdout.flush()
+    # every figure is on disk: leave without the interpreter's clean-up of matplotlib's objects (a few tenths of a s)
+    os._exit(0)
+
+
+if __name__ == "__main__":
+    main()

@@ -1,0 +1,81 @@
+"""`qauv run`'s figures drawn by a child process started before the run (qauv.studies.figure_worker): the same
+pixels as drawn in the command's own process, a failed child leaving the figures to the command, a missing column
+named, a child handed no job ended with the command."""
+import numpy as np
+import pytest
+from PIL import Image
+
+from qauv.cosim.engine.results import Result, read_result
+from qauv.studies.figure_worker import FigureWorker
+from qauv.studies.plots import run_figures
+from qauv.studies.run_report import FIGURES, report
+from qauv.cli import main
+
+LIMITS = (-40.0, 40.0)
+
+
+@pytest.fixture(scope="module")
+def short_run(tmp_path_factory, user_cache, plant_fmu, controller_fmu):
+    """A 5-s run of the paper's closed loop (`qauv run`): its folder, figures drawn by the worker."""
+    out = tmp_path_factory.mktemp("run")
+    with pytest.MonkeyPatch.context() as patch:
+        patch.setenv("XDG_CACHE_HOME", str(user_cache))
+        patch.setenv("QAUV_FMU_DIR", str(plant_fmu.parent))
+        assert main(["run", "--stop-time", "5", "--out", str(out)]) == 0
+    return out
+
+
+def pixels(path):
+    return np.asarray(Image.open(path).convert("RGBA"))
+
+
+def test_the_worker_draws_the_pixels_this_process_draws(short_run, tmp_path):
+    result = read_result(short_run / "result.csv")
+    (tmp_path / "worker").mkdir()
+    by_worker = FigureWorker().figures(result, tmp_path / "worker", LIMITS)
+    here = run_figures(result, tmp_path, LIMITS)
+    assert by_worker is not None, "the worker drew nothing (its error is on stderr)"
+    assert [p.name for p in by_worker] == [p.name for p in here] == list(FIGURES[:5])
+    for a, b in zip(by_worker, here):
+        assert np.array_equal(pixels(a), pixels(b)), f"{a.name} differs between the two processes"
+
+
+def test_a_worker_that_died_leaves_the_figures_to_the_caller(short_run, tmp_path):
+    worker = FigureWorker()
+    worker.process.kill()
+    worker.process.wait()
+    assert worker.figures(read_result(short_run / "result.csv"), tmp_path, LIMITS) is None
+    assert not list(tmp_path.glob("*.png"))
+
+
+def test_a_run_whose_worker_died_still_gets_its_figures(short_run, tmp_path, plant_fmu, monkeypatch, capsys):
+    """report() with a dead worker draws in this process: the same figures."""
+    from qauv.cosim.commands.planning import planned
+    from qauv.cosim.engine.master import Master
+    from qauv.studies.default_system import PAPER
+
+    monkeypatch.setenv("QAUV_FMU_DIR", str(plant_fmu.parent))
+    plan = planned(None, PAPER, change=lambda system: setattr(system, "stop_time", 5.0))
+    outcome = Master(plan).run(tmp_path / "result.csv", keep=True)
+    worker = FigureWorker()
+    worker.process.kill()
+    report(plan, outcome, tmp_path, worker=worker)
+    assert {p.name for p in tmp_path.glob("*.png")} == set(FIGURES[:5])
+    for name in FIGURES[:5]:
+        assert np.array_equal(pixels(tmp_path / name), pixels(short_run / name)), name
+    assert "max |e_x|" in capsys.readouterr().out
+
+
+def test_a_missing_column_is_named_by_the_worker(short_run, tmp_path):
+    result = read_result(short_run / "result.csv")
+    keep = [i for i, name in enumerate(result.names) if name != "plant.psi"]
+    without_yaw = Result([result.names[i] for i in keep], [result.units[i] for i in keep], result.data[:, keep])
+    with pytest.raises(KeyError, match="plant.psi"):
+        FigureWorker().figures(without_yaw, tmp_path, LIMITS)
+
+
+def test_a_worker_handed_no_job_ends_with_the_command():
+    worker = FigureWorker()
+    worker.close()
+    assert worker.process.returncode is not None and worker.process.stdout.closed
+
