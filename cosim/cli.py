@@ -28,7 +28,7 @@ COMMANDS = {name: f"qauv.cosim.commands.{name}" for name in ("build", "run", "ex
 FMU_COMMANDS = ("run", "export")
 
 
-def parser(commands=COMMANDS, fmu_commands=FMU_COMMANDS, default_system=None):
+def parser(commands=COMMANDS, fmu_commands=FMU_COMMANDS, default_system=None, selected=None):
     """The argument parser of `qauv`, one subparser per module of `commands`.
 
     Parameters
@@ -39,6 +39,9 @@ def parser(commands=COMMANDS, fmu_commands=FMU_COMMANDS, default_system=None):
         The subcommands that take --fmu-dir.
     default_system : qauv.cosim.commands.planning.DefaultSystem, optional
         Given to every subcommand as args.default_system.
+    selected : str, optional
+        The subcommand the command line names: only its arguments are added (their defaults import what they
+        need, e.g. a study's list of cases); "": none's (`qauv --help`); None: every subcommand's.
 
     Returns
     -------
@@ -52,6 +55,8 @@ def parser(commands=COMMANDS, fmu_commands=FMU_COMMANDS, default_system=None):
         module = importlib.import_module(module_name)
         command = sub.add_parser(name, help=module.HELP, description=module.__doc__,
                                  formatter_class=argparse.RawDescriptionHelpFormatter)
+        if selected not in (None, name):
+            continue
         module.add_arguments(command)
         if name in fmu_commands:
             command.add_argument("--fmu-dir", type=Path, metavar="DIR",
@@ -81,7 +86,9 @@ def main(argv=None, commands=COMMANDS, fmu_commands=FMU_COMMANDS, default_system
         0 when the command succeeded, else the `exit_code` of the QAUVError it raised.
     """
     argv = list(sys.argv[1:] if argv is None else argv)
-    args = parser(commands, fmu_commands, default_system).parse_args(argv)
+    # `qauv` itself takes no option with a value: its first other argument names the subcommand
+    selected = next((a for a in argv if not a.startswith("-")), "")
+    args = parser(commands, fmu_commands, default_system, selected).parse_args(argv)
     args.argv = argv
     from qauv.cosim.engine.provenance import invoked
 

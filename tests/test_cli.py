@@ -1,6 +1,8 @@
 """`qauv run` and `qauv paper`: outputs, refusals with exit code 2, FMU failures with exit code 1."""
 import csv
 import io
+import subprocess
+import sys
 
 import numpy as np
 import pytest
@@ -181,3 +183,16 @@ def test_build_of_an_unknown_fmu_is_one_line_and_exit_code_1(tmp_path, capsys):
     assert main(["build", "QAUVBoat", "--out", str(tmp_path)]) == 1
     err = capsys.readouterr().err
     assert err.startswith("qauv build: unknown FMU 'QAUVBoat'") and err.count("\n") == 1, err
+
+
+@pytest.mark.parametrize("argv", [["--help"], ["run", "--help"]])
+def test_the_command_line_is_parsed_before_the_heavy_imports(argv):
+    """Parsing adds only the named subcommand's arguments: `qauv run` starts its figure worker before numpy and
+    fmpy load (qauv.studies.figure_worker), and `qauv --help` answers at once."""
+    code = ("import sys\nfrom qauv.cli import main\ntry:\n    main(sys.argv[1:])\nexcept SystemExit:\n    pass\n"
+            "print(sorted(m for m in ('numpy', 'fmpy', 'matplotlib', 'qauv.studies.sensitivity', 'qauv.studies.league')"
+            " if m in sys.modules), file=sys.stderr)")
+    done = subprocess.run([sys.executable, "-c", code, *argv], capture_output=True, text=True, check=True)
+    loaded = done.stderr.strip().splitlines()[-1]
+    assert loaded == "[]", f"qauv {' '.join(argv)} loaded {loaded}"
+    assert "usage: qauv" in done.stdout

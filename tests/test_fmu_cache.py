@@ -41,6 +41,26 @@ def test_the_folder_is_the_cache_of_these_sources_unless_named(tmp_path, monkeyp
     assert cache_root() == tmp_path / ".cache" / "qauv-fmi"
 
 
+def test_the_digest_follows_every_change_of_a_source(tmp_path, monkeypatch):
+    """Read again only when a file's size or time has changed, the digest is still that of the contents."""
+    import qauv.fmus.packaging.cache as cache
+
+    source = tmp_path / "model.py"
+    monkeypatch.setattr(cache, "QAUV", tmp_path)
+    monkeypatch.setattr(cache, "SLAVES", {"Model": None})
+    monkeypatch.setattr(cache, "sources", lambda name: [source])
+    source.write_text("x = 1\n")
+    first = sources_digest()
+    source.write_text("x = 22\n")
+    assert sources_digest() != first
+    source.write_text("x = 1\n")
+    os.utime(source, ns=(1, 1))  # the first contents again, at another time
+    assert sources_digest() == first
+    source.write_text("x = 2\n")  # another contents of the same size
+    os.utime(source, ns=(2, 2))
+    assert sources_digest() != first
+
+
 @pytest.mark.slow
 def test_run_from_an_empty_folder_builds_into_the_cache_and_a_second_run_extracts_nothing(
         tmp_path, monkeypatch, capsys, plant_fmu, extractions):

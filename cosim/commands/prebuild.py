@@ -2,8 +2,6 @@
 import sys
 from pathlib import Path
 
-from filelock import FileLock
-
 from qauv.fmus.packaging.build import build_fmu, is_stale
 from qauv.fmus.packaging.cache import fmu_dir, is_cache
 from qauv.fmus.packaging.sources import SLAVES
@@ -35,6 +33,8 @@ def build_stale(system, log=None):
 
     if not any(needed(p) for p in wanted):
         return
+    from filelock import FileLock  # imported only to build: a twentieth of a second at every start otherwise
+
     folder.mkdir(parents=True, exist_ok=True)
     with FileLock(folder / ".build.lock"):
         for path in dict.fromkeys(wanted):

@@ -14,10 +14,9 @@ from fmpy import read_model_description
 from qauv.errors import ConfigurationError
 from qauv.cosim.engine.input_table import InputTable, read_input_table
 from qauv.cosim.engine.names import did_you_mean, with_article
-from qauv.cosim.engine.system import Connection
+from qauv.cosim.engine.system import COUPLINGS, Connection
 from qauv.cosim.engine.value_types import FLOAT32_MAX, exchanged_types, value_type
 
-COUPLINGS = ("jacobi", "gauss-seidel")
 #: FMI 3.0 features outside fixed-step co-simulation: (test on the model description, what to say). Event mode is
 #: the importer's choice (eventModeUsed): an FMU that offers it runs without it.
 _FMI3_REFUSED = (

@@ -13,7 +13,6 @@ import socket
 import subprocess
 from contextlib import contextmanager
 from datetime import datetime, timezone
-from importlib.metadata import PackageNotFoundError, version
 from pathlib import Path
 
 import qauv
@@ -122,6 +121,8 @@ def checkout():
 
 @functools.lru_cache(maxsize=1)
 def _interpreter():
+    from importlib.metadata import PackageNotFoundError, version  # a thirtieth of a second: not at every start
+
     def installed(name):
         try:
             return version(name)

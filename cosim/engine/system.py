@@ -7,6 +7,10 @@ taken from the FMUs' DefaultExperiment (see `cosim.engine.plan`).
 from dataclasses import dataclass, field
 from pathlib import Path
 
+#: How the master couples the FMUs: all read before any steps (jacobi), or each stepped in turn on the inputs of
+#: the step just taken (gauss-seidel, in System.order).
+COUPLINGS = ("jacobi", "gauss-seidel")
+
 
 @dataclass
 class Component:
@@ -45,6 +49,6 @@ class System:
     start_time: float | None = None
     stop_time: float | None = None
     step: float | None = None
-    coupling: str = "gauss-seidel"  # or "jacobi"
+    coupling: str = "gauss-seidel"  # one of COUPLINGS
     order: list | None = None  # Gauss-Seidel stepping order of instance names; None: as listed
     record: list | None = None  # "instance.variable" names; None: every output of every instance

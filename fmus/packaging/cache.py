@@ -10,6 +10,7 @@ FMU is rebuilt when older than its sources. `cache_root()/extracted` keeps the
 FMUs extracted by content (qauv.cosim.engine.extracted). Deleting
 `cache_root()` is always safe: what is needed is built again.
 """
+import functools
 import hashlib
 import os
 from pathlib import Path
@@ -34,12 +35,25 @@ def cache_root():
 def sources_digest():
     """The SHA-256 (hex, first 16 digits) of the sources of every FMU: names inside the package and contents.
 
+    The files are read again only when one of them has changed (size or modification time), so that a command that
+    asks for the FMU folder several times hashes them once.
+
     Returns
     -------
     str
     """
-    digest = hashlib.sha256()
+    stamped = []
     for path in sorted({f for name in SLAVES for f in sources(name)}):
+        status = path.stat()
+        stamped.append((path, status.st_size, status.st_mtime_ns))
+    return _digest(tuple(stamped))
+
+
+@functools.lru_cache(maxsize=8)
+def _digest(stamped):
+    """sources_digest of the files of `stamped`, ((path, size, mtime_ns), ...)."""
+    digest = hashlib.sha256()
+    for path, _, _ in stamped:
         digest.update(path.relative_to(QAUV).as_posix().encode() + b"\0" + path.read_bytes() + b"\0")
     return digest.hexdigest()[:16]
 

@@ -7,6 +7,7 @@ study commands of qauv.studies.
 qauv.studies.default_system.PAPER as the system `run` and `export` take when
 no SYSTEM is given.
 """
+import os
 import sys
 
 from qauv.cosim import cli as cosim_cli
@@ -35,6 +36,11 @@ def main(argv=None):
     """
     from qauv.studies.default_system import PAPER
 
+    # numpy's BLAS thread pool, unless the user sized it: its threads spin for a tenth of a second of CPU after
+    # numpy's import, which the command's other processes (result writer, figure worker, Dask's workers) need, and
+    # the package's linear algebra is on matrices of 12 x 12 at most
+    for name in ("OPENBLAS_NUM_THREADS", "OMP_NUM_THREADS", "MKL_NUM_THREADS"):
+        os.environ.setdefault(name, "1")
     return cosim_cli.main(argv, COMMANDS, FMU_COMMANDS, PAPER)
 
 
