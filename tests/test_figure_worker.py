@@ -1,6 +1,14 @@
 """`qauv run`'s figures drawn by a child process started before the run (qauv.studies.figure_worker): the same
 pixels as drawn in the command's own process, a failed child leaving the figures to the command, a missing column
-named, a child handed no job ended with the command."""
+named, a child handed no job ended with the command, Ctrl-C ending the command and its child."""
+import json
+import os
+import signal
+import subprocess
+import sys
+import time
+from pathlib import Path
+
 import numpy as np
 import pytest
 from PIL import Image
@@ -79,3 +87,38 @@ def test_a_worker_handed_no_job_ends_with_the_command():
     worker.close()
     assert worker.process.returncode is not None and worker.process.stdout.closed
 
+
+def workers_of(pid):
+    """The pids of the figure workers whose parent is process `pid` (from /proc)."""
+    found = []
+    for entry in Path("/proc").iterdir():
+        try:
+            command = (entry / "cmdline").read_bytes()
+            parent = int((entry / "stat").read_text().rsplit(")", 1)[1].split()[1])
+        except (OSError, ValueError, IndexError):
+            continue
+        if parent == pid and b"figure_worker.py" in command:
+            found.append(int(entry.name))
+    return found
+
+
+@pytest.mark.skipif(not Path("/proc/self/stat").exists(), reason="reads the process table from /proc")
+def test_ctrl_c_ends_the_run_and_its_worker_in_one_line(tmp_path, plant_fmu, controller_fmu):
+    """SIGINT to the command's process group, as Ctrl-C sends it: exit code 130, one line, no worker left, and the
+    rows up to there kept (the master stops between two chunks of steps, not inside an FMU's call)."""
+    env = {**os.environ, "QAUV_FMU_DIR": str(plant_fmu.parent)}
+    run = subprocess.Popen([sys.executable, "-m", "qauv.cli", "run", "--stop-time", "6000", "--out", str(tmp_path)],
+                           stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True, env=env, start_new_session=True)
+    deadline = time.monotonic() + 120
+    while not ((tmp_path / "result.csv").exists() and (tmp_path / "result.csv").stat().st_size > 10_000):
+        assert run.poll() is None and time.monotonic() < deadline, "the run did not get under way"
+        time.sleep(0.05)
+    workers = workers_of(run.pid)
+    assert len(workers) == 1, "the figure worker runs beside the simulation"
+    os.killpg(run.pid, signal.SIGINT)
+    out, err = run.communicate(timeout=60)
+    assert run.returncode == 130 and err.strip().splitlines() == ["qauv run: interrupted"], err
+    assert not Path(f"/proc/{workers[0]}").exists(), "the figure worker outlived the command"
+    rows = read_result(tmp_path / "result.csv").time
+    assert 50 < rows[-1] < 6000 and np.allclose(np.diff(rows), 0.01)
+    assert json.loads((tmp_path / "run.json").read_text())["ended"] == "interrupted (SIGINT)"

@@ -35,10 +35,18 @@ loop runs a chunk of steps through it, handing back the first status that is
 not fmi2OK for the master to judge here. It releases the GIL around the calls
 into FMUs that run no Python (`Instance.runs_python`), and for the whole chunk
 when no FMU of the plan does.
+
+Ctrl-C (SIGINT) during a run in the main thread raises KeyboardInterrupt at
+the end of the chunk of steps in progress, after its rows are written, never
+inside a call into an FMU: an FMU that runs Python in this interpreter (ours)
+would otherwise meet the KeyboardInterrupt in its own code and fail with it.
 """
 import shutil
+import signal
+import threading
 import time
 from collections import namedtuple
+from contextlib import contextmanager
 from ctypes import Structure, addressof, c_double, c_int32, c_size_t, c_ssize_t, c_uint, c_void_p, cast
 
 import numpy as np
@@ -62,6 +70,29 @@ Run = namedtuple("Run", "path rows sim_time wall_time ended_by result timings", 
 # `direction`: 'get' or 'set'
 _Transfer = namedtuple("_Transfer", "function component vrs n offset instance what direction kind")
 _Phase = namedtuple("_Phase", "instances sets steps reads string_sets string_reads")
+
+
+@contextmanager
+def _interrupts_between_chunks():
+    """Within the block SIGINT only marks the run interrupted; yields check(), which raises KeyboardInterrupt once
+    one came (and the block's end raises it too). Outside the main thread, or where a handler other than Python's
+    own is installed, SIGINT is left as it is and check() does nothing."""
+    came = []
+
+    def check():
+        if came:
+            raise KeyboardInterrupt
+
+    if threading.current_thread() is not threading.main_thread() or \
+            signal.getsignal(signal.SIGINT) is not signal.default_int_handler:
+        yield check
+        return
+    signal.signal(signal.SIGINT, lambda signum, frame: came.append(signum))
+    try:
+        yield check
+    finally:
+        signal.signal(signal.SIGINT, signal.default_int_handler)
+    check()
 
 
 def run_system(system, result_path, progress=None, provenance=None, timed=False):
@@ -132,16 +163,20 @@ class Master:
         finished = False
         outcome = "failed"
         try:
-            for p in plan.instances:
-                if p.fmu not in directories:
-                    directories[p.fmu] = extract(str(p.fmu))
-                    extracted.append(directories[p.fmu])
-                instances[p.name] = Instance(p, directories[p.fmu])
-            rows, end, ended_by = self._simulate(instances, writer, progress)
+            with _interrupts_between_chunks() as interrupted:
+                for p in plan.instances:
+                    if p.fmu not in directories:
+                        directories[p.fmu] = extract(str(p.fmu))
+                        extracted.append(directories[p.fmu])
+                    instances[p.name] = Instance(p, directories[p.fmu])
+                rows, end, ended_by = self._simulate(instances, writer, progress, interrupted)
             finished = True
             outcome = "stop time" if ended_by is None else str(ended_by)
         except SimulationError as error:
             outcome = f"failed: {error}"
+            raise
+        except KeyboardInterrupt:
+            outcome = "interrupted (SIGINT)"
             raise
         finally:
             for instance in instances.values():
@@ -162,8 +197,9 @@ class Master:
         return Run(result_path, rows, end - plan.start_time, wall, ended_by,
                    writer.result() if isinstance(writer, MemoryWriter) else None, self.timings)
 
-    def _simulate(self, instances, writer, progress):
-        """Initialize, step to the stop time or an FMU's end; return (rows written, end time, Terminated or None)."""
+    def _simulate(self, instances, writer, progress, interrupted):
+        """Initialize, step to the stop time or an FMU's end; return (rows written, end time, Terminated or None).
+        interrupted(): raises KeyboardInterrupt when Ctrl-C came, checked after each chunk's rows are written."""
         plan, layout = self.plan, self.layout
         buffer = layout.buffer(CHUNK + 1)
         strings = [[""] * layout.n_strings for _ in range(CHUNK + 1)] if layout.n_strings else None
@@ -185,6 +221,7 @@ class Master:
                 done += steps
                 if error:
                     raise error
+                interrupted()
                 if ended:
                     return done + 1, ended.time, ended
                 buffer[0] = buffer[steps]

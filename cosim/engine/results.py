@@ -115,8 +115,10 @@ class ResultWriter:
         # run by path, so that it imports numpy and orjson only, not qauv
         # numpy's BLAS thread pool would only compete with the master for the cores
         env = {**os.environ, "OPENBLAS_NUM_THREADS": "1", "OMP_NUM_THREADS": "1", "MKL_NUM_THREADS": "1"}
+        # its own session: Ctrl-C at the terminal reaches the master only, which stops between two chunks of steps
+        # and closes this writer, so that every row handed to it is written
         self.sink = subprocess.Popen([sys.executable, csv_sink.__file__, str(self.path), kinds],
-                                     stdin=subprocess.PIPE, stderr=subprocess.PIPE, env=env)
+                                     stdin=subprocess.PIPE, stderr=subprocess.PIPE, env=env, start_new_session=True)
         # a pipe that holds a whole chunk lets the master write it without waiting for the formatting; where
         # the system refuses that size (pipe-max-size, a container's limits) the default pipe only waits more
         try:
@@ -145,7 +147,8 @@ class ResultWriter:
             self.sink.stdin.close()
         except BrokenPipeError:
             pass
-        error = self.sink.stderr.read().decode(errors="replace").strip()
+        with self.sink.stderr:
+            error = self.sink.stderr.read().decode(errors="replace").strip()
         if self.sink.wait() != 0:
             raise OSError(f"writing {self.path} failed: {error.splitlines()[-1] if error else 'no message'}")
 
