@@ -1,6 +1,7 @@
 """`qauv run` and `qauv paper`: outputs, refusals with exit code 2, FMU failures with exit code 1."""
 import csv
 import io
+import os
 import subprocess
 import sys
 
@@ -196,3 +197,15 @@ def test_the_command_line_is_parsed_before_the_heavy_imports(argv):
     loaded = done.stderr.strip().splitlines()[-1]
     assert loaded == "[]", f"qauv {' '.join(argv)} loaded {loaded}"
     assert "usage: qauv" in done.stdout
+
+
+@pytest.mark.parametrize("given", [None, "3"])
+def test_the_blas_pool_is_one_thread_unless_the_user_sized_it(given):
+    pools = ("OPENBLAS_NUM_THREADS", "OMP_NUM_THREADS", "MKL_NUM_THREADS")
+    env = {k: v for k, v in os.environ.items() if k not in pools}
+    if given:
+        env["OPENBLAS_NUM_THREADS"] = given
+    code = ("import os\nfrom qauv.cli import main\ntry:\n    main(['--version'])\nexcept SystemExit:\n    pass\n"
+            "print(os.environ['OPENBLAS_NUM_THREADS'], os.environ['OMP_NUM_THREADS'])")
+    done = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, check=True, env=env)
+    assert done.stdout.split()[-2:] == [given or "1", "1"]

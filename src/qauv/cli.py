@@ -33,6 +33,8 @@ def main(argv=None):
     -------
     int
         0 when the command succeeded, else the `exit_code` of the QAUVError it raised (see qauv.cosim.cli.main).
+
+    Sets OPENBLAS_NUM_THREADS, OMP_NUM_THREADS and MKL_NUM_THREADS to 1 where unset (docs/getting-started.md).
     """
     from qauv.studies.default_system import PAPER
 
