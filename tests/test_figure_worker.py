@@ -13,6 +13,7 @@ import numpy as np
 import pytest
 from PIL import Image
 
+from qauv.cosim.engine.master import CHUNK
 from qauv.cosim.engine.results import Result, read_result
 from qauv.studies.figure_worker import FigureWorker
 from qauv.studies.plots import run_figures
@@ -115,10 +116,13 @@ def test_ctrl_c_ends_the_run_and_its_worker_in_one_line(tmp_path, plant_fmu, con
         time.sleep(0.05)
     workers = workers_of(run.pid)
     assert len(workers) == 1, "the figure worker runs beside the simulation"
+    written = (tmp_path / "result.csv").read_text().count("\n") - 1  # rows on disk when the signal goes
     os.killpg(run.pid, signal.SIGINT)
     out, err = run.communicate(timeout=60)
     assert run.returncode == 130 and err.strip().splitlines() == ["qauv run: interrupted"], err
     assert not Path(f"/proc/{workers[0]}").exists(), "the figure worker outlived the command"
     rows = read_result(tmp_path / "result.csv").time
-    assert 50 < rows[-1] < 6000 and np.allclose(np.diff(rows), 0.01)
+    chunk = CHUNK * 0.01  # s: the run stops at the end of a chunk of steps
+    assert len(rows) >= written and rows[-1] < 6000 and np.allclose(np.diff(rows), 0.01)
+    assert np.isclose(rows[-1] / chunk, round(rows[-1] / chunk)), f"stopped at t = {rows[-1]} s, inside a chunk"
     assert json.loads((tmp_path / "run.json").read_text())["ended"] == "interrupted (SIGINT)"
