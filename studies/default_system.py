@@ -20,9 +20,9 @@ def _report():
     worker = FigureWorker()
 
     def report(plan, outcome, out):
-        from qauv.studies.run_report import report
+        from qauv.studies.run_report import report as run_report
 
-        report(plan, outcome, out, worker)
+        run_report(plan, outcome, out, worker)
 
     try:
         yield report

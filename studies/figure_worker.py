@@ -1,12 +1,12 @@
 """A child process that draws `qauv run`'s figures (qauv.studies.plots.run_figures), started before the run.
 
 After the simulation, most of `qauv run`'s time is matplotlib's: its import
-(about half a second of one core) and the five figures (about 1.5 s of
-drawing). A FigureWorker is started when the command starts: the child imports
+(about half a second of one core) and the five figures (about 2 s of CPU
+in all). A FigureWorker is started when the command starts: the child imports
 matplotlib on the other core while the master simulates on this one, and once
 handed the result it draws the figures, part of them in a fork of itself
-(run_figures). Its numpy runs without a BLAS thread pool, so that the child
-forks with a single thread.
+(run_figures). Its numpy runs with one BLAS thread
+(qauv.cosim.engine.blas), so that the child forks with a single thread.
 
 The child is run by path (like qauv.cosim.engine.csv_sink, so that the working
 folder cannot shadow a module). Protocol: one pickled job on its stdin,
@@ -25,16 +25,17 @@ import sys
 if __name__ == "__main__":  # run by path: its folder must not shadow other modules (python -P)
     del sys.path[0]
 
+from qauv.cosim.engine.blas import one_thread_env  # noqa: E402
+
 
 class FigureWorker:
     """The child process, started now; `figures(...)` hands it the result and returns what it drew."""
 
     def __init__(self):
-        env = {**os.environ, "OPENBLAS_NUM_THREADS": "1", "OMP_NUM_THREADS": "1", "MKL_NUM_THREADS": "1"}
         try:
             # its own session: Ctrl-C at the terminal is the parent's to handle, which then ends the child
             self.process = subprocess.Popen([sys.executable, __file__], stdin=subprocess.PIPE,
-                                            stdout=subprocess.PIPE, env=env, start_new_session=True)
+                                            stdout=subprocess.PIPE, env=one_thread_env(), start_new_session=True)
         except OSError:
             self.process = None
 

@@ -22,7 +22,6 @@ file once `close` returns, also when the master stops on an error.
 import csv
 import fcntl
 import json
-import os
 import struct
 import subprocess
 import sys
@@ -32,6 +31,7 @@ from pathlib import Path
 import numpy as np
 
 from qauv.cosim.engine import csv_sink
+from qauv.cosim.engine.blas import one_thread_env
 
 #: Pipe capacity asked for (bytes): Linux's default maximum for an unprivileged process.
 PIPE_BYTES = 1 << 20
@@ -113,12 +113,11 @@ class ResultWriter:
             csv.writer(f, lineterminator="\n").writerow(names)
         self.width = len(names)
         # run by path, so that it imports numpy and orjson only, not qauv
-        # numpy's BLAS thread pool would only compete with the master for the cores
-        env = {**os.environ, "OPENBLAS_NUM_THREADS": "1", "OMP_NUM_THREADS": "1", "MKL_NUM_THREADS": "1"}
         # its own session: Ctrl-C at the terminal reaches the master only, which stops between two chunks of steps
         # and closes this writer, so that every row handed to it is written
         self.sink = subprocess.Popen([sys.executable, csv_sink.__file__, str(self.path), kinds],
-                                     stdin=subprocess.PIPE, stderr=subprocess.PIPE, env=env, start_new_session=True)
+                                     stdin=subprocess.PIPE, stderr=subprocess.PIPE, env=one_thread_env(),
+                                     start_new_session=True)
         # a pipe that holds a whole chunk lets the master write it without waiting for the formatting; where
         # the system refuses that size (pipe-max-size, a container's limits) the default pipe only waits more
         try:

@@ -34,15 +34,14 @@ def main(argv=None):
     int
         0 when the command succeeded, else the `exit_code` of the QAUVError it raised (see qauv.cosim.cli.main).
 
-    Sets OPENBLAS_NUM_THREADS, OMP_NUM_THREADS and MKL_NUM_THREADS to 1 where unset (docs/getting-started.md).
+    Sets the BLAS pool to one thread (qauv.cosim.engine.blas) where the user has not sized it, for this process
+    and those it starts, Dask's workers among them (docs/getting-started.md).
     """
+    from qauv.cosim.engine.blas import ONE_THREAD
     from qauv.studies.default_system import PAPER
 
-    # numpy's BLAS thread pool, unless the user sized it: its threads spin for a tenth of a second of CPU after
-    # numpy's import, which the command's other processes (result writer, figure worker, Dask's workers) need, and
-    # the package's linear algebra is on matrices of 12 x 12 at most
-    for name in ("OPENBLAS_NUM_THREADS", "OMP_NUM_THREADS", "MKL_NUM_THREADS"):
-        os.environ.setdefault(name, "1")
+    for name, value in ONE_THREAD.items():
+        os.environ.setdefault(name, value)
     return cosim_cli.main(argv, COMMANDS, FMU_COMMANDS, PAPER)
 
 
