@@ -1,11 +1,33 @@
-"""Shared fixtures: the FMUs are built once per test session from the sources in this tree; the user cache
-(qauv.fmus.packaging.cache) is a folder of the session's, never the user's."""
+"""Shared fixtures: the FMUs are built once per test run from the sources in this tree, in folders that the
+pytest-xdist workers share (each FMU built by the first worker to ask, under a file lock); the user cache
+(qauv.fmus.packaging.cache) is a folder of each worker's session, never the user's."""
+import os
 import shutil
 
 import pytest
+from filelock import FileLock
 from fmpy import extract
 
 from qauv.fmus.packaging.build import build_fmu
+
+
+def _shared_folder(tmp_path_factory, name):
+    """A folder of this test run that every xdist worker sees (the workers' common base), made if missing."""
+    root = tmp_path_factory.getbasetemp()
+    if os.environ.get("PYTEST_XDIST_WORKER"):
+        root = root.parent
+    folder = root / name
+    folder.mkdir(exist_ok=True)
+    return folder
+
+
+def _built(name, folder, **options):
+    """folder/<name>.fmu, built by the first worker that asks for it while the others wait on the folder's lock."""
+    fmu = folder / f"{name}.fmu"
+    with FileLock(folder / f".{name}.lock"):
+        if not fmu.exists():
+            build_fmu(name, folder, **options)
+    return fmu
 
 
 @pytest.fixture(scope="session")
@@ -22,25 +44,25 @@ def _user_cache(user_cache, monkeypatch):
 
 @pytest.fixture(scope="session")
 def fmu_dir(tmp_path_factory):
-    return tmp_path_factory.mktemp("fmus")
+    return _shared_folder(tmp_path_factory, "fmus")
 
 
 @pytest.fixture(scope="session")
 def plant_fmu(fmu_dir):
     """Path of a freshly built QAUVPlant.fmu."""
-    return build_fmu("QAUVPlant", fmu_dir)
+    return _built("QAUVPlant", fmu_dir)
 
 
 @pytest.fixture(scope="session")
 def controller_fmu(fmu_dir):
     """Path of a freshly built QAUVController.fmu."""
-    return build_fmu("QAUVController", fmu_dir)
+    return _built("QAUVController", fmu_dir)
 
 
 @pytest.fixture(scope="session")
 def baseline_fmu(fmu_dir):
     """Path of a freshly built QAUVBaseline.fmu."""
-    return build_fmu("QAUVBaseline", fmu_dir)
+    return _built("QAUVBaseline", fmu_dir)
 
 
 @pytest.fixture(scope="session")
@@ -58,7 +80,7 @@ def controller_dir(controller_fmu, tmp_path_factory):
 @pytest.fixture(scope="session")
 def ocean_fmu(fmu_dir):
     """Path of a freshly built OceanCurrent.fmu."""
-    return build_fmu("OceanCurrent", fmu_dir)
+    return _built("OceanCurrent", fmu_dir)
 
 
 @pytest.fixture(scope="session")
@@ -83,22 +105,20 @@ def workdir(tmp_path, monkeypatch, plant_fmu, controller_fmu, ocean_fmu):
 def fmi3_dir(tmp_path_factory, plant_fmu, controller_fmu, ocean_fmu):
     """A folder with QAUVPlant.fmu, QAUVController.fmu and OceanCurrent.fmu built as FMI 3.0 FMUs (docs/fmi3.md),
     after the FMI 2.0 ones (whose compiled model code they reuse)."""
-    folder = tmp_path_factory.mktemp("fmus3")
+    folder = _shared_folder(tmp_path_factory, "fmus3")
     for name in ("QAUVPlant", "QAUVController", "OceanCurrent"):
-        build_fmu(name, folder, fmi_version=3)
+        _built(name, folder, fmi_version=3)
     return folder
 
 
 @pytest.fixture(scope="session")
 def standalone_fmu_dir(tmp_path_factory):
     """The folder of the session's standalone FMUs (docs/standalone.md), each built on first use."""
-    return tmp_path_factory.mktemp("standalone")
+    return _shared_folder(tmp_path_factory, "standalone")
 
 
 def _standalone(name, folder, tmp_path_factory):
-    fmu = folder / f"{name}.fmu"
-    if not fmu.exists():
-        build_fmu(name, folder, standalone=True)
+    fmu = _built(name, folder, standalone=True)
     return extract(fmu, unzipdir=tmp_path_factory.mktemp(f"standalone_{name}"))
 
 
