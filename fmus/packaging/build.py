@@ -11,6 +11,11 @@ pythonfmu's own wrapper library is not shipped.
 `build_fmu(..., fmi_version=3)` builds the same slave as an FMI 3.0 co-simulation FMU: the
 model description is the FMI 2.0 one translated (model_description.as_fmi3), the loader has
 the FMI 3.0 entry points of fmus/native/fmi3.c over the same binding (docs/fmi3.md).
+
+Builds are reproducible: the same sources, compiler and CPython give the same bytes. The
+GUID is a hash of what the FMU is built from instead of pythonfmu's time-based one, the
+generation time is omitted (or SOURCE_DATE_EPOCH's, where set), and the archive's members
+are written in name order with fixed times and modes (docs/fmus.md, "Reproducible builds").
 """
 import hashlib
 import os
@@ -19,6 +24,8 @@ import subprocess
 import sys
 import sysconfig
 import tempfile
+import time
+import uuid
 import xml.etree.ElementTree as ET
 import zipfile
 from pathlib import Path
@@ -97,7 +104,8 @@ def build_fmu(name, out_dir="fmus", source_root=QAUV, fmi_version=2, standalone=
         tmp = Path(tmp)
         script, package = _stage(name, Path(source_root), tmp / "stage")
         raw, variables = _pythonfmu_build(name, script, package, tmp / f"{name}.raw.fmu")
-        description = _model_description(Path(raw), name, variables, fmi_version)
+        description = _model_description(Path(raw), name, variables, fmi_version,
+                                         built_from=(package.name, fmi_version, standalone))
         binaries = _compile_binaries(name, package.name, tmp, fmi_version, description, standalone)
         if standalone:
             binaries.update(_standalone_runtime(name, source_root, tmp, fmi_version))
@@ -235,13 +243,32 @@ def binding_name(name):
     return f"{name}.binding.so"
 
 
-def _model_description(raw, name, variables, fmi_version):
-    """The model description (bytes) of FMU `name`: pythonfmu's in `raw` completed, as FMI `fmi_version`."""
+def _model_description(raw, name, variables, fmi_version, built_from):
+    """The model description (bytes) of FMU `name`: pythonfmu's in `raw` completed, as FMI `fmi_version`.
+
+    `built_from` names the rest of what the binaries are made of (the staged package, whose name is the hash of
+    the model code, the FMI version, standalone or not); with the native sources and the description itself it
+    makes the GUID.
+    """
     from qauv.fmus.packaging.model_description import as_fmi3, complete
 
     with zipfile.ZipFile(raw) as src:
-        description = complete(src.read("modelDescription.xml"), variables, name)
+        root = ET.fromstring(complete(src.read("modelDescription.xml"), variables, name))
+    del root.attrib["generationDateAndTime"]
+    root.set("guid", "")
+    digest = hashlib.sha256(ET.tostring(root) + repr(built_from).encode())
+    for source in sorted((HERE / "native").rglob("*.[ch]")):
+        digest.update(source.read_bytes())
+    root.set("guid", f"{{{uuid.uuid5(uuid.NAMESPACE_URL, f'qauv-fmi:{name}:{digest.hexdigest()}')}}}")
+    if os.environ.get("SOURCE_DATE_EPOCH"):
+        root.set("generationDateAndTime", time.strftime("%Y-%m-%dT%H:%M:%SZ", _source_date()))
+    description = ET.tostring(root, xml_declaration=True, encoding="UTF-8")
     return as_fmi3(description) if fmi_version == 3 else description
+
+
+def _source_date():
+    """The time (UTC struct_time) the archive's members carry: SOURCE_DATE_EPOCH's where set, else 1980-01-01."""
+    return time.gmtime(max(int(os.environ.get("SOURCE_DATE_EPOCH") or 315532800), 315532800))
 
 
 def _standalone_runtime(name, source_root, tmp, fmi_version):
@@ -300,17 +327,24 @@ def _compile(command):
 
 
 def _repackage(raw, target, description, binaries, drop):
-    """Copy pythonfmu's FMU with our model description and binaries, without pythonfmu's wrapper or `drop`."""
+    """Copy pythonfmu's FMU with our model description and binaries, without pythonfmu's wrapper or `drop`.
+
+    The members go in name order, each with the same time and a mode of 644 (755 for binaries), so that the same
+    contents make the same archive.
+    """
     drop = set(drop) | {"resources/slavemodule.txt"}
-    with zipfile.ZipFile(raw) as src, zipfile.ZipFile(target, "w", zipfile.ZIP_DEFLATED) as dst:
-        for item in src.infolist():
-            arc = item.filename
-            if arc.startswith("binaries/") or arc in drop:
-                continue
-            data = src.read(item)
-            dst.writestr(arc, description if arc == "modelDescription.xml" else data)
-        for arc, path in binaries.items():
-            dst.write(path, arc)
+    with zipfile.ZipFile(raw) as src:
+        members = {item.filename: src.read(item) for item in src.infolist()
+                   if not item.is_dir() and not item.filename.startswith("binaries/") and item.filename not in drop}
+    members["modelDescription.xml"] = description
+    members.update({arc: Path(path).read_bytes() for arc, path in binaries.items()})
+    stamp = _source_date()[:6]
+    with zipfile.ZipFile(target, "w") as dst:
+        for arc in sorted(members):
+            info = zipfile.ZipInfo(arc, date_time=stamp)
+            info.compress_type = zipfile.ZIP_DEFLATED
+            info.external_attr = (0o100755 if arc.startswith("binaries/") else 0o100644) << 16
+            dst.writestr(info, members[arc])
 
 
 def main(names=None, out_dir="fmus", fmi_version=2, standalone=False):

@@ -77,20 +77,26 @@ def compile_package(package_dir, reuse=False):
         for out in outputs:
             shutil.copy2(kept / out.relative_to(package_dir), out)
         return outputs
-    _compile(sources, outputs)
+    _compile(sources, outputs, package_dir)
     if reuse:
         _keep(package_dir, outputs, kept)
     return outputs
 
 
-def _compile(sources, outputs):
-    """Cython, then the C compiler (one process per module, in parallel), for each source .py -> its output."""
+def _compile(sources, outputs, package_dir):
+    """Cython, then the C compiler (one process per module, in parallel), for each source .py -> its output.
+
+    The C files name themselves (__FILE__) by their path, which is under a build's temporary folder: the folder
+    holding `package_dir` is mapped to "." so that the same sources compile to the same bytes (docs/fmus.md,
+    "Reproducible builds").
+    """
     _cythonize(sources)
     compiler = os.environ.get("CC", "cc")
     if shutil.which(compiler) is None:
         raise CompileError(f"C compiler {compiler!r} not found: install gcc (or set CC) to compile the model code")
     include = f"-I{_python_include()}"
-    jobs = [(out, subprocess.Popen([compiler, *CFLAGS, include, str(s.with_suffix(".c")), "-o", str(out)],
+    prefix = f"-ffile-prefix-map={Path(package_dir).resolve().parent}=."
+    jobs = [(out, subprocess.Popen([compiler, *CFLAGS, prefix, include, str(s.with_suffix(".c")), "-o", str(out)],
                                    stdout=subprocess.PIPE, stderr=subprocess.STDOUT, text=True))
             for s, out in zip(sources, outputs)]
     results = [(out, job.communicate()[0], job.returncode) for out, job in jobs]  # read, then wait: no full pipe
