@@ -77,6 +77,43 @@ def campaign_lock(folder):
         lock.release()
 
 
+def record_campaign(path, text, kind):
+    """Write a campaign's record (sweep.toml, league.toml), or check that the one there is this campaign's.
+
+    A folder is resumed only by the campaign that started it; since builds are reproducible, an unchanged FMU
+    keeps its SHA-256 from one build to the next.
+
+    Parameters
+    ----------
+    path : pathlib.Path
+        The record's file.
+    text : str
+        This campaign's record.
+    kind : str
+        "sweep" or "league", for the message.
+
+    Raises
+    ------
+    ConfigurationError
+        The folder holds another campaign: the message names the first line that differs.
+    """
+    if path.exists():
+        old = path.read_text()
+        if old != text:
+            raise ConfigurationError(f"{path.parent} holds another {kind} ({path} differs: "
+                                     f"{_first_difference(old, text)}): use another output folder")
+    replace_atomically(path, text)
+
+
+def _first_difference(old, new):
+    """'line N is X there, Y here' for the first line where two texts differ."""
+    old_lines, new_lines = old.splitlines(), new.splitlines()
+    n = next((i for i, (a, b) in enumerate(zip(old_lines, new_lines)) if a != b), min(len(old_lines), len(new_lines)))
+    there = old_lines[n] if n < len(old_lines) else "(the end)"
+    here = new_lines[n] if n < len(new_lines) else "(the end)"
+    return f"line {n + 1} is {there!r} there, {here!r} here"
+
+
 def _user():
     try:
         return getpass.getuser()

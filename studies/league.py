@@ -20,7 +20,7 @@ from dataclasses import dataclass, field, replace
 from pathlib import Path
 
 from qauv.cosim.engine.plan import coerce, read_model
-from qauv.studies.campaign import CasesNotRun, Interrupted
+from qauv.studies.campaign import CasesNotRun, Interrupted, record_campaign
 from qauv.studies.cases_table import Tally
 from qauv.studies.cluster import WAIT_WORKERS, cluster_address
 from qauv.studies.robustness import study_spec
@@ -340,8 +340,4 @@ def _record_league(path, contestants, specs):
         settings = ", ".join(f"{json.dumps(k)} = {json.dumps(v)}" for k, v in c.parameters.items())
         lines += ["", "[[contestant]]", f"name = {json.dumps(c.name)}", f"fmu = {json.dumps(str(c.fmu))}",
                   f"sha256 = {json.dumps(digest)}", f"parameters = {{ {settings} }}"]
-    text = "\n".join(lines) + "\n"
-    if path.exists() and path.read_text() != text:
-        raise ConfigurationError(f"{path.parent} holds another league ({path} differs: other contestants, "
-                                 "studies or FMU files): use another output folder")
-    path.write_text(text)
+    record_campaign(path, "\n".join(lines) + "\n", "league")

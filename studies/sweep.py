@@ -27,14 +27,13 @@ from distributed import WorkerPlugin
 from qauv.cosim.engine.extracted import ExtractedFMUs
 from qauv.cosim.engine.provenance import provenance
 from qauv.cosim.engine.results import RUN_INFO, write_run_info
-from qauv.studies.campaign import CasesNotRun, Interrupted, campaign_lock, collect
+from qauv.studies.campaign import CasesNotRun, Interrupted, campaign_lock, collect, record_campaign
 from qauv.studies.case_run import run_case
-from qauv.studies.cases_table import CasesTable, columns, replace_atomically
+from qauv.studies.cases_table import CasesTable, columns
 from qauv.studies.cluster import WAIT_WORKERS, campaign_client, local_versions, mismatches
 from qauv.studies.metrics import COLUMNS
 from qauv.studies.sweep_cases import sweep_cases
 from qauv.studies.sweep_spec import apply_parameters, base_system, check_spec, spec_fmus, spec_toml
-from qauv.errors import ConfigurationError
 
 SPEC_FILE, CASES_FILE, CASES_DIR = "sweep.toml", "cases.csv", "cases"
 #: What a kept case leaves in DIR/cases/<case>/: its result and the result's units and provenance.
@@ -203,8 +202,4 @@ def _run_cases(spec, todo, table, out, scheduler, workers, progress, total, wait
 
 def _record_spec(path, spec):
     """Write sweep.toml, or check that the one there is this spec (a resumed sweep)."""
-    text = spec_toml(spec)
-    if path.exists() and path.read_text() != text:
-        raise ConfigurationError(f"{path.parent} holds another sweep ({path} differs from this spec): "
-                                 "use another output folder")
-    replace_atomically(path, text)
+    record_campaign(path, spec_toml(spec), "sweep")

@@ -16,6 +16,8 @@ from distributed import Client, LocalCluster
 from qauv.controller.trajectories import Line
 from qauv.cli import main
 from qauv.cosim.engine.results import Result, read_result
+from qauv.errors import ConfigurationError
+from qauv.studies.campaign import record_campaign
 from qauv.studies.metrics import METRICS, case_metrics
 from qauv.studies.sweep import FMUFiles, run_sweep
 from qauv.studies.sweep_cases import sweep_cases
@@ -297,3 +299,15 @@ def test_the_documented_example_spec_is_a_valid_sweep_of_32_cases(workdir):
     assert len(cases) == 32 and spec.keep == "failed"
     assert {(c.values["controller.delta"], c.values["plant.F_max"]) for c in cases} == {
         (d, f) for d in (0.1, -0.1) for f in (30.0, 40.0)}
+
+
+def test_a_campaign_record_is_written_kept_or_refused_naming_the_first_line_that_differs(tmp_path):
+    path = tmp_path / "league.toml"
+    record_campaign(path, "a = 1\nb = 2\n", "league")
+    record_campaign(path, "a = 1\nb = 2\n", "league")  # the same campaign resumes
+    assert path.read_text() == "a = 1\nb = 2\n"
+    with pytest.raises(ConfigurationError, match=r"another league .*line 2 is 'b = 2' there, 'b = 3' here"):
+        record_campaign(path, "a = 1\nb = 3\n", "league")
+    with pytest.raises(ConfigurationError, match=r"line 3 is '\(the end\)' there, 'c = 4' here"):
+        record_campaign(path, "a = 1\nb = 2\nc = 4\n", "league")
+    assert path.read_text() == "a = 1\nb = 2\n", "a refused record was written"
