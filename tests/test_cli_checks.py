@@ -90,6 +90,10 @@ def test_did_you_mean_only_for_a_close_name():
     assert did_you_mean("kappa_x", ["kappa_u", "kappa_r", "delta"]) in ("; did you mean 'kappa_u'?",
                                                                          "; did you mean 'kappa_r'?")
     assert did_you_mean("mass", ["m", "Ix", "W"]) == ""
+    # a name that begins others is suggested before a close one: V_c is no misspelt V_c_tau
+    assert did_you_mean("V_c_me", ["V_c_tau", "V_c_mean", "alpha_c"]) == "; did you mean 'V_c_mean'?"
+    assert did_you_mean("V_c", ["V_c_tau", "V_c_mean", "V_c_sigma", "alpha_c"]) == \
+        "; did you mean one of 'V_c_mean', 'V_c_sigma', 'V_c_tau'?"
     assert did_you_mean("x", []) == ""
     assert [with_article(w) for w in ("input", "output", "parameter", "local")] == \
         ["an input", "an output", "a parameter", "a local"]

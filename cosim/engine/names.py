@@ -15,9 +15,14 @@ def did_you_mean(name, known):
     Returns
     -------
     str
-        The suffix for an error message (difflib's closest match, similarity ratio at least 0.6).
+        The suffix for an error message: the names that begin with `name` first (all of them, up to four), else
+        difflib's closest match (similarity ratio at least 0.6).
     """
-    matches = difflib.get_close_matches(name, list(known), n=1)
+    known = list(known)
+    longer = sorted(k for k in known if k.startswith(name) and k != name)
+    if len(longer) > 1:
+        return f"; did you mean one of {', '.join(map(repr, longer[:4]))}{', ...' if len(longer) > 4 else ''}?"
+    matches = longer or difflib.get_close_matches(name, known, n=1)
     return f"; did you mean {matches[0]!r}?" if matches else ""
 
 
