@@ -60,7 +60,7 @@ def test_free_roll_never_needs_more_than_zero_roll_and_peak_grows_with_speed():
 
 @pytest.mark.slow
 def test_limit_command_writes_the_table_and_v_star(tmp_path, capsys):
-    assert main(["limit", "--speed", "0.1", "0.2", "--out", str(tmp_path)]) == 0
+    assert main(["limit", "--speed", "0.1", "--speed", "0.2", "--out", str(tmp_path)]) == 0  # repeats add up
     table = pd.read_csv(tmp_path / "limit.csv")
     assert list(table.columns) == ["speed", "peak_thrust_zero_roll", "peak_thrust_free_roll"]
     assert table["peak_thrust_zero_roll"].tolist() == pytest.approx([peak_thrust(0.1), peak_thrust(0.2)], rel=1e-12)

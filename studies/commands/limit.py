@@ -18,8 +18,9 @@ MAX_SPEED = 0.8  # m/s: the trims pitch the vehicle by 60 deg there; beyond, the
 
 
 def add_arguments(parser):
-    parser.add_argument("--speed", type=float, nargs="+", default=list(SPEEDS), metavar="V",
-                        help="current speeds in m/s (default: 0 to 0.3 in steps of 0.05)")
+    parser.add_argument("--speed", type=float, nargs="+", action="extend", metavar="V",
+                        help="current speeds in m/s, repeatable (--speed 0 0.1 or --speed 0 --speed 0.1; "
+                             "default: 0 to 0.3 in steps of 0.05)")
     parser.add_argument("--out", type=Path, default=Path("results/limit"),
                         help="output folder (default: results/limit)")
 
@@ -28,10 +29,11 @@ def run(args):
     from qauv.errors import ConfigurationError
     from qauv.studies.limit_report import compute_limit, draw, summary, write_csv
 
-    for v in args.speed:
+    speeds = args.speed or list(SPEEDS)
+    for v in speeds:
         if not (math.isfinite(v) and 0.0 <= v <= MAX_SPEED):
             raise ConfigurationError(f"--speed {v!r}: expected a current speed in m/s within [0, {MAX_SPEED}]")
-    limit = compute_limit(args.speed)
+    limit = compute_limit(speeds)
     args.out.mkdir(parents=True, exist_ok=True)
     for v, zero, free in zip(limit.speeds, limit.zero_roll, limit.free_roll):
         print(f"{v:.3f} m/s: peak thrust {zero:.1f} N (roll zero), {free:.1f} N (roll free)")

@@ -32,9 +32,9 @@ def add_arguments(parser):
                         help="length of every run in s (default 600; t_steady becomes at most S/2)")
     parser.add_argument("--quick", action="store_true",
                         help=f"smoke run: {QUICK['stop_time']:g}-s runs, at most {QUICK['samples']} random samples")
-    parser.add_argument("--types", type=int, nargs="+", choices=(1, 2, 3, 4), metavar="N",
+    parser.add_argument("--types", type=int, nargs="+", action="extend", choices=(1, 2, 3, 4), metavar="N",
                         help="run every study once per controller type into DIR/type<N>/ and compare them in "
-                             "DIR/comparison.md and DIR/current.png (e.g. --types 3 4)")
+                             "DIR/comparison.md and DIR/current.png (e.g. --types 3 4, or --types 3 --types 4)")
     add_settings_argument(parser)
     add_cluster_arguments(parser)
 
