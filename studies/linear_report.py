@@ -137,7 +137,10 @@ def summary(report):
               "uncontrollable directions: " + ("; ".join(lin.describe_direction(d, names)
                                                         for d in uncontrollable.T) or "none"),
               "not reached by thrust (left null space of d nu_dot / dF over u..r): "
-              + "; ".join(lin.describe_direction(d, lin.NU_NAMES) for d in lin.unactuated_directions(linear).T)]
+              + "; ".join(lin.describe_direction(d, lin.NU_NAMES) for d in lin.unactuated_directions(linear).T),
+              "  (the rank counts the states that thrust reaches over time, through the coupling of the dynamics; "
+              "the line above lists the accelerations that the four thrusts cannot set at any instant: "
+              "the vehicle is underactuated, not uncontrollable)"]
     if report.discrete is not None:
         lines.append(f"FMU vs model: max |A_fmu - A_model| = {abs(linear.A - report.model.A).max():.2e}, "
                      f"max |B_fmu - B_model| = {abs(linear.B - report.model.B).max():.2e}")

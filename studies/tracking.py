@@ -54,6 +54,6 @@ def tracking(result, controller="controller"):
     """The Tracking measures of `result`."""
     e = np.abs(errors(result, controller))
     after = after_transient(result)
-    return Tracking(max_error=tuple(e.max(axis=0)), max_error_after=tuple(e[after].max(axis=0)),
+    return Tracking(max_error=tuple(map(float, e.max(axis=0))), max_error_after=tuple(map(float, e[after].max(axis=0))),
                     steady_error=float(np.linalg.norm(e[after], axis=1).mean()),
                     transient_end=float(transient_end(result.time)))

@@ -24,6 +24,7 @@ def test_model_route_writes_the_matrices_the_api_returns(tmp_path, capsys):
     m5, m6 = P.masses[4], P.masses[5]
     c = m6 / (coupling_beta(P.alpha, P.x0, P.y0) * m5)
     assert "controllability rank 12 of 12" in text and "not reached by thrust" in text, text
+    assert "underactuated, not uncontrollable" in text, "the rank and the unreached accelerations are not reconciled"
     assert f"q - {c:.3f} r" in text, (c, text)
     data = read(tmp_path)
     linear, point = lin.linearize(1.5, 20.0, 0.0)

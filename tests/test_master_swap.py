@@ -51,8 +51,10 @@ def test_controller_tracks_with_the_c_vehicle_through_the_toml_mapping(vehicle_f
     result = read_result(tmp_path / "out" / "result.csv")
     assert result.units[result.names.index("vehicle.north")] == "m"
     assert result.time[-1] == pytest.approx(150.0)
-    steady = tracking(result).steady_error
+    measures = tracking(result)
+    steady = measures.steady_error
     assert abs(steady - 0.1) < 0.01, f"steady-state error {steady} m, expected |delta| = 0.1 m"
+    assert "np." not in repr(measures), f"the measures print numpy's types: {measures!r}"
     yaw = np.abs(result["vehicle.heading"] - result["controller.psi_ref"])[after_transient(result)].max()
     assert yaw < 0.05, f"max yaw error after the transient {yaw} rad, expected near 0"
 
