@@ -220,9 +220,26 @@ def test_bad_inputs_are_refused_before_anything_runs(signals_fmu, tmp_path, caps
 
 
 def test_a_table_whose_times_go_back_is_refused(signals_fmu, tmp_path):
-    table = write_table(tmp_path / "t.csv", ["time", "r_in"], [[0.0, 1.0], [0.5, 2.0], [0.5, 3.0]])
-    with pytest.raises(ConfigurationError, match=r"t.csv, row 4: time 0.5 s is not after 0.5 s"):
+    table = write_table(tmp_path / "t.csv", ["time", "r_in"], [[0.0, 1.0], [0.5, 2.0], [0.5, 3.0], [0.25, 4.0]])
+    with pytest.raises(ConfigurationError, match=r"t.csv, row 5: time 0.25 s is before 0.5 s: expected increasing"):
         make_plan(System([Component("s", signals_fmu, input_table=table)]))
+
+
+@pytest.mark.parametrize("interpolation, expected", [
+    # t:        0    0.25  0.5 - 1e-3      0.5  0.75  1.0  2.0
+    ("linear", [1.0, 1.5, 2.0 - 2e-3, 3.0, 3.5, 4.0, 4.0]),
+    ("hold", [1.0, 1.0, 1.0, 3.0, 3.0, 4.0, 4.0]),
+])
+def test_two_rows_at_one_time_make_a_step_where_the_later_row_wins(tmp_path, interpolation, expected):
+    """Before the step the earlier row is approached (linear) or held; from its time on, the later row's value."""
+    from types import SimpleNamespace
+
+    from qauv.cosim.engine.input_table import read_input_table
+
+    path = write_table(tmp_path / "t.csv", ["time", "r_in"], [[0.0, 1.0], [0.5, 2.0], [0.5, 3.0], [1.0, 4.0]])
+    table = read_input_table(path, interpolation, {"r_in": SimpleNamespace(name="r_in", type="Real")}.get)
+    times = [0.0, 0.25, 0.5 - 1e-3, 0.5, 0.75, 1.0, 2.0]
+    assert table.at(times)[0].tolist() == pytest.approx(expected, abs=1e-12)
 
 
 def test_exports_refuse_inputs_the_master_sets(signals_fmu, tmp_path):

@@ -1,7 +1,8 @@
 """Time tables of input values for unconnected FMU inputs (`inputs = "thrust.csv"` in a system file).
 
 The CSV file has a header row `time,<input>,<input>,...` and then numbers
-(Booleans as 0 or 1), times strictly increasing, in s. At a communication
+(Booleans as 0 or 1), times increasing, in s; two rows at the same time make a
+step, the later row's values holding from that time on. At a communication
 point t the master sets each input to the table's value at t:
 
 - "linear": Real (Float64, Float32) columns interpolated linearly between
@@ -51,12 +52,13 @@ class InputTable:
     def at(self, t):
         """The input values at the times `t` (s): one array per column, float64 or (integer columns) exact."""
         t = np.asarray(t, dtype=float)
-        held = np.maximum(np.searchsorted(self.times, t + _TIME_TOLERANCE * np.maximum(1.0, np.abs(t)),
-                                          side="right") - 1, 0)
+        tolerance = _TIME_TOLERANCE * np.maximum(1.0, np.abs(t))
+        held = np.maximum(np.searchsorted(self.times, t + tolerance, side="right") - 1, 0)
+        at_row = np.abs(self.times[held] - t) <= tolerance  # at a row's time: that row (of a step, the later one)
         columns = []
         for j, variable in enumerate(self.variables):
             if self.interpolation == "linear" and variable.type in _REAL:
-                columns.append(np.interp(t, self.times, self.values[:, j]))
+                columns.append(np.where(at_row, self.values[held, j], np.interp(t, self.times, self.values[:, j])))
             else:
                 columns.append(self.integers[j][held] if j in self.integers else self.values[held, j])
         return columns
@@ -96,10 +98,10 @@ def read_input_table(path, interpolation, variable_of):
         raise ConfigurationError(f"input table {path}: no rows after the header")
     table = np.array([[float(x) for x in row] for row in data], dtype=float)
     times = table[:, 0]
-    if not np.all(np.diff(times) > 0):
-        k = int(np.argmax(np.diff(times) <= 0))
-        raise ConfigurationError(f"input table {path}, row {k + 3}: time {float(times[k + 1])!r} s is not after "
-                                 f"{float(times[k])!r} s: expected strictly increasing times")
+    if not np.all(np.diff(times) >= 0):
+        k = int(np.argmax(np.diff(times) < 0))
+        raise ConfigurationError(f"input table {path}, row {k + 3}: time {float(times[k + 1])!r} s is before "
+                                 f"{float(times[k])!r} s: expected increasing times (equal ones for a step)")
     integers = {j: np.array([row[j + 1] for row in data], dtype=np.uint64 if v.type == "UInt64" else np.int64)
                 for j, v in enumerate(variables) if _integer(v)}
     return InputTable(path, interpolation, variables, times, table[:, 1:], integers)
