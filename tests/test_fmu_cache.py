@@ -121,3 +121,23 @@ def test_a_standalone_build_counts_its_packing_code_among_its_sources(tmp_path):
     older = min(f.stat().st_mtime for f in packing) - 1
     os.utime(fmu, (older, older))
     assert is_stale("QAUVPlant", tmp_path, standalone=True)
+
+
+def test_our_fmus_are_named_by_their_file_name_wherever_a_system_file_looks_for_them(workdir, capsys):
+    """A system file naming fmus/QAUVPlant.fmu beside it, where no file is, runs the FMU folder's (here the
+    workdir's fmus/, QAUV_FMU_DIR), with a note; a file that is there is used as it is."""
+    from qauv.cosim.commands.prebuild import our_fmu
+
+    (workdir / "elsewhere").mkdir()
+    system = workdir / "elsewhere" / "system.toml"
+    system.write_text('stop_time = 0.05\ncoupling = "gauss-seidel"\norder = ["controller", "plant"]\n'
+                      '[components.plant]\nfmu = "fmus/QAUVPlant.fmu"\n'
+                      '[components.controller]\nfmu = "QAUVController.fmu"\n')
+    assert main(["run", str(system), "--out", "out"]) == 0
+    err = capsys.readouterr().err
+    assert f"{workdir / 'elsewhere' / 'fmus' / 'QAUVPlant.fmu'}: not there; using the package's own " \
+           f"{Path('fmus') / 'QAUVPlant.fmu'}" in err, err
+    info = json.loads((workdir / "out" / "run.json").read_text())
+    assert info["instances"]["controller"]["fmu"] == str(Path("fmus") / "QAUVController.fmu")
+    assert our_fmu(workdir / "fmus" / "QAUVPlant.fmu") == workdir / "fmus" / "QAUVPlant.fmu"
+    assert our_fmu(workdir / "Other.fmu") == workdir / "Other.fmu", "not one of ours: left for the plan to refuse"

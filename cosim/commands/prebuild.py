@@ -7,9 +7,38 @@ from qauv.fmus.packaging.cache import fmu_dir, is_cache
 from qauv.fmus.packaging.sources import SLAVES
 
 
+def our_fmu(path, log=None):
+    """`path`, or the package's own FMU of that file name in the FMU folder when no file is at `path`.
+
+    So that QAUVController.fmu, fmus/QAUVPlant.fmu or ../../fmus/QAUVPlant.fmu name the package's FMUs
+    whether or not `qauv build` has written them there: build_stale then builds them in the FMU folder
+    (the user cache unless --fmu-dir names one) when they are missing.
+
+    Parameters
+    ----------
+    path : path-like
+        An FMU file as a system file, --controller or a sweep spec names it.
+    log : file, optional
+        Where a "PATH: not there; the package's own FMUDIR/NAME.fmu" note goes (default: stderr).
+
+    Returns
+    -------
+    pathlib.Path
+    """
+    path = Path(path)
+    if path.exists() or path.suffix != ".fmu" or path.stem not in SLAVES:
+        return path
+    ours = fmu_dir() / path.name
+    if ours.resolve() != path.resolve():
+        print(f"{path}: not there; using the package's own {ours}", file=log or sys.stderr)
+    return ours
+
+
 def build_stale(system, log=None):
     """Build each FMU of `system` that lies in the FMU folder (qauv.fmus.packaging.cache.fmu_dir), missing or stale.
 
+    A component whose FMU file is missing but named as one of the package's own FMUs is pointed at that FMU in
+    the FMU folder first (our_fmu).
     In the cache (keyed by the sources' hash) an FMU is built when missing; in a
     folder the user named (--fmu-dir, QAUV_FMU_DIR) also when older than its
     sources. Only the FMUs `qauv build` makes: an FMU elsewhere is used as it is.
@@ -22,6 +51,8 @@ def build_stale(system, log=None):
     log : file, optional
         Where "building PATH" lines go (default: stderr).
     """
+    for component in system.components:
+        component.fmu = our_fmu(component.fmu, log)
     folder = fmu_dir()
     cache = is_cache(folder)
     wanted = [Path(c.fmu) for c in system.components

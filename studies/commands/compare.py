@@ -50,7 +50,10 @@ def add_arguments(parser):
 
 
 def run(args):
+    from dataclasses import replace
+
     from qauv.cosim.commands.output import check_out_dir
+    from qauv.cosim.commands.prebuild import our_fmu
     from qauv.studies.commands.sweep import prepare, summary_printer
     from qauv.cosim.progress import ProgressBar
     from qauv.studies.league import (check_league, default_contestants, league_specs, parse_contestant,
@@ -61,6 +64,7 @@ def run(args):
     if args.stop_time is not None and not args.stop_time > 0:
         raise ConfigurationError(f"--stop-time {args.stop_time!r}: expected a run length > 0 s")
     contestants = [parse_contestant(text) for text in args.controller or default_contestants()]
+    contestants = [replace(c, fmu=our_fmu(c.fmu)) for c in contestants]
     specs = league_specs(args.study or ["current", "model"], args.stop_time, args.quick)
     if not prepare(list(specs.values()), args) or not _built(contestants, args):
         return 1
