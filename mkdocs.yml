@@ -18,7 +18,11 @@ markdown_extensions:
   - tables
   - toc:
       permalink: true
-  - pymdownx.superfences
+  - pymdownx.superfences:
+      custom_fences:  # docs/architecture.md's diagram, drawn by the theme's mermaid
+        - name: mermaid
+          class: mermaid
+          format: !!python/name:pymdownx.superfences.fence_code_format
   - pymdownx.snippets:
       base_path: ["."]
       check_paths: true
@@ -66,6 +70,7 @@ nav:
   - Linearisation: linearization.md
   - Performance: performance.md
   - Changelog: changelog.md
+  - Architecture: architecture.md
   - Contributing: contributing.md
   - API reference:
       - api/index.md

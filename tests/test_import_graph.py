@@ -130,3 +130,49 @@ def test_the_walk_sees_a_planted_study_import(tmp_path):
     module = tmp_path / "planted.py"
     module.write_text("def f():\n    from qauv.studies.scenario import paper_system\n")
     assert imports("qauv.cosim.planted", module) == {"qauv.studies.scenario"}
+
+
+def layer(module):
+    """The architecture layer of a module (docs/architecture.md): its folder's package, two levels down where
+    the folder has sublayers (qauv.cosim.engine, qauv.fmus.slaves, qauv.studies.commands), qauv.cli and qauv.errors
+    apart."""
+    parts = module.split(".")
+    if module in ("qauv.cli", "qauv.errors"):
+        return module
+    if len(parts) > 2 and parts[1] in ("fmus", "cosim", "studies") and f"{'.'.join(parts[:3])}" in PACKAGES:
+        return ".".join(parts[:3])
+    return ".".join(parts[:2])
+
+
+PACKAGES = {name for name, path in MODULES.items() if path.name == "__init__.py"}
+
+
+def layer_edges():
+    """The (importer, imported) pairs of layers, leaving out qauv.errors (every layer raises its errors) and qauv
+    itself (its __init__ only loads the compiled model code)."""
+    skip = {"qauv", "qauv.errors"}
+    return sorted({(layer(a), layer(b)) for a, targets in GRAPH.items() for b in targets
+                   if layer(a) != layer(b) and not {layer(a), layer(b)} & skip})
+
+
+def mermaid():
+    """The layer graph as the mermaid block of docs/architecture.md: the layers, then who imports whom."""
+    def node(name):
+        return name.removeprefix("qauv.").replace(".", "_")
+    edges = layer_edges()
+    layers = sorted({name for edge in edges for name in edge})
+    lines = ["```mermaid", "graph TD"]
+    lines += [f"    {node(name)}[{name.removeprefix('qauv.')}]" for name in layers]
+    lines += [f"    {node(a)} --> {node(b)}" for a, b in edges]
+    return "\n".join(lines + ["```"])
+
+
+def test_the_architecture_page_draws_the_imports_the_code_has():
+    page = (Path(__file__).parents[1] / "docs" / "architecture.md").read_text()
+    start = page.index("```mermaid")
+    drawn = page[start:page.index("```", start + 3) + 3]
+    assert drawn == mermaid(), "docs/architecture.md: the diagram is stale; python tests/test_import_graph.py prints it"
+
+
+if __name__ == "__main__":
+    print(mermaid())
