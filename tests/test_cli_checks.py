@@ -78,6 +78,30 @@ def test_a_misspelt_name_gets_the_closest_known_one(setting, message, workdir, c
     assert len(err.splitlines()) == 1 and message in err, err
 
 
+@pytest.mark.parametrize("argv, message", [
+    (["run", "--type", "3", "--set", "controller.controller_type=4"],
+     "qauv run: --type 3 and --set controller.controller_type=4: two values for controller.controller_type (3, 4); "
+     "expected one"),
+    (["run", "--set", "controller.delta=0.1", "--set", "controller.delta=-0.1"],
+     "qauv run: --set controller.delta=0.1 and --set controller.delta=-0.1: two values for controller.delta "
+     "(0.1, -0.1); expected one"),
+    (["robustness", "--types", "3", "4", "--set", "controller.controller_type=4"],
+     "qauv robustness: --set controller.controller_type=4 and --types 3: two values for controller.controller_type "
+     "(4, 3); expected one"),
+])
+def test_two_values_for_one_name_are_refused_before_anything_runs(argv, message, workdir, capsys):
+    assert main([*argv, "--out", "out"]) == 2
+    assert capsys.readouterr().err.splitlines() == [message]
+    assert not (workdir / "out" / "result.csv").exists()
+
+
+def test_one_name_given_twice_with_one_value_runs(workdir):
+    argv = ["run", "--type", "4", "--set", "controller.controller_type=4", "--set", "plant.F_max=40",
+            "--set", "plant.F_max=40.0", "--stop-time", "0.05", "--out", "out"]
+    assert main(argv) == 0
+    assert (workdir / "out" / "result.csv").read_text().count("\n") == 7  # the header and t = 0, 0.01, .., 0.05 s
+
+
 def test_a_misspelt_connection_end_gets_the_closest_known_one(tmp_path, plant_fmu, capsys):
     path = tmp_path / "system.toml"
     path.write_text(f'[components.plant]\nfmu = "{plant_fmu}"\n[[connections]]\nfrom = "plant.theeta"\n'

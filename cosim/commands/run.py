@@ -59,11 +59,14 @@ def _run(args, default, report):
     from qauv.cosim.commands.planning import planned
     from qauv.cosim.engine.extracted import ExtractedFMUs
     from qauv.cosim.engine.master import Master
-    from qauv.cosim.engine.settings import apply_settings, set_input_table
+    from qauv.cosim.engine.settings import apply_settings, refuse_repeats, set_input_table
     from qauv.cosim.progress import ProgressBar
     from qauv.fmus.packaging.cache import cache_root
 
-    settings = ([f"controller.controller_type={args.type}"] if args.type else []) + args.set
+    options = ([(f"--type {args.type}", f"controller.controller_type={args.type}")] if args.type else []) + \
+        [(f"--set {text}", text) for text in args.set]
+    refuse_repeats(options)
+    settings = [text for _, text in options]
 
     def change(system):
         apply_settings(system, args.stop_time, args.step, args.coupling, settings)

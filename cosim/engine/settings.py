@@ -33,6 +33,36 @@ def apply_settings(system, stop_time=None, step=None, coupling=None, parameters=
         set_parameter(system, text)
 
 
+def refuse_repeats(settings):
+    """Refuse one name given two values in one command (``--type 3 --set controller.controller_type=4``).
+
+    Parameters
+    ----------
+    settings : iterable of (str, str)
+        (the option as the user wrote it, its "INSTANCE.NAME=VALUE"), in the order given.
+
+    Raises
+    ------
+    qauv.errors.ConfigurationError
+        Two settings of one INSTANCE.NAME whose values differ (as numbers where both are numbers, else as text).
+    """
+    seen = {}
+    for option, text in settings:
+        instance, name, value = parse_setting(text)
+        first_option, first_value = seen.setdefault((instance, name), (option, value))
+        if not _same_value(first_value, value):
+            raise ConfigurationError(f"{first_option} and {option}: two values for {instance}.{name} "
+                                     f"({first_value}, {value}); expected one")
+
+
+def _same_value(a, b):
+    """Whether two value texts are one value: equal numbers (4 and 4.0), else equal texts."""
+    try:
+        return float(a) == float(b)
+    except ValueError:
+        return a == b
+
+
 def set_parameter(system, text):
     """Apply one "INSTANCE.NAME=VALUE" (a parameter, or an unconnected input to hold) to `system`.
 

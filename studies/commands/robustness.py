@@ -41,11 +41,15 @@ def add_arguments(parser):
 
 def run(args):
     from qauv.cosim.commands.output import check_out_dir
-    from qauv.studies.commands.sweep import prepare, summary_printer
+    from qauv.cosim.engine.settings import refuse_repeats
     from qauv.cosim.progress import ProgressBar
+    from qauv.studies.commands.sweep import prepare, summary_printer
     from qauv.studies.robustness import STUDIES, checked_studies, run_robustness, study_spec
 
     check_out_dir(args.out)
+    for t in args.types or ():
+        refuse_repeats([(f"--set {text}", text) for text in args.set] +
+                       [(f"--types {t}", f"controller.controller_type={t}")])
     names = args.study or list(STUDIES)
     if not prepare([study_spec(n) for n in names], args):
         return 1
