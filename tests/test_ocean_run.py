@@ -82,6 +82,28 @@ def test_run_with_the_default_ocean_is_the_still_water_run_bit_for_bit(workdir):
         assert np.array_equal(ocean[name], still[name]), name
 
 
+def test_current_is_the_ocean_with_that_constant_current_in_degrees_from_north(workdir):
+    assert main(["run", "--current", "0.12@135", "--stop-time", "2", "--out", "short"]) == 0
+    assert main(["run", "--ocean", "--set", "ocean.V_c_mean=0.12", "--set", f"ocean.beta_c_mean={3 * np.pi / 4!r}",
+                 "--stop-time", "2", "--out", "long"]) == 0
+    short, long = (read_result(workdir / d / "result.csv") for d in ("short", "long"))
+    assert short.names == long.names and all(np.array_equal(short[n], long[n]) for n in long.names)
+    north, east, down = (short[f"ocean.{name}"] for name in CURRENT)  # toward the south-east, level
+    assert np.allclose(north, -0.12 / np.sqrt(2)) and np.allclose(east, 0.12 / np.sqrt(2)) and np.all(down == 0)
+
+
+@pytest.mark.parametrize("argv, message", [
+    (["--current", "0.1@east"], "--current '0.1@east': expected SPEED[@DIRECTION]"),
+    (["--current", "-0.1"], "--current '-0.1': expected SPEED[@DIRECTION], a speed >= 0 m/s"),
+    (["--current", "0.1", "--set", "ocean.V_c_mean=0.2"],
+     "--current 0.1 and --set ocean.V_c_mean=0.2: two values for ocean.V_c_mean (0.1, 0.2); expected one"),
+])
+def test_a_bad_current_is_refused_with_one_line(argv, message, workdir, capsys):
+    assert main(["run", *argv, "--out", "out"]) == 2
+    err = capsys.readouterr().err.splitlines()
+    assert len(err) == 1 and message in err[0], err
+
+
 def test_ocean_with_a_system_file_is_refused_with_one_line(workdir, capsys):
     (workdir / "plant.toml").write_text('[components.plant]\nfmu = "fmus/QAUVPlant.fmu"\n')
     assert main(["run", "plant.toml", "--ocean", "--out", "out"]) == 2

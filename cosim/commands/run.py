@@ -36,6 +36,9 @@ def add_arguments(parser):
     parser.add_argument("--coupling", choices=COUPLINGS, help="default: the system's (gauss-seidel)")
     parser.add_argument("--ocean", action="store_true",
                         help="add the ocean current (OceanCurrent.fmu, instance ocean) to the paper's closed loop")
+    parser.add_argument("--current", metavar="SPEED[@DIRECTION]",
+                        help="--ocean with a constant current of SPEED m/s flowing toward DIRECTION degrees from "
+                             "north, clockwise (default 0), e.g. 0.1@90 (sets ocean.V_c_mean and ocean.beta_c_mean)")
     parser.add_argument("--set", action="append", default=[], metavar="INSTANCE.NAME=VALUE",
                         help="set a parameter or hold an unconnected input, e.g. controller.delta=-0.1, "
                              "plant.F1=10 (repeatable)")
@@ -64,6 +67,7 @@ def _run(args, default, report):
     from qauv.fmus.packaging.cache import cache_root
 
     options = ([(f"--type {args.type}", f"controller.controller_type={args.type}")] if args.type else []) + \
+        (current_settings(args.current) if args.current is not None else []) + \
         [(f"--set {text}", text) for text in args.set]
     refuse_repeats(options)
     settings = [text for _, text in options]
@@ -74,7 +78,7 @@ def _run(args, default, report):
             set_input_table(system, text)
 
     check_out_dir(args.out)
-    plan = planned(args.system, default, args.ocean, change)
+    plan = planned(args.system, default, args.ocean or args.current is not None, change)
     unpacked = ExtractedFMUs(cache_root() / "extracted").unpacked(plan)
     if default is not None and default.clear is not None:
         default.clear(args.out)
@@ -90,3 +94,28 @@ def _run(args, default, report):
     if report is not None:
         report(plan, outcome, args.out)
     return 0
+
+
+def current_settings(text):
+    """The settings of `--current SPEED[@DIRECTION]`: a constant current (ocean.V_c_mean in m/s,
+    ocean.beta_c_mean in rad from DIRECTION in degrees), as (option, "INSTANCE.NAME=VALUE") pairs.
+
+    Raises
+    ------
+    qauv.errors.ConfigurationError
+        Not SPEED[@DIRECTION], a speed that is not a finite number >= 0 m/s or a direction that is not finite.
+    """
+    import math
+
+    from qauv.errors import ConfigurationError
+
+    speed, at, direction = text.partition("@")
+    try:
+        values = float(speed), float(direction) if at else 0.0
+    except ValueError:
+        values = (math.nan, math.nan)
+    if not (math.isfinite(values[0]) and values[0] >= 0 and math.isfinite(values[1])):
+        raise ConfigurationError(f"--current {text!r}: expected SPEED[@DIRECTION], a speed >= 0 m/s and a "
+                                 "direction in degrees from north, clockwise (e.g. 0.1@90)")
+    option = f"--current {text}"
+    return [(option, f"ocean.V_c_mean={values[0]!r}"), (option, f"ocean.beta_c_mean={math.radians(values[1])!r}")]
