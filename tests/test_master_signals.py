@@ -8,6 +8,7 @@ simulate_fmu and the C host where they can.
 """
 import json
 import math
+import sys
 
 import numpy as np
 import pandas
@@ -242,12 +243,59 @@ def test_two_rows_at_one_time_make_a_step_where_the_later_row_wins(tmp_path, int
     assert table.at(times)[0].tolist() == pytest.approx(expected, abs=1e-12)
 
 
-def test_exports_refuse_inputs_the_master_sets(signals_fmu, tmp_path):
+CONSTANTS = {"r_in": 1.5, "i_in": 4, "b_in": True}
+
+
+@pytest.fixture
+def exported(signals_fmu, tmp_path):
+    """The signals FMU with constant inputs, run by the master, and its SSP and OSP exports."""
+    from qauv.cosim.formats.osp import write_osp
     from qauv.cosim.formats.ssp import write_ssp
 
-    plan = make_plan(System([Component("s", signals_fmu, inputs={"r_in": 1.0})]))
+    system = System([Component("s", signals_fmu, inputs=CONSTANTS)], stop_time=0.3, step=0.1)
+    run_system(system, tmp_path / "own.csv")
+    plan = make_plan(system)
+    return read_result(tmp_path / "own.csv"), write_ssp(plan, tmp_path / "s.ssp"), write_osp(plan, tmp_path / "osp")
+
+
+def test_exports_carry_constant_inputs_as_start_values(exported, tmp_path):
+    from qauv.cosim.engine.master import Master
+    from qauv.cosim.formats.loading import load_system
+
+    own, *exports = exported
+    assert np.all(own["s.r_out"] == 3.0) and np.all(own["s.b_out"] == 0)
+    for path in exports:
+        plan = load_system(path)
+        assert {v.name: value for v, value in plan.instances[0].inputs} == CONSTANTS, path
+        Master(plan).run(tmp_path / "again.csv")
+        again = read_result(tmp_path / "again.csv")
+        assert all(np.array_equal(again[n], own[n]) for n in own.names), path
+
+
+@pytest.mark.skipif(sys.version_info < (3, 11), reason="libcosimpy has wheels for Python 3.11 and later only")
+def test_libcosim_applies_the_exported_constant_inputs(exported):
+    """From the OSP export; an SSP archive without connections is refused first, since libcosim's SSP parser
+    ends the process on one."""
+    from qauv.cosim.formats.libcosim import run_libcosim
+
+    own, ssp, osp = exported
+    sampled = run_libcosim(osp, ["s.r_out", "s.r_direct"])
+    assert np.all(sampled["s.r_out"] == 3.0) and np.all(sampled["s.r_direct"] == 3 * 1.5 + 4)
+    with pytest.raises(ConfigurationError, match="libcosim cannot load an SSP archive without connections"):
+        run_libcosim(ssp, ["s.r_out"])
+
+
+def test_exports_refuse_input_tables_and_the_container_constant_inputs(signals_fmu, tmp_path):
+    from qauv.cosim.formats.container import write_container
+    from qauv.cosim.formats.ssp import write_ssp
+
+    table = write_table(tmp_path / "t.csv", ["time", "r_in"], [[0.0, 1.0], [1.0, 2.0]])
+    plan = make_plan(System([Component("s", signals_fmu, input_table=table)]))
     with pytest.raises(ConfigurationError, match=r"SSP export: instance s has inputs set by the master \(r_in\)"):
         write_ssp(plan, tmp_path / "s.ssp")
+    plan = make_plan(System([Component("s", signals_fmu, inputs={"r_in": 1.0})]))
+    with pytest.raises(ConfigurationError, match=r"the container FMU: instance s has inputs set by the master"):
+        write_container(plan, tmp_path / "c.fmu")
 
 
 def test_an_fmu_path_that_is_a_folder(tmp_path):

@@ -75,14 +75,18 @@ class Plan:
     def instance(self, name):
         return next(i for i in self.instances if i.name == name)
 
-    def check_exportable(self, what, fmi2_only=False):
-        """ConfigurationError when an instance's inputs are set by the master, which `what` cannot carry, or
-        (`fmi2_only`) when an instance is an FMI 3.0 FMU."""
+    def check_exportable(self, what, fmi2_only=False, constants=True):
+        """ConfigurationError when an instance's inputs come from an input table, or (not `constants`) are held
+        constant by the master, which `what` cannot carry, or (`fmi2_only`) when an instance is an FMI 3.0 FMU.
+
+        A constant input is carried as its start value (an SSP parameter binding, an OSP initial value): an
+        unconnected input keeps the value set before initialization.
+        """
         for i in self.instances:
             if fmi2_only and i.model.fmiVersion != "2.0":
                 raise ConfigurationError(f"{what}: instance {i.name} is an FMI {i.model.fmiVersion} FMU ({i.fmu}); "
                                          f"{what} holds FMI 2.0 FMUs only (docs/fmi3.md §3)")
-            names = [v.name for v, _ in i.inputs] + (list(i.table.names) if i.table else [])
+            names = ([] if constants else [v.name for v, _ in i.inputs]) + (list(i.table.names) if i.table else [])
             if names:
                 raise ConfigurationError(f"{what}: instance {i.name} has inputs set by the master "
                                          f"({', '.join(names)}), which {what} cannot carry; connect them "

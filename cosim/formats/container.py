@@ -53,7 +53,7 @@ def write_container(plan, path):
     from fmpy.model_description import write_model_description
 
     path = Path(path)
-    plan.check_exportable("the container FMU", fmi2_only=True)
+    plan.check_exportable("the container FMU", fmi2_only=True, constants=False)
     configuration = _configuration(plan, path.stem)
     files = fmu_files(plan)
     with tempfile.TemporaryDirectory(prefix="qauv_container_") as tmp, replacing(path) as scratch:

@@ -10,7 +10,7 @@ from pathlib import Path
 import numpy as np
 
 from qauv.cosim.formats.loading import load_system
-from qauv.errors import SimulationError
+from qauv.errors import ConfigurationError, SimulationError
 
 NANOSECONDS = 1_000_000_000
 
@@ -35,7 +35,8 @@ def run_libcosim(path, variables, stop_time=None):
     Raises
     ------
     qauv.errors.ConfigurationError
-        The file cannot run (checked before libcosim starts).
+        The file cannot run (checked before libcosim starts), or is an SSP archive without connections,
+        which libcosim's parser cannot take (it ends the process).
     qauv.errors.SimulationError
         libcosim failed; the message is libcosim's.
     """
@@ -47,6 +48,9 @@ def run_libcosim(path, variables, stop_time=None):
 
     path = Path(path)
     plan = load_system(path)
+    if path.suffix == ".ssp" and not plan.connections:  # libcosim's SSP parser aborts the process on such a file
+        raise ConfigurationError(f"{path}: libcosim cannot load an SSP archive without connections; "
+                                 "export the system as OSP (qauv export --osp DIR) for libcosim")
     stop = plan.stop_time if stop_time is None else stop_time
     n_steps = round((stop - plan.start_time) / plan.step)
     log_output_level(CosimLogLevel.ERROR)

@@ -53,7 +53,7 @@ def write_osp(plan, directory):
     ------
     qauv.errors.ConfigurationError
         A file cannot be written, or two different FMUs share a file name, or an instance has inputs
-        set by the master (constants or an input table), which the export cannot carry.
+        from an input table, which the export cannot carry (constant inputs are initial values, as parameters).
     """
     directory = Path(directory)
     plan.check_exportable("OSP export", fmi2_only=True)
@@ -66,9 +66,9 @@ def write_osp(plan, directory):
     for instance in plan.instances:
         simulator = _sub(simulators, "Simulator", name=instance.name, source=files[instance.name],
                          stepSize=literal(plan.step))
-        if instance.parameters:
+        if instance.parameters or instance.inputs:
             initial = _sub(simulator, "InitialValues")
-            for v, value in instance.parameters:
+            for v, value in instance.parameters + instance.inputs:
                 _sub(_sub(initial, "InitialValue", variable=v.name), v.type, value=literal(value))
     links = _sub(root, "Connections")
     for c in plan.connections:

@@ -72,7 +72,7 @@ def write_ssp(plan, path):
     ------
     qauv.errors.ConfigurationError
         `path` cannot be written, or two different FMUs share a file name, or an instance has inputs
-        set by the master (constants or an input table), which the export cannot carry.
+        from an input table, which the export cannot carry (constant inputs are bound as parameters are).
     """
     path = Path(path)
     plan.check_exportable("SSP export")
@@ -83,7 +83,7 @@ def write_ssp(plan, path):
     elements = _sub(ssd_system, "ssd:Elements")
     for instance in plan.instances:
         _component(elements, instance, sources[instance.name])
-    links = _sub(ssd_system, "ssd:Connections")
+    links = _sub(ssd_system, "ssd:Connections") if plan.connections else None  # SSD: none, or at least one
     for c in plan.connections:
         _sub(links, "ssd:Connection", startElement=c.source, startConnector=c.source_variable,
              endElement=c.target, endConnector=c.target_variable)
@@ -108,12 +108,12 @@ def _component(elements, instance, source):
         if v.causality in _KINDS:
             _typed(_sub(connectors, "ssd:Connector", name=v.name, kind=v.causality), "ssc", v.type, v.unit,
                    **_enumeration(v))
-    if instance.parameters:
+    if instance.parameters or instance.inputs:
         binding = _sub(_sub(element, "ssd:ParameterBindings"), "ssd:ParameterBinding")
         parameter_set = _sub(_sub(binding, "ssd:ParameterValues"), "ssv:ParameterSet",
                              version="1.0", name=instance.name)
         parameters = _sub(parameter_set, "ssv:Parameters")
-        for v, value in instance.parameters:
+        for v, value in instance.parameters + instance.inputs:
             _typed(_sub(parameters, "ssv:Parameter", name=v.name), "ssv", v.type, v.unit, value=literal(value),
                    **_enumeration(v))
 
