@@ -43,6 +43,9 @@ def add_arguments(parser):
                         help="feed unconnected inputs of INSTANCE from a table (columns time and input names; "
                              "INSTANCE may be left out for a single FMU; repeatable)")
     parser.add_argument("--out", type=Path, default=Path("results/run"), help="output folder (default: results/run)")
+    parser.add_argument("--realtime", nargs="?", type=float, const=1.0, metavar="FACTOR",
+                        help="hold each step to the wall clock, FACTOR times real time (default 1.0; put SYSTEM "
+                             "before it); pacing statistics in run.json (docs/hardware-in-the-loop.md)")
 
 
 def run(args):
@@ -70,6 +73,9 @@ def _run(args, default, report):
         for text in args.inputs:
             set_input_table(system, text)
 
+    from qauv.cosim.engine.realtime import Pacer, summary
+
+    pacer = None if args.realtime is None else Pacer(args.realtime)
     check_out_dir(args.out)
     plan = planned(args.system, default, args.ocean, change)
     unpacked = ExtractedFMUs(cache_root() / "extracted").unpacked(plan)
@@ -77,11 +83,15 @@ def _run(args, default, report):
         default.clear(args.out)
     bar = ProgressBar()
     provenance = {"system": default.description if args.system is None else str(args.system)}
+    master = Master(plan)
+    master.pacer = pacer
     try:
-        outcome = Master(plan).run(args.out / "result.csv", bar, provenance, keep=True, unpacked=unpacked)
+        outcome = master.run(args.out / "result.csv", bar, provenance, keep=True, unpacked=unpacked)
     finally:
         bar.close()
     print(f"wrote {outcome.path} and {args.out / 'run.json'}")
+    if pacer is not None:
+        print(summary(pacer.statistics()))
     if outcome.ended_by:
         print(f"ended early: {outcome.ended_by}")
     if report is not None:

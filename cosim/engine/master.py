@@ -136,6 +136,8 @@ class Master:
         self.timed = timed
         self.layout = _Layout(plan)
         self.timings = None
+        #: A qauv.cosim.engine.realtime.Pacer holding each step to the wall clock (one step per chunk), or None.
+        self.pacer = None
 
     def run(self, result_path, progress=None, provenance=None, keep=False, unpacked=None):
         """Run the plan into result_path and run.json; return a Run (see run_system).
@@ -191,7 +193,8 @@ class Master:
                 shutil.rmtree(directory, ignore_errors=True)
             wall = time.perf_counter() - started
             if result_path is not None:
-                write_run_info(result_path, {**info, "ended": outcome, "wall_time_s": round(wall, 3)})
+                paced = {"realtime": self.pacer.statistics()} if self.pacer else {}
+                write_run_info(result_path, {**info, "ended": outcome, "wall_time_s": round(wall, 3), **paced})
             if writer_error is not None and finished:
                 raise writer_error
         return Run(result_path, rows, end - plan.start_time, wall, ended_by,
@@ -201,7 +204,8 @@ class Master:
         """Initialize, step to the stop time or an FMU's end; return (rows written, end time, Terminated or None).
         interrupted(): raises KeyboardInterrupt when Ctrl-C came, checked after each chunk's rows are written."""
         plan, layout = self.plan, self.layout
-        buffer = layout.buffer(CHUNK + 1)
+        chunk = 1 if self.pacer else CHUNK
+        buffer = layout.buffer(chunk + 1)
         strings = [[""] * layout.n_strings for _ in range(CHUNK + 1)] if layout.n_strings else None
         base = buffer.ctypes.data
         self._fill_tables(buffer, 0, 1)
@@ -212,9 +216,10 @@ class Master:
         program = _Program(layout.phases(instances, plan.coupling == "gauss-seidel", strings), self.timed)
         self._write(writer, buffer, strings, 0, 1, 0)
         done = 0
+        pace = self.pacer.start(plan.step) if self.pacer else None
         try:
             while done < plan.n_steps:
-                count = min(CHUNK, plan.n_steps - done)
+                count = min(chunk, plan.n_steps - done)
                 self._fill_tables(buffer, done, count + 1)
                 steps, error, ended = self._advance(program, done, count, base)
                 self._write(writer, buffer, strings, 1, steps + 1, done + 1, ended and ended.time)
@@ -222,6 +227,8 @@ class Master:
                 if error:
                     raise error
                 interrupted()
+                if pace:
+                    pace(done)
                 if ended:
                     return done + 1, ended.time, ended
                 buffer[0] = buffer[steps]

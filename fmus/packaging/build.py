@@ -124,7 +124,7 @@ def _stage(name, root, dest):
              for package in spec.packages for f in model_files(package, root)}
     files["__init__.py"] = b'"""The model code of one QAUV FMU build, under a name of its own."""\n'
     files["fmus/__init__.py"] = b""
-    for f in SLAVE_FILES + (f"{spec.module}.py",):
+    for f in SLAVE_FILES + spec.files + (f"{spec.module}.py",):
         files[f"fmus/slaves/{f}"] = (root / "fmus" / "slaves" / f).read_bytes()
     digest = hashlib.sha256()
     for arc in sorted(files):

@@ -39,8 +39,8 @@ def _plant_initial(output, variables):
 
 
 def _controller_initial(output, variables):
-    """Every output is the law (ours or the baseline's) evaluated on the inputs at exitInitializationMode, with
-    every parameter."""
+    """Every output is the law (ours, the baseline's, or the bridge's peer's) evaluated on the inputs at
+    exitInitializationMode, with every parameter."""
     return tuple(v.name for v in variables if v.causality in ("input", "parameter"))
 
 
@@ -51,7 +51,8 @@ def _ocean_initial(output, variables):
 
 #: Per FMU: (output name, the slave's Var declarations) -> names of the knowns it depends on at initialization.
 INITIAL_DEPENDENCIES = {"QAUVPlant": _plant_initial, "QAUVController": _controller_initial,
-                        "OceanCurrent": _ocean_initial, "QAUVBaseline": _controller_initial}
+                        "OceanCurrent": _ocean_initial, "QAUVBaseline": _controller_initial,
+                        "QAUVBridge": _controller_initial}
 
 
 def complete(xml_bytes, variables, name):

@@ -11,10 +11,12 @@ QAUV = HERE.parent
 
 @dataclass(frozen=True)
 class SlaveSpec:
-    """What goes into one FMU: its slave module (in qauv.fmus.slaves) and the model packages it imports."""
+    """What goes into one FMU: its slave module (in qauv.fmus.slaves), the model packages it imports and the other
+    modules of qauv.fmus.slaves it imports (file names)."""
 
     module: str
     packages: tuple
+    files: tuple = ()
 
 
 SLAVES = {
@@ -22,6 +24,7 @@ SLAVES = {
     "QAUVController": SlaveSpec("qauv_controller", ("plant", "controller")),
     "OceanCurrent": SlaveSpec("ocean_current", ("ocean",)),
     "QAUVBaseline": SlaveSpec("qauv_baseline", ("plant", "controller")),
+    "QAUVBridge": SlaveSpec("qauv_bridge", ("plant",), ("wire.py",)),
 }
 SLAVE_FILES = ("__init__.py", "slave_support.py", "compiled.py")
 #: The model packages compiled with Cython (fmus/packaging/compile.py): in each FMU and for the installed qauv.
@@ -47,7 +50,7 @@ def sources(name, standalone=False):
     packaging += ("standalone.py", "ctypes_host.py") if standalone else ()
     files = [HERE / "slaves" / f"{spec.module}.py", *sorted((HERE / "native").glob("*.[ch]")), Path(__file__).resolve(),
              *(HERE / "packaging" / f for f in packaging)]
-    files += [HERE / "slaves" / s for s in SLAVE_FILES]
+    files += [HERE / "slaves" / s for s in SLAVE_FILES + spec.files]
     for package in spec.packages:
         files += model_files(package)
     return files

@@ -31,19 +31,19 @@ from array import array
 from collections import namedtuple
 from functools import partial
 
-from pythonfmu import Boolean, DefaultExperiment, Fmi2Causality, Fmi2Slave, Fmi2Variability, Integer, Real
+from pythonfmu import Boolean, DefaultExperiment, Fmi2Causality, Fmi2Slave, Fmi2Variability, Integer, Real, String
 from pythonfmu.enums import Fmi2Initial, Fmi2Status
 
 from .compiled import compilation_note
 
-#: One interface variable: Python type (float, int, bool), causality
+#: One interface variable: Python type (float, int, bool, str), causality
 #: ('parameter', 'input', 'output'), unit ('' for none), description, start.
 Var = namedtuple("Var", "name type causality unit description start")
 
-_KINDS = {float: Real, int: Integer, bool: Boolean}
+_KINDS = {float: Real, int: Integer, bool: Boolean, str: String}
 _KIND_NAMES = {kind.__name__: kind for kind in _KINDS.values()}
 #: What a refused fmi2Get<kind> returns: one value per value reference.
-_FILLER = {Real: math.nan, Integer: 0, Boolean: False}
+_FILLER = {Real: math.nan, Integer: 0, Boolean: False, String: ""}
 _VARIABILITY = {"parameter": Fmi2Variability.fixed, "input": Fmi2Variability.continuous,
                 "output": Fmi2Variability.continuous}
 
@@ -51,7 +51,7 @@ _VARIABILITY = {"parameter": Fmi2Variability.fixed, "input": Fmi2Variability.con
 STATES = {"instantiated": 1, "initializationMode": 2, "stepComplete": 4, "stepFailed": 8, "terminated": 16,
           "error": 32, "stepInProgress": 64}
 #: The binding's code of each kind of variable.
-_KIND_CODES = {Real: "R", Integer: "I", Boolean: "B"}
+_KIND_CODES = {Real: "R", Integer: "I", Boolean: "B", String: "S"}
 
 
 def settable_states(causality, variability, initial=None):
@@ -89,6 +89,13 @@ _COMPILATION_NOTED = []
 
 #: The paper's scenario: 600 s at a 0.01 s communication step.
 PAPER_EXPERIMENT = DefaultExperiment(start_time=0.0, stop_time=600.0, step_size=0.01)
+
+
+def _variability(var):
+    """A parameter's is fixed; a Real input's or output's continuous, any other type's discrete (FMI 2.0 §2.2.7)."""
+    if var.causality != "parameter" and var.type is not float:
+        return Fmi2Variability.discrete
+    return _VARIABILITY[var.causality]
 
 
 def real(name, causality, unit, description, start=0.0):
@@ -158,7 +165,7 @@ class QAUVSlave(Fmi2Slave):
                       else partial(getattr, self, var.name))
             self.register_variable(_KINDS[var.type](
                 var.name, causality=getattr(Fmi2Causality, var.causality),
-                variability=_VARIABILITY[var.causality], description=var.description,
+                variability=_variability(var), description=var.description,
                 start=None if var.causality == "output" else var.start, getter=getter))
         self._getters = {kind: {} for kind in _FILLER}
         self._setters = {kind: {} for kind in _FILLER}
@@ -288,6 +295,9 @@ class QAUVSlave(Fmi2Slave):
     def get_boolean(self, vrs):
         return self._get(Boolean, vrs)
 
+    def get_string(self, vrs):
+        return self._get(String, vrs)
+
     def set_real(self, vrs, values):
         self._set(Real, vrs, values)
 
@@ -296,6 +306,9 @@ class QAUVSlave(Fmi2Slave):
 
     def set_boolean(self, vrs, values):
         self._set(Boolean, vrs, values)
+
+    def set_string(self, vrs, values):
+        self._set(String, vrs, values)
 
     def _get(self, kind, vrs):
         getters = self._getters[kind]

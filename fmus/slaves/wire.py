@@ -1,0 +1,79 @@
+"""The bridge's wire format: one UDP datagram per message, a little-endian header and float64 values (docs/hardware-in-the-loop.md §4).
+
+Header, 20 bytes (struct "<4sHHqI"): magic b"QAUV", version (uint16, VERSION),
+kind (uint16: INIT, STEP, REPLY or BYE), step number (int64; -1 for INIT and
+BYE), count (uint32, the number of float64 values after the header). A
+message is exactly 20 + 8 * count bytes.
+
+- INIT and STEP, bridge -> peer: t (s), h (s), then the bridge's inputs (the
+  plant's 12 states under STATE_NAMES' order). INIT is sent at the end of
+  initialization (h = 0) for the command at the start time; STEP k for the
+  communication step [t, t + h], k = 0, 1, ...
+- REPLY, peer -> bridge: the 4 thrust commands F1..F4 (N), echoing the
+  number of the request it answers (-1 for INIT).
+- BYE, bridge -> peer: the run ended (no values).
+
+Values cross the wire as their IEEE 754 bits, so a peer computes on exactly the
+numbers the bridge holds. Standard library only: this module runs inside the
+bridge FMU.
+"""
+import math
+import struct
+
+MAGIC = b"QAUV"
+VERSION = 1
+INIT, STEP, REPLY, BYE = 1, 2, 3, 4
+#: The header's layout; HEADER.size is 20 bytes.
+HEADER = struct.Struct("<4sHHqI")
+#: Values in a REPLY: the thrust commands F1..F4.
+N_COMMANDS = 4
+#: The largest datagram read: anything longer is cut by the socket and refused as malformed.
+MAX_DATAGRAM = 65536
+
+
+def pack(kind, step, values=()):
+    """The datagram (bytes) of one message.
+
+    Parameters
+    ----------
+    kind : int
+        INIT, STEP, REPLY or BYE.
+    step : int
+        The step number (-1 for INIT and BYE).
+    values : sequence of float
+        The float64 values.
+
+    Returns
+    -------
+    bytes
+    """
+    return HEADER.pack(MAGIC, VERSION, kind, step, len(values)) + struct.pack(f"<{len(values)}d", *values)
+
+
+def unpack(data):
+    """(kind, step, values) of a datagram, or None when it is not a well-formed message of this version.
+
+    Well formed: at least a header, magic MAGIC, version VERSION, a known kind and exactly
+    20 + 8 * count bytes. The values may still be NaN or infinite (see `finite`).
+
+    Parameters
+    ----------
+    data : bytes
+
+    Returns
+    -------
+    tuple or None
+        (kind, step, tuple of float).
+    """
+    if len(data) < HEADER.size:
+        return None
+    magic, version, kind, step, count = HEADER.unpack_from(data)
+    if magic != MAGIC or version != VERSION or kind not in (INIT, STEP, REPLY, BYE) \
+            or len(data) != HEADER.size + 8 * count:
+        return None
+    return kind, step, struct.unpack_from(f"<{count}d", data, HEADER.size)
+
+
+def finite(values):
+    """Whether every value is a finite number (no NaN, no infinity)."""
+    return all(math.isfinite(v) for v in values)
