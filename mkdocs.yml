@@ -61,6 +61,7 @@ nav:
   - Campaigns on Dask: campaigns.md
   - Robustness and the physical limit: robustness.md
   - "Controllers: contract, league, baseline, your own": controllers.md
+  - "Hardware in the loop: real time, the bridge FMU": hardware-in-the-loop.md
   - Model: model.md
   - Validation: validation.md
   - Linearisation: linearization.md

@@ -69,6 +69,13 @@ class ControllerPeer:
             self._raise_logged(self.slave, "doStep", t)
         return self.commands()
 
+    def warm_up(self):
+        """Initialize and step once on zero states (then forget it), so that a run's first requests are answered
+        as fast as the others (the first call of the code imports and allocates)."""
+        self.initialize(0.0, (0.0,) * len(STATE_NAMES))
+        self.step(0.0, 0.01, (0.0,) * len(STATE_NAMES))
+        self.slave = None
+
     def commands(self):
         """The controller's thrust commands F1..F4 (N) as it outputs them now."""
         return tuple(getattr(self.slave, f"F{i}") for i in range(1, 5))

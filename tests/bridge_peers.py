@@ -62,8 +62,10 @@ def hostile():
 if __name__ == "__main__":
     mode = sys.argv[1]
     reply, report = sleepy(float(sys.argv[2])) if mode == "sleepy" else hostile()
+    peer = ControllerPeer()
+    peer.warm_up()
     with open_socket("127.0.0.1", 0) as sock:
         print("serving on {}:{}".format(*sock.getsockname()), flush=True)
-        counts = serve(sock, ControllerPeer(), once=True, reply=reply)
+        counts = serve(sock, peer, once=True, reply=reply)
     time.sleep(0.2)  # anything the bridge might still send the flood's port
     print(json.dumps({"steps": counts.steps, "initialized": counts.initialized, **report()}), flush=True)

@@ -7,11 +7,11 @@ import sys
 from pathlib import Path
 
 import numpy as np
-import pandas as pd
 import pytest
 from fmpy.validation import validate_fmu
 
 from qauv.cosim.engine.master import run_system
+from qauv.cosim.engine.results import read_result
 from qauv.cosim.engine.system import Component
 from qauv.fmus.packaging.build import build_fmu
 from qauv.fmus.slaves import wire
@@ -55,8 +55,10 @@ def bridged_system(plant_fmu, bridge_fmu, stop_time, step, **parameters):
     return system
 
 
-def read(path):
-    return pd.read_csv(path, float_precision="round_trip")
+def run(system, folder):
+    """Run `system` into folder/result.csv (run.json beside it); the rows read back."""
+    run_system(system, folder / "result.csv")
+    return read_result(folder / "result.csv")
 
 
 def test_the_bridge_fmu_is_valid_and_declares_its_counters(bridge_fmu):
@@ -86,53 +88,48 @@ def test_a_bridge_bound_elsewhere_than_loopback_is_refused_unless_allowed(plant_
     from qauv.errors import InitializationError
 
     with pytest.raises(InitializationError, match="bind_host = '0.0.0.0': not a loopback address"):
-        run_system(bridged_system(plant_fmu, bridge_fmu, 0.1, 0.05, bind_host="0.0.0.0"), tmp_path / "r.csv")
+        run(bridged_system(plant_fmu, bridge_fmu, 0.1, 0.05, bind_host="0.0.0.0"), tmp_path)
 
 
 def test_through_the_bridge_and_serve_controller_the_closed_loop_is_the_direct_ones_bit_for_bit(
         plant_fmu, controller_fmu, bridge_fmu, tmp_path):
     stop, h = 2.0, 0.01
     direct = paper_system(stop_time=stop, step=h, fmu_dir=Path(plant_fmu).parent)
-    run_system(direct, tmp_path / "direct.csv")
+    a = run(direct, tmp_path / "direct")
     peer, port = serve_controller()
     try:
-        run_system(bridged_system(plant_fmu, bridge_fmu, stop, h, peer_port=port, deadline=5.0),
-                   tmp_path / "bridged.csv")
+        b = run(bridged_system(plant_fmu, bridge_fmu, stop, h, peer_port=port, deadline=5.0), tmp_path / "bridged")
     finally:
         out = finish(peer)
     assert "served 1 run(s), 200 steps" in out
-    a, b = read(tmp_path / "direct.csv"), read(tmp_path / "bridged.csv")
-    common = [c for c in a.columns if c in b.columns]
+    common = [c for c in a.names if c in b.names]
     assert len(common) == 1 + 12 + 4 + 4  # time, the plant's states and applied thrusts, the commands F1..F4
-    assert len(a) == len(b) == 201
+    assert len(a.time) == len(b.time) == 201
     for column in common:
-        assert np.array_equal(a[column].to_numpy(), b[column].to_numpy()), column
+        assert np.array_equal(a[column], b[column]), column
     assert np.ptp(a["controller.F1"]) > 1  # the controller acts: equal columns are not two idle runs
-    assert b["controller.applied"].iloc[-1] == 201 and b["controller.missed"].iloc[-1] == 0
+    assert b["controller.applied"][-1] == 201 and b["controller.missed"][-1] == 0
 
 
 @pytest.mark.slow
 def test_a_peer_that_sleeps_past_the_deadline_every_10th_step_has_exactly_those_steps_missed_and_held(
         plant_fmu, bridge_fmu, tmp_path):
-    deadline = 0.2
+    deadline = 0.5
     peer, port = start_peer([sys.executable, str(PEERS), "sleepy", str(1.5 * deadline)])
     try:
-        run_system(bridged_system(plant_fmu, bridge_fmu, 2.0, 0.05, peer_port=port, deadline=deadline),
-                   tmp_path / "r.csv")
+        rows = run(bridged_system(plant_fmu, bridge_fmu, 2.0, 0.05, peer_port=port, deadline=deadline), tmp_path)
     finally:
         report = json.loads(finish(peer).splitlines()[-1])
     assert report["steps"] == 40
-    rows = read(tmp_path / "r.csv")
-    missed = np.diff(rows["controller.missed"].to_numpy())  # row k + 1: after step k
+    missed = np.diff(rows["controller.missed"])  # row k + 1: after step k
     assert list(np.flatnonzero(missed)) == [9, 19, 29, 39] and set(missed) == {0, 1}
-    thrusts = rows[THRUSTS].to_numpy()
+    thrusts = np.column_stack([rows[c] for c in THRUSTS])
     for k in (9, 19, 29, 39):
         assert np.array_equal(thrusts[k + 1], thrusts[k])  # the last good command held
         assert k == 39 or not np.array_equal(thrusts[k + 2], thrusts[k + 1])  # then the peer's again
-    last = rows.iloc[-1]
     # each late reply arrives while the bridge waits for the next step: counted, not applied
-    assert (last["controller.applied"], last["controller.wrong_step"]) == (41 - 4, 3)
-    assert np.isfinite(rows.filter(like="plant.").to_numpy()).all()
+    assert (rows["controller.applied"][-1], rows["controller.wrong_step"][-1]) == (41 - 4, 3)
+    assert np.isfinite(rows.data).all() and len(rows.time) == 41
 
 
 @pytest.mark.slow
@@ -141,19 +138,96 @@ def test_a_hostile_peer_never_changes_an_applied_thrust_and_each_of_its_datagram
     stop, h = 1.0, 0.05
     honest, port = serve_controller()
     try:
-        run_system(bridged_system(plant_fmu, bridge_fmu, stop, h, peer_port=port, deadline=5.0), tmp_path / "h.csv")
+        a = run(bridged_system(plant_fmu, bridge_fmu, stop, h, peer_port=port, deadline=5.0), tmp_path / "honest")
     finally:
         finish(honest)
     hostile, port = start_peer([sys.executable, str(PEERS), "hostile"])
     try:
-        run_system(bridged_system(plant_fmu, bridge_fmu, stop, h, peer_port=port, deadline=5.0), tmp_path / "x.csv")
+        b = run(bridged_system(plant_fmu, bridge_fmu, stop, h, peer_port=port, deadline=5.0), tmp_path / "hostile")
     finally:
         report = json.loads(finish(hostile).splitlines()[-1])
-    a, b = read(tmp_path / "h.csv"), read(tmp_path / "x.csv")
-    for column in [c for c in a.columns if c in THRUSTS or not c.startswith("controller.")]:
-        assert np.array_equal(a[column].to_numpy(), b[column].to_numpy()), column
+    for column in [c for c in a.names if c in THRUSTS or not c.startswith("controller.")]:
+        assert np.array_equal(a[column], b[column]), column
     n = 20  # steps; requests: n + 1 with the INIT
-    assert dict(b.iloc[-1][[f"controller.{c}" for c in COUNTERS]].rename(lambda c: c.split(".")[1])) == {
+    assert {c: int(b[f"controller.{c}"][-1]) for c in COUNTERS} == {
         "applied": n + 1, "missed": 0, "malformed": 2 * (n + 1), "non_finite": n + 1, "wrong_step": n + 1,
         "duplicated": n, "foreign": 3 * (n + 1)}  # the last reply's duplicate comes after the run
     assert report["flood_received"] == 0 and report["steps"] == n
+
+
+def test_the_bridges_interface_table_in_the_docs_matches_the_fmu(bridge_fmu):
+    from qauv.fmus.packaging.interface_doc import with_tables
+
+    page = Path(__file__).resolve().parents[1] / "docs" / "hardware-in-the-loop.md"
+    assert with_tables(page.read_text(), [bridge_fmu]) == page.read_text(), \
+        "run python -m qauv.fmus.packaging.interface_doc docs/hardware-in-the-loop.md fmus/QAUVBridge.fmu"
+
+
+def test_the_standard_library_example_peer_closes_the_loop_with_its_own_law(plant_fmu, bridge_fmu, tmp_path):
+    """examples/bridge_peer/peer.py, its own copy of the wire format, on the bridge's default peer port."""
+    import socket
+
+    with socket.socket(socket.AF_INET, socket.SOCK_DGRAM) as probe:
+        try:
+            probe.bind(("127.0.0.1", 47470))
+        except OSError:
+            pytest.skip("port 47470, the example's, is in use")
+    example = Path(__file__).resolve().parents[1] / "examples" / "bridge_peer" / "peer.py"
+    peer = subprocess.Popen([sys.executable, "-I", str(example)], stderr=subprocess.PIPE, text=True)
+    try:
+        _wait_until_bound(47470, peer)
+        rows = run(bridged_system(plant_fmu, bridge_fmu, 1.0, 0.05, deadline=5.0), tmp_path)
+    finally:
+        assert peer.wait(timeout=30) == 0, peer.stderr.read()  # BYE ends it
+    assert rows["controller.missed"][-1] == 0 and rows["controller.applied"][-1] == 21
+    u = np.concatenate([[0.0], rows["plant.u"][:-1]])  # the surge speed each command was computed on
+    expected = np.clip(40.0 * (0.5 - u), -20.0, 20.0)
+    for i in range(1, 5):
+        assert np.array_equal(rows[f"controller.F{i}"], expected), i
+    assert rows["plant.u"][-1] > 0.1  # the law drives the vehicle
+
+
+def _wait_until_bound(port, process):
+    """Return once something has bound UDP port `port` on loopback (`process`, which must still run)."""
+    import socket
+    import time
+
+    end = time.monotonic() + 30
+    while time.monotonic() < end:
+        assert process.poll() is None, process.stderr.read()
+        with socket.socket(socket.AF_INET, socket.SOCK_DGRAM) as probe:
+            try:
+                probe.bind(("127.0.0.1", port))
+            except OSError:
+                return
+        time.sleep(0.02)
+    raise AssertionError(f"nothing bound port {port}")
+
+
+@pytest.mark.slow
+def test_the_standalone_bridge_is_valid_and_with_no_python_on_the_machine_gives_the_normal_bridges_commands(
+        bridge_fmu, standalone_fmu_dir, tmp_path_factory):
+    from fmpy import extract
+
+    from fmi_host import host_binary, run_c_host
+    from other_hosts import without_python
+
+    own = build_fmu("QAUVBridge", standalone_fmu_dir, standalone=True)
+    assert validate_fmu(str(own)) == []
+    host = host_binary(tmp_path_factory)
+    states = {"x": 40.0, "psi": 1.5707963267948966, "u": 0.2}
+    outputs = ("F1", "F2", "F3", "F4", "applied", "missed")
+    runs = []
+    for fmu, wrap in ((bridge_fmu, None), (own, without_python)):
+        peer, port = serve_controller()
+        try:
+            runs.append(run_c_host(host, extract(str(fmu), unzipdir=tmp_path_factory.mktemp("bridge")), 0.0, 0.01,
+                                   50, states, {"peer_port": port, "deadline": 5.0}, outputs, wrap=wrap))
+        finally:
+            finish(peer)
+        assert runs[-1].returncode == 0, runs[-1].log
+    normal, standalone = runs
+    for name in outputs:
+        assert np.array_equal(normal.outputs[name], standalone.outputs[name]), name
+    assert normal.outputs["applied"][-1] == 51 and normal.outputs["missed"][-1] == 0
+    assert np.ptp(normal.outputs["F1"]) > 0  # the peer's controller acts

@@ -50,6 +50,7 @@ def run(args):
     if not (colon and port.isdigit() and int(port) <= 65535):
         raise ConfigurationError(f"--bind {args.bind!r}: expected HOST:PORT, e.g. 127.0.0.1:47470")
     peer = ControllerPeer(args.controller, parameters)
+    peer.warm_up()
     with open_socket(host, int(port), args.allow_remote) as sock:
         bound = sock.getsockname()
         print(f"serving {args.controller} on {bound[0]}:{bound[1]}", flush=True)
