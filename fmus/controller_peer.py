@@ -151,7 +151,19 @@ def open_socket(host, port, allow_remote=False):
 
 
 def send_reply(sock, address, step, commands):
-    """Answer request `step` of the bridge at `address` with the thrust commands (the default `reply` of serve)."""
+    """Answer request `step` of the bridge at `address` with the thrust commands (the default `reply` of serve).
+
+    Parameters
+    ----------
+    sock : socket.socket
+        The peer's socket.
+    address : tuple
+        The bridge's (host, port), where the request came from.
+    step : int
+        The request's step number, echoed.
+    commands : sequence of float
+        F1..F4 (N).
+    """
     sock.sendto(wire.pack(wire.REPLY, step, commands), address)
 
 

@@ -26,7 +26,7 @@ FLOOD = 3
 
 def sleepy(seconds):
     def reply(sock, address, step, commands):
-        if step % 10 == 9:
+        if step % 10 == 9 and step >= 0:  # not the INIT (step -1)
             time.sleep(seconds)
         send_reply(sock, address, step, commands)
     return reply, lambda: {}

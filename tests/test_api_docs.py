@@ -14,7 +14,8 @@ MODULES = ["qauv.cosim.formats.loading", "qauv.cosim.formats.ssp", "qauv.cosim.f
            "qauv.cosim.formats.libcosim", "qauv.cosim.engine.names", "qauv.cosim.commands.output",
            "qauv.cosim.commands.planning", "qauv.studies.default_system",
            "qauv.studies.league", "qauv.studies.league_report",
-           "qauv.plant.linear", "qauv.plant.analysis", "qauv.plant.limit"]
+           "qauv.plant.linear", "qauv.plant.analysis", "qauv.plant.limit",
+           "qauv.cosim.engine.realtime", "qauv.fmus.controller_peer", "qauv.fmus.slaves.wire"]
 
 
 def public_functions(name):

@@ -121,6 +121,7 @@ def test_a_peer_that_sleeps_past_the_deadline_every_10th_step_has_exactly_those_
     finally:
         report = json.loads(finish(peer).splitlines()[-1])
     assert report["steps"] == 40
+    assert rows["controller.missed"][0] == 0  # the INIT's reply came in time
     missed = np.diff(rows["controller.missed"])  # row k + 1: after step k
     assert list(np.flatnonzero(missed)) == [9, 19, 29, 39] and set(missed) == {0, 1}
     thrusts = np.column_stack([rows[c] for c in THRUSTS])
@@ -231,3 +232,16 @@ def test_the_standalone_bridge_is_valid_and_with_no_python_on_the_machine_gives_
         assert np.array_equal(normal.outputs[name], standalone.outputs[name]), name
     assert normal.outputs["applied"][-1] == 51 and normal.outputs["missed"][-1] == 0
     assert np.ptp(normal.outputs["F1"]) > 0  # the peer's controller acts
+
+
+@pytest.mark.parametrize("options, message", [
+    (["--bind", "0.0.0.0:0"], "bind host = '0.0.0.0': not a loopback address; pass --allow-remote"),
+    (["--bind", "127.0.0.1"], "--bind '127.0.0.1': expected HOST:PORT"),
+    (["--set", "nope=1"], "QAUVController parameter 'nope': no such parameter"),
+    (["--set", "delta=x"], "parameter delta = 'x': expected a float")])
+def test_serve_controller_refuses_bad_options_in_one_line_before_it_serves(options, message, capsys):
+    from qauv.cli import main
+
+    assert main(["serve-controller", *options]) == 2
+    err = capsys.readouterr().err
+    assert err.startswith("qauv serve-controller: ") and message in err and err.count("\n") == 1, err

@@ -16,7 +16,7 @@ FMI 2.0 way (fmi2Discard with fmi2Terminated) ends it normally, with one line
 saying so. Figures (the default system's report, qauv.studies.run_report):
 only for a system with our plant and controller (instances `plant` and
 `controller` with their interfaces); the tracking summary needs the controller
-only.
+only. --realtime [FACTOR] holds each step to the wall clock (qauv.cosim.engine.realtime).
 """
 from contextlib import nullcontext
 from pathlib import Path

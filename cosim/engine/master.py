@@ -226,9 +226,9 @@ class Master:
                 done += steps
                 if error:
                     raise error
-                interrupted()
                 if pace:
                     pace(done)
+                interrupted()
                 if ended:
                     return done + 1, ended.time, ended
                 buffer[0] = buffer[steps]

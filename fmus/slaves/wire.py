@@ -1,4 +1,6 @@
-"""The bridge's wire format: one UDP datagram per message, a little-endian header and float64 values (docs/hardware-in-the-loop.md §4).
+"""The bridge's wire format: one UDP datagram a message, a little-endian header, float64 values.
+
+The format of docs/hardware-in-the-loop.md §4, defined here once.
 
 Header, 20 bytes (struct "<4sHHqI"): magic b"QAUV", version (uint16, VERSION),
 kind (uint16: INIT, STEP, REPLY or BYE), step number (int64; -1 for INIT and
@@ -75,5 +77,14 @@ def unpack(data):
 
 
 def finite(values):
-    """Whether every value is a finite number (no NaN, no infinity)."""
+    """Whether every value is a finite number (no NaN, no infinity).
+
+    Parameters
+    ----------
+    values : sequence of float
+
+    Returns
+    -------
+    bool
+    """
     return all(math.isfinite(v) for v in values)
