@@ -23,12 +23,12 @@ import tempfile
 from pathlib import Path
 
 import numpy as np
-import pandas as pd
 
 from qauv.cosim.commands.prebuild import build_stale
 from qauv.cosim.engine.master import Master
 from qauv.cosim.engine.plan import make_plan
 from qauv.cosim.engine.realtime import Pacer, summary
+from qauv.cosim.engine.results import read_result
 from qauv.cosim.engine.system import Component
 from qauv.fmus.packaging.build import build_fmu
 from qauv.studies.scenario import fmu_folder, paper_system
@@ -48,8 +48,7 @@ def paced(system, factor, out):
     master = Master(make_plan(system))
     master.pacer = Pacer(factor)
     master.run(out / "result.csv")
-    return json.loads((out / "run.json").read_text())["realtime"], pd.read_csv(out / "result.csv",
-                                                                               float_precision="round_trip")
+    return json.loads((out / "run.json").read_text())["realtime"], read_result(out / "result.csv")
 
 
 def main(argv=None):
@@ -77,15 +76,16 @@ def main(argv=None):
             stats, bridged = paced(system, args.factor, Path(tmp) / "bridged")
         finally:
             peer.communicate(timeout=60)
-        last = bridged.iloc[-1]
-        trip = 1e3 * bridged["controller.round_trip"].to_numpy()[1:]
+        missed = int(bridged["controller.missed"][-1])
+        fresh = np.diff(bridged["controller.applied"]) > 0  # the steps whose reply was applied
+        trip = 1e3 * bridged["controller.round_trip"][1:][fresh]
         print(f"2. through the bridge and serve-controller (deadline {1e3 * args.deadline:g} ms): {summary(stats)}")
-        print(f"   missed deadlines {int(last['controller.missed'])} of {len(bridged)} requests; round trip of the "
-              f"applied replies: mean {trip.mean():.3f} ms, 99th percentile {np.percentile(trip, 99):.3f} ms, "
-              f"worst {trip.max():.3f} ms")
-        states = [c for c in direct.columns if c.startswith("plant.")]
-        same = all(np.array_equal(direct[c].to_numpy(), bridged[c].to_numpy()) for c in states)
-        print(f"3. the plant's rows of the two runs are {'equal bit for bit' if same else 'NOT equal'}")
+        print(f"   missed deadlines {missed} of {len(bridged.time)} requests; round trip of the applied replies: "
+              f"mean {trip.mean():.3f} ms, 99th percentile {np.percentile(trip, 99):.3f} ms, worst {trip.max():.3f} ms")
+        states = [c for c in direct.names if c.startswith("plant.")]
+        same = all(np.array_equal(direct[c], bridged[c]) for c in states)
+        print(f"3. the plant's rows of the two runs are {'equal bit for bit' if same else 'not equal'}"
+              + ("" if same or not missed else f": {missed} steps held the last command"))
 
 
 if __name__ == "__main__":
