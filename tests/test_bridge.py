@@ -1,0 +1,247 @@
+"""QAUVBridge.fmu (docs/hardware-in-the-loop.md): a valid FMU whose closed loop with `qauv serve-controller` in a
+second process, over real UDP sockets on loopback, gives the direct closed loop's result.csv bit for bit; a peer
+that misses deadlines and a hostile peer are counted and never change an applied thrust."""
+import json
+import subprocess
+import sys
+from pathlib import Path
+
+import numpy as np
+import pytest
+from fmpy.validation import validate_fmu
+
+from qauv.cosim.engine.master import run_system
+from qauv.cosim.engine.results import read_result
+from qauv.cosim.engine.system import Component
+from qauv.fmus.packaging.build import build_fmu
+from qauv.fmus.slaves import wire
+from qauv.fmus.slaves.qauv_bridge import COUNTERS
+from qauv.studies.scenario import paper_system
+
+PEERS = Path(__file__).resolve().parent / "bridge_peers.py"
+THRUSTS = [f"controller.F{i}" for i in range(1, 5)]
+
+
+@pytest.fixture(scope="module")
+def bridge_fmu(fmu_dir):
+    return build_fmu("QAUVBridge", fmu_dir)
+
+
+def start_peer(command):
+    """A peer process started with `command`; (process, its UDP port) once it says it serves."""
+    process = subprocess.Popen(command, stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True)
+    line = process.stdout.readline()
+    assert line.startswith("serving"), (line, process.stderr.read() if process.poll() is not None else "")
+    return process, int(line.rsplit(":", 1)[1])
+
+
+def serve_controller(*options):
+    return start_peer([sys.executable, "-m", "qauv.cli", "serve-controller", "--bind", "127.0.0.1:0", "--once",
+                       *options])
+
+
+def finish(process):
+    """The peer's remaining stdout once it has exited 0 (the bridge's BYE ends it)."""
+    out, err = process.communicate(timeout=30)
+    assert process.returncode == 0, err
+    return out
+
+
+def bridged_system(plant_fmu, bridge_fmu, stop_time, step, **parameters):
+    """The paper's closed loop with QAUVBridge.fmu in the controller's place (instance `controller`)."""
+    system = paper_system(stop_time=stop_time, step=step, fmu_dir=Path(plant_fmu).parent)
+    system.components = [c if c.name == "plant" else Component("controller", bridge_fmu, parameters)
+                         for c in system.components]
+    return system
+
+
+def run(system, folder):
+    """Run `system` into folder/result.csv (run.json beside it); the rows read back."""
+    run_system(system, folder / "result.csv")
+    return read_result(folder / "result.csv")
+
+
+def test_the_bridge_fmu_is_valid_and_declares_its_counters(bridge_fmu):
+    assert validate_fmu(str(bridge_fmu)) == []
+    from fmpy import read_model_description
+
+    variables = {v.name: v for v in read_model_description(str(bridge_fmu)).modelVariables}
+    assert all(variables[n].type == "Integer" and variables[n].causality == "output" for n in COUNTERS)
+    assert variables["bind_host"].type == "String" and variables["bind_host"].start == "127.0.0.1"
+    assert variables["allow_remote"].start == "false"
+
+
+def test_the_wire_format_round_trips_ieee_bits_and_refuses_what_is_not_a_message():
+    values = (0.1, -0.0, 5e-324, 1.7976931348623157e308, float("nan"))
+    kind, step, back = wire.unpack(wire.pack(wire.STEP, 2**40, values))
+    assert (kind, step) == (wire.STEP, 2**40)
+    assert np.array_equal(np.array(back).view(np.int64), np.array(values).view(np.int64))
+    good = wire.pack(wire.REPLY, 3, (1.0, 2.0, 3.0, 4.0))
+    assert len(good) == 20 + 32 and good[:4] == b"QAUV" and good[4:6] == b"\x01\x00"  # little-endian version 1
+    for bad in (good[:19], good + b"\0", b"QAUW" + good[4:], good[:4] + b"\x02\x00" + good[6:],
+                good[:6] + b"\x09\x00" + good[8:]):
+        assert wire.unpack(bad) is None
+    assert not wire.finite(back) and wire.finite(back[:4])
+
+
+def test_a_bridge_bound_elsewhere_than_loopback_is_refused_unless_allowed(plant_fmu, bridge_fmu, tmp_path):
+    from qauv.errors import InitializationError
+
+    with pytest.raises(InitializationError, match="bind_host = '0.0.0.0': not a loopback address"):
+        run(bridged_system(plant_fmu, bridge_fmu, 0.1, 0.05, bind_host="0.0.0.0"), tmp_path)
+
+
+def test_through_the_bridge_and_serve_controller_the_closed_loop_is_the_direct_ones_bit_for_bit(
+        plant_fmu, controller_fmu, bridge_fmu, tmp_path):
+    stop, h = 2.0, 0.01
+    direct = paper_system(stop_time=stop, step=h, fmu_dir=Path(plant_fmu).parent)
+    a = run(direct, tmp_path / "direct")
+    peer, port = serve_controller()
+    try:
+        b = run(bridged_system(plant_fmu, bridge_fmu, stop, h, peer_port=port, deadline=5.0), tmp_path / "bridged")
+    finally:
+        out = finish(peer)
+    assert "served 1 run(s), 200 steps" in out
+    common = [c for c in a.names if c in b.names]
+    assert len(common) == 1 + 12 + 4 + 4  # time, the plant's states and applied thrusts, the commands F1..F4
+    assert len(a.time) == len(b.time) == 201
+    for column in common:
+        assert np.array_equal(a[column], b[column]), column
+    assert np.ptp(a["controller.F1"]) > 1  # the controller acts: equal columns are not two idle runs
+    assert b["controller.applied"][-1] == 201 and b["controller.missed"][-1] == 0
+
+
+@pytest.mark.slow
+def test_a_peer_that_sleeps_past_the_deadline_every_10th_step_has_exactly_those_steps_missed_and_held(
+        plant_fmu, bridge_fmu, tmp_path):
+    deadline = 0.5
+    peer, port = start_peer([sys.executable, str(PEERS), "sleepy", str(1.5 * deadline)])
+    try:
+        rows = run(bridged_system(plant_fmu, bridge_fmu, 2.0, 0.05, peer_port=port, deadline=deadline), tmp_path)
+    finally:
+        report = json.loads(finish(peer).splitlines()[-1])
+    assert report["steps"] == 40
+    assert rows["controller.missed"][0] == 0  # the INIT's reply came in time
+    missed = np.diff(rows["controller.missed"])  # row k + 1: after step k
+    assert list(np.flatnonzero(missed)) == [9, 19, 29, 39] and set(missed) == {0, 1}
+    thrusts = np.column_stack([rows[c] for c in THRUSTS])
+    for k in (9, 19, 29, 39):
+        assert np.array_equal(thrusts[k + 1], thrusts[k])  # the last good command held
+        assert k == 39 or not np.array_equal(thrusts[k + 2], thrusts[k + 1])  # then the peer's again
+    # each late reply arrives while the bridge waits for the next step: counted, not applied
+    assert (rows["controller.applied"][-1], rows["controller.wrong_step"][-1]) == (41 - 4, 3)
+    assert np.isfinite(rows.data).all() and len(rows.time) == 41
+
+
+@pytest.mark.slow
+def test_a_hostile_peer_never_changes_an_applied_thrust_and_each_of_its_datagrams_is_counted(
+        plant_fmu, bridge_fmu, tmp_path):
+    stop, h = 1.0, 0.05
+    honest, port = serve_controller()
+    try:
+        a = run(bridged_system(plant_fmu, bridge_fmu, stop, h, peer_port=port, deadline=5.0), tmp_path / "honest")
+    finally:
+        finish(honest)
+    hostile, port = start_peer([sys.executable, str(PEERS), "hostile"])
+    try:
+        b = run(bridged_system(plant_fmu, bridge_fmu, stop, h, peer_port=port, deadline=5.0), tmp_path / "hostile")
+    finally:
+        report = json.loads(finish(hostile).splitlines()[-1])
+    for column in [c for c in a.names if c in THRUSTS or not c.startswith("controller.")]:
+        assert np.array_equal(a[column], b[column]), column
+    n = 20  # steps; requests: n + 1 with the INIT
+    assert {c: int(b[f"controller.{c}"][-1]) for c in COUNTERS} == {
+        "applied": n + 1, "missed": 0, "malformed": 2 * (n + 1), "non_finite": n + 1, "wrong_step": n + 1,
+        "duplicated": n, "foreign": 3 * (n + 1)}  # the last reply's duplicate comes after the run
+    assert report["flood_received"] == 0 and report["steps"] == n
+
+
+def test_the_bridges_interface_table_in_the_docs_matches_the_fmu(bridge_fmu):
+    from qauv.fmus.packaging.interface_doc import with_tables
+
+    page = Path(__file__).resolve().parents[1] / "docs" / "hardware-in-the-loop.md"
+    assert with_tables(page.read_text(), [bridge_fmu]) == page.read_text(), \
+        "run python -m qauv.fmus.packaging.interface_doc docs/hardware-in-the-loop.md fmus/QAUVBridge.fmu"
+
+
+def test_the_standard_library_example_peer_closes_the_loop_with_its_own_law(plant_fmu, bridge_fmu, tmp_path):
+    """examples/bridge_peer/peer.py, its own copy of the wire format, on the bridge's default peer port."""
+    import socket
+
+    with socket.socket(socket.AF_INET, socket.SOCK_DGRAM) as probe:
+        try:
+            probe.bind(("127.0.0.1", 47470))
+        except OSError:
+            pytest.skip("port 47470, the example's, is in use")
+    example = Path(__file__).resolve().parents[1] / "examples" / "bridge_peer" / "peer.py"
+    peer = subprocess.Popen([sys.executable, "-I", str(example)], stderr=subprocess.PIPE, text=True)
+    try:
+        _wait_until_bound(47470, peer)
+        rows = run(bridged_system(plant_fmu, bridge_fmu, 1.0, 0.05, deadline=5.0), tmp_path)
+    finally:
+        assert peer.wait(timeout=30) == 0, peer.stderr.read()  # BYE ends it
+    assert rows["controller.missed"][-1] == 0 and rows["controller.applied"][-1] == 21
+    u = np.concatenate([[0.0], rows["plant.u"][:-1]])  # the surge speed each command was computed on
+    expected = np.clip(40.0 * (0.5 - u), -20.0, 20.0)
+    for i in range(1, 5):
+        assert np.array_equal(rows[f"controller.F{i}"], expected), i
+    assert rows["plant.u"][-1] > 0.1  # the law drives the vehicle
+
+
+def _wait_until_bound(port, process):
+    """Return once something has bound UDP port `port` on loopback (`process`, which must still run)."""
+    import socket
+    import time
+
+    end = time.monotonic() + 30
+    while time.monotonic() < end:
+        assert process.poll() is None, process.stderr.read()
+        with socket.socket(socket.AF_INET, socket.SOCK_DGRAM) as probe:
+            try:
+                probe.bind(("127.0.0.1", port))
+            except OSError:
+                return
+        time.sleep(0.02)
+    raise AssertionError(f"nothing bound port {port}")
+
+
+@pytest.mark.slow
+def test_the_standalone_bridge_is_valid_and_with_no_python_on_the_machine_gives_the_normal_bridges_commands(
+        bridge_fmu, standalone_fmu_dir, tmp_path_factory):
+    from fmpy import extract
+
+    from fmi_host import host_binary, run_c_host
+    from other_hosts import without_python
+
+    own = build_fmu("QAUVBridge", standalone_fmu_dir, standalone=True)
+    assert validate_fmu(str(own)) == []
+    host = host_binary(tmp_path_factory)
+    states = {"x": 40.0, "psi": 1.5707963267948966, "u": 0.2}
+    outputs = ("F1", "F2", "F3", "F4", "applied", "missed")
+    runs = []
+    for fmu, wrap in ((bridge_fmu, None), (own, without_python)):
+        peer, port = serve_controller()
+        try:
+            runs.append(run_c_host(host, extract(str(fmu), unzipdir=tmp_path_factory.mktemp("bridge")), 0.0, 0.01,
+                                   50, states, {"peer_port": port, "deadline": 5.0}, outputs, wrap=wrap))
+        finally:
+            finish(peer)
+        assert runs[-1].returncode == 0, runs[-1].log
+    normal, standalone = runs
+    for name in outputs:
+        assert np.array_equal(normal.outputs[name], standalone.outputs[name]), name
+    assert normal.outputs["applied"][-1] == 51 and normal.outputs["missed"][-1] == 0
+    assert np.ptp(normal.outputs["F1"]) > 0  # the peer's controller acts
+
+
+@pytest.mark.parametrize("options, message", [
+    (["--bind", "0.0.0.0:0"], "bind host = '0.0.0.0': not a loopback address; pass --allow-remote"),
+    (["--bind", "127.0.0.1"], "--bind '127.0.0.1': expected HOST:PORT"),
+    (["--set", "nope=1"], "QAUVController parameter 'nope': no such parameter"),
+    (["--set", "delta=x"], "parameter delta = 'x': expected a float")])
+def test_serve_controller_refuses_bad_options_in_one_line_before_it_serves(options, message, capsys):
+    from qauv.cli import main
+
+    assert main(["serve-controller", *options]) == 2
+    err = capsys.readouterr().err
+    assert err.startswith("qauv serve-controller: ") and message in err and err.count("\n") == 1, err
