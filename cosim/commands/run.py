@@ -16,7 +16,9 @@ FMI 2.0 way (fmi2Discard with fmi2Terminated) ends it normally, with one line
 saying so. Figures (the default system's report, qauv.studies.run_report):
 only for a system with our plant and controller (instances `plant` and
 `controller` with their interfaces); the tracking summary needs the controller
-only.
+only. An application's command may set args.outputs, outputs(plan, out) ->
+(sinks, after): more writers of the rows (Master.run's sinks) and after(outcome),
+called once the run is written (qauv.studies.commands.run: --mcap, --animate).
 """
 from contextlib import nullcontext
 from pathlib import Path
@@ -75,10 +77,12 @@ def _run(args, default, report):
     unpacked = ExtractedFMUs(cache_root() / "extracted").unpacked(plan)
     if default is not None and default.clear is not None:
         default.clear(args.out)
+    sinks, after = args.outputs(plan, args.out) if getattr(args, "outputs", None) else ((), None)
     bar = ProgressBar()
     provenance = {"system": default.description if args.system is None else str(args.system)}
     try:
-        outcome = Master(plan).run(args.out / "result.csv", bar, provenance, keep=True, unpacked=unpacked)
+        outcome = Master(plan).run(args.out / "result.csv", bar, provenance, keep=True, unpacked=unpacked,
+                                     sinks=sinks)
     finally:
         bar.close()
     print(f"wrote {outcome.path} and {args.out / 'run.json'}")
@@ -86,4 +90,6 @@ def _run(args, default, report):
         print(f"ended early: {outcome.ended_by}")
     if report is not None:
         report(plan, outcome, args.out)
+    if after is not None:
+        after(outcome)
     return 0

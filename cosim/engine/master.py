@@ -57,7 +57,7 @@ from qauv.errors import InitializationError
 from qauv.cosim.engine.instance import Instance, Terminated
 from qauv.cosim.engine.plan import make_plan
 from qauv.cosim.engine.provenance import provenance as run_facts
-from qauv.cosim.engine.results import MemoryWriter, ResultWriter, unit_of, write_run_info
+from qauv.cosim.engine.results import MemoryWriter, ResultWriter, Writers, unit_of, write_run_info
 from qauv.cosim.engine.value_types import SLOTS, value_type
 
 from . import _stepper  # pyright: ignore[reportAttributeAccessIssue]  (a C extension, no stub)
@@ -137,13 +137,15 @@ class Master:
         self.layout = _Layout(plan)
         self.timings = None
 
-    def run(self, result_path, progress=None, provenance=None, keep=False, unpacked=None):
+    def run(self, result_path, progress=None, provenance=None, keep=False, unpacked=None, sinks=()):
         """Run the plan into result_path and run.json; return a Run (see run_system).
 
         keep: also keep the rows in memory, as Run.result. With result_path None
         nothing is written and the rows are kept. unpacked: {FMU path: folder the
         FMU is already extracted into}, used and left as they are; every other
-        FMU is extracted for this run and its folder deleted at the end.
+        FMU is extracted for this run and its folder deleted at the end. sinks:
+        callables sink(names, kinds, run.json's content) -> a writer (write, close)
+        that gets every block too, e.g. a ROS 2 recording.
         """
         plan = self.plan
         started = time.perf_counter()
@@ -157,7 +159,9 @@ class Master:
         if result_path is not None:
             writer = ResultWriter(result_path, names, kinds)
             write_run_info(result_path, info)
-        if keep or writer is None:
+        if sinks:
+            writer = Writers([w for w in (writer,) if w is not None] + [sink(names, kinds, info) for sink in sinks])
+        if keep or result_path is None:
             writer = MemoryWriter(names, units, kinds, then=writer)
         directories, instances, extracted = dict(unpacked or {}), {}, []
         finished = False

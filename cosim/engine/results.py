@@ -100,23 +100,20 @@ def write_run_info(result_path, info):
     return path
 
 
-class ResultWriter:
-    """Writes the header now and row blocks in order; `close()` waits until all are on disk.
+class SinkProcess:
+    """A writer process fed with row blocks through a pipe; `close()` waits until it has written them all.
 
-    `kinds`: the csv_sink letter of each column (time: "r"; value_types.ValueType.csv).
+    `command`: the process's argv; it reads `setup` (bytes) first, then frames
+    (FRAME: the number of rows and of String bytes, the rows as float64, the
+    String cells separated by NUL) until its input ends. `path`: the file it
+    writes, for messages.
     """
 
-    def __init__(self, path, names, kinds):
+    def __init__(self, command, path, setup=b""):
         self.path = Path(path)
-        self.path.parent.mkdir(parents=True, exist_ok=True)
-        with open(self.path, "w", newline="") as f:
-            csv.writer(f, lineterminator="\n").writerow(names)
-        self.width = len(names)
-        # run by path, so that it imports numpy and orjson only, not qauv
         # its own session: Ctrl-C at the terminal reaches the master only, which stops between two chunks of steps
         # and closes this writer, so that every row handed to it is written
-        self.sink = subprocess.Popen([sys.executable, csv_sink.__file__, str(self.path), kinds],
-                                     stdin=subprocess.PIPE, stderr=subprocess.PIPE, env=one_thread_env(),
+        self.sink = subprocess.Popen(command, stdin=subprocess.PIPE, stderr=subprocess.PIPE, env=one_thread_env(),
                                      start_new_session=True)
         # a pipe that holds a whole chunk lets the master write it without waiting for the formatting; where
         # the system refuses that size (pipe-max-size, a container's limits) the default pipe only waits more
@@ -124,16 +121,20 @@ class ResultWriter:
             fcntl.fcntl(self.sink.stdin.fileno(), getattr(fcntl, "F_SETPIPE_SZ", 1031), PIPE_BYTES)
         except OSError:
             pass
+        if setup:
+            self._send(setup)
 
     def write(self, rows, strings=()):
         """Append a (rows, width) float64 block (l and u columns: the values' bits); `strings`: the String cells,
         row by row (no NUL in them)."""
         block = np.ascontiguousarray(rows, dtype=np.float64)
         text = "\0".join(strings).encode("utf-8") if len(strings) else b""
+        self._send(FRAME.pack(len(block), len(text)), memoryview(block).cast("B"), text)
+
+    def _send(self, *parts):
         try:
-            self.sink.stdin.write(FRAME.pack(len(block), len(text)))
-            self.sink.stdin.write(memoryview(block).cast("B"))
-            self.sink.stdin.write(text)
+            for part in parts:
+                self.sink.stdin.write(part)
             self.sink.stdin.flush()
         except BrokenPipeError:
             self.close()
@@ -150,6 +151,46 @@ class ResultWriter:
             error = self.sink.stderr.read().decode(errors="replace").strip()
         if self.sink.wait() != 0:
             raise OSError(f"writing {self.path} failed: {error.splitlines()[-1] if error else 'no message'}")
+
+
+class ResultWriter(SinkProcess):
+    """Writes the header now and row blocks in order; `close()` waits until all are on disk.
+
+    `kinds`: the csv_sink letter of each column (time: "r"; value_types.ValueType.csv).
+    """
+
+    def __init__(self, path, names, kinds):
+        path = Path(path)
+        path.parent.mkdir(parents=True, exist_ok=True)
+        with open(path, "w", newline="") as f:
+            csv.writer(f, lineterminator="\n").writerow(names)
+        self.width = len(names)
+        # run by path, so that it imports numpy and orjson only, not qauv
+        super().__init__([sys.executable, csv_sink.__file__, str(path), kinds], path)
+
+
+class Writers:
+    """Hands every block to each of `writers` (ResultWriter's interface); `close()` closes them all, then raises
+    the first one's OSError."""
+
+    def __init__(self, writers):
+        self.writers = list(writers)
+
+    def write(self, rows, strings=()):
+        """Hand the block to each writer."""
+        for writer in self.writers:
+            writer.write(rows, strings)
+
+    def close(self):
+        """Close every writer; OSError: the first that failed."""
+        errors = []
+        for writer in self.writers:
+            try:
+                writer.close()
+            except OSError as error:
+                errors.append(error)
+        if errors:
+            raise errors[0]
 
 
 class MemoryWriter:

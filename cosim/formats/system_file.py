@@ -18,6 +18,9 @@
     from = "controller.F1"
     to = "plant.F1"
 
+    [output]                        # what `qauv run` writes besides result.csv (its options
+    mcap = true                     # of the same names; see output_table)
+
 Every key is optional except the components and their `fmu`. Unknown keys are
 refused so that a misspelt one does not pass silently.
 """
@@ -34,7 +37,7 @@ except ModuleNotFoundError:  # Python < 3.11
 
 _NUMBERS = ("start_time", "stop_time", "step")
 _LISTS = ("order", "record")
-_TOP = set(_NUMBERS + _LISTS) | {"coupling", "components", "connections"}
+_TOP = set(_NUMBERS + _LISTS) | {"coupling", "components", "connections", "output"}
 
 
 def read_toml(path):
@@ -78,14 +81,38 @@ def toml_system(path):
     return _system(Path(path)), None
 
 
-def _system(path):
+def output_table(path):
+    """The [output] table of a TOML system file ({} without one): the command that runs it checks its keys.
+
+    Parameters
+    ----------
+    path : path-like
+        The .toml file.
+
+    Returns
+    -------
+    dict
+
+    Raises
+    ------
+    qauv.errors.ConfigurationError
+        The file cannot be read, or [output] is not a table.
+    """
+    return _table(_read(Path(path)), "output", path)
+
+
+def _read(path):
     try:
         with open(path, "rb") as f:
-            data = tomllib.load(f)
+            return tomllib.load(f)
     except FileNotFoundError:
         raise ConfigurationError(f"system file {path} does not exist") from None
     except tomllib.TOMLDecodeError as error:
         raise ConfigurationError(f"system file {path}: {error}") from None
+
+
+def _system(path):
+    data = _read(path)
     _refuse_unknown(data, _TOP, f"{path}")
     components = [_component(name, table, path) for name, table in _table(data, "components", path).items()]
     if not components:

@@ -1,0 +1,230 @@
+"""`qauv run --mcap`: DIR/run.mcap, the run as a ROS 2 recording (docs/ros2.md), written beside the simulation.
+
+`McapSink` is a sink of the master (qauv.cosim.engine.master.Master.run):
+it starts this module as a process (`python -m qauv.studies.mcap_recording
+PATH`) and feeds it the run's row blocks through a pipe, as result.csv's
+writer is fed (qauv.cosim.engine.results.SinkProcess). The process writes
+the topics of qauv.studies.ros_topics whose columns the run has, with the
+`mcap` library, in zstd-compressed chunks of 1 MiB: each chunk is on disk
+once full, and the file is finished (its summary and footer written) when
+the input ends, which the master makes happen at the stop time, on an
+FMU's failure and on Ctrl-C. Time stamps (header stamps and log times) are
+the simulation times of the rows in ns. The run's run.json content, as at its
+start, is the MCAP metadata record `qauv.run`.
+
+Rates: every `every`-th row of the run (1: every communication point); the
+markers at most every `MARKER_PERIOD` s, because the 3-D view needs no more
+and they are the largest messages.
+"""
+import json
+import struct
+import sys
+
+import numpy as np
+
+from qauv.errors import ConfigurationError
+
+#: Seconds between two /qauv/markers messages at least.
+MARKER_PERIOD = 0.1
+#: Uncompressed bytes of a chunk.
+CHUNK_BYTES = 1 << 20
+#: How the process's setup (JSON) is framed: its length first.
+SETUP = struct.Struct("<Q")
+
+
+def rows_between(step, rate):
+    """How many rows of a run of communication step `step` (s) lie between two recorded ones at `rate` (Hz; None:
+    every row)."""
+    if rate is None:
+        return 1
+    if not (np.isfinite(rate) and rate > 0):
+        raise ConfigurationError(f"--mcap-rate {rate!r}: expected a rate in Hz > 0")
+    return max(1, int(round(1.0 / (rate * step))))
+
+
+def vehicle_geometry(plan):
+    """{x0, y0, alpha, F_max, delta} of the plan's instances `plant` (and `controller`: delta), or None without a
+    plant; lengths in m, alpha in rad, F_max in N."""
+    names = [i.name for i in plan.instances]
+    if "plant" not in names:
+        return None
+    plant = plan.instance("plant")
+    try:
+        geometry = {n: float(plant.parameter_value(n)) for n in ("x0", "y0", "alpha", "F_max")}
+    except KeyError:
+        return None
+    from qauv.controller.gains import ControllerGains
+
+    controller = plan.instance("controller") if "controller" in names else None
+    geometry["delta"] = float(controller.parameter_value("delta")) if controller is not None and \
+        "delta" in controller.variables else ControllerGains().delta
+    return geometry
+
+
+def reference_path(plan, period=1.0):
+    """[(x, y, z)] in NED (m): the scenario's reference trajectory every `period` s of the plan's run, or [] when the
+    system has none that the study knows (qauv.studies.scenario.scenario_reference)."""
+    from qauv.studies.scenario import scenario_reference
+
+    try:
+        reference = scenario_reference(plan)
+    except (ConfigurationError, KeyError):
+        return []
+    times = np.arange(plan.start_time, plan.stop_time + period / 2, period)
+    return [tuple(float(v) for v in reference(t)[:3]) for t in times]
+
+
+class McapSink:
+    """A master sink that writes `path` (run.mcap): sink(names, kinds, info) starts the writer process.
+
+    Parameters
+    ----------
+    path : pathlib.Path
+        The MCAP file.
+    every : int
+        Record every `every`-th row (rows_between).
+    vehicle : dict or None
+        vehicle_geometry(plan): the thruster frames and markers need it.
+    path_points : list
+        reference_path(plan): /qauv/path.
+    """
+
+    def __init__(self, path, every=1, vehicle=None, path_points=()):
+        self.path, self.every, self.vehicle, self.path_points = path, every, vehicle, list(path_points)
+
+    def __call__(self, names, kinds, info):
+        from qauv.cosim.engine.results import SinkProcess
+
+        self.path.parent.mkdir(parents=True, exist_ok=True)
+        setup = json.dumps({"names": list(names), "info": info, "every": self.every, "vehicle": self.vehicle,
+                            "path": self.path_points, "step": info.get("step")}).encode()
+        return SinkProcess([sys.executable, "-m", "qauv.studies.mcap_recording", str(self.path)], self.path,
+                           SETUP.pack(len(setup)) + setup)
+
+
+class Recording:
+    """The writer process's side: an open MCAP file, its channels, and the rows recorded so far."""
+
+    def __init__(self, out, setup):
+        from mcap.writer import CompressionType, Writer
+
+        from qauv.studies.ros_topics import present
+
+        self.names = setup["names"]
+        self.index = {name: j for j, name in enumerate(self.names)}
+        self.vehicle = setup["vehicle"]
+        self.every = int(setup["every"])
+        step = setup["step"] or MARKER_PERIOD
+        self.marker_every = self.every * max(1, int(round(MARKER_PERIOD / (step * self.every))))
+        self.writer = Writer(out, chunk_size=CHUNK_BYTES, compression=CompressionType.ZSTD)
+        self.writer.start(profile="ros2", library="qauv-fmi")
+        self.writer.add_metadata("qauv.run", {key: json.dumps(value) for key, value in setup["info"].items()})
+        self.schemas, self.encoders = {}, {}
+        self.topics = [(topic, self._channel(topic.name, topic.type)) for topic in present(self.names, self.vehicle)]
+        self.layouts = {}
+        self.sequence = {}
+        self.rows = 0
+        self.first = setup["path"], None  # written with the first row's stamp: /qauv/path and /tf_static
+
+    def _channel(self, topic, type_name):
+        """The channel id of `topic` (its schema registered once per type)."""
+        from qauv.studies.ros_encoding import encoders
+        from qauv.studies.ros_msgdefs import MSGDEFS
+
+        if type_name not in self.schemas:
+            self.schemas[type_name] = self.writer.register_schema(type_name, "ros2msg", MSGDEFS[type_name].encode())
+            self.encoders[type_name] = encoders(type_name, MSGDEFS[type_name])[type_name]
+        return self.writer.register_channel(topic, "cdr", self.schemas[type_name])
+
+    def _add(self, channel, ns, data):
+        sequence = self.sequence[channel] = self.sequence.get(channel, -1) + 1
+        self.writer.add_message(channel, ns, data, ns, sequence)
+
+    def _once(self, ns, stamp):
+        """/tf_static (base_link -> each thruster) and /qauv/path (the reference, once) at the first row."""
+        from qauv.studies.ros_frames import enu_quaternion, enu_vector
+        from qauv.studies.ros_topics import BODY, WORLD, thruster_frames
+
+        if self.vehicle is not None:
+            transforms = [{"header": {"stamp": stamp, "frame_id": BODY}, "child_frame_id": frame,
+                           "transform": {"translation": dict(zip("xyz", map(float, position))),
+                                         "rotation": dict(zip("xyzw", map(float, q)))}}
+                          for frame, position, q in thruster_frames(self.vehicle)]
+            channel = self._channel("/tf_static", "tf2_msgs/msg/TFMessage")
+            self._add(channel, ns, self.encoders["tf2_msgs/msg/TFMessage"]({"transforms": transforms}))
+        points = np.array(self.first[0], dtype=float).reshape(-1, 3)
+        if len(points):
+            heading = np.arctan2(*np.gradient(points[:, :2], axis=0)[:, ::-1].T) if len(points) > 1 else [0.0]
+            q = enu_quaternion(0.0, 0.0, np.asarray(heading))
+            poses = [{"header": {"stamp": stamp, "frame_id": WORLD},
+                      "pose": {"position": dict(zip("xyz", map(float, p))),
+                               "orientation": dict(zip("xyzw", map(float, r)))}} for p, r in zip(enu_vector(points), q)]
+            channel = self._channel("/qauv/path", "nav_msgs/msg/Path")
+            self._add(channel, ns, self.encoders["nav_msgs/msg/Path"]({"header": {"stamp": stamp, "frame_id": WORLD},
+                                                                        "poses": poses}))
+
+    def write(self, rows):
+        """Record the rows of a block that fall on the recording's rate."""
+        from qauv.studies.ros_encoding import FixedLayout
+
+        counts = self.rows + np.arange(len(rows))
+        self.rows += len(rows)
+        chosen = counts % self.every == 0
+        rows, counts = rows[chosen], counts[chosen]
+        if not len(rows):
+            return
+        ns = np.round(rows[:, 0] * 1e9).astype(np.int64)
+        if ns[0] < 0:
+            raise ValueError(f"time {rows[0, 0]!r} s: a recording's time stamps start at 0 s or later")
+        sec, nanosec = ns // 1_000_000_000, ns % 1_000_000_000
+        if self.first[1] is None:
+            self._once(int(ns[0]), {"sec": int(sec[0]), "nanosec": int(nanosec[0])})
+            self.first = (), True
+        columns = {name: rows[:, j] for name, j in self.index.items()}
+        encoded = []
+        for topic, channel in self.topics:
+            values = np.ascontiguousarray(topic.values(columns, self.vehicle), dtype=np.float64)
+            if topic.name not in self.layouts:
+                make = (lambda t: lambda v, s, n: t.make(v, {"sec": s, "nanosec": n}, self.vehicle))(topic)
+                self.layouts[topic.name] = FixedLayout(self.encoders[topic.type], make, topic.kinds(values.shape[1]))
+            mask = counts % self.marker_every == 0 if topic.markers else None
+            encoded.append((channel, self.layouts[topic.name].encode(values, sec, nanosec), mask))
+        add = self._add
+        for k, t in enumerate(ns.tolist()):
+            for channel, data, mask in encoded:
+                if mask is None or mask[k]:
+                    add(channel, t, data[k].tobytes())
+
+    def finish(self):
+        """Write the last chunk, the summary and the footer."""
+        self.writer.finish()
+
+
+def main(path):
+    """The writer process: the setup, then row blocks on stdin, into the MCAP file `path`; finished at the end of
+    its input, also after an error in a block."""
+    from qauv.cosim.engine.results import FRAME
+
+    source = sys.stdin.buffer
+    (size,) = SETUP.unpack(source.read(SETUP.size))
+    setup = json.loads(source.read(size))
+    width = len(setup["names"])
+    with open(path, "wb") as out:
+        recording = Recording(out, setup)
+        try:
+            while True:
+                header = source.read(FRAME.size)
+                if len(header) < FRAME.size:
+                    break
+                n, n_text = FRAME.unpack(header)
+                data = source.read(8 * n * width)
+                source.read(n_text)
+                if len(data) < 8 * n * width:
+                    break
+                recording.write(np.frombuffer(data, dtype=np.float64).reshape(n, width))
+        finally:
+            recording.finish()
+
+
+if __name__ == "__main__":
+    main(sys.argv[1])
