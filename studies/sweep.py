@@ -38,7 +38,7 @@ from qauv.errors import ConfigurationError
 
 SPEC_FILE, CASES_FILE, CASES_DIR = "sweep.toml", "cases.csv", "cases"
 #: What a kept case leaves in DIR/cases/<case>/: its result and the result's units and provenance.
-KEPT_FILES = ("result.csv", RUN_INFO)
+KEPT_FILES = ("result.csv", RUN_INFO, "run.mcap")  # run.mcap: with the spec's mcap = true
 
 
 class FMUFiles(WorkerPlugin):
@@ -164,7 +164,7 @@ def run_case_task(spec, case, plugin, keep):
             outcome, kept = run_case(system, None, spec.t_steady, fmus.extracted), None
         else:
             with tempfile.TemporaryDirectory(prefix="qauv-case-") as tmp:
-                outcome = run_case(system, tmp, spec.t_steady, fmus.extracted)
+                outcome = run_case(system, tmp, spec.t_steady, fmus.extracted, spec.mcap)
                 files = [Path(tmp, name) for name in KEPT_FILES]
                 wanted = keep == "all" or outcome["status"] != "ok"
                 kept = {f.name: zlib.compress(f.read_bytes()) for f in files if f.exists()} if wanted and \

@@ -23,7 +23,7 @@ except ModuleNotFoundError:  # Python < 3.11
 
 KEEP = ("none", "failed", "all")
 DISTRIBUTIONS = ("uniform", "normal", "relative")
-_TOP = {"stop_time", "step", "t_steady", "keep", "system", "settings", "grid", "random", "linked"}
+_TOP = {"stop_time", "step", "t_steady", "keep", "mcap", "system", "settings", "grid", "random", "linked"}
 _SYSTEM = {"ocean", "fmu_dir"}
 _RANDOM = {"samples", "seed", "case_seed", "parameters"}
 
@@ -56,6 +56,7 @@ class SweepSpec:
     step: float = 0.01  # s
     t_steady: float = TRANSIENT  # s; parse_spec's default: transient_length(stop_time), as `qauv run` takes it
     keep: str = "none"  # which cases keep their result.csv
+    mcap: bool = False  # the kept cases keep their ROS 2 recording too (run.mcap, docs/ros2.md)
     ocean: bool = False
     fmu_dir: Path = None  # None: the paper's FMU folder (scenario.fmu_folder) where the case runs
     settings: dict = field(default_factory=dict)
@@ -103,6 +104,12 @@ def parse_spec(data):
     spec.keep = data.get("keep", spec.keep)
     if spec.keep not in KEEP:
         raise ConfigurationError(f"keep = {spec.keep!r}: expected one of {', '.join(map(repr, KEEP))}")
+    spec.mcap = data.get("mcap", False)
+    if not isinstance(spec.mcap, bool):
+        raise ConfigurationError(f"mcap = {spec.mcap!r}: expected true or false")
+    if spec.mcap and spec.keep == "none":
+        raise ConfigurationError("mcap = true with keep = 'none': a case's recording is kept with its result.csv; "
+                                 "expected keep = 'failed' or 'all'")
     system = _table(data, "system")
     _known(system, _SYSTEM, "[system]")
     spec.ocean = system.get("ocean", False)
@@ -220,6 +227,7 @@ def spec_fmus(specs):
 def spec_toml(spec):
     """`spec` as TOML text that load_spec reads back to the same spec."""
     lines = [f"{key} = {_toml_value(getattr(spec, key))}" for key in ("stop_time", "step", "t_steady", "keep")]
+    lines += ["mcap = true"] if spec.mcap else []  # only when set: the sweep.toml of earlier sweeps stays as it was
     lines += ["", "[system]", f"ocean = {_toml_value(spec.ocean)}"]
     lines += [] if spec.fmu_dir is None else [f"fmu_dir = {_toml_value(str(spec.fmu_dir))}"]
     for table, values in (("settings", spec.settings), ("grid", spec.grid)):

@@ -260,3 +260,23 @@ def test_an_unknown_output_key_and_an_unwritable_folder_are_refused(tmp_path, pl
     (tmp_path / "file").write_text("")
     assert main(["run", "--mcap", "--out", str(tmp_path / "file" / "out")]) == 2
     assert "is a file, expected a folder" in capsys.readouterr().err
+
+
+def test_a_sweep_spec_keeps_each_cases_recording(tmp_path, plant_fmu, controller_fmu):
+    """mcap = true in a spec: a kept case writes run.mcap (qauv.studies.case_run); refused without kept cases."""
+    from qauv.errors import ConfigurationError
+    from qauv.studies.case_run import run_case
+    from qauv.studies.scenario import paper_system
+    from qauv.studies.sweep_spec import parse_spec, spec_toml
+
+    grid = {"grid": {"controller.k_phi": [1.0]}}
+    spec = parse_spec({"keep": "failed", "mcap": True, **grid})
+    assert spec.mcap and "mcap = true" in spec_toml(spec) and "mcap" not in spec_toml(parse_spec(grid))
+    with pytest.raises(ConfigurationError, match="mcap = true with keep = 'none'"):
+        parse_spec({"mcap": True, **grid})
+    with pytest.raises(ConfigurationError, match="mcap = 'yes': expected true or false"):
+        parse_spec({"keep": "all", "mcap": "yes", **grid})
+    outcome = run_case(paper_system(fmu_dir=plant_fmu.parent, stop_time=0.5), tmp_path, 0.1, mcap=True)
+    assert outcome["status"] == "ok"
+    odometry = messages(tmp_path / "run.mcap")["/qauv/odometry"]
+    assert [t for t, _ in odometry] == [k * 10_000_000 for k in range(51)]

@@ -48,11 +48,24 @@ def options(args):
             raise ConfigurationError(f"{args.system}: [output] {key} = {value!r}: expected "
                                      f"{'true or false' if kind is bool else 'a number'}")
     chosen = {key: getattr(args, key) if getattr(args, key) is not None else table.get(key) for key in OUTPUT_KEYS}
+    if chosen["mcap"]:
+        _check_recorder()
     for key, default in (("animate_speed", SPEED), ("animate_fps", FPS), ("mcap_rate", None)):
         if chosen[key] is not None or default is not None:
             chosen[key] = check_rate(float(default if chosen[key] is None else chosen[key]),
                                      f"--{key.replace('_', '-')}")
     return chosen
+
+
+def _check_recorder():
+    """ConfigurationError naming the extra to install when the MCAP writer's packages are missing."""
+    from importlib.util import find_spec
+
+    from qauv.errors import ConfigurationError
+
+    missing = [name for name, module in (("mcap", "mcap"), ("mcap-ros2-support", "mcap_ros2")) if not find_spec(module)]
+    if missing:
+        raise ConfigurationError(f"--mcap needs {' and '.join(missing)}: pip install 'qauv-fmi[ros2]'")
 
 
 def run(args):
