@@ -59,6 +59,7 @@ nav:
   - "Standalone FMUs: their own Python": standalone.md
   - "External tools: fmuCheck, fmusim, free-threaded CPython": compliance.md
   - Campaigns on Dask: campaigns.md
+  - "ROS 2 recordings and the animation": ros2.md
   - Robustness and the physical limit: robustness.md
   - "Controllers: contract, league, baseline, your own": controllers.md
   - Model: model.md

@@ -280,3 +280,14 @@ def test_a_sweep_spec_keeps_each_cases_recording(tmp_path, plant_fmu, controller
     assert outcome["status"] == "ok"
     odometry = messages(tmp_path / "run.mcap")["/qauv/odometry"]
     assert [t for t, _ in odometry] == [k * 10_000_000 for k in range(51)]
+
+
+def test_the_foxglove_layout_names_topics_the_recording_writes():
+    layout = json.loads((Path(__file__).parent.parent / "docs" / "foxglove-layout.json").read_text())
+    named = set()
+    for config in layout["configById"].values():
+        named |= set(config.get("topics", {}))
+        named |= {p["value"].split(".")[0] for p in config.get("paths", [])}
+        named |= {config["topicPath"]} if "topicPath" in config else set()
+    assert named and named <= {t.name for t in TOPICS} | {"/qauv/path", "/tf_static"}, named
+    assert set(json.dumps(layout["layout"]).split('"')) >= set(layout["configById"]), "every panel is placed"

@@ -1,0 +1,134 @@
+"""Benchmark: what `qauv run --mcap` and `qauv run --animate` cost on the default 600-s mission (docs/ros2.md).
+
+    python benchmarks/ros2_outputs.py [--repeat N] [--stop-time S] [--rates HZ ...] [--no-animation]
+
+Prints, best of N, on the machine it names:
+1. the simulation alone: the paper's closed loop under the master, in memory
+   (no file), wall and CPU time;
+2. the same run with the MCAP writer beside it at every step, and at each
+   of --rates: the run's wall time (the master waits for the writer when its
+   pipe is full), the writer process's CPU time, its ratio to the
+   simulation's CPU time, the messages written and the file's size;
+3. where the writer's time goes, in this process on the same rows: turning
+   the rows into each topic's numbers and CDR bytes (numpy), and handing the
+   messages to the `mcap` library (its Python add_message per message, the
+   floor of any writer built on it), per message;
+4. the animation at its default settings (SPEED simulated s per s of film,
+   FPS frames per s, SIZE pixels): frames, wall and CPU time, GIF size.
+"""
+import argparse
+import io
+import resource
+import sys
+import tempfile
+import time
+from pathlib import Path
+
+import numpy as np
+
+from qauv.cosim.commands.prebuild import build_stale
+from qauv.cosim.engine.master import Master
+from qauv.cosim.engine.plan import make_plan
+from qauv.studies.animation import FPS, SIZE, SPEED, animate
+from qauv.studies.mcap_recording import McapSink, Recording, reference_path, rows_between, vehicle_geometry
+from qauv.studies.scenario import paper_system
+
+sys.path.insert(0, str(Path(__file__).parent))
+from closed_loop import machine  # noqa: E402
+
+
+def child_cpu():
+    usage = resource.getrusage(resource.RUSAGE_CHILDREN)
+    return usage.ru_utime + usage.ru_stime
+
+
+def cpu():
+    return time.process_time()
+
+
+def best(repeat, function):
+    return min((function() for _ in range(repeat)), key=lambda r: r[0])
+
+
+def main(argv=None):
+    parser = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
+    parser.add_argument("--repeat", type=int, default=3, help="runs of each kind; the fastest counts (default 3)")
+    parser.add_argument("--stop-time", type=float, default=600.0, help="mission length in s (default 600)")
+    parser.add_argument("--rates", type=float, nargs="*", default=[50.0, 10.0], metavar="HZ",
+                        help="recording rates besides every step (default 50 10)")
+    parser.add_argument("--no-animation", action="store_true", help="skip 4.")
+    args = parser.parse_args(argv)
+    system = paper_system(stop_time=args.stop_time)
+    build_stale(system)
+    plan = make_plan(system)
+    print(f"machine: {machine()}")
+    with tempfile.TemporaryDirectory(prefix="qauv_benchmark_") as tmp:
+        result = report_recording(plan, args.repeat, [None] + args.rates, Path(tmp))
+        if not args.no_animation:
+            report_animation(plan, result, args.repeat, Path(tmp))
+    return 0
+
+
+def report_recording(plan, repeat, rates, folder):
+    """1.-3. of the module docstring; returns the run's rows (a Result)."""
+    def simulation():
+        started = cpu()
+        run = Master(plan).run(None)
+        return run.wall_time, cpu() - started, run.result
+
+    wall, sim_cpu, result = best(repeat, simulation)
+    print(f"1. the simulation, in memory: {wall:.2f} s wall, {sim_cpu:.2f} s CPU ({plan.n_steps} steps)")
+    vehicle, path = vehicle_geometry(plan), reference_path(plan)
+    for rate in rates:
+        every = rows_between(plan.step, rate)
+
+        def recorded(every=every):
+            children = child_cpu()
+            run = Master(plan).run(None, sinks=[McapSink(folder / "run.mcap", every, vehicle, path)])
+            return run.wall_time, child_cpu() - children
+
+        wall, writer = best(repeat, recorded)
+        size = (folder / "run.mcap").stat().st_size
+        label = "every step" if rate is None else f"{rate:g} Hz"
+        print(f"2. MCAP at {label}: run {wall:.2f} s wall; writer process {writer:.2f} s CPU = "
+              f"{writer / sim_cpu:.1f} x the simulation's CPU; {size / 1e6:.1f} MB")
+    # 3. in this process: the numbers and bytes, then the mcap library's add_message
+    setup = {"names": result.names, "info": {"step": plan.step}, "every": 1, "vehicle": vehicle, "path": path,
+             "step": plan.step}
+    recording = Recording(io.BytesIO(), setup)
+    added = []
+    recording._add = lambda channel, ns, data: added.append((channel, ns, data))  # collect, do not write
+    started = cpu()
+    recording.write(result.data)
+    encode = cpu() - started
+    writer = recording.writer
+    started = cpu()
+    for sequence, (channel, ns, data) in enumerate(added):
+        writer.add_message(channel, ns, data, ns, sequence)
+    writer.finish()
+    add = cpu() - started
+    n = len(added)
+    print(f"3. {n} messages ({n / len(result.data):.2f} a row): numbers and CDR bytes {encode:.2f} s "
+          f"({1e6 * encode / n:.2f} us a message, the tobytes of each included); mcap's add_message and finish "
+          f"{add:.2f} s ({1e6 * add / n:.2f} us a message) = {add / sim_cpu:.1f} x the simulation's CPU alone")
+    return result
+
+
+def report_animation(plan, result, repeat, folder):
+    """4. of the module docstring."""
+    vehicle = vehicle_geometry(plan)
+
+    def drawn():
+        wall, started = time.perf_counter(), cpu()
+        animate(result, folder, vehicle, mp4=False)
+        return time.perf_counter() - wall, cpu() - started
+
+    wall, used = best(repeat, drawn)
+    size = (folder / "animation.gif").stat().st_size
+    frames = len(np.arange(0, result.time[-1] - result.time[0] + 1e-9, SPEED / FPS))
+    print(f"4. animation at {SPEED:g} s/s, {FPS:g} fps, {SIZE[0]}x{SIZE[1]}: {frames} frames, {wall:.1f} s wall, "
+          f"{used:.1f} s CPU (target <= 30 s), GIF {size / 1e6:.2f} MB (target <= 10 MB)")
+
+
+if __name__ == "__main__":
+    sys.exit(main())
