@@ -161,7 +161,7 @@ class Master:
             write_run_info(result_path, info)
         if sinks:
             writer = Writers([w for w in (writer,) if w is not None] + [sink(names, kinds, info) for sink in sinks])
-        if keep or result_path is None:
+        if keep or writer is None or result_path is None:
             writer = MemoryWriter(names, units, kinds, then=writer)
         directories, instances, extracted = dict(unpacked or {}), {}, []
         finished = False
