@@ -16,7 +16,9 @@ FMI 2.0 way (fmi2Discard with fmi2Terminated) ends it normally, with one line
 saying so. Figures (the default system's report, qauv.studies.run_report):
 only for a system with our plant and controller (instances `plant` and
 `controller` with their interfaces); the tracking summary needs the controller
-only. --realtime [FACTOR] holds each step to the wall clock (qauv.cosim.engine.realtime).
+only. --realtime [FACTOR] holds each step to the wall clock (qauv.cosim.engine.realtime). An application's
+command may set args.outputs, outputs(plan, out) -> (sinks, after): more writers of the rows (Master.run's
+sinks) and after(outcome), called once the run is written (qauv.studies.commands.run: --mcap, --animate).
 """
 from contextlib import nullcontext
 from pathlib import Path
@@ -65,6 +67,7 @@ def _run(args, default, report):
     from qauv.cosim.commands.planning import planned
     from qauv.cosim.engine.extracted import ExtractedFMUs
     from qauv.cosim.engine.master import Master
+    from qauv.cosim.engine.realtime import Pacer, summary
     from qauv.cosim.engine.settings import apply_settings, refuse_repeats, set_input_table
     from qauv.cosim.progress import ProgressBar
     from qauv.fmus.packaging.cache import cache_root
@@ -80,20 +83,19 @@ def _run(args, default, report):
         for text in args.inputs:
             set_input_table(system, text)
 
-    from qauv.cosim.engine.realtime import Pacer, summary
-
     pacer = None if args.realtime is None else Pacer(args.realtime)
     check_out_dir(args.out)
     plan = planned(args.system, default, args.ocean or args.current is not None, change)
     unpacked = ExtractedFMUs(cache_root() / "extracted").unpacked(plan)
     if default is not None and default.clear is not None:
         default.clear(args.out)
+    sinks, after = args.outputs(plan, args.out) if getattr(args, "outputs", None) else ((), None)
     bar = ProgressBar()
     provenance = {"system": default.description if args.system is None else str(args.system)}
     master = Master(plan)
     master.pacer = pacer
     try:
-        outcome = master.run(args.out / "result.csv", bar, provenance, keep=True, unpacked=unpacked)
+        outcome = master.run(args.out / "result.csv", bar, provenance, keep=True, unpacked=unpacked, sinks=sinks)
     finally:
         bar.close()
     print(f"wrote {outcome.path} and {args.out / 'run.json'}")
@@ -103,6 +105,8 @@ def _run(args, default, report):
         print(f"ended early: {outcome.ended_by}")
     if report is not None:
         report(plan, outcome, args.out)
+    if after is not None:
+        after(outcome)
     return 0
 
 
