@@ -50,3 +50,36 @@ class ProgressBar:
 def _step(fraction):
     """The number of whole LINE_STEPs in `fraction` (robust to its rounding)."""
     return math.floor(fraction / LINE_STEP + 1e-9)
+
+
+class MissionProgress:
+    """The master's progress(fraction) as a bar line with the simulated time, the wall time and an ETA.
+
+    `bar`: a ProgressBar; start, stop: the run's start and stop times (s). The
+    ETA assumes the rest runs at the mean rate so far (the cost of a step does
+    not grow over a run). Redraws at most every `period` s of wall time.
+    """
+
+    def __init__(self, bar, start, stop, period=0.2):
+        self.bar, self.start, self.stop, self.period = bar, start, stop, period
+        self.began = time.monotonic()
+        self.drawn = -math.inf
+
+    def __call__(self, fraction):
+        now = time.monotonic()
+        if now - self.drawn < self.period and fraction < 1:
+            return
+        self.drawn = now
+        wall = now - self.began
+        eta = wall * (1 - fraction) / fraction if fraction > 0 else math.inf
+        simulated = self.start + fraction * (self.stop - self.start)
+        self.bar(fraction, f"t = {simulated:.0f} of {self.stop:g} s, wall {clock(wall)}, ETA {clock(eta)}")
+
+
+def clock(seconds):
+    """`seconds` as h:mm:ss (m:ss under an hour); '?' when not finite."""
+    if not math.isfinite(seconds):
+        return "?"
+    minutes, s = divmod(round(seconds), 60)
+    hours, minutes = divmod(minutes, 60)
+    return f"{hours}:{minutes:02d}:{s:02d}" if hours else f"{minutes}:{s:02d}"

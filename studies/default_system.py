@@ -18,16 +18,29 @@ def _report():
     from qauv.studies.figure_worker import FigureWorker
 
     worker = FigureWorker()
-
-    def report(plan, outcome, out):
-        from qauv.studies.run_report import report as run_report
-
-        run_report(plan, outcome, out, worker)
-
     try:
-        yield report
+        yield _Report(worker)
     finally:
         worker.close()
+
+
+class _Report:
+    """report(plan, outcome, out): qauv.studies.run_report.report; observe(plan): the observers of the run it
+    reports on (run_report.Observations), so that the figures and the summary need no row kept in memory."""
+
+    def __init__(self, worker):
+        self.worker, self.observed = worker, None
+
+    def observe(self, plan):
+        from qauv.studies.run_report import Observations
+
+        self.observed = Observations(plan)
+        return self.observed.factories()
+
+    def __call__(self, plan, outcome, out):
+        from qauv.studies.run_report import report as run_report
+
+        run_report(plan, outcome, out, self.worker, self.observed)
 
 
 def _clear(out):

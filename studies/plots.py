@@ -3,7 +3,9 @@
 Each figure function takes `runs`, a list of (label, Result) drawn one line per
 run, and the path to write; the columns are those of the paper's system
 (instances `plant` and `controller`, and `ocean` when there is a current). NED: z
-is depth, drawn downwards.
+is depth, drawn downwards. A run may also be the decimated data of
+qauv.studies.figure_data (what `qauv run` draws): the series over time are
+taken by key (qauv.studies.figure_series.xy).
 """
 import itertools
 import os
@@ -12,13 +14,13 @@ import sys
 import numpy as np
 from matplotlib.figure import Figure
 
-from qauv.studies.tracking import yaw_error
+from qauv.studies.figure_series import ATTITUDE as _STATES
+from qauv.studies.figure_series import CURRENT as _CURRENT
+from qauv.studies.figure_series import THRUSTS as _THRUSTS
+from qauv.studies.figure_series import VELOCITIES as _VELOCITIES
+from qauv.studies.figure_series import xy
 
 _DPI = 110
-_STATES = (("phi", "rad"), ("theta", "rad"), ("psi", "rad"))
-_VELOCITIES = (("u", "m/s"), ("v", "m/s"), ("w", "m/s"), ("p", "rad/s"), ("q", "rad/s"), ("r", "rad/s"))
-_THRUSTS = tuple(f"plant.F{i}_applied" for i in range(1, 5))
-_CURRENT = tuple(f"ocean.current_{axis}" for axis in ("north", "east", "down"))
 _STYLES = ("-", "--", ":", "-.")
 
 
@@ -42,13 +44,12 @@ def errors_figure(runs, path, window=None):
 
     window: beside each panel the same over the first `window` seconds, where runs differ most.
     """
-    panels = [(f"{axis}_e (m)", _column(f"controller.e_{axis}")) for axis in "xyz"]
-    panels.append(("|z1| (m)", lambda r: np.linalg.norm(np.column_stack(
-        [r[f"controller.z1_{i}"] for i in (1, 2, 3)]), axis=1)))
+    panels = [(f"{axis}_e (m)", f"controller.e_{axis}") for axis in "xyz"]
+    panels.append(("|z1| (m)", "|z1|"))
     if not window:
         return _time_panels(runs, panels, path, ncols=2)
     fig, axes = _time_panels(runs, [p for p in panels for _ in range(2)], None, ncols=2)
-    start = runs[0][1].time[0]
+    start = xy(runs[0][1], panels[0][1])[0][0]
     for ax in axes[1::2]:
         shown = np.concatenate([line.get_ydata()[line.get_xdata() <= start + window] for line in ax.get_lines()])
         pad = 0.05 * (shown.max() - shown.min()) or 1e-3
@@ -59,19 +60,18 @@ def errors_figure(runs, path, window=None):
 
 def attitude_figure(runs, path, pitch_runs=None):
     """Roll, pitch, yaw (reference heading dashed) (Fig. 8a-c); with pitch_runs also (d) their pitch."""
-    panels = [(f"{name} ({unit})", _column(f"plant.{name}")) for name, unit in _STATES]
+    panels = [(f"{name} ({unit})", f"plant.{name}") for name, unit in _STATES]
     fig, axes = _time_panels(runs, panels, None, ncols=2, n_panels=4 if pitch_runs else 3)
-    first = runs[0][1]
-    axes[2].plot(first.time, first["controller.psi_ref"], "k--", lw=0.8, label="psi_ref")
+    axes[2].plot(*xy(runs[0][1], "controller.psi_ref"), "k--", lw=0.8, label="psi_ref")
     axes[2].legend(fontsize=7)
     if pitch_runs:
-        _lines(axes[3], pitch_runs, _column("plant.theta"), "theta (rad)")
+        _lines(axes[3], pitch_runs, "plant.theta", "theta (rad)")
     return _save(fig, path)
 
 
 def velocities_figure(runs, path):
     """u, v, w, p, q, r (Fig. 9)."""
-    return _time_panels(runs, [(f"{n} ({u})", _column(f"plant.{n}")) for n, u in _VELOCITIES], path, ncols=2)
+    return _time_panels(runs, [(f"{n} ({u})", f"plant.{n}") for n, u in _VELOCITIES], path, ncols=2)
 
 
 def thrusts_figure(runs, path, limits, norm_panel=True, window=None):
@@ -83,7 +83,7 @@ def thrusts_figure(runs, path, limits, norm_panel=True, window=None):
     fig, axes = _grid(n, ncols=2 if n > 1 else 1)
     for ax, (label, r) in zip(axes, runs):
         for i, name in enumerate(_THRUSTS, start=1):
-            ax.plot(r.time, r[name], lw=0.8, label=f"F{i}")
+            ax.plot(*xy(r, name), lw=0.8, label=f"F{i}")
         for limit, name, where in zip(limits, ("F_min", "F_max"), ("bottom", "top")):
             ax.axhline(limit, color="k", ls=":", lw=0.8)
             ax.text(0.995, limit, f"{name} = {limit:g} N", transform=ax.get_yaxis_transform(), ha="right",
@@ -91,17 +91,17 @@ def thrusts_figure(runs, path, limits, norm_panel=True, window=None):
         ax.set(title=f"applied thrust, {label}" if len(runs) > 1 else "applied thrust", xlabel="t (s)",
                ylabel="F (N)")
         if window:
-            ax.set_xlim(r.time[0], r.time[0] + window)
+            start = xy(r, name)[0][0]
+            ax.set_xlim(start, start + window)
         ax.legend(fontsize=7, ncol=4)
     if norm_panel:
-        _lines(axes[len(runs)], runs, lambda r: np.linalg.norm(np.column_stack([r[c] for c in _THRUSTS]), axis=1),
-               "|F| (N)")
+        _lines(axes[len(runs)], runs, "|F|", "|F| (N)")
     return _save(fig, path)
 
 
 def yaw_figure(runs, path):
     """Yaw angle and yaw error psi - psi_d (Fig. 11)."""
-    panels = [("psi (rad)", _column("plant.psi")), ("psi_e (rad)", yaw_error)]
+    panels = [("psi (rad)", "plant.psi"), ("psi_e (rad)", "psi_e")]
     fig, axes = _time_panels(runs, panels, None)
     for k in range(-1, 3):
         axes[1].axhline(k * np.pi, color="k", ls=":", lw=0.6)
@@ -110,29 +110,23 @@ def yaw_figure(runs, path):
 
 def current_figure(runs, path):
     """The ocean current: its north, east and down components, its speed (m/s) and direction (rad)."""
-    def speed(r):
-        return np.linalg.norm(np.column_stack([r[c] for c in _CURRENT]), axis=1)
-
-    def direction(r):
-        return np.unwrap(np.arctan2(r["ocean.current_east"], r["ocean.current_north"]))
-
-    panels = [(f"{c.split('_')[-1]} (m/s)", _column(c)) for c in _CURRENT]
-    panels += [("speed (m/s)", speed), ("toward, from north (rad)", direction)]
+    panels = [(f"{c.split('_')[-1]} (m/s)", c) for c in _CURRENT]
+    panels += [("speed (m/s)", "current speed"), ("toward, from north (rad)", "current direction")]
     return _time_panels(runs, panels, path, ncols=2)
 
 
 def _time_panels(runs, panels, path, ncols=1, n_panels=None):
-    """One panel per (ylabel, function of a Result) over time; saved when path is given, else (fig, axes)."""
+    """One panel per (ylabel, series key of figure_series) over time; saved when path is given, else (fig, axes)."""
     fig, axes = _grid(n_panels or len(panels), ncols)
     for ax, (ylabel, values) in zip(axes, panels):
         _lines(ax, runs, values, ylabel)
     return _save(fig, path) if path else (fig, axes)
 
 
-def _lines(ax, runs, values, ylabel):
-    """One line per run, each in its own colour and dash pattern (told apart where they overlap)."""
+def _lines(ax, runs, key, ylabel):
+    """One line per run of series `key`, each in its own colour and dash pattern (told apart where they overlap)."""
     for (label, r), style in zip(runs, itertools.cycle(_STYLES)):
-        ax.plot(r.time, values(r), lw=0.9, ls=style, label=label)
+        ax.plot(*xy(r, key), lw=0.9, ls=style, label=label)
     ax.set(xlabel="t (s)", ylabel=ylabel)
     ax.grid(alpha=0.3)
     if len(runs) > 1:
@@ -153,10 +147,6 @@ def _grid(n, ncols):
     for ax in axes[n:]:
         ax.remove()
     return fig, axes[:n]
-
-
-def _column(name):
-    return lambda r: r[name]
 
 
 def _save(fig, path):

@@ -3,7 +3,7 @@ import sys
 
 from qauv.cosim.engine.results import read_result
 from qauv.studies.scenario import CONTROLLER_INTERFACE, PLANT_INTERFACE, interface_mismatch, thrust_limits
-from qauv.studies.tracking import tracking
+from qauv.studies.tracking import TrackingSummary, tracking
 
 
 #: Every figure `qauv run` may draw into its folder (qauv.studies.plots.run_figures).
@@ -22,7 +22,36 @@ def remove_figures(out):
         (out / name).unlink(missing_ok=True)
 
 
-def report(plan, outcome, out, worker=None):
+class Observations:
+    """What a run's report needs, gathered from every row as the run goes: the figures' decimated data
+    (figure_data.FigureData) and, with our controller, the tracking summary (tracking.TrackingSummary).
+
+    `factories()` are the observers to give Master.run; after the run, `figures` and `summary` hold them.
+    """
+
+    def __init__(self, plan):
+        self.plan = plan
+        self.figures = self.summary = None
+
+    def factories(self):
+        """The observer factories f(names, units, kinds) for Master.run(..., observers=...)."""
+        from qauv.studies.figure_data import run_figure_data
+
+        figure_data = run_figure_data(self.plan.n_steps + 1)
+
+        def figures(names, units, kinds):
+            self.figures = figure_data(names, units, kinds)
+            return self.figures
+
+        def summary(names, units, kinds):
+            self.summary = TrackingSummary(names, units, self.plan.start_time, self.plan.stop_time)
+            return self.summary
+
+        ours = not interface_mismatch(self.plan, "controller", CONTROLLER_INTERFACE, "the QAUV controller")
+        return [figures] + ([summary] if ours else [])
+
+
+def report(plan, outcome, out, worker=None, observed=None):
     """Write the run's figures into `out` and print the summary line; skip what the system or the result cannot give.
 
     Figures need our plant (instance `plant` with its interface): with our
@@ -40,8 +69,14 @@ def report(plan, outcome, out, worker=None):
         The folder for the figures.
     worker : qauv.studies.figure_worker.FigureWorker, optional
         Draws the figures; without one, or when it fails, they are drawn here.
+    observed : Observations, optional
+        What the run gathered: the figures are then drawn from its decimated data and the summary taken
+        from every row, instead of from the result (outcome's rows, else result.csv read back).
     """
-    result = read_result(outcome.path) if outcome.result is None else outcome.result
+    if observed is not None and observed.figures is not None:
+        result = observed.figures
+    else:
+        result = read_result(outcome.path) if outcome.result is None else outcome.result
     controller = interface_mismatch(plan, "controller", CONTROLLER_INTERFACE, "the QAUV controller")
     plant = interface_mismatch(plan, "plant", PLANT_INTERFACE, "the QAUV plant")
     try:
@@ -58,7 +93,8 @@ def report(plan, outcome, out, worker=None):
     try:
         if controller:
             raise KeyError(controller)
-        t = tracking(result)
+        t = observed.summary.tracking() if observed is not None and observed.summary is not None else \
+            tracking(result)
         (ex, ey, ez), start = t.max_error, t.transient_end
         parts.insert(0, f"max |e_x| {ex:.3f} m, |e_y| {ey:.3f} m, |e_z| {ez:.3f} m; steady-state error "
                         f"{t.steady_error:.3f} m (mean |e| after t = {start:g} s)")

@@ -57,3 +57,41 @@ def tracking(result, controller="controller"):
     return Tracking(max_error=tuple(e.max(axis=0)), max_error_after=tuple(e[after].max(axis=0)),
                     steady_error=float(np.linalg.norm(e[after], axis=1).mean()),
                     transient_end=float(transient_end(result.time)))
+
+
+class TrackingSummary:
+    """The Tracking measures of a run computed as it goes, from every row (an observer of row_sinks.Observed).
+
+    Needs only a few numbers whatever the run's length. The transient ends at
+    transient_end of the planned run [start, stop] (s); `tracking()` of the whole
+    result takes the run's last row instead, the same unless an FMU ended the run early.
+    """
+
+    def __init__(self, names, units, start, stop, controller="controller"):
+        self.names, self.units, self.controller = list(names), list(units), controller
+        self.end = transient_end((start, stop))
+        self.max_error = self.max_after = np.zeros(3)
+        self.total, self.count, self.last_time = 0.0, 0, start
+
+    def write(self, rows, strings=()):
+        from qauv.cosim.engine.results import Result
+
+        if len(rows) == 0:
+            return
+        block = Result(self.names, self.units, np.asarray(rows))
+        e = np.abs(errors(block, self.controller))
+        after = block.time >= self.end
+        self.max_error = np.maximum(self.max_error, e.max(axis=0))
+        if after.any():
+            self.max_after = np.maximum(self.max_after, e[after].max(axis=0))
+            self.total += float(np.linalg.norm(e[after], axis=1).sum())
+            self.count += int(after.sum())
+
+    def close(self):
+        pass
+
+    def tracking(self):
+        """The Tracking measures of the rows so far (steady_error NaN before the transient's end)."""
+        return Tracking(max_error=tuple(self.max_error.tolist()), max_error_after=tuple(self.max_after.tolist()),
+                        steady_error=self.total / self.count if self.count else float("nan"),
+                        transient_end=float(self.end))

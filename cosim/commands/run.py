@@ -42,6 +42,9 @@ def add_arguments(parser):
     parser.add_argument("--inputs", action="append", default=[], metavar="[INSTANCE=]FILE.csv",
                         help="feed unconnected inputs of INSTANCE from a table (columns time and input names; "
                              "INSTANCE may be left out for a single FMU; repeatable)")
+    parser.add_argument("--output-interval", type=float, metavar="S",
+                        help="time between two rows of result.csv in s, a multiple of the step (default: every step; "
+                             "the summary and figures still see every step)")
     parser.add_argument("--out", type=Path, default=Path("results/run"), help="output folder (default: results/run)")
 
 
@@ -60,7 +63,7 @@ def _run(args, default, report):
     from qauv.cosim.engine.extracted import ExtractedFMUs
     from qauv.cosim.engine.master import Master
     from qauv.cosim.engine.settings import apply_settings, set_input_table
-    from qauv.cosim.progress import ProgressBar
+    from qauv.cosim.progress import MissionProgress, ProgressBar
     from qauv.fmus.packaging.cache import cache_root
 
     settings = ([f"controller.controller_type={args.type}"] if args.type else []) + args.set
@@ -77,8 +80,11 @@ def _run(args, default, report):
         default.clear(args.out)
     bar = ProgressBar()
     provenance = {"system": default.description if args.system is None else str(args.system)}
+    observe = getattr(report, "observe", None)  # the report's observers of every row, instead of keeping the rows
     try:
-        outcome = Master(plan).run(args.out / "result.csv", bar, provenance, keep=True, unpacked=unpacked)
+        outcome = Master(plan).run(args.out / "result.csv", MissionProgress(bar, plan.start_time, plan.stop_time),
+                                   provenance, keep=observe is None and report is not None, unpacked=unpacked,
+                                   output_interval=args.output_interval, observers=observe(plan) if observe else ())
     finally:
         bar.close()
     print(f"wrote {outcome.path} and {args.out / 'run.json'}")

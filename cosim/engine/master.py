@@ -58,6 +58,7 @@ from qauv.cosim.engine.instance import Instance, Terminated
 from qauv.cosim.engine.plan import make_plan
 from qauv.cosim.engine.provenance import provenance as run_facts
 from qauv.cosim.engine.results import MemoryWriter, ResultWriter, unit_of, write_run_info
+from qauv.cosim.engine.row_sinks import EveryNth, Observed, rows_per_output
 from qauv.cosim.engine.value_types import SLOTS, value_type
 
 from . import _stepper  # pyright: ignore[reportAttributeAccessIssue]  (a C extension, no stub)
@@ -137,28 +138,39 @@ class Master:
         self.layout = _Layout(plan)
         self.timings = None
 
-    def run(self, result_path, progress=None, provenance=None, keep=False, unpacked=None):
+    def run(self, result_path, progress=None, provenance=None, keep=False, unpacked=None, output_interval=None,
+            observers=()):
         """Run the plan into result_path and run.json; return a Run (see run_system).
 
         keep: also keep the rows in memory, as Run.result. With result_path None
         nothing is written and the rows are kept. unpacked: {FMU path: folder the
         FMU is already extracted into}, used and left as they are; every other
         FMU is extracted for this run and its folder deleted at the end.
+        output_interval: result.csv holds every this many s (a multiple of the
+        step; row_sinks.EveryNth); None: every step. observers: factories
+        f(names, units, kinds) of objects that see every row (row_sinks.Observed).
         """
         plan = self.plan
         started = time.perf_counter()
+        thinning = 1 if output_interval is None else rows_per_output(output_interval, plan.step)
         columns = [("time", "s", "Real")] + [
             (f"{i}.{v}", unit_of(plan.instance(i).variables[v]), plan.instance(i).variables[v].type)
             for i, v in plan.record]
         info = _run_info(plan, columns, provenance)
+        if output_interval is not None:
+            info["output_interval"] = thinning * plan.step
         names, units = ([c[k] for c in columns] for k in range(2))
         kinds = "r" + "".join(self.layout.value_type(i, v).csv for i, v in plan.record)
         writer = None
         if result_path is not None:
             writer = ResultWriter(result_path, names, kinds)
             write_run_info(result_path, info)
+            writer = EveryNth(writer, thinning) if thinning > 1 else writer
         if keep or writer is None:
             writer = MemoryWriter(names, units, kinds, then=writer)
+        kept = writer if isinstance(writer, MemoryWriter) else None
+        if observers:
+            writer = Observed(writer, [observer(names, units, kinds) for observer in observers])
         directories, instances, extracted = dict(unpacked or {}), {}, []
         finished = False
         outcome = "failed"
@@ -195,7 +207,7 @@ class Master:
             if writer_error is not None and finished:
                 raise writer_error
         return Run(result_path, rows, end - plan.start_time, wall, ended_by,
-                   writer.result() if isinstance(writer, MemoryWriter) else None, self.timings)
+                   None if kept is None else kept.result(), self.timings)
 
     def _simulate(self, instances, writer, progress, interrupted):
         """Initialize, step to the stop time or an FMU's end; return (rows written, end time, Terminated or None).

@@ -1,0 +1,107 @@
+"""Where the master's rows go besides result.csv: a coarser output grid, and observers that see every row.
+
+A run of hours at a small step has millions of communication points: the
+master hands every chunk of rows to one writer (`Master.run`), and these
+wrappers decide what reaches result.csv and what else sees the rows, so
+that nothing in memory grows with the number of steps:
+
+- `EveryNth` passes every n-th communication point (0, n, 2n, ...) and the last
+  one to the file (`--output-interval`, a multiple of the step);
+- `Observed` hands every block, before any thinning, to observers (the
+  figures' decimated data, the tracking summary), which keep bounded state.
+
+Each has the writers' interface (`write(rows, strings)`, `close()`); see
+`qauv.cosim.engine.results`.
+"""
+import numpy as np
+
+from qauv.errors import ConfigurationError
+
+
+def rows_per_output(output_interval, step):
+    """The number of communication steps per row of result.csv for an output interval (s).
+
+    Parameters
+    ----------
+    output_interval : float
+        The time between two rows of result.csv (s): a positive whole multiple of `step`.
+    step : float
+        The communication step (s).
+
+    Returns
+    -------
+    int
+        n >= 1 with n * step = output_interval (to 1e-9 relative).
+
+    Raises
+    ------
+    qauv.errors.ConfigurationError
+        Not a positive whole multiple of the step.
+    """
+    n = round(output_interval / step) if output_interval > 0 and np.isfinite(output_interval) else 0
+    if n < 1 or abs(n * step - output_interval) > 1e-9 * output_interval:
+        raise ConfigurationError(f"output interval = {output_interval!r} s: expected a positive whole multiple of "
+                                 f"the communication step {step!r} s")
+    return n
+
+
+class EveryNth:
+    """Passes communication points 0, n, 2n, ... of the rows it gets to `writer`, and the last one at close().
+
+    Rows are numbered in the order they come (row 0: the start time); the last
+    row (the stop time, an FMU's end, or the last completed point of a failed
+    run) is written at close() unless it was on the grid already.
+    """
+
+    def __init__(self, writer, n):
+        self.writer, self.n = writer, n
+        self.seen = 0  # rows received so far
+        self.held = None  # (row, its String cells) of the last row received, when not written
+
+    def write(self, rows, strings=()):
+        """Take a (rows, width) block and its String cells (row by row); pass on the rows on the grid."""
+        count = len(rows)
+        if count == 0:
+            return
+        per_row = len(strings) // count
+        picked = np.flatnonzero((self.seen + np.arange(count)) % self.n == 0)
+        if picked.size:
+            cells = [c for i in picked.tolist() for c in strings[i * per_row:(i + 1) * per_row]]
+            self.writer.write(rows[picked], cells)
+        self.seen += count
+        last = count - 1
+        self.held = None if picked.size and picked[-1] == last else (
+            rows[last:].copy(), list(strings[last * per_row:]))
+
+    def close(self):
+        """Write the last row if it is off the grid, then close the writer."""
+        try:
+            if self.held is not None:
+                self.writer.write(*self.held)
+                self.held = None
+        finally:
+            self.writer.close()
+
+
+class Observed:
+    """Hands every block to `writer` and to each observer (objects with write(rows, strings) and close()).
+
+    An observer's failure does not stop the run's file: close() closes the
+    writer whatever the observers do, and raises the first error after it.
+    """
+
+    def __init__(self, writer, observers):
+        self.writer, self.observers = writer, list(observers)
+
+    def write(self, rows, strings=()):
+        self.writer.write(rows, strings)
+        for observer in self.observers:
+            observer.write(rows, strings)
+
+    def close(self):
+        try:
+            for observer in self.observers:
+                observer.close()
+        finally:
+            self.writer.close()
+

@@ -1,0 +1,49 @@
+"""What `qauv run`'s figures draw over time, by key: result columns and the series derived from them.
+
+Shared by the figures (qauv.studies.plots, which draws them from a whole
+Result or from decimated data) and the decimation itself
+(qauv.studies.figure_data, in the master's process: no matplotlib here).
+"""
+import numpy as np
+
+from qauv.studies.tracking import yaw_error
+
+THRUSTS = tuple(f"plant.F{i}_applied" for i in range(1, 5))
+CURRENT = tuple(f"ocean.current_{axis}" for axis in ("north", "east", "down"))
+VELOCITIES = (("u", "m/s"), ("v", "m/s"), ("w", "m/s"), ("p", "rad/s"), ("q", "rad/s"), ("r", "rad/s"))
+ATTITUDE = (("phi", "rad"), ("theta", "rad"), ("psi", "rad"))
+#: The 3-D path's columns: the plant's position and the reference.
+PATH = ("controller.x_ref", "controller.y_ref", "controller.z_ref", "plant.x", "plant.y", "plant.z")
+
+
+def _norm(columns):
+    return lambda r: np.linalg.norm(np.column_stack([r[c] for c in columns]), axis=1)
+
+
+#: Derived series: key -> function of a Result (one value per row).
+SERIES = {
+    "|z1|": _norm([f"controller.z1_{i}" for i in (1, 2, 3)]),
+    "|F|": _norm(THRUSTS),
+    "psi_e": yaw_error,
+    "current speed": _norm(CURRENT),
+    "current direction": lambda r: np.unwrap(np.arctan2(r["ocean.current_east"], r["ocean.current_north"])),
+}
+#: Series that are angles unwrapped over the whole run.
+UNWRAPPED = ("current direction",)
+#: Every series `qauv run`'s figures draw over time (qauv.studies.plots.run_figures).
+RUN_KEYS = (tuple(f"controller.e_{axis}" for axis in "xyz") + ("|z1|",)
+            + tuple(f"plant.{n}" for n, _ in ATTITUDE) + ("controller.psi_ref",)
+            + tuple(f"plant.{n}" for n, _ in VELOCITIES) + THRUSTS + CURRENT
+            + ("current speed", "current direction"))
+
+
+def function(key):
+    """The function of a Result that gives series `key` (a SERIES key, else the column of that name)."""
+    return SERIES.get(key) or (lambda r: r[key])
+
+
+def xy(result, key):
+    """(t, y) of series `key` of a whole Result, or of decimated data (an object with its own `xy`)."""
+    if hasattr(result, "xy"):
+        return result.xy(key)
+    return result.time, function(key)(result)
