@@ -53,17 +53,16 @@ class FigureData:
         self.size = max(1, math.ceil(n_rows / buckets)) if n_rows > 2 * buckets else 1
         self.path_columns = [c for c in path_columns if c in self.names]
         self.unwrapped = set(unwrapped)
+        self.keys = None  # the series kept, in the order of the columns of `pending` (set by the first block)
         self.seen = 0
-        self.pending = {}  # key -> values of the rows of the bucket not yet complete
-        self.pending_time = np.zeros(0)
-        self.points = {}  # key -> list of (t, y) arrays
+        self.pending = None  # the bucket in progress: (4, keys) t and y of its min, t and y of its max per series
+        self.kept = []  # per reduced part: (times, values), each (points, keys)
         self.path_rows = []
-        self.last = {}  # key -> the last value of an unwrapped series
-        self.ends = {}  # key -> [(t, y) of the first row, (t, y) of the last row so far]: the data limits
+        self.first = self.last = None  # the first and the last row of (time, series): the data limits
 
     def __getstate__(self):
         """What a pickle carries (to the figure worker): the decimated points, not the series' functions."""
-        return {**self.__dict__, "functions": {}, "pending": {}}
+        return {**self.__dict__, "functions": {}}
 
     def __contains__(self, name):
         return name in self.names
@@ -72,63 +71,108 @@ class FigureData:
         """Take a (rows, width) block of the run (every row of it, in order)."""
         if len(rows) == 0:
             return
-        block = Result(self.names, self.units, np.asarray(rows))
+        rows = np.asarray(rows)
+        block = Result(self.names, self.units, rows)
         first = self.seen
         self.seen += len(rows)
         if self.path_columns:
             at = np.flatnonzero((first + np.arange(len(rows))) % self.size == 0)
-            self.path_rows.append(np.column_stack([block[c][at] for c in self.path_columns]))
-        time = np.concatenate([self.pending_time, block.time])
-        complete = (self.seen // self.size) * self.size - (first - len(self.pending_time))
-        for key in list(self.functions):
-            try:
-                values = np.asarray(self.functions[key](block), dtype=float)
-            except KeyError:  # a column the series needs is not in the result: no such series
-                del self.functions[key]
-                continue
-            if key in self.unwrapped:
-                values = np.unwrap(np.concatenate([self.last.get(key, values[:1]), values]))[1:]
-                self.last[key] = values[-1:]
-            self.ends.setdefault(key, [(block.time[:1], values[:1])])[1:] = [(block.time[-1:], values[-1:])]
-            values = np.concatenate([self.pending.get(key, np.zeros(0)), values])
-            self._reduce(key, time[:complete], values[:complete])
-            self.pending[key] = values[complete:]
-        self.pending_time = time[complete:]
+            self.path_rows.append(rows[at][:, [self.names.index(c) for c in self.path_columns]])
+        values = self._series(block)
+        if self.first is None:
+            self.first = values[:1]
+        self.last = values[-1:]
+        head = min(len(values), (-first) % self.size)  # the rows that complete the bucket begun before
+        if head:
+            self._extend(values[:head], complete=(first + head) % self.size == 0)
+        whole = (len(values) - head) // self.size * self.size
+        self._reduce(values[head:head + whole], self.size)
+        if head + whole < len(values):
+            self._extend(values[head + whole:], complete=False)
 
-    def _reduce(self, key, time, values):
-        """Keep the (t, y) of each whole bucket's min and max, in time order (every row when buckets are 1 row)."""
+    def _extend(self, values, complete):
+        """Merge rows into the bucket in progress (`pending`: its min and max rows per series); keep it if complete."""
+        t, series = values[:, :1], values[:, 1:]
+        keys = np.arange(series.shape[1])
+        low, high = series.argmin(axis=0), series.argmax(axis=0)
+        part = np.stack([t[low, 0], series[low, keys], t[high, 0], series[high, keys]])  # (4, keys)
+        if self.pending is not None:
+            earlier = self.pending
+            lower, higher = earlier[1] <= part[1], earlier[3] >= part[3]  # ties: the earlier row, as argmin does
+            part[:2] = np.where(lower, earlier[:2], part[:2])
+            part[2:] = np.where(higher, earlier[2:], part[2:])
+        self.pending = part
+        if complete:
+            self._keep_pending()
+
+    def _keep_pending(self):
+        """Keep the bucket in progress: its min and max per series, in time order (one point when the same row)."""
+        t_low, y_low, t_high, y_high = self.pending
+        swap = t_high < t_low
+        t = np.stack([np.where(swap, t_high, t_low), np.where(swap, t_low, t_high)])
+        y = np.stack([np.where(swap, y_high, y_low), np.where(swap, y_low, y_high)])
+        once = t[0] == t[1]
+        t[1][once], y[1][once] = np.nan, np.nan
+        self.kept.append((t, y))
+        self.pending = None
+
+    def _series(self, block):
+        """(rows, 1 + keys) of the block: its time, then each series (the angles unwrapped from the last block)."""
+        if self.keys is None:
+            self.keys = [key for key in self.functions if key in self.names or self._has(key, block)]
+            self.columns = [0] + [self.names.index(k) if k in self.names else -1 for k in self.keys]
+        values = block.data[:, self.columns]
+        for j, key in enumerate(self.keys, start=1):
+            if self.columns[j] < 0:
+                values[:, j] = self.functions[key](block)
+            if key in self.unwrapped:
+                previous = values[:1, j] if self.last is None else self.last[0, j:j + 1]
+                values[:, j] = np.unwrap(np.concatenate([previous, values[:, j]]))[1:]
+        return values
+
+    def _has(self, key, block):
+        try:
+            self.functions[key](block)
+        except KeyError:  # a column the series needs is not in the result: no such series
+            return False
+        return True
+
+    def _reduce(self, values, size):
+        """Keep the (t, y) of each whole bucket's min and max per series, in time order (size 1: every row)."""
         if not len(values):
             return
-        if self.size == 1:
-            self.points.setdefault(key, []).append((time, values))
+        if size == 1:
+            times = np.repeat(values[:, :1], len(self.keys), axis=1)
+            self.kept.append((times, values[:, 1:]))
             return
-        buckets = values.reshape(-1, self.size)
-        start = np.arange(len(buckets))[:, None] * self.size
-        low, high = buckets.argmin(axis=1)[:, None], buckets.argmax(axis=1)[:, None]
-        picked = start + np.sort(np.hstack([low, high]), axis=1)
-        keep = np.ones(picked.shape, bool)
-        keep[:, 1] = picked[:, 0] != picked[:, 1]  # a constant bucket: one point
-        picked = picked[keep]
-        self.points.setdefault(key, []).append((time[picked], values[picked]))
+        buckets = values.reshape(-1, size, values.shape[1])
+        n, keys = len(buckets), len(self.keys)
+        series = np.ascontiguousarray(buckets[:, :, 1:].transpose(0, 2, 1))  # (buckets, keys, rows): rows contiguous
+        low, high = series.argmin(axis=2), series.argmax(axis=2)  # (buckets, keys)
+        picked = np.stack([np.minimum(low, high), np.maximum(low, high)], axis=1)  # (buckets, 2, keys), in order
+        y = np.take_along_axis(series, picked.transpose(0, 2, 1), axis=2).transpose(0, 2, 1)
+        t = np.take_along_axis(buckets[:, :, 0], picked.reshape(n, 2 * keys), axis=1).reshape(n, 2, keys)
+        once = picked[:, 0] == picked[:, 1]  # a bucket whose min and max are one row: that point once
+        t[:, 1][once], y[:, 1][once] = np.nan, np.nan
+        self.kept.append((t.reshape(-1, keys), y.reshape(-1, keys)))
 
     def close(self):
-        """Reduce the last, partial bucket."""
-        if len(self.pending_time):
-            size, self.size = self.size, len(self.pending_time)
-            for key, values in self.pending.items():
-                if key in self.functions:
-                    self._reduce(key, self.pending_time, values)
-            self.size = size
-            self.pending, self.pending_time = {}, np.zeros(0)
+        """Keep the last, partial bucket."""
+        if self.pending is not None:
+            self._keep_pending()
 
     def xy(self, key):
         """(t, y) of series `key` (a column name or a key of `series`) to draw; KeyError when there is none."""
-        if key not in self.points:
+        if not self.kept or key not in self.keys:
             raise KeyError(f"no column {key!r} in the result (columns: {', '.join(self.names)})")
-        (t0, y0), (t1, y1) = self.ends[key]
-        t, y = (np.concatenate(v) for v in zip(*self.points[key]))
-        head, tail = int(t0[0] < t[0]), int(t1[0] > t[-1])  # the first and last rows, where no bucket kept them
-        return (np.concatenate([t0[:head], t, t1[:tail]]), np.concatenate([y0[:head], y, y1[:tail]]))
+        j = self.keys.index(key)
+        t = np.concatenate([part[0][:, j] for part in self.kept])
+        y = np.concatenate([part[1][:, j] for part in self.kept])
+        drawn = ~np.isnan(t)
+        t, y = t[drawn], y[drawn]
+        (t0, y0), (t1, y1) = (self.first[0, [0, j + 1]], self.last[0, [0, j + 1]])
+        head, tail = int(t0 < t[0]), int(t1 > t[-1])  # the first and last rows, where no bucket kept them
+        return np.concatenate([[t0] * head, t, [t1] * tail]), np.concatenate([[y0] * head, y, [y1] * tail])
 
     def path(self):
         """{column: values} of the 3-D path's columns, every bucket's first row."""
