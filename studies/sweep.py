@@ -25,6 +25,7 @@ from pathlib import Path
 from distributed import WorkerPlugin
 
 from qauv.cosim.engine.extracted import ExtractedFMUs
+from qauv.cosim.engine.instance_pool import InstancePool
 from qauv.cosim.engine.provenance import provenance
 from qauv.cosim.engine.results import RUN_INFO, write_run_info
 from qauv.studies.campaign import CasesNotRun, Interrupted, campaign_lock, collect
@@ -45,7 +46,9 @@ class FMUFiles(WorkerPlugin):
     """The FMU files {file name: bytes}, written once into a temporary folder of each worker.
 
     `extracted` (ExtractedFMUs) extracts each of them once for all the cases the
-    worker runs; teardown (the worker's end) deletes the files and the folders.
+    worker runs, and `instances` (InstancePool) keeps their instances from case
+    to case, reset between them; teardown (the worker's end) frees the
+    instances and deletes the files and the folders.
     Named by the files' names and content, and registered once per cluster: a
     later sweep of the same files finds them written and extracted. A worker
     that joins with other versions than the client's (cluster.VERSIONS) keeps
@@ -60,7 +63,7 @@ class FMUFiles(WorkerPlugin):
         for name in sorted(files):
             digest.update(hashlib.sha256(name.encode()).digest() + hashlib.sha256(files[name]).digest())
         self.name = "qauv-fmus-" + digest.hexdigest()[:16]
-        self.directory = self.extracted = None
+        self.directory = self.extracted = self.instances = None
         self.versions, self.mismatch = local_versions(), ""
 
     def setup(self, worker):
@@ -69,8 +72,10 @@ class FMUFiles(WorkerPlugin):
         for name, data in self.files.items():
             Path(self.directory, name).write_bytes(data)
         self.extracted = ExtractedFMUs()
+        self.instances = InstancePool()
 
     def teardown(self, worker):
+        self.instances.close()
         shutil.rmtree(self.directory, ignore_errors=True)
         self.extracted.close()
 
@@ -161,10 +166,10 @@ def run_case_task(spec, case, plugin, keep):
         started = time.perf_counter()
         if keep == "none":  # nothing to keep: the metrics' columns only, in memory (no files, no writer process)
             system.record = list(COLUMNS)
-            outcome, kept = run_case(system, None, spec.t_steady, fmus.extracted), None
+            outcome, kept = run_case(system, None, spec.t_steady, fmus.extracted, fmus.instances), None
         else:
             with tempfile.TemporaryDirectory(prefix="qauv-case-") as tmp:
-                outcome = run_case(system, tmp, spec.t_steady, fmus.extracted)
+                outcome = run_case(system, tmp, spec.t_steady, fmus.extracted, fmus.instances)
                 files = [Path(tmp, name) for name in KEPT_FILES]
                 wanted = keep == "all" or outcome["status"] != "ok"
                 kept = {f.name: zlib.compress(f.read_bytes()) for f in files if f.exists()} if wanted and \

@@ -139,7 +139,7 @@ class Master:
         self.timings = None
 
     def run(self, result_path, progress=None, provenance=None, keep=False, unpacked=None, output_interval=None,
-            observers=()):
+            observers=(), pool=None):
         """Run the plan into result_path and run.json; return a Run (see run_system).
 
         keep: also keep the rows in memory, as Run.result. With result_path None
@@ -149,6 +149,8 @@ class Master:
         output_interval: result.csv holds every this many s (a multiple of the
         step; row_sinks.EveryNth); None: every step. observers: factories
         f(names, units, kinds) of objects that see every row (row_sinks.Observed).
+        pool: an instance_pool.InstancePool from which the FMUs of `unpacked` take
+        their instances and to which they give them back (reset), or None.
         """
         plan = self.plan
         started = time.perf_counter()
@@ -180,7 +182,8 @@ class Master:
                     if p.fmu not in directories:
                         directories[p.fmu] = extract(str(p.fmu))
                         extracted.append(directories[p.fmu])
-                    instances[p.name] = Instance(p, directories[p.fmu])
+                    pooled = pool is not None and directories[p.fmu] not in extracted  # folders that outlive the run
+                    instances[p.name] = pool.take(p, directories[p.fmu]) if pooled else Instance(p, directories[p.fmu])
                 rows, end, ended_by = self._simulate(instances, writer, progress, interrupted)
             finished = True
             outcome = "stop time" if ended_by is None else str(ended_by)
@@ -192,7 +195,10 @@ class Master:
             raise
         finally:
             for instance in instances.values():
-                instance.free(terminate=finished)
+                if pool is None:
+                    instance.free(terminate=finished)
+                else:
+                    pool.give(instance, finished)
             try:
                 writer.close()
                 writer_error = None
