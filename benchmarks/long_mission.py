@@ -1,29 +1,58 @@
-"""Benchmark: a mission of hours under `qauv run` with a coarse output grid: peak memory and cost per simulated hour.
+"""Benchmark: a mission of hours as `qauv run` runs it with a coarse output grid: peak memory, cost per simulated hour.
 
-    python benchmarks/long_mission.py [--hours 24] [--short-hours 1] [--output-interval 1]
+    python benchmarks/long_mission.py [--hours 24] [--short-hours 1] [--output-interval 1] [--command]
 
-Runs `qauv run --stop-time <hours> --output-interval S` (the paper's closed
-loop at its 0.01-s step: 8.64 million steps for 24 h, result.csv every S
-seconds, the summary and the figures from every step) as a command, in the
-order short, long, short, and prints, with the machine's name:
-1. the peak resident memory of the largest process of each command (the
-   master, the result.csv writer or the figure worker: ru_maxrss), target
-   <= 300 MB for the long one;
-2. the master's wall time (run.json's wall_time_s) and the command's, and the
-   cost per simulated hour of the long run over that of the short runs (their
-   mean: they bracket the long one in time), target within 10 %.
-A loaded machine changes the figures from minute to minute: compare them
-within one run of this script.
+Runs the paper's closed loop at its 0.01-s step (8.64 million steps for 24 h)
+under the master as `qauv run --output-interval S` runs it: result.csv every
+S seconds (its writer process beside the master), the figures' decimated data
+and the tracking summary from every step (qauv.studies.run_report.Observations).
+The missions run in the order short, long, short, each in a fresh process;
+prints, with the machine's name:
+1. the peak resident memory of the master's process and of the result.csv
+   writer (ru_maxrss), target <= 300 MB;
+2. the master's CPU time per simulated hour (CPU time, not wall time: on a
+   shared machine the wall time follows the load), of the long mission over
+   that of the short ones (their mean: they bracket it), target within 10 %,
+   and within the long mission the CPU time of its first and of its last hour;
+3. with --command, the whole `qauv run --stop-time <long> --output-interval S`
+   as a command (figures included): its wall time and the peak memory of its
+   largest process.
 """
 import argparse
 import json
 import os
-import resource
 import subprocess
 import sys
 import tempfile
 import time
 from pathlib import Path
+
+#: Run in a process of its own: one mission, printing its figures as JSON.
+MISSION = """
+import json, resource, sys, time
+from pathlib import Path
+from qauv.cosim.engine.master import Master
+from qauv.cosim.engine.plan import make_plan
+from qauv.cosim.commands.prebuild import build_stale
+from qauv.studies.run_report import Observations
+from qauv.studies.scenario import paper_system
+
+hours, interval, out = float(sys.argv[1]), float(sys.argv[2]), Path(sys.argv[3])
+system = paper_system(stop_time=3600 * hours)
+build_stale(system)
+plan = make_plan(system)
+observed = Observations(plan)
+marks = []  # (simulated s, CPU s of this process) after each chunk
+cpu0 = time.process_time()
+run = Master(plan).run(out / "result.csv", lambda f: marks.append((f * 3600 * hours, time.process_time() - cpu0)),
+                       output_interval=interval, observers=observed.factories())
+cpu = time.process_time() - cpu0
+hour = [c for s, c in marks if s <= 3600 + 1e-6][-1], [c for s, c in marks if s >= 3600 * (hours - 1) - 1e-6][0]
+print(json.dumps({"cpu": cpu, "wall": run.wall_time, "first_hour": hour[0], "last_hour": cpu - hour[1],
+                  "rss_self": resource.getrusage(resource.RUSAGE_SELF).ru_maxrss / 1024,
+                  "rss_writer": resource.getrusage(resource.RUSAGE_CHILDREN).ru_maxrss / 1024,
+                  "summary": observed.summary.tracking().steady_error}))
+"""
 
 
 def machine():
@@ -34,24 +63,26 @@ def machine():
 
 
 def mission(hours, interval, out):
-    """(peak RSS in MB of the command's largest process, master's wall s, command's wall s, rows of result.csv)."""
+    """The figures of one mission run in a fresh process (MISSION), with the rows of its result.csv."""
+    out.mkdir()
+    text = subprocess.run([sys.executable, "-c", MISSION, f"{hours:g}", f"{interval:g}", str(out)],
+                          capture_output=True, text=True, check=True).stdout
+    with open(out / "result.csv", "rb") as f:
+        rows = sum(1 for _ in f) - 1
+    return {**json.loads(text.splitlines()[-1]), "rows": rows}
+
+
+def command(hours, interval, out):
+    """(wall s, peak RSS MB of the largest process) of the whole qauv run."""
     before = time.perf_counter()
     process = subprocess.Popen([sys.executable, "-m", "qauv.cli", "run", "--stop-time", f"{3600 * hours:g}",
                                 "--output-interval", f"{interval:g}", "--out", str(out)],
-                               stdout=subprocess.DEVNULL, stderr=subprocess.PIPE)
-    _, _, usage = os.wait4(process.pid, 0)
-    process.returncode = 0
-    error = process.stderr.read().decode()
-    process.stderr.close()
-    command = time.perf_counter() - before
-    info = json.loads((out / "run.json").read_text())
-    if info["ended"] != "stop time":
-        sys.exit(f"the {hours:g}-h mission did not reach its stop time: {info['ended']}\n{error}")
-    with open(out / "result.csv", "rb") as f:
-        rows = sum(1 for _ in f) - 1
-    # the largest of the command and its children (writer, figure worker), each waited for by its parent
-    peak = max(usage.ru_maxrss, resource.getrusage(resource.RUSAGE_CHILDREN).ru_maxrss) / 1024
-    return peak, info["wall_time_s"], command, rows
+                               stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL)
+    _, status, usage = os.wait4(process.pid, 0)
+    process.returncode = os.waitstatus_to_exitcode(status)
+    if process.returncode != 0 or json.loads((out / "run.json").read_text())["ended"] != "stop time":
+        sys.exit(f"qauv run of {hours:g} h failed (exit code {process.returncode})")
+    return time.perf_counter() - before, usage.ru_maxrss / 1024  # the command and its children, waited for
 
 
 def main(argv=None):
@@ -59,21 +90,29 @@ def main(argv=None):
     parser.add_argument("--hours", type=float, default=24.0, help="the long mission (h; default 24)")
     parser.add_argument("--short-hours", type=float, default=1.0, help="the short mission (h; default 1)")
     parser.add_argument("--output-interval", type=float, default=1.0, help="result.csv's grid (s; default 1)")
+    parser.add_argument("--command", action="store_true", help="also time the whole qauv run of the long mission")
     args = parser.parse_args(argv)
     print(f"machine: {machine()}; load average {os.getloadavg()[0]:.1f} at the start")
     runs = []
     with tempfile.TemporaryDirectory(prefix="qauv_long_mission_") as tmp:
         for k, hours in enumerate((args.short_hours, args.hours, args.short_hours)):
-            peak, wall, command, rows = mission(hours, args.output_interval, Path(tmp) / str(k))
-            runs.append((hours, wall))
-            print(f"{hours:g}-h mission ({round(hours * 360000)} steps, {rows} rows of result.csv): master "
-                  f"{wall:.1f} s wall ({wall / hours:.2f} s per simulated hour), command {command:.1f} s; "
-                  f"peak RSS {peak:.0f} MB (largest process so far)")
-    short = (runs[0][1] / runs[0][0] + runs[2][1] / runs[2][0]) / 2
-    long = runs[1][1] / runs[1][0]
-    print(f"cost per simulated hour, {args.hours:g} h / {args.short_hours:g} h: {long / short:.3f} "
-          f"(target within 10 %: {'yes' if abs(long / short - 1) <= 0.1 else 'NO'}); "
-          f"load average {os.getloadavg()[0]:.1f} at the end")
+            r = mission(hours, args.output_interval, Path(tmp) / str(k))
+            runs.append(r)
+            print(f"{hours:g}-h mission ({round(hours * 360000)} steps, {r['rows']} rows of result.csv): master "
+                  f"{r['cpu']:.1f} s CPU ({r['cpu'] / hours:.2f} s per simulated hour), {r['wall']:.1f} s wall; "
+                  f"peak RSS: master {r['rss_self']:.0f} MB, result.csv writer {r['rss_writer']:.0f} MB; "
+                  f"steady-state error {r['summary']:.3f} m")
+        long = runs[1]
+        short = (runs[0]["cpu"] / args.short_hours + runs[2]["cpu"] / args.short_hours) / 2
+        ratio = long["cpu"] / args.hours / short
+        print(f"CPU per simulated hour, {args.hours:g} h / {args.short_hours:g} h: {ratio:.3f} (target within 10 %: "
+              f"{'yes' if abs(ratio - 1) <= 0.1 else 'NO'}); in the {args.hours:g}-h mission, its first hour "
+              f"{long['first_hour']:.2f} s CPU, its last {long['last_hour']:.2f} s")
+        if args.command:
+            wall, peak = command(args.hours, args.output_interval, Path(tmp) / "command")
+            print(f"qauv run --stop-time {3600 * args.hours:g} --output-interval {args.output_interval:g}: "
+                  f"{wall:.1f} s wall; peak RSS of its largest process {peak:.0f} MB")
+    print(f"load average {os.getloadavg()[0]:.1f} at the end")
     return 0
 
 
