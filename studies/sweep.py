@@ -119,8 +119,6 @@ def run_sweep(spec, out, scheduler=None, workers=None, progress=None, wait_worke
     Interrupted
         SIGINT; the rows so far are on disk.
     """
-    from qauv.studies.sweep_figures import sweep_figures
-
     nominal = check_spec(spec)
     cases = sweep_cases(spec, nominal)
     out = Path(out)
@@ -145,7 +143,11 @@ def run_sweep(spec, out, scheduler=None, workers=None, progress=None, wait_worke
         raise CasesNotRun(f"{tally} (first reason: {reason}); run the same command to run them", tally)
     if summary:
         summary(tally)
-    return [out / CASES_FILE] + (sweep_figures(out / CASES_FILE, spec, out) if figures else [])
+    if not figures:
+        return [out / CASES_FILE]
+    from qauv.studies.sweep_figures import sweep_figures  # matplotlib and pandas: imported when drawn
+
+    return [out / CASES_FILE] + sweep_figures(out / CASES_FILE, spec, out)
 
 
 #: The FMUs hold the GIL: a worker's threads run its cases one at a time, each with the whole process.
