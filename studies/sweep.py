@@ -25,6 +25,7 @@ from pathlib import Path
 from distributed import WorkerPlugin
 
 from qauv.cosim.engine.extracted import ExtractedFMUs
+from qauv.cosim.engine.instance_pool import InstancePool
 from qauv.cosim.engine.provenance import provenance
 from qauv.cosim.engine.results import RUN_INFO, write_run_info
 from qauv.studies.campaign import CasesNotRun, Interrupted, campaign_lock, collect, record_campaign
@@ -44,7 +45,9 @@ class FMUFiles(WorkerPlugin):
     """The FMU files {file name: bytes}, written once into a temporary folder of each worker.
 
     `extracted` (ExtractedFMUs) extracts each of them once for all the cases the
-    worker runs; teardown (the worker's end) deletes the files and the folders.
+    worker runs, and `instances` (InstancePool) keeps their instances from case
+    to case, reset between them; teardown (the worker's end) frees the
+    instances and deletes the files and the folders.
     Named by the files' names and content, and registered once per cluster: a
     later sweep of the same files finds them written and extracted. A worker
     that joins with other versions than the client's (cluster.VERSIONS) keeps
@@ -59,7 +62,7 @@ class FMUFiles(WorkerPlugin):
         for name in sorted(files):
             digest.update(hashlib.sha256(name.encode()).digest() + hashlib.sha256(files[name]).digest())
         self.name = "qauv-fmus-" + digest.hexdigest()[:16]
-        self.directory = self.extracted = None
+        self.directory = self.extracted = self.instances = None
         self.versions, self.mismatch = local_versions(), ""
 
     def setup(self, worker):
@@ -68,8 +71,10 @@ class FMUFiles(WorkerPlugin):
         for name, data in self.files.items():
             Path(self.directory, name).write_bytes(data)
         self.extracted = ExtractedFMUs()
+        self.instances = InstancePool()
 
     def teardown(self, worker):
+        self.instances.close()
         shutil.rmtree(self.directory, ignore_errors=True)
         self.extracted.close()
 
@@ -113,8 +118,6 @@ def run_sweep(spec, out, scheduler=None, workers=None, progress=None, wait_worke
     Interrupted
         SIGINT; the rows so far are on disk.
     """
-    from qauv.studies.sweep_figures import sweep_figures
-
     nominal = check_spec(spec)
     cases = sweep_cases(spec, nominal)
     out = Path(out)
@@ -139,7 +142,11 @@ def run_sweep(spec, out, scheduler=None, workers=None, progress=None, wait_worke
         raise CasesNotRun(f"{tally} (first reason: {reason}); run the same command to run them", tally)
     if summary:
         summary(tally)
-    return [out / CASES_FILE] + (sweep_figures(out / CASES_FILE, spec, out) if figures else [])
+    if not figures:
+        return [out / CASES_FILE]
+    from qauv.studies.sweep_figures import sweep_figures  # matplotlib and pandas: imported when drawn
+
+    return [out / CASES_FILE] + sweep_figures(out / CASES_FILE, spec, out)
 
 
 #: The FMUs hold the GIL: a worker's threads run its cases one at a time, each with the whole process.
@@ -160,10 +167,11 @@ def run_case_task(spec, case, plugin, keep):
         started = time.perf_counter()
         if keep == "none":  # nothing to keep: the metrics' columns only, in memory (no files, no writer process)
             system.record = list(COLUMNS)
-            outcome, kept = run_case(system, None, spec.t_steady, fmus.extracted), None
+            outcome, kept = run_case(system, None, spec.t_steady, fmus.extracted, instances=fmus.instances), None
         else:
             with tempfile.TemporaryDirectory(prefix="qauv-case-") as tmp:
-                outcome = run_case(system, tmp, spec.t_steady, fmus.extracted, spec.mcap)
+                outcome = run_case(system, tmp, spec.t_steady, fmus.extracted, spec.mcap,
+                                   instances=fmus.instances)
                 files = [Path(tmp, name) for name in KEPT_FILES]
                 wanted = keep == "all" or outcome["status"] != "ok"
                 kept = {f.name: zlib.compress(f.read_bytes()) for f in files if f.exists()} if wanted and \

@@ -47,6 +47,9 @@ def add_arguments(parser):
     parser.add_argument("--inputs", action="append", default=[], metavar="[INSTANCE=]FILE.csv",
                         help="feed unconnected inputs of INSTANCE from a table (columns time and input names; "
                              "INSTANCE may be left out for a single FMU; repeatable)")
+    parser.add_argument("--output-interval", type=float, metavar="S",
+                        help="time between two rows of result.csv in s, a multiple of the step (default: every step; "
+                             "the summary and figures still see every step)")
     parser.add_argument("--out", type=Path, default=Path("results/run"), help="output folder (default: results/run)")
     parser.add_argument("--realtime", nargs="?", type=float, const=1.0, metavar="FACTOR",
                         help="hold each step to the wall clock, FACTOR times real time (default 1.0; put SYSTEM "
@@ -69,7 +72,7 @@ def _run(args, default, report):
     from qauv.cosim.engine.master import Master
     from qauv.cosim.engine.realtime import Pacer, summary
     from qauv.cosim.engine.settings import apply_settings, refuse_repeats, set_input_table
-    from qauv.cosim.progress import ProgressBar
+    from qauv.cosim.progress import MissionProgress, ProgressBar
     from qauv.fmus.packaging.cache import cache_root
 
     options = ([(f"--type {args.type}", f"controller.controller_type={args.type}")] if args.type else []) + \
@@ -94,8 +97,12 @@ def _run(args, default, report):
     provenance = {"system": default.description if args.system is None else str(args.system)}
     master = Master(plan)
     master.pacer = pacer
+    observe = getattr(report, "observe", None)  # the report's observers of every row, instead of keeping the rows
     try:
-        outcome = master.run(args.out / "result.csv", bar, provenance, keep=True, unpacked=unpacked, sinks=sinks)
+        outcome = master.run(args.out / "result.csv", MissionProgress(bar, plan.start_time, plan.stop_time),
+                             provenance, keep=observe is None and report is not None, unpacked=unpacked,
+                             sinks=sinks, output_interval=args.output_interval,
+                             observers=observe(plan) if observe else ())
     finally:
         bar.close()
     print(f"wrote {outcome.path} and {args.out / 'run.json'}")

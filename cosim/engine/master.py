@@ -58,6 +58,7 @@ from qauv.cosim.engine.instance import Instance, Terminated
 from qauv.cosim.engine.plan import make_plan
 from qauv.cosim.engine.provenance import provenance as run_facts
 from qauv.cosim.engine.results import MemoryWriter, ResultWriter, Writers, unit_of, write_run_info
+from qauv.cosim.engine.row_sinks import EveryNth, Observed, rows_per_output
 from qauv.cosim.engine.value_types import SLOTS, value_type
 
 from . import _stepper  # pyright: ignore[reportAttributeAccessIssue]  (a C extension, no stub)
@@ -139,7 +140,8 @@ class Master:
         #: A qauv.cosim.engine.realtime.Pacer holding each step to the wall clock (one step per chunk), or None.
         self.pacer = None
 
-    def run(self, result_path, progress=None, provenance=None, keep=False, unpacked=None, sinks=()):
+    def run(self, result_path, progress=None, provenance=None, keep=False, unpacked=None, sinks=(),
+            output_interval=None, observers=(), pool=None):
         """Run the plan into result_path and run.json; return a Run (see run_system).
 
         keep: also keep the rows in memory, as Run.result. With result_path None
@@ -148,23 +150,35 @@ class Master:
         FMU is extracted for this run and its folder deleted at the end. sinks:
         callables sink(names, kinds, run.json's content) -> a writer (write, close)
         that gets every block too, e.g. a ROS 2 recording.
+        output_interval: result.csv holds every this many s (a multiple of the
+        step; row_sinks.EveryNth); None: every step. observers: factories
+        f(names, units, kinds) of objects that see every row (row_sinks.Observed).
+        pool: an instance_pool.InstancePool from which the FMUs of `unpacked` take
+        their instances and to which they give them back (reset), or None.
         """
         plan = self.plan
         started = time.perf_counter()
+        thinning = 1 if output_interval is None else rows_per_output(output_interval, plan.step)
         columns = [("time", "s", "Real")] + [
             (f"{i}.{v}", unit_of(plan.instance(i).variables[v]), plan.instance(i).variables[v].type)
             for i, v in plan.record]
         info = _run_info(plan, columns, provenance)
+        if output_interval is not None:
+            info["output_interval"] = thinning * plan.step
         names, units = ([c[k] for c in columns] for k in range(2))
         kinds = "r" + "".join(self.layout.value_type(i, v).csv for i, v in plan.record)
         writer = None
         if result_path is not None:
             writer = ResultWriter(result_path, names, kinds)
             write_run_info(result_path, info)
-        if sinks:
+            writer = EveryNth(writer, thinning) if thinning > 1 else writer
+        if sinks:  # every row, whatever result.csv's interval
             writer = Writers([w for w in (writer,) if w is not None] + [sink(names, kinds, info) for sink in sinks])
         if keep or writer is None or result_path is None:
             writer = MemoryWriter(names, units, kinds, then=writer)
+        kept = writer if isinstance(writer, MemoryWriter) else None
+        if observers:
+            writer = Observed(writer, [observer(names, units, kinds) for observer in observers])
         directories, instances, extracted = dict(unpacked or {}), {}, []
         finished = False
         outcome = "failed"
@@ -174,7 +188,8 @@ class Master:
                     if p.fmu not in directories:
                         directories[p.fmu] = extract(str(p.fmu))
                         extracted.append(directories[p.fmu])
-                    instances[p.name] = Instance(p, directories[p.fmu])
+                    pooled = pool is not None and directories[p.fmu] not in extracted  # folders that outlive the run
+                    instances[p.name] = pool.take(p, directories[p.fmu]) if pooled else Instance(p, directories[p.fmu])
                 rows, end, ended_by = self._simulate(instances, writer, progress, interrupted)
             finished = True
             outcome = "stop time" if ended_by is None else str(ended_by)
@@ -186,7 +201,10 @@ class Master:
             raise
         finally:
             for instance in instances.values():
-                instance.free(terminate=finished)
+                if pool is None:
+                    instance.free(terminate=finished)
+                else:
+                    pool.give(instance, finished)
             try:
                 writer.close()
                 writer_error = None
@@ -202,7 +220,7 @@ class Master:
             if writer_error is not None and finished:
                 raise writer_error
         return Run(result_path, rows, end - plan.start_time, wall, ended_by,
-                   writer.result() if isinstance(writer, MemoryWriter) else None, self.timings)
+                   None if kept is None else kept.result(), self.timings)
 
     def _simulate(self, instances, writer, progress, interrupted):
         """Initialize, step to the stop time or an FMU's end; return (rows written, end time, Terminated or None).
