@@ -6,7 +6,7 @@ Standard library only.
 import math
 
 from .dynamics import STATE_NAMES, Vehicle
-from . import integrator
+from . import dynamics, integrator
 from .thrusters import saturate
 
 #: |theta| at which the Euler-angle kinematics are refused (J2 is singular at 90 deg).
@@ -63,6 +63,25 @@ class PlantSimulator:
         _check_state(new_state, time + h)
         self.state = new_state
         self.F_applied = tuple([x[i] for i in range(12, 16)]) if T else F
+
+    def rate(self, state, F_command, time=0.0, current=None):
+        """dx/dt (12 values) of the body at `state` under F_command (N, saturated here): what `step` integrates.
+
+        The right-hand side of the plant's Model Exchange interface (docs/model-exchange.md), ideal
+        thrusters (T_thruster = 0); raise StepError for a state `step` would refuse (time in s for
+        the message); current as in `step`.
+        """
+        v = self.vehicle
+        F = saturate(F_command, v.F_min, v.F_max)
+        if current is not None and not any(current):
+            current = None
+        x = [0.0] * 16  # state and dx: C arrays in the compiled build
+        dx = [0.0] * 16
+        for i in range(12):
+            x[i] = state[i]
+        _check_state(tuple([x[i] for i in range(12)]), time)
+        dynamics.write_derivative(v, x, F, 0.0, current, dx)
+        return tuple([dx[i] for i in range(12)])
 
     def _lag_time_constant(self, h, time):
         """T_thruster, after checking that RK4 with steps of h / n_substeps is stable on the lag."""

@@ -104,22 +104,37 @@ enum {
     TERMINATED = 1 << 4,
     ERROR_STATE = 1 << 5,
     STEP_IN_PROGRESS = 1 << 6,
+    EVENT_MODE = 1 << 7,           /* Model Exchange (FMI 2.0.4 §3.2.3) */
+    CONTINUOUS_TIME_MODE = 1 << 8,
 };
-#define N_STATES 7
+#define N_STATES 9
 /* The names of the states, per FMI version of the importer (FMI 3.0.1 §4.2.5 names them as modes: stepComplete
  * is StepMode; FMI 3.0 has no stepFailed, which these FMUs never reach either). */
 static const char *const STATE_NAMES[2][N_STATES] = {
-    {"instantiated", "initializationMode", "stepComplete", "stepFailed", "terminated", "error", "stepInProgress"},
-    {"Instantiated", "InitializationMode", "StepMode", "StepDiscarded", "Terminated", "error", "stepInProgress"},
+    {"instantiated", "initializationMode", "stepComplete", "stepFailed", "terminated", "error", "stepInProgress",
+     "eventMode", "continuousTimeMode"},
+    {"Instantiated", "InitializationMode", "StepMode", "StepDiscarded", "Terminated", "error", "stepInProgress",
+     "EventMode", "ContinuousTimeMode"},
 };
 
-/* The states each call is allowed in (FMI 2.0.4 §4.2.4, the co-simulation table). */
-#define ALL_STATES (INSTANTIATED | INITIALIZATION_MODE | STEP_COMPLETE | STEP_FAILED | TERMINATED | ERROR_STATE)
+/* The states each call is allowed in (FMI 2.0.4 §4.2.4, the co-simulation table, and §3.2.3, the Model Exchange
+ * one: a component is of one interface and never reaches the other's states). */
+#define ME_STATES (EVENT_MODE | CONTINUOUS_TIME_MODE)
+#define ALL_STATES (INSTANTIATED | INITIALIZATION_MODE | STEP_COMPLETE | STEP_FAILED | TERMINATED | ERROR_STATE \
+                    | ME_STATES)
 #define MODE_SETUP INSTANTIATED                     /* fmi2SetupExperiment, fmi2EnterInitializationMode */
 #define MODE_EXIT INITIALIZATION_MODE               /* fmi2ExitInitializationMode */
-#define MODE_TERMINATE (STEP_COMPLETE | STEP_FAILED) /* fmi2Terminate */
-#define MODE_GET (INITIALIZATION_MODE | STEP_COMPLETE | STEP_FAILED | TERMINATED | ERROR_STATE)
-#define MODE_SET (INSTANTIATED | INITIALIZATION_MODE | STEP_COMPLETE)
+#define MODE_TERMINATE (STEP_COMPLETE | STEP_FAILED | ME_STATES) /* fmi2Terminate */
+#define MODE_GET (INITIALIZATION_MODE | STEP_COMPLETE | STEP_FAILED | TERMINATED | ERROR_STATE | ME_STATES)
+#define MODE_SET (INSTANTIATED | INITIALIZATION_MODE | STEP_COMPLETE | ME_STATES)
+/* Model Exchange only (§3.2.3) */
+#define MODE_ENTER_EVENT ME_STATES                  /* fmi2EnterEventMode */
+#define MODE_EVENT EVENT_MODE                       /* fmi2NewDiscreteStates, fmi2EnterContinuousTimeMode */
+#define MODE_CONTINUOUS CONTINUOUS_TIME_MODE        /* fmi2CompletedIntegratorStep, fmi2SetContinuousStates */
+#define MODE_SET_TIME ME_STATES                     /* fmi2SetTime */
+#define MODE_GET_STATES (INITIALIZATION_MODE | ME_STATES | TERMINATED | ERROR_STATE) /* states, event indicators */
+#define MODE_DERIVATIVES (ME_STATES | TERMINATED | ERROR_STATE) /* fmi2GetDerivatives */
+#define MODE_NOMINALS (INSTANTIATED | ME_STATES | TERMINATED | ERROR_STATE) /* fmi2GetNominalsOfContinuousStates */
 #define MODE_STEP STEP_COMPLETE                     /* fmi2DoStep */
 #define MODE_STATUS (STEP_COMPLETE | STEP_IN_PROGRESS | STEP_FAILED | TERMINATED) /* fmi2Get*Status */
 
@@ -137,7 +152,7 @@ typedef struct {
     size_t n_vr;          /* value references 0 .. n_vr - 1 are known */
     Py_ssize_t *slot;     /* Real slot of each value reference, -1 for a non-Real */
     char *kind;           /* 'R', 'I', 'B', 'S' of each value reference, 0 for none */
-    unsigned char *settable; /* the states in which fmi2Set may write it */
+    unsigned short *settable; /* the states in which fmi2Set may write it */
     char **label;         /* "name (causality, variability)" of each value reference, NULL for none */
     int stepping;         /* exitInitializationMode succeeded: outputs are published by the slave */
     PyObject *step;       /* fmi2DoStep's fast path (QAUVSlave.binding_step): bound step(t, h, *inputs), */
@@ -150,6 +165,12 @@ typedef struct {
     PyObject *times[2];   /* the floats t and h passed last to do_step or step (NULL before) */
     int stale;            /* a Real was set since the outputs were last published */
     int fmi3;             /* instantiated for an FMI 3.0 importer: messages name FMI 3.0 calls and states */
+    int me;               /* instantiated for Model Exchange (docs/model-exchange.md) */
+    Py_ssize_t n_states;  /* the continuous states (Model Exchange), Real slots 0 .. n_states - 1 */
+    Py_ssize_t der_slot;  /*   the Real slot of the first der(<state>), -1 for none */
+    PyObject *derivatives; /*  bound binding_derivatives(t): their derivatives, a tuple of floats, or None */
+    double time;          /*   the time of fmi2SetupExperiment, then of fmi2SetTime (s) */
+    PyObject *time_value; /*   the float passed to derivatives last (NULL before) */
 } Component;
 
 /* The most groups of inputs that fmi2DoStep's fast path passes to the slave's step. */
@@ -200,6 +221,8 @@ static void start_python(void)
     PyEval_SaveThread();
 #endif
 }
+
+static fmi2Status evaluate_derivatives(Component *c, fmi2Real dx[], const char *call);
 
 /* ---- logging ------------------------------------------------------------------------------- */
 
@@ -368,8 +391,9 @@ static int may(Component *c, const char *call, int states)
     } else if (c->state & states) {
         return 1;
     } else {
-        snprintf(line, sizeof line, "%s: %s is not allowed in state %s (FMI 2.0 co-simulation: allowed in %s)",
-                 c->name, call, state_name(c, c->state), state_list(c, states, allowed, sizeof allowed));
+        snprintf(line, sizeof line, "%s: %s is not allowed in state %s (FMI 2.0 %s: allowed in %s)",
+                 c->name, call, state_name(c, c->state), c->me ? "Model Exchange" : "co-simulation",
+                 state_list(c, states, allowed, sizeof allowed));
     }
     host_log(c, fmi2Error, "logStatusError", line);
     return 0;
@@ -540,6 +564,38 @@ static int fast_step_table(Component *c)
     return 1;
 }
 
+/* Resolve the slave's derivative_table() (its continuous states, der(<state>) variables and derivatives) and,
+ * for a Model Exchange instance, have it enter Model Exchange; 0 with the reason logged on failure (a slave that
+ * has no Model Exchange interface among them). */
+static int derivative_table(Component *c)
+{
+    PyObject *table, *derivatives = NULL, *entered;
+    Py_ssize_t n_reals = c->reals.len / (Py_ssize_t)sizeof(double);
+
+    if (!PyObject_HasAttrString(c->slave, "derivative_table")) {
+        c->der_slot = -1;
+        table = NULL;
+    } else if ((table = PyObject_CallMethod(c->slave, "derivative_table", NULL)) != NULL
+               && PyArg_ParseTuple(table, "nnO", &c->n_states, &c->der_slot, &derivatives)) {
+        if (c->n_states < 0 || c->n_states > n_reals || (c->n_states > 0 && (c->der_slot < 0 || c->der_slot
+                                                                              + c->n_states > n_reals))) {
+            PyErr_SetString(PyExc_IndexError, "the continuous states or their derivatives are outside the Real array");
+        } else if (c->n_states > 0) {
+            c->derivatives = Py_NewRef(derivatives);
+        }
+    }
+    Py_XDECREF(table);
+    if (!PyErr_Occurred() && c->me) {
+        entered = PyObject_CallMethod(c->slave, "enter_model_exchange", NULL);
+        Py_XDECREF(entered);
+    }
+    if (PyErr_Occurred()) {
+        report_exception(c, "fmi2Instantiate: the slave's Model Exchange table");
+        return 0;
+    }
+    return 1;
+}
+
 /* Create the Python slave and resolve its tables; 0 with the reason logged on failure. */
 static int create_slave(Component *c)
 {
@@ -605,7 +661,7 @@ static int create_slave(Component *c)
         c->n_vr = max_vr;
         c->slot = (Py_ssize_t *)malloc((max_vr ? max_vr : 1) * sizeof *c->slot);
         c->kind = (char *)calloc(max_vr ? max_vr : 1, 1);
-        c->settable = (unsigned char *)calloc(max_vr ? max_vr : 1, 1);
+        c->settable = (unsigned short *)calloc(max_vr ? max_vr : 1, sizeof *c->settable);
         c->label = (char **)calloc(max_vr ? max_vr : 1, sizeof *c->label);
         if (c->slot == NULL || c->kind == NULL || c->settable == NULL || c->label == NULL) {
             PyErr_NoMemory();
@@ -628,7 +684,7 @@ static int create_slave(Component *c)
             }
             c->slot[vr] = kind == 'R' ? slot : -1;
             c->kind[vr] = (char)kind;
-            c->settable[vr] = (unsigned char)states;
+            c->settable[vr] = (unsigned short)states;
             free(c->label[vr]);
             if ((c->label[vr] = strdup(label)) == NULL) {
                 PyErr_NoMemory();
@@ -640,7 +696,7 @@ static int create_slave(Component *c)
         report_exception(c, "fmi2Instantiate: the slave's binding table");
         goto done;
     }
-    ok = fast_step_table(c);
+    ok = fast_step_table(c) && derivative_table(c);
 done:
     Py_XDECREF(table);
     return ok;
@@ -653,6 +709,9 @@ static void release_slave(Component *c)
         c->reals.obj = NULL;
     }
     Py_CLEAR(c->do_step);
+    Py_CLEAR(c->derivatives);
+    Py_CLEAR(c->time_value);
+    c->n_states = 0;
     Py_CLEAR(c->step);
     Py_CLEAR(c->publish);
     Py_CLEAR(c->refused);
@@ -712,10 +771,12 @@ static fmi2Component instantiate_as(int fmi_version, fmi2String instanceName, fm
     c->state = INSTANTIATED;
     c->stale = 1;
     c->fmi3 = fmi_version == 3;
-    if (fmuType != fmi2CoSimulation || c->resources == NULL || c->name == NULL) {
+    c->me = fmuType == fmi2ModelExchange;
+    if ((fmuType != fmi2CoSimulation && fmuType != fmi2ModelExchange) || c->resources == NULL || c->name == NULL) {
         host_log(c, fmi2Error, "logStatusError",
-                 fmuType != fmi2CoSimulation ? "this FMU supports co-simulation only"
-                                             : "fmi2Instantiate: no resource location (fmuResourceLocation) given");
+                 c->resources != NULL && c->name != NULL ? "fmi2Instantiate: fmuType is neither fmi2CoSimulation nor "
+                                                           "fmi2ModelExchange"
+                                                         : "fmi2Instantiate: no resource location (fmuResourceLocation) given");
         free_component(c);
         return NULL;
     }
@@ -795,6 +856,7 @@ static fmi2Status setup_experiment(fmi2Component c, fmi2Boolean tolerance_define
     if (!may((Component *)c, "fmi2SetupExperiment", MODE_SETUP)) {
         return fmi2Error;
     }
+    ((Component *)c)->time = t0;
     return run_method((Component *)c, "setup_experiment", experiment_args, &e, "fmi2SetupExperiment");
 }
 
@@ -837,7 +899,7 @@ static fmi2Status exit_initialization_mode(fmi2Component component)
     Py_XDECREF(result);
     c->stepping = status <= fmi2Warning && slave_started(c);
     c->stale = !c->stepping;
-    move(c, c->stepping ? fmi2OK : fmi2Error, STEP_COMPLETE, ERROR_STATE);
+    move(c, c->stepping ? fmi2OK : fmi2Error, c->me ? EVENT_MODE : STEP_COMPLETE, ERROR_STATE);
     PyGILState_Release(gil);
     return status;
 }
@@ -1050,6 +1112,9 @@ static fmi2Status do_step(fmi2Component component, fmi2Real t, fmi2Real h, fmi2B
         c->state = ERROR_STATE; /* an exception escaped the slave: its state is not known */
     } else {
         status = result == Py_True ? fmi2OK : fmi2Error; /* False: refused, the reason is logged */
+        if (result == Py_True) {
+            c->time = t + h; /* the time of der(<state>) */
+        }
         Py_DECREF(result);
     }
     if (PyList_GET_SIZE(c->log_queue) > 0) {
@@ -1104,6 +1169,13 @@ static fmi2Status get_real(fmi2Component component, const fmi2ValueReference vr[
     }
     reals = (const double *)c->reals.buf;
     status = refresh(c);
+    for (i = 0; c->n_states > 0 && status <= fmi2Warning && i < n; i++) {
+        Py_ssize_t slot = vr[i] < c->n_vr ? c->slot[vr[i]] : -1;
+        if (slot >= c->der_slot && slot < c->der_slot + c->n_states) { /* der(<state>): at the current values */
+            status = evaluate_derivatives(c, (double *)c->reals.buf + c->der_slot, "fmi2GetReal");
+            break;
+        }
+    }
     if (status > fmi2Warning) {
         return status;
     }
@@ -1138,7 +1210,7 @@ static fmi2Status set_real(fmi2Component component, const fmi2ValueReference vr[
     for (i = 0; i < n; i++) {
         reals[c->slot[vr[i]]] = value[i];
     }
-    if (!c->stepping) {
+    if (!c->stepping || c->me) { /* Model Exchange: outputs that are no state follow the inputs */
         c->stale = 1;
     }
     return fmi2OK;
@@ -1308,8 +1380,24 @@ static fmi2Status set_string(fmi2Component c, const fmi2ValueReference vr[], siz
 
 typedef struct {
     PyObject *value; /* serialized by the slave */
-    int state;       /* a state bit; the first byte of the serialized form */
+    int state;       /* a state bit; the first byte of the serialized form (state_byte) */
 } FmuState;
+
+/* The first byte of a serialized FMU state: the call state's bit, 0xFF for continuousTimeMode (bit 8). */
+static fmi2Byte state_byte(int state)
+{
+    return (fmi2Byte)(state == CONTINUOUS_TIME_MODE ? 0xFF : state);
+}
+
+/* The call state of a serialized FMU state's first byte, 0 for none. */
+static int byte_state(const fmi2Byte bytes[], size_t size)
+{
+    int state = size > 0 ? (unsigned char)bytes[0] : 0;
+    if (state == 0xFF) {
+        return CONTINUOUS_TIME_MODE;
+    }
+    return state != 0 && (state & (state - 1)) == 0 && (state & ALL_STATES) ? state : 0;
+}
 
 static fmi2Status get_fmu_state(fmi2Component component, fmi2FMUstate *state)
 {
@@ -1451,7 +1539,7 @@ static fmi2Status serialize_fmu_state(fmi2Component component, fmi2FMUstate stat
             host_log(c, fmi2Error, "logStatusError", line);
             status = fmi2Error;
         } else {
-            bytes[0] = (fmi2Byte)((const FmuState *)state)->state;
+            bytes[0] = state_byte(((const FmuState *)state)->state);
             memcpy(bytes + 1, PyBytes_AS_STRING(data), needed - 1);
         }
         Py_DECREF(data);
@@ -1469,12 +1557,12 @@ static fmi2Status deserialize_fmu_state(fmi2Component component, const fmi2Byte 
     PyObject *value;
     fmi2Status status;
     FmuState *held;
-    int call_state = size > 0 ? (unsigned char)bytes[0] : 0;
+    int call_state = byte_state(bytes, size);
 
     if (!may(c, "fmi2DeSerializeFMUstate", ALL_STATES)) {
         return fmi2Error;
     }
-    if (state == NULL || call_state == 0 || (call_state & (call_state - 1)) != 0 || !(call_state & ALL_STATES)) {
+    if (state == NULL || call_state == 0) {
         char line[256];
         snprintf(line, sizeof line, "%s: fmi2DeSerializeFMUstate: %zu bytes that are no state of this FMU "
                  "(expected what fmi2SerializeFMUstate wrote)", c->name, size);
@@ -1498,6 +1586,224 @@ static fmi2Status deserialize_fmu_state(fmi2Component component, const fmi2Byte 
     status = finish(c, value != NULL ? fmi2OK : fmi2Error);
     PyGILState_Release(gil);
     return status;
+}
+
+/* ---- Model Exchange (FMI 2.0.4 §3.2; docs/model-exchange.md) ----------------------------------- */
+
+/* Whether Model Exchange call `call` may run now: the instance is one (else one line says it is co-simulation)
+ * and `may` allows it in `states`. */
+static int may_me(Component *c, const char *call, int states)
+{
+    char line[256];
+
+    if (c != NULL && c->slave != NULL && !c->me) {
+        snprintf(line, sizeof line, "%s: %s is a Model Exchange function; this instance is co-simulation "
+                 "(fmi2Instantiate with fmi2CoSimulation)", c->name, call);
+        host_log(c, fmi2Error, "logStatusError", line);
+        return 0;
+    }
+    return may(c, call, states);
+}
+
+/* Whether n, an array length given to `call`, is `expected`; else one line says it and 0 is returned. */
+static int has_length(Component *c, const char *call, const char *what, size_t n, Py_ssize_t expected)
+{
+    char line[256];
+
+    if (n == (size_t)expected) {
+        return 1;
+    }
+    snprintf(line, sizeof line, "%s: %s: %s = %zu: expected %zd (this FMU's number of them)", c->name, call, what, n,
+             expected);
+    host_log(c, fmi2Error, "logStatusError", line);
+    return 0;
+}
+
+static fmi2Status enter_event_mode(fmi2Component component)
+{
+    Component *c = (Component *)component;
+
+    if (!may_me(c, "fmi2EnterEventMode", MODE_ENTER_EVENT)) {
+        return fmi2Error;
+    }
+    c->state = EVENT_MODE;
+    return fmi2OK;
+}
+
+/* No discrete states, no time events, never terminating by itself: one event iteration ends the event. */
+static fmi2Status new_discrete_states(fmi2Component component, fmi2EventInfo *info)
+{
+    Component *c = (Component *)component;
+
+    if (!may_me(c, "fmi2NewDiscreteStates", MODE_EVENT)) {
+        return fmi2Error;
+    }
+    if (info == NULL) {
+        host_log(c, fmi2Error, "logStatusError", "fmi2NewDiscreteStates: no fmi2EventInfo given (NULL)");
+        return fmi2Error;
+    }
+    info->newDiscreteStatesNeeded = fmi2False;
+    info->terminateSimulation = fmi2False;
+    info->nominalsOfContinuousStatesChanged = fmi2False;
+    info->valuesOfContinuousStatesChanged = fmi2False;
+    info->nextEventTimeDefined = fmi2False;
+    info->nextEventTime = 0.0;
+    return fmi2OK;
+}
+
+static fmi2Status enter_continuous_time_mode(fmi2Component component)
+{
+    Component *c = (Component *)component;
+
+    if (!may_me(c, "fmi2EnterContinuousTimeMode", MODE_EVENT)) {
+        return fmi2Error;
+    }
+    c->state = CONTINUOUS_TIME_MODE;
+    return fmi2OK;
+}
+
+static fmi2Status completed_integrator_step(fmi2Component component, fmi2Boolean no_set_prior,
+                                            fmi2Boolean *enter_event, fmi2Boolean *terminate_simulation)
+{
+    Component *c = (Component *)component;
+
+    (void)no_set_prior;
+    if (!may_me(c, "fmi2CompletedIntegratorStep", MODE_CONTINUOUS)) {
+        return fmi2Error;
+    }
+    if (enter_event == NULL || terminate_simulation == NULL) {
+        host_log(c, fmi2Error, "logStatusError", "fmi2CompletedIntegratorStep: an output argument is NULL");
+        return fmi2Error;
+    }
+    *enter_event = fmi2False; /* no step events */
+    *terminate_simulation = fmi2False;
+    return fmi2OK;
+}
+
+static fmi2Status set_time(fmi2Component component, fmi2Real time)
+{
+    Component *c = (Component *)component;
+    char line[256];
+
+    if (!may_me(c, "fmi2SetTime", MODE_SET_TIME)) {
+        return fmi2Error;
+    }
+    if (!isfinite(time)) {
+        snprintf(line, sizeof line, "%s: fmi2SetTime: time = %.17g: expected a finite time (s)", c->name, time);
+        host_log(c, fmi2Error, "logStatusError", line);
+        return fmi2Error;
+    }
+    c->time = time;
+    return fmi2OK;
+}
+
+static fmi2Status set_continuous_states(fmi2Component component, const fmi2Real x[], size_t nx)
+{
+    Component *c = (Component *)component;
+
+    if (!may_me(c, "fmi2SetContinuousStates", MODE_CONTINUOUS)
+        || !has_length(c, "fmi2SetContinuousStates", "nx", nx, c->n_states)) {
+        return fmi2Error;
+    }
+    if (nx > 0) {
+        memcpy(c->reals.buf, x, nx * sizeof *x);
+    }
+    return fmi2OK;
+}
+
+static fmi2Status get_continuous_states(fmi2Component component, fmi2Real x[], size_t nx)
+{
+    Component *c = (Component *)component;
+    fmi2Status status;
+
+    if (!may_me(c, "fmi2GetContinuousStates", MODE_GET_STATES)
+        || !has_length(c, "fmi2GetContinuousStates", "nx", nx, c->n_states)) {
+        return fmi2Error;
+    }
+    status = refresh(c); /* before exitInitializationMode the states are what the parameters imply */
+    if (status <= fmi2Warning && nx > 0) {
+        memcpy(x, c->reals.buf, nx * sizeof *x);
+    }
+    return status;
+}
+
+/* The slave's derivatives at c->time into dx (n_states values) and the der(<state>) slots; `call` names the
+ * FMI call in messages. Holds the GIL itself. */
+static fmi2Status evaluate_derivatives(Component *c, fmi2Real dx[], const char *call)
+{
+    PyGILState_STATE gil;
+    PyObject *result = NULL;
+    fmi2Status status = fmi2Error;
+    Py_ssize_t i;
+
+    gil = PyGILState_Ensure();
+    if (refill(&c->time_value, c->time)) {
+        result = PyObject_CallOneArg(c->derivatives, c->time_value);
+    }
+    if (result == NULL) {
+        report_exception(c, call);
+    } else if (result != Py_None) { /* None: refused, the reason is logged */
+        if (PyTuple_CheckExact(result) && PyTuple_GET_SIZE(result) == c->n_states) {
+            status = fmi2OK;
+            for (i = 0; i < c->n_states && status == fmi2OK; i++) {
+                PyObject *value = PyTuple_GET_ITEM(result, i);
+                if (PyFloat_CheckExact(value)) {
+                    dx[i] = PyFloat_AS_DOUBLE(value);
+                } else {
+                    status = fmi2Error;
+                }
+            }
+        }
+        if (status != fmi2OK) {
+            PyErr_Format(PyExc_TypeError, "the slave's derivatives are not a tuple of %zd floats", c->n_states);
+            report_exception(c, call);
+        } else if (dx != (double *)c->reals.buf + c->der_slot) {
+            memcpy((double *)c->reals.buf + c->der_slot, dx, (size_t)c->n_states * sizeof *dx);
+        }
+    }
+    Py_XDECREF(result);
+    status = finish(c, status);
+    PyGILState_Release(gil);
+    return status;
+}
+
+static fmi2Status get_derivatives(fmi2Component component, fmi2Real dx[], size_t nx)
+{
+    Component *c = (Component *)component;
+
+    if (!may_me(c, "fmi2GetDerivatives", MODE_DERIVATIVES)
+        || !has_length(c, "fmi2GetDerivatives", "nx", nx, c->n_states)) {
+        return fmi2Error;
+    }
+    return evaluate_derivatives(c, dx, "fmi2GetDerivatives");
+}
+
+static fmi2Status get_event_indicators(fmi2Component component, fmi2Real indicators[], size_t ni)
+{
+    Component *c = (Component *)component;
+
+    (void)indicators;
+    if (!may_me(c, "fmi2GetEventIndicators", MODE_GET_STATES)
+        || !has_length(c, "fmi2GetEventIndicators", "ni", ni, 0)) {
+        return fmi2Error;
+    }
+    return fmi2OK;
+}
+
+/* 1 for every state: the model's states are of order one in their units (m, rad, m/s, rad/s). */
+static fmi2Status get_nominals(fmi2Component component, fmi2Real nominals[], size_t nx)
+{
+    Component *c = (Component *)component;
+    size_t i;
+
+    if (!may_me(c, "fmi2GetNominalsOfContinuousStates", MODE_NOMINALS)
+        || !has_length(c, "fmi2GetNominalsOfContinuousStates", "nx", nx, c->n_states)) {
+        return fmi2Error;
+    }
+    for (i = 0; i < nx; i++) {
+        nominals[i] = 1.0;
+    }
+    return fmi2OK;
 }
 
 /* ---- what the FMUs do not offer ---------------------------------------------------------- */
@@ -1594,6 +1900,8 @@ static const Binding BINDING = {
     serialized_fmu_state_size, serialize_fmu_state, deserialize_fmu_state, get_directional_derivative,
     set_real_input_derivatives, get_real_output_derivatives, do_step, cancel_step, get_status,
     get_real_status, get_integer_status, get_boolean_status, get_string_status, instantiate_as,
+    enter_event_mode, new_discrete_states, enter_continuous_time_mode, completed_integrator_step, set_time,
+    set_continuous_states, get_derivatives, get_event_indicators, get_continuous_states, get_nominals,
 };
 
 __attribute__((visibility("default"))) const Binding *qauv_binding(void)

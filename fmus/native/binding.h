@@ -1,5 +1,5 @@
 /*
- * The table of FMI 2.0 co-simulation functions that binding.c implements and
+ * The table of FMI 2.0 co-simulation and Model Exchange functions that binding.c implements and
  * loader.c forwards to: the one interface between the two libraries of a QAUV FMU.
  * An FMI 3.0 FMU's loader (fmi3.c) calls the same table, through instantiateAs(3, ...):
  * the instance then checks calls and logs them under their FMI 3.0 names and states.
@@ -47,6 +47,17 @@ typedef struct {
     fmi2Component (*instantiateAs)(int fmi_version, fmi2String instanceName, fmi2Type fmuType, fmi2String fmuGUID,
                                    fmi2String fmuResourceLocation, const fmi2CallbackFunctions *functions,
                                    fmi2Boolean visible, fmi2Boolean loggingOn);
+    /* Model Exchange (docs/model-exchange.md) */
+    fmi2EnterEventModeTYPE *enterEventMode;
+    fmi2NewDiscreteStatesTYPE *newDiscreteStates;
+    fmi2EnterContinuousTimeModeTYPE *enterContinuousTimeMode;
+    fmi2CompletedIntegratorStepTYPE *completedIntegratorStep;
+    fmi2SetTimeTYPE *setTime;
+    fmi2SetContinuousStatesTYPE *setContinuousStates;
+    fmi2GetDerivativesTYPE *getDerivatives;
+    fmi2GetEventIndicatorsTYPE *getEventIndicators;
+    fmi2GetContinuousStatesTYPE *getContinuousStates;
+    fmi2GetNominalsOfContinuousStatesTYPE *getNominalsOfContinuousStates;
 } Binding;
 
 /* The loader's (loader.c) binding table, NULL when it could not load; then qauv_load_error says why. */

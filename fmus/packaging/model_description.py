@@ -13,6 +13,13 @@ the current it sampled (it has no inputs); all change only in fmi2DoStep.
 In Initialization Mode the knowns are the inputs and the
 variables with initial="exact" (here: every parameter); INITIAL_DEPENDENCIES
 gives, per FMU, the knowns each output is computed from then.
+
+Model Exchange (docs/model-exchange.md): a slave with continuous states
+(CONTINUOUS_STATES) also gets a ModelExchange element under the same model
+identifier, its local variables der(<state>) the `derivative` attribute, and
+ModelStructure/Derivatives; in Model Exchange the state outputs depend on their
+state (in co-simulation, a state at a communication point is known to the FMU
+only, so the same declaration holds there).
 """
 import xml.etree.ElementTree as ET
 from xml.dom.minidom import parseString
@@ -20,6 +27,14 @@ from xml.dom.minidom import parseString
 import qauv
 from qauv.fmus.packaging.units import UNITS
 
+#: Capability flags of the Model Exchange interface (FMI 2.0 ModelExchange attributes).
+CAPABILITIES_ME = {
+    "needsExecutionTool": "false",
+    "completedIntegratorStepNotNeeded": "true",
+    "canGetAndSetFMUstate": "true",
+    "canSerializeFMUstate": "true",
+    "canBeInstantiatedOnlyOncePerProcess": "false",
+}
 #: Capability flags of the FMUs built here (FMI 2.0 CoSimulation attributes).
 CAPABILITIES = {
     "needsExecutionTool": "false",  # a CPython shared library is needed, not a tool
@@ -29,7 +44,7 @@ CAPABILITIES = {
     "canBeInstantiatedOnlyOncePerProcess": "false",
 }
 
-_ORDER = ("UnitDefinitions", "TypeDefinitions", "LogCategories", "DefaultExperiment",
+_ORDER = ("ModelExchange", "CoSimulation", "UnitDefinitions", "TypeDefinitions", "LogCategories", "DefaultExperiment",
           "VendorAnnotations", "ModelVariables", "ModelStructure")
 
 
@@ -58,7 +73,12 @@ def complete(xml_bytes, variables, name):
     """Return the completed model description (bytes) of FMU `name` for the slave's Var declarations."""
     root = ET.fromstring(xml_bytes)
     root.set("version", qauv.__version__)
-    root.find("CoSimulation").attrib.update(CAPABILITIES)
+    co_simulation = root.find("CoSimulation")
+    co_simulation.attrib.update(CAPABILITIES)
+    states = [v.name[4:-1] for v in variables if v.causality == "local" and v.name.startswith("der(")]
+    if states:
+        root.set("numberOfEventIndicators", "0")
+        ET.SubElement(root, "ModelExchange", modelIdentifier=co_simulation.get("modelIdentifier"), **CAPABILITIES_ME)
     declared = {v.name: v for v in variables}
     used_units = []
     scalars = root.find("ModelVariables").findall("ScalarVariable")
@@ -70,7 +90,11 @@ def complete(xml_bytes, variables, name):
             if unit not in used_units:
                 used_units.append(unit)
     _replace(root, _unit_definitions(used_units))
-    _replace(root, _model_structure(scalars, lambda output: INITIAL_DEPENDENCIES[name](output, variables)))
+    index = {sv.get("name"): i for i, sv in enumerate(scalars, start=1)}
+    for state in states:
+        next(sv for sv in scalars if sv.get("name") == f"der({state})").find("Real").set("derivative",
+                                                                                       str(index[state]))
+    _replace(root, _model_structure(scalars, lambda output: INITIAL_DEPENDENCIES[name](output, variables), states))
     root[:] = sorted(root, key=lambda e: _ORDER.index(e.tag) if e.tag in _ORDER else -1)
     return parseString(ET.tostring(root, "UTF-8")).toprettyxml(indent="  ", encoding="UTF-8")
 
@@ -89,21 +113,31 @@ def _unit_definitions(names):
     return defs
 
 
-def _model_structure(scalars, initial_dependencies):
-    """Outputs (no input feeds through within a step) and InitialUnknowns (`initial_dependencies(output)`).
+def _model_structure(scalars, initial_dependencies, states=()):
+    """Outputs (no input feeds through within a step), Derivatives of the continuous `states` and InitialUnknowns
+    (`initial_dependencies(output)`; a derivative: every input and parameter).
 
-    Every output is an initial unknown (initial="calculated"); indices are 1-based ScalarVariable positions.
+    Every output and derivative is an initial unknown (initial="calculated"); indices are 1-based ScalarVariable
+    positions. A state output depends on its state; a derivative's dependencies are left out (all knowns).
     """
     index = {sv.get("name"): i for i, sv in enumerate(scalars, start=1)}
     outputs = [sv.get("name") for sv in scalars if sv.get("causality") == "output"]
     structure = ET.Element("ModelStructure")
     node = ET.SubElement(structure, "Outputs")
     for output in outputs:
-        ET.SubElement(node, "Unknown", index=str(index[output]), dependencies="")
+        ET.SubElement(node, "Unknown", index=str(index[output]),
+                      dependencies=str(index[output]) if output in states else "")
+    if states:
+        node = ET.SubElement(structure, "Derivatives")
+        for state in states:
+            ET.SubElement(node, "Unknown", index=str(index[f"der({state})"]))
     node = ET.SubElement(structure, "InitialUnknowns")
-    for output in outputs:
-        knowns = sorted(index[k] for k in initial_dependencies(output))
-        ET.SubElement(node, "Unknown", index=str(index[output]), dependencies=" ".join(map(str, knowns)))
+    knowns_of_derivatives = sorted(index[sv.get("name")] for sv in scalars
+                                   if sv.get("causality") in ("input", "parameter"))
+    unknowns = [(index[o], sorted(index[k] for k in initial_dependencies(o))) for o in outputs]
+    unknowns += [(index[f"der({s})"], knowns_of_derivatives) for s in states]
+    for position, knowns in sorted(unknowns):
+        ET.SubElement(node, "Unknown", index=str(position), dependencies=" ".join(map(str, knowns)))
     return structure
 
 
@@ -181,8 +215,12 @@ def as_fmi3(fmi2_xml):
     ET.SubElement(variables, "Float64", name=TIME_NAME, valueReference=str(time_reference(fmi2_xml)),
                   causality="independent", variability="continuous", unit="s",
                   description="the independent variable: simulation time")
+    references = [sv.get("valueReference") for sv in scalars]
     for sv in scalars:
-        variables.append(_variable_fmi3(sv))
+        variable = _variable_fmi3(sv)
+        if variable.get("derivative"):  # FMI 3.0 names the state by value reference
+            variable.set("derivative", references[int(variable.get("derivative")) - 1])
+        variables.append(variable)
     root.append(_model_structure_fmi3(old.find("ModelStructure"), [sv.get("valueReference") for sv in scalars]))
     root[:] = sorted(root, key=lambda e: _FMI3_ORDER.index(e.tag))
     return parseString(ET.tostring(root, "UTF-8")).toprettyxml(indent="  ", encoding="UTF-8")

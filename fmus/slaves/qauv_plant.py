@@ -1,13 +1,18 @@
-"""QAUVPlant: the 6-DOF QAUV with X-shaped thrusters as an FMI 2.0 co-simulation slave.
+"""QAUVPlant: the 6-DOF QAUV with X-shaped thrusters as an FMI 2.0 co-simulation and Model Exchange slave.
 
 Inputs F1..F4 (thrust commands, saturated here) and the ocean current
 current_north..current_down (held over each step), outputs the 12 states and the
 applied thrusts, parameters under the paper's symbols and the thruster time
 constant T_thruster. The equations are those of the `plant` package, carried
-inside the FMU. Standard library only.
+inside the FMU. As a Model Exchange FMU (docs/model-exchange.md) its continuous states
+are the 12 state outputs and their derivatives `PlantSimulator.rate`, the right-hand side
+that the co-simulation RK4 integrates. Standard library only.
 """
+from array import array
+
 from ...plant import (APPLIED_NAMES, PARAMETER_DOC, PARAMETER_NAMES, STATE_DOC, STATE_NAMES, STATE_UNITS,
                       PlantSimulator, Vehicle, VehicleParameters)
+from ...plant.thrusters import saturate
 from .slave_support import QAUVSlave, Var, real
 
 _DEFAULTS = VehicleParameters()
@@ -38,8 +43,14 @@ class QAUVPlant(QAUVSlave):
                 for i, n in enumerate(APPLIED_NAMES, start=1))
     )
     INPUT_GROUPS = (4, len(CURRENT_INPUTS))  # F1..F4, the current
+    #: Model Exchange: the 12 states x..r, the first Real outputs, under ideal thrusters.
+    CONTINUOUS_STATES = len(STATE_NAMES)
 
     def output_values(self):
+        if self.started and self.model_exchange:  # the importer's state; the thrusts applied are the inputs'
+            F, _ = self.inputs(0.0)
+            vehicle = self.sim.vehicle
+            return tuple(self.reals[:12]) + saturate(F, vehicle.F_min, vehicle.F_max)
         if self.started:
             return self.sim.state + self.sim.F_applied
         return tuple([getattr(self, f"{n}_init") for n in STATE_NAMES + APPLIED_NAMES])
@@ -50,6 +61,14 @@ class QAUVPlant(QAUVSlave):
         initial = [float(values[f"{n}_init"]) for n in STATE_NAMES]
         self.sim = PlantSimulator(vehicle, initial, int(values["n_substeps"]), float(values["T_thruster"]),
                                   [float(values[f"{n}_init"]) for n in APPLIED_NAMES])
+        if self.model_exchange:
+            if self.sim.T_thruster:
+                raise ValueError(f"parameter T_thruster = {self.sim.T_thruster!r} s: the Model Exchange interface "
+                                 "has the 12 body states only (ideal thrusters); expected 0, or use co-simulation")
+            self.reals[:12] = array("d", initial)
+
+    def derivatives(self, t, F, current):
+        return self.sim.rate(self.reals[:12], F, t, current)
 
     def step(self, t, h, F, current):
         sim = self.sim
@@ -57,8 +76,11 @@ class QAUVPlant(QAUVSlave):
         return sim.state + sim.F_applied
 
     def snapshot(self):
-        return {"state": list(self.sim.state), "F_applied": list(self.sim.F_applied)}
+        state = self.reals[:12] if self.model_exchange else self.sim.state
+        return {"state": list(state), "F_applied": list(self.sim.F_applied)}
 
     def restore(self, snapshot):
         self.sim.state = tuple(snapshot["state"])
         self.sim.F_applied = tuple(snapshot["F_applied"])
+        if self.model_exchange:
+            self.reals[:12] = array("d", self.sim.state)

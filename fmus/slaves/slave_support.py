@@ -37,7 +37,8 @@ from pythonfmu.enums import Fmi2Initial, Fmi2Status
 from .compiled import compilation_note
 
 #: One interface variable: Python type (float, int, bool), causality
-#: ('parameter', 'input', 'output'), unit ('' for none), description, start.
+#: ('parameter', 'input', 'output', or 'local' for the derivatives of the continuous states), unit ('' for
+#: none), description, start.
 Var = namedtuple("Var", "name type causality unit description start")
 
 _KINDS = {float: Real, int: Integer, bool: Boolean}
@@ -45,17 +46,19 @@ _KIND_NAMES = {kind.__name__: kind for kind in _KINDS.values()}
 #: What a refused fmi2Get<kind> returns: one value per value reference.
 _FILLER = {Real: math.nan, Integer: 0, Boolean: False}
 _VARIABILITY = {"parameter": Fmi2Variability.fixed, "input": Fmi2Variability.continuous,
-                "output": Fmi2Variability.continuous}
+                "output": Fmi2Variability.continuous, "local": Fmi2Variability.continuous}
+#: The unit of a time derivative of a quantity in each unit the continuous states have.
+_RATE_UNITS = {"m": "m/s", "rad": "rad/s", "m/s": "m/s2", "rad/s": "rad/s2"}
 
-#: The FMI 2.0 co-simulation states of the binding (fmus/native/binding.c), one bit each.
+#: The FMI 2.0 co-simulation and Model Exchange states of the binding (fmus/native/binding.c), one bit each.
 STATES = {"instantiated": 1, "initializationMode": 2, "stepComplete": 4, "stepFailed": 8, "terminated": 16,
-          "error": 32, "stepInProgress": 64}
+          "error": 32, "stepInProgress": 64, "eventMode": 128, "continuousTimeMode": 256}
 #: The binding's code of each kind of variable.
 _KIND_CODES = {Real: "R", Integer: "I", Boolean: "B"}
 
 
 def settable_states(causality, variability, initial=None):
-    """The states in which fmi2Set may write a variable (FMI 2.0.4 §4.2.4, the notes to fmi2SetXXX), as a mask.
+    """The states in which fmi2Set may write a variable (FMI 2.0.4 §4.2.4 and §3.2.3, the notes to fmi2SetXXX), as a mask.
 
     Parameters
     ----------
@@ -69,19 +72,21 @@ def settable_states(causality, variability, initial=None):
     -------
     int
         The sum of the STATES bits: instantiated for initial exact or approx, initializationMode for
-        initial exact, stepComplete for a tunable parameter; an input in all three; a constant, an
-        independent variable or a calculated parameter in none.
+        initial exact, stepComplete and (Model Exchange) eventMode for a tunable parameter; an input in
+        all these and continuousTimeMode; a constant, an independent variable or a calculated
+        parameter in none.
     """
     if variability == Fmi2Variability.constant or causality == Fmi2Causality.calculatedParameter:
         return 0
     if causality == Fmi2Causality.input:
-        return STATES["instantiated"] | STATES["initializationMode"] | STATES["stepComplete"]
+        return (STATES["instantiated"] | STATES["initializationMode"] | STATES["stepComplete"] | STATES["eventMode"]
+                | STATES["continuousTimeMode"])
     if initial is None:
         initial = Fmi2Initial.exact if causality == Fmi2Causality.parameter else Fmi2Initial.calculated
     states = STATES["instantiated"] if initial in (Fmi2Initial.exact, Fmi2Initial.approx) else 0
     states |= STATES["initializationMode"] if initial == Fmi2Initial.exact else 0
     tunable = causality == Fmi2Causality.parameter and variability == Fmi2Variability.tunable
-    return states | (STATES["stepComplete"] if tunable else 0)
+    return states | (STATES["stepComplete"] | STATES["eventMode"] if tunable else 0)
 
 
 #: Whether this process has been told how the model code runs (compiled or from source), see `_note_compilation`.
@@ -103,6 +108,17 @@ def parameter_vars(defaults, doc):
     return tuple(Var(f.name, f.type, "parameter", *doc[f.name], getattr(defaults, f.name)) for f in fields(defaults))
 
 
+def derivative_name(state):
+    """The name of the variable that holds the time derivative of continuous state `state`: der(<state>)."""
+    return f"der({state})"
+
+
+def derivative_vars(states):
+    """The local Real variables der(<state>) of the continuous states `states` (Var declarations), in order."""
+    return tuple(real(derivative_name(v.name), "local", _RATE_UNITS[v.unit], f"time derivative of {v.name}")
+                 for v in states)
+
+
 def _slot_property(slot):
     """The attribute of a Real variable: its slot in `reals`."""
     return property(lambda self: self.reals[slot], lambda self, value: self.reals.__setitem__(slot, value))
@@ -122,15 +138,23 @@ class QAUVSlave(Fmi2Slave):
     """
 
     VARIABLES = ()
+    #: Model Exchange: the number of continuous states, the first Real outputs in order (0: co-simulation only).
+    CONTINUOUS_STATES = 0
+    #: Whether the instance was made for Model Exchange (`model_exchange_table`).
+    model_exchange = False
     #: The sizes of the groups of Real inputs (in declaration order), each an argument of `step()`; None: all in one.
     INPUT_GROUPS = None
     default_experiment = PAPER_EXPERIMENT
 
     def __init_subclass__(cls, **kwargs):
         super().__init_subclass__(**kwargs)
+        outputs = [v for v in cls.VARIABLES if v.type is float and v.causality == "output"]
+        if cls.CONTINUOUS_STATES and not any(v.causality == "local" for v in cls.VARIABLES):
+            cls.VARIABLES = cls.VARIABLES + derivative_vars(outputs[:cls.CONTINUOUS_STATES])
         reals = {c: [v for v in cls.VARIABLES if v.type is float and v.causality == c]
-                 for c in ("output", "input", "parameter")}
-        cls._REAL_ORDER = tuple(reals["output"] + reals["input"] + reals["parameter"])
+                 for c in ("output", "input", "parameter", "local")}
+        cls._REAL_ORDER = tuple(reals["output"] + reals["input"] + reals["parameter"] + reals["local"])
+        cls._DERIVATIVE_SLOT = len(cls._REAL_ORDER) - len(reals["local"])
         cls._N_OUTPUTS = len(reals["output"])
         cls._INPUTS = slice(cls._N_OUTPUTS, cls._N_OUTPUTS + len(reals["input"]))
         for slot, var in enumerate(cls._REAL_ORDER):
@@ -138,7 +162,7 @@ class QAUVSlave(Fmi2Slave):
 
     def __init__(self, **kwargs):
         super().__init__(**kwargs)
-        self.reals = array("d", [0.0 if v.causality == "output" else v.start for v in self._REAL_ORDER])
+        self.reals = array("d", [0.0 if v.causality in ("output", "local") else v.start for v in self._REAL_ORDER])
         # the outputs are written and the inputs read as packed doubles: one call each, no per-value Python
         self._raw = memoryview(self.reals).cast("B")
         self._pack_outputs = struct.Struct(f"={self._N_OUTPUTS}d").pack_into
@@ -159,13 +183,13 @@ class QAUVSlave(Fmi2Slave):
             self.register_variable(_KINDS[var.type](
                 var.name, causality=getattr(Fmi2Causality, var.causality),
                 variability=_VARIABILITY[var.causality], description=var.description,
-                start=None if var.causality == "output" else var.start, getter=getter))
+                start=None if var.causality in ("output", "local") else var.start, getter=getter))
         self._getters = {kind: {} for kind in _FILLER}
         self._setters = {kind: {} for kind in _FILLER}
         self._slots = {}
         for vr, var in self.vars.items():
             self._getters[type(var)][vr] = var.getter
-            if var.causality != Fmi2Causality.output:
+            if var.causality not in (Fmi2Causality.output, Fmi2Causality.local):
                 self._setters[type(var)][vr] = partial(setattr, self, var.name)
             if isinstance(var, Real):
                 self._slots[vr] = slot[var.name]
@@ -276,6 +300,50 @@ class QAUVSlave(Fmi2Slave):
         """
         return self.step, self.publish_outputs, self.step_refused, self._N_OUTPUTS, self._input_groups
 
+    def derivative_table(self):
+        """What the binding's Model Exchange functions and the der(<state>) variables use (docs/model-exchange.md).
+
+        Returns
+        -------
+        tuple
+            (number of continuous states, slot of the first der(<state>) in `reals`, the bound
+            `binding_derivatives`): the states are the first Real outputs, in `reals`, read and
+            written there by the binding; no event indicators. (0, -1, None) for a slave without
+            continuous states.
+        """
+        if not self.CONTINUOUS_STATES:
+            return 0, -1, None
+        return self.CONTINUOUS_STATES, self._DERIVATIVE_SLOT, self.binding_derivatives
+
+    def enter_model_exchange(self):
+        """Make this a Model Exchange instance (fmi2Instantiate with fmi2ModelExchange).
+
+        Raises
+        ------
+        TypeError
+            The slave has no continuous states (CONTINUOUS_STATES = 0): co-simulation only.
+        """
+        if not self.CONTINUOUS_STATES:
+            raise TypeError(f"{self.instance_name}: this FMU has no Model Exchange interface (co-simulation only)")
+        self.model_exchange = True
+
+    def binding_derivatives(self, time):
+        """fmi2GetDerivatives at `time` (s): `derivatives(time, *inputs)`, a tuple of floats, or None after
+        logging why not (a non-finite input, a state the model refuses, not initialized)."""
+        try:
+            if not self.started:
+                raise ValueError("called before exitInitializationMode")
+            return self.derivatives(time, *self.inputs(time))
+        except Exception as error:  # noqa: BLE001 (nothing may raise into the binding)
+            self.log(f"{self.instance_name}: fmi2GetDerivatives at t = {time!r} s: {_reason(error)}",
+                     Fmi2Status.error)
+            return None
+
+    def derivatives(self, time, *inputs):
+        """Model Exchange: d/dt of the continuous states (the first CONTINUOUS_STATES slots of `reals`) at
+        `time` (s) under the inputs (as `step` takes them); raise ValueError for a state the model refuses."""
+        raise NotImplementedError
+
     # fmi2Get/fmi2Set of the kinds the binding does not handle itself (and of Reals for other
     # callers): one dictionary look-up and call per value reference; an unknown or mistyped
     # value reference is logged, not raised, so that the binding reports fmi2Error.
@@ -327,7 +395,7 @@ class QAUVSlave(Fmi2Slave):
                  f"{found}; expected a {kind.__name__} {expected}", Fmi2Status.error)
 
     def _get_fmu_state(self):
-        values = {v.name: getattr(self, v.name) for v in self.VARIABLES if v.causality != "output"}
+        values = {v.name: getattr(self, v.name) for v in self.VARIABLES if v.causality in ("input", "parameter")}
         return {"variables": values, "started": self.started, "model": self.snapshot() if self.started else None}
 
     @staticmethod
@@ -355,7 +423,7 @@ class QAUVSlave(Fmi2Slave):
         """Why `state` is no FMU state of this slave (a str), or None when it is one."""
         if not isinstance(state, dict) or "undecodable" in state:
             return f"not a state of this FMU ({state.get('undecodable') if isinstance(state, dict) else state!r})"
-        declared = {v.name for v in self.VARIABLES if v.causality != "output"}
+        declared = {v.name for v in self.VARIABLES if v.causality in ("input", "parameter")}
         if set(state) != {"variables", "started", "model"} or set(state["variables"]) != declared:
             return "not a state of this FMU (other keys or variables)"
         return None
