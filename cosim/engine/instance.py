@@ -86,15 +86,15 @@ class Instance:
         self.log = deque(maxlen=_LOG_LENGTH)
         self.callbacks = _callbacks(self.environment)
         self.fatal = False
-        identifier = plan.model.coSimulation.modelIdentifier
+        identifier = self.model_identifier(plan.model)
         self.runs_python = runs_python(unzip_dir, identifier, self.fmi_version)
         try:
-            self.slave = (FMU3Slave if self.fmi_version == 3 else FMU2Slave)(
+            self.slave = self.fmpy_class()(
                 guid=plan.model.guid, unzipDirectory=unzip_dir, instanceName=plan.name, modelIdentifier=identifier)
         except Exception as error:  # fmpy raises plain Exceptions when the binary cannot load
             raise SimulationError(f"{self.name}: cannot load {plan.fmu}: {error}") from None
         self._functions = {}
-        self.do_step = self._raw(f"fmi{self.fmi_version}DoStep", _STEP[self.fmi_version])
+        self.do_step = self.step_function()
         _logs[self.environment] = self.log
         if self.fmi_version == 3:
             instantiate, what = (lambda: self.slave.instantiate(loggingOn=True, logMessage=self._log3),
@@ -109,6 +109,18 @@ class Instance:
             del _logs[self.environment]
             raise
         self.component = self.slave.component
+
+    def fmpy_class(self):
+        """fmpy's class of the FMU (FMU2Slave, FMU3Slave); the Model Exchange instance has its own."""
+        return FMU3Slave if self.fmi_version == 3 else FMU2Slave
+
+    def model_identifier(self, model):
+        """The model identifier of the interface this instance runs."""
+        return model.coSimulation.modelIdentifier
+
+    def step_function(self):
+        """What the stepping loop calls as fmi2DoStep or fmi3DoStep: the FMU's own."""
+        return self._raw(f"fmi{self.fmi_version}DoStep", _STEP[self.fmi_version])
 
     def _raw(self, name, argtypes):
         function = self.slave.dll[name]  # a fresh function object: fmpy's own keeps its argtypes

@@ -55,6 +55,7 @@ from fmpy import extract
 from qauv.errors import SimulationError
 from qauv.errors import InitializationError
 from qauv.cosim.engine.instance import Instance, Terminated
+from qauv.cosim.engine.model_exchange import ModelExchangeInstance
 from qauv.cosim.engine.plan import make_plan
 from qauv.cosim.engine.provenance import provenance as run_facts
 from qauv.cosim.engine.results import MemoryWriter, ResultWriter, unit_of, write_run_info
@@ -168,7 +169,7 @@ class Master:
                     if p.fmu not in directories:
                         directories[p.fmu] = extract(str(p.fmu))
                         extracted.append(directories[p.fmu])
-                    instances[p.name] = Instance(p, directories[p.fmu])
+                    instances[p.name] = (Instance if p.solver is None else ModelExchangeInstance)(p, directories[p.fmu])
                 rows, end, ended_by = self._simulate(instances, writer, progress, interrupted)
             finished = True
             outcome = "stop time" if ended_by is None else str(ended_by)

@@ -13,6 +13,7 @@ from fmpy import read_model_description
 
 from qauv.errors import ConfigurationError
 from qauv.cosim.engine.input_table import InputTable, read_input_table
+from qauv.cosim.engine.model_exchange import interface_of
 from qauv.cosim.engine.names import did_you_mean, with_article
 from qauv.cosim.engine.system import COUPLINGS, Connection
 from qauv.cosim.engine.value_types import FLOAT32_MAX, exchanged_types, value_type
@@ -40,6 +41,7 @@ class InstancePlan:
     parameters: list  # (ModelVariable, value) in the order given
     inputs: list = field(default_factory=list)  # (ModelVariable, value): unconnected inputs held constant
     table: InputTable | None = None  # unconnected inputs from a time table
+    solver: object = None  # model_exchange.Solver of a Model Exchange instance; None: co-simulation
 
     @property
     def fmi_version(self):
@@ -238,7 +240,8 @@ def _instances(components, models):
         inputs = [s for s in settings if s[0].causality == "input"]
         inputs += [_input(name, variables, key, value, version) for key, value in component.inputs.items()]
         instance = InstancePlan(name, fmu, model, variables,
-                                [s for s in settings if s[0].causality != "input"], inputs)
+                                [s for s in settings if s[0].causality != "input"], inputs,
+                                solver=interface_of(name, fmu, model, component.interface, component.solver))
         if component.input_table is not None:
             instance.table = read_input_table(component.input_table, component.interpolation,
                                               partial(_input_variable, name, variables, table=version))
@@ -276,10 +279,11 @@ def read_model(name, fmu):
     except Exception as error:  # fmpy raises plain Exceptions for malformed FMUs
         detail = "; ".join(line.strip() for line in str(error).splitlines() if line.strip())
         raise ConfigurationError(f"instance {name}: {fmu} is not a readable FMU: {detail}") from None
-    if model.fmiVersion not in FMI_VERSIONS or model.coSimulation is None:
-        raise ConfigurationError(f"instance {name}: {fmu} is not an FMI 2.0 or 3.0 co-simulation FMU "
-                                 f"(fmiVersion {model.fmiVersion}, co-simulation "
-                                 f"{'yes' if model.coSimulation else 'no'})")
+    if model.fmiVersion not in FMI_VERSIONS or (model.coSimulation is None and model.modelExchange is None):
+        raise ConfigurationError(f"instance {name}: {fmu} is not an FMI 2.0 or 3.0 co-simulation or Model Exchange "
+                                 f"FMU (fmiVersion {model.fmiVersion}, co-simulation "
+                                 f"{'yes' if model.coSimulation else 'no'}, Model Exchange "
+                                 f"{'yes' if model.modelExchange else 'no'})")
     for refused, what in _FMI3_REFUSED:
         if model.fmiVersion == "3.0" and refused(model):
             raise ConfigurationError(f"instance {name}: {fmu} {what}, which fixed-step co-simulation does not "

@@ -28,6 +28,8 @@ class Component:
     inputs: dict = field(default_factory=dict)  # input name -> constant value
     input_table: Path | None = None
     interpolation: str = "linear"
+    interface: str | None = None  # "co-simulation" or "model-exchange"; None: co-simulation if the FMU has it
+    solver: dict = field(default_factory=dict)  # Model Exchange: name, step, tolerance (cosim.engine.model_exchange)
 
 
 @dataclass(frozen=True)

@@ -13,6 +13,9 @@
     inputs = { F1 = 10.0 }          # unconnected inputs held constant, or a table:
     # inputs = "thrust.csv"         # columns time, <input>...; relative to this file
     # interpolation = "linear"      # or "hold" (see cosim.engine.input_table)
+    # interface = "model-exchange"  # default: co-simulation when the FMU has it
+    # solver = { name = "rk4", step = 0.001 }  # Model Exchange: rk4, euler or cvode
+    #                                           # (docs/model-exchange.md)
 
     [[connections]]                 # default: outputs feed the inputs of the same name
     from = "controller.F1"
@@ -107,7 +110,7 @@ def _system(path):
 def _component(name, table, path):
     where = f"{path}: components.{name}"
     table = _typed(table, dict, f"components.{name}", path)
-    _refuse_unknown(table, {"fmu", "parameters", "inputs", "interpolation"}, where)
+    _refuse_unknown(table, {"fmu", "parameters", "inputs", "interpolation", "interface", "solver"}, where)
     if "fmu" not in table:
         raise ConfigurationError(f"{where}: no `fmu` (path of the FMU file)")
     fmu = Path(_typed(table["fmu"], str, f"components.{name}.fmu", path))
@@ -121,6 +124,10 @@ def _component(name, table, path):
         if component.input_table is None:
             raise ConfigurationError(f"{where}: `interpolation` is for an input table (inputs = \"file.csv\")")
         component.interpolation = _typed(table["interpolation"], str, f"components.{name}.interpolation", path)
+    if "interface" in table:
+        component.interface = _typed(table["interface"], str, f"components.{name}.interface", path)
+    if "solver" in table:
+        component.solver = dict(_typed(table["solver"], dict, f"components.{name}.solver", path))
     return component
 
 

@@ -1,0 +1,341 @@
+"""Model Exchange FMUs in the master: integrated between communication points by a solver of the master's.
+
+An FMI 2.0 Model Exchange FMU (ours, docs/model-exchange.md, or another tool's) is
+stepped like a co-simulation FMU: the master sets its inputs at t, and its
+`do_step` (a C-callable function, so that the stepping loop calls it as it calls
+fmi2DoStep) integrates the continuous states from t to t + h with the inputs held,
+leaving the FMU at t + h for the outputs to be read. The solver (docs/system-files.md):
+
+- ``rk4`` and ``euler``: fixed steps of h / n, n = round(h / step) (the step
+  defaults to h), in the arithmetic order of the plant's own RK4 (plant/integrator.py),
+  so that our plant integrated here gives what its co-simulation interface gives;
+- ``cvode``: SUNDIALS CVode (BDF, fmpy.sundials) at the relative tolerance given.
+
+Events, as fmpy's simulate_fmu handles them: time events (nextEventTime) end a
+step there; a state event (an event indicator changing sign, or reaching zero from
+a non-zero value) is located by bisection on the step (fixed-step solvers) to
+`tolerance` seconds, or by CVode's root finding; a step event
+(fmi2CompletedIntegratorStep's enterEventMode) follows the step. Each event is
+an event iteration (fmi2EnterEventMode, fmi2NewDiscreteStates until no new
+discrete states are needed, at most MAX_EVENT_ITERATIONS, then
+fmi2EnterContinuousTimeMode). terminateSimulation ends the run there as
+fmi2Terminated does for co-simulation (`Terminated`).
+"""
+import ctypes
+import math
+from dataclasses import dataclass
+
+import numpy as np
+from fmpy.fmi2 import FMU2Model, fmi2Discard, fmi2Error, fmi2OK
+
+from qauv.errors import ConfigurationError, SimulationError
+from qauv.cosim.engine.instance import Instance, Terminated
+
+#: The solvers the master integrates Model Exchange FMUs with.
+SOLVERS = ("rk4", "euler", "cvode")
+#: The interfaces a system may ask of an FMU.
+INTERFACES = ("co-simulation", "model-exchange")
+#: Times closer than this (relative to the time, at least 1 s) are the same time (s / s).
+TIME_RESOLUTION = 1e-12
+#: Event iterations (fmi2NewDiscreteStates calls) at one event before the run fails.
+MAX_EVENT_ITERATIONS = 100
+_STEP_TYPE = ctypes.CFUNCTYPE(ctypes.c_int, ctypes.c_void_p, ctypes.c_double, ctypes.c_double, ctypes.c_int)
+
+
+@dataclass(frozen=True)
+class Solver:
+    """How the master integrates one Model Exchange instance.
+
+    name: one of SOLVERS; step: the fixed step in s (rk4, euler; None: the
+    communication step) or CVode's largest step (None: unbounded); tolerance:
+    CVode's relative tolerance, and the time (s) to which a fixed-step solver
+    locates a state event.
+    """
+
+    name: str = "rk4"
+    step: float | None = None
+    tolerance: float = 1e-6
+
+
+def interface_of(name, fmu, model, interface, solver):
+    """The Solver of an instance integrated by the master, or None for a co-simulation one.
+
+    Parameters
+    ----------
+    name : str
+        The instance, for messages.
+    fmu : pathlib.Path
+        Its FMU file, for messages.
+    model : fmpy.model_description.ModelDescription
+    interface : str or None
+        One of INTERFACES; None: co-simulation when the FMU has it, else Model Exchange.
+    solver : dict
+        {"name": one of SOLVERS, "step": s, "tolerance": > 0}, each optional.
+
+    Returns
+    -------
+    Solver or None
+
+    Raises
+    ------
+    qauv.errors.ConfigurationError
+        An interface the FMU does not have or that does not exist, a solver for a co-simulation
+        instance, an unknown solver, a step or tolerance that is not a number > 0.
+    """
+    where = f"instance {name}"
+    has = {"co-simulation": model.coSimulation is not None, "model-exchange": model.modelExchange is not None}
+    if interface is not None and interface not in INTERFACES:
+        raise ConfigurationError(f"{where}: interface = {interface!r}: expected one of {', '.join(INTERFACES)}")
+    chosen = interface or ("co-simulation" if has["co-simulation"] else "model-exchange")
+    if not has[chosen]:
+        offered = [i for i in INTERFACES if has[i]]
+        raise ConfigurationError(f"{where}: {fmu} has no {chosen} interface (it offers: "
+                                 f"{', '.join(offered) or 'none'})")
+    if chosen == "co-simulation":
+        if solver:
+            raise ConfigurationError(f"{where}: solver = {solver!r} is for a Model Exchange instance; "
+                                     "this one is co-simulation (set interface = \"model-exchange\")")
+        return None
+    if model.fmiVersion != "2.0":
+        raise ConfigurationError(f"{where}: {fmu} is an FMI {model.fmiVersion} Model Exchange FMU: the master "
+                                 "integrates FMI 2.0 Model Exchange FMUs (docs/model-exchange.md)")
+    unknown = set(solver) - {"name", "step", "tolerance"}
+    if unknown:
+        raise ConfigurationError(f"{where}: solver key {sorted(unknown)[0]!r}: expected name, step, tolerance")
+    settings = Solver(**solver)
+    if settings.name not in SOLVERS:
+        raise ConfigurationError(f"{where}: solver {settings.name!r}: expected one of {', '.join(SOLVERS)}")
+    for key in ("step", "tolerance"):
+        value = getattr(settings, key)
+        if value is not None and (isinstance(value, bool) or not isinstance(value, (int, float))
+                                  or not math.isfinite(value) or value <= 0):
+            raise ConfigurationError(f"{where}: solver {key} = {value!r}: expected a number > 0")
+    return settings
+
+
+class ModelExchangeInstance(Instance):
+    """An FMI 2.0 Model Exchange FMU under its instance name, stepped by the master (see the module docstring)."""
+
+    interface = "modelExchange"
+
+    def __init__(self, plan, unzip_dir):
+        self.solver = plan.solver
+        self._step = _STEP_TYPE(self._do_step)
+        self.raised = None
+        super().__init__(plan, unzip_dir)
+        self.runs_python = True  # do_step is Python: the C loop keeps the GIL
+        model = plan.model
+        self.nx, self.nz = model.numberOfContinuousStates, model.numberOfEventIndicators
+        self.x = np.zeros(self.nx)
+        self.z, self.z_before = np.zeros(self.nz), np.zeros(self.nz)
+        self.stages = [np.zeros(self.nx) for _ in range(4)]
+        raw = {name: self._raw(f"fmi2{name}", args) for name, args in (
+            ("SetTime", [ctypes.c_void_p, ctypes.c_double]),
+            ("SetContinuousStates", [ctypes.c_void_p, ctypes.c_void_p, ctypes.c_size_t]),
+            ("GetContinuousStates", [ctypes.c_void_p, ctypes.c_void_p, ctypes.c_size_t]),
+            ("GetDerivatives", [ctypes.c_void_p, ctypes.c_void_p, ctypes.c_size_t]),
+            ("GetEventIndicators", [ctypes.c_void_p, ctypes.c_void_p, ctypes.c_size_t]))}
+        self._raw_calls = raw
+        self.time = 0.0
+        self.next_event = math.inf
+        self.cvode = None
+
+    def fmpy_class(self):
+        """fmpy's class of an FMI 2.0 Model Exchange FMU."""
+        return FMU2Model
+
+    def model_identifier(self, model):
+        """The Model Exchange model identifier."""
+        return model.modelExchange.modelIdentifier
+
+    def step_function(self):
+        """The C-callable stand-in for fmi2DoStep: `_do_step`."""
+        return self._step
+
+    def exit_initialization(self, time):
+        super().exit_initialization(time)
+        self.time = time
+        self.call("the event iteration after fmi2ExitInitializationMode", time,
+                  lambda: self._event_iteration(time, entering=False))
+
+    # -- the step the C loop calls -----------------------------------------------------------------
+
+    def _do_step(self, component, t, h, no_set_prior):
+        """fmi2DoStep's place: integrate [t, t + h]; fmi2OK, else the exception is kept in `raised`."""
+        try:
+            self.time = t
+            self._integrate(t + h)
+            return fmi2OK
+        except Terminated as ended:
+            self.raised = ended
+            return fmi2Discard
+        except Exception as error:  # noqa: BLE001 (a ctypes callback cannot raise)
+            self.raised = error
+            return fmi2Error
+
+    def check_step(self, status, time, outcome=None):
+        if status <= fmi2OK:
+            return
+        raised, self.raised = self.raised, None
+        if isinstance(raised, (Terminated, SimulationError)):
+            raise raised
+        raise SimulationError(f"{self.name}: integrating from t = {time:.10g} s raised "
+                              f"{type(raised).__name__}: {raised}") from raised
+
+    def _integrate(self, t_end):
+        """Advance from self.time to t_end through time, state and step events; times closer than TIME_RESOLUTION
+        (relative) are one (a time event at a communication point)."""
+        eps = TIME_RESOLUTION * max(1.0, abs(t_end))
+        while t_end - self.time > eps:
+            time_event = self.next_event < t_end + eps
+            stop = self.next_event if time_event and self.next_event < t_end - eps else t_end
+            if self.solver.name == "cvode":
+                reached, event = self._cvode_to(stop)
+            else:
+                reached, event = self._fixed_to(stop)
+            self.time = reached
+            if event or (time_event and reached >= stop):
+                self._event_iteration(reached)
+        self.time = t_end
+
+    def _fixed_to(self, stop):
+        """Fixed steps (rk4 or euler) from self.time to stop; (time reached, whether an event is due there)."""
+        span = stop - self.time
+        n = max(1, round(span / self.solver.step)) if self.solver.step else 1
+        dt = span / n
+        t = self.time
+        self._get_states()
+        for i in range(n):
+            t_next = stop if i == n - 1 else t + dt
+            x0 = self.x.copy()
+            x1 = self._fixed_step(t, x0, t_next - t)
+            self._set(t_next, x1)
+            if self.nz:
+                self.z_before[:] = self.z
+                self._indicators()
+                if _crossed(self.z_before, self.z):
+                    t_event = self._locate(t, x0, t_next)
+                    return t_event, True
+            self.x[:] = x1
+            if self._completed(t_next):
+                return t_next, True
+            t = t_next
+        return stop, False
+
+    def _fixed_step(self, t, x, dt):
+        """One rk4 or euler step of dt seconds from (t, x); the new state (the order of plant/integrator.py)."""
+        k1, k2, k3, k4 = self.stages
+        self._derivatives(t, x, k1)
+        if self.solver.name == "euler":
+            return x + dt * k1
+        half, sixth = 0.5 * dt, dt / 6.0
+        self._derivatives(t + half, x + half * k1, k2)
+        self._derivatives(t + half, x + half * k2, k3)
+        self._derivatives(t + dt, x + dt * k3, k4)
+        return x + sixth * (k1 + 2.0 * (k2 + k3) + k4)
+
+    def _locate(self, t0, x0, t1):
+        """Bisect [t0, t1] for the first sign change of the event indicators to `tolerance` s; the FMU is left at
+        the end of the bracket (after the change), which is returned."""
+        z0 = self.z_before.copy()
+        low, high = t0, t1
+        while high - low > self.solver.tolerance:
+            mid = 0.5 * (low + high)
+            self._set(mid, self._fixed_step(t0, x0, mid - t0))
+            self._indicators()
+            if _crossed(z0, self.z):
+                high = mid
+            else:
+                low = mid
+        self.x[:] = self._fixed_step(t0, x0, high - t0)
+        self._set(high, self.x)
+        self._indicators()
+        return high
+
+    def _cvode_to(self, stop):
+        """CVode from self.time to stop (or to a root before it); (time reached, whether an event is due there)."""
+        if self.cvode is None:
+            self._start_cvode()
+        found, _, reached = self.cvode.step(self.time, stop)
+        self.call("fmi2SetTime", reached, lambda: self.slave.setTime(reached))
+        self._get_states()
+        return reached, found or self._completed(reached)
+
+    def _start_cvode(self):
+        from fmpy.sundials import CVodeSolver
+
+        slave = self.slave
+        self.cvode = CVodeSolver(nx=self.nx, nz=self.nz, get_x=slave.getContinuousStates,
+                                 set_x=slave.setContinuousStates, get_dx=slave.getDerivatives,
+                                 get_z=slave.getEventIndicators, get_nominals=slave.getNominalsOfContinuousStates,
+                                 set_time=slave.setTime, input=_HeldInputs(), startTime=self.time,
+                                 maxStep=self.solver.step or math.inf, relativeTolerance=self.solver.tolerance)
+
+    # -- FMI calls -----------------------------------------------------------------------------------
+
+    def _derivatives(self, t, x, dx):
+        self._set(t, x)
+        self.check(self._raw_calls["GetDerivatives"](self.component, dx.ctypes.data, self.nx), "fmi2GetDerivatives",
+                   t)
+
+    def _set(self, t, x):
+        calls = self._raw_calls
+        self.check(calls["SetTime"](self.component, t), "fmi2SetTime", t)
+        if self.nx:
+            x = np.ascontiguousarray(x)
+            self.check(calls["SetContinuousStates"](self.component, x.ctypes.data, self.nx),
+                       "fmi2SetContinuousStates", t)
+
+    def _get_states(self):
+        if self.nx:
+            self.check(self._raw_calls["GetContinuousStates"](self.component, self.x.ctypes.data, self.nx),
+                       "fmi2GetContinuousStates", self.time)
+
+    def _indicators(self):
+        self.check(self._raw_calls["GetEventIndicators"](self.component, self.z.ctypes.data, self.nz),
+                   "fmi2GetEventIndicators", self.time)
+
+    def _completed(self, t):
+        """fmi2CompletedIntegratorStep at t: whether a step event is due (terminateSimulation ends the run)."""
+        event, terminate = self.call("fmi2CompletedIntegratorStep", t, self.slave.completedIntegratorStep)
+        if terminate:
+            raise Terminated(self.name, t, self.last_message(), "terminateSimulation")
+        return event
+
+    def _event_iteration(self, t, entering=True):
+        """An event at t: event mode (entering it unless in it), new discrete states until none are needed,
+        continuous-time mode."""
+        slave = self.slave
+        if entering:
+            self.call("fmi2EnterEventMode", t, slave.enterEventMode)
+        for _ in range(MAX_EVENT_ITERATIONS):
+            needed, terminate, _, _, defined, next_time = self.call("fmi2NewDiscreteStates", t,
+                                                                    slave.newDiscreteStates)
+            if terminate:
+                raise Terminated(self.name, t, self.last_message(), "terminateSimulation")
+            if not needed:
+                break
+        else:
+            raise SimulationError(f"{self.name}: the event iteration at t = {t:.10g} s did not converge: "
+                                  f"fmi2NewDiscreteStates asked for new discrete states {MAX_EVENT_ITERATIONS} "
+                                  "times")
+        self.next_event = next_time if defined and next_time > t else math.inf
+        self.call("fmi2EnterContinuousTimeMode", t, slave.enterContinuousTimeMode)
+        self.time = t
+        self._get_states()
+        if self.nz:
+            self._indicators()
+        if self.cvode is not None:
+            self.cvode.reset(t)
+
+
+def _crossed(before, after):
+    """Whether an event indicator changed sign between two evaluations (or reached zero from a non-zero value)."""
+    return bool(np.any((before > 0) & (after <= 0) | (before < 0) & (after >= 0)))
+
+
+class _HeldInputs:
+    """fmpy's CVode input: the master sets the inputs at the communication points, held in between."""
+
+    def apply(self, time, *args, **kwargs):
+        pass

@@ -1,0 +1,368 @@
+"""Model Exchange: our plant as an FMI 2.0 Model Exchange FMU (real FMI calls through fmpy's FMU2Model, fmpy's
+CVode as the independent integrator) and the master integrating Model Exchange FMUs, with a C bouncing ball
+whose bounce times and time event have analytic answers (docs/model-exchange.md)."""
+import ctypes
+import math
+import os
+from pathlib import Path
+
+import numpy as np
+import pytest
+from fmpy import extract, read_model_description, simulate_fmu
+from fmpy.fmi1 import FMICallException
+from fmpy.fmi2 import FMU2Model, fmi2OK
+from fmpy.validation import validate_fmu
+
+from c_fmus import build_c_fmu
+from fmi2_me_states import ALLOWED, CONTINUOUS, EVENT, INITIALIZATION, INSTANTIATED, NEXT, REACHABLE, TERMINATED
+from qauv.cosim.engine.master import run_system
+from qauv.cosim.engine.system import Component, System
+from qauv.errors import ConfigurationError, SimulationError
+from qauv.plant import STATE_NAMES, PlantSimulator, Vehicle
+
+G, E, H0 = 9.81, 0.5, 1.0  # the ball's gravity (m/s2), restitution and drop height (m)
+T_MARK = 0.35  # s, its time event
+F = (20.0, 15.0, 10.0, 5.0)  # N, a constant thrust that turns and pitches the vehicle
+
+
+def bounce_times(n):
+    """The first n bounce times (s) of the ball dropped from H0 at rest: t1 = sqrt(2 H0 / g), then flights of
+    2 e^k t1."""
+    t1 = math.sqrt(2 * H0 / G)
+    return t1 + 2 * t1 * np.concatenate(([0.0], np.cumsum(E ** np.arange(1, n))))
+
+
+@pytest.fixture(scope="module")
+def ball(tmp_path_factory):
+    return build_c_fmu("me_bouncing_ball", tmp_path_factory.mktemp("ball"))
+
+
+def run_ball(ball, solver, stop=3.0, parameters=None, step=0.1):
+    system = System([Component("ball", ball, dict(parameters or {}), solver=solver)], start_time=0.0,
+                    stop_time=stop, step=step)
+    return run_system(system, None)
+
+
+# -- the plant as a Model Exchange FMU ----------------------------------------------------------------------
+
+
+class MEPlant:
+    """Our plant instantiated for Model Exchange through fmpy's FMU2Model."""
+
+    def __init__(self, directory, model):
+        self.model = model
+        self.vr = {v.name: v.valueReference for v in model.modelVariables}
+        self.fmu = FMU2Model(guid=model.guid, unzipDirectory=directory,
+                             modelIdentifier=model.modelExchange.modelIdentifier, instanceName="plant")
+        self.fmu.instantiate()
+        self.nx = model.numberOfContinuousStates
+
+    def reach(self, state):
+        if state == INSTANTIATED:
+            return
+        self.fmu.setupExperiment(startTime=0.0)
+        self.fmu.enterInitializationMode()
+        if state == INITIALIZATION:
+            return
+        self.fmu.exitInitializationMode()
+        if state == CONTINUOUS:
+            self.fmu.enterContinuousTimeMode()
+        if state == TERMINATED:
+            self.fmu.terminate()
+
+
+@pytest.fixture(scope="module")
+def me_plant_dir(plant_fmu, tmp_path_factory):
+    return extract(str(plant_fmu), str(tmp_path_factory.mktemp("me_plant")))
+
+
+def test_the_plant_fmu_offers_both_interfaces_and_validates(plant_fmu):
+    model = read_model_description(str(plant_fmu))
+    assert model.coSimulation is not None and model.modelExchange is not None
+    assert model.numberOfContinuousStates == 12 and model.numberOfEventIndicators == 0
+    assert [d.variable.derivative.name for d in model.derivatives] == list(STATE_NAMES)
+    assert validate_fmu(str(plant_fmu)) == []
+
+
+def _calls(plant):
+    """The Model Exchange calls of ALLOWED with valid arguments (states written: zeros, a valid state)."""
+    fmu, vr, nx = plant.fmu, plant.vr, plant.nx
+    plant.buffer = np.zeros(nx)
+    pointer = plant.buffer.ctypes.data_as(_double_pointer())
+    return {
+        "fmi2SetupExperiment": lambda: fmu.setupExperiment(startTime=0.0),
+        "fmi2EnterInitializationMode": fmu.enterInitializationMode,
+        "fmi2ExitInitializationMode": fmu.exitInitializationMode,
+        "fmi2Terminate": fmu.terminate,
+        "fmi2GetReal": lambda: fmu.getReal([vr["x"]]),
+        "fmi2SetReal (an input)": lambda: fmu.setReal([vr["F1"]], [1.0]),
+        "fmi2SetReal (a fixed parameter)": lambda: fmu.setReal([vr["m"]], [40.0]),
+        "fmi2EnterEventMode": fmu.enterEventMode,
+        "fmi2NewDiscreteStates": fmu.newDiscreteStates,
+        "fmi2EnterContinuousTimeMode": fmu.enterContinuousTimeMode,
+        "fmi2CompletedIntegratorStep": fmu.completedIntegratorStep,
+        "fmi2SetTime": lambda: fmu.setTime(0.0),
+        "fmi2SetContinuousStates": lambda: fmu.setContinuousStates(pointer, nx),
+        "fmi2GetEventIndicators": lambda: fmu.getEventIndicators(pointer, 0),
+        "fmi2GetContinuousStates": lambda: fmu.getContinuousStates(pointer, nx),
+        "fmi2GetDerivatives": lambda: fmu.getDerivatives(pointer, nx),
+        "fmi2GetNominalsOfContinuousStates": lambda: fmu.getNominalsOfContinuousStates(pointer, nx),
+    }
+
+
+def _double_pointer():
+    return ctypes.POINTER(ctypes.c_double)
+
+
+def _status(call):
+    try:
+        call()
+    except FMICallException as refused:
+        return refused.status
+    return fmi2OK
+
+
+@pytest.mark.parametrize("state", REACHABLE)
+def test_every_model_exchange_call_is_allowed_exactly_where_the_standard_allows_it(me_plant_dir, plant_fmu, state):
+    model = read_model_description(str(plant_fmu))
+    for call in ALLOWED:
+        plant = MEPlant(me_plant_dir, model)
+        try:
+            plant.reach(state)
+            allowed = state in ALLOWED[call]
+            got = _status(_calls(plant)[call])
+            assert (got == fmi2OK) == allowed, f"{call} in {state}: status {got}, allowed: {allowed}"
+        finally:
+            plant.fmu.freeInstance()
+
+
+def test_model_exchange_calls_move_the_state_as_the_standard_says(me_plant_dir, plant_fmu):
+    model = read_model_description(str(plant_fmu))
+    plant = MEPlant(me_plant_dir, model)
+    calls = _calls(plant)
+    state = INSTANTIATED
+    try:
+        for call in ("fmi2SetupExperiment", "fmi2EnterInitializationMode", "fmi2ExitInitializationMode",
+                     "fmi2NewDiscreteStates", "fmi2EnterContinuousTimeMode", "fmi2SetTime",
+                     "fmi2EnterEventMode", "fmi2EnterContinuousTimeMode", "fmi2Terminate"):
+            assert _status(calls[call]) == fmi2OK, f"{call} in {state}"
+            state = NEXT.get(call, state)
+            # the next call allowed only in the new state shows where the FMU is
+            probe = {EVENT: "fmi2NewDiscreteStates", CONTINUOUS: "fmi2CompletedIntegratorStep"}.get(state)
+            if probe and probe != call:
+                assert _status(calls[probe]) == fmi2OK, f"after {call}: not in {state}"
+    finally:
+        plant.fmu.freeInstance()
+
+
+def test_the_derivatives_are_the_right_hand_side_that_the_rk4_integrates(me_plant_dir, plant_fmu):
+    """fmi2GetDerivatives at a state and thrust is PlantSimulator.rate bit for bit (one model source); the thrust
+    is saturated as in the co-simulation step, and der(<state>) reads the same."""
+    model = read_model_description(str(plant_fmu))
+    plant = MEPlant(me_plant_dir, model)
+    state = np.array([1.0, -2.0, 3.0, 0.1, -0.2, 0.3, 0.5, -0.1, 0.2, 0.05, -0.03, 0.02])
+    command = (200.0, -15.0, 10.0, 5.0)  # F1 above F_max: saturated
+    try:
+        plant.reach(CONTINUOUS)
+        plant.fmu.setReal([plant.vr[f"F{i}"] for i in range(1, 5)], list(command))
+        plant.fmu.setTime(2.0)
+        plant.fmu.setContinuousStates(state.ctypes.data_as(_double_pointer()), 12)
+        dx = np.zeros(12)
+        plant.fmu.getDerivatives(dx.ctypes.data_as(_double_pointer()), 12)
+        by_name = plant.fmu.getReal([plant.vr[f"der({n})"] for n in STATE_NAMES])
+    finally:
+        plant.fmu.freeInstance()
+    expected = PlantSimulator(Vehicle()).rate(tuple(state), command)
+    assert tuple(dx) == expected
+    assert tuple(by_name) == expected
+    # saturated: F1 = 200 N acts as F_max
+    assert expected == PlantSimulator(Vehicle()).rate(tuple(state), (Vehicle().F_max,) + command[1:])
+
+
+def test_a_state_the_model_refuses_is_an_error_naming_it(me_plant_dir, plant_fmu):
+    model = read_model_description(str(plant_fmu))
+    plant = MEPlant(me_plant_dir, model)
+    state = np.zeros(12)
+    state[4] = math.radians(89.5)  # pitch beyond the Euler-angle singularity's margin
+    try:
+        plant.reach(CONTINUOUS)
+        plant.fmu.setContinuousStates(state.ctypes.data_as(_double_pointer()), 12)
+        assert _status(lambda: plant.fmu.getDerivatives(np.zeros(12).ctypes.data_as(_double_pointer()), 12)) != fmi2OK
+    finally:
+        plant.fmu.freeInstance()
+
+
+def test_a_thruster_lag_is_refused_by_the_model_exchange_interface(me_plant_dir, plant_fmu):
+    model = read_model_description(str(plant_fmu))
+    plant = MEPlant(me_plant_dir, model)
+    try:
+        plant.fmu.setReal([plant.vr["T_thruster"]], [0.1])
+        plant.fmu.setupExperiment(startTime=0.0)
+        plant.fmu.enterInitializationMode()
+        assert _status(plant.fmu.exitInitializationMode) != fmi2OK
+    finally:
+        plant.fmu.freeInstance()
+
+
+def _thrust_input():
+    return np.array([(0.0,) + F], dtype=[("time", float)] + [(f"F{i}", float) for i in range(1, 5)])
+
+
+def _cvode_against_co_simulation(plant_fmu, stop):
+    """Per state: the largest difference of fmpy's CVode (rtol 1e-8) on the Model Exchange interface from the
+    co-simulation plant at h = 1 ms, over its group's largest magnitude (positions, angles, velocities, rates)."""
+    me = simulate_fmu(str(plant_fmu), fmi_type="ModelExchange", solver="CVode", relative_tolerance=1e-8,
+                      stop_time=stop, output_interval=0.1, input=_thrust_input())
+    cs = simulate_fmu(str(plant_fmu), fmi_type="CoSimulation", stop_time=stop, output_interval=0.001,
+                      input=_thrust_input())[::100]
+    assert np.allclose(me["time"], cs["time"])
+    errors = {}
+    for group in range(4):
+        names = STATE_NAMES[3 * group:3 * group + 3]
+        scale = max(np.max(np.abs(cs[n])) for n in names)
+        errors.update({n: np.max(np.abs(me[n] - cs[n])) / scale for n in names})
+    return errors
+
+
+def test_cvode_on_the_model_exchange_plant_agrees_with_the_co_simulation_plant(plant_fmu):
+    errors = _cvode_against_co_simulation(plant_fmu, 5.0)
+    assert max(errors.values()) < 1e-5, errors
+
+
+@pytest.mark.slow
+def test_cvode_agrees_with_the_co_simulation_plant_over_100_s(plant_fmu):
+    errors = _cvode_against_co_simulation(plant_fmu, 100.0)
+    assert max(errors.values()) < 1e-5, errors
+
+
+# -- the master integrating Model Exchange FMUs --------------------------------------------------------------
+
+
+def test_rk4_locates_the_bounces_to_the_event_tolerance(ball):
+    """RK4 is exact on the ball's parabola, so the bisection's bracket is the only error: every bounce whose
+    flight is longer than the fixed step is found within the tolerance of its analytic time."""
+    result = run_ball(ball, {"name": "rk4", "step": 0.01, "tolerance": 1e-10}, step=0.01).result
+    count, last = _bounces(result, 6)
+    assert set(count) == set(range(1, 7))
+    assert np.max(np.abs(last - bounce_times(6)[count - 1])) < 1e-9
+    # the time event, at a communication point here (0.35 s as the master's grid has it)
+    assert abs(result["ball.mark_time"][-1] - T_MARK) < 1e-12
+    assert abs(result["ball.mark_height"][-1] - (H0 - 0.5 * G * T_MARK ** 2)) < 1e-12
+
+
+def _bounces(result, n):
+    """(bounces so far, time of the last) at the communication points after the first and up to the n-th bounce."""
+    count = np.asarray(result["ball.bounces"]).astype(int)
+    rows = (count > 0) & (count <= n)
+    return count[rows], np.asarray(result["ball.last_bounce"])[rows]
+
+
+def test_euler_gives_its_own_discrete_answer(ball):
+    """Euler's heights at steps of dt are h_n = H0 - g dt^2 n (n - 1) / 2; the bounce is where the last step's
+    straight line crosses zero."""
+    dt = 0.01
+    result = run_ball(ball, {"name": "euler", "step": dt, "tolerance": 1e-12}, stop=0.6).result
+    first = result["ball.last_bounce"][result["ball.bounces"] > 0][0]
+    n = np.arange(200)
+    h = H0 - G * dt ** 2 * n * (n - 1) / 2
+    k = np.argmax(h <= 0) - 1  # the last step start above ground
+    # the time event at T_MARK splits one step: Euler's answer from there on is from that split
+    assert T_MARK < k * dt
+    assert abs(first - (k * dt + h[k] / (G * k * dt))) < 1e-3 * dt
+    assert first != pytest.approx(bounce_times(1)[0], abs=1e-3)
+
+
+def test_cvode_finds_the_bounces(ball):
+    result = run_ball(ball, {"name": "cvode", "tolerance": 1e-8}, step=0.01).result
+    count, last = _bounces(result, 6)  # CVode's error grows with each bounce: 1.6e-6 s at the 8th
+    assert set(count) == set(range(1, 7))
+    assert np.max(np.abs(last - bounce_times(6)[count - 1])) < 1e-6
+    assert abs(result["ball.mark_time"][-1] - T_MARK) < 1e-12
+
+
+def test_terminate_simulation_ends_the_run_at_the_event(ball):
+    run = run_ball(ball, {"name": "rk4", "step": 0.01, "tolerance": 1e-10}, parameters={"max_bounces": 3})
+    assert run.ended_by is not None and run.ended_by.instance == "ball"
+    t3 = bounce_times(3)[-1]
+    assert abs(run.result["time"][-1] - t3) < 1e-9
+    assert run.result["ball.bounces"][-1] == 3
+    # the time event inside a communication step: the step ends there
+    assert run.result["ball.mark_time"][-1] == T_MARK
+    assert abs(run.result["ball.mark_height"][-1] - (H0 - 0.5 * G * T_MARK ** 2)) < 1e-12
+
+
+@pytest.mark.parametrize("solver, message", [
+    ({"name": "rk5"}, "solver 'rk5': expected one of rk4, euler, cvode"),
+    ({"name": "cvode", "tolerance": 0.0}, "solver tolerance = 0.0: expected a number > 0"),
+    ({"name": "rk4", "step": -1.0}, "solver step = -1.0: expected a number > 0"),
+    ({"order": 2}, "solver key 'order'"),
+])
+def test_bad_solvers_are_one_line_naming_the_instance_and_value(ball, solver, message):
+    with pytest.raises(ConfigurationError, match=f"instance ball: .*{message}".replace("(", r"\(")
+                       .replace(")", r"\)")):
+        run_ball(ball, solver)
+
+
+def test_an_interface_the_fmu_lacks_is_refused(ball, controller_fmu):
+    system = System([Component("ball", ball, interface="co-simulation")], stop_time=1.0, step=0.1)
+    with pytest.raises(ConfigurationError, match="instance ball: .* has no co-simulation interface "
+                                                 r"\(it offers: model-exchange\)"):
+        run_system(system, None)
+    system = System([Component("c", controller_fmu, interface="model-exchange")], stop_time=1.0, step=0.1)
+    with pytest.raises(ConfigurationError, match="instance c: .* has no model-exchange interface"):
+        run_system(system, None)
+
+
+def test_a_failing_integration_keeps_the_rows_before_it(tmp_path, plant_fmu):
+    """The plant driven into the pitch singularity: the run fails naming the instance, result.csv keeps the rows."""
+    system = System([Component("plant", plant_fmu, {"theta_init": math.radians(88.0), "q_init": 1.0},
+                               inputs={f"F{i}": 0.0 for i in range(1, 5)}, interface="model-exchange")],
+                    stop_time=2.0, step=0.01)
+    with pytest.raises(SimulationError, match="plant: "):
+        run_system(system, tmp_path / "result.csv")
+    rows = (tmp_path / "result.csv").read_text().splitlines()
+    assert len(rows) > 1
+
+
+def test_the_closed_loop_with_the_model_exchange_plant_reproduces_the_co_simulation_one(plant_fmu, controller_fmu):
+    """RK4 at the co-simulation plant's step, in the order of plant/integrator.py: the same numbers."""
+    from studies.scenario import paper_system
+
+    folder = Path(plant_fmu).parent
+    cs = run_system(paper_system(fmu_dir=folder, stop_time=20.0), None).result
+    system = paper_system(fmu_dir=folder, stop_time=20.0)
+    plant = next(c for c in system.components if c.name == "plant")
+    plant.interface, plant.solver = "model-exchange", {"name": "rk4"}
+    me = run_system(system, None).result
+    for name in cs.dtype.names if hasattr(cs, "dtype") else cs.names:
+        assert np.max(np.abs(np.asarray(me[name]) - np.asarray(cs[name]))) <= 1e-9 * max(
+            1.0, np.max(np.abs(np.asarray(cs[name])))), name
+
+
+# -- other tools' Model Exchange FMUs ------------------------------------------------------------------------
+
+REFERENCE = os.environ.get("QAUV_REFERENCE_FMUS")
+
+
+@pytest.mark.skipif(not REFERENCE, reason="the Modelica Reference FMUs are not built here: set QAUV_REFERENCE_FMUS "
+                    "to the folder of their FMI 2.0 builds (docs/model-exchange.md §4)")
+@pytest.mark.parametrize("name, stop", [("BouncingBall", 3.0), ("Stair", 10.0), ("Dahlquist", 10.0),
+                                        ("VanDerPol", 20.0), ("Feedthrough", 2.0), ("Resource", 1.0)])
+def test_the_reference_fmus_agree_with_fmpy(name, stop):
+    """Our master with CVode against fmpy's simulate_fmu with CVode on the same output grid."""
+    fmu = Path(REFERENCE) / f"{name}.fmu"
+    if not fmu.exists():
+        pytest.skip(f"{fmu} not found")
+    step = 0.01 if name != "VanDerPol" else 0.1
+    system = System([Component(name.lower(), fmu, interface="model-exchange",
+                               solver={"name": "cvode", "tolerance": 1e-8})], start_time=0.0, stop_time=stop,
+                    step=step)
+    ours = run_system(system, None).result
+    theirs = simulate_fmu(str(fmu), fmi_type="ModelExchange", solver="CVode", relative_tolerance=1e-8,
+                          stop_time=stop, output_interval=step)
+    outputs = [v.name for v in read_model_description(str(fmu)).modelVariables
+               if v.causality == "output" and v.type == "Real"]
+    n = min(len(theirs), len(ours["time"]))
+    for output in outputs:
+        a, b = np.asarray(ours[f"{name.lower()}.{output}"])[:n], theirs[output][:n]
+        assert np.max(np.abs(a - b)) <= 1e-4 * max(1.0, np.max(np.abs(b))), output
