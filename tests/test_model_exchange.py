@@ -325,8 +325,10 @@ def test_a_failing_integration_keeps_the_rows_before_it(tmp_path, plant_fmu):
 
 
 def test_the_closed_loop_with_the_model_exchange_plant_reproduces_the_co_simulation_one(plant_fmu, controller_fmu):
-    """RK4 at the co-simulation plant's step, in the order of plant/integrator.py: the same numbers."""
-    from studies.scenario import paper_system
+    """RK4 at the co-simulation plant's step, in the order of plant/integrator.py: the same numbers, but for the
+    applied thrusts at the start, which co-simulation reports as F<i>_applied_init (no step taken yet) and Model
+    Exchange as the saturated command then (docs/model-exchange.md §3)."""
+    from qauv.studies.scenario import paper_system
 
     folder = Path(plant_fmu).parent
     cs = run_system(paper_system(fmu_dir=folder, stop_time=20.0), None).result
@@ -334,9 +336,11 @@ def test_the_closed_loop_with_the_model_exchange_plant_reproduces_the_co_simulat
     plant = next(c for c in system.components if c.name == "plant")
     plant.interface, plant.solver = "model-exchange", {"name": "rk4"}
     me = run_system(system, None).result
-    for name in cs.dtype.names if hasattr(cs, "dtype") else cs.names:
-        assert np.max(np.abs(np.asarray(me[name]) - np.asarray(cs[name]))) <= 1e-9 * max(
-            1.0, np.max(np.abs(np.asarray(cs[name])))), name
+    for name in cs.names:
+        first = 1 if name.endswith("_applied") else 0
+        ours, theirs = np.asarray(me[name])[first:], np.asarray(cs[name])[first:]
+        assert np.max(np.abs(ours - theirs)) <= 1e-9 * max(1.0, np.max(np.abs(theirs))), name
+    assert np.asarray(me["plant.F1_applied"])[0] == np.asarray(me["controller.F1"])[0]
 
 
 # -- other tools' Model Exchange FMUs ------------------------------------------------------------------------
@@ -361,8 +365,11 @@ def test_the_reference_fmus_agree_with_fmpy(name, stop):
     theirs = simulate_fmu(str(fmu), fmi_type="ModelExchange", solver="CVode", relative_tolerance=1e-8,
                           stop_time=stop, output_interval=step)
     outputs = [v.name for v in read_model_description(str(fmu)).modelVariables
-               if v.causality == "output" and v.type == "Real"]
-    n = min(len(theirs), len(ours["time"]))
+               if v.causality == "output" and v.type in ("Real", "Integer", "Boolean")]
+    # fmpy adds rows at events (before and after): its row of each communication point is the last at that time
+    times = np.asarray(ours["time"])
+    rows = np.searchsorted(theirs["time"], times + 1e-9 * max(1.0, stop), side="right") - 1
+    assert np.allclose(theirs["time"][rows], times)
     for output in outputs:
-        a, b = np.asarray(ours[f"{name.lower()}.{output}"])[:n], theirs[output][:n]
+        a, b = np.asarray(ours[f"{name.lower()}.{output}"]), theirs[output][rows]
         assert np.max(np.abs(a - b)) <= 1e-4 * max(1.0, np.max(np.abs(b))), output

@@ -25,8 +25,13 @@ def test_outputs_depend_on_no_input_and_initial_unknowns_only_on_knowns(fmu, req
     model = read_model_description(str(request.getfixturevalue(fmu)))
     outputs = [v for v in model.modelVariables if v.causality == "output"]
     assert [u.variable for u in model.outputs] == outputs
-    assert all(u.dependencies == [] for u in model.outputs), "an output declares a direct input dependency"
-    assert [u.variable for u in model.initialUnknowns] == outputs
+    # Model Exchange (the plant): a state output depends on its state, an applied thrust on its command
+    expected = {v.name: [v.name] if v.name in STATE_NAMES and model.modelExchange else
+                [v.name[:-len("_applied")]] if v.name in APPLIED_NAMES and model.modelExchange else []
+                for v in outputs}
+    assert {u.variable.name: [d.name for d in u.dependencies] for u in model.outputs} == expected
+    derivatives = [d.variable for d in model.derivatives]
+    assert [u.variable for u in model.initialUnknowns] == outputs + derivatives
     knowns = knowns_of_initialization(model)
     for unknown in model.initialUnknowns:
         assert unknown.dependencies is not None, f"{unknown.variable.name}: no dependencies attribute"

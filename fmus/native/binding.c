@@ -120,6 +120,7 @@ static const char *const STATE_NAMES[2][N_STATES] = {
 /* The states each call is allowed in (FMI 2.0.4 §4.2.4, the co-simulation table, and §3.2.3, the Model Exchange
  * one: a component is of one interface and never reaches the other's states). */
 #define ME_STATES (EVENT_MODE | CONTINUOUS_TIME_MODE)
+#define CS_ONLY_STATES (STEP_COMPLETE | STEP_FAILED | STEP_IN_PROGRESS)
 #define ALL_STATES (INSTANTIATED | INITIALIZATION_MODE | STEP_COMPLETE | STEP_FAILED | TERMINATED | ERROR_STATE \
                     | ME_STATES)
 #define MODE_SETUP INSTANTIATED                     /* fmi2SetupExperiment, fmi2EnterInitializationMode */
@@ -393,7 +394,7 @@ static int may(Component *c, const char *call, int states)
     } else {
         snprintf(line, sizeof line, "%s: %s is not allowed in state %s (FMI 2.0 %s: allowed in %s)",
                  c->name, call, state_name(c, c->state), c->me ? "Model Exchange" : "co-simulation",
-                 state_list(c, states, allowed, sizeof allowed));
+                 state_list(c, states & ~(c->me ? CS_ONLY_STATES : ME_STATES), allowed, sizeof allowed));
     }
     host_log(c, fmi2Error, "logStatusError", line);
     return 0;
@@ -410,7 +411,7 @@ static int may_set(Component *c, const char *call, fmi2ValueReference vr)
     }
     snprintf(line, sizeof line, "%s: %s: %s, value reference %u, cannot be set in state %s (settable in: %s)",
              c->name, call, c->label[vr], vr, state_name(c, c->state),
-             state_list(c, c->settable[vr], allowed, sizeof allowed));
+             state_list(c, c->settable[vr] & ~(c->me ? CS_ONLY_STATES : ME_STATES), allowed, sizeof allowed));
     host_log(c, fmi2Error, "logStatusError", line);
     return 0;
 }

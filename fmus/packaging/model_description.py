@@ -17,9 +17,10 @@ gives, per FMU, the knowns each output is computed from then.
 Model Exchange (docs/model-exchange.md): a slave with continuous states
 (CONTINUOUS_STATES) also gets a ModelExchange element under the same model
 identifier, its local variables der(<state>) the `derivative` attribute, and
-ModelStructure/Derivatives; in Model Exchange the state outputs depend on their
-state (in co-simulation, a state at a communication point is known to the FMU
-only, so the same declaration holds there).
+ModelStructure/Derivatives. The Outputs' dependencies are those of Model
+Exchange, where a state output depends on its state and the plant's applied
+thrusts on their commands (FEEDTHROUGH); in co-simulation those outputs change
+in fmi2DoStep only, so that the declaration is conservative there.
 """
 import xml.etree.ElementTree as ET
 from xml.dom.minidom import parseString
@@ -64,6 +65,13 @@ def _ocean_initial(output, variables):
     return ("V_c_mean", "beta_c_mean", "alpha_c")
 
 
+def _plant_feedthrough(output):
+    """In Model Exchange the applied thrust F<i>_applied is the saturated command F<i> (ideal thrusters)."""
+    return (output[:-len("_applied")],) if output.endswith("_applied") else ()
+
+
+#: Per FMU with a Model Exchange interface: output name -> the inputs it depends on directly in Model Exchange.
+FEEDTHROUGH = {"QAUVPlant": _plant_feedthrough}
 #: Per FMU: (output name, the slave's Var declarations) -> names of the knowns it depends on at initialization.
 INITIAL_DEPENDENCIES = {"QAUVPlant": _plant_initial, "QAUVController": _controller_initial,
                         "OceanCurrent": _ocean_initial, "QAUVBaseline": _controller_initial}
@@ -94,7 +102,8 @@ def complete(xml_bytes, variables, name):
     for state in states:
         next(sv for sv in scalars if sv.get("name") == f"der({state})").find("Real").set("derivative",
                                                                                        str(index[state]))
-    _replace(root, _model_structure(scalars, lambda output: INITIAL_DEPENDENCIES[name](output, variables), states))
+    _replace(root, _model_structure(scalars, lambda output: INITIAL_DEPENDENCIES[name](output, variables), states,
+                                    FEEDTHROUGH.get(name, lambda output: ())))
     root[:] = sorted(root, key=lambda e: _ORDER.index(e.tag) if e.tag in _ORDER else -1)
     return parseString(ET.tostring(root, "UTF-8")).toprettyxml(indent="  ", encoding="UTF-8")
 
@@ -113,9 +122,10 @@ def _unit_definitions(names):
     return defs
 
 
-def _model_structure(scalars, initial_dependencies, states=()):
-    """Outputs (no input feeds through within a step), Derivatives of the continuous `states` and InitialUnknowns
-    (`initial_dependencies(output)`; a derivative: every input and parameter).
+def _model_structure(scalars, initial_dependencies, states=(), feedthrough=lambda output: ()):
+    """Outputs (no input feeds through within a step; in Model Exchange those of `feedthrough(output)`),
+    Derivatives of the continuous `states` and InitialUnknowns (`initial_dependencies(output)`; a derivative: every
+    input and parameter).
 
     Every output and derivative is an initial unknown (initial="calculated"); indices are 1-based ScalarVariable
     positions. A state output depends on its state; a derivative's dependencies are left out (all knowns).
@@ -125,8 +135,8 @@ def _model_structure(scalars, initial_dependencies, states=()):
     structure = ET.Element("ModelStructure")
     node = ET.SubElement(structure, "Outputs")
     for output in outputs:
-        ET.SubElement(node, "Unknown", index=str(index[output]),
-                      dependencies=str(index[output]) if output in states else "")
+        knowns = [output] if output in states else list(feedthrough(output)) if states else []
+        ET.SubElement(node, "Unknown", index=str(index[output]), dependencies=" ".join(str(index[k]) for k in knowns))
     if states:
         node = ET.SubElement(structure, "Derivatives")
         for state in states:
