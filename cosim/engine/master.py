@@ -55,6 +55,7 @@ from fmpy import extract
 from qauv.errors import SimulationError
 from qauv.errors import InitializationError
 from qauv.cosim.engine.instance import Instance, Terminated
+from qauv.cosim.engine.model_exchange import ModelExchangeInstance
 from qauv.cosim.engine.plan import make_plan
 from qauv.cosim.engine.provenance import provenance as run_facts
 from qauv.cosim.engine.results import MemoryWriter, ResultWriter, Writers, unit_of, write_run_info
@@ -189,7 +190,9 @@ class Master:
                         directories[p.fmu] = extract(str(p.fmu))
                         extracted.append(directories[p.fmu])
                     pooled = pool is not None and directories[p.fmu] not in extracted  # folders that outlive the run
-                    instances[p.name] = pool.take(p, directories[p.fmu]) if pooled else Instance(p, directories[p.fmu])
+                    kind = Instance if p.solver is None else ModelExchangeInstance
+                    instances[p.name] = pool.take(p, directories[p.fmu]) if pooled and p.solver is None else \
+                        kind(p, directories[p.fmu])
                 rows, end, ended_by = self._simulate(instances, writer, progress, interrupted)
             finished = True
             outcome = "stop time" if ended_by is None else str(ended_by)
