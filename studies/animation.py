@@ -15,6 +15,7 @@ package is importable, else skipped.
 """
 import numpy as np
 
+from qauv.cosim.engine.results import MissingColumn
 from qauv.errors import ConfigurationError
 from qauv.studies.ros_frames import enu_vector
 from qauv.studies.ros_topics import saturation
@@ -98,7 +99,7 @@ def animate(result, out, vehicle, speed=SPEED, fps=FPS, size=SIZE, mp4=True):
     t = result.time
     missing = [n for n in POSE + THRUSTS if n not in result]
     if missing:
-        raise KeyError(f"the animation needs the columns {', '.join(missing)}")
+        raise MissingColumn(f"the animation needs the columns {', '.join(missing)}")
     times = frame_times(t[0], t[-1], speed, fps)
     rows = np.minimum(np.searchsorted(t, times - 1e-9), len(t) - 1)
     scene = _Scene(result, vehicle, size)

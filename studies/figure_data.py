@@ -21,7 +21,7 @@ import math
 
 import numpy as np
 
-from qauv.cosim.engine.results import Result
+from qauv.cosim.engine.results import MissingColumn, Result
 
 #: Buckets over a run (about four per pixel column of a 6-inch panel at 110 dpi).
 BUCKETS = 2048
@@ -162,9 +162,9 @@ class FigureData:
             self._keep_pending()
 
     def xy(self, key):
-        """(t, y) of series `key` (a column name or a key of `series`) to draw; KeyError when there is none."""
+        """(t, y) of series `key` (a column name or a key of `series`) to draw; MissingColumn when there is none."""
         if not self.kept or key not in self.keys:
-            raise KeyError(f"no column {key!r} in the result (columns: {', '.join(self.names)})")
+            raise MissingColumn(f"no column {key!r} in the result (columns: {', '.join(self.names)})")
         j = self.keys.index(key)
         t = np.concatenate([part[0][:, j] for part in self.kept])
         y = np.concatenate([part[1][:, j] for part in self.kept])
@@ -180,10 +180,10 @@ class FigureData:
         return {c: rows[:, j] for j, c in enumerate(self.path_columns)}
 
     def __getitem__(self, name):
-        """The path column `name` (what plots.path_figure reads), else KeyError."""
+        """The path column `name` (what plots.path_figure reads), else MissingColumn."""
         path = self.path()
         if name not in path:
-            raise KeyError(f"no column {name!r} in the result (columns: {', '.join(self.names)})")
+            raise MissingColumn(f"no column {name!r} in the result (columns: {', '.join(self.names)})")
         return path[name]
 
 

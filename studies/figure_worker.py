@@ -49,7 +49,7 @@ class FigureWorker:
 
         Raises
         ------
-        KeyError
+        qauv.cosim.engine.results.MissingColumn
             The result lacks a column a figure needs (the message names it).
         """
         if self.process is None:
@@ -63,7 +63,9 @@ class FigureWorker:
         finally:
             self.close()
         if kind == "missing":
-            raise KeyError(value)
+            from qauv.cosim.engine.results import MissingColumn  # numpy: this module is imported before it
+
+            raise MissingColumn(value)
         return value
 
     def close(self):
@@ -79,6 +81,7 @@ class FigureWorker:
 
 
 def main():
+    from qauv.cosim.engine.results import MissingColumn
     from qauv.studies.plots import run_figures  # matplotlib: imported while the parent simulates
 
     try:
@@ -87,8 +90,8 @@ def main():
         return
     try:
         reply = ("drawn", run_figures(*job))
-    except KeyError as error:
-        reply = ("missing", error.args[0])
+    except MissingColumn as error:
+        reply = ("missing", str(error))
     pickle.dump(reply, sys.stdout.buffer)
     sys.stdout.flush()
     # every figure is on disk: leave without the interpreter's clean-up of matplotlib's objects (a few tenths of a s)

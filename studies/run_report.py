@@ -1,7 +1,7 @@
 """What `qauv run` shows after a run: the figures and one summary line of tracking errors and speed."""
 import sys
 
-from qauv.cosim.engine.results import read_result
+from qauv.cosim.engine.results import MissingColumn, read_result
 from qauv.studies.scenario import CONTROLLER_INTERFACE, PLANT_INTERFACE, interface_mismatch, thrust_limits
 from qauv.studies.tracking import TrackingSummary, tracking
 
@@ -79,28 +79,35 @@ def report(plan, outcome, out, worker=None, observed=None):
         result = read_result(outcome.path) if outcome.result is None else outcome.result
     controller = interface_mismatch(plan, "controller", CONTROLLER_INTERFACE, "the QAUV controller")
     plant = interface_mismatch(plan, "plant", PLANT_INTERFACE, "the QAUV plant")
-    try:
-        if plant:
-            raise KeyError(plant)
-        for path in _figures(worker, result, out, thrust_limits(plan), bool(controller)):
-            print(f"wrote {path}")
-        if controller:
-            print(f"figures of the controller's outputs skipped: {controller}", file=sys.stderr)
-    except KeyError as error:
-        print(f"figures skipped: {error.args[0]}", file=sys.stderr)
+    if plant:
+        print(f"figures skipped: {plant}", file=sys.stderr)
+    else:
+        _draw(worker, result, out, thrust_limits(plan), controller)
     parts = [f"{outcome.sim_time:g} s simulated in {outcome.wall_time:.2f} s wall, "
              f"real-time factor {outcome.sim_time / outcome.wall_time:.1f}"]
-    try:
-        if controller:
-            raise KeyError(controller)
+    if controller:
+        print(f"tracking errors skipped: {controller}", file=sys.stderr)
+    else:
         t = observed.summary.tracking() if observed is not None and observed.summary is not None else \
             tracking(result)
         (ex, ey, ez), start = t.max_error, t.transient_end
         parts.insert(0, f"max |e_x| {ex:.3f} m, |e_y| {ey:.3f} m, |e_z| {ez:.3f} m; steady-state error "
                         f"{t.steady_error:.3f} m (mean |e| after t = {start:g} s)")
-    except KeyError as error:
-        print(f"tracking errors skipped: {error.args[0]}", file=sys.stderr)
     print("; ".join(parts))
+
+
+def _draw(worker, result, out, limits, controller):
+    """Draw the figures and name them; those of the controller's outputs only with our controller (`controller`
+    empty, else why it is not ours)."""
+    try:
+        paths = _figures(worker, result, out, limits, bool(controller))
+    except MissingColumn as error:
+        print(f"figures skipped: {error}", file=sys.stderr)
+        return
+    for path in paths:
+        print(f"wrote {path}")
+    if controller:
+        print(f"figures of the controller's outputs skipped: {controller}", file=sys.stderr)
 
 
 def _figures(worker, result, out, limits, plant_only):

@@ -12,7 +12,7 @@ import numpy as np
 import pytest
 from matplotlib.backends.backend_agg import FigureCanvasAgg
 
-from qauv.cosim.engine.results import Result
+from qauv.cosim.engine.results import MissingColumn, Result
 from qauv.studies import plots
 from qauv.studies.figure_data import FigureData, run_figure_data
 from qauv.studies.figure_series import RUN_KEYS, function
@@ -145,6 +145,6 @@ def test_run_keys_are_drawable_from_a_run(tmp_path):
     data.write(np.array([[0.0, 1.0], [0.01, 2.0]]))
     data.close()
     assert data.xy("plant.u")[1].tolist() == [1.0, 2.0]
-    with pytest.raises(KeyError, match="plant.v"):
+    with pytest.raises(MissingColumn, match="plant.v"):
         data.xy("plant.v")
     assert len(RUN_KEYS) == len(set(RUN_KEYS))

@@ -231,6 +231,13 @@ class MemoryWriter:
         return Result(self.names, self.units, data, text, exact)
 
 
+class MissingColumn(KeyError):
+    """A column the result does not have; the message names it (and the columns there are)."""
+
+    def __str__(self):
+        return str(self.args[0])
+
+
 @dataclass
 class Result:
     """A result file in memory: column names, units, the (rows, columns) numbers and the String columns.
@@ -246,8 +253,8 @@ class Result:
     exact: dict = field(default_factory=dict)
 
     def __getitem__(self, name):
-        """The column `name` (e.g. 'plant.x'; an exact one as int64 or uint64); KeyError naming the columns there
-        are."""
+        """The column `name` (e.g. 'plant.x'; an exact one as int64 or uint64); MissingColumn naming the columns
+        there are."""
         if name in self.text:
             return np.array(self.text[name], dtype=object)
         if name in self.exact:
@@ -255,7 +262,7 @@ class Result:
         try:
             return self.data[:, self.names.index(name)]
         except ValueError:
-            raise KeyError(f"no column {name!r} in the result (columns: {', '.join(self.names)})") from None
+            raise MissingColumn(f"no column {name!r} in the result (columns: {', '.join(self.names)})") from None
 
     def __contains__(self, name):
         return name in self.names
