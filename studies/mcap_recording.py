@@ -4,9 +4,10 @@
 it starts this module as a process (`python -m qauv.studies.mcap_recording
 PATH`) and feeds it the run's row blocks through a pipe, as result.csv's
 writer is fed (qauv.cosim.engine.results.SinkProcess). The process writes
-the topics of qauv.studies.ros_topics whose columns the run has, with the
-`mcap` library, in zstd-compressed chunks of 1 MiB: each chunk is on disk
-once full, and the file is finished (its summary and footer written) when
+the topics of qauv.studies.ros_topics whose columns the run has, a block
+of rows at a time (qauv.studies.mcap_blocks), in zstd-compressed chunks of
+about 1 MiB: a chunk is on disk at the end of the block that fills it, and
+the file is finished (its summary and footer written) when
 the input ends, which the master makes happen at the stop time, on an
 FMU's failure and on Ctrl-C. Time stamps (header stamps and log times) are
 the simulation times of the rows in ns. The run's run.json content, as at its
@@ -106,8 +107,7 @@ class Recording:
     """The writer process's side: an open MCAP file, its channels, and the rows recorded so far."""
 
     def __init__(self, out, setup):
-        from mcap.writer import CompressionType, Writer
-
+        from qauv.studies.mcap_blocks import BlockWriter
         from qauv.studies.ros_topics import present
 
         self.names = setup["names"]
@@ -116,13 +116,11 @@ class Recording:
         self.every = int(setup["every"])
         step = setup["step"] or MARKER_PERIOD
         self.marker_every = self.every * max(1, int(round(MARKER_PERIOD / (step * self.every))))
-        self.writer = Writer(out, chunk_size=CHUNK_BYTES, compression=CompressionType.ZSTD)
-        self.writer.start(profile="ros2", library="qauv-fmi")
+        self.writer = BlockWriter(out, chunk_size=CHUNK_BYTES, profile="ros2", library="qauv-fmi")
         self.writer.add_metadata("qauv.run", {key: json.dumps(value) for key, value in setup["info"].items()})
         self.schemas, self.encoders = {}, {}
         self.topics = [(topic, self._channel(topic.name, topic.type)) for topic in present(self.names, self.vehicle)]
         self.layouts = {}
-        self.sequence = {}
         self.rows = 0
         self.first = setup["path"], None  # written with the first row's stamp: /qauv/path and /tf_static
 
@@ -136,9 +134,9 @@ class Recording:
             self.encoders[type_name] = encoders(type_name, MSGDEFS[type_name])[type_name]
         return self.writer.register_channel(topic, "cdr", self.schemas[type_name])
 
-    def _add(self, channel, ns, data):
-        sequence = self.sequence[channel] = self.sequence.get(channel, -1) + 1
-        self.writer.add_message(channel, ns, data, ns, sequence)
+    def _add_once(self, channel, ns, data):
+        """One message at log time ns."""
+        self.writer.add_rows([ns], [(channel, np.frombuffer(data, np.uint8).reshape(1, -1))])
 
     def _once(self, ns, stamp):
         """/tf_static (base_link -> each thruster) and /qauv/path (the reference, once) at the first row."""
@@ -151,7 +149,7 @@ class Recording:
                                          "rotation": dict(zip("xyzw", map(float, q)))}}
                           for frame, position, q in thruster_frames(self.vehicle)]
             channel = self._channel("/tf_static", "tf2_msgs/msg/TFMessage")
-            self._add(channel, ns, self.encoders["tf2_msgs/msg/TFMessage"]({"transforms": transforms}))
+            self._add_once(channel, ns, self.encoders["tf2_msgs/msg/TFMessage"]({"transforms": transforms}))
         points = np.array(self.first[0], dtype=float).reshape(-1, 3)
         if len(points):
             heading = np.arctan2(*np.gradient(points[:, :2], axis=0)[:, ::-1].T) if len(points) > 1 else [0.0]
@@ -160,8 +158,8 @@ class Recording:
                       "pose": {"position": dict(zip("xyz", map(float, p))),
                                "orientation": dict(zip("xyzw", map(float, r)))}} for p, r in zip(enu_vector(points), q)]
             channel = self._channel("/qauv/path", "nav_msgs/msg/Path")
-            self._add(channel, ns, self.encoders["nav_msgs/msg/Path"]({"header": {"stamp": stamp, "frame_id": WORLD},
-                                                                        "poses": poses}))
+            path = {"header": {"stamp": stamp, "frame_id": WORLD}, "poses": poses}
+            self._add_once(channel, ns, self.encoders["nav_msgs/msg/Path"](path))
 
     def write(self, rows):
         """Record the rows of a block that fall on the recording's rate."""
@@ -181,19 +179,19 @@ class Recording:
             self._once(int(ns[0]), {"sec": int(sec[0]), "nanosec": int(nanosec[0])})
             self.first = (), True
         columns = {name: rows[:, j] for name, j in self.index.items()}
-        encoded = []
+        dense, sparse = [], []
         for topic, channel in self.topics:
             values = np.ascontiguousarray(topic.values(columns, self.vehicle), dtype=np.float64)
             if topic.name not in self.layouts:
                 make = (lambda t: lambda v, s, n: t.make(v, {"sec": s, "nanosec": n}, self.vehicle))(topic)
                 self.layouts[topic.name] = FixedLayout(self.encoders[topic.type], make, topic.kinds(values.shape[1]))
-            mask = counts % self.marker_every == 0 if topic.markers else None
-            encoded.append((channel, self.layouts[topic.name].encode(values, sec, nanosec), mask))
-        add = self._add
-        for k, t in enumerate(ns.tolist()):
-            for channel, data, mask in encoded:
-                if mask is None or mask[k]:
-                    add(channel, t, data[k].tobytes())
+            layout = self.layouts[topic.name]
+            if topic.markers:
+                chosen = np.flatnonzero(counts % self.marker_every == 0)
+                sparse.append((channel, chosen, layout.encode(values[chosen], sec[chosen], nanosec[chosen])))
+            else:
+                dense.append((channel, layout.encode(values, sec, nanosec)))
+        self.writer.add_rows(ns, dense, sparse)
 
     def finish(self):
         """Write the last chunk, the summary and the footer."""

@@ -1,0 +1,232 @@
+"""An MCAP writer that takes whole blocks of rows of messages at once (numpy), for `qauv run --mcap`.
+
+The `mcap` library's Writer takes one message per Python call, several µs
+each: at the six messages a step of the recording, several times the cost
+of the whole simulation (docs/ros2.md). Our messages come in blocks of rows, each topic
+with one message of a fixed size per row (or per chosen row), so the Message
+records of a block are built as one numpy array: a row's records side by
+side, the rows one after the other, in log-time order; the message indexes
+are arithmetic on the same offsets. The other records (header, schemas,
+channels, metadata, chunks, the summary and footer) are written with the
+`mcap` library's own record classes, once each. The layout is MCAP's
+(https://mcap.dev/spec): schemas, channels and metadata in the data section
+outside chunks, messages in zstd chunks each followed by its message
+indexes; the summary repeats the schemas and channels and holds the
+statistics, chunk indexes and metadata indexes, with summary offsets; CRCs
+of the data section, of each chunk's records and of the summary.
+"""
+import struct
+import zlib
+
+import numpy as np
+import zstandard
+from mcap.data_stream import RecordBuilder
+from mcap.opcode import Opcode
+from mcap.records import (Channel, Chunk, ChunkIndex, DataEnd, Footer, Header, Metadata, MetadataIndex, Schema,
+                          Statistics, SummaryOffset)
+
+MAGIC = b"\x89MCAP0\r\n"
+#: zstd's level for the chunks: 1 compresses the recordings twice as fast as the library's default 3, 2 % larger.
+ZSTD_LEVEL = 1
+#: Bytes of a Message record before its data: opcode, length, channel id, sequence, log time, publish time.
+MESSAGE_PREFIX = 1 + 8 + 2 + 4 + 8 + 8
+
+
+def message_records(channel, sequence, log_times, data, out=None):
+    """(n, MESSAGE_PREFIX + size) uint8: the Message records of channel `channel` with sequence numbers from
+    `sequence` on, log (and publish) times `log_times` (n,) in ns, and data (n, size) uint8; written into `out` (a
+    view of that shape, e.g. columns of a block's rows) when given."""
+    n, size = data.shape
+    out = np.empty((n, MESSAGE_PREFIX + size), np.uint8) if out is None else out
+    out[:, 0] = Opcode.MESSAGE
+    for start, kind, value in ((1, "<u8", MESSAGE_PREFIX - 9 + size), (9, "<u2", channel),
+                               (11, "<u4", sequence + np.arange(n)), (15, "<u8", log_times), (23, "<u8", log_times)):
+        out[:, start:start + np.dtype(kind).itemsize].view(kind)[:, 0] = value
+    out[:, MESSAGE_PREFIX:] = data
+    return out
+
+
+def message_index(channel, log_times, offsets):
+    """The bytes of a Message Index record: channel `channel`'s messages at `log_times` (ns), found at `offsets` in
+    their chunk's uncompressed records."""
+    pairs = np.column_stack([log_times, offsets]).astype("<u8")
+    return struct.pack("<BQHI", Opcode.MESSAGE_INDEX, 2 + 4 + pairs.nbytes, channel, pairs.nbytes) + pairs.tobytes()
+
+
+def _bytes(record):
+    builder = RecordBuilder()
+    record.write(builder)
+    return builder.end()
+
+
+class BlockWriter:
+    """An MCAP file on the binary stream `out`, written by blocks of rows (add_rows); finish() closes it.
+
+    Parameters
+    ----------
+    out : binary file
+        Written sequentially (its position is tracked here).
+    chunk_size : int
+        A chunk is written once its records reach this many (uncompressed) bytes, at the end of a block.
+    profile, library : str
+        The Header record's fields ("ros2" for ROS 2 messages in CDR).
+    """
+
+    def __init__(self, out, chunk_size=1 << 20, profile="", library=""):
+        self.out, self.chunk_size = out, chunk_size
+        self.compressor = zstandard.ZstdCompressor(level=ZSTD_LEVEL)
+        self.position, self.crc = 0, 0
+        self.schemas, self.channels = [], []
+        self.metadata_indexes, self.chunk_indexes = [], []
+        self.sequences, self.counts = {}, {}
+        self.times = None  # (first, last) log time of all messages
+        self._reset_chunk()
+        self._write(MAGIC)
+        self._write(_bytes(Header(profile=profile, library=library)))
+
+    def _write(self, data):
+        self.out.write(data)
+        self.crc = zlib.crc32(data, self.crc)
+        self.position += len(data)
+
+    def _reset_chunk(self):
+        self.segments, self.pending, self.indexes, self.chunk_times = [], 0, {}, None
+
+    def register_schema(self, name, encoding, data):
+        """The id of a new schema (written at once, outside chunks)."""
+        schema = Schema(id=len(self.schemas) + 1, name=name, encoding=encoding, data=data)
+        self.schemas.append(schema)
+        self._write(_bytes(schema))
+        return schema.id
+
+    def register_channel(self, topic, message_encoding, schema_id, metadata=None):
+        """The id of a new channel (written at once, outside chunks)."""
+        channel = Channel(id=len(self.channels) + 1, topic=topic, message_encoding=message_encoding,
+                          metadata=dict(metadata or {}), schema_id=schema_id)
+        self.channels.append(channel)
+        self.sequences[channel.id] = self.counts[channel.id] = 0
+        self._write(_bytes(channel))
+        return channel.id
+
+    def add_metadata(self, name, data):
+        """A Metadata record {str: str} `data` named `name`, indexed in the summary."""
+        record = _bytes(Metadata(name=name, metadata=data))
+        self.metadata_indexes.append(MetadataIndex(offset=self.position, length=len(record), name=name))
+        self._write(record)
+
+    def add_rows(self, log_times, dense, sparse=()):
+        """The messages of a block of rows at `log_times` (n,) ns, non-decreasing and not before earlier blocks'.
+
+        dense: [(channel, data (n, size) uint8)], a message of each channel at every row; sparse: [(channel, rows
+        (m,) increasing row numbers, data (m, size))], a message at those rows only, after the row's dense ones.
+        """
+        log_times = np.asarray(log_times, dtype=np.int64)
+        n = len(log_times)
+        if n == 0:
+            return
+        widths = [MESSAGE_PREFIX + d.shape[1] for _, d in dense]
+        width = sum(widths)
+        rows = np.empty((n, width), np.uint8)  # a row's records side by side
+        for (c, d), start, size in zip(dense, np.cumsum([0] + widths), widths):
+            message_records(c, self._take(c, n), log_times, d, out=rows[:, start:start + size])
+        sparse = [(c, np.asarray(r, dtype=np.int64), message_records(c, self._take(c, len(r)), log_times[r], d))
+                  for c, r, d in sparse if len(r)]
+        extra = np.zeros(n, np.int64)  # bytes of sparse records after each row's dense ones
+        for _, r, records in sparse:
+            np.add.at(extra, r, records.shape[1])
+        starts = self.pending + np.arange(n) * width + np.concatenate([[0], np.cumsum(extra)[:-1]])
+        prefix = 0
+        for c, d in dense:
+            self._index(c, log_times, starts + prefix)
+            prefix += MESSAGE_PREFIX + d.shape[1]
+        after = starts + width  # where the next sparse record of each row goes
+        placed = []
+        for c, r, records in sparse:
+            self._index(c, log_times[r], after[r])
+            placed += [(int(k), records[j]) for j, k in enumerate(r.tolist())]
+            after[r] += records.shape[1]
+        placed.sort(key=lambda item: item[0])  # stable: a row's sparse records in the order of `sparse`
+        done = 0
+        for k, record in placed:
+            if k + 1 > done:
+                self.segments.append(rows[done:k + 1].reshape(-1))
+                done = k + 1
+            self.segments.append(record)
+        if done < n:
+            self.segments.append(rows[done:].reshape(-1))
+        self.pending += n * width + int(extra.sum())
+        first, last = int(log_times[0]), int(log_times[-1])
+        self.chunk_times = (first, last) if self.chunk_times is None else (self.chunk_times[0], last)
+        self.times = (first, last) if self.times is None else (self.times[0], last)
+        if self.pending >= self.chunk_size:
+            self._finish_chunk()
+
+    def _take(self, channel, n):
+        """The first sequence number of channel's next n messages."""
+        first = self.sequences[channel]
+        self.sequences[channel] += n
+        self.counts[channel] += n
+        return first
+
+    def _index(self, channel, log_times, offsets):
+        self.indexes.setdefault(channel, []).append((log_times, offsets))
+
+    def _finish_chunk(self):
+        """The pending records as a zstd Chunk record, its Message Index records, and its Chunk Index."""
+        if not self.pending:
+            return
+        compressor, crc, parts = self.compressor.compressobj(size=self.pending), 0, []
+        for segment in self.segments:  # not joined first: one pass over the records fewer
+            crc = zlib.crc32(segment, crc)
+            parts.append(compressor.compress(segment))
+        compressed = b"".join(parts) + compressor.flush()
+        start, end = self.chunk_times
+        chunk = _bytes(Chunk(compression="zstd", data=compressed, message_start_time=start, message_end_time=end,
+                             uncompressed_crc=crc, uncompressed_size=self.pending))
+        chunk_start = self.position
+        self._write(chunk)
+        offsets, indexes = {}, []
+        for channel, parts in self.indexes.items():
+            offsets[channel] = self.position + sum(len(b) for b in indexes)
+            indexes.append(message_index(channel, np.concatenate([t for t, _ in parts]),
+                                         np.concatenate([o for _, o in parts])))
+        indexes = b"".join(indexes)
+        self._write(indexes)
+        self.chunk_indexes.append(ChunkIndex(
+            message_start_time=start, message_end_time=end, chunk_start_offset=chunk_start, chunk_length=len(chunk),
+            message_index_offsets=offsets, message_index_length=len(indexes), compression="zstd",
+            compressed_size=len(compressed), uncompressed_size=self.pending))
+        self._reset_chunk()
+
+    def finish(self):
+        """The last chunk, the Data End record, the summary (schemas, channels, statistics, chunk and metadata
+        indexes, summary offsets), the footer and the closing magic."""
+        self._finish_chunk()
+        self._write(_bytes(DataEnd(data_section_crc=self.crc)))
+        summary_start = self.position
+        groups = [(Opcode.SCHEMA, self.schemas), (Opcode.CHANNEL, self.channels),
+                  (Opcode.STATISTICS, [self._statistics()]), (Opcode.CHUNK_INDEX, self.chunk_indexes),
+                  (Opcode.METADATA_INDEX, self.metadata_indexes)]
+        summary, summary_offsets = b"", []
+        for opcode, records in groups:
+            group = b"".join(_bytes(r) for r in records)
+            if group:
+                summary_offsets.append(SummaryOffset(group_opcode=opcode, group_start=summary_start + len(summary),
+                                                     group_length=len(group)))
+            summary += group
+        summary_offset_start = summary_start + len(summary)
+        summary += b"".join(_bytes(o) for o in summary_offsets)
+        crc = zlib.crc32(struct.pack("<BQQQ", Opcode.FOOTER, 8 + 8 + 4, summary_start, summary_offset_start),
+                         zlib.crc32(summary))
+        self.out.write(summary)
+        self.out.write(_bytes(Footer(summary_start=summary_start, summary_offset_start=summary_offset_start,
+                                     summary_crc=crc)))
+        self.out.write(MAGIC)
+
+    def _statistics(self):
+        first, last = self.times or (0, 0)
+        return Statistics(message_count=sum(self.counts.values()), schema_count=len(self.schemas),
+                          channel_count=len(self.channels), attachment_count=0,
+                          metadata_count=len(self.metadata_indexes), chunk_count=len(self.chunk_indexes),
+                          message_start_time=first, message_end_time=last,
+                          channel_message_counts=dict(self.counts))
