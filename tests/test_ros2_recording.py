@@ -2,6 +2,11 @@
 (REP 103 / REP 105) against the plant's kinematics, its time stamps against result.csv, and its refusals."""
 import json
 import math
+import os
+import signal
+import subprocess
+import sys
+import time
 from pathlib import Path
 
 import numpy as np
@@ -291,3 +296,74 @@ def test_the_foxglove_layout_names_topics_the_recording_writes():
         named |= {config["topicPath"]} if "topicPath" in config else set()
     assert named and named <= {t.name for t in TOPICS} | {"/qauv/path", "/tf_static"}, named
     assert set(json.dumps(layout["layout"]).split('"')) >= set(layout["configById"]), "every panel is placed"
+
+
+def test_the_sensing_topics_from_their_columns(tmp_path):
+    """A run with the sensing loop's columns (made up here: no system of the package has them yet) gets the IMU,
+    DVL, pressure and estimate topics, in FLU and ENU, decoded by rosbags; the estimate's variances on its
+    covariances' diagonals, north and east swapped."""
+    from qauv.studies.mcap_recording import Recording
+    from qauv.studies.ros_topics import DVL, ESTIMATE, ESTIMATE_VARIANCE, IMU, PRESSURE, STATE
+
+    names = ["time", *STATE, *IMU, *DVL, *PRESSURE, *ESTIMATE, *ESTIMATE_VARIANCE]
+    rng = np.random.default_rng(8)
+    rows = rng.normal(size=(5, len(names)))
+    rows[:, 0] = 0.01 * np.arange(5)
+    column = dict(zip(names, rows.T))
+    with open(tmp_path / "run.mcap", "wb") as out:
+        recording = Recording(out, {"names": names, "info": {"step": 0.01}, "every": 1, "vehicle": None,
+                                    "path": [], "step": 0.01})
+        recording.write(rows)
+        recording.finish()
+    found = messages(tmp_path / "run.mcap")
+    assert set(found) == {"/qauv/odometry", "/tf", "/qauv/imu", "/qauv/dvl", "/qauv/pressure",
+                          "/qauv/estimate/odometry"}
+    assert all(len(m) == 5 for m in found.values())
+    frd = lambda names: np.column_stack([column[n] for n in names]) * (1, -1, -1)  # noqa: E731
+    imu = found["/qauv/imu"]
+    assert np.array_equal([[getattr(m.angular_velocity, a) for a in "xyz"] for _, m in imu], frd(IMU[:3]))
+    assert np.array_equal([[getattr(m.linear_acceleration, a) for a in "xyz"] for _, m in imu], frd(IMU[3:]))
+    assert {m.orientation_covariance[0] for _, m in imu} == {-1.0} and {m.header.frame_id for _, m in imu} == \
+        {"base_link"}
+    assert np.array_equal([[getattr(m.twist.twist.linear, a) for a in "xyz"] for _, m in found["/qauv/dvl"]],
+                          frd(DVL))
+    assert np.array_equal([m.fluid_pressure for _, m in found["/qauv/pressure"]], column["pressure.p"])
+    estimate = found["/qauv/estimate/odometry"]
+    assert np.array_equal([[m.pose.pose.position.x, m.pose.pose.position.y] for _, m in estimate],
+                          np.column_stack([column["estimator.y"], column["estimator.x"]]))
+    pose = np.array([np.diag(np.reshape(m.pose.covariance, (6, 6))) for _, m in estimate])
+    twist = np.array([np.diag(np.reshape(m.twist.covariance, (6, 6))) for _, m in estimate])
+    variance = lambda *n: np.column_stack([column[f"estimator.var_{a}"] for a in n])  # noqa: E731
+    assert np.array_equal(pose, variance("y", "x", "z", "phi", "theta", "psi"))
+    assert np.array_equal(twist, variance("u", "v", "w", "p", "q", "r"))
+    assert np.count_nonzero([m.pose.covariance for _, m in estimate]) == 5 * 6
+
+
+def test_ros_roll_pitch_yaw_are_phi_minus_theta_and_a_quarter_turn_less_psi():
+    """The ROS Euler angles (fixed axes X, Y, Z of ENU: R = Rz(yaw) Ry(pitch) Rx(roll)) of the converted attitude:
+    roll = phi, pitch = -theta, yaw = pi/2 - psi, which is why the estimate's attitude variances carry over."""
+    rng = np.random.default_rng(9)
+    for phi, theta, psi in rng.uniform((-3, -1.5, -10), (3, 1.5, 10), (50, 3)):
+        R = rotation(enu_quaternion(phi, theta, psi))
+        roll, pitch, yaw = math.atan2(R[2, 1], R[2, 2]), -math.asin(R[2, 0]), math.atan2(R[1, 0], R[0, 0])
+        assert np.allclose(wrapped(np.array([roll, pitch, yaw]) - (phi, -theta, np.pi / 2 - psi)), 0, atol=1e-12)
+
+
+@pytest.mark.skipif(not hasattr(os, "killpg"), reason="sends SIGINT to a process group")
+def test_ctrl_c_leaves_a_finished_recording_of_every_row(tmp_path, plant_fmu, controller_fmu):
+    """SIGINT to the command's process group, as Ctrl-C sends it: the run stops between two chunks of steps, and
+    run.mcap is finished with one odometry message per row of result.csv."""
+    env = {**os.environ, "QAUV_FMU_DIR": str(plant_fmu.parent)}
+    run = subprocess.Popen([sys.executable, "-m", "qauv.cli", "run", "--stop-time", "6000", "--mcap", "--out",
+                            str(tmp_path)], stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True, env=env,
+                           start_new_session=True)
+    deadline = time.monotonic() + 120
+    while not ((tmp_path / "run.mcap").exists() and (tmp_path / "run.mcap").stat().st_size > 2_000_000):
+        assert run.poll() is None and time.monotonic() < deadline, "the run did not get under way"
+        time.sleep(0.05)
+    os.killpg(run.pid, signal.SIGINT)
+    _, err = run.communicate(timeout=60)
+    assert run.returncode == 130 and err.strip().splitlines() == ["qauv run: interrupted"], err
+    times = read_result(tmp_path / "result.csv").time
+    odometry = [t for t, _ in messages(tmp_path / "run.mcap")["/qauv/odometry"]]
+    assert 2000 <= len(times) < 600_000 and odometry == np.round(times * 1e9).astype(np.int64).tolist()
