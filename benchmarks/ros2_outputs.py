@@ -10,9 +10,10 @@ Prints, best of N, on the machine it names:
    pipe is full), the writer process's CPU time, its ratio to the
    simulation's CPU time, the messages written and the file's size;
 3. where the writer's time goes, in this process on the same rows: turning
-   the rows into each topic's numbers and CDR bytes (numpy), and handing the
-   messages to the `mcap` library (its Python add_message per message, the
-   floor of any writer built on it), per message;
+   the rows into each topic's numbers and CDR bytes (numpy), and writing
+   them with the block writer (qauv.studies.mcap_blocks: records, zstd
+   chunks, indexes, summary), per message; for comparison, the same messages
+   through the `mcap` library's Writer, one Python add_message a message;
 4. the animation at its default settings (SPEED simulated s per s of film,
    FPS frames per s, SIZE pixels): frames, wall and CPU time, GIF size.
 """
@@ -25,12 +26,15 @@ import time
 from pathlib import Path
 
 import numpy as np
+from mcap.writer import CompressionType, Writer
 
 from qauv.cosim.commands.prebuild import build_stale
 from qauv.cosim.engine.master import Master
 from qauv.cosim.engine.plan import make_plan
 from qauv.studies.animation import FPS, SIZE, SPEED, animate
-from qauv.studies.mcap_recording import McapSink, Recording, reference_path, rows_between, vehicle_geometry
+from qauv.studies.mcap_blocks import BlockWriter
+from qauv.studies.mcap_recording import CHUNK_BYTES, McapSink, Recording, reference_path, rows_between, \
+    vehicle_geometry
 from qauv.studies.scenario import paper_system
 
 sys.path.insert(0, str(Path(__file__).parent))
@@ -92,25 +96,43 @@ def report_recording(plan, repeat, rates, folder):
         label = "every step" if rate is None else f"{rate:g} Hz"
         print(f"2. MCAP at {label}: run {wall:.2f} s wall; writer process {writer:.2f} s CPU = "
               f"{writer / sim_cpu:.1f} x the simulation's CPU; {size / 1e6:.1f} MB")
-    # 3. in this process: the numbers and bytes, then the mcap library's add_message
+    # 3. in this process: the numbers and bytes of every block, then the block writer, then mcap's Writer on them
     setup = {"names": result.names, "info": {"step": plan.step}, "every": 1, "vehicle": vehicle, "path": path,
              "step": plan.step}
     recording = Recording(io.BytesIO(), setup)
-    added = []
-    recording._add = lambda channel, ns, data: added.append((channel, ns, data))  # collect, do not write
+    blocks = []
+    recording.writer.add_rows = lambda times, dense, sparse=(): blocks.append((times, dense, sparse))  # collect
     started = cpu()
     recording.write(result.data)
     encode = cpu() - started
-    writer = recording.writer
+    channels = len(recording.writer.channels)
+    n = sum(len(times) * len(dense) + sum(len(rows) for _, rows, _ in sparse) for times, dense, sparse in blocks)
     started = cpu()
-    for sequence, (channel, ns, data) in enumerate(added):
-        writer.add_message(channel, ns, data, ns, sequence)
+    writer = BlockWriter(io.BytesIO(), CHUNK_BYTES, "ros2", "qauv-fmi")
+    for _ in range(channels):
+        writer.register_channel("/", "cdr", 0)
+    for block in blocks:
+        writer.add_rows(*block)
     writer.finish()
-    add = cpu() - started
-    n = len(added)
+    block_cpu = cpu() - started
+    started = cpu()
+    reference = Writer(io.BytesIO(), chunk_size=CHUNK_BYTES, compression=CompressionType.ZSTD)
+    reference.start("ros2", "qauv-fmi")
+    for _ in range(channels):
+        reference.register_channel("/", "cdr", 0)
+    for times, dense, sparse in blocks:
+        messages = [(c, times[k], d[k]) for c, d in dense for k in range(len(times))]
+        messages += [(c, times[k], d[j]) for c, rows, d in sparse for j, k in enumerate(rows)]
+        for channel, t, data in messages:
+            reference.add_message(channel, int(t), data.tobytes(), int(t))
+    reference.finish()
+    mcap_cpu = cpu() - started
     print(f"3. {n} messages ({n / len(result.data):.2f} a row): numbers and CDR bytes {encode:.2f} s "
-          f"({1e6 * encode / n:.2f} us a message, the tobytes of each included); mcap's add_message and finish "
-          f"{add:.2f} s ({1e6 * add / n:.2f} us a message) = {add / sim_cpu:.1f} x the simulation's CPU alone")
+          f"({1e6 * encode / n:.2f} us a message); the block writer (records, zstd chunks, indexes, summary) "
+          f"{block_cpu:.2f} s ({1e6 * block_cpu / n:.2f} us a message); together "
+          f"{(encode + block_cpu) / sim_cpu:.1f} x the simulation's CPU; for comparison the mcap library's Writer, "
+          f"one add_message a message, {mcap_cpu:.2f} s ({1e6 * mcap_cpu / n:.2f} us a message, "
+          f"{mcap_cpu / sim_cpu:.1f} x the simulation)")
     return result
 
 
