@@ -15,7 +15,9 @@ Prints, best of N, on the machine it names:
    chunks, indexes, summary), per message; for comparison, the same messages
    through the `mcap` library's Writer, one Python add_message a message;
 4. the animation at its default settings (SPEED simulated s per s of film,
-   FPS frames per s, SIZE pixels): frames, wall and CPU time, GIF size.
+   FPS frames per s, SIZE pixels): frames, wall and CPU time, GIF size; and
+   where imageio-ffmpeg is installed, the same with animation.mp4 (the
+   default of `qauv run --animate` there): wall, CPU here and in ffmpeg.
 """
 import argparse
 import io
@@ -23,6 +25,7 @@ import resource
 import sys
 import tempfile
 import time
+from importlib.util import find_spec
 from pathlib import Path
 
 import numpy as np
@@ -150,6 +153,18 @@ def report_animation(plan, result, repeat, folder):
     frames = len(np.arange(0, result.time[-1] - result.time[0] + 1e-9, SPEED / FPS))
     print(f"4. animation at {SPEED:g} s/s, {FPS:g} fps, {SIZE[0]}x{SIZE[1]}: {frames} frames, {wall:.1f} s wall, "
           f"{used:.1f} s CPU (target <= 30 s), GIF {size / 1e6:.2f} MB (target <= 10 MB)")
+    if find_spec("imageio_ffmpeg") is None:
+        return
+
+    def with_mp4():
+        wall, started, children = time.perf_counter(), cpu(), child_cpu()
+        animate(result, folder, vehicle)
+        return time.perf_counter() - wall, cpu() - started, child_cpu() - children
+
+    wall, used, ffmpeg = best(repeat, with_mp4)
+    size = (folder / "animation.mp4").stat().st_size
+    print(f"   with animation.mp4 too (imageio-ffmpeg): {wall:.1f} s wall, {used:.1f} s CPU here and {ffmpeg:.1f} s "
+          f"in ffmpeg; MP4 {size / 1e6:.2f} MB")
 
 
 if __name__ == "__main__":

@@ -52,3 +52,24 @@ def test_bad_speed(tmp_path, capsys, speed):
     assert main(["run", "--animate", "--animate-speed", speed, "--out", str(tmp_path)]) == 2
     assert capsys.readouterr().err.strip() == f"qauv run: --animate-speed {float(speed)!r}: expected a finite " \
                                               "number > 0"
+
+
+def test_the_mp4_has_the_gifs_frames(workdir):
+    """Where imageio-ffmpeg is installed: animation.mp4 beside the GIF, the same number of frames of the same size
+    and rate, each frame (up to the video's compression) nearer its own GIF frame than any other."""
+    imageio_ffmpeg = pytest.importorskip("imageio_ffmpeg")
+    assert main(["run", "--stop-time", "2", "--animate", "--animate-speed", "0.5", "--animate-fps", "2",
+                 "--out", "out"]) == 0
+    reader = imageio_ffmpeg.read_frames(str(workdir / "out" / "animation.mp4"))
+    meta = next(reader)
+    width, height = meta["size"]
+    video = [np.frombuffer(frame, np.uint8).reshape(height, width, 3) for frame in reader]
+    with Image.open(workdir / "out" / "animation.gif") as gif:
+        assert (width, height) == gif.size and meta["fps"] == 2
+        pictures = []
+        for k in range(gif.n_frames):
+            gif.seek(k)
+            pictures.append(np.asarray(gif.convert("RGB"), dtype=float))
+    assert len(video) == len(pictures) == 9
+    distance = np.array([[np.mean(np.abs(frame - picture)) for picture in pictures] for frame in video])
+    assert np.array_equal(distance.argmin(axis=1), np.arange(9)), "each video frame nearest its own GIF frame"
