@@ -75,6 +75,16 @@ def reference_path(plan, period=1.0):
     return [tuple(float(v) for v in reference(t)[:3]) for t in times]
 
 
+def offered_qos(latched):
+    """The channel metadata `offered_qos_profiles` of rosbag2 (YAML, Humble's integer form): reliable, and volatile
+    or, `latched`, transient local, so that `ros2 bag play` offers /tf_static and /qauv/path, written once, to
+    subscribers that join later (RViz's tf listener asks for transient local on /tf_static)."""
+    forever = "\n    sec: 2147483647\n    nsec: 4294967295"
+    return (f"- history: 3\n  depth: 0\n  reliability: 1\n  durability: {1 if latched else 2}\n"
+            f"  deadline:{forever}\n  lifespan:{forever}\n  liveliness: 1\n"
+            f"  liveliness_lease_duration:{forever}\n  avoid_ros_namespace_conventions: false")
+
+
 class McapSink:
     """A master sink that writes `path` (run.mcap): sink(names, kinds, info) starts the writer process.
 
@@ -124,15 +134,17 @@ class Recording:
         self.rows = 0
         self.first = setup["path"], None  # written with the first row's stamp: /qauv/path and /tf_static
 
-    def _channel(self, topic, type_name):
-        """The channel id of `topic` (its schema registered once per type)."""
+    def _channel(self, topic, type_name, latched=False):
+        """The channel id of `topic` (its schema registered once per type), with the QoS a recorder would have
+        stored (offered_qos; `latched`: transient local, for a topic written once)."""
         from qauv.studies.ros_encoding import encoders
         from qauv.studies.ros_msgdefs import MSGDEFS
 
         if type_name not in self.schemas:
             self.schemas[type_name] = self.writer.register_schema(type_name, "ros2msg", MSGDEFS[type_name].encode())
             self.encoders[type_name] = encoders(type_name, MSGDEFS[type_name])[type_name]
-        return self.writer.register_channel(topic, "cdr", self.schemas[type_name])
+        return self.writer.register_channel(topic, "cdr", self.schemas[type_name],
+                                            {"offered_qos_profiles": offered_qos(latched)})
 
     def _add_once(self, channel, ns, data):
         """One message at log time ns."""
@@ -148,7 +160,7 @@ class Recording:
                            "transform": {"translation": dict(zip("xyz", map(float, position))),
                                          "rotation": dict(zip("xyzw", map(float, q)))}}
                           for frame, position, q in thruster_frames(self.vehicle)]
-            channel = self._channel("/tf_static", "tf2_msgs/msg/TFMessage")
+            channel = self._channel("/tf_static", "tf2_msgs/msg/TFMessage", latched=True)
             self._add_once(channel, ns, self.encoders["tf2_msgs/msg/TFMessage"]({"transforms": transforms}))
         points = np.array(self.first[0], dtype=float).reshape(-1, 3)
         if len(points):
@@ -157,7 +169,7 @@ class Recording:
             poses = [{"header": {"stamp": stamp, "frame_id": WORLD},
                       "pose": {"position": dict(zip("xyz", map(float, p))),
                                "orientation": dict(zip("xyzw", map(float, r)))}} for p, r in zip(enu_vector(points), q)]
-            channel = self._channel("/qauv/path", "nav_msgs/msg/Path")
+            channel = self._channel("/qauv/path", "nav_msgs/msg/Path", latched=True)
             path = {"header": {"stamp": stamp, "frame_id": WORLD}, "poses": poses}
             self._add_once(channel, ns, self.encoders["nav_msgs/msg/Path"](path))
 

@@ -367,3 +367,16 @@ def test_ctrl_c_leaves_a_finished_recording_of_every_row(tmp_path, plant_fmu, co
     times = read_result(tmp_path / "result.csv").time
     odometry = [t for t, _ in messages(tmp_path / "run.mcap")["/qauv/odometry"]]
     assert 2000 <= len(times) < 600_000 and odometry == np.round(times * 1e9).astype(np.int64).tolist()
+
+
+def test_once_written_topics_are_offered_transient_local(recorded):
+    """The QoS that `ros2 bag play` offers, from each channel's offered_qos_profiles (as rosbags parses them):
+    /tf_static and /qauv/path, written once, transient local; the streams volatile; all reliable."""
+    from rosbags.interfaces import QosDurability, QosReliability
+
+    with Reader(recorded / "run.mcap") as reader:
+        qos = {c.topic: c.ext.offered_qos_profiles for c in reader.connections}
+    assert all(len(q) == 1 and q[0].reliability == QosReliability.RELIABLE for q in qos.values())
+    latched = {topic for topic, q in qos.items() if q[0].durability == QosDurability.TRANSIENT_LOCAL}
+    assert latched == {"/tf_static", "/qauv/path"}
+    assert {q[0].durability for topic, q in qos.items() if topic not in latched} == {QosDurability.VOLATILE}
