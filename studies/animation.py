@@ -15,13 +15,10 @@ package is importable, else skipped.
 """
 import numpy as np
 
-from qauv.errors import ConfigurationError
+from qauv.studies.animation_options import FPS, SPEED, check_rate
 from qauv.studies.ros_frames import enu_vector
 from qauv.studies.ros_topics import saturation
 
-#: Simulated seconds per second of film, and frames per second, by default (docs/ros2.md#the-animation).
-SPEED = 20.0
-FPS = 10.0
 #: Frame size (pixels) at the default settings: the 3-D view; a legend strip above it, a caption below.
 SIZE = (480, 360)
 LEGEND, CAPTION = 36, 12  # pixels; 360 + 48 = 408, a multiple of the MP4 macro block (8)
@@ -35,13 +32,6 @@ ARROW = 0.8
 POSE = tuple(f"plant.{n}" for n in ("x", "y", "z", "phi", "theta", "psi"))
 THRUSTS = tuple(f"plant.F{i}_applied" for i in (1, 2, 3, 4))
 REFERENCE = ("controller.x_ref", "controller.y_ref", "controller.z_ref")
-
-
-def check_rate(value, option):
-    """`value` when it is a finite number > 0; ConfigurationError naming `option` otherwise."""
-    if not (np.isfinite(value) and value > 0):
-        raise ConfigurationError(f"{option} {value!r}: expected a finite number > 0")
-    return value
 
 
 def frame_times(t0, t1, speed, fps):

@@ -17,7 +17,7 @@ OUTPUT_KEYS = {"mcap": bool, "mcap_rate": float, "animate": bool, "animate_speed
 
 
 def add_arguments(parser):
-    from qauv.studies.animation import FPS, SPEED
+    from qauv.studies.animation_options import FPS, SPEED
 
     generic.add_arguments(parser)
     parser.add_argument("--mcap", action="store_true", default=None,
@@ -36,7 +36,7 @@ def options(args):
     """The outputs asked for: the system file's [output] table, overridden by the command line; checked."""
     from qauv.cosim.formats.system_file import output_table
     from qauv.errors import ConfigurationError
-    from qauv.studies.animation import FPS, SPEED, check_rate
+    from qauv.studies.animation_options import FPS, SPEED, check_rate
 
     table = output_table(args.system) if args.system is not None and args.system.suffix == ".toml" else {}
     for key, value in table.items():
