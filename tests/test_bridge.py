@@ -91,12 +91,20 @@ def test_a_bridge_bound_elsewhere_than_loopback_is_refused_unless_allowed(plant_
         run(bridged_system(plant_fmu, bridge_fmu, 0.1, 0.05, bind_host="0.0.0.0"), tmp_path)
 
 
+@pytest.mark.parametrize("controller, parameters, options", [
+    ("QAUVController", {}, []),
+    pytest.param("QAUVController", {"controller_type": 2, "delta": -0.1}, ["--type", "2", "--set", "delta=-0.1"],
+                 marks=pytest.mark.slow),
+    pytest.param("QAUVBaseline", {}, ["--controller", "QAUVBaseline"], marks=pytest.mark.slow)])
 def test_through_the_bridge_and_serve_controller_the_closed_loop_is_the_direct_ones_bit_for_bit(
-        plant_fmu, controller_fmu, bridge_fmu, tmp_path):
+        controller, parameters, options, plant_fmu, bridge_fmu, tmp_path, request):
     stop, h = 2.0, 0.01
-    direct = paper_system(stop_time=stop, step=h, fmu_dir=Path(plant_fmu).parent)
+    direct = paper_system(parameters, stop_time=stop, step=h, fmu_dir=Path(plant_fmu).parent)
+    fmu = request.getfixturevalue("baseline_fmu" if controller == "QAUVBaseline" else "controller_fmu")
+    direct.components = [Component(c.name, fmu, c.parameters) if c.name == "controller" else c
+                         for c in direct.components]
     a = run(direct, tmp_path / "direct")
-    peer, port = serve_controller()
+    peer, port = serve_controller(*options)
     try:
         b = run(bridged_system(plant_fmu, bridge_fmu, stop, h, peer_port=port, deadline=5.0), tmp_path / "bridged")
     finally:
@@ -111,13 +119,46 @@ def test_through_the_bridge_and_serve_controller_the_closed_loop_is_the_direct_o
     assert b["controller.applied"][-1] == 201 and b["controller.missed"][-1] == 0
 
 
+@pytest.mark.skipif(sys.version_info < (3, 11), reason="libcosimpy has wheels for Python 3.11 and later only")
+def test_in_libcosim_the_bridge_with_serve_controller_runs_the_loop_as_the_master_runs_the_direct_one(
+        plant_fmu, controller_fmu, bridge_fmu, tmp_path):
+    """The same bridge in another host: the OSP export of the bridged loop in libcosim, against the master's direct
+    loop in Jacobi coupling (libcosim's), to the rounding of libcosim's times in integer nanoseconds
+    (tests/test_osp.py)."""
+    from qauv.cosim.engine.plan import make_plan
+    from qauv.cosim.formats.libcosim import run_libcosim
+    from qauv.cosim.formats.osp import write_osp
+
+    stop, h = 5.0, 0.01
+    direct = paper_system(stop_time=stop, step=h, fmu_dir=Path(plant_fmu).parent)
+    direct.coupling = "jacobi"
+    a = run(direct, tmp_path / "direct")
+    peer, port = serve_controller()
+    try:
+        bridged = bridged_system(plant_fmu, bridge_fmu, stop, h, peer_port=port, deadline=5.0)
+        bridged.coupling = "jacobi"
+        states = [f"plant.{s}" for s in ("x", "y", "z", "phi", "theta", "psi")]
+        b = run_libcosim(write_osp(make_plan(bridged), tmp_path / "osp"), states + THRUSTS)
+    finally:
+        out = finish(peer)  # libcosim terminates the bridge: its BYE ends the peer
+    assert "served 1 run(s), 500 steps" in out
+    assert np.allclose(b["time"], a.time[1:], rtol=0, atol=1e-12) and len(b["time"]) == 500
+    for name in states:
+        assert np.max(np.abs(b[name] - a[name][1:])) < 1e-11, name  # m, rad
+    for name in THRUSTS:
+        assert np.max(np.abs(b[name] - a[name][1:])) < 1e-10, name  # N, of thrusts of some 10 N
+    assert np.ptp(a["controller.F1"]) > 1
+
+
 @pytest.mark.slow
+@pytest.mark.parametrize("hold_last", [True, False])
 def test_a_peer_that_sleeps_past_the_deadline_every_10th_step_has_exactly_those_steps_missed_and_held(
-        plant_fmu, bridge_fmu, tmp_path):
+        hold_last, plant_fmu, bridge_fmu, tmp_path):
     deadline = 0.5
     peer, port = start_peer([sys.executable, str(PEERS), "sleepy", str(1.5 * deadline)])
     try:
-        rows = run(bridged_system(plant_fmu, bridge_fmu, 2.0, 0.05, peer_port=port, deadline=deadline), tmp_path)
+        rows = run(bridged_system(plant_fmu, bridge_fmu, 2.0, 0.05, peer_port=port, deadline=deadline,
+                                  hold_last=hold_last), tmp_path)
     finally:
         report = json.loads(finish(peer).splitlines()[-1])
     assert report["steps"] == 40
@@ -126,7 +167,9 @@ def test_a_peer_that_sleeps_past_the_deadline_every_10th_step_has_exactly_those_
     assert list(np.flatnonzero(missed)) == [9, 19, 29, 39] and set(missed) == {0, 1}
     thrusts = np.column_stack([rows[c] for c in THRUSTS])
     for k in (9, 19, 29, 39):
-        assert np.array_equal(thrusts[k + 1], thrusts[k])  # the last good command held
+        # the last good command held, or zero
+        assert np.array_equal(thrusts[k + 1], thrusts[k] if hold_last else np.zeros(4))
+        assert not np.array_equal(thrusts[k], np.zeros(4))
         assert k == 39 or not np.array_equal(thrusts[k + 2], thrusts[k + 1])  # then the peer's again
     # each late reply arrives while the bridge waits for the next step: counted, not applied
     assert (rows["controller.applied"][-1], rows["controller.wrong_step"][-1]) == (41 - 4, 3)
@@ -232,6 +275,26 @@ def test_the_standalone_bridge_is_valid_and_with_no_python_on_the_machine_gives_
         assert np.array_equal(normal.outputs[name], standalone.outputs[name]), name
     assert normal.outputs["applied"][-1] == 51 and normal.outputs["missed"][-1] == 0
     assert np.ptp(normal.outputs["F1"]) > 0  # the peer's controller acts
+
+
+def test_the_fmi3_bridge_is_valid_and_gives_the_fmi2_bridges_commands_with_serve_controller(bridge_fmu, tmp_path):
+    """qauv build --fmi-version 3 builds the bridge too (docs/fmi3.md): the same peer, the same commands."""
+    from fmpy import simulate_fmu
+
+    fmi3 = build_fmu("QAUVBridge", tmp_path, fmi_version=3)
+    assert validate_fmu(str(fmi3)) == []
+    outputs = ["F1", "F2", "F3", "F4", "applied", "missed"]
+    runs = []
+    for fmu in (bridge_fmu, fmi3):
+        peer, port = serve_controller()
+        try:
+            runs.append(simulate_fmu(str(fmu), stop_time=0.5, output_interval=0.01, output=outputs,
+                                     start_values={"peer_port": port, "deadline": 5.0, "x": 40.0, "u": 0.2}))
+        finally:
+            assert "served 1 run(s), 50 steps" in finish(peer)
+    for name in outputs:
+        assert np.array_equal(runs[0][name], runs[1][name]), name
+    assert runs[1]["applied"][-1] == 51 and runs[1]["missed"][-1] == 0 and np.ptp(runs[1]["F1"]) > 1
 
 
 @pytest.mark.parametrize("options, message", [
