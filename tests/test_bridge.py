@@ -300,6 +300,7 @@ def test_the_fmi3_bridge_is_valid_and_gives_the_fmi2_bridges_commands_with_serve
 @pytest.mark.parametrize("options, message", [
     (["--bind", "0.0.0.0:0"], "bind host = '0.0.0.0': not a loopback address; pass --allow-remote"),
     (["--bind", "127.0.0.1"], "--bind '127.0.0.1': expected HOST:PORT"),
+    (["--bridge", "localhost"], "--bridge 'localhost': expected an IPv4 address such as 127.0.0.1"),
     (["--set", "nope=1"], "QAUVController parameter 'nope': no such parameter"),
     (["--set", "delta=x"], "parameter delta = 'x': expected a float")])
 def test_serve_controller_refuses_bad_options_in_one_line_before_it_serves(options, message, capsys):

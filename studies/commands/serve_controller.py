@@ -35,6 +35,8 @@ def add_arguments(parser):
 
 def run(args):
     """Serve until Ctrl-C or, with --once, the end of the bridge's run; 0."""
+    import ipaddress
+
     from qauv.errors import ConfigurationError
     from qauv.fmus.controller_peer import ControllerPeer, open_socket, serve
 
@@ -49,12 +51,16 @@ def run(args):
     host, colon, port = args.bind.rpartition(":")
     if not (colon and port.isdigit() and int(port) <= 65535):
         raise ConfigurationError(f"--bind {args.bind!r}: expected HOST:PORT, e.g. 127.0.0.1:47470")
+    try:
+        bridge = str(ipaddress.IPv4Address(args.bridge))
+    except ValueError:
+        raise ConfigurationError(f"--bridge {args.bridge!r}: expected an IPv4 address such as 127.0.0.1") from None
     peer = ControllerPeer(args.controller, parameters)
     peer.warm_up()
     with open_socket(host, int(port), args.allow_remote) as sock:
         bound = sock.getsockname()
         print(f"serving {args.controller} on {bound[0]}:{bound[1]}", flush=True)
-        counts = serve(sock, peer, args.bridge, args.once)
+        counts = serve(sock, peer, bridge, args.once)
     print(f"served {counts.initialized} run(s), {counts.steps} steps; refused {counts.refused} request(s), "
           f"ignored {counts.foreign} datagram(s) from other addresses", flush=True)
     return 0
