@@ -65,6 +65,40 @@ def report(plan, outcome, out, worker=None):
     except KeyError as error:
         print(f"tracking errors skipped: {error.args[0]}", file=sys.stderr)
     print("; ".join(parts))
+    for line in bridge_lines(plan, result):
+        print(line)
+
+
+def bridge_lines(plan, result):
+    """One line per QAUVBridge instance: its requests applied and missed and the datagrams it refused, by why
+    (the counters of its last row; docs/hardware-in-the-loop.md §3); no line for one whose counters are not
+    recorded.
+
+    Parameters
+    ----------
+    plan : qauv.cosim.engine.plan.Plan
+    result : qauv.cosim.engine.results.Result
+
+    Returns
+    -------
+    list of str
+    """
+    bridges = [i for i in plan.instances if i.model.modelName == "QAUVBridge"]
+    if not bridges:
+        return []
+    from qauv.fmus.slaves.qauv_bridge import COUNTERS
+
+    lines = []
+    for instance in bridges:
+        columns = {n: f"{instance.name}.{n}" for n in COUNTERS}
+        if not set(columns.values()) <= set(result.names):
+            continue
+        last = {n: int(result[c][-1]) for n, c in columns.items()}
+        refused = ", ".join(f"{last[n]} {n.replace('_', ' ')}" for n in COUNTERS if n not in ("applied", "missed"))
+        held = "the last command held" if instance.parameter_value("hold_last") else "zero thrust"
+        lines.append(f"bridge {instance.name}: {last['applied']} of {last['applied'] + last['missed']} requests "
+                     f"answered in time, {last['missed']} missed ({held}); refused: {refused}")
+    return lines
 
 
 def _figures(worker, result, out, limits, plant_only):

@@ -11,11 +11,13 @@ import pytest
 from fmpy.validation import validate_fmu
 
 from qauv.cosim.engine.master import run_system
+from qauv.cosim.engine.plan import make_plan
 from qauv.cosim.engine.results import read_result
 from qauv.cosim.engine.system import Component
 from qauv.fmus.packaging.build import build_fmu
 from qauv.fmus.slaves import wire
 from qauv.fmus.slaves.qauv_bridge import COUNTERS
+from qauv.studies.run_report import bridge_lines
 from qauv.studies.scenario import paper_system
 
 PEERS = Path(__file__).resolve().parent / "bridge_peers.py"
@@ -125,7 +127,6 @@ def test_in_libcosim_the_bridge_with_serve_controller_runs_the_loop_as_the_maste
     """The same bridge in another host: the OSP export of the bridged loop in libcosim, against the master's direct
     loop in Jacobi coupling (libcosim's), to the rounding of libcosim's times in integer nanoseconds
     (tests/test_osp.py)."""
-    from qauv.cosim.engine.plan import make_plan
     from qauv.cosim.formats.libcosim import run_libcosim
     from qauv.cosim.formats.osp import write_osp
 
@@ -186,8 +187,9 @@ def test_a_hostile_peer_never_changes_an_applied_thrust_and_each_of_its_datagram
     finally:
         finish(honest)
     hostile, port = start_peer([sys.executable, str(PEERS), "hostile"])
+    system = bridged_system(plant_fmu, bridge_fmu, stop, h, peer_port=port, deadline=5.0)
     try:
-        b = run(bridged_system(plant_fmu, bridge_fmu, stop, h, peer_port=port, deadline=5.0), tmp_path / "hostile")
+        b = run(system, tmp_path / "hostile")
     finally:
         report = json.loads(finish(hostile).splitlines()[-1])
     for column in [c for c in a.names if c in THRUSTS or not c.startswith("controller.")]:
@@ -197,6 +199,9 @@ def test_a_hostile_peer_never_changes_an_applied_thrust_and_each_of_its_datagram
         "applied": n + 1, "missed": 0, "malformed": 2 * (n + 1), "non_finite": n + 1, "wrong_step": n + 1,
         "duplicated": n, "foreign": 3 * (n + 1)}  # the last reply's duplicate comes after the run
     assert report["flood_received"] == 0 and report["steps"] == n
+    assert bridge_lines(make_plan(system), b) == [  # what qauv run prints
+        "bridge controller: 21 of 21 requests answered in time, 0 missed (the last command held); refused: "
+        "42 malformed, 21 non finite, 20 duplicated, 21 wrong step, 63 foreign"]
 
 
 def test_the_bridges_interface_table_in_the_docs_matches_the_fmu(bridge_fmu):
@@ -229,6 +234,35 @@ def test_the_standard_library_example_peer_closes_the_loop_with_its_own_law(plan
     for i in range(1, 5):
         assert np.array_equal(rows[f"controller.F{i}"], expected), i
     assert rows["plant.u"][-1] > 0.1  # the law drives the vehicle
+
+
+def test_qauv_run_of_the_example_system_paced_prints_the_bridges_counters_and_the_pacing(
+        plant_fmu, bridge_fmu, tmp_path, capsys):
+    """examples/bridge_peer/system.toml (its FMU paths pointed at this session's builds) through `qauv run
+    --realtime` with serve-controller as the peer: the line of the bridge's counters is its last row's."""
+    from qauv.cli import main
+
+    example = Path(__file__).resolve().parents[1] / "examples" / "bridge_peer" / "system.toml"
+    text = example.read_text().replace("../../fmus/QAUVPlant.fmu", plant_fmu.as_posix())
+    text = text.replace("../../fmus/QAUVBridge.fmu", bridge_fmu.as_posix())
+    assert text.count(str(Path(plant_fmu).parent)) == 2
+    (tmp_path / "system.toml").write_text(text)
+    peer, port = serve_controller()
+    try:
+        code = main(["run", str(tmp_path / "system.toml"), "--stop-time", "1", "--step", "0.05", "--set",
+                     f"controller.peer_port={port}", "--set", "controller.deadline=5", "--out",
+                     str(tmp_path / "out"), "--realtime", "10"])
+    finally:
+        assert "served 1 run(s), 20 steps" in finish(peer)
+    assert code == 0
+    out = capsys.readouterr().out
+    rows = read_result(tmp_path / "out" / "result.csv")
+    assert {c: int(rows[f"controller.{c}"][-1]) for c in COUNTERS} == {
+        "applied": 21, "missed": 0, "malformed": 0, "non_finite": 0, "duplicated": 0, "wrong_step": 0, "foreign": 0}
+    assert ("bridge controller: 21 of 21 requests answered in time, 0 missed (the last command held); refused: "
+            "0 malformed, 0 non finite, 0 duplicated, 0 wrong step, 0 foreign\n") in out
+    assert "real time x10: achieved x" in out
+    assert json.loads((tmp_path / "out" / "run.json").read_text())["realtime"]["steps"] == 20
 
 
 def _wait_until_bound(port, process):
