@@ -10,8 +10,9 @@ import numpy as np
 import pytest
 from fmpy.validation import validate_fmu
 
-from qauv.cosim.engine.master import run_system
+from qauv.cosim.engine.master import Master
 from qauv.cosim.engine.plan import make_plan
+from qauv.cosim.engine.realtime import Pacer
 from qauv.cosim.engine.results import read_result
 from qauv.cosim.engine.system import Component
 from qauv.fmus.packaging.build import build_fmu
@@ -57,9 +58,13 @@ def bridged_system(plant_fmu, bridge_fmu, stop_time, step, **parameters):
     return system
 
 
-def run(system, folder):
-    """Run `system` into folder/result.csv (run.json beside it); the rows read back."""
-    run_system(system, folder / "result.csv")
+def run(system, folder, realtime=None):
+    """Run `system` into folder/result.csv (run.json beside it), paced at `realtime` times real time when given;
+    the rows read back."""
+    folder.mkdir(parents=True, exist_ok=True)
+    master = Master(make_plan(system))
+    master.pacer = None if realtime is None else Pacer(realtime)
+    master.run(folder / "result.csv")
     return read_result(folder / "result.csv")
 
 
@@ -155,14 +160,17 @@ def test_in_libcosim_the_bridge_with_serve_controller_runs_the_loop_as_the_maste
 @pytest.mark.parametrize("hold_last", [True, False])
 def test_a_peer_that_sleeps_past_the_deadline_every_10th_step_has_exactly_those_steps_missed_and_held(
         hold_last, plant_fmu, bridge_fmu, tmp_path):
-    deadline = 0.5
+    deadline, h = 0.5, 0.05
     peer, port = start_peer([sys.executable, str(PEERS), "sleepy", str(1.5 * deadline)])
     try:
-        rows = run(bridged_system(plant_fmu, bridge_fmu, 2.0, 0.05, peer_port=port, deadline=deadline,
-                                  hold_last=hold_last), tmp_path)
+        rows = run(bridged_system(plant_fmu, bridge_fmu, 2.0, h, peer_port=port, deadline=deadline,
+                                  hold_last=hold_last), tmp_path, realtime=1.0)
     finally:
         report = json.loads(finish(peer).splitlines()[-1])
     assert report["steps"] == 40
+    pacing = json.loads((tmp_path / "run.json").read_text())["realtime"]
+    # paced at real time: a missed step waits out the deadline, so it ends at least deadline - h late
+    assert pacing["steps"] == 40 and pacing["overruns"] >= 4 and pacing["worst_lateness_s"] >= deadline - h
     assert rows["controller.missed"][0] == 0  # the INIT's reply came in time
     missed = np.diff(rows["controller.missed"])  # row k + 1: after step k
     assert list(np.flatnonzero(missed)) == [9, 19, 29, 39] and set(missed) == {0, 1}
