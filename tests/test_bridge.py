@@ -351,3 +351,12 @@ def test_serve_controller_refuses_bad_options_in_one_line_before_it_serves(optio
     assert main(["serve-controller", *options]) == 2
     err = capsys.readouterr().err
     assert err.startswith("qauv serve-controller: ") and message in err and err.count("\n") == 1, err
+
+
+def test_ctrl_c_stops_serve_controller_with_exit_code_130_in_one_line():
+    import signal
+
+    peer, _ = serve_controller()
+    peer.send_signal(signal.SIGINT)
+    out, err = peer.communicate(timeout=30)
+    assert peer.returncode == 130 and err == "qauv serve-controller: interrupted\n", err
