@@ -4,7 +4,8 @@
 
 Prints, with the machine's name, medians over N cases of the robustness
 study `model` (the paper's closed loop, plant parameters ±20 %):
-1. in one process, as a worker runs a case (qauv.studies.sweep.run_case_task,
+1. in one process, as CPU time (a loaded machine stretches wall times many
+   times over, CPU times far less), as a worker runs a case (qauv.studies.sweep.run_case_task,
    in memory with the metrics' columns only): building the case's system,
    reading and hashing the FMUs (ExtractedFMUs.prepare, from the second case
    on), planning, loading and instantiating the FMUs (fresh instances) against
@@ -50,11 +51,11 @@ APART = ("load + instantiate", "take reset instances", "terminate + reset")
 
 
 def one_case(spec, case, fmus, pool):
-    """{phase: seconds} of one case as a worker runs it, with `pool` (InstancePool) or fresh instances (None)."""
-    times, clock = {}, [time.perf_counter()]
+    """{phase: CPU seconds} of one case as a worker runs it, with `pool` (InstancePool) or fresh instances (None)."""
+    times, clock = {}, [time.process_time()]
 
     def lap(name):
-        now = time.perf_counter()
+        now = time.process_time()
         times[name] = now - clock[0]
         clock[0] = now
 

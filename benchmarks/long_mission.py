@@ -12,8 +12,11 @@ prints, with the machine's name:
    writer (ru_maxrss), target <= 300 MB;
 2. the master's CPU time per simulated hour (CPU time, not wall time: on a
    shared machine the wall time follows the load), of the long mission over
-   that of the short ones (their mean: they bracket it), target within 10 %,
-   and within the long mission the CPU time of its first and of its last hour;
+   that of the short ones (their mean: they bracket it), target within 10 %;
+   the same of the steps alone (from the end of the first chunk: the short
+   missions carry the fixed cost of loading and initialization over fewer
+   hours), and within the long mission the CPU time of its first and of its
+   last hour;
 3. with --command, the whole `qauv run --stop-time <long> --output-interval S`
    as a command (figures included): its wall time and the peak memory of its
    largest process.
@@ -48,7 +51,9 @@ run = Master(plan).run(out / "result.csv", lambda f: marks.append((f * 3600 * ho
                        output_interval=interval, observers=observed.factories())
 cpu = time.process_time() - cpu0
 hour = [c for s, c in marks if s <= 3600 + 1e-6][-1], [c for s, c in marks if s >= 3600 * (hours - 1) - 1e-6][0]
-print(json.dumps({"cpu": cpu, "wall": run.wall_time, "first_hour": hour[0], "last_hour": cpu - hour[1],
+(s0, c0), (s1, c1) = marks[0], marks[-1]  # the steps alone: from the end of the first chunk to the end
+print(json.dumps({"cpu": cpu, "wall": run.wall_time, "stepping": (c1 - c0) / (s1 - s0) * 3600,
+                  "first_hour": hour[0], "last_hour": cpu - hour[1],
                   "rss_self": resource.getrusage(resource.RUSAGE_SELF).ru_maxrss / 1024,
                   "rss_writer": resource.getrusage(resource.RUSAGE_CHILDREN).ru_maxrss / 1024,
                   "summary": observed.summary.tracking().steady_error}))
@@ -105,9 +110,12 @@ def main(argv=None):
         long = runs[1]
         short = (runs[0]["cpu"] / args.short_hours + runs[2]["cpu"] / args.short_hours) / 2
         ratio = long["cpu"] / args.hours / short
+        stepping = long["stepping"] / ((runs[0]["stepping"] + runs[2]["stepping"]) / 2)
         print(f"CPU per simulated hour, {args.hours:g} h / {args.short_hours:g} h: {ratio:.3f} (target within 10 %: "
-              f"{'yes' if abs(ratio - 1) <= 0.1 else 'NO'}); in the {args.hours:g}-h mission, its first hour "
-              f"{long['first_hour']:.2f} s CPU, its last {long['last_hour']:.2f} s")
+              f"{'yes' if abs(ratio - 1) <= 0.1 else 'NO'}); of the steps alone (loading and the first chunk left "
+              f"out): {long['stepping']:.2f} s / {(runs[0]['stepping'] + runs[2]['stepping']) / 2:.2f} s, "
+              f"{stepping:.3f}; in the {args.hours:g}-h mission, its first hour {long['first_hour']:.2f} s CPU, "
+              f"its last {long['last_hour']:.2f} s")
         if args.command:
             wall, peak = command(args.hours, args.output_interval, Path(tmp) / "command")
             print(f"qauv run --stop-time {3600 * args.hours:g} --output-interval {args.output_interval:g}: "
