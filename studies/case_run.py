@@ -7,7 +7,7 @@ SimulationError, not a crash.
 from pathlib import Path
 
 
-def run_case(system, out, t_steady, fmus=None, mcap=False, instances=None):
+def run_case(system, out, t_steady, fmus=None, instances=None, mcap=False):
     """Run `system` and compute its metrics: {"status": ..., metrics} (metrics only when it ran to the end).
 
     The metrics come from the plant's outputs and the scenario's reference

@@ -91,7 +91,7 @@ def thrusts_figure(runs, path, limits, norm_panel=True, window=None):
         ax.set(title=f"applied thrust, {label}" if len(runs) > 1 else "applied thrust", xlabel="t (s)",
                ylabel="F (N)")
         if window:
-            start = xy(r, name)[0][0]
+            start = xy(r, _THRUSTS[0])[0][0]
             ax.set_xlim(start, start + window)
         ax.legend(fontsize=7, ncol=4)
     if norm_panel:

@@ -167,11 +167,10 @@ def run_case_task(spec, case, plugin, keep):
         started = time.perf_counter()
         if keep == "none":  # nothing to keep: the metrics' columns only, in memory (no files, no writer process)
             system.record = list(COLUMNS)
-            outcome, kept = run_case(system, None, spec.t_steady, fmus.extracted, instances=fmus.instances), None
+            outcome, kept = run_case(system, None, spec.t_steady, fmus.extracted, fmus.instances), None
         else:
             with tempfile.TemporaryDirectory(prefix="qauv-case-") as tmp:
-                outcome = run_case(system, tmp, spec.t_steady, fmus.extracted, spec.mcap,
-                                   instances=fmus.instances)
+                outcome = run_case(system, tmp, spec.t_steady, fmus.extracted, fmus.instances, spec.mcap)
                 files = [Path(tmp, name) for name in KEPT_FILES]
                 wanted = keep == "all" or outcome["status"] != "ok"
                 kept = {f.name: zlib.compress(f.read_bytes()) for f in files if f.exists()} if wanted and \

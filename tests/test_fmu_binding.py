@@ -92,15 +92,16 @@ def test_instances_leave_sys_path_alone(plant_dir, controller_dir):
     assert sys.path == path
 
 
-def test_a_python_exception_in_the_slave_is_an_error_and_the_instance_goes_on(plant_dir):
+def test_a_refused_call_is_an_error_and_the_instance_goes_on(plant_dir):
     slave, reference = Slave(plant_dir, "raising"), Slave(plant_dir, "reference")
     try:
         for s in (slave, reference):
             s.initialize()
         with pytest.raises(FMICallException) as refused:
-            slave.fmu.getString([10**6])  # pythonfmu's get_string raises KeyError for it
-        assert refused.value.status == 3, "an exception must be fmi2Error, not fmi2Fatal"
-        assert any("internal error KeyError" in m for m in error_messages(slave)), slave.log
+            slave.fmu.getString([10**6])  # no variable has that value reference
+        assert refused.value.status == 3, "a refused call must be fmi2Error, not fmi2Fatal"
+        assert any("fmi2GetString: value reference 1000000: no variable has it" in m
+                   for m in error_messages(slave)), slave.log
         for s in (slave, reference):
             s.set(THRUST)
             s.step(0.0, H)

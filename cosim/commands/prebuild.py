@@ -34,11 +34,12 @@ def our_fmu(path, log=None):
     return ours
 
 
-def build_stale(system, log=None):
+def build_stale(system, log=None, by_name=True):
     """Build each FMU of `system` that lies in the FMU folder (qauv.fmus.packaging.cache.fmu_dir), missing or stale.
 
-    A component whose FMU file is missing but named as one of the package's own FMUs is pointed at that FMU in
-    the FMU folder first (our_fmu).
+    With `by_name`, a component whose FMU file is missing but named as one of the package's own FMUs is pointed
+    at that FMU in the FMU folder first (our_fmu); a sweep spec, whose fmu_dir names the folder itself, does
+    without.
     In the cache (keyed by the sources' hash) an FMU is built when missing; in a
     folder the user named (--fmu-dir, QAUV_FMU_DIR) also when older than its
     sources. Only the FMUs `qauv build` makes: an FMU elsewhere is used as it is.
@@ -50,8 +51,10 @@ def build_stale(system, log=None):
         Its components' FMU paths.
     log : file, optional
         Where "building PATH" lines go (default: stderr).
+    by_name : bool
+        Point missing FMUs named as ours at the FMU folder's.
     """
-    for component in system.components:
+    for component in system.components if by_name else ():
         component.fmu = our_fmu(component.fmu, log)
     folder = fmu_dir()
     cache = is_cache(folder)

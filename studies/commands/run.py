@@ -91,8 +91,11 @@ def outputs(plan, out, chosen):
         if chosen["mcap"]:
             print(f"wrote {out / 'run.mcap'}")
         if chosen["animate"]:
+            from qauv.cosim.engine.results import read_result
             from qauv.studies.animation import animate
 
-            for path in animate(outcome.result, out, vehicle, chosen["animate_speed"], chosen["animate_fps"]):
+            # the rows, where the run kept none (its report observed them as they came): result.csv read back
+            result = outcome.result if outcome.result is not None else read_result(outcome.path)
+            for path in animate(result, out, vehicle, chosen["animate_speed"], chosen["animate_fps"]):
                 print(f"wrote {path}")
     return sinks, after

@@ -81,7 +81,7 @@ def prepare(specs, args):
         raise ConfigurationError(f"--wait-workers {args.wait_workers:g}: expected a number of seconds > 0")
     try:
         for spec in specs:
-            build_stale(base_system(spec))
+            build_stale(base_system(spec), by_name=False)  # the spec's fmu_dir names its FMUs' folder
     except BuildError as error:
         print(f"qauv {args.command}: {error}", file=sys.stderr)
         return False
