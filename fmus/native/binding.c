@@ -43,8 +43,10 @@
  * that status.
  *
  * The model code is imported from the FMU's resources under the package name
- * of this build, QAUV_PACKAGE, without touching sys.path; pythonfmu is taken
- * from the host when it has it, else from the copy in the resources.
+ * of this build, QAUV_PACKAGE, without touching sys.path; the package carries
+ * its own pythonfmu (QAUV_PACKAGE.pythonfmu), so nothing the host has on
+ * sys.path or in sys.modules (another pythonfmu, another qauv) reaches the
+ * slave (docs/fmus.md, "What they need at run time").
  */
 #define PY_SSIZE_T_CLEAN
 #include <Python.h>
@@ -87,8 +89,6 @@ static const char BOOTSTRAP[] =
     "        del sys.modules[name]\n"
     "        raise\n"
     "def slave_class(resources, package, module, name):\n"
-    "    if importlib.util.find_spec('pythonfmu') is None:\n"
-    "        _load('pythonfmu', resources + '/pythonfmu')\n"
     "    if package not in sys.modules:\n"
     "        _load(package, resources + '/' + package)\n"
     "    return getattr(importlib.import_module(package + '.' + module), name)\n";

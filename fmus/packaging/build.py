@@ -126,6 +126,7 @@ def _stage(name, root, dest):
     files["fmus/__init__.py"] = b""
     for f in SLAVE_FILES + (f"{spec.module}.py",):
         files[f"fmus/slaves/{f}"] = (root / "fmus" / "slaves" / f).read_bytes()
+    files.update(_pythonfmu_files())
     digest = hashlib.sha256()
     for arc in sorted(files):
         digest.update(arc.encode() + b"\0" + files[arc] + b"\0")
@@ -139,14 +140,30 @@ def _stage(name, root, dest):
     return script, package
 
 
+def _pythonfmu_files():
+    """{pythonfmu/<module>.py: bytes} of the installed pythonfmu, which the FMU carries inside its package.
+
+    As <package>.pythonfmu (its modules import each other relatively) it cannot be shadowed by a host's
+    pythonfmu, as a top-level copy in the resources could (fmus/slaves/slave_support.py). Its __main__ (the
+    builder's command line) stays out.
+    """
+    import pythonfmu
+
+    folder = Path(pythonfmu.__file__).parent
+    return {f"pythonfmu/{f.name}": f.read_bytes() for f in sorted(folder.glob("*.py")) if f.name != "__main__.py"}
+
+
 def _pythonfmu_build(name, script, package, dest):
     """(pythonfmu's FMU of `script` with `package` in its resources, the staged slave's VARIABLES).
 
-    sys.path and sys.modules are restored after.
+    sys.path and sys.modules are restored after. While the builder imports the slave, the package's own
+    pythonfmu is the installed one it is a copy of, whose Fmi2Slave the builder looks for.
     """
+    import pythonfmu
     from pythonfmu import FmuBuilder
 
     path, modules = list(sys.path), set(sys.modules)
+    sys.modules[f"{package.name}.pythonfmu"] = pythonfmu
     try:
         raw = FmuBuilder.build_FMU(script, dest=dest, project_files=[package])
         return raw, getattr(sys.modules[f"{package.name}.fmus.slaves.{SLAVES[name].module}"], name).VARIABLES
@@ -300,12 +317,13 @@ def _compile(command):
 
 
 def _repackage(raw, target, description, binaries, drop):
-    """Copy pythonfmu's FMU with our model description and binaries, without pythonfmu's wrapper or `drop`."""
+    """Copy pythonfmu's FMU with our model description and binaries, without pythonfmu's wrapper, the top-level
+    copy of pythonfmu its builder adds (the FMU's package carries its own) or `drop`."""
     drop = set(drop) | {"resources/slavemodule.txt"}
     with zipfile.ZipFile(raw) as src, zipfile.ZipFile(target, "w", zipfile.ZIP_DEFLATED) as dst:
         for item in src.infolist():
             arc = item.filename
-            if arc.startswith("binaries/") or arc in drop:
+            if arc.startswith(("binaries/", "resources/pythonfmu/")) or arc in drop:
                 continue
             data = src.read(item)
             dst.writestr(arc, description if arc == "modelDescription.xml" else data)

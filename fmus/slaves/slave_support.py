@@ -2,7 +2,11 @@
 
 Runs inside the FMUs, so it uses only the standard library and the copy of
 pythonfmu that every FMU carries (its `Fmi2Slave` API; the FMU's own binding,
-fmus/native/binding.c, calls the slave, not pythonfmu's wrapper).
+fmus/native/binding.c, calls the slave, not pythonfmu's wrapper). That copy is
+a subpackage of the FMU's own package, `qauv_<hash>.pythonfmu`, imported as
+such: whatever pythonfmu the host has on sys.path or in sys.modules, the
+slave never sees it (`_pythonfmu`). The installed qauv, which carries no copy,
+uses the installed pythonfmu.
 
 Values. Every Real variable lives in one `array('d')`, `self.reals`: the
 outputs first, then the inputs, then the parameters, each in declaration order. The
@@ -24,6 +28,8 @@ co-simulation state machine (docs/binding.md); `binding_table` gives it, per
 variable, the states in which fmi2Set may write it (`settable_states`), so
 that every slave built on this class is checked the same way.
 """
+import importlib
+import importlib.util
 import math
 import struct
 from dataclasses import fields
@@ -31,10 +37,20 @@ from array import array
 from collections import namedtuple
 from functools import partial
 
-from pythonfmu import Boolean, DefaultExperiment, Fmi2Causality, Fmi2Slave, Fmi2Variability, Integer, Real
-from pythonfmu.enums import Fmi2Initial, Fmi2Status
-
 from .compiled import compilation_note
+
+
+def _pythonfmu():
+    """The pythonfmu of this code: the FMU's own copy, <its package>.pythonfmu, where it carries one, else the
+    installed one (the installed qauv, and the build)."""
+    own = f"{__name__.split('.')[0]}.pythonfmu"
+    return importlib.import_module(own if importlib.util.find_spec(own) is not None else "pythonfmu")
+
+
+_fmi2 = _pythonfmu()
+Boolean, DefaultExperiment, Integer, Real = _fmi2.Boolean, _fmi2.DefaultExperiment, _fmi2.Integer, _fmi2.Real
+Fmi2Causality, Fmi2Slave, Fmi2Variability = _fmi2.Fmi2Causality, _fmi2.Fmi2Slave, _fmi2.Fmi2Variability
+Fmi2Initial, Fmi2Status = _fmi2.enums.Fmi2Initial, _fmi2.enums.Fmi2Status
 
 #: One interface variable: Python type (float, int, bool), causality
 #: ('parameter', 'input', 'output'), unit ('' for none), description, start.
