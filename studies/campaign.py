@@ -7,9 +7,10 @@ Such a case is not run: it gets no row and runs again when the same command
 is run again. Dask gives up on a case whose workers died while running it
 (KilledWorker, after distributed.scheduler.allowed-failures deaths), also on
 an innocent case that shared a worker with the one that crashed it; so such a
-case runs again once the others are done, alone on the cluster, and only a
-KilledWorker then makes it a row saying that it crashed its worker
-(docs/campaigns.md, "Fault model"). One campaign at a time writes into a
+case, and a case whose own case process died (CaseCrashed,
+qauv.studies.case_process), runs again once the others are done, alone on
+the cluster, and only a second crash then makes it a row saying that it
+crashed (docs/campaigns.md, "Fault model"). One campaign at a time writes into a
 folder (campaign_lock).
 """
 import getpass
@@ -99,7 +100,8 @@ def collect(client, submit, cases, record, progress=None):
     ----------
     client : distributed.Client
     submit : callable
-        submit(client, case) -> the case's future, whose result is (row, files).
+        submit(client, case) -> the case's future, whose result is (row, files), or (CaseCrashed, None) when the
+        case's process died.
     cases : list of Case
         The cases to run.
     record : callable
@@ -116,16 +118,17 @@ def collect(client, submit, cases, record, progress=None):
     from distributed.client import FuturesCancelledError
     from distributed.client import TimeoutError as DaskTimeout
 
+    from qauv.studies.case_process import CaseCrashed
+
     futures = {submit(client, case): case for case in cases}
-    suspects, not_run = [], {}  # suspects: the cases of a first KilledWorker, each run again alone at the end
+    suspects, not_run = [], {}  # suspects: the cases of a first crash, each run again alone at the end
+    alone = set()  # the indices of the cases run again alone
     try:
         while futures or suspects:
             if not futures:
                 case = suspects.pop(0)
                 futures[submit(client, case)] = case
-                alone = True
-            else:
-                alone = False
+                alone.add(case.index)
             try:
                 wait(list(futures), timeout=POLL, return_when="FIRST_COMPLETED")
             except (TimeoutError, DaskTimeout, FuturesCancelledError):  # nothing yet, or cancelled: see below
@@ -134,8 +137,10 @@ def collect(client, submit, cases, record, progress=None):
                 case = futures.pop(future)
                 try:
                     row, files = future.result()
-                except KilledWorker as error:
-                    if not alone:
+                    if isinstance(row, CaseCrashed):
+                        raise row
+                except (KilledWorker, CaseCrashed) as error:
+                    if case.index not in alone:
                         suspects.append(case)  # it may have shared a worker with the case that crashed it
                         continue
                     row, files = _crash_row(case, error), None
@@ -152,9 +157,13 @@ def collect(client, submit, cases, record, progress=None):
 
 
 def _crash_row(case, error):
-    """The row of a case that took its worker process down each time it ran, the last time alone."""
+    """The row of a case that took its worker's case process (CaseCrashed) or the worker itself (KilledWorker)
+    down each time it ran, the last time alone."""
+    from qauv.studies.case_process import CaseCrashed
+
+    process = "case process" if isinstance(error, CaseCrashed) else "worker process"
     return {"case": case.index, "seed": case.seed, **case.values,
-            "status": f"crashed its worker process each time it ran, also alone ({one_line(error)})"}
+            "status": f"crashed its {process} each time it ran, also alone ({one_line(error)})"}
 
 
 def _reason(error):

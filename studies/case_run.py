@@ -7,7 +7,7 @@ SimulationError, not a crash.
 from pathlib import Path
 
 
-def run_case(system, out, t_steady, fmus=None):
+def run_case(system, out, t_steady, fmus=None, progress=None):
     """Run `system` and compute its metrics: {"status": ..., metrics} (metrics only when it ran to the end).
 
     The metrics come from the plant's outputs and the scenario's reference
@@ -16,7 +16,7 @@ def run_case(system, out, t_steady, fmus=None):
     out: the folder of its result.csv and run.json, or None to keep the rows in
     memory only (no files, no writer process). fmus: an ExtractedFMUs that
     reads and extracts each FMU once for every case it serves, or None to do
-    both for this case alone.
+    both for this case alone. progress: progress(fraction of the steps done) after each chunk of steps.
     """
     from qauv.cosim.engine.master import Master
     from qauv.cosim.engine.plan import make_plan
@@ -27,7 +27,7 @@ def run_case(system, out, t_steady, fmus=None):
     try:
         models, folders = fmus.prepare(system) if fmus else ({}, {})
         plan = make_plan(system, models)
-        run = Master(plan).run(None if out is None else Path(out) / "result.csv", unpacked=folders)
+        run = Master(plan).run(None if out is None else Path(out) / "result.csv", progress, unpacked=folders)
         result = run.result if out is None else read_result(Path(out) / "result.csv")
         F_min, F_max = thrust_limits(plan)
         return {"status": "ok", **case_metrics(result, t_steady, F_min, F_max, scenario_reference(plan))}

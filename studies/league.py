@@ -218,7 +218,7 @@ def stage_fmus(contestant, fmu_dir, folder):
 
 
 def run_league(contestants, specs, out, scheduler=None, workers=None, progress=None, fmu_dir=None,
-               v_star=None, wait_workers=WAIT_WORKERS, summary=None):
+               v_star=None, wait_workers=WAIT_WORKERS, summary=None, case_timeout=None):
     """Run every checked contestant through every study into `out`; write league.csv, league.md, figures.
 
     Every sweep is qauv.studies.sweep.run_sweep, on one cluster for the whole league
@@ -247,6 +247,8 @@ def run_league(contestants, specs, out, scheduler=None, workers=None, progress=N
     summary : callable, optional
         summary(tally) with the cases_table.Tally of each sweep as it ends, then with the league's
         (its str `N cases: K ok, F failed, R not run → DIR/league.csv`).
+    case_timeout : float, optional
+        Wall-time limit of each case (s); default from its pace (run_sweep).
 
     Returns
     -------
@@ -256,7 +258,8 @@ def run_league(contestants, specs, out, scheduler=None, workers=None, progress=N
     Raises
     ------
     CasesNotRun
-        A sweep had cases not run: the league stops there; the message is the league's closing line.
+        A sweep had cases not run: the league stops there, after league.csv and league.md of the cases
+        so far; the message is the league's closing line.
     Interrupted
         SIGINT; the rows so far are on disk.
     """
@@ -274,6 +277,12 @@ def run_league(contestants, specs, out, scheduler=None, workers=None, progress=N
         if summary:
             summary(tally)
 
+    def report_files():
+        table = league_table(out, contestants, specs)
+        table.to_csv(out / CSV_FILE, index=False)
+        fmus = {**spec_fmus(specs.values()), **{c.name: Path(c.fmu) for c in contestants}}
+        return [out / CSV_FILE, *write_league_report(out, table, specs, v_star, fmus)]
+
     with cluster_address(scheduler, workers) as address:
         for n, (contestant, study) in enumerate(sweeps):
             folder = stage_fmus(contestant, fmu_dir, out / FMUS_DIR / contestant.name)
@@ -282,18 +291,16 @@ def run_league(contestants, specs, out, scheduler=None, workers=None, progress=N
                                    progress((n + fraction) / len(sweeps), f"{where}: {detail}"))
             try:
                 run_sweep(contestant_spec(specs[study], contestant, folder), out / contestant.name / study, address,
-                          None, report, wait_workers, sweep_summary, figures=False)
+                          None, report, wait_workers, sweep_summary, figures=False, case_timeout=case_timeout)
             except CasesNotRun as error:
                 later = sum(_size(contestant_spec(specs[s], contestant, folder)) for _, s in sweeps[n + 1:])
                 total += replace(error.tally, total=error.tally.total + later)
+                report_files()  # the cases so far, ranked, with the league's closing line saying what is missing
                 raise CasesNotRun(f"{where}: {error}\n{total}; run the same command to run them", total) from None
             except Interrupted as error:
                 raise Interrupted(f"{where}: {error}") from None
             total += ended[-1]
-    table = league_table(out, contestants, specs)
-    table.to_csv(out / CSV_FILE, index=False)
-    fmus = {**spec_fmus(specs.values()), **{c.name: Path(c.fmu) for c in contestants}}
-    paths = [out / CSV_FILE, *write_league_report(out, table, specs, v_star, fmus)]
+    paths = report_files()
     if summary:
         summary(total)
     return paths

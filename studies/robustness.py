@@ -55,10 +55,11 @@ def checked_studies(names, stop_time=None, quick=False, settings=()):
     return specs
 
 
-def run_robustness(specs, out, scheduler=None, workers=None, progress=None, wait_workers=WAIT_WORKERS, summary=None):
+def run_robustness(specs, out, scheduler=None, workers=None, progress=None, wait_workers=WAIT_WORKERS, summary=None,
+                   case_timeout=None):
     """Run the checked studies {name: SweepSpec} into out/<name>/ and write out/robustness.md; the paths.
 
-    The cluster arguments, `progress` and `summary` are run_sweep's; every study runs on one cluster
+    The cluster arguments, `progress`, `summary` and `case_timeout` are run_sweep's; every study runs on one cluster
     (cluster.cluster_address); a study with cases not run stops the study there (CasesNotRun), before the report.
     """
     import pandas as pd
@@ -70,6 +71,7 @@ def run_robustness(specs, out, scheduler=None, workers=None, progress=None, wait
     paths, tables = [], {}
     with cluster_address(scheduler, workers) as address:
         for name, spec in specs.items():
-            paths += run_sweep(spec, out / name, address, None, progress, wait_workers, summary)
+            paths += run_sweep(spec, out / name, address, None, progress, wait_workers, summary,
+                               case_timeout=case_timeout)
             tables[name] = pd.read_csv(out / name / CASES_FILE)
     return paths + [write_report(out / "robustness.md", specs, tables, STUDIES)]

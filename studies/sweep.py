@@ -7,9 +7,10 @@ workers (qauv.studies.cluster), sends the FMU files to the workers as bytes
 shared file system is needed; each FMU is extracted there at its first case
 and reused by the worker's later cases, also those of later sweeps of the same
 files on the same cluster) and submits one task per case not yet in
-cases.csv. Each task runs its case in the worker's process
-(qauv.studies.case_run) and returns the metrics, which the client appends to
-cases.csv as they arrive. A case that fails in the model is a row with its
+cases.csv. Each task runs its case in the worker's case process
+(qauv.studies.case_process: a process of its own beside the worker, within a
+wall-time limit, replaced after a case that did not end ok) and returns the
+metrics, which the client appends to cases.csv as they arrive. A case that fails in the model is a row with its
 error; a case the infrastructure did not run (a lost scheduler or worker) is
 no row and runs when the same command is run again (docs/campaigns.md).
 DIR/run.json has the facts of the sweep's last start (cosim.engine.provenance).
@@ -28,6 +29,7 @@ from qauv.cosim.engine.extracted import ExtractedFMUs
 from qauv.cosim.engine.provenance import provenance
 from qauv.cosim.engine.results import RUN_INFO, write_run_info
 from qauv.studies.campaign import CasesNotRun, Interrupted, campaign_lock, collect
+from qauv.studies.case_process import CaseCrashed, CaseProcess, CaseTimeout, memory_note
 from qauv.studies.case_run import run_case
 from qauv.studies.cases_table import CasesTable, columns, replace_atomically
 from qauv.studies.cluster import WAIT_WORKERS, campaign_client, local_versions, mismatches
@@ -37,6 +39,8 @@ from qauv.studies.sweep_spec import apply_parameters, base_system, check_spec, s
 from qauv.errors import ConfigurationError
 
 SPEC_FILE, CASES_FILE, CASES_DIR = "sweep.toml", "cases.csv", "cases"
+#: Where a worker's FMUs are extracted, in its folder of FMU files.
+EXTRACTED_DIR = "extracted"
 #: What a kept case leaves in DIR/cases/<case>/: its result and the result's units and provenance.
 KEPT_FILES = ("result.csv", RUN_INFO)
 
@@ -68,15 +72,18 @@ class FMUFiles(WorkerPlugin):
         self.directory = tempfile.mkdtemp(prefix="qauv-fmus-")
         for name, data in self.files.items():
             Path(self.directory, name).write_bytes(data)
-        self.extracted = ExtractedFMUs()
+        self.extracted = ExtractedFMUs(Path(self.directory) / EXTRACTED_DIR)  # shared by its case processes
+        self.cases = CaseProcess()
+        self.cases.start()  # its imports overlap the worker's wait for its first case
 
     def teardown(self, worker):
+        self.cases.close()
         shutil.rmtree(self.directory, ignore_errors=True)
         self.extracted.close()
 
 
 def run_sweep(spec, out, scheduler=None, workers=None, progress=None, wait_workers=WAIT_WORKERS, summary=None,
-              figures=True):
+              figures=True, case_timeout=None):
     """Run the cases of `spec` not yet in out/cases.csv; write sweep.toml, cases.csv and the figures.
 
     Parameters
@@ -99,6 +106,9 @@ def run_sweep(spec, out, scheduler=None, workers=None, progress=None, wait_worke
         `N cases: K ok, F failed, 0 not run → DIR/cases.csv`.
     figures : bool
         Draw the figures (a league draws its own instead).
+    case_timeout : float, optional
+        Wall-time limit of each case (s, `--case-timeout`); default: from the case's pace
+        (qauv.studies.case_process.case_limit). A case past it is a row with status `timeout: ...`.
 
     Returns
     -------
@@ -128,7 +138,8 @@ def run_sweep(spec, out, scheduler=None, workers=None, progress=None, wait_worke
         try:
             todo = [case for case in cases if case.index not in table.done]
             if todo:
-                not_run = _run_cases(spec, todo, table, out, scheduler, workers, progress, len(cases), wait_workers)
+                not_run = _run_cases(spec, todo, table, out, scheduler, workers, progress, len(cases), wait_workers,
+                                     case_timeout)
         except KeyboardInterrupt:
             raise Interrupted(f"interrupted: {len(table.done)} of {len(cases)} cases done; run the same command "
                               "to resume") from None
@@ -147,8 +158,11 @@ def run_sweep(spec, out, scheduler=None, workers=None, progress=None, wait_worke
 _ONE_CASE_AT_A_TIME = threading.Lock()
 
 
-def run_case_task(spec, case, plugin, keep):
-    """On a worker: run `case` of `spec`; its cases.csv fields and kept files ({name: zlib bytes} or None)."""
+def run_case_task(spec, case, plugin, keep, limit=None):
+    """On a worker: run `case` of `spec` in the worker's case process within `limit` s (default: from its
+    pace, qauv.studies.case_process); its cases.csv fields and kept files ({name: zlib bytes} or None).
+    A case whose process died gives a CaseCrashed in place of its row, for the client to run it once more alone
+    (qauv.studies.campaign.collect; returned, not raised, so that the worker logs no failed task)."""
     from distributed import get_worker
 
     worker = get_worker()
@@ -156,32 +170,60 @@ def run_case_task(spec, case, plugin, keep):
     if fmus.mismatch:
         raise RuntimeError(f"worker {worker.address}: {fmus.mismatch}")
     with _ONE_CASE_AT_A_TIME:
-        system = base_system(spec, fmus.directory)
-        apply_parameters(system, case.values)
         started = time.perf_counter()
-        if keep == "none":  # nothing to keep: the metrics' columns only, in memory (no files, no writer process)
-            system.record = list(COLUMNS)
-            outcome, kept = run_case(system, None, spec.t_steady, fmus.extracted), None
-        else:
-            with tempfile.TemporaryDirectory(prefix="qauv-case-") as tmp:
-                outcome = run_case(system, tmp, spec.t_steady, fmus.extracted)
-                files = [Path(tmp, name) for name in KEPT_FILES]
-                wanted = keep == "all" or outcome["status"] != "ok"
-                kept = {f.name: zlib.compress(f.read_bytes()) for f in files if f.exists()} if wanted and \
-                    files[0].exists() else None
+        try:
+            outcome, kept = fmus.cases.run(run_case_here, (spec, case, fmus.directory, keep), limit)
+        except CaseTimeout as error:
+            outcome, kept = {"status": f"timeout: {error}"}, None
+        except CaseCrashed as error:
+            return error, None
+        if outcome["status"] != "ok":
+            fmus.cases.replace()  # nothing a failing FMU left behind meets the next case
         wall_time = round(time.perf_counter() - started, 3)
     return {"case": case.index, "seed": case.seed, **case.values, **outcome,
             "wall_time": wall_time, "worker": worker.address}, kept
 
 
-def _run_cases(spec, todo, table, out, scheduler, workers, progress, total, wait_workers):
+#: {folder of FMU files: ExtractedFMUs} of this case process.
+_EXTRACTED = {}
+
+
+def run_case_here(spec, case, directory, keep, progress=None):
+    """In a case process: run `case` of `spec` with the FMU files of `directory`; (outcome, kept files or None).
+
+    progress(fraction) after each chunk of steps (the case's pace, for its wall-time limit).
+    """
+    if directory not in _EXTRACTED:
+        _EXTRACTED[directory] = ExtractedFMUs(Path(directory) / EXTRACTED_DIR)
+    extracted = _EXTRACTED[directory]
+    system = base_system(spec, directory)
+    apply_parameters(system, case.values)
+    if keep == "none":  # nothing to keep: the metrics' columns only, in memory (no files, no writer process)
+        system.record = list(COLUMNS)
+        return _memory_named(run_case(system, None, spec.t_steady, extracted, progress)), None
+    with tempfile.TemporaryDirectory(prefix="qauv-case-") as tmp:
+        outcome = _memory_named(run_case(system, tmp, spec.t_steady, extracted, progress))
+        files = [Path(tmp, name) for name in KEPT_FILES]
+        wanted = keep == "all" or outcome["status"] != "ok"
+        kept = {f.name: zlib.compress(f.read_bytes()) for f in files if f.exists()} if wanted and \
+            files[0].exists() else None
+    return outcome, kept
+
+
+def _memory_named(outcome):
+    """`outcome`, its failure's status ending with qauv.studies.case_process.memory_note when there is one."""
+    note = memory_note() if outcome["status"] != "ok" and "MemoryError" not in outcome["status"] else None
+    return {**outcome, "status": f"{outcome['status']}; {note}"} if note else outcome
+
+
+def _run_cases(spec, todo, table, out, scheduler, workers, progress, total, wait_workers, case_timeout):
     """Run the cases `todo` and append their rows to `table`; the cases not run {index: reason}."""
     files = {Path(c.fmu).name: Path(c.fmu).read_bytes() for c in base_system(spec).components}
     plugin = FMUFiles(files)
     started, ran = time.perf_counter(), len(table.done)
 
     def submit(client, case):
-        return client.submit(run_case_task, spec, case, plugin.name, spec.keep, pure=False)
+        return client.submit(run_case_task, spec, case, plugin.name, spec.keep, case_timeout, pure=False)
 
     def record(case, row, kept):
         if kept is not None:  # the files first: a row on disk means its files are complete

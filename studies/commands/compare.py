@@ -27,7 +27,7 @@ HELP = "rank controller FMUs on the robustness studies' cases; write DIR/league.
 
 
 def add_arguments(parser):
-    from qauv.studies.commands.sweep import add_cluster_arguments
+    from qauv.studies.commands.sweep import add_cluster_arguments, add_timeout_argument
     from qauv.studies.league import CONTESTANT_FORM, DEFAULT_CONTESTANTS, QUICK_AXIS
     from qauv.studies.robustness import QUICK, STUDIES
 
@@ -47,6 +47,7 @@ def add_arguments(parser):
     parser.add_argument("--out", type=Path, default=Path("results/compare"),
                         help="output folder (default: results/compare)")
     add_cluster_arguments(parser)
+    add_timeout_argument(parser)
 
 
 def run(args):
@@ -69,7 +70,8 @@ def run(args):
     bar = ProgressBar(f"{out} ", lines=True)
     try:
         paths = run_league(contestants, specs, out, args.scheduler, args.workers, bar, v_star=v_star,
-                           wait_workers=args.wait_workers, summary=summary_printer(bar))
+                           wait_workers=args.wait_workers, summary=summary_printer(bar),
+                           case_timeout=args.case_timeout)
     finally:
         bar.close()
     for path in paths:

@@ -21,7 +21,7 @@ HELP = "run the robustness study (ocean current, model mismatch, thruster lag); 
 
 
 def add_arguments(parser):
-    from qauv.studies.commands.sweep import add_cluster_arguments, add_settings_argument
+    from qauv.studies.commands.sweep import add_cluster_arguments, add_settings_argument, add_timeout_argument
     from qauv.studies.robustness import QUICK, STUDIES
 
     parser.add_argument("--out", type=Path, default=Path("results/robustness"),
@@ -37,6 +37,7 @@ def add_arguments(parser):
                              "DIR/comparison.md and DIR/current.png (e.g. --types 3 4)")
     add_settings_argument(parser)
     add_cluster_arguments(parser)
+    add_timeout_argument(parser)
 
 
 def run(args):
@@ -57,7 +58,7 @@ def run(args):
         bar = ProgressBar(f"{out} ", lines=True)
         try:
             paths += run_robustness(specs, out, args.scheduler, args.workers, bar, args.wait_workers,
-                                    summary_printer(bar))
+                                    summary_printer(bar), args.case_timeout)
         finally:
             bar.close()
     if args.types:

@@ -24,12 +24,23 @@ def add_arguments(parser):
     parser.add_argument("--out", type=Path, help="output folder (default: results/sweep/<SPEC name>)")
     add_settings_argument(parser)
     add_cluster_arguments(parser)
+    add_timeout_argument(parser)
 
 
 def add_settings_argument(parser):
     """--set, shared with `qauv robustness`."""
     parser.add_argument("--set", action="append", default=[], metavar="INSTANCE.NAME=VALUE",
                         help="a setting for every case, e.g. controller.controller_type=4 (repeatable)")
+
+
+def add_timeout_argument(parser):
+    """--case-timeout, shared with `qauv robustness` and `qauv compare`."""
+    from qauv.studies.case_process import FACTOR, FLOOR
+
+    parser.add_argument("--case-timeout", type=float, metavar="S",
+                        help=f"wall-time limit of each case in s; past it the case's process is killed and the case "
+                             f"is a row with status timeout (default: {FLOOR:g} s until its first 1,000 steps are "
+                             f"done, then {FACTOR:g} times its projected run time, at least {FLOOR:g} s)")
 
 
 def add_cluster_arguments(parser):
@@ -58,7 +69,8 @@ def run(args):
     bar = ProgressBar(f"{args.spec.name} ", lines=True)
     lines = []
     try:
-        paths = run_sweep(spec, out, args.scheduler, args.workers, bar, args.wait_workers, lines.append)
+        paths = run_sweep(spec, out, args.scheduler, args.workers, bar, args.wait_workers, lines.append,
+                          case_timeout=args.case_timeout)
     finally:
         bar.close()
     for path in paths:
@@ -79,6 +91,9 @@ def prepare(specs, args):
         raise ConfigurationError(f"--workers {args.workers}: expected at least 1")
     if not args.wait_workers > 0:
         raise ConfigurationError(f"--wait-workers {args.wait_workers:g}: expected a number of seconds > 0")
+    timeout = getattr(args, "case_timeout", None)
+    if timeout is not None and not 0 < timeout < float("inf"):
+        raise ConfigurationError(f"--case-timeout {timeout:g}: expected a number of seconds > 0")
     try:
         for spec in specs:
             build_stale(base_system(spec))
