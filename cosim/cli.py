@@ -7,10 +7,14 @@ commands and the default system of `run` and `export` (args.default_system,
 a qauv.cosim.commands.planning.DefaultSystem or None). Errors
 are mapped to exit codes here and only here: a `qauv.errors.QAUVError` exits
 with its `exit_code` (ConfigurationError 2: the input was refused before
-anything ran; SimulationError and BuildError 1), after one line
-`qauv COMMAND: message` on stderr; SIGINT exits 130 with one line.
+anything ran; SimulationError and BuildError 1; OutputError 4), after one line
+`qauv COMMAND: message` on stderr; an OSError of an output that does not fit
+(a full disk or quota, qauv.errors.FULL) is one line and exit code 4 too; a
+stop signal exits 128 + its number with one line (SIGINT 130, SIGTERM 143,
+SIGHUP 129).
 """
 import argparse
+import errno
 import importlib
 import os
 import shlex
@@ -19,7 +23,7 @@ from contextlib import contextmanager
 from pathlib import Path
 
 from qauv import __version__
-from qauv.errors import QAUVError
+from qauv.errors import FULL, OutputError, QAUVError
 
 #: The generic subcommands: name -> the module that holds it.
 COMMANDS = {name: f"qauv.cosim.commands.{name}" for name in ("build", "run", "export")}
@@ -99,9 +103,21 @@ def main(argv=None, commands=COMMANDS, fmu_commands=FMU_COMMANDS, default_system
     except QAUVError as error:
         print(f"qauv {args.command}: {error}", file=sys.stderr)
         return error.exit_code
-    except KeyboardInterrupt:  # SIGINT outside a campaign's own handling: one line, not a traceback
-        print(f"qauv {args.command}: interrupted", file=sys.stderr)
-        return 130
+    except KeyboardInterrupt as error:  # a stop signal outside a campaign's own handling: one line, not a traceback
+        name = getattr(error, "name", "SIGINT")
+        print(f"qauv {args.command}: interrupted" + ("" if name == "SIGINT" else f" ({name})"), file=sys.stderr)
+        return getattr(error, "exit_code", 130)
+    except OSError as error:
+        if errno.errorcode.get(error.errno) not in FULL:
+            raise
+        print(f"qauv {args.command}: {full_disk(error)}", file=sys.stderr)
+        return OutputError.exit_code
+
+
+def full_disk(error):
+    """One line for an OSError of an output that does not fit: the file, the system's reason, what to do."""
+    where = f"{error.filename}: " if error.filename else ""
+    return f"{where}{error.strerror or error}: free some space or write elsewhere (--out)"
 
 
 @contextmanager

@@ -13,19 +13,12 @@ the cluster, and only a second crash then makes it a row saying that it
 crashed (docs/campaigns.md, "Fault model"). One campaign at a time writes into a
 folder (campaign_lock).
 """
-import getpass
-import json
-import os
-import socket
-import time
 from contextlib import contextmanager
 
-from qauv.errors import ConfigurationError
+from qauv.cosim.commands.output import folder_lock
 from qauv.studies.case_run import one_line
-from qauv.studies.cases_table import replace_atomically
 from qauv.errors import QAUVError
 
-LOCK_FILE, HOLDER_FILE = ".campaign.lock", ".campaign.holder"
 #: Seconds between two looks at the futures (progress lines, SIGINT).
 POLL = 1.0
 
@@ -54,43 +47,15 @@ def campaign_lock(folder):
     ----------
     folder : Path
         The campaign's output folder (it exists); the lock is folder/.campaign.lock, the holder
-        (pid, user, host, since when) in folder/.campaign.holder.
+        (pid, user, host, since when) in folder/.campaign.holder (qauv.cosim.commands.output.folder_lock).
 
     Raises
     ------
     qauv.errors.ConfigurationError
         Another process holds the folder.
     """
-    from filelock import FileLock, Timeout
-
-    lock = FileLock(folder / LOCK_FILE)
-    try:
-        lock.acquire(timeout=0)
-    except Timeout:
-        raise ConfigurationError(f"{folder} is in use by another campaign ({_holder(folder)}): wait for it to end "
-                                 "or use another output folder") from None
-    try:
-        replace_atomically(folder / HOLDER_FILE, json.dumps(
-            {"pid": os.getpid(), "host": socket.gethostname(), "user": _user(),
-             "since": time.strftime("%Y-%m-%d %H:%M:%S UTC", time.gmtime())}))
+    with folder_lock(folder, "campaign"):
         yield
-    finally:
-        lock.release()
-
-
-def _user():
-    try:
-        return getpass.getuser()
-    except (OSError, KeyError):  # no user name for this uid (e.g. in a container)
-        return f"uid {os.getuid()}"
-
-
-def _holder(folder):
-    try:
-        holder = json.loads((folder / HOLDER_FILE).read_text())
-        return f"pid {holder['pid']} of {holder['user']} on {holder['host']}, since {holder['since']}"
-    except (OSError, ValueError, KeyError):
-        return "holder not yet recorded"
 
 
 def collect(client, submit, cases, record, progress=None):

@@ -15,10 +15,10 @@ import csv
 import io
 import math
 import os
-import tempfile
 import time
 from dataclasses import dataclass
 
+from qauv.cosim.commands.output import replace_atomically
 from qauv.studies.metrics import METRICS
 from qauv.errors import ConfigurationError
 
@@ -105,27 +105,6 @@ class Tally:
     def __add__(self, other):
         """The Tally of two campaigns together, at this one's path (e.g. a league's league.csv)."""
         return Tally(self.total + other.total, self.ok + other.ok, self.failed + other.failed, self.path)
-
-
-def replace_atomically(path, text):
-    """Write `text` to `path` through a synced temporary file in its folder and a rename."""
-    handle, temporary = tempfile.mkstemp(prefix=f".{path.name}.", dir=path.parent)
-    try:
-        os.fchmod(handle, path.stat().st_mode if path.exists() else 0o666 & ~_umask())
-        with os.fdopen(handle, "w", newline="") as file:
-            file.write(text)
-            file.flush()
-            os.fsync(file.fileno())
-        os.replace(temporary, path)
-    except BaseException:
-        os.unlink(temporary)
-        raise
-
-
-def _umask():
-    mask = os.umask(0)
-    os.umask(mask)
-    return mask
 
 
 def _text(value):

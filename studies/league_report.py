@@ -91,7 +91,7 @@ def v_star_from_limit(path, F_max):
         Each V* linearly interpolated between the last speed within F_max and the first beyond it;
         None where no speed of the file needs more than F_max.
     """
-    limit = pd.read_csv(path).sort_values("speed")
+    limit = _limit_table(path)
     v_star = {}
     for label, column in (("zero roll", "peak_thrust_zero_roll"), ("free roll", "peak_thrust_free_roll")):
         speed, peak = limit["speed"].to_numpy(), limit[column].to_numpy()
@@ -105,6 +105,33 @@ def v_star_from_limit(path, F_max):
             v_star[label] = float(speed[k - 1] + (F_max - peak[k - 1]) * (speed[k] - speed[k - 1])
                                   / (peak[k] - peak[k - 1]))
     return v_star
+
+
+#: The columns of limit.csv that V* is read from.
+LIMIT_COLUMNS = ("speed", "peak_thrust_zero_roll", "peak_thrust_free_roll")
+
+
+def _limit_table(path):
+    """limit.csv as a DataFrame sorted by speed; ConfigurationError (one line) when it is not such a file."""
+    from qauv.errors import ConfigurationError
+
+    expected = f"expected limit.csv of `qauv limit` (numeric columns {', '.join(LIMIT_COLUMNS)})"
+    try:
+        limit = pd.read_csv(path)
+    except (OSError, ValueError, UnicodeDecodeError) as error:  # pandas' parser errors are ValueErrors
+        raise ConfigurationError(f"--limit {path}: unreadable ({' '.join(str(error).split())}): {expected}") from None
+    missing = [c for c in LIMIT_COLUMNS if c not in limit.columns]
+    if missing or limit.empty:
+        what = f"no column {', '.join(missing)}" if missing else "no rows"
+        raise ConfigurationError(f"--limit {path}: {what}: {expected}")
+    for column in LIMIT_COLUMNS:
+        values = pd.to_numeric(limit[column], errors="coerce")
+        if values.isna().any():
+            row = int(values.isna().to_numpy().argmax())
+            raise ConfigurationError(f"--limit {path}: {column} on line {row + 2} is {limit[column].iloc[row]!r}: "
+                                     f"{expected}")
+        limit[column] = values
+    return limit.sort_values("speed")
 
 
 def write_league_report(out, table, specs, v_star=None, fmus=None):

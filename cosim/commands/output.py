@@ -1,5 +1,12 @@
-"""The output folder of a command, checked before anything runs (and before anything is made)."""
+"""The output folder of a command: checked before anything runs (and before anything is made), and held by one
+command at a time (folder_lock)."""
+import getpass
+import json
 import os
+import socket
+import tempfile
+import time
+from contextlib import contextmanager
 from pathlib import Path
 
 from qauv.errors import ConfigurationError
@@ -32,3 +39,124 @@ def check_out_dir(path, option="--out"):
     if not os.access(existing, os.W_OK | os.X_OK):
         raise ConfigurationError(f"{option} {path}: {existing} cannot be written, expected a writable folder")
     return path
+
+
+@contextmanager
+def folder_lock(folder, what):
+    """Hold `folder` for one `what` (a run, a campaign); a second is refused with one line naming the holder.
+
+    Parameters
+    ----------
+    folder : Path
+        The output folder (it exists); the lock is folder/.<what>.lock (a filelock.FileLock, released when
+        the process ends however it ends), the holder (pid, user, host, since when) folder/.<what>.holder.
+    what : str
+        What holds it, in the file names and the message: "run", "campaign".
+
+    Raises
+    ------
+    qauv.errors.ConfigurationError
+        Another process holds the folder.
+    """
+    from filelock import FileLock, Timeout
+
+    folder = Path(folder)
+    lock = FileLock(folder / f".{what}.lock")
+    try:
+        lock.acquire(timeout=0)
+    except Timeout:
+        raise ConfigurationError(f"{folder} is in use by another {what} ({_holder(folder, what)}): wait for it to "
+                                 "end or use another output folder") from None
+    try:
+        replace_atomically(folder / f".{what}.holder", json.dumps(
+            {"pid": os.getpid(), "host": socket.gethostname(), "user": _user(),
+             "since": time.strftime("%Y-%m-%d %H:%M:%S UTC", time.gmtime())}))
+        yield
+    finally:
+        lock.release()
+
+
+def replace_atomically(path, text):
+    """Write `text` to `path` through a synced temporary file in its folder and a rename."""
+    handle, temporary = tempfile.mkstemp(prefix=f".{path.name}.", dir=path.parent)
+    try:
+        os.fchmod(handle, path.stat().st_mode if path.exists() else 0o666 & ~_umask())
+        with os.fdopen(handle, "w", newline="") as file:
+            file.write(text)
+            file.flush()
+            os.fsync(file.fileno())
+        os.replace(temporary, path)
+    except BaseException:
+        os.unlink(temporary)
+        raise
+
+
+def _umask():
+    mask = os.umask(0)
+    os.umask(mask)
+    return mask
+
+
+def _user():
+    try:
+        return getpass.getuser()
+    except (OSError, KeyError):  # no user name for this uid (e.g. in a container)
+        return f"uid {os.getuid()}"
+
+
+def _holder(folder, what):
+    try:
+        holder = json.loads((folder / f".{what}.holder").read_text())
+        return f"pid {holder['pid']} of {holder['user']} on {holder['host']}, since {holder['since']}"
+    except (OSError, ValueError, KeyError):
+        return "holder not yet recorded"
+
+
+#: Bytes a result.csv cell takes on average, its comma included: 600 s of the paper's closed loop at 0.01 s
+#: (60,001 rows × 48 columns) make 49.3 MB, 17.1 bytes a cell (Reals in their shortest round-trip form).
+BYTES_PER_CELL = 20
+
+
+def result_size(plan):
+    """(rows, columns, bytes) of the result.csv a Plan writes: its estimate from BYTES_PER_CELL.
+
+    Parameters
+    ----------
+    plan : qauv.cosim.engine.plan.Plan
+
+    Returns
+    -------
+    tuple of int
+    """
+    rows, columns = plan.n_steps + 1, 1 + len(plan.record)
+    return rows, columns, rows * columns * BYTES_PER_CELL
+
+
+def warn_if_too_large(plan, folder, out=None):
+    """One warning line on stderr (or `out`) when the result.csv of `plan` would not fit the free space of `folder`.
+
+    Parameters
+    ----------
+    plan : qauv.cosim.engine.plan.Plan
+    folder : path
+        The output folder (it exists).
+    out : file, optional
+        Where the line goes (default sys.stderr).
+
+    Returns
+    -------
+    bool
+        True when it warned.
+    """
+    import shutil
+    import sys
+
+    rows, columns, size = result_size(plan)
+    free = shutil.disk_usage(folder).free
+    if size <= free:
+        return False
+    print(f"qauv run: warning: result.csv would take about {size / 1e9:.3g} GB ({rows:,} rows × {columns} columns × "
+          f"~{BYTES_PER_CELL} bytes), more than the {free / 1e9:.3g} GB free in {folder}: the run stops where the disk "
+          "is full (exit code 4); record fewer rows (--output-interval), a shorter --stop-time or a longer --step",
+          file=out or sys.stderr)
+    return True

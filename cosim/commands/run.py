@@ -13,7 +13,12 @@ Every FMU is extracted once into the user cache, by content, and reused by
 later runs. Exit code 2: the system cannot run (nothing ran); 1: an FMU failed
 (result.csv holds every row up to the failure). An FMU that ends the run the
 FMI 2.0 way (fmi2Discard with fmi2Terminated) ends it normally, with one line
-saying so. Figures (the default system's report, qauv.studies.run_report):
+saying so. One run at a time writes into DIR (DIR/.run.lock: a second is
+refused with one line naming the holder, exit code 2); a run whose result.csv
+would not fit the free space of DIR is warned about before it starts; a
+result that does not fit is exit code 4 with the complete rows kept; SIGTERM
+and SIGHUP stop it as SIGINT does (exit codes 143, 129, 130). Figures (the
+default system's report, qauv.studies.run_report):
 only for a system with our plant and controller (instances `plant` and
 `controller` with their interfaces); the tracking summary needs the controller
 only.
@@ -55,7 +60,7 @@ def run(args):
 
 def _run(args, default, report):
     """run(), with the default system's prepared report (draw(plan, outcome, out)) or None."""
-    from qauv.cosim.commands.output import check_out_dir
+    from qauv.cosim.commands.output import check_out_dir, folder_lock, warn_if_too_large
     from qauv.cosim.commands.planning import planned
     from qauv.cosim.engine.extracted import ExtractedFMUs
     from qauv.cosim.engine.master import Master
@@ -73,17 +78,20 @@ def _run(args, default, report):
     check_out_dir(args.out)
     plan = planned(args.system, default, args.ocean, change)
     unpacked = ExtractedFMUs(cache_root() / "extracted").unpacked(plan)
-    if default is not None and default.clear is not None:
-        default.clear(args.out)
-    bar = ProgressBar()
-    provenance = {"system": default.description if args.system is None else str(args.system)}
-    try:
-        outcome = Master(plan).run(args.out / "result.csv", bar, provenance, keep=True, unpacked=unpacked)
-    finally:
-        bar.close()
-    print(f"wrote {outcome.path} and {args.out / 'run.json'}")
-    if outcome.ended_by:
-        print(f"ended early: {outcome.ended_by}")
-    if report is not None:
-        report(plan, outcome, args.out)
+    args.out.mkdir(parents=True, exist_ok=True)
+    with folder_lock(args.out, "run"):
+        warn_if_too_large(plan, args.out)
+        if default is not None and default.clear is not None:
+            default.clear(args.out)
+        bar = ProgressBar()
+        provenance = {"system": default.description if args.system is None else str(args.system)}
+        try:
+            outcome = Master(plan).run(args.out / "result.csv", bar, provenance, keep=True, unpacked=unpacked)
+        finally:
+            bar.close()
+        print(f"wrote {outcome.path} and {args.out / 'run.json'}")
+        if outcome.ended_by:
+            print(f"ended early: {outcome.ended_by}")
+        if report is not None:
+            report(plan, outcome, args.out)
     return 0

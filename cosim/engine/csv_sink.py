@@ -8,7 +8,10 @@ rounded), b (Boolean: 0 or 1), s (String, always quoted). Each block is a frame:
 (two little-endian uint64), the rows as float64 (String columns as
 placeholders), then the String cells of the block, row by row, separated by
 NUL. Each block is written and flushed before the next is read; end of input
-ends the process.
+ends the process. A write that fails (a full disk or quota, a file past its
+size limit) keeps the complete rows that fitted (the file is cut after the
+last whole line) and ends the process with one line on stderr naming the
+file, the reason and the rows on disk, exit code FULL_EXIT.
 
 Reals are written in their shortest round-trip form: the digits of Python's
 repr, formatted by orjson's compiled shortest-digits (Ryu) formatter, about
@@ -17,6 +20,7 @@ twenty times faster than repr. The notation may differ from repr's
 double. NaN and infinities, which orjson cannot write, are written with repr
 (nan, inf, -inf). Integers are written as integers, also through orjson.
 """
+import os
 import struct
 import sys
 
@@ -27,6 +31,8 @@ import numpy as np  # noqa: E402
 import orjson  # noqa: E402
 
 FRAME = struct.Struct("<QQ")
+#: The exit code of a sink whose file did not take a block (qauv.errors.OutputError's).
+FULL_EXIT = 4
 #: Column letters whose float64 cells are the bits of an integer of this type.
 _BITS = {"l": np.int64, "u": np.uint64}
 
@@ -107,10 +113,29 @@ def format_block(rows, kinds, strings=()):
     return b"".join([b",".join(line) + b"\n" for line in zip(*columns)])
 
 
+def append_lines(out, data):
+    """Write `data` (whole lines) at the end of the unbuffered file `out`; the number of lines on disk after it.
+
+    On an OSError the file is cut after the last whole line that was written, then the error is raised
+    with the count of lines of `data` kept as its `lines`.
+    """
+    start, done = os.fstat(out.fileno()).st_size, 0
+    try:
+        while done < len(data):
+            done += out.write(memoryview(data)[done:])
+    except OSError as error:
+        kept = data.rfind(b"\n", 0, done) + 1
+        out.truncate(start + kept)
+        error.lines = data.count(b"\n", 0, kept)
+        raise
+    return data.count(b"\n")
+
+
 def main(path, kinds):
     width = len(kinds)
     source = sys.stdin.buffer
-    with open(path, "ab") as out:
+    rows = 0
+    with open(path, "ab", buffering=0) as out:
         while True:
             header = source.read(FRAME.size)
             if not header:
@@ -122,10 +147,14 @@ def main(path, kinds):
             cells = source.read(n_text)
             if len(data) < 8 * n * width or len(cells) < n_text:
                 sys.exit(f"{path}: input ended inside a block of {n} rows")
-            rows = np.frombuffer(data, dtype=np.float64).reshape(n, width)
+            block = np.frombuffer(data, dtype=np.float64).reshape(n, width)
             strings = cells.decode("utf-8").split("\0") if "s" in kinds and n else ()
-            out.write(format_block(rows, kinds, strings))
-            out.flush()
+            try:
+                rows += append_lines(out, format_block(block, kinds, strings))
+            except OSError as error:
+                print(f"{path}: {error.strerror}; {rows + error.lines} rows on disk, the rest did not fit",
+                      file=sys.stderr)
+                sys.exit(FULL_EXIT)
 
 
 if __name__ == "__main__":

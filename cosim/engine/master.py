@@ -36,17 +36,16 @@ not fmi2OK for the master to judge here. It releases the GIL around the calls
 into FMUs that run no Python (`Instance.runs_python`), and for the whole chunk
 when no FMU of the plan does.
 
-Ctrl-C (SIGINT) during a run in the main thread raises KeyboardInterrupt at
-the end of the chunk of steps in progress, after its rows are written, never
-inside a call into an FMU: an FMU that runs Python in this interpreter (ours)
-would otherwise meet the KeyboardInterrupt in its own code and fail with it.
+Ctrl-C (SIGINT), SIGTERM and SIGHUP during a run in the main thread raise
+Stopped (a KeyboardInterrupt) at the end of the chunk of steps in progress,
+after its rows are written, not inside a call into an FMU: an FMU that runs
+Python in this interpreter (ours) would otherwise meet it in its own code and
+fail with it. Only an FMU whose call does not return is stopped inside it, by
+the watchdog of qauv.cosim.engine.interrupts.
 """
 import shutil
-import signal
-import threading
 import time
 from collections import namedtuple
-from contextlib import contextmanager
 from ctypes import Structure, addressof, c_double, c_int32, c_size_t, c_ssize_t, c_uint, c_void_p, cast
 
 import numpy as np
@@ -55,6 +54,7 @@ from fmpy import extract
 from qauv.errors import SimulationError
 from qauv.errors import InitializationError
 from qauv.cosim.engine.instance import Instance, Terminated
+from qauv.cosim.engine.interrupts import abandon_run, stops_between_chunks
 from qauv.cosim.engine.plan import make_plan
 from qauv.cosim.engine.provenance import provenance as run_facts
 from qauv.cosim.engine.results import MemoryWriter, ResultWriter, unit_of, write_run_info
@@ -70,29 +70,6 @@ Run = namedtuple("Run", "path rows sim_time wall_time ended_by result timings", 
 # `direction`: 'get' or 'set'
 _Transfer = namedtuple("_Transfer", "function component vrs n offset instance what direction kind")
 _Phase = namedtuple("_Phase", "instances sets steps reads string_sets string_reads")
-
-
-@contextmanager
-def _interrupts_between_chunks():
-    """Within the block SIGINT only marks the run interrupted; yields check(), which raises KeyboardInterrupt once
-    one came (and the block's end raises it too). Outside the main thread, or where a handler other than Python's
-    own is installed, SIGINT is left as it is and check() does nothing."""
-    came = []
-
-    def check():
-        if came:
-            raise KeyboardInterrupt
-
-    if threading.current_thread() is not threading.main_thread() or \
-            signal.getsignal(signal.SIGINT) is not signal.default_int_handler:
-        yield check
-        return
-    signal.signal(signal.SIGINT, lambda signum, frame: came.append(signum))
-    try:
-        yield check
-    finally:
-        signal.signal(signal.SIGINT, signal.default_int_handler)
-    check()
 
 
 def run_system(system, result_path, progress=None, provenance=None, timed=False):
@@ -163,7 +140,8 @@ class Master:
         finished = False
         outcome = "failed"
         try:
-            with _interrupts_between_chunks() as interrupted:
+            with stops_between_chunks(lambda stopped: abandon_run(stopped, writer, result_path, info)) \
+                    as interrupted:
                 for p in plan.instances:
                     if p.fmu not in directories:
                         directories[p.fmu] = extract(str(p.fmu))
@@ -175,8 +153,11 @@ class Master:
         except SimulationError as error:
             outcome = f"failed: {error}"
             raise
-        except KeyboardInterrupt:
-            outcome = "interrupted (SIGINT)"
+        except KeyboardInterrupt as stopped:
+            outcome = f"interrupted ({getattr(stopped, 'name', 'SIGINT')})"
+            raise
+        except OSError as error:  # the result file could not be written (qauv.errors.OutputError)
+            outcome = f"failed: {error}"
             raise
         finally:
             for instance in instances.values():
@@ -219,9 +200,9 @@ class Master:
                 steps, error, ended = self._advance(program, done, count, base)
                 self._write(writer, buffer, strings, 1, steps + 1, done + 1, ended and ended.time)
                 done += steps
+                interrupted()  # before the error: a stopped FMU's failed call is the stop
                 if error:
                     raise error
-                interrupted()
                 if ended:
                     return done + 1, ended.time, ended
                 buffer[0] = buffer[steps]

@@ -264,7 +264,8 @@ def read_model(name, fmu):
     ------
     qauv.errors.ConfigurationError
         The file is missing or a directory, unreadable, or not an FMI 2.0 or 3.0 co-simulation FMU, or an
-        FMI 3.0 one that needs more than fixed-step co-simulation (clocks).
+        FMI 3.0 one that needs more than fixed-step co-simulation (clocks), or it has no binary for this
+        platform.
     """
     if fmu.is_dir():
         raise ConfigurationError(f"instance {name}: FMU path {fmu} is a directory, expected an .fmu file")
@@ -284,7 +285,24 @@ def read_model(name, fmu):
         if model.fmiVersion == "3.0" and refused(model):
             raise ConfigurationError(f"instance {name}: {fmu} {what}, which fixed-step co-simulation does not "
                                      "run (docs/fmi3.md §3)")
+    _check_binary(name, fmu, model)
     return model
+
+
+def _check_binary(name, fmu, model):
+    """Refuse an FMU that has no binary for this platform (binaries/<platform>/<model identifier>.so)."""
+    import zipfile
+
+    from fmpy import platform, platform_tuple, sharedLibraryExtension
+
+    folder = platform if model.fmiVersion == "2.0" else platform_tuple
+    binary = f"binaries/{folder}/{model.coSimulation.modelIdentifier}{sharedLibraryExtension}"
+    with zipfile.ZipFile(fmu) as archive:
+        names = archive.namelist()
+    if binary not in names:
+        there = sorted({n.split("/")[1] for n in names if n.startswith("binaries/") and n.count("/") > 1})
+        raise ConfigurationError(f"instance {name}: {fmu} has no binary for this platform ({binary}); it has "
+                                 f"{', '.join(there) if there else 'none'}: rebuild or export it for {folder}")
 
 
 def _setting(instance, variables, name, value, fmi_version):

@@ -32,6 +32,7 @@ import numpy as np
 
 from qauv.cosim.engine import csv_sink
 from qauv.cosim.engine.blas import one_thread_env
+from qauv.errors import OutputError
 
 #: Pipe capacity asked for (bytes): Linux's default maximum for an unprivileged process.
 PIPE_BYTES = 1 << 20
@@ -96,7 +97,13 @@ def write_run_info(result_path, info):
         The run.json written.
     """
     path = run_info_path(result_path)
-    path.write_text(json.dumps(info, indent=1) + "\n")
+    data = (json.dumps(info, indent=1) + "\n").encode()
+    try:  # rewritten in place: on a full disk the file's own blocks still take the run's ending
+        with open(path, "r+b") as f:
+            f.write(data)
+            f.truncate()
+    except FileNotFoundError:
+        path.write_bytes(data)
     return path
 
 
@@ -148,6 +155,8 @@ class ResultWriter:
             pass
         with self.sink.stderr:
             error = self.sink.stderr.read().decode(errors="replace").strip()
+        if self.sink.wait() == csv_sink.FULL_EXIT:
+            raise OutputError(error.splitlines()[-1])
         if self.sink.wait() != 0:
             raise OSError(f"writing {self.path} failed: {error.splitlines()[-1] if error else 'no message'}")
 

@@ -1,5 +1,10 @@
 """The errors the `qauv` command reports, each with the exit code it maps to.
 
+Exit codes: 0 done; 1 an FMU failed or could not be built (SimulationError, BuildError); 2 refused before
+anything ran (ConfigurationError, InitializationError); 3 a campaign's cases not run
+(qauv.studies.campaign.CasesNotRun); 4 an output did not fit (OutputError); 128 + N a stop signal N
+(130 SIGINT, 143 SIGTERM, 129 SIGHUP; qauv.cosim.engine.interrupts.Stopped).
+
 Library code raises them with a one-line message naming the value at fault and
 what was expected; only `qauv.cosim.cli.main` turns them into an exit code, and
 prints `qauv COMMAND: message` on stderr. Model-level errors (such as
@@ -44,3 +49,19 @@ class InitializationError(SimulationError):
     """
 
     exit_code = 2
+
+
+class OutputError(QAUVError, OSError):
+    """An output file could not be written: the disk or the quota is full, the file too large. Exit code 4.
+
+    The message names the file; what fitted is kept (result.csv: every complete row) and run.json
+    says how the run ended.
+    """
+
+    exit_code = 4
+
+
+#: The exit code of a command ended by a stop signal: 128 + its number (SIGINT 130, SIGTERM 143, SIGHUP 129).
+SIGNAL_EXIT_BASE = 128
+#: The errors of an output that does not fit (errno names): a full disk, a full quota, a file past its size limit.
+FULL = ("ENOSPC", "EDQUOT", "EFBIG")
