@@ -4,7 +4,8 @@ Columns: case (index), seed (its derived seed), the swept parameters as
 "instance.parameter", the metrics (qauv.studies.metrics.METRICS), status ("ok"
 or the one-line error), wall_time (s) and worker. Numbers are written in
 Python's shortest round-trip form, so a case reruns exactly from its row; a
-failed case leaves its metrics empty. Reopening the file for the same columns
+failed case leaves its metrics empty. A row that does not fit (a full disk or
+quota) is cut off whole and is a qauv.errors.OutputError naming the file. Reopening the file for the same columns
 resumes it: the rows there are done, a last line cut short by an interruption
 is dropped. Rows are flushed as they come and synced to the disk in batches
 (every SYNC_ROWS rows or SYNC_SECONDS, and at close); the file is only ever
@@ -12,6 +13,7 @@ rewritten whole through a temporary file and a rename, so a crash leaves
 either the old or the new file, never an empty or torn one.
 """
 import csv
+import errno
 import io
 import math
 import os
@@ -19,8 +21,9 @@ import time
 from dataclasses import dataclass
 
 from qauv.cosim.commands.output import replace_atomically
+from qauv.cosim.engine.csv_sink import append_lines
 from qauv.studies.metrics import METRICS
-from qauv.errors import ConfigurationError
+from qauv.errors import FULL, ConfigurationError, OutputError
 
 SYNC_ROWS, SYNC_SECONDS = 32, 5.0
 
@@ -38,13 +41,24 @@ class CasesTable:
         self.done = self._resume() if path.exists() else {}
         if not path.exists():
             replace_atomically(path, _line(self.columns))
-        self.file = open(path, "a", newline="")  # noqa: SIM115 (open for the life of the table, closed by close())
+        self.file = open(path, "ab", buffering=0)  # noqa: SIM115 (open for the life of the table, closed by close())
         self.unsynced, self.synced_at = 0, time.monotonic()
 
     def append(self, values):
-        """Write one row from {column: value} (missing columns empty), flush it, sync a batch to the disk."""
-        self.file.write(_line([_text(values.get(name)) for name in self.columns]))
-        self.file.flush()
+        """Write one row from {column: value} (missing columns empty), flush it, sync a batch to the disk.
+
+        Raises
+        ------
+        qauv.errors.OutputError
+            The row did not fit; the file holds the rows before it.
+        """
+        try:
+            append_lines(self.file, _line([_text(values.get(name)) for name in self.columns]).encode())
+        except OSError as error:
+            if errno.errorcode.get(error.errno) not in FULL:
+                raise
+            raise OutputError(f"{self.path}: {error.strerror}; {len(self.done)} rows on disk, the rest did not fit: "
+                              "free some space and run the same command to resume") from None
         self.done[values["case"]] = values["status"]
         self.unsynced += 1
         if self.unsynced >= SYNC_ROWS or time.monotonic() - self.synced_at >= SYNC_SECONDS:

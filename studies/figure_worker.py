@@ -11,8 +11,9 @@ handed the result it draws the figures, part of them in a fork of itself
 The child is run by path (like qauv.cosim.engine.csv_sink, so that the working
 folder cannot shadow a module). Protocol: one pickled job on its stdin,
 (result, out_dir, limits, plant_only), the arguments of run_figures; one
-pickled reply on its stdout: ("drawn", paths), or ("missing", message) when
-the result lacks a column that a figure needs. Anything else (the child
+pickled reply on its stdout: ("drawn", paths), ("missing", message) when
+the result lacks a column that a figure needs, or ("full", message) when a
+figure did not fit (qauv.errors.OutputError). Anything else (the child
 could not start, died, or its figures raised) makes `figures` return None,
 and the caller draws the figures itself.
 """
@@ -51,6 +52,8 @@ class FigureWorker:
         ------
         KeyError
             The result lacks a column a figure needs (the message names it).
+        qauv.errors.OutputError
+            A figure did not fit (the message names it).
         """
         if self.process is None:
             return None
@@ -64,6 +67,10 @@ class FigureWorker:
             self.close()
         if kind == "missing":
             raise KeyError(value)
+        if kind == "full":
+            from qauv.errors import OutputError
+
+            raise OutputError(value)
         return value
 
     def close(self):
@@ -79,6 +86,7 @@ class FigureWorker:
 
 
 def main():
+    from qauv.errors import OutputError
     from qauv.studies.plots import run_figures  # matplotlib: imported while the parent simulates
 
     try:
@@ -89,6 +97,8 @@ def main():
         reply = ("drawn", run_figures(*job))
     except KeyError as error:
         reply = ("missing", error.args[0])
+    except OutputError as error:
+        reply = ("full", str(error))
     pickle.dump(reply, sys.stdout.buffer)
     sys.stdout.flush()
     # every figure is on disk: leave without the interpreter's clean-up of matplotlib's objects (a few tenths of a s)

@@ -13,6 +13,7 @@ import pandas as pd
 from matplotlib.figure import Figure
 
 from qauv.cosim.engine.provenance import markdown, provenance
+from qauv.studies.figure_file import save_figure
 from qauv.studies.metrics import METRICS
 from qauv.studies.sweep import CASES_FILE
 
@@ -258,8 +259,7 @@ def _figure(path, study, spec, cases, v_star):
         if k == 0 and axis:
             ax.legend(fontsize=7)
     fig.tight_layout()
-    fig.savefig(path, dpi=_DPI)
-    return path
+    return save_figure(fig, path, _DPI)
 
 
 def _holds(cases):

@@ -11,6 +11,7 @@ from matplotlib.figure import Figure
 
 from qauv.plant import Vehicle
 from qauv.plant.limit import limit_speed, peak_thrust
+from qauv.studies.figure_file import save_figure
 
 COLUMNS = ("speed", "peak_thrust_zero_roll", "peak_thrust_free_roll")
 
@@ -70,5 +71,5 @@ def draw(limit, path, ax=None):
     ax.grid(True, alpha=0.3)
     if fig is not None:
         fig.tight_layout()
-        fig.savefig(path, dpi=120)
+        save_figure(fig, path, 120)
     return path

@@ -16,6 +16,7 @@ from qauv.errors import ConfigurationError
 from qauv.plant import linear as lin
 from qauv.plant.dynamics import STATE_NAMES, STATE_UNITS
 from qauv.plant.thrusters import APPLIED_NAMES
+from qauv.studies.figure_file import save_figure
 
 #: QAUVPlant: each state is output under its own name and initialised by parameter `<name>_init`.
 QAUV_STATES = {n: (n, f"{n}_init") for n in STATE_NAMES}
@@ -206,13 +207,13 @@ def write_plots(linear, out):
     magnitude, phase = plot.axes[:, 0]
     magnitude.set_ylabel("|G(jω)| (output unit / input unit)")
     phase.set(ylabel="phase (deg)", xlabel="ω (rad/s)")
-    plot.figure.savefig(paths[0], dpi=120)
+    save_figure(plot.figure, paths[0], 120)
     plt.close(plot.figure)
     eigenvalues = control.PoleZeroData(linear.poles(), np.array([]), sysname="A")
     plot = control.pole_zero_plot([eigenvalues] + [control.pole_zero_map(g) for g in tfs.values()],
                                   label=["eigenvalues of A"] + labels, grid=False,
                                   title="Eigenvalues of A; transfer-function poles (x) and zeros (o)")
     plot.axes[0, 0].set(xlabel="Re s (1/s)", ylabel="Im s (rad/s)")
-    plot.figure.savefig(paths[1], dpi=120)
+    save_figure(plot.figure, paths[1], 120)
     plt.close(plot.figure)
     return paths

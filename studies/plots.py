@@ -12,6 +12,7 @@ import sys
 import numpy as np
 from matplotlib.figure import Figure
 
+from qauv.studies.figure_file import save_figure
 from qauv.studies.tracking import yaw_error
 
 _DPI = 110
@@ -160,8 +161,7 @@ def _column(name):
 
 
 def _save(fig, path):
-    fig.savefig(path, dpi=_DPI)
-    return path
+    return save_figure(fig, path, _DPI)
 
 
 def run_figures(result, out_dir, limits, plant_only=False):
@@ -187,7 +187,10 @@ def run_figures(result, out_dir, limits, plant_only=False):
                 draw()
         finally:
             os._exit(0 if sys.exc_info()[0] is None else 1)
-    paths = [draw() for draw in here]
-    if child < 0 or os.waitstatus_to_exitcode(os.waitpid(child, 0)[1]) != 0:
+    try:
+        paths = [draw() for draw in here]
+    finally:  # also when a figure here failed: the fork is waited for, not left drawing
+        status = os.waitpid(child, 0)[1] if child > 0 else None
+    if status is None or os.waitstatus_to_exitcode(status) != 0:
         return paths + [draw() for draw in forked]
     return paths + [out_dir / name for _, name, _ in figures[3:]]

@@ -9,6 +9,7 @@ import pandas as pd
 from matplotlib.figure import Figure
 
 from qauv.cosim.engine.provenance import markdown, provenance
+from qauv.studies.figure_file import save_figure
 from qauv.studies.sweep import CASES_FILE
 from qauv.plant import Vehicle, VehicleParameters
 from qauv.plant.limit import peak_thrust
@@ -133,5 +134,4 @@ def current_figure(cases_by_type, v_star, path):
         ax.grid(True, alpha=0.3)
     axes[0].legend(fontsize=7)
     fig.tight_layout()
-    fig.savefig(path, dpi=120)
-    return path
+    return save_figure(fig, path, 120)

@@ -17,6 +17,7 @@ from importlib.resources import files
 
 from qauv.cosim.engine.provenance import markdown, provenance
 from qauv.errors import ConfigurationError
+from qauv.studies.figure_file import save_figure
 from qauv.studies.cluster import WAIT_WORKERS
 from qauv.studies.sweep_spec import parse_spec, spec_fmus, tomllib
 from qauv.studies.validation import (AXES, ORDER, TABLE2, ordering_holds, run_length, table2_distance,
@@ -189,5 +190,4 @@ def sensitivity_figure(rows, path, title):
         ax.grid(True, lw=0.3)
     fig.axes[0].legend(fontsize=8)
     fig.tight_layout()
-    fig.savefig(path, dpi=110)
-    return path
+    return save_figure(fig, path, 110)

@@ -12,6 +12,7 @@ from matplotlib.ticker import MaxNLocator
 
 from qauv.cosim.engine.plan import make_plan
 from qauv.cosim.engine.results import unit_of
+from qauv.studies.figure_file import save_figure
 from qauv.studies.metrics import METRICS
 from qauv.studies.sweep_spec import base_system
 
@@ -45,8 +46,7 @@ def parameter_labels(spec, names):
 
 
 def _panels(path, title, draw, xlabel):
-    metrics_figure(title, draw, xlabel).savefig(path, dpi=_DPI)
-    return path
+    return save_figure(metrics_figure(title, draw, xlabel), path, _DPI)
 
 
 def metrics_figure(title, draw, xlabel):

@@ -85,3 +85,44 @@ def test_off_a_terminal_progress_is_a_plain_line_per_five_percent_or_period(monk
     quiet = io.StringIO()
     ProgressBar("s.toml ", stream=quiet)(0.5, "half")
     assert quiet.getvalue() == "", "without lines=True nothing is written off a terminal"
+
+
+#: In a process whose files may grow to 2 kB (RLIMIT_FSIZE; CPython ignores SIGXFSZ, so a write past it is EFBIG):
+#: rows appended until one does not fit; prints the error and the rows the table counted.
+FILL = """
+import resource, sys
+from pathlib import Path
+from qauv.errors import OutputError
+from qauv.studies.cases_table import CasesTable
+resource.setrlimit(resource.RLIMIT_FSIZE, (2048, resource.getrlimit(resource.RLIMIT_FSIZE)[1]))
+table = CasesTable(Path(sys.argv[1]), sys.argv[2].split(","))
+try:
+    for k in range(1000):
+        table.append({"case": k, "seed": 10 * k, "max_error": 1 / 3 + k, "status": "ok", "wall_time": 0.25})
+except OutputError as error:
+    print(len(table.done), error, sep="\\n")
+table.close()
+"""
+
+
+def test_a_row_that_does_not_fit_is_an_output_error_naming_the_file_with_the_rows_before_it_whole(tmp_path):
+    import subprocess
+    import sys
+
+    import pandas as pd
+
+    path = tmp_path / "cases.csv"
+    run = subprocess.run([sys.executable, "-c", FILL, str(path), ",".join(COLUMNS)], capture_output=True, text=True,
+                         timeout=120, check=True)
+    n, message = run.stdout.splitlines()
+    n = int(n)
+    assert message == f"{path}: File too large; {n} rows on disk, the rest did not fit: free some space and run the " \
+                      "same command to resume"
+    assert path.stat().st_size <= 2048
+    frame = pd.read_csv(path)
+    assert frame["case"].tolist() == list(range(n)) and n > 10
+    assert frame["seed"].tolist() == [10 * k for k in range(n)]
+    assert path.read_text().endswith("\n"), "no part of the row that did not fit"
+    table = CasesTable(path, COLUMNS)  # the same command resumes from those rows
+    table.close()
+    assert sorted(table.done) == list(range(n))

@@ -1,0 +1,34 @@
+"""Writing a figure to its file: a figure that does not fit (a full disk or quota, a file past its size limit) is
+one qauv.errors.OutputError naming the file, and no partial file stays."""
+import errno
+from pathlib import Path
+
+from qauv.errors import FULL, OutputError
+
+
+def save_figure(fig, path, dpi):
+    """fig.savefig(path, dpi=dpi); `path` back.
+
+    Parameters
+    ----------
+    fig : matplotlib.figure.Figure
+    path : path
+        The figure's file, its extension naming the format.
+    dpi : float
+        Dots per inch.
+
+    Raises
+    ------
+    qauv.errors.OutputError
+        The file did not fit (the OSError's errno is one of qauv.errors.FULL); the partial file is removed.
+    """
+    try:
+        fig.savefig(path, dpi=dpi)
+    except OSError as error:
+        if errno.errorcode.get(error.errno) not in FULL:
+            raise
+        if Path(path).is_file():  # the partial figure (never a device such as /dev/full)
+            Path(path).unlink()
+        raise OutputError(f"{path}: {error.strerror}: the figure did not fit; free some space or write "
+                          "elsewhere (--out)") from None
+    return path
