@@ -115,7 +115,13 @@ def main(argv=None, commands=COMMANDS, fmu_commands=FMU_COMMANDS, default_system
 
 
 def full_disk(error):
-    """One line for an OSError of an output that does not fit: the file, the system's reason, what to do."""
+    """One line for an OSError of an output that does not fit: the file, the system's reason, what to do.
+
+    Parameters
+    ----------
+    error : OSError
+        Its errno one of qauv.errors.FULL.
+    """
     where = f"{error.filename}: " if error.filename else ""
     return f"{where}{error.strerror or error}: free some space or write elsewhere (--out)"
 

@@ -77,7 +77,14 @@ def folder_lock(folder, what):
 
 
 def replace_atomically(path, text):
-    """Write `text` to `path` through a synced temporary file in its folder and a rename."""
+    """Write `text` to `path` through a synced temporary file in its folder and a rename.
+
+    Parameters
+    ----------
+    path : Path
+        The file; it keeps its permissions when it exists.
+    text : str
+    """
     handle, temporary = tempfile.mkstemp(prefix=f".{path.name}.", dir=path.parent)
     try:
         os.fchmod(handle, path.stat().st_mode if path.exists() else 0o666 & ~_umask())
@@ -157,6 +164,6 @@ def warn_if_too_large(plan, folder, out=None):
         return False
     print(f"qauv run: warning: result.csv would take about {size / 1e9:.3g} GB ({rows:,} rows × {columns} columns × "
           f"~{BYTES_PER_CELL} bytes), more than the {free / 1e9:.3g} GB free in {folder}: the run stops where the disk "
-          "is full (exit code 4); record fewer rows (--output-interval), a shorter --stop-time or a longer --step",
+          "is full (exit code 4); record fewer rows: a shorter --stop-time or a longer --step",
           file=out or sys.stderr)
     return True
