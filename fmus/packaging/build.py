@@ -157,21 +157,26 @@ def _pythonfmu_build(name, script, package, dest):
     """(pythonfmu's FMU of `script` with `package` in its resources, the staged slave's VARIABLES).
 
     sys.path and sys.modules are restored after. While the builder imports the slave, the package's own
-    pythonfmu is the installed one it is a copy of, whose Fmi2Slave the builder looks for.
+    pythonfmu is the installed one it is a copy of, whose Fmi2Slave the builder looks for; a package of the
+    same name already imported (an FMU of this build run in this process, with its own copy) is set aside
+    meanwhile, so that the builder imports the staged one.
     """
     import pythonfmu
     from pythonfmu import FmuBuilder
 
+    ours = package.name
+    aside = {m: sys.modules.pop(m) for m in list(sys.modules) if m == ours or m.startswith(f"{ours}.")}
     path, modules = list(sys.path), set(sys.modules)
-    sys.modules[f"{package.name}.pythonfmu"] = pythonfmu
+    sys.modules[f"{ours}.pythonfmu"] = pythonfmu
     try:
         raw = FmuBuilder.build_FMU(script, dest=dest, project_files=[package])
-        return raw, getattr(sys.modules[f"{package.name}.fmus.slaves.{SLAVES[name].module}"], name).VARIABLES
+        return raw, getattr(sys.modules[f"{ours}.fmus.slaves.{SLAVES[name].module}"], name).VARIABLES
     finally:
         sys.path[:] = path
         for module in set(sys.modules) - modules:
-            if module.startswith(package.name):
+            if module.startswith(ours):
                 del sys.modules[module]
+        sys.modules.update(aside)
 
 
 def libpython_path():
