@@ -161,7 +161,8 @@ def test_a_run_whose_result_would_not_fit_the_free_space_is_warned_about_before_
     rows = 10 ** 15 + 1
     match = re.fullmatch(rf"qauv run: warning: result\.csv would take about (\S+) GB \({rows:,} rows × 48 columns "
                          r"× ~20 bytes\), more than the (\S+) GB free in big: the run stops where the disk is full "
-                         r"\(exit code 4\); record fewer rows: a shorter --stop-time or a longer --step\n", warning)
+                         r"\(exit code 4\); record fewer rows \(--output-interval\), a shorter --stop-time or a "
+                         r"longer --step\n", warning)
     assert match, warning
     assert float(match.group(1)) == pytest.approx(rows * 48 * 20 / 1e9, rel=1e-2)
     assert float(match.group(2)) == pytest.approx(shutil.disk_usage(workdir).free / 1e9, rel=0.05)
@@ -206,3 +207,34 @@ def test_a_malformed_limit_file_is_refused_before_any_case_runs(workdir, table):
     assert run.returncode == 2, run.stderr
     assert one_line(run.stderr).startswith("qauv compare: --limit limit.csv: "), run.stderr
     assert not (workdir / "league" / "league.csv").exists()
+
+
+def test_output_interval_records_every_kth_row_of_the_full_run_and_its_last(workdir):
+    """The remedy the warning names: 2.05 s at 0.01 s, a row every 0.1 s, are the full run's rows 0, 10, ..., 200
+    and 205, character for character."""
+    assert qauv("run", "--stop-time", "2.05", "--out", "all").returncode == 0
+    run = qauv("run", "--stop-time", "2.05", "--output-interval", "0.1", "--out", "some")
+    assert run.returncode == 0, run.stderr
+    every = (workdir / "all" / "result.csv").read_text().splitlines()
+    some = (workdir / "some" / "result.csv").read_text().splitlines()
+    assert some == [every[0]] + [every[1 + k] for k in [*range(0, 201, 10), 205]]
+    info = json.loads((workdir / "some" / "run.json").read_text())
+    assert info["output_interval"] == pytest.approx(0.1) and info["ended"] == "stop time"
+
+
+def test_the_output_interval_is_a_whole_number_of_steps_and_sets_the_estimate():
+    from types import SimpleNamespace
+
+    from qauv.cosim.commands.output import BYTES_PER_CELL, result_size
+    from qauv.cosim.engine.plan import output_every
+    from qauv.errors import ConfigurationError
+
+    assert output_every(None, 0.01) == 1 and output_every(0.1, 0.01) == 10 and output_every(0.01, 0.01) == 1
+    for bad in (0.015, 0.0, -0.1, float("nan"), 0.001):
+        with pytest.raises(ConfigurationError, match=rf"--output-interval {bad!r} s: expected a positive whole "
+                                                     r"number of steps of 0\.01 s"):
+            output_every(bad, 0.01)
+    plan = SimpleNamespace(n_steps=205, record=[None] * 47)
+    assert result_size(plan) == (206, 48, 206 * 48 * BYTES_PER_CELL)
+    assert result_size(plan, 10) == (22, 48, 22 * 48 * BYTES_PER_CELL)  # 0, 10, ..., 200 and 205
+    assert result_size(SimpleNamespace(n_steps=200, record=[None] * 47), 10)[0] == 21

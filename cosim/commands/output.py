@@ -124,22 +124,24 @@ def _holder(folder, what):
 BYTES_PER_CELL = 20
 
 
-def result_size(plan):
+def result_size(plan, every=1):
     """(rows, columns, bytes) of the result.csv a Plan writes: its estimate from BYTES_PER_CELL.
 
     Parameters
     ----------
     plan : qauv.cosim.engine.plan.Plan
+    every : int
+        A row every `every` steps (qauv.cosim.engine.plan.output_every), and the last.
 
     Returns
     -------
     tuple of int
     """
-    rows, columns = plan.n_steps + 1, 1 + len(plan.record)
+    rows, columns = plan.n_steps // every + 1 + (plan.n_steps % every > 0), 1 + len(plan.record)
     return rows, columns, rows * columns * BYTES_PER_CELL
 
 
-def warn_if_too_large(plan, folder, out=None):
+def warn_if_too_large(plan, folder, every=1, out=None):
     """One warning line on stderr (or `out`) when the result.csv of `plan` would not fit the free space of `folder`.
 
     Parameters
@@ -147,6 +149,8 @@ def warn_if_too_large(plan, folder, out=None):
     plan : qauv.cosim.engine.plan.Plan
     folder : path
         The output folder (it exists).
+    every : int
+        A row every `every` steps, and the last.
     out : file, optional
         Where the line goes (default sys.stderr).
 
@@ -158,12 +162,12 @@ def warn_if_too_large(plan, folder, out=None):
     import shutil
     import sys
 
-    rows, columns, size = result_size(plan)
+    rows, columns, size = result_size(plan, every)
     free = shutil.disk_usage(folder).free
     if size <= free:
         return False
     print(f"qauv run: warning: result.csv would take about {size / 1e9:.3g} GB ({rows:,} rows × {columns} columns × "
           f"~{BYTES_PER_CELL} bytes), more than the {free / 1e9:.3g} GB free in {folder}: the run stops where the disk "
-          "is full (exit code 4); record fewer rows: a shorter --stop-time or a longer --step",
+          "is full (exit code 4); record fewer rows (--output-interval), a shorter --stop-time or a longer --step",
           file=out or sys.stderr)
     return True

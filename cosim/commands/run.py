@@ -38,6 +38,9 @@ def add_arguments(parser):
                         help="controller type (sets controller.controller_type; default 3)")
     parser.add_argument("--stop-time", type=float, metavar="S", help="stop time in s (default: the system's)")
     parser.add_argument("--step", type=float, metavar="H", help="communication step in s (default: the system's)")
+    parser.add_argument("--output-interval", type=float, metavar="S",
+                        help="record a row every S s of simulated time, a whole number of steps, and the last "
+                             "(default: every step)")
     parser.add_argument("--coupling", choices=COUPLINGS, help="default: the system's (gauss-seidel)")
     parser.add_argument("--ocean", action="store_true",
                         help="add the ocean current (OceanCurrent.fmu, instance ocean) to the paper's closed loop")
@@ -64,6 +67,7 @@ def _run(args, default, report):
     from qauv.cosim.commands.planning import planned
     from qauv.cosim.engine.extracted import ExtractedFMUs
     from qauv.cosim.engine.master import Master
+    from qauv.cosim.engine.plan import output_every
     from qauv.cosim.engine.settings import apply_settings, set_input_table
     from qauv.cosim.progress import ProgressBar
     from qauv.fmus.packaging.cache import cache_root
@@ -77,16 +81,18 @@ def _run(args, default, report):
 
     check_out_dir(args.out)
     plan = planned(args.system, default, args.ocean, change)
+    every = output_every(args.output_interval, plan.step)
     unpacked = ExtractedFMUs(cache_root() / "extracted").unpacked(plan)
     args.out.mkdir(parents=True, exist_ok=True)
     with folder_lock(args.out, "run"):
-        warn_if_too_large(plan, args.out)
+        warn_if_too_large(plan, args.out, every)
         if default is not None and default.clear is not None:
             default.clear(args.out)
         bar = ProgressBar()
         provenance = {"system": default.description if args.system is None else str(args.system)}
         try:
-            outcome = Master(plan).run(args.out / "result.csv", bar, provenance, keep=True, unpacked=unpacked)
+            outcome = Master(plan, every=every).run(args.out / "result.csv", bar, provenance, keep=True,
+                                                    unpacked=unpacked)
         finally:
             bar.close()
         print(f"wrote {outcome.path} and {args.out / 'run.json'}")

@@ -106,11 +106,13 @@ def run_system(system, result_path, progress=None, provenance=None, timed=False)
 
 
 class Master:
-    """Runs one checked Plan; see the module docstring for the semantics. timed: see run_system."""
+    """Runs one checked Plan; see the module docstring for the semantics. timed: see run_system. every: record
+    every `every`-th communication point (qauv.cosim.engine.plan.output_every) and the run's last; 1: all."""
 
-    def __init__(self, plan, timed=False):
+    def __init__(self, plan, timed=False, every=1):
         self.plan = plan
         self.timed = timed
+        self.every = every
         self.layout = _Layout(plan)
         self.timings = None
 
@@ -127,7 +129,7 @@ class Master:
         columns = [("time", "s", "Real")] + [
             (f"{i}.{v}", unit_of(plan.instance(i).variables[v]), plan.instance(i).variables[v].type)
             for i, v in plan.record]
-        info = _run_info(plan, columns, provenance)
+        info = _run_info(plan, columns, provenance, self.every)
         names, units = ([c[k] for c in columns] for k in range(2))
         kinds = "r" + "".join(self.layout.value_type(i, v).csv for i, v in plan.record)
         writer = None
@@ -191,26 +193,27 @@ class Master:
         except SimulationError as error:
             raise InitializationError(str(error)) from None
         program = _Program(layout.phases(instances, plan.coupling == "gauss-seidel", strings), self.timed)
-        self._write(writer, buffer, strings, 0, 1, 0)
+        rows = self._write(writer, buffer, strings, 0, 1, 0)
         done = 0
         try:
             while done < plan.n_steps:
                 count = min(CHUNK, plan.n_steps - done)
                 self._fill_tables(buffer, done, count + 1)
                 steps, error, ended = self._advance(program, done, count, base)
-                self._write(writer, buffer, strings, 1, steps + 1, done + 1, ended and ended.time)
+                last = bool(error or ended) or done + steps == plan.n_steps
+                rows += self._write(writer, buffer, strings, 1, steps + 1, done + 1, ended and ended.time, last)
                 done += steps
                 interrupted()  # before the error: a stopped FMU's failed call is the stop
                 if error:
                     raise error
                 if ended:
-                    return done + 1, ended.time, ended
+                    return rows, ended.time, ended
                 buffer[0] = buffer[steps]
                 if strings:
                     strings[0] = list(strings[steps])
                 if progress:
                     progress(done / plan.n_steps)
-            return done + 1, plan.stop_time, None
+            return rows, plan.stop_time, None
         finally:
             self.timings = program.timings()
 
@@ -265,11 +268,13 @@ class Master:
             for values, (view, column) in zip(table.at(times), columns):
                 self.layout.view(buffer, view)[:count, column] = values
 
-    def _write(self, writer, buffer, strings, start, stop, first, last_time=None):
-        """Rows start..stop-1 of the buffer as communication points first, first+1, ...; `last_time` for the last."""
+    def _write(self, writer, buffer, strings, start, stop, first, last_time=None, last=False):
+        """Rows start..stop-1 of the buffer as communication points first, first+1, ...; `last_time` for the last.
+        Of them, those at a multiple of `every` are written, and the last one when `last` (the run's last row);
+        their number back."""
         n = stop - start
         if n <= 0:
-            return
+            return 0
         layout = self.layout
         block = np.zeros((n, len(layout.record)))
         for view, (positions, columns) in layout.record_columns.items():
@@ -279,9 +284,13 @@ class Master:
         block[:, 0] = self.plan.start_time + self.plan.step * np.arange(first, first + n)
         if last_time is not None:
             block[-1, 0] = last_time
-        cells = [strings[r][column] for r in range(start, stop) for view, column in layout.record
+        points = np.arange(first, first + n)
+        kept = np.flatnonzero((points % self.every == 0) | ((points == first + n - 1) & last))
+        cells = [strings[start + r][column] for r in kept for view, column in layout.record
                  if view == "string"] if strings else ()
-        writer.write(block, cells)
+        if len(kept):
+            writer.write(block if len(kept) == n else block[kept], cells)
+        return len(kept)
 
 
 class _Layout:
@@ -554,14 +563,15 @@ def _set_values(instance, values, t, what):
                       lambda: instance.setter(variable.type)([variable.valueReference], [value]))
 
 
-def _run_info(plan, columns, provenance):
+def _run_info(plan, columns, provenance, every=1):
     """run.json's content before the run: the facts (provenance()), columns with units and types, the experiment
-    and the FMUs."""
+    (with the output interval: every `every`-th step) and the FMUs."""
     return {
         **run_facts({i.name: i.fmu for i in plan.instances}, {i.name: i.model for i in plan.instances}),
         **{key: value for key, value in (provenance or {}).items() if value is not None},
         "columns": [{"name": n, "unit": u, "type": t} for n, u, t in columns],
         "start_time": plan.start_time, "stop_time": plan.stop_time, "step": plan.step,
+        "output_interval": every * plan.step,
         "coupling": plan.coupling, "order": plan.order,
         "instances": {i.name: {
             "fmu": str(i.fmu), "model": i.model.modelName, "guid": i.model.guid, "version": i.model.version,

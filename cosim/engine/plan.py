@@ -218,6 +218,36 @@ def _steps(start, stop, step):
     return n
 
 
+def output_every(interval, step, option="--output-interval"):
+    """The communication points per recorded row of an output interval: every k-th point, k = interval / step.
+
+    Parameters
+    ----------
+    interval : float or None
+        Simulated time between two recorded rows (s); None: every step.
+    step : float
+        The communication step (s).
+    option : str
+        The interval's name in the message.
+
+    Returns
+    -------
+    int
+        k ≥ 1.
+
+    Raises
+    ------
+    qauv.errors.ConfigurationError
+        The interval is not a positive whole number of steps.
+    """
+    if interval is None:
+        return 1
+    k = round(interval / step) if math.isfinite(interval) and interval > 0 else 0
+    if k < 1 or abs(k * step - interval) > 1e-9 * max(1.0, interval):
+        raise ConfigurationError(f"{option} {interval!r} s: expected a positive whole number of steps of {step!r} s")
+    return k
+
+
 def _instances(components, models):
     if not components:
         raise ConfigurationError("the system has no components")
