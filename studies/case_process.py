@@ -166,28 +166,6 @@ class CaseProcess:
         return f"ended with exit code {code}"
 
 
-def memory_note(margin=64 << 20):
-    """One sentence when this process's address space came within `margin` bytes of its limit (RLIMIT_AS), else None.
-
-    An FMU whose own wrapper reports a MemoryError without naming it (pythonfmu's says "unknown error") is
-    then named by what the process measured: its peak virtual size (VmPeak) against its limit.
-    """
-    import resource
-
-    limit = resource.getrlimit(resource.RLIMIT_AS)[0]
-    if limit == resource.RLIM_INFINITY:
-        return None
-    try:
-        with open("/proc/self/status") as status:
-            peak = next(int(line.split()[1]) * 1024 for line in status if line.startswith("VmPeak:"))
-    except (OSError, StopIteration, ValueError):
-        return None
-    if peak < limit - margin:
-        return None
-    return (f"MemoryError: the case's process ran out of memory (its address space reached {peak >> 20} MiB of "
-            f"its {limit >> 20} MiB limit)")
-
-
 def _send(fd, message):
     data = pickle.dumps(message)
     view = memoryview(_LENGTH.pack(len(data)) + data)

@@ -28,8 +28,9 @@ from distributed import WorkerPlugin
 from qauv.cosim.engine.extracted import ExtractedFMUs
 from qauv.cosim.engine.provenance import provenance
 from qauv.cosim.engine.results import RUN_INFO, write_run_info
+from qauv.cosim.engine.memory import memory_note
 from qauv.studies.campaign import CasesNotRun, Interrupted, campaign_lock, collect
-from qauv.studies.case_process import CaseCrashed, CaseProcess, CaseTimeout, memory_note
+from qauv.studies.case_process import CaseCrashed, CaseProcess, CaseTimeout
 from qauv.studies.case_run import run_case
 from qauv.studies.cases_table import CasesTable, columns, replace_atomically
 from qauv.studies.cluster import WAIT_WORKERS, campaign_client, local_versions, mismatches
@@ -211,7 +212,7 @@ def run_case_here(spec, case, directory, keep, progress=None):
 
 
 def _memory_named(outcome):
-    """`outcome`, its failure's status ending with qauv.studies.case_process.memory_note when there is one."""
+    """`outcome`, its failure's status ending with qauv.cosim.engine.memory.memory_note when there is one."""
     note = memory_note() if outcome["status"] != "ok" and "MemoryError" not in outcome["status"] else None
     return {**outcome, "status": f"{outcome['status']}; {note}"} if note else outcome
 

@@ -5,6 +5,7 @@ raise, output NaN and exhaust memory: it ends within its limits, with league.csv
 row, the honest contestant ranked and the others listed with their reasons."""
 import math
 import os
+import re
 import signal
 import subprocess
 import sys
@@ -109,8 +110,13 @@ def test_a_league_of_hostile_contestants_ends_with_every_case_a_row_and_its_repo
     assert took < 600, took
     report = (workdir / "league" / "league.md").read_text()
     assert "| 1 | type3 | " in report
-    for fault in hostile:
-        assert f"- hostile-{fault}: not ranked, none of its {n} cases ran to the end: {n} × " in report, fault
+    for fault in hostile:  # its reasons, the commonest first, counted (a MemoryError's figures vary by case)
+        head = f"- hostile-{fault}: not ranked, none of its {n} cases ran to the end: "
+        line = next((line for line in report.splitlines() if line.startswith(head)), None)
+        assert line is not None, fault
+        counts = [int(k) for k in re.findall(r"(?:^|; )(\d+) × ", line[len(head):])]
+        more = re.search(r"; and (\d+) more$", line)
+        assert counts and sum(counts) + (int(more.group(1)) if more else 0) == n, line
     ok = table[table["contestant"] == "type3"]
     assert all(math.isfinite(v) for v in ok["steady_error"]), "the honest contestant's metrics"
 

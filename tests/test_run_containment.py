@@ -101,6 +101,18 @@ def test_ctrl_c_stops_a_run_whose_fmu_never_returns_with_every_row_so_far(workdi
     assert_steps_from_zero(workdir / "hung" / "result.csv", 6)  # t = 0 ... 0.05 s: the rows before the hang
 
 
+def test_an_fmu_that_exhausts_memory_is_one_line_naming_the_memory_error_with_the_rows_before_it(workdir):
+    memory = build_hostile("memory", workdir / "hostile", after=0.05)  # its own address space full at t = 0.05 s
+    run = qauv("run", str(memory), "--stop-time", "1", "--step", f"{H:g}", "--out", "memory")
+    assert run.returncode == 1, run.stderr
+    line = one_line(run.stderr)
+    assert len(run.stderr.strip().splitlines()) == 1, run.stderr
+    assert re.fullmatch(r"qauv run: MemoryController: fmi2DoStep at t = 0\.05 s returned fatal: .*; MemoryError: this "
+                        r"process ran out of memory \(its address space reached \d+ MiB of its \d+ MiB limit\)", line)
+    assert json.loads((workdir / "memory" / "run.json").read_text())["ended"] == f"failed: {line[len('qauv run: '):]}"
+    assert_steps_from_zero(workdir / "memory" / "result.csv", 6)
+
+
 def limited(size):
     """preexec_fn: every file the command writes may grow to `size` bytes (CPython ignores SIGXFSZ: EFBIG)."""
     return lambda: resource.setrlimit(resource.RLIMIT_FSIZE, (size, resource.getrlimit(resource.RLIMIT_FSIZE)[1]))

@@ -25,6 +25,7 @@ from fmpy.fmi3 import FMU3Slave
 from fmpy.logging import addLoggerProxy
 
 from qauv.errors import SimulationError
+from qauv.cosim.engine.memory import memory_note
 from qauv.fmus.packaging.build import PLATFORMS, binding_name
 from qauv.cosim.engine.value_types import FMI2, FMI3
 
@@ -213,9 +214,14 @@ class Instance:
             self.fail("fmi3DoStep", time, status)
 
     def fail(self, what, time, status, detail=None):
+        """Raise the SimulationError of a call that returned `status`: one line, the FMU's message (or `detail`),
+        and a MemoryError named where this process reached its address-space limit (memory_note)."""
         self.fatal = self.fatal or status == fmi2Fatal
         label = STATUS[status] if 0 <= status < len(STATUS) else f"status {status}"
-        raise SimulationError(f"{self.name}: {what}{_when(time)} returned {label}: {detail or self.last_message()}")
+        message = " ".join((detail or self.last_message()).split("\n"))
+        note = memory_note() if "MemoryError" not in message else None
+        raise SimulationError(f"{self.name}: {what}{_when(time)} returned {label}: {message}"
+                              + (f"; {note}" if note else ""))
 
     def last_message(self):
         """The latest message the FMU logged with error status or worse, else its latest message."""
