@@ -10,6 +10,7 @@ import resource
 import signal
 import subprocess
 import sys
+import threading
 import time
 import zipfile
 
@@ -162,12 +163,15 @@ def test_a_run_whose_result_would_not_fit_the_free_space_is_warned_about_before_
     import shutil
 
     run = start("run", "--stop-time", "1e9", "--step", "1e-6", "--out", "big")
+    guard = threading.Timer(300, run.kill)  # no warning would leave readline waiting on a run of 1e15 steps
+    guard.start()
     try:
         warning = run.stderr.readline()
         wait_for(lambda: lines(workdir / "big" / "result.csv") > 1, 120, "the run starts")
         run.send_signal(signal.SIGINT)
         _, stderr = run.communicate(timeout=60)
     finally:
+        guard.cancel()
         run.kill()
         run.wait()
     rows = 10 ** 15 + 1
