@@ -12,14 +12,16 @@ SOURCES = Path(__file__).parent / "fmus"
 FMI2_HEADERS, FMI3_HEADERS = (Path(__file__).resolve().parent.parent / "fmus" / "native" / v for v in ("fmi2", "fmi3"))
 
 
-def build_c_fmu(name, out_dir, model_description=None):
-    """Compile tests/fmus/NAME.c into out_dir/NAME.fmu (model_description: replacement XML text); its path."""
+def build_c_fmu(name, out_dir, model_description=None, source=None):
+    """Compile tests/fmus/NAME.c into out_dir/NAME.fmu (model_description: replacement XML text; source: the C
+    file to compile instead); its path."""
     out_dir = Path(out_dir)
     library = out_dir / f"{name}.so"
     xml = model_description or (SOURCES / f"{name}.xml").read_text()
     fmi3 = 'fmiVersion="3.0"' in xml
     headers = FMI3_HEADERS if fmi3 else FMI2_HEADERS
-    command = ["cc", "-shared", "-fPIC", "-O2", f"-I{headers}", str(SOURCES / f"{name}.c"), "-o", str(library), "-lm"]
+    command = ["cc", "-shared", "-fPIC", "-O2", f"-I{headers}", str(source or SOURCES / f"{name}.c"), "-o",
+               str(library), "-lm"]
     result = subprocess.run(command, capture_output=True, text=True)
     assert result.returncode == 0, f"compiling {name} failed:\n{result.stderr}"
     fmu = out_dir / f"{name}.fmu"

@@ -1,5 +1,6 @@
 """What `qauv run` does when its host is hostile (docs/commands.md, "Errors and exit codes"): a second run into
-its folder, SIGTERM and SIGHUP, an FMU whose call never returns, a result or a figure that does not fit
+its folder, SIGTERM and SIGHUP, an FMU whose call never returns (in Python, and looping in C), one that
+exhausts memory, a result or a figure that does not fit
 (a size-limited file: RLIMIT_FSIZE, EFBIG at the write; /dev/full, ENOSPC at the write), a run whose result
 would not fit the free space, an FMU without a binary for this platform, a malformed --limit. Each is a real
 `qauv` process given real signals: it ends within its limit, with one line and the documented exit code,
@@ -100,6 +101,43 @@ def test_ctrl_c_stops_a_run_whose_fmu_never_returns_with_every_row_so_far(workdi
     assert took < 2 * GRACE + 5.0, "the watchdog ended the FMU's call"
     assert json.loads((workdir / "hung" / "run.json").read_text())["ended"] == "interrupted (SIGINT)"
     assert_steps_from_zero(workdir / "hung" / "result.csv", 6)  # t = 0 ... 0.05 s: the rows before the hang
+
+
+def spinning_fmu(folder, after):
+    """tests/fmus/simple_vehicle.c whose fmi2DoStep loops forever in C from t = `after` s on: no Python runs in it,
+    so no signal handler can end the call."""
+    from c_fmus import SOURCES, build_c_fmu
+
+    source = (SOURCES / "simple_vehicle.c").read_text()
+    step = "    v->steps++;\n    return fmi2OK;\n"
+    assert source.count(step) == 1
+    folder.mkdir(parents=True)
+    spinning = folder / "simple_vehicle.c"
+    spinning.write_text(source.replace(step, f"    if (t >= {after!r}) for (;;) {{}}\n{step}"))
+    return build_c_fmu("simple_vehicle", folder, source=spinning)
+
+
+def test_a_stop_signal_abandons_an_fmu_looping_in_c_with_the_rows_of_every_chunk_before(workdir):
+    from qauv.cosim.engine.interrupts import GRACE
+
+    fmu = spinning_fmu(workdir / "spin", after=15.0)  # in the second chunk of 1,000 steps of 0.01 s
+    run = start("run", str(fmu), "--stop-time", "100", "--step", f"{H:g}", "--out", "spin")
+    try:
+        wait_for(lambda: lines(workdir / "spin" / "result.csv") > 1000, 120, "the first chunk is written")
+        time.sleep(1.0)
+        run.send_signal(signal.SIGTERM)
+        signalled = time.monotonic()
+        _, stderr = run.communicate(timeout=30)
+        took = time.monotonic() - signalled
+    finally:
+        run.kill()
+        run.wait()
+    ended = (f"interrupted (SIGTERM): an FMU's call did not return within {2 * GRACE:g} s; the rows of the chunk of "
+             "steps in progress are lost")
+    assert run.returncode == 143 and one_line(stderr) == ended, stderr
+    assert 2 * GRACE <= took < 2 * GRACE + 10.0
+    assert json.loads((workdir / "spin" / "run.json").read_text())["ended"] == ended
+    assert_steps_from_zero(workdir / "spin" / "result.csv", 1001)
 
 
 def test_an_fmu_that_exhausts_memory_is_one_line_naming_the_memory_error_with_the_rows_before_it(workdir):
