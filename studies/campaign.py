@@ -7,24 +7,19 @@ Such a case is not run: it gets no row and runs again when the same command
 is run again. Dask gives up on a case whose workers died while running it
 (KilledWorker, after distributed.scheduler.allowed-failures deaths), also on
 an innocent case that shared a worker with the one that crashed it; so such a
-case runs again once the others are done, alone on the cluster, and only a
-KilledWorker then makes it a row saying that it crashed its worker
-(docs/campaigns.md, "Fault model"). One campaign at a time writes into a
+case, and a case whose own case process died (CaseCrashed,
+qauv.studies.case_process), runs again once the others are done, alone on
+the cluster, and only a second crash then makes it a row saying that it
+crashed (docs/campaigns.md, "Fault model"). One campaign at a time writes into a
 folder (campaign_lock).
 """
-import getpass
-import json
-import os
-import socket
-import time
 from contextlib import contextmanager
 
-from qauv.errors import ConfigurationError
+from qauv.cosim.commands.output import folder_lock
+from qauv.errors import ConfigurationError, QAUVError
 from qauv.studies.case_run import one_line
 from qauv.studies.cases_table import replace_atomically
-from qauv.errors import QAUVError
 
-LOCK_FILE, HOLDER_FILE = ".campaign.lock", ".campaign.holder"
 #: Seconds between two looks at the futures (progress lines, SIGINT).
 POLL = 1.0
 
@@ -53,28 +48,15 @@ def campaign_lock(folder):
     ----------
     folder : Path
         The campaign's output folder (it exists); the lock is folder/.campaign.lock, the holder
-        (pid, user, host, since when) in folder/.campaign.holder.
+        (pid, user, host, since when) in folder/.campaign.holder (qauv.cosim.commands.output.folder_lock).
 
     Raises
     ------
     qauv.errors.ConfigurationError
         Another process holds the folder.
     """
-    from filelock import FileLock, Timeout
-
-    lock = FileLock(folder / LOCK_FILE)
-    try:
-        lock.acquire(timeout=0)
-    except Timeout:
-        raise ConfigurationError(f"{folder} is in use by another campaign ({_holder(folder)}): wait for it to end "
-                                 "or use another output folder") from None
-    try:
-        replace_atomically(folder / HOLDER_FILE, json.dumps(
-            {"pid": os.getpid(), "host": socket.gethostname(), "user": _user(),
-             "since": time.strftime("%Y-%m-%d %H:%M:%S UTC", time.gmtime())}))
+    with folder_lock(folder, "campaign"):
         yield
-    finally:
-        lock.release()
 
 
 def record_campaign(path, text, kind):
@@ -114,20 +96,6 @@ def _first_difference(old, new):
     return f"line {n + 1} is {there!r} there, {here!r} here"
 
 
-def _user():
-    try:
-        return getpass.getuser()
-    except (OSError, KeyError):  # no user name for this uid (e.g. in a container)
-        return f"uid {os.getuid()}"
-
-
-def _holder(folder):
-    try:
-        holder = json.loads((folder / HOLDER_FILE).read_text())
-        return f"pid {holder['pid']} of {holder['user']} on {holder['host']}, since {holder['since']}"
-    except (OSError, ValueError, KeyError):
-        return "holder not yet recorded"
-
 
 def collect(client, submit, cases, record, progress=None):
     """Run `cases` on `client` and hand each done case's result to `record`; the cases not run {index: reason}.
@@ -136,7 +104,8 @@ def collect(client, submit, cases, record, progress=None):
     ----------
     client : distributed.Client
     submit : callable
-        submit(client, case) -> the case's future, whose result is (row, files).
+        submit(client, case) -> the case's future, whose result is (row, files), or (CaseCrashed, None) when the
+        case's process died.
     cases : list of Case
         The cases to run.
     record : callable
@@ -153,16 +122,17 @@ def collect(client, submit, cases, record, progress=None):
     from distributed.client import FuturesCancelledError
     from distributed.client import TimeoutError as DaskTimeout
 
+    from qauv.studies.case_process import CaseCrashed
+
     futures = {submit(client, case): case for case in cases}
-    suspects, not_run = [], {}  # suspects: the cases of a first KilledWorker, each run again alone at the end
+    suspects, not_run = [], {}  # suspects: the cases of a first crash, each run again alone at the end
+    alone = set()  # the indices of the cases run again alone
     try:
         while futures or suspects:
             if not futures:
                 case = suspects.pop(0)
                 futures[submit(client, case)] = case
-                alone = True
-            else:
-                alone = False
+                alone.add(case.index)
             try:
                 wait(list(futures), timeout=POLL, return_when="FIRST_COMPLETED")
             except (TimeoutError, DaskTimeout, FuturesCancelledError):  # nothing yet, or cancelled: see below
@@ -171,8 +141,10 @@ def collect(client, submit, cases, record, progress=None):
                 case = futures.pop(future)
                 try:
                     row, files = future.result()
-                except KilledWorker as error:
-                    if not alone:
+                    if isinstance(row, CaseCrashed):
+                        raise row
+                except (KilledWorker, CaseCrashed) as error:
+                    if case.index not in alone:
                         suspects.append(case)  # it may have shared a worker with the case that crashed it
                         continue
                     row, files = _crash_row(case, error), None
@@ -189,9 +161,13 @@ def collect(client, submit, cases, record, progress=None):
 
 
 def _crash_row(case, error):
-    """The row of a case that took its worker process down each time it ran, the last time alone."""
+    """The row of a case that took its worker's case process (CaseCrashed) or the worker itself (KilledWorker)
+    down each time it ran, the last time alone."""
+    from qauv.studies.case_process import CaseCrashed
+
+    process = "case process" if isinstance(error, CaseCrashed) else "worker process"
     return {"case": case.index, "seed": case.seed, **case.values,
-            "status": f"crashed its worker process each time it ran, also alone ({one_line(error)})"}
+            "status": f"crashed its {process} each time it ran, also alone ({one_line(error)})"}
 
 
 def _reason(error):

@@ -7,7 +7,7 @@ SimulationError, not a crash.
 from pathlib import Path
 
 
-def run_case(system, out, t_steady, fmus=None, instances=None, mcap=False):
+def run_case(system, out, t_steady, fmus=None, instances=None, mcap=False, progress=None):
     """Run `system` and compute its metrics: {"status": ..., metrics} (metrics only when it ran to the end).
 
     The metrics come from the plant's outputs and the scenario's reference
@@ -16,10 +16,10 @@ def run_case(system, out, t_steady, fmus=None, instances=None, mcap=False):
     out: the folder of its result.csv and run.json, or None to keep the rows in
     memory only (no files, no writer process). fmus: an ExtractedFMUs that
     reads and extracts each FMU once for every case it serves, or None to do
-    both for this case alone. mcap: also write out/run.mcap, the case's ROS 2
-    recording at every step (qauv.studies.mcap_recording; needs `out`). instances: an InstancePool
-    (qauv.cosim.engine.instance_pool) that keeps the FMUs' instances of `fmus` from case to case, reset between
-    them, or None.
+    both for this case alone. instances: an InstancePool (qauv.cosim.engine.instance_pool) that keeps the
+    FMUs' instances of `fmus` from case to case, reset between them, or None. mcap: also write out/run.mcap,
+    the case's ROS 2 recording at every step (qauv.studies.mcap_recording; needs `out`). progress:
+    progress(fraction of the steps done) after each chunk of steps.
     """
     from qauv.cosim.engine.master import Master
     from qauv.cosim.engine.plan import make_plan
@@ -30,7 +30,7 @@ def run_case(system, out, t_steady, fmus=None, instances=None, mcap=False):
     try:
         models, folders = fmus.prepare(system) if fmus else ({}, {})
         plan = make_plan(system, models)
-        run = Master(plan).run(None if out is None else Path(out) / "result.csv", unpacked=folders,
+        run = Master(plan).run(None if out is None else Path(out) / "result.csv", progress, unpacked=folders,
                                sinks=_recording(plan, out) if mcap and out is not None else (), pool=instances)
         result = run.result if out is None else read_result(Path(out) / "result.csv")
         F_min, F_max = thrust_limits(plan)

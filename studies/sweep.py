@@ -7,9 +7,10 @@ workers (qauv.studies.cluster), sends the FMU files to the workers as bytes
 shared file system is needed; each FMU is extracted there at its first case
 and reused by the worker's later cases, also those of later sweeps of the same
 files on the same cluster) and submits one task per case not yet in
-cases.csv. Each task runs its case in the worker's process
-(qauv.studies.case_run) and returns the metrics, which the client appends to
-cases.csv as they arrive. A case that fails in the model is a row with its
+cases.csv. Each task runs its case in the worker's case process
+(qauv.studies.case_process: a process of its own beside the worker, within a
+wall-time limit, replaced after a case that did not end ok) and returns the
+metrics, which the client appends to cases.csv as they arrive. A case that fails in the model is a row with its
 error; a case the infrastructure did not run (a lost scheduler or worker) is
 no row and runs when the same command is run again (docs/campaigns.md).
 DIR/run.json has the facts of the sweep's last start (cosim.engine.provenance).
@@ -28,7 +29,9 @@ from qauv.cosim.engine.extracted import ExtractedFMUs
 from qauv.cosim.engine.instance_pool import InstancePool
 from qauv.cosim.engine.provenance import provenance
 from qauv.cosim.engine.results import RUN_INFO, write_run_info
+from qauv.cosim.engine.memory import memory_note
 from qauv.studies.campaign import CasesNotRun, Interrupted, campaign_lock, collect, record_campaign
+from qauv.studies.case_process import CaseCrashed, CaseProcess, CaseTimeout
 from qauv.studies.case_run import run_case
 from qauv.studies.cases_table import CasesTable, columns
 from qauv.studies.cluster import WAIT_WORKERS, campaign_client, local_versions, mismatches
@@ -37,6 +40,8 @@ from qauv.studies.sweep_cases import sweep_cases
 from qauv.studies.sweep_spec import apply_parameters, base_system, check_spec, spec_fmus, spec_toml
 
 SPEC_FILE, CASES_FILE, CASES_DIR = "sweep.toml", "cases.csv", "cases"
+#: Where a worker's FMUs are extracted, in its folder of FMU files.
+EXTRACTED_DIR = "extracted"
 #: What a kept case leaves in DIR/cases/<case>/: its result and the result's units and provenance.
 KEPT_FILES = ("result.csv", RUN_INFO, "run.mcap")  # run.mcap: with the spec's mcap = true
 
@@ -45,9 +50,10 @@ class FMUFiles(WorkerPlugin):
     """The FMU files {file name: bytes}, written once into a temporary folder of each worker.
 
     `extracted` (ExtractedFMUs) extracts each of them once for all the cases the
-    worker runs, and `instances` (InstancePool) keeps their instances from case
-    to case, reset between them; teardown (the worker's end) frees the
-    instances and deletes the files and the folders.
+    worker runs, `cases` (CaseProcess) runs each case in a process beside the
+    worker, which keeps the FMUs' instances from case to case, reset between
+    them (run_case_here); teardown (the worker's end) ends the case process
+    and deletes the files and the folders.
     Named by the files' names and content, and registered once per cluster: a
     later sweep of the same files finds them written and extracted. A worker
     that joins with other versions than the client's (cluster.VERSIONS) keeps
@@ -62,7 +68,7 @@ class FMUFiles(WorkerPlugin):
         for name in sorted(files):
             digest.update(hashlib.sha256(name.encode()).digest() + hashlib.sha256(files[name]).digest())
         self.name = "qauv-fmus-" + digest.hexdigest()[:16]
-        self.directory = self.extracted = self.instances = None
+        self.directory = self.extracted = self.cases = None
         self.versions, self.mismatch = local_versions(), ""
 
     def setup(self, worker):
@@ -70,17 +76,18 @@ class FMUFiles(WorkerPlugin):
         self.directory = tempfile.mkdtemp(prefix="qauv-fmus-")
         for name, data in self.files.items():
             Path(self.directory, name).write_bytes(data)
-        self.extracted = ExtractedFMUs()
-        self.instances = InstancePool()
+        self.extracted = ExtractedFMUs(Path(self.directory) / EXTRACTED_DIR)  # shared by its case processes
+        self.cases = CaseProcess()
+        self.cases.start()  # its imports overlap the worker's wait for its first case
 
     def teardown(self, worker):
-        self.instances.close()
+        self.cases.close()
         shutil.rmtree(self.directory, ignore_errors=True)
         self.extracted.close()
 
 
 def run_sweep(spec, out, scheduler=None, workers=None, progress=None, wait_workers=WAIT_WORKERS, summary=None,
-              figures=True):
+              figures=True, case_timeout=None):
     """Run the cases of `spec` not yet in out/cases.csv; write sweep.toml, cases.csv and the figures.
 
     Parameters
@@ -103,6 +110,9 @@ def run_sweep(spec, out, scheduler=None, workers=None, progress=None, wait_worke
         `N cases: K ok, F failed, 0 not run → DIR/cases.csv`.
     figures : bool
         Draw the figures (a league draws its own instead).
+    case_timeout : float, optional
+        Wall-time limit of each case (s, `--case-timeout`); default: from the case's pace
+        (qauv.studies.case_process.case_limit). A case past it is a row with status `timeout: ...`.
 
     Returns
     -------
@@ -130,7 +140,8 @@ def run_sweep(spec, out, scheduler=None, workers=None, progress=None, wait_worke
         try:
             todo = [case for case in cases if case.index not in table.done]
             if todo:
-                not_run = _run_cases(spec, todo, table, out, scheduler, workers, progress, len(cases), wait_workers)
+                not_run = _run_cases(spec, todo, table, out, scheduler, workers, progress, len(cases), wait_workers,
+                                     case_timeout)
         except KeyboardInterrupt:
             raise Interrupted(f"interrupted: {len(table.done)} of {len(cases)} cases done; run the same command "
                               "to resume") from None
@@ -153,8 +164,11 @@ def run_sweep(spec, out, scheduler=None, workers=None, progress=None, wait_worke
 _ONE_CASE_AT_A_TIME = threading.Lock()
 
 
-def run_case_task(spec, case, plugin, keep):
-    """On a worker: run `case` of `spec`; its cases.csv fields and kept files ({name: zlib bytes} or None)."""
+def run_case_task(spec, case, plugin, keep, limit=None):
+    """On a worker: run `case` of `spec` in the worker's case process within `limit` s (default: from its
+    pace, qauv.studies.case_process); its cases.csv fields and kept files ({name: zlib bytes} or None).
+    A case whose process died gives a CaseCrashed in place of its row, for the client to run it once more alone
+    (qauv.studies.campaign.collect; returned, not raised, so that the worker logs no failed task)."""
     from distributed import get_worker
 
     worker = get_worker()
@@ -162,32 +176,67 @@ def run_case_task(spec, case, plugin, keep):
     if fmus.mismatch:
         raise RuntimeError(f"worker {worker.address}: {fmus.mismatch}")
     with _ONE_CASE_AT_A_TIME:
-        system = base_system(spec, fmus.directory)
-        apply_parameters(system, case.values)
         started = time.perf_counter()
-        if keep == "none":  # nothing to keep: the metrics' columns only, in memory (no files, no writer process)
-            system.record = list(COLUMNS)
-            outcome, kept = run_case(system, None, spec.t_steady, fmus.extracted, fmus.instances), None
-        else:
-            with tempfile.TemporaryDirectory(prefix="qauv-case-") as tmp:
-                outcome = run_case(system, tmp, spec.t_steady, fmus.extracted, fmus.instances, spec.mcap)
-                files = [Path(tmp, name) for name in KEPT_FILES]
-                wanted = keep == "all" or outcome["status"] != "ok"
-                kept = {f.name: zlib.compress(f.read_bytes()) for f in files if f.exists()} if wanted and \
-                    files[0].exists() else None
+        try:
+            outcome, kept = fmus.cases.run(run_case_here, (spec, case, fmus.directory, keep), limit)
+        except CaseTimeout as error:
+            outcome, kept = {"status": f"timeout: {error}"}, None
+        except CaseCrashed as error:
+            return error, None
+        if outcome["status"] != "ok":
+            fmus.cases.replace()  # nothing a failing FMU left behind meets the next case
         wall_time = round(time.perf_counter() - started, 3)
     return {"case": case.index, "seed": case.seed, **case.values, **outcome,
             "wall_time": wall_time, "worker": worker.address}, kept
 
 
-def _run_cases(spec, todo, table, out, scheduler, workers, progress, total, wait_workers):
+#: {folder of FMU files: (ExtractedFMUs, InstancePool)} of this case process: the FMUs extracted once, their
+#: instances kept from case to case and reset between them (qauv.cosim.engine.instance_pool).
+_FMUS = {}
+
+
+def run_case_here(spec, case, directory, keep, progress=None):
+    """In a case process: run `case` of `spec` with the FMU files of `directory`; (outcome, kept files or None).
+
+    progress(fraction) after each chunk of steps (the case's pace, for its wall-time limit).
+    """
+    if directory not in _FMUS:
+        _FMUS[directory] = ExtractedFMUs(Path(directory) / EXTRACTED_DIR), InstancePool()
+    extracted, instances = _FMUS[directory]
+    system = base_system(spec, directory)
+    apply_parameters(system, case.values)
+    if keep == "none":  # nothing to keep: the metrics' columns only, in memory (no files, no writer process)
+        system.record = list(COLUMNS)
+        return _memory_named(run_case(system, None, spec.t_steady, extracted, instances, progress=progress)), None
+    with tempfile.TemporaryDirectory(prefix="qauv-case-") as tmp:
+        outcome = _memory_named(run_case(system, tmp, spec.t_steady, extracted, instances, spec.mcap, progress))
+        files = [Path(tmp, name) for name in KEPT_FILES]
+        wanted = keep == "all" or outcome["status"] != "ok"
+        kept = {f.name: zlib.compress(f.read_bytes()) for f in files if f.exists()} if wanted and \
+            files[0].exists() else None
+    return outcome, kept
+
+
+def instance_counts(directory, progress=None):
+    """In a case process: (instances created, instances reused) of the FMU files of `directory` so far."""
+    pool = _FMUS[directory][1] if directory in _FMUS else None
+    return (0, 0) if pool is None else (pool.created, pool.reused)
+
+
+def _memory_named(outcome):
+    """`outcome`, its failure's status ending with qauv.cosim.engine.memory.memory_note when there is one."""
+    note = memory_note() if outcome["status"] != "ok" and "MemoryError" not in outcome["status"] else None
+    return {**outcome, "status": f"{outcome['status']}; {note}"} if note else outcome
+
+
+def _run_cases(spec, todo, table, out, scheduler, workers, progress, total, wait_workers, case_timeout):
     """Run the cases `todo` and append their rows to `table`; the cases not run {index: reason}."""
     files = {Path(c.fmu).name: Path(c.fmu).read_bytes() for c in base_system(spec).components}
     plugin = FMUFiles(files)
     started, ran = time.perf_counter(), len(table.done)
 
     def submit(client, case):
-        return client.submit(run_case_task, spec, case, plugin.name, spec.keep, pure=False)
+        return client.submit(run_case_task, spec, case, plugin.name, spec.keep, case_timeout, pure=False)
 
     def record(case, row, kept):
         if kept is not None:  # the files first: a row on disk means its files are complete

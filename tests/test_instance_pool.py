@@ -1,5 +1,6 @@
 """FMU instances kept from case to case and reset between them (qauv.cosim.engine.instance_pool): the same numbers
-as fresh instances, in-process and on a real Dask LocalCluster of worker processes."""
+as fresh instances, in-process and on a real Dask LocalCluster of worker processes (in each worker's case
+process)."""
 import pandas as pd
 import pytest
 from distributed import Client, LocalCluster
@@ -8,7 +9,7 @@ from qauv.cosim.engine.extracted import ExtractedFMUs
 from qauv.cosim.engine.instance_pool import InstancePool
 from qauv.studies.case_run import run_case
 from qauv.studies.metrics import COLUMNS, METRICS
-from qauv.studies.sweep import FMUFiles, run_sweep
+from qauv.studies.sweep import FMUFiles, instance_counts, run_sweep
 from qauv.studies.sweep_cases import sweep_cases
 from qauv.studies.scenario import paper_system
 from qauv.studies.sweep_spec import apply_parameters, check_spec, loads_spec
@@ -57,7 +58,7 @@ def test_a_sweep_on_workers_keeping_their_instances_gives_the_fresh_numbers(work
     with LocalCluster(n_workers=2, threads_per_worker=1, processes=True, host="127.0.0.1",
                       dashboard_address="127.0.0.1:0") as cluster, Client(cluster) as client:
         run_sweep(spec, workdir / "out", scheduler=cluster.scheduler_address, figures=False)
-        counts = client.run(lambda dask_worker: [(p.instances.created, p.instances.reused)
+        counts = client.run(lambda dask_worker: [p.cases.run(instance_counts, (p.directory,))
                                                  for p in dask_worker.plugins.values() if isinstance(p, FMUFiles)])
     table = pd.read_csv(workdir / "out" / "cases.csv").set_index("case").sort_index()
     assert sum(reused for c in counts.values() for _, reused in c) > 0, "no worker reused an instance"

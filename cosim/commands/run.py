@@ -13,7 +13,12 @@ Every FMU is extracted once into the user cache, by content, and reused by
 later runs. Exit code 2: the system cannot run (nothing ran); 1: an FMU failed
 (result.csv holds every row up to the failure). An FMU that ends the run the
 FMI 2.0 way (fmi2Discard with fmi2Terminated) ends it normally, with one line
-saying so. Figures (the default system's report, qauv.studies.run_report):
+saying so. One run at a time writes into DIR (DIR/.run.lock: a second is
+refused with one line naming the holder, exit code 2); a run whose result.csv
+would not fit the free space of DIR is warned about before it starts; a
+result that does not fit is exit code 4 with the complete rows kept; SIGTERM
+and SIGHUP stop it as SIGINT does (exit codes 143, 129, 130). Figures (the
+default system's report, qauv.studies.run_report):
 only for a system with our plant and controller (instances `plant` and
 `controller` with their interfaces); the tracking summary needs the controller
 only. --realtime [FACTOR] holds each step to the wall clock (qauv.cosim.engine.realtime). An application's
@@ -48,8 +53,8 @@ def add_arguments(parser):
                         help="feed unconnected inputs of INSTANCE from a table (columns time and input names; "
                              "INSTANCE may be left out for a single FMU; repeatable)")
     parser.add_argument("--output-interval", type=float, metavar="S",
-                        help="time between two rows of result.csv in s, a multiple of the step (default: every step; "
-                             "the summary and figures still see every step)")
+                        help="time between two rows of result.csv in s, a multiple of the step, and the last row "
+                             "(default: every step; the summary and figures still see every step)")
     parser.add_argument("--out", type=Path, default=Path("results/run"), help="output folder (default: results/run)")
     parser.add_argument("--realtime", nargs="?", type=float, const=1.0, metavar="FACTOR",
                         help="hold each step to the wall clock, FACTOR times real time (default 1.0; put SYSTEM "
@@ -66,11 +71,12 @@ def run(args):
 
 def _run(args, default, report):
     """run(), with the default system's prepared report (draw(plan, outcome, out)) or None."""
-    from qauv.cosim.commands.output import check_out_dir
+    from qauv.cosim.commands.output import check_out_dir, folder_lock, warn_if_too_large
     from qauv.cosim.commands.planning import planned
     from qauv.cosim.engine.extracted import ExtractedFMUs
     from qauv.cosim.engine.master import Master
     from qauv.cosim.engine.realtime import Pacer, summary
+    from qauv.cosim.engine.row_sinks import rows_per_output
     from qauv.cosim.engine.settings import apply_settings, refuse_repeats, set_input_table
     from qauv.cosim.progress import MissionProgress, ProgressBar
     from qauv.fmus.packaging.cache import cache_root
@@ -89,31 +95,35 @@ def _run(args, default, report):
     pacer = None if args.realtime is None else Pacer(args.realtime)
     check_out_dir(args.out)
     plan = planned(args.system, default, args.ocean or args.current is not None, change)
+    every = 1 if args.output_interval is None else rows_per_output(args.output_interval, plan.step)
     unpacked = ExtractedFMUs(cache_root() / "extracted").unpacked(plan)
-    if default is not None and default.clear is not None:
-        default.clear(args.out)
-    sinks, after = args.outputs(plan, args.out) if getattr(args, "outputs", None) else ((), None)
-    bar = ProgressBar()
-    provenance = {"system": default.description if args.system is None else str(args.system)}
-    master = Master(plan)
-    master.pacer = pacer
-    observe = getattr(report, "observe", None)  # the report's observers of every row, instead of keeping the rows
-    try:
-        outcome = master.run(args.out / "result.csv", MissionProgress(bar, plan.start_time, plan.stop_time),
-                             provenance, keep=observe is None and report is not None, unpacked=unpacked,
-                             sinks=sinks, output_interval=args.output_interval,
-                             observers=observe(plan) if observe else ())
-    finally:
-        bar.close()
-    print(f"wrote {outcome.path} and {args.out / 'run.json'}")
-    if pacer is not None:
-        print(summary(pacer.statistics()))
-    if outcome.ended_by:
-        print(f"ended early: {outcome.ended_by}")
-    if report is not None:
-        report(plan, outcome, args.out)
-    if after is not None:
-        after(outcome)
+    args.out.mkdir(parents=True, exist_ok=True)
+    with folder_lock(args.out, "run"):
+        warn_if_too_large(plan, args.out, every)
+        if default is not None and default.clear is not None:
+            default.clear(args.out)
+        sinks, after = args.outputs(plan, args.out) if getattr(args, "outputs", None) else ((), None)
+        bar = ProgressBar()
+        provenance = {"system": default.description if args.system is None else str(args.system)}
+        master = Master(plan)
+        master.pacer = pacer
+        observe = getattr(report, "observe", None)  # the report's observers of every row, instead of the rows
+        try:
+            outcome = master.run(args.out / "result.csv", MissionProgress(bar, plan.start_time, plan.stop_time),
+                                 provenance, keep=observe is None and report is not None, unpacked=unpacked,
+                                 sinks=sinks, output_interval=args.output_interval,
+                                 observers=observe(plan) if observe else ())
+        finally:
+            bar.close()
+        print(f"wrote {outcome.path} and {args.out / 'run.json'}")
+        if pacer is not None:
+            print(summary(pacer.statistics()))
+        if outcome.ended_by:
+            print(f"ended early: {outcome.ended_by}")
+        if report is not None:
+            report(plan, outcome, args.out)
+        if after is not None:
+            after(outcome)
     return 0
 
 

@@ -36,17 +36,16 @@ not fmi2OK for the master to judge here. It releases the GIL around the calls
 into FMUs that run no Python (`Instance.runs_python`), and for the whole chunk
 when no FMU of the plan does.
 
-Ctrl-C (SIGINT) during a run in the main thread raises KeyboardInterrupt at
-the end of the chunk of steps in progress, after its rows are written, never
-inside a call into an FMU: an FMU that runs Python in this interpreter (ours)
-would otherwise meet the KeyboardInterrupt in its own code and fail with it.
+Ctrl-C (SIGINT), SIGTERM and SIGHUP during a run in the main thread raise
+Stopped (a KeyboardInterrupt) at the end of the chunk of steps in progress,
+after its rows are written, not inside a call into an FMU: an FMU that runs
+Python in this interpreter (ours) would otherwise meet it in its own code and
+fail with it. Only an FMU whose call does not return is stopped inside it, by
+the watchdog of qauv.cosim.engine.interrupts.
 """
 import shutil
-import signal
-import threading
 import time
 from collections import namedtuple
-from contextlib import contextmanager
 from ctypes import Structure, addressof, c_double, c_int32, c_size_t, c_ssize_t, c_uint, c_void_p, cast
 
 import numpy as np
@@ -56,6 +55,7 @@ from qauv.errors import SimulationError
 from qauv.errors import InitializationError
 from qauv.cosim.engine.instance import Instance, Terminated
 from qauv.cosim.engine.model_exchange import ModelExchangeInstance
+from qauv.cosim.engine.interrupts import abandon_run, stops_between_chunks
 from qauv.cosim.engine.plan import make_plan
 from qauv.cosim.engine.provenance import provenance as run_facts
 from qauv.cosim.engine.results import MemoryWriter, ResultWriter, Writers, unit_of, write_run_info
@@ -72,29 +72,6 @@ Run = namedtuple("Run", "path rows sim_time wall_time ended_by result timings", 
 # `direction`: 'get' or 'set'
 _Transfer = namedtuple("_Transfer", "function component vrs n offset instance what direction kind")
 _Phase = namedtuple("_Phase", "instances sets steps reads string_sets string_reads")
-
-
-@contextmanager
-def _interrupts_between_chunks():
-    """Within the block SIGINT only marks the run interrupted; yields check(), which raises KeyboardInterrupt once
-    one came (and the block's end raises it too). Outside the main thread, or where a handler other than Python's
-    own is installed, SIGINT is left as it is and check() does nothing."""
-    came = []
-
-    def check():
-        if came:
-            raise KeyboardInterrupt
-
-    if threading.current_thread() is not threading.main_thread() or \
-            signal.getsignal(signal.SIGINT) is not signal.default_int_handler:
-        yield check
-        return
-    signal.signal(signal.SIGINT, lambda signum, frame: came.append(signum))
-    try:
-        yield check
-    finally:
-        signal.signal(signal.SIGINT, signal.default_int_handler)
-    check()
 
 
 def run_system(system, result_path, progress=None, provenance=None, timed=False):
@@ -163,9 +140,7 @@ class Master:
         columns = [("time", "s", "Real")] + [
             (f"{i}.{v}", unit_of(plan.instance(i).variables[v]), plan.instance(i).variables[v].type)
             for i, v in plan.record]
-        info = _run_info(plan, columns, provenance)
-        if output_interval is not None:
-            info["output_interval"] = thinning * plan.step
+        info = {**_run_info(plan, columns, provenance), "output_interval": thinning * plan.step}
         names, units = ([c[k] for c in columns] for k in range(2))
         kinds = "r" + "".join(self.layout.value_type(i, v).csv for i, v in plan.record)
         writer = None
@@ -184,7 +159,8 @@ class Master:
         finished = False
         outcome = "failed"
         try:
-            with _interrupts_between_chunks() as interrupted:
+            with stops_between_chunks(lambda stopped: abandon_run(stopped, writer, result_path, info)) \
+                    as interrupted:
                 for p in plan.instances:
                     if p.fmu not in directories:
                         directories[p.fmu] = extract(str(p.fmu))
@@ -199,8 +175,11 @@ class Master:
         except SimulationError as error:
             outcome = f"failed: {error}"
             raise
-        except KeyboardInterrupt:
-            outcome = "interrupted (SIGINT)"
+        except KeyboardInterrupt as stopped:
+            outcome = f"interrupted ({getattr(stopped, 'name', 'SIGINT')})"
+            raise
+        except OSError as error:  # the result file could not be written (qauv.errors.OutputError)
+            outcome = f"failed: {error}"
             raise
         finally:
             for instance in instances.values():
@@ -239,7 +218,7 @@ class Master:
         except SimulationError as error:
             raise InitializationError(str(error)) from None
         program = _Program(layout.phases(instances, plan.coupling == "gauss-seidel", strings), self.timed)
-        self._write(writer, buffer, strings, 0, 1, 0)
+        rows = self._write(writer, buffer, strings, 0, 1, 0)
         done = 0
         pace = self.pacer.start(plan.step) if self.pacer else None
         try:
@@ -247,21 +226,21 @@ class Master:
                 count = min(chunk, plan.n_steps - done)
                 self._fill_tables(buffer, done, count + 1)
                 steps, error, ended = self._advance(program, done, count, base)
-                self._write(writer, buffer, strings, 1, steps + 1, done + 1, ended and ended.time)
+                rows += self._write(writer, buffer, strings, 1, steps + 1, done + 1, ended and ended.time)
                 done += steps
+                if pace and not error:  # a paced step is counted before a stop is: run.json's steps are the rows
+                    pace(done)
+                interrupted()  # before the error: a stopped FMU's failed call is the stop
                 if error:
                     raise error
-                if pace:
-                    pace(done)
-                interrupted()
                 if ended:
-                    return done + 1, ended.time, ended
+                    return rows, ended.time, ended
                 buffer[0] = buffer[steps]
                 if strings:
                     strings[0] = list(strings[steps])
                 if progress:
                     progress(done / plan.n_steps)
-            return done + 1, plan.stop_time, None
+            return rows, plan.stop_time, None
         finally:
             self.timings = program.timings()
 
@@ -317,10 +296,11 @@ class Master:
                 self.layout.view(buffer, view)[:count, column] = values
 
     def _write(self, writer, buffer, strings, start, stop, first, last_time=None):
-        """Rows start..stop-1 of the buffer as communication points first, first+1, ...; `last_time` for the last."""
+        """Rows start..stop-1 of the buffer as communication points first, first+1, ...; `last_time` for the last;
+        their number back."""
         n = stop - start
         if n <= 0:
-            return
+            return 0
         layout = self.layout
         block = np.zeros((n, len(layout.record)))
         for view, (positions, columns) in layout.record_columns.items():
@@ -333,6 +313,7 @@ class Master:
         cells = [strings[r][column] for r in range(start, stop) for view, column in layout.record
                  if view == "string"] if strings else ()
         writer.write(block, cells)
+        return n
 
 
 class _Layout:

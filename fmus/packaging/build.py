@@ -134,6 +134,7 @@ def _stage(name, root, dest):
     files["fmus/__init__.py"] = b""
     for f in SLAVE_FILES + spec.files + (f"{spec.module}.py",):
         files[f"fmus/slaves/{f}"] = (root / "fmus" / "slaves" / f).read_bytes()
+    files.update(_pythonfmu_files())
     digest = hashlib.sha256()
     for arc in sorted(files):
         digest.update(arc.encode() + b"\0" + files[arc] + b"\0")
@@ -147,22 +148,43 @@ def _stage(name, root, dest):
     return script, package
 
 
+def _pythonfmu_files():
+    """{pythonfmu/<module>.py: bytes} of the installed pythonfmu, which the FMU carries inside its package.
+
+    As <package>.pythonfmu (its modules import each other relatively) it cannot be shadowed by a host's
+    pythonfmu, as a top-level copy in the resources could (fmus/slaves/slave_support.py). Its __main__ (the
+    builder's command line) stays out.
+    """
+    import pythonfmu
+
+    folder = Path(pythonfmu.__file__).parent
+    return {f"pythonfmu/{f.name}": f.read_bytes() for f in sorted(folder.glob("*.py")) if f.name != "__main__.py"}
+
+
 def _pythonfmu_build(name, script, package, dest):
     """(pythonfmu's FMU of `script` with `package` in its resources, the staged slave's VARIABLES).
 
-    sys.path and sys.modules are restored after.
+    sys.path and sys.modules are restored after. While the builder imports the slave, the package's own
+    pythonfmu is the installed one it is a copy of, whose Fmi2Slave the builder looks for; a package of the
+    same name already imported (an FMU of this build run in this process, with its own copy) is set aside
+    meanwhile, so that the builder imports the staged one.
     """
+    import pythonfmu
     from pythonfmu import FmuBuilder
 
+    ours = package.name
+    aside = {m: sys.modules.pop(m) for m in list(sys.modules) if m == ours or m.startswith(f"{ours}.")}
     path, modules = list(sys.path), set(sys.modules)
+    sys.modules[f"{ours}.pythonfmu"] = pythonfmu
     try:
         raw = FmuBuilder.build_FMU(script, dest=dest, project_files=[package])
-        return raw, getattr(sys.modules[f"{package.name}.fmus.slaves.{SLAVES[name].module}"], name).VARIABLES
+        return raw, getattr(sys.modules[f"{ours}.fmus.slaves.{SLAVES[name].module}"], name).VARIABLES
     finally:
         sys.path[:] = path
         for module in set(sys.modules) - modules:
-            if module.startswith(package.name):
+            if module.startswith(ours):
                 del sys.modules[module]
+        sys.modules.update(aside)
 
 
 def libpython_path():
@@ -327,7 +349,8 @@ def _compile(command):
 
 
 def _repackage(raw, target, description, binaries, drop):
-    """Copy pythonfmu's FMU with our model description and binaries, without pythonfmu's wrapper or `drop`.
+    """Copy pythonfmu's FMU with our model description and binaries, without pythonfmu's wrapper, the top-level
+    copy of pythonfmu its builder adds (the FMU's package carries its own) or `drop`.
 
     The members go in name order, each with the same time and a mode of 644 (755 for binaries), so that the same
     contents make the same archive.
@@ -335,7 +358,8 @@ def _repackage(raw, target, description, binaries, drop):
     drop = set(drop) | {"resources/slavemodule.txt"}
     with zipfile.ZipFile(raw) as src:
         members = {item.filename: src.read(item) for item in src.infolist()
-                   if not item.is_dir() and not item.filename.startswith("binaries/") and item.filename not in drop}
+                   if not item.is_dir() and not item.filename.startswith(("binaries/", "resources/pythonfmu/"))
+                   and item.filename not in drop}
     members["modelDescription.xml"] = description
     members.update({arc: Path(path).read_bytes() for arc, path in binaries.items()})
     stamp = _source_date()[:6]
