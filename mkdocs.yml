@@ -57,8 +57,7 @@ nav:
   - Commands: commands.md
   - System files and results: system-files.md
   - The FMUs: fmus.md
-  - The FMU binding: fmu-binding.md
-  - "Binding: call states, CPython, GIL": binding.md
+  - The FMU binding: binding.md
   - "FMI 3.0 and OMSimulator": fmi3.md
   - "Standalone FMUs: their own Python": standalone.md
   - "External tools: fmuCheck, fmusim, free-threaded CPython": compliance.md
