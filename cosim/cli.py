@@ -23,7 +23,7 @@ from contextlib import contextmanager
 from pathlib import Path
 
 from qauv import __version__
-from qauv.errors import FULL, OutputError, QAUVError
+from qauv.errors import FULL, STOP_EXIT_CODES, OutputError, QAUVError
 
 #: The generic subcommands: name -> the module that holds it.
 COMMANDS = {name: f"qauv.cosim.commands.{name}" for name in ("build", "run", "export")}
@@ -106,7 +106,7 @@ def main(argv=None, commands=COMMANDS, fmu_commands=FMU_COMMANDS, default_system
     except KeyboardInterrupt as error:  # a stop signal outside a campaign's own handling: one line, not a traceback
         name = getattr(error, "name", "SIGINT")
         print(f"qauv {args.command}: interrupted" + ("" if name == "SIGINT" else f" ({name})"), file=sys.stderr)
-        return getattr(error, "exit_code", 130)
+        return getattr(error, "exit_code", STOP_EXIT_CODES["SIGINT"])
     except OSError as error:
         if errno.errorcode.get(error.errno) not in FULL:
             raise

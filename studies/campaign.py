@@ -16,28 +16,12 @@ folder (campaign_lock).
 from contextlib import contextmanager
 
 from qauv.cosim.commands.output import folder_lock
-from qauv.errors import ConfigurationError, QAUVError
+from qauv.errors import ConfigurationError
 from qauv.studies.case_run import one_line
 from qauv.studies.cases_table import replace_atomically
 
 #: Seconds between two looks at the futures (progress lines, SIGINT).
 POLL = 1.0
-
-
-class CasesNotRun(QAUVError):
-    """Some cases were not run (infrastructure); the message is the closing line, `tally` the Tally. Exit code 3."""
-
-    exit_code = 3
-
-    def __init__(self, message, tally=None):
-        super().__init__(message)
-        self.tally = tally
-
-
-class Interrupted(QAUVError):
-    """SIGINT: the rows so far are on disk; the same command resumes. Exit code 130."""
-
-    exit_code = 130
 
 
 @contextmanager

@@ -20,7 +20,8 @@ from dataclasses import dataclass, field, replace
 from pathlib import Path
 
 from qauv.cosim.engine.plan import coerce, read_model
-from qauv.studies.campaign import CasesNotRun, Interrupted, record_campaign
+from qauv.errors import CasesNotRun, Interrupted
+from qauv.studies.campaign import record_campaign
 from qauv.studies.cases_table import Tally
 from qauv.studies.cluster import WAIT_WORKERS, cluster_address
 from qauv.studies.robustness import study_spec

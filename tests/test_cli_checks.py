@@ -135,3 +135,17 @@ def test_a_parameter_refused_at_initialization_exits_2_like_one_refused_by_the_c
 def test_a_new_nested_output_folder_is_made_once_the_command_runs(tmp_path, capsys):
     assert main(["linearize", "--out", str(tmp_path / "a" / "b")]) == 0
     assert {p.name for p in (tmp_path / "a" / "b").iterdir()} == {"linear.json", "bode.png", "poles.png"}
+
+
+def test_the_documented_exit_codes_are_those_qauv_errors_defines():
+    import re
+    import signal
+
+    from qauv import errors
+
+    classes = [c for c in vars(errors).values() if isinstance(c, type) and issubclass(c, errors.QAUVError)]
+    defined = {0} | {c.exit_code for c in classes} | set(errors.STOP_EXIT_CODES.values())
+    text = (Path(__file__).parents[1] / "docs" / "commands.md").read_text()
+    documented = {int(n) for item in re.findall(r"^- \*\*([0-9, ]+)\*\*", text, re.M) for n in item.split(",")}
+    assert documented == defined
+    assert errors.STOP_EXIT_CODES == {name: 128 + signal.Signals[name] for name in ("SIGINT", "SIGTERM", "SIGHUP")}

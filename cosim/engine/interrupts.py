@@ -18,6 +18,8 @@ import sys
 import threading
 from contextlib import contextmanager
 
+from qauv.errors import SIGNAL_EXIT_BASE
+
 #: The signals that stop a run, as SIGINT does.
 STOP_SIGNALS = (signal.SIGINT, signal.SIGTERM, signal.SIGHUP)
 #: Seconds the watchdog waits for the run to stop, before each of its two steps.
@@ -30,7 +32,7 @@ class Stopped(KeyboardInterrupt):
     def __init__(self, signum):
         super().__init__(signal.Signals(signum).name)
         self.signum = signum
-        self.exit_code = 128 + signum
+        self.exit_code = SIGNAL_EXIT_BASE + signum
 
     @property
     def name(self):

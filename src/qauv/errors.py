@@ -1,9 +1,10 @@
 """The errors the `qauv` command reports, each with the exit code it maps to.
 
-Exit codes: 0 done; 1 an FMU failed or could not be built (SimulationError, BuildError); 2 refused before
-anything ran (ConfigurationError, InitializationError); 3 a campaign's cases not run
-(qauv.studies.campaign.CasesNotRun); 4 an output did not fit (OutputError); 128 + N a stop signal N
-(130 SIGINT, 143 SIGTERM, 129 SIGHUP; qauv.cosim.engine.interrupts.Stopped).
+Exit codes, every one defined here (docs/commands.md lists them, tested against this module): 0 done; 1 an
+FMU failed or could not be built (SimulationError, BuildError); 2 refused before anything ran
+(ConfigurationError, InitializationError); 3 a campaign's cases not run (CasesNotRun); 4 an output did not
+fit (OutputError); SIGNAL_EXIT_BASE + N a stop signal N (STOP_EXIT_CODES: 130 SIGINT, 143 SIGTERM, 129
+SIGHUP; qauv.cosim.engine.interrupts.Stopped, Interrupted for a campaign).
 
 Library code raises them with a one-line message naming the value at fault and
 what was expected; only `qauv.cosim.cli.main` turns them into an exit code, and
@@ -63,5 +64,24 @@ class OutputError(QAUVError, OSError):
 
 #: The exit code of a command ended by a stop signal: 128 + its number (SIGINT 130, SIGTERM 143, SIGHUP 129).
 SIGNAL_EXIT_BASE = 128
+#: {signal name: exit code} of the signals that stop a command as Ctrl-C does.
+STOP_EXIT_CODES = {"SIGINT": SIGNAL_EXIT_BASE + 2, "SIGTERM": SIGNAL_EXIT_BASE + 15, "SIGHUP": SIGNAL_EXIT_BASE + 1}
+
+
+class CasesNotRun(QAUVError):
+    """Some cases of a campaign were not run (infrastructure); the message is the closing line, `tally` the
+    campaign's Tally. Exit code 3."""
+
+    exit_code = 3
+
+    def __init__(self, message, tally=None):
+        super().__init__(message)
+        self.tally = tally
+
+
+class Interrupted(QAUVError):
+    """SIGINT during a campaign: the rows so far are on disk; the same command resumes. Exit code 130."""
+
+    exit_code = STOP_EXIT_CODES["SIGINT"]
 #: The errors of an output that does not fit (errno names): a full disk, a full quota, a file past its size limit.
 FULL = ("ENOSPC", "EDQUOT", "EFBIG")
