@@ -59,8 +59,13 @@ class ControllerGains:
     L_nu: float = 2.0  # 1/s
     L_c: float = 1.0  # 1/s^2
     L_d: float = 1.0  # 1/s^2
-    # Type 4's compensation of a first-order thruster lag (docs/model.md §11): the assumed time constant.
-    T_lag: float = 0.0  # s; 0: none
+    # Type 4's compensation of a first-order thruster lag (docs/model.md §11, controller/lag.py): the
+    # assumed time constant and the lead's gain bound.
+    T_lag: float = 0.1  # s; 0: none
+    g_lag: float = 1.5  # 1; >= 1
+    # Type 4's yaw channel (docs/model.md §11): the sway velocity of the hand-position drift low-passed,
+    # the time constant from the loop's margins (docs/linearization.md).
+    T_v4: float = 2.0  # s
 
     @property
     def K1(self):
@@ -118,6 +123,8 @@ class ControllerGains:
                         "a finite number")
                 if f.name == "T_lag":
                     require(value >= 0, f.name, value, "T_lag >= 0 s (0: no lag compensation)")
+                elif f.name == "g_lag":
+                    require(value >= 1, f.name, value, "g_lag >= 1 (1: no lead)")
                 elif f.name != "delta":
                     require(value > 0, f.name, value, f"{f.name} > 0")
         require(self.delta != 0, "delta", self.delta, "delta != 0 (sgn(delta) and P^-1 need it)")
@@ -157,6 +164,9 @@ GAIN_DOC = {
     "L_nu": ("1/s", "Type 4 observer: gain on the velocity prediction error nu - nu_hat"),
     "L_c": ("1/s2", "Type 4 observer: gain of the current estimate (error poles: s^2 + L_nu s + L_c)"),
     "L_d": ("1/s2", "Type 4 observer: gain of the roll and yaw disturbance estimates (s^2 + L_nu s + L_d)"),
-    "T_lag": ("s", "Type 4: assumed thruster time constant; the command leads by T_lag dF/dt (0: no compensation)"),
+    "T_lag": ("s", "Type 4: assumed thruster time constant of its lag model; the observer uses the predicted "
+                   "thrust and the command leads it (0: no lag model)"),
+    "T_v4": ("s", "Type 4: time constant of the low-pass filter of the sway velocity v in the hand-position drift"),
+    "g_lag": ("1", "Type 4: gain bound of the lag compensation, F_c = F_hat + g_lag (F_law - F_hat) (1: no lead)"),
 }
 GAIN_NAMES = tuple(f.name for f in fields(ControllerGains))

@@ -5,7 +5,7 @@ from libc cimport math
 from ..plant.dynamics cimport Vehicle, generalized_force, n, n_current, vec6
 from ..plant.kinematics cimport euler_rate_map, mat3, rotation, vec3
 from ..plant.thrusters cimport dot4, mat4, saturate, vec4
-from . cimport law, observer
+from . cimport lag, law, observer
 from .trajectories cimport Trajectory
 
 cdef vec4 _ZERO4
@@ -16,20 +16,20 @@ cdef tuple _NO_ESTIMATE
 @cython.final
 cdef class Sample:
     cdef readonly tuple outputs
-    cdef readonly vec4 virtual, filters, dF, command
-    cdef readonly double c
+    cdef readonly vec4 virtual, filters, dF, thrust, command
+    cdef readonly double c, sway
     cdef readonly tuple estimate, estimate_rate
 
 
 @cython.final
 cdef class Tracker:
-    cdef public object gains, previous, psi_ref
+    cdef public object gains, previous, psi_ref, sway
     cdef public Trajectory trajectory
     cdef public Vehicle vehicle
-    cdef public tuple filters, estimate, command
+    cdef public tuple filters, estimate, thrust
     cdef public vec4 xi
     cdef double _h
-    cdef double _sg, _delta, _k_phi, _k_p, _sigma, _T_lag
+    cdef double _sg, _delta, _k_phi, _k_p, _sigma, _T_lag, _g_lag, _lag_decay, _T_v, _sway_gain
     cdef vec3 _K1, _K2
     cdef vec4 _Ks, _K_xi, _kappa, _filter_gain, _xi_decay
     cdef mat4 _B_xi
@@ -42,7 +42,7 @@ cdef class Tracker:
                    cf=double, sf=double, ct=double, st=double, J=mat3, z1=vec3, drift=vec3,
                    u_d=double, r_d=double, w_d=double, p_d=double, virtual=vec4, filters=vec4, rates=vec4, used=vec4,
                    z2=vec3, p_e=double, Fbar=vec4, xi=vec4, F_c=vec4, F=vec4, dF=vec4, c=double, psi_ref=double,
-                   nu=vec6, forces=vec6, model=vec6, estimate=tuple, rate=tuple, last=vec4, lead=double)
+                   nu=vec6, forces=vec6, model=vec6, estimate=tuple, rate=tuple, thrust=vec4, command=vec4, v_drift=double)
     cpdef Sample sample(self, double t, y, reference=*)
 
     @cython.locals(a1=double, a2=double, a3=double, a4=double, h=double, f=vec4,

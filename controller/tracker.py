@@ -26,8 +26,13 @@ and holds its outputs over the step:
     Euler step would diverge there (g h > 2 once |dF| > 2 N at sigma = 0.1,
     h = 0.01 s) and, like any step that ignores the boundary, would let xi
     chatter across it with an amplitude of about |dF| h instead of staying on it.
+  * Type 4: the observer's estimate by an explicit Euler step; the sway
+    filter T_v4 v_f_dot + v_f = v and the lag model T_lag F_hat_dot + F_hat = sat(F_c)
+    (`controller.lag`) by their exact solutions with v and sat(F_c) held
+    (docs/model.md §11).
 - The filters start at their virtual controls at the first sample: until the
-  first `advance` every sample takes y_f = y_d (y_f_dot = 0).
+  first `advance` every sample takes y_f = y_d (y_f_dot = 0); Type 4's sway
+  filter starts at the first measured v, its lag model at zero thrust.
 
 A master that steps the controller before the plant (Gauss-Seidel) gets a
 sampled loop with zero-order hold and no delay: F_c(t) drives the plant over
@@ -41,7 +46,7 @@ from ..plant.kinematics import euler_rate_map, rotation
 from ..plant.simulator import THETA_LIMIT
 from ..plant.thrusters import dot4, saturate
 
-from . import law, observer
+from . import lag, law, observer
 from .gains import ControllerGains
 from .references import ReferenceParameters
 
@@ -59,16 +64,19 @@ OUTPUTS = (
     + tuple((f"xi_{i}", "N.s", f"anti-windup state xi_{i}") for i in (1, 2, 3, 4))
     + (("u_d", "m/s", "virtual surge velocity"), ("r_d", "rad/s", "virtual yaw rate"),
        ("w_d", "m/s", "virtual heave velocity"), ("p_d", "rad/s", "virtual roll rate"))
-    + tuple((f"current_{axis}_est", "m/s", f"estimated {axis} velocity of the water (NED; Type 4, else 0)")
-            for axis in ("north", "east", "down"))
+    + tuple((f"equivalent_current_{axis}_est", "m/s",
+             f"{axis} (NED) equivalent current of the lumped disturbance: the water velocity that would explain "
+             "the translational model error, current or not (Type 4, else 0)") for axis in ("north", "east", "down"))
     + (("disturbance_roll_est", "N.m", "estimated roll disturbance moment d_K (Type 4, else 0)"),
        ("disturbance_yaw_est", "N.m", "estimated yaw disturbance moment d_N (Type 4, else 0)"))
+    + tuple((f"current_{axis}_est", "m/s", f"deprecated alias of equivalent_current_{axis}_est (removed in the "
+             "next release)") for axis in ("north", "east", "down"))
 )
 OUTPUT_NAMES = tuple(name for name, _, _ in OUTPUTS)
 _PSI_REF = OUTPUT_NAMES.index("psi_ref")
 
 _ZERO4 = (0.0, 0.0, 0.0, 0.0)
-_NO_ESTIMATE = (0.0,) * 5  # the estimate outputs of Types 1-3
+_NO_ESTIMATE = (0.0,) * 8  # the estimate outputs of Types 1-3 (with the three aliases)
 _ON_SPHERE = 1.0 + 1e-9  # |xi|^2 / sigma^2 up to which xi counts as on the dead-zone boundary
 
 
@@ -79,23 +87,26 @@ class Sample:
     needs: virtual = (u_d, r_d, w_d, p_d), filters = the filter states,
     dF = sat(F_c) - F_c, c = the coupling of eq. (20); Type 4: the observer's
     estimate at the sample and its rate (`controller.observer`), else None, and
-    the law's command before the lag compensation.
+    with T_lag > 0 the thrust the lag model predicts at the sample and the
+    command sent (`controller.lag`), and the measured sway velocity.
     """
 
-    def __init__(self, outputs, virtual, filters, dF, c, estimate=None, estimate_rate=None, command=_ZERO4):
+    def __init__(self, outputs, virtual, filters, dF, c, estimate=None, estimate_rate=None, thrust=_ZERO4,
+                 command=_ZERO4, sway=0.0):
         self.outputs, self.virtual, self.filters, self.dF, self.c = outputs, virtual, filters, dF, c
-        self.estimate, self.estimate_rate, self.command = estimate, estimate_rate, command
+        self.estimate, self.estimate_rate, self.thrust, self.command = estimate, estimate_rate, thrust, command
+        self.sway = sway
 
     def _fields(self):
         return (self.outputs, self.virtual, self.filters, self.dF, self.c, self.estimate, self.estimate_rate,
-                self.command)
+                self.thrust, self.command, self.sway)
 
     def __eq__(self, other):
         return isinstance(other, Sample) and self._fields() == other._fields()
 
     def __repr__(self):
         return ("Sample(outputs={!r}, virtual={!r}, filters={!r}, dF={!r}, c={!r}, estimate={!r}, "
-                "estimate_rate={!r}, command={!r})").format(*self._fields())
+                "estimate_rate={!r}, thrust={!r}, command={!r}, sway={!r})").format(*self._fields())
 
 
 class Tracker:
@@ -113,6 +124,7 @@ class Tracker:
         self._backward = g.uses_backward_difference
         self._observer, self._L = g.uses_observer, g.observer_gains
         self._T_lag = g.T_lag if g.uses_observer else 0.0
+        self._g_lag, self._T_v = g.g_lag, g.T_v4
         B = self.vehicle.B
         self._B_xi = (B[0], B[2], B[3], B[5])
         self._h = 0.0  # the step size of _filter_gain and _xi_decay (0: none yet)
@@ -121,7 +133,8 @@ class Tracker:
         self.xi = _ZERO4
         self.psi_ref = None  # psi_ref of the previous sample, to unwrap the next from
         self.estimate = None  # Type 4: the observer's state (controller.observer) once it has advanced
-        self.command = None  # Type 4 with T_lag > 0: the law's command of the previous sample
+        self.thrust = None  # Type 4 with T_lag > 0: the applied thrust its lag model predicts (N), once advanced
+        self.sway = None  # Type 4: the low-passed sway velocity (m/s) of the hand-position drift, once advanced
 
     def sample(self, t, y, reference=None):
         """Evaluate the law at time t (s) for measurement y (the plant's 12 outputs).
@@ -140,7 +153,10 @@ class Tracker:
             xd, yd, zd, xd_dot, yd_dot, zd_dot = self.trajectory.at(t)
         cf, sf, ct, st = math.cos(phi), math.sin(phi), math.cos(theta), math.sin(theta)
         J = rotation(cf, sf, ct, st, math.cos(psi), math.sin(psi))
-        z1, drift = law.hand_position_error(J, (xd - x, yd - y_, zd - z), (xd_dot, yd_dot, zd_dot), v, q, sg, delta)
+        # Type 4's hand-position drift takes the sway velocity through its low-pass filter (docs/model.md §11)
+        v_drift = v if self.sway is None else self.sway
+        z1, drift = law.hand_position_error(J, (xd - x, yd - y_, zd - z), (xd_dot, yd_dot, zd_dot), v_drift, q, sg,
+                                            delta)
         u_d, r_d, w_d = law.virtual_control(z1, drift, self._K1, self._arctan, sg, delta)
         p_d = law.roll_rate_demand(phi, euler_rate_map(cf, sf, ct, st / ct), q, r, self._k_phi)
         virtual = (u_d, r_d, w_d, p_d)
@@ -169,13 +185,15 @@ class Tracker:
                    z1[0], z1[1], z1[2], z2[0], z2[1], z2[2], p_e, xi[0], xi[1], xi[2], xi[3], u_d, r_d, w_d, p_d)
         if not self._observer:
             return Sample(outputs + _NO_ESTIMATE, virtual, filters, dF, c)
-        rate = observer.estimate_rate(vehicle, J, forces, generalized_force(vehicle, F), nu, estimate, self._L)
-        if self._T_lag and self.command is not None:
-            # lead by T_lag dF_c/dt (backward difference), the inverse of the thrusters' lag
-            last, lead = self.command, self._T_lag / self._h
-            outputs = (F_c[0] + lead * (F_c[0] - last[0]), F_c[1] + lead * (F_c[1] - last[1]),
-                       F_c[2] + lead * (F_c[2] - last[2]), F_c[3] + lead * (F_c[3] - last[3])) + outputs[4:]
-        return Sample(outputs + estimate[5:], virtual, filters, dF, c, estimate, rate, F_c)
+        if not self._T_lag:
+            rate = observer.estimate_rate(vehicle, J, forces, generalized_force(vehicle, F), nu, estimate, self._L)
+            return Sample(outputs + estimate[5:] + estimate[5:8], virtual, filters, dF, c, estimate, rate, sway=v)
+        # the observer is given the thrust the lag model predicts; the command leads it (controller.lag)
+        thrust = _ZERO4 if self.thrust is None else self.thrust
+        rate = observer.estimate_rate(vehicle, J, forces, generalized_force(vehicle, thrust), nu, estimate, self._L)
+        command = lag.command(thrust, F_c, self._g_lag)
+        return Sample(command + outputs[4:] + estimate[5:] + estimate[5:8], virtual, filters, dF, c, estimate, rate,
+                      thrust, saturate(command, vehicle.F_min, vehicle.F_max), v)
 
     def _filter(self, virtual):
         """(filter states, rates) at the sample: (u_f, r_f, w_f, p_f) and their time derivatives.
@@ -211,14 +229,18 @@ class Tracker:
             self.xi = self._xi_step(sample.dF, sample.c, h)
         if self._observer:
             self.estimate = _euler_step(sample.estimate, sample.estimate_rate, h)
+            v_f = sample.sway if self.sway is None else self.sway
+            self.sway = v_f + (sample.sway - v_f) * self._sway_gain
             if self._T_lag:
-                self.command = sample.command
+                self.thrust = lag.predicted_thrust(sample.thrust, sample.command, self._lag_decay)
         self.psi_ref = sample.outputs[_PSI_REF]
 
     def _set_step(self, h):
         self._h = h
         self._filter_gain = tuple([1.0 - math.exp(-h / k) for k in self._kappa])
         self._xi_decay = _decays(self._K_xi, h)
+        self._lag_decay = math.exp(-h / self._T_lag) if self._T_lag else 0.0
+        self._sway_gain = 1.0 - math.exp(-h / self._T_v)
 
     def _xi_step(self, dF, c, h):
         """xi at t + h (see the module docstring), dF and c held over h."""
@@ -243,7 +265,7 @@ class Tracker:
     def snapshot(self):
         """The internal state as JSON-compatible data."""
         return {"filters": self.filters, "previous": self.previous, "xi": self.xi, "psi_ref": self.psi_ref,
-                "estimate": self.estimate, "command": self.command}
+                "estimate": self.estimate, "thrust": self.thrust, "sway": self.sway}
 
     def restore(self, snapshot):
         """Set the internal state from `snapshot()` output (also after a JSON round trip)."""
@@ -254,8 +276,9 @@ class Tracker:
         self.psi_ref = snapshot["psi_ref"]
         estimate = snapshot.get("estimate")
         self.estimate = None if estimate is None else tuple(estimate)
-        command = snapshot.get("command")
-        self.command = None if command is None else tuple(command)
+        thrust = snapshot.get("thrust")
+        self.thrust = None if thrust is None else tuple(thrust)
+        self.sway = snapshot.get("sway")
 
 
 def _euler_step(x, rate, h):

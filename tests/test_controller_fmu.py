@@ -22,11 +22,13 @@ FAR = (30.0, -10.0, 5.0, 0.1, -0.1, 0.0, 0.2, 0.0, 0.1, 0.0, 0.0, 0.0)  # thrust
 OUTPUTS = (("F1", "F2", "F3", "F4", "x_ref", "y_ref", "z_ref", "psi_ref", "e_x", "e_y", "e_z")
            + tuple(f"z1_{i}" for i in (1, 2, 3)) + tuple(f"z2_{i}" for i in (1, 2, 3)) + ("p_e",)
            + tuple(f"xi_{i}" for i in (1, 2, 3, 4)) + ("u_d", "r_d", "w_d", "p_d")
-           + ("current_north_est", "current_east_est", "current_down_est", "disturbance_roll_est",
-              "disturbance_yaw_est"))
+           + ("equivalent_current_north_est", "equivalent_current_east_est", "equivalent_current_down_est",
+              "disturbance_roll_est", "disturbance_yaw_est")
+           + ("current_north_est", "current_east_est", "current_down_est"))
 GAINS = (tuple(f"K1_{i}" for i in (1, 2, 3)) + tuple(f"K2_{i}" for i in (1, 2, 3)) + ("k_phi", "k_p")
          + tuple(f"Ks_{i}" for i in (1, 2, 3, 4)) + tuple(f"K_xi_{i}" for i in (1, 2, 3, 4))
-         + ("sigma", "delta", "kappa_u", "kappa_r", "kappa_w", "kappa_p", "L_nu", "L_c", "L_d", "T_lag"))
+         + ("sigma", "delta", "kappa_u", "kappa_r", "kappa_w", "kappa_p", "L_nu", "L_c", "L_d", "T_lag", "g_lag",
+            "T_v4"))
 #: Parameter sets that change every part of the law: type, sign, signum, reference, vehicle.
 CASES = [
     {},

@@ -20,7 +20,7 @@ from qauv.plant.limit import trim_at
 H = 0.01  # s
 #: A current the robustness study does not contain (speed and direction).
 CURRENT = (0.1 * math.cos(2.2), 0.1 * math.sin(2.2), 0.0)  # m/s
-ESTIMATES = ("current_north_est", "current_east_est", "current_down_est")
+ESTIMATES = ("equivalent_current_north_est", "equivalent_current_east_est", "equivalent_current_down_est")
 
 
 def error_jacobian(gains, current=CURRENT, lam=0.7):
@@ -65,12 +65,13 @@ def test_error_dynamics_have_the_poles_the_gains_place(gains):
 
 
 def test_estimate_converges_to_the_current_of_the_ocean_fmu(plant_fmu, controller_fmu, ocean_fmu, tmp_path):
-    """Through the real FMUs. Tolerance from the linearised error dynamics A: the decay of the error at
-    10 s over the 50 s to 60 s, |exp(50 A)| |error(10)|, plus the steady error |A^-1| b that the sampled
-    prediction's acceleration error leaves, b <= h max|nu_ddot| (the prediction holds the acceleration
-    of the step's start over the step)."""
+    """Through the real FMUs, the thrust known to the observer (T_lag = 0, ideal thrusters). Tolerance from
+    the linearised error dynamics A: the decay of the error at 10 s over the 50 s to 60 s,
+    |exp(50 A)| |error(10)|, plus the steady error |A^-1| b that the sampled prediction's acceleration
+    error leaves, b <= h max|nu_ddot| (the prediction holds the acceleration of the step's start over
+    the step)."""
     speed, direction = 0.1, 2.2
-    system = paper_system(controller={"controller_type": 4}, fmu_dir=plant_fmu.parent, stop_time=80.0,
+    system = paper_system(controller={"controller_type": 4, "T_lag": 0.0}, fmu_dir=plant_fmu.parent, stop_time=80.0,
                           ocean={"V_c_mean": speed, "beta_c_mean": direction})
     run_system(system, tmp_path / "result.csv")
     result = read_result(tmp_path / "result.csv")
@@ -88,12 +89,12 @@ def test_estimate_converges_to_the_current_of_the_ocean_fmu(plant_fmu, controlle
     assert error[0] == np.abs(truth[0]).max()  # it starts from still water
 
 
-def closed_loop(controller_type, current, duration=600.0, T_thruster=0.0, T_lag=0.0):
+def closed_loop(controller_type, current, duration=600.0, T_thruster=0.0, **gains):
     """Steady error (mean |e| after 100 s, m) and saturation fraction of the in-process loop."""
     vehicle = Vehicle()
     plant = PlantSimulator(vehicle, [float(INITIAL_STATE.get(f"{n}_init", 0.0)) for n in STATE_NAMES],
                            T_thruster=T_thruster)
-    tracker = Tracker(ControllerGains(controller_type=controller_type, T_lag=T_lag), vehicle, ReferenceParameters())
+    tracker = Tracker(ControllerGains(controller_type=controller_type, **gains), vehicle, ReferenceParameters())
     errors, saturated = [], 0
     steps = int(round(duration / H))
     for k in range(steps + 1):
@@ -115,9 +116,11 @@ def test_compensation_holds_the_spiral_where_type_3_cannot():
 
 
 @pytest.mark.slow
-def test_lag_compensation_restores_the_hand_offset():
-    """Thrusters with a 0.15-s lag (a time constant the robustness study does not contain)."""
-    uncompensated, compensated = closed_loop(4, None, T_thruster=0.15), closed_loop(4, None, T_thruster=0.15,
-                                                                                    T_lag=0.15)
-    assert uncompensated[0] > 0.12  # the lag's limit cycle
-    assert compensated[0] == pytest.approx(0.1, abs=0.002) and compensated[1] < 0.01
+def test_the_yaw_filter_removes_the_lags_limit_cycle_with_or_without_the_lag_model():
+    """Thrusters with a 0.15-s lag (a time constant no study contains). Type 4 as first built (the sway
+    velocity unfiltered, T_v4 -> 0) cycles, with or without its lag model; the default holds the hand offset."""
+    for gains in ({"T_lag": 0.0, "T_v4": 1e-6}, {"T_lag": 0.15, "T_v4": 1e-6}):
+        assert closed_loop(4, None, T_thruster=0.15, **gains)[0] > 0.12, gains
+    for gains in ({}, {"T_lag": 0.0}, {"T_lag": 0.15}):
+        steady, saturated = closed_loop(4, None, T_thruster=0.15, **gains)
+        assert steady == pytest.approx(0.1, abs=0.002) and saturated < 0.01, gains

@@ -1,6 +1,7 @@
 """The units the QAUV FMUs declare, as exponents of the SI base units (FMI 2.0 BaseUnit)."""
 
 UNITS = {
+    "1": {},  # dimensionless (a gain or a ratio)
     "m": {"m": 1},
     "rad": {"rad": 1},
     "s": {"s": 1},

@@ -14,7 +14,7 @@ from pathlib import Path
 #: The model modules (relative to the package that holds plant/ and controller/) that are compiled.
 #: Order: a module after those it cimports.
 COMPILED_MODULES = ("plant.kinematics", "plant.thrusters", "plant.dynamics", "plant.integrator", "plant.simulator",
-                    "controller.law", "controller.observer", "controller.trajectories",
+                    "controller.lag", "controller.law", "controller.observer", "controller.trajectories",
                     "controller.tracker")
 
 
