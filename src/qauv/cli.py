@@ -3,7 +3,7 @@ study commands of qauv.studies.
 
 `qauv.cosim.cli` runs any subcommand list; this module gives it this package's:
 `build`, `run` and `export` from qauv.cosim.commands, `paper`, `linearize`,
-`sweep`, `robustness`, `compare` and `limit` from qauv.studies.commands, and
+`margins`, `sweep`, `robustness`, `compare` and `limit` from qauv.studies.commands, and
 qauv.studies.default_system.PAPER as the system `run` and `export` take when
 no SYSTEM is given.
 """
@@ -15,7 +15,8 @@ from qauv.cosim import cli as cosim_cli
 #: Subcommand name: the module that holds it (HELP, add_arguments(parser), run(args)), in the order of `qauv --help`:
 #: qauv.cosim's generic commands, then the studies'.
 COMMANDS = {**cosim_cli.COMMANDS, **{name: f"qauv.studies.commands.{name}"
-                                     for name in ("paper", "linearize", "sweep", "robustness", "compare", "limit")}}
+                                     for name in ("paper", "linearize", "margins", "sweep", "robustness", "compare",
+                                                  "limit")}}
 #: The subcommands that run the package's own FMUs, found or built in the FMU folder (qauv.fmus.packaging.cache):
 #: --fmu-dir.
 FMU_COMMANDS = (*cosim_cli.FMU_COMMANDS, "paper", "sweep", "robustness", "compare")
