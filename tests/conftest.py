@@ -118,3 +118,27 @@ def standalone_controller_dir(standalone_fmu_dir, tmp_path_factory):
 def standalone_ocean_dir(standalone_fmu_dir, tmp_path_factory):
     """OceanCurrent.fmu built with `standalone=True`, extracted."""
     return _standalone("OceanCurrent", standalone_fmu_dir, tmp_path_factory)
+
+
+@pytest.fixture(scope="session")
+def sensors_fmu(fmu_dir):
+    """Path of a freshly built QAUVSensors.fmu."""
+    return build_fmu("QAUVSensors", fmu_dir)
+
+
+@pytest.fixture(scope="session")
+def sensors_dir(sensors_fmu, tmp_path_factory):
+    """The built QAUVSensors.fmu, extracted."""
+    return extract(sensors_fmu, unzipdir=tmp_path_factory.mktemp("sensors"))
+
+
+@pytest.fixture(scope="session")
+def navigation_fmu(fmu_dir):
+    """Path of a freshly built QAUVNavigation.fmu."""
+    return build_fmu("QAUVNavigation", fmu_dir)
+
+
+@pytest.fixture(scope="session")
+def navigation_dir(navigation_fmu, tmp_path_factory):
+    """The built QAUVNavigation.fmu, extracted."""
+    return extract(navigation_fmu, unzipdir=tmp_path_factory.mktemp("navigation"))

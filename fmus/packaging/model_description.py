@@ -51,7 +51,9 @@ def _ocean_initial(output, variables):
 
 #: Per FMU: (output name, the slave's Var declarations) -> names of the knowns it depends on at initialization.
 INITIAL_DEPENDENCIES = {"QAUVPlant": _plant_initial, "QAUVController": _controller_initial,
-                        "OceanCurrent": _ocean_initial, "QAUVBaseline": _controller_initial}
+                        "OceanCurrent": _ocean_initial, "QAUVBaseline": _controller_initial,
+                        # the first samples and the filter's estimate from them: every input and parameter
+                        "QAUVSensors": _controller_initial, "QAUVNavigation": _controller_initial}
 
 
 def complete(xml_bytes, variables, name):

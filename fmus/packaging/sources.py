@@ -22,6 +22,8 @@ SLAVES = {
     "QAUVController": SlaveSpec("qauv_controller", ("plant", "controller")),
     "OceanCurrent": SlaveSpec("ocean_current", ("ocean",)),
     "QAUVBaseline": SlaveSpec("qauv_baseline", ("plant", "controller")),
+    "QAUVSensors": SlaveSpec("qauv_sensors", ("plant", "ocean", "sensors")),
+    "QAUVNavigation": SlaveSpec("qauv_navigation", ("plant", "navigation")),
 }
 SLAVE_FILES = ("__init__.py", "slave_support.py", "compiled.py")
 #: The model packages compiled with Cython (fmus/packaging/compile.py): in each FMU and for the installed qauv.

@@ -91,6 +91,14 @@ _COMPILATION_NOTED = []
 PAPER_EXPERIMENT = DefaultExperiment(start_time=0.0, stop_time=600.0, step_size=0.01)
 
 
+def _variability(var):
+    """A Var's FMI variability: an Integer or Boolean input or output is discrete (FMI 2.0 allows no continuous
+    one)."""
+    if var.causality in ("input", "output") and var.type is not float:
+        return Fmi2Variability.discrete
+    return _VARIABILITY[var.causality]
+
+
 def real(name, causality, unit, description, start=0.0):
     return Var(name, float, causality, unit, description, float(start))
 
@@ -158,7 +166,7 @@ class QAUVSlave(Fmi2Slave):
                       else partial(getattr, self, var.name))
             self.register_variable(_KINDS[var.type](
                 var.name, causality=getattr(Fmi2Causality, var.causality),
-                variability=_VARIABILITY[var.causality], description=var.description,
+                variability=_variability(var), description=var.description,
                 start=None if var.causality == "output" else var.start, getter=getter))
         self._getters = {kind: {} for kind in _FILLER}
         self._setters = {kind: {} for kind in _FILLER}

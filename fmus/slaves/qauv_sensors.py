@@ -1,0 +1,67 @@
+"""QAUVSensors: the QAUV's sensor suite as an FMI 2.0 co-simulation slave.
+
+Inputs: the plant's 12 true states under their names. Outputs: the held measurements of
+`sensors.MEASUREMENTS` and the Boolean flags of `sensors.FLAGS` (*_new on the step a sample
+arrives, *_valid while the held sample is a measurement). Parameters: those of
+`sensors.SensorParameters`, the seed and the communication step, against which the sample
+periods are checked at exitInitializationMode. doStep(t, h) samples at t + h from the inputs
+then present (the plant's state at t + h when the plant steps first). Standard library only.
+"""
+from ...plant import STATE_DOC, STATE_NAMES, STATE_UNITS
+from ...sensors import FLAGS, MEASUREMENTS, SENSOR_PARAMETER_DOC, SENSOR_PARAMETER_NAMES, SensorParameters, SensorSuite
+from .slave_support import QAUVSlave, Var, real
+
+_DEFAULTS = SensorParameters()
+
+
+class QAUVSensors(QAUVSlave):
+    """IMU, AHRS, DVL, depth and acoustic fix, each sampled at its own period and held."""
+
+    description = "Sensor suite of the QAUV: IMU, AHRS, DVL, depth and a delayed acoustic position fix"
+    author = "qauv-fmi contributors"
+    license = "MIT"
+    VARIABLES = (
+        tuple(real(n, "input", u, f"true {d} (plant output {n})") for n, u, d in zip(STATE_NAMES, STATE_UNITS, STATE_DOC))
+        + tuple(real(n, "output", u, d) for n, u, d in MEASUREMENTS)
+        + tuple(Var(n, bool, "output", "", d, False) for n, d in FLAGS)
+        + tuple(real(n, "parameter", *SENSOR_PARAMETER_DOC[n], getattr(_DEFAULTS, n)) for n in SENSOR_PARAMETER_NAMES)
+        + (Var("seed", int, "parameter", "", "seed of the random generators: the same seed, the same noise", 0),
+           real("communication_step", "parameter", "s", "the communication step the FMU is stepped with; every "
+                "sample period must be a multiple of it", 0.01))
+    )
+
+    _start_time = 0.0
+
+    def setup_experiment(self, start_time, stop_time, tolerance):
+        self._start_time = start_time
+
+    def output_values(self):
+        if self.started:
+            return self.suite.outputs()[0]
+        return (0.0,) * len(MEASUREMENTS)
+
+    def start(self):
+        values = self.parameters()
+        params = SensorParameters(**{n: float(values[n]) for n in SENSOR_PARAMETER_NAMES})
+        self.suite = SensorSuite(params, int(values["seed"]), float(values["communication_step"]), self._start_time)
+
+    def initialize(self):
+        self._publish_flags(self.suite.sample(self._start_time, self.inputs(self._start_time)[0])[1])
+
+    def step(self, t, h, state):
+        if abs(h - self.suite.step) > 1e-9 * h:
+            raise ValueError(f"step size {h!r} s: expected the parameter communication_step = {self.suite.step!r} s")
+        measurements, flags = self.suite.sample(t + h, state)
+        self._publish_flags(flags)
+        return measurements
+
+    def _publish_flags(self, flags):
+        for (name, _), value in zip(FLAGS, flags):
+            setattr(self, name, value)
+
+    def snapshot(self):
+        return self.suite.snapshot()
+
+    def restore(self, snapshot):
+        self.suite.restore(snapshot)
+        self._publish_flags(self.suite.outputs()[1])

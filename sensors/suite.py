@@ -1,0 +1,234 @@
+"""The QAUV's sensors sampled from its true state: IMU, AHRS, DVL, depth and a delayed acoustic fix.
+
+`SensorSuite.sample(t, state)` is called at every communication point t (s) with the plant's 12
+states; each sensor takes a sample when its period has come round (sample k at k times its
+period), holds it until the next, and raises its `new` flag on that step only. Every sensor draws
+from a random generator of its own, seeded from `seed` and its name, a fixed number of numbers per
+sample whatever the outcome: the same seed gives the same samples on any communication step that
+divides the sample periods (docs/sensing.md §2). Standard library only.
+"""
+import math
+import random
+from collections import deque
+
+from ..ocean.current import gauss_markov_step
+from ..plant.kinematics import rotation
+from .parameters import SensorParameters
+
+#: The measured outputs (name, unit, description), in order.
+MEASUREMENTS = (
+    ("gyro_p", "rad/s", "gyro roll rate"), ("gyro_q", "rad/s", "gyro pitch rate"),
+    ("gyro_r", "rad/s", "gyro yaw rate"),
+    ("accel_x", "m/s2", "specific force along body x (gravity included)"),
+    ("accel_y", "m/s2", "specific force along body y (gravity included)"),
+    ("accel_z", "m/s2", "specific force along body z (gravity included: -g at rest, level)"),
+    ("ahrs_phi", "rad", "AHRS roll"), ("ahrs_theta", "rad", "AHRS pitch"), ("ahrs_psi", "rad", "AHRS heading"),
+    ("dvl_u", "m/s", "DVL surge velocity over ground"), ("dvl_v", "m/s", "DVL sway velocity over ground"),
+    ("dvl_w", "m/s", "DVL heave velocity over ground"),
+    ("depth", "m", "depth from pressure, quantised"),
+    ("usbl_x", "m", "acoustic fix, north"), ("usbl_y", "m", "acoustic fix, east"),
+    ("usbl_z", "m", "acoustic fix, depth"),
+    ("usbl_time", "s", "time the held acoustic fix describes (its ping time)"),
+    ("usbl_std", "m", "standard deviation per axis of the held acoustic fix"),
+    ("dvl_std", "m/s", "standard deviation per component of the held DVL sample"),
+    ("gyro_bias_p", "rad/s", "true gyro bias, roll rate (for evaluation)"),
+    ("gyro_bias_q", "rad/s", "true gyro bias, pitch rate (for evaluation)"),
+    ("gyro_bias_r", "rad/s", "true gyro bias, yaw rate (for evaluation)"),
+)
+MEASUREMENT_NAMES = tuple(name for name, _, _ in MEASUREMENTS)
+#: The Boolean outputs: a sample arrived this step (*_new), the held sample is a measurement (*_valid).
+FLAGS = (("imu_new", "an IMU sample arrived this step"), ("ahrs_new", "an AHRS sample arrived this step"),
+         ("dvl_new", "a DVL sample arrived this step"),
+         ("dvl_valid", "the held DVL sample has bottom lock (altitude window, no dropout)"),
+         ("depth_new", "a depth sample arrived this step"), ("usbl_new", "an acoustic fix arrived this step"),
+         ("usbl_valid", "an acoustic fix has arrived (the held one is a measurement)"))
+FLAG_NAMES = tuple(name for name, _ in FLAGS)
+
+
+def wrap(angle):
+    """The angle in (-pi, pi] rad."""
+    return angle - 2.0 * math.pi * math.ceil((angle - math.pi) / (2.0 * math.pi))
+
+
+def quantise(value, step):
+    """value rounded to a multiple of step (step 0: unchanged)."""
+    return step * round(value / step) if step else value
+
+
+def bias_step(bias, walk, tau, T, eps):
+    """A bias after T s: a random walk of density `walk` (tau = 0) or a Gauss-Markov process of time tau."""
+    if tau == 0:
+        return bias + walk * math.sqrt(T) * eps
+    return gauss_markov_step(bias, 0.0, walk * math.sqrt(tau / 2.0), tau, T, eps)
+
+
+class _Clock:
+    """Sample k of a sensor falls at k * period; `due(t)` says whether the next one falls at t."""
+
+    def __init__(self, period, start):
+        self.period, self.start, self.k = period, start, 0
+
+    def due(self, t, step):
+        if self.start + self.k * self.period > t + 1e-6 * step:
+            return False
+        self.k += 1
+        return True
+
+
+def _generator(seed, name):
+    return random.Random(f"qauv-sensors/{seed}/{name}")
+
+
+class SensorSuite:
+    """The sensors of `SensorParameters`, sampled at communication points.
+
+    Parameters
+    ----------
+    params : SensorParameters
+    seed : int
+    step : float
+        The communication step in s (the IMU's period when imu_period is 0).
+    start : float
+        The start time in s: sample 0 of every sensor.
+    """
+
+    def __init__(self, params=None, seed=0, step=0.01, start=0.0):
+        self.params = p = (params or SensorParameters()).validate(step)
+        self.step = step
+        self.imu_period = p.imu_period or step
+        self.clocks = {name: _Clock(period, start) for name, period in (
+            ("imu", self.imu_period), ("ahrs", p.ahrs_period), ("dvl", p.dvl_period), ("depth", p.depth_period),
+            ("usbl", p.usbl_period))}
+        self.random = {name: _generator(seed, name) for name in self.clocks}
+        g = self.random["imu"]
+        self.gyro_bias = [p.gyro_bias_init_std * g.gauss(0.0, 1.0) for _ in range(3)]
+        self.accel_bias = [p.accel_bias_init_std * g.gauss(0.0, 1.0) for _ in range(3)]
+        self.heading_error = p.ahrs_heading_bias_std * self.random["ahrs"].gauss(0.0, 1.0)
+        self.values = dict.fromkeys(MEASUREMENT_NAMES, 0.0)
+        self.flags = dict.fromkeys(FLAG_NAMES, False)
+        self.pending = deque()  # acoustic fixes on their way: (arrival time, ping time, x, y, z, std)
+        self.velocity_ned = None  # at the last IMU sample, m/s
+
+    def sample(self, t, state):
+        """Take the samples due at time t (s) from the true `state` (12 values); return `outputs()`."""
+        for name in ("imu_new", "ahrs_new", "dvl_new", "depth_new", "usbl_new"):
+            self.flags[name] = False
+        J = rotation(*_trig(state[3], state[4], state[5]))
+        for name, take in (("imu", self._imu), ("ahrs", self._ahrs), ("dvl", self._dvl), ("depth", self._depth),
+                           ("usbl", self._ping)):
+            if self.clocks[name].due(t, self.step):
+                take(state, J)
+                self.flags[f"{name}_new"] = name != "usbl"
+        self._deliver(t)
+        return self.outputs()
+
+    def outputs(self):
+        """(measurements in MEASUREMENT_NAMES order, flags in FLAG_NAMES order)."""
+        return tuple(self.values.values()), tuple(self.flags.values())
+
+    def _imu(self, state, J):
+        p, g, T = self.params, self.random["imu"], self.imu_period
+        v, white = self.values, 1.0 / math.sqrt(T)  # white noise of density N sampled every T s: N / sqrt(T)
+        for i, name in enumerate(("p", "q", "r")):
+            self.gyro_bias[i] = bias_step(self.gyro_bias[i], p.gyro_bias_walk, p.gyro_bias_tau, T, g.gauss(0.0, 1.0))
+            v[f"gyro_{name}"] = state[9 + i] + self.gyro_bias[i] + p.gyro_noise_density * white * g.gauss(0.0, 1.0)
+            v[f"gyro_bias_{name}"] = self.gyro_bias[i]
+        # the mean specific force over the last period (a delta-velocity IMU), in the body axes now
+        u, vv, w = state[6], state[7], state[8]
+        ned = tuple(J[i][0] * u + J[i][1] * vv + J[i][2] * w for i in range(3))
+        previous = self.velocity_ned or ned
+        a = [(ned[i] - previous[i]) / T for i in range(3)]
+        a[2] -= p.gravity
+        self.velocity_ned = ned
+        for i, name in enumerate(("x", "y", "z")):
+            self.accel_bias[i] = bias_step(self.accel_bias[i], p.accel_bias_walk, p.accel_bias_tau, T,
+                                           g.gauss(0.0, 1.0))
+            body = J[0][i] * a[0] + J[1][i] * a[1] + J[2][i] * a[2]
+            v[f"accel_{name}"] = body + self.accel_bias[i] + p.accel_noise_density * white * g.gauss(0.0, 1.0)
+
+    def _ahrs(self, state, J):
+        p, g = self.params, self.random["ahrs"]
+        self.heading_error = gauss_markov_step(self.heading_error, 0.0, p.ahrs_heading_bias_std,
+                                               p.ahrs_heading_bias_tau, p.ahrs_period, g.gauss(0.0, 1.0))
+        v = self.values
+        v["ahrs_phi"] = wrap(state[3] + p.ahrs_roll_pitch_std * g.gauss(0.0, 1.0))
+        v["ahrs_theta"] = state[4] + p.ahrs_roll_pitch_std * g.gauss(0.0, 1.0)
+        v["ahrs_psi"] = wrap(state[5] + self.heading_error + p.ahrs_heading_std * g.gauss(0.0, 1.0))
+
+    def _dvl(self, state, J):
+        p, g = self.params, self.random["dvl"]
+        eps = (g.gauss(0.0, 1.0), g.gauss(0.0, 1.0), g.gauss(0.0, 1.0))
+        lost = g.random() < p.dvl_dropout
+        altitude = p.seabed_depth - state[2]
+        valid = not lost and p.dvl_altitude_min <= altitude <= p.dvl_altitude_max
+        self.flags["dvl_valid"] = valid
+        if valid:
+            std = dvl_std(p, state[6], state[7], state[8])
+            v = self.values
+            v["dvl_u"], v["dvl_v"], v["dvl_w"] = (state[6 + i] + std * eps[i] for i in range(3))
+            v["dvl_std"] = std
+
+    def _depth(self, state, J):
+        p = self.params
+        self.values["depth"] = quantise(state[2] + p.depth_std * self.random["depth"].gauss(0.0, 1.0),
+                                        p.depth_resolution)
+
+    def _ping(self, state, J):
+        p, g = self.params, self.random["usbl"]
+        eps = (g.gauss(0.0, 1.0), g.gauss(0.0, 1.0), g.gauss(0.0, 1.0))
+        lost = g.random() < p.usbl_dropout
+        if not lost:
+            t_ping = self.clocks["usbl"].start + (self.clocks["usbl"].k - 1) * p.usbl_period
+            std = usbl_std(p, state[0], state[1], state[2])
+            self.pending.append((t_ping + p.usbl_latency, t_ping, *(state[i] + std * eps[i] for i in range(3)), std))
+
+    def _deliver(self, t):
+        """Hand over the newest acoustic fix whose arrival time has come (older ones due now are superseded)."""
+        fix = None
+        while self.pending and self.pending[0][0] <= t + 1e-6 * self.step:
+            fix = self.pending.popleft()
+        if fix is not None:
+            v = self.values
+            _, v["usbl_time"], v["usbl_x"], v["usbl_y"], v["usbl_z"], v["usbl_std"] = fix
+            self.flags["usbl_new"] = self.flags["usbl_valid"] = True
+
+    def snapshot(self):
+        """The state as JSON-serialisable data."""
+        return {"clocks": {n: c.k for n, c in self.clocks.items()},
+                "random": {n: _generator_state(g) for n, g in self.random.items()},
+                "gyro_bias": self.gyro_bias, "accel_bias": self.accel_bias, "heading_error": self.heading_error,
+                "values": self.values, "flags": self.flags, "pending": [list(f) for f in self.pending],
+                "velocity_ned": self.velocity_ned}
+
+    def restore(self, snapshot):
+        """Continue from a `snapshot()` (also after a JSON round trip)."""
+        for name, k in snapshot["clocks"].items():
+            self.clocks[name].k = k
+        for name, (version, internal, gauss_next) in snapshot["random"].items():
+            self.random[name].setstate((version, tuple(internal), gauss_next))
+        self.gyro_bias, self.accel_bias = list(snapshot["gyro_bias"]), list(snapshot["accel_bias"])
+        self.heading_error = snapshot["heading_error"]
+        self.values, self.flags = dict(snapshot["values"]), dict(snapshot["flags"])
+        self.pending = deque(tuple(f) for f in snapshot["pending"])
+        self.velocity_ned = None if snapshot["velocity_ned"] is None else tuple(snapshot["velocity_ned"])
+
+
+def dvl_std(params, u, v, w):
+    """The DVL's standard deviation per component (m/s) at body velocity (u, v, w) m/s: k |v| + c."""
+    return params.dvl_std_factor * math.sqrt(u * u + v * v + w * w) + params.dvl_std_floor
+
+
+def usbl_std(params, x, y, z):
+    """The acoustic fix's standard deviation per axis (m) at NED position (x, y, z) m: c + k * slant range."""
+    slant = math.sqrt((x - params.transceiver_x) ** 2 + (y - params.transceiver_y) ** 2
+                      + (z - params.transceiver_z) ** 2)
+    return params.usbl_std_floor + params.usbl_std_factor * slant
+
+
+def _trig(phi, theta, psi):
+    return math.cos(phi), math.sin(phi), math.cos(theta), math.sin(theta), math.cos(psi), math.sin(psi)
+
+
+def _generator_state(generator):
+    version, internal, gauss_next = generator.getstate()
+    return [version, list(internal), gauss_next]
