@@ -34,7 +34,7 @@ class SensorParameters:
     dvl_altitude_max: float = 80.0  # m
     dvl_dropout: float = 0.02  # probability that a sample has no bottom lock
     seabed_depth: float = 70.0  # m below the surface (z = 0)
-    depth_period: float = 0.05  # s
+    depth_period: float = 0.1  # s, 10 Hz
     depth_std: float = 3.0e-3  # m
     depth_resolution: float = 2.0e-3  # m, quantisation step (0: none)
     usbl_period: float = 1.0  # s

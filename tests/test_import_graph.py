@@ -17,7 +17,8 @@ def modules():
     """{dotted name: source file} of every Python module of the installed qauv, walking its packages from qauv and
     from the subpackages it maps from folders of their own (qauv.plant, qauv.cosim, ...)."""
     found = {}
-    todo = ["qauv"] + [f"qauv.{name}" for name in ("plant", "controller", "ocean", "fmus", "cosim", "studies")]
+    todo = ["qauv"] + [f"qauv.{name}" for name in ("plant", "controller", "ocean", "sensors", "navigation", "fmus",
+                                                   "cosim", "studies")]
     while todo:
         package = importlib.import_module(todo.pop())
         found[package.__name__] = Path(package.__file__)

@@ -1,0 +1,91 @@
+"""QAUVNavigation: the QAUV's navigation filter as an FMI 2.0 co-simulation slave.
+
+Inputs: the QAUVSensors outputs under their names (measurements and the Boolean *_new/*_valid
+flags). Outputs: the 12 estimated states under the plant's names (the controller's inputs by
+name), the standard deviation of each, the 3x3 position covariance, the heading variance, each
+sensor's last NIS and how many measurements each chi-square gate refused, and the estimated biases.
+Parameters: those of `navigation.NavigationParameters`. The filter initialises itself at
+exitInitializationMode from the samples then present (before that its estimate is the prior
+position, everything else 0); doStep(t, h) takes the samples at t + h.
+Standard library only (docs/navigation.md).
+"""
+from ...navigation import NAVIGATION_PARAMETER_DOC, NAVIGATION_PARAMETER_NAMES, SENSORS, NavigationFilter, \
+    NavigationParameters
+from ...plant import STATE_DOC, STATE_NAMES, STATE_UNITS
+from .slave_support import QAUVSlave, Var, real
+
+_DEFAULTS = NavigationParameters()
+#: The sensors' Real outputs the filter reads (the true biases, for evaluation only, are not among them).
+MEASUREMENT_INPUTS = (
+    ("gyro_p", "rad/s"), ("gyro_q", "rad/s"), ("gyro_r", "rad/s"), ("accel_x", "m/s2"), ("accel_y", "m/s2"),
+    ("accel_z", "m/s2"), ("ahrs_phi", "rad"), ("ahrs_theta", "rad"), ("ahrs_psi", "rad"), ("dvl_u", "m/s"),
+    ("dvl_v", "m/s"), ("dvl_w", "m/s"), ("depth", "m"), ("usbl_x", "m"), ("usbl_y", "m"), ("usbl_z", "m"),
+    ("usbl_time", "s"), ("usbl_std", "m"), ("dvl_std", "m/s"))
+FLAG_INPUTS = ("imu_new", "ahrs_new", "dvl_new", "dvl_valid", "depth_new", "usbl_new", "usbl_valid")
+COVARIANCE = ("P_xx", "P_xy", "P_xz", "P_yy", "P_yz", "P_zz")
+BIASES = (("gyro_bias_p_est", "rad/s"), ("gyro_bias_q_est", "rad/s"), ("gyro_bias_r_est", "rad/s"),
+          ("accel_bias_x_est", "m/s2"), ("accel_bias_y_est", "m/s2"), ("accel_bias_z_est", "m/s2"))
+
+
+class QAUVNavigation(QAUVSlave):
+    """The cascade of Kalman filters of `navigation.NavigationFilter`, stepped once per communication step."""
+
+    description = "Navigation filter of the QAUV: attitude, velocity and position Kalman filters with a delayed acoustic fix update"
+    author = "qauv-fmi contributors"
+    license = "MIT"
+    VARIABLES = (
+        tuple(real(n, "input", u, f"sensor output {n}") for n, u in MEASUREMENT_INPUTS)
+        + tuple(Var(n, bool, "input", "", f"sensor flag {n}", False) for n in FLAG_INPUTS)
+        + tuple(real(n, "output", u, f"estimated {d}") for n, u, d in zip(STATE_NAMES, STATE_UNITS, STATE_DOC))
+        + tuple(real(f"std_{n}", "output", u, f"standard deviation of the estimated {d}")
+                for n, u, d in zip(STATE_NAMES, STATE_UNITS, STATE_DOC))
+        + tuple(real(n, "output", "m2", f"position covariance {n[2:]} (NED)") for n in COVARIANCE)
+        + (real("var_psi", "output", "rad2", "variance of the estimated heading"),)
+        + tuple(real(f"nis_{s}", "output", "", f"normalised innovation squared of the last {s} measurement")
+                for s in SENSORS)
+        + tuple(real(n, "output", u, f"estimated {n[:-4].replace('_', ' ')}") for n, u in BIASES)
+        + tuple(Var(f"rejected_{s}", int, "output", "", f"{s} measurements refused by the chi-square gate", 0)
+                for s in SENSORS)
+        + tuple(real(n, "parameter", *NAVIGATION_PARAMETER_DOC[n], getattr(_DEFAULTS, n))
+                for n in NAVIGATION_PARAMETER_NAMES)
+    )
+    _N = len(STATE_NAMES) * 2 + len(COVARIANCE) + 1 + len(SENSORS) + len(BIASES)
+    _start_time = 0.0
+
+    def setup_experiment(self, start_time, stop_time, tolerance):
+        self._start_time = start_time
+
+    def output_values(self):
+        if not self.started or self.filter.t is None:  # before initialization: the prior position, zeros else
+            values = self.parameters()
+            prior = [float(values[f"position_init_{axis}"]) for axis in "xyz"]
+            return (*prior, *(0.0,) * (self._N - 3))
+        f = self.filter
+        covariance = f.position_covariance()
+        return (*f.estimate(), *f.standard_deviations(), *covariance, f.heading[1][0][0],
+                *(f.nis[s] for s in SENSORS), *f.biases())
+
+    def start(self):
+        values = self.parameters()
+        self.filter = NavigationFilter(NavigationParameters(**{n: float(values[n]) for n in NAVIGATION_PARAMETER_NAMES}))
+
+    def initialize(self):
+        self._take(self._start_time, self.inputs(self._start_time)[0])
+
+    def step(self, t, h, measurements):
+        self._take(t + h, measurements, h)
+        return self.output_values()
+
+    def _take(self, t, measurements, dt=None):
+        self.filter.step(t, dict(zip((n for n, _ in MEASUREMENT_INPUTS), measurements)),
+                         {n: bool(getattr(self, n)) for n in FLAG_INPUTS}, dt)
+        for s in SENSORS:
+            setattr(self, f"rejected_{s}", self.filter.rejected[s])
+
+    def snapshot(self):
+        return self.filter.snapshot()
+
+    def restore(self, snapshot):
+        self.filter.restore(snapshot)
+        for s in SENSORS:
+            setattr(self, f"rejected_{s}", self.filter.rejected[s])

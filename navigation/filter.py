@@ -1,0 +1,287 @@
+"""The QAUV's navigation filter: a cascade of small Kalman filters, attitude -> velocity -> position.
+
+Attitude: per Euler angle, the angle and the gyro bias of its body rate, driven by the bias-corrected
+gyro through J2; the heading also carries the AHRS's slow heading error; AHRS updates. Velocity: per
+body axis, the velocity over ground and the accelerometer bias, driven by the specific force, gravity
+and the Coriolis term; DVL updates, dead reckoning through dropouts. Position: NED, one 3x3 filter
+driven by J1 times the velocity; depth updates and acoustic fixes taken at their ping time by
+replaying the steps since (a delayed-measurement update). Every update is gated by its NIS
+(chi-square). The derivation is docs/navigation.md. Standard library only.
+"""
+import math
+from collections import deque
+
+from ..plant.kinematics import rotation
+from .kalman import innovation, predict_integrator, update, update_value
+from .parameters import NavigationParameters
+
+#: The estimated states, in the plant's order (plant.STATE_NAMES).
+STATES = ("x", "y", "z", "phi", "theta", "psi", "u", "v", "w", "p", "q", "r")
+#: The NIS of each sensor's last update, and the count of measurements each gate refused.
+SENSORS = ("ahrs", "dvl", "depth", "usbl")
+
+
+def wrap(angle):
+    """The angle in (-pi, pi] rad."""
+    return angle - 2.0 * math.pi * math.ceil((angle - math.pi) / (2.0 * math.pi))
+
+
+def _moved(position, dp, Q):
+    """The position filter (x, P) after x += dp, P += Q (its model: F = I)."""
+    x, P = position
+    return [x[i] + dp[i] for i in range(3)], [[P[i][j] + Q[i][j] for j in range(3)] for i in range(3)]
+
+
+def _angle_residual(z, predicted):
+    return wrap(z - predicted)
+
+
+class NavigationFilter:
+    """The filter's state and its step; `step(t, m, new)` at every communication point t (s).
+
+    m: {measurement name: value} as the sensors output them (sensors.MEASUREMENT_NAMES), new:
+    {flag name: bool} (sensors.FLAG_NAMES). The first call initialises the filter from the samples
+    then present and the prior.
+    """
+
+    def __init__(self, params=None):
+        self.params = (params or NavigationParameters()).validate()
+        self.t = None
+        self.nis = dict.fromkeys(SENSORS, 0.0)
+        self.rejected = dict.fromkeys(SENSORS, 0)
+        self.history = deque()  # per step: [t, dp, Q, depth, x, P] of the position filter after that step
+
+    # ----- initialisation
+    def _initialise(self, t, m, new):
+        p = self.params
+        angles = (m["ahrs_phi"], m["ahrs_theta"], m["ahrs_psi"]) if new["ahrs_new"] else (0.0, 0.0, 0.0)
+        rp = p.ahrs_roll_pitch_std ** 2 if new["ahrs_new"] else math.pi ** 2
+        b0 = p.gyro_bias_init_std ** 2
+        self.roll = ([angles[0], 0.0], [[rp, 0.0], [0.0, b0]])
+        self.pitch = ([angles[1], 0.0], [[rp, 0.0], [0.0, b0]])
+        heading = p.ahrs_heading_std ** 2 if new["ahrs_new"] else math.pi ** 2
+        e0 = p.ahrs_heading_bias_std ** 2
+        # the first AHRS heading is psi + e: psi's variance holds both, psi and e anti-correlated
+        self.heading = ([angles[2], 0.0, 0.0], [[heading + e0, 0.0, -e0], [0.0, b0, 0.0], [-e0, 0.0, e0]])
+        dvl = new["dvl_new"] and new["dvl_valid"]
+        v0 = [m["dvl_u"], m["dvl_v"], m["dvl_w"]] if dvl else [0.0] * 3
+        var_v = m["dvl_std"] ** 2 if dvl else p.velocity_init_std ** 2
+        a0 = p.accel_bias_init_std ** 2
+        self.velocity = [([v0[i], 0.0], [[var_v, 0.0], [0.0, a0]]) for i in range(3)]
+        s2 = p.position_init_std ** 2
+        self.position = ([p.position_init_x, p.position_init_y, p.position_init_z],
+                         [[s2, 0.0, 0.0], [0.0, s2, 0.0], [0.0, 0.0, s2]])
+        self.t = t
+        self.rates = self._rates(m)
+        if new["depth_new"]:
+            self._depth(m["depth"])
+        self._remember(t, None, None, m["depth"] if new["depth_new"] else None)
+        if new["usbl_new"]:
+            self._fix(m)
+
+    # ----- the step
+    def step(self, t, m, new, dt=None):
+        """Predict from the last call's time to t (s) on the newest IMU samples, then take the new samples.
+
+        dt: the time since the last call (s), when the caller knows it as a number of its own (its
+        communication step), else t less the last call's t: the two differ by a rounding of t.
+        """
+        if self.t is None:
+            self._initialise(t, m, new)
+            return
+        dt = t - self.t if dt is None else dt
+        self.t = t
+        if dt > 0:
+            self._last_dt = dt
+        self.rates = self._rates(m)
+        self._predict_attitude(dt)
+        self._predict_velocity(dt, m)
+        dp, Q = self._predict_position(dt)
+        if new["ahrs_new"]:
+            self._ahrs(m)
+        if new["dvl_new"] and new["dvl_valid"]:
+            self._dvl(m)
+        depth = m["depth"] if new["depth_new"] else None
+        if depth is not None:
+            self._depth(depth)
+        self._remember(t, dp, Q, depth)
+        if new["usbl_new"]:
+            self._fix(m)
+
+    def _rates(self, m):
+        """The body rates (p, q, r) in rad/s: the gyro less the estimated biases."""
+        return (m["gyro_p"] - self.roll[0][1], m["gyro_q"] - self.pitch[0][1], m["gyro_r"] - self.heading[0][1])
+
+    def _predict_attitude(self, dt):
+        p = self.params
+        phi, theta = self.roll[0][0], self.pitch[0][0]
+        cf, sf, ct, tt = math.cos(phi), math.sin(phi), math.cos(theta), math.tan(theta)
+        wp, wq, wr = self.rates
+        rates = (wp + sf * tt * wq + cf * tt * wr, cf * wq - sf * wr, (sf * wq + cf * wr) / ct)
+        gyro, walk = p.gyro_noise_density ** 2 * dt, p.gyro_bias_walk ** 2 * dt
+        for name, rate, c in (("roll", rates[0], 1.0), ("pitch", rates[1], cf)):
+            x, P = getattr(self, name)
+            setattr(self, name, ([x[0] + rate * dt, x[1]], predict_integrator(P, c * dt, c * c * gyro, walk)))
+        a = math.exp(-dt / p.ahrs_heading_bias_tau)
+        k = cf / ct
+        c = k * dt
+        x, P = self.heading
+        (p00, p01, p02), (_, p11, p12), (_, _, p22) = P
+        q_e = p.ahrs_heading_bias_std ** 2 * (1.0 - a * a)
+        # F P F^T + Q with F = [[1, -c, 0], [0, 1, 0], [0, 0, a]], written out
+        b01, b02 = p01 - c * p11, a * (p02 - c * p12)
+        P = [[p00 - 2.0 * c * p01 + c * c * p11 + k * k * gyro, b01, b02],
+             [b01, p11 + walk, a * p12], [b02, a * p12, a * a * p22 + q_e]]
+        self.heading = ([x[0] + rates[2] * dt, x[1], a * x[2]], P)
+
+    def _predict_velocity(self, dt, m):
+        p = self.params
+        phi, theta = self.roll[0][0], self.pitch[0][0]
+        g = p.gravity
+        gravity = (-g * math.sin(theta), g * math.cos(theta) * math.sin(phi), g * math.cos(theta) * math.cos(phi))
+        u, v, w = (axis[0][0] for axis in self.velocity)
+        wp, wq, wr = self.rates
+        coriolis = (wq * w - wr * v, wr * u - wp * w, wp * v - wq * u)
+        tilt = (self.pitch[1][0][0], self.roll[1][0][0], 0.0)  # attitude variances that tilt gravity into x, y
+        for i, f in enumerate((m["accel_x"], m["accel_y"], m["accel_z"])):
+            x, P = self.velocity[i]
+            accel = f - x[1] + gravity[i] - coriolis[i]
+            q = (p.accel_noise_density ** 2 + g * g * tilt[i] * 2.0 * p.velocity_error_time) * dt
+            self.velocity[i] = ([x[0] + accel * dt, x[1]], predict_integrator(P, dt, q, p.accel_bias_walk ** 2 * dt))
+
+    def _predict_position(self, dt):
+        """Move the position on by J1 v dt; return (dp, Q), what a replay repeats."""
+        J = rotation(math.cos(self.roll[0][0]), math.sin(self.roll[0][0]), math.cos(self.pitch[0][0]),
+                     math.sin(self.pitch[0][0]), math.cos(self.heading[0][0]), math.sin(self.heading[0][0]))
+        vel = [axis[0][0] for axis in self.velocity]
+        var = [axis[1][0][0] for axis in self.velocity]
+        dp = [dt * sum(J[i][k] * vel[k] for k in range(3)) for i in range(3)]
+        # the velocity error in NED: J1 diag(var) J1^T, plus the heading error turning the horizontal velocity
+        north, east = dp[0] / dt if dt else 0.0, dp[1] / dt if dt else 0.0
+        s_psi = self.heading[1][0][0]
+        # the heading error turns the horizontal velocity; pitch and roll errors tilt surge and sway into depth
+        down = vel[0] * vel[0] * self.pitch[1][0][0] + vel[1] * vel[1] * self.roll[1][0][0]
+        turn = ((east * east * s_psi, -east * north * s_psi, 0.0), (-east * north * s_psi, north * north * s_psi, 0.0),
+                (0.0, 0.0, down))
+        scale, turning = 2.0 * self.params.velocity_error_time * dt, 2.0 * self.params.attitude_error_time * dt
+        Q = [[scale * sum(J[i][k] * var[k] * J[j][k] for k in range(3)) + turning * turn[i][j]
+              for j in range(3)] for i in range(3)]
+        self.position = _moved(self.position, dp, Q)
+        return dp, Q
+
+    # ----- updates
+    def _gated(self, sensor, nis, n):
+        """Record the NIS; whether the gate of an n-vector (1 or 3) lets the measurement through."""
+        self.nis[sensor] = nis
+        gate = self.params.gate_1 if n == 1 else self.params.gate_3
+        if nis > gate:
+            self.rejected[sensor] += 1
+            return False
+        return True
+
+    def _ahrs(self, m):
+        p = self.params
+        R = p.ahrs_roll_pitch_std ** 2
+        roll = update_value(*self.roll, m["ahrs_phi"], R, _angle_residual)
+        pitch = update_value(*self.pitch, m["ahrs_theta"], R, _angle_residual)
+        x, P = self.heading
+        H, Rh = [[1.0, 0.0, 1.0]], [[p.ahrs_heading_std ** 2]]
+        nu, S, S_inv, nis = innovation(x, P, H, Rh, [m["ahrs_psi"]], _angle_residual)
+        if self._gated("ahrs", roll[2] + pitch[2] + nis, 3):
+            self.roll, self.pitch = roll[:2], pitch[:2]
+            self.heading = update(x, P, H, Rh, nu, S_inv)
+
+    def _dvl(self, m):
+        R = m["dvl_std"] ** 2
+        updated = [update_value(x, P, z, R) for (x, P), z in zip(self.velocity, (m["dvl_u"], m["dvl_v"], m["dvl_w"]))]
+        if self._gated("dvl", sum(u[2] for u in updated), 3):
+            self.velocity = [u[:2] for u in updated]
+
+    def _depth_variance(self):
+        p = self.params
+        return p.depth_std ** 2 + p.depth_resolution ** 2 / 12.0
+
+    def _depth(self, z):
+        x, P = self.position
+        H, R = [[0.0, 0.0, 1.0]], [[self._depth_variance()]]
+        nu, S, S_inv, nis = innovation(x, P, H, R, [z])
+        if self._gated("depth", nis, 1):
+            self.position = update(x, P, H, R, nu, S_inv)
+
+    def _remember(self, t, dp, Q, depth):
+        x, P = self.position
+        self.history.append([t, dp, Q, depth, list(x), [list(row) for row in P]])
+        while self.history and self.history[0][0] < t - self.params.history:
+            self.history.popleft()
+
+    def _fix(self, m):
+        """The acoustic fix of ping time usbl_time: update the stored step of that time, replay the steps since."""
+        t_ping = m["usbl_time"]
+        index = next((i for i, entry in enumerate(self.history) if abs(entry[0] - t_ping) <= 1e-6), None)
+        if index is None:  # older than the history (or not a communication point): refused
+            self.rejected["usbl"] += 1
+            return
+        _, _, _, _, x, P = self.history[index]
+        R = [[m["usbl_std"] ** 2, 0.0, 0.0], [0.0, m["usbl_std"] ** 2, 0.0], [0.0, 0.0, m["usbl_std"] ** 2]]
+        H = [[1.0, 0.0, 0.0], [0.0, 1.0, 0.0], [0.0, 0.0, 1.0]]
+        nu, S, S_inv, nis = innovation(x, P, H, R, [m["usbl_x"], m["usbl_y"], m["usbl_z"]])
+        if not self._gated("usbl", nis, 3):
+            return
+        x, P = update(x, P, H, R, nu, S_inv)
+        self.history[index][4:] = [x, P]
+        Hd, Rd = [[0.0, 0.0, 1.0]], [[self._depth_variance()]]
+        for entry in list(self.history)[index + 1:]:
+            _, dp, Q, depth, _, _ = entry
+            x, P = _moved((x, P), dp, Q)
+            if depth is not None:
+                nu, S, S_inv, nis = innovation(x, P, Hd, Rd, [depth])
+                if nis <= self.params.gate_1:
+                    x, P = update(x, P, Hd, Rd, nu, S_inv)
+            entry[4:] = [x, P]
+        self.position = (x, P)
+
+    # ----- outputs
+    def estimate(self):
+        """The 12 states in STATES order (m, rad, m/s, rad/s); psi continuous (not wrapped)."""
+        pos = self.position[0]
+        return (pos[0], pos[1], pos[2], self.roll[0][0], self.pitch[0][0], self.heading[0][0],
+                *(axis[0][0] for axis in self.velocity), *self.rates)
+
+    def standard_deviations(self):
+        """The standard deviation of each of the 12 states (the rates': the gyro noise per sample and the bias)."""
+        P = self.position[1]
+        p = self.params
+        rate_var = [s[1][1][1] for s in (self.roll, self.pitch, self.heading)]
+        white = p.gyro_noise_density ** 2 / max(self._last_dt, 1e-12)
+        return (*(math.sqrt(P[i][i]) for i in range(3)), math.sqrt(self.roll[1][0][0]),
+                math.sqrt(self.pitch[1][0][0]), math.sqrt(self.heading[1][0][0]),
+                *(math.sqrt(axis[1][0][0]) for axis in self.velocity), *(math.sqrt(v + white) for v in rate_var))
+
+    _last_dt = 0.01
+
+    def position_covariance(self):
+        """(P_xx, P_xy, P_xz, P_yy, P_yz, P_zz) in m^2."""
+        P = self.position[1]
+        return P[0][0], P[0][1], P[0][2], P[1][1], P[1][2], P[2][2]
+
+    def biases(self):
+        """The estimated gyro biases (rad/s) and accelerometer biases (m/s^2)."""
+        return (self.roll[0][1], self.pitch[0][1], self.heading[0][1], *(axis[0][1] for axis in self.velocity))
+
+    def snapshot(self):
+        """The state as JSON-serialisable data."""
+        return {"t": self.t, "roll": self.roll, "pitch": self.pitch, "heading": self.heading,
+                "velocity": self.velocity, "position": self.position, "rates": self.rates, "nis": self.nis,
+                "rejected": self.rejected, "history": list(self.history), "last_dt": self._last_dt}
+
+    def restore(self, snapshot):
+        """Continue from a `snapshot()` (also after a JSON round trip)."""
+        s = snapshot
+        self.t = s["t"]
+        if self.t is not None:
+            self.roll, self.pitch, self.heading = (tuple(s[k]) for k in ("roll", "pitch", "heading"))
+            self.velocity = [tuple(a) for a in s["velocity"]]
+            self.position, self.rates = tuple(s["position"]), tuple(s["rates"])
+        self.nis, self.rejected = dict(s["nis"]), dict(s["rejected"])
+        self.history = deque(list(e) for e in s["history"])
+        self._last_dt = s["last_dt"]

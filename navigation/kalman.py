@@ -1,0 +1,94 @@
+"""The linear Kalman filter's predict and update on small dense matrices (lists of rows), standard library only.
+
+The navigation filter (navigation.filter) is a cascade of filters of 2 or 3 states; these are their
+steps, written once: x' = F x + u, P' = F P F^T + Q; and the Joseph-form update
+K = P H^T S^-1, x += K nu, P = (I - K H) P (I - K H)^T + K R K^T for a scalar or 3-vector
+measurement (docs/navigation.md §2).
+"""
+
+
+def matmul(a, b):
+    """a b for matrices as lists of rows."""
+    bt = list(zip(*b))
+    return [[sum(x * y for x, y in zip(row, col)) for col in bt] for row in a]
+
+
+def transpose(a):
+    return [list(col) for col in zip(*a)]
+
+
+def add(a, b):
+    return [[x + y for x, y in zip(ra, rb)] for ra, rb in zip(a, b)]
+
+
+def predict(x, P, F, Q, u=None):
+    """(F x + u, F P F^T + Q)."""
+    x = [sum(f * s for f, s in zip(row, x)) for row in F]
+    if u is not None:
+        x = [s + d for s, d in zip(x, u)]
+    return x, add(matmul(matmul(F, P), transpose(F)), Q)
+
+
+def inverse(S):
+    """The inverse of a 1x1, 2x2 or 3x3 symmetric positive-definite matrix."""
+    n = len(S)
+    if n == 1:
+        return [[1.0 / S[0][0]]]
+    if n == 2:
+        (a, b), (c, d) = S
+        det = a * d - b * c
+        return [[d / det, -b / det], [-c / det, a / det]]
+    (a, b, c), (d, e, f), (g, h, i) = S
+    A, B, C = e * i - f * h, -(d * i - f * g), d * h - e * g
+    det = a * A + b * B + c * C
+    return [[A / det, -(b * i - c * h) / det, (b * f - c * e) / det],
+            [B / det, (a * i - c * g) / det, -(a * f - c * d) / det],
+            [C / det, -(a * h - b * g) / det, (a * e - b * d) / det]]
+
+
+def innovation(x, P, H, R, z, residual=None):
+    """(nu, S, S^-1, NIS) of measurement z (a list) with model z = H x + v, v ~ N(0, R).
+
+    residual: nu = residual(z, H x) instead of z - H x (e.g. an angle wrapped to (-pi, pi]).
+    """
+    predicted = [sum(h * s for h, s in zip(row, x)) for row in H]
+    nu = [residual(a, b) if residual else a - b for a, b in zip(z, predicted)]
+    S = add(matmul(matmul(H, P), transpose(H)), R)
+    S_inv = inverse(S)
+    nis = sum(nu[i] * S_inv[i][j] * nu[j] for i in range(len(nu)) for j in range(len(nu)))
+    return nu, S, S_inv, nis
+
+
+def update(x, P, H, R, nu, S_inv):
+    """The Joseph-form update by innovation nu with S^-1 = S_inv: (x + K nu, (I - K H) P (I - K H)^T + K R K^T)."""
+    K = matmul(matmul(P, transpose(H)), S_inv)
+    x = [s + sum(k * n for k, n in zip(row, nu)) for s, row in zip(x, K)]
+    n = len(x)
+    I_KH = [[(1.0 if i == j else 0.0) - sum(K[i][m] * H[m][j] for m in range(len(H))) for j in range(n)]
+            for i in range(n)]
+    P = add(matmul(matmul(I_KH, P), transpose(I_KH)), matmul(matmul(K, R), transpose(K)))
+    return x, P
+
+
+def predict_integrator(P, c, q_value, q_bias):
+    """F P F^T + Q of the pair (value, bias) with F = [[1, -c], [0, 1]], Q = diag(q_value, q_bias): closed form.
+
+    The covariance step of an angle driven by a biased gyro, or a velocity by a biased accelerometer, over
+    one step (c: the step times the gain of the bias on the value's rate).
+    """
+    (a, b), (_, d) = P
+    b_new = b - c * d
+    return [[a - 2.0 * c * b + c * c * d + q_value, b_new], [b_new, d + q_bias]]
+
+
+def update_value(x, P, z, R, residual=None):
+    """The update of the pair (value, bias) by a measurement z = value + v, v ~ N(0, R): closed form.
+
+    Returns (x, P, NIS); residual as for `innovation`.
+    """
+    (a, b), (_, d) = P
+    nu = residual(z, x[0]) if residual else z - x[0]
+    S = a + R
+    k0, k1 = a / S, b / S
+    x = [x[0] + k0 * nu, x[1] + k1 * nu]
+    return x, [[a - k0 * a, b - k0 * b], [b - k1 * a, d - k1 * b]], nu * nu / S

@@ -1,0 +1,165 @@
+"""The navigation filter (qauv.navigation) against an independent Kalman filter (filterpy), the delayed acoustic
+fix against the same fix taken on time, its gate, its self-initialisation and an acoustic outage."""
+import math
+from functools import lru_cache
+
+import numpy as np
+import pytest
+from filterpy.kalman import KalmanFilter
+
+from qauv.navigation import NavigationFilter, NavigationParameters
+from qauv.navigation.kalman import innovation, predict, predict_integrator, update, update_value
+from qauv.sensors import FLAG_NAMES, MEASUREMENT_NAMES, SensorParameters, SensorSuite
+from qauv.studies.in_process import closed_loop
+from qauv.studies.scenario import INITIAL_STATE
+
+H = 0.01
+
+
+@lru_cache(maxsize=1)
+def spiral(T=100.0):
+    """The plant's states (n, 12) on the paper's spiral (Type 3 on the true states), every H s from 0 to T s."""
+    return closed_loop(INITIAL_STATE, int(round(T / H)), H)[0]
+
+
+def truth(t):
+    return tuple(spiral()[int(round(t / H))])
+
+
+def samples(params=SensorParameters(), seed=0, T=60.0, h=H):
+    """[(t, {measurement: value}, {flag: bool})] of the sensors along the spiral (`spiral`)."""
+    suite = SensorSuite(params, seed, h)
+    out = []
+    for k in range(int(round(T / h)) + 1):
+        values, flags = suite.sample(k * h, truth(k * h))
+        out.append((k * h, dict(zip(MEASUREMENT_NAMES, values)), dict(zip(FLAG_NAMES, flags))))
+    return out
+
+
+def test_the_matrix_steps_are_filterpys():
+    rng = np.random.default_rng(0)
+    A = rng.normal(size=(3, 3))
+    P0, Q, R = A @ A.T + np.eye(3), np.diag([0.1, 0.2, 0.3]), np.diag([0.5, 0.4, 0.6])
+    F, Hm, x0, z = np.eye(3) + 0.1 * rng.normal(size=(3, 3)), rng.normal(size=(3, 3)), rng.normal(size=3), [1.0, 2, 3]
+    kf = KalmanFilter(dim_x=3, dim_z=3)
+    kf.x, kf.P, kf.F, kf.Q, kf.H, kf.R = x0.copy(), P0.copy(), F, Q, Hm, R
+    kf.predict()
+    x, P = predict(list(x0), P0.tolist(), F.tolist(), Q.tolist())
+    assert np.allclose(x, kf.x) and np.allclose(P, kf.P, rtol=1e-13)
+    kf.update(np.array(z))
+    nu, S, S_inv, nis = innovation(x, P, Hm.tolist(), R.tolist(), z)
+    x, P = update(x, P, Hm.tolist(), R.tolist(), nu, S_inv)
+    assert np.allclose(x, kf.x, rtol=1e-12) and np.allclose(P, kf.P, rtol=1e-12)
+    assert math.isclose(nis, float(kf.y @ kf.SI @ kf.y), rel_tol=1e-12)
+    # the closed forms of the (value, bias) pair
+    P2 = [[0.3, 0.05], [0.05, 0.02]]
+    kf2 = KalmanFilter(dim_x=2, dim_z=1)
+    kf2.x, kf2.P = np.array([1.0, 0.1]), np.array(P2)
+    kf2.F, kf2.Q = np.array([[1, -0.7], [0, 1]]), np.diag([1e-3, 2e-4])
+    kf2.H, kf2.R = np.array([[1.0, 0.0]]), np.array([[0.05]])
+    kf2.predict()
+    P2 = predict_integrator(P2, 0.7, 1e-3, 2e-4)
+    assert np.allclose(P2, kf2.P, rtol=1e-13)
+    kf2.update(np.array([1.4]))
+    x2, P2, nis2 = update_value(list(kf2.x_prior), P2, 1.4, 0.05)
+    assert np.allclose(x2, kf2.x, rtol=1e-12) and np.allclose(P2, kf2.P, rtol=1e-12)
+
+
+def test_the_heading_channel_is_the_linear_kalman_filter_it_is_derived_as():
+    """Level (roll and pitch rates and angles held at 0 make J2's heading row 1; the spiral's are nearly 0): the
+    heading channel is a linear KF of
+    (psi, gyro bias r, AHRS heading error) driven by the gyro, with filterpy's as the reference."""
+    p = NavigationParameters()
+    data = samples(T=20.0)
+    nav = NavigationFilter(p)
+    kf = KalmanFilter(dim_x=3, dim_z=1)
+    a = math.exp(-H / p.ahrs_heading_bias_tau)
+    kf.F = np.array([[1, -H, 0], [0, 1, 0], [0, 0, a]])
+    kf.Q = np.diag([p.gyro_noise_density ** 2 * H, p.gyro_bias_walk ** 2 * H,
+                    p.ahrs_heading_bias_std ** 2 * (1 - a * a)])
+    kf.H, kf.R = np.array([[1.0, 0.0, 1.0]]), np.array([[p.ahrs_heading_std ** 2]])
+    for k, (t, m, new) in enumerate(data):
+        m = {**m, "ahrs_phi": 0.0, "ahrs_theta": 0.0, "gyro_p": 0.0, "gyro_q": 0.0}
+        nav.step(t, m, new)
+        if k == 0:
+            kf.x, kf.P = np.array(nav.heading[0]), np.array(nav.heading[1])
+            continue
+        kf.predict(u=np.array([m["gyro_r"] * H, 0, 0]), B=np.eye(3))
+        if new["ahrs_new"]:
+            kf.update(np.array([kf.x[0] + kf.x[2] + math.remainder(m["ahrs_psi"] - kf.x[0] - kf.x[2], 2 * math.pi)]))
+        assert np.allclose(nav.heading[0], kf.x, rtol=0, atol=1e-12)
+        assert np.allclose(nav.heading[1], kf.P, rtol=1e-9, atol=1e-18)
+
+
+def test_a_delayed_fix_gives_what_the_fix_taken_on_time_gives():
+    """The buffer-and-replay update: the same fix, the same depth samples and moves, through filterpy with the fix
+    inserted at its ping time, end at the same position and covariance (gates open: filterpy has none)."""
+    data = samples(T=3.0)
+    start = NavigationParameters(position_init_x=40.0, position_init_std=3.0, gate_1=1e9, gate_3=1e9)
+    nav = NavigationFilter(start)
+    arrivals = [k for k, (_, _, new) in enumerate(data) if new["usbl_new"]]
+    last = arrivals[1]
+    steps = []
+    for t, m, new in data[:last]:
+        nav.step(t, m, new)
+        steps.append(list(nav.history[-1]))
+    t, m, new = data[last]
+    before = len(nav.history)
+    nav.step(t, m, new)
+    entry = list(nav.history[-1])
+    assert len(nav.history) == before + 1
+    kf = KalmanFilter(dim_x=3, dim_z=3)
+    kf.x, kf.P, kf.F = np.array([40.0, 0.0, 0.0]), np.eye(3) * 9.0, np.eye(3)
+    Rd = NavigationParameters().depth_std ** 2 + NavigationParameters().depth_resolution ** 2 / 12
+    fixes = {round(data[k][1]["usbl_time"] / H): data[k][1] for k in arrivals[:2]}
+    for k, (_, dp, Q, depth, _, _) in enumerate([*steps, entry]):
+        if dp is not None:
+            kf.predict(u=np.array(dp), B=np.eye(3), Q=np.array(Q))
+        if depth is not None:
+            kf.update(np.array([depth]), R=np.array([[Rd]]), H=np.array([[0.0, 0.0, 1.0]]))
+        if k in fixes:
+            fix = fixes[k]
+            kf.update(np.array([fix["usbl_x"], fix["usbl_y"], fix["usbl_z"]]), R=np.eye(3) * fix["usbl_std"] ** 2,
+                      H=np.eye(3))
+    assert np.allclose(nav.position[0], kf.x, atol=1e-9) and np.allclose(nav.position[1], kf.P, rtol=1e-9)
+
+
+def test_a_gross_outlier_is_gated_and_counted():
+    """A fix 50 m off is refused: the filter goes on as if it had never arrived."""
+    data = samples(T=12.0)
+    nav, without = NavigationFilter(), NavigationFilter()
+    for t, m, new in data:
+        outlier = new["usbl_new"] and 10 < t < 11
+        nav.step(t, {**m, "usbl_x": m["usbl_x"] + 50.0} if outlier else m, new)
+        without.step(t, m, {**new, "usbl_new": new["usbl_new"] and not outlier})
+    assert nav.rejected["usbl"] == 1 and without.rejected["usbl"] == 0
+    assert nav.estimate() == without.estimate()
+
+
+def test_the_filter_initialises_itself_from_the_first_samples():
+    """No prior worth the name (1 km): the attitude from the first AHRS sample, the position from the first fixes."""
+    data = samples(T=5.0)
+    nav = NavigationFilter()
+    nav.step(*data[0])
+    assert nav.estimate()[5] == data[0][1]["ahrs_psi"]
+    for t, m, new in data[1:]:
+        nav.step(t, m, new)
+    e = np.array(nav.estimate()[:3]) - truth(5.0)[:3]
+    std = np.array(nav.standard_deviations()[:3])
+    assert np.all(std < 1.0) and np.all(np.abs(e) < 4 * std)
+
+
+@pytest.mark.slow
+def test_sigma_stays_bounded_and_honest_through_a_60_s_acoustic_outage():
+    data = samples(T=100.0)
+    nav = NavigationFilter()
+    worst = 0.0
+    for t, m, new in data:
+        nav.step(t, m, {**new, "usbl_new": new["usbl_new"] and not 20.0 <= t < 80.0})
+        if 20.0 <= t < 81.0:
+            e = np.array(nav.estimate()[:2]) - truth(t)[:2]
+            worst = max(worst, float(np.max(np.abs(e) / np.array(nav.standard_deviations()[:2]))))
+        if math.isclose(t, 80.0):
+            sigma_end = nav.standard_deviations()[:2]
+    assert max(sigma_end) < 3.0 and worst < 4.0  # dead reckoning on DVL and IMU: metres, not diverging
+    assert max(nav.standard_deviations()[:2]) < 0.5 * min(sigma_end)  # the fixes bring it back
