@@ -11,6 +11,17 @@ def _system(ocean):
     return paper_system(ocean={} if ocean else None)
 
 
+def _sensing(ocean, name):
+    """The paper's closed loop with the sensing loop of suite `name` (qauv.sensors.SUITES)."""
+    from qauv.errors import ConfigurationError
+    from qauv.sensors import SUITES
+    from qauv.studies.scenario import paper_system
+
+    if name not in SUITES:
+        raise ConfigurationError(f"--sensing {name!r}: no such suite (expected one of {', '.join(SUITES)})")
+    return paper_system(ocean={} if ocean else None, sensing=dict(SUITES[name]))
+
+
 @contextmanager
 def _report():
     """qauv.studies.run_report.report, its figures drawn by a qauv.studies.figure_worker.FigureWorker started now:
@@ -38,4 +49,4 @@ def _clear(out):
 
 
 #: The paper's closed loop (docs/model.md §6), its figures after `qauv run`.
-PAPER = DefaultSystem("the paper's closed loop", _system, _report, _clear)
+PAPER = DefaultSystem("the paper's closed loop", _system, _report, _clear, _sensing)

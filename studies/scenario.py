@@ -8,16 +8,19 @@ heading along it (psi = pi/2 rad), at rest; instance `controller`
 controller first: F_c(t) drives the plant over [t, t + h]. 600 s at 0.01 s.
 With an ocean, instance `ocean` (OceanCurrent.fmu) feeds the plant's
 current inputs by name and steps first (as in the sweeps): over [t, t + h] the
-plant sees the current the ocean sampled at t + h.
+plant sees the current the ocean sampled at t + h. With sensing, instances
+`sensors` (QAUVSensors.fmu) and `navigation` (QAUVNavigation.fmu) come between
+plant and controller, which takes the filter's estimate (docs/sensing.md §5).
 """
 import math
 
 from qauv.controller.tracker import OUTPUTS
-from qauv.cosim.engine.system import Component, System
+from qauv.cosim.engine.system import Component, Connection, System
 from qauv.plant import STATE_NAMES
 
 #: The instances of the paper's closed loop and the model identifier of the FMU each runs.
-FMUS = {"ocean": "OceanCurrent", "plant": "QAUVPlant", "controller": "QAUVController"}
+FMUS = {"ocean": "OceanCurrent", "plant": "QAUVPlant", "controller": "QAUVController", "sensors": "QAUVSensors",
+        "navigation": "QAUVNavigation"}
 #: docs/model.md §6 (a choice): on the spiral at t = 0, heading along it, at rest (plant parameters).
 INITIAL_STATE = {"x_init": 40.0, "y_init": 0.0, "z_init": 0.0, "psi_init": math.pi / 2}
 
@@ -44,20 +47,55 @@ def paper_fmu(instance, fmu_dir=None):
     return fmu_folder(fmu_dir) / f"{FMUS[instance]}.fmu"
 
 
-def paper_system(controller=None, fmu_dir=None, stop_time=600.0, step=0.01, ocean=None):
+def paper_system(controller=None, fmu_dir=None, stop_time=600.0, step=0.01, ocean=None, sensing=None):
     """The System of the paper's Section 5; `controller`: controller parameters to set, by FMU name.
 
     fmu_dir: the folder of the FMUs (default: fmu_folder()). ocean: None for
     still water (the paper), else the OceanCurrent parameters to set ({} for
-    its defaults) to add the instance `ocean`.
+    its defaults) to add the instance `ocean`. sensing: None (the controller
+    takes the plant's states), else the QAUVSensors parameters to set ({} for
+    the default suite, qauv.sensors.SUITES) to add the instances `sensors` and
+    `navigation` (the filter's prior: the initial position, `navigation_prior`);
+    order [ocean,] controller, plant, sensors, navigation, so that the sensors
+    sample the plant's state at t + h and the controller's command at t comes
+    from the filter's estimate at t.
     """
     settings = {"plant": dict(INITIAL_STATE), "controller": dict(controller or {}),
-                "ocean": None if ocean is None else dict(ocean)}
+                "ocean": None if ocean is None else dict(ocean),
+                "sensors": None if sensing is None else {"communication_step": step, **sensing},
+                "navigation": None if sensing is None else navigation_prior(INITIAL_STATE)}
     components = [Component(name, paper_fmu(name, fmu_dir), settings[name]) for name in FMUS
                   if settings[name] is not None]
     order = ["ocean", "controller", "plant"][ocean is None:]
+    order += ["sensors", "navigation"] if sensing is not None else []
     return System(components=components, start_time=0.0, stop_time=stop_time, step=step, coupling="gauss-seidel",
-                  order=order)
+                  order=order, connections=None if sensing is None else sensing_connections(ocean is not None))
+
+
+def navigation_prior(initial_state, std=2.0):
+    """QAUVNavigation parameters of a prior at the plant's initial position, `std` m per axis (a surface fix).
+
+    initial_state: {name: value} of the plant's *_init parameters (x_init, y_init, z_init in m).
+    """
+    return {"position_init_x": initial_state.get("x_init", 0.0), "position_init_y": initial_state.get("y_init", 0.0),
+            "position_init_z": initial_state.get("z_init", 0.0), "position_init_std": std}
+
+
+def sensing_connections(ocean=False):
+    """The connections of the sensing loop: plant -> sensors -> navigation -> controller -> plant, by name.
+
+    The filter's estimate, not the plant's states, feeds the controller; with `ocean`, the ocean's current
+    feeds the plant. A list of Connection.
+    """
+    from qauv.fmus.slaves.qauv_navigation import FLAG_INPUTS, MEASUREMENT_INPUTS
+    from qauv.fmus.slaves.ocean_current import OUTPUTS as CURRENT
+
+    links = [("plant", n, "sensors") for n in STATE_NAMES]
+    links += [("sensors", n, "navigation") for n in (*(n for n, _ in MEASUREMENT_INPUTS), *FLAG_INPUTS)]
+    links += [("navigation", n, "controller") for n in STATE_NAMES]
+    links += [("controller", f"F{i}", "plant") for i in range(1, 5)]
+    links += [("ocean", n, "plant") for n, _ in CURRENT] if ocean else []
+    return [Connection(source, name, target, name) for source, name, target in links]
 
 
 #: The variables (name: causality) by which a system's instance is recognised as our plant or controller.

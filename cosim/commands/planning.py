@@ -33,15 +33,19 @@ class DefaultSystem:
         (qauv.studies: a process that imports matplotlib) overlaps the run, and leaves it when the command ends.
     clear : callable, optional
         clear(out) before `qauv run` writes into the folder `out`: removes what an earlier report drew.
+    sensing : callable, optional
+        sensing(ocean, name) -> the default system with the sensing loop of suite `name` between plant and
+        controller (`qauv run --sensing`); ConfigurationError for an unknown suite.
     """
 
     description: str
     system: Callable[[bool], System]
     report: Callable[[], AbstractContextManager[Callable[..., None]]] | None = None
     clear: Callable[[Path], None] | None = None
+    sensing: Callable[[bool, str], System] | None = None
 
 
-def planned(path, default=None, ocean=False, change=None, build=None):
+def planned(path, default=None, ocean=False, change=None, build=None, sensing=None):
     """The Plan of system file `path`, or of the default system when `path` is None.
 
     Parameters
@@ -57,6 +61,8 @@ def planned(path, default=None, ocean=False, change=None, build=None):
     build : callable, optional
         build(system) makes the system's FMUs ready before it is planned (default: build_stale, which builds
         the package's FMUs in the FMU folder that are missing or stale).
+    sensing : str, optional
+        The default system with the sensing loop of this suite (`default.sensing`); refused with a system file.
 
     Returns
     -------
@@ -65,7 +71,7 @@ def planned(path, default=None, ocean=False, change=None, build=None):
     Raises
     ------
     qauv.errors.ConfigurationError
-        No SYSTEM and no default, --ocean with a system file, or what the reader and the plan refuse.
+        No SYSTEM and no default, --ocean or --sensing with a system file, or what the reader and the plan refuse.
     """
     from qauv.cosim.commands.prebuild import build_stale
     from qauv.cosim.engine.plan import make_plan
@@ -76,10 +82,18 @@ def planned(path, default=None, ocean=False, change=None, build=None):
         extends = default.description if default is not None else "the default system"
         raise ConfigurationError(f"--ocean with system file {path}: --ocean extends {extends}; "
                                  "add the OceanCurrent FMU to the system file instead")
+    if path is not None and sensing is not None:
+        raise ConfigurationError(f"--sensing with system file {path}: --sensing extends the default system; "
+                                 "add the QAUVSensors and QAUVNavigation FMUs to the system file instead")
     if path is None and default is None:
         raise ConfigurationError("no SYSTEM given and this command has no default system: expected a system file "
                                  "(.toml, .ssp, OSP .xml or .fmu)")
-    system, models = (default.system(ocean), None) if path is None else read_system(path)
+    if path is None and sensing is not None and default.sensing is None:
+        raise ConfigurationError(f"--sensing: {default.description} has no sensing loop")
+    if path is not None:
+        system, models = read_system(path)
+    else:
+        system, models = (default.system(ocean) if sensing is None else default.sensing(ocean, sensing)), None
     if change is not None:
         change(system)
     (build or build_stale)(system)

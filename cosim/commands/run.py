@@ -5,7 +5,9 @@ paper's closed loop, the spiral, controller Type 3, the scenario's initial
 state of docs/model.md, 600 s at 0.01 s, Gauss-Seidel with the controller
 first), with the FMUs of the FMU folder (--fmu-dir, $QAUV_FMU_DIR, else the
 user cache keyed by the sources' hash), built there when missing; --ocean adds
-the ocean current (instance ocean, e.g. --set ocean.V_c_mean=0.3). SYSTEM is a
+the ocean current (instance ocean, e.g. --set ocean.V_c_mean=0.3); --sensing
+[SUITE] puts sensors and a navigation filter between plant and controller
+(instances sensors and navigation, e.g. --set sensors.seed=3). SYSTEM is a
 system file (.toml, see qauv.cosim.formats.system_file), an SSP archive (.ssp), an OSP configuration
 (OspSystemStructure.xml), as `qauv export` writes them, or a single FMU (.fmu:
 instance <file name>, its inputs from their start values, --set or --inputs).
@@ -36,6 +38,9 @@ def add_arguments(parser):
     parser.add_argument("--coupling", choices=COUPLINGS, help="default: the system's (gauss-seidel)")
     parser.add_argument("--ocean", action="store_true",
                         help="add the ocean current (OceanCurrent.fmu, instance ocean) to the paper's closed loop")
+    parser.add_argument("--sensing", nargs="?", const="default", metavar="SUITE",
+                        help="put sensors and a navigation filter between plant and controller (QAUVSensors.fmu, "
+                             "QAUVNavigation.fmu): the default suite, or SUITE (docs/sensing.md)")
     parser.add_argument("--set", action="append", default=[], metavar="INSTANCE.NAME=VALUE",
                         help="set a parameter or hold an unconnected input, e.g. controller.delta=-0.1, "
                              "plant.F1=10 (repeatable)")
@@ -59,24 +64,30 @@ def _run(args, default, report):
     from qauv.cosim.commands.planning import planned
     from qauv.cosim.engine.extracted import ExtractedFMUs
     from qauv.cosim.engine.master import Master
-    from qauv.cosim.engine.settings import apply_settings, set_input_table
+    from qauv.cosim.engine.settings import apply_settings, set_input_table, set_parameter
     from qauv.cosim.progress import ProgressBar
     from qauv.fmus.packaging.cache import cache_root
 
     settings = ([f"controller.controller_type={args.type}"] if args.type else []) + args.set
 
     def change(system):
-        apply_settings(system, args.stop_time, args.step, args.coupling, settings)
+        apply_settings(system, args.stop_time, args.step, args.coupling)
+        if args.sensing is not None:  # the sensors check their periods against the step they are stepped with
+            set_parameter(system, f"sensors.communication_step={system.step!r}")
+        apply_settings(system, parameters=settings)
         for text in args.inputs:
             set_input_table(system, text)
 
     check_out_dir(args.out)
-    plan = planned(args.system, default, args.ocean, change)
+    plan = planned(args.system, default, args.ocean, change, sensing=args.sensing)
     unpacked = ExtractedFMUs(cache_root() / "extracted").unpacked(plan)
     if default is not None and default.clear is not None:
         default.clear(args.out)
     bar = ProgressBar()
-    provenance = {"system": default.description if args.system is None else str(args.system)}
+    described = default.description if default is not None else None
+    if args.sensing is not None and described is not None:
+        described += f", sensing suite {args.sensing}"
+    provenance = {"system": described if args.system is None else str(args.system)}
     try:
         outcome = Master(plan).run(args.out / "result.csv", bar, provenance, keep=True, unpacked=unpacked)
     finally:

@@ -1,0 +1,94 @@
+"""The sensing loop plant -> sensors -> navigation -> controller run by the master: the FMUs give the loop computed
+in-process (qauv.studies.sensing_loop) bit for bit; `qauv run --sensing` runs it and refuses what it cannot run."""
+import shutil
+
+import numpy as np
+import pytest
+
+from qauv.cli import main
+from qauv.cosim.engine.master import Master
+from qauv.cosim.engine.plan import make_plan
+from qauv.cosim.engine.results import read_result
+from qauv.navigation import STATES
+from qauv.plant import STATE_NAMES
+from qauv.sensors import SUITES, named_suite
+from qauv.studies.scenario import INITIAL_STATE, paper_system
+from qauv.studies.sensing_loop import sensing_loop
+
+H = 0.01
+
+
+@pytest.fixture(scope="module")
+def sensing_fmus(plant_fmu, controller_fmu, sensors_fmu, navigation_fmu):
+    assert len({f.parent for f in (plant_fmu, controller_fmu, sensors_fmu, navigation_fmu)}) == 1
+    return plant_fmu.parent
+
+
+@pytest.fixture
+def sensing_workdir(tmp_path, monkeypatch, sensing_fmus):
+    """A working directory whose fmus/ (QAUV_FMU_DIR) holds the four FMUs of the sensing loop, freshly built."""
+    monkeypatch.setenv("QAUV_FMU_DIR", "fmus")
+    (tmp_path / "fmus").mkdir()
+    for name in ("QAUVPlant", "QAUVController", "QAUVSensors", "QAUVNavigation"):
+        shutil.copy(sensing_fmus / f"{name}.fmu", tmp_path / "fmus")
+    monkeypatch.chdir(tmp_path)
+    return tmp_path
+
+
+@pytest.mark.parametrize("suite", ["default", "dvl-dropout"])
+def test_the_master_runs_the_loop_computed_in_process(sensing_fmus, suite):
+    """15 s: the plant's true states, the filter's estimates and the commands of the FMUs under the master are the
+    in-process loop's, bit for bit (row 0's command excepted: the controller leaves initialization before the
+    filter has an estimate; its first step samples the filter's estimate at t = 0, as in-process)."""
+    n = 1500
+    system = paper_system({"controller_type": 4}, sensing_fmus, stop_time=n * H, sensing=dict(SUITES[suite]))
+    result = Master(make_plan(system)).run(None).result
+    from qauv.controller import ControllerGains
+
+    run = sensing_loop(INITIAL_STATE, n, H, ControllerGains(controller_type=4), sensors=named_suite(suite))
+    truth = np.column_stack([result[f"plant.{s}"] for s in STATE_NAMES])
+    estimate = np.column_stack([result[f"navigation.{s}"] for s in STATES])
+    np.testing.assert_array_equal(truth, run.truth)
+    np.testing.assert_array_equal(estimate, run.estimate)
+    np.testing.assert_array_equal(np.column_stack([result[f"navigation.std_{s}"] for s in STATES]), run.std)
+    commands = np.column_stack([result[f"controller.F{i}"] for i in range(1, 5)])
+    np.testing.assert_array_equal(commands[1:], run.commands[:-1])
+    assert np.abs(estimate[1:, :2] - truth[1:, :2]).max() < 1.0  # the loop is closed on a working estimate
+
+
+def test_qauv_run_sensing_writes_true_and_estimated_states_side_by_side(sensing_workdir, capsys):
+    assert main(["run", "--sensing", "--type", "4", "--stop-time", "5", "--set", "sensors.seed=7",
+                 "--out", "out"]) == 0
+    result = read_result(sensing_workdir / "out" / "result.csv")
+    for name in ("plant.x", "navigation.x", "navigation.std_x", "navigation.P_xy", "navigation.nis_usbl",
+                 "sensors.usbl_x", "sensors.dvl_valid", "controller.F1"):
+        assert name in result.names, name
+    assert result.time[-1] == 5.0
+    import json
+
+    info = json.loads((sensing_workdir / "out" / "run.json").read_text())
+    assert info["instances"]["sensors"]["parameters"]["seed"] == 7
+    assert "sensing suite default" in info["system"]
+
+
+def test_the_communication_step_reaches_the_sensors(sensing_workdir):
+    assert main(["run", "--sensing", "--stop-time", "1", "--step", "0.02", "--out", "out"]) == 0
+    result = read_result(sensing_workdir / "out" / "result.csv")
+    assert result.time[1] == 0.02
+    assert result["sensors.dvl_new"].sum() == 11  # 10 Hz: t = 0, 0.1, ..., 1.0 s
+
+
+@pytest.mark.parametrize("arguments, message", [
+    (["--sensing", "fog"], "--sensing 'fog': no such suite (expected one of default, no-fixes"),
+    (["--sensing", "--step", "0.03"], "parameter ahrs_period = 0.02: expected a multiple of the communication step"),
+])
+def test_what_the_loop_cannot_run_is_refused(sensing_workdir, capsys, arguments, message):
+    code = main(["run", *arguments, "--stop-time", "0.3", "--out", "out"])
+    err = capsys.readouterr().err
+    assert code in (1, 2) and message in err, err
+
+
+def test_sensing_with_a_system_file_is_refused(sensing_workdir, capsys):
+    (sensing_workdir / "s.toml").write_text('stop_time = 1.0\n[components.plant]\nfmu = "fmus/QAUVPlant.fmu"\n')
+    assert main(["run", "s.toml", "--sensing", "--out", "out"]) == 2
+    assert "--sensing with system file s.toml" in capsys.readouterr().err
