@@ -60,6 +60,8 @@ nav:
   - "External tools: fmuCheck, fmusim, free-threaded CPython": compliance.md
   - Campaigns on Dask: campaigns.md
   - Robustness and the physical limit: robustness.md
+  - "Sensing: sensors, navigation filter, the loop under sensing": sensing.md
+  - "The navigation filter: derivation and consistency": navigation.md
   - "Controllers: contract, league, baseline, your own": controllers.md
   - Model: model.md
   - Validation: validation.md
@@ -72,6 +74,7 @@ nav:
       - api/plant.md
       - api/controller.md
       - api/ocean.md
+      - api/sensing.md
       - api/fmus.md
       - api/engine.md
       - api/formats.md
