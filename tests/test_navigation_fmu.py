@@ -1,6 +1,8 @@
 """The QAUVNavigation FMU: a valid FMI 2.0 FMU giving the numbers of the model code (qauv.navigation) through real
-FMI calls, Boolean flag inputs included, and refusing a bad parameter at initialization with one line."""
-from fmpy import read_model_description
+FMI calls, Boolean flag inputs included, refusing a bad parameter at initialization with one line, and running
+alone in fmpy's simulate_fmu under an input table."""
+import numpy as np
+from fmpy import read_model_description, simulate_fmu
 from fmpy.validation import validate_fmu
 
 from fmi_host import Slave, initialization_errors
@@ -50,3 +52,25 @@ def test_fmu_gives_the_numbers_of_the_model_code(navigation_dir):
 def test_a_bad_parameter_is_refused_at_initialization(navigation_dir):
     messages = initialization_errors(navigation_dir, {"gate_3": -1.0})
     assert any("parameter gate_3 = -1.0: expected > 0" in m for m in messages), messages
+
+
+def test_it_runs_alone_in_fmpys_simulate_fmu_under_an_input_table(navigation_fmu):
+    """fmpy sets the table's row at t and steps t -> t + h: the filter takes row k's samples as those of t + h.
+    The model code fed the same sequence gives the same estimate at every row."""
+    data = samples(T=3.0)
+    flags = ("imu_new", "ahrs_new", "dvl_new", "dvl_valid", "depth_new", "usbl_new", "usbl_valid")
+    dtype = [("time", float), *((n, float) for n in INPUTS), *((n, np.bool_) for n in flags)]
+    table = np.array([(t, *(m[n] for n in INPUTS), *(new[n] for n in flags)) for t, m, new in data], dtype=dtype)
+    parameters = {"position_init_x": 40.0, "position_init_std": 2.0}
+    result = simulate_fmu(str(navigation_fmu), stop_time=3.0, step_size=H, output_interval=H, input=table,
+                          start_values=parameters, output=[*STATE_NAMES, "std_x"])
+    model = NavigationFilter(NavigationParameters(**parameters))
+    model.step(0.0, data[0][1], data[0][2])
+    expected = [(*model.estimate(), model.standard_deviations()[0])]
+    for k, (_, m, new) in enumerate(data[:-1]):
+        model.step((k + 1) * H, m, new, H)
+        expected.append((*model.estimate(), model.standard_deviations()[0]))
+    ours = np.column_stack([result[n] for n in (*STATE_NAMES, "std_x")])
+    assert len(ours) == len(expected) == 301
+    np.testing.assert_allclose(ours, np.array(expected), rtol=0, atol=1e-9)
+    assert model.nis["usbl"] > 0  # fixes were taken
