@@ -1,11 +1,13 @@
 """The QAUVNavigation FMU: a valid FMI 2.0 FMU giving the numbers of the model code (qauv.navigation) through real
 FMI calls, Boolean flag inputs included, refusing a bad parameter at initialization with one line, and running
-alone in fmpy's simulate_fmu under an input table."""
+alone in fmpy's simulate_fmu under an input table; both new FMUs also as FMI 3.0 FMUs."""
 import numpy as np
+import pytest
 from fmpy import read_model_description, simulate_fmu
 from fmpy.validation import validate_fmu
 
 from fmi_host import Slave, initialization_errors
+from qauv.fmus.packaging.build import build_fmu
 from qauv.navigation import NavigationFilter, NavigationParameters
 from qauv.plant import STATE_NAMES
 from test_navigation import samples
@@ -74,3 +76,12 @@ def test_it_runs_alone_in_fmpys_simulate_fmu_under_an_input_table(navigation_fmu
     assert len(ours) == len(expected) == 301
     np.testing.assert_allclose(ours, np.array(expected), rtol=0, atol=1e-9)
     assert model.nis["usbl"] > 0  # fixes were taken
+
+
+@pytest.mark.parametrize("name", ["QAUVSensors", "QAUVNavigation"])
+def test_the_fmi3_builds_validate_and_run_in_fmpy(name, sensors_fmu, navigation_fmu, tmp_path):
+    """Built as FMI 3.0 co-simulation FMUs (after the FMI 2.0 ones): no validation message; 1 s in simulate_fmu."""
+    fmu = build_fmu(name, tmp_path, fmi_version=3)
+    assert read_model_description(str(fmu)).fmiVersion == "3.0"
+    assert validate_fmu(str(fmu)) == []
+    assert len(simulate_fmu(str(fmu), stop_time=1.0, step_size=H, output_interval=H)) == 101
