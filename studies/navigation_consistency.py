@@ -4,7 +4,8 @@ The sensors and the filter run along one spiral (Type 3 on the true states) for 
 (qauv.studies.sensing_loop.filter_along); at each sampled time after `after` s the average over
 the seeds of the NEES (position, n_x = 3; heading, n_x = 1) and of each sensor's NIS is compared
 with the 95 % two-sided bounds of such an average (Bar-Shalom, Li and Kirubarajan 2001, §5.4).
-`python -m qauv.studies.navigation_consistency [SEEDS] [T]` prints the table of docs/navigation.md §8.
+`python -m qauv.studies.navigation_consistency [SEEDS [T [FIGURE.png]]]` prints the table of
+docs/navigation.md §8 and draws its figure.
 """
 import sys
 from dataclasses import dataclass
@@ -42,7 +43,7 @@ def bounds(n_runs, n_x):
     return chi2.ppf(0.025, n_runs * n_x) / n_runs, chi2.ppf(0.975, n_runs * n_x) / n_runs
 
 
-def monte_carlo(seeds=range(50), duration=40.0, step=0.01, after=10.0):
+def monte_carlo(seeds=range(50), duration=40.0, step=0.01, after=10.0, figure=None):
     """{"position", "heading", *SENSORS: Share} of the filter over `seeds`.
 
     Parameters
@@ -51,12 +52,16 @@ def monte_carlo(seeds=range(50), duration=40.0, step=0.01, after=10.0):
         The sensors' seeds, one run each.
     duration, step, after : float
         The spiral's length, the communication step and the first sampled time, in s.
+    figure : path-like, optional
+        Where to draw the average NEES of the position and the heading against time with their bounds (PNG).
     """
     truth, _ = closed_loop(INITIAL_STATE, int(round(duration / step)), step)
     times = step * np.arange(len(truth))
     runs = [filter_along(times, truth, seed=seed) for seed in seeds]
     sampled = times >= after
     position, heading = (np.array(a) for a in zip(*(nees(run) for run in runs)))
+    if figure is not None:
+        _draw(figure, times, position.mean(axis=0), heading.mean(axis=0), len(runs))
     shares = {"position": _share(position.mean(axis=0)[sampled], [bounds(len(runs), 3)] * sampled.sum()),
               "heading": _share(heading.mean(axis=0)[sampled], [bounds(len(runs), 1)] * sampled.sum())}
     nis, taken = np.array([r.nis for r in runs]), np.array([r.taken for r in runs])
@@ -69,7 +74,31 @@ def monte_carlo(seeds=range(50), duration=40.0, step=0.01, after=10.0):
     return shares
 
 
+def _draw(path, times, position, heading, n_runs):
+    import matplotlib
+
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+
+    fig, axes = plt.subplots(2, 1, figsize=(8, 5.5), sharex=True)
+    for ax, average, n_x, what in ((axes[0], position, 3, "position (n_x = 3)"), (axes[1], heading, 1,
+                                                                                  "heading (n_x = 1)")):
+        low, high = bounds(n_runs, n_x)
+        ax.plot(times, average, lw=0.8, label=f"average NEES over {n_runs} seeds")
+        ax.axhline(n_x, color="k", lw=0.8, label=f"n_x = {n_x}")
+        ax.axhspan(low, high, color="C2", alpha=0.2, label="95 % bounds")
+        ax.set_ylabel(f"NEES, {what}")
+        ax.set_ylim(0, 2.5 * high)
+        ax.legend(loc="upper right", fontsize=8)
+    axes[1].set_xlabel("t (s)")
+    fig.tight_layout()
+    fig.savefig(path, dpi=110)
+    plt.close(fig)
+
+
 def _share(averages, limits):
+    if not len(averages):  # too few seeds took a measurement at any time
+        return Share(*(4 * (float("nan"),)))
     low, high = np.array(limits).T
     below, above = averages < low, averages > high
     return Share(float(np.mean(~below & ~above)), float(below.mean()), float(above.mean()), float(averages.mean()))
@@ -81,14 +110,15 @@ def main(argv=None):
     Parameters
     ----------
     argv : list of str, optional
-        [SEEDS [T]] (default: sys.argv[1:]).
+        [SEEDS [T [FIGURE.png]]] (default: sys.argv[1:]).
     """
     argv = sys.argv[1:] if argv is None else argv
     seeds = range(int(argv[0]) if argv else 50)
     duration = float(argv[1]) if len(argv) > 1 else 40.0
+    figure = argv[2] if len(argv) > 2 else None
     print(f"{len(seeds)} seeds, {duration:g} s")
     print("| quantity | n | mean | within the bounds | below | above |\n|---|---|---|---|---|---|")
-    for name, share in monte_carlo(seeds, duration).items():
+    for name, share in monte_carlo(seeds, duration, figure=figure).items():
         n = {"position": 3, "heading": 1}.get(name) or DIMENSION[name]
         kind = "NEES" if name in ("position", "heading") else "NIS"
         print(f"| {name} {kind} | {n} | {share.mean:.2f} | {share.inside:.0%} | {share.below:.0%} | "
