@@ -64,6 +64,8 @@ nav:
   - Campaigns on Dask: campaigns.md
   - "ROS 2 recordings and the animation": ros2.md
   - Robustness and the physical limit: robustness.md
+  - "Sensing: sensors, navigation filter, the loop under sensing": sensing.md
+  - "The navigation filter: derivation and consistency": navigation.md
   - "Controllers: contract, league, baseline, your own": controllers.md
   - "Hardware in the loop: real time, the bridge FMU": hardware-in-the-loop.md
   - Model: model.md
@@ -78,6 +80,7 @@ nav:
       - api/plant.md
       - api/controller.md
       - api/ocean.md
+      - api/sensing.md
       - api/fmus.md
       - api/engine.md
       - api/formats.md

@@ -5,7 +5,9 @@ paper's closed loop, the spiral, controller Type 3, the scenario's initial
 state of docs/model.md, 600 s at 0.01 s, Gauss-Seidel with the controller
 first), with the FMUs of the FMU folder (--fmu-dir, $QAUV_FMU_DIR, else the
 user cache keyed by the sources' hash), built there when missing; --ocean adds
-the ocean current (instance ocean, e.g. --set ocean.V_c_mean=0.3). SYSTEM is a
+the ocean current (instance ocean, e.g. --set ocean.V_c_mean=0.3); --sensing
+[SUITE] puts sensors and a navigation filter between plant and controller
+(instances sensors and navigation, e.g. --set sensors.seed=3). SYSTEM is a
 system file (.toml, see qauv.cosim.formats.system_file), an SSP archive (.ssp), an OSP configuration
 (OspSystemStructure.xml), as `qauv export` writes them, or a single FMU (.fmu:
 instance <file name>, its inputs from their start values, --set or --inputs).
@@ -46,6 +48,9 @@ def add_arguments(parser):
     parser.add_argument("--current", metavar="SPEED[@DIRECTION]",
                         help="--ocean with a constant current of SPEED m/s flowing toward DIRECTION degrees from "
                              "north, clockwise (default 0), e.g. 0.1@90 (sets ocean.V_c_mean and ocean.beta_c_mean)")
+    parser.add_argument("--sensing", nargs="?", const="default", metavar="SUITE",
+                        help="put sensors and a navigation filter between plant and controller (QAUVSensors.fmu, "
+                             "QAUVNavigation.fmu): the default suite, or SUITE (docs/sensing.md)")
     parser.add_argument("--set", action="append", default=[], metavar="INSTANCE.NAME=VALUE",
                         help="set a parameter or hold an unconnected input, e.g. controller.delta=-0.1, "
                              "plant.F1=10 (repeatable)")
@@ -77,7 +82,7 @@ def _run(args, default, report):
     from qauv.cosim.engine.master import Master
     from qauv.cosim.engine.realtime import Pacer, summary
     from qauv.cosim.engine.row_sinks import rows_per_output
-    from qauv.cosim.engine.settings import apply_settings, refuse_repeats, set_input_table
+    from qauv.cosim.engine.settings import apply_settings, refuse_repeats, set_input_table, set_parameter
     from qauv.cosim.progress import MissionProgress, ProgressBar
     from qauv.fmus.packaging.cache import cache_root
 
@@ -88,13 +93,16 @@ def _run(args, default, report):
     settings = [text for _, text in options]
 
     def change(system):
-        apply_settings(system, args.stop_time, args.step, args.coupling, settings)
+        apply_settings(system, args.stop_time, args.step, args.coupling)
+        if args.sensing is not None:  # the sensors check their periods against the step they are stepped with
+            set_parameter(system, f"sensors.communication_step={system.step!r}")
+        apply_settings(system, parameters=settings)
         for text in args.inputs:
             set_input_table(system, text)
 
     pacer = None if args.realtime is None else Pacer(args.realtime)
     check_out_dir(args.out)
-    plan = planned(args.system, default, args.ocean or args.current is not None, change)
+    plan = planned(args.system, default, args.ocean or args.current is not None, change, sensing=args.sensing)
     every = 1 if args.output_interval is None else rows_per_output(args.output_interval, plan.step)
     unpacked = ExtractedFMUs(cache_root() / "extracted").unpacked(plan)
     args.out.mkdir(parents=True, exist_ok=True)
@@ -104,7 +112,10 @@ def _run(args, default, report):
             default.clear(args.out)
         sinks, after = args.outputs(plan, args.out) if getattr(args, "outputs", None) else ((), None)
         bar = ProgressBar()
-        provenance = {"system": default.description if args.system is None else str(args.system)}
+        described = default.description if default is not None else None
+        if args.sensing is not None and described is not None:
+            described += f", sensing suite {args.sensing}"
+        provenance = {"system": described if args.system is None else str(args.system)}
         master = Master(plan)
         master.pacer = pacer
         observe = getattr(report, "observe", None)  # the report's observers of every row, instead of the rows

@@ -114,8 +114,9 @@ PAPER_EXPERIMENT = DefaultExperiment(start_time=0.0, stop_time=600.0, step_size=
 
 
 def _variability(var):
-    """A parameter's is fixed; a Real input's or output's continuous, any other type's discrete (FMI 2.0 §2.2.7)."""
-    if var.causality != "parameter" and var.type is not float:
+    """A Var's FMI variability: an Integer or Boolean input or output is discrete (FMI 2.0 allows no continuous
+    one)."""
+    if var.causality in ("input", "output") and var.type is not float:
         return Fmi2Variability.discrete
     return _VARIABILITY[var.causality]
 
