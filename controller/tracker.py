@@ -43,6 +43,7 @@ import math
 
 from ..plant.dynamics import Vehicle, generalized_force, n, n_current
 from ..plant.kinematics import euler_rate_map, rotation
+from ..plant.parameters import DAMPING_TERMS, require
 from ..plant.simulator import THETA_LIMIT
 from ..plant.thrusters import dot4, saturate
 
@@ -115,6 +116,10 @@ class Tracker:
     def __init__(self, gains=None, vehicle=None, reference=None):
         g = self.gains = (gains or ControllerGains()).validate()
         self.vehicle = vehicle or Vehicle()
+        if g.uses_observer:  # the current's correction is scaled by m_i / d_i (controller/observer.py)
+            for i, (d_i, derivative) in enumerate(zip(self.vehicle.dampings[:3], DAMPING_TERMS), start=1):
+                require(d_i > 0, derivative, getattr(self.vehicle.params, derivative),
+                        f"< 0 for Type 4's observer, which divides by d{i} = -{derivative}")
         self.trajectory = (reference or ReferenceParameters()).validate().trajectory()
         # the gains as plain attributes: the per-step code reads them every sample
         self._sg, self._delta, self._k_phi, self._k_p, self._sigma = g.sg, g.delta, g.k_phi, g.k_p, g.sigma

@@ -124,3 +124,24 @@ def test_the_yaw_filter_removes_the_lags_limit_cycle_with_or_without_the_lag_mod
     for gains in ({}, {"T_lag": 0.0}, {"T_lag": 0.15}):
         steady, saturated = closed_loop(4, None, T_thruster=0.15, **gains)
         assert steady == pytest.approx(0.1, abs=0.002) and saturated < 0.01, gains
+
+
+@pytest.mark.parametrize("derivative, index", [("X_u", 1), ("Y_v", 2), ("Z_w", 3)])
+def test_type_4_refuses_a_vehicle_without_the_damping_its_observer_divides_by(derivative, index):
+    from qauv.plant import VehicleParameters
+    from qauv.plant.parameters import ParameterError
+
+    undamped = Vehicle(VehicleParameters(**{derivative: 0.0}))
+    Tracker(ControllerGains(controller_type=3), undamped)  # the law itself needs no damping
+    with pytest.raises(ParameterError, match=rf"parameter {derivative} = 0\.0: expected < 0 for Type 4's observer, "
+                                             rf"which divides by d{index} = -{derivative}$"):
+        Tracker(ControllerGains(controller_type=4), undamped)
+
+
+def test_the_controller_fmu_refuses_it_at_initialization_in_one_line(workdir, capsys):
+    from qauv.cli import main
+
+    assert main(["run", "--type", "4", "--set", "controller.Y_v=0", "--stop-time", "0.1", "--out", "out"]) == 2
+    err = capsys.readouterr().err.strip().splitlines()
+    assert len(err) == 1 and "parameter Y_v = 0.0: expected < 0 for Type 4's observer, which divides by d2" in err[0], \
+        err
