@@ -58,9 +58,11 @@ def changed_parameters(model, chosen):
 
 
 def test_plant_initial_unknowns_come_from_their_listed_knowns_only(plant_fmu, plant_dir):
-    """Every known changed: each state output is its listed `<state>_init`, each applied thrust its lag's start."""
+    """Every known changed: each state output is its listed `<state>_init`, each applied thrust its lag's start.
+    (The derivatives, initial unknowns of Model Exchange, are declared on every input and parameter.)"""
     model = read_model_description(str(plant_fmu))
-    listed = {u.variable.name: [v.name for v in u.dependencies] for u in model.initialUnknowns}
+    listed = {u.variable.name: [v.name for v in u.dependencies] for u in model.initialUnknowns
+              if u.variable.causality == "output"}
     assert listed == {n: [f"{n}_init"] for n in STATE_NAMES + APPLIED_NAMES}
     initial = {f"{n}_init": 0.1 * (k + 1) for k, n in enumerate(STATE_NAMES + APPLIED_NAMES)}
     values = initial_outputs(plant_dir, {**initial, **changed_parameters(model, initial)},
