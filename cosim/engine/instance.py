@@ -97,14 +97,12 @@ class Instance:
         self.do_step = self.step_function()
         _logs[self.environment] = self.log
         if self.fmi_version == 3:
-            instantiate, what = (lambda: self.slave.instantiate(loggingOn=True, logMessage=self._log3),
-                                 "fmi3InstantiateCoSimulation")
+            instantiate = lambda: self.slave.instantiate(loggingOn=True, logMessage=self._log3)
         else:
             addLoggerProxy(ctypes.byref(self.callbacks))
-            instantiate, what = lambda: self.slave.instantiate(callbacks=self.callbacks, loggingOn=True), \
-                "fmi2Instantiate"
+            instantiate = lambda: self.slave.instantiate(callbacks=self.callbacks, loggingOn=True)
         try:
-            self.call(what, None, instantiate)
+            self.call(self.instantiate_call(), None, instantiate)
         except SimulationError:
             del _logs[self.environment]
             raise
@@ -113,6 +111,10 @@ class Instance:
     def fmpy_class(self):
         """fmpy's class of the FMU (FMU2Slave, FMU3Slave); the Model Exchange instance has its own."""
         return FMU3Slave if self.fmi_version == 3 else FMU2Slave
+
+    def instantiate_call(self):
+        """The name of the FMI call that instantiates this FMU, for messages."""
+        return "fmi3InstantiateCoSimulation" if self.fmi_version == 3 else "fmi2Instantiate"
 
     def model_identifier(self, model):
         """The model identifier of the interface this instance runs."""

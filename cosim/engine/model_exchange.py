@@ -1,9 +1,9 @@
 """Model Exchange FMUs in the master: integrated between communication points by a solver of the master's.
 
-An FMI 2.0 Model Exchange FMU (ours, docs/model-exchange.md, or another tool's) is
+An FMI 2.0 or 3.0 Model Exchange FMU (ours, docs/model-exchange.md, or another tool's) is
 stepped like a co-simulation FMU: the master sets its inputs at t, and its
 `do_step` (a C-callable function, so that the stepping loop calls it as it calls
-fmi2DoStep) integrates the continuous states from t to t + h with the inputs held,
+fmi2DoStep or fmi3DoStep) integrates the continuous states from t to t + h with the inputs held,
 leaving the FMU at t + h for the outputs to be read. The solver (docs/system-files.md):
 
 - ``rk4`` and ``euler``: fixed steps of h / n, n = round(h / step) (the step
@@ -18,7 +18,8 @@ a non-zero value) is located by bisection on the step (fixed-step solvers) to
 (fmi2CompletedIntegratorStep's enterEventMode) follows the step. Each event is
 an event iteration (fmi2EnterEventMode, fmi2NewDiscreteStates until no new
 discrete states are needed, at most MAX_EVENT_ITERATIONS, then
-fmi2EnterContinuousTimeMode). terminateSimulation ends the run there as
+fmi2EnterContinuousTimeMode; in FMI 3.0 fmi3UpdateDiscreteStates for
+fmi2NewDiscreteStates). terminateSimulation ends the run there as
 fmi2Terminated does for co-simulation (`Terminated`).
 """
 import ctypes
@@ -27,6 +28,7 @@ from dataclasses import dataclass
 
 import numpy as np
 from fmpy.fmi2 import FMU2Model, fmi2Discard, fmi2Error, fmi2OK
+from fmpy.fmi3 import FMU3Model
 
 from qauv.errors import ConfigurationError, SimulationError
 from qauv.cosim.engine.instance import Instance, Terminated
@@ -39,7 +41,13 @@ INTERFACES = ("co-simulation", "model-exchange")
 TIME_RESOLUTION = 1e-12
 #: Event iterations (fmi2NewDiscreteStates calls) at one event before the run fails.
 MAX_EVENT_ITERATIONS = 100
-_STEP_TYPE = ctypes.CFUNCTYPE(ctypes.c_int, ctypes.c_void_p, ctypes.c_double, ctypes.c_double, ctypes.c_int)
+#: fmi2DoStep's and fmi3DoStep's C types, per FMI version: what the stepping loop calls.
+_STEP_TYPES = {2: ctypes.CFUNCTYPE(ctypes.c_int, ctypes.c_void_p, ctypes.c_double, ctypes.c_double, ctypes.c_int),
+               3: ctypes.CFUNCTYPE(ctypes.c_int, ctypes.c_void_p, ctypes.c_double, ctypes.c_double, ctypes.c_bool,
+                                   *[ctypes.POINTER(ctypes.c_bool)] * 3, ctypes.POINTER(ctypes.c_double))}
+#: The FMI 3.0 names of the Model Exchange calls whose name is not the FMI 2.0 one with prefix fmi3.
+_FMI3_NAMES = {"fmi2GetDerivatives": "fmi3GetContinuousStateDerivatives",
+               "fmi2NewDiscreteStates": "fmi3UpdateDiscreteStates"}
 
 
 @dataclass(frozen=True)
@@ -96,9 +104,6 @@ def interface_of(name, fmu, model, interface, solver):
             raise ConfigurationError(f"{where}: solver = {solver!r} is for a Model Exchange instance; "
                                      "this one is co-simulation (set interface = \"model-exchange\")")
         return None
-    if model.fmiVersion != "2.0":
-        raise ConfigurationError(f"{where}: {fmu} is an FMI {model.fmiVersion} Model Exchange FMU: the master "
-                                 "integrates FMI 2.0 Model Exchange FMUs (docs/model-exchange.md)")
     unknown = set(solver) - {"name", "step", "tolerance"}
     if unknown:
         raise ConfigurationError(f"{where}: solver key {sorted(unknown)[0]!r}: expected name, step, tolerance")
@@ -114,13 +119,15 @@ def interface_of(name, fmu, model, interface, solver):
 
 
 class ModelExchangeInstance(Instance):
-    """An FMI 2.0 Model Exchange FMU under its instance name, stepped by the master (see the module docstring)."""
+    """An FMI 2.0 or 3.0 Model Exchange FMU under its instance name, stepped by the master (see the module
+    docstring)."""
 
     interface = "modelExchange"
 
     def __init__(self, plan, unzip_dir):
         self.solver = plan.solver
-        self._step = _STEP_TYPE(self._do_step)
+        version = 3 if plan.model.fmiVersion.startswith("3") else 2
+        self._step = _STEP_TYPES[version](self._do_step if version == 2 else self._do_step3)
         self.raised = None
         super().__init__(plan, unzip_dir)
         self.runs_python = True  # do_step is Python: the C loop keeps the GIL
@@ -129,7 +136,7 @@ class ModelExchangeInstance(Instance):
         self.x = np.zeros(self.nx)
         self.z, self.z_before = np.zeros(self.nz), np.zeros(self.nz)
         self.stages = [np.zeros(self.nx) for _ in range(4)]
-        raw = {name: self._raw(f"fmi2{name}", args) for name, args in (
+        raw = {name: self._raw(self.fmi(f"fmi2{name}"), args) for name, args in (
             ("SetTime", [ctypes.c_void_p, ctypes.c_double]),
             ("SetContinuousStates", [ctypes.c_void_p, ctypes.c_void_p, ctypes.c_size_t]),
             ("GetContinuousStates", [ctypes.c_void_p, ctypes.c_void_p, ctypes.c_size_t]),
@@ -141,8 +148,16 @@ class ModelExchangeInstance(Instance):
         self.cvode = None
 
     def fmpy_class(self):
-        """fmpy's class of an FMI 2.0 Model Exchange FMU."""
-        return FMU2Model
+        """fmpy's class of a Model Exchange FMU of this FMI version."""
+        return FMU3Model if self.fmi_version == 3 else FMU2Model
+
+    def instantiate_call(self):
+        return self.fmi("fmi2InstantiateModelExchange") if self.fmi_version == 3 else "fmi2Instantiate"
+
+    def fmi(self, call):
+        """The name of FMI 2.0 call `call` in this FMU's FMI version (fmi2GetDerivatives:
+        fmi3GetContinuousStateDerivatives)."""
+        return _FMI3_NAMES.get(call, "fmi3" + call[4:]) if self.fmi_version == 3 else call
 
     def model_identifier(self, model):
         """The Model Exchange model identifier."""
@@ -159,6 +174,13 @@ class ModelExchangeInstance(Instance):
                   lambda: self._event_iteration(time, entering=False))
 
     # -- the step the C loop calls -----------------------------------------------------------------
+
+    def _do_step3(self, component, t, h, no_set_prior, event, terminate, early, last_time):
+        """fmi3DoStep's place: `_do_step`, with no event, termination or early return (a Terminated is kept in
+        `raised` as for FMI 2.0) and lastSuccessfulTime t + h."""
+        event[0] = terminate[0] = early[0] = False
+        last_time[0] = t + h
+        return self._do_step(component, t, h, no_set_prior)
 
     def _do_step(self, component, t, h, no_set_prior):
         """fmi2DoStep's place: integrate [t, t + h]; fmi2OK, else the exception is kept in `raised`."""
@@ -257,7 +279,7 @@ class ModelExchangeInstance(Instance):
         if self.cvode is None:
             self._start_cvode()
         found, _, reached = self.cvode.step(self.time, stop)
-        self.call("fmi2SetTime", reached, lambda: self.slave.setTime(reached))
+        self.call(self.fmi("fmi2SetTime"), reached, lambda: self.slave.setTime(reached))
         self._get_states()
         return reached, found or self._completed(reached)
 
@@ -266,7 +288,9 @@ class ModelExchangeInstance(Instance):
 
         slave = self.slave
         self.cvode = CVodeSolver(nx=self.nx, nz=self.nz, get_x=slave.getContinuousStates,
-                                 set_x=slave.setContinuousStates, get_dx=slave.getDerivatives,
+                                 set_x=slave.setContinuousStates,
+                                 get_dx=slave.getContinuousStateDerivatives if self.fmi_version == 3
+                                 else slave.getDerivatives,
                                  get_z=slave.getEventIndicators, get_nominals=slave.getNominalsOfContinuousStates,
                                  set_time=slave.setTime, input=_HeldInputs(), startTime=self.time,
                                  maxStep=self.solver.step or math.inf, relativeTolerance=self.solver.tolerance)
@@ -275,29 +299,29 @@ class ModelExchangeInstance(Instance):
 
     def _derivatives(self, t, x, dx):
         self._set(t, x)
-        self.check(self._raw_calls["GetDerivatives"](self.component, dx.ctypes.data, self.nx), "fmi2GetDerivatives",
-                   t)
+        self.check(self._raw_calls["GetDerivatives"](self.component, dx.ctypes.data, self.nx),
+                   self.fmi("fmi2GetDerivatives"), t)
 
     def _set(self, t, x):
         calls = self._raw_calls
-        self.check(calls["SetTime"](self.component, t), "fmi2SetTime", t)
+        self.check(calls["SetTime"](self.component, t), self.fmi("fmi2SetTime"), t)
         if self.nx:
             x = np.ascontiguousarray(x)
             self.check(calls["SetContinuousStates"](self.component, x.ctypes.data, self.nx),
-                       "fmi2SetContinuousStates", t)
+                       self.fmi("fmi2SetContinuousStates"), t)
 
     def _get_states(self):
         if self.nx:
             self.check(self._raw_calls["GetContinuousStates"](self.component, self.x.ctypes.data, self.nx),
-                       "fmi2GetContinuousStates", self.time)
+                       self.fmi("fmi2GetContinuousStates"), self.time)
 
     def _indicators(self):
         self.check(self._raw_calls["GetEventIndicators"](self.component, self.z.ctypes.data, self.nz),
-                   "fmi2GetEventIndicators", self.time)
+                   self.fmi("fmi2GetEventIndicators"), self.time)
 
     def _completed(self, t):
         """fmi2CompletedIntegratorStep at t: whether a step event is due (terminateSimulation ends the run)."""
-        event, terminate = self.call("fmi2CompletedIntegratorStep", t, self.slave.completedIntegratorStep)
+        event, terminate = self.call(self.fmi("fmi2CompletedIntegratorStep"), t, self.slave.completedIntegratorStep)
         if terminate:
             raise Terminated(self.name, t, self.last_message(), "terminateSimulation")
         return event
@@ -307,20 +331,20 @@ class ModelExchangeInstance(Instance):
         continuous-time mode."""
         slave = self.slave
         if entering:
-            self.call("fmi2EnterEventMode", t, slave.enterEventMode)
+            self.call(self.fmi("fmi2EnterEventMode"), t, slave.enterEventMode)
+        update = slave.updateDiscreteStates if self.fmi_version == 3 else slave.newDiscreteStates
         for _ in range(MAX_EVENT_ITERATIONS):
-            needed, terminate, _, _, defined, next_time = self.call("fmi2NewDiscreteStates", t,
-                                                                    slave.newDiscreteStates)
+            needed, terminate, _, _, defined, next_time = self.call(self.fmi("fmi2NewDiscreteStates"), t, update)
             if terminate:
                 raise Terminated(self.name, t, self.last_message(), "terminateSimulation")
             if not needed:
                 break
         else:
             raise SimulationError(f"{self.name}: the event iteration at t = {t:.10g} s did not converge: "
-                                  f"fmi2NewDiscreteStates asked for new discrete states {MAX_EVENT_ITERATIONS} "
-                                  "times")
+                                  f"{self.fmi('fmi2NewDiscreteStates')} asked for new discrete states "
+                                  f"{MAX_EVENT_ITERATIONS} times")
         self.next_event = next_time if defined and next_time > t else math.inf
-        self.call("fmi2EnterContinuousTimeMode", t, slave.enterContinuousTimeMode)
+        self.call(self.fmi("fmi2EnterContinuousTimeMode"), t, slave.enterContinuousTimeMode)
         self.time = t
         self._get_states()
         if self.nz:

@@ -236,6 +236,7 @@ static const char *const FMI3_NAMES[][2] = {
     {"fmi2GetFMUstate", "fmi3GetFMUState"}, {"fmi2SetFMUstate", "fmi3SetFMUState"},
     {"fmi2FreeFMUstate", "fmi3FreeFMUState"}, {"fmi2SerializedFMUstateSize", "fmi3SerializedFMUStateSize"},
     {"fmi2SerializeFMUstate", "fmi3SerializeFMUState"}, {"fmi2DeSerializeFMUstate", "fmi3DeserializeFMUState"},
+    {"fmi2GetDerivatives", "fmi3GetContinuousStateDerivatives"}, {"fmi2NewDiscreteStates", "fmi3UpdateDiscreteStates"},
     {"FMI 2.0", "FMI 3.0"},
 };
 

@@ -29,6 +29,9 @@
 #ifndef QAUV_TIME_VR
 #error "QAUV_TIME_VR (value reference of the independent variable time) must be defined"
 #endif
+#ifndef QAUV_N_STATES
+#error "QAUV_N_STATES (number of continuous states, 0 for co-simulation only) must be defined"
+#endif
 
 typedef struct {
     fmi2Component inner;                 /* the binding's component */
@@ -36,7 +39,9 @@ typedef struct {
     fmi3InstanceEnvironment environment;
     fmi3LogMessageCallback log_message;
     char *name;
-    fmi3Float64 time;                    /* the independent variable: start time, then each step's end */
+    fmi3Float64 time;                    /* the independent variable: start time, then each step's end or
+                                          * the importer's fmi3SetTime */
+    int me;                              /* instantiated for Model Exchange */
 } Instance;
 
 #define BINDING qauv_loaded_binding
@@ -81,6 +86,35 @@ static fmi3Status refuse(fmi3Instance instance, const char *call, const char *wh
     return fmi3Error;
 }
 
+/* An instance of interface `type` over a binding component instantiated for an FMI 3.0 importer. */
+static fmi3Instance instantiate(fmi3String instanceName, fmi2Type type, fmi3String instantiationToken,
+                                fmi3String resourcePath, fmi3Boolean visible, fmi3Boolean loggingOn,
+                                fmi3InstanceEnvironment instanceEnvironment, fmi3LogMessageCallback logMessage)
+{
+    Instance *w;
+
+    if ((w = (Instance *)calloc(1, sizeof *w)) == NULL
+        || (w->name = strdup(instanceName != NULL ? instanceName : "")) == NULL) {
+        free(w);
+        return NULL;
+    }
+    w->environment = instanceEnvironment;
+    w->log_message = logMessage;
+    w->me = type == fmi2ModelExchange;
+    w->callbacks.logger = forward_log;
+    w->callbacks.allocateMemory = calloc;
+    w->callbacks.freeMemory = free;
+    w->callbacks.componentEnvironment = w;
+    w->inner = BINDING->instantiateAs(3, instanceName, type, instantiationToken, resourcePath, &w->callbacks,
+                                      visible, loggingOn);
+    if (w->inner == NULL) {
+        free(w->name);
+        free(w);
+        return NULL;
+    }
+    return w;
+}
+
 const char *fmi3GetVersion(void) { return fmi3Version; }
 
 fmi3Instance fmi3InstantiateCoSimulation(fmi3String instanceName, fmi3String instantiationToken,
@@ -93,7 +127,6 @@ fmi3Instance fmi3InstantiateCoSimulation(fmi3String instanceName, fmi3String ins
                                          fmi3IntermediateUpdateCallback intermediateUpdate)
 {
     char line[512];
-    Instance *w;
 
     (void)earlyReturnAllowed, (void)requiredIntermediateVariables, (void)intermediateUpdate;
     if (BINDING == NULL) {
@@ -108,25 +141,8 @@ fmi3Instance fmi3InstantiateCoSimulation(fmi3String instanceName, fmi3String ins
         say(instanceEnvironment, logMessage, fmi3Error, line);
         return NULL;
     }
-    if ((w = (Instance *)calloc(1, sizeof *w)) == NULL
-        || (w->name = strdup(instanceName != NULL ? instanceName : "")) == NULL) {
-        free(w);
-        return NULL;
-    }
-    w->environment = instanceEnvironment;
-    w->log_message = logMessage;
-    w->callbacks.logger = forward_log;
-    w->callbacks.allocateMemory = calloc;
-    w->callbacks.freeMemory = free;
-    w->callbacks.componentEnvironment = w;
-    w->inner = BINDING->instantiateAs(3, instanceName, fmi2CoSimulation, instantiationToken, resourcePath,
-                                      &w->callbacks, visible, loggingOn);
-    if (w->inner == NULL) {
-        free(w->name);
-        free(w);
-        return NULL;
-    }
-    return w;
+    return instantiate(instanceName, fmi2CoSimulation, instantiationToken, resourcePath, visible, loggingOn,
+                       instanceEnvironment, logMessage);
 }
 
 fmi3Instance fmi3InstantiateModelExchange(fmi3String instanceName, fmi3String instantiationToken,
@@ -134,10 +150,15 @@ fmi3Instance fmi3InstantiateModelExchange(fmi3String instanceName, fmi3String in
                                           fmi3InstanceEnvironment instanceEnvironment,
                                           fmi3LogMessageCallback logMessage)
 {
+#if QAUV_N_STATES > 0
+    return instantiate(instanceName, fmi2ModelExchange, instantiationToken, resourcePath, visible, loggingOn,
+                       instanceEnvironment, logMessage);
+#else
     (void)instanceName, (void)instantiationToken, (void)resourcePath, (void)visible, (void)loggingOn;
     say(instanceEnvironment, logMessage, fmi3Error,
-        "fmi3InstantiateModelExchange: this FMU supports co-simulation only");
+        "fmi3InstantiateModelExchange: this FMU supports co-simulation only (it has no continuous states)");
     return NULL;
+#endif
 }
 
 fmi3Instance fmi3InstantiateScheduledExecution(fmi3String instanceName, fmi3String instantiationToken,
@@ -429,14 +450,8 @@ fmi3Status fmi3DeserializeFMUState(fmi3Instance instance, const fmi3Byte seriali
     fmi3Status name params { return refuse(instance, #name, "refused: " why); }
 #define NO_EVENTS "this FMU has no event mode (hasEventMode=\"false\")"
 #define NO_CLOCKS "this FMU has no clocks"
-#define CS_ONLY "this FMU supports co-simulation only"
 
-REFUSED(fmi3EnterEventMode, NO_EVENTS, (fmi3Instance instance))
 REFUSED(fmi3EnterStepMode, NO_EVENTS, (fmi3Instance instance))
-REFUSED(fmi3UpdateDiscreteStates, NO_EVENTS,
-        (fmi3Instance instance, fmi3Boolean *discreteStatesNeedUpdate, fmi3Boolean *terminateSimulation,
-         fmi3Boolean *nominalsOfContinuousStatesChanged, fmi3Boolean *valuesOfContinuousStatesChanged,
-         fmi3Boolean *nextEventTimeDefined, fmi3Float64 *nextEventTime))
 REFUSED(fmi3EvaluateDiscreteStates, NO_EVENTS, (fmi3Instance instance))
 REFUSED(fmi3EnterConfigurationMode, "this FMU has no structural parameters", (fmi3Instance instance))
 REFUSED(fmi3ExitConfigurationMode, "this FMU has no structural parameters", (fmi3Instance instance))
@@ -479,14 +494,121 @@ REFUSED(fmi3GetAdjointDerivative, "this FMU provides no adjoint derivatives",
 REFUSED(fmi3GetOutputDerivatives, "this FMU provides no output derivatives (maxOutputDerivativeOrder 0)",
         (fmi3Instance instance, const fmi3ValueReference vr[], size_t n, const fmi3Int32 o[], fmi3Float64 v[],
          size_t nv))
-REFUSED(fmi3EnterContinuousTimeMode, CS_ONLY, (fmi3Instance instance))
-REFUSED(fmi3CompletedIntegratorStep, CS_ONLY,
-        (fmi3Instance instance, fmi3Boolean noSet, fmi3Boolean *enter, fmi3Boolean *terminate))
-REFUSED(fmi3SetTime, CS_ONLY, (fmi3Instance instance, fmi3Float64 time))
-REFUSED(fmi3SetContinuousStates, CS_ONLY, (fmi3Instance instance, const fmi3Float64 x[], size_t n))
-REFUSED(fmi3GetContinuousStateDerivatives, CS_ONLY, (fmi3Instance instance, fmi3Float64 d[], size_t n))
-REFUSED(fmi3GetEventIndicators, CS_ONLY, (fmi3Instance instance, fmi3Float64 e[], size_t n))
-REFUSED(fmi3GetContinuousStates, CS_ONLY, (fmi3Instance instance, fmi3Float64 x[], size_t n))
-REFUSED(fmi3GetNominalsOfContinuousStates, CS_ONLY, (fmi3Instance instance, fmi3Float64 x[], size_t n))
-REFUSED(fmi3GetNumberOfEventIndicators, CS_ONLY, (fmi3Instance instance, size_t *n))
-REFUSED(fmi3GetNumberOfContinuousStates, CS_ONLY, (fmi3Instance instance, size_t *n))
+
+/* ---- Model Exchange (docs/model-exchange.md §1): the binding's FMI 2.0 Model Exchange functions -------- */
+
+fmi3Status fmi3EnterEventMode(fmi3Instance instance)
+{
+    if (instance != NULL && !((Instance *)instance)->me) {
+        return refuse(instance, "fmi3EnterEventMode", "refused: " NO_EVENTS);
+    }
+    return (fmi3Status)BINDING->enterEventMode(INNER(instance));
+}
+
+fmi3Status fmi3UpdateDiscreteStates(fmi3Instance instance, fmi3Boolean *discreteStatesNeedUpdate,
+                                    fmi3Boolean *terminateSimulation, fmi3Boolean *nominalsOfContinuousStatesChanged,
+                                    fmi3Boolean *valuesOfContinuousStatesChanged, fmi3Boolean *nextEventTimeDefined,
+                                    fmi3Float64 *nextEventTime)
+{
+    fmi2EventInfo info;
+    fmi2Status status;
+
+    if (instance != NULL && !((Instance *)instance)->me) {
+        return refuse(instance, "fmi3UpdateDiscreteStates", "refused: " NO_EVENTS);
+    }
+    if (instance != NULL && (discreteStatesNeedUpdate == NULL || terminateSimulation == NULL
+                             || nominalsOfContinuousStatesChanged == NULL || valuesOfContinuousStatesChanged == NULL
+                             || nextEventTimeDefined == NULL || nextEventTime == NULL)) {
+        return refuse(instance, "fmi3UpdateDiscreteStates:", "an output argument is NULL: expected six addresses");
+    }
+    status = BINDING->newDiscreteStates(INNER(instance), &info);
+    if (status <= fmi2Warning) {
+        *discreteStatesNeedUpdate = info.newDiscreteStatesNeeded != fmi2False;
+        *terminateSimulation = info.terminateSimulation != fmi2False;
+        *nominalsOfContinuousStatesChanged = info.nominalsOfContinuousStatesChanged != fmi2False;
+        *valuesOfContinuousStatesChanged = info.valuesOfContinuousStatesChanged != fmi2False;
+        *nextEventTimeDefined = info.nextEventTimeDefined != fmi2False;
+        *nextEventTime = info.nextEventTime;
+    }
+    return (fmi3Status)status;
+}
+
+fmi3Status fmi3EnterContinuousTimeMode(fmi3Instance instance)
+{
+    return (fmi3Status)BINDING->enterContinuousTimeMode(INNER(instance));
+}
+
+fmi3Status fmi3CompletedIntegratorStep(fmi3Instance instance, fmi3Boolean noSetFMUStatePriorToCurrentPoint,
+                                       fmi3Boolean *enterEventMode, fmi3Boolean *terminateSimulation)
+{
+    fmi2Boolean enter = fmi2False, terminate = fmi2False;
+    fmi2Status status;
+
+    if (instance != NULL && (enterEventMode == NULL || terminateSimulation == NULL)) {
+        return refuse(instance, "fmi3CompletedIntegratorStep:", "an output argument is NULL: expected two addresses");
+    }
+    status = BINDING->completedIntegratorStep(INNER(instance), noSetFMUStatePriorToCurrentPoint, &enter, &terminate);
+    if (status <= fmi2Warning) {
+        *enterEventMode = enter != fmi2False;
+        *terminateSimulation = terminate != fmi2False;
+    }
+    return (fmi3Status)status;
+}
+
+/* The independent variable follows the importer's time (fmi3GetFloat64 of `time`). */
+fmi3Status fmi3SetTime(fmi3Instance instance, fmi3Float64 time)
+{
+    fmi2Status status = BINDING->setTime(INNER(instance), time);
+
+    if (status <= fmi2Warning) {
+        ((Instance *)instance)->time = time;
+    }
+    return (fmi3Status)status;
+}
+
+fmi3Status fmi3SetContinuousStates(fmi3Instance instance, const fmi3Float64 x[], size_t n)
+{
+    return (fmi3Status)BINDING->setContinuousStates(INNER(instance), x, n);
+}
+
+fmi3Status fmi3GetContinuousStateDerivatives(fmi3Instance instance, fmi3Float64 derivatives[], size_t n)
+{
+    return (fmi3Status)BINDING->getDerivatives(INNER(instance), derivatives, n);
+}
+
+fmi3Status fmi3GetEventIndicators(fmi3Instance instance, fmi3Float64 indicators[], size_t n)
+{
+    return (fmi3Status)BINDING->getEventIndicators(INNER(instance), indicators, n);
+}
+
+fmi3Status fmi3GetContinuousStates(fmi3Instance instance, fmi3Float64 x[], size_t n)
+{
+    return (fmi3Status)BINDING->getContinuousStates(INNER(instance), x, n);
+}
+
+fmi3Status fmi3GetNominalsOfContinuousStates(fmi3Instance instance, fmi3Float64 nominals[], size_t n)
+{
+    return (fmi3Status)BINDING->getNominalsOfContinuousStates(INNER(instance), nominals, n);
+}
+
+/* No event indicators: the plant has no discontinuity (docs/model-exchange.md §1). */
+fmi3Status fmi3GetNumberOfEventIndicators(fmi3Instance instance, size_t *n)
+{
+    if (instance == NULL || n == NULL) {
+        return instance == NULL ? fmi3Error
+                                : refuse(instance, "fmi3GetNumberOfEventIndicators:", "nEventIndicators is NULL");
+    }
+    *n = 0;
+    return fmi3OK;
+}
+
+/* QAUV_N_STATES: the ContinuousStateDerivative elements of the model description (0 for co-simulation only). */
+fmi3Status fmi3GetNumberOfContinuousStates(fmi3Instance instance, size_t *n)
+{
+    if (instance == NULL || n == NULL) {
+        return instance == NULL ? fmi3Error
+                                : refuse(instance, "fmi3GetNumberOfContinuousStates:", "nContinuousStates is NULL");
+    }
+    *n = QAUV_N_STATES;
+    return fmi3OK;
+}

@@ -258,8 +258,9 @@ def _compile_binaries(name, package, tmp, fmi_version, description, standalone=F
     """{archive name: file} of the loader (no CPython references) and the binding (CPython's C API).
 
     FMI 3.0: the loader has fmi3.c's entry points instead of the FMI 2.0 ones; `description` gives the
-    value reference of its independent variable. Standalone: both built with QAUV_STANDALONE, the binding
-    linked against libpython (qauv.fmus.packaging.standalone.binding_flags).
+    value reference of its independent variable and the number of its continuous states (Model Exchange).
+    Standalone: both built with QAUV_STANDALONE, the binding linked against libpython
+    (qauv.fmus.packaging.standalone.binding_flags).
     """
     from qauv.fmus.packaging.model_description import TIME_NAME
     from qauv.fmus.packaging.standalone import binding_flags
@@ -277,7 +278,9 @@ def _compile_binaries(name, package, tmp, fmi_version, description, standalone=F
         if variables is None:
             raise BuildError(f"{name}: the FMI 3.0 model description has no ModelVariables")
         time_vr = next(v.get("valueReference") for v in variables if v.get("name") == TIME_NAME)
-        fmi3 = [f"-I{native / 'fmi3'}", "-DQAUV_FMI3", f"-DQAUV_TIME_VR={time_vr}", str(native / "fmi3.c")]
+        n_states = len(ET.fromstring(description).findall("ModelStructure/ContinuousStateDerivative"))
+        fmi3 = [f"-I{native / 'fmi3'}", "-DQAUV_FMI3", f"-DQAUV_TIME_VR={time_vr}", f"-DQAUV_N_STATES={n_states}",
+                str(native / "fmi3.c")]
     own = ["-DQAUV_STANDALONE", "-Wl,-z,nodelete"] if standalone else []  # nodelete: docs/standalone.md §2
     _compile(common + own + [f'-DQAUV_LIBPYTHON="{libpython_path()}"',
                        f'-DQAUV_LIBPYTHON_SONAME="{libpython_soname()}"',

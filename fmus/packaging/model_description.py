@@ -166,8 +166,17 @@ CAPABILITIES_FMI3 = {
     "providesIntermediateUpdate": "false",
     "canReturnEarlyAfterIntermediateUpdate": "false",
 }
-_FMI3_ORDER = ("CoSimulation", "UnitDefinitions", "LogCategories", "DefaultExperiment", "ModelVariables",
-               "ModelStructure")
+#: Capability flags of their FMI 3.0 Model Exchange interface (docs/model-exchange.md §1).
+CAPABILITIES_ME_FMI3 = {
+    "needsExecutionTool": "false",
+    "canBeInstantiatedOnlyOncePerProcess": "false",
+    "canGetAndSetFMUState": "true",
+    "canSerializeFMUState": "true",
+    "needsCompletedIntegratorStep": "false",
+    "providesEvaluateDiscreteStates": "false",
+}
+_FMI3_ORDER = ("ModelExchange", "CoSimulation", "UnitDefinitions", "LogCategories", "DefaultExperiment",
+               "ModelVariables", "ModelStructure")
 
 
 def time_reference(fmi2_xml):
@@ -187,12 +196,14 @@ def time_reference(fmi2_xml):
 
 
 def as_fmi3(fmi2_xml):
-    """The FMI 3.0 co-simulation model description of the FMU whose FMI 2.0 one is `fmi2_xml` (bytes).
+    """The FMI 3.0 model description of the FMU whose FMI 2.0 one is `fmi2_xml` (bytes).
 
-    The same variables (names, value references, units, start values, causalities,
+    Co-simulation, and Model Exchange where the FMI 2.0 one has it. The same
+    variables (names, value references, units, start values, causalities,
     variabilities, descriptions) as Float64, Int32, Boolean and String, plus the
-    independent variable `time` (`time_reference`, unit s); the same dependencies,
-    given by value reference; the instantiationToken is the FMI 2.0 guid.
+    independent variable `time` (`time_reference`, unit s); the same dependencies
+    and derivatives, given by value reference; the instantiationToken is the FMI
+    2.0 guid.
 
     Parameters
     ----------
@@ -204,11 +215,14 @@ def as_fmi3(fmi2_xml):
     bytes
     """
     old = ET.fromstring(fmi2_xml)
-    root = ET.Element("fmiModelDescription", {k: v for k, v in old.attrib.items() if k not in ("fmiVersion", "guid")})
+    root = ET.Element("fmiModelDescription", {k: v for k, v in old.attrib.items()
+                                              if k not in ("fmiVersion", "guid", "numberOfEventIndicators")})
     root.set("fmiVersion", "3.0")
     root.set("instantiationToken", old.get("guid"))
-    ET.SubElement(root, "CoSimulation", modelIdentifier=old.find("CoSimulation").get("modelIdentifier"),
-                  **CAPABILITIES_FMI3)
+    identifier = old.find("CoSimulation").get("modelIdentifier")
+    if old.find("ModelExchange") is not None:
+        ET.SubElement(root, "ModelExchange", modelIdentifier=identifier, **CAPABILITIES_ME_FMI3)
+    ET.SubElement(root, "CoSimulation", modelIdentifier=identifier, **CAPABILITIES_FMI3)
     units = old.find("UnitDefinitions")
     if units is None:
         units = ET.Element("UnitDefinitions")
@@ -251,11 +265,13 @@ def _variable_fmi3(sv):
 
 
 def _model_structure_fmi3(structure, references):
-    """FMI 3.0 ModelStructure: the FMI 2.0 Outputs and InitialUnknowns, indices given as value references."""
+    """FMI 3.0 ModelStructure: the FMI 2.0 Outputs, Derivatives (ContinuousStateDerivative) and InitialUnknowns,
+    indices given as value references."""
     result = ET.Element("ModelStructure")
-    for group, tag in (("Outputs", "Output"), ("InitialUnknowns", "InitialUnknown")):
-        for unknown in structure.find(group):
-            dependencies = " ".join(references[int(i) - 1] for i in unknown.get("dependencies", "").split())
-            ET.SubElement(result, tag, valueReference=references[int(unknown.get("index")) - 1],
-                          dependencies=dependencies)
+    for group, tag in (("Outputs", "Output"), ("Derivatives", "ContinuousStateDerivative"),
+                       ("InitialUnknowns", "InitialUnknown")):
+        for unknown in structure.findall(f"{group}/Unknown"):
+            node = ET.SubElement(result, tag, valueReference=references[int(unknown.get("index")) - 1])
+            if unknown.get("dependencies") is not None:  # absent: on every known, as in FMI 2.0
+                node.set("dependencies", " ".join(references[int(i) - 1] for i in unknown.get("dependencies").split()))
     return result
