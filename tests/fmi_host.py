@@ -27,7 +27,8 @@ NATIVE = Path(__file__).resolve().parent.parent / "fmus" / "native"
 
 def host_binary(tmp_path_factory, fmi_version=2, program="fmu_host"):
     """Path of the compiled C host (fmi_version 3: its FMI 3.0 build), built with the system C compiler on first use
-    in the session; program "loop_host": tests/c_host/loop_host.c, FMI 2.0 FMUs in a loop."""
+    in the session; program "loop_host": tests/c_host/loop_host.c, FMI 2.0 FMUs in a loop; "me_host":
+    tests/c_host/me_host.c, an FMI 2.0 Model Exchange FMU integrated by the host's RK4."""
     binary = tmp_path_factory.getbasetemp() / "c_host" / (program if fmi_version == 2 else "fmu3_host")
     if not binary.exists():
         compiler = os.environ.get("CC", "cc")
@@ -75,11 +76,12 @@ _REALS = ("Real", "Float64")
 
 
 def run_c_host(host, unzipdir, start_time, step_size, n_steps, inputs=None, parameters=None, outputs=(), keep=(),
-               wrap=None):
+               wrap=None, extra=()):
     """Run the extracted FMU in `host` (see host_binary) in a Python-free environment (but variables `keep`).
 
     `outputs` may name Real, Integer and Enumeration variables; inputs are Real. `wrap(command)` gives the
-    command that runs the host's command line (e.g. other_hosts.without_python).
+    command that runs the host's command line (e.g. other_hosts.without_python); `extra`: more arguments of it
+    (me_host's nx:N).
     """
     md, variables = _variables(unzipdir)
     resources = (Path(unzipdir) / "resources").as_uri() if md.fmiVersion == "2.0" else f"{Path(unzipdir)}/resources/"
@@ -89,6 +91,7 @@ def run_c_host(host, unzipdir, start_time, step_size, n_steps, inputs=None, para
         kind, convert = _HOST_PARAMETER.get(variables[name].type, ("param", float))
         args.append(f"{kind}:{variables[name].valueReference}={convert(value)!r}")
     args += [f"set:{variables[name].valueReference}={float(value)!r}" for name, value in (inputs or {}).items()]
+    args += list(extra)
     reals = [name for name in outputs if variables[name].type in _REALS]
     integers = [name for name in outputs if variables[name].type not in _REALS]
     for kind, names in (("get", reals), ("geti", integers)):

@@ -149,6 +149,29 @@ def test_with_no_python_on_the_machine_the_standalone_plant_and_controller_give_
         assert blind.returncode == 4 and "cannot load the CPython library" in blind.log, blind.log
 
 
+def test_with_no_python_on_the_machine_the_standalone_plant_runs_as_model_exchange_in_a_c_host(
+        plant_dir, standalone_plant_dir, tmp_path_factory):
+    """tests/c_host/me_host integrates the plant's Model Exchange interface with its own RK4 at H
+    (docs/model-exchange.md §1): the standalone plant with Python hidden gives the normal plant's rows in that
+    host bit for bit, and both the co-simulation plant's (RK4 at H inside fmi2DoStep) to 1e-9, but for the
+    applied thrust at the start (the saturated command in Model Exchange, F1_applied_init in co-simulation)."""
+    me_host, cs_host = host_binary(tmp_path_factory, program="me_host"), host_binary(tmp_path_factory)
+    experiment = (0.0, H, 200, PLANT_INPUTS, START, PLANT_OUTPUTS)
+    reference = run_c_host(me_host, plant_dir, *experiment, extra=["nx:12"])
+    assert reference.returncode == 0, reference.log
+    hidden = run_c_host(me_host, standalone_plant_dir, *experiment, wrap=without_python, extra=["nx:12"])
+    assert hidden.returncode == 0, hidden.log
+    co_simulation = run_c_host(cs_host, plant_dir, *experiment)
+    assert co_simulation.returncode == 0, co_simulation.log
+    assert np.array_equal(hidden.times, reference.times) and np.array_equal(reference.times, co_simulation.times)
+    for name in PLANT_OUTPUTS:
+        assert np.array_equal(hidden.outputs[name], reference.outputs[name]), name
+        first = 1 if name.endswith("_applied") else 0
+        ours, theirs = reference.outputs[name][first:], co_simulation.outputs[name][first:]
+        assert np.max(np.abs(ours - theirs)) <= 1e-9 * max(1.0, np.max(np.abs(theirs))), name
+    assert np.ptp(reference.outputs["x"]) > 0.01 and np.ptp(reference.outputs["psi"]) > 0  # it moves and turns
+
+
 @pytest.mark.slow
 def test_with_no_python_on_the_machine_the_standalone_closed_loop_gives_the_normal_fmus_rows(
         plant_dir, controller_dir, standalone_plant_dir, standalone_controller_dir, tmp_path, tmp_path_factory):

@@ -22,6 +22,13 @@
  * stands for fmi2SetupExperiment and fmi2EnterInitializationMode.
  * The FMU's log messages go to stderr as "log <status> <category>: <message>".
  *
+ * Compiled with QAUV_HOST_ME defined (me_host.c), the FMI 2.0 host runs the FMU's Model Exchange interface
+ * instead (docs/model-exchange.md): fmi2Instantiate with fmi2ModelExchange; after fmi2ExitInitializationMode,
+ * fmi2NewDiscreteStates until none are needed and fmi2EnterContinuousTimeMode; each "step" one RK4 step of
+ * the host over the communication step, in the arithmetic order of plant/integrator.py (fmi2SetTime,
+ * fmi2SetContinuousStates, fmi2GetDerivatives at each stage), then fmi2CompletedIntegratorStep. The
+ * argument nx:N gives the number of continuous states (at most MAX_VARS).
+ *
  * Exit status: 0 on success, 2 for bad arguments, 3 if the library or a
  * function cannot be loaded, 4 if fmi2Instantiate returns NULL, and 10 + status
  * when an FMI call returns a status other than fmi2OK; the failing call, its
@@ -131,10 +138,15 @@ static void logger(fmi2ComponentEnvironment env, fmi2String name, fmi2Status sta
 
 static fmi2CallbackFunctions callbacks = {logger, calloc, free, NULL, NULL};
 
+#ifdef QAUV_HOST_ME
+#define INTERFACE fmi2ModelExchange
+#else
+#define INTERFACE fmi2CoSimulation
+#endif
+
 static void *instantiate(const char *guid, const char *resources)
 {
-    return CALL(fmi2Instantiate)("host", fmi2CoSimulation, guid, resources, &callbacks, fmi2False,
-                                                  fmi2True);
+    return CALL(fmi2Instantiate)("host", INTERFACE, guid, resources, &callbacks, fmi2False, fmi2True);
 }
 static void free_instance(void) { CALL(fmi2FreeInstance)(instance); }
 static Status set_reals(const ValueReference *vr, size_t n, const double *v)
@@ -163,8 +175,82 @@ static Status enter_initialization(double start)
     Status status = CALL(fmi2SetupExperiment)(instance, fmi2False, 0.0, start, fmi2False, 0.0);
     return status != fmi2OK ? status : CALL(fmi2EnterInitializationMode)(instance);
 }
-static Status exit_initialization(void) { return CALL(fmi2ExitInitializationMode)(instance); }
 static Status terminate(void) { return CALL(fmi2Terminate)(instance); }
+#ifdef QAUV_HOST_ME
+static size_t nx = 0;          /* nx:N */
+static double x[MAX_VARS];     /* the continuous states, the host's between steps */
+
+/* fmi2ExitInitializationMode, the event iteration, continuous-time mode and the initial states. */
+static Status exit_initialization(void)
+{
+    fmi2EventInfo info = {fmi2True, fmi2False, fmi2False, fmi2False, fmi2False, 0.0};
+    Status status = CALL(fmi2ExitInitializationMode)(instance);
+    while (status == fmi2OK && info.newDiscreteStatesNeeded && !info.terminateSimulation) {
+        status = CALL(fmi2NewDiscreteStates)(instance, &info);
+    }
+    if (status == fmi2OK) {
+        status = CALL(fmi2EnterContinuousTimeMode)(instance);
+    }
+    return status == fmi2OK ? CALL(fmi2GetContinuousStates)(instance, x, nx) : status;
+}
+
+/* The derivatives at (t, y) into dx. */
+static Status derivatives(double t, const double *y, double *dx)
+{
+    Status status = CALL(fmi2SetTime)(instance, t);
+    if (status == fmi2OK) {
+        status = CALL(fmi2SetContinuousStates)(instance, y, nx);
+    }
+    return status == fmi2OK ? CALL(fmi2GetDerivatives)(instance, dx, nx) : status;
+}
+
+/* One RK4 step of h from (t, x), as plant/integrator.py orders it; the FMU is left at t + h. */
+static Status do_step(double t, double h, int *ended, double *last)
+{
+    double k1[MAX_VARS], k2[MAX_VARS], k3[MAX_VARS], k4[MAX_VARS], y[MAX_VARS];
+    double half = 0.5 * h, sixth = h / 6.0;
+    fmi2Boolean event = fmi2False, stop = fmi2False;
+    Status status;
+    size_t i;
+
+    *ended = 0;
+    *last = t + h;
+    if ((status = derivatives(t, x, k1)) != fmi2OK) {
+        return status;
+    }
+    for (i = 0; i < nx; i++) {
+        y[i] = x[i] + half * k1[i];
+    }
+    if ((status = derivatives(t + half, y, k2)) != fmi2OK) {
+        return status;
+    }
+    for (i = 0; i < nx; i++) {
+        y[i] = x[i] + half * k2[i];
+    }
+    if ((status = derivatives(t + half, y, k3)) != fmi2OK) {
+        return status;
+    }
+    for (i = 0; i < nx; i++) {
+        y[i] = x[i] + h * k3[i];
+    }
+    if ((status = derivatives(t + h, y, k4)) != fmi2OK) {
+        return status;
+    }
+    for (i = 0; i < nx; i++) {
+        x[i] = x[i] + sixth * (k1[i] + 2.0 * (k2[i] + k3[i]) + k4[i]);
+    }
+    status = CALL(fmi2SetTime)(instance, t + h);
+    if (status == fmi2OK) {
+        status = CALL(fmi2SetContinuousStates)(instance, x, nx);
+    }
+    if (status == fmi2OK) {
+        status = CALL(fmi2CompletedIntegratorStep)(instance, fmi2True, &event, &stop);
+    }
+    *ended = stop != fmi2False;
+    return status;
+}
+#else
+static Status exit_initialization(void) { return CALL(fmi2ExitInitializationMode)(instance); }
 /* One step; *ended: the FMU ended the run (fmi2Discard with fmi2Terminated true) at *last. */
 static Status do_step(double t, double h, int *ended, double *last)
 {
@@ -181,6 +267,7 @@ static Status do_step(double t, double h, int *ended, double *last)
     }
     return status;
 }
+#endif
 #endif
 
 /* ---- shared --------------------------------------------------------------------------------------------- */
@@ -358,6 +445,14 @@ int main(int argc, char **argv)
             n_gets = parse_vr_list(arg + 4, gets, arg);
         } else if (strncmp(arg, "geti:", 5) == 0) {
             n_igets = parse_vr_list(arg + 5, igets, arg);
+#ifdef QAUV_HOST_ME
+        } else if (strncmp(arg, "nx:", 3) == 0) {
+            long n = strtol(arg + 3, &end, 10);
+            if (end == arg + 3 || *end != '\0' || n < 0 || n > MAX_VARS) {
+                fail_usage("not a number of states (0 .. 256)", arg);
+            }
+            nx = (size_t)n;
+#endif
         } else {
             fail_usage("unknown argument", arg);
         }
