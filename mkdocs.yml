@@ -56,6 +56,7 @@ nav:
   - The FMU binding: fmu-binding.md
   - "Binding: call states, CPython, GIL": binding.md
   - "FMI 3.0 and OMSimulator": fmi3.md
+  - Model Exchange: model-exchange.md
   - "Standalone FMUs: their own Python": standalone.md
   - "External tools: fmuCheck, fmusim, free-threaded CPython": compliance.md
   - Campaigns on Dask: campaigns.md
