@@ -2,12 +2,16 @@
 CVode as the independent integrator) and the master integrating Model Exchange FMUs, with a C bouncing ball
 whose bounce times and time event have analytic answers (docs/model-exchange.md)."""
 import ctypes
+import io
 import math
 import os
+import zipfile
 from pathlib import Path
 
 import numpy as np
+import pandas
 import pytest
+from pandas.api.types import is_bool_dtype, is_numeric_dtype
 from fmpy import extract, read_model_description, simulate_fmu
 from fmpy.fmi1 import FMICallException
 from fmpy.fmi2 import FMU2Model, fmi2OK
@@ -346,30 +350,84 @@ def test_the_closed_loop_with_the_model_exchange_plant_reproduces_the_co_simulat
 # -- other tools' Model Exchange FMUs ------------------------------------------------------------------------
 
 REFERENCE = os.environ.get("QAUV_REFERENCE_FMUS")
+#: The folder of their FMI 3.0 builds, if any.
+REFERENCE3 = os.environ.get("QAUV_REFERENCE_FMUS3")
 
 
-@pytest.mark.skipif(not REFERENCE, reason="the Modelica Reference FMUs are not built here: set QAUV_REFERENCE_FMUS "
-                    "to the folder of their FMI 2.0 builds (docs/model-exchange.md §4)")
-@pytest.mark.parametrize("name, stop", [("BouncingBall", 3.0), ("Stair", 10.0), ("Dahlquist", 10.0),
-                                        ("VanDerPol", 20.0), ("Feedthrough", 2.0), ("Resource", 1.0)])
-def test_the_reference_fmus_agree_with_fmpy(name, stop):
-    """Our master with CVode against fmpy's simulate_fmu with CVode on the same output grid."""
-    fmu = Path(REFERENCE) / f"{name}.fmu"
+NO_REFERENCE = pytest.mark.skipif(not REFERENCE, reason="the Modelica Reference FMUs are not built here: set "
+                                  "QAUV_REFERENCE_FMUS to the folder of their FMI 2.0 builds "
+                                  "(docs/model-exchange.md §4)")
+
+
+def _reference_fmu(name, fmi_version=2):
+    folder = REFERENCE if fmi_version == 2 else REFERENCE3
+    if not folder:
+        pytest.skip("no FMI 3.0 builds of the Reference FMUs: set QAUV_REFERENCE_FMUS3 to their folder")
+    fmu = Path(folder) / f"{name}.fmu"
     if not fmu.exists():
         pytest.skip(f"{fmu} not found")
+    return fmu
+
+
+def _fmusim_result(fmu, name):
+    """The result the Reference FMU carries: fmusim's, forward Euler at the output step."""
+    with zipfile.ZipFile(fmu) as archive:
+        return pandas.read_csv(io.BytesIO(archive.read(f"extra/org.fmi-standard.fmi-ls-ref/{name}_out.csv")))
+
+
+@NO_REFERENCE
+@pytest.mark.parametrize("fmi_version", [2, 3])
+@pytest.mark.parametrize("name, stop", [("BouncingBall", 3.0), ("Stair", 10.0), ("Dahlquist", 10.0),
+                                        ("VanDerPol", 20.0), ("Feedthrough", 2.0), ("Resource", 1.0)])
+def test_the_reference_fmus_agree_with_fmpy(name, stop, fmi_version):
+    """Our master with CVode against fmpy's simulate_fmu with CVode on the same output grid. A run that the FMU
+    ends with terminateSimulation (Stair, at 9 s) has its last row after that event iteration, as fmusim's
+    result has it; fmpy stops before recording it, so that row is compared with fmusim's. FMI 2.0 and 3.0
+    builds (QAUV_REFERENCE_FMUS3)."""
+    fmu = _reference_fmu(name, fmi_version)
     step = 0.01 if name != "VanDerPol" else 0.1
     system = System([Component(name.lower(), fmu, interface="model-exchange",
                                solver={"name": "cvode", "tolerance": 1e-8})], start_time=0.0, stop_time=stop,
                     step=step)
-    ours = run_system(system, None).result
+    run = run_system(system, None)
+    ours = run.result
     theirs = simulate_fmu(str(fmu), fmi_type="ModelExchange", solver="CVode", relative_tolerance=1e-8,
                           stop_time=stop, output_interval=step)
     outputs = [v.name for v in read_model_description(str(fmu)).modelVariables
-               if v.causality == "output" and v.type in ("Real", "Integer", "Boolean")]
+               if v.causality == "output" and v.type in ("Real", "Integer", "Boolean", "Float64", "Int32")]
     # fmpy adds rows at events (before and after): its row of each communication point is the last at that time
     times = np.asarray(ours["time"])
     rows = np.searchsorted(theirs["time"], times + 1e-9 * max(1.0, stop), side="right") - 1
     assert np.allclose(theirs["time"][rows], times)
+    compared = len(times) - (run.ended_by is not None)
     for output in outputs:
-        a, b = np.asarray(ours[f"{name.lower()}.{output}"]), theirs[output][rows]
-        assert np.max(np.abs(a - b)) <= 1e-4 * max(1.0, np.max(np.abs(b))), output
+        a, b = np.asarray(ours[f"{name.lower()}.{output}"])[:compared], theirs[output][rows][:compared]
+        assert np.max(np.abs(a - b)) <= 1e-6 * max(1.0, np.max(np.abs(b))), output
+    if run.ended_by is not None:
+        last = _fmusim_result(fmu, name).iloc[-1]
+        assert times[-1] == last["time"] and name == "Stair"
+        assert all(np.asarray(ours[f"{name.lower()}.{o}"])[-1] == last[o] for o in outputs)
+
+
+@NO_REFERENCE
+@pytest.mark.parametrize("name", ["Stair", "Dahlquist", "VanDerPol", "Feedthrough", "Resource"])
+def test_the_reference_fmus_give_fmusims_results_with_euler_at_its_step(name):
+    """fmusim's Model Exchange results (forward Euler at the output step) from the master's euler at that step.
+    BouncingBall is not among them: fmusim handles a state event at the end of the step in which the indicator
+    changed sign, the master where it locates it (docs/model-exchange.md §4)."""
+    fmu = _reference_fmu(name)
+    reference = _fmusim_result(fmu, name)
+    times = reference["time"].to_numpy()
+    system = System([Component(name.lower(), fmu, interface="model-exchange", solver={"name": "euler"})],
+                    start_time=0.0, stop_time=10.0 if name == "Stair" else float(times[-1]),
+                    step=float(times[1] - times[0]))
+    ours = run_system(system, None).result
+    assert np.allclose(np.asarray(ours["time"]), times, rtol=0, atol=1e-9)
+    columns = [c for c in reference.columns[1:] if f"{name.lower()}.{c}" in ours.names]
+    assert columns, reference.columns
+    for column in columns:
+        if not (is_numeric_dtype(reference[column]) or is_bool_dtype(reference[column])):  # a String output
+            assert [str(v) for v in ours[f"{name.lower()}.{column}"]] == list(reference[column]), column
+            continue
+        a, b = np.asarray(ours[f"{name.lower()}.{column}"], dtype=float), reference[column].to_numpy(dtype=float)
+        assert np.max(np.abs(a - b)) <= 1e-11 * max(1.0, np.max(np.abs(b))), column
