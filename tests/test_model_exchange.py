@@ -317,6 +317,19 @@ def test_an_interface_the_fmu_lacks_is_refused(ball, controller_fmu):
         run_system(system, None)
 
 
+def test_an_event_iteration_that_does_not_converge_fails_naming_the_instance_and_time(ball, tmp_path):
+    """chatter = 1: fmi2NewDiscreteStates asks for new discrete states at every call of the time event at
+    T_MARK; the run fails there in one line, with the rows before it in result.csv."""
+    system = System([Component("ball", ball, {"chatter": 1}, solver={"name": "rk4"})], start_time=0.0,
+                    stop_time=1.0, step=0.1)
+    with pytest.raises(SimulationError) as failed:
+        run_system(system, tmp_path / "result.csv")
+    assert str(failed.value).startswith("ball: the event iteration at t = 0.35 s did not converge: "
+                                        "fmi2NewDiscreteStates asked for new discrete states 100 times"), failed.value
+    rows = (tmp_path / "result.csv").read_text().splitlines()
+    assert np.allclose([float(row.split(",")[0]) for row in rows[1:]], [0.0, 0.1, 0.2, 0.3], rtol=0, atol=1e-12)
+
+
 def test_a_failing_integration_keeps_the_rows_before_it(tmp_path, plant_fmu):
     """The plant driven into the pitch singularity: the run fails naming the instance, result.csv keeps the rows."""
     system = System([Component("plant", plant_fmu, {"theta_init": math.radians(88.0), "q_init": 1.0},

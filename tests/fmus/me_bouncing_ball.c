@@ -2,7 +2,9 @@
  *
  * States h (m) and v (m/s): h' = v, v' = -g. Event indicator h: at h = 0 falling, v = -e v (a state event).
  * Time event at t_mark: the outputs mark_time and mark_height record the time and h then. After max_bounces
- * bounces the FMU asks to terminate. Every bounce sets last_bounce to its time and counts in bounces. */
+ * bounces the FMU asks to terminate. Every bounce sets last_bounce to its time and counts in bounces. With
+ * chatter = 1 the event iteration of the time event never converges (fmi2NewDiscreteStates always asks for
+ * new discrete states). */
 #include <math.h>
 #include <stdlib.h>
 #include <string.h>
@@ -10,11 +12,11 @@
 #include "fmi2Functions.h"
 
 enum { VR_H, VR_V, VR_DER_H, VR_DER_V, VR_G, VR_E, VR_T_MARK, VR_LAST, VR_MARK_TIME, VR_MARK_HEIGHT, VR_MAX, VR_BOUNCES,
-       N_REALS = VR_MAX };
+       VR_CHATTER, N_REALS = VR_MAX };
 
 typedef struct {
     double r[N_REALS];
-    int max_bounces, bounces, marked;
+    int max_bounces, bounces, marked, chatter;
     double time;
 } Ball;
 
@@ -86,20 +88,21 @@ fmi2Status fmi2SetReal(fmi2Component c, const fmi2ValueReference vr[], size_t n,
 fmi2Status fmi2GetInteger(fmi2Component c, const fmi2ValueReference vr[], size_t n, fmi2Integer v[])
 {
     for (size_t i = 0; i < n; i++) {
-        if (vr[i] != VR_MAX && vr[i] != VR_BOUNCES) {
+        if (vr[i] != VR_MAX && vr[i] != VR_BOUNCES && vr[i] != VR_CHATTER) {
             return fmi2Error;
         }
-        v[i] = vr[i] == VR_MAX ? ((Ball *)c)->max_bounces : ((Ball *)c)->bounces;
+        v[i] = vr[i] == VR_MAX ? ((Ball *)c)->max_bounces
+               : vr[i] == VR_BOUNCES ? ((Ball *)c)->bounces : ((Ball *)c)->chatter;
     }
     return fmi2OK;
 }
 fmi2Status fmi2SetInteger(fmi2Component c, const fmi2ValueReference vr[], size_t n, const fmi2Integer v[])
 {
     for (size_t i = 0; i < n; i++) {
-        if (vr[i] != VR_MAX) {
+        if (vr[i] != VR_MAX && vr[i] != VR_CHATTER) {
             return fmi2Error;
         }
-        ((Ball *)c)->max_bounces = v[i];
+        *(vr[i] == VR_MAX ? &((Ball *)c)->max_bounces : &((Ball *)c)->chatter) = v[i];
     }
     return fmi2OK;
 }
@@ -143,6 +146,7 @@ fmi2Status fmi2NewDiscreteStates(fmi2Component c, fmi2EventInfo *info)
         info->valuesOfContinuousStatesChanged = fmi2True;
         info->terminateSimulation = b->bounces >= b->max_bounces;
     }
+    info->newDiscreteStatesNeeded = b->chatter && b->marked;
     info->nextEventTimeDefined = !b->marked;
     info->nextEventTime = b->r[VR_T_MARK];
     return fmi2OK;

@@ -18,6 +18,8 @@
     <ScalarVariable name="mark_height" valueReference="9" causality="output" variability="discrete" initial="exact"><Real start="0"/></ScalarVariable>
     <ScalarVariable name="max_bounces" valueReference="10" causality="parameter" variability="fixed"><Integer start="1000"/></ScalarVariable>
     <ScalarVariable name="bounces" valueReference="11" causality="output" variability="discrete" initial="exact"><Integer start="0"/></ScalarVariable>
+    <ScalarVariable name="chatter" valueReference="12" causality="parameter" variability="fixed"
+                    description="1: the time event's event iteration never converges"><Integer start="0"/></ScalarVariable>
   </ModelVariables>
   <ModelStructure>
     <Outputs>
