@@ -296,15 +296,22 @@ def test_csv_sink_writes_int64_and_uint64_cells_from_their_bits_also_where_the_b
                                                         unsigned.tolist())]
 
 
-def test_an_fmi3_fmu_for_model_exchange_only_is_refused_with_one_line(tmp_path):
-    """Model exchange is outside fixed-step co-simulation: an FMU without a CoSimulation element is refused before
-    anything runs."""
+def test_an_fmi3_fmu_with_neither_interface_is_refused_with_one_line(tmp_path):
+    """An FMU without a CoSimulation or ModelExchange element is refused before anything runs; one for Model
+    Exchange only is integrated by the master (docs/model-exchange.md §3)."""
+    from qauv.cosim.engine.model_exchange import Solver, interface_of
     from qauv.cosim.engine.plan import read_model
 
     xml = (SOURCES / "signals3.xml").read_text()
     start = xml.index("<CoSimulation")
-    xml = xml[:start] + '<ModelExchange modelIdentifier="signals3"/>' + xml[xml.index("/>", start) + 2:]
-    fmu = build_c_fmu("signals3", tmp_path, xml)
+    without = xml[:start] + xml[xml.index("/>", start) + 2:]
+    fmu = build_c_fmu("signals3", tmp_path, without)
     with pytest.raises(ConfigurationError, match=r"^instance m: .*signals3.fmu is not an FMI 2.0 or 3.0 "
-                                                 r"co-simulation FMU \(fmiVersion 3.0, co-simulation no\)$"):
+                                                 r"co-simulation or Model Exchange FMU \(fmiVersion 3.0, "
+                                                 r"co-simulation no, Model Exchange no\)$"):
         read_model("m", fmu)
+    (tmp_path / "me").mkdir()
+    fmu = build_c_fmu("signals3", tmp_path / "me",
+                      xml[:start] + '<ModelExchange modelIdentifier="signals3"/>' + xml[xml.index("/>", start) + 2:])
+    model = read_model("m", fmu)
+    assert interface_of("m", fmu, model, None, {}) == Solver()
