@@ -28,8 +28,9 @@ NATIVE = Path(__file__).resolve().parent.parent / "fmus" / "native"
 def host_binary(tmp_path_factory, fmi_version=2, program="fmu_host"):
     """Path of the compiled C host (fmi_version 3: its FMI 3.0 build), built with the system C compiler on first use
     in the session; program "loop_host": tests/c_host/loop_host.c, FMI 2.0 FMUs in a loop; "me_host":
-    tests/c_host/me_host.c, an FMI 2.0 Model Exchange FMU integrated by the host's RK4."""
-    binary = tmp_path_factory.getbasetemp() / "c_host" / (program if fmi_version == 2 else "fmu3_host")
+    tests/c_host/me_host.c, a Model Exchange FMU integrated by the host's RK4."""
+    binary = tmp_path_factory.getbasetemp() / "c_host" / (program if fmi_version == 2
+                                                           else program.replace("_host", "3_host"))
     if not binary.exists():
         compiler = os.environ.get("CC", "cc")
         if shutil.which(compiler) is None:

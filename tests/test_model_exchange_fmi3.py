@@ -13,6 +13,7 @@ from fmpy.fmi2 import FMU2Model
 from fmpy.fmi3 import FMU3Model, FMU3Slave
 from fmpy.validation import validate_fmu
 
+from fmi_host import host_binary, run_c_host
 from qauv.cosim.engine.master import run_system
 from qauv.plant import STATE_NAMES
 from qauv.studies.scenario import paper_system
@@ -163,3 +164,18 @@ def test_the_master_runs_the_fmi3_model_exchange_plant_as_the_fmi2_one(fmi3_dir,
     assert rows[0].names == rows[1].names
     for name in rows[1].names:
         assert np.array_equal(np.asarray(rows[0][name]), np.asarray(rows[1][name])), name
+
+
+def test_a_c_host_integrates_the_fmi3_plant_as_the_fmi2_one(plant3_dir, plant2_dir, tmp_path_factory):
+    """tests/c_host/me_host (its RK4 at 0.01 s through the Model Exchange calls) on both builds: every row
+    equal, the plant moving under thrust and current."""
+    inputs = {"F1": 3.0, "F2": -1.5, "F3": 2.0, "F4": 0.5, "current_north": 0.1, "current_down": -0.05}
+    outputs = tuple(STATE_NAMES) + ("F1_applied",)
+    runs = [run_c_host(host_binary(tmp_path_factory, version, program="me_host"), folder, 0.0, 0.01, 200, inputs,
+                       {"u_init": 0.5}, outputs, extra=["nx:12"])
+            for version, folder in ((3, plant3_dir), (2, plant2_dir))]
+    assert runs[0].returncode == 0 and runs[1].returncode == 0, (runs[0].log, runs[1].log)
+    assert np.array_equal(runs[0].times, runs[1].times) and len(runs[0].times) == 201
+    for name in outputs:
+        assert np.array_equal(runs[0].outputs[name], runs[1].outputs[name]), name
+    assert np.ptp(runs[1].outputs["x"]) > 0.5

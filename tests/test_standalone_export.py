@@ -92,3 +92,13 @@ def test_an_fmi3_standalone_plant_with_no_python_gives_the_fmi2_plants_rows(plan
     for name in outputs:
         assert np.array_equal(fmi3.outputs[name], fmi2.outputs[name]), name
     assert np.ptp(fmi2.outputs["x"]) > 0
+    # its Model Exchange interface, integrated by the C host's RK4 (docs/model-exchange.md §4)
+    me2 = run_c_host(host_binary(tmp_path_factory, program="me_host"), plant_dir, 0.0, 0.01, 100, inputs, {},
+                     outputs, extra=["nx:12"])
+    me3 = run_c_host(host_binary(tmp_path_factory, fmi_version=3, program="me_host"), unzipdir, 0.0, 0.01, 100,
+                     inputs, {}, outputs, wrap=without_python, extra=["nx:12"])
+    assert me2.returncode == 0 and me3.returncode == 0, me3.log
+    for name in outputs:
+        assert np.array_equal(me3.outputs[name], me2.outputs[name]), name
+        assert np.max(np.abs(me2.outputs[name] - fmi2.outputs[name])) <= 1e-9 * max(1.0, np.max(np.abs(
+            fmi2.outputs[name]))), name

@@ -22,12 +22,13 @@
  * stands for fmi2SetupExperiment and fmi2EnterInitializationMode.
  * The FMU's log messages go to stderr as "log <status> <category>: <message>".
  *
- * Compiled with QAUV_HOST_ME defined (me_host.c), the FMI 2.0 host runs the FMU's Model Exchange interface
- * instead (docs/model-exchange.md): fmi2Instantiate with fmi2ModelExchange; after fmi2ExitInitializationMode,
- * fmi2NewDiscreteStates until none are needed and fmi2EnterContinuousTimeMode; each "step" one RK4 step of
- * the host over the communication step, in the arithmetic order of plant/integrator.py (fmi2SetTime,
- * fmi2SetContinuousStates, fmi2GetDerivatives at each stage), then fmi2CompletedIntegratorStep. The
- * argument nx:N gives the number of continuous states (at most MAX_VARS).
+ * Compiled with QAUV_HOST_ME defined (me_host.c; with QAUV_HOST_FMI3 too: me3_host), the host runs the
+ * FMU's Model Exchange interface instead (docs/model-exchange.md): fmi2Instantiate with fmi2ModelExchange
+ * (fmi3InstantiateModelExchange); after fmi2ExitInitializationMode, fmi2NewDiscreteStates
+ * (fmi3UpdateDiscreteStates) until none are needed and fmi2EnterContinuousTimeMode; each "step" one RK4 step
+ * of the host over the communication step, in the arithmetic order of plant/integrator.py (fmi2SetTime,
+ * fmi2SetContinuousStates, fmi2GetDerivatives or fmi3GetContinuousStateDerivatives at each stage), then
+ * fmi2CompletedIntegratorStep. The argument nx:N gives the number of continuous states (at most MAX_VARS).
  *
  * Exit status: 0 on success, 2 for bad arguments, 3 if the library or a
  * function cannot be loaded, 4 if fmi2Instantiate returns NULL, and 10 + status
@@ -69,8 +70,12 @@ static void logger(fmi3InstanceEnvironment env, fmi3Status status, fmi3String ca
 
 static void *instantiate(const char *token, const char *resources)
 {
+#ifdef QAUV_HOST_ME
+    return CALL(fmi3InstantiateModelExchange)("host", token, resources, fmi3False, fmi3True, NULL, logger);
+#else
     return CALL(fmi3InstantiateCoSimulation)(
         "host", token, resources, fmi3False, fmi3True, fmi3False, fmi3False, NULL, 0, NULL, logger, NULL);
+#endif
 }
 static void free_instance(void) { CALL(fmi3FreeInstance)(instance); }
 static Status set_reals(const ValueReference *vr, size_t n, const double *v)
@@ -99,8 +104,35 @@ static Status enter_initialization(double start)
     return CALL(fmi3EnterInitializationMode)(instance, fmi3False, 0.0, start, fmi3False,
                                                                            0.0);
 }
-static Status exit_initialization(void) { return CALL(fmi3ExitInitializationMode)(instance); }
 static Status terminate(void) { return CALL(fmi3Terminate)(instance); }
+#ifdef QAUV_HOST_ME
+/* The Model Exchange calls of the host's RK4 (shared below). */
+static Status enter_continuous_time(void)
+{
+    fmi3Boolean needed = fmi3True, stop = fmi3False, nominals, values, defined;
+    fmi3Float64 next;
+    Status status = CALL(fmi3ExitInitializationMode)(instance);
+    while (status == fmi3OK && needed && !stop) {
+        status = CALL(fmi3UpdateDiscreteStates)(instance, &needed, &stop, &nominals, &values, &defined, &next);
+    }
+    return status == fmi3OK ? CALL(fmi3EnterContinuousTimeMode)(instance) : status;
+}
+static Status set_time(double t) { return CALL(fmi3SetTime)(instance, t); }
+static Status set_states(const double *x, size_t n) { return CALL(fmi3SetContinuousStates)(instance, x, n); }
+static Status get_states(double *x, size_t n) { return CALL(fmi3GetContinuousStates)(instance, x, n); }
+static Status get_derivatives(double *dx, size_t n)
+{
+    return CALL(fmi3GetContinuousStateDerivatives)(instance, dx, n);
+}
+static Status completed_step(int *stop)
+{
+    fmi3Boolean event = fmi3False, terminate_simulation = fmi3False;
+    Status status = CALL(fmi3CompletedIntegratorStep)(instance, fmi3True, &event, &terminate_simulation);
+    *stop = terminate_simulation;
+    return status;
+}
+#else
+static Status exit_initialization(void) { return CALL(fmi3ExitInitializationMode)(instance); }
 /* One step; *ended: the FMU ended the run at *last. */
 static Status do_step(double t, double h, int *ended, double *last)
 {
@@ -109,6 +141,7 @@ static Status do_step(double t, double h, int *ended, double *last)
     *ended = stop;
     return status;
 }
+#endif
 #else
 #include "fmi2Functions.h"
 typedef fmi2Status Status;
@@ -177,76 +210,25 @@ static Status enter_initialization(double start)
 }
 static Status terminate(void) { return CALL(fmi2Terminate)(instance); }
 #ifdef QAUV_HOST_ME
-static size_t nx = 0;          /* nx:N */
-static double x[MAX_VARS];     /* the continuous states, the host's between steps */
-
-/* fmi2ExitInitializationMode, the event iteration, continuous-time mode and the initial states. */
-static Status exit_initialization(void)
+/* The Model Exchange calls of the host's RK4 (shared below). */
+static Status enter_continuous_time(void)
 {
     fmi2EventInfo info = {fmi2True, fmi2False, fmi2False, fmi2False, fmi2False, 0.0};
     Status status = CALL(fmi2ExitInitializationMode)(instance);
     while (status == fmi2OK && info.newDiscreteStatesNeeded && !info.terminateSimulation) {
         status = CALL(fmi2NewDiscreteStates)(instance, &info);
     }
-    if (status == fmi2OK) {
-        status = CALL(fmi2EnterContinuousTimeMode)(instance);
-    }
-    return status == fmi2OK ? CALL(fmi2GetContinuousStates)(instance, x, nx) : status;
+    return status == fmi2OK ? CALL(fmi2EnterContinuousTimeMode)(instance) : status;
 }
-
-/* The derivatives at (t, y) into dx. */
-static Status derivatives(double t, const double *y, double *dx)
+static Status set_time(double t) { return CALL(fmi2SetTime)(instance, t); }
+static Status set_states(const double *x, size_t n) { return CALL(fmi2SetContinuousStates)(instance, x, n); }
+static Status get_states(double *x, size_t n) { return CALL(fmi2GetContinuousStates)(instance, x, n); }
+static Status get_derivatives(double *dx, size_t n) { return CALL(fmi2GetDerivatives)(instance, dx, n); }
+static Status completed_step(int *stop)
 {
-    Status status = CALL(fmi2SetTime)(instance, t);
-    if (status == fmi2OK) {
-        status = CALL(fmi2SetContinuousStates)(instance, y, nx);
-    }
-    return status == fmi2OK ? CALL(fmi2GetDerivatives)(instance, dx, nx) : status;
-}
-
-/* One RK4 step of h from (t, x), as plant/integrator.py orders it; the FMU is left at t + h. */
-static Status do_step(double t, double h, int *ended, double *last)
-{
-    double k1[MAX_VARS], k2[MAX_VARS], k3[MAX_VARS], k4[MAX_VARS], y[MAX_VARS];
-    double half = 0.5 * h, sixth = h / 6.0;
-    fmi2Boolean event = fmi2False, stop = fmi2False;
-    Status status;
-    size_t i;
-
-    *ended = 0;
-    *last = t + h;
-    if ((status = derivatives(t, x, k1)) != fmi2OK) {
-        return status;
-    }
-    for (i = 0; i < nx; i++) {
-        y[i] = x[i] + half * k1[i];
-    }
-    if ((status = derivatives(t + half, y, k2)) != fmi2OK) {
-        return status;
-    }
-    for (i = 0; i < nx; i++) {
-        y[i] = x[i] + half * k2[i];
-    }
-    if ((status = derivatives(t + half, y, k3)) != fmi2OK) {
-        return status;
-    }
-    for (i = 0; i < nx; i++) {
-        y[i] = x[i] + h * k3[i];
-    }
-    if ((status = derivatives(t + h, y, k4)) != fmi2OK) {
-        return status;
-    }
-    for (i = 0; i < nx; i++) {
-        x[i] = x[i] + sixth * (k1[i] + 2.0 * (k2[i] + k3[i]) + k4[i]);
-    }
-    status = CALL(fmi2SetTime)(instance, t + h);
-    if (status == fmi2OK) {
-        status = CALL(fmi2SetContinuousStates)(instance, x, nx);
-    }
-    if (status == fmi2OK) {
-        status = CALL(fmi2CompletedIntegratorStep)(instance, fmi2True, &event, &stop);
-    }
-    *ended = stop != fmi2False;
+    fmi2Boolean event = fmi2False, terminate_simulation = fmi2False;
+    Status status = CALL(fmi2CompletedIntegratorStep)(instance, fmi2True, &event, &terminate_simulation);
+    *stop = terminate_simulation != fmi2False;
     return status;
 }
 #else
@@ -268,6 +250,71 @@ static Status do_step(double t, double h, int *ended, double *last)
     return status;
 }
 #endif
+#endif
+
+#ifdef QAUV_HOST_ME
+/* ---- Model Exchange: the host's RK4 ----------------------------------------------------------------------- */
+
+static size_t nx = 0;          /* nx:N */
+static double x[MAX_VARS];     /* the continuous states, the host's between steps */
+
+/* Exit initialization mode, iterate the event, enter continuous-time mode, read the initial states. */
+static Status exit_initialization(void)
+{
+    Status status = enter_continuous_time();
+    return status == 0 ? get_states(x, nx) : status;
+}
+
+/* The derivatives at (t, y) into dx. */
+static Status derivatives(double t, const double *y, double *dx)
+{
+    Status status = set_time(t);
+    if (status == 0) {
+        status = set_states(y, nx);
+    }
+    return status == 0 ? get_derivatives(dx, nx) : status;
+}
+
+/* One RK4 step of h from (t, x), as plant/integrator.py orders it; the FMU is left at t + h. */
+static Status do_step(double t, double h, int *ended, double *last)
+{
+    double k1[MAX_VARS], k2[MAX_VARS], k3[MAX_VARS], k4[MAX_VARS], y[MAX_VARS];
+    double half = 0.5 * h, sixth = h / 6.0;
+    Status status;
+    size_t i;
+
+    *ended = 0;
+    *last = t + h;
+    if ((status = derivatives(t, x, k1)) != 0) {
+        return status;
+    }
+    for (i = 0; i < nx; i++) {
+        y[i] = x[i] + half * k1[i];
+    }
+    if ((status = derivatives(t + half, y, k2)) != 0) {
+        return status;
+    }
+    for (i = 0; i < nx; i++) {
+        y[i] = x[i] + half * k2[i];
+    }
+    if ((status = derivatives(t + half, y, k3)) != 0) {
+        return status;
+    }
+    for (i = 0; i < nx; i++) {
+        y[i] = x[i] + h * k3[i];
+    }
+    if ((status = derivatives(t + h, y, k4)) != 0) {
+        return status;
+    }
+    for (i = 0; i < nx; i++) {
+        x[i] = x[i] + sixth * (k1[i] + 2.0 * (k2[i] + k3[i]) + k4[i]);
+    }
+    status = set_time(t + h);
+    if (status == 0) {
+        status = set_states(x, nx);
+    }
+    return status == 0 ? completed_step(ended) : status;
+}
 #endif
 
 /* ---- shared --------------------------------------------------------------------------------------------- */
