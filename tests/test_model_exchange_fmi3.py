@@ -13,6 +13,8 @@ from fmpy.fmi2 import FMU2Model
 from fmpy.fmi3 import FMU3Model, FMU3Slave
 from fmpy.validation import validate_fmu
 
+from fmi3_me_states import (ALLOWED, CONTINUOUS, INITIALIZATION, INSTANTIATED, NOT_SUPPORTED, REACHABLE,
+                            TERMINATED)
 from fmi_host import host_binary, run_c_host
 from qauv.cosim.engine.master import run_system
 from qauv.plant import STATE_NAMES
@@ -120,6 +122,63 @@ def test_a_model_exchange_call_out_of_its_mode_is_refused_under_its_fmi3_name(pl
         assert "fmi3GetContinuousStateDerivatives" in log[-1] and "11" in log[-1], log[-1]
     finally:
         fmu.freeInstance()
+
+
+def _reach(fmu, state):
+    if state == INSTANTIATED:
+        return
+    fmu.enterInitializationMode(startTime=0.0)
+    if state == INITIALIZATION:
+        return
+    fmu.exitInitializationMode()
+    if state == CONTINUOUS:
+        fmu.enterContinuousTimeMode()
+    if state == TERMINATED:
+        fmu.terminate()
+
+
+def _calls3(fmu, buffer):
+    """The Model Exchange calls of ALLOWED with valid arguments (states written: a valid state)."""
+    pointer = _pointer(buffer)
+    return {
+        "fmi3EnterInitializationMode": lambda: fmu.enterInitializationMode(startTime=0.0),
+        "fmi3ExitInitializationMode": fmu.exitInitializationMode,
+        "fmi3Terminate": fmu.terminate,
+        "fmi3EnterEventMode": fmu.enterEventMode,
+        "fmi3UpdateDiscreteStates": fmu.updateDiscreteStates,
+        "fmi3EnterContinuousTimeMode": fmu.enterContinuousTimeMode,
+        "fmi3CompletedIntegratorStep": fmu.completedIntegratorStep,
+        "fmi3SetTime": lambda: fmu.setTime(0.0),
+        "fmi3SetContinuousStates": lambda: fmu.setContinuousStates(pointer, 12),
+        "fmi3GetEventIndicators": lambda: fmu.getEventIndicators(pointer, 0),
+        "fmi3GetContinuousStates": lambda: fmu.getContinuousStates(pointer, 12),
+        "fmi3GetContinuousStateDerivatives": lambda: fmu.getContinuousStateDerivatives(pointer, 12),
+        "fmi3GetNominalsOfContinuousStates": lambda: fmu.getNominalsOfContinuousStates(pointer, 12),
+    }
+
+
+@pytest.mark.parametrize("state", REACHABLE)
+def test_every_fmi3_model_exchange_call_is_allowed_exactly_where_the_standard_allows_it(plant3_dir, fmi3_dir,
+                                                                                       state):
+    model = read_model_description(str(fmi3_dir / "QAUVPlant.fmu"))
+    for call in ALLOWED:
+        log = []
+        fmu = _me_instance(FMU3Model, plant3_dir, model, loggingOn=True,
+                           logMessage=lambda env, status, category, message, log=log: log.append(message.decode()))
+        try:
+            _reach(fmu, state)
+            allowed = state in ALLOWED[call] and (call, state) not in NOT_SUPPORTED
+            buffer = np.array(STATE)
+            try:
+                _calls3(fmu, buffer)[call]()
+                ok = True
+            except FMICallException:
+                ok = False
+            assert ok == allowed, f"{call} in {state}: {'ok' if ok else log[-1:]}, allowed: {allowed}"
+            if not ok and state not in ALLOWED[call]:
+                assert f"{call} is not allowed in state {state}" in log[-1], log[-1]
+        finally:
+            fmu.freeInstance()
 
 
 def test_a_co_simulation_instance_refuses_the_model_exchange_calls(plant3_dir, fmi3_dir):

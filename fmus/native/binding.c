@@ -136,6 +136,11 @@ static const char *const STATE_NAMES[2][N_STATES] = {
 #define MODE_GET_STATES (INITIALIZATION_MODE | ME_STATES | TERMINATED | ERROR_STATE) /* states, event indicators */
 #define MODE_DERIVATIVES (ME_STATES | TERMINATED | ERROR_STATE) /* fmi2GetDerivatives */
 #define MODE_NOMINALS (INSTANTIATED | ME_STATES | TERMINATED | ERROR_STATE) /* fmi2GetNominalsOfContinuousStates */
+/* FMI 3.0 (§3.2.1, as the Modelica Reference FMUs enforce it) differs in two: fmi3EnterEventMode is left to
+ * Continuous-Time Mode (Event Mode is entered once), fmi3GetNominalsOfContinuousStates is allowed from
+ * Initialization Mode on, not in Instantiated. */
+#define MODE3_ENTER_EVENT CONTINUOUS_TIME_MODE
+#define MODE3_NOMINALS (INITIALIZATION_MODE | ME_STATES | TERMINATED | ERROR_STATE)
 #define MODE_STEP STEP_COMPLETE                     /* fmi2DoStep */
 #define MODE_STATUS (STEP_COMPLETE | STEP_IN_PROGRESS | STEP_FAILED | TERMINATED) /* fmi2Get*Status */
 
@@ -1625,7 +1630,7 @@ static fmi2Status enter_event_mode(fmi2Component component)
 {
     Component *c = (Component *)component;
 
-    if (!may_me(c, "fmi2EnterEventMode", MODE_ENTER_EVENT)) {
+    if (!may_me(c, "fmi2EnterEventMode", c != NULL && c->fmi3 ? MODE3_ENTER_EVENT : MODE_ENTER_EVENT)) {
         return fmi2Error;
     }
     c->state = EVENT_MODE;
@@ -1798,7 +1803,7 @@ static fmi2Status get_nominals(fmi2Component component, fmi2Real nominals[], siz
     Component *c = (Component *)component;
     size_t i;
 
-    if (!may_me(c, "fmi2GetNominalsOfContinuousStates", MODE_NOMINALS)
+    if (!may_me(c, "fmi2GetNominalsOfContinuousStates", c != NULL && c->fmi3 ? MODE3_NOMINALS : MODE_NOMINALS)
         || !has_length(c, "fmi2GetNominalsOfContinuousStates", "nx", nx, c->n_states)) {
         return fmi2Error;
     }
