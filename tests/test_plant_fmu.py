@@ -80,12 +80,15 @@ CONTRACT = {
     **{f"current_{axis}": ("input", "Real", "m/s") for axis in ("north", "east", "down")},
     "T_thruster": ("parameter", "Real", "s"),
     **{f"F{i}_applied_init": ("parameter", "Real", "N") for i in range(1, 5)},
+    # Model Exchange: the derivatives of the continuous states (docs/model-exchange.md §1)
+    **{f"der({n})": ("local", "Real", {"m": "m/s", "rad": "rad/s", "m/s": "m/s2", "rad/s": "rad/s2"}[u])
+       for n, u in zip(STATES, STATE_UNITS)},
 }
 
 #: SI base-unit exponents (kg, m, s, rad) of every unit the contract uses.
 DIMENSIONS = {"N": (1, 1, -2, 0), "m": (0, 1, 0, 0), "s": (0, 0, 1, 0), "rad": (0, 0, 0, 1), "m/s": (0, 1, -1, 0),
               "rad/s": (0, 0, -1, 1), "kg": (1, 0, 0, 0), "kg.m2": (1, 2, 0, 0), "N.s/m": (1, 0, -1, 0),
-              "N.m.s": (1, 2, -1, 0)}
+              "N.m.s": (1, 2, -1, 0), "m/s2": (0, 1, -2, 0), "rad/s2": (0, 0, -2, 1)}
 
 
 def test_interface_matches_the_contract_of_issue_2(md):
