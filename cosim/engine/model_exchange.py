@@ -152,7 +152,8 @@ class ModelExchangeInstance(Instance):
         return FMU3Model if self.fmi_version == 3 else FMU2Model
 
     def instantiate_call(self):
-        return self.fmi("fmi2InstantiateModelExchange") if self.fmi_version == 3 else "fmi2Instantiate"
+        """The name of the call that instantiates the FMU for Model Exchange, for messages."""
+        return "fmi3InstantiateModelExchange" if self.fmi_version == 3 else "fmi2Instantiate"
 
     def fmi(self, call):
         """The name of FMI 2.0 call `call` in this FMU's FMI version (fmi2GetDerivatives:
