@@ -114,12 +114,13 @@ def test_the_compliance_checker_reports_no_error_and_no_warning(fmucheck, fixtur
 
 # ---- §2 fmusim ------------------------------------------------------------------------------------------------
 
-def fmusim_rows(fmusim, fmu, tmp_path, inputs=None):
-    """fmusim's co-simulation of `fmu` for STOP s at H, the inputs at start values but `inputs`: rows, log."""
+def fmusim_rows(fmusim, fmu, tmp_path, inputs=None, interface=("cs",)):
+    """fmusim's run of `fmu` for STOP s at H, the inputs at start values but `inputs`: rows, log. `interface`:
+    its --interface-type and options (("me", "--solver", "euler"): Model Exchange, forward Euler at H)."""
     out, log = tmp_path / "fmusim.csv", tmp_path / "fmusim.log"
     starts = [a for k, v in (inputs or {}).items() for a in ("--start-value", k, repr(v))]
-    run = subprocess.run([fmusim, "--interface-type", "cs", "--stop-time", repr(STOP), "--output-interval", repr(H),
-                          *starts, "--log-file", str(log), "--output-file", str(out), str(fmu)],
+    run = subprocess.run([fmusim, "--interface-type", *interface, "--stop-time", repr(STOP), "--output-interval",
+                          repr(H), *starts, "--log-file", str(log), "--output-file", str(out), str(fmu)],
                          capture_output=True, text=True, env=BARE, timeout=300)
     text = (log.read_text() if log.exists() else "") + run.stdout + run.stderr
     assert run.returncode == 0, text
@@ -140,3 +141,24 @@ def test_fmusim_gives_the_master_s_rows(fmusim, name, inputs, fmi_version, reque
     assert set(theirs.columns) <= set(ours.columns), sorted(set(theirs.columns) - set(ours.columns))
     assert len(theirs.columns) > 10, theirs.columns
     assert assert_rows_equal(theirs, ours, f"fmusim FMI {fmi_version}", digits=16) >= 10
+
+
+@pytest.mark.parametrize("fmi_version", [2, 3])
+def test_fmusim_integrates_the_model_exchange_plant_as_the_master_does(fmusim, fmi_version, plant_fmu, request,
+                                                                       tmp_path):
+    """fmusim --interface-type me --solver euler (forward Euler at the output interval) and the master's euler
+    at H on the plant's Model Exchange interface (docs/model-exchange.md): no message, and the master's values
+    printed with 16 significant digits equal fmusim's bit for bit."""
+    from qauv.cosim.engine.master import run_system
+    from qauv.cosim.engine.system import Component, System
+
+    fmu = plant_fmu if fmi_version == 2 else request.getfixturevalue("fmi3_dir") / "QAUVPlant.fmu"
+    theirs, log = fmusim_rows(fmusim, fmu, tmp_path, THRUST, interface=("me", "--solver", "euler"))
+    assert "error" not in log.lower() and "warning" not in log.lower(), log
+    system = System([Component("plant", fmu, dict(THRUST), interface="model-exchange", solver={"name": "euler"})],
+                    start_time=0.0, stop_time=STOP, step=H)
+    result = run_system(system, None).result
+    ours = pd.DataFrame({n: np.asarray(result[f"plant.{n}" if n != "time" else n], dtype=float)
+                         for n in theirs.columns})
+    assert len(theirs.columns) == 17, theirs.columns  # time, the 12 states, the 4 applied thrusts
+    assert assert_rows_equal(theirs, ours, f"fmusim Model Exchange FMI {fmi_version}", digits=16) >= 12
