@@ -59,6 +59,7 @@ nav:
   - The FMUs: fmus.md
   - The FMU binding: binding.md
   - "FMI 3.0 and OMSimulator": fmi3.md
+  - Model Exchange: model-exchange.md
   - "Standalone FMUs: their own Python": standalone.md
   - "External tools: fmuCheck, fmusim, free-threaded CPython": compliance.md
   - Campaigns on Dask: campaigns.md
