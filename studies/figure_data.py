@@ -139,7 +139,7 @@ class FigureData:
 
     def _reduce(self, values, size):
         """Keep the (t, y) of each whole bucket's min and max per series, in time order (size 1: every row)."""
-        if not len(values):
+        if not len(values) or not self.keys:  # no rows, or a system with none of the figures' series
             return
         if size == 1:
             times = np.repeat(values[:, :1], len(self.keys), axis=1)

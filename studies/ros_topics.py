@@ -19,13 +19,17 @@ WORLD, BODY = "world", "base_link"
 STATE = tuple(f"plant.{n}" for n in ("x", "y", "z", "phi", "theta", "psi", "u", "v", "w", "p", "q", "r"))
 APPLIED = tuple(f"plant.F{i}_applied" for i in (1, 2, 3, 4))
 COMMAND = tuple(f"controller.F{i}" for i in (1, 2, 3, 4))
-#: The sensing loop's columns (when the run has it): body-frame (FRD) IMU rates and specific force, DVL velocity,
-#: gauge pressure, and the filter's estimate of the 12 states with their variances.
-IMU = tuple(f"imu.{n}" for n in ("gyro_x", "gyro_y", "gyro_z", "accel_x", "accel_y", "accel_z"))
-DVL = tuple(f"dvl.{n}" for n in ("u", "v", "w"))
-PRESSURE = ("pressure.p",)
-ESTIMATE = tuple(f"estimator.{n.split('.')[1]}" for n in STATE)
-ESTIMATE_VARIANCE = tuple(f"estimator.var_{n.split('.')[1]}" for n in STATE)
+#: The sensing loop's columns (qauv run --sensing; docs/sensing.md): the IMU's body-frame (FRD) rates and specific
+#: force, the DVL's velocity and the depth sensor of instance `sensors`, and the navigation filter's estimate of the
+#: 12 states with their standard deviations (instance `navigation`).
+IMU = tuple(f"sensors.{n}" for n in ("gyro_p", "gyro_q", "gyro_r", "accel_x", "accel_y", "accel_z"))
+DVL = tuple(f"sensors.{n}" for n in ("dvl_u", "dvl_v", "dvl_w"))
+PRESSURE = ("sensors.depth",)
+ESTIMATE = tuple(f"navigation.{n.split('.')[1]}" for n in STATE)
+ESTIMATE_STD = tuple(f"navigation.std_{n.split('.')[1]}" for n in STATE)
+#: The absolute pressure of a depth (Pa) for /qauv/pressure: the sea surface's standard atmosphere plus the
+#: hydrostatic pressure of sea water, rho g depth (the depth sensor's reading turned back into a pressure).
+ATMOSPHERE, SEA_WATER_DENSITY, GRAVITY = 101325.0, 1025.0, 9.81
 #: Length (m) of a thrust marker at |F| = F_max.
 ARROW = 0.8
 
@@ -74,7 +78,7 @@ def _odometry_values(state):
                   flu_vector(np.column_stack([p, q, r]))]
         if state is ESTIMATE:  # variances: north and east swap places in ENU; sign flips leave the rest unchanged
             order = (1, 0) + tuple(range(2, 12))
-            blocks.append(np.column_stack([c[ESTIMATE_VARIANCE[i]] for i in order]))
+            blocks.append(np.column_stack([c[ESTIMATE_STD[i]] ** 2 for i in order]))
         return np.column_stack(blocks)
     return values
 
@@ -206,8 +210,9 @@ TOPICS = (
     Topic("/qauv/imu", "sensor_msgs/msg/Imu", IMU, _imu_values, _imu),
     Topic("/qauv/dvl", "geometry_msgs/msg/TwistWithCovarianceStamped", DVL,
           lambda c, vehicle: flu_vector(np.column_stack([c[n] for n in DVL])), _dvl),
-    Topic("/qauv/pressure", "sensor_msgs/msg/FluidPressure", PRESSURE, _columns_of(PRESSURE), _pressure),
-    Topic("/qauv/estimate/odometry", "nav_msgs/msg/Odometry", ESTIMATE + ESTIMATE_VARIANCE,
+    Topic("/qauv/pressure", "sensor_msgs/msg/FluidPressure", PRESSURE,
+          lambda c, vehicle: (ATMOSPHERE + SEA_WATER_DENSITY * GRAVITY * c[PRESSURE[0]])[:, None], _pressure),
+    Topic("/qauv/estimate/odometry", "nav_msgs/msg/Odometry", ESTIMATE + ESTIMATE_STD,
           _odometry_values(ESTIMATE), _odometry),
     Topic("/qauv/markers", "visualization_msgs/msg/MarkerArray", APPLIED, _marker_values, _markers, markers=True,
           float32=8),

@@ -1,7 +1,7 @@
 """What `qauv run` shows after a run: the figures and one summary line of tracking errors and speed."""
 import sys
 
-from qauv.cosim.engine.results import MissingColumn, read_result
+from qauv.cosim.engine.results import MissingColumn, Result, last_row, read_result
 from qauv.studies.scenario import CONTROLLER_INTERFACE, PLANT_INTERFACE, interface_mismatch, thrust_limits
 from qauv.studies.tracking import TrackingSummary, tracking
 
@@ -94,11 +94,19 @@ def report(plan, outcome, out, worker=None, observed=None):
         parts.insert(0, f"max |e_x| {ex:.3f} m, |e_y| {ey:.3f} m, |e_z| {ez:.3f} m; steady-state error "
                         f"{t.steady_error:.3f} m (mean |e| after t = {start:g} s)")
     print("; ".join(parts))
-    for line in bridge_lines(plan, result):
+    for line in bridge_lines(plan, _last_values(outcome, result)):
         print(line)
 
 
-def bridge_lines(plan, result):
+def _last_values(outcome, result):
+    """{column: value} of the run's last row: from the rows in memory, else from the end of result.csv (a report
+    drawn from decimated data keeps no row)."""
+    if isinstance(result, Result):
+        return {name: result[name][-1] for name in result.names}
+    return last_row(outcome.path)
+
+
+def bridge_lines(plan, last):
     """One line per QAUVBridge instance: its requests applied and missed and the datagrams it refused, by why
     (the counters of its last row; docs/hardware-in-the-loop.md §3); no line for one whose counters are not
     recorded.
@@ -106,7 +114,8 @@ def bridge_lines(plan, result):
     Parameters
     ----------
     plan : qauv.cosim.engine.plan.Plan
-    result : qauv.cosim.engine.results.Result
+    last : dict
+        {column: value} of the run's last row.
 
     Returns
     -------
@@ -120,13 +129,13 @@ def bridge_lines(plan, result):
     lines = []
     for instance in bridges:
         columns = {n: f"{instance.name}.{n}" for n in COUNTERS}
-        if not set(columns.values()) <= set(result.names):
+        if not set(columns.values()) <= set(last):
             continue
-        last = {n: int(result[c][-1]) for n, c in columns.items()}
-        refused = ", ".join(f"{last[n]} {n.replace('_', ' ')}" for n in COUNTERS if n not in ("applied", "missed"))
+        counts = {n: int(last[c]) for n, c in columns.items()}
+        refused = ", ".join(f"{counts[n]} {n.replace('_', ' ')}" for n in COUNTERS if n not in ("applied", "missed"))
         held = "the last command held" if instance.parameter_value("hold_last") else "zero thrust"
-        lines.append(f"bridge {instance.name}: {last['applied']} of {last['applied'] + last['missed']} requests "
-                     f"answered in time, {last['missed']} missed ({held}); refused: {refused}")
+        lines.append(f"bridge {instance.name}: {counts['applied']} of {counts['applied'] + counts['missed']} requests "
+                     f"answered in time, {counts['missed']} missed ({held}); refused: {refused}")
     return lines
 
 

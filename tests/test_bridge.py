@@ -13,7 +13,7 @@ from fmpy.validation import validate_fmu
 from qauv.cosim.engine.master import Master
 from qauv.cosim.engine.plan import make_plan
 from qauv.cosim.engine.realtime import Pacer
-from qauv.cosim.engine.results import read_result
+from qauv.cosim.engine.results import last_row, read_result
 from qauv.cosim.engine.system import Component
 from qauv.fmus.packaging.build import build_fmu
 from qauv.fmus.slaves import wire
@@ -207,7 +207,7 @@ def test_a_hostile_peer_never_changes_an_applied_thrust_and_each_of_its_datagram
         "applied": n + 1, "missed": 0, "malformed": 2 * (n + 1), "non_finite": n + 1, "wrong_step": n + 1,
         "duplicated": n, "foreign": 3 * (n + 1)}  # the last reply's duplicate comes after the run
     assert report["flood_received"] == 0 and report["steps"] == n
-    assert bridge_lines(make_plan(system), b) == [  # what qauv run prints
+    assert bridge_lines(make_plan(system), last_row(tmp_path / "hostile" / "result.csv")) == [  # qauv run's
         "bridge controller: 21 of 21 requests answered in time, 0 missed (the last command held); refused: "
         "42 malformed, 21 non finite, 20 duplicated, 21 wrong step, 63 foreign"]
 

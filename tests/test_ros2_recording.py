@@ -299,13 +299,13 @@ def test_the_foxglove_layout_names_topics_the_recording_writes():
 
 
 def test_the_sensing_topics_from_their_columns(tmp_path):
-    """A run with the sensing loop's columns (made up here: no system of the package has them yet) gets the IMU,
-    DVL, pressure and estimate topics, in FLU and ENU, decoded by rosbags; the estimate's variances on its
-    covariances' diagonals, north and east swapped."""
+    """A run with the sensing loop's columns (`qauv run --sensing`'s names, random values) gets the IMU, DVL,
+    pressure and estimate topics, in FLU and ENU, decoded by rosbags; the estimate's variances (its standard
+    deviations squared) on its covariances' diagonals, north and east swapped."""
     from qauv.studies.mcap_recording import Recording
-    from qauv.studies.ros_topics import DVL, ESTIMATE, ESTIMATE_VARIANCE, IMU, PRESSURE, STATE
+    from qauv.studies.ros_topics import DVL, ESTIMATE, ESTIMATE_STD, IMU, PRESSURE, STATE
 
-    names = ["time", *STATE, *IMU, *DVL, *PRESSURE, *ESTIMATE, *ESTIMATE_VARIANCE]
+    names = ["time", *STATE, *IMU, *DVL, *PRESSURE, *ESTIMATE, *ESTIMATE_STD]
     rng = np.random.default_rng(8)
     rows = rng.normal(size=(5, len(names)))
     rows[:, 0] = 0.01 * np.arange(5)
@@ -327,13 +327,14 @@ def test_the_sensing_topics_from_their_columns(tmp_path):
         {"base_link"}
     assert np.array_equal([[getattr(m.twist.twist.linear, a) for a in "xyz"] for _, m in found["/qauv/dvl"]],
                           frd(DVL))
-    assert np.array_equal([m.fluid_pressure for _, m in found["/qauv/pressure"]], column["pressure.p"])
+    assert np.array_equal([m.fluid_pressure for _, m in found["/qauv/pressure"]],
+                          101325.0 + 1025.0 * 9.81 * column["sensors.depth"])
     estimate = found["/qauv/estimate/odometry"]
     assert np.array_equal([[m.pose.pose.position.x, m.pose.pose.position.y] for _, m in estimate],
-                          np.column_stack([column["estimator.y"], column["estimator.x"]]))
+                          np.column_stack([column["navigation.y"], column["navigation.x"]]))
     pose = np.array([np.diag(np.reshape(m.pose.covariance, (6, 6))) for _, m in estimate])
     twist = np.array([np.diag(np.reshape(m.twist.covariance, (6, 6))) for _, m in estimate])
-    variance = lambda *n: np.column_stack([column[f"estimator.var_{a}"] for a in n])  # noqa: E731
+    variance = lambda *n: np.column_stack([column[f"navigation.std_{a}"] ** 2 for a in n])  # noqa: E731
     assert np.array_equal(pose, variance("y", "x", "z", "phi", "theta", "psi"))
     assert np.array_equal(twist, variance("u", "v", "w", "p", "q", "r"))
     assert np.count_nonzero([m.pose.covariance for _, m in estimate]) == 5 * 6

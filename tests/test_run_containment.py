@@ -213,12 +213,14 @@ def test_a_run_whose_result_would_not_fit_the_free_space_is_warned_about_before_
         run.kill()
         run.wait()
     rows = 10 ** 15 + 1
-    match = re.fullmatch(rf"qauv run: warning: result\.csv would take about (\S+) GB \({rows:,} rows × 48 columns "
-                         r"× ~20 bytes\), more than the (\S+) GB free in big: the run stops where the disk is full "
-                         r"\(exit code 4\); record fewer rows \(--output-interval\), a shorter --stop-time or a "
+    with open(workdir / "big" / "result.csv") as header:
+        columns = len(header.readline().split(","))  # as written
+    match = re.fullmatch(rf"qauv run: warning: result\.csv would take about (\S+) GB \({rows:,} rows × {columns} "
+                         r"columns × ~20 bytes\), more than the (\S+) GB free in big: the run stops where the disk is "
+                         r"full \(exit code 4\); record fewer rows \(--output-interval\), a shorter --stop-time or a "
                          r"longer --step\n", warning)
     assert match, warning
-    assert float(match.group(1)) == pytest.approx(rows * 48 * 20 / 1e9, rel=1e-2)
+    assert float(match.group(1)) == pytest.approx(rows * columns * 20 / 1e9, rel=1e-2)
     assert float(match.group(2)) == pytest.approx(shutil.disk_usage(workdir).free / 1e9, rel=0.05)
     assert run.returncode == 130, stderr
     assert json.loads((workdir / "big" / "run.json").read_text())["ended"] == "interrupted (SIGINT)"

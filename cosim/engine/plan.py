@@ -303,8 +303,11 @@ def _check_binary(name, fmu, model):
 
     from fmpy import platform, platform_tuple, sharedLibraryExtension
 
+    interface = model.coSimulation or model.modelExchange
+    if interface is None:  # neither interface: refused where the instance is made, naming that
+        return
     folder = platform if model.fmiVersion == "2.0" else platform_tuple
-    binary = f"binaries/{folder}/{model.coSimulation.modelIdentifier}{sharedLibraryExtension}"
+    binary = f"binaries/{folder}/{interface.modelIdentifier}{sharedLibraryExtension}"
     with zipfile.ZipFile(fmu) as archive:
         names = archive.namelist()
     if binary not in names:

@@ -316,3 +316,28 @@ def read_result(path):
              for name, dtype in integers.items() if name in names}
     data = np.array([[np.nan if name in text else float(cell) for name, cell in zip(names, row)] for row in rows])
     return Result(names, units, data.reshape(-1, len(names)), text, exact)
+
+
+def last_row(path):
+    """{column: value} of the last row of a result.csv, read from the file's end (a run may be hours long).
+
+    Numbers as floats, other cells as their text; {} for a file with a header only.
+    """
+    import csv
+
+    with open(path, "rb") as f:
+        header = next(csv.reader([f.readline().decode()]))
+        f.seek(0, 2)
+        size = f.tell()
+        f.seek(max(0, size - (1 << 20)))
+        lines = f.read().decode(errors="replace").splitlines()
+    if len(lines) < 2 or lines[-1].startswith(header[0]):
+        return {}
+    row = next(csv.reader([lines[-1]]))
+
+    def value(text):
+        try:
+            return float(text)
+        except ValueError:
+            return text
+    return {name: value(text) for name, text in zip(header, row)}
