@@ -155,7 +155,7 @@ class Master:
         kept = writer if isinstance(writer, MemoryWriter) else None
         if observers:
             writer = Observed(writer, [observer(names, units, kinds) for observer in observers])
-        directories, instances, extracted = dict(unpacked or {}), {}, []
+        directories, instances, extracted, pooled = dict(unpacked or {}), {}, [], set()
         finished = False
         outcome = "failed"
         try:
@@ -165,10 +165,13 @@ class Master:
                     if p.fmu not in directories:
                         directories[p.fmu] = extract(str(p.fmu))
                         extracted.append(directories[p.fmu])
-                    pooled = pool is not None and directories[p.fmu] not in extracted  # folders that outlive the run
-                    kind = Instance if p.solver is None else ModelExchangeInstance
-                    instances[p.name] = pool.take(p, directories[p.fmu]) if pooled and p.solver is None else \
-                        kind(p, directories[p.fmu])
+                    # a pool keeps the co-simulation instances of folders that outlive the run
+                    if pool is not None and directories[p.fmu] not in extracted and p.solver is None:
+                        instances[p.name] = pool.take(p, directories[p.fmu])
+                        pooled.add(p.name)
+                    else:
+                        kind = Instance if p.solver is None else ModelExchangeInstance
+                        instances[p.name] = kind(p, directories[p.fmu])
                 rows, end, ended_by = self._simulate(instances, writer, progress, interrupted)
             finished = True
             outcome = "stop time" if ended_by is None else str(ended_by)
@@ -182,11 +185,11 @@ class Master:
             outcome = f"failed: {error}"
             raise
         finally:
-            for instance in instances.values():
-                if pool is None:
-                    instance.free(terminate=finished)
-                else:
+            for name, instance in instances.items():
+                if pool is not None and name in pooled:
                     pool.give(instance, finished)
+                else:
+                    instance.free(terminate=finished)
             try:
                 writer.close()
                 writer_error = None
