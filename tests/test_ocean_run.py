@@ -104,11 +104,12 @@ def test_a_bad_current_is_refused_with_one_line(argv, message, workdir, capsys):
     assert len(err) == 1 and message in err[0], err
 
 
-def test_ocean_with_a_system_file_is_refused_with_one_line(workdir, capsys):
+@pytest.mark.parametrize("option", [["--ocean"], ["--current", "0.1"]], ids=lambda o: o[0])
+def test_ocean_with_a_system_file_is_refused_with_one_line(workdir, capsys, option):
     (workdir / "plant.toml").write_text('[components.plant]\nfmu = "fmus/QAUVPlant.fmu"\n')
-    assert main(["run", "plant.toml", "--ocean", "--out", "out"]) == 2
+    assert main(["run", "plant.toml", *option, "--out", "out"]) == 2
     err = capsys.readouterr().err.strip()
-    assert len(err.splitlines()) == 1 and "--ocean extends the paper's closed loop" in err, err
+    assert len(err.splitlines()) == 1 and f"{option[0]} extends the paper's closed loop" in err, err
 
 
 @pytest.mark.slow

@@ -54,8 +54,9 @@ def planned(path, default=None, ocean=False, change=None, build=None, sensing=No
         A system file `qauv.cosim.formats.loading.read_system` reads; None: `default.system(ocean)`.
     default : DefaultSystem, optional
         The default system; None: a SYSTEM must be given.
-    ocean : bool
-        The default system with the ocean current; refused with a system file.
+    ocean : bool or str
+        The default system with the ocean current; refused with a system file, naming the option (a str, e.g.
+        "--current", else --ocean).
     change : callable, optional
         change(system) before the FMUs are built and the system planned (settings, input tables).
     build : callable, optional
@@ -79,8 +80,9 @@ def planned(path, default=None, ocean=False, change=None, build=None, sensing=No
     from qauv.cosim.formats.loading import read_system
 
     if path is not None and ocean:
+        option = ocean if isinstance(ocean, str) else "--ocean"
         extends = default.description if default is not None else "the default system"
-        raise ConfigurationError(f"--ocean with system file {path}: --ocean extends {extends}; "
+        raise ConfigurationError(f"{option} with system file {path}: {option} extends {extends}; "
                                  "add the OceanCurrent FMU to the system file instead")
     if path is not None and sensing is not None:
         raise ConfigurationError(f"--sensing with system file {path}: --sensing extends the default system; "

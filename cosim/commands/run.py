@@ -102,7 +102,8 @@ def _run(args, default, report):
 
     pacer = None if args.realtime is None else Pacer(args.realtime)
     check_out_dir(args.out)
-    plan = planned(args.system, default, args.ocean or args.current is not None, change, sensing=args.sensing)
+    ocean = "--current" if args.current is not None else args.ocean
+    plan = planned(args.system, default, ocean, change, sensing=args.sensing)
     every = 1 if args.output_interval is None else rows_per_output(args.output_interval, plan.step)
     unpacked = ExtractedFMUs(cache_root() / "extracted").unpacked(plan)
     args.out.mkdir(parents=True, exist_ok=True)
