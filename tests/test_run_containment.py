@@ -44,11 +44,11 @@ def lines(path):
     return path.read_bytes().count(b"\n") if path.exists() else 0
 
 
-def assert_steps_from_zero(result, n):
-    """result.csv has n rows, at t = 0, H, 2H, ..., each complete."""
+def assert_steps_from_zero(result, n, every=1):
+    """result.csv has n rows, a row every `every` steps from t = 0 (0, every H, 2 every H, ...), each complete."""
     frame = pd.read_csv(result)
     assert len(frame) == n
-    np.testing.assert_allclose(frame["time"], H * np.arange(n), rtol=0, atol=1e-9)
+    np.testing.assert_allclose(frame["time"], every * H * np.arange(n), rtol=0, atol=1e-9)
     assert not frame.isna().any().any(), "every row complete"
 
 
@@ -59,9 +59,10 @@ def one_line(stderr):
 
 @pytest.mark.parametrize("stop", [signal.SIGTERM, signal.SIGHUP])
 def test_a_second_run_into_its_folder_is_refused_and_sigterm_and_sighup_stop_it_as_sigint(workdir, stop):
-    first = start("run", "--stop-time", "100000", "--out", "out")
+    # a row a second of simulated time: the unpaced run would write over 100 MB a second at every step
+    first = start("run", "--stop-time", "100000", "--output-interval", "1", "--out", "out")
     try:
-        wait_for(lambda: lines(workdir / "out" / "result.csv") > 3000, 120, "the first run writes rows")
+        wait_for(lambda: lines(workdir / "out" / "result.csv") > 30, 120, "the first run writes rows")
         second = qauv("run", "--stop-time", "1", "--out", "out")
         assert second.returncode == 2
         assert re.fullmatch(rf"qauv run: out is in use by another run \(pid {first.pid} of \S+ on \S+, since "
@@ -77,8 +78,8 @@ def test_a_second_run_into_its_folder_is_refused_and_sigterm_and_sighup_stop_it_
     info = json.loads((workdir / "out" / "run.json").read_text())
     assert info["ended"] == f"interrupted ({stop.name})"
     n = lines(workdir / "out" / "result.csv") - 1
-    assert n % 1000 == 1, "it stopped at the end of a chunk of 1,000 steps"
-    assert_steps_from_zero(workdir / "out" / "result.csv", n)
+    assert n % 10 == 1, "it stopped at the end of a chunk of 1,000 steps (10 rows)"
+    assert_steps_from_zero(workdir / "out" / "result.csv", n, every=100)
 
 
 def test_ctrl_c_stops_a_run_whose_fmu_never_returns_with_every_row_so_far(workdir):

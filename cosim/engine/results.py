@@ -321,10 +321,16 @@ def read_result(path):
 def last_row(path):
     """{column: value} of the last row of a result.csv, read from the file's end (a run may be hours long).
 
-    Numbers as floats, other cells as their text; {} for a file with a header only.
-    """
-    import csv
+    Parameters
+    ----------
+    path : Path
+        The result.csv; its last row must lie within its last MiB.
 
+    Returns
+    -------
+    dict
+        Numbers as floats, other cells as their text; {} for a file with a header only.
+    """
     with open(path, "rb") as f:
         header = next(csv.reader([f.readline().decode()]))
         f.seek(0, 2)
