@@ -20,7 +20,6 @@ study `model` (the paper's closed loop, plant parameters ±20 %):
 Compare the figures within one run: a loaded machine shifts them from minute to minute.
 """
 import argparse
-import os
 import statistics
 import sys
 import tempfile
@@ -37,13 +36,9 @@ from qauv.studies.robustness import study_spec
 from qauv.studies.scenario import scenario_reference, thrust_limits
 from qauv.studies.sweep_cases import sweep_cases
 from qauv.studies.sweep_spec import apply_parameters, base_system, check_spec
+from machine import describe
 
 
-def machine():
-    """The CPU model, the number of CPUs and the Python version."""
-    model = next((line.partition(":")[2].strip() for line in Path("/proc/cpuinfo").read_text().splitlines()
-                  if line.startswith("model name")), "unknown CPU")
-    return f"{model}, {os.cpu_count()} CPUs, CPython {sys.version.split()[0]}"
 
 
 #: Phases timed apart, before the master run that does them again (its instances are its own).
@@ -130,7 +125,7 @@ def main(argv=None):
     spec = study_spec("model", stop_time=args.stop_time)
     spec.samples = args.cases
     cases = sweep_cases(spec, check_spec(spec))
-    print(f"machine: {machine()}; load average {os.getloadavg()[0]:.1f}")
+    print(f"machine: {describe()}")
     in_process(spec, cases)
     on_cluster(spec, args.workers)
     return 0

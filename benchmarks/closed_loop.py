@@ -18,8 +18,8 @@ Prints, best of N, on the machine it names:
    bit (docs/fmi3.md);
 3. the model code alone: the same loop in-process without FMI (PlantSimulator +
    Tracker), compiled (fmus/packaging/compile.py) and from the Python source, with the
-   cost of one plant step (RK4) and one controller sample + advance, each route
-   in its own process;
+   CPU cost of one plant step (RK4) and one controller sample + advance (as
+   benchmarks/step_layers.py measures them), each route in its own process;
 4. each FMU through fmpy's convenience call `fmpy.simulate_fmu` over the same
    600 s (the plant driven by the commands the in-process loop computed, the
    controller fed its states): fmpy's own layer;
@@ -44,15 +44,16 @@ from qauv.cosim.commands.prebuild import build_stale
 from qauv.studies.scenario import INITIAL_STATE, paper_system
 from qauv.fmus.packaging.build import build_fmu, is_stale
 from qauv.fmus.packaging.compile import PURE_PYTHON_VARIABLE, compile_installed
+from machine import describe
 
 #: Run in a process of its own: the in-process loop and the per-step costs of the model code, as JSON.
 MODEL_CODE = """
-import json, sys, time, timeit
-from qauv.controller import Tracker
+import json, sys, time
+sys.path.insert(0, sys.argv[3])  # benchmarks/
+from step_layers import model_calls
 from qauv.studies.in_process import closed_loop
 from qauv.studies.scenario import INITIAL_STATE
 from qauv.fmus.slaves.compiled import compilation_note
-from qauv.plant import STATE_NAMES, PlantSimulator, Vehicle
 
 steps, repeat = int(sys.argv[1]), int(sys.argv[2])
 loop = []
@@ -60,26 +61,7 @@ for _ in range(repeat):
     start = time.perf_counter()
     closed_loop(INITIAL_STATE, steps, 0.01)
     loop.append(time.perf_counter() - start)
-vehicle = Vehicle()
-plant = PlantSimulator(vehicle, [INITIAL_STATE.get(f"{n}_init", 0.0) for n in STATE_NAMES])
-tracker = Tracker(vehicle=vehicle)
-t = 0.0
-for _ in range(3000):  # 30 s into the mission: the vehicle is on the spiral
-    sample = tracker.sample(t, plant.state)
-    tracker.advance(sample, 0.01)
-    plant.step(sample.outputs[:4], 0.01, t)
-    t += 0.01
-state, command = plant.state, sample.outputs[:4]
-
-def plant_step():
-    plant.state = state
-    plant.step(command, 0.01, t)
-
-def controller_step():
-    tracker.advance(tracker.sample(t, state), 0.01)
-
-per_call = {name: min(timeit.repeat(f, number=20000, repeat=5)) / 20000
-            for name, f in (("plant", plant_step), ("controller", controller_step))}
+per_call = dict(zip(("plant", "controller"), model_calls(20000)))
 print(json.dumps({"loop": min(loop), "compiled": compilation_note("qauv") is None, **per_call}))
 """
 
@@ -93,14 +75,6 @@ def best(repeat, function):
     return min((function() for _ in range(repeat)), key=lambda r: r[0])
 
 
-def machine():
-    """The CPU model (lscpu's 'Model name'), the number of CPUs and the Python version."""
-    model = "unknown CPU"
-    for line in Path("/proc/cpuinfo").read_text().splitlines():
-        if line.startswith("model name"):
-            model = line.partition(":")[2].strip()
-            break
-    return f"{model}, {os.cpu_count()} CPUs, CPython {sys.version.split()[0]}"
 
 
 def main(argv=None):
@@ -112,7 +86,7 @@ def main(argv=None):
     build_stale(system)
     compile_installed()
     steps = round(system.stop_time / system.step)
-    print(f"machine: {machine()}")
+    print(f"machine: {describe()}")
     with tempfile.TemporaryDirectory(prefix="qauv_benchmark_") as tmp:
         report_master(system, steps, args.repeat, Path(tmp) / "result.csv")
         report_fmi3(system, args.repeat)
@@ -184,8 +158,8 @@ def report_model_code(steps, repeat):
         env = {k: v for k, v in os.environ.items() if k != PURE_PYTHON_VARIABLE}
         if pure:
             env[PURE_PYTHON_VARIABLE] = "1"
-        out = subprocess.run([sys.executable, "-c", MODEL_CODE, str(steps), str(repeat)], env=env,
-                             capture_output=True, text=True, check=True).stdout
+        argv = [sys.executable, "-c", MODEL_CODE, str(steps), str(repeat), str(Path(__file__).parent)]
+        out = subprocess.run(argv, env=env, capture_output=True, text=True, check=True).stdout
         r = json.loads(out.splitlines()[-1])
         route = label if r["compiled"] == (not pure) else f"{label} (NOT AS ASKED: compiled = {r['compiled']})"
         print(f"  {route:<14} loop {r['loop']:5.2f} s (real-time factor {steps * 0.01 / r['loop']:.0f}); "

@@ -30,6 +30,8 @@ import tempfile
 import time
 from pathlib import Path
 
+from machine import describe
+
 #: Run in a process of its own: one mission, printing its figures as JSON.
 MISSION = """
 import json, resource, sys, time
@@ -60,11 +62,6 @@ print(json.dumps({"cpu": cpu, "wall": run.wall_time, "stepping": (c1 - c0) / (s1
 """
 
 
-def machine():
-    """The CPU model, the number of CPUs and the Python version."""
-    model = next((line.partition(":")[2].strip() for line in Path("/proc/cpuinfo").read_text().splitlines()
-                  if line.startswith("model name")), "unknown CPU")
-    return f"{model}, {os.cpu_count()} CPUs, CPython {sys.version.split()[0]}"
 
 
 def mission(hours, interval, out):
@@ -97,7 +94,7 @@ def main(argv=None):
     parser.add_argument("--output-interval", type=float, default=1.0, help="result.csv's grid (s; default 1)")
     parser.add_argument("--command", action="store_true", help="also time the whole qauv run of the long mission")
     args = parser.parse_args(argv)
-    print(f"machine: {machine()}; load average {os.getloadavg()[0]:.1f} at the start")
+    print(f"machine: {describe()}")
     runs = []
     with tempfile.TemporaryDirectory(prefix="qauv_long_mission_") as tmp:
         for k, hours in enumerate((args.short_hours, args.hours, args.short_hours)):

@@ -9,8 +9,6 @@ the applied thrusts at the start, docs/model-exchange.md §3). The FMUs are thos
 FMU folder; built first when missing or stale).
 """
 import argparse
-import os
-import platform
 import sys
 import time
 
@@ -19,6 +17,7 @@ import numpy as np
 from qauv.cosim.commands.prebuild import build_stale
 from qauv.cosim.engine.master import run_system
 from qauv.studies.scenario import paper_system
+from machine import describe
 
 
 def _system(folder, stop, model_exchange):
@@ -48,8 +47,7 @@ def main():
     cs, me = results[False], results[True]
     start = {n: int(n.endswith("_applied")) for n in cs.names}
     worst = max(np.max(np.abs(np.asarray(me[n])[start[n]:] - np.asarray(cs[n])[start[n]:])) for n in cs.names)
-    print(f"machine: {platform.processor() or platform.machine()}, {os.cpu_count()} cores, "
-          f"CPython {platform.python_version()}")
+    print(f"machine: {describe()}")
     print(f"{args.stop_time:g} s at 0.01 s, best of {args.repeat}, in memory:")
     print(f"  co-simulation plant:   {best[False]:.3f} s")
     print(f"  Model Exchange plant:  {best[True]:.3f} s (RK4 in the master)")

@@ -16,7 +16,6 @@ The FMUs are those of the FMU folder (qauv.fmus.packaging.cache), built first wh
 """
 import argparse
 import json
-import os
 import subprocess
 import sys
 import tempfile
@@ -32,14 +31,9 @@ from qauv.cosim.engine.results import read_result
 from qauv.cosim.engine.system import Component
 from qauv.fmus.packaging.build import build_fmu
 from qauv.studies.scenario import fmu_folder, paper_system
+from machine import describe
 
 
-def machine():
-    """The CPU model, the number of CPUs, the load average and the Python version."""
-    model = next((line.partition(":")[2].strip() for line in Path("/proc/cpuinfo").read_text().splitlines()
-                  if line.startswith("model name")), "unknown CPU")
-    return (f"{model}, {os.cpu_count()} CPUs, load average {os.getloadavg()[0]:.2f}, "
-            f"CPython {sys.version.split()[0]}")
 
 
 def paced(system, factor, out):
@@ -62,7 +56,7 @@ def main(argv=None):
     bridge = fmu_folder() / "QAUVBridge.fmu"
     if not bridge.exists():
         build_fmu("QAUVBridge", bridge.parent)
-    print(f"machine: {machine()}")
+    print(f"machine: {describe()}")
     with tempfile.TemporaryDirectory(prefix="qauv_realtime_") as tmp:
         stats, direct = paced(system, args.factor, Path(tmp) / "direct")
         print(f"1. direct loop, {args.stop_time:g} s: {summary(stats)}")

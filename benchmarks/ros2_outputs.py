@@ -41,7 +41,7 @@ from qauv.studies.mcap_recording import CHUNK_BYTES, McapSink, Recording, refere
 from qauv.studies.scenario import paper_system
 
 sys.path.insert(0, str(Path(__file__).parent))
-from closed_loop import machine  # noqa: E402
+from machine import describe  # noqa: E402
 
 
 def child_cpu():
@@ -68,7 +68,7 @@ def main(argv=None):
     system = paper_system(stop_time=args.stop_time)
     build_stale(system)
     plan = make_plan(system)
-    print(f"machine: {machine()}")
+    print(f"machine: {describe()}")
     with tempfile.TemporaryDirectory(prefix="qauv_benchmark_") as tmp:
         result = report_recording(plan, args.repeat, [None] + args.rates, Path(tmp))
         if not args.no_animation:

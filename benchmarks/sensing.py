@@ -9,13 +9,13 @@ memory (no result.csv), with the FMUs of the FMU folder (built first when missin
 ratio of the two (docs/performance.md).
 """
 import argparse
-import platform
 import time
 
 from qauv.cosim.commands.prebuild import build_stale
 from qauv.cosim.engine.master import Master
 from qauv.cosim.engine.plan import make_plan
 from qauv.studies.scenario import paper_system
+from machine import describe
 
 
 def cpu_seconds(system):
@@ -35,7 +35,8 @@ def main():
                                                                                         sensing={})}
     for system in systems.values():
         build_stale(system)
-    print(f"{platform.processor() or platform.machine()}, {args.stop_time:g} s at 0.01 s, best of {args.repeat}")
+    print(f"machine: {describe()}")
+    print(f"{args.stop_time:g} s at 0.01 s, best of {args.repeat}")
     best = {}
     for name, system in systems.items():
         runs = [cpu_seconds(system) for _ in range(args.repeat)]

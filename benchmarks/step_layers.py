@@ -32,17 +32,13 @@ import timeit
 from pathlib import Path
 
 from qauv.cosim.commands.prebuild import build_stale
-from qauv.cosim.engine.master import Master
+from qauv.cosim.engine.master import CHUNK, Master
 from qauv.cosim.engine.plan import make_plan
 from qauv.fmus.packaging.compile import compile_installed
 from qauv.studies.scenario import INITIAL_STATE, paper_system
+from machine import describe
 
 
-def machine():
-    """The CPU model, the number of CPUs and the Python version."""
-    model = next((line.partition(":")[2].strip() for line in Path("/proc/cpuinfo").read_text().splitlines()
-                  if line.startswith("model name")), "unknown CPU")
-    return f"{model}, {os.cpu_count()} CPUs, CPython {sys.version.split()[0]}"
 
 
 def steps_time(plan, timed=False):
@@ -87,6 +83,9 @@ def main(argv=None):
     parser.add_argument("--stop-time", type=float, default=600.0, help="mission length in s (default 600)")
     args = parser.parse_args(argv)
     system = paper_system(stop_time=args.stop_time)
+    if round(system.stop_time / system.step) < 2 * CHUNK:
+        parser.error(f"--stop-time: {args.stop_time:g} s is too short: the steps are timed from the end of the first "
+                     f"chunk of {CHUNK} steps to the end of the last, at least {2 * CHUNK * system.step:g} s expected")
     build_stale(system)
     compile_installed()
     from qauv.fmus.slaves.compiled import compilation_note
@@ -96,7 +95,7 @@ def main(argv=None):
         sys.exit(f"the in-process model code is not compiled: {compilation_note('qauv')}")
     plan = make_plan(system)
     steps = plan.n_steps
-    print(f"machine: {machine()}; load average {os.getloadavg()[0]:.1f} at the start")
+    print(f"machine: {describe()}")
     runs = []
     for _ in range(args.repeat):
         plant, controller = model_calls(20000)

@@ -16,7 +16,7 @@ rosbags = pytest.importorskip("rosbags")
 from mcap.reader import make_reader  # noqa: E402
 from mcap_ros2.decoder import DecoderFactory  # noqa: E402
 from rosbags.rosbag2 import Reader  # noqa: E402
-from rosbags.typesys import Stores, get_typestore  # noqa: E402
+from rosbags.typesys import Stores, get_types_from_msg, get_typestore  # noqa: E402
 
 from qauv.cli import main  # noqa: E402
 from qauv.cosim.engine.results import read_result  # noqa: E402
@@ -75,6 +75,17 @@ def test_round_trip_of_the_attitude_and_vectors():
     v = rng.normal(size=(10, 3))
     assert np.array_equal(enu_vector(enu_vector(v)), v) and np.array_equal(flu_vector(flu_vector(v)), v)
     assert np.array_equal(enu_vector(v), v @ C.T) and np.array_equal(flu_vector(v), v @ D.T)
+
+
+@pytest.mark.parametrize("type_name", sorted(MSGDEFS))
+def test_each_schema_defines_its_types_as_ros_2_humble_does(type_name):
+    """Every type a schema defines (the message and those it uses, each once) has the constants and fields of
+    rosbags' own ROS 2 Humble definitions."""
+    defined = get_types_from_msg(MSGDEFS[type_name], type_name)
+    assert type_name in defined
+    for name, fields in defined.items():
+        assert fields == TYPESTORE.fielddefs[name], name
+    assert MSGDEFS[type_name].count("\nMSG: ") == len(defined) - 1, "each used type once"
 
 
 # --- encoding ----------------------------------------------------------------------------------------------------
