@@ -8,7 +8,6 @@ its outputs. The same code on the same doubles (the wire carries their IEEE
 bits) gives the same commands as the controller FMU in the master, bit for
 bit. The wire format is qauv.fmus.slaves.wire.
 """
-import ipaddress
 import socket
 import sys
 from dataclasses import dataclass, field
@@ -135,15 +134,12 @@ def open_socket(host, port, allow_remote=False):
     socket.socket
     """
     try:
-        address = ipaddress.IPv4Address(host)
-    except ValueError:
-        raise ConfigurationError(f"bind host = {host!r}: expected an IPv4 address such as 127.0.0.1") from None
-    if not address.is_loopback and not allow_remote:
-        raise ConfigurationError(f"bind host = {host!r}: not a loopback address; pass --allow-remote to bind "
-                                 "another interface (docs/hardware-in-the-loop.md §5)")
+        address = wire.checked_address("bind host", host, allow_remote, "pass --allow-remote")
+    except ValueError as error:
+        raise ConfigurationError(str(error)) from None
     sock = socket.socket(socket.AF_INET, socket.SOCK_DGRAM)
     try:
-        sock.bind((str(address), port))
+        sock.bind((address, port))
     except OSError as error:
         sock.close()
         raise ConfigurationError(f"bind {host}:{port}: {error}") from None

@@ -17,7 +17,6 @@ version, kind, count), `non_finite` (a NaN or infinite thrust),
 other step number: a late reply among them). The wire format is
 fmus/slaves/wire.py. Standard library only.
 """
-import ipaddress
 import select
 import socket
 import time
@@ -82,8 +81,8 @@ class QAUVBridge(QAUVSlave):
             if not 0 <= getattr(self, name) <= 65535 or (name == "peer_port" and self.peer_port == 0):
                 raise ValueError(f"parameter {name} = {getattr(self, name)!r}: expected a UDP port "
                                  f"({'1' if name == 'peer_port' else '0'}..65535)")
-        peer = (_address("peer_host", self.peer_host, self.allow_remote), self.peer_port)
-        bind = (_address("bind_host", self.bind_host, self.allow_remote), self.bind_port)
+        peer = (self._address("peer_host"), self.peer_port)
+        bind = (self._address("bind_host"), self.bind_port)
         self.close()
         self.sock = socket.socket(socket.AF_INET, socket.SOCK_DGRAM)
         try:
@@ -175,14 +174,7 @@ class QAUVBridge(QAUVSlave):
         for name, value in snapshot["counters"].items():
             setattr(self, name, value)
 
-
-def _address(name, host, allow_remote):
-    """The IPv4 address `host` (a str), refused when it is not loopback and `allow_remote` is false."""
-    try:
-        address = ipaddress.IPv4Address(host)
-    except ValueError:
-        raise ValueError(f"parameter {name} = {host!r}: expected an IPv4 address such as 127.0.0.1") from None
-    if not address.is_loopback and not allow_remote:
-        raise ValueError(f"parameter {name} = {host!r}: not a loopback address; set allow_remote = true to use "
-                         "another interface (docs/hardware-in-the-loop.md §5)")
-    return str(address)
+    def _address(self, parameter):
+        """The address the host parameter `parameter` names, refused unless it is loopback or allow_remote."""
+        return wire.checked_address(f"parameter {parameter}", getattr(self, parameter), self.allow_remote,
+                                    "set allow_remote = true")

@@ -19,6 +19,7 @@ Values cross the wire as their IEEE 754 bits, so a peer computes on exactly the
 numbers the bridge holds. Standard library only: this module runs inside the
 bridge FMU.
 """
+import ipaddress
 import math
 import struct
 
@@ -88,3 +89,20 @@ def finite(values):
     bool
     """
     return all(math.isfinite(v) for v in values)
+
+
+def checked_address(name, host, allow_remote, remote_switch):
+    """The IPv4 address `host` as text, checked for the bridge's or the peer's socket.
+
+    A host that is no IPv4 address, or is not loopback while `allow_remote` is false, is a ValueError naming
+    `name` and, for the second, `remote_switch`, the setting that allows another interface
+    (docs/hardware-in-the-loop.md §5).
+    """
+    try:
+        address = ipaddress.IPv4Address(host)
+    except ValueError:
+        raise ValueError(f"{name} = {host!r}: expected an IPv4 address such as 127.0.0.1") from None
+    if not address.is_loopback and not allow_remote:
+        raise ValueError(f"{name} = {host!r}: not a loopback address; {remote_switch} to use another interface "
+                         "(docs/hardware-in-the-loop.md §5)")
+    return str(address)
