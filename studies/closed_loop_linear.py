@@ -23,6 +23,7 @@ import numpy as np
 
 from qauv.controller import ControllerGains, ReferenceParameters, Tracker
 from qauv.controller.references import REFERENCE_CIRCLE, REFERENCE_LINE, REFERENCE_SPIRAL
+from qauv.cosim.engine.linearize_fmu import central_differences
 from qauv.plant import STATE_NAMES, PlantSimulator, Vehicle, VehicleParameters
 from qauv.plant.thrusters import APPLIED_NAMES
 from qauv.studies.scenario import INITIAL_STATE
@@ -199,18 +200,6 @@ def set_tracker_state(tracker, values):
     tracker.restore(snap)
 
 
-def _central(function, centre, relative_step=RELATIVE_STEP):
-    """Jacobian of function at centre by central differences, columns in the order of centre."""
-    columns = []
-    for j, value in enumerate(centre):
-        delta = relative_step * max(1.0, abs(value))
-        up, down = centre.copy(), centre.copy()
-        up[j] += delta
-        down[j] -= delta
-        columns.append((function(up) - function(down)) / (2 * delta))
-    return np.column_stack(columns)
-
-
 def controller_step(motion):
     """The controller's step at t0 as control.StateSpace (dt = h): x_c(k+1) = A x_c + B y, F_c = C x_c + D y."""
     tracker, t0, h = motion.tracker, motion.t0, motion.step
@@ -227,8 +216,8 @@ def controller_step(motion):
         return np.concatenate([after, sample.outputs[:4]])
 
     n = len(x0)
-    wrt_x = _central(lambda x: run(x, y0), x0) if n else np.zeros((n + 4, 0))
-    wrt_y = _central(lambda y: run(x0, y), y0)
+    wrt_x = central_differences(lambda x: run(x, y0), x0, RELATIVE_STEP) if n else np.zeros((n + 4, 0))
+    wrt_y = central_differences(lambda y: run(x0, y), y0, RELATIVE_STEP)
     return control.ss(wrt_x[:n], wrt_y[:n], wrt_x[n:], wrt_y[n:], dt=h, name="controller",
                       states=names, inputs=list(STATE_NAMES), outputs=[f"F{i}" for i in (1, 2, 3, 4)])
 
@@ -247,7 +236,8 @@ def plant_step(motion):
         return np.array(sim.state + (sim.F_applied if lagged else ()))
 
     names = list(STATE_NAMES) + (list(APPLIED_NAMES) if lagged else [])
-    A, B = _central(lambda x: run(x, F0), x0), _central(lambda F: run(x0, F), F0)
+    A = central_differences(lambda x: run(x, F0), x0, RELATIVE_STEP)
+    B = central_differences(lambda F: run(x0, F), F0, RELATIVE_STEP)
     C = np.eye(len(x0))[:12]
     return control.ss(A, B, C, np.zeros((12, 4)), dt=h, name="plant", states=names,
                       inputs=[f"F{i}" for i in (1, 2, 3, 4)], outputs=list(STATE_NAMES))

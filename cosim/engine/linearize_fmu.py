@@ -88,8 +88,8 @@ def linearize_fmu(path, x0, u0, h=None, *, states, inputs, parameters=None, rela
         with _SteppedFmu(path, states, inputs, parameters or {}) as fmu:
             h = h or fmu.default_step()
             fmu.restart_at(x0)
-            Bd = _central_columns(lambda u: fmu.step_from_start(u, h), u0, relative_step)
-            Ad = _central_columns(lambda x: fmu.step_from(x, u0, h), x0, relative_step)
+            Bd = central_differences(lambda u: fmu.step_from_start(u, h), u0, relative_step)
+            Ad = central_differences(lambda x: fmu.step_from(x, u0, h), x0, relative_step)
     except FMICallException as error:
         raise FmuLinearizationError(f"FMU {path}: {error}") from None
     names = dict(states=list(states), inputs=list(inputs), outputs=[out for out, _ in states.values()])
@@ -99,15 +99,33 @@ def linearize_fmu(path, x0, u0, h=None, *, states, inputs, parameters=None, rela
             control.ss(A, B, C, D, name="fmu_continuous", **names))
 
 
-def _central_columns(step, centre, relative_step):
-    """Columns (step(centre + d e_j) - step(centre - d e_j)) / 2d, d = relative_step max(1, |centre_j|)."""
+def central_differences(function, centre, relative_step):
+    """The Jacobian of `function` at `centre` by central differences, a column per entry of `centre`.
+
+    Column j is (function(centre + d e_j) - function(centre - d e_j)) / (2 d), with d = relative_step
+    max(1, |centre_j|) and 2 d taken as the difference of the two perturbed entries as stored.
+
+    Parameters
+    ----------
+    function : callable
+        From an array like `centre` to a 1-D array.
+    centre : numpy.ndarray
+        The point, a 1-D float array (not changed).
+    relative_step : float
+        The step relative to max(1, |centre_j|).
+
+    Returns
+    -------
+    numpy.ndarray
+        len(function(centre)) x len(centre).
+    """
     columns = []
     for j, value in enumerate(centre):
         delta = relative_step * max(1.0, abs(value))
         up, down = centre.copy(), centre.copy()
         up[j] += delta
         down[j] -= delta
-        columns.append((step(up) - step(down)) / (up[j] - down[j]))
+        columns.append((function(up) - function(down)) / (up[j] - down[j]))
     return np.column_stack(columns)
 
 

@@ -94,9 +94,26 @@ def finite(values):
 def checked_address(name, host, allow_remote, remote_switch):
     """The IPv4 address `host` as text, checked for the bridge's or the peer's socket.
 
-    A host that is no IPv4 address, or is not loopback while `allow_remote` is false, is a ValueError naming
-    `name` and, for the second, `remote_switch`, the setting that allows another interface
-    (docs/hardware-in-the-loop.md §5).
+    Parameters
+    ----------
+    name : str
+        What the error names, e.g. "parameter bind_host".
+    host : str
+        The address.
+    allow_remote : bool
+        Whether an address other than loopback is allowed.
+    remote_switch : str
+        The setting that allows it, named in the error (e.g. "set allow_remote = true").
+
+    Returns
+    -------
+    str
+
+    Raises
+    ------
+    ValueError
+        For a host that is no IPv4 address, or one not loopback while `allow_remote` is false
+        (docs/hardware-in-the-loop.md §5).
     """
     try:
         address = ipaddress.IPv4Address(host)
