@@ -29,8 +29,16 @@ def qauv(*args, **kwargs):
     return subprocess.run([*QAUV, *args], capture_output=True, text=True, timeout=300, **kwargs)
 
 
-def start(*args, **kwargs):
-    return subprocess.Popen([*QAUV, *args], stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True, **kwargs)
+def default_stop_signals():
+    """In the child before it runs: the stop signals at their default disposition, as in a terminal (a test session
+    started under nohup ignores SIGHUP, and qauv run keeps a signal its parent ignores)."""
+    for signum in (signal.SIGINT, signal.SIGTERM, signal.SIGHUP):
+        signal.signal(signum, signal.SIG_DFL)
+
+
+def start(*args, preexec_fn=default_stop_signals, **kwargs):
+    return subprocess.Popen([*QAUV, *args], stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True,
+                            preexec_fn=preexec_fn, **kwargs)
 
 
 def wait_for(condition, timeout, what):
@@ -42,6 +50,14 @@ def wait_for(condition, timeout, what):
 
 def lines(path):
     return path.read_bytes().count(b"\n") if path.exists() else 0
+
+
+def stop_with(run, signum, timeout=30):
+    """Send `signum` to the running `run` and wait for it to end: (its stderr, seconds it took to end)."""
+    run.send_signal(signum)
+    signalled = time.monotonic()
+    _, stderr = run.communicate(timeout=timeout)
+    return stderr, time.monotonic() - signalled
 
 
 def assert_steps_from_zero(result, n, every=1):
@@ -68,8 +84,7 @@ def test_a_second_run_into_its_folder_is_refused_and_sigterm_and_sighup_stop_it_
         assert re.fullmatch(rf"qauv run: out is in use by another run \(pid {first.pid} of \S+ on \S+, since "
                             r"[-0-9: ]+ UTC\): wait for it to end or use another output folder",
                             one_line(second.stderr)), second.stderr
-        first.send_signal(stop)
-        _, stderr = first.communicate(timeout=30)
+        stderr, _ = stop_with(first, stop)
     finally:
         first.kill()
         first.wait()
@@ -82,16 +97,33 @@ def test_a_second_run_into_its_folder_is_refused_and_sigterm_and_sighup_stop_it_
     assert_steps_from_zero(workdir / "out" / "result.csv", n, every=100)
 
 
+def test_a_run_started_ignoring_sighup_as_under_nohup_goes_on_through_it(workdir):
+    def ignore_sighup():
+        default_stop_signals()
+        signal.signal(signal.SIGHUP, signal.SIG_IGN)
+
+    run = start("run", "--stop-time", "100000", "--output-interval", "1", "--out", "out", preexec_fn=ignore_sighup)
+    try:
+        wait_for(lambda: lines(workdir / "out" / "result.csv") > 30, 120, "the run writes rows")
+        run.send_signal(signal.SIGHUP)
+        time.sleep(3.0)  # past the watchdog's grace, were the signal the run's
+        assert run.poll() is None, "still running after SIGHUP"
+        before = lines(workdir / "out" / "result.csv")
+        stderr, _ = stop_with(run, signal.SIGTERM)
+    finally:
+        run.kill()
+        run.wait()
+    assert run.returncode == 143 and one_line(stderr) == "qauv run: interrupted (SIGTERM)"
+    assert lines(workdir / "out" / "result.csv") >= before
+
+
 def test_ctrl_c_stops_a_run_whose_fmu_never_returns_with_every_row_so_far(workdir):
     hang = build_hostile("hang", workdir / "hostile", after=0.05)  # from t = 0.05 s its fmi2DoStep sleeps 1 h
     run = start("run", str(hang), "--stop-time", "10", "--step", f"{H:g}", "--out", "hung")
     try:
         wait_for(lambda: (workdir / "hung" / "run.json").exists(), 120, "the run starts")
         time.sleep(2.0)  # inside the step at t = 0.05 s by now
-        run.send_signal(signal.SIGINT)
-        signalled = time.monotonic()
-        _, stderr = run.communicate(timeout=30)
-        took = time.monotonic() - signalled
+        stderr, took = stop_with(run, signal.SIGINT)
     finally:
         run.kill()
         run.wait()
@@ -126,10 +158,7 @@ def test_a_stop_signal_abandons_an_fmu_looping_in_c_with_the_rows_of_every_chunk
     try:
         wait_for(lambda: lines(workdir / "spin" / "result.csv") > 1000, 120, "the first chunk is written")
         time.sleep(1.0)
-        run.send_signal(signal.SIGTERM)
-        signalled = time.monotonic()
-        _, stderr = run.communicate(timeout=30)
-        took = time.monotonic() - signalled
+        stderr, took = stop_with(run, signal.SIGTERM)
     finally:
         run.kill()
         run.wait()
@@ -207,8 +236,7 @@ def test_a_run_whose_result_would_not_fit_the_free_space_is_warned_about_before_
     try:
         warning = run.stderr.readline()
         wait_for(lambda: lines(workdir / "big" / "result.csv") > 1, 120, "the run starts")
-        run.send_signal(signal.SIGINT)
-        _, stderr = run.communicate(timeout=60)
+        stderr, _ = stop_with(run, signal.SIGINT, timeout=60)
     finally:
         guard.cancel()
         run.kill()
