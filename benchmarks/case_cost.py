@@ -26,6 +26,8 @@ import tempfile
 import time
 from pathlib import Path
 
+from machine import describe
+
 from qauv.cosim.engine.extracted import ExtractedFMUs
 from qauv.cosim.engine.instance import Instance
 from qauv.cosim.engine.instance_pool import InstancePool
@@ -36,10 +38,6 @@ from qauv.studies.robustness import study_spec
 from qauv.studies.scenario import scenario_reference, thrust_limits
 from qauv.studies.sweep_cases import sweep_cases
 from qauv.studies.sweep_spec import apply_parameters, base_system, check_spec
-from machine import describe
-
-
-
 
 #: Phases timed apart, before the master run that does them again (its instances are its own).
 APART = ("load + instantiate", "take reset instances", "terminate + reset")

@@ -37,14 +37,14 @@ import time
 from pathlib import Path
 
 import numpy as np
+from machine import describe
 
+from qauv.cosim.commands.prebuild import build_stale
 from qauv.cosim.engine.master import Master
 from qauv.cosim.engine.plan import make_plan
-from qauv.cosim.commands.prebuild import build_stale
-from qauv.studies.scenario import INITIAL_STATE, paper_system
 from qauv.fmus.packaging.build import build_fmu, is_stale
 from qauv.fmus.packaging.compile import PURE_PYTHON_VARIABLE, compile_installed
-from machine import describe
+from qauv.studies.scenario import INITIAL_STATE, paper_system
 
 #: Run in a process of its own: the in-process loop and the per-step costs of the model code, as JSON.
 MODEL_CODE = """
@@ -169,8 +169,9 @@ def report_model_code(steps, repeat):
 def report_fmpy(system, steps, repeat):
     """4. of the module docstring."""
     import fmpy
-    from qauv.studies.in_process import closed_loop
+
     from qauv.plant import STATE_NAMES
+    from qauv.studies.in_process import closed_loop
 
     states, commands = closed_loop(INITIAL_STATE, steps, system.step)
     drives = {"QAUVPlant": (commands, [f"F{i}" for i in range(1, 5)], INITIAL_STATE),

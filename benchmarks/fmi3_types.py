@@ -20,6 +20,7 @@ from pathlib import Path
 sys.path.insert(0, str(Path(__file__).resolve().parent.parent / "tests"))
 
 from c_fmus import build_c_fmu  # noqa: E402
+
 from qauv.cosim.engine.master import Master  # noqa: E402
 from qauv.cosim.engine.plan import make_plan  # noqa: E402
 from qauv.cosim.engine.system import Component, Connection, System  # noqa: E402

@@ -20,9 +20,9 @@ import fmpy
 from fmpy import extract, read_model_description
 
 from qauv.cosim.commands.prebuild import build_stale
-from qauv.studies.scenario import fmu_folder, paper_system
-from qauv.fmus.packaging.sources import SLAVES
 from qauv.fmus.packaging.compile import SUFFIX
+from qauv.fmus.packaging.sources import SLAVES
+from qauv.studies.scenario import fmu_folder, paper_system
 
 HERE = Path(__file__).resolve().parent
 #: A function of the model code in callgrind's listing: in an extension module of plant/ or controller/.

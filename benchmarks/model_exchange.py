@@ -13,11 +13,11 @@ import sys
 import time
 
 import numpy as np
+from machine import describe
 
 from qauv.cosim.commands.prebuild import build_stale
 from qauv.cosim.engine.master import run_system
 from qauv.studies.scenario import paper_system
-from machine import describe
 
 
 def _system(folder, stop, model_exchange):

@@ -22,6 +22,7 @@ import tempfile
 from pathlib import Path
 
 import numpy as np
+from machine import describe
 
 from qauv.cosim.commands.prebuild import build_stale
 from qauv.cosim.engine.master import Master
@@ -31,9 +32,6 @@ from qauv.cosim.engine.results import read_result
 from qauv.cosim.engine.system import Component
 from qauv.fmus.packaging.build import build_fmu
 from qauv.studies.scenario import fmu_folder, paper_system
-from machine import describe
-
-
 
 
 def paced(system, factor, out):

@@ -36,8 +36,7 @@ from qauv.cosim.engine.master import Master
 from qauv.cosim.engine.plan import make_plan
 from qauv.studies.animation import FPS, SIZE, SPEED, animate
 from qauv.studies.mcap_blocks import BlockWriter
-from qauv.studies.mcap_recording import CHUNK_BYTES, McapSink, Recording, reference_path, rows_between, \
-    vehicle_geometry
+from qauv.studies.mcap_recording import CHUNK_BYTES, McapSink, Recording, reference_path, rows_between, vehicle_geometry
 from qauv.studies.scenario import paper_system
 
 sys.path.insert(0, str(Path(__file__).parent))

@@ -11,11 +11,12 @@ ratio of the two (docs/performance.md).
 import argparse
 import time
 
+from machine import describe
+
 from qauv.cosim.commands.prebuild import build_stale
 from qauv.cosim.engine.master import Master
 from qauv.cosim.engine.plan import make_plan
 from qauv.studies.scenario import paper_system
-from machine import describe
 
 
 def cpu_seconds(system):

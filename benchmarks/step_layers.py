@@ -31,14 +31,13 @@ import time
 import timeit
 from pathlib import Path
 
+from machine import describe
+
 from qauv.cosim.commands.prebuild import build_stale
 from qauv.cosim.engine.master import CHUNK, Master
 from qauv.cosim.engine.plan import make_plan
 from qauv.fmus.packaging.compile import compile_installed
 from qauv.studies.scenario import INITIAL_STATE, paper_system
-from machine import describe
-
-
 
 
 def steps_time(plan, timed=False):

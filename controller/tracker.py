@@ -46,7 +46,6 @@ from ..plant.kinematics import euler_rate_map, rotation
 from ..plant.parameters import DAMPING_TERMS, require
 from ..plant.simulator import THETA_LIMIT
 from ..plant.thrusters import dot4, saturate
-
 from . import lag, law, observer
 from .gains import ControllerGains
 from .references import ReferenceParameters

@@ -4,10 +4,18 @@ Everything imported here is standard-library Python, so that the plant FMU can
 carry it. The numpy analysis API lives in `plant.analysis`, the python-control
 model in `plant.linear`.
 """
-from .dynamics import (STATE_DOC, STATE_NAMES, STATE_UNITS, Vehicle, generalized_force, lagged_state_derivative, n,
-                       state_derivative)
+from .dynamics import (
+    STATE_DOC,
+    STATE_NAMES,
+    STATE_UNITS,
+    Vehicle,
+    generalized_force,
+    lagged_state_derivative,
+    n,
+    state_derivative,
+)
 from .parameters import PARAMETER_DOC, PARAMETER_NAMES, ParameterError, VehicleParameters
-from .simulator import PlantSimulator, StepError, THETA_LIMIT
+from .simulator import THETA_LIMIT, PlantSimulator, StepError
 from .thrusters import APPLIED_NAMES
 
 __all__ = ["STATE_DOC", "STATE_NAMES", "STATE_UNITS", "Vehicle", "generalized_force", "lagged_state_derivative", "n",

@@ -5,8 +5,8 @@ Standard library only.
 """
 import math
 
-from .dynamics import STATE_NAMES, Vehicle
 from . import dynamics, integrator
+from .dynamics import STATE_NAMES, Vehicle
 from .thrusters import saturate
 
 #: |theta| at which the Euler-angle kinematics are refused (J2 is singular at 90 deg).

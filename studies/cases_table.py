@@ -22,8 +22,8 @@ from dataclasses import dataclass
 
 from qauv.cosim.commands.output import replace_atomically
 from qauv.cosim.engine.csv_sink import append_lines
-from qauv.studies.metrics import METRICS
 from qauv.errors import FULL, ConfigurationError, OutputError
+from qauv.studies.metrics import METRICS
 
 SYNC_ROWS, SYNC_SECONDS = 32, 5.0
 

@@ -20,7 +20,7 @@ from dataclasses import dataclass, field, replace
 from pathlib import Path
 
 from qauv.cosim.engine.plan import coerce, read_model
-from qauv.errors import CasesNotRun, Interrupted
+from qauv.errors import CasesNotRun, ConfigurationError, Interrupted
 from qauv.studies.campaign import record_campaign
 from qauv.studies.cases_table import Tally
 from qauv.studies.cluster import WAIT_WORKERS, cluster_address
@@ -28,7 +28,6 @@ from qauv.studies.robustness import study_spec
 from qauv.studies.scenario import fmu_folder
 from qauv.studies.sweep_cases import sweep_cases
 from qauv.studies.sweep_spec import check_spec, spec_fmus
-from qauv.errors import ConfigurationError
 
 #: How a contestant is given on the command line.
 CONTESTANT_FORM = "NAME=PATH.fmu[:PARAM=VALUE,...]"

@@ -14,12 +14,12 @@ import sys
 import numpy as np
 from matplotlib.figure import Figure
 
+from qauv.studies.figure_file import save_figure
 from qauv.studies.figure_series import ATTITUDE as _STATES
 from qauv.studies.figure_series import CURRENT as _CURRENT
 from qauv.studies.figure_series import THRUSTS as _THRUSTS
 from qauv.studies.figure_series import VELOCITIES as _VELOCITIES
 from qauv.studies.figure_series import xy
-from qauv.studies.figure_file import save_figure
 
 _DPI = 110
 _STYLES = ("-", "--", ":", "-.")

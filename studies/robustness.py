@@ -11,9 +11,9 @@ DIR/<name>/; DIR/robustness.md reports them (qauv.studies.robustness_report).
 """
 from importlib.resources import files
 
+from qauv.errors import ConfigurationError
 from qauv.studies.cluster import WAIT_WORKERS
 from qauv.studies.sweep_spec import check_spec, loads_spec, with_settings
-from qauv.errors import ConfigurationError
 
 #: Study name -> what it varies (the report's headings).
 STUDIES = {"current": "Constant ocean current: speed × direction",

@@ -9,10 +9,10 @@ import pandas as pd
 from matplotlib.figure import Figure
 
 from qauv.cosim.engine.provenance import markdown, provenance
-from qauv.studies.figure_file import save_figure
-from qauv.studies.sweep import CASES_FILE
 from qauv.plant import Vehicle, VehicleParameters
 from qauv.plant.limit import peak_thrust
+from qauv.studies.figure_file import save_figure
+from qauv.studies.sweep import CASES_FILE
 
 #: A current speed holds when every direction keeps steady_error and saturation_fraction within these.
 HOLDS = {"steady_error": 0.15, "saturation_fraction": 0.05}

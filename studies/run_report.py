@@ -5,7 +5,6 @@ from qauv.cosim.engine.results import MissingColumn, Result, last_row, read_resu
 from qauv.studies.scenario import CONTROLLER_INTERFACE, PLANT_INTERFACE, interface_mismatch, thrust_limits
 from qauv.studies.tracking import TrackingSummary, tracking
 
-
 #: Every figure `qauv run` may draw into its folder (qauv.studies.plots.run_figures).
 FIGURES = ("path.png", "errors.png", "attitude.png", "velocities.png", "thrusts.png", "current.png")
 

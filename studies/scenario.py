@@ -87,8 +87,8 @@ def sensing_connections(ocean=False):
     The filter's estimate, not the plant's states, feeds the controller; with `ocean`, the ocean's current
     feeds the plant. A list of Connection.
     """
-    from qauv.fmus.slaves.qauv_navigation import FLAG_INPUTS, MEASUREMENT_INPUTS
     from qauv.fmus.slaves.ocean_current import OUTPUTS as CURRENT
+    from qauv.fmus.slaves.qauv_navigation import FLAG_INPUTS, MEASUREMENT_INPUTS
 
     links = [("plant", n, "sensors") for n in STATE_NAMES]
     links += [("sensors", n, "navigation") for n in (*(n for n, _ in MEASUREMENT_INPUTS), *FLAG_INPUTS)]

@@ -17,11 +17,10 @@ from importlib.resources import files
 
 from qauv.cosim.engine.provenance import markdown, provenance
 from qauv.errors import ConfigurationError
-from qauv.studies.figure_file import save_figure
 from qauv.studies.cluster import WAIT_WORKERS
+from qauv.studies.figure_file import save_figure
 from qauv.studies.sweep_spec import parse_spec, spec_fmus, tomllib
-from qauv.studies.validation import (AXES, ORDER, TABLE2, ordering_holds, run_length, table2_distance,
-                                          table2_rows)
+from qauv.studies.validation import AXES, ORDER, TABLE2, ordering_holds, run_length, table2_distance, table2_rows
 
 #: Study name -> what it varies (the report's headings).
 STUDIES = {"heading": "Initial heading psi_init", "position": "Initial position x_init, y_init",

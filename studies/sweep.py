@@ -27,9 +27,9 @@ from distributed import WorkerPlugin
 
 from qauv.cosim.engine.extracted import ExtractedFMUs
 from qauv.cosim.engine.instance_pool import InstancePool
+from qauv.cosim.engine.memory import memory_note
 from qauv.cosim.engine.provenance import provenance
 from qauv.cosim.engine.results import RUN_INFO, write_run_info
-from qauv.cosim.engine.memory import memory_note
 from qauv.errors import CasesNotRun, Interrupted
 from qauv.studies.campaign import campaign_lock, collect, record_campaign
 from qauv.studies.case_process import CaseCrashed, CaseProcess, CaseTimeout

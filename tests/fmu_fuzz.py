@@ -18,13 +18,12 @@ import struct
 import sys
 from dataclasses import dataclass, field
 
+from fmi2_states import ALLOWED, ERROR, INSTANTIATED, NEXT, STEP_COMPLETE, settable_in
+from fmi_host import Slave
 from fmpy.fmi1 import FMICallException
 from fmpy.fmi2 import fmi2Error, fmi2OK
 from hypothesis import HealthCheck, given, settings
 from hypothesis import strategies as st
-
-from fmi2_states import ALLOWED, ERROR, INSTANTIATED, NEXT, STEP_COMPLETE, settable_in
-from fmi_host import Slave
 
 H = 0.01  # s
 SAFE = (0.0, 0.5, -0.25, 1.25)  # inside every range the models take (|theta| < pi/2 among them)

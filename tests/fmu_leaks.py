@@ -11,10 +11,9 @@ import json
 import os
 import sys
 
+from fmi_host import _logging_callbacks
 from fmpy import read_model_description
 from fmpy.fmi2 import FMU2Slave
-
-from fmi_host import _logging_callbacks
 
 PAGE = os.sysconf("SC_PAGE_SIZE")
 

@@ -12,10 +12,10 @@ from qauv.controller.baseline import BaselineGains, BaselineTracker, _wrap
 from qauv.cosim.engine.master import Master
 from qauv.cosim.engine.plan import make_plan
 from qauv.cosim.engine.system import Component
-from qauv.studies.scenario import INITIAL_STATE, paper_system
 from qauv.errors import SimulationError
 from qauv.plant import STATE_NAMES, PlantSimulator, Vehicle
 from qauv.plant.dynamics import generalized_force
+from qauv.studies.scenario import INITIAL_STATE, paper_system
 
 
 def on_the_spiral(t, speed_error=0.0):

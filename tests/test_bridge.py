@@ -293,9 +293,8 @@ def _wait_until_bound(port, process):
 @pytest.mark.slow
 def test_the_standalone_bridge_is_valid_and_with_no_python_on_the_machine_gives_the_normal_bridges_commands(
         bridge_fmu, standalone_fmu_dir, tmp_path_factory):
-    from fmpy import extract
-
     from fmi_host import host_binary, run_c_host
+    from fmpy import extract
     from other_hosts import without_python
 
     own = build_fmu("QAUVBridge", standalone_fmu_dir, standalone=True)

@@ -9,9 +9,9 @@ import numpy as np
 import pytest
 
 from qauv.cli import main
-from qauv.studies.paper_cases import CASES
-from qauv.cosim.progress import ProgressBar
 from qauv.cosim.engine.results import read_result
+from qauv.cosim.progress import ProgressBar
+from qauv.studies.paper_cases import CASES
 
 
 def plant_toml(path, plant_fmu, body=""):

@@ -4,15 +4,15 @@ import zipfile
 
 import numpy as np
 import pytest
+from fmi_host import host_binary, run_c_host, run_fmpy
 from fmpy import read_model_description, simulate_fmu
 from fmpy.validation import validate_fmu
 
-from qauv.cosim.formats.container import write_container
 from qauv.cosim.engine.master import run_system
 from qauv.cosim.engine.plan import make_plan
 from qauv.cosim.engine.results import read_result
+from qauv.cosim.formats.container import write_container
 from qauv.studies.scenario import paper_system
-from fmi_host import host_binary, run_c_host, run_fmpy
 
 STOP, H = 60.0, 0.01  # s
 STATES = ("x", "y", "z", "phi", "theta", "psi", "u", "v", "w", "p", "q", "r")

@@ -14,8 +14,8 @@ from pathlib import Path
 
 import pandas as pd
 import pytest
-
 from hostile_fmus import build_hostile
+
 from qauv.studies.case_process import FACTOR, FLOOR, CaseCrashed, CaseProcess, CaseTimeout, case_limit
 
 TESTS = Path(__file__).resolve().parent

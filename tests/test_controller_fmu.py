@@ -4,6 +4,7 @@ import math
 
 import numpy as np
 import pytest
+from fmi_host import Slave, error_messages, host_binary, initialization_errors, run_c_host, run_fmpy
 from fmpy import read_model_description
 from fmpy.fmi1 import FMICallException
 from fmpy.validation import validate_fmu
@@ -11,7 +12,6 @@ from fmpy.validation import validate_fmu
 from qauv.controller import OUTPUT_NAMES, ControllerGains, ReferenceParameters, Tracker
 from qauv.controller.gains import GAIN_NAMES
 from qauv.controller.references import REFERENCE_NAMES
-from fmi_host import Slave, error_messages, host_binary, initialization_errors, run_c_host, run_fmpy
 from qauv.plant import PARAMETER_NAMES, PlantSimulator, Vehicle, VehicleParameters
 
 H = 0.01  # s

@@ -10,8 +10,7 @@ import math
 import numpy as np
 import pytest
 
-from qauv.controller import OUTPUT_NAMES, ControllerGains, ReferenceParameters, Tracker
-from qauv.controller import law
+from qauv.controller import OUTPUT_NAMES, ControllerGains, ReferenceParameters, Tracker, law
 from qauv.controller.references import REFERENCE_CIRCLE, REFERENCE_EXTERNAL, REFERENCE_LINE
 from qauv.plant import Vehicle, VehicleParameters, n
 from qauv.plant.kinematics import J1, J2

@@ -11,8 +11,8 @@ from pathlib import Path
 import pytest
 
 from qauv.controller import ControllerGains, ReferenceParameters, Tracker
-from qauv.studies.scenario import INITIAL_STATE
 from qauv.plant import STATE_NAMES, PlantSimulator, Vehicle
+from qauv.studies.scenario import INITIAL_STATE
 
 REFERENCE = Path(__file__).resolve().parent / "data" / "controller_types_reference.json"
 H = 0.01  # s

@@ -6,9 +6,9 @@ from ctypes import addressof, c_void_p, cast
 
 import pandas
 import pytest
+from c_fmus import build_c_fmu
 from fmpy import extract
 
-from c_fmus import build_c_fmu
 from qauv.cosim.engine import _stepper, results
 from qauv.cosim.engine.instance import Instance, runs_python
 from qauv.cosim.engine.master import _PYTHON, _STEP, Master, _Op

@@ -13,12 +13,12 @@ import numpy as np
 import pytest
 from PIL import Image
 
+from qauv.cli import main
 from qauv.cosim.engine.master import CHUNK
 from qauv.cosim.engine.results import Result, read_result
 from qauv.studies.figure_worker import FigureWorker
 from qauv.studies.plots import run_figures
 from qauv.studies.run_report import FIGURES, report
-from qauv.cli import main
 
 LIMITS = (-40.0, 40.0)
 

@@ -12,9 +12,9 @@ from fmpy.validation import validate_fmu
 
 from qauv.cosim.engine.master import run_system
 from qauv.cosim.engine.plan import make_plan, read_model
-from qauv.studies.scenario import paper_system
 from qauv.errors import ConfigurationError
 from qauv.fmus.packaging.build import build_fmu
+from qauv.studies.scenario import paper_system
 
 NAMES = ("QAUVPlant", "QAUVController", "OceanCurrent")
 
@@ -180,6 +180,7 @@ def test_an_fmi3_c_fmu_exchanges_every_type_with_an_fmi2_one(signals3_fmu, tmp_p
     b's at row k - 1 (r_out = 2 r_in, i_out = i_in + steps, b_out = not b_in, s_out = label + s_in)."""
     import pandas
     from c_fmus import build_c_fmu
+
     from qauv.cosim.engine.system import Component, Connection, System
 
     assert validate_fmu(str(signals3_fmu)) == []

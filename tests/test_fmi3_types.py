@@ -9,8 +9,8 @@ import fmpy
 import numpy as np
 import pandas
 import pytest
-
 from c_fmus import SOURCES, build_c_fmu
+
 from qauv.cosim.engine.master import Master, run_system
 from qauv.cosim.engine.plan import make_plan
 from qauv.cosim.engine.results import read_result

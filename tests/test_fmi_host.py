@@ -2,9 +2,8 @@
 import subprocess
 
 import numpy as np
-from fmpy import extract
-
 from fmi_host import host_binary, python_free_environment, run_c_host, run_fmpy
+from fmpy import extract
 
 
 def test_real_integer_and_boolean_parameters_reach_the_fmu_as_through_fmpy(controller_fmu, tmp_path_factory):

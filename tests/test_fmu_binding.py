@@ -15,13 +15,13 @@ import zipfile
 from pathlib import Path
 
 import pytest
+from fmi_host import _LOGS, Slave, error_messages, host_binary, run_c_host
 from fmpy import extract, read_model_description
 from fmpy.fmi1 import FMICallException
+from other_hosts import free_threaded_cpythons, other_cpythons
 
 import qauv.controller
 import qauv.plant
-from fmi_host import _LOGS, Slave, error_messages, host_binary, run_c_host
-from other_hosts import free_threaded_cpythons, other_cpythons
 from qauv.fmus.packaging import build
 from qauv.plant import PlantSimulator, Vehicle, VehicleParameters
 

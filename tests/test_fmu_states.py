@@ -3,12 +3,19 @@ against the table of tests/fmi2_states.py (written from the standard; see docs/b
 import math
 
 import pytest
+from fmi2_states import (
+    ALLOWED,
+    ERROR,
+    INITIALIZATION,
+    INSTANTIATED,
+    REACHABLE,
+    TERMINATED,
+    expected_status,
+    settable_in,
+)
+from fmi_host import Slave, error_messages
 from fmpy.fmi1 import FMICallException
 from fmpy.fmi2 import fmi2DoStepStatus, fmi2Error, fmi2OK, fmi2Terminated
-
-from fmi2_states import (ALLOWED, ERROR, INITIALIZATION, INSTANTIATED, REACHABLE, TERMINATED,
-                         expected_status, settable_in)
-from fmi_host import Slave, error_messages
 
 H = 0.01  # s
 FMUS = ("plant_dir", "controller_dir", "ocean_dir", "standalone_plant_dir")  # docs/standalone.md §5

@@ -9,9 +9,9 @@ from qauv.cosim.engine.extracted import ExtractedFMUs
 from qauv.cosim.engine.instance_pool import InstancePool
 from qauv.studies.case_run import run_case
 from qauv.studies.metrics import COLUMNS, METRICS
+from qauv.studies.scenario import paper_system
 from qauv.studies.sweep import FMUFiles, instance_counts, run_sweep
 from qauv.studies.sweep_cases import sweep_cases
-from qauv.studies.scenario import paper_system
 from qauv.studies.sweep_spec import apply_parameters, check_spec, loads_spec
 
 #: Cases in turn: one that fails at initialization, and parameters that a later case leaves at their defaults.

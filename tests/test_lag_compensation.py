@@ -3,8 +3,7 @@ import math
 
 import pytest
 
-from qauv.controller import ControllerGains, ReferenceParameters, Tracker
-from qauv.controller import lag
+from qauv.controller import ControllerGains, ReferenceParameters, Tracker, lag
 from qauv.plant import STATE_NAMES, PlantSimulator, Vehicle
 from qauv.studies.scenario import INITIAL_STATE
 

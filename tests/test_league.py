@@ -18,10 +18,10 @@ import pytest
 from distributed import LocalCluster
 
 from qauv.cli import main
+from qauv.plant.limit import limit_speed
 from qauv.studies.league_report import v_star_from_limit
 from qauv.studies.metrics import METRICS
 from qauv.studies.robustness import study_spec
-from qauv.plant.limit import limit_speed
 
 EXAMPLE = Path(__file__).resolve().parent.parent / "examples" / "own_controller"
 

@@ -13,9 +13,9 @@ import pytest
 
 from qauv.cli import main
 from qauv.cosim.engine.linearize_fmu import linearize_fmu
-from qauv.studies.linear_report import QAUV_LAGGED_STATES
 from qauv.plant import linear as lin
 from qauv.plant.kinematics import J1
+from qauv.studies.linear_report import QAUV_LAGGED_STATES
 
 T = 0.2  # s, thruster time constant
 H = 0.01  # s, the FMU's communication step

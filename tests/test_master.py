@@ -7,20 +7,19 @@ from pathlib import Path
 import numpy as np
 import pandas
 import pytest
-
 from fmpy import read_model_description
 
 from qauv.controller import Tracker
-from qauv.errors import ConfigurationError
-from qauv.studies.in_process import closed_loop
 from qauv.cosim.engine.master import CHUNK, Master, run_system
 from qauv.cosim.engine.plan import make_plan
 from qauv.cosim.engine.results import read_result
-from qauv.studies.scenario import INITIAL_STATE, paper_system
 from qauv.cosim.engine.system import Component, System
 from qauv.cosim.formats.system_file import read_toml
+from qauv.errors import ConfigurationError
 from qauv.plant import STATE_NAMES, STATE_UNITS, PlantSimulator, Vehicle
 from qauv.plant.thrusters import saturate
+from qauv.studies.in_process import closed_loop
+from qauv.studies.scenario import INITIAL_STATE, paper_system
 
 
 @pytest.fixture(scope="module")

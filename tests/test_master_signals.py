@@ -13,19 +13,19 @@ import sys
 import numpy as np
 import pandas
 import pytest
+from c_fmus import SOURCES, build_c_fmu
+from fmi_host import host_binary, run_c_host
 from fmpy import extract, simulate_fmu
 from fmpy.validation import validate_fmu
 
-from c_fmus import SOURCES, build_c_fmu
-from fmi_host import host_binary, run_c_host
 from qauv.cli import main
 from qauv.cosim.engine.master import run_system
 from qauv.cosim.engine.plan import make_plan
 from qauv.cosim.engine.results import read_result
 from qauv.cosim.engine.system import Component, Connection, System
 from qauv.errors import ConfigurationError
-from qauv.studies.scenario import INITIAL_STATE
 from qauv.plant import STATE_NAMES
+from qauv.studies.scenario import INITIAL_STATE
 
 H = 0.05
 

@@ -9,15 +9,15 @@ import shutil
 
 import numpy as np
 import pytest
+from c_fmus import SOURCES, build_c_fmu
 from fmpy.validation import validate_fmu
 
 from qauv.cli import main
 from qauv.cosim.engine.master import run_system
 from qauv.cosim.engine.results import read_result
 from qauv.cosim.engine.system import Component, Connection, System
-from qauv.studies.tracking import after_transient, tracking
 from qauv.plant import Vehicle
-from c_fmus import SOURCES, build_c_fmu
+from qauv.studies.tracking import after_transient, tracking
 
 
 def build_simple_vehicle(out_dir, model_description=None):

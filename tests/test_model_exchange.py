@@ -11,14 +11,14 @@ from pathlib import Path
 import numpy as np
 import pandas
 import pytest
-from pandas.api.types import is_bool_dtype, is_numeric_dtype
+from c_fmus import build_c_fmu
+from fmi2_me_states import ALLOWED, CONTINUOUS, EVENT, INITIALIZATION, INSTANTIATED, NEXT, REACHABLE, TERMINATED
 from fmpy import extract, read_model_description, simulate_fmu
 from fmpy.fmi1 import FMICallException
 from fmpy.fmi2 import FMU2Model, fmi2OK
 from fmpy.validation import validate_fmu
+from pandas.api.types import is_bool_dtype, is_numeric_dtype
 
-from c_fmus import build_c_fmu
-from fmi2_me_states import ALLOWED, CONTINUOUS, EVENT, INITIALIZATION, INSTANTIATED, NEXT, REACHABLE, TERMINATED
 from qauv.cosim.engine.master import run_system
 from qauv.cosim.engine.system import Component, System
 from qauv.errors import ConfigurationError, SimulationError

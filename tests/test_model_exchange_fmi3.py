@@ -7,15 +7,14 @@ from pathlib import Path
 
 import numpy as np
 import pytest
+from fmi3_me_states import ALLOWED, CONTINUOUS, INITIALIZATION, INSTANTIATED, NOT_SUPPORTED, REACHABLE, TERMINATED
+from fmi_host import host_binary, run_c_host
 from fmpy import extract, read_model_description, simulate_fmu
 from fmpy.fmi1 import FMICallException
 from fmpy.fmi2 import FMU2Model
 from fmpy.fmi3 import FMU3Model, FMU3Slave
 from fmpy.validation import validate_fmu
 
-from fmi3_me_states import (ALLOWED, CONTINUOUS, INITIALIZATION, INSTANTIATED, NOT_SUPPORTED, REACHABLE,
-                            TERMINATED)
-from fmi_host import host_binary, run_c_host
 from qauv.cosim.engine.master import run_system
 from qauv.plant import STATE_NAMES
 from qauv.studies.scenario import paper_system

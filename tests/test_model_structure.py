@@ -8,9 +8,9 @@ initial="exact", which are our parameters).
 import math
 
 import pytest
+from fmi_host import Slave
 from fmpy import read_model_description
 
-from fmi_host import Slave
 from qauv.plant import APPLIED_NAMES, STATE_NAMES
 
 

@@ -3,14 +3,14 @@ FMI calls, Boolean flag inputs included, refusing a bad parameter at initializat
 alone in fmpy's simulate_fmu under an input table; both new FMUs also as FMI 3.0 FMUs."""
 import numpy as np
 import pytest
+from fmi_host import Slave, initialization_errors
 from fmpy import read_model_description, simulate_fmu
 from fmpy.validation import validate_fmu
+from test_navigation import samples
 
-from fmi_host import Slave, initialization_errors
 from qauv.fmus.packaging.build import build_fmu
 from qauv.navigation import NavigationFilter, NavigationParameters
 from qauv.plant import STATE_NAMES
-from test_navigation import samples
 
 H = 0.01
 INPUTS = ("gyro_p", "gyro_q", "gyro_r", "accel_x", "accel_y", "accel_z", "ahrs_phi", "ahrs_theta", "ahrs_psi",

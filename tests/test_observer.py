@@ -11,11 +11,11 @@ from qauv.controller import ControllerGains, ReferenceParameters, Tracker
 from qauv.controller.observer import estimate_rate
 from qauv.cosim.engine.master import run_system
 from qauv.cosim.engine.results import read_result
-from qauv.studies.scenario import INITIAL_STATE, paper_system
 from qauv.plant import STATE_NAMES, PlantSimulator, Vehicle
 from qauv.plant.dynamics import generalized_force, n_current
 from qauv.plant.kinematics import J1
 from qauv.plant.limit import trim_at
+from qauv.studies.scenario import INITIAL_STATE, paper_system
 
 H = 0.01  # s
 #: A current the robustness study does not contain (speed and direction).

@@ -4,11 +4,11 @@ import math
 
 import numpy as np
 import pytest
+from fmi_host import Slave, host_binary, initialization_errors, run_c_host, run_fmpy
 from fmpy import read_model_description
 from fmpy.fmi1 import FMICallException
 from fmpy.validation import validate_fmu
 
-from fmi_host import Slave, host_binary, initialization_errors, run_c_host, run_fmpy
 from qauv.ocean import CurrentParameters, GaussMarkovCurrent, current_velocity
 
 H = 0.01  # s

@@ -7,14 +7,14 @@ import pytest
 from fmpy import simulate_fmu
 
 from qauv.cli import main
-from qauv.cosim.formats.libcosim import run_libcosim
 from qauv.cosim.engine.master import run_system
 from qauv.cosim.engine.plan import make_plan
 from qauv.cosim.engine.results import read_result
 from qauv.cosim.formats.container import write_container
+from qauv.cosim.formats.libcosim import run_libcosim
 from qauv.cosim.formats.osp import write_osp
-from qauv.studies.scenario import paper_system
 from qauv.ocean import current_velocity
+from qauv.studies.scenario import paper_system
 
 STATES = ("x", "y", "z", "phi", "theta", "psi", "u", "v", "w", "p", "q", "r")
 CURRENT = ("current_north", "current_east", "current_down")

@@ -8,13 +8,13 @@ import numpy as np
 import pytest
 
 from qauv.cli import main
-from qauv.cosim.formats.libcosim import run_libcosim
 from qauv.cosim.engine.master import run_system
-from qauv.cosim.formats.osp import FILE_NAME, NAMESPACE, read_osp, write_osp
 from qauv.cosim.engine.plan import make_plan
 from qauv.cosim.engine.results import read_result
-from qauv.studies.scenario import paper_system
+from qauv.cosim.formats.libcosim import run_libcosim
+from qauv.cosim.formats.osp import FILE_NAME, NAMESPACE, read_osp, write_osp
 from qauv.cosim.formats.ssp import write_ssp
+from qauv.studies.scenario import paper_system
 
 STOP = 60.0  # s of the paper's scenario: the start-up transient and the settled spiral
 STATES = ("x", "y", "z", "phi", "theta", "psi")  # m, m, m, rad, rad, rad

@@ -1,16 +1,15 @@
 """Compliance of the plant FMU: model description, C host, FMU state, bad input."""
 import gc
 import math
-import zipfile
 import xml.etree.ElementTree as ET
+import zipfile
 
 import numpy as np
 import pytest
+from fmi_host import Slave, error_messages, host_binary, initialization_errors, run_c_host, run_fmpy
 from fmpy import read_model_description
 from fmpy.fmi1 import FMICallException
 from fmpy.validation import validate_fmu
-
-from fmi_host import Slave, error_messages, host_binary, initialization_errors, run_c_host, run_fmpy
 
 H = 0.01  # s, communication step
 STATES = ("x", "y", "z", "phi", "theta", "psi", "u", "v", "w", "p", "q", "r")

@@ -4,9 +4,9 @@ import math
 
 import numpy as np
 import pytest
+from fmi_host import Slave, error_messages, host_binary, initialization_errors, run_c_host, run_fmpy
 from fmpy.fmi1 import FMICallException
 
-from fmi_host import Slave, error_messages, host_binary, initialization_errors, run_c_host, run_fmpy
 from qauv.plant import PlantSimulator, StepError
 
 H = 0.01  # s

@@ -8,9 +8,9 @@ from qauv.controller.references import ReferenceParameters
 from qauv.cosim.engine.master import Master
 from qauv.cosim.engine.plan import make_plan
 from qauv.cosim.engine.results import Result
+from qauv.errors import ConfigurationError
 from qauv.studies.metrics import case_metrics, position_errors
 from qauv.studies.scenario import paper_system, scenario_reference
-from qauv.errors import ConfigurationError
 
 STOP, T_STEADY = 20.0, 10.0  # s
 

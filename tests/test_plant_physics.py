@@ -7,9 +7,9 @@ import math
 
 import numpy as np
 import pytest
+from fmi_host import host_binary, run_c_host
 from fmpy import extract
 
-from fmi_host import host_binary, run_c_host
 from qauv.plant import PlantSimulator, Vehicle, VehicleParameters, generalized_force, state_derivative
 from qauv.plant.kinematics import J1, J2
 

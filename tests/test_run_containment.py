@@ -18,7 +18,6 @@ import zipfile
 import numpy as np
 import pandas as pd
 import pytest
-
 from hostile_fmus import build_hostile
 
 QAUV = [sys.executable, "-m", "qauv.cli"]

@@ -2,13 +2,13 @@
 calls, its flags as Booleans, refusing bad parameters at initialization with one line, and running alone in
 fmpy's simulate_fmu under an input table."""
 import numpy as np
+from fmi_host import Slave, error_messages, initialization_errors
 from fmpy import read_model_description, simulate_fmu
 from fmpy.validation import validate_fmu
+from test_sensors import truth
 
-from fmi_host import Slave, error_messages, initialization_errors
 from qauv.plant import STATE_NAMES
 from qauv.sensors import FLAG_NAMES, MEASUREMENT_NAMES, SensorParameters, SensorSuite
-from test_sensors import truth
 
 H = 0.01
 

@@ -5,8 +5,8 @@ from fmpy import simulate_fmu
 
 from qauv.cli import main
 from qauv.cosim.engine.results import read_result
-from qauv.studies.scenario import INITIAL_STATE
 from qauv.plant import STATE_NAMES
+from qauv.studies.scenario import INITIAL_STATE
 
 
 def test_inputs_at_their_start_values_leave_the_neutral_vehicle_at_rest(plant_fmu, tmp_path, capsys):

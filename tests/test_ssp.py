@@ -8,8 +8,8 @@ from fmpy.ssp.ssd import read_ssd
 
 from qauv.cli import main
 from qauv.cosim.engine.plan import make_plan
-from qauv.studies.scenario import paper_system
 from qauv.cosim.formats.ssp import NS, SSD_NAME, read_ssp, write_ssp
+from qauv.studies.scenario import paper_system
 
 CONTROLLER = {"controller_type": 2, "use_signum": False, "delta": -0.1}
 

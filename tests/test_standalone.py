@@ -11,11 +11,11 @@ from pathlib import Path
 
 import numpy as np
 import pytest
+from fmi_host import Slave, host_binary, python_free_environment, run_c_host, run_fmpy
 from fmpy.validation import validate_fmu
+from other_hosts import other_cpythons, without_python
 
 import qauv.fmus.packaging.ctypes_host
-from fmi_host import Slave, host_binary, python_free_environment, run_c_host, run_fmpy
-from other_hosts import other_cpythons, without_python
 from qauv.fmus.packaging import standalone
 from qauv.fmus.packaging.build import libpython_path
 from qauv.fmus.packaging.ctypes_host import model_description

@@ -7,9 +7,9 @@ from pathlib import Path
 
 import numpy as np
 import pytest
-
 from fmi_host import host_binary, run_c_host
 from other_hosts import without_python
+
 from qauv.cli import main
 from qauv.fmus.packaging.build import build_fmu, libpython_path
 

@@ -9,14 +9,14 @@ import json
 import sys
 from pathlib import Path
 
+from fmi_host import Slave
 from fmpy import extract
 
-from fmi_host import Slave
-from qauv.studies.in_process import closed_loop
-from qauv.studies.scenario import INITIAL_STATE
 from qauv.plant import PlantSimulator, Vehicle, VehicleParameters
 from qauv.plant.analysis import derivative
 from qauv.plant.linear import linearize
+from qauv.studies.in_process import closed_loop
+from qauv.studies.scenario import INITIAL_STATE
 
 REFERENCE = Path(__file__).resolve().parent / "data" / "still_water_reference.json"
 H = 0.01  # s

@@ -13,8 +13,8 @@ import pandas as pd
 import pytest
 from distributed import Client, LocalCluster
 
-from qauv.controller.trajectories import Line
 from qauv.cli import main
+from qauv.controller.trajectories import Line
 from qauv.cosim.engine.results import Result, read_result
 from qauv.errors import ConfigurationError
 from qauv.studies.campaign import record_campaign

@@ -52,8 +52,8 @@ def _standalone(system):
     build in the folder's standalone/ (built when missing or older than its sources, the packing code among
     them)."""
     from qauv.cosim.commands.prebuild import build_stale
-    from qauv.fmus.packaging.cache import fmu_dir
     from qauv.fmus.packaging.build import build_fmu, is_stale
+    from qauv.fmus.packaging.cache import fmu_dir
     from qauv.fmus.packaging.sources import SLAVES
 
     build_stale(system)

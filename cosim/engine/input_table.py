@@ -21,8 +21,8 @@ from pathlib import Path
 
 import numpy as np
 
-from qauv.errors import ConfigurationError
 from qauv.cosim.engine.value_types import FMI2, FMI3
+from qauv.errors import ConfigurationError
 
 #: Integer ranges by type name (an Enumeration: FMI 3.0's Int64; the FMU refuses what its own type cannot hold).
 _RANGES = {name: (t.low, t.high) for name, t in {**FMI3, "Integer": FMI2["Integer"]}.items() if t.low is not None}

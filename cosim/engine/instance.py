@@ -18,16 +18,26 @@ from pathlib import Path
 
 from fmpy import calloc, free
 from fmpy.fmi1 import FMICallException, printLogMessage
-from fmpy.fmi2 import (FMU2Slave, fmi2CallbackAllocateMemoryTYPE, fmi2CallbackFreeMemoryTYPE,
-                       fmi2CallbackFunctions, fmi2CallbackLoggerTYPE, fmi2Discard, fmi2Error, fmi2Fatal,
-                       fmi2LastSuccessfulTime, fmi2Terminated, fmi2Warning)
+from fmpy.fmi2 import (
+    FMU2Slave,
+    fmi2CallbackAllocateMemoryTYPE,
+    fmi2CallbackFreeMemoryTYPE,
+    fmi2CallbackFunctions,
+    fmi2CallbackLoggerTYPE,
+    fmi2Discard,
+    fmi2Error,
+    fmi2Fatal,
+    fmi2LastSuccessfulTime,
+    fmi2Terminated,
+    fmi2Warning,
+)
 from fmpy.fmi3 import FMU3Slave
 from fmpy.logging import addLoggerProxy
 
-from qauv.errors import SimulationError
 from qauv.cosim.engine.memory import memory_note
-from qauv.fmus.packaging.build import PLATFORMS, binding_name
 from qauv.cosim.engine.value_types import FMI2, FMI3
+from qauv.errors import SimulationError
+from qauv.fmus.packaging.build import PLATFORMS, binding_name
 
 STATUS = ("ok", "warning", "discard", "error", "fatal", "pending")
 _LOG_LENGTH = 20

@@ -19,6 +19,7 @@ import scipy.linalg
 
 from qauv.cosim.engine.names import did_you_mean, with_article
 from qauv.errors import ConfigurationError
+
 #: Central-difference step, relative to max(1, |value|). Truncation ~ delta^2 |d3 x(h)| / 6 and
 #: rounding ~ 1e-16 |x(h)| / delta balance near 1e-5; both stay below 1e-8 in Ad for this plant.
 RELATIVE_STEP = 1e-5

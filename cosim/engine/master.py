@@ -51,16 +51,15 @@ from ctypes import Structure, addressof, c_double, c_int32, c_size_t, c_ssize_t,
 import numpy as np
 from fmpy import extract
 
-from qauv.errors import SimulationError
-from qauv.errors import InitializationError
 from qauv.cosim.engine.instance import Instance, Terminated
-from qauv.cosim.engine.model_exchange import ModelExchangeInstance
 from qauv.cosim.engine.interrupts import abandon_run, stops_between_chunks
+from qauv.cosim.engine.model_exchange import ModelExchangeInstance
 from qauv.cosim.engine.plan import make_plan
 from qauv.cosim.engine.provenance import provenance as run_facts
 from qauv.cosim.engine.results import MemoryWriter, ResultWriter, Writers, unit_of, write_run_info
 from qauv.cosim.engine.row_sinks import EveryNth, Observed, rows_per_output
 from qauv.cosim.engine.value_types import SLOTS, value_type
+from qauv.errors import InitializationError, SimulationError
 
 from . import _stepper  # pyright: ignore[reportAttributeAccessIssue]  (a C extension, no stub)
 

@@ -30,8 +30,8 @@ import numpy as np
 from fmpy.fmi2 import FMU2Model, fmi2Discard, fmi2Error, fmi2OK
 from fmpy.fmi3 import FMU3Model
 
-from qauv.errors import ConfigurationError, SimulationError
 from qauv.cosim.engine.instance import Instance, Terminated
+from qauv.errors import ConfigurationError, SimulationError
 
 #: The solvers the master integrates Model Exchange FMUs with.
 SOLVERS = ("rk4", "euler", "cvode")

@@ -5,18 +5,18 @@ a system that cannot run is refused with one line naming the problem
 (ConfigurationError, exit code 2) before any FMU runs.
 """
 import math
-from functools import partial
 from dataclasses import dataclass, field
+from functools import partial
 from pathlib import Path
 
 from fmpy import read_model_description
 
-from qauv.errors import ConfigurationError
 from qauv.cosim.engine.input_table import InputTable, read_input_table
 from qauv.cosim.engine.model_exchange import interface_of
 from qauv.cosim.engine.names import did_you_mean, with_article
 from qauv.cosim.engine.system import COUPLINGS, Connection
 from qauv.cosim.engine.value_types import FLOAT32_MAX, exchanged_types, value_type
+from qauv.errors import ConfigurationError
 
 #: FMI 3.0 features outside fixed-step co-simulation: (test on the model description, what to say). Event mode is
 #: the importer's choice (eventModeUsed): an FMU that offers it runs without it.

@@ -40,11 +40,11 @@ def run_libcosim(path, variables, stop_time=None):
     qauv.errors.SimulationError
         libcosim failed; the message is libcosim's.
     """
+    from libcosimpy._internal import get_last_error_message
     from libcosimpy.CosimEnums import CosimVariableType
     from libcosimpy.CosimExecution import CosimExecution
     from libcosimpy.CosimLogging import CosimLogLevel, log_output_level
     from libcosimpy.CosimObserver import CosimObserver
-    from libcosimpy._internal import get_last_error_message
 
     path = Path(path)
     plan = load_system(path)

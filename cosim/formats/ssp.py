@@ -220,7 +220,8 @@ def ssp_system(path, unpack_dir=None):
 
 
 def _read(path, unpack_dir):
-    from fmpy.ssp.ssd import Component as SSDComponent, read_ssd
+    from fmpy.ssp.ssd import Component as SSDComponent
+    from fmpy.ssp.ssd import read_ssd
 
     if not path.is_file():
         raise ConfigurationError("no such file")

@@ -34,8 +34,8 @@ from pathlib import Path
 
 from qauv.errors import BuildError
 
-from .sources import MODEL_PACKAGES, QAUV, model_files
 from ..slaves.compiled import COMPILED_MODULES
+from .sources import MODEL_PACKAGES, QAUV, model_files
 
 #: This CPython's extension-module suffix, e.g. '.cpython-311-x86_64-linux-gnu.so'.
 SUFFIX = importlib.machinery.EXTENSION_SUFFIXES[0]

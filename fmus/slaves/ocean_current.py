@@ -7,7 +7,13 @@ seed of the random generator. doStep(t, h) advances the processes exactly over h
 so the statistics do not depend on the step; the FMU state includes the random
 generator's. Standard library only.
 """
-from ...ocean import CURRENT_PARAMETER_DOC, CURRENT_PARAMETER_NAMES, CurrentParameters, GaussMarkovCurrent, current_velocity
+from ...ocean import (
+    CURRENT_PARAMETER_DOC,
+    CURRENT_PARAMETER_NAMES,
+    CurrentParameters,
+    GaussMarkovCurrent,
+    current_velocity,
+)
 from .slave_support import QAUVSlave, Var, real
 
 _DEFAULTS = CurrentParameters()

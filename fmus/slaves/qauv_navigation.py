@@ -9,8 +9,13 @@ exitInitializationMode from the samples then present (before that its estimate i
 position, everything else 0); doStep(t, h) takes the samples at t + h.
 Standard library only (docs/navigation.md).
 """
-from ...navigation import NAVIGATION_PARAMETER_DOC, NAVIGATION_PARAMETER_NAMES, SENSORS, NavigationFilter, \
-    NavigationParameters
+from ...navigation import (
+    NAVIGATION_PARAMETER_DOC,
+    NAVIGATION_PARAMETER_NAMES,
+    SENSORS,
+    NavigationFilter,
+    NavigationParameters,
+)
 from ...plant import STATE_DOC, STATE_NAMES, STATE_UNITS
 from .slave_support import QAUVSlave, Var, real
 

@@ -10,8 +10,17 @@ that the co-simulation RK4 integrates. Standard library only.
 """
 from array import array
 
-from ...plant import (APPLIED_NAMES, PARAMETER_DOC, PARAMETER_NAMES, STATE_DOC, STATE_NAMES, STATE_UNITS,
-                      PlantSimulator, Vehicle, VehicleParameters)
+from ...plant import (
+    APPLIED_NAMES,
+    PARAMETER_DOC,
+    PARAMETER_NAMES,
+    STATE_DOC,
+    STATE_NAMES,
+    STATE_UNITS,
+    PlantSimulator,
+    Vehicle,
+    VehicleParameters,
+)
 from ...plant.thrusters import saturate
 from .slave_support import QAUVSlave, Var, real
 

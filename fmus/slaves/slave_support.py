@@ -32,9 +32,9 @@ import importlib
 import importlib.util
 import math
 import struct
-from dataclasses import fields
 from array import array
 from collections import namedtuple
+from dataclasses import fields
 from functools import partial
 
 from .compiled import compilation_note

@@ -55,11 +55,10 @@ def run(args):
 
     from qauv.cosim.commands.output import check_out_dir
     from qauv.cosim.commands.prebuild import our_fmu
-    from qauv.studies.commands.sweep import prepare, summary_printer
     from qauv.cosim.progress import ProgressBar
-    from qauv.studies.league import (check_league, default_contestants, league_specs, parse_contestant,
-                                           run_league)
     from qauv.errors import ConfigurationError
+    from qauv.studies.commands.sweep import prepare, summary_printer
+    from qauv.studies.league import check_league, default_contestants, league_specs, parse_contestant, run_league
 
     out = check_out_dir(args.out)
     if args.stop_time is not None and not args.stop_time > 0:
@@ -87,8 +86,8 @@ def _built(contestants, args):
     """Build the contestants' FMUs that come from this package's sources when stale; False if a build failed."""
     import sys
 
-    from qauv.cosim.engine.system import Component, System
     from qauv.cosim.commands.prebuild import build_stale
+    from qauv.cosim.engine.system import Component, System
     from qauv.errors import BuildError
 
     try:
@@ -101,10 +100,10 @@ def _built(contestants, args):
 
 def _v_star(limit):
     """{"zero roll": V*, "free roll": V*} (m/s): from limit.csv at `limit`, else computed (qauv.plant.limit)."""
-    from qauv.studies.league_report import v_star_from_limit
     from qauv.errors import ConfigurationError
     from qauv.plant import VehicleParameters
     from qauv.plant.limit import limit_speed
+    from qauv.studies.league_report import v_star_from_limit
 
     if limit is None:
         return {"zero roll": limit_speed(), "free roll": limit_speed(free_roll=True)}

@@ -40,9 +40,9 @@ def add_arguments(parser):
 
 def run(args):
     from qauv.cosim.commands.output import check_out_dir
+    from qauv.cosim.commands.prebuild import build_stale
     from qauv.errors import ConfigurationError
     from qauv.studies.paper import run_campaign
-    from qauv.cosim.commands.prebuild import build_stale
     from qauv.studies.scenario import paper_system
     from qauv.studies.sensitivity import QUICK_STOP, STUDIES, study_specs
 
@@ -65,8 +65,8 @@ def run(args):
 
 
 def _validate(args, stop_time, specs):
-    from qauv.studies.commands.sweep import summary_printer, prepare
     from qauv.cosim.progress import ProgressBar
+    from qauv.studies.commands.sweep import prepare, summary_printer
     from qauv.studies.sensitivity import run_sensitivity
     from qauv.studies.validation_docs import update_docs
 

@@ -66,8 +66,8 @@ def run(args):
         finally:
             bar.close()
     if args.types:
-        from qauv.studies.robustness_comparison import type_tables, write_comparison
         from qauv.plant.limit import limit_speed
+        from qauv.studies.robustness_comparison import type_tables, write_comparison
 
         v_star = (limit_speed(), limit_speed(free_roll=True)) if "current" in names else (None, None)
         paths += write_comparison(args.out, type_tables(args.out, args.types, names), v_star)

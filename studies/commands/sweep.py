@@ -84,8 +84,8 @@ def prepare(specs, args):
     import sys
 
     from qauv.cosim.commands.prebuild import build_stale
-    from qauv.studies.sweep_spec import base_system
     from qauv.errors import BuildError, ConfigurationError
+    from qauv.studies.sweep_spec import base_system
 
     if args.workers is not None and args.workers < 1:
         raise ConfigurationError(f"--workers {args.workers}: expected at least 1")
