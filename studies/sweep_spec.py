@@ -11,6 +11,7 @@ import math
 from dataclasses import dataclass, field
 from pathlib import Path
 
+from qauv.cosim.engine.names import refuse_unknown_keys
 from qauv.cosim.engine.plan import coerce, make_plan
 from qauv.errors import ConfigurationError
 from qauv.studies.scenario import paper_system, scenario_reference
@@ -94,7 +95,7 @@ def loads_spec(text, where):
 
 def parse_spec(data):
     """A SweepSpec from the TOML tables in `data`; ConfigurationError for any key or value out of place."""
-    _known(data, _TOP, "the spec")
+    refuse_unknown_keys(data, _TOP, "the spec")
     spec = SweepSpec()
     for key in ("stop_time", "step", "t_steady"):
         if key in data:
@@ -111,7 +112,7 @@ def parse_spec(data):
         raise ConfigurationError("mcap = true with keep = 'none': a case's recording is kept with its result.csv; "
                                  "expected keep = 'failed' or 'all'")
     system = _table(data, "system")
-    _known(system, _SYSTEM, "[system]")
+    refuse_unknown_keys(system, _SYSTEM, "[system]")
     spec.ocean = system.get("ocean", False)
     if not isinstance(spec.ocean, bool):
         raise ConfigurationError(f"system.ocean = {spec.ocean!r}: expected true or false")
@@ -244,7 +245,7 @@ def spec_toml(spec):
 
 
 def _random(table, spec):
-    _known(table, _RANDOM, "[random]")
+    refuse_unknown_keys(table, _RANDOM, "[random]")
     spec.samples = _integer(table.get("samples"), "random.samples", 1)
     spec.seed = _integer(table.get("seed", 0), "random.seed", 0)
     spec.case_seed = table.get("case_seed")
@@ -340,11 +341,6 @@ def _table(data, key, where=None):
         raise ConfigurationError(f"{where or key} = {value!r}: expected a table")
     return value
 
-
-def _known(table, keys, where):
-    unknown = sorted(set(table) - keys)
-    if unknown:
-        raise ConfigurationError(f"{where}: unknown key {unknown[0]!r} (expected {', '.join(sorted(keys))})")
 
 
 def _number(value, where):

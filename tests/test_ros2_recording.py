@@ -268,8 +268,8 @@ def test_an_unknown_output_key_and_an_unwritable_folder_are_refused(tmp_path, pl
     path.write_text(f'[components.plant]\nfmu = "{plant_fmu}"\n[output]\nmcaps = true\n')
     assert main(["run", str(path), "--out", str(tmp_path / "out")]) == 2
     err = capsys.readouterr().err.strip()
-    assert err == f"qauv run: {path}: [output] unknown key 'mcaps'; expected one of ['animate', 'animate_fps', " \
-                  "'animate_speed', 'mcap', 'mcap_rate']", err
+    assert err == f"qauv run: {path} [output]: unknown key 'mcaps'; did you mean 'mcap'?; expected one of animate, " \
+                  "animate_fps, animate_speed, mcap, mcap_rate", err
     path.write_text(f'[components.plant]\nfmu = "{plant_fmu}"\n[output]\nmcap = 1\n')
     assert main(["run", str(path), "--out", str(tmp_path / "out")]) == 2
     assert capsys.readouterr().err.strip().endswith("[output] mcap = 1: expected true or false")

@@ -1,5 +1,8 @@
-"""Names in messages: a suggestion for a misspelt instance or variable name, and the article before a noun."""
+"""Names in messages: a suggestion for a misspelt instance, variable or key, the refusal of an unknown key, and the
+article before a noun."""
 import difflib
+
+from qauv.errors import ConfigurationError
 
 
 def did_you_mean(name, known):
@@ -24,6 +27,25 @@ def did_you_mean(name, known):
         return f"; did you mean one of {', '.join(map(repr, longer[:4]))}{', ...' if len(longer) > 4 else ''}?"
     matches = longer or difflib.get_close_matches(name, known, n=1)
     return f"; did you mean {matches[0]!r}?" if matches else ""
+
+
+def refuse_unknown_keys(table, known, where):
+    """Raise ConfigurationError "WHERE: unknown key 'k'; did you mean ...; expected one of ..." for the first key of
+    `table` (in sorted order) that is not in `known`.
+
+    Parameters
+    ----------
+    table : mapping
+        A table read from a file (a system file, a sweep spec).
+    known : collection of str
+        The keys it may hold.
+    where : str
+        Where the table is, as the message names it (e.g. "system.toml: [output]").
+    """
+    unknown = sorted(set(table) - set(known))
+    if unknown:
+        raise ConfigurationError(f"{where}: unknown key {unknown[0]!r}{did_you_mean(unknown[0], known)}; expected one "
+                                 f"of {', '.join(sorted(known))}")
 
 
 def with_article(word):

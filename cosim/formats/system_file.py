@@ -29,6 +29,7 @@ refused so that a misspelt one does not pass silently.
 """
 from pathlib import Path
 
+from qauv.cosim.engine.names import refuse_unknown_keys
 from qauv.cosim.engine.system import Component, Connection, System
 from qauv.cosim.formats.exchange import plan_read
 from qauv.errors import ConfigurationError
@@ -116,7 +117,7 @@ def _read(path):
 
 def _system(path):
     data = _read(path)
-    _refuse_unknown(data, _TOP, f"{path}")
+    refuse_unknown_keys(data, _TOP, f"{path}")
     components = [_component(name, table, path) for name, table in _table(data, "components", path).items()]
     if not components:
         raise ConfigurationError(f"{path}: no [components.<name>] table")
@@ -137,7 +138,7 @@ def _system(path):
 def _component(name, table, path):
     where = f"{path}: components.{name}"
     table = _typed(table, dict, f"components.{name}", path)
-    _refuse_unknown(table, {"fmu", "parameters", "inputs", "interpolation", "interface", "solver"}, where)
+    refuse_unknown_keys(table, {"fmu", "parameters", "inputs", "interpolation", "interface", "solver"}, where)
     if "fmu" not in table:
         raise ConfigurationError(f"{where}: no `fmu` (path of the FMU file)")
     fmu = Path(_typed(table["fmu"], str, f"components.{name}.fmu", path))
@@ -165,7 +166,7 @@ def _relative(file, path):
 
 def _connection(entry, path):
     entry = _typed(entry, dict, "connections entry", path)
-    _refuse_unknown(entry, {"from", "to"}, f"{path}: connection {entry}")
+    refuse_unknown_keys(entry, {"from", "to"}, f"{path}: connection {entry}")
     ends = []
     for key in ("from", "to"):
         text = _typed(entry.get(key), str, f"connection `{key}`", path)
@@ -191,8 +192,3 @@ def _typed(value, kind, what, path):
         raise ConfigurationError(f"{path}: {what} = {value!r}: expected a {kind.__name__}")
     return value
 
-
-def _refuse_unknown(table, known, where):
-    unknown = sorted(set(table) - known)
-    if unknown:
-        raise ConfigurationError(f"{where}: unknown key {unknown[0]!r}; expected one of {sorted(known)}")

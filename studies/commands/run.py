@@ -34,15 +34,14 @@ def add_arguments(parser):
 
 def options(args):
     """The outputs asked for: the system file's [output] table, overridden by the command line; checked."""
+    from qauv.cosim.engine.names import refuse_unknown_keys
     from qauv.cosim.formats.system_file import output_table
     from qauv.errors import ConfigurationError
     from qauv.studies.animation_options import FPS, SPEED, check_rate
 
     table = output_table(args.system) if args.system is not None and args.system.suffix == ".toml" else {}
+    refuse_unknown_keys(table, OUTPUT_KEYS, f"{args.system} [output]")
     for key, value in table.items():
-        if key not in OUTPUT_KEYS:
-            raise ConfigurationError(f"{args.system}: [output] unknown key {key!r}; expected one of "
-                                     f"{sorted(OUTPUT_KEYS)}")
         kind = OUTPUT_KEYS[key]
         if isinstance(value, bool) != (kind is bool) or not isinstance(value, (bool, int, float)):
             raise ConfigurationError(f"{args.system}: [output] {key} = {value!r}: expected "
