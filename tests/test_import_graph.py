@@ -111,6 +111,13 @@ def test_the_engine_and_the_formats_import_no_study_and_no_command(layer):
     assert not {k: v for k, v in offending.items() if v}
 
 
+@pytest.mark.parametrize("layer", [engine, formats], ids=lambda p: p.__name__)
+def test_the_engine_and_the_formats_import_nothing_from_the_fmu_builder(layer):
+    offending = {name: sorted(t for t in targets if t.startswith("qauv.fmus.packaging"))
+                 for name, targets in GRAPH.items() if name.startswith(layer.__name__)}
+    assert not {k: v for k, v in offending.items() if v}
+
+
 def test_the_cosim_package_imports_nothing_from_the_studies():
     offending = {name: sorted(t for t in targets if t.startswith("qauv.studies"))
                  for name, targets in GRAPH.items() if name.startswith("qauv.cosim")}

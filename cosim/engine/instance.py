@@ -37,7 +37,7 @@ from fmpy.logging import addLoggerProxy
 from qauv.cosim.engine.memory import memory_note
 from qauv.cosim.engine.value_types import FMI2, FMI3
 from qauv.errors import SimulationError
-from qauv.fmus.packaging.build import PLATFORMS, binding_name
+from qauv.fmus.layout import PLATFORMS, binding_name
 
 STATUS = ("ok", "warning", "discard", "error", "fatal", "pending")
 _LOG_LENGTH = 20

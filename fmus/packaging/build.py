@@ -31,12 +31,11 @@ import zipfile
 from pathlib import Path
 
 from qauv.errors import BuildError
+from qauv.fmus.layout import PLATFORMS, binding_name
 from qauv.fmus.packaging.sources import QAUV, SLAVE_FILES, SLAVES, model_files, sources
 
 HERE = Path(__file__).resolve().parent.parent  # the fmus folder
-PLATFORM = "linux64"
-#: The binaries folder of each FMI version (FMI 3.0 names platforms <architecture>-<system>).
-PLATFORMS = {2: PLATFORM, 3: "x86_64-linux"}
+PLATFORM = PLATFORMS[2]
 #: The FMI versions `build_fmu` builds.
 FMI_VERSIONS = (2, 3)
 
@@ -248,21 +247,6 @@ def python_version():
     if sysconfig.get_config_var("Py_GIL_DISABLED"):
         raise BuildError(f"{sys.executable} is a free-threaded CPython: the FMU binding needs a CPython with the GIL")
     return f"{sys.version_info.major}.{sys.version_info.minor}"
-
-
-def binding_name(name):
-    """File name of the binding library beside the FMU's loader binaries/<platform>/<name>.so.
-
-    Parameters
-    ----------
-    name : str
-        The FMU's model identifier.
-
-    Returns
-    -------
-    str
-    """
-    return f"{name}.binding.so"
 
 
 def _model_description(raw, name, variables, fmi_version, built_from):

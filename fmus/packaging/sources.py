@@ -51,7 +51,7 @@ def sources(name, standalone=False):
     packaging = ("build.py", "model_description.py", "units.py", "compile.py")
     packaging += ("standalone.py", "ctypes_host.py") if standalone else ()
     files = [HERE / "slaves" / f"{spec.module}.py", *sorted((HERE / "native").glob("*.[ch]")), Path(__file__).resolve(),
-             *(HERE / "packaging" / f for f in packaging)]
+             HERE / "layout.py", *(HERE / "packaging" / f for f in packaging)]
     files += [HERE / "slaves" / s for s in SLAVE_FILES + spec.files]
     for package in spec.packages:
         files += model_files(package)
