@@ -23,16 +23,22 @@ def _sensing(ocean, name):
 
 
 @contextmanager
-def _report():
-    """qauv.studies.run_report.report, its figures drawn by a qauv.studies.figure_worker.FigureWorker started now:
-    before this process imports numpy (the import of run_report's modules waits for the run)."""
+def _report(system_file):
+    """qauv.studies.run_report.report, its figures drawn by a qauv.studies.figure_worker.FigureWorker: started now
+    for the paper's system (before this process imports numpy: the import of run_report's modules waits for the
+    run), and for a system file once its plan shows our plant (the figures need it), else not at all."""
+    report = _Report(None if system_file is not None else _worker())
+    try:
+        yield report
+    finally:
+        if report.worker is not None:
+            report.worker.close()
+
+
+def _worker():
     from qauv.studies.figure_worker import FigureWorker
 
-    worker = FigureWorker()
-    try:
-        yield _Report(worker)
-    finally:
-        worker.close()
+    return FigureWorker()
 
 
 class _Report:
@@ -44,7 +50,10 @@ class _Report:
 
     def observe(self, plan):
         from qauv.studies.run_report import Observations
+        from qauv.studies.scenario import PLANT_INTERFACE, interface_mismatch
 
+        if self.worker is None and interface_mismatch(plan, "plant", PLANT_INTERFACE, "the QAUV plant") is None:
+            self.worker = _worker()
         self.observed = Observations(plan)
         return self.observed.factories()
 

@@ -30,8 +30,8 @@ def test_run_takes_the_default_system_its_caller_gives(plant_fmu, tmp_path, caps
     def system(ocean):
         return System([Component("vehicle", plant_fmu, {"z_init": 5.0})], stop_time=1.0, step=0.01)
 
-    def report():  # prepared before the run: what it gives draws after it
-        reports.append("prepared")
+    def report(system_file):  # prepared before the run: what it gives draws after it
+        reports.append(("prepared", system_file))
         return nullcontext(lambda plan, outcome, out: reports.append(out))
 
     default = DefaultSystem("one resting plant", system, report=report)
@@ -39,4 +39,5 @@ def test_run_takes_the_default_system_its_caller_gives(plant_fmu, tmp_path, caps
     result = read_result(tmp_path / "result.csv")
     assert result.time[-1] == 1.0 and np.all(result["vehicle.z"] == 5.0)
     assert json.loads((tmp_path / "run.json").read_text())["system"] == "one resting plant"
-    assert reports == ["prepared", tmp_path], "the default's report is prepared once and draws once, after the run"
+    assert reports == [("prepared", None), tmp_path], "the default's report is prepared once and draws once, after " \
+                                                       "the run"

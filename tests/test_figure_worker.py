@@ -126,3 +126,23 @@ def test_ctrl_c_ends_the_run_and_its_worker_in_one_line(tmp_path, plant_fmu, con
     assert len(rows) >= written and rows[-1] < 6000 and np.allclose(np.diff(rows), 0.01)
     assert np.isclose(rows[-1] / chunk, round(rows[-1] / chunk)), f"stopped at t = {rows[-1]} s, inside a chunk"
     assert json.loads((tmp_path / "run.json").read_text())["ended"] == "interrupted (SIGINT)"
+
+
+def test_the_worker_starts_for_the_papers_system_and_for_a_system_file_only_with_our_plant(
+        tmp_path, user_cache, plant_fmu, controller_fmu, monkeypatch, capsys):
+    from qauv.studies import default_system
+
+    started, start = [], default_system._worker
+    monkeypatch.setattr(default_system, "_worker", lambda: started.append(1) or start())
+    monkeypatch.setenv("XDG_CACHE_HOME", str(user_cache))
+    monkeypatch.setenv("QAUV_FMU_DIR", str(plant_fmu.parent))
+    for name, expected in (("plant", 1), ("vehicle", 0)):  # "vehicle": no instance plant, no figure to draw
+        path = tmp_path / f"{name}.toml"
+        path.write_text(f'stop_time = 0.1\nstep = 0.01\n[components.{name}]\nfmu = "{plant_fmu}"\n')
+        started.clear()
+        assert main(["run", str(path), "--out", str(tmp_path / name)]) == 0
+        assert len(started) == expected, name
+        assert (tmp_path / name / "velocities.png").exists() == bool(expected)
+    started.clear()
+    assert main(["run", "--stop-time", "0.1", "--out", str(tmp_path / "paper")]) == 0
+    assert len(started) == 1

@@ -27,10 +27,11 @@ class DefaultSystem:
     system : callable
         system(ocean) -> System: the default system, with the ocean current when `ocean` is true.
     report : callable, optional
-        report() -> a context manager that gives draw(plan, outcome, out), called after every `qauv run`, of this
-        system or a system file: figures into the folder `out` and a summary line, as far as the system's
-        instances allow. `qauv run` enters it before it plans the system, so that what the report prepares
-        (qauv.studies: a process that imports matplotlib) overlaps the run, and leaves it when the command ends.
+        report(system_file) -> a context manager that gives draw(plan, outcome, out), called after every `qauv run`,
+        of this system (`system_file` None) or a system file: figures into the folder `out` and a summary line, as
+        far as the system's instances allow. `qauv run` enters it before it plans the system, so that what the
+        report prepares (qauv.studies: a process that imports matplotlib) overlaps the run, and leaves it when the
+        command ends.
     clear : callable, optional
         clear(out) before `qauv run` writes into the folder `out`: removes what an earlier report drew.
     sensing : callable, optional
@@ -40,7 +41,7 @@ class DefaultSystem:
 
     description: str
     system: Callable[[bool], System]
-    report: Callable[[], AbstractContextManager[Callable[..., None]]] | None = None
+    report: Callable[[Path | None], AbstractContextManager[Callable[..., None]]] | None = None
     clear: Callable[[Path], None] | None = None
     sensing: Callable[[bool, str], System] | None = None
 

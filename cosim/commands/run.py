@@ -70,7 +70,8 @@ def run(args):
     """Run the system (args.system, else args.default_system) into args.out; 0."""
     default = args.default_system
     # the report is prepared first, so that its preparation (e.g. a process importing matplotlib) overlaps the run
-    with (default.report() if default is not None and default.report is not None else nullcontext()) as report:
+    prepared = default.report(args.system) if default is not None and default.report is not None else nullcontext()
+    with prepared as report:
         return _run(args, default, report)
 
 
