@@ -106,3 +106,22 @@ def test_a_writer_failing_at_close_does_not_hide_the_error_that_stopped_the_run(
         Master(plan).run(tmp_path / "out" / "result.csv")
     ended = json.loads((tmp_path / "out" / "run.json").read_text())["ended"]
     assert "discard_at" in ended and "disk full" in ended, ended
+
+
+def test_a_stepping_extension_built_from_another_stepper_c_is_refused_before_it_is_called():
+    import types
+
+    from qauv.cosim.engine import master
+    from qauv.errors import BuildError
+
+    master.check_stepper()  # the installed extension: its layout is the master's
+    real = master._stepper.OP_LAYOUT
+    assert real[0] == master.sizeof(master._Op) and len(real) == 1 + len(master._Op._fields_)
+    moved = (real[0] + 8, *real[1:])  # a field added at the end
+    for layout in (None, moved, real[:-1]):
+        stale = types.SimpleNamespace(__name__="qauv.cosim.engine._stepper", __file__="_stepper.so")
+        if layout is not None:
+            stale.OP_LAYOUT = layout
+        with pytest.raises(BuildError, match=r"^qauv\.cosim\.engine\._stepper \(_stepper\.so\) was built from another "
+                                             r"cosim/engine/stepper\.c: .*reinstall qauv"):
+            master.check_stepper(stale)

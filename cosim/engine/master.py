@@ -46,7 +46,7 @@ the watchdog of qauv.cosim.engine.interrupts.
 import shutil
 import time
 from collections import namedtuple
-from ctypes import Structure, addressof, c_double, c_int32, c_size_t, c_ssize_t, c_uint, c_void_p, cast
+from ctypes import Structure, addressof, c_double, c_int32, c_size_t, c_ssize_t, c_uint, c_void_p, cast, sizeof
 
 import numpy as np
 from fmpy import extract
@@ -59,7 +59,7 @@ from qauv.cosim.engine.provenance import provenance as run_facts
 from qauv.cosim.engine.results import MemoryWriter, ResultWriter, Writers, unit_of, write_run_info
 from qauv.cosim.engine.row_sinks import EveryNth, Observed, rows_per_output
 from qauv.cosim.engine.value_types import SLOTS, value_type
-from qauv.errors import InitializationError, SimulationError
+from qauv.errors import BuildError, InitializationError, SimulationError
 
 from . import _stepper  # pyright: ignore[reportAttributeAccessIssue]  (a C extension, no stub)
 
@@ -478,6 +478,29 @@ class _Op(Structure):
                 ("terminate", c_int32), ("early", c_int32), ("status", c_int32), ("last_time", c_double)]
 
 
+def check_stepper(stepper=_stepper):
+    """Refuse a stepping extension built from another cosim/engine/stepper.c than this master's.
+
+    Parameters
+    ----------
+    stepper : module
+        The extension (qauv.cosim.engine._stepper).
+
+    Raises
+    ------
+    qauv.errors.BuildError
+        Its OP_LAYOUT (the size and field offsets of its qauv_op) is missing or not _Op's: calling it would read
+        the operations wrongly (a crash, or wrong numbers), so it must be rebuilt.
+    """
+    ours = (sizeof(_Op), *(getattr(_Op, name).offset for name, _ in _Op._fields_))
+    built = getattr(stepper, "OP_LAYOUT", None)
+    if built != ours:
+        raise BuildError(f"{stepper.__name__} ({getattr(stepper, '__file__', 'built in')}) was built from another "
+                         f"cosim/engine/stepper.c: its operation layout {built} is not {ours}; reinstall qauv "
+                         "(pip install .) to rebuild it")
+
+
+check_stepper()
 _TRANSFER, _STEP, _PYTHON, _TRANSFER3, _BOOLEANS3, _STEP3 = 0, 1, 2, 3, 4, 5
 #: Slot types whose values a result block carries as their bits (a float64 cannot hold every Int64 or UInt64).
 _BITS = ("i8", "u8")

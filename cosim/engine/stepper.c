@@ -24,6 +24,7 @@
 #define PY_SSIZE_T_CLEAN
 #include <Python.h>
 #include <stdbool.h>
+#include <stddef.h>
 #include <stdint.h>
 #include <time.h>
 
@@ -196,4 +197,22 @@ static struct PyModuleDef module = {
     "The master's stepping loop in C (cosim/engine/stepper.c); see cosim/engine/master.py.", -1, methods,
 };
 
-PyMODINIT_FUNC PyInit__stepper(void) { return PyModule_Create(&module); }
+/* OP_LAYOUT: sizeof(qauv_op) and the offset of each field, which master.py checks against its ctypes copy
+   before it runs a program, so that an extension built from another stepper.c is refused, not called. */
+PyMODINIT_FUNC PyInit__stepper(void) {
+    PyObject *m = PyModule_Create(&module);
+    if (m == NULL) return NULL;
+    PyObject *layout = Py_BuildValue(
+        "(nnnnnnnnnnnnnn)", (Py_ssize_t)sizeof(qauv_op), (Py_ssize_t)offsetof(qauv_op, kind),
+        (Py_ssize_t)offsetof(qauv_op, late), (Py_ssize_t)offsetof(qauv_op, function),
+        (Py_ssize_t)offsetof(qauv_op, component), (Py_ssize_t)offsetof(qauv_op, vrs), (Py_ssize_t)offsetof(qauv_op, n),
+        (Py_ssize_t)offsetof(qauv_op, offset), (Py_ssize_t)offsetof(qauv_op, index), (Py_ssize_t)offsetof(qauv_op, gil),
+        (Py_ssize_t)offsetof(qauv_op, terminate), (Py_ssize_t)offsetof(qauv_op, early),
+        (Py_ssize_t)offsetof(qauv_op, status), (Py_ssize_t)offsetof(qauv_op, last_time));
+    if (layout == NULL || PyModule_AddObject(m, "OP_LAYOUT", layout) < 0) {
+        Py_XDECREF(layout);
+        Py_DECREF(m);
+        return NULL;
+    }
+    return m;
+}
