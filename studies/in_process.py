@@ -10,18 +10,21 @@ from qauv.controller import ControllerGains, ReferenceParameters, Tracker
 from qauv.plant import STATE_NAMES, PlantSimulator, Vehicle
 
 
-def closed_loop(initial_state, n_steps, step, gains=None, reference=None, start_time=0.0, current=None):
+def closed_loop(initial_state, n_steps, step, gains=None, reference=None, start_time=0.0, current=None, tracker=None):
     """Plant states (n_steps + 1, 12) and thrust commands F_c (n_steps + 1, 4) at each communication point.
 
     initial_state: {name: value} of the plant's *_init parameters (others zero);
     row k holds the state at start_time + k step and the command computed there
     (the last row: computed but not applied). current: a constant NED water
     velocity (m/s) for the plant (docs/model.md §9), or None for still water.
+    tracker: the controller (sample(t, y) and advance(sample, h), as Tracker and
+    qauv.controller.baseline.BaselineTracker), by default the paper's Tracker of
+    `gains` and `reference`.
     """
     vehicle = Vehicle()
     state = [float(initial_state.get(f"{n}_init", 0.0)) for n in STATE_NAMES]
     plant = PlantSimulator(vehicle, state)
-    tracker = Tracker(gains or ControllerGains(), vehicle, reference or ReferenceParameters())
+    tracker = tracker or Tracker(gains or ControllerGains(), vehicle, reference or ReferenceParameters())
     states = np.empty((n_steps + 1, 12))
     commands = np.empty((n_steps + 1, 4))
     for k in range(n_steps + 1):

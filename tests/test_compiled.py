@@ -46,13 +46,16 @@ from qauv.fmus.slaves.compiled import compilation_note
 from qauv.plant.analysis import derivative
 from qauv.plant.linear import linearize
 from qauv.controller import ControllerGains
+from qauv.controller.baseline import BaselineTracker
 states, commands = closed_loop(INITIAL_STATE, int(sys.argv[2]), 0.01)
 observer = closed_loop(INITIAL_STATE, int(sys.argv[2]), 0.01, ControllerGains(controller_type=4),
                        current=(0.08, -0.05, 0.01))  # Type 4 in a current: the observer's code
+baseline = closed_loop(INITIAL_STATE, int(sys.argv[2]), 0.01, tracker=BaselineTracker())
 rng = np.random.default_rng(3)
 f = [derivative(rng.normal(size=12), rng.normal(scale=30, size=4)) for _ in range(100)]
 A = linearize(1.2, 5.0, 0.05)[0].A
-np.savez(sys.argv[1], loop=np.hstack([states, commands]), observer=np.hstack(observer), f=np.array(f), A=A)
+np.savez(sys.argv[1], loop=np.hstack([states, commands]), observer=np.hstack(observer), baseline=np.hstack(baseline),
+         f=np.array(f), A=A)
 print(json.dumps(compilation_note("qauv")))
 """
 
@@ -80,8 +83,9 @@ def without_extensions(fmu, dest, rename=None):
     return dest
 
 
-def test_the_fmus_carry_every_compiled_module(plant_fmu, controller_fmu):
-    for fmu, packages in ((plant_fmu, ("plant",)), (controller_fmu, ("plant", "controller"))):
+def test_the_fmus_carry_every_compiled_module(plant_fmu, controller_fmu, baseline_fmu):
+    for fmu, packages in ((plant_fmu, ("plant",)), (controller_fmu, ("plant", "controller")),
+                          (baseline_fmu, ("plant", "controller"))):
         with zipfile.ZipFile(fmu) as z:
             compiled = {"/".join(n.split("/")[2:]).removesuffix(SUFFIX).replace("/", ".")
                         for n in z.namelist() if n.endswith(SUFFIX)}
@@ -120,7 +124,7 @@ def test_in_process_loop_and_linearisation_run_compiled_with_the_pure_results(tm
     assert run_python(IN_PROCESS, tmp_path / "compiled.npz", STEPS) is None
     assert "controller/tracker.py" in run_python(IN_PROCESS, tmp_path / "pure.npz", STEPS, pure=True)
     compiled, pure = np.load(tmp_path / "compiled.npz"), np.load(tmp_path / "pure.npz")
-    for key in ("loop", "observer", "f", "A"):
+    for key in ("loop", "observer", "baseline", "f", "A"):
         assert np.array_equal(compiled[key], pure[key]), key
 
 

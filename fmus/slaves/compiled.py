@@ -15,7 +15,7 @@ from pathlib import Path
 #: Order: a module after those it cimports.
 COMPILED_MODULES = ("plant.kinematics", "plant.thrusters", "plant.dynamics", "plant.integrator", "plant.simulator",
                     "controller.lag", "controller.law", "controller.observer", "controller.trajectories",
-                    "controller.tracker")
+                    "controller.tracker", "controller.baseline")
 
 
 def compilation_note(package):

@@ -128,9 +128,14 @@ def real(name, causality, unit, description, start=0.0):
 def parameter_vars(defaults, doc):
     """Var declarations of the fields of a parameter dataclass instance, its values as start values.
 
-    doc: {field name: (unit, description)}.
+    doc: {field name: (unit, description)}. A field's type is its annotation, a type or, where the dataclass's
+    module is compiled (Cython keeps annotations as text), the name of a builtin type.
     """
-    return tuple(Var(f.name, f.type, "parameter", *doc[f.name], getattr(defaults, f.name)) for f in fields(defaults))
+    def kind(annotation):
+        return annotation if isinstance(annotation, type) else {t.__name__: t for t in (float, int, bool, str)}[
+            annotation]
+    return tuple(Var(f.name, kind(f.type), "parameter", *doc[f.name], getattr(defaults, f.name))
+                 for f in fields(defaults))
 
 
 def derivative_name(state):
