@@ -492,7 +492,7 @@ def check_stepper(stepper=_stepper):
         Its OP_LAYOUT (the size and field offsets of its qauv_op) is missing or not _Op's: calling it would read
         the operations wrongly (a crash, or wrong numbers), so it must be rebuilt.
     """
-    ours = (sizeof(_Op), *(getattr(_Op, name).offset for name, _ in _Op._fields_))
+    ours = (sizeof(_Op), *(getattr(_Op, field[0]).offset for field in _Op._fields_))
     built = getattr(stepper, "OP_LAYOUT", None)
     if built != ours:
         raise BuildError(f"{stepper.__name__} ({getattr(stepper, '__file__', 'built in')}) was built from another "
