@@ -11,9 +11,10 @@ from fmpy import extract
 
 from qauv.cosim.engine import _stepper, results
 from qauv.cosim.engine.instance import Instance, runs_python
-from qauv.cosim.engine.master import _PYTHON, _STEP, Master, _Op
+from qauv.cosim.engine.master import Master
 from qauv.cosim.engine.plan import make_plan
 from qauv.cosim.engine.results import ResultWriter
+from qauv.cosim.engine.stepping import PYTHON, STEP, Op
 from qauv.cosim.engine.system import Component, System
 from qauv.errors import SimulationError
 
@@ -25,31 +26,31 @@ GIL_HELD = cast(ctypes.pythonapi.PyGILState_Check, c_void_p).value
 
 def run_ops(ops, callables=(), steps=3):
     """_stepper.run over `steps` steps of the operations (no buffer rows): (step, operation, status, exception)."""
-    array = (_Op * len(ops))(*ops)
+    array = (Op * len(ops))(*ops)
     return _stepper.run(addressof(array), len(ops), 0.0, 0.01, 0, 0, steps, 0, 0, 0, tuple(callables), 0)
 
 
 def test_a_foreign_fmu_is_called_without_the_gil_for_a_chunk_of_foreign_fmus_only():
-    assert run_ops([_Op(_STEP, 0, GIL_HELD, None, gil=0)] * 2) == (3, 0, 0, None)
+    assert run_ops([Op(STEP, 0, GIL_HELD, None, gil=0)] * 2) == (3, 0, 0, None)
 
 
 def test_a_foreign_fmu_beside_python_operations_is_called_without_the_gil():
-    ops = [_Op(_PYTHON, 0, index=0), _Op(_STEP, 0, GIL_HELD, None, gil=0)]
+    ops = [Op(PYTHON, 0, index=0), Op(STEP, 0, GIL_HELD, None, gil=0)]
     assert run_ops(ops, [lambda row, t: None]) == (3, 0, 0, None)
 
 
 def test_a_python_fmu_is_called_with_the_gil_held():
-    ops = [_Op(_STEP, 0, GIL_HELD, None, gil=0), _Op(_STEP, 0, GIL_HELD, None, gil=1)]
+    ops = [Op(STEP, 0, GIL_HELD, None, gil=0), Op(STEP, 0, GIL_HELD, None, gil=1)]
     assert run_ops(ops) == (0, 1, 1, None)  # the second operation saw the GIL held: "fmi2Warning"
 
 
 def test_the_status_a_python_operation_returns_stops_the_loop_there():
-    assert run_ops([_Op(_PYTHON, 0, index=0)], [lambda row, t: 3 if row == 2 else None]) == (1, 0, 3, None)
+    assert run_ops([Op(PYTHON, 0, index=0)], [lambda row, t: 3 if row == 2 else None]) == (1, 0, 3, None)
 
 
 @pytest.mark.parametrize("result", ["ok", 1.5, [0]])
 def test_a_python_operation_returning_no_status_is_a_type_error_naming_it(result):
-    step, operation, status, error = run_ops([_Op(_PYTHON, 0, index=0)], [lambda row, t: result])
+    step, operation, status, error = run_ops([Op(PYTHON, 0, index=0)], [lambda row, t: result])
     assert (step, operation, status) == (0, 0, -1)
     assert isinstance(error, TypeError) and repr(result) in str(error), error
 
@@ -111,12 +112,12 @@ def test_a_writer_failing_at_close_does_not_hide_the_error_that_stopped_the_run(
 def test_a_stepping_extension_built_from_another_stepper_c_is_refused_before_it_is_called():
     import types
 
-    from qauv.cosim.engine import master
+    from qauv.cosim.engine import stepping
     from qauv.errors import BuildError
 
-    master.check_stepper()  # the installed extension: its layout is the master's
-    real = master._stepper.OP_LAYOUT
-    assert real[0] == master.sizeof(master._Op) and len(real) == 1 + len(master._Op._fields_)
+    stepping.check_stepper()  # the installed extension: its layout is the master's
+    real = stepping._stepper.OP_LAYOUT
+    assert real[0] == ctypes.sizeof(Op) and len(real) == 1 + len(Op._fields_)
     moved = (real[0] + 8, *real[1:])  # a field added at the end
     for layout in (None, moved, real[:-1]):
         stale = types.SimpleNamespace(__name__="qauv.cosim.engine._stepper", __file__="_stepper.so")
@@ -124,4 +125,4 @@ def test_a_stepping_extension_built_from_another_stepper_c_is_refused_before_it_
             stale.OP_LAYOUT = layout
         with pytest.raises(BuildError, match=r"^qauv\.cosim\.engine\._stepper \(_stepper\.so\) was built from another "
                                              r"cosim/engine/stepper\.c: .*reinstall qauv"):
-            master.check_stepper(stale)
+            stepping.check_stepper(stale)

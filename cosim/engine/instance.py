@@ -157,7 +157,8 @@ class Instance:
         return f"fmi{self.fmi_version}{direction.capitalize()}{CALLS[self.fmi_version][kind]}"
 
     def transfer(self, transfer, address):
-        """One raw get or set of a master's transfer (master._Transfer) against the values at `address`; its status.
+        """One raw get or set of a master's transfer (qauv.cosim.engine.exchange_layout.Transfer) against the values
+        at `address`; its status.
 
         The buffer holds int32 where fmi3Boolean is one byte: FMI 3.0 Booleans are converted.
         """

@@ -18,7 +18,8 @@ SimulationError, after every completed row is written; a refusal during
 initialization (a parameter or input the FMU rejects) is an InitializationError
 (exit code 2: nothing ran).
 
-Values are exchanged through one preallocated buffer of rows: each row holds
+Values are exchanged through one preallocated buffer of rows
+(qauv.cosim.engine.exchange_layout): each row holds
 every value in its own C type (`qauv.cosim.engine.value_types`): float64 Reals
 (column 0 is time), then the FMI 3.0 Int64 and UInt64, Float32, the int32
 Integers, Enumerations and Booleans (fmi2Integer, fmi2Boolean) and the narrower
@@ -29,7 +30,8 @@ through fmpy's calls into a list of rows beside it. Full chunks of rows go to
 the result file as the run goes; run.json beside it holds the units and the
 provenance.
 
-The steps themselves run in C (cosim/engine/stepper.c): the transfers and
+The steps themselves run in C (cosim/engine/stepper.c, driven by
+qauv.cosim.engine.stepping): the transfers and
 fmi2DoStep calls of one step are a list of operations built once, and the C
 loop runs a chunk of steps through it, handing back the first status that is
 not fmi2OK for the master to judge here. It releases the GIL around the calls
@@ -46,11 +48,11 @@ the watchdog of qauv.cosim.engine.interrupts.
 import shutil
 import time
 from collections import namedtuple
-from ctypes import Structure, addressof, c_double, c_int32, c_size_t, c_ssize_t, c_uint, c_void_p, cast, sizeof
 
 import numpy as np
 from fmpy import extract
 
+from qauv.cosim.engine.exchange_layout import ExchangeLayout, transfer_now
 from qauv.cosim.engine.instance import Instance, Terminated
 from qauv.cosim.engine.interrupts import abandon_run, stops_between_chunks
 from qauv.cosim.engine.model_exchange import ModelExchangeInstance
@@ -58,19 +60,15 @@ from qauv.cosim.engine.plan import make_plan
 from qauv.cosim.engine.provenance import provenance as run_facts
 from qauv.cosim.engine.results import MemoryWriter, ResultWriter, Writers, unit_of, write_run_info
 from qauv.cosim.engine.row_sinks import EveryNth, Observed, rows_per_output
-from qauv.cosim.engine.value_types import SLOTS, value_type
-from qauv.errors import BuildError, InitializationError, SimulationError
-
-from . import _stepper  # pyright: ignore[reportAttributeAccessIssue]  (a C extension, no stub)
+from qauv.cosim.engine.stepping import Program
+from qauv.errors import InitializationError, SimulationError
 
 #: Communication points per chunk written to the result file.
 CHUNK = 1000
 
 Run = namedtuple("Run", "path rows sim_time wall_time ended_by result timings", defaults=(None, None, None))
-# raw fmi2Get<Type>/fmi2Set<Type> of n values; `offset` (bytes) places them relative to a buffer row;
-# `direction`: 'get' or 'set'
-_Transfer = namedtuple("_Transfer", "function component vrs n offset instance what direction kind")
-_Phase = namedtuple("_Phase", "instances sets steps reads string_sets string_reads")
+#: Slot types whose values a result block carries as their bits (a float64 cannot hold every Int64 or UInt64).
+_BITS = ("i8", "u8")
 
 
 def run_system(system, result_path, progress=None, provenance=None, timed=False):
@@ -112,7 +110,7 @@ class Master:
     def __init__(self, plan, timed=False):
         self.plan = plan
         self.timed = timed
-        self.layout = _Layout(plan)
+        self.layout = ExchangeLayout(plan)
         self.timings = None
         #: A qauv.cosim.engine.realtime.Pacer holding each step to the wall clock (one step per chunk), or None.
         self.pacer = None
@@ -219,7 +217,7 @@ class Master:
             self._initialize(instances, base, strings)
         except SimulationError as error:
             raise InitializationError(str(error)) from None
-        program = _Program(layout.phases(instances, plan.coupling == "gauss-seidel", strings), self.timed)
+        program = Program(layout.phases(instances, plan.coupling == "gauss-seidel", strings), self.timed)
         rows = self._write(writer, buffer, strings, 0, 1, 0)
         done = 0
         pace = self.pacer.start(plan.step) if self.pacer else None
@@ -257,12 +255,12 @@ class Master:
             _set_values(instance, p.inputs, t, "input")
         phases = self.layout.phases(instances, True, strings, lagged=False)
         for phase in phases:
-            _transfer(phase.reads, phase.string_reads, row, t)
+            transfer_now(phase.reads, phase.string_reads, row, t)
         for phase in phases:
-            _transfer(phase.sets, phase.string_sets, row, t)
+            transfer_now(phase.sets, phase.string_sets, row, t)
             for instance in phase.instances:
                 instance.exit_initialization(t)
-            _transfer(phase.reads, phase.string_reads, row, t)
+            transfer_now(phase.reads, phase.string_reads, row, t)
 
     def _advance(self, program, first, count, base):
         """Steps first .. first+count-1 into buffer rows 1..count; return (steps done, error, Terminated)."""
@@ -282,7 +280,7 @@ class Master:
                 row = base + stride * (k - first + 1)
                 try:  # the last row: every FMU's outputs as they are now
                     for phase in program.phases:
-                        _transfer(phase.reads, (), row, ended.time)
+                        transfer_now(phase.reads, (), row, ended.time)
                         for f in phase.string_reads:
                             f(k - first + 1, ended.time)
                 except SimulationError as error:
@@ -316,292 +314,6 @@ class Master:
                  if view == "string"] if strings else ()
         writer.write(block, cells)
         return n
-
-
-class _Layout:
-    """Where each value lives in a buffer row, and the transfers of one communication step.
-
-    A row is, per slot type of `value_types.SLOTS` (float64 first: column 0 is
-    time, then Reals), the columns of that C type, each group aligned; Strings
-    have columns of their own in a list of rows. Each instance's read variables
-    of one kind (its recorded ones, then outputs it feeds and are not recorded)
-    are a contiguous block; each input table column has a slot of its
-    variable's type.
-    """
-
-    def __init__(self, plan):
-        self.plan = plan
-        reads = {i.name: [v for n, v in plan.record if n == i.name] for i in plan.instances}
-        for c in plan.connections:
-            if c.source_variable not in reads[c.source]:
-                reads[c.source].append(c.source_variable)
-        self.reads = {}  # (instance, kind) -> variable names, in slot order
-        self.slot = {}  # ("out" | "table", instance, name) -> (kind, view, column in its view)
-        self.counts = {view: 0 for view in SLOTS + ("string",)}
-        self.counts["f8"] = 1
-        # every transfer kind read, in first-use order
-        self.kinds = list(dict.fromkeys(self.value_type(i, n).kind for i in reads for n in reads[i]))
-        for instance in plan.instances:
-            for kind in self.kinds:
-                names = [n for n in reads[instance.name] if self.value_type(instance.name, n).kind == kind]
-                self.reads[instance.name, kind] = names
-                for name in names:
-                    self.slot["out", instance.name, name] = self._allocate(instance.name, name)
-        self.tables = []  # (InputTable, [(view, column) per table column])
-        for instance in plan.instances:
-            if instance.table:
-                columns = []
-                for variable in instance.table.variables:
-                    self.slot["table", instance.name, variable.name] = self._allocate(instance.name, variable.name)
-                    columns.append(self.slot["table", instance.name, variable.name][1:])
-                self.tables.append((instance.table, columns))
-        self.n_strings = self.counts["string"]
-        self.starts, size = {}, 0  # view -> byte offset of its first column in a row
-        for view in SLOTS:
-            self.starts[view] = size
-            size += np.dtype(view).itemsize * self.counts[view]
-        self.stride = 8 * ((size + 7) // 8)  # bytes, whole float64 columns
-        self.record = [("f8", 0)] + [self.slot["out", i, v][1:] for i, v in plan.record]
-        # per view: (positions in a result row, columns of the view), for one copy each
-        self.record_columns = {}
-        for view in SLOTS:
-            pairs = [(j, column) for j, (v, column) in enumerate(self.record) if v == view]
-            if pairs:
-                self.record_columns[view] = tuple(np.array(p) for p in zip(*pairs))
-        self.arrays = []  # the value-reference arrays, alive while their addresses are in use
-
-    def value_type(self, instance, name):
-        """The ValueType of variable `name` of instance `instance` (the plan has checked it is exchanged)."""
-        plan = self.plan.instance(instance)
-        typed = value_type(plan.fmi_version, plan.variables[name])
-        if typed is None:  # make_plan refuses such a connection or record
-            raise ValueError(f"{instance}.{name}: the master does not exchange {plan.variables[name].type} variables")
-        return typed
-
-    def _allocate(self, instance, name):
-        """A new slot for the variable: (kind, view, column)."""
-        typed = self.value_type(instance, name)
-        view = typed.slot or "string"
-        self.counts[view] += 1
-        return typed.kind, view, self.counts[view] - 1
-
-    def buffer(self, rows):
-        """A zeroed float64 array of `rows` buffer rows."""
-        return np.zeros((rows, self.stride // 8))
-
-    def view(self, buffer, view):
-        """The columns of `buffer` of slot type `view` ('f8', 'i4', ...), as an array of that dtype."""
-        if view == "f8":
-            return buffer
-        dtype = np.dtype(view)
-        return np.ndarray((len(buffer), self.counts[view]), dtype, buffer, self.starts[view],
-                          (self.stride, dtype.itemsize))
-
-    def offset(self, view, column):
-        """Byte offset of a slot within a row."""
-        return self.starts[view] + np.dtype(view).itemsize * column
-
-    def phases(self, instances, sequential, strings, lagged=True):
-        """The _Phase list of one step: one per instance in order (sequential: Gauss-Seidel) or one for all.
-
-        Inputs come from the row being filled when their source is in an earlier
-        phase, else (lagged) from the row before it; not lagged: always the same
-        row. Input tables are read from the row before (lagged) or the same row.
-        """
-        order = self.plan.order
-        groups = [[name] for name in order] if sequential else [list(order)]
-        phase_of = {name: g for g, group in enumerate(groups) for name in group}
-        stride = self.stride
-        phases = []
-        for g, group in enumerate(groups):
-            sets, steps, reads, string_sets, string_reads = [], [], [], [], []
-            for name in group:
-                instance = instances[name]
-                for source, (kind, view), runs in self._input_runs(name):
-                    behind = -stride if lagged and (source is None or phase_of[source] >= g) else 0
-                    for column, targets in runs:
-                        if kind == "string":
-                            string_sets.append(_string_set(instance, self.plan, targets, column, strings,
-                                                           behind and -1))
-                        else:
-                            sets.append(self._transfer(instance, kind, "set", targets,
-                                                       behind + self.offset(view, column)))
-                steps.append((instance.do_step, instance.component, instance))
-                for kind in self.kinds:
-                    names = self.reads.get((name, kind))
-                    if names and kind != "string":
-                        _, view, column = self.slot["out", name, names[0]]
-                        reads.append(self._transfer(instance, kind, "get", names, self.offset(view, column)))
-                names = self.reads.get((name, "string"))
-                if names:
-                    string_reads.append(_string_get(instance, self.plan, names, self.slot["out", name, names[0]][2],
-                                                    strings))
-            phases.append(_Phase([instances[n] for n in group], sets, steps, reads, string_sets, string_reads))
-        return phases
-
-    def _input_runs(self, target):
-        """Per source (instance, or None for the input table) and kind: the inputs of `target` it feeds,
-        as runs [(first source column, [input names])] of consecutive source columns."""
-        by_source = {}
-        for c in self.plan.connections:
-            if c.target == target:
-                kind, view, column = self.slot["out", c.source, c.source_variable]
-                by_source.setdefault((c.source, (kind, view)), []).append((column, c.target_variable))
-        table = self.plan.instance(target).table
-        for name in (table.names if table else ()):
-            kind, view, column = self.slot["table", target, name]
-            by_source.setdefault((None, (kind, view)), []).append((column, name))
-        result = []
-        for (source, kind), pairs in by_source.items():
-            runs = []
-            for column, name in sorted(pairs):
-                if runs and column == runs[-1][0] + len(runs[-1][1]):
-                    runs[-1][1].append(name)
-                else:
-                    runs.append((column, [name]))
-            result.append((source, kind, runs))
-        return result
-
-    def _transfer(self, instance, kind, direction, names, offset):
-        variables = self.plan.instance(instance.name).variables
-        vrs = (c_uint * len(names))(*[variables[n].valueReference for n in names])
-        self.arrays.append(vrs)
-        function = instance.function(direction, kind)
-        return _Transfer(function, instance.component, addressof(vrs), len(names), offset, instance,
-                         instance.call_name(kind, direction), direction, kind)
-
-
-class _Op(Structure):
-    """One operation of the C stepping loop: the layout of qauv_op in cosim/engine/stepper.c."""
-    _fields_ = [("kind", c_int32), ("late", c_int32), ("function", c_void_p), ("component", c_void_p),
-                ("vrs", c_void_p), ("n", c_size_t), ("offset", c_ssize_t), ("index", c_ssize_t), ("gil", c_int32),
-                ("terminate", c_int32), ("early", c_int32), ("status", c_int32), ("last_time", c_double)]
-
-
-def check_stepper(stepper=_stepper):
-    """Refuse a stepping extension built from another cosim/engine/stepper.c than this master's.
-
-    Parameters
-    ----------
-    stepper : module
-        The extension (qauv.cosim.engine._stepper).
-
-    Raises
-    ------
-    qauv.errors.BuildError
-        Its OP_LAYOUT (the size and field offsets of its qauv_op) is missing or not _Op's: calling it would read
-        the operations wrongly (a crash, or wrong numbers), so it must be rebuilt.
-    """
-    ours = (sizeof(_Op), *(getattr(_Op, field[0]).offset for field in _Op._fields_))
-    built = getattr(stepper, "OP_LAYOUT", None)
-    if built != ours:
-        raise BuildError(f"{stepper.__name__} ({getattr(stepper, '__file__', 'built in')}) was built from another "
-                         f"cosim/engine/stepper.c: its operation layout {built} is not {ours}; reinstall qauv "
-                         "(pip install .) to rebuild it")
-
-
-check_stepper()
-_TRANSFER, _STEP, _PYTHON, _TRANSFER3, _BOOLEANS3, _STEP3 = 0, 1, 2, 3, 4, 5
-#: Slot types whose values a result block carries as their bits (a float64 cannot hold every Int64 or UInt64).
-_BITS = ("i8", "u8")
-#: The status with which stepper.c stops at an fmi3DoStep that ended the run or returned early.
-_STOPPED = -2
-
-
-class _Program:
-    """The calls of one communication step as C operations, in order, and how to judge each one's status.
-
-    Per phase: its input transfers (at t), its String inputs, its fmi2DoStep
-    calls, its output transfers (at t + h), its String outputs. With `timed`,
-    the C loop adds each call's duration to a per-operation total.
-    """
-
-    def __init__(self, phases, timed):
-        self.phases = phases
-        self._calls, self.checks, ops = [], [], []
-        for phase in phases:
-            ops += self._transfers(phase.sets, phase.string_sets, late=0)
-            for f, c, instance in phase.steps:
-                kind = _STEP3 if instance.fmi_version == 3 else _STEP
-                ops.append(_Op(kind, 0, cast(f, c_void_p).value, c, gil=instance.runs_python))
-                self.checks.append((instance, "step", None))
-            ops += self._transfers(phase.reads, phase.string_reads, late=1)
-        self.ops = (_Op * len(ops))(*ops)
-        self.callables = tuple(self._calls)
-        self.seconds = (c_double * len(ops))() if timed else None
-
-    def _transfers(self, transfers, string_transfers, late):
-        """The operations of raw transfers, then of String transfers (Python callables); late: at t + h."""
-        ops = []
-        for t in transfers:
-            kind = _TRANSFER if t.instance.fmi_version == 2 else _BOOLEANS3 if t.kind == "boolean" else _TRANSFER3
-            ops.append(_Op(kind, late, cast(t.function, c_void_p).value, t.component, t.vrs, t.n, t.offset,
-                           gil=t.instance.runs_python))
-            self.checks.append((t.instance, t.direction, t.what))
-        for f in string_transfers:
-            ops.append(_Op(_PYTHON, late, index=len(self._calls)))
-            self._calls.append(f)
-            self.checks.append((None, None, None))
-        return ops
-
-    def run(self, t0, h, first, start, stop, start_op, row0, stride):
-        """The C loop over steps start..stop-1 of the chunk that begins at step `first` (row address row0)."""
-        return _stepper.run(addressof(self.ops), len(self.ops), t0, h, first, start, stop, start_op, row0, stride,
-                            self.callables, 0 if self.seconds is None else addressof(self.seconds))
-
-    def check(self, j, status, t, h):
-        """Judge status of operation j at the step from t (s): return on a warning, else raise."""
-        instance, kind, what = self.checks[j]
-        op = self.ops[j]
-        if kind == "step" and op.kind == _STEP3:
-            instance.check_step(op.status if status == _STOPPED else status, t,
-                                (op.terminate, op.early, op.last_time))
-        elif kind == "step":
-            instance.check_step(status, t)
-        else:
-            instance.check(status, what, t + h if self.ops[j].late else t)
-
-    def timings(self):
-        """{(instance, 'get' | 'set' | 'step'): seconds in those calls}, or None when not timed."""
-        if self.seconds is None:
-            return None
-        totals = {}
-        for (instance, kind, _), seconds in zip(self.checks, self.seconds):
-            if instance is not None:
-                totals[instance.name, kind] = totals.get((instance.name, kind), 0.0) + seconds
-        return totals
-
-
-def _string_get(instance, plan, names, column, strings):
-    """f(row index, t): fmi2GetString of `names` into strings[row][column:]."""
-    variables = plan.instance(instance.name).variables
-    vrs = [variables[n].valueReference for n in names]
-    end = column + len(names)
-
-    def get(row, t):
-        values = instance.call("fmi2GetString", t, lambda: instance.slave.getString(vrs))
-        strings[row][column:end] = [v.decode("utf-8", "replace") if isinstance(v, bytes) else v or "" for v in values]
-    return get
-
-
-def _string_set(instance, plan, names, column, strings, lag):
-    """f(row index, t): fmi2SetString of `names` from strings[row + lag][column:]."""
-    variables = plan.instance(instance.name).variables
-    vrs = [variables[n].valueReference for n in names]
-    end = column + len(names)
-
-    def set_(row, t):
-        values = strings[row + lag][column:end]
-        instance.call("fmi2SetString", t, lambda: instance.slave.setString(vrs, values))
-    return set_
-
-
-def _transfer(transfers, string_transfers, row, t):
-    """Run get or set transfers against buffer row address `row` outside the stepping loop (row index 0)."""
-    for transfer in transfers:
-        transfer.instance.check(transfer.instance.transfer(transfer, row + transfer.offset), transfer.what, t)
-    for f in string_transfers:
-        f(0, t)
 
 
 def _set_values(instance, values, t, what):

@@ -1,0 +1,112 @@
+"""The master's stepping program: the calls of one communication step as operations of the C loop
+(cosim/engine/stepper.c, the extension qauv.cosim.engine._stepper), and how each call's status is judged.
+
+The loop runs a chunk of steps through the operations and hands back the first
+status that is not fmi2OK; `Program.check` judges it. The extension is checked
+at import against this module's copy of its operation layout.
+"""
+from ctypes import Structure, addressof, c_double, c_int32, c_size_t, c_ssize_t, c_void_p, cast, sizeof
+
+from qauv.errors import BuildError
+
+from . import _stepper  # pyright: ignore[reportAttributeAccessIssue]  (a C extension, no stub)
+
+
+class Op(Structure):
+    """One operation of the C stepping loop: the layout of qauv_op in cosim/engine/stepper.c."""
+    _fields_ = [("kind", c_int32), ("late", c_int32), ("function", c_void_p), ("component", c_void_p),
+                ("vrs", c_void_p), ("n", c_size_t), ("offset", c_ssize_t), ("index", c_ssize_t), ("gil", c_int32),
+                ("terminate", c_int32), ("early", c_int32), ("status", c_int32), ("last_time", c_double)]
+
+
+def check_stepper(stepper=_stepper):
+    """Refuse a stepping extension built from another cosim/engine/stepper.c than this master's.
+
+    Parameters
+    ----------
+    stepper : module
+        The extension (qauv.cosim.engine._stepper).
+
+    Raises
+    ------
+    qauv.errors.BuildError
+        Its OP_LAYOUT (the size and field offsets of its qauv_op) is missing or not Op's: calling it would read
+        the operations wrongly (a crash, or wrong numbers), so it must be rebuilt.
+    """
+    ours = (sizeof(Op), *(getattr(Op, field[0]).offset for field in Op._fields_))
+    built = getattr(stepper, "OP_LAYOUT", None)
+    if built != ours:
+        raise BuildError(f"{stepper.__name__} ({getattr(stepper, '__file__', 'built in')}) was built from another "
+                         f"cosim/engine/stepper.c: its operation layout {built} is not {ours}; reinstall qauv "
+                         "(pip install .) to rebuild it")
+
+
+check_stepper()
+#: The kinds of operation, as stepper.c numbers them.
+TRANSFER, STEP, PYTHON, TRANSFER3, BOOLEANS3, STEP3 = 0, 1, 2, 3, 4, 5
+#: The status with which stepper.c stops at an fmi3DoStep that ended the run or returned early.
+STOPPED = -2
+
+
+class Program:
+    """The calls of one communication step as C operations, in order, and how to judge each one's status.
+
+    Per phase: its input transfers (at t), its String inputs, its fmi2DoStep
+    calls, its output transfers (at t + h), its String outputs. With `timed`,
+    the C loop adds each call's duration to a per-operation total.
+    """
+
+    def __init__(self, phases, timed):
+        self.phases = phases
+        self._calls, self.checks, ops = [], [], []
+        for phase in phases:
+            ops += self._transfers(phase.sets, phase.string_sets, late=0)
+            for f, c, instance in phase.steps:
+                kind = STEP3 if instance.fmi_version == 3 else STEP
+                ops.append(Op(kind, 0, cast(f, c_void_p).value, c, gil=instance.runs_python))
+                self.checks.append((instance, "step", None))
+            ops += self._transfers(phase.reads, phase.string_reads, late=1)
+        self.ops = (Op * len(ops))(*ops)
+        self.callables = tuple(self._calls)
+        self.seconds = (c_double * len(ops))() if timed else None
+
+    def _transfers(self, transfers, string_transfers, late):
+        """The operations of raw transfers, then of String transfers (Python callables); late: at t + h."""
+        ops = []
+        for t in transfers:
+            kind = TRANSFER if t.instance.fmi_version == 2 else BOOLEANS3 if t.kind == "boolean" else TRANSFER3
+            ops.append(Op(kind, late, cast(t.function, c_void_p).value, t.component, t.vrs, t.n, t.offset,
+                           gil=t.instance.runs_python))
+            self.checks.append((t.instance, t.direction, t.what))
+        for f in string_transfers:
+            ops.append(Op(PYTHON, late, index=len(self._calls)))
+            self._calls.append(f)
+            self.checks.append((None, None, None))
+        return ops
+
+    def run(self, t0, h, first, start, stop, start_op, row0, stride):
+        """The C loop over steps start..stop-1 of the chunk that begins at step `first` (row address row0)."""
+        return _stepper.run(addressof(self.ops), len(self.ops), t0, h, first, start, stop, start_op, row0, stride,
+                            self.callables, 0 if self.seconds is None else addressof(self.seconds))
+
+    def check(self, j, status, t, h):
+        """Judge status of operation j at the step from t (s): return on a warning, else raise."""
+        instance, kind, what = self.checks[j]
+        op = self.ops[j]
+        if kind == "step" and op.kind == STEP3:
+            instance.check_step(op.status if status == STOPPED else status, t,
+                                (op.terminate, op.early, op.last_time))
+        elif kind == "step":
+            instance.check_step(status, t)
+        else:
+            instance.check(status, what, t + h if self.ops[j].late else t)
+
+    def timings(self):
+        """{(instance, 'get' | 'set' | 'step'): seconds in those calls}, or None when not timed."""
+        if self.seconds is None:
+            return None
+        totals = {}
+        for (instance, kind, _), seconds in zip(self.checks, self.seconds):
+            if instance is not None:
+                totals[instance.name, kind] = totals.get((instance.name, kind), 0.0) + seconds
+        return totals
