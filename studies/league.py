@@ -19,7 +19,8 @@ import tempfile
 from dataclasses import dataclass, field, replace
 from pathlib import Path
 
-from qauv.cosim.engine.plan import coerce, read_model
+from qauv.cosim.engine.fmu_files import read_model
+from qauv.cosim.engine.plan import coerce
 from qauv.errors import CasesNotRun, ConfigurationError, Interrupted
 from qauv.studies.campaign import record_campaign
 from qauv.studies.cases_table import Tally

@@ -10,8 +10,9 @@ from fmpy.fmi1 import FMICallException
 from fmpy.fmi3 import FMU3Slave
 from fmpy.validation import validate_fmu
 
+from qauv.cosim.engine.fmu_files import read_model
 from qauv.cosim.engine.master import run_system
-from qauv.cosim.engine.plan import make_plan, read_model
+from qauv.cosim.engine.plan import make_plan
 from qauv.errors import ConfigurationError
 from qauv.fmus.packaging.build import build_fmu
 from qauv.studies.scenario import paper_system

@@ -299,8 +299,8 @@ def test_csv_sink_writes_int64_and_uint64_cells_from_their_bits_also_where_the_b
 def test_an_fmi3_fmu_with_neither_interface_is_refused_with_one_line(tmp_path):
     """An FMU without a CoSimulation or ModelExchange element is refused before anything runs; one for Model
     Exchange only is integrated by the master (docs/model-exchange.md §3)."""
+    from qauv.cosim.engine.fmu_files import read_model
     from qauv.cosim.engine.model_exchange import Solver, interface_of
-    from qauv.cosim.engine.plan import read_model
 
     xml = (SOURCES / "signals3.xml").read_text()
     start = xml.index("<CoSimulation")

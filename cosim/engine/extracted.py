@@ -24,7 +24,7 @@ from pathlib import Path
 
 from fmpy import extract
 
-from qauv.cosim.engine.plan import read_model
+from qauv.cosim.engine.fmu_files import read_model
 
 #: The file written last into an extracted folder: its presence means the extraction is complete.
 COMPLETE = ".qauv-complete"

@@ -9,22 +9,15 @@ from dataclasses import dataclass, field
 from functools import partial
 from pathlib import Path
 
-from fmpy import read_model_description
-
+from qauv.cosim.engine.fmu_files import read_model
 from qauv.cosim.engine.input_table import InputTable, read_input_table
 from qauv.cosim.engine.model_exchange import interface_of
-from qauv.cosim.engine.names import did_you_mean, with_article
-from qauv.cosim.engine.system import COUPLINGS, Connection
+from qauv.cosim.engine.names import did_you_mean
+from qauv.cosim.engine.plan_links import check_connection, check_inputs, default_connections, recorded, stepping_order
+from qauv.cosim.engine.system import COUPLINGS
 from qauv.cosim.engine.value_types import FLOAT32_MAX, exchanged_types, value_type
 from qauv.errors import ConfigurationError
 
-#: FMI 3.0 features outside fixed-step co-simulation: (test on the model description, what to say). Event mode is
-#: the importer's choice (eventModeUsed): an FMU that offers it runs without it.
-_FMI3_REFUSED = (
-    (lambda m: any(v.type == "Clock" for v in m.modelVariables), "has clocks"),
-)
-#: The FMI versions read_model accepts.
-FMI_VERSIONS = ("2.0", "3.0")
 _SETTABLE = ("fixed", "tunable")
 #: Used when neither the system nor any FMU's DefaultExperiment gives a start time (s).
 DEFAULT_START = 0.0
@@ -122,12 +115,12 @@ def make_plan(system, models=None):
     start, stop, step = _experiment(system, instances)
     n_steps = _steps(start, stop, step)
     by_name = {i.name: i for i in instances}
-    connections = (_default_connections(instances) if system.connections is None
-                   else [_check_connection(c, by_name) for c in system.connections])
-    _check_inputs(instances, connections)
+    connections = (default_connections(instances) if system.connections is None
+                   else [check_connection(c, by_name) for c in system.connections])
+    check_inputs(instances, connections)
     return Plan(instances=instances, connections=connections,
-                record=_record(system.record, instances, by_name),
-                order=_order(system.order, [i.name for i in instances]),
+                record=recorded(system.record, instances, by_name),
+                order=stepping_order(system.order, [i.name for i in instances]),
                 coupling=system.coupling, start_time=float(start), step=float(step), n_steps=n_steps)
 
 
@@ -253,69 +246,6 @@ def _instances(components, models):
     return instances
 
 
-def read_model(name, fmu):
-    """The fmpy ModelDescription of FMU file `fmu` of instance `name`.
-
-    Parameters
-    ----------
-    name : str
-        The instance's name, for the error message.
-    fmu : pathlib.Path
-        The FMU file.
-
-    Returns
-    -------
-    fmpy.model_description.ModelDescription
-
-    Raises
-    ------
-    qauv.errors.ConfigurationError
-        The file is missing or a directory, unreadable, or not an FMI 2.0 or 3.0 co-simulation FMU, or an
-        FMI 3.0 one that needs more than fixed-step co-simulation (clocks), or it has no binary for this
-        platform.
-    """
-    if fmu.is_dir():
-        raise ConfigurationError(f"instance {name}: FMU path {fmu} is a directory, expected an .fmu file")
-    if not fmu.is_file():
-        raise ConfigurationError(f"instance {name}: FMU file {fmu} does not exist")
-    try:
-        # fmpy's validation would refuse any input without a start value, also a connected one
-        model = read_model_description(str(fmu), validate=False)
-    except Exception as error:  # fmpy raises plain Exceptions for malformed FMUs
-        detail = "; ".join(line.strip() for line in str(error).splitlines() if line.strip())
-        raise ConfigurationError(f"instance {name}: {fmu} is not a readable FMU: {detail}") from None
-    if model.fmiVersion not in FMI_VERSIONS or (model.coSimulation is None and model.modelExchange is None):
-        raise ConfigurationError(f"instance {name}: {fmu} is not an FMI 2.0 or 3.0 co-simulation or Model Exchange "
-                                 f"FMU (fmiVersion {model.fmiVersion}, co-simulation "
-                                 f"{'yes' if model.coSimulation else 'no'}, Model Exchange "
-                                 f"{'yes' if model.modelExchange else 'no'})")
-    for refused, what in _FMI3_REFUSED:
-        if model.fmiVersion == "3.0" and refused(model):
-            raise ConfigurationError(f"instance {name}: {fmu} {what}, which fixed-step co-simulation does not "
-                                     "run (docs/fmi3.md §3)")
-    _check_binary(name, fmu, model)
-    return model
-
-
-def _check_binary(name, fmu, model):
-    """Refuse an FMU that has no binary for this platform (binaries/<platform>/<model identifier>.so)."""
-    import zipfile
-
-    from fmpy import platform, platform_tuple, sharedLibraryExtension
-
-    interface = model.coSimulation or model.modelExchange
-    if interface is None:  # neither interface: refused where the instance is made, naming that
-        return
-    folder = platform if model.fmiVersion == "2.0" else platform_tuple
-    binary = f"binaries/{folder}/{interface.modelIdentifier}{sharedLibraryExtension}"
-    with zipfile.ZipFile(fmu) as archive:
-        names = archive.namelist()
-    if binary not in names:
-        there = sorted({n.split("/")[1] for n in names if n.startswith("binaries/") and n.count("/") > 1})
-        raise ConfigurationError(f"instance {name}: {fmu} has no binary for this platform ({binary}); it has "
-                                 f"{', '.join(there) if there else 'none'}: rebuild or export it for {folder}")
-
-
 def _setting(instance, variables, name, value, fmi_version):
     """A `parameters` entry: a settable parameter, or an input (then held at `value`)."""
     variable = variables.get(name)
@@ -359,143 +289,3 @@ def _check_scalar(where, variable):
     if getattr(variable, "dimensions", None):
         raise ConfigurationError(f"{where}: {variable.name} is a {variable.type} array, which the master does not "
                                  "set (scalars only, docs/fmi3.md §3)")
-
-
-def _default_connections(instances):
-    """Every output feeds every input of the same name in another instance."""
-    outputs = {}
-    for instance in instances:
-        for variable in instance.variables.values():
-            if variable.causality == "output":
-                outputs.setdefault(variable.name, []).append(instance)
-    connections = []
-    for target in instances:
-        for variable in target.variables.values():
-            if variable.causality != "input":
-                continue
-            sources = [s for s in outputs.get(variable.name, []) if s is not target]
-            if len(sources) > 1:
-                raise ConfigurationError(f"input {target.name}.{variable.name} matches outputs of "
-                                         f"{', '.join(s.name for s in sources)}: give the connections explicitly")
-            if sources:
-                connection = Connection(sources[0].name, variable.name, target.name, variable.name)
-                connections.append(_check_connection(connection, {s.name: s for s in instances}))
-    return connections
-
-
-def _check_connection(connection, by_name):
-    text = (f"connection {connection.source}.{connection.source_variable} -> "
-            f"{connection.target}.{connection.target_variable}")
-    ends = []
-    for instance, name, causality in ((connection.source, connection.source_variable, "output"),
-                                      (connection.target, connection.target_variable, "input")):
-        if instance not in by_name:
-            raise ConfigurationError(f"{text}: no instance {instance!r}{did_you_mean(instance, by_name)} "
-                                     f"(instances: {', '.join(by_name)})")
-        variable = by_name[instance].variables.get(name)
-        if variable is None:
-            raise ConfigurationError(f"{text}: {instance} has no variable {name!r}"
-                                     f"{did_you_mean(name, by_name[instance].variables)}")
-        if variable.causality != causality:
-            raise ConfigurationError(f"{text}: {instance}.{name} is {with_article(variable.causality)}, "
-                                     f"expected {with_article(causality)}")
-        ends.append(variable)
-    source, target = ends
-    for end, variable in zip((connection.source, connection.target), ends):
-        if not exchanged(by_name[end], variable):
-            raise ConfigurationError(f"{text}: {_described(by_name[end], variable)} connections are not supported "
-                                     f"(only {', '.join(exchanged_types(by_name[end].fmi_version))})")
-    versions = [by_name[end].fmi_version for end in (connection.source, connection.target)]
-    kinds = [getattr(value_type(v, variable), "kind", None) for v, variable in zip(versions, ends)]
-    if kinds[0] != kinds[1] or (versions == [3, 3] and source.type != target.type):
-        names = [_described(by_name[end], v) if versions[0] != versions[1] else v.type
-                 for end, v in zip((connection.source, connection.target), ends)]
-        raise ConfigurationError(f"{text}: types differ ({names[0]} -> {names[1]}); the master connects "
-                                 "variables of one type and does not convert (docs/fmi3.md §3)")
-    if source.type == target.type == "Enumeration" and _type_name(source) != _type_name(target):
-        raise ConfigurationError(f"{text}: enumeration types differ ({_type_name(source)} -> "
-                                 f"{_type_name(target)})")
-    return connection
-
-
-def _described(instance, variable):
-    """The variable's type as the messages name it: 'Float32', 'Float64 array', 'FMI 2.0 Enumeration'."""
-    array = " array" if instance.fmi_version == 3 and getattr(variable, "dimensions", None) else ""
-    return f"FMI {instance.model.fmiVersion} {variable.type}{array}"
-
-
-def exchanged(instance, variable):
-    """Whether the master connects and records `variable` of `instance` (an InstancePlan).
-
-    Parameters
-    ----------
-    instance : InstancePlan
-    variable : fmpy.model_description.ModelVariable
-
-    Returns
-    -------
-    bool
-        Whether `qauv.cosim.engine.value_types.value_type` knows it: a scalar of one of the FMI version's
-        exchanged types (FMI 3.0: not Binary, Clock or an array).
-    """
-    return value_type(instance.fmi_version, variable) is not None
-
-
-def _type_name(variable):
-    return getattr(variable.declaredType, "name", None)
-
-
-def _check_inputs(instances, connections):
-    """Each input is fed at most once (connection, constant or table); an unfed input must have a start value."""
-    fed = {}
-    for instance in instances:
-        sources = [(v.name, "a constant") for v, _ in instance.inputs]
-        sources += [(name, f"the input table {instance.table.path}") for name in
-                    (instance.table.names if instance.table else ())]
-        for name, source in sources:
-            key = (instance.name, name)
-            if key in fed:
-                raise ConfigurationError(f"input {instance.name}.{name} is set twice (by {fed[key]} and {source})")
-            fed[key] = source
-    connected = set()
-    for c in connections:
-        key = (c.target, c.target_variable)
-        if key in fed:
-            how = "connected twice (from" if key in connected else "connected and set (by"
-            raise ConfigurationError(f"input {c.target}.{c.target_variable} is {how} {fed[key]} and "
-                                     f"{c.source}.{c.source_variable})")
-        fed[key] = f"{c.source}.{c.source_variable}"
-        connected.add(key)
-    for instance in instances:
-        for variable in instance.variables.values():
-            if variable.causality == "input" and (instance.name, variable.name) not in fed and variable.start is None:
-                raise ConfigurationError(f"input {instance.name}.{variable.name} is not connected and has no "
-                                         "start value")
-
-
-def _record(names, instances, by_name):
-    if names is None:
-        return [(i.name, v.name) for i in instances for v in i.variables.values()
-                if v.causality == "output" and exchanged(i, v)]
-    record = []
-    for text in names:
-        instance, _, name = text.partition(".")
-        if instance not in by_name or name not in by_name[instance].variables:
-            known = [f"{i}.{v}" for i in by_name for v in by_name[i].variables]
-            raise ConfigurationError(f"record {text!r}: no such variable (expected \"instance.variable\")"
-                                     f"{did_you_mean(text, known)}")
-        if not exchanged(by_name[instance], by_name[instance].variables[name]):
-            types = ", ".join(exchanged_types(by_name[instance].fmi_version))
-            raise ConfigurationError(f"record {text!r}: only scalar {types} variables are recorded")
-        if (instance, name) in record:
-            raise ConfigurationError(f"record {text!r} is listed twice")
-        record.append((instance, name))
-    return record
-
-
-def _order(order, names):
-    if order is None:
-        return list(names)
-    if sorted(order) != sorted(names):
-        raise ConfigurationError(f"order {list(order)}: expected each instance once ({', '.join(names)})")
-    return list(order)

@@ -11,7 +11,7 @@ import shutil
 import xml.etree.ElementTree as ET
 from pathlib import Path
 
-from qauv.cosim.engine.plan import read_model
+from qauv.cosim.engine.fmu_files import read_model
 from qauv.cosim.engine.system import Component, System
 from qauv.cosim.formats.exchange import fmu_files, literal, oriented, parse_literal, plan_read, replacing
 from qauv.errors import ConfigurationError
