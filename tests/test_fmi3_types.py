@@ -300,7 +300,7 @@ def test_an_fmi3_fmu_with_neither_interface_is_refused_with_one_line(tmp_path):
     """An FMU without a CoSimulation or ModelExchange element is refused before anything runs; one for Model
     Exchange only is integrated by the master (docs/model-exchange.md §3)."""
     from qauv.cosim.engine.fmu_files import read_model
-    from qauv.cosim.engine.model_exchange import Solver, interface_of
+    from qauv.cosim.engine.interfaces import Solver, interface_of
 
     xml = (SOURCES / "signals3.xml").read_text()
     start = xml.index("<CoSimulation")

@@ -299,7 +299,7 @@ def test_terminate_simulation_ends_the_run_at_the_event(ball):
     ({"name": "rk5"}, "solver 'rk5': expected one of rk4, euler, cvode"),
     ({"name": "cvode", "tolerance": 0.0}, "solver tolerance = 0.0: expected a number > 0"),
     ({"name": "rk4", "step": -1.0}, "solver step = -1.0: expected a number > 0"),
-    ({"order": 2}, "solver key 'order'"),
+    ({"order": 2}, "solver: unknown key 'order'; expected one of name, step, tolerance"),
 ])
 def test_bad_solvers_are_one_line_naming_the_instance_and_value(ball, solver, message):
     with pytest.raises(ConfigurationError, match=f"instance ball: .*{message}".replace("(", r"\(")

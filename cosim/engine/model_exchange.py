@@ -24,19 +24,14 @@ fmi2Terminated does for co-simulation (`Terminated`).
 """
 import ctypes
 import math
-from dataclasses import dataclass
 
 import numpy as np
 from fmpy.fmi2 import FMU2Model, fmi2Discard, fmi2Error, fmi2OK
 from fmpy.fmi3 import FMU3Model
 
 from qauv.cosim.engine.instance import Instance, Terminated
-from qauv.errors import ConfigurationError, SimulationError
+from qauv.errors import SimulationError
 
-#: The solvers the master integrates Model Exchange FMUs with.
-SOLVERS = ("rk4", "euler", "cvode")
-#: The interfaces a system may ask of an FMU.
-INTERFACES = ("co-simulation", "model-exchange")
 #: Times closer than this (relative to the time, at least 1 s) are the same time (s / s).
 TIME_RESOLUTION = 1e-12
 #: Event iterations (fmi2NewDiscreteStates calls) at one event before the run fails.
@@ -48,74 +43,6 @@ _STEP_TYPES = {2: ctypes.CFUNCTYPE(ctypes.c_int, ctypes.c_void_p, ctypes.c_doubl
 #: The FMI 3.0 names of the Model Exchange calls whose name is not the FMI 2.0 one with prefix fmi3.
 _FMI3_NAMES = {"fmi2GetDerivatives": "fmi3GetContinuousStateDerivatives",
                "fmi2NewDiscreteStates": "fmi3UpdateDiscreteStates"}
-
-
-@dataclass(frozen=True)
-class Solver:
-    """How the master integrates one Model Exchange instance.
-
-    name: one of SOLVERS; step: the fixed step in s (rk4, euler; None: the
-    communication step) or CVode's largest step (None: unbounded); tolerance:
-    CVode's relative tolerance, and the time (s) to which a fixed-step solver
-    locates a state event.
-    """
-
-    name: str = "rk4"
-    step: float | None = None
-    tolerance: float = 1e-6
-
-
-def interface_of(name, fmu, model, interface, solver):
-    """The Solver of an instance integrated by the master, or None for a co-simulation one.
-
-    Parameters
-    ----------
-    name : str
-        The instance, for messages.
-    fmu : pathlib.Path
-        Its FMU file, for messages.
-    model : fmpy.model_description.ModelDescription
-    interface : str or None
-        One of INTERFACES; None: co-simulation when the FMU has it, else Model Exchange.
-    solver : dict
-        {"name": one of SOLVERS, "step": s, "tolerance": > 0}, each optional.
-
-    Returns
-    -------
-    Solver or None
-
-    Raises
-    ------
-    qauv.errors.ConfigurationError
-        An interface the FMU does not have or that does not exist, a solver for a co-simulation
-        instance, an unknown solver, a step or tolerance that is not a number > 0.
-    """
-    where = f"instance {name}"
-    has = {"co-simulation": model.coSimulation is not None, "model-exchange": model.modelExchange is not None}
-    if interface is not None and interface not in INTERFACES:
-        raise ConfigurationError(f"{where}: interface = {interface!r}: expected one of {', '.join(INTERFACES)}")
-    chosen = interface or ("co-simulation" if has["co-simulation"] else "model-exchange")
-    if not has[chosen]:
-        offered = [i for i in INTERFACES if has[i]]
-        raise ConfigurationError(f"{where}: {fmu} has no {chosen} interface (it offers: "
-                                 f"{', '.join(offered) or 'none'})")
-    if chosen == "co-simulation":
-        if solver:
-            raise ConfigurationError(f"{where}: solver = {solver!r} is for a Model Exchange instance; "
-                                     "this one is co-simulation (set interface = \"model-exchange\")")
-        return None
-    unknown = set(solver) - {"name", "step", "tolerance"}
-    if unknown:
-        raise ConfigurationError(f"{where}: solver key {sorted(unknown)[0]!r}: expected name, step, tolerance")
-    settings = Solver(**solver)
-    if settings.name not in SOLVERS:
-        raise ConfigurationError(f"{where}: solver {settings.name!r}: expected one of {', '.join(SOLVERS)}")
-    for key in ("step", "tolerance"):
-        value = getattr(settings, key)
-        if value is not None and (isinstance(value, bool) or not isinstance(value, (int, float))
-                                  or not math.isfinite(value) or value <= 0):
-            raise ConfigurationError(f"{where}: solver {key} = {value!r}: expected a number > 0")
-    return settings
 
 
 class ModelExchangeInstance(Instance):

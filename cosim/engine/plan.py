@@ -11,7 +11,7 @@ from pathlib import Path
 
 from qauv.cosim.engine.fmu_files import read_model
 from qauv.cosim.engine.input_table import InputTable, read_input_table
-from qauv.cosim.engine.model_exchange import interface_of
+from qauv.cosim.engine.interfaces import interface_of
 from qauv.cosim.engine.names import did_you_mean
 from qauv.cosim.engine.plan_links import check_connection, check_inputs, default_connections, recorded, stepping_order
 from qauv.cosim.engine.system import COUPLINGS
@@ -34,7 +34,7 @@ class InstancePlan:
     parameters: list  # (ModelVariable, value) in the order given
     inputs: list = field(default_factory=list)  # (ModelVariable, value): unconnected inputs held constant
     table: InputTable | None = None  # unconnected inputs from a time table
-    solver: object = None  # model_exchange.Solver of a Model Exchange instance; None: co-simulation
+    solver: object = None  # interfaces.Solver of a Model Exchange instance; None: co-simulation
 
     @property
     def fmi_version(self):
