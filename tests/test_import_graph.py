@@ -118,6 +118,14 @@ def test_the_engine_and_the_formats_import_nothing_from_the_fmu_builder(layer):
     assert not {k: v for k, v in offending.items() if v}
 
 
+def test_each_engine_module_reads_in_one_sitting():
+    """docs/architecture.md: no module of the engine over 350 lines (split it along what it holds instead)."""
+    lengths = {name: len(path.read_text().splitlines()) for name, path in MODULES.items()
+               if name.startswith(engine.__name__)}
+    assert len(lengths) > 15
+    assert not {name: n for name, n in lengths.items() if n > 350}
+
+
 def test_the_cosim_package_imports_nothing_from_the_studies():
     offending = {name: sorted(t for t in targets if t.startswith("qauv.studies"))
                  for name, targets in GRAPH.items() if name.startswith("qauv.cosim")}
