@@ -143,7 +143,7 @@ def standalone_ocean_dir(standalone_fmu_dir, tmp_path_factory):
 @pytest.fixture(scope="session")
 def sensors_fmu(fmu_dir):
     """Path of a freshly built QAUVSensors.fmu."""
-    return build_fmu("QAUVSensors", fmu_dir)
+    return _built("QAUVSensors", fmu_dir)
 
 
 @pytest.fixture(scope="session")
@@ -155,7 +155,7 @@ def sensors_dir(sensors_fmu, tmp_path_factory):
 @pytest.fixture(scope="session")
 def navigation_fmu(fmu_dir):
     """Path of a freshly built QAUVNavigation.fmu."""
-    return build_fmu("QAUVNavigation", fmu_dir)
+    return _built("QAUVNavigation", fmu_dir)
 
 
 @pytest.fixture(scope="session")
