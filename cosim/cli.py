@@ -22,7 +22,7 @@ import sys
 from contextlib import contextmanager
 from pathlib import Path
 
-from qauv import __version__
+from qauv._version import __version__
 from qauv.errors import FULL, STOP_EXIT_CODES, OutputError, QAUVError
 
 #: The generic subcommands: name -> the module that holds it.

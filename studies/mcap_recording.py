@@ -3,7 +3,7 @@
 `McapSink` is a sink of the master (qauv.cosim.engine.master.Master.run):
 it starts this module as a process (`python -m qauv.studies.mcap_recording
 PATH`) and feeds it the run's row blocks through a pipe, as result.csv's
-writer is fed (qauv.cosim.engine.results.SinkProcess). The process writes
+writer is fed (qauv.cosim.engine.result_writers.SinkProcess). The process writes
 the topics of qauv.studies.ros_topics whose columns the run has, a block
 of rows at a time (qauv.studies.mcap_blocks), in zstd-compressed chunks of
 about 1 MiB: a chunk is on disk at the end of the block that fills it, and
@@ -104,7 +104,7 @@ class McapSink:
         self.path, self.every, self.vehicle, self.path_points = path, every, vehicle, list(path_points)
 
     def __call__(self, names, kinds, info):
-        from qauv.cosim.engine.results import SinkProcess
+        from qauv.cosim.engine.result_writers import SinkProcess
 
         self.path.parent.mkdir(parents=True, exist_ok=True)
         setup = json.dumps({"names": list(names), "info": info, "every": self.every, "vehicle": self.vehicle,
@@ -213,7 +213,7 @@ class Recording:
 def main(path):
     """The writer process: the setup, then row blocks on stdin, into the MCAP file `path`; finished at the end of
     its input, also after an error in a block."""
-    from qauv.cosim.engine.results import FRAME
+    from qauv.cosim.engine.result_writers import FRAME
 
     source = sys.stdin.buffer
     (size,) = SETUP.unpack(source.read(SETUP.size))

@@ -16,7 +16,7 @@ MODULES = ["qauv.cosim.formats.loading", "qauv.cosim.formats.ssp", "qauv.cosim.f
            "qauv.cosim.commands.planning", "qauv.studies.default_system",
            "qauv.studies.league", "qauv.studies.league_report",
            "qauv.plant.linear", "qauv.plant.analysis", "qauv.plant.limit",
-           "qauv.cosim.engine.realtime", "qauv.fmus.controller_peer", "qauv.fmus.slaves.wire"]
+           "qauv.cosim.engine.realtime", "qauv.fmus.controller_peer", "qauv.fmus.slaves.wire", "qauv.api"]
 
 
 def public_functions(name):
@@ -35,5 +35,5 @@ def test_docstring_names_each_parameter(name, function):
     parameters = [p for p in inspect.signature(function).parameters if p not in ("self", "cls")]
     if parameters:
         assert re.search(r"^Parameters\n-{10}$", doc, re.M), f"{name}: no numpydoc Parameters section"
-    missing = [p for p in parameters if not re.search(rf"^{p}( :|,|$)|^[\w, ]*\b{p}\b[\w, ]* :", doc, re.M)]
+    missing = [p for p in parameters if not re.search(rf"^(\*\*?)?{p}( :|,|$)|^[\w, ]*\b{p}\b[\w, ]* :", doc, re.M)]
     assert not missing, f"{name}: parameters {missing} are not described"

@@ -9,11 +9,11 @@ import pytest
 from c_fmus import build_c_fmu
 from fmpy import extract
 
-from qauv.cosim.engine import _stepper, results
+from qauv.cosim.engine import _stepper, result_writers
 from qauv.cosim.engine.instance import Instance, runs_python
 from qauv.cosim.engine.master import Master
 from qauv.cosim.engine.plan import make_plan
-from qauv.cosim.engine.results import ResultWriter
+from qauv.cosim.engine.result_writers import ResultWriter
 from qauv.cosim.engine.stepping import PYTHON, STEP, Op
 from qauv.cosim.engine.system import Component, System
 from qauv.errors import SimulationError
@@ -82,14 +82,14 @@ def test_a_python_exception_in_a_call_is_reported_as_itself_not_as_the_fmus_last
 
 
 def test_a_pipe_size_the_system_refuses_leaves_the_default_pipe(tmp_path, monkeypatch):
-    real = results.fcntl.fcntl
+    real = result_writers.fcntl.fcntl
 
     def refusing(fd, command, *args):
-        if command == getattr(results.fcntl, "F_SETPIPE_SZ", 1031):
+        if command == getattr(result_writers.fcntl, "F_SETPIPE_SZ", 1031):
             raise PermissionError(1, "Operation not permitted")
         return real(fd, command, *args)
 
-    monkeypatch.setattr(results.fcntl, "fcntl", refusing)
+    monkeypatch.setattr(result_writers.fcntl, "fcntl", refusing)
     writer = ResultWriter(tmp_path / "result.csv", ["time", "x"], "rr")
     writer.write([[0.0, 1.5], [0.1, -2.0]])
     writer.close()

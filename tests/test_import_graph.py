@@ -153,7 +153,7 @@ def layer(module):
     the folder has sublayers (qauv.cosim.engine, qauv.fmus.slaves, qauv.studies.commands), qauv.cli and qauv.errors
     apart."""
     parts = module.split(".")
-    if module in ("qauv.cli", "qauv.errors"):
+    if module in ("qauv.cli", "qauv.errors", "qauv.api", "qauv._version"):
         return module
     if len(parts) > 2 and parts[1] in ("fmus", "cosim", "studies") and f"{'.'.join(parts[:3])}" in PACKAGES:
         return ".".join(parts[:3])
@@ -164,9 +164,10 @@ PACKAGES = {name for name, path in MODULES.items() if path.name == "__init__.py"
 
 
 def layer_edges():
-    """The (importer, imported) pairs of layers, leaving out qauv.errors (every layer raises its errors) and qauv
-    itself (its __init__ only loads the compiled model code)."""
-    skip = {"qauv", "qauv.errors"}
+    """The (importer, imported) pairs of layers, leaving out qauv.errors (every layer raises its errors),
+    qauv._version (every layer may record it) and qauv itself (its __init__ only loads the compiled model code and
+    hands out qauv.api's calls)."""
+    skip = {"qauv", "qauv.errors", "qauv._version"}
     return sorted({(layer(a), layer(b)) for a, targets in GRAPH.items() for b in targets
                    if layer(a) != layer(b) and not {layer(a), layer(b)} & skip})
 

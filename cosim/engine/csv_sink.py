@@ -1,4 +1,4 @@
-"""Child process of `qauv.cosim.engine.results.ResultWriter`: row blocks on stdin -> CSV rows appended to a file.
+"""Child process of `qauv.cosim.engine.result_writers.ResultWriter`: row blocks on stdin -> CSV rows appended to a file.
 
 Usage: python .../qauv/cosim/engine/csv_sink.py PATH KINDS (by path, so that
 starting it imports no more than numpy and orjson). KINDS has one letter per

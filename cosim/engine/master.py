@@ -58,7 +58,8 @@ from qauv.cosim.engine.interrupts import abandon_run, stops_between_chunks
 from qauv.cosim.engine.model_exchange import ModelExchangeInstance
 from qauv.cosim.engine.plan import make_plan
 from qauv.cosim.engine.provenance import provenance as run_facts
-from qauv.cosim.engine.results import MemoryWriter, ResultWriter, Writers, unit_of, write_run_info
+from qauv.cosim.engine.result_writers import MemoryWriter, ResultWriter, Writers
+from qauv.cosim.engine.results import unit_of, write_run_info
 from qauv.cosim.engine.row_sinks import EveryNth, Observed, rows_per_output
 from qauv.cosim.engine.stepping import Program
 from qauv.errors import InitializationError, SimulationError
@@ -66,7 +67,8 @@ from qauv.errors import InitializationError, SimulationError
 #: Communication points per chunk written to the result file.
 CHUNK = 1000
 
-Run = namedtuple("Run", "path rows sim_time wall_time ended_by result timings", defaults=(None, None, None))
+#: What Master.run gives back; `info` is run.json's content as the run ended (also when none was written).
+Run = namedtuple("Run", "path rows sim_time wall_time ended_by result timings info", defaults=(None, None, None, None))
 #: Slot types whose values a result block carries as their bits (a float64 cannot hold every Int64 or UInt64).
 _BITS = ("i8", "u8")
 
@@ -196,13 +198,14 @@ class Master:
             for directory in extracted:
                 shutil.rmtree(directory, ignore_errors=True)
             wall = time.perf_counter() - started
+            paced = {"realtime": self.pacer.statistics()} if self.pacer else {}
+            info = {**info, "ended": outcome, "wall_time_s": round(wall, 3), **paced}
             if result_path is not None:
-                paced = {"realtime": self.pacer.statistics()} if self.pacer else {}
-                write_run_info(result_path, {**info, "ended": outcome, "wall_time_s": round(wall, 3), **paced})
+                write_run_info(result_path, info)
             if writer_error is not None and finished:
                 raise writer_error
         return Run(result_path, rows, end - plan.start_time, wall, ended_by,
-                   None if kept is None else kept.result(), self.timings)
+                   None if kept is None else kept.result(), self.timings, info)
 
     def _simulate(self, instances, writer, progress, interrupted):
         """Initialize, step to the stop time or an FMU's end; return (rows written, end time, Terminated or None).

@@ -15,7 +15,7 @@ from contextlib import contextmanager
 from datetime import datetime, timezone
 from pathlib import Path
 
-import qauv
+from qauv._version import __version__
 
 #: The packages whose versions are recorded besides qauv's.
 PACKAGES = ("fmpy", "numpy", "pythonfmu")
@@ -67,7 +67,7 @@ def provenance(fmus=None, models=None, command=None, system=None, quick=None):
         guid, version}}), then command, system and quick where given.
     """
     facts = {"started_utc": datetime.now(timezone.utc).isoformat(timespec="seconds"), "host": socket.gethostname(),
-             "qauv_version": qauv.__version__, "git": checkout(), **_interpreter(),
+             "qauv_version": __version__, "git": checkout(), **_interpreter(),
              "fmus": {label: fmu_facts(path, (models or {}).get(label)) for label, path in (fmus or {}).items()}}
     given = {"command": _INVOKED.get("command") if command is None else command, "system": system,
              "quick": _INVOKED.get("quick") if quick is None else quick}
@@ -103,7 +103,7 @@ def checkout():
     dict or None
         dirty: tracked files differ from the commit.
     """
-    folder = Path(qauv.__file__).resolve().parent
+    folder = Path(__file__).resolve().parent  # in a checkout, inside it; installed, in site-packages
 
     def git(*args):
         return subprocess.run(["git", "-C", str(folder), *args], capture_output=True, text=True, timeout=10)

@@ -25,7 +25,7 @@ in fmi2DoStep only, so that the declaration is conservative there.
 import xml.etree.ElementTree as ET
 from xml.dom.minidom import parseString
 
-import qauv
+from qauv._version import __version__
 from qauv.fmus.packaging.units import UNITS
 
 #: Capability flags of the Model Exchange interface (FMI 2.0 ModelExchange attributes).
@@ -83,7 +83,7 @@ INITIAL_DEPENDENCIES = {"QAUVPlant": _plant_initial, "QAUVController": _controll
 def complete(xml_bytes, variables, name):
     """Return the completed model description (bytes) of FMU `name` for the slave's Var declarations."""
     root = ET.fromstring(xml_bytes)
-    root.set("version", qauv.__version__)
+    root.set("version", __version__)
     co_simulation = root.find("CoSimulation")
     co_simulation.attrib.update(CAPABILITIES)
     states = [v.name[4:-1] for v in variables if v.causality == "local" and v.name.startswith("der(")]

@@ -8,9 +8,27 @@ sweeps, robustness, figures, the study commands); `qauv.cli` assembles the
 `qauv` command. Importing qauv makes qauv.plant and qauv.controller load
 their compiled copy where `qauv build` made one for these sources (see
 `qauv.fmus.packaging.compile`).
-"""
-__version__ = "0.2.0"
 
+The main tasks are calls of `qauv` itself: `qauv.run`, `qauv.load_system`,
+`qauv.paper_system`, `qauv.read_result`, `qauv.build`, `qauv.linearize`
+(`qauv.api`, imported when one of them is first asked for).
+"""
+from ._version import __version__ as __version__
 from .fmus.packaging.compile import use_compiled_model
 
 use_compiled_model()
+
+#: The names of qauv.api that qauv itself offers.
+API = ("RunOutcome", "build", "linearize", "load_system", "paper_system", "read_result", "run")
+
+
+def __getattr__(name):
+    if name in API:
+        from . import api
+
+        return getattr(api, name)
+    raise AttributeError(f"module 'qauv' has no attribute {name!r}")
+
+
+def __dir__():
+    return sorted([*globals(), *API])

@@ -1,0 +1,161 @@
+"""The writers of a run's rows: result.csv through a child process, any sink process, several at once, and
+the rows kept in memory.
+
+The rows are formatted by a child process (`qauv.cosim.engine.csv_sink`, run as a script) fed
+with raw float64 rows (and String cells) through a pipe, so that the master's
+core is left to the FMUs. Every row handed to `ResultWriter.write` is in the
+file once `close` returns, also when the master stops on an error.
+"""
+import csv
+import fcntl
+import struct
+import subprocess
+import sys
+from pathlib import Path
+
+import numpy as np
+
+from qauv.cosim.engine import csv_sink
+from qauv.cosim.engine.blas import one_thread_env
+from qauv.cosim.engine.results import Result
+from qauv.errors import OutputError
+
+#: Pipe capacity asked for (bytes): Linux's default maximum for an unprivileged process.
+PIPE_BYTES = 1 << 20
+#: csv_sink column letters whose float64 cells carry the bits of an int64 (l) or uint64 (u) value.
+BITS = {"l": np.int64, "u": np.uint64}
+#: Frame header of the pipe to csv_sink: number of rows, bytes of String cells.
+FRAME = struct.Struct("<QQ")
+
+
+class SinkProcess:
+    """A writer process fed with row blocks through a pipe; `close()` waits until it has written them all.
+
+    `command`: the process's argv; it reads `setup` (bytes) first, then frames
+    (FRAME: the number of rows and of String bytes, the rows as float64, the
+    String cells separated by NUL) until its input ends. `path`: the file it
+    writes, for messages.
+    """
+
+    def __init__(self, command, path, setup=b""):
+        self.path = Path(path)
+        # its own session: Ctrl-C at the terminal reaches the master only, which stops between two chunks of steps
+        # and closes this writer, so that every row handed to it is written
+        self.sink = subprocess.Popen(command, stdin=subprocess.PIPE, stderr=subprocess.PIPE, env=one_thread_env(),
+                                     start_new_session=True)
+        # a pipe that holds a whole chunk lets the master write it without waiting for the formatting; where
+        # the system refuses that size (pipe-max-size, a container's limits) the default pipe only waits more
+        try:
+            fcntl.fcntl(self.sink.stdin.fileno(), getattr(fcntl, "F_SETPIPE_SZ", 1031), PIPE_BYTES)
+        except OSError:
+            pass
+        if setup:
+            self._send(setup)
+
+    def write(self, rows, strings=()):
+        """Append a (rows, width) float64 block (l and u columns: the values' bits); `strings`: the String cells,
+        row by row (no NUL in them)."""
+        block = np.ascontiguousarray(rows, dtype=np.float64)
+        text = "\0".join(strings).encode("utf-8") if len(strings) else b""
+        self._send(FRAME.pack(len(block), len(text)), memoryview(block).cast("B"), text)
+
+    def _send(self, *parts):
+        try:
+            for part in parts:
+                self.sink.stdin.write(part)
+            self.sink.stdin.flush()
+        except BrokenPipeError:
+            self.close()
+
+    def close(self):
+        """Wait for every row to be written; OSError if the writer process failed."""
+        if self.sink.stdin.closed:
+            return
+        try:
+            self.sink.stdin.close()
+        except BrokenPipeError:
+            pass
+        with self.sink.stderr:
+            error = self.sink.stderr.read().decode(errors="replace").strip()
+        if self.sink.wait() == csv_sink.FULL_EXIT:
+            raise OutputError(error.splitlines()[-1])
+        if self.sink.wait() != 0:
+            raise OSError(f"writing {self.path} failed: {error.splitlines()[-1] if error else 'no message'}")
+
+
+class ResultWriter(SinkProcess):
+    """Writes the header now and row blocks in order; `close()` waits until all are on disk.
+
+    `kinds`: the csv_sink letter of each column (time: "r"; value_types.ValueType.csv).
+    """
+
+    def __init__(self, path, names, kinds):
+        path = Path(path)
+        path.parent.mkdir(parents=True, exist_ok=True)
+        with open(path, "w", newline="") as f:
+            csv.writer(f, lineterminator="\n").writerow(names)
+        self.width = len(names)
+        # run by path, so that it imports numpy and orjson only, not qauv
+        super().__init__([sys.executable, csv_sink.__file__, str(path), kinds], path)
+
+
+class Writers:
+    """Hands every block to each of `writers` (ResultWriter's interface); `close()` closes them all, then raises
+    the first one's OSError."""
+
+    def __init__(self, writers):
+        self.writers = list(writers)
+
+    def write(self, rows, strings=()):
+        """Hand the block to each writer."""
+        for writer in self.writers:
+            writer.write(rows, strings)
+
+    def close(self):
+        """Close every writer; OSError: the first that failed."""
+        errors = []
+        for writer in self.writers:
+            try:
+                writer.close()
+            except OSError as error:
+                errors.append(error)
+        if errors:
+            raise errors[0]
+
+
+class MemoryWriter:
+    """Keeps the row blocks of a run in memory (ResultWriter's interface); `result()` gives them back.
+
+    For callers that need the numbers: a sweep case that keeps no result.csv
+    computes its metrics from them, with no writer process beside it; `qauv run`
+    draws its figures from them instead of reading result.csv back. `then`: a
+    ResultWriter that gets every block too (the file), or None.
+    """
+
+    def __init__(self, names, units, kinds, then=None):
+        self.names, self.units, self.kinds = list(names), list(units), kinds
+        self.blocks, self.strings, self.then = [], [], then
+
+    def write(self, rows, strings=()):
+        """Keep a copy of a (rows, width) float64 block and its String cells (row by row); pass them on."""
+        self.blocks.append(np.array(rows, dtype=np.float64))
+        self.strings.extend(strings)
+        if self.then is not None:
+            self.then.write(rows, strings)
+
+    def close(self):
+        """Close the file writer, if any."""
+        if self.then is not None:
+            self.then.close()
+
+    def result(self):
+        """The rows written so far as a Result."""
+        data = np.vstack(self.blocks) if self.blocks else np.zeros((0, len(self.names)))
+        columns = [n for n, kind in zip(self.names, self.kinds) if kind == "s"]
+        text = {name: self.strings[i::len(columns)] for i, name in enumerate(columns)}
+        exact = {}
+        for j, (name, kind) in enumerate(zip(self.names, self.kinds)):
+            if kind in BITS:
+                exact[name] = data[:, j].view(BITS[kind]).copy()
+                data[:, j] = exact[name]
+        return Result(self.names, self.units, data, text, exact)

@@ -1,0 +1,188 @@
+"""The package's main tasks as a few calls, exported from `qauv` itself (docs/python-api.md).
+
+    import qauv
+    outcome = qauv.run(qauv.paper_system(stop_time=30.0), "results/api")
+    frame = outcome.to_pandas()
+
+Each call is one of the layers' own functions, chosen so that a user can guess
+it: `load_system` (qauv.cosim.formats), `paper_system` (qauv.studies.scenario),
+`run` (the master, qauv.cosim.engine.master, building our FMUs first where a
+system names them and they are missing or stale), `read_result`
+(qauv.cosim.engine.results), `build` (qauv.fmus.packaging.build), `linearize`
+(qauv.plant.linear). `qauv` imports this module only when one of them is asked
+for, so that `import qauv` stays cheap.
+"""
+from dataclasses import dataclass
+from pathlib import Path
+
+from qauv.cosim.engine.plan import Plan, make_plan
+from qauv.cosim.engine.results import Result
+from qauv.cosim.engine.system import System
+
+
+@dataclass(frozen=True)
+class RunOutcome:
+    """What `run` gives back: the rows, the run's provenance and how it ended.
+
+    Attributes
+    ----------
+    result : qauv.cosim.engine.results.Result
+        Every row, columns by name with their units.
+    info : dict
+        The content of run.json: the facts of the run (versions, FMUs and their hashes, the experiment, the
+        columns with units), whether or not it was written.
+    path : pathlib.Path or None
+        result.csv, where one was written.
+    sim_time, wall_time : float
+        Simulated and wall-clock seconds.
+    ended_by : object or None
+        Who ended the run before its stop time (an FMU's terminateSimulation), or None.
+    """
+
+    result: Result
+    info: dict
+    path: Path | None
+    sim_time: float
+    wall_time: float
+    ended_by: object = None
+
+    def to_pandas(self):
+        """The rows as a pandas.DataFrame (see Result.to_pandas)."""
+        return self.result.to_pandas()
+
+
+def load_system(path) -> Plan:
+    """The checked Plan of a system file: TOML, SSP, OSP or one FMU (qauv.cosim.formats.load_system).
+
+    Parameters
+    ----------
+    path : path-like
+        The system file.
+
+    Returns
+    -------
+    qauv.cosim.engine.plan.Plan
+    """
+    from qauv.cosim.formats import load_system as load
+
+    return load(path)
+
+
+def paper_system(**options) -> System:
+    """The paper's closed loop (qauv.studies.scenario.paper_system), our FMUs from the FMU folder.
+
+    Parameters
+    ----------
+    **options
+        paper_system's: controller, fmu_dir, stop_time, step, ocean, sensing.
+
+    Returns
+    -------
+    qauv.cosim.engine.system.System
+    """
+    from qauv.studies.scenario import paper_system as paper
+
+    return paper(**options)
+
+
+def run(system, out=None, progress=None) -> RunOutcome:
+    """Run a system to its stop time and give back its rows and provenance.
+
+    Parameters
+    ----------
+    system : System, Plan or path-like
+        A System (our FMUs it names are built first where missing or stale), a checked Plan, or a system file
+        (as `load_system` reads it).
+    out : path-like, optional
+        A folder for result.csv and run.json; None: nothing is written.
+    progress : callable, optional
+        progress(fraction) after every chunk of steps.
+
+    Returns
+    -------
+    RunOutcome
+
+    Raises
+    ------
+    qauv.errors.ConfigurationError
+        Before anything runs, naming what cannot run.
+    qauv.errors.SimulationError
+        When an FMU fails, after every completed row is written (with `out`).
+    """
+    from qauv.cosim.commands.prebuild import build_stale
+    from qauv.cosim.engine.master import Master
+
+    if isinstance(system, System):
+        build_stale(system)
+        plan = make_plan(system)
+    else:
+        plan = system if isinstance(system, Plan) else load_system(system)
+    path = None if out is None else Path(out) / "result.csv"
+    if path is not None:
+        path.parent.mkdir(parents=True, exist_ok=True)
+    done = Master(plan).run(path, progress, keep=True)
+    return RunOutcome(done.result, done.info, path, done.sim_time, done.wall_time, done.ended_by)
+
+
+def read_result(path) -> Result:
+    """A result.csv read back with the units of its run.json (qauv.cosim.engine.results.read_result).
+
+    Parameters
+    ----------
+    path : path-like
+        The result.csv.
+
+    Returns
+    -------
+    qauv.cosim.engine.results.Result
+    """
+    from qauv.cosim.engine.results import read_result as read
+
+    return read(path)
+
+
+def build(names=None, out_dir="fmus", fmi_version=2, standalone=False) -> list:
+    """Build the package's FMUs, as `qauv build` does (qauv.fmus.packaging.build).
+
+    Parameters
+    ----------
+    names : list of str, optional
+        Model identifiers (QAUVPlant, QAUVController, ...); default: all.
+    out_dir : path-like
+        The folder of the FMUs.
+    fmi_version : int
+        2 or 3.
+    standalone : bool
+        FMUs that carry their own Python runtime (docs/standalone.md).
+
+    Returns
+    -------
+    list of pathlib.Path
+    """
+    from qauv.fmus.packaging.build import main
+
+    return main(names, out_dir, fmi_version, standalone)
+
+
+def linearize(speed=1.0, depth=10.0, yaw_rate=0.0, **options):
+    """The vehicle trimmed and linearised there, as a python-control StateSpace (qauv.plant.linear.linearize).
+
+    Parameters
+    ----------
+    speed : float
+        Surge speed in m/s.
+    depth : float
+        Depth in m (positive down).
+    yaw_rate : float
+        Yaw rate in rad/s; 0: straight cruise.
+    **options
+        linearize's: params, T_thruster, current.
+
+    Returns
+    -------
+    tuple
+        (control.StateSpace, control.OperatingPoint): the linear model and the trim point.
+    """
+    from qauv.plant.linear import linearize as trim_and_linearize
+
+    return trim_and_linearize(speed, depth, yaw_rate, **options)
