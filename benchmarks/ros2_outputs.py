@@ -90,7 +90,7 @@ def report_recording(plan, repeat, rates, folder):
 
         def recorded(every=every):
             children = child_cpu()
-            run = Master(plan).run(None, sinks=[McapSink(folder / "run.mcap", every, vehicle, path)])
+            run = Master(plan).run(None, observers=[McapSink(folder / "run.mcap", every, vehicle, path)])
             return run.wall_time, child_cpu() - children
 
         wall, writer = best(repeat, recorded)

@@ -31,7 +31,7 @@ def run_case(system, out, t_steady, fmus=None, instances=None, mcap=False, progr
         models, folders = fmus.prepare(system) if fmus else ({}, {})
         plan = make_plan(system, models)
         run = Master(plan).run(None if out is None else Path(out) / "result.csv", progress, unpacked=folders,
-                               sinks=_recording(plan, out) if mcap and out is not None else (), pool=instances)
+                               observers=_recording(plan, out) if mcap and out is not None else (), pool=instances)
         result = run.result if out is None else read_result(Path(out) / "result.csv")
         F_min, F_max = thrust_limits(plan)
         return {"status": "ok", **case_metrics(result, t_steady, F_min, F_max, scenario_reference(plan))}
@@ -40,7 +40,7 @@ def run_case(system, out, t_steady, fmus=None, instances=None, mcap=False, progr
 
 
 def _recording(plan, out):
-    """The master's sinks of a case's run.mcap in the folder `out`."""
+    """The master's observers that write a case's run.mcap in the folder `out`."""
     from qauv.studies.mcap_recording import McapSink, reference_path, vehicle_geometry
 
     return [McapSink(Path(out) / "run.mcap", 1, vehicle_geometry(plan), reference_path(plan))]

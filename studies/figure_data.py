@@ -188,9 +188,9 @@ class FigureData:
 
 
 def run_figure_data(n_rows):
-    """A factory f(names, units, kinds) -> the FigureData of `qauv run`'s figures (figure_series.RUN_KEYS),
-    for Master.run(..., observers=[...]) of a run planned to `n_rows` rows."""
+    """A factory f(columns) -> the FigureData of `qauv run`'s figures (figure_series.RUN_KEYS), for
+    Master.run(..., observers=[...]) of a run planned to `n_rows` rows (columns: row_sinks.RunColumns)."""
     from qauv.studies.figure_series import PATH, RUN_KEYS, UNWRAPPED, function
 
-    return lambda names, units, kinds: FigureData(names, units, kinds, n_rows,
-                                                  {key: function(key) for key in RUN_KEYS}, PATH, UNWRAPPED)
+    return lambda columns: FigureData(columns.names, columns.units, columns.kinds, n_rows,
+                                      {key: function(key) for key in RUN_KEYS}, PATH, UNWRAPPED)

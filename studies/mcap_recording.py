@@ -1,6 +1,6 @@
 """`qauv run --mcap`: DIR/run.mcap, the run as a ROS 2 recording (docs/ros2.md), written beside the simulation.
 
-`McapSink` is a sink of the master (qauv.cosim.engine.master.Master.run):
+`McapSink` is an observer of the master (qauv.cosim.engine.master.Master.run):
 it starts this module as a process (`python -m qauv.studies.mcap_recording
 PATH`) and feeds it the run's row blocks through a pipe, as result.csv's
 writer is fed (qauv.cosim.engine.result_writers.SinkProcess). The process writes
@@ -86,7 +86,7 @@ def offered_qos(latched):
 
 
 class McapSink:
-    """A master sink that writes `path` (run.mcap): sink(names, kinds, info) starts the writer process.
+    """An observer factory of Master.run that writes `path` (run.mcap): sink(columns) starts the writer process.
 
     Parameters
     ----------
@@ -103,12 +103,13 @@ class McapSink:
     def __init__(self, path, every=1, vehicle=None, path_points=()):
         self.path, self.every, self.vehicle, self.path_points = path, every, vehicle, list(path_points)
 
-    def __call__(self, names, kinds, info):
+    def __call__(self, columns):
         from qauv.cosim.engine.result_writers import SinkProcess
 
         self.path.parent.mkdir(parents=True, exist_ok=True)
-        setup = json.dumps({"names": list(names), "info": info, "every": self.every, "vehicle": self.vehicle,
-                            "path": self.path_points, "step": info.get("step")}).encode()
+        setup = json.dumps({"names": list(columns.names), "info": columns.info, "every": self.every,
+                            "vehicle": self.vehicle, "path": self.path_points,
+                            "step": columns.info.get("step")}).encode()
         return SinkProcess([sys.executable, "-m", "qauv.studies.mcap_recording", str(self.path)], self.path,
                            SETUP.pack(len(setup)) + setup)
 

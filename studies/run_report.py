@@ -33,17 +33,17 @@ class Observations:
         self.figures = self.summary = None
 
     def factories(self):
-        """The observer factories f(names, units, kinds) for Master.run(..., observers=...)."""
+        """The observer factories f(columns) for Master.run(..., observers=...) (row_sinks.RunColumns)."""
         from qauv.studies.figure_data import run_figure_data
 
         figure_data = run_figure_data(self.plan.n_steps + 1)
 
-        def figures(names, units, kinds):
-            self.figures = figure_data(names, units, kinds)
+        def figures(columns):
+            self.figures = figure_data(columns)
             return self.figures
 
-        def summary(names, units, kinds):
-            self.summary = TrackingSummary(names, units, self.plan.start_time, self.plan.stop_time)
+        def summary(columns):
+            self.summary = TrackingSummary(columns.names, columns.units, self.plan.start_time, self.plan.stop_time)
             return self.summary
 
         ours = not interface_mismatch(self.plan, "controller", CONTROLLER_INTERFACE, "the QAUV controller")

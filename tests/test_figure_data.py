@@ -13,6 +13,7 @@ import pytest
 from matplotlib.backends.backend_agg import FigureCanvasAgg
 
 from qauv.cosim.engine.results import MissingColumn, Result
+from qauv.cosim.engine.row_sinks import RunColumns
 from qauv.studies import plots
 from qauv.studies.figure_data import FigureData, run_figure_data
 from qauv.studies.figure_series import RUN_KEYS, function
@@ -141,7 +142,7 @@ def test_an_unwrapped_angle_continues_across_blocks():
 def test_run_keys_are_drawable_from_a_run(tmp_path):
     """Every series qauv run draws exists for the default system's columns; missing ones are left out."""
     names = ["time", "plant.u"]
-    data = run_figure_data(10)(names, ["s", "m/s"], "rr")
+    data = run_figure_data(10)(RunColumns(names, ["s", "m/s"], "rr", {}))
     data.write(np.array([[0.0, 1.0], [0.01, 2.0]]))
     data.close()
     assert data.xy("plant.u")[1].tolist() == [1.0, 2.0]

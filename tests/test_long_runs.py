@@ -98,15 +98,16 @@ def test_every_nth_writes_the_last_row_once_when_it_is_on_the_grid():
     assert np.vstack(recorder.rows)[:, 0].tolist() == [0, 5, 10]
 
 
-def test_observed_closes_the_file_when_an_observer_fails():
+def test_observed_closes_every_observer_and_the_file_when_one_fails_and_raises_its_error():
     class Failing(Recorder):
         def close(self):
+            super().close()
             raise RuntimeError("observer")
 
-    recorder = Recorder()
-    with pytest.raises(RuntimeError):
-        Observed(recorder, [Failing()]).close()
-    assert recorder.closed
+    recorder, first, last = Recorder(), Failing(), Recorder()
+    with pytest.raises(RuntimeError, match="observer"):
+        Observed(recorder, [first, last]).close()
+    assert first.closed and last.closed and recorder.closed
 
 
 def test_tracking_summary_of_blocks_is_tracking_of_the_whole():

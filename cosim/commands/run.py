@@ -24,8 +24,8 @@ default system's report, qauv.studies.run_report):
 only for a system with our plant and controller (instances `plant` and
 `controller` with their interfaces); the tracking summary needs the controller
 only. --realtime [FACTOR] holds each step to the wall clock (qauv.cosim.engine.realtime). An application's
-command may set args.outputs, outputs(plan, out) -> (sinks, after): more writers of the rows (Master.run's
-sinks) and after(outcome), called once the run is written (qauv.studies.commands.run: --mcap, --animate).
+command may set args.outputs, outputs(plan, out) -> (observers, after): more observers of the rows (factories
+for Master.run) and after(outcome), called once the run is written (qauv.studies.commands.run: --mcap, --animate).
 """
 from contextlib import nullcontext
 from pathlib import Path
@@ -112,7 +112,7 @@ def _run(args, default, report):
         warn_if_too_large(plan, args.out, every)
         if default is not None and default.clear is not None:
             default.clear(args.out)
-        sinks, after = args.outputs(plan, args.out) if getattr(args, "outputs", None) else ((), None)
+        outputs, after = args.outputs(plan, args.out) if getattr(args, "outputs", None) else ((), None)
         bar = ProgressBar()
         described = default.description if default is not None else None
         if args.sensing is not None and described is not None:
@@ -124,8 +124,8 @@ def _run(args, default, report):
         try:
             outcome = master.run(args.out / "result.csv", MissionProgress(bar, plan.start_time, plan.stop_time),
                                  provenance, keep=observe is None and report is not None, unpacked=unpacked,
-                                 sinks=sinks, output_interval=args.output_interval,
-                                 observers=observe(plan) if observe else ())
+                                 output_interval=args.output_interval,
+                                 observers=[*outputs, *(observe(plan) if observe else ())])
         finally:
             bar.close()
         print(f"wrote {outcome.path} and {args.out / 'run.json'}")

@@ -58,9 +58,9 @@ from qauv.cosim.engine.interrupts import abandon_run, stops_between_chunks
 from qauv.cosim.engine.model_exchange import ModelExchangeInstance
 from qauv.cosim.engine.plan import make_plan
 from qauv.cosim.engine.provenance import provenance as run_facts
-from qauv.cosim.engine.result_writers import MemoryWriter, ResultWriter, Writers
+from qauv.cosim.engine.result_writers import MemoryWriter, ResultWriter
 from qauv.cosim.engine.results import unit_of, write_run_info
-from qauv.cosim.engine.row_sinks import EveryNth, Observed, rows_per_output
+from qauv.cosim.engine.row_sinks import EveryNth, Observed, RunColumns, rows_per_output
 from qauv.cosim.engine.stepping import Program
 from qauv.errors import InitializationError, SimulationError
 
@@ -117,21 +117,21 @@ class Master:
         #: A qauv.cosim.engine.realtime.Pacer holding each step to the wall clock (one step per chunk), or None.
         self.pacer = None
 
-    def run(self, result_path, progress=None, provenance=None, keep=False, unpacked=None, sinks=(),
-            output_interval=None, observers=(), pool=None):
+    def run(self, result_path, progress=None, provenance=None, keep=False, unpacked=None, output_interval=None,
+            observers=(), pool=None):
         """Run the plan into result_path and run.json; return a Run (see run_system).
 
         keep: also keep the rows in memory, as Run.result. With result_path None
         nothing is written and the rows are kept. unpacked: {FMU path: folder the
         FMU is already extracted into}, used and left as they are; every other
-        FMU is extracted for this run and its folder deleted at the end. sinks:
-        callables sink(names, kinds, run.json's content) -> a writer (write, close)
-        that gets every block too, e.g. a ROS 2 recording.
+        FMU is extracted for this run and its folder deleted at the end.
         output_interval: result.csv holds every this many s (a multiple of the
         step; row_sinks.EveryNth); None: every step. observers: factories
-        f(names, units, kinds) of objects that see every row (row_sinks.Observed).
-        pool: an instance_pool.InstancePool from which the FMUs of `unpacked` take
-        their instances and to which they give them back (reset), or None.
+        f(row_sinks.RunColumns) of objects that see every row whatever result.csv's
+        interval (write(rows, strings), close(); row_sinks.Observed): the figures'
+        data, a summary, a ROS 2 recording. pool: an instance_pool.InstancePool
+        from which the FMUs of `unpacked` take their instances and to which they
+        give them back (reset), or None.
         """
         plan = self.plan
         started = time.perf_counter()
@@ -147,13 +147,12 @@ class Master:
             writer = ResultWriter(result_path, names, kinds)
             write_run_info(result_path, info)
             writer = EveryNth(writer, thinning) if thinning > 1 else writer
-        if sinks:  # every row, whatever result.csv's interval
-            writer = Writers([w for w in (writer,) if w is not None] + [sink(names, kinds, info) for sink in sinks])
         if keep or writer is None or result_path is None:
             writer = MemoryWriter(names, units, kinds, then=writer)
         kept = writer if isinstance(writer, MemoryWriter) else None
         if observers:
-            writer = Observed(writer, [observer(names, units, kinds) for observer in observers])
+            columns = RunColumns(names, units, kinds, info)
+            writer = Observed(writer, [observer(columns) for observer in observers])
         directories, instances, extracted, pooled = dict(unpacked or {}), {}, [], set()
         finished = False
         outcome = "failed"

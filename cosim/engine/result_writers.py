@@ -1,5 +1,5 @@
-"""The writers of a run's rows: result.csv through a child process, any sink process, several at once, and
-the rows kept in memory.
+"""The writers of a run's rows: result.csv through a child process, any other sink process, and the rows kept
+in memory.
 
 The rows are formatted by a child process (`qauv.cosim.engine.csv_sink`, run as a script) fed
 with raw float64 rows (and String cells) through a pipe, so that the master's
@@ -97,30 +97,6 @@ class ResultWriter(SinkProcess):
         self.width = len(names)
         # run by path, so that it imports numpy and orjson only, not qauv
         super().__init__([sys.executable, csv_sink.__file__, str(path), kinds], path)
-
-
-class Writers:
-    """Hands every block to each of `writers` (ResultWriter's interface); `close()` closes them all, then raises
-    the first one's OSError."""
-
-    def __init__(self, writers):
-        self.writers = list(writers)
-
-    def write(self, rows, strings=()):
-        """Hand the block to each writer."""
-        for writer in self.writers:
-            writer.write(rows, strings)
-
-    def close(self):
-        """Close every writer; OSError: the first that failed."""
-        errors = []
-        for writer in self.writers:
-            try:
-                writer.close()
-            except OSError as error:
-                errors.append(error)
-        if errors:
-            raise errors[0]
 
 
 class MemoryWriter:

@@ -132,7 +132,7 @@ class Result:
     def to_pandas(self):
         """The rows as a pandas.DataFrame: a column per name (String columns as text, Int64 and UInt64 exact),
         the units in `frame.attrs["units"]` ({name: unit})."""
-        import pandas as pd  # only for this: the master and its sinks never need pandas
+        import pandas as pd  # only for this: the master and its observers never need pandas
 
         frame = pd.DataFrame({name: self[name] for name in self.names})
         frame.attrs["units"] = dict(zip(self.names, self.units))

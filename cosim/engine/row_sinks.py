@@ -8,14 +8,22 @@ that nothing in memory grows with the number of steps:
 - `EveryNth` passes every n-th communication point (0, n, 2n, ...) and the last
   one to the file (`--output-interval`, a multiple of the step);
 - `Observed` hands every block, before any thinning, to observers (the
-  figures' decimated data, the tracking summary), which keep bounded state.
+  figures' decimated data, the tracking summary, a ROS 2 recording), which
+  keep bounded state.
 
 Each has the writers' interface (`write(rows, strings)`, `close()`); see
-`qauv.cosim.engine.results`.
+`qauv.cosim.engine.result_writers`. An observer is made by a factory that
+Master.run calls with the run's `RunColumns` before the first row.
 """
+from collections import namedtuple
+
 import numpy as np
 
 from qauv.errors import ConfigurationError
+
+#: What an observer factory is given: the columns' names and units, their csv_sink letters (`kinds`: "r" for a
+#: Real, ...) and run.json's content before the run (`info`).
+RunColumns = namedtuple("RunColumns", "names units kinds info")
 
 
 def rows_per_output(output_interval, step):
@@ -86,8 +94,9 @@ class EveryNth:
 class Observed:
     """Hands every block to `writer` and to each observer (objects with write(rows, strings) and close()).
 
-    An observer's failure does not stop the run's file: close() closes the
-    writer whatever the observers do, and raises the first error after it.
+    An observer's failure at close does not leave the others or the run's
+    file open: close() closes every observer and the writer, then raises the
+    first error.
     """
 
     def __init__(self, writer, observers):
@@ -99,9 +108,12 @@ class Observed:
             observer.write(rows, strings)
 
     def close(self):
-        try:
-            for observer in self.observers:
-                observer.close()
-        finally:
-            self.writer.close()
+        errors = []
+        for closing in [*self.observers, self.writer]:
+            try:
+                closing.close()
+            except Exception as error:  # each is closed; the first error is the one raised
+                errors.append(error)
+        if errors:
+            raise errors[0]
 

@@ -75,7 +75,7 @@ def run(args):
 
 
 def outputs(plan, out, chosen):
-    """(sinks, after) of qauv.cosim.commands.run for the outputs `chosen` (options())."""
+    """(observers, after) of qauv.cosim.commands.run for the outputs `chosen` (options())."""
     from qauv.errors import ConfigurationError
     from qauv.studies.mcap_recording import McapSink, reference_path, rows_between, vehicle_geometry
 
@@ -83,8 +83,8 @@ def outputs(plan, out, chosen):
     if chosen["animate"] and vehicle is None:
         raise ConfigurationError("--animate: the system has no instance plant with the QAUV plant's parameters "
                                  "(x0, y0, alpha, F_max)")
-    sinks = [McapSink(out / "run.mcap", rows_between(plan.step, chosen["mcap_rate"]), vehicle,
-                      reference_path(plan))] if chosen["mcap"] else []
+    observers = [McapSink(out / "run.mcap", rows_between(plan.step, chosen["mcap_rate"]), vehicle,
+                          reference_path(plan))] if chosen["mcap"] else []
 
     def after(outcome):
         if chosen["mcap"]:
@@ -97,4 +97,4 @@ def outputs(plan, out, chosen):
             result = outcome.result if outcome.result is not None else read_result(outcome.path)
             for path in animate(result, out, vehicle, chosen["animate_speed"], chosen["animate_fps"]):
                 print(f"wrote {path}")
-    return sinks, after
+    return observers, after
