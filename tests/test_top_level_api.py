@@ -77,3 +77,20 @@ def test_import_qauv_loads_no_api_until_asked_and_unknown_names_are_refused():
     assert shown.split() == ["False", "True", "True"]
     with pytest.raises(AttributeError, match="module 'qauv' has no attribute 'runn'"):
         qauv.runn  # noqa: B018
+
+
+SPEC = 'stop_time = 2.0\nt_steady = 1.0\n[grid]\n"controller.delta" = [0.1, 0.2]\n'
+
+
+@pytest.mark.slow
+def test_sweep_of_a_spec_file_and_of_its_spec_give_the_same_cases_on_a_local_cluster(fmus, tmp_path):
+    from qauv.studies.sweep_spec import loads_spec
+
+    (tmp_path / "spec.toml").write_text(SPEC)
+    by_file = qauv.sweep(tmp_path / "spec.toml", tmp_path / "file", workers=2, figures=False)
+    by_spec = qauv.sweep(loads_spec(SPEC, "the spec"), tmp_path / "spec", workers=2, figures=False)
+    assert by_file == [tmp_path / "file" / "cases.csv"]
+    first, second = (pd.read_csv(p).sort_values("case").reset_index(drop=True) for p in (by_file[0], by_spec[0]))
+    assert (first["status"] == "ok").all() and len(first) == 2
+    metrics = ["controller.delta", "steady_error", "max_error"]
+    pd.testing.assert_frame_equal(first[metrics], second[metrics], check_exact=True)

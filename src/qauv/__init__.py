@@ -10,7 +10,7 @@ their compiled copy where `qauv build` made one for these sources (see
 `qauv.fmus.packaging.compile`).
 
 The main tasks are calls of `qauv` itself: `qauv.run`, `qauv.load_system`,
-`qauv.paper_system`, `qauv.read_result`, `qauv.build`, `qauv.linearize`
+`qauv.paper_system`, `qauv.read_result`, `qauv.sweep`, `qauv.build`, `qauv.linearize`
 (`qauv.api`, imported when one of them is first asked for).
 """
 from ._version import __version__ as __version__
@@ -19,7 +19,7 @@ from .fmus.packaging.compile import use_compiled_model
 use_compiled_model()
 
 #: The names of qauv.api that qauv itself offers.
-API = ("RunOutcome", "build", "linearize", "load_system", "paper_system", "read_result", "run")
+API = ("RunOutcome", "build", "linearize", "load_system", "paper_system", "read_result", "run", "sweep")
 
 
 def __getattr__(name):

@@ -8,9 +8,10 @@ Each call is one of the layers' own functions, chosen so that a user can guess
 it: `load_system` (qauv.cosim.formats), `paper_system` (qauv.studies.scenario),
 `run` (the master, qauv.cosim.engine.master, building our FMUs first where a
 system names them and they are missing or stale), `read_result`
-(qauv.cosim.engine.results), `build` (qauv.fmus.packaging.build), `linearize`
-(qauv.plant.linear). `qauv` imports this module only when one of them is asked
-for, so that `import qauv` stays cheap.
+(qauv.cosim.engine.results), `sweep` (qauv.studies.sweep, on a Dask cluster),
+`build` (qauv.fmus.packaging.build), `linearize` (qauv.plant.linear). `qauv`
+imports this module only when one of them is asked for, so that `import qauv`
+stays cheap.
 """
 from dataclasses import dataclass
 from pathlib import Path
@@ -139,6 +140,36 @@ def read_result(path) -> Result:
     from qauv.cosim.engine.results import read_result as read
 
     return read(path)
+
+
+def sweep(spec, out, workers=None, **options) -> list:
+    """Run a sweep's cases on a Dask cluster, as `qauv sweep` does (qauv.studies.sweep.run_sweep); a folder of
+    the same sweep is resumed.
+
+    Parameters
+    ----------
+    spec : SweepSpec or path-like
+        A spec (qauv.studies.sweep_spec) or its TOML file (docs/campaigns.md); our FMUs it uses are built first
+        where missing or stale.
+    out : path-like
+        The output folder: sweep.toml, cases.csv and the figures.
+    workers : int, optional
+        Worker processes of the local cluster (default: the cores).
+    **options
+        run_sweep's: scheduler, progress, wait_workers, summary, figures, case_timeout.
+
+    Returns
+    -------
+    list of pathlib.Path
+        The files written: cases.csv, then the figures.
+    """
+    from qauv.cosim.commands.prebuild import build_stale
+    from qauv.studies.sweep import run_sweep
+    from qauv.studies.sweep_spec import SweepSpec, base_system, load_spec
+
+    spec = spec if isinstance(spec, SweepSpec) else load_spec(spec)
+    build_stale(base_system(spec), by_name=False)  # the spec's fmu_dir names its FMUs' folder
+    return run_sweep(spec, Path(out), workers=workers, **options)
 
 
 def build(names=None, out_dir="fmus", fmi_version=2, standalone=False) -> list:
