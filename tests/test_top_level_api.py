@@ -54,11 +54,9 @@ def test_a_system_file_and_its_plan_run_the_same(fmus, tmp_path, plant_fmu):
     assert by_path.result["plant.u"][-1] > 0  # F1 alone pushes it forward
 
 
-def test_read_result_and_linearize_are_the_layers_own(fmus, tmp_path):
+def test_linearize_is_the_layers_own():
     from qauv.plant.linear import linearize
 
-    written = qauv.run(qauv.paper_system(stop_time=0.2), tmp_path)
-    assert np.array_equal(qauv.read_result(written.path).data, read_result(written.path).data)
     ours, point = qauv.linearize(1.0, 10.0, 0.05)
     theirs, trimmed = linearize(1.0, 10.0, 0.05)
     assert np.array_equal(ours.A, theirs.A) and np.array_equal(ours.B, theirs.B)
@@ -68,6 +66,14 @@ def test_read_result_and_linearize_are_the_layers_own(fmus, tmp_path):
 def test_build_writes_the_fmus_asked_for(tmp_path):
     paths = qauv.build(["OceanCurrent"], tmp_path)
     assert paths == [tmp_path / "OceanCurrent.fmu"] and paths[0].is_file()
+
+
+def test_qauv_offers_every_call_of_its_api_and_takes_the_light_ones_as_they_are():
+    from qauv import api
+    from qauv.cosim.formats import load_system
+
+    assert sorted(qauv.API) == sorted(api.__all__)
+    assert qauv.load_system is load_system and qauv.read_result is read_result
 
 
 def test_import_qauv_loads_no_api_until_asked_and_unknown_names_are_refused():

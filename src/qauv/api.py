@@ -17,8 +17,12 @@ from dataclasses import dataclass
 from pathlib import Path
 
 from qauv.cosim.engine.plan import Plan, make_plan
-from qauv.cosim.engine.results import Result
+from qauv.cosim.engine.results import Result, read_result
 from qauv.cosim.engine.system import System
+from qauv.cosim.formats import load_system
+
+# load_system and read_result are their layers' own; the others below wrap theirs, to import them when called
+__all__ = ["RunOutcome", "build", "linearize", "load_system", "paper_system", "read_result", "run", "sweep"]
 
 
 @dataclass(frozen=True)
@@ -50,23 +54,6 @@ class RunOutcome:
     def to_pandas(self):
         """The rows as a pandas.DataFrame (see Result.to_pandas)."""
         return self.result.to_pandas()
-
-
-def load_system(path) -> Plan:
-    """The checked Plan of a system file: TOML, SSP, OSP or one FMU (qauv.cosim.formats.load_system).
-
-    Parameters
-    ----------
-    path : path-like
-        The system file.
-
-    Returns
-    -------
-    qauv.cosim.engine.plan.Plan
-    """
-    from qauv.cosim.formats import load_system as load
-
-    return load(path)
 
 
 def paper_system(**options) -> System:
@@ -123,23 +110,6 @@ def run(system, out=None, progress=None) -> RunOutcome:
         path.parent.mkdir(parents=True, exist_ok=True)
     done = Master(plan).run(path, progress, keep=True)
     return RunOutcome(done.result, done.info, path, done.sim_time, done.wall_time, done.ended_by)
-
-
-def read_result(path) -> Result:
-    """A result.csv read back with the units of its run.json (qauv.cosim.engine.results.read_result).
-
-    Parameters
-    ----------
-    path : path-like
-        The result.csv.
-
-    Returns
-    -------
-    qauv.cosim.engine.results.Result
-    """
-    from qauv.cosim.engine.results import read_result as read
-
-    return read(path)
 
 
 def sweep(spec, out, workers=None, **options) -> list:
