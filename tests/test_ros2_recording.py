@@ -392,3 +392,27 @@ def test_once_written_topics_are_offered_transient_local(recorded):
     latched = {topic for topic, q in qos.items() if q[0].durability == QosDurability.TRANSIENT_LOCAL}
     assert latched == {"/tf_static", "/qauv/path"}
     assert {q[0].durability for topic, q in qos.items() if topic not in latched} == {QosDurability.VOLATILE}
+
+
+def test_a_sensing_run_records_its_own_sensor_columns(tmp_path, plant_fmu, controller_fmu, sensors_fmu,
+                                                      navigation_fmu, user_cache, monkeypatch):
+    """`qauv run --sensing --mcap`: the sensing topics of the real loop's columns, at result.csv's stamps: the
+    pressure from the depth sensor's reading, the IMU's rates in FLU, the estimate's position in ENU."""
+    monkeypatch.setenv("QAUV_FMU_DIR", str(plant_fmu.parent))
+    assert main(["run", "--sensing", "--stop-time", "1", "--mcap", "--out", str(tmp_path)]) == 0
+    result = read_result(tmp_path / "result.csv")
+    found = messages(tmp_path / "run.mcap")
+    stamps = np.round(result.time * 1e9).astype(np.int64)
+    for topic in ("/qauv/pressure", "/qauv/imu", "/qauv/dvl", "/qauv/estimate/odometry"):
+        assert [t for t, _ in found[topic]] == stamps.tolist(), topic
+    pressure = [m.fluid_pressure for _, m in found["/qauv/pressure"]]
+    assert np.array_equal(pressure, 101325.0 + 1025.0 * 9.81 * result["sensors.depth"])
+    assert np.array_equal([m.angular_velocity.z for _, m in found["/qauv/imu"]], -result["sensors.gyro_r"])
+    east_north = [[m.pose.pose.position.x, m.pose.pose.position.y] for _, m in found["/qauv/estimate/odometry"]]
+    assert np.array_equal(east_north, np.column_stack([result["navigation.y"], result["navigation.x"]]))
+    from qauv.sensors.parameters import SensorParameters
+
+    sensor = SensorParameters()
+    error = np.abs(result["sensors.depth"] - result["plant.z"]).max()
+    held = np.abs(result["plant.w"]).max() * sensor.depth_period  # the reading is held between its samples
+    assert 0 < error < 5 * sensor.depth_std + sensor.depth_resolution / 2 + held, "a noisy reading of the depth"
