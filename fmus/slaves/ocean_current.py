@@ -14,7 +14,7 @@ from ...ocean import (
     GaussMarkovCurrent,
     current_velocity,
 )
-from .slave_support import QAUVSlave, Var, real
+from .slave_support import QAUVSlave, Var, parameter_vars, real
 
 _DEFAULTS = CurrentParameters()
 OUTPUTS = (("current_north", "north"), ("current_east", "east"), ("current_down", "down"))
@@ -28,7 +28,7 @@ class OceanCurrent(QAUVSlave):
     license = "MIT"
     VARIABLES = (
         tuple(real(n, "output", "m/s", f"{axis} velocity of the water (NED)") for n, axis in OUTPUTS)
-        + tuple(real(n, "parameter", *CURRENT_PARAMETER_DOC[n], getattr(_DEFAULTS, n)) for n in CURRENT_PARAMETER_NAMES)
+        + parameter_vars(_DEFAULTS, CURRENT_PARAMETER_DOC)
         + (Var("seed", int, "parameter", "", "seed of the random generator: the same seed, the same current", 0),)
     )
 

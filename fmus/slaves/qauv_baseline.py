@@ -27,7 +27,7 @@ class QAUVBaseline(SampledControllerSlave):
         + tuple(real(n, "output", u, d) for n, u, d in BASELINE_OUTPUTS)
         + parameter_vars(BaselineGains(), BASELINE_GAIN_DOC)
         + parameter_vars(ReferenceParameters(), REFERENCE_PARAMETER_DOC)
-        + tuple(real(n, "parameter", *PARAMETER_DOC[n], getattr(VehicleParameters(), n)) for n in PARAMETER_NAMES)
+        + parameter_vars(VehicleParameters(), PARAMETER_DOC)
     )
 
     def start(self):

@@ -37,7 +37,7 @@ class QAUVController(SampledControllerSlave):
         + tuple(real(n, "output", u, d) for n, u, d in OUTPUTS)
         + parameter_vars(ControllerGains(), GAIN_DOC)
         + parameter_vars(ReferenceParameters(), REFERENCE_PARAMETER_DOC)
-        + tuple(real(n, "parameter", *PARAMETER_DOC[n], getattr(VehicleParameters(), n)) for n in PARAMETER_NAMES)
+        + parameter_vars(VehicleParameters(), PARAMETER_DOC)
     )
     INPUT_GROUPS = (len(STATE_NAMES), len(_REFERENCE_INPUTS))  # the plant's 12 outputs, the external reference
 

@@ -17,7 +17,7 @@ from ...navigation import (
     NavigationParameters,
 )
 from ...plant import STATE_DOC, STATE_NAMES, STATE_UNITS
-from .slave_support import QAUVSlave, Var, real
+from .slave_support import QAUVSlave, Var, parameter_vars, real
 
 _DEFAULTS = NavigationParameters()
 #: The sensors' Real outputs the filter reads (the true biases, for evaluation only, are not among them).
@@ -51,8 +51,7 @@ class QAUVNavigation(QAUVSlave):
         + tuple(real(n, "output", u, f"estimated {n[:-4].replace('_', ' ')}") for n, u in BIASES)
         + tuple(Var(f"rejected_{s}", int, "output", "", f"{s} measurements refused by the chi-square gate", 0)
                 for s in SENSORS)
-        + tuple(real(n, "parameter", *NAVIGATION_PARAMETER_DOC[n], getattr(_DEFAULTS, n))
-                for n in NAVIGATION_PARAMETER_NAMES)
+        + parameter_vars(_DEFAULTS, NAVIGATION_PARAMETER_DOC)
     )
     _N = len(STATE_NAMES) * 2 + len(COVARIANCE) + 1 + len(SENSORS) + len(BIASES)
     _start_time = 0.0

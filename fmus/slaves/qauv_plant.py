@@ -22,7 +22,7 @@ from ...plant import (
     VehicleParameters,
 )
 from ...plant.thrusters import saturate
-from .slave_support import QAUVSlave, Var, real
+from .slave_support import QAUVSlave, Var, parameter_vars, real
 
 _DEFAULTS = VehicleParameters()
 #: The water's velocity in the NED frame (the outputs of OceanCurrent under the same names).
@@ -43,7 +43,7 @@ class QAUVPlant(QAUVSlave):
         + tuple(real(n, "output", u, d) for n, u, d in zip(STATE_NAMES, STATE_UNITS, STATE_DOC))
         + tuple(real(n, "output", "N", f"thrust of thruster {i} after saturation and the thruster lag")
                 for i, n in enumerate(APPLIED_NAMES, start=1))
-        + tuple(real(n, "parameter", *PARAMETER_DOC[n], getattr(_DEFAULTS, n)) for n in PARAMETER_NAMES)
+        + parameter_vars(_DEFAULTS, PARAMETER_DOC)
         + tuple(real(f"{n}_init", "parameter", u, f"initial {d}") for n, u, d in zip(STATE_NAMES, STATE_UNITS, STATE_DOC))
         + (Var("n_substeps", int, "parameter", "", "RK4 steps per communication step (>= 1)", 1),
            real("T_thruster", "parameter", "s", "thruster time constant of the first-order lag (>= 0; 0: ideal "

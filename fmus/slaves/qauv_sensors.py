@@ -9,7 +9,7 @@ then present (the plant's state at t + h when the plant steps first). Standard l
 """
 from ...plant import STATE_DOC, STATE_NAMES, STATE_UNITS
 from ...sensors import FLAGS, MEASUREMENTS, SENSOR_PARAMETER_DOC, SENSOR_PARAMETER_NAMES, SensorParameters, SensorSuite
-from .slave_support import QAUVSlave, Var, real
+from .slave_support import QAUVSlave, Var, parameter_vars, real
 
 _DEFAULTS = SensorParameters()
 
@@ -24,7 +24,7 @@ class QAUVSensors(QAUVSlave):
         tuple(real(n, "input", u, f"true {d} (plant output {n})") for n, u, d in zip(STATE_NAMES, STATE_UNITS, STATE_DOC))
         + tuple(real(n, "output", u, d) for n, u, d in MEASUREMENTS)
         + tuple(Var(n, bool, "output", "", d, False) for n, d in FLAGS)
-        + tuple(real(n, "parameter", *SENSOR_PARAMETER_DOC[n], getattr(_DEFAULTS, n)) for n in SENSOR_PARAMETER_NAMES)
+        + parameter_vars(_DEFAULTS, SENSOR_PARAMETER_DOC)
         + (Var("seed", int, "parameter", "", "seed of the random generators: the same seed, the same noise", 0),
            real("communication_step", "parameter", "s", "the communication step the FMU is stepped with; every "
                 "sample period must be a multiple of it", 0.01))

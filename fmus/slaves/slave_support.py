@@ -131,11 +131,12 @@ def parameter_vars(defaults, doc):
     doc: {field name: (unit, description)}. A field's type is its annotation, a type or, where the dataclass's
     module is compiled (Cython keeps annotations as text), the name of a builtin type.
     """
-    def kind(annotation):
-        return annotation if isinstance(annotation, type) else {t.__name__: t for t in (float, int, bool, str)}[
-            annotation]
-    return tuple(Var(f.name, kind(f.type), "parameter", *doc[f.name], getattr(defaults, f.name))
-                 for f in fields(defaults))
+    def declared(f):
+        kind = f.type if isinstance(f.type, type) else {t.__name__: t for t in (float, int, bool, str)}[f.type]
+        value = getattr(defaults, f.name)
+        return real(f.name, "parameter", *doc[f.name], value) if kind is float else \
+            Var(f.name, kind, "parameter", *doc[f.name], value)
+    return tuple(declared(f) for f in fields(defaults))
 
 
 def derivative_name(state):
