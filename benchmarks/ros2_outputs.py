@@ -8,7 +8,9 @@ Prints, best of N, on the machine it names:
 2. the same run with the MCAP writer beside it at every step, and at each
    of --rates: the run's wall time (the master waits for the writer when its
    pipe is full), the writer process's CPU time, its ratio to the
-   simulation's CPU time, the messages written and the file's size;
+   simulation's CPU time, the messages written and the file's size; and
+   with the first row only recorded: what the writer process costs at any
+   rate (its start-up, imports and set-up, and reading every row);
 3. where the writer's time goes, in this process on the same rows: turning
    the rows into each topic's numbers and CDR bytes (numpy), and writing
    them with the block writer (qauv.studies.mcap_blocks: records, zstd
@@ -69,7 +71,7 @@ def main(argv=None):
     plan = make_plan(system)
     print(f"machine: {describe()}")
     with tempfile.TemporaryDirectory(prefix="qauv_benchmark_") as tmp:
-        result = report_recording(plan, args.repeat, [None] + args.rates, Path(tmp))
+        result = report_recording(plan, args.repeat, [None, *args.rates, "first"], Path(tmp))
         if not args.no_animation:
             report_animation(plan, result, args.repeat, Path(tmp))
     return 0
@@ -86,7 +88,7 @@ def report_recording(plan, repeat, rates, folder):
     print(f"1. the simulation, in memory: {wall:.2f} s wall, {sim_cpu:.2f} s CPU ({plan.n_steps} steps)")
     vehicle, path = vehicle_geometry(plan), reference_path(plan)
     for rate in rates:
-        every = rows_between(plan.step, rate)
+        every = rows_between(plan.step, rate) if rate != "first" else plan.n_steps + 1
 
         def recorded(every=every):
             children = child_cpu()
@@ -95,15 +97,24 @@ def report_recording(plan, repeat, rates, folder):
 
         wall, writer = best(repeat, recorded)
         size = (folder / "run.mcap").stat().st_size
-        label = "every step" if rate is None else f"{rate:g} Hz"
+        label = ("every step" if rate is None else "the first row only (start-up, imports, set-up, the rows read)"
+                 if rate == "first" else f"{rate:g} Hz")
         print(f"2. MCAP at {label}: run {wall:.2f} s wall; writer process {writer:.2f} s CPU = "
-              f"{writer / sim_cpu:.1f} x the simulation's CPU; {size / 1e6:.1f} MB")
+              f"{writer / sim_cpu:.1f} x the simulation's CPU; {size / 1e6:.2f} MB")
     # 3. in this process: the numbers and bytes of every block, then the block writer, then mcap's Writer on them
     setup = {"names": result.names, "info": {"step": plan.step}, "every": 1, "vehicle": vehicle, "path": path,
              "step": plan.step}
     recording = Recording(io.BytesIO(), setup)
     blocks = []
-    recording.writer.add_rows = lambda times, dense, sparse=(): blocks.append((times, dense, sparse))  # collect
+
+    def collect(times, dense, sparse=()):
+        """Keep a block's messages, the dense ones' bytes made here (their fills)."""
+        made = [(c, np.empty((len(times), size), np.uint8)) for c, size, _ in dense]
+        for (_, _, fill), (_, data) in zip(dense, made):
+            fill(data)
+        blocks.append((times, made, sparse))
+
+    recording.writer.add_rows = collect
     started = cpu()
     recording.write(result.data)
     encode = cpu() - started
@@ -113,8 +124,8 @@ def report_recording(plan, repeat, rates, folder):
     writer = BlockWriter(io.BytesIO(), CHUNK_BYTES, "ros2", "qauv-fmi")
     for _ in range(channels):
         writer.register_channel("/", "cdr", 0)
-    for block in blocks:
-        writer.add_rows(*block)
+    for times, dense, sparse in blocks:
+        writer.add_rows(times, [(c, d.shape[1], lambda out, d=d: np.copyto(out, d)) for c, d in dense], sparse)
     writer.finish()
     block_cpu = cpu() - started
     started = cpu()

@@ -37,23 +37,24 @@ from mcap.records import (
 )
 
 MAGIC = b"\x89MCAP0\r\n"
-#: zstd's level for the chunks: 1 compresses the recordings twice as fast as the library's default 3, 2 % larger.
-ZSTD_LEVEL = 1
+#: zstd's level for the chunks: on the 600-s recording's chunks a fast (negative) level compresses 1.5 times as fast
+#: as level 1 and twice as fast as the library's default 3, the file 5 % larger.
+ZSTD_LEVEL = -3
 #: Bytes of a Message record before its data: opcode, length, channel id, sequence, log time, publish time.
 MESSAGE_PREFIX = 1 + 8 + 2 + 4 + 8 + 8
 
 
-def message_records(channel, sequence, log_times, data, out=None):
+def message_records(channel, sequence, log_times, size, out=None):
     """(n, MESSAGE_PREFIX + size) uint8: the Message records of channel `channel` with sequence numbers from
-    `sequence` on, log (and publish) times `log_times` (n,) in ns, and data (n, size) uint8; written into `out` (a
-    view of that shape, e.g. columns of a block's rows) when given."""
-    n, size = data.shape
+    `sequence` on, log (and publish) times `log_times` (n,) in ns, and `size` bytes of data each, left for the
+    caller to fill (`out[:, MESSAGE_PREFIX:]`); written into `out` (a view of that shape, e.g. columns of a block's
+    rows) when given."""
+    n = len(log_times)
     out = np.empty((n, MESSAGE_PREFIX + size), np.uint8) if out is None else out
     out[:, 0] = Opcode.MESSAGE
     for start, kind, value in ((1, "<u8", MESSAGE_PREFIX - 9 + size), (9, "<u2", channel),
                                (11, "<u4", sequence + np.arange(n)), (15, "<u8", log_times), (23, "<u8", log_times)):
         out[:, start:start + np.dtype(kind).itemsize].view(kind)[:, 0] = value
-    out[:, MESSAGE_PREFIX:] = data
     return out
 
 
@@ -128,28 +129,29 @@ class BlockWriter:
     def add_rows(self, log_times, dense, sparse=()):
         """The messages of a block of rows at `log_times` (n,) ns, non-decreasing and not before earlier blocks'.
 
-        dense: [(channel, data (n, size) uint8)], a message of each channel at every row; sparse: [(channel, rows
-        (m,) increasing row numbers, data (m, size))], a message at those rows only, after the row's dense ones.
+        dense: [(channel, size, fill)], a message of `size` bytes of each channel at every row, whose data fill(out)
+        writes into the (n, size) uint8 view `out` of the records (no copy); sparse: [(channel, rows (m,) increasing
+        row numbers, data (m, size) uint8)], a message at those rows only, after the row's dense ones.
         """
         log_times = np.asarray(log_times, dtype=np.int64)
         n = len(log_times)
         if n == 0:
             return
-        widths = [MESSAGE_PREFIX + d.shape[1] for _, d in dense]
+        widths = [MESSAGE_PREFIX + size for _, size, _ in dense]
         width = sum(widths)
         rows = np.empty((n, width), np.uint8)  # a row's records side by side
-        for (c, d), start, size in zip(dense, np.cumsum([0] + widths), widths):
-            message_records(c, self._take(c, n), log_times, d, out=rows[:, start:start + size])
-        sparse = [(c, np.asarray(r, dtype=np.int64), message_records(c, self._take(c, len(r)), log_times[r], d))
-                  for c, r, d in sparse if len(r)]
+        for (c, size, fill), start, end in zip(dense, np.cumsum([0] + widths), np.cumsum(widths)):
+            fill(message_records(c, self._take(c, n), log_times, size, out=rows[:, start:end])[:, MESSAGE_PREFIX:])
+        sparse = [(c, np.asarray(r, dtype=np.int64), self._sparse_records(c, log_times[r], d)) for c, r, d in sparse
+                  if len(r)]
         extra = np.zeros(n, np.int64)  # bytes of sparse records after each row's dense ones
         for _, r, records in sparse:
             np.add.at(extra, r, records.shape[1])
         starts = self.pending + np.arange(n) * width + np.concatenate([[0], np.cumsum(extra)[:-1]])
         prefix = 0
-        for c, d in dense:
+        for (c, _, _), size in zip(dense, widths):
             self._index(c, log_times, starts + prefix)
-            prefix += MESSAGE_PREFIX + d.shape[1]
+            prefix += size
         after = starts + width  # where the next sparse record of each row goes
         placed = []
         for c, r, records in sparse:
@@ -171,6 +173,12 @@ class BlockWriter:
         self.times = (first, last) if self.times is None else (self.times[0], last)
         if self.pending >= self.chunk_size:
             self._finish_chunk()
+
+    def _sparse_records(self, channel, log_times, data):
+        """The Message records of a sparse channel's messages `data` (m, size) at `log_times`."""
+        records = message_records(channel, self._take(channel, len(data)), log_times, data.shape[1])
+        records[:, MESSAGE_PREFIX:] = data
+        return records
 
     def _take(self, channel, n):
         """The first sequence number of channel's next n messages."""

@@ -143,18 +143,19 @@ class Recording:
 
         if type_name not in self.schemas:
             self.schemas[type_name] = self.writer.register_schema(type_name, "ros2msg", MSGDEFS[type_name].encode())
-            self.encoders[type_name] = encoders(type_name, MSGDEFS[type_name])[type_name]
+            self.encoders.update(encoders(type_name, MSGDEFS[type_name]))  # its own and its fields' types
         return self.writer.register_channel(topic, "cdr", self.schemas[type_name],
                                             {"offered_qos_profiles": offered_qos(latched)})
 
     def _add_once(self, channel, ns, data):
         """One message at log time ns."""
-        self.writer.add_rows([ns], [(channel, np.frombuffer(data, np.uint8).reshape(1, -1))])
+        self.writer.add_rows([ns], [(channel, len(data), lambda out: np.copyto(out, np.frombuffer(data, np.uint8)))])
 
     def _once(self, ns, stamp):
         """/tf_static (base_link -> each thruster) and /qauv/path (the reference, once) at the first row."""
+        from qauv.studies.ros_encoding import FixedLayout, with_sequence
         from qauv.studies.ros_frames import enu_quaternion, enu_vector
-        from qauv.studies.ros_topics import BODY, WORLD, thruster_frames
+        from qauv.studies.ros_topics import BODY, WORLD, pose_stamped, thruster_frames
 
         if self.vehicle is not None:
             transforms = [{"header": {"stamp": stamp, "frame_id": BODY}, "child_frame_id": frame,
@@ -166,13 +167,17 @@ class Recording:
         points = np.array(self.first[0], dtype=float).reshape(-1, 3)
         if len(points):
             heading = np.arctan2(*np.gradient(points[:, :2], axis=0)[:, ::-1].T) if len(points) > 1 else [0.0]
-            q = enu_quaternion(0.0, 0.0, np.asarray(heading))
-            poses = [{"header": {"stamp": stamp, "frame_id": WORLD},
-                      "pose": {"position": dict(zip("xyz", map(float, p))),
-                               "orientation": dict(zip("xyzw", map(float, r)))}} for p, r in zip(enu_vector(points), q)]
+            values = np.column_stack([enu_vector(points), enu_quaternion(0.0, 0.0, np.asarray(heading))])
             channel = self._channel("/qauv/path", "nav_msgs/msg/Path", latched=True)
-            path = {"header": {"stamp": stamp, "frame_id": WORLD}, "poses": poses}
-            self._add_once(channel, ns, self.encoders["nav_msgs/msg/Path"](path))
+
+            def make(v, sec, nanosec):
+                return pose_stamped(v, {"sec": sec, "nanosec": nanosec})
+
+            layout = FixedLayout(self.encoders["geometry_msgs/PoseStamped"], make, ["f8"] * 7)
+            sec, nanosec = np.full(len(values), stamp["sec"]), np.full(len(values), stamp["nanosec"])
+            self._add_once(channel, ns, with_sequence(self.encoders["nav_msgs/msg/Path"],
+                                                      {"header": {"stamp": stamp, "frame_id": WORLD}}, "poses",
+                                                      layout, make, values, sec, nanosec))
 
     def write(self, rows):
         """Record the rows of a block that fall on the recording's rate."""
@@ -203,7 +208,7 @@ class Recording:
                 chosen = np.flatnonzero(counts % self.marker_every == 0)
                 sparse.append((channel, chosen, layout.encode(values[chosen], sec[chosen], nanosec[chosen])))
             else:
-                dense.append((channel, layout.encode(values, sec, nanosec)))
+                dense.append((channel, layout.size, lambda out, v=values, e=layout.encode: e(v, sec, nanosec, out)))
         self.writer.add_rows(ns, dense, sparse)
 
     def finish(self):
@@ -214,7 +219,7 @@ class Recording:
 def main(path):
     """The writer process: the setup, then row blocks on stdin, into the MCAP file `path`; finished at the end of
     its input, also after an error in a block."""
-    from qauv.cosim.engine.result_writers import FRAME
+    from qauv.cosim.engine.csv_sink import FRAME  # not result_writers: the writer process needs no more
 
     source = sys.stdin.buffer
     (size,) = SETUP.unpack(source.read(SETUP.size))

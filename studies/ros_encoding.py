@@ -11,6 +11,9 @@ block of messages is the template repeated with the numbers written into
 those offsets by numpy. The tests decode the result with an independent
 reader (rosbags).
 """
+import random
+import struct
+
 import numpy as np
 
 #: numpy dtype of each slot kind: a float64 or float32 field, and a time stamp's int32 sec and uint32 nanosec.
@@ -43,12 +46,11 @@ class FixedLayout:
     def __init__(self, encode, make, kinds):
         self.kinds = list(kinds)
         n_values = len(self.kinds)
-        rng = np.random.default_rng(20261223)
+        rng = random.Random(20261223)  # not numpy.random: the writer process imports less
         for _ in range(8):  # markers are random: a second draw if one happens to occur twice
-            e = np.array([_EXPONENTS[k] for k in self.kinds])
-            floats = [float(np.array(v, KINDS[k])) for v, k in
-                      zip(rng.uniform(1.0, 2.0, n_values) * 10.0 ** rng.integers(-e, e), self.kinds)]
-            sec, nanosec = int(rng.integers(1 << 29, 1 << 30)), int(rng.integers(1 << 29, 1 << 30))
+            floats = [float(np.array(rng.uniform(1.0, 2.0) * 10.0 ** rng.randrange(-_EXPONENTS[k], _EXPONENTS[k]),
+                                     KINDS[k])) for k in self.kinds]
+            sec, nanosec = rng.randrange(1 << 29, 1 << 30), rng.randrange(1 << 29, 1 << 30)
             template = encode(make(floats, sec, nanosec))
             slots = list(zip(self.kinds, floats)) + [("i4", sec), ("u4", nanosec)]
             offsets = [_find(template, np.array([value], KINDS[kind]).tobytes()) for kind, value in slots[:n_values]]
@@ -63,17 +65,39 @@ class FixedLayout:
         self.stamp_offsets = stamps
         self.size = len(template)
 
-    def encode(self, values, sec, nanosec):
+    def encode(self, values, sec, nanosec, out=None):
         """(n, size) uint8: the CDR bytes of n messages; values (n, len(kinds)) float64 (rounded to float32 where
-        their field is one), sec and nanosec (n,)."""
-        n = len(values)
-        out = np.tile(self.template, (n, 1))
+        their field is one), sec and nanosec (n,); written into `out`, an (n, size) uint8 view, when given."""
+        if out is None:
+            out = np.empty((len(values), self.size), np.uint8)
+        out[:] = self.template
         for j, (offset, kind) in enumerate(zip(self.float_offsets, self.kinds)):
             out[:, offset:offset + KINDS[kind].itemsize].view(KINDS[kind])[:, 0] = values[:, j]
         for offsets, numbers, kind in zip(self.stamp_offsets, (sec, nanosec), ("i4", "u4")):
             for offset in offsets:
                 out[:, offset:offset + 4].view(KINDS[kind])[:, 0] = numbers
         return out
+
+
+def with_sequence(encode, message, field, layout, make, values, sec, nanosec):
+    """The CDR bytes of `message` (a dict) with its last field `field` a sequence of n messages of `layout`
+    (FixedLayout; values (n, m), sec and nanosec (n,) as in its encode), e.g. a nav_msgs/Path of n poses.
+
+    The sequence's bytes are the elements' own bytes (without their 4-byte encapsulation header) one after the
+    other, after the message's bytes up to the sequence's length: exact where the elements start at the same
+    alignment in the sequence as alone, which is checked against `encode` on the first two elements (make(values,
+    sec, nanosec) -> element dict, as for `layout`); where not, `encode` encodes every element.
+    """
+    head = encode({**message, field: []})[:-4]  # up to the length of the empty sequence
+    items = layout.encode(values, sec, nanosec)[:, 4:]
+
+    def joined(k):
+        return head + struct.pack("<I", k) + items[:k].tobytes()
+
+    two = [make(values[k].tolist(), int(sec[k]), int(nanosec[k])) for k in range(min(2, len(values)))]
+    if encode({**message, field: two}) == joined(len(two)):
+        return joined(len(items))
+    return encode({**message, field: [make(v.tolist(), int(a), int(b)) for v, a, b in zip(values, sec, nanosec)]})
 
 
 def _find(data, pattern):

@@ -38,18 +38,24 @@ Q_C = np.array([_HALF, _HALF, 0.0, 0.0])
 Q_D = np.array([1.0, 0.0, 0.0, 0.0])
 
 
-def ned_quaternion(phi, theta, psi):
-    """The (..., 4) quaternions (x, y, z, w) of R_ned = Rz(psi) Ry(theta) Rx(phi), angles in rad."""
+def _ned_quaternion(phi, theta, psi):
+    """The components (x, y, z, w), arrays, of the quaternion of R_ned = Rz(psi) Ry(theta) Rx(phi), angles in rad."""
     cf, sf = np.cos(np.multiply(phi, 0.5)), np.sin(np.multiply(phi, 0.5))
     ct, st = np.cos(np.multiply(theta, 0.5)), np.sin(np.multiply(theta, 0.5))
     cp, sp = np.cos(np.multiply(psi, 0.5)), np.sin(np.multiply(psi, 0.5))
-    return np.stack([sf * ct * cp - cf * st * sp, cf * st * cp + sf * ct * sp,
-                     cf * ct * sp - sf * st * cp, cf * ct * cp + sf * st * sp], axis=-1)
+    return (sf * ct * cp - cf * st * sp, cf * st * cp + sf * ct * sp,
+            cf * ct * sp - sf * st * cp, cf * ct * cp + sf * st * sp)
 
 
 def enu_quaternion(phi, theta, psi):
-    """The (..., 4) quaternions (x, y, z, w) of the FLU body frame in ENU, R_enu = C R_ned D (rad in)."""
-    return _multiply(_multiply(Q_C, ned_quaternion(phi, theta, psi)), Q_D)
+    """The (..., 4) quaternions (x, y, z, w) of the FLU body frame in ENU, R_enu = C R_ned D (rad in).
+
+    The products Q_C q Q_D written out: with q = _ned_quaternion = (x, y, z, w),
+    Q_C q = h (w + z, w - z, y - x, -x - y), h = sqrt(1/2), and multiplying by Q_D
+    = (1, 0, 0, 0) on the right maps (a, b, c, d) to (d, c, -b, -a).
+    """
+    x, y, z, w = _ned_quaternion(phi, theta, psi)
+    return np.stack([-_HALF * (x + y), _HALF * (y - x), _HALF * (z - w), -_HALF * (w + z)], axis=-1)
 
 
 def euler_from_enu(q):

@@ -66,9 +66,13 @@ def _pose(v):
 
 
 def _pose_values(c, names):
-    """(n, 7): ENU position and FLU-in-ENU quaternion of the NED pose columns `names` (x, y, z, phi, theta, psi)."""
-    x, y, z, phi, theta, psi = (c[n] for n in names)
-    return np.column_stack([enu_vector(np.column_stack([x, y, z])), enu_quaternion(phi, theta, psi)])
+    """(n, 7): ENU position and FLU-in-ENU quaternion of the NED pose columns `names` (x, y, z, phi, theta, psi);
+    computed once a block, kept in the block's mapping `c` under ("pose", names) (/tf and the odometry share it)."""
+    key = ("pose", names)
+    if key not in c:
+        x, y, z, phi, theta, psi = (c[n] for n in names)
+        c[key] = np.column_stack([enu_vector(np.column_stack([x, y, z])), enu_quaternion(phi, theta, psi)])
+    return c[key]
 
 
 def _odometry_values(state):
@@ -105,7 +109,8 @@ def _reference_values(c, vehicle):
     return np.column_stack([enu_vector(np.column_stack([x, y, z])), enu_quaternion(0 * psi, 0 * psi, psi)])
 
 
-def _pose_stamped(v, stamp, vehicle):
+def pose_stamped(v, stamp, vehicle=None):
+    """A geometry_msgs/PoseStamped in `world` of 7 numbers (Pose) at `stamp`."""
     return {"header": _stamp(stamp, WORLD), "pose": _pose(v)}
 
 
@@ -198,7 +203,7 @@ TOPICS = (
     Topic("/tf", "tf2_msgs/msg/TFMessage", STATE[:6], lambda c, vehicle: _pose_values(c, STATE[:6]), _tf),
     Topic("/qauv/reference", "geometry_msgs/msg/PoseStamped",
           tuple(f"controller.{n}" for n in ("x_ref", "y_ref", "z_ref", "psi_ref")), _reference_values,
-          _pose_stamped),
+          pose_stamped),
     Topic("/qauv/thrusters/command", "std_msgs/msg/Float64MultiArray", COMMAND, _columns_of(COMMAND), _thrusts),
     Topic("/qauv/thrusters/force", "std_msgs/msg/Float64MultiArray", APPLIED, _columns_of(APPLIED), _thrusts),
     Topic("/qauv/tracking_error", "geometry_msgs/msg/Vector3Stamped",

@@ -34,7 +34,8 @@ def written(chunk_size):
         data = {a: rng.integers(0, 256, (n, 5), dtype=np.uint8), b: rng.integers(0, 256, (n, 3), dtype=np.uint8),
                 c: rng.integers(0, 256, (len(c_rows), 11), dtype=np.uint8),
                 d: rng.integers(0, 256, (len(d_rows), 2), dtype=np.uint8)}
-        writer.add_rows(times, [(a, data[a]), (b, data[b])], [(c, c_rows, data[c]), (d, d_rows, data[d])])
+        dense = [(k, data[k].shape[1], lambda out, d=data[k]: np.copyto(out, d)) for k in (a, b)]
+        writer.add_rows(times, dense, [(c, c_rows, data[c]), (d, d_rows, data[d])])
         for k in range(n):
             for channel, rows in ((a, range(n)), (b, range(n)), (c, c_rows), (d, d_rows)):
                 if k in rows:

@@ -22,7 +22,7 @@ from qauv.cli import main  # noqa: E402
 from qauv.cosim.engine.results import read_result  # noqa: E402
 from qauv.plant.kinematics import J1  # noqa: E402
 from qauv.studies.mcap_recording import rows_between  # noqa: E402
-from qauv.studies.ros_encoding import FixedLayout, encoders  # noqa: E402
+from qauv.studies.ros_encoding import FixedLayout, encoders, with_sequence  # noqa: E402
 from qauv.studies.ros_frames import C, D, enu_quaternion, enu_vector, euler_from_enu, flu_vector  # noqa: E402
 from qauv.studies.ros_msgdefs import MSGDEFS  # noqa: E402
 from qauv.studies.ros_topics import ARROW, TOPICS  # noqa: E402
@@ -106,6 +106,25 @@ def test_block_encoding_equals_mcap_ros2s_own(topic):
     for k in range(4):
         message = topic.make(values[k].tolist(), {"sec": int(sec[k]), "nanosec": int(nanosec[k])}, vehicle)
         assert blocks[k].tobytes() == encode(message)
+
+
+@pytest.mark.parametrize("frame", ["world", "w", "base_link"])
+def test_a_sequence_of_fixed_messages_equals_mcap_ros2s_own(frame):
+    """A nav_msgs/Path of poses from the elements' block bytes, byte for byte mcap_ros2's encoding of the whole
+    message; with frame ids that put the elements at other alignments than alone too (the message encoded whole)."""
+    codecs = encoders("nav_msgs/msg/Path", MSGDEFS["nav_msgs/msg/Path"])
+
+    def make(v, sec, nanosec):
+        return {"header": {"stamp": {"sec": sec, "nanosec": nanosec}, "frame_id": frame},
+                "pose": {"position": dict(zip("xyz", v[:3])), "orientation": dict(zip("xyzw", v[3:]))}}
+
+    layout = FixedLayout(codecs["geometry_msgs/PoseStamped"], make, ["f8"] * 7)
+    values = np.random.default_rng(3).normal(size=(5, 7))
+    sec, nanosec = np.arange(5), 1000 * np.arange(5)
+    message = {"header": {"stamp": {"sec": 9, "nanosec": 8}, "frame_id": frame}}
+    whole = codecs["nav_msgs/msg/Path"]({**message, "poses": [make(v.tolist(), int(a), int(b))
+                                                              for v, a, b in zip(values, sec, nanosec)]})
+    assert with_sequence(codecs["nav_msgs/msg/Path"], message, "poses", layout, make, values, sec, nanosec) == whole
 
 
 # --- a recorded run ----------------------------------------------------------------------------------------------

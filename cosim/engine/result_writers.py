@@ -8,7 +8,6 @@ file once `close` returns, also when the master stops on an error.
 """
 import csv
 import fcntl
-import struct
 import subprocess
 import sys
 from pathlib import Path
@@ -24,8 +23,8 @@ from qauv.errors import OutputError
 PIPE_BYTES = 1 << 20
 #: csv_sink column letters whose float64 cells carry the bits of an int64 (l) or uint64 (u) value.
 BITS = {"l": np.int64, "u": np.uint64}
-#: Frame header of the pipe to csv_sink: number of rows, bytes of String cells.
-FRAME = struct.Struct("<QQ")
+#: Frame header of the pipe to csv_sink and the other sink processes: number of rows, bytes of String cells.
+FRAME = csv_sink.FRAME
 
 
 class SinkProcess:
