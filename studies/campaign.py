@@ -125,7 +125,7 @@ def collect(client, submit, cases, record, progress=None):
                 case = futures.pop(future)
                 try:
                     row, files = future.result()
-                    if isinstance(row, CaseCrashed):
+                    if isinstance(row, Exception):  # a CaseCrashed, or why the worker could not run it
                         raise row
                 except (KilledWorker, CaseCrashed) as error:
                     if case.index not in alone:

@@ -70,21 +70,37 @@ class FMUFiles(WorkerPlugin):
             digest.update(hashlib.sha256(name.encode()).digest() + hashlib.sha256(files[name]).digest())
         self.name = "qauv-fmus-" + digest.hexdigest()[:16]
         self.directory = self.extracted = self.cases = None
-        self.versions, self.mismatch = local_versions(), ""
+        self.versions, self.unusable = local_versions(), ""
 
     def setup(self, worker):
-        self.mismatch = mismatches(self.versions, local_versions())
-        self.directory = tempfile.mkdtemp(prefix="qauv-fmus-")
-        for name, data in self.files.items():
-            Path(self.directory, name).write_bytes(data)
+        self.unusable = mismatches(self.versions, local_versions()) or self._write_files()
+        if self.unusable:
+            return
         self.extracted = ExtractedFMUs(Path(self.directory) / EXTRACTED_DIR)  # shared by its case processes
         self.cases = CaseProcess()
         self.cases.start()  # its imports overlap the worker's wait for its first case
 
+    def _write_files(self):
+        """Write the FMU files into a new temporary folder: "" when done, else why not, in one line naming the file
+        (a full disk, a size limit), for the worker's cases to be refused with (not a traceback in its log)."""
+        where = tempfile.gettempdir()
+        try:
+            self.directory = tempfile.mkdtemp(prefix="qauv-fmus-")
+            for name, data in self.files.items():
+                where = Path(self.directory, name)
+                where.write_bytes(data)
+        except OSError as error:
+            return f"{error.filename or where}: {error.strerror or error}: the worker cannot write the campaign's " \
+                   "FMU files in its temporary folder (TMPDIR): free some space there"
+        return ""
+
     def teardown(self, worker):
-        self.cases.close()
-        shutil.rmtree(self.directory, ignore_errors=True)
-        self.extracted.close()
+        if self.cases is not None:
+            self.cases.close()
+        if self.directory is not None:
+            shutil.rmtree(self.directory, ignore_errors=True)
+        if self.extracted is not None:
+            self.extracted.close()
 
 
 def run_sweep(spec, out, scheduler=None, workers=None, progress=None, wait_workers=WAIT_WORKERS, summary=None,
@@ -168,14 +184,15 @@ _ONE_CASE_AT_A_TIME = threading.Lock()
 def run_case_task(spec, case, plugin, keep, limit=None):
     """On a worker: run `case` of `spec` in the worker's case process within `limit` s (default: from its
     pace, qauv.studies.case_process); its cases.csv fields and kept files ({name: zlib bytes} or None).
-    A case whose process died gives a CaseCrashed in place of its row, for the client to run it once more alone
-    (qauv.studies.campaign.collect; returned, not raised, so that the worker logs no failed task)."""
+    A case whose process died gives a CaseCrashed in place of its row, for the client to run it once more alone,
+    and a worker that cannot run cases (FMUFiles.unusable) a CasesNotRun (qauv.studies.campaign.collect; returned,
+    not raised, so that the worker logs no failed task)."""
     from distributed import get_worker
 
     worker = get_worker()
     fmus = worker.plugins[plugin]
-    if fmus.mismatch:
-        raise RuntimeError(f"worker {worker.address}: {fmus.mismatch}")
+    if fmus.unusable:
+        return CasesNotRun(f"worker {worker.address}: {fmus.unusable}"), None
     with _ONE_CASE_AT_A_TIME:
         started = time.perf_counter()
         try:

@@ -4,6 +4,7 @@ runs into one folder, a scheduler without workers, SIGINT, a case that crashes i
 every case accounted for and the metrics of an undisturbed run (docs/campaigns.md, "Fault model")."""
 import json
 import os
+import re
 import signal
 import subprocess
 import sys
@@ -292,3 +293,27 @@ def test_wait_workers_must_be_a_positive_time(faults_dir, capsys, seconds):
     err = capsys.readouterr().err.strip()
     assert err == f"qauv sweep: --wait-workers {float(seconds):g}: expected a number of seconds > 0", err
     assert not (faults_dir / "out").exists()
+
+
+def test_a_worker_that_cannot_write_the_fmu_files_runs_no_case_names_the_file_and_a_resume_runs_them(faults_dir):
+    """Files of 40 kB at most (RLIMIT_FSIZE, for the sweep and its LocalCluster's worker alike; CPython ignores
+    SIGXFSZ, so the write is EFBIG): the worker cannot write the FMU files into its temporary folder. Its cases are
+    not run (exit code 3), the reason names the file, no traceback; the same command without the limit runs them."""
+    import resource
+
+    def limited():
+        resource.setrlimit(resource.RLIMIT_FSIZE, (40 << 10, resource.getrlimit(resource.RLIMIT_FSIZE)[1]))
+
+    command = [sys.executable, "-m", "qauv.cli", "sweep", "faults.toml", "--out", "out", "--workers", "1"]
+    run = subprocess.run(command, capture_output=True, text=True, timeout=TIMEOUT, preexec_fn=limited)
+    assert run.returncode == 3, run.stderr
+    assert "Traceback" not in run.stderr, run.stderr
+    assert re.fullmatch(rf"qauv sweep: {N} cases: 0 ok, 0 failed, {N} not run → out/cases\.csv \(first reason: worker "
+                        r"tcp://127\.0\.0\.1:\d+: /\S+/qauv-fmus-\w+/QAUV\w+\.fmu: File too large: the worker cannot "
+                        r"write the campaign's FMU files in its temporary folder \(TMPDIR\): free some space there\); "
+                        r"run the same command to run them", run.stderr.strip().splitlines()[-1]), run.stderr
+    assert rows(faults_dir / "out") == 0
+    again = subprocess.run(command, capture_output=True, text=True, timeout=TIMEOUT)
+    assert again.returncode == 0, again.stderr
+    table = pd.read_csv(faults_dir / "out" / "cases.csv")
+    assert sorted(table["case"]) == list(range(N)) and (table["status"] == "ok").all()
