@@ -9,12 +9,12 @@ are mapped to exit codes here and only here: a `qauv.errors.QAUVError` exits
 with its `exit_code` (ConfigurationError 2: the input was refused before
 anything ran; SimulationError and BuildError 1; OutputError 4), after one line
 `qauv COMMAND: message` on stderr; an OSError of an output that does not fit
-(a full disk or quota, qauv.errors.FULL) is one line and exit code 4 too; a
+(a full disk or quota, qauv.errors.FULL) or may not be written (its permissions,
+qauv.errors.UNWRITABLE) is one line and exit code 4 too; a
 stop signal exits 128 + its number with one line (SIGINT 130, SIGTERM 143,
 SIGHUP 129).
 """
 import argparse
-import errno
 import importlib
 import os
 import shlex
@@ -23,7 +23,7 @@ from contextlib import contextmanager
 from pathlib import Path
 
 from qauv._version import __version__
-from qauv.errors import FULL, STOP_EXIT_CODES, OutputError, QAUVError
+from qauv.errors import STOP_EXIT_CODES, OutputError, QAUVError, output_failure
 
 #: The generic subcommands: name -> the module that holds it.
 COMMANDS = {name: f"qauv.cosim.commands.{name}" for name in ("build", "run", "export")}
@@ -108,22 +108,11 @@ def main(argv=None, commands=COMMANDS, fmu_commands=FMU_COMMANDS, default_system
         print(f"qauv {args.command}: interrupted" + ("" if name == "SIGINT" else f" ({name})"), file=sys.stderr)
         return getattr(error, "exit_code", STOP_EXIT_CODES["SIGINT"])
     except OSError as error:
-        if errno.errorcode.get(error.errno) not in FULL:
+        line = output_failure(error)
+        if line is None:
             raise
-        print(f"qauv {args.command}: {full_disk(error)}", file=sys.stderr)
+        print(f"qauv {args.command}: {line}", file=sys.stderr)
         return OutputError.exit_code
-
-
-def full_disk(error):
-    """One line for an OSError of an output that does not fit: the file, the system's reason, what to do.
-
-    Parameters
-    ----------
-    error : OSError
-        Its errno one of qauv.errors.FULL.
-    """
-    where = f"{error.filename}: " if error.filename else ""
-    return f"{where}{error.strerror or error}: free some space or write elsewhere (--out)"
 
 
 @contextmanager

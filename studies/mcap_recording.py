@@ -218,28 +218,42 @@ class Recording:
 
 def main(path):
     """The writer process: the setup, then row blocks on stdin, into the MCAP file `path`; finished at the end of
-    its input, also after an error in a block."""
-    from qauv.cosim.engine.csv_sink import FRAME  # not result_writers: the writer process needs no more
+    its input, also after an error in a block. A file that cannot be written (full, or not this user's to write)
+    ends it with one line on stderr and csv_sink.FULL_EXIT, which SinkProcess.close raises as an OutputError."""
+    from qauv.cosim.engine.csv_sink import FULL_EXIT  # not result_writers: the writer process needs no more
+    from qauv.errors import output_failure
 
     source = sys.stdin.buffer
     (size,) = SETUP.unpack(source.read(SETUP.size))
     setup = json.loads(source.read(size))
-    width = len(setup["names"])
-    with open(path, "wb") as out:
-        recording = Recording(out, setup)
-        try:
-            while True:
-                header = source.read(FRAME.size)
-                if len(header) < FRAME.size:
-                    break
-                n, n_text = FRAME.unpack(header)
-                data = source.read(8 * n * width)
-                source.read(n_text)
-                if len(data) < 8 * n * width:
-                    break
-                recording.write(np.frombuffer(data, dtype=np.float64).reshape(n, width))
-        finally:
-            recording.finish()
+    try:
+        with open(path, "wb") as out:
+            _record(source, Recording(out, setup), len(setup["names"]))
+    except OSError as error:
+        line = output_failure(error, path)
+        if line is None:
+            raise
+        print(line, file=sys.stderr)
+        sys.exit(FULL_EXIT)
+
+
+def _record(source, recording, width):
+    """Row blocks of `width` columns from `source` (FRAME-framed) into `recording`, finished at the end."""
+    from qauv.cosim.engine.csv_sink import FRAME
+
+    try:
+        while True:
+            header = source.read(FRAME.size)
+            if len(header) < FRAME.size:
+                break
+            n, n_text = FRAME.unpack(header)
+            data = source.read(8 * n * width)
+            source.read(n_text)
+            if len(data) < 8 * n * width:
+                break
+            recording.write(np.frombuffer(data, dtype=np.float64).reshape(n, width))
+    finally:
+        recording.finish()
 
 
 if __name__ == "__main__":

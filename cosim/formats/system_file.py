@@ -111,6 +111,8 @@ def _read(path):
             return tomllib.load(f)
     except FileNotFoundError:
         raise ConfigurationError(f"system file {path} does not exist") from None
+    except OSError as error:
+        raise ConfigurationError(f"system file {path}: {error.strerror}: expected a file this user may read") from None
     except tomllib.TOMLDecodeError as error:
         raise ConfigurationError(f"system file {path}: {error}") from None
 

@@ -3,8 +3,8 @@
 Exit codes, every one defined here (docs/commands.md lists them, tested against this module): 0 done; 1 an
 FMU failed or could not be built (SimulationError, BuildError); 2 refused before anything ran
 (ConfigurationError, InitializationError); 3 a campaign's cases not run (CasesNotRun); 4 an output did not
-fit (OutputError); SIGNAL_EXIT_BASE + N a stop signal N (STOP_EXIT_CODES: 130 SIGINT, 143 SIGTERM, 129
-SIGHUP; qauv.cosim.engine.interrupts.Stopped, Interrupted for a campaign).
+fit or may not be written (OutputError); SIGNAL_EXIT_BASE + N a stop signal N (STOP_EXIT_CODES: 130 SIGINT,
+143 SIGTERM, 129 SIGHUP; qauv.cosim.engine.interrupts.Stopped, Interrupted for a campaign).
 
 Library code raises them with a one-line message naming the value at fault and
 what was expected; only `qauv.cosim.cli.main` turns them into an exit code, and
@@ -53,7 +53,8 @@ class InitializationError(SimulationError):
 
 
 class OutputError(QAUVError, OSError):
-    """An output file could not be written: the disk or the quota is full, the file too large. Exit code 4.
+    """An output file could not be written: the disk or the quota is full, the file too large, or this user may not
+    write it (its permissions, a read-only file system). Exit code 4.
 
     The message names the file; what fitted is kept (result.csv: every complete row) and run.json
     says how the run ended.
@@ -85,3 +86,21 @@ class Interrupted(QAUVError):
     exit_code = STOP_EXIT_CODES["SIGINT"]
 #: The errors of an output that does not fit (errno names): a full disk, a full quota, a file past its size limit.
 FULL = ("ENOSPC", "EDQUOT", "EFBIG")
+#: The errors of an output this user may not write (errno names): its permissions, an immutable file, a read-only
+#: file system.
+UNWRITABLE = ("EACCES", "EPERM", "EROFS")
+
+
+def output_failure(error, path=None):
+    """The one line of an OSError `error` raised writing an output, or None when it is not one (its errno is
+    neither in FULL nor in UNWRITABLE): the file (the error's, else `path`), the system's reason and what to do."""
+    import errno
+
+    name = errno.errorcode.get(error.errno)
+    where = error.filename or path
+    reason = f"{where}: {error.strerror}" if where else str(error.strerror or error)
+    if name in FULL:
+        return f"{reason}: free some space or write elsewhere (--out)"
+    if name in UNWRITABLE:
+        return f"{reason}: this user may not write it; write elsewhere (--out) or change its permissions"
+    return None
