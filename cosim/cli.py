@@ -66,11 +66,12 @@ def parser(commands=COMMANDS, fmu_commands=FMU_COMMANDS, default_system=None, se
             command.add_argument("--fmu-dir", type=Path, metavar="DIR",
                                  help="folder of the package's FMUs, built there when missing or stale (default: "
                                       "$QAUV_FMU_DIR, else the user cache keyed by the sources' hash)")
-        command.set_defaults(run=module.run, default_system=default_system)
+        command.set_defaults(run=module.run, default_system=default_system,
+                             contained=getattr(module, "CONTAINED", False))
     return p
 
 
-def main(argv=None, commands=COMMANDS, fmu_commands=FMU_COMMANDS, default_system=None):
+def main(argv=None, commands=COMMANDS, fmu_commands=FMU_COMMANDS, default_system=None, contained=False):
     """Run `qauv` with the arguments `argv` (default: the command line); return the exit code.
 
     Parameters
@@ -83,6 +84,9 @@ def main(argv=None, commands=COMMANDS, fmu_commands=FMU_COMMANDS, default_system
         The subcommands that take --fmu-dir.
     default_system : qauv.cosim.commands.planning.DefaultSystem, optional
         What `run` and `export` run when no SYSTEM is given (default: none; qauv.cli gives the paper's).
+    contained : bool
+        Run a subcommand that asks for it (CONTAINED: `run`) in a child process, where the system can fork
+        (qauv.cosim.commands.contained): the `qauv` command does; a caller in its own process need not.
 
     Returns
     -------
@@ -94,8 +98,18 @@ def main(argv=None, commands=COMMANDS, fmu_commands=FMU_COMMANDS, default_system
     selected = next((a for a in argv if not a.startswith("-")), "")
     args = parser(commands, fmu_commands, default_system, selected).parse_args(argv)
     args.argv = argv
+    if contained and args.contained and hasattr(os, "fork"):
+        from qauv.cosim.commands.contained import contained as in_child
+
+        return in_child(lambda: _command(args), args.command, args.out)
+    return _command(args)
+
+
+def _command(args):
+    """Run the parsed command; its exit code, each error mapped to its one line and code."""
     from qauv.cosim.engine.provenance import invoked
 
+    argv = args.argv
     try:
         with _fmu_folder(getattr(args, "fmu_dir", None)), invoked(shlex.join(["qauv", *argv]),
                                                                   getattr(args, "quick", None)):

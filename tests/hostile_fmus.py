@@ -1,7 +1,8 @@
 """Controller FMUs that misbehave in fmi2DoStep from a time on, as a hostile contestant would: the example
 controller of examples/own_controller/ with one fault added, built by pythonfmu's own builder.
 
-Faults (`FAULTS`): `hang` sleeps for an hour, `crash` ends its process (os._exit(3)), `raise` raises,
+Faults (`FAULTS`): `hang` sleeps for an hour, `crash` ends its process (os._exit(3)), `segfault` reads
+address 0 (SIGSEGV), `raise` raises,
 `nan` outputs F1 = NaN, `memory` lowers its process's address-space limit to 256 MiB above what it uses
 and allocates until that limit is met (a MemoryError, with no harm to the machine).
 """
@@ -15,6 +16,7 @@ EXAMPLE = Path(__file__).resolve().parent.parent / "examples" / "own_controller"
 FAULTS = {
     "hang": "time.sleep(3600)",
     "crash": "os._exit(3)",
+    "segfault": "ctypes.string_at(0)",
     "raise": "raise RuntimeError('the contestant gave up')",
     "nan": "self.command(current_time)\n            self.F1 = float('nan')\n            return True",
     "memory": "_exhaust_memory()",
@@ -22,6 +24,7 @@ FAULTS = {
 
 _FAULTY = '''
 
+import ctypes
 import os
 import resource
 import time

@@ -90,17 +90,20 @@ def test_a_worker_handed_no_job_ends_with_the_command():
 
 
 def workers_of(pid):
-    """The pids of the figure workers whose parent is process `pid` (from /proc)."""
-    found = []
+    """The pids of the figure workers that process `pid` started, itself or through its children (the command
+    runs `run` in a child process of its own), from /proc."""
+    parents, commands = {}, {}
     for entry in Path("/proc").iterdir():
         try:
-            command = (entry / "cmdline").read_bytes()
-            parent = int((entry / "stat").read_text().rsplit(")", 1)[1].split()[1])
+            commands[int(entry.name)] = (entry / "cmdline").read_bytes()
+            parents[int(entry.name)] = int((entry / "stat").read_text().rsplit(")", 1)[1].split()[1])
         except (OSError, ValueError, IndexError):
             continue
-        if parent == pid and b"figure_worker.py" in command:
-            found.append(int(entry.name))
-    return found
+    family, grew = {pid}, True
+    while grew:
+        grown = family | {child for child, parent in parents.items() if parent in family}
+        family, grew = grown, grown != family
+    return [p for p in family - {pid} if b"figure_worker.py" in commands.get(p, b"")]
 
 
 @pytest.mark.skipif(not Path("/proc/self/stat").exists(), reason="reads the process table from /proc")

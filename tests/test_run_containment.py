@@ -1,6 +1,6 @@
 """What `qauv run` does when its host is hostile (docs/commands.md, "Errors and exit codes"): a second run into
 its folder, SIGTERM and SIGHUP, an FMU whose call never returns (in Python, and looping in C), one that
-exhausts memory, a result or a figure that does not fit
+exhausts memory, one that ends the run's process (its own exit, a segfault), a result or a figure that does not fit
 (a size-limited file: RLIMIT_FSIZE, EFBIG at the write; /dev/full, ENOSPC at the write), a run whose result
 would not fit the free space, an FMU without a binary for this platform, a malformed --limit. Each is a real
 `qauv` process given real signals: it ends within its limit, with one line and the documented exit code,
@@ -179,6 +179,24 @@ def test_an_fmu_that_exhausts_memory_is_one_line_naming_the_memory_error_with_th
                         r"process ran out of memory \(its address space reached \d+ MiB of its \d+ MiB limit\)", line)
     assert json.loads((workdir / "memory" / "run.json").read_text())["ended"] == f"failed: {line[len('qauv run: '):]}"
     assert_steps_from_zero(workdir / "memory" / "result.csv", 6)
+
+
+@pytest.mark.parametrize("fault, ended", [("crash", "exited with code 3"), ("segfault", "was killed by SIGSEGV")])
+def test_an_fmu_that_ends_the_runs_process_does_not_end_the_command(workdir, fault, ended):
+    """From t = 12 s the FMU ends its process (os._exit(3), a segfault): the command says so in one line, exit
+    code 1, result.csv holds the rows of the first chunk of 1,000 steps (to t = 10 s) and run.json says how it
+    ended."""
+    fmu = build_hostile(fault, workdir / "hostile", after=12.0)
+    run = qauv("run", str(fmu), "--stop-time", "30", "--step", f"{H:g}", "--out", "out")
+    assert run.returncode == 1, run.stderr
+    line = one_line(run.stderr)
+    assert line == f"qauv run: the run's process {ended} before the run ended: an FMU ended it (a crash, its own " \
+                   "exit, or the system's memory killer); result.csv holds the rows up to t = 10 s (those of the " \
+                   "chunk of steps in progress are lost)"
+    assert_steps_from_zero(workdir / "out" / "result.csv", 1001)
+    assert json.loads((workdir / "out" / "run.json").read_text())["ended"] == f"crashed: {line[len('qauv run: '):]}"
+    again = qauv("run", "--stop-time", "0.05", "--out", "out")  # the folder's lock went with the crashed process
+    assert again.returncode == 0, again.stderr
 
 
 def limited(size):

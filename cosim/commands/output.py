@@ -41,6 +41,11 @@ def check_out_dir(path, option="--out"):
     return path
 
 
+#: The pid a holder file records: None for this process's own; the child process of a contained command sets the
+#: command's, the pid its user sees (qauv.cosim.commands.contained).
+COMMAND_PID = None
+
+
 @contextmanager
 def folder_lock(folder, what):
     """Hold `folder` for one `what` (a run, a campaign); a second is refused with one line naming the holder.
@@ -69,7 +74,7 @@ def folder_lock(folder, what):
                                  "end or use another output folder") from None
     try:
         replace_atomically(folder / f".{what}.holder", json.dumps(
-            {"pid": os.getpid(), "host": socket.gethostname(), "user": _user(),
+            {"pid": COMMAND_PID or os.getpid(), "host": socket.gethostname(), "user": _user(),
              "since": time.strftime("%Y-%m-%d %H:%M:%S UTC", time.gmtime())}))
         yield
     finally:

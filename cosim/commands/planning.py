@@ -15,6 +15,14 @@ from qauv.cosim.engine.system import System
 from qauv.errors import ConfigurationError
 
 
+def add_sensing_option(parser):
+    """--sensing [SUITE]: the sensing loop between plant and controller (`qauv run`, `qauv export` and the
+    campaign commands take it alike)."""
+    parser.add_argument("--sensing", nargs="?", const="default", metavar="SUITE",
+                        help="put sensors and a navigation filter between plant and controller (QAUVSensors.fmu, "
+                             "QAUVNavigation.fmu): the default suite, or SUITE (docs/sensing.md)")
+
+
 @dataclass(frozen=True)
 class DefaultSystem:
     """What the generic commands take from the application that assembles `qauv`: the system when none is given, the

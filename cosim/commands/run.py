@@ -13,7 +13,9 @@ system file (.toml, see qauv.cosim.formats.system_file), an SSP archive (.ssp), 
 instance <file name>, its inputs from their start values, --set or --inputs).
 Every FMU is extracted once into the user cache, by content, and reused by
 later runs. Exit code 2: the system cannot run (nothing ran); 1: an FMU failed
-(result.csv holds every row up to the failure). An FMU that ends the run the
+(result.csv holds every row up to the failure; also when an FMU crashes or
+exits the run's process, which the command runs apart, and run.json says so).
+An FMU that ends the run the
 FMI 2.0 way (fmi2Discard with fmi2Terminated) ends it normally, with one line
 saying so. One run at a time writes into DIR (DIR/.run.lock: a second is
 refused with one line naming the holder, exit code 2); a run whose result.csv
@@ -31,9 +33,13 @@ from contextlib import nullcontext
 from pathlib import Path
 
 HELP = "run a system (default: the paper's closed loop); write DIR/result.csv and figures"
+#: As the `qauv` command, run in a child process of its own: an FMU that ends its process does not end the
+#: command (qauv.cosim.commands.contained).
+CONTAINED = True
 
 
 def add_arguments(parser):
+    from qauv.cosim.commands.planning import add_sensing_option
     from qauv.cosim.engine.system import COUPLINGS
 
     parser.add_argument("system", nargs="?", type=Path,
@@ -48,9 +54,7 @@ def add_arguments(parser):
     parser.add_argument("--current", metavar="SPEED[@DIRECTION]",
                         help="--ocean with a constant current of SPEED m/s flowing toward DIRECTION degrees from "
                              "north, clockwise (default 0), e.g. 0.1@90 (sets ocean.V_c_mean and ocean.beta_c_mean)")
-    parser.add_argument("--sensing", nargs="?", const="default", metavar="SUITE",
-                        help="put sensors and a navigation filter between plant and controller (QAUVSensors.fmu, "
-                             "QAUVNavigation.fmu): the default suite, or SUITE (docs/sensing.md)")
+    add_sensing_option(parser)
     parser.add_argument("--set", action="append", default=[], metavar="INSTANCE.NAME=VALUE",
                         help="set a parameter or hold an unconnected input, e.g. controller.delta=-0.1, "
                              "plant.F1=10 (repeatable)")

@@ -24,6 +24,28 @@ from qauv.errors import SIGNAL_EXIT_BASE
 STOP_SIGNALS = (signal.SIGINT, signal.SIGTERM, signal.SIGHUP)
 #: Seconds the watchdog waits for the run to stop, before each of its two steps.
 GRACE = 2.0
+#: In the child process of a contained command (qauv.cosim.commands.contained): the pipe on which it reports its
+#: exit code to the command's process before it ends (exit_process); None elsewhere.
+EXIT_REPORT = None
+
+
+def report_fds():
+    """The file descriptors a writer process keeps open (subprocess's pass_fds): EXIT_REPORT's, so that a contained
+    command waits for the writer's last rows even when its own process ended without reporting."""
+    return () if EXIT_REPORT is None else (EXIT_REPORT,)
+
+
+def exit_process(code):
+    """End this process now with exit code `code` (os._exit, after flushing stdout and stderr), reporting the
+    code first where a contained command's process waits for it (EXIT_REPORT): an end it chose, not a crash."""
+    for stream in (sys.stdout, sys.stderr):
+        try:
+            stream.flush()
+        except (OSError, ValueError):
+            pass
+    if EXIT_REPORT is not None:
+        os.write(EXIT_REPORT, bytes([code & 0xFF]))
+    os._exit(code)
 
 
 class Stopped(KeyboardInterrupt):
@@ -133,4 +155,4 @@ def abandon_run(stopped, writer, result_path, info):
     except OSError as error:
         ended += f"; {error}"
     print(ended, file=sys.stderr, flush=True)
-    os._exit(stopped.exit_code)
+    exit_process(stopped.exit_code)

@@ -14,7 +14,7 @@ from pathlib import Path
 
 import numpy as np
 
-from qauv.cosim.engine import csv_sink
+from qauv.cosim.engine import csv_sink, interrupts
 from qauv.cosim.engine.blas import one_thread_env
 from qauv.cosim.engine.results import Result
 from qauv.errors import OutputError
@@ -41,7 +41,7 @@ class SinkProcess:
         # its own session: Ctrl-C at the terminal reaches the master only, which stops between two chunks of steps
         # and closes this writer, so that every row handed to it is written
         self.sink = subprocess.Popen(command, stdin=subprocess.PIPE, stderr=subprocess.PIPE, env=one_thread_env(),
-                                     start_new_session=True)
+                                     start_new_session=True, pass_fds=interrupts.report_fds())
         # a pipe that holds a whole chunk lets the master write it without waiting for the formatting; where
         # the system refuses that size (pipe-max-size, a container's limits) the default pipe only waits more
         try:

@@ -24,13 +24,21 @@ COMMANDS = {**cosim_cli.COMMANDS, **{name: f"qauv.studies.commands.{name}"
 FMU_COMMANDS = (*cosim_cli.FMU_COMMANDS, "paper", "sweep", "robustness", "compare")
 
 
-def main(argv=None):
+def command():
+    """The `qauv` command (its console script): main() with `run` apart from the command's process (an FMU that
+    ends its process does not end the command; qauv.cosim.commands.contained); the exit code."""
+    return main(contained=True)
+
+
+def main(argv=None, contained=False):
     """Run `qauv` with the arguments `argv` (default: the command line); return the exit code.
 
     Parameters
     ----------
     argv : list of str, optional
         The arguments after the program name.
+    contained : bool
+        `run` in a child process (see command()).
 
     Returns
     -------
@@ -45,8 +53,8 @@ def main(argv=None):
 
     for name, value in ONE_THREAD.items():
         os.environ.setdefault(name, value)
-    return cosim_cli.main(argv, COMMANDS, FMU_COMMANDS, PAPER)
+    return cosim_cli.main(argv, COMMANDS, FMU_COMMANDS, PAPER, contained)
 
 
 if __name__ == "__main__":
-    sys.exit(main())
+    sys.exit(command())

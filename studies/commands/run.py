@@ -10,6 +10,7 @@ Exit code 2, before anything runs, for an unknown [output] key or a value out of
 from qauv.cosim.commands import run as generic
 
 HELP = generic.HELP
+CONTAINED = generic.CONTAINED
 __doc__ = f"{generic.__doc__}\n{__doc__}"  # noqa: A001  (`qauv run --help` shows both)
 
 #: [output] keys: the type each takes (and the option of the same meaning).
