@@ -3,11 +3,14 @@
 poisoned `qauv` (both imported before the FMUs load), and a host with the real pythonfmu 0.6.3 first on its
 sys.path (whose Fmi2Slave.setup_experiment takes other arguments), give the rows of a clean host bit for bit."""
 import json
+import os
 import subprocess
 import sys
 
 import pytest
 
+#: The environment variable naming a folder that holds pythonfmu 0.6.3 (pip install --target).
+PYTHONFMU_0_6_3 = "QAUV_TEST_PYTHONFMU_0_6_3"
 #: A host: imports pythonfmu and qauv where it can (so that a poisoned one is in sys.modules), then runs the
 #: plant and the controller for 20 steps through fmpy and prints their rows.
 HOST = """
@@ -75,16 +78,12 @@ def test_a_poisoned_pythonfmu_and_qauv_first_on_the_hosts_path_never_reach_the_f
 
 
 @pytest.mark.slow
-def test_a_host_with_pythonfmu_0_6_3_gets_the_rows_of_a_clean_host(plant_fmu, controller_fmu, clean, tmp_path):
-    """pythonfmu 0.6.3 from PyPI first on the host's sys.path, as in a venv that pins it."""
-    target = tmp_path / "site"
-    try:
-        install = subprocess.run([sys.executable, "-m", "pip", "install", "-q", "--no-deps", "--target", str(target),
-                                  "pythonfmu==0.6.3"], capture_output=True, text=True, timeout=180)
-    except subprocess.TimeoutExpired:
-        pytest.skip("pip could not install pythonfmu 0.6.3 within 180 s (no registry?)")
-    if install.returncode != 0:
-        pytest.skip(f"pip could not install pythonfmu 0.6.3: {install.stderr.strip().splitlines()[-1:]}")
+def test_a_host_with_pythonfmu_0_6_3_gets_the_rows_of_a_clean_host(plant_fmu, controller_fmu, clean):
+    """pythonfmu 0.6.3 first on the host's sys.path, as in a venv that pins it: a folder pip installed it into
+    before the tests (PYTHONFMU_0_6_3; .ci/run does), since no test downloads anything."""
+    target = os.environ.get(PYTHONFMU_0_6_3)
+    if not target:
+        pytest.skip(f"{PYTHONFMU_0_6_3} unset: pip install --no-deps --target DIR pythonfmu==0.6.3 and set it to DIR")
     host = run_host(plant_fmu, controller_fmu, target)
     assert host["seen"]["pythonfmu"] == "0.6.3"
     assert host["rows"] == clean["rows"]
