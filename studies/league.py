@@ -96,7 +96,7 @@ def parse_contestant(text):
     return Contestant(name, Path(path), parameters)
 
 
-def league_specs(names, stop_time=None, quick=False):
+def league_specs(names, stop_time=None, quick=False, sensing=None):
     """The SweepSpecs of the robustness studies a league runs.
 
     Parameters
@@ -108,6 +108,8 @@ def league_specs(names, stop_time=None, quick=False):
     quick : bool
         The robustness study's --quick (10-s runs, at most 4 samples), and at most
         QUICK_AXIS values per grid axis (first, middle, last).
+    sensing : str, optional
+        The suite of the sensing loop between plant and contestant (--sensing).
 
     Returns
     -------
@@ -116,7 +118,7 @@ def league_specs(names, stop_time=None, quick=False):
     """
     specs = {}
     for name in names:
-        spec = study_spec(name, stop_time, quick)
+        spec = study_spec(name, stop_time, quick, sensing)
         if quick:
             spec.grid = {axis: _thinned(values) for axis, values in spec.grid.items()}
         specs[name] = spec

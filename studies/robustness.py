@@ -13,7 +13,7 @@ from importlib.resources import files
 
 from qauv.errors import ConfigurationError
 from qauv.studies.cluster import WAIT_WORKERS
-from qauv.studies.sweep_spec import check_spec, loads_spec, with_settings
+from qauv.studies.sweep_spec import check_spec, loads_spec, sensing_suite, with_settings
 
 #: Study name -> what it varies (the report's headings).
 STUDIES = {"current": "Constant ocean current: speed × direction",
@@ -24,11 +24,13 @@ STUDIES = {"current": "Constant ocean current: speed × direction",
 QUICK = {"stop_time": 10.0, "samples": 4}
 
 
-def study_spec(name, stop_time=None, quick=False):
-    """The SweepSpec of study `name`, with the stop time replaced (t_steady at most half of it) or --quick."""
+def study_spec(name, stop_time=None, quick=False, sensing=None):
+    """The SweepSpec of study `name`, with the stop time replaced (t_steady at most half of it) or --quick, and
+    under the sensing loop of suite `sensing` (--sensing) when given."""
     if name not in STUDIES:
         raise ConfigurationError(f"study {name!r}: expected one of {', '.join(STUDIES)}")
     spec = loads_spec((files("qauv.studies") / "robustness_specs" / f"{name}.toml").read_text(), f"study {name}")
+    spec.sensing = sensing_suite(sensing, "--sensing")
     if quick:
         stop_time = QUICK["stop_time"]
         if spec.samples:
@@ -39,14 +41,15 @@ def study_spec(name, stop_time=None, quick=False):
     return spec
 
 
-def checked_studies(names, stop_time=None, quick=False, settings=()):
+def checked_studies(names, stop_time=None, quick=False, settings=(), sensing=None):
     """{name: SweepSpec} of the studies `names`, each checked against the FMUs; the first refusal names its study.
 
-    settings: "INSTANCE.NAME=VALUE" texts added to every study's settings (`qauv robustness --set`).
+    settings: "INSTANCE.NAME=VALUE" texts added to every study's settings (`qauv robustness --set`); sensing: the
+    suite of the sensing loop every study runs under (--sensing), or None.
     """
     specs = {}
     for name in names:
-        spec = with_settings(study_spec(name, stop_time, quick), settings)
+        spec = with_settings(study_spec(name, stop_time, quick, sensing), settings)
         try:
             check_spec(spec)
         except ConfigurationError as error:

@@ -25,7 +25,7 @@ except ModuleNotFoundError:  # Python < 3.11
 KEEP = ("none", "failed", "all")
 DISTRIBUTIONS = ("uniform", "normal", "relative")
 _TOP = {"stop_time", "step", "t_steady", "keep", "mcap", "system", "settings", "grid", "random", "linked"}
-_SYSTEM = {"ocean", "fmu_dir"}
+_SYSTEM = {"ocean", "sensing", "fmu_dir"}
 _RANDOM = {"samples", "seed", "case_seed", "parameters"}
 
 
@@ -59,6 +59,7 @@ class SweepSpec:
     keep: str = "none"  # which cases keep their result.csv
     mcap: bool = False  # the kept cases keep their ROS 2 recording too (run.mcap, docs/ros2.md)
     ocean: bool = False
+    sensing: str = None  # the sensing loop's suite (qauv.sensors.SUITES) between plant and controller, or None
     fmu_dir: Path = None  # None: the paper's FMU folder (scenario.fmu_folder) where the case runs
     settings: dict = field(default_factory=dict)
     grid: dict = field(default_factory=dict)  # name -> list of values
@@ -116,6 +117,7 @@ def parse_spec(data):
     spec.ocean = system.get("ocean", False)
     if not isinstance(spec.ocean, bool):
         raise ConfigurationError(f"system.ocean = {spec.ocean!r}: expected true or false")
+    spec.sensing = sensing_suite(system.get("sensing"), "system.sensing")
     spec.fmu_dir = Path(system["fmu_dir"]) if "fmu_dir" in system else None
     spec.settings = _parameters(_table(data, "settings"), "settings")
     spec.grid = _parameters(_table(data, "grid"), "grid")
@@ -190,13 +192,29 @@ def with_settings(spec, texts):
     return spec
 
 
+def sensing_suite(name, where):
+    """`name` when it names a sensing suite (qauv.sensors.SUITES), None for None or false; else a
+    ConfigurationError naming `where` (the spec's key or the option)."""
+    from qauv.sensors import SUITES
+
+    if name is None or name is False:
+        return None
+    if name not in SUITES:
+        raise ConfigurationError(f"{where} = {name!r}: expected a sensing suite, one of {', '.join(SUITES)}")
+    return name
+
+
 def base_system(spec, fmu_dir=None):
-    """The System every case starts from: the paper's closed loop (+ ocean), the experiment and settings.
+    """The System every case starts from: the paper's closed loop (+ ocean, + the sensing loop), the experiment
+    and settings.
 
     `fmu_dir` replaces the spec's FMU folder (a worker's local copy).
     """
+    from qauv.sensors import SUITES
+
     system = paper_system(fmu_dir=fmu_dir or spec.fmu_dir, stop_time=spec.stop_time, step=spec.step,
-                          ocean={} if spec.ocean else None)
+                          ocean={} if spec.ocean else None,
+                          sensing=None if spec.sensing is None else dict(SUITES[spec.sensing]))
     apply_parameters(system, spec.settings)
     return system
 
@@ -230,6 +248,7 @@ def spec_toml(spec):
     lines = [f"{key} = {_toml_value(getattr(spec, key))}" for key in ("stop_time", "step", "t_steady", "keep")]
     lines += ["mcap = true"] if spec.mcap else []  # only when set: the sweep.toml of earlier sweeps stays as it was
     lines += ["", "[system]", f"ocean = {_toml_value(spec.ocean)}"]
+    lines += [] if spec.sensing is None else [f"sensing = {_toml_value(spec.sensing)}"]  # only when set, as mcap
     lines += [] if spec.fmu_dir is None else [f"fmu_dir = {_toml_value(str(spec.fmu_dir))}"]
     for table, values in (("settings", spec.settings), ("grid", spec.grid)):
         lines += ["", f"[{table}]"] + [f"{_toml_key(n)} = {_toml_value(v)}" for n, v in values.items()]

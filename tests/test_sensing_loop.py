@@ -92,3 +92,60 @@ def test_sensing_with_a_system_file_is_refused(sensing_workdir, capsys):
     (sensing_workdir / "s.toml").write_text('stop_time = 1.0\n[components.plant]\nfmu = "fmus/QAUVPlant.fmu"\n')
     assert main(["run", "s.toml", "--sensing", "--out", "out"]) == 2
     assert "--sensing with system file s.toml" in capsys.readouterr().err
+
+
+def test_qauv_export_sensing_writes_the_loop_that_qauv_run_sensing_runs(sensing_workdir, capsys):
+    """The SSP archive of `qauv export --sensing`, run by `qauv run`, gives `qauv run --sensing`'s rows."""
+    assert main(["export", "--sensing", "--ssp", "loop.ssp"]) == 0
+    assert main(["run", "loop.ssp", "--stop-time", "2", "--out", "exported"]) == 0
+    assert main(["run", "--sensing", "--stop-time", "2", "--out", "direct"]) == 0
+    exported, direct = (read_result(sensing_workdir / folder / "result.csv") for folder in ("exported", "direct"))
+    for name in ("plant.x", "plant.psi", "navigation.x", "sensors.usbl_x", "controller.F1"):
+        np.testing.assert_array_equal(exported[name], direct[name], err_msg=name)
+
+
+def test_a_sweep_under_sensing_runs_each_case_as_qauv_run_sensing(sensing_workdir, capsys):
+    """[system] sensing = "default", two sensor seeds, the cases' results kept: each is the result.csv of `qauv run
+    --sensing` with its seed, bit for bit, and the two seeds' differ."""
+    import pandas as pd
+
+    (sensing_workdir / "s.toml").write_text('stop_time = 4.0\nstep = 0.01\nt_steady = 2.0\nkeep = "all"\n'
+                                            '[system]\nsensing = "default"\n[grid]\n"sensors.seed" = [3, 4]\n')
+    assert main(["sweep", "s.toml", "--out", "swept", "--workers", "1"]) == 0
+    table = pd.read_csv(sensing_workdir / "swept" / "cases.csv")
+    assert (table["status"] == "ok").all()
+    kept = {}
+    for case, seed in zip(table["case"], table["sensors.seed"]):
+        kept[seed] = read_result(sensing_workdir / "swept" / "cases" / str(case) / "result.csv")
+        assert main(["run", "--sensing", "--stop-time", "4", "--set", f"sensors.seed={seed}",
+                     "--out", f"run{seed}"]) == 0
+        direct = read_result(sensing_workdir / f"run{seed}" / "result.csv")
+        for name in ("plant.x", "plant.y", "plant.psi", "navigation.x", "sensors.gyro_r", "controller.F1"):
+            np.testing.assert_array_equal(kept[seed][name], direct[name], err_msg=f"seed {seed}: {name}")
+    assert not np.array_equal(kept[3]["navigation.x"], kept[4]["navigation.x"]), "the seed reaches the sensors"
+
+
+@pytest.mark.parametrize("body, message", [
+    ('[system]\nsensing = "fog"\n', "system.sensing = 'fog': expected a sensing suite, one of default"),
+    ('[system]\nsensing = 1\n', "system.sensing = 1: expected a sensing suite, one of default"),
+])
+def test_a_sweep_spec_with_an_unknown_suite_is_refused(sensing_workdir, capsys, body, message):
+    (sensing_workdir / "s.toml").write_text(f"stop_time = 4.0\n{body}")
+    assert main(["sweep", "s.toml", "--out", "swept"]) == 2
+    assert message in capsys.readouterr().err
+
+
+def test_the_studies_take_the_sensing_loop(sensing_workdir):
+    """--sensing reaches every study of `qauv robustness` and every league spec of `qauv compare`, and a sweep.toml
+    written from such a spec reads back to it."""
+    from qauv.studies.league import league_specs
+    from qauv.studies.robustness import checked_studies
+    from qauv.studies.sweep_spec import base_system, loads_spec, spec_toml
+
+    specs = checked_studies(["thruster_lag", "model"], quick=True, sensing="default")
+    assert {spec.sensing for spec in specs.values()} == {"default"}
+    assert {c.name for c in base_system(specs["model"]).components} >= {"sensors", "navigation"}
+    assert loads_spec(spec_toml(specs["model"]), "again") == specs["model"]
+    assert {spec.sensing for spec in league_specs(["current", "model"], quick=True, sensing="default").values()} \
+        == {"default"}
+    assert {spec.sensing for spec in league_specs(["current"], quick=True).values()} == {None}

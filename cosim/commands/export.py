@@ -9,7 +9,8 @@
                        docs/standalone.md), built into the FMU folder's standalone/ when needed
 
 With no SYSTEM: the default system of `qauv run` (the paper's closed loop;
-with --ocean, its ocean current too), with the FMUs of the FMU folder
+with --ocean, its ocean current too; with --sensing [SUITE], the sensors and
+the navigation filter between plant and controller), with the FMUs of the FMU folder
 (--fmu-dir, $QAUV_FMU_DIR or the user cache), built when needed. SYSTEM is any file `qauv run` reads.
 Exit code 2 when the system or a target path is unusable.
 """
@@ -21,7 +22,10 @@ HELP = "write a system (default: the paper's closed loop) as SSP, OSP configurat
 
 def add_arguments(parser):
     parser.add_argument("system", nargs="?", type=Path, help="system file; default: the paper's closed loop")
+    from qauv.cosim.commands.planning import add_sensing_option
+
     parser.add_argument("--ocean", action="store_true", help="the paper's closed loop with the ocean current")
+    add_sensing_option(parser)
     parser.add_argument("--ssp", type=Path, metavar="PATH.ssp", help="write an SSP archive")
     parser.add_argument("--osp", type=Path, metavar="DIR", help="write an OSP configuration into DIR")
     parser.add_argument("--container", type=Path, metavar="PATH.fmu", help="write one container FMU")
@@ -39,7 +43,8 @@ def run(args):
                                                   (write_container, args.container)) if path is not None]
     if not targets:
         raise ConfigurationError("nothing to export: give --ssp PATH.ssp, --osp DIR or --container PATH.fmu")
-    plan = planned(args.system, args.default_system, args.ocean, build=_standalone if args.standalone else None)
+    plan = planned(args.system, args.default_system, args.ocean, build=_standalone if args.standalone else None,
+                   sensing=args.sensing)
     for write, path in targets:
         print(f"wrote {write(plan, path)}")
     if args.container is not None and plan.coupling != "jacobi":

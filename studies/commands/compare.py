@@ -19,7 +19,9 @@ with its total `… → DIR/league.csv`. Exit codes as `qauv sweep`'s
 nothing ran (a contestant, the output folder, DIR held by another campaign
 or league, no worker within --wait-workers); 3 some cases not run (the league
 stops at that sweep): run the same command to run them; 130 interrupted
-(SIGINT), the rows so far kept.
+(SIGINT), the rows so far kept. --sensing [SUITE] runs the league with the
+sensors and the navigation filter between plant and contestant (ranked on the
+plant's true states).
 """
 from pathlib import Path
 
@@ -27,6 +29,7 @@ HELP = "rank controller FMUs on the robustness studies' cases; write DIR/league.
 
 
 def add_arguments(parser):
+    from qauv.cosim.commands.planning import add_sensing_option
     from qauv.studies.commands.sweep import add_cluster_arguments, add_timeout_argument
     from qauv.studies.league import CONTESTANT_FORM, DEFAULT_CONTESTANTS, QUICK_AXIS
     from qauv.studies.robustness import QUICK, STUDIES
@@ -46,6 +49,7 @@ def add_arguments(parser):
                              "(default: computed as `qauv limit` does)")
     parser.add_argument("--out", type=Path, default=Path("results/compare"),
                         help="output folder (default: results/compare)")
+    add_sensing_option(parser)
     add_cluster_arguments(parser)
     add_timeout_argument(parser)
 
@@ -65,7 +69,7 @@ def run(args):
         raise ConfigurationError(f"--stop-time {args.stop_time!r}: expected a run length > 0 s")
     contestants = [parse_contestant(text) for text in args.controller or default_contestants()]
     contestants = [replace(c, fmu=our_fmu(c.fmu)) for c in contestants]
-    specs = league_specs(args.study or ["current", "model"], args.stop_time, args.quick)
+    specs = league_specs(args.study or ["current", "model"], args.stop_time, args.quick, args.sensing)
     if not prepare(list(specs.values()), args) or not _built(contestants, args):
         return 1
     contestants = check_league(contestants, specs)

@@ -13,7 +13,9 @@ FMUs lack (the ocean-current FMU, T_thruster) are refused before anything runs
 are those of `qauv sweep` (docs/campaigns.md). --set applies a setting to every
 study (e.g. controller.controller_type=4); --types 3 4 runs them all once per
 controller type into DIR/type<N>/ and compares the types in DIR/comparison.md
-and DIR/current.png (with V* of `qauv limit`).
+and DIR/current.png (with V* of `qauv limit`). --sensing [SUITE] runs every study
+with the sensors and the navigation filter between plant and controller (the
+metrics from the plant's true states).
 """
 from pathlib import Path
 
@@ -21,6 +23,7 @@ HELP = "run the robustness study (ocean current, model mismatch, thruster lag); 
 
 
 def add_arguments(parser):
+    from qauv.cosim.commands.planning import add_sensing_option
     from qauv.studies.commands.sweep import add_cluster_arguments, add_settings_argument, add_timeout_argument
     from qauv.studies.robustness import QUICK, STUDIES
 
@@ -35,6 +38,7 @@ def add_arguments(parser):
     parser.add_argument("--types", type=int, nargs="+", action="extend", choices=(1, 2, 3, 4), metavar="N",
                         help="run every study once per controller type into DIR/type<N>/ and compare them in "
                              "DIR/comparison.md and DIR/current.png (e.g. --types 3 4, or --types 3 --types 4)")
+    add_sensing_option(parser)
     add_settings_argument(parser)
     add_cluster_arguments(parser)
     add_timeout_argument(parser)
@@ -52,11 +56,13 @@ def run(args):
         refuse_repeats([(f"--set {text}", text) for text in args.set] +
                        [(f"--types {t}", f"controller.controller_type={t}")])
     names = args.study or list(STUDIES)
-    if not prepare([study_spec(n) for n in names], args):
+    if not prepare([study_spec(n, sensing=args.sensing) for n in names], args):
         return 1
-    runs = {args.out: checked_studies(names, args.stop_time, args.quick, args.set)} if not args.types else {
-        args.out / f"type{t}": checked_studies(names, args.stop_time, args.quick,
-                                               [*args.set, f"controller.controller_type={t}"]) for t in args.types}
+    runs = {args.out: checked_studies(names, args.stop_time, args.quick, args.set, args.sensing)} \
+        if not args.types else {
+            args.out / f"type{t}": checked_studies(names, args.stop_time, args.quick,
+                                                   [*args.set, f"controller.controller_type={t}"], args.sensing)
+            for t in args.types}
     paths = []
     for out, specs in runs.items():
         bar = ProgressBar(f"{out} ", lines=True)
