@@ -16,8 +16,14 @@ from qauv.errors import ConfigurationError
 
 
 def add_sensing_option(parser):
-    """--sensing [SUITE]: the sensing loop between plant and controller (`qauv run`, `qauv export` and the
-    campaign commands take it alike)."""
+    """Add --sensing [SUITE]: the sensing loop between plant and controller (`qauv run`, `qauv export` and the
+    campaign commands take it alike).
+
+    Parameters
+    ----------
+    parser : argparse.ArgumentParser
+        The subcommand's parser; args.sensing is None, "default" or the suite named.
+    """
     parser.add_argument("--sensing", nargs="?", const="default", metavar="SUITE",
                         help="put sensors and a navigation filter between plant and controller (QAUVSensors.fmu, "
                              "QAUVNavigation.fmu): the default suite, or SUITE (docs/sensing.md)")
