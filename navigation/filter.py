@@ -10,6 +10,7 @@ replaying the steps since (a delayed-measurement update). Every update is gated 
 """
 import math
 from collections import deque
+from operator import mul
 
 from ..plant.kinematics import rotation
 from .kalman import innovation, predict_integrator, update, update_value
@@ -155,7 +156,7 @@ class NavigationFilter:
                      math.sin(self.pitch[0][0]), math.cos(self.heading[0][0]), math.sin(self.heading[0][0]))
         vel = [axis[0][0] for axis in self.velocity]
         var = [axis[1][0][0] for axis in self.velocity]
-        dp = [dt * sum(J[i][k] * vel[k] for k in range(3)) for i in range(3)]
+        dp = [dt * sum(map(mul, J[i], vel)) for i in range(3)]
         # the velocity error in NED: J1 diag(var) J1^T, plus the heading error turning the horizontal velocity
         north, east = dp[0] / dt if dt else 0.0, dp[1] / dt if dt else 0.0
         s_psi = self.heading[1][0][0]
@@ -164,8 +165,8 @@ class NavigationFilter:
         turn = ((east * east * s_psi, -east * north * s_psi, 0.0), (-east * north * s_psi, north * north * s_psi, 0.0),
                 (0.0, 0.0, down))
         scale, turning = 2.0 * self.params.velocity_error_time * dt, 2.0 * self.params.attitude_error_time * dt
-        Q = [[scale * sum(J[i][k] * var[k] * J[j][k] for k in range(3)) + turning * turn[i][j]
-              for j in range(3)] for i in range(3)]
+        Jvar = [list(map(mul, row, var)) for row in J]  # J[i][k] var[k], then times J[j][k]: the same products
+        Q = [[scale * sum(map(mul, Jvar[i], J[j])) + turning * turn[i][j] for j in range(3)] for i in range(3)]
         self.position = _moved(self.position, dp, Q)
         return dp, Q
 

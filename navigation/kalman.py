@@ -3,14 +3,16 @@
 The navigation filter (navigation.filter) is a cascade of filters of 2 or 3 states; these are their
 steps, written once: x' = F x + u, P' = F P F^T + Q; and the Joseph-form update
 K = P H^T S^-1, x += K nu, P = (I - K H) P (I - K H)^T + K R K^T for a scalar or 3-vector
-measurement (docs/navigation.md §2).
+measurement (docs/navigation.md §2). The sums of products are sum(map(mul, ...)): the same additions in
+the same order as a loop, without a Python frame per term.
 """
+from operator import mul
 
 
 def matmul(a, b):
     """a b for matrices as lists of rows."""
     bt = list(zip(*b))
-    return [[sum(x * y for x, y in zip(row, col)) for col in bt] for row in a]
+    return [[sum(map(mul, row, col)) for col in bt] for row in a]
 
 
 def transpose(a):
@@ -23,7 +25,7 @@ def add(a, b):
 
 def predict(x, P, F, Q, u=None):
     """(F x + u, F P F^T + Q)."""
-    x = [sum(f * s for f, s in zip(row, x)) for row in F]
+    x = [sum(map(mul, row, x)) for row in F]
     if u is not None:
         x = [s + d for s, d in zip(x, u)]
     return x, add(matmul(matmul(F, P), transpose(F)), Q)
@@ -51,7 +53,7 @@ def innovation(x, P, H, R, z, residual=None):
 
     residual: nu = residual(z, H x) instead of z - H x (e.g. an angle wrapped to (-pi, pi]).
     """
-    predicted = [sum(h * s for h, s in zip(row, x)) for row in H]
+    predicted = [sum(map(mul, row, x)) for row in H]
     nu = [residual(a, b) if residual else a - b for a, b in zip(z, predicted)]
     S = add(matmul(matmul(H, P), transpose(H)), R)
     S_inv = inverse(S)
@@ -62,10 +64,10 @@ def innovation(x, P, H, R, z, residual=None):
 def update(x, P, H, R, nu, S_inv):
     """The Joseph-form update by innovation nu with S^-1 = S_inv: (x + K nu, (I - K H) P (I - K H)^T + K R K^T)."""
     K = matmul(matmul(P, transpose(H)), S_inv)
-    x = [s + sum(k * n for k, n in zip(row, nu)) for s, row in zip(x, K)]
+    x = [s + sum(map(mul, row, nu)) for s, row in zip(x, K)]
     n = len(x)
-    I_KH = [[(1.0 if i == j else 0.0) - sum(K[i][m] * H[m][j] for m in range(len(H))) for j in range(n)]
-            for i in range(n)]
+    H_columns = list(zip(*H))
+    I_KH = [[(1.0 if i == j else 0.0) - sum(map(mul, K[i], H_columns[j])) for j in range(n)] for i in range(n)]
     P = add(matmul(matmul(I_KH, P), transpose(I_KH)), matmul(matmul(K, R), transpose(K)))
     return x, P
 

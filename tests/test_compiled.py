@@ -51,11 +51,15 @@ states, commands = closed_loop(INITIAL_STATE, int(sys.argv[2]), 0.01)
 observer = closed_loop(INITIAL_STATE, int(sys.argv[2]), 0.01, ControllerGains(controller_type=4),
                        current=(0.08, -0.05, 0.01))  # Type 4 in a current: the observer's code
 baseline = closed_loop(INITIAL_STATE, int(sys.argv[2]), 0.01, tracker=BaselineTracker())
+from qauv.sensors import named_suite
+from qauv.studies.sensing_loop import sensing_loop
+sensed = sensing_loop(INITIAL_STATE, int(sys.argv[2]) // 10, 0.01, ControllerGains(controller_type=4),
+                      sensors=named_suite("dvl-dropout"))  # the sensors, the filter and its replays of fixes
 rng = np.random.default_rng(3)
 f = [derivative(rng.normal(size=12), rng.normal(scale=30, size=4)) for _ in range(100)]
 A = linearize(1.2, 5.0, 0.05)[0].A
 np.savez(sys.argv[1], loop=np.hstack([states, commands]), observer=np.hstack(observer), baseline=np.hstack(baseline),
-         f=np.array(f), A=A)
+         f=np.array(f), A=A, sensing=np.hstack([sensed.truth, sensed.estimate, sensed.std, sensed.commands]))
 print(json.dumps(compilation_note("qauv")))
 """
 
@@ -83,9 +87,11 @@ def without_extensions(fmu, dest, rename=None):
     return dest
 
 
-def test_the_fmus_carry_every_compiled_module(plant_fmu, controller_fmu, baseline_fmu):
+def test_the_fmus_carry_every_compiled_module(plant_fmu, controller_fmu, baseline_fmu, ocean_fmu, sensors_fmu,
+                                             navigation_fmu):
     for fmu, packages in ((plant_fmu, ("plant",)), (controller_fmu, ("plant", "controller")),
-                          (baseline_fmu, ("plant", "controller"))):
+                          (baseline_fmu, ("plant", "controller")), (ocean_fmu, ("ocean",)),
+                          (sensors_fmu, ("plant", "ocean", "sensors")), (navigation_fmu, ("plant", "navigation"))):
         with zipfile.ZipFile(fmu) as z:
             compiled = {"/".join(n.split("/")[2:]).removesuffix(SUFFIX).replace("/", ".")
                         for n in z.namelist() if n.endswith(SUFFIX)}
@@ -124,7 +130,7 @@ def test_in_process_loop_and_linearisation_run_compiled_with_the_pure_results(tm
     assert run_python(IN_PROCESS, tmp_path / "compiled.npz", STEPS) is None
     assert "controller/tracker.py" in run_python(IN_PROCESS, tmp_path / "pure.npz", STEPS, pure=True)
     compiled, pure = np.load(tmp_path / "compiled.npz"), np.load(tmp_path / "pure.npz")
-    for key in ("loop", "observer", "baseline", "f", "A"):
+    for key in ("loop", "observer", "baseline", "f", "A", "sensing"):
         assert np.array_equal(compiled[key], pure[key]), key
 
 

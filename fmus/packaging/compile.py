@@ -10,9 +10,10 @@ those the code is imported under:
 
 - the FMU build compiles the copy each FMU carries (qauv_<hash>, fmus/packaging/build.py);
 - `compile_installed` (run by `qauv build`) compiles a copy of the installed
-  qauv.plant and qauv.controller into a cache folder named by the hash of their
-  sources, and `use_compiled_model` (run when qauv is imported) makes Python
-  import qauv.plant.* and qauv.controller.* from there. An edited source has
+  model packages (qauv.plant, qauv.controller, qauv.ocean, qauv.sensors,
+  qauv.navigation: sources.MODEL_PACKAGES) into a cache folder named by the hash
+  of their sources, and `use_compiled_model` (run when qauv is imported) makes
+  Python import their modules of COMPILED_MODULES from there. An edited source has
   another hash, so a stale extension is never loaded: the .py runs until the
   next `qauv build`. QAUV_PURE_PYTHON=1 in the environment keeps qauv on the .py.
 
@@ -41,7 +42,7 @@ from .sources import MODEL_PACKAGES, QAUV, model_files
 SUFFIX = importlib.machinery.EXTENSION_SUFFIXES[0]
 #: C compiler flags: no contraction into fused multiply-adds, so results match CPython's bit for bit.
 CFLAGS = ("-shared", "-fPIC", "-s", "-O2", "-ffp-contract=off", "-fno-strict-aliasing", "-fwrapv")
-#: Set to 1 in the environment to import qauv.plant and qauv.controller from their .py sources.
+#: Set to 1 in the environment to import the model packages from their .py sources.
 PURE_PYTHON_VARIABLE = "QAUV_PURE_PYTHON"
 
 
@@ -172,7 +173,7 @@ def installed_copy():
 
 
 def compile_installed():
-    """Compile a copy of the installed qauv.plant and qauv.controller (unless done); return its package folder."""
+    """Compile a copy of the installed model packages (unless done); return its package folder."""
     target = installed_copy()
     if _complete(target):
         return target
@@ -209,7 +210,7 @@ class _CompiledModelFinder:
 
 
 def use_compiled_model():
-    """Import qauv.plant.* and qauv.controller.* compiled from now on, where `compile_installed` compiled these sources.
+    """Import the model modules compiled from now on, where `compile_installed` compiled these sources.
 
     Returns
     -------

@@ -30,7 +30,7 @@ SLAVES = {
 }
 SLAVE_FILES = ("__init__.py", "slave_support.py", "compiled.py")
 #: The model packages compiled with Cython (fmus/packaging/compile.py): in each FMU and for the installed qauv.
-MODEL_PACKAGES = ("plant", "controller")
+MODEL_PACKAGES = ("plant", "controller", "ocean", "sensors", "navigation")
 
 
 def sources(name, standalone=False):

@@ -11,11 +11,13 @@ import importlib.machinery
 import importlib.util
 from pathlib import Path
 
-#: The model modules (relative to the package that holds plant/ and controller/) that are compiled.
+#: The model modules (relative to the package that holds plant/, controller/, ocean/, sensors/ and navigation/) that
+#: are compiled; an FMU compiles those of the packages it carries.
 #: Order: a module after those it cimports.
 COMPILED_MODULES = ("plant.kinematics", "plant.thrusters", "plant.dynamics", "plant.integrator", "plant.simulator",
                     "controller.lag", "controller.law", "controller.observer", "controller.trajectories",
-                    "controller.tracker", "controller.baseline")
+                    "controller.tracker", "controller.baseline", "ocean.current", "sensors.suite",
+                    "navigation.kalman", "navigation.filter")
 
 
 def compilation_note(package):

@@ -5,8 +5,9 @@ law), `qauv.ocean` (the ocean current), `qauv.fmus` (FMU packaging and build),
 `qauv.cosim` (the co-simulation engine, system formats and the generic
 commands), `qauv.studies` (the paper's application: scenario, validation,
 sweeps, robustness, figures, the study commands); `qauv.cli` assembles the
-`qauv` command. Importing qauv makes qauv.plant and qauv.controller load
-their compiled copy where `qauv build` made one for these sources (see
+`qauv` command. Importing qauv makes the model packages (qauv.plant,
+qauv.controller, qauv.ocean, qauv.sensors, qauv.navigation) load their
+compiled copy where `qauv build` made one for these sources (see
 `qauv.fmus.packaging.compile`).
 
 The main tasks are calls of `qauv` itself: `qauv.run`, `qauv.load_system`,
