@@ -12,12 +12,26 @@ THRUSTS = tuple(f"plant.F{i}_applied" for i in range(1, 5))
 CURRENT = tuple(f"ocean.current_{axis}" for axis in ("north", "east", "down"))
 VELOCITIES = (("u", "m/s"), ("v", "m/s"), ("w", "m/s"), ("p", "rad/s"), ("q", "rad/s"), ("r", "rad/s"))
 ATTITUDE = (("phi", "rad"), ("theta", "rad"), ("psi", "rad"))
-#: The 3-D path's columns: the plant's position and the reference.
-PATH = ("controller.x_ref", "controller.y_ref", "controller.z_ref", "plant.x", "plant.y", "plant.z")
+#: The navigation filter's estimates drawn against the truth (`qauv run --sensing`): name, unit.
+NAVIGATED = (("x", "m"), ("y", "m"), ("z", "m"), ("psi", "rad"), ("u", "m/s"), ("v", "m/s"))
+#: The 3-D path's columns: the plant's position and the reference (and the filter's estimate, under sensing).
+PATH = ("controller.x_ref", "controller.y_ref", "controller.z_ref", "plant.x", "plant.y", "plant.z",
+        "navigation.x", "navigation.y", "navigation.z")
 
 
 def _norm(columns):
     return lambda r: np.linalg.norm(np.column_stack([r[c] for c in columns]), axis=1)
+
+
+def _navigation_error(name):
+    """The filter's error in `name`, estimate minus truth (an angle's wrapped to (-pi, pi])."""
+    if name == "psi":
+        return lambda r: np.angle(np.exp(1j * (r["navigation.psi"] - r["plant.psi"])))
+    return lambda r: r[f"navigation.{name}"] - r[f"plant.{name}"]
+
+
+def _three_sigma(name):
+    return lambda r: 3.0 * r[f"navigation.std_{name}"]
 
 
 #: Derived series: key -> function of a Result (one value per row).
@@ -27,6 +41,8 @@ SERIES = {
     "psi_e": yaw_error,
     "current speed": _norm(CURRENT),
     "current direction": lambda r: np.unwrap(np.arctan2(r["ocean.current_east"], r["ocean.current_north"])),
+    **{f"navigation error {n}": _navigation_error(n) for n, _ in NAVIGATED},
+    **{f"3 sigma {n}": _three_sigma(n) for n, _ in NAVIGATED},
 }
 #: Series that are angles unwrapped over the whole run.
 UNWRAPPED = ("current direction",)
@@ -34,7 +50,8 @@ UNWRAPPED = ("current direction",)
 RUN_KEYS = (tuple(f"controller.e_{axis}" for axis in "xyz") + ("|z1|",)
             + tuple(f"plant.{n}" for n, _ in ATTITUDE) + ("controller.psi_ref",)
             + tuple(f"plant.{n}" for n, _ in VELOCITIES) + THRUSTS + CURRENT
-            + ("current speed", "current direction"))
+            + ("current speed", "current direction")
+            + tuple(f"navigation error {n}" for n, _ in NAVIGATED) + tuple(f"3 sigma {n}" for n, _ in NAVIGATED))
 
 
 def function(key):

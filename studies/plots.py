@@ -17,6 +17,7 @@ from matplotlib.figure import Figure
 from qauv.studies.figure_file import save_figure
 from qauv.studies.figure_series import ATTITUDE as _STATES
 from qauv.studies.figure_series import CURRENT as _CURRENT
+from qauv.studies.figure_series import NAVIGATED as _NAVIGATED
 from qauv.studies.figure_series import THRUSTS as _THRUSTS
 from qauv.studies.figure_series import VELOCITIES as _VELOCITIES
 from qauv.studies.figure_series import xy
@@ -116,6 +117,30 @@ def current_figure(runs, path):
     return _time_panels(runs, panels, path, ncols=2)
 
 
+def navigation_figure(runs, path):
+    """The navigation filter against the truth (`qauv run --sensing`): the true and the estimated path seen from
+    above, and the filter's errors (estimate minus truth) with its ±3σ band (navigation.std_*)."""
+    fig, axes = _grid(1 + len(_NAVIGATED), 2)
+    plan = axes[0]
+    for label, r in runs:
+        plan.plot(r["plant.y"], r["plant.x"], lw=0.9, label=f"{label}: true" if len(runs) > 1 else "true")
+        plan.plot(r["navigation.y"], r["navigation.x"], lw=0.9, ls="--",
+                  label=f"{label}: estimated" if len(runs) > 1 else "estimated")
+    plan.set(xlabel="y, east (m)", ylabel="x, north (m)", aspect="equal", adjustable="datalim")
+    plan.grid(alpha=0.3)
+    plan.legend(fontsize=7)
+    for ax, (name, unit) in zip(axes[1:], _NAVIGATED):
+        _lines(ax, runs, f"navigation error {name}", f"{name} error ({unit})")
+        shown = [np.abs(line.get_ydata()).max() for line in ax.get_lines()]
+        for _, r in runs:
+            t, band = xy(r, f"3 sigma {name}")
+            ax.fill_between(t, -band, band, color="0.5", alpha=0.25, lw=0, label="±3σ")
+            shown.append(np.percentile(band, 95))  # the prior's wide start does not set the scale
+        ax.set_ylim(-1.2 * max(shown), 1.2 * max(shown))
+    axes[1].legend(fontsize=7)
+    return _save(fig, path)
+
+
 def _time_panels(runs, panels, path, ncols=1, n_panels=None):
     """One panel per (ylabel, series key of figure_series) over time; saved when path is given, else (fig, axes)."""
     fig, axes = _grid(n_panels or len(panels), ncols)
@@ -155,8 +180,9 @@ def _save(fig, path):
 
 
 def run_figures(result, out_dir, limits, plant_only=False):
-    """The figures of `qauv run` in out_dir: path, errors, attitude, velocities, thrusts, and the current
-    when the result has an instance `ocean`; their paths. plant_only: only those drawn from the plant's
+    """The figures of `qauv run` in out_dir: path, errors, attitude, velocities, thrusts, the current
+    when the result has an instance `ocean`, and the navigation filter against the truth when it has an
+    instance `navigation`; their paths. plant_only: only those drawn from the plant's
     (and the ocean's) outputs alone, for a controller other than ours: velocities, thrusts, current.
 
     matplotlib draws on one core: a fork of this process draws the figures after the first three
@@ -168,6 +194,8 @@ def run_figures(result, out_dir, limits, plant_only=False):
     figures += [(velocities_figure, "velocities.png", ()), (thrusts_figure, "thrusts.png", (limits, False))]
     if _CURRENT[0] in result:
         figures.append((current_figure, "current.png", ()))
+    if "navigation.x" in result:
+        figures.append((navigation_figure, "navigation.png", ()))
     draws = [lambda f=f, name=name, args=args: f(runs, out_dir / name, *args) for f, name, args in figures]
     here, forked = draws[:3], draws[3:]
     child = os.fork() if hasattr(os, "fork") else -1

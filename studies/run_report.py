@@ -6,7 +6,8 @@ from qauv.studies.scenario import CONTROLLER_INTERFACE, PLANT_INTERFACE, interfa
 from qauv.studies.tracking import TrackingSummary, tracking
 
 #: Every figure `qauv run` may draw into its folder (qauv.studies.plots.run_figures).
-FIGURES = ("path.png", "errors.png", "attitude.png", "velocities.png", "thrusts.png", "current.png")
+FIGURES = ("path.png", "errors.png", "attitude.png", "velocities.png", "thrusts.png", "current.png",
+           "navigation.png")
 
 
 def remove_figures(out):

@@ -69,6 +69,19 @@ def test_qauv_run_sensing_writes_true_and_estimated_states_side_by_side(sensing_
     info = json.loads((sensing_workdir / "out" / "run.json").read_text())
     assert info["instances"]["sensors"]["parameters"]["seed"] == 7
     assert "sensing suite default" in info["system"]
+    assert (sensing_workdir / "out" / "navigation.png").stat().st_size > 10_000, "the filter against the truth"
+
+
+def test_the_navigation_figures_errors_are_estimate_minus_truth_with_the_heading_wrapped():
+    from qauv.cosim.engine.results import Result
+    from qauv.studies.figure_series import SERIES
+
+    names = ["time", "plant.x", "navigation.x", "plant.psi", "navigation.psi", "navigation.std_psi"]
+    rows = np.array([[0.0, 1.0, 1.25, -3.1, 3.1, 0.01], [0.01, 2.0, 1.5, 0.2, 0.3, 0.02]])
+    result = Result(names, [""] * len(names), rows)
+    np.testing.assert_allclose(SERIES["navigation error x"](result), [0.25, -0.5])
+    np.testing.assert_allclose(SERIES["navigation error psi"](result), [6.2 - 2 * np.pi, 0.1], atol=1e-12)
+    np.testing.assert_allclose(SERIES["3 sigma psi"](result), [0.03, 0.06])
 
 
 def test_the_communication_step_reaches_the_sensors(sensing_workdir):
