@@ -141,6 +141,18 @@ def standalone_ocean_dir(standalone_fmu_dir, tmp_path_factory):
 
 
 @pytest.fixture(scope="session")
+def standalone_sensors_dir(standalone_fmu_dir, tmp_path_factory):
+    """QAUVSensors.fmu built with `standalone=True`, extracted."""
+    return _standalone("QAUVSensors", standalone_fmu_dir, tmp_path_factory)
+
+
+@pytest.fixture(scope="session")
+def standalone_navigation_dir(standalone_fmu_dir, tmp_path_factory):
+    """QAUVNavigation.fmu built with `standalone=True`, extracted."""
+    return _standalone("QAUVNavigation", standalone_fmu_dir, tmp_path_factory)
+
+
+@pytest.fixture(scope="session")
 def sensors_fmu(fmu_dir):
     """Path of a freshly built QAUVSensors.fmu."""
     return _built("QAUVSensors", fmu_dir)

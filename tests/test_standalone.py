@@ -96,8 +96,9 @@ def test_a_standalone_fmu_carries_libpython_its_standard_library_and_the_python_
 
 @pytest.mark.slow
 def test_each_standalone_fmu_is_at_most_10_MB_and_valid(standalone_plant_dir, standalone_controller_dir,
-                                                        standalone_ocean_dir, standalone_fmu_dir):
-    for name in NAMES:
+                                                        standalone_ocean_dir, standalone_sensors_dir,
+                                                        standalone_navigation_dir, standalone_fmu_dir):
+    for name in (*NAMES, "QAUVSensors", "QAUVNavigation"):
         fmu = standalone_fmu_dir / f"{name}.fmu"
         assert fmu.stat().st_size <= 10 * 2**20, (name, fmu.stat().st_size)
         assert validate_fmu(str(fmu)) == [], name
@@ -185,6 +186,34 @@ def test_with_no_python_on_the_machine_the_standalone_closed_loop_gives_the_norm
     assert np.array_equal(in_c, in_python)  # the two hosts run the same loop
     assert np.array_equal(own, in_c)
     assert math.hypot(in_c[-1, 1] - 40.0, in_c[-1, 2]) > 0.01  # the vehicle moved along the spiral
+
+
+def alone(unzipdir, steps, inputs=None):
+    """ctypes_host's loop SPEC of one FMU with its Real inputs held (`inputs` {name: value}, else 0.1, 0.2, ...),
+    all its Real outputs recorded."""
+    held = inputs or {name: 0.1 * (k + 1) for k, name in enumerate(sorted(_io(unzipdir, "input")))}
+    variables = model_description(unzipdir)[2]
+    return {"fmus": [str(unzipdir)], "start": 0.0, "step": H, "steps": steps,
+            "inputs": [[0, variables[n][0], v] for n, v in held.items() if variables[n][1] == "Real"],
+            "outputs": [[0, vr] for name, vr in _io(unzipdir, "output").items() if variables[name][1] == "Real"]}
+
+
+@pytest.mark.slow
+@pytest.mark.parametrize("name", ["QAUVSensors", "QAUVNavigation"])
+def test_with_no_python_on_the_machine_the_standalone_sensing_fmus_give_the_normal_rows(
+        name, sensors_dir, navigation_dir, standalone_sensors_dir, standalone_navigation_dir, tmp_path,
+        tmp_path_factory):
+    """Each alone in the C loop host, its inputs held (the sensors: a vehicle at the spiral's start, moving on;
+    the filter: held measurements with no sample flagged new, so that it dead-reckons): the standalone build with
+    every Python hidden gives the normal build's rows bit for bit, and they change from step to step."""
+    normal, own = {"QAUVSensors": (sensors_dir, standalone_sensors_dir),
+                   "QAUVNavigation": (navigation_dir, standalone_navigation_dir)}[name]
+    inputs = {"x": 40.0, "psi": math.pi / 2, "u": 1.2, "r": 0.03} if name == "QAUVSensors" else None
+    host = host_binary(tmp_path_factory, program="loop_host")
+    rows = run_loop_host(host, alone(normal, 200, inputs), tmp_path)
+    assert np.array_equal(run_loop_host(host, alone(own, 200, inputs), tmp_path, without_python,
+                                        env={"PATH": "/usr/bin:/bin"}), rows)
+    assert np.ptp(rows[:, 1:], axis=0).max() > 0, "the outputs move"
 
 
 @pytest.mark.slow

@@ -1,14 +1,15 @@
-"""`qauv build`: build QAUVPlant.fmu, QAUVController.fmu, OceanCurrent.fmu and QAUVBaseline.fmu into DIR.
+"""`qauv build`: build the package's FMUs into DIR: QAUVPlant, QAUVController, OceanCurrent, QAUVBaseline,
+QAUVBridge, QAUVSensors and QAUVNavigation (.fmu).
 
 DIR defaults to fmus/ (fmus/fmi3/ with `--fmi-version 3`, docs/fmi3.md), for handing them to other tools: the
 other commands find or build their FMUs in the FMU folder (qauv.fmus.packaging.cache). Each from its sources
 (the baseline controller: docs/controllers.md §4). With `--standalone`, FMUs that carry their own Python runtime
 (fmus/standalone by default, docs/standalone.md).
 
-It also compiles the installed qauv.plant and qauv.controller (see qauv.fmus.packaging.compile), which the
-in-process loop and the linearisation then run.
+It also compiles the installed model packages (qauv.plant, qauv.controller, qauv.ocean, qauv.sensors,
+qauv.navigation; see qauv.fmus.packaging.compile), which the in-process loops and the linearisation then run.
 """
-HELP = "build fmus/QAUVPlant.fmu, fmus/QAUVController.fmu, fmus/OceanCurrent.fmu and fmus/QAUVBaseline.fmu"
+HELP = "build the package's FMUs (fmus/QAUVPlant.fmu, fmus/QAUVController.fmu, ...) and compile its model code"
 #: Default output folder per FMI version, for handing the FMUs to other tools.
 DEFAULT_OUT = {2: "fmus", 3: "fmus/fmi3"}
 
