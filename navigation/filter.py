@@ -50,6 +50,8 @@ class NavigationFilter:
         self.t = None
         self.nis = dict.fromkeys(SENSORS, 0.0)
         self.rejected = dict.fromkeys(SENSORS, 0)
+        self.refused_in_a_row = 0  # acoustic fixes the gate refused since the last it took
+        self.position_resets = 0  # acoustic fixes taken as the position after a lock-out
         self.history = deque()  # per step: [t, dp, Q, depth, x, P] of the position filter after that step
 
     # ----- initialisation
@@ -198,6 +200,12 @@ class NavigationFilter:
         if self._gated("dvl", sum(u[2] for u in updated), 3):
             self.velocity = [u[:2] for u in updated]
 
+    def _locked_out(self):
+        """Count a refused acoustic fix; whether it ends a lock-out: fix_reset_after of them in a row (0: never)."""
+        self.refused_in_a_row += 1
+        after = self.params.fix_reset_after
+        return after > 0 and self.refused_in_a_row >= after
+
     def _depth_variance(self):
         p = self.params
         return p.depth_std ** 2 + p.depth_resolution ** 2 / 12.0
@@ -225,10 +233,16 @@ class NavigationFilter:
         _, _, _, _, x, P = self.history[index]
         R = [[m["usbl_std"] ** 2, 0.0, 0.0], [0.0, m["usbl_std"] ** 2, 0.0], [0.0, 0.0, m["usbl_std"] ** 2]]
         H = [[1.0, 0.0, 0.0], [0.0, 1.0, 0.0], [0.0, 0.0, 1.0]]
-        nu, S, S_inv, nis = innovation(x, P, H, R, [m["usbl_x"], m["usbl_y"], m["usbl_z"]])
-        if not self._gated("usbl", nis, 3):
+        z = [m["usbl_x"], m["usbl_y"], m["usbl_z"]]
+        nu, S, S_inv, nis = innovation(x, P, H, R, z)
+        if self._gated("usbl", nis, 3):
+            self.refused_in_a_row = 0
+            x, P = update(x, P, H, R, nu, S_inv)
+        elif self._locked_out():
+            x, P = z, R  # the fixes have disagreed with the estimate too often in a row: the estimate is wrong
+            self.refused_in_a_row, self.position_resets = 0, self.position_resets + 1
+        else:
             return
-        x, P = update(x, P, H, R, nu, S_inv)
         self.history[index][4:] = [x, P]
         Hd, Rd = [[0.0, 0.0, 1.0]], [[self._depth_variance()]]
         for entry in list(self.history)[index + 1:]:
@@ -273,7 +287,8 @@ class NavigationFilter:
         """The state as JSON-serialisable data."""
         return {"t": self.t, "roll": self.roll, "pitch": self.pitch, "heading": self.heading,
                 "velocity": self.velocity, "position": self.position, "rates": self.rates, "nis": self.nis,
-                "rejected": self.rejected, "history": list(self.history), "last_dt": self._last_dt}
+                "rejected": self.rejected, "refused_in_a_row": self.refused_in_a_row,
+                "position_resets": self.position_resets, "history": list(self.history), "last_dt": self._last_dt}
 
     def restore(self, snapshot):
         """Continue from a `snapshot()` (also after a JSON round trip)."""
@@ -284,5 +299,6 @@ class NavigationFilter:
             self.velocity = [tuple(a) for a in s["velocity"]]
             self.position, self.rates = tuple(s["position"]), tuple(s["rates"])
         self.nis, self.rejected = dict(s["nis"]), dict(s["rejected"])
+        self.refused_in_a_row, self.position_resets = s["refused_in_a_row"], s["position_resets"]
         self.history = deque(list(e) for e in s["history"])
         self._last_dt = s["last_dt"]

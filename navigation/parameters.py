@@ -34,6 +34,7 @@ class NavigationParameters:
     gate_1: float = 10.83  # chi-square gate of a scalar NIS (99.9 %)
     gate_3: float = 16.27  # chi-square gate of a 3-vector NIS (99.9 %)
     history: float = 5.0  # s, oldest acoustic fix the delayed update can take
+    fix_reset_after: float = 5.0  # acoustic fixes refused in a row after which the next refused is the new position
 
     def validate(self):
         """Raise ValueError naming the first parameter the filter cannot use; return self."""
@@ -74,6 +75,8 @@ _DOC = {
     "gate_1": ("", "chi-square gate of the NIS of a scalar measurement (depth, AHRS angle)"),
     "gate_3": ("", "chi-square gate of the NIS of a 3-vector measurement (DVL, acoustic fix)"),
     "history": ("s", "oldest acoustic fix (age) the delayed update takes"),
+    "fix_reset_after": ("", "acoustic fixes refused by the gate in a row after which the next one refused is taken "
+                            "as the position (a lock-out: the estimate, not the fixes, is wrong); 0: never"),
 }
 #: {name: (unit, description)} of every NavigationParameters field.
 NAVIGATION_PARAMETER_DOC = {name: _DOC[name] for name in NAVIGATION_PARAMETER_NAMES}

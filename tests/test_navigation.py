@@ -136,6 +136,32 @@ def test_a_gross_outlier_is_gated_and_counted():
     assert nav.estimate() == without.estimate()
 
 
+def test_a_confident_wrong_estimate_is_recovered_from_at_the_fifth_fix_refused_in_a_row():
+    """A prior 20 m east of the truth with sigma 2 m: every fix is refused by the gate (a lock-out) until the fifth
+    in a row, which becomes the position; from there the fixes are taken again. Without the reset
+    (fix_reset_after = 0) the error stays; four outliers in a row stay refused."""
+    prior = {"position_init_x": 40.0, "position_init_y": 20.0, "position_init_z": 0.0, "position_init_std": 2.0}
+    data = samples(T=20.0)
+    filters = {after: NavigationFilter(NavigationParameters(**prior, fix_reset_after=after)) for after in (5.0, 0.0)}
+    fixes = []
+    for t, m, new in data:
+        for nav in filters.values():
+            nav.step(t, m, new)
+        if new["usbl_new"]:
+            fixes.append((t, filters[5.0].rejected["usbl"], filters[5.0].position_resets))
+    assert [rejected for _, rejected, _ in fixes[:5]] == [1, 2, 3, 4, 5] and fixes[4][2] == 1
+    assert all(resets == 1 and rejected == 5 for _, rejected, resets in fixes[5:]), "later fixes are taken"
+    error = {after: math.hypot(*(np.array(nav.estimate()[:2]) - truth(20.0)[:2])) for after, nav in filters.items()}
+    assert error[5.0] < 3 * filters[5.0].standard_deviations()[0] < 1.0 and error[0.0] > 15.0
+    outliers = NavigationFilter(NavigationParameters(**{**prior, "position_init_y": 0.0}))
+    burst = 0
+    for t, m, new in data:
+        off = new["usbl_new"] and t > 10 and burst < 4  # the four fixes after t = 10 s, 50 m off
+        burst += off
+        outliers.step(t, {**m, "usbl_x": m["usbl_x"] + 50.0} if off else m, new)
+    assert burst == 4 and outliers.rejected["usbl"] == 4 and outliers.position_resets == 0
+
+
 def test_the_filter_initialises_itself_from_the_first_samples():
     """No prior worth the name (1 km): the attitude from the first AHRS sample, the position from the first fixes."""
     data = samples(T=5.0)

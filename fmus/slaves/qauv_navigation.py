@@ -51,6 +51,8 @@ class QAUVNavigation(QAUVSlave):
         + tuple(real(n, "output", u, f"estimated {n[:-4].replace('_', ' ')}") for n, u in BIASES)
         + tuple(Var(f"rejected_{s}", int, "output", "", f"{s} measurements refused by the chi-square gate", 0)
                 for s in SENSORS)
+        + (Var("position_resets", int, "output", "", "acoustic fixes taken as the position after a lock-out "
+               "(fix_reset_after refused in a row)", 0),)
         + parameter_vars(_DEFAULTS, NAVIGATION_PARAMETER_DOC)
     )
     _N = len(STATE_NAMES) * 2 + len(COVARIANCE) + 1 + len(SENSORS) + len(BIASES)
@@ -83,13 +85,16 @@ class QAUVNavigation(QAUVSlave):
     def _take(self, t, measurements, dt=None):
         self.filter.step(t, dict(zip((n for n, _ in MEASUREMENT_INPUTS), measurements)),
                          {n: bool(getattr(self, n)) for n in FLAG_INPUTS}, dt)
+        self._publish_counts()
+
+    def _publish_counts(self):
         for s in SENSORS:
             setattr(self, f"rejected_{s}", self.filter.rejected[s])
+        self.position_resets = self.filter.position_resets
 
     def snapshot(self):
         return self.filter.snapshot()
 
     def restore(self, snapshot):
         self.filter.restore(snapshot)
-        for s in SENSORS:
-            setattr(self, f"rejected_{s}", self.filter.rejected[s])
+        self._publish_counts()
