@@ -87,11 +87,14 @@ def test_a_sweeps_table_this_user_may_not_write_is_one_line_and_exit_code_4_and_
     (["run", "system.toml"], "system.toml", r"system file system\.toml: Permission denied: expected a file this user "
                                             r"may read"),
     (["sweep", "system.toml"], "system.toml", r"sweep spec system\.toml: Permission denied"),
+    (["run", "loop.ssp"], "loop.ssp", r"loop\.ssp: cannot read: Permission denied"),
     (["run", "fmus/QAUVPlant.fmu"], "fmus/QAUVPlant.fmu",
      r"fmus/QAUVPlant\.fmu: instance QAUVPlant: fmus/QAUVPlant\.fmu is not a readable FMU: .*Permission denied.*"),
 ])
 def test_an_input_this_user_may_not_read_is_refused_in_one_line_with_exit_code_2(workdir, command, name, message):
     path = workdir / name
+    if name == "loop.ssp":
+        assert qauv("export", "--ssp", name).returncode == 0
     if not path.exists():
         path.write_text('[instances]\nplant = "fmus/QAUVPlant.fmu"\n')
     path.chmod(0)

@@ -225,6 +225,10 @@ def _read(path, unpack_dir):
 
     if not path.is_file():
         raise ConfigurationError("no such file")
+    try:
+        path.open("rb").close()
+    except OSError as error:  # is_zipfile says False for a file it cannot open
+        raise ConfigurationError(f"cannot read: {error.strerror}") from None
     if not zipfile.is_zipfile(path):
         raise ConfigurationError(f"not an SSP archive (a zip file with {SSD_NAME})")
     with zipfile.ZipFile(path) as archive:
