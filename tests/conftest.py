@@ -122,34 +122,21 @@ def _standalone(name, folder, tmp_path_factory):
     return extract(fmu, unzipdir=tmp_path_factory.mktemp(f"standalone_{name}"))
 
 
-@pytest.fixture(scope="session")
-def standalone_plant_dir(standalone_fmu_dir, tmp_path_factory):
-    """QAUVPlant.fmu built with `standalone=True`, extracted."""
-    return _standalone("QAUVPlant", standalone_fmu_dir, tmp_path_factory)
+def _standalone_dir(name):
+    """A session fixture: `name`.fmu built with `standalone=True`, extracted."""
+    @pytest.fixture(scope="session")
+    def extracted(standalone_fmu_dir, tmp_path_factory):
+        return _standalone(name, standalone_fmu_dir, tmp_path_factory)
+
+    extracted.__doc__ = f"{name}.fmu built with `standalone=True`, extracted."
+    return extracted
 
 
-@pytest.fixture(scope="session")
-def standalone_controller_dir(standalone_fmu_dir, tmp_path_factory):
-    """QAUVController.fmu built with `standalone=True`, extracted."""
-    return _standalone("QAUVController", standalone_fmu_dir, tmp_path_factory)
-
-
-@pytest.fixture(scope="session")
-def standalone_ocean_dir(standalone_fmu_dir, tmp_path_factory):
-    """OceanCurrent.fmu built with `standalone=True`, extracted."""
-    return _standalone("OceanCurrent", standalone_fmu_dir, tmp_path_factory)
-
-
-@pytest.fixture(scope="session")
-def standalone_sensors_dir(standalone_fmu_dir, tmp_path_factory):
-    """QAUVSensors.fmu built with `standalone=True`, extracted."""
-    return _standalone("QAUVSensors", standalone_fmu_dir, tmp_path_factory)
-
-
-@pytest.fixture(scope="session")
-def standalone_navigation_dir(standalone_fmu_dir, tmp_path_factory):
-    """QAUVNavigation.fmu built with `standalone=True`, extracted."""
-    return _standalone("QAUVNavigation", standalone_fmu_dir, tmp_path_factory)
+standalone_plant_dir = _standalone_dir("QAUVPlant")
+standalone_controller_dir = _standalone_dir("QAUVController")
+standalone_ocean_dir = _standalone_dir("OceanCurrent")
+standalone_sensors_dir = _standalone_dir("QAUVSensors")
+standalone_navigation_dir = _standalone_dir("QAUVNavigation")
 
 
 @pytest.fixture(scope="session")
