@@ -2,16 +2,17 @@
 
 `qauv run` loads the FMUs into its own process (fmpy, as any importer does): an FMU that calls exit, crashes
 (a segfault) or is killed by the system's memory killer would take the command with it, leaving run.json
-without its ending and no word on what happened. `contained(body, name, out)` forks first, before anything is loaded:
-the child runs body() (the whole command, its error mapping included) and reports its exit code on a pipe as
-it ends (qauv.cosim.engine.interrupts.exit_process); the command's process only waits, for the child and for
-the writer processes it started, which hold the pipe too (result.csv's and run.mcap's: their last rows are on
-disk before the command reads them). A child that ends
-without reporting was ended by an FMU: the command says so in one line, marks run.json (when the run had
-begun) and exits with code 1, an FMU failed. Stop signals sent to the command (SIGINT, SIGTERM, SIGHUP, those
-it does not ignore) are passed on to the child, which stops as it would uncontained; a command killed outright
-(SIGKILL) takes the child down with it (SIGTERM, Linux). The rows of the chunk of steps in progress when the
-FMU ended the child are lost, as they are in memory (docs/commands.md).
+without its ending and no word on what happened. `contained(body, name, out)` forks first, before anything
+is loaded: the child runs body() (the whole command, its error mapping included) and reports its exit code
+on a pipe as it ends (qauv.cosim.engine.interrupts.exit_process); the command's process only waits, for the
+child and for the writer processes it started, which hold the pipe too (result.csv's and run.mcap's: their
+last rows are on disk before the command reads them). A child that ends without reporting was ended by an
+FMU: the command says so in one line, marks run.json (when the run had begun) and exits with code 1, an FMU
+failed. Stop signals sent to the command (SIGINT, SIGTERM, SIGHUP, those it does not ignore) are passed on
+to the child, which stops as it would uncontained; a copy that also reached it through the process group
+(the terminal's Ctrl-C) is ignored once it is stopping (qauv.cosim.engine.interrupts). A command killed
+outright (SIGKILL) takes the child down with it (SIGTERM, Linux). The rows of the chunk of steps in
+progress when the FMU ended the child are lost, as they are in memory (docs/commands.md).
 """
 import json
 import os
@@ -22,6 +23,7 @@ import traceback
 from contextlib import contextmanager
 
 from qauv.cosim.engine import interrupts
+from qauv.errors import STOP_EXIT_CODES
 
 #: Linux's prctl option that signals a process when its parent ends.
 _PR_SET_PDEATHSIG = 1
@@ -77,6 +79,8 @@ def _run_child(body, reported, command):
     code = 1
     try:
         code = body()
+    except KeyboardInterrupt as error:  # a second copy of a stop signal, come while the first was reported
+        code = getattr(error, "exit_code", STOP_EXIT_CODES["SIGINT"])
     except BaseException:  # what escapes the command's own error mapping: its traceback, as uncontained
         traceback.print_exc()
     interrupts.exit_process(code)

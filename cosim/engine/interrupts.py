@@ -111,7 +111,10 @@ def stops_between_chunks(abandon=None):
         os.write(stopped, b"x")
         watchdog.join()
         for s, h in previous.items():
-            signal.signal(s, h)
+            # a contained command's child that is stopping ignores the copies of the signal still on their way
+            # (the terminal's to the process group and the command's own, passed on): they must not interrupt
+            # the writing of the rows and run.json
+            signal.signal(s, signal.SIG_IGN if came and EXIT_REPORT is not None else h)
         for fd in (wake, woken, stop, stopped):
             os.close(fd)
     check()
