@@ -12,6 +12,7 @@ import subprocess
 import sys
 from contextlib import contextmanager
 
+import numpy as np
 import pandas as pd
 import pytest
 
@@ -53,8 +54,9 @@ def unwritable(path):
 @pytest.mark.parametrize("name, started", [("result.csv", False), ("run.json", False), ("run.mcap", True),
                                            ("animation.gif", True)])
 def test_an_output_this_user_may_not_write_is_one_line_and_exit_code_4(workdir, name, started):
-    """started: the file is written once the run has begun (the recording beside it, the animation after it), so
-    result.csv holds the rows from 0 s and run.json says how the run ended."""
+    """started: the file is written once the run has begun (the recording beside it, whose failure stops the run at
+    its next block of rows, which may be the first; the animation after it), so result.csv holds the rows from 0 s
+    and run.json says how the run ended."""
     (workdir / "out").mkdir()
     (workdir / "out" / name).write_text("an earlier file\n")
     with unwritable(workdir / "out" / name):
@@ -63,9 +65,11 @@ def test_an_output_this_user_may_not_write_is_one_line_and_exit_code_4(workdir, 
     line = one_line(run.stderr)
     assert re.fullmatch(rf"qauv run: out/{re.escape(name)}: {UNWRITABLE}", line), line
     assert (workdir / "out" / name).read_text() == "an earlier file\n"
-    if started:
+    if started:  # the rows from 0 s on, complete: all 51 after the run (the animation), else up to the failure
         frame = pd.read_csv(workdir / "out" / "result.csv")
-        assert frame["time"].iloc[0] == 0.0 and len(frame) > 1
+        assert len(frame) == 51 if name == "animation.gif" else len(frame) >= 1
+        np.testing.assert_allclose(frame["time"], 0.01 * np.arange(len(frame)), rtol=0, atol=1e-9)
+        assert not frame.isna().any().any()
         ended = json.loads((workdir / "out" / "run.json").read_text())["ended"]
         assert ended == ("stop time" if name == "animation.gif" else f"failed: {line[len('qauv run: '):]}")
 
