@@ -1,14 +1,31 @@
 """Shared fixtures: the FMUs are built once per test run from the sources in this tree, in folders that the
 pytest-xdist workers share (each FMU built by the first worker to ask, under a file lock); the user cache
-(qauv.fmus.packaging.cache) is a folder of each worker's session, never the user's."""
+(qauv.fmus.packaging.cache) is a folder of each worker's session, never the user's; the stop signals are at their
+defaults in every test."""
 import os
 import shutil
+import signal
 
 import pytest
 from filelock import FileLock
 from fmpy import extract
 
 from qauv.fmus.packaging.build import build_fmu
+
+
+@pytest.fixture(scope="session", autouse=True)
+def stop_signals_at_their_defaults():
+    """SIGINT, SIGTERM and SIGHUP at their defaults in the test process and the processes it starts, as in a
+    terminal: a session started in the background of a non-interactive shell ignores SIGINT (POSIX), one under
+    nohup SIGHUP, and `qauv`, as CPython does, keeps a signal it was started ignoring, so that the tests that
+    stop runs with signals would test nothing."""
+    previous = {s: signal.getsignal(s) for s in (signal.SIGINT, signal.SIGTERM, signal.SIGHUP)}
+    signal.signal(signal.SIGINT, signal.default_int_handler)
+    signal.signal(signal.SIGTERM, signal.SIG_DFL)
+    signal.signal(signal.SIGHUP, signal.SIG_DFL)
+    yield
+    for signum, handler in previous.items():
+        signal.signal(signum, handler)
 
 
 def _shared_folder(tmp_path_factory, name):

@@ -28,16 +28,8 @@ def qauv(*args, **kwargs):
     return subprocess.run([*QAUV, *args], capture_output=True, text=True, timeout=300, **kwargs)
 
 
-def default_stop_signals():
-    """In the child before it runs: the stop signals at their default disposition, as in a terminal (a test session
-    started under nohup ignores SIGHUP, and qauv run keeps a signal its parent ignores)."""
-    for signum in (signal.SIGINT, signal.SIGTERM, signal.SIGHUP):
-        signal.signal(signum, signal.SIG_DFL)
-
-
-def start(*args, preexec_fn=default_stop_signals, **kwargs):
-    return subprocess.Popen([*QAUV, *args], stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True,
-                            preexec_fn=preexec_fn, **kwargs)
+def start(*args, **kwargs):
+    return subprocess.Popen([*QAUV, *args], stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True, **kwargs)
 
 
 def wait_for(condition, timeout, what):
@@ -98,7 +90,6 @@ def test_a_second_run_into_its_folder_is_refused_and_sigterm_and_sighup_stop_it_
 
 def test_a_run_started_ignoring_sighup_as_under_nohup_goes_on_through_it(workdir):
     def ignore_sighup():
-        default_stop_signals()
         signal.signal(signal.SIGHUP, signal.SIG_IGN)
 
     run = start("run", "--stop-time", "100000", "--output-interval", "1", "--out", "out", preexec_fn=ignore_sighup)
