@@ -23,7 +23,8 @@ import sys
 
 import numpy as np
 
-from qauv.errors import ConfigurationError
+from qauv.cosim.engine.csv_sink import FRAME, FULL_EXIT  # not result_writers: the writer process needs no more
+from qauv.errors import ConfigurationError, output_failure
 
 #: Seconds between two /qauv/markers messages at least.
 MARKER_PERIOD = 0.1
@@ -220,9 +221,6 @@ def main(path):
     """The writer process: the setup, then row blocks on stdin, into the MCAP file `path`; finished at the end of
     its input, also after an error in a block. A file that cannot be written (full, or not this user's to write)
     ends it with one line on stderr and csv_sink.FULL_EXIT, which SinkProcess.close raises as an OutputError."""
-    from qauv.cosim.engine.csv_sink import FULL_EXIT  # not result_writers: the writer process needs no more
-    from qauv.errors import output_failure
-
     source = sys.stdin.buffer
     (size,) = SETUP.unpack(source.read(SETUP.size))
     setup = json.loads(source.read(size))
@@ -239,8 +237,6 @@ def main(path):
 
 def _record(source, recording, width):
     """Row blocks of `width` columns from `source` (FRAME-framed) into `recording`, finished at the end."""
-    from qauv.cosim.engine.csv_sink import FRAME
-
     try:
         while True:
             header = source.read(FRAME.size)

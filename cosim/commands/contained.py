@@ -23,7 +23,7 @@ import traceback
 from contextlib import contextmanager
 
 from qauv.cosim.engine import interrupts
-from qauv.errors import STOP_EXIT_CODES
+from qauv.errors import STOP_EXIT_CODES, SimulationError
 
 #: Linux's prctl option that signals a process when its parent ends.
 _PR_SET_PDEATHSIG = 1
@@ -93,7 +93,7 @@ def _end_with(command):
 
         ctypes.CDLL(None, use_errno=True).prctl(_PR_SET_PDEATHSIG, int(signal.SIGTERM), 0, 0, 0)
     if os.getppid() != command:
-        os._exit(interrupts.SIGNAL_EXIT_BASE + signal.SIGTERM)
+        os._exit(STOP_EXIT_CODES["SIGTERM"])
 
 
 @contextmanager
@@ -117,8 +117,6 @@ def _passed_on(child):
 def _ended_by_fmu(code, name, out, started):
     """The command's line and run.json's ending for a child that ended without reporting (exit `code`, negative:
     killed by that signal); 1."""
-    from qauv.errors import SimulationError
-
     how = f"was killed by {signal.Signals(-code).name}" if code < 0 else f"exited with code {code}"
     line = f"the run's process {how} before the run ended: an FMU ended it (a crash, its own exit, or the " \
            "system's memory killer)"
@@ -134,7 +132,7 @@ def _rows_kept(result, started):
     """What the run's result.csv holds, in words, or None when it is not this run's."""
     from qauv.cosim.engine.results import last_row
 
-    if not result.exists() or result.stat().st_mtime < started:
+    if not _written_since(result, started):
         return None
     row = last_row(result)
     return f"the rows up to t = {row['time']:g} s (those of the chunk of steps in progress are lost)" if row else \
@@ -148,13 +146,21 @@ def _mark(out, started, line):
     from qauv.errors import ConfigurationError
 
     path = out / "run.json"
+    if not _written_since(path, started):
+        return
     try:
-        if path.stat().st_mtime < started:
-            return
         info = json.loads(path.read_text())
         if "ended" in info:
             return
         with folder_lock(out, "run"):
             write_run_info(out / "result.csv", {**info, "ended": f"crashed: {line}"})
-    except (OSError, ValueError, ConfigurationError):  # not there, not JSON, or a new run holds the folder
+    except (OSError, ValueError, ConfigurationError):  # gone, not JSON, or a new run holds the folder
         pass
+
+
+def _written_since(path, started):
+    """Whether `path` exists and was written at or after `started` (time.time()): this run's file."""
+    try:
+        return path.stat().st_mtime >= started
+    except OSError:
+        return False

@@ -21,9 +21,9 @@ HELP = "write a system (default: the paper's closed loop) as SSP, OSP configurat
 
 
 def add_arguments(parser):
-    parser.add_argument("system", nargs="?", type=Path, help="system file; default: the paper's closed loop")
     from qauv.cosim.commands.planning import add_sensing_option
 
+    parser.add_argument("system", nargs="?", type=Path, help="system file; default: the paper's closed loop")
     parser.add_argument("--ocean", action="store_true", help="the paper's closed loop with the ocean current")
     add_sensing_option(parser)
     parser.add_argument("--ssp", type=Path, metavar="PATH.ssp", help="write an SSP archive")

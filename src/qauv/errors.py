@@ -13,6 +13,7 @@ prints `qauv COMMAND: message` on stderr. Model-level errors (such as
 packages, which run inside the FMUs; library code that calls the models turns
 them into one of these where a command needs it.
 """
+import errno
 
 
 class QAUVError(Exception):
@@ -94,8 +95,6 @@ UNWRITABLE = ("EACCES", "EPERM", "EROFS")
 def output_failure(error, path=None):
     """The one line of an OSError `error` raised writing an output, or None when it is not one (its errno is
     neither in FULL nor in UNWRITABLE): the file (the error's, else `path`), the system's reason and what to do."""
-    import errno
-
     name = errno.errorcode.get(error.errno)
     where = error.filename or path
     reason = f"{where}: {error.strerror}" if where else str(error.strerror or error)
