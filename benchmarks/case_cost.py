@@ -5,7 +5,7 @@
 Prints, with the machine's name, medians over N cases of the robustness
 study `model` (the paper's closed loop, plant parameters ±20 %):
 1. in one process, as CPU time (a loaded machine stretches wall times many
-   times over, CPU times far less), as a worker runs a case (qauv.studies.sweep.run_case_task,
+   times over, CPU times far less), as a worker runs a case (qauv.studies.campaigns.sweep.run_case_task,
    in memory with the metrics' columns only): building the case's system,
    reading and hashing the FMUs (ExtractedFMUs.prepare, from the second case
    on), planning, loading and instantiating the FMUs (fresh instances) against
@@ -33,11 +33,11 @@ from qauv.cosim.engine.instance import Instance
 from qauv.cosim.engine.instance_pool import InstancePool
 from qauv.cosim.engine.master import Master
 from qauv.cosim.engine.plan import make_plan
+from qauv.studies.campaigns.sweep_cases import sweep_cases
+from qauv.studies.campaigns.sweep_spec import apply_parameters, base_system, check_spec
 from qauv.studies.metrics import COLUMNS, case_metrics
-from qauv.studies.robustness import study_spec
+from qauv.studies.robustness.study import study_spec
 from qauv.studies.scenario import scenario_reference, thrust_limits
-from qauv.studies.sweep_cases import sweep_cases
-from qauv.studies.sweep_spec import apply_parameters, base_system, check_spec
 
 #: Phases timed apart, before the master run that does them again (its instances are its own).
 APART = ("load + instantiate", "take reset instances", "terminate + reset")
@@ -102,7 +102,7 @@ def on_cluster(spec, workers):
     import pandas as pd
     from distributed import LocalCluster
 
-    from qauv.studies.sweep import run_sweep
+    from qauv.studies.campaigns.sweep import run_sweep
 
     with LocalCluster(n_workers=workers, threads_per_worker=1, processes=True, host="127.0.0.1",
                       dashboard_address="127.0.0.1:0") as cluster, tempfile.TemporaryDirectory() as tmp:

@@ -2,7 +2,7 @@
 
     python benchmarks/fmi3_types.py [--repeat N] [--steps N]
 
-Two instances of the FMI 3.0 C test FMU tests/fmus/signals3.c (compiled here
+Two instances of the FMI 3.0 C test FMU tests/c_fmu_sources/signals3.c (compiled here
 with `cc`), a feeding b (Jacobi), in memory, through three connections of one
 set of types at a time: Float64, Int32 and Boolean (the types of our FMUs);
 Int64, UInt64 and Int8; Float32, an Enumeration and Int32. Each step is the

@@ -5,7 +5,7 @@
 Runs the paper's closed loop at its 0.01-s step (8.64 million steps for 24 h)
 under the master as `qauv run --output-interval S` runs it: result.csv every
 S seconds (its writer process beside the master), the figures' decimated data
-and the tracking summary from every step (qauv.studies.run_report.Observations).
+and the tracking summary from every step (qauv.studies.run.report.Observations).
 The missions run in the order short, long, short, each in a fresh process;
 prints, with the machine's name:
 1. the peak resident memory of the master's process and of the result.csv
@@ -39,7 +39,7 @@ from pathlib import Path
 from qauv.cosim.engine.master import Master
 from qauv.cosim.engine.plan import make_plan
 from qauv.cosim.commands.prebuild import build_stale
-from qauv.studies.run_report import Observations
+from qauv.studies.run.report import Observations
 from qauv.studies.scenario import paper_system
 
 hours, interval, out = float(sys.argv[1]), float(sys.argv[2]), Path(sys.argv[3])

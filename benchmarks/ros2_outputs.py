@@ -13,7 +13,7 @@ Prints, best of N, on the machine it names:
    rate (its start-up, imports and set-up, and reading every row);
 3. where the writer's time goes, in this process on the same rows: turning
    the rows into each topic's numbers and CDR bytes (numpy), and writing
-   them with the block writer (qauv.studies.mcap_blocks: records, zstd
+   them with the block writer (qauv.studies.ros2.blocks: records, zstd
    chunks, indexes, summary), per message; for comparison, the same messages
    through the `mcap` library's Writer, one Python add_message a message;
 4. the animation at its default settings (SPEED simulated s per s of film,
@@ -36,9 +36,9 @@ from mcap.writer import CompressionType, Writer
 from qauv.cosim.commands.prebuild import build_stale
 from qauv.cosim.engine.master import Master
 from qauv.cosim.engine.plan import make_plan
-from qauv.studies.animation import FPS, SIZE, SPEED, animate
-from qauv.studies.mcap_blocks import BlockWriter
-from qauv.studies.mcap_recording import CHUNK_BYTES, McapSink, Recording, reference_path, rows_between, vehicle_geometry
+from qauv.studies.figures.animation import FPS, SIZE, SPEED, animate
+from qauv.studies.ros2.blocks import BlockWriter
+from qauv.studies.ros2.recording import CHUNK_BYTES, McapSink, Recording, reference_path, rows_between, vehicle_geometry
 from qauv.studies.scenario import paper_system
 
 sys.path.insert(0, str(Path(__file__).parent))

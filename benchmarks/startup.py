@@ -47,9 +47,9 @@ import numpy, fmpy, matplotlib.pyplot
 from qauv.cosim.engine.extracted import ExtractedFMUs
 from qauv.cosim.engine.master import Master
 from qauv.cosim.commands.planning import planned
-from qauv.studies import plots
-from qauv.studies.default_system import PAPER
-from qauv.studies.run_report import report
+from qauv.studies.figures import plots
+from qauv.studies.run.default_system import PAPER
+from qauv.studies.run.report import report
 from qauv.fmus.packaging.cache import cache_root
 t1 = now()
 plan = planned(None, PAPER)

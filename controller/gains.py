@@ -43,7 +43,7 @@ class ControllerGains:
     # Filter time constants (s). Not in the paper. With 0.05 s the yaw-rate
     # filter destabilises the loop on the paper's spiral (a mode growing from
     # round-off to a limit cycle from t ~ 100 s, for any kappa_r >= 0.04 s;
-    # tests/test_closed_loop.py, docs/model.md §8). DSC needs kappa small
+    # tests/studies/test_closed_loop.py, docs/model.md §8). DSC needs kappa small
     # enough; 0.02 s keeps a margin and is used for all four.
     kappa_u: float = 0.02
     kappa_r: float = 0.02

@@ -1,19 +1,20 @@
-"""Build the C test FMUs of tests/fmus/ (NAME.c and NAME.xml): compiled with the system C compiler against
+"""Build the C test FMUs of tests/c_fmu_sources/ (NAME.c and NAME.xml): compiled with the system C compiler against
 the package's FMI 2.0 headers (fmus/native/fmi2/; an FMI 3.0 model description: its FMI 3.0 headers,
 fmus/native/fmi3/) and zipped with their model description.
 
-`python tests/c_fmus.py simple_vehicle tests/fmus` builds tests/fmus/simple_vehicle.fmu by hand (docs/system-files.md).
+`python tests/c_fmus.py simple_vehicle tests/c_fmu_sources` builds tests/c_fmu_sources/simple_vehicle.fmu by hand
+(docs/system-files.md).
 """
 import subprocess
 import zipfile
 from pathlib import Path
 
-SOURCES = Path(__file__).parent / "fmus"
+SOURCES = Path(__file__).parent / "c_fmu_sources"
 FMI2_HEADERS, FMI3_HEADERS = (Path(__file__).resolve().parent.parent / "fmus" / "native" / v for v in ("fmi2", "fmi3"))
 
 
 def build_c_fmu(name, out_dir, model_description=None, source=None):
-    """Compile tests/fmus/NAME.c into out_dir/NAME.fmu (model_description: replacement XML text; source: the C
+    """Compile tests/c_fmu_sources/NAME.c into out_dir/NAME.fmu (model_description: replacement XML text; source: the C
     file to compile instead); its path."""
     out_dir = Path(out_dir)
     library = out_dir / f"{name}.so"
@@ -31,7 +32,7 @@ def build_c_fmu(name, out_dir, model_description=None, source=None):
     return fmu
 
 
-if __name__ == "__main__":  # python tests/c_fmus.py NAME OUT_DIR: e.g. simple_vehicle tests/fmus
+if __name__ == "__main__":  # python tests/c_fmus.py NAME OUT_DIR: e.g. simple_vehicle tests/c_fmu_sources
     import sys
 
     print(f"wrote {build_c_fmu(sys.argv[1], sys.argv[2])}")

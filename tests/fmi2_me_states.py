@@ -3,7 +3,7 @@ calling sequence of a Model Exchange FMU and its table of the functions allowed 
 of the Model Exchange interface of fmus/native/binding.c (docs/model-exchange.md).
 
 Only the states our plant reaches: fatal is never reported; error through a refused
-fmi2ExitInitializationMode (tests/test_fmu_states.py drives the co-simulation table).
+fmi2ExitInitializationMode (tests/fmus/test_fmu_states.py drives the co-simulation table).
 """
 INSTANTIATED, INITIALIZATION, EVENT, CONTINUOUS, TERMINATED = (
     "instantiated", "initializationMode", "eventMode", "continuousTimeMode", "terminated")

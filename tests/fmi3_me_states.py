@@ -2,7 +2,7 @@
 (docs/model-exchange.md §2): FMI 3.0.1 §3.2.1 (the states of Model Exchange and the functions allowed in
 each), as the Modelica Reference FMUs enforce it (their src/fmi3Functions.c call masks).
 
-The Get/Set calls, common to co-simulation, are left to the co-simulation tests (tests/test_fmi3.py).
+The Get/Set calls, common to co-simulation, are left to the co-simulation tests (tests/fmus/test_fmi3.py).
 Only the states our plant reaches.
 """
 INSTANTIATED, INITIALIZATION, EVENT, CONTINUOUS, TERMINATED = (

@@ -1,4 +1,4 @@
-"""A call-sequence fuzzer of one extracted FMU, run as a child process by tests/test_fmu_fuzz.py so that a
+"""A call-sequence fuzzer of one extracted FMU, run as a child process by tests/fmus/test_fmu_fuzz.py so that a
 crash is seen as one (docs/binding.md).
 
     python tests/fmu_fuzz.py UNZIPDIR EXAMPLES

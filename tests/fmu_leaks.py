@@ -1,4 +1,4 @@
-"""The leak check of one extracted FMU, run as a child process by tests/test_fmu_fuzz.py (docs/binding.md).
+"""The leak check of one extracted FMU, run as a child process by tests/fmus/test_fmu_fuzz.py (docs/binding.md).
 
     python tests/fmu_leaks.py UNZIPDIR INSTANCES STATES
 

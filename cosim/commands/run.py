@@ -22,7 +22,7 @@ refused with one line naming the holder, exit code 2); a run whose result.csv
 would not fit the free space of DIR is warned about before it starts; a
 result that does not fit is exit code 4 with the complete rows kept; SIGTERM
 and SIGHUP stop it as SIGINT does (exit codes 143, 129, 130). Figures (the
-default system's report, qauv.studies.run_report):
+default system's report, qauv.studies.run.report):
 only for a system with our plant and controller (instances `plant` and
 `controller` with their interfaces); the tracking summary needs the controller
 only. --realtime [FACTOR] holds each step to the wall clock (qauv.cosim.engine.realtime). An application's

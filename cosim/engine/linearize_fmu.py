@@ -58,7 +58,7 @@ def linearize_fmu(path, x0, u0, h=None, *, states, inputs, parameters=None, rela
         The communication step in s; None (or 0): the FMU's DefaultExperiment stepSize.
     states : dict of str to (str, str)
         {state name: (output name, initial-value parameter name)}, from the caller (the QAUV plant's:
-        qauv.studies.linear_report.QAUV_STATES, QAUV_LAGGED_STATES with thruster lag).
+        qauv.studies.analysis.linear_report.QAUV_STATES, QAUV_LAGGED_STATES with thruster lag).
     inputs : sequence of str
         The names of the FMU's inputs to perturb, in the order of `u0`.
     parameters : dict of str to float, int or bool, or None

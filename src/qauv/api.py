@@ -8,7 +8,7 @@ Each call is one of the layers' own functions, chosen so that a user can guess
 it: `load_system` (qauv.cosim.formats), `paper_system` (qauv.studies.scenario),
 `run` (the master, qauv.cosim.engine.master, building our FMUs first where a
 system names them and they are missing or stale), `read_result`
-(qauv.cosim.engine.results), `sweep` (qauv.studies.sweep, on a Dask cluster),
+(qauv.cosim.engine.results), `sweep` (qauv.studies.campaigns.sweep, on a Dask cluster),
 `build` (qauv.fmus.packaging.build), `linearize` (qauv.plant.linear). `qauv`
 imports this module only when one of them is asked for, so that `import qauv`
 stays cheap.
@@ -113,14 +113,14 @@ def run(system, out=None, progress=None) -> RunOutcome:
 
 
 def sweep(spec, out, workers=None, **options) -> list:
-    """Run a sweep's cases on a Dask cluster, as `qauv sweep` does (qauv.studies.sweep.run_sweep); a folder of
+    """Run a sweep's cases on a Dask cluster, as `qauv sweep` does (qauv.studies.campaigns.sweep.run_sweep); a folder of
     the same sweep is resumed.
 
     Parameters
     ----------
     spec : SweepSpec or path-like
-        A spec (qauv.studies.sweep_spec) or its TOML file (docs/campaigns.md); our FMUs it uses are built first
-        where missing or stale.
+        A spec (qauv.studies.campaigns.sweep_spec) or its TOML file (docs/campaigns.md); our FMUs it uses are built
+        first where missing or stale.
     out : path-like
         The output folder: sweep.toml, cases.csv and the figures.
     workers : int, optional
@@ -134,8 +134,8 @@ def sweep(spec, out, workers=None, **options) -> list:
         The files written: cases.csv, then the figures.
     """
     from qauv.cosim.commands.prebuild import build_stale
-    from qauv.studies.sweep import run_sweep
-    from qauv.studies.sweep_spec import SweepSpec, base_system, load_spec
+    from qauv.studies.campaigns.sweep import run_sweep
+    from qauv.studies.campaigns.sweep_spec import SweepSpec, base_system, load_spec
 
     spec = spec if isinstance(spec, SweepSpec) else load_spec(spec)
     build_stale(base_system(spec), by_name=False)  # the spec's fmu_dir names its FMUs' folder

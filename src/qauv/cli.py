@@ -5,7 +5,7 @@ study commands of qauv.studies.
 `build` and `export` from qauv.cosim.commands, `run` from qauv.studies.commands.run
 (qauv.cosim's with --mcap and --animate), `paper`, `linearize`, `margins`,
 `sweep`, `robustness`, `compare`, `limit` and `serve-controller` from qauv.studies.commands, and
-qauv.studies.default_system.PAPER as the system `run` and `export` take when
+qauv.studies.run.default_system.PAPER as the system `run` and `export` take when
 no SYSTEM is given.
 """
 import os
@@ -49,7 +49,7 @@ def main(argv=None, contained=False):
     and those it starts, Dask's workers among them (docs/getting-started.md).
     """
     from qauv.cosim.engine.blas import ONE_THREAD
-    from qauv.studies.default_system import PAPER
+    from qauv.studies.run.default_system import PAPER
 
     for name, value in ONE_THREAD.items():
         os.environ.setdefault(name, value)

@@ -31,8 +31,8 @@ HELP = "rank controller FMUs on the robustness studies' cases; write DIR/league.
 def add_arguments(parser):
     from qauv.cosim.commands.planning import add_sensing_option
     from qauv.studies.commands.sweep import add_cluster_arguments, add_timeout_argument
-    from qauv.studies.league import CONTESTANT_FORM, DEFAULT_CONTESTANTS, QUICK_AXIS
-    from qauv.studies.robustness import QUICK, STUDIES
+    from qauv.studies.league.contest import CONTESTANT_FORM, DEFAULT_CONTESTANTS, QUICK_AXIS
+    from qauv.studies.robustness.study import QUICK, STUDIES
 
     parser.add_argument("--controller", action="append", metavar=CONTESTANT_FORM,
                         help="a contestant (repeatable; default, in the FMU folder: " + " ".join(DEFAULT_CONTESTANTS)
@@ -62,7 +62,13 @@ def run(args):
     from qauv.cosim.progress import ProgressBar
     from qauv.errors import ConfigurationError
     from qauv.studies.commands.sweep import prepare, summary_printer
-    from qauv.studies.league import check_league, default_contestants, league_specs, parse_contestant, run_league
+    from qauv.studies.league.contest import (
+        check_league,
+        default_contestants,
+        league_specs,
+        parse_contestant,
+        run_league,
+    )
 
     out = check_out_dir(args.out)
     if args.stop_time is not None and not args.stop_time > 0:
@@ -107,7 +113,7 @@ def _v_star(limit):
     from qauv.errors import ConfigurationError
     from qauv.plant import VehicleParameters
     from qauv.plant.limit import limit_speed
-    from qauv.studies.league_report import v_star_from_limit
+    from qauv.studies.league.report import v_star_from_limit
 
     if limit is None:
         return {"zero roll": limit_speed(), "free roll": limit_speed(free_roll=True)}

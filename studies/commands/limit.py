@@ -27,7 +27,7 @@ def add_arguments(parser):
 
 def run(args):
     from qauv.errors import ConfigurationError
-    from qauv.studies.limit_report import compute_limit, draw, summary, write_csv
+    from qauv.studies.analysis.limit_report import compute_limit, draw, summary, write_csv
 
     speeds = args.speed or list(SPEEDS)
     for v in speeds:

@@ -27,7 +27,7 @@ def add_arguments(parser):
 
 def run(args):
     from qauv.cosim.commands.output import check_out_dir
-    from qauv.studies.linear_report import linear_report, summary, write_json, write_plots
+    from qauv.studies.analysis.linear_report import linear_report, summary, write_json, write_plots
 
     check_out_dir(args.out)
     report = linear_report(args.speed, args.depth, args.yaw_rate, args.fmu, args.thruster_lag, args.current)

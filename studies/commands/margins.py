@@ -2,8 +2,8 @@
 
 Runs the loop in-process from the paper's initial state to t0, checks that it
 has settled, linearises controller and plant by central differences over one
-step (qauv.studies.closed_loop_linear), and gives loop-at-a-time gain, phase
-and delay margins per channel (qauv.studies.margins). Writes DIR/margins.json,
+step (qauv.studies.analysis.closed_loop_linear), and gives loop-at-a-time gain, phase
+and delay margins per channel (qauv.studies.analysis.margins). Writes DIR/margins.json,
 DIR/nyquist.png and DIR/bode.png.
 """
 import math
@@ -27,7 +27,7 @@ def add_arguments(parser):
 def run(args):
     from qauv.cosim.commands.output import check_out_dir
     from qauv.errors import ConfigurationError
-    from qauv.studies.margins import loop_margins, summary, write_json, write_plots
+    from qauv.studies.analysis.margins import loop_margins, summary, write_json, write_plots
 
     if args.controller_type not in (1, 2, 3, 4):
         raise ConfigurationError(f"--type {args.controller_type!r}: expected a controller type 1, 2, 3 or 4")

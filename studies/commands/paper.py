@@ -20,7 +20,7 @@ HELP = "reproduce the paper's Section 5: Figs. 6-12, summary.csv, validation.md 
 
 def add_arguments(parser):
     from qauv.studies.commands.sweep import add_cluster_arguments
-    from qauv.studies.sensitivity import QUICK_STOP, STUDIES
+    from qauv.studies.paper.sensitivity import QUICK_STOP, STUDIES
 
     parser.add_argument("--out", type=Path, default=Path("results/paper"),
                         help="output folder (default: results/paper)")
@@ -42,9 +42,9 @@ def run(args):
     from qauv.cosim.commands.output import check_out_dir
     from qauv.cosim.commands.prebuild import build_stale
     from qauv.errors import ConfigurationError
-    from qauv.studies.paper import run_campaign
+    from qauv.studies.paper.sensitivity import QUICK_STOP, STUDIES, study_specs
+    from qauv.studies.paper.study import run_campaign
     from qauv.studies.scenario import paper_system
-    from qauv.studies.sensitivity import QUICK_STOP, STUDIES, study_specs
 
     if args.docs and not args.validate:
         raise ConfigurationError(f"--docs {args.docs}: needs --validate")
@@ -67,8 +67,8 @@ def run(args):
 def _validate(args, stop_time, specs):
     from qauv.cosim.progress import ProgressBar
     from qauv.studies.commands.sweep import prepare, summary_printer
-    from qauv.studies.sensitivity import run_sensitivity
-    from qauv.studies.validation_docs import update_docs
+    from qauv.studies.paper.sensitivity import run_sensitivity
+    from qauv.studies.paper.validation_docs import update_docs
 
     if not prepare(specs, args):
         return 1

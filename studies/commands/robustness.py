@@ -25,7 +25,7 @@ HELP = "run the robustness study (ocean current, model mismatch, thruster lag); 
 def add_arguments(parser):
     from qauv.cosim.commands.planning import add_sensing_option
     from qauv.studies.commands.sweep import add_cluster_arguments, add_settings_argument, add_timeout_argument
-    from qauv.studies.robustness import QUICK, STUDIES
+    from qauv.studies.robustness.study import QUICK, STUDIES
 
     parser.add_argument("--out", type=Path, default=Path("results/robustness"),
                         help="output folder (default: results/robustness)")
@@ -49,7 +49,7 @@ def run(args):
     from qauv.cosim.engine.settings import refuse_repeats
     from qauv.cosim.progress import ProgressBar
     from qauv.studies.commands.sweep import prepare, summary_printer
-    from qauv.studies.robustness import STUDIES, checked_studies, run_robustness, study_spec
+    from qauv.studies.robustness.study import STUDIES, checked_studies, run_robustness, study_spec
 
     check_out_dir(args.out)
     for t in args.types or ():
@@ -73,7 +73,7 @@ def run(args):
             bar.close()
     if args.types:
         from qauv.plant.limit import limit_speed
-        from qauv.studies.robustness_comparison import type_tables, write_comparison
+        from qauv.studies.robustness.comparison import type_tables, write_comparison
 
         v_star = (limit_speed(), limit_speed(free_roll=True)) if "current" in names else (None, None)
         paths += write_comparison(args.out, type_tables(args.out, args.types, names), v_star)

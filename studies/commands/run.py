@@ -1,8 +1,8 @@
 """`qauv run` with this package's outputs: qauv.cosim.commands.run, plus --mcap and --animate (docs/ros2.md).
 
---mcap writes DIR/run.mcap, the run as a ROS 2 recording (qauv.studies.mcap_recording), beside the simulation;
+--mcap writes DIR/run.mcap, the run as a ROS 2 recording (qauv.studies.ros2.recording), beside the simulation;
 --mcap-rate thins it to a rate in Hz (default: every communication point). --animate writes DIR/animation.gif
-(and DIR/animation.mp4 where imageio-ffmpeg is installed) after the run (qauv.studies.animation), at
+(and DIR/animation.mp4 where imageio-ffmpeg is installed) after the run (qauv.studies.figures.animation), at
 --animate-speed simulated seconds per second of film and --animate-fps frames per second. A system file's
 [output] table may set the same (mcap, mcap_rate, animate, animate_speed, animate_fps); the command line wins.
 Exit code 2, before anything runs, for an unknown [output] key or a value out of range.
@@ -18,7 +18,7 @@ OUTPUT_KEYS = {"mcap": bool, "mcap_rate": float, "animate": bool, "animate_speed
 
 
 def add_arguments(parser):
-    from qauv.studies.animation_options import FPS, SPEED
+    from qauv.studies.figures.animation_options import FPS, SPEED
 
     generic.add_arguments(parser)
     parser.add_argument("--mcap", action="store_true", default=None,
@@ -38,7 +38,7 @@ def options(args):
     from qauv.cosim.engine.names import refuse_unknown_keys
     from qauv.cosim.formats.system_file import output_table
     from qauv.errors import ConfigurationError
-    from qauv.studies.animation_options import FPS, SPEED, check_rate
+    from qauv.studies.figures.animation_options import FPS, SPEED, check_rate
 
     table = output_table(args.system) if args.system is not None and args.system.suffix == ".toml" else {}
     refuse_unknown_keys(table, OUTPUT_KEYS, f"{args.system} [output]")
@@ -78,7 +78,7 @@ def run(args):
 def outputs(plan, out, chosen):
     """(observers, after) of qauv.cosim.commands.run for the outputs `chosen` (options())."""
     from qauv.errors import ConfigurationError
-    from qauv.studies.mcap_recording import McapSink, reference_path, rows_between, vehicle_geometry
+    from qauv.studies.ros2.recording import McapSink, reference_path, rows_between, vehicle_geometry
 
     vehicle = vehicle_geometry(plan)
     if chosen["animate"] and vehicle is None:
@@ -92,7 +92,7 @@ def outputs(plan, out, chosen):
             print(f"wrote {out / 'run.mcap'}")
         if chosen["animate"]:
             from qauv.cosim.engine.results import read_result
-            from qauv.studies.animation import animate
+            from qauv.studies.figures.animation import animate
 
             # the rows, where the run kept none (its report observed them as they came): result.csv read back
             result = outcome.result if outcome.result is not None else read_result(outcome.path)

@@ -35,7 +35,7 @@ def add_settings_argument(parser):
 
 def add_timeout_argument(parser):
     """--case-timeout, shared with `qauv robustness` and `qauv compare`."""
-    from qauv.studies.case_process import FACTOR, FLOOR
+    from qauv.studies.campaigns.case_process import FACTOR, FLOOR
 
     parser.add_argument("--case-timeout", type=float, metavar="S",
                         help=f"wall-time limit of each case in s; past it the case's process is killed and the case "
@@ -45,7 +45,7 @@ def add_timeout_argument(parser):
 
 def add_cluster_arguments(parser):
     """--scheduler, --workers and --wait-workers, shared with `qauv robustness` and `qauv paper`."""
-    from qauv.studies.cluster import WAIT_WORKERS
+    from qauv.studies.campaigns.cluster import WAIT_WORKERS
 
     parser.add_argument("--scheduler", metavar="ADDRESS",
                         help="a running Dask scheduler (tcp://host:port or tls://..., security from Dask's "
@@ -59,8 +59,8 @@ def add_cluster_arguments(parser):
 def run(args):
     from qauv.cosim.commands.output import check_out_dir
     from qauv.cosim.progress import ProgressBar
-    from qauv.studies.sweep import run_sweep
-    from qauv.studies.sweep_spec import load_spec, with_settings
+    from qauv.studies.campaigns.sweep import run_sweep
+    from qauv.studies.campaigns.sweep_spec import load_spec, with_settings
 
     spec = with_settings(load_spec(args.spec), args.set)
     out = check_out_dir(args.out or Path("results/sweep") / args.spec.stem)
@@ -85,7 +85,7 @@ def prepare(specs, args):
 
     from qauv.cosim.commands.prebuild import build_stale
     from qauv.errors import BuildError, ConfigurationError
-    from qauv.studies.sweep_spec import base_system
+    from qauv.studies.campaigns.sweep_spec import base_system
 
     if args.workers is not None and args.workers < 1:
         raise ConfigurationError(f"--workers {args.workers}: expected at least 1")

@@ -1,0 +1,75 @@
+"""`qauv limit`'s table and figure: the peak thrust of the spiral's quasi-steady trims against the current speed.
+
+The trims are `qauv.plant.limit`'s (docs/model.md §12). Writes DIR/limit.csv
+(speed in m/s, peak_thrust_zero_roll and peak_thrust_free_roll in N) and
+DIR/limit.png.
+"""
+import csv
+from dataclasses import dataclass
+
+from matplotlib.figure import Figure
+
+from qauv.plant import Vehicle
+from qauv.plant.limit import limit_speed, peak_thrust
+from qauv.studies.figures.file import save_figure
+
+COLUMNS = ("speed", "peak_thrust_zero_roll", "peak_thrust_free_roll")
+
+
+@dataclass(frozen=True)
+class Limit:
+    """Peak thrusts (N) at the speeds (m/s), V* with roll held at zero and free (m/s or None), F_max (N)."""
+
+    speeds: tuple
+    zero_roll: tuple
+    free_roll: tuple
+    v_star_zero_roll: object
+    v_star_free_roll: object
+    F_max: float
+
+
+def compute_limit(speeds):
+    """The Limit of the paper's vehicle and spiral at the current speeds `speeds` (m/s)."""
+    speeds = tuple(sorted(speeds))
+    return Limit(speeds, tuple(peak_thrust(v) for v in speeds), tuple(peak_thrust(v, free_roll=True) for v in speeds),
+                 limit_speed(), limit_speed(free_roll=True), Vehicle().F_max)
+
+
+def write_csv(limit, path):
+    """Write the table; return path."""
+    with open(path, "w", newline="") as f:
+        writer = csv.writer(f)
+        writer.writerow(COLUMNS)
+        writer.writerows(zip(limit.speeds, limit.zero_roll, limit.free_roll))
+    return path
+
+
+def summary(limit):
+    """V* in one line each, for the terminal."""
+    return "\n".join(f"V* ({label}): " + (f"{v:.3f} m/s, where the trim first needs more than {limit.F_max:g} N"
+                                          if v is not None else "none within 0-0.5 m/s")
+                     for label, v in (("roll held at zero", limit.v_star_zero_roll),
+                                      ("roll free", limit.v_star_free_roll)))
+
+
+def draw(limit, path, ax=None):
+    """limit.png: both peak thrusts against the speed, F_max and V*; or draw into `ax`."""
+    fig = None
+    if ax is None:
+        fig = Figure(figsize=(6.4, 4.0))
+        ax = fig.subplots()
+    ax.plot(limit.speeds, limit.zero_roll, "o-", label="roll held at zero")
+    ax.plot(limit.speeds, limit.free_roll, "s-", label="roll free (min max |F_i|)")
+    ax.axhline(limit.F_max, color="k", lw=0.8, ls="--", label=f"F_max = {limit.F_max:g} N")
+    for v, style in ((limit.v_star_zero_roll, "C0"), (limit.v_star_free_roll, "C1")):
+        if v is not None:
+            ax.axvline(v, color=style, lw=0.8, ls=":")
+    ax.set_xlabel("current speed (m/s)")
+    ax.set_ylabel("peak |F_i| of the trim over a revolution (N)")
+    ax.set_title("Quasi-steady trims on the paper's spiral")
+    ax.legend(fontsize=8)
+    ax.grid(True, alpha=0.3)
+    if fig is not None:
+        fig.tight_layout()
+        save_figure(fig, path, 120)
+    return path

@@ -1,0 +1,184 @@
+"""Loop-at-a-time stability margins of the linearised closed loop, per channel (docs/linearization.md).
+
+A channel's loop is broken at the measurement the controller reads for it:
+surge u, heave w, roll p, pitch q, yaw r (a plant output). With every other
+loop closed, L_i is the transfer from the value the controller is given for
+that signal to the plant's own value of it; the loop is y_i = L_i y_i, so the
+margins are those of the negative-feedback loop gain -L_i
+(`control.stability_margins`). The delay margin is the phase margin over the
+gain-crossover frequency (s). Everything is discrete-time at the loop's step h.
+"""
+import math
+
+import control
+import numpy as np
+
+from qauv.studies.analysis.closed_loop_linear import closed_loop
+
+#: Channel: the plant output at which its loop is broken.
+CHANNELS = {"surge": "u", "heave": "w", "roll": "p", "pitch": "q", "yaw": "r"}
+#: Points of the frequency grid of the margins (logarithmic, 1e-3 rad/s to pi / h).
+FREQUENCY_POINTS = 4000
+
+
+def loop_gain(plant, controller, signal):
+    """-L_i for the loop broken at the plant output `signal`: a discrete SISO StateSpace.
+
+    The controller's input `signal` is cut from the plant (its column of B and D zeroed) and
+    the loop closed with `control.feedback`; the cut input e then drives the closed loop through
+    that column, and the output is the plant's own value of the signal.
+    """
+    i = list(controller.input_labels).index(signal)
+    Bc, Dc = controller.B.copy(), controller.D.copy()
+    b_i, d_i = Bc[:, [i]].copy(), Dc[:, [i]].copy()
+    Bc[:, i], Dc[:, i] = 0.0, 0.0
+    cut = control.ss(controller.A, Bc, controller.C, Dc, dt=controller.dt)
+    closed = control.feedback(plant, cut, sign=1)  # states: the plant's, then the controller's
+    B_e = np.vstack([plant.B @ d_i, b_i])
+    C_i = np.hstack([plant.C[[i]], np.zeros((1, controller.nstates))])
+    L = control.ss(closed.A, B_e, C_i, np.zeros((1, 1)), dt=plant.dt)
+    return -L
+
+
+def channel_margins(plant, controller):
+    """{channel: {gain_margin, gain_margin_db, phase_margin_deg, delay_margin_s, crossover_rad_s, ...}}.
+
+    gain_margin is a factor (inf when the phase never crosses -180 deg), phase_margin_deg in deg,
+    crossover_rad_s the gain-crossover frequency (rad/s), phase_crossover_rad_s (rad/s), delay_margin_s
+    the phase margin over the crossover frequency (s), stability_margin the smallest distance of
+    the Nyquist curve from -1.
+    """
+    result = {}
+    for channel, signal in CHANNELS.items():
+        gm, pm, sm, wpc, wgc, _ = control.stability_margins(frequency_response(loop_gain(plant, controller, signal)))
+        delay = math.radians(pm) / wgc if np.isfinite(pm) and wgc > 0 else math.inf
+        result[channel] = {"signal": signal, "gain_margin": float(gm),
+                           "gain_margin_db": float(20 * math.log10(gm)) if np.isfinite(gm) and gm > 0 else math.inf,
+                           "phase_margin_deg": float(pm), "crossover_rad_s": float(wgc),
+                           "phase_crossover_rad_s": float(wpc), "delay_margin_s": float(delay),
+                           "stability_margin": float(sm)}
+    return result
+
+
+def frequency_grid(dt, n=FREQUENCY_POINTS):
+    """rad/s: n points, logarithmic from 1e-3 rad/s to the Nyquist frequency pi / dt."""
+    return np.logspace(-3, math.log10(math.pi / dt), n)
+
+
+def frequency_response(system, name=None):
+    """The discrete system's control.FrequencyResponseData on frequency_grid, named `name` (python-control's own
+    'frd' fallback for discrete systems of this order misplaces the crossovers, so the grid is given)."""
+    return control.frd(system, frequency_grid(system.dt), name=name)
+
+
+def closed_loop_poles(plant, controller):
+    """The closed loop's eigenvalues (discrete, per step) and their largest modulus."""
+    poles = np.linalg.eigvals(closed_loop(plant, controller).A)
+    return poles, float(np.abs(poles).max())
+
+
+def loop_margins(controller_type=3, motion="turn", speed=1.0, t0=300.0, T_thruster=0.0, gains=None):
+    """Linearise the closed loop of a controller type about a settled motion; its margins and poles.
+
+    Parameters
+    ----------
+    controller_type : int
+        1, 2, 3 or 4 (docs/controllers.md).
+    motion : str
+        'turn' (the paper's spiral), 'circle' (level) or 'line' (level, at `speed` m/s).
+    speed : float
+        The line's speed in m/s.
+    t0 : float
+        The time (s) at which the loop, started from the paper's initial state, is linearised.
+    T_thruster : float
+        The plant's thruster time constant in s (0: ideal thrusters).
+    gains : dict or None
+        Other ControllerGains fields {name: value}.
+
+    Returns
+    -------
+    dict
+        JSON-ready: the point (type, motion, t0, yaw rate, state), 'channels' (channel_margins),
+        'largest_pole_modulus' (per step; < 1: stable) and 'slowest_rate_1_s' (the largest real part
+        of log(pole) / h), with the loop gains under the key 'loops' (not JSON: StateSpace).
+
+    Raises
+    ------
+    qauv.errors.ConfigurationError
+        If a gain or the type is refused, or the loop does not settle (SteadyMotionError).
+    """
+    from qauv.controller import ControllerGains
+    from qauv.errors import ConfigurationError
+    from qauv.plant import ParameterError
+    from qauv.studies.analysis.closed_loop_linear import SteadyMotionError, linearize_loop, reference_for, steady_motion
+
+    try:
+        control_gains = ControllerGains(**{**(gains or {}), "controller_type": controller_type}).validate()
+        point = steady_motion(control_gains, reference_for(motion, speed), T_thruster=T_thruster, t0=t0)
+    except (ParameterError, SteadyMotionError) as error:
+        raise ConfigurationError(str(error)) from None
+    plant, controller = linearize_loop(point)
+    poles, largest = closed_loop_poles(plant, controller)
+    rates = np.log(poles.astype(complex)) / point.step
+    return {"controller_type": controller_type, "motion": motion, "t0_s": point.t0, "step_s": point.step,
+            "yaw_rate_rad_s": point.yaw_rate, "T_thruster_s": T_thruster,
+            "state": dict(zip(plant.state_labels, map(float, point.plant.state))),
+            "channels": channel_margins(plant, controller), "largest_pole_modulus": largest,
+            "slowest_rate_1_s": float(rates.real.max()),
+            "loops": {channel: loop_gain(plant, controller, signal) for channel, signal in CHANNELS.items()}}
+
+
+def write_json(path, result):
+    """Write result (loop_margins) without its loop gains to path as JSON (inf as the string 'inf'); return path."""
+    import json
+    from pathlib import Path
+
+    def plain(value):
+        if isinstance(value, dict):
+            return {k: plain(v) for k, v in value.items()}
+        return "inf" if isinstance(value, float) and math.isinf(value) else value
+
+    path = Path(path)
+    path.write_text(json.dumps(plain({k: v for k, v in result.items() if k != "loops"}), indent=2) + "\n")
+    return path
+
+
+def write_plots(result, out):
+    """Write out/nyquist.png and out/bode.png of every channel's loop gain -L_i; return the two paths."""
+    from pathlib import Path
+
+    import matplotlib.pyplot as plt
+
+    out = Path(out)
+    responses = {name: frequency_response(loop, name) for name, loop in result["loops"].items()}
+    labels = [f"{name} (broken at {CHANNELS[name]})" for name in responses]
+    paths = [out / "nyquist.png", out / "bode.png"]
+    figure, axis = plt.subplots(figsize=(7, 6))
+    for label, response in zip(labels, responses.values()):
+        values = response.complex.ravel()
+        axis.plot(values.real, values.imag, label=label)
+        axis.plot(values.real, -values.imag, color=axis.lines[-1].get_color(), linestyle=":")
+    axis.plot([-1], [0], "r+", markersize=12)
+    axis.set(xlabel="Re -L(e^(jωh))", ylabel="Im -L(e^(jωh))", title="Nyquist curves of the loop gains, one loop "
+             "broken at a time", xlim=(-2, 2), ylim=(-2, 2), aspect="equal")
+    axis.legend(fontsize=8)
+    figure.savefig(paths[0], dpi=120)
+    plt.close(figure)
+    plot = control.bode_plot(list(responses.values()), label=labels, title="Loop gains -L, one loop broken at a time")
+    plot.axes[0, 0].set_ylabel("|-L| (1)")
+    plot.axes[1, 0].set(ylabel="phase (deg)", xlabel="ω (rad/s)")
+    plot.figure.savefig(paths[1], dpi=120)
+    plt.close(plot.figure)
+    return paths
+
+
+def summary(result):
+    """The margins as a text table, one line per channel."""
+    lines = [f"Type {result['controller_type']}, {result['motion']} (t0 = {result['t0_s']:g} s, yaw rate "
+             f"{result['yaw_rate_rad_s']:.4f} rad/s, thruster lag {result['T_thruster_s']:g} s): largest closed-loop "
+             f"pole modulus {result['largest_pole_modulus']:.6f} per step",
+             "channel  signal  gain margin (dB)  phase margin (deg)  delay margin (s)  stability margin"]
+    for name, m in result["channels"].items():
+        lines.append(f"{name:8s} {m['signal']:6s}  {m['gain_margin_db']:16.2f}  {m['phase_margin_deg']:18.1f}  "
+                     f"{m['delay_margin_s']:16.3f}  {m['stability_margin']:16.3f}")
+    return "\n".join(lines)

@@ -1,0 +1,112 @@
+"""A child process that draws `qauv run`'s figures (qauv.studies.figures.plots.run_figures), started before the run.
+
+After the simulation, most of `qauv run`'s time is matplotlib's: its import
+(about half a second of one core) and the five figures (about 2 s of CPU
+in all). A FigureWorker is started when the command starts: the child imports
+matplotlib on the other core while the master simulates on this one, and once
+handed the result it draws the figures, part of them in a fork of itself
+(run_figures). Its numpy runs with one BLAS thread
+(qauv.cosim.engine.blas), so that the child forks with a single thread.
+
+The child is run by path (like qauv.cosim.engine.csv_sink, so that the working
+folder cannot shadow a module). Protocol: one pickled job on its stdin,
+(result, out_dir, limits, plant_only), the arguments of run_figures; one
+pickled reply on its stdout: ("drawn", paths), ("missing", message) when
+the result lacks a column that a figure needs, or ("full", message) when a
+figure did not fit (qauv.errors.OutputError). Anything else (the child
+could not start, died, or its figures raised) makes `figures` return None,
+and the caller draws the figures itself.
+"""
+import contextlib
+import os
+import pickle
+import subprocess
+import sys
+
+if __name__ == "__main__":  # run by path: its folder must not shadow other modules (python -P)
+    del sys.path[0]
+
+from qauv.cosim.engine.blas import one_thread_env  # noqa: E402
+
+
+class FigureWorker:
+    """The child process, started now; `figures(...)` hands it the result and returns what it drew."""
+
+    def __init__(self):
+        try:
+            # its own session: Ctrl-C at the terminal is the parent's to handle, which then ends the child
+            self.process = subprocess.Popen([sys.executable, __file__], stdin=subprocess.PIPE,
+                                            stdout=subprocess.PIPE, env=one_thread_env(), start_new_session=True)
+        except OSError:
+            self.process = None
+
+    def figures(self, result, out_dir, limits, plant_only=False):
+        """The paths of the figures the child drew into `out_dir` (arguments of plots.run_figures).
+
+        Returns
+        -------
+        list of pathlib.Path or None
+            None when the child did not draw them: it could not start or it failed (its error is on stderr).
+
+        Raises
+        ------
+        qauv.cosim.engine.results.MissingColumn
+            The result lacks a column a figure needs (the message names it).
+        qauv.errors.OutputError
+            A figure did not fit (the message names it).
+        """
+        if self.process is None:
+            return None
+        try:
+            pickle.dump((result, out_dir, limits, plant_only), self.process.stdin, protocol=pickle.HIGHEST_PROTOCOL)
+            self.process.stdin.close()
+            kind, value = pickle.load(self.process.stdout)
+        except (OSError, EOFError, pickle.UnpicklingError, ValueError):
+            return None
+        finally:
+            self.close()
+        if kind == "missing":
+            from qauv.cosim.engine.results import MissingColumn  # numpy: this module is imported before it
+
+            raise MissingColumn(value)
+        if kind == "full":
+            from qauv.errors import OutputError
+
+            raise OutputError(value)
+        return value
+
+    def close(self):
+        """End the child (at once: once it has replied, every figure is on disk)."""
+        if self.process is None:
+            return
+        if self.process.poll() is None:
+            self.process.kill()
+        self.process.wait()
+        for stream in (self.process.stdin, self.process.stdout):
+            with contextlib.suppress(OSError):  # a child that died leaves a broken pipe
+                stream.close()
+
+
+def main():
+    from qauv.cosim.engine.results import MissingColumn
+    from qauv.errors import OutputError
+    from qauv.studies.figures.plots import run_figures  # matplotlib: imported while the parent simulates
+
+    try:
+        job = pickle.load(sys.stdin.buffer)
+    except EOFError:  # the parent ended without asking for figures
+        return
+    try:
+        reply = ("drawn", run_figures(*job))
+    except MissingColumn as error:
+        reply = ("missing", str(error))
+    except OutputError as error:
+        reply = ("full", str(error))
+    pickle.dump(reply, sys.stdout.buffer)
+    sys.stdout.flush()
+    # every figure is on disk: leave without the interpreter's clean-up of matplotlib's objects (a few tenths of a s)
+    os._exit(0)
+
+
+if __name__ == "__main__":
+    main()

@@ -1,0 +1,116 @@
+"""The linearised closed loop and its loop-at-a-time margins (studies/analysis/margins.py, docs/linearization.md).
+
+Checked by routes independent of python-control's margin search: the loop's
+eigenvalues with a gain inserted in the broken loop (they reach the unit circle
+at the gain margin), and the nonlinear loop's own response to a small
+perturbation against the linear prediction.
+"""
+import json
+import math
+
+import control
+import numpy as np
+import pytest
+
+from qauv.cli import main
+from qauv.controller import ControllerGains, ReferenceParameters, Tracker
+from qauv.plant import PlantSimulator
+from qauv.studies.analysis.closed_loop_linear import at_same_point, closed_loop, linearize_loop, steady_motion
+from qauv.studies.analysis.margins import CHANNELS, channel_margins, closed_loop_poles
+
+T0 = 150.0  # s: the spiral's turn has settled (SETTLE_TOLERANCE)
+
+
+@pytest.fixture(scope="module")
+def turn():
+    """Type 4 settled on the paper's spiral turn."""
+    return steady_motion(ControllerGains(controller_type=4), ReferenceParameters(), t0=T0)
+
+
+def loop(motion, controller_type=4, T_thruster=0.0, **gains):
+    point = at_same_point(motion, T_thruster, ControllerGains(controller_type=controller_type, **gains))
+    return point, *linearize_loop(point)
+
+
+def largest_pole_with_gain(plant, controller, signal, k):
+    """Largest closed-loop pole modulus with the controller's input `signal` scaled by k."""
+    i = list(controller.input_labels).index(signal)
+    B, D = controller.B.copy(), controller.D.copy()
+    B[:, i] *= k
+    D[:, i] *= k
+    scaled = control.ss(controller.A, B, controller.C, D, dt=controller.dt)
+    return np.abs(np.linalg.eigvals(closed_loop(plant, scaled).A)).max()
+
+
+@pytest.mark.slow
+@pytest.mark.parametrize(("controller_type", "gains"), [(3, {}), (4, {"T_v4": 1e-6}), (4, {})])
+def test_the_loop_turns_unstable_at_each_channels_gain_margin(turn, controller_type, gains):
+    """Inside the gain margin the eigenvalues stay in the unit circle, 3 % beyond it one leaves."""
+    _, plant, controller = loop(turn, controller_type, **gains)
+    assert closed_loop_poles(plant, controller)[1] < 1.0
+    for channel, m in channel_margins(plant, controller).items():
+        gm = m["gain_margin"]
+        if not math.isfinite(gm):
+            continue
+        signal = CHANNELS[channel]
+        assert largest_pole_with_gain(plant, controller, signal, gm / 1.03) < 1.0, (channel, gm)
+        assert largest_pole_with_gain(plant, controller, signal, gm * 1.03) > 1.0, (channel, gm)
+
+
+@pytest.mark.slow
+def test_the_linear_loop_predicts_the_nonlinear_loops_response_to_a_small_perturbation(turn):
+    """A yaw-rate kick of 1e-4 rad/s, 2 s of the nonlinear loop against A^k (the attitude and body velocities)."""
+    point, plant, controller = loop(turn)
+    A = closed_loop(plant, controller).A
+    kick = np.zeros(A.shape[0])
+    kick[11] = 1e-4
+    steps = 200
+
+    def nonlinear(delta):
+        sim = PlantSimulator(point.plant.vehicle, tuple(np.array(point.plant.state) + delta), point.plant.n_substeps)
+        tracker = Tracker(point.tracker.gains, point.tracker.vehicle, point.reference)
+        tracker.restore(json.loads(json.dumps(point.tracker.snapshot())))
+        for k in range(steps):
+            t = point.t0 + k * point.step
+            sample = tracker.sample(t, sim.state)
+            tracker.advance(sample, point.step)
+            sim.step(sample.outputs[:4], point.step, t)
+        return np.array(sim.state)
+
+    actual = nonlinear(kick[:12]) - nonlinear(np.zeros(12))
+    predicted = np.linalg.matrix_power(A, steps) @ kick
+    body = slice(3, 12)  # phi, theta, psi and the body velocities: unchanged by the turning frame
+    assert np.abs(actual[body]).max() > 1e-6  # the kick has not died out
+    np.testing.assert_allclose(actual[body], predicted[body], atol=2e-3 * np.abs(predicted[body]).max())
+
+
+@pytest.mark.slow
+@pytest.mark.parametrize(("T_thruster", "T_lag"), [(0.35, 0.0), (0.35, 0.35), (0.35, 0.7), (0.15, None),
+                                                   (0.45, None), (0.0, 0.35)])
+def test_the_loop_is_stable_for_any_assumed_lag_up_to_twice_the_true_one(turn, T_thruster, T_lag):
+    """docs/model.md §11: T_lag in [0, 2 T] and T in [0, 0.5 s] with the default T_lag (points of no study)."""
+    _, plant, controller = loop(turn, T_thruster=T_thruster, **({} if T_lag is None else {"T_lag": T_lag}))
+    assert closed_loop_poles(plant, controller)[1] < 1.0
+
+
+@pytest.mark.slow
+def test_margins_command_writes_every_channel_and_the_yaw_loop_has_its_margin(tmp_path, capsys):
+    assert main(["margins", "--type", "4", "--t0", str(T0), "--out", str(tmp_path)]) == 0
+    data = json.loads((tmp_path / "margins.json").read_text())
+    assert set(data["channels"]) == set(CHANNELS) and data["largest_pole_modulus"] < 1.0
+    yaw = data["channels"]["yaw"]
+    assert yaw["phase_margin_deg"] == "inf" or yaw["phase_margin_deg"] >= 45.0, yaw
+    assert yaw["gain_margin_db"] >= 6.0, yaw
+    for plot in ("nyquist.png", "bode.png"):
+        assert (tmp_path / plot).read_bytes()[:8] == b"\x89PNG\r\n\x1a\n", plot
+    assert "yaw" in capsys.readouterr().out
+
+
+@pytest.mark.parametrize(("arguments", "start"), [(["--type", "5"], "qauv margins: --type 5"),
+                                                  (["--t0", "20"], "qauv margins: the closed loop has not settled"),
+                                                  (["--motion", "hover"], "qauv margins: motion = 'hover'")])
+def test_bad_input_is_one_line_and_exit_code_2(tmp_path, capsys, arguments, start):
+    assert main(["margins", *arguments, "--out", str(tmp_path / "m")]) == 2
+    error = capsys.readouterr().err
+    assert error.startswith(start) and error.count("\n") == 1, error
+    assert not (tmp_path / "m").exists()
