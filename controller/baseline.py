@@ -49,7 +49,7 @@ class BaselineGains:
     kp_phi: float = 4.0  # 1/s^2
     kd_phi: float = 4.0  # 1/s
 
-    def validate(self):
+    def validate(self) -> "BaselineGains":
         """Raise ParameterError naming the first gain that is unusable; return self."""
         for f in fields(self):
             value = getattr(self, f.name)
@@ -90,14 +90,15 @@ _DT = 1e-3  # s, half-interval of the turn rate's central difference
 class BaselineSample:
     """One evaluation of the baseline at a sample time: outputs, the integrands, and whether it saturates."""
 
-    def __init__(self, outputs, integrands, saturated):
+    def __init__(self, outputs: tuple[float, ...], integrands: tuple[float, ...], saturated: bool) -> None:
         self.outputs, self.integrands, self.saturated = outputs, integrands, saturated
 
 
 class BaselineTracker:
     """The baseline controller's state (three integrals) and its step; the interface of controller.Tracker."""
 
-    def __init__(self, gains=None, vehicle=None, reference=None):
+    def __init__(self, gains: BaselineGains | None = None, vehicle: Vehicle | None = None,
+                 reference: ReferenceParameters | None = None) -> None:
         self.gains = (gains or BaselineGains()).validate()
         self.vehicle = vehicle or Vehicle()
         reference = (reference or ReferenceParameters()).validate()
@@ -106,7 +107,7 @@ class BaselineTracker:
         self.trajectory = reference.trajectory()
         self.integrals = (0.0,) * _INTEGRALS
 
-    def sample(self, t, y):
+    def sample(self, t: float, y: tuple[float, ...]) -> BaselineSample:
         """Evaluate the law at time t (s) for measurement y (the plant's 12 outputs).
 
         Changes no state. Raises ValueError if the result is unusable.
@@ -117,7 +118,8 @@ class BaselineTracker:
         g, vehicle = self.gains, self.vehicle
         m1, _, m3, m4, _, m6 = vehicle.masses
         d1, _, d3, _, _, d6 = vehicle.dampings
-        x_d, y_d, z_d, vx_d, vy_d, vz_d = self.trajectory.at(t)
+        # __init__ requires a reference with a trajectory of its own
+        x_d, y_d, z_d, vx_d, vy_d, vz_d = self.trajectory.at(t)  # pyright: ignore[reportOptionalMemberAccess]
         speed = math.hypot(vx_d, vy_d)
         tx, ty = (vx_d / speed, vy_d / speed) if speed > 0 else (math.cos(psi), math.sin(psi))
         psi_los = math.atan2(y_d + g.look_ahead * ty - y_, x_d + g.look_ahead * tx - x)
@@ -139,19 +141,19 @@ class BaselineTracker:
         saturated = any(f < vehicle.F_min or f > vehicle.F_max for f in F)
         return BaselineSample(F + (psi_los, u_d, e_psi, e_along, e_z), (e_psi, u_d - u, e_z), saturated)
 
-    def advance(self, sample, h):
+    def advance(self, sample: BaselineSample, h: float) -> None:
         """Move the integrals from t to t + h (s), the integrands held; frozen when the command saturates."""
         if not sample.saturated:
             self.integrals = tuple(i + h * e for i, e in zip(self.integrals, sample.integrands))
 
-    def snapshot(self):
+    def snapshot(self) -> dict[str, list[float]]:
         return {"integrals": list(self.integrals)}
 
-    def restore(self, snapshot):
+    def restore(self, snapshot: dict[str, list[float]]) -> None:
         self.integrals = tuple(snapshot["integrals"])
 
 
-def _turn_rate(trajectory, t):
+def _turn_rate(trajectory, t: float) -> float:
     """The path's horizontal turn rate (rad/s) at t: central difference of the tangent's heading over ±_DT."""
     (vx0, vy0), (vx1, vy1) = (trajectory.at(t - _DT)[3:5], trajectory.at(t + _DT)[3:5])
     if not (vx0 or vy0) or not (vx1 or vy1):
@@ -159,7 +161,7 @@ def _turn_rate(trajectory, t):
     return _wrap(math.atan2(vy1, vx1) - math.atan2(vy0, vx0)) / (2 * _DT)
 
 
-def _wrap(angle):
+def _wrap(angle: float) -> float:
     """angle (rad) wrapped to (-pi, pi]."""
     wrapped = math.fmod(angle + math.pi, 2 * math.pi)
     return (wrapped + 2 * math.pi if wrapped <= 0 else wrapped) - math.pi

@@ -68,53 +68,53 @@ class ControllerGains:
     T_v4: float = 2.0  # s
 
     @property
-    def K1(self):
+    def K1(self) -> tuple[float, ...]:
         return (self.K1_1, self.K1_2, self.K1_3)
 
     @property
-    def K2(self):
+    def K2(self) -> tuple[float, ...]:
         return (self.K2_1, self.K2_2, self.K2_3)
 
     @property
-    def Ks(self):
+    def Ks(self) -> tuple[float, ...]:
         return (self.Ks_1, self.Ks_2, self.Ks_3, self.Ks_4)
 
     @property
-    def K_xi(self):
+    def K_xi(self) -> tuple[float, ...]:
         return (self.K_xi_1, self.K_xi_2, self.K_xi_3, self.K_xi_4)
 
     @property
-    def kappa(self):
+    def kappa(self) -> tuple[float, ...]:
         """Filter time constants (kappa_u, kappa_r, kappa_w, kappa_p) in s."""
         return (self.kappa_u, self.kappa_r, self.kappa_w, self.kappa_p)
 
     @property
-    def sg(self):
+    def sg(self) -> float:
         """sgn(delta) with the signum on; 1 without it (the reference-[15] error)."""
         return math.copysign(1.0, self.delta) if self.use_signum else 1.0
 
     @property
-    def observer_gains(self):
+    def observer_gains(self) -> tuple[float, ...]:
         """(L_nu, L_c, L_d) of Type 4's observer, in 1/s, 1/s^2, 1/s^2."""
         return (self.L_nu, self.L_c, self.L_d)
 
     @property
-    def uses_filters(self):
+    def uses_filters(self) -> bool:
         return self.controller_type != TYPE_NO_DSC
 
     @property
-    def uses_backward_difference(self):
+    def uses_backward_difference(self) -> bool:
         return not self.uses_filters and self.type2_derivative == DERIVATIVE_BACKWARD
 
     @property
-    def uses_arctan(self):
+    def uses_arctan(self) -> bool:
         return self.controller_type in (TYPE_DSC_ARCTAN, TYPE_OBSERVER)
 
     @property
-    def uses_observer(self):
+    def uses_observer(self) -> bool:
         return self.controller_type == TYPE_OBSERVER
 
-    def validate(self):
+    def validate(self) -> "ControllerGains":
         """Raise ParameterError naming the first parameter the law cannot use; return self."""
         for f in fields(self):
             value = getattr(self, f.name)

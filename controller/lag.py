@@ -14,13 +14,13 @@ inside the controller FMU.
 """
 
 
-def command(thrust, F_law, g_lag):
+def command(thrust: tuple[float, ...], F_law: tuple[float, ...], g_lag: float) -> tuple[float, ...]:
     """F_c = F_hat + g_lag (F_law - F_hat), N, for each of the four thrusters."""
     return (thrust[0] + g_lag * (F_law[0] - thrust[0]), thrust[1] + g_lag * (F_law[1] - thrust[1]),
             thrust[2] + g_lag * (F_law[2] - thrust[2]), thrust[3] + g_lag * (F_law[3] - thrust[3]))
 
 
-def predicted_thrust(thrust, applied_command, decay):
+def predicted_thrust(thrust: tuple[float, ...], applied_command: tuple[float, ...], decay: float) -> tuple[float, ...]:
     """F_hat after one step with sat(F_c) held: sat(F_c) + (F_hat - sat(F_c)) decay, decay = exp(-h / T_lag)."""
     return (applied_command[0] + (thrust[0] - applied_command[0]) * decay,
             applied_command[1] + (thrust[1] - applied_command[1]) * decay,

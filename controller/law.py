@@ -5,13 +5,21 @@ P = diag(-sg, -delta, -sg), rho = (delta, 0, 0). J is J1(eta2) from
 `plant.kinematics` as a tuple of rows. Units: m, rad, s, N, N m.
 Standard library only: this module runs inside the controller FMU.
 """
+from __future__ import annotations
+
 import math
+from typing import TYPE_CHECKING
 
 from ..plant.kinematics import matTvec
 from ..plant.thrusters import dot4
 
+if TYPE_CHECKING:
+    from ..plant.dynamics import Vehicle
 
-def hand_position_error(J, position_error, eta1_d_dot, v, q, sg, delta):
+
+def hand_position_error(J: tuple[tuple[float, ...], ...], position_error: tuple[float, ...],
+                        eta1_d_dot: tuple[float, ...], v: float, q: float, sg: float,
+                        delta: float) -> tuple[tuple[float, ...], tuple[float, ...]]:
     """(z1, drift) of eq. (13)-(14); position_error = eta1_d - eta1 (m), eta1_d_dot in m/s.
 
     z1 = sg J1^T (eta1_d - eta1) - rho (m), and drift = (0, -sg v, delta q) + sg J1^T eta1_d_dot
@@ -22,7 +30,8 @@ def hand_position_error(J, position_error, eta1_d_dot, v, q, sg, delta):
     return (sg * e1 - delta, sg * e2, sg * e3), (sg * a1, sg * (a2 - v), sg * a3 + delta * q)
 
 
-def virtual_control(z1, drift, K1, use_arctan, sg, delta):
+def virtual_control(z1: tuple[float, ...], drift: tuple[float, ...], K1: tuple[float, ...], use_arctan: bool, sg: float,
+                    delta: float) -> tuple[float, ...]:
     """(u_d, r_d, w_d) = P^-1 (-k(z1) - drift) (eq. 16), m/s, rad/s, m/s.
 
     k(z1) = K1 z1 (Types 1, 2) or K1 arctan(z1) elementwise (Type 3, Remark 3).
@@ -34,13 +43,15 @@ def virtual_control(z1, drift, K1, use_arctan, sg, delta):
     return (sg * (k1 + drift[0]), (k2 + drift[1]) / delta, sg * (k3 + drift[2]))
 
 
-def roll_rate_demand(phi, J2, q, r, k_phi):
+def roll_rate_demand(phi: float, J2: tuple[tuple[float, ...], ...], q: float, r: float, k_phi: float) -> float:
     """p_d = -k_phi phi - s(phi) t(theta) q - c(phi) t(theta) r (eq. 9), rad/s; J2 from plant.kinematics."""
     row = J2[0]
     return -k_phi * phi - row[1] * q - row[2] * r
 
 
-def decoupled_forces(vehicle, n, phi, z1, z2, p_e, rates_f, K2, k_p, sg, delta):
+def decoupled_forces(vehicle: Vehicle, n: tuple[float, ...], phi: float, z1: tuple[float, ...], z2: tuple[float, ...],
+                     p_e: float, rates_f: tuple[float, ...], K2: tuple[float, ...], k_p: float, sg: float,
+                     delta: float) -> tuple[float, ...]:
     """Fbar = (surge force, heave force, roll moment, pitch moment) of eq. (12) and (19).
 
     n = n(eta, nu) (6 values); rates_f = (u_f_dot, r_f_dot, w_f_dot, p_f_dot);
@@ -54,14 +65,15 @@ def decoupled_forces(vehicle, n, phi, z1, z2, p_e, rates_f, K2, k_p, sg, delta):
     return (surge, heave, roll, yaw / vehicle.beta)
 
 
-def thrust_command(T, Fbar, Ks, xi):
+def thrust_command(T: tuple[tuple[float, ...], ...], Fbar: tuple[float, ...], Ks: tuple[float, ...],
+                   xi: tuple[float, ...]) -> tuple[float, ...]:
     """F_c = T Fbar + Ks xi (eq. 21), N."""
     t1, t2, t3, t4 = T
     return (dot4(t1, Fbar) + Ks[0] * xi[0], dot4(t2, Fbar) + Ks[1] * xi[1], dot4(t3, Fbar) + Ks[2] * xi[2],
             dot4(t4, Fbar) + Ks[3] * xi[3])
 
 
-def antiwindup_coupling(dF, z_xi, B_xi):
+def antiwindup_coupling(dF: tuple[float, ...], z_xi: tuple[float, ...], B_xi: tuple[tuple[float, ...], ...]) -> float:
     """c = |z_xi^T B_xi dF| + dF^T dF / 2 of eq. (20): xi_dot = -K_xi xi - (c / |xi|^2) xi + dF.
 
     z_xi = (u_e, w_e, p_e, r_e), B_xi = rows 1, 3, 4, 6 of B. That form holds

@@ -12,15 +12,23 @@ yaw) from the prediction error of the measured nu. Its state, 10 values:
 
 Standard library only: this module runs inside the controller FMU.
 """
+from __future__ import annotations
+
+from typing import TYPE_CHECKING
+
 from ..plant.kinematics import matvec
 
+if TYPE_CHECKING:
+    from ..plant.dynamics import Vehicle
 
-def initial_estimate(nu):
+
+def initial_estimate(nu: tuple[float, ...]) -> tuple[float, ...]:
     """The estimate at the first sample: the measured velocities, still water, no disturbance."""
     return (nu[0], nu[1], nu[2], nu[3], nu[5], 0.0, 0.0, 0.0, 0.0, 0.0)
 
 
-def estimate_rate(vehicle, J, forces, tau, nu, estimate, gains):
+def estimate_rate(vehicle: Vehicle, J: tuple[tuple[float, ...], ...], forces: tuple[float, ...], tau: tuple[float, ...],
+                  nu: tuple[float, ...], estimate: tuple[float, ...], gains: tuple[float, ...]) -> tuple[float, ...]:
     """d(estimate)/dt (10 values) at the sample, from the measured nu and the applied tau = B sat(F_c).
 
     forces = plant.dynamics.n_current(..., v_c_hat); gains = (L_nu, L_c, L_d) in 1/s, 1/s^2, 1/s^2.
@@ -40,6 +48,6 @@ def estimate_rate(vehicle, J, forces, tau, nu, estimate, gains):
             (forces[5] + tau[5] + estimate[9]) / m6 + L_nu * e6, cN, cE, cD, L_d * m4 * e4, L_d * m6 * e6)
 
 
-def compensated_forces(forces, estimate):
+def compensated_forces(forces: tuple[float, ...], estimate: tuple[float, ...]) -> tuple[float, ...]:
     """The model terms the law cancels under Type 4: n_c with the estimated roll and yaw disturbances added."""
     return (forces[0], forces[1], forces[2], forces[3] + estimate[8], forces[4], forces[5] + estimate[9])

@@ -29,7 +29,7 @@ class ReferenceParameters:
     ref_y0: float = 0.0
     ref_z0: float = 0.0
 
-    def validate(self):
+    def validate(self) -> "ReferenceParameters":
         """Raise ParameterError naming the first parameter that is unusable; return self."""
         require(self.reference in REFERENCE_DOC, "reference", self.reference,
                 "; ".join(f"{k} ({v})" for k, v in REFERENCE_DOC.items()))
@@ -40,7 +40,7 @@ class ReferenceParameters:
         require(self.ref_radius > 0, "ref_radius", self.ref_radius, "ref_radius > 0 m")
         return self
 
-    def trajectory(self):
+    def trajectory(self) -> Helix | Line | None:
         """The trajectory function t -> eta1_d, eta1_d_dot; None for the external reference."""
         origin = (self.ref_x0, self.ref_y0, self.ref_z0)
         if self.reference == REFERENCE_SPIRAL:

@@ -39,7 +39,10 @@ sampled loop with zero-order hold and no delay: F_c(t) drives the plant over
 [t, t + h]. With Jacobi coupling the plant sees F_c one step late.
 Standard library only: this module runs inside the controller FMU.
 """
+from __future__ import annotations
+
 import math
+from typing import TYPE_CHECKING
 
 from ..plant.dynamics import Vehicle, generalized_force, n, n_current
 from ..plant.kinematics import euler_rate_map, rotation
@@ -49,6 +52,9 @@ from ..plant.thrusters import dot4, saturate
 from . import lag, law, observer
 from .gains import ControllerGains
 from .references import ReferenceParameters
+
+if TYPE_CHECKING:
+    from typing import Any
 
 #: (name, unit, description) of each value of Sample.outputs, in order.
 OUTPUTS = (
@@ -91,20 +97,22 @@ class Sample:
     command sent (`controller.lag`), and the measured sway velocity.
     """
 
-    def __init__(self, outputs, virtual, filters, dF, c, estimate=None, estimate_rate=None, thrust=_ZERO4,
-                 command=_ZERO4, sway=0.0):
+    def __init__(self, outputs: tuple[float, ...], virtual: tuple[float, ...], filters: tuple[float, ...],
+                 dF: tuple[float, ...], c: float, estimate: tuple[float, ...] | None = None,
+                 estimate_rate: tuple[float, ...] | None = None, thrust: tuple[float, ...] = _ZERO4,
+                 command: tuple[float, ...] = _ZERO4, sway: float = 0.0) -> None:
         self.outputs, self.virtual, self.filters, self.dF, self.c = outputs, virtual, filters, dF, c
         self.estimate, self.estimate_rate, self.thrust, self.command = estimate, estimate_rate, thrust, command
         self.sway = sway
 
-    def _fields(self):
+    def _fields(self) -> tuple[object, ...]:
         return (self.outputs, self.virtual, self.filters, self.dF, self.c, self.estimate, self.estimate_rate,
                 self.thrust, self.command, self.sway)
 
-    def __eq__(self, other):
+    def __eq__(self, other: object) -> bool:
         return isinstance(other, Sample) and self._fields() == other._fields()
 
-    def __repr__(self):
+    def __repr__(self) -> str:
         return ("Sample(outputs={!r}, virtual={!r}, filters={!r}, dF={!r}, c={!r}, estimate={!r}, "
                 "estimate_rate={!r}, thrust={!r}, command={!r}, sway={!r})").format(*self._fields())
 
@@ -112,7 +120,8 @@ class Sample:
 class Tracker:
     """The controller's state (filters, xi, previous virtual control, heading unwrap, Type 4's estimate), its step."""
 
-    def __init__(self, gains=None, vehicle=None, reference=None):
+    def __init__(self, gains: ControllerGains | None = None, vehicle: Vehicle | None = None,
+                 reference: ReferenceParameters | None = None) -> None:
         g = self.gains = (gains or ControllerGains()).validate()
         self.vehicle = vehicle or Vehicle()
         if g.uses_observer:  # the current's correction is scaled by m_i / d_i (controller/observer.py)
@@ -140,7 +149,7 @@ class Tracker:
         self.thrust = None  # Type 4 with T_lag > 0: the applied thrust its lag model predicts (N), once advanced
         self.sway = None  # Type 4: the low-passed sway velocity (m/s) of the hand-position drift, once advanced
 
-    def sample(self, t, y, reference=None):
+    def sample(self, t: float, y: tuple[float, ...], reference: tuple[float, ...] | None = None) -> Sample:
         """Evaluate the law at time t (s) for measurement y (the plant's 12 outputs).
 
         reference: (x_d, y_d, z_d, x_d_dot, y_d_dot, z_d_dot) for the external
@@ -152,7 +161,8 @@ class Tracker:
                              f"{math.degrees(THETA_LIMIT):g} deg (J2 is singular at 90 deg)")
         sg, delta, vehicle = self._sg, self._delta, self.vehicle
         if self.trajectory is None:
-            xd, yd, zd, xd_dot, yd_dot, zd_dot = reference
+            # the external reference (no trajectory of its own) comes with the reference inputs
+            xd, yd, zd, xd_dot, yd_dot, zd_dot = reference  # pyright: ignore[reportGeneralTypeIssues]
         else:
             xd, yd, zd, xd_dot, yd_dot, zd_dot = self.trajectory.at(t)
         cf, sf, ct, st = math.cos(phi), math.sin(phi), math.cos(theta), math.sin(theta)
@@ -199,7 +209,7 @@ class Tracker:
         return Sample(command + outputs[4:] + estimate[5:] + estimate[5:8], virtual, filters, dF, c, estimate, rate,
                       thrust, saturate(command, vehicle.F_min, vehicle.F_max), v)
 
-    def _filter(self, virtual):
+    def _filter(self, virtual: tuple[float, ...]) -> tuple[tuple[float, ...], tuple[float, ...]]:
         """(filter states, rates) at the sample: (u_f, r_f, w_f, p_f) and their time derivatives.
 
         Type 2 uses the virtual control itself, and as its rate the backward
@@ -216,7 +226,7 @@ class Tracker:
         return f, ((virtual[0] - f[0]) / ku, (virtual[1] - f[1]) / kr, (virtual[2] - f[2]) / kw,
                    (virtual[3] - f[3]) / kp)
 
-    def advance(self, sample, h):
+    def advance(self, sample: Sample, h: float) -> None:
         """Move the internal states from the sample's time t to t + h (s), the sampled signals held."""
         if not h > 0:
             raise ValueError(f"step size h = {h!r} s: expected h > 0")
@@ -232,21 +242,22 @@ class Tracker:
         if self._antiwindup:
             self.xi = self._xi_step(sample.dF, sample.c, h)
         if self._observer:
-            self.estimate = _euler_step(sample.estimate, sample.estimate_rate, h)
+            # Type 4's samples carry the observer's estimate and its rate
+            self.estimate = _euler_step(sample.estimate, sample.estimate_rate, h)  # pyright: ignore[reportArgumentType]
             v_f = sample.sway if self.sway is None else self.sway
             self.sway = v_f + (sample.sway - v_f) * self._sway_gain
             if self._T_lag:
                 self.thrust = lag.predicted_thrust(sample.thrust, sample.command, self._lag_decay)
         self.psi_ref = sample.outputs[_PSI_REF]
 
-    def _set_step(self, h):
+    def _set_step(self, h: float) -> None:
         self._h = h
         self._filter_gain = tuple([1.0 - math.exp(-h / k) for k in self._kappa])
         self._xi_decay = _decays(self._K_xi, h)
         self._lag_decay = math.exp(-h / self._T_lag) if self._T_lag else 0.0
         self._sway_gain = 1.0 - math.exp(-h / self._T_v)
 
-    def _xi_step(self, dF, c, h):
+    def _xi_step(self, dF: tuple[float, ...], c: float, h: float) -> tuple[float, ...]:
         """xi at t + h (see the module docstring), dF and c held over h."""
         xi, K, sigma = self.xi, self._K_xi, self._sigma
         if c == 0.0 and _is_zero(xi):
@@ -266,12 +277,12 @@ class Tracker:
                    + on[2] * (dF[2] - K[2] * on[2]) + on[3] * (dF[3] - K[3] * on[3]) - c)
         return on if outward < 0.0 else inside
 
-    def snapshot(self):
+    def snapshot(self) -> dict[str, object]:
         """The internal state as JSON-compatible data."""
         return {"filters": self.filters, "previous": self.previous, "xi": self.xi, "psi_ref": self.psi_ref,
                 "estimate": self.estimate, "thrust": self.thrust, "sway": self.sway}
 
-    def restore(self, snapshot):
+    def restore(self, snapshot: dict[str, Any]) -> None:
         """Set the internal state from `snapshot()` output (also after a JSON round trip)."""
         self.filters = None if snapshot["filters"] is None else tuple(snapshot["filters"])
         previous = snapshot["previous"]
@@ -285,33 +296,34 @@ class Tracker:
         self.sway = snapshot.get("sway")
 
 
-def _euler_step(x, rate, h):
+def _euler_step(x: tuple[float, ...], rate: tuple[float, ...], h: float) -> tuple[float, ...]:
     """x + h rate, elementwise: the observer's explicit Euler step (docs/model.md §11)."""
     return tuple([xi + h * ri for xi, ri in zip(x, rate)])
 
 
-def _is_zero(a):
+def _is_zero(a: tuple[float, ...]) -> bool:
     """True if the four values of a are zero."""
     return a[0] == 0.0 and a[1] == 0.0 and a[2] == 0.0 and a[3] == 0.0
 
 
-def _decays(rates, h):
+def _decays(rates: tuple[float, ...], h: float) -> tuple[float, ...]:
     """exp(-rate h) of each of the four rates (1/s) over h (s)."""
     return math.exp(-rates[0] * h), math.exp(-rates[1] * h), math.exp(-rates[2] * h), math.exp(-rates[3] * h)
 
 
-def _relaxed(x, target_rate, rates, decay):
+def _relaxed(x: tuple[float, ...], target_rate: tuple[float, ...], rates: tuple[float, ...],
+             decay: tuple[float, ...]) -> tuple[float, ...]:
     """x_i after x_i_dot = target_rate_i - rates_i x_i over a step with decay_i = exp(-rates_i h), i = 1..4."""
     return (_relax(x[0], target_rate[0], rates[0], decay[0]), _relax(x[1], target_rate[1], rates[1], decay[1]),
             _relax(x[2], target_rate[2], rates[2], decay[2]), _relax(x[3], target_rate[3], rates[3], decay[3]))
 
 
-def _relax(x, d, a, e):
+def _relax(x: float, d: float, a: float, e: float) -> float:
     """x after x_dot = d - a x over a step with e = exp(-a h): the exact solution."""
     return d / a + (x - d / a) * e
 
 
-def _unwrapped_heading(x_dot, y_dot, previous):
+def _unwrapped_heading(x_dot: float, y_dot: float, previous: float | None) -> float:
     """atan2(y_dot, x_dot) (rad) continued from `previous`; `previous` (or 0) while the speed is zero."""
     if x_dot == 0.0 and y_dot == 0.0:
         return 0.0 if previous is None else previous

@@ -11,21 +11,21 @@ import math
 class Trajectory:
     """A desired trajectory; calling it gives `at(t)`, which each kind defines."""
 
-    def __call__(self, t):
+    def __call__(self, t: float) -> tuple[float, ...]:
         return self.at(t)
 
-    def at(self, t):
+    def at(self, t: float) -> tuple[float, ...]:
         raise NotImplementedError(f"{type(self).__name__} defines no trajectory")
 
 
 class Helix(Trajectory):
     """x_d = x0 + R cos(wt), y_d = y0 + R sin(wt), z_d = z0 + z_rate t; a circle for z_rate = 0."""
 
-    def __init__(self, radius, omega, z_rate, origin):
+    def __init__(self, radius: float, omega: float, z_rate: float, origin: tuple[float, ...]) -> None:
         self.radius, self.omega, self.z_rate = radius, omega, z_rate
         self.x0, self.y0, self.z0 = origin
 
-    def at(self, t):
+    def at(self, t: float) -> tuple[float, ...]:
         radius, omega = self.radius, self.omega
         c, s = math.cos(omega * t), math.sin(omega * t)
         return (self.x0 + radius * c, self.y0 + radius * s, self.z0 + self.z_rate * t,
@@ -35,10 +35,10 @@ class Helix(Trajectory):
 class Line(Trajectory):
     """Straight line from origin at horizontal speed along heading, with z changing at z_rate."""
 
-    def __init__(self, speed, heading, z_rate, origin):
+    def __init__(self, speed: float, heading: float, z_rate: float, origin: tuple[float, ...]) -> None:
         self.vx, self.vy, self.z_rate = speed * math.cos(heading), speed * math.sin(heading), z_rate
         self.x0, self.y0, self.z0 = origin
 
-    def at(self, t):
+    def at(self, t: float) -> tuple[float, ...]:
         return (self.x0 + self.vx * t, self.y0 + self.vy * t, self.z0 + self.z_rate * t, self.vx, self.vy,
                 self.z_rate)

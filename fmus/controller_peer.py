@@ -8,13 +8,20 @@ its outputs. The same code on the same doubles (the wire carries their IEEE
 bits) gives the same commands as the controller FMU in the master, bit for
 bit. The wire format is qauv.fmus.slaves.wire.
 """
+import importlib
 import socket
 import sys
+from collections.abc import Callable, Mapping, Sequence
 from dataclasses import dataclass, field
 
 from qauv.errors import ConfigurationError, SimulationError
-from qauv.fmus.slaves import wire
-from qauv.plant import STATE_NAMES
+
+from ..plant import STATE_NAMES
+from .slaves import wire
+
+TYPE_CHECKING = False  # typing.TYPE_CHECKING without importing typing; pyright and ruff take it as True
+if TYPE_CHECKING:
+    from .slaves.slave_support import QAUVSlave, Var
 
 #: The controllers a peer can run: name -> (module of qauv.fmus.slaves, class).
 CONTROLLERS = {"QAUVController": "qauv_controller", "QAUVBaseline": "qauv_baseline"}
@@ -33,21 +40,19 @@ class ControllerPeer:
         {parameter name: value} set before each initialization (the FMU's defaults otherwise).
     """
 
-    def __init__(self, name="QAUVController", parameters=None):
-        import importlib
-
+    def __init__(self, name: str = "QAUVController", parameters: Mapping[str, object] | None = None) -> None:
         if name not in CONTROLLERS:
             raise ConfigurationError(f"controller = {name!r}: expected one of {', '.join(CONTROLLERS)}")
-        self.cls = getattr(importlib.import_module(f"qauv.fmus.slaves.{CONTROLLERS[name]}"), name)
+        self.cls: type[QAUVSlave] = getattr(importlib.import_module(f"qauv.fmus.slaves.{CONTROLLERS[name]}"), name)
         declared = {v.name: v for v in self.cls.VARIABLES if v.causality == "parameter"}
-        self.parameters = {}
+        self.parameters: dict[str, object] = {}
         for key, value in (parameters or {}).items():
             if key not in declared:
                 raise ConfigurationError(f"{name} parameter {key!r}: no such parameter")
             self.parameters[key] = _typed(declared[key], value)
-        self.slave = None
+        self.slave: QAUVSlave | None = None
 
-    def initialize(self, t0, states):
+    def initialize(self, t0: float, states: Sequence[float]) -> tuple[float, ...]:
         """A new controller at start time t0 (s) on the 12 states; return its thrust commands F1..F4 (N)."""
         slave = self.cls(instance_name="peer")
         for key, value in self.parameters.items():
@@ -59,7 +64,7 @@ class ControllerPeer:
         self._raise_logged(slave, "exitInitializationMode", t0)
         return self.commands()
 
-    def step(self, t, h, states):
+    def step(self, t: float, h: float, states: Sequence[float]) -> tuple[float, ...]:
         """doStep(t, h) on the 12 states at t; return the thrust commands F1..F4 (N) held over [t, t + h]."""
         if self.slave is None:
             raise SimulationError(f"STEP request at t = {t!r} s before an INIT: the controller is not initialized")
@@ -68,33 +73,33 @@ class ControllerPeer:
             self._raise_logged(self.slave, "doStep", t)
         return self.commands()
 
-    def warm_up(self):
+    def warm_up(self) -> None:
         """Initialize and step once on zero states (then forget it), so that a run's first requests are answered
         as fast as the others (the first call of the code imports and allocates)."""
         self.initialize(0.0, (0.0,) * len(STATE_NAMES))
         self.step(0.0, 0.01, (0.0,) * len(STATE_NAMES))
         self.slave = None
 
-    def commands(self):
+    def commands(self) -> tuple[float, ...]:
         """The controller's thrust commands F1..F4 (N) as it outputs them now."""
         return tuple(getattr(self.slave, f"F{i}") for i in range(1, 5))
 
     @staticmethod
-    def _set_states(slave, states):
+    def _set_states(slave: "QAUVSlave", states: Sequence[float]) -> None:
         if len(states) != len(STATE_NAMES):
             raise SimulationError(f"{len(states)} states in a request: expected {len(STATE_NAMES)}")
         for key, value in zip(STATE_NAMES, states):
             setattr(slave, key, value)
 
     @staticmethod
-    def _raise_logged(slave, call, t):
+    def _raise_logged(slave: "QAUVSlave", call: str, t: float) -> None:
         errors = [str(item.msg) for item in slave.log_queue if item.status.value >= 3]  # error, fatal
         slave.log_queue.clear()
         if errors:
             raise SimulationError(f"controller {call} at t = {t!r} s: {errors[-1]}")
 
 
-def _typed(var, value):
+def _typed(var: "Var", value: object) -> object:
     """`value` (a str from the command line, or a number) as the type of parameter `var`."""
     try:
         if var.type is bool and isinstance(value, str):
@@ -117,7 +122,7 @@ class PeerCounts:
     errors: list = field(default_factory=list)
 
 
-def open_socket(host, port, allow_remote=False):
+def open_socket(host: str, port: int, allow_remote: bool = False) -> socket.socket:
     """A UDP socket bound to (host, port), refused on an address other than loopback without `allow_remote`.
 
     Parameters
@@ -146,7 +151,7 @@ def open_socket(host, port, allow_remote=False):
     return sock
 
 
-def send_reply(sock, address, step, commands):
+def send_reply(sock: socket.socket, address: tuple[str, int], step: int, commands: Sequence[float]) -> None:
     """Answer request `step` of the bridge at `address` with the thrust commands (the default `reply` of serve).
 
     Parameters
@@ -163,7 +168,8 @@ def send_reply(sock, address, step, commands):
     sock.sendto(wire.pack(wire.REPLY, step, commands), address)
 
 
-def serve(sock, peer, bridge_host="127.0.0.1", once=False, reply=send_reply):
+def serve(sock: socket.socket, peer: ControllerPeer, bridge_host: str = "127.0.0.1", once: bool = False,
+          reply: Callable[[socket.socket, tuple[str, int], int, Sequence[float]], None] = send_reply) -> PeerCounts:
     """Answer the bridge's requests on `sock` with `peer`'s commands until a BYE (with `once`) or Ctrl-C.
 
     Parameters

@@ -5,7 +5,7 @@ folder of each FMI version and the name of the binding library beside the loader
 PLATFORMS = {2: "linux64", 3: "x86_64-linux"}
 
 
-def binding_name(name):
+def binding_name(name: str) -> str:
     """File name of the binding library beside the FMU's loader binaries/<platform>/<name>.so.
 
     Parameters

@@ -8,13 +8,19 @@ driven by J1 times the velocity; depth updates and acoustic fixes taken at their
 replaying the steps since (a delayed-measurement update). Every update is gated by its NIS
 (chi-square). The derivation is docs/navigation.md. Standard library only.
 """
+from __future__ import annotations
+
 import math
 from collections import deque
 from operator import mul
+from typing import TYPE_CHECKING
 
 from ..plant.kinematics import rotation
 from .kalman import innovation, predict_integrator, update, update_value
 from .parameters import NavigationParameters
+
+if TYPE_CHECKING:
+    from typing import Any
 
 #: The estimated states, in the plant's order (plant.STATE_NAMES).
 STATES = ("x", "y", "z", "phi", "theta", "psi", "u", "v", "w", "p", "q", "r")
@@ -22,18 +28,19 @@ STATES = ("x", "y", "z", "phi", "theta", "psi", "u", "v", "w", "p", "q", "r")
 SENSORS = ("ahrs", "dvl", "depth", "usbl")
 
 
-def wrap(angle):
+def wrap(angle: float) -> float:
     """The angle in (-pi, pi] rad."""
     return angle - 2.0 * math.pi * math.ceil((angle - math.pi) / (2.0 * math.pi))
 
 
-def _moved(position, dp, Q):
+def _moved(position: tuple[list[float], list[list[float]]], dp: list[float],
+           Q: list[list[float]]) -> tuple[list[float], list[list[float]]]:
     """The position filter (x, P) after x += dp, P += Q (its model: F = I)."""
     x, P = position
     return [x[i] + dp[i] for i in range(3)], [[P[i][j] + Q[i][j] for j in range(3)] for i in range(3)]
 
 
-def _angle_residual(z, predicted):
+def _angle_residual(z: float, predicted: float) -> float:
     return wrap(z - predicted)
 
 
@@ -45,7 +52,15 @@ class NavigationFilter:
     then present and the prior.
     """
 
-    def __init__(self, params=None):
+    # the types of the attributes that restore() also sets from JSON data (declarations only: no value, no code)
+    t: float | None
+    roll: tuple[list[float], list[list[float]]]
+    pitch: tuple[list[float], list[list[float]]]
+    heading: tuple[list[float], list[list[float]]]
+    nis: dict[str, float]
+    rejected: dict[str, int]
+
+    def __init__(self, params: NavigationParameters | None = None) -> None:
         self.params = (params or NavigationParameters()).validate()
         self.t = None
         self.nis = dict.fromkeys(SENSORS, 0.0)
@@ -55,7 +70,7 @@ class NavigationFilter:
         self.history = deque()  # per step: [t, dp, Q, depth, x, P] of the position filter after that step
 
     # ----- initialisation
-    def _initialise(self, t, m, new):
+    def _initialise(self, t: float, m: dict[str, float], new: dict[str, bool]) -> None:
         p = self.params
         angles = (m["ahrs_phi"], m["ahrs_theta"], m["ahrs_psi"]) if new["ahrs_new"] else (0.0, 0.0, 0.0)
         rp = p.ahrs_roll_pitch_std ** 2 if new["ahrs_new"] else math.pi ** 2
@@ -83,7 +98,7 @@ class NavigationFilter:
             self._fix(m)
 
     # ----- the step
-    def step(self, t, m, new, dt=None):
+    def step(self, t: float, m: dict[str, float], new: dict[str, bool], dt: float | None = None) -> None:
         """Predict from the last call's time to t (s) on the newest IMU samples, then take the new samples.
 
         dt: the time since the last call (s), when the caller knows it as a number of its own (its
@@ -111,11 +126,11 @@ class NavigationFilter:
         if new["usbl_new"]:
             self._fix(m)
 
-    def _rates(self, m):
+    def _rates(self, m: dict[str, float]) -> tuple[float, float, float]:
         """The body rates (p, q, r) in rad/s: the gyro less the estimated biases."""
         return (m["gyro_p"] - self.roll[0][1], m["gyro_q"] - self.pitch[0][1], m["gyro_r"] - self.heading[0][1])
 
-    def _predict_attitude(self, dt):
+    def _predict_attitude(self, dt: float) -> None:
         p = self.params
         phi, theta = self.roll[0][0], self.pitch[0][0]
         cf, sf, ct, tt = math.cos(phi), math.sin(phi), math.cos(theta), math.tan(theta)
@@ -137,7 +152,7 @@ class NavigationFilter:
              [b01, p11 + walk, a * p12], [b02, a * p12, a * a * p22 + q_e]]
         self.heading = ([x[0] + rates[2] * dt, x[1], a * x[2]], P)
 
-    def _predict_velocity(self, dt, m):
+    def _predict_velocity(self, dt: float, m: dict[str, float]) -> None:
         p = self.params
         phi, theta = self.roll[0][0], self.pitch[0][0]
         g = p.gravity
@@ -152,7 +167,7 @@ class NavigationFilter:
             q = (p.accel_noise_density ** 2 + g * g * tilt[i] * 2.0 * p.velocity_error_time) * dt
             self.velocity[i] = ([x[0] + accel * dt, x[1]], predict_integrator(P, dt, q, p.accel_bias_walk ** 2 * dt))
 
-    def _predict_position(self, dt):
+    def _predict_position(self, dt: float) -> tuple[list[float], list[list[float]]]:
         """Move the position on by J1 v dt; return (dp, Q), what a replay repeats."""
         J = rotation(math.cos(self.roll[0][0]), math.sin(self.roll[0][0]), math.cos(self.pitch[0][0]),
                      math.sin(self.pitch[0][0]), math.cos(self.heading[0][0]), math.sin(self.heading[0][0]))
@@ -173,7 +188,7 @@ class NavigationFilter:
         return dp, Q
 
     # ----- updates
-    def _gated(self, sensor, nis, n):
+    def _gated(self, sensor: str, nis: float, n: int) -> bool:
         """Record the NIS; whether the gate of an n-vector (1 or 3) lets the measurement through."""
         self.nis[sensor] = nis
         gate = self.params.gate_1 if n == 1 else self.params.gate_3
@@ -182,7 +197,7 @@ class NavigationFilter:
             return False
         return True
 
-    def _ahrs(self, m):
+    def _ahrs(self, m: dict[str, float]) -> None:
         p = self.params
         R = p.ahrs_roll_pitch_std ** 2
         roll = update_value(*self.roll, m["ahrs_phi"], R, _angle_residual)
@@ -194,36 +209,36 @@ class NavigationFilter:
             self.roll, self.pitch = roll[:2], pitch[:2]
             self.heading = update(x, P, H, Rh, nu, S_inv)
 
-    def _dvl(self, m):
+    def _dvl(self, m: dict[str, float]) -> None:
         R = m["dvl_std"] ** 2
         updated = [update_value(x, P, z, R) for (x, P), z in zip(self.velocity, (m["dvl_u"], m["dvl_v"], m["dvl_w"]))]
         if self._gated("dvl", sum(u[2] for u in updated), 3):
             self.velocity = [u[:2] for u in updated]
 
-    def _locked_out(self):
+    def _locked_out(self) -> bool:
         """Count a refused acoustic fix; whether it ends a lock-out: fix_reset_after of them in a row (0: never)."""
         self.refused_in_a_row += 1
         after = self.params.fix_reset_after
         return after > 0 and self.refused_in_a_row >= after
 
-    def _depth_variance(self):
+    def _depth_variance(self) -> float:
         p = self.params
         return p.depth_std ** 2 + p.depth_resolution ** 2 / 12.0
 
-    def _depth(self, z):
+    def _depth(self, z: float) -> None:
         x, P = self.position
         H, R = [[0.0, 0.0, 1.0]], [[self._depth_variance()]]
         nu, S, S_inv, nis = innovation(x, P, H, R, [z])
         if self._gated("depth", nis, 1):
             self.position = update(x, P, H, R, nu, S_inv)
 
-    def _remember(self, t, dp, Q, depth):
+    def _remember(self, t: float, dp: list[float] | None, Q: list[list[float]] | None, depth: float | None) -> None:
         x, P = self.position
         self.history.append([t, dp, Q, depth, list(x), [list(row) for row in P]])
         while self.history and self.history[0][0] < t - self.params.history:
             self.history.popleft()
 
-    def _fix(self, m):
+    def _fix(self, m: dict[str, float]) -> None:
         """The acoustic fix of ping time usbl_time: update the stored step of that time, replay the steps since."""
         t_ping = m["usbl_time"]
         index = next((i for i, entry in enumerate(self.history) if abs(entry[0] - t_ping) <= 1e-6), None)
@@ -256,13 +271,13 @@ class NavigationFilter:
         self.position = (x, P)
 
     # ----- outputs
-    def estimate(self):
+    def estimate(self) -> tuple[float, ...]:
         """The 12 states in STATES order (m, rad, m/s, rad/s); psi continuous (not wrapped)."""
         pos = self.position[0]
         return (pos[0], pos[1], pos[2], self.roll[0][0], self.pitch[0][0], self.heading[0][0],
                 *(axis[0][0] for axis in self.velocity), *self.rates)
 
-    def standard_deviations(self):
+    def standard_deviations(self) -> tuple[float, ...]:
         """The standard deviation of each of the 12 states (the rates': the gyro noise per sample and the bias)."""
         P = self.position[1]
         p = self.params
@@ -274,23 +289,23 @@ class NavigationFilter:
 
     _last_dt = 0.01
 
-    def position_covariance(self):
+    def position_covariance(self) -> tuple[float, ...]:
         """(P_xx, P_xy, P_xz, P_yy, P_yz, P_zz) in m^2."""
         P = self.position[1]
         return P[0][0], P[0][1], P[0][2], P[1][1], P[1][2], P[2][2]
 
-    def biases(self):
+    def biases(self) -> tuple[float, ...]:
         """The estimated gyro biases (rad/s) and accelerometer biases (m/s^2)."""
         return (self.roll[0][1], self.pitch[0][1], self.heading[0][1], *(axis[0][1] for axis in self.velocity))
 
-    def snapshot(self):
+    def snapshot(self) -> dict[str, object]:
         """The state as JSON-serialisable data."""
         return {"t": self.t, "roll": self.roll, "pitch": self.pitch, "heading": self.heading,
                 "velocity": self.velocity, "position": self.position, "rates": self.rates, "nis": self.nis,
                 "rejected": self.rejected, "refused_in_a_row": self.refused_in_a_row,
                 "position_resets": self.position_resets, "history": list(self.history), "last_dt": self._last_dt}
 
-    def restore(self, snapshot):
+    def restore(self, snapshot: dict[str, Any]) -> None:
         """Continue from a `snapshot()` (also after a JSON round trip)."""
         s = snapshot
         self.t = s["t"]

@@ -6,24 +6,31 @@ K = P H^T S^-1, x += K nu, P = (I - K H) P (I - K H)^T + K R K^T for a scalar or
 measurement (docs/navigation.md §2). The sums of products are sum(map(mul, ...)): the same additions in
 the same order as a loop, without a Python frame per term.
 """
+from __future__ import annotations
+
 from operator import mul
+from typing import TYPE_CHECKING
+
+if TYPE_CHECKING:
+    from collections.abc import Callable
 
 
-def matmul(a, b):
+def matmul(a: list[list[float]], b: list[list[float]]) -> list[list[float]]:
     """a b for matrices as lists of rows."""
     bt = list(zip(*b))
     return [[sum(map(mul, row, col)) for col in bt] for row in a]
 
 
-def transpose(a):
+def transpose(a: list[list[float]]) -> list[list[float]]:
     return [list(col) for col in zip(*a)]
 
 
-def add(a, b):
+def add(a: list[list[float]], b: list[list[float]]) -> list[list[float]]:
     return [[x + y for x, y in zip(ra, rb)] for ra, rb in zip(a, b)]
 
 
-def predict(x, P, F, Q, u=None):
+def predict(x: list[float], P: list[list[float]], F: list[list[float]], Q: list[list[float]],
+            u: list[float] | None = None) -> tuple[list[float], list[list[float]]]:
     """(F x + u, F P F^T + Q)."""
     x = [sum(map(mul, row, x)) for row in F]
     if u is not None:
@@ -31,7 +38,7 @@ def predict(x, P, F, Q, u=None):
     return x, add(matmul(matmul(F, P), transpose(F)), Q)
 
 
-def inverse(S):
+def inverse(S: list[list[float]]) -> list[list[float]]:
     """The inverse of a 1x1, 2x2 or 3x3 symmetric positive-definite matrix."""
     n = len(S)
     if n == 1:
@@ -48,7 +55,9 @@ def inverse(S):
             [C / det, -(a * h - b * g) / det, (a * e - b * d) / det]]
 
 
-def innovation(x, P, H, R, z, residual=None):
+def innovation(x: list[float], P: list[list[float]], H: list[list[float]], R: list[list[float]], z: list[float],
+               residual: Callable[[float, float], float] | None = None
+               ) -> tuple[list[float], list[list[float]], list[list[float]], float]:
     """(nu, S, S^-1, NIS) of measurement z (a list) with model z = H x + v, v ~ N(0, R).
 
     residual: nu = residual(z, H x) instead of z - H x (e.g. an angle wrapped to (-pi, pi]).
@@ -61,7 +70,8 @@ def innovation(x, P, H, R, z, residual=None):
     return nu, S, S_inv, nis
 
 
-def update(x, P, H, R, nu, S_inv):
+def update(x: list[float], P: list[list[float]], H: list[list[float]], R: list[list[float]], nu: list[float],
+           S_inv: list[list[float]]) -> tuple[list[float], list[list[float]]]:
     """The Joseph-form update by innovation nu with S^-1 = S_inv: (x + K nu, (I - K H) P (I - K H)^T + K R K^T)."""
     K = matmul(matmul(P, transpose(H)), S_inv)
     x = [s + sum(map(mul, row, nu)) for s, row in zip(x, K)]
@@ -72,7 +82,7 @@ def update(x, P, H, R, nu, S_inv):
     return x, P
 
 
-def predict_integrator(P, c, q_value, q_bias):
+def predict_integrator(P: list[list[float]], c: float, q_value: float, q_bias: float) -> list[list[float]]:
     """F P F^T + Q of the pair (value, bias) with F = [[1, -c], [0, 1]], Q = diag(q_value, q_bias): closed form.
 
     The covariance step of an angle driven by a biased gyro, or a velocity by a biased accelerometer, over
@@ -83,7 +93,9 @@ def predict_integrator(P, c, q_value, q_bias):
     return [[a - 2.0 * c * b + c * c * d + q_value, b_new], [b_new, d + q_bias]]
 
 
-def update_value(x, P, z, R, residual=None):
+def update_value(x: list[float], P: list[list[float]], z: float, R: float,
+                 residual: Callable[[float, float], float] | None = None
+                 ) -> tuple[list[float], list[list[float]], float]:
     """The update of the pair (value, bias) by a measurement z = value + v, v ~ N(0, R): closed form.
 
     Returns (x, P, NIS); residual as for `innovation`.

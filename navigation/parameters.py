@@ -6,6 +6,8 @@ acoustic fix's standard deviations come with each sample. Units SI: m, s, rad. S
 import math
 from dataclasses import dataclass, fields
 
+from ..plant.parameters import require
+
 
 @dataclass(frozen=True)
 class NavigationParameters:
@@ -36,16 +38,14 @@ class NavigationParameters:
     history: float = 5.0  # s, oldest acoustic fix the delayed update can take
     fix_reset_after: float = 5.0  # acoustic fixes refused in a row after which the next refused is the new position
 
-    def validate(self):
-        """Raise ValueError naming the first parameter the filter cannot use; return self."""
+    def validate(self) -> "NavigationParameters":
+        """Raise ParameterError (a ValueError) naming the first parameter the filter cannot use; return self."""
         for f in fields(self):
             value = getattr(self, f.name)
-            if not math.isfinite(value):
-                raise ValueError(f"parameter {f.name} = {value!r}: expected a finite number")
+            require(math.isfinite(value), f.name, value, "a finite number")
             if not f.name.startswith("position_init_") or f.name == "position_init_std":
                 positive = f.name.endswith(("_tau", "_time", "init_std", "gate_1", "gate_3", "history", "gravity"))
-                if value < 0 or (positive and value <= 0):
-                    raise ValueError(f"parameter {f.name} = {value!r}: expected {'> 0' if positive else '>= 0'}")
+                require(value > 0 if positive else value >= 0, f.name, value, "> 0" if positive else ">= 0")
         return self
 
 

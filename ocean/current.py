@@ -4,13 +4,19 @@ x_{k+1} = mu + e^(-h/T) (x_k - mu) + s sqrt(1 - e^(-2h/T)) eps_k, eps_k ~ N(0, 1
 stationary mean mu, standard deviation s and autocorrelation e^(-tau/T) do not depend on the step
 h (docs/model.md §9). Standard library only.
 """
+from __future__ import annotations
+
 import math
 import random
+from typing import TYPE_CHECKING
 
 from .parameters import CurrentParameters
 
+if TYPE_CHECKING:
+    from typing import Any
 
-def gauss_markov_step(x, mean, std, tau, h, eps):
+
+def gauss_markov_step(x: float, mean: float, std: float, tau: float, h: float, eps: float) -> float:
     """One exact step of a first-order Gauss-Markov process.
 
     Parameters
@@ -37,7 +43,7 @@ def gauss_markov_step(x, mean, std, tau, h, eps):
     return mean + decay * (x - mean) + std * math.sqrt(1.0 - decay * decay) * eps
 
 
-def current_velocity(speed, direction, alpha):
+def current_velocity(speed: float, direction: float, alpha: float) -> tuple[float, ...]:
     """The water's NED velocity for a speed, direction and dip.
 
     Parameters
@@ -66,17 +72,17 @@ class GaussMarkovCurrent:
     The speed is clipped to [V_c_min, V_c_max] after each step (a saturated process).
     """
 
-    def __init__(self, params=None, seed=0):
+    def __init__(self, params: CurrentParameters | None = None, seed: int = 0) -> None:
         self.params = (params or CurrentParameters()).validate()
         self.random = random.Random(seed)
         self.speed, self.direction = self.params.V_c_mean, self.params.beta_c_mean
 
     @property
-    def velocity(self):
+    def velocity(self) -> tuple[float, ...]:
         """(north, east, down) in m/s."""
         return current_velocity(self.speed, self.direction, self.params.alpha_c)
 
-    def advance(self, h):
+    def advance(self, h: float) -> None:
         """Move speed and direction on by h > 0 seconds (two draws), the speed clipped to its limits."""
         p, gauss = self.params, self.random.gauss
         speed = gauss_markov_step(self.speed, p.V_c_mean, p.V_c_std, p.V_c_tau, h, gauss(0.0, 1.0))
@@ -84,12 +90,12 @@ class GaussMarkovCurrent:
                                            gauss(0.0, 1.0))
         self.speed = min(p.V_c_max, max(p.V_c_min, speed))
 
-    def snapshot(self):
+    def snapshot(self) -> dict[str, object]:
         """The state as JSON-serialisable data: speed, direction and the random generator's state."""
         version, internal, gauss_next = self.random.getstate()
         return {"speed": self.speed, "direction": self.direction, "random": [version, list(internal), gauss_next]}
 
-    def restore(self, snapshot):
+    def restore(self, snapshot: dict[str, Any]) -> None:
         """Continue from a `snapshot()` (also after a JSON round trip)."""
         version, internal, gauss_next = snapshot["random"]
         self.random.setstate((version, tuple(internal), gauss_next))

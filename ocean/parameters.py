@@ -5,6 +5,8 @@ Speeds in m/s, angles in rad, times in s. Standard library only.
 import math
 from dataclasses import dataclass, fields
 
+from ..plant.parameters import require
+
 
 @dataclass(frozen=True)
 class CurrentParameters:
@@ -23,26 +25,21 @@ class CurrentParameters:
     beta_c_tau: float = 100.0  # s
     alpha_c: float = 0.0  # rad, below the horizontal
 
-    def validate(self):
-        """Raise ValueError naming the first parameter the model cannot use; return self."""
+    def validate(self) -> "CurrentParameters":
+        """Raise ParameterError (a ValueError) naming the first parameter the model cannot use; return self."""
         for f in fields(self):
             value = getattr(self, f.name)
-            _require(math.isfinite(value), f.name, value, "a finite number")
-        _require(self.V_c_min >= 0, "V_c_min", self.V_c_min, "V_c_min >= 0 m/s (a speed)")
-        _require(self.V_c_max >= self.V_c_min, "V_c_max", self.V_c_max, f">= V_c_min = {self.V_c_min!r} m/s")
-        _require(self.V_c_min <= self.V_c_mean <= self.V_c_max, "V_c_mean", self.V_c_mean,
-                 f"within [V_c_min, V_c_max] = [{self.V_c_min!r}, {self.V_c_max!r}] m/s")
+            require(math.isfinite(value), f.name, value, "a finite number")
+        require(self.V_c_min >= 0, "V_c_min", self.V_c_min, "V_c_min >= 0 m/s (a speed)")
+        require(self.V_c_max >= self.V_c_min, "V_c_max", self.V_c_max, f">= V_c_min = {self.V_c_min!r} m/s")
+        require(self.V_c_min <= self.V_c_mean <= self.V_c_max, "V_c_mean", self.V_c_mean,
+                f"within [V_c_min, V_c_max] = [{self.V_c_min!r}, {self.V_c_max!r}] m/s")
         for quantity, unit in (("V_c", "m/s"), ("beta_c", "rad")):
             std, tau = getattr(self, f"{quantity}_std"), getattr(self, f"{quantity}_tau")
-            _require(std >= 0, f"{quantity}_std", std, f">= 0 {unit} (a standard deviation)")
-            _require(std == 0 or tau > 0, f"{quantity}_tau", tau,
-                     f"a correlation time > 0 s when {quantity}_std = {std!r} {unit} > 0")
+            require(std >= 0, f"{quantity}_std", std, f">= 0 {unit} (a standard deviation)")
+            require(std == 0 or tau > 0, f"{quantity}_tau", tau,
+                    f"a correlation time > 0 s when {quantity}_std = {std!r} {unit} > 0")
         return self
-
-
-def _require(condition, name, value, expected):
-    if not condition:
-        raise ValueError(f"parameter {name} = {value!r}: expected {expected}")
 
 
 CURRENT_PARAMETER_NAMES = tuple(f.name for f in fields(CurrentParameters))

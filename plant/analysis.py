@@ -6,7 +6,10 @@ the very equations the FMU integrates. Thrusts F in N are saturated to
 with a thruster lag T_thruster > 0 the applied thrusts APPLIED_NAMES); a
 current is the water's velocity (north, east, down) in m/s.
 """
+from __future__ import annotations
+
 from functools import lru_cache
+from typing import TYPE_CHECKING
 
 import numpy as np
 
@@ -14,11 +17,16 @@ from .dynamics import STATE_NAMES, Vehicle, generalized_force, lagged_state_deri
 from .parameters import VehicleParameters
 from .thrusters import APPLIED_NAMES, saturate
 
+if TYPE_CHECKING:
+    from collections.abc import Sequence
+
+    from numpy.typing import NDArray
+
 OUTPUT_NAMES = STATE_NAMES + APPLIED_NAMES
 
 
 @lru_cache(maxsize=32)
-def vehicle_for(params=None):
+def vehicle_for(params: VehicleParameters | None = None) -> Vehicle:
     """The Vehicle (validated parameters and derived constants) for a VehicleParameters, cached.
 
     Parameters
@@ -40,7 +48,8 @@ def vehicle_for(params=None):
     return Vehicle(params or VehicleParameters())
 
 
-def applied_thrust(F, params=None):
+def applied_thrust(F: Sequence[float] | NDArray[np.float64],
+                   params: VehicleParameters | None = None) -> NDArray[np.float64]:
     """Thrusts after per-thruster saturation to [F_min, F_max].
 
     Parameters
@@ -59,7 +68,9 @@ def applied_thrust(F, params=None):
     return np.array(saturate(tuple(float(f) for f in F), v.F_min, v.F_max))
 
 
-def derivative(x, F, params=None, T_thruster=0.0, current=None):
+def derivative(x: Sequence[float] | NDArray[np.float64], F: Sequence[float] | NDArray[np.float64],
+               params: VehicleParameters | None = None, T_thruster: float = 0.0,
+               current: Sequence[float] | NDArray[np.float64] | None = None) -> NDArray[np.float64]:
     """dx/dt for state x and thrust commands F: the equations the plant FMU integrates.
 
     The commands are saturated to [F_min, F_max] first; with the thruster lag they are the
@@ -94,7 +105,8 @@ def derivative(x, F, params=None, T_thruster=0.0, current=None):
     return np.array(state_derivative(v, x, tau, current))
 
 
-def outputs(x, F, params=None):
+def outputs(x: Sequence[float] | NDArray[np.float64], F: Sequence[float] | NDArray[np.float64],
+            params: VehicleParameters | None = None) -> NDArray[np.float64]:
     """Plant outputs as the FMU gives them (OUTPUT_NAMES): the 12 states and the 4 applied thrusts.
 
     Parameters

@@ -22,7 +22,7 @@ class Vehicle:
     masses m1..m6, dampings d1..d6, BGzW = BG_z W (N m), B (6x4), T (4x4), beta.
     """
 
-    def __init__(self, params=None):
+    def __init__(self, params: VehicleParameters | None = None) -> None:
         self.params = (params or VehicleParameters()).validate()
         p = self.params
         self.masses = p.masses
@@ -34,7 +34,7 @@ class Vehicle:
         self.F_min, self.F_max = p.F_min, p.F_max
 
 
-def n(vehicle, phi, theta, nu):
+def n(vehicle: Vehicle, phi: float, theta: float, nu: tuple[float, ...]) -> tuple[float, ...]:
     """n(eta, nu) = (n1..n6): eq. (A1) without tau, in N and N m.
 
     Coriolis-centripetal (with added mass), linear damping and restoring terms.
@@ -43,7 +43,8 @@ def n(vehicle, phi, theta, nu):
     return _n(vehicle, math.cos(phi), math.sin(phi), math.cos(theta), math.sin(theta), u, v, w, p, q, r)
 
 
-def _n(vehicle, cf, sf, ct, st, u, v, w, p, q, r):
+def _n(vehicle: Vehicle, cf: float, sf: float, ct: float, st: float, u: float, v: float, w: float, p: float,
+       q: float, r: float) -> tuple[float, ...]:
     """n of eq. (A1) from the cosines and sines of phi and theta and the six velocities."""
     m1, m2, m3, m4, m5, m6 = vehicle.masses
     d1, d2, d3, d4, d5, d6 = vehicle.dampings
@@ -56,7 +57,8 @@ def _n(vehicle, cf, sf, ct, st, u, v, w, p, q, r):
             (m1 - m2) * u * v + (m4 - m5) * p * q - d6 * r)
 
 
-def n_current(vehicle, phi, theta, J, nu, current):
+def n_current(vehicle: Vehicle, phi: float, theta: float, J: tuple[tuple[float, ...], ...], nu: tuple[float, ...],
+              current: tuple[float, ...]) -> tuple[float, ...]:
     """n_c(eta, nu, v_c) (N, N m): n of the vehicle moving at nu (over ground) in a constant current v_c (NED, m/s).
 
     n(eta, nu_r) with nu_r = nu - (J1^T v_c, 0), less m_i (omega x J1^T v_c)_i in
@@ -70,13 +72,14 @@ def n_current(vehicle, phi, theta, J, nu, current):
     return (n1 - m1 * (q * wc - r * vc), n2 - m2 * (r * uc - p * wc), n3 - m3 * (p * vc - q * uc), n4, n5, n6)
 
 
-def generalized_force(vehicle, F):
+def generalized_force(vehicle: Vehicle, F: tuple[float, ...]) -> tuple[float, ...]:
     """tau = B F (6 values, N and N m) for thrusts F1..F4 in N."""
     row1, row2, row3, row4, row5, row6 = vehicle.B
     return dot4(row1, F), dot4(row2, F), dot4(row3, F), dot4(row4, F), dot4(row5, F), dot4(row6, F)
 
 
-def state_derivative(vehicle, x, tau, current=None):
+def state_derivative(vehicle: Vehicle, x: tuple[float, ...], tau: tuple[float, ...],
+                     current: tuple[float, ...] | None = None) -> tuple[float, ...]:
     """dx/dt (12 values) for state x (12 values) under generalised force tau (6 values).
 
     current: the water's velocity (north, east, down) in m/s, or None; see `write_state_derivative`.
@@ -87,7 +90,8 @@ def state_derivative(vehicle, x, tau, current=None):
     return tuple(dx)
 
 
-def write_state_derivative(vehicle, x, tau, current, dx):
+def write_state_derivative(vehicle: Vehicle, x: list[float], tau: tuple[float, ...], current: tuple[float, ...] | None,
+                           dx: list[float]) -> None:
     """dx/dt of the state x under the generalised force tau, written into dx[0:12].
 
     With a current v_c the hydrodynamics act on the relative velocity
@@ -144,7 +148,8 @@ def write_state_derivative(vehicle, x, tau, current, dx):
     dx[9], dx[10], dx[11] = (n4 + t4) / m4, (n5 + t5) / m5, (n6 + t6) / m6
 
 
-def lagged_state_derivative(vehicle, x, F_target, T, current=None):
+def lagged_state_derivative(vehicle: Vehicle, x: tuple[float, ...], F_target: tuple[float, ...], T: float,
+                            current: tuple[float, ...] | None = None) -> tuple[float, ...]:
     """d/dt of (state, F1..F4): the body under tau = B F and the thruster lag (docs/model.md §10).
 
     Parameters
@@ -170,7 +175,8 @@ def lagged_state_derivative(vehicle, x, F_target, T, current=None):
     return tuple(dx)
 
 
-def write_derivative(vehicle, x, F, T, current, dx):
+def write_derivative(vehicle: Vehicle, x: list[float], F: tuple[float, ...], T: float,
+                     current: tuple[float, ...] | None, dx: list[float]) -> None:
     """The plant's dx/dt, written into dx: what `integrator.rk4` integrates.
 
     Parameters

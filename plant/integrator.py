@@ -2,7 +2,8 @@
 from . import dynamics
 
 
-def rk4(vehicle, x, F, T, current, h, n_substeps=1):
+def rk4(vehicle: dynamics.Vehicle, x: list[float], F: tuple[float, ...], T: float, current: tuple[float, ...] | None,
+        h: float, n_substeps: int = 1) -> None:
     """Advance the plant state x in place by h seconds with n_substeps RK4 steps of `dynamics.write_derivative`.
 
     Parameters

@@ -55,12 +55,12 @@ class Trim:
     state: tuple
 
     @property
-    def peak(self):
+    def peak(self) -> float:
         """max |F_i| (N)."""
         return max(abs(f) for f in self.F)
 
 
-def spiral_motion(lam, spiral=SPIRAL):
+def spiral_motion(lam: float, spiral: tuple[float, ...] = SPIRAL) -> tuple[tuple[float, ...], tuple[float, ...], float]:
     """The spiral at one point: position (m), velocity over ground (m/s), path direction (rad).
 
     Parameters
@@ -81,7 +81,8 @@ def spiral_motion(lam, spiral=SPIRAL):
     return position, velocity, math.atan2(velocity[1], velocity[0])
 
 
-def trim_state(lam, phi, theta, chi, spiral=SPIRAL):
+def trim_state(lam: float, phi: float, theta: float, chi: float,
+               spiral: tuple[float, ...] = SPIRAL) -> tuple[float, ...]:
     """The state on the spiral at lam with attitude (phi, theta, path direction + chi).
 
     nu1 = J1^T (spiral velocity); nu2 = J2^-1 (0, 0, omega): the Euler angles' only rate is psi_dot = omega.
@@ -110,12 +111,13 @@ def trim_state(lam, phi, theta, chi, spiral=SPIRAL):
     return (*position, phi, theta, psi, u, v, w, p, q, r)
 
 
-def _forces(vehicle, state, current):
+def _forces(vehicle: Vehicle, state: tuple[float, ...], current: tuple[float, ...]) -> tuple[float, ...]:
     phi, theta, psi = state[3:6]
     return n_current(vehicle, phi, theta, J1(phi, theta, psi), state[6:12], current)
 
 
-def trim_at(lam, current, phi=0.0, vehicle=None, spiral=SPIRAL, guess=GUESS):
+def trim_at(lam: float, current: tuple[float, ...], phi: float = 0.0, vehicle: Vehicle | None = None,
+            spiral: tuple[float, ...] = SPIRAL, guess: tuple[float, ...] = GUESS) -> Trim:
     """The quasi-steady trim at the spiral's point lam (rad) in a constant current (NED, m/s), roll phi (rad).
 
     Parameters
@@ -140,7 +142,7 @@ def trim_at(lam, current, phi=0.0, vehicle=None, spiral=SPIRAL, guess=GUESS):
     vehicle = vehicle or Vehicle()
     beta = vehicle.beta
 
-    def residual(x):
+    def residual(x: np.ndarray) -> list[float]:
         f = _forces(vehicle, trim_state(lam, phi, x[0], x[1], spiral), current)
         return [f[1], f[5] - beta * f[4]]  # tau2 = 0 and tau6 = beta tau5
 
@@ -159,7 +161,8 @@ def trim_at(lam, current, phi=0.0, vehicle=None, spiral=SPIRAL, guess=GUESS):
     return Trim(lam, phi, float(theta), float(chi), F, state)
 
 
-def free_roll_trim(lam, current, vehicle=None, spiral=SPIRAL, guess=GUESS):
+def free_roll_trim(lam: float, current: tuple[float, ...], vehicle: Vehicle | None = None,
+                   spiral: tuple[float, ...] = SPIRAL, guess: tuple[float, ...] = GUESS) -> Trim:
     """The trim at lam whose roll (within ROLL_BOUNDS) minimises max |F_i|.
 
     Parameters
@@ -176,7 +179,8 @@ def free_roll_trim(lam, current, vehicle=None, spiral=SPIRAL, guess=GUESS):
     return trim_at(lam, current, float(best.x), vehicle, spiral, guess)
 
 
-def revolution(speed, direction=0.0, free_roll=False, vehicle=None, spiral=SPIRAL, points=POINTS):
+def revolution(speed: float, direction: float = 0.0, free_roll: bool = False, vehicle: Vehicle | None = None,
+               spiral: tuple[float, ...] = SPIRAL, points: int = POINTS) -> list[Trim]:
     """The trims at `points` equally spaced points of one revolution in a horizontal current.
 
     Parameters
@@ -206,7 +210,8 @@ def revolution(speed, direction=0.0, free_roll=False, vehicle=None, spiral=SPIRA
     return trims
 
 
-def peak_thrust(speed, free_roll=False, vehicle=None, spiral=SPIRAL, points=POINTS):
+def peak_thrust(speed: float, free_roll: bool = False, vehicle: Vehicle | None = None,
+                spiral: tuple[float, ...] = SPIRAL, points: int = POINTS) -> float:
     """The largest |F_i| (N) over one revolution of quasi-steady trims in a horizontal current.
 
     Parameters
@@ -223,7 +228,8 @@ def peak_thrust(speed, free_roll=False, vehicle=None, spiral=SPIRAL, points=POIN
     return max(trim.peak for trim in revolution(speed, 0.0, free_roll, vehicle, spiral, points))
 
 
-def limit_speed(free_roll=False, vehicle=None, spiral=SPIRAL, points=POINTS, upper=0.5):
+def limit_speed(free_roll: bool = False, vehicle: Vehicle | None = None, spiral: tuple[float, ...] = SPIRAL,
+                points: int = POINTS, upper: float = 0.5) -> float | None:
     """V*: the smallest current speed at which the trim needs more than F_max on some thruster.
 
     Parameters
@@ -242,4 +248,5 @@ def limit_speed(free_roll=False, vehicle=None, spiral=SPIRAL, points=POINTS, upp
     excess = lambda speed: peak_thrust(speed, free_roll, vehicle, spiral, points) - vehicle.F_max
     if excess(0.0) > 0 or excess(upper) <= 0:
         return None
-    return brentq(excess, 0.0, upper, xtol=1e-5)
+    # without full_output brentq returns the root alone; scipy's annotation also covers (root, RootResults)
+    return brentq(excess, 0.0, upper, xtol=1e-5)  # pyright: ignore[reportReturnType]

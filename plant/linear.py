@@ -8,7 +8,10 @@ with `control.find_operating_point`, `linearize()` returns the `StateSpace` ther
 Units SI: m, rad, m/s, rad/s, N. Not imported by `plant/__init__.py`: the FMU
 carries `plant/` and must not need numpy or control.
 """
+from __future__ import annotations
+
 import math
+from typing import TYPE_CHECKING
 
 import control
 import numpy as np
@@ -16,6 +19,13 @@ import numpy as np
 from .analysis import derivative, vehicle_for
 from .dynamics import STATE_NAMES
 from .thrusters import APPLIED_NAMES
+
+if TYPE_CHECKING:
+    from collections.abc import Sequence
+
+    from numpy.typing import NDArray
+
+    from .parameters import VehicleParameters
 
 INPUT_NAMES = ("F1", "F2", "F3", "F4")
 #: The water's velocity (north, east, down) in m/s: inputs of the model when asked for (the plant FMU's names).
@@ -62,7 +72,8 @@ class TrimError(ValueError):
     """
 
 
-def vehicle_system(params=None, T_thruster=0.0, current=False):
+def vehicle_system(params: VehicleParameters | None = None, T_thruster: float = 0.0,
+                   current: bool = False) -> control.NonlinearIOSystem:
     """The plant as a python-control nonlinear system, named "qauv".
 
     Its update function is `plant.analysis.derivative`: the equations the FMU integrates, thrust
@@ -92,7 +103,7 @@ def vehicle_system(params=None, T_thruster=0.0, current=False):
                          None, name="qauv", states=list(states), inputs=list(inputs), outputs=list(states))
 
 
-def speed_range(params=None):
+def speed_range(params: VehicleParameters | None = None) -> tuple[float, float]:
     """Surge speeds at full reverse and full forward thrust on all four thrusters.
 
     The terminal speed 4 F cos(alpha) / d1 in still water, for F = F_min and F = F_max.
@@ -117,7 +128,7 @@ def speed_range(params=None):
     return v.F_min * per_unit, v.F_max * per_unit
 
 
-def requested_state(speed, depth, yaw_rate):
+def requested_state(speed: float, depth: float, yaw_rate: float) -> NDArray[np.float64]:
     """The state a trim request names: u = speed, z = depth, r = yaw_rate, other entries 0.
 
     Parameters
@@ -139,7 +150,8 @@ def requested_state(speed, depth, yaw_rate):
     return x
 
 
-def trim(speed=1.0, depth=10.0, yaw_rate=0.0, params=None):
+def trim(speed: float = 1.0, depth: float = 10.0, yaw_rate: float = 0.0,
+         params: VehicleParameters | None = None) -> control.OperatingPoint:
     """Steady straight cruise (yaw_rate = 0) or steady level turn at body yaw rate r = yaw_rate.
 
     Solved in still water with `control.find_operating_point` (scipy.optimize.root, method hybr,
@@ -184,14 +196,16 @@ def trim(speed=1.0, depth=10.0, yaw_rate=0.0, params=None):
     x0 = requested_state(speed, depth, yaw_rate)
     cruise_thrust = vehicle_for(params).F_max * speed / fastest  # d1 U / (4 cos alpha) each: the guess
     point = control.find_operating_point(
-        vehicle_system(params), x0, np.full(4, cruise_thrust), y0=x0, return_result=True,
+        # python-control infers float for initial_state from its default 0.: it takes the state vector
+        vehicle_system(params), x0, np.full(4, cruise_thrust), y0=x0, return_result=True,  # pyright: ignore[reportArgumentType]
         root_kwargs={"options": ROOT_OPTIONS},
         iy=[STATE_NAMES.index(n) for n in HELD], idx=[STATE_NAMES.index(n) for n in STEADY])
     _check_trim(point, x0, params, request)
     return point
 
 
-def trim_residual(point, x0, params=None):
+def trim_residual(point: control.OperatingPoint, x0: NDArray[np.float64],
+                  params: VehicleParameters | None = None) -> float:
     """Largest |residual| of the trim equations: the STEADY derivatives and the HELD states vs x0.
 
     Parameters
@@ -215,7 +229,8 @@ def trim_residual(point, x0, params=None):
     return max(np.abs(f[steady]).max(), np.abs(point.states[held] - x0[held]).max())
 
 
-def _check_trim(point, x0, params, request):
+def _check_trim(point: control.OperatingPoint, x0: NDArray[np.float64], params: VehicleParameters | None,
+                request: str) -> None:
     v = vehicle_for(params)
     F = point.inputs
     if np.any(F >= v.F_max) or np.any(F <= v.F_min):
@@ -223,12 +238,14 @@ def _check_trim(point, x0, params, request):
                         f"{v.F_max}] N, the solver is driven to F1..F4 = {np.round(F, 2).tolist()} N; "
                         "saturated thrust cannot hold this point")
     residual = trim_residual(point, x0, params)
+    assert point.result is not None  # trim asks find_operating_point for its result (return_result=True)
     if not point.result.success or residual > TRIM_TOLERANCE:
         raise TrimError(f"{request} is not an equilibrium: residual {residual:.3g} (expected <= "
                         f"{TRIM_TOLERANCE:g}), solver: {point.result.message}")
 
 
-def linearize(speed=1.0, depth=10.0, yaw_rate=0.0, params=None, T_thruster=0.0, current=False):
+def linearize(speed: float = 1.0, depth: float = 10.0, yaw_rate: float = 0.0, params: VehicleParameters | None = None,
+              T_thruster: float = 0.0, current: bool = False) -> tuple[control.StateSpace, control.OperatingPoint]:
     """Trim (see `trim`) and linearise `vehicle_system` there.
 
     The Jacobians come from `control.linearize`'s forward differences with step LINEARIZE_EPS.
@@ -271,7 +288,7 @@ def linearize(speed=1.0, depth=10.0, yaw_rate=0.0, params=None, T_thruster=0.0, 
     return linear, point
 
 
-def operating_state(point, T_thruster=0.0):
+def operating_state(point: control.OperatingPoint, T_thruster: float = 0.0) -> NDArray[np.float64]:
     """The state vector of a trim for the model with or without thruster lag.
 
     Parameters
@@ -289,7 +306,7 @@ def operating_state(point, T_thruster=0.0):
     return np.concatenate([point.states, point.inputs]) if T_thruster else point.states
 
 
-def thrust_part(linear):
+def thrust_part(linear: control.StateSpace) -> control.StateSpace:
     """The linear model with its thrust inputs only.
 
     Parameters
@@ -303,11 +320,13 @@ def thrust_part(linear):
         The same A and C, the columns of F1..F4 in B and D: the controls, the current being a disturbance.
     """
     n = len(INPUT_NAMES)
-    return control.ss(linear.A, linear.B[:, :n], linear.C, linear.D[:, :n], name=linear.name,
+    # python-control's inferred types: ss(A, B, C, D) returns StateSpace | NonlinearIOSystem, the matrices
+    # ndarray | list; they are a StateSpace and 2-D arrays
+    return control.ss(linear.A, linear.B[:, :n], linear.C, linear.D[:, :n], name=linear.name,  # pyright: ignore[reportReturnType, reportCallIssue, reportArgumentType]
                       states=linear.state_labels, inputs=linear.input_labels[:n], outputs=linear.output_labels)
 
 
-def modes(linear):
+def modes(linear: control.StateSpace) -> list[tuple[complex, float, float]]:
     """The modes of a linear model, slowest first, from `control.damp`.
 
     Eigenvalues below RANK_TOLERANCE |A| (2-norm) in magnitude are the integrators of position
@@ -331,7 +350,7 @@ def modes(linear):
     return sorted(zip(poles, wn, zeta), key=lambda m: (m[1], m[0].imag))
 
 
-def reachable_basis(A, B):
+def reachable_basis(A: NDArray[np.float64], B: NDArray[np.float64]) -> NDArray[np.float64]:
     """Orthonormal basis of the reachable subspace span{B, AB, A^2 B, ...}, one Krylov block at a time.
 
     Orthogonalising each block against the basis (the staircase idea) avoids the powers of A,
@@ -362,13 +381,13 @@ def reachable_basis(A, B):
     return basis
 
 
-def _orthonormal(M, scale):
+def _orthonormal(M: NDArray[np.float64], scale: float | np.floating) -> NDArray[np.float64]:
     """Orthonormal basis of the range of M, dropping singular values below RANK_TOLERANCE * scale."""
     U, s, _ = np.linalg.svd(M, full_matrices=False)
     return U[:, s > RANK_TOLERANCE * scale]
 
 
-def controllability_rank(linear):
+def controllability_rank(linear: control.StateSpace) -> int:
     """Dimension of the controllable subspace of (A, B), from `reachable_basis`.
 
     Parameters
@@ -381,10 +400,11 @@ def controllability_rank(linear):
     int
         Between 0 and the number of states.
     """
-    return reachable_basis(linear.A, linear.B).shape[1]
+    # python-control infers ndarray | list for the matrices: they are 2-D arrays
+    return reachable_basis(linear.A, linear.B).shape[1]  # pyright: ignore[reportArgumentType]
 
 
-def observability_rank(linear):
+def observability_rank(linear: control.StateSpace) -> int:
     """Dimension of the observable subspace: the controllable subspace of the dual (A^T, C^T).
 
     Parameters
@@ -397,10 +417,11 @@ def observability_rank(linear):
     int
         Between 0 and the number of states.
     """
-    return reachable_basis(linear.A.T, linear.C.T).shape[1]
+    # python-control infers ndarray | list for the matrices: they are 2-D arrays
+    return reachable_basis(linear.A.T, linear.C.T).shape[1]  # pyright: ignore[reportAttributeAccessIssue]
 
 
-def uncontrollable_directions(linear):
+def uncontrollable_directions(linear: control.StateSpace) -> NDArray[np.float64]:
     """Basis of the orthogonal complement of the controllable subspace.
 
     It is the left null space of the controllability matrix: w^T x(t) does not depend on the
@@ -417,11 +438,12 @@ def uncontrollable_directions(linear):
         n x k, n the number of states, k = n - `controllability_rank(linear)`; reduced echelon
         columns (one pivot entry 1 each), entries below DIRECTION_TOLERANCE set to 0.
     """
-    basis = reachable_basis(linear.A, linear.B)
+    # python-control infers ndarray | list for the matrices: they are 2-D arrays
+    basis = reachable_basis(linear.A, linear.B)  # pyright: ignore[reportArgumentType]
     return _echelon(np.linalg.svd(basis, full_matrices=True)[0][:, basis.shape[1]:])
 
 
-def unactuated_directions(linear):
+def unactuated_directions(linear: control.StateSpace) -> NDArray[np.float64]:
     """Basis of the left null space of d nu_dot / d F: the body-velocity directions thrust cannot reach.
 
     w^T nu_dot does not depend on thrust: sway v (no lateral force) and q - m6/(beta m5) r
@@ -443,13 +465,14 @@ def unactuated_directions(linear):
     rows = [STATE_NAMES.index(n) for n in NU_NAMES]
     labels = list(linear.state_labels)
     lagged = all(n in labels for n in APPLIED_NAMES)
-    B = (linear.A[np.ix_(rows, [labels.index(n) for n in APPLIED_NAMES])] if lagged
-         else linear.B[rows][:, :len(INPUT_NAMES)])
+    # python-control infers ndarray | list for the matrices: they are 2-D arrays
+    B = (linear.A[np.ix_(rows, [labels.index(n) for n in APPLIED_NAMES])] if lagged  # pyright: ignore[reportCallIssue, reportArgumentType]
+         else linear.B[rows][:, :len(INPUT_NAMES)])  # pyright: ignore[reportCallIssue, reportArgumentType]
     U, s, _ = np.linalg.svd(B, full_matrices=True)
     return _echelon(U[:, int(np.sum(s > RANK_TOLERANCE * s[0])):])
 
 
-def _echelon(N):
+def _echelon(N: NDArray[np.float64]) -> NDArray[np.float64]:
     """The span of the columns of N as reduced-row-echelon columns: one pivot entry 1 each, in order."""
     rows = N.T.copy()
     pivot_row = 0
@@ -468,7 +491,7 @@ def _echelon(N):
     return rows.T
 
 
-def describe_direction(vector, names):
+def describe_direction(vector: NDArray[np.float64], names: Sequence[str]) -> str:
     """A direction as text, scaled so that its largest component is 1, e.g. 'q - 0.849 r'.
 
     Parameters
@@ -492,7 +515,7 @@ def describe_direction(vector, names):
     return " ".join(terms).removeprefix("+ ")
 
 
-def decoupled(linear, params=None):
+def decoupled(linear: control.StateSpace, params: VehicleParameters | None = None) -> control.StateSpace:
     """The linear model driven by the decoupled inputs Fbar1..Fbar4 instead of the thrusts (F = T Fbar).
 
     Parameters
@@ -510,7 +533,8 @@ def decoupled(linear, params=None):
     """
     T = np.array(vehicle_for(params).T)
     thrust = thrust_part(linear)
-    return control.ss(thrust.A, thrust.B @ T, thrust.C, thrust.D @ T, name="qauv_decoupled",
+    # python-control infers StateSpace | NonlinearIOSystem for ss(A, B, C, D): it is a StateSpace
+    return control.ss(thrust.A, thrust.B @ T, thrust.C, thrust.D @ T, name="qauv_decoupled",  # pyright: ignore[reportReturnType]
                       states=linear.state_labels, inputs=list(DECOUPLED_NAMES), outputs=linear.output_labels)
 
 
@@ -518,7 +542,8 @@ def decoupled(linear, params=None):
 TRANSFER_PAIRS = (("Fbar1", "u"), ("Fbar2", "w"), ("Fbar4", "r"))
 
 
-def transfer_functions(linear, params=None):
+def transfer_functions(linear: control.StateSpace,
+                       params: VehicleParameters | None = None) -> dict[tuple[str, str], control.TransferFunction]:
     """The transfer functions TRANSFER_PAIRS of the decoupled model (see `decoupled`), minimal.
 
     Each is `control.minreal` (tolerance 1e-6) of the single-input single-output part.

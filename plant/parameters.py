@@ -2,7 +2,9 @@
 
 The hydrodynamic derivatives are stored with their usual (negative) signs; the
 diagonal masses m1..m6 and dampings d1..d6 of the dynamics are derived here.
-Standard library only: this module runs inside the plant FMU.
+`ParameterError` and `require` are the parameter check of every model package
+(controller, ocean, sensors, navigation too). Standard library only: this module
+runs inside every FMU.
 """
 import math
 from dataclasses import dataclass, fields
@@ -10,6 +12,12 @@ from dataclasses import dataclass, fields
 
 class ParameterError(ValueError):
     """A parameter value the model cannot use; the message names it."""
+
+
+def require(condition: bool, name: str, value: object, expected: str) -> None:
+    """Raise ParameterError "parameter NAME = VALUE: expected EXPECTED" unless condition holds."""
+    if not condition:
+        raise ParameterError(f"parameter {name} = {value!r}: expected {expected}")
 
 
 #: (rigid-body, added) terms of m1..m6 = rigid - added, and the derivatives of d1..d6 = -derivative.
@@ -46,21 +54,20 @@ class VehicleParameters:
     F_min: float = -40.0  # N
 
     @property
-    def masses(self):
+    def masses(self) -> tuple[float, ...]:
         """(m1..m6): rigid-body plus added mass/inertia, kg and kg m^2."""
         return tuple([getattr(self, rigid) - getattr(self, added) for rigid, added in MASS_TERMS])
 
     @property
-    def dampings(self):
+    def dampings(self) -> tuple[float, ...]:
         """(d1..d6): linear damping, N s/m and N m s."""
         return tuple([-getattr(self, derivative) for derivative in DAMPING_TERMS])
 
-    def validate(self):
+    def validate(self) -> "VehicleParameters":
         """Raise ParameterError naming the first parameter the model cannot use."""
         for f in fields(self):
             value = getattr(self, f.name)
-            if not math.isfinite(value):
-                raise ParameterError(f"parameter {f.name} = {value!r}: expected a finite number")
+            require(math.isfinite(value), f.name, value, "a finite number")
         require(self.m > 0, "m", self.m, "m > 0")
         for i, (mi, (rigid, added)) in enumerate(zip(self.masses, MASS_TERMS), start=1):
             require(mi > 0, f"m{i} = {rigid} - {added}", mi, f"> 0 (rigid-body plus added mass; "
@@ -73,12 +80,6 @@ class VehicleParameters:
         require(self.x0 > 0, "x0", self.x0, "x0 > 0 m")
         require(self.y0 > 0, "y0", self.y0, "y0 > 0 m")
         return self
-
-
-def require(condition, name, value, expected):
-    """Raise ParameterError "parameter NAME = VALUE: expected EXPECTED" unless condition holds."""
-    if not condition:
-        raise ParameterError(f"parameter {name} = {value!r}: expected {expected}")
 
 
 PARAMETER_NAMES = tuple(f.name for f in fields(VehicleParameters))

@@ -3,11 +3,17 @@
 This is the per-step code of the plant FMU and of the in-process closed loop.
 Standard library only.
 """
+from __future__ import annotations
+
 import math
+from typing import TYPE_CHECKING
 
 from . import dynamics, integrator
 from .dynamics import STATE_NAMES, Vehicle
 from .thrusters import saturate
+
+if TYPE_CHECKING:
+    from collections.abc import Sequence
 
 #: |theta| at which the Euler-angle kinematics are refused (J2 is singular at 90 deg).
 THETA_LIMIT = math.radians(89.0)
@@ -28,7 +34,8 @@ class PlantSimulator:
     states, integrated with the body (docs/model.md §10).
     """
 
-    def __init__(self, vehicle=None, state=(0.0,) * 12, n_substeps=1, T_thruster=0.0, F_applied=(0.0,) * 4):
+    def __init__(self, vehicle: Vehicle | None = None, state: Sequence[float] = (0.0,) * 12, n_substeps: int = 1,
+                 T_thruster: float = 0.0, F_applied: Sequence[float] = (0.0,) * 4) -> None:
         if n_substeps < 1:
             raise StepError(f"parameter n_substeps = {n_substeps!r}: expected an integer >= 1")
         if not (math.isfinite(T_thruster) and T_thruster >= 0):
@@ -41,7 +48,8 @@ class PlantSimulator:
         _check_state(self.state)
         self.F_applied = tuple(float(f) for f in F_applied)
 
-    def step(self, F_command, h, time=0.0, current=None):
+    def step(self, F_command: tuple[float, ...], h: float, time: float = 0.0,
+             current: tuple[float, ...] | None = None) -> None:
         """Saturate F_command (N), integrate h seconds; raise StepError and keep the state on failure.
 
         current: the water's velocity (north, east, down) in m/s, held over the
@@ -64,7 +72,8 @@ class PlantSimulator:
         self.state = new_state
         self.F_applied = tuple([x[i] for i in range(12, 16)]) if T else F
 
-    def rate(self, state, F_command, time=0.0, current=None):
+    def rate(self, state: Sequence[float], F_command: tuple[float, ...], time: float = 0.0,
+             current: tuple[float, ...] | None = None) -> tuple[float, ...]:
         """dx/dt (12 values) of the body at `state` under F_command (N, saturated here): what `step` integrates.
 
         The right-hand side of the plant's Model Exchange interface (docs/model-exchange.md), ideal
@@ -83,7 +92,7 @@ class PlantSimulator:
         dynamics.write_derivative(v, x, F, 0.0, current, dx)
         return tuple([dx[i] for i in range(12)])
 
-    def _lag_time_constant(self, h, time):
+    def _lag_time_constant(self, h: float, time: float) -> float:
         """T_thruster, after checking that RK4 with steps of h / n_substeps is stable on the lag."""
         dt, T = h / self.n_substeps, self.T_thruster
         if dt > RK4_STABILITY * T:
@@ -93,7 +102,7 @@ class PlantSimulator:
         return T
 
 
-def _check_state(state, time=None):
+def _check_state(state: tuple[float, ...], time: float | None = None) -> None:
     """Raise StepError if a value is not finite or |theta| >= THETA_LIMIT; time (s) is for the message."""
     for s in state:
         if not math.isfinite(s):

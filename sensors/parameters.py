@@ -7,6 +7,8 @@ density is per square root of Hz, a bias random walk per square root of s. Stand
 import math
 from dataclasses import dataclass, fields
 
+from ..plant.parameters import require
+
 
 @dataclass(frozen=True)
 class SensorParameters:
@@ -46,46 +48,41 @@ class SensorParameters:
     transceiver_y: float = 0.0  # m, east
     transceiver_z: float = 0.0  # m, down
 
-    def validate(self, step=None):
-        """Raise ValueError naming the first parameter the sensors cannot use; return self.
+    def validate(self, step: float | None = None) -> "SensorParameters":
+        """Raise ParameterError (a ValueError) naming the first parameter the sensors cannot use; return self.
 
         step: the communication step (s), when known: every sample period must be a multiple of it.
         """
         for f in fields(self):
             value = getattr(self, f.name)
-            _require(math.isfinite(value), f.name, value, "a finite number")
+            require(math.isfinite(value), f.name, value, "a finite number")
             if f.name.endswith(("_period", "_std", "_density", "_walk", "_tau", "_factor", "_floor", "_latency",
                                 "_resolution")):
-                _require(value >= 0, f.name, value, ">= 0")
+                require(value >= 0, f.name, value, ">= 0")
         for name in ("dvl_dropout", "usbl_dropout"):
             value = getattr(self, name)
-            _require(0 <= value <= 1, name, value, "a probability in [0, 1]")
+            require(0 <= value <= 1, name, value, "a probability in [0, 1]")
         for name in ("ahrs_period", "dvl_period", "depth_period", "usbl_period"):
-            _require(getattr(self, name) > 0, name, getattr(self, name), "a sample period > 0 s")
-        _require(self.ahrs_heading_bias_std == 0 or self.ahrs_heading_bias_tau > 0, "ahrs_heading_bias_tau",
-                 self.ahrs_heading_bias_tau, "> 0 s when ahrs_heading_bias_std > 0")
-        _require(self.dvl_altitude_max >= self.dvl_altitude_min, "dvl_altitude_max", self.dvl_altitude_max,
-                 f">= dvl_altitude_min = {self.dvl_altitude_min!r} m")
-        _require(self.gravity > 0, "gravity", self.gravity, "> 0 m/s^2")
+            require(getattr(self, name) > 0, name, getattr(self, name), "a sample period > 0 s")
+        require(self.ahrs_heading_bias_std == 0 or self.ahrs_heading_bias_tau > 0, "ahrs_heading_bias_tau",
+                self.ahrs_heading_bias_tau, "> 0 s when ahrs_heading_bias_std > 0")
+        require(self.dvl_altitude_max >= self.dvl_altitude_min, "dvl_altitude_max", self.dvl_altitude_max,
+                f">= dvl_altitude_min = {self.dvl_altitude_min!r} m")
+        require(self.gravity > 0, "gravity", self.gravity, "> 0 m/s^2")
         if step is not None:
-            _require(math.isfinite(step) and step > 0, "communication_step", step, "a step > 0 s")
+            require(math.isfinite(step) and step > 0, "communication_step", step, "a step > 0 s")
             for name in PERIOD_NAMES:
                 period = getattr(self, name)
                 if period:
-                    _require(is_multiple(period, step), name, period,
-                             f"a multiple of the communication step {step!r} s")
+                    require(is_multiple(period, step), name, period,
+                            f"a multiple of the communication step {step!r} s")
         return self
 
 
-def is_multiple(period, step):
+def is_multiple(period: float, step: float) -> bool:
     """Whether `period` is a whole number >= 1 of `step` (to 1e-9 relative), both in s."""
     n = period / step
     return round(n) >= 1 and abs(n - round(n)) <= 1e-9 * n
-
-
-def _require(condition, name, value, expected):
-    if not condition:
-        raise ValueError(f"parameter {name} = {value!r}: expected {expected}")
 
 
 SENSOR_PARAMETER_NAMES = tuple(f.name for f in fields(SensorParameters))

@@ -7,13 +7,19 @@ from a random generator of its own, seeded from `seed` and its name, a fixed num
 sample whatever the outcome: the same seed gives the same samples on any communication step that
 divides the sample periods (docs/sensing.md §2). Standard library only.
 """
+from __future__ import annotations
+
 import math
 import random
 from collections import deque
+from typing import TYPE_CHECKING
 
 from ..ocean.current import gauss_markov_step
 from ..plant.kinematics import rotation
 from .parameters import SensorParameters
+
+if TYPE_CHECKING:
+    from typing import Any
 
 #: The measured outputs (name, unit, description), in order.
 MEASUREMENTS = (
@@ -45,17 +51,17 @@ FLAGS = (("imu_new", "an IMU sample arrived this step"), ("ahrs_new", "an AHRS s
 FLAG_NAMES = tuple(name for name, _ in FLAGS)
 
 
-def wrap(angle):
+def wrap(angle: float) -> float:
     """The angle in (-pi, pi] rad."""
     return angle - 2.0 * math.pi * math.ceil((angle - math.pi) / (2.0 * math.pi))
 
 
-def quantise(value, step):
+def quantise(value: float, step: float) -> float:
     """value rounded to a multiple of step (step 0: unchanged)."""
     return step * round(value / step) if step else value
 
 
-def bias_step(bias, walk, tau, T, eps):
+def bias_step(bias: float, walk: float, tau: float, T: float, eps: float) -> float:
     """A bias after T s: a random walk of density `walk` (tau = 0) or a Gauss-Markov process of time tau."""
     if tau == 0:
         return bias + walk * math.sqrt(T) * eps
@@ -65,17 +71,17 @@ def bias_step(bias, walk, tau, T, eps):
 class _Clock:
     """Sample k of a sensor falls at k * period; `due(t)` says whether the next one falls at t."""
 
-    def __init__(self, period, start):
+    def __init__(self, period: float, start: float) -> None:
         self.period, self.start, self.k = period, start, 0
 
-    def due(self, t, step):
+    def due(self, t: float, step: float) -> bool:
         if self.start + self.k * self.period > t + 1e-6 * step:
             return False
         self.k += 1
         return True
 
 
-def _generator(seed, name):
+def _generator(seed: int, name: str) -> random.Random:
     return random.Random(f"qauv-sensors/{seed}/{name}")
 
 
@@ -92,7 +98,8 @@ class SensorSuite:
         The start time in s: sample 0 of every sensor.
     """
 
-    def __init__(self, params=None, seed=0, step=0.01, start=0.0):
+    def __init__(self, params: SensorParameters | None = None, seed: int = 0, step: float = 0.01,
+                 start: float = 0.0) -> None:
         self.params = p = (params or SensorParameters()).validate(step)
         self.step = step
         self.imu_period = p.imu_period or step
@@ -109,7 +116,7 @@ class SensorSuite:
         self.pending = deque()  # acoustic fixes on their way: (arrival time, ping time, x, y, z, std)
         self.velocity_ned = None  # at the last IMU sample, m/s
 
-    def sample(self, t, state):
+    def sample(self, t: float, state: tuple[float, ...]) -> tuple[tuple[float, ...], tuple[bool, ...]]:
         """Take the samples due at time t (s) from the true `state` (12 values); return `outputs()`."""
         for name in ("imu_new", "ahrs_new", "dvl_new", "depth_new", "usbl_new"):
             self.flags[name] = False
@@ -122,11 +129,11 @@ class SensorSuite:
         self._deliver(t)
         return self.outputs()
 
-    def outputs(self):
+    def outputs(self) -> tuple[tuple[float, ...], tuple[bool, ...]]:
         """(measurements in MEASUREMENT_NAMES order, flags in FLAG_NAMES order)."""
         return tuple(self.values.values()), tuple(self.flags.values())
 
-    def _imu(self, state, J):
+    def _imu(self, state: tuple[float, ...], J: tuple[tuple[float, ...], ...]) -> None:
         p, g, T = self.params, self.random["imu"], self.imu_period
         v, white = self.values, 1.0 / math.sqrt(T)  # white noise of density N sampled every T s: N / sqrt(T)
         for i, name in enumerate(("p", "q", "r")):
@@ -146,7 +153,7 @@ class SensorSuite:
             body = J[0][i] * a[0] + J[1][i] * a[1] + J[2][i] * a[2]
             v[f"accel_{name}"] = body + self.accel_bias[i] + p.accel_noise_density * white * g.gauss(0.0, 1.0)
 
-    def _ahrs(self, state, J):
+    def _ahrs(self, state: tuple[float, ...], J: tuple[tuple[float, ...], ...]) -> None:
         p, g = self.params, self.random["ahrs"]
         self.heading_error = gauss_markov_step(self.heading_error, 0.0, p.ahrs_heading_bias_std,
                                                p.ahrs_heading_bias_tau, p.ahrs_period, g.gauss(0.0, 1.0))
@@ -155,7 +162,7 @@ class SensorSuite:
         v["ahrs_theta"] = state[4] + p.ahrs_roll_pitch_std * g.gauss(0.0, 1.0)
         v["ahrs_psi"] = wrap(state[5] + self.heading_error + p.ahrs_heading_std * g.gauss(0.0, 1.0))
 
-    def _dvl(self, state, J):
+    def _dvl(self, state: tuple[float, ...], J: tuple[tuple[float, ...], ...]) -> None:
         p, g = self.params, self.random["dvl"]
         eps = (g.gauss(0.0, 1.0), g.gauss(0.0, 1.0), g.gauss(0.0, 1.0))
         lost = g.random() < p.dvl_dropout
@@ -168,12 +175,12 @@ class SensorSuite:
             v["dvl_u"], v["dvl_v"], v["dvl_w"] = (state[6 + i] + std * eps[i] for i in range(3))
             v["dvl_std"] = std
 
-    def _depth(self, state, J):
+    def _depth(self, state: tuple[float, ...], J: tuple[tuple[float, ...], ...]) -> None:
         p = self.params
         self.values["depth"] = quantise(state[2] + p.depth_std * self.random["depth"].gauss(0.0, 1.0),
                                         p.depth_resolution)
 
-    def _ping(self, state, J):
+    def _ping(self, state: tuple[float, ...], J: tuple[tuple[float, ...], ...]) -> None:
         p, g = self.params, self.random["usbl"]
         eps = (g.gauss(0.0, 1.0), g.gauss(0.0, 1.0), g.gauss(0.0, 1.0))
         lost = g.random() < p.usbl_dropout
@@ -182,7 +189,7 @@ class SensorSuite:
             std = usbl_std(p, state[0], state[1], state[2])
             self.pending.append((t_ping + p.usbl_latency, t_ping, *(state[i] + std * eps[i] for i in range(3)), std))
 
-    def _deliver(self, t):
+    def _deliver(self, t: float) -> None:
         """Hand over the newest acoustic fix whose arrival time has come (older ones due now are superseded)."""
         fix = None
         while self.pending and self.pending[0][0] <= t + 1e-6 * self.step:
@@ -192,7 +199,7 @@ class SensorSuite:
             _, v["usbl_time"], v["usbl_x"], v["usbl_y"], v["usbl_z"], v["usbl_std"] = fix
             self.flags["usbl_new"] = self.flags["usbl_valid"] = True
 
-    def snapshot(self):
+    def snapshot(self) -> dict[str, object]:
         """The state as JSON-serialisable data."""
         return {"clocks": {n: c.k for n, c in self.clocks.items()},
                 "random": {n: _generator_state(g) for n, g in self.random.items()},
@@ -200,7 +207,7 @@ class SensorSuite:
                 "values": self.values, "flags": self.flags, "pending": [list(f) for f in self.pending],
                 "velocity_ned": self.velocity_ned}
 
-    def restore(self, snapshot):
+    def restore(self, snapshot: dict[str, Any]) -> None:
         """Continue from a `snapshot()` (also after a JSON round trip)."""
         for name, k in snapshot["clocks"].items():
             self.clocks[name].k = k
@@ -213,22 +220,22 @@ class SensorSuite:
         self.velocity_ned = None if snapshot["velocity_ned"] is None else tuple(snapshot["velocity_ned"])
 
 
-def dvl_std(params, u, v, w):
+def dvl_std(params: SensorParameters, u: float, v: float, w: float) -> float:
     """The DVL's standard deviation per component (m/s) at body velocity (u, v, w) m/s: k |v| + c."""
     return params.dvl_std_factor * math.sqrt(u * u + v * v + w * w) + params.dvl_std_floor
 
 
-def usbl_std(params, x, y, z):
+def usbl_std(params: SensorParameters, x: float, y: float, z: float) -> float:
     """The acoustic fix's standard deviation per axis (m) at NED position (x, y, z) m: c + k * slant range."""
     slant = math.sqrt((x - params.transceiver_x) ** 2 + (y - params.transceiver_y) ** 2
                       + (z - params.transceiver_z) ** 2)
     return params.usbl_std_floor + params.usbl_std_factor * slant
 
 
-def _trig(phi, theta, psi):
+def _trig(phi: float, theta: float, psi: float) -> tuple[float, float, float, float, float, float]:
     return math.cos(phi), math.sin(phi), math.cos(theta), math.sin(theta), math.cos(psi), math.sin(psi)
 
 
-def _generator_state(generator):
+def _generator_state(generator: random.Random) -> list[object]:
     version, internal, gauss_next = generator.getstate()
     return [version, list(internal), gauss_next]

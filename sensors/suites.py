@@ -18,7 +18,7 @@ SUITES = {
 }
 
 
-def named_suite(name):
+def named_suite(name: str) -> SensorParameters:
     """The SensorParameters of suite `name`; ValueError naming the suites when there is none of that name."""
     if name not in SUITES:
         raise ValueError(f"sensing suite {name!r}: expected one of {', '.join(SUITES)}")

@@ -28,11 +28,20 @@ import time
 import uuid
 import xml.etree.ElementTree as ET
 import zipfile
+from collections.abc import Iterable, Sequence
 from pathlib import Path
 
 from qauv.errors import BuildError
-from qauv.fmus.layout import PLATFORMS, binding_name
-from qauv.fmus.packaging.sources import QAUV, SLAVE_FILES, SLAVES, model_files, sources
+
+from ..layout import PLATFORMS, binding_name
+from .compile import compile_package
+from .model_description import TIME_NAME, as_fmi3, complete
+from .sources import QAUV, SLAVE_FILES, SLAVES, model_files, sources
+from .standalone import binding_flags, runtime_files
+
+TYPE_CHECKING = False  # typing.TYPE_CHECKING without importing typing; pyright and ruff take it as True
+if TYPE_CHECKING:
+    from ..slaves.slave_support import Var
 
 HERE = Path(__file__).resolve().parent.parent  # the fmus folder
 PLATFORM = PLATFORMS[2]
@@ -40,7 +49,7 @@ PLATFORM = PLATFORMS[2]
 FMI_VERSIONS = (2, 3)
 
 
-def is_stale(name, out_dir, standalone=False):
+def is_stale(name: str, out_dir: str | Path, standalone: bool = False) -> bool:
     """Whether an FMU must be rebuilt.
 
     Parameters
@@ -64,7 +73,8 @@ def is_stale(name, out_dir, standalone=False):
     return any(f.stat().st_mtime > built for f in sources(name, standalone))
 
 
-def build_fmu(name, out_dir="fmus", source_root=QAUV, fmi_version=2, standalone=False):
+def build_fmu(name: str, out_dir: str | Path = "fmus", source_root: str | Path = QAUV, fmi_version: int = 2,
+              standalone: bool = False) -> Path:
     """Build one of the package's FMUs.
 
     Parameters
@@ -115,7 +125,7 @@ def build_fmu(name, out_dir="fmus", source_root=QAUV, fmi_version=2, standalone=
     return target
 
 
-def _stage(name, root, dest):
+def _stage(name: str, root: Path, dest: Path) -> tuple[Path, Path]:
     """Copy what FMU `name` carries under a package name unique to these sources; return (script, package dir).
 
     The package, qauv_<hash of the sources>, holds the model packages and the
@@ -124,8 +134,6 @@ def _stage(name, root, dest):
     another FMU's copy). The script is what pythonfmu's builder imports to write
     the model description; the FMU does not carry it.
     """
-    from .compile import compile_package
-
     spec = SLAVES[name]
     files = {f"{package}/{f.name}": f.read_bytes()
              for package in spec.packages for f in model_files(package, root)}
@@ -147,20 +155,25 @@ def _stage(name, root, dest):
     return script, package
 
 
-def _pythonfmu_files():
+def _pythonfmu_files() -> dict[str, bytes]:
     """{pythonfmu/<module>.py: bytes} of the installed pythonfmu, which the FMU carries inside its package.
 
     As <package>.pythonfmu (its modules import each other relatively) it cannot be shadowed by a host's
     pythonfmu, as a top-level copy in the resources could (fmus/slaves/slave_support.py). Its __main__ (the
     builder's command line) stays out.
     """
-    import pythonfmu
-
-    folder = Path(pythonfmu.__file__).parent
+    folder = Path(_pythonfmu().__file__).parent
     return {f"pythonfmu/{f.name}": f.read_bytes() for f in sorted(folder.glob("*.py")) if f.name != "__main__.py"}
 
 
-def _pythonfmu_build(name, script, package, dest):
+def _pythonfmu():  # unannotated: pyright infers the module pythonfmu, more precise than ModuleType
+    """The installed pythonfmu: its builder and the modules every FMU carries."""
+    import pythonfmu  # inside: pythonfmu (~20 ms), only to build; every run imports build.py (prebuild)
+
+    return pythonfmu
+
+
+def _pythonfmu_build(name: str, script: Path, package: Path, dest: Path) -> "tuple[Path, tuple[Var, ...]]":
     """(pythonfmu's FMU of `script` with `package` in its resources, the staged slave's VARIABLES).
 
     sys.path and sys.modules are restored after. While the builder imports the slave, the package's own
@@ -168,15 +181,13 @@ def _pythonfmu_build(name, script, package, dest):
     same name already imported (an FMU of this build run in this process, with its own copy) is set aside
     meanwhile, so that the builder imports the staged one.
     """
-    import pythonfmu
-    from pythonfmu import FmuBuilder
-
+    pythonfmu = _pythonfmu()
     ours = package.name
     aside = {m: sys.modules.pop(m) for m in list(sys.modules) if m == ours or m.startswith(f"{ours}.")}
     path, modules = list(sys.path), set(sys.modules)
     sys.modules[f"{ours}.pythonfmu"] = pythonfmu
     try:
-        raw = FmuBuilder.build_FMU(script, dest=dest, project_files=[package])
+        raw = pythonfmu.FmuBuilder.build_FMU(script, dest=dest, project_files=[package])
         return raw, getattr(sys.modules[f"{ours}.fmus.slaves.{SLAVES[name].module}"], name).VARIABLES
     finally:
         sys.path[:] = path
@@ -186,7 +197,7 @@ def _pythonfmu_build(name, script, package, dest):
         sys.modules.update(aside)
 
 
-def libpython_path():
+def libpython_path() -> Path:
     """Absolute path of this CPython's shared library, which the FMU loads when its host has no Python.
 
     Returns
@@ -207,7 +218,7 @@ def libpython_path():
     return path
 
 
-def libpython_soname():
+def libpython_soname() -> str:
     """The soname of this CPython's shared library (e.g. libpython3.11.so.1.0).
 
     The FMU asks the dynamic loader for it when the recorded path is gone.
@@ -219,7 +230,7 @@ def libpython_soname():
     return sysconfig.get_config_var("INSTSONAME")
 
 
-def python_executable():
+def python_executable() -> Path:
     """The executable of this CPython (its base installation's, not a virtual environment's).
 
     The binding starts CPython as that program in a host that has none, so that the standard library it
@@ -232,7 +243,7 @@ def python_executable():
     return Path(sysconfig.get_config_var("BINDIR")) / f"python{sysconfig.get_config_var('VERSION')}"
 
 
-def python_version():
+def python_version() -> str:
     """The CPython the FMU is built for, "major.minor": its loader checks its host's against it (fmus/native/loader.c).
 
     Returns
@@ -249,15 +260,14 @@ def python_version():
     return f"{sys.version_info.major}.{sys.version_info.minor}"
 
 
-def _model_description(raw, name, variables, fmi_version, built_from):
+def _model_description(raw: Path, name: str, variables: "Sequence[Var]", fmi_version: int,
+                       built_from: tuple[object, ...]) -> bytes:
     """The model description (bytes) of FMU `name`: pythonfmu's in `raw` completed, as FMI `fmi_version`.
 
     `built_from` names the rest of what the binaries are made of (the staged package, whose name is the hash of
     the model code, the FMI version, standalone or not); with the native sources and the description itself it
     makes the GUID.
     """
-    from qauv.fmus.packaging.model_description import as_fmi3, complete
-
     with zipfile.ZipFile(raw) as src:
         root = ET.fromstring(complete(src.read("modelDescription.xml"), variables, name))
     del root.attrib["generationDateAndTime"]
@@ -272,22 +282,21 @@ def _model_description(raw, name, variables, fmi_version, built_from):
     return as_fmi3(description) if fmi_version == 3 else description
 
 
-def _source_date():
+def _source_date() -> time.struct_time:
     """The time (UTC struct_time) the archive's members carry: SOURCE_DATE_EPOCH's where set, else 1980-01-01."""
     return time.gmtime(max(int(os.environ.get("SOURCE_DATE_EPOCH") or 315532800), 315532800))
 
 
-def _standalone_runtime(name, source_root, tmp, fmi_version):
+def _standalone_runtime(name: str, source_root: str | Path, tmp: Path, fmi_version: int) -> dict[str, Path]:
     """{archive name: file} of the runtime of standalone FMU `name`, traced on its normal FMI 2.0 build."""
-    from qauv.fmus.packaging.standalone import runtime_files
-
     normal = build_fmu(name, tmp / "normal", source_root)
     with zipfile.ZipFile(normal) as zf:
         zf.extractall(tmp / "normal" / name)
     return runtime_files(tmp / "normal" / name, libpython_path(), f"binaries/{PLATFORMS[fmi_version]}", tmp)
 
 
-def _compile_binaries(name, package, tmp, fmi_version, description, standalone=False):
+def _compile_binaries(name: str, package: str, tmp: Path, fmi_version: int, description: bytes,
+                      standalone: bool = False) -> dict[str, Path]:
     """{archive name: file} of the loader (no CPython references) and the binding (CPython's C API).
 
     FMI 3.0: the loader has fmi3.c's entry points instead of the FMI 2.0 ones; `description` gives the
@@ -295,9 +304,6 @@ def _compile_binaries(name, package, tmp, fmi_version, description, standalone=F
     Standalone: both built with QAUV_STANDALONE, the binding linked against libpython
     (qauv.fmus.packaging.standalone.binding_flags).
     """
-    from qauv.fmus.packaging.model_description import TIME_NAME
-    from qauv.fmus.packaging.standalone import binding_flags
-
     compiler = os.environ.get("CC", "cc")
     if shutil.which(compiler) is None:
         raise BuildError(f"C compiler {compiler!r} not found: install gcc (or set CC) to build the FMU binaries")
@@ -329,13 +335,13 @@ def _compile_binaries(name, package, tmp, fmi_version, description, standalone=F
     return {f"{folder}/{loader.name}": loader, f"{folder}/{binding.name}": binding}
 
 
-def _compile(command):
+def _compile(command: list[str]) -> None:
     result = subprocess.run(command, capture_output=True, text=True)
     if result.returncode != 0:
         raise BuildError(f"compiling an FMU binary failed:\n{' '.join(command)}\n{result.stderr}")
 
 
-def _repackage(raw, target, description, binaries, drop):
+def _repackage(raw: Path, target: Path, description: bytes, binaries: dict[str, Path], drop: Iterable[str]) -> None:
     """Copy pythonfmu's FMU with our model description and binaries, without pythonfmu's wrapper, the top-level
     copy of pythonfmu its builder adds (the FMU's package carries its own) or `drop`.
 
@@ -358,7 +364,8 @@ def _repackage(raw, target, description, binaries, drop):
             dst.writestr(info, members[arc])
 
 
-def main(names=None, out_dir="fmus", fmi_version=2, standalone=False):
+def main(names: Iterable[str] | None = None, out_dir: str | Path = "fmus", fmi_version: int = 2,
+         standalone: bool = False) -> list[Path]:
     """Build several of the package's FMUs.
 
     Parameters

@@ -30,8 +30,11 @@ import os
 import shutil
 import subprocess
 import sys
+import sysconfig
 import tempfile
+from collections.abc import Sequence
 from pathlib import Path
+from types import ModuleType
 
 from qauv.errors import BuildError
 
@@ -50,7 +53,7 @@ class CompileError(BuildError):
     """The model code cannot be compiled here; the message says why."""
 
 
-def compile_package(package_dir, reuse=False):
+def compile_package(package_dir: str | os.PathLike[str], reuse: bool = False) -> list[Path]:
     """Compile in place the modules of COMPILED_MODULES under a package folder.
 
     Parameters
@@ -70,7 +73,7 @@ def compile_package(package_dir, reuse=False):
     package_dir = Path(package_dir)
     sources = [package_dir / f"{name.replace('.', '/')}.py" for name in COMPILED_MODULES]
     sources = [s for s in sources if s.exists()]
-    if not sources:  # an FMU without plant/ and controller/ (the ocean current)
+    if not sources:  # a folder without model packages
         return []
     outputs = [s.with_name(s.stem + SUFFIX) for s in sources]
     kept = cache_dir() / "packages" / f"{package_dir.name}-{_compiler_digest()}"
@@ -84,7 +87,7 @@ def compile_package(package_dir, reuse=False):
     return outputs
 
 
-def _compile(sources, outputs, package_dir):
+def _compile(sources: list[Path], outputs: list[Path], package_dir: Path) -> None:
     """Cython, then the C compiler (one process per module, in parallel), for each source .py -> its output.
 
     The C files name themselves (__FILE__) by their path, which is under a build's temporary folder: the folder
@@ -95,7 +98,7 @@ def _compile(sources, outputs, package_dir):
     compiler = os.environ.get("CC", "cc")
     if shutil.which(compiler) is None:
         raise CompileError(f"C compiler {compiler!r} not found: install gcc (or set CC) to compile the model code")
-    include = f"-I{_python_include()}"
+    include = f"-I{sysconfig.get_paths()['include']}"
     prefix = f"-ffile-prefix-map={Path(package_dir).resolve().parent}=."
     jobs = [(out, subprocess.Popen([compiler, *CFLAGS, prefix, include, str(s.with_suffix(".c")), "-o", str(out)],
                                    stdout=subprocess.PIPE, stderr=subprocess.STDOUT, text=True))
@@ -108,7 +111,7 @@ def _compile(sources, outputs, package_dir):
         raise CompileError("compiling the model code failed:\n" + "\n".join(failures))
 
 
-def _keep(package_dir, outputs, kept):
+def _keep(package_dir: Path, outputs: list[Path], kept: Path) -> None:
     """Copy the extensions under package_dir to the folder `kept`, all or none (a folder renamed into place)."""
     kept.parent.mkdir(parents=True, exist_ok=True)
     with tempfile.TemporaryDirectory(prefix=".partial-", dir=kept.parent) as tmp:
@@ -122,36 +125,37 @@ def _keep(package_dir, outputs, kept):
         os.mkdir(tmp)  # for TemporaryDirectory's clean-up
 
 
-def _compiler_digest():
+def _compiler_digest() -> str:
     """sha256 (hex, 8 digits) of what, besides the sources, makes the extensions: this step, Cython, the CPython."""
-    import importlib.metadata
-
-    version = importlib.metadata.version("cython") if importlib.util.find_spec("Cython") else "none"
-    text = Path(__file__).read_bytes() + f"{version} {sys.version} {SUFFIX}".encode()
+    text = Path(__file__).read_bytes() + f"{_cython_version() or 'none'} {sys.version} {SUFFIX}".encode()
     return hashlib.sha256(text).hexdigest()[:8]
 
 
-def _cythonize(sources):
+def _cython_version() -> str | None:
+    """The version of the Cython this CPython imports (which `python -m cython` runs), None where it has none."""
     try:
-        import Cython
+        import Cython  # inside: optional, and only to compile (compile.py loads at every qauv start-up)
     except ImportError:
-        raise CompileError("Cython is not installed: the model code needs it to compile (pip install 'cython>=3')") \
-            from None
-    if int(Cython.__version__.split(".")[0]) < 3:
-        raise CompileError(f"Cython {Cython.__version__} is installed: the model code needs Cython >= 3")
-    command = [sys.executable, "-m", "cython", "-3", "--fast-fail", *map(str, sources)]
+        return None
+    # the ignore: Cython re-exports __version__ (Cython.Shadow's) without marking it public
+    return Cython.__version__  # pyright: ignore[reportPrivateImportUsage]
+
+
+def _cythonize(sources: list[Path]) -> None:
+    version = _cython_version()
+    if version is None:
+        raise CompileError("Cython is not installed: the model code needs it to compile (pip install 'cython>=3')")
+    if int(version.split(".")[0]) < 3:
+        raise CompileError(f"Cython {version} is installed: the model code needs Cython >= 3")
+    # annotation_typing=False: the .pxd files alone give the C types; the annotations of the .py are for readers and
+    # pyright, and must not change the compiled code
+    command = [sys.executable, "-m", "cython", "-3", "--fast-fail", "-X", "annotation_typing=False", *map(str, sources)]
     result = subprocess.run(command, capture_output=True, text=True)
     if result.returncode != 0:
         raise CompileError(f"Cython failed on the model code:\n{result.stdout}{result.stderr}")
 
 
-def _python_include():
-    import sysconfig
-
-    return sysconfig.get_paths()["include"]
-
-
-def source_digest():
+def source_digest() -> str:
     """sha256 (hex, 16 digits) of the installed model sources (.py and .pxd) and of this compile step."""
     digest = hashlib.sha256()
     files = [Path(__file__).resolve(), QAUV / "fmus" / "slaves" / "compiled.py"]
@@ -162,17 +166,17 @@ def source_digest():
     return digest.hexdigest()[:16]
 
 
-def cache_dir():
+def cache_dir() -> Path:
     """Folder of the compiled copies of the installed model code ($XDG_CACHE_HOME or ~/.cache, then qauv-fmi)."""
     return Path(os.environ.get("XDG_CACHE_HOME") or Path.home() / ".cache") / "qauv-fmi" / "compiled"
 
 
-def installed_copy():
+def installed_copy() -> Path:
     """The package folder of the compiled copy of the installed model code (it may not exist yet)."""
     return cache_dir() / f"{source_digest()}{SUFFIX.removesuffix('.so')}" / "qauv"
 
 
-def compile_installed():
+def compile_installed() -> Path:
     """Compile a copy of the installed model packages (unless done); return its package folder."""
     target = installed_copy()
     if _complete(target):
@@ -192,24 +196,25 @@ def compile_installed():
     return target
 
 
-def _complete(package):
+def _complete(package: Path) -> bool:
     return all((package / f"{name.replace('.', '/')}{SUFFIX}").exists() for name in COMPILED_MODULES)
 
 
 class _CompiledModelFinder:
     """Import finder: qauv.<module of COMPILED_MODULES> from the extension modules of `package`."""
 
-    def __init__(self, package):
+    def __init__(self, package: Path) -> None:
         self.package = package
 
-    def find_spec(self, fullname, path=None, target=None):
+    def find_spec(self, fullname: str, path: Sequence[str] | None = None,
+                  target: ModuleType | None = None) -> importlib.machinery.ModuleSpec | None:
         name = fullname.removeprefix("qauv.")
         if name not in COMPILED_MODULES:
             return None
         return importlib.util.spec_from_file_location(fullname, self.package / f"{name.replace('.', '/')}{SUFFIX}")
 
 
-def use_compiled_model():
+def use_compiled_model() -> bool:
     """Import the model modules compiled from now on, where `compile_installed` compiled these sources.
 
     Returns

@@ -21,7 +21,16 @@ import sys
 _STARTUP = set(sys.modules)
 
 import ctypes  # noqa: E402
+import json  # noqa: E402
+import xml.etree.ElementTree as ET  # noqa: E402
 from pathlib import Path  # noqa: E402
+
+# Annotations other than plain names are strings, never evaluated, and what they name is imported for type checkers
+# only: the host imports nothing more, and runs in CPythons older than 3.9 too.
+TYPE_CHECKING = False  # typing.TYPE_CHECKING without importing typing; pyright and ruff take it as True
+if TYPE_CHECKING:
+    from collections.abc import Sequence
+    from typing import Any
 
 FMI2_OK, FMI2_ERROR = 0, 3
 COSIMULATION = 1
@@ -39,7 +48,7 @@ class CallError(RuntimeError):
     """An FMI call returned a status other than fmi2OK (or fmi2Instantiate returned NULL)."""
 
 
-def model_description(unzipdir):
+def model_description(unzipdir: str) -> "tuple[str, str, dict[str, tuple[int, str, str, str | None]]]":
     """(GUID, model identifier, {name: (value reference, type, causality, start)}) of an extracted FMU.
 
     Parameters
@@ -47,18 +56,17 @@ def model_description(unzipdir):
     unzipdir : str
         The extracted FMU's folder.
     """
-    import xml.etree.ElementTree as ET
-
     path = f"{unzipdir}/modelDescription.xml"
     root = ET.parse(path).getroot()
     listed, cosimulation = root.find("ModelVariables"), root.find("CoSimulation")
     if listed is None or cosimulation is None or root.get("fmiVersion") != "2.0":
         raise ValueError(f"{path}: expected an FMI 2.0 co-simulation model description with ModelVariables")
-    variables = {}
+    variables: dict[str, tuple[int, str, str, str | None]] = {}
     for v in listed:
-        kind = v[0]
-        variables[v.get("name")] = (int(v.get("valueReference", "-1")), kind.tag, v.get("causality", "local"),
-                                    kind.get("start"))
+        kind, name = v[0], v.get("name")
+        assert name is not None, f"{path}: a variable without a name"
+        variables[name] = (int(v.get("valueReference", "-1")), kind.tag, v.get("causality", "local"),
+                           kind.get("start"))
     return root.get("guid", ""), cosimulation.get("modelIdentifier", ""), variables
 
 
@@ -68,11 +76,11 @@ class FMU:
     Every call raises CallError on a status other than fmi2OK; `log` collects (status, message).
     """
 
-    def __init__(self, unzipdir):
+    def __init__(self, unzipdir: "str | Path") -> None:
         self.unzipdir = str(unzipdir)
         self.guid, self.identifier, self.variables = model_description(self.unzipdir)
         self.library = ctypes.CDLL(f"{self.unzipdir}/binaries/linux64/{self.identifier}.so")
-        self.log = []
+        self.log: list[tuple[int, str]] = []
         self._logger = _LOGGER(self._log)
         libc = ctypes.CDLL(None)
         self._callbacks = _Callbacks(self._logger, ctypes.cast(libc.calloc, ctypes.c_void_p).value,
@@ -80,11 +88,12 @@ class FMU:
         self.library.fmi2Instantiate.restype = ctypes.c_void_p
         self._resources = Path(self.unzipdir, "resources").resolve().as_uri().encode()
 
-    def _log(self, environment, instance, status, category, message, argument):
+    def _log(self, environment: "int | None", instance: "bytes | None", status: int, category: "bytes | None",
+             message: "bytes | None", argument: "bytes | None") -> None:
         text = argument if message == b"%s" else message
         self.log.append((status, (text or b"").decode("utf-8", "replace")))
 
-    def instantiate(self, name="instance", logging_on=True):
+    def instantiate(self, name: str = "instance", logging_on: bool = True) -> int:
         """A new instance (its fmi2Component, an int); CallError when fmi2Instantiate returns NULL."""
         component = self.library.fmi2Instantiate(name.encode(), COSIMULATION, self.guid.encode(), self._resources,
                                                  ctypes.byref(self._callbacks), 0, int(logging_on))
@@ -92,41 +101,42 @@ class FMU:
             raise CallError(f"fmi2Instantiate of {self.identifier} returned NULL: {self.log[-1:]}")
         return component
 
-    def call(self, function, component, *arguments):
+    def call(self, function: str, component: int, *arguments: object) -> None:
         """fmi2<function>(component, *arguments) (ctypes arguments); CallError unless it returns fmi2OK."""
         status = getattr(self.library, f"fmi2{function}")(ctypes.c_void_p(component), *arguments)
         if status != FMI2_OK:
             raise CallError(f"fmi2{function} of {self.identifier} returned {status}: {self.log[-1:]}")
 
-    def initialize(self, component, start=0.0):
+    def initialize(self, component: int, start: float = 0.0) -> None:
         """fmi2SetupExperiment (no tolerance, no stop time), fmi2Enter- and fmi2ExitInitializationMode."""
         self.call("SetupExperiment", component, 0, ctypes.c_double(0.0), ctypes.c_double(start), 0,
                   ctypes.c_double(0.0))
         self.call("EnterInitializationMode", component)
         self.call("ExitInitializationMode", component)
 
-    def set_reals(self, component, vrs, values):
+    def set_reals(self, component: int, vrs: "Sequence[int]", values: "Sequence[float]") -> None:
         n = len(vrs)
         self.call("SetReal", component, (ctypes.c_uint * n)(*vrs), ctypes.c_size_t(n), (ctypes.c_double * n)(*values))
 
-    def get_reals(self, component, vrs):
+    def get_reals(self, component: int, vrs: "Sequence[int]") -> "list[float]":
         n = len(vrs)
         values = (ctypes.c_double * n)()
         self.call("GetReal", component, (ctypes.c_uint * n)(*vrs), ctypes.c_size_t(n), values)
         return list(values)
 
-    def step(self, component, t, h):
+    def step(self, component: int, t: float, h: float) -> None:
         self.call("DoStep", component, ctypes.c_double(t), ctypes.c_double(h), 1)
 
-    def free(self, component):
+    def free(self, component: int) -> None:
         self.library.fmi2FreeInstance(ctypes.c_void_p(component))
 
 
-def _vrs(fmu, kind, causalities=("input", "output", "parameter", "local", "calculatedParameter")):
+def _vrs(fmu: FMU, kind: str, causalities: "tuple[str, ...]" = ("input", "output", "parameter", "local",
+                                                                "calculatedParameter")) -> "list[int]":
     return [vr for vr, tag, causality, _ in fmu.variables.values() if tag == kind and causality in causalities]
 
 
-def _state_round_trip(fmu, component):
+def _state_round_trip(fmu: FMU, component: int) -> None:
     """fmi2GetFMUstate, serialize, deserialize, fmi2SetFMUstate and free both states."""
     state, restored, size = ctypes.c_void_p(), ctypes.c_void_p(), ctypes.c_size_t()
     fmu.call("GetFMUstate", component, ctypes.byref(state))
@@ -139,7 +149,7 @@ def _state_round_trip(fmu, component):
     fmu.call("FreeFMUstate", component, ctypes.byref(restored))
 
 
-def _refused(fmu, function, *arguments):
+def _refused(fmu: FMU, function: str, *arguments: "Any") -> None:
     """Run a call that the FMU is expected to refuse; its status is not checked."""
     try:
         fmu.call(function, *arguments)
@@ -147,7 +157,7 @@ def _refused(fmu, function, *arguments):
         pass
 
 
-def exercise(fmu):
+def exercise(fmu: FMU) -> None:
     """One run through the calls the FMU's Python code serves, including its refusals.
 
     Two instances: one initialized with its defaults, stepped, its values read of every type, its state
@@ -185,7 +195,7 @@ def exercise(fmu):
     fmu.free(component)
 
 
-def trace(unzipdir, out):
+def trace(unzipdir: str, out: str) -> None:
     """Write "module<TAB>file" of every module imported in this process once `exercise` has run the FMU.
 
     The host's own modules (ctypes, xml.etree, ...) are dropped from sys.modules before the FMU is loaded,
@@ -201,7 +211,7 @@ def trace(unzipdir, out):
         f.write("\n".join(lines) + "\n")
 
 
-def loop(spec):
+def loop(spec: "dict[str, Any]") -> "list[list[float]]":
     """Run the fixed-step loop of SPEC (see the module docstring); return the rows of the communication points."""
     fmus = [FMU(d) for d in spec["fmus"]]
     components = [f.instantiate(f"{f.identifier}{i}") for i, f in enumerate(fmus)]
@@ -229,18 +239,16 @@ def loop(spec):
             f.free(c)
 
 
-def _row(fmus, components, spec, t):
+def _row(fmus: "list[FMU]", components: "list[int]", spec: "dict[str, Any]", t: float) -> "list[float]":
     return [t] + [fmus[i].get_reals(components[i], [vr])[0] for i, vr in spec["outputs"]]
 
 
-def main(argv):
+def main(argv: "list[str]") -> int:
     """The command line of the module docstring; returns the exit status."""
     if len(argv) == 3 and argv[0] == "trace":
         trace(argv[1], argv[2])
         return 0
     if len(argv) == 2 and argv[0] == "loop":
-        import json
-
         with open(argv[1], encoding="utf-8") as f:
             spec = json.load(f)
         try:

@@ -7,6 +7,7 @@ fmus/OceanCurrent.fmu` rewrites them, and a test keeps them in step with the FMU
 """
 import re
 import sys
+from collections.abc import Iterable
 from pathlib import Path
 
 from fmpy import read_model_description
@@ -14,7 +15,7 @@ from fmpy import read_model_description
 _CAUSALITIES = ("input", "output", "parameter")
 
 
-def interface_table(fmu_path):
+def interface_table(fmu_path: str | Path) -> str:
     """One Markdown table per causality: name, type, unit, start value, description."""
     md = read_model_description(str(fmu_path), validate=False)
     sections = []
@@ -28,7 +29,7 @@ def interface_table(fmu_path):
     return "\n\n".join(sections)
 
 
-def with_tables(text, fmu_paths):
+def with_tables(text: str, fmu_paths: Iterable[str | Path]) -> str:
     """`text` with the section between each FMU's interface markers replaced by its tables."""
     for path in fmu_paths:
         name = Path(path).stem

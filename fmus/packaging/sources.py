@@ -22,7 +22,7 @@ class SlaveSpec:
 SLAVES = {
     "QAUVPlant": SlaveSpec("qauv_plant", ("plant",)),
     "QAUVController": SlaveSpec("qauv_controller", ("plant", "controller")),
-    "OceanCurrent": SlaveSpec("ocean_current", ("ocean",)),
+    "OceanCurrent": SlaveSpec("ocean_current", ("plant", "ocean")),
     "QAUVBaseline": SlaveSpec("qauv_baseline", ("plant", "controller")),
     "QAUVBridge": SlaveSpec("qauv_bridge", ("plant",), ("wire.py",)),
     "QAUVSensors": SlaveSpec("qauv_sensors", ("plant", "ocean", "sensors")),
@@ -33,7 +33,7 @@ SLAVE_FILES = ("__init__.py", "slave_support.py", "compiled.py")
 MODEL_PACKAGES = ("plant", "controller", "ocean", "sensors", "navigation")
 
 
-def sources(name, standalone=False):
+def sources(name: str, standalone: bool = False) -> list[Path]:
     """Every file whose change calls for a rebuild of an FMU.
 
     Parameters
@@ -58,7 +58,7 @@ def sources(name, standalone=False):
     return files
 
 
-def model_files(package, root=QAUV):
+def model_files(package: str, root: str | Path = QAUV) -> list[Path]:
     """The files of a model package that an FMU carries and compiles.
 
     Parameters

@@ -20,6 +20,7 @@ import sys
 import sysconfig
 import tempfile
 import zipfile
+from collections.abc import Iterable, Mapping
 from dataclasses import dataclass
 from pathlib import Path
 
@@ -43,18 +44,18 @@ class StdlibModule:
     path: Path
 
     @property
-    def extension(self):
+    def extension(self) -> bool:
         """Whether it is an extension module (a file of lib-dynload) rather than Python source."""
         return self.path.suffix == ".so"
 
 
-def _stdlib_dirs():
+def _stdlib_dirs() -> tuple[Path, Path]:
     """(this CPython's pure-Python standard library, its lib-dynload folder)."""
     stdlib = Path(sysconfig.get_paths()["stdlib"]).resolve()
     return stdlib, Path(sysconfig.get_config_var("DESTSHARED") or stdlib / "lib-dynload").resolve()
 
 
-def traced_modules(unzipdir):
+def traced_modules(unzipdir: str | Path) -> dict[str, str]:
     """The modules imported when the extracted (normal) FMU runs through ctypes_host's `exercise`.
 
     Parameters
@@ -82,7 +83,7 @@ def traced_modules(unzipdir):
         return dict(line.split("\t", 1) for line in out.read_text(encoding="utf-8").splitlines())
 
 
-def stdlib_modules(traced):
+def stdlib_modules(traced: Mapping[str, str]) -> list[StdlibModule]:
     """The standard-library modules among `traced` (see traced_modules), with ALWAYS, by name.
 
     Built-in modules (in libpython) and modules outside this CPython's standard library (the FMU's
@@ -112,13 +113,13 @@ def stdlib_modules(traced):
     return [found[n] for n in sorted(found)]
 
 
-def _named_as(name, path):
+def _named_as(name: str, path: Path) -> bool:
     """Whether `path` is the file of a module called `name` (and not of another module it aliases)."""
     last = name.rsplit(".", 1)[-1]
     return (path.parent.name if path.name == "__init__.py" else path.name.split(".")[0]) == last
 
 
-def _source(stdlib, name):
+def _source(stdlib: Path, name: str) -> Path | None:
     """The file of standard-library module `name` when a trace gives none (a module of ALWAYS)."""
     base = stdlib.joinpath(*name.split("."))
     for candidate in (base / "__init__.py", base.with_suffix(".py")):
@@ -127,7 +128,7 @@ def _source(stdlib, name):
     return None
 
 
-def stdlib_zip(modules, target):
+def stdlib_zip(modules: Iterable[StdlibModule], target: Path) -> Path:
     """Write the pure-Python `modules` to zip `target` as unchecked-hash .pyc, stored (no zlib needed to read it).
 
     Parameters
@@ -155,7 +156,7 @@ def stdlib_zip(modules, target):
     return target
 
 
-def _stripped(source, target):
+def _stripped(source: Path, target: Path) -> Path:
     """Copy `source` to `target` with `strip --strip-unneeded` (a plain copy where strip is missing)."""
     shutil.copyfile(source, target)
     strip = shutil.which(os.environ.get("STRIP", "strip"))
@@ -166,7 +167,7 @@ def _stripped(source, target):
     return target
 
 
-def license_file():
+def license_file() -> Path:
     """This CPython's LICENSE.txt (the PSF licence and those it includes).
 
     Raises
@@ -180,7 +181,7 @@ def license_file():
     return path
 
 
-def runtime_files(unzipdir, libpython, binaries, tmp):
+def runtime_files(unzipdir: Path, libpython: Path, binaries: str, tmp: Path) -> dict[str, Path]:
     """{archive name: file} of the runtime a standalone FMU carries (module docstring).
 
     Parameters
@@ -211,7 +212,7 @@ def runtime_files(unzipdir, libpython, binaries, tmp):
     return files
 
 
-def binding_flags(libpython):
+def binding_flags(libpython: Path) -> list[str]:
     """The C compiler flags of a standalone binding: fmus/native/standalone.c, linked against `libpython`.
 
     Parameters

@@ -7,6 +7,8 @@ extension when its suffix is this interpreter's and the .py source otherwise,
 so a model package runs under any CPython; `compilation_note` says which route
 it took. Standard library only: this module runs inside the FMUs.
 """
+from __future__ import annotations
+
 import importlib.machinery
 import importlib.util
 from pathlib import Path
@@ -20,7 +22,7 @@ COMPILED_MODULES = ("plant.kinematics", "plant.thrusters", "plant.dynamics", "pl
                     "navigation.kalman", "navigation.filter")
 
 
-def compilation_note(package):
+def compilation_note(package: str) -> str | None:
     """None when every model module of `package` runs compiled, else one sentence saying what runs from source.
 
     Parameters
@@ -41,6 +43,7 @@ def compilation_note(package):
         except ModuleNotFoundError:  # an FMU without this subpackage (the plant has no controller)
             continue
         if spec is not None and not _is_extension(spec.origin):
+            assert spec.origin is not None  # a module's spec names its file
             from_source.append(Path(spec.origin))
     if not from_source:
         return None
@@ -52,10 +55,10 @@ def compilation_note(package):
             f"{modules}{built_for}; each step is several times slower")
 
 
-def _is_extension(origin):
+def _is_extension(origin: str | None) -> bool:
     return origin is not None and origin.endswith(tuple(importlib.machinery.EXTENSION_SUFFIXES))
 
 
-def _suffix():
+def _suffix() -> str:
     """This interpreter's extension-module tag, e.g. 'cpython-311-x86_64-linux-gnu.so'."""
     return importlib.machinery.EXTENSION_SUFFIXES[0].lstrip(".")

@@ -7,6 +7,8 @@ seed of the random generator. doStep(t, h) advances the processes exactly over h
 so the statistics do not depend on the step; the FMU state includes the random
 generator's. Standard library only.
 """
+from __future__ import annotations
+
 from ...ocean import (
     CURRENT_PARAMETER_DOC,
     CURRENT_PARAMETER_NAMES,
@@ -15,6 +17,11 @@ from ...ocean import (
     current_velocity,
 )
 from .slave_support import QAUVSlave, Var, parameter_vars, real
+
+TYPE_CHECKING = False  # typing.TYPE_CHECKING without importing typing; pyright and ruff take it as True
+if TYPE_CHECKING:
+    from collections.abc import Sequence
+    from typing import Any
 
 _DEFAULTS = CurrentParameters()
 OUTPUTS = (("current_north", "north"), ("current_east", "east"), ("current_down", "down"))
@@ -32,22 +39,22 @@ class OceanCurrent(QAUVSlave):
         + (Var("seed", int, "parameter", "", "seed of the random generator: the same seed, the same current", 0),)
     )
 
-    def output_values(self):
+    def output_values(self) -> Sequence[float]:
         if self.started:
             return self.current.velocity
         return current_velocity(self.V_c_mean, self.beta_c_mean, self.alpha_c)
 
-    def start(self):
+    def start(self) -> None:
         values = self.parameters()
         params = CurrentParameters(**{n: float(values[n]) for n in CURRENT_PARAMETER_NAMES})
         self.current = GaussMarkovCurrent(params, int(values["seed"]))
 
-    def step(self, t, h):
+    def step(self, t: float, h: float) -> Sequence[float]:
         self.current.advance(h)
         return self.current.velocity
 
-    def snapshot(self):
+    def snapshot(self) -> dict[str, Any]:
         return self.current.snapshot()
 
-    def restore(self, snapshot):
+    def restore(self, snapshot: dict[str, Any]) -> None:
         self.current.restore(snapshot)

@@ -9,6 +9,8 @@ and the vehicle parameters under the plant's names. Sampled like
 QAUVController: doStep(t, h) computes F(t) from the inputs at t, outputs it for
 [t, t + h] and advances the integrals to t + h. Standard library only.
 """
+from __future__ import annotations
+
 from ...controller import ReferenceParameters
 from ...controller.baseline import BASELINE_GAIN_DOC, BASELINE_OUTPUTS, BaselineGains, BaselineTracker
 from ...controller.references import REFERENCE_PARAMETER_DOC
@@ -30,7 +32,7 @@ class QAUVBaseline(SampledControllerSlave):
         + parameter_vars(VehicleParameters(), PARAMETER_DOC)
     )
 
-    def start(self):
+    def start(self) -> None:
         values = self.parameters()
         self.tracker = BaselineTracker(
             BaselineGains(**{n: values[n] for n in BASELINE_GAIN_DOC}),

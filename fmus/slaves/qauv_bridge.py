@@ -17,6 +17,8 @@ version, kind, count), `non_finite` (a NaN or infinite thrust),
 other step number: a late reply among them). The wire format is
 fmus/slaves/wire.py. Standard library only.
 """
+from __future__ import annotations
+
 import select
 import socket
 import time
@@ -24,6 +26,11 @@ import time
 from ...plant import STATE_DOC, STATE_NAMES, STATE_UNITS
 from . import wire
 from .slave_support import QAUVSlave, Var, real
+
+TYPE_CHECKING = False  # typing.TYPE_CHECKING without importing typing; pyright and ruff take it as True
+if TYPE_CHECKING:
+    from collections.abc import Sequence
+    from typing import Any
 
 #: What the bridge counts, each an Integer output: name -> description.
 COUNTERS = {
@@ -65,16 +72,16 @@ class QAUVBridge(QAUVSlave):
     #: The REPLY's command before any reply came, and on a miss with hold_last false.
     ZERO = (0.0,) * wire.N_COMMANDS
 
-    sock = None
+    sock: socket.socket | None = None
     _start_time = 0.0
 
-    def output_values(self):
+    def output_values(self) -> Sequence[float]:
         return self.command + (self.round_trip,) if self.started else self.ZERO + (0.0,)
 
-    def setup_experiment(self, start_time, stop_time, tolerance):
+    def setup_experiment(self, start_time: float, stop_time: float | None, tolerance: float | None) -> None:
         self._start_time = start_time
 
-    def start(self):
+    def start(self) -> None:
         if not self.deadline > 0:
             raise ValueError(f"parameter deadline = {self.deadline!r} s: expected a time > 0")
         for name in ("peer_port", "bind_port"):
@@ -96,25 +103,26 @@ class QAUVBridge(QAUVSlave):
         for name in COUNTERS:
             setattr(self, name, 0)
 
-    def initialize(self):
+    def initialize(self) -> None:
         self.exchange(wire.INIT, -1, self._start_time, 0.0, self.inputs(self._start_time)[0])
 
-    def step(self, t, h, states):
+    def step(self, t: float, h: float, states: tuple[float, ...]) -> Sequence[float]:
         self.exchange(wire.STEP, self.k, t, h, states)
         self.k += 1
         return self.command + (self.round_trip,)
 
-    def exchange(self, kind, k, t, h, states):
+    def exchange(self, kind: int, k: int, t: float, h: float, states: Sequence[float]) -> None:
         """Send request k and apply the peer's first good reply by the deadline, else count the step missed."""
         sent = time.monotonic()
         end = sent + self.deadline
+        # the pyright ignores of self.sock here and in _receive: start() has bound it before any exchange
         try:
-            self.sock.sendto(wire.pack(kind, k, (t, h, *states)), self.peer)
+            self.sock.sendto(wire.pack(kind, k, (t, h, *states)), self.peer)  # pyright: ignore[reportOptionalMemberAccess]
         except OSError:  # nothing sent (no route, say): no reply can come
             end = sent
         while True:
             remaining = end - time.monotonic()
-            if remaining <= 0 or not select.select([self.sock], [], [], remaining)[0]:
+            if remaining <= 0 or not select.select([self.sock], [], [], remaining)[0]:  # pyright: ignore[reportArgumentType]
                 break
             reply = self._receive(k)
             if reply is not None:
@@ -125,11 +133,11 @@ class QAUVBridge(QAUVSlave):
         if not self.hold_last:
             self.command = self.ZERO
 
-    def _receive(self, k):
+    def _receive(self, k: int) -> tuple[float, ...] | None:
         """The thrusts of the first good REPLY of step k among the datagrams waiting, or None; counts the others."""
         while True:
             try:
-                data, source = self.sock.recvfrom(wire.MAX_DATAGRAM)
+                data, source = self.sock.recvfrom(wire.MAX_DATAGRAM)  # pyright: ignore[reportOptionalMemberAccess]
             except (BlockingIOError, InterruptedError):
                 return None
             except OSError:  # an ICMP error queued on the socket, say
@@ -150,7 +158,7 @@ class QAUVBridge(QAUVSlave):
             else:
                 return tuple(message[2])
 
-    def terminate(self):
+    def terminate(self) -> None:
         """Tell the peer the run ended (BYE) and close the socket."""
         if self.sock is not None:
             try:
@@ -159,22 +167,22 @@ class QAUVBridge(QAUVSlave):
                 pass
         self.close()
 
-    def close(self):
+    def close(self) -> None:
         if self.sock is not None:
             self.sock.close()
             self.sock = None
 
-    def snapshot(self):
+    def snapshot(self) -> dict[str, Any]:
         return {"command": list(self.command), "round_trip": self.round_trip, "k": self.k,
                 "last_applied": self.last_applied, "counters": {n: getattr(self, n) for n in COUNTERS}}
 
-    def restore(self, snapshot):
+    def restore(self, snapshot: dict[str, Any]) -> None:
         self.command, self.round_trip = tuple(snapshot["command"]), snapshot["round_trip"]
         self.k, self.last_applied = snapshot["k"], snapshot["last_applied"]
         for name, value in snapshot["counters"].items():
             setattr(self, name, value)
 
-    def _address(self, parameter):
+    def _address(self, parameter: str) -> str:
         """The address the host parameter `parameter` names, refused unless it is loopback or allow_remote."""
         return wire.checked_address(f"parameter {parameter}", getattr(self, parameter), self.allow_remote,
                                     "set allow_remote = true")

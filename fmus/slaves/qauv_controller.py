@@ -11,6 +11,8 @@ outputs are computed from the inputs then present; doStep(t, h) computes
 F_c(t) from the inputs at t, outputs it for [t, t + h], and advances the
 internal states to t + h. Standard library only.
 """
+from __future__ import annotations
+
 from dataclasses import fields
 
 from ...controller import ControllerGains, ReferenceParameters, Tracker
@@ -41,7 +43,7 @@ class QAUVController(SampledControllerSlave):
     )
     INPUT_GROUPS = (len(STATE_NAMES), len(_REFERENCE_INPUTS))  # the plant's 12 outputs, the external reference
 
-    def start(self):
+    def start(self) -> None:
         values = self.parameters()
         self.tracker = Tracker(
             ControllerGains(**{f.name: values[f.name] for f in fields(ControllerGains)}),

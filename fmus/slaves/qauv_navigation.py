@@ -9,6 +9,8 @@ exitInitializationMode from the samples then present (before that its estimate i
 position, everything else 0); doStep(t, h) takes the samples at t + h.
 Standard library only (docs/navigation.md).
 """
+from __future__ import annotations
+
 from ...navigation import (
     NAVIGATION_PARAMETER_DOC,
     NAVIGATION_PARAMETER_NAMES,
@@ -18,6 +20,11 @@ from ...navigation import (
 )
 from ...plant import STATE_DOC, STATE_NAMES, STATE_UNITS
 from .slave_support import QAUVSlave, Var, parameter_vars, real
+
+TYPE_CHECKING = False  # typing.TYPE_CHECKING without importing typing; pyright and ruff take it as True
+if TYPE_CHECKING:
+    from collections.abc import Sequence
+    from typing import Any
 
 _DEFAULTS = NavigationParameters()
 #: The sensors' Real outputs the filter reads (the true biases, for evaluation only, are not among them).
@@ -58,10 +65,10 @@ class QAUVNavigation(QAUVSlave):
     _N = len(STATE_NAMES) * 2 + len(COVARIANCE) + 1 + len(SENSORS) + len(BIASES)
     _start_time = 0.0
 
-    def setup_experiment(self, start_time, stop_time, tolerance):
+    def setup_experiment(self, start_time: float, stop_time: float | None, tolerance: float | None) -> None:
         self._start_time = start_time
 
-    def output_values(self):
+    def output_values(self) -> Sequence[float]:
         if not self.started or self.filter.t is None:  # before initialization: the prior position, zeros else
             values = self.parameters()
             prior = [float(values[f"position_init_{axis}"]) for axis in "xyz"]
@@ -71,30 +78,30 @@ class QAUVNavigation(QAUVSlave):
         return (*f.estimate(), *f.standard_deviations(), *covariance, f.heading[1][0][0],
                 *(f.nis[s] for s in SENSORS), *f.biases())
 
-    def start(self):
+    def start(self) -> None:
         values = self.parameters()
         self.filter = NavigationFilter(NavigationParameters(**{n: float(values[n]) for n in NAVIGATION_PARAMETER_NAMES}))
 
-    def initialize(self):
+    def initialize(self) -> None:
         self._take(self._start_time, self.inputs(self._start_time)[0])
 
-    def step(self, t, h, measurements):
+    def step(self, t: float, h: float, measurements: tuple[float, ...]) -> Sequence[float]:
         self._take(t + h, measurements, h)
         return self.output_values()
 
-    def _take(self, t, measurements, dt=None):
+    def _take(self, t: float, measurements: Sequence[float], dt: float | None = None) -> None:
         self.filter.step(t, dict(zip((n for n, _ in MEASUREMENT_INPUTS), measurements)),
                          {n: bool(getattr(self, n)) for n in FLAG_INPUTS}, dt)
         self._publish_counts()
 
-    def _publish_counts(self):
+    def _publish_counts(self) -> None:
         for s in SENSORS:
             setattr(self, f"rejected_{s}", self.filter.rejected[s])
         self.position_resets = self.filter.position_resets
 
-    def snapshot(self):
+    def snapshot(self) -> dict[str, Any]:
         return self.filter.snapshot()
 
-    def restore(self, snapshot):
+    def restore(self, snapshot: dict[str, Any]) -> None:
         self.filter.restore(snapshot)
         self._publish_counts()

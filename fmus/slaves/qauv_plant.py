@@ -8,6 +8,8 @@ inside the FMU. As a Model Exchange FMU (docs/model-exchange.md) its continuous 
 are the 12 state outputs and their derivatives `PlantSimulator.rate`, the right-hand side
 that the co-simulation RK4 integrates. Standard library only.
 """
+from __future__ import annotations
+
 from array import array
 
 from ...plant import (
@@ -23,6 +25,11 @@ from ...plant import (
 )
 from ...plant.thrusters import saturate
 from .slave_support import QAUVSlave, Var, parameter_vars, real
+
+TYPE_CHECKING = False  # typing.TYPE_CHECKING without importing typing; pyright and ruff take it as True
+if TYPE_CHECKING:
+    from collections.abc import Sequence
+    from typing import Any
 
 _DEFAULTS = VehicleParameters()
 #: The water's velocity in the NED frame (the outputs of OceanCurrent under the same names).
@@ -55,7 +62,7 @@ class QAUVPlant(QAUVSlave):
     #: Model Exchange: the 12 states x..r, the first Real outputs, under ideal thrusters.
     CONTINUOUS_STATES = len(STATE_NAMES)
 
-    def output_values(self):
+    def output_values(self) -> Sequence[float]:
         if self.started and self.model_exchange:  # the importer's state; the thrusts applied are the inputs'
             F, _ = self.inputs(0.0)
             vehicle = self.sim.vehicle
@@ -64,7 +71,7 @@ class QAUVPlant(QAUVSlave):
             return self.sim.state + self.sim.F_applied
         return tuple([getattr(self, f"{n}_init") for n in STATE_NAMES + APPLIED_NAMES])
 
-    def start(self):
+    def start(self) -> None:
         values = self.parameters()
         vehicle = Vehicle(VehicleParameters(**{n: float(values[n]) for n in PARAMETER_NAMES}))
         initial = [float(values[f"{n}_init"]) for n in STATE_NAMES]
@@ -76,19 +83,19 @@ class QAUVPlant(QAUVSlave):
                                  "has the 12 body states only (ideal thrusters); expected 0, or use co-simulation")
             self.reals[:12] = array("d", initial)
 
-    def derivatives(self, t, F, current):
+    def derivatives(self, t: float, F: tuple[float, ...], current: tuple[float, ...]) -> Sequence[float]:
         return self.sim.rate(self.reals[:12], F, t, current)
 
-    def step(self, t, h, F, current):
+    def step(self, t: float, h: float, F: tuple[float, ...], current: tuple[float, ...]) -> Sequence[float]:
         sim = self.sim
         sim.step(F, h, t, current)
         return sim.state + sim.F_applied
 
-    def snapshot(self):
+    def snapshot(self) -> dict[str, Any]:
         state = self.reals[:12] if self.model_exchange else self.sim.state
         return {"state": list(state), "F_applied": list(self.sim.F_applied)}
 
-    def restore(self, snapshot):
+    def restore(self, snapshot: dict[str, Any]) -> None:
         self.sim.state = tuple(snapshot["state"])
         self.sim.F_applied = tuple(snapshot["F_applied"])
         if self.model_exchange:

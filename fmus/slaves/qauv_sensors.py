@@ -7,9 +7,16 @@ arrives, *_valid while the held sample is a measurement). Parameters: those of
 periods are checked at exitInitializationMode. doStep(t, h) samples at t + h from the inputs
 then present (the plant's state at t + h when the plant steps first). Standard library only.
 """
+from __future__ import annotations
+
 from ...plant import STATE_DOC, STATE_NAMES, STATE_UNITS
 from ...sensors import FLAGS, MEASUREMENTS, SENSOR_PARAMETER_DOC, SENSOR_PARAMETER_NAMES, SensorParameters, SensorSuite
 from .slave_support import QAUVSlave, Var, parameter_vars, real
+
+TYPE_CHECKING = False  # typing.TYPE_CHECKING without importing typing; pyright and ruff take it as True
+if TYPE_CHECKING:
+    from collections.abc import Iterable, Sequence
+    from typing import Any
 
 _DEFAULTS = SensorParameters()
 
@@ -32,36 +39,36 @@ class QAUVSensors(QAUVSlave):
 
     _start_time = 0.0
 
-    def setup_experiment(self, start_time, stop_time, tolerance):
+    def setup_experiment(self, start_time: float, stop_time: float | None, tolerance: float | None) -> None:
         self._start_time = start_time
 
-    def output_values(self):
+    def output_values(self) -> Sequence[float]:
         if self.started:
             return self.suite.outputs()[0]
         return (0.0,) * len(MEASUREMENTS)
 
-    def start(self):
+    def start(self) -> None:
         values = self.parameters()
         params = SensorParameters(**{n: float(values[n]) for n in SENSOR_PARAMETER_NAMES})
         self.suite = SensorSuite(params, int(values["seed"]), float(values["communication_step"]), self._start_time)
 
-    def initialize(self):
+    def initialize(self) -> None:
         self._publish_flags(self.suite.sample(self._start_time, self.inputs(self._start_time)[0])[1])
 
-    def step(self, t, h, state):
+    def step(self, t: float, h: float, state: tuple[float, ...]) -> Sequence[float]:
         if abs(h - self.suite.step) > 1e-9 * h:
             raise ValueError(f"step size {h!r} s: expected the parameter communication_step = {self.suite.step!r} s")
         measurements, flags = self.suite.sample(t + h, state)
         self._publish_flags(flags)
         return measurements
 
-    def _publish_flags(self, flags):
+    def _publish_flags(self, flags: Iterable[bool]) -> None:
         for (name, _), value in zip(FLAGS, flags):
             setattr(self, name, value)
 
-    def snapshot(self):
+    def snapshot(self) -> dict[str, Any]:
         return self.suite.snapshot()
 
-    def restore(self, snapshot):
+    def restore(self, snapshot: dict[str, Any]) -> None:
         self.suite.restore(snapshot)
         self._publish_flags(self.suite.outputs()[1])

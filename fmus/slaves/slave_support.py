@@ -28,6 +28,8 @@ co-simulation state machine (docs/binding.md); `binding_table` gives it, per
 variable, the states in which fmi2Set may write it (`settable_states`), so
 that every slave built on this class is checked the same way.
 """
+from __future__ import annotations
+
 import importlib
 import importlib.util
 import math
@@ -39,8 +41,18 @@ from functools import partial
 
 from .compiled import compilation_note
 
+TYPE_CHECKING = False  # typing.TYPE_CHECKING without importing typing; pyright and ruff take it as True
+if TYPE_CHECKING:
+    from collections.abc import Callable, Iterable, Mapping, Sequence
+    from dataclasses import Field
+    from types import ModuleType
+    from typing import Any
 
-def _pythonfmu():
+    import pythonfmu
+    from _typeshed import DataclassInstance
+
+
+def _pythonfmu() -> ModuleType:
     """The pythonfmu of this code: the FMU's own copy, <its package>.pythonfmu, where it carries one, else the
     installed one (the installed qauv, and the build)."""
     own = f"{__name__.split('.')[0]}.pythonfmu"
@@ -74,7 +86,8 @@ STATES = {"instantiated": 1, "initializationMode": 2, "stepComplete": 4, "stepFa
 _KIND_CODES = {Real: "R", Integer: "I", Boolean: "B", String: "S"}
 
 
-def settable_states(causality, variability, initial=None):
+def settable_states(causality: pythonfmu.Fmi2Causality, variability: pythonfmu.Fmi2Variability,
+                    initial: pythonfmu.Fmi2Initial | None = None) -> int:
     """The states in which fmi2Set may write a variable (FMI 2.0.4 §4.2.4 and §3.2.3, the notes to fmi2SetXXX), as a mask.
 
     Parameters
@@ -113,7 +126,7 @@ _COMPILATION_NOTED = []
 PAPER_EXPERIMENT = DefaultExperiment(start_time=0.0, stop_time=600.0, step_size=0.01)
 
 
-def _variability(var):
+def _variability(var: Var) -> pythonfmu.Fmi2Variability:
     """A Var's FMI variability: an Integer or Boolean input or output is discrete (FMI 2.0 allows no continuous
     one)."""
     if var.causality in ("input", "output") and var.type is not float:
@@ -121,17 +134,17 @@ def _variability(var):
     return _VARIABILITY[var.causality]
 
 
-def real(name, causality, unit, description, start=0.0):
+def real(name: str, causality: str, unit: str, description: str, start: float = 0.0) -> Var:
     return Var(name, float, causality, unit, description, float(start))
 
 
-def parameter_vars(defaults, doc):
+def parameter_vars(defaults: DataclassInstance, doc: Mapping[str, tuple[str, str]]) -> tuple[Var, ...]:
     """Var declarations of the fields of a parameter dataclass instance, its values as start values.
 
     doc: {field name: (unit, description)}. A field's type is its annotation, a type or, where the dataclass's
     module is compiled (Cython keeps annotations as text), the name of a builtin type.
     """
-    def declared(f):
+    def declared(f: Field[Any]) -> Var:
         kind = f.type if isinstance(f.type, type) else {t.__name__: t for t in (float, int, bool, str)}[f.type]
         value = getattr(defaults, f.name)
         return real(f.name, "parameter", *doc[f.name], value) if kind is float else \
@@ -139,18 +152,18 @@ def parameter_vars(defaults, doc):
     return tuple(declared(f) for f in fields(defaults))
 
 
-def derivative_name(state):
+def derivative_name(state: str) -> str:
     """The name of the variable that holds the time derivative of continuous state `state`: der(<state>)."""
     return f"der({state})"
 
 
-def derivative_vars(states):
+def derivative_vars(states: Iterable[Var]) -> tuple[Var, ...]:
     """The local Real variables der(<state>) of the continuous states `states` (Var declarations), in order."""
     return tuple(real(derivative_name(v.name), "local", _RATE_UNITS[v.unit], f"time derivative of {v.name}")
                  for v in states)
 
 
-def _slot_property(slot):
+def _slot_property(slot: int) -> property:
     """The attribute of a Real variable: its slot in `reals`."""
     return property(lambda self: self.reals[slot], lambda self, value: self.reals.__setitem__(slot, value))
 
@@ -168,16 +181,16 @@ class QAUVSlave(Fmi2Slave):
     `snapshot()`/`restore()` of their internal state.
     """
 
-    VARIABLES = ()
+    VARIABLES: tuple[Var, ...] = ()
     #: Model Exchange: the number of continuous states, the first Real outputs in order (0: co-simulation only).
     CONTINUOUS_STATES = 0
     #: Whether the instance was made for Model Exchange (`model_exchange_table`).
     model_exchange = False
     #: The sizes of the groups of Real inputs (in declaration order), each an argument of `step()`; None: all in one.
-    INPUT_GROUPS = None
+    INPUT_GROUPS: tuple[int, ...] | None = None
     default_experiment = PAPER_EXPERIMENT
 
-    def __init_subclass__(cls, **kwargs):
+    def __init_subclass__(cls, **kwargs: Any) -> None:
         super().__init_subclass__(**kwargs)
         outputs = [v for v in cls.VARIABLES if v.type is float and v.causality == "output"]
         if cls.CONTINUOUS_STATES and not any(v.causality == "local" for v in cls.VARIABLES):
@@ -191,7 +204,7 @@ class QAUVSlave(Fmi2Slave):
         for slot, var in enumerate(cls._REAL_ORDER):
             setattr(cls, var.name, _slot_property(slot))
 
-    def __init__(self, **kwargs):
+    def __init__(self, **kwargs: Any) -> None:
         super().__init__(**kwargs)
         self.reals = array("d", [0.0 if v.causality in ("output", "local") else v.start for v in self._REAL_ORDER])
         # the outputs are written and the inputs read as packed doubles: one call each, no per-value Python
@@ -228,7 +241,7 @@ class QAUVSlave(Fmi2Slave):
         self.publish()
         self._note_compilation()
 
-    def _note_compilation(self):
+    def _note_compilation(self) -> None:
         """Log once per process, as a warning, when the model code runs from source instead of compiled."""
         if not _COMPILATION_NOTED:
             _COMPILATION_NOTED.append(True)
@@ -236,18 +249,18 @@ class QAUVSlave(Fmi2Slave):
             if note:
                 self.log(f"{self.instance_name}: {note}", Fmi2Status.warning)
 
-    def output_values(self):
+    def output_values(self) -> Sequence[float]:
         """The outputs in declaration order (floats)."""
         raise NotImplementedError
 
-    def publish(self):
+    def publish(self) -> None:
         """Write `output_values()` into the output slots of `reals`."""
         try:
             self.publish_outputs(self.output_values())
         except Exception as error:  # noqa: BLE001 (nothing may raise into the binding)
             self.log(f"{self.instance_name}: outputs: {_reason(error)}", Fmi2Status.error)
 
-    def inputs(self, time):
+    def inputs(self, time: float) -> list[tuple[float, ...]]:
         """The Real inputs as `step()` takes them: one tuple of floats per group of INPUT_GROUPS (a list).
 
         Raises ValueError naming the first input that is NaN or infinite, its value and `time` (s).
@@ -263,11 +276,11 @@ class QAUVSlave(Fmi2Slave):
             first += size
         return groups
 
-    def publish_outputs(self, outputs):
+    def publish_outputs(self, outputs: Iterable[float]) -> None:
         """Write `outputs` (the Real outputs in declaration order, numbers) into their slots of `reals`."""
         self._pack_outputs(self._raw, 0, *outputs)
 
-    def binding_table(self):
+    def binding_table(self) -> tuple[array[float], list[tuple[int, str, int, int, str]]]:
         """The FMU binding's table of the variables.
 
         Returns
@@ -282,14 +295,14 @@ class QAUVSlave(Fmi2Slave):
                              f"{var.name} ({var.causality.name}, {var.variability.name})")
                             for vr, var in self.vars.items()]
 
-    def parameters(self):
+    def parameters(self) -> dict[str, Any]:
         """{parameter name: value} as set by the importer."""
         return {v.name: getattr(self, v.name) for v in self.VARIABLES if v.causality == "parameter"}
 
-    def initialize(self):
+    def initialize(self) -> None:
         """After start() at exitInitializationMode: compute outputs from the inputs then present (default: none)."""
 
-    def exit_initialization_mode(self):
+    def exit_initialization_mode(self) -> None:
         try:
             for name, value in self.parameters().items():
                 if isinstance(value, float) and not math.isfinite(value):
@@ -302,7 +315,7 @@ class QAUVSlave(Fmi2Slave):
         self.started = True
         self.publish()
 
-    def do_step(self, current_time, step_size):
+    def do_step(self, current_time: float, step_size: float) -> bool:
         if not self.started:
             self.log("doStep called before exitInitializationMode", Fmi2Status.error)
             return False
@@ -313,11 +326,12 @@ class QAUVSlave(Fmi2Slave):
             return False
         return True
 
-    def step_refused(self, error):
+    def step_refused(self, error: Exception) -> None:
         """Log why a step was refused: `error`, raised by it; the state is kept."""
         self.log(f"{self.instance_name}: {_reason(error)}; step refused, state kept", Fmi2Status.error)
 
-    def binding_step(self):
+    def binding_step(self) -> tuple[Callable[..., Sequence[float]], Callable[[Iterable[float]], None],
+                                    Callable[[Exception], None], int, tuple[int, ...]]:
         """What fmi2DoStep calls instead of `do_step` while the slave steps and its inputs are finite.
 
         Returns
@@ -331,7 +345,7 @@ class QAUVSlave(Fmi2Slave):
         """
         return self.step, self.publish_outputs, self.step_refused, self._N_OUTPUTS, self._input_groups
 
-    def derivative_table(self):
+    def derivative_table(self) -> tuple[int, int, Callable[[float], Sequence[float] | None] | None]:
         """What the binding's Model Exchange functions and the der(<state>) variables use (docs/model-exchange.md).
 
         Returns
@@ -346,7 +360,7 @@ class QAUVSlave(Fmi2Slave):
             return 0, -1, None
         return self.CONTINUOUS_STATES, self._DERIVATIVE_SLOT, self.binding_derivatives
 
-    def enter_model_exchange(self):
+    def enter_model_exchange(self) -> None:
         """Make this a Model Exchange instance (fmi2Instantiate with fmi2ModelExchange).
 
         Raises
@@ -358,7 +372,7 @@ class QAUVSlave(Fmi2Slave):
             raise TypeError(f"{self.instance_name}: this FMU has no Model Exchange interface (co-simulation only)")
         self.model_exchange = True
 
-    def binding_derivatives(self, time):
+    def binding_derivatives(self, time: float) -> Sequence[float] | None:
         """fmi2GetDerivatives at `time` (s): `derivatives(time, *inputs)`, a tuple of floats, or None after
         logging why not (a non-finite input, a state the model refuses, not initialized)."""
         try:
@@ -370,7 +384,7 @@ class QAUVSlave(Fmi2Slave):
                      Fmi2Status.error)
             return None
 
-    def derivatives(self, time, *inputs):
+    def derivatives(self, time: float, *inputs: tuple[float, ...]) -> Sequence[float]:
         """Model Exchange: d/dt of the continuous states (the first CONTINUOUS_STATES slots of `reals`) at
         `time` (s) under the inputs (as `step` takes them); raise ValueError for a state the model refuses."""
         raise NotImplementedError
@@ -378,31 +392,31 @@ class QAUVSlave(Fmi2Slave):
     # fmi2Get/fmi2Set of the kinds the binding does not handle itself (and of Reals for other
     # callers): one dictionary look-up and call per value reference; an unknown or mistyped
     # value reference is logged, not raised, so that the binding reports fmi2Error.
-    def get_real(self, vrs):
+    def get_real(self, vrs: Sequence[int]) -> list[float]:
         return self._get(Real, vrs)
 
-    def get_integer(self, vrs):
+    def get_integer(self, vrs: Sequence[int]) -> list[int]:
         return self._get(Integer, vrs)
 
-    def get_boolean(self, vrs):
+    def get_boolean(self, vrs: Sequence[int]) -> list[bool]:
         return self._get(Boolean, vrs)
 
-    def get_string(self, vrs):
+    def get_string(self, vrs: Sequence[int]) -> list[str]:
         return self._get(String, vrs)
 
-    def set_real(self, vrs, values):
+    def set_real(self, vrs: Sequence[int], values: Sequence[float]) -> None:
         self._set(Real, vrs, values)
 
-    def set_integer(self, vrs, values):
+    def set_integer(self, vrs: Sequence[int], values: Sequence[int]) -> None:
         self._set(Integer, vrs, values)
 
-    def set_boolean(self, vrs, values):
+    def set_boolean(self, vrs: Sequence[int], values: Sequence[bool]) -> None:
         self._set(Boolean, vrs, values)
 
-    def set_string(self, vrs, values):
+    def set_string(self, vrs: Sequence[int], values: Sequence[str]) -> None:
         self._set(String, vrs, values)
 
-    def _get(self, kind, vrs):
+    def _get(self, kind: type, vrs: Sequence[int]) -> list[Any]:
         getters = self._getters[kind]
         try:
             return [getters[vr]() for vr in vrs]
@@ -410,7 +424,7 @@ class QAUVSlave(Fmi2Slave):
             self._refuse(kind, "get", missing.args[0])
             return [_FILLER[kind]] * len(vrs)
 
-    def _set(self, kind, vrs, values):
+    def _set(self, kind: type, vrs: Sequence[int], values: Sequence[Any]) -> None:
         """Set all or, when one value reference is unknown or mistyped, none."""
         setters = self._setters[kind]
         refused = next((vr for vr in vrs if vr not in setters), None)
@@ -420,30 +434,30 @@ class QAUVSlave(Fmi2Slave):
         for vr, value in zip(vrs, values):
             setters[vr](value)
 
-    def refuse_access(self, action, kind, vr):
+    def refuse_access(self, action: str, kind: str, vr: int) -> None:
         """Log why value reference `vr` cannot be read or written ('get'/'set') as kind 'Real', 'Integer', ..."""
         self._refuse(_KIND_NAMES[kind], action, vr)
 
-    def _refuse(self, kind, action, vr):
+    def _refuse(self, kind: type, action: str, vr: int) -> None:
         var = self.vars.get(vr)
         found = f"it is {var.name}, {var.causality.name} of type {type(var).__name__}" if var else "no variable has it"
         expected = "input or parameter" if action == "set" else "variable"
         self.log(f"{self.instance_name}: fmi2{action.capitalize()}{kind.__name__}: value reference {vr!r}: "
                  f"{found}; expected a {kind.__name__} {expected}", Fmi2Status.error)
 
-    def _get_fmu_state(self):
+    def _get_fmu_state(self) -> dict[str, Any]:
         values = {v.name: getattr(self, v.name) for v in self.VARIABLES if v.causality in ("input", "parameter")}
         return {"variables": values, "started": self.started, "model": self.snapshot() if self.started else None}
 
     @staticmethod
-    def _fmu_state_from_bytes(data):
+    def _fmu_state_from_bytes(data: bytes) -> Any:
         """The state of fmi2DeSerializeFMUstate; undecodable bytes become a state that restoring refuses."""
         try:
             return Fmi2Slave._fmu_state_from_bytes(data)
         except Exception as error:  # noqa: BLE001 (nothing may raise into the binding)
             return {"undecodable": _reason(error)}
 
-    def _set_fmu_state(self, state):
+    def _set_fmu_state(self, state: Any) -> bool:
         """Restore `state`; False when it is refused unread (not a state of this slave: nothing changed)."""
         problem = self._foreign_state(state)
         if problem:
@@ -456,7 +470,7 @@ class QAUVSlave(Fmi2Slave):
         self.publish()
         return True
 
-    def _foreign_state(self, state):
+    def _foreign_state(self, state: object) -> str | None:
         """Why `state` is no FMU state of this slave (a str), or None when it is one."""
         if not isinstance(state, dict) or "undecodable" in state:
             return f"not a state of this FMU ({state.get('undecodable') if isinstance(state, dict) else state!r})"
@@ -465,7 +479,7 @@ class QAUVSlave(Fmi2Slave):
             return "not a state of this FMU (other keys or variables)"
         return None
 
-    def _restore_fmu_state(self, state):
+    def _restore_fmu_state(self, state: dict[str, Any]) -> None:
         for name, value in state["variables"].items():
             setattr(self, name, value)
         self.started = False
@@ -475,7 +489,7 @@ class QAUVSlave(Fmi2Slave):
             self.started = True
 
 
-def _reason(error):
+def _reason(error: BaseException) -> str:
     """The message of a refusal (ValueError), or the type and message of an unexpected exception."""
     return str(error) if isinstance(error, ValueError) else f"internal error {type(error).__name__}: {error}"
 
@@ -492,29 +506,29 @@ class SampledControllerSlave(QAUVSlave):
 
     _start_time = 0.0
 
-    def __init_subclass__(cls, **kwargs):
+    def __init_subclass__(cls, **kwargs: Any) -> None:
         super().__init_subclass__(**kwargs)
         cls._outputs = (0.0,) * cls._N_OUTPUTS
 
-    def output_values(self):
+    def output_values(self) -> Sequence[float]:
         return self._outputs
 
-    def setup_experiment(self, start_time, stop_time, tolerance):
+    def setup_experiment(self, start_time: float, stop_time: float | None, tolerance: float | None) -> None:
         self._start_time = start_time
 
-    def initialize(self):
+    def initialize(self) -> None:
         self._outputs = self.tracker.sample(self._start_time, *self.inputs(self._start_time)).outputs
 
-    def step(self, t, h, *inputs):
+    def step(self, t: float, h: float, *inputs: tuple[float, ...]) -> Sequence[float]:
         tracker = self.tracker
         sample = tracker.sample(t, *inputs)
         tracker.advance(sample, h)
         self._outputs = outputs = sample.outputs
         return outputs
 
-    def snapshot(self):
+    def snapshot(self) -> dict[str, Any]:
         return {"tracker": self.tracker.snapshot(), "outputs": list(self._outputs)}
 
-    def restore(self, snapshot):
+    def restore(self, snapshot: dict[str, Any]) -> None:
         self.tracker.restore(snapshot["tracker"])
         self._outputs = tuple(snapshot["outputs"])

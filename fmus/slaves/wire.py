@@ -19,9 +19,15 @@ Values cross the wire as their IEEE 754 bits, so a peer computes on exactly the
 numbers the bridge holds. Standard library only: this module runs inside the
 bridge FMU.
 """
+from __future__ import annotations
+
 import ipaddress
 import math
 import struct
+
+TYPE_CHECKING = False  # typing.TYPE_CHECKING without importing typing; pyright and ruff take it as True
+if TYPE_CHECKING:
+    from collections.abc import Iterable, Sequence
 
 MAGIC = b"QAUV"
 VERSION = 1
@@ -34,7 +40,7 @@ N_COMMANDS = 4
 MAX_DATAGRAM = 65536
 
 
-def pack(kind, step, values=()):
+def pack(kind: int, step: int, values: Sequence[float] = ()) -> bytes:
     """The datagram (bytes) of one message.
 
     Parameters
@@ -53,7 +59,7 @@ def pack(kind, step, values=()):
     return HEADER.pack(MAGIC, VERSION, kind, step, len(values)) + struct.pack(f"<{len(values)}d", *values)
 
 
-def unpack(data):
+def unpack(data: bytes) -> tuple[int, int, tuple[float, ...]] | None:
     """(kind, step, values) of a datagram, or None when it is not a well-formed message of this version.
 
     Well formed: at least a header, magic MAGIC, version VERSION, a known kind and exactly
@@ -77,7 +83,7 @@ def unpack(data):
     return kind, step, struct.unpack_from(f"<{count}d", data, HEADER.size)
 
 
-def finite(values):
+def finite(values: Iterable[float]) -> bool:
     """Whether every value is a finite number (no NaN, no infinity).
 
     Parameters
@@ -91,7 +97,7 @@ def finite(values):
     return all(math.isfinite(v) for v in values)
 
 
-def checked_address(name, host, allow_remote, remote_switch):
+def checked_address(name: str, host: str, allow_remote: bool, remote_switch: str) -> str:
     """The IPv4 address `host` as text, checked for the bridge's or the peer's socket.
 
     Parameters

@@ -90,7 +90,7 @@ def without_extensions(fmu, dest, rename=None):
 def test_the_fmus_carry_every_compiled_module(plant_fmu, controller_fmu, baseline_fmu, ocean_fmu, sensors_fmu,
                                              navigation_fmu):
     for fmu, packages in ((plant_fmu, ("plant",)), (controller_fmu, ("plant", "controller")),
-                          (baseline_fmu, ("plant", "controller")), (ocean_fmu, ("ocean",)),
+                          (baseline_fmu, ("plant", "controller")), (ocean_fmu, ("plant", "ocean")),
                           (sensors_fmu, ("plant", "ocean", "sensors")), (navigation_fmu, ("plant", "navigation"))):
         with zipfile.ZipFile(fmu) as z:
             compiled = {"/".join(n.split("/")[2:]).removesuffix(SUFFIX).replace("/", ".")
