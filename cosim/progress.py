@@ -1,7 +1,13 @@
 """A one-line progress bar on a terminal (stderr), for the master's progress(fraction) callback."""
+from __future__ import annotations
+
 import math
 import sys
 import time
+
+TYPE_CHECKING = False  # typing.TYPE_CHECKING without loading typing; pyright and ruff take it as True
+if TYPE_CHECKING:
+    from typing import TextIO
 
 #: Off a terminal (lines=True): a line per this share of the work done, or after this many seconds.
 LINE_STEP, LINE_PERIOD = 0.05, 10.0
@@ -15,15 +21,15 @@ class ProgressBar:
     LINE_PERIOD seconds have passed since the last line.
     """
 
-    def __init__(self, label="", stream=None, width=40, lines=False):
-        stream = stream or sys.stderr
-        self.label, self.stream, self.width = label, stream, width
-        self.active = stream.isatty()
+    def __init__(self, label: str = "", stream: TextIO | None = None, width: int = 40, lines: bool = False) -> None:
+        out = stream or sys.stderr
+        self.label, self.stream, self.width = label, out, width
+        self.active = out.isatty()
         self.lines = lines and not self.active
         self.length = 0
-        self.last = None  # (fraction, time.monotonic()) of the last plain line
+        self.last: tuple[float, float] | None = None  # (fraction, time.monotonic()) of the last plain line
 
-    def __call__(self, fraction, detail=""):
+    def __call__(self, fraction: float, detail: str = "") -> None:
         if self.active:
             filled = round(self.width * fraction)
             line = f"{self.label}[{'#' * filled}{'.' * (self.width - filled)}] {fraction:4.0%} {detail}".rstrip()
@@ -35,19 +41,19 @@ class ProgressBar:
             self.stream.flush()
             self.last = (fraction, time.monotonic())
 
-    def _line_due(self, fraction):
+    def _line_due(self, fraction: float) -> bool:
         if self.last is None:
             return True
         done, at = self.last
         return _step(fraction) != _step(done) or time.monotonic() - at >= LINE_PERIOD
 
-    def close(self):
+    def close(self) -> None:
         if self.active:
             self.stream.write("\r" + " " * self.length + "\r")
             self.stream.flush()
 
 
-def _step(fraction):
+def _step(fraction: float) -> int:
     """The number of whole LINE_STEPs in `fraction` (robust to its rounding)."""
     return math.floor(fraction / LINE_STEP + 1e-9)
 
@@ -60,12 +66,12 @@ class MissionProgress:
     not grow over a run). Redraws at most every `period` s of wall time.
     """
 
-    def __init__(self, bar, start, stop, period=0.2):
+    def __init__(self, bar: ProgressBar, start: float, stop: float, period: float = 0.2) -> None:
         self.bar, self.start, self.stop, self.period = bar, start, stop, period
         self.began = time.monotonic()
         self.drawn = -math.inf
 
-    def __call__(self, fraction):
+    def __call__(self, fraction: float) -> None:
         now = time.monotonic()
         if now - self.drawn < self.period and fraction < 1:
             return
@@ -76,7 +82,7 @@ class MissionProgress:
         self.bar(fraction, f"t = {simulated:.0f} of {self.stop:g} s, wall {clock(wall)}, ETA {clock(eta)}")
 
 
-def clock(seconds):
+def clock(seconds: float) -> str:
     """`seconds` as h:mm:ss (m:ss under an hour); '?' when not finite."""
     if not math.isfinite(seconds):
         return "?"

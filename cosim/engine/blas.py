@@ -14,7 +14,7 @@ import os
 ONE_THREAD = {"OPENBLAS_NUM_THREADS": "1", "OMP_NUM_THREADS": "1", "MKL_NUM_THREADS": "1"}
 
 
-def one_thread_env():
+def one_thread_env() -> dict[str, str]:
     """This process's environment with ONE_THREAD, for a helper process that runs numpy.
 
     Returns

@@ -20,15 +20,24 @@ twenty times faster than repr. The notation may differ from repr's
 double. NaN and infinities, which orjson cannot write, are written with repr
 (nan, inf, -inf). Integers are written as integers, also through orjson.
 """
+from __future__ import annotations
+
 import os
 import struct
 import sys
+from typing import TYPE_CHECKING
 
 if __name__ == "__main__":  # run by path (see ResultWriter): its folder must not shadow other modules (python -P)
     del sys.path[0]
 
 import numpy as np  # noqa: E402
 import orjson  # noqa: E402
+
+if TYPE_CHECKING:
+    from collections.abc import Sequence
+    from io import FileIO
+
+    from numpy.typing import NDArray
 
 FRAME = struct.Struct("<QQ")
 #: The exit code of a sink whose file did not take a block (qauv.errors.OutputError's).
@@ -41,7 +50,7 @@ _BITS = {"l": np.int64, "u": np.uint64}
 _ROW_ENDS = bytes.maketrans(b"]", b"\n")
 
 
-def format_rows(rows):
+def format_rows(rows: NDArray[np.float64]) -> bytes | bytearray:
     """CSV text (a bytearray, one line per row, comma-separated) of a (rows, width) float64 array of Reals.
 
     orjson writes the block as [[a,b],[c,d]]: the comma after each row's ']' and the outer ']' are
@@ -57,11 +66,11 @@ def format_rows(rows):
         return text
     lines = text.splitlines(keepends=True)  # orjson wrote NaN and infinities as null: these rows through repr
     for i in np.flatnonzero(~finite):
-        lines[i] = (",".join(map(repr, rows[i].tolist())) + "\n").encode()
+        lines[i] = (",".join(map(repr, rows[i].tolist())) + "\n").encode()  # pyright: ignore[reportCallIssue, reportArgumentType] (bytes among the bytearrays: join takes both)
     return b"".join(lines)
 
 
-def _cells(column, kind):
+def _cells(column: NDArray[np.float64], kind: str) -> list[bytes]:
     """The CSV cells (bytes) of one float64 column of kind r, i, l, u or b."""
     column = np.ascontiguousarray(column)
     if kind == "r":
@@ -76,11 +85,11 @@ def _cells(column, kind):
     return orjson.dumps(values, option=orjson.OPT_SERIALIZE_NUMPY)[1:-1].split(b",")
 
 
-def _quoted(cell):
+def _quoted(cell: str) -> bytes:
     return b'"' + cell.replace('"', '""').encode("utf-8") + b'"'
 
 
-def format_block(rows, kinds, strings=()):
+def format_block(rows: NDArray[np.float64], kinds: str, strings: Sequence[str] = ()) -> bytes | bytearray:
     """CSV text (bytes) of a (rows, width) float64 block whose columns are of `kinds`.
 
     Parameters
@@ -113,7 +122,7 @@ def format_block(rows, kinds, strings=()):
     return b"".join([b",".join(line) + b"\n" for line in zip(*columns)])
 
 
-def append_lines(out, data):
+def append_lines(out: FileIO, data: bytes | bytearray) -> int:
     """Write `data` (whole lines) at the end of the unbuffered file `out`; the number of lines on disk after it.
 
     On an OSError the file is cut after the last whole line that was written, then the error is raised
@@ -126,12 +135,12 @@ def append_lines(out, data):
     except OSError as error:
         kept = data.rfind(b"\n", 0, done) + 1
         out.truncate(start + kept)
-        error.lines = data.count(b"\n", 0, kept)
+        error.lines = data.count(b"\n", 0, kept)  # pyright: ignore[reportAttributeAccessIssue] (the count rides on the error)
         raise
     return data.count(b"\n")
 
 
-def main(path, kinds):
+def main(path: str, kinds: str) -> None:
     width = len(kinds)
     source = sys.stdin.buffer
     rows = 0
@@ -152,7 +161,7 @@ def main(path, kinds):
             try:
                 rows += append_lines(out, format_block(block, kinds, strings))
             except OSError as error:
-                print(f"{path}: {error.strerror}; {rows + error.lines} rows on disk, the rest did not fit",
+                print(f"{path}: {error.strerror}; {rows + error.lines} rows on disk, the rest did not fit",  # pyright: ignore[reportAttributeAccessIssue] (append_lines's count)
                       file=sys.stderr)
                 sys.exit(FULL_EXIT)
 

@@ -1,18 +1,31 @@
 """Where each exchanged value lives in the master's buffer rows, and the transfers of one communication step.
 
 `ExchangeLayout` places every value a run reads or feeds in a slot of its own C
-type (qauv.cosim.engine.value_types) and turns the plan's connections and input
-tables into the `Phase`s of one step: per phase its input transfers, its
+type (qauv.cosim.engine.value_types) and turns the plan's connections and the
+inputs its manipulators feed (qauv.cosim.engine.manipulators: input tables, a
+user's own) into the `Phase`s of one step: per phase its input transfers, its
 fmi2DoStep calls and its output transfers, which qauv.cosim.engine.stepping
 turns into the C loop's operations. Strings travel through fmpy's calls into a
 list of rows beside the buffer.
 """
+from __future__ import annotations
+
 from collections import namedtuple
 from ctypes import addressof, c_uint
+from typing import TYPE_CHECKING, Any
 
 import numpy as np
 
 from qauv.cosim.engine.value_types import SLOTS, value_type
+
+if TYPE_CHECKING:
+    from collections.abc import Callable, Mapping, Sequence
+
+    from numpy.typing import NDArray
+
+    from qauv.cosim.engine.manipulators import Manipulator
+    from qauv.cosim.engine.plan import Plan
+    from qauv.cosim.engine.value_types import ValueType
 
 #: A raw fmi2Get<Type>/fmi2Set<Type> of n values; `offset` (bytes) places them relative to a buffer row;
 #: `direction`: 'get' or 'set'.
@@ -28,18 +41,18 @@ class ExchangeLayout:
     time, then Reals), the columns of that C type, each group aligned; Strings
     have columns of their own in a list of rows. Each instance's read variables
     of one kind (its recorded ones, then outputs it feeds and are not recorded)
-    are a contiguous block; each input table column has a slot of its
+    are a contiguous block; each input a manipulator feeds has a slot of its
     variable's type.
     """
 
-    def __init__(self, plan):
+    def __init__(self, plan: Plan, manipulators: Sequence[Manipulator] = ()) -> None:
         self.plan = plan
         reads = {i.name: [v for n, v in plan.record if n == i.name] for i in plan.instances}
         for c in plan.connections:
             if c.source_variable not in reads[c.source]:
                 reads[c.source].append(c.source_variable)
         self.reads = {}  # (instance, kind) -> variable names, in slot order
-        self.slot = {}  # ("out" | "table", instance, name) -> (kind, view, column in its view)
+        self.slot = {}  # ("out" | "fed", instance, name) -> (kind, view, column in its view)
         self.counts = {view: 0 for view in SLOTS + ("string",)}
         self.counts["f8"] = 1
         # every transfer kind read, in first-use order
@@ -50,14 +63,16 @@ class ExchangeLayout:
                 self.reads[instance.name, kind] = names
                 for name in names:
                     self.slot["out", instance.name, name] = self._allocate(instance.name, name)
-        self.tables = []  # (InputTable, [(view, column) per table column])
-        for instance in plan.instances:
-            if instance.table:
-                columns = []
-                for variable in instance.table.variables:
-                    self.slot["table", instance.name, variable.name] = self._allocate(instance.name, variable.name)
-                    columns.append(self.slot["table", instance.name, variable.name][1:])
-                self.tables.append((instance.table, columns))
+        self.fed = []  # (Manipulator, [(view, column) per input it feeds])
+        self.fed_inputs = {}  # instance -> the names of its inputs that manipulators feed
+        for manipulator in manipulators:
+            columns = []
+            for instance, name in manipulator.inputs():
+                self.slot["fed", instance, name] = self._allocate(instance, name)
+                self.fed_inputs.setdefault(instance, []).append(name)
+                columns.append(self.slot["fed", instance, name][1:])
+            if columns:
+                self.fed.append((manipulator, columns))
         self.n_strings = self.counts["string"]
         self.starts, size = {}, 0  # view -> byte offset of its first column in a row
         for view in SLOTS:
@@ -73,7 +88,7 @@ class ExchangeLayout:
                 self.record_columns[view] = tuple(np.array(p) for p in zip(*pairs))
         self.arrays = []  # the value-reference arrays, alive while their addresses are in use
 
-    def value_type(self, instance, name):
+    def value_type(self, instance: str, name: str) -> ValueType:
         """The ValueType of variable `name` of instance `instance` (the plan has checked it is exchanged)."""
         plan = self.plan.instance(instance)
         typed = value_type(plan.fmi_version, plan.variables[name])
@@ -88,11 +103,11 @@ class ExchangeLayout:
         self.counts[view] += 1
         return typed.kind, view, self.counts[view] - 1
 
-    def buffer(self, rows):
+    def buffer(self, rows: int) -> NDArray[np.float64]:
         """A zeroed float64 array of `rows` buffer rows."""
         return np.zeros((rows, self.stride // 8))
 
-    def view(self, buffer, view):
+    def view(self, buffer: NDArray[np.float64], view: str) -> NDArray[Any]:
         """The columns of `buffer` of slot type `view` ('f8', 'i4', ...), as an array of that dtype."""
         if view == "f8":
             return buffer
@@ -100,16 +115,18 @@ class ExchangeLayout:
         return np.ndarray((len(buffer), self.counts[view]), dtype, buffer, self.starts[view],
                           (self.stride, dtype.itemsize))
 
-    def offset(self, view, column):
+    def offset(self, view: str, column: int) -> int:
         """Byte offset of a slot within a row."""
         return self.starts[view] + np.dtype(view).itemsize * column
 
-    def phases(self, instances, sequential, strings, lagged=True):
+    def phases(self, instances: Mapping[str, Any], sequential: bool, strings: list[list[str]] | None,
+               lagged: bool = True) -> list[Phase]:
         """The Phase list of one step: one per instance in order (sequential: Gauss-Seidel) or one for all.
 
         Inputs come from the row being filled when their source is in an earlier
         phase, else (lagged) from the row before it; not lagged: always the same
-        row. Input tables are read from the row before (lagged) or the same row.
+        row. Fed inputs (manipulators) are read from the row before (lagged) or the same row.
+        `instances`: {name: qauv.cosim.engine.instance.Instance} (Any here: that module imports Transfer from this one).
         """
         order = self.plan.order
         groups = [[name] for name in order] if sequential else [list(order)]
@@ -143,16 +160,15 @@ class ExchangeLayout:
         return phases
 
     def _input_runs(self, target):
-        """Per source (instance, or None for the input table) and kind: the inputs of `target` it feeds,
+        """Per source (instance, or None for the manipulators) and kind: the inputs of `target` it feeds,
         as runs [(first source column, [input names])] of consecutive source columns."""
         by_source = {}
         for c in self.plan.connections:
             if c.target == target:
                 kind, view, column = self.slot["out", c.source, c.source_variable]
                 by_source.setdefault((c.source, (kind, view)), []).append((column, c.target_variable))
-        table = self.plan.instance(target).table
-        for name in (table.names if table else ()):
-            kind, view, column = self.slot["table", target, name]
+        for name in self.fed_inputs.get(target, ()):
+            kind, view, column = self.slot["fed", target, name]
             by_source.setdefault((None, (kind, view)), []).append((column, name))
         result = []
         for (source, kind), pairs in by_source.items():
@@ -198,7 +214,8 @@ def _string_setter(instance, plan, names, column, strings, lag):
     return set_
 
 
-def transfer_now(transfers, string_transfers, row, t):
+def transfer_now(transfers: Sequence[Transfer], string_transfers: Sequence[Callable[[int, float], None]], row: int,
+                 t: float) -> None:
     """Run get or set transfers against a buffer row outside the stepping loop (initialization, the last row).
 
     Parameters

@@ -16,15 +16,26 @@ the threads of one process (a Dask worker with several threads) share the
 cache safely, and the rename lets processes share a root: the first complete
 folder wins.
 """
+from __future__ import annotations
+
 import hashlib
 import shutil
 import tempfile
 import threading
 from pathlib import Path
+from typing import TYPE_CHECKING
 
 from fmpy import extract
 
 from qauv.cosim.engine.fmu_files import read_model
+
+if TYPE_CHECKING:
+    from os import PathLike
+
+    from fmpy.model_description import ModelDescription
+
+    from qauv.cosim.engine.plan import Plan
+    from qauv.cosim.engine.system import System
 
 #: The file written last into an extracted folder: its presence means the extraction is complete.
 COMPLETE = ".qauv-complete"
@@ -36,15 +47,15 @@ class ExtractedFMUs:
     root: a folder kept after close() (made if missing); None: a temporary one that close() deletes.
     """
 
-    def __init__(self, root=None):
+    def __init__(self, root: str | PathLike[str] | None = None) -> None:
         self.kept = root is not None
-        if self.kept:
+        if root is not None:
             Path(root).mkdir(parents=True, exist_ok=True)
-        self.root = Path(root) if self.kept else Path(tempfile.mkdtemp(prefix="qauv-extracted-"))
-        self.models = {}  # digest -> fmpy ModelDescription
+        self.root = Path(root) if root is not None else Path(tempfile.mkdtemp(prefix="qauv-extracted-"))
+        self.models: dict[str, ModelDescription] = {}  # digest -> fmpy ModelDescription
         self.lock = threading.Lock()
 
-    def prepare(self, system):
+    def prepare(self, system: System) -> tuple[dict[Path, ModelDescription], dict[Path, Path]]:
         """The model descriptions and extracted folders of the FMUs of `system`, each read and extracted once.
 
         Parameters
@@ -63,7 +74,8 @@ class ExtractedFMUs:
         qauv.errors.ConfigurationError
             An FMU file is missing or is not an FMI 2.0 co-simulation FMU (see read_model).
         """
-        models, folders = {}, {}
+        models: dict[Path, ModelDescription] = {}
+        folders: dict[Path, Path] = {}
         for component in system.components:
             fmu = Path(component.fmu)
             if fmu in models:
@@ -75,7 +87,7 @@ class ExtractedFMUs:
                 models[fmu], folders[fmu] = self.models[digest], self._folder(fmu, digest)
         return models, folders
 
-    def unpacked(self, plan):
+    def unpacked(self, plan: Plan) -> dict[Path, Path]:
         """The extracted folder of each FMU of a Plan, for Master.run(..., unpacked=...).
 
         Parameters
@@ -87,14 +99,14 @@ class ExtractedFMUs:
         dict
             {FMU path: folder}.
         """
-        folders = {}
+        folders: dict[Path, Path] = {}
         for instance in plan.instances:
             if instance.fmu not in folders:
                 with self.lock:
                     folders[instance.fmu] = self._folder(instance.fmu, _digest(instance.name, Path(instance.fmu)))
         return folders
 
-    def _folder(self, fmu, digest):
+    def _folder(self, fmu: Path, digest: str) -> Path:
         """The complete folder of `digest`, extracted from `fmu` unless a complete one is there."""
         folder = self.root / digest
         if (folder / COMPLETE).is_file():
@@ -112,13 +124,13 @@ class ExtractedFMUs:
             shutil.rmtree(partial, ignore_errors=True)
         return folder
 
-    def close(self):
+    def close(self) -> None:
         """Delete every extracted folder, unless the root is one to keep."""
         if not self.kept:
             shutil.rmtree(self.root, ignore_errors=True)
 
 
-def _digest(name, fmu):
+def _digest(name: str, fmu: Path) -> str:
     """The SHA-256 of FMU file `fmu` (hex); an unreadable file is read_model's ConfigurationError."""
     try:
         return hashlib.sha256(fmu.read_bytes()).hexdigest()

@@ -1,11 +1,19 @@
 """An FMU file's model description, read for the master, refusing what it cannot run: a missing file, one
 that is no FMI 2.0 or 3.0 FMU, an FMI 3.0 feature outside fixed-step co-simulation, no binary for this
 platform."""
+from __future__ import annotations
+
 import zipfile
+from typing import TYPE_CHECKING
 
 from fmpy import platform, platform_tuple, read_model_description, sharedLibraryExtension
 
 from qauv.errors import ConfigurationError
+
+if TYPE_CHECKING:
+    from pathlib import Path
+
+    from fmpy.model_description import ModelDescription
 
 #: FMI 3.0 features outside fixed-step co-simulation: (test on the model description, what to say). Event mode is
 #: the importer's choice (eventModeUsed): an FMU that offers it runs without it.
@@ -16,7 +24,7 @@ _FMI3_REFUSED = (
 FMI_VERSIONS = ("2.0", "3.0")
 
 
-def read_model(name, fmu):
+def read_model(name: str, fmu: Path) -> ModelDescription:
     """The fmpy ModelDescription of FMU file `fmu` of instance `name`.
 
     Parameters
@@ -60,7 +68,7 @@ def read_model(name, fmu):
     return model
 
 
-def _check_binary(name, fmu, model):
+def _check_binary(name: str, fmu: Path, model: ModelDescription) -> None:
     """Refuse an FMU that has no binary for this platform (binaries/<platform>/<model identifier>.so)."""
     interface = model.coSimulation or model.modelExchange
     if interface is None:  # neither interface: refused where the instance is made, naming that

@@ -15,17 +15,28 @@ point t the master sets each input to the table's value at t:
 fmpy's `Input` does the same for continuous Real inputs (linear) and discrete
 ones (hold), so a table gives the same run in both.
 """
+from __future__ import annotations
+
 import csv
 from dataclasses import dataclass, field
 from pathlib import Path
+from typing import TYPE_CHECKING, Any
 
 import numpy as np
 
 from qauv.cosim.engine.value_types import FMI2, FMI3
 from qauv.errors import ConfigurationError
 
+if TYPE_CHECKING:
+    from collections.abc import Callable
+    from os import PathLike
+
+    from fmpy.model_description import ModelVariable
+    from numpy.typing import ArrayLike, NDArray
+
 #: Integer ranges by type name (an Enumeration: FMI 3.0's Int64; the FMU refuses what its own type cannot hold).
-_RANGES = {name: (t.low, t.high) for name, t in {**FMI3, "Integer": FMI2["Integer"]}.items() if t.low is not None}
+_RANGES = {name: (t.low, t.high) for name, t in {**FMI3, "Integer": FMI2["Integer"]}.items()
+           if t.low is not None and t.high is not None}
 
 INTERPOLATIONS = ("linear", "hold")
 #: Times within this fraction (of max(1, |t|)) of a table time count as that time for "hold".
@@ -46,10 +57,10 @@ class InputTable:
     integers: dict = field(default_factory=dict)  # column -> int64 (uint64 for UInt64) values
 
     @property
-    def names(self):
+    def names(self) -> tuple[str, ...]:
         return tuple(v.name for v in self.variables)
 
-    def at(self, t):
+    def at(self, t: ArrayLike) -> list[NDArray[Any]]:
         """The input values at the times `t` (s): one array per column, float64 or (integer columns) exact."""
         t = np.asarray(t, dtype=float)
         tolerance = _TIME_TOLERANCE * np.maximum(1.0, np.abs(t))
@@ -64,7 +75,8 @@ class InputTable:
         return columns
 
 
-def read_input_table(path, interpolation, variable_of):
+def read_input_table(path: str | PathLike[str], interpolation: str,
+                     variable_of: Callable[[str], ModelVariable]) -> InputTable:
     """The InputTable in CSV file `path`; `variable_of(column name)` checks a column and gives its variable.
 
     Raises ConfigurationError naming the file, row and column of any problem.
@@ -123,8 +135,8 @@ def _number(path, row, column, text, variable):
             value = int(text)
         except ValueError:  # 5.0, 1e3: integral floats
             value = int(value) if np.isfinite(value) and value == int(value) else None
-        low, high = _RANGES.get(kind, (None, None))
-        if value is not None and low is not None and not low <= value <= high:
+        low, high = _RANGES.get(kind, (-np.inf, np.inf))
+        if value is not None and not low <= value <= high:
             raise ConfigurationError(f"input table {path}, row {row}, column {column.strip()}: {text!r}: "
                                      f"out of the range of {kind} ({low} .. {high})")
     if (value is None or not np.isfinite(value)

@@ -11,10 +11,13 @@ fmi2Terminated true raises Terminated: the FMU ended the run (FMI 2.0 §4.2.3);
 so does an fmi3DoStep with terminateSimulation true (FMI 3.0 §4.3.2,
 docs/fmi3.md §3).
 """
+from __future__ import annotations
+
 import ctypes
 import itertools
 from collections import deque
 from pathlib import Path
+from typing import TYPE_CHECKING
 
 from fmpy import calloc, free
 from fmpy.fmi1 import FMICallException, printLogMessage
@@ -39,6 +42,20 @@ from qauv.cosim.engine.value_types import FMI2, FMI3
 from qauv.errors import SimulationError
 from qauv.fmus.layout import PLATFORMS, binding_name
 
+if TYPE_CHECKING:
+    from collections.abc import Callable, Sequence
+    from os import PathLike
+    from typing import Any, NoReturn, TypeVar
+
+    from fmpy.fmi2 import FMU2Model
+    from fmpy.fmi3 import FMU3Model
+    from fmpy.model_description import ModelDescription
+
+    from qauv.cosim.engine.exchange_layout import Transfer
+    from qauv.cosim.engine.plan import InstancePlan
+
+    _T = TypeVar("_T")
+
 STATUS = ("ok", "warning", "discard", "error", "fatal", "pending")
 _LOG_LENGTH = 20
 _ADDRESS = ctypes.c_void_p
@@ -56,7 +73,7 @@ class Terminated(Exception):
     `time`: its fmi2LastSuccessfulTime (s); `message`: what it logged last.
     """
 
-    def __init__(self, instance, time, message, flag="fmi2Terminated"):
+    def __init__(self, instance: str, time: float, message: str, flag: str = "fmi2Terminated") -> None:
         super().__init__(f"{instance} ended the run at t = {time:.10g} s ({flag}): {message}")
         self.instance, self.time, self.message = instance, time, message
 
@@ -64,14 +81,14 @@ class Terminated(Exception):
 # function per process, so one logger serves every instance, keyed by the
 # componentEnvironment each instance is given. Unknown environments are printed
 # as fmpy would.
-_logs = {}
+_logs: dict[int, deque[tuple[int, str]]] = {}
 _environments = itertools.count(1)
 
 
-def _dispatch(environment, instance_name, status, category, message):
+def _dispatch(environment: int, instance_name: bytes, status: int, category: bytes, message: bytes) -> None:
     log = _logs.get(environment)
     if log is None:
-        printLogMessage(environment, instance_name, status, category, message)
+        printLogMessage(environment, instance_name, status, category, message)  # pyright: ignore[reportArgumentType] (fmpy's annotation: ctypes passes the void* as an int)
     else:
         log.append((status, message.decode("utf-8", "replace")))
 
@@ -90,11 +107,15 @@ class Instance:
     master's C loop calls with the GIL held.
     """
 
-    def __init__(self, plan, unzip_dir):
+    #: fmpy_class()'s instance: FMU2Slave or FMU3Slave here, FMU2Model or FMU3Model for Model Exchange.
+    slave: FMU2Slave | FMU3Slave | FMU2Model | FMU3Model
+
+    def __init__(self, plan: InstancePlan, unzip_dir: str | PathLike[str]) -> None:
         self.name = plan.name
+        assert plan.model.fmiVersion is not None  # read_model refused any other than 2.0 and 3.0
         self.fmi_version = 3 if plan.model.fmiVersion.startswith("3") else 2
         self.environment = next(_environments)
-        self.log = deque(maxlen=_LOG_LENGTH)
+        self.log: deque[tuple[int, str]] = deque(maxlen=_LOG_LENGTH)
         self.callbacks = _callbacks(self.environment)
         self.fatal = False
         identifier = self.model_identifier(plan.model)
@@ -104,14 +125,14 @@ class Instance:
                 guid=plan.model.guid, unzipDirectory=unzip_dir, instanceName=plan.name, modelIdentifier=identifier)
         except Exception as error:  # fmpy raises plain Exceptions when the binary cannot load
             raise SimulationError(f"{self.name}: cannot load {plan.fmu}: {error}") from None
-        self._functions = {}
+        self._functions: dict[tuple[str, str], Callable[..., int]] = {}
         self.do_step = self.step_function()
         _logs[self.environment] = self.log
         if self.fmi_version == 3:
-            instantiate = lambda: self.slave.instantiate(loggingOn=True, logMessage=self._log3)
+            instantiate = lambda: self.slave.instantiate(loggingOn=True, logMessage=self._log3)  # pyright: ignore[reportCallIssue] (FMI 3.0: FMU3Slave's or FMU3Model's)
         else:
             addLoggerProxy(ctypes.byref(self.callbacks))
-            instantiate = lambda: self.slave.instantiate(callbacks=self.callbacks, loggingOn=True)
+            instantiate = lambda: self.slave.instantiate(callbacks=self.callbacks, loggingOn=True)  # pyright: ignore[reportCallIssue] (FMI 2.0: FMU2Slave's or FMU2Model's)
         try:
             self.call(self.instantiate_call(), None, instantiate)
         except SimulationError:
@@ -119,28 +140,29 @@ class Instance:
             raise
         self.component = self.slave.component
 
-    def fmpy_class(self):
+    def fmpy_class(self) -> type[FMU2Slave | FMU3Slave | FMU2Model | FMU3Model]:
         """fmpy's class of the FMU (FMU2Slave, FMU3Slave); the Model Exchange instance has its own."""
         return FMU3Slave if self.fmi_version == 3 else FMU2Slave
 
-    def instantiate_call(self):
+    def instantiate_call(self) -> str:
         """The name of the FMI call that instantiates this FMU, for messages."""
         return "fmi3InstantiateCoSimulation" if self.fmi_version == 3 else "fmi2Instantiate"
 
-    def model_identifier(self, model):
+    def model_identifier(self, model: ModelDescription) -> str:
         """The model identifier of the interface this instance runs."""
-        return model.coSimulation.modelIdentifier
+        assert model.coSimulation is not None  # the interface the plan chose for this instance
+        return model.coSimulation.modelIdentifier  # pyright: ignore[reportReturnType] (the schema requires it)
 
-    def step_function(self):
+    def step_function(self) -> Callable[..., int]:
         """What the stepping loop calls as fmi2DoStep or fmi3DoStep: the FMU's own."""
         return self._raw(f"fmi{self.fmi_version}DoStep", _STEP[self.fmi_version])
 
-    def _raw(self, name, argtypes):
+    def _raw(self, name: str, argtypes: Sequence[type[ctypes._SimpleCData[Any]]]) -> Callable[..., int]:
         function = self.slave.dll[name]  # a fresh function object: fmpy's own keeps its argtypes
         function.argtypes, function.restype = argtypes, ctypes.c_int
         return function
 
-    def function(self, direction, kind):
+    def function(self, direction: str, kind: str) -> Callable[..., int]:
         """The FMU's raw function to `direction` ('get', 'set') values of transfer kind `kind` ('real', 'int64' ...)."""
         key = direction, kind
         if key not in self._functions:
@@ -148,15 +170,15 @@ class Instance:
                                              _VALUES3 if self.fmi_version == 3 else _VALUES)
         return self._functions[key]
 
-    def _log3(self, environment, status, category, message):
+    def _log3(self, environment: object, status: int, category: bytes | None, message: bytes | None) -> None:
         """fmi3LogMessageCallback: the FMU's message, kept in this instance's log."""
         self.log.append((status, (message or b"").decode("utf-8", "replace")))
 
-    def call_name(self, kind, direction):
+    def call_name(self, kind: str, direction: str) -> str:
         """The FMI function the master calls to `direction` ('get', 'set') values of `kind` ('real', ...)."""
         return f"fmi{self.fmi_version}{direction.capitalize()}{CALLS[self.fmi_version][kind]}"
 
-    def transfer(self, transfer, address):
+    def transfer(self, transfer: Transfer, address: int) -> int:
         """One raw get or set of a master's transfer (qauv.cosim.engine.exchange_layout.Transfer) against the values
         at `address`; its status.
 
@@ -173,24 +195,24 @@ class Instance:
             slots[:] = [int(v) for v in values]
         return status
 
-    def enter_initialization(self, start, stop):
+    def enter_initialization(self, start: float, stop: float) -> None:
         """Set up the experiment [start, stop] (s) and enter initialization mode (one call in FMI 3.0)."""
         if self.fmi_version == 3:
             self.call("fmi3EnterInitializationMode", start,
-                      lambda: self.slave.enterInitializationMode(startTime=start, stopTime=stop))
+                      lambda: self.slave.enterInitializationMode(startTime=start, stopTime=stop))  # pyright: ignore[reportCallIssue] (FMI 3.0's)
             return
-        self.call("fmi2SetupExperiment", start, lambda: self.slave.setupExperiment(startTime=start, stopTime=stop))
+        self.call("fmi2SetupExperiment", start, lambda: self.slave.setupExperiment(startTime=start, stopTime=stop))  # pyright: ignore[reportAttributeAccessIssue] (FMI 2.0's)
         self.call("fmi2EnterInitializationMode", start, self.slave.enterInitializationMode)
 
-    def exit_initialization(self, time):
+    def exit_initialization(self, time: float) -> None:
         self.call(f"fmi{self.fmi_version}ExitInitializationMode", time, self.slave.exitInitializationMode)
 
-    def setter(self, variable_type):
+    def setter(self, variable_type: str) -> Callable[[list[int], list[Any]], None]:
         """fmpy's setter of values of an FMI type of this FMU's version (an Enumeration: setInteger, setInt64)."""
         typed = (FMI3 if self.fmi_version == 3 else FMI2).get(variable_type)
         return getattr(self.slave, f"set{typed.call if typed else variable_type}")
 
-    def call(self, what, time, function):
+    def call(self, what: str, time: float | None, function: Callable[[], _T]) -> _T:
         """Run an fmpy call `function()`; a failing status becomes a SimulationError."""
         try:
             return function()
@@ -201,31 +223,32 @@ class Instance:
                 self.fail(what, time, fmi2Error, self.last_message() if self.log else str(error))
             raise SimulationError(f"{self.name}: {what}{_when(time)} raised {type(error).__name__}: {error}") from error
 
-    def check(self, status, what, time):
+    def check(self, status: int, what: str, time: float | None) -> None:
         """Accept ok and warning from a raw call; raise SimulationError on anything else."""
         if status > fmi2Warning:
             self.fail(what, time, status)
 
-    def check_step(self, status, time, outcome=None):
+    def check_step(self, status: int, time: float, outcome: tuple[bool, bool, float] | None = None) -> None:
         """Accept ok and warning from fmi2DoStep at `time`; Terminated when the FMU ended the run, else fail.
 
         outcome: for an FMI 3.0 FMU, fmi3DoStep's (terminateSimulation, earlyReturn, lastSuccessfulTime).
         """
         if self.fmi_version == 3:
+            assert outcome is not None  # the stepping loop gives fmi3DoStep's
             return self._check_step3(status, time, *outcome)
         if status <= fmi2Warning:
             return
         if status == fmi2Discard:
             terminated = self.call("fmi2GetBooleanStatus(fmi2Terminated)", time,
-                                   lambda: self.slave.getBooleanStatus(fmi2Terminated))
+                                   lambda: self.slave.getBooleanStatus(fmi2Terminated))  # pyright: ignore[reportAttributeAccessIssue] (FMU2Slave's)
             if terminated:
                 end = self.call("fmi2GetRealStatus(fmi2LastSuccessfulTime)", time,
-                                lambda: self.slave.getRealStatus(fmi2LastSuccessfulTime))
+                                lambda: self.slave.getRealStatus(fmi2LastSuccessfulTime))  # pyright: ignore[reportAttributeAccessIssue] (FMU2Slave's)
                 raise Terminated(self.name, end, self.last_message())
             self.fail("fmi2DoStep", time, status, f"{self.last_message()} (fmi2Terminated is false)")
         self.fail("fmi2DoStep", time, status)
 
-    def _check_step3(self, status, time, terminate, early, last_time):
+    def _check_step3(self, status: int, time: float, terminate: bool, early: bool, last_time: float) -> None:
         """fmi3DoStep: terminateSimulation ends the run at lastSuccessfulTime (with ok, warning or discard);
         an early return (never allowed by this master) or another failure is an error."""
         if terminate and status <= fmi2Discard:
@@ -238,7 +261,7 @@ class Instance:
         if status > fmi2Warning:
             self.fail("fmi3DoStep", time, status)
 
-    def fail(self, what, time, status, detail=None):
+    def fail(self, what: str, time: float | None, status: int, detail: str | None = None) -> NoReturn:
         """Raise the SimulationError of a call that returned `status`: one line, the FMU's message (or `detail`),
         and a MemoryError named where this process reached its address-space limit (memory_note)."""
         self.fatal = self.fatal or status == fmi2Fatal
@@ -248,14 +271,14 @@ class Instance:
         raise SimulationError(f"{self.name}: {what}{_when(time)} returned {label}: {message}"
                               + (f"; {note}" if note else ""))
 
-    def last_message(self):
+    def last_message(self) -> str:
         """The latest message the FMU logged with error status or worse, else its latest message."""
         errors = [m for s, m in self.log if s >= fmi2Error]
         if errors or self.log:
             return (errors or [m for _, m in self.log])[-1]
         return "the FMU logged no message"
 
-    def free(self, terminate):
+    def free(self, terminate: bool) -> None:
         """Terminate (if asked and possible) and free the instance; keeps quiet about failures then."""
         for step, wanted in ((self.slave.terminate, terminate), (self.slave.freeInstance, True)):
             if wanted and not self.fatal:
@@ -266,11 +289,11 @@ class Instance:
         _logs.pop(self.environment, None)
 
 
-def _when(time):
+def _when(time: float | None) -> str:
     return "" if time is None else f" at t = {time:.10g} s"
 
 
-def runs_python(unzip_dir, model_identifier, fmi_version=2):
+def runs_python(unzip_dir: str | PathLike[str], model_identifier: str, fmi_version: int = 2) -> bool:
     """Whether an extracted FMU runs Python: our binding beside its binary, or pythonfmu's slave module.
 
     Parameters
@@ -291,7 +314,7 @@ def runs_python(unzip_dir, model_identifier, fmi_version=2):
             or (root / "resources" / "slavemodule.txt").exists())
 
 
-def _callbacks(environment):
+def _callbacks(environment: int) -> fmi2CallbackFunctions:
     callbacks = fmi2CallbackFunctions()
     callbacks.logger = _LOGGER
     callbacks.allocateMemory = fmi2CallbackAllocateMemoryTYPE(calloc)

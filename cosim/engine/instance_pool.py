@@ -9,18 +9,28 @@ every variable at its start value), and the next run of the same extracted FMU
 under the same instance name takes it. An instance of a run that failed, or
 whose reset fails, is freed, as without a pool.
 """
+from __future__ import annotations
+
+from typing import TYPE_CHECKING
+
 from qauv.cosim.engine.instance import Instance
+
+if TYPE_CHECKING:
+    from os import PathLike
+
+    from qauv.cosim.engine.plan import InstancePlan
 
 
 class InstancePool:
     """Idle instances by (extracted folder, instance name, GUID); `take` one for a run, `give` it back after."""
 
-    def __init__(self):
-        self.idle = {}  # key -> idle instances
-        self.keys = {}  # id(instance) -> key, of the instances taken from this pool
+    def __init__(self) -> None:
+        self.idle: dict[tuple[str, str, str | None], list[Instance]] = {}  # key -> idle instances
+        # id(instance) -> key, of the instances taken from this pool
+        self.keys: dict[int, tuple[str, str, str | None]] = {}
         self.created = self.reused = 0
 
-    def take(self, plan_instance, directory):
+    def take(self, plan_instance: InstancePlan, directory: str | PathLike[str]) -> Instance:
         """An Instance of `plan_instance` (plan.PlanInstance) from the FMU extracted in `directory`: a reset idle
         one when there is one, else a new one."""
         key = str(directory), plan_instance.name, plan_instance.model.guid
@@ -32,7 +42,7 @@ class InstancePool:
         self.keys[id(instance)] = key
         return instance
 
-    def give(self, instance, finished):
+    def give(self, instance: Instance, finished: bool) -> None:
         """After a run: keep `instance` for the next one if the run `finished` and it terminates and resets with
         status ok or warning, else free it (Instance.free)."""
         key = self.keys.get(id(instance))
@@ -43,7 +53,7 @@ class InstancePool:
         instance.log.clear()
         self.idle.setdefault(key, []).append(instance)
 
-    def close(self):
+    def close(self) -> None:
         """Free every idle instance."""
         for instances in self.idle.values():
             for instance in instances:
@@ -52,7 +62,7 @@ class InstancePool:
         self.keys.clear()
 
 
-def _reset(instance):
+def _reset(instance: Instance) -> bool:
     """fmi2Terminate (fmi3Terminate), then fmi2Reset (fmi3Reset); whether both returned ok or warning."""
     try:
         instance.slave.terminate()

@@ -1,10 +1,20 @@
 """Which interface of an FMU an instance uses, and for a Model Exchange instance the solver the master
 integrates it with (docs/system-files.md; qauv.cosim.engine.model_exchange integrates)."""
+from __future__ import annotations
+
 import math
 from dataclasses import dataclass
 
 from qauv.cosim.engine.names import refuse_unknown_keys
 from qauv.errors import ConfigurationError
+
+TYPE_CHECKING = False  # typing.TYPE_CHECKING without loading typing; pyright and ruff take it as True
+if TYPE_CHECKING:
+    from collections.abc import Mapping
+    from pathlib import Path
+    from typing import Any
+
+    from fmpy.model_description import ModelDescription
 
 #: The solvers the master integrates Model Exchange FMUs with.
 SOLVERS = ("rk4", "euler", "cvode")
@@ -27,7 +37,8 @@ class Solver:
     tolerance: float = 1e-6
 
 
-def interface_of(name, fmu, model, interface, solver):
+def interface_of(name: str, fmu: Path, model: ModelDescription, interface: str | None,
+                 solver: Mapping[str, Any]) -> Solver | None:
     """The Solver of an instance integrated by the master, or None for a co-simulation one.
 
     Parameters

@@ -11,6 +11,8 @@ and the master writes every row up to that step. An FMU that runs no Python (a C
 cannot be ended that way: GRACE seconds later the watchdog calls `abandon(stopped)`, which writes what can
 be written and ends the process.
 """
+from __future__ import annotations
+
 import os
 import select
 import signal
@@ -20,22 +22,28 @@ from contextlib import contextmanager
 
 from qauv.errors import SIGNAL_EXIT_BASE
 
+TYPE_CHECKING = False  # typing.TYPE_CHECKING without loading typing; pyright and ruff take it as True
+if TYPE_CHECKING:
+    from collections.abc import Callable, Iterator, Sequence
+    from types import FrameType
+    from typing import NoReturn
+
 #: The signals that stop a run, as SIGINT does.
 STOP_SIGNALS = (signal.SIGINT, signal.SIGTERM, signal.SIGHUP)
 #: Seconds the watchdog waits for the run to stop, before each of its two steps.
 GRACE = 2.0
 #: In the child process of a contained command (qauv.cosim.commands.contained): the pipe on which it reports its
 #: exit code to the command's process before it ends (exit_process); None elsewhere.
-EXIT_REPORT = None
+EXIT_REPORT: int | None = None
 
 
-def report_fds():
+def report_fds() -> tuple[int, ...]:
     """The file descriptors a writer process keeps open (subprocess's pass_fds): EXIT_REPORT's, so that a contained
     command waits for the writer's last rows even when its own process ended without reporting."""
     return () if EXIT_REPORT is None else (EXIT_REPORT,)
 
 
-def exit_process(code):
+def exit_process(code: int) -> NoReturn:
     """End this process now with exit code `code` (os._exit, after flushing stdout and stderr), reporting the
     code first where a contained command's process waits for it (EXIT_REPORT): an end it chose, not a crash."""
     for stream in (sys.stdout, sys.stderr):
@@ -51,19 +59,19 @@ def exit_process(code):
 class Stopped(KeyboardInterrupt):
     """A stop signal ended the run; `signum` names it, `exit_code` is 128 + its number."""
 
-    def __init__(self, signum):
+    def __init__(self, signum: int) -> None:
         super().__init__(signal.Signals(signum).name)
         self.signum = signum
         self.exit_code = SIGNAL_EXIT_BASE + signum
 
     @property
-    def name(self):
+    def name(self) -> str:
         """The signal's name, e.g. 'SIGTERM'."""
         return signal.Signals(self.signum).name
 
 
 @contextmanager
-def stops_between_chunks(abandon=None):
+def stops_between_chunks(abandon: Callable[[Stopped], object] | None = None) -> Iterator[Callable[[], None]]:
     """Within the block the stop signals only mark the run stopped; yields check(), which raises Stopped once one came.
 
     Parameters
@@ -75,14 +83,15 @@ def stops_between_chunks(abandon=None):
     Outside the main thread, and for a signal whose handler is not the default one (an application's own),
     nothing changes. The block's end raises Stopped too when one came.
     """
-    came, settled = [], threading.Event()
+    came: list[int] = []
+    settled = threading.Event()
 
-    def check():
+    def check() -> None:
         if came:
             settled.set()
             raise Stopped(came[0])
 
-    def handler(signum, frame):
+    def handler(signum: int, frame: FrameType | None) -> None:
         if came and hung.is_set():  # the watchdog's second signal: stop where the main thread is
             settled.set()
             raise Stopped(came[0])
@@ -120,7 +129,8 @@ def stops_between_chunks(abandon=None):
     check()
 
 
-def _watch(wake, stop, ours, came, settled, hung, abandon):
+def _watch(wake: int, stop: int, ours: Sequence[int], came: list[int], settled: threading.Event,
+           hung: threading.Event, abandon: Callable[[Stopped], object] | None) -> None:
     """The watchdog: on a stop signal, GRACE s for the run to stop; then signal the main thread; then abandon."""
     while True:
         ready = select.select([wake, stop], [], [])[0]
@@ -134,28 +144,8 @@ def _watch(wake, stop, ours, came, settled, hung, abandon):
     if settled.wait(GRACE):
         return
     hung.set()
-    signal.pthread_kill(threading.main_thread().ident, came[0])
+    signal.pthread_kill(threading.main_thread().ident, came[0])  # pyright: ignore[reportArgumentType] (set: it runs)
     if settled.wait(GRACE) or abandon is None:
         return
     abandon(Stopped(came[0]))
 
-
-def abandon_run(stopped, writer, result_path, info):
-    """End the process after a stop signal that an FMU's call did not return from (the watchdog's last step).
-
-    The rows handed to `writer` (every chunk before the one in progress) are written, run.json (beside
-    `result_path`, from `info`) says how the run ended, one line goes to stderr, and the exit code is
-    128 + the signal's number.
-    """
-    from qauv.cosim.engine.results import write_run_info
-
-    ended = (f"interrupted ({stopped.name}): an FMU's call did not return within {2 * GRACE:g} s; the rows of the "
-             "chunk of steps in progress are lost")
-    try:
-        writer.close()
-        if result_path is not None:
-            write_run_info(result_path, {**info, "ended": ended})
-    except OSError as error:
-        ended += f"; {error}"
-    print(ended, file=sys.stderr, flush=True)
-    exit_process(stopped.exit_code)

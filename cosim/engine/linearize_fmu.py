@@ -10,15 +10,27 @@ by +-delta in turn. The central differences give the discrete-time model
 x(k+1) = Ad x(k) + Bd u(k) of the step (inputs held over it), and the matrix
 logarithm of [[Ad, Bd], [0, I]] its continuous-time equivalent.
 """
+from __future__ import annotations
+
 import shutil
 from pathlib import Path
+from typing import TYPE_CHECKING
 
 import control
+import fmpy
 import numpy as np
 import scipy.linalg
+from fmpy.fmi1 import FMICallException
+from fmpy.fmi2 import FMU2Slave
 
 from qauv.cosim.engine.names import did_you_mean, with_article
 from qauv.errors import ConfigurationError
+
+if TYPE_CHECKING:
+    from collections.abc import Callable, Mapping, Sequence
+    from os import PathLike
+
+    from numpy.typing import ArrayLike, NDArray
 
 #: Central-difference step, relative to max(1, |value|). Truncation ~ delta^2 |d3 x(h)| / 6 and
 #: rounding ~ 1e-16 |x(h)| / delta balance near 1e-5; both stay below 1e-8 in Ad for this plant.
@@ -36,7 +48,10 @@ class FmuLinearizationError(ConfigurationError):
     """
 
 
-def linearize_fmu(path, x0, u0, h=None, *, states, inputs, parameters=None, relative_step=RELATIVE_STEP):
+def linearize_fmu(path: str | PathLike[str], x0: ArrayLike, u0: ArrayLike, h: float | None = None, *,
+                  states: Mapping[str, tuple[str, str]], inputs: Sequence[str],
+                  parameters: Mapping[str, float | int | bool] | None = None,
+                  relative_step: float = RELATIVE_STEP) -> tuple[control.StateSpace, control.StateSpace]:
     """Linearise a co-simulation FMU at (x0, u0) by central differences over one step of h seconds.
 
     Each input and each initial state is moved by +-delta in turn, delta = relative_step
@@ -82,8 +97,6 @@ def linearize_fmu(path, x0, u0, h=None, *, states, inputs, parameters=None, rela
         there is no step, the outputs after initialisation are not the initial state, an FMI call
         fails, or the step has no real matrix logarithm.
     """
-    from fmpy.fmi1 import FMICallException
-
     x0, u0 = np.asarray(x0, dtype=float), np.asarray(u0, dtype=float)
     try:
         with _SteppedFmu(path, states, inputs, parameters or {}) as fmu:
@@ -96,11 +109,12 @@ def linearize_fmu(path, x0, u0, h=None, *, states, inputs, parameters=None, rela
     names = dict(states=list(states), inputs=list(inputs), outputs=[out for out, _ in states.values()])
     C, D = np.eye(len(x0)), np.zeros((len(x0), len(u0)))
     A, B = continuous_equivalent(Ad, Bd, h)
-    return (control.ss(Ad, Bd, C, D, dt=h, name="fmu_discrete", **names),
+    return (control.ss(Ad, Bd, C, D, dt=h, name="fmu_discrete", **names),  # pyright: ignore[reportReturnType] (of matrices: StateSpace)
             control.ss(A, B, C, D, name="fmu_continuous", **names))
 
 
-def central_differences(function, centre, relative_step):
+def central_differences(function: Callable[[NDArray[np.float64]], NDArray[np.float64]], centre: NDArray[np.float64],
+                        relative_step: float) -> NDArray[np.float64]:
     """The Jacobian of `function` at `centre` by central differences, a column per entry of `centre`.
 
     Column j is (function(centre + d e_j) - function(centre - d e_j)) / (2 d), with d = relative_step
@@ -130,7 +144,8 @@ def central_differences(function, centre, relative_step):
     return np.column_stack(columns)
 
 
-def continuous_equivalent(Ad, Bd, h):
+def continuous_equivalent(Ad: NDArray[np.float64], Bd: NDArray[np.float64],
+                          h: float) -> tuple[NDArray[np.float64], NDArray[np.float64]]:
     """The continuous-time (A, B) whose zero-order-hold discretisation over h is (Ad, Bd).
 
     The solution of exp([[A, B], [0, 0]] h) = [[Ad, Bd], [0, I]] by the principal matrix
@@ -157,7 +172,7 @@ def continuous_equivalent(Ad, Bd, h):
         eigenvalue of Ad on the negative real axis; a smaller h is then needed.
     """
     n, m = Bd.shape
-    log = scipy.linalg.logm(np.block([[Ad, Bd], [np.zeros((m, n)), np.eye(m)]])) / h
+    log = scipy.linalg.logm(np.block([[Ad, Bd], [np.zeros((m, n)), np.eye(m)]])) / h  # pyright: ignore[reportOperatorIssue] (an array: disp is True)
     if np.abs(np.imag(log)).max() > 1e-9 * np.abs(log).max():
         raise FmuLinearizationError(f"step h = {h!r} s: the discrete model has no real matrix logarithm "
                                     "(an eigenvalue of Ad on the negative real axis); take a smaller h")
@@ -168,14 +183,12 @@ def continuous_equivalent(Ad, Bd, h):
 class _SteppedFmu:
     """One instance of a plant FMU, initialised at chosen states and stepped once from there."""
 
-    def __init__(self, path, states, inputs, parameters):
-        from fmpy import extract, read_model_description
-        from fmpy.fmi2 import FMU2Slave
-
+    def __init__(self, path: str | PathLike[str], states: Mapping[str, tuple[str, str]], inputs: Sequence[str],
+                 parameters: Mapping[str, float | int | bool]) -> None:
         if not Path(path).is_file():
             raise FmuLinearizationError(f"FMU {path} does not exist")
         try:
-            self.md = read_model_description(str(path))
+            self.md = fmpy.read_model_description(str(path))
         except Exception as error:  # fmpy raises plain Exceptions for broken archives
             raise FmuLinearizationError(f"FMU {path} cannot be read: {error}") from None
         self.variables = {v.name: v for v in self.md.modelVariables}
@@ -184,17 +197,17 @@ class _SteppedFmu:
         self.inputs = [self._reference(name, "input") for name in inputs]
         self.parameters = [(self.variables[self._check(n, "parameter")], v) for n, v in parameters.items()]
         self.mapping = list(states.items())
-        self.unzipped = extract(str(path))
+        self.unzipped = fmpy.extract(str(path))
         self.fmu = FMU2Slave(guid=self.md.guid, unzipDirectory=self.unzipped,
-                             modelIdentifier=self.md.coSimulation.modelIdentifier, instanceName="linearize")
+                             modelIdentifier=self.md.coSimulation.modelIdentifier, instanceName="linearize")  # pyright: ignore[reportOptionalMemberAccess] (a co-simulation FMU, as documented)
         self.fmu.instantiate()
         self.initialized = False
         self.start, self.saved = None, None  # state of restart_at and its FMU state
 
-    def __enter__(self):
+    def __enter__(self) -> _SteppedFmu:
         return self
 
-    def __exit__(self, *exc):
+    def __exit__(self, *exc: object) -> None:
         if self.saved is not None:
             self.fmu.freeFMUstate(self.saved)
         if self.initialized:
@@ -202,7 +215,7 @@ class _SteppedFmu:
         self.fmu.freeInstance()
         shutil.rmtree(self.unzipped, ignore_errors=True)
 
-    def _check(self, name, causality):
+    def _check(self, name: str, causality: str) -> str:
         v = self.variables.get(name)
         if v is None or v.causality != causality:
             found = "missing" if v is None else with_article(v.causality)
@@ -211,16 +224,16 @@ class _SteppedFmu:
                                         f"expected {with_article(causality)}{hint}")
         return name
 
-    def _reference(self, name, causality):
+    def _reference(self, name: str, causality: str) -> int:
         return self.variables[self._check(name, causality)].valueReference
 
-    def default_step(self):
+    def default_step(self) -> float:
         step = getattr(self.md.defaultExperiment, "stepSize", None)
         if not step:
             raise FmuLinearizationError(f"FMU {self.md.modelName} has no DefaultExperiment stepSize: give h")
         return float(step)
 
-    def initialize(self, x):
+    def initialize(self, x: NDArray[np.float64]) -> None:
         """Reset (after the first time), set parameters and the initial state x, initialise."""
         if self.initialized:
             self.fmu.reset()
@@ -240,28 +253,29 @@ class _SteppedFmu:
             raise FmuLinearizationError(f"FMU {self.md.modelName}: after initialisation the outputs do not "
                                         f"show the initial state ({'; '.join(wrong)}); check the state mapping")
 
-    def step(self, u, h):
+    def step(self, u: NDArray[np.float64], h: float) -> NDArray[np.float64]:
         """Set inputs u, do one step of h seconds from t = 0, return the state outputs."""
         self.fmu.setReal(self.inputs, list(u))
         self.fmu.doStep(currentCommunicationPoint=0.0, communicationStepSize=h)
         return np.array(self.fmu.getReal(self.outputs))
 
-    def step_from(self, x, u, h):
+    def step_from(self, x: NDArray[np.float64], u: NDArray[np.float64], h: float) -> NDArray[np.float64]:
         """x(h) from initial state x under inputs u."""
         self.initialize(x)
         return self.step(u, h)
 
-    def restart_at(self, x):
+    def restart_at(self, x: NDArray[np.float64]) -> None:
         """Initialise at x and remember that state, so that step_from_start can return to it."""
         self.initialize(x)
         self.start = np.array(x)
-        if self.md.coSimulation.canGetAndSetFMUstate:
+        if self.md.coSimulation.canGetAndSetFMUstate:  # pyright: ignore[reportOptionalMemberAccess] (as in __init__)
             self.saved = self.fmu.getFMUstate()
 
-    def step_from_start(self, u, h):
+    def step_from_start(self, u: NDArray[np.float64], h: float) -> NDArray[np.float64]:
         """x(h) from the state of restart_at under inputs u (get/set FMU state, or re-initialisation)."""
         if self.saved is not None:
             self.fmu.setFMUstate(self.saved)
         else:
+            assert self.start is not None  # restart_at came first
             self.initialize(self.start)
         return self.step(u, h)

@@ -6,9 +6,11 @@ Coupling at each communication step t -> t + h:
   inputs from the newest outputs (those of FMUs earlier in the order are at t + h).
 Initialization: parameters and constant inputs are set, all FMUs enter
 initialization mode, and then, in the stepping order, each FMU gets its inputs
-(from its sources' current outputs and its input table at the start time) and
-leaves initialization mode; row 0 holds the outputs after that. Input tables
-give the inputs of the step t -> t + h their value at t.
+(from its sources' current outputs and the values its manipulators give at the
+start time) and leaves initialization mode; row 0 holds the outputs after that.
+The manipulators (qauv.cosim.engine.manipulators: the plan's start values and
+input tables, a user's own) give the inputs of the step t -> t + h their value
+at t.
 
 End: at the stop time, or when an FMU's fmi2DoStep returns fmi2Discard with
 fmi2Terminated true. Then, as fmpy and fmusim do, one last row is written at
@@ -45,24 +47,37 @@ Python in this interpreter (ours) would otherwise meet it in its own code and
 fail with it. Only an FMU whose call does not return is stopped inside it, by
 the watchdog of qauv.cosim.engine.interrupts.
 """
+from __future__ import annotations
+
 import shutil
 import time
 from collections import namedtuple
+from typing import TYPE_CHECKING
 
 import numpy as np
 from fmpy import extract
 
 from qauv.cosim.engine.exchange_layout import ExchangeLayout, transfer_now
 from qauv.cosim.engine.instance import Instance, Terminated
-from qauv.cosim.engine.interrupts import abandon_run, stops_between_chunks
+from qauv.cosim.engine.interrupts import stops_between_chunks
+from qauv.cosim.engine.manipulators import Manipulator, plan_manipulators
 from qauv.cosim.engine.model_exchange import ModelExchangeInstance
-from qauv.cosim.engine.plan import make_plan
-from qauv.cosim.engine.provenance import provenance as run_facts
-from qauv.cosim.engine.result_writers import MemoryWriter, ResultWriter
+from qauv.cosim.engine.plan import Plan, make_plan
+from qauv.cosim.engine.provenance import run_info
+from qauv.cosim.engine.result_writers import MemoryWriter, ResultWriter, abandon_run
 from qauv.cosim.engine.results import unit_of, write_run_info
-from qauv.cosim.engine.row_sinks import EveryNth, Observed, RunColumns, rows_per_output
+from qauv.cosim.engine.row_sinks import EveryNth, Observed, RowWriter, RunColumns, rows_per_output
 from qauv.cosim.engine.stepping import Program
 from qauv.errors import InitializationError, SimulationError
+
+if TYPE_CHECKING:
+    from collections.abc import Callable, Mapping, Sequence
+    from os import PathLike
+    from pathlib import Path
+
+    from qauv.cosim.engine.instance_pool import InstancePool
+    from qauv.cosim.engine.realtime import Pacer
+    from qauv.cosim.engine.system import System
 
 #: Communication points per chunk written to the result file.
 CHUNK = 1000
@@ -73,15 +88,17 @@ Run = namedtuple("Run", "path rows sim_time wall_time ended_by result timings in
 _BITS = ("i8", "u8")
 
 
-def run_system(system, result_path, progress=None, provenance=None, timed=False):
+def run_system(system: System, result_path: str | PathLike[str] | None,
+               progress: Callable[[float], object] | None = None, provenance: Mapping[str, object] | None = None,
+               timed: bool = False) -> Run:
     """Check a system, run it, and write its result.csv and run.json.
 
     Parameters
     ----------
     system : qauv.cosim.engine.system.System
         The FMUs, their parameters and inputs, connections, coupling and times (s).
-    result_path : path-like
-        The CSV file to write (rows streamed as the run goes); run.json goes beside it.
+    result_path : path-like or None
+        The CSV file to write (rows streamed as the run goes); run.json goes beside it. None: the rows are kept.
     progress : callable, optional
         progress(fraction) is called after every chunk of communication points.
     provenance : dict, optional
@@ -107,18 +124,23 @@ def run_system(system, result_path, progress=None, provenance=None, timed=False)
 
 
 class Master:
-    """Runs one checked Plan; see the module docstring for the semantics. timed: see run_system."""
+    """Runs one checked Plan; see the module docstring for the semantics. timed: see run_system. manipulators:
+    qauv.cosim.engine.manipulators.Manipulator objects that change values beside the plan's own (checked here:
+    ConfigurationError naming an input they cannot feed)."""
 
-    def __init__(self, plan, timed=False):
+    def __init__(self, plan: Plan, timed: bool = False, manipulators: Sequence[Manipulator] = ()) -> None:
         self.plan = plan
         self.timed = timed
-        self.layout = ExchangeLayout(plan)
-        self.timings = None
+        self.manipulators = plan_manipulators(plan, manipulators)
+        self.layout = ExchangeLayout(plan, self.manipulators)
+        self.timings: dict[tuple[str, str], float] | None = None
         #: A qauv.cosim.engine.realtime.Pacer holding each step to the wall clock (one step per chunk), or None.
-        self.pacer = None
+        self.pacer: Pacer | None = None
 
-    def run(self, result_path, progress=None, provenance=None, keep=False, unpacked=None, output_interval=None,
-            observers=(), pool=None):
+    def run(self, result_path: str | PathLike[str] | None, progress: Callable[[float], object] | None = None,
+            provenance: Mapping[str, object] | None = None, keep: bool = False,
+            unpacked: Mapping[Path, str | PathLike[str]] | None = None, output_interval: float | None = None,
+            observers: Sequence[Callable[[RunColumns], RowWriter]] = (), pool: InstancePool | None = None) -> Run:
         """Run the plan into result_path and run.json; return a Run (see run_system).
 
         keep: also keep the rows in memory, as Run.result. With result_path None
@@ -139,7 +161,7 @@ class Master:
         columns = [("time", "s", "Real")] + [
             (f"{i}.{v}", unit_of(plan.instance(i).variables[v]), plan.instance(i).variables[v].type)
             for i, v in plan.record]
-        info = {**_run_info(plan, columns, provenance), "output_interval": thinning * plan.step}
+        info = {**run_info(plan, columns, provenance), "output_interval": thinning * plan.step}
         names, units = ([c[k] for c in columns] for k in range(2))
         kinds = "r" + "".join(self.layout.value_type(i, v).csv for i, v in plan.record)
         writer = None
@@ -214,7 +236,7 @@ class Master:
         buffer = layout.buffer(chunk + 1)
         strings = [[""] * layout.n_strings for _ in range(CHUNK + 1)] if layout.n_strings else None
         base = buffer.ctypes.data
-        self._fill_tables(buffer, 0, 1)
+        self._fill_inputs(buffer, 0, 1)
         try:
             self._initialize(instances, base, strings)
         except SimulationError as error:
@@ -226,7 +248,7 @@ class Master:
         try:
             while done < plan.n_steps:
                 count = min(chunk, plan.n_steps - done)
-                self._fill_tables(buffer, done, count + 1)
+                self._fill_inputs(buffer, done, count + 1)
                 steps, error, ended = self._advance(program, done, count, base)
                 rows += self._write(writer, buffer, strings, 1, steps + 1, done + 1, ended and ended.time)
                 done += steps
@@ -247,14 +269,15 @@ class Master:
             self.timings = program.timings()
 
     def _initialize(self, instances, row, strings):
-        """Set parameters and constant inputs, enter initialization, leave it in order with inputs propagated."""
+        """Set the manipulators' parameters and constant inputs, enter initialization, leave it in order with inputs
+        propagated."""
         plan = self.plan
         t = plan.start_time
         for p in plan.instances:
             instance = instances[p.name]
-            _set_values(instance, p.parameters, t, "parameter")
+            _set_start_values(instance, self.manipulators, "parameter", t)
             instance.enter_initialization(t, plan.stop_time)
-            _set_values(instance, p.inputs, t, "input")
+            _set_start_values(instance, self.manipulators, "input", t)
         phases = self.layout.phases(instances, True, strings, lagged=False)
         for phase in phases:
             transfer_now(phase.reads, phase.string_reads, row, t)
@@ -290,11 +313,12 @@ class Master:
                 return k - first + 1, None, ended
             j += 1  # a warning: go on with the next call
 
-    def _fill_tables(self, buffer, first, count):
-        """Input-table values at the communication points first .. first+count-1 into buffer rows 0..count-1."""
+    def _fill_inputs(self, buffer, first, count):
+        """The manipulators' input values at the communication points first .. first+count-1 into buffer rows
+        0..count-1."""
         times = self.plan.start_time + self.plan.step * np.arange(first, first + count)
-        for table, columns in self.layout.tables:
-            for values, (view, column) in zip(table.at(times), columns):
+        for manipulator, columns in self.layout.fed:
+            for values, (view, column) in zip(manipulator.values(times), columns):
                 self.layout.view(buffer, view)[:count, column] = values
 
     def _write(self, writer, buffer, strings, start, stop, first, last_time=None):
@@ -318,30 +342,9 @@ class Master:
         return n
 
 
-def _set_values(instance, values, t, what):
-    """fmi2Set<Type> each (variable, value) through fmpy; `what`: 'parameter' or 'input' for messages."""
-    for variable, value in values:
-        instance.call(f"setting {what} {variable.name} = {value!r}", t,
+def _set_start_values(instance, manipulators, stage, t):
+    """fmi2Set<Type> each start value the manipulators give `instance` at `stage` ('parameter' or 'input') through
+    fmpy."""
+    for variable, value in (pair for m in manipulators for pair in m.start_values(instance.name, stage)):
+        instance.call(f"setting {stage} {variable.name} = {value!r}", t,
                       lambda: instance.setter(variable.type)([variable.valueReference], [value]))
-
-
-def _run_info(plan, columns, provenance):
-    """run.json's content before the run: the facts (provenance()), columns with units and types, the experiment
-    and the FMUs."""
-    return {
-        **run_facts({i.name: i.fmu for i in plan.instances}, {i.name: i.model for i in plan.instances}),
-        **{key: value for key, value in (provenance or {}).items() if value is not None},
-        "columns": [{"name": n, "unit": u, "type": t} for n, u, t in columns],
-        "start_time": plan.start_time, "stop_time": plan.stop_time, "step": plan.step,
-        "coupling": plan.coupling, "order": plan.order,
-        "instances": {i.name: {
-            "fmu": str(i.fmu), "model": i.model.modelName, "guid": i.model.guid, "version": i.model.version,
-            "generation_tool": i.model.generationTool,
-            "parameters": {v.name: value for v, value in i.parameters},
-            "inputs": {v.name: value for v, value in i.inputs},
-            "input_table": None if i.table is None else {"file": str(i.table.path), "columns": list(i.table.names),
-                                                         "interpolation": i.table.interpolation},
-        } for i in plan.instances},
-        "connections": [f"{c.source}.{c.source_variable} -> {c.target}.{c.target_variable}"
-                        for c in plan.connections],
-    }

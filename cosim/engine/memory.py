@@ -1,8 +1,13 @@
 """Naming a MemoryError that an FMU's wrapper reports without naming it (pythonfmu's says "unknown error"):
 from what this process measured, its peak address space against its limit (RLIMIT_AS)."""
 
+try:
+    import resource
+except ImportError:  # no resource module, and no address-space limits, on Windows
+    resource = None
 
-def memory_note(margin=64 << 20):
+
+def memory_note(margin: int = 64 << 20) -> str | None:
     """One sentence when this process's address space came within `margin` bytes of its limit (RLIMIT_AS), else None.
 
     Parameters
@@ -15,9 +20,7 @@ def memory_note(margin=64 << 20):
     str or None
         "MemoryError: this process ran out of memory (its address space reached P MiB of its L MiB limit)".
     """
-    try:
-        import resource
-    except ImportError:  # no address-space limits on this platform
+    if resource is None:
         return None
     limit = resource.getrlimit(resource.RLIMIT_AS)[0]
     if limit == resource.RLIM_INFINITY:

@@ -22,8 +22,11 @@ fmi2EnterContinuousTimeMode; in FMI 3.0 fmi3UpdateDiscreteStates for
 fmi2NewDiscreteStates). terminateSimulation ends the run there as
 fmi2Terminated does for co-simulation (`Terminated`).
 """
+from __future__ import annotations
+
 import ctypes
 import math
+from typing import TYPE_CHECKING
 
 import numpy as np
 from fmpy.fmi2 import FMU2Model, fmi2Discard, fmi2Error, fmi2OK
@@ -31,6 +34,17 @@ from fmpy.fmi3 import FMU3Model
 
 from qauv.cosim.engine.instance import Instance, Terminated
 from qauv.errors import SimulationError
+
+if TYPE_CHECKING:
+    from collections.abc import Callable
+    from os import PathLike
+
+    from fmpy.model_description import ModelDescription
+    from fmpy.sundials import CVodeSolver
+    from numpy.typing import NDArray
+
+    from qauv.cosim.engine.interfaces import Solver
+    from qauv.cosim.engine.plan import InstancePlan
 
 #: Times closer than this (relative to the time, at least 1 s) are the same time (s / s).
 TIME_RESOLUTION = 1e-12
@@ -50,12 +64,14 @@ class ModelExchangeInstance(Instance):
     docstring)."""
 
     interface = "modelExchange"
+    slave: FMU2Model | FMU3Model
 
-    def __init__(self, plan, unzip_dir):
-        self.solver = plan.solver
+    def __init__(self, plan: InstancePlan, unzip_dir: str | PathLike[str]) -> None:
+        assert plan.solver is not None and plan.model.fmiVersion is not None  # a Model Exchange instance's plan
+        self.solver: Solver = plan.solver
         version = 3 if plan.model.fmiVersion.startswith("3") else 2
         self._step = _STEP_TYPES[version](self._do_step if version == 2 else self._do_step3)
-        self.raised = None
+        self.raised: BaseException | None = None
         super().__init__(plan, unzip_dir)
         self.runs_python = True  # do_step is Python: the C loop keeps the GIL
         model = plan.model
@@ -72,30 +88,31 @@ class ModelExchangeInstance(Instance):
         self._raw_calls = raw
         self.time = 0.0
         self.next_event = math.inf
-        self.cvode = None
+        self.cvode: CVodeSolver | None = None
 
-    def fmpy_class(self):
+    def fmpy_class(self) -> type[FMU2Model | FMU3Model]:
         """fmpy's class of a Model Exchange FMU of this FMI version."""
         return FMU3Model if self.fmi_version == 3 else FMU2Model
 
-    def instantiate_call(self):
+    def instantiate_call(self) -> str:
         """The name of the call that instantiates the FMU for Model Exchange, for messages."""
         return "fmi3InstantiateModelExchange" if self.fmi_version == 3 else "fmi2Instantiate"
 
-    def fmi(self, call):
+    def fmi(self, call: str) -> str:
         """The name of FMI 2.0 call `call` in this FMU's FMI version (fmi2GetDerivatives:
         fmi3GetContinuousStateDerivatives)."""
         return _FMI3_NAMES.get(call, "fmi3" + call[4:]) if self.fmi_version == 3 else call
 
-    def model_identifier(self, model):
+    def model_identifier(self, model: ModelDescription) -> str:
         """The Model Exchange model identifier."""
-        return model.modelExchange.modelIdentifier
+        assert model.modelExchange is not None  # the interface the plan chose for this instance
+        return model.modelExchange.modelIdentifier  # pyright: ignore[reportReturnType] (the schema requires it)
 
-    def step_function(self):
+    def step_function(self) -> Callable[..., int]:
         """The C-callable stand-in for fmi2DoStep: `_do_step`."""
         return self._step
 
-    def exit_initialization(self, time):
+    def exit_initialization(self, time: float) -> None:
         super().exit_initialization(time)
         self.time = time
         self.call("the event iteration after fmi2ExitInitializationMode", time,
@@ -103,14 +120,16 @@ class ModelExchangeInstance(Instance):
 
     # -- the step the C loop calls -----------------------------------------------------------------
 
-    def _do_step3(self, component, t, h, no_set_prior, event, terminate, early, last_time):
+    def _do_step3(self, component: int | None, t: float, h: float, no_set_prior: bool,
+                  event: ctypes._Pointer[ctypes.c_bool], terminate: ctypes._Pointer[ctypes.c_bool],
+                  early: ctypes._Pointer[ctypes.c_bool], last_time: ctypes._Pointer[ctypes.c_double]) -> int:
         """fmi3DoStep's place: `_do_step`, with no event, termination or early return (a Terminated is kept in
         `raised` as for FMI 2.0) and lastSuccessfulTime t + h."""
         event[0] = terminate[0] = early[0] = False
         last_time[0] = t + h
         return self._do_step(component, t, h, no_set_prior)
 
-    def _do_step(self, component, t, h, no_set_prior):
+    def _do_step(self, component: int | None, t: float, h: float, no_set_prior: bool | int) -> int:
         """fmi2DoStep's place: integrate [t, t + h]; fmi2OK, else the exception is kept in `raised`."""
         try:
             self.time = t
@@ -123,7 +142,7 @@ class ModelExchangeInstance(Instance):
             self.raised = error
             return fmi2Error
 
-    def check_step(self, status, time, outcome=None):
+    def check_step(self, status: int, time: float, outcome: tuple[bool, bool, float] | None = None) -> None:
         if status <= fmi2OK:
             return
         raised, self.raised = self.raised, None
@@ -132,7 +151,7 @@ class ModelExchangeInstance(Instance):
         raise SimulationError(f"{self.name}: integrating from t = {time:.10g} s raised "
                               f"{type(raised).__name__}: {raised}") from raised
 
-    def _integrate(self, t_end):
+    def _integrate(self, t_end: float) -> None:
         """Advance from self.time to t_end through time, state and step events; times closer than TIME_RESOLUTION
         (relative) are one (a time event at a communication point)."""
         eps = TIME_RESOLUTION * max(1.0, abs(t_end))
@@ -148,7 +167,7 @@ class ModelExchangeInstance(Instance):
                 self._event_iteration(reached)
         self.time = t_end
 
-    def _fixed_to(self, stop):
+    def _fixed_to(self, stop: float) -> tuple[float, bool]:
         """Fixed steps (rk4 or euler) from self.time to stop; (time reached, whether an event is due there)."""
         span = stop - self.time
         n = max(1, round(span / self.solver.step)) if self.solver.step else 1
@@ -172,7 +191,7 @@ class ModelExchangeInstance(Instance):
             t = t_next
         return stop, False
 
-    def _fixed_step(self, t, x, dt):
+    def _fixed_step(self, t: float, x: NDArray[np.float64], dt: float) -> NDArray[np.float64]:
         """One rk4 or euler step of dt seconds from (t, x); the new state (the order of plant/integrator.py)."""
         k1, k2, k3, k4 = self.stages
         self._derivatives(t, x, k1)
@@ -184,7 +203,7 @@ class ModelExchangeInstance(Instance):
         self._derivatives(t + dt, x + dt * k3, k4)
         return x + sixth * (k1 + 2.0 * (k2 + k3) + k4)
 
-    def _locate(self, t0, x0, t1):
+    def _locate(self, t0: float, x0: NDArray[np.float64], t1: float) -> float:
         """Bisect [t0, t1] for the first sign change of the event indicators to `tolerance` s; the FMU is left at
         the end of the bracket (after the change), which is returned."""
         z0 = self.z_before.copy()
@@ -202,35 +221,36 @@ class ModelExchangeInstance(Instance):
         self._indicators()
         return high
 
-    def _cvode_to(self, stop):
+    def _cvode_to(self, stop: float) -> tuple[float, bool]:
         """CVode from self.time to stop (or to a root before it); (time reached, whether an event is due there)."""
         if self.cvode is None:
             self._start_cvode()
+        assert self.cvode is not None  # started above
         found, _, reached = self.cvode.step(self.time, stop)
         self.call(self.fmi("fmi2SetTime"), reached, lambda: self.slave.setTime(reached))
         self._get_states()
         return reached, found or self._completed(reached)
 
-    def _start_cvode(self):
-        from fmpy.sundials import CVodeSolver
+    def _start_cvode(self) -> None:
+        from fmpy.sundials import CVodeSolver  # inside: cvode only: loads SUNDIALS' libraries (3 platforms)
 
         slave = self.slave
         self.cvode = CVodeSolver(nx=self.nx, nz=self.nz, get_x=slave.getContinuousStates,
                                  set_x=slave.setContinuousStates,
-                                 get_dx=slave.getContinuousStateDerivatives if self.fmi_version == 3
-                                 else slave.getDerivatives,
+                                 get_dx=slave.getContinuousStateDerivatives if self.fmi_version == 3  # pyright: ignore[reportAttributeAccessIssue] (FMU3Model's)
+                                 else slave.getDerivatives,  # pyright: ignore[reportAttributeAccessIssue] (FMU2Model's)
                                  get_z=slave.getEventIndicators, get_nominals=slave.getNominalsOfContinuousStates,
                                  set_time=slave.setTime, input=_HeldInputs(), startTime=self.time,
                                  maxStep=self.solver.step or math.inf, relativeTolerance=self.solver.tolerance)
 
     # -- FMI calls -----------------------------------------------------------------------------------
 
-    def _derivatives(self, t, x, dx):
+    def _derivatives(self, t: float, x: NDArray[np.float64], dx: NDArray[np.float64]) -> None:
         self._set(t, x)
         self.check(self._raw_calls["GetDerivatives"](self.component, dx.ctypes.data, self.nx),
                    self.fmi("fmi2GetDerivatives"), t)
 
-    def _set(self, t, x):
+    def _set(self, t: float, x: NDArray[np.float64]) -> None:
         calls = self._raw_calls
         self.check(calls["SetTime"](self.component, t), self.fmi("fmi2SetTime"), t)
         if self.nx:
@@ -238,29 +258,29 @@ class ModelExchangeInstance(Instance):
             self.check(calls["SetContinuousStates"](self.component, x.ctypes.data, self.nx),
                        self.fmi("fmi2SetContinuousStates"), t)
 
-    def _get_states(self):
+    def _get_states(self) -> None:
         if self.nx:
             self.check(self._raw_calls["GetContinuousStates"](self.component, self.x.ctypes.data, self.nx),
                        self.fmi("fmi2GetContinuousStates"), self.time)
 
-    def _indicators(self):
+    def _indicators(self) -> None:
         self.check(self._raw_calls["GetEventIndicators"](self.component, self.z.ctypes.data, self.nz),
                    self.fmi("fmi2GetEventIndicators"), self.time)
 
-    def _completed(self, t):
+    def _completed(self, t: float) -> bool:
         """fmi2CompletedIntegratorStep at t: whether a step event is due (terminateSimulation ends the run)."""
         event, terminate = self.call(self.fmi("fmi2CompletedIntegratorStep"), t, self.slave.completedIntegratorStep)
         if terminate:
             raise Terminated(self.name, t, self.last_message(), "terminateSimulation")
         return event
 
-    def _event_iteration(self, t, entering=True):
+    def _event_iteration(self, t: float, entering: bool = True) -> None:
         """An event at t: event mode (entering it unless in it), new discrete states until none are needed,
         continuous-time mode."""
         slave = self.slave
         if entering:
             self.call(self.fmi("fmi2EnterEventMode"), t, slave.enterEventMode)
-        update = slave.updateDiscreteStates if self.fmi_version == 3 else slave.newDiscreteStates
+        update = slave.updateDiscreteStates if self.fmi_version == 3 else slave.newDiscreteStates  # pyright: ignore[reportAttributeAccessIssue] (FMU3Model's, FMU2Model's)
         for _ in range(MAX_EVENT_ITERATIONS):
             needed, terminate, _, _, defined, next_time = self.call(self.fmi("fmi2NewDiscreteStates"), t, update)
             if terminate:
@@ -281,7 +301,7 @@ class ModelExchangeInstance(Instance):
             self.cvode.reset(t)
 
 
-def _crossed(before, after):
+def _crossed(before: NDArray[np.float64], after: NDArray[np.float64]) -> bool:
     """Whether an event indicator changed sign between two evaluations (or reached zero from a non-zero value)."""
     return bool(np.any((before > 0) & (after <= 0) | (before < 0) & (after >= 0)))
 
@@ -289,5 +309,5 @@ def _crossed(before, after):
 class _HeldInputs:
     """fmpy's CVode input: the master sets the inputs at the communication points, held in between."""
 
-    def apply(self, time, *args, **kwargs):
+    def apply(self, time: float, *args: object, **kwargs: object) -> None:
         pass

@@ -1,11 +1,17 @@
 """Names in messages: a suggestion for a misspelt instance, variable or key, the refusal of an unknown key, and the
 article before a noun."""
+from __future__ import annotations
+
 import difflib
 
 from qauv.errors import ConfigurationError
 
+TYPE_CHECKING = False  # typing.TYPE_CHECKING without loading typing; pyright and ruff take it as True
+if TYPE_CHECKING:
+    from collections.abc import Collection, Iterable, Mapping
 
-def did_you_mean(name, known):
+
+def did_you_mean(name: str, known: Iterable[str]) -> str:
     """"; did you mean 'x'?" naming the closest of `known` to `name`, or "" when none is close.
 
     Parameters
@@ -29,7 +35,7 @@ def did_you_mean(name, known):
     return f"; did you mean {matches[0]!r}?" if matches else ""
 
 
-def refuse_unknown_keys(table, known, where):
+def refuse_unknown_keys(table: Mapping[str, object], known: Collection[str], where: str) -> None:
     """Raise ConfigurationError "WHERE: unknown key 'k'; did you mean ...; expected one of ..." for the first key of
     `table` (in sorted order) that is not in `known`.
 
@@ -48,7 +54,7 @@ def refuse_unknown_keys(table, known, where):
                                  f"of {', '.join(sorted(known))}")
 
 
-def with_article(word):
+def with_article(word: str) -> str:
     """`word` after its indefinite article: "an input", "a parameter".
 
     Parameters

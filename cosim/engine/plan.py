@@ -4,10 +4,13 @@ Everything the master can know before loading a binary is checked here, so that
 a system that cannot run is refused with one line naming the problem
 (ConfigurationError, exit code 2) before any FMU runs.
 """
+from __future__ import annotations
+
 import math
 from dataclasses import dataclass, field
 from functools import partial
 from pathlib import Path
+from typing import TYPE_CHECKING, Any
 
 from qauv.cosim.engine.fmu_files import read_model
 from qauv.cosim.engine.input_table import InputTable, read_input_table
@@ -17,6 +20,14 @@ from qauv.cosim.engine.plan_links import check_connection, check_inputs, default
 from qauv.cosim.engine.system import COUPLINGS
 from qauv.cosim.engine.value_types import FLOAT32_MAX, exchanged_types, value_type
 from qauv.errors import ConfigurationError
+
+if TYPE_CHECKING:
+    from collections.abc import Mapping, Sequence
+
+    from fmpy.model_description import ModelDescription, ModelVariable
+
+    from qauv.cosim.engine.interfaces import Solver
+    from qauv.cosim.engine.system import Component, Connection, System
 
 _SETTABLE = ("fixed", "tunable")
 #: Used when neither the system nor any FMU's DefaultExperiment gives a start time (s).
@@ -29,19 +40,20 @@ class InstancePlan:
 
     name: str
     fmu: Path
-    model: object  # fmpy ModelDescription
-    variables: dict  # name -> fmpy ModelVariable
-    parameters: list  # (ModelVariable, value) in the order given
-    inputs: list = field(default_factory=list)  # (ModelVariable, value): unconnected inputs held constant
+    model: ModelDescription  # fmpy's
+    variables: dict[str, ModelVariable]  # name -> fmpy ModelVariable
+    parameters: list[tuple[ModelVariable, float | int | bool | str]]  # (ModelVariable, value) in the order given
+    # (ModelVariable, value): unconnected inputs held constant
+    inputs: list[tuple[ModelVariable, float | int | bool | str]] = field(default_factory=list)
     table: InputTable | None = None  # unconnected inputs from a time table
-    solver: object = None  # interfaces.Solver of a Model Exchange instance; None: co-simulation
+    solver: Solver | None = None  # interfaces.Solver of a Model Exchange instance; None: co-simulation
 
     @property
-    def fmi_version(self):
+    def fmi_version(self) -> int:
         """2 or 3."""
         return 3 if getattr(self.model, "fmiVersion", None) == "3.0" else 2
 
-    def parameter_value(self, name):
+    def parameter_value(self, name: str) -> float | int | bool | str:
         """The value `name` runs with: the one set here or the FMU's start value (as its type)."""
         for variable, value in self.parameters:
             if variable.name == name:
@@ -54,23 +66,23 @@ class InstancePlan:
 class Plan:
     """A system that passed every check: instances, connections, recorded variables, steps."""
 
-    instances: list  # InstancePlan, in the system's order
-    connections: list  # Connection, validated, explicit or by name
-    record: list  # (instance name, variable name), CSV column order
-    order: list  # stepping order of instance names
+    instances: list[InstancePlan]  # in the system's order
+    connections: list[Connection]  # validated, explicit or by name
+    record: list[tuple[str, str]]  # (instance name, variable name), CSV column order
+    order: list[str]  # stepping order of instance names
     coupling: str
     start_time: float
     step: float
     n_steps: int
 
     @property
-    def stop_time(self):
+    def stop_time(self) -> float:
         return self.start_time + self.n_steps * self.step
 
-    def instance(self, name):
+    def instance(self, name: str) -> InstancePlan:
         return next(i for i in self.instances if i.name == name)
 
-    def check_exportable(self, what, fmi2_only=False, constants=True):
+    def check_exportable(self, what: str, fmi2_only: bool = False, constants: bool = True) -> None:
         """ConfigurationError when an instance's inputs come from an input table, or (not `constants`) are held
         constant by the master, which `what` cannot carry, or (`fmi2_only`) when an instance is an FMI 3.0 FMU.
 
@@ -88,7 +100,7 @@ class Plan:
                                          "or run the system with `qauv run`")
 
 
-def make_plan(system, models=None):
+def make_plan(system: System, models: Mapping[Path, ModelDescription] | None = None) -> Plan:
     """Check `system` against its FMUs' model descriptions and resolve it.
 
     Parameters
@@ -124,7 +136,7 @@ def make_plan(system, models=None):
                 coupling=system.coupling, start_time=float(start), step=float(step), n_steps=n_steps)
 
 
-def _experiment(system, instances):
+def _experiment(system: System, instances: Sequence[InstancePlan]) -> tuple[float, ...]:
     """(start, stop, step): the system's values; where it gives none, the FMUs' DefaultExperiment.
 
     Several FMUs declaring different values: the earliest start, the latest stop
@@ -132,7 +144,7 @@ def _experiment(system, instances):
     coarser than it asks for). Start defaults to DEFAULT_START; a stop or step
     that neither the system nor any FMU gives is an error.
     """
-    declared = {"start": {}, "stop": {}, "step": {}}
+    declared: dict[str, dict[str, float]] = {"start": {}, "stop": {}, "step": {}}
     for i in instances:
         experiment = i.model.defaultExperiment
         for key, attribute in (("start", "startTime"), ("stop", "stopTime"), ("step", "stepSize")):
@@ -158,7 +170,7 @@ def _experiment(system, instances):
     return tuple(values)
 
 
-def coerce(variable, value, what, fmi_version=None):
+def coerce(variable: ModelVariable, value: Any, what: str, fmi_version: int | None = None) -> float | int | bool | str:
     """`value` (TOML value or text) as the Python value of the FMI variable's type.
 
     An Enumeration takes its integer value or the name of one of its items. Integers must lie in their type's
@@ -202,7 +214,7 @@ def coerce(variable, value, what, fmi_version=None):
     raise ConfigurationError(f"{what} = {value!r}: expected a value of type {variable.type}")
 
 
-def _steps(start, stop, step):
+def _steps(start: float, stop: float, step: float) -> int:
     for name, value in (("start time", start), ("stop time", stop), ("step", step)):
         if isinstance(value, bool) or not isinstance(value, (int, float)) or not math.isfinite(value):
             raise ConfigurationError(f"{name} = {value!r}: expected a finite number (s)")
@@ -217,7 +229,7 @@ def _steps(start, stop, step):
     return n
 
 
-def _instances(components, models):
+def _instances(components: Sequence[Component], models: dict[Path, ModelDescription]) -> list[InstancePlan]:
     if not components:
         raise ConfigurationError("the system has no components")
     seen = set()
@@ -246,7 +258,8 @@ def _instances(components, models):
     return instances
 
 
-def _setting(instance, variables, name, value, fmi_version):
+def _setting(instance: str, variables: Mapping[str, ModelVariable], name: str, value: Any,
+             fmi_version: int) -> tuple[ModelVariable, float | int | bool | str]:
     """A `parameters` entry: a settable parameter, or an input (then held at `value`)."""
     variable = variables.get(name)
     if variable is not None and variable.causality == "input":
@@ -261,13 +274,15 @@ def _setting(instance, variables, name, value, fmi_version):
     return variable, coerce(variable, value, where, fmi_version)
 
 
-def _input(instance, variables, name, value, fmi_version):
+def _input(instance: str, variables: Mapping[str, ModelVariable], name: str, value: Any,
+           fmi_version: int) -> tuple[ModelVariable, float | int | bool | str]:
     """(variable, value) of an input the master holds at a constant value."""
     variable = _input_variable(instance, variables, name)
     return variable, coerce(variable, value, f"input {instance}.{name}", fmi_version)
 
 
-def _input_variable(instance, variables, name, table=None):
+def _input_variable(instance: str, variables: Mapping[str, ModelVariable], name: str,
+                    table: int | None = None) -> ModelVariable:
     """The variable of input `name`; `table`: the FMI version (2, 3) for a column of an input table (numbers only)."""
     where = f"input {instance}.{name}" + (" (input table column)" if table else "")
     variable = variables.get(name)
@@ -284,7 +299,7 @@ def _input_variable(instance, variables, name, table=None):
     return variable
 
 
-def _check_scalar(where, variable):
+def _check_scalar(where: str, variable: ModelVariable) -> None:
     """ConfigurationError for an FMI 3.0 array variable, which the master does not set."""
     if getattr(variable, "dimensions", None):
         raise ConfigurationError(f"{where}: {variable.name} is a {variable.type} array, which the master does not "

@@ -3,15 +3,42 @@ input each value feeds (once), the variables recorded and the stepping order (us
 
 Each check raises ConfigurationError naming what is wrong and where.
 """
+from __future__ import annotations
+
 from qauv.cosim.engine.names import did_you_mean, with_article
 from qauv.cosim.engine.system import Connection
 from qauv.cosim.engine.value_types import exchanged_types, value_type
 from qauv.errors import ConfigurationError
 
+TYPE_CHECKING = False  # typing.TYPE_CHECKING without loading typing; pyright and ruff take it as True
+if TYPE_CHECKING:
+    from collections.abc import Iterable, Mapping, Sequence
+    from typing import Protocol
 
-def default_connections(instances):
+    from fmpy.model_description import ModelDescription, ModelVariable
+
+    from qauv.cosim.engine.input_table import InputTable
+
+    class _Instance(Protocol):
+        """What these checks read of a qauv.cosim.engine.plan.InstancePlan (plan imports this module)."""
+
+        @property
+        def name(self) -> str: ...
+        @property
+        def model(self) -> ModelDescription: ...
+        @property
+        def variables(self) -> Mapping[str, ModelVariable]: ...
+        @property
+        def inputs(self) -> Sequence[tuple[ModelVariable, object]]: ...
+        @property
+        def table(self) -> InputTable | None: ...
+        @property
+        def fmi_version(self) -> int: ...
+
+
+def default_connections(instances: Sequence[_Instance]) -> list[Connection]:
     """Every output feeds every input of the same name in another instance."""
-    outputs = {}
+    outputs: dict[str, list[_Instance]] = {}
     for instance in instances:
         for variable in instance.variables.values():
             if variable.causality == "output":
@@ -31,7 +58,7 @@ def default_connections(instances):
     return connections
 
 
-def check_connection(connection, by_name):
+def check_connection(connection: Connection, by_name: Mapping[str, _Instance]) -> Connection:
     """`connection` itself once both ends exist, the source is an output and the target an input, both of a type
     the master exchanges and of one type; `by_name`: {instance name: InstancePlan}."""
     text = (f"connection {connection.source}.{connection.source_variable} -> "
@@ -68,13 +95,13 @@ def check_connection(connection, by_name):
     return connection
 
 
-def _described(instance, variable):
+def _described(instance: _Instance, variable: ModelVariable) -> str:
     """The variable's type as the messages name it: 'Float32', 'Float64 array', 'FMI 2.0 Enumeration'."""
     array = " array" if instance.fmi_version == 3 and getattr(variable, "dimensions", None) else ""
     return f"FMI {instance.model.fmiVersion} {variable.type}{array}"
 
 
-def exchanged(instance, variable):
+def exchanged(instance: _Instance, variable: ModelVariable) -> bool:
     """Whether the master connects and records `variable` of `instance` (an InstancePlan).
 
     Parameters
@@ -91,16 +118,16 @@ def exchanged(instance, variable):
     return value_type(instance.fmi_version, variable) is not None
 
 
-def _type_name(variable):
+def _type_name(variable: ModelVariable) -> str | None:
     return getattr(variable.declaredType, "name", None)
 
 
-def check_inputs(instances, connections):
+def check_inputs(instances: Sequence[_Instance], connections: Iterable[Connection]) -> None:
     """Each input is fed at most once (connection, constant or table); an unfed input must have a start value."""
-    fed = {}
+    fed: dict[tuple[str, str], str] = {}
     for instance in instances:
         sources = [(v.name, "a constant") for v, _ in instance.inputs]
-        sources += [(name, f"the input table {instance.table.path}") for name in
+        sources += [(name, f"the input table {instance.table.path}") for name in  # pyright: ignore[reportOptionalMemberAccess] (only with a table)
                     (instance.table.names if instance.table else ())]
         for name, source in sources:
             key = (instance.name, name)
@@ -123,7 +150,8 @@ def check_inputs(instances, connections):
                                          "start value")
 
 
-def recorded(names, instances, by_name):
+def recorded(names: Iterable[str] | None, instances: Sequence[_Instance],
+             by_name: Mapping[str, _Instance]) -> list[tuple[str, str]]:
     """The (instance, variable) pairs result.csv records: `names` ("instance.variable", each once and exchanged),
     or every exchanged output when `names` is None."""
     if names is None:
@@ -145,7 +173,7 @@ def recorded(names, instances, by_name):
     return record
 
 
-def stepping_order(order, names):
+def stepping_order(order: Sequence[str] | None, names: Sequence[str]) -> list[str]:
     """The order in which the instances step (Gauss-Seidel): `order`, each of `names` once, or `names` as given."""
     if order is None:
         return list(names)

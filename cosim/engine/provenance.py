@@ -6,6 +6,8 @@ opening lines (`markdown`) of validation.md, sensitivity.md, robustness.md and
 league.md. The `qauv` command names itself for them (`invoked`): its command
 line, and whether it is a `--quick` run.
 """
+from __future__ import annotations
+
 import functools
 import hashlib
 import platform
@@ -13,18 +15,29 @@ import socket
 import subprocess
 from contextlib import contextmanager
 from datetime import datetime, timezone
+from importlib.metadata import PackageNotFoundError, version
 from pathlib import Path
 
 from qauv._version import __version__
 
+TYPE_CHECKING = False  # typing.TYPE_CHECKING without loading typing; pyright and ruff take it as True
+if TYPE_CHECKING:
+    from collections.abc import Iterable, Iterator, Mapping
+    from os import PathLike
+    from typing import Any
+
+    from fmpy.model_description import ModelDescription
+
+    from qauv.cosim.engine.plan import Plan
+
 #: The packages whose versions are recorded besides qauv's.
 PACKAGES = ("fmpy", "numpy", "pythonfmu")
 #: The command and quick flag of the `qauv` command running in this process (`invoked`).
-_INVOKED = {}
+_INVOKED: dict[str, str | bool | None] = {}
 
 
 @contextmanager
-def invoked(command, quick=None):
+def invoked(command: str, quick: bool | None = None) -> Iterator[None]:
     """Within the block, provenance() records `command` (a command line) and `quick` unless given others.
 
     Parameters
@@ -42,7 +55,9 @@ def invoked(command, quick=None):
         _INVOKED.update(previous)
 
 
-def provenance(fmus=None, models=None, command=None, system=None, quick=None):
+def provenance(fmus: Mapping[str, str | PathLike[str]] | None = None,
+               models: Mapping[str, ModelDescription] | None = None, command: str | None = None,
+               system: str | None = None, quick: bool | None = None) -> dict[str, Any]:
     """The facts of a run or report made now by this process.
 
     Parameters
@@ -74,7 +89,7 @@ def provenance(fmus=None, models=None, command=None, system=None, quick=None):
     return {**facts, **{key: value for key, value in given.items() if value is not None}}
 
 
-def fmu_facts(path, model=None):
+def fmu_facts(path: str | PathLike[str], model: ModelDescription | None = None) -> dict[str, str | None]:
     """{file, sha256, guid, version} of the FMU at `path` (`model`: its model description, read if None).
 
     Parameters
@@ -86,7 +101,7 @@ def fmu_facts(path, model=None):
     -------
     dict
     """
-    from fmpy import read_model_description
+    from fmpy import read_model_description  # inside: fmpy, numpy: qauv.cosim.cli imports this module at every command
 
     path = Path(path)
     model = model or read_model_description(str(path), validate=False)
@@ -95,7 +110,7 @@ def fmu_facts(path, model=None):
 
 
 @functools.lru_cache(maxsize=1)
-def checkout():
+def checkout() -> dict[str, str | bool] | None:
     """{commit, dirty} of the git checkout qauv is imported from; None for an installed copy or without git.
 
     Returns
@@ -105,7 +120,7 @@ def checkout():
     """
     folder = Path(__file__).resolve().parent  # in a checkout, inside it; installed, in site-packages
 
-    def git(*args):
+    def git(*args: str) -> subprocess.CompletedProcess[str]:
         return subprocess.run(["git", "-C", str(folder), *args], capture_output=True, text=True, timeout=10)
 
     try:
@@ -120,10 +135,8 @@ def checkout():
 
 
 @functools.lru_cache(maxsize=1)
-def _interpreter():
-    from importlib.metadata import PackageNotFoundError, version  # a thirtieth of a second: not at every start
-
-    def installed(name):
+def _interpreter() -> dict[str, Any]:
+    def installed(name: str) -> str | None:
         try:
             return version(name)
         except PackageNotFoundError:
@@ -133,7 +146,7 @@ def _interpreter():
             "packages": {name: installed(name) for name in PACKAGES}}
 
 
-def markdown(facts):
+def markdown(facts: Mapping[str, Any]) -> str:
     """The opening lines of a generated report: the facts of `provenance()` as a Markdown quote.
 
     Parameters
@@ -154,6 +167,34 @@ def markdown(facts):
              f"> Generated {facts['started_utc']} on {facts['host']}"
              + (f" by `{facts['command']}`" if "command" in facts else "") + f"; {code}, {facts['python']}, "
              f"{packages}.",
-             *(f"> {label}: {f['file']}, version {f['version']}, GUID {f['guid']}, SHA-256 {f['sha256']}."
+             *(f"> {label}: {f['file']}, {_version(f)}, GUID {f['guid']}, SHA-256 {f['sha256']}."
                for label, f in facts["fmus"].items())]
     return ">\n".join(line + "\n" for line in lines if line is not None) + "\n"
+
+
+def _version(facts: Mapping[str, Any]) -> str:
+    """"version V" of an FMU's facts, or "no version" where its model description gives none."""
+    return f"version {facts['version']}" if facts.get("version") else "no version"
+
+
+def run_info(plan: Plan, columns: Iterable[tuple[str, str, str]],
+             extra: Mapping[str, object] | None = None) -> dict[str, Any]:
+    """run.json's content before the run: the facts (provenance()) and `extra` (dict), the columns [(name, unit,
+    type)], the experiment, the FMUs of `plan` (qauv.cosim.engine.plan.Plan) with their settings, the connections."""
+    return {
+        **provenance({i.name: i.fmu for i in plan.instances}, {i.name: i.model for i in plan.instances}),
+        **{key: value for key, value in (extra or {}).items() if value is not None},
+        "columns": [{"name": n, "unit": u, "type": t} for n, u, t in columns],
+        "start_time": plan.start_time, "stop_time": plan.stop_time, "step": plan.step,
+        "coupling": plan.coupling, "order": plan.order,
+        "instances": {i.name: {
+            "fmu": str(i.fmu), "model": i.model.modelName, "guid": i.model.guid, "version": i.model.version,
+            "generation_tool": i.model.generationTool,
+            "parameters": {v.name: value for v, value in i.parameters},
+            "inputs": {v.name: value for v, value in i.inputs},
+            "input_table": None if i.table is None else {"file": str(i.table.path), "columns": list(i.table.names),
+                                                         "interpolation": i.table.interpolation},
+        } for i in plan.instances},
+        "connections": [f"{c.source}.{c.source_variable} -> {c.target}.{c.target_variable}"
+                        for c in plan.connections],
+    }

@@ -7,10 +7,27 @@ sleep, and the next deadlines stay where they were, so that lateness never
 accumulates into drift. The master (cosim/engine/master.py) runs one step per
 chunk when paced and calls the pacer after each, once its row is written.
 """
+from __future__ import annotations
+
 import math
 import time
 
 from qauv.errors import ConfigurationError
+
+TYPE_CHECKING = False  # typing.TYPE_CHECKING without loading typing; pyright and ruff take it as True
+if TYPE_CHECKING:
+    from collections.abc import Callable
+    from typing import TypedDict
+
+    class PacingStatistics(TypedDict):
+        """What Pacer.statistics gives (the types of its dict)."""
+
+        factor: float
+        steps: int
+        mean_lateness_s: float
+        worst_lateness_s: float
+        overruns: int
+        achieved_factor: float | None
 
 
 class Pacer:
@@ -24,17 +41,18 @@ class Pacer:
         The monotonic clock (s) and the sleep (s) it uses (time.monotonic, time.sleep).
     """
 
-    def __init__(self, factor=1.0, clock=time.monotonic, sleep=time.sleep):
+    def __init__(self, factor: float = 1.0, clock: Callable[[], float] = time.monotonic,
+                 sleep: Callable[[float], object] = time.sleep) -> None:
         if not (isinstance(factor, (int, float)) and math.isfinite(factor) and factor > 0):
             raise ConfigurationError(f"realtime factor = {factor!r}: expected a number > 0")
         self.factor, self.clock, self.sleep = float(factor), clock, sleep
-        self.origin = None
+        self.origin: float | None = None
         self.h = 0.0
         self.steps = self.overruns = 0
         self.total_lateness = self.worst_lateness = 0.0
-        self.ended = None
+        self.ended: float | None = None
 
-    def start(self, h):
+    def start(self, h: float) -> Callable[[int], None]:
         """Take the origin now; return wait(k), to call once step k - 1 is done (k = 1, 2, ...).
 
         Parameters
@@ -52,7 +70,8 @@ class Pacer:
         self.h = h
         slot = h / self.factor
 
-        def wait(k):
+        def wait(k: int) -> None:
+            assert self.origin is not None  # taken above
             deadline = self.origin + k * slot
             now = self.clock()
             if now < deadline:
@@ -67,7 +86,7 @@ class Pacer:
             self.ended = now
         return wait
 
-    def statistics(self):
+    def statistics(self) -> PacingStatistics:
         """The pacing statistics for run.json.
 
         Returns
@@ -76,7 +95,7 @@ class Pacer:
             factor asked, steps paced, mean and worst lateness of a step (s), overruns (steps that ended
             after their deadline) and the achieved real-time factor (simulated s per wall-clock s).
         """
-        wall = (self.ended - self.origin) if self.origin is not None else 0.0
+        wall = (self.ended - self.origin) if self.origin is not None and self.ended is not None else 0.0
         simulated = self.steps * self.h
         return {"factor": self.factor, "steps": self.steps,
                 "mean_lateness_s": self.total_lateness / self.steps if self.steps else 0.0,
@@ -84,7 +103,7 @@ class Pacer:
                 "achieved_factor": simulated / wall if wall > 0 else None}
 
 
-def summary(statistics):
+def summary(statistics: PacingStatistics) -> str:
     """One line of the pacing statistics (`Pacer.statistics`) for the run's summary.
 
     Parameters

@@ -1,23 +1,34 @@
 """The writers of a run's rows: result.csv through a child process, any other sink process, and the rows kept
-in memory.
+in memory; and the end of a run that an FMU's call does not let stop (`abandon_run`).
 
 The rows are formatted by a child process (`qauv.cosim.engine.csv_sink`, run as a script) fed
 with raw float64 rows (and String cells) through a pipe, so that the master's
 core is left to the FMUs. Every row handed to `ResultWriter.write` is in the
 file once `close` returns, also when the master stops on an error.
 """
+from __future__ import annotations
+
 import csv
 import fcntl
 import subprocess
 import sys
 from pathlib import Path
+from typing import TYPE_CHECKING, Any, NoReturn
 
 import numpy as np
 
 from qauv.cosim.engine import csv_sink, interrupts
 from qauv.cosim.engine.blas import one_thread_env
-from qauv.cosim.engine.results import Result
+from qauv.cosim.engine.results import Result, write_run_info
 from qauv.errors import OutputError
+
+if TYPE_CHECKING:
+    from collections.abc import Iterable, Mapping, Sequence
+    from os import PathLike
+
+    from numpy.typing import NDArray
+
+    from qauv.cosim.engine.row_sinks import RowWriter
 
 #: Pipe capacity asked for (bytes): Linux's default maximum for an unprivileged process.
 PIPE_BYTES = 1 << 20
@@ -36,7 +47,7 @@ class SinkProcess:
     writes, for messages.
     """
 
-    def __init__(self, command, path, setup=b""):
+    def __init__(self, command: Sequence[str], path: str | PathLike[str], setup: bytes = b"") -> None:
         self.path = Path(path)
         # its own session: Ctrl-C at the terminal reaches the master only, which stops between two chunks of steps
         # and closes this writer, so that every row handed to it is written
@@ -44,6 +55,7 @@ class SinkProcess:
                                      start_new_session=True, pass_fds=interrupts.report_fds())
         # a pipe that holds a whole chunk lets the master write it without waiting for the formatting; where
         # the system refuses that size (pipe-max-size, a container's limits) the default pipe only waits more
+        assert self.sink.stdin is not None  # a pipe (stdin=PIPE)
         try:
             fcntl.fcntl(self.sink.stdin.fileno(), getattr(fcntl, "F_SETPIPE_SZ", 1031), PIPE_BYTES)
         except OSError:
@@ -51,14 +63,16 @@ class SinkProcess:
         if setup:
             self._send(setup)
 
-    def write(self, rows, strings=()):
+    def write(self, rows: NDArray[np.float64], strings: Sequence[str] = ()) -> None:
         """Append a (rows, width) float64 block (l and u columns: the values' bits); `strings`: the String cells,
         row by row (no NUL in them)."""
         block = np.ascontiguousarray(rows, dtype=np.float64)
         text = "\0".join(strings).encode("utf-8") if len(strings) else b""
-        self._send(FRAME.pack(len(block), len(text)), memoryview(block).cast("B"), text)
+        # an ndarray is a buffer: numpy's stubs lack __buffer__
+        self._send(FRAME.pack(len(block), len(text)), memoryview(block).cast("B"), text)  # pyright: ignore[reportArgumentType]
 
-    def _send(self, *parts):
+    def _send(self, *parts: bytes | memoryview) -> None:
+        assert self.sink.stdin is not None  # a pipe (stdin=PIPE)
         try:
             for part in parts:
                 self.sink.stdin.write(part)
@@ -66,8 +80,9 @@ class SinkProcess:
         except BrokenPipeError:
             self.close()
 
-    def close(self):
+    def close(self) -> None:
         """Wait for every row to be written; OSError if the writer process failed."""
+        assert self.sink.stdin is not None and self.sink.stderr is not None  # pipes (stdin=PIPE, stderr=PIPE)
         if self.sink.stdin.closed:
             return
         try:
@@ -88,7 +103,7 @@ class ResultWriter(SinkProcess):
     `kinds`: the csv_sink letter of each column (time: "r"; value_types.ValueType.csv).
     """
 
-    def __init__(self, path, names, kinds):
+    def __init__(self, path: str | PathLike[str], names: Sequence[str], kinds: str) -> None:
         path = Path(path)
         path.parent.mkdir(parents=True, exist_ok=True)
         with open(path, "w", newline="") as f:
@@ -107,23 +122,25 @@ class MemoryWriter:
     ResultWriter that gets every block too (the file), or None.
     """
 
-    def __init__(self, names, units, kinds, then=None):
+    def __init__(self, names: Iterable[str], units: Iterable[str], kinds: str, then: RowWriter | None = None) -> None:
         self.names, self.units, self.kinds = list(names), list(units), kinds
-        self.blocks, self.strings, self.then = [], [], then
+        self.blocks: list[NDArray[np.float64]] = []
+        self.strings: list[str] = []
+        self.then = then
 
-    def write(self, rows, strings=()):
+    def write(self, rows: NDArray[np.float64], strings: Sequence[str] = ()) -> None:
         """Keep a copy of a (rows, width) float64 block and its String cells (row by row); pass them on."""
         self.blocks.append(np.array(rows, dtype=np.float64))
         self.strings.extend(strings)
         if self.then is not None:
             self.then.write(rows, strings)
 
-    def close(self):
+    def close(self) -> None:
         """Close the file writer, if any."""
         if self.then is not None:
             self.then.close()
 
-    def result(self):
+    def result(self) -> Result:
         """The rows written so far as a Result."""
         data = np.vstack(self.blocks) if self.blocks else np.zeros((0, len(self.names)))
         columns = [n for n, kind in zip(self.names, self.kinds) if kind == "s"]
@@ -134,3 +151,23 @@ class MemoryWriter:
                 exact[name] = data[:, j].view(BITS[kind]).copy()
                 data[:, j] = exact[name]
         return Result(self.names, self.units, data, text, exact)
+
+
+def abandon_run(stopped: interrupts.Stopped, writer: RowWriter, result_path: str | PathLike[str] | None,
+                info: Mapping[str, Any]) -> NoReturn:
+    """End the process after a stop signal that an FMU's call did not return from (the watchdog's last step).
+
+    The rows handed to `writer` (every chunk before the one in progress) are written, run.json (beside
+    `result_path`, from `info`) says how the run ended, one line goes to stderr, and the exit code is
+    128 + the signal's number.
+    """
+    ended = (f"interrupted ({stopped.name}): an FMU's call did not return within {2 * interrupts.GRACE:g} s; the "
+             "rows of the chunk of steps in progress are lost")
+    try:
+        writer.close()
+        if result_path is not None:
+            write_run_info(result_path, {**info, "ended": ended})
+    except OSError as error:
+        ended += f"; {error}"
+    print(ended, file=sys.stderr, flush=True)
+    interrupts.exit_process(stopped.exit_code)

@@ -15,12 +15,23 @@ run.json beside it: each column's unit and type, and the run's provenance
 (see `qauv.cosim.engine.master`); `read_result` takes the units from there.
 The writers of both, as the run goes, are in qauv.cosim.engine.result_writers.
 """
+from __future__ import annotations
+
 import csv
 import json
 from dataclasses import dataclass, field
 from pathlib import Path
+from typing import TYPE_CHECKING, Any
 
 import numpy as np
+
+if TYPE_CHECKING:
+    from collections.abc import Mapping
+    from os import PathLike
+
+    import pandas as pd
+    from fmpy.model_description import ModelVariable
+    from numpy.typing import NDArray
 
 #: run.json column types read back exactly as integers (an FMI 3.0 Enumeration is an Int64).
 EXACT_TYPES = {"Int64": np.int64, "UInt64": np.uint64, "Enumeration": np.int64}
@@ -28,7 +39,7 @@ EXACT_TYPES = {"Int64": np.int64, "UInt64": np.uint64, "Enumeration": np.int64}
 RUN_INFO = "run.json"
 
 
-def unit_of(variable):
+def unit_of(variable: ModelVariable) -> str:
     """The unit an FMI variable declares, directly or through its type.
 
     Parameters
@@ -47,7 +58,7 @@ def unit_of(variable):
     return getattr(declared, "unit", None) or ""
 
 
-def run_info_path(result_path):
+def run_info_path(result_path: str | PathLike[str]) -> Path:
     """Where a result file's run.json lies.
 
     Parameters
@@ -63,7 +74,7 @@ def run_info_path(result_path):
     return Path(result_path).with_name(RUN_INFO)
 
 
-def write_run_info(result_path, info):
+def write_run_info(result_path: str | PathLike[str], info: Mapping[str, Any]) -> Path:
     """Write the units, types and provenance of a run beside its result file.
 
     Parameters
@@ -92,7 +103,7 @@ def write_run_info(result_path, info):
 class MissingColumn(KeyError):
     """A column the result does not have; the message names it (and the columns there are)."""
 
-    def __str__(self):
+    def __str__(self) -> str:
         return str(self.args[0])
 
 
@@ -110,7 +121,7 @@ class Result:
     text: dict = field(default_factory=dict)
     exact: dict = field(default_factory=dict)
 
-    def __getitem__(self, name):
+    def __getitem__(self, name: str) -> NDArray[Any]:
         """The column `name` (e.g. 'plant.x'; an exact one as int64 or uint64); MissingColumn naming the columns
         there are."""
         if name in self.text:
@@ -122,24 +133,24 @@ class Result:
         except ValueError:
             raise MissingColumn(f"no column {name!r} in the result (columns: {', '.join(self.names)})") from None
 
-    def __contains__(self, name):
+    def __contains__(self, name: str) -> bool:
         return name in self.names
 
     @property
-    def time(self):
+    def time(self) -> NDArray[np.float64]:
         return self.data[:, 0]
 
-    def to_pandas(self):
+    def to_pandas(self) -> pd.DataFrame:
         """The rows as a pandas.DataFrame: a column per name (String columns as text, Int64 and UInt64 exact),
         the units in `frame.attrs["units"]` ({name: unit})."""
-        import pandas as pd  # only for this: the master and its observers never need pandas
+        import pandas as pd  # inside: only for this: the master and its observers never need pandas
 
         frame = pd.DataFrame({name: self[name] for name in self.names})
         frame.attrs["units"] = dict(zip(self.names, self.units))
         return frame
 
 
-def read_result(path):
+def read_result(path: str | PathLike[str]) -> Result:
     """Read a result.csv back, with the units of the run.json beside it.
 
     Parameters
@@ -176,7 +187,7 @@ def read_result(path):
     return Result(names, units, data.reshape(-1, len(names)), text, exact)
 
 
-def last_row(path):
+def last_row(path: str | PathLike[str]) -> dict[str, float | str]:
     """{column: value} of the last row of a result.csv, read from the file's end (a run may be hours long).
 
     Parameters
@@ -199,7 +210,7 @@ def last_row(path):
         return {}
     row = next(csv.reader([lines[-1]]))
 
-    def value(text):
+    def value(text: str) -> float | str:
         try:
             return float(text)
         except ValueError:

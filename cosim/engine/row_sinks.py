@@ -15,18 +15,35 @@ Each has the writers' interface (`write(rows, strings)`, `close()`); see
 `qauv.cosim.engine.result_writers`. An observer is made by a factory that
 Master.run calls with the run's `RunColumns` before the first row.
 """
+from __future__ import annotations
+
 from collections import namedtuple
+from typing import TYPE_CHECKING, Protocol
 
 import numpy as np
 
 from qauv.errors import ConfigurationError
+
+if TYPE_CHECKING:
+    from collections.abc import Iterable, Sequence
+
+    from numpy.typing import NDArray
 
 #: What an observer factory is given: the columns' names and units, their csv_sink letters (`kinds`: "r" for a
 #: Real, ...) and run.json's content before the run (`info`).
 RunColumns = namedtuple("RunColumns", "names units kinds info")
 
 
-def rows_per_output(output_interval, step):
+class RowWriter(Protocol):
+    """The writers' interface: write(rows, strings) takes a (rows, width) float64 block and its String cells (row
+    by row), close() ends the rows."""
+
+    def write(self, rows: NDArray[np.float64], strings: Sequence[str] = ()) -> None: ...
+
+    def close(self) -> None: ...
+
+
+def rows_per_output(output_interval: float, step: float) -> int:
     """The number of communication steps per row of result.csv for an output interval (s).
 
     Parameters
@@ -61,12 +78,13 @@ class EveryNth:
     run) is written at close() unless it was on the grid already.
     """
 
-    def __init__(self, writer, n):
+    def __init__(self, writer: RowWriter, n: int) -> None:
         self.writer, self.n = writer, n
         self.seen = 0  # rows received so far
-        self.held = None  # (row, its String cells) of the last row received, when not written
+        # (row, its String cells) of the last row received, when not written
+        self.held: tuple[NDArray[np.float64], list[str]] | None = None
 
-    def write(self, rows, strings=()):
+    def write(self, rows: NDArray[np.float64], strings: Sequence[str] = ()) -> None:
         """Take a (rows, width) block and its String cells (row by row); pass on the rows on the grid."""
         count = len(rows)
         if count == 0:
@@ -81,7 +99,7 @@ class EveryNth:
         self.held = None if picked.size and picked[-1] == last else (
             rows[last:].copy(), list(strings[last * per_row:]))
 
-    def close(self):
+    def close(self) -> None:
         """Write the last row if it is off the grid, then close the writer."""
         try:
             if self.held is not None:
@@ -99,15 +117,15 @@ class Observed:
     first error.
     """
 
-    def __init__(self, writer, observers):
+    def __init__(self, writer: RowWriter, observers: Iterable[RowWriter]) -> None:
         self.writer, self.observers = writer, list(observers)
 
-    def write(self, rows, strings=()):
+    def write(self, rows: NDArray[np.float64], strings: Sequence[str] = ()) -> None:
         self.writer.write(rows, strings)
         for observer in self.observers:
             observer.write(rows, strings)
 
-    def close(self):
+    def close(self) -> None:
         errors = []
         for closing in [*self.observers, self.writer]:
             try:

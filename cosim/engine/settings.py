@@ -1,11 +1,20 @@
 """Changes to a System before it is planned: experiment settings, INSTANCE.NAME=VALUE parameters, input tables."""
+from __future__ import annotations
+
 from pathlib import Path
 
 from qauv.cosim.engine.names import did_you_mean
 from qauv.errors import ConfigurationError
 
+TYPE_CHECKING = False  # typing.TYPE_CHECKING without loading typing; pyright and ruff take it as True
+if TYPE_CHECKING:
+    from collections.abc import Iterable
 
-def apply_settings(system, stop_time=None, step=None, coupling=None, parameters=()):
+    from qauv.cosim.engine.system import System
+
+
+def apply_settings(system: System, stop_time: float | None = None, step: float | None = None,
+                   coupling: str | None = None, parameters: Iterable[str] = ()) -> None:
     """Change `system` in place; the plan then checks every value against the FMUs.
 
     Parameters
@@ -33,7 +42,7 @@ def apply_settings(system, stop_time=None, step=None, coupling=None, parameters=
         set_parameter(system, text)
 
 
-def refuse_repeats(settings):
+def refuse_repeats(settings: Iterable[tuple[str, str]]) -> None:
     """Refuse one name given two values in one command (``--type 3 --set controller.controller_type=4``).
 
     Parameters
@@ -55,7 +64,7 @@ def refuse_repeats(settings):
                                      f"({first_value}, {value}); expected one")
 
 
-def _same_value(a, b):
+def _same_value(a: str, b: str) -> bool:
     """Whether two value texts are one value: equal numbers (4 and 4.0), else equal texts."""
     try:
         return float(a) == float(b)
@@ -63,7 +72,7 @@ def _same_value(a, b):
         return a == b
 
 
-def set_parameter(system, text):
+def set_parameter(system: System, text: str) -> None:
     """Apply one "INSTANCE.NAME=VALUE" (a parameter, or an unconnected input to hold) to `system`.
 
     Parameters
@@ -86,7 +95,7 @@ def set_parameter(system, text):
     components[instance].parameters[name] = value
 
 
-def set_input_table(system, text):
+def set_input_table(system: System, text: str) -> None:
     """Feed unconnected inputs of one instance from a CSV table: "[INSTANCE=]FILE.csv".
 
     Parameters
@@ -115,7 +124,7 @@ def set_input_table(system, text):
     components[instance].input_table = Path(table)
 
 
-def parse_setting(text):
+def parse_setting(text: str) -> tuple[str, str, str]:
     """Split one "INSTANCE.NAME=VALUE" setting.
 
     Parameters

@@ -5,11 +5,20 @@ The loop runs a chunk of steps through the operations and hands back the first
 status that is not fmi2OK; `Program.check` judges it. The extension is checked
 at import against this module's copy of its operation layout.
 """
+from __future__ import annotations
+
 from ctypes import Structure, addressof, c_double, c_int32, c_size_t, c_ssize_t, c_void_p, cast, sizeof
 
 from qauv.errors import BuildError
 
 from . import _stepper  # pyright: ignore[reportAttributeAccessIssue]  (a C extension, no stub)
+
+TYPE_CHECKING = False  # typing.TYPE_CHECKING without loading typing; pyright and ruff take it as True
+if TYPE_CHECKING:
+    from collections.abc import Sequence
+    from types import ModuleType
+
+    from qauv.cosim.engine.exchange_layout import Phase
 
 
 class Op(Structure):
@@ -19,7 +28,7 @@ class Op(Structure):
                 ("terminate", c_int32), ("early", c_int32), ("status", c_int32), ("last_time", c_double)]
 
 
-def check_stepper(stepper=_stepper):
+def check_stepper(stepper: ModuleType = _stepper) -> None:
     """Refuse a stepping extension built from another cosim/engine/stepper.c than this master's.
 
     Parameters
@@ -56,7 +65,7 @@ class Program:
     the C loop adds each call's duration to a per-operation total.
     """
 
-    def __init__(self, phases, timed):
+    def __init__(self, phases: Sequence[Phase], timed: bool) -> None:
         self.phases = phases
         self._calls, self.checks, ops = [], [], []
         for phase in phases:
@@ -84,12 +93,14 @@ class Program:
             self.checks.append((None, None, None))
         return ops
 
-    def run(self, t0, h, first, start, stop, start_op, row0, stride):
-        """The C loop over steps start..stop-1 of the chunk that begins at step `first` (row address row0)."""
+    def run(self, t0: float, h: float, first: int, start: int, stop: int, start_op: int, row0: int,
+            stride: int) -> tuple[int, int, int, BaseException | None]:
+        """The C loop over steps start..stop-1 of the chunk that begins at step `first` (row address row0), from
+        operation start_op; (step, operation, status, exception) where it stopped (stepper.c's run)."""
         return _stepper.run(addressof(self.ops), len(self.ops), t0, h, first, start, stop, start_op, row0, stride,
                             self.callables, 0 if self.seconds is None else addressof(self.seconds))
 
-    def check(self, j, status, t, h):
+    def check(self, j: int, status: int, t: float, h: float) -> None:
         """Judge status of operation j at the step from t (s): return on a warning, else raise."""
         instance, kind, what = self.checks[j]
         op = self.ops[j]
@@ -101,7 +112,7 @@ class Program:
         else:
             instance.check(status, what, t + h if self.ops[j].late else t)
 
-    def timings(self):
+    def timings(self) -> dict[tuple[str, str], float] | None:
         """{(instance, 'get' | 'set' | 'step'): seconds in those calls}, or None when not timed."""
         if self.seconds is None:
             return None

@@ -4,8 +4,14 @@ Read from a TOML file by `cosim.system_file` (and from SSP by the SSP import);
 checked before anything runs by the master. Times in s; a time left None is
 taken from the FMUs' DefaultExperiment (see `cosim.engine.plan`).
 """
+from __future__ import annotations
+
 from dataclasses import dataclass, field
 from pathlib import Path
+
+TYPE_CHECKING = False  # typing.TYPE_CHECKING without loading typing; pyright and ruff take it as True
+if TYPE_CHECKING:
+    from typing import Any
 
 #: How the master couples the FMUs: all read before any steps (jacobi), or each stepped in turn on the inputs of
 #: the step just taken (gauss-seidel, in System.order).
@@ -24,12 +30,12 @@ class Component:
 
     name: str
     fmu: Path
-    parameters: dict = field(default_factory=dict)
-    inputs: dict = field(default_factory=dict)  # input name -> constant value
+    parameters: dict[str, Any] = field(default_factory=dict)
+    inputs: dict[str, Any] = field(default_factory=dict)  # input name -> constant value
     input_table: Path | None = None
     interpolation: str = "linear"
     interface: str | None = None  # "co-simulation" or "model-exchange"; None: co-simulation if the FMU has it
-    solver: dict = field(default_factory=dict)  # Model Exchange: name, step, tolerance (cosim.engine.model_exchange)
+    solver: dict[str, Any] = field(default_factory=dict)  # Model Exchange: name, step, tolerance
 
 
 @dataclass(frozen=True)
@@ -46,11 +52,11 @@ class Connection:
 class System:
     """Components, connections (None: connect outputs to inputs of the same name) and the experiment."""
 
-    components: list
-    connections: list | None = None
+    components: list[Component]
+    connections: list[Connection] | None = None
     start_time: float | None = None
     stop_time: float | None = None
     step: float | None = None
     coupling: str = "gauss-seidel"  # one of COUPLINGS
-    order: list | None = None  # Gauss-Seidel stepping order of instance names; None: as listed
-    record: list | None = None  # "instance.variable" names; None: every output of every instance
+    order: list[str] | None = None  # Gauss-Seidel stepping order of instance names; None: as listed
+    record: list[str] | None = None  # "instance.variable" names; None: every output of every instance

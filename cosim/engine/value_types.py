@@ -12,7 +12,13 @@ converted from and to its one byte). result.csv writes every number exactly
 (`csv`: the csv_sink column letter; Int64 and UInt64 travel as their 64 bits,
 never as a float64).
 """
+from __future__ import annotations
+
 from dataclasses import dataclass
+
+TYPE_CHECKING = False  # typing.TYPE_CHECKING without loading typing; pyright and ruff take it as True
+if TYPE_CHECKING:
+    from fmpy.model_description import ModelVariable
 
 
 @dataclass(frozen=True)
@@ -34,7 +40,7 @@ class ValueType:
     high: int | None = None
 
 
-def _integer(name, kind=None):
+def _integer(name: str, kind: str | None = None) -> ValueType:
     """The ValueType of integer type `name` ('Int8' ... 'UInt64'; FMI 2.0's 'Integer' is an Int32)."""
     bits = 32 if name == "Integer" else int(name.removeprefix("U").removeprefix("Int"))
     signed = not name.startswith("U")
@@ -66,7 +72,7 @@ SLOTS = ("f8", "i8", "u8", "f4", "i4", "u4", "i2", "u2", "i1", "u1")
 FLOAT32_MAX = 3.4028234663852886e38
 
 
-def value_type(fmi_version, variable):
+def value_type(fmi_version: int, variable: ModelVariable) -> ValueType | None:
     """The ValueType of an fmpy model variable of an FMI 2.0 or 3.0 FMU, or None if the master does not exchange it.
 
     Parameters
@@ -85,7 +91,7 @@ def value_type(fmi_version, variable):
     return (FMI3 if fmi_version == 3 else FMI2).get(variable.type)
 
 
-def exchanged_types(fmi_version):
+def exchanged_types(fmi_version: int) -> tuple[str, ...]:
     """The names of the types the master exchanges for an FMU of one FMI version.
 
     Parameters

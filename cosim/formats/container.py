@@ -14,20 +14,40 @@ fmpy's own packer (container_fmu.cli) is not used: it leaves a stray
 Container.zip in the FMU and ships container binaries for platforms on which
 the FMUs inside cannot run. Only the Linux x86-64 binary goes in here.
 """
+from __future__ import annotations
+
 import json
 import shutil
 import tempfile
 import uuid
 import zipfile
 from pathlib import Path
+from typing import TYPE_CHECKING
+
+import fmpy.container_fmu
+from fmpy.container_fmu import write_configuration
+from fmpy.container_fmu.config import Component, Configuration, Connection
+from fmpy.model_description import (
+    CoSimulation,
+    DefaultExperiment,
+    ModelDescription,
+    ModelVariable,
+    Unknown,
+    write_model_description,
+)
 
 from qauv.cosim.formats.exchange import fmu_files, literal, replacing
+
+if TYPE_CHECKING:
+    from os import PathLike
+
+    from qauv.cosim.engine.plan import Plan
 
 PLATFORM = ("x86_64-linux", "linux64", "container_fmu.so")  # fmpy's folder, FMI 2.0 folder, binary
 _CONTAINER_TYPES = {"Real": "Float64", "Integer": "Int32"}
 
 
-def write_container(plan, path):
+def write_container(plan: Plan, path: str | PathLike[str]) -> Path:
     """Write a system as one FMI 2.0 co-simulation FMU, fmpy's container around its FMUs.
 
     Parameters
@@ -49,9 +69,6 @@ def write_container(plan, path):
         `path` cannot be written, or two different FMUs share a file name, or an instance has inputs
         set by the master (constants or an input table), which the export cannot carry.
     """
-    from fmpy.container_fmu import write_configuration
-    from fmpy.model_description import write_model_description
-
     path = Path(path)
     plan.check_exportable("the container FMU", fmi2_only=True, constants=False)
     configuration = _configuration(plan, path.stem)
@@ -72,7 +89,7 @@ def write_container(plan, path):
     return path
 
 
-def _fix_connection_types(config):
+def _fix_connection_types(config: Path) -> None:
     """Name FMI 2.0 connection types as the container expects (Float64, Int32).
 
     fmpy 0.3.32's write_configuration maps them for the variables but not for
@@ -84,22 +101,18 @@ def _fix_connection_types(config):
     config.write_text(json.dumps(data, indent=4), encoding="utf-8")
 
 
-def _container_binary():
-    import fmpy.container_fmu
-
+def _container_binary() -> Path:
     return Path(fmpy.container_fmu.__file__).parent / "binaries" / PLATFORM[0] / PLATFORM[2]
 
 
-def _zip(folder, target):
+def _zip(folder: Path, target: Path) -> None:
     with zipfile.ZipFile(target, "w", zipfile.ZIP_DEFLATED) as archive:
         for file in sorted(p for p in folder.rglob("*") if p.is_file()):
             archive.write(file, file.relative_to(folder).as_posix())
 
 
-def _configuration(plan, model_name):
+def _configuration(plan: Plan, model_name: str) -> Configuration:
     """fmpy's container Configuration: the nested FMUs, their connections and the exposed variables."""
-    from fmpy.container_fmu.config import Component, Configuration, Connection
-
     components = {i.name: Component(name=i.name, filename=i.fmu.resolve(), modelDescription=i.model)
                   for i in plan.instances}
     fed = {(c.target, c.target_variable) for c in plan.connections}
@@ -118,18 +131,14 @@ def _configuration(plan, model_name):
                          modelDescription=_model_description(plan, list(mappings), model_name))
 
 
-def _exposed(instance, v, start):
+def _exposed(instance: str, v: ModelVariable, start: str | None) -> ModelVariable:
     """The container's ModelVariable for variable `v` of `instance`."""
-    from fmpy.model_description import ModelVariable
-
     return ModelVariable(name=f"{instance}.{v.name}", type=v.type, causality=v.causality,
                          variability=v.variability, initial=v.initial, description=v.description,
                          unit=v.unit, start=None if v.causality == "output" else start)
 
 
-def _model_description(plan, exposed, model_name):
-    from fmpy.model_description import CoSimulation, DefaultExperiment, ModelDescription, ModelVariable, Unknown
-
+def _model_description(plan: Plan, exposed: list[ModelVariable], model_name: str) -> ModelDescription:
     time = ModelVariable(name="time", type="Real", causality="independent", variability="continuous",
                          description="simulation time")
     variables = [time] + exposed  # the container addresses time as 0, then its variables in order
@@ -138,8 +147,8 @@ def _model_description(plan, exposed, model_name):
     outputs = [Unknown(variable=v) for v in exposed if v.causality == "output"]
     used = {v.unit for v in exposed}
     units = {u.name: u for i in plan.instances for u in i.model.unitDefinitions if u.name in used}
-    token = uuid.uuid5(uuid.NAMESPACE_URL, "qauv-fmi container " + " ".join(
-        [i.model.guid for i in plan.instances] + [f"{v.name}={v.start}" for v in variables] + [repr(plan.step)]))
+    token = uuid.uuid5(uuid.NAMESPACE_URL, "qauv-fmi container " + " ".join(  # pyright: ignore[reportCallIssue]
+        [i.model.guid for i in plan.instances] + [f"{v.name}={v.start}" for v in variables] + [repr(plan.step)]))  # pyright: ignore[reportArgumentType] (FMI 2.0 requires a guid)
     names = ", ".join(f"{i.name} ({i.model.modelName})" for i in plan.instances)
     return ModelDescription(
         fmiVersion="2.0", modelName=model_name, instantiationToken=f"{{{token}}}",

@@ -6,23 +6,35 @@ checks it; writers take that Plan. They read and write files and build
 nothing. Problems raise ConfigurationError (exit code 2) with one line naming
 the file and what is at fault.
 """
+from __future__ import annotations
+
 import os
 import shutil
 from contextlib import contextmanager
 from pathlib import Path
 from types import SimpleNamespace
+from typing import TYPE_CHECKING
 
 from qauv.cosim.engine.plan import coerce, make_plan
 from qauv.cosim.engine.system import Connection
 from qauv.errors import ConfigurationError
 
+if TYPE_CHECKING:
+    from collections.abc import Callable, Iterator, Mapping
+
+    from fmpy.model_description import ModelDescription
+
+    from qauv.cosim.engine.plan import Plan
+    from qauv.cosim.engine.system import System
+
 #: FMI 2.0 scalar types that the formats carry as parameter values.
 LITERAL_TYPES = ("Real", "Integer", "Boolean")
 
 
-def fmu_files(plan):
+def fmu_files(plan: Plan) -> dict[str, str]:
     """{instance: file name} under which an export stores each instance's FMU, one per distinct file."""
-    files, sources = {}, {}
+    files: dict[str, str] = {}
+    sources: dict[str, Path] = {}
     for instance in plan.instances:
         fmu = instance.fmu.resolve()
         if sources.setdefault(fmu.name, fmu) != fmu:
@@ -31,14 +43,14 @@ def fmu_files(plan):
     return files
 
 
-def literal(value):
+def literal(value: object) -> str:
     """The XML literal of a value: true/false for booleans, Python's exact repr for numbers."""
     if isinstance(value, bool):
         return "true" if value else "false"
     return repr(value)
 
 
-def parse_literal(kind, text, where):
+def parse_literal(kind: str, text: str | None, where: str) -> float | int | bool | str:
     """The value of XML literal `text` of FMI type `kind` (parsed as the master parses values).
 
     ConfigurationError naming `where` if the type is not carried or the text is malformed.
@@ -47,13 +59,14 @@ def parse_literal(kind, text, where):
         raise ConfigurationError(f"{where}: type {kind} is not supported, expected one of {', '.join(LITERAL_TYPES)}")
     if kind == "Integer":  # of any width here (an FMI 3.0 Int64, UInt64): the plan checks it against its variable
         try:
-            return int(text)
+            return int(text)  # pyright: ignore[reportArgumentType] (None: int's TypeError, as ever)
         except ValueError:
             raise ConfigurationError(f"{where} = {text!r}: expected a value of type Integer") from None
-    return coerce(SimpleNamespace(type=kind), text, where)
+    return coerce(SimpleNamespace(type=kind), text, where)  # pyright: ignore[reportArgumentType] (coerce reads its type only)
 
 
-def oriented(first, second, causality):
+def oriented(first: tuple[str, str], second: tuple[str, str],
+             causality: Callable[[tuple[str, str]], str | None]) -> Connection:
     """The Connection between two (instance, variable) ends, from the output to the input.
 
     SSP and OSP connections may name either end first; `causality(end)` gives
@@ -65,7 +78,8 @@ def oriented(first, second, causality):
     return Connection(*first, *second)
 
 
-def plan_read(path, system, models=None):
+def plan_read(path: str | os.PathLike[str], system: System,
+              models: Mapping[Path, ModelDescription] | None = None) -> Plan:
     """The Plan of `system` read from `path`: the one check against its FMUs.
 
     models: the model descriptions the reader already read, by FMU path. A
@@ -78,7 +92,7 @@ def plan_read(path, system, models=None):
 
 
 @contextmanager
-def replacing(path):
+def replacing(path: str | os.PathLike[str]) -> Iterator[Path]:
     """Yield a scratch path beside `path` that replaces `path` when the block succeeds.
 
     OSError (no permission, a file where a folder should be, ...) becomes one ConfigurationError line.

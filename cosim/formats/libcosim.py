@@ -5,17 +5,28 @@ libcosimc). libcosim's fixed-step algorithm steps every simulator on the values
 of the previous communication point, as the master's Jacobi coupling does, and
 keeps time in integer nanoseconds.
 """
+from __future__ import annotations
+
 from pathlib import Path
+from typing import TYPE_CHECKING
 
 import numpy as np
 
 from qauv.cosim.formats.loading import load_system
 from qauv.errors import ConfigurationError, SimulationError
 
+if TYPE_CHECKING:
+    from collections.abc import Sequence
+    from os import PathLike
+
+    from libcosimpy import CosimExecution
+    from numpy.typing import NDArray
+
 NANOSECONDS = 1_000_000_000
 
 
-def run_libcosim(path, variables, stop_time=None):
+def run_libcosim(path: str | PathLike[str], variables: Sequence[str],
+                 stop_time: float | None = None) -> dict[str, NDArray[np.float64]]:
     """Run an OSP configuration or an SSP archive in libcosim and sample variables after each step.
 
     Parameters
@@ -40,11 +51,13 @@ def run_libcosim(path, variables, stop_time=None):
     qauv.errors.SimulationError
         libcosim failed; the message is libcosim's.
     """
-    from libcosimpy._internal import get_last_error_message
-    from libcosimpy.CosimEnums import CosimVariableType
-    from libcosimpy.CosimExecution import CosimExecution
-    from libcosimpy.CosimLogging import CosimLogLevel, log_output_level
-    from libcosimpy.CosimObserver import CosimObserver
+    from libcosimpy import (  # inside: an optional package (wheels for Python 3.11+, Linux x86-64 and Windows)
+        CosimEnums,
+        CosimExecution,
+        CosimLogging,
+        CosimObserver,
+        _internal,
+    )
 
     path = Path(path)
     plan = load_system(path)
@@ -53,19 +66,19 @@ def run_libcosim(path, variables, stop_time=None):
                                  "export the system as OSP (qauv export --osp DIR) for libcosim")
     stop = plan.stop_time if stop_time is None else stop_time
     n_steps = round((stop - plan.start_time) / plan.step)
-    log_output_level(CosimLogLevel.ERROR)
+    CosimLogging.log_output_level(CosimLogging.CosimLogLevel.ERROR)
     try:
-        execution = (CosimExecution.from_ssp_file(str(path), _ns(plan.step)) if path.suffix == ".ssp"
-                     else CosimExecution.from_osp_config_file(str(path)))
+        execution = (CosimExecution.CosimExecution.from_ssp_file(str(path), _ns(plan.step)) if path.suffix == ".ssp"
+                     else CosimExecution.CosimExecution.from_osp_config_file(str(path)))
     except AssertionError:
-        raise SimulationError(f"libcosim cannot load {path}: {get_last_error_message()}") from None
-    observer = CosimObserver.create_time_series(buffer_size=n_steps + 1)
+        raise SimulationError(f"libcosim cannot load {path}: {_internal.get_last_error_message()}") from None
+    observer = CosimObserver.CosimObserver.create_time_series(buffer_size=n_steps + 1)
     execution.add_observer(observer)
     references = [_reference(execution, name) for name in variables]
     for index, reference in references:
-        observer.start_time_series(index, reference, CosimVariableType.REAL)
+        observer.start_time_series(index, reference, CosimEnums.CosimVariableType.REAL)
     if not execution.simulate_until(_ns(plan.start_time) + n_steps * _ns(plan.step)):
-        raise SimulationError(f"libcosim failed running {path}: {get_last_error_message()}")
+        raise SimulationError(f"libcosim failed running {path}: {_internal.get_last_error_message()}")
     result = {}
     for name, (index, reference) in zip(variables, references):
         # from step 1: libcosimpy 0.0.6 trims as many samples as there are step numbers equal to 0
@@ -74,11 +87,11 @@ def run_libcosim(path, variables, stop_time=None):
     return result
 
 
-def _ns(seconds):
+def _ns(seconds: float) -> int:
     return round(seconds * NANOSECONDS)
 
 
-def _reference(execution, name):
+def _reference(execution: CosimExecution.CosimExecution, name: str) -> tuple[int, int]:
     """(slave index, value reference) of "instance.variable" in `execution`."""
     instance, _, variable = name.partition(".")
     index = execution.slave_index_from_instance_name(instance)

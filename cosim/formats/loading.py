@@ -1,5 +1,8 @@
 """One entry to every system format: the reader chosen by the file's suffix."""
+from __future__ import annotations
+
 from pathlib import Path
+from typing import TYPE_CHECKING
 
 from qauv.cosim.engine.plan import Plan
 from qauv.cosim.engine.system import Component, System
@@ -9,8 +12,13 @@ from qauv.cosim.formats.ssp import ssp_system
 from qauv.cosim.formats.system_file import toml_system
 from qauv.errors import ConfigurationError
 
+if TYPE_CHECKING:
+    from os import PathLike
 
-def fmu_system(path):
+    from fmpy.model_description import ModelDescription
+
+
+def fmu_system(path: str | PathLike[str]) -> tuple[System, None]:
     """(System, None) of one FMU run alone, as instance `<file name without .fmu>` (dots made underscores).
 
     Its inputs are unconnected: each takes its start value, unless set (a
@@ -36,7 +44,7 @@ def fmu_system(path):
 READERS = {".toml": toml_system, ".ssp": ssp_system, ".xml": osp_system, ".fmu": fmu_system}
 
 
-def read_system(path):
+def read_system(path: str | PathLike[str]) -> tuple[System, dict[Path, ModelDescription] | None]:
     """The System of a system file, not yet planned: TOML (.toml), SSP archive (.ssp), OSP configuration (.xml
     or its folder) or one FMU (.fmu, see fmu_system).
 
@@ -64,7 +72,7 @@ def read_system(path):
     return READERS[path.suffix](path)
 
 
-def load_system(path) -> Plan:
+def load_system(path: str | PathLike[str]) -> Plan:
     """The Plan of a system file (see read_system), checked once against its FMUs' model descriptions.
 
     Parameters

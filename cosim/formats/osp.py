@@ -7,34 +7,47 @@ algorithm) and the FMUs beside it. libcosim's fixed-step algorithm steps all
 simulators on the values of the previous communication point: the master's
 Jacobi coupling. `read_osp(path)` returns the Plan of such a configuration.
 """
+from __future__ import annotations
+
 import shutil
 import xml.etree.ElementTree as ET
 from pathlib import Path
+from typing import TYPE_CHECKING
 
 from qauv.cosim.engine.fmu_files import read_model
 from qauv.cosim.engine.system import Component, System
 from qauv.cosim.formats.exchange import fmu_files, literal, oriented, parse_literal, plan_read, replacing
 from qauv.errors import ConfigurationError
 
+if TYPE_CHECKING:
+    from collections.abc import Mapping, Sequence
+    from os import PathLike
+    from typing import Any
+
+    from fmpy.model_description import ModelDescription
+
+    from qauv.cosim.engine.plan import Plan
+    from qauv.cosim.engine.system import Connection
+
 NAMESPACE = "http://opensimulationplatform.com/MSMI/OSPSystemStructure"
 FILE_NAME = "OspSystemStructure.xml"
 
 
-def _q(tag):
+def _q(tag: str) -> str:
     return f"{{{NAMESPACE}}}{tag}"
 
 
-def _local(tag):
+def _local(tag: str) -> str:
     return tag.rpartition("}")[2]
 
 
-def _sub(parent, tag, text=None, **attributes):
+def _sub(parent: ET.Element, tag: str, text: str | None = None, **attributes: object) -> ET.Element:
     element = ET.SubElement(parent, tag, {k: str(v) for k, v in attributes.items()})
     element.text = text
     return element
 
 
-def write_osp(plan, directory):
+def write_osp(plan: Plan, directory: str | PathLike[str]) -> Path:
     """Write a system as directory/OspSystemStructure.xml with its FMUs beside it.
 
     Parameters
@@ -84,7 +97,7 @@ def write_osp(plan, directory):
     return directory / FILE_NAME
 
 
-def read_osp(path):
+def read_osp(path: str | PathLike[str]) -> Plan:
     """The Plan of an OSP configuration (the System of `osp_system`, planned).
 
     Supports fixed-step configurations of FMU simulators, their initial values
@@ -107,7 +120,7 @@ def read_osp(path):
     return plan_read(path, *osp_system(path))
 
 
-def osp_system(path):
+def osp_system(path: str | PathLike[str]) -> tuple[System, dict[Path, ModelDescription]]:
     """The System of an OSP configuration, not yet planned.
 
     Parameters
@@ -135,7 +148,7 @@ def osp_system(path):
         raise ConfigurationError(f"{path}: {error}") from None
 
 
-def _read(path):
+def _read(path: Path) -> tuple[System, dict[Path, ModelDescription]]:
     """(System, {FMU path: model description}): the descriptions are read here to orient the connections."""
     try:
         root = ET.parse(path).getroot()
@@ -158,7 +171,7 @@ def _read(path):
     return System(components, links, **_experiment(root, simulators)), models
 
 
-def _component(path, simulator):
+def _component(path: Path, simulator: ET.Element) -> Component:
     name, source = simulator.get("name"), simulator.get("source")
     if not name or not source:
         raise ConfigurationError("a Simulator without name or source")
@@ -167,30 +180,31 @@ def _component(path, simulator):
     return Component(name, path.parent / source, _initial_values(name, simulator))
 
 
-def _initial_values(name, simulator):
+def _initial_values(name: str, simulator: ET.Element) -> dict[str, float | int | bool | str]:
     """{variable: value} of the simulator's initial values, each value of the type the file gives."""
-    values = {}
+    values: dict[str, float | int | bool | str] = {}
     for initial in simulator.iter(_q("InitialValue")):
         where = f"initial value {name}.{initial.get('variable')}"
         if len(initial) != 1:
             raise ConfigurationError(f"{where}: expected one Real, Integer or Boolean element")
-        values[initial.get("variable")] = parse_literal(_local(initial[0].tag), initial[0].get("value"), where)
+        values[initial.get("variable")] = parse_literal(  # pyright: ignore[reportArgumentType] (None: the plan names it)
+            _local(initial[0].tag), initial[0].get("value"), where)
     return values
 
 
-def _connection(element, causalities):
+def _connection(element: ET.Element, causalities: Mapping[tuple[str, str], str]) -> Connection:
     """The Connection from output to input; a VariableConnection may name either end first."""
     if element.tag != _q("VariableConnection"):
         raise ConfigurationError(f"{_local(element.tag)}: only VariableConnection is supported")
     ends = [(e.get("simulator"), e.get("name")) for e in element.findall(_q("Variable"))]
     if len(ends) != 2:
         raise ConfigurationError(f"a VariableConnection with {len(ends)} Variable elements, expected 2")
-    return oriented(*ends, causalities.get)
+    return oriented(*ends, causalities.get)  # pyright: ignore[reportCallIssue] (two ends, counted above)
 
 
-def _experiment(root, simulators):
+def _experiment(root: ET.Element, simulators: Sequence[ET.Element]) -> dict[str, Any]:
     """start_time, stop_time and step as far as the configuration gives them."""
-    found = {}
+    found: dict[str, Any] = {}
     for key, tag in (("start_time", "StartTime"), ("stop_time", "EndTime"), ("step", "BaseStepSize")):
         text = root.findtext(_q(tag))
         if text is not None:

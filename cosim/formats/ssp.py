@@ -14,16 +14,27 @@ SimulationInformation (its result file), beside the start and stop time that
 every reader takes from the DefaultExperiment (docs/fmi3.md §4). `read_ssp(path)`
 returns the Plan, with the FMUs unpacked.
 """
+from __future__ import annotations
+
 import atexit
 import shutil
 import tempfile
 import xml.etree.ElementTree as ET
 import zipfile
 from pathlib import Path
+from typing import TYPE_CHECKING
+
+from fmpy.ssp.ssd import Component as SSDComponent
+from fmpy.ssp.ssd import read_ssd
 
 from qauv.cosim.engine.system import Component, System
 from qauv.cosim.formats.exchange import fmu_files, literal, oriented, parse_literal, plan_read, replacing
 from qauv.errors import ConfigurationError
+
+if TYPE_CHECKING:
+    from os import PathLike
+
+    from qauv.cosim.engine.plan import Plan
 
 NS = {
     "ssd": "http://ssp-standard.org/SSP1/SystemStructureDescription",
@@ -53,7 +64,7 @@ def _sub(parent, tag, **attributes):
     return ET.SubElement(parent, _q(tag), {k: str(v) for k, v in attributes.items()})
 
 
-def write_ssp(plan, path):
+def write_ssp(plan: Plan, path: str | PathLike[str]) -> Path:
     """Write a system as an SSP 1.0 archive with its FMUs.
 
     Parameters
@@ -167,7 +178,7 @@ def _oms_information(element):
     return _sub(_sub(annotation, "oms:Annotations"), "oms:SimulationInformation")
 
 
-def read_ssp(path, unpack_dir=None):
+def read_ssp(path: str | PathLike[str], unpack_dir: str | PathLike[str] | None = None) -> Plan:
     """The Plan of an SSP archive, its FMUs unpacked (the System of `ssp_system`, planned).
 
     Supports what write_ssp writes and the like: FMU components of one system,
@@ -192,7 +203,7 @@ def read_ssp(path, unpack_dir=None):
     return plan_read(path, *ssp_system(path, unpack_dir))
 
 
-def ssp_system(path, unpack_dir=None):
+def ssp_system(path: str | PathLike[str], unpack_dir: str | PathLike[str] | None = None) -> tuple[System, None]:
     """The System of an SSP archive, its FMUs unpacked, not yet planned.
 
     Parameters
@@ -219,10 +230,7 @@ def ssp_system(path, unpack_dir=None):
         raise ConfigurationError(f"{path}: {error}") from None
 
 
-def _read(path, unpack_dir):
-    from fmpy.ssp.ssd import Component as SSDComponent
-    from fmpy.ssp.ssd import read_ssd
-
+def _read(path: Path, unpack_dir: str | PathLike[str] | None) -> System:
     if not path.is_file():
         raise ConfigurationError("no such file")
     try:
@@ -240,19 +248,24 @@ def _read(path, unpack_dir):
         except Exception as error:  # fmpy raises a bare Exception listing the schema violations
             raise ConfigurationError(" ".join(str(error).split())) from None
         root = ET.fromstring(archive.read(SSD_NAME))
-        if ssd.system.parameterBindings or ssd.system.connectors:
+        system = ssd.system
+        if system is None:  # the schema requires one
+            raise ConfigurationError(f"{SSD_NAME} has no ssd:System")
+        if system.parameterBindings or system.connectors:
             raise ConfigurationError("system-level connectors and parameter bindings are not supported")
         unpack_dir = Path(unpack_dir) if unpack_dir is not None else _temporary_folder()
         components = []
-        for element in ssd.system.elements:
+        for element in system.elements:
             if not isinstance(element, SSDComponent):
                 raise ConfigurationError(f"element {element.name!r} is not an FMU component "
                                          "(nested systems and signal dictionaries are not supported)")
+            if element.name is None:  # the schema requires one
+                raise ConfigurationError(f"the component of FMU {element.source!r} has no name")
             if element.source not in names:
                 raise ConfigurationError(f"component {element.name!r}: FMU {element.source!r} is not in the archive")
             components.append(Component(element.name, Path(archive.extract(element.source, unpack_dir)),
                                         _parameters(element)))
-    links = [_connection(c, ssd.system.elements) for c in ssd.system.connections]
+    links = [_connection(c, system.elements) for c in system.connections]
     return System(components, links, **_experiment_of(root))
 
 

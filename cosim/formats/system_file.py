@@ -27,24 +27,33 @@
 Every key is optional except the components and their `fmu`. Unknown keys are
 refused so that a misspelt one does not pass silently.
 """
+from __future__ import annotations
+
+import sys
 from pathlib import Path
+from typing import TYPE_CHECKING, Any
 
 from qauv.cosim.engine.names import refuse_unknown_keys
 from qauv.cosim.engine.system import Component, Connection, System
 from qauv.cosim.formats.exchange import plan_read
 from qauv.errors import ConfigurationError
 
-try:
+if sys.version_info >= (3, 11):
     import tomllib
-except ModuleNotFoundError:  # Python < 3.11
-    import tomli as tomllib
+else:  # tomli, tomllib's original, is a dependency on Python 3.10 only (pyproject.toml)
+    import tomli as tomllib  # pyright: ignore[reportMissingImports] (pyright checks as 3.10; 3.11+ installs no tomli)
+
+if TYPE_CHECKING:
+    from os import PathLike
+
+    from qauv.cosim.engine.plan import Plan
 
 _NUMBERS = ("start_time", "stop_time", "step")
 _LISTS = ("order", "record")
 _TOP = set(_NUMBERS + _LISTS) | {"coupling", "components", "connections", "output"}
 
 
-def read_toml(path):
+def read_toml(path: str | PathLike[str]) -> Plan:
     """The Plan of a TOML system file (the System of `toml_system`, planned).
 
     Parameters
@@ -64,7 +73,7 @@ def read_toml(path):
     return plan_read(path, *toml_system(path))
 
 
-def toml_system(path):
+def toml_system(path: str | PathLike[str]) -> tuple[System, None]:
     """The System of a TOML system file, not yet planned.
 
     Parameters
@@ -85,7 +94,7 @@ def toml_system(path):
     return _system(Path(path)), None
 
 
-def output_table(path):
+def output_table(path: str | PathLike[str]) -> dict[str, Any]:
     """The [output] table of a TOML system file ({} without one): the command that runs it checks its keys.
 
     Parameters
