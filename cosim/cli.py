@@ -1,10 +1,12 @@
 """A `qauv` command line over a list of subcommand modules; on its own, the generic commands of `cosim.commands`.
 
-Each module has HELP (one line), add_arguments(parser) and run(args) -> 0; it
-imports what it needs inside run(), so that `qauv --help` stays fast. The
-`qauv` entry point (qauv.cli) passes the package's whole list, with the studies'
-commands and the default system of `run` and `export` (args.default_system,
-a qauv.cosim.commands.planning.DefaultSystem or None). Errors
+Each subcommand is a module with add_arguments(parser) and run(args) -> 0,
+listed with its one-line help, so that only the module of the subcommand
+named is imported (a module light to import may be listed alone, the line
+its HELP). The `qauv` entry point (qauv.cli) passes the package's whole
+list, with the studies' commands and the default system of `run` and
+`export` (args.default_system, a qauv.cosim.commands.planning.DefaultSystem
+or None). Errors
 are mapped to exit codes here and only here: a `qauv.errors.QAUVError` exits
 with its `exit_code` (ConfigurationError 2: the input was refused before
 anything ran; SimulationError and BuildError 1; OutputError 4), after one line
@@ -14,38 +16,55 @@ qauv.errors.UNWRITABLE) is one line and exit code 4 too; a
 stop signal exits 128 + its number with one line (SIGINT 130, SIGTERM 143,
 SIGHUP 129).
 """
+from __future__ import annotations
+
 import argparse
 import importlib
 import os
 import shlex
 import sys
-from contextlib import contextmanager
 from pathlib import Path
 
 from qauv._version import __version__
+from qauv.cosim.engine.provenance import invoked
 from qauv.errors import STOP_EXIT_CODES, OutputError, QAUVError, output_failure
+from qauv.fmus.packaging.cache import chosen_fmu_dir
 
-#: The generic subcommands: name -> the module that holds it.
-COMMANDS = {name: f"qauv.cosim.commands.{name}" for name in ("build", "run", "export")}
+TYPE_CHECKING = False  # typing.TYPE_CHECKING without loading typing; pyright and ruff take it as True
+if TYPE_CHECKING:
+    from collections.abc import Mapping, Sequence
+
+    from qauv.cosim.commands.planning import DefaultSystem
+
+#: The generic subcommands: name -> (the module that holds it, its line in `qauv --help`), or the module alone when
+#: it is light to import and has that line as its HELP (`run`: an application's `run` reuses it).
+COMMANDS: dict[str, tuple[str, str] | str] = {
+    "build": ("qauv.cosim.commands.build",
+              "build the package's FMUs (fmus/QAUVPlant.fmu, fmus/QAUVController.fmu, ...) and compile its model code"),
+    "run": "qauv.cosim.commands.run",
+    "export": ("qauv.cosim.commands.export",
+               "write a system (default: the paper's closed loop) as SSP, OSP configuration or one container FMU")}
 #: The generic subcommands that run the package's own FMUs, found or built in the FMU folder
 #: (qauv.fmus.packaging.cache).
 FMU_COMMANDS = ("run", "export")
 
 
-def parser(commands=COMMANDS, fmu_commands=FMU_COMMANDS, default_system=None, selected=None):
+def parser(commands: Mapping[str, tuple[str, str] | str] = COMMANDS, fmu_commands: Sequence[str] = FMU_COMMANDS,
+           default_system: DefaultSystem | None = None, selected: str | None = None) -> argparse.ArgumentParser:
     """The argument parser of `qauv`, one subparser per module of `commands`.
 
     Parameters
     ----------
     commands : dict
-        Subcommand name -> module name.
+        Subcommand name -> (module name, its one-line help), or the module name alone (its HELP is the line).
     fmu_commands : sequence of str
         The subcommands that take --fmu-dir.
     default_system : qauv.cosim.commands.planning.DefaultSystem, optional
         Given to every subcommand as args.default_system.
     selected : str, optional
-        The subcommand the command line names: only its arguments are added (their defaults import what they
-        need, e.g. a study's list of cases); "": none's (`qauv --help`); None: every subcommand's.
+        The subcommand the command line names: only its module is imported and its arguments added (their
+        defaults import what they need, e.g. a study's list of cases); "": none's (`qauv --help`); None: every
+        subcommand's.
 
     Returns
     -------
@@ -55,9 +74,13 @@ def parser(commands=COMMANDS, fmu_commands=FMU_COMMANDS, default_system=None, se
                                 "build them, run them, reproduce the paper's results.")
     p.add_argument("--version", action="version", version=f"%(prog)s {__version__}")
     sub = p.add_subparsers(dest="command", required=True)
-    for name, module_name in commands.items():
+    for name, entry in commands.items():
+        module_name, line = (entry, None) if isinstance(entry, str) else entry
+        if selected not in (None, name) and line is not None:
+            sub.add_parser(name, help=line)
+            continue
         module = importlib.import_module(module_name)
-        command = sub.add_parser(name, help=module.HELP, description=module.__doc__,
+        command = sub.add_parser(name, help=line or module.HELP, description=module.__doc__,
                                  formatter_class=argparse.RawDescriptionHelpFormatter)
         if selected not in (None, name):
             continue
@@ -71,7 +94,9 @@ def parser(commands=COMMANDS, fmu_commands=FMU_COMMANDS, default_system=None, se
     return p
 
 
-def main(argv=None, commands=COMMANDS, fmu_commands=FMU_COMMANDS, default_system=None, contained=False):
+def main(argv: Sequence[str] | None = None, commands: Mapping[str, tuple[str, str] | str] = COMMANDS,
+         fmu_commands: Sequence[str] = FMU_COMMANDS, default_system: DefaultSystem | None = None,
+         contained: bool = False) -> int:
     """Run `qauv` with the arguments `argv` (default: the command line); return the exit code.
 
     Parameters
@@ -79,7 +104,8 @@ def main(argv=None, commands=COMMANDS, fmu_commands=FMU_COMMANDS, default_system
     argv : list of str, optional
         The arguments after the program name.
     commands : dict
-        Subcommand name -> module name (default: the generic commands).
+        Subcommand name -> (module name, its one-line help) or module name, as `parser` takes them (default: the
+        generic commands).
     fmu_commands : sequence of str
         The subcommands that take --fmu-dir.
     default_system : qauv.cosim.commands.planning.DefaultSystem, optional
@@ -99,19 +125,17 @@ def main(argv=None, commands=COMMANDS, fmu_commands=FMU_COMMANDS, default_system
     args = parser(commands, fmu_commands, default_system, selected).parse_args(argv)
     args.argv = argv
     if contained and args.contained and hasattr(os, "fork"):
-        from qauv.cosim.commands.contained import contained as in_child
+        from qauv.cosim.commands.contained import contained as in_child  # inside: ctypes, filelock: `qauv run` only
 
         return in_child(lambda: _command(args), args.command, args.out)
     return _command(args)
 
 
-def _command(args):
+def _command(args: argparse.Namespace) -> int:
     """Run the parsed command; its exit code, each error mapped to its one line and code."""
-    from qauv.cosim.engine.provenance import invoked
-
     argv = args.argv
     try:
-        with _fmu_folder(getattr(args, "fmu_dir", None)), invoked(shlex.join(["qauv", *argv]),
+        with chosen_fmu_dir(getattr(args, "fmu_dir", None)), invoked(shlex.join(["qauv", *argv]),
                                                                   getattr(args, "quick", None)):
             return args.run(args)
     except QAUVError as error:
@@ -127,26 +151,6 @@ def _command(args):
             raise
         print(f"qauv {args.command}: {line}", file=sys.stderr)
         return OutputError.exit_code
-
-
-@contextmanager
-def _fmu_folder(folder):
-    """With `folder` (--fmu-dir) given, $QAUV_FMU_DIR names it for the block: every default of the FMU folder, a
-    local cluster's workers' too, reads it."""
-    if folder is None:
-        yield
-        return
-    from qauv.fmus.packaging.cache import ENV
-
-    previous = os.environ.get(ENV)
-    os.environ[ENV] = str(folder.resolve())
-    try:
-        yield
-    finally:
-        if previous is None:
-            del os.environ[ENV]
-        else:
-            os.environ[ENV] = previous
 
 
 if __name__ == "__main__":

@@ -9,12 +9,20 @@ other commands find or build their FMUs in the FMU folder (qauv.fmus.packaging.c
 It also compiles the installed model packages (qauv.plant, qauv.controller, qauv.ocean, qauv.sensors,
 qauv.navigation; see qauv.fmus.packaging.compile), which the in-process loops and the linearisation then run.
 """
-HELP = "build the package's FMUs (fmus/QAUVPlant.fmu, fmus/QAUVController.fmu, ...) and compile its model code"
+from __future__ import annotations
+
+from qauv.fmus.packaging.build import main as build
+from qauv.fmus.packaging.compile import compile_installed
+
+TYPE_CHECKING = False  # typing.TYPE_CHECKING without loading typing; pyright and ruff take it as True
+if TYPE_CHECKING:
+    import argparse
+
 #: Default output folder per FMI version, for handing the FMUs to other tools.
 DEFAULT_OUT = {2: "fmus", 3: "fmus/fmi3"}
 
 
-def add_arguments(parser):
+def add_arguments(parser: argparse.ArgumentParser) -> None:
     parser.add_argument("names", nargs="*", help="FMUs to build (default: all)")
     parser.add_argument("--out", default=None, help="output folder (default: fmus, or fmus/fmi3 for FMI 3.0)")
     parser.add_argument("--fmi-version", type=int, choices=sorted(DEFAULT_OUT), default=2,
@@ -24,10 +32,8 @@ def add_arguments(parser):
                              "default folder: DIR/standalone")
 
 
-def run(args):
-    from qauv.fmus.packaging.build import main as build
-    from qauv.fmus.packaging.compile import compile_installed
-
+def run(args: argparse.Namespace) -> int:
+    """Build the FMUs into their folder and compile the model code; 0."""
     out = args.out or DEFAULT_OUT[args.fmi_version] + ("/standalone" if args.standalone else "")
     for path in build(args.names, out, args.fmi_version, args.standalone):
         print(f"wrote {path}")

@@ -14,6 +14,9 @@ to the child, which stops as it would uncontained; a copy that also reached it t
 outright (SIGKILL) takes the child down with it (SIGTERM, Linux). The rows of the chunk of steps in
 progress when the FMU ended the child are lost, as they are in memory (docs/commands.md).
 """
+from __future__ import annotations
+
+import ctypes
 import json
 import os
 import signal
@@ -22,14 +25,22 @@ import time
 import traceback
 from contextlib import contextmanager
 
+from qauv.cosim.commands import output
 from qauv.cosim.engine import interrupts
-from qauv.errors import STOP_EXIT_CODES, SimulationError
+from qauv.errors import STOP_EXIT_CODES, ConfigurationError, SimulationError
+
+TYPE_CHECKING = False  # typing.TYPE_CHECKING without loading typing; pyright and ruff take it as True
+if TYPE_CHECKING:
+    from collections.abc import Callable, Iterator
+    from pathlib import Path
+    from types import FrameType
+    from typing import NoReturn
 
 #: Linux's prctl option that signals a process when its parent ends.
 _PR_SET_PDEATHSIG = 1
 
 
-def contained(body, name, out):
+def contained(body: Callable[[], int], name: str, out: Path) -> int:
     """body() -> exit code, run in a child process; its exit code, or 1 when an FMU ended the child.
 
     Parameters
@@ -60,7 +71,7 @@ def contained(body, name, out):
     return told[0] if told else _ended_by_fmu(code, name, out, started)
 
 
-def _read_to_end(fd):
+def _read_to_end(fd: int) -> bytes:
     """Everything read from the pipe `fd` until every process that holds its other end has ended; closes it."""
     data = b""
     with open(fd, "rb", buffering=0) as pipe:
@@ -69,10 +80,8 @@ def _read_to_end(fd):
     return data
 
 
-def _run_child(body, reported, command):
+def _run_child(body: Callable[[], int], reported: int, command: int) -> NoReturn:
     """The child: body() under the command's name and pid; never returns."""
-    from qauv.cosim.commands import output
-
     _end_with(command)
     interrupts.EXIT_REPORT = reported
     output.COMMAND_PID = command
@@ -86,20 +95,18 @@ def _run_child(body, reported, command):
     interrupts.exit_process(code)
 
 
-def _end_with(command):
+def _end_with(command: int) -> None:
     """Have this child signalled SIGTERM when the command's process ends (Linux), or end now if it has."""
     if sys.platform.startswith("linux"):
-        import ctypes
-
         ctypes.CDLL(None, use_errno=True).prctl(_PR_SET_PDEATHSIG, int(signal.SIGTERM), 0, 0, 0)
     if os.getppid() != command:
         os._exit(STOP_EXIT_CODES["SIGTERM"])
 
 
 @contextmanager
-def _passed_on(child):
+def _passed_on(child: int) -> Iterator[None]:
     """Within the block, the stop signals this process does not ignore are passed on to `child`."""
-    def forward(signum, frame):
+    def forward(signum: int, frame: FrameType | None) -> None:
         try:
             os.kill(child, signum)
         except ProcessLookupError:
@@ -114,51 +121,40 @@ def _passed_on(child):
             signal.signal(s, handler)
 
 
-def _ended_by_fmu(code, name, out, started):
+def _ended_by_fmu(code: int, name: str, out: Path, started: float) -> int:
     """The command's line and run.json's ending for a child that ended without reporting (exit `code`, negative:
     killed by that signal); 1."""
     how = f"was killed by {signal.Signals(-code).name}" if code < 0 else f"exited with code {code}"
-    line = f"the run's process {how} before the run ended: an FMU ended it (a crash, its own exit, or the " \
-           "system's memory killer)"
-    kept = _rows_kept(out / "result.csv", started)
-    if kept is not None:
-        line += f"; result.csv holds {kept}"
-    _mark(out, started, line)
+    line = _recorded(out, started, f"the run's process {how} before the run ended: an FMU ended it (a crash, its "
+                                   "own exit, or the system's memory killer)")
     print(f"qauv {name}: {line}", file=sys.stderr)
     return SimulationError.exit_code
 
 
-def _rows_kept(result, started):
-    """What the run's result.csv holds, in words, or None when it is not this run's."""
-    from qauv.cosim.engine.results import last_row
+def _recorded(out: Path, started: float, line: str) -> str:
+    """`line` and what the run's result.csv holds, in words (when it is this run's); written as run.json's ending
+    `crashed: ...` when run.json is this run's and has none (under the folder's lock)."""
+    from qauv.cosim.engine.results import last_row, write_run_info  # inside: numpy: the waiting process, after a crash
 
-    if not _written_since(result, started):
-        return None
-    row = last_row(result)
-    return f"the rows up to t = {row['time']:g} s (those of the chunk of steps in progress are lost)" if row else \
-        "its header only (the rows of the chunk of steps in progress are lost)"
-
-
-def _mark(out, started, line):
-    """run.json's ending `crashed: line`, when run.json is this run's and has none (under the folder's lock)."""
-    from qauv.cosim.commands.output import folder_lock
-    from qauv.cosim.engine.results import write_run_info
-    from qauv.errors import ConfigurationError
-
-    path = out / "run.json"
+    result, path = out / "result.csv", out / "run.json"
+    if _written_since(result, started):
+        row = last_row(result)
+        line += "; result.csv holds " + (
+            f"the rows up to t = {row['time']:g} s (those of the chunk of steps in progress are lost)" if row else
+            "its header only (the rows of the chunk of steps in progress are lost)")
     if not _written_since(path, started):
-        return
+        return line
     try:
         info = json.loads(path.read_text())
-        if "ended" in info:
-            return
-        with folder_lock(out, "run"):
-            write_run_info(out / "result.csv", {**info, "ended": f"crashed: {line}"})
+        if "ended" not in info:
+            with output.folder_lock(out, "run"):
+                write_run_info(result, {**info, "ended": f"crashed: {line}"})
     except (OSError, ValueError, ConfigurationError):  # gone, not JSON, or a new run holds the folder
         pass
+    return line
 
 
-def _written_since(path, started):
+def _written_since(path: Path, started: float) -> bool:
     """Whether `path` exists and was written at or after `started` (time.time()): this run's file."""
     try:
         return path.stat().st_mtime >= started

@@ -14,15 +14,28 @@ the navigation filter between plant and controller), with the FMUs of the FMU fo
 (--fmu-dir, $QAUV_FMU_DIR or the user cache), built when needed. SYSTEM is any file `qauv run` reads.
 Exit code 2 when the system or a target path is unusable.
 """
+from __future__ import annotations
+
 import sys
 from pathlib import Path
 
-HELP = "write a system (default: the paper's closed loop) as SSP, OSP configuration or one container FMU"
+from qauv.cosim.commands._running import planned
+from qauv.cosim.commands.planning import add_sensing_option
+from qauv.cosim.commands.prebuild import build_stale
+from qauv.cosim.formats import write_container, write_osp, write_ssp
+from qauv.errors import ConfigurationError
+from qauv.fmus.packaging.build import build_fmu, is_stale
+from qauv.fmus.packaging.cache import fmu_dir
+from qauv.fmus.packaging.sources import SLAVES
+
+TYPE_CHECKING = False  # typing.TYPE_CHECKING without loading typing; pyright and ruff take it as True
+if TYPE_CHECKING:
+    import argparse
+
+    from qauv.cosim.engine.system import System
 
 
-def add_arguments(parser):
-    from qauv.cosim.commands.planning import add_sensing_option
-
+def add_arguments(parser: argparse.ArgumentParser) -> None:
     parser.add_argument("system", nargs="?", type=Path, help="system file; default: the paper's closed loop")
     parser.add_argument("--ocean", action="store_true", help="the paper's closed loop with the ocean current")
     add_sensing_option(parser)
@@ -33,12 +46,8 @@ def add_arguments(parser):
                         help="pack standalone FMUs, which carry their own Python runtime (docs/standalone.md)")
 
 
-def run(args):
+def run(args: argparse.Namespace) -> int:
     """Write the system (args.system, else args.default_system) to each target asked; 0."""
-    from qauv.cosim.commands.planning import planned
-    from qauv.cosim.formats import write_container, write_osp, write_ssp
-    from qauv.errors import ConfigurationError
-
     targets = [(write, path) for write, path in ((write_ssp, args.ssp), (write_osp, args.osp),
                                                   (write_container, args.container)) if path is not None]
     if not targets:
@@ -52,15 +61,10 @@ def run(args):
     return 0
 
 
-def _standalone(system):
+def _standalone(system: System) -> None:
     """Build the system's stale FMUs, then point each of the package's FMUs in the FMU folder at its standalone
     build in the folder's standalone/ (built when missing or older than its sources, the packing code among
     them)."""
-    from qauv.cosim.commands.prebuild import build_stale
-    from qauv.fmus.packaging.build import build_fmu, is_stale
-    from qauv.fmus.packaging.cache import fmu_dir
-    from qauv.fmus.packaging.sources import SLAVES
-
     build_stale(system)
     folder = fmu_dir().resolve()
     for component in system.components:

@@ -1,18 +1,31 @@
 """The output folder of a command: checked before anything runs (and before anything is made), and held by one
 command at a time (folder_lock)."""
+from __future__ import annotations
+
 import getpass
 import json
 import os
+import shutil
 import socket
+import sys
 import tempfile
 import time
 from contextlib import contextmanager
 from pathlib import Path
 
+from filelock import FileLock, Timeout
+
 from qauv.errors import ConfigurationError
 
+TYPE_CHECKING = False  # typing.TYPE_CHECKING without loading typing; pyright and ruff take it as True
+if TYPE_CHECKING:
+    from collections.abc import Iterator
+    from typing import TextIO
 
-def check_out_dir(path, option="--out"):
+    from qauv.cosim.engine.plan import Plan
+
+
+def check_out_dir(path: str | os.PathLike[str], option: str = "--out") -> Path:
     """Check that the folder `path` exists or can be made, and can be written; nothing is created.
 
     Parameters
@@ -43,11 +56,11 @@ def check_out_dir(path, option="--out"):
 
 #: The pid a holder file records: None for this process's own; the child process of a contained command sets the
 #: command's, the pid its user sees (qauv.cosim.commands.contained).
-COMMAND_PID = None
+COMMAND_PID: int | None = None
 
 
 @contextmanager
-def folder_lock(folder, what):
+def folder_lock(folder: str | os.PathLike[str], what: str) -> Iterator[None]:
     """Hold `folder` for one `what` (a run, a campaign); a second is refused with one line naming the holder.
 
     Parameters
@@ -63,8 +76,6 @@ def folder_lock(folder, what):
     qauv.errors.ConfigurationError
         Another process holds the folder.
     """
-    from filelock import FileLock, Timeout
-
     folder = Path(folder)
     lock = FileLock(folder / f".{what}.lock")
     try:
@@ -81,7 +92,7 @@ def folder_lock(folder, what):
         lock.release()
 
 
-def replace_atomically(path, text):
+def replace_atomically(path: Path, text: str) -> None:
     """Write `text` to `path` through a synced temporary file in its folder and a rename.
 
     Parameters
@@ -103,20 +114,20 @@ def replace_atomically(path, text):
         raise
 
 
-def _umask():
+def _umask() -> int:
     mask = os.umask(0)
     os.umask(mask)
     return mask
 
 
-def _user():
+def _user() -> str:
     try:
         return getpass.getuser()
     except (OSError, KeyError):  # no user name for this uid (e.g. in a container)
         return f"uid {os.getuid()}"
 
 
-def _holder(folder, what):
+def _holder(folder: Path, what: str) -> str:
     try:
         holder = json.loads((folder / f".{what}.holder").read_text())
         return f"pid {holder['pid']} of {holder['user']} on {holder['host']}, since {holder['since']}"
@@ -129,7 +140,7 @@ def _holder(folder, what):
 BYTES_PER_CELL = 20
 
 
-def result_size(plan, every=1):
+def result_size(plan: Plan, every: int = 1) -> tuple[int, int, int]:
     """(rows, columns, bytes) of the result.csv a Plan writes: its estimate from BYTES_PER_CELL.
 
     Parameters
@@ -146,7 +157,7 @@ def result_size(plan, every=1):
     return rows, columns, rows * columns * BYTES_PER_CELL
 
 
-def warn_if_too_large(plan, folder, every=1, out=None):
+def warn_if_too_large(plan: Plan, folder: str | os.PathLike[str], every: int = 1, out: TextIO | None = None) -> bool:
     """One warning line on stderr (or `out`) when the result.csv of `plan` would not fit the free space of `folder`.
 
     Parameters
@@ -164,9 +175,6 @@ def warn_if_too_large(plan, folder, every=1, out=None):
     bool
         True when it warned.
     """
-    import shutil
-    import sys
-
     rows, columns, size = result_size(plan, every)
     free = shutil.disk_usage(folder).free
     if size <= free:

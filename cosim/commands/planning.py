@@ -1,21 +1,32 @@
-"""The system a generic command (`qauv run`, `qauv export`) runs: a system file, or the default system.
+"""What a generic command (`qauv run`, `qauv export`) takes from the application that assembles the `qauv` command.
 
-The default system is the one of the application that assembles the `qauv`
-command (qauv.cli: the paper's closed loop of qauv.studies); qauv.cosim's own
-command line has none. Either is read, changed (settings), its FMUs of this
-package built where stale (qauv.cosim.commands.prebuild), and only then planned:
-the formats read files and build nothing.
+The default system (DefaultSystem: qauv.cli's is the paper's closed loop of
+qauv.studies; qauv.cosim's own command line has none), what `qauv run` writes
+beside its result (RunOutputs) and the --sensing option. Light to import:
+qauv.cli loads it at start-up. A system file or the default system is read,
+changed (settings), its FMUs of this package built where stale
+(qauv.cosim.commands.prebuild), and only then planned: `planned` of
+qauv.cosim.commands._running, which loads numpy and fmpy; the formats read files
+and build nothing.
 """
+from __future__ import annotations
+
 from collections.abc import Callable
-from contextlib import AbstractContextManager
 from dataclasses import dataclass
-from pathlib import Path
 
 from qauv.cosim.engine.system import System
-from qauv.errors import ConfigurationError
+
+TYPE_CHECKING = False  # typing.TYPE_CHECKING without loading typing; pyright and ruff take it as True
+if TYPE_CHECKING:
+    import argparse
+    from pathlib import Path
+
+    from qauv.cosim.engine.master import Run
+    from qauv.cosim.engine.plan import Plan
+    from qauv.cosim.engine.row_sinks import RowWriter, RunColumns
 
 
-def add_sensing_option(parser):
+def add_sensing_option(parser: argparse.ArgumentParser) -> None:
     """Add --sensing [SUITE]: the sensing loop between plant and controller (`qauv run`, `qauv export` and the
     campaign commands take it alike).
 
@@ -31,23 +42,15 @@ def add_sensing_option(parser):
 
 @dataclass(frozen=True)
 class DefaultSystem:
-    """What the generic commands take from the application that assembles `qauv`: the system when none is given, the
-    report of a run.
+    """What the generic commands take from the application that assembles `qauv`: the system when none is given
+    (what `qauv run` writes beside its result is the application command's: RunOutputs).
 
     Attributes
     ----------
     description : str
         How run.json and messages name the system, e.g. "the paper's closed loop".
     system : callable
-        system(ocean) -> System: the default system, with the ocean current when `ocean` is true.
-    report : callable, optional
-        report(system_file) -> a context manager that gives draw(plan, outcome, out), called after every `qauv run`,
-        of this system (`system_file` None) or a system file: figures into the folder `out` and a summary line, as
-        far as the system's instances allow. `qauv run` enters it before it plans the system, so that what the
-        report prepares (qauv.studies: a process that imports matplotlib) overlaps the run, and leaves it when the
-        command ends.
-    clear : callable, optional
-        clear(out) before `qauv run` writes into the folder `out`: removes what an earlier report drew.
+        system(ocean) -> System: the default system, with the ocean current when `ocean` is True.
     sensing : callable, optional
         sensing(ocean, name) -> the default system with the sensing loop of suite `name` between plant and
         controller (`qauv run --sensing`); ConfigurationError for an unknown suite.
@@ -55,63 +58,30 @@ class DefaultSystem:
 
     description: str
     system: Callable[[bool], System]
-    report: Callable[[Path | None], AbstractContextManager[Callable[..., None]]] | None = None
-    clear: Callable[[Path], None] | None = None
     sensing: Callable[[bool, str], System] | None = None
 
 
-def planned(path, default=None, ocean=False, change=None, build=None, sensing=None):
-    """The Plan of system file `path`, or of the default system when `path` is None.
+class RunOutputs:
+    """What an application writes beside result.csv and run.json of `qauv run` (args.outputs): none here.
 
-    Parameters
-    ----------
-    path : path-like or None
-        A system file `qauv.cosim.formats.loading.read_system` reads; None: `default.system(ocean)`.
-    default : DefaultSystem, optional
-        The default system; None: a SYSTEM must be given.
-    ocean : bool or str
-        The default system with the ocean current; refused with a system file, naming the option (a str, e.g.
-        "--current", else --ocean).
-    change : callable, optional
-        change(system) before the FMUs are built and the system planned (settings, input tables).
-    build : callable, optional
-        build(system) makes the system's FMUs ready before it is planned (default: build_stale, which builds
-        the package's FMUs in the FMU folder that are missing or stale).
-    sensing : str, optional
-        The default system with the sensing loop of this suite (`default.sensing`); refused with a system file.
-
-    Returns
-    -------
-    qauv.cosim.engine.plan.Plan
-
-    Raises
-    ------
-    qauv.errors.ConfigurationError
-        No SYSTEM and no default, --ocean or --sensing with a system file, or what the reader and the plan refuse.
+    The command enters it before it plans the system (what it prepares, e.g. a process importing matplotlib,
+    overlaps the planning and the run) and leaves it when the command ends; in between, on what entering returned:
+    clear(out) before the run writes into the folder `out`, observers(plan, out) for the run's observers of every
+    row (Master.run), and after(plan, outcome, out) once the run is written.
     """
-    from qauv.cosim.commands.prebuild import build_stale
-    from qauv.cosim.engine.plan import make_plan
-    from qauv.cosim.formats.exchange import plan_read
-    from qauv.cosim.formats.loading import read_system
 
-    if path is not None and ocean:
-        option = ocean if isinstance(ocean, str) else "--ocean"
-        extends = default.description if default is not None else "the default system"
-        raise ConfigurationError(f"{option} with system file {path}: {option} extends {extends}; "
-                                 "add the OceanCurrent FMU to the system file instead")
-    if path is not None and sensing is not None:
-        raise ConfigurationError(f"--sensing with system file {path}: --sensing extends the default system; "
-                                 "add the QAUVSensors and QAUVNavigation FMUs to the system file instead")
-    if path is None and default is None:
-        raise ConfigurationError("no SYSTEM given and this command has no default system: expected a system file "
-                                 "(.toml, .ssp, OSP .xml or .fmu)")
-    if path is None and sensing is not None and default.sensing is None:
-        raise ConfigurationError(f"--sensing: {default.description} has no sensing loop")
-    if path is not None:
-        system, models = read_system(path)
-    else:
-        system, models = (default.system(ocean) if sensing is None else default.sensing(ocean, sensing)), None
-    if change is not None:
-        change(system)
-    (build or build_stale)(system)
-    return make_plan(system) if path is None else plan_read(path, system, models)
+    def __enter__(self) -> RunOutputs:
+        return self
+
+    def __exit__(self, *exc: object) -> None:
+        return None
+
+    def clear(self, out: Path) -> None:
+        """Remove from `out` what an earlier run's outputs left there."""
+
+    def observers(self, plan: Plan, out: Path) -> list[Callable[[RunColumns], RowWriter]]:
+        """Factories f(RunColumns) of the run's observers of every row (Master.run's `observers`)."""
+        return []
+
+    def after(self, plan: Plan, outcome: Run, out: Path) -> None:
+        """Write what needs the whole run, once result.csv and run.json are written."""

@@ -1,13 +1,24 @@
 """Build the package's own FMUs that a system uses, in the FMU folder (qauv.fmus.packaging.cache), when needed."""
+from __future__ import annotations
+
 import sys
 from pathlib import Path
+
+from filelock import FileLock
 
 from qauv.fmus.packaging.build import build_fmu, is_stale
 from qauv.fmus.packaging.cache import fmu_dir, is_cache
 from qauv.fmus.packaging.sources import SLAVES
 
+TYPE_CHECKING = False  # typing.TYPE_CHECKING without loading typing; pyright and ruff take it as True
+if TYPE_CHECKING:
+    from os import PathLike
+    from typing import TextIO
 
-def our_fmu(path, log=None):
+    from qauv.cosim.engine.system import System
+
+
+def our_fmu(path: str | PathLike[str], log: TextIO | None = None) -> Path:
     """`path`, or the package's own FMU of that file name in the FMU folder when no file is at `path`.
 
     So that QAUVController.fmu, fmus/QAUVPlant.fmu or ../../fmus/QAUVPlant.fmu name the package's FMUs
@@ -34,7 +45,7 @@ def our_fmu(path, log=None):
     return ours
 
 
-def build_stale(system, log=None, by_name=True):
+def build_stale(system: System, log: TextIO | None = None, by_name: bool = True) -> None:
     """Build each FMU of `system` that lies in the FMU folder (qauv.fmus.packaging.cache.fmu_dir), missing or stale.
 
     With `by_name`, a component whose FMU file is missing but named as one of the package's own FMUs is pointed
@@ -62,13 +73,11 @@ def build_stale(system, log=None, by_name=True):
               if Path(c.fmu).resolve().parent == folder.resolve() and Path(c.fmu).suffix == ".fmu"
               and Path(c.fmu).stem in SLAVES]
 
-    def needed(path):
+    def needed(path: Path) -> bool:
         return not path.exists() if cache else is_stale(path.stem, folder)
 
     if not any(needed(p) for p in wanted):
         return
-    from filelock import FileLock  # imported only to build: a twentieth of a second at every start otherwise
-
     folder.mkdir(parents=True, exist_ok=True)
     with FileLock(folder / ".build.lock"):
         for path in dict.fromkeys(wanted):

@@ -14,8 +14,14 @@ The main tasks are calls of `qauv` itself: `qauv.run`, `qauv.load_system`,
 `qauv.paper_system`, `qauv.read_result`, `qauv.sweep`, `qauv.build`, `qauv.linearize`
 (`qauv.api`, imported when one of them is first asked for).
 """
+from __future__ import annotations
+
 from ._version import __version__ as __version__
 from .fmus.packaging.compile import use_compiled_model
+
+TYPE_CHECKING = False  # typing.TYPE_CHECKING without loading typing; pyright and ruff take it as True
+if TYPE_CHECKING:
+    from typing import Any
 
 use_compiled_model()
 
@@ -23,13 +29,13 @@ use_compiled_model()
 API = ("RunOutcome", "build", "linearize", "load_system", "paper_system", "read_result", "run", "sweep")
 
 
-def __getattr__(name):
+def __getattr__(name: str) -> Any:
     if name in API:
-        from . import api
+        from . import api  # inside: qauv.api loads the engine (numpy, fmpy), only when one of its calls is asked for
 
         return getattr(api, name)
     raise AttributeError(f"module 'qauv' has no attribute {name!r}")
 
 
-def __dir__():
+def __dir__() -> list[str]:
     return sorted([*globals(), *API])

@@ -13,15 +13,31 @@ system names them and they are missing or stale), `read_result`
 imports this module only when one of them is asked for, so that `import qauv`
 stays cheap.
 """
+from __future__ import annotations
+
 from dataclasses import dataclass
 from pathlib import Path
+from typing import TYPE_CHECKING, Any
 
+from qauv.cosim.commands.prebuild import build_stale
+from qauv.cosim.engine.master import Master
 from qauv.cosim.engine.plan import Plan, make_plan
 from qauv.cosim.engine.results import Result, read_result
 from qauv.cosim.engine.system import System
 from qauv.cosim.formats import load_system
+from qauv.fmus.packaging.build import main as build_fmus
+from qauv.studies.campaigns.sweep_spec import SweepSpec, base_system, load_spec
+from qauv.studies.scenario import paper_system as paper
 
-# load_system and read_result are their layers' own; the others below wrap theirs, to import them when called
+if TYPE_CHECKING:
+    from collections.abc import Callable, Iterable
+    from os import PathLike
+
+    import control
+    import pandas as pd
+
+# load_system and read_result are their layers' own; the others below wrap theirs (run and sweep build our FMUs
+# first; sweep and linearize import dask and python-control when called)
 __all__ = ["RunOutcome", "build", "linearize", "load_system", "paper_system", "read_result", "run", "sweep"]
 
 
@@ -51,12 +67,12 @@ class RunOutcome:
     wall_time: float
     ended_by: object = None
 
-    def to_pandas(self):
+    def to_pandas(self) -> pd.DataFrame:
         """The rows as a pandas.DataFrame (see Result.to_pandas)."""
         return self.result.to_pandas()
 
 
-def paper_system(**options) -> System:
+def paper_system(**options: Any) -> System:
     """The paper's closed loop (qauv.studies.scenario.paper_system), our FMUs from the FMU folder.
 
     Parameters
@@ -68,12 +84,11 @@ def paper_system(**options) -> System:
     -------
     qauv.cosim.engine.system.System
     """
-    from qauv.studies.scenario import paper_system as paper
-
     return paper(**options)
 
 
-def run(system, out=None, progress=None) -> RunOutcome:
+def run(system: System | Plan | str | PathLike[str], out: str | PathLike[str] | None = None,
+        progress: Callable[[float], object] | None = None) -> RunOutcome:
     """Run a system to its stop time and give back its rows and provenance.
 
     Parameters
@@ -97,9 +112,6 @@ def run(system, out=None, progress=None) -> RunOutcome:
     qauv.errors.SimulationError
         When an FMU fails, after every completed row is written (with `out`).
     """
-    from qauv.cosim.commands.prebuild import build_stale
-    from qauv.cosim.engine.master import Master
-
     if isinstance(system, System):
         build_stale(system)
         plan = make_plan(system)
@@ -112,7 +124,8 @@ def run(system, out=None, progress=None) -> RunOutcome:
     return RunOutcome(done.result, done.info, path, done.sim_time, done.wall_time, done.ended_by)
 
 
-def sweep(spec, out, workers=None, **options) -> list:
+def sweep(spec: SweepSpec | str | PathLike[str], out: str | PathLike[str], workers: int | None = None,
+          **options: Any) -> list[Path]:
     """Run a sweep's cases on a Dask cluster, as `qauv sweep` does (qauv.studies.campaigns.sweep.run_sweep); a folder of
     the same sweep is resumed.
 
@@ -133,16 +146,15 @@ def sweep(spec, out, workers=None, **options) -> list:
     list of pathlib.Path
         The files written: cases.csv, then the figures.
     """
-    from qauv.cosim.commands.prebuild import build_stale
-    from qauv.studies.campaigns.sweep import run_sweep
-    from qauv.studies.campaigns.sweep_spec import SweepSpec, base_system, load_spec
+    from qauv.studies.campaigns.sweep import run_sweep  # inside: dask and distributed, only to sweep
 
     spec = spec if isinstance(spec, SweepSpec) else load_spec(spec)
     build_stale(base_system(spec), by_name=False)  # the spec's fmu_dir names its FMUs' folder
     return run_sweep(spec, Path(out), workers=workers, **options)
 
 
-def build(names=None, out_dir="fmus", fmi_version=2, standalone=False) -> list:
+def build(names: Iterable[str] | None = None, out_dir: str | Path = "fmus", fmi_version: int = 2,
+          standalone: bool = False) -> list[Path]:
     """Build the package's FMUs, as `qauv build` does (qauv.fmus.packaging.build).
 
     Parameters
@@ -160,12 +172,11 @@ def build(names=None, out_dir="fmus", fmi_version=2, standalone=False) -> list:
     -------
     list of pathlib.Path
     """
-    from qauv.fmus.packaging.build import main
-
-    return main(names, out_dir, fmi_version, standalone)
+    return build_fmus(names, out_dir, fmi_version, standalone)
 
 
-def linearize(speed=1.0, depth=10.0, yaw_rate=0.0, **options):
+def linearize(speed: float = 1.0, depth: float = 10.0, yaw_rate: float = 0.0,
+              **options: Any) -> tuple[control.StateSpace, control.OperatingPoint]:
     """The vehicle trimmed and linearised there, as a python-control StateSpace (qauv.plant.linear.linearize).
 
     Parameters
@@ -184,6 +195,6 @@ def linearize(speed=1.0, depth=10.0, yaw_rate=0.0, **options):
     tuple
         (control.StateSpace, control.OperatingPoint): the linear model and the trim point.
     """
-    from qauv.plant.linear import linearize as trim_and_linearize
+    from qauv.plant.linear import linearize as trim_and_linearize  # inside: python-control, only to linearise
 
     return trim_and_linearize(speed, depth, yaw_rate, **options)

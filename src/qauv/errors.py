@@ -13,7 +13,13 @@ prints `qauv COMMAND: message` on stderr. Model-level errors (such as
 packages, which run inside the FMUs; library code that calls the models turns
 them into one of these where a command needs it.
 """
+from __future__ import annotations
+
 import errno
+
+TYPE_CHECKING = False  # typing.TYPE_CHECKING without loading typing; pyright and ruff take it as True
+if TYPE_CHECKING:
+    from os import PathLike
 
 
 class QAUVError(Exception):
@@ -76,7 +82,7 @@ class CasesNotRun(QAUVError):
 
     exit_code = 3
 
-    def __init__(self, message, tally=None):
+    def __init__(self, message: str, tally: object = None) -> None:
         super().__init__(message)
         self.tally = tally
 
@@ -92,10 +98,10 @@ FULL = ("ENOSPC", "EDQUOT", "EFBIG")
 UNWRITABLE = ("EACCES", "EPERM", "EROFS")
 
 
-def output_failure(error, path=None):
+def output_failure(error: OSError, path: str | PathLike[str] | None = None) -> str | None:
     """The one line of an OSError `error` raised writing an output, or None when it is not one (its errno is
     neither in FULL nor in UNWRITABLE): the file (the error's, else `path`), the system's reason and what to do."""
-    name = errno.errorcode.get(error.errno)
+    name = errno.errorcode.get(error.errno) if error.errno is not None else None
     where = error.filename or path
     reason = f"{where}: {error.strerror}" if where else str(error.strerror or error)
     if name in FULL:

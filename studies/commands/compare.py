@@ -23,17 +23,31 @@ stops at that sweep): run the same command to run them; 130 interrupted
 sensors and the navigation filter between plant and contestant (ranked on the
 plant's true states).
 """
+import argparse
+from dataclasses import replace
 from pathlib import Path
 
-HELP = "rank controller FMUs on the robustness studies' cases; write DIR/league.csv, league.md and figures"
+from qauv.cosim.commands.output import check_out_dir
+from qauv.cosim.commands.planning import add_sensing_option
+from qauv.cosim.commands.prebuild import build_stale, our_fmu
+from qauv.cosim.engine.system import Component, System
+from qauv.cosim.progress import ProgressBar
+from qauv.errors import ConfigurationError
+from qauv.studies.commands.sweep import add_cluster_arguments, add_timeout_argument, prepare, summary_printer
+from qauv.studies.league.contest import (
+    CONTESTANT_FORM,
+    DEFAULT_CONTESTANTS,
+    QUICK_AXIS,
+    check_league,
+    default_contestants,
+    league_specs,
+    parse_contestant,
+    run_league,
+)
+from qauv.studies.robustness.study import QUICK, STUDIES
 
 
-def add_arguments(parser):
-    from qauv.cosim.commands.planning import add_sensing_option
-    from qauv.studies.commands.sweep import add_cluster_arguments, add_timeout_argument
-    from qauv.studies.league.contest import CONTESTANT_FORM, DEFAULT_CONTESTANTS, QUICK_AXIS
-    from qauv.studies.robustness.study import QUICK, STUDIES
-
+def add_arguments(parser: argparse.ArgumentParser) -> None:
     parser.add_argument("--controller", action="append", metavar=CONTESTANT_FORM,
                         help="a contestant (repeatable; default, in the FMU folder: " + " ".join(DEFAULT_CONTESTANTS)
                              + ")")
@@ -54,21 +68,8 @@ def add_arguments(parser):
     add_timeout_argument(parser)
 
 
-def run(args):
-    from dataclasses import replace
-
-    from qauv.cosim.commands.output import check_out_dir
-    from qauv.cosim.commands.prebuild import our_fmu
-    from qauv.cosim.progress import ProgressBar
-    from qauv.errors import ConfigurationError
-    from qauv.studies.commands.sweep import prepare, summary_printer
-    from qauv.studies.league.contest import (
-        check_league,
-        default_contestants,
-        league_specs,
-        parse_contestant,
-        run_league,
-    )
+def run(args: argparse.Namespace) -> int:
+    from qauv.studies.league.report import v_star  # inside: pandas, matplotlib, scipy: not for `qauv compare --help`
 
     out = check_out_dir(args.out)
     if args.stop_time is not None and not args.stop_time > 0:
@@ -76,13 +77,13 @@ def run(args):
     contestants = [parse_contestant(text) for text in args.controller or default_contestants()]
     contestants = [replace(c, fmu=our_fmu(c.fmu)) for c in contestants]
     specs = league_specs(args.study or ["current", "model"], args.stop_time, args.quick, args.sensing)
-    if not prepare(list(specs.values()), args) or not _built(contestants, args):
-        return 1
+    prepare(list(specs.values()), args)
+    build_stale(System([Component(c.name, c.fmu) for c in contestants]))  # the contestants built from our sources
     contestants = check_league(contestants, specs)
-    v_star = _v_star(args.limit) if "current" in specs else None
+    speeds = v_star(args.limit) if "current" in specs else None
     bar = ProgressBar(f"{out} ", lines=True)
     try:
-        paths = run_league(contestants, specs, out, args.scheduler, args.workers, bar, v_star=v_star,
+        paths = run_league(contestants, specs, out, args.scheduler, args.workers, bar, v_star=speeds,
                            wait_workers=args.wait_workers, summary=summary_printer(bar),
                            case_timeout=args.case_timeout)
     finally:
@@ -90,33 +91,3 @@ def run(args):
     for path in paths:
         print(f"wrote {path}")
     return 0
-
-
-def _built(contestants, args):
-    """Build the contestants' FMUs that come from this package's sources when stale; False if a build failed."""
-    import sys
-
-    from qauv.cosim.commands.prebuild import build_stale
-    from qauv.cosim.engine.system import Component, System
-    from qauv.errors import BuildError
-
-    try:
-        build_stale(System([Component(c.name, c.fmu) for c in contestants]))
-    except BuildError as error:
-        print(f"qauv {args.command}: {error}", file=sys.stderr)
-        return False
-    return True
-
-
-def _v_star(limit):
-    """{"zero roll": V*, "free roll": V*} (m/s): from limit.csv at `limit`, else computed (qauv.plant.limit)."""
-    from qauv.errors import ConfigurationError
-    from qauv.plant import VehicleParameters
-    from qauv.plant.limit import limit_speed
-    from qauv.studies.league.report import v_star_from_limit
-
-    if limit is None:
-        return {"zero roll": limit_speed(), "free roll": limit_speed(free_roll=True)}
-    if not limit.is_file():
-        raise ConfigurationError(f"--limit {limit}: no such file (expected limit.csv of `qauv limit`)")
-    return v_star_from_limit(limit, VehicleParameters().F_max)

@@ -9,15 +9,18 @@ largest |F_i| over the revolution, N; on a circle it does not depend on the
 current's direction) and DIR/limit.png, and prints V*, the smallest speed at
 which the trim needs more than F_max.
 """
+import argparse
 import math
 from pathlib import Path
 
-HELP = "the thrusters' physical limit: quasi-steady trims on the spiral in a current, and V*"
+from qauv.errors import ConfigurationError
+from qauv.studies.analysis.limit_report import compute_limit, draw, summary, write_csv
+
 SPEEDS = (0.0, 0.05, 0.1, 0.15, 0.2, 0.25, 0.3)  # m/s
 MAX_SPEED = 0.8  # m/s: the trims pitch the vehicle by 60 deg there; beyond, they stop existing
 
 
-def add_arguments(parser):
+def add_arguments(parser: argparse.ArgumentParser) -> None:
     parser.add_argument("--speed", type=float, nargs="+", action="extend", metavar="V",
                         help="current speeds in m/s, repeatable (--speed 0 0.1 or --speed 0 --speed 0.1; "
                              "default: 0 to 0.3 in steps of 0.05)")
@@ -25,10 +28,7 @@ def add_arguments(parser):
                         help="output folder (default: results/limit)")
 
 
-def run(args):
-    from qauv.errors import ConfigurationError
-    from qauv.studies.analysis.limit_report import compute_limit, draw, summary, write_csv
-
+def run(args: argparse.Namespace) -> int:
     speeds = args.speed or list(SPEEDS)
     for v in speeds:
         if not (math.isfinite(v) and 0.0 <= v <= MAX_SPEED):

@@ -5,12 +5,14 @@ thrusts; with --fmu also the discrete-time model), DIR/bode.png (Fbar1 -> u,
 Fbar2 -> w, Fbar4 -> r) and DIR/poles.png (eigenvalues of A, poles and zeros of
 those transfer functions).
 """
+import argparse
 from pathlib import Path
 
-HELP = "trim the plant and linearise it with python-control (model, or a plant FMU)"
+from qauv.cosim.commands.output import check_out_dir
+from qauv.studies.analysis.linear_report import linear_report, summary, write_json, write_plots
 
 
-def add_arguments(parser):
+def add_arguments(parser: argparse.ArgumentParser) -> None:
     parser.add_argument("--speed", type=float, default=1.0, help="surge speed U in m/s (default 1)")
     parser.add_argument("--depth", type=float, default=10.0, help="depth Z in m (default 10)")
     parser.add_argument("--yaw-rate", type=float, default=0.0,
@@ -25,10 +27,7 @@ def add_arguments(parser):
                         help="output folder (default: results/linearize)")
 
 
-def run(args):
-    from qauv.cosim.commands.output import check_out_dir
-    from qauv.studies.analysis.linear_report import linear_report, summary, write_json, write_plots
-
+def run(args: argparse.Namespace) -> int:
     check_out_dir(args.out)
     report = linear_report(args.speed, args.depth, args.yaw_rate, args.fmu, args.thruster_lag, args.current)
     print(summary(report))

@@ -6,13 +6,16 @@ step (qauv.studies.analysis.closed_loop_linear), and gives loop-at-a-time gain, 
 and delay margins per channel (qauv.studies.analysis.margins). Writes DIR/margins.json,
 DIR/nyquist.png and DIR/bode.png.
 """
+import argparse
 import math
 from pathlib import Path
 
-HELP = "loop-at-a-time stability margins of the linearised closed loop, per channel"
+from qauv.cosim.commands.output import check_out_dir
+from qauv.errors import ConfigurationError
+from qauv.studies.analysis.margins import loop_margins, summary, write_json, write_plots
 
 
-def add_arguments(parser):
+def add_arguments(parser: argparse.ArgumentParser) -> None:
     parser.add_argument("--type", type=int, default=3, dest="controller_type",
                         help="controller type 1, 2, 3 or 4 (default 3)")
     parser.add_argument("--motion", default="turn", help="turn (the paper's spiral, default), circle or line")
@@ -24,11 +27,7 @@ def add_arguments(parser):
                         help="output folder (default: results/margins)")
 
 
-def run(args):
-    from qauv.cosim.commands.output import check_out_dir
-    from qauv.errors import ConfigurationError
-    from qauv.studies.analysis.margins import loop_margins, summary, write_json, write_plots
-
+def run(args: argparse.Namespace) -> int:
     if args.controller_type not in (1, 2, 3, 4):
         raise ConfigurationError(f"--type {args.controller_type!r}: expected a controller type 1, 2, 3 or 4")
     if not (math.isfinite(args.thruster_lag) and args.thruster_lag >= 0):

@@ -13,15 +13,21 @@ leaves unstated (initial state, κ, Type 2's derivative, step) on Dask into
 DIR/sensitivity/ and writes DIR/sensitivity/sensitivity.md; --docs FILE puts
 both reports into FILE's generated sections and its figures beside it.
 """
+import argparse
 from pathlib import Path
 
-HELP = "reproduce the paper's Section 5: Figs. 6-12, summary.csv, validation.md (--validate: sensitivity study)"
+from qauv.cosim.commands.output import check_out_dir
+from qauv.cosim.commands.prebuild import build_stale
+from qauv.cosim.progress import ProgressBar
+from qauv.errors import ConfigurationError
+from qauv.studies.commands.sweep import add_cluster_arguments, prepare, summary_printer
+from qauv.studies.paper.sensitivity import QUICK_STOP, STUDIES, study_specs
+from qauv.studies.paper.study import run_campaign
+from qauv.studies.paper.validation_docs import update_docs
+from qauv.studies.scenario import paper_system
 
 
-def add_arguments(parser):
-    from qauv.studies.commands.sweep import add_cluster_arguments
-    from qauv.studies.paper.sensitivity import QUICK_STOP, STUDIES
-
+def add_arguments(parser: argparse.ArgumentParser) -> None:
     parser.add_argument("--out", type=Path, default=Path("results/paper"),
                         help="output folder (default: results/paper)")
     parser.add_argument("--stop-time", type=float, metavar="S",
@@ -38,14 +44,7 @@ def add_arguments(parser):
     add_cluster_arguments(parser)
 
 
-def run(args):
-    from qauv.cosim.commands.output import check_out_dir
-    from qauv.cosim.commands.prebuild import build_stale
-    from qauv.errors import ConfigurationError
-    from qauv.studies.paper.sensitivity import QUICK_STOP, STUDIES, study_specs
-    from qauv.studies.paper.study import run_campaign
-    from qauv.studies.scenario import paper_system
-
+def run(args: argparse.Namespace) -> int:
     if args.docs and not args.validate:
         raise ConfigurationError(f"--docs {args.docs}: needs --validate")
     if args.study and not args.validate:
@@ -64,14 +63,10 @@ def run(args):
     return 0
 
 
-def _validate(args, stop_time, specs):
-    from qauv.cosim.progress import ProgressBar
-    from qauv.studies.commands.sweep import prepare, summary_printer
-    from qauv.studies.paper.sensitivity import run_sensitivity
-    from qauv.studies.paper.validation_docs import update_docs
+def _validate(args: argparse.Namespace, stop_time: float | None, specs: list) -> int:
+    from qauv.studies.paper.sensitivity_campaign import run_sensitivity  # inside: distributed, pandas: not for --help
 
-    if not prepare(specs, args):
-        return 1
+    prepare(specs, args)
     bar = ProgressBar(f"{args.out / 'sensitivity'} ", lines=True)
     try:
         paths = run_sensitivity(args.out / "sensitivity", args.study, stop_time, args.scheduler, args.workers, bar,

@@ -17,16 +17,25 @@ and DIR/current.png (with V* of `qauv limit`). --sensing [SUITE] runs every stud
 with the sensors and the navigation filter between plant and controller (the
 metrics from the plant's true states).
 """
+import argparse
 from pathlib import Path
 
-HELP = "run the robustness study (ocean current, model mismatch, thruster lag); write DIR/robustness.md"
+from qauv.cosim.commands.output import check_out_dir
+from qauv.cosim.commands.planning import add_sensing_option
+from qauv.cosim.engine.settings import refuse_repeats
+from qauv.cosim.progress import ProgressBar
+from qauv.plant.limit import limit_speed
+from qauv.studies.commands.sweep import (
+    add_cluster_arguments,
+    add_settings_argument,
+    add_timeout_argument,
+    prepare,
+    summary_printer,
+)
+from qauv.studies.robustness.study import QUICK, STUDIES, checked_studies, study_spec
 
 
-def add_arguments(parser):
-    from qauv.cosim.commands.planning import add_sensing_option
-    from qauv.studies.commands.sweep import add_cluster_arguments, add_settings_argument, add_timeout_argument
-    from qauv.studies.robustness.study import QUICK, STUDIES
-
+def add_arguments(parser: argparse.ArgumentParser) -> None:
     parser.add_argument("--out", type=Path, default=Path("results/robustness"),
                         help="output folder (default: results/robustness)")
     parser.add_argument("--study", action="append", choices=list(STUDIES),
@@ -44,20 +53,15 @@ def add_arguments(parser):
     add_timeout_argument(parser)
 
 
-def run(args):
-    from qauv.cosim.commands.output import check_out_dir
-    from qauv.cosim.engine.settings import refuse_repeats
-    from qauv.cosim.progress import ProgressBar
-    from qauv.studies.commands.sweep import prepare, summary_printer
-    from qauv.studies.robustness.study import STUDIES, checked_studies, run_robustness, study_spec
+def run(args: argparse.Namespace) -> int:
+    from qauv.studies.robustness import campaign, comparison  # inside: distributed, pandas: not for --help
 
     check_out_dir(args.out)
     for t in args.types or ():
         refuse_repeats([(f"--set {text}", text) for text in args.set] +
                        [(f"--types {t}", f"controller.controller_type={t}")])
     names = args.study or list(STUDIES)
-    if not prepare([study_spec(n, sensing=args.sensing) for n in names], args):
-        return 1
+    prepare([study_spec(n, sensing=args.sensing) for n in names], args)
     runs = {args.out: checked_studies(names, args.stop_time, args.quick, args.set, args.sensing)} \
         if not args.types else {
             args.out / f"type{t}": checked_studies(names, args.stop_time, args.quick,
@@ -67,16 +71,13 @@ def run(args):
     for out, specs in runs.items():
         bar = ProgressBar(f"{out} ", lines=True)
         try:
-            paths += run_robustness(specs, out, args.scheduler, args.workers, bar, args.wait_workers,
+            paths += campaign.run_robustness(specs, out, args.scheduler, args.workers, bar, args.wait_workers,
                                     summary_printer(bar), args.case_timeout)
         finally:
             bar.close()
     if args.types:
-        from qauv.plant.limit import limit_speed
-        from qauv.studies.robustness.comparison import type_tables, write_comparison
-
         v_star = (limit_speed(), limit_speed(free_roll=True)) if "current" in names else (None, None)
-        paths += write_comparison(args.out, type_tables(args.out, args.types, names), v_star)
+        paths += comparison.write_comparison(args.out, comparison.type_tables(args.out, args.types, names), v_star)
     for path in paths:
         print(f"wrote {path}")
     return 0

@@ -12,12 +12,14 @@ vehicle's states and, from the bridge's address, command its thrusters
 it is ready; it serves until Ctrl-C (exit 130), or with --once until the
 bridge's run ends, then prints what it served.
 """
-HELP = "run our controller as the peer of QAUVBridge.fmu over UDP (loopback by default)"
+import argparse
+import ipaddress
+
+from qauv.errors import ConfigurationError
+from qauv.fmus.controller_peer import CONTROLLERS, DEFAULT_BIND, ControllerPeer, open_socket, serve
 
 
-def add_arguments(parser):
-    from qauv.fmus.controller_peer import CONTROLLERS, DEFAULT_BIND
-
+def add_arguments(parser: argparse.ArgumentParser) -> None:
     parser.add_argument("--controller", choices=list(CONTROLLERS), default="QAUVController",
                         help="the controller to run (default QAUVController)")
     parser.add_argument("--type", type=int, choices=(1, 2, 3, 4),
@@ -33,13 +35,8 @@ def add_arguments(parser):
     parser.add_argument("--once", action="store_true", help="exit when the bridge's run ends")
 
 
-def run(args):
+def run(args: argparse.Namespace) -> int:
     """Serve until Ctrl-C or, with --once, the end of the bridge's run; 0."""
-    import ipaddress
-
-    from qauv.errors import ConfigurationError
-    from qauv.fmus.controller_peer import ControllerPeer, open_socket, serve
-
     parameters = {}
     for text in args.set:
         name, equals, value = text.partition("=")

@@ -14,12 +14,22 @@ nothing ran (the spec, DIR held by another campaign, no worker within
 run (a lost scheduler or worker): run the same command to run them; 130
 interrupted (SIGINT), the rows so far kept.
 """
+from __future__ import annotations
+
+import argparse
+from collections.abc import Callable, Sequence
 from pathlib import Path
 
-HELP = "run a campaign of cases (grid and random draws) on Dask; write DIR/cases.csv and figures"
+from qauv.cosim.commands.output import check_out_dir
+from qauv.cosim.commands.prebuild import build_stale
+from qauv.cosim.progress import ProgressBar
+from qauv.errors import ConfigurationError
+from qauv.studies.campaigns import WAIT_WORKERS
+from qauv.studies.campaigns.case_process import FACTOR, FLOOR
+from qauv.studies.campaigns.sweep_spec import SweepSpec, base_system, load_spec, with_settings
 
 
-def add_arguments(parser):
+def add_arguments(parser: argparse.ArgumentParser) -> None:
     parser.add_argument("spec", type=Path, help="sweep spec (TOML)")
     parser.add_argument("--out", type=Path, help="output folder (default: results/sweep/<SPEC name>)")
     add_settings_argument(parser)
@@ -27,26 +37,22 @@ def add_arguments(parser):
     add_timeout_argument(parser)
 
 
-def add_settings_argument(parser):
+def add_settings_argument(parser: argparse.ArgumentParser) -> None:
     """--set, shared with `qauv robustness`."""
     parser.add_argument("--set", action="append", default=[], metavar="INSTANCE.NAME=VALUE",
                         help="a setting for every case, e.g. controller.controller_type=4 (repeatable)")
 
 
-def add_timeout_argument(parser):
+def add_timeout_argument(parser: argparse.ArgumentParser) -> None:
     """--case-timeout, shared with `qauv robustness` and `qauv compare`."""
-    from qauv.studies.campaigns.case_process import FACTOR, FLOOR
-
     parser.add_argument("--case-timeout", type=float, metavar="S",
                         help=f"wall-time limit of each case in s; past it the case's process is killed and the case "
                              f"is a row with status timeout (default: {FLOOR:g} s until its first 1,000 steps are "
                              f"done, then {FACTOR:g} times its projected run time, at least {FLOOR:g} s)")
 
 
-def add_cluster_arguments(parser):
+def add_cluster_arguments(parser: argparse.ArgumentParser) -> None:
     """--scheduler, --workers and --wait-workers, shared with `qauv robustness` and `qauv paper`."""
-    from qauv.studies.campaigns.cluster import WAIT_WORKERS
-
     parser.add_argument("--scheduler", metavar="ADDRESS",
                         help="a running Dask scheduler (tcp://host:port or tls://..., security from Dask's "
                              "configuration); default: a local cluster")
@@ -56,16 +62,12 @@ def add_cluster_arguments(parser):
                         help=f"seconds to wait for a first worker before giving up (default {WAIT_WORKERS:g})")
 
 
-def run(args):
-    from qauv.cosim.commands.output import check_out_dir
-    from qauv.cosim.progress import ProgressBar
-    from qauv.studies.campaigns.sweep import run_sweep
-    from qauv.studies.campaigns.sweep_spec import load_spec, with_settings
+def run(args: argparse.Namespace) -> int:
+    from qauv.studies.campaigns.sweep import run_sweep  # inside: distributed (a second), not for `qauv sweep --help`
 
     spec = with_settings(load_spec(args.spec), args.set)
     out = check_out_dir(args.out or Path("results/sweep") / args.spec.stem)
-    if not prepare([spec], args):
-        return 1
+    prepare([spec], args)
     bar = ProgressBar(f"{args.spec.name} ", lines=True)
     lines = []
     try:
@@ -79,14 +81,16 @@ def run(args):
     return 0
 
 
-def prepare(specs, args):
-    """Check --workers and --wait-workers; build the FMUs the specs use when stale; False if a build failed."""
-    import sys
+def prepare(specs: Sequence[SweepSpec], args: argparse.Namespace) -> None:
+    """Check --workers and --wait-workers; build the FMUs the specs use when stale.
 
-    from qauv.cosim.commands.prebuild import build_stale
-    from qauv.errors import BuildError, ConfigurationError
-    from qauv.studies.campaigns.sweep_spec import base_system
-
+    Raises
+    ------
+    qauv.errors.ConfigurationError
+        An option out of its range.
+    qauv.errors.BuildError
+        A build failed (exit code 1).
+    """
     if args.workers is not None and args.workers < 1:
         raise ConfigurationError(f"--workers {args.workers}: expected at least 1")
     if not args.wait_workers > 0:
@@ -94,18 +98,13 @@ def prepare(specs, args):
     timeout = getattr(args, "case_timeout", None)
     if timeout is not None and not 0 < timeout < float("inf"):
         raise ConfigurationError(f"--case-timeout {timeout:g}: expected a number of seconds > 0")
-    try:
-        for spec in specs:
-            build_stale(base_system(spec), by_name=False)  # the spec's fmu_dir names its FMUs' folder
-    except BuildError as error:
-        print(f"qauv {args.command}: {error}", file=sys.stderr)
-        return False
-    return True
+    for spec in specs:
+        build_stale(base_system(spec), by_name=False)  # the spec's fmu_dir names its FMUs' folder
 
 
-def summary_printer(bar):
+def summary_printer(bar: ProgressBar) -> Callable[[object], None]:
     """print, after clearing the progress bar `bar` (the closing line of each sweep, as it ends)."""
-    def summary(tally):
+    def summary(tally: object) -> None:
         bar.close()
         print(tally)
     return summary

@@ -1,16 +1,35 @@
-"""What `qauv run` shows after a run: the figures and one summary line of tracking errors and speed."""
+"""What `qauv run` writes beside result.csv and run.json for this package (PaperReport, imported by
+qauv.studies.run.outputs once the figure worker has started): the figures and one summary line of tracking errors
+and speed, run.mcap (--mcap) and the animation (--animate)."""
+from __future__ import annotations
+
 import sys
+from typing import TYPE_CHECKING, Any
 
 from qauv.cosim.engine.results import MissingColumn, Result, last_row, read_result
+from qauv.errors import ConfigurationError
+from qauv.fmus.slaves.qauv_bridge import COUNTERS
+from qauv.studies.figures.animation import animate
+from qauv.studies.figures.data import FigureData, run_figure_data
+from qauv.studies.ros2.recording import McapSink, reference_path, rows_between, vehicle_geometry
 from qauv.studies.scenario import CONTROLLER_INTERFACE, PLANT_INTERFACE, interface_mismatch, thrust_limits
 from qauv.studies.tracking import TrackingSummary, tracking
+
+if TYPE_CHECKING:
+    from collections.abc import Callable, Mapping
+    from pathlib import Path
+
+    from qauv.cosim.engine.master import Run
+    from qauv.cosim.engine.plan import Plan
+    from qauv.cosim.engine.row_sinks import RowWriter, RunColumns
+    from qauv.studies.figures.worker import FigureWorker
 
 #: Every figure `qauv run` may draw into its folder (qauv.studies.figures.plots.run_figures).
 FIGURES = ("path.png", "errors.png", "attitude.png", "velocities.png", "thrusts.png", "current.png",
            "navigation.png")
 
 
-def remove_figures(out):
+def remove_figures(out: Path) -> None:
     """Remove the figures an earlier run drew into the folder `out`, so that none outlives the run it shows.
 
     Parameters
@@ -29,21 +48,20 @@ class Observations:
     `factories()` are the observers to give Master.run; after the run, `figures` and `summary` hold them.
     """
 
-    def __init__(self, plan):
+    def __init__(self, plan: Plan) -> None:
         self.plan = plan
-        self.figures = self.summary = None
+        self.figures: FigureData | None = None
+        self.summary: TrackingSummary | None = None
 
-    def factories(self):
+    def factories(self) -> list[Callable[[RunColumns], RowWriter]]:
         """The observer factories f(columns) for Master.run(..., observers=...) (row_sinks.RunColumns)."""
-        from qauv.studies.figures.data import run_figure_data
-
         figure_data = run_figure_data(self.plan.n_steps + 1)
 
-        def figures(columns):
+        def figures(columns: RunColumns) -> RowWriter:
             self.figures = figure_data(columns)
             return self.figures
 
-        def summary(columns):
+        def summary(columns: RunColumns) -> RowWriter:
             self.summary = TrackingSummary(columns.names, columns.units, self.plan.start_time, self.plan.stop_time)
             return self.summary
 
@@ -51,7 +69,55 @@ class Observations:
         return [figures] + ([summary] if ours else [])
 
 
-def report(plan, outcome, out, worker=None, observed=None):
+class PaperReport:
+    """What draws and records for `qauv run` (qauv.studies.run.outputs.PaperOutputs, which starts the figure worker):
+    the report (its observers of every row, Observations, so that no row is kept in memory for it; then `report`),
+    run.mcap (--mcap) and the animation (--animate).
+
+    Parameters
+    ----------
+    chosen : dict
+        The outputs asked for (qauv.studies.commands.run.options): mcap, mcap_rate (Hz or None), animate,
+        animate_speed (simulated s per s of film), animate_fps (frames per s).
+    """
+
+    def __init__(self, chosen: Mapping[str, Any]) -> None:
+        self.chosen = chosen
+        self.observed: Observations | None = None
+        self.vehicle: dict[str, float] | None = None
+
+    def clear(self, out: Path) -> None:
+        """Remove the figures an earlier run drew into `out` (remove_figures)."""
+        remove_figures(out)
+
+    def observers(self, plan: Plan, out: Path) -> list[Callable[[RunColumns], RowWriter]]:
+        """The ROS 2 recording's (--mcap) and the report's observers; ConfigurationError for --animate without our
+        plant."""
+        chosen = self.chosen
+        self.vehicle = vehicle_geometry(plan)
+        if chosen["animate"] and self.vehicle is None:
+            raise ConfigurationError("--animate: the system has no instance plant with the QAUV plant's parameters "
+                                     "(x0, y0, alpha, F_max)")
+        recording = [McapSink(out / "run.mcap", rows_between(plan.step, chosen["mcap_rate"]), self.vehicle,
+                              reference_path(plan))] if chosen["mcap"] else []
+        self.observed = Observations(plan)
+        return [*recording, *self.observed.factories()]
+
+    def after(self, plan: Plan, outcome: Run, out: Path, worker: FigureWorker | None) -> None:
+        """The figures (drawn by `worker` when it can) and the summary line (`report`), then the animation."""
+        report(plan, outcome, out, worker, self.observed)
+        chosen = self.chosen
+        if chosen["mcap"]:
+            print(f"wrote {out / 'run.mcap'}")
+        if chosen["animate"] and self.vehicle is not None:
+            # the rows, where the run kept none (its report observed them as they came): result.csv read back
+            result = outcome.result if outcome.result is not None else read_result(outcome.path)
+            for path in animate(result, out, self.vehicle, chosen["animate_speed"], chosen["animate_fps"]):
+                print(f"wrote {path}")
+
+
+def report(plan: Plan, outcome: Run, out: Path, worker: FigureWorker | None = None,
+           observed: Observations | None = None) -> None:
     """Write the run's figures into `out` and print the summary line; skip what the system or the result cannot give.
 
     Figures need our plant (instance `plant` with its interface): with our
@@ -89,7 +155,7 @@ def report(plan, outcome, out, worker=None, observed=None):
         print(f"tracking errors skipped: {controller}", file=sys.stderr)
     else:
         t = observed.summary.tracking() if observed is not None and observed.summary is not None else \
-            tracking(result)
+            tracking(result if isinstance(result, Result) else read_result(outcome.path))
         (ex, ey, ez), start = t.max_error, t.transient_end
         parts.insert(0, f"max |e_x| {ex:.3f} m, |e_y| {ey:.3f} m, |e_z| {ez:.3f} m; steady-state error "
                         f"{t.steady_error:.3f} m (mean |e| after t = {start:g} s)")
@@ -98,7 +164,7 @@ def report(plan, outcome, out, worker=None, observed=None):
         print(line)
 
 
-def _last_values(outcome, result):
+def _last_values(outcome: Run, result: Result | FigureData) -> Mapping[str, float | str]:
     """{column: value} of the run's last row: from the rows in memory, else from the end of result.csv (a report
     drawn from decimated data keeps no row)."""
     if isinstance(result, Result):
@@ -106,7 +172,7 @@ def _last_values(outcome, result):
     return last_row(outcome.path)
 
 
-def bridge_lines(plan, last):
+def bridge_lines(plan: Plan, last: Mapping[str, float | str]) -> list[str]:
     """One line per QAUVBridge instance: its requests applied and missed and the datagrams it refused, by why
     (the counters of its last row; docs/hardware-in-the-loop.md §3); no line for one whose counters are not
     recorded.
@@ -124,8 +190,6 @@ def bridge_lines(plan, last):
     bridges = [i for i in plan.instances if i.model.modelName == "QAUVBridge"]
     if not bridges:
         return []
-    from qauv.fmus.slaves.qauv_bridge import COUNTERS
-
     lines = []
     for instance in bridges:
         columns = {n: f"{instance.name}.{n}" for n in COUNTERS}
@@ -157,7 +221,7 @@ def _figures(worker, result, out, limits, plant_only):
     """The figures of plots.run_figures, drawn by `worker` when it can, else here."""
     paths = worker.figures(result, out, limits, plant_only) if worker is not None else None
     if paths is None:
-        from qauv.studies.figures.plots import run_figures
+        from qauv.studies.figures.plots import run_figures  # inside: matplotlib: here only when the worker cannot draw
 
         paths = run_figures(result, out, limits, plant_only)
     return paths

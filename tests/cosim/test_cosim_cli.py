@@ -1,7 +1,6 @@
 """qauv.cosim's command line on its own (the generic commands, no default system) and with a default system that is
 not the paper's: the generic `run` takes its system from its caller (docs/python-api.md)."""
 import json
-from contextlib import nullcontext
 
 import numpy as np
 
@@ -23,21 +22,63 @@ def test_run_without_a_system_and_without_a_default_is_refused_in_one_line(tmp_p
     assert not (tmp_path / "out").exists()
 
 
-def test_run_takes_the_default_system_its_caller_gives(plant_fmu, tmp_path, capsys):
-    """A plant alone at z = 5 m, neutral and at rest, as the default: it stays there, and run.json names it."""
-    reports = []
+OWN_RUN = """
+from qauv.cosim.commands import run as generic
+from qauv.cosim.commands.run import RunOutputs
+
+HELP, add_arguments = generic.HELP, generic.add_arguments
+EVENTS = []
+
+
+class Logged(RunOutputs):
+    def __enter__(self):
+        EVENTS.append("entered")
+        return self
+
+    def __exit__(self, *exc):
+        EVENTS.append("left")
+
+    def clear(self, out):
+        EVENTS.append(("clear", out))
+
+    def observers(self, plan, out):
+        class Counter:
+            def __init__(self, columns):
+                self.rows, self.names = 0, columns.names
+
+            def write(self, rows, strings):
+                self.rows += len(rows)
+
+            def close(self):
+                EVENTS.append(("rows", self.rows, self.names[:2]))
+        return [Counter]
+
+    def after(self, plan, outcome, out):
+        EVENTS.append(("after", outcome.rows, out))
+
+
+def run(args):
+    args.outputs = Logged()
+    return generic.run(args)
+"""
+
+
+def test_run_takes_the_default_system_and_the_outputs_its_caller_gives(plant_fmu, tmp_path, monkeypatch):
+    """A plant alone at z = 5 m, neutral and at rest, as the default: it stays there, and run.json names it; an
+    application's `run` command gives the outputs (RunOutputs): entered before the run, its folder cleared, its
+    observer sees every row, after() once the run is written, left at the end, each once and in that order."""
+    (tmp_path / "own_run.py").write_text(OWN_RUN)
+    monkeypatch.syspath_prepend(str(tmp_path))
+    import own_run  # type: ignore[import-not-found]
 
     def system(ocean):
         return System([Component("vehicle", plant_fmu, {"z_init": 5.0})], stop_time=1.0, step=0.01)
 
-    def report(system_file):  # prepared before the run: what it gives draws after it
-        reports.append(("prepared", system_file))
-        return nullcontext(lambda plan, outcome, out: reports.append(out))
-
-    default = DefaultSystem("one resting plant", system, report=report)
-    assert cli.main(["run", "--out", str(tmp_path)], default_system=default) == 0
-    result = read_result(tmp_path / "result.csv")
+    default = DefaultSystem("one resting plant", system)
+    out = tmp_path / "out"
+    assert cli.main(["run", "--out", str(out)], commands={"run": "own_run"}, default_system=default) == 0
+    result = read_result(out / "result.csv")
     assert result.time[-1] == 1.0 and np.all(result["vehicle.z"] == 5.0)
-    assert json.loads((tmp_path / "run.json").read_text())["system"] == "one resting plant"
-    assert reports == [("prepared", None), tmp_path], "the default's report is prepared once and draws once, after " \
-                                                       "the run"
+    assert json.loads((out / "run.json").read_text())["system"] == "one resting plant"
+    assert own_run.EVENTS == ["entered", ("clear", out), ("rows", 101, ["time", "vehicle.x"]), ("after", 101, out),
+                              "left"]

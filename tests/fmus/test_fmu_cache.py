@@ -94,7 +94,16 @@ def test_fmu_dir_names_the_folder_for_the_command(tmp_path, monkeypatch, capsys,
     for fmu in (plant_fmu, controller_fmu):
         shutil.copy2(fmu, mine)  # newer than the sources: not rebuilt
     monkeypatch.chdir(tmp_path)
+    seen = []
+    real_run = master.Master.run
+
+    def run(self, *args, **kwargs):
+        seen.append((os.environ.get("QAUV_FMU_DIR"), fmu_dir()))
+        return real_run(self, *args, **kwargs)
+    monkeypatch.setattr(master.Master, "run", run)
     assert main(["run", "--stop-time", "0.05", "--fmu-dir", "mine", "--out", "out"]) == 0
+    assert seen == [(None, mine)], "--fmu-dir went through the environment (its child processes would inherit it)"
+    assert fmu_dir() == cache_root() / "fmus" / sources_digest(), "--fmu-dir outlived its command"
     assert "building" not in capsys.readouterr().err
     info = json.loads((tmp_path / "out" / "run.json").read_text())
     assert {name: i["fmu"] for name, i in info["instances"].items()} == {

@@ -59,7 +59,7 @@ def test_a_worker_that_died_leaves_the_figures_to_the_caller(short_run, tmp_path
 
 def test_a_run_whose_worker_died_still_gets_its_figures(short_run, tmp_path, plant_fmu, monkeypatch, capsys):
     """report() with a dead worker draws in this process: the same figures."""
-    from qauv.cosim.commands.planning import planned
+    from qauv.cosim.commands._running import planned
     from qauv.cosim.engine.master import Master
     from qauv.studies.run.default_system import PAPER
 
@@ -103,7 +103,7 @@ def workers_of(pid):
     while grew:
         grown = family | {child for child, parent in parents.items() if parent in family}
         family, grew = grown, grown != family
-    return [p for p in family - {pid} if b"figure_worker.py" in commands.get(p, b"")]
+    return [p for p in family - {pid} if b"figures/worker.py" in commands.get(p, b"")]
 
 
 @pytest.mark.skipif(not Path("/proc/self/stat").exists(), reason="reads the process table from /proc")
@@ -133,10 +133,10 @@ def test_ctrl_c_ends_the_run_and_its_worker_in_one_line(tmp_path, plant_fmu, con
 
 def test_the_worker_starts_for_the_papers_system_and_for_a_system_file_only_with_our_plant(
         tmp_path, user_cache, plant_fmu, controller_fmu, monkeypatch, capsys):
-    from qauv.studies.run import default_system
+    from qauv.studies.run import outputs
 
-    started, start = [], default_system._worker
-    monkeypatch.setattr(default_system, "_worker", lambda: started.append(1) or start())
+    started, start = [], outputs._worker
+    monkeypatch.setattr(outputs, "_worker", lambda: started.append(1) or start())
     monkeypatch.setenv("XDG_CACHE_HOME", str(user_cache))
     monkeypatch.setenv("QAUV_FMU_DIR", str(plant_fmu.parent))
     for name, expected in (("plant", 1), ("vehicle", 0)):  # "vehicle": no instance plant, no figure to draw
