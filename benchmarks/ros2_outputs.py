@@ -38,7 +38,8 @@ from qauv.cosim.engine.master import Master
 from qauv.cosim.engine.plan import make_plan
 from qauv.studies.figures.animation import FPS, SIZE, SPEED, animate
 from qauv.studies.ros2.blocks import BlockWriter
-from qauv.studies.ros2.recording import CHUNK_BYTES, McapSink, Recording, reference_path, rows_between, vehicle_geometry
+from qauv.studies.ros2.recording import McapSink, reference_path, rows_between, vehicle_geometry
+from qauv.studies.ros2.writer import CHUNK_BYTES, Recording
 from qauv.studies.scenario import paper_system
 
 sys.path.insert(0, str(Path(__file__).parent))

@@ -22,7 +22,8 @@ from distributed import LocalCluster
 from qauv.studies.campaigns.sweep import run_sweep
 from qauv.studies.campaigns.sweep_spec import loads_spec
 from qauv.studies.commands.sweep import prepare
-from qauv.studies.robustness.study import checked_studies, run_robustness, study_spec
+from qauv.studies.robustness.campaign import run_robustness
+from qauv.studies.robustness.study import checked_studies, study_spec
 
 
 def rate(spec, workers, out):

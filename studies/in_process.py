@@ -4,13 +4,36 @@ It is the same sampled loop as the FMUs under the Gauss-Seidel master with
 order [controller, plant] (zero-order hold, no delay), so it serves as the
 speed floor of the benchmark and as a check of the master, value for value.
 """
+from __future__ import annotations
+
+from typing import TYPE_CHECKING
+
 import numpy as np
 
 from qauv.controller import ControllerGains, ReferenceParameters, Tracker
 from qauv.plant import STATE_NAMES, PlantSimulator, Vehicle
 
+if TYPE_CHECKING:
+    from collections.abc import Mapping
+    from typing import Any, Protocol, TypeVar
 
-def closed_loop(initial_state, n_steps, step, gains=None, reference=None, start_time=0.0, current=None, tracker=None):
+    from numpy.typing import NDArray
+
+    SampleT = TypeVar("SampleT")
+
+    class LoopController(Protocol[SampleT]):
+        """A controller of the sampled loop: sample(t, y) -> a sample (with `outputs`), advance(sample, h), as
+        Tracker and qauv.controller.baseline.BaselineTracker."""
+
+        def sample(self, t: float, y: tuple[float, ...], /) -> SampleT: ...
+
+        def advance(self, sample: SampleT, h: float, /) -> None: ...
+
+
+def closed_loop(initial_state: Mapping[str, float], n_steps: int, step: float, gains: ControllerGains | None = None,
+                reference: ReferenceParameters | None = None, start_time: float = 0.0,
+                current: tuple[float, ...] | None = None,
+                tracker: LoopController[Any] | None = None) -> tuple[NDArray[np.float64], NDArray[np.float64]]:
     """Plant states (n_steps + 1, 12) and thrust commands F_c (n_steps + 1, 4) at each communication point.
 
     initial_state: {name: value} of the plant's *_init parameters (others zero);

@@ -7,7 +7,18 @@ controller.F1..F4, before saturation, N) and its applied thrusts
 F1_applied..F4_applied (N); the tracking error is the position minus the
 scenario's reference trajectory at the row's time, η1 − η1d(t).
 """
+from __future__ import annotations
+
+from typing import TYPE_CHECKING
+
 import numpy as np
+
+if TYPE_CHECKING:
+    from collections.abc import Callable, Sequence
+
+    from numpy.typing import NDArray
+
+    from qauv.cosim.engine.results import Result
 
 #: The metrics, in the order cases.csv lists them, with their units.
 METRICS = {"max_error": "m", "steady_error": "m", "max_steady_error": "m", "saturation_fraction": "1",
@@ -19,7 +30,7 @@ APPLIED = tuple(f"plant.F{i}_applied" for i in range(1, 5))
 COLUMNS = POSITION + COMMANDS + APPLIED
 
 
-def position_errors(result, reference):
+def position_errors(result: Result, reference: Callable[[float], Sequence[float]]) -> NDArray[np.float64]:
     """(rows, 3) array of η1 − η1d(t) (m): the plant's x, y, z minus `reference` at each row's time.
 
     reference: the scenario's trajectory, t -> (x_d, y_d, z_d, ...) (controller.trajectories).
@@ -28,7 +39,8 @@ def position_errors(result, reference):
     return np.column_stack([result[name] for name in POSITION]) - eta1_d
 
 
-def case_metrics(result, t_steady, F_min, F_max, reference):
+def case_metrics(result: Result, t_steady: float, F_min: float, F_max: float,
+                 reference: Callable[[float], Sequence[float]]) -> dict[str, float]:
     """The METRICS of one run.
 
     Parameters

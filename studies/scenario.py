@@ -12,11 +12,24 @@ plant sees the current the ocean sampled at t + h. With sensing, instances
 `sensors` (QAUVSensors.fmu) and `navigation` (QAUVNavigation.fmu) come between
 plant and controller, which takes the filter's estimate (docs/sensing.md §5).
 """
+from __future__ import annotations
+
 import math
 
+from qauv.controller.references import REFERENCE_EXTERNAL, REFERENCE_NAMES, REFERENCE_SPIRAL, ReferenceParameters
 from qauv.controller.tracker import OUTPUTS
 from qauv.cosim.engine.system import Component, Connection, System
+from qauv.errors import ConfigurationError
+from qauv.fmus.packaging.cache import fmu_dir as package_fmu_dir
 from qauv.plant import STATE_NAMES
+
+TYPE_CHECKING = False  # typing.TYPE_CHECKING without loading typing; pyright and ruff take it as True
+if TYPE_CHECKING:
+    from collections.abc import Mapping
+    from pathlib import Path
+
+    from qauv.controller.trajectories import Trajectory
+    from qauv.cosim.engine.plan import Plan
 
 #: The instances of the paper's closed loop and the model identifier of the FMU each runs.
 FMUS = {"ocean": "OceanCurrent", "plant": "QAUVPlant", "controller": "QAUVController", "sensors": "QAUVSensors",
@@ -25,7 +38,7 @@ FMUS = {"ocean": "OceanCurrent", "plant": "QAUVPlant", "controller": "QAUVContro
 INITIAL_STATE = {"x_init": 40.0, "y_init": 0.0, "z_init": 0.0, "psi_init": math.pi / 2}
 
 
-def fmu_folder(fmu_dir=None):
+def fmu_folder(fmu_dir: str | Path | None = None) -> Path:
     """The folder of the paper's FMUs: `fmu_dir` if given, else --fmu-dir / QAUV_FMU_DIR, else the user cache.
 
     Parameters
@@ -37,17 +50,17 @@ def fmu_folder(fmu_dir=None):
     pathlib.Path
         See qauv.fmus.packaging.cache.fmu_dir.
     """
-    from qauv.fmus.packaging.cache import fmu_dir as package_fmu_dir
-
     return package_fmu_dir(fmu_dir)
 
 
-def paper_fmu(instance, fmu_dir=None):
+def paper_fmu(instance: str, fmu_dir: str | Path | None = None) -> Path:
     """The FMU file of the paper's instance `instance` ("plant", "controller", "ocean") in fmu_folder(fmu_dir)."""
     return fmu_folder(fmu_dir) / f"{FMUS[instance]}.fmu"
 
 
-def paper_system(controller=None, fmu_dir=None, stop_time=600.0, step=0.01, ocean=None, sensing=None):
+def paper_system(controller: Mapping[str, object] | None = None, fmu_dir: str | Path | None = None,
+                 stop_time: float = 600.0, step: float = 0.01, ocean: Mapping[str, object] | None = None,
+                 sensing: Mapping[str, object] | None = None) -> System:
     """The System of the paper's Section 5; `controller`: controller parameters to set, by FMU name.
 
     fmu_dir: the folder of the FMUs (default: fmu_folder()). ocean: None for
@@ -72,7 +85,7 @@ def paper_system(controller=None, fmu_dir=None, stop_time=600.0, step=0.01, ocea
                   order=order, connections=None if sensing is None else sensing_connections(ocean is not None))
 
 
-def navigation_prior(initial_state, std=2.0):
+def navigation_prior(initial_state: Mapping[str, float], std: float = 2.0) -> dict[str, float]:
     """QAUVNavigation parameters of a prior at the plant's initial position, `std` m per axis (a surface fix).
 
     initial_state: {name: value} of the plant's *_init parameters (x_init, y_init, z_init in m).
@@ -81,20 +94,20 @@ def navigation_prior(initial_state, std=2.0):
             "position_init_z": initial_state.get("z_init", 0.0), "position_init_std": std}
 
 
-def sensing_connections(ocean=False):
+def sensing_connections(ocean: bool = False) -> list[Connection]:
     """The connections of the sensing loop: plant -> sensors -> navigation -> controller -> plant, by name.
 
     The filter's estimate, not the plant's states, feeds the controller; with `ocean`, the ocean's current
     feeds the plant. A list of Connection.
     """
-    from qauv.fmus.slaves.ocean_current import OUTPUTS as CURRENT
-    from qauv.fmus.slaves.qauv_navigation import FLAG_INPUTS, MEASUREMENT_INPUTS
+    from qauv.fmus.slaves import ocean_current, qauv_navigation  # inside: they load pythonfmu; sensing runs only
 
     links = [("plant", n, "sensors") for n in STATE_NAMES]
-    links += [("sensors", n, "navigation") for n in (*(n for n, _ in MEASUREMENT_INPUTS), *FLAG_INPUTS)]
+    links += [("sensors", n, "navigation")
+              for n in (*(n for n, _ in qauv_navigation.MEASUREMENT_INPUTS), *qauv_navigation.FLAG_INPUTS)]
     links += [("navigation", n, "controller") for n in STATE_NAMES]
     links += [("controller", f"F{i}", "plant") for i in range(1, 5)]
-    links += [("ocean", n, "plant") for n, _ in CURRENT] if ocean else []
+    links += [("ocean", n, "plant") for n, _ in ocean_current.OUTPUTS] if ocean else []
     return [Connection(source, name, target, name) for source, name, target in links]
 
 
@@ -104,7 +117,7 @@ PLANT_INTERFACE = {**{f"F{i}": "input" for i in range(1, 5)}, **{s: "output" for
 CONTROLLER_INTERFACE = {**{s: "input" for s in STATE_NAMES}, **{name: "output" for name, _, _ in OUTPUTS}}
 
 
-def interface_mismatch(plan, name, interface, what):
+def interface_mismatch(plan: Plan, name: str, interface: Mapping[str, str], what: str) -> str | None:
     """None when instance `name` of the Plan has every Real variable of `interface`; else why not (one line)."""
     if name not in [i.name for i in plan.instances]:
         return f"no instance {name!r} ({what})"
@@ -117,7 +130,7 @@ def interface_mismatch(plan, name, interface, what):
     return None
 
 
-def scenario_reference(plan):
+def scenario_reference(plan: Plan) -> Trajectory:
     """The scenario's reference trajectory of a Plan: t (s) -> (x_d, y_d, z_d, x_d_dot, y_d_dot, z_d_dot), m and m/s.
 
     The paper's spiral (eq. (52), the defaults of controller.references), with
@@ -126,23 +139,36 @@ def scenario_reference(plan):
     measures against the one it tracked (docs/controllers.md §2). The defaults
     are this package's, not read back from a model description, whose decimal
     start values need not be the same doubles. ConfigurationError for the
-    external reference, which the study does not know.
+    external reference, which the study does not know, and for a parameter
+    of another type than our controller's (reference Integer, ref_* Real).
     """
-    from qauv.controller.references import REFERENCE_EXTERNAL, REFERENCE_NAMES, ReferenceParameters
-    from qauv.errors import ConfigurationError
-
     names = [i.name for i in plan.instances]
     settings = plan.instance("controller").parameters if "controller" in names else []
-    parameters = ReferenceParameters(**{v.name: value for v, value in settings if v.name in REFERENCE_NAMES})
+    values = {v.name: value for v, value in settings if v.name in REFERENCE_NAMES}
+    reference = values.pop("reference", REFERENCE_SPIRAL)
+    if isinstance(reference, bool) or not isinstance(reference, int):
+        raise ConfigurationError(f"controller.reference = {reference!r}: expected an Integer")
+    parameters = ReferenceParameters(reference, **{n: _number(f"controller.{n}", value) for n, value in values.items()})
     if parameters.reference == REFERENCE_EXTERNAL:
         raise ConfigurationError(f"controller.reference = {REFERENCE_EXTERNAL} (external): the metrics need the "
                                  "scenario's trajectory, which an external reference does not give")
-    return parameters.validate().trajectory()
+    trajectory = parameters.validate().trajectory()
+    assert trajectory is not None  # only the external reference, refused above, has none
+    return trajectory
 
 
-def thrust_limits(plan):
-    """(F_min, F_max) in N of the instance `plant` of a Plan; KeyError when there is no such instance."""
+def thrust_limits(plan: Plan) -> tuple[float, float]:
+    """(F_min, F_max) in N of the instance `plant` of a Plan; KeyError when there is no such instance,
+    ConfigurationError when they are not numbers."""
     if "plant" not in [i.name for i in plan.instances]:
         raise KeyError("no instance 'plant'")
     plant = plan.instance("plant")
-    return plant.parameter_value("F_min"), plant.parameter_value("F_max")
+    F_min, F_max = (_number(f"plant.{n}", plant.parameter_value(n)) for n in ("F_min", "F_max"))
+    return F_min, F_max
+
+
+def _number(name: str, value: float | int | bool | str) -> float:
+    """The value of the Real (or Integer) parameter `name`; ConfigurationError for a Boolean or String one."""
+    if isinstance(value, bool) or not isinstance(value, (int, float)):
+        raise ConfigurationError(f"{name} = {value!r}: expected a number")
+    return value

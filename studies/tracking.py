@@ -4,9 +4,18 @@ They read the controller's diagnostic outputs (e_x, e_y, e_z = position minus
 reference, psi_ref) and the plant's outputs from a `cosim.results.Result`,
 under the instance names of the paper's system.
 """
+from __future__ import annotations
+
+from collections.abc import Iterable, Sequence
 from dataclasses import dataclass
+from typing import TYPE_CHECKING
 
 import numpy as np
+
+from qauv.cosim.engine.results import Result
+
+if TYPE_CHECKING:
+    from numpy.typing import NDArray
 
 #: Time (s after the start) taken as the end of the start-up transient; runs
 #: shorter than twice this take their first half as the transient.
@@ -18,39 +27,39 @@ ERRORS = ("e_x", "e_y", "e_z")
 class Tracking:
     """Max |e_x|, |e_y|, |e_z| (m) over the run and after the transient, and the steady-state error norm."""
 
-    max_error: tuple
-    max_error_after: tuple
+    max_error: tuple[float, ...]
+    max_error_after: tuple[float, ...]
     steady_error: float  # mean |(e_x, e_y, e_z)| after the transient, m
     transient_end: float  # s
 
 
-def transient_end(time):
+def transient_end(time: Sequence[float] | NDArray[np.float64]) -> float:
     """End of the start-up transient (s) for a run over the times `time`."""
     start, stop = time[0], time[-1]
     return start + transient_length(stop - start)
 
 
-def transient_length(duration):
+def transient_length(duration: float) -> float:
     """The start-up transient (s) of a run of `duration` s: TRANSIENT, or half the run when that is shorter."""
     return min(TRANSIENT, duration / 2)
 
 
-def errors(result, controller="controller"):
+def errors(result: Result, controller: str = "controller") -> NDArray[np.float64]:
     """(rows, 3) array of the position errors e_x, e_y, e_z (m)."""
     return np.column_stack([result[f"{controller}.{e}"] for e in ERRORS])
 
 
-def yaw_error(result, plant="plant", controller="controller"):
+def yaw_error(result: Result, plant: str = "plant", controller: str = "controller") -> NDArray[np.float64]:
     """psi - psi_ref (rad), both unwrapped."""
     return result[f"{plant}.psi"] - result[f"{controller}.psi_ref"]
 
 
-def after_transient(result):
+def after_transient(result: Result) -> NDArray[np.bool_]:
     """Boolean mask of the rows after the start-up transient."""
     return result.time >= transient_end(result.time)
 
 
-def tracking(result, controller="controller"):
+def tracking(result: Result, controller: str = "controller") -> Tracking:
     """The Tracking measures of `result`."""
     e = np.abs(errors(result, controller))
     after = after_transient(result)
@@ -67,15 +76,14 @@ class TrackingSummary:
     result takes the run's last row instead, the same unless an FMU ended the run early.
     """
 
-    def __init__(self, names, units, start, stop, controller="controller"):
+    def __init__(self, names: Iterable[str], units: Iterable[str], start: float, stop: float,
+                 controller: str = "controller") -> None:
         self.names, self.units, self.controller = list(names), list(units), controller
         self.end = transient_end((start, stop))
         self.max_error = self.max_after = np.zeros(3)
         self.total, self.count, self.last_time = 0.0, 0, start
 
-    def write(self, rows, strings=()):
-        from qauv.cosim.engine.results import Result
-
+    def write(self, rows: NDArray[np.float64], strings: Sequence[str] = ()) -> None:
         if len(rows) == 0:
             return
         block = Result(self.names, self.units, np.asarray(rows))
@@ -87,10 +95,10 @@ class TrackingSummary:
             self.total += float(np.linalg.norm(e[after], axis=1).sum())
             self.count += int(after.sum())
 
-    def close(self):
+    def close(self) -> None:
         pass
 
-    def tracking(self):
+    def tracking(self) -> Tracking:
         """The Tracking measures of the rows so far (steady_error NaN before the transient's end)."""
         return Tracking(max_error=tuple(self.max_error.tolist()), max_error_after=tuple(self.max_after.tolist()),
                         steady_error=self.total / self.count if self.count else float("nan"),

@@ -15,8 +15,11 @@ invariant under that rotation, a shift in z and in time). In coordinates that
 turn with the vehicle, zeta_k = S(-omega k h) dx_k, the step is time-invariant:
 zeta_(k+1) = S(-omega h) A0 zeta_k. Units SI: m, rad, m/s, rad/s, N.
 """
+from __future__ import annotations
+
 import math
 from dataclasses import dataclass
+from typing import TYPE_CHECKING, Any
 
 import control
 import numpy as np
@@ -27,6 +30,12 @@ from qauv.cosim.engine.linearize_fmu import central_differences
 from qauv.plant import STATE_NAMES, PlantSimulator, Vehicle, VehicleParameters
 from qauv.plant.thrusters import APPLIED_NAMES
 from qauv.studies.scenario import INITIAL_STATE
+
+if TYPE_CHECKING:
+    from collections.abc import Sequence
+
+    from numpy.typing import NDArray
+
 
 #: Central-difference step, relative to max(1, |value|).
 RELATIVE_STEP = 1e-6
@@ -56,11 +65,11 @@ class SteadyMotion:
     plant: PlantSimulator
     tracker: Tracker
     yaw_rate: float
-    current: tuple = None
-    reference: ReferenceParameters = None
+    current: tuple[float, ...] | None = None
+    reference: ReferenceParameters | None = None
 
 
-def reference_for(motion, speed=1.0):
+def reference_for(motion: str, speed: float = 1.0) -> ReferenceParameters:
     """ReferenceParameters of a 'line' (speed m/s, level), 'turn' (the paper's spiral) or 'circle' motion."""
     if motion == "line":
         return ReferenceParameters(reference=REFERENCE_LINE, ref_speed=speed, ref_z_rate=0.0)
@@ -71,8 +80,10 @@ def reference_for(motion, speed=1.0):
     raise SteadyMotionError(f"motion = {motion!r}: expected 'line', 'turn' (the paper's spiral) or 'circle'")
 
 
-def steady_motion(gains=None, reference=None, params=None, T_thruster=0.0, current=None, t0=300.0, step=0.01,
-                  model=None):
+def steady_motion(gains: ControllerGains | None = None, reference: ReferenceParameters | None = None,
+                  params: VehicleParameters | None = None, T_thruster: float = 0.0,
+                  current: tuple[float, ...] | None = None, t0: float = 300.0, step: float = 0.01,
+                  model: VehicleParameters | None = None) -> SteadyMotion:
     """Run the closed loop from the paper's initial state to t0 (s) and check that it has settled.
 
     Parameters
@@ -136,7 +147,8 @@ def steady_motion(gains=None, reference=None, params=None, T_thruster=0.0, curre
     return SteadyMotion(n_steps * step, step, plant, tracker, omega, current, reference)
 
 
-def at_same_point(motion, T_thruster=None, gains=None):
+def at_same_point(motion: SteadyMotion, T_thruster: float | None = None,
+                  gains: ControllerGains | None = None) -> SteadyMotion:
     """The motion's point with another thruster lag T_thruster (s) or controller gains, for linearising.
 
     Types 1-3 take the settled point of any type (in still water with the vehicle's parameters they all
@@ -164,14 +176,14 @@ def at_same_point(motion, T_thruster=None, gains=None):
     return SteadyMotion(motion.t0, motion.step, lagged, tracker, motion.yaw_rate, motion.current, motion.reference)
 
 
-def _invariants(state, outputs):
+def _invariants(state: tuple[float, ...], outputs: tuple[float, ...]) -> NDArray[np.float64]:
     """The signals that are constant on a steady motion: phi, theta, body velocities, z1, z2, p_e, F_c."""
     return np.array(state[3:5] + state[6:] + outputs[11:18] + outputs[:4])
 
 
-def tracker_state(tracker):
+def tracker_state(tracker: Tracker) -> tuple[NDArray[np.float64], list[str]]:
     """(values, names) of the tracker's numeric state: the blocks of _TRACKER_BLOCKS it uses."""
-    snap = tracker.snapshot()
+    snap: dict[str, Any] = tracker.snapshot()  # its blocks: tuples, numbers or None
     values, names = [], []
     for key, labels in _TRACKER_BLOCKS:
         block = snap.get(key)
@@ -185,9 +197,9 @@ def tracker_state(tracker):
     return np.array(values, dtype=float), names
 
 
-def set_tracker_state(tracker, values):
+def set_tracker_state(tracker: Tracker, values: Sequence[float] | NDArray[np.float64]) -> None:
     """Put `values` (the order of tracker_state) into the tracker."""
-    snap = tracker.snapshot()
+    snap: dict[str, Any] = tracker.snapshot()  # as in tracker_state
     i = 0
     for key, labels in _TRACKER_BLOCKS:
         block = snap.get(key)
@@ -200,14 +212,14 @@ def set_tracker_state(tracker, values):
     tracker.restore(snap)
 
 
-def controller_step(motion):
+def controller_step(motion: SteadyMotion) -> control.StateSpace:
     """The controller's step at t0 as control.StateSpace (dt = h): x_c(k+1) = A x_c + B y, F_c = C x_c + D y."""
     tracker, t0, h = motion.tracker, motion.t0, motion.step
     x0, names = tracker_state(tracker)
     y0 = np.array(motion.plant.state)
     snap = tracker.snapshot()
 
-    def run(x, y):
+    def run(x: NDArray[np.float64], y: NDArray[np.float64]) -> NDArray[np.float64]:
         set_tracker_state(tracker, x)
         sample = tracker.sample(t0, tuple(y))
         tracker.advance(sample, h)
@@ -218,18 +230,19 @@ def controller_step(motion):
     n = len(x0)
     wrt_x = central_differences(lambda x: run(x, y0), x0, RELATIVE_STEP) if n else np.zeros((n + 4, 0))
     wrt_y = central_differences(lambda y: run(x0, y), y0, RELATIVE_STEP)
-    return control.ss(wrt_x[:n], wrt_y[:n], wrt_x[n:], wrt_y[n:], dt=h, name="controller",
+    # (python-control's annotations give ss() as NonlinearIOSystem | StateSpace: of matrices it is a StateSpace)
+    return control.ss(wrt_x[:n], wrt_y[:n], wrt_x[n:], wrt_y[n:], dt=h, name="controller",  # pyright: ignore[reportReturnType]
                       states=names, inputs=list(STATE_NAMES), outputs=[f"F{i}" for i in (1, 2, 3, 4)])
 
 
-def plant_step(motion):
+def plant_step(motion: SteadyMotion) -> control.StateSpace:
     """The plant's step at t0 as control.StateSpace (dt = h): its states (with the lag's), input F_c, output y."""
     plant, t0, h = motion.plant, motion.t0, motion.step
     lagged = plant.T_thruster > 0
     F0 = np.array(motion.tracker.sample(t0, plant.state).outputs[:4])
     x0 = np.array(plant.state + (plant.F_applied if lagged else ()))
 
-    def run(x, F):
+    def run(x: NDArray[np.float64], F: NDArray[np.float64]) -> NDArray[np.float64]:
         sim = PlantSimulator(plant.vehicle, tuple(x[:12]), plant.n_substeps, plant.T_thruster,
                              tuple(x[12:]) if lagged else (0.0,) * 4)
         sim.step(tuple(F), h, t0, motion.current)
@@ -239,11 +252,12 @@ def plant_step(motion):
     A = central_differences(lambda x: run(x, F0), x0, RELATIVE_STEP)
     B = central_differences(lambda F: run(x0, F), F0, RELATIVE_STEP)
     C = np.eye(len(x0))[:12]
-    return control.ss(A, B, C, np.zeros((12, 4)), dt=h, name="plant", states=names,
+    # (ss() of matrices is a StateSpace, as in controller_step)
+    return control.ss(A, B, C, np.zeros((12, 4)), dt=h, name="plant", states=names,  # pyright: ignore[reportReturnType]
                       inputs=[f"F{i}" for i in (1, 2, 3, 4)], outputs=list(STATE_NAMES))
 
 
-def turning_frame(system, yaw_rate):
+def turning_frame(system: control.StateSpace, yaw_rate: float) -> control.StateSpace:
     """The system with its horizontal state pairs turned by -yaw_rate h after each step (see the module docstring)."""
     if not yaw_rate:
         return system
@@ -254,16 +268,18 @@ def turning_frame(system, yaw_rate):
         if north in labels:
             i, j = labels.index(north), labels.index(east)
             R[i, i], R[i, j], R[j, i], R[j, j] = math.cos(a), -math.sin(a), math.sin(a), math.cos(a)
-    return control.ss(R @ system.A, R @ system.B, system.C, system.D, dt=system.dt, name=system.name,
+    # (ss() of matrices is a StateSpace, as in controller_step)
+    return control.ss(R @ system.A, R @ system.B, system.C, system.D, dt=system.dt, name=system.name,  # pyright: ignore[reportReturnType]
                       states=labels, inputs=list(system.input_labels), outputs=list(system.output_labels))
 
 
-def linearize_loop(motion):
+def linearize_loop(motion: SteadyMotion) -> tuple[control.StateSpace, control.StateSpace]:
     """(plant, controller) as discrete-time StateSpace in the turning frame of the motion."""
     return (turning_frame(plant_step(motion), motion.yaw_rate),
             turning_frame(controller_step(motion), motion.yaw_rate))
 
 
-def closed_loop(plant, controller):
+def closed_loop(plant: control.StateSpace, controller: control.StateSpace) -> control.StateSpace:
     """The loop closed (the controller's F_c is the plant's input, positive feedback): input a thrust added to F_c."""
-    return control.feedback(plant, controller, sign=1)
+    # (python-control's annotations: sys2 an int, after its default; the result any system: of two StateSpace it is one)
+    return control.feedback(plant, controller, sign=1)  # pyright: ignore[reportArgumentType, reportReturnType]

@@ -4,14 +4,24 @@ The trims are `qauv.plant.limit`'s (docs/model.md §12). Writes DIR/limit.csv
 (speed in m/s, peak_thrust_zero_roll and peak_thrust_free_roll in N) and
 DIR/limit.png.
 """
+from __future__ import annotations
+
 import csv
 from dataclasses import dataclass
+from typing import TYPE_CHECKING
 
 from matplotlib.figure import Figure
 
 from qauv.plant import Vehicle
 from qauv.plant.limit import limit_speed, peak_thrust
 from qauv.studies.figures.file import save_figure
+
+if TYPE_CHECKING:
+    from collections.abc import Iterable
+    from pathlib import Path
+
+    from matplotlib.axes import Axes
+
 
 COLUMNS = ("speed", "peak_thrust_zero_roll", "peak_thrust_free_roll")
 
@@ -20,22 +30,22 @@ COLUMNS = ("speed", "peak_thrust_zero_roll", "peak_thrust_free_roll")
 class Limit:
     """Peak thrusts (N) at the speeds (m/s), V* with roll held at zero and free (m/s or None), F_max (N)."""
 
-    speeds: tuple
-    zero_roll: tuple
-    free_roll: tuple
-    v_star_zero_roll: object
-    v_star_free_roll: object
+    speeds: tuple[float, ...]
+    zero_roll: tuple[float, ...]
+    free_roll: tuple[float, ...]
+    v_star_zero_roll: float | None
+    v_star_free_roll: float | None
     F_max: float
 
 
-def compute_limit(speeds):
+def compute_limit(speeds: Iterable[float]) -> Limit:
     """The Limit of the paper's vehicle and spiral at the current speeds `speeds` (m/s)."""
     speeds = tuple(sorted(speeds))
     return Limit(speeds, tuple(peak_thrust(v) for v in speeds), tuple(peak_thrust(v, free_roll=True) for v in speeds),
                  limit_speed(), limit_speed(free_roll=True), Vehicle().F_max)
 
 
-def write_csv(limit, path):
+def write_csv(limit: Limit, path: Path) -> Path:
     """Write the table; return path."""
     with open(path, "w", newline="") as f:
         writer = csv.writer(f)
@@ -44,7 +54,7 @@ def write_csv(limit, path):
     return path
 
 
-def summary(limit):
+def summary(limit: Limit) -> str:
     """V* in one line each, for the terminal."""
     return "\n".join(f"V* ({label}): " + (f"{v:.3f} m/s, where the trim first needs more than {limit.F_max:g} N"
                                           if v is not None else "none within 0-0.5 m/s")
@@ -52,7 +62,7 @@ def summary(limit):
                                       ("roll free", limit.v_star_free_roll)))
 
 
-def draw(limit, path, ax=None):
+def draw(limit: Limit, path: Path, ax: Axes | None = None) -> Path:
     """limit.png: both peak thrusts against the speed, F_max and V*; or draw into `ax`."""
     fig = None
     if ax is None:

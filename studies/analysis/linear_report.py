@@ -4,19 +4,28 @@ What `qauv linearize` prints and writes; `linear_report(...)` computes it,
 `summary`, `write_json` and `write_plots` present it. Units SI: m, rad, m/s,
 rad/s, N.
 """
+from __future__ import annotations
+
 import json
 import math
 from dataclasses import dataclass
 from pathlib import Path
+from typing import TYPE_CHECKING
 
 import control
+import matplotlib.pyplot as plt  # python-control imports it already
 import numpy as np
 
+from qauv.cosim.engine.linearize_fmu import linearize_fmu
 from qauv.errors import ConfigurationError
 from qauv.plant import linear as lin
 from qauv.plant.dynamics import STATE_NAMES, STATE_UNITS
 from qauv.plant.thrusters import APPLIED_NAMES
 from qauv.studies.figures.file import save_figure
+
+if TYPE_CHECKING:
+    from os import PathLike
+
 
 #: QAUVPlant: each state is output under its own name and initialised by parameter `<name>_init`.
 QAUV_STATES = {n: (n, f"{n}_init") for n in STATE_NAMES}
@@ -49,15 +58,17 @@ class LinearReport:
     speed: float
     depth: float
     yaw_rate: float
-    fmu: Path
-    point: object
-    model: object
-    linear: object
-    discrete: object
+    fmu: Path | None
+    point: control.OperatingPoint
+    model: control.StateSpace
+    linear: control.StateSpace
+    discrete: control.StateSpace | None
     T_thruster: float = 0.0
 
 
-def linear_report(speed=1.0, depth=10.0, yaw_rate=0.0, fmu=None, T_thruster=0.0, current=False):
+def linear_report(speed: float = 1.0, depth: float = 10.0, yaw_rate: float = 0.0,
+                  fmu: str | PathLike[str] | None = None, T_thruster: float = 0.0,
+                  current: bool = False) -> LinearReport:
     """Trim the plant and linearise it, the model or the plant FMU `fmu`.
 
     Parameters
@@ -86,8 +97,6 @@ def linear_report(speed=1.0, depth=10.0, yaw_rate=0.0, fmu=None, T_thruster=0.0,
         The operating point is not a usable trim, T_thruster is no time constant, or the FMU cannot
         be linearised.
     """
-    from qauv.cosim.engine.linearize_fmu import linearize_fmu
-
     if not (math.isfinite(T_thruster) and T_thruster >= 0):
         raise ConfigurationError(f"--thruster-lag {T_thruster!r}: expected a time constant >= 0 s (0: ideal thrusters)")
     try:
@@ -101,10 +110,12 @@ def linear_report(speed=1.0, depth=10.0, yaw_rate=0.0, fmu=None, T_thruster=0.0,
                                       states=QAUV_LAGGED_STATES if T_thruster else QAUV_STATES,
                                       inputs=list(model.input_labels), parameters={"T_thruster": T_thruster})
                         if fmu else (None, model))
-    return LinearReport(speed, depth, yaw_rate, fmu, point, model, linear, discrete, T_thruster)
+    # (linearize_fmu's models come from control.ss, which python-control types as NonlinearIOSystem | StateSpace:
+    # of matrices it is a StateSpace)
+    return LinearReport(speed, depth, yaw_rate, fmu, point, model, linear, discrete, T_thruster)  # pyright: ignore[reportArgumentType]
 
 
-def summary(report):
+def summary(report: LinearReport) -> str:
     """The readable analysis: operating point, thrusts, modes, ranks, uncontrollable directions.
 
     Parameters
@@ -143,18 +154,19 @@ def summary(report):
               "the line above lists the accelerations that the four thrusts cannot set at any instant: "
               "the vehicle is underactuated, not uncontrollable)"]
     if report.discrete is not None:
-        lines.append(f"FMU vs model: max |A_fmu - A_model| = {abs(linear.A - report.model.A).max():.2e}, "
-                     f"max |B_fmu - B_model| = {abs(linear.B - report.model.B).max():.2e}")
+        # (python-control types a StateSpace's A and B as arrays or lists: they are arrays)
+        lines.append(f"FMU vs model: max |A_fmu - A_model| = {abs(linear.A - report.model.A).max():.2e}, "  # pyright: ignore[reportOperatorIssue]
+                     f"max |B_fmu - B_model| = {abs(linear.B - report.model.B).max():.2e}")  # pyright: ignore[reportOperatorIssue]
     return "\n".join(lines)
 
 
-def _fixed(value, digits):
+def _fixed(value: float, digits: int) -> str:
     """`value` with `digits` decimals, without the sign of a value that rounds to zero ("0.0000", not "-0.0000")."""
     text = f"{value:.{digits}f}"
     return text[1:] if text.startswith("-") and float(text) == 0 else text
 
 
-def write_json(path, report):
+def write_json(path: str | PathLike[str], report: LinearReport) -> Path:
     """Write the matrices, signal names, operating point and trim thrusts (SI units) as JSON.
 
     Parameters
@@ -178,12 +190,13 @@ def write_json(path, report):
             **{name: getattr(linear, name).tolist() for name in ("A", "B", "C", "D")}}
     if report.discrete is not None:
         discrete = report.discrete
-        data["discrete"] = {"dt": discrete.dt, "A": discrete.A.tolist(), "B": discrete.B.tolist()}
+        # (A and B are arrays, as in summary)
+        data["discrete"] = {"dt": discrete.dt, "A": discrete.A.tolist(), "B": discrete.B.tolist()}  # pyright: ignore[reportAttributeAccessIssue]
     path.write_text(json.dumps(data, indent=1))
     return path
 
 
-def write_plots(linear, out):
+def write_plots(linear: control.StateSpace, out: str | PathLike[str]) -> list[Path]:
     """Write out/bode.png (Fbar1 -> u, Fbar2 -> w, Fbar4 -> r) and out/poles.png.
 
     Parameters
@@ -199,8 +212,6 @@ def write_plots(linear, out):
         The two files written; poles.png shows the eigenvalues of A and the
         poles and zeros of the three transfer functions.
     """
-    import matplotlib.pyplot as plt
-
     out = Path(out)
     tfs = lin.transfer_functions(linear)
     units = {**dict(zip(lin.DECOUPLED_NAMES, lin.DECOUPLED_UNITS)), **dict(zip(STATE_NAMES, STATE_UNITS))}

@@ -8,12 +8,33 @@ margins are those of the negative-feedback loop gain -L_i
 (`control.stability_margins`). The delay margin is the phase margin over the
 gain-crossover frequency (s). Everything is discrete-time at the loop's step h.
 """
+from __future__ import annotations
+
+import json
 import math
+from pathlib import Path
+from typing import TYPE_CHECKING, Any
 
 import control
+import matplotlib.pyplot as plt  # python-control imports it already
 import numpy as np
 
-from qauv.studies.analysis.closed_loop_linear import closed_loop
+from qauv.controller import ControllerGains
+from qauv.errors import ConfigurationError
+from qauv.plant import ParameterError
+from qauv.studies.analysis.closed_loop_linear import (
+    SteadyMotionError,
+    closed_loop,
+    linearize_loop,
+    reference_for,
+    steady_motion,
+)
+
+if TYPE_CHECKING:
+    from collections.abc import Mapping
+    from os import PathLike
+
+    from numpy.typing import NDArray
 
 #: Channel: the plant output at which its loop is broken.
 CHANNELS = {"surge": "u", "heave": "w", "roll": "p", "pitch": "q", "yaw": "r"}
@@ -21,26 +42,28 @@ CHANNELS = {"surge": "u", "heave": "w", "roll": "p", "pitch": "q", "yaw": "r"}
 FREQUENCY_POINTS = 4000
 
 
-def loop_gain(plant, controller, signal):
+def loop_gain(plant: control.StateSpace, controller: control.StateSpace, signal: str) -> control.StateSpace:
     """-L_i for the loop broken at the plant output `signal`: a discrete SISO StateSpace.
 
     The controller's input `signal` is cut from the plant (its column of B and D zeroed) and
     the loop closed with `control.feedback`; the cut input e then drives the closed loop through
     that column, and the output is the plant's own value of the signal.
     """
+    # (python-control is untyped: pyright infers a StateSpace's matrices as arrays or lists, ss() as any system,
+    # feedback's sys2 as an int; here they are arrays and StateSpace)
     i = list(controller.input_labels).index(signal)
     Bc, Dc = controller.B.copy(), controller.D.copy()
-    b_i, d_i = Bc[:, [i]].copy(), Dc[:, [i]].copy()
-    Bc[:, i], Dc[:, i] = 0.0, 0.0
+    b_i, d_i = Bc[:, [i]].copy(), Dc[:, [i]].copy()  # pyright: ignore[reportCallIssue, reportArgumentType]
+    Bc[:, i], Dc[:, i] = 0.0, 0.0  # pyright: ignore[reportCallIssue, reportArgumentType]
     cut = control.ss(controller.A, Bc, controller.C, Dc, dt=controller.dt)
-    closed = control.feedback(plant, cut, sign=1)  # states: the plant's, then the controller's
+    closed = control.feedback(plant, cut, sign=1)  # states: the plant's, then the controller's  # pyright: ignore[reportArgumentType]
     B_e = np.vstack([plant.B @ d_i, b_i])
-    C_i = np.hstack([plant.C[[i]], np.zeros((1, controller.nstates))])
-    L = control.ss(closed.A, B_e, C_i, np.zeros((1, 1)), dt=plant.dt)
-    return -L
+    C_i = np.hstack([plant.C[[i]], np.zeros((1, controller.nstates))])  # pyright: ignore[reportCallIssue, reportArgumentType]
+    L = control.ss(closed.A, B_e, C_i, np.zeros((1, 1)), dt=plant.dt)  # pyright: ignore[reportAttributeAccessIssue]
+    return -L  # pyright: ignore[reportReturnType]
 
 
-def channel_margins(plant, controller):
+def channel_margins(plant: control.StateSpace, controller: control.StateSpace) -> dict[str, dict[str, Any]]:
     """{channel: {gain_margin, gain_margin_db, phase_margin_deg, delay_margin_s, crossover_rad_s, ...}}.
 
     gain_margin is a factor (inf when the phase never crosses -180 deg), phase_margin_deg in deg,
@@ -60,24 +83,26 @@ def channel_margins(plant, controller):
     return result
 
 
-def frequency_grid(dt, n=FREQUENCY_POINTS):
+def frequency_grid(dt: float, n: int = FREQUENCY_POINTS) -> NDArray[np.float64]:
     """rad/s: n points, logarithmic from 1e-3 rad/s to the Nyquist frequency pi / dt."""
     return np.logspace(-3, math.log10(math.pi / dt), n)
 
 
-def frequency_response(system, name=None):
+def frequency_response(system: control.StateSpace, name: str | None = None) -> control.FrequencyResponseData:
     """The discrete system's control.FrequencyResponseData on frequency_grid, named `name` (python-control's own
     'frd' fallback for discrete systems of this order misplaces the crossovers, so the grid is given)."""
     return control.frd(system, frequency_grid(system.dt), name=name)
 
 
-def closed_loop_poles(plant, controller):
+def closed_loop_poles(plant: control.StateSpace,
+                      controller: control.StateSpace) -> tuple[NDArray[np.inexact], float]:
     """The closed loop's eigenvalues (discrete, per step) and their largest modulus."""
     poles = np.linalg.eigvals(closed_loop(plant, controller).A)
     return poles, float(np.abs(poles).max())
 
 
-def loop_margins(controller_type=3, motion="turn", speed=1.0, t0=300.0, T_thruster=0.0, gains=None):
+def loop_margins(controller_type: int = 3, motion: str = "turn", speed: float = 1.0, t0: float = 300.0,
+                 T_thruster: float = 0.0, gains: Mapping[str, Any] | None = None) -> dict[str, Any]:
     """Linearise the closed loop of a controller type about a settled motion; its margins and poles.
 
     Parameters
@@ -107,11 +132,6 @@ def loop_margins(controller_type=3, motion="turn", speed=1.0, t0=300.0, T_thrust
     qauv.errors.ConfigurationError
         If a gain or the type is refused, or the loop does not settle (SteadyMotionError).
     """
-    from qauv.controller import ControllerGains
-    from qauv.errors import ConfigurationError
-    from qauv.plant import ParameterError
-    from qauv.studies.analysis.closed_loop_linear import SteadyMotionError, linearize_loop, reference_for, steady_motion
-
     try:
         control_gains = ControllerGains(**{**(gains or {}), "controller_type": controller_type}).validate()
         point = steady_motion(control_gains, reference_for(motion, speed), T_thruster=T_thruster, t0=t0)
@@ -128,12 +148,9 @@ def loop_margins(controller_type=3, motion="turn", speed=1.0, t0=300.0, T_thrust
             "loops": {channel: loop_gain(plant, controller, signal) for channel, signal in CHANNELS.items()}}
 
 
-def write_json(path, result):
+def write_json(path: str | PathLike[str], result: Mapping[str, Any]) -> Path:
     """Write result (loop_margins) without its loop gains to path as JSON (inf as the string 'inf'); return path."""
-    import json
-    from pathlib import Path
-
-    def plain(value):
+    def plain(value: Any) -> Any:
         if isinstance(value, dict):
             return {k: plain(v) for k, v in value.items()}
         return "inf" if isinstance(value, float) and math.isinf(value) else value
@@ -143,12 +160,8 @@ def write_json(path, result):
     return path
 
 
-def write_plots(result, out):
+def write_plots(result: Mapping[str, Any], out: str | PathLike[str]) -> list[Path]:
     """Write out/nyquist.png and out/bode.png of every channel's loop gain -L_i; return the two paths."""
-    from pathlib import Path
-
-    import matplotlib.pyplot as plt
-
     out = Path(out)
     responses = {name: frequency_response(loop, name) for name, loop in result["loops"].items()}
     labels = [f"{name} (broken at {CHANNELS[name]})" for name in responses]
@@ -156,8 +169,9 @@ def write_plots(result, out):
     figure, axis = plt.subplots(figsize=(7, 6))
     for label, response in zip(labels, responses.values()):
         values = response.complex.ravel()
-        axis.plot(values.real, values.imag, label=label)
-        axis.plot(values.real, -values.imag, color=axis.lines[-1].get_color(), linestyle=":")
+        # (numpy's stubs give .real and .imag for known dtypes only: FRD.complex is an untyped complex array)
+        axis.plot(values.real, values.imag, label=label)  # pyright: ignore[reportAttributeAccessIssue]
+        axis.plot(values.real, -values.imag, color=axis.lines[-1].get_color(), linestyle=":")  # pyright: ignore[reportAttributeAccessIssue]
     axis.plot([-1], [0], "r+", markersize=12)
     axis.set(xlabel="Re -L(e^(jωh))", ylabel="Im -L(e^(jωh))", title="Nyquist curves of the loop gains, one loop "
              "broken at a time", xlim=(-2, 2), ylim=(-2, 2), aspect="equal")
@@ -172,7 +186,7 @@ def write_plots(result, out):
     return paths
 
 
-def summary(result):
+def summary(result: Mapping[str, Any]) -> str:
     """The margins as a text table, one line per channel."""
     lines = [f"Type {result['controller_type']}, {result['motion']} (t0 = {result['t0_s']:g} s, yaw rate "
              f"{result['yaw_rate_rad_s']:.4f} rad/s, thruster lag {result['T_thruster_s']:g} s): largest closed-loop "

@@ -11,21 +11,36 @@ case, and a case whose own case process died (CaseCrashed,
 qauv.studies.campaigns.case_process), runs again once the others are done, alone on
 the cluster, and only a second crash then makes it a row saying that it
 crashed (docs/campaigns.md, "Fault model"). One campaign at a time writes into a
-folder (campaign_lock).
+folder (campaign_lock). This module loads distributed: its importers import it only to run a campaign.
 """
+from __future__ import annotations
+
+from collections.abc import Callable, Iterator, Sequence
 from contextlib import contextmanager
+from pathlib import Path
+from typing import TYPE_CHECKING
+
+from distributed import KilledWorker, wait
+from distributed.client import FuturesCancelledError
+from distributed.client import TimeoutError as DaskTimeout  # pyright: ignore[reportPrivateImportUsage] (not in its __all__)
+from distributed.comm import CommClosedError  # pyright: ignore[reportPrivateImportUsage] (not in its __all__)
 
 from qauv.cosim.commands.output import folder_lock
 from qauv.errors import ConfigurationError
-from qauv.studies.campaigns.case_run import one_line
+from qauv.studies.campaigns.case_process import CaseCrashed, one_line
 from qauv.studies.campaigns.cases_table import replace_atomically
+
+if TYPE_CHECKING:
+    from distributed import Client, Future
+
+    from qauv.studies.campaigns.sweep_cases import Case
 
 #: Seconds between two looks at the futures (progress lines, SIGINT).
 POLL = 1.0
 
 
 @contextmanager
-def campaign_lock(folder):
+def campaign_lock(folder: Path) -> Iterator[None]:
     """Hold `folder` for one campaign; a second is refused with one line naming the holder.
 
     Parameters
@@ -43,7 +58,7 @@ def campaign_lock(folder):
         yield
 
 
-def record_campaign(path, text, kind):
+def record_campaign(path: Path, text: str, kind: str) -> None:
     """Write a campaign's record (sweep.toml, league.toml), or check that the one there is this campaign's.
 
     A folder is resumed only by the campaign that started it; since builds are reproducible, an unchanged FMU
@@ -71,7 +86,7 @@ def record_campaign(path, text, kind):
     replace_atomically(path, text)
 
 
-def _first_difference(old, new):
+def _first_difference(old: str, new: str) -> str:
     """'line N is X there, Y here' for the first line where two texts differ."""
     old_lines, new_lines = old.splitlines(), new.splitlines()
     n = next((i for i, (a, b) in enumerate(zip(old_lines, new_lines)) if a != b), min(len(old_lines), len(new_lines)))
@@ -80,8 +95,9 @@ def _first_difference(old, new):
     return f"line {n + 1} is {there!r} there, {here!r} here"
 
 
-
-def collect(client, submit, cases, record, progress=None):
+def collect(client: Client, submit: Callable[[Client, Case], Future], cases: Sequence[Case],
+            record: Callable[[Case, dict[str, object], dict[str, bytes] | None], object],
+            progress: Callable[[], object] | None = None) -> dict[int, str]:
     """Run `cases` on `client` and hand each done case's result to `record`; the cases not run {index: reason}.
 
     Parameters
@@ -102,12 +118,6 @@ def collect(client, submit, cases, record, progress=None):
     dict
         {case index: one-line reason} of the cases not run.
     """
-    from distributed import KilledWorker, wait
-    from distributed.client import FuturesCancelledError
-    from distributed.client import TimeoutError as DaskTimeout
-
-    from qauv.studies.campaigns.case_process import CaseCrashed
-
     futures = {submit(client, case): case for case in cases}
     suspects, not_run = [], {}  # suspects: the cases of a first crash, each run again alone at the end
     alone = set()  # the indices of the cases run again alone
@@ -144,20 +154,16 @@ def collect(client, submit, cases, record, progress=None):
     return not_run
 
 
-def _crash_row(case, error):
+def _crash_row(case: Case, error: Exception) -> dict[str, object]:
     """The row of a case that took its worker's case process (CaseCrashed) or the worker itself (KilledWorker)
     down each time it ran, the last time alone."""
-    from qauv.studies.campaigns.case_process import CaseCrashed
-
     process = "case process" if isinstance(error, CaseCrashed) else "worker process"
     return {"case": case.index, "seed": case.seed, **case.values,
             "status": f"crashed its {process} each time it ran, also alone ({one_line(error)})"}
 
 
-def _reason(error):
+def _reason(error: Exception) -> str:
     """Why a case was not run, in one line: a cancellation's reason (e.g. scheduler-connection-lost), else the error."""
-    from distributed.comm import CommClosedError
-
     reason = getattr(error, "reason", None)
     if isinstance(reason, str):
         return f"cancelled, {reason}"

@@ -11,6 +11,9 @@ once more alone (qauv.studies.campaigns.campaign.collect). After any case that d
 too, so that what a failing FMU left behind (memory it kept after a MemoryError, threads) never meets the
 next case. The case process ends when its worker does (it watches its parent).
 """
+from __future__ import annotations
+
+import importlib
 import os
 import pickle
 import select
@@ -20,6 +23,8 @@ import subprocess
 import sys
 import threading
 import time
+from collections.abc import Callable
+from typing import Any
 
 #: Seconds a case may run before its first chunk of steps is done, and the least limit it gets (s).
 FLOOR = 60.0
@@ -40,7 +45,7 @@ class CaseCrashed(Exception):
     """A case's process died while running it (the message says how)."""
 
 
-def case_limit(elapsed, fraction, limit=None):
+def case_limit(elapsed: float, fraction: float, limit: float | None = None) -> float:
     """The wall-time limit of a case (s): `limit` when given, else from its pace.
 
     Parameters
@@ -65,11 +70,13 @@ def case_limit(elapsed, fraction, limit=None):
 class CaseProcess:
     """A process that runs one case at a time for its worker; started at the first case, replaced as needed."""
 
-    def __init__(self):
-        self.process = self.requests = self.replies = None
+    def __init__(self) -> None:
+        self.process: subprocess.Popen[bytes] | None = None
+        self.requests: int | None = None  # the pipe's ends in this process: requests to it, its replies
+        self.replies: int | None = None
         self.ready = False
 
-    def run(self, function, args, limit=None):
+    def run(self, function: Callable[..., Any], args: tuple[Any, ...], limit: float | None = None) -> Any:
         """`function(*args, progress=callback)` in the case process; what it returns.
 
         Parameters
@@ -88,14 +95,14 @@ class CaseProcess:
         CaseCrashed
             The process died while running it.
         """
-        self.start()
-        self._wait_ready()
+        requests, replies = self.start()
+        self._wait_ready(replies)
         started = time.monotonic()
-        _send(self.requests, (function, args))
+        _send(requests, (function, args))
         deadline = started + case_limit(0.0, 0.0, limit)
         while True:
             try:
-                kind, value = _receive(self.replies, deadline)
+                kind, value = _receive(replies, deadline)
             except TimeoutError:
                 self.close()
                 raise CaseTimeout(f"did not end within {deadline - started:.3g} s "
@@ -111,12 +118,12 @@ class CaseProcess:
                 raise RuntimeError(value)
             return value
 
-    def replace(self):
+    def replace(self) -> None:
         """End the process and start another for the next case (its imports overlap what comes before it)."""
         self.close()
         self.start()
 
-    def close(self):
+    def close(self) -> None:
         """Kill the process (and its process group: the FMUs' own children) and wait for it."""
         if self.process is None:
             return
@@ -126,35 +133,37 @@ class CaseProcess:
             pass
         self.process.wait()
         for fd in (self.requests, self.replies):
-            os.close(fd)
+            if fd is not None:
+                os.close(fd)
         self.process = self.requests = self.replies = None
 
-    def start(self):
-        """Start the process, unless it runs."""
-        if self.process is not None and self.process.poll() is None:
-            return
-        self.close()
-        to_child, self.requests = os.pipe()
-        self.replies, from_child = os.pipe()
-        self.process = subprocess.Popen([sys.executable, "-m", "qauv.studies.campaigns.case_process", str(to_child),
-                                         str(from_child)], pass_fds=(to_child, from_child),
-                                        stdin=subprocess.DEVNULL, start_new_session=True)
-        os.close(to_child)
-        os.close(from_child)
-        self.ready = False
+    def start(self) -> tuple[int, int]:
+        """Start the process, unless it runs; the ends of its pipes here (requests, replies)."""
+        if self.process is None or self.process.poll() is not None or self.requests is None or self.replies is None:
+            self.close()
+            to_child, self.requests = os.pipe()
+            self.replies, from_child = os.pipe()
+            self.process = subprocess.Popen([sys.executable, "-m", "qauv.studies.campaigns.case_process",
+                                             str(to_child), str(from_child)], pass_fds=(to_child, from_child),
+                                            stdin=subprocess.DEVNULL, start_new_session=True)
+            os.close(to_child)
+            os.close(from_child)
+            self.ready = False
+        return self.requests, self.replies
 
-    def _wait_ready(self):
+    def _wait_ready(self, replies: int) -> None:
         """Wait for the process's imports (START s at most); CaseCrashed if it died or did not get there."""
         if self.ready:
             return
         try:
-            _receive(self.replies, time.monotonic() + START)
+            _receive(replies, time.monotonic() + START)
         except (EOFError, TimeoutError):
             raise CaseCrashed(f"its process did not start within {START:g} s: it {self._ending()}") from None
         self.ready = True
 
-    def _ending(self):
+    def _ending(self) -> str:
         """How the process ended ("ended with exit code 3", "was ended by signal 11 (SIGSEGV)"); it is closed."""
+        assert self.process is not None  # it was started: its pipe told of its end
         try:
             code = self.process.wait(timeout=10)  # its pipe closes as it exits: it is about to be reaped
         except subprocess.TimeoutExpired:
@@ -166,20 +175,20 @@ class CaseProcess:
         return f"ended with exit code {code}"
 
 
-def _send(fd, message):
+def _send(fd: int, message: object) -> None:
     data = pickle.dumps(message)
     view = memoryview(_LENGTH.pack(len(data)) + data)
     while view:
         view = view[os.write(fd, view):]
 
 
-def _receive(fd, deadline=None):
+def _receive(fd: int, deadline: float | None = None) -> Any:
     """The next message on `fd`; EOFError at its end, TimeoutError past `deadline` (time.monotonic())."""
     length = _LENGTH.unpack(_read(fd, _LENGTH.size, deadline))[0]
     return pickle.loads(_read(fd, length, deadline))
 
 
-def _read(fd, n, deadline):
+def _read(fd: int, n: int, deadline: float | None) -> bytes:
     chunks = []
     while n:
         if deadline is not None:
@@ -194,12 +203,8 @@ def _read(fd, n, deadline):
     return b"".join(chunks)
 
 
-def serve(requests, replies):
+def serve(requests: int, replies: int) -> None:
     """The case process: run each (function, args) that comes on `requests`, reply on `replies`, until EOF."""
-    import importlib
-
-    from qauv.studies.campaigns.case_run import one_line
-
     _end_with_parent()
     for name in PRELOAD:
         importlib.import_module(name)
@@ -216,16 +221,22 @@ def serve(requests, replies):
         _send(replies, reply)
 
 
-def _end_with_parent(every=1.0):
+def _end_with_parent(every: float = 1.0) -> None:
     """Exit when the worker that started this process is gone (checked every `every` s, in a thread)."""
     parent = os.getppid()
 
-    def watch():
+    def watch() -> None:
         while os.getppid() == parent:
             time.sleep(every)
         os._exit(1)
 
     threading.Thread(target=watch, daemon=True).start()
+
+
+def one_line(error: BaseException) -> str:
+    """The message of `error` on one line; its type first unless it is one of the project's errors (exit_code)."""
+    text = " ".join(str(error).split())
+    return text if hasattr(error, "exit_code") else f"{type(error).__name__}: {text}"
 
 
 if __name__ == "__main__":

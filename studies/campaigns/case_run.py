@@ -1,13 +1,32 @@
 """One case of a sweep: the system, then its metrics, or its failure as one line.
 
-Cases run in the worker's own process: the FMUs' binding keeps the
-interpreter sound across any number of instances, and an FMU's failure is a
-SimulationError, not a crash.
+Cases run in the worker's case process (qauv.studies.campaigns.case_process): an FMU's failure there is a
+SimulationError, its row; a crash ends only that process.
 """
+from __future__ import annotations
+
+from collections.abc import Callable
 from pathlib import Path
+from typing import TYPE_CHECKING, Any
+
+from qauv.cosim.engine.master import Master
+from qauv.cosim.engine.plan import make_plan
+from qauv.cosim.engine.results import read_result
+from qauv.studies.campaigns.case_process import one_line
+from qauv.studies.metrics import case_metrics
+from qauv.studies.scenario import scenario_reference, thrust_limits
+
+if TYPE_CHECKING:
+    from qauv.cosim.engine.extracted import ExtractedFMUs
+    from qauv.cosim.engine.instance_pool import InstancePool
+    from qauv.cosim.engine.plan import Plan
+    from qauv.cosim.engine.system import System
+    from qauv.studies.ros2.recording import McapSink
 
 
-def run_case(system, out, t_steady, fmus=None, instances=None, mcap=False, progress=None):
+def run_case(system: System, out: str | Path | None, t_steady: float, fmus: ExtractedFMUs | None = None,
+             instances: InstancePool | None = None, mcap: bool = False,
+             progress: Callable[[float], object] | None = None) -> dict[str, Any]:
     """Run `system` and compute its metrics: {"status": ..., metrics} (metrics only when it ran to the end).
 
     The metrics come from the plant's outputs and the scenario's reference
@@ -21,12 +40,6 @@ def run_case(system, out, t_steady, fmus=None, instances=None, mcap=False, progr
     the case's ROS 2 recording at every step (qauv.studies.ros2.recording; needs `out`). progress:
     progress(fraction of the steps done) after each chunk of steps.
     """
-    from qauv.cosim.engine.master import Master
-    from qauv.cosim.engine.plan import make_plan
-    from qauv.cosim.engine.results import read_result
-    from qauv.studies.metrics import case_metrics
-    from qauv.studies.scenario import scenario_reference, thrust_limits
-
     try:
         models, folders = fmus.prepare(system) if fmus else ({}, {})
         plan = make_plan(system, models)
@@ -39,14 +52,12 @@ def run_case(system, out, t_steady, fmus=None, instances=None, mcap=False, progr
         return {"status": one_line(error)}
 
 
-def _recording(plan, out):
+def _recording(plan: Plan, out: str | Path) -> list[McapSink]:
     """The master's observers that write a case's run.mcap in the folder `out`."""
-    from qauv.studies.ros2.recording import McapSink, reference_path, vehicle_geometry
+    from qauv.studies.ros2.recording import (  # inside: it needs mcap, of the optional ros2 extra
+        McapSink,
+        reference_path,
+        vehicle_geometry,
+    )
 
     return [McapSink(Path(out) / "run.mcap", 1, vehicle_geometry(plan), reference_path(plan))]
-
-
-def one_line(error):
-    """The message of `error` on one line; its type first unless it is one of the project's errors (exit_code)."""
-    text = " ".join(str(error).split())
-    return text if hasattr(error, "exit_code") else f"{type(error).__name__}: {text}"

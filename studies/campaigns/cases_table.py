@@ -12,23 +12,33 @@ is dropped. Rows are flushed as they come and synced to the disk in batches
 rewritten whole through a temporary file and a rename, so a crash leaves
 either the old or the new file, never an empty or torn one.
 """
+from __future__ import annotations
+
 import csv
 import errno
 import io
 import math
 import os
 import time
+from collections.abc import Iterable, Mapping
 from dataclasses import dataclass
+from pathlib import Path
+from typing import TYPE_CHECKING, Any
 
 from qauv.cosim.commands.output import replace_atomically
 from qauv.cosim.engine.csv_sink import append_lines
 from qauv.errors import FULL, ConfigurationError, OutputError
 from qauv.studies.metrics import METRICS
 
+if TYPE_CHECKING:
+    from qauv.studies.campaigns.sweep_spec import SweepSpec
+
+#: The table's name in a campaign's folder (DIR/cases.csv).
+CASES_FILE = "cases.csv"
 SYNC_ROWS, SYNC_SECONDS = 32, 5.0
 
 
-def columns(spec):
+def columns(spec: SweepSpec) -> list[str]:
     """The header of cases.csv for a SweepSpec."""
     return ["case", "seed", *spec.swept, *METRICS, "status", "wall_time", "worker"]
 
@@ -36,15 +46,15 @@ def columns(spec):
 class CasesTable:
     """cases.csv at `path` opened for appending rows with `columns`; `done` holds {case index: status} there."""
 
-    def __init__(self, path, columns):
+    def __init__(self, path: Path, columns: Iterable[str]) -> None:
         self.path, self.columns = path, list(columns)
-        self.done = self._resume() if path.exists() else {}
+        self.done: dict[int, str] = self._resume() if path.exists() else {}
         if not path.exists():
             replace_atomically(path, _line(self.columns))
         self.file = open(path, "ab", buffering=0)  # noqa: SIM115 (open for the life of the table, closed by close())
         self.unsynced, self.synced_at = 0, time.monotonic()
 
-    def append(self, values):
+    def append(self, values: Mapping[str, Any]) -> None:
         """Write one row from {column: value} (missing columns empty), flush it, sync a batch to the disk.
 
         Raises
@@ -55,7 +65,7 @@ class CasesTable:
         try:
             append_lines(self.file, _line([_text(values.get(name)) for name in self.columns]).encode())
         except OSError as error:
-            if errno.errorcode.get(error.errno) not in FULL:
+            if error.errno is None or errno.errorcode.get(error.errno) not in FULL:
                 raise
             raise OutputError(f"{self.path}: {error.strerror}; {len(self.done)} rows on disk, the rest did not fit: "
                               "free some space and run the same command to resume") from None
@@ -65,26 +75,26 @@ class CasesTable:
             self.sync()
 
     @property
-    def failed(self):
+    def failed(self) -> int:
         """The number of done cases whose status is not "ok"."""
         return sum(status != "ok" for status in self.done.values())
 
-    def tally(self, total):
+    def tally(self, total: int) -> Tally:
         """The Tally of a campaign of `total` cases, from the rows so far."""
         return Tally(total, len(self.done) - self.failed, self.failed, self.path)
 
-    def sync(self):
+    def sync(self) -> None:
         """Sync the rows written so far to the disk."""
         os.fsync(self.file.fileno())
         self.unsynced, self.synced_at = 0, time.monotonic()
 
-    def close(self):
+    def close(self) -> None:
         """Sync and close the file."""
         if not self.file.closed:
             self.sync()
             self.file.close()
 
-    def _resume(self):
+    def _resume(self) -> dict[int, str]:
         text = self.path.read_text()
         complete = text[:text.rfind("\n") + 1]
         if complete != text:
@@ -104,24 +114,24 @@ class Tally:
     total: int
     ok: int
     failed: int
-    path: object
+    path: Path
 
     @property
-    def not_run(self):
+    def not_run(self) -> int:
         return self.total - self.ok - self.failed
 
-    def line(self):
+    def line(self) -> str:
         """`N cases: K ok, F failed, R not run → DIR/cases.csv`."""
         return f"{self.total} cases: {self.ok} ok, {self.failed} failed, {self.not_run} not run → {self.path}"
 
     __str__ = line
 
-    def __add__(self, other):
+    def __add__(self, other: Tally) -> Tally:
         """The Tally of two campaigns together, at this one's path (e.g. a league's league.csv)."""
         return Tally(self.total + other.total, self.ok + other.ok, self.failed + other.failed, self.path)
 
 
-def _text(value):
+def _text(value: object) -> str:
     if value is None or (isinstance(value, float) and math.isnan(value)):
         return ""
     if isinstance(value, bool):
@@ -129,7 +139,7 @@ def _text(value):
     return repr(value) if isinstance(value, float) else str(value)
 
 
-def _line(fields):
+def _line(fields: Iterable[str]) -> str:
     buffer = io.StringIO()
     csv.writer(buffer, lineterminator="\n").writerow(fields)
     return buffer.getvalue()

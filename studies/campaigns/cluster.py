@@ -6,26 +6,38 @@ the client connects to it (tcp://, or tls:// with the certificates of Dask's
 configuration), waits up to `wait_workers` seconds for a worker, and checks
 that every worker runs this package, distributed and CPython at the client's
 versions (docs/campaigns.md, "Fault model"). Every refusal is one
-ConfigurationError line.
+ConfigurationError line. This module loads distributed: its importers import it only to run a campaign.
 """
+from __future__ import annotations
+
 import logging
 import os
 import signal
 import threading
+import warnings
+from collections.abc import Iterator, Mapping
 from contextlib import contextmanager
+from typing import TYPE_CHECKING, cast
+
+import dask.config
+from distributed import Client, LocalCluster
+from distributed.versions import VersionMismatchWarning, get_versions
 
 from qauv.errors import ConfigurationError
-from qauv.studies.campaigns.case_run import one_line
+from qauv.studies.campaigns import WAIT_WORKERS
+from qauv.studies.campaigns.case_process import one_line
 
-#: Seconds to wait for a first worker, by default (`--wait-workers`).
-WAIT_WORKERS = 60.0
+if TYPE_CHECKING:
+    from distributed.client import VersionsDict
+
 #: What a worker must have at the client's version (the names distributed.versions reports them by).
 VERSIONS = {"qauv-fmi": "qauv-fmi", "distributed": "distributed", "CPython": "python"}
 _TLS_KEYS = ("distributed.comm.tls.ca-file", "distributed.comm.tls.client.cert")
 
 
 @contextmanager
-def campaign_client(scheduler=None, workers=None, wait_workers=WAIT_WORKERS):
+def campaign_client(scheduler: str | None = None, workers: int | None = None,
+                    wait_workers: float = WAIT_WORKERS) -> Iterator[Client]:
     """A distributed.Client on the cluster at `scheduler` (default: a LocalCluster of `workers` processes).
 
     Parameters
@@ -43,8 +55,6 @@ def campaign_client(scheduler=None, workers=None, wait_workers=WAIT_WORKERS):
         No connection, TLS without its settings, no worker within `wait_workers`,
         or a worker whose versions differ from the client's.
     """
-    from distributed import Client
-
     if not scheduler:
         with cluster_address(None, workers) as address, Client(address) as client:
             _check_workers(client, "the local cluster", wait_workers)
@@ -53,7 +63,9 @@ def campaign_client(scheduler=None, workers=None, wait_workers=WAIT_WORKERS):
     _check_cluster_options(scheduler, workers)
     _check_tls(scheduler)
     try:
-        client = Client(scheduler)
+        with warnings.catch_warnings():  # distributed's table of versions: _check_workers says what differs, in a line
+            warnings.simplefilter("ignore", VersionMismatchWarning)
+            client = Client(scheduler)
     except (OSError, ValueError, TypeError) as error:
         raise ConfigurationError(f"--scheduler {scheduler}: cannot connect: {one_line(error)}") from None
     log = logging.getLogger("distributed.client")
@@ -68,7 +80,7 @@ def campaign_client(scheduler=None, workers=None, wait_workers=WAIT_WORKERS):
 
 
 @contextmanager
-def cluster_address(scheduler=None, workers=None):
+def cluster_address(scheduler: str | None = None, workers: int | None = None) -> Iterator[str]:
     """The scheduler address of one or more campaigns: `scheduler`, or that of a LocalCluster for the block.
 
     Parameters
@@ -84,8 +96,6 @@ def cluster_address(scheduler=None, workers=None):
     qauv.errors.ConfigurationError
         Both `scheduler` and `workers` given.
     """
-    from distributed import LocalCluster
-
     _check_cluster_options(scheduler, workers)
     if scheduler:
         yield scheduler
@@ -97,21 +107,20 @@ def cluster_address(scheduler=None, workers=None):
         yield cluster.scheduler_address
 
 
-def local_versions():
+def local_versions() -> dict[str, str | None]:
     """{name: version or None (not installed)} of VERSIONS in this process."""
-    from distributed.versions import get_versions
-
     return _named(get_versions(packages=[VERSIONS["qauv-fmi"]])["packages"])
 
 
-def _named(packages):
+def _named(packages: Mapping[str, str | None]) -> dict[str, str | None]:
     """VERSIONS' versions from distributed.versions' {package: version}; CPython as major.minor.micro."""
     found = {name: packages.get(key) for name, key in VERSIONS.items()}
-    found["CPython"] = ".".join(found["CPython"].split(".")[:3]) if found["CPython"] else None
+    python = found["CPython"]
+    found["CPython"] = ".".join(python.split(".")[:3]) if python else None
     return found
 
 
-def mismatches(expected, found):
+def mismatches(expected: Mapping[str, str | None], found: Mapping[str, str | None]) -> str:
     """The differences of a worker's versions from the client's, as one line ("" when none).
 
     Parameters
@@ -136,13 +145,13 @@ def mismatches(expected, found):
     return "; ".join(differences)
 
 
-def _check_cluster_options(scheduler, workers):
+def _check_cluster_options(scheduler: str | None, workers: int | None) -> None:
     if scheduler and workers:
         raise ConfigurationError(f"--workers {workers} is for the local cluster; the cluster at {scheduler} "
                                  "has its own workers")
 
 
-def _check_workers(client, where, wait_workers):
+def _check_workers(client: Client, where: str, wait_workers: float) -> None:
     """Wait for a first worker, then refuse the cluster if any worker's versions differ from the client's."""
     try:
         client.wait_for_workers(1, timeout=wait_workers)
@@ -150,7 +159,8 @@ def _check_workers(client, where, wait_workers):
         raise ConfigurationError(f"{where}: no worker joined within {wait_workers:g} s (--wait-workers); "
                                  "start workers with `dask worker ADDRESS`") from None
     expected = local_versions()
-    found = client.get_versions(check=False, packages=[VERSIONS["qauv-fmi"]])["workers"]
+    versions = cast("VersionsDict", client.get_versions(check=False, packages=[VERSIONS["qauv-fmi"]]))  # not async
+    found = versions["workers"]
     silent = sorted(set(client.scheduler_info()["workers"]) - set(found))
     if silent:
         raise ConfigurationError(f"{where}: worker {silent[0]} did not report its versions; nothing was run")
@@ -161,7 +171,7 @@ def _check_workers(client, where, wait_workers):
 
 
 @contextmanager
-def _sigint_ignored():
+def _sigint_ignored() -> Iterator[None]:
     """SIGINT ignored in the main thread while in the block (elsewhere, nothing changes)."""
     if threading.current_thread() is not threading.main_thread():
         yield
@@ -173,9 +183,7 @@ def _sigint_ignored():
         signal.signal(signal.SIGINT, previous)
 
 
-def _check_tls(scheduler):
-    import dask
-
+def _check_tls(scheduler: str) -> None:
     if scheduler.startswith("tls://") and not all(dask.config.get(key, None) for key in _TLS_KEYS):
         raise ConfigurationError(f"--scheduler {scheduler}: tls:// needs the client's certificates in Dask's "
                                  "configuration (distributed.comm.tls.ca-file, distributed.comm.tls.client.cert "

@@ -14,16 +14,23 @@ metrics, which the client appends to cases.csv as they arrive. A case that fails
 error; a case the infrastructure did not run (a lost scheduler or worker) is
 no row and runs when the same command is run again (docs/campaigns.md).
 DIR/run.json has the facts of the sweep's last start (cosim.engine.provenance).
+This module loads distributed (the Dask workers and the case processes import it too): its importers import it
+only to run a campaign.
 """
+from __future__ import annotations
+
 import hashlib
 import shutil
 import tempfile
 import threading
 import time
 import zlib
+from collections.abc import Callable, Mapping, Sequence
+from os import PathLike
 from pathlib import Path
+from typing import TYPE_CHECKING, Any, cast
 
-from distributed import WorkerPlugin
+from distributed import WorkerPlugin, get_worker
 
 from qauv.cosim.engine.extracted import ExtractedFMUs
 from qauv.cosim.engine.instance_pool import InstancePool
@@ -31,16 +38,23 @@ from qauv.cosim.engine.memory import memory_note
 from qauv.cosim.engine.provenance import provenance
 from qauv.cosim.engine.results import RUN_INFO, write_run_info
 from qauv.errors import CasesNotRun, Interrupted
+from qauv.studies.campaigns import WAIT_WORKERS
 from qauv.studies.campaigns.campaign import campaign_lock, collect, record_campaign
 from qauv.studies.campaigns.case_process import CaseCrashed, CaseProcess, CaseTimeout
 from qauv.studies.campaigns.case_run import run_case
-from qauv.studies.campaigns.cases_table import CasesTable, columns
-from qauv.studies.campaigns.cluster import WAIT_WORKERS, campaign_client, local_versions, mismatches
+from qauv.studies.campaigns.cases_table import CASES_FILE, CasesTable, Tally, columns
+from qauv.studies.campaigns.cluster import campaign_client, local_versions, mismatches
 from qauv.studies.campaigns.sweep_cases import sweep_cases
 from qauv.studies.campaigns.sweep_spec import apply_parameters, base_system, check_spec, spec_fmus, spec_toml
 from qauv.studies.metrics import COLUMNS
 
-SPEC_FILE, CASES_FILE, CASES_DIR = "sweep.toml", "cases.csv", "cases"
+if TYPE_CHECKING:
+    from distributed import Client, Future, Worker
+
+    from qauv.studies.campaigns.sweep_cases import Case
+    from qauv.studies.campaigns.sweep_spec import SweepSpec
+
+SPEC_FILE, CASES_DIR = "sweep.toml", "cases"
 #: Where a worker's FMUs are extracted, in its folder of FMU files.
 EXTRACTED_DIR = "extracted"
 #: What a kept case leaves in DIR/cases/<case>/: its result and the result's units and provenance.
@@ -63,24 +77,26 @@ class FMUFiles(WorkerPlugin):
 
     idempotent = True
 
-    def __init__(self, files):
+    def __init__(self, files: Mapping[str, bytes]) -> None:
         self.files = files
         digest = hashlib.sha256()
         for name in sorted(files):
             digest.update(hashlib.sha256(name.encode()).digest() + hashlib.sha256(files[name]).digest())
         self.name = "qauv-fmus-" + digest.hexdigest()[:16]
-        self.directory = self.extracted = self.cases = None
+        self.directory: str | None = None  # the worker's folder of the files, once setup made it
+        self.extracted: ExtractedFMUs | None = None
+        self.cases = CaseProcess()  # started by setup, on the worker
         self.versions, self.unusable = local_versions(), ""
 
-    def setup(self, worker):
+    def setup(self, worker: Worker) -> None:
         self.unusable = mismatches(self.versions, local_versions()) or self._write_files()
         if self.unusable:
             return
+        assert self.directory is not None  # _write_files made it
         self.extracted = ExtractedFMUs(Path(self.directory) / EXTRACTED_DIR)  # shared by its case processes
-        self.cases = CaseProcess()
         self.cases.start()  # its imports overlap the worker's wait for its first case
 
-    def _write_files(self):
+    def _write_files(self) -> str:
         """Write the FMU files into a new temporary folder: "" when done, else why not, in one line naming the file
         (a full disk, a size limit), for the worker's cases to be refused with (not a traceback in its log)."""
         where = tempfile.gettempdir()
@@ -94,17 +110,18 @@ class FMUFiles(WorkerPlugin):
                    "FMU files in its temporary folder (TMPDIR): free some space there"
         return ""
 
-    def teardown(self, worker):
-        if self.cases is not None:
-            self.cases.close()
+    def teardown(self, worker: Worker) -> None:
+        self.cases.close()
         if self.directory is not None:
             shutil.rmtree(self.directory, ignore_errors=True)
         if self.extracted is not None:
             self.extracted.close()
 
 
-def run_sweep(spec, out, scheduler=None, workers=None, progress=None, wait_workers=WAIT_WORKERS, summary=None,
-              figures=True, case_timeout=None):
+def run_sweep(spec: SweepSpec, out: str | PathLike[str], scheduler: str | None = None, workers: int | None = None,
+              progress: Callable[[float, str], object] | None = None, wait_workers: float = WAIT_WORKERS,
+              summary: Callable[[Tally], object] | None = None, figures: bool = True,
+              case_timeout: float | None = None) -> list[Path]:
     """Run the cases of `spec` not yet in out/cases.csv; write sweep.toml, cases.csv and the figures.
 
     Parameters
@@ -153,7 +170,7 @@ def run_sweep(spec, out, scheduler=None, workers=None, progress=None, wait_worke
         _record_spec(out / SPEC_FILE, spec)
         write_run_info(out / CASES_FILE, provenance(spec_fmus([spec]), system=f"the sweep of {out / SPEC_FILE}"))
         table = CasesTable(out / CASES_FILE, columns(spec))
-        not_run = {}
+        not_run: dict[int, str] = {}
         try:
             todo = [case for case in cases if case.index not in table.done]
             if todo:
@@ -172,7 +189,9 @@ def run_sweep(spec, out, scheduler=None, workers=None, progress=None, wait_worke
         summary(tally)
     if not figures:
         return [out / CASES_FILE]
-    from qauv.studies.campaigns.sweep_figures import sweep_figures  # matplotlib and pandas: imported when drawn
+    from qauv.studies.campaigns.sweep_figures import (  # inside: pandas, matplotlib only to draw, not in the workers
+        sweep_figures,
+    )
 
     return [out / CASES_FILE] + sweep_figures(out / CASES_FILE, spec, out)
 
@@ -181,16 +200,15 @@ def run_sweep(spec, out, scheduler=None, workers=None, progress=None, wait_worke
 _ONE_CASE_AT_A_TIME = threading.Lock()
 
 
-def run_case_task(spec, case, plugin, keep, limit=None):
+def run_case_task(spec: SweepSpec, case: Case, plugin: str, keep: str,
+                  limit: float | None = None) -> tuple[dict[str, Any] | Exception, dict[str, bytes] | None]:
     """On a worker: run `case` of `spec` in the worker's case process within `limit` s (default: from its
     pace, qauv.studies.campaigns.case_process); its cases.csv fields and kept files ({name: zlib bytes} or None).
     A case whose process died gives a CaseCrashed in place of its row, for the client to run it once more alone,
     and a worker that cannot run cases (FMUFiles.unusable) a CasesNotRun (qauv.studies.campaigns.campaign.collect;
     returned, not raised, so that the worker logs no failed task)."""
-    from distributed import get_worker
-
     worker = get_worker()
-    fmus = worker.plugins[plugin]
+    fmus = cast(FMUFiles, worker.plugins[plugin])  # _run_cases registered it under this name
     if fmus.unusable:
         return CasesNotRun(f"worker {worker.address}: {fmus.unusable}"), None
     with _ONE_CASE_AT_A_TIME:
@@ -210,10 +228,11 @@ def run_case_task(spec, case, plugin, keep, limit=None):
 
 #: {folder of FMU files: (ExtractedFMUs, InstancePool)} of this case process: the FMUs extracted once, their
 #: instances kept from case to case and reset between them (qauv.cosim.engine.instance_pool).
-_FMUS = {}
+_FMUS: dict[str, tuple[ExtractedFMUs, InstancePool]] = {}
 
 
-def run_case_here(spec, case, directory, keep, progress=None):
+def run_case_here(spec: SweepSpec, case: Case, directory: str, keep: str,
+                  progress: Callable[[float], object] | None = None) -> tuple[dict[str, Any], dict[str, bytes] | None]:
     """In a case process: run `case` of `spec` with the FMU files of `directory`; (outcome, kept files or None).
 
     progress(fraction) after each chunk of steps (the case's pace, for its wall-time limit).
@@ -235,28 +254,30 @@ def run_case_here(spec, case, directory, keep, progress=None):
     return outcome, kept
 
 
-def instance_counts(directory, progress=None):
+def instance_counts(directory: str, progress: Callable[[float], object] | None = None) -> tuple[int, int]:
     """In a case process: (instances created, instances reused) of the FMU files of `directory` so far."""
     pool = _FMUS[directory][1] if directory in _FMUS else None
     return (0, 0) if pool is None else (pool.created, pool.reused)
 
 
-def _memory_named(outcome):
+def _memory_named(outcome: dict[str, Any]) -> dict[str, Any]:
     """`outcome`, its failure's status ending with qauv.cosim.engine.memory.memory_note when there is one."""
     note = memory_note() if outcome["status"] != "ok" and "MemoryError" not in outcome["status"] else None
     return {**outcome, "status": f"{outcome['status']}; {note}"} if note else outcome
 
 
-def _run_cases(spec, todo, table, out, scheduler, workers, progress, total, wait_workers, case_timeout):
+def _run_cases(spec: SweepSpec, todo: Sequence[Case], table: CasesTable, out: Path, scheduler: str | None,
+               workers: int | None, progress: Callable[[float, str], object] | None, total: int, wait_workers: float,
+               case_timeout: float | None) -> dict[int, str]:
     """Run the cases `todo` and append their rows to `table`; the cases not run {index: reason}."""
     files = {Path(c.fmu).name: Path(c.fmu).read_bytes() for c in base_system(spec).components}
     plugin = FMUFiles(files)
     started, ran = time.perf_counter(), len(table.done)
 
-    def submit(client, case):
+    def submit(client: Client, case: Case) -> Future:
         return client.submit(run_case_task, spec, case, plugin.name, spec.keep, case_timeout, pure=False)
 
-    def record(case, row, kept):
+    def record(case: Case, row: Mapping[str, Any], kept: Mapping[str, bytes] | None) -> None:
         if kept is not None:  # the files first: a row on disk means its files are complete
             folder = out / CASES_DIR / str(case.index)
             folder.mkdir(parents=True, exist_ok=True)
@@ -264,7 +285,8 @@ def _run_cases(spec, todo, table, out, scheduler, workers, progress, total, wait
                 (folder / name).write_bytes(zlib.decompress(data))
         table.append(row)
 
-    def report():
+    def report() -> None:
+        assert progress is not None  # report is passed on only with progress
         done = len(table.done)
         rate = 60 * (done - ran) / (time.perf_counter() - started)
         progress(done / total, f"{done}/{total} cases, {table.failed} failed, {rate:.1f} cases/min")
@@ -274,6 +296,6 @@ def _run_cases(spec, todo, table, out, scheduler, workers, progress, total, wait
         return collect(client, submit, todo, record, report if progress else None)
 
 
-def _record_spec(path, spec):
+def _record_spec(path: Path, spec: SweepSpec) -> None:
     """Write sweep.toml, or check that the one there is this spec (a resumed sweep)."""
     record_campaign(path, spec_toml(spec), "sweep")

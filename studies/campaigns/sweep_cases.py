@@ -7,10 +7,17 @@ integer, for `random.case_seed`). A case's values therefore depend only on the
 spec and k: not on the order the cases run in, the number of workers or which
 worker runs them.
 """
+from __future__ import annotations
+
 import itertools
+from collections.abc import Mapping
 from dataclasses import dataclass
+from typing import TYPE_CHECKING, Any
 
 import numpy as np
+
+if TYPE_CHECKING:
+    from qauv.studies.campaigns.sweep_spec import SweepSpec
 
 
 @dataclass(frozen=True)
@@ -19,15 +26,15 @@ class Case:
 
     index: int
     seed: int
-    values: dict
+    values: dict[str, Any]
 
 
-def case_seed(seed, index):
+def case_seed(seed: int, index: int) -> int:
     """The derived seed (0 <= s < 2**31) of case `index` of a sweep with seed `seed`."""
     return int(np.random.SeedSequence(seed, spawn_key=(index, 1)).generate_state(1)[0] >> 1)
 
 
-def sweep_cases(spec, nominal):
+def sweep_cases(spec: SweepSpec, nominal: Mapping[str, Any]) -> list[Case]:
     """Every Case of `spec` (a checked SweepSpec); `nominal`: value by name without the draw (check_spec)."""
     axes = list(spec.grid.items())
     samples = spec.samples or 1

@@ -6,6 +6,13 @@ DIR/metrics.png: the histogram of each metric over the cases. Axes carry
 the units the FMUs declare for the swept parameters; count axes have integer
 ticks.
 """
+from __future__ import annotations
+
+from collections.abc import Callable, Iterable
+from os import PathLike
+from pathlib import Path
+from typing import TYPE_CHECKING
+
 import pandas as pd
 from matplotlib.figure import Figure
 from matplotlib.ticker import MaxNLocator
@@ -16,10 +23,15 @@ from qauv.studies.campaigns.sweep_spec import base_system
 from qauv.studies.figures.file import save_figure
 from qauv.studies.metrics import METRICS
 
+if TYPE_CHECKING:
+    from matplotlib.axes import Axes
+
+    from qauv.studies.campaigns.sweep_spec import SweepSpec
+
 _DPI = 110
 
 
-def sweep_figures(cases_csv, spec, out):
+def sweep_figures(cases_csv: str | PathLike[str], spec: SweepSpec, out: Path) -> list[Path]:
     """Write the figures of the cases in `cases_csv` (a sweep of SweepSpec `spec`) into `out`; their paths."""
     cases = pd.read_csv(cases_csv)
     ok = cases[cases["status"] == "ok"]
@@ -34,7 +46,7 @@ def sweep_figures(cases_csv, spec, out):
     return paths
 
 
-def parameter_labels(spec, names):
+def parameter_labels(spec: SweepSpec, names: Iterable[str]) -> dict[str, str]:
     """{"instance.parameter": axis label with the unit its FMU declares, e.g. "plant.F_max (N)"}."""
     plan = make_plan(base_system(spec))
     labels = {}
@@ -45,11 +57,11 @@ def parameter_labels(spec, names):
     return labels
 
 
-def _panels(path, title, draw, xlabel):
+def _panels(path: Path, title: str, draw: Callable[[Axes, str], object], xlabel: str | None) -> Path:
     return save_figure(metrics_figure(title, draw, xlabel), path, _DPI)
 
 
-def metrics_figure(title, draw, xlabel):
+def metrics_figure(title: str, draw: Callable[[Axes, str], object], xlabel: str | None) -> Figure:
     """One panel per metric: draw(ax, metric) against `xlabel`, or a histogram of cases when xlabel is None."""
     rows = -(-len(METRICS) // 3)
     fig = Figure(figsize=(11, 3.25 * rows))

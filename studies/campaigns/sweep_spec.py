@@ -6,21 +6,36 @@ grid axes (the cases are their product) and random draws; docs/campaigns.md
 has a complete example. Every problem is a ConfigurationError
 (exit code 2) naming the key, its value and what was expected.
 """
+from __future__ import annotations
+
 import json
 import math
+from collections.abc import Iterable, Mapping
 from dataclasses import dataclass, field
+from os import PathLike
 from pathlib import Path
+from typing import TYPE_CHECKING, Any, cast
 
 from qauv.cosim.engine.names import refuse_unknown_keys
 from qauv.cosim.engine.plan import coerce, make_plan
+from qauv.cosim.engine.settings import parse_setting
 from qauv.errors import ConfigurationError
+from qauv.sensors import SUITES
+from qauv.studies.metrics import COLUMNS
 from qauv.studies.scenario import paper_system, scenario_reference
 from qauv.studies.tracking import TRANSIENT, transient_length
 
 try:
     import tomllib
 except ModuleNotFoundError:  # Python < 3.11
-    import tomli as tomllib
+    import tomli as tomllib  # pyright: ignore[reportMissingImports] (the backport, installed on Python < 3.11 only)
+
+if TYPE_CHECKING:
+    import numpy as np
+    from fmpy.model_description import ModelVariable
+
+    from qauv.cosim.engine.plan import Plan
+    from qauv.cosim.engine.system import System
 
 KEEP = ("none", "failed", "all")
 DISTRIBUTIONS = ("uniform", "normal", "relative")
@@ -35,17 +50,19 @@ class Distribution:
 
     kind: str
     a: float
-    b: float = None
+    b: float | None = None
 
-    def draw(self, rng, nominal):
+    def draw(self, rng: np.random.Generator, nominal: float) -> float:
         """One value from numpy Generator `rng`; `nominal` is the value the case has without the draw."""
         if self.kind == "uniform":
+            assert self.b is not None  # uniform and normal have both numbers (_distribution)
             return float(rng.uniform(self.a, self.b))
         if self.kind == "normal":
+            assert self.b is not None
             return float(rng.normal(self.a, self.b))
         return float(nominal * (1.0 + rng.uniform(-self.a, self.a)))
 
-    def as_toml(self):
+    def as_toml(self) -> dict[str, object]:
         return {"relative": self.a} if self.kind == "relative" else {self.kind: [self.a, self.b]}
 
 
@@ -59,24 +76,25 @@ class SweepSpec:
     keep: str = "none"  # which cases keep their result.csv
     mcap: bool = False  # the kept cases keep their ROS 2 recording too (run.mcap, docs/ros2.md)
     ocean: bool = False
-    sensing: str = None  # the sensing loop's suite (qauv.sensors.SUITES) between plant and controller, or None
-    fmu_dir: Path = None  # None: the paper's FMU folder (scenario.fmu_folder) where the case runs
-    settings: dict = field(default_factory=dict)
-    grid: dict = field(default_factory=dict)  # name -> list of values
-    samples: int = None  # random draws per grid point; None: no [random] table
+    sensing: str | None = None  # the sensing loop's suite (qauv.sensors.SUITES) between plant and controller, or None
+    fmu_dir: Path | None = None  # None: the paper's FMU folder (scenario.fmu_folder) where the case runs
+    settings: dict[str, Any] = field(default_factory=dict)
+    grid: dict[str, list[Any]] = field(default_factory=dict)  # name -> list of values
+    samples: int | None = None  # random draws per grid point; None: no [random] table
     seed: int = 0
-    case_seed: str = None  # an Integer parameter that gets each case's derived seed
-    distributions: dict = field(default_factory=dict)  # name -> Distribution
-    linked: dict = field(default_factory=dict)  # name -> the swept parameter whose value it takes in every case
+    case_seed: str | None = None  # an Integer parameter that gets each case's derived seed
+    distributions: dict[str, Distribution] = field(default_factory=dict)  # name -> Distribution
+    # name -> the swept parameter whose value it takes in every case
+    linked: dict[str, str] = field(default_factory=dict)
 
     @property
-    def swept(self):
+    def swept(self) -> list[str]:
         """The parameters that vary from case to case, in cases.csv order (the linked ones last)."""
         return (list(self.grid) + list(self.distributions) + ([self.case_seed] if self.case_seed else [])
                 + list(self.linked))
 
 
-def load_spec(path):
+def load_spec(path: str | PathLike[str]) -> SweepSpec:
     """The SweepSpec in the TOML file at `path` (not yet checked against the FMUs)."""
     try:
         text = Path(path).read_text()
@@ -85,7 +103,7 @@ def load_spec(path):
     return loads_spec(text, path)
 
 
-def loads_spec(text, where):
+def loads_spec(text: str, where: str | PathLike[str]) -> SweepSpec:
     """The SweepSpec in TOML `text` (from `where`, named in errors)."""
     try:
         data = tomllib.loads(text)
@@ -94,7 +112,7 @@ def loads_spec(text, where):
     return parse_spec(data)
 
 
-def parse_spec(data):
+def parse_spec(data: Mapping[str, Any]) -> SweepSpec:
     """A SweepSpec from the TOML tables in `data`; ConfigurationError for any key or value out of place."""
     refuse_unknown_keys(data, _TOP, "the spec")
     spec = SweepSpec()
@@ -131,7 +149,7 @@ def parse_spec(data):
     return spec
 
 
-def check_spec(spec):
+def check_spec(spec: SweepSpec) -> dict[str, Any]:
     """Check `spec` against the FMUs; return the nominal value of every swept parameter by name.
 
     Each setting, grid value and random parameter must be a settable parameter of
@@ -164,8 +182,6 @@ def check_spec(spec):
         if kind != leader_kind:
             raise ConfigurationError(f"linked.{name} = {leader!r}: {name} is {kind}, {leader} is {leader_kind}")
     recorded = {f"{i}.{v}" for i, v in plan.record}
-    from qauv.studies.metrics import COLUMNS
-
     missing = [c for c in COLUMNS if c not in recorded]
     if missing:
         raise ConfigurationError(f"the metrics need the outputs {', '.join(missing)}, which the system lacks")
@@ -174,12 +190,10 @@ def check_spec(spec):
             for name in spec.swept}
 
 
-def with_settings(spec, texts):
+def with_settings(spec: SweepSpec, texts: Iterable[str]) -> SweepSpec:
     """`spec` with the command line's "INSTANCE.NAME=VALUE" texts added to its settings, VALUE read as a TOML
     value (4, 0.5, true; anything else stays text), as the spec's own settings are; the spec check then
     judges its type. A parameter the spec already sets or sweeps is refused."""
-    from qauv.cosim.engine.settings import parse_setting
-
     for text in texts:
         instance, name, value = parse_setting(text)
         key = f"{instance}.{name}"
@@ -192,26 +206,22 @@ def with_settings(spec, texts):
     return spec
 
 
-def sensing_suite(name, where):
+def sensing_suite(name: object, where: str) -> str | None:
     """`name` when it names a sensing suite (qauv.sensors.SUITES), None for None or false; else a
     ConfigurationError naming `where` (the spec's key or the option)."""
-    from qauv.sensors import SUITES
-
     if name is None or name is False:
         return None
     if name not in SUITES:
         raise ConfigurationError(f"{where} = {name!r}: expected a sensing suite, one of {', '.join(SUITES)}")
-    return name
+    return cast(str, name)  # a key of SUITES
 
 
-def base_system(spec, fmu_dir=None):
+def base_system(spec: SweepSpec, fmu_dir: str | Path | None = None) -> System:
     """The System every case starts from: the paper's closed loop (+ ocean, + the sensing loop), the experiment
     and settings.
 
     `fmu_dir` replaces the spec's FMU folder (a worker's local copy).
     """
-    from qauv.sensors import SUITES
-
     system = paper_system(fmu_dir=fmu_dir or spec.fmu_dir, stop_time=spec.stop_time, step=spec.step,
                           ocean={} if spec.ocean else None,
                           sensing=None if spec.sensing is None else dict(SUITES[spec.sensing]))
@@ -219,7 +229,7 @@ def base_system(spec, fmu_dir=None):
     return system
 
 
-def apply_parameters(system, values):
+def apply_parameters(system: System, values: Mapping[str, Any]) -> None:
     """Set {"instance.parameter": value} on the components of `system`."""
     components = {c.name: c for c in system.components}
     for name, value in values.items():
@@ -229,7 +239,7 @@ def apply_parameters(system, values):
         components[instance].parameters[parameter] = value
 
 
-def spec_fmus(specs):
+def spec_fmus(specs: Iterable[SweepSpec]) -> dict[str, Path]:
     """{instance name: FMU path} of the base systems of `specs`, for their reports' provenance.
 
     Parameters
@@ -243,7 +253,7 @@ def spec_fmus(specs):
     return {c.name: Path(c.fmu) for spec in specs for c in base_system(spec).components}
 
 
-def spec_toml(spec):
+def spec_toml(spec: SweepSpec) -> str:
     """`spec` as TOML text that load_spec reads back to the same spec."""
     lines = [f"{key} = {_toml_value(getattr(spec, key))}" for key in ("stop_time", "step", "t_steady", "keep")]
     lines += ["mcap = true"] if spec.mcap else []  # only when set: the sweep.toml of earlier sweeps stays as it was
@@ -263,7 +273,7 @@ def spec_toml(spec):
     return "\n".join(lines) + "\n"
 
 
-def _random(table, spec):
+def _random(table: Mapping[str, Any], spec: SweepSpec) -> None:
     refuse_unknown_keys(table, _RANDOM, "[random]")
     spec.samples = _integer(table.get("samples"), "random.samples", 1)
     spec.seed = _integer(table.get("seed", 0), "random.seed", 0)
@@ -278,7 +288,7 @@ def _random(table, spec):
                                  "so every sample would be the same case")
 
 
-def _distribution(value, where):
+def _distribution(value: object, where: str) -> Distribution:
     if not isinstance(value, dict) or len(value) != 1 or next(iter(value)) not in DISTRIBUTIONS:
         raise ConfigurationError(f"{where} = {value!r}: expected one of {{ uniform = [low, high] }}, "
                                  "{ normal = [mean, std] }, { relative = r } (uniform within ±r of the nominal value)")
@@ -298,7 +308,7 @@ def _distribution(value, where):
     return Distribution(kind, a, b)
 
 
-def _check_cases(spec):
+def _check_cases(spec: SweepSpec) -> None:
     if spec.samples is None and not spec.grid:
         raise ConfigurationError("the spec has no cases: give [grid] axes or [random] samples")
     if not spec.t_steady >= 0 or not spec.t_steady < spec.stop_time:
@@ -306,7 +316,8 @@ def _check_cases(spec):
                                  f"= {spec.stop_time!r} s")
     overlap = set(spec.grid) & set(spec.distributions) | ({spec.case_seed} & (set(spec.grid) | set(spec.distributions)))
     if overlap:
-        raise ConfigurationError(f"{', '.join(sorted(overlap))}: swept twice (grid, random.parameters, case_seed)")
+        names = sorted(cast("set[str]", overlap))  # names only: case_seed is in it only when it is swept too
+        raise ConfigurationError(f"{', '.join(names)}: swept twice (grid, random.parameters, case_seed)")
     leaders = set(spec.grid) | set(spec.distributions) | ({spec.case_seed} - {None})
     for name, leader in spec.linked.items():
         if name in leaders:
@@ -316,7 +327,7 @@ def _check_cases(spec):
                                      "[random.parameters] or random.case_seed")
 
 
-def _variable(plan, name, where):
+def _variable(plan: Plan, name: str, where: str) -> ModelVariable:
     instance, _, parameter = name.partition(".")
     names = [i.name for i in plan.instances]
     if instance not in names:
@@ -328,14 +339,14 @@ def _variable(plan, name, where):
     return variable
 
 
-def _typed(variable, value, what):
+def _typed(variable: ModelVariable, value: object, what: str) -> object:
     """`value` as the type of `variable` (coerce); a string is refused for a Real, Integer or Boolean."""
     if isinstance(value, str) and variable.type in ("Real", "Integer", "Boolean"):
         raise ConfigurationError(f"{what} = {value!r}: expected a value of type {variable.type}, not a string")
     return coerce(variable, value, what)
 
 
-def _parameters(table, where):
+def _parameters(table: Mapping[str, Any], where: str) -> dict[str, Any]:
     """{"instance.parameter": value} from a table keyed "instance.parameter" or by instance, then parameter."""
     flat = {}
     for key, value in table.items():
@@ -354,31 +365,30 @@ def _parameters(table, where):
     return flat
 
 
-def _table(data, key, where=None):
+def _table(data: Mapping[str, Any], key: str, where: str | None = None) -> dict[str, Any]:
     value = data.get(key, {})
     if not isinstance(value, dict):
         raise ConfigurationError(f"{where or key} = {value!r}: expected a table")
     return value
 
 
-
-def _number(value, where):
+def _number(value: object, where: str) -> float:
     if isinstance(value, bool) or not isinstance(value, (int, float)) or not math.isfinite(value):
         raise ConfigurationError(f"{where} = {value!r}: expected a finite number")
     return float(value)
 
 
-def _integer(value, where, minimum):
+def _integer(value: object, where: str, minimum: int) -> int:
     if isinstance(value, bool) or not isinstance(value, int) or value < minimum:
         raise ConfigurationError(f"{where} = {value!r}: expected an integer >= {minimum}")
     return value
 
 
-def _toml_key(name):
+def _toml_key(name: str) -> str:
     return json.dumps(name)
 
 
-def _toml_value(value):
+def _toml_value(value: object) -> str:
     if isinstance(value, bool):
         return "true" if value else "false"
     if isinstance(value, (int, float)):

@@ -9,7 +9,7 @@ SPEED = 20.0
 FPS = 10.0
 
 
-def check_rate(value, option):
+def check_rate(value: float, option: str) -> float:
     """`value` when it is a finite number > 0; ConfigurationError naming `option` otherwise."""
     if not (math.isfinite(value) and value > 0):
         raise ConfigurationError(f"{option} {value!r}: expected a finite number > 0")

@@ -1,12 +1,23 @@
 """Writing a figure to its file: a figure that does not fit (a full disk or quota, a file past its size limit) is
 one qauv.errors.OutputError naming the file, and no partial file stays."""
+from __future__ import annotations
+
 import errno
 from pathlib import Path
 
 from qauv.errors import FULL, OutputError
 
+TYPE_CHECKING = False  # typing.TYPE_CHECKING without loading typing; pyright and ruff take it as True
+if TYPE_CHECKING:
+    from os import PathLike
+    from typing import TypeVar
 
-def save_figure(fig, path, dpi):
+    from matplotlib.figure import Figure
+
+    PathT = TypeVar("PathT", bound="str | PathLike[str]")
+
+
+def save_figure(fig: Figure, path: PathT, dpi: float) -> PathT:
     """fig.savefig(path, dpi=dpi); `path` back.
 
     Parameters
@@ -25,7 +36,8 @@ def save_figure(fig, path, dpi):
     try:
         fig.savefig(path, dpi=dpi)
     except OSError as error:
-        if errno.errorcode.get(error.errno) not in FULL:
+        # an OSError without an errno (None) gets None: not one of FULL
+        if errno.errorcode.get(error.errno) not in FULL:  # pyright: ignore[reportArgumentType]
             raise
         if Path(path).is_file():  # the partial figure (never a device such as /dev/full)
             Path(path).unlink()

@@ -5,28 +5,44 @@ run, and the path to write; the columns are those of the paper's system
 (instances `plant` and `controller`, and `ocean` when there is a current). NED: z
 is depth, drawn downwards. A run may also be the decimated data of
 qauv.studies.figures.data (what `qauv run` draws): the series over time are
-taken by key (qauv.studies.figures.series.xy).
+taken by key (qauv.studies.figures.data.xy).
 """
+from __future__ import annotations
+
 import itertools
 import os
 import sys
+from typing import TYPE_CHECKING, overload
 
 import numpy as np
 from matplotlib.figure import Figure
 
+from qauv.studies.figures.data import FigureData, xy
 from qauv.studies.figures.file import save_figure
 from qauv.studies.figures.series import ATTITUDE as _STATES
 from qauv.studies.figures.series import CURRENT as _CURRENT
 from qauv.studies.figures.series import NAVIGATED as _NAVIGATED
 from qauv.studies.figures.series import THRUSTS as _THRUSTS
 from qauv.studies.figures.series import VELOCITIES as _VELOCITIES
-from qauv.studies.figures.series import xy
+
+if TYPE_CHECKING:
+    from collections.abc import Sequence
+    from pathlib import Path
+
+    from matplotlib.axes import Axes
+    from numpy.typing import NDArray
+
+    from qauv.cosim.engine.results import Result
+
+    #: The runs a figure draws, one line each: (label, a whole Result or the decimated data of a run).
+    Runs = Sequence[tuple[str, Result | FigureData]]
+
 
 _DPI = 110
 _STYLES = ("-", "--", ":", "-.")
 
 
-def path_figure(runs, path):
+def path_figure(runs: Runs, path: Path) -> Path:
     """3-D path of each run and the reference (Fig. 6)."""
     fig = Figure(figsize=(7, 6))
     ax = fig.add_subplot(projection="3d")
@@ -41,7 +57,7 @@ def path_figure(runs, path):
     return _save(fig, path)
 
 
-def errors_figure(runs, path, window=None):
+def errors_figure(runs: Runs, path: Path, window: float | None = None) -> Path:
     """Position errors x - x_d, y - y_d, z - z_d and |z1| (Fig. 7).
 
     window: beside each panel the same over the first `window` seconds, where runs differ most.
@@ -60,7 +76,7 @@ def errors_figure(runs, path, window=None):
     return _save(fig, path)
 
 
-def attitude_figure(runs, path, pitch_runs=None):
+def attitude_figure(runs: Runs, path: Path, pitch_runs: Runs | None = None) -> Path:
     """Roll, pitch, yaw (reference heading dashed) (Fig. 8a-c); with pitch_runs also (d) their pitch."""
     panels = [(f"{name} ({unit})", f"plant.{name}") for name, unit in _STATES]
     fig, axes = _time_panels(runs, panels, None, ncols=2, n_panels=4 if pitch_runs else 3)
@@ -71,12 +87,13 @@ def attitude_figure(runs, path, pitch_runs=None):
     return _save(fig, path)
 
 
-def velocities_figure(runs, path):
+def velocities_figure(runs: Runs, path: Path) -> Path:
     """u, v, w, p, q, r (Fig. 9)."""
     return _time_panels(runs, [(f"{n} ({u})", f"plant.{n}") for n, u in _VELOCITIES], path, ncols=2)
 
 
-def thrusts_figure(runs, path, limits, norm_panel=True, window=None):
+def thrusts_figure(runs: Runs, path: Path, limits: tuple[float, float], norm_panel: bool = True,
+                   window: float | None = None) -> Path:
     """Applied thrusts F1..F4 of each run in its own panel with the limits (N), and |F| of all runs (Fig. 10, 12).
 
     window: show only the first `window` seconds (the start-up, where thrust saturates).
@@ -101,7 +118,7 @@ def thrusts_figure(runs, path, limits, norm_panel=True, window=None):
     return _save(fig, path)
 
 
-def yaw_figure(runs, path):
+def yaw_figure(runs: Runs, path: Path) -> Path:
     """Yaw angle and yaw error psi - psi_d (Fig. 11)."""
     panels = [("psi (rad)", "plant.psi"), ("psi_e (rad)", "psi_e")]
     fig, axes = _time_panels(runs, panels, None)
@@ -110,14 +127,14 @@ def yaw_figure(runs, path):
     return _save(fig, path)
 
 
-def current_figure(runs, path):
+def current_figure(runs: Runs, path: Path) -> Path:
     """The ocean current: its north, east and down components, its speed (m/s) and direction (rad)."""
     panels = [(f"{c.split('_')[-1]} (m/s)", c) for c in _CURRENT]
     panels += [("speed (m/s)", "current speed"), ("toward, from north (rad)", "current direction")]
     return _time_panels(runs, panels, path, ncols=2)
 
 
-def navigation_figure(runs, path):
+def navigation_figure(runs: Runs, path: Path) -> Path:
     """The navigation filter against the truth (`qauv run --sensing`): the true and the estimated path seen from
     above, and the filter's errors (estimate minus truth) with its ±3σ band (navigation.std_*)."""
     fig, axes = _grid(1 + len(_NAVIGATED), 2)
@@ -141,7 +158,14 @@ def navigation_figure(runs, path):
     return _save(fig, path)
 
 
-def _time_panels(runs, panels, path, ncols=1, n_panels=None):
+@overload
+def _time_panels(runs: Runs, panels: Sequence[tuple[str, str]], path: Path, ncols: int = 1,
+                 n_panels: int | None = None) -> Path: ...
+@overload
+def _time_panels(runs: Runs, panels: Sequence[tuple[str, str]], path: None, ncols: int = 1,
+                 n_panels: int | None = None) -> tuple[Figure, NDArray[np.object_]]: ...
+def _time_panels(runs: Runs, panels: Sequence[tuple[str, str]], path: Path | None, ncols: int = 1,
+                 n_panels: int | None = None) -> Path | tuple[Figure, NDArray[np.object_]]:
     """One panel per (ylabel, series key of figure_series) over time; saved when path is given, else (fig, axes)."""
     fig, axes = _grid(n_panels or len(panels), ncols)
     for ax, (ylabel, values) in zip(axes, panels):
@@ -149,7 +173,7 @@ def _time_panels(runs, panels, path, ncols=1, n_panels=None):
     return _save(fig, path) if path else (fig, axes)
 
 
-def _lines(ax, runs, key, ylabel):
+def _lines(ax: Axes, runs: Runs, key: str, ylabel: str) -> None:
     """One line per run of series `key`, each in its own colour and dash pattern (told apart where they overlap)."""
     for (label, r), style in zip(runs, itertools.cycle(_STYLES)):
         ax.plot(*xy(r, key), lw=0.9, ls=style, label=label)
@@ -159,7 +183,7 @@ def _lines(ax, runs, key, ylabel):
         ax.legend(fontsize=7)
 
 
-def _grid(n, ncols):
+def _grid(n: int, ncols: int) -> tuple[Figure, NDArray[np.object_]]:
     nrows = -(-n // ncols)
     width, height = 6 * ncols, 2.6 * nrows
     fig = Figure(figsize=(width, height))
@@ -175,11 +199,12 @@ def _grid(n, ncols):
     return fig, axes[:n]
 
 
-def _save(fig, path):
+def _save(fig: Figure, path: Path) -> Path:
     return save_figure(fig, path, _DPI)
 
 
-def run_figures(result, out_dir, limits, plant_only=False):
+def run_figures(result: Result | FigureData, out_dir: Path, limits: tuple[float, float],
+                plant_only: bool = False) -> list[Path]:
     """The figures of `qauv run` in out_dir: path, errors, attitude, velocities, thrusts, the current
     when the result has an instance `ocean`, and the navigation filter against the truth when it has an
     instance `navigation`; their paths. plant_only: only those drawn from the plant's

@@ -4,9 +4,23 @@ Shared by the figures (qauv.studies.figures.plots, which draws them from a whole
 Result or from decimated data) and the decimation itself
 (qauv.studies.figures.data, in the master's process: no matplotlib here).
 """
+from __future__ import annotations
+
+from typing import TYPE_CHECKING
+
 import numpy as np
 
 from qauv.studies.tracking import yaw_error
+
+if TYPE_CHECKING:
+    from collections.abc import Callable, Iterable
+
+    from numpy.typing import NDArray
+
+    from qauv.cosim.engine.results import Result
+
+    #: A series: a function of a Result, one value per row.
+    Series = Callable[[Result], NDArray[np.float64]]
 
 THRUSTS = tuple(f"plant.F{i}_applied" for i in range(1, 5))
 CURRENT = tuple(f"ocean.current_{axis}" for axis in ("north", "east", "down"))
@@ -19,23 +33,23 @@ PATH = ("controller.x_ref", "controller.y_ref", "controller.z_ref", "plant.x", "
         "navigation.x", "navigation.y", "navigation.z")
 
 
-def _norm(columns):
+def _norm(columns: Iterable[str]) -> Series:
     return lambda r: np.linalg.norm(np.column_stack([r[c] for c in columns]), axis=1)
 
 
-def _navigation_error(name):
+def _navigation_error(name: str) -> Series:
     """The filter's error in `name`, estimate minus truth (an angle's wrapped to (-pi, pi])."""
     if name == "psi":
         return lambda r: np.angle(np.exp(1j * (r["navigation.psi"] - r["plant.psi"])))
     return lambda r: r[f"navigation.{name}"] - r[f"plant.{name}"]
 
 
-def _three_sigma(name):
+def _three_sigma(name: str) -> Series:
     return lambda r: 3.0 * r[f"navigation.std_{name}"]
 
 
 #: Derived series: key -> function of a Result (one value per row).
-SERIES = {
+SERIES: dict[str, Series] = {
     "|z1|": _norm([f"controller.z1_{i}" for i in (1, 2, 3)]),
     "|F|": _norm(THRUSTS),
     "psi_e": yaw_error,
@@ -54,13 +68,6 @@ RUN_KEYS = (tuple(f"controller.e_{axis}" for axis in "xyz") + ("|z1|",)
             + tuple(f"navigation error {n}" for n, _ in NAVIGATED) + tuple(f"3 sigma {n}" for n, _ in NAVIGATED))
 
 
-def function(key):
+def function(key: str) -> Series:
     """The function of a Result that gives series `key` (a SERIES key, else the column of that name)."""
     return SERIES.get(key) or (lambda r: r[key])
-
-
-def xy(result, key):
-    """(t, y) of series `key` of a whole Result, or of decimated data (an object with its own `xy`)."""
-    if hasattr(result, "xy"):
-        return result.xy(key)
-    return result.time, function(key)(result)

@@ -8,8 +8,9 @@ handed the result it draws the figures, part of them in a fork of itself
 (run_figures). Its numpy runs with one BLAS thread
 (qauv.cosim.engine.blas), so that the child forks with a single thread.
 
-The child is run by path (like qauv.cosim.engine.csv_sink, so that the working
-folder cannot shadow a module). Protocol: one pickled job on its stdin,
+The child is this module run by path (like qauv.cosim.engine.csv_sink, so
+that the working folder cannot shadow a module); its code is
+qauv.studies.figures.worker_process. Protocol: one pickled job on its stdin,
 (result, out_dir, limits, plant_only), the arguments of run_figures; one
 pickled reply on its stdout: ("drawn", paths), ("missing", message) when
 the result lacks a column that a figure needs, or ("full", message) when a
@@ -17,8 +18,9 @@ figure did not fit (qauv.errors.OutputError). Anything else (the child
 could not start, died, or its figures raised) makes `figures` return None,
 and the caller draws the figures itself.
 """
+from __future__ import annotations
+
 import contextlib
-import os
 import pickle
 import subprocess
 import sys
@@ -27,12 +29,21 @@ if __name__ == "__main__":  # run by path: its folder must not shadow other modu
     del sys.path[0]
 
 from qauv.cosim.engine.blas import one_thread_env  # noqa: E402
+from qauv.errors import OutputError  # noqa: E402
+
+TYPE_CHECKING = False  # typing.TYPE_CHECKING without loading typing; pyright and ruff take it as True
+if TYPE_CHECKING:
+    from pathlib import Path
+
+    from qauv.cosim.engine.results import Result
+    from qauv.studies.figures.data import FigureData
 
 
 class FigureWorker:
     """The child process, started now; `figures(...)` hands it the result and returns what it drew."""
 
-    def __init__(self):
+    def __init__(self) -> None:
+        self.process: subprocess.Popen[bytes] | None
         try:
             # its own session: Ctrl-C at the terminal is the parent's to handle, which then ends the child
             self.process = subprocess.Popen([sys.executable, __file__], stdin=subprocess.PIPE,
@@ -40,7 +51,8 @@ class FigureWorker:
         except OSError:
             self.process = None
 
-    def figures(self, result, out_dir, limits, plant_only=False):
+    def figures(self, result: Result | FigureData, out_dir: Path, limits: tuple[float, float],
+                plant_only: bool = False) -> list[Path] | None:
         """The paths of the figures the child drew into `out_dir` (arguments of plots.run_figures).
 
         Returns
@@ -58,6 +70,7 @@ class FigureWorker:
         if self.process is None:
             return None
         try:
+            assert self.process.stdin is not None and self.process.stdout is not None  # both are pipes
             pickle.dump((result, out_dir, limits, plant_only), self.process.stdin, protocol=pickle.HIGHEST_PROTOCOL)
             self.process.stdin.close()
             kind, value = pickle.load(self.process.stdout)
@@ -66,16 +79,14 @@ class FigureWorker:
         finally:
             self.close()
         if kind == "missing":
-            from qauv.cosim.engine.results import MissingColumn  # numpy: this module is imported before it
+            from qauv.cosim.engine.results import MissingColumn  # inside: numpy; this module loads before it
 
             raise MissingColumn(value)
         if kind == "full":
-            from qauv.errors import OutputError
-
             raise OutputError(value)
         return value
 
-    def close(self):
+    def close(self) -> None:
         """End the child (at once: once it has replied, every figure is on disk)."""
         if self.process is None:
             return
@@ -83,30 +94,12 @@ class FigureWorker:
             self.process.kill()
         self.process.wait()
         for stream in (self.process.stdin, self.process.stdout):
+            assert stream is not None  # both are pipes
             with contextlib.suppress(OSError):  # a child that died leaves a broken pipe
                 stream.close()
 
 
-def main():
-    from qauv.cosim.engine.results import MissingColumn
-    from qauv.errors import OutputError
-    from qauv.studies.figures.plots import run_figures  # matplotlib: imported while the parent simulates
+if __name__ == "__main__":  # the child
+    from qauv.studies.figures.worker_process import main  # inside: the child's alone (matplotlib, numpy)
 
-    try:
-        job = pickle.load(sys.stdin.buffer)
-    except EOFError:  # the parent ended without asking for figures
-        return
-    try:
-        reply = ("drawn", run_figures(*job))
-    except MissingColumn as error:
-        reply = ("missing", str(error))
-    except OutputError as error:
-        reply = ("full", str(error))
-    pickle.dump(reply, sys.stdout.buffer)
-    sys.stdout.flush()
-    # every figure is on disk: leave without the interpreter's clean-up of matplotlib's objects (a few tenths of a s)
-    os._exit(0)
-
-
-if __name__ == "__main__":
     main()

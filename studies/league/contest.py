@@ -12,21 +12,24 @@ so that the same command finishes an interrupted league (each sweep resumes)
 and another league in that folder is refused. DIR/league.csv gathers the cases;
 qauv.studies.league.report writes DIR/league.md and the figures.
 """
+from __future__ import annotations
+
 import hashlib
 import json
 import re
 import tempfile
+from collections.abc import Callable, Iterable, Mapping, Sequence
 from dataclasses import dataclass, field, replace
 from pathlib import Path
+from typing import Any, cast
 
 from qauv.cosim.engine.fmu_files import read_model
 from qauv.cosim.engine.plan import coerce
 from qauv.errors import CasesNotRun, ConfigurationError, Interrupted
-from qauv.studies.campaigns.campaign import record_campaign
+from qauv.studies.campaigns import WAIT_WORKERS
 from qauv.studies.campaigns.cases_table import Tally
-from qauv.studies.campaigns.cluster import WAIT_WORKERS, cluster_address
 from qauv.studies.campaigns.sweep_cases import sweep_cases
-from qauv.studies.campaigns.sweep_spec import check_spec, spec_fmus
+from qauv.studies.campaigns.sweep_spec import SweepSpec, check_spec, spec_fmus
 from qauv.studies.robustness.study import study_spec
 from qauv.studies.scenario import fmu_folder
 
@@ -42,7 +45,7 @@ QUICK_AXIS = 3
 LEAGUE_FILE, CSV_FILE, FMUS_DIR = "league.toml", "league.csv", "fmus"
 
 
-def default_contestants():
+def default_contestants() -> list[str]:
     """DEFAULT_CONTESTANTS as --controller values, with their FMUs in scenario.fmu_folder().
 
     Returns
@@ -64,10 +67,10 @@ class Contestant:
 
     name: str
     fmu: Path
-    parameters: dict = field(default_factory=dict)
+    parameters: dict[str, Any] = field(default_factory=dict)
 
 
-def parse_contestant(text):
+def parse_contestant(text: str) -> Contestant:
     """The Contestant of a --controller value.
 
     Parameters
@@ -96,7 +99,8 @@ def parse_contestant(text):
     return Contestant(name, Path(path), parameters)
 
 
-def league_specs(names, stop_time=None, quick=False, sensing=None):
+def league_specs(names: Iterable[str], stop_time: float | None = None, quick: bool = False,
+                 sensing: str | None = None) -> dict[str, SweepSpec]:
     """The SweepSpecs of the robustness studies a league runs.
 
     Parameters
@@ -125,7 +129,8 @@ def league_specs(names, stop_time=None, quick=False, sensing=None):
     return specs
 
 
-def check_league(contestants, specs, fmu_dir=None):
+def check_league(contestants: Sequence[Contestant], specs: Mapping[str, SweepSpec],
+                 fmu_dir: str | Path | None = None) -> list[Contestant]:
     """Check the contestants against the contract and every study; their settings as the FMUs' types.
 
     Parameters
@@ -168,7 +173,7 @@ def check_league(contestants, specs, fmu_dir=None):
     return checked
 
 
-def contestant_spec(spec, contestant, folder):
+def contestant_spec(spec: SweepSpec, contestant: Contestant, folder: str | Path) -> SweepSpec:
     """The SweepSpec of a study for one contestant.
 
     Parameters
@@ -190,7 +195,7 @@ def contestant_spec(spec, contestant, folder):
                    grid=dict(spec.grid), distributions=dict(spec.distributions), linked=dict(spec.linked))
 
 
-def stage_fmus(contestant, fmu_dir, folder):
+def stage_fmus(contestant: Contestant, fmu_dir: str | Path | None, folder: str | Path) -> Path:
     """Make `folder` the FMU folder of the contestant's closed loop, with symbolic links.
 
     Parameters
@@ -210,8 +215,8 @@ def stage_fmus(contestant, fmu_dir, folder):
     folder = Path(folder)
     folder.mkdir(parents=True, exist_ok=True)
     links = {_CONTROLLER_FILE: Path(contestant.fmu)}
-    fmu_dir = fmu_folder(fmu_dir)
-    links.update({name: fmu_dir / name for name in _SHARED_FILES if (fmu_dir / name).exists()})
+    shared = fmu_folder(fmu_dir)
+    links.update({name: shared / name for name in _SHARED_FILES if (shared / name).exists()})
     for name, target in links.items():
         link = folder / name
         if link.is_symlink() or link.exists():
@@ -220,8 +225,11 @@ def stage_fmus(contestant, fmu_dir, folder):
     return folder
 
 
-def run_league(contestants, specs, out, scheduler=None, workers=None, progress=None, fmu_dir=None,
-               v_star=None, wait_workers=WAIT_WORKERS, summary=None, case_timeout=None):
+def run_league(contestants: Sequence[Contestant], specs: Mapping[str, SweepSpec], out: str | Path,
+               scheduler: str | None = None, workers: int | None = None,
+               progress: Callable[[float, str], object] | None = None, fmu_dir: str | Path | None = None,
+               v_star: Mapping[str, float | None] | None = None, wait_workers: float = WAIT_WORKERS,
+               summary: Callable[[Tally], object] | None = None, case_timeout: float | None = None) -> list[Path]:
     """Run every checked contestant through every study into `out`; write league.csv, league.md, figures.
 
     Every sweep is qauv.studies.campaigns.sweep.run_sweep, on one cluster for the whole league
@@ -266,38 +274,42 @@ def run_league(contestants, specs, out, scheduler=None, workers=None, progress=N
     Interrupted
         SIGINT; the rows so far are on disk.
     """
-    from qauv.studies.campaigns.sweep import run_sweep
-    from qauv.studies.league.report import league_table, write_league_report
+    from qauv.studies.campaigns import campaign, cluster, sweep  # inside: distributed loads only to run the league
+    from qauv.studies.league import report  # inside: pandas and matplotlib load only to report
 
     out = Path(out)
     out.mkdir(parents=True, exist_ok=True)
-    _record_league(out / LEAGUE_FILE, contestants, specs)
+    campaign.record_campaign(out / LEAGUE_FILE, _league_record(contestants, specs), "league")
     sweeps = [(contestant, study) for contestant in contestants for study in specs]
     total, ended = Tally(0, 0, 0, out / CSV_FILE), []
 
-    def sweep_summary(tally):
+    def sweep_summary(tally: Tally) -> None:
         ended.append(tally)
         if summary:
             summary(tally)
 
-    def report_files():
-        table = league_table(out, contestants, specs)
+    def report_files() -> list[Path]:
+        table = report.league_table(out, [c.name for c in contestants], specs)
         table.to_csv(out / CSV_FILE, index=False)
-        fmus = {**spec_fmus(specs.values()), **{c.name: Path(c.fmu) for c in contestants}}
-        return [out / CSV_FILE, *write_league_report(out, table, specs, v_star, fmus)]
+        # the studies' FMUs but their controller, which each contestant replaces
+        shared = {name: fmu for name, fmu in spec_fmus(specs.values()).items() if name != "controller"}
+        fmus = {**shared, **{c.name: Path(c.fmu) for c in contestants}}
+        return [out / CSV_FILE, *report.write_league_report(out, table, specs, v_star, fmus)]
 
-    with cluster_address(scheduler, workers) as address:
+    with cluster.cluster_address(scheduler, workers) as address:
         for n, (contestant, study) in enumerate(sweeps):
             folder = stage_fmus(contestant, fmu_dir, out / FMUS_DIR / contestant.name)
             where = f"{contestant.name}/{study}"
-            report = progress and (lambda fraction, detail, n=n, where=where:
-                                   progress((n + fraction) / len(sweeps), f"{where}: {detail}"))
+            sweep_progress = progress and (lambda fraction, detail, n=n, where=where:
+                                           progress((n + fraction) / len(sweeps), f"{where}: {detail}"))
             try:
-                run_sweep(contestant_spec(specs[study], contestant, folder), out / contestant.name / study, address,
-                          None, report, wait_workers, sweep_summary, figures=False, case_timeout=case_timeout)
+                sweep.run_sweep(contestant_spec(specs[study], contestant, folder), out / contestant.name / study,
+                                address, None, sweep_progress, wait_workers, sweep_summary, figures=False,
+                                case_timeout=case_timeout)
             except CasesNotRun as error:
                 later = sum(_size(contestant_spec(specs[s], contestant, folder)) for _, s in sweeps[n + 1:])
-                total += replace(error.tally, total=error.tally.total + later)
+                tally = cast(Tally, error.tally)  # run_sweep's CasesNotRun carries its sweep's Tally
+                total += replace(tally, total=tally.total + later)
                 report_files()  # the cases so far, ranked, with the league's closing line saying what is missing
                 raise CasesNotRun(f"{where}: {error}\n{total}; run the same command to run them", total) from None
             except Interrupted as error:
@@ -309,12 +321,12 @@ def run_league(contestants, specs, out, scheduler=None, workers=None, progress=N
     return paths
 
 
-def _size(spec):
+def _size(spec: SweepSpec) -> int:
     """The number of cases of a SweepSpec."""
     return len(sweep_cases(spec, check_spec(spec)))
 
 
-def _checked_contestant(contestant):
+def _checked_contestant(contestant: Contestant) -> Contestant:
     where = f"contestant {contestant.name}"
     try:
         model = read_model(contestant.name, contestant.fmu)
@@ -335,14 +347,14 @@ def _checked_contestant(contestant):
     return replace(contestant, parameters=parameters)
 
 
-def _thinned(values):
+def _thinned(values: Sequence[Any]) -> list[Any]:
     if len(values) <= QUICK_AXIS:
         return list(values)
     return [values[0], values[(len(values) - 1) // 2], values[-1]]
 
 
-def _record_league(path, contestants, specs):
-    """Write league.toml, or check that the one there is this league (a resumed league)."""
+def _league_record(contestants: Iterable[Contestant], specs: Mapping[str, SweepSpec]) -> str:
+    """The text of league.toml: the studies, their stop times and each contestant with its FMU's SHA-256."""
     lines = [f"studies = {json.dumps(list(specs))}",
              "stop_time = { " + ", ".join(f"{n} = {s.stop_time!r}" for n, s in specs.items()) + " }"]
     for c in contestants:
@@ -350,4 +362,4 @@ def _record_league(path, contestants, specs):
         settings = ", ".join(f"{json.dumps(k)} = {json.dumps(v)}" for k, v in c.parameters.items())
         lines += ["", "[[contestant]]", f"name = {json.dumps(c.name)}", f"fmu = {json.dumps(str(c.fmu))}",
                   f"sha256 = {json.dumps(digest)}", f"parameters = {{ {settings} }}"]
-    record_campaign(path, "\n".join(lines) + "\n", "league")
+    return "\n".join(lines) + "\n"

@@ -9,13 +9,27 @@ current speed for `current`), the median over the other axes, one line per
 contestant (worst dotted), V* marked; for a study of random draws, the spread
 of each metric per contestant. Every number is computed from the cases.
 """
+from __future__ import annotations
+
+from collections.abc import Iterable, Mapping
+from os import PathLike
+from pathlib import Path
+from typing import TYPE_CHECKING, Any, cast
+
 import pandas as pd
 from matplotlib.figure import Figure
 
 from qauv.cosim.engine.provenance import markdown, provenance
-from qauv.studies.campaigns.sweep import CASES_FILE
+from qauv.errors import ConfigurationError
+from qauv.plant import VehicleParameters
+from qauv.plant.limit import limit_speed
+from qauv.studies.campaigns.cases_table import CASES_FILE
 from qauv.studies.figures.file import save_figure
 from qauv.studies.metrics import METRICS
+from qauv.studies.robustness.study import STUDIES
+
+if TYPE_CHECKING:
+    from qauv.studies.campaigns.sweep_spec import SweepSpec
 
 #: A case holds the path when it ran to the end with steady_error and saturation_fraction at most these.
 HOLDS = {"steady_error": 0.15, "saturation_fraction": 0.05}
@@ -24,15 +38,15 @@ SPEED = "ocean.V_c_mean"
 _DPI = 110
 
 
-def league_table(out, contestants, specs):
+def league_table(out: Path, contestants: Iterable[str], specs: Mapping[str, SweepSpec]) -> pd.DataFrame:
     """The tidy table of every case of a league, from out/<contestant>/<study>/cases.csv.
 
     Parameters
     ----------
     out : pathlib.Path
         The league's folder.
-    contestants : list of Contestant
-        In the order of the rows.
+    contestants : list of str
+        The contestants' names, in the order of the rows.
     specs : dict
         {study name: SweepSpec}, in the order of the rows.
 
@@ -45,17 +59,17 @@ def league_table(out, contestants, specs):
     frames = []
     for contestant in contestants:
         for study in specs:
-            path = out / contestant.name / study / CASES_FILE
+            path = out / contestant / study / CASES_FILE
             if path.exists():  # a league stopped before this sweep (cases not run) has none
                 cases = pd.read_csv(path)
-                frames.append(cases.assign(contestant=contestant.name, study=study).sort_values("case"))
+                frames.append(cases.assign(contestant=contestant, study=study).sort_values("case"))
     table = pd.concat(frames, ignore_index=True) if frames else pd.DataFrame(columns=["contestant", "study", "case"])
     swept = [c for c in table.columns if "." in c]
     columns = ["contestant", "study", "case", "seed", *swept, *METRICS, "status", "wall_time", "worker"]
     return table.reindex(columns=columns)
 
 
-def break_speed(cases):
+def break_speed(cases: pd.DataFrame) -> float | None:
     """The largest current speed up to which every case, in every direction, holds the path (HOLDS).
 
     Parameters
@@ -72,11 +86,11 @@ def break_speed(cases):
     for speed, group in cases.groupby(SPEED, sort=True):
         if not _holds(group).all():
             break
-        held = float(speed)
+        held = float(cast(float, speed))  # the group's key, a speed
     return held
 
 
-def v_star_from_limit(path, F_max):
+def v_star_from_limit(path: str | PathLike[str], F_max: float) -> dict[str, float | None]:
     """{"zero roll": V*, "free roll": V*} (m/s) from limit.csv of `qauv limit`: the smallest speed beyond F_max.
 
     Parameters
@@ -108,14 +122,33 @@ def v_star_from_limit(path, F_max):
     return v_star
 
 
+def v_star(limit: Path | None) -> dict[str, float | None]:
+    """{"zero roll": V*, "free roll": V*} (m/s) of the paper's vehicle: from limit.csv at `limit` (v_star_from_limit,
+    F_max of VehicleParameters), else computed as `qauv limit` computes it (qauv.plant.limit).
+
+    Parameters
+    ----------
+    limit : pathlib.Path or None
+        limit.csv of `qauv limit`, or None to compute V*.
+
+    Raises
+    ------
+    qauv.errors.ConfigurationError
+        `limit` is not a file.
+    """
+    if limit is None:
+        return {"zero roll": limit_speed(), "free roll": limit_speed(free_roll=True)}
+    if not limit.is_file():
+        raise ConfigurationError(f"--limit {limit}: no such file (expected limit.csv of `qauv limit`)")
+    return v_star_from_limit(limit, VehicleParameters().F_max)
+
+
 #: The columns of limit.csv that V* is read from.
 LIMIT_COLUMNS = ("speed", "peak_thrust_zero_roll", "peak_thrust_free_roll")
 
 
-def _limit_table(path):
+def _limit_table(path: str | PathLike[str]) -> pd.DataFrame:
     """limit.csv as a DataFrame sorted by speed; ConfigurationError (one line) when it is not such a file."""
-    from qauv.errors import ConfigurationError
-
     expected = f"expected limit.csv of `qauv limit` (numeric columns {', '.join(LIMIT_COLUMNS)})"
     try:
         limit = pd.read_csv(path)
@@ -126,7 +159,7 @@ def _limit_table(path):
         what = f"no column {', '.join(missing)}" if missing else "no rows"
         raise ConfigurationError(f"--limit {path}: {what}: {expected}")
     for column in LIMIT_COLUMNS:
-        values = pd.to_numeric(limit[column], errors="coerce")
+        values = cast(pd.Series, pd.to_numeric(limit[column], errors="coerce"))  # a Series of a Series
         if values.isna().any():
             row = int(values.isna().to_numpy().argmax())
             raise ConfigurationError(f"--limit {path}: {column} on line {row + 2} is {limit[column].iloc[row]!r}: "
@@ -135,7 +168,9 @@ def _limit_table(path):
     return limit.sort_values("speed")
 
 
-def write_league_report(out, table, specs, v_star=None, fmus=None):
+def write_league_report(out: Path, table: pd.DataFrame, specs: Mapping[str, SweepSpec],
+                        v_star: Mapping[str, float | None] | None = None,
+                        fmus: Mapping[str, Path] | None = None) -> list[Path]:
     """Write out/league.md and out/league_<study>.png.
 
     Parameters
@@ -156,8 +191,6 @@ def write_league_report(out, table, specs, v_star=None, fmus=None):
     list of pathlib.Path
         league.md, then the figures.
     """
-    from qauv.studies.robustness.study import STUDIES
-
     lines = ["# Controller league", "", markdown(provenance(fmus)).rstrip(), "",
              "Generated by `qauv compare` from `league.csv` beside this report. Each contestant is a controller "
              "FMU in the paper's closed loop, run on the same cases and seeds; metrics are measured on the plant "
@@ -167,7 +200,7 @@ def write_league_report(out, table, specs, v_star=None, fmus=None):
              "`timeout`, a crash, the FMU's message).", ""]
     paths = []
     for study, spec in specs.items():
-        cases = table[table["study"] == study]
+        cases = cast(pd.DataFrame, table[table["study"] == study])  # the rows the mask selects
         lines += [f"## {study}: {STUDIES.get(study, study)}", "",
                   f"{cases['case'].nunique()} cases per contestant, {spec.stop_time:g} s at {spec.step:g} s, "
                   f"steady state from t = {spec.t_steady:g} s.", "", *_ranking(cases, study == "current"), ""]
@@ -178,7 +211,7 @@ def write_league_report(out, table, specs, v_star=None, fmus=None):
     return [out / "league.md", *paths]
 
 
-def contestant_summary(cases):
+def contestant_summary(cases: pd.DataFrame) -> dict[str, Any]:
     """The numbers of one contestant's row of league.md for one study.
 
     Parameters
@@ -192,14 +225,14 @@ def contestant_summary(cases):
         cases, failed, steady_error_median, steady_error_worst, saturation_fraction_worst,
         thrust_integral_median (over the cases that ran to the end).
     """
-    ok = cases[cases["status"] == "ok"]
+    ok = cast(pd.DataFrame, cases[cases["status"] == "ok"])  # the rows the mask selects
     return {"cases": len(cases), "failed": len(cases) - len(ok),
             "steady_error_median": ok["steady_error"].median(), "steady_error_worst": ok["steady_error"].max(),
             "saturation_fraction_worst": ok["saturation_fraction"].max(),
             "thrust_integral_median": ok["thrust_integral"].median()}
 
 
-def _ranking(cases, with_speed):
+def _ranking(cases: pd.DataFrame, with_speed: bool) -> list[str]:
     rows, others = [], []
     for name, group in cases.groupby("contestant", sort=False):
         if not (group["status"] == "ok").any():
@@ -223,14 +256,15 @@ def _ranking(cases, with_speed):
     return (text if rows else ["No contestant had a case that ran to the end."]) + ([""] + others if others else [])
 
 
-def _reasons(cases, most=2):
+def _reasons(cases: pd.DataFrame, most: int = 2) -> str:
     """The `most` commonest statuses of failed cases, with their counts, as one line."""
     counts = cases["status"].value_counts()
     text = "; ".join(f"{n} × {status}" for status, n in counts.head(most).items())
     return text + (f"; and {counts.iloc[most:].sum()} more" if len(counts) > most else "")
 
 
-def _figure(path, study, spec, cases, v_star):
+def _figure(path: Path, study: str, spec: SweepSpec, cases: pd.DataFrame,
+            v_star: Mapping[str, float | None] | None) -> Path:
     metrics = list(METRICS)
     rows = -(-len(metrics) // 3)
     fig = Figure(figsize=(11, 3.25 * rows))
@@ -253,7 +287,7 @@ def _figure(path, study, spec, cases, v_star):
         else:
             data = [group.loc[group["status"] == "ok", metric].to_numpy() for _, group in groups]
             ax.boxplot(data)
-            ax.set_xticks(range(1, len(groups) + 1), [name for name, _ in groups])
+            ax.set_xticks(range(1, len(groups) + 1), [cast(str, name) for name, _ in groups])  # contestant names
             ax.set(ylabel=label)
         ax.grid(True, lw=0.3)
         if k == 0 and axis:
@@ -262,18 +296,18 @@ def _figure(path, study, spec, cases, v_star):
     return save_figure(fig, path, _DPI)
 
 
-def _holds(cases):
+def _holds(cases: pd.DataFrame) -> pd.Series:
     holds = cases["status"] == "ok"
     for metric, limit in HOLDS.items():
-        holds &= pd.to_numeric(cases[metric]) <= limit
+        holds &= cast(pd.Series, pd.to_numeric(cases[metric])) <= limit  # a Series of a Series
     return holds
 
 
-def _holds_text():
+def _holds_text() -> str:
     return " and ".join(f"{m} ≤ {_g(v)}{'' if METRICS[m] == '1' else ' ' + METRICS[m]}" for m, v in HOLDS.items())
 
 
-def _v_star_text(v_star):
+def _v_star_text(v_star: Mapping[str, float | None] | None) -> str:
     if not v_star:
         return ("V* (the current speed the thrusters can hold, `qauv limit`): not given; pass `--limit "
                 "DIR/limit.csv` to print it beside the break speeds.")
@@ -282,9 +316,9 @@ def _v_star_text(v_star):
         ", ".join(parts) + "."
 
 
-def _key(value):
+def _key(value: float) -> float:
     return float("inf") if pd.isna(value) else value
 
 
-def _g(x):
+def _g(x: float | None) -> str:
     return "–" if x is None or pd.isna(x) else f"{x:.4g}"

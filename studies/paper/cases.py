@@ -10,7 +10,7 @@ class Case:
 
     name: str
     label: str
-    controller: dict = field(default_factory=dict)
+    controller: dict[str, object] = field(default_factory=dict)
 
 
 TYPES = [Case(f"type{k}", f"Type{k}", {"controller_type": k}) for k in (1, 2, 3)]

@@ -7,12 +7,16 @@ DIR/run.json beside it the campaign's facts (cosim.engine.provenance);
 DIR/validation.md compares them with the paper's Table 2 and claims
 (qauv.studies.paper.validation).
 """
+from __future__ import annotations
+
 import csv
 import os
 import sys
+from collections.abc import Iterable, Mapping
 from concurrent.futures import ProcessPoolExecutor
 from multiprocessing import get_context
 from pathlib import Path
+from typing import TYPE_CHECKING, Any
 
 from qauv.cosim.engine.master import Master
 from qauv.cosim.engine.plan import make_plan
@@ -20,8 +24,12 @@ from qauv.cosim.engine.provenance import provenance
 from qauv.cosim.engine.results import read_result, write_run_info
 from qauv.studies.paper.cases import BASE, CASES, DELTA, NO_ANTIWINDUP, RATES, TYPES
 from qauv.studies.paper.validation import write_validation
-from qauv.studies.scenario import paper_system, thrust_limits
+from qauv.studies.scenario import fmu_folder, paper_system, thrust_limits
 from qauv.studies.tracking import tracking
+
+if TYPE_CHECKING:
+    from qauv.cosim.engine.results import Result
+    from qauv.studies.paper.cases import Case
 
 #: Controller parameters that summary.csv lists for every run.
 SUMMARY_PARAMETERS = ("controller_type", "ref_omega", "delta", "use_signum", "use_antiwindup")
@@ -31,7 +39,8 @@ STARTUP = 20.0  # s shown in Fig. 12: the start-up, where the thrusters saturate
 ERRORS_WINDOW = 60.0  # s shown beside each panel of Fig. 7: the transient, where the types differ
 
 
-def run_campaign(out, stop_time=600.0, jobs=None, fmu_dir=None):
+def run_campaign(out: str | Path, stop_time: float = 600.0, jobs: int | None = None,
+                 fmu_dir: str | Path | None = None) -> list[Path]:
     """Run every case (`jobs` processes, default: one per core, at most 2); write figures, summary.csv with run.json
     beside it, validation.md.
 
@@ -39,6 +48,7 @@ def run_campaign(out, stop_time=600.0, jobs=None, fmu_dir=None):
     """
     out = Path(out)
     jobs = jobs or min(2, os.cpu_count() or 1)
+    fmu_dir = fmu_folder(fmu_dir).resolve()  # named to the case processes, which see no --fmu-dir of this one
     system = paper_system(fmu_dir=fmu_dir)
     facts = provenance({c.name: c.fmu for c in system.components}, system="the paper's Section 5 campaign")
     with ProcessPoolExecutor(max_workers=jobs, mp_context=get_context("spawn")) as pool:
@@ -52,7 +62,8 @@ def run_campaign(out, stop_time=600.0, jobs=None, fmu_dir=None):
                                             write_validation(out / "validation.md", results, limits, stop_time, facts)]
 
 
-def run_case(case, out, stop_time, fmu_dir, command=None):
+def run_case(case: Case, out: str | Path, stop_time: float, fmu_dir: str | Path | None,
+             command: str | None = None) -> dict[str, Any]:
     """Run one case into out/result.csv; return its summary fields (controller parameters, wall time).
 
     command: the command line of the campaign, for the run's run.json.
@@ -66,11 +77,11 @@ def run_case(case, out, stop_time, fmu_dir, command=None):
             "wall_time": outcome.wall_time}
 
 
-def figures(results, out, limits):
+def figures(results: Mapping[str, Result], out: Path, limits: tuple[float, float]) -> list[Path]:
     """Figs. 6-12 from the results by case name; their paths."""
-    from qauv.studies.figures import plots
+    from qauv.studies.figures import plots  # inside: matplotlib loads only to draw, not in the run_case processes
 
-    def runs(cases):
+    def runs(cases: Iterable[Case]) -> list[tuple[str, Result]]:
         return [(c.label, results[c.name]) for c in cases]
 
     types = runs(TYPES)
@@ -85,7 +96,7 @@ def figures(results, out, limits):
                                  out / "fig12_antiwindup.png", limits, norm_panel=False, window=STARTUP)]
 
 
-def write_summary(path, rows, results):
+def write_summary(path: Path, rows: Iterable[Mapping[str, Any]], results: Mapping[str, Result]) -> Path:
     """summary.csv: per run its parameters, max |e_x|, |e_y|, |e_z| (m) over the run and after the transient."""
     header = (["run", *SUMMARY_PARAMETERS] + [f"max_abs_e_{a}" for a in "xyz"]
               + [f"max_abs_e_{a}_after_transient" for a in "xyz"] + ["steady_error", "transient_end", "wall_time"])

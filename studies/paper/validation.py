@@ -5,14 +5,34 @@ DIR/validation.md: Table 2 beside ours (ratio ours / paper), and per claim
 the criterion, our numbers and whether our run shows it. The sensitivity
 study (qauv.studies.paper.sensitivity) uses TABLE2, ORDER and table2_distance.
 """
+from __future__ import annotations
+
 import math
+from collections.abc import Callable, Mapping, Sequence
 from dataclasses import dataclass
+from typing import TYPE_CHECKING, Any
 
 import numpy as np
 
 from qauv.cosim.engine.provenance import markdown
 from qauv.studies.paper.cases import BASE, RATES
 from qauv.studies.tracking import after_transient, yaw_error
+
+if TYPE_CHECKING:
+    from os import PathLike
+    from typing import TypeVar
+
+    from numpy.typing import NDArray
+
+    from qauv.cosim.engine.results import Result
+
+    _T = TypeVar("_T")
+    _P = TypeVar("_P", bound="str | PathLike[str]")
+    # The campaign's runs by name, and the plant's thrust limits (F_min, F_max) in N.
+    Runs = Mapping[str, Result]
+    Limits = tuple[float, float]
+    # {controller type: (max |e_x|, max |e_y|, max |e_z|)} in m.
+    Errors = Mapping[int, Sequence[float]]
 
 #: The paper's Table 2: max |x_e|, |y_e|, |z_e| over the 600-s run (m), by controller type.
 TABLE2 = {1: (0.10, 0.75, 0.35), 2: (0.12, 0.83, 0.43), 3: (0.10, 0.61, 0.19)}
@@ -30,12 +50,12 @@ STEADY_WINDOW = 100.0  # s: the steady value of a signal is its mean over the ru
 PAPER_STOP = 600.0
 
 
-def max_errors(result):
+def max_errors(result: Result) -> tuple[float, ...]:
     """(max |e_x|, max |e_y|, max |e_z|) over the run (m), the quantity of Table 2."""
     return tuple(float(np.abs(result[f"controller.e_{a}"]).max()) for a in AXES)
 
 
-def table2_distance(errors):
+def table2_distance(errors: Errors) -> float:
     """The largest relative difference |ours - paper| / paper over the nine numbers of Table 2.
 
     Parameters
@@ -50,17 +70,17 @@ def table2_distance(errors):
     return max(abs(ours - paper) / paper for k in TABLE2 for ours, paper in zip(errors[k], TABLE2[k]))
 
 
-def ordered(values, order=ORDER):
+def ordered(values: Mapping[int, float], order: Sequence[int] = ORDER) -> bool:
     """True when `values` {type: number} increase strictly along `order` (best first)."""
     return all(values[a] < values[b] for a, b in zip(order, order[1:]))
 
 
-def ordering_holds(errors):
+def ordering_holds(errors: Errors) -> bool:
     """True when the max errors {type: (x, y, z)} follow the paper's ORDER in every axis of ORDER_AXES."""
     return all(ordered({k: e[AXES.index(a)] for k, e in errors.items()}) for a in ORDER_AXES)
 
 
-def settle_time(time, signal, bound):
+def settle_time(time: NDArray[np.float64], signal: NDArray[np.float64], bound: float) -> float:
     """The time (s) after which |signal| stays below `bound`; inf when it is above at the end.
 
     Parameters
@@ -82,46 +102,46 @@ def settle_time(time, signal, bound):
     return math.inf if last == len(time) - 1 else float(time[last + 1])
 
 
-def steady_value(result, name):
+def steady_value(result: Result, name: str) -> float:
     """Mean of column `name` over the run's last STEADY_WINDOW seconds."""
     t = result.time
     return float(result[name][t >= t[-1] - STEADY_WINDOW].mean())
 
 
-def roll_settle(result):
+def roll_settle(result: Result) -> float:
     """Time (s) after which |phi| stays below ROLL_BOUND."""
     return settle_time(result.time, result["plant.phi"], ROLL_BOUND)
 
 
-def pitch_settle(result):
+def pitch_settle(result: Result) -> float:
     """Time (s) after which |theta - steady pitch| stays below PITCH_BOUND."""
     return settle_time(result.time, result["plant.theta"] - steady_value(result, "plant.theta"), PITCH_BOUND)
 
 
-def surge_settle(result):
+def surge_settle(result: Result) -> float:
     """Time (s) after which |u - steady surge| stays below SURGE_BOUND."""
     return settle_time(result.time, result["plant.u"] - steady_value(result, "plant.u"), SURGE_BOUND)
 
 
-def unsaturated_after(result, F_min, F_max):
+def unsaturated_after(result: Result, F_min: float, F_max: float) -> float:
     """Time (s) after which every commanded thrust F1..F4 stays within [F_min, F_max]; its start if always."""
     F = np.column_stack([result[f"controller.F{i}"] for i in range(1, 5)])
     excess = np.maximum(F - F_max, F_min - F).max(axis=1)
     return settle_time(result.time, np.where(excess > 0, 1.0, 0.0), 0.5)
 
 
-def max_z1(result):
+def max_z1(result: Result) -> float:
     """max over the run of |z1| (m), Fig. 7d."""
     return float(np.linalg.norm(np.column_stack([result[f"controller.z1_{i}"] for i in (1, 2, 3)]), axis=1).max())
 
 
-def steady_yaw_error(result):
+def steady_yaw_error(result: Result) -> float:
     """Mean of psi - psi_ref after the transient, wrapped to (-pi, pi] (rad)."""
     e = yaw_error(result)[after_transient(result)].mean()
     return float(math.remainder(e, 2 * math.pi))
 
 
-def mean_abs_pitch(result):
+def mean_abs_pitch(result: Result) -> float:
     """Mean |theta| after the transient (rad)."""
     return float(np.abs(result["plant.theta"][after_transient(result)]).mean())
 
@@ -141,36 +161,36 @@ class Claim:
     source: str
     claim: str
     criterion: str
-    judge: object
+    judge: Callable[[Runs, Limits], Verdict]
 
 
-def _types(runs, measure):
+def _types(runs: Runs, measure: Callable[[Result], _T]) -> dict[int, _T]:
     return {k: measure(runs[f"type{k}"]) for k in (1, 2, 3)}
 
 
-def _listing(values, unit, digits=3):
+def _listing(values: Mapping[int, float], unit: str, digits: int = 3) -> str:
     return ", ".join(f"T{k} {_number(v, digits)}{'' if math.isinf(v) else unit}" for k, v in values.items())
 
 
-def _number(value, digits=3):
+def _number(value: float, digits: int = 3) -> str:
     return "never" if math.isinf(value) else f"{value:.{digits}g}"
 
 
-def _ordered_claim(measure, unit):
-    def judge(runs, limits):
+def _ordered_claim(measure: Callable[[Result], float], unit: str) -> Callable[[Runs, Limits], Verdict]:
+    def judge(runs: Runs, limits: Limits) -> Verdict:
         values = _types(runs, measure)
         return Verdict(ordered(values), _listing(values, unit))
     return judge
 
 
-def _best_in_yz(runs, limits):
+def _best_in_yz(runs: Runs, limits: Limits) -> Verdict:
     errors = _types(runs, max_errors)
     holds = all(errors[3][i] < min(errors[1][i], errors[2][i]) for i in (1, 2))
     return Verdict(holds, "; ".join(f"max \\|{a}_e\\| " + _listing({k: e[i] for k, e in errors.items()}, " m")
                                     for i, a in enumerate(AXES) if a in ORDER_AXES))
 
 
-def _error_order(runs, limits):
+def _error_order(runs: Runs, limits: Limits) -> Verdict:
     errors = _types(runs, max_errors)
     z1 = _types(runs, max_z1)
     holds = ordering_holds(errors) and ordered(z1)
@@ -179,31 +199,31 @@ def _error_order(runs, limits):
                           f"max \\|z1\\|: {_listing(z1, ' m')}")
 
 
-def _inputs(runs, limits):
+def _inputs(runs: Runs, limits: Limits) -> Verdict:
     values = _types(runs, lambda r: unsaturated_after(r, *limits))
     return Verdict(values[3] < min(values[1], values[2]), _listing(values, " s"))
 
 
-def _within_limits(runs, limits):
+def _within_limits(runs: Runs, limits: Limits) -> Verdict:
     values = _types(runs, lambda r: unsaturated_after(r, *limits))
     return Verdict(all(v <= STARTUP for v in values.values()), _listing(values, " s"))
 
 
-def _pitch_grows_with_rate(runs, limits):
+def _pitch_grows_with_rate(runs: Runs, limits: Limits) -> Verdict:
     labels = [c.label for c in RATES] + ["0.01π rad/s"]
     values = [mean_abs_pitch(runs[c.name]) for c in RATES + [BASE]]
     holds = all(a < b for a, b in zip(values, values[1:]))
     return Verdict(holds, ", ".join(f"{label}: {v:.3f} rad" for label, v in zip(labels, values)))
 
 
-def _signum(runs, limits):
+def _signum(runs: Runs, limits: Limits) -> Verdict:
     plus, signum, plain = (steady_yaw_error(runs[n]) for n in ("type3", "delta_neg_signum", "delta_neg_no_signum"))
     holds = abs(plus) < YAW_BOUND and abs(signum) < YAW_BOUND and math.pi - abs(plain) < YAW_BOUND
     return Verdict(holds, f"δ = 0.1: {plus:.3f} rad; δ = −0.1 with sgn(δ): {signum:.3f} rad; "
                           f"without: {plain:.3f} rad")
 
 
-def _antiwindup(runs, limits):
+def _antiwindup(runs: Runs, limits: Limits) -> Verdict:
     with_, without = (unsaturated_after(runs[n], *limits) for n in ("type3", "no_antiwindup"))
     return Verdict(with_ < without, f"with anti-windup {_number(with_)} s, without {_number(without)} s")
 
@@ -241,12 +261,12 @@ CLAIMS = (
 )
 
 
-def judge_claims(runs, limits):
+def judge_claims(runs: Runs, limits: Limits) -> list[tuple[Claim, Verdict]]:
     """[(Claim, Verdict)] of every claim; `runs`: {run name: Result} of the campaign, `limits`: (F_min, F_max)."""
     return [(claim, claim.judge(runs, limits)) for claim in CLAIMS]
 
 
-def table2_rows(errors):
+def table2_rows(errors: Errors) -> list[str]:
     """Markdown rows of Table 2 beside ours: per type and axis the paper's value, ours and ours / paper."""
     lines = ["| controller | axis | paper (m) | ours (m) | ours / paper |", "|---|---|---|---|---|"]
     for k, paper in TABLE2.items():
@@ -255,7 +275,7 @@ def table2_rows(errors):
     return lines
 
 
-def run_length(lengths):
+def run_length(lengths: list[float]) -> str:
     """The sentence a report states the length of its runs with; shorter runs than the paper's are a smoke run.
 
     Parameters
@@ -273,7 +293,8 @@ def run_length(lengths):
     return f"Every run {length} s{short}."
 
 
-def write_validation(path, runs, limits, stop_time, facts=None):
+def write_validation(path: _P, runs: Runs, limits: Limits, stop_time: float,
+                     facts: Mapping[str, Any] | None = None) -> _P:
     """DIR/validation.md of the paper campaign: Table 2 beside ours and every claim judged.
 
     Parameters

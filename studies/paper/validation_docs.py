@@ -7,12 +7,13 @@ the markers `<!-- generated:validation -->` … `<!-- /generated:validation -->`
 """
 import re
 import shutil
+from os import PathLike
 from pathlib import Path
 
 from qauv.errors import ConfigurationError
 
 
-def with_section(text, name, body):
+def with_section(text: str, name: str, body: str) -> str:
     """`text` with the section between the `name` markers replaced by `body`."""
     pattern = re.compile(rf"(<!-- generated:{name} -->\n).*?(<!-- /generated:{name} -->)", re.S)
     if not pattern.search(text):
@@ -20,7 +21,8 @@ def with_section(text, name, body):
     return pattern.sub(lambda m: m.group(1) + body.rstrip("\n") + "\n" + m.group(2), text)
 
 
-def update_docs(doc, validation_md, sensitivity_md):
+def update_docs(doc: str | PathLike[str], validation_md: str | PathLike[str],
+                sensitivity_md: str | PathLike[str]) -> list[Path]:
     """Rewrite the generated sections of `doc` and copy the sensitivity figures beside it; the paths written.
 
     Parameters

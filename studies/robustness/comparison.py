@@ -5,13 +5,19 @@ DIR/type<N>/ and writes these from the cases.csv files there. Every number is
 computed from those files; V* is the physical limit of `qauv.plant.limit`
 (docs/model.md §12).
 """
+from __future__ import annotations
+
+from collections.abc import Callable, Collection, Iterable, Mapping
+from pathlib import Path
+from typing import cast
+
 import pandas as pd
 from matplotlib.figure import Figure
 
 from qauv.cosim.engine.provenance import markdown, provenance
 from qauv.plant import Vehicle, VehicleParameters
 from qauv.plant.limit import peak_thrust
-from qauv.studies.campaigns.sweep import CASES_FILE
+from qauv.studies.campaigns.cases_table import CASES_FILE
 from qauv.studies.figures.file import save_figure
 
 #: A current speed holds when every direction keeps steady_error and saturation_fraction within these.
@@ -22,32 +28,33 @@ MAX_ERRORS = ("max_abs_e_x", "max_abs_e_y", "max_abs_e_z")
 TRIM_POINTS = 1
 
 
-def type_tables(out, types, names):
+def type_tables(out: Path, types: Iterable[int], names: Collection[str]) -> dict[int, dict[str, pd.DataFrame]]:
     """{type: {study: DataFrame of out/type<N>/<study>/cases.csv}} for the studies that ran."""
     return {t: {n: pd.read_csv(out / f"type{t}" / n / CASES_FILE) for n in names
                 if (out / f"type{t}" / n / CASES_FILE).exists()} for t in types}
 
 
-def break_speed(cases):
+def break_speed(cases: pd.DataFrame) -> float | None:
     """The largest speed (m/s) up to which every case of every speed holds (HOLDS, no failure); None if 0 does not."""
     held = None
     for speed, group in cases.groupby(SPEED, sort=True):
         if not ((group["status"] == "ok").all()
-                and all((pd.to_numeric(group[m]) <= limit).all() for m, limit in HOLDS.items())):
+                and all((cast(pd.Series, pd.to_numeric(group[m])) <= limit).all()  # a Series of a Series
+                        for m, limit in HOLDS.items())):
             break
-        held = float(speed)
+        held = float(cast(float, speed))  # the group's key, a speed
     return held
 
 
-def _at(cases, column, value):
-    return cases[(cases[column] - value).abs() < 1e-12]
+def _at(cases: pd.DataFrame, column: str, value: float) -> pd.DataFrame:
+    return cast(pd.DataFrame, cases[(cases[column] - value).abs() < 1e-12])  # the rows the mask selects
 
 
-def target_rows(tables):
+def target_rows(tables: Mapping[int, Mapping[str, pd.DataFrame]]) -> list[tuple[str, dict[int, str]]]:
     """[(case, {type: text})]: the figures the issue's targets are stated in, per type."""
     rows = []
 
-    def add(label, study, pick):
+    def add(label: str, study: str, pick: Callable[[pd.DataFrame], str]) -> None:
         texts = {t: pick(studies[study]) for t, studies in tables.items() if study in studies}
         if texts:
             rows.append((label, texts))
@@ -71,29 +78,30 @@ def target_rows(tables):
     return rows
 
 
-def trim_peaks(cases):
+def trim_peaks(cases: pd.DataFrame) -> pd.Series:
     """The peak thrust (N) of the still-water trim on the spiral of each case's drawn plant (docs/model.md §12)."""
     names = [c for c in cases.columns if c.startswith("plant.")]
-    return pd.Series([peak_thrust(0.0, vehicle=Vehicle(VehicleParameters(**{n[6:]: float(row[n]) for n in names})),
+    return pd.Series([peak_thrust(0.0, vehicle=Vehicle(VehicleParameters(**{n[6:]: float(row[n]) for n in names})),  # pyright: ignore[reportArgumentType] (row[n]: a number)
                                   points=TRIM_POINTS) for _, row in cases.iterrows()], index=cases.index)
 
 
-def _within_limit(cases):
+def _within_limit(cases: pd.DataFrame) -> str:
     peaks = trim_peaks(cases)
     F_max = Vehicle().F_max
-    held = cases[(peaks <= F_max) & (cases["status"] == "ok")]
+    held = cast(pd.DataFrame, cases[(peaks <= F_max) & (cases["status"] == "ok")])  # the rows the mask selects
     return (f"{len(held)} of {len(cases)} samples (the others need {peaks[peaks > F_max].min():.1f}–"
             f"{peaks.max():.1f} N): median steady {held['steady_error'].median():.3g} m, "
             f"worst {held['steady_error'].max():.3g} m" if len(held) < len(cases) else "every sample")
 
 
-def _worst(cases):
+def _worst(cases: pd.DataFrame) -> str:
     ok = cases[cases["status"] == "ok"]
     return (f"worst steady {ok['steady_error'].max():.3g} m, worst saturation {ok['saturation_fraction'].max():.3f}; "
             f"{len(cases) - len(ok)} failed")
 
 
-def write_comparison(out, tables, v_star):
+def write_comparison(out: Path, tables: Mapping[int, Mapping[str, pd.DataFrame]],
+                     v_star: tuple[float | None, float | None]) -> list[Path]:
     """Write out/comparison.md and out/current.png; return their paths. v_star: (zero roll, free roll) in m/s."""
     types = list(tables)
     lines = ["# Robustness: controller types compared", "", markdown(provenance()).rstrip(), "",
@@ -112,11 +120,12 @@ def write_comparison(out, tables, v_star):
     return paths
 
 
-def _speed(v):
+def _speed(v: float | None) -> str:
     return "none up to 0.5 m/s" if v is None else f"{v:.3f} m/s"
 
 
-def current_figure(cases_by_type, v_star, path):
+def current_figure(cases_by_type: Mapping[int, pd.DataFrame], v_star: tuple[float | None, float | None],
+                   path: Path) -> Path:
     """Worst steady error and saturation over the directions against the current speed, per type, with V*."""
     fig = Figure(figsize=(9.0, 3.6))
     axes = fig.subplots(1, 2)

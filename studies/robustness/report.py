@@ -3,10 +3,16 @@
 Every sentence with a number is generated from the data. A case breaks when it
 failed, or when a metric exceeds its LIMITS.
 """
+from __future__ import annotations
+
+from collections.abc import Mapping
+from pathlib import Path
+from typing import cast
+
 import pandas as pd
 
 from qauv.cosim.engine.provenance import markdown, provenance
-from qauv.studies.campaigns.sweep_spec import spec_fmus
+from qauv.studies.campaigns.sweep_spec import SweepSpec, spec_fmus
 from qauv.studies.metrics import METRICS
 
 #: Limits past which a case counts as broken: the steady error twice the 0.1-m
@@ -16,7 +22,8 @@ LIMITS = {"max_steady_error": 0.2, "saturation_fraction": 0.05}
 MIN_CORRELATED = 10
 
 
-def write_report(path, specs, tables, titles):
+def write_report(path: Path, specs: Mapping[str, SweepSpec], tables: Mapping[str, pd.DataFrame],
+                 titles: Mapping[str, str]) -> Path:
     """Write the report of the studies {name: SweepSpec} with their cases {name: DataFrame} to `path`.
 
     titles: {name: what the study varies}, the headings.
@@ -37,19 +44,19 @@ def write_report(path, specs, tables, titles):
     return path
 
 
-def _controller(specs):
+def _controller(specs: Mapping[str, SweepSpec]) -> str:
     """The controller the studies ran, from their settings: "Type N" (the paper's Type 3 when none is set)."""
     types = sorted({str(spec.settings.get("controller.controller_type", 3)) for spec in specs.values()})
     return f"Type {', '.join(types)}"
 
 
-def _grid_section(spec, cases):
+def _grid_section(spec: SweepSpec, cases: pd.DataFrame) -> list[str]:
     lines = []
     for axis in spec.grid:
         lines += [f"### Per {axis}", "", *_table(cases, axis), "", "What breaks first along this axis:", ""]
         firsts = []
         for criterion, broken in _criteria(cases).items():
-            where = cases[broken].sort_values(axis)
+            where = cast(pd.DataFrame, cases[broken]).sort_values(axis)  # the rows the mask selects
             if where.empty:
                 lines.append(f"- {criterion}: no case up to {axis} = {_g(cases[axis].max())}.")
                 continue
@@ -69,12 +76,13 @@ def _grid_section(spec, cases):
     return lines
 
 
-def _random_section(spec, cases):
+def _random_section(spec: SweepSpec, cases: pd.DataFrame) -> list[str]:
     lines = ["### All samples", "", *_table(cases, None), ""]
-    ok = cases[cases["status"] == "ok"]
+    ok = cast(pd.DataFrame, cases[cases["status"] == "ok"])  # the rows the mask selects
     drawn = list(spec.distributions)
     if drawn and len(ok) >= MIN_CORRELATED:
-        rho = ok[drawn + ["steady_error"]].corr(method="spearman")["steady_error"].drop("steady_error")
+        columns = cast(pd.DataFrame, ok[drawn + ["steady_error"]])  # a list of columns selects a DataFrame
+        rho = columns.corr(method="spearman")["steady_error"].drop("steady_error")
         ranked = rho.abs().sort_values(ascending=False).index[:3]
         lines += ["Drawn parameters most tied to steady_error (Spearman rank correlation over the cases that "
                   "ran): " + ", ".join(f"{n} ({rho[n]:+.2f})" for n in ranked) + ".", ""]
@@ -86,7 +94,8 @@ def _random_section(spec, cases):
             lines.append(f"- {criterion}: no case.")
             continue
         metric = criterion.split(" ")[0]
-        worst = cases[broken].sort_values(metric).iloc[-1] if metric in METRICS else cases[broken].iloc[0]
+        worst = (cast(pd.DataFrame, cases[broken]).sort_values(metric).iloc[-1] if metric in METRICS  # mask's rows
+                 else cases[broken].iloc[0])
         values = ", ".join(f"{n} = {_g(worst[n])}" for n in spec.swept)
         lines.append(f"- {criterion}: {counts[criterion]} of {len(cases)} cases, e.g. case {int(worst['case'])} "
                      f"({values}{_value(worst, criterion)}).")
@@ -96,35 +105,35 @@ def _random_section(spec, cases):
     return lines
 
 
-def _table(cases, by):
+def _table(cases: pd.DataFrame, by: str | None) -> list[str]:
     """Markdown rows: per value of column `by` (None: all cases), median and worst (largest) of each metric."""
     groups = [("all", cases)] if by is None else [(_g(v), g) for v, g in cases.groupby(by, sort=True)]
     head = [by or "cases"] + ["n", "failed"] + [f"{m} median / worst ({u})" for m, u in METRICS.items()]
     rows = ["| " + " | ".join(head) + " |", "|" + "---|" * len(head)]
     for label, group in groups:
-        ok = group[group["status"] == "ok"]
+        ok = cast(pd.DataFrame, group[group["status"] == "ok"])  # the rows the mask selects
         cells = [label, str(len(group)), str(len(group) - len(ok))]
         cells += [f"{_g(ok[m].median())} / {_g(ok[m].max())}" if len(ok) else "–" for m in METRICS]
         rows.append("| " + " | ".join(cells) + " |")
     return rows
 
 
-def _criteria(cases):
+def _criteria(cases: pd.DataFrame) -> dict[str, pd.Series]:
     """{criterion text: boolean Series of the cases that break by it}."""
     criteria = {"failure": cases["status"] != "ok"}
     for metric, limit in LIMITS.items():
-        criteria[f"{metric} > {_g(limit)}"] = pd.to_numeric(cases[metric]) > limit
+        criteria[f"{metric} > {_g(limit)}"] = cast(pd.Series, pd.to_numeric(cases[metric])) > limit  # of a Series
     return criteria
 
 
-def _value(row, criterion):
+def _value(row: pd.Series, criterion: str) -> str:
     metric = criterion.split(" ")[0]
     return f": {metric} {_g(row[metric])}" if metric in METRICS else f": {row['status']}"
 
 
-def _limits_text():
+def _limits_text() -> str:
     return " or ".join(f"{m} > {_g(v)}{'' if METRICS[m] == '1' else ' ' + METRICS[m]}" for m, v in LIMITS.items())
 
 
-def _g(x):
+def _g(x: object) -> str:
     return f"{x:.4g}" if isinstance(x, float) else str(x)

@@ -7,13 +7,16 @@
 - thruster_lag: thruster time constant T_thruster 0, 0.05, 0.1, 0.2, 0.5 s.
 
 Each is a sweep spec (studies/robustness/specs/<name>.toml) run into
-DIR/<name>/; DIR/robustness.md reports them (qauv.studies.robustness.report).
+DIR/<name>/ (qauv.studies.robustness.campaign); DIR/robustness.md reports them (qauv.studies.robustness.report).
+This module has the studies, for `qauv robustness` to parse its arguments without distributed or pandas.
 """
+from __future__ import annotations
+
+from collections.abc import Iterable, Sequence
 from importlib.resources import files
 
 from qauv.errors import ConfigurationError
-from qauv.studies.campaigns.cluster import WAIT_WORKERS
-from qauv.studies.campaigns.sweep_spec import check_spec, loads_spec, sensing_suite, with_settings
+from qauv.studies.campaigns.sweep_spec import SweepSpec, check_spec, loads_spec, sensing_suite, with_settings
 
 #: Study name -> what it varies (the report's headings).
 STUDIES = {"current": "Constant ocean current: speed × direction",
@@ -24,7 +27,8 @@ STUDIES = {"current": "Constant ocean current: speed × direction",
 QUICK = {"stop_time": 10.0, "samples": 4}
 
 
-def study_spec(name, stop_time=None, quick=False, sensing=None):
+def study_spec(name: str, stop_time: float | None = None, quick: bool = False,
+               sensing: str | None = None) -> SweepSpec:
     """The SweepSpec of study `name`, with the stop time replaced (t_steady at most half of it) or --quick, and
     under the sensing loop of suite `sensing` (--sensing) when given."""
     if name not in STUDIES:
@@ -41,7 +45,8 @@ def study_spec(name, stop_time=None, quick=False, sensing=None):
     return spec
 
 
-def checked_studies(names, stop_time=None, quick=False, settings=(), sensing=None):
+def checked_studies(names: Iterable[str], stop_time: float | None = None, quick: bool = False,
+                    settings: Sequence[str] = (), sensing: str | None = None) -> dict[str, SweepSpec]:
     """{name: SweepSpec} of the studies `names`, each checked against the FMUs; the first refusal names its study.
 
     settings: "INSTANCE.NAME=VALUE" texts added to every study's settings (`qauv robustness --set`); sensing: the
@@ -56,25 +61,3 @@ def checked_studies(names, stop_time=None, quick=False, settings=(), sensing=Non
             raise ConfigurationError(f"study {name}: {error}") from None
         specs[name] = spec
     return specs
-
-
-def run_robustness(specs, out, scheduler=None, workers=None, progress=None, wait_workers=WAIT_WORKERS, summary=None,
-                   case_timeout=None):
-    """Run the checked studies {name: SweepSpec} into out/<name>/ and write out/robustness.md; the paths.
-
-    The cluster arguments, `progress`, `summary` and `case_timeout` are run_sweep's; every study runs on one cluster
-    (cluster.cluster_address); a study with cases not run stops the study there (CasesNotRun), before the report.
-    """
-    import pandas as pd
-
-    from qauv.studies.campaigns.cluster import cluster_address
-    from qauv.studies.campaigns.sweep import CASES_FILE, run_sweep
-    from qauv.studies.robustness.report import write_report
-
-    paths, tables = [], {}
-    with cluster_address(scheduler, workers) as address:
-        for name, spec in specs.items():
-            paths += run_sweep(spec, out / name, address, None, progress, wait_workers, summary,
-                               case_timeout=case_timeout)
-            tables[name] = pd.read_csv(out / name / CASES_FILE)
-    return paths + [write_report(out / "robustness.md", specs, tables, STUDIES)]

@@ -15,8 +15,11 @@ indexes; the summary repeats the schemas and channels and holds the
 statistics, chunk indexes and metadata indexes, with summary offsets; CRCs
 of the data section, of each chunk's records and of the summary.
 """
+from __future__ import annotations
+
 import struct
 import zlib
+from typing import IO, TYPE_CHECKING
 
 import numpy as np
 import zstandard
@@ -36,6 +39,12 @@ from mcap.records import (
     SummaryOffset,
 )
 
+if TYPE_CHECKING:
+    from collections.abc import Callable, Iterable, Mapping, Sequence
+
+    from mcap.records import McapRecord
+    from numpy.typing import ArrayLike, NDArray
+
 MAGIC = b"\x89MCAP0\r\n"
 #: zstd's level for the chunks: on the 600-s recording's chunks a fast (negative) level compresses 1.5 times as fast
 #: as level 1 and twice as fast as the library's default 3, the file 5 % larger.
@@ -44,7 +53,8 @@ ZSTD_LEVEL = -3
 MESSAGE_PREFIX = 1 + 8 + 2 + 4 + 8 + 8
 
 
-def message_records(channel, sequence, log_times, size, out=None):
+def message_records(channel: int, sequence: int, log_times: NDArray[np.int64], size: int,
+                    out: NDArray[np.uint8] | None = None) -> NDArray[np.uint8]:
     """(n, MESSAGE_PREFIX + size) uint8: the Message records of channel `channel` with sequence numbers from
     `sequence` on, log (and publish) times `log_times` (n,) in ns, and `size` bytes of data each, left for the
     caller to fill (`out[:, MESSAGE_PREFIX:]`); written into `out` (a view of that shape, e.g. columns of a block's
@@ -58,14 +68,14 @@ def message_records(channel, sequence, log_times, size, out=None):
     return out
 
 
-def message_index(channel, log_times, offsets):
+def message_index(channel: int, log_times: NDArray[np.int64], offsets: NDArray[np.int64]) -> bytes:
     """The bytes of a Message Index record: channel `channel`'s messages at `log_times` (ns), found at `offsets` in
     their chunk's uncompressed records."""
     pairs = np.column_stack([log_times, offsets]).astype("<u8")
     return struct.pack("<BQHI", Opcode.MESSAGE_INDEX, 2 + 4 + pairs.nbytes, channel, pairs.nbytes) + pairs.tobytes()
 
 
-def _bytes(record):
+def _bytes(record: McapRecord) -> bytes:
     builder = RecordBuilder()
     record.write(builder)
     return builder.end()
@@ -84,34 +94,41 @@ class BlockWriter:
         The Header record's fields ("ros2" for ROS 2 messages in CDR).
     """
 
-    def __init__(self, out, chunk_size=1 << 20, profile="", library=""):
+    def __init__(self, out: IO[bytes], chunk_size: int = 1 << 20, profile: str = "", library: str = "") -> None:
         self.out, self.chunk_size = out, chunk_size
         self.compressor = zstandard.ZstdCompressor(level=ZSTD_LEVEL)
         self.position, self.crc = 0, 0
-        self.schemas, self.channels = [], []
-        self.metadata_indexes, self.chunk_indexes = [], []
-        self.sequences, self.counts = {}, {}
-        self.times = None  # (first, last) log time of all messages
+        self.schemas: list[Schema] = []
+        self.channels: list[Channel] = []
+        self.metadata_indexes: list[MetadataIndex] = []
+        self.chunk_indexes: list[ChunkIndex] = []
+        self.sequences: dict[int, int] = {}
+        self.counts: dict[int, int] = {}
+        self.times: tuple[int, int] | None = None  # (first, last) log time of all messages
         self._reset_chunk()
         self._write(MAGIC)
         self._write(_bytes(Header(profile=profile, library=library)))
 
-    def _write(self, data):
+    def _write(self, data: bytes) -> None:
         self.out.write(data)
         self.crc = zlib.crc32(data, self.crc)
         self.position += len(data)
 
-    def _reset_chunk(self):
-        self.segments, self.pending, self.indexes, self.chunk_times = [], 0, {}, None
+    def _reset_chunk(self) -> None:
+        self.segments: list[NDArray[np.uint8]] = []
+        self.pending = 0
+        self.indexes: dict[int, list[tuple[NDArray[np.int64], NDArray[np.int64]]]] = {}
+        self.chunk_times: tuple[int, int] | None = None
 
-    def register_schema(self, name, encoding, data):
+    def register_schema(self, name: str, encoding: str, data: bytes) -> int:
         """The id of a new schema (written at once, outside chunks)."""
         schema = Schema(id=len(self.schemas) + 1, name=name, encoding=encoding, data=data)
         self.schemas.append(schema)
         self._write(_bytes(schema))
         return schema.id
 
-    def register_channel(self, topic, message_encoding, schema_id, metadata=None):
+    def register_channel(self, topic: str, message_encoding: str, schema_id: int,
+                         metadata: Mapping[str, str] | None = None) -> int:
         """The id of a new channel (written at once, outside chunks)."""
         channel = Channel(id=len(self.channels) + 1, topic=topic, message_encoding=message_encoding,
                           metadata=dict(metadata or {}), schema_id=schema_id)
@@ -120,13 +137,14 @@ class BlockWriter:
         self._write(_bytes(channel))
         return channel.id
 
-    def add_metadata(self, name, data):
+    def add_metadata(self, name: str, data: dict[str, str]) -> None:
         """A Metadata record {str: str} `data` named `name`, indexed in the summary."""
         record = _bytes(Metadata(name=name, metadata=data))
         self.metadata_indexes.append(MetadataIndex(offset=self.position, length=len(record), name=name))
         self._write(record)
 
-    def add_rows(self, log_times, dense, sparse=()):
+    def add_rows(self, log_times: ArrayLike, dense: Sequence[tuple[int, int, Callable[[NDArray[np.uint8]], object]]],
+                 sparse: Iterable[tuple[int, Sequence[int] | NDArray[np.integer], NDArray[np.uint8]]] = ()) -> None:
         """The messages of a block of rows at `log_times` (n,) ns, non-decreasing and not before earlier blocks'.
 
         dense: [(channel, size, fill)], a message of `size` bytes of each channel at every row, whose data fill(out)
@@ -174,31 +192,33 @@ class BlockWriter:
         if self.pending >= self.chunk_size:
             self._finish_chunk()
 
-    def _sparse_records(self, channel, log_times, data):
+    def _sparse_records(self, channel: int, log_times: NDArray[np.int64], data: NDArray[np.uint8]) -> NDArray[np.uint8]:
         """The Message records of a sparse channel's messages `data` (m, size) at `log_times`."""
         records = message_records(channel, self._take(channel, len(data)), log_times, data.shape[1])
         records[:, MESSAGE_PREFIX:] = data
         return records
 
-    def _take(self, channel, n):
+    def _take(self, channel: int, n: int) -> int:
         """The first sequence number of channel's next n messages."""
         first = self.sequences[channel]
         self.sequences[channel] += n
         self.counts[channel] += n
         return first
 
-    def _index(self, channel, log_times, offsets):
+    def _index(self, channel: int, log_times: NDArray[np.int64], offsets: NDArray[np.int64]) -> None:
         self.indexes.setdefault(channel, []).append((log_times, offsets))
 
-    def _finish_chunk(self):
+    def _finish_chunk(self) -> None:
         """The pending records as a zstd Chunk record, its Message Index records, and its Chunk Index."""
         if not self.pending:
             return
         compressor, crc, parts = self.compressor.compressobj(size=self.pending), 0, []
+        # (a segment is an ndarray, a buffer: numpy's stubs declare its __buffer__ for Python >= 3.12 only)
         for segment in self.segments:  # not joined first: one pass over the records fewer
-            crc = zlib.crc32(segment, crc)
-            parts.append(compressor.compress(segment))
+            crc = zlib.crc32(segment, crc)  # pyright: ignore[reportArgumentType]
+            parts.append(compressor.compress(segment))  # pyright: ignore[reportArgumentType]
         compressed = b"".join(parts) + compressor.flush()
+        assert self.chunk_times is not None  # set with the first pending records
         start, end = self.chunk_times
         chunk = _bytes(Chunk(compression="zstd", data=compressed, message_start_time=start, message_end_time=end,
                              uncompressed_crc=crc, uncompressed_size=self.pending))
@@ -217,7 +237,7 @@ class BlockWriter:
             compressed_size=len(compressed), uncompressed_size=self.pending))
         self._reset_chunk()
 
-    def finish(self):
+    def finish(self) -> None:
         """The last chunk, the Data End record, the summary (schemas, channels, statistics, chunk and metadata
         indexes, summary offsets), the footer and the closing magic."""
         self._finish_chunk()
@@ -242,7 +262,7 @@ class BlockWriter:
                                      summary_crc=crc)))
         self.out.write(MAGIC)
 
-    def _statistics(self):
+    def _statistics(self) -> Statistics:
         first, last = self.times or (0, 0)
         return Statistics(message_count=sum(self.counts.values()), schema_count=len(self.schemas),
                           channel_count=len(self.channels), attachment_count=0,

@@ -11,10 +11,24 @@ block of messages is the template repeated with the numbers written into
 those offsets by numpy. The tests decode the result with an independent
 reader (rosbags).
 """
+from __future__ import annotations
+
 import random
 import struct
+from typing import TYPE_CHECKING
 
 import numpy as np
+from mcap_ros2._dynamic import serialize_dynamic  # the serializer of mcap_ros2.writer.Writer
+
+if TYPE_CHECKING:
+    from collections.abc import Callable, Iterable
+
+    from numpy.typing import NDArray
+
+    from qauv.studies.ros2.topics import Message
+
+    #: mcap_ros2's encoder of a type: message -> CDR bytes.
+    Encode = Callable[[Message], bytes]
 
 #: numpy dtype of each slot kind: a float64 or float32 field, and a time stamp's int32 sec and uint32 nanosec.
 KINDS = {"f8": np.dtype("<f8"), "f4": np.dtype("<f4"), "i4": np.dtype("<i4"), "u4": np.dtype("<u4")}
@@ -22,10 +36,8 @@ KINDS = {"f8": np.dtype("<f8"), "f4": np.dtype("<f4"), "i4": np.dtype("<i4"), "u
 _EXPONENTS = {"f8": 200, "f4": 30}
 
 
-def encoders(type_name, schema):
+def encoders(type_name: str, schema: str) -> dict[str, Encode]:
     """mcap_ros2's {type name: encode(message) -> bytes} of the schema text `schema` of `type_name`."""
-    from mcap_ros2._dynamic import serialize_dynamic  # the serializer of mcap_ros2.writer.Writer
-
     return serialize_dynamic(type_name, schema)
 
 
@@ -43,7 +55,8 @@ class FixedLayout:
         The kind of each value's field: "f8" (float64) or "f4" (float32, e.g. a std_msgs/ColorRGBA).
     """
 
-    def __init__(self, encode, make, kinds):
+    def __init__(self, encode: Encode, make: Callable[[list[float], int, int], Message],
+                 kinds: str | Iterable[str]) -> None:
         self.kinds = list(kinds)
         n_values = len(self.kinds)
         rng = random.Random(20261223)  # not numpy.random: the writer process imports less
@@ -65,7 +78,8 @@ class FixedLayout:
         self.stamp_offsets = stamps
         self.size = len(template)
 
-    def encode(self, values, sec, nanosec, out=None):
+    def encode(self, values: NDArray[np.float64], sec: NDArray[np.integer], nanosec: NDArray[np.integer],
+               out: NDArray[np.uint8] | None = None) -> NDArray[np.uint8]:
         """(n, size) uint8: the CDR bytes of n messages; values (n, len(kinds)) float64 (rounded to float32 where
         their field is one), sec and nanosec (n,); written into `out`, an (n, size) uint8 view, when given."""
         if out is None:
@@ -79,7 +93,9 @@ class FixedLayout:
         return out
 
 
-def with_sequence(encode, message, field, layout, make, values, sec, nanosec):
+def with_sequence(encode: Encode, message: Message, field: str, layout: FixedLayout,
+                  make: Callable[[list[float], int, int], Message], values: NDArray[np.float64],
+                  sec: NDArray[np.integer], nanosec: NDArray[np.integer]) -> bytes:
     """The CDR bytes of `message` (a dict) with its last field `field` a sequence of n messages of `layout`
     (FixedLayout; values (n, m), sec and nanosec (n,) as in its encode), e.g. a nav_msgs/Path of n poses.
 
@@ -91,7 +107,7 @@ def with_sequence(encode, message, field, layout, make, values, sec, nanosec):
     head = encode({**message, field: []})[:-4]  # up to the length of the empty sequence
     items = layout.encode(values, sec, nanosec)[:, 4:]
 
-    def joined(k):
+    def joined(k: int) -> bytes:
         return head + struct.pack("<I", k) + items[:k].tobytes()
 
     two = [make(values[k].tolist(), int(sec[k]), int(nanosec[k])) for k in range(min(2, len(values)))]
@@ -100,13 +116,13 @@ def with_sequence(encode, message, field, layout, make, values, sec, nanosec):
     return encode({**message, field: [make(v.tolist(), int(a), int(b)) for v, a, b in zip(values, sec, nanosec)]})
 
 
-def _find(data, pattern):
+def _find(data: bytes, pattern: bytes) -> int | None:
     """The offset of the one occurrence of `pattern` in `data`, None when it occurs 0 or several times."""
     first = data.find(pattern)
     return first if first >= 0 and data.find(pattern, first + 1) < 0 else None
 
 
-def _find_all(data, slot):
+def _find_all(data: bytes, slot: tuple[str, float]) -> list[int]:
     """Every offset of an int slot's marker (kind, value) in `data`."""
     pattern = np.array([slot[1]], KINDS[slot[0]]).tobytes()
     offsets, start = [], data.find(pattern)

@@ -62,18 +62,18 @@ DEFINITIONS = {
 SEPARATOR = '=' * 80 + '\n'
 
 
-def _used_types(name):
+def _used_types(name: str) -> list[str]:
     """The package/Type names of `name`'s fields, in their order (arrays by their element type)."""
     fields = (line.split()[0] for line in DEFINITIONS[name].splitlines())
     return [re.sub(r'\[\d*\]$', '', kind) for kind in fields if '/' in kind]
 
 
-def schema(type_name):
+def schema(type_name: str) -> str:
     """The ros2msg schema text of a ROS 2 type named 'package/msg/Type': its definition and those it uses."""
     root = type_name.replace('/msg/', '/')
     order = []
 
-    def visit(name):
+    def visit(name: str) -> None:
         for used in _used_types(name):
             if used not in order:
                 order.append(used)

@@ -7,16 +7,27 @@ with the 95 % two-sided bounds of such an average (Bar-Shalom, Li and Kirubaraja
 `python -m qauv.studies.sensing.consistency [SEEDS [T [FIGURE.png]]]` prints the table of
 docs/navigation.md §8 and draws its figure.
 """
+from __future__ import annotations
+
 import sys
 from dataclasses import dataclass
+from typing import TYPE_CHECKING
 
 import numpy as np
+from matplotlib.figure import Figure
 from scipy.stats import chi2
 
 from qauv.navigation import SENSORS
 from qauv.studies.in_process import closed_loop
 from qauv.studies.scenario import INITIAL_STATE
 from qauv.studies.sensing.loop import filter_along, nees
+
+if TYPE_CHECKING:
+    from collections.abc import Iterable, Sequence
+    from os import PathLike
+
+    from numpy.typing import NDArray
+
 
 #: Each sensor's measurement dimension (the AHRS's NIS sums roll, pitch and heading).
 DIMENSION = {"ahrs": 3, "dvl": 3, "depth": 1, "usbl": 3}
@@ -32,7 +43,7 @@ class Share:
     mean: float
 
 
-def bounds(n_runs, n_x):
+def bounds(n_runs: int, n_x: int) -> tuple[float, float]:
     """The 95 % two-sided bounds of the average of n_runs chi-square(n_x) values.
 
     Parameters
@@ -40,10 +51,12 @@ def bounds(n_runs, n_x):
     n_runs, n_x : int
         How many values are averaged, and the degrees of freedom of each.
     """
-    return chi2.ppf(0.025, n_runs * n_x) / n_runs, chi2.ppf(0.975, n_runs * n_x) / n_runs
+    # (scipy's stubs give ppf an array; of scalars it is a numpy float64, a float)
+    return chi2.ppf(0.025, n_runs * n_x) / n_runs, chi2.ppf(0.975, n_runs * n_x) / n_runs  # pyright: ignore[reportReturnType]
 
 
-def monte_carlo(seeds=range(50), duration=40.0, step=0.01, after=10.0, figure=None):
+def monte_carlo(seeds: Iterable[int] = range(50), duration: float = 40.0, step: float = 0.01, after: float = 10.0,
+                figure: str | PathLike[str] | None = None) -> dict[str, Share]:
     """{"position", "heading", *SENSORS: Share} of the filter over `seeds`.
 
     Parameters
@@ -74,13 +87,10 @@ def monte_carlo(seeds=range(50), duration=40.0, step=0.01, after=10.0, figure=No
     return shares
 
 
-def _draw(path, times, position, heading, n_runs):
-    import matplotlib
-
-    matplotlib.use("Agg")
-    import matplotlib.pyplot as plt
-
-    fig, axes = plt.subplots(2, 1, figsize=(8, 5.5), sharex=True)
+def _draw(path: str | PathLike[str], times: NDArray[np.floating], position: NDArray[np.floating],
+          heading: NDArray[np.floating], n_runs: int) -> None:
+    fig = Figure(figsize=(8, 5.5))  # no pyplot: no backend to choose, no figure to close
+    axes = fig.subplots(2, 1, sharex=True)
     for ax, average, n_x, what in ((axes[0], position, 3, "position (n_x = 3)"), (axes[1], heading, 1,
                                                                                   "heading (n_x = 1)")):
         low, high = bounds(n_runs, n_x)
@@ -93,10 +103,9 @@ def _draw(path, times, position, heading, n_runs):
     axes[1].set_xlabel("t (s)")
     fig.tight_layout()
     fig.savefig(path, dpi=110)
-    plt.close(fig)
 
 
-def _share(averages, limits):
+def _share(averages: NDArray[np.floating], limits: Sequence[tuple[float, float]]) -> Share:
     if not len(averages):  # too few seeds took a measurement at any time
         return Share(*(4 * (float("nan"),)))
     low, high = np.array(limits).T
@@ -104,7 +113,7 @@ def _share(averages, limits):
     return Share(float(np.mean(~below & ~above)), float(below.mean()), float(above.mean()), float(averages.mean()))
 
 
-def main(argv=None):
+def main(argv: Sequence[str] | None = None) -> int:
     """Print the Markdown table of `monte_carlo` for SEEDS seeds (default 50) of T s (default 40); 0.
 
     Parameters

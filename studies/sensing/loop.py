@@ -6,7 +6,10 @@ plant moves to t + h, the sensors sample the plant's state at t + h and the filt
 samples. With `feedback="truth"` the controller takes the plant's states instead (the filter
 runs beside the loop): the filter's consistency on one deterministic trajectory (docs/navigation.md).
 """
+from __future__ import annotations
+
 from dataclasses import dataclass
+from typing import TYPE_CHECKING, Any
 
 import numpy as np
 
@@ -16,6 +19,14 @@ from qauv.plant import STATE_NAMES, PlantSimulator, Vehicle
 from qauv.sensors import FLAG_NAMES, MEASUREMENT_NAMES, SensorParameters, SensorSuite
 from qauv.studies.scenario import navigation_prior
 
+if TYPE_CHECKING:
+    from collections.abc import Mapping
+
+    from numpy.typing import NDArray
+
+    from qauv.studies.in_process import LoopController
+
+
 
 @dataclass
 class SensingRun:
@@ -23,23 +34,26 @@ class SensingRun:
     filter's standard deviations (n, 12) and position covariance (n, 3, 3), thrust commands (n, 4); per sensor of
     qauv.navigation.SENSORS, the last NIS (n, 4) and whether a measurement of it was taken at that point (n, 4)."""
 
-    times: np.ndarray
-    truth: np.ndarray
-    estimate: np.ndarray
-    std: np.ndarray
-    position_covariance: np.ndarray
-    commands: np.ndarray
-    nis: np.ndarray
-    taken: np.ndarray
+    times: NDArray[np.float64]
+    truth: NDArray[np.float64]
+    estimate: NDArray[np.float64]
+    std: NDArray[np.float64]
+    position_covariance: NDArray[np.float64]
+    commands: NDArray[np.float64]
+    nis: NDArray[np.float64]
+    taken: NDArray[np.bool_]
 
 
-def _empty_run(n):
+def _empty_run(n: int) -> SensingRun:
     return SensingRun(np.empty(n), np.empty((n, 12)), np.empty((n, 12)), np.empty((n, 12)), np.empty((n, 3, 3)),
                       np.zeros((n, 4)), np.empty((n, len(SENSORS))), np.zeros((n, len(SENSORS)), dtype=bool))
 
 
-def sensing_loop(initial_state, n_steps, step=0.01, gains=None, reference=None, sensors=None, navigation=None,
-                 seed=0, current=None, feedback="estimate", tracker=None):
+def sensing_loop(initial_state: Mapping[str, float], n_steps: int, step: float = 0.01,
+                 gains: ControllerGains | None = None, reference: ReferenceParameters | None = None,
+                 sensors: SensorParameters | None = None, navigation: NavigationParameters | None = None,
+                 seed: int = 0, current: tuple[float, ...] | None = None, feedback: str = "estimate",
+                 tracker: LoopController[Any] | None = None) -> SensingRun:
     """Run the sensing loop n_steps steps of `step` s from t = 0; return a SensingRun.
 
     initial_state: {name: value} of the plant's *_init parameters; sensors, navigation:
@@ -66,7 +80,8 @@ def sensing_loop(initial_state, n_steps, step=0.01, gains=None, reference=None, 
     return run
 
 
-def _observe(run, k, t, state, suite, nav, step):
+def _observe(run: SensingRun, k: int, t: float, state: tuple[float, ...], suite: SensorSuite, nav: NavigationFilter,
+             step: float) -> tuple[float, ...]:
     """Sample the sensors at t from `state`, step the filter (by `step` s), write row k of `run`; return the
     estimate."""
     values, flags = suite.sample(t, state)
@@ -82,7 +97,9 @@ def _observe(run, k, t, state, suite, nav, step):
     return estimate
 
 
-def filter_along(times, truth, seed=0, sensors=None, navigation=None, initial_state=None):
+def filter_along(times: NDArray[np.floating], truth: NDArray[np.floating], seed: int = 0,
+                 sensors: SensorParameters | None = None, navigation: NavigationParameters | None = None,
+                 initial_state: Mapping[str, float] | None = None) -> SensingRun:
     """The sensors and the filter along a given true trajectory (times (n,) s, evenly spaced; truth (n, 12)).
 
     A Monte-Carlo run of the filter: the trajectory does not depend on the seed. Returns a SensingRun
@@ -99,14 +116,14 @@ def filter_along(times, truth, seed=0, sensors=None, navigation=None, initial_st
     return run
 
 
-def errors(run):
+def errors(run: SensingRun) -> NDArray[np.float64]:
     """Estimate less truth (n, 12), angles wrapped to (-pi, pi] rad."""
     e = run.estimate - run.truth
     e[:, 3:6] = (e[:, 3:6] + np.pi) % (2 * np.pi) - np.pi
     return e
 
 
-def nees(run):
+def nees(run: SensingRun) -> tuple[NDArray[np.float64], NDArray[np.float64]]:
     """(position NEES (n,), n_x = 3, with the full 3x3 covariance; heading NEES (n,), n_x = 1)."""
     e = errors(run)
     position = np.einsum("ni,nij,nj->n", e[:, :3], np.linalg.inv(run.position_covariance), e[:, :3])

@@ -7,10 +7,13 @@ constant current. Tracking metrics come from the plant's true position against t
 estimate against the truth. `python -m qauv.studies.sensing.study OUT [--stop-time S]` writes
 OUT/sensing.csv and prints its table (docs/sensing.md §6).
 """
+from __future__ import annotations
+
 import argparse
 import csv
 import math
 from pathlib import Path
+from typing import TYPE_CHECKING
 
 import numpy as np
 
@@ -21,6 +24,13 @@ from qauv.sensors import SUITES, named_suite
 from qauv.studies.scenario import INITIAL_STATE
 from qauv.studies.sensing.loop import errors, nees, sensing_loop
 from qauv.studies.tracking import transient_length
+
+if TYPE_CHECKING:
+    from collections.abc import Iterable, Sequence
+    from os import PathLike
+
+    from numpy.typing import ArrayLike
+
 
 #: The controllers of the study: name -> a function making the controller (None: Tracker of these gains).
 CONTROLLERS = {"type3": ControllerGains(controller_type=3), "type4": ControllerGains(controller_type=4),
@@ -36,7 +46,8 @@ METRICS = ("steady_error", "max_steady_error", "saturation_fraction", "rms_horiz
 EXACT = "exact"
 
 
-def case(controller, suite, current=None, stop_time=600.0, step=0.01, seed=0):
+def case(controller: str, suite: str, current: tuple[float, ...] | None = None, stop_time: float = 600.0,
+         step: float = 0.01, seed: int = 0) -> dict[str, float]:
     """The metrics of one case (a dict of METRICS).
 
     Parameters
@@ -69,6 +80,7 @@ def case(controller, suite, current=None, stop_time=600.0, step=0.01, seed=0):
     run = sensing_loop(INITIAL_STATE, n, step, gains, sensors=named_suite("default" if suite == EXACT else suite),
                        seed=seed, current=current, tracker=tracker, feedback="truth" if suite == EXACT else "estimate")
     reference = ReferenceParameters().trajectory()
+    assert reference is not None  # the default reference, the spiral
     desired = np.array([reference(t)[:3] for t in run.times.tolist()])
     error = np.linalg.norm(run.truth[:, :3] - desired, axis=1)
     steady = error[run.times >= transient_length(stop_time)]
@@ -86,11 +98,12 @@ def case(controller, suite, current=None, stop_time=600.0, step=0.01, seed=0):
             "mean_nees_position": float(position_nees[settled].mean())}
 
 
-def _rms(values):
+def _rms(values: ArrayLike) -> float:
     return float(math.sqrt(np.mean(np.square(values))))
 
 
-def study(out, cases, stop_time=600.0):
+def study(out: str | PathLike[str], cases: Iterable[tuple[str, str, str]],
+          stop_time: float = 600.0) -> list[dict[str, str | float]]:
     """Run `cases`, (controller, suite, water name) triples, appending each row to out/sensing.csv as it ends.
 
     Parameters
@@ -124,13 +137,13 @@ def study(out, cases, stop_time=600.0):
     return rows
 
 
-def default_cases():
+def default_cases() -> list[tuple[str, str, str]]:
     """Every controller with the default suite in both waters, then each degraded suite in still water."""
     cases = [(c, "default", w) for w, _ in WATERS for c in CONTROLLERS]
     return cases + [(c, s, "still") for s in SUITES if s != "default" for c in CONTROLLERS]
 
 
-def main(argv=None):
+def main(argv: Sequence[str] | None = None) -> int:
     """The command line: OUT [--stop-time S] [--controllers NAME ...] [--suites NAME ...]; 0.
 
     The suites: those of qauv.sensors.SUITES (default: all) and EXACT (the exact states, in still water).
@@ -140,7 +153,7 @@ def main(argv=None):
     argv : list of str, optional
         The arguments (default: sys.argv[1:]).
     """
-    parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])  # pyright: ignore[reportOptionalMemberAccess]  # the module has its docstring
     parser.add_argument("out", type=Path)
     parser.add_argument("--stop-time", type=float, default=600.0)
     parser.add_argument("--controllers", nargs="+", choices=list(CONTROLLERS), default=list(CONTROLLERS))

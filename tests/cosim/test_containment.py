@@ -18,7 +18,8 @@ from hostile_fmus import build_hostile
 
 from qauv.studies.campaigns.case_process import FACTOR, FLOOR, CaseCrashed, CaseProcess, CaseTimeout, case_limit
 
-TESTS = Path(__file__).resolve().parents[1]
+HERE = Path(__file__).resolve().parent  # this module, which the case process imports by name, and beside it
+TESTS = HERE.parent  # the tests' shared helpers (hostile_fmus), which it imports
 
 
 def test_a_cases_limit_is_the_option_else_the_floor_until_it_has_a_pace_then_a_multiple_of_it():
@@ -48,7 +49,7 @@ def segfault(progress):
 
 @pytest.fixture
 def cases(monkeypatch):
-    monkeypatch.setenv("PYTHONPATH", os.pathsep.join([str(TESTS), os.environ.get("PYTHONPATH", "")]))
+    monkeypatch.setenv("PYTHONPATH", os.pathsep.join([str(HERE), str(TESTS), os.environ.get("PYTHONPATH", "")]))
     process = CaseProcess()
     yield process
     process.close()

@@ -37,8 +37,8 @@ def wait_for(condition, what, timeout=TIMEOUT):
         time.sleep(0.2)
 
 
-def dask(*args, **kwargs):
-    return subprocess.Popen([sys.executable, "-m", "dask", *args], stdout=subprocess.DEVNULL,
+def dask(*args, python=sys.executable, **kwargs):
+    return subprocess.Popen([python, "-m", "dask", *args], stdout=subprocess.DEVNULL,
                             stderr=subprocess.DEVNULL, **kwargs)
 
 
@@ -72,10 +72,11 @@ def _address(info):
         return None
 
 
-def start_worker(started, address, nthreads=1):
-    """A `dask worker` process (no nanny: killing it loses the worker) on 127.0.0.1, no dashboard."""
+def start_worker(started, address, nthreads=1, python=sys.executable):
+    """A `dask worker` process of the interpreter `python` (no nanny: killing it loses the worker) on 127.0.0.1, no
+    dashboard."""
     process = dask("worker", address, "--nthreads", str(nthreads), "--no-nanny", "--host", "127.0.0.1",
-                   "--no-dashboard")
+                   "--no-dashboard", python=python)
     started.append(process)
     return process
 
@@ -283,6 +284,38 @@ def test_a_workers_versions_are_compared_with_the_clients_one_by_one():
     theirs = {**mine, "qauv-fmi": None, "distributed": "1.0"}
     assert mismatches(mine, theirs) == (f"qauv-fmi is not installed (client: {mine['qauv-fmi']}); "
                                         f"distributed 1.0 (client: {mine['distributed']})")
+
+
+#: Another CPython with this one's distributed and without qauv-fmi (.ci/run makes it where the machine has a second
+#: CPython): for the version check of a real worker.
+OTHER_PYTHON = os.environ.get("QAUV_TEST_OTHER_PYTHON")
+
+
+@pytest.mark.skipif(not OTHER_PYTHON, reason="no second CPython: .ci/run sets QAUV_TEST_OTHER_PYTHON where the "
+                                             "machine has one (the check is unit-tested above)")
+def test_a_worker_of_another_cpython_is_refused_before_anything_runs(faults_dir):
+    """A real `dask worker` of another CPython version (distributed as the client's, qauv-fmi not installed): the
+    sweep is refused in one line naming the worker and what differs, exit code 2, nothing run."""
+    other = subprocess.run([OTHER_PYTHON, "-c", "import platform, distributed; "
+                            "print(platform.python_version(), distributed.__version__)"],
+                           capture_output=True, text=True, check=True).stdout.split()
+    import platform
+
+    import distributed
+
+    assert other[1] == distributed.__version__ and other[0] != platform.python_version()
+    with processes() as started:
+        _, address = start_scheduler(started, faults_dir)
+        start_worker(started, address, python=OTHER_PYTHON)
+        wait_for(lambda: workers_of(address) == 1, "the other CPython's worker")
+        run = sweep(faults_dir / "faults.toml", faults_dir / "out", "--scheduler", address)
+        out, err = run.communicate(timeout=TIMEOUT)
+    assert run.returncode == 2, err
+    lines = err.strip().splitlines()
+    assert len(lines) == 1 and lines[0].startswith(f"qauv sweep: --scheduler {address}: worker tcp://127.0.0.1:"), err
+    assert f"CPython {other[0]} (client: {platform.python_version()})" in lines[0], err
+    assert "qauv-fmi is not installed" in lines[0] and lines[0].endswith("nothing was run"), err
+    assert rows(faults_dir / "out") == 0
 
 
 @pytest.mark.parametrize("seconds", ["0", "-5", "nan"])

@@ -175,8 +175,12 @@ def test_a_quick_league_agrees_with_qauv_sweep_and_its_report_and_resumes(league
     for column in ("case", "seed", "ocean.V_c_mean", "ocean.beta_c_mean", *METRICS):
         assert ours[column].tolist() == sweep[column].tolist(), column
 
-    # league.md: its numbers are those of league.csv, its order the ranking
+    # league.md: its numbers are those of league.csv, its order the ranking; its facts name the FMUs that ran
     report = (out / "league.md").read_text()
+    facts = [line.split(":")[0].removeprefix("> ") for line in report.splitlines() if line.endswith(".")
+             and "SHA-256" in line]
+    assert sorted(facts) == sorted(["plant", "ocean", *names]), facts
+    assert "version None" not in report
     for study in ("current", "model"):
         rows = report_rows(report, study)
         assert set(rows) == set(names)

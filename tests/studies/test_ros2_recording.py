@@ -333,8 +333,8 @@ def test_the_sensing_topics_from_their_columns(tmp_path):
     """A run with the sensing loop's columns (`qauv run --sensing`'s names, random values) gets the IMU, DVL,
     pressure and estimate topics, in FLU and ENU, decoded by rosbags; the estimate's variances (its standard
     deviations squared) on its covariances' diagonals, north and east swapped."""
-    from qauv.studies.ros2.recording import Recording
     from qauv.studies.ros2.topics import DVL, ESTIMATE, ESTIMATE_STD, IMU, PRESSURE, STATE
+    from qauv.studies.ros2.writer import Recording
 
     names = ["time", *STATE, *IMU, *DVL, *PRESSURE, *ESTIMATE, *ESTIMATE_STD]
     rng = np.random.default_rng(8)

@@ -15,7 +15,8 @@ import pytest
 from qauv.cli import main
 from qauv.cosim.engine.results import read_result
 from qauv.studies.paper import validation
-from qauv.studies.paper.sensitivity import run_sensitivity, sensitivity_lines, study_specs
+from qauv.studies.paper.sensitivity import sensitivity_lines, study_specs
+from qauv.studies.paper.sensitivity_campaign import run_sensitivity
 from qauv.studies.paper.validation_docs import update_docs, with_section
 
 STOP = 30.0  # s: long enough for roll and the commands to settle, short for a test
