@@ -152,7 +152,7 @@ class FigureData:
     def _has(self, key: str, block: Result) -> bool:
         try:
             self.functions[key](block)
-        except KeyError:  # a column the series needs is not in the result: no such series
+        except MissingColumn:  # a column the series needs is not in the result: no such series
             return False
         return True
 

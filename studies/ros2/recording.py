@@ -49,11 +49,10 @@ def vehicle_geometry(plan: Plan) -> dict[str, float] | None:
     names = [i.name for i in plan.instances]
     if "plant" not in names:
         return None
-    plant = plan.instance("plant")
-    try:
-        geometry = {n: float(plant.parameter_value(n)) for n in ("x0", "y0", "alpha", "F_max")}
-    except KeyError:
+    plant, needed = plan.instance("plant"), ("x0", "y0", "alpha", "F_max")
+    if not all(n in plant.variables for n in needed):
         return None
+    geometry = {n: float(plant.parameter_value(n)) for n in needed}
     controller = plan.instance("controller") if "controller" in names else None
     geometry["delta"] = float(controller.parameter_value("delta")) if controller is not None and \
         "delta" in controller.variables else ControllerGains().delta

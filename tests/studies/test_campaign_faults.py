@@ -9,6 +9,7 @@ import signal
 import subprocess
 import sys
 import time
+import warnings
 from contextlib import contextmanager
 
 import pandas as pd
@@ -82,10 +83,14 @@ def start_worker(started, address, nthreads=1, python=sys.executable):
 
 
 def workers_of(address):
+    """The number of workers the scheduler at `address` has (a worker of another CPython is counted, not warned of)."""
     from distributed import Client
+    from distributed.versions import VersionMismatchWarning
 
-    with Client(address, timeout=60) as client:
-        return len(client.scheduler_info()["workers"])
+    with warnings.catch_warnings():
+        warnings.simplefilter("ignore", VersionMismatchWarning)
+        with Client(address, timeout=60) as client:
+            return len(client.scheduler_info()["workers"])
 
 
 def sweep(spec, out, *args):
