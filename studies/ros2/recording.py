@@ -22,7 +22,7 @@ import numpy as np
 from qauv.controller.gains import ControllerGains
 from qauv.cosim.engine.result_writers import SinkProcess
 from qauv.errors import ConfigurationError
-from qauv.studies.ros2.writer import SETUP
+from qauv.studies.ros2 import SETUP
 from qauv.studies.scenario import scenario_reference
 
 if TYPE_CHECKING:

@@ -14,7 +14,6 @@ view needs no more and they are the largest messages.
 from __future__ import annotations
 
 import json
-import struct
 import sys
 from typing import IO, TYPE_CHECKING, Any
 
@@ -22,6 +21,7 @@ import numpy as np
 
 from qauv.cosim.engine.csv_sink import FRAME, FULL_EXIT  # not result_writers: this process needs no more
 from qauv.errors import output_failure
+from qauv.studies.ros2 import SETUP
 from qauv.studies.ros2.blocks import BlockWriter
 from qauv.studies.ros2.encoding import FixedLayout, encoders, with_sequence
 from qauv.studies.ros2.frames import enu_quaternion, enu_vector
@@ -40,8 +40,6 @@ if TYPE_CHECKING:
 MARKER_PERIOD = 0.1
 #: Uncompressed bytes of a chunk.
 CHUNK_BYTES = 1 << 20
-#: How the process's setup (JSON) is framed: its length first.
-SETUP = struct.Struct("<Q")
 
 
 def offered_qos(latched: bool) -> str:
