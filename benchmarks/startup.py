@@ -46,7 +46,7 @@ t0 = now()
 import numpy, fmpy, matplotlib.pyplot
 from qauv.cosim.engine.extracted import ExtractedFMUs
 from qauv.cosim.engine.master import Master
-from qauv.cosim.commands._running import planned
+from qauv.cosim.commands.running import planned
 from qauv.studies.figures import plots
 from qauv.studies.run.default_system import PAPER
 from qauv.studies.run.report import report

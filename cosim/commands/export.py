@@ -19,9 +19,9 @@ from __future__ import annotations
 import sys
 from pathlib import Path
 
-from qauv.cosim.commands._running import planned
 from qauv.cosim.commands.planning import add_sensing_option
 from qauv.cosim.commands.prebuild import build_stale
+from qauv.cosim.commands.running import planned
 from qauv.cosim.formats import write_container, write_osp, write_ssp
 from qauv.errors import ConfigurationError
 from qauv.fmus.packaging.build import build_fmu, is_stale

@@ -6,7 +6,7 @@ beside its result (RunOutputs) and the --sensing option. Light to import:
 qauv.cli loads it at start-up. A system file or the default system is read,
 changed (settings), its FMUs of this package built where stale
 (qauv.cosim.commands.prebuild), and only then planned: `planned` of
-qauv.cosim.commands._running, which loads numpy and fmpy; the formats read files
+qauv.cosim.commands.running, which loads numpy and fmpy; the formats read files
 and build nothing.
 """
 from __future__ import annotations

@@ -77,6 +77,6 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
 def run(args: argparse.Namespace) -> int:
     """Run the system (args.system, else args.default_system) into args.out, with args.outputs if set; 0."""
     with getattr(args, "outputs", None) or RunOutputs() as outputs:
-        from qauv.cosim.commands._running import run_system  # inside: numpy, fmpy load after the outputs entered
+        from qauv.cosim.commands.running import run_system  # inside: numpy, fmpy load after the outputs entered
 
         return run_system(args, outputs)

@@ -59,7 +59,7 @@ def test_a_worker_that_died_leaves_the_figures_to_the_caller(short_run, tmp_path
 
 def test_a_run_whose_worker_died_still_gets_its_figures(short_run, tmp_path, plant_fmu, monkeypatch, capsys):
     """report() with a dead worker draws in this process: the same figures."""
-    from qauv.cosim.commands._running import planned
+    from qauv.cosim.commands.running import planned
     from qauv.cosim.engine.master import Master
     from qauv.studies.run.default_system import PAPER
 
