@@ -18,6 +18,7 @@ import numpy as np
 
 from .analysis import derivative, vehicle_for
 from .dynamics import STATE_NAMES
+from .parameters import require
 from .thrusters import APPLIED_NAMES
 
 if TYPE_CHECKING:
@@ -121,9 +122,11 @@ def speed_range(params: VehicleParameters | None = None) -> tuple[float, float]:
     Raises
     ------
     ParameterError
-        If `params` is not a usable vehicle (see `VehicleParameters.validate`).
+        If `params` is not a usable vehicle (see `VehicleParameters.validate`), or has no surge damping (d1 = -X_u
+        = 0: an undamped vehicle, which the model runs, has no terminal speed).
     """
     v = vehicle_for(params)
+    require(v.params.X_u < 0, "X_u", v.params.X_u, "< 0 (surge damping d1 = -X_u > 0) for a terminal speed")
     per_unit = 4 * math.cos(v.params.alpha) / v.dampings[0]
     return v.F_min * per_unit, v.F_max * per_unit
 

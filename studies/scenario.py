@@ -158,11 +158,15 @@ def scenario_reference(plan: Plan) -> Trajectory:
 
 
 def thrust_limits(plan: Plan) -> tuple[float, float]:
-    """(F_min, F_max) in N of the instance `plant` of a Plan; KeyError when there is no such instance,
-    ConfigurationError when they are not numbers."""
+    """(F_min, F_max) in N of the instance `plant` of a Plan; ConfigurationError when there is no such instance,
+    when it has no parameter F_min or F_max, or when they are not numbers."""
     if "plant" not in [i.name for i in plan.instances]:
-        raise KeyError("no instance 'plant'")
+        raise ConfigurationError("no instance 'plant': the thrust limits F_min, F_max are the plant's")
     plant = plan.instance("plant")
+    missing = [n for n in ("F_min", "F_max") if n not in plant.variables]
+    if missing:
+        raise ConfigurationError(f"instance 'plant' has no variable {missing[0]}: the thrust limits F_min, F_max "
+                                 "are the plant's")
     F_min, F_max = (_number(f"plant.{n}", plant.parameter_value(n)) for n in ("F_min", "F_max"))
     return F_min, F_max
 

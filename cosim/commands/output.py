@@ -128,11 +128,15 @@ def _user() -> str:
 
 
 def _holder(folder: Path, what: str) -> str:
+    """Who holds `folder` for a `what` (folder_lock), from its holder file; "holder not yet recorded" while there
+    is none, or where it is not a holder's (not JSON, not every field)."""
     try:
         holder = json.loads((folder / f".{what}.holder").read_text())
-        return f"pid {holder['pid']} of {holder['user']} on {holder['host']}, since {holder['since']}"
-    except (OSError, ValueError, KeyError):
+    except (OSError, ValueError):
+        holder = None
+    if not isinstance(holder, dict) or any(field not in holder for field in ("pid", "user", "host", "since")):
         return "holder not yet recorded"
+    return f"pid {holder['pid']} of {holder['user']} on {holder['host']}, since {holder['since']}"
 
 
 #: Bytes a result.csv cell takes on average, its comma included: 600 s of the paper's closed loop at 0.01 s

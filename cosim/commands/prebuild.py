@@ -1,11 +1,13 @@
 """Build the package's own FMUs that a system uses, in the FMU folder (qauv.fmus.packaging.cache), when needed."""
 from __future__ import annotations
 
+import difflib
 import sys
 from pathlib import Path
 
 from filelock import FileLock
 
+from qauv.errors import ConfigurationError
 from qauv.fmus.packaging.build import build_fmu, is_stale
 from qauv.fmus.packaging.cache import fmu_dir, is_cache
 from qauv.fmus.packaging.sources import SLAVES
@@ -37,7 +39,13 @@ def our_fmu(path: str | PathLike[str], log: TextIO | None = None) -> Path:
     pathlib.Path
     """
     path = Path(path)
-    if path.exists() or path.suffix != ".fmu" or path.stem not in SLAVES:
+    if path.exists() or path.suffix != ".fmu":
+        return path
+    if path.stem not in SLAVES:
+        # a misspelt one of ours (a letter or two: an FMU of another name is someone else's)
+        if close := difflib.get_close_matches(path.name, [f"{name}.fmu" for name in SLAVES], n=1, cutoff=0.9):
+            raise ConfigurationError(f"FMU file {path} does not exist; did you mean {close[0]!r}, one of the "
+                                     "package's own (found by name)?")
         return path
     ours = fmu_dir() / path.name
     if ours.resolve() != path.resolve():

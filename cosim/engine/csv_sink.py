@@ -40,7 +40,9 @@ if TYPE_CHECKING:
     from numpy.typing import NDArray
 
 FRAME = struct.Struct("<QQ")
-#: The exit code of a sink whose file did not take a block (qauv.errors.OutputError's).
+#: How a sink process tells its parent that its file did not take a block: the parent (ResultWriter, the MCAP
+#: sink) then raises qauv.errors.OutputError, whose exit code the command exits with. A signal between two
+#: processes, not one of qauv's exit codes; the sink imports no qauv module, for a quick start.
 FULL_EXIT = 4
 #: Column letters whose float64 cells are the bits of an integer of this type.
 _BITS = {"l": np.int64, "u": np.uint64}

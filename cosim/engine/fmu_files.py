@@ -48,7 +48,8 @@ def read_model(name: str, fmu: Path) -> ModelDescription:
     if fmu.is_dir():
         raise ConfigurationError(f"instance {name}: FMU path {fmu} is a directory, expected an .fmu file")
     if not fmu.is_file():
-        raise ConfigurationError(f"instance {name}: FMU file {fmu} does not exist")
+        raise ConfigurationError(f"instance {name}: FMU file {fmu} does not exist (export it there from the tool "
+                                 "that makes it; `qauv build` writes the package's own)")
     try:
         # fmpy's validation would refuse any input without a start value, also a connected one
         model = read_model_description(str(fmu), validate=False)

@@ -32,6 +32,8 @@ if TYPE_CHECKING:
 _SETTABLE = ("fixed", "tunable")
 #: Used when neither the system nor any FMU's DefaultExperiment gives a start time (s).
 DEFAULT_START = 0.0
+#: The texts a Boolean takes (any case), and their values.
+BOOLEAN_TEXTS = {"true": True, "1": True, "false": False, "0": False}
 
 
 @dataclass
@@ -205,10 +207,12 @@ def coerce(variable: ModelVariable, value: Any, what: str, fmi_version: int | No
         if kind == "Boolean":
             if isinstance(value, bool):
                 return value
-            return {"true": True, "1": True, "false": False, "0": False}[str(value).lower()]
+            text = str(value).lower()
+            if text in BOOLEAN_TEXTS:
+                return BOOLEAN_TEXTS[text]
         if kind == "String" and isinstance(value, str):
             return value
-    except (ValueError, KeyError, TypeError) as error:
+    except (ValueError, TypeError) as error:
         if isinstance(error, ConfigurationError):
             raise
     raise ConfigurationError(f"{what} = {value!r}: expected a value of type {variable.type}")

@@ -5,7 +5,8 @@
     frame = outcome.to_pandas()
 
 Each call is one of the layers' own functions, chosen so that a user can guess
-it: `load_system` (qauv.cosim.formats), `paper_system` (qauv.studies.scenario),
+it: `load_system` (qauv.cosim.formats, as `qauv run` reads a system file: our FMUs found by name and
+built where missing), `paper_system` (qauv.studies.scenario),
 `run` (the master, qauv.cosim.engine.master, building our FMUs first where a
 system names them and they are missing or stale), `read_result`
 (qauv.cosim.engine.results), `sweep` (qauv.studies.campaigns.sweep, on a Dask cluster),
@@ -20,11 +21,11 @@ from pathlib import Path
 from typing import TYPE_CHECKING, Any
 
 from qauv.cosim.commands.prebuild import build_stale
+from qauv.cosim.commands.running import planned
 from qauv.cosim.engine.master import Master
 from qauv.cosim.engine.plan import Plan, make_plan
 from qauv.cosim.engine.results import Result, read_result
 from qauv.cosim.engine.system import System
-from qauv.cosim.formats import load_system
 from qauv.fmus.packaging.build import main as build_fmus
 from qauv.studies.campaigns.sweep_spec import SweepSpec, base_system, load_spec
 from qauv.studies.scenario import paper_system as paper
@@ -36,8 +37,8 @@ if TYPE_CHECKING:
     import control
     import pandas as pd
 
-# load_system and read_result are their layers' own; the others below wrap theirs (run and sweep build our FMUs
-# first; sweep and linearize import dask and python-control when called)
+# read_result is its layer's own; the others below wrap theirs (load_system, run and sweep build our FMUs first;
+# sweep and linearize import dask and python-control when called)
 __all__ = ["RunOutcome", "build", "linearize", "load_system", "paper_system", "read_result", "run", "sweep"]
 
 
@@ -70,6 +71,31 @@ class RunOutcome:
     def to_pandas(self) -> pd.DataFrame:
         """The rows as a pandas.DataFrame (see Result.to_pandas)."""
         return self.result.to_pandas()
+
+
+def load_system(path: str | PathLike[str]) -> Plan:
+    """A system file (TOML, SSP, OSP configuration or one FMU) read and checked into a Plan, as `qauv run SYSTEM`
+    reads it: an FMU it names that is not there but is one of the package's own by its file name (e.g.
+    fmus/QAUVPlant.fmu) is the one of the FMU folder, which is built there when missing or stale
+    (qauv.cosim.commands.prebuild; a note on stderr says so). qauv.cosim.formats.load_system reads the file alone.
+
+    Parameters
+    ----------
+    path : path-like
+        A .toml system file, an .ssp archive, an OspSystemStructure.xml or an .fmu.
+
+    Returns
+    -------
+    qauv.cosim.engine.plan.Plan
+
+    Raises
+    ------
+    qauv.errors.ConfigurationError
+        What the file's reader or the plan refuses, naming the file.
+    qauv.errors.BuildError
+        One of our FMUs could not be built.
+    """
+    return planned(path)
 
 
 def paper_system(**options: Any) -> System:

@@ -44,7 +44,7 @@ from qauv.studies.league.contest import (
     parse_contestant,
     run_league,
 )
-from qauv.studies.robustness.study import QUICK, STUDIES
+from qauv.studies.robustness.study import QUICK, STUDIES, check_quick
 
 
 def add_arguments(parser: argparse.ArgumentParser) -> None:
@@ -57,7 +57,7 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
                         help="length of every run in s (default 600; t_steady becomes at most S/2)")
     parser.add_argument("--quick", action="store_true",
                         help=f"smoke run: {QUICK['stop_time']:g}-s runs, at most {QUICK['samples']} random samples "
-                             f"and {QUICK_AXIS} values per grid axis")
+                             f"and {QUICK_AXIS} values per grid axis (not with --stop-time)")
     parser.add_argument("--limit", type=Path, metavar="LIMIT.csv",
                         help="limit.csv of `qauv limit`: V* beside the break speeds in league.md and the figures "
                              "(default: computed as `qauv limit` does)")
@@ -74,6 +74,7 @@ def run(args: argparse.Namespace) -> int:
     out = check_out_dir(args.out)
     if args.stop_time is not None and not args.stop_time > 0:
         raise ConfigurationError(f"--stop-time {args.stop_time!r}: expected a run length > 0 s")
+    check_quick(args.stop_time, args.quick)
     contestants = [parse_contestant(text) for text in args.controller or default_contestants()]
     contestants = [replace(c, fmu=our_fmu(c.fmu)) for c in contestants]
     specs = league_specs(args.study or ["current", "model"], args.stop_time, args.quick, args.sensing)

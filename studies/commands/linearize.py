@@ -9,6 +9,8 @@ import argparse
 from pathlib import Path
 
 from qauv.cosim.commands.output import check_out_dir
+from qauv.cosim.commands.prebuild import build_stale, our_fmu
+from qauv.cosim.engine.system import Component, System
 from qauv.studies.analysis.linear_report import linear_report, summary, write_json, write_plots
 
 
@@ -29,7 +31,10 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
 
 def run(args: argparse.Namespace) -> int:
     check_out_dir(args.out)
-    report = linear_report(args.speed, args.depth, args.yaw_rate, args.fmu, args.thruster_lag, args.current)
+    fmu = None if args.fmu is None else our_fmu(args.fmu)  # fmus/QAUVPlant.fmu: ours, without a build step
+    if fmu is not None:
+        build_stale(System([Component("plant", fmu)]))
+    report = linear_report(args.speed, args.depth, args.yaw_rate, fmu, args.thruster_lag, args.current)
     print(summary(report))
     args.out.mkdir(parents=True, exist_ok=True)
     for path in (write_json(args.out / "linear.json", report), *write_plots(report.linear, args.out)):

@@ -24,6 +24,7 @@ from qauv.studies.commands.sweep import add_cluster_arguments, prepare, summary_
 from qauv.studies.paper.sensitivity import QUICK_STOP, STUDIES, study_specs
 from qauv.studies.paper.study import run_campaign
 from qauv.studies.paper.validation_docs import update_docs
+from qauv.studies.robustness.study import check_quick
 from qauv.studies.scenario import paper_system
 
 
@@ -37,7 +38,8 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
                         help="also run the sensitivity study into DIR/sensitivity/ (sweeps on Dask)")
     parser.add_argument("--study", action="append", choices=list(STUDIES),
                         help="with --validate: run only this study (repeatable; default: all)")
-    parser.add_argument("--quick", action="store_true", help=f"smoke run: every run {QUICK_STOP:g} s")
+    parser.add_argument("--quick", action="store_true",
+                        help=f"smoke run: every run {QUICK_STOP:g} s (not with --stop-time)")
     parser.add_argument("--docs", type=Path, metavar="FILE",
                         help="with --validate: rewrite FILE's generated sections (e.g. docs/validation.md) "
                              "and copy the figures into FILE's figures/ folder")
@@ -51,6 +53,7 @@ def run(args: argparse.Namespace) -> int:
         raise ConfigurationError(f"--study {' '.join(args.study)}: needs --validate (the studies are its sensitivity "
                                  "study)")
     check_out_dir(args.out)
+    check_quick(args.stop_time, args.quick, QUICK_STOP)
     stop_time = QUICK_STOP if args.quick else args.stop_time
     specs = [spec for name in args.study or STUDIES for _, spec in study_specs(name)]
     build_stale(paper_system())

@@ -32,7 +32,7 @@ from qauv.studies.commands.sweep import (
     prepare,
     summary_printer,
 )
-from qauv.studies.robustness.study import QUICK, STUDIES, checked_studies, study_spec
+from qauv.studies.robustness.study import QUICK, STUDIES, check_quick, checked_studies, study_spec
 
 
 def add_arguments(parser: argparse.ArgumentParser) -> None:
@@ -43,7 +43,8 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
     parser.add_argument("--stop-time", type=float, metavar="S",
                         help="length of every run in s (default 600; t_steady becomes at most S/2)")
     parser.add_argument("--quick", action="store_true",
-                        help=f"smoke run: {QUICK['stop_time']:g}-s runs, at most {QUICK['samples']} random samples")
+                        help=f"smoke run: {QUICK['stop_time']:g}-s runs, at most {QUICK['samples']} random samples "
+                             "(not with --stop-time)")
     parser.add_argument("--types", type=int, nargs="+", action="extend", choices=(1, 2, 3, 4), metavar="N",
                         help="run every study once per controller type into DIR/type<N>/ and compare them in "
                              "DIR/comparison.md and DIR/current.png (e.g. --types 3 4, or --types 3 --types 4)")
@@ -57,6 +58,7 @@ def run(args: argparse.Namespace) -> int:
     from qauv.studies.robustness import campaign, comparison  # inside: distributed, pandas: not for --help
 
     check_out_dir(args.out)
+    check_quick(args.stop_time, args.quick)
     for t in args.types or ():
         refuse_repeats([(f"--set {text}", text) for text in args.set] +
                        [(f"--types {t}", f"controller.controller_type={t}")])

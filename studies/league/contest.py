@@ -108,7 +108,8 @@ def league_specs(names: Iterable[str], stop_time: float | None = None, quick: bo
     names : list of str
         Study names (qauv.studies.robustness.study.STUDIES).
     stop_time : float, optional
-        Length of every run (s); t_steady becomes at most half of it.
+        Length of every run (s); t_steady becomes at most half of it. Not with `quick`
+        (ConfigurationError, qauv.studies.robustness.study.check_quick).
     quick : bool
         The robustness study's --quick (10-s runs, at most 4 samples), and at most
         QUICK_AXIS values per grid axis (first, middle, last).

@@ -30,7 +30,9 @@ QUICK = {"stop_time": 10.0, "samples": 4}
 def study_spec(name: str, stop_time: float | None = None, quick: bool = False,
                sensing: str | None = None) -> SweepSpec:
     """The SweepSpec of study `name`, with the stop time replaced (t_steady at most half of it) or --quick, and
-    under the sensing loop of suite `sensing` (--sensing) when given."""
+    under the sensing loop of suite `sensing` (--sensing) when given; ConfigurationError for both a stop time and
+    --quick (check_quick)."""
+    check_quick(stop_time, quick)
     if name not in STUDIES:
         raise ConfigurationError(f"study {name!r}: expected one of {', '.join(STUDIES)}")
     spec = loads_spec((files("qauv.studies.robustness") / "specs" / f"{name}.toml").read_text(), f"study {name}")
@@ -43,6 +45,14 @@ def study_spec(name: str, stop_time: float | None = None, quick: bool = False,
         spec.stop_time = stop_time
         spec.t_steady = min(spec.t_steady, stop_time / 2)
     return spec
+
+
+def check_quick(stop_time: float | None, quick: bool, quick_stop: float = QUICK["stop_time"]) -> None:
+    """ConfigurationError when both --stop-time `stop_time` (s) and --quick, which sets runs of `quick_stop` s, are
+    given: one of them would be dropped."""
+    if quick and stop_time is not None:
+        raise ConfigurationError(f"--quick with --stop-time {stop_time:g}: --quick sets {quick_stop:g}-s runs; "
+                                 "give one of them")
 
 
 def checked_studies(names: Iterable[str], stop_time: float | None = None, quick: bool = False,

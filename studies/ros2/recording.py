@@ -64,7 +64,7 @@ def reference_path(plan: Plan, period: float = 1.0) -> list[tuple[float, ...]]:
     system has none that the study knows (qauv.studies.scenario.scenario_reference)."""
     try:
         reference = scenario_reference(plan)
-    except (ConfigurationError, KeyError):
+    except ConfigurationError:  # an external reference, or a reference parameter of another type
         return []
     times = np.arange(plan.start_time, plan.stop_time + period / 2, period)
     return [tuple(float(v) for v in reference(t)[:3]) for t in times]

@@ -144,9 +144,10 @@ def default_cases() -> list[tuple[str, str, str]]:
 
 
 def main(argv: Sequence[str] | None = None) -> int:
-    """The command line: OUT [--stop-time S] [--controllers NAME ...] [--suites NAME ...]; 0.
+    """The command line: OUT [--stop-time S] [--controllers NAME ...] [--suites NAME ...], the lists repeatable; 0.
 
-    The suites: those of qauv.sensors.SUITES (default: all) and EXACT (the exact states, in still water).
+    The controllers: CONTROLLERS (default: all). The suites: those of qauv.sensors.SUITES (default: all) and
+    EXACT (the exact states, in still water).
 
     Parameters
     ----------
@@ -156,11 +157,13 @@ def main(argv: Sequence[str] | None = None) -> int:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])  # pyright: ignore[reportOptionalMemberAccess]  # the module has its docstring
     parser.add_argument("out", type=Path)
     parser.add_argument("--stop-time", type=float, default=600.0)
-    parser.add_argument("--controllers", nargs="+", choices=list(CONTROLLERS), default=list(CONTROLLERS))
-    parser.add_argument("--suites", nargs="+", choices=[*SUITES, EXACT], default=list(SUITES))
+    # extend: every repeat kept (--suites a --suites b); default None, since extend appends to a default list
+    parser.add_argument("--controllers", nargs="+", action="extend", choices=list(CONTROLLERS))
+    parser.add_argument("--suites", nargs="+", action="extend", choices=[*SUITES, EXACT])
     args = parser.parse_args(argv)
-    cases = [c for c in default_cases() if c[0] in args.controllers and c[1] in args.suites]
-    cases += [(c, EXACT, "still") for c in args.controllers] if EXACT in args.suites else []
+    controllers, suites = args.controllers or list(CONTROLLERS), args.suites or list(SUITES)
+    cases = [c for c in default_cases() if c[0] in controllers and c[1] in suites]
+    cases += [(c, EXACT, "still") for c in controllers] if EXACT in suites else []
     study(args.out, cases, args.stop_time)
     return 0
 

@@ -5,10 +5,12 @@ run); a misspelt name gets the closest known one; a refusal at initialization
 exits 2 like any refused input; a failed run leaves no figure of an earlier run.
 """
 import csv
+import re
 from pathlib import Path
 
 import pytest
 
+from qauv import errors
 from qauv.cli import main
 from qauv.cosim.engine.names import did_you_mean, with_article
 from qauv.fmus.packaging.cache import fmu_dir
@@ -65,6 +67,14 @@ def test_paper_study_without_validate_is_refused(tmp_path, monkeypatch, capsys):
     err = capsys.readouterr().err.splitlines()
     assert err == ["qauv paper: --study kappa: needs --validate (the studies are its sensitivity study)"], err
     assert not (tmp_path / "out").exists()
+
+
+def test_paper_quick_with_a_stop_time_is_refused(tmp_path, monkeypatch, capsys):
+    monkeypatch.chdir(tmp_path)
+    assert main(["paper", "--quick", "--stop-time", "4", "--out", "out"]) == 2
+    err = capsys.readouterr().err.splitlines()
+    assert err == ["qauv paper: --quick with --stop-time 4: --quick sets 20-s runs; give one of them"], err
+    assert not (tmp_path / "out").exists() and not fmu_dir().exists(), "nothing is built for a refused command"
 
 
 @pytest.mark.parametrize("setting, message", [
@@ -149,3 +159,12 @@ def test_the_documented_exit_codes_are_those_qauv_errors_defines():
     documented = {int(n) for item in re.findall(r"^- \*\*([0-9, ]+)\*\*", text, re.M) for n in item.split(",")}
     assert documented == defined
     assert errors.STOP_EXIT_CODES == {name: 128 + signal.Signals[name] for name in ("SIGINT", "SIGTERM", "SIGHUP")}
+
+
+def test_the_campaigns_exit_code_table_has_the_codes_of_qauv_errors():
+    """docs/campaigns.md's table: 0 and the codes of the errors a campaign ends with."""
+    text = (Path(__file__).parents[2] / "docs" / "campaigns.md").read_text()
+    section = text.split("\n## Exit codes\n", 1)[1].split("\n## ", 1)[0]
+    documented = [int(code) for code in re.findall(r"^\| (\d+) \|", section, re.M)]
+    assert documented == [0, *(c.exit_code for c in (errors.BuildError, errors.ConfigurationError, errors.CasesNotRun,
+                                                      errors.OutputError, errors.Interrupted))], documented

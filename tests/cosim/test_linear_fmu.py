@@ -34,7 +34,7 @@ def rk4_series(M, dt):
 
 
 @pytest.mark.parametrize("n_substeps", [1, 4])
-def test_fmu_and_model_linearisations_agree(plant_fmu, model, n_substeps):
+def test_fmu_and_model_linearizations_agree(plant_fmu, model, n_substeps):
     linear, point = model
     discrete, continuous = linearize_fmu(plant_fmu, point.states, point.inputs, h=H, states=QAUV_STATES,
                                          inputs=lin.INPUT_NAMES, parameters={"n_substeps": n_substeps})

@@ -20,7 +20,7 @@ from fmpy.validation import validate_fmu
 
 from qauv.cli import main
 from qauv.cosim.engine.master import run_system
-from qauv.cosim.engine.plan import make_plan
+from qauv.cosim.engine.plan import coerce, make_plan
 from qauv.cosim.engine.results import read_result
 from qauv.cosim.engine.system import Component, Connection, System
 from qauv.errors import ConfigurationError
@@ -218,6 +218,16 @@ def test_bad_inputs_are_refused_before_anything_runs(signals_fmu, tmp_path, caps
     err = capsys.readouterr().err.strip()
     assert message.format(dir=tmp_path) in err and len(err.splitlines()) == 1, err
     assert not (tmp_path / "out").exists()
+
+
+def test_a_boolean_takes_true_false_1_0_in_any_case_and_nothing_else(signals_fmu):
+    b_in = make_plan(System([Component("s", signals_fmu)])).instance("s").variables["b_in"]
+    given = [True, False, "TRUE", "False", "1", "0", 1, 0]
+    assert [coerce(b_in, value, "input s.b_in") for value in given] == [True, False] * 4
+    for value in ("yes", "", 2, 1.0, None):
+        with pytest.raises(ConfigurationError) as refused:
+            coerce(b_in, value, "input s.b_in")
+        assert str(refused.value) == f"input s.b_in = {value!r}: expected a value of type Boolean"
 
 
 def test_a_table_whose_times_go_back_is_refused(signals_fmu, tmp_path):

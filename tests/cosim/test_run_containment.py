@@ -18,7 +18,11 @@ import zipfile
 import numpy as np
 import pandas as pd
 import pytest
+from filelock import FileLock
 from hostile_fmus import build_hostile
+
+from qauv.cosim.commands.output import folder_lock
+from qauv.errors import ConfigurationError
 
 QAUV = [sys.executable, "-m", "qauv.cli"]
 H = 0.01  # s, the default system's step
@@ -86,6 +90,18 @@ def test_a_second_run_into_its_folder_is_refused_and_sigterm_and_sighup_stop_it_
     n = lines(workdir / "out" / "result.csv") - 1
     assert n % 10 == 1, "it stopped at the end of a chunk of 1,000 steps (10 rows)"
     assert_steps_from_zero(workdir / "out" / "result.csv", n, every=100)
+
+
+@pytest.mark.parametrize("holder", [None, "", '{"pid": 1, "user": "u"}', "[1, 2]", '"a string"'])
+def test_a_held_folder_whose_holder_is_not_recorded_is_refused_in_one_line(tmp_path, holder):
+    """The holder file is missing (the holder has not yet written it), or not a holder's: the refusal says so."""
+    if holder is not None:
+        (tmp_path / ".run.holder").write_text(holder)
+    held = FileLock(tmp_path / ".run.lock")
+    with held, pytest.raises(ConfigurationError) as refused, folder_lock(tmp_path, "run"):
+        pass
+    assert str(refused.value) == (f"{tmp_path} is in use by another run (holder not yet recorded): wait for it to "
+                                  "end or use another output folder")
 
 
 def test_a_run_started_ignoring_sighup_as_under_nohup_goes_on_through_it(workdir):

@@ -70,10 +70,27 @@ def test_build_writes_the_fmus_asked_for(tmp_path):
 
 def test_qauv_offers_every_call_of_its_api_and_takes_the_light_ones_as_they_are():
     from qauv import api
-    from qauv.cosim.formats import load_system
 
     assert sorted(qauv.API) == sorted(api.__all__)
-    assert qauv.load_system is load_system and qauv.read_result is read_result
+    assert qauv.read_result is read_result
+
+
+def test_load_system_finds_our_fmus_by_name_as_qauv_run_does(fmus, tmp_path, plant_fmu, capsys):
+    """A system file naming fmus/QAUVPlant.fmu in a folder without fmus/: the FMU folder's, with a note; the same plan
+    as the formats' reader gives the file that names it where it is."""
+    from qauv.cosim.formats import load_system
+
+    (tmp_path / "there").mkdir()
+    body = 'stop_time = 0.3\nstep = 0.01\n[components.plant]\nfmu = "{}"\n[components.plant.parameters]\nF1 = 10.0\n'
+    named = tmp_path / "named.toml"
+    named.write_text(body.format("fmus/QAUVPlant.fmu"))
+    direct = tmp_path / "there" / "direct.toml"
+    direct.write_text(body.format(plant_fmu))
+    ours, theirs = qauv.load_system(named), load_system(direct)
+    assert ours.instance("plant").fmu.resolve() == theirs.instance("plant").fmu.resolve() == plant_fmu.resolve()
+    assert "fmus/QAUVPlant.fmu: not there; using the package's own" in capsys.readouterr().err
+    with pytest.raises(qauv.errors.ConfigurationError, match="does not exist"):
+        load_system(named)  # the reader alone finds nothing there
 
 
 def test_import_qauv_loads_no_api_until_asked_and_unknown_names_are_refused():

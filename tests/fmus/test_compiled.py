@@ -125,7 +125,7 @@ def test_fmus_without_their_extensions_run_from_source_with_the_same_result(
 
 
 @pytest.mark.slow
-def test_in_process_loop_and_linearisation_run_compiled_with_the_pure_results(tmp_path):
+def test_in_process_loop_and_linearization_run_compiled_with_the_pure_results(tmp_path):
     compile_installed()
     assert run_python(IN_PROCESS, tmp_path / "compiled.npz", STEPS) is None
     assert "controller/tracker.py" in run_python(IN_PROCESS, tmp_path / "pure.npz", STEPS, pure=True)

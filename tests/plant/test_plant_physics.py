@@ -10,8 +10,9 @@ import pytest
 from fmi_host import host_binary, run_c_host
 from fmpy import extract
 
-from qauv.plant import PlantSimulator, Vehicle, VehicleParameters, generalized_force, state_derivative
+from qauv.plant import ParameterError, PlantSimulator, Vehicle, VehicleParameters, generalized_force, state_derivative
 from qauv.plant.kinematics import J1, J2
+from qauv.plant.linear import speed_range
 
 P = VehicleParameters()  # Table 1
 H = 0.01  # s
@@ -214,3 +215,12 @@ def test_rk4_error_falls_at_fourth_order_in_the_substeps():
     orders = [math.log2(coarse / fine) for coarse, fine in zip(errors, errors[1:])]
     assert errors[-1] > 1e3 * np.finfo(float).eps * np.abs(reference).max()
     assert orders == pytest.approx([4.0] * 3, abs=0.25)
+
+
+def test_an_undamped_vehicle_has_no_terminal_speed_and_says_so():
+    """d1 = -X_u = 0: the model runs (the conservation test above), but the trim speed range 4 F cos(alpha) / d1
+    does not exist: one ParameterError naming X_u, not a ZeroDivisionError."""
+    with pytest.raises(ParameterError, match=r"parameter X_u = 0.0: expected < 0 \(surge damping d1"):
+        speed_range(VehicleParameters(X_u=0.0))
+    slowest, fastest = speed_range(VehicleParameters())
+    assert slowest < 0 < fastest

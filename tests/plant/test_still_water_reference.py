@@ -80,7 +80,7 @@ def test_plant_simulator_is_unchanged():
     assert simulator_run() == reference()["simulator_run"]
 
 
-def test_derivative_and_linearisation_are_unchanged():
+def test_derivative_and_linearization_are_unchanged():
     assert model_views() == reference()["model_views"]
 
 

@@ -11,6 +11,9 @@ import pytest
 from qauv.cosim.engine.master import run_system
 from qauv.cosim.engine.plan import make_plan
 from qauv.cosim.engine.results import read_result
+from qauv.cosim.engine.system import Component, System
+from qauv.errors import ConfigurationError
+from qauv.plant import VehicleParameters
 from qauv.studies.scenario import paper_system, thrust_limits
 from qauv.studies.tracking import after_transient, errors, yaw_error
 
@@ -143,3 +146,17 @@ def test_the_yaw_rate_filter_must_be_fast_enough_for_the_spiral(kappa_r, stable)
         assert swing < 1e-6, f"kappa_r = {kappa_r} s: |e| swings by {swing:.2e} m after 150 s, expected steady"
     else:
         assert swing > 1e-3, f"kappa_r = {kappa_r} s: |e| swings by only {swing:.2e} m, expected a limit cycle"
+
+
+def test_thrust_limits_refuse_a_plan_without_the_plants_in_one_line(plant_fmu, controller_fmu, ocean_fmu):
+    """ConfigurationError, the campaigns' one-line row status, not a KeyError: without an instance `plant`, and
+    with a `plant` (here the ocean-current FMU) that has no F_min."""
+    vehicle = VehicleParameters()
+    assert thrust_limits(make_plan(paper_system(fmu_dir=plant_fmu.parent))) == (vehicle.F_min, vehicle.F_max)
+    for name, message in (("ocean", "no instance 'plant': the thrust limits F_min, F_max are the plant's"),
+                          ("plant", "instance 'plant' has no variable F_min: the thrust limits F_min, F_max are "
+                                    "the plant's")):
+        plan = make_plan(System([Component(name, ocean_fmu)], stop_time=1.0, step=0.01))
+        with pytest.raises(ConfigurationError) as refused:
+            thrust_limits(plan)
+        assert str(refused.value) == message

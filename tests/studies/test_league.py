@@ -58,7 +58,10 @@ CONTESTANTS = ["type3=fmus/QAUVController.fmu:controller_type=3", "type4=fmus/QA
 
 
 @pytest.mark.parametrize("contestants, message", [
-    (["a=missing.fmu"], "contestant a: FMU file missing.fmu does not exist"),
+    (["a=missing.fmu"], "contestant a: FMU file missing.fmu does not exist (export it there from the tool that "
+                        "makes it; `qauv build` writes the package's own)"),
+    (["a=QAUVControler.fmu"], "FMU file QAUVControler.fmu does not exist; did you mean 'QAUVController.fmu', one of "
+                              "the package's own (found by name)?"),
     (["plant=fmus/QAUVPlant.fmu"], "contestant plant (fmus/QAUVPlant.fmu): no Real output F1"),
     (["t=fmus/QAUVController.fmu:gain=2"], "contestant t (fmus/QAUVController.fmu): QAUVController has no parameter "
                                            "'gain'"),
@@ -74,6 +77,15 @@ def test_bad_contestants_are_refused_with_one_line_before_anything_runs(league_d
     err = capsys.readouterr().err.strip()
     assert len(err.splitlines()) == 1 and message in err, err
     assert not (league_dir / "out").exists()
+
+
+def test_quick_with_a_stop_time_is_refused_before_anything_runs(tmp_path, monkeypatch, capsys):
+    """--quick would override --stop-time: one line naming both, nothing made."""
+    monkeypatch.chdir(tmp_path)
+    assert main(["compare", "--quick", "--stop-time", "4", "--out", "out"]) == 2
+    assert capsys.readouterr().err.splitlines() == [
+        "qauv compare: --quick with --stop-time 4: --quick sets 10-s runs; give one of them"]
+    assert not list(tmp_path.iterdir())
 
 
 def test_a_league_refuses_its_output_folder_and_a_cluster_without_workers_with_one_line(league_dir, capsys):

@@ -47,6 +47,16 @@ def test_fmu_route_writes_the_discrete_model(tmp_path, capsys, plant_fmu):
     assert data["operating_point"]["states"]["r"] == 0.1
 
 
+def test_fmu_route_finds_our_plant_by_name_without_a_build_step(tmp_path, monkeypatch, capsys, plant_fmu):
+    """--fmu fmus/QAUVPlant.fmu in a folder with no fmus/: the FMU folder's, with a note, and the same matrices."""
+    monkeypatch.setenv("QAUV_FMU_DIR", str(plant_fmu.parent))
+    monkeypatch.chdir(tmp_path)
+    assert main(["linearize", "--fmu", "fmus/QAUVPlant.fmu", "--out", "named"]) == 0
+    assert "fmus/QAUVPlant.fmu: not there; using the package's own" in capsys.readouterr().err
+    assert main(["linearize", "--fmu", str(plant_fmu), "--out", "direct"]) == 0
+    assert read(tmp_path / "named")["discrete"] == read(tmp_path / "direct")["discrete"]
+
+
 def test_infeasible_speed_is_one_line_and_exit_code_2(tmp_path, capsys):
     assert main(["linearize", "--speed", "7", "--out", str(tmp_path)]) == 2
     error = capsys.readouterr().err

@@ -6,7 +6,8 @@ import pytest
 from fmpy import read_model_description
 
 from qauv.cli import main
-from qauv.studies.robustness.study import STUDIES, checked_studies
+from qauv.errors import ConfigurationError
+from qauv.studies.robustness.study import STUDIES, checked_studies, study_spec
 
 
 def test_studies_are_refused_exactly_when_the_fmus_lack_their_variables(workdir, capsys):
@@ -23,6 +24,19 @@ def test_studies_are_refused_exactly_when_the_fmus_lack_their_variables(workdir,
             assert code == 2 and len(err.splitlines()) == 1 and f"study {name}: " in err, err
             assert ("ocean" in err) if name != "thruster_lag" else ("T_thruster" in err), err
     assert not (workdir / "out").exists()
+
+
+def test_quick_with_a_stop_time_is_refused_before_anything_runs(tmp_path, monkeypatch, capsys):
+    """--quick would override --stop-time: one line naming both, nothing made; the library's study_spec alike."""
+    monkeypatch.chdir(tmp_path)
+    assert main(["robustness", "--quick", "--stop-time", "4", "--out", "out"]) == 2
+    assert capsys.readouterr().err.splitlines() == [
+        "qauv robustness: --quick with --stop-time 4: --quick sets 10-s runs; give one of them"]
+    assert not list(tmp_path.iterdir())
+    with pytest.raises(ConfigurationError, match=r"^--quick with --stop-time 4\.5: --quick sets 10-s runs; give "
+                                                 "one of them$"):
+        study_spec("model", stop_time=4.5, quick=True)
+    assert study_spec("model", stop_time=4.5).stop_time == 4.5 and study_spec("model", quick=True).stop_time == 10.0
 
 
 @pytest.mark.slow

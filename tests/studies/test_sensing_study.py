@@ -6,8 +6,9 @@ import pytest
 from qauv.controller import ReferenceParameters
 from qauv.sensors import named_suite
 from qauv.studies.scenario import INITIAL_STATE
+from qauv.studies.sensing import study as sensing_study
 from qauv.studies.sensing.loop import sensing_loop
-from qauv.studies.sensing.study import CONTROLLERS, METRICS, case, study
+from qauv.studies.sensing.study import CONTROLLERS, EXACT, METRICS, case, default_cases, study
 
 
 def test_the_steady_error_is_the_true_one_not_the_estimates():
@@ -26,3 +27,18 @@ def test_sensing_csv_reads_back_as_the_rows(tmp_path):
     frame = pd.read_csv(tmp_path / "sensing.csv", float_precision="round_trip")
     assert list(frame.columns) == ["controller", "suite", "water", *METRICS]
     assert frame.to_dict("records") == rows
+
+
+def test_repeated_controllers_and_suites_options_are_all_kept(tmp_path, monkeypatch):
+    """--controllers a --controllers b as --controllers a b, and the defaults only without the option."""
+    ran = []
+    monkeypatch.setattr(sensing_study, "study", lambda out, cases, stop_time: ran.append(cases))
+    assert sensing_study.main([str(tmp_path), "--controllers", "type3", "--controllers", "baseline",
+                               "--suites", "default", "--suites", EXACT]) == 0
+    assert ran.pop() == [("type3", "default", "still"), ("baseline", "default", "still"),
+                         ("type3", "default", "current 0.1 m/s"), ("baseline", "default", "current 0.1 m/s"),
+                         ("type3", EXACT, "still"), ("baseline", EXACT, "still")]
+    assert sensing_study.main([str(tmp_path), "--suites", EXACT]) == 0
+    assert ran.pop() == [(c, EXACT, "still") for c in CONTROLLERS]
+    assert sensing_study.main([str(tmp_path)]) == 0
+    assert ran.pop() == default_cases()
