@@ -66,7 +66,7 @@ from qauv.cosim.engine.plan import Plan, make_plan
 from qauv.cosim.engine.provenance import run_info
 from qauv.cosim.engine.result_writers import MemoryWriter, ResultWriter, abandon_run
 from qauv.cosim.engine.results import unit_of, write_run_info
-from qauv.cosim.engine.row_sinks import EveryNth, Observed, RowWriter, RunColumns, rows_per_output
+from qauv.cosim.engine.row_sinks import EveryNth, Observed, Progress, RowWriter, RunColumns, rows_per_output
 from qauv.cosim.engine.stepping import Program
 from qauv.errors import InitializationError, SimulationError
 
@@ -143,6 +143,7 @@ class Master:
             observers: Sequence[Callable[[RunColumns], RowWriter]] = (), pool: InstancePool | None = None) -> Run:
         """Run the plan into result_path and run.json; return a Run (see run_system).
 
+        progress: progress(fraction) after each block of rows (an observer, row_sinks.Progress).
         keep: also keep the rows in memory, as Run.result. With result_path None
         nothing is written and the rows are kept. unpacked: {FMU path: folder the
         FMU is already extracted into}, used and left as they are; every other
@@ -172,9 +173,10 @@ class Master:
         if keep or writer is None or result_path is None:
             writer = MemoryWriter(names, units, kinds, then=writer)
         kept = writer if isinstance(writer, MemoryWriter) else None
-        if observers:
-            columns = RunColumns(names, units, kinds, info)
-            writer = Observed(writer, [observer(columns) for observer in observers])
+        watching = [observer(RunColumns(names, units, kinds, info)) for observer in observers]
+        watching += [Progress(progress, plan.n_steps)] if progress else []
+        if watching:
+            writer = Observed(writer, watching)
         directories, instances, extracted, pooled = dict(unpacked or {}), {}, [], set()
         finished = False
         outcome = "failed"
@@ -192,7 +194,7 @@ class Master:
                     else:
                         kind = Instance if p.solver is None else ModelExchangeInstance
                         instances[p.name] = kind(p, directories[p.fmu])
-                rows, end, ended_by = self._simulate(instances, writer, progress, interrupted)
+                rows, end, ended_by = self._simulate(instances, writer, interrupted)
             finished = True
             outcome = "stop time" if ended_by is None else str(ended_by)
         except SimulationError as error:
@@ -228,7 +230,7 @@ class Master:
         return Run(result_path, rows, end - plan.start_time, wall, ended_by,
                    None if kept is None else kept.result(), self.timings, info)
 
-    def _simulate(self, instances, writer, progress, interrupted):
+    def _simulate(self, instances, writer, interrupted):
         """Initialize, step to the stop time or an FMU's end; return (rows written, end time, Terminated or None).
         interrupted(): raises KeyboardInterrupt when Ctrl-C came, checked after each chunk's rows are written."""
         plan, layout = self.plan, self.layout
@@ -262,8 +264,6 @@ class Master:
                 buffer[0] = buffer[steps]
                 if strings:
                     strings[0] = list(strings[steps])
-                if progress:
-                    progress(done / plan.n_steps)
             return rows, plan.stop_time, None
         finally:
             self.timings = program.timings()

@@ -25,7 +25,7 @@ import numpy as np
 from qauv.errors import ConfigurationError
 
 if TYPE_CHECKING:
-    from collections.abc import Iterable, Sequence
+    from collections.abc import Callable, Iterable, Sequence
 
     from numpy.typing import NDArray
 
@@ -107,6 +107,21 @@ class EveryNth:
                 self.held = None
         finally:
             self.writer.close()
+
+
+class Progress:
+    """An observer that tells progress(fraction) how far the run is after each block of rows: the share of the
+    plan's n_steps communication steps done (0 at the initial row, 1 at the stop time), as a progress bar wants it."""
+
+    def __init__(self, progress: Callable[[float], object], n_steps: int) -> None:
+        self.progress, self.n_steps, self.seen = progress, n_steps, 0
+
+    def write(self, rows: NDArray[np.float64], strings: Sequence[str] = ()) -> None:
+        self.seen += len(rows)
+        self.progress((self.seen - 1) / self.n_steps)
+
+    def close(self) -> None:
+        """Nothing to release."""
 
 
 class Observed:

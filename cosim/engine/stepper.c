@@ -197,8 +197,9 @@ static struct PyModuleDef module = {
     "The master's stepping loop in C (cosim/engine/stepper.c); see cosim/engine/master.py.", -1, methods,
 };
 
-/* OP_LAYOUT: sizeof(qauv_op) and the offset of each field, which master.py checks against its ctypes copy
-   before it runs a program, so that an extension built from another stepper.c is refused, not called. */
+/* OP_LAYOUT: sizeof(qauv_op) and the offset of each field, and OP_KINDS: the numbers of the kinds of operation
+   and STOPPED, which cosim/engine/stepping.py checks against its copies before it runs a program, so that an
+   extension built from another stepper.c is refused, not called. */
 PyMODINIT_FUNC PyInit__stepper(void) {
     PyObject *m = PyModule_Create(&module);
     if (m == NULL) return NULL;
@@ -211,6 +212,12 @@ PyMODINIT_FUNC PyInit__stepper(void) {
         (Py_ssize_t)offsetof(qauv_op, status), (Py_ssize_t)offsetof(qauv_op, last_time));
     if (layout == NULL || PyModule_AddObject(m, "OP_LAYOUT", layout) < 0) {
         Py_XDECREF(layout);
+        Py_DECREF(m);
+        return NULL;
+    }
+    PyObject *kinds = Py_BuildValue("(iiiiiii)", TRANSFER, STEP, PYTHON, TRANSFER3, BOOLEANS3, STEP3, STOPPED);
+    if (kinds == NULL || PyModule_AddObject(m, "OP_KINDS", kinds) < 0) {
+        Py_XDECREF(kinds);
         Py_DECREF(m);
         return NULL;
     }

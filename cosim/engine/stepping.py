@@ -3,11 +3,13 @@
 
 The loop runs a chunk of steps through the operations and hands back the first
 status that is not fmi2OK; `Program.check` judges it. The extension is checked
-at import against this module's copy of its operation layout.
+at import against this module's copies of its operation layout and kinds, and in
+a source tree against the age of stepper.c.
 """
 from __future__ import annotations
 
 from ctypes import Structure, addressof, c_double, c_int32, c_size_t, c_ssize_t, c_void_p, cast, sizeof
+from pathlib import Path
 
 from qauv.errors import BuildError
 
@@ -28,33 +30,45 @@ class Op(Structure):
                 ("terminate", c_int32), ("early", c_int32), ("status", c_int32), ("last_time", c_double)]
 
 
-def check_stepper(stepper: ModuleType = _stepper) -> None:
+#: The kinds of operation, as stepper.c numbers them.
+TRANSFER, STEP, PYTHON, TRANSFER3, BOOLEANS3, STEP3 = 0, 1, 2, 3, 4, 5
+#: The status with which stepper.c stops at an fmi3DoStep that ended the run or returned early.
+STOPPED = -2
+#: stepper.c itself, beside this module in a source tree (an editable install); not in an installed copy.
+SOURCE = Path(__file__).with_name("stepper.c")
+
+
+def check_stepper(stepper: ModuleType = _stepper, source: Path = SOURCE) -> None:
     """Refuse a stepping extension built from another cosim/engine/stepper.c than this master's.
 
     Parameters
     ----------
     stepper : module
         The extension (qauv.cosim.engine._stepper).
+    source : pathlib.Path
+        stepper.c where a source tree has it: the extension must not be older.
 
     Raises
     ------
     qauv.errors.BuildError
-        Its OP_LAYOUT (the size and field offsets of its qauv_op) is missing or not Op's: calling it would read
-        the operations wrongly (a crash, or wrong numbers), so it must be rebuilt.
+        Its OP_LAYOUT (the size and field offsets of its qauv_op) or OP_KINDS (the numbers of its kinds of
+        operation and of STOPPED) is missing or not this module's: calling it would read the operations wrongly (a
+        crash, or wrong numbers); or `source` has changed since the extension was built. It must be rebuilt.
     """
+    name, built_file = stepper.__name__, getattr(stepper, "__file__", None)
     ours = (sizeof(Op), *(getattr(Op, field[0]).offset for field in Op._fields_))
-    built = getattr(stepper, "OP_LAYOUT", None)
-    if built != ours:
-        raise BuildError(f"{stepper.__name__} ({getattr(stepper, '__file__', 'built in')}) was built from another "
-                         f"cosim/engine/stepper.c: its operation layout {built} is not {ours}; reinstall qauv "
-                         "(pip install .) to rebuild it")
+    kinds = (TRANSFER, STEP, PYTHON, TRANSFER3, BOOLEANS3, STEP3, STOPPED)
+    for what, built, expected in (("operation layout", getattr(stepper, "OP_LAYOUT", None), ours),
+                                  ("kinds of operation", getattr(stepper, "OP_KINDS", None), kinds)):
+        if built != expected:
+            raise BuildError(f"{name} ({built_file or 'built in'}) was built from another cosim/engine/stepper.c: "
+                             f"its {what} {built} is not {expected}; reinstall qauv (pip install .) to rebuild it")
+    if built_file and source.is_file() and source.stat().st_mtime_ns > Path(built_file).stat().st_mtime_ns:
+        raise BuildError(f"{name} ({built_file}) is older than {source}, which has changed since it was built; "
+                         "reinstall qauv (pip install -e .) to rebuild it")
 
 
 check_stepper()
-#: The kinds of operation, as stepper.c numbers them.
-TRANSFER, STEP, PYTHON, TRANSFER3, BOOLEANS3, STEP3 = 0, 1, 2, 3, 4, 5
-#: The status with which stepper.c stops at an fmi3DoStep that ended the run or returned early.
-STOPPED = -2
 
 
 class Program:

@@ -119,10 +119,39 @@ def test_a_stepping_extension_built_from_another_stepper_c_is_refused_before_it_
     real = stepping._stepper.OP_LAYOUT
     assert real[0] == ctypes.sizeof(Op) and len(real) == 1 + len(Op._fields_)
     moved = (real[0] + 8, *real[1:])  # a field added at the end
-    for layout in (None, moved, real[:-1]):
+    kinds = stepping._stepper.OP_KINDS
+    assert kinds == (stepping.TRANSFER, stepping.STEP, stepping.PYTHON, stepping.TRANSFER3, stepping.BOOLEANS3,
+                     stepping.STEP3, stepping.STOPPED)
+    renumbered = (*kinds[:-1], -3)  # another status for a stopped run
+    for layout, kind in ((None, kinds), (moved, kinds), (real[:-1], kinds), (real, None), (real, renumbered)):
         stale = types.SimpleNamespace(__name__="qauv.cosim.engine._stepper", __file__="_stepper.so")
         if layout is not None:
             stale.OP_LAYOUT = layout
+        if kind is not None:
+            stale.OP_KINDS = kind
         with pytest.raises(BuildError, match=r"^qauv\.cosim\.engine\._stepper \(_stepper\.so\) was built from another "
                                              r"cosim/engine/stepper\.c: .*reinstall qauv"):
             stepping.check_stepper(stale)
+
+
+def test_a_stepping_extension_older_than_its_source_is_refused(tmp_path):
+    """In a source tree, stepper.c edited after the extension was built: one line asking for the rebuild."""
+    import os
+    import types
+
+    from qauv.cosim.engine import stepping
+    from qauv.errors import BuildError
+
+    built, source = tmp_path / "_stepper.so", tmp_path / "stepper.c"
+    built.write_bytes(b"")
+    source.write_text("/* the loop */\n")
+    extension = types.SimpleNamespace(__name__="qauv.cosim.engine._stepper", __file__=str(built),
+                                      OP_LAYOUT=stepping._stepper.OP_LAYOUT, OP_KINDS=stepping._stepper.OP_KINDS)
+    os.utime(source, ns=(1_000_000_000, 1_000_000_000))
+    os.utime(built, ns=(2_000_000_000, 2_000_000_000))
+    stepping.check_stepper(extension, source)  # built after its source: fine
+    stepping.check_stepper(extension, tmp_path / "absent.c")  # an installed copy has no source: fine
+    os.utime(source, ns=(3_000_000_000, 3_000_000_000))
+    with pytest.raises(BuildError, match=r"\(.*_stepper\.so\) is older than .*stepper\.c, which has changed since it "
+                                         r"was built; reinstall qauv"):
+        stepping.check_stepper(extension, source)

@@ -209,3 +209,12 @@ def test_a_timed_run_gives_the_same_rows_and_the_time_of_every_kind_of_call(fmus
     # a step of either FMU does more than copy a dozen values
     for instance in ("controller", "plant"):
         assert timed.timings[instance, "step"] > timed.timings[instance, "get"]
+
+
+def test_progress_is_an_observer_of_the_rows_from_0_to_1_chunk_by_chunk(plant_fmu):
+    """progress(fraction) after the initial row and after each chunk of CHUNK steps: the share of the steps done."""
+    steps = 2 * CHUNK + 7
+    plan = make_plan(System([Component("plant", plant_fmu)], stop_time=steps * 0.01, step=0.01))
+    seen = []
+    Master(plan).run(None, seen.append)
+    assert seen == [0.0, CHUNK / steps, 2 * CHUNK / steps, 1.0]
