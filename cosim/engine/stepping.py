@@ -34,19 +34,22 @@ class Op(Structure):
 TRANSFER, STEP, PYTHON, TRANSFER3, BOOLEANS3, STEP3 = 0, 1, 2, 3, 4, 5
 #: The status with which stepper.c stops at an fmi3DoStep that ended the run or returned early.
 STOPPED = -2
-#: stepper.c itself, beside this module in a source tree (an editable install); not in an installed copy.
-SOURCE = Path(__file__).with_name("stepper.c")
+#: The repository this module is in when it runs from a source tree (an editable install), else None: an installed
+#: copy's files carry the times of their unpacking, which say nothing of which was built from which.
+_TREE = Path(__file__).resolve().parents[2]
+#: stepper.c of that source tree, which the extension must not be older than.
+SOURCE = _TREE / "cosim" / "engine" / "stepper.c" if (_TREE / "pyproject.toml").is_file() else None
 
 
-def check_stepper(stepper: ModuleType = _stepper, source: Path = SOURCE) -> None:
+def check_stepper(stepper: ModuleType = _stepper, source: Path | None = SOURCE) -> None:
     """Refuse a stepping extension built from another cosim/engine/stepper.c than this master's.
 
     Parameters
     ----------
     stepper : module
         The extension (qauv.cosim.engine._stepper).
-    source : pathlib.Path
-        stepper.c where a source tree has it: the extension must not be older.
+    source : pathlib.Path, optional
+        stepper.c of the source tree this runs from: the extension must not be older (None: an installed copy).
 
     Raises
     ------
@@ -63,7 +66,9 @@ def check_stepper(stepper: ModuleType = _stepper, source: Path = SOURCE) -> None
         if built != expected:
             raise BuildError(f"{name} ({built_file or 'built in'}) was built from another cosim/engine/stepper.c: "
                              f"its {what} {built} is not {expected}; reinstall qauv (pip install .) to rebuild it")
-    if built_file and source.is_file() and source.stat().st_mtime_ns > Path(built_file).stat().st_mtime_ns:
+    changed = built_file and source is not None and source.is_file() and \
+        source.stat().st_mtime_ns > Path(built_file).stat().st_mtime_ns
+    if changed:
         raise BuildError(f"{name} ({built_file}) is older than {source}, which has changed since it was built; "
                          "reinstall qauv (pip install -e .) to rebuild it")
 
