@@ -86,9 +86,24 @@ def planned(path: str | PathLike[str] | None, default: DefaultSystem | None = No
     else:
         system, models = default.sensing(bool(ocean), sensing), None
     if change is not None:
-        change(system)
+        try:
+            change(system)
+        except ConfigurationError as error:  # a setting of an instance --ocean would add: say so
+            extendable = default if path is None and not ocean else None
+            raise ConfigurationError(f"{error}{_ocean_hint(error, extendable, system)}") from None
     (build or build_stale)(system)
     return make_plan(system) if path is None else plan_read(path, system, models)
+
+
+def _ocean_hint(error: ConfigurationError, default: DefaultSystem | None, system: System) -> str:
+    """"; --ocean or --current adds instance NAME" when `error` names an instance that the default system `default`
+    has with the ocean current and `system` lacks, else "" (also with no default system to extend)."""
+    if default is None:
+        return ""
+    have = {c.name for c in system.components}
+    added = [c.name for c in default.system(True).components if c.name not in have]
+    named = [name for name in added if f"no instance {name!r}" in str(error)]
+    return f"; --ocean or --current adds instance {named[0]}" if named else ""
 
 
 def run_system(args: argparse.Namespace, outputs: RunOutputs) -> int:

@@ -52,6 +52,8 @@ BAD = [
     (["--set", "controller.use_signum=maybe"], "controller.use_signum = 'maybe': expected a value of type Boolean"),
     (["--set", "plant.mass=41"], "parameter plant.mass: plant has no variable 'mass'"),
     (["--set", "vehicle.m=41"], "--set 'vehicle.m=41': no instance 'vehicle' (instances: plant, controller)"),
+    (["--set", "ocean.V_c_mean=0.3"], "--set 'ocean.V_c_mean=0.3': no instance 'ocean' (instances: plant, "
+                                      "controller); --ocean or --current adds instance ocean"),
     (["--set", "plant.m"], "--set 'plant.m': expected INSTANCE.NAME=VALUE"),
 ]
 
