@@ -2,8 +2,7 @@
 
 Each subcommand is a module with add_arguments(parser) and run(args) -> 0,
 listed with its one-line help, so that only the module of the subcommand
-named is imported (a module light to import may be listed alone, the line
-its HELP). The `qauv` entry point (qauv.cli) passes the package's whole
+named is imported. The `qauv` entry point (qauv.cli) passes the package's whole
 list, with the studies' commands and the default system of `run` and
 `export` (args.default_system, a qauv.cosim.commands.planning.DefaultSystem
 or None). Errors
@@ -36,12 +35,12 @@ if TYPE_CHECKING:
 
     from qauv.cosim.commands.planning import DefaultSystem
 
-#: The generic subcommands: name -> (the module that holds it, its line in `qauv --help`), or the module alone when
-#: it is light to import and has that line as its HELP (`run`: an application's `run` reuses it).
-COMMANDS: dict[str, tuple[str, str] | str] = {
+#: The generic subcommands: name -> (the module that holds it, its line in `qauv --help`).
+COMMANDS: dict[str, tuple[str, str]] = {
     "build": ("qauv.cosim.commands.build",
               "build the package's FMUs (fmus/QAUVPlant.fmu, fmus/QAUVController.fmu, ...) and compile its model code"),
-    "run": "qauv.cosim.commands.run",
+    "run": ("qauv.cosim.commands.run",
+            "run a system (default: the paper's closed loop); write DIR/result.csv and figures"),
     "export": ("qauv.cosim.commands.export",
                "write a system (default: the paper's closed loop) as SSP, OSP configuration or one container FMU")}
 #: The generic subcommands that run the package's own FMUs, found or built in the FMU folder
@@ -49,14 +48,14 @@ COMMANDS: dict[str, tuple[str, str] | str] = {
 FMU_COMMANDS = ("run", "export")
 
 
-def parser(commands: Mapping[str, tuple[str, str] | str] = COMMANDS, fmu_commands: Sequence[str] = FMU_COMMANDS,
+def parser(commands: Mapping[str, tuple[str, str]] = COMMANDS, fmu_commands: Sequence[str] = FMU_COMMANDS,
            default_system: DefaultSystem | None = None, selected: str | None = None) -> argparse.ArgumentParser:
     """The argument parser of `qauv`, one subparser per module of `commands`.
 
     Parameters
     ----------
     commands : dict
-        Subcommand name -> (module name, its one-line help), or the module name alone (its HELP is the line).
+        Subcommand name -> (module name, its one-line help).
     fmu_commands : sequence of str
         The subcommands that take --fmu-dir.
     default_system : qauv.cosim.commands.planning.DefaultSystem, optional
@@ -74,16 +73,13 @@ def parser(commands: Mapping[str, tuple[str, str] | str] = COMMANDS, fmu_command
                                 "build them, run them, reproduce the paper's results.")
     p.add_argument("--version", action="version", version=f"%(prog)s {__version__}")
     sub = p.add_subparsers(dest="command", required=True)
-    for name, entry in commands.items():
-        module_name, line = (entry, None) if isinstance(entry, str) else entry
-        if selected not in (None, name) and line is not None:
+    for name, (module_name, line) in commands.items():
+        if selected not in (None, name):
             sub.add_parser(name, help=line)
             continue
         module = importlib.import_module(module_name)
-        command = sub.add_parser(name, help=line or module.HELP, description=module.__doc__,
+        command = sub.add_parser(name, help=line, description=module.__doc__,
                                  formatter_class=argparse.RawDescriptionHelpFormatter)
-        if selected not in (None, name):
-            continue
         module.add_arguments(command)
         if name in fmu_commands:
             command.add_argument("--fmu-dir", type=Path, metavar="DIR",
@@ -94,7 +90,7 @@ def parser(commands: Mapping[str, tuple[str, str] | str] = COMMANDS, fmu_command
     return p
 
 
-def main(argv: Sequence[str] | None = None, commands: Mapping[str, tuple[str, str] | str] = COMMANDS,
+def main(argv: Sequence[str] | None = None, commands: Mapping[str, tuple[str, str]] = COMMANDS,
          fmu_commands: Sequence[str] = FMU_COMMANDS, default_system: DefaultSystem | None = None,
          contained: bool = False) -> int:
     """Run `qauv` with the arguments `argv` (default: the command line); return the exit code.
@@ -104,8 +100,8 @@ def main(argv: Sequence[str] | None = None, commands: Mapping[str, tuple[str, st
     argv : list of str, optional
         The arguments after the program name.
     commands : dict
-        Subcommand name -> (module name, its one-line help) or module name, as `parser` takes them (default: the
-        generic commands).
+        Subcommand name -> (module name, its one-line help), as `parser` takes them (default: the generic
+        commands).
     fmu_commands : sequence of str
         The subcommands that take --fmu-dir.
     default_system : qauv.cosim.commands.planning.DefaultSystem, optional

@@ -1,2 +1,2 @@
 """The subcommands of `qauv` (see cosim.cli): each module has add_arguments(parser) and run(args); its one-line help
-is in cosim.cli.COMMANDS (`run`'s: its HELP, the module being light to import)."""
+is in cosim.cli.COMMANDS."""

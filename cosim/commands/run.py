@@ -38,8 +38,6 @@ from qauv.cosim.engine.system import COUPLINGS
 if TYPE_CHECKING:
     import argparse
 
-#: One line for `qauv --help` (the command line reads it here: this module is light to import).
-HELP = "run a system (default: the paper's closed loop); write DIR/result.csv and figures"
 #: As the `qauv` command, run in a child process of its own: an FMU that ends its process does not end the
 #: command (qauv.cosim.commands.contained).
 CONTAINED = True

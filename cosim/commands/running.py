@@ -17,7 +17,13 @@ from qauv.cosim.engine.master import Master
 from qauv.cosim.engine.plan import make_plan
 from qauv.cosim.engine.realtime import Pacer, summary
 from qauv.cosim.engine.row_sinks import rows_per_output
-from qauv.cosim.engine.settings import apply_settings, refuse_repeats, set_input_table, set_parameter
+from qauv.cosim.engine.settings import (
+    UnknownInstance,
+    apply_settings,
+    refuse_repeats,
+    set_input_table,
+    set_parameter,
+)
 from qauv.cosim.formats.exchange import plan_read
 from qauv.cosim.formats.loading import read_system
 from qauv.cosim.progress import MissionProgress, ProgressBar
@@ -88,22 +94,13 @@ def planned(path: str | PathLike[str] | None, default: DefaultSystem | None = No
     if change is not None:
         try:
             change(system)
-        except ConfigurationError as error:  # a setting of an instance --ocean would add: say so
-            extendable = default if path is None and not ocean else None
-            raise ConfigurationError(f"{error}{_ocean_hint(error, extendable, system)}") from None
+        except UnknownInstance as error:  # a setting of an instance --ocean would add: say so
+            if path is None and not ocean and default is not None and \
+                    error.instance in {c.name for c in default.system(True).components}:
+                raise ConfigurationError(f"{error}; --ocean or --current adds instance {error.instance}") from None
+            raise
     (build or build_stale)(system)
     return make_plan(system) if path is None else plan_read(path, system, models)
-
-
-def _ocean_hint(error: ConfigurationError, default: DefaultSystem | None, system: System) -> str:
-    """"; --ocean or --current adds instance NAME" when `error` names an instance that the default system `default`
-    has with the ocean current and `system` lacks, else "" (also with no default system to extend)."""
-    if default is None:
-        return ""
-    have = {c.name for c in system.components}
-    added = [c.name for c in default.system(True).components if c.name not in have]
-    named = [name for name in added if f"no instance {name!r}" in str(error)]
-    return f"; --ocean or --current adds instance {named[0]}" if named else ""
 
 
 def run_system(args: argparse.Namespace, outputs: RunOutputs) -> int:

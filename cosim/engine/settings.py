@@ -13,6 +13,15 @@ if TYPE_CHECKING:
     from qauv.cosim.engine.system import System
 
 
+
+class UnknownInstance(ConfigurationError):
+    """A setting or input table for an instance the system does not have; `instance` names it."""
+
+    def __init__(self, message: str, instance: str) -> None:
+        super().__init__(message)
+        self.instance = instance
+
+
 def apply_settings(system: System, stop_time: float | None = None, step: float | None = None,
                    coupling: str | None = None, parameters: Iterable[str] = ()) -> None:
     """Change `system` in place; the plan then checks every value against the FMUs.
@@ -85,13 +94,13 @@ def set_parameter(system: System, text: str) -> None:
     Raises
     ------
     qauv.errors.ConfigurationError
-        `text` is not of that form, or names no instance of `system`.
+        `text` is not of that form; UnknownInstance when it names no instance of `system`.
     """
     instance, name, value = parse_setting(text)
     components = {c.name: c for c in system.components}
     if instance not in components:
-        raise ConfigurationError(f"--set {text!r}: no instance {instance!r}{did_you_mean(instance, components)} "
-                                 f"(instances: {', '.join(components)})")
+        raise UnknownInstance(f"--set {text!r}: no instance {instance!r}{did_you_mean(instance, components)} "
+                              f"(instances: {', '.join(components)})", instance)
     components[instance].parameters[name] = value
 
 
@@ -119,8 +128,8 @@ def set_input_table(system: System, text: str) -> None:
                                      f"{', '.join(components)})")
         instance = next(iter(components))
     if instance not in components:
-        raise ConfigurationError(f"--inputs {text!r}: no instance {instance!r}{did_you_mean(instance, components)} "
-                                 f"(instances: {', '.join(components)})")
+        raise UnknownInstance(f"--inputs {text!r}: no instance {instance!r}{did_you_mean(instance, components)} "
+                              f"(instances: {', '.join(components)})", instance)
     components[instance].input_table = Path(table)
 
 

@@ -20,12 +20,11 @@ TYPE_CHECKING = False  # typing.TYPE_CHECKING without loading typing; pyright an
 if TYPE_CHECKING:
     from collections.abc import Sequence
 
-#: Subcommand name: (the module that holds it: add_arguments(parser), run(args); its line in `qauv --help`), or the
-#: module alone, light to import, with that line as its HELP (qauv.cosim.cli.parser), in the order of `qauv --help`:
-#: qauv.cosim's generic commands, then the studies'.
-COMMANDS: dict[str, tuple[str, str] | str] = {
+#: Subcommand name: (the module that holds it: add_arguments(parser), run(args); its line in `qauv --help`), in the
+#: order of `qauv --help`: qauv.cosim's generic commands (`run` with this package's outputs), then the studies'.
+COMMANDS: dict[str, tuple[str, str]] = {
     **cosim_cli.COMMANDS,
-    "run": "qauv.studies.commands.run",
+    "run": ("qauv.studies.commands.run", cosim_cli.COMMANDS["run"][1]),
     "paper": ("qauv.studies.commands.paper", "reproduce the paper's Section 5: Figs. 6-12, summary.csv, validation.md "
                                              "(--validate: sensitivity study)"),
     "linearize": ("qauv.studies.commands.linearize",

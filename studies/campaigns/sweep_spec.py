@@ -19,16 +19,12 @@ from typing import TYPE_CHECKING, Any, cast
 from qauv.cosim.engine.names import refuse_unknown_keys
 from qauv.cosim.engine.plan import coerce, make_plan
 from qauv.cosim.engine.settings import parse_setting
+from qauv.cosim.formats.system_file import tomllib  # the TOML reader of the system files (tomli before 3.11)
 from qauv.errors import ConfigurationError
 from qauv.sensors import SUITES
 from qauv.studies.metrics import COLUMNS
 from qauv.studies.scenario import paper_system, scenario_reference
 from qauv.studies.tracking import TRANSIENT, transient_length
-
-try:
-    import tomllib
-except ModuleNotFoundError:  # Python < 3.11
-    import tomli as tomllib  # pyright: ignore[reportMissingImports] (the backport, installed on Python < 3.11 only)
 
 if TYPE_CHECKING:
     import numpy as np

@@ -1,2 +1,2 @@
 """The study subcommands of `qauv` (see qauv.cli): each module has add_arguments(parser) and run(args); its one-line
-help is in qauv.cli.COMMANDS (`run`'s: its HELP, the module being light to import)."""
+help is in qauv.cli.COMMANDS."""

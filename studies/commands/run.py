@@ -17,7 +17,6 @@ from qauv.errors import ConfigurationError
 from qauv.studies.figures.animation_options import FPS, SPEED, check_rate
 from qauv.studies.run.outputs import PaperOutputs
 
-HELP = generic.HELP
 CONTAINED = generic.CONTAINED
 __doc__ = f"{generic.__doc__}\n{__doc__}"  # noqa: A001  (`qauv run --help` shows both)
 
@@ -62,7 +61,8 @@ def options(args: argparse.Namespace) -> dict[str, Any]:
 
 def _check_recorder():
     """ConfigurationError naming the extra to install when the MCAP writer's packages are missing."""
-    missing = [name for name, module in (("mcap", "mcap"), ("mcap-ros2-support", "mcap_ros2")) if not find_spec(module)]
+    extra = (("mcap", "mcap"), ("mcap-ros2-support", "mcap_ros2"), ("zstandard", "zstandard"))  # pyproject's ros2
+    missing = [name for name, module in extra if not find_spec(module)]
     if missing:
         raise ConfigurationError(f"--mcap needs {' and '.join(missing)}: pip install 'qauv-fmi[ros2]'")
 

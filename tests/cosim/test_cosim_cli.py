@@ -26,7 +26,7 @@ OWN_RUN = """
 from qauv.cosim.commands import run as generic
 from qauv.cosim.commands.run import RunOutputs
 
-HELP, add_arguments = generic.HELP, generic.add_arguments
+add_arguments = generic.add_arguments
 EVENTS = []
 
 
@@ -76,7 +76,8 @@ def test_run_takes_the_default_system_and_the_outputs_its_caller_gives(plant_fmu
 
     default = DefaultSystem("one resting plant", system)
     out = tmp_path / "out"
-    assert cli.main(["run", "--out", str(out)], commands={"run": "own_run"}, default_system=default) == 0
+    commands = {"run": ("own_run", "run, with outputs of its own")}
+    assert cli.main(["run", "--out", str(out)], commands=commands, default_system=default) == 0
     result = read_result(out / "result.csv")
     assert result.time[-1] == 1.0 and np.all(result["vehicle.z"] == 5.0)
     assert json.loads((out / "run.json").read_text())["system"] == "one resting plant"
