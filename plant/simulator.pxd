@@ -18,7 +18,7 @@ cdef class PlantSimulator:
     cpdef step(self, F_command, double h, double time=*, current=*)
 
     @cython.locals(v=Vehicle, F=vec4, x=double[16], dx=double[16], i=int)
-    cpdef tuple rate(self, state, F_command, double time=*, current=*)
+    cpdef tuple rate(self, tuple state, F_command, double time=*, current=*)
 
     cpdef double _lag_time_constant(self, double h, double time) except? -1
 

@@ -72,9 +72,10 @@ class PlantSimulator:
         self.state = new_state
         self.F_applied = tuple([x[i] for i in range(12, 16)]) if T else F
 
-    def rate(self, state: Sequence[float], F_command: tuple[float, ...], time: float = 0.0,
+    def rate(self, state: tuple[float, ...], F_command: tuple[float, ...], time: float = 0.0,
              current: tuple[float, ...] | None = None) -> tuple[float, ...]:
-        """dx/dt (12 values) of the body at `state` under F_command (N, saturated here): what `step` integrates.
+        """dx/dt (12 values) of the body at `state` (a tuple of the 12 states) under F_command (N, saturated
+        here): what `step` integrates.
 
         The right-hand side of the plant's Model Exchange interface (docs/model-exchange.md), ideal
         thrusters (T_thruster = 0); raise StepError for a state `step` would refuse (time in s for
@@ -84,11 +85,11 @@ class PlantSimulator:
         F = saturate(F_command, v.F_min, v.F_max)
         if current is not None and not any(current):
             current = None
+        _check_state(state, time)
         x = [0.0] * 16  # state and dx: C arrays in the compiled build
         dx = [0.0] * 16
         for i in range(12):
             x[i] = state[i]
-        _check_state(tuple([x[i] for i in range(12)]), time)
         dynamics.write_derivative(v, x, F, 0.0, current, dx)
         return tuple([dx[i] for i in range(12)])
 

@@ -133,13 +133,17 @@ def run_fmpy(unzipdir, start_time, step_size, n_steps, inputs=None, parameters=N
 
 
 #: Log of every live Slave, by instance name. fmpy's logger proxy calls only the logger registered
-#: last, so one logger serves all instances and sorts the messages by the instance name they carry.
+#: last, so one logger serves all instances and sorts the messages by the instance name they carry; the
+#: messages of instances that are no live Slave (the master's, in a test that ran it after a Slave) are
+#: dropped, so that their names stay free.
 _LOGS = {}
 
 
 @fmi2CallbackLoggerTYPE
 def _logger(env, instance, status, category, message):
-    _LOGS.setdefault(instance.decode("utf-8"), []).append((status, message.decode("utf-8")))
+    log = _LOGS.get(instance.decode("utf-8"))
+    if log is not None:
+        log.append((status, message.decode("utf-8")))
 
 
 def _logging_callbacks():

@@ -53,6 +53,7 @@ if TYPE_CHECKING:
 
     from qauv.cosim.engine.exchange_layout import Transfer
     from qauv.cosim.engine.plan import InstancePlan
+    from qauv.cosim.engine.stepping import Integrator
 
     _T = TypeVar("_T")
 
@@ -109,6 +110,8 @@ class Instance:
 
     #: fmpy_class()'s instance: FMU2Slave or FMU3Slave here, FMU2Model or FMU3Model for Model Exchange.
     slave: FMU2Slave | FMU3Slave | FMU2Model | FMU3Model
+    #: A Model Exchange FMU's state for the C loop's own solver, which then integrates it in place of do_step.
+    integrator: Integrator | None = None
 
     def __init__(self, plan: InstancePlan, unzip_dir: str | PathLike[str]) -> None:
         self.name = plan.name

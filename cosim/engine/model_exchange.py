@@ -1,26 +1,25 @@
 """Model Exchange FMUs in the master: integrated between communication points by a solver of the master's.
 
-An FMI 2.0 or 3.0 Model Exchange FMU (ours, docs/model-exchange.md, or another tool's) is
-stepped like a co-simulation FMU: the master sets its inputs at t, and its
-`do_step` (a C-callable function, so that the stepping loop calls it as it calls
-fmi2DoStep or fmi3DoStep) integrates the continuous states from t to t + h with the inputs held,
-leaving the FMU at t + h for the outputs to be read. The solver (docs/system-files.md):
+An FMI 2.0 or 3.0 Model Exchange FMU (ours, docs/model-exchange.md, or another tool's) is stepped like a
+co-simulation FMU: the master sets its inputs at t, and its step integrates the continuous states from t to t + h
+with the inputs held, leaving the FMU at t + h for the outputs to be read. Under a fixed-step solver an FMU without
+event indicators is integrated by the C stepping loop itself (its INTEGRATE operation, cosim/engine/stepper.c, in
+this module's arithmetic order), which hands a step back here where an event needs an iteration; any other is
+integrated here, through `do_step`, a C-callable function that the loop calls as it calls fmi2DoStep or fmi3DoStep.
+The solver (docs/system-files.md):
 
-- ``rk4`` and ``euler``: fixed steps of h / n, n = round(h / step) (the step
-  defaults to h), in the arithmetic order of the plant's own RK4 (plant/integrator.py),
-  so that our plant integrated here gives what its co-simulation interface gives;
+- ``rk4`` and ``euler``: fixed steps of h / n, n = round(h / step) (the step defaults to h), in the arithmetic order
+  of the plant's own RK4 (plant/integrator.py), so that our plant integrated here gives what its co-simulation
+  interface gives;
 - ``cvode``: SUNDIALS CVode (BDF, fmpy.sundials) at the relative tolerance given.
 
-Events, as fmpy's simulate_fmu handles them: time events (nextEventTime) end a
-step there; a state event (an event indicator changing sign, or reaching zero from
-a non-zero value) is located by bisection on the step (fixed-step solvers) to
-`tolerance` seconds, or by CVode's root finding; a step event
-(fmi2CompletedIntegratorStep's enterEventMode) follows the step. Each event is
-an event iteration (fmi2EnterEventMode, fmi2NewDiscreteStates until no new
-discrete states are needed, at most MAX_EVENT_ITERATIONS, then
-fmi2EnterContinuousTimeMode; in FMI 3.0 fmi3UpdateDiscreteStates for
-fmi2NewDiscreteStates). terminateSimulation ends the run there as
-fmi2Terminated does for co-simulation (`Terminated`).
+Events, as fmpy's simulate_fmu handles them: time events (nextEventTime) end a step there; a state event (an event
+indicator changing sign, or reaching zero from a non-zero value) is located by bisection on the step (fixed-step
+solvers) to `tolerance` seconds, or by CVode's root finding; a step event (fmi2CompletedIntegratorStep's
+enterEventMode) follows the step. Each event is an event iteration (fmi2EnterEventMode, fmi2NewDiscreteStates until
+no new discrete states are needed, at most MAX_EVENT_ITERATIONS, then fmi2EnterContinuousTimeMode; in FMI 3.0
+fmi3UpdateDiscreteStates for fmi2NewDiscreteStates). terminateSimulation ends the run there as fmi2Terminated does
+for co-simulation (`Terminated`).
 """
 from __future__ import annotations
 
@@ -33,6 +32,7 @@ from fmpy.fmi2 import FMU2Model, fmi2Discard, fmi2Error, fmi2OK
 from fmpy.fmi3 import FMU3Model
 
 from qauv.cosim.engine.instance import Instance, Terminated
+from qauv.cosim.engine.stepping import HANDOVER, INTEGRATOR_CALLS, STEP_EVENT, TERMINATE, Integrator
 from qauv.errors import SimulationError
 
 if TYPE_CHECKING:
@@ -73,22 +73,37 @@ class ModelExchangeInstance(Instance):
         self._step = _STEP_TYPES[version](self._do_step if version == 2 else self._do_step3)
         self.raised: BaseException | None = None
         super().__init__(plan, unzip_dir)
-        self.runs_python = True  # do_step is Python: the C loop keeps the GIL
         model = plan.model
         self.nx, self.nz = model.numberOfContinuousStates, model.numberOfEventIndicators
         self.x = np.zeros(self.nx)
         self.z, self.z_before = np.zeros(self.nz), np.zeros(self.nz)
         self.stages = [np.zeros(self.nx) for _ in range(4)]
-        raw = {name: self._raw(self.fmi(f"fmi2{name}"), args) for name, args in (
+        self._raw_calls = {name: self._raw(self.fmi(f"fmi2{name}"), args) for name, args in (
             ("SetTime", [ctypes.c_void_p, ctypes.c_double]),
             ("SetContinuousStates", [ctypes.c_void_p, ctypes.c_void_p, ctypes.c_size_t]),
             ("GetContinuousStates", [ctypes.c_void_p, ctypes.c_void_p, ctypes.c_size_t]),
             ("GetDerivatives", [ctypes.c_void_p, ctypes.c_void_p, ctypes.c_size_t]),
             ("GetEventIndicators", [ctypes.c_void_p, ctypes.c_void_p, ctypes.c_size_t]))}
-        self._raw_calls = raw
         self.time = 0.0
         self.next_event = math.inf
         self.cvode: CVodeSolver | None = None
+        if self.solver.name in ("rk4", "euler") and self.nz == 0:
+            self.integrator = self._integrator()  # called with the GIL held when the FMU runs Python
+        else:
+            self.runs_python = True  # do_step is Python: the C loop keeps the GIL
+
+    def _integrator(self) -> Integrator:
+        """The C loop's solver for this FMU (cosim/engine/stepper.c's qauv_integrator), with its work space; it
+        calls the FMU's functions at their addresses in its library, loaded while the instance lives."""
+        self._work = np.zeros(7 * self.nx)
+        address = {name: ctypes.cast(self.slave.dll[self.fmi(f"fmi2{name}")], ctypes.c_void_p).value
+                   for name in ("SetTime", "SetContinuousStates", "GetContinuousStates", "GetDerivatives",
+                                "CompletedIntegratorStep")}
+        return Integrator(version=self.fmi_version, euler=self.solver.name == "euler", step=self.solver.step or 0.0,
+                          next_event=self.next_event, component=self.component, set_time=address["SetTime"],
+                          set_states=address["SetContinuousStates"], get_states=address["GetContinuousStates"],
+                          get_derivatives=address["GetDerivatives"], completed=address["CompletedIntegratorStep"],
+                          nx=self.nx, work=self._work.ctypes.data)
 
     def fmpy_class(self) -> type[FMU2Model | FMU3Model]:
         """fmpy's class of a Model Exchange FMU of this FMI version."""
@@ -131,9 +146,15 @@ class ModelExchangeInstance(Instance):
 
     def _do_step(self, component: int | None, t: float, h: float, no_set_prior: bool | int) -> int:
         """fmi2DoStep's place: integrate [t, t + h]; fmi2OK, else the exception is kept in `raised`."""
+        return self._continue(t, t + h, event=False)
+
+    def _continue(self, start: float, end: float, event: bool) -> int:
+        """Integrate [start, end], after an event iteration at start if `event`; fmi2OK, else `raised` is set."""
         try:
-            self.time = t
-            self._integrate(t + h)
+            self.time = start
+            if event:
+                self._event_iteration(start)
+            self._integrate(end)
             return fmi2OK
         except Terminated as ended:
             self.raised = ended
@@ -143,6 +164,8 @@ class ModelExchangeInstance(Instance):
             return fmi2Error
 
     def check_step(self, status: int, time: float, outcome: tuple[bool, bool, float] | None = None) -> None:
+        if self.integrator is not None and status != fmi2OK:
+            status = self._take_over(status, time)
         if status <= fmi2OK:
             return
         raised, self.raised = self.raised, None
@@ -150,6 +173,18 @@ class ModelExchangeInstance(Instance):
             raise raised
         raise SimulationError(f"{self.name}: integrating from t = {time:.10g} s raised "
                               f"{type(raised).__name__}: {raised}") from raised
+
+    def _take_over(self, status: int, time: float) -> int:
+        """The C loop's solver stopped in the step from `time`: a call failed (raised here), or it handed over
+        (HANDOVER): the step, or its rest after a step event, is integrated here (the status of that)."""
+        c = self.integrator
+        assert c is not None  # only an integrator hands over
+        if status != HANDOVER:
+            self.fail(self.fmi(INTEGRATOR_CALLS[c.call]), c.time, status)
+        if c.handover == TERMINATE:
+            raise Terminated(self.name, c.time, self.last_message(), "terminateSimulation")
+        step_event = c.handover == STEP_EVENT
+        return self._continue(c.time if step_event else time, c.end, event=step_event)
 
     def _integrate(self, t_end: float) -> None:
         """Advance from self.time to t_end through time, state and step events; times closer than TIME_RESOLUTION
@@ -292,6 +327,8 @@ class ModelExchangeInstance(Instance):
                                   f"{self.fmi('fmi2NewDiscreteStates')} asked for new discrete states "
                                   f"{MAX_EVENT_ITERATIONS} times")
         self.next_event = next_time if defined and next_time > t else math.inf
+        if self.integrator is not None:
+            self.integrator.next_event = self.next_event
         self.call(self.fmi("fmi2EnterContinuousTimeMode"), t, slave.enterContinuousTimeMode)
         self.time = t
         self._get_states()

@@ -20,12 +20,23 @@
  * its own C type, so one operation kind moves them all), fmi3Boolean is one byte where a buffer row holds
  * int32 (BOOLEANS3 converts), and fmi3DoStep has four outputs (STEP3): they are kept in the operation, and a
  * step that returns ok or warning with terminateSimulation or earlyReturn set stops the loop with status STOPPED.
+ *
+ * Model Exchange FMUs under a fixed-step solver (INTEGRATE, docs/model-exchange.md §3): the operation's component
+ * is a qauv_integrator, and the step t -> t + h is integrated here by RK4 or forward Euler through the FMU's
+ * fmi2SetTime, fmi2SetContinuousStates and fmi2GetDerivatives (fmi3GetContinuousStateDerivatives), in the
+ * arithmetic order of cosim/engine/model_exchange.py's solver (and so of plant/integrator.py), with
+ * fmi2CompletedIntegratorStep after each solver step. What needs an event iteration is handed back to that
+ * module's solver in Python with status HANDOVER: a time event within the step (before anything is done), a step
+ * event or terminateSimulation at the end of a solver step. An FMU with event indicators is not given to this
+ * solver (model_exchange.py keeps it).
  */
 #define PY_SSIZE_T_CLEAN
 #include <Python.h>
 #include <stdbool.h>
 #include <stddef.h>
+#include <math.h>
 #include <stdint.h>
+#include <string.h>
 #include <time.h>
 
 typedef int (*transfer_function)(void *component, const unsigned int *vrs, size_t n, void *values);
@@ -34,19 +45,32 @@ typedef int (*transfer3_function)(void *instance, const unsigned int *vrs, size_
 typedef int (*step3_function)(void *instance, double t, double h, bool no_set_prior_state, bool *event_handling_needed,
                               bool *terminate_simulation, bool *early_return, double *last_successful_time);
 
-enum { TRANSFER = 0, STEP = 1, PYTHON = 2, TRANSFER3 = 3, BOOLEANS3 = 4, STEP3 = 5 };
+typedef int (*set_time_function)(void *component, double time);
+typedef int (*states_function)(void *component, double *x, size_t nx);
+typedef int (*completed2_function)(void *component, int no_set_prior, int *enter_event, int *terminate);
+typedef int (*completed3_function)(void *instance, bool no_set_prior, bool *enter_event, bool *terminate);
+
+enum { TRANSFER = 0, STEP = 1, PYTHON = 2, TRANSFER3 = 3, BOOLEANS3 = 4, STEP3 = 5, INTEGRATE = 6 };
 /* The status with which an fmi3DoStep of status ok or warning stops the loop: the FMU asked to end the run, or
  * returned early; the status it returned is the operation's `status`. */
 #define STOPPED (-2)
+/* The status with which INTEGRATE hands the step, or its rest, to the Python solver; the integrator's `handover`
+ * says why. */
+#define HANDOVER (-3)
+enum { TIME_EVENT = 0, STEP_EVENT = 1, TERMINATE = 2 };
+/* The calls of INTEGRATE, as its `call` names the one that failed. */
+enum { SET_TIME = 0, SET_STATES = 1, GET_STATES = 2, GET_DERIVATIVES = 3, COMPLETED = 4 };
+/* Times closer than this, relative to the time (at least 1 s), are one (model_exchange.py's TIME_RESOLUTION). */
+#define TIME_RESOLUTION 1e-12
 /* Booleans converted per fmi3Get/SetBoolean call of BOOLEANS3 (more are passed in several calls). */
 #define BOOLEAN_BLOCK 256
 
 /* One operation; the layout is mirrored by master.py's ctypes structure _Op. */
 typedef struct {
-    int32_t kind;       /* TRANSFER, STEP or PYTHON */
+    int32_t kind;       /* TRANSFER, STEP, PYTHON, TRANSFER3, BOOLEANS3, STEP3 or INTEGRATE */
     int32_t late;       /* 1: the operation happens at t + h (reads), 0: at t */
     void *function;     /* the FMU's function (TRANSFER, STEP) */
-    void *component;    /* the fmi2Component to pass */
+    void *component;    /* the fmi2Component to pass; INTEGRATE: its qauv_integrator */
     const unsigned int *vrs;
     size_t n;
     intptr_t offset;    /* bytes from the start of the row (TRANSFER) */
@@ -57,6 +81,130 @@ typedef struct {
     int32_t status;     /*   the status fmi3DoStep returned, */
     double last_time;   /*   lastSuccessfulTime */
 } qauv_op;
+
+/* A Model Exchange FMU under the fixed-step solver; the layout is mirrored by stepping.py's Integrator. */
+typedef struct {
+    int32_t version;       /* FMI 2 or 3: the form of fmi<v>CompletedIntegratorStep */
+    int32_t euler;         /* 1: forward Euler, 0: RK4 */
+    double step;           /* the solver's step (s); 0: one solver step per communication step */
+    double next_event;     /* the FMU's next time event (s), inf for none: set by model_exchange.py */
+    void *component;
+    void *set_time, *set_states, *get_states, *get_derivatives, *completed; /* the FMU's functions */
+    size_t nx;
+    double *work;          /* 7 * nx doubles: x, the new x, the four stages, a stage's state */
+    int32_t handover;      /* written here: why HANDOVER (TIME_EVENT, STEP_EVENT, TERMINATE), */
+    int32_t call;          /*   or which call failed (SET_TIME ... COMPLETED), */
+    double time;           /*   and when; */
+    double end;            /*   the end of the step in progress, t + h (s) */
+} qauv_integrator;
+
+/* fmi2SetTime(t) and, with states, fmi2SetContinuousStates(x): 0, else the failing status (s->call set). */
+static int set_point(qauv_integrator *s, double t, double *x) {
+    int status = ((set_time_function)s->set_time)(s->component, t);
+    s->call = SET_TIME;
+    if (status <= 1 && s->nx > 0) {
+        status = ((states_function)s->set_states)(s->component, x, s->nx);
+        s->call = SET_STATES;
+    }
+    s->time = t;
+    return status <= 1 ? 0 : status;
+}
+
+/* The derivatives at (t, x) into dx: 0, else the failing status. */
+static int derivatives(qauv_integrator *s, double t, double *x, double *dx) {
+    int status = set_point(s, t, x);
+    if (status == 0 && s->nx > 0) {
+        status = ((states_function)s->get_derivatives)(s->component, dx, s->nx);
+        s->call = GET_DERIVATIVES;
+        status = status <= 1 ? 0 : status;
+    }
+    return status;
+}
+
+/* One RK4 or Euler step of dt from (t, x) into x1: 0, else the failing status. */
+static int solver_step(qauv_integrator *s, double t, double dt, double *x, double *x1) {
+    size_t nx = s->nx, i;
+    double *k1 = s->work + 2 * nx, *k2 = k1 + nx, *k3 = k2 + nx, *k4 = k3 + nx, *xs = k4 + nx;
+    double half = 0.5 * dt, sixth = dt / 6.0;
+    int status = derivatives(s, t, x, k1);
+    if (status == 0 && s->euler) {
+        for (i = 0; i < nx; i++)
+            x1[i] = x[i] + dt * k1[i];
+        return 0;
+    }
+    for (i = 0; status == 0 && i < nx; i++)
+        xs[i] = x[i] + half * k1[i];
+    status = status ? status : derivatives(s, t + half, xs, k2);
+    for (i = 0; status == 0 && i < nx; i++)
+        xs[i] = x[i] + half * k2[i];
+    status = status ? status : derivatives(s, t + half, xs, k3);
+    for (i = 0; status == 0 && i < nx; i++)
+        xs[i] = x[i] + dt * k3[i];
+    status = status ? status : derivatives(s, t + dt, xs, k4);
+    for (i = 0; status == 0 && i < nx; i++)
+        x1[i] = x[i] + sixth * (k1[i] + 2.0 * (k2[i] + k3[i]) + k4[i]);
+    return status;
+}
+
+/* fmi2CompletedIntegratorStep at t: 0, HANDOVER for a step event or terminateSimulation, else the failing status. */
+static int completed(qauv_integrator *s, double t) {
+    int status, event, terminate;
+    if (s->version == 3) {
+        bool event3 = false, terminate3 = false;
+        status = ((completed3_function)s->completed)(s->component, true, &event3, &terminate3);
+        event = event3, terminate = terminate3;
+    } else {
+        event = terminate = 0;
+        status = ((completed2_function)s->completed)(s->component, 1, &event, &terminate);
+    }
+    s->call = COMPLETED;
+    s->time = t;
+    if (status > 1)
+        return status;
+    if (terminate || event) {
+        s->handover = terminate ? TERMINATE : STEP_EVENT;
+        return HANDOVER;
+    }
+    return 0;
+}
+
+/* The communication step t -> t + h (model_exchange.py's _integrate and _fixed_to for an FMU without event
+ * indicators): 0, HANDOVER, or the status of the call that failed. */
+static int integrate(qauv_integrator *s, double t, double h) {
+    double t_end = t + h, span = t_end - t;
+    double eps = TIME_RESOLUTION * fmax(1.0, fabs(t_end));
+    double *x = s->work, *x1 = s->work + s->nx;
+    s->end = t_end;
+    if (!(span > eps))
+        return 0;
+    if (s->next_event < t_end + eps) {
+        s->handover = TIME_EVENT;
+        return HANDOVER;
+    }
+    long long n = s->step > 0 ? (long long)nearbyint(span / s->step) : 1;
+    n = n < 1 ? 1 : n;
+    double dt = span / (double)n;
+    if (s->nx > 0) {
+        int status = ((states_function)s->get_states)(s->component, x, s->nx);
+        s->call = GET_STATES;
+        s->time = t;
+        if (status > 1)
+            return status;
+    }
+    for (long long i = 0; i < n; i++) {
+        double t_next = i == n - 1 ? t_end : t + dt;
+        int status = solver_step(s, t, t_next - t, x, x1);
+        status = status ? status : set_point(s, t_next, x1);
+        if (status)
+            return status;
+        memcpy(x, x1, s->nx * sizeof *x);
+        status = completed(s, t_next);
+        if (status)
+            return status;
+        t = t_next;
+    }
+    return 0;
+}
 
 /* fmi3Get/SetBoolean of op's n values between the row's int32 slots and fmi3Booleans; `late`: a get. */
 static int transfer_booleans(const qauv_op *op, char *row) {
@@ -96,6 +244,8 @@ static int call_fmu(qauv_op *op, char *row, double t, double h) {
         return transfer_booleans(op, row);
     case STEP3:
         return step3(op, t, h);
+    case INTEGRATE:
+        return integrate((qauv_integrator *)op->component, t, h);
     default:
         return ((step_function)op->function)(op->component, t, h, 1);
     }
@@ -197,9 +347,10 @@ static struct PyModuleDef module = {
     "The master's stepping loop in C (cosim/engine/stepper.c); see cosim/engine/master.py.", -1, methods,
 };
 
-/* OP_LAYOUT: sizeof(qauv_op) and the offset of each field, and OP_KINDS: the numbers of the kinds of operation
-   and STOPPED, which cosim/engine/stepping.py checks against its copies before it runs a program, so that an
-   extension built from another stepper.c is refused, not called. */
+/* OP_LAYOUT: sizeof(qauv_op) and the offset of each field; OP_KINDS: the numbers of the kinds of operation,
+   STOPPED and HANDOVER; INTEGRATOR_LAYOUT: sizeof(qauv_integrator) and its fields' offsets, then the numbers of
+   its reasons for HANDOVER and of its calls. cosim/engine/stepping.py checks them against its copies before it
+   runs a program, so that an extension built from another stepper.c is refused, not called. */
 PyMODINIT_FUNC PyInit__stepper(void) {
     PyObject *m = PyModule_Create(&module);
     if (m == NULL) return NULL;
@@ -215,9 +366,26 @@ PyMODINIT_FUNC PyInit__stepper(void) {
         Py_DECREF(m);
         return NULL;
     }
-    PyObject *kinds = Py_BuildValue("(iiiiiii)", TRANSFER, STEP, PYTHON, TRANSFER3, BOOLEANS3, STEP3, STOPPED);
+    PyObject *kinds = Py_BuildValue("(iiiiiiiii)", TRANSFER, STEP, PYTHON, TRANSFER3, BOOLEANS3, STEP3, INTEGRATE,
+                                    STOPPED, HANDOVER);
     if (kinds == NULL || PyModule_AddObject(m, "OP_KINDS", kinds) < 0) {
         Py_XDECREF(kinds);
+        Py_DECREF(m);
+        return NULL;
+    }
+    PyObject *integrator = Py_BuildValue(
+        "(nnnnnnnnnnnnnnnnn)(iiiiiiii)", (Py_ssize_t)sizeof(qauv_integrator),
+        (Py_ssize_t)offsetof(qauv_integrator, version), (Py_ssize_t)offsetof(qauv_integrator, euler),
+        (Py_ssize_t)offsetof(qauv_integrator, step), (Py_ssize_t)offsetof(qauv_integrator, next_event),
+        (Py_ssize_t)offsetof(qauv_integrator, component), (Py_ssize_t)offsetof(qauv_integrator, set_time),
+        (Py_ssize_t)offsetof(qauv_integrator, set_states), (Py_ssize_t)offsetof(qauv_integrator, get_states),
+        (Py_ssize_t)offsetof(qauv_integrator, get_derivatives), (Py_ssize_t)offsetof(qauv_integrator, completed),
+        (Py_ssize_t)offsetof(qauv_integrator, nx), (Py_ssize_t)offsetof(qauv_integrator, work),
+        (Py_ssize_t)offsetof(qauv_integrator, handover), (Py_ssize_t)offsetof(qauv_integrator, call),
+        (Py_ssize_t)offsetof(qauv_integrator, time), (Py_ssize_t)offsetof(qauv_integrator, end), TIME_EVENT, STEP_EVENT, TERMINATE, SET_TIME, SET_STATES,
+        GET_STATES, GET_DERIVATIVES, COMPLETED);
+    if (integrator == NULL || PyModule_AddObject(m, "INTEGRATOR_LAYOUT", integrator) < 0) {
+        Py_XDECREF(integrator);
         Py_DECREF(m);
         return NULL;
     }

@@ -30,10 +30,25 @@ class Op(Structure):
                 ("terminate", c_int32), ("early", c_int32), ("status", c_int32), ("last_time", c_double)]
 
 
+class Integrator(Structure):
+    """A Model Exchange FMU under the C loop's fixed-step solver (the INTEGRATE operation): the layout of
+    qauv_integrator in cosim/engine/stepper.c; cosim/engine/model_exchange.py fills it."""
+    _fields_ = [("version", c_int32), ("euler", c_int32), ("step", c_double), ("next_event", c_double),
+                ("component", c_void_p), ("set_time", c_void_p), ("set_states", c_void_p), ("get_states", c_void_p),
+                ("get_derivatives", c_void_p), ("completed", c_void_p), ("nx", c_size_t), ("work", c_void_p),
+                ("handover", c_int32), ("call", c_int32), ("time", c_double), ("end", c_double)]
+
+
 #: The kinds of operation, as stepper.c numbers them.
-TRANSFER, STEP, PYTHON, TRANSFER3, BOOLEANS3, STEP3 = 0, 1, 2, 3, 4, 5
+TRANSFER, STEP, PYTHON, TRANSFER3, BOOLEANS3, STEP3, INTEGRATE = 0, 1, 2, 3, 4, 5, 6
 #: The status with which stepper.c stops at an fmi3DoStep that ended the run or returned early.
 STOPPED = -2
+#: The status with which INTEGRATE hands the step (or its rest) to the Python solver, and why (Integrator.handover).
+HANDOVER = -3
+TIME_EVENT, STEP_EVENT, TERMINATE = 0, 1, 2
+#: The FMI 2.0 calls of INTEGRATE in the order of its numbers for them (Integrator.call names the one that failed).
+INTEGRATOR_CALLS = ("fmi2SetTime", "fmi2SetContinuousStates", "fmi2GetContinuousStates", "fmi2GetDerivatives",
+                    "fmi2CompletedIntegratorStep")
 #: The repository this module is in when it runs from a source tree (an editable install), else None: an installed
 #: copy's files carry the times of their unpacking, which say nothing of which was built from which.
 _TREE = Path(__file__).resolve().parents[2]
@@ -54,15 +69,17 @@ def check_stepper(stepper: ModuleType = _stepper, source: Path | None = SOURCE) 
     Raises
     ------
     qauv.errors.BuildError
-        Its OP_LAYOUT (the size and field offsets of its qauv_op) or OP_KINDS (the numbers of its kinds of
-        operation and of STOPPED) is missing or not this module's: calling it would read the operations wrongly (a
+        Its OP_LAYOUT (the size and field offsets of its qauv_op), OP_KINDS (the numbers of its kinds of
+        operation, of STOPPED and HANDOVER) or INTEGRATOR_LAYOUT (its qauv_integrator's, and the numbers of its
+        reasons and calls) is missing or not this module's: calling it would read the operations wrongly (a
         crash, or wrong numbers); or `source` has changed since the extension was built. It must be rebuilt.
     """
     name, built_file = stepper.__name__, getattr(stepper, "__file__", None)
-    ours = (sizeof(Op), *(getattr(Op, field[0]).offset for field in Op._fields_))
-    kinds = (TRANSFER, STEP, PYTHON, TRANSFER3, BOOLEANS3, STEP3, STOPPED)
-    for what, built, expected in (("operation layout", getattr(stepper, "OP_LAYOUT", None), ours),
-                                  ("kinds of operation", getattr(stepper, "OP_KINDS", None), kinds)):
+    kinds = (TRANSFER, STEP, PYTHON, TRANSFER3, BOOLEANS3, STEP3, INTEGRATE, STOPPED, HANDOVER)
+    integrator = (_layout(Integrator), (TIME_EVENT, STEP_EVENT, TERMINATE, *range(len(INTEGRATOR_CALLS))))
+    for what, built, expected in (("operation layout", getattr(stepper, "OP_LAYOUT", None), _layout(Op)),
+                                  ("kinds of operation", getattr(stepper, "OP_KINDS", None), kinds),
+                                  ("integrator", getattr(stepper, "INTEGRATOR_LAYOUT", None), integrator)):
         if built != expected:
             raise BuildError(f"{name} ({built_file or 'built in'}) was built from another cosim/engine/stepper.c: "
                              f"its {what} {built} is not {expected}; reinstall qauv (pip install .) to rebuild it")
@@ -73,6 +90,11 @@ def check_stepper(stepper: ModuleType = _stepper, source: Path | None = SOURCE) 
                          "reinstall qauv (pip install -e .) to rebuild it")
 
 
+def _layout(structure: type[Structure]) -> tuple[int, ...]:
+    """A ctypes structure's size and its fields' offsets, as stepper.c reports its C structures'."""
+    return (sizeof(structure), *(getattr(structure, field[0]).offset for field in structure._fields_))
+
+
 check_stepper()
 
 
@@ -80,8 +102,9 @@ class Program:
     """The calls of one communication step as C operations, in order, and how to judge each one's status.
 
     Per phase: its input transfers (at t), its String inputs, its fmi2DoStep
-    calls, its output transfers (at t + h), its String outputs. With `timed`,
-    the C loop adds each call's duration to a per-operation total.
+    calls (a Model Exchange FMU's integration where it has an Integrator), its
+    output transfers (at t + h), its String outputs. With `timed`, the C loop
+    adds each call's duration to a per-operation total.
     """
 
     def __init__(self, phases: Sequence[Phase], timed: bool) -> None:
@@ -90,8 +113,11 @@ class Program:
         for phase in phases:
             ops += self._transfers(phase.sets, phase.string_sets, late=0)
             for f, c, instance in phase.steps:
-                kind = STEP3 if instance.fmi_version == 3 else STEP
-                ops.append(Op(kind, 0, cast(f, c_void_p).value, c, gil=instance.runs_python))
+                if instance.integrator is not None:
+                    ops.append(Op(INTEGRATE, 0, None, addressof(instance.integrator), gil=instance.runs_python))
+                else:
+                    kind = STEP3 if instance.fmi_version == 3 else STEP
+                    ops.append(Op(kind, 0, cast(f, c_void_p).value, c, gil=instance.runs_python))
                 self.checks.append((instance, "step", None))
             ops += self._transfers(phase.reads, phase.string_reads, late=1)
         self.ops = (Op * len(ops))(*ops)

@@ -175,6 +175,8 @@ typedef struct {
     Py_ssize_t n_states;  /* the continuous states (Model Exchange), Real slots 0 .. n_states - 1 */
     Py_ssize_t der_slot;  /*   the Real slot of the first der(<state>), -1 for none */
     PyObject *derivatives; /*  bound binding_derivatives(t): their derivatives, a tuple of floats, or None */
+    PyObject *derivatives_of; /* bound derivatives(t, states, *inputs): the same, both read here (fast path) */
+    PyObject *states;     /*   the tuple of the states passed last (NULL before), refilled while nobody holds it */
     double time;          /*   the time of fmi2SetupExperiment, then of fmi2SetTime (s) */
     PyObject *time_value; /*   the float passed to derivatives last (NULL before) */
 } Component;
@@ -576,19 +578,20 @@ static int fast_step_table(Component *c)
  * has no Model Exchange interface among them). */
 static int derivative_table(Component *c)
 {
-    PyObject *table, *derivatives = NULL, *entered;
+    PyObject *table, *derivatives = NULL, *derivatives_of = NULL, *entered;
     Py_ssize_t n_reals = c->reals.len / (Py_ssize_t)sizeof(double);
 
     if (!PyObject_HasAttrString(c->slave, "derivative_table")) {
         c->der_slot = -1;
         table = NULL;
     } else if ((table = PyObject_CallMethod(c->slave, "derivative_table", NULL)) != NULL
-               && PyArg_ParseTuple(table, "nnO", &c->n_states, &c->der_slot, &derivatives)) {
+               && PyArg_ParseTuple(table, "nnOO", &c->n_states, &c->der_slot, &derivatives, &derivatives_of)) {
         if (c->n_states < 0 || c->n_states > n_reals || (c->n_states > 0 && (c->der_slot < 0 || c->der_slot
                                                                               + c->n_states > n_reals))) {
             PyErr_SetString(PyExc_IndexError, "the continuous states or their derivatives are outside the Real array");
         } else if (c->n_states > 0) {
             c->derivatives = Py_NewRef(derivatives);
+            c->derivatives_of = Py_NewRef(derivatives_of);
         }
     }
     Py_XDECREF(table);
@@ -717,6 +720,8 @@ static void release_slave(Component *c)
     }
     Py_CLEAR(c->do_step);
     Py_CLEAR(c->derivatives);
+    Py_CLEAR(c->derivatives_of);
+    Py_CLEAR(c->states);
     Py_CLEAR(c->time_value);
     c->n_states = 0;
     Py_CLEAR(c->step);
@@ -1734,6 +1739,53 @@ static fmi2Status get_continuous_states(fmi2Component component, fmi2Real x[], s
     return status;
 }
 
+/* Update c->states to a tuple of the continuous states (Real slots 0 .. n_states - 1), refilled in place while
+ * nobody else holds it (as read_inputs does); 0 on failure (an exception set). */
+static int read_states(Component *c)
+{
+    const double *reals = (const double *)c->reals.buf;
+    PyObject **items;
+    Py_ssize_t i;
+
+    if (c->states == NULL || Py_REFCNT(c->states) != 1) {
+        PyObject *states = PyTuple_New(c->n_states);
+        if (states == NULL) {
+            return 0;
+        }
+        Py_XSETREF(c->states, states);
+    }
+    items = PySequence_Fast_ITEMS(c->states);
+    for (i = 0; i < c->n_states; i++) {
+        if (!refill(&items[i], reals[i])) {
+            Py_CLEAR(c->states); /* not passed with an item missing */
+            return 0;
+        }
+    }
+    return 1;
+}
+
+/* The slave's derivatives(t, states, *inputs) with the states and inputs read here (the inputs as the fast step
+ * passes them, read_inputs), while the slave steps and its inputs are finite: its result; NULL with no exception
+ * set where the checked route (binding_derivatives, which logs why) is to answer: inputs not finite, or the slave
+ * raised an Exception. */
+static PyObject *derivatives_of_inputs(Component *c)
+{
+    PyObject *call[2 + MAX_INPUT_GROUPS], *result;
+    int ready = c->derivatives_of != NULL && c->step != NULL && c->stepping ? read_inputs(c) : 0;
+
+    if (ready <= 0 || !read_states(c)) {
+        return NULL;
+    }
+    call[0] = c->time_value;
+    call[1] = c->states;
+    memcpy(call + 2, c->inputs, c->n_groups * sizeof *call);
+    result = PyObject_Vectorcall(c->derivatives_of, call, 2 + c->n_groups, NULL);
+    if (result == NULL && PyErr_ExceptionMatches(PyExc_Exception)) {
+        PyErr_Clear();
+    }
+    return result;
+}
+
 /* The slave's derivatives at c->time into dx (n_states values) and the der(<state>) slots; `call` names the
  * FMI call in messages. Holds the GIL itself. */
 static fmi2Status evaluate_derivatives(Component *c, fmi2Real dx[], const char *call)
@@ -1745,7 +1797,10 @@ static fmi2Status evaluate_derivatives(Component *c, fmi2Real dx[], const char *
 
     gil = PyGILState_Ensure();
     if (refill(&c->time_value, c->time)) {
-        result = PyObject_CallOneArg(c->derivatives, c->time_value);
+        result = derivatives_of_inputs(c);
+        if (result == NULL && !PyErr_Occurred()) {
+            result = PyObject_CallOneArg(c->derivatives, c->time_value);
+        }
     }
     if (result == NULL) {
         report_exception(c, call);

@@ -83,8 +83,9 @@ class QAUVPlant(QAUVSlave):
                                  "has the 12 body states only (ideal thrusters); expected 0, or use co-simulation")
             self.reals[:12] = array("d", initial)
 
-    def derivatives(self, t: float, F: tuple[float, ...], current: tuple[float, ...]) -> Sequence[float]:
-        return self.sim.rate(self.reals[:12], F, t, current)
+    def derivatives(self, t: float, state: tuple[float, ...], F: tuple[float, ...],
+                    current: tuple[float, ...]) -> Sequence[float]:
+        return self.sim.rate(state, F, t, current)
 
     def step(self, t: float, h: float, F: tuple[float, ...], current: tuple[float, ...]) -> Sequence[float]:
         sim = self.sim

@@ -345,20 +345,24 @@ class QAUVSlave(Fmi2Slave):
         """
         return self.step, self.publish_outputs, self.step_refused, self._N_OUTPUTS, self._input_groups
 
-    def derivative_table(self) -> tuple[int, int, Callable[[float], Sequence[float] | None] | None]:
+    def derivative_table(self) -> tuple[int, int, Callable[[float], Sequence[float] | None] | None,
+                                        Callable[..., Sequence[float]] | None]:
         """What the binding's Model Exchange functions and the der(<state>) variables use (docs/model-exchange.md).
 
         Returns
         -------
         tuple
             (number of continuous states, slot of the first der(<state>) in `reals`, the bound
-            `binding_derivatives`): the states are the first Real outputs, in `reals`, read and
-            written there by the binding; no event indicators. (0, -1, None) for a slave without
-            continuous states.
+            `binding_derivatives`, the bound `derivatives`): the states are the first Real outputs,
+            in `reals`, read and written there by the binding; no event indicators. The binding
+            calls `derivatives(time, states, *inputs)` with the states and inputs it reads (tuples
+            of floats, the inputs as for `step`) while the inputs are finite, and
+            `binding_derivatives(time)`, which checks them and logs why it refuses, otherwise and
+            where `derivatives` raised. (0, -1, None, None) for a slave without continuous states.
         """
         if not self.CONTINUOUS_STATES:
-            return 0, -1, None
-        return self.CONTINUOUS_STATES, self._DERIVATIVE_SLOT, self.binding_derivatives
+            return 0, -1, None, None
+        return self.CONTINUOUS_STATES, self._DERIVATIVE_SLOT, self.binding_derivatives, self.derivatives
 
     def enter_model_exchange(self) -> None:
         """Make this a Model Exchange instance (fmi2Instantiate with fmi2ModelExchange).
@@ -378,15 +382,16 @@ class QAUVSlave(Fmi2Slave):
         try:
             if not self.started:
                 raise ValueError("called before exitInitializationMode")
-            return self.derivatives(time, *self.inputs(time))
+            return self.derivatives(time, tuple(self.reals[:self.CONTINUOUS_STATES]), *self.inputs(time))
         except Exception as error:  # noqa: BLE001 (nothing may raise into the binding)
             self.log(f"{self.instance_name}: fmi2GetDerivatives at t = {time!r} s: {_reason(error)}",
                      Fmi2Status.error)
             return None
 
-    def derivatives(self, time: float, *inputs: tuple[float, ...]) -> Sequence[float]:
-        """Model Exchange: d/dt of the continuous states (the first CONTINUOUS_STATES slots of `reals`) at
-        `time` (s) under the inputs (as `step` takes them); raise ValueError for a state the model refuses."""
+    def derivatives(self, time: float, states: tuple[float, ...], *inputs: tuple[float, ...]) -> Sequence[float]:
+        """Model Exchange: d/dt of the continuous states (`states`: the first CONTINUOUS_STATES slots of
+        `reals`) at `time` (s) under the inputs (as `step` takes them); raise ValueError for a state the model
+        refuses."""
         raise NotImplementedError
 
     # fmi2Get/fmi2Set of the kinds the binding does not handle itself (and of Reals for other

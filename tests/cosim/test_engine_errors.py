@@ -121,14 +121,19 @@ def test_a_stepping_extension_built_from_another_stepper_c_is_refused_before_it_
     moved = (real[0] + 8, *real[1:])  # a field added at the end
     kinds = stepping._stepper.OP_KINDS
     assert kinds == (stepping.TRANSFER, stepping.STEP, stepping.PYTHON, stepping.TRANSFER3, stepping.BOOLEANS3,
-                     stepping.STEP3, stepping.STOPPED)
-    renumbered = (*kinds[:-1], -3)  # another status for a stopped run
-    for layout, kind in ((None, kinds), (moved, kinds), (real[:-1], kinds), (real, None), (real, renumbered)):
+                     stepping.STEP3, stepping.INTEGRATE, stepping.STOPPED, stepping.HANDOVER)
+    renumbered = (*kinds[:-2], -4, kinds[-1])  # another status for a stopped run
+    integrator = stepping._stepper.INTEGRATOR_LAYOUT
+    assert integrator[0][0] == ctypes.sizeof(stepping.Integrator)
+    shifted = ((integrator[0][0], *integrator[0][1:-1], integrator[0][-1] + 8), integrator[1])  # a field moved
+    reasons = (integrator[0], (1, 0, *integrator[1][2:]))  # the reasons for a hand-over renumbered
+    for layout, kind, solver in ((None, kinds, integrator), (moved, kinds, integrator), (real[:-1], kinds, integrator),
+                                 (real, None, integrator), (real, renumbered, integrator), (real, kinds, None),
+                                 (real, kinds, shifted), (real, kinds, reasons)):
         stale = types.SimpleNamespace(__name__="qauv.cosim.engine._stepper", __file__="_stepper.so")
-        if layout is not None:
-            stale.OP_LAYOUT = layout
-        if kind is not None:
-            stale.OP_KINDS = kind
+        for name, value in (("OP_LAYOUT", layout), ("OP_KINDS", kind), ("INTEGRATOR_LAYOUT", solver)):
+            if value is not None:
+                setattr(stale, name, value)
         with pytest.raises(BuildError, match=r"^qauv\.cosim\.engine\._stepper \(_stepper\.so\) was built from another "
                                              r"cosim/engine/stepper\.c: .*reinstall qauv"):
             stepping.check_stepper(stale)
@@ -146,7 +151,8 @@ def test_a_stepping_extension_older_than_its_source_is_refused(tmp_path):
     built.write_bytes(b"")
     source.write_text("/* the loop */\n")
     extension = types.SimpleNamespace(__name__="qauv.cosim.engine._stepper", __file__=str(built),
-                                      OP_LAYOUT=stepping._stepper.OP_LAYOUT, OP_KINDS=stepping._stepper.OP_KINDS)
+                                      OP_LAYOUT=stepping._stepper.OP_LAYOUT, OP_KINDS=stepping._stepper.OP_KINDS,
+                                      INTEGRATOR_LAYOUT=stepping._stepper.INTEGRATOR_LAYOUT)
     os.utime(source, ns=(1_000_000_000, 1_000_000_000))
     os.utime(built, ns=(2_000_000_000, 2_000_000_000))
     stepping.check_stepper(extension, source)  # built after its source: fine

@@ -20,6 +20,7 @@ from fmpy.validation import validate_fmu
 from pandas.api.types import is_bool_dtype, is_numeric_dtype
 
 from qauv.cosim.engine.master import run_system
+from qauv.cosim.engine.model_exchange import ModelExchangeInstance
 from qauv.cosim.engine.system import Component, System
 from qauv.errors import ConfigurationError, SimulationError
 from qauv.plant import STATE_NAMES, PlantSimulator, Vehicle
@@ -358,6 +359,97 @@ def test_the_closed_loop_with_the_model_exchange_plant_reproduces_the_co_simulat
         ours, theirs = np.asarray(me[name])[first:], np.asarray(cs[name])[first:]
         assert np.max(np.abs(ours - theirs)) <= 1e-9 * max(1.0, np.max(np.abs(theirs))), name
     assert np.asarray(me["plant.F1_applied"])[0] == np.asarray(me["controller.F1"])[0]
+
+
+# -- the C loop's fixed-step solver -------------------------------------------------------------------------
+
+
+@pytest.fixture(scope="module")
+def decay(tmp_path_factory):
+    return build_c_fmu("me_decay", tmp_path_factory.mktemp("decay"))
+
+
+def run_decay(decay, parameters, solver=None, stop=1.0, step=0.1, result_path=None):
+    system = System([Component("decay", decay, parameters, solver=solver or {"name": "rk4", "step": 0.025})],
+                    start_time=0.0, stop_time=stop, step=step)
+    return run_system(system, result_path)
+
+
+def _rows(run):
+    return {name: np.asarray(run.result[name]) for name in run.result.names}
+
+
+def _python_solver(patch):
+    """Have every Model Exchange instance integrated by model_exchange.py's Python solver, not the C loop's."""
+    patch.setattr(ModelExchangeInstance, "_integrator", lambda self: None)
+
+
+def test_the_c_solvers_rk4_is_the_discrete_answer_of_the_decay(decay):
+    """Without events, x after k RK4 steps of dt is R(z)^k, R(z) = 1 + z + z^2/2 + z^3/6 + z^4/24, z = -a dt."""
+    run = run_decay(decay, {"a": 2.0}, stop=1.0)
+    z = -2.0 * 0.025
+    R = 1 + z + z ** 2 / 2 + z ** 3 / 6 + z ** 4 / 24
+    k = np.rint(np.asarray(run.result["time"]) / 0.025)
+    assert np.max(np.abs(np.asarray(run.result["decay.x"]) / R ** k - 1.0)) < 1e-13
+    assert list(run.result["decay.steps"]) == list(map(int, k))  # fmi2CompletedIntegratorStep after every step
+
+
+@pytest.mark.parametrize("parameters", [
+    {"a": 2.0},
+    {"a": 2.0, "t_mark": 0.3375},  # a time event inside a communication step and inside a solver step
+    {"a": 2.0, "t_mark": 0.3, "event_every": 3},  # step events, one at the time event's communication point
+    {"a": 2.0, "event_every": 2, "max_steps": 23},  # terminateSimulation at a solver step inside a step
+])
+def test_the_c_solver_gives_the_python_solvers_rows_bit_for_bit(decay, parameters, monkeypatch):
+    c_loop = run_decay(decay, parameters)
+    with monkeypatch.context() as patch:
+        _python_solver(patch)
+        python = run_decay(decay, parameters)
+    ours, theirs = _rows(c_loop), _rows(python)
+    assert ours.keys() == theirs.keys()
+    for name in ours:
+        assert np.array_equal(ours[name], theirs[name]), name
+    assert (c_loop.ended_by is None) == (python.ended_by is None) == ("max_steps" not in parameters)
+
+
+def test_the_c_solver_hands_events_to_the_event_iteration(decay):
+    """The time event at 0.35 s (inside the step from 0.3 s, on the solver's grid of 0.025 s) halves x there; a
+    step event comes every 3 solver steps; terminateSimulation at the 23rd solver step ends the run at its time,
+    23 * 0.025 = 0.575 s, inside the step from 0.5 s."""
+    run = run_decay(decay, {"a": 2.0, "t_mark": 0.35, "event_every": 3, "max_steps": 23}, stop=1.0)
+    rows = _rows(run)
+    assert rows["decay.mark_time"][-1] == 0.35
+    assert run.ended_by is not None and run.ended_by.instance == "decay"
+    assert rows["time"][-1] == pytest.approx(0.575, abs=1e-12)
+    assert rows["decay.steps"][-1] == 23
+    assert rows["decay.events"][-1] == 1 + 23 // 3  # the time event, and a step event every third step
+    exact = np.exp(-2.0 * rows["time"]) * np.where(rows["time"] >= 0.35, 0.5, 1.0)
+    assert np.max(np.abs(rows["decay.x"] - exact)) < 1e-7  # RK4 at 0.025 s: error O(dt^4)
+
+
+def test_a_call_that_fails_in_the_c_solver_is_one_line_naming_it(decay, tmp_path):
+    with pytest.raises(SimulationError) as failed:
+        run_decay(decay, {"fail_at": 0.45}, result_path=tmp_path / "result.csv")
+    assert str(failed.value).startswith("decay: fmi2GetDerivatives at t = 0.45 s returned error"), failed.value
+    rows = pandas.read_csv(tmp_path / "result.csv")
+    assert np.allclose(rows["time"], [0.0, 0.1, 0.2, 0.3, 0.4], rtol=0, atol=1e-12)
+
+
+@pytest.mark.parametrize("solver", [{"name": "rk4"}, {"name": "euler", "step": 0.0025}])
+def test_the_c_solver_gives_the_python_solvers_closed_loop_bit_for_bit(plant_fmu, controller_fmu, solver, monkeypatch):
+    from qauv.studies.scenario import paper_system
+
+    def closed_loop():
+        system = paper_system(fmu_dir=Path(plant_fmu).parent, stop_time=5.0)
+        plant = next(c for c in system.components if c.name == "plant")
+        plant.interface, plant.solver = "model-exchange", solver
+        return _rows(run_system(system, None))
+
+    ours = closed_loop()
+    _python_solver(monkeypatch)
+    theirs = closed_loop()
+    for name in ours:
+        assert np.array_equal(ours[name], theirs[name]), name
 
 
 # -- other tools' Model Exchange FMUs ------------------------------------------------------------------------

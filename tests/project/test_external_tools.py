@@ -17,7 +17,9 @@ import pandas as pd
 import pytest
 
 from qauv.cosim.cli import main
+from qauv.cosim.engine.master import run_system
 from qauv.cosim.engine.results import read_result
+from qauv.cosim.engine.system import Component, System
 
 H = 2.0 ** -6  # s
 STOP = 10.0  # s, 640 steps
@@ -77,11 +79,12 @@ def assert_rows_equal(theirs, ours, tool, digits=None):
 
 # ---- §1 the FMI Compliance Checker ----------------------------------------------------------------------------
 
-def fmu_check(checker, fmu, tmp_path, inputs=None):
-    """Run the checker on `fmu` for STOP s at H, every step an output row; (exit code, log, rows)."""
+def fmu_check(checker, fmu, tmp_path, inputs=None, interface=None):
+    """Run the checker on `fmu` for STOP s at H, every step an output row, through `interface` ("me", "cs"; None:
+    the checker's choice); (exit code, log, rows)."""
     log, rows = tmp_path / "fmucheck.log", tmp_path / "fmucheck.csv"
     args = [checker, "-h", repr(H), "-s", repr(STOP), "-n", "0", "-l", "4", "-e", str(log), "-o", str(rows),
-            "-t", str(tmp_path)]
+            "-t", str(tmp_path), *(("-k", interface) if interface else ())]
     if inputs:
         # a row at every communication point: the checker interpolates linearly between rows, exactly only there
         table = tmp_path / "inputs.csv"
@@ -97,10 +100,8 @@ def fmu_check(checker, fmu, tmp_path, inputs=None):
 FMI2_FMUS = [("plant_fmu", THRUST), ("controller_fmu", None), ("ocean_fmu", None), ("baseline_fmu", None)]
 
 
-@pytest.mark.parametrize("fixture, inputs", FMI2_FMUS, ids=[f for f, _ in FMI2_FMUS])
-def test_the_compliance_checker_reports_no_error_and_no_warning(fmucheck, fixture, inputs, request, tmp_path):
-    fmu = request.getfixturevalue(fixture)
-    code, log, rows = fmu_check(fmucheck, fmu, tmp_path, inputs)
+def assert_checked_clean(code, log, rows):
+    """The checker's exit code 0, no warning, error or fatal line in its log, its summary's zero counts, rows."""
     assert code == 0, log
     flagged = [line for line in log.splitlines() if line.startswith(("[WARNING]", "[ERROR]", "[FATAL]"))]
     assert flagged == [], log
@@ -108,8 +109,29 @@ def test_the_compliance_checker_reports_no_error_and_no_warning(fmucheck, fixtur
     assert "FMU reported:\n\t0 warning(s) and error(s)" in summary, summary
     assert "Checker reported:\n\t0 Warning(s)\n\t0 Error(s)" in summary, summary
     assert rows is not None
+
+
+@pytest.mark.parametrize("fixture, inputs", FMI2_FMUS, ids=[f for f, _ in FMI2_FMUS])
+def test_the_compliance_checker_reports_no_error_and_no_warning(fmucheck, fixture, inputs, request, tmp_path):
+    fmu = request.getfixturevalue(fixture)
+    code, log, rows = fmu_check(fmucheck, fmu, tmp_path, inputs, interface="cs")  # the plant offers both
+    assert_checked_clean(code, log, rows)
     moving = assert_rows_equal(rows, master_rows(fmu, tmp_path / "master", inputs), "fmuCheck")
     assert moving >= (10 if fixture in ("plant_fmu", "controller_fmu") else 0), moving
+
+
+def test_the_compliance_checker_integrates_the_model_exchange_plant_as_the_master_does(fmucheck, plant_fmu,
+                                                                                        tmp_path):
+    """fmuCheck -k me (forward Euler at H, its steps added up: exact at a power of two) and the master's euler at
+    H on the plant's Model Exchange interface: clean, and the same rows bit for bit."""
+    code, log, rows = fmu_check(fmucheck, plant_fmu, tmp_path, THRUST, interface="me")
+    assert_checked_clean(code, log, rows)
+    system = System([Component("plant", plant_fmu, inputs=THRUST, interface="model-exchange",
+                               solver={"name": "euler"})], stop_time=STOP, step=H)
+    result = run_system(system, None).result
+    ours = pd.DataFrame({("time" if n == "time" else n.removeprefix("plant.")): np.asarray(result[n])
+                         for n in result.names})
+    assert assert_rows_equal(rows, ours, "fmuCheck -k me") >= 10
 
 
 # ---- §2 fmusim ------------------------------------------------------------------------------------------------
