@@ -17,7 +17,7 @@ cdef class PlantSimulator:
     @cython.locals(v=Vehicle, F=vec4, T=double, x=double[16], i=int, new_state=tuple)
     cpdef step(self, F_command, double h, double time=*, current=*)
 
-    @cython.locals(v=Vehicle, F=vec4, x=double[16], dx=double[16], i=int)
+    @cython.locals(v=Vehicle, F=vec4, T=double, n=int, x=double[16], dx=double[16], i=int)
     cpdef tuple rate(self, tuple state, F_command, double time=*, current=*)
 
     cpdef double _lag_time_constant(self, double h, double time) except? -1

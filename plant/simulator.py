@@ -74,24 +74,26 @@ class PlantSimulator:
 
     def rate(self, state: tuple[float, ...], F_command: tuple[float, ...], time: float = 0.0,
              current: tuple[float, ...] | None = None) -> tuple[float, ...]:
-        """dx/dt (12 values) of the body at `state` (a tuple of the 12 states) under F_command (N, saturated
-        here): what `step` integrates.
+        """dx/dt at `state` under F_command (N, saturated here): what `step` integrates.
 
-        The right-hand side of the plant's Model Exchange interface (docs/model-exchange.md), ideal
-        thrusters (T_thruster = 0); raise StepError for a state `step` would refuse (time in s for
-        the message); current as in `step`.
+        The right-hand side of the plant's Model Exchange interface (docs/model-exchange.md). state: the
+        12 states, then with the thruster lag (T_thruster > 0) the 4 applied thrusts (N); as many
+        derivatives are returned. Raise StepError for a state `step` would refuse (time in s for the
+        message); current as in `step`.
         """
         v = self.vehicle
         F = saturate(F_command, v.F_min, v.F_max)
         if current is not None and not any(current):
             current = None
         _check_state(state, time)
+        T = self.T_thruster
+        n = 16 if T else 12
         x = [0.0] * 16  # state and dx: C arrays in the compiled build
         dx = [0.0] * 16
-        for i in range(12):
+        for i in range(n):
             x[i] = state[i]
-        dynamics.write_derivative(v, x, F, 0.0, current, dx)
-        return tuple([dx[i] for i in range(12)])
+        dynamics.write_derivative(v, x, F, T, current, dx)
+        return tuple([dx[i] for i in range(n)])
 
     def _lag_time_constant(self, h: float, time: float) -> float:
         """T_thruster, after checking that RK4 with steps of h / n_substeps is stable on the lag."""

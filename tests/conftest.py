@@ -71,6 +71,12 @@ def plant_fmu(fmu_dir):
 
 
 @pytest.fixture(scope="session")
+def lag_plant_fmu(fmu_dir):
+    """Path of a freshly built QAUVPlantLag.fmu (the thruster lag among its Model Exchange states)."""
+    return _built("QAUVPlantLag", fmu_dir)
+
+
+@pytest.fixture(scope="session")
 def controller_fmu(fmu_dir):
     """Path of a freshly built QAUVController.fmu."""
     return _built("QAUVController", fmu_dir)

@@ -1,5 +1,5 @@
-"""`qauv build`: build the package's FMUs into DIR: QAUVPlant, QAUVController, OceanCurrent, QAUVBaseline,
-QAUVBridge, QAUVSensors and QAUVNavigation (.fmu).
+"""`qauv build`: build the package's FMUs into DIR: QAUVPlant, QAUVPlantLag, QAUVController, OceanCurrent,
+QAUVBaseline, QAUVBridge, QAUVSensors and QAUVNavigation (.fmu).
 
 DIR defaults to fmus/ (fmus/fmi3/ with `--fmi-version 3`, docs/fmi3.md), for handing them to other tools: the
 other commands find or build their FMUs in the FMU folder (qauv.fmus.packaging.cache). Each from its sources

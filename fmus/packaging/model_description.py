@@ -76,11 +76,13 @@ def _plant_feedthrough(output: str) -> tuple[str, ...]:
     return (output[:-len("_applied")],) if output.endswith("_applied") else ()
 
 
-#: Per FMU with a Model Exchange interface: output name -> the inputs it depends on directly in Model Exchange.
+#: Per FMU with a Model Exchange interface: output name -> the inputs it depends on directly in Model Exchange
+#: (none for QAUVPlantLag: its applied thrusts are states).
 FEEDTHROUGH = {"QAUVPlant": _plant_feedthrough}
 #: Per FMU: (output name, the slave's Var declarations) -> names of the knowns it depends on at initialization.
-INITIAL_DEPENDENCIES = {"QAUVPlant": _plant_initial, "QAUVController": _controller_initial,
-                        "OceanCurrent": _ocean_initial, "QAUVBaseline": _controller_initial,
+INITIAL_DEPENDENCIES = {"QAUVPlant": _plant_initial, "QAUVPlantLag": _plant_initial,
+                        "QAUVController": _controller_initial, "OceanCurrent": _ocean_initial,
+                        "QAUVBaseline": _controller_initial,
                         "QAUVBridge": _controller_initial,
                         # the first samples and the filter's estimate from them: every input and parameter
                         "QAUVSensors": _controller_initial, "QAUVNavigation": _controller_initial}

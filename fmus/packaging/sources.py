@@ -21,6 +21,7 @@ class SlaveSpec:
 
 SLAVES = {
     "QAUVPlant": SlaveSpec("qauv_plant", ("plant",)),
+    "QAUVPlantLag": SlaveSpec("qauv_plant", ("plant",)),
     "QAUVController": SlaveSpec("qauv_controller", ("plant", "controller")),
     "OceanCurrent": SlaveSpec("ocean_current", ("plant", "ocean")),
     "QAUVBaseline": SlaveSpec("qauv_baseline", ("plant", "controller")),

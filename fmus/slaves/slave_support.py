@@ -77,7 +77,7 @@ _FILLER = {Real: math.nan, Integer: 0, Boolean: False, String: ""}
 _VARIABILITY = {"parameter": Fmi2Variability.fixed, "input": Fmi2Variability.continuous,
                 "output": Fmi2Variability.continuous, "local": Fmi2Variability.continuous}
 #: The unit of a time derivative of a quantity in each unit the continuous states have.
-_RATE_UNITS = {"m": "m/s", "rad": "rad/s", "m/s": "m/s2", "rad/s": "rad/s2"}
+_RATE_UNITS = {"m": "m/s", "rad": "rad/s", "m/s": "m/s2", "rad/s": "rad/s2", "N": "N/s"}
 
 #: The FMI 2.0 co-simulation and Model Exchange states of the binding (fmus/native/binding.c), one bit each.
 STATES = {"instantiated": 1, "initializationMode": 2, "stepComplete": 4, "stepFailed": 8, "terminated": 16,
