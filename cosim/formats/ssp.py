@@ -11,7 +11,11 @@ system's type and step only from its own annotation, org.openmodelica: the
 system carries an oms:FixedStepMaster (a weakly coupled, co-simulation system,
 its stepSize the communication step) and the DefaultExperiment OMSimulator's
 SimulationInformation (its result file), beside the start and stop time that
-every reader takes from the DefaultExperiment (docs/fmi3.md §4). `read_ssp(path)`
+every reader takes from the DefaultExperiment (docs/fmi3.md §4). A Model Exchange
+instance goes into a system of its own name, as OMSimulator runs such an FMU: a
+strongly coupled system (its oms:VariableStepSolver euler or cvode) whose
+connectors are the FMU's inputs and outputs, the master's solver in an
+org.qauv-fmi.master annotation (docs/model-exchange.md §3). `read_ssp(path)`
 returns the Plan, with the FMUs unpacked.
 """
 from __future__ import annotations
@@ -25,6 +29,7 @@ from pathlib import Path
 from typing import TYPE_CHECKING
 
 from fmpy.ssp.ssd import Component as SSDComponent
+from fmpy.ssp.ssd import System as SSDSystem
 from fmpy.ssp.ssd import read_ssd
 
 from qauv.cosim.engine.system import Component, System
@@ -93,7 +98,11 @@ def write_ssp(plan: Plan, path: str | PathLike[str]) -> Path:
     ssd_system = _sub(root, "ssd:System", name=path.stem)
     elements = _sub(ssd_system, "ssd:Elements")
     for instance in plan.instances:
-        _component(elements, instance, sources[instance.name])
+        if instance.solver is None:
+            _component(elements, instance, sources[instance.name])
+        else:
+            connected = {c.target_variable for c in plan.connections if c.target == instance.name}
+            _model_exchange_system(elements, instance, sources[instance.name], plan.step, connected)
     links = _sub(ssd_system, "ssd:Connections") if plan.connections else None  # SSD: none, or at least one
     for c in plan.connections:
         _sub(links, "ssd:Connection", startElement=c.source, startConnector=c.source_variable,
@@ -111,14 +120,10 @@ def write_ssp(plan: Plan, path: str | PathLike[str]) -> Path:
     return path
 
 
-def _component(elements, instance, source):
+def _component(elements, instance, source, implementation="CoSimulation"):
     element = _sub(elements, "ssd:Component", name=instance.name, source=source,
-                   type="application/x-fmu-sharedlibrary", implementation="CoSimulation")
-    connectors = _sub(element, "ssd:Connectors")
-    for v in instance.model.modelVariables:
-        if v.causality in _KINDS:
-            _typed(_sub(connectors, "ssd:Connector", name=v.name, kind=v.causality), "ssc", v.type, v.unit,
-                   **_enumeration(v))
+                   type="application/x-fmu-sharedlibrary", implementation=implementation)
+    _connectors(element, [v for v in instance.model.modelVariables if v.causality in _KINDS])
     if instance.parameters or instance.inputs:
         binding = _sub(_sub(element, "ssd:ParameterBindings"), "ssd:ParameterBinding")
         parameter_set = _sub(_sub(binding, "ssd:ParameterValues"), "ssv:ParameterSet",
@@ -127,6 +132,44 @@ def _component(elements, instance, source):
         for v, value in instance.parameters + instance.inputs:
             _typed(_sub(parameters, "ssv:Parameter", name=v.name), "ssv", v.type, v.unit, value=literal(value),
                    **_enumeration(v))
+
+
+def _connectors(element, variables):
+    """The element's ssd:Connectors: `variables` (model variables)."""
+    connectors = _sub(element, "ssd:Connectors")
+    for v in variables:
+        _typed(_sub(connectors, "ssd:Connector", name=v.name, kind=v.causality), "ssc", v.type, v.unit,
+               **_enumeration(v))
+
+
+def _model_exchange_system(elements, instance, source, step, connected):
+    """A Model Exchange instance in a strongly coupled system of its own name (see the module docstring), whose
+    connectors are its outputs and its `connected` inputs (the others keep the values bound to the FMU: a system
+    connector would feed them 0). OMSimulator has no RK4: under rk4 it is written for OMSimulator's CVode at the
+    solver's tolerance."""
+    system = _sub(elements, "ssd:System", name=instance.name)
+    ports = [v for v in instance.model.modelVariables
+             if v.causality == "output" or v.causality == "input" and v.name in connected]
+    _connectors(system, ports)
+    _component(_sub(system, "ssd:Elements"), instance, source, "ModelExchange")
+    links = _sub(system, "ssd:Connections")
+    for v in ports:
+        if v.causality == "input":
+            _sub(links, "ssd:Connection", startConnector=v.name, endElement=instance.name, endConnector=v.name)
+        else:
+            _sub(links, "ssd:Connection", startElement=instance.name, startConnector=v.name, endConnector=v.name)
+    solver = instance.solver
+    annotations = _sub(system, "ssd:Annotations")
+    information = _sub(_sub(_sub(annotations, "ssc:Annotation", type=OMS_ANNOTATION), "oms:Annotations"),
+                       "oms:SimulationInformation")
+    largest = literal(solver.step or step)  # OMSimulator's step of each solver call (Euler's step)
+    first, least = (largest, largest) if solver.name == "euler" else ("1e-06", "1e-12")  # else its defaults
+    _sub(information, "oms:VariableStepSolver", description="euler" if solver.name == "euler" else "cvode",
+         relativeTolerance=literal(solver.tolerance), minimumStepSize=least, maximumStepSize=largest,
+         initialStepSize=first)
+    ours = {"name": solver.name, "tolerance": literal(solver.tolerance)}
+    _sub(_sub(annotations, "ssc:Annotation", type=MASTER_ANNOTATION), "qauv:Solver",
+         **ours, **({"step": literal(solver.step)} if solver.step else {}))
 
 
 def _typed(parent, prefix, kind, unit, **attributes):
@@ -256,17 +299,62 @@ def _read(path: Path, unpack_dir: str | PathLike[str] | None) -> System:
         unpack_dir = Path(unpack_dir) if unpack_dir is not None else _temporary_folder()
         components = []
         for element in system.elements:
+            interface, solver = None, {}
+            if isinstance(element, SSDSystem):
+                element, solver = _model_exchange_component(element, root)
+                interface = "model-exchange"
             if not isinstance(element, SSDComponent):
                 raise ConfigurationError(f"element {element.name!r} is not an FMU component "
-                                         "(nested systems and signal dictionaries are not supported)")
+                                         "(signal dictionaries are not supported)")
             if element.name is None:  # the schema requires one
                 raise ConfigurationError(f"the component of FMU {element.source!r} has no name")
             if element.source not in names:
                 raise ConfigurationError(f"component {element.name!r}: FMU {element.source!r} is not in the archive")
             components.append(Component(element.name, Path(archive.extract(element.source, unpack_dir)),
-                                        _parameters(element)))
+                                        _parameters(element), interface=interface, solver=solver))
     links = [_connection(c, system.elements) for c in system.connections]
     return System(components, links, **_experiment_of(root))
+
+
+def _model_exchange_component(system, root):
+    """(the FMU component, its solver) of a nested system as write_ssp writes a Model Exchange instance: one component
+    of the system's name, connected to the system's connectors of the same names only."""
+    what = f"nested system {system.name!r}"
+    inner = [e for e in system.elements if isinstance(e, SSDComponent)]
+    if len(system.elements) != 1 or len(inner) != 1 or inner[0].name != system.name:
+        raise ConfigurationError(f"{what}: expected one FMU component of the same name (a Model Exchange FMU in its "
+                                 "strongly coupled system, as qauv export writes it); other nested systems are not "
+                                 "supported")
+    for c in system.connections:
+        ends = {(c.startElement, c.startConnector), (c.endElement, c.endConnector)}
+        if c.startConnector != c.endConnector or ends != {(None, c.startConnector), (system.name, c.startConnector)}:
+            raise ConfigurationError(f"{what}: connection {c.startElement}.{c.startConnector} -> {c.endElement}."
+                                     f"{c.endConnector}: expected the system's connectors to the component's of the "
+                                     "same name only")
+    node = root.find(f"{_q('ssd:System')}/{_q('ssd:Elements')}/{_q('ssd:System')}[@name='{system.name}']")
+    for annotation in node.iter(_q("ssc:Annotation")):
+        solver = annotation.find(_q("qauv:Solver")) if annotation.get("type") == MASTER_ANNOTATION else None
+        if solver is not None:
+            return inner[0], {k: solver.get(k) if k == "name" else parse_literal("Real", solver.get(k), f"{what} "
+                                                                                 f"solver {k}")
+                              for k in ("name", "step", "tolerance") if solver.get(k) is not None}
+    return inner[0], _oms_solver(node, what)
+
+
+def _oms_solver(node, what):
+    """The solver of OMSimulator's annotation of a strongly coupled system (its oms:VariableStepSolver): euler at
+    its maximumStepSize, cvode at its relativeTolerance, steps up to its maximumStepSize; rk4 (the master's default)
+    when there is none."""
+    solver = node.find(f".//{_q('oms:VariableStepSolver')}")
+    if solver is None:
+        return {}
+    name = solver.get("description")
+    if name not in ("euler", "cvode"):
+        raise ConfigurationError(f"{what}: OMSimulator solver {name!r}: expected euler or cvode")
+    values = {"name": name, "step": parse_literal("Real", solver.get("maximumStepSize"), f"{what} maximumStepSize")}
+    if name == "cvode":
+        values["tolerance"] = parse_literal("Real", solver.get("relativeTolerance"), f"{what} relativeTolerance")
+    return values
 
 
 def _temporary_folder():

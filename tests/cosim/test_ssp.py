@@ -162,3 +162,90 @@ def test_export_to_a_path_that_cannot_be_written_is_refused_with_one_line(workdi
     assert main(["export", "--ssp", str(target)]) == 2
     _one_line_error(capsys, "qauv export:", f"cannot write {target}")
     assert not target.parent.is_dir()
+
+
+# -- a Model Exchange instance (docs/model-exchange.md §3) ------------------------------------------------------
+
+SOLVERS = [{"name": "rk4"}, {"name": "euler", "step": 0.0025}, {"name": "cvode", "tolerance": 1e-8}]
+
+
+def _model_exchange_system(plant_fmu, solver):
+    system = paper_system(fmu_dir=plant_fmu.parent, stop_time=2.0)
+    plant = next(c for c in system.components if c.name == "plant")
+    plant.interface, plant.solver = "model-exchange", dict(solver)
+    return system
+
+
+@pytest.mark.parametrize("solver", SOLVERS, ids=[s["name"] for s in SOLVERS])
+def test_a_model_exchange_instance_is_its_own_strongly_coupled_system(plant_fmu, controller_fmu, solver, tmp_path):
+    """The plant in a system of its name holding the one FMU component (implementation ModelExchange), the system's
+    connectors its outputs and connected inputs, OMSimulator's solver annotation and the master's."""
+    archive = write_ssp(make_plan(_model_exchange_system(plant_fmu, solver)), tmp_path / "me.ssp")
+    ssd = read_ssd(str(archive))  # valid against the SSP 1.0 schema
+    nested = next(e for e in ssd.system.elements if e.name == "plant")
+    assert [(type(e).__name__, e.name) for e in nested.elements] == [("Component", "plant")]
+    connected = {c.endConnector for c in ssd.system.connections if c.endElement == "plant"}
+    outputs = {k.name for k in nested.elements[0].connectors if k.kind == "output"}
+    assert {k.name for k in nested.connectors} == outputs | connected and "current_north" not in connected
+    root = _ssd(archive)
+    node = root.find(f"{_q('ssd:System')}/{_q('ssd:Elements')}/{_q('ssd:System')}")
+    assert node.find(f"{_q('ssd:Elements')}/{_q('ssd:Component')}").get("implementation") == "ModelExchange"
+    oms = node.find(f".//{_q('oms:VariableStepSolver')}")
+    assert oms.get("description") == ("euler" if solver["name"] == "euler" else "cvode")
+    assert float(oms.get("maximumStepSize")) == solver.get("step", 0.01)
+    assert node.find(f".//{_q('qauv:Solver')}").get("name") == solver["name"]
+
+
+@pytest.mark.parametrize("solver", SOLVERS, ids=[s["name"] for s in SOLVERS])
+def test_a_model_exchange_instance_reads_back_and_runs_as_written(plant_fmu, controller_fmu, solver, tmp_path):
+    from qauv.cosim.engine.master import Master
+
+    written = make_plan(_model_exchange_system(plant_fmu, solver))
+    read = read_ssp(write_ssp(written, tmp_path / "me.ssp"), tmp_path / "unpacked")
+    assert {i.name: i.solver for i in read.instances} == {i.name: i.solver for i in written.instances}
+    assert read.connections == written.connections
+    ours, back = Master(written).run(None).result, Master(read).run(None).result
+    assert ours.names == back.names
+    assert all(list(ours[n]) == list(back[n]) for n in ours.names)
+
+
+def _omsimulator_only(text):
+    """The archive as OMSimulator would write it: its solver annotation, not the master's."""
+    start = text.index('<ssc:Annotation type="org.qauv-fmi.master">\n            <qauv:Solver')
+    return text[:start] + text[text.index("</ssc:Annotation>", start) + len("</ssc:Annotation>"):]
+
+
+@pytest.mark.parametrize("solver, expected", [
+    ({"name": "euler", "step": 0.0025}, {"name": "euler", "step": 0.0025}),
+    ({"name": "cvode", "tolerance": 1e-8}, {"name": "cvode", "step": 0.01, "tolerance": 1e-8}),
+])
+def test_omsimulators_solver_annotation_is_read_where_the_masters_is_missing(plant_fmu, controller_fmu, solver,
+                                                                              expected, tmp_path):
+    archive = write_ssp(make_plan(_model_exchange_system(plant_fmu, solver)), tmp_path / "me.ssp")
+    theirs = _rewrite(archive, tmp_path / "theirs.ssp", _omsimulator_only)
+    read = {i.name: i.solver for i in read_ssp(theirs, tmp_path / "unpacked").instances}["plant"]
+    assert (read.name, read.step, read.tolerance) == (expected["name"], expected["step"],
+                                                      expected.get("tolerance", read.tolerance))
+
+
+def _second_component(text):
+    """A copy of the controller inside the plant's nested system."""
+    start = text.index('<ssd:Component name="controller"')
+    component = text[start:text.index("</ssd:Component>", start) + len("</ssd:Component>")]
+    inner = text.index("<ssd:Elements>", text.index('<ssd:System name="plant">')) + len("<ssd:Elements>")
+    return text[:inner] + component.replace('name="controller"', 'name="copy"') + text[inner:]
+
+
+@pytest.mark.parametrize("edit, expected", [
+    (_second_component, "nested system 'plant': expected one FMU component of the same name"),
+    (lambda s: s.replace('<ssd:Connection startElement="plant" startConnector="x" endConnector="x"',
+                         '<ssd:Connection startElement="plant" startConnector="x" endConnector="y"'),
+     "expected the system's connectors to the component's of the same name only"),
+], ids=["two components", "crossed connection"])
+def test_a_nested_system_other_than_a_model_exchange_instance_is_refused_with_one_line(plant_fmu, controller_fmu,
+                                                                                        tmp_path, capsys, edit,
+                                                                                        expected):
+    archive = write_ssp(make_plan(_model_exchange_system(plant_fmu, {"name": "rk4"})), tmp_path / "me.ssp")
+    bad = _rewrite(archive, tmp_path / "bad.ssp", edit)
+    assert main(["run", str(bad)]) == 2
+    _one_line_error(capsys, "qauv run:", str(bad), expected)

@@ -1,6 +1,7 @@
-"""Our FMUs in the external tools of docs/compliance.md: the FMI Compliance Checker and fmusim.
+"""Our FMUs in the external tools of docs/compliance.md: the FMI Compliance Checker, fmusim and OMSimulator.
 
-Each tool is the file named by QAUV_FMUCHECK or QAUV_FMUSIM, else `fmuCheck.linux64` or `fmusim` on PATH;
+Each tool is the file named by QAUV_FMUCHECK, QAUV_FMUSIM or QAUV_OMSIMULATOR, else `fmuCheck.linux64`,
+`fmusim` or `OMSimulator` on PATH;
 a test whose tool is not there skips, naming it. The tools run as `env -i PATH=/usr/bin:/bin` would run
 them (no Python variable, no virtual environment, the system's `python3` first on PATH), and their rows
 are compared with the master's run of the same FMU (`qauv run X.fmu`): the same experiment by two hosts.
@@ -51,6 +52,12 @@ def fmucheck():
 def fmusim():
     """fmusim (before any FMU is built for a test that would skip)."""
     return external_tool("QAUV_FMUSIM", "fmusim")
+
+
+@pytest.fixture(scope="session")
+def omsimulator():
+    """OMSimulator's command line (before any FMU is built for a test that would skip)."""
+    return external_tool("QAUV_OMSIMULATOR", "OMSimulator")
 
 
 def master_rows(fmu, out, inputs=None):
@@ -184,3 +191,70 @@ def test_fmusim_integrates_the_model_exchange_plant_as_the_master_does(fmusim, f
                          for n in theirs.columns})
     assert len(theirs.columns) == 17, theirs.columns  # time, the 12 states, the 4 applied thrusts
     assert assert_rows_equal(theirs, ours, f"fmusim Model Exchange FMI {fmi_version}", digits=16) >= 12
+
+
+# ---- §4 OMSimulator -------------------------------------------------------------------------------------------
+
+def omsimulator_run(omsimulator, archive, stop):
+    """OMSimulator's command line on the SSP `archive` for `stop` s: (exit code, output, its CSV with each
+    communication time's first row, the step's result)."""
+    result = archive.with_name(f"{archive.stem}_res.csv")
+    run = subprocess.run([omsimulator, f"--stopTime={stop!r}", f"--resultFile={result.name}", archive.name],
+                         cwd=archive.parent, capture_output=True, text=True, env=BARE, timeout=300)
+    rows = pd.read_csv(result) if result.exists() else None
+    if rows is not None:
+        t = rows["time"].to_numpy()
+        rows = rows[~np.r_[False, t[1:] == t[:-1]]].reset_index(drop=True)
+    return run.returncode, run.stdout + run.stderr, rows
+
+
+def test_omsimulator_integrates_the_model_exchange_plant_of_an_ssp_as_the_master_does(omsimulator, plant_fmu,
+                                                                                       tmp_path):
+    """`write_ssp` puts a Model Exchange instance in a strongly coupled system (docs/model-exchange.md §3):
+    OMSimulator runs it with its CVode (SUNDIALS 5.4), the master with fmpy's, both at rtol 1e-8, under the
+    constant thrust: no error, and every state within 1e-5 of the master's, relative to the largest magnitude
+    of its group of three (positions, angles, velocities, rates), as fmpy's CVode against the co-simulation
+    plant (tests/cosim/test_model_exchange.py)."""
+    from qauv.cosim.engine.plan import make_plan
+    from qauv.cosim.formats.ssp import write_ssp
+    from qauv.plant import STATE_NAMES
+
+    system = System([Component("plant", plant_fmu, inputs=THRUST, interface="model-exchange",
+                               solver={"name": "cvode", "tolerance": 1e-8})], stop_time=STOP, step=0.01)
+    plan = make_plan(system)
+    archive = write_ssp(plan, tmp_path / "alone.ssp")
+    code, output, theirs = omsimulator_run(omsimulator, archive, STOP)
+    assert code == 0 and "0 errors" in output, output
+    ours = run_system(system, None).result
+    assert len(theirs) == len(ours["time"]) == 1001
+    for group in range(4):
+        names = STATE_NAMES[3 * group:3 * group + 3]
+        scale = max(np.max(np.abs(np.asarray(ours[f"plant.{n}"]))) for n in names)
+        for n in names:
+            error = np.max(np.abs(theirs[f"alone.alone.plant.plant.{n}"].to_numpy() - np.asarray(ours[f"plant.{n}"])))
+            assert error / scale < 1e-5, (n, error / scale)
+
+
+def test_omsimulator_runs_the_closed_loop_with_the_model_exchange_plant(omsimulator, plant_fmu, controller_fmu,
+                                                                        tmp_path):
+    """The paper's loop exported with the plant as a Model Exchange FMU under euler at 1 ms: OMSimulator runs it
+    with no error, and the plant ends where the master's Jacobi run of the same archive ends, to 1 cm: not closer,
+    since OMSimulator's Euler steps are not the master's (the plant alone differs by up to 4e-4 relative after
+    10 s) and its controller sees x = 0 m at t = 0 (the strongly coupled system's outputs are not passed on
+    before initialization; docs/compliance.md §4), while a wrong coupling puts it metres off."""
+    from qauv.cosim.engine.plan import make_plan
+    from qauv.cosim.formats.ssp import write_ssp
+    from qauv.studies.scenario import paper_system
+
+    system = paper_system(fmu_dir=plant_fmu.parent, stop_time=STOP)
+    plant = next(c for c in system.components if c.name == "plant")
+    plant.interface, plant.solver = "model-exchange", {"name": "euler", "step": 0.001}
+    archive = write_ssp(make_plan(system), tmp_path / "loop.ssp")
+    code, output, theirs = omsimulator_run(omsimulator, archive, STOP)
+    assert code == 0 and "0 errors" in output, output
+    assert main(["run", str(archive), "--coupling", "jacobi", "--out", str(tmp_path / "ours")]) == 0
+    ours = pd.read_csv(tmp_path / "ours" / "result.csv")
+    assert len(theirs) == len(ours) == 1001
+    end = [(theirs[f"loop.loop.plant.plant.{n}"].iloc[-1], ours[f"plant.{n}"].iloc[-1]) for n in ("x", "y", "z")]
+    assert max(abs(a - b) for a, b in end) < 0.01, end
+    assert theirs["loop.loop.plant.plant.psi"].iloc[-1] - theirs["loop.loop.plant.plant.psi"].iloc[0] > 0.3  # turning
