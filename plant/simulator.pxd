@@ -18,10 +18,13 @@ cdef class PlantSimulator:
     cpdef step(self, F_command, double h, double time=*, current=*)
 
     @cython.locals(v=Vehicle, F=vec4, T=double, n=int, x=double[16], dx=double[16], i=int)
-    cpdef tuple rate(self, tuple state, F_command, double time=*, current=*)
+    cpdef tuple rate(self, double time, tuple state, F_command, current=*)
 
     cpdef double _lag_time_constant(self, double h, double time) except? -1
 
 
 @cython.locals(s=double)
 cpdef _check_state(tuple state, time=*)
+
+
+cdef object _moving(object current)

@@ -57,8 +57,7 @@ class PlantSimulator:
         """
         v = self.vehicle
         F = saturate(F_command, v.F_min, v.F_max)
-        if current is not None and not any(current):
-            current = None
+        current = _moving(current)
         T = self._lag_time_constant(h, time) if self.T_thruster else 0.0
         x = [0.0] * 16  # the 12 states, then the lag's applied thrusts: a C array in the compiled build
         for i in range(12):
@@ -72,19 +71,19 @@ class PlantSimulator:
         self.state = new_state
         self.F_applied = tuple([x[i] for i in range(12, 16)]) if T else F
 
-    def rate(self, state: tuple[float, ...], F_command: tuple[float, ...], time: float = 0.0,
+    def rate(self, time: float, state: tuple[float, ...], F_command: tuple[float, ...],
              current: tuple[float, ...] | None = None) -> tuple[float, ...]:
         """dx/dt at `state` under F_command (N, saturated here): what `step` integrates.
 
-        The right-hand side of the plant's Model Exchange interface (docs/model-exchange.md). state: the
-        12 states, then with the thruster lag (T_thruster > 0) the 4 applied thrusts (N); as many
-        derivatives are returned. Raise StepError for a state `step` would refuse (time in s for the
-        message); current as in `step`.
+        The right-hand side of the plant's Model Exchange interface (docs/model-exchange.md), its
+        arguments in the order the FMU binding passes them (f(t, x, u)). state: the 12 states, then
+        with the thruster lag (T_thruster > 0) the 4 applied thrusts (N); as many derivatives are
+        returned. Raise StepError for a state `step` would refuse (time in s for the message);
+        current as in `step`.
         """
         v = self.vehicle
         F = saturate(F_command, v.F_min, v.F_max)
-        if current is not None and not any(current):
-            current = None
+        current = _moving(current)
         _check_state(state, time)
         T = self.T_thruster
         n = 16 if T else 12
@@ -103,6 +102,13 @@ class PlantSimulator:
                             f"{dt!r} s (h / n_substeps); expected T_thruster >= {dt / RK4_STABILITY:.4g} s, "
                             "or more n_substeps, or 0 for ideal thrusters")
         return T
+
+
+def _moving(current: tuple[float, ...] | None) -> tuple[float, ...] | None:
+    """The water's velocity (m/s, NED), or None for still water (None or zeros): the model's shorter path."""
+    if current is None or (current[0] == 0.0 and current[1] == 0.0 and current[2] == 0.0):
+        return None
+    return current
 
 
 def _check_state(state: tuple[float, ...], time: float | None = None) -> None:

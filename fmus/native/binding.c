@@ -175,7 +175,8 @@ typedef struct {
     Py_ssize_t n_states;  /* the continuous states (Model Exchange), Real slots 0 .. n_states - 1 */
     Py_ssize_t der_slot;  /*   the Real slot of the first der(<state>), -1 for none */
     PyObject *derivatives; /*  bound binding_derivatives(t): their derivatives, a tuple of floats, or None */
-    PyObject *derivatives_of; /* bound derivatives(t, states, *inputs): the same, both read here (fast path) */
+    PyObject *derivatives_of; /* the slave's derivative_function(): derivatives(t, states, *inputs), both read here
+                               * (the fast path); NULL until asked for while stepping, again after a restart */
     PyObject *states;     /*   the tuple of the states passed last (NULL before), refilled while nobody holds it */
     double time;          /*   the time of fmi2SetupExperiment, then of fmi2SetTime (s) */
     PyObject *time_value; /*   the float passed to derivatives last (NULL before) */
@@ -578,20 +579,19 @@ static int fast_step_table(Component *c)
  * has no Model Exchange interface among them). */
 static int derivative_table(Component *c)
 {
-    PyObject *table, *derivatives = NULL, *derivatives_of = NULL, *entered;
+    PyObject *table, *derivatives = NULL, *entered;
     Py_ssize_t n_reals = c->reals.len / (Py_ssize_t)sizeof(double);
 
     if (!PyObject_HasAttrString(c->slave, "derivative_table")) {
         c->der_slot = -1;
         table = NULL;
     } else if ((table = PyObject_CallMethod(c->slave, "derivative_table", NULL)) != NULL
-               && PyArg_ParseTuple(table, "nnOO", &c->n_states, &c->der_slot, &derivatives, &derivatives_of)) {
+               && PyArg_ParseTuple(table, "nnO", &c->n_states, &c->der_slot, &derivatives)) {
         if (c->n_states < 0 || c->n_states > n_reals || (c->n_states > 0 && (c->der_slot < 0 || c->der_slot
                                                                               + c->n_states > n_reals))) {
             PyErr_SetString(PyExc_IndexError, "the continuous states or their derivatives are outside the Real array");
         } else if (c->n_states > 0) {
             c->derivatives = Py_NewRef(derivatives);
-            c->derivatives_of = Py_NewRef(derivatives_of);
         }
     }
     Py_XDECREF(table);
@@ -911,6 +911,7 @@ static fmi2Status exit_initialization_mode(fmi2Component component)
     Py_XDECREF(result);
     c->stepping = status <= fmi2Warning && slave_started(c);
     c->stale = !c->stepping;
+    Py_CLEAR(c->derivatives_of); /* the model the slave started anew */
     move(c, c->stepping ? fmi2OK : fmi2Error, c->me ? EVENT_MODE : STEP_COMPLETE, ERROR_STATE);
     PyGILState_Release(gil);
     return status;
@@ -1464,6 +1465,7 @@ static fmi2Status set_fmu_state(fmi2Component component, fmi2FMUstate state)
     status = finish(c, result != NULL ? fmi2OK : fmi2Error);
     c->stepping = slave_started(c);
     c->stale = 1;
+    Py_CLEAR(c->derivatives_of); /* the model may be another */
     /* Py_False: refused unread, nothing changed; any other failure may have restored part of it */
     move(c, status, held->state, result == Py_False ? c->state : ERROR_STATE);
     Py_XDECREF(result);
@@ -1764,16 +1766,20 @@ static int read_states(Component *c)
     return 1;
 }
 
-/* The slave's derivatives(t, states, *inputs) with the states and inputs read here (the inputs as the fast step
- * passes them, read_inputs), while the slave steps and its inputs are finite: its result; NULL with no exception
- * set where the checked route (binding_derivatives, which logs why) is to answer: inputs not finite, or the slave
- * raised an Exception. */
+/* The slave's derivative_function() called with the time, the states and the inputs read here (the inputs as the
+ * fast step passes them, read_inputs), while the slave steps and its inputs are finite: its result; NULL with no
+ * exception set where the checked route (binding_derivatives, which logs why) is to answer: inputs not finite, or
+ * the slave raised an Exception. */
 static PyObject *derivatives_of_inputs(Component *c)
 {
     PyObject *call[2 + MAX_INPUT_GROUPS], *result;
-    int ready = c->derivatives_of != NULL && c->step != NULL && c->stepping ? read_inputs(c) : 0;
+    int ready = c->step != NULL && c->stepping ? read_inputs(c) : 0;
 
     if (ready <= 0 || !read_states(c)) {
+        return NULL;
+    }
+    if (c->derivatives_of == NULL
+        && (c->derivatives_of = PyObject_CallMethod(c->slave, "derivative_function", NULL)) == NULL) {
         return NULL;
     }
     call[0] = c->time_value;

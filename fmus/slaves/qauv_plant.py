@@ -29,7 +29,7 @@ from .slave_support import QAUVSlave, Var, parameter_vars, real
 
 TYPE_CHECKING = False  # typing.TYPE_CHECKING without importing typing; pyright and ruff take it as True
 if TYPE_CHECKING:
-    from collections.abc import Sequence
+    from collections.abc import Callable, Sequence
     from typing import Any
 
 _DEFAULTS = VehicleParameters()
@@ -105,7 +105,10 @@ class QAUVPlant(QAUVSlave):
 
     def derivatives(self, t: float, state: tuple[float, ...], F: tuple[float, ...],
                     current: tuple[float, ...]) -> Sequence[float]:
-        return self.sim.rate(state, F, t, current)
+        return self.sim.rate(t, state, F, current)
+
+    def derivative_function(self) -> Callable[..., Sequence[float]]:
+        return self.sim.rate  # derivatives' arguments in derivatives' order
 
     def step(self, t: float, h: float, F: tuple[float, ...], current: tuple[float, ...]) -> Sequence[float]:
         sim = self.sim

@@ -345,24 +345,29 @@ class QAUVSlave(Fmi2Slave):
         """
         return self.step, self.publish_outputs, self.step_refused, self._N_OUTPUTS, self._input_groups
 
-    def derivative_table(self) -> tuple[int, int, Callable[[float], Sequence[float] | None] | None,
-                                        Callable[..., Sequence[float]] | None]:
+    def derivative_table(self) -> tuple[int, int, Callable[[float], Sequence[float] | None] | None]:
         """What the binding's Model Exchange functions and the der(<state>) variables use (docs/model-exchange.md).
 
         Returns
         -------
         tuple
             (number of continuous states, slot of the first der(<state>) in `reals`, the bound
-            `binding_derivatives`, the bound `derivatives`): the states are the first Real outputs,
-            in `reals`, read and written there by the binding; no event indicators. The binding
-            calls `derivatives(time, states, *inputs)` with the states and inputs it reads (tuples
-            of floats, the inputs as for `step`) while the inputs are finite, and
-            `binding_derivatives(time)`, which checks them and logs why it refuses, otherwise and
-            where `derivatives` raised. (0, -1, None, None) for a slave without continuous states.
+            `binding_derivatives`): the states are the first Real outputs, in `reals`, read and
+            written there by the binding; no event indicators. While the slave steps and its inputs
+            are finite the binding calls `derivative_function()`'s result with the time, the states
+            and the inputs it reads (tuples of floats, the inputs as for `step`), else, and where that
+            raised, `binding_derivatives(time)`, which checks them and logs why it refuses. (0, -1,
+            None) for a slave without continuous states.
         """
         if not self.CONTINUOUS_STATES:
-            return 0, -1, None, None
-        return self.CONTINUOUS_STATES, self._DERIVATIVE_SLOT, self.binding_derivatives, self.derivatives
+            return 0, -1, None
+        return self.CONTINUOUS_STATES, self._DERIVATIVE_SLOT, self.binding_derivatives
+
+    def derivative_function(self) -> Callable[..., Sequence[float]]:
+        """f(time, states, *inputs): `derivatives`, or the started model's own function of those arguments (no
+        Python frame of the slave's between); asked for again after each exitInitializationMode and restored
+        FMU state."""
+        return self.derivatives
 
     def enter_model_exchange(self) -> None:
         """Make this a Model Exchange instance (fmi2Instantiate with fmi2ModelExchange).

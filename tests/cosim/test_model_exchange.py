@@ -177,11 +177,11 @@ def test_the_derivatives_are_the_right_hand_side_that_the_rk4_integrates(me_plan
         by_name = plant.fmu.getReal([plant.vr[f"der({n})"] for n in STATE_NAMES])
     finally:
         plant.fmu.freeInstance()
-    expected = PlantSimulator(Vehicle()).rate(tuple(state), command)
+    expected = PlantSimulator(Vehicle()).rate(0.0, tuple(state), command)
     assert tuple(dx) == expected
     assert tuple(by_name) == expected
     # saturated: F1 = 200 N acts as F_max
-    assert expected == PlantSimulator(Vehicle()).rate(tuple(state), (Vehicle().F_max,) + command[1:])
+    assert expected == PlantSimulator(Vehicle()).rate(0.0, tuple(state), (Vehicle().F_max,) + command[1:])
 
 
 def test_a_state_the_model_refuses_is_an_error_naming_it(me_plant_dir, plant_fmu):

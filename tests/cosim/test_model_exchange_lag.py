@@ -68,7 +68,7 @@ def test_the_lag_states_derivatives_are_the_right_hand_side_with_the_lag(lag_dir
         applied = fmu.getReal([vr[n] for n in APPLIED_NAMES])
     finally:
         fmu.freeInstance()
-    expected = PlantSimulator(Vehicle(), T_thruster=T).rate(tuple(state), command)
+    expected = PlantSimulator(Vehicle(), T_thruster=T).rate(2.0, tuple(state), command)
     assert tuple(dx) == expected
     vehicle = Vehicle()
     saturated = [min(max(f, vehicle.F_min), vehicle.F_max) for f in command]
