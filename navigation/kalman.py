@@ -3,8 +3,8 @@
 The navigation filter (navigation.filter) is a cascade of filters of 2 or 3 states; these are their
 steps, written once: x' = F x + u, P' = F P F^T + Q; and the Joseph-form update
 K = P H^T S^-1, x += K nu, P = (I - K H) P (I - K H)^T + K R K^T for a scalar or 3-vector
-measurement (docs/navigation.md §2). The sums of products are sum(map(mul, ...)): the same additions in
-the same order as a loop, without a Python frame per term.
+measurement (docs/navigation.md §2). Each sum of products adds its terms in order from 0; the loops are
+typed in the compiled build (kalman.pxd), where they run on C doubles.
 """
 from __future__ import annotations
 
@@ -17,16 +17,42 @@ if TYPE_CHECKING:
 
 def matmul(a: list[list[float]], b: list[list[float]]) -> list[list[float]]:
     """a b for matrices as lists of rows."""
-    bt = list(zip(*b))
-    return [[sum(map(mul, row, col)) for col in bt] for row in a]
+    n, m, p = len(a), len(b), len(b[0])
+    product = []
+    for i in range(n):
+        row = a[i]
+        new = []
+        for j in range(p):
+            s = 0.0
+            for k in range(m):
+                column = b[k]
+                s += row[k] * column[j]
+            new.append(s)
+        product.append(new)
+    return product
 
 
 def transpose(a: list[list[float]]) -> list[list[float]]:
-    return [list(col) for col in zip(*a)]
+    n, m = len(a), len(a[0])
+    result = []
+    for j in range(m):
+        column = []
+        for i in range(n):
+            row = a[i]
+            column.append(row[j])
+        result.append(column)
+    return result
 
 
 def add(a: list[list[float]], b: list[list[float]]) -> list[list[float]]:
-    return [[x + y for x, y in zip(ra, rb)] for ra, rb in zip(a, b)]
+    total = []
+    for i in range(len(a)):
+        ra, rb = a[i], b[i]
+        row = []
+        for j in range(len(ra)):
+            row.append(ra[j] + rb[j])
+        total.append(row)
+    return total
 
 
 def predict(x: list[float], P: list[list[float]], F: list[list[float]], Q: list[list[float]],

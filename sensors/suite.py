@@ -49,6 +49,9 @@ FLAGS = (("imu_new", "an IMU sample arrived this step"), ("ahrs_new", "an AHRS s
          ("depth_new", "a depth sample arrived this step"), ("usbl_new", "an acoustic fix arrived this step"),
          ("usbl_valid", "an acoustic fix has arrived (the held one is a measurement)"))
 FLAG_NAMES = tuple(name for name, _ in FLAGS)
+#: The keys of the IMU's measurements per axis.
+GYRO_KEYS, GYRO_BIAS_KEYS = ("gyro_p", "gyro_q", "gyro_r"), ("gyro_bias_p", "gyro_bias_q", "gyro_bias_r")
+ACCEL_KEYS = ("accel_x", "accel_y", "accel_z")
 
 
 def wrap(angle: float) -> float:
@@ -85,6 +88,24 @@ def _generator(seed: int, name: str) -> random.Random:
     return random.Random(f"qauv-sensors/{seed}/{name}")
 
 
+#: 2 pi, as random.gauss has it.
+TWO_PI = 2.0 * math.pi
+
+
+def _normal(g: random.Random) -> float:
+    """A standard normal draw of g: random.gauss(0, 1)'s value and g's state after it (Box-Muller on two
+    uniforms, the pair's second draw kept in g.gauss_next for the next call), without random.gauss's Python
+    frame in the compiled build."""
+    z = g.gauss_next  # pyright: ignore[reportAttributeAccessIssue] (random.Random's, in getstate(); no stub)
+    g.gauss_next = None  # pyright: ignore[reportAttributeAccessIssue]
+    if z is None:
+        x2pi = g.random() * TWO_PI
+        g2rad = math.sqrt(-2.0 * math.log(1.0 - g.random()))
+        z = math.cos(x2pi) * g2rad
+        g.gauss_next = math.sin(x2pi) * g2rad  # pyright: ignore[reportAttributeAccessIssue]
+    return z
+
+
 class SensorSuite:
     """The sensors of `SensorParameters`, sampled at communication points.
 
@@ -108,24 +129,29 @@ class SensorSuite:
             ("usbl", p.usbl_period))}
         self.random = {name: _generator(seed, name) for name in self.clocks}
         g = self.random["imu"]
-        self.gyro_bias = [p.gyro_bias_init_std * g.gauss(0.0, 1.0) for _ in range(3)]
-        self.accel_bias = [p.accel_bias_init_std * g.gauss(0.0, 1.0) for _ in range(3)]
-        self.heading_error = p.ahrs_heading_bias_std * self.random["ahrs"].gauss(0.0, 1.0)
+        self.gyro_bias = [p.gyro_bias_init_std * _normal(g) for _ in range(3)]
+        self.accel_bias = [p.accel_bias_init_std * _normal(g) for _ in range(3)]
+        self.heading_error = p.ahrs_heading_bias_std * _normal(self.random["ahrs"])
         self.values = dict.fromkeys(MEASUREMENT_NAMES, 0.0)
         self.flags = dict.fromkeys(FLAG_NAMES, False)
         self.pending = deque()  # acoustic fixes on their way: (arrival time, ping time, x, y, z, std)
         self.velocity_ned = None  # at the last IMU sample, m/s
+        # per sensor: its clock, its sampling, the flag its sample raises (the acoustic fix's: on arrival)
+        self.schedule = tuple((self.clocks[name], take, None if name == "usbl" else f"{name}_new")
+                              for name, take in (("imu", self._imu), ("ahrs", self._ahrs), ("dvl", self._dvl),
+                                                 ("depth", self._depth), ("usbl", self._ping)))
 
     def sample(self, t: float, state: tuple[float, ...]) -> tuple[tuple[float, ...], tuple[bool, ...]]:
         """Take the samples due at time t (s) from the true `state` (12 values); return `outputs()`."""
+        flags = self.flags
         for name in ("imu_new", "ahrs_new", "dvl_new", "depth_new", "usbl_new"):
-            self.flags[name] = False
+            flags[name] = False
         J = rotation(*_trig(state[3], state[4], state[5]))
-        for name, take in (("imu", self._imu), ("ahrs", self._ahrs), ("dvl", self._dvl), ("depth", self._depth),
-                           ("usbl", self._ping)):
-            if self.clocks[name].due(t, self.step):
+        for clock, take, flag in self.schedule:
+            if clock.due(t, self.step):
                 take(state, J)
-                self.flags[f"{name}_new"] = name != "usbl"
+                if flag is not None:
+                    flags[flag] = True
         self._deliver(t)
         return self.outputs()
 
@@ -136,10 +162,10 @@ class SensorSuite:
     def _imu(self, state: tuple[float, ...], J: tuple[tuple[float, ...], ...]) -> None:
         p, g, T = self.params, self.random["imu"], self.imu_period
         v, white = self.values, 1.0 / math.sqrt(T)  # white noise of density N sampled every T s: N / sqrt(T)
-        for i, name in enumerate(("p", "q", "r")):
-            self.gyro_bias[i] = bias_step(self.gyro_bias[i], p.gyro_bias_walk, p.gyro_bias_tau, T, g.gauss(0.0, 1.0))
-            v[f"gyro_{name}"] = state[9 + i] + self.gyro_bias[i] + p.gyro_noise_density * white * g.gauss(0.0, 1.0)
-            v[f"gyro_bias_{name}"] = self.gyro_bias[i]
+        for i in range(3):
+            self.gyro_bias[i] = bias_step(self.gyro_bias[i], p.gyro_bias_walk, p.gyro_bias_tau, T, _normal(g))
+            v[GYRO_KEYS[i]] = state[9 + i] + self.gyro_bias[i] + p.gyro_noise_density * white * _normal(g)
+            v[GYRO_BIAS_KEYS[i]] = self.gyro_bias[i]
         # the mean specific force over the last period (a delta-velocity IMU), in the body axes now
         u, vv, w = state[6], state[7], state[8]
         ned = tuple(J[i][0] * u + J[i][1] * vv + J[i][2] * w for i in range(3))
@@ -147,24 +173,24 @@ class SensorSuite:
         a = [(ned[i] - previous[i]) / T for i in range(3)]
         a[2] -= p.gravity
         self.velocity_ned = ned
-        for i, name in enumerate(("x", "y", "z")):
+        for i in range(3):
             self.accel_bias[i] = bias_step(self.accel_bias[i], p.accel_bias_walk, p.accel_bias_tau, T,
-                                           g.gauss(0.0, 1.0))
+                                           _normal(g))
             body = J[0][i] * a[0] + J[1][i] * a[1] + J[2][i] * a[2]
-            v[f"accel_{name}"] = body + self.accel_bias[i] + p.accel_noise_density * white * g.gauss(0.0, 1.0)
+            v[ACCEL_KEYS[i]] = body + self.accel_bias[i] + p.accel_noise_density * white * _normal(g)
 
     def _ahrs(self, state: tuple[float, ...], J: tuple[tuple[float, ...], ...]) -> None:
         p, g = self.params, self.random["ahrs"]
         self.heading_error = gauss_markov_step(self.heading_error, 0.0, p.ahrs_heading_bias_std,
-                                               p.ahrs_heading_bias_tau, p.ahrs_period, g.gauss(0.0, 1.0))
+                                               p.ahrs_heading_bias_tau, p.ahrs_period, _normal(g))
         v = self.values
-        v["ahrs_phi"] = wrap(state[3] + p.ahrs_roll_pitch_std * g.gauss(0.0, 1.0))
-        v["ahrs_theta"] = state[4] + p.ahrs_roll_pitch_std * g.gauss(0.0, 1.0)
-        v["ahrs_psi"] = wrap(state[5] + self.heading_error + p.ahrs_heading_std * g.gauss(0.0, 1.0))
+        v["ahrs_phi"] = wrap(state[3] + p.ahrs_roll_pitch_std * _normal(g))
+        v["ahrs_theta"] = state[4] + p.ahrs_roll_pitch_std * _normal(g)
+        v["ahrs_psi"] = wrap(state[5] + self.heading_error + p.ahrs_heading_std * _normal(g))
 
     def _dvl(self, state: tuple[float, ...], J: tuple[tuple[float, ...], ...]) -> None:
         p, g = self.params, self.random["dvl"]
-        eps = (g.gauss(0.0, 1.0), g.gauss(0.0, 1.0), g.gauss(0.0, 1.0))
+        eps = (_normal(g), _normal(g), _normal(g))
         lost = g.random() < p.dvl_dropout
         altitude = p.seabed_depth - state[2]
         valid = not lost and p.dvl_altitude_min <= altitude <= p.dvl_altitude_max
@@ -177,12 +203,12 @@ class SensorSuite:
 
     def _depth(self, state: tuple[float, ...], J: tuple[tuple[float, ...], ...]) -> None:
         p = self.params
-        self.values["depth"] = quantise(state[2] + p.depth_std * self.random["depth"].gauss(0.0, 1.0),
+        self.values["depth"] = quantise(state[2] + p.depth_std * _normal(self.random["depth"]),
                                         p.depth_resolution)
 
     def _ping(self, state: tuple[float, ...], J: tuple[tuple[float, ...], ...]) -> None:
         p, g = self.params, self.random["usbl"]
-        eps = (g.gauss(0.0, 1.0), g.gauss(0.0, 1.0), g.gauss(0.0, 1.0))
+        eps = (_normal(g), _normal(g), _normal(g))
         lost = g.random() < p.usbl_dropout
         if not lost:
             t_ping = self.clocks["usbl"].start + (self.clocks["usbl"].k - 1) * p.usbl_period
