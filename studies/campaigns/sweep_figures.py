@@ -33,17 +33,27 @@ _DPI = 110
 
 def sweep_figures(cases_csv: str | PathLike[str], spec: SweepSpec, out: Path) -> list[Path]:
     """Write the figures of the cases in `cases_csv` (a sweep of SweepSpec `spec`) into `out`; their paths."""
+    return [sweep_figure(cases_csv, spec, out, name) for name in figure_parameters(spec)]
+
+
+def figure_parameters(spec: SweepSpec) -> list[str | None]:
+    """What each figure of a sweep shows: a swept parameter (its own, not the seed or a linked one), then None for
+    the histograms."""
+    return [name for name in spec.swept if name != spec.case_seed and name not in spec.linked] + [None]
+
+
+def sweep_figure(cases_csv: str | PathLike[str], spec: SweepSpec, out: Path, parameter: str | None) -> Path:
+    """out/metrics_vs_<parameter>.png of the cases in `cases_csv`, or out/metrics.png (their histograms) for None;
+    its path."""
     cases = pd.read_csv(cases_csv)
     ok = cases[cases["status"] == "ok"]
     failed = len(cases) - len(ok)
-    parameters = [name for name in spec.swept if name != spec.case_seed and name not in spec.linked]
-    labels = parameter_labels(spec, parameters)
-    paths = [_panels(out / f"metrics_vs_{name}.png", f"{name}: {len(ok)} cases, {failed} failed",
-                     lambda ax, metric, name=name: ax.plot(ok[name], ok[metric], "o", ms=3), labels[name])
-             for name in parameters]
-    paths.append(_panels(out / "metrics.png", f"{len(ok)} cases, {failed} failed",
-                         lambda ax, metric: ax.hist(ok[metric], bins=20), None))
-    return paths
+    if parameter is None:
+        return _panels(out / "metrics.png", f"{len(ok)} cases, {failed} failed",
+                       lambda ax, metric: ax.hist(ok[metric], bins=20), None)
+    return _panels(out / f"metrics_vs_{parameter}.png", f"{parameter}: {len(ok)} cases, {failed} failed",
+                   lambda ax, metric: ax.plot(ok[parameter], ok[metric], "o", ms=3),
+                   parameter_labels(spec, [parameter])[parameter])
 
 
 def parameter_labels(spec: SweepSpec, names: Iterable[str]) -> dict[str, str]:

@@ -24,7 +24,9 @@ def test_the_steady_error_is_the_true_one_not_the_estimates():
 
 def test_sensing_csv_reads_back_as_the_rows(tmp_path):
     rows = study(tmp_path, [("baseline", "no-fixes", "still"), ("type3", "default", "current 0.1 m/s")], 4.0)
-    frame = pd.read_csv(tmp_path / "sensing.csv", float_precision="round_trip")
+    # pandas 2 reads every float back exactly with round_trip only; pandas 3 does by default (and deprecates it)
+    exact = {"float_precision": "round_trip"} if int(pd.__version__.split(".")[0]) < 3 else {}
+    frame = pd.read_csv(tmp_path / "sensing.csv", **exact)
     assert list(frame.columns) == ["controller", "suite", "water", *METRICS]
     assert frame.to_dict("records") == rows
 
