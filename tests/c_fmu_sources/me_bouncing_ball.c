@@ -10,6 +10,7 @@
 #include <string.h>
 
 #include "fmi2Functions.h"
+#include "me_common.h"
 
 enum { VR_H, VR_V, VR_DER_H, VR_DER_V, VR_G, VR_E, VR_T_MARK, VR_LAST, VR_MARK_TIME, VR_MARK_HEIGHT, VR_MAX, VR_BOUNCES,
        VR_CHATTER, N_REALS = VR_MAX };
@@ -19,9 +20,6 @@ typedef struct {
     int max_bounces, bounces, marked, chatter;
     double time;
 } Ball;
-
-const char *fmi2GetTypesPlatform(void) { return fmi2TypesPlatform; }
-const char *fmi2GetVersion(void) { return fmi2Version; }
 
 fmi2Component fmi2Instantiate(fmi2String name, fmi2Type type, fmi2String guid, fmi2String resources,
                               const fmi2CallbackFunctions *functions, fmi2Boolean visible, fmi2Boolean logging)
@@ -39,12 +37,6 @@ fmi2Component fmi2Instantiate(fmi2String name, fmi2Type type, fmi2String guid, f
     return b;
 }
 
-void fmi2FreeInstance(fmi2Component c) { free(c); }
-fmi2Status fmi2SetDebugLogging(fmi2Component c, fmi2Boolean on, size_t n, const fmi2String cat[])
-{
-    (void)c, (void)on, (void)n, (void)cat;
-    return fmi2OK;
-}
 fmi2Status fmi2SetupExperiment(fmi2Component c, fmi2Boolean tolDef, fmi2Real tol, fmi2Real t0, fmi2Boolean stopDef,
                                fmi2Real t1)
 {
@@ -52,10 +44,6 @@ fmi2Status fmi2SetupExperiment(fmi2Component c, fmi2Boolean tolDef, fmi2Real tol
     ((Ball *)c)->time = t0;
     return fmi2OK;
 }
-fmi2Status fmi2EnterInitializationMode(fmi2Component c) { (void)c; return fmi2OK; }
-fmi2Status fmi2ExitInitializationMode(fmi2Component c) { (void)c; return fmi2OK; }
-fmi2Status fmi2Terminate(fmi2Component c) { (void)c; return fmi2OK; }
-fmi2Status fmi2Reset(fmi2Component c) { (void)c; return fmi2Error; }
 
 static void derivatives(Ball *b)
 {
@@ -106,26 +94,6 @@ fmi2Status fmi2SetInteger(fmi2Component c, const fmi2ValueReference vr[], size_t
     }
     return fmi2OK;
 }
-fmi2Status fmi2GetBoolean(fmi2Component c, const fmi2ValueReference vr[], size_t n, fmi2Boolean v[])
-{
-    (void)c, (void)vr, (void)v;
-    return n ? fmi2Error : fmi2OK;
-}
-fmi2Status fmi2SetBoolean(fmi2Component c, const fmi2ValueReference vr[], size_t n, const fmi2Boolean v[])
-{
-    (void)c, (void)vr, (void)v;
-    return n ? fmi2Error : fmi2OK;
-}
-fmi2Status fmi2GetString(fmi2Component c, const fmi2ValueReference vr[], size_t n, fmi2String v[])
-{
-    (void)c, (void)vr, (void)v;
-    return n ? fmi2Error : fmi2OK;
-}
-fmi2Status fmi2SetString(fmi2Component c, const fmi2ValueReference vr[], size_t n, const fmi2String v[])
-{
-    (void)c, (void)vr, (void)v;
-    return n ? fmi2Error : fmi2OK;
-}
 
 fmi2Status fmi2EnterEventMode(fmi2Component c) { (void)c; return fmi2OK; }
 
@@ -152,7 +120,6 @@ fmi2Status fmi2NewDiscreteStates(fmi2Component c, fmi2EventInfo *info)
     return fmi2OK;
 }
 
-fmi2Status fmi2EnterContinuousTimeMode(fmi2Component c) { (void)c; return fmi2OK; }
 fmi2Status fmi2CompletedIntegratorStep(fmi2Component c, fmi2Boolean noSetPrior, fmi2Boolean *event,
                                        fmi2Boolean *terminate)
 {
@@ -198,38 +165,4 @@ fmi2Status fmi2GetContinuousStates(fmi2Component c, fmi2Real x[], size_t nx)
     x[0] = ((Ball *)c)->r[VR_H];
     x[1] = ((Ball *)c)->r[VR_V];
     return fmi2OK;
-}
-fmi2Status fmi2GetNominalsOfContinuousStates(fmi2Component c, fmi2Real x[], size_t nx)
-{
-    (void)c;
-    for (size_t i = 0; i < nx; i++) {
-        x[i] = 1.0;
-    }
-    return fmi2OK;
-}
-
-/* not offered (the model description says so): */
-fmi2Status fmi2GetFMUstate(fmi2Component c, fmi2FMUstate *s) { (void)c, (void)s; return fmi2Error; }
-fmi2Status fmi2SetFMUstate(fmi2Component c, fmi2FMUstate s) { (void)c, (void)s; return fmi2Error; }
-fmi2Status fmi2FreeFMUstate(fmi2Component c, fmi2FMUstate *s) { (void)c, (void)s; return fmi2Error; }
-fmi2Status fmi2SerializedFMUstateSize(fmi2Component c, fmi2FMUstate s, size_t *n)
-{
-    (void)c, (void)s, (void)n;
-    return fmi2Error;
-}
-fmi2Status fmi2SerializeFMUstate(fmi2Component c, fmi2FMUstate s, fmi2Byte b[], size_t n)
-{
-    (void)c, (void)s, (void)b, (void)n;
-    return fmi2Error;
-}
-fmi2Status fmi2DeSerializeFMUstate(fmi2Component c, const fmi2Byte b[], size_t n, fmi2FMUstate *s)
-{
-    (void)c, (void)b, (void)n, (void)s;
-    return fmi2Error;
-}
-fmi2Status fmi2GetDirectionalDerivative(fmi2Component c, const fmi2ValueReference u[], size_t nu,
-                                        const fmi2ValueReference z[], size_t nz, const fmi2Real dv[], fmi2Real df[])
-{
-    (void)c, (void)u, (void)nu, (void)z, (void)nz, (void)dv, (void)df;
-    return fmi2Error;
 }
