@@ -175,8 +175,8 @@ typedef struct {
     Py_ssize_t n_states;  /* the continuous states (Model Exchange), Real slots 0 .. n_states - 1 */
     Py_ssize_t der_slot;  /*   the Real slot of the first der(<state>), -1 for none */
     PyObject *derivatives; /*  bound binding_derivatives(t): their derivatives, a tuple of floats, or None */
-    PyObject *derivatives_of; /* the slave's derivative_function(): derivatives(t, states, *inputs), both read here
-                               * (the fast path); NULL until asked for while stepping, again after a restart */
+    PyObject *derivatives_of; /* the slave's derivative_function(): f(t, states, *inputs), both read here (the
+                               * fast path); NULL until asked for while stepping, again after a restart */
     PyObject *states;     /*   the tuple of the states passed last (NULL before), refilled while nobody holds it */
     double time;          /*   the time of fmi2SetupExperiment, then of fmi2SetTime (s) */
     PyObject *time_value; /*   the float passed to derivatives last (NULL before) */

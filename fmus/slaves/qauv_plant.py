@@ -103,12 +103,8 @@ class QAUVPlant(QAUVSlave):
         """Model Exchange: the simulator's states (and the lag's) into the continuous-state slots of `reals`."""
         self.reals[:self.CONTINUOUS_STATES] = array("d", (self.sim.state + self.sim.F_applied)[:self.CONTINUOUS_STATES])
 
-    def derivatives(self, t: float, state: tuple[float, ...], F: tuple[float, ...],
-                    current: tuple[float, ...]) -> Sequence[float]:
-        return self.sim.rate(t, state, F, current)
-
     def derivative_function(self) -> Callable[..., Sequence[float]]:
-        return self.sim.rate  # derivatives' arguments in derivatives' order
+        return self.sim.rate  # (time, states, F, current): the binding's order
 
     def step(self, t: float, h: float, F: tuple[float, ...], current: tuple[float, ...]) -> Sequence[float]:
         sim = self.sim

@@ -364,10 +364,11 @@ class QAUVSlave(Fmi2Slave):
         return self.CONTINUOUS_STATES, self._DERIVATIVE_SLOT, self.binding_derivatives
 
     def derivative_function(self) -> Callable[..., Sequence[float]]:
-        """f(time, states, *inputs): `derivatives`, or the started model's own function of those arguments (no
-        Python frame of the slave's between); asked for again after each exitInitializationMode and restored
-        FMU state."""
-        return self.derivatives
+        """Model Exchange: f(time, states, *inputs), d/dt of the continuous states (`states`: the first
+        CONTINUOUS_STATES slots of `reals`) at `time` (s) under the inputs (as `step` takes them), raising
+        ValueError for a state the model refuses: the started model's own function, so that no Python frame of
+        the slave's stands between; asked for again after each exitInitializationMode and restored FMU state."""
+        raise NotImplementedError
 
     def enter_model_exchange(self) -> None:
         """Make this a Model Exchange instance (fmi2Instantiate with fmi2ModelExchange).
@@ -382,22 +383,17 @@ class QAUVSlave(Fmi2Slave):
         self.model_exchange = True
 
     def binding_derivatives(self, time: float) -> Sequence[float] | None:
-        """fmi2GetDerivatives at `time` (s): `derivatives(time, *inputs)`, a tuple of floats, or None after
-        logging why not (a non-finite input, a state the model refuses, not initialized)."""
+        """fmi2GetDerivatives at `time` (s): `derivative_function()(time, states, *inputs)`, a tuple of floats, or
+        None after logging why not (a non-finite input, a state the model refuses, not initialized)."""
         try:
             if not self.started:
                 raise ValueError("called before exitInitializationMode")
-            return self.derivatives(time, tuple(self.reals[:self.CONTINUOUS_STATES]), *self.inputs(time))
+            states = tuple(self.reals[:self.CONTINUOUS_STATES])
+            return self.derivative_function()(time, states, *self.inputs(time))
         except Exception as error:  # noqa: BLE001 (nothing may raise into the binding)
             self.log(f"{self.instance_name}: fmi2GetDerivatives at t = {time!r} s: {_reason(error)}",
                      Fmi2Status.error)
             return None
-
-    def derivatives(self, time: float, states: tuple[float, ...], *inputs: tuple[float, ...]) -> Sequence[float]:
-        """Model Exchange: d/dt of the continuous states (`states`: the first CONTINUOUS_STATES slots of
-        `reals`) at `time` (s) under the inputs (as `step` takes them); raise ValueError for a state the model
-        refuses."""
-        raise NotImplementedError
 
     # fmi2Get/fmi2Set of the kinds the binding does not handle itself (and of Reals for other
     # callers): one dictionary look-up and call per value reference; an unknown or mistyped
