@@ -94,7 +94,7 @@ def _compile(sources: list[Path], outputs: list[Path], package_dir: Path) -> Non
     holding `package_dir` is mapped to "." so that the same sources compile to the same bytes (docs/fmus.md,
     "Reproducible builds").
     """
-    _cythonize(sources)
+    _cythonize(sources, Path(package_dir).resolve().parent)
     compiler = os.environ.get("CC", "cc")
     if shutil.which(compiler) is None:
         raise CompileError(f"C compiler {compiler!r} not found: install gcc (or set CC) to compile the model code")
@@ -141,7 +141,9 @@ def _cython_version() -> str | None:
     return Cython.__version__  # pyright: ignore[reportPrivateImportUsage]
 
 
-def _cythonize(sources: list[Path]) -> None:
+def _cythonize(sources: list[Path], root: Path) -> None:
+    """Cython on each source, run in `root` (the folder holding the package) on paths relative to it: the C files
+    name their sources by those paths (for tracebacks), whatever the folder a build runs from."""
     version = _cython_version()
     if version is None:
         raise CompileError("Cython is not installed: the model code needs it to compile (pip install 'cython>=3')")
@@ -149,8 +151,9 @@ def _cythonize(sources: list[Path]) -> None:
         raise CompileError(f"Cython {version} is installed: the model code needs Cython >= 3")
     # annotation_typing=False: the .pxd files alone give the C types; the annotations of the .py are for readers and
     # pyright, and must not change the compiled code
-    command = [sys.executable, "-m", "cython", "-3", "--fast-fail", "-X", "annotation_typing=False", *map(str, sources)]
-    result = subprocess.run(command, capture_output=True, text=True)
+    relative = [str(s.resolve().relative_to(root)) for s in sources]
+    command = [sys.executable, "-m", "cython", "-3", "--fast-fail", "-X", "annotation_typing=False", *relative]
+    result = subprocess.run(command, capture_output=True, text=True, cwd=root)
     if result.returncode != 0:
         raise CompileError(f"Cython failed on the model code:\n{result.stdout}{result.stderr}")
 

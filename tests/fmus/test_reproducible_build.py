@@ -1,6 +1,7 @@
 """Builds are reproducible: the same sources give the same bytes, whoever builds them and whatever the cache holds
 (docs/fmus.md, "Reproducible builds")."""
 import hashlib
+import tempfile
 import zipfile
 
 import pytest
@@ -16,8 +17,12 @@ def _digest(path):
 @pytest.mark.slow
 @pytest.mark.parametrize("version", [2, 3])
 def test_building_again_with_an_empty_cache_gives_the_same_bytes(plant_fmu, fmi3_dir, tmp_path, monkeypatch, version):
-    """The model code is compiled anew (a cache of its own) in another temporary folder, at another time."""
+    """The model code is compiled anew (a cache of its own) in another temporary folder, at another time, run from
+    the folder that holds that temporary folder (Cython names a source by its path from there)."""
     monkeypatch.setenv("XDG_CACHE_HOME", str(tmp_path / "cache"))
+    (tmp_path / "tmp").mkdir()
+    monkeypatch.setattr(tempfile, "tempdir", str(tmp_path / "tmp"))
+    monkeypatch.chdir(tmp_path)
     first = plant_fmu if version == 2 else fmi3_dir / "QAUVPlant.fmu"
     again = build_fmu("QAUVPlant", tmp_path / "again", fmi_version=version)
     with zipfile.ZipFile(first) as a, zipfile.ZipFile(again) as b:
