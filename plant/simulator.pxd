@@ -17,7 +17,7 @@ cdef class PlantSimulator:
     @cython.locals(v=Vehicle, F=vec4, T=double, x=double[16], i=int, new_state=tuple)
     cpdef step(self, F_command, double h, double time=*, current=*)
 
-    @cython.locals(v=Vehicle, F=vec4, T=double, n=int, x=double[16], dx=double[16], i=int)
+    @cython.locals(n=int, x=double[16], u=double[7], dx=double[16], i=int)
     cpdef tuple rate(self, double time, tuple state, F_command, current=*)
 
     cpdef double _lag_time_constant(self, double h, double time) except? -1
@@ -27,4 +27,8 @@ cdef class PlantSimulator:
 cpdef _check_state(tuple state, time=*)
 
 
-cdef object _moving(object current)
+@cython.locals(v=Vehicle, F=vec4, T=double, n=int, i=int)
+cdef int write_rate(PlantSimulator sim, double time, double *states, double *inputs, double *dx) except -1
+
+
+cdef object _moving(double north, double east, double down)

@@ -57,7 +57,7 @@ class PlantSimulator:
         """
         v = self.vehicle
         F = saturate(F_command, v.F_min, v.F_max)
-        current = _moving(current)
+        current = None if current is None else _moving(current[0], current[1], current[2])
         T = self._lag_time_constant(h, time) if self.T_thruster else 0.0
         x = [0.0] * 16  # the 12 states, then the lag's applied thrusts: a C array in the compiled build
         for i in range(12):
@@ -81,17 +81,19 @@ class PlantSimulator:
         returned. Raise StepError for a state `step` would refuse (time in s for the message);
         current as in `step`.
         """
-        v = self.vehicle
-        F = saturate(F_command, v.F_min, v.F_max)
-        current = _moving(current)
-        _check_state(state, time)
-        T = self.T_thruster
-        n = 16 if T else 12
-        x = [0.0] * 16  # state and dx: C arrays in the compiled build
+        n = 16 if self.T_thruster else 12
+        x = [0.0] * 16  # state, inputs and dx: C arrays in the compiled build
+        u = [0.0] * 7
         dx = [0.0] * 16
         for i in range(n):
             x[i] = state[i]
-        dynamics.write_derivative(v, x, F, T, current, dx)
+        for i in range(4):
+            u[i] = F_command[i]
+        if current is not None:
+            for i in range(3):
+                u[4 + i] = current[i]
+        if write_rate(self, time, x, u, dx):
+            _check_state(state, time)  # raises with the reason
         return tuple([dx[i] for i in range(n)])
 
     def _lag_time_constant(self, h: float, time: float) -> float:
@@ -104,11 +106,33 @@ class PlantSimulator:
         return T
 
 
-def _moving(current: tuple[float, ...] | None) -> tuple[float, ...] | None:
-    """The water's velocity (m/s, NED), or None for still water (None or zeros): the model's shorter path."""
-    if current is None or (current[0] == 0.0 and current[1] == 0.0 and current[2] == 0.0):
+def write_rate(sim: PlantSimulator, time: float, states: list[float], inputs: list[float], dx: list[float]) -> int:
+    """Write dx/dt of `states` under `inputs` into dx: `rate`'s work on arrays, and the plant's Model Exchange
+    right-hand side as the FMU binding calls it in C (docs/model-exchange.md §1).
+
+    states: the 12 states, then with the thruster lag the 4 applied thrusts (N); inputs: F1..F4 (N,
+    saturated here) and the current (north, east, down, m/s), finite (the caller checks); time (s) is
+    the interface's (the plant does not depend on it). Returns 0, or 1 with dx unwritten for a state
+    that `rate` refuses (not finite, or |theta| >= THETA_LIMIT).
+    """
+    v = sim.vehicle
+    T = sim.T_thruster
+    n = 16 if T else 12
+    for i in range(n):
+        if not math.isfinite(states[i]):
+            return 1
+    if abs(states[4]) >= THETA_LIMIT:
+        return 1
+    F = saturate((inputs[0], inputs[1], inputs[2], inputs[3]), v.F_min, v.F_max)
+    dynamics.write_derivative(v, states, F, T, _moving(inputs[4], inputs[5], inputs[6]), dx)
+    return 0
+
+
+def _moving(north: float, east: float, down: float) -> tuple[float, float, float] | None:
+    """The water's velocity (m/s, NED), or None for still water (zeros): the model's shorter path."""
+    if north == 0.0 and east == 0.0 and down == 0.0:
         return None
-    return current
+    return (north, east, down)
 
 
 def _check_state(state: tuple[float, ...], time: float | None = None) -> None:

@@ -144,6 +144,13 @@ static const char *const STATE_NAMES[2][N_STATES] = {
 #define MODE_STEP STEP_COMPLETE                     /* fmi2DoStep */
 #define MODE_STATUS (STEP_COMPLETE | STEP_IN_PROGRESS | STEP_FAILED | TERMINATED) /* fmi2Get*Status */
 
+/* A compiled Model Exchange right-hand side (fmus/slaves/compiled.py, rate_entry): dx/dt at `time` (s) of the
+ * states under the inputs (the Real slots of both), written into dx; 0 done, 1 refused (the checked route says
+ * why), -1 an exception set. As Cython names its C type in the capsule, the model's struct between the two: */
+typedef int (*rate_entry)(PyObject *model, double time, double *states, double *inputs, double *dx);
+static const char RATE_TYPE_PREFIX[] = "int (struct __pyx_obj_";
+static const char RATE_TYPE_SUFFIX[] = " *, double, double *, double *, double *)";
+
 typedef struct {
     fmi2CallbackFunctions host;
     char *name;
@@ -177,6 +184,8 @@ typedef struct {
     PyObject *derivatives; /*  bound binding_derivatives(t): their derivatives, a tuple of floats, or None */
     PyObject *derivatives_of; /* the slave's derivative_function(): f(t, states, *inputs), both read here (the
                                * fast path); NULL until asked for while stepping, again after a restart */
+    rate_entry rate;      /*   the slave's derivative_entry(): its compiled right-hand side, called on the Real */
+    PyObject *rate_model; /*   slots with its model; Py_None: none; NULL until asked for, as derivatives_of */
     PyObject *states;     /*   the tuple of the states passed last (NULL before), refilled while nobody holds it */
     double time;          /*   the time of fmi2SetupExperiment, then of fmi2SetTime (s) */
     PyObject *time_value; /*   the float passed to derivatives last (NULL before) */
@@ -721,6 +730,7 @@ static void release_slave(Component *c)
     Py_CLEAR(c->do_step);
     Py_CLEAR(c->derivatives);
     Py_CLEAR(c->derivatives_of);
+    Py_CLEAR(c->rate_model);
     Py_CLEAR(c->states);
     Py_CLEAR(c->time_value);
     c->n_states = 0;
@@ -912,6 +922,7 @@ static fmi2Status exit_initialization_mode(fmi2Component component)
     c->stepping = status <= fmi2Warning && slave_started(c);
     c->stale = !c->stepping;
     Py_CLEAR(c->derivatives_of); /* the model the slave started anew */
+    Py_CLEAR(c->rate_model);
     move(c, c->stepping ? fmi2OK : fmi2Error, c->me ? EVENT_MODE : STEP_COMPLETE, ERROR_STATE);
     PyGILState_Release(gil);
     return status;
@@ -1466,6 +1477,7 @@ static fmi2Status set_fmu_state(fmi2Component component, fmi2FMUstate state)
     c->stepping = slave_started(c);
     c->stale = 1;
     Py_CLEAR(c->derivatives_of); /* the model may be another */
+    Py_CLEAR(c->rate_model);
     /* Py_False: refused unread, nothing changed; any other failure may have restored part of it */
     move(c, status, held->state, result == Py_False ? c->state : ERROR_STATE);
     Py_XDECREF(result);
@@ -1792,42 +1804,112 @@ static PyObject *derivatives_of_inputs(Component *c)
     return result;
 }
 
-/* The slave's derivatives at c->time into dx (n_states values) and the der(<state>) slots; `call` names the
- * FMI call in messages. Holds the GIL itself. */
+/* Ask the slave's derivative_entry() for its compiled right-hand side: c->rate and c->rate_model, Py_None where
+ * it has none or its capsule names another C type (the Python routes answer then); 0 with an exception set on
+ * failure. */
+static int ask_rate_entry(Component *c)
+{
+    PyObject *entry = PyObject_CallMethod(c->slave, "derivative_entry", NULL);
+    const char *type;
+    size_t n, prefix = sizeof RATE_TYPE_PREFIX - 1, suffix = sizeof RATE_TYPE_SUFFIX - 1;
+
+    if (entry == NULL) {
+        return 0;
+    }
+    c->rate = NULL;
+    c->rate_model = Py_NewRef(Py_None);
+    if (PyTuple_CheckExact(entry) && PyTuple_GET_SIZE(entry) == 2 && PyCapsule_CheckExact(PyTuple_GET_ITEM(entry, 0))
+        && (type = PyCapsule_GetName(PyTuple_GET_ITEM(entry, 0))) != NULL && (n = strlen(type)) > prefix + suffix
+        && strncmp(type, RATE_TYPE_PREFIX, prefix) == 0 && strcmp(type + n - suffix, RATE_TYPE_SUFFIX) == 0
+        && (c->rate = (rate_entry)PyCapsule_GetPointer(PyTuple_GET_ITEM(entry, 0), type)) != NULL) {
+        Py_SETREF(c->rate_model, Py_NewRef(PyTuple_GET_ITEM(entry, 1)));
+    }
+    Py_DECREF(entry);
+    return !PyErr_Occurred();
+}
+
+/* The compiled right-hand side at c->time into dx, while the slave steps and its inputs are finite: 1 done, 0 for
+ * the Python routes (no compiled one, an input not finite, a state it refuses, an Exception raised: cleared), -1
+ * for a failure (an exception set). */
+static int rate_in_c(Component *c, double dx[])
+{
+    double *reals = (double *)c->reals.buf;
+    Py_ssize_t g, i, slot = c->n_outputs;
+    int result;
+
+    if (c->step == NULL || !c->stepping) {
+        return 0;
+    }
+    if (c->rate_model == NULL && !ask_rate_entry(c)) {
+        return -1;
+    }
+    if (c->rate == NULL) {
+        return 0;
+    }
+    for (g = 0; g < c->n_groups; slot += c->group[g], g++) {
+        for (i = 0; i < c->group[g]; i++) {
+            if (!isfinite(reals[slot + i])) {
+                return 0;
+            }
+        }
+    }
+    result = c->rate(c->rate_model, c->time, reals, reals + c->n_outputs, dx);
+    if (result == -1 && PyErr_ExceptionMatches(PyExc_Exception)) {
+        PyErr_Clear();
+    }
+    return result == 0 ? 1 : result == 1 || !PyErr_Occurred() ? 0 : -1;
+}
+
+/* Copy `result` into dx if it is a tuple of n_states floats; 0 if not (dx may be partly written then). */
+static int read_derivatives(Component *c, PyObject *result, fmi2Real dx[])
+{
+    Py_ssize_t i;
+
+    if (!PyTuple_CheckExact(result) || PyTuple_GET_SIZE(result) != c->n_states) {
+        return 0;
+    }
+    for (i = 0; i < c->n_states; i++) {
+        PyObject *value = PyTuple_GET_ITEM(result, i);
+        if (!PyFloat_CheckExact(value)) {
+            return 0;
+        }
+        dx[i] = PyFloat_AS_DOUBLE(value);
+    }
+    return 1;
+}
+
+/* The slave's derivatives at c->time into dx (n_states values) and the der(<state>) slots: the compiled
+ * right-hand side's, else derivative_function()'s, else the checked route's; `call` names the FMI call in
+ * messages. Holds the GIL itself. */
 static fmi2Status evaluate_derivatives(Component *c, fmi2Real dx[], const char *call)
 {
     PyGILState_STATE gil;
     PyObject *result = NULL;
     fmi2Status status = fmi2Error;
-    Py_ssize_t i;
+    int in_c;
 
     gil = PyGILState_Ensure();
-    if (refill(&c->time_value, c->time)) {
+    in_c = rate_in_c(c, dx);
+    if (in_c == 0 && refill(&c->time_value, c->time)) {
         result = derivatives_of_inputs(c);
         if (result == NULL && !PyErr_Occurred()) {
             result = PyObject_CallOneArg(c->derivatives, c->time_value);
         }
     }
-    if (result == NULL) {
+    if (in_c == 1) {
+        status = fmi2OK;
+    } else if (result == NULL) {
         report_exception(c, call);
     } else if (result != Py_None) { /* None: refused, the reason is logged */
-        if (PyTuple_CheckExact(result) && PyTuple_GET_SIZE(result) == c->n_states) {
+        if (read_derivatives(c, result, dx)) {
             status = fmi2OK;
-            for (i = 0; i < c->n_states && status == fmi2OK; i++) {
-                PyObject *value = PyTuple_GET_ITEM(result, i);
-                if (PyFloat_CheckExact(value)) {
-                    dx[i] = PyFloat_AS_DOUBLE(value);
-                } else {
-                    status = fmi2Error;
-                }
-            }
-        }
-        if (status != fmi2OK) {
+        } else {
             PyErr_Format(PyExc_TypeError, "the slave's derivatives are not a tuple of %zd floats", c->n_states);
             report_exception(c, call);
-        } else if (dx != (double *)c->reals.buf + c->der_slot) {
-            memcpy((double *)c->reals.buf + c->der_slot, dx, (size_t)c->n_states * sizeof *dx);
         }
+    }
+    if (status == fmi2OK && dx != (double *)c->reals.buf + c->der_slot) {
+        memcpy((double *)c->reals.buf + c->der_slot, dx, (size_t)c->n_states * sizeof *dx);
     }
     Py_XDECREF(result);
     status = finish(c, status);

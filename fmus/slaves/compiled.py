@@ -11,6 +11,7 @@ from __future__ import annotations
 
 import importlib.machinery
 import importlib.util
+import sys
 from pathlib import Path
 
 #: The model modules (relative to the package that holds plant/, controller/, ocean/, sensors/ and navigation/) that
@@ -20,6 +21,28 @@ COMPILED_MODULES = ("plant.kinematics", "plant.thrusters", "plant.dynamics", "pl
                     "controller.lag", "controller.law", "controller.observer", "controller.trajectories",
                     "controller.tracker", "controller.baseline", "ocean.current", "sensors.suite",
                     "navigation.kalman", "navigation.filter")
+
+
+def rate_entry(model: object, name: str) -> tuple[object, object] | None:
+    """The C form of a compiled model's Model Exchange right-hand side, for the FMU binding (docs/binding.md).
+
+    Parameters
+    ----------
+    model : object
+        An instance of a cdef class of a compiled model module, the function's first argument.
+    name : str
+        A module-level cdef function of that module declared in its .pxd: int f(model, double time,
+        double *states, double *inputs, double *dx), 0 done, 1 refused, -1 raised (the binding
+        checks the C type that the capsule names).
+
+    Returns
+    -------
+    tuple or None
+        (the function's capsule from the module's __pyx_capi__, `model`), or None when the module runs
+        from its source (it has no __pyx_capi__): then the binding calls the Python right-hand side.
+    """
+    capsule = getattr(sys.modules[type(model).__module__], "__pyx_capi__", {}).get(name)
+    return None if capsule is None else (capsule, model)
 
 
 def compilation_note(package: str) -> str | None:

@@ -25,6 +25,7 @@ from ...plant import (
     VehicleParameters,
 )
 from ...plant.thrusters import saturate
+from .compiled import rate_entry
 from .slave_support import QAUVSlave, Var, parameter_vars, real
 
 TYPE_CHECKING = False  # typing.TYPE_CHECKING without importing typing; pyright and ruff take it as True
@@ -105,6 +106,9 @@ class QAUVPlant(QAUVSlave):
 
     def derivative_function(self) -> Callable[..., Sequence[float]]:
         return self.sim.rate  # (time, states, F, current): the binding's order
+
+    def derivative_entry(self) -> tuple[object, object] | None:
+        return rate_entry(self.sim, "write_rate")  # rate's work on the binding's Real slots
 
     def step(self, t: float, h: float, F: tuple[float, ...], current: tuple[float, ...]) -> Sequence[float]:
         sim = self.sim

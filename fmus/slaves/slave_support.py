@@ -370,6 +370,12 @@ class QAUVSlave(Fmi2Slave):
         the slave's stands between; asked for again after each exitInitializationMode and restored FMU state."""
         raise NotImplementedError
 
+    def derivative_entry(self) -> tuple[object, object] | None:
+        """Model Exchange: `derivative_function()` in C where the model runs compiled, (capsule, model) as
+        `compiled.rate_entry` gives it, which the binding calls on its Real slots with no Python object between;
+        None (this default) for the Python function only. Asked for when `derivative_function()` is."""
+        return None
+
     def enter_model_exchange(self) -> None:
         """Make this a Model Exchange instance (fmi2Instantiate with fmi2ModelExchange).
 

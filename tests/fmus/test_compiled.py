@@ -5,6 +5,7 @@ an FMU without its extension modules run after one with them (same package
 name) would reuse the compiled modules already imported.
 """
 import json
+import math
 import os
 import subprocess
 import sys
@@ -15,6 +16,7 @@ import pytest
 
 from qauv.fmus.packaging.compile import PURE_PYTHON_VARIABLE, SUFFIX, compile_installed
 from qauv.fmus.slaves.compiled import COMPILED_MODULES
+from qauv.plant import PlantSimulator, Vehicle
 
 STEPS = 60000  # the 600-s mission at 0.01 s
 
@@ -157,3 +159,72 @@ def test_an_fmu_running_from_source_says_so_once_in_its_log(compiled, plant_fmu,
     notes = [line for line in run_python(LOGGED, fmu) if "runs from its Python source" in line]
     assert len(notes) == (0 if compiled else 1), notes  # once, whatever the number of instances
     assert all("warning" in line.lower() for line in notes), notes
+
+
+ME_DERIVATIVES = """
+import contextlib, ctypes, io, json, sys
+import numpy as np
+from fmpy import extract, read_model_description
+from fmpy.fmi1 import FMICallException
+from fmpy.fmi2 import FMU2Model
+unzipdir = extract(sys.argv[1])
+md = read_model_description(unzipdir)
+vr = {v.name: v.valueReference for v in md.modelVariables}
+nx, pointer = md.numberOfContinuousStates, ctypes.POINTER(ctypes.c_double)
+fmu = FMU2Model(guid=md.guid, unzipDirectory=unzipdir, modelIdentifier=md.modelExchange.modelIdentifier,
+                instanceName="plant")
+fmu.instantiate(loggingOn=True)
+slaves = next(m for n, m in sys.modules.items() if n.endswith(".fmus.slaves.qauv_plant"))  # the FMU's own
+asked, python_function = [], slaves.QAUVPlant.derivative_function
+slaves.QAUVPlant.derivative_function = lambda self: asked.append(1) or python_function(self)
+fmu.setupExperiment(startTime=0.0)
+fmu.enterInitializationMode()
+fmu.exitInitializationMode()
+fmu.enterContinuousTimeMode()
+answers = []
+for states, inputs in json.loads(sys.argv[2]):
+    fmu.setReal([vr[n] for n in inputs], list(inputs.values()))
+    x, dx, log = np.array(states), np.zeros(nx), io.StringIO()
+    fmu.setContinuousStates(x.ctypes.data_as(pointer), nx)
+    with contextlib.redirect_stdout(log):  # fmpy's default logger prints each message
+        try:
+            fmu.getDerivatives(dx.ctypes.data_as(pointer), nx)
+        except FMICallException:
+            dx = None
+    answers.append([None if dx is None else dx.tolist(), log.getvalue(), len(asked)])
+fmu.freeInstance()
+print(json.dumps(answers))
+"""
+
+
+@pytest.mark.parametrize("fmu_name", ["plant_fmu", "lag_plant_fmu"])
+def test_model_exchange_derivatives_run_compiled_in_c_and_from_source_alike(fmu_name, request, tmp_path):
+    """fmi2GetDerivatives of the compiled plant calls its C right-hand side (the Python derivative_function is
+    never asked while the states and inputs are good), from source the Python one; both give PlantSimulator.rate
+    bit for bit, in still water and in a current, and refuse a bad state or input with the same message."""
+    fmu = request.getfixturevalue(fmu_name)
+    T = 0.1 if fmu_name == "lag_plant_fmu" else 0.0
+    state = [1.0, -2.0, 3.0, 0.1, -0.2, 0.3, 0.5, -0.1, 0.2, 0.05, -0.03, 0.02] + ([30.0, -4.0, 2.5, 9.0] if T else [])
+    still = {"F1": 200.0, "F2": -15.0, "F3": 10.0, "F4": 5.0}  # F1 above F_max: saturated
+    current = {**still, "current_north": 0.1, "current_east": -0.05, "current_down": 0.02}
+    calm = {"current_north": 0.0, "current_east": 0.0, "current_down": 0.0}
+    pitched = [*state[:4], math.radians(89.5), *state[5:]]
+    cases = [(state, still), (state, current), ([x * 0.5 for x in state], {**still, **calm}),
+             (pitched, still), ([*state[:6], math.nan, *state[7:]], still), (state, {**still, "F2": math.nan})]
+    answers = {variant: run_python(ME_DERIVATIVES, path, json.dumps(cases))
+               for variant, path in (("compiled", fmu), ("source", without_extensions(fmu, tmp_path / fmu.name)))}
+
+    simulator = PlantSimulator(Vehicle(), T_thruster=T)
+    for (states, inputs), answer in zip(cases[:3], answers["compiled"][:3], strict=True):
+        u = {**calm, **inputs}
+        expected = simulator.rate(0.0, tuple(states), tuple(u[f"F{i}"] for i in range(1, 5)),
+                                  (u["current_north"], u["current_east"], u["current_down"]))
+        assert tuple(answer[0]) == expected
+    assert [asked for _, _, asked in answers["compiled"][:3]] == [0, 0, 0]  # the C entry answered
+    assert answers["source"][0][2] > 0  # the Python function answered
+    for variant, refused in answers.items():
+        (pitch, pitch_log, _), (nan_state, nan_state_log, _), (nan_input, nan_input_log, _) = refused[3:]
+        assert pitch is nan_state is nan_input is None, variant
+        assert "pitch theta = 89.500 deg" in pitch_log and "non-finite u = nan" in nan_state_log, variant
+        assert "input F2 = nan" in nan_input_log, variant
+    assert [a[:2] for a in answers["compiled"]] == [a[:2] for a in answers["source"]]
