@@ -1,7 +1,7 @@
-"""Child process of `qauv.cosim.engine.result_writers.ResultWriter`: row blocks on stdin -> CSV rows appended to a file.
+"""The writer process of `qauv.cosim.engine.result_writers.ResultWriter`: row blocks on stdin -> CSV rows appended
+to a file.
 
-Usage: python .../qauv/cosim/engine/csv_sink.py PATH KINDS (by path, so that
-starting it imports no more than numpy and orjson). KINDS has one letter per
+`main(PATH, KINDS)` runs as a writer process (result_writers.SinkProcess). KINDS has one letter per
 column: r (Real), i (Integer, Enumeration), l and u (an FMI 3.0 Int64 or
 UInt64: the float64 cell holds the value's 64 bits, so that no value is
 rounded), b (Boolean: 0 or 1), s (String, always quoted). Each block is a frame: the number of rows and of String bytes
@@ -27,11 +27,8 @@ import struct
 import sys
 from typing import TYPE_CHECKING
 
-if __name__ == "__main__":  # run by path (see ResultWriter): its folder must not shadow other modules (python -P)
-    del sys.path[0]
-
-import numpy as np  # noqa: E402
-import orjson  # noqa: E402
+import numpy as np
+import orjson
 
 if TYPE_CHECKING:
     from collections.abc import Sequence
@@ -42,7 +39,7 @@ if TYPE_CHECKING:
 FRAME = struct.Struct("<QQ")
 #: How a sink process tells its parent that its file did not take a block: the parent (ResultWriter, the MCAP
 #: sink) then raises qauv.errors.OutputError, whose exit code the command exits with. A signal between two
-#: processes, not one of qauv's exit codes; the sink imports no qauv module, for a quick start.
+#: processes, not one of qauv's exit codes.
 FULL_EXIT = 4
 #: Column letters whose float64 cells are the bits of an integer of this type.
 _BITS = {"l": np.int64, "u": np.uint64}
@@ -167,6 +164,3 @@ def main(path: str, kinds: str) -> None:
                       file=sys.stderr)
                 sys.exit(FULL_EXIT)
 
-
-if __name__ == "__main__":
-    main(sys.argv[1], sys.argv[2])

@@ -1,8 +1,8 @@
 """`qauv run --mcap`: DIR/run.mcap, the run as a ROS 2 recording (docs/ros2.md), written beside the simulation.
 
 `McapSink` is an observer of the master (qauv.cosim.engine.master.Master.run):
-it starts the writer process (`python -m qauv.studies.ros2.writer PATH`,
-qauv.studies.ros2.writer) and feeds it the run's row blocks through a pipe,
+it starts the writer process (qauv.studies.ros2.writer.main, a fork of the
+master's process where it has one thread) and feeds it the run's row blocks through a pipe,
 as result.csv's writer is fed (qauv.cosim.engine.result_writers.SinkProcess).
 The input ends, and the file is finished, at the stop time, on an FMU's
 failure and on Ctrl-C. The run's run.json content, as at its start, is the
@@ -14,7 +14,6 @@ markers at most every `MARKER_PERIOD` s of qauv.studies.ros2.writer.
 from __future__ import annotations
 
 import json
-import sys
 from typing import TYPE_CHECKING
 
 import numpy as np
@@ -90,9 +89,10 @@ class McapSink:
         self.path, self.every, self.vehicle, self.path_points = path, every, vehicle, list(path_points)
 
     def __call__(self, columns: RunColumns) -> SinkProcess:
+        from qauv.studies.ros2 import writer  # inside: it needs the ros2 extra, which --mcap checks first
+
         self.path.parent.mkdir(parents=True, exist_ok=True)
         setup = json.dumps({"names": list(columns.names), "info": columns.info, "every": self.every,
                             "vehicle": self.vehicle, "path": self.path_points,
                             "step": columns.info.get("step")}).encode()
-        return SinkProcess([sys.executable, "-m", "qauv.studies.ros2.writer", str(self.path)], self.path,
-                           SETUP.pack(len(setup)) + setup)
+        return SinkProcess(writer.main, [str(self.path)], self.path, SETUP.pack(len(setup)) + setup)

@@ -1,7 +1,7 @@
 """The writer process of `qauv run --mcap` (qauv.studies.ros2.recording.McapSink): the run's rows into DIR/run.mcap.
 
-Run as `python -m qauv.studies.ros2.writer PATH`: its setup (JSON, framed by
-SETUP) and then the run's row blocks on its stdin, as result.csv's writer
+`main(PATH)` runs as a writer process (qauv.cosim.engine.result_writers.SinkProcess): its setup (JSON,
+framed by SETUP) and then the run's row blocks on its stdin, as result.csv's writer
 takes them (qauv.cosim.engine.csv_sink). It writes the topics of
 qauv.studies.ros2.topics whose columns the run has, a block of rows at a
 time (qauv.studies.ros2.blocks), in zstd-compressed chunks of CHUNK_BYTES:
@@ -179,6 +179,3 @@ def _record(source: IO[bytes], recording: Recording, width: int) -> None:
     finally:
         recording.finish()
 
-
-if __name__ == "__main__":
-    main(sys.argv[1])
