@@ -12,7 +12,6 @@ from __future__ import annotations
 
 import math
 from collections import deque
-from operator import mul
 from typing import TYPE_CHECKING
 
 from ..plant.kinematics import rotation
@@ -68,6 +67,7 @@ class NavigationFilter:
         self.refused_in_a_row = 0  # acoustic fixes the gate refused since the last it took
         self.position_resets = 0  # acoustic fixes taken as the position after a lock-out
         self.history = deque()  # per step: [t, dp, Q, depth, x, P] of the position filter after that step
+        self._last_dt = 0.01  # s, the last step's length: the gyro's white noise per sample in the rates' deviation
 
     # ----- initialisation
     def _initialise(self, t: float, m: dict[str, float], new: dict[str, bool]) -> None:
@@ -135,11 +135,13 @@ class NavigationFilter:
         phi, theta = self.roll[0][0], self.pitch[0][0]
         cf, sf, ct, tt = math.cos(phi), math.sin(phi), math.cos(theta), math.tan(theta)
         wp, wq, wr = self.rates
-        rates = (wp + sf * tt * wq + cf * tt * wr, cf * wq - sf * wr, (sf * wq + cf * wr) / ct)
+        rate_roll, rate_pitch = wp + sf * tt * wq + cf * tt * wr, cf * wq - sf * wr
+        rate_heading = (sf * wq + cf * wr) / ct
         gyro, walk = p.gyro_noise_density ** 2 * dt, p.gyro_bias_walk ** 2 * dt
-        for name, rate, c in (("roll", rates[0], 1.0), ("pitch", rates[1], cf)):
-            x, P = getattr(self, name)
-            setattr(self, name, ([x[0] + rate * dt, x[1]], predict_integrator(P, c * dt, c * c * gyro, walk)))
+        x, P = self.roll  # the roll rate's gain on the bias is 1, the pitch rate's cos(phi)
+        self.roll = ([x[0] + rate_roll * dt, x[1]], predict_integrator(P, dt, gyro, walk))
+        x, P = self.pitch
+        self.pitch = ([x[0] + rate_pitch * dt, x[1]], predict_integrator(P, cf * dt, cf * cf * gyro, walk))
         a = math.exp(-dt / p.ahrs_heading_bias_tau)
         k = cf / ct
         c = k * dt
@@ -150,40 +152,55 @@ class NavigationFilter:
         b01, b02 = p01 - c * p11, a * (p02 - c * p12)
         P = [[p00 - 2.0 * c * p01 + c * c * p11 + k * k * gyro, b01, b02],
              [b01, p11 + walk, a * p12], [b02, a * p12, a * a * p22 + q_e]]
-        self.heading = ([x[0] + rates[2] * dt, x[1], a * x[2]], P)
+        self.heading = ([x[0] + rate_heading * dt, x[1], a * x[2]], P)
 
     def _predict_velocity(self, dt: float, m: dict[str, float]) -> None:
         p = self.params
         phi, theta = self.roll[0][0], self.pitch[0][0]
         g = p.gravity
         gravity = (-g * math.sin(theta), g * math.cos(theta) * math.sin(phi), g * math.cos(theta) * math.cos(phi))
-        u, v, w = (axis[0][0] for axis in self.velocity)
+        u, v, w = self.velocity[0][0][0], self.velocity[1][0][0], self.velocity[2][0][0]
         wp, wq, wr = self.rates
         coriolis = (wq * w - wr * v, wr * u - wp * w, wp * v - wq * u)
         tilt = (self.pitch[1][0][0], self.roll[1][0][0], 0.0)  # attitude variances that tilt gravity into x, y
+        noise, walk = p.accel_noise_density ** 2, p.accel_bias_walk ** 2 * dt
         for i, f in enumerate((m["accel_x"], m["accel_y"], m["accel_z"])):
             x, P = self.velocity[i]
             accel = f - x[1] + gravity[i] - coriolis[i]
-            q = (p.accel_noise_density ** 2 + g * g * tilt[i] * 2.0 * p.velocity_error_time) * dt
-            self.velocity[i] = ([x[0] + accel * dt, x[1]], predict_integrator(P, dt, q, p.accel_bias_walk ** 2 * dt))
+            q = (noise + g * g * tilt[i] * 2.0 * p.velocity_error_time) * dt
+            self.velocity[i] = ([x[0] + accel * dt, x[1]], predict_integrator(P, dt, q, walk))
 
     def _predict_position(self, dt: float) -> tuple[list[float], list[list[float]]]:
         """Move the position on by J1 v dt; return (dp, Q), what a replay repeats."""
         J = rotation(math.cos(self.roll[0][0]), math.sin(self.roll[0][0]), math.cos(self.pitch[0][0]),
                      math.sin(self.pitch[0][0]), math.cos(self.heading[0][0]), math.sin(self.heading[0][0]))
-        vel = [axis[0][0] for axis in self.velocity]
-        var = [axis[1][0][0] for axis in self.velocity]
-        dp = [dt * sum(map(mul, J[i], vel)) for i in range(3)]
+        # J1 by rows, the velocity and its variances: C arrays in the compiled build
+        J1 = [J[0][0], J[0][1], J[0][2], J[1][0], J[1][1], J[1][2], J[2][0], J[2][1], J[2][2]]
+        vel = [self.velocity[0][0][0], self.velocity[1][0][0], self.velocity[2][0][0]]
+        var = [self.velocity[0][1][0][0], self.velocity[1][1][0][0], self.velocity[2][1][0][0]]
+        dp = [0.0, 0.0, 0.0]
+        for i in range(3):
+            s = 0.0
+            for k in range(3):
+                s += J1[3 * i + k] * vel[k]
+            dp[i] = dt * s
         # the velocity error in NED: J1 diag(var) J1^T, plus the heading error turning the horizontal velocity
         north, east = dp[0] / dt if dt else 0.0, dp[1] / dt if dt else 0.0
         s_psi = self.heading[1][0][0]
         # the heading error turns the horizontal velocity; pitch and roll errors tilt surge and sway into depth
         down = vel[0] * vel[0] * self.pitch[1][0][0] + vel[1] * vel[1] * self.roll[1][0][0]
-        turn = ((east * east * s_psi, -east * north * s_psi, 0.0), (-east * north * s_psi, north * north * s_psi, 0.0),
-                (0.0, 0.0, down))
+        cross = -east * north * s_psi
+        turn = [east * east * s_psi, cross, 0.0, cross, north * north * s_psi, 0.0, 0.0, 0.0, down]
         scale, turning = 2.0 * self.params.velocity_error_time * dt, 2.0 * self.params.attitude_error_time * dt
-        Jvar = [list(map(mul, row, var)) for row in J]  # J[i][k] var[k], then times J[j][k]: the same products
-        Q = [[scale * sum(map(mul, Jvar[i], J[j])) + turning * turn[i][j] for j in range(3)] for i in range(3)]
+        Q = []
+        for i in range(3):
+            row = []
+            for j in range(3):
+                s = 0.0
+                for k in range(3):
+                    s += J1[3 * i + k] * var[k] * J1[3 * j + k]
+                row.append(scale * s + turning * turn[3 * i + j])
+            Q.append(row)
         self.position = _moved(self.position, dp, Q)
         return dp, Q
 
@@ -286,8 +303,6 @@ class NavigationFilter:
         return (*(math.sqrt(P[i][i]) for i in range(3)), math.sqrt(self.roll[1][0][0]),
                 math.sqrt(self.pitch[1][0][0]), math.sqrt(self.heading[1][0][0]),
                 *(math.sqrt(axis[1][0][0]) for axis in self.velocity), *(math.sqrt(v + white) for v in rate_var))
-
-    _last_dt = 0.01
 
     def position_covariance(self) -> tuple[float, ...]:
         """(P_xx, P_xy, P_xz, P_yy, P_yz, P_zz) in m^2."""

@@ -13,3 +13,26 @@ cpdef list transpose(list a)
 
 @cython.locals(i=Py_ssize_t, j=Py_ssize_t, ra=list, rb=list, row=list, total=list)
 cpdef list add(list a, list b)
+
+
+@cython.locals(i=Py_ssize_t, j=Py_ssize_t, row=list)
+cdef void _flat(list a, Py_ssize_t n, Py_ssize_t m, double *out) except *
+
+
+@cython.locals(n=Py_ssize_t, m=Py_ssize_t, i=Py_ssize_t, j=Py_ssize_t, k=Py_ssize_t, s=double, nis=double,
+               new=list, nu=list, S=list, Pf=double[9], Hf=double[9], HP=double[9])
+cpdef tuple innovation(list x, list P, list H, list R, list z, residual=*)
+
+
+@cython.locals(n=Py_ssize_t, m=Py_ssize_t, i=Py_ssize_t, j=Py_ssize_t, k=Py_ssize_t, s=double, t=double,
+               new=list, updated=list, covariance=list, Pf=double[9], Hf=double[9], Rf=double[9], Sf=double[9],
+               PHt=double[9], K=double[9], A=double[9], AP=double[9], KR=double[9])
+cpdef tuple update(list x, list P, list H, list R, list nu, list S_inv)
+
+
+@cython.locals(a=double, b=double, d=double, b_new=double)
+cpdef list predict_integrator(list P, double c, double q_value, double q_bias)
+
+
+@cython.locals(a=double, b=double, d=double, nu=double, S=double, k0=double, k1=double)
+cpdef tuple update_value(list x, list P, double z, double R, residual=*)

@@ -81,6 +81,14 @@ def inverse(S: list[list[float]]) -> list[list[float]]:
             [C / det, -(a * h - b * g) / det, (a * e - b * d) / det]]
 
 
+def _flat(a: list[list[float]], n: int, m: int, out: list[float]) -> None:
+    """Copy the n x m matrix a (a list of rows) into out by rows of 3 (a C array in the compiled build)."""
+    for i in range(n):
+        row = a[i]
+        for j in range(m):
+            out[3 * i + j] = row[j]
+
+
 def innovation(x: list[float], P: list[list[float]], H: list[list[float]], R: list[list[float]], z: list[float],
                residual: Callable[[float, float], float] | None = None
                ) -> tuple[list[float], list[list[float]], list[list[float]], float]:
@@ -88,24 +96,101 @@ def innovation(x: list[float], P: list[list[float]], H: list[list[float]], R: li
 
     residual: nu = residual(z, H x) instead of z - H x (e.g. an angle wrapped to (-pi, pi]).
     """
-    predicted = [sum(map(mul, row, x)) for row in H]
-    nu = [residual(a, b) if residual else a - b for a, b in zip(z, predicted)]
-    S = add(matmul(matmul(H, P), transpose(H)), R)
+    n, m = len(x), len(z)
+    Pf, Hf, HP = [0.0] * 9, [0.0] * 9, [0.0] * 9  # P, H and H P by rows of 3: C arrays in the compiled build
+    _flat(P, n, n, Pf)
+    _flat(H, m, n, Hf)
+    nu = []
+    for i in range(m):
+        s = 0.0
+        for k in range(n):
+            s += Hf[3 * i + k] * x[k]
+        nu.append(residual(z[i], s) if residual else z[i] - s)
+    for i in range(m):
+        for j in range(n):
+            s = 0.0
+            for k in range(n):
+                s += Hf[3 * i + k] * Pf[3 * k + j]
+            HP[3 * i + j] = s
+    S = []
+    for i in range(m):
+        new = []
+        for j in range(m):
+            s = 0.0
+            for k in range(n):
+                s += HP[3 * i + k] * Hf[3 * j + k]
+            new.append(s + R[i][j])
+        S.append(new)
     S_inv = inverse(S)
-    nis = sum(nu[i] * S_inv[i][j] * nu[j] for i in range(len(nu)) for j in range(len(nu)))
+    nis = 0.0
+    for i in range(m):
+        for j in range(m):
+            nis += nu[i] * S_inv[i][j] * nu[j]
     return nu, S, S_inv, nis
 
 
 def update(x: list[float], P: list[list[float]], H: list[list[float]], R: list[list[float]], nu: list[float],
            S_inv: list[list[float]]) -> tuple[list[float], list[list[float]]]:
-    """The Joseph-form update by innovation nu with S^-1 = S_inv: (x + K nu, (I - K H) P (I - K H)^T + K R K^T)."""
-    K = matmul(matmul(P, transpose(H)), S_inv)
-    x = [s + sum(map(mul, row, nu)) for s, row in zip(x, K)]
-    n = len(x)
-    H_columns = list(zip(*H))
-    I_KH = [[(1.0 if i == j else 0.0) - sum(map(mul, K[i], H_columns[j])) for j in range(n)] for i in range(n)]
-    P = add(matmul(matmul(I_KH, P), transpose(I_KH)), matmul(matmul(K, R), transpose(K)))
-    return x, P
+    """The Joseph-form update by innovation nu with S^-1 = S_inv: (x + K nu, (I - K H) P (I - K H)^T + K R K^T).
+
+    K = (P H^T) S^-1; the products are formed as written, each sum from its first term.
+    """
+    n, m = len(x), len(nu)
+    # the operands, P H^T, K, A = I - K H, A P and K R, by rows of 3: C arrays in the compiled build
+    Pf, Hf, Rf, Sf = [0.0] * 9, [0.0] * 9, [0.0] * 9, [0.0] * 9
+    PHt, K, A, AP, KR = [0.0] * 9, [0.0] * 9, [0.0] * 9, [0.0] * 9, [0.0] * 9
+    _flat(P, n, n, Pf)
+    _flat(H, m, n, Hf)
+    _flat(R, m, m, Rf)
+    _flat(S_inv, m, m, Sf)
+    for i in range(n):
+        for j in range(m):
+            s = 0.0
+            for k in range(n):
+                s += Pf[3 * i + k] * Hf[3 * j + k]
+            PHt[3 * i + j] = s
+    for i in range(n):
+        for j in range(m):
+            s = 0.0
+            for k in range(m):
+                s += PHt[3 * i + k] * Sf[3 * k + j]
+            K[3 * i + j] = s
+    updated = []
+    for i in range(n):
+        s = 0.0
+        for k in range(m):
+            s += K[3 * i + k] * nu[k]
+        updated.append(x[i] + s)
+    for i in range(n):
+        for j in range(n):
+            s = 0.0
+            for k in range(m):
+                s += K[3 * i + k] * Hf[3 * k + j]
+            A[3 * i + j] = (1.0 if i == j else 0.0) - s
+    for i in range(n):
+        for j in range(n):
+            s = 0.0
+            for k in range(n):
+                s += A[3 * i + k] * Pf[3 * k + j]
+            AP[3 * i + j] = s
+        for j in range(m):
+            s = 0.0
+            for k in range(m):
+                s += K[3 * i + k] * Rf[3 * k + j]
+            KR[3 * i + j] = s
+    covariance = []
+    for i in range(n):
+        new = []
+        for j in range(n):
+            s = 0.0
+            for k in range(n):
+                s += AP[3 * i + k] * A[3 * j + k]
+            t = 0.0
+            for k in range(m):
+                t += KR[3 * i + k] * K[3 * j + k]
+            new.append(s + t)
+        covariance.append(new)
+    return updated, covariance
 
 
 def predict_integrator(P: list[list[float]], c: float, q_value: float, q_bias: float) -> list[list[float]]:

@@ -12,5 +12,17 @@ cdef class _Clock:
     cpdef bint due(self, double t, double step)
 
 
-@cython.locals(x2pi=double, g2rad=double)
 cpdef double _normal(object g) except? -1.0
+
+
+@cython.locals(x2pi=double, g2rad=double, draws=list)
+cpdef list _normals(object g, Py_ssize_t n)
+
+
+cdef class SensorSuite:
+    cdef public object params, step, imu_period, clocks, random, gyro_bias, accel_bias, heading_error, values
+    cdef public object flags, pending, velocity_ned, schedule
+
+    @cython.locals(T=double, white=double, eps=list, walk=double, tau=double, noise=double, i=Py_ssize_t,
+                   u=double, vv=double, w=double, ned=tuple, a=list, body=double)
+    cpdef _imu(self, tuple state, J)

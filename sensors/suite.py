@@ -93,17 +93,27 @@ TWO_PI = 2.0 * math.pi
 
 
 def _normal(g: random.Random) -> float:
-    """A standard normal draw of g: random.gauss(0, 1)'s value and g's state after it (Box-Muller on two
-    uniforms, the pair's second draw kept in g.gauss_next for the next call), without random.gauss's Python
-    frame in the compiled build."""
-    z = g.gauss_next  # pyright: ignore[reportAttributeAccessIssue] (random.Random's, in getstate(); no stub)
-    g.gauss_next = None  # pyright: ignore[reportAttributeAccessIssue]
-    if z is None:
-        x2pi = g.random() * TWO_PI
-        g2rad = math.sqrt(-2.0 * math.log(1.0 - g.random()))
-        z = math.cos(x2pi) * g2rad
-        g.gauss_next = math.sin(x2pi) * g2rad  # pyright: ignore[reportAttributeAccessIssue]
-    return z
+    """A standard normal draw of g: random.gauss(0, 1)'s value and g's state after it."""
+    return _normals(g, 1)[0]
+
+
+def _normals(g: random.Random, n: int) -> list[float]:
+    """n standard normal draws of g, those of n calls of random.gauss(0, 1), g left as they leave it (Box-Muller
+    on two uniforms, the pair's second draw kept in g.gauss_next for the next draw), with g.gauss_next read and
+    written once and no random.gauss Python frame in the compiled build."""
+    draws = []
+    held = g.gauss_next  # pyright: ignore[reportAttributeAccessIssue] (random.Random's, in getstate(); no stub)
+    while len(draws) < n:
+        if held is not None:
+            draws.append(held)
+            held = None
+        else:
+            x2pi = g.random() * TWO_PI
+            g2rad = math.sqrt(-2.0 * math.log(1.0 - g.random()))
+            draws.append(math.cos(x2pi) * g2rad)
+            held = math.sin(x2pi) * g2rad
+    g.gauss_next = held  # pyright: ignore[reportAttributeAccessIssue]
+    return draws
 
 
 class SensorSuite:
@@ -137,9 +147,9 @@ class SensorSuite:
         self.pending = deque()  # acoustic fixes on their way: (arrival time, ping time, x, y, z, std)
         self.velocity_ned = None  # at the last IMU sample, m/s
         # per sensor: its clock, its sampling, the flag its sample raises (the acoustic fix's: on arrival)
-        self.schedule = tuple((self.clocks[name], take, None if name == "usbl" else f"{name}_new")
-                              for name, take in (("imu", self._imu), ("ahrs", self._ahrs), ("dvl", self._dvl),
-                                                 ("depth", self._depth), ("usbl", self._ping)))
+        takes = {"imu": self._imu, "ahrs": self._ahrs, "dvl": self._dvl, "depth": self._depth, "usbl": self._ping}
+        self.schedule = tuple([(self.clocks[name], take, None if name == "usbl" else f"{name}_new")
+                               for name, take in takes.items()])
 
     def sample(self, t: float, state: tuple[float, ...]) -> tuple[tuple[float, ...], tuple[bool, ...]]:
         """Take the samples due at time t (s) from the true `state` (12 values); return `outputs()`."""
@@ -160,24 +170,27 @@ class SensorSuite:
         return tuple(self.values.values()), tuple(self.flags.values())
 
     def _imu(self, state: tuple[float, ...], J: tuple[tuple[float, ...], ...]) -> None:
-        p, g, T = self.params, self.random["imu"], self.imu_period
+        p, T = self.params, self.imu_period
         v, white = self.values, 1.0 / math.sqrt(T)  # white noise of density N sampled every T s: N / sqrt(T)
+        eps = _normals(self.random["imu"], 12)  # per gyro axis its bias step and its noise, then the same per
+        walk, tau, noise = p.gyro_bias_walk, p.gyro_bias_tau, p.gyro_noise_density * white  # accelerometer axis
         for i in range(3):
-            self.gyro_bias[i] = bias_step(self.gyro_bias[i], p.gyro_bias_walk, p.gyro_bias_tau, T, _normal(g))
-            v[GYRO_KEYS[i]] = state[9 + i] + self.gyro_bias[i] + p.gyro_noise_density * white * _normal(g)
+            self.gyro_bias[i] = bias_step(self.gyro_bias[i], walk, tau, T, eps[2 * i])
+            v[GYRO_KEYS[i]] = state[9 + i] + self.gyro_bias[i] + noise * eps[2 * i + 1]
             v[GYRO_BIAS_KEYS[i]] = self.gyro_bias[i]
         # the mean specific force over the last period (a delta-velocity IMU), in the body axes now
         u, vv, w = state[6], state[7], state[8]
-        ned = tuple(J[i][0] * u + J[i][1] * vv + J[i][2] * w for i in range(3))
+        ned = (J[0][0] * u + J[0][1] * vv + J[0][2] * w, J[1][0] * u + J[1][1] * vv + J[1][2] * w,
+               J[2][0] * u + J[2][1] * vv + J[2][2] * w)
         previous = self.velocity_ned or ned
-        a = [(ned[i] - previous[i]) / T for i in range(3)]
+        a = [(ned[0] - previous[0]) / T, (ned[1] - previous[1]) / T, (ned[2] - previous[2]) / T]
         a[2] -= p.gravity
         self.velocity_ned = ned
+        walk, tau, noise = p.accel_bias_walk, p.accel_bias_tau, p.accel_noise_density * white
         for i in range(3):
-            self.accel_bias[i] = bias_step(self.accel_bias[i], p.accel_bias_walk, p.accel_bias_tau, T,
-                                           _normal(g))
+            self.accel_bias[i] = bias_step(self.accel_bias[i], walk, tau, T, eps[6 + 2 * i])
             body = J[0][i] * a[0] + J[1][i] * a[1] + J[2][i] * a[2]
-            v[ACCEL_KEYS[i]] = body + self.accel_bias[i] + p.accel_noise_density * white * _normal(g)
+            v[ACCEL_KEYS[i]] = body + self.accel_bias[i] + noise * eps[7 + 2 * i]
 
     def _ahrs(self, state: tuple[float, ...], J: tuple[tuple[float, ...], ...]) -> None:
         p, g = self.params, self.random["ahrs"]
@@ -198,7 +211,7 @@ class SensorSuite:
         if valid:
             std = dvl_std(p, state[6], state[7], state[8])
             v = self.values
-            v["dvl_u"], v["dvl_v"], v["dvl_w"] = (state[6 + i] + std * eps[i] for i in range(3))
+            v["dvl_u"], v["dvl_v"], v["dvl_w"] = [state[6 + i] + std * eps[i] for i in range(3)]
             v["dvl_std"] = std
 
     def _depth(self, state: tuple[float, ...], J: tuple[tuple[float, ...], ...]) -> None:
@@ -213,7 +226,7 @@ class SensorSuite:
         if not lost:
             t_ping = self.clocks["usbl"].start + (self.clocks["usbl"].k - 1) * p.usbl_period
             std = usbl_std(p, state[0], state[1], state[2])
-            self.pending.append((t_ping + p.usbl_latency, t_ping, *(state[i] + std * eps[i] for i in range(3)), std))
+            self.pending.append((t_ping + p.usbl_latency, t_ping, *[state[i] + std * eps[i] for i in range(3)], std))
 
     def _deliver(self, t: float) -> None:
         """Hand over the newest acoustic fix whose arrival time has come (older ones due now are superseded)."""
@@ -242,7 +255,7 @@ class SensorSuite:
         self.gyro_bias, self.accel_bias = list(snapshot["gyro_bias"]), list(snapshot["accel_bias"])
         self.heading_error = snapshot["heading_error"]
         self.values, self.flags = dict(snapshot["values"]), dict(snapshot["flags"])
-        self.pending = deque(tuple(f) for f in snapshot["pending"])
+        self.pending = deque([tuple(f) for f in snapshot["pending"]])
         self.velocity_ned = None if snapshot["velocity_ned"] is None else tuple(snapshot["velocity_ned"])
 
 

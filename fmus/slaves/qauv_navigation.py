@@ -34,6 +34,9 @@ MEASUREMENT_INPUTS = (
     ("dvl_v", "m/s"), ("dvl_w", "m/s"), ("depth", "m"), ("usbl_x", "m"), ("usbl_y", "m"), ("usbl_z", "m"),
     ("usbl_time", "s"), ("usbl_std", "m"), ("dvl_std", "m/s"))
 FLAG_INPUTS = ("imu_new", "ahrs_new", "dvl_new", "dvl_valid", "depth_new", "usbl_new", "usbl_valid")
+MEASUREMENT_INPUT_NAMES = tuple(n for n, _ in MEASUREMENT_INPUTS)
+#: The Integer outputs of the gates' refusals, one per sensor of SENSORS.
+REJECTED_OUTPUTS = tuple(f"rejected_{s}" for s in SENSORS)
 COVARIANCE = ("P_xx", "P_xy", "P_xz", "P_yy", "P_yz", "P_zz")
 BIASES = (("gyro_bias_p_est", "rad/s"), ("gyro_bias_q_est", "rad/s"), ("gyro_bias_r_est", "rad/s"),
           ("accel_bias_x_est", "m/s2"), ("accel_bias_y_est", "m/s2"), ("accel_bias_z_est", "m/s2"))
@@ -56,8 +59,8 @@ class QAUVNavigation(QAUVSlave):
         + tuple(real(f"nis_{s}", "output", "", f"normalised innovation squared of the last {s} measurement")
                 for s in SENSORS)
         + tuple(real(n, "output", u, f"estimated {n[:-4].replace('_', ' ')}") for n, u in BIASES)
-        + tuple(Var(f"rejected_{s}", int, "output", "", f"{s} measurements refused by the chi-square gate", 0)
-                for s in SENSORS)
+        + tuple(Var(name, int, "output", "", f"{s} measurements refused by the chi-square gate", 0)
+                for name, s in zip(REJECTED_OUTPUTS, SENSORS))
         + (Var("position_resets", int, "output", "", "acoustic fixes taken as the position after a lock-out "
                "(fix_reset_after refused in a row)", 0),)
         + parameter_vars(_DEFAULTS, NAVIGATION_PARAMETER_DOC)
@@ -90,13 +93,13 @@ class QAUVNavigation(QAUVSlave):
         return self.output_values()
 
     def _take(self, t: float, measurements: Sequence[float], dt: float | None = None) -> None:
-        self.filter.step(t, dict(zip((n for n, _ in MEASUREMENT_INPUTS), measurements)),
+        self.filter.step(t, dict(zip(MEASUREMENT_INPUT_NAMES, measurements)),
                          {n: bool(getattr(self, n)) for n in FLAG_INPUTS}, dt)
         self._publish_counts()
 
     def _publish_counts(self) -> None:
-        for s in SENSORS:
-            setattr(self, f"rejected_{s}", self.filter.rejected[s])
+        for name, s in zip(REJECTED_OUTPUTS, SENSORS):
+            setattr(self, name, self.filter.rejected[s])
         self.position_resets = self.filter.position_resets
 
     def snapshot(self) -> dict[str, Any]:
