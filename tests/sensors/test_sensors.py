@@ -206,3 +206,16 @@ def test_the_normal_draws_are_random_gauss_and_leave_the_generator_as_it_does():
         assert _normal(ours) == theirs.gauss(0.0, 1.0)
         if k % 1000 == 0:
             assert ours.getstate() == theirs.getstate()
+
+
+def test_a_batch_of_normal_draws_is_that_many_random_gauss_calls():
+    """sensors.suite._normals(g, n): the values of n random.gauss(0, 1) calls and the generator's state after them,
+    for odd and even n and whether or not a pair's second draw is held when the batch starts."""
+    import random
+
+    from qauv.sensors.suite import _normals
+
+    ours, theirs = random.Random("qauv-sensors/7/imu"), random.Random("qauv-sensors/7/imu")
+    for n in (1, 12, 3, 2, 5, 12, 1, 1, 12, 7):
+        assert _normals(ours, n) == [theirs.gauss(0.0, 1.0) for _ in range(n)]
+        assert ours.getstate() == theirs.getstate()
