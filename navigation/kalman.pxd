@@ -19,14 +19,18 @@ cpdef list add(list a, list b)
 cdef void _flat(list a, Py_ssize_t n, Py_ssize_t m, double *out) except *
 
 
-@cython.locals(n=Py_ssize_t, m=Py_ssize_t, i=Py_ssize_t, j=Py_ssize_t, k=Py_ssize_t, s=double, nis=double,
-               new=list, nu=list, S=list, Pf=double[9], Hf=double[9], HP=double[9])
+@cython.locals(i=Py_ssize_t, j=Py_ssize_t, k=Py_ssize_t, s=double)
+cdef void _times(double *a, double *b, double *out, Py_ssize_t n, Py_ssize_t m, Py_ssize_t p, bint transposed) noexcept
+
+
+@cython.locals(n=Py_ssize_t, m=Py_ssize_t, i=Py_ssize_t, k=Py_ssize_t, s=double, nis=double,
+               nu=list, S=list, Pf=double[9], Hf=double[9], HP=double[9], HPHt=double[9])
 cpdef tuple innovation(list x, list P, list H, list R, list z, residual=*)
 
 
-@cython.locals(n=Py_ssize_t, m=Py_ssize_t, i=Py_ssize_t, j=Py_ssize_t, k=Py_ssize_t, s=double, t=double,
-               new=list, updated=list, covariance=list, Pf=double[9], Hf=double[9], Rf=double[9], Sf=double[9],
-               PHt=double[9], K=double[9], A=double[9], AP=double[9], KR=double[9])
+@cython.locals(n=Py_ssize_t, m=Py_ssize_t, i=Py_ssize_t, j=Py_ssize_t, k=Py_ssize_t, s=double, updated=list,
+               Pf=double[9], Hf=double[9], Rf=double[9], Sf=double[9], PHt=double[9], K=double[9], A=double[9],
+               AP=double[9], KR=double[9], APAt=double[9], KRKt=double[9])
 cpdef tuple update(list x, list P, list H, list R, list nu, list S_inv)
 
 

@@ -89,6 +89,17 @@ def _flat(a: list[list[float]], n: int, m: int, out: list[float]) -> None:
             out[3 * i + j] = row[j]
 
 
+def _times(a: list[float], b: list[float], out: list[float], n: int, m: int, p: int, transposed: bool) -> None:
+    """out = a b (a: n x m, b: m x p), or a b^T with b p x m when `transposed`; matrices by rows of 3 (C arrays in
+    the compiled build); each sum of products from its first term."""
+    for i in range(n):
+        for j in range(p):
+            s = 0.0
+            for k in range(m):
+                s += a[3 * i + k] * (b[3 * j + k] if transposed else b[3 * k + j])
+            out[3 * i + j] = s
+
+
 def innovation(x: list[float], P: list[list[float]], H: list[list[float]], R: list[list[float]], z: list[float],
                residual: Callable[[float, float], float] | None = None
                ) -> tuple[list[float], list[list[float]], list[list[float]], float]:
@@ -97,7 +108,8 @@ def innovation(x: list[float], P: list[list[float]], H: list[list[float]], R: li
     residual: nu = residual(z, H x) instead of z - H x (e.g. an angle wrapped to (-pi, pi]).
     """
     n, m = len(x), len(z)
-    Pf, Hf, HP = [0.0] * 9, [0.0] * 9, [0.0] * 9  # P, H and H P by rows of 3: C arrays in the compiled build
+    # P, H, H P and H P H^T by rows of 3: C arrays in the compiled build
+    Pf, Hf, HP, HPHt = [0.0] * 9, [0.0] * 9, [0.0] * 9, [0.0] * 9
     _flat(P, n, n, Pf)
     _flat(H, m, n, Hf)
     nu = []
@@ -106,21 +118,9 @@ def innovation(x: list[float], P: list[list[float]], H: list[list[float]], R: li
         for k in range(n):
             s += Hf[3 * i + k] * x[k]
         nu.append(residual(z[i], s) if residual else z[i] - s)
-    for i in range(m):
-        for j in range(n):
-            s = 0.0
-            for k in range(n):
-                s += Hf[3 * i + k] * Pf[3 * k + j]
-            HP[3 * i + j] = s
-    S = []
-    for i in range(m):
-        new = []
-        for j in range(m):
-            s = 0.0
-            for k in range(n):
-                s += HP[3 * i + k] * Hf[3 * j + k]
-            new.append(s + R[i][j])
-        S.append(new)
+    _times(Hf, Pf, HP, m, n, n, False)
+    _times(HP, Hf, HPHt, m, n, m, True)
+    S = [[HPHt[3 * i + j] + R[i][j] for j in range(m)] for i in range(m)]
     S_inv = inverse(S)
     nis = 0.0
     for i in range(m):
@@ -136,61 +136,30 @@ def update(x: list[float], P: list[list[float]], H: list[list[float]], R: list[l
     K = (P H^T) S^-1; the products are formed as written, each sum from its first term.
     """
     n, m = len(x), len(nu)
-    # the operands, P H^T, K, A = I - K H, A P and K R, by rows of 3: C arrays in the compiled build
+    # the operands and the products (A = I - K H) by rows of 3: C arrays in the compiled build
     Pf, Hf, Rf, Sf = [0.0] * 9, [0.0] * 9, [0.0] * 9, [0.0] * 9
-    PHt, K, A, AP, KR = [0.0] * 9, [0.0] * 9, [0.0] * 9, [0.0] * 9, [0.0] * 9
+    PHt, K, A, AP, KR, APAt, KRKt = [0.0] * 9, [0.0] * 9, [0.0] * 9, [0.0] * 9, [0.0] * 9, [0.0] * 9, [0.0] * 9
     _flat(P, n, n, Pf)
     _flat(H, m, n, Hf)
     _flat(R, m, m, Rf)
     _flat(S_inv, m, m, Sf)
-    for i in range(n):
-        for j in range(m):
-            s = 0.0
-            for k in range(n):
-                s += Pf[3 * i + k] * Hf[3 * j + k]
-            PHt[3 * i + j] = s
-    for i in range(n):
-        for j in range(m):
-            s = 0.0
-            for k in range(m):
-                s += PHt[3 * i + k] * Sf[3 * k + j]
-            K[3 * i + j] = s
+    _times(Pf, Hf, PHt, n, n, m, True)
+    _times(PHt, Sf, K, n, m, m, False)
     updated = []
     for i in range(n):
         s = 0.0
         for k in range(m):
             s += K[3 * i + k] * nu[k]
         updated.append(x[i] + s)
+    _times(K, Hf, A, n, m, n, False)  # K H, then I - K H
     for i in range(n):
         for j in range(n):
-            s = 0.0
-            for k in range(m):
-                s += K[3 * i + k] * Hf[3 * k + j]
-            A[3 * i + j] = (1.0 if i == j else 0.0) - s
-    for i in range(n):
-        for j in range(n):
-            s = 0.0
-            for k in range(n):
-                s += A[3 * i + k] * Pf[3 * k + j]
-            AP[3 * i + j] = s
-        for j in range(m):
-            s = 0.0
-            for k in range(m):
-                s += K[3 * i + k] * Rf[3 * k + j]
-            KR[3 * i + j] = s
-    covariance = []
-    for i in range(n):
-        new = []
-        for j in range(n):
-            s = 0.0
-            for k in range(n):
-                s += AP[3 * i + k] * A[3 * j + k]
-            t = 0.0
-            for k in range(m):
-                t += KR[3 * i + k] * K[3 * j + k]
-            new.append(s + t)
-        covariance.append(new)
-    return updated, covariance
+            A[3 * i + j] = (1.0 if i == j else 0.0) - A[3 * i + j]
+    _times(A, Pf, AP, n, n, n, False)
+    _times(K, Rf, KR, n, m, m, False)
+    _times(AP, A, APAt, n, n, n, True)
+    _times(KR, K, KRKt, n, m, n, True)
+    return updated, [[APAt[3 * i + j] + KRKt[3 * i + j] for j in range(n)] for i in range(n)]
 
 
 def predict_integrator(P: list[list[float]], c: float, q_value: float, q_bias: float) -> list[list[float]]:

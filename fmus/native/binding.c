@@ -1033,24 +1033,29 @@ static int read_inputs(Component *c)
     return 1;
 }
 
+/* Copy `values` into out if it is a tuple of n floats; 0 if not (out may be partly written then). */
+static int floats_into(PyObject *values, Py_ssize_t n, double out[])
+{
+    Py_ssize_t i;
+
+    if (!PyTuple_CheckExact(values) || PyTuple_GET_SIZE(values) != n) {
+        return 0;
+    }
+    for (i = 0; i < n; i++) {
+        PyObject *value = PyTuple_GET_ITEM(values, i);
+        if (!PyFloat_CheckExact(value)) {
+            return 0;
+        }
+        out[i] = PyFloat_AS_DOUBLE(value);
+    }
+    return 1;
+}
+
 /* Write `outputs` into the output slots if it is a tuple of n_outputs floats; 0 if not (then some slots
  * may be written: the caller has the slave write them all). */
 static int write_outputs(Component *c, PyObject *outputs)
 {
-    double *reals = (double *)c->reals.buf;
-    Py_ssize_t i;
-
-    if (!PyTuple_CheckExact(outputs) || PyTuple_GET_SIZE(outputs) != c->n_outputs) {
-        return 0;
-    }
-    for (i = 0; i < c->n_outputs; i++) {
-        PyObject *value = PyTuple_GET_ITEM(outputs, i);
-        if (!PyFloat_CheckExact(value)) {
-            return 0;
-        }
-        reals[i] = PyFloat_AS_DOUBLE(value);
-    }
-    return 1;
+    return floats_into(outputs, c->n_outputs, (double *)c->reals.buf);
 }
 
 /* Have the slave log the pending exception as the reason of a refused step (step_refused); NULL if that
@@ -1860,24 +1865,6 @@ static int rate_in_c(Component *c, double dx[])
     return result == 0 ? 1 : result == 1 || !PyErr_Occurred() ? 0 : -1;
 }
 
-/* Copy `result` into dx if it is a tuple of n_states floats; 0 if not (dx may be partly written then). */
-static int read_derivatives(Component *c, PyObject *result, fmi2Real dx[])
-{
-    Py_ssize_t i;
-
-    if (!PyTuple_CheckExact(result) || PyTuple_GET_SIZE(result) != c->n_states) {
-        return 0;
-    }
-    for (i = 0; i < c->n_states; i++) {
-        PyObject *value = PyTuple_GET_ITEM(result, i);
-        if (!PyFloat_CheckExact(value)) {
-            return 0;
-        }
-        dx[i] = PyFloat_AS_DOUBLE(value);
-    }
-    return 1;
-}
-
 /* The slave's derivatives at c->time into dx (n_states values) and the der(<state>) slots: the compiled
  * right-hand side's, else derivative_function()'s, else the checked route's; `call` names the FMI call in
  * messages. Holds the GIL itself. */
@@ -1901,7 +1888,7 @@ static fmi2Status evaluate_derivatives(Component *c, fmi2Real dx[], const char *
     } else if (result == NULL) {
         report_exception(c, call);
     } else if (result != Py_None) { /* None: refused, the reason is logged */
-        if (read_derivatives(c, result, dx)) {
+        if (floats_into(result, c->n_states, dx)) {
             status = fmi2OK;
         } else {
             PyErr_Format(PyExc_TypeError, "the slave's derivatives are not a tuple of %zd floats", c->n_states);
