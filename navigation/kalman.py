@@ -1,67 +1,18 @@
-"""The linear Kalman filter's predict and update on small dense matrices (lists of rows), standard library only.
+"""The linear Kalman filter's steps on small dense matrices (lists of rows), standard library only.
 
 The navigation filter (navigation.filter) is a cascade of filters of 2 or 3 states; these are their
-steps, written once: x' = F x + u, P' = F P F^T + Q; and the Joseph-form update
-K = P H^T S^-1, x += K nu, P = (I - K H) P (I - K H)^T + K R K^T for a scalar or 3-vector
-measurement (docs/navigation.md §2). Each sum of products adds its terms in order from 0; the loops are
-typed in the compiled build (kalman.pxd), where they run on C doubles.
+steps, written once: the innovation and the Joseph-form update K = P H^T S^-1, x += K nu,
+P = (I - K H) P (I - K H)^T + K R K^T for a scalar or 3-vector measurement, and the closed forms of a
+(value, bias) pair's prediction and update (docs/navigation.md §2). Each sum of products adds its
+terms in order from the first; the loops are typed in the compiled build (kalman.pxd), where they run
+on C doubles.
 """
 from __future__ import annotations
 
-from operator import mul
 from typing import TYPE_CHECKING
 
 if TYPE_CHECKING:
     from collections.abc import Callable
-
-
-def matmul(a: list[list[float]], b: list[list[float]]) -> list[list[float]]:
-    """a b for matrices as lists of rows."""
-    n, m, p = len(a), len(b), len(b[0])
-    product = []
-    for i in range(n):
-        row = a[i]
-        new = []
-        for j in range(p):
-            s = 0.0
-            for k in range(m):
-                column = b[k]
-                s += row[k] * column[j]
-            new.append(s)
-        product.append(new)
-    return product
-
-
-def transpose(a: list[list[float]]) -> list[list[float]]:
-    n, m = len(a), len(a[0])
-    result = []
-    for j in range(m):
-        column = []
-        for i in range(n):
-            row = a[i]
-            column.append(row[j])
-        result.append(column)
-    return result
-
-
-def add(a: list[list[float]], b: list[list[float]]) -> list[list[float]]:
-    total = []
-    for i in range(len(a)):
-        ra, rb = a[i], b[i]
-        row = []
-        for j in range(len(ra)):
-            row.append(ra[j] + rb[j])
-        total.append(row)
-    return total
-
-
-def predict(x: list[float], P: list[list[float]], F: list[list[float]], Q: list[list[float]],
-            u: list[float] | None = None) -> tuple[list[float], list[list[float]]]:
-    """(F x + u, F P F^T + Q)."""
-    x = [sum(map(mul, row, x)) for row in F]
-    if u is not None:
-        x = [s + d for s, d in zip(x, u)]
-    return x, add(matmul(matmul(F, P), transpose(F)), Q)
 
 
 def inverse(S: list[list[float]]) -> list[list[float]]:
