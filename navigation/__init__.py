@@ -2,8 +2,9 @@
 
 Standard library only: the QAUVNavigation FMU carries this package (docs/navigation.md).
 """
-from .filter import SENSORS, STATES, NavigationFilter
+from .filter import FLAG_INPUTS, MEASUREMENT_INPUTS, SENSORS, STATES, NavigationFilter
 from .parameters import NAVIGATION_PARAMETER_DOC, NAVIGATION_PARAMETER_NAMES, NavigationParameters
 
-__all__ = ["SENSORS", "STATES", "NavigationFilter", "NAVIGATION_PARAMETER_DOC", "NAVIGATION_PARAMETER_NAMES",
+__all__ = ["FLAG_INPUTS", "MEASUREMENT_INPUTS",
+           "SENSORS", "STATES", "NavigationFilter", "NAVIGATION_PARAMETER_DOC", "NAVIGATION_PARAMETER_NAMES",
            "NavigationParameters"]

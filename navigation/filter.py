@@ -25,6 +25,15 @@ if TYPE_CHECKING:
 STATES = ("x", "y", "z", "phi", "theta", "psi", "u", "v", "w", "p", "q", "r")
 #: The NIS of each sensor's last update, and the count of measurements each gate refused.
 SENSORS = ("ahrs", "dvl", "depth", "usbl")
+#: The sensors' Real outputs the filter reads, (name, unit): QAUVSensors' outputs of these names (the true
+#: biases, for evaluation only, are not among them).
+MEASUREMENT_INPUTS = (
+    ("gyro_p", "rad/s"), ("gyro_q", "rad/s"), ("gyro_r", "rad/s"), ("accel_x", "m/s2"), ("accel_y", "m/s2"),
+    ("accel_z", "m/s2"), ("ahrs_phi", "rad"), ("ahrs_theta", "rad"), ("ahrs_psi", "rad"), ("dvl_u", "m/s"),
+    ("dvl_v", "m/s"), ("dvl_w", "m/s"), ("depth", "m"), ("usbl_x", "m"), ("usbl_y", "m"), ("usbl_z", "m"),
+    ("usbl_time", "s"), ("usbl_std", "m"), ("dvl_std", "m/s"))
+#: The sensors' Boolean outputs the filter reads.
+FLAG_INPUTS = ("imu_new", "ahrs_new", "dvl_new", "dvl_valid", "depth_new", "usbl_new", "usbl_valid")
 
 
 def wrap(angle: float) -> float:

@@ -5,6 +5,7 @@ carry it. The numpy analysis API lives in `plant.analysis`, the python-control
 model in `plant.linear`.
 """
 from .dynamics import (
+    CURRENT_NAMES,
     STATE_DOC,
     STATE_NAMES,
     STATE_UNITS,
@@ -18,7 +19,8 @@ from .parameters import PARAMETER_DOC, PARAMETER_NAMES, ParameterError, VehicleP
 from .simulator import THETA_LIMIT, PlantSimulator, StepError
 from .thrusters import APPLIED_NAMES
 
-__all__ = ["STATE_DOC", "STATE_NAMES", "STATE_UNITS", "Vehicle", "generalized_force", "lagged_state_derivative", "n",
+__all__ = ["CURRENT_NAMES",
+           "STATE_DOC", "STATE_NAMES", "STATE_UNITS", "Vehicle", "generalized_force", "lagged_state_derivative", "n",
            "state_derivative", "APPLIED_NAMES",
            "PARAMETER_DOC", "PARAMETER_NAMES", "ParameterError", "VehicleParameters",
            "PlantSimulator", "StepError", "THETA_LIMIT"]

@@ -14,6 +14,8 @@ STATE_UNITS = ("m",) * 3 + ("rad",) * 3 + ("m/s",) * 3 + ("rad/s",) * 3
 STATE_DOC = ("north position", "east position", "depth (down)", "roll angle", "pitch angle",
              "yaw angle", "surge velocity", "sway velocity", "heave velocity", "roll rate",
              "pitch rate", "yaw rate")
+#: The water's velocity (north, east, down) in m/s: the plant's current inputs, the ocean's outputs.
+CURRENT_NAMES = ("current_north", "current_east", "current_down")
 
 
 class Vehicle:

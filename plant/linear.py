@@ -17,7 +17,7 @@ import control
 import numpy as np
 
 from .analysis import derivative, vehicle_for
-from .dynamics import STATE_NAMES
+from .dynamics import CURRENT_NAMES, STATE_NAMES
 from .parameters import require
 from .thrusters import APPLIED_NAMES
 
@@ -29,8 +29,6 @@ if TYPE_CHECKING:
     from .parameters import VehicleParameters
 
 INPUT_NAMES = ("F1", "F2", "F3", "F4")
-#: The water's velocity (north, east, down) in m/s: inputs of the model when asked for (the plant FMU's names).
-CURRENT_NAMES = ("current_north", "current_east", "current_down")
 #: Body velocities: the rows of B that thrust can reach (the others are kinematic).
 NU_NAMES = ("u", "v", "w", "p", "q", "r")
 #: Decoupled inputs, F = T Fbar: surge force, heave force (N), roll and pitch moment (N m).

@@ -21,7 +21,8 @@ from qauv.controller.tracker import OUTPUTS
 from qauv.cosim.engine.system import Component, Connection, System
 from qauv.errors import ConfigurationError
 from qauv.fmus.packaging.cache import fmu_dir as package_fmu_dir
-from qauv.plant import STATE_NAMES
+from qauv.navigation import FLAG_INPUTS, MEASUREMENT_INPUTS
+from qauv.plant import CURRENT_NAMES, STATE_NAMES
 
 TYPE_CHECKING = False  # typing.TYPE_CHECKING without loading typing; pyright and ruff take it as True
 if TYPE_CHECKING:
@@ -100,14 +101,12 @@ def sensing_connections(ocean: bool = False) -> list[Connection]:
     The filter's estimate, not the plant's states, feeds the controller; with `ocean`, the ocean's current
     feeds the plant. A list of Connection.
     """
-    from qauv.fmus.slaves import ocean_current, qauv_navigation  # inside: they load pythonfmu; sensing runs only
-
     links = [("plant", n, "sensors") for n in STATE_NAMES]
     links += [("sensors", n, "navigation")
-              for n in (*(n for n, _ in qauv_navigation.MEASUREMENT_INPUTS), *qauv_navigation.FLAG_INPUTS)]
+              for n in (*(n for n, _ in MEASUREMENT_INPUTS), *FLAG_INPUTS)]
     links += [("navigation", n, "controller") for n in STATE_NAMES]
     links += [("controller", f"F{i}", "plant") for i in range(1, 5)]
-    links += [("ocean", n, "plant") for n, _ in ocean_current.OUTPUTS] if ocean else []
+    links += [("ocean", n, "plant") for n in CURRENT_NAMES] if ocean else []
     return [Connection(source, name, target, name) for source, name, target in links]
 
 

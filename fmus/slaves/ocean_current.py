@@ -16,6 +16,7 @@ from ...ocean import (
     GaussMarkovCurrent,
     current_velocity,
 )
+from ...plant import CURRENT_NAMES
 from .slave_support import QAUVSlave, Var, parameter_vars, real
 
 TYPE_CHECKING = False  # typing.TYPE_CHECKING without importing typing; pyright and ruff take it as True
@@ -24,7 +25,7 @@ if TYPE_CHECKING:
     from typing import Any
 
 _DEFAULTS = CurrentParameters()
-OUTPUTS = (("current_north", "north"), ("current_east", "east"), ("current_down", "down"))
+OUTPUTS = tuple(zip(CURRENT_NAMES, ("north", "east", "down")))
 
 
 class OceanCurrent(QAUVSlave):

@@ -12,6 +12,8 @@ Standard library only (docs/navigation.md).
 from __future__ import annotations
 
 from ...navigation import (
+    FLAG_INPUTS,
+    MEASUREMENT_INPUTS,
     NAVIGATION_PARAMETER_DOC,
     NAVIGATION_PARAMETER_NAMES,
     SENSORS,
@@ -27,13 +29,6 @@ if TYPE_CHECKING:
     from typing import Any
 
 _DEFAULTS = NavigationParameters()
-#: The sensors' Real outputs the filter reads (the true biases, for evaluation only, are not among them).
-MEASUREMENT_INPUTS = (
-    ("gyro_p", "rad/s"), ("gyro_q", "rad/s"), ("gyro_r", "rad/s"), ("accel_x", "m/s2"), ("accel_y", "m/s2"),
-    ("accel_z", "m/s2"), ("ahrs_phi", "rad"), ("ahrs_theta", "rad"), ("ahrs_psi", "rad"), ("dvl_u", "m/s"),
-    ("dvl_v", "m/s"), ("dvl_w", "m/s"), ("depth", "m"), ("usbl_x", "m"), ("usbl_y", "m"), ("usbl_z", "m"),
-    ("usbl_time", "s"), ("usbl_std", "m"), ("dvl_std", "m/s"))
-FLAG_INPUTS = ("imu_new", "ahrs_new", "dvl_new", "dvl_valid", "depth_new", "usbl_new", "usbl_valid")
 MEASUREMENT_INPUT_NAMES = tuple(n for n, _ in MEASUREMENT_INPUTS)
 #: The Integer outputs of the gates' refusals, one per sensor of SENSORS.
 REJECTED_OUTPUTS = tuple(f"rejected_{s}" for s in SENSORS)

@@ -15,6 +15,7 @@ from array import array
 
 from ...plant import (
     APPLIED_NAMES,
+    CURRENT_NAMES,
     PARAMETER_DOC,
     PARAMETER_NAMES,
     STATE_DOC,
@@ -34,8 +35,6 @@ if TYPE_CHECKING:
     from typing import Any
 
 _DEFAULTS = VehicleParameters()
-#: The water's velocity in the NED frame (the outputs of OceanCurrent under the same names).
-CURRENT_INPUTS = ("current_north", "current_east", "current_down")
 #: QAUVPlantLag's default thruster time constant (s): the lag Type 4 assumes by default (controller.gains).
 LAG_DEFAULT = 0.1
 
@@ -46,7 +45,7 @@ def _variables(T_thruster: float) -> tuple[Var, ...]:
         tuple(real(f"F{i}", "input", "N", f"thrust command of thruster {i}; saturated to [F_min, F_max]")
               for i in range(1, 5))
         + tuple(real(n, "input", "m/s", f"{axis} velocity of the water (NED), held over the step; 0: still water")
-                for n, axis in zip(CURRENT_INPUTS, ("north", "east", "down")))
+                for n, axis in zip(CURRENT_NAMES, ("north", "east", "down")))
         + tuple(real(n, "output", u, d) for n, u, d in zip(STATE_NAMES, STATE_UNITS, STATE_DOC))
         + tuple(real(n, "output", "N", f"thrust of thruster {i} after saturation and the thruster lag")
                 for i, n in enumerate(APPLIED_NAMES, start=1))
@@ -67,7 +66,7 @@ class QAUVPlant(QAUVSlave):
     author = "qauv-fmi contributors"
     license = "MIT"
     VARIABLES = _variables(0.0)
-    INPUT_GROUPS = (4, len(CURRENT_INPUTS))  # F1..F4, the current
+    INPUT_GROUPS = (4, len(CURRENT_NAMES))  # F1..F4, the current
     #: Model Exchange: the 12 states x..r, the first Real outputs, under ideal thrusters.
     CONTINUOUS_STATES = len(STATE_NAMES)
 
