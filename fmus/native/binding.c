@@ -182,11 +182,9 @@ typedef struct {
     Py_ssize_t n_states;  /* the continuous states (Model Exchange), Real slots 0 .. n_states - 1 */
     Py_ssize_t der_slot;  /*   the Real slot of the first der(<state>), -1 for none */
     PyObject *derivatives; /*  bound binding_derivatives(t): their derivatives, a tuple of floats, or None */
-    PyObject *derivatives_of; /* the slave's derivative_function(): f(t, states, *inputs), both read here (the
-                               * fast path); NULL until asked for while stepping, again after a restart */
     rate_entry rate;      /*   the slave's derivative_entry(): its compiled right-hand side, called on the Real */
-    PyObject *rate_model; /*   slots with its model; Py_None: none; NULL until asked for, as derivatives_of */
-    PyObject *states;     /*   the tuple of the states passed last (NULL before), refilled while nobody holds it */
+    PyObject *rate_model; /*   slots with its model; Py_None: none; NULL until asked for while stepping, again
+                           *   after a restart */
     double time;          /*   the time of fmi2SetupExperiment, then of fmi2SetTime (s) */
     PyObject *time_value; /*   the float passed to derivatives last (NULL before) */
 } Component;
@@ -729,9 +727,7 @@ static void release_slave(Component *c)
     }
     Py_CLEAR(c->do_step);
     Py_CLEAR(c->derivatives);
-    Py_CLEAR(c->derivatives_of);
     Py_CLEAR(c->rate_model);
-    Py_CLEAR(c->states);
     Py_CLEAR(c->time_value);
     c->n_states = 0;
     Py_CLEAR(c->step);
@@ -921,8 +917,7 @@ static fmi2Status exit_initialization_mode(fmi2Component component)
     Py_XDECREF(result);
     c->stepping = status <= fmi2Warning && slave_started(c);
     c->stale = !c->stepping;
-    Py_CLEAR(c->derivatives_of); /* the model the slave started anew */
-    Py_CLEAR(c->rate_model);
+    Py_CLEAR(c->rate_model); /* the model the slave started anew */
     move(c, c->stepping ? fmi2OK : fmi2Error, c->me ? EVENT_MODE : STEP_COMPLETE, ERROR_STATE);
     PyGILState_Release(gil);
     return status;
@@ -1481,8 +1476,7 @@ static fmi2Status set_fmu_state(fmi2Component component, fmi2FMUstate state)
     status = finish(c, result != NULL ? fmi2OK : fmi2Error);
     c->stepping = slave_started(c);
     c->stale = 1;
-    Py_CLEAR(c->derivatives_of); /* the model may be another */
-    Py_CLEAR(c->rate_model);
+    Py_CLEAR(c->rate_model); /* the model may be another */
     /* Py_False: refused unread, nothing changed; any other failure may have restored part of it */
     move(c, status, held->state, result == Py_False ? c->state : ERROR_STATE);
     Py_XDECREF(result);
@@ -1758,57 +1752,6 @@ static fmi2Status get_continuous_states(fmi2Component component, fmi2Real x[], s
     return status;
 }
 
-/* Update c->states to a tuple of the continuous states (Real slots 0 .. n_states - 1), refilled in place while
- * nobody else holds it (as read_inputs does); 0 on failure (an exception set). */
-static int read_states(Component *c)
-{
-    const double *reals = (const double *)c->reals.buf;
-    PyObject **items;
-    Py_ssize_t i;
-
-    if (c->states == NULL || Py_REFCNT(c->states) != 1) {
-        PyObject *states = PyTuple_New(c->n_states);
-        if (states == NULL) {
-            return 0;
-        }
-        Py_XSETREF(c->states, states);
-    }
-    items = PySequence_Fast_ITEMS(c->states);
-    for (i = 0; i < c->n_states; i++) {
-        if (!refill(&items[i], reals[i])) {
-            Py_CLEAR(c->states); /* not passed with an item missing */
-            return 0;
-        }
-    }
-    return 1;
-}
-
-/* The slave's derivative_function() called with the time, the states and the inputs read here (the inputs as the
- * fast step passes them, read_inputs), while the slave steps and its inputs are finite: its result; NULL with no
- * exception set where the checked route (binding_derivatives, which logs why) is to answer: inputs not finite, or
- * the slave raised an Exception. */
-static PyObject *derivatives_of_inputs(Component *c)
-{
-    PyObject *call[2 + MAX_INPUT_GROUPS], *result;
-    int ready = c->step != NULL && c->stepping ? read_inputs(c) : 0;
-
-    if (ready <= 0 || !read_states(c)) {
-        return NULL;
-    }
-    if (c->derivatives_of == NULL
-        && (c->derivatives_of = PyObject_CallMethod(c->slave, "derivative_function", NULL)) == NULL) {
-        return NULL;
-    }
-    call[0] = c->time_value;
-    call[1] = c->states;
-    memcpy(call + 2, c->inputs, c->n_groups * sizeof *call);
-    result = PyObject_Vectorcall(c->derivatives_of, call, 2 + c->n_groups, NULL);
-    if (result == NULL && PyErr_ExceptionMatches(PyExc_Exception)) {
-        PyErr_Clear();
-    }
-    return result;
-}
-
 /* Ask the slave's derivative_entry() for its compiled right-hand side: c->rate and c->rate_model, Py_None where
  * it has none or its capsule names another C type (the Python routes answer then); 0 with an exception set on
  * failure. */
@@ -1834,8 +1777,8 @@ static int ask_rate_entry(Component *c)
 }
 
 /* The compiled right-hand side at c->time into dx, while the slave steps and its inputs are finite: 1 done, 0 for
- * the Python routes (no compiled one, an input not finite, a state it refuses, an Exception raised: cleared), -1
- * for a failure (an exception set). */
+ * binding_derivatives to answer (no compiled one, an input not finite, a state it refuses, an Exception raised:
+ * cleared), -1 for a failure (an exception set). */
 static int rate_in_c(Component *c, double dx[])
 {
     double *reals = (double *)c->reals.buf;
@@ -1866,8 +1809,8 @@ static int rate_in_c(Component *c, double dx[])
 }
 
 /* The slave's derivatives at c->time into dx (n_states values) and the der(<state>) slots: the compiled
- * right-hand side's, else derivative_function()'s, else the checked route's; `call` names the FMI call in
- * messages. Holds the GIL itself. */
+ * right-hand side's, else binding_derivatives' (from source, and for what the compiled one refuses: it checks the
+ * states and inputs and logs why it refuses); `call` names the FMI call in messages. Holds the GIL itself. */
 static fmi2Status evaluate_derivatives(Component *c, fmi2Real dx[], const char *call)
 {
     PyGILState_STATE gil;
@@ -1878,10 +1821,7 @@ static fmi2Status evaluate_derivatives(Component *c, fmi2Real dx[], const char *
     gil = PyGILState_Ensure();
     in_c = rate_in_c(c, dx);
     if (in_c == 0 && refill(&c->time_value, c->time)) {
-        result = derivatives_of_inputs(c);
-        if (result == NULL && !PyErr_Occurred()) {
-            result = PyObject_CallOneArg(c->derivatives, c->time_value);
-        }
+        result = PyObject_CallOneArg(c->derivatives, c->time_value);
     }
     if (in_c == 1) {
         status = fmi2OK;

@@ -104,7 +104,7 @@ class QAUVPlant(QAUVSlave):
         self.reals[:self.CONTINUOUS_STATES] = array("d", (self.sim.state + self.sim.F_applied)[:self.CONTINUOUS_STATES])
 
     def derivative_function(self) -> Callable[..., Sequence[float]]:
-        return self.sim.rate  # (time, states, F, current): the binding's order
+        return self.sim.rate  # (time, states, F, current): binding_derivatives' order
 
     def derivative_entry(self) -> tuple[object, object] | None:
         return rate_entry(self.sim, "write_rate")  # rate's work on the binding's Real slots

@@ -354,10 +354,10 @@ class QAUVSlave(Fmi2Slave):
             (number of continuous states, slot of the first der(<state>) in `reals`, the bound
             `binding_derivatives`): the states are the first Real outputs, in `reals`, read and
             written there by the binding; no event indicators. While the slave steps and its inputs
-            are finite the binding calls `derivative_function()`'s result with the time, the states
-            and the inputs it reads (tuples of floats, the inputs as for `step`), else, and where that
-            raised, `binding_derivatives(time)`, which checks them and logs why it refuses. (0, -1,
-            None) for a slave without continuous states.
+            are finite the binding calls the compiled right-hand side of `derivative_entry()` on its
+            Real slots, else, and where that refuses, `binding_derivatives(time)`, which checks the
+            states and inputs and logs why it refuses. (0, -1, None) for a slave without continuous
+            states.
         """
         if not self.CONTINUOUS_STATES:
             return 0, -1, None
@@ -366,14 +366,15 @@ class QAUVSlave(Fmi2Slave):
     def derivative_function(self) -> Callable[..., Sequence[float]]:
         """Model Exchange: f(time, states, *inputs), d/dt of the continuous states (`states`: the first
         CONTINUOUS_STATES slots of `reals`) at `time` (s) under the inputs (as `step` takes them), raising
-        ValueError for a state the model refuses: the started model's own function, so that no Python frame of
-        the slave's stands between; asked for again after each exitInitializationMode and restored FMU state."""
+        ValueError for a state the model refuses: the started model's own function, which
+        `binding_derivatives` calls."""
         raise NotImplementedError
 
     def derivative_entry(self) -> tuple[object, object] | None:
         """Model Exchange: `derivative_function()` in C where the model runs compiled, (capsule, model) as
         `compiled.rate_entry` gives it, which the binding calls on its Real slots with no Python object between;
-        None (this default) for the Python function only. Asked for when `derivative_function()` is."""
+        None (this default) for the Python function only. Asked for again after each exitInitializationMode and
+        restored FMU state."""
         return None
 
     def enter_model_exchange(self) -> None:
