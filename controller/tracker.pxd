@@ -5,7 +5,7 @@ from libc cimport math
 from ..plant.dynamics cimport Vehicle, generalized_force, n, n_current, vec6
 from ..plant.kinematics cimport euler_rate_map, mat3, rotation, vec3
 from ..plant.thrusters cimport dot4, mat4, saturate, vec4
-from . cimport lag, law, observer
+from . cimport lag, law, observer, pose_filter
 from .trajectories cimport Trajectory
 
 cdef vec4 _ZERO4
@@ -18,7 +18,7 @@ cdef class Sample:
     cdef readonly tuple outputs
     cdef readonly vec4 virtual, filters, dF, thrust, command
     cdef readonly double c, sway
-    cdef readonly tuple estimate, estimate_rate
+    cdef readonly tuple estimate, estimate_rate, pose
 
 
 @cython.final
@@ -26,15 +26,16 @@ cdef class Tracker:
     cdef public object gains, previous, psi_ref, sway
     cdef public Trajectory trajectory
     cdef public Vehicle vehicle
-    cdef public tuple filters, estimate, thrust
+    cdef public tuple filters, estimate, thrust, pose
     cdef public vec4 xi
-    cdef double _h
+    cdef double _h, _pose_h
     cdef double _sg, _delta, _k_phi, _k_p, _sigma, _T_lag, _g_lag, _lag_decay, _T_v, _sway_gain
     cdef vec3 _K1, _K2
     cdef vec4 _Ks, _K_xi, _kappa, _filter_gain, _xi_decay
     cdef mat4 _B_xi
     cdef bint _arctan, _filters_on, _antiwindup, _backward, _observer
     cdef vec3 _L
+    cdef vec6 _L_eta, _pose_gain
 
     @cython.locals(x=double, y_=double, z=double, phi=double, theta=double, psi=double, u=double, v=double,
                    w=double, p=double, q=double, r=double, sg=double, delta=double, vehicle=Vehicle,
@@ -42,12 +43,16 @@ cdef class Tracker:
                    cf=double, sf=double, ct=double, st=double, J=mat3, z1=vec3, drift=vec3,
                    u_d=double, r_d=double, w_d=double, p_d=double, virtual=vec4, filters=vec4, rates=vec4, used=vec4,
                    z2=vec3, p_e=double, Fbar=vec4, xi=vec4, F_c=vec4, F=vec4, dF=vec4, c=double, psi_ref=double,
-                   nu=vec6, forces=vec6, model=vec6, estimate=tuple, rate=tuple, thrust=vec4, command=vec4, v_drift=double)
+                   nu=vec6, forces=vec6, model=vec6, estimate=tuple, rate=tuple, thrust=vec4, command=vec4, v_drift=double,
+                   pose=tuple)
     cpdef Sample sample(self, double t, y, reference=*)
 
     @cython.locals(a1=double, a2=double, a3=double, a4=double, h=double, f=vec4,
                    ku=double, kr=double, kw=double, kp=double)
     cdef (vec4, vec4) _filter(self, vec4 virtual)
+
+    @cython.locals(eta=vec6, previous=tuple, p=tuple, h=double)
+    cdef tuple _pose(self, y)
 
     @cython.locals(v=vec4, f=vec4, a=vec4)
     cpdef advance(self, Sample sample, double h)

@@ -28,11 +28,13 @@ and holds its outputs over the step:
     chatter across it with an amplitude of about |dF| h instead of staying on it.
   * Type 4: the observer's estimate by an explicit Euler step; the sway
     filter T_v4 v_f_dot + v_f = v and the lag model T_lag F_hat_dot + F_hat = sat(F_c)
-    (`controller.lag`) by their exact solutions with v and sat(F_c) held
-    (docs/model.md §11).
+    (`controller.lag`) by their exact solutions with v and sat(F_c) held,
+    and its pose filter (`controller.pose_filter`) by Heun's method from the
+    previous sample's velocities to this one's (docs/model.md §11).
 - The filters start at their virtual controls at the first sample: until the
   first `advance` every sample takes y_f = y_d (y_f_dot = 0); Type 4's sway
-  filter starts at the first measured v, its lag model at zero thrust.
+  filter starts at the first measured v, its lag model at zero thrust, its
+  pose filter at the first measured pose.
 
 A master that steps the controller before the plant (Gauss-Seidel) gets a
 sampled loop with zero-order hold and no delay: F_c(t) drives the plant over
@@ -49,7 +51,7 @@ from ..plant.kinematics import euler_rate_map, rotation
 from ..plant.parameters import DAMPING_TERMS, require
 from ..plant.simulator import THETA_LIMIT
 from ..plant.thrusters import dot4, saturate
-from . import lag, law, observer
+from . import lag, law, observer, pose_filter
 from .gains import ControllerGains
 from .references import ReferenceParameters
 
@@ -94,27 +96,29 @@ class Sample:
     dF = sat(F_c) - F_c, c = the coupling of eq. (20); Type 4: the observer's
     estimate at the sample and its rate (`controller.observer`), else None, and
     with T_lag > 0 the thrust the lag model predicts at the sample and the
-    command sent (`controller.lag`), and the measured sway velocity.
+    command sent (`controller.lag`), the measured sway velocity, and the pose
+    the law used with the measured velocities (eta_hat, nu: 12 values,
+    `controller.pose_filter`).
     """
 
     def __init__(self, outputs: tuple[float, ...], virtual: tuple[float, ...], filters: tuple[float, ...],
                  dF: tuple[float, ...], c: float, estimate: tuple[float, ...] | None = None,
                  estimate_rate: tuple[float, ...] | None = None, thrust: tuple[float, ...] = _ZERO4,
-                 command: tuple[float, ...] = _ZERO4, sway: float = 0.0) -> None:
+                 command: tuple[float, ...] = _ZERO4, sway: float = 0.0, pose: tuple[float, ...] = ()) -> None:
         self.outputs, self.virtual, self.filters, self.dF, self.c = outputs, virtual, filters, dF, c
         self.estimate, self.estimate_rate, self.thrust, self.command = estimate, estimate_rate, thrust, command
-        self.sway = sway
+        self.sway, self.pose = sway, pose
 
     def _fields(self) -> tuple[object, ...]:
         return (self.outputs, self.virtual, self.filters, self.dF, self.c, self.estimate, self.estimate_rate,
-                self.thrust, self.command, self.sway)
+                self.thrust, self.command, self.sway, self.pose)
 
     def __eq__(self, other: object) -> bool:
         return isinstance(other, Sample) and self._fields() == other._fields()
 
     def __repr__(self) -> str:
         return ("Sample(outputs={!r}, virtual={!r}, filters={!r}, dF={!r}, c={!r}, estimate={!r}, "
-                "estimate_rate={!r}, thrust={!r}, command={!r}, sway={!r})").format(*self._fields())
+                "estimate_rate={!r}, thrust={!r}, command={!r}, sway={!r}, pose={!r})").format(*self._fields())
 
 
 class Tracker:
@@ -138,6 +142,7 @@ class Tracker:
         self._observer, self._L = g.uses_observer, g.observer_gains
         self._T_lag = g.T_lag if g.uses_observer else 0.0
         self._g_lag, self._T_v = g.g_lag, g.T_v4
+        self._L_eta = (g.L_eta1, g.L_eta1, g.L_eta1, g.L_eta2, g.L_eta2, g.L_eta2)
         B = self.vehicle.B
         self._B_xi = (B[0], B[2], B[3], B[5])
         self._h = 0.0  # the step size of _filter_gain and _xi_decay (0: none yet)
@@ -148,6 +153,8 @@ class Tracker:
         self.estimate = None  # Type 4: the observer's state (controller.observer) once it has advanced
         self.thrust = None  # Type 4 with T_lag > 0: the applied thrust its lag model predicts (N), once advanced
         self.sway = None  # Type 4: the low-passed sway velocity (m/s) of the hand-position drift, once advanced
+        self.pose = None  # Type 4: ((eta_hat, nu) of the previous sample, 12 values; h), once advanced
+        self._pose_h = 0.0  # the step size of _pose_gain (0: none yet)
 
     def sample(self, t: float, y: tuple[float, ...], reference: tuple[float, ...] | None = None) -> Sample:
         """Evaluate the law at time t (s) for measurement y (the plant's 12 outputs).
@@ -159,6 +166,10 @@ class Tracker:
         if not abs(theta) < THETA_LIMIT:
             raise ValueError(f"input theta = {theta!r} rad at t = {t!r} s: expected |theta| < "
                              f"{math.degrees(THETA_LIMIT):g} deg (J2 is singular at 90 deg)")
+        pose: tuple[float, ...] = ()
+        if self._observer:  # Type 4 reads the pose through its filter (docs/model.md §11)
+            pose = self._pose(y)
+            x, y_, z, phi, theta, psi = pose[0], pose[1], pose[2], pose[3], pose[4], pose[5]
         sg, delta, vehicle = self._sg, self._delta, self.vehicle
         if self.trajectory is None:
             # the external reference (no trajectory of its own) comes with the reference inputs
@@ -201,13 +212,29 @@ class Tracker:
             return Sample(outputs + _NO_ESTIMATE, virtual, filters, dF, c)
         if not self._T_lag:
             rate = observer.estimate_rate(vehicle, J, forces, generalized_force(vehicle, F), nu, estimate, self._L)
-            return Sample(outputs + estimate[5:] + estimate[5:8], virtual, filters, dF, c, estimate, rate, sway=v)
+            return Sample(outputs + estimate[5:] + estimate[5:8], virtual, filters, dF, c, estimate, rate, sway=v,
+                          pose=pose + nu)
         # the observer is given the thrust the lag model predicts; the command leads it (controller.lag)
         thrust = _ZERO4 if self.thrust is None else self.thrust
         rate = observer.estimate_rate(vehicle, J, forces, generalized_force(vehicle, thrust), nu, estimate, self._L)
         command = lag.command(thrust, F_c, self._g_lag)
         return Sample(command + outputs[4:] + estimate[5:] + estimate[5:8], virtual, filters, dF, c, estimate, rate,
-                      thrust, saturate(command, vehicle.F_min, vehicle.F_max), v)
+                      thrust, saturate(command, vehicle.F_min, vehicle.F_max), v, pose + nu)
+
+    def _pose(self, y: tuple[float, ...]) -> tuple[float, ...]:
+        """Type 4's filtered pose eta_hat at this sample from measurement y: the measured pose at the first."""
+        eta = (y[0], y[1], y[2], y[3], y[4], y[5])
+        previous = self.pose
+        if previous is None:
+            return eta
+        p, h = previous
+        if h != self._pose_h:
+            self._pose_gain = tuple([1.0 - math.exp(-L * h) for L in self._L_eta])
+            self._pose_h = h
+        return pose_filter.corrected(pose_filter.predicted((p[0], p[1], p[2], p[3], p[4], p[5]),
+                                                           (p[6], p[7], p[8], p[9], p[10], p[11]),
+                                                           (y[6], y[7], y[8], y[9], y[10], y[11]), h),
+                                     eta, self._pose_gain)
 
     def _filter(self, virtual: tuple[float, ...]) -> tuple[tuple[float, ...], tuple[float, ...]]:
         """(filter states, rates) at the sample: (u_f, r_f, w_f, p_f) and their time derivatives.
@@ -246,6 +273,7 @@ class Tracker:
             self.estimate = _euler_step(sample.estimate, sample.estimate_rate, h)  # pyright: ignore[reportArgumentType]
             v_f = sample.sway if self.sway is None else self.sway
             self.sway = v_f + (sample.sway - v_f) * self._sway_gain
+            self.pose = (sample.pose, h)
             if self._T_lag:
                 self.thrust = lag.predicted_thrust(sample.thrust, sample.command, self._lag_decay)
         self.psi_ref = sample.outputs[_PSI_REF]
@@ -280,7 +308,7 @@ class Tracker:
     def snapshot(self) -> dict[str, object]:
         """The internal state as JSON-compatible data."""
         return {"filters": self.filters, "previous": self.previous, "xi": self.xi, "psi_ref": self.psi_ref,
-                "estimate": self.estimate, "thrust": self.thrust, "sway": self.sway}
+                "estimate": self.estimate, "thrust": self.thrust, "sway": self.sway, "pose": self.pose}
 
     def restore(self, snapshot: dict[str, Any]) -> None:
         """Set the internal state from `snapshot()` output (also after a JSON round trip)."""
@@ -294,6 +322,8 @@ class Tracker:
         thrust = snapshot.get("thrust")
         self.thrust = None if thrust is None else tuple(thrust)
         self.sway = snapshot.get("sway")
+        pose = snapshot.get("pose")
+        self.pose = None if pose is None else (tuple(pose[0]), pose[1])
 
 
 def _euler_step(x: tuple[float, ...], rate: tuple[float, ...], h: float) -> tuple[float, ...]:

@@ -5,7 +5,7 @@ runs) and the plant `plant.simulator.PlantSimulator` (the plant FMU's step),
 both called in-process. `steady_motion` runs the loop until it settles on a
 straight line or a turn; `linearize_loop` takes central differences of one
 communication step of each about that point: the discrete-time controller
-(state x_c: filters, anti-windup, Type 4's estimate and thrust prediction;
+(state x_c: filters, anti-windup, Type 4's estimate, thrust prediction, sway and pose filters;
 input y, the plant's 12 outputs; output F_c) and plant (state: the 12 body
 states, with a thruster lag its 4 applied thrusts; input F_c).
 
@@ -47,9 +47,11 @@ _TRACKER_BLOCKS = (("filters", ("u_f", "r_f", "w_f", "p_f")), ("previous", ("u_d
                    "p_d_prev")), ("xi", ("xi_1", "xi_2", "xi_3", "xi_4")),
                    ("estimate", ("u_hat", "v_hat", "w_hat", "p_hat", "r_hat", "V_N_hat", "V_E_hat", "V_D_hat",
                                  "d_K_hat", "d_N_hat")),
-                   ("thrust", ("F1_hat", "F2_hat", "F3_hat", "F4_hat")), ("sway", ("v_f",)))
+                   ("thrust", ("F1_hat", "F2_hat", "F3_hat", "F4_hat")), ("sway", ("v_f",)),
+                   ("pose", ("x_hat", "y_hat", "z_hat", "phi_hat", "theta_hat", "psi_hat", "u_prev", "v_prev",
+                             "w_prev", "p_prev", "q_prev", "r_prev")))
 #: States turned with the vehicle on a turn: (north, east) pairs.
-_HORIZONTAL = (("x", "y"), ("V_N_hat", "V_E_hat"))
+_HORIZONTAL = (("x", "y"), ("V_N_hat", "V_E_hat"), ("x_hat", "y_hat"))
 
 
 class SteadyMotionError(ValueError):
@@ -168,8 +170,8 @@ def at_same_point(motion: SteadyMotion, T_thruster: float | None = None,
         tracker = Tracker(gains, tracker.vehicle, motion.reference)
         observer = tracker.gains.uses_observer
         snapshot["thrust"] = F if observer and tracker.gains.T_lag else None
-        if not observer:  # Types 1-3 have no estimate and no sway filter
-            snapshot["estimate"] = snapshot["sway"] = None
+        if not observer:  # Types 1-3 have no estimate, sway filter or pose filter
+            snapshot["estimate"] = snapshot["sway"] = snapshot["pose"] = None
         elif snapshot.get("estimate") is None:
             raise SteadyMotionError("a Type 4 controller needs a point settled by Type 4 (its estimate)")
         tracker.restore(snapshot)
@@ -187,7 +189,7 @@ def tracker_state(tracker: Tracker) -> tuple[NDArray[np.float64], list[str]]:
     values, names = [], []
     for key, labels in _TRACKER_BLOCKS:
         block = snap.get(key)
-        if key == "previous" and block is not None:
+        if key in ("previous", "pose") and block is not None:
             block = block[0]
         elif key == "sway" and block is not None:
             block = (block,)
@@ -207,7 +209,7 @@ def set_tracker_state(tracker: Tracker, values: Sequence[float] | NDArray[np.flo
             continue
         n = len(labels)
         new = [float(v) for v in values[i:i + n]]
-        snap[key] = (new, block[1]) if key == "previous" else new[0] if key == "sway" else new
+        snap[key] = (new, block[1]) if key in ("previous", "pose") else new[0] if key == "sway" else new
         i += n
     tracker.restore(snap)
 
