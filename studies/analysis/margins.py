@@ -1,12 +1,23 @@
 """Loop-at-a-time stability margins of the linearised closed loop, per channel (docs/linearization.md).
 
-A channel's loop is broken at the measurement the controller reads for it:
-surge u, heave w, roll p, pitch q, yaw r (a plant output). With every other
-loop closed, L_i is the transfer from the value the controller is given for
-that signal to the plant's own value of it; the loop is y_i = L_i y_i, so the
-margins are those of the negative-feedback loop gain -L_i
-(`control.stability_margins`). The delay margin is the phase margin over the
-gain-crossover frequency (s). Everything is discrete-time at the loop's step h.
+Two places to break a channel's loop, each with every other loop closed:
+
+- at the measurement the controller reads for it (surge u, heave w, roll p,
+  pitch q, yaw r, a plant output): L_i is the transfer from the value the
+  controller is given for that signal to the plant's own value of it. Where
+  the controller uses a signal twice (Type 4's pose filter integrates the
+  velocities and rates it also feeds back), this breaks both uses: the
+  margins are then those of that sensor's scale and delay errors;
+- at the plant's input (the allocation's four channels of docs/model.md §4:
+  surge force, heave force, roll moment, and the yaw moment, whose pitch moment
+  beta sets): L_j is the transfer from the generalised force the thrusters
+  apply on that channel to the one the controller commands, F = T Fbar: the
+  margins against the actuators' gain and delay.
+
+The loop is s = L s, so the margins are those of the negative-feedback loop
+gain -L (`control.stability_margins`). The delay margin is the phase margin
+over the gain-crossover frequency (s). Everything is discrete-time at the
+loop's step h.
 """
 from __future__ import annotations
 
@@ -29,15 +40,21 @@ from qauv.studies.analysis.closed_loop_linear import (
     reference_for,
     steady_motion,
 )
+from qauv.studies.analysis.noise_gains import command_rms, noise_gains
 
 if TYPE_CHECKING:
-    from collections.abc import Mapping
+    from collections.abc import Mapping, Sequence
     from os import PathLike
 
     from numpy.typing import NDArray
 
 #: Channel: the plant output at which its loop is broken.
 CHANNELS = {"surge": "u", "heave": "w", "roll": "p", "pitch": "q", "yaw": "r"}
+#: Channel at the plant input: its index in Fbar = (surge force, heave force, roll moment, yaw moment / beta).
+INPUT_CHANNELS = {"surge": 0, "heave": 1, "roll": 2, "yaw": 3}
+#: White noise (standard deviation per step) on the controller's inputs for the noise table: 1 cm on x and y,
+#: 3 mm on z, 0.2 deg on psi (docs/sensing.md §7).
+WHITE_NOISE = {"x": 0.01, "y": 0.01, "z": 0.003, "psi": math.radians(0.2)}
 #: Points of the frequency grid of the margins (logarithmic, 1e-3 rad/s to pi / h).
 FREQUENCY_POINTS = 4000
 
@@ -63,24 +80,64 @@ def loop_gain(plant: control.StateSpace, controller: control.StateSpace, signal:
     return -L  # pyright: ignore[reportReturnType]
 
 
+def input_loop_gain(plant: control.StateSpace, controller: control.StateSpace, T: Sequence[Sequence[float]],
+                    channel: int) -> control.StateSpace:
+    """-L_j for the loop broken at the plant input's channel j of Fbar (F = T Fbar): a discrete SISO StateSpace.
+
+    The controller's command is expressed as Fbar = T^-1 F_c and its row j cut; the cut channel
+    e drives the plant through column j of B_p T, and the output is the Fbar_j the controller
+    commands in reply.
+    """
+    # (python-control is untyped, as in loop_gain)
+    allocation = np.asarray(T, dtype=float)
+    T_inv = np.linalg.inv(allocation)
+    Cc, Dc = T_inv @ controller.C, T_inv @ controller.D  # pyright: ignore[reportOperatorIssue]
+    c_j, d_j = Cc[[channel]].copy(), Dc[[channel]].copy()
+    Cc[channel], Dc[channel] = 0.0, 0.0
+    cut = control.ss(controller.A, controller.B, Cc, Dc, dt=controller.dt)
+    forces = control.ss(plant.A, plant.B @ allocation, plant.C, plant.D @ allocation, dt=plant.dt)  # pyright: ignore[reportOperatorIssue]
+    closed = control.feedback(forces, cut, sign=1)  # states: the plant's, then the controller's  # pyright: ignore[reportArgumentType]
+    C_j = np.hstack([d_j @ plant.C, c_j])  # pyright: ignore[reportOperatorIssue]
+    B_j = np.asarray(closed.B)[:, [channel]]  # pyright: ignore[reportAttributeAccessIssue]
+    L = control.ss(closed.A, B_j, C_j, np.zeros((1, 1)), dt=plant.dt)  # pyright: ignore[reportAttributeAccessIssue]
+    return -L  # pyright: ignore[reportReturnType]
+
+
+def _margins(loop: control.StateSpace) -> dict[str, float]:
+    """The margins of one loop gain -L (see channel_margins).
+
+    A loop whose gain at zero frequency is real and negative crosses -180 deg there, which the
+    frequency grid (from 1e-3 rad/s) cannot show: its gain margin is then the smaller of
+    python-control's and 1 / |-L(1)| at a phase-crossover frequency of 0.
+    """
+    gm, pm, sm, wpc, wgc, _ = control.stability_margins(frequency_response(loop))
+    dc = complex(control.dcgain(loop))
+    if math.isfinite(dc.real) and dc.real < 0 and dc.imag == 0 and 1 / -dc.real < gm:
+        gm, wpc = 1 / -dc.real, 0.0
+    delay = math.radians(pm) / wgc if np.isfinite(pm) and wgc > 0 else math.inf
+    return {"gain_margin": float(gm),
+            "gain_margin_db": float(20 * math.log10(gm)) if np.isfinite(gm) and gm > 0 else math.inf,
+            "phase_margin_deg": float(pm), "crossover_rad_s": float(wgc), "phase_crossover_rad_s": float(wpc),
+            "delay_margin_s": float(delay), "stability_margin": float(sm)}
+
+
 def channel_margins(plant: control.StateSpace, controller: control.StateSpace) -> dict[str, dict[str, Any]]:
-    """{channel: {gain_margin, gain_margin_db, phase_margin_deg, delay_margin_s, crossover_rad_s, ...}}.
+    """{channel: {signal, gain_margin, gain_margin_db, phase_margin_deg, delay_margin_s, crossover_rad_s, ...}},
+    each loop broken at its measurement.
 
     gain_margin is a factor (inf when the phase never crosses -180 deg), phase_margin_deg in deg,
     crossover_rad_s the gain-crossover frequency (rad/s), phase_crossover_rad_s (rad/s), delay_margin_s
     the phase margin over the crossover frequency (s), stability_margin the smallest distance of
     the Nyquist curve from -1.
     """
-    result = {}
-    for channel, signal in CHANNELS.items():
-        gm, pm, sm, wpc, wgc, _ = control.stability_margins(frequency_response(loop_gain(plant, controller, signal)))
-        delay = math.radians(pm) / wgc if np.isfinite(pm) and wgc > 0 else math.inf
-        result[channel] = {"signal": signal, "gain_margin": float(gm),
-                           "gain_margin_db": float(20 * math.log10(gm)) if np.isfinite(gm) and gm > 0 else math.inf,
-                           "phase_margin_deg": float(pm), "crossover_rad_s": float(wgc),
-                           "phase_crossover_rad_s": float(wpc), "delay_margin_s": float(delay),
-                           "stability_margin": float(sm)}
-    return result
+    return {channel: {"signal": signal, **_margins(loop_gain(plant, controller, signal))}
+            for channel, signal in CHANNELS.items()}
+
+
+def input_channel_margins(plant: control.StateSpace, controller: control.StateSpace,
+                          T: Sequence[Sequence[float]]) -> dict[str, dict[str, Any]]:
+    """{channel: the margins of channel_margins}, each loop broken at the plant input (input_loop_gain)."""
+    return {channel: _margins(input_loop_gain(plant, controller, T, j)) for channel, j in INPUT_CHANNELS.items()}
 
 
 def frequency_grid(dt: float, n: int = FREQUENCY_POINTS) -> NDArray[np.float64]:
@@ -124,8 +181,10 @@ def loop_margins(controller_type: int = 3, motion: str = "turn", speed: float = 
     -------
     dict
         JSON-ready: the point (type, motion, t0, yaw rate, state), 'channels' (channel_margins),
-        'largest_pole_modulus' (per step; < 1: stable) and 'slowest_rate_1_s' (the largest real part
-        of log(pole) / h), with the loop gains under the key 'loops' (not JSON: StateSpace).
+        'input_channels' (input_channel_margins), 'largest_pole_modulus' (per step; < 1: stable),
+        'slowest_rate_1_s' (the largest real part of log(pole) / h), 'noise_gains' (noise_gains.noise_gains)
+        and 'white_noise_command_rms_N' (each thruster's RMS command under WHITE_NOISE), with the
+        loop gains under the key 'loops' (not JSON: StateSpace).
 
     Raises
     ------
@@ -139,12 +198,15 @@ def loop_margins(controller_type: int = 3, motion: str = "turn", speed: float = 
         raise ConfigurationError(str(error)) from None
     plant, controller = linearize_loop(point)
     poles, largest = closed_loop_poles(plant, controller)
+    noise = noise_gains(plant, controller)
     rates = np.log(poles.astype(complex)) / point.step
     return {"controller_type": controller_type, "motion": motion, "t0_s": point.t0, "step_s": point.step,
             "yaw_rate_rad_s": point.yaw_rate, "T_thruster_s": T_thruster,
             "state": dict(zip(plant.state_labels, map(float, point.plant.state))),
-            "channels": channel_margins(plant, controller), "largest_pole_modulus": largest,
-            "slowest_rate_1_s": float(rates.real.max()),
+            "channels": channel_margins(plant, controller),
+            "input_channels": input_channel_margins(plant, controller, point.plant.vehicle.T),
+            "largest_pole_modulus": largest, "slowest_rate_1_s": float(rates.real.max()),
+            "noise_gains": noise, "white_noise_command_rms_N": command_rms(noise, WHITE_NOISE),
             "loops": {channel: loop_gain(plant, controller, signal) for channel, signal in CHANNELS.items()}}
 
 
@@ -187,12 +249,25 @@ def write_plots(result: Mapping[str, Any], out: str | PathLike[str]) -> list[Pat
 
 
 def summary(result: Mapping[str, Any]) -> str:
-    """The margins as a text table, one line per channel."""
+    """The margins as text tables, one line per channel, then the noise gains."""
+    header = "  gain margin (dB)  phase margin (deg)  delay margin (s)  stability margin"
     lines = [f"Type {result['controller_type']}, {result['motion']} (t0 = {result['t0_s']:g} s, yaw rate "
              f"{result['yaw_rate_rad_s']:.4f} rad/s, thruster lag {result['T_thruster_s']:g} s): largest closed-loop "
              f"pole modulus {result['largest_pole_modulus']:.6f} per step",
-             "channel  signal  gain margin (dB)  phase margin (deg)  delay margin (s)  stability margin"]
+             "broken at the measurement", "channel  signal" + header]
     for name, m in result["channels"].items():
-        lines.append(f"{name:8s} {m['signal']:6s}  {m['gain_margin_db']:16.2f}  {m['phase_margin_deg']:18.1f}  "
-                     f"{m['delay_margin_s']:16.3f}  {m['stability_margin']:16.3f}")
+        lines.append(f"{name:8s} {m['signal']:6s}{_margin_columns(m)}")
+    lines += ["broken at the plant input (generalised force)", "channel       " + header]
+    for name, m in result["input_channels"].items():
+        lines.append(f"{name:14s}{_margin_columns(m)}")
+    gains = result["noise_gains"]
+    lines += ["white noise on an input: the largest thruster's RMS command per unit sigma (N per m, rad, m/s, rad/s)",
+              "  ".join(f"{name} {g['command_rms']:.3g}" for name, g in gains.items()),
+              "under " + ", ".join(f"{name} {sigma:.3g}" for name, sigma in WHITE_NOISE.items()) + ": RMS command "
+              + ", ".join(f"{value:.3g}" for value in result["white_noise_command_rms_N"]) + " N"]
     return "\n".join(lines)
+
+
+def _margin_columns(m: Mapping[str, float]) -> str:
+    return (f"  {m['gain_margin_db']:16.2f}  {m['phase_margin_deg']:18.1f}  {m['delay_margin_s']:16.3f}  "
+            f"{m['stability_margin']:16.3f}")

@@ -16,7 +16,13 @@ from qauv.cli import main
 from qauv.controller import ControllerGains, ReferenceParameters, Tracker
 from qauv.plant import PlantSimulator
 from qauv.studies.analysis.closed_loop_linear import at_same_point, closed_loop, linearize_loop, steady_motion
-from qauv.studies.analysis.margins import CHANNELS, channel_margins, closed_loop_poles
+from qauv.studies.analysis.margins import (
+    CHANNELS,
+    INPUT_CHANNELS,
+    channel_margins,
+    closed_loop_poles,
+    input_channel_margins,
+)
 
 T0 = 150.0  # s: the spiral's turn has settled (SETTLE_TOLERANCE)
 
@@ -42,19 +48,38 @@ def largest_pole_with_gain(plant, controller, signal, k):
     return np.abs(np.linalg.eigvals(closed_loop(plant, scaled).A)).max()
 
 
+def largest_pole_with_input_gain(plant, controller, T, channel, k):
+    """Largest closed-loop pole modulus with the plant input's channel of Fbar (F = T Fbar) scaled by k."""
+    S = np.eye(4)
+    S[channel, channel] = k
+    M = np.array(T) @ S @ np.linalg.inv(np.array(T))
+    scaled = control.ss(controller.A, controller.B, M @ controller.C, M @ controller.D, dt=controller.dt)
+    return np.abs(np.linalg.eigvals(closed_loop(plant, scaled).A)).max()
+
+
+def assert_unstable_just_beyond(gm, largest_pole):
+    """largest_pole(k) < 1 3 % inside the gain margin gm (a factor, above or below 1), > 1 3 % beyond it."""
+    inside, beyond = (gm / 1.03, gm * 1.03) if gm > 1 else (gm * 1.03, gm / 1.03)
+    assert largest_pole(inside) < 1.0 < largest_pole(beyond), gm
+
+
 @pytest.mark.slow
 @pytest.mark.parametrize(("controller_type", "gains"), [(3, {}), (4, {"T_v4": 1e-6}), (4, {})])
 def test_the_loop_turns_unstable_at_each_channels_gain_margin(turn, controller_type, gains):
-    """Inside the gain margin the eigenvalues stay in the unit circle, 3 % beyond it one leaves."""
-    _, plant, controller = loop(turn, controller_type, **gains)
+    """Inside the gain margin the eigenvalues stay in the unit circle, 3 % beyond it one leaves: each loop
+    broken at its measurement and at the plant input."""
+    point, plant, controller = loop(turn, controller_type, **gains)
     assert closed_loop_poles(plant, controller)[1] < 1.0
+    T = point.plant.vehicle.T
     for channel, m in channel_margins(plant, controller).items():
-        gm = m["gain_margin"]
-        if not math.isfinite(gm):
-            continue
-        signal = CHANNELS[channel]
-        assert largest_pole_with_gain(plant, controller, signal, gm / 1.03) < 1.0, (channel, gm)
-        assert largest_pole_with_gain(plant, controller, signal, gm * 1.03) > 1.0, (channel, gm)
+        if math.isfinite(m["gain_margin"]):
+            assert_unstable_just_beyond(m["gain_margin"],
+                                        lambda k, signal=CHANNELS[channel]: largest_pole_with_gain(plant, controller,
+                                                                                                   signal, k))
+    for channel, m in input_channel_margins(plant, controller, T).items():
+        if math.isfinite(m["gain_margin"]):
+            assert_unstable_just_beyond(m["gain_margin"], lambda k, j=INPUT_CHANNELS[channel]: (
+                largest_pole_with_input_gain(plant, controller, T, j, k)))
 
 
 @pytest.mark.slow
@@ -95,10 +120,14 @@ def test_the_loop_is_stable_for_any_assumed_lag_up_to_twice_the_true_one(turn, T
 
 @pytest.mark.slow
 def test_margins_command_writes_every_channel_and_the_yaw_loop_has_its_margin(tmp_path, capsys):
+    """Type 4's yaw loop broken at the plant input (its measurement r also feeds the pose filter), and the
+    thrust noise of the white-noise table within the 1-N budget its pose filter was designed to."""
     assert main(["margins", "--type", "4", "--t0", str(T0), "--out", str(tmp_path)]) == 0
     data = json.loads((tmp_path / "margins.json").read_text())
     assert set(data["channels"]) == set(CHANNELS) and data["largest_pole_modulus"] < 1.0
-    yaw = data["channels"]["yaw"]
+    assert set(data["input_channels"]) == set(INPUT_CHANNELS) and len(data["noise_gains"]) == 12
+    assert max(data["white_noise_command_rms_N"]) < 1.0
+    yaw = data["input_channels"]["yaw"]
     assert yaw["phase_margin_deg"] == "inf" or yaw["phase_margin_deg"] >= 45.0, yaw
     assert yaw["gain_margin_db"] >= 6.0, yaw
     for plot in ("nyquist.png", "bode.png"):
