@@ -40,7 +40,7 @@ from qauv.studies.analysis.closed_loop_linear import (
     reference_for,
     steady_motion,
 )
-from qauv.studies.analysis.noise_gains import command_rms, noise_gains
+from qauv.studies.analysis.noise_gains import WHITE_NOISE, command_rms, noise_gains
 
 if TYPE_CHECKING:
     from collections.abc import Mapping, Sequence
@@ -52,9 +52,6 @@ if TYPE_CHECKING:
 CHANNELS = {"surge": "u", "heave": "w", "roll": "p", "pitch": "q", "yaw": "r"}
 #: Channel at the plant input: its index in Fbar = (surge force, heave force, roll moment, yaw moment / beta).
 INPUT_CHANNELS = {"surge": 0, "heave": 1, "roll": 2, "yaw": 3}
-#: White noise (standard deviation per step) on the controller's inputs for the noise table: 1 cm on x and y,
-#: 3 mm on z, 0.2 deg on psi (docs/sensing.md §7).
-WHITE_NOISE = {"x": 0.01, "y": 0.01, "z": 0.003, "psi": math.radians(0.2)}
 #: Points of the frequency grid of the margins (logarithmic, 1e-3 rad/s to pi / h).
 FREQUENCY_POINTS = 4000
 
@@ -106,13 +103,14 @@ def input_loop_gain(plant: control.StateSpace, controller: control.StateSpace, T
 def _margins(loop: control.StateSpace) -> dict[str, float]:
     """The margins of one loop gain -L (see channel_margins).
 
-    A loop whose gain at zero frequency is real and negative crosses -180 deg there, which the
-    frequency grid (from 1e-3 rad/s) cannot show: its gain margin is then the smaller of
-    python-control's and 1 / |-L(1)| at a phase-crossover frequency of 0.
+    A loop whose gain at zero frequency is real, negative and smaller than 1 in magnitude crosses
+    -180 deg there, which the frequency grid (from 1e-3 rad/s) cannot show: a gain of 1 / |-L(1)| > 1
+    puts a closed-loop pole at z = 1. Its gain margin is then the smaller of python-control's and
+    that gain, at a phase-crossover frequency of 0.
     """
     gm, pm, sm, wpc, wgc, _ = control.stability_margins(frequency_response(loop))
     dc = complex(control.dcgain(loop))
-    if math.isfinite(dc.real) and dc.real < 0 and dc.imag == 0 and 1 / -dc.real < gm:
+    if dc.imag == 0 and -1 < dc.real < 0 and 1 / -dc.real < gm:
         gm, wpc = 1 / -dc.real, 0.0
     delay = math.radians(pm) / wgc if np.isfinite(pm) and wgc > 0 else math.inf
     return {"gain_margin": float(gm),

@@ -4,10 +4,12 @@ The same sampled loop as the FMUs under the Gauss-Seidel master with order [cont
 sensors, navigation]: the controller's command at t comes from the filter's estimate at t, the
 plant moves to t + h, the sensors sample the plant's state at t + h and the filter takes the
 samples. With `feedback="truth"` the controller takes the plant's states instead (the filter
-runs beside the loop): the filter's consistency on one deterministic trajectory (docs/navigation.md).
+runs beside the loop): the filter's consistency on one deterministic trajectory (docs/navigation.md),
+and, with white noise added to those states, a controller under noise that no filter smooths.
 """
 from __future__ import annotations
 
+import random
 from dataclasses import dataclass
 from typing import TYPE_CHECKING, Any
 
@@ -53,7 +55,8 @@ def sensing_loop(initial_state: Mapping[str, float], n_steps: int, step: float =
                  gains: ControllerGains | None = None, reference: ReferenceParameters | None = None,
                  sensors: SensorParameters | None = None, navigation: NavigationParameters | None = None,
                  seed: int = 0, current: tuple[float, ...] | None = None, feedback: str = "estimate",
-                 tracker: LoopController[Any] | None = None) -> SensingRun:
+                 tracker: LoopController[Any] | None = None,
+                 feedback_noise: Mapping[str, float] | None = None) -> SensingRun:
     """Run the sensing loop n_steps steps of `step` s from t = 0; return a SensingRun.
 
     initial_state: {name: value} of the plant's *_init parameters; sensors, navigation:
@@ -61,6 +64,9 @@ def sensing_loop(initial_state: Mapping[str, float], n_steps: int, step: float =
     initial position, 2 m); current: a constant NED water velocity (m/s) or None. tracker: any
     controller with the Tracker's sample(t, y) and advance(sample, h), e.g. a
     qauv.controller.baseline.BaselineTracker (default: a Tracker of `gains` and `reference`).
+    feedback_noise: {state name: standard deviation} (SI units) of white noise added, one draw per
+    step and state from random.Random(seed), to the states the controller takes with
+    feedback="truth".
     """
     vehicle = Vehicle()
     plant = PlantSimulator(vehicle, [float(initial_state.get(f"{n}_init", 0.0)) for n in STATE_NAMES])
@@ -69,15 +75,27 @@ def sensing_loop(initial_state: Mapping[str, float], n_steps: int, step: float =
     nav = NavigationFilter(navigation or NavigationParameters(**navigation_prior(initial_state)))
     n = n_steps + 1
     run = _empty_run(n)
+    noise = [(STATE_NAMES.index(name), sigma) for name, sigma in (feedback_noise or {}).items()]
+    draws = random.Random(seed)
     for k in range(n):
         t = k * step
         estimate = _observe(run, k, t, plant.state, suite, nav, step)
-        sample = tracker.sample(t, estimate if feedback == "estimate" else plant.state)
+        sample = tracker.sample(t, estimate if feedback == "estimate" else _noisy(plant.state, noise, draws))
         run.commands[k] = sample.outputs[:4]
         if k < n_steps:
             tracker.advance(sample, step)
             plant.step(sample.outputs[:4], step, t, current)
     return run
+
+
+def _noisy(state: tuple[float, ...], noise: list[tuple[int, float]], draws: random.Random) -> tuple[float, ...]:
+    """state with a normal draw of standard deviation sigma added at each (index, sigma) of noise."""
+    if not noise:
+        return state
+    noisy = list(state)
+    for i, sigma in noise:
+        noisy[i] += draws.gauss(0.0, sigma)
+    return tuple(noisy)
 
 
 def _observe(run: SensingRun, k: int, t: float, state: tuple[float, ...], suite: SensorSuite, nav: NavigationFilter,

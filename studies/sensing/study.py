@@ -21,6 +21,7 @@ from qauv.controller import ControllerGains, ReferenceParameters
 from qauv.controller.baseline import BaselineTracker
 from qauv.plant import Vehicle
 from qauv.sensors import SUITES, named_suite
+from qauv.studies.analysis.noise_gains import WHITE_NOISE
 from qauv.studies.scenario import INITIAL_STATE
 from qauv.studies.sensing.loop import errors, nees, sensing_loop
 from qauv.studies.tracking import transient_length
@@ -44,6 +45,9 @@ METRICS = ("steady_error", "max_steady_error", "saturation_fraction", "rms_horiz
 
 #: The suite name of the cases whose controller takes the plant's exact states (the filter runs beside the loop).
 EXACT = "exact"
+#: The suite name of the cases whose controller takes the plant's states plus the white noise WHITE_NOISE, with no
+#: filter in between (the default suite and the filter run beside the loop).
+WHITE = "white"
 
 
 def case(controller: str, suite: str, current: tuple[float, ...] | None = None, stop_time: float = 600.0,
@@ -56,7 +60,8 @@ def case(controller: str, suite: str, current: tuple[float, ...] | None = None, 
         A key of CONTROLLERS.
     suite : str
         A sensing suite of qauv.sensors.SUITES, or EXACT: the controller takes the plant's exact states
-        (the default suite and the filter run beside the loop).
+        (the default suite and the filter run beside the loop), or WHITE: the plant's states plus white
+        noise of qauv.studies.analysis.noise_gains.WHITE_NOISE (seeded by `seed`).
     current : tuple of float, optional
         A constant NED water velocity in m/s; None: still water.
     stop_time, step : float
@@ -77,8 +82,10 @@ def case(controller: str, suite: str, current: tuple[float, ...] | None = None, 
     gains = CONTROLLERS[controller]
     tracker = BaselineTracker(vehicle=Vehicle()) if gains is None else None
     n = int(round(stop_time / step))
-    run = sensing_loop(INITIAL_STATE, n, step, gains, sensors=named_suite("default" if suite == EXACT else suite),
-                       seed=seed, current=current, tracker=tracker, feedback="truth" if suite == EXACT else "estimate")
+    beside = suite in (EXACT, WHITE)  # the filter runs beside the loop
+    run = sensing_loop(INITIAL_STATE, n, step, gains, sensors=named_suite("default" if beside else suite),
+                       seed=seed, current=current, tracker=tracker, feedback="truth" if beside else "estimate",
+                       feedback_noise=WHITE_NOISE if suite == WHITE else None)
     reference = ReferenceParameters().trajectory()
     assert reference is not None  # the default reference, the spiral
     desired = np.array([reference(t)[:3] for t in run.times.tolist()])
@@ -147,7 +154,7 @@ def main(argv: Sequence[str] | None = None) -> int:
     """The command line: OUT [--stop-time S] [--controllers NAME ...] [--suites NAME ...], the lists repeatable; 0.
 
     The controllers: CONTROLLERS (default: all). The suites: those of qauv.sensors.SUITES (default: all) and
-    EXACT (the exact states, in still water).
+    EXACT (the exact states, in still water) and WHITE (the states with white noise, in both waters).
 
     Parameters
     ----------
@@ -159,11 +166,12 @@ def main(argv: Sequence[str] | None = None) -> int:
     parser.add_argument("--stop-time", type=float, default=600.0)
     # extend: every repeat kept (--suites a --suites b); default None, since extend appends to a default list
     parser.add_argument("--controllers", nargs="+", action="extend", choices=list(CONTROLLERS))
-    parser.add_argument("--suites", nargs="+", action="extend", choices=[*SUITES, EXACT])
+    parser.add_argument("--suites", nargs="+", action="extend", choices=[*SUITES, EXACT, WHITE])
     args = parser.parse_args(argv)
     controllers, suites = args.controllers or list(CONTROLLERS), args.suites or list(SUITES)
     cases = [c for c in default_cases() if c[0] in controllers and c[1] in suites]
     cases += [(c, EXACT, "still") for c in controllers] if EXACT in suites else []
+    cases += [(c, WHITE, w) for w, _ in WATERS for c in controllers] if WHITE in suites else []
     study(args.out, cases, args.stop_time)
     return 0
 

@@ -8,7 +8,7 @@ from qauv.sensors import named_suite
 from qauv.studies.scenario import INITIAL_STATE
 from qauv.studies.sensing import study as sensing_study
 from qauv.studies.sensing.loop import sensing_loop
-from qauv.studies.sensing.study import CONTROLLERS, EXACT, METRICS, case, default_cases, study
+from qauv.studies.sensing.study import CONTROLLERS, EXACT, METRICS, WHITE, case, default_cases, study
 
 
 def test_the_steady_error_is_the_true_one_not_the_estimates():
@@ -42,5 +42,20 @@ def test_repeated_controllers_and_suites_options_are_all_kept(tmp_path, monkeypa
                          ("type3", EXACT, "still"), ("baseline", EXACT, "still")]
     assert sensing_study.main([str(tmp_path), "--suites", EXACT]) == 0
     assert ran.pop() == [(c, EXACT, "still") for c in CONTROLLERS]
+    assert sensing_study.main([str(tmp_path), "--suites", WHITE, "--controllers", "type4"]) == 0
+    assert ran.pop() == [("type4", WHITE, "still"), ("type4", WHITE, "current 0.1 m/s")]
     assert sensing_study.main([str(tmp_path)]) == 0
     assert ran.pop() == default_cases()
+
+
+def test_white_noise_reaches_the_controller_and_not_the_plant_or_the_filter():
+    """20 s: the noise of WHITE saturates Type 3 from the first seconds, not Type 4. At the first point the plant
+    and the filter beside the loop are those of the exact case, and the command is not."""
+    assert case("type3", WHITE, stop_time=20.0)["saturation_fraction"] > 0.5
+    assert case("type4", WHITE, stop_time=20.0)["saturation_fraction"] < 0.05
+    noisy = sensing_loop(INITIAL_STATE, 1, 0.01, CONTROLLERS["type3"], sensors=named_suite("default"),
+                         feedback="truth", feedback_noise={"x": 0.01})
+    exact = sensing_loop(INITIAL_STATE, 1, 0.01, CONTROLLERS["type3"], sensors=named_suite("default"),
+                         feedback="truth")
+    assert (noisy.truth[0] == exact.truth[0]).all() and (noisy.estimate[0] == exact.estimate[0]).all()
+    assert (noisy.commands[0] != exact.commands[0]).any()
