@@ -37,6 +37,9 @@ FMUS = {"ocean": "OceanCurrent", "plant": "QAUVPlant", "controller": "QAUVContro
         "navigation": "QAUVNavigation"}
 #: docs/model.md §6 (a choice): on the spiral at t = 0, heading along it, at rest (plant parameters).
 INITIAL_STATE = {"x_init": 40.0, "y_init": 0.0, "z_init": 0.0, "psi_init": math.pi / 2}
+#: White noise (standard deviation per step, m and rad) on the controller's inputs that Type 4 is to hold the
+#: spiral under with no filter in front of it: 1 cm on x and y, 3 mm on z, 0.2 deg on psi (docs/sensing.md §7).
+WHITE_NOISE = {"x": 0.01, "y": 0.01, "z": 0.003, "psi": math.radians(0.2)}
 
 
 def fmu_folder(fmu_dir: str | Path | None = None) -> Path:

@@ -40,7 +40,8 @@ from qauv.studies.analysis.closed_loop_linear import (
     reference_for,
     steady_motion,
 )
-from qauv.studies.analysis.noise_gains import WHITE_NOISE, command_rms, noise_gains
+from qauv.studies.analysis.noise_gains import command_rms, noise_gains
+from qauv.studies.scenario import WHITE_NOISE
 
 if TYPE_CHECKING:
     from collections.abc import Mapping, Sequence

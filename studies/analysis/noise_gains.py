@@ -16,7 +16,6 @@ amplified by the law's own derivatives, not by the loop.
 """
 from __future__ import annotations
 
-import math
 from typing import TYPE_CHECKING, Any
 
 import control
@@ -26,11 +25,6 @@ from qauv.plant import STATE_NAMES
 
 if TYPE_CHECKING:
     from numpy.typing import NDArray
-
-#: White noise (standard deviation per step, m and rad) on the controller's inputs that Type 4 is to hold the
-#: spiral under with no filter in front of it: 1 cm on x and y, 3 mm on z, 0.2 deg on psi
-#: (docs/sensing.md §7).
-WHITE_NOISE = {"x": 0.01, "y": 0.01, "z": 0.003, "psi": math.radians(0.2)}
 
 
 def noise_loop(plant: control.StateSpace, controller: control.StateSpace) -> control.StateSpace:

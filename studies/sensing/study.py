@@ -21,8 +21,7 @@ from qauv.controller import ControllerGains, ReferenceParameters
 from qauv.controller.baseline import BaselineTracker
 from qauv.plant import Vehicle
 from qauv.sensors import SUITES, named_suite
-from qauv.studies.analysis.noise_gains import WHITE_NOISE
-from qauv.studies.scenario import INITIAL_STATE
+from qauv.studies.scenario import INITIAL_STATE, WHITE_NOISE
 from qauv.studies.sensing.loop import errors, nees, sensing_loop
 from qauv.studies.tracking import transient_length
 
@@ -61,7 +60,7 @@ def case(controller: str, suite: str, current: tuple[float, ...] | None = None, 
     suite : str
         A sensing suite of qauv.sensors.SUITES, or EXACT: the controller takes the plant's exact states
         (the default suite and the filter run beside the loop), or WHITE: the plant's states plus white
-        noise of qauv.studies.analysis.noise_gains.WHITE_NOISE (seeded by `seed`).
+        noise of qauv.studies.scenario.WHITE_NOISE (seeded by `seed`).
     current : tuple of float, optional
         A constant NED water velocity in m/s; None: still water.
     stop_time, step : float
