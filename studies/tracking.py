@@ -2,11 +2,13 @@
 
 They read the controller's diagnostic outputs (e_x, e_y, e_z = position minus
 reference, psi_ref) and the plant's outputs from a `cosim.results.Result`,
-under the instance names of the paper's system.
+under the instance names of the paper's system. Given the scenario's reference
+trajectory they also measure the plant's own position against it (the true
+error, which differs from the controller's where it reads an estimate).
 """
 from __future__ import annotations
 
-from collections.abc import Iterable, Sequence
+from collections.abc import Callable, Iterable, Sequence
 from dataclasses import dataclass
 from typing import TYPE_CHECKING
 
@@ -21,6 +23,9 @@ if TYPE_CHECKING:
 #: shorter than twice this take their first half as the transient.
 TRANSIENT = 100.0
 ERRORS = ("e_x", "e_y", "e_z")
+POSITION = ("x", "y", "z")
+#: The scenario's reference trajectory: t (s) -> (x_d, y_d, z_d, ...) in m (qauv.studies.scenario.scenario_reference).
+Reference = Callable[[float], Sequence[float]]
 
 
 @dataclass(frozen=True)
@@ -31,6 +36,7 @@ class Tracking:
     max_error_after: tuple[float, ...]
     steady_error: float  # mean |(e_x, e_y, e_z)| after the transient, m
     transient_end: float  # s
+    true_steady_error: float | None = None  # mean |plant position - reference| after the transient, m (if asked)
 
 
 def transient_end(time: Sequence[float] | NDArray[np.float64]) -> float:
@@ -59,13 +65,20 @@ def after_transient(result: Result) -> NDArray[np.bool_]:
     return result.time >= transient_end(result.time)
 
 
-def tracking(result: Result, controller: str = "controller") -> Tracking:
-    """The Tracking measures of `result`."""
+def true_errors(result: Result, reference: Reference, plant: str = "plant") -> NDArray[np.float64]:
+    """(rows, 3) array of the plant's x, y, z minus the reference at each row's time (m)."""
+    desired = np.array([reference(t)[:3] for t in result.time.tolist()]).reshape(-1, 3)
+    return np.column_stack([result[f"{plant}.{name}"] for name in POSITION]) - desired
+
+
+def tracking(result: Result, controller: str = "controller", reference: Reference | None = None) -> Tracking:
+    """The Tracking measures of `result`; with `reference`, the true steady error too."""
     e = np.abs(errors(result, controller))
     after = after_transient(result)
+    true = None if reference is None else float(np.linalg.norm(true_errors(result, reference)[after], axis=1).mean())
     return Tracking(max_error=tuple(map(float, e.max(axis=0))), max_error_after=tuple(map(float, e[after].max(axis=0))),
                     steady_error=float(np.linalg.norm(e[after], axis=1).mean()),
-                    transient_end=float(transient_end(result.time)))
+                    transient_end=float(transient_end(result.time)), true_steady_error=true)
 
 
 class TrackingSummary:
@@ -77,11 +90,11 @@ class TrackingSummary:
     """
 
     def __init__(self, names: Iterable[str], units: Iterable[str], start: float, stop: float,
-                 controller: str = "controller") -> None:
-        self.names, self.units, self.controller = list(names), list(units), controller
+                 controller: str = "controller", reference: Reference | None = None) -> None:
+        self.names, self.units, self.controller, self.reference = list(names), list(units), controller, reference
         self.end = transient_end((start, stop))
         self.max_error = self.max_after = np.zeros(3)
-        self.total, self.count, self.last_time = 0.0, 0, start
+        self.total, self.true_total, self.count, self.last_time = 0.0, 0.0, 0, start
 
     def write(self, rows: NDArray[np.float64], strings: Sequence[str] = ()) -> None:
         if len(rows) == 0:
@@ -94,12 +107,15 @@ class TrackingSummary:
             self.max_after = np.maximum(self.max_after, e[after].max(axis=0))
             self.total += float(np.linalg.norm(e[after], axis=1).sum())
             self.count += int(after.sum())
+            if self.reference is not None:
+                self.true_total += float(np.linalg.norm(true_errors(block, self.reference)[after], axis=1).sum())
 
     def close(self) -> None:
         pass
 
     def tracking(self) -> Tracking:
         """The Tracking measures of the rows so far (steady_error NaN before the transient's end)."""
+        mean = (lambda total: total / self.count) if self.count else (lambda total: float("nan"))
         return Tracking(max_error=tuple(self.max_error.tolist()), max_error_after=tuple(self.max_after.tolist()),
-                        steady_error=self.total / self.count if self.count else float("nan"),
-                        transient_end=float(self.end))
+                        steady_error=mean(self.total), transient_end=float(self.end),
+                        true_steady_error=None if self.reference is None else mean(self.true_total))

@@ -12,8 +12,14 @@ from qauv.fmus.slaves.qauv_bridge import COUNTERS
 from qauv.studies.figures.animation import animate
 from qauv.studies.figures.data import FigureData, run_figure_data
 from qauv.studies.ros2.recording import McapSink, reference_path, rows_between, vehicle_geometry
-from qauv.studies.scenario import CONTROLLER_INTERFACE, PLANT_INTERFACE, interface_mismatch, thrust_limits
-from qauv.studies.tracking import TrackingSummary, tracking
+from qauv.studies.scenario import (
+    CONTROLLER_INTERFACE,
+    PLANT_INTERFACE,
+    interface_mismatch,
+    scenario_reference,
+    thrust_limits,
+)
+from qauv.studies.tracking import Reference, TrackingSummary, tracking
 
 if TYPE_CHECKING:
     from collections.abc import Callable, Mapping
@@ -62,7 +68,8 @@ class Observations:
             return self.figures
 
         def summary(columns: RunColumns) -> RowWriter:
-            self.summary = TrackingSummary(columns.names, columns.units, self.plan.start_time, self.plan.stop_time)
+            self.summary = TrackingSummary(columns.names, columns.units, self.plan.start_time, self.plan.stop_time,
+                                           reference=estimated_reference(self.plan))
             return self.summary
 
         ours = not interface_mismatch(self.plan, "controller", CONTROLLER_INTERFACE, "the QAUV controller")
@@ -155,13 +162,28 @@ def report(plan: Plan, outcome: Run, out: Path, worker: FigureWorker | None = No
         print(f"tracking errors skipped: {controller}", file=sys.stderr)
     else:
         t = observed.summary.tracking() if observed is not None and observed.summary is not None else \
-            tracking(result if isinstance(result, Result) else read_result(outcome.path))
+            tracking(result if isinstance(result, Result) else read_result(outcome.path),
+                     reference=estimated_reference(plan))
         (ex, ey, ez), start = t.max_error, t.transient_end
         parts.insert(0, f"max |e_x| {ex:.3f} m, |e_y| {ey:.3f} m, |e_z| {ez:.3f} m; steady-state error "
                         f"{t.steady_error:.3f} m (mean |e| after t = {start:g} s)")
+        if t.true_steady_error is not None:
+            parts.insert(1, f"the controller's errors are against its estimate: the plant's own steady-state error "
+                            f"{t.true_steady_error:.3f} m")
     print("; ".join(parts))
     for line in bridge_lines(plan, _last_values(outcome, result)):
         print(line)
+
+
+def estimated_reference(plan: Plan) -> Reference | None:
+    """The scenario's reference trajectory where the controller reads an estimate (a system with an instance
+    `navigation`, the sensing loop) and the trajectory is the scenario's own; else None."""
+    if "navigation" not in {i.name for i in plan.instances}:
+        return None
+    try:
+        return scenario_reference(plan)
+    except ConfigurationError:  # an external reference: no trajectory to measure against
+        return None
 
 
 def _last_values(outcome: Run, result: Result | FigureData) -> Mapping[str, float | str]:

@@ -6,6 +6,7 @@
 byte for byte.
 """
 import json
+import math
 import re
 
 import numpy as np
@@ -111,17 +112,22 @@ def test_observed_closes_every_observer_and_the_file_when_one_fails_and_raises_i
 
 
 def test_tracking_summary_of_blocks_is_tracking_of_the_whole():
+    """Blocks of 999 rows against the whole: the controller's errors, and the plant's own against a reference."""
     rng = np.random.default_rng(1)
     n = 25001
-    names = ["time", "controller.e_x", "controller.e_y", "controller.e_z"]
-    whole = Result(names, ["s", "m", "m", "m"], np.column_stack([0.01 * np.arange(n), rng.normal(size=(n, 3))]))
-    summary = TrackingSummary(names, whole.units, 0.0, 250.0)
+    names = ["time", "controller.e_x", "controller.e_y", "controller.e_z", "plant.x", "plant.y", "plant.z"]
+    whole = Result(names, ["s"] + ["m"] * 6, np.column_stack([0.01 * np.arange(n), rng.normal(size=(n, 6))]))
+    reference = lambda t: (math.cos(t), math.sin(t), 0.1 * t)  # noqa: E731
+    summary = TrackingSummary(names, whole.units, 0.0, 250.0, reference=reference)
     for start in range(0, n, 999):
         summary.write(whole.data[start:start + 999])
-    expected, got = tracking(whole), summary.tracking()
+    expected, got = tracking(whole, reference=reference), summary.tracking()
     assert got.transient_end == expected.transient_end == 100.0
     assert got.max_error == expected.max_error and got.max_error_after == expected.max_error_after
     assert got.steady_error == pytest.approx(expected.steady_error, rel=1e-12)
+    assert got.true_steady_error == pytest.approx(expected.true_steady_error, rel=1e-12)
+    assert expected.true_steady_error != pytest.approx(expected.steady_error, rel=1e-3)
+    assert tracking(whole).true_steady_error is None
 
 
 def test_mission_progress_shows_simulated_time_wall_time_and_eta(monkeypatch):

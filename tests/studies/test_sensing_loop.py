@@ -6,6 +6,7 @@ import numpy as np
 import pytest
 
 from qauv.cli import main
+from qauv.controller import ReferenceParameters
 from qauv.cosim.engine.master import Master
 from qauv.cosim.engine.plan import make_plan
 from qauv.cosim.engine.results import read_result
@@ -70,6 +71,14 @@ def test_qauv_run_sensing_writes_true_and_estimated_states_side_by_side(sensing_
     assert info["instances"]["sensors"]["parameters"]["seed"] == 7
     assert "sensing suite default" in info["system"]
     assert (sensing_workdir / "out" / "navigation.png").stat().st_size > 10_000, "the filter against the truth"
+    # the summary line: the controller's errors (against its estimate), then the plant's own against the reference
+    reference = ReferenceParameters().trajectory()
+    after = result.time >= 2.5
+    true = np.linalg.norm(np.column_stack([result[f"plant.{n}"] for n in "xyz"])[after]
+                          - np.array([reference(t)[:3] for t in result.time[after]]), axis=1).mean()
+    line = capsys.readouterr().out.splitlines()[-1]
+    assert f"the plant's own steady-state error {true:.3f} m" in line, line
+    assert f"steady-state error {true:.3f} m (mean" not in line  # the controller's own differs
 
 
 def test_the_navigation_figures_errors_are_estimate_minus_truth_with_the_heading_wrapped():
