@@ -176,8 +176,14 @@ def report(plan: Plan, outcome: Run, out: Path, worker: FigureWorker | None = No
 
 
 def estimated_reference(plan: Plan) -> Reference | None:
-    """The scenario's reference trajectory where the controller reads an estimate (a system with an instance
-    `navigation`, the sensing loop) and the trajectory is the scenario's own; else None."""
+    """The scenario's reference trajectory where the controller reads an estimate; else None.
+
+    Parameters
+    ----------
+    plan : qauv.cosim.engine.plan.Plan
+        The system that runs: a trajectory is returned where it has an instance `navigation` (the
+        sensing loop) and the reference is the scenario's own (not the external one).
+    """
     if "navigation" not in {i.name for i in plan.instances}:
         return None
     try:
