@@ -51,7 +51,7 @@ def _at(cases: pd.DataFrame, column: str, value: float) -> pd.DataFrame:
 
 
 def target_rows(tables: Mapping[int, Mapping[str, pd.DataFrame]]) -> list[tuple[str, dict[int, str]]]:
-    """[(case, {type: text})]: the figures the issue's targets are stated in, per type."""
+    """[(case, {type: text})]: the figures docs/robustness.md states its targets in, per type."""
     rows = []
 
     def add(label: str, study: str, pick: Callable[[pd.DataFrame], str]) -> None:

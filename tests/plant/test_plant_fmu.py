@@ -90,7 +90,7 @@ DIMENSIONS = {"N": (1, 1, -2, 0), "m": (0, 1, 0, 0), "s": (0, 0, 1, 0), "rad": (
               "N.m.s": (1, 2, -1, 0), "m/s2": (0, 1, -2, 0), "rad/s2": (0, 0, -2, 1)}
 
 
-def test_interface_matches_the_contract_of_issue_2(md):
+def test_interface_matches_the_documented_contract(md):
     declared = {v.name: (v.causality, v.type, v.unit) for v in md.modelVariables}
     assert declared == CONTRACT
 
@@ -297,7 +297,7 @@ def test_a_mistyped_value_reference_is_refused_and_the_instance_goes_on(plant_di
 
 
 def test_valid_extremes_are_accepted(plant_dir):
-    """The bounds of item 4 are strict where the issue says so: zero damping and F_min just below F_max pass."""
+    """The bounds are strict where docs/fmus.md says so: zero damping and F_min just below F_max pass."""
     slave = started(plant_dir, "extremes", {"X_u": 0.0, "K_p": 0.0, "F_min": 39.0, "alpha": 1.5, "n_substeps": 1})
     try:
         assert steps(slave, 1)[-4:] == [39.0, 39.0, 39.0, 40.0]
