@@ -66,6 +66,7 @@ class ControllerGains:
     # Type 4's yaw channel (docs/model.md §11): the sway velocity of the hand-position drift low-passed,
     # the time constant from the loop's margins (docs/linearization.md).
     T_v4: float = 2.0  # s
+    T_v4_sat: float = 0.1  # s; the sway filter's time constant over a step whose command saturates
     # Type 4's pose filter (docs/model.md §11, controller/pose_filter.py): the corner frequencies of the measured
     # position and attitude, chosen from the linearised loop's noise gains (docs/linearization.md).
     L_eta1: float = 0.2  # 1/s
@@ -171,6 +172,7 @@ GAIN_DOC = {
     "T_lag": ("s", "Type 4: assumed thruster time constant of its lag model; the observer uses the predicted "
                    "thrust and the command leads it (0: no lag model)"),
     "T_v4": ("s", "Type 4: time constant of the low-pass filter of the sway velocity v in the hand-position drift"),
+    "T_v4_sat": ("s", "Type 4: time constant of the sway velocity's filter over a step whose command saturates"),
     "L_eta1": ("1/s", "Type 4: corner frequency of the pose filter's position correction (below it the measured "
                       "position, above it the integrated velocity)"),
     "L_eta2": ("1/s", "Type 4: corner frequency of the pose filter's attitude correction (below it the measured "

@@ -29,7 +29,8 @@ cdef class Tracker:
     cdef public tuple filters, estimate, thrust, pose
     cdef public vec4 xi
     cdef double _h, _pose_h
-    cdef double _sg, _delta, _k_phi, _k_p, _sigma, _T_lag, _g_lag, _lag_decay, _T_v, _sway_gain
+    cdef double _sg, _delta, _k_phi, _k_p, _sigma, _T_lag, _g_lag, _lag_decay, _T_v, _sway_gain, _T_v_sat
+    cdef double _sway_gain_sat
     cdef vec3 _K1, _K2
     cdef vec4 _Ks, _K_xi, _kappa, _filter_gain, _xi_decay
     cdef mat4 _B_xi

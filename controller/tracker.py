@@ -27,7 +27,8 @@ and holds its outputs over the step:
     h = 0.01 s) and, like any step that ignores the boundary, would let xi
     chatter across it with an amplitude of about |dF| h instead of staying on it.
   * Type 4: the observer's estimate by an explicit Euler step; the sway
-    filter T_v4 v_f_dot + v_f = v and the lag model T_lag F_hat_dot + F_hat = sat(F_c)
+    filter T_v4 v_f_dot + v_f = v (T_v4_sat over a step whose command saturates)
+    and the lag model T_lag F_hat_dot + F_hat = sat(F_c)
     (`controller.lag`) by their exact solutions with v and sat(F_c) held,
     and its pose filter (`controller.pose_filter`) by Heun's method from the
     previous sample's velocities to this one's (docs/model.md §11).
@@ -141,7 +142,7 @@ class Tracker:
         self._backward = g.uses_backward_difference
         self._observer, self._L = g.uses_observer, g.observer_gains
         self._T_lag = g.T_lag if g.uses_observer else 0.0
-        self._g_lag, self._T_v = g.g_lag, g.T_v4
+        self._g_lag, self._T_v, self._T_v_sat = g.g_lag, g.T_v4, g.T_v4_sat
         self._L_eta = (g.L_eta1, g.L_eta1, g.L_eta1, g.L_eta2, g.L_eta2, g.L_eta2)
         B = self.vehicle.B
         self._B_xi = (B[0], B[2], B[3], B[5])
@@ -272,7 +273,7 @@ class Tracker:
             # Type 4's samples carry the observer's estimate and its rate
             self.estimate = _euler_step(sample.estimate, sample.estimate_rate, h)  # pyright: ignore[reportArgumentType]
             v_f = sample.sway if self.sway is None else self.sway
-            self.sway = v_f + (sample.sway - v_f) * self._sway_gain
+            self.sway = v_f + (sample.sway - v_f) * (self._sway_gain if _is_zero(sample.dF) else self._sway_gain_sat)
             self.pose = (sample.pose, h)
             if self._T_lag:
                 self.thrust = lag.predicted_thrust(sample.thrust, sample.command, self._lag_decay)
@@ -284,6 +285,7 @@ class Tracker:
         self._xi_decay = _decays(self._K_xi, h)
         self._lag_decay = math.exp(-h / self._T_lag) if self._T_lag else 0.0
         self._sway_gain = 1.0 - math.exp(-h / self._T_v)
+        self._sway_gain_sat = 1.0 - math.exp(-h / self._T_v_sat)
 
     def _xi_step(self, dF: tuple[float, ...], c: float, h: float) -> tuple[float, ...]:
         """xi at t + h (see the module docstring), dF and c held over h."""

@@ -28,7 +28,7 @@ OUTPUTS = (("F1", "F2", "F3", "F4", "x_ref", "y_ref", "z_ref", "psi_ref", "e_x",
 GAINS = (tuple(f"K1_{i}" for i in (1, 2, 3)) + tuple(f"K2_{i}" for i in (1, 2, 3)) + ("k_phi", "k_p")
          + tuple(f"Ks_{i}" for i in (1, 2, 3, 4)) + tuple(f"K_xi_{i}" for i in (1, 2, 3, 4))
          + ("sigma", "delta", "kappa_u", "kappa_r", "kappa_w", "kappa_p", "L_nu", "L_c", "L_d", "T_lag", "g_lag",
-            "T_v4"))
+            "T_v4", "T_v4_sat", "L_eta1", "L_eta2"))
 #: Parameter sets that change every part of the law: type, sign, signum, reference, vehicle.
 CASES = [
     {},
@@ -39,6 +39,7 @@ CASES = [
     {"reference": 4, "K_xi_3": 4.0, "sigma": 0.3},
     {"controller_type": 4, "L_nu": 3.0, "L_c": 2.0, "L_d": 0.5, "m": 38.0},
     {"controller_type": 4, "T_lag": 0.1, "reference": 3},
+    {"controller_type": 4, "L_eta1": 0.5, "L_eta2": 0.1, "T_v4_sat": 0.3, "K1_2": 2.5},
 ]
 
 
@@ -93,7 +94,7 @@ def test_validate_fmu_reports_nothing(controller_fmu):
     assert validate_fmu(str(controller_fmu)) == []
 
 
-def test_interface_is_that_of_issue_3(md):
+def test_interface_is_the_documented_one(md):
     by_causality = lambda c: [v.name for v in md.modelVariables if v.causality == c]
     assert by_causality("input") == list(STATES + REFERENCE_INPUTS)
     assert by_causality("output") == list(OUTPUTS) == list(OUTPUT_NAMES)

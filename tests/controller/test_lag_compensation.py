@@ -41,7 +41,8 @@ def test_the_lead_is_the_analytic_lead_lag_and_its_command_never_exceeds_g_lag_t
     assert peak == pytest.approx(g_lag * STEP[0], rel=1e-12)
 
 
-@pytest.mark.parametrize(("name", "value"), [("g_lag", 0.99), ("g_lag", math.nan), ("T_v4", 0.0), ("T_v4", -1.0)])
+@pytest.mark.parametrize(("name", "value"), [("g_lag", 0.99), ("g_lag", math.nan), ("T_v4", 0.0), ("T_v4", -1.0),
+                                             ("T_v4_sat", 0.0), ("L_eta1", 0.0), ("L_eta2", -0.2)])
 def test_bad_lag_and_yaw_gains_are_refused_naming_the_parameter(name, value):
     with pytest.raises(ValueError, match=name):
         ControllerGains(controller_type=4, **{name: value}).validate()
@@ -73,3 +74,25 @@ def test_a_wrong_lag_model_keeps_the_loop_at_the_hand_offset_with_bounded_comman
     steady, peak, steady_peak = run(T_thruster, 300.0, **({} if T_lag is None else {"T_lag": T_lag}))
     # the start from the paper's initial state commands up to about 70 N whatever the lag; then within F_max
     assert steady <= 0.12 and peak <= 200.0 and steady_peak <= Vehicle().F_max, (steady, peak, steady_peak)
+
+
+def test_the_sway_filter_runs_at_T_v4_sat_over_a_saturated_step_and_at_T_v4_otherwise():
+    """From the paper's start (saturated for its first steps): each step's v_f is the exact solution of its filter
+    with the sampled v held, the time constant T_v4_sat (0.3 s, a value of no study) where the sample's command
+    saturates and T_v4 where it does not; both kinds of step occur."""
+    gains = ControllerGains(controller_type=4, T_v4_sat=0.3)
+    vehicle = Vehicle()
+    plant = PlantSimulator(vehicle, [float(INITIAL_STATE.get(f"{n}_init", 0.0)) for n in STATE_NAMES])
+    tracker = Tracker(gains, vehicle, ReferenceParameters())
+    h, seen = 0.01, set()
+    for k in range(400):
+        sample = tracker.sample(k * h, plant.state)
+        before = sample.sway if tracker.sway is None else tracker.sway
+        tracker.advance(sample, h)
+        saturated = any(d != 0.0 for d in sample.dF)
+        T = gains.T_v4_sat if saturated else gains.T_v4
+        assert tracker.sway == pytest.approx(before + (sample.sway - before) * (1 - math.exp(-h / T)), rel=1e-12,
+                                             abs=1e-15)
+        seen.add(saturated)
+        plant.step(sample.outputs[:4], h, k * h)
+    assert seen == {True, False}

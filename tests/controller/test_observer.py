@@ -85,7 +85,7 @@ def test_estimate_converges_to_the_current_of_the_ocean_fmu(plant_fmu, controlle
     tolerance = error[np.searchsorted(t, 10.0)] * np.linalg.norm(expm(A * 50.0), 2) + bias
     assert truth[0] == pytest.approx((speed * math.cos(direction), speed * math.sin(direction), 0.0))
     assert error[t >= 60.0].max() <= tolerance
-    assert tolerance < 0.01  # the issue's target, m/s
+    assert tolerance < 0.01  # m/s: within 0.01 m/s of the current from t = 60 s
     assert error[0] == np.abs(truth[0]).max()  # it starts from still water
 
 
@@ -118,8 +118,9 @@ def test_compensation_holds_the_spiral_where_type_3_cannot():
 @pytest.mark.slow
 def test_the_yaw_filter_removes_the_lags_limit_cycle_with_or_without_the_lag_model():
     """Thrusters with a 0.15-s lag (a time constant no study contains). Type 4 as first built (the sway
-    velocity unfiltered, T_v4 -> 0) cycles, with or without its lag model; the default holds the hand offset."""
-    for gains in ({"T_lag": 0.0, "T_v4": 1e-6}, {"T_lag": 0.15, "T_v4": 1e-6}):
+    velocity unfiltered, T_v4 and T_v4_sat -> 0) cycles, with or without its lag model; the default holds the hand
+    offset."""
+    for gains in ({"T_lag": 0.0, "T_v4": 1e-6, "T_v4_sat": 1e-6}, {"T_lag": 0.15, "T_v4": 1e-6, "T_v4_sat": 1e-6}):
         assert closed_loop(4, None, T_thruster=0.15, **gains)[0] > 0.12, gains
     for gains in ({}, {"T_lag": 0.0}, {"T_lag": 0.15}):
         steady, saturated = closed_loop(4, None, T_thruster=0.15, **gains)
