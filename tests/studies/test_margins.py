@@ -143,3 +143,17 @@ def test_bad_input_is_one_line_and_exit_code_2(tmp_path, capsys, arguments, star
     error = capsys.readouterr().err
     assert error.startswith(start) and error.count("\n") == 1, error
     assert not (tmp_path / "m").exists()
+
+
+@pytest.mark.slow
+@pytest.mark.parametrize(("controller_type", "k_phi", "k_p"), [(3, 4.0, 4.0), (3, 2.0, 4.0), (1, 3.0, 3.0)])
+def test_the_roll_channels_gain_margin_at_the_input_is_where_the_cancelled_restoring_moment_wins(turn, controller_type,
+                                                                                               k_phi, k_p):
+    """The law cancels BG_z W sin(phi) and holds the roll with the stiffness 1 + k_p k_phi (N m/rad) of its own
+    gains; a roll moment k times stronger leaves the static stiffness k (1 + k_p k_phi) - (k - 1) BG_z W, zero at
+    k = BG_z W / (BG_z W - 1 - k_p k_phi): the gain margin at zero frequency, within 2 %."""
+    point, plant, controller = loop(turn, controller_type, k_phi=k_phi, k_p=k_p)
+    margins = input_channel_margins(plant, controller, point.plant.vehicle.T)["roll"]
+    restoring = point.plant.vehicle.BGzW
+    assert margins["phase_crossover_rad_s"] == 0.0
+    assert margins["gain_margin"] == pytest.approx(restoring / (restoring - 1.0 - k_p * k_phi), rel=0.02)
