@@ -53,6 +53,8 @@ if TYPE_CHECKING:
 CHANNELS = {"surge": "u", "heave": "w", "roll": "p", "pitch": "q", "yaw": "r"}
 #: Channel at the plant input: its index in Fbar = (surge force, heave force, roll moment, yaw moment / beta).
 INPUT_CHANNELS = {"surge": 0, "heave": 1, "roll": 2, "yaw": 3}
+#: The result's keys of loop gains (StateSpace, not written to JSON).
+_LOOPS = ("loops", "input_loops")
 #: Points of the frequency grid of the margins (logarithmic, 1e-3 rad/s to pi / h).
 FREQUENCY_POINTS = 4000
 
@@ -183,7 +185,7 @@ def loop_margins(controller_type: int = 3, motion: str = "turn", speed: float = 
         'input_channels' (input_channel_margins), 'largest_pole_modulus' (per step; < 1: stable),
         'slowest_rate_1_s' (the largest real part of log(pole) / h), 'noise_gains' (noise_gains.noise_gains)
         and 'white_noise_command_rms_N' (each thruster's RMS command under WHITE_NOISE), with the
-        loop gains under the key 'loops' (not JSON: StateSpace).
+        loop gains under the keys 'loops' and 'input_loops' (not JSON: StateSpace).
 
     Raises
     ------
@@ -206,7 +208,9 @@ def loop_margins(controller_type: int = 3, motion: str = "turn", speed: float = 
             "input_channels": input_channel_margins(plant, controller, point.plant.vehicle.T),
             "largest_pole_modulus": largest, "slowest_rate_1_s": float(rates.real.max()),
             "noise_gains": noise, "white_noise_command_rms_N": command_rms(noise, WHITE_NOISE),
-            "loops": {channel: loop_gain(plant, controller, signal) for channel, signal in CHANNELS.items()}}
+            "loops": {channel: loop_gain(plant, controller, signal) for channel, signal in CHANNELS.items()},
+            "input_loops": {channel: input_loop_gain(plant, controller, point.plant.vehicle.T, j)
+                            for channel, j in INPUT_CHANNELS.items()}}
 
 
 def write_json(path: str | PathLike[str], result: Mapping[str, Any]) -> Path:
@@ -217,34 +221,42 @@ def write_json(path: str | PathLike[str], result: Mapping[str, Any]) -> Path:
         return "inf" if isinstance(value, float) and math.isinf(value) else value
 
     path = Path(path)
-    path.write_text(json.dumps(plain({k: v for k, v in result.items() if k != "loops"}), indent=2) + "\n")
+    path.write_text(json.dumps(plain({k: v for k, v in result.items() if k not in _LOOPS}), indent=2) + "\n")
     return path
 
 
 def write_plots(result: Mapping[str, Any], out: str | PathLike[str]) -> list[Path]:
-    """Write out/nyquist.png and out/bode.png of every channel's loop gain -L_i; return the two paths."""
+    """Write the Nyquist and Bode figures of every channel's loop gain -L, broken at the measurement
+    (out/nyquist.png, out/bode.png) and at the plant input (out/nyquist_input.png, out/bode_input.png); their paths."""
     out = Path(out)
-    responses = {name: frequency_response(loop, name) for name, loop in result["loops"].items()}
-    labels = [f"{name} (broken at {CHANNELS[name]})" for name in responses]
-    paths = [out / "nyquist.png", out / "bode.png"]
+    measured = [(f"{name} (broken at {CHANNELS[name]})", loop) for name, loop in result["loops"].items()]
+    forces = [(f"{name} (broken at the input)", loop) for name, loop in result["input_loops"].items()]
+    return (_loop_plots(measured, out / "nyquist.png", out / "bode.png", "at the measurement")
+            + _loop_plots(forces, out / "nyquist_input.png", out / "bode_input.png", "at the plant input"))
+
+
+def _loop_plots(loops: list[tuple[str, control.StateSpace]], nyquist: Path, bode: Path, where: str) -> list[Path]:
+    """The Nyquist curves and the Bode plot of the (label, -L) loops, one loop broken at a time `where`."""
+    responses = [(label, frequency_response(loop, label)) for label, loop in loops]
     figure, axis = plt.subplots(figsize=(7, 6))
-    for label, response in zip(labels, responses.values()):
+    for label, response in responses:
         values = response.complex.ravel()
         # (numpy's stubs give .real and .imag for known dtypes only: FRD.complex is an untyped complex array)
         axis.plot(values.real, values.imag, label=label)  # pyright: ignore[reportAttributeAccessIssue]
         axis.plot(values.real, -values.imag, color=axis.lines[-1].get_color(), linestyle=":")  # pyright: ignore[reportAttributeAccessIssue]
     axis.plot([-1], [0], "r+", markersize=12)
-    axis.set(xlabel="Re -L(e^(jωh))", ylabel="Im -L(e^(jωh))", title="Nyquist curves of the loop gains, one loop "
-             "broken at a time", xlim=(-2, 2), ylim=(-2, 2), aspect="equal")
+    axis.set(xlabel="Re -L(e^(jωh))", ylabel="Im -L(e^(jωh))", title=f"Nyquist curves, one loop broken {where}",
+             xlim=(-2, 2), ylim=(-2, 2), aspect="equal")
     axis.legend(fontsize=8)
-    figure.savefig(paths[0], dpi=120)
+    figure.savefig(nyquist, dpi=120)
     plt.close(figure)
-    plot = control.bode_plot(list(responses.values()), label=labels, title="Loop gains -L, one loop broken at a time")
+    plot = control.bode_plot([response for _, response in responses], label=[label for label, _ in responses],
+                             title=f"Loop gains -L, one loop broken {where}")
     plot.axes[0, 0].set_ylabel("|-L| (1)")
     plot.axes[1, 0].set(ylabel="phase (deg)", xlabel="ω (rad/s)")
-    plot.figure.savefig(paths[1], dpi=120)
+    plot.figure.savefig(bode, dpi=120)
     plt.close(plot.figure)
-    return paths
+    return [nyquist, bode]
 
 
 def summary(result: Mapping[str, Any]) -> str:

@@ -3,8 +3,9 @@
 Runs the loop in-process from the paper's initial state to t0, checks that it
 has settled, linearises controller and plant by central differences over one
 step (qauv.studies.analysis.closed_loop_linear), and gives loop-at-a-time gain, phase
-and delay margins per channel (qauv.studies.analysis.margins). Writes DIR/margins.json,
-DIR/nyquist.png and DIR/bode.png.
+and delay margins per channel, at the measurements and at the plant input
+(qauv.studies.analysis.margins). Writes DIR/margins.json, DIR/nyquist.png and DIR/bode.png
+(at the measurements), DIR/nyquist_input.png and DIR/bode_input.png (at the plant input).
 """
 import argparse
 import math

@@ -130,7 +130,7 @@ def test_margins_command_writes_every_channel_and_the_yaw_loop_has_its_margin(tm
     yaw = data["input_channels"]["yaw"]
     assert yaw["phase_margin_deg"] == "inf" or yaw["phase_margin_deg"] >= 45.0, yaw
     assert yaw["gain_margin_db"] >= 6.0, yaw
-    for plot in ("nyquist.png", "bode.png"):
+    for plot in ("nyquist.png", "bode.png", "nyquist_input.png", "bode_input.png"):
         assert (tmp_path / plot).read_bytes()[:8] == b"\x89PNG\r\n\x1a\n", plot
     assert "yaw" in capsys.readouterr().out
 
