@@ -68,7 +68,7 @@ class ControllerGains:
     T_v4: float = 2.0  # s
     T_v4_sat: float = 0.1  # s; the sway filter's time constant over a step whose command saturates
     # Type 4's pose filter (docs/model.md §11, controller/pose_filter.py): the corner frequencies of the measured
-    # position and attitude, chosen from the linearised loop's noise gains (docs/linearization.md).
+    # position and attitude, a decade below the hand-position gain K1; their noise gains in docs/linearization.md.
     L_eta1: float = 0.2  # 1/s
     L_eta2: float = 0.2  # 1/s
 

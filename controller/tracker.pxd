@@ -28,7 +28,7 @@ cdef class Tracker:
     cdef public Vehicle vehicle
     cdef public tuple filters, estimate, thrust, pose
     cdef public vec4 xi
-    cdef double _h, _pose_h
+    cdef double _h
     cdef double _sg, _delta, _k_phi, _k_p, _sigma, _T_lag, _g_lag, _lag_decay, _T_v, _sway_gain, _T_v_sat
     cdef double _sway_gain_sat
     cdef vec3 _K1, _K2

@@ -155,7 +155,6 @@ class Tracker:
         self.thrust = None  # Type 4 with T_lag > 0: the applied thrust its lag model predicts (N), once advanced
         self.sway = None  # Type 4: the low-passed sway velocity (m/s) of the hand-position drift, once advanced
         self.pose = None  # Type 4: ((eta_hat, nu) of the previous sample, 12 values; h), once advanced
-        self._pose_h = 0.0  # the step size of _pose_gain (0: none yet)
 
     def sample(self, t: float, y: tuple[float, ...], reference: tuple[float, ...] | None = None) -> Sample:
         """Evaluate the law at time t (s) for measurement y (the plant's 12 outputs).
@@ -229,9 +228,8 @@ class Tracker:
         if previous is None:
             return eta
         p, h = previous
-        if h != self._pose_h:
-            self._pose_gain = tuple([1.0 - math.exp(-L * h) for L in self._L_eta])
-            self._pose_h = h
+        if h != self._h:  # a tracker restored from a snapshot has its step gains still to make
+            self._set_step(h)
         return pose_filter.corrected(pose_filter.predicted((p[0], p[1], p[2], p[3], p[4], p[5]),
                                                            (p[6], p[7], p[8], p[9], p[10], p[11]),
                                                            (y[6], y[7], y[8], y[9], y[10], y[11]), h),
@@ -286,6 +284,7 @@ class Tracker:
         self._lag_decay = math.exp(-h / self._T_lag) if self._T_lag else 0.0
         self._sway_gain = 1.0 - math.exp(-h / self._T_v)
         self._sway_gain_sat = 1.0 - math.exp(-h / self._T_v_sat)
+        self._pose_gain = tuple([1.0 - math.exp(-L * h) for L in self._L_eta])
 
     def _xi_step(self, dF: tuple[float, ...], c: float, h: float) -> tuple[float, ...]:
         """xi at t + h (see the module docstring), dF and c held over h."""

@@ -15,6 +15,7 @@ from typing import TYPE_CHECKING
 import numpy as np
 
 from qauv.cosim.engine.results import Result
+from qauv.studies.metrics import position_errors
 
 if TYPE_CHECKING:
     from numpy.typing import NDArray
@@ -23,7 +24,6 @@ if TYPE_CHECKING:
 #: shorter than twice this take their first half as the transient.
 TRANSIENT = 100.0
 ERRORS = ("e_x", "e_y", "e_z")
-POSITION = ("x", "y", "z")
 #: The scenario's reference trajectory: t (s) -> (x_d, y_d, z_d, ...) in m (qauv.studies.scenario.scenario_reference).
 Reference = Callable[[float], Sequence[float]]
 
@@ -65,17 +65,12 @@ def after_transient(result: Result) -> NDArray[np.bool_]:
     return result.time >= transient_end(result.time)
 
 
-def true_errors(result: Result, reference: Reference, plant: str = "plant") -> NDArray[np.float64]:
-    """(rows, 3) array of the plant's x, y, z minus the reference at each row's time (m)."""
-    desired = np.array([reference(t)[:3] for t in result.time.tolist()]).reshape(-1, 3)
-    return np.column_stack([result[f"{plant}.{name}"] for name in POSITION]) - desired
-
-
 def tracking(result: Result, controller: str = "controller", reference: Reference | None = None) -> Tracking:
     """The Tracking measures of `result`; with `reference`, the true steady error too."""
     e = np.abs(errors(result, controller))
     after = after_transient(result)
-    true = None if reference is None else float(np.linalg.norm(true_errors(result, reference)[after], axis=1).mean())
+    true = (None if reference is None
+            else float(np.linalg.norm(position_errors(result, reference)[after], axis=1).mean()))
     return Tracking(max_error=tuple(map(float, e.max(axis=0))), max_error_after=tuple(map(float, e[after].max(axis=0))),
                     steady_error=float(np.linalg.norm(e[after], axis=1).mean()),
                     transient_end=float(transient_end(result.time)), true_steady_error=true)
@@ -108,14 +103,16 @@ class TrackingSummary:
             self.total += float(np.linalg.norm(e[after], axis=1).sum())
             self.count += int(after.sum())
             if self.reference is not None:
-                self.true_total += float(np.linalg.norm(true_errors(block, self.reference)[after], axis=1).sum())
+                self.true_total += float(np.linalg.norm(position_errors(block, self.reference)[after], axis=1).sum())
 
     def close(self) -> None:
         pass
 
     def tracking(self) -> Tracking:
         """The Tracking measures of the rows so far (steady_error NaN before the transient's end)."""
-        mean = (lambda total: total / self.count) if self.count else (lambda total: float("nan"))
+        def mean(total: float) -> float:
+            return total / self.count if self.count else float("nan")
+
         return Tracking(max_error=tuple(self.max_error.tolist()), max_error_after=tuple(self.max_after.tolist()),
                         steady_error=mean(self.total), transient_end=float(self.end),
                         true_steady_error=None if self.reference is None else mean(self.true_total))
