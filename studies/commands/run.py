@@ -40,9 +40,11 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
 
 def options(args: argparse.Namespace) -> dict[str, Any]:
     """The outputs asked for: the system file's [output] table, overridden by the command line; checked."""
-    from qauv.cosim.formats.system_file import output_table  # inside: numpy, fmpy: only for a system file (.toml)
+    table = {}
+    if args.system is not None and args.system.suffix == ".toml":
+        from qauv.cosim.formats.system_file import output_table  # inside: numpy, fmpy: only for a system file
 
-    table = output_table(args.system) if args.system is not None and args.system.suffix == ".toml" else {}
+        table = output_table(args.system)
     refuse_unknown_keys(table, OUTPUT_KEYS, f"{args.system} [output]")
     for key, value in table.items():
         kind = OUTPUT_KEYS[key]

@@ -9,7 +9,6 @@ from typing import TYPE_CHECKING, Any
 from qauv.cosim.engine.results import MissingColumn, Result, last_row, read_result
 from qauv.errors import ConfigurationError
 from qauv.fmus.slaves.qauv_bridge import COUNTERS
-from qauv.studies.figures.animation import animate
 from qauv.studies.figures.data import FigureData, run_figure_data
 from qauv.studies.ros2.recording import McapSink, reference_path, rows_between, vehicle_geometry
 from qauv.studies.scenario import (
@@ -117,6 +116,8 @@ class PaperReport:
         if chosen["mcap"]:
             print(f"wrote {out / 'run.mcap'}")
         if chosen["animate"] and self.vehicle is not None:
+            from qauv.studies.figures.animation import animate  # inside: matplotlib, only when --animate asks
+
             # the rows, where the run kept none (its report observed them as they came): result.csv read back
             result = outcome.result if outcome.result is not None else read_result(outcome.path)
             for path in animate(result, out, self.vehicle, chosen["animate_speed"], chosen["animate_fps"]):

@@ -201,6 +201,17 @@ def test_the_command_line_is_parsed_before_the_heavy_imports(argv):
     assert "usage: qauv" in done.stdout
 
 
+def test_a_run_leaves_matplotlib_to_its_figure_worker(tmp_path):
+    """`qauv run` draws its figures in the worker: the command's own process, which simulates, never imports
+    matplotlib or PIL (0.2 s of CPU before the simulation could start); --animate would."""
+    code = ("import sys\nfrom qauv.cli import main\nassert main(sys.argv[1:]) == 0\n"
+            "print(sorted(m for m in ('matplotlib', 'PIL') if m in sys.modules), file=sys.stderr)")
+    done = subprocess.run([sys.executable, "-c", code, "run", "--stop-time", "1", "--out", str(tmp_path)],
+                          capture_output=True, text=True, check=True)
+    assert (tmp_path / "errors.png").is_file()
+    assert done.stderr.strip().splitlines()[-1] == "[]"
+
+
 @pytest.mark.parametrize("given", [None, "3"])
 def test_the_blas_pool_is_one_thread_unless_the_user_sized_it(given):
     pools = ("OPENBLAS_NUM_THREADS", "OMP_NUM_THREADS", "MKL_NUM_THREADS")
