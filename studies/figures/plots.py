@@ -9,6 +9,7 @@ taken by key (qauv.studies.figures.data.xy).
 """
 from __future__ import annotations
 
+import io
 import itertools
 import os
 import sys
@@ -203,6 +204,18 @@ def _save(fig: Figure, path: Path) -> Path:
     return save_figure(fig, path, _DPI)
 
 
+def warm_up() -> None:
+    """Draw a small panel with text in memory: loads the font and fills matplotlib's caches once, before a job,
+    so that this process and the fork that draws beside it (run_figures) both start with them (about 12 ms of
+    CPU each otherwise)."""
+    fig = Figure(figsize=(2, 2))
+    ax = fig.add_subplot()
+    ax.plot([0.0, 1.0], [0.0, 1.0], label="run")
+    ax.set(xlabel="t (s)", ylabel="x (m)")
+    ax.legend(fontsize=7)
+    fig.savefig(io.BytesIO(), format="png", dpi=_DPI)
+
+
 def run_figures(result: Result | FigureData, out_dir: Path, limits: tuple[float, float],
                 plant_only: bool = False) -> list[Path]:
     """The figures of `qauv run` in out_dir: path, errors, attitude, velocities, thrusts, the current
@@ -210,30 +223,45 @@ def run_figures(result: Result | FigureData, out_dir: Path, limits: tuple[float,
     instance `navigation`; their paths. plant_only: only those drawn from the plant's
     (and the ocean's) outputs alone, for a controller other than ours: velocities, thrusts, current.
 
-    matplotlib draws on one core: a fork of this process draws the figures after the first three
-    meanwhile, where the platform forks (else, or if the fork fails, this process draws them).
+    matplotlib draws on one core: a fork of this process draws about half the panels meanwhile (`_halves`),
+    where the platform forks (else, or if the fork fails, this process draws them).
     """
     runs = [("run", result)]
-    figures = [] if plant_only else [(path_figure, "path.png", ()), (errors_figure, "errors.png", ()),
-                                     (attitude_figure, "attitude.png", ())]
-    figures += [(velocities_figure, "velocities.png", ()), (thrusts_figure, "thrusts.png", (limits, False))]
+    # (figure, file, its arguments after runs and path, its panels: matplotlib's cost is mostly per panel)
+    figures = [] if plant_only else [(path_figure, "path.png", (), 3), (errors_figure, "errors.png", (), 4),
+                                     (attitude_figure, "attitude.png", (), 3)]
+    figures += [(velocities_figure, "velocities.png", (), 6), (thrusts_figure, "thrusts.png", (limits, False), 1)]
     if _CURRENT[0] in result:
-        figures.append((current_figure, "current.png", ()))
+        figures.append((current_figure, "current.png", (), 5))
     if "navigation.x" in result:
-        figures.append((navigation_figure, "navigation.png", ()))
-    draws = [lambda f=f, name=name, args=args: f(runs, out_dir / name, *args) for f, name, args in figures]
-    here, forked = draws[:3], draws[3:]
-    child = os.fork() if hasattr(os, "fork") else -1
+        figures.append((navigation_figure, "navigation.png", (), 5))
+    here, forked = _halves([panels for *_, panels in figures])
+    draws = [lambda f=f, name=name, args=args: f(runs, out_dir / name, *args) for f, name, args, _ in figures]
+    child = os.fork() if forked and hasattr(os, "fork") else -1
     if child == 0:  # the fork: draw, then leave without running the parent's clean-up or flushing its buffers
         try:
-            for draw in forked:
-                draw()
+            for i in forked:
+                draws[i]()
         finally:
             os._exit(0 if sys.exc_info()[0] is None else 1)
     try:
-        paths = [draw() for draw in here]
+        for i in here:
+            draws[i]()
     finally:  # also when a figure here failed: the fork is waited for, not left drawing
         status = os.waitpid(child, 0)[1] if child > 0 else None
     if status is None or os.waitstatus_to_exitcode(status) != 0:
-        return paths + [draw() for draw in forked]
-    return paths + [out_dir / name for _, name, _ in figures[3:]]
+        for i in forked:
+            draws[i]()
+    return [out_dir / name for _, name, _, _ in figures]
+
+
+def _halves(panels: Sequence[int]) -> tuple[list[int], list[int]]:
+    """The figures' indices split into two sets of about equal panels (each figure in turn, the most panels first,
+    to the set with fewer so far; the first set, this process's, takes ties); each set in the figures' order."""
+    sets: tuple[list[int], list[int]] = ([], [])
+    totals = [0, 0]
+    for i in sorted(range(len(panels)), key=lambda i: -panels[i]):
+        k = 0 if totals[0] <= totals[1] else 1
+        sets[k].append(i)
+        totals[k] += panels[i]
+    return sorted(sets[0]), sorted(sets[1])

@@ -14,12 +14,13 @@ import sys
 
 from qauv.cosim.engine.results import MissingColumn
 from qauv.errors import OutputError
-from qauv.studies.figures.plots import run_figures
+from qauv.studies.figures.plots import run_figures, warm_up
 
 
 def main() -> None:
     """Draw the figures of the job on stdin; reply on stdout ("drawn", paths), ("missing", message) or ("full",
     message); nothing when stdin ends first (the parent did not ask for figures)."""
+    warm_up()  # while the parent simulates
     try:
         job = pickle.load(sys.stdin.buffer)
     except EOFError:  # the parent ended without asking for figures

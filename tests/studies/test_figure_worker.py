@@ -11,12 +11,15 @@ from pathlib import Path
 
 import numpy as np
 import pytest
+from hypothesis import given
+from hypothesis import strategies as st
 from PIL import Image
 
 from qauv.cli import main
 from qauv.cosim.engine.master import CHUNK
 from qauv.cosim.engine.results import Result, read_result
-from qauv.studies.figures.plots import run_figures
+from qauv.studies.figures import plots
+from qauv.studies.figures.plots import _halves, run_figures
 from qauv.studies.figures.worker import FigureWorker
 from qauv.studies.run.report import FIGURES, report
 
@@ -47,6 +50,31 @@ def test_the_worker_draws_the_pixels_this_process_draws(short_run, tmp_path):
     assert [p.name for p in by_worker] == [p.name for p in here] == list(FIGURES[:5])
     for a, b in zip(by_worker, here):
         assert np.array_equal(pixels(a), pixels(b)), f"{a.name} differs between the two processes"
+
+
+@given(st.lists(st.integers(1, 8), min_size=1, max_size=9))
+def test_the_figures_are_split_into_halves_of_about_equal_panels(panels):
+    here, forked = _halves(panels)
+    assert sorted(here + forked) == list(range(len(panels))) and here == sorted(here) and forked == sorted(forked)
+    gap = sum(panels[i] for i in here) - sum(panels[i] for i in forked)
+    assert abs(gap) <= max(panels)  # each figure went to the half with fewer panels so far
+
+
+def test_a_fork_that_fails_leaves_its_figures_to_this_process(short_run, tmp_path, monkeypatch):
+    """The thrusts figure, in the fork's half, fails there: this process draws the fork's figures again."""
+    result = read_result(short_run / "result.csv")
+    parent, thrusts = os.getpid(), plots.thrusts_figure
+
+    def fails_in_the_fork(*args):
+        if os.getpid() != parent:
+            raise RuntimeError("drawn in the fork")
+        return thrusts(*args)
+
+    monkeypatch.setattr(plots, "thrusts_figure", fails_in_the_fork)
+    paths = run_figures(result, tmp_path, LIMITS)
+    assert [p.name for p in paths] == list(FIGURES[:5])
+    for name in FIGURES[:5]:
+        assert np.array_equal(pixels(tmp_path / name), pixels(short_run / name)), name
 
 
 def test_a_worker_that_died_leaves_the_figures_to_the_caller(short_run, tmp_path):
