@@ -23,6 +23,7 @@ double. NaN and infinities, which orjson cannot write, are written with repr
 from __future__ import annotations
 
 import os
+import select
 import struct
 import sys
 from typing import TYPE_CHECKING
@@ -47,6 +48,37 @@ _BITS = {"l": np.int64, "u": np.uint64}
 
 #: bytes.translate table of format_rows: each row's ']' becomes its line's end ('[' is deleted).
 _ROW_ENDS = bytes.maketrans(b"]", b"\n")
+
+
+#: The most bytes of input a sink process holds beyond the block it is writing (ReadAhead): a bound on its memory.
+READ_AHEAD = 64 << 20
+
+
+class ReadAhead:
+    """A sink process's input, file descriptor `fd`, read ahead of its formatting: each `read` first takes what has
+    arrived, until `most` bytes are held (READ_AHEAD), so that the pipe (1 MiB: two or three blocks of the
+    default mission) is emptied between two blocks and the master's writes do not wait for the formatting of the
+    blocks before theirs."""
+
+    def __init__(self, fd: int, most: int = READ_AHEAD) -> None:
+        self.fd, self.most, self.held, self.ended = fd, most, bytearray(), False
+        self.poll = select.poll()
+        self.poll.register(fd, select.POLLIN)
+
+    def read(self, n: int) -> bytes:
+        """The next n bytes (fewer only at the end of the input)."""
+        while not self.ended and len(self.held) < self.most and self.poll.poll(0):
+            self._take(self.most - len(self.held))
+        while not self.ended and len(self.held) < n:
+            self._take(n - len(self.held))
+        data = bytes(self.held[:n])
+        del self.held[:n]  # a bytearray drops its front without moving the rest
+        return data
+
+    def _take(self, most: int) -> None:
+        data = os.read(self.fd, most)
+        self.ended = not data
+        self.held += data
 
 
 def format_rows(rows: NDArray[np.float64]) -> bytes | bytearray:
@@ -141,7 +173,7 @@ def append_lines(out: FileIO, data: bytes | bytearray) -> int:
 
 def main(path: str, kinds: str) -> None:
     width = len(kinds)
-    source = sys.stdin.buffer
+    source = ReadAhead(sys.stdin.fileno())
     rows = 0
     with open(path, "ab", buffering=0) as out:
         while True:

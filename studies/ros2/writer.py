@@ -19,7 +19,7 @@ from typing import IO, TYPE_CHECKING, Any
 
 import numpy as np
 
-from qauv.cosim.engine.csv_sink import FRAME, FULL_EXIT  # not result_writers: this process needs no more
+from qauv.cosim.engine.csv_sink import FRAME, FULL_EXIT, ReadAhead  # not result_writers: this process needs no more
 from qauv.errors import output_failure
 from qauv.studies.ros2 import SETUP
 from qauv.studies.ros2.blocks import BlockWriter
@@ -149,7 +149,7 @@ def main(path: str) -> None:
     """The writer process: the setup, then row blocks on stdin, into the MCAP file `path`; finished at the end of
     its input, also after an error in a block. A file that cannot be written (full, or not this user's to write)
     ends it with one line on stderr and csv_sink.FULL_EXIT, which SinkProcess.close raises as an OutputError."""
-    source = sys.stdin.buffer
+    source = ReadAhead(sys.stdin.fileno())
     (size,) = SETUP.unpack(source.read(SETUP.size))
     setup = json.loads(source.read(size))
     try:
@@ -163,7 +163,7 @@ def main(path: str) -> None:
         sys.exit(FULL_EXIT)
 
 
-def _record(source: IO[bytes], recording: Recording, width: int) -> None:
+def _record(source: ReadAhead, recording: Recording, width: int) -> None:
     """Row blocks of `width` columns from `source` (FRAME-framed) into `recording`, finished at the end."""
     try:
         while True:

@@ -1,11 +1,14 @@
-"""result.csv's number formatting: exact round trip, the shortest digits (those of repr), NaN and infinities."""
+"""result.csv's number formatting: exact round trip, the shortest digits (those of repr), NaN and infinities; the
+sink's input read ahead of the formatting."""
 import math
+import os
 import re
+import struct
 
 import numpy as np
 import pytest
 
-from qauv.cosim.engine.csv_sink import format_rows
+from qauv.cosim.engine.csv_sink import ReadAhead, format_rows
 
 
 def significand_digits(text):
@@ -66,3 +69,37 @@ def test_mixed_kinds_read_back_by_pandas_as_what_was_written():
     assert back["b"].tolist() == [1, 0]
     assert back["s1"].tolist() == ['a,"b"', "x\ny"] and back["s2"].tolist() == ["", "plain"]
     assert text.splitlines()[0].endswith(",nan") and ",inf" in text
+
+
+def _pipe_holds(fd):
+    """Bytes waiting in the pipe whose read end is fd (FIONREAD)."""
+    import fcntl
+    import termios
+
+    return struct.unpack("i", fcntl.ioctl(fd, termios.FIONREAD, b"\0\0\0\0"))[0]
+
+
+def test_the_sink_input_empties_the_pipe_at_each_read_and_keeps_the_bytes_in_order():
+    """ReadAhead takes what has arrived before handing out n bytes (so the writer of the pipe never waits on a
+    block being formatted), at most `most` bytes held, and returns the input exactly, in order, to its end."""
+    data = np.random.default_rng(3).integers(0, 256, 50_000, dtype=np.uint8).tobytes()
+    r, w = os.pipe()
+    try:
+        os.write(w, data)
+        source = ReadAhead(r, most=20_000)
+        first = source.read(100)
+        assert first == data[:100]
+        assert len(source.held) == 20_000 - 100 and _pipe_holds(r) == len(data) - 20_000  # read ahead to `most`
+        source.most = 1 << 20
+        second = source.read(7)
+        assert _pipe_holds(r) == 0 and len(source.held) == len(data) - 107  # what had arrived, taken
+        os.close(w)
+        w = -1
+        rest = b""
+        while chunk := source.read(4_096):
+            rest += chunk
+        assert first + second + rest == data and source.ended
+    finally:
+        os.close(r)
+        if w >= 0:
+            os.close(w)
