@@ -109,16 +109,26 @@ def fmu_facts(path: str | PathLike[str], model: ModelDescription | None = None) 
             "version": model.version}
 
 
+#: The folder of this module: in a checkout, inside it; installed, in site-packages.
+HERE = Path(__file__).resolve().parent
+
+
 @functools.lru_cache(maxsize=1)
-def checkout() -> dict[str, str | bool] | None:
+def checkout(folder: Path = HERE) -> dict[str, str | bool] | None:
     """{commit, dirty} of the git checkout qauv is imported from; None for an installed copy or without git.
+
+    Parameters
+    ----------
+    folder : pathlib.Path
+        A folder of qauv's files (this module's).
 
     Returns
     -------
     dict or None
         dirty: tracked files differ from the commit.
     """
-    folder = Path(__file__).resolve().parent  # in a checkout, inside it; installed, in site-packages
+    if not any((parent / ".git").exists() for parent in (folder, *folder.parents)):
+        return None  # in no git work tree (an installed copy outside any checkout): no git process to start
 
     def git(*args: str) -> subprocess.CompletedProcess[str]:
         return subprocess.run(["git", "-C", str(folder), *args], capture_output=True, text=True, timeout=10)

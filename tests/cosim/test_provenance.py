@@ -73,3 +73,20 @@ def test_a_report_opens_with_the_facts_and_says_when_it_is_a_quick_run(plant_fmu
     assert f"> plant: {plant_fmu}, version {qauv.__version__}, GUID {full['fmus']['plant']['guid']}, " \
            f"SHA-256 {digest}." in text.splitlines()
     assert text.endswith("\n\n") and all(line.startswith(">") for line in text.splitlines()[:-1])
+
+
+def test_a_copy_in_no_git_work_tree_asks_no_git(tmp_path, monkeypatch):
+    """An installed copy outside any checkout has no commit, found without starting git; inside a work tree git
+    is asked."""
+    from qauv.cosim.engine import provenance as module
+
+    folder = tmp_path / "site-packages" / "qauv"
+    folder.mkdir(parents=True)
+    assert not any((p / ".git").exists() for p in (folder, *folder.parents))
+    started, run = [], subprocess.run
+    monkeypatch.setattr(module.subprocess, "run", lambda *a, **k: started.append(a[0]) or run(*a, **k))
+    assert module.checkout.__wrapped__(folder) is None and started == []
+    subprocess.run(["git", "init", "-q", str(tmp_path)], check=True)
+    started.clear()
+    assert module.checkout.__wrapped__(folder) is None  # site-packages/qauv is not tracked there
+    assert started and started[0][:3] == ["git", "-C", str(folder)]
