@@ -201,13 +201,14 @@ def test_the_command_line_is_parsed_before_the_heavy_imports(argv):
     assert "usage: qauv" in done.stdout
 
 
-def test_a_run_leaves_matplotlib_to_its_figure_worker(tmp_path):
+def test_a_run_leaves_matplotlib_to_its_figure_worker(tmp_path, plant_fmu, controller_fmu):
     """`qauv run` draws its figures in the worker: the command's own process, which simulates, never imports
     matplotlib or PIL (0.2 s of CPU before the simulation could start); --animate would."""
     code = ("import sys\nfrom qauv.cli import main\nassert main(sys.argv[1:]) == 0\n"
             "print(sorted(m for m in ('matplotlib', 'PIL') if m in sys.modules), file=sys.stderr)")
     done = subprocess.run([sys.executable, "-c", code, "run", "--stop-time", "1", "--out", str(tmp_path)],
-                          capture_output=True, text=True, check=True)
+                          capture_output=True, text=True, check=True,
+                          env={**os.environ, "QAUV_FMU_DIR": str(plant_fmu.parent)})
     assert (tmp_path / "errors.png").is_file()
     assert done.stderr.strip().splitlines()[-1] == "[]"
 
