@@ -56,7 +56,7 @@ class NavigationFilter:
     """The filter's state and its step; `step(t, m, new)` at every communication point t (s).
 
     m: {measurement name: value} as the sensors output them (sensors.MEASUREMENT_NAMES), new:
-    {flag name: bool} (sensors.FLAG_NAMES). The first call initialises the filter from the samples
+    {flag name: bool, or 0 and 1} (sensors.FLAG_NAMES). The first call initialises the filter from the samples
     then present and the prior.
     """
 

@@ -21,8 +21,11 @@
  * anything out of the ordinary (outputs not a tuple of floats, an exception),
  * the slave's Python methods decide, as its do_step would.
  *
- * Everything else (Integer, Boolean, String, modes, FMU state) calls the
- * slave's Python methods under the GIL.
+ * The Integer and Boolean variables live likewise in one array('q') (a
+ * Boolean as 0 or 1): fmi2Get/fmi2SetInteger and fmi2Get/fmi2SetBoolean of
+ * known value references of their kind copy its values and call no Python.
+ * Everything else (an unknown or mistyped value reference, String, modes,
+ * FMU state) calls the slave's Python methods under the GIL.
  *
  * Call states. Every call is checked against the FMI 2.0 co-simulation state machine
  * (docs/binding.md): the component's state is one of the bits below, each FMI function has the
@@ -161,9 +164,10 @@ typedef struct {
     PyObject *log_queue;  /* the slave's list of pythonfmu LogMsg, drained after every call */
     PyObject *do_step;    /* bound method */
     Py_buffer reals;      /* export of the slave's array('d') of Real values */
+    Py_buffer integers;   /* export of its array('q') of Integer and Boolean values (a Boolean 0 or 1) */
     int state;            /* one of the state bits */
     size_t n_vr;          /* value references 0 .. n_vr - 1 are known */
-    Py_ssize_t *slot;     /* Real slot of each value reference, -1 for a non-Real */
+    Py_ssize_t *slot;     /* slot of each value reference in reals (a Real) or integers (Integer, Boolean), else -1 */
     char *kind;           /* 'R', 'I', 'B', 'S' of each value reference, 0 for none */
     unsigned short *settable; /* the states in which fmi2Set may write it */
     char **label;         /* "name (causality, variability)" of each value reference, NULL for none */
@@ -617,7 +621,7 @@ static int derivative_table(Component *c)
 static int create_slave(Component *c)
 {
     PyObject *cls = get_slave_class(c), *kwargs = NULL, *empty = NULL, *table = NULL;
-    PyObject *reals, *entries;
+    PyObject *reals, *integers, *entries;
     Py_ssize_t i, n;
     size_t max_vr = 0;
     int ok = 0;
@@ -649,14 +653,18 @@ static int create_slave(Component *c)
         report_exception(c, "fmi2Instantiate: the slave's binding table");
         goto done;
     }
-    /* table = (array('d') of Real values, [(value reference, kind, slot, states settable, label), ...]) */
-    if (!PyArg_ParseTuple(table, "OO", &reals, &entries) || PyObject_GetBuffer(reals, &c->reals, PyBUF_WRITABLE) < 0) {
+    /* table = (array('d') of Real values, array('q') of Integer and Boolean values,
+     *          [(value reference, kind, slot, states settable, label), ...]) */
+    if (!PyArg_ParseTuple(table, "OOO", &reals, &integers, &entries)
+        || PyObject_GetBuffer(reals, &c->reals, PyBUF_WRITABLE) < 0
+        || PyObject_GetBuffer(integers, &c->integers, PyBUF_WRITABLE | PyBUF_FORMAT) < 0) {
         report_exception(c, "fmi2Instantiate: the slave's binding table");
         goto done;
     }
-    if (c->reals.itemsize != sizeof(double) || (entries = PySequence_Fast(entries, "entries")) == NULL) {
+    if (c->reals.itemsize != sizeof(double) || c->integers.itemsize != sizeof(long long)
+        || strcmp(c->integers.format, "q") != 0 || (entries = PySequence_Fast(entries, "entries")) == NULL) {
         if (!PyErr_Occurred()) {
-            PyErr_SetString(PyExc_TypeError, "the Real values are not an array of doubles");
+            PyErr_SetString(PyExc_TypeError, "the values are not an array of doubles and one of 64-bit integers");
         }
         report_exception(c, "fmi2Instantiate: the slave's binding table");
         goto done;
@@ -699,7 +707,11 @@ static int create_slave(Component *c)
                 PyErr_Format(PyExc_IndexError, "slot %zd of value reference %lu is outside the Real array", slot, vr);
                 break;
             }
-            c->slot[vr] = kind == 'R' ? slot : -1;
+            if ((kind == 'I' || kind == 'B') && (slot < 0 || slot >= c->integers.len / (Py_ssize_t)sizeof(long long))) {
+                PyErr_Format(PyExc_IndexError, "slot %zd of value reference %lu is outside the Integer array", slot, vr);
+                break;
+            }
+            c->slot[vr] = kind == 'R' || kind == 'I' || kind == 'B' ? slot : -1;
             c->kind[vr] = (char)kind;
             c->settable[vr] = (unsigned short)states;
             free(c->label[vr]);
@@ -724,6 +736,10 @@ static void release_slave(Component *c)
     if (c->reals.obj != NULL) {
         PyBuffer_Release(&c->reals);
         c->reals.obj = NULL;
+    }
+    if (c->integers.obj != NULL) {
+        PyBuffer_Release(&c->integers);
+        c->integers.obj = NULL;
     }
     Py_CLEAR(c->do_step);
     Py_CLEAR(c->derivatives);
@@ -1181,6 +1197,12 @@ static fmi2Status refresh(Component *c)
     return status;
 }
 
+/* The slot in reals of value reference vr, -1 when it is no Real variable. */
+static Py_ssize_t real_slot(const Component *c, fmi2ValueReference vr)
+{
+    return vr < c->n_vr && c->kind[vr] == 'R' ? c->slot[vr] : -1;
+}
+
 static fmi2Status get_real(fmi2Component component, const fmi2ValueReference vr[], size_t n, fmi2Real value[])
 {
     Component *c = (Component *)component;
@@ -1194,7 +1216,7 @@ static fmi2Status get_real(fmi2Component component, const fmi2ValueReference vr[
     reals = (const double *)c->reals.buf;
     status = refresh(c);
     for (i = 0; c->n_states > 0 && status <= fmi2Warning && i < n; i++) {
-        Py_ssize_t slot = vr[i] < c->n_vr ? c->slot[vr[i]] : -1;
+        Py_ssize_t slot = real_slot(c, vr[i]);
         if (slot >= c->der_slot && slot < c->der_slot + c->n_states) { /* der(<state>): at the current values */
             status = evaluate_derivatives(c, (double *)c->reals.buf + c->der_slot, "fmi2GetReal");
             break;
@@ -1204,7 +1226,7 @@ static fmi2Status get_real(fmi2Component component, const fmi2ValueReference vr[
         return status;
     }
     for (i = 0; i < n; i++) {
-        Py_ssize_t slot = vr[i] < c->n_vr ? c->slot[vr[i]] : -1;
+        Py_ssize_t slot = real_slot(c, vr[i]);
         if (slot < 0) {
             return refuse(c, "get", "Real", vr[i]);
         }
@@ -1300,6 +1322,18 @@ static PyObject *load(Kind kind, const void *values, size_t i)
     }
 }
 
+/* Whether every value reference of vr is a variable of kind `code` ('I', 'B') with a slot in integers. */
+static int all_of_kind(const Component *c, char code, const fmi2ValueReference vr[], size_t n)
+{
+    size_t i;
+    for (i = 0; i < n; i++) {
+        if (vr[i] >= c->n_vr || c->kind[vr[i]] != code || c->slot[vr[i]] < 0) {
+            return 0;
+        }
+    }
+    return 1;
+}
+
 static fmi2Status get_values(Component *c, Kind kind, const fmi2ValueReference vr[], size_t n, void *values)
 {
     PyGILState_STATE gil;
@@ -1309,6 +1343,18 @@ static fmi2Status get_values(Component *c, Kind kind, const fmi2ValueReference v
 
     if (!may(c, GET_CALLS[kind], MODE_GET)) {
         return fmi2Error;
+    }
+    if (kind != STRING && all_of_kind(c, KIND_CODES[kind], vr, n)) { /* from the slave's array, no Python */
+        const long long *integers = (const long long *)c->integers.buf;
+        for (i = 0; i < n; i++) {
+            long long v = integers[c->slot[vr[i]]];
+            if (kind == INTEGER) {
+                ((fmi2Integer *)values)[i] = (fmi2Integer)v;
+            } else {
+                ((fmi2Boolean *)values)[i] = v != 0 ? fmi2True : fmi2False;
+            }
+        }
+        return fmi2OK;
     }
     gil = PyGILState_Ensure();
     result = call_method(c, GETTERS[kind], Py_BuildValue("(N)", reference_list(vr, n)), GET_CALLS[kind]);
@@ -1348,6 +1394,17 @@ static fmi2Status set_values(Component *c, Kind kind, const fmi2ValueReference v
         if (vr[i] < c->n_vr && c->kind[vr[i]] == KIND_CODES[kind] && !may_set(c, SET_CALLS[kind], vr[i])) {
             return fmi2Error;
         }
+    }
+    if (kind != STRING && all_of_kind(c, KIND_CODES[kind], vr, n)) { /* into the slave's array, no Python */
+        long long *integers = (long long *)c->integers.buf;
+        for (i = 0; i < n; i++) {
+            integers[c->slot[vr[i]]] = kind == INTEGER ? (long long)((const fmi2Integer *)values)[i]
+                                                       : ((const fmi2Boolean *)values)[i] != fmi2False;
+        }
+        if (!c->stepping) {
+            c->stale = 1;
+        }
+        return fmi2OK;
     }
     gil = PyGILState_Ensure();
     list = PyList_New((Py_ssize_t)n);

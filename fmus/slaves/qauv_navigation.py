@@ -32,6 +32,8 @@ _DEFAULTS = NavigationParameters()
 MEASUREMENT_INPUT_NAMES = tuple(n for n, _ in MEASUREMENT_INPUTS)
 #: The Integer outputs of the gates' refusals, one per sensor of SENSORS.
 REJECTED_OUTPUTS = tuple(f"rejected_{s}" for s in SENSORS)
+#: The Integer outputs in declaration order: the gates' refusals, then the position resets.
+COUNT_OUTPUTS = (*REJECTED_OUTPUTS, "position_resets")
 COVARIANCE = ("P_xx", "P_xy", "P_xz", "P_yy", "P_yz", "P_zz")
 BIASES = (("gyro_bias_p_est", "rad/s"), ("gyro_bias_q_est", "rad/s"), ("gyro_bias_r_est", "rad/s"),
           ("accel_bias_x_est", "m/s2"), ("accel_bias_y_est", "m/s2"), ("accel_bias_z_est", "m/s2"))
@@ -79,6 +81,7 @@ class QAUVNavigation(QAUVSlave):
     def start(self) -> None:
         values = self.parameters()
         self.filter = NavigationFilter(NavigationParameters(**{n: float(values[n]) for n in NAVIGATION_PARAMETER_NAMES}))
+        self._flags, self._counts = self.integer_block(FLAG_INPUTS), self.integer_block(COUNT_OUTPUTS)
 
     def initialize(self) -> None:
         self._take(self._start_time, self.inputs(self._start_time)[0])
@@ -88,14 +91,13 @@ class QAUVNavigation(QAUVSlave):
         return self.output_values()
 
     def _take(self, t: float, measurements: Sequence[float], dt: float | None = None) -> None:
-        self.filter.step(t, dict(zip(MEASUREMENT_INPUT_NAMES, measurements)),
-                         {n: bool(getattr(self, n)) for n in FLAG_INPUTS}, dt)
+        self.filter.step(t, dict(zip(MEASUREMENT_INPUT_NAMES, measurements)), dict(zip(FLAG_INPUTS, self._flags.read())),
+                         dt)
         self._publish_counts()
 
     def _publish_counts(self) -> None:
-        for name, s in zip(REJECTED_OUTPUTS, SENSORS):
-            setattr(self, name, self.filter.rejected[s])
-        self.position_resets = self.filter.position_resets
+        rejected = self.filter.rejected
+        self._counts.write((*(rejected[s] for s in SENSORS), self.filter.position_resets))
 
     def snapshot(self) -> dict[str, Any]:
         return self.filter.snapshot()

@@ -10,7 +10,15 @@ then present (the plant's state at t + h when the plant steps first). Standard l
 from __future__ import annotations
 
 from ...plant import STATE_DOC, STATE_NAMES, STATE_UNITS
-from ...sensors import FLAGS, MEASUREMENTS, SENSOR_PARAMETER_DOC, SENSOR_PARAMETER_NAMES, SensorParameters, SensorSuite
+from ...sensors import (
+    FLAG_NAMES,
+    FLAGS,
+    MEASUREMENTS,
+    SENSOR_PARAMETER_DOC,
+    SENSOR_PARAMETER_NAMES,
+    SensorParameters,
+    SensorSuite,
+)
 from .slave_support import QAUVSlave, Var, parameter_vars, real
 
 TYPE_CHECKING = False  # typing.TYPE_CHECKING without importing typing; pyright and ruff take it as True
@@ -51,6 +59,7 @@ class QAUVSensors(QAUVSlave):
         values = self.parameters()
         params = SensorParameters(**{n: float(values[n]) for n in SENSOR_PARAMETER_NAMES})
         self.suite = SensorSuite(params, int(values["seed"]), float(values["communication_step"]), self._start_time)
+        self._flags = self.integer_block(FLAG_NAMES)
 
     def initialize(self) -> None:
         self._publish_flags(self.suite.sample(self._start_time, self.inputs(self._start_time)[0])[1])
@@ -63,8 +72,7 @@ class QAUVSensors(QAUVSlave):
         return measurements
 
     def _publish_flags(self, flags: Iterable[bool]) -> None:
-        for (name, _), value in zip(FLAGS, flags):
-            setattr(self, name, value)
+        self._flags.write(flags)
 
     def snapshot(self) -> dict[str, Any]:
         return self.suite.snapshot()

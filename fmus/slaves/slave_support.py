@@ -16,8 +16,11 @@ them after initialization, a restored FMU state, and whenever the binding finds
 them stale before the first step; each step writes what `step()` returns. While
 the slave steps, the binding's fmi2DoStep reads the inputs and writes the
 outputs itself around `step()` (see `binding_step`). A Real variable is also
-an attribute of the slave under its FMI name (a property on that slot);
-Integer and Boolean variables are plain attributes.
+an attribute of the slave under its FMI name (a property on that slot).
+Every Integer and Boolean variable lives in one `array('q')`, `self.integers`,
+in declaration order, a Boolean as 0 or 1: the binding reads and writes it
+directly for fmi2Get/fmi2SetInteger and fmi2Get/fmi2SetBoolean, and the
+variable is an attribute on its slot (an int, or a bool), always current.
 
 Errors. A refused call logs the reason with status error and keeps the
 state; the binding returns fmi2Error for it (doStep also returns False).
@@ -168,6 +171,28 @@ def _slot_property(slot: int) -> property:
     return property(lambda self: self.reals[slot], lambda self, value: self.reals.__setitem__(slot, value))
 
 
+def _integer_property(slot: int, kind: type) -> property:
+    """The attribute of an Integer (kind int) or Boolean (kind bool) variable: its slot in `integers`."""
+    if kind is bool:
+        return property(lambda self: self.integers[slot] != 0,
+                        lambda self, value: self.integers.__setitem__(slot, 1 if value else 0))
+    return property(lambda self: self.integers[slot], lambda self, value: self.integers.__setitem__(slot, value))
+
+
+class IntegerBlock:
+    """Consecutive slots of a slave's `integers`: `write(values)` packs ints (a bool as 0 or 1), `read()` unpacks
+    them, each one struct call."""
+
+    def __init__(self, raw: memoryview, offset: int, n: int) -> None:
+        self._raw, self._offset, self._struct = raw, offset, struct.Struct(f"={n}q")
+
+    def write(self, values: Iterable[int]) -> None:
+        self._struct.pack_into(self._raw, self._offset, *values)
+
+    def read(self) -> tuple[int, ...]:
+        return self._struct.unpack_from(self._raw, self._offset)
+
+
 class QAUVSlave(Fmi2Slave):
     """A slave whose interface is the class attribute VARIABLES.
 
@@ -203,10 +228,14 @@ class QAUVSlave(Fmi2Slave):
         cls._INPUTS = slice(cls._N_OUTPUTS, cls._N_OUTPUTS + len(reals["input"]))
         for slot, var in enumerate(cls._REAL_ORDER):
             setattr(cls, var.name, _slot_property(slot))
+        cls._INTEGER_ORDER = tuple(v for v in cls.VARIABLES if v.type in (int, bool))
+        for slot, var in enumerate(cls._INTEGER_ORDER):
+            setattr(cls, var.name, _integer_property(slot, var.type))
 
     def __init__(self, **kwargs: Any) -> None:
         super().__init__(**kwargs)
         self.reals = array("d", [0.0 if v.causality in ("output", "local") else v.start for v in self._REAL_ORDER])
+        self.integers = array("q", [int(v.start) for v in self._INTEGER_ORDER])
         # the outputs are written and the inputs read as packed doubles: one call each, no per-value Python
         self._raw = memoryview(self.reals).cast("B")
         self._pack_outputs = struct.Struct(f"={self._N_OUTPUTS}d").pack_into
@@ -219,8 +248,9 @@ class QAUVSlave(Fmi2Slave):
             raise TypeError(f"{type(self).__name__}.INPUT_GROUPS = {self.INPUT_GROUPS!r}: expected sizes >= 0 "
                             f"summing to its {n_inputs} Real inputs")
         slot = {v.name: i for i, v in enumerate(self._REAL_ORDER)}
+        slot.update({v.name: i for i, v in enumerate(self._INTEGER_ORDER)})
         for var in self.VARIABLES:
-            if var.type is not float:
+            if var.type is str:
                 setattr(self, var.name, var.start)
             getter = (partial(self.reals.__getitem__, slot[var.name]) if var.type is float
                       else partial(getattr, self, var.name))
@@ -235,7 +265,7 @@ class QAUVSlave(Fmi2Slave):
             self._getters[type(var)][vr] = var.getter
             if var.causality not in (Fmi2Causality.output, Fmi2Causality.local):
                 self._setters[type(var)][vr] = partial(setattr, self, var.name)
-            if isinstance(var, Real):
+            if not isinstance(var, String):
                 self._slots[vr] = slot[var.name]
         self.started = False
         self.publish()
@@ -280,17 +310,27 @@ class QAUVSlave(Fmi2Slave):
         """Write `outputs` (the Real outputs in declaration order, numbers) into their slots of `reals`."""
         self._pack_outputs(self._raw, 0, *outputs)
 
-    def binding_table(self) -> tuple[array[float], list[tuple[int, str, int, int, str]]]:
+    def integer_block(self, names: Sequence[str]) -> IntegerBlock:
+        """The Integer or Boolean variables `names`, consecutive in declaration order, read and written in one
+        call each (IntegerBlock): a slave's flags and counts at every step without a Python call per value."""
+        first = next(i for i, v in enumerate(self._INTEGER_ORDER) if v.name == names[0])
+        if tuple(v.name for v in self._INTEGER_ORDER[first:first + len(names)]) != tuple(names):
+            raise TypeError(f"{type(self).__name__}: {', '.join(names)}: expected Integer or Boolean variables "
+                            "declared one after the other")
+        return IntegerBlock(memoryview(self.integers).cast("B"), first * self.integers.itemsize, len(names))
+
+    def binding_table(self) -> tuple[array[float], array[int], list[tuple[int, str, int, int, str]]]:
         """The FMU binding's table of the variables.
 
         Returns
         -------
         tuple
-            (reals, [(value reference, kind, slot, states, label)]): `reals`, then per variable its
-            kind ('R', 'I', 'B'), its slot in `reals` (-1 for a non-Real), the states in which fmi2Set
-            may write it (`settable_states`) and "name (causality, variability)" for messages.
+            (reals, integers, [(value reference, kind, slot, states, label)]): `reals` and `integers`,
+            then per variable its kind ('R', 'I', 'B', 'S'), its slot in `reals` (a Real) or in `integers`
+            (an Integer or Boolean; -1 for a String), the states in which fmi2Set may write it
+            (`settable_states`) and "name (causality, variability)" for messages.
         """
-        return self.reals, [(vr, _KIND_CODES[type(var)], self._slots.get(vr, -1),
+        return self.reals, self.integers, [(vr, _KIND_CODES[type(var)], self._slots.get(vr, -1),
                              settable_states(var.causality, var.variability, var.initial),
                              f"{var.name} ({var.causality.name}, {var.variability.name})")
                             for vr, var in self.vars.items()]

@@ -276,6 +276,9 @@ def test_errors_are_reported_with_logging_off(plant_dir):
 @pytest.mark.parametrize("call, name, vr, found", [
     ("getReal", "n_substeps", None, "it is n_substeps, parameter of type Integer"),
     ("getInteger", "m", None, "it is m, parameter of type Real"),
+    ("getBoolean", "n_substeps", None, "it is n_substeps, parameter of type Integer"),
+    ("setInteger", "n_substeps", None, "n_substeps (parameter, fixed), value reference {vr}, cannot be set in state "
+                                       "stepComplete"),
     ("setReal", "x", None, "x (output, continuous), value reference {vr}, cannot be set in state stepComplete"),
     ("setReal", None, 10**6, "no variable has it"),
 ])
@@ -286,7 +289,7 @@ def test_a_mistyped_value_reference_is_refused_and_the_instance_goes_on(plant_di
         steps(slave, 10)
         vr = slave.variables[name].valueReference if name else vr
         with pytest.raises(FMICallException) as refused:
-            getattr(slave.fmu, call)(*([[vr]] if call.startswith("get") else [[vr], [1.0]]))
+            getattr(slave.fmu, call)(*([[vr]] if call.startswith("get") else [[vr], [1 if "Integer" in call else 1.0]]))
         assert refused.value.status == 3
         found = found.format(vr=vr) if "{vr}" in found else f"value reference {vr}: {found}"
         assert any(found in m for m in error_messages(slave)), slave.log
