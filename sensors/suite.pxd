@@ -1,5 +1,8 @@
 # C types for the compiled build of suite.py (Cython's augmenting .pxd; see fmus/packaging/compile.py).
 cimport cython
+from libc cimport math
+
+from ..ocean.current cimport gauss_markov_step
 
 
 cpdef double bias_step(double bias, double walk, double tau, double T, double eps) except? -1.0
