@@ -259,8 +259,8 @@ class NavigationFilter:
             self.position = update(x, P, H, R, nu, S_inv)
 
     def _remember(self, t: float, dp: list[float] | None, Q: list[list[float]] | None, depth: float | None) -> None:
-        x, P = self.position
-        self.history.append([t, dp, Q, depth, list(x), [list(row) for row in P]])
+        x, P = self.position  # never changed in place (every step and update makes new lists): kept, not copied
+        self.history.append([t, dp, Q, depth, x, P])
         while self.history and self.history[0][0] < t - self.params.history:
             self.history.popleft()
 
@@ -299,19 +299,19 @@ class NavigationFilter:
     # ----- outputs
     def estimate(self) -> tuple[float, ...]:
         """The 12 states in STATES order (m, rad, m/s, rad/s); psi continuous (not wrapped)."""
-        pos = self.position[0]
-        return (pos[0], pos[1], pos[2], self.roll[0][0], self.pitch[0][0], self.heading[0][0],
-                *(axis[0][0] for axis in self.velocity), *self.rates)
+        pos, (u, v, w) = self.position[0], self.velocity
+        return (pos[0], pos[1], pos[2], self.roll[0][0], self.pitch[0][0], self.heading[0][0], u[0][0], v[0][0],
+                w[0][0], *self.rates)
 
     def standard_deviations(self) -> tuple[float, ...]:
         """The standard deviation of each of the 12 states (the rates': the gyro noise per sample and the bias)."""
-        P = self.position[1]
-        p = self.params
-        rate_var = [s[1][1][1] for s in (self.roll, self.pitch, self.heading)]
-        white = p.gyro_noise_density ** 2 / max(self._last_dt, 1e-12)
-        return (*(math.sqrt(P[i][i]) for i in range(3)), math.sqrt(self.roll[1][0][0]),
-                math.sqrt(self.pitch[1][0][0]), math.sqrt(self.heading[1][0][0]),
-                *(math.sqrt(axis[1][0][0]) for axis in self.velocity), *(math.sqrt(v + white) for v in rate_var))
+        P, (u, v, w) = self.position[1], self.velocity
+        roll, pitch, heading = self.roll[1], self.pitch[1], self.heading[1]
+        white = self.params.gyro_noise_density ** 2 / max(self._last_dt, 1e-12)
+        return (math.sqrt(P[0][0]), math.sqrt(P[1][1]), math.sqrt(P[2][2]), math.sqrt(roll[0][0]),
+                math.sqrt(pitch[0][0]), math.sqrt(heading[0][0]), math.sqrt(u[1][0][0]), math.sqrt(v[1][0][0]),
+                math.sqrt(w[1][0][0]), math.sqrt(roll[1][1] + white), math.sqrt(pitch[1][1] + white),
+                math.sqrt(heading[1][1] + white))
 
     def position_covariance(self) -> tuple[float, ...]:
         """(P_xx, P_xy, P_xz, P_yy, P_yz, P_zz) in m^2."""
@@ -320,7 +320,8 @@ class NavigationFilter:
 
     def biases(self) -> tuple[float, ...]:
         """The estimated gyro biases (rad/s) and accelerometer biases (m/s^2)."""
-        return (self.roll[0][1], self.pitch[0][1], self.heading[0][1], *(axis[0][1] for axis in self.velocity))
+        u, v, w = self.velocity
+        return self.roll[0][1], self.pitch[0][1], self.heading[0][1], u[0][1], v[0][1], w[0][1]
 
     def snapshot(self) -> dict[str, object]:
         """The state as JSON-serialisable data."""
