@@ -10,6 +10,7 @@ from __future__ import annotations
 
 import os
 import pickle
+import select
 import sys
 
 from qauv.cosim.engine.results import MissingColumn
@@ -20,7 +21,8 @@ from qauv.studies.figures.plots import run_figures, warm_up
 def main() -> None:
     """Draw the figures of the job on stdin; reply on stdout ("drawn", paths), ("missing", message) or ("full",
     message); nothing when stdin ends first (the parent did not ask for figures)."""
-    warm_up()  # while the parent simulates
+    if not select.select([sys.stdin], [], [], 0)[0]:  # no job yet: warm up while the parent simulates
+        warm_up()
     try:
         job = pickle.load(sys.stdin.buffer)
     except EOFError:  # the parent ended without asking for figures
