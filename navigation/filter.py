@@ -19,6 +19,7 @@ from .kalman import innovation, predict_integrator, update, update_value
 from .parameters import NavigationParameters
 
 if TYPE_CHECKING:
+    from collections.abc import Mapping
     from typing import Any
 
 #: The estimated states, in the plant's order (plant.STATE_NAMES).
@@ -79,7 +80,7 @@ class NavigationFilter:
         self._last_dt = 0.01  # s, the last step's length: the gyro's white noise per sample in the rates' deviation
 
     # ----- initialisation
-    def _initialise(self, t: float, m: dict[str, float], new: dict[str, bool]) -> None:
+    def _initialise(self, t: float, m: dict[str, float], new: Mapping[str, int]) -> None:
         p = self.params
         angles = (m["ahrs_phi"], m["ahrs_theta"], m["ahrs_psi"]) if new["ahrs_new"] else (0.0, 0.0, 0.0)
         rp = p.ahrs_roll_pitch_std ** 2 if new["ahrs_new"] else math.pi ** 2
@@ -107,7 +108,7 @@ class NavigationFilter:
             self._fix(m)
 
     # ----- the step
-    def step(self, t: float, m: dict[str, float], new: dict[str, bool], dt: float | None = None) -> None:
+    def step(self, t: float, m: dict[str, float], new: Mapping[str, int], dt: float | None = None) -> None:
         """Predict from the last call's time to t (s) on the newest IMU samples, then take the new samples.
 
         dt: the time since the last call (s), when the caller knows it as a number of its own (its
