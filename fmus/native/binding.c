@@ -1322,12 +1322,13 @@ static PyObject *load(Kind kind, const void *values, size_t i)
     }
 }
 
-/* Whether every value reference of vr is a variable of kind `code` ('I', 'B') with a slot in integers. */
+/* Whether every value reference of vr is a variable of kind `code` ('I', 'B'): each has its slot in integers,
+ * checked at instantiation. */
 static int all_of_kind(const Component *c, char code, const fmi2ValueReference vr[], size_t n)
 {
     size_t i;
     for (i = 0; i < n; i++) {
-        if (vr[i] >= c->n_vr || c->kind[vr[i]] != code || c->slot[vr[i]] < 0) {
+        if (vr[i] >= c->n_vr || c->kind[vr[i]] != code) {
             return 0;
         }
     }

@@ -91,8 +91,8 @@ class QAUVNavigation(QAUVSlave):
         return self.output_values()
 
     def _take(self, t: float, measurements: Sequence[float], dt: float | None = None) -> None:
-        self.filter.step(t, dict(zip(MEASUREMENT_INPUT_NAMES, measurements)), dict(zip(FLAG_INPUTS, self._flags.read())),
-                         dt)
+        flags = dict(zip(FLAG_INPUTS, self._flags.read()))
+        self.filter.step(t, dict(zip(MEASUREMENT_INPUT_NAMES, measurements)), flags, dt)
         self._publish_counts()
 
     def _publish_counts(self) -> None:

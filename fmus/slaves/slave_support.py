@@ -313,8 +313,9 @@ class QAUVSlave(Fmi2Slave):
     def integer_block(self, names: Sequence[str]) -> IntegerBlock:
         """The Integer or Boolean variables `names`, consecutive in declaration order, read and written in one
         call each (IntegerBlock): a slave's flags and counts at every step without a Python call per value."""
-        first = next(i for i, v in enumerate(self._INTEGER_ORDER) if v.name == names[0])
-        if tuple(v.name for v in self._INTEGER_ORDER[first:first + len(names)]) != tuple(names):
+        order = [v.name for v in self._INTEGER_ORDER]
+        first = order.index(names[0]) if names and names[0] in order else -1
+        if first < 0 or order[first:first + len(names)] != list(names):
             raise TypeError(f"{type(self).__name__}: {', '.join(names)}: expected Integer or Boolean variables "
                             "declared one after the other")
         return IntegerBlock(memoryview(self.integers).cast("B"), first * self.integers.itemsize, len(names))

@@ -34,3 +34,5 @@ def test_a_block_reads_and_writes_consecutive_variables_in_one_call():
     assert [getattr(slave, n) for n in COUNT_OUTPUTS] == list(range(3, 3 + len(COUNT_OUTPUTS)))
     with pytest.raises(TypeError, match="declared one after the other"):
         slave.integer_block((FLAG_INPUTS[0], COUNT_OUTPUTS[0]))
+    with pytest.raises(TypeError, match="declared one after the other"):
+        slave.integer_block(("x",))  # a Real output
