@@ -91,7 +91,7 @@ class QAUVNavigation(QAUVSlave):
         return self.output_values()
 
     def _take(self, t: float, measurements: Sequence[float], dt: float | None = None) -> None:
-        flags = dict(zip(FLAG_INPUTS, self._flags.read()))
+        flags: dict[str, int] = dict(zip(FLAG_INPUTS, self._flags.read()))
         self.filter.step(t, dict(zip(MEASUREMENT_INPUT_NAMES, measurements)), flags, dt)
         self._publish_counts()
 
