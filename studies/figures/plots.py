@@ -27,7 +27,7 @@ from qauv.studies.figures.series import THRUSTS as _THRUSTS
 from qauv.studies.figures.series import VELOCITIES as _VELOCITIES
 
 if TYPE_CHECKING:
-    from collections.abc import Sequence
+    from collections.abc import Callable, Sequence
     from pathlib import Path
 
     from matplotlib.axes import Axes
@@ -223,8 +223,9 @@ def run_figures(result: Result | FigureData, out_dir: Path, limits: tuple[float,
     instance `navigation`; their paths. plant_only: only those drawn from the plant's
     (and the ocean's) outputs alone, for a controller other than ours: velocities, thrusts, current.
 
-    matplotlib draws on one core: a fork of this process draws about half the panels meanwhile (`_halves`),
-    where the platform forks (else, or if the fork fails, this process draws them).
+    matplotlib draws on one core: where the platform forks, this process and a fork of it draw the figures
+    between them, each taking the next one from a common queue when it is free (`_take_figures`), those with
+    the most panels first; if the fork fails, this process draws what it did not draw itself.
     """
     runs = [("run", result)]
     # (figure, file, its arguments after runs and path, its panels: matplotlib's cost is mostly per panel)
@@ -234,34 +235,49 @@ def run_figures(result: Result | FigureData, out_dir: Path, limits: tuple[float,
     if _CURRENT[0] in result:
         figures.append((current_figure, "current.png", (), 5))
     if "navigation.x" in result:
-        figures.append((navigation_figure, "navigation.png", (), 5))
-    here, forked = _halves([panels for *_, panels in figures])
+        figures.append((navigation_figure, "navigation.png", (), 7))
     draws = [lambda f=f, name=name, args=args: f(runs, out_dir / name, *args) for f, name, args, _ in figures]
-    child = os.fork() if forked and hasattr(os, "fork") else -1
+    queue = _queue(sorted(range(len(figures)), key=lambda i: -figures[i][3]))
+    child = _fork() if len(figures) > 1 else -1
     if child == 0:  # the fork: draw, then leave without running the parent's clean-up or flushing its buffers
         try:
-            for i in forked:
-                draws[i]()
+            _take_figures(queue, draws)
         finally:
             os._exit(0 if sys.exc_info()[0] is None else 1)
     try:
-        for i in here:
-            draws[i]()
+        drawn = _take_figures(queue, draws)
     finally:  # also when a figure here failed: the fork is waited for, not left drawing
+        os.close(queue)
         status = os.waitpid(child, 0)[1] if child > 0 else None
-    if status is None or os.waitstatus_to_exitcode(status) != 0:
-        for i in forked:
+    if status is not None and os.waitstatus_to_exitcode(status) != 0:
+        for i in sorted(set(range(len(figures))) - set(drawn)):
             draws[i]()
     return [out_dir / name for _, name, _, _ in figures]
 
 
-def _halves(panels: Sequence[int]) -> tuple[list[int], list[int]]:
-    """The figures' indices split into two sets of about equal panels (each figure in turn, the most panels first,
-    to the set with fewer so far; the first set, this process's, takes ties); each set in the figures' order."""
-    sets: tuple[list[int], list[int]] = ([], [])
-    totals = [0, 0]
-    for i in sorted(range(len(panels)), key=lambda i: -panels[i]):
-        k = 0 if totals[0] <= totals[1] else 1
-        sets[k].append(i)
-        totals[k] += panels[i]
-    return sorted(sets[0]), sorted(sets[1])
+def _fork() -> int:
+    """os.fork(): 0 in the fork, its pid here; -1 where the platform cannot fork or the fork was refused."""
+    try:
+        return os.fork() if hasattr(os, "fork") else -1
+    except OSError:  # no process to spare (a process limit, memory): this process draws everything
+        return -1
+
+
+def _queue(order: Sequence[int]) -> int:
+    """A pipe holding the figures' indices in `order`, one byte each, its writing end closed: the reading end."""
+    read_end, write_end = os.pipe()
+    try:
+        os.write(write_end, bytes(order))  # a few bytes: far below a pipe's capacity
+    finally:
+        os.close(write_end)
+    return read_end
+
+
+def _take_figures(queue: int, draws: Sequence[Callable[[], object]]) -> list[int]:
+    """Draw the figure of each index read from the pipe `queue` until it is empty (one byte a read, so that two
+    processes reading it take each index once); the indices drawn."""
+    drawn = []
+    while index := os.read(queue, 1):
+        draws[index[0]]()
+        drawn.append(index[0])
+    return drawn

@@ -1,12 +1,13 @@
 """A child process that draws `qauv run`'s figures (qauv.studies.figures.plots.run_figures), started before the run.
 
-After the simulation, most of `qauv run`'s time is matplotlib's: its import
-(about half a second of one core) and the five figures (about 2 s of CPU
-in all). A FigureWorker is started when the command starts: the child imports
+Beside the simulation, most of `qauv run`'s time is matplotlib's: its import
+(0.3-0.5 s of one core) and the five figures (about 0.6 s of CPU in all). A
+FigureWorker is started when the command starts: the child imports
 matplotlib on the other core while the master simulates on this one, and once
 handed the result it draws the figures, part of them in a fork of itself
 (run_figures). Its numpy runs with one BLAS thread
-(qauv.cosim.engine.blas), so that the child forks with a single thread.
+(qauv.cosim.engine.blas), so that the child forks with a single thread, and
+the child runs without the cyclic garbage collector.
 
 The child is this module run by path (like qauv.cosim.engine.csv_sink, so
 that the working folder cannot shadow a module); its code is
@@ -21,12 +22,16 @@ and the caller draws the figures itself.
 from __future__ import annotations
 
 import contextlib
+import gc
 import pickle
 import subprocess
 import sys
 
 if __name__ == "__main__":  # run by path: its folder must not shadow other modules (python -P)
     del sys.path[0]
+    # the child draws one job and leaves by os._exit: the cyclic collector would only cost time, a tenth of its
+    # imports and 7 % of its figures' CPU, for about 2 MB of garbage kept to the end
+    gc.disable()
 
 from qauv.cosim.engine.blas import one_thread_env  # noqa: E402
 from qauv.errors import OutputError  # noqa: E402

@@ -11,15 +11,13 @@ from pathlib import Path
 
 import numpy as np
 import pytest
-from hypothesis import given
-from hypothesis import strategies as st
 from PIL import Image
 
 from qauv.cli import main
 from qauv.cosim.engine.master import CHUNK
 from qauv.cosim.engine.results import Result, read_result
 from qauv.studies.figures import plots
-from qauv.studies.figures.plots import _halves, run_figures
+from qauv.studies.figures.plots import run_figures
 from qauv.studies.figures.worker import FigureWorker
 from qauv.studies.run.report import FIGURES, report
 
@@ -52,29 +50,74 @@ def test_the_worker_draws_the_pixels_this_process_draws(short_run, tmp_path):
         assert np.array_equal(pixels(a), pixels(b)), f"{a.name} differs between the two processes"
 
 
-@given(st.lists(st.integers(1, 8), min_size=1, max_size=9))
-def test_the_figures_are_split_into_halves_of_about_equal_panels(panels):
-    here, forked = _halves(panels)
-    assert sorted(here + forked) == list(range(len(panels))) and here == sorted(here) and forked == sorted(forked)
-    gap = sum(panels[i] for i in here) - sum(panels[i] for i in forked)
-    assert abs(gap) <= max(panels)  # each figure went to the half with fewer panels so far
+def drawn_where(monkeypatch, log, fails_in_the_fork=False):
+    """Wrap every figure of run_figures so that each draw appends `NAME PID` to the file `log` (and, with
+    fails_in_the_fork, raises in any process but this one before drawing)."""
+    parent = os.getpid()
+
+    def wrapped(figure):
+        def draw(runs, path, *args):
+            with open(log, "a") as f:
+                f.write(f"{path.name} {os.getpid()}\n")
+            if fails_in_the_fork and os.getpid() != parent:
+                raise RuntimeError("drawn in the fork")
+            time.sleep(0.05)  # the fork is under way before this process could take every figure
+            return figure(runs, path, *args)
+        return draw
+
+    for name in ("path", "errors", "attitude", "velocities", "thrusts"):
+        monkeypatch.setattr(plots, f"{name}_figure", wrapped(getattr(plots, f"{name}_figure")))
+
+
+def test_the_two_processes_share_the_figures_each_drawn_once(short_run, tmp_path, monkeypatch):
+    """This process and its fork take the figures from one queue: each figure drawn once, by one of the two."""
+    drawn_where(monkeypatch, tmp_path / "log")
+    paths = run_figures(read_result(short_run / "result.csv"), tmp_path, LIMITS)
+    lines = [line.split() for line in (tmp_path / "log").read_text().splitlines()]
+    assert sorted(name for name, _ in lines) == sorted(FIGURES[:5]) == sorted(p.name for p in paths)
+    assert len({pid for _, pid in lines}) == 2, "one process drew every figure"
+    for name in FIGURES[:5]:
+        assert np.array_equal(pixels(tmp_path / name), pixels(short_run / name)), name
 
 
 def test_a_fork_that_fails_leaves_its_figures_to_this_process(short_run, tmp_path, monkeypatch):
-    """The thrusts figure, in the fork's half, fails there: this process draws the fork's figures again."""
-    result = read_result(short_run / "result.csv")
-    parent, thrusts = os.getpid(), plots.thrusts_figure
-
-    def fails_in_the_fork(*args):
-        if os.getpid() != parent:
-            raise RuntimeError("drawn in the fork")
-        return thrusts(*args)
-
-    monkeypatch.setattr(plots, "thrusts_figure", fails_in_the_fork)
-    paths = run_figures(result, tmp_path, LIMITS)
+    """Every figure fails in the fork: this process draws those it did not take itself, the same pixels."""
+    drawn_where(monkeypatch, tmp_path / "log", fails_in_the_fork=True)
+    paths = run_figures(read_result(short_run / "result.csv"), tmp_path, LIMITS)
     assert [p.name for p in paths] == list(FIGURES[:5])
+    by_parent = [name for name, pid in (line.split() for line in (tmp_path / "log").read_text().splitlines())
+                 if int(pid) == os.getpid()]
+    assert sorted(by_parent) == sorted(FIGURES[:5])  # the fork's one figure again, and the rest
     for name in FIGURES[:5]:
         assert np.array_equal(pixels(tmp_path / name), pixels(short_run / name)), name
+
+
+def test_a_refused_fork_leaves_every_figure_to_this_process(short_run, tmp_path, monkeypatch):
+    def refused():
+        raise BlockingIOError(11, "Resource temporarily unavailable")
+
+    monkeypatch.setattr(os, "fork", refused)
+    drawn_where(monkeypatch, tmp_path / "log")
+    run_figures(read_result(short_run / "result.csv"), tmp_path, LIMITS)
+    assert {line.split()[1] for line in (tmp_path / "log").read_text().splitlines()} == {str(os.getpid())}
+    assert {p.name for p in tmp_path.glob("*.png")} == set(FIGURES[:5])
+
+
+def test_the_worker_draws_without_the_cyclic_garbage_collector(tmp_path, monkeypatch):
+    """The child unpickles its job with the collector off: a job whose unpickling writes gc.isenabled() down."""
+    (tmp_path / "gc_probe.py").write_text(
+        "import gc\n"
+        "def record(path):\n"
+        "    open(path, 'w').write(str(gc.isenabled()))\n"
+        "class Probe:\n"
+        "    def __init__(self, path): self.path = path\n"
+        "    def __reduce__(self): return (record, (self.path,))\n")
+    monkeypatch.syspath_prepend(str(tmp_path))
+    monkeypatch.setenv("PYTHONPATH", os.pathsep.join([str(tmp_path), os.environ.get("PYTHONPATH", "")]))
+    import gc_probe
+
+    assert FigureWorker().figures(gc_probe.Probe(str(tmp_path / "enabled")), tmp_path, LIMITS) is None  # no figure
+    assert (tmp_path / "enabled").read_text() == "False"
 
 
 def test_a_worker_that_died_leaves_the_figures_to_the_caller(short_run, tmp_path):
