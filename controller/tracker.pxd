@@ -65,6 +65,10 @@ cdef class Tracker:
     cdef vec4 _xi_step(self, vec4 dF, double c, double h)
 
 
+@cython.locals(sample=Sample, values=tuple, i=Py_ssize_t)
+cdef int write_step(Tracker tracker, double t, double h, double *inputs, double *outputs) except -1
+
+
 cdef tuple _euler_step(tuple x, tuple rate, double h)
 
 

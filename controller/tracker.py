@@ -327,6 +327,24 @@ class Tracker:
         self.pose = None if pose is None else (tuple(pose[0]), pose[1])
 
 
+def write_step(tracker: Tracker, t: float, h: float, inputs: list[float], outputs: list[float]) -> int:
+    """One sample at t and the advance to t + h (s) on arrays, as the controller FMU's co-simulation step in C:
+    the FMU binding calls it on its Real slots (docs/binding.md).
+
+    inputs: the plant's 12 outputs, then the external reference (x_d, y_d, z_d, x_d_dot, y_d_dot, z_d_dot),
+    finite (the caller checks); outputs: the sample's outputs (OUTPUT_NAMES), written once the tracker has
+    advanced. Returns 0; raises what `sample` raises, the tracker and the outputs as they were.
+    """
+    sample = tracker.sample(t, (inputs[0], inputs[1], inputs[2], inputs[3], inputs[4], inputs[5], inputs[6],
+                                inputs[7], inputs[8], inputs[9], inputs[10], inputs[11]),
+                            (inputs[12], inputs[13], inputs[14], inputs[15], inputs[16], inputs[17]))
+    tracker.advance(sample, h)
+    values = sample.outputs
+    for i in range(len(values)):
+        outputs[i] = values[i]
+    return 0
+
+
 def _euler_step(x: tuple[float, ...], rate: tuple[float, ...], h: float) -> tuple[float, ...]:
     """x + h rate, elementwise: the observer's explicit Euler step (docs/model.md §11)."""
     return tuple([xi + h * ri for xi, ri in zip(x, rate)])

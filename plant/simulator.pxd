@@ -31,4 +31,8 @@ cpdef _check_state(tuple state, time=*)
 cdef int write_rate(PlantSimulator sim, double time, double *states, double *inputs, double *dx) except -1
 
 
+@cython.locals(state=tuple, F=tuple, i=int)
+cdef int write_step(PlantSimulator sim, double time, double h, double *inputs, double *outputs) except -1
+
+
 cdef object _moving(double north, double east, double down)

@@ -128,6 +128,23 @@ def write_rate(sim: PlantSimulator, time: float, states: list[float], inputs: li
     return 0
 
 
+def write_step(sim: PlantSimulator, time: float, h: float, inputs: list[float], outputs: list[float]) -> int:
+    """`step` from `time` over h s (time and h in s) on arrays, as the plant FMU's co-simulation step in C: the FMU
+    binding calls it on its Real slots (docs/binding.md).
+
+    inputs: F1..F4 (N, saturated in `step`) and the current (north, east, down, m/s), finite (the caller
+    checks); outputs: the 12 states, then the 4 applied thrusts, written after the step. Returns 0; a step
+    that `step` refuses raises its StepError, the state and outputs as they were.
+    """
+    sim.step((inputs[0], inputs[1], inputs[2], inputs[3]), h, time, (inputs[4], inputs[5], inputs[6]))
+    state, F = sim.state, sim.F_applied
+    for i in range(12):
+        outputs[i] = state[i]
+    for i in range(4):
+        outputs[12 + i] = F[i]
+    return 0
+
+
 def _moving(north: float, east: float, down: float) -> tuple[float, float, float] | None:
     """The water's velocity (m/s, NED), or None for still water (zeros): the model's shorter path."""
     if north == 0.0 and east == 0.0 and down == 0.0:

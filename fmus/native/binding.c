@@ -147,12 +147,16 @@ static const char *const STATE_NAMES[2][N_STATES] = {
 #define MODE_STEP STEP_COMPLETE                     /* fmi2DoStep */
 #define MODE_STATUS (STEP_COMPLETE | STEP_IN_PROGRESS | STEP_FAILED | TERMINATED) /* fmi2Get*Status */
 
-/* A compiled Model Exchange right-hand side (fmus/slaves/compiled.py, rate_entry): dx/dt at `time` (s) of the
+/* A compiled Model Exchange right-hand side (fmus/slaves/compiled.py, c_entry): dx/dt at `time` (s) of the
  * states under the inputs (the Real slots of both), written into dx; 0 done, 1 refused (the checked route says
  * why), -1 an exception set. As Cython names its C type in the capsule, the model's struct between the two: */
 typedef int (*rate_entry)(PyObject *model, double time, double *states, double *inputs, double *dx);
-static const char RATE_TYPE_PREFIX[] = "int (struct __pyx_obj_";
+/* A compiled co-simulation step (the same, step_entry): the step from t over h (s) on the inputs (the Real input
+ * slots), the outputs written into the Real output slots; 0 done, -1 an exception set (a refused step's). */
+typedef int (*step_entry)(PyObject *model, double t, double h, double *inputs, double *outputs);
+static const char ENTRY_TYPE_PREFIX[] = "int (struct __pyx_obj_";
 static const char RATE_TYPE_SUFFIX[] = " *, double, double *, double *, double *)";
+static const char STEP_TYPE_SUFFIX[] = " *, double, double, double *, double *)";
 
 typedef struct {
     fmi2CallbackFunctions host;
@@ -180,6 +184,8 @@ typedef struct {
     Py_ssize_t *group;    /* the size of each group */
     PyObject **inputs;    /* the tuple of each group passed last (NULL before), passed again while its values stay */
     PyObject *times[2];   /* the floats t and h passed last to do_step or step (NULL before) */
+    step_entry c_step;    /* the slave's step_entry(): its compiled step, called on the Real slots with its */
+    PyObject *step_model; /*   model; Py_None: none; NULL until asked for while stepping, again after a restart */
     int stale;            /* a Real was set since the outputs were last published */
     int fmi3;             /* instantiated for an FMI 3.0 importer: messages name FMI 3.0 calls and states */
     int me;               /* instantiated for Model Exchange (docs/model-exchange.md) */
@@ -744,6 +750,7 @@ static void release_slave(Component *c)
     Py_CLEAR(c->do_step);
     Py_CLEAR(c->derivatives);
     Py_CLEAR(c->rate_model);
+    Py_CLEAR(c->step_model);
     Py_CLEAR(c->time_value);
     c->n_states = 0;
     Py_CLEAR(c->step);
@@ -934,6 +941,7 @@ static fmi2Status exit_initialization_mode(fmi2Component component)
     c->stepping = status <= fmi2Warning && slave_started(c);
     c->stale = !c->stepping;
     Py_CLEAR(c->rate_model); /* the model the slave started anew */
+    Py_CLEAR(c->step_model);
     move(c, c->stepping ? fmi2OK : fmi2Error, c->me ? EVENT_MODE : STEP_COMPLETE, ERROR_STATE);
     PyGILState_Release(gil);
     return status;
@@ -1091,22 +1099,90 @@ static PyObject *refuse_step(Component *c)
     Py_RETURN_FALSE;
 }
 
-/* One step as the slave's do_step(t, h) takes it, the inputs read and the outputs written here while the
- * slave steps and its inputs are finite: Py_True, Py_False (refused: the reason is logged) or NULL (an
- * exception). */
-static PyObject *step_slave(Component *c, PyObject *args[2])
+/* Ask the slave's `method` (derivative_entry, step_entry) for a compiled entry: its function into *function and
+ * the model to pass it into *model, Py_None where it has none or its capsule names another C type than the one
+ * `suffix` ends (the Python routes answer then); 0 with an exception set on failure. */
+static int ask_entry(Component *c, const char *method, const char *suffix, void **function, PyObject **model)
+{
+    PyObject *entry = PyObject_CallMethod(c->slave, method, NULL), *capsule;
+    const char *type;
+    size_t n, prefix = sizeof ENTRY_TYPE_PREFIX - 1, ending = strlen(suffix);
+
+    if (entry == NULL) {
+        return 0;
+    }
+    *function = NULL;
+    Py_XSETREF(*model, Py_NewRef(Py_None));
+    if (PyTuple_CheckExact(entry) && PyTuple_GET_SIZE(entry) == 2
+        && PyCapsule_CheckExact(capsule = PyTuple_GET_ITEM(entry, 0))
+        && (type = PyCapsule_GetName(capsule)) != NULL && (n = strlen(type)) > prefix + ending
+        && strncmp(type, ENTRY_TYPE_PREFIX, prefix) == 0 && strcmp(type + n - ending, suffix) == 0
+        && (*function = PyCapsule_GetPointer(capsule, type)) != NULL) {
+        Py_SETREF(*model, Py_NewRef(PyTuple_GET_ITEM(entry, 1)));
+    }
+    Py_DECREF(entry);
+    return !PyErr_Occurred();
+}
+
+/* Whether the Real input slots hold finite values only (the compiled entries take no other). */
+static int finite_inputs(Component *c)
+{
+    const double *reals = (const double *)c->reals.buf;
+    Py_ssize_t g, i, slot = c->n_outputs;
+
+    for (g = 0; g < c->n_groups; slot += c->group[g], g++) {
+        for (i = 0; i < c->group[g]; i++) {
+            if (!isfinite(reals[slot + i])) {
+                return 0;
+            }
+        }
+    }
+    return 1;
+}
+
+/* The compiled step from t over h (s) while the slave steps and its inputs are finite: 1 done, 0 for the slave's
+ * step to take (no compiled one, an input not finite), -1 with the exception of the step it refused set, -2 for
+ * a failure (an exception set). */
+static int step_in_c(Component *c, double t, double h)
+{
+    double *reals = (double *)c->reals.buf;
+
+    if (c->step == NULL || !c->stepping) {
+        return 0;
+    }
+    if (c->step_model == NULL
+        && !ask_entry(c, "step_entry", STEP_TYPE_SUFFIX, (void **)&c->c_step, &c->step_model)) {
+        return -2;
+    }
+    if (c->c_step == NULL || !finite_inputs(c)) {
+        return 0;
+    }
+    return c->c_step(c->step_model, t, h, reals + c->n_outputs, reals) == 0 ? 1 : -1;
+}
+
+/* One step as the slave's do_step(t, h) takes it: the compiled step where the slave has one (step_in_c), else,
+ * while the slave steps and its inputs are finite, its step(t, h, inputs) with the inputs read and the outputs
+ * written here, else its do_step: Py_True, Py_False (refused: the reason is logged) or NULL (an exception). */
+static PyObject *step_slave(Component *c, double t, double h)
 {
     PyObject *call[2 + MAX_INPUT_GROUPS], *outputs, *published;
-    int ready = c->step != NULL && c->stepping ? read_inputs(c) : 0;
+    int ready, in_c = step_in_c(c, t, h);
 
+    if (in_c != 0) {
+        return in_c == 1 ? Py_NewRef(Py_True) : in_c == -1 ? refuse_step(c) : NULL;
+    }
+    if (!refill(&c->times[0], t) || !refill(&c->times[1], h)) {
+        return NULL;
+    }
+    ready = c->step != NULL && c->stepping ? read_inputs(c) : 0;
     if (ready == 0) {
-        return PyObject_Vectorcall(c->do_step, args, 2, NULL);
+        return PyObject_Vectorcall(c->do_step, c->times, 2, NULL);
     }
     if (ready < 0) {
         return refuse_step(c);
     }
-    call[0] = args[0];
-    call[1] = args[1];
+    call[0] = c->times[0];
+    call[1] = c->times[1];
     memcpy(call + 2, c->inputs, c->n_groups * sizeof *call);
     outputs = PyObject_Vectorcall(c->step, call, 2 + c->n_groups, NULL);
     if (outputs == NULL) {
@@ -1129,7 +1205,7 @@ static fmi2Status do_step(fmi2Component component, fmi2Real t, fmi2Real h, fmi2B
 {
     Component *c = (Component *)component;
     PyGILState_STATE gil;
-    PyObject *result = NULL;
+    PyObject *result;
     fmi2Status status;
 
     (void)no_set_prior;
@@ -1144,9 +1220,7 @@ static fmi2Status do_step(fmi2Component component, fmi2Real t, fmi2Real h, fmi2B
         return fmi2Error;
     }
     gil = PyGILState_Ensure();
-    if (refill(&c->times[0], t) && refill(&c->times[1], h)) {
-        result = step_slave(c, c->times);
-    }
+    result = step_slave(c, t, h);
     if (result == NULL) {
         status = report_exception(c, "fmi2DoStep");
         c->state = ERROR_STATE; /* an exception escaped the slave: its state is not known */
@@ -1535,6 +1609,7 @@ static fmi2Status set_fmu_state(fmi2Component component, fmi2FMUstate state)
     c->stepping = slave_started(c);
     c->stale = 1;
     Py_CLEAR(c->rate_model); /* the model may be another */
+    Py_CLEAR(c->step_model);
     /* Py_False: refused unread, nothing changed; any other failure may have restored part of it */
     move(c, status, held->state, result == Py_False ? c->state : ERROR_STATE);
     Py_XDECREF(result);
@@ -1810,54 +1885,23 @@ static fmi2Status get_continuous_states(fmi2Component component, fmi2Real x[], s
     return status;
 }
 
-/* Ask the slave's derivative_entry() for its compiled right-hand side: c->rate and c->rate_model, Py_None where
- * it has none or its capsule names another C type (the Python routes answer then); 0 with an exception set on
- * failure. */
-static int ask_rate_entry(Component *c)
-{
-    PyObject *entry = PyObject_CallMethod(c->slave, "derivative_entry", NULL);
-    const char *type;
-    size_t n, prefix = sizeof RATE_TYPE_PREFIX - 1, suffix = sizeof RATE_TYPE_SUFFIX - 1;
-
-    if (entry == NULL) {
-        return 0;
-    }
-    c->rate = NULL;
-    c->rate_model = Py_NewRef(Py_None);
-    if (PyTuple_CheckExact(entry) && PyTuple_GET_SIZE(entry) == 2 && PyCapsule_CheckExact(PyTuple_GET_ITEM(entry, 0))
-        && (type = PyCapsule_GetName(PyTuple_GET_ITEM(entry, 0))) != NULL && (n = strlen(type)) > prefix + suffix
-        && strncmp(type, RATE_TYPE_PREFIX, prefix) == 0 && strcmp(type + n - suffix, RATE_TYPE_SUFFIX) == 0
-        && (c->rate = (rate_entry)PyCapsule_GetPointer(PyTuple_GET_ITEM(entry, 0), type)) != NULL) {
-        Py_SETREF(c->rate_model, Py_NewRef(PyTuple_GET_ITEM(entry, 1)));
-    }
-    Py_DECREF(entry);
-    return !PyErr_Occurred();
-}
-
 /* The compiled right-hand side at c->time into dx, while the slave steps and its inputs are finite: 1 done, 0 for
  * binding_derivatives to answer (no compiled one, an input not finite, a state it refuses, an Exception raised:
  * cleared), -1 for a failure (an exception set). */
 static int rate_in_c(Component *c, double dx[])
 {
     double *reals = (double *)c->reals.buf;
-    Py_ssize_t g, i, slot = c->n_outputs;
     int result;
 
     if (c->step == NULL || !c->stepping) {
         return 0;
     }
-    if (c->rate_model == NULL && !ask_rate_entry(c)) {
+    if (c->rate_model == NULL
+        && !ask_entry(c, "derivative_entry", RATE_TYPE_SUFFIX, (void **)&c->rate, &c->rate_model)) {
         return -1;
     }
-    if (c->rate == NULL) {
+    if (c->rate == NULL || !finite_inputs(c)) {
         return 0;
-    }
-    for (g = 0; g < c->n_groups; slot += c->group[g], g++) {
-        for (i = 0; i < c->group[g]; i++) {
-            if (!isfinite(reals[slot + i])) {
-                return 0;
-            }
-        }
     }
     result = c->rate(c->rate_model, c->time, reals, reals + c->n_outputs, dx);
     if (result == -1 && PyErr_ExceptionMatches(PyExc_Exception)) {

@@ -23,23 +23,25 @@ COMPILED_MODULES = ("plant.kinematics", "plant.thrusters", "plant.dynamics", "pl
                     "sensors.suite", "navigation.kalman", "navigation.filter")
 
 
-def rate_entry(model: object, name: str) -> tuple[object, object] | None:
-    """The C form of a compiled model's Model Exchange right-hand side, for the FMU binding (docs/binding.md).
+def c_entry(model: object, name: str) -> tuple[object, object] | None:
+    """A compiled model's function in its C form, for the FMU binding (docs/binding.md): the Model Exchange
+    right-hand side or the co-simulation step, which the binding calls on its Real slots.
 
     Parameters
     ----------
     model : object
         An instance of a cdef class of a compiled model module, the function's first argument.
     name : str
-        A module-level cdef function of that module declared in its .pxd: int f(model, double time,
-        double *states, double *inputs, double *dx), 0 done, 1 refused, -1 raised (the binding
-        checks the C type that the capsule names).
+        A module-level cdef function of that module declared in its .pxd, returning 0 done, 1 refused, -1
+        raised: the right-hand side int f(model, double time, double *states, double *inputs, double *dx) or
+        the step int f(model, double t, double h, double *inputs, double *outputs) (the binding checks the C
+        type that the capsule names).
 
     Returns
     -------
     tuple or None
         (the function's capsule from the module's __pyx_capi__, `model`), or None when the module runs
-        from its source (it has no __pyx_capi__): then the binding calls the Python right-hand side.
+        from its source (it has no __pyx_capi__): then the binding calls the slave's Python method.
     """
     capsule = getattr(sys.modules[type(model).__module__], "__pyx_capi__", {}).get(name)
     return None if capsule is None else (capsule, model)

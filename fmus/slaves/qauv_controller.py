@@ -20,6 +20,7 @@ from ...controller.gains import GAIN_DOC
 from ...controller.references import REFERENCE_PARAMETER_DOC
 from ...controller.tracker import OUTPUTS
 from ...plant import PARAMETER_DOC, PARAMETER_NAMES, STATE_DOC, STATE_NAMES, STATE_UNITS, Vehicle, VehicleParameters
+from .compiled import c_entry
 from .slave_support import SampledControllerSlave, parameter_vars, real
 
 _REFERENCE_INPUTS = (("x_d", "m", "north"), ("y_d", "m", "east"), ("z_d", "m", "depth"),
@@ -49,3 +50,6 @@ class QAUVController(SampledControllerSlave):
             ControllerGains(**{f.name: values[f.name] for f in fields(ControllerGains)}),
             Vehicle(VehicleParameters(**{n: float(values[n]) for n in PARAMETER_NAMES})),
             ReferenceParameters(**{f.name: values[f.name] for f in fields(ReferenceParameters)}))
+
+    def step_entry(self) -> tuple[object, object] | None:
+        return c_entry(self.tracker, "write_step")  # step's work on the binding's Real slots

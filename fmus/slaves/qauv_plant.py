@@ -26,7 +26,7 @@ from ...plant import (
     VehicleParameters,
 )
 from ...plant.thrusters import saturate
-from .compiled import rate_entry
+from .compiled import c_entry
 from .slave_support import QAUVSlave, Var, parameter_vars, real
 
 TYPE_CHECKING = False  # typing.TYPE_CHECKING without importing typing; pyright and ruff take it as True
@@ -107,7 +107,10 @@ class QAUVPlant(QAUVSlave):
         return self.sim.rate  # (time, states, F, current): binding_derivatives' order
 
     def derivative_entry(self) -> tuple[object, object] | None:
-        return rate_entry(self.sim, "write_rate")  # rate's work on the binding's Real slots
+        return c_entry(self.sim, "write_rate")  # rate's work on the binding's Real slots
+
+    def step_entry(self) -> tuple[object, object] | None:
+        return c_entry(self.sim, "write_step")  # step's work on the binding's Real slots
 
     def step(self, t: float, h: float, F: tuple[float, ...], current: tuple[float, ...]) -> Sequence[float]:
         sim = self.sim

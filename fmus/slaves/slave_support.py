@@ -386,6 +386,14 @@ class QAUVSlave(Fmi2Slave):
         """
         return self.step, self.publish_outputs, self.step_refused, self._N_OUTPUTS, self._input_groups
 
+    def step_entry(self) -> tuple[object, object] | None:
+        """`step` in C where the model runs compiled, (capsule, model) as `compiled.c_entry` gives it: the binding
+        calls it on its Real slots (the inputs as `binding_step` places them, the outputs into the first
+        _N_OUTPUTS slots) while the slave steps and its inputs are finite, with no Python object between; it
+        must do all that `step` does, raising what `step` raises. None (this default) for `step` only. Asked
+        for again after each exitInitializationMode and restored FMU state."""
+        return None
+
     def derivative_table(self) -> tuple[int, int, Callable[[float], Sequence[float] | None] | None]:
         """What the binding's Model Exchange functions and the der(<state>) variables use (docs/model-exchange.md).
 
@@ -413,7 +421,7 @@ class QAUVSlave(Fmi2Slave):
 
     def derivative_entry(self) -> tuple[object, object] | None:
         """Model Exchange: `derivative_function()` in C where the model runs compiled, (capsule, model) as
-        `compiled.rate_entry` gives it, which the binding calls on its Real slots with no Python object between;
+        `compiled.c_entry` gives it, which the binding calls on its Real slots with no Python object between;
         None (this default) for the Python function only. Asked for again after each exitInitializationMode and
         restored FMU state."""
         return None
@@ -553,36 +561,33 @@ class SampledControllerSlave(QAUVSlave):
 
     The tracker has `sample(t, *inputs)` (a sample whose `outputs` are the slave's
     outputs), `advance(sample, h)`, `snapshot()` and `restore()`. The outputs are
-    held: zero until exitInitializationMode, then the sample at the start time;
-    doStep(t, h) samples at t from the inputs at t, outputs it over [t, t + h] and
-    advances the tracker to t + h.
+    held in their slots of `reals`, where the binding writes those of each step (of
+    `step`, or of the compiled step of `step_entry`): zero until
+    exitInitializationMode, then the sample at the start time; doStep(t, h)
+    samples at t from the inputs at t, outputs it over [t, t + h] and advances the
+    tracker to t + h.
     """
 
     _start_time = 0.0
 
-    def __init_subclass__(cls, **kwargs: Any) -> None:
-        super().__init_subclass__(**kwargs)
-        cls._outputs = (0.0,) * cls._N_OUTPUTS
-
     def output_values(self) -> Sequence[float]:
-        return self._outputs
+        return tuple(self.reals[:self._N_OUTPUTS])
 
     def setup_experiment(self, start_time: float, stop_time: float | None, tolerance: float | None) -> None:
         self._start_time = start_time
 
     def initialize(self) -> None:
-        self._outputs = self.tracker.sample(self._start_time, *self.inputs(self._start_time)).outputs
+        self.publish_outputs(self.tracker.sample(self._start_time, *self.inputs(self._start_time)).outputs)
 
     def step(self, t: float, h: float, *inputs: tuple[float, ...]) -> Sequence[float]:
         tracker = self.tracker
         sample = tracker.sample(t, *inputs)
         tracker.advance(sample, h)
-        self._outputs = outputs = sample.outputs
-        return outputs
+        return sample.outputs
 
     def snapshot(self) -> dict[str, Any]:
-        return {"tracker": self.tracker.snapshot(), "outputs": list(self._outputs)}
+        return {"tracker": self.tracker.snapshot(), "outputs": list(self.output_values())}
 
     def restore(self, snapshot: dict[str, Any]) -> None:
         self.tracker.restore(snapshot["tracker"])
-        self._outputs = tuple(snapshot["outputs"])
+        self.publish_outputs(snapshot["outputs"])

@@ -30,23 +30,27 @@ THRUST = {"F1": 12.0, "F2": -7.5, "F3": 30.0, "F4": 25.0}
 STATES = ("x", "y", "z", "phi", "theta", "psi", "u", "v", "w", "p", "q", "r")
 
 
-def run_plant(unzipdir, name, n=50):
-    """The plant's states after n steps of THRUST from rest, through fmpy in this process."""
+CURRENT = {"current_north": 0.1, "current_east": -0.05, "current_down": 0.02}  # m/s
+
+
+def run_plant(unzipdir, name, n=50, current=None):
+    """The plant's states after n steps of THRUST (in `current`, else still water) from rest, through fmpy in
+    this process."""
     slave = Slave(unzipdir, name)
     try:
         slave.initialize()
         for k in range(n):
-            slave.set(THRUST)
+            slave.set({**THRUST, **(current or {})})
             slave.step(k * H, H)
         return slave.get(STATES)
     finally:
         slave.free()
 
 
-def simulated(params, n=50):
+def simulated(params, n=50, current=None):
     sim = PlantSimulator(Vehicle(params))
     for k in range(n):
-        sim.step(tuple(THRUST.values()), H, k * H)
+        sim.step(tuple(THRUST.values()), H, k * H, tuple(current.values()) if current else None)
     return list(sim.state)
 
 
@@ -113,20 +117,21 @@ def test_a_refused_call_is_an_error_and_the_instance_goes_on(plant_dir):
 
 def test_inputs_a_model_keeps_are_not_overwritten_by_the_next_step(plant_dir, monkeypatch):
     """fmi2DoStep refills an input tuple in place only while nobody else holds it: a model that keeps the
-    tuples it is given finds in each the thrusts set for its own step, and steps as one that does not."""
+    tuples it is given finds in each the thrusts set for its own step, and steps as one that does not (both
+    through the slave's Python step, the compiled one left out)."""
     thrusts = [{n: f * (1 + k / 10) for n, f in THRUST.items()} for k in range(20)]
     kept, keeper = [], None
-    reference = Slave(plant_dir, "reference")  # the FMU's code is imported now (if not before, by another copy)
+    cls = plant_class(plant_dir)
+    monkeypatch.setattr(cls, "step_entry", lambda self: None)
+    reference = Slave(plant_dir, "reference")
     try:
-        package = next(p.name for p in (Path(plant_dir) / "resources").iterdir() if p.name.startswith("qauv_"))
-        plant_class = sys.modules[f"{package}.fmus.slaves.qauv_plant"].QAUVPlant
-        step = plant_class.step
+        step = cls.step
 
         def keeping_step(self, t, h, F, current):
             kept.append(F)
             return step(self, t, h, F, current)
 
-        monkeypatch.setattr(plant_class, "step", keeping_step)
+        monkeypatch.setattr(cls, "step", keeping_step)
         keeper = Slave(plant_dir, "keeper")
         for s in (reference, keeper):
             s.initialize()
@@ -140,6 +145,102 @@ def test_inputs_a_model_keeps_are_not_overwritten_by_the_next_step(plant_dir, mo
         if keeper is not None:
             keeper.free()
     assert kept == [tuple(thrust.values()) for thrust in thrusts]
+
+
+def counted_steps(cls, monkeypatch):
+    """The calls of cls.step, the slave's Python step, as they come (a list growing by one a call)."""
+    calls, step = [], cls.step
+
+    def counting(self, *args):
+        calls.append(args[:2])
+        return step(self, *args)
+
+    monkeypatch.setattr(cls, "step", counting)
+    return calls
+
+
+@pytest.mark.parametrize("current", [None, CURRENT], ids=["still water", "current"])
+def test_the_compiled_plant_steps_in_c_with_the_bits_of_its_python_step(plant_dir, monkeypatch, current):
+    """fmi2DoStep of a compiled plant runs its compiled step on the Real slots (step_entry) without calling the
+    slave's Python step, and gives what that gives, bit for bit, and what PlantSimulator gives."""
+    cls = plant_class(plant_dir)
+    calls = counted_steps(cls, monkeypatch)
+    in_c = run_plant(plant_dir, "in_c", current=current)
+    assert calls == []
+    monkeypatch.setattr(cls, "step_entry", lambda self: None)
+    in_python = run_plant(plant_dir, "in_python", current=current)
+    assert len(calls) == 50
+    assert in_c == in_python == simulated(VehicleParameters(), current=current)
+
+
+def controller_class(controller_dir):
+    """The slave class of the controller FMU's code, imported by a first instance."""
+    Slave(controller_dir, "importer").free()
+    package = next(p.name for p in (Path(controller_dir) / "resources").iterdir() if p.name.startswith("qauv_"))
+    return sys.modules[f"{package}.fmus.slaves.qauv_controller"].QAUVController
+
+
+def run_controller(unzipdir, name, parameters, n=50):
+    """Every output of the controller over n steps, the measurement moving along a line, and an FMU state taken
+    at step n // 2 and set again at the end (its outputs read back)."""
+    slave = Slave(unzipdir, name, parameters)
+    names = [v for v, var in slave.variables.items() if var.causality == "output"]
+    rows = []
+    try:
+        slave.initialize()
+        for k in range(n):
+            slave.set({"x": 0.02 * k, "y": 0.5 - 0.01 * k, "z": 0.1, "psi": 0.3, "u": 0.4, "r": 0.05})
+            slave.step(k * H, H)
+            rows.append(slave.get(names))
+            if k == n // 2:
+                state = slave.fmu.getFMUstate()
+        slave.fmu.setFMUstate(state)
+        rows.append(slave.get(names))
+        slave.fmu.freeFMUstate(state)
+        return rows
+    finally:
+        slave.free()
+
+
+@pytest.mark.parametrize("controller_type", [3, 4])
+def test_the_compiled_controller_steps_in_c_with_the_bits_of_its_python_step(controller_dir, monkeypatch,
+                                                                            controller_type):
+    """fmi2DoStep of a compiled controller runs its compiled sample and advance on the Real slots (step_entry)
+    without calling the slave's Python step, and gives its outputs bit for bit, an FMU state's among them."""
+    cls = controller_class(controller_dir)
+    calls = counted_steps(cls, monkeypatch)
+    parameters = {"controller_type": controller_type}
+    in_c = run_controller(controller_dir, "in_c", parameters)
+    assert calls == []
+    monkeypatch.setattr(cls, "step_entry", lambda self: None)
+    in_python = run_controller(controller_dir, "in_python", parameters)
+    assert len(calls) == 50
+    assert in_c == in_python
+    assert in_c[-1] == in_c[25]  # the state of step 25, outputs and all
+    assert len({tuple(row) for row in in_c[:-1]}) == 50  # the outputs move from step to step
+
+
+def test_a_step_the_compiled_plant_refuses_is_logged_and_changes_nothing(plant_dir, monkeypatch):
+    """A thruster lag too short for RK4 at this step: the compiled step raises the StepError the Python step
+    raises, logged as the refusal; fmi2Error, the states as they were, and the instance steps on once given a
+    step it takes."""
+    calls = counted_steps(plant_class(plant_dir), monkeypatch)
+    slave = Slave(plant_dir, "lagged", parameters={"T_thruster": 0.002})  # RK4 needs >= 0.0036 s at 0.01 s
+    try:
+        slave.initialize()
+        slave.set(THRUST)
+        before = slave.get(STATES)
+        with pytest.raises(FMICallException) as refused:
+            slave.step(0.0, H)
+        assert refused.value.status == 3
+        assert any("T_thruster = 0.002 s is too short for RK4 steps of 0.01 s" in m
+                   for m in error_messages(slave)), slave.log
+        assert slave.get(STATES) == before
+        slave.step(0.0, H / 4)  # steps of 0.0025 s are stable on the lag
+        assert slave.get(STATES) != before
+        assert calls == []  # neither step went through the Python step
+    finally:
+        slave.free()
 
 
 def test_fmu_states_set_and_freed_are_released(plant_dir):
