@@ -1104,15 +1104,18 @@ static PyObject *refuse_step(Component *c)
  * `suffix` ends (the Python routes answer then); 0 with an exception set on failure. */
 static int ask_entry(Component *c, const char *method, const char *suffix, void **function, PyObject **model)
 {
-    PyObject *entry = PyObject_CallMethod(c->slave, method, NULL), *capsule;
+    PyObject *entry, *capsule;
     const char *type;
     size_t n, prefix = sizeof ENTRY_TYPE_PREFIX - 1, ending = strlen(suffix);
 
-    if (entry == NULL) {
-        return 0;
-    }
     *function = NULL;
     Py_XSETREF(*model, Py_NewRef(Py_None));
+    if (!PyObject_HasAttrString(c->slave, method)) { /* a slave of another kind: its Python methods answer */
+        return 1;
+    }
+    if ((entry = PyObject_CallMethod(c->slave, method, NULL)) == NULL) {
+        return 0;
+    }
     if (PyTuple_CheckExact(entry) && PyTuple_GET_SIZE(entry) == 2
         && PyCapsule_CheckExact(capsule = PyTuple_GET_ITEM(entry, 0))
         && (type = PyCapsule_GetName(capsule)) != NULL && (n = strlen(type)) > prefix + ending

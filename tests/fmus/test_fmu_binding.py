@@ -173,6 +173,17 @@ def test_the_compiled_plant_steps_in_c_with_the_bits_of_its_python_step(plant_di
     assert in_c == in_python == simulated(VehicleParameters(), current=current)
 
 
+def test_a_slave_without_step_entry_steps_through_its_python_step(plant_dir, monkeypatch):
+    """A slave of another kind, which has no step_entry at all: fmi2DoStep takes its Python step, the same bits."""
+    cls = plant_class(plant_dir)
+    calls = counted_steps(cls, monkeypatch)
+    for owner in cls.__mro__:
+        if "step_entry" in vars(owner):
+            monkeypatch.delattr(owner, "step_entry")
+    assert run_plant(plant_dir, "without_entry") == simulated(VehicleParameters())
+    assert len(calls) == 50
+
+
 def controller_class(controller_dir):
     """The slave class of the controller FMU's code, imported by a first instance."""
     Slave(controller_dir, "importer").free()
