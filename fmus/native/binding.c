@@ -1143,22 +1143,30 @@ static int finite_inputs(Component *c)
     return 1;
 }
 
+/* Whether the compiled entry that the slave's `method` names (ask_entry, once while stepping) may be called now:
+ * 1 yes, 0 for the Python route (not stepping, no entry, an input not finite), -1 for a failure of the asking
+ * (an exception set). */
+static int entry_ready(Component *c, const char *method, const char *suffix, void **function, PyObject **model)
+{
+    if (c->step == NULL || !c->stepping) {
+        return 0;
+    }
+    if (*model == NULL && !ask_entry(c, method, suffix, function, model)) {
+        return -1;
+    }
+    return *function != NULL && finite_inputs(c);
+}
+
 /* The compiled step from t over h (s) while the slave steps and its inputs are finite: 1 done, 0 for the slave's
  * step to take (no compiled one, an input not finite), -1 with the exception of the step it refused set, -2 for
  * a failure (an exception set). */
 static int step_in_c(Component *c, double t, double h)
 {
     double *reals = (double *)c->reals.buf;
+    int ready = entry_ready(c, "step_entry", STEP_TYPE_SUFFIX, (void **)&c->c_step, &c->step_model);
 
-    if (c->step == NULL || !c->stepping) {
-        return 0;
-    }
-    if (c->step_model == NULL
-        && !ask_entry(c, "step_entry", STEP_TYPE_SUFFIX, (void **)&c->c_step, &c->step_model)) {
-        return -2;
-    }
-    if (c->c_step == NULL || !finite_inputs(c)) {
-        return 0;
+    if (ready <= 0) {
+        return ready < 0 ? -2 : 0;
     }
     return c->c_step(c->step_model, t, h, reals + c->n_outputs, reals) == 0 ? 1 : -1;
 }
@@ -1894,17 +1902,10 @@ static fmi2Status get_continuous_states(fmi2Component component, fmi2Real x[], s
 static int rate_in_c(Component *c, double dx[])
 {
     double *reals = (double *)c->reals.buf;
-    int result;
+    int result, ready = entry_ready(c, "derivative_entry", RATE_TYPE_SUFFIX, (void **)&c->rate, &c->rate_model);
 
-    if (c->step == NULL || !c->stepping) {
-        return 0;
-    }
-    if (c->rate_model == NULL
-        && !ask_entry(c, "derivative_entry", RATE_TYPE_SUFFIX, (void **)&c->rate, &c->rate_model)) {
-        return -1;
-    }
-    if (c->rate == NULL || !finite_inputs(c)) {
-        return 0;
+    if (ready <= 0) {
+        return ready;
     }
     result = c->rate(c->rate_model, c->time, reals, reals + c->n_outputs, dx);
     if (result == -1 && PyErr_ExceptionMatches(PyExc_Exception)) {
