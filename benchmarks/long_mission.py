@@ -3,9 +3,10 @@
     python benchmarks/long_mission.py [--hours 24] [--short-hours 1] [--output-interval 1] [--command]
 
 Runs the paper's closed loop at its 0.01-s step (8.64 million steps for 24 h)
-under the master as `qauv run --output-interval S` runs it: result.csv every
-S seconds (its writer process beside the master), the figures' decimated data
-and the tracking summary from every step (qauv.studies.run.report.Observations).
+under the master as `qauv run --output-interval S` runs it: the FMUs from their
+extracted copies in the user cache, result.csv every S seconds (its writer
+process beside the master), the figures' decimated data and the tracking
+summary from every step (qauv.studies.run.report.Observations).
 The missions run in the order short, long, short, each in a fresh process;
 prints, with the machine's name:
 1. the peak resident memory of the master's process and of the result.csv
@@ -36,9 +37,11 @@ from machine import describe
 MISSION = """
 import json, resource, sys, time
 from pathlib import Path
+from qauv.cosim.engine.extracted import ExtractedFMUs
 from qauv.cosim.engine.master import Master
 from qauv.cosim.engine.plan import make_plan
 from qauv.cosim.commands.prebuild import build_stale
+from qauv.fmus.packaging.cache import cache_root
 from qauv.studies.run.report import Observations
 from qauv.studies.scenario import paper_system
 
@@ -46,11 +49,12 @@ hours, interval, out = float(sys.argv[1]), float(sys.argv[2]), Path(sys.argv[3])
 system = paper_system(stop_time=3600 * hours)
 build_stale(system)
 plan = make_plan(system)
+unpacked = ExtractedFMUs(cache_root() / "extracted").unpacked(plan)  # as qauv run: the FMUs' extracted copies
 observed = Observations(plan)
 marks = []  # (simulated s, CPU s of this process) after each chunk
 cpu0 = time.process_time()
 run = Master(plan).run(out / "result.csv", lambda f: marks.append((f * 3600 * hours, time.process_time() - cpu0)),
-                       output_interval=interval, observers=observed.factories())
+                       output_interval=interval, observers=observed.factories(), unpacked=unpacked)
 cpu = time.process_time() - cpu0
 hour = [c for s, c in marks if s <= 3600 + 1e-6][-1], [c for s, c in marks if s >= 3600 * (hours - 1) - 1e-6][0]
 (s0, c0), (s1, c1) = marks[0], marks[-1]  # the steps alone: from the end of the first chunk to the end
