@@ -17,8 +17,18 @@ study `model` (the paper's closed loop, plant parameters ±20 %):
    sweep's wall time, the sum of the cases' own times (cases.csv wall_time)
    over the workers, and the rest (scheduling, sending the FMUs, the client's
    writing of cases.csv).
+The process runs with a BLAS pool of one thread, as Dask's workers do (distributed's
+nanny sets OPENBLAS_NUM_THREADS=1 and the like) and as the `qauv` command sets it:
+otherwise the metrics' numpy calls leave OpenBLAS's threads spinning into the next
+case's master run, whose CPU time they add to (about 90 ms a case on this machine).
 Compare the figures within one run: a loaded machine shifts them from minute to minute.
 """
+import os
+
+from qauv.cosim.engine.blas import ONE_THREAD  # standard library only: imported before numpy is
+
+os.environ.update(ONE_THREAD)
+
 import argparse
 import statistics
 import sys
