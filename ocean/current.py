@@ -2,7 +2,8 @@
 
 x_{k+1} = mu + e^(-h/T) (x_k - mu) + s sqrt(1 - e^(-2h/T)) eps_k, eps_k ~ N(0, 1), x_0 = mu: the
 stationary mean mu, standard deviation s and autocorrelation e^(-tau/T) do not depend on the step
-h (docs/model.md §9). Standard library only.
+h (docs/model.md §9). The standard normal draws are random.gauss's, compiled (`normals`: its values and
+the generator's state, bit for bit); the sensors draw theirs here too. Standard library only.
 """
 from __future__ import annotations
 
@@ -14,6 +15,33 @@ from .parameters import CurrentParameters
 
 if TYPE_CHECKING:
     from typing import Any
+
+#: 2 pi, as random.gauss has it.
+TWO_PI = 2.0 * math.pi
+
+
+def normal(g: random.Random) -> float:
+    """A standard normal draw of g: random.gauss(0, 1)'s value and g's state after it."""
+    return normals(g, 1)[0]
+
+
+def normals(g: random.Random, n: int) -> list[float]:
+    """n standard normal draws of g, those of n calls of random.gauss(0, 1), g left as they leave it (Box-Muller
+    on two uniforms, the pair's second draw kept in g.gauss_next for the next draw), with g.gauss_next read and
+    written once and no random.gauss Python frame in the compiled build."""
+    draws = []
+    held = g.gauss_next  # pyright: ignore[reportAttributeAccessIssue] (random.Random's, in getstate(); no stub)
+    while len(draws) < n:
+        if held is not None:
+            draws.append(held)
+            held = None
+        else:
+            x2pi = g.random() * TWO_PI
+            g2rad = math.sqrt(-2.0 * math.log(1.0 - g.random()))
+            draws.append(math.cos(x2pi) * g2rad)
+            held = math.sin(x2pi) * g2rad
+    g.gauss_next = held  # pyright: ignore[reportAttributeAccessIssue]
+    return draws
 
 
 def gauss_markov_step(x: float, mean: float, std: float, tau: float, h: float, eps: float) -> float:
@@ -84,10 +112,9 @@ class GaussMarkovCurrent:
 
     def advance(self, h: float) -> None:
         """Move speed and direction on by h > 0 seconds (two draws), the speed clipped to its limits."""
-        p, gauss = self.params, self.random.gauss
-        speed = gauss_markov_step(self.speed, p.V_c_mean, p.V_c_std, p.V_c_tau, h, gauss(0.0, 1.0))
-        self.direction = gauss_markov_step(self.direction, p.beta_c_mean, p.beta_c_std, p.beta_c_tau, h,
-                                           gauss(0.0, 1.0))
+        p, eps = self.params, normals(self.random, 2)
+        speed = gauss_markov_step(self.speed, p.V_c_mean, p.V_c_std, p.V_c_tau, h, eps[0])
+        self.direction = gauss_markov_step(self.direction, p.beta_c_mean, p.beta_c_std, p.beta_c_tau, h, eps[1])
         self.speed = min(p.V_c_max, max(p.V_c_min, speed))
 
     def snapshot(self) -> dict[str, object]:
@@ -100,3 +127,13 @@ class GaussMarkovCurrent:
         version, internal, gauss_next = snapshot["random"]
         self.random.setstate((version, tuple(internal), gauss_next))
         self.speed, self.direction = snapshot["speed"], snapshot["direction"]
+
+
+def write_step(current: GaussMarkovCurrent, t: float, h: float, inputs: list[float], outputs: list[float]) -> int:
+    """`advance` over h s on arrays, as the OceanCurrent FMU's co-simulation step in C: the FMU binding calls it on
+    its Real slots (docs/binding.md). t (s) is the step's start, unused; inputs: none; outputs: the velocity
+    (north, east, down, m/s) after the step. Returns 0."""
+    current.advance(h)
+    north, east, down = current.velocity
+    outputs[0], outputs[1], outputs[2] = north, east, down
+    return 0

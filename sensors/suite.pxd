@@ -2,7 +2,7 @@
 cimport cython
 from libc cimport math
 
-from ..ocean.current cimport gauss_markov_step
+from ..ocean.current cimport gauss_markov_step, normal, normals
 
 
 cpdef double bias_step(double bias, double walk, double tau, double T, double eps) except? -1.0
@@ -13,13 +13,6 @@ cdef class _Clock:
     cdef public long k
 
     cpdef bint due(self, double t, double step)
-
-
-cpdef double _normal(object g) except? -1.0
-
-
-@cython.locals(x2pi=double, g2rad=double, draws=list)
-cpdef list _normals(object g, Py_ssize_t n)
 
 
 cdef class SensorSuite:

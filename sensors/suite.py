@@ -14,7 +14,7 @@ import random
 from collections import deque
 from typing import TYPE_CHECKING
 
-from ..ocean.current import gauss_markov_step
+from ..ocean.current import gauss_markov_step, normal, normals
 from ..plant.kinematics import rotation
 from .parameters import SensorParameters
 
@@ -88,34 +88,6 @@ def _generator(seed: int, name: str) -> random.Random:
     return random.Random(f"qauv-sensors/{seed}/{name}")
 
 
-#: 2 pi, as random.gauss has it.
-TWO_PI = 2.0 * math.pi
-
-
-def _normal(g: random.Random) -> float:
-    """A standard normal draw of g: random.gauss(0, 1)'s value and g's state after it."""
-    return _normals(g, 1)[0]
-
-
-def _normals(g: random.Random, n: int) -> list[float]:
-    """n standard normal draws of g, those of n calls of random.gauss(0, 1), g left as they leave it (Box-Muller
-    on two uniforms, the pair's second draw kept in g.gauss_next for the next draw), with g.gauss_next read and
-    written once and no random.gauss Python frame in the compiled build."""
-    draws = []
-    held = g.gauss_next  # pyright: ignore[reportAttributeAccessIssue] (random.Random's, in getstate(); no stub)
-    while len(draws) < n:
-        if held is not None:
-            draws.append(held)
-            held = None
-        else:
-            x2pi = g.random() * TWO_PI
-            g2rad = math.sqrt(-2.0 * math.log(1.0 - g.random()))
-            draws.append(math.cos(x2pi) * g2rad)
-            held = math.sin(x2pi) * g2rad
-    g.gauss_next = held  # pyright: ignore[reportAttributeAccessIssue]
-    return draws
-
-
 class SensorSuite:
     """The sensors of `SensorParameters`, sampled at communication points.
 
@@ -139,9 +111,9 @@ class SensorSuite:
             ("usbl", p.usbl_period))}
         self.random = {name: _generator(seed, name) for name in self.clocks}
         g = self.random["imu"]
-        self.gyro_bias = [p.gyro_bias_init_std * _normal(g) for _ in range(3)]
-        self.accel_bias = [p.accel_bias_init_std * _normal(g) for _ in range(3)]
-        self.heading_error = p.ahrs_heading_bias_std * _normal(self.random["ahrs"])
+        self.gyro_bias = [p.gyro_bias_init_std * normal(g) for _ in range(3)]
+        self.accel_bias = [p.accel_bias_init_std * normal(g) for _ in range(3)]
+        self.heading_error = p.ahrs_heading_bias_std * normal(self.random["ahrs"])
         self.values = dict.fromkeys(MEASUREMENT_NAMES, 0.0)
         self.flags = dict.fromkeys(FLAG_NAMES, False)
         self.pending = deque()  # acoustic fixes on their way: (arrival time, ping time, x, y, z, std)
@@ -172,7 +144,7 @@ class SensorSuite:
     def _imu(self, state: tuple[float, ...], J: tuple[tuple[float, ...], ...]) -> None:
         p, T = self.params, self.imu_period
         v, white = self.values, 1.0 / math.sqrt(T)  # white noise of density N sampled every T s: N / sqrt(T)
-        eps = _normals(self.random["imu"], 12)  # per gyro axis its bias step and its noise, then the same per
+        eps = normals(self.random["imu"], 12)  # per gyro axis its bias step and its noise, then the same per
         walk, tau, noise = p.gyro_bias_walk, p.gyro_bias_tau, p.gyro_noise_density * white  # accelerometer axis
         for i in range(3):
             self.gyro_bias[i] = bias_step(self.gyro_bias[i], walk, tau, T, eps[2 * i])
@@ -195,15 +167,15 @@ class SensorSuite:
     def _ahrs(self, state: tuple[float, ...], J: tuple[tuple[float, ...], ...]) -> None:
         p, g = self.params, self.random["ahrs"]
         self.heading_error = gauss_markov_step(self.heading_error, 0.0, p.ahrs_heading_bias_std,
-                                               p.ahrs_heading_bias_tau, p.ahrs_period, _normal(g))
+                                               p.ahrs_heading_bias_tau, p.ahrs_period, normal(g))
         v = self.values
-        v["ahrs_phi"] = wrap(state[3] + p.ahrs_roll_pitch_std * _normal(g))
-        v["ahrs_theta"] = state[4] + p.ahrs_roll_pitch_std * _normal(g)
-        v["ahrs_psi"] = wrap(state[5] + self.heading_error + p.ahrs_heading_std * _normal(g))
+        v["ahrs_phi"] = wrap(state[3] + p.ahrs_roll_pitch_std * normal(g))
+        v["ahrs_theta"] = state[4] + p.ahrs_roll_pitch_std * normal(g)
+        v["ahrs_psi"] = wrap(state[5] + self.heading_error + p.ahrs_heading_std * normal(g))
 
     def _dvl(self, state: tuple[float, ...], J: tuple[tuple[float, ...], ...]) -> None:
         p, g = self.params, self.random["dvl"]
-        eps = (_normal(g), _normal(g), _normal(g))
+        eps = (normal(g), normal(g), normal(g))
         lost = g.random() < p.dvl_dropout
         altitude = p.seabed_depth - state[2]
         valid = not lost and p.dvl_altitude_min <= altitude <= p.dvl_altitude_max
@@ -216,12 +188,12 @@ class SensorSuite:
 
     def _depth(self, state: tuple[float, ...], J: tuple[tuple[float, ...], ...]) -> None:
         p = self.params
-        self.values["depth"] = quantise(state[2] + p.depth_std * _normal(self.random["depth"]),
+        self.values["depth"] = quantise(state[2] + p.depth_std * normal(self.random["depth"]),
                                         p.depth_resolution)
 
     def _ping(self, state: tuple[float, ...], J: tuple[tuple[float, ...], ...]) -> None:
         p, g = self.params, self.random["usbl"]
-        eps = (_normal(g), _normal(g), _normal(g))
+        eps = (normal(g), normal(g), normal(g))
         lost = g.random() < p.usbl_dropout
         if not lost:
             t_ping = self.clocks["usbl"].start + (self.clocks["usbl"].k - 1) * p.usbl_period

@@ -17,6 +17,7 @@ from ...ocean import (
     current_velocity,
 )
 from ...plant import CURRENT_NAMES
+from .compiled import c_entry
 from .slave_support import QAUVSlave, Var, parameter_vars, real
 
 TYPE_CHECKING = False  # typing.TYPE_CHECKING without importing typing; pyright and ruff take it as True
@@ -49,6 +50,9 @@ class OceanCurrent(QAUVSlave):
         values = self.parameters()
         params = CurrentParameters(**{n: float(values[n]) for n in CURRENT_PARAMETER_NAMES})
         self.current = GaussMarkovCurrent(params, int(values["seed"]))
+
+    def step_entry(self) -> tuple[object, object] | None:
+        return c_entry(self.current, "write_step")  # step's work on the binding's Real slots
 
     def step(self, t: float, h: float) -> Sequence[float]:
         self.current.advance(h)

@@ -186,9 +186,7 @@ def test_a_slave_without_step_entry_steps_through_its_python_step(plant_dir, mon
 
 def controller_class(controller_dir):
     """The slave class of the controller FMU's code, imported by a first instance."""
-    Slave(controller_dir, "importer").free()
-    package = next(p.name for p in (Path(controller_dir) / "resources").iterdir() if p.name.startswith("qauv_"))
-    return sys.modules[f"{package}.fmus.slaves.qauv_controller"].QAUVController
+    return slave_class(controller_dir, "qauv_controller", "QAUVController")
 
 
 def run_controller(unzipdir, name, parameters, n=50):
@@ -229,6 +227,43 @@ def test_the_compiled_controller_steps_in_c_with_the_bits_of_its_python_step(con
     assert in_c == in_python
     assert in_c[-1] == in_c[25]  # the state of step 25, outputs and all
     assert len({tuple(row) for row in in_c[:-1]}) == 50  # the outputs move from step to step
+
+
+def run_current(unzipdir, name, n=50):
+    """The current's outputs over n steps of a Gauss-Markov current (speed and direction varying, the speed
+    clipped), an FMU state taken at step n // 2 and set again at the end (its outputs read back)."""
+    slave = Slave(unzipdir, name, {"V_c_mean": 0.3, "V_c_std": 0.2, "V_c_tau": 0.5, "V_c_max": 0.35,
+                                   "beta_c_std": 0.4, "beta_c_tau": 2.0, "alpha_c": 0.1, "seed": 7})
+    outputs = ("current_north", "current_east", "current_down")
+    rows = []
+    try:
+        slave.initialize()
+        for k in range(n):
+            slave.step(k * H, H)
+            rows.append(slave.get(outputs))
+            if k == n // 2:
+                state = slave.fmu.getFMUstate()
+        slave.fmu.setFMUstate(state)
+        rows.append(slave.get(outputs))
+        slave.fmu.freeFMUstate(state)
+        return rows
+    finally:
+        slave.free()
+
+
+def test_the_compiled_current_steps_in_c_with_the_bits_of_its_python_step(ocean_dir, monkeypatch):
+    """fmi2DoStep of the compiled OceanCurrent runs its compiled step on the Real slots (step_entry) without
+    calling the slave's Python step, and gives its outputs bit for bit, an FMU state's among them."""
+    cls = slave_class(ocean_dir, "ocean_current", "OceanCurrent")
+    calls = counted_steps(cls, monkeypatch)
+    in_c = run_current(ocean_dir, "in_c")
+    assert calls == []
+    monkeypatch.setattr(cls, "step_entry", lambda self: None)
+    in_python = run_current(ocean_dir, "in_python")
+    assert len(calls) == 50
+    assert in_c == in_python
+    assert in_c[-1] == in_c[25]
+    assert len({tuple(row) for row in in_c[:-1]}) == 50  # the current moves from step to step
 
 
 def test_a_step_the_compiled_plant_refuses_is_logged_and_changes_nothing(plant_dir, monkeypatch):
@@ -331,11 +366,17 @@ def _spare(*args):
     """A module function handed to the binding by a malformed slave."""
 
 
+def slave_class(unzipdir, module, name):
+    """The slave class `name` of fmus/slaves/<module>.py in the code of the FMU extracted into `unzipdir`, imported
+    (into sys.modules) by a first instance."""
+    Slave(unzipdir, "importer").free()
+    package = next(p.name for p in (Path(unzipdir) / "resources").iterdir() if p.name.startswith("qauv_"))
+    return getattr(sys.modules[f"{package}.fmus.slaves.{module}"], name)
+
+
 def plant_class(plant_dir):
-    """The slave class of the plant FMU's code, imported (into sys.modules) by a first instance."""
-    Slave(plant_dir, "importer").free()
-    package = next(p.name for p in (Path(plant_dir) / "resources").iterdir() if p.name.startswith("qauv_"))
-    return sys.modules[f"{package}.fmus.slaves.qauv_plant"].QAUVPlant
+    """The slave class of the plant FMU's code, imported by a first instance."""
+    return slave_class(plant_dir, "qauv_plant", "QAUVPlant")
 
 
 def test_a_malformed_binding_step_fails_instantiation_and_keeps_reference_counts(plant_dir, monkeypatch):

@@ -9,12 +9,14 @@ samples of such a sequence (Bartlett's formulas for AR(1)), so they follow from 
 """
 import json
 import math
+import random
 import re
 
 import numpy as np
 import pytest
 
 from qauv.ocean import CurrentParameters, GaussMarkovCurrent, current_velocity, gauss_markov_step
+from qauv.ocean.current import normal, normals
 
 SIGMAS = 5  # a correct model leaves each check with probability 6e-7
 DURATION = 20000.0  # s of samples after the burn-in
@@ -147,3 +149,27 @@ def test_unusable_parameters_are_refused_naming_them(changes, name, expected):
     message = f"parameter {name} = {getattr(params, name)!r}: expected {expected}"
     with pytest.raises(ValueError, match=re.escape(message)):
         GaussMarkovCurrent(params)
+
+
+def test_the_normal_draws_are_random_gauss_and_leave_the_generator_as_it_does():
+    """The standard normal draws of the current and the sensors (ocean.current.normal, compiled or not) are
+    random.gauss(0, 1)'s bit for bit, dropout draws (random()) between them included, and the generator's state
+    after each is the same."""
+
+    ours, theirs = random.Random("qauv-sensors/7/imu"), random.Random("qauv-sensors/7/imu")
+    for k in range(5001):
+        if k % 7 == 3:
+            assert ours.random() == theirs.random()
+        assert normal(ours) == theirs.gauss(0.0, 1.0)
+        if k % 1000 == 0:
+            assert ours.getstate() == theirs.getstate()
+
+
+def test_a_batch_of_normal_draws_is_that_many_random_gauss_calls():
+    """ocean.current.normals(g, n): the values of n random.gauss(0, 1) calls and the generator's state after them,
+    for odd and even n and whether or not a pair's second draw is held when the batch starts."""
+
+    ours, theirs = random.Random("qauv-sensors/7/imu"), random.Random("qauv-sensors/7/imu")
+    for n in (1, 12, 3, 2, 5, 12, 1, 1, 12, 7):
+        assert normals(ours, n) == [theirs.gauss(0.0, 1.0) for _ in range(n)]
+        assert ours.getstate() == theirs.getstate()

@@ -190,32 +190,3 @@ def test_a_snapshot_continues_the_same_samples():
     copy.restore(json.loads(json.dumps(suite.snapshot())))
     for k in range(150, 400):
         assert suite.sample(k * 0.01, truth(k * 0.01)) == copy.sample(k * 0.01, truth(k * 0.01))
-
-
-def test_the_normal_draws_are_random_gauss_and_leave_the_generator_as_it_does():
-    """The suite's standard normal draws (sensors.suite._normal, compiled or not) are random.gauss(0, 1)'s bit for
-    bit, dropout draws (random()) between them included, and the generator's state after each is the same."""
-    import random
-
-    from qauv.sensors.suite import _normal
-
-    ours, theirs = random.Random("qauv-sensors/7/imu"), random.Random("qauv-sensors/7/imu")
-    for k in range(5001):
-        if k % 7 == 3:
-            assert ours.random() == theirs.random()
-        assert _normal(ours) == theirs.gauss(0.0, 1.0)
-        if k % 1000 == 0:
-            assert ours.getstate() == theirs.getstate()
-
-
-def test_a_batch_of_normal_draws_is_that_many_random_gauss_calls():
-    """sensors.suite._normals(g, n): the values of n random.gauss(0, 1) calls and the generator's state after them,
-    for odd and even n and whether or not a pair's second draw is held when the batch starts."""
-    import random
-
-    from qauv.sensors.suite import _normals
-
-    ours, theirs = random.Random("qauv-sensors/7/imu"), random.Random("qauv-sensors/7/imu")
-    for n in (1, 12, 3, 2, 5, 12, 1, 1, 12, 7):
-        assert _normals(ours, n) == [theirs.gauss(0.0, 1.0) for _ in range(n)]
-        assert ours.getstate() == theirs.getstate()
