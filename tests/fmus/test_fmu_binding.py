@@ -184,21 +184,17 @@ def test_a_slave_without_step_entry_steps_through_its_python_step(plant_dir, mon
     assert len(calls) == 50
 
 
-def controller_class(controller_dir):
-    """The slave class of the controller FMU's code, imported by a first instance."""
-    return slave_class(controller_dir, "qauv_controller", "QAUVController")
-
-
-def run_controller(unzipdir, name, parameters, n=50):
-    """Every output of the controller over n steps, the measurement moving along a line, and an FMU state taken
-    at step n // 2 and set again at the end (its outputs read back)."""
+def outputs_with_a_state(unzipdir, name, parameters, inputs=None, n=50):
+    """Every output of the FMU over n steps (inputs(k) set before step k, where given), and an FMU state taken at
+    step n // 2 and set again at the end (its outputs read back)."""
     slave = Slave(unzipdir, name, parameters)
     names = [v for v, var in slave.variables.items() if var.causality == "output"]
     rows = []
     try:
         slave.initialize()
         for k in range(n):
-            slave.set({"x": 0.02 * k, "y": 0.5 - 0.01 * k, "z": 0.1, "psi": 0.3, "u": 0.4, "r": 0.05})
+            if inputs is not None:
+                slave.set(inputs(k))
             slave.step(k * H, H)
             rows.append(slave.get(names))
             if k == n // 2:
@@ -211,59 +207,37 @@ def run_controller(unzipdir, name, parameters, n=50):
         slave.free()
 
 
-@pytest.mark.parametrize("controller_type", [3, 4])
-def test_the_compiled_controller_steps_in_c_with_the_bits_of_its_python_step(controller_dir, monkeypatch,
-                                                                            controller_type):
-    """fmi2DoStep of a compiled controller runs its compiled sample and advance on the Real slots (step_entry)
-    without calling the slave's Python step, and gives its outputs bit for bit, an FMU state's among them."""
-    cls = controller_class(controller_dir)
+def along_a_line(k):
+    """The controller's measurement at step k: the vehicle moving along a line."""
+    return {"x": 0.02 * k, "y": 0.5 - 0.01 * k, "z": 0.1, "psi": 0.3, "u": 0.4, "r": 0.05}
+
+
+#: A Gauss-Markov current whose speed and direction vary, the speed clipped at V_c_max.
+VARYING_CURRENT = {"V_c_mean": 0.3, "V_c_std": 0.2, "V_c_tau": 0.5, "V_c_max": 0.35, "beta_c_std": 0.4,
+                   "beta_c_tau": 2.0, "alpha_c": 0.1, "seed": 7}
+
+
+@pytest.mark.parametrize(("fmu", "module", "name", "parameters", "inputs"), [
+    ("controller_dir", "qauv_controller", "QAUVController", {"controller_type": 3}, along_a_line),
+    ("controller_dir", "qauv_controller", "QAUVController", {"controller_type": 4}, along_a_line),
+    ("ocean_dir", "ocean_current", "OceanCurrent", VARYING_CURRENT, None)],
+    ids=["controller type 3", "controller type 4", "Gauss-Markov current"])
+def test_the_compiled_controller_and_current_step_in_c_with_the_bits_of_their_python_step(
+        request, monkeypatch, fmu, module, name, parameters, inputs):
+    """fmi2DoStep of the compiled controller (its sample and advance) and of the compiled OceanCurrent runs their
+    compiled step on the Real slots (step_entry) without calling the slave's Python step, and gives its outputs
+    bit for bit, an FMU state's among them."""
+    unzipdir = request.getfixturevalue(fmu)
+    cls = slave_class(unzipdir, module, name)
     calls = counted_steps(cls, monkeypatch)
-    parameters = {"controller_type": controller_type}
-    in_c = run_controller(controller_dir, "in_c", parameters)
+    in_c = outputs_with_a_state(unzipdir, "in_c", parameters, inputs)
     assert calls == []
     monkeypatch.setattr(cls, "step_entry", lambda self: None)
-    in_python = run_controller(controller_dir, "in_python", parameters)
+    in_python = outputs_with_a_state(unzipdir, "in_python", parameters, inputs)
     assert len(calls) == 50
     assert in_c == in_python
     assert in_c[-1] == in_c[25]  # the state of step 25, outputs and all
     assert len({tuple(row) for row in in_c[:-1]}) == 50  # the outputs move from step to step
-
-
-def run_current(unzipdir, name, n=50):
-    """The current's outputs over n steps of a Gauss-Markov current (speed and direction varying, the speed
-    clipped), an FMU state taken at step n // 2 and set again at the end (its outputs read back)."""
-    slave = Slave(unzipdir, name, {"V_c_mean": 0.3, "V_c_std": 0.2, "V_c_tau": 0.5, "V_c_max": 0.35,
-                                   "beta_c_std": 0.4, "beta_c_tau": 2.0, "alpha_c": 0.1, "seed": 7})
-    outputs = ("current_north", "current_east", "current_down")
-    rows = []
-    try:
-        slave.initialize()
-        for k in range(n):
-            slave.step(k * H, H)
-            rows.append(slave.get(outputs))
-            if k == n // 2:
-                state = slave.fmu.getFMUstate()
-        slave.fmu.setFMUstate(state)
-        rows.append(slave.get(outputs))
-        slave.fmu.freeFMUstate(state)
-        return rows
-    finally:
-        slave.free()
-
-
-def test_the_compiled_current_steps_in_c_with_the_bits_of_its_python_step(ocean_dir, monkeypatch):
-    """fmi2DoStep of the compiled OceanCurrent runs its compiled step on the Real slots (step_entry) without
-    calling the slave's Python step, and gives its outputs bit for bit, an FMU state's among them."""
-    cls = slave_class(ocean_dir, "ocean_current", "OceanCurrent")
-    calls = counted_steps(cls, monkeypatch)
-    in_c = run_current(ocean_dir, "in_c")
-    assert calls == []
-    monkeypatch.setattr(cls, "step_entry", lambda self: None)
-    in_python = run_current(ocean_dir, "in_python")
-    assert len(calls) == 50
-    assert in_c == in_python
-    assert in_c[-1] == in_c[25]
-    assert len({tuple(row) for row in in_c[:-1]}) == 50  # the current moves from step to step
 
 
 def test_a_step_the_compiled_plant_refuses_is_logged_and_changes_nothing(plant_dir, monkeypatch):
