@@ -325,11 +325,14 @@ class NavigationFilter:
         return self.roll[0][1], self.pitch[0][1], self.heading[0][1], u[0][1], v[0][1], w[0][1]
 
     def snapshot(self) -> dict[str, object]:
-        """The state as JSON-serialisable data."""
+        """The state as JSON-serialisable data, copies of what later steps change in place (the velocity's list,
+        the NIS and the counts, the history's entries; the filters' own lists are replaced, never changed)."""
+        velocity = None if self.t is None else list(self.velocity)
         return {"t": self.t, "roll": self.roll, "pitch": self.pitch, "heading": self.heading,
-                "velocity": self.velocity, "position": self.position, "rates": self.rates, "nis": self.nis,
-                "rejected": self.rejected, "refused_in_a_row": self.refused_in_a_row,
-                "position_resets": self.position_resets, "history": list(self.history), "last_dt": self._last_dt}
+                "velocity": velocity, "position": self.position, "rates": self.rates, "nis": dict(self.nis),
+                "rejected": dict(self.rejected), "refused_in_a_row": self.refused_in_a_row,
+                "position_resets": self.position_resets, "history": [list(e) for e in self.history],
+                "last_dt": self._last_dt}
 
     def restore(self, snapshot: dict[str, Any]) -> None:
         """Continue from a `snapshot()` (also after a JSON round trip)."""

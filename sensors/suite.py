@@ -211,12 +211,12 @@ class SensorSuite:
             self.flags["usbl_new"] = self.flags["usbl_valid"] = True
 
     def snapshot(self) -> dict[str, object]:
-        """The state as JSON-serialisable data."""
+        """The state as JSON-serialisable data, copies of what later samples change in place."""
         return {"clocks": {n: c.k for n, c in self.clocks.items()},
                 "random": {n: _generator_state(g) for n, g in self.random.items()},
-                "gyro_bias": self.gyro_bias, "accel_bias": self.accel_bias, "heading_error": self.heading_error,
-                "values": self.values, "flags": self.flags, "pending": [list(f) for f in self.pending],
-                "velocity_ned": self.velocity_ned}
+                "gyro_bias": list(self.gyro_bias), "accel_bias": list(self.accel_bias),
+                "heading_error": self.heading_error, "values": dict(self.values), "flags": dict(self.flags),
+                "pending": [list(f) for f in self.pending], "velocity_ned": self.velocity_ned}
 
     def restore(self, snapshot: dict[str, Any]) -> None:
         """Continue from a `snapshot()` (also after a JSON round trip)."""

@@ -188,3 +188,20 @@ def test_sigma_stays_bounded_and_honest_through_a_60_s_acoustic_outage():
             sigma_end = nav.standard_deviations()[:2]
     assert max(sigma_end) < 3.0 and worst < 4.0  # dead reckoning on DVL and IMU: metres, not diverging
     assert max(nav.standard_deviations()[:2]) < 0.5 * min(sigma_end)  # the fixes bring it back
+
+
+def test_a_snapshot_is_not_changed_by_the_steps_after_it():
+    """snapshot() holds copies: the velocity filters, the NIS, the gates' counts and the history's entries, which
+    the filter changes in place (a delayed fix rewrites the entries since its ping), stay as they were in a
+    snapshot taken before (an FMU state keeps the snapshot object itself)."""
+    import json
+    data = samples(params=SensorParameters(usbl_latency=1.0), T=20.0)
+    nav = NavigationFilter()
+    for t, m, new in data[:700]:
+        nav.step(t, m, new)
+    snapshot = nav.snapshot()
+    taken = json.dumps(snapshot)
+    for t, m, new in data[700:]:
+        nav.step(t, m, new)
+    assert nav.rejected != snapshot["rejected"] or nav.nis != snapshot["nis"]  # the steps after it changed them
+    assert json.dumps(snapshot) == taken

@@ -190,3 +190,17 @@ def test_a_snapshot_continues_the_same_samples():
     copy.restore(json.loads(json.dumps(suite.snapshot())))
     for k in range(150, 400):
         assert suite.sample(k * 0.01, truth(k * 0.01)) == copy.sample(k * 0.01, truth(k * 0.01))
+
+
+def test_a_snapshot_is_not_changed_by_the_samples_after_it():
+    """snapshot() holds copies: what the suite changes in place at every sample (its held values and flags, the
+    biases) leaves a snapshot taken before as it was (an FMU state keeps the snapshot object itself)."""
+    import json
+    suite = SensorSuite(SensorParameters(dvl_dropout=0.3), 5, 0.01)
+    for k in range(120):
+        suite.sample(k * 0.01, truth(k * 0.01))
+    snapshot = suite.snapshot()
+    taken = json.dumps(snapshot)
+    for k in range(120, 300):
+        suite.sample(k * 0.01, truth(k * 0.01))
+    assert json.dumps(snapshot) == taken
