@@ -66,7 +66,8 @@ cdef class Tracker:
 
 
 @cython.locals(sample=Sample, values=tuple, i=Py_ssize_t)
-cdef int write_step(Tracker tracker, double t, double h, double *inputs, double *outputs) except -1
+cdef int write_step(Tracker tracker, double t, double h, double *inputs, double *outputs, long long *integer_inputs,
+                    long long *integer_outputs) except -1
 
 
 cdef tuple _euler_step(tuple x, tuple rate, double h)

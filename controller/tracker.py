@@ -327,9 +327,11 @@ class Tracker:
         self.pose = None if pose is None else (tuple(pose[0]), pose[1])
 
 
-def write_step(tracker: Tracker, t: float, h: float, inputs: list[float], outputs: list[float]) -> int:
+def write_step(tracker: Tracker, t: float, h: float, inputs: list[float], outputs: list[float],
+               integer_inputs: list[int], integer_outputs: list[int]) -> int:
     """One sample at t and the advance to t + h (s) on arrays, as the controller FMU's co-simulation step in C:
-    the FMU binding calls it on its Real slots (docs/binding.md).
+    the FMU binding calls it on its Real slots (docs/binding.md); it has no Integer or Boolean ones
+    (integer_inputs, integer_outputs).
 
     inputs: the plant's 12 outputs, then the external reference (x_d, y_d, z_d, x_d_dot, y_d_dot, z_d_dot),
     finite (the caller checks); outputs: the sample's outputs (OUTPUT_NAMES), written once the tracker has

@@ -20,4 +20,5 @@ cdef class GaussMarkovCurrent:
 
 
 @cython.locals(north=double, east=double, down=double)
-cdef int write_step(GaussMarkovCurrent current, double t, double h, double *inputs, double *outputs) except -1
+cdef int write_step(GaussMarkovCurrent current, double t, double h, double *inputs, double *outputs,
+                    long long *integer_inputs, long long *integer_outputs) except -1

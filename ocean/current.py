@@ -29,15 +29,15 @@ def normals(g: random.Random, n: int) -> list[float]:
     """n standard normal draws of g, those of n calls of random.gauss(0, 1), g left as they leave it (Box-Muller
     on two uniforms, the pair's second draw kept in g.gauss_next for the next draw), with g.gauss_next read and
     written once and no random.gauss Python frame in the compiled build."""
-    draws = []
+    draws, uniform = [], g.random
     held = g.gauss_next  # pyright: ignore[reportAttributeAccessIssue] (random.Random's, in getstate(); no stub)
     while len(draws) < n:
         if held is not None:
             draws.append(held)
             held = None
         else:
-            x2pi = g.random() * TWO_PI
-            g2rad = math.sqrt(-2.0 * math.log(1.0 - g.random()))
+            x2pi = uniform() * TWO_PI
+            g2rad = math.sqrt(-2.0 * math.log(1.0 - uniform()))
             draws.append(math.cos(x2pi) * g2rad)
             held = math.sin(x2pi) * g2rad
     g.gauss_next = held  # pyright: ignore[reportAttributeAccessIssue]
@@ -129,10 +129,12 @@ class GaussMarkovCurrent:
         self.speed, self.direction = snapshot["speed"], snapshot["direction"]
 
 
-def write_step(current: GaussMarkovCurrent, t: float, h: float, inputs: list[float], outputs: list[float]) -> int:
+def write_step(current: GaussMarkovCurrent, t: float, h: float, inputs: list[float], outputs: list[float],
+               integer_inputs: list[int], integer_outputs: list[int]) -> int:
     """`advance` over h s on arrays, as the OceanCurrent FMU's co-simulation step in C: the FMU binding calls it on
     its Real slots (docs/binding.md). t (s) is the step's start, unused; inputs: none; outputs: the velocity
-    (north, east, down, m/s) after the step. Returns 0."""
+    (north, east, down, m/s) after the step; no Integer or Boolean slots (integer_inputs, integer_outputs).
+    Returns 0."""
     current.advance(h)
     north, east, down = current.velocity
     outputs[0], outputs[1], outputs[2] = north, east, down

@@ -32,7 +32,8 @@ cdef int write_rate(PlantSimulator sim, double time, double *states, double *inp
 
 
 @cython.locals(state=tuple, F=tuple, i=int)
-cdef int write_step(PlantSimulator sim, double time, double h, double *inputs, double *outputs) except -1
+cdef int write_step(PlantSimulator sim, double time, double h, double *inputs, double *outputs,
+                    long long *integer_inputs, long long *integer_outputs) except -1
 
 
 cdef object _moving(double north, double east, double down)

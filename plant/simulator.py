@@ -128,9 +128,11 @@ def write_rate(sim: PlantSimulator, time: float, states: list[float], inputs: li
     return 0
 
 
-def write_step(sim: PlantSimulator, time: float, h: float, inputs: list[float], outputs: list[float]) -> int:
+def write_step(sim: PlantSimulator, time: float, h: float, inputs: list[float], outputs: list[float],
+               integer_inputs: list[int], integer_outputs: list[int]) -> int:
     """`step` from `time` over h s (time and h in s) on arrays, as the plant FMU's co-simulation step in C: the FMU
-    binding calls it on its Real slots (docs/binding.md).
+    binding calls it on its Real slots (docs/binding.md); it has no Integer or Boolean ones (integer_inputs,
+    integer_outputs).
 
     inputs: F1..F4 (N, saturated in `step`) and the current (north, east, down, m/s), finite (the caller
     checks); outputs: the 12 states, then the 4 applied thrusts, written after the step. Returns 0; a step

@@ -152,11 +152,14 @@ static const char *const STATE_NAMES[2][N_STATES] = {
  * why), -1 an exception set. As Cython names its C type in the capsule, the model's struct between the two: */
 typedef int (*rate_entry)(PyObject *model, double time, double *states, double *inputs, double *dx);
 /* A compiled co-simulation step (the same, step_entry): the step from t over h (s) on the inputs (the Real input
- * slots), the outputs written into the Real output slots; 0 done, -1 an exception set (a refused step's). */
-typedef int (*step_entry)(PyObject *model, double t, double h, double *inputs, double *outputs);
+ * slots, then the Integer and Boolean input slots), the outputs written into the Real and the Integer and
+ * Boolean output slots; 0 done, -1 an exception set (a refused step's). */
+typedef int (*step_entry)(PyObject *model, double t, double h, double *inputs, double *outputs,
+                          long long *integer_inputs, long long *integer_outputs);
 static const char ENTRY_TYPE_PREFIX[] = "int (struct __pyx_obj_";
 static const char RATE_TYPE_SUFFIX[] = " *, double, double *, double *, double *)";
-static const char STEP_TYPE_SUFFIX[] = " *, double, double, double *, double *)";
+static const char STEP_TYPE_SUFFIX[] = " *, double, double, double *, double *, PY_LONG_LONG *, PY_LONG_LONG *)";
+/* (Cython names long long by CPython's macro for it, PY_LONG_LONG) */
 
 typedef struct {
     fmi2CallbackFunctions host;
@@ -180,6 +183,8 @@ typedef struct {
     PyObject *publish;    /*   publish_outputs(outputs) for outputs not a tuple of floats, */
     PyObject *refused;    /*   step_refused(error) for an exception; NULL: no fast path */
     Py_ssize_t n_outputs; /* Real outputs: slots 0 .. n_outputs - 1; the inputs follow */
+    Py_ssize_t n_integer_outputs; /* Integer and Boolean outputs: their slots 0 .. n_integer_outputs - 1;
+                                   * the inputs follow */
     Py_ssize_t n_groups;  /* groups of inputs passed to step, each a tuple of floats */
     Py_ssize_t *group;    /* the size of each group */
     PyObject **inputs;    /* the tuple of each group passed last (NULL before), passed again while its values stay */
@@ -556,7 +561,8 @@ static int fast_step_table(Component *c)
     }
     spec = PyObject_CallMethod(c->slave, "binding_step", NULL);
     /* borrowed references until the whole spec is read: release_slave clears what is stored here */
-    if (spec != NULL && PyArg_ParseTuple(spec, "OOOnO", &step, &publish, &refused, &c->n_outputs, &groups)
+    if (spec != NULL && PyArg_ParseTuple(spec, "OOOnnO", &step, &publish, &refused, &c->n_outputs,
+                                         &c->n_integer_outputs, &groups)
         && (groups = PySequence_Fast(groups, "input groups")) != NULL) {
         c->step = Py_NewRef(step);
         c->publish = Py_NewRef(publish);
@@ -580,6 +586,10 @@ static int fast_step_table(Component *c)
         if (!PyErr_Occurred() && (c->n_outputs < 0 ||
                                   c->n_outputs + n_inputs > c->reals.len / (Py_ssize_t)sizeof(double))) {
             PyErr_SetString(PyExc_IndexError, "the outputs and inputs of binding_step are outside the Real array");
+        }
+        if (!PyErr_Occurred() && (c->n_integer_outputs < 0 ||
+                                  c->n_integer_outputs > c->integers.len / (Py_ssize_t)sizeof(long long))) {
+            PyErr_SetString(PyExc_IndexError, "the Integer outputs of binding_step are outside the Integer array");
         }
         Py_DECREF(groups);
     }
@@ -1163,12 +1173,14 @@ static int entry_ready(Component *c, const char *method, const char *suffix, voi
 static int step_in_c(Component *c, double t, double h)
 {
     double *reals = (double *)c->reals.buf;
+    long long *integers = (long long *)c->integers.buf;
     int ready = entry_ready(c, "step_entry", STEP_TYPE_SUFFIX, (void **)&c->c_step, &c->step_model);
 
     if (ready <= 0) {
         return ready < 0 ? -2 : 0;
     }
-    return c->c_step(c->step_model, t, h, reals + c->n_outputs, reals) == 0 ? 1 : -1;
+    return c->c_step(c->step_model, t, h, reals + c->n_outputs, reals, integers + c->n_integer_outputs,
+                     integers) == 0 ? 1 : -1;
 }
 
 /* One step as the slave's do_step(t, h) takes it: the compiled step where the slave has one (step_in_c), else,

@@ -18,7 +18,8 @@ the slave steps, the binding's fmi2DoStep reads the inputs and writes the
 outputs itself around `step()` (see `binding_step`). A Real variable is also
 an attribute of the slave under its FMI name (a property on that slot).
 Every Integer and Boolean variable lives in one `array('q')`, `self.integers`,
-in declaration order, a Boolean as 0 or 1: the binding reads and writes it
+the outputs first, then the inputs, then the rest, each in declaration order
+(as the Reals), a Boolean as 0 or 1: the binding reads and writes it
 directly for fmi2Get/fmi2SetInteger and fmi2Get/fmi2SetBoolean, and the
 variable is an attribute on its slot (an int, or a bool), always current.
 
@@ -228,7 +229,9 @@ class QAUVSlave(Fmi2Slave):
         cls._INPUTS = slice(cls._N_OUTPUTS, cls._N_OUTPUTS + len(reals["input"]))
         for slot, var in enumerate(cls._REAL_ORDER):
             setattr(cls, var.name, _slot_property(slot))
-        cls._INTEGER_ORDER = tuple(v for v in cls.VARIABLES if v.type in (int, bool))
+        integers = [v for v in cls.VARIABLES if v.type in (int, bool)]
+        cls._INTEGER_ORDER = tuple(sorted(integers, key=lambda v: (v.causality != "output", v.causality != "input")))
+        cls._N_INTEGER_OUTPUTS = sum(v.causality == "output" for v in integers)
         for slot, var in enumerate(cls._INTEGER_ORDER):
             setattr(cls, var.name, _integer_property(slot, var.type))
 
@@ -372,24 +375,27 @@ class QAUVSlave(Fmi2Slave):
         self.log(f"{self.instance_name}: {_reason(error)}; step refused, state kept", Fmi2Status.error)
 
     def binding_step(self) -> tuple[Callable[..., Sequence[float]], Callable[[Iterable[float]], None],
-                                    Callable[[Exception], None], int, tuple[int, ...]]:
+                                    Callable[[Exception], None], int, int, tuple[int, ...]]:
         """What fmi2DoStep calls instead of `do_step` while the slave steps and its inputs are finite.
 
         Returns
         -------
         tuple
-            (step, publish_outputs, step_refused, number of Real outputs, INPUT_GROUPS as sizes): the
+            (step, publish_outputs, step_refused, number of Real outputs, number of Integer and Boolean
+            outputs (the first slots of `integers`; the compiled step's), INPUT_GROUPS as sizes): the
             binding calls step(t, h, *inputs) with the inputs read from `reals` as `inputs()` gives them,
             writes the outputs step returns into `reals` itself when they are a tuple of floats, else
             through publish_outputs, and passes an exception of either to step_refused: `do_step`'s
             work, with its results.
         """
-        return self.step, self.publish_outputs, self.step_refused, self._N_OUTPUTS, self._input_groups
+        return (self.step, self.publish_outputs, self.step_refused, self._N_OUTPUTS, self._N_INTEGER_OUTPUTS,
+                self._input_groups)
 
     def step_entry(self) -> tuple[object, object] | None:
         """`step` in C where the model runs compiled, (capsule, model) as `compiled.c_entry` gives it: the binding
         calls it on its Real slots (the inputs as `binding_step` places them, the outputs into the first
-        _N_OUTPUTS slots) while the slave steps and its inputs are finite, with no Python object between; it
+        _N_OUTPUTS slots) and its Integer and Boolean slots (the outputs first, _N_INTEGER_OUTPUTS of them, then
+        the inputs) while the slave steps and its Real inputs are finite, with no Python object between; it
         must do all that `step` does, raising what `step` raises. None (this default) for `step` only. Asked
         for again after each exitInitializationMode and restored FMU state."""
         return None

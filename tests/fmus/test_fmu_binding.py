@@ -357,7 +357,7 @@ def test_a_malformed_binding_step_fails_instantiation_and_keeps_reference_counts
     """binding_step's objects are taken (their references counted) only once all of it is read: a spec
     whose input groups are no sequence fails fmi2Instantiate and leaves every count as it was."""
     cls = plant_class(plant_dir)
-    monkeypatch.setattr(cls, "binding_step", lambda self: (_spare, _spare, _spare, 4, 5))
+    monkeypatch.setattr(cls, "binding_step", lambda self: (_spare, _spare, _spare, 4, 0, 5))
     count = sys.getrefcount(_spare)
     for i in range(5):
         with pytest.raises(Exception, match="Failed to instantiate"):
