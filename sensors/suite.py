@@ -49,9 +49,10 @@ FLAGS = (("imu_new", "an IMU sample arrived this step"), ("ahrs_new", "an AHRS s
          ("depth_new", "a depth sample arrived this step"), ("usbl_new", "an acoustic fix arrived this step"),
          ("usbl_valid", "an acoustic fix has arrived (the held one is a measurement)"))
 FLAG_NAMES = tuple(name for name, _ in FLAGS)
-#: The keys of the IMU's measurements per axis.
-GYRO_KEYS, GYRO_BIAS_KEYS = ("gyro_p", "gyro_q", "gyro_r"), ("gyro_bias_p", "gyro_bias_q", "gyro_bias_r")
-ACCEL_KEYS = ("accel_x", "accel_y", "accel_z")
+#: The first slot of each sensor's measurements in MEASUREMENT_NAMES (x, y, z or p, q, r follow it).
+GYRO, ACCEL, AHRS, DVL, DEPTH, USBL, USBL_TIME, USBL_STD, DVL_STD, GYRO_BIAS = 0, 3, 6, 9, 12, 13, 16, 17, 18, 19
+#: The slot of each flag in FLAG_NAMES.
+IMU_NEW, AHRS_NEW, DVL_NEW, DVL_VALID, DEPTH_NEW, USBL_NEW, USBL_VALID = 0, 1, 2, 3, 4, 5, 6
 
 
 def wrap(angle: float) -> float:
@@ -105,98 +106,122 @@ class SensorSuite:
                  start: float = 0.0) -> None:
         self.params = p = (params or SensorParameters()).validate(step)
         self.step = step
-        self.imu_period = p.imu_period or step
-        self.clocks = {name: _Clock(period, start) for name, period in (
-            ("imu", self.imu_period), ("ahrs", p.ahrs_period), ("dvl", p.dvl_period), ("depth", p.depth_period),
-            ("usbl", p.usbl_period))}
+        self.imu_period = T = p.imu_period or step
+        self.imu_clock, self.ahrs_clock = _Clock(T, start), _Clock(p.ahrs_period, start)
+        self.dvl_clock, self.depth_clock = _Clock(p.dvl_period, start), _Clock(p.depth_period, start)
+        self.usbl_clock = _Clock(p.usbl_period, start)
+        self.clocks = {"imu": self.imu_clock, "ahrs": self.ahrs_clock, "dvl": self.dvl_clock,
+                       "depth": self.depth_clock, "usbl": self.usbl_clock}
         self.random = {name: _generator(seed, name) for name in self.clocks}
         g = self.random["imu"]
-        self.gyro_bias = [p.gyro_bias_init_std * normal(g) for _ in range(3)]
-        self.accel_bias = [p.accel_bias_init_std * normal(g) for _ in range(3)]
+        self.gyro_bias, self.accel_bias = [0.0, 0.0, 0.0], [0.0, 0.0, 0.0]  # rad/s, m/s^2: their turn-on values
+        for i in range(3):
+            self.gyro_bias[i] = p.gyro_bias_init_std * normal(g)
+        for i in range(3):
+            self.accel_bias[i] = p.accel_bias_init_std * normal(g)
         self.heading_error = p.ahrs_heading_bias_std * normal(self.random["ahrs"])
-        self.values = dict.fromkeys(MEASUREMENT_NAMES, 0.0)
-        self.flags = dict.fromkeys(FLAG_NAMES, False)
+        # the IMU's constants per sample: white noise of density N sampled every T s is N / sqrt(T)
+        white = 1.0 / math.sqrt(T)
+        self.gyro_walk, self.gyro_tau, self.gyro_noise = p.gyro_bias_walk, p.gyro_bias_tau, p.gyro_noise_density * white
+        self.accel_walk, self.accel_tau = p.accel_bias_walk, p.accel_bias_tau
+        self.accel_noise, self.gravity = p.accel_noise_density * white, p.gravity
+        self.values = [0.0] * 22  # the held measurements, in MEASUREMENT_NAMES order (22: suite.pxd's C array)
+        self.flags = [False] * 7  # in FLAG_NAMES order
         self.pending = deque()  # acoustic fixes on their way: (arrival time, ping time, x, y, z, std)
-        self.velocity_ned = None  # at the last IMU sample, m/s
-        # per sensor: its clock, its sampling, the flag its sample raises (the acoustic fix's: on arrival)
-        takes = {"imu": self._imu, "ahrs": self._ahrs, "dvl": self._dvl, "depth": self._depth, "usbl": self._ping}
-        self.schedule = tuple([(self.clocks[name], take, None if name == "usbl" else f"{name}_new")
-                               for name, take in takes.items()])
+        self.velocity_ned, self.moved = [0.0, 0.0, 0.0], False  # at the last IMU sample (m/s), if there was one
+
+    def check_step(self, h: float) -> None:
+        """Refuse (ValueError) a communication step h (s) other than the one the suite was made for."""
+        if abs(h - self.step) > 1e-9 * h:
+            raise ValueError(f"step size {h!r} s: expected the parameter communication_step = {self.step!r} s")
 
     def sample(self, t: float, state: tuple[float, ...]) -> tuple[tuple[float, ...], tuple[bool, ...]]:
         """Take the samples due at time t (s) from the true `state` (12 values); return `outputs()`."""
-        flags = self.flags
-        for name in ("imu_new", "ahrs_new", "dvl_new", "depth_new", "usbl_new"):
-            flags[name] = False
-        J = rotation(*_trig(state[3], state[4], state[5]))
-        for clock, take, flag in self.schedule:
-            if clock.due(t, self.step):
-                take(state, J)
-                if flag is not None:
-                    flags[flag] = True
-        self._deliver(t)
+        self.take(t, state)
         return self.outputs()
+
+    def take(self, t: float, state: tuple[float, ...]) -> None:
+        """Take the samples due at time t (s) from the true `state` (12 values), each sensor's flag raised on
+        its sample (the acoustic fix's on arrival)."""
+        step = self.step
+        self.flags[IMU_NEW] = self.flags[AHRS_NEW] = self.flags[DVL_NEW] = False
+        self.flags[DEPTH_NEW] = self.flags[USBL_NEW] = False
+        cf, sf, ct, st, cp, sp = _trig(state[3], state[4], state[5])
+        if self.imu_clock.due(t, step):
+            self._imu(state, rotation(cf, sf, ct, st, cp, sp))
+            self.flags[IMU_NEW] = True
+        if self.ahrs_clock.due(t, step):
+            self._ahrs(state)
+            self.flags[AHRS_NEW] = True
+        if self.dvl_clock.due(t, step):
+            self._dvl(state)
+            self.flags[DVL_NEW] = True
+        if self.depth_clock.due(t, step):
+            self._depth(state)
+            self.flags[DEPTH_NEW] = True
+        if self.usbl_clock.due(t, step):
+            self._ping(state)
+        self._deliver(t)
 
     def outputs(self) -> tuple[tuple[float, ...], tuple[bool, ...]]:
         """(measurements in MEASUREMENT_NAMES order, flags in FLAG_NAMES order)."""
-        return tuple(self.values.values()), tuple(self.flags.values())
+        return tuple(self.values), tuple(self.flags)
 
     def _imu(self, state: tuple[float, ...], J: tuple[tuple[float, ...], ...]) -> None:
-        p, T = self.params, self.imu_period
-        v, white = self.values, 1.0 / math.sqrt(T)  # white noise of density N sampled every T s: N / sqrt(T)
+        T = self.imu_period
         eps = normals(self.random["imu"], 12)  # per gyro axis its bias step and its noise, then the same per
-        walk, tau, noise = p.gyro_bias_walk, p.gyro_bias_tau, p.gyro_noise_density * white  # accelerometer axis
-        for i in range(3):
-            self.gyro_bias[i] = bias_step(self.gyro_bias[i], walk, tau, T, eps[2 * i])
-            v[GYRO_KEYS[i]] = state[9 + i] + self.gyro_bias[i] + noise * eps[2 * i + 1]
-            v[GYRO_BIAS_KEYS[i]] = self.gyro_bias[i]
+        for i in range(3):  # accelerometer axis
+            self.gyro_bias[i] = bias_step(self.gyro_bias[i], self.gyro_walk, self.gyro_tau, T, eps[2 * i])
+            self.values[GYRO + i] = state[9 + i] + self.gyro_bias[i] + self.gyro_noise * eps[2 * i + 1]
+            self.values[GYRO_BIAS + i] = self.gyro_bias[i]
         # the mean specific force over the last period (a delta-velocity IMU), in the body axes now
         u, vv, w = state[6], state[7], state[8]
-        ned = (J[0][0] * u + J[0][1] * vv + J[0][2] * w, J[1][0] * u + J[1][1] * vv + J[1][2] * w,
-               J[2][0] * u + J[2][1] * vv + J[2][2] * w)
-        previous = self.velocity_ned or ned
+        ned = [J[0][0] * u + J[0][1] * vv + J[0][2] * w, J[1][0] * u + J[1][1] * vv + J[1][2] * w,
+               J[2][0] * u + J[2][1] * vv + J[2][2] * w]
+        previous = ned  # the first sample's specific force is gravity's alone
+        if self.moved:
+            previous = self.velocity_ned
         a = [(ned[0] - previous[0]) / T, (ned[1] - previous[1]) / T, (ned[2] - previous[2]) / T]
-        a[2] -= p.gravity
-        self.velocity_ned = ned
-        walk, tau, noise = p.accel_bias_walk, p.accel_bias_tau, p.accel_noise_density * white
+        a[2] -= self.gravity
         for i in range(3):
-            self.accel_bias[i] = bias_step(self.accel_bias[i], walk, tau, T, eps[6 + 2 * i])
+            self.velocity_ned[i] = ned[i]
+        self.moved = True
+        for i in range(3):
+            self.accel_bias[i] = bias_step(self.accel_bias[i], self.accel_walk, self.accel_tau, T, eps[6 + 2 * i])
             body = J[0][i] * a[0] + J[1][i] * a[1] + J[2][i] * a[2]
-            v[ACCEL_KEYS[i]] = body + self.accel_bias[i] + noise * eps[7 + 2 * i]
+            self.values[ACCEL + i] = body + self.accel_bias[i] + self.accel_noise * eps[7 + 2 * i]
 
-    def _ahrs(self, state: tuple[float, ...], J: tuple[tuple[float, ...], ...]) -> None:
+    def _ahrs(self, state: tuple[float, ...]) -> None:
         p, g = self.params, self.random["ahrs"]
         self.heading_error = gauss_markov_step(self.heading_error, 0.0, p.ahrs_heading_bias_std,
                                                p.ahrs_heading_bias_tau, p.ahrs_period, normal(g))
-        v = self.values
-        v["ahrs_phi"] = wrap(state[3] + p.ahrs_roll_pitch_std * normal(g))
-        v["ahrs_theta"] = state[4] + p.ahrs_roll_pitch_std * normal(g)
-        v["ahrs_psi"] = wrap(state[5] + self.heading_error + p.ahrs_heading_std * normal(g))
+        self.values[AHRS] = wrap(state[3] + p.ahrs_roll_pitch_std * normal(g))
+        self.values[AHRS + 1] = state[4] + p.ahrs_roll_pitch_std * normal(g)
+        self.values[AHRS + 2] = wrap(state[5] + self.heading_error + p.ahrs_heading_std * normal(g))
 
-    def _dvl(self, state: tuple[float, ...], J: tuple[tuple[float, ...], ...]) -> None:
+    def _dvl(self, state: tuple[float, ...]) -> None:
         p, g = self.params, self.random["dvl"]
         eps = (normal(g), normal(g), normal(g))
         lost = g.random() < p.dvl_dropout
         altitude = p.seabed_depth - state[2]
         valid = not lost and p.dvl_altitude_min <= altitude <= p.dvl_altitude_max
-        self.flags["dvl_valid"] = valid
+        self.flags[DVL_VALID] = valid
         if valid:
             std = dvl_std(p, state[6], state[7], state[8])
-            v = self.values
-            v["dvl_u"], v["dvl_v"], v["dvl_w"] = [state[6 + i] + std * eps[i] for i in range(3)]
-            v["dvl_std"] = std
+            for i in range(3):
+                self.values[DVL + i] = state[6 + i] + std * eps[i]
+            self.values[DVL_STD] = std
 
-    def _depth(self, state: tuple[float, ...], J: tuple[tuple[float, ...], ...]) -> None:
+    def _depth(self, state: tuple[float, ...]) -> None:
         p = self.params
-        self.values["depth"] = quantise(state[2] + p.depth_std * normal(self.random["depth"]),
-                                        p.depth_resolution)
+        self.values[DEPTH] = quantise(state[2] + p.depth_std * normal(self.random["depth"]), p.depth_resolution)
 
-    def _ping(self, state: tuple[float, ...], J: tuple[tuple[float, ...], ...]) -> None:
+    def _ping(self, state: tuple[float, ...]) -> None:
         p, g = self.params, self.random["usbl"]
         eps = (normal(g), normal(g), normal(g))
         lost = g.random() < p.usbl_dropout
         if not lost:
-            t_ping = self.clocks["usbl"].start + (self.clocks["usbl"].k - 1) * p.usbl_period
+            t_ping = self.usbl_clock.start + (self.usbl_clock.k - 1) * p.usbl_period
             std = usbl_std(p, state[0], state[1], state[2])
             self.pending.append((t_ping + p.usbl_latency, t_ping, *[state[i] + std * eps[i] for i in range(3)], std))
 
@@ -206,17 +231,21 @@ class SensorSuite:
         while self.pending and self.pending[0][0] <= t + 1e-6 * self.step:
             fix = self.pending.popleft()
         if fix is not None:
-            v = self.values
-            _, v["usbl_time"], v["usbl_x"], v["usbl_y"], v["usbl_z"], v["usbl_std"] = fix
-            self.flags["usbl_new"] = self.flags["usbl_valid"] = True
+            self.values[USBL_TIME] = fix[1]
+            for i in range(3):
+                self.values[USBL + i] = fix[2 + i]
+            self.values[USBL_STD] = fix[5]
+            self.flags[USBL_NEW] = self.flags[USBL_VALID] = True
 
     def snapshot(self) -> dict[str, object]:
-        """The state as JSON-serialisable data, copies of what later samples change in place."""
+        """The state as JSON-serialisable data (the held values and flags by name), copies of what later samples
+        change in place."""
         return {"clocks": {n: c.k for n, c in self.clocks.items()},
                 "random": {n: _generator_state(g) for n, g in self.random.items()},
                 "gyro_bias": list(self.gyro_bias), "accel_bias": list(self.accel_bias),
-                "heading_error": self.heading_error, "values": dict(self.values), "flags": dict(self.flags),
-                "pending": [list(f) for f in self.pending], "velocity_ned": self.velocity_ned}
+                "heading_error": self.heading_error, "values": dict(zip(MEASUREMENT_NAMES, self.values)),
+                "flags": dict(zip(FLAG_NAMES, self.flags)), "pending": [list(f) for f in self.pending],
+                "velocity_ned": list(self.velocity_ned) if self.moved else None}
 
     def restore(self, snapshot: dict[str, Any]) -> None:
         """Continue from a `snapshot()` (also after a JSON round trip)."""
@@ -224,11 +253,33 @@ class SensorSuite:
             self.clocks[name].k = k
         for name, (version, internal, gauss_next) in snapshot["random"].items():
             self.random[name].setstate((version, tuple(internal), gauss_next))
-        self.gyro_bias, self.accel_bias = list(snapshot["gyro_bias"]), list(snapshot["accel_bias"])
+        for i in range(3):
+            self.gyro_bias[i], self.accel_bias[i] = snapshot["gyro_bias"][i], snapshot["accel_bias"][i]
         self.heading_error = snapshot["heading_error"]
-        self.values, self.flags = dict(snapshot["values"]), dict(snapshot["flags"])
+        for i, name in enumerate(MEASUREMENT_NAMES):
+            self.values[i] = snapshot["values"][name]
+        for i, name in enumerate(FLAG_NAMES):
+            self.flags[i] = snapshot["flags"][name]
         self.pending = deque([tuple(f) for f in snapshot["pending"]])
-        self.velocity_ned = None if snapshot["velocity_ned"] is None else tuple(snapshot["velocity_ned"])
+        self.moved = snapshot["velocity_ned"] is not None
+        for i in range(3):
+            self.velocity_ned[i] = snapshot["velocity_ned"][i] if self.moved else 0.0
+
+
+def write_step(suite: SensorSuite, t: float, h: float, inputs: list[float], outputs: list[float],
+               integer_inputs: list[int], integer_outputs: list[int]) -> int:
+    """`take` at t + h (s) from the true state, as the sensors FMU's co-simulation step in C: the FMU binding
+    calls it on its slots (docs/binding.md). inputs: the 12 states; outputs: the measurements (MEASUREMENT_NAMES);
+    integer_outputs: the flags (FLAG_NAMES, 0 or 1); no Integer or Boolean inputs. Returns 0; a step other than
+    the suite's raises check_step's ValueError, nothing changed."""
+    suite.check_step(h)
+    suite.take(t + h, (inputs[0], inputs[1], inputs[2], inputs[3], inputs[4], inputs[5], inputs[6], inputs[7],
+                       inputs[8], inputs[9], inputs[10], inputs[11]))
+    for i in range(len(MEASUREMENT_NAMES)):
+        outputs[i] = suite.values[i]
+    for i in range(len(FLAG_NAMES)):
+        integer_outputs[i] = 1 if suite.flags[i] else 0
+    return 0
 
 
 def dvl_std(params: SensorParameters, u: float, v: float, w: float) -> float:

@@ -19,6 +19,7 @@ from ...sensors import (
     SensorParameters,
     SensorSuite,
 )
+from .compiled import c_entry
 from .slave_support import QAUVSlave, Var, parameter_vars, real
 
 TYPE_CHECKING = False  # typing.TYPE_CHECKING without importing typing; pyright and ruff take it as True
@@ -64,9 +65,11 @@ class QAUVSensors(QAUVSlave):
     def initialize(self) -> None:
         self._publish_flags(self.suite.sample(self._start_time, self.inputs(self._start_time)[0])[1])
 
+    def step_entry(self) -> tuple[object, object] | None:
+        return c_entry(self.suite, "write_step")  # step's work on the binding's slots
+
     def step(self, t: float, h: float, state: tuple[float, ...]) -> Sequence[float]:
-        if abs(h - self.suite.step) > 1e-9 * h:
-            raise ValueError(f"step size {h!r} s: expected the parameter communication_step = {self.suite.step!r} s")
+        self.suite.check_step(h)
         measurements, flags = self.suite.sample(t + h, state)
         self._publish_flags(flags)
         return measurements

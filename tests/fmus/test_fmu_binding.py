@@ -184,11 +184,20 @@ def test_a_slave_without_step_entry_steps_through_its_python_step(plant_dir, mon
     assert len(calls) == 50
 
 
+def every_output(slave):
+    """The Real, Integer and Boolean outputs of `slave`, read through fmi2GetReal, fmi2GetInteger and
+    fmi2GetBoolean, in that order."""
+    outputs = [v for v, var in slave.variables.items() if var.causality == "output"]
+    kinds = {kind: slave._vrs([v for v in outputs if slave.variables[v].type == kind])
+             for kind in ("Real", "Integer", "Boolean")}
+    return [*slave.fmu.getReal(kinds["Real"]), *slave.fmu.getInteger(kinds["Integer"]),
+            *slave.fmu.getBoolean(kinds["Boolean"])]
+
+
 def outputs_with_a_state(unzipdir, name, parameters, inputs=None, n=50):
     """Every output of the FMU over n steps (inputs(k) set before step k, where given), and an FMU state taken at
     step n // 2 and set again at the end (its outputs read back)."""
     slave = Slave(unzipdir, name, parameters)
-    names = [v for v, var in slave.variables.items() if var.causality == "output"]
     rows = []
     try:
         slave.initialize()
@@ -196,11 +205,11 @@ def outputs_with_a_state(unzipdir, name, parameters, inputs=None, n=50):
             if inputs is not None:
                 slave.set(inputs(k))
             slave.step(k * H, H)
-            rows.append(slave.get(names))
+            rows.append(every_output(slave))
             if k == n // 2:
                 state = slave.fmu.getFMUstate()
         slave.fmu.setFMUstate(state)
-        rows.append(slave.get(names))
+        rows.append(every_output(slave))
         slave.fmu.freeFMUstate(state)
         return rows
     finally:
@@ -212,6 +221,13 @@ def along_a_line(k):
     return {"x": 0.02 * k, "y": 0.5 - 0.01 * k, "z": 0.1, "psi": 0.3, "u": 0.4, "r": 0.05}
 
 
+def turning(k):
+    """The plant's true state at step k: the vehicle turning as it moves on, for the sensors."""
+    t = k * H
+    return {"x": 0.3 * t, "y": 0.01 * t * t, "z": 1.0 + 0.05 * t, "psi": 0.03 * t, "u": 0.3, "v": 0.02 * t,
+            "w": 0.05, "r": 0.03}
+
+
 #: A Gauss-Markov current whose speed and direction vary, the speed clipped at V_c_max.
 VARYING_CURRENT = {"V_c_mean": 0.3, "V_c_std": 0.2, "V_c_tau": 0.5, "V_c_max": 0.35, "beta_c_std": 0.4,
                    "beta_c_tau": 2.0, "alpha_c": 0.1, "seed": 7}
@@ -220,13 +236,15 @@ VARYING_CURRENT = {"V_c_mean": 0.3, "V_c_std": 0.2, "V_c_tau": 0.5, "V_c_max": 0
 @pytest.mark.parametrize(("fmu", "module", "name", "parameters", "inputs"), [
     ("controller_dir", "qauv_controller", "QAUVController", {"controller_type": 3}, along_a_line),
     ("controller_dir", "qauv_controller", "QAUVController", {"controller_type": 4}, along_a_line),
-    ("ocean_dir", "ocean_current", "OceanCurrent", VARYING_CURRENT, None)],
-    ids=["controller type 3", "controller type 4", "Gauss-Markov current"])
-def test_the_compiled_controller_and_current_step_in_c_with_the_bits_of_their_python_step(
-        request, monkeypatch, fmu, module, name, parameters, inputs):
-    """fmi2DoStep of the compiled controller (its sample and advance) and of the compiled OceanCurrent runs their
-    compiled step on the Real slots (step_entry) without calling the slave's Python step, and gives its outputs
-    bit for bit, an FMU state's among them."""
+    ("ocean_dir", "ocean_current", "OceanCurrent", VARYING_CURRENT, None),
+    ("sensors_dir", "qauv_sensors", "QAUVSensors", {"seed": 3, "dvl_dropout": 0.3}, turning)],
+    ids=["controller type 3", "controller type 4", "Gauss-Markov current", "sensors"])
+def test_a_compiled_step_in_c_gives_the_bits_of_the_python_step(request, monkeypatch, fmu, module, name,
+                                                                 parameters, inputs):
+    """fmi2DoStep of the compiled controller (its sample and advance), OceanCurrent and the sensors (their
+    measurements in the Real slots, their flags in the Boolean ones) runs their compiled step on the binding's
+    slots (step_entry) without calling the slave's Python step, and gives its outputs bit for bit, an FMU
+    state's among them."""
     unzipdir = request.getfixturevalue(fmu)
     cls = slave_class(unzipdir, module, name)
     calls = counted_steps(cls, monkeypatch)

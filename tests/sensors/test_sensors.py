@@ -141,7 +141,7 @@ def test_gyro_bias_walks_with_its_density():
         suite = SensorSuite(p, seed, 0.1)
         for k in range(1001):
             suite.sample(k * 0.1, truth(k * 0.1))
-        ends.extend(suite.gyro_bias)
+        ends.extend(suite.outputs()[0][-3:])  # gyro_bias_p, _q, _r: the true biases
     expected = p.gyro_bias_init_std ** 2 + p.gyro_bias_walk ** 2 * 100.0
     assert abs(np.var(ends) / expected - 1) < 0.25
 
