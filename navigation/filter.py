@@ -19,7 +19,7 @@ from .kalman import innovation, predict_integrator, update, update_value
 from .parameters import NavigationParameters
 
 if TYPE_CHECKING:
-    from collections.abc import Mapping
+    from collections.abc import Mapping, Sequence
     from typing import Any
 
 #: The estimated states, in the plant's order (plant.STATE_NAMES).
@@ -35,6 +35,12 @@ MEASUREMENT_INPUTS = (
     ("usbl_time", "s"), ("usbl_std", "m"), ("dvl_std", "m/s"))
 #: The sensors' Boolean outputs the filter reads.
 FLAG_INPUTS = ("imu_new", "ahrs_new", "dvl_new", "dvl_valid", "depth_new", "usbl_new", "usbl_valid")
+MEASUREMENT_INPUT_NAMES = tuple(name for name, _ in MEASUREMENT_INPUTS)
+#: The slot in MEASUREMENT_INPUTS of each sensor's first measurement (x, y, z or p, q, r follow it) and of each
+#: flag in FLAG_INPUTS: step_slots takes them by slot.
+GYRO, ACCEL, AHRS, DVL, DEPTH, USBL, USBL_TIME, USBL_STD, DVL_STD = (MEASUREMENT_INPUT_NAMES.index(n) for n in (
+    "gyro_p", "accel_x", "ahrs_phi", "dvl_u", "depth", "usbl_x", "usbl_time", "usbl_std", "dvl_std"))
+IMU_NEW, AHRS_NEW, DVL_NEW, DVL_VALID, DEPTH_NEW, USBL_NEW, USBL_VALID = (FLAG_INPUTS.index(n) for n in FLAG_INPUTS)
 
 
 def wrap(angle: float) -> float:
@@ -54,7 +60,7 @@ def _angle_residual(z: float, predicted: float) -> float:
 
 
 class NavigationFilter:
-    """The filter's state and its step; `step(t, m, new)` at every communication point t (s).
+    """The filter's state and its step; `step(t, m, new)` (or `step_slots`) at every communication point t (s).
 
     m: {measurement name: value} as the sensors output them (sensors.MEASUREMENT_NAMES), new:
     {flag name: bool, or 0 and 1} (sensors.FLAG_NAMES). The first call initialises the filter from the samples
@@ -80,20 +86,20 @@ class NavigationFilter:
         self._last_dt = 0.01  # s, the last step's length: the gyro's white noise per sample in the rates' deviation
 
     # ----- initialisation
-    def _initialise(self, t: float, m: dict[str, float], new: Mapping[str, int]) -> None:
+    def _initialise(self, t: float, m: tuple[float, ...], new: Sequence[int]) -> None:
         p = self.params
-        angles = (m["ahrs_phi"], m["ahrs_theta"], m["ahrs_psi"]) if new["ahrs_new"] else (0.0, 0.0, 0.0)
-        rp = p.ahrs_roll_pitch_std ** 2 if new["ahrs_new"] else math.pi ** 2
+        angles = (m[AHRS], m[AHRS + 1], m[AHRS + 2]) if new[AHRS_NEW] else (0.0, 0.0, 0.0)
+        rp = p.ahrs_roll_pitch_std ** 2 if new[AHRS_NEW] else math.pi ** 2
         b0 = p.gyro_bias_init_std ** 2
         self.roll = ([angles[0], 0.0], [[rp, 0.0], [0.0, b0]])
         self.pitch = ([angles[1], 0.0], [[rp, 0.0], [0.0, b0]])
-        heading = p.ahrs_heading_std ** 2 if new["ahrs_new"] else math.pi ** 2
+        heading = p.ahrs_heading_std ** 2 if new[AHRS_NEW] else math.pi ** 2
         e0 = p.ahrs_heading_bias_std ** 2
         # the first AHRS heading is psi + e: psi's variance holds both, psi and e anti-correlated
         self.heading = ([angles[2], 0.0, 0.0], [[heading + e0, 0.0, -e0], [0.0, b0, 0.0], [-e0, 0.0, e0]])
-        dvl = new["dvl_new"] and new["dvl_valid"]
-        v0 = [m["dvl_u"], m["dvl_v"], m["dvl_w"]] if dvl else [0.0] * 3
-        var_v = m["dvl_std"] ** 2 if dvl else p.velocity_init_std ** 2
+        dvl = new[DVL_NEW] and new[DVL_VALID]
+        v0 = [m[DVL], m[DVL + 1], m[DVL + 2]] if dvl else [0.0] * 3
+        var_v = m[DVL_STD] ** 2 if dvl else p.velocity_init_std ** 2
         a0 = p.accel_bias_init_std ** 2
         self.velocity = [([v0[i], 0.0], [[var_v, 0.0], [0.0, a0]]) for i in range(3)]
         s2 = p.position_init_std ** 2
@@ -101,19 +107,26 @@ class NavigationFilter:
                          [[s2, 0.0, 0.0], [0.0, s2, 0.0], [0.0, 0.0, s2]])
         self.t = t
         self.rates = self._rates(m)
-        if new["depth_new"]:
-            self._depth(m["depth"])
-        self._remember(t, None, None, m["depth"] if new["depth_new"] else None)
-        if new["usbl_new"]:
+        if new[DEPTH_NEW]:
+            self._depth(m[DEPTH])
+        self._remember(t, None, None, m[DEPTH] if new[DEPTH_NEW] else None)
+        if new[USBL_NEW]:
             self._fix(m)
 
     # ----- the step
-    def step(self, t: float, m: dict[str, float], new: Mapping[str, int], dt: float | None = None) -> None:
+    def step(self, t: float, m: Mapping[str, float], new: Mapping[str, int], dt: float | None = None) -> None:
         """Predict from the last call's time to t (s) on the newest IMU samples, then take the new samples.
 
-        dt: the time since the last call (s), when the caller knows it as a number of its own (its
+        m: {measurement name: value} (at least MEASUREMENT_INPUTS'), new: {flag name: bool, or 0 and 1} (at least
+        FLAG_INPUTS'). dt: the time since the last call (s), when the caller knows it as a number of its own (its
         communication step), else t less the last call's t: the two differ by a rounding of t.
         """
+        self.step_slots(t, tuple([m[name] for name in MEASUREMENT_INPUT_NAMES]),
+                        tuple([new[name] for name in FLAG_INPUTS]), dt)
+
+    def step_slots(self, t: float, m: tuple[float, ...], new: Sequence[int], dt: float | None = None) -> None:
+        """`step` with the measurements in MEASUREMENT_INPUTS order (m, a tuple of floats) and the flags in
+        FLAG_INPUTS order (new: bools, or 0 and 1), as the navigation FMU hands them over."""
         if self.t is None:
             self._initialise(t, m, new)
             return
@@ -125,20 +138,20 @@ class NavigationFilter:
         self._predict_attitude(dt)
         self._predict_velocity(dt, m)
         dp, Q = self._predict_position(dt)
-        if new["ahrs_new"]:
+        if new[AHRS_NEW]:
             self._ahrs(m)
-        if new["dvl_new"] and new["dvl_valid"]:
+        if new[DVL_NEW] and new[DVL_VALID]:
             self._dvl(m)
-        depth = m["depth"] if new["depth_new"] else None
+        depth = m[DEPTH] if new[DEPTH_NEW] else None
         if depth is not None:
             self._depth(depth)
         self._remember(t, dp, Q, depth)
-        if new["usbl_new"]:
+        if new[USBL_NEW]:
             self._fix(m)
 
-    def _rates(self, m: dict[str, float]) -> tuple[float, float, float]:
+    def _rates(self, m: tuple[float, ...]) -> tuple[float, float, float]:
         """The body rates (p, q, r) in rad/s: the gyro less the estimated biases."""
-        return (m["gyro_p"] - self.roll[0][1], m["gyro_q"] - self.pitch[0][1], m["gyro_r"] - self.heading[0][1])
+        return (m[GYRO] - self.roll[0][1], m[GYRO + 1] - self.pitch[0][1], m[GYRO + 2] - self.heading[0][1])
 
     def _predict_attitude(self, dt: float) -> None:
         p = self.params
@@ -164,7 +177,7 @@ class NavigationFilter:
              [b01, p11 + walk, a * p12], [b02, a * p12, a * a * p22 + q_e]]
         self.heading = ([x[0] + rate_heading * dt, x[1], a * x[2]], P)
 
-    def _predict_velocity(self, dt: float, m: dict[str, float]) -> None:
+    def _predict_velocity(self, dt: float, m: tuple[float, ...]) -> None:
         p = self.params
         phi, theta = self.roll[0][0], self.pitch[0][0]
         g = p.gravity
@@ -174,7 +187,7 @@ class NavigationFilter:
         coriolis = (wq * w - wr * v, wr * u - wp * w, wp * v - wq * u)
         tilt = (self.pitch[1][0][0], self.roll[1][0][0], 0.0)  # attitude variances that tilt gravity into x, y
         noise, walk = p.accel_noise_density ** 2, p.accel_bias_walk ** 2 * dt
-        for i, f in enumerate((m["accel_x"], m["accel_y"], m["accel_z"])):
+        for i, f in enumerate((m[ACCEL], m[ACCEL + 1], m[ACCEL + 2])):
             x, P = self.velocity[i]
             accel = f - x[1] + gravity[i] - coriolis[i]
             q = (noise + g * g * tilt[i] * 2.0 * p.velocity_error_time) * dt
@@ -224,21 +237,21 @@ class NavigationFilter:
             return False
         return True
 
-    def _ahrs(self, m: dict[str, float]) -> None:
+    def _ahrs(self, m: tuple[float, ...]) -> None:
         p = self.params
         R = p.ahrs_roll_pitch_std ** 2
-        roll = update_value(*self.roll, m["ahrs_phi"], R, _angle_residual)
-        pitch = update_value(*self.pitch, m["ahrs_theta"], R, _angle_residual)
+        roll = update_value(*self.roll, m[AHRS], R, _angle_residual)
+        pitch = update_value(*self.pitch, m[AHRS + 1], R, _angle_residual)
         x, P = self.heading
         H, Rh = [[1.0, 0.0, 1.0]], [[p.ahrs_heading_std ** 2]]
-        nu, S, S_inv, nis = innovation(x, P, H, Rh, [m["ahrs_psi"]], _angle_residual)
+        nu, S, S_inv, nis = innovation(x, P, H, Rh, [m[AHRS + 2]], _angle_residual)
         if self._gated("ahrs", roll[2] + pitch[2] + nis, 3):
             self.roll, self.pitch = roll[:2], pitch[:2]
             self.heading = update(x, P, H, Rh, nu, S_inv)
 
-    def _dvl(self, m: dict[str, float]) -> None:
-        R = m["dvl_std"] ** 2
-        updated = [update_value(x, P, z, R) for (x, P), z in zip(self.velocity, (m["dvl_u"], m["dvl_v"], m["dvl_w"]))]
+    def _dvl(self, m: tuple[float, ...]) -> None:
+        R = m[DVL_STD] ** 2
+        updated = [update_value(x, P, z, R) for (x, P), z in zip(self.velocity, (m[DVL], m[DVL + 1], m[DVL + 2]))]
         if self._gated("dvl", sum(u[2] for u in updated), 3):
             self.velocity = [u[:2] for u in updated]
 
@@ -265,17 +278,17 @@ class NavigationFilter:
         while self.history and self.history[0][0] < t - self.params.history:
             self.history.popleft()
 
-    def _fix(self, m: dict[str, float]) -> None:
+    def _fix(self, m: tuple[float, ...]) -> None:
         """The acoustic fix of ping time usbl_time: update the stored step of that time, replay the steps since."""
-        t_ping = m["usbl_time"]
+        t_ping = m[USBL_TIME]
         index = next((i for i, entry in enumerate(self.history) if abs(entry[0] - t_ping) <= 1e-6), None)
         if index is None:  # older than the history (or not a communication point): refused
             self.rejected["usbl"] += 1
             return
         _, _, _, _, x, P = self.history[index]
-        R = [[m["usbl_std"] ** 2, 0.0, 0.0], [0.0, m["usbl_std"] ** 2, 0.0], [0.0, 0.0, m["usbl_std"] ** 2]]
+        R = [[m[USBL_STD] ** 2, 0.0, 0.0], [0.0, m[USBL_STD] ** 2, 0.0], [0.0, 0.0, m[USBL_STD] ** 2]]
         H = [[1.0, 0.0, 0.0], [0.0, 1.0, 0.0], [0.0, 0.0, 1.0]]
-        z = [m["usbl_x"], m["usbl_y"], m["usbl_z"]]
+        z = [m[USBL], m[USBL + 1], m[USBL + 2]]
         nu, S, S_inv, nis = innovation(x, P, H, R, z)
         if self._gated("usbl", nis, 3):
             self.refused_in_a_row = 0
@@ -324,6 +337,18 @@ class NavigationFilter:
         u, v, w = self.velocity
         return self.roll[0][1], self.pitch[0][1], self.heading[0][1], u[0][1], v[0][1], w[0][1]
 
+    def outputs(self) -> tuple[float, ...]:
+        """The navigation FMU's Real outputs, in their order: the estimate, the standard deviations, the position
+        covariance, the heading's variance, each sensor's last NIS (SENSORS order), the biases."""
+        return (*self.estimate(), *self.standard_deviations(), *self.position_covariance(), self.heading[1][0][0],
+                self.nis["ahrs"], self.nis["dvl"], self.nis["depth"], self.nis["usbl"], *self.biases())
+
+    def counts(self) -> tuple[int, ...]:
+        """The navigation FMU's Integer outputs: the measurements each gate refused (SENSORS order), then the
+        position resets."""
+        rejected = self.rejected
+        return rejected["ahrs"], rejected["dvl"], rejected["depth"], rejected["usbl"], self.position_resets
+
     def snapshot(self) -> dict[str, object]:
         """The state as JSON-serialisable data, copies of what later steps change in place (the velocity's list,
         the NIS and the counts, the history's entries; the filters' own lists are replaced, never changed)."""
@@ -346,3 +371,18 @@ class NavigationFilter:
         self.refused_in_a_row, self.position_resets = s["refused_in_a_row"], s["position_resets"]
         self.history = deque(list(e) for e in s["history"])
         self._last_dt = s["last_dt"]
+
+
+def write_step(nav: NavigationFilter, t: float, h: float, inputs: list[float], outputs: list[float],
+               integer_inputs: list[int], integer_outputs: list[int]) -> int:
+    """`step_slots` to t + h (s) over h, as the navigation FMU's co-simulation step in C: the FMU binding calls it
+    on its slots (docs/binding.md). inputs: the measurements (MEASUREMENT_INPUTS); integer_inputs: the flags
+    (FLAG_INPUTS, 0 or 1); outputs: `outputs()`; integer_outputs: `counts()`. Returns 0."""
+    nav.step_slots(t + h, tuple([inputs[i] for i in range(len(MEASUREMENT_INPUTS))]),
+                   tuple([integer_inputs[i] for i in range(len(FLAG_INPUTS))]), h)
+    values, counts = nav.outputs(), nav.counts()
+    for i in range(len(values)):
+        outputs[i] = values[i]
+    for i in range(len(counts)):
+        integer_outputs[i] = counts[i]
+    return 0

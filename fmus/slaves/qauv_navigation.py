@@ -21,6 +21,7 @@ from ...navigation import (
     NavigationParameters,
 )
 from ...plant import STATE_DOC, STATE_NAMES, STATE_UNITS
+from .compiled import c_entry
 from .slave_support import QAUVSlave, Var, parameter_vars, real
 
 TYPE_CHECKING = False  # typing.TYPE_CHECKING without importing typing; pyright and ruff take it as True
@@ -29,7 +30,6 @@ if TYPE_CHECKING:
     from typing import Any
 
 _DEFAULTS = NavigationParameters()
-MEASUREMENT_INPUT_NAMES = tuple(n for n, _ in MEASUREMENT_INPUTS)
 #: The Integer outputs of the gates' refusals, one per sensor of SENSORS.
 REJECTED_OUTPUTS = tuple(f"rejected_{s}" for s in SENSORS)
 #: The Integer outputs in declaration order: the gates' refusals, then the position resets.
@@ -73,10 +73,7 @@ class QAUVNavigation(QAUVSlave):
             values = self.parameters()
             prior = [float(values[f"position_init_{axis}"]) for axis in "xyz"]
             return (*prior, *(0.0,) * (self._N - 3))
-        f = self.filter
-        covariance = f.position_covariance()
-        return (*f.estimate(), *f.standard_deviations(), *covariance, f.heading[1][0][0],
-                *(f.nis[s] for s in SENSORS), *f.biases())
+        return self.filter.outputs()
 
     def start(self) -> None:
         values = self.parameters()
@@ -86,18 +83,19 @@ class QAUVNavigation(QAUVSlave):
     def initialize(self) -> None:
         self._take(self._start_time, self.inputs(self._start_time)[0])
 
+    def step_entry(self) -> tuple[object, object] | None:
+        return c_entry(self.filter, "write_step")  # step's work on the binding's slots
+
     def step(self, t: float, h: float, measurements: tuple[float, ...]) -> Sequence[float]:
         self._take(t + h, measurements, h)
-        return self.output_values()
+        return self.filter.outputs()
 
-    def _take(self, t: float, measurements: Sequence[float], dt: float | None = None) -> None:
-        flags: dict[str, int] = dict(zip(FLAG_INPUTS, self._flags.read()))
-        self.filter.step(t, dict(zip(MEASUREMENT_INPUT_NAMES, measurements)), flags, dt)
+    def _take(self, t: float, measurements: tuple[float, ...], dt: float | None = None) -> None:
+        self.filter.step_slots(t, measurements, self._flags.read(), dt)
         self._publish_counts()
 
     def _publish_counts(self) -> None:
-        rejected = self.filter.rejected
-        self._counts.write((*(rejected[s] for s in SENSORS), self.filter.position_resets))
+        self._counts.write(self.filter.counts())
 
     def snapshot(self) -> dict[str, Any]:
         return self.filter.snapshot()

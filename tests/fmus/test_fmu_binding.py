@@ -12,6 +12,7 @@ import sys
 import sysconfig
 import tracemalloc
 import zipfile
+from functools import lru_cache
 from pathlib import Path
 
 import pytest
@@ -23,7 +24,9 @@ from other_hosts import free_threaded_cpythons, other_cpythons
 import qauv.controller
 import qauv.plant
 from qauv.fmus.packaging import build
+from qauv.navigation import FLAG_INPUTS, MEASUREMENT_INPUTS
 from qauv.plant import PlantSimulator, Vehicle, VehicleParameters
+from qauv.sensors import FLAG_NAMES, MEASUREMENT_NAMES, SensorParameters, SensorSuite
 
 H = 0.01  # s
 THRUST = {"F1": 12.0, "F2": -7.5, "F3": 30.0, "F4": 25.0}
@@ -228,6 +231,21 @@ def turning(k):
             "w": 0.05, "r": 0.03}
 
 
+@lru_cache(maxsize=1)
+def sensed():
+    """The sensors' outputs after each of 51 steps along `turning` (acoustic fixes at 10 Hz, 0.05 s late, DVL
+    dropouts): the navigation filter's inputs, {name: value} per step."""
+    suite = SensorSuite(SensorParameters(usbl_period=0.1, usbl_latency=0.05, dvl_dropout=0.3), 3, H)
+    names = {n for n, _ in MEASUREMENT_INPUTS} | set(FLAG_INPUTS)
+    rows = []
+    for k in range(51):
+        state = turning(k + 1)
+        values, flags = suite.sample((k + 1) * H, tuple(state.get(n, 0.0) for n in STATES))
+        both = {**dict(zip(MEASUREMENT_NAMES, values)), **dict(zip(FLAG_NAMES, flags))}
+        rows.append({n: v for n, v in both.items() if n in names})
+    return rows
+
+
 #: A Gauss-Markov current whose speed and direction vary, the speed clipped at V_c_max.
 VARYING_CURRENT = {"V_c_mean": 0.3, "V_c_std": 0.2, "V_c_tau": 0.5, "V_c_max": 0.35, "beta_c_std": 0.4,
                    "beta_c_tau": 2.0, "alpha_c": 0.1, "seed": 7}
@@ -237,12 +255,14 @@ VARYING_CURRENT = {"V_c_mean": 0.3, "V_c_std": 0.2, "V_c_tau": 0.5, "V_c_max": 0
     ("controller_dir", "qauv_controller", "QAUVController", {"controller_type": 3}, along_a_line),
     ("controller_dir", "qauv_controller", "QAUVController", {"controller_type": 4}, along_a_line),
     ("ocean_dir", "ocean_current", "OceanCurrent", VARYING_CURRENT, None),
-    ("sensors_dir", "qauv_sensors", "QAUVSensors", {"seed": 3, "dvl_dropout": 0.3}, turning)],
-    ids=["controller type 3", "controller type 4", "Gauss-Markov current", "sensors"])
+    ("sensors_dir", "qauv_sensors", "QAUVSensors", {"seed": 3, "dvl_dropout": 0.3}, turning),
+    ("navigation_dir", "qauv_navigation", "QAUVNavigation", {}, lambda k: sensed()[k])],
+    ids=["controller type 3", "controller type 4", "Gauss-Markov current", "sensors", "navigation"])
 def test_a_compiled_step_in_c_gives_the_bits_of_the_python_step(request, monkeypatch, fmu, module, name,
                                                                  parameters, inputs):
-    """fmi2DoStep of the compiled controller (its sample and advance), OceanCurrent and the sensors (their
-    measurements in the Real slots, their flags in the Boolean ones) runs their compiled step on the binding's
+    """fmi2DoStep of the compiled controller (its sample and advance), OceanCurrent, the sensors (their
+    measurements in the Real slots, their flags in the Boolean ones) and the navigation filter (the flags in,
+    the gates' counts out through the Integer and Boolean slots) runs their compiled step on the binding's
     slots (step_entry) without calling the slave's Python step, and gives its outputs bit for bit, an FMU
     state's among them."""
     unzipdir = request.getfixturevalue(fmu)
