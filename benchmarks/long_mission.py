@@ -1,19 +1,21 @@
 """Benchmark: a mission of hours as `qauv run` runs it with a coarse output grid: peak memory, cost per simulated hour.
 
-    python benchmarks/long_mission.py [--hours 24] [--short-hours 1] [--output-interval 1] [--command]
+    python benchmarks/long_mission.py [--hours 24] [--short-hours 1] [--output-interval 1] [--repeat 2] [--command]
 
 Runs the paper's closed loop at its 0.01-s step (8.64 million steps for 24 h)
 under the master as `qauv run --output-interval S` runs it: the FMUs from their
 extracted copies in the user cache, result.csv every S seconds (its writer
 process beside the master), the figures' decimated data and the tracking
 summary from every step (qauv.studies.run.report.Observations).
-The missions run in the order short, long, short, each in a fresh process;
-prints, with the machine's name:
+The missions run in the order short, long, short, long, ..., short (--repeat
+long ones, each between two short ones), each in a fresh process; prints,
+with the machine's name and per mission its figures:
 1. the peak resident memory of the master's process and of the result.csv
    writer (ru_maxrss), target <= 300 MB;
 2. the master's CPU time per simulated hour (CPU time, not wall time: on a
-   shared machine the wall time follows the load), of the long mission over
-   that of the short ones (their mean: they bracket it), target within 10 %;
+   shared machine the wall time follows the load), of each long mission over
+   that of the two short ones that bracket it (their mean), the median of
+   those ratios, target within 10 %;
    the same of the steps alone (from the end of the first chunk: the short
    missions carry the fixed cost of loading and initialization over fewer
    hours), and within the long mission the CPU time of its first and of its
@@ -25,6 +27,7 @@ prints, with the machine's name:
 import argparse
 import json
 import os
+import statistics
 import subprocess
 import sys
 import tempfile
@@ -91,32 +94,43 @@ def command(hours, interval, out):
     return time.perf_counter() - before, usage.ru_maxrss / 1024  # the command and its children, waited for
 
 
+def listed(values, digits):
+    """The numbers `values` as text, `digits` after the point, comma-separated."""
+    return ", ".join(f"{v:.{digits}f}" for v in values)
+
+
 def main(argv=None):
     parser = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
     parser.add_argument("--hours", type=float, default=24.0, help="the long mission (h; default 24)")
     parser.add_argument("--short-hours", type=float, default=1.0, help="the short mission (h; default 1)")
     parser.add_argument("--output-interval", type=float, default=1.0, help="result.csv's grid (s; default 1)")
+    parser.add_argument("--repeat", type=int, default=2, help="long missions, each between two short ones (default 2)")
     parser.add_argument("--command", action="store_true", help="also time the whole qauv run of the long mission")
     args = parser.parse_args(argv)
     print(f"machine: {describe()}")
     runs = []
     with tempfile.TemporaryDirectory(prefix="qauv_long_mission_") as tmp:
-        for k, hours in enumerate((args.short_hours, args.hours, args.short_hours)):
+        for k, hours in enumerate([args.short_hours] + [args.hours, args.short_hours] * args.repeat):
             r = mission(hours, args.output_interval, Path(tmp) / str(k))
             runs.append(r)
             print(f"{hours:g}-h mission ({round(hours * 360000)} steps, {r['rows']} rows of result.csv): master "
                   f"{r['cpu']:.1f} s CPU ({r['cpu'] / hours:.2f} s per simulated hour), {r['wall']:.1f} s wall; "
                   f"peak RSS: master {r['rss_self']:.0f} MB, result.csv writer {r['rss_writer']:.0f} MB; "
                   f"steady-state error {r['summary']:.3f} m")
-        long = runs[1]
-        short = (runs[0]["cpu"] / args.short_hours + runs[2]["cpu"] / args.short_hours) / 2
-        ratio = long["cpu"] / args.hours / short
-        stepping = long["stepping"] / ((runs[0]["stepping"] + runs[2]["stepping"]) / 2)
-        print(f"CPU per simulated hour, {args.hours:g} h / {args.short_hours:g} h: {ratio:.3f} (target within 10 %: "
-              f"{'yes' if abs(ratio - 1) <= 0.1 else 'NO'}); of the steps alone (loading and the first chunk left "
-              f"out): {long['stepping']:.2f} s / {(runs[0]['stepping'] + runs[2]['stepping']) / 2:.2f} s, "
-              f"{stepping:.3f}; in the {args.hours:g}-h mission, its first hour {long['first_hour']:.2f} s CPU, "
-              f"its last {long['last_hour']:.2f} s")
+        shorts, longs = runs[0::2], runs[1::2]
+
+        def bracketed(key, hours):
+            """Each long mission's figure `key` over the mean of its two short neighbours' (per `hours` each)."""
+            return [longs[i][key] / hours / ((shorts[i][key] + shorts[i + 1][key]) / 2) for i in range(len(longs))]
+
+        ratios = bracketed("cpu", args.hours / args.short_hours)
+        stepping = bracketed("stepping", 1.0)  # already per simulated hour
+        ratio = statistics.median(ratios)
+        print(f"CPU per simulated hour, {args.hours:g} h / {args.short_hours:g} h: {ratio:.3f}, the median of "
+              f"{listed(ratios, 3)} (target within 10 %: {'yes' if abs(ratio - 1) <= 0.1 else 'NO'}); of the "
+              f"steps alone (loading and the first chunk left out): {statistics.median(stepping):.3f}; in the "
+              f"{args.hours:g}-h missions, their first hour {listed([r['first_hour'] for r in longs], 2)} s CPU, "
+              f"their last {listed([r['last_hour'] for r in longs], 2)} s")
         if args.command:
             wall, peak = command(args.hours, args.output_interval, Path(tmp) / "command")
             print(f"qauv run --stop-time {3600 * args.hours:g} --output-interval {args.output_interval:g}: "
