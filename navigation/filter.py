@@ -40,7 +40,8 @@ MEASUREMENT_INPUT_NAMES = tuple(name for name, _ in MEASUREMENT_INPUTS)
 #: flag in FLAG_INPUTS: step_slots takes them by slot.
 GYRO, ACCEL, AHRS, DVL, DEPTH, USBL, USBL_TIME, USBL_STD, DVL_STD = (MEASUREMENT_INPUT_NAMES.index(n) for n in (
     "gyro_p", "accel_x", "ahrs_phi", "dvl_u", "depth", "usbl_x", "usbl_time", "usbl_std", "dvl_std"))
-IMU_NEW, AHRS_NEW, DVL_NEW, DVL_VALID, DEPTH_NEW, USBL_NEW, USBL_VALID = (FLAG_INPUTS.index(n) for n in FLAG_INPUTS)
+IMU_NEW, AHRS_NEW, DVL_NEW, DVL_VALID, DEPTH_NEW, USBL_NEW, USBL_VALID = (FLAG_INPUTS.index(n) for n in (
+    "imu_new", "ahrs_new", "dvl_new", "dvl_valid", "depth_new", "usbl_new", "usbl_valid"))
 
 
 def wrap(angle: float) -> float:

@@ -49,10 +49,12 @@ FLAGS = (("imu_new", "an IMU sample arrived this step"), ("ahrs_new", "an AHRS s
          ("depth_new", "a depth sample arrived this step"), ("usbl_new", "an acoustic fix arrived this step"),
          ("usbl_valid", "an acoustic fix has arrived (the held one is a measurement)"))
 FLAG_NAMES = tuple(name for name, _ in FLAGS)
-#: The first slot of each sensor's measurements in MEASUREMENT_NAMES (x, y, z or p, q, r follow it).
-GYRO, ACCEL, AHRS, DVL, DEPTH, USBL, USBL_TIME, USBL_STD, DVL_STD, GYRO_BIAS = 0, 3, 6, 9, 12, 13, 16, 17, 18, 19
-#: The slot of each flag in FLAG_NAMES.
-IMU_NEW, AHRS_NEW, DVL_NEW, DVL_VALID, DEPTH_NEW, USBL_NEW, USBL_VALID = 0, 1, 2, 3, 4, 5, 6
+#: The slot in MEASUREMENT_NAMES of each sensor's first measurement (x, y, z or p, q, r follow it) and of each
+#: flag in FLAG_NAMES: the suite holds its samples by slot.
+GYRO, ACCEL, AHRS, DVL, DEPTH, USBL, USBL_TIME, USBL_STD, DVL_STD, GYRO_BIAS = (MEASUREMENT_NAMES.index(n) for n in (
+    "gyro_p", "accel_x", "ahrs_phi", "dvl_u", "depth", "usbl_x", "usbl_time", "usbl_std", "dvl_std", "gyro_bias_p"))
+IMU_NEW, AHRS_NEW, DVL_NEW, DVL_VALID, DEPTH_NEW, USBL_NEW, USBL_VALID = (FLAG_NAMES.index(n) for n in (
+    "imu_new", "ahrs_new", "dvl_new", "dvl_valid", "depth_new", "usbl_new", "usbl_valid"))
 
 
 def wrap(angle: float) -> float:
