@@ -119,9 +119,10 @@ def main(argv=None):
                   f"steady-state error {r['summary']:.3f} m")
         shorts, longs = runs[0::2], runs[1::2]
 
-        def bracketed(key, hours):
-            """Each long mission's figure `key` over the mean of its two short neighbours' (per `hours` each)."""
-            return [longs[i][key] / hours / ((shorts[i][key] + shorts[i + 1][key]) / 2) for i in range(len(longs))]
+        def bracketed(key, longer):
+            """Each long mission's figure `key`, over `longer` (how many times longer the long mission is, for a
+            total; 1 for a figure per hour), over the mean of its two short neighbours'."""
+            return [longs[i][key] / longer / ((shorts[i][key] + shorts[i + 1][key]) / 2) for i in range(len(longs))]
 
         ratios = bracketed("cpu", args.hours / args.short_hours)
         stepping = bracketed("stepping", 1.0)  # already per simulated hour

@@ -27,6 +27,7 @@ from step_layers import model_calls, steps_time
 
 from qauv.cosim.commands.prebuild import build_stale
 from qauv.cosim.engine.plan import make_plan
+from qauv.fmus.packaging.compile import PURE_PYTHON_VARIABLE
 from qauv.studies.scenario import paper_system
 
 #: The plain loop, run in a process of its own with the model code from its sources: its CPU s, then the final
@@ -58,7 +59,7 @@ print(time.process_time() - started, *x[:3].tolist())
 
 def plain_loop(steps, h):
     """(CPU s, final (x, y, z) in m) of the plain loop over `steps` steps of h s, from the sources."""
-    env = {**os.environ, "QAUV_PURE_PYTHON": "1"}
+    env = {**os.environ, PURE_PYTHON_VARIABLE: "1"}
     out = subprocess.run([sys.executable, "-c", PLAIN, str(steps), repr(h)], env=env, capture_output=True, text=True,
                          check=True).stdout.split()
     return float(out[0]), [float(v) for v in out[1:4]]

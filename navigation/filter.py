@@ -342,13 +342,12 @@ class NavigationFilter:
         """The navigation FMU's Real outputs, in their order: the estimate, the standard deviations, the position
         covariance, the heading's variance, each sensor's last NIS (SENSORS order), the biases."""
         return (*self.estimate(), *self.standard_deviations(), *self.position_covariance(), self.heading[1][0][0],
-                self.nis["ahrs"], self.nis["dvl"], self.nis["depth"], self.nis["usbl"], *self.biases())
+                *[self.nis[s] for s in SENSORS], *self.biases())
 
     def counts(self) -> tuple[int, ...]:
         """The navigation FMU's Integer outputs: the measurements each gate refused (SENSORS order), then the
         position resets."""
-        rejected = self.rejected
-        return rejected["ahrs"], rejected["dvl"], rejected["depth"], rejected["usbl"], self.position_resets
+        return (*[self.rejected[s] for s in SENSORS], self.position_resets)
 
     def snapshot(self) -> dict[str, object]:
         """The state as JSON-serialisable data, copies of what later steps change in place (the velocity's list,

@@ -148,8 +148,8 @@ class SensorSuite:
         step = self.step
         self.flags[IMU_NEW] = self.flags[AHRS_NEW] = self.flags[DVL_NEW] = False
         self.flags[DEPTH_NEW] = self.flags[USBL_NEW] = False
-        cf, sf, ct, st, cp, sp = _trig(state[3], state[4], state[5])
         if self.imu_clock.due(t, step):
+            cf, sf, ct, st, cp, sp = _trig(state[3], state[4], state[5])
             self._imu(state, rotation(cf, sf, ct, st, cp, sp))
             self.flags[IMU_NEW] = True
         if self.ahrs_clock.due(t, step):
