@@ -20,8 +20,10 @@ those the code is imported under:
 Each extension is named with this CPython's tag (dynamics.cpython-311-x86_64-
 linux-gnu.so): another CPython finds no extension of its own and imports the .py
 (see fmus/slaves/compiled.py). Floating point: -ffp-contract=off (no fused
-multiply-add) and the C double arithmetic in source order give the pure-Python
-results bit for bit.
+multiply-add), -fno-builtin-pow (x ** 2 calls the C library's pow, as CPython
+does, rather than becoming x * x, which differs from glibc's pow in the last
+bit for some x) and the C double arithmetic in source order give the
+pure-Python results bit for bit.
 """
 import hashlib
 import importlib.machinery
@@ -43,8 +45,9 @@ from .sources import MODEL_PACKAGES, QAUV, model_files
 
 #: This CPython's extension-module suffix, e.g. '.cpython-311-x86_64-linux-gnu.so'.
 SUFFIX = importlib.machinery.EXTENSION_SUFFIXES[0]
-#: C compiler flags: no contraction into fused multiply-adds, so results match CPython's bit for bit.
-CFLAGS = ("-shared", "-fPIC", "-s", "-O2", "-ffp-contract=off", "-fno-strict-aliasing", "-fwrapv")
+#: C compiler flags: no contraction into fused multiply-adds and pow called as CPython calls it, so results match
+#: CPython's bit for bit.
+CFLAGS = ("-shared", "-fPIC", "-s", "-O2", "-ffp-contract=off", "-fno-builtin-pow", "-fno-strict-aliasing", "-fwrapv")
 #: Set to 1 in the environment to import the model packages from their .py sources.
 PURE_PYTHON_VARIABLE = "QAUV_PURE_PYTHON"
 

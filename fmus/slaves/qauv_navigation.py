@@ -69,7 +69,7 @@ class QAUVNavigation(QAUVSlave):
         self._start_time = start_time
 
     def output_values(self) -> Sequence[float]:
-        if not self.started or self.filter.t is None:  # before initialization: the prior position, zeros else
+        if not self.started or not self.filter.started:  # before initialization: the prior position, zeros else
             values = self.parameters()
             prior = [float(values[f"position_init_{axis}"]) for axis in "xyz"]
             return (*prior, *(0.0,) * (self._N - 3))

@@ -57,11 +57,19 @@ from qauv.sensors import named_suite
 from qauv.studies.sensing.loop import sensing_loop
 sensed = sensing_loop(INITIAL_STATE, int(sys.argv[2]) // 10, 0.01, ControllerGains(controller_type=4),
                       sensors=named_suite("dvl-dropout"))  # the sensors, the filter and its replays of fixes
+from qauv.navigation import FLAG_INPUTS, NavigationFilter
+from qauv.navigation.filter import MEASUREMENT_INPUT_NAMES
+m = [0.0] * len(MEASUREMENT_INPUT_NAMES)  # a DVL standard deviation whose square glibc's pow and x * x round apart
+m[MEASUREMENT_INPUT_NAMES.index("dvl_std")], m[MEASUREMENT_INPUT_NAMES.index("dvl_u")] = 0.013557615897558249, 0.5
+nav = NavigationFilter()
+for k in range(3):
+    nav.step_slots(0.01 * k, m, [name != "usbl_new" for name in FLAG_INPUTS], 0.01)
 rng = np.random.default_rng(3)
 f = [derivative(rng.normal(size=12), rng.normal(scale=30, size=4)) for _ in range(100)]
 A = linearize(1.2, 5.0, 0.05)[0].A
 np.savez(sys.argv[1], loop=np.hstack([states, commands]), observer=np.hstack(observer), baseline=np.hstack(baseline),
-         f=np.array(f), A=A, sensing=np.hstack([sensed.truth, sensed.estimate, sensed.std, sensed.commands]))
+         f=np.array(f), A=A, sensing=np.hstack([sensed.truth, sensed.estimate, sensed.std, sensed.commands]),
+         variance=np.array(nav.outputs()))
 print(json.dumps(compilation_note("qauv")))
 """
 
@@ -132,7 +140,7 @@ def test_in_process_loop_and_linearization_run_compiled_with_the_pure_results(tm
     assert run_python(IN_PROCESS, tmp_path / "compiled.npz", STEPS) is None
     assert "controller/tracker.py" in run_python(IN_PROCESS, tmp_path / "pure.npz", STEPS, pure=True)
     compiled, pure = np.load(tmp_path / "compiled.npz"), np.load(tmp_path / "pure.npz")
-    for key in ("loop", "observer", "baseline", "f", "A", "sensing"):
+    for key in ("loop", "observer", "baseline", "f", "A", "sensing", "variance"):
         assert np.array_equal(compiled[key], pure[key]), key
 
 

@@ -1,14 +1,17 @@
 """The navigation filter (qauv.navigation) against an independent Kalman filter (filterpy), the delayed acoustic
 fix against the same fix taken on time, its gate, its self-initialisation and an acoustic outage."""
+import importlib.util
+import json
 import math
 from functools import lru_cache
+from pathlib import Path
 
 import numpy as np
 import pytest
 from filterpy.kalman import KalmanFilter
 
+import qauv.navigation
 from qauv.navigation import NavigationFilter, NavigationParameters
-from qauv.navigation.kalman import innovation, predict_integrator, update, update_value
 from qauv.sensors import FLAG_NAMES, MEASUREMENT_NAMES, SensorParameters, SensorSuite
 from qauv.studies.in_process import closed_loop
 from qauv.studies.scenario import INITIAL_STATE
@@ -36,7 +39,26 @@ def samples(params=SensorParameters(), seed=0, T=60.0, h=H):
     return out
 
 
+def kalman_source():
+    """navigation/kalman.py as Python: its steps are C functions in the compiled build (which the filter's tests
+    below run through the filter)."""
+    source = Path(qauv.navigation.__file__).with_name("kalman.py")
+    spec = importlib.util.spec_from_file_location("kalman_source", source)
+    module = importlib.util.module_from_spec(spec)
+    spec.loader.exec_module(module)
+    return module
+
+
+def flat(matrix):
+    """A matrix of up to 3 x 3 by rows of 3 (navigation.kalman's layout)."""
+    out = [0.0] * 9
+    for i, row in enumerate(np.atleast_2d(matrix).tolist()):
+        out[3 * i:3 * i + len(row)] = row
+    return out
+
+
 def test_the_matrix_steps_are_filterpys():
+    kalman = kalman_source()
     rng = np.random.default_rng(0)
     A = rng.normal(size=(3, 3))
     P0, Q, R = A @ A.T + np.eye(3), np.diag([0.1, 0.2, 0.3]), np.diag([0.5, 0.4, 0.6])
@@ -44,24 +66,36 @@ def test_the_matrix_steps_are_filterpys():
     kf = KalmanFilter(dim_x=3, dim_z=3)
     kf.x, kf.P, kf.F, kf.Q, kf.H, kf.R = x0.copy(), P0.copy(), F, Q, Hm, R
     kf.predict()
-    x, P = kf.x.tolist(), kf.P.tolist()
+    x, P = kf.x.tolist(), flat(kf.P)
     kf.update(np.array(z))
-    nu, S, S_inv, nis = innovation(x, P, Hm.tolist(), R.tolist(), z)
-    x, P = update(x, P, Hm.tolist(), R.tolist(), nu, S_inv)
-    assert np.allclose(x, kf.x, rtol=1e-12) and np.allclose(P, kf.P, rtol=1e-12)
+    nu, S_inv = [0.0] * 3, [0.0] * 9
+    nis = kalman.innovation(x, P, flat(Hm), flat(R), z, 3, 3, False, nu, S_inv)
+    kalman.update(x, P, flat(Hm), flat(R), nu, S_inv, 3, 3)
+    assert np.allclose(x, kf.x, rtol=1e-12) and np.allclose(np.reshape(P, (3, 3)), kf.P, rtol=1e-12)
     assert math.isclose(nis, float(kf.y @ kf.SI @ kf.y), rel_tol=1e-12)
-    # the closed forms of the (value, bias) pair
-    P2 = [[0.3, 0.05], [0.05, 0.02]]
+    # a scalar measurement of the 3 states: the same with m = 1
+    kf1 = KalmanFilter(dim_x=3, dim_z=1)
+    kf1.x, kf1.P, kf1.H, kf1.R = x0.copy(), P0.copy(), np.array([[1.0, 0.0, 1.0]]), np.array([[0.3]])
+    x, P = x0.tolist(), flat(P0)
+    kf1.update(np.array([0.7]))
+    nis = kalman.innovation(x, P, flat(kf1.H), flat(kf1.R), [0.7, 0.0, 0.0], 3, 1, False, nu, S_inv)
+    kalman.update(x, P, flat(kf1.H), flat(kf1.R), nu, S_inv, 3, 1)
+    assert np.allclose(x, kf1.x, rtol=1e-12) and np.allclose(np.reshape(P, (3, 3)), kf1.P, rtol=1e-12)
+    assert math.isclose(nis, float(kf1.y @ kf1.SI @ kf1.y), rel_tol=1e-12)
+    # the closed forms of the (value, bias) pair, as pair 1 of two
+    P2 = [9.0, 9.0, 9.0, 9.0, 0.3, 0.05, 0.05, 0.02]
     kf2 = KalmanFilter(dim_x=2, dim_z=1)
-    kf2.x, kf2.P = np.array([1.0, 0.1]), np.array(P2)
+    kf2.x, kf2.P = np.array([1.0, 0.1]), np.reshape(P2[4:], (2, 2))
     kf2.F, kf2.Q = np.array([[1, -0.7], [0, 1]]), np.diag([1e-3, 2e-4])
     kf2.H, kf2.R = np.array([[1.0, 0.0]]), np.array([[0.05]])
     kf2.predict()
-    P2 = predict_integrator(P2, 0.7, 1e-3, 2e-4)
-    assert np.allclose(P2, kf2.P, rtol=1e-13)
+    kalman.predict_integrator(P2, 1, 0.7, 1e-3, 2e-4)
+    assert np.allclose(np.reshape(P2[4:], (2, 2)), kf2.P, rtol=1e-13) and P2[:4] == [9.0] * 4
     kf2.update(np.array([1.4]))
-    x2, P2, nis2 = update_value(list(kf2.x_prior), P2, 1.4, 0.05)
-    assert np.allclose(x2, kf2.x, rtol=1e-12) and np.allclose(P2, kf2.P, rtol=1e-12)
+    x2 = [5.0, 5.0, *kf2.x_prior]
+    nis2 = kalman.update_value(x2, P2, 1, 1.4, 0.05, False, x2, P2)
+    assert np.allclose(x2[2:], kf2.x, rtol=1e-12) and np.allclose(np.reshape(P2[4:], (2, 2)), kf2.P, rtol=1e-12)
+    assert math.isclose(nis2, float(kf2.y @ kf2.SI @ kf2.y), rel_tol=1e-12) and x2[:2] == [5.0, 5.0]
 
 
 def test_the_heading_channel_is_the_linear_kalman_filter_it_is_derived_as():
@@ -81,13 +115,13 @@ def test_the_heading_channel_is_the_linear_kalman_filter_it_is_derived_as():
         m = {**m, "ahrs_phi": 0.0, "ahrs_theta": 0.0, "gyro_p": 0.0, "gyro_q": 0.0}
         nav.step(t, m, new)
         if k == 0:
-            kf.x, kf.P = np.array(nav.heading[0]), np.array(nav.heading[1])
+            kf.x, kf.P = np.array(nav.heading_x), np.reshape(nav.heading_P, (3, 3))
             continue
         kf.predict(u=np.array([m["gyro_r"] * H, 0, 0]), B=np.eye(3))
         if new["ahrs_new"]:
             kf.update(np.array([kf.x[0] + kf.x[2] + math.remainder(m["ahrs_psi"] - kf.x[0] - kf.x[2], 2 * math.pi)]))
-        assert np.allclose(nav.heading[0], kf.x, rtol=0, atol=1e-12)
-        assert np.allclose(nav.heading[1], kf.P, rtol=1e-9, atol=1e-18)
+        assert np.allclose(nav.heading_x, kf.x, rtol=0, atol=1e-12)
+        assert np.allclose(np.reshape(nav.heading_P, (3, 3)), kf.P, rtol=1e-9, atol=1e-18)
 
 
 def test_a_delayed_fix_gives_what_the_fix_taken_on_time_gives():
@@ -101,26 +135,26 @@ def test_a_delayed_fix_gives_what_the_fix_taken_on_time_gives():
     steps = []
     for t, m, new in data[:last]:
         nav.step(t, m, new)
-        steps.append(list(nav.history[-1]))
+        steps.append(nav.history()[-1])
     t, m, new = data[last]
-    before = len(nav.history)
+    before = len(nav.history())
     nav.step(t, m, new)
-    entry = list(nav.history[-1])
-    assert len(nav.history) == before + 1
+    entry = nav.history()[-1]
+    assert len(nav.history()) == before + 1
     kf = KalmanFilter(dim_x=3, dim_z=3)
     kf.x, kf.P, kf.F = np.array([40.0, 0.0, 0.0]), np.eye(3) * 9.0, np.eye(3)
     Rd = NavigationParameters().depth_std ** 2 + NavigationParameters().depth_resolution ** 2 / 12
     fixes = {round(data[k][1]["usbl_time"] / H): data[k][1] for k in arrivals[:2]}
     for k, (_, dp, Q, depth, _, _) in enumerate([*steps, entry]):
-        if dp is not None:
-            kf.predict(u=np.array(dp), B=np.eye(3), Q=np.array(Q))
+        kf.predict(u=np.array(dp), B=np.eye(3), Q=np.reshape(Q, (3, 3)))  # the first entry's move is zero
         if depth is not None:
             kf.update(np.array([depth]), R=np.array([[Rd]]), H=np.array([[0.0, 0.0, 1.0]]))
         if k in fixes:
             fix = fixes[k]
             kf.update(np.array([fix["usbl_x"], fix["usbl_y"], fix["usbl_z"]]), R=np.eye(3) * fix["usbl_std"] ** 2,
                       H=np.eye(3))
-    assert np.allclose(nav.position[0], kf.x, atol=1e-9) and np.allclose(nav.position[1], kf.P, rtol=1e-9)
+    assert np.allclose(nav.position_x, kf.x, atol=1e-9) and np.allclose(np.reshape(nav.position_P, (3, 3)), kf.P,
+                                                                       rtol=1e-9)
 
 
 def test_a_gross_outlier_is_gated_and_counted():
@@ -191,10 +225,9 @@ def test_sigma_stays_bounded_and_honest_through_a_60_s_acoustic_outage():
 
 
 def test_a_snapshot_is_not_changed_by_the_steps_after_it():
-    """snapshot() holds copies: the velocity filters, the NIS, the gates' counts and the history's entries, which
-    the filter changes in place (a delayed fix rewrites the entries since its ping), stay as they were in a
-    snapshot taken before (an FMU state keeps the snapshot object itself)."""
-    import json
+    """snapshot() holds copies of the state (an FMU state keeps the snapshot object itself): the steps after it,
+    which change the filter's arrays and rewrite the history's entries since a delayed fix's ping, leave it as it
+    was taken."""
     data = samples(params=SensorParameters(usbl_latency=1.0), T=20.0)
     nav = NavigationFilter()
     for t, m, new in data[:700]:
@@ -203,5 +236,24 @@ def test_a_snapshot_is_not_changed_by_the_steps_after_it():
     taken = json.dumps(snapshot)
     for t, m, new in data[700:]:
         nav.step(t, m, new)
-    assert nav.rejected != snapshot["rejected"] or nav.nis != snapshot["nis"]  # the steps after it changed them
+    assert list(nav.rejected_counts) != snapshot["rejected_counts"] or list(nav.nis_values) != snapshot["nis_values"]
     assert json.dumps(snapshot) == taken
+
+
+def test_a_restored_filter_continues_bit_for_bit():
+    """A filter restored from a JSON snapshot mid-run (its history of 5 s, 501 entries, past the ring's first
+    capacity; acoustic fixes 1 s late, so each one rewrites 100 of them) gives the original's outputs and counts
+    at every later step, and the same history."""
+    data = samples(params=SensorParameters(usbl_latency=1.0), T=20.0)
+    nav = NavigationFilter()
+    for t, m, new in data[:900]:
+        nav.step(t, m, new)
+    assert len(nav.history()) == 501
+    restored = NavigationFilter()
+    restored.restore(json.loads(json.dumps(nav.snapshot())))
+    assert restored.history() == nav.history()
+    for t, m, new in data[900:]:
+        nav.step(t, m, new, H)
+        restored.step(t, m, new, H)
+        assert restored.outputs() == nav.outputs() and restored.counts() == nav.counts()
+    assert restored.history() == nav.history() and nav.counts()[3] == 0  # every fix taken
