@@ -1,8 +1,7 @@
 # C types for the compiled build of kalman.py (Cython's augmenting .pxd; see fmus/packaging/compile.py).
 cimport cython
-from libc cimport math
 
-cpdef double wrap(double angle)
+from ..plant.kinematics cimport wrap
 
 
 @cython.locals(i=Py_ssize_t)

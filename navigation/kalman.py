@@ -13,16 +13,12 @@ its terms in order from the first.
 """
 from __future__ import annotations
 
-import math
 from typing import TYPE_CHECKING
+
+from ..plant.kinematics import wrap
 
 if TYPE_CHECKING:
     from collections.abc import MutableSequence, Sequence
-
-
-def wrap(angle: float) -> float:
-    """The angle in (-pi, pi] rad."""
-    return angle - 2.0 * math.pi * math.ceil((angle - math.pi) / (2.0 * math.pi))
 
 
 def copy(source: Sequence[float], target: MutableSequence[float], n: int) -> None:

@@ -2,6 +2,7 @@
 
 Angles in rad, ZYX Euler (roll phi, pitch theta, yaw psi). Standard library only.
 """
+import math
 from math import cos, sin, tan
 
 
@@ -41,3 +42,8 @@ def matTvec(a: tuple[tuple[float, ...], ...], x: tuple[float, ...]) -> tuple[flo
     return (a[0][0] * x[0] + a[1][0] * x[1] + a[2][0] * x[2],
             a[0][1] * x[0] + a[1][1] * x[1] + a[2][1] * x[2],
             a[0][2] * x[0] + a[1][2] * x[1] + a[2][2] * x[2])
+
+
+def wrap(angle: float) -> float:
+    """The angle in (-pi, pi] rad."""
+    return angle - 2.0 * math.pi * math.ceil((angle - math.pi) / (2.0 * math.pi))

@@ -3,7 +3,7 @@ cimport cython
 from libc cimport math
 
 from ..ocean.current cimport gauss_markov_step, normal, normals
-from ..plant.kinematics cimport mat3, rotation
+from ..plant.kinematics cimport mat3, rotation, wrap
 
 cdef Py_ssize_t GYRO, ACCEL, AHRS, DVL, DEPTH, USBL, USBL_TIME, USBL_STD, DVL_STD, GYRO_BIAS
 cdef Py_ssize_t IMU_NEW, AHRS_NEW, DVL_NEW, DVL_VALID, DEPTH_NEW, USBL_NEW, USBL_VALID

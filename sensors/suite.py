@@ -15,7 +15,7 @@ from collections import deque
 from typing import TYPE_CHECKING
 
 from ..ocean.current import gauss_markov_step, normal, normals
-from ..plant.kinematics import rotation
+from ..plant.kinematics import rotation, wrap
 from .parameters import SensorParameters
 
 if TYPE_CHECKING:
@@ -55,11 +55,6 @@ GYRO, ACCEL, AHRS, DVL, DEPTH, USBL, USBL_TIME, USBL_STD, DVL_STD, GYRO_BIAS = (
     "gyro_p", "accel_x", "ahrs_phi", "dvl_u", "depth", "usbl_x", "usbl_time", "usbl_std", "dvl_std", "gyro_bias_p"))
 IMU_NEW, AHRS_NEW, DVL_NEW, DVL_VALID, DEPTH_NEW, USBL_NEW, USBL_VALID = (FLAG_NAMES.index(n) for n in (
     "imu_new", "ahrs_new", "dvl_new", "dvl_valid", "depth_new", "usbl_new", "usbl_valid"))
-
-
-def wrap(angle: float) -> float:
-    """The angle in (-pi, pi] rad."""
-    return angle - 2.0 * math.pi * math.ceil((angle - math.pi) / (2.0 * math.pi))
 
 
 def quantise(value: float, step: float) -> float:

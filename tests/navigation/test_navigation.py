@@ -43,7 +43,7 @@ def kalman_source():
     """navigation/kalman.py as Python: its steps are C functions in the compiled build (which the filter's tests
     below run through the filter)."""
     source = Path(qauv.navigation.__file__).with_name("kalman.py")
-    spec = importlib.util.spec_from_file_location("kalman_source", source)
+    spec = importlib.util.spec_from_file_location("qauv.navigation.kalman_source", source)  # in the package
     module = importlib.util.module_from_spec(spec)
     spec.loader.exec_module(module)
     return module
