@@ -148,6 +148,7 @@ class NavigationFilter:
         self._step(t, values, flags, (t - self.t if dt is None else dt) if self.started else 0.0)
 
     def _step(self, t: float, m: Sequence[float], new: Sequence[int], dt: float) -> None:
+        """`step_slots` over dt (s) on arrays (C arrays in the compiled build, the FMU's slots in its C step)."""
         if not self.started:
             self._initialise(t, m, new)
             return
@@ -296,6 +297,7 @@ class NavigationFilter:
 
     # ----- the position filter's history: a ring of entries, oldest first from ring_start
     def _clear_history(self, capacity: int) -> None:
+        """An empty history with room for `capacity` entries."""
         self.ring = array("d", bytes(8 * ENTRY_SIZE * capacity))
         self.ring_capacity, self.ring_start, self.ring_count = capacity, 0, 0
 
