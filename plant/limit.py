@@ -250,3 +250,35 @@ def limit_speed(free_roll: bool = False, vehicle: Vehicle | None = None, spiral:
         return None
     # without full_output brentq returns the root alone; scipy's annotation also covers (root, RootResults)
     return brentq(excess, 0.0, upper, xtol=1e-5)  # pyright: ignore[reportReturnType]
+
+
+def largest_circle(free_roll: bool = False, vehicle: Vehicle | None = None, spiral: tuple[float, ...] = SPIRAL,
+                   points: int = POINTS, smallest: float = 0.5) -> float | None:
+    """The largest radius (m), up to the spiral's, of a helix at the spiral's angular rate and dive whose
+    still-water trims need no more than F_max on any thruster.
+
+    A vehicle that cannot follow the spiral can still orbit in phase with its reference on this helix, on the
+    same axis and at the same depth, and stay (the spiral's radius - this radius) from it all along: what a
+    thrust-limited plant allows a controller that gives up radius instead of falling behind along the track
+    (docs/robustness.md).
+
+    Parameters
+    ----------
+    free_roll, vehicle, spiral, points :
+        As in `revolution`.
+    smallest : float
+        The smallest radius searched, as a fraction of the spiral's.
+
+    Returns
+    -------
+    float or None
+        The radius in m (to 1e-4): the spiral's own when its trims fit, None when not even `smallest` of it does.
+    """
+    vehicle = vehicle or Vehicle()
+    radius, omega, dive = spiral
+    excess = lambda r: peak_thrust(0.0, free_roll, vehicle, (r, omega, dive), points) - vehicle.F_max
+    if excess(radius) <= 0:
+        return radius
+    if excess(smallest * radius) > 0:
+        return None
+    return brentq(excess, smallest * radius, radius, xtol=1e-4)  # pyright: ignore[reportReturnType] (the root alone)

@@ -4,15 +4,16 @@ Each trim is checked as an equilibrium of the plant's own equations
 (`plant.dynamics.state_derivative`, the code the FMU integrates), not of the
 function the trim solves.
 """
+import dataclasses
 import math
 
 import pandas as pd
 import pytest
 
 from qauv.cli import main
-from qauv.plant import Vehicle
+from qauv.plant import Vehicle, VehicleParameters
 from qauv.plant.dynamics import generalized_force, state_derivative
-from qauv.plant.limit import SPIRAL, peak_thrust, revolution, trim_at
+from qauv.plant.limit import SPIRAL, largest_circle, peak_thrust, revolution, trim_at
 
 #: The thrusts on which the paper's closed loop (Type 3, 600 s) settles in still water, N
 #: (docs/robustness.md rounds them to 22.8, -8.3, 28.1, -9.4).
@@ -59,6 +60,26 @@ def test_free_roll_never_needs_more_than_zero_roll_and_peak_grows_with_speed():
 
 
 @pytest.mark.slow
+def test_the_largest_circle_is_where_the_trims_reach_the_thrust_limit():
+    """A plant that cannot hold the spiral (heave added mass and damping and surge damping 20 % up, the
+    metacentric height 15 % down: its trims need 49 N at zero roll, 45 N rolling) can hold a smaller helix at the
+    spiral's angular rate and dive: the largest is where its trims need F_max exactly, larger when the roll is
+    free. The nominal vehicle's is the spiral itself; with thrusters of 5 N none is found."""
+    assert largest_circle(points=12) == SPIRAL[0]
+    p = VehicleParameters()
+    heavy = Vehicle(dataclasses.replace(p, Z_wdot=1.2 * p.Z_wdot, Z_w=1.2 * p.Z_w, X_u=1.2 * p.X_u,
+                                        BG_z=0.85 * p.BG_z))
+    _, omega, dive = SPIRAL
+    radii = {}
+    for free_roll in (False, True):
+        radii[free_roll] = r = largest_circle(free_roll, heavy, points=12)
+        assert r is not None and r < SPIRAL[0]
+        assert peak_thrust(0.0, free_roll, heavy, (r - 0.01, omega, dive), points=12) < heavy.F_max
+        assert peak_thrust(0.0, free_roll, heavy, (r + 0.01, omega, dive), points=12) > heavy.F_max
+    assert radii[False] < radii[True]
+    assert largest_circle(vehicle=Vehicle(dataclasses.replace(p, F_max=5.0)), points=12) is None
+
+
 def test_limit_command_writes_the_table_and_v_star(tmp_path, capsys):
     assert main(["limit", "--speed", "0.1", "--speed", "0.2", "--out", str(tmp_path)]) == 0  # repeats add up
     table = pd.read_csv(tmp_path / "limit.csv")
