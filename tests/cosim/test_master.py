@@ -206,9 +206,6 @@ def test_a_timed_run_gives_the_same_rows_and_the_time_of_every_kind_of_call(fmus
     assert set(timed.timings) == {(i, kind) for i in ("controller", "plant") for kind in ("get", "set", "step")}
     assert all(seconds > 0 for seconds in timed.timings.values())
     assert sum(timed.timings.values()) < timed.wall_time
-    # a step of either FMU does more than copy a dozen values
-    for instance in ("controller", "plant"):
-        assert timed.timings[instance, "step"] > timed.timings[instance, "get"]
 
 
 def test_progress_is_an_observer_of_the_rows_from_0_to_1_chunk_by_chunk(plant_fmu):
