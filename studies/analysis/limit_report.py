@@ -13,7 +13,7 @@ from typing import TYPE_CHECKING
 from matplotlib.figure import Figure
 
 from qauv.plant import Vehicle
-from qauv.plant.limit import limit_speed, peak_thrust
+from qauv.plant.limit import SPIRAL, largest_circle, limit_speed, peak_thrust
 from qauv.studies.figures.file import save_figure
 
 if TYPE_CHECKING:
@@ -28,7 +28,10 @@ COLUMNS = ("speed", "peak_thrust_zero_roll", "peak_thrust_free_roll")
 
 @dataclass(frozen=True)
 class Limit:
-    """Peak thrusts (N) at the speeds (m/s), V* with roll held at zero and free (m/s or None), F_max (N)."""
+    """Peak thrusts (N) at the speeds (m/s), V* with roll held at zero and free (m/s or None), F_max (N), and the
+    radius (m) of the largest helix of the spiral's angular rate and dive the vehicle holds in still water with
+    roll held at zero and free (`plant.limit.largest_circle`: the spiral's own radius when it holds the spiral,
+    None when not even half of it)."""
 
     speeds: tuple[float, ...]
     zero_roll: tuple[float, ...]
@@ -36,13 +39,18 @@ class Limit:
     v_star_zero_roll: float | None
     v_star_free_roll: float | None
     F_max: float
+    largest_zero_roll: float | None
+    largest_free_roll: float | None
 
 
-def compute_limit(speeds: Iterable[float]) -> Limit:
-    """The Limit of the paper's vehicle and spiral at the current speeds `speeds` (m/s)."""
+def compute_limit(speeds: Iterable[float], vehicle: Vehicle | None = None) -> Limit:
+    """The Limit of a vehicle (default: the paper's) on the paper's spiral at the current speeds `speeds` (m/s)."""
+    vehicle = vehicle or Vehicle()
     speeds = tuple(sorted(speeds))
-    return Limit(speeds, tuple(peak_thrust(v) for v in speeds), tuple(peak_thrust(v, free_roll=True) for v in speeds),
-                 limit_speed(), limit_speed(free_roll=True), Vehicle().F_max)
+    return Limit(speeds, tuple(peak_thrust(v, vehicle=vehicle) for v in speeds),
+                 tuple(peak_thrust(v, free_roll=True, vehicle=vehicle) for v in speeds),
+                 limit_speed(vehicle=vehicle), limit_speed(free_roll=True, vehicle=vehicle), vehicle.F_max,
+                 largest_circle(vehicle=vehicle), largest_circle(free_roll=True, vehicle=vehicle))
 
 
 def write_csv(limit: Limit, path: Path) -> Path:
@@ -55,11 +63,23 @@ def write_csv(limit: Limit, path: Path) -> Path:
 
 
 def summary(limit: Limit) -> str:
-    """V* in one line each, for the terminal."""
-    return "\n".join(f"V* ({label}): " + (f"{v:.3f} m/s, where the trim first needs more than {limit.F_max:g} N"
-                                          if v is not None else "none within 0-0.5 m/s")
-                     for label, v in (("roll held at zero", limit.v_star_zero_roll),
-                                      ("roll free", limit.v_star_free_roll)))
+    """V* in one line each, for the terminal; where still water already needs more than F_max, the largest helix
+    the vehicle holds instead."""
+    radius, lines = SPIRAL[0], []
+    for label, v, r in (("roll held at zero", limit.v_star_zero_roll, limit.largest_zero_roll),
+                        ("roll free", limit.v_star_free_roll, limit.largest_free_roll)):
+        if r is not None and r >= radius:
+            found = f"{v:.3f} m/s, where the trim first needs more than {limit.F_max:g} N" if v is not None else \
+                "none within 0-0.5 m/s"
+        elif r is None:
+            found = (f"none: still water already needs more than {limit.F_max:g} N, and so does every helix of the "
+                     f"spiral's angular rate and dive of radius {radius / 2:g}-{radius:g} m")
+        else:
+            found = (f"none: still water already needs more than {limit.F_max:g} N; the largest helix of the "
+                     f"spiral's angular rate and dive that does not has radius {r:.3f} m, {radius - r:.3f} m inside "
+                     f"the spiral")
+        lines.append(f"V* ({label}): {found}")
+    return "\n".join(lines)
 
 
 def draw(limit: Limit, path: Path, ax: Axes | None = None) -> Path:

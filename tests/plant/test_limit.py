@@ -59,7 +59,6 @@ def test_free_roll_never_needs_more_than_zero_roll_and_peak_grows_with_speed():
     assert all(f <= p + 1e-9 for f, p in zip(free, peaks))
 
 
-@pytest.mark.slow
 def test_the_largest_circle_is_where_the_trims_reach_the_thrust_limit():
     """A plant that cannot hold the spiral (heave added mass and damping and surge damping 20 % up, the
     metacentric height 15 % down: its trims need 49 N at zero roll, 45 N rolling) can hold a smaller helix at the
@@ -80,6 +79,7 @@ def test_the_largest_circle_is_where_the_trims_reach_the_thrust_limit():
     assert largest_circle(vehicle=Vehicle(dataclasses.replace(p, F_max=5.0)), points=12) is None
 
 
+@pytest.mark.slow
 def test_limit_command_writes_the_table_and_v_star(tmp_path, capsys):
     assert main(["limit", "--speed", "0.1", "--speed", "0.2", "--out", str(tmp_path)]) == 0  # repeats add up
     table = pd.read_csv(tmp_path / "limit.csv")
@@ -89,6 +89,36 @@ def test_limit_command_writes_the_table_and_v_star(tmp_path, capsys):
     printed = capsys.readouterr().out
     v_star = float(printed.split("V* (roll held at zero): ")[1].split(" m/s")[0])
     assert peak_thrust(v_star - 0.002) < Vehicle().F_max < peak_thrust(v_star + 0.002)
+
+
+@pytest.mark.slow
+def test_limit_of_another_vehicle_names_the_largest_helix_it_holds(tmp_path, capsys):
+    """--set plant.NAME=VALUE: the trims of that vehicle; one that cannot hold the spiral in still water gets,
+    instead of V*, the largest helix it holds (largest_circle's radius, both rolls)."""
+    settings = {"Z_wdot": -47.5, "Z_w": -93.3, "X_u": -29.2, "BG_z": 0.17}
+    arguments = [a for name, value in settings.items() for a in ("--set", f"plant.{name}={value}")]
+    assert main(["limit", "--speed", "0", *arguments, "--out", str(tmp_path)]) == 0
+    heavy = Vehicle(VehicleParameters(**settings))
+    table = pd.read_csv(tmp_path / "limit.csv")
+    assert table["peak_thrust_zero_roll"].tolist() == pytest.approx([peak_thrust(0.0, vehicle=heavy)], rel=1e-12)
+    printed = capsys.readouterr().out
+    for label, free_roll in (("roll held at zero", False), ("roll free", True)):
+        line = printed.split(f"V* ({label}): ")[1].splitlines()[0]
+        assert line.startswith("none: still water already needs more than 40 N")
+        radius = float(line.split("has radius ")[1].split(" m")[0])
+        assert radius == pytest.approx(largest_circle(free_roll, heavy), abs=1e-3)
+
+
+@pytest.mark.parametrize("setting, message", [
+    ("plant.mass=41", "the plant has no parameter 'mass'"),
+    ("controller.delta=0.2", "takes the plant's parameters only"),
+    ("plant.m=heavy", "expected a number for plant.m"),
+    ("plant.m=-1", "parameter m = -1.0: expected m > 0"),
+])
+def test_limit_refuses_a_setting_it_cannot_use(setting, message, tmp_path, capsys):
+    assert main(["limit", "--set", setting, "--out", str(tmp_path)]) == 2
+    err = capsys.readouterr().err
+    assert message in err and len(err.strip().splitlines()) == 1
 
 
 @pytest.mark.parametrize("speed", ["-0.1", "nan", "2"])
