@@ -105,7 +105,7 @@ def _observe(run: SensingRun, k: int, t: float, state: tuple[float, ...], suite:
     values, flags = suite.sample(t, state)
     new = dict(zip(FLAG_NAMES, flags))
     nav.step(t, dict(zip(MEASUREMENT_NAMES, values)), new, step)
-    run.nis[k] = [nav.nis[s] for s in SENSORS]
+    run.nis[k] = list(nav.nis_values)  # in SENSORS order
     run.taken[k] = (new["ahrs_new"], new["dvl_new"] and new["dvl_valid"], new["depth_new"], new["usbl_new"])
     estimate = nav.estimate()
     run.times[k], run.truth[k], run.estimate[k] = t, state, estimate
