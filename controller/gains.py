@@ -67,6 +67,9 @@ class ControllerGains:
     # the time constant from the loop's margins (docs/linearization.md).
     T_v4: float = 2.0  # s
     T_v4_sat: float = 0.1  # s; the sway filter's time constant over a step whose command saturates
+    # Type 4 under lasting saturation (docs/model.md §11): the law follows the reference's path offset towards the
+    # turn's centre, and the offset returns to the path with this time constant once the command fits.
+    T_o4: float = 50.0  # s; 0: no offset
     # Type 4's pose filter (docs/model.md §11, controller/pose_filter.py): the corner frequencies of the measured
     # position and attitude, a decade below the hand-position gain K1; their noise gains in docs/linearization.md.
     L_eta1: float = 0.2  # 1/s
@@ -128,6 +131,8 @@ class ControllerGains:
                         "a finite number")
                 if f.name == "T_lag":
                     require(value >= 0, f.name, value, "T_lag >= 0 s (0: no lag compensation)")
+                elif f.name == "T_o4":
+                    require(value >= 0, f.name, value, "T_o4 >= 0 s (0: no path offset)")
                 elif f.name == "g_lag":
                     require(value >= 1, f.name, value, "g_lag >= 1 (1: no lead)")
                 elif f.name != "delta":
@@ -173,6 +178,8 @@ GAIN_DOC = {
                    "thrust and the command leads it (0: no lag model)"),
     "T_v4": ("s", "Type 4: time constant of the low-pass filter of the sway velocity v in the hand-position drift"),
     "T_v4_sat": ("s", "Type 4: time constant of the sway velocity's filter over a step whose command saturates"),
+    "T_o4": ("s", "Type 4: time constant with which the path offset of a lasting saturation returns to the path once "
+             "the command fits (0: no offset)"),
     "L_eta1": ("1/s", "Type 4: corner frequency of the pose filter's position correction (below it the measured "
                       "position, above it the integrated velocity)"),
     "L_eta2": ("1/s", "Type 4: corner frequency of the pose filter's attitude correction (below it the measured "

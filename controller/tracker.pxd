@@ -5,7 +5,7 @@ from libc cimport math
 from ..plant.dynamics cimport Vehicle, generalized_force, n, n_current, vec6
 from ..plant.kinematics cimport euler_rate_map, mat3, rotation, vec3
 from ..plant.thrusters cimport dot4, mat4, saturate, vec4
-from . cimport lag, law, observer, pose_filter
+from . cimport lag, law, observer, path_offset, pose_filter
 from .trajectories cimport Trajectory
 
 cdef vec4 _ZERO4
@@ -17,7 +17,7 @@ cdef tuple _NO_ESTIMATE
 cdef class Sample:
     cdef readonly tuple outputs
     cdef readonly vec4 virtual, filters, dF, thrust, command
-    cdef readonly double c, sway
+    cdef readonly double c, sway, offset_rate
     cdef readonly tuple estimate, estimate_rate, pose
 
 
@@ -28,9 +28,10 @@ cdef class Tracker:
     cdef public Vehicle vehicle
     cdef public tuple filters, estimate, thrust, pose
     cdef public vec4 xi
+    cdef public double offset
     cdef double _h
     cdef double _sg, _delta, _k_phi, _k_p, _sigma, _T_lag, _g_lag, _lag_decay, _T_v, _sway_gain, _T_v_sat
-    cdef double _sway_gain_sat
+    cdef double _sway_gain_sat, _T_offset
     cdef vec3 _K1, _K2
     cdef vec4 _Ks, _K_xi, _kappa, _filter_gain, _xi_decay
     cdef mat4 _B_xi
@@ -45,7 +46,8 @@ cdef class Tracker:
                    u_d=double, r_d=double, w_d=double, p_d=double, virtual=vec4, filters=vec4, rates=vec4, used=vec4,
                    z2=vec3, p_e=double, Fbar=vec4, xi=vec4, F_c=vec4, F=vec4, dF=vec4, c=double, psi_ref=double,
                    nu=vec6, forces=vec6, model=vec6, estimate=tuple, rate=tuple, thrust=vec4, command=vec4, v_drift=double,
-                   pose=tuple)
+                   pose=tuple, xl=double, yl=double, xl_dot=double, yl_dot=double, turn=double,
+                   offset_rate=double, estimates=tuple)
     cpdef Sample sample(self, double t, y, reference=*)
 
     @cython.locals(a1=double, a2=double, a3=double, a4=double, h=double, f=vec4,

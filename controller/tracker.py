@@ -30,8 +30,11 @@ and holds its outputs over the step:
     filter T_v4 v_f_dot + v_f = v (T_v4_sat over a step whose command saturates)
     and the lag model T_lag F_hat_dot + F_hat = sat(F_c)
     (`controller.lag`) by their exact solutions with v and sat(F_c) held,
-    and its pose filter (`controller.pose_filter`) by Heun's method from the
-    previous sample's velocities to this one's (docs/model.md §11).
+    its pose filter (`controller.pose_filter`) by Heun's method from the
+    previous sample's velocities to this one's, and its path offset
+    (`controller.path_offset`) by an explicit Euler step (docs/model.md §11).
+    The reference's turn rate is the backward difference of psi_ref over the
+    previous step (zero at the first sample).
 - The filters start at their virtual controls at the first sample: until the
   first `advance` every sample takes y_f = y_d (y_f_dot = 0); Type 4's sway
   filter starts at the first measured v, its lag model at zero thrust, its
@@ -52,7 +55,7 @@ from ..plant.kinematics import euler_rate_map, rotation
 from ..plant.parameters import DAMPING_TERMS, require
 from ..plant.simulator import THETA_LIMIT
 from ..plant.thrusters import dot4, saturate
-from . import lag, law, observer, pose_filter
+from . import lag, law, observer, path_offset, pose_filter
 from .gains import ControllerGains
 from .references import ReferenceParameters
 
@@ -80,12 +83,14 @@ OUTPUTS = (
        ("disturbance_yaw_est", "N.m", "estimated yaw disturbance moment d_N (Type 4, else 0)"))
     + tuple((f"current_{axis}_est", "m/s", f"deprecated alias of equivalent_current_{axis}_est (removed in the "
              "next release)") for axis in ("north", "east", "down"))
+    + (("path_offset", "m", "Type 4: offset of the path its law follows, to the right of the reference's horizontal "
+        "direction (towards the centre of a turn from north towards east), under lasting saturation (else 0)"),)
 )
 OUTPUT_NAMES = tuple(name for name, _, _ in OUTPUTS)
 _PSI_REF = OUTPUT_NAMES.index("psi_ref")
 
 _ZERO4 = (0.0, 0.0, 0.0, 0.0)
-_NO_ESTIMATE = (0.0,) * 8  # the estimate outputs of Types 1-3 (with the three aliases)
+_NO_ESTIMATE = (0.0,) * 9  # the estimate outputs of Types 1-3 (with the three aliases) and the path offset
 _ON_SPHERE = 1.0 + 1e-9  # |xi|^2 / sigma^2 up to which xi counts as on the dead-zone boundary
 
 
@@ -99,27 +104,29 @@ class Sample:
     with T_lag > 0 the thrust the lag model predicts at the sample and the
     command sent (`controller.lag`), the measured sway velocity, and the pose
     the law used with the measured velocities (eta_hat, nu: 12 values,
-    `controller.pose_filter`).
+    `controller.pose_filter`), and the path offset's rate (m/s, `controller.path_offset`).
     """
 
     def __init__(self, outputs: tuple[float, ...], virtual: tuple[float, ...], filters: tuple[float, ...],
                  dF: tuple[float, ...], c: float, estimate: tuple[float, ...] | None = None,
                  estimate_rate: tuple[float, ...] | None = None, thrust: tuple[float, ...] = _ZERO4,
-                 command: tuple[float, ...] = _ZERO4, sway: float = 0.0, pose: tuple[float, ...] = ()) -> None:
+                 command: tuple[float, ...] = _ZERO4, sway: float = 0.0, pose: tuple[float, ...] = (),
+                 offset_rate: float = 0.0) -> None:
         self.outputs, self.virtual, self.filters, self.dF, self.c = outputs, virtual, filters, dF, c
         self.estimate, self.estimate_rate, self.thrust, self.command = estimate, estimate_rate, thrust, command
-        self.sway, self.pose = sway, pose
+        self.sway, self.pose, self.offset_rate = sway, pose, offset_rate
 
     def _fields(self) -> tuple[object, ...]:
         return (self.outputs, self.virtual, self.filters, self.dF, self.c, self.estimate, self.estimate_rate,
-                self.thrust, self.command, self.sway, self.pose)
+                self.thrust, self.command, self.sway, self.pose, self.offset_rate)
 
     def __eq__(self, other: object) -> bool:
         return isinstance(other, Sample) and self._fields() == other._fields()
 
     def __repr__(self) -> str:
         return ("Sample(outputs={!r}, virtual={!r}, filters={!r}, dF={!r}, c={!r}, estimate={!r}, "
-                "estimate_rate={!r}, thrust={!r}, command={!r}, sway={!r}, pose={!r})").format(*self._fields())
+                "estimate_rate={!r}, thrust={!r}, command={!r}, sway={!r}, pose={!r}, offset_rate={!r})"
+                ).format(*self._fields())
 
 
 class Tracker:
@@ -143,6 +150,7 @@ class Tracker:
         self._observer, self._L = g.uses_observer, g.observer_gains
         self._T_lag = g.T_lag if g.uses_observer else 0.0
         self._g_lag, self._T_v, self._T_v_sat = g.g_lag, g.T_v4, g.T_v4_sat
+        self._T_offset = g.T_o4 if g.uses_observer else 0.0
         self._L_eta = (g.L_eta1, g.L_eta1, g.L_eta1, g.L_eta2, g.L_eta2, g.L_eta2)
         B = self.vehicle.B
         self._B_xi = (B[0], B[2], B[3], B[5])
@@ -155,6 +163,7 @@ class Tracker:
         self.thrust = None  # Type 4 with T_lag > 0: the applied thrust its lag model predicts (N), once advanced
         self.sway = None  # Type 4: the low-passed sway velocity (m/s) of the hand-position drift, once advanced
         self.pose = None  # Type 4: ((eta_hat, nu) of the previous sample, 12 values; h), once advanced
+        self.offset = 0.0  # Type 4: the path offset d (m, controller.path_offset)
 
     def sample(self, t: float, y: tuple[float, ...], reference: tuple[float, ...] | None = None) -> Sample:
         """Evaluate the law at time t (s) for measurement y (the plant's 12 outputs).
@@ -176,11 +185,19 @@ class Tracker:
             xd, yd, zd, xd_dot, yd_dot, zd_dot = reference  # pyright: ignore[reportGeneralTypeIssues]
         else:
             xd, yd, zd, xd_dot, yd_dot, zd_dot = self.trajectory.at(t)
+        psi_ref = _unwrapped_heading(xd_dot, yd_dot, self.psi_ref)
+        # the horizontal reference the law follows: Type 4's offset path under lasting saturation
+        xl, yl, xl_dot, yl_dot, turn = xd, yd, xd_dot, yd_dot, 0.0
+        if self._T_offset:
+            if self.psi_ref is not None and self._h:
+                turn = (psi_ref - self.psi_ref) / self._h
+            if self.offset:
+                xl, yl, xl_dot, yl_dot = path_offset.offset_reference(xd, yd, xd_dot, yd_dot, self.offset, turn)
         cf, sf, ct, st = math.cos(phi), math.sin(phi), math.cos(theta), math.sin(theta)
         J = rotation(cf, sf, ct, st, math.cos(psi), math.sin(psi))
         # Type 4's hand-position drift takes the sway velocity through its low-pass filter (docs/model.md §11)
         v_drift = v if self.sway is None else self.sway
-        z1, drift = law.hand_position_error(J, (xd - x, yd - y_, zd - z), (xd_dot, yd_dot, zd_dot), v_drift, q, sg,
+        z1, drift = law.hand_position_error(J, (xl - x, yl - y_, zd - z), (xl_dot, yl_dot, zd_dot), v_drift, q, sg,
                                             delta)
         u_d, r_d, w_d = law.virtual_control(z1, drift, self._K1, self._arctan, sg, delta)
         p_d = law.roll_rate_demand(phi, euler_rate_map(cf, sf, ct, st / ct), q, r, self._k_phi)
@@ -205,21 +222,23 @@ class Tracker:
         dF = (F[0] - F_c[0], F[1] - F_c[1], F[2] - F_c[2], F[3] - F_c[3])
         c = (law.antiwindup_coupling(dF, (z2[0], z2[2], p_e, z2[1]), self._B_xi)
              if self._antiwindup and not _is_zero(dF) else 0.0)
-        psi_ref = _unwrapped_heading(xd_dot, yd_dot, self.psi_ref)
         outputs = (F_c[0], F_c[1], F_c[2], F_c[3], xd, yd, zd, psi_ref, x - xd, y_ - yd, z - zd,
                    z1[0], z1[1], z1[2], z2[0], z2[1], z2[2], p_e, xi[0], xi[1], xi[2], xi[3], u_d, r_d, w_d, p_d)
         if not self._observer:
             return Sample(outputs + _NO_ESTIMATE, virtual, filters, dF, c)
+        offset_rate = (path_offset.offset_rate(self.offset, xl - x, yl - y_, xd_dot, yd_dot, turn, sg * delta,
+                                               not _is_zero(dF), self._T_offset) if self._T_offset else 0.0)
+        estimates = estimate[5:] + estimate[5:8] + (self.offset,)
         if not self._T_lag:
             rate = observer.estimate_rate(vehicle, J, forces, generalized_force(vehicle, F), nu, estimate, self._L)
-            return Sample(outputs + estimate[5:] + estimate[5:8], virtual, filters, dF, c, estimate, rate, sway=v,
-                          pose=pose + nu)
+            return Sample(outputs + estimates, virtual, filters, dF, c, estimate, rate, sway=v, pose=pose + nu,
+                          offset_rate=offset_rate)
         # the observer is given the thrust the lag model predicts; the command leads it (controller.lag)
         thrust = _ZERO4 if self.thrust is None else self.thrust
         rate = observer.estimate_rate(vehicle, J, forces, generalized_force(vehicle, thrust), nu, estimate, self._L)
         command = lag.command(thrust, F_c, self._g_lag)
-        return Sample(command + outputs[4:] + estimate[5:] + estimate[5:8], virtual, filters, dF, c, estimate, rate,
-                      thrust, saturate(command, vehicle.F_min, vehicle.F_max), v, pose + nu)
+        return Sample(command + outputs[4:] + estimates, virtual, filters, dF, c, estimate, rate, thrust,
+                      saturate(command, vehicle.F_min, vehicle.F_max), v, pose + nu, offset_rate)
 
     def _pose(self, y: tuple[float, ...]) -> tuple[float, ...]:
         """Type 4's filtered pose eta_hat at this sample from measurement y: the measured pose at the first."""
@@ -273,6 +292,7 @@ class Tracker:
             v_f = sample.sway if self.sway is None else self.sway
             self.sway = v_f + (sample.sway - v_f) * (self._sway_gain if _is_zero(sample.dF) else self._sway_gain_sat)
             self.pose = (sample.pose, h)
+            self.offset += h * sample.offset_rate
             if self._T_lag:
                 self.thrust = lag.predicted_thrust(sample.thrust, sample.command, self._lag_decay)
         self.psi_ref = sample.outputs[_PSI_REF]
@@ -309,7 +329,8 @@ class Tracker:
     def snapshot(self) -> dict[str, object]:
         """The internal state as JSON-compatible data."""
         return {"filters": self.filters, "previous": self.previous, "xi": self.xi, "psi_ref": self.psi_ref,
-                "estimate": self.estimate, "thrust": self.thrust, "sway": self.sway, "pose": self.pose}
+                "estimate": self.estimate, "thrust": self.thrust, "sway": self.sway, "pose": self.pose,
+                "offset": self.offset}
 
     def restore(self, snapshot: dict[str, Any]) -> None:
         """Set the internal state from `snapshot()` output (also after a JSON round trip)."""
@@ -325,6 +346,7 @@ class Tracker:
         self.sway = snapshot.get("sway")
         pose = snapshot.get("pose")
         self.pose = None if pose is None else (tuple(pose[0]), pose[1])
+        self.offset = snapshot.get("offset", 0.0)
 
 
 def write_step(tracker: Tracker, t: float, h: float, inputs: list[float], outputs: list[float],

@@ -18,9 +18,9 @@ from pathlib import Path
 #: are compiled; an FMU compiles those of the packages it carries.
 #: Order: a module after those it cimports.
 COMPILED_MODULES = ("plant.kinematics", "plant.thrusters", "plant.dynamics", "plant.integrator", "plant.simulator",
-                    "controller.lag", "controller.law", "controller.observer", "controller.pose_filter",
-                    "controller.trajectories", "controller.tracker", "controller.baseline", "ocean.current",
-                    "sensors.suite", "navigation.kalman", "navigation.filter")
+                    "controller.lag", "controller.law", "controller.observer", "controller.path_offset",
+                    "controller.pose_filter", "controller.trajectories", "controller.tracker", "controller.baseline",
+                    "ocean.current", "sensors.suite", "navigation.kalman", "navigation.filter")
 
 
 def c_entry(model: object, name: str) -> tuple[object, object] | None:

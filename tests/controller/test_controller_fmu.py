@@ -24,11 +24,11 @@ OUTPUTS = (("F1", "F2", "F3", "F4", "x_ref", "y_ref", "z_ref", "psi_ref", "e_x",
            + tuple(f"xi_{i}" for i in (1, 2, 3, 4)) + ("u_d", "r_d", "w_d", "p_d")
            + ("equivalent_current_north_est", "equivalent_current_east_est", "equivalent_current_down_est",
               "disturbance_roll_est", "disturbance_yaw_est")
-           + ("current_north_est", "current_east_est", "current_down_est"))
+           + ("current_north_est", "current_east_est", "current_down_est", "path_offset"))
 GAINS = (tuple(f"K1_{i}" for i in (1, 2, 3)) + tuple(f"K2_{i}" for i in (1, 2, 3)) + ("k_phi", "k_p")
          + tuple(f"Ks_{i}" for i in (1, 2, 3, 4)) + tuple(f"K_xi_{i}" for i in (1, 2, 3, 4))
          + ("sigma", "delta", "kappa_u", "kappa_r", "kappa_w", "kappa_p", "L_nu", "L_c", "L_d", "T_lag", "g_lag",
-            "T_v4", "T_v4_sat", "L_eta1", "L_eta2"))
+            "T_v4", "T_v4_sat", "T_o4", "L_eta1", "L_eta2"))
 #: Parameter sets that change every part of the law: type, sign, signum, reference, vehicle.
 CASES = [
     {},
@@ -40,6 +40,7 @@ CASES = [
     {"controller_type": 4, "L_nu": 3.0, "L_c": 2.0, "L_d": 0.5, "m": 38.0},
     {"controller_type": 4, "T_lag": 0.1, "reference": 3},
     {"controller_type": 4, "L_eta1": 0.5, "L_eta2": 0.1, "T_v4_sat": 0.3, "K1_2": 2.5},
+    {"controller_type": 4, "T_o4": 20.0, "F_max": 25.0},
 ]
 
 

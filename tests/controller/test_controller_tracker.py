@@ -187,7 +187,7 @@ def test_pitch_at_the_euler_singularity_is_refused():
         Tracker().sample(0.0, state)
 
 
-@pytest.mark.parametrize("controller_type, derivative", [(1, 1), (2, 1), (2, 2), (3, 1)])
+@pytest.mark.parametrize("controller_type, derivative", [(1, 1), (2, 1), (2, 2), (3, 1), (4, 1)])
 def test_a_tracker_restored_from_a_json_snapshot_continues_identically(controller_type, derivative):
     gains = ControllerGains(controller_type=controller_type, type2_derivative=derivative)
     states, _ = closed_loop(2.0, state=FAR, controller_type=controller_type,
@@ -199,6 +199,7 @@ def test_a_tracker_restored_from_a_json_snapshot_continues_identically(controlle
     restored = Tracker(gains)
     restored.restore(json.loads(json.dumps(original.snapshot())))
     assert original.xi != (0.0,) * 4
+    assert (original.offset != 0.0) == (controller_type == 4)  # Type 4's path offset has moved too
     for k in range(100, 200):
         a, b = original.sample(k * H, measurements[k]), restored.sample(k * H, measurements[k])
         assert a == b

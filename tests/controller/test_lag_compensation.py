@@ -42,7 +42,8 @@ def test_the_lead_is_the_analytic_lead_lag_and_its_command_never_exceeds_g_lag_t
 
 
 @pytest.mark.parametrize(("name", "value"), [("g_lag", 0.99), ("g_lag", math.nan), ("T_v4", 0.0), ("T_v4", -1.0),
-                                             ("T_v4_sat", 0.0), ("L_eta1", 0.0), ("L_eta2", -0.2)])
+                                             ("T_v4_sat", 0.0), ("T_o4", -1.0), ("L_eta1", 0.0),
+                                             ("L_eta2", -0.2)])
 def test_bad_lag_and_yaw_gains_are_refused_naming_the_parameter(name, value):
     with pytest.raises(ValueError, match=name):
         ControllerGains(controller_type=4, **{name: value}).validate()
