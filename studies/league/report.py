@@ -279,10 +279,11 @@ def _figure(path: Path, study: str, spec: SweepSpec, cases: pd.DataFrame,
                 by = group[group["status"] == "ok"].groupby(axis)[metric]
                 line, = ax.plot(by.median().index, by.median().to_numpy(), "o-", ms=3, lw=1, label=name)
                 ax.plot(by.max().index, by.max().to_numpy(), ":", lw=1, color=line.get_color())
-            for label_v, speed in (v_star or {}).items():
-                if speed is not None:
+            for i, (label_v, speed) in enumerate((v_star or {}).items()):
+                if speed is not None:  # the labels one below the other: the two V* lie 0.04 m/s apart
                     ax.axvline(speed, color="k", ls="--", lw=0.8)
-                    ax.text(speed, 1, f" V* {label_v}", transform=ax.get_xaxis_transform(), fontsize=6, va="top")
+                    ax.text(speed, 1 - 0.07 * i, f" V* {label_v}", transform=ax.get_xaxis_transform(), fontsize=6,
+                            va="top")
             ax.set(xlabel=axis, ylabel=label)
         else:
             data = [group.loc[group["status"] == "ok", metric].to_numpy() for _, group in groups]
