@@ -129,10 +129,8 @@ class ControllerGains:
             if f.type is float:
                 require(isinstance(value, (int, float)) and math.isfinite(value), f.name, value,
                         "a finite number")
-                if f.name == "T_lag":
-                    require(value >= 0, f.name, value, "T_lag >= 0 s (0: no lag compensation)")
-                elif f.name == "T_o4":
-                    require(value >= 0, f.name, value, "T_o4 >= 0 s (0: no path offset)")
+                if f.name in _ZERO_TURNS_OFF:
+                    require(value >= 0, f.name, value, f"{f.name} >= 0 s (0: {_ZERO_TURNS_OFF[f.name]})")
                 elif f.name == "g_lag":
                     require(value >= 1, f.name, value, "g_lag >= 1 (1: no lead)")
                 elif f.name != "delta":
@@ -146,6 +144,9 @@ class ControllerGains:
             require(isinstance(getattr(self, name), bool), name, getattr(self, name), "true or false")
         return self
 
+
+#: The time constants (s) whose zero turns their part of Type 4 off: {name: what zero means}.
+_ZERO_TURNS_OFF = {"T_lag": "no lag compensation", "T_o4": "no path offset"}
 
 #: {name: (unit, description)} of every ControllerGains field. With the arctan
 #: (Type 3) K1 multiplies arctan(z1 / 1 m) and so is in m/s.

@@ -33,7 +33,8 @@ if TYPE_CHECKING:
 def closed_loop(initial_state: Mapping[str, float], n_steps: int, step: float, gains: ControllerGains | None = None,
                 reference: ReferenceParameters | None = None, start_time: float = 0.0,
                 current: tuple[float, ...] | None = None,
-                tracker: LoopController[Any] | None = None) -> tuple[NDArray[np.float64], NDArray[np.float64]]:
+                tracker: LoopController[Any] | None = None,
+                vehicle: Vehicle | None = None) -> tuple[NDArray[np.float64], NDArray[np.float64]]:
     """Plant states (n_steps + 1, 12) and thrust commands F_c (n_steps + 1, 4) at each communication point.
 
     initial_state: {name: value} of the plant's *_init parameters (others zero);
@@ -42,9 +43,9 @@ def closed_loop(initial_state: Mapping[str, float], n_steps: int, step: float, g
     velocity (m/s) for the plant (docs/model.md §9), or None for still water.
     tracker: the controller (sample(t, y) and advance(sample, h), as Tracker and
     qauv.controller.baseline.BaselineTracker), by default the paper's Tracker of
-    `gains` and `reference`.
+    `gains` and `reference`. vehicle: the plant's (and the default tracker's) vehicle, by default the paper's.
     """
-    vehicle = Vehicle()
+    vehicle = vehicle or Vehicle()
     state = [float(initial_state.get(f"{n}_init", 0.0)) for n in STATE_NAMES]
     plant = PlantSimulator(vehicle, state)
     tracker = tracker or Tracker(gains or ControllerGains(), vehicle, reference or ReferenceParameters())

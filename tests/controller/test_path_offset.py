@@ -6,12 +6,14 @@ against the physics of a thrust-limited vehicle (`plant.limit.largest_circle`).
 import json
 import math
 
+import numpy as np
 import pytest
 
 from qauv.controller import OUTPUT_NAMES, ControllerGains, ReferenceParameters, Tracker, path_offset
 from qauv.controller.trajectories import Helix
-from qauv.plant import STATE_NAMES, PlantSimulator, Vehicle, VehicleParameters
+from qauv.plant import STATE_NAMES, Vehicle, VehicleParameters
 from qauv.plant.limit import largest_circle
+from qauv.studies import in_process
 from qauv.studies.scenario import INITIAL_STATE
 
 H = 0.01  # s
@@ -64,20 +66,18 @@ def test_a_tracker_with_the_offset_set_runs_the_law_of_a_tracker_told_the_inner_
 
 
 def closed_loop(F_max, duration, T_o4=None, reference=None):
-    """(mean |e| over the last 200 s (m), the final path offset (m)) of the in-process Type 4 loop from the
-    paper's start, plant and controller with thrusters of F_max (N)."""
+    """(mean |eta1 - eta1_d| of the plant over the last 200 s (m), the final path offset (m)) of the in-process
+    Type 4 loop from the paper's start, plant and controller with thrusters of F_max (N)."""
     vehicle = Vehicle(VehicleParameters(F_max=F_max))
-    plant = PlantSimulator(vehicle, START)
-    gains = ControllerGains(controller_type=4, **({} if T_o4 is None else {"T_o4": T_o4}))
-    tracker = Tracker(gains, vehicle, reference or ReferenceParameters())
-    errors, steps = [], int(round(duration / H))
-    for k in range(steps + 1):
-        sample = tracker.sample(k * H, plant.state)
-        if k * H >= duration - 200.0:
-            errors.append(math.hypot(*sample.outputs[8:11]))
-        tracker.advance(sample, H)
-        plant.step(sample.outputs[:4], H, k * H)
-    return sum(errors) / len(errors), sample.outputs[PATH_OFFSET]
+    reference = reference or ReferenceParameters()
+    tracker = Tracker(ControllerGains(controller_type=4, **({} if T_o4 is None else {"T_o4": T_o4})), vehicle,
+                      reference)
+    steps = int(round(duration / H))
+    states, _ = in_process.closed_loop(INITIAL_STATE, steps, H, tracker=tracker, vehicle=vehicle)
+    times = np.arange(steps + 1) * H
+    desired = np.array([reference.trajectory().at(t)[:3] for t in times.tolist()])
+    error = np.linalg.norm(states[:, :3] - desired, axis=1)
+    return float(error[times >= duration - 200.0].mean()), tracker.offset
 
 
 @pytest.mark.slow
